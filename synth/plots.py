@@ -1,0 +1,115 @@
+"""Figures of the static analysis, one function per figure, labelled with units.
+
+Angles are shown in degrees, forces in N, energies in J. Every function returns a
+matplotlib Figure; :func:`write_evaluation_plots` saves them as PNG.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from synth.io import save_figure  # noqa: E402
+from synth.model import lsm  # noqa: E402
+
+
+def _window(ax, evaluation):
+    w = np.degrees(evaluation.problem.requirements.control_window)
+    ax.axvspan(-w, w, color="tab:green", alpha=0.12, label=f"control window ±{w:g}°")
+
+
+def force_and_error(evaluation):
+    """F_LSM(q) and FE(q) over the stroke with the control window marked (paper Fig. 16)."""
+    c = evaluation.curve
+    qd = np.degrees(c["q"])
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    a1.plot(qd, c["force"], color="tab:blue", label="F_LSM")
+    a1.axhline(evaluation.metrics["required_force"], color="k", ls="--", lw=0.8, label="F_st")
+    _window(a1, evaluation)
+    a1.set_ylabel("sling force F (N)")
+    a1.legend(loc="best")
+    a1.set_title(f"{evaluation.problem.name}: force over the stroke")
+    a2.plot(qd, c["force_error"], color="tab:red")
+    _window(a2, evaluation)
+    m = evaluation.metrics["max_force_error"]
+    a2.axhline(m, color="tab:red", ls=":", lw=0.8)
+    a2.axhline(-m, color="tab:red", ls=":", lw=0.8, label=f"max |FE| = {m:.3g} N")
+    a2.set_xlabel("LSM angle q (deg)")
+    a2.set_ylabel("force error F − F_st (N)")
+    a2.legend(loc="best")
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    return fig
+
+
+def energies(evaluation):
+    """Energy of torsion bar, springs and LSM over the stroke, with the ideal bound (Fig. 2, 7)."""
+    c = evaluation.curve
+    qd = np.degrees(c["q"])
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.plot(qd, c["torsion_energy"], label="torsion bar V_tor")
+    ax.plot(qd, c["spring_energy"], label="springs V_spr")
+    ax.plot(qd, c["torsion_energy"] + c["spring_energy"], label="LSM V_tor + V_spr")
+    ax.axhline(evaluation.metrics["ideal_spring_energy"], color="k", ls="--", lw=0.8,
+               label="ideal spring energy T′q_H²/2")
+    ax.set_xlabel("LSM angle q (deg)")
+    ax.set_ylabel("elastic energy (J)")
+    ax.set_title(f"{evaluation.problem.name}: energies")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    return fig
+
+
+def force_settings(evaluation, count: int = 5):
+    """Force curves for several pre-twists q_st between the min and design settings (Fig. 10)."""
+    ev, d = evaluation, evaluation.design
+    q = ev.curve["q"]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for q_st in np.linspace(ev.adjustment["q_st_for_min"], ev.adjustment["q_st_for_design"], count):
+        f = lsm.curves(d.replace(q_st=float(q_st)), q)["force"]
+        ax.plot(np.degrees(q), f, label=f"q_st = {np.degrees(q_st):.1f}° (F_st = {d.T_prime * q_st / d.R:.0f} N)")
+    ax.set_xlabel("LSM angle q (deg)")
+    ax.set_ylabel("sling force F (N)")
+    ax.set_title(f"{ev.problem.name}: force settings by pre-twist (FE unchanged)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return fig
+
+
+def installed_lengths(evaluation):
+    """Force curves for several installed spring lengths l_st (Fig. 12)."""
+    ev, d = evaluation, evaluation.design
+    q = ev.curve["q"]
+    l_zero = ev.adjustment["l_st_zero_stiffness"]
+    span = max(abs(d.l_st - l_zero), 0.5e-3)
+    lengths = sorted({l_zero - span, l_zero, d.l_st, l_zero + 2 * span})
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for l_st in lengths:
+        dd = d.replace(l_st=float(l_st))
+        c = lsm.curves(dd, q)
+        k0 = float(lsm.stiffness(dd, 0.0)) * np.pi / 180
+        ax.plot(np.degrees(q), c["force"], label=f"l_st = {l_st * 1e3:.2f} mm (K(0) = {k0:+.3f} N/deg)")
+    ax.set_xlabel("LSM angle q (deg)")
+    ax.set_ylabel("sling force F (N)")
+    ax.set_title(f"{ev.problem.name}: force by installed spring length")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return fig
+
+
+EVALUATION_PLOTS = {
+    "force.png": force_and_error,
+    "energy.png": energies,
+    "force_settings.png": force_settings,
+    "installed_lengths.png": installed_lengths,
+}
+
+
+def write_evaluation_plots(evaluation, folder) -> list:
+    """Save the evaluation figures into ``folder``; returns the paths."""
+    from pathlib import Path
+
+    return [save_figure(make(evaluation), Path(folder) / name) for name, make in EVALUATION_PLOTS.items()]

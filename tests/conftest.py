@@ -1,0 +1,57 @@
+"""Shared fixtures and problem factories."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = ROOT / "problems"
+EXAMPLE = PROBLEMS / "liu2018_example.toml"
+
+
+@pytest.fixture(scope="session")
+def example():
+    from synth.problem import load_problem
+
+    return load_problem(EXAMPLE)
+
+
+def run_cli(*args, cwd=None):
+    """Run ``python -m synth`` in a subprocess; returns CompletedProcess (text)."""
+    return subprocess.run([sys.executable, "-m", "synth", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=600)
+
+
+def write_problem(tmp_path, text, name="p.toml"):
+    path = Path(tmp_path) / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def example_text(**replace):
+    """The shipped example's text with lines replaced: key 'section.key' -> new line (None drops it)."""
+    lines = EXAMPLE.read_text().splitlines()
+    out, section = [], None
+    for line in lines:
+        s = line.strip()
+        if s.startswith("["):
+            section = s.strip("[]")
+        key = s.split("=")[0].strip() if "=" in s and not s.startswith("#") else None
+        full = f"{section}.{key}" if key else None
+        if full in replace:
+            if replace[full] is not None:
+                out.append(replace.pop(full))
+            else:
+                replace.pop(full)
+            continue
+        out.append(line)
+    assert not replace, f"keys not found: {replace}"
+    return "\n".join(out) + "\n"
+
+
+DEG = math.pi / 180

@@ -1,0 +1,92 @@
+"""`synth evaluate`: JSON contract, checks, exit codes, files written."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from synth.cli import main
+from synth.evaluate import evaluate, installed_length_for_stiffness
+from synth.model import lsm
+from tests.conftest import EXAMPLE, example_text, run_cli, write_problem
+
+DEG = math.pi / 180
+
+CONTRACT = {
+    "design": {"T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor", "phi", "n_springs", "R"},
+    "metrics": {"max_force_error", "max_force_error_window", "stiffness_at_zero", "min_stiffness_window",
+                "spring_energy_at_zero", "spring_energy_max", "ideal_spring_energy", "max_shear_stress",
+                "torsion_bar_rate_from_geometry", "spring_force_min", "spring_force_max"},
+    "adjustment": {"q_st_for_rated", "q_st_for_min", "q_st_for_design", "l_st_zero_stiffness",
+                   "l_st_for_min_stiffness"},
+    "curve": {"q", "force", "force_error", "stiffness", "spring_energy", "torsion_energy", "spring_force"},
+}
+
+
+def test_json_contract_and_files(tmp_path):
+    proc = run_cli("evaluate", EXAMPLE, "--json", "--out", tmp_path / "out", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    obj = json.loads(proc.stdout)  # exactly one JSON object
+    assert obj["problem"] == "liu2018_example"
+    for section, keys in CONTRACT.items():
+        assert keys <= set(obj[section]), section
+    assert len(obj["curve"]["q"]) >= 2001
+    for check in obj["checks"]:
+        assert {"name", "value", "limit", "unit", "ok"} <= set(check)
+    for name in ("evaluation.json", "force.png", "energy.png", "force_settings.png", "installed_lengths.png"):
+        assert (tmp_path / "out" / name).stat().st_size > 0
+    assert json.loads((tmp_path / "out" / "evaluation.json").read_text()) == obj
+
+
+def test_metric_definitions(example):
+    ev = evaluate(example)
+    m, d, req = ev.metrics, example.design, example.requirements
+    assert m["ideal_spring_energy"] == pytest.approx(d.T_prime * req.stroke**2 / 2)
+    assert m["max_shear_stress"] == pytest.approx(16 * (1000 * 0.1 + d.T_prime * req.stroke) / (math.pi * d.d**3))
+    assert m["spring_energy_at_zero"] == pytest.approx(0.5 * 8 * 18000 * (d.l0 - d.l_st) ** 2)
+    assert m["spring_force_max"] == pytest.approx(18000 * (d.l0 - d.l_st))
+    fe_end = float(lsm.force_error(d, req.stroke))
+    assert m["max_force_error"] == pytest.approx(abs(fe_end), rel=1e-9)  # largest at the ends of the stroke
+
+
+def test_maxima_converge_with_grid_refinement(example):
+    coarse = evaluate(example, points=201).metrics["max_force_error_window"]
+    fine = evaluate(example, points=4001).metrics["max_force_error_window"]
+    assert fine == pytest.approx(coarse, rel=1e-6)
+
+
+def test_adjustment_settings(example):
+    ev = evaluate(example)
+    a, d = ev.adjustment, example.design
+    assert a["l_st_zero_stiffness"] == pytest.approx(lsm.zero_stiffness_installed_length(d), rel=1e-9)
+    assert a["l_st_for_min_stiffness"] == pytest.approx(d.l_st, abs=1e-7)
+    assert a["q_st_for_design"] == pytest.approx(2 * a["q_st_for_rated"])
+
+
+def test_installed_length_for_stiffness_meets_the_bound_with_offset(example):
+    d = example.design.replace(phi=15 * DEG)
+    q = np.linspace(-5 * DEG, 5 * DEG, 201)
+    l_st = installed_length_for_stiffness(d, q, 0.45 / DEG)
+    k = lsm.stiffness(d.replace(l_st=l_st), q)
+    assert k.min() == pytest.approx(0.45 / DEG, rel=1e-9)
+
+
+def test_a_failed_check_exits_1_and_still_writes(tmp_path, capsys):
+    path = write_problem(tmp_path, example_text(**{"requirements.min_stiffness":
+                                                   'min_stiffness = "0.45 N/deg"\nmax_force_error = "30 N"'}))
+    code = main(["evaluate", str(path), "--out", str(tmp_path / "o")])
+    out = capsys.readouterr().out
+    assert code == 1 and "FAILED: max_force_error" in out
+    assert (tmp_path / "o" / "evaluation.json").exists()
+
+
+def test_user_folder_is_not_overwritten(tmp_path, capsys):
+    user = tmp_path / "mine"
+    user.mkdir()
+    (user / "notes.txt").write_text("mine")
+    assert main(["evaluate", str(EXAMPLE), "--out", str(user)]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert sorted(p.name for p in user.iterdir()) == ["notes.txt"]
