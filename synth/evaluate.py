@@ -19,6 +19,9 @@ from synth.report import DESIGN_UNITS, fmt, table
 
 #: Relative tolerance of the equality checks (required force, torsion-bar rate agreement).
 EQUALITY_RTOL = 1e-2
+#: Relative tolerance of inequality checks: a limit may be exceeded by this fraction of its size
+#: (solver round-off; 1 ppm).
+CHECK_RTOL = 1e-6
 #: Default number of points of the dense grids.
 DENSE_POINTS = 2001
 
@@ -49,7 +52,7 @@ class Check:
 
     @property
     def ok(self) -> bool:
-        return bool(self.margin >= -1e-12 * max(1.0, abs(self.limit)))
+        return bool(self.margin >= -CHECK_RTOL * max(abs(self.limit), 1e-9))
 
     def to_json(self) -> dict:
         return {"name": self.name, "value": self.value, "limit": self.limit, "unit": self.unit, "ok": self.ok}

@@ -1,0 +1,102 @@
+"""Benchmark: synthesis of problems/liu2018.toml.
+
+In one run: NLP construction (build_ms), a cold IPOPT solve from the first multistart point
+(cold_ms), a warm-started re-solve after a 1 % change of the spring-energy cap (warm_ms; the
+sweep use case: same program, new bounds), each the median of >= 20; and the same formulation
+(same rows, bounds, scaling and start) solved by scipy.optimize SLSQP with finite-difference
+derivatives (slsqp_ms, median of 5). Process start-up is excluded.
+
+    python benchmarks/bench_solve.py [--json] [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import minimize
+
+from synth.optimise import LSMProgram
+from synth.optimise.solve import start_points
+from synth.problem import load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def timed(fn, repeat):
+    out, times = None, []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append((time.perf_counter() - t) * 1e3)
+    return statistics.median(times), out
+
+
+def slsqp(program: LSMProgram, problem, x0_si):
+    """The program's NLP (objective, rows, bounds) handed to SLSQP with finite differences."""
+    lbx, ubx, lbg, ubg, p = program.bounds(problem)
+    f_fun = ca.Function("f", [program._x, program._p], [program._f])
+    g_fun = ca.Function("g", [program._x, program._p], [program._g])
+    free = ubx > lbx
+    fixed = np.where(free, 0.0, lbx)
+    xd = np.clip(np.asarray(x0_si) / program.variables.scale, lbx[: program.n_design], ubx[: program.n_design])
+    x0 = np.concatenate([xd, program.initial_extra(xd, problem)])
+
+    def full(z):
+        x = fixed.copy()
+        x[free] = z
+        return x
+
+    eq = np.isfinite(lbg) & (lbg == ubg)
+    lo = np.isfinite(lbg) & ~eq
+    hi = np.isfinite(ubg) & ~eq
+    cons = [
+        {"type": "eq", "fun": lambda z: np.asarray(g_fun(full(z), p)).ravel()[eq] - lbg[eq]},
+        {"type": "ineq", "fun": lambda z: np.concatenate([np.asarray(g_fun(full(z), p)).ravel()[lo] - lbg[lo],
+                                                          ubg[hi] - np.asarray(g_fun(full(z), p)).ravel()[hi]])},
+    ]
+    res = minimize(lambda z: float(f_fun(full(z), p)), x0[free], method="SLSQP",
+                   bounds=list(zip(lbx[free], np.where(np.isfinite(ubx[free]), ubx[free], None))),
+                   constraints=cons, options={"maxiter": 1000, "ftol": 1e-12})
+    return res
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--repeat", type=int, default=20)
+    args = ap.parse_args(argv)
+    problem = load_problem(ROOT / "problems" / "liu2018.toml")
+    build_ms, program = timed(lambda: LSMProgram(problem), 5)
+    x0 = start_points(problem, program.variables)[0]
+    program.solve(x0, problem)  # warm-up of the process (first call)
+    cold_ms, base = timed(lambda: program.solve(x0, problem), args.repeat)
+    assert base["success"], base["status"]
+    nudged = dataclasses.replace(problem, objective=dataclasses.replace(
+        problem.objective, spring_energy_max=problem.objective.spring_energy_max * 1.01))
+    warm_ms, warm = timed(lambda: program.solve(None, nudged, warm=base), args.repeat)
+    assert warm["success"], warm["status"]
+    slsqp_ms, res = timed(lambda: slsqp(program, problem, x0), 5)
+    out = {
+        "cold_ms": cold_ms, "warm_ms": warm_ms, "build_ms": build_ms, "slsqp_ms": slsqp_ms,
+        "ratio_slsqp_over_warm": slsqp_ms / warm_ms, "ratio_slsqp_over_cold": slsqp_ms / cold_ms,
+        "objective": base["f"], "objective_slsqp": float(res.fun), "slsqp_success": bool(res.success),
+        "slsqp_message": str(res.message), "cold_iterations": base["iterations"],
+        "warm_iterations": warm["iterations"], "objective_warm_nudged": warm["f"],
+        "objective_max_force_error_N": base["f"] * program.refs["force"], "repeat": args.repeat,
+    }
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for k, v in out.items():
+            print(f"{k:32s} {v:.4g}" if isinstance(v, float) else f"{k:32s} {v}")
+
+
+if __name__ == "__main__":
+    main()

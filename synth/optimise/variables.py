@@ -1,0 +1,108 @@
+"""The NLP's design variables: bounds (from ``[variables]`` or documented defaults) and scales.
+
+Default bounds (SI), with Q_C = design_force * R and q_H the half stroke:
+
+=========  ==============================================  =================================
+T_prime    0.01 .. 1 x Q_C / q_H                            N*m/rad
+q_st       0 .. pi                                          rad
+k          100 .. 1e6                                       N/m
+l0         10 mm .. 1 m                                     m
+l_st       1 mm .. 1 m                                      m
+e          r_min + hinge_gap_min .. e_max                   m
+r          r_min .. e_max - hinge_gap_min                   m
+d          0.5 mm .. 200 mm                                 m
+L_tor      1 mm .. torsion_bar_length_max                   m
+phi        fixed at 0 unless listed                         rad
+=========  ==============================================  =================================
+
+The envelope limits (e_max, r_min, hinge gap, torsion_bar_length_max) are also NLP constraints,
+so they are reported with their multipliers. Each variable is scaled by a reference value so the
+NLP sees numbers of order one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from synth.problem.schema import DESIGN_PARAMETERS
+from synth.problem.types import Problem
+
+#: The variable order of the NLP.
+NAMES = tuple(DESIGN_PARAMETERS)
+
+
+def default_bounds(problem: Problem) -> dict:
+    """The documented default bounds of each parameter, SI: name -> (lo, hi)."""
+    env, req = problem.envelope, problem.requirements
+    q_c = req.design_force * env.reel_radius
+    gap = env.hinge_gap_min
+    return {
+        "T_prime": (0.01 * q_c / req.stroke, q_c / req.stroke),
+        "q_st": (0.0, math.pi),
+        "k": (100.0, 1e6),
+        "l0": (0.01, 1.0),
+        "l_st": (0.001, 1.0),
+        "e": (env.r_min + gap, env.e_max),
+        "r": (env.r_min, env.e_max - gap),
+        "d": (0.5e-3, 0.2),
+        "L_tor": (1e-3, env.torsion_bar_length_max),
+        "phi": (0.0, 0.0),
+    }
+
+
+@dataclass(frozen=True)
+class VariableSet:
+    """Bounds, initial values and scales of the ten design parameters (SI, in :data:`NAMES` order).
+
+    Attributes
+    ----------
+    lower, upper : bounds
+    init : initial value given in the file (NaN where none)
+    scale : reference magnitude; the NLP variable is value / scale
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    init: np.ndarray
+    scale: np.ndarray
+
+    @property
+    def free(self) -> np.ndarray:
+        """Mask of the parameters that are not fixed."""
+        return self.upper > self.lower
+
+    def index(self, name: str) -> int:
+        return NAMES.index(name)
+
+
+def variable_set(problem: Problem) -> VariableSet:
+    """Resolve ``[variables]`` against the defaults; see the module docstring."""
+    defaults = default_bounds(problem)
+    lo, hi, init = [], [], []
+    for name in NAMES:
+        d_lo, d_hi = defaults[name]
+        given = problem.variables.get(name)
+        if given is None:
+            a, b, x0 = d_lo, d_hi, None
+        else:
+            a, b, x0 = given
+            a = d_lo if a is None else a
+            b = d_hi if b is None else b
+            if name == "phi" and given[0] is None and given[1] is None and x0 is not None:
+                a = b = x0
+        if a > b:
+            from synth.errors import ProblemError
+
+            raise ProblemError(problem.path, f"variables.{name}",
+                               f"bounds that leave room (the default is {d_lo:g} .. {d_hi:g} SI)",
+                               f"min {a:g} > max {b:g}")
+        lo.append(a)
+        hi.append(b)
+        init.append(np.nan if x0 is None else x0)
+    lo, hi = np.array(lo), np.array(hi)
+    scale = np.where((lo > 0) & (hi > 0), np.sqrt(np.abs(lo * hi)), np.maximum(np.abs(lo), np.abs(hi)))
+    scale = np.where(scale > 0, scale, 1.0)
+    return VariableSet(lo, hi, np.array(init, dtype=float), scale)
