@@ -52,6 +52,49 @@ def cmd_solve(args) -> int:
     return run_solve(args)
 
 
+def _design_for(problem):
+    """The problem's [design], or the optimum of ``synth solve`` when the file has none."""
+    if problem.design is not None:
+        return problem.design, None
+    from synth.optimise.solve import solve
+
+    sol = solve(problem)
+    if sol.status != "optimal":
+        raise ProblemError(problem.path, "[design]", "a [design], or a problem that solves to optimal",
+                           f"no [design] and solve {sol.status}: {sol.message}")
+    return sol.design, sol
+
+
+def cmd_simulate(args) -> int:
+    import csv
+    import io
+
+    from synth.dynamics import simulate
+    from synth.io import atomic_write_json, atomic_write_text
+    from synth.plots import write_simulation_plots
+    from synth.problem import load_problem
+
+    problem = load_problem(args.file)
+    if problem.dynamics is None:
+        raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate", "nothing")
+    design, _ = _design_for(problem)
+    sim = simulate(problem, design, args.scenario)
+    out = _results_dir(args, problem, "simulation")
+    obj = sim.to_json()
+    atomic_write_json(out / "simulation.json", obj)
+    atomic_write_text(out / "report.md", sim.report() + "\n")
+    for r in sim.results:
+        if r.grid:
+            buf = io.StringIO()
+            w = csv.DictWriter(buf, fieldnames=list(r.grid[0]))
+            w.writeheader()
+            w.writerows(r.grid)
+            atomic_write_text(out / f"{r.scenario.name}.csv", buf.getvalue())
+    write_simulation_plots(sim, out)
+    _emit(args, obj, sim.report() + f"\nwritten to {out}/")
+    return 0 if sim.passed else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="synth", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -68,6 +111,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("solve", help="synthesise the LSM parameters as a CasADi NLP")
     common(p)
     p.set_defaults(func=cmd_solve)
+    p = sub.add_parser("simulate", help="closed-loop time-domain simulation of the ACFS scenarios")
+    common(p)
+    p.add_argument("--scenario", action="append", metavar="NAME", help="run only this scenario (repeatable)")
+    p.set_defaults(func=cmd_simulate)
     return parser
 
 

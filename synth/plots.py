@@ -113,3 +113,65 @@ def write_evaluation_plots(evaluation, folder) -> list:
     from pathlib import Path
 
     return [save_figure(make(evaluation), Path(folder) / name) for name, make in EVALUATION_PLOTS.items()]
+
+
+def scenario_figure(result, problem):
+    """Sling force, LSM angle and motor speed of one simulated scenario, with the limits marked."""
+    t, s, sc = result.t, result.series, result.scenario
+    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    key = "lsm_force" if sc.kind == "impulse" else "force"
+    a1.plot(t, s[key], lw=0.9, label="LSM force" if key == "lsm_force" else "sling force")
+    a1.plot(t, s["reference"], "k--", lw=0.8, label="reference")
+    a1.axvspan(t[0], result.metrics["settle"], color="0.85", label="transient (excluded)")
+    a1.set_ylabel("force (N)")
+    a1.legend(loc="best", fontsize=8)
+    a1.set_title(f"{problem.name}: {sc.name} ({sc.kind})")
+    w = np.degrees(problem.requirements.control_window)
+    a2.plot(t, np.degrees(s["q"]), lw=0.9, color="tab:purple")
+    for sign in (-1, 1):
+        a2.axhline(sign * w, color="tab:green", ls=":", lw=0.8)
+    a2.set_ylabel("LSM angle q (deg)")
+    a3.plot(t, s["omega1"], lw=0.9, color="tab:orange", label="input speed")
+    lim = problem.dynamics.speed_limit
+    a3.axhline(lim, color="tab:red", ls=":", lw=0.8, label="speed limit")
+    a3.axhline(-lim, color="tab:red", ls=":", lw=0.8)
+    a3.set_ylim(-1.2 * max(np.max(np.abs(s["omega1"])), 1e-3), 1.2 * max(np.max(np.abs(s["omega1"])), 1e-3))
+    a3.set_ylabel("LSM input speed (rad/s)")
+    a3.set_xlabel("time (s)")
+    a3.legend(loc="best", fontsize=8)
+    for a in (a1, a2, a3):
+        a.grid(True, alpha=0.3)
+    return fig
+
+
+def excitation_grid_figure(result, problem):
+    """Force-error amplitude and phase lag over the excitation grid (paper Fig. 27-28)."""
+    cells = result.grid
+    amps = sorted({c["amplitude"] for c in cells})
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
+    for a in amps:
+        row = sorted((c for c in cells if c["amplitude"] == a), key=lambda c: c["frequency_hz"])
+        f = [c["frequency_hz"] for c in row]
+        a1.plot(f, [c["force_error_max"] for c in row], "o-", label=f"{a * 1e3:.1f} mm/s")
+        a2.plot(f, [c["phase_lag_deg"] for c in row], "o-", label=f"{a * 1e3:.1f} mm/s")
+    a1.set_ylabel("max force error (N)")
+    a1.set_title(f"{problem.name}: sinusoidal velocity excitation of the sling end")
+    a1.legend(fontsize=8, title="velocity amplitude")
+    a2.set_ylabel("phase lag of the force error (deg)")
+    a2.set_xlabel("excitation frequency (Hz)")
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    return fig
+
+
+def write_simulation_plots(simulation, folder) -> list:
+    """One PNG per scenario, plus the grid figure for excitation grids."""
+    from pathlib import Path
+
+    paths = []
+    for r in simulation.results:
+        if r.grid:
+            paths.append(save_figure(excitation_grid_figure(r, simulation.problem), Path(folder) / f"{r.scenario.name}.png"))
+        else:
+            paths.append(save_figure(scenario_figure(r, simulation.problem), Path(folder) / f"{r.scenario.name}.png"))
+    return paths

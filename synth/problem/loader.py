@@ -17,7 +17,8 @@ from synth.model import lsm, torsion_bar
 from synth.model.design import Design
 from synth.problem.schema import DESIGN_PARAMETERS, RESERVED_SECTIONS, SECTIONS, Key
 from synth.problem.types import (
-    Bound, Envelope, Objective, Problem, Requirements, SolverOptions, SpringSpec, TorsionBarSpec)
+    ControllerSpec, Dynamics, Envelope, Objective, Problem, Requirements, Scenario, SolverOptions, SpringSpec,
+    TorsionBarSpec)
 from synth.units import UnitParseError, to_si
 
 _NAME = re.compile(r"^[A-Za-z0-9_-]+$")
@@ -84,7 +85,22 @@ class _Reader:
             return v
         if kind == "stiffness":
             return self.stiffness(v, full)
+        if kind in ("damping", "friction"):
+            return self.either(v, full, *(("rotational_damping", "linear_damping") if kind == "damping"
+                                          else ("torque", "force")))
+        if kind == "any":
+            return v
         return self.quantity(v, kind, full)
+
+    def either(self, v, full, rotational, at_sling):
+        """A rotational quantity, or its value at the sling: returns (which, SI value)."""
+        try:
+            return ("rotational", to_si(v, rotational))
+        except UnitParseError as first:
+            try:
+                return ("sling", to_si(v, at_sling))
+            except UnitParseError:
+                self.fail(full, first.expected + f" or a {at_sling.replace('_', ' ')} at the sling", first.found)
 
     def quantity(self, v, kind, full):
         try:
@@ -160,7 +176,7 @@ def load_problem(path) -> Problem:
         if required not in data:
             rd.fail(f"[{required}]", f"the required section [{required}]", "nothing")
 
-    tables = {s: rd.table(data, s) for s in SECTIONS}
+    tables = {s: rd.table(data, s) for s in SECTIONS}  # [[scenarios]] is parsed below
     for section, schema in SECTIONS.items():
         if section in data:
             rd.check_keys(tables[section], section, schema)
@@ -239,10 +255,15 @@ def load_problem(path) -> Problem:
         rd.fail("solver.max_refinements", "a whole number >= 0", str(sol["max_refinements"]))
     rd.positive(sol["tolerance"], "solver.tolerance", "a positive tolerance")
 
+    dynamics = _dynamics(rd, tables["dynamics"], envelope) if "dynamics" in data else None
+    controller = _controller(rd, section_values("controller"))
+    scenarios = _scenarios(rd, data.get("scenarios", []), requirements, Path(path).parent)
+
     return Problem(
         path=str(path), name=prob["name"], title=prob["title"], requirements=requirements,
         envelope=envelope, torsion_bar=bar, springs=springs, design=design, design_given=given,
-        variables=variables, objective=objective, solver=SolverOptions(**sol), raw=data)
+        variables=variables, objective=objective, solver=SolverOptions(**sol), raw=data,
+        dynamics=dynamics, controller=controller, scenarios=scenarios)
 
 
 def _complete_design(rd, table, req, env, bar, springs):
@@ -327,3 +348,108 @@ def _objective(rd, vals) -> Objective:
     rd.positive(vals["force_error_max"], "objective.force_error_max", "a positive force")
     return Objective(vals["minimise"], vals["force_error_measure"], float(weights.get("force_error", 1.0)),
                      float(weights.get("spring_energy", 1.0)), vals["spring_energy_max"], vals["force_error_max"])
+
+
+def _dynamics(rd, table, envelope) -> Dynamics:
+    vals = {k: rd.value(table, "dynamics", k, spec) for k, spec in SECTIONS["dynamics"].items()}
+    R = envelope.reel_radius
+    for k in ("mu1", "mu2", "mu3"):
+        if isinstance(vals[k], tuple):
+            which, x = vals[k]
+            vals[k] = x if which == "rotational" else x * R * R
+        if vals[k] < 0:
+            rd.fail(f"dynamics.{k}", "a damping >= 0", f"{vals[k]:g} N*m*s/rad")
+    for k in ("coulomb_input", "coulomb_output", "coulomb_relative"):
+        if isinstance(vals[k], tuple):
+            which, x = vals[k]
+            vals[k] = x if which == "rotational" else x * R
+        if vals[k] < 0:
+            rd.fail(f"dynamics.{k}", "a friction >= 0", f"{vals[k]:g} N*m")
+    for k in ("J_motor", "J2", "motor_time_constant", "speed_limit", "torque_limit", "servo_period",
+              "friction_velocity", "motor_gain", "motor_damping"):
+        rd.positive(vals[k], f"dynamics.{k}")
+    for k in ("J_brake", "J_reducer", "J_coupling", "J_in", "sensor_noise", "sensor_resolution"):
+        if vals[k] < 0:
+            rd.fail(f"dynamics.{k}", "a value >= 0", f"{vals[k]:g} (SI)")
+    rd.positive(vals["gear_ratio"], "dynamics.gear_ratio")
+    if vals["friction_model"] not in ("smooth", "stick_slip"):
+        rd.fail("dynamics.friction_model", '"smooth" or "stick_slip"', repr(vals["friction_model"]))
+    if vals["substeps"] < 1:
+        rd.fail("dynamics.substeps", "at least 1", str(vals["substeps"]))
+    i = vals.pop("gear_ratio")
+    J1 = (vals.pop("J_motor") + vals.pop("J_brake")) * i * i + vals.pop("J_reducer") + vals.pop("J_coupling") \
+        + vals.pop("J_in")
+    return Dynamics(J1=J1, **vals)
+
+
+def _controller(rd, vals) -> ControllerSpec:
+    for k in ("P", "D"):
+        if vals[k] < 0:
+            rd.fail(f"controller.{k}", "a gain >= 0", f"{vals[k]:g}")
+    for k in ("N", "correction_zero_time", "correction_pole_time"):
+        rd.positive(vals[k], f"controller.{k}")
+    return ControllerSpec(**vals)
+
+
+_DEFAULT_DURATION = {"fixed_end": 5.0, "impulse": 5.0, "sine_velocity": None, "step": 3.0, "motion_csv": None,
+                     "payload": 10.0, "excitation_grid": None}
+
+
+def _scenarios(rd, items, req, folder) -> tuple:
+    from synth.problem.schema import SCENARIO_KEYS, SCENARIO_KINDS
+
+    if isinstance(items, dict):
+        items = [items]
+    if not isinstance(items, list):
+        rd.fail("[[scenarios]]", "an array of tables", type(items).__name__)
+    out, names = [], set()
+    for n, table in enumerate(items):
+        sec = f"scenarios[{n}]"
+        if not isinstance(table, dict):
+            rd.fail(sec, "a table", repr(table))
+        rd.check_keys(table, sec, SCENARIO_KEYS)
+        v = {k: rd.value(table, sec, k, spec) for k, spec in SCENARIO_KEYS.items()}
+        sec = f"scenarios.{v['name']}"
+        if v["name"] in names:
+            rd.fail(f"{sec}.name", "a unique scenario name", repr(v["name"]))
+        names.add(v["name"])
+        if v["kind"] not in SCENARIO_KINDS:
+            rd.fail(f"{sec}.kind", f"one of {', '.join(SCENARIO_KINDS)}{_suggest(v['kind'], SCENARIO_KINDS)}",
+                    repr(v["kind"]))
+        kind = v["kind"]
+        if v["amplitude"] is not None:
+            v["amplitude"] = rd.quantity(v["amplitude"], "length" if kind == "step" else "velocity",
+                                         f"{sec}.amplitude")
+        elif kind == "sine_velocity":
+            v["amplitude"] = 17.3e-3
+        elif kind == "step":
+            v["amplitude"] = 5e-3
+        if kind == "motion_csv":
+            if not v["file"]:
+                rd.fail(f"{sec}.file", "a CSV file of time (s) and position (m)", "nothing")
+            p = Path(v["file"])
+            v["file"] = str(p if p.is_absolute() else folder / p)
+            if not Path(v["file"]).exists():
+                rd.fail(f"{sec}.file", "an existing CSV file", f"no such file {v['file']}")
+        freqs = v["frequencies"]
+        if not all(isinstance(f, (int, float)) and not isinstance(f, bool) and f > 0 for f in freqs) or not freqs:
+            rd.fail(f"{sec}.frequencies", "a list of positive frequencies in Hz", repr(freqs))
+        amps = tuple(rd.quantity(a, "velocity", f"{sec}.amplitudes") for a in v["amplitudes"])
+        if not amps or min(amps) <= 0:
+            rd.fail(f"{sec}.amplitudes", "a list of positive velocities", repr(v["amplitudes"]))
+        v["frequencies"], v["amplitudes"] = tuple(float(f) for f in freqs), amps
+        for k in ("frequency", "mass", "rise_time", "impulse", "external_frequency"):
+            rd.positive(v[k], f"{sec}.{k}")
+        if v["cycles"] < 1 or v["settle_cycles"] < 0:
+            rd.fail(f"{sec}.cycles", "cycles >= 1 and settle_cycles >= 0", f"{v['cycles']}, {v['settle_cycles']}")
+        if v["duration"] is None:
+            v["duration"] = _DEFAULT_DURATION[kind] or (v["settle_cycles"] + v["cycles"]) / v["frequency"]
+        rd.positive(v["duration"], f"{sec}.duration")
+        if v["settle"] is None:
+            v["settle"] = {"sine_velocity": v["settle_cycles"] / v["frequency"]}.get(kind, min(1.0, 0.2 * v["duration"]))
+        if not 0 <= v["settle"] < v["duration"]:
+            rd.fail(f"{sec}.settle", "0 <= settle < duration", f"{v['settle']:g} s of {v['duration']:g} s")
+        if v["controller"] is None:
+            v["controller"] = kind != "impulse"
+        out.append(Scenario(**v))
+    return tuple(out)

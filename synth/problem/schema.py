@@ -85,6 +85,72 @@ SECTIONS: dict[str, dict[str, Key]] = {
     },
 }
 
+# [dynamics]: the drive train and friction of the ACFS (model.md section 5). Damping may be given
+# rotational (N*m*s/rad) or at the sling (N*s/m, times R^2); Coulomb friction as a torque (N*m) or
+# a force at the sling (N, times R).
+SECTIONS["dynamics"] = {
+    "J_motor": Key("inertia", True, doc="motor rotor, motor side"),
+    "J_brake": Key("inertia", False, 0.0, "brake, motor side"),
+    "gear_ratio": Key("float", False, 1.0, "i, motor turns per LSM input turn"),
+    "J_reducer": Key("inertia", False, 0.0, "reducer, LSM side"),
+    "J_coupling": Key("inertia", False, 0.0),
+    "J_in": Key("inertia", False, 0.0, "LSM input terminal"),
+    "J2": Key("inertia", True, doc="reel and LSM output terminal"),
+    "mu1": Key("damping", False, 0.0, "viscous, input terminal to ground"),
+    "mu2": Key("damping", False, 0.0, "viscous, between the terminals"),
+    "mu3": Key("damping", False, 0.0, "viscous, output terminal to ground"),
+    "coulomb_input": Key("friction", False, 0.0, "Coulomb, input terminal to ground"),
+    "coulomb_output": Key("friction", False, 0.0, "Coulomb, output terminal (reel) to ground"),
+    "coulomb_relative": Key("friction", False, 0.0, "Coulomb, between the terminals"),
+    "friction_model": Key("str", False, "smooth", '"smooth" (tanh) | "stick_slip" (Karnopp)'),
+    "friction_velocity": Key("angular_speed", False, 0.01, "tanh width / stick band"),
+    "motor_gain": Key("float", True, doc="Km of the speed loop (Eq. 52)"),
+    "motor_time_constant": Key("time", True, doc="Tm (Eq. 52)"),
+    "motor_damping": Key("float", True, doc="xi_m (Eq. 52)"),
+    "speed_limit": Key("angular_speed", True, doc="at the LSM input"),
+    "torque_limit": Key("torque", True, doc="at the LSM input"),
+    "servo_period": Key("time", False, 1e-3),
+    "sensor_noise": Key("force", False, 0.0, "RMS of the force-sensor noise"),
+    "sensor_resolution": Key("force", False, 0.0, "quantisation step of the force sensor"),
+    "delay": Key("bool", False, False, "one servo period of delay in the loop"),
+    "substeps": Key("int", False, 2, "RK4 steps per servo period"),
+    "jit": Key("bool", False, True, "compile the simulation loop to C (falls back to CasADi's VM)"),
+    "source": Key("str", False, "", "where the values come from"),
+}
+SECTIONS["controller"] = {
+    "P": Key("float", False, 4.5, "proportional gain, (rad/s)/N (Eq. 61)"),
+    "D": Key("float", False, 0.006, "derivative gain, (rad/s)/(N/s) (Eq. 61)"),
+    "N": Key("angular_speed", False, 550.0, "derivative filter, rad/s (Eq. 61)"),
+    "correction_zero_time": Key("time", False, 0.01, "tau_z (Eq. 62)"),
+    "correction_pole_time": Key("time", False, 0.8, "tau_p (Eq. 62)"),
+    "enabled": Key("bool", False, True),
+}
+SCENARIO_KINDS = ("fixed_end", "impulse", "sine_velocity", "step", "motion_csv", "payload", "excitation_grid")
+SCENARIO_KEYS = {
+    "name": Key("str", True),
+    "kind": Key("str", True, doc=" | ".join(SCENARIO_KINDS)),
+    "duration": Key("time", False, None, "simulated time (default by kind)"),
+    "settle": Key("time", False, None, "transient excluded from the metrics (default by kind)"),
+    "setpoint": Key("force", False, None, "force reference (default rated_force; payload: m (g - g_target))"),
+    "initial_q": Key("angle", False, 0.0, "LSM angle at t = 0"),
+    "controller": Key("bool", False, None, "closed loop on/off (default: off for impulse)"),
+    "seed": Key("int", False, 0, "seed of the sensor noise"),
+    "frequency": Key("frequency", False, 1.0),
+    "amplitude": Key("any", False, None, "sine_velocity: velocity; step: length"),
+    "impulse": Key("momentum", False, 0.5, "impulse on the sling, N*s"),
+    "rise_time": Key("time", False, 0.05, "step: duration of the smooth step"),
+    "mass": Key("mass", False, 50.0),
+    "gravity_target": Key("acceleration", False, 9.80665 / 6, "payload's reduced gravity"),
+    "external_force": Key("force", False, 0.0, "payload: walking-pattern force amplitude"),
+    "external_frequency": Key("frequency", False, 1.0, "payload: walking-pattern frequency"),
+    "file": Key("str", False, None, "motion_csv: CSV with time (s) and position (m) columns"),
+    "frequencies": Key("list", False, [0.5, 1.0, 2.0, 3.0, 4.0, 5.0], "excitation_grid, Hz"),
+    "amplitudes": Key("list", False, ["3.5 mm/s", "7 mm/s", "10.4 mm/s", "13.8 mm/s", "17.3 mm/s"],
+                      "excitation_grid velocity amplitudes"),
+    "cycles": Key("int", False, 10, "periods analysed per frequency"),
+    "settle_cycles": Key("int", False, 3, "periods discarded per frequency"),
+    "coulomb": Key("bool", False, True, "false: Coulomb friction off in this scenario"),
+}
+
 #: Sections that later commands read and validate themselves; accepted here as tables.
-RESERVED_SECTIONS = ("dynamics", "controller", "plant", "scenarios", "verification", "sweep",
-                     "tolerances", "solution")
+RESERVED_SECTIONS = ("plant", "verification", "sweep", "tolerances", "solution", "scenarios")

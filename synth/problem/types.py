@@ -156,6 +156,7 @@ class Problem:
     design_given : the [design] keys the file gave
     variables : ``[variables]`` as (min, max, init) per listed parameter, SI, None where not given
     objective, solver : ``[objective]``, ``[solver]``
+    dynamics, controller, scenarios : ``[dynamics]`` (or None), ``[controller]``, ``[[scenarios]]``
     raw : the file's tables as read (later commands parse their own sections from it)
     """
 
@@ -172,3 +173,92 @@ class Problem:
     objective: Objective = field(default_factory=Objective)
     solver: SolverOptions = field(default_factory=SolverOptions)
     raw: dict = field(default_factory=dict)
+    dynamics: "Dynamics | None" = None
+    controller: "ControllerSpec" = None
+    scenarios: tuple = ()
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """``[dynamics]``: drive train, friction, drive and sensor (model.md section 5), SI.
+
+    Attributes
+    ----------
+    J1 : input-side inertia (J_motor + J_brake) i^2 + J_reducer + J_coupling + J_in (Eq. 44), kg*m^2
+    J2 : reel and output terminal, kg*m^2
+    mu1, mu2, mu3 : viscous friction: input-ground, input-output, output-ground, N*m*s/rad
+    coulomb_input, coulomb_output, coulomb_relative : Coulomb friction torques, N*m
+    friction_model : "smooth" (F_C tanh(v / v_s)) or "stick_slip" (Karnopp stick band)
+    friction_velocity : v_s, the tanh width or the stick band, rad/s
+    motor_gain, motor_time_constant, motor_damping : Km, Tm (s), xi_m of Eq. 52
+    speed_limit : at the LSM input, rad/s;  torque_limit : at the LSM input, N*m
+    servo_period : s;  sensor_noise : RMS, N;  sensor_resolution : N;  delay : one period
+    substeps : RK4 steps per servo period
+    jit : compile the simulation loop to C (CasADi's virtual machine when no compiler works)
+    """
+
+    J1: float
+    J2: float
+    mu1: float
+    mu2: float
+    mu3: float
+    coulomb_input: float
+    coulomb_output: float
+    coulomb_relative: float
+    friction_model: str
+    friction_velocity: float
+    motor_gain: float
+    motor_time_constant: float
+    motor_damping: float
+    speed_limit: float
+    torque_limit: float
+    servo_period: float = 1e-3
+    sensor_noise: float = 0.0
+    sensor_resolution: float = 0.0
+    delay: bool = False
+    substeps: int = 2
+    jit: bool = True
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """``[controller]``: C(s) = P + D N s/(s + N) (Eq. 61), Gc(s) = (tz s + 1)/(tp s + 1) (Eq. 62).
+
+    Units: P in (rad/s)/N, D in (rad/s)/(N/s), N in rad/s, times in s.
+    """
+
+    P: float = 4.5
+    D: float = 0.006
+    N: float = 550.0
+    correction_zero_time: float = 0.01
+    correction_pole_time: float = 0.8
+    enabled: bool = True
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One ``[[scenarios]]`` table, SI (see README for the keys of each kind)."""
+
+    name: str
+    kind: str
+    duration: float
+    settle: float
+    setpoint: float | None
+    initial_q: float = 0.0
+    controller: bool = True
+    seed: int = 0
+    frequency: float = 1.0
+    amplitude: float | None = None
+    impulse: float = 0.5
+    rise_time: float = 0.05
+    mass: float = 50.0
+    gravity_target: float = 9.80665 / 6
+    external_force: float = 0.0
+    external_frequency: float = 1.0
+    file: str | None = None
+    frequencies: tuple = ()
+    amplitudes: tuple = ()
+    cycles: int = 10
+    settle_cycles: int = 3
+    coulomb: bool = True

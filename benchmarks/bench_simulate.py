@@ -1,0 +1,67 @@
+"""Benchmark: the closed-loop ACFS simulation of problems/liu2018_example.toml.
+
+In one run: 10 s of simulated time at the 1 ms servo period (sinusoidal excitation, nonlinear LSM,
+Coulomb friction, noise; inputs, integration and metrics) with the compiled loop, median of N;
+the same with CasADi's virtual machine instead of compiled C (the baseline); and the default
+excitation grid (Fig. 27-28: 6 frequencies x 5 amplitudes), median of 3. Plant construction and
+compilation are excluded (reported as build_s).
+
+    python benchmarks/bench_simulate.py [--json] [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+import time
+from pathlib import Path
+
+from synth.dynamics.simulate import Simulator
+from synth.problem import load_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def median_s(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--repeat", type=int, default=10)
+    args = ap.parse_args(argv)
+    problem = load_problem(ROOT / "problems" / "liu2018_example.toml")
+    sine = dataclasses.replace(next(s for s in problem.scenarios if s.kind == "sine_velocity"), duration=10.0)
+    grid = next(s for s in problem.scenarios if s.kind == "excitation_grid")
+    t0 = time.perf_counter()
+    sim = Simulator(problem, problem.design)
+    sim.run(sine)
+    build_s = time.perf_counter() - t0
+    compiled = sim.plant("prescribed", True).compiled
+    run_s = median_s(lambda: sim.run(sine), args.repeat)
+    vm_problem = dataclasses.replace(problem, dynamics=dataclasses.replace(problem.dynamics, jit=False))
+    vm = Simulator(vm_problem, problem.design)
+    vm.run(sine)
+    vm_s = median_s(lambda: vm.run(sine), args.repeat)
+    grid_s = median_s(lambda: sim.run(grid), 3)
+    out = {"realtime_factor": 10.0 / run_s, "grid_seconds": grid_s, "run_10s_ms": run_s * 1e3,
+           "baseline_vm_10s_ms": vm_s * 1e3, "realtime_factor_vm": 10.0 / vm_s, "ratio_vm_over_compiled": vm_s / run_s,
+           "build_s": build_s, "compiled": compiled, "grid_cells": len(grid.frequencies) * len(grid.amplitudes),
+           "repeat": args.repeat}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for k, v in out.items():
+            print(f"{k:24s} {v:.4g}" if isinstance(v, float) else f"{k:24s} {v}")
+
+
+if __name__ == "__main__":
+    main()

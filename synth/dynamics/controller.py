@@ -1,0 +1,30 @@
+"""The force controller: PD with incomplete derivative and the correction link (Eq. 61-62)."""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from synth.problem.types import ControllerSpec
+
+
+def pd_tf(spec: ControllerSpec) -> ct.TransferFunction:
+    """C(s) = P + D N s / (s + N) (Eq. 61): force error (N) to speed command (rad/s)."""
+    s = ct.tf("s")
+    return spec.P + spec.D * spec.N * s / (s + spec.N)
+
+
+def correction_tf(spec: ControllerSpec) -> ct.TransferFunction:
+    """Gc(s) = (tau_z s + 1) / (tau_p s + 1) (Eq. 62)."""
+    return ct.tf([spec.correction_zero_time, 1.0], [spec.correction_pole_time, 1.0])
+
+
+def controller_tf(spec: ControllerSpec) -> ct.TransferFunction:
+    """The whole controller C(s) Gc(s)."""
+    return ct.minreal(pd_tf(spec) * correction_tf(spec), verbose=False)
+
+
+def discrete_controller(spec: ControllerSpec, period: float):
+    """State-space matrices (A, B, C, D) of C(s) Gc(s) discretised by Tustin at the servo period."""
+    sysd = ct.c2d(ct.ss(controller_tf(spec)), period, method="tustin")
+    return tuple(np.asarray(m, float) for m in (sysd.A, sysd.B, sysd.C, sysd.D))

@@ -1,0 +1,82 @@
+"""What hangs on the sling: the input sequences of each scenario kind (paper section 6).
+
+Prescribed-end kinds give the reel angle theta2(t) = x_end(t) / R with its rate and
+acceleration; free-reel kinds give the load on the sling.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from synth.errors import ProblemError
+from synth.problem.types import Scenario
+
+G0 = 9.80665
+PRESCRIBED = ("fixed_end", "sine_velocity", "step", "motion_csv", "excitation_grid")
+#: Ground contact under a payload (N/m, N*s/m): a stiff floor, documented defaults.
+GROUND_STIFFNESS, GROUND_DAMPING = 2.0e4, 400.0
+
+
+def end_motion(sc: Scenario, t: np.ndarray, amplitude=None, frequency=None):
+    """Sling-end position, velocity and acceleration (m, m/s, m/s^2) at the times ``t``."""
+    z = np.zeros_like(t)
+    if sc.kind == "fixed_end":
+        return z, z, z
+    if sc.kind in ("sine_velocity", "excitation_grid"):
+        a = sc.amplitude if amplitude is None else amplitude
+        w = 2 * math.pi * (sc.frequency if frequency is None else frequency)
+        return a / w * (1 - np.cos(w * t)), a * np.sin(w * t), a * w * np.cos(w * t)
+    if sc.kind == "step":
+        t0, tr, a = min(0.5, 0.25 * sc.duration), sc.rise_time, sc.amplitude
+        s = np.clip((t - t0) / tr, 0, 1)
+        inside = (t >= t0) & (t <= t0 + tr)
+        x = a * (1 - np.cos(math.pi * s)) / 2
+        v = np.where(inside, a * math.pi / (2 * tr) * np.sin(math.pi * s), 0)
+        acc = np.where(inside, a * (math.pi / tr) ** 2 / 2 * np.cos(math.pi * s), 0)
+        return x, v, acc
+    if sc.kind == "motion_csv":
+        spline = read_motion(sc.file)
+        tc = np.clip(t, spline.x[0], spline.x[-1])
+        x0 = float(spline(spline.x[0]))
+        return spline(tc) - x0, spline(tc, 1), spline(tc, 2)
+    raise ValueError(sc.kind)
+
+
+def read_motion(path) -> CubicSpline:
+    """Read a CSV of time (s) and position (m): a header row, then two numeric columns."""
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    except OSError as err:
+        raise ProblemError(path, None, "a readable CSV file", str(err)) from None
+    if rows and not _is_number(rows[0][0]):
+        rows = rows[1:]
+    try:
+        data = np.array([[float(r[0]), float(r[1])] for r in rows])
+    except (ValueError, IndexError):
+        raise ProblemError(path, None, "two numeric columns: time (s), position (m)", "other text") from None
+    if len(data) < 4 or np.any(np.diff(data[:, 0]) <= 0):
+        raise ProblemError(path, "time", "at least 4 rows with increasing time", f"{len(data)} rows")
+    return CubicSpline(data[:, 0], data[:, 1])
+
+
+def _is_number(s) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
+
+
+def payload_setpoint(sc: Scenario) -> float:
+    """The force that leaves a payload of mass m feeling g_target: m (g - g_target), N."""
+    return sc.mass * (G0 - sc.gravity_target)
+
+
+def external_force(sc: Scenario, t: np.ndarray) -> np.ndarray:
+    """Walking pattern on the payload: F_ext (1 - cos 2 pi f t) / 2, N (a push each period)."""
+    return sc.external_force * (1 - np.cos(2 * math.pi * sc.external_frequency * t)) / 2

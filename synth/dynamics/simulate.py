@@ -1,0 +1,262 @@
+"""``simulate(problem)``: every scenario of a problem through the compiled closed loop."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from synth.dynamics import scenarios as scn
+from synth.dynamics.analysis import damped_oscillation, first_harmonic
+from synth.dynamics.plant import Plant
+from synth.errors import ProblemError
+from synth.model import lsm
+from synth.model.design import Design
+from synth.problem.types import Problem, Scenario
+
+#: The scenarios run when a file has none: the paper's fixed-end, self-recovery and 1 Hz tests.
+DEFAULT_SCENARIOS = (
+    Scenario("fixed_end", "fixed_end", 5.0, 1.0, None, initial_q=math.radians(2)),
+    Scenario("self_recovery", "impulse", 5.0, 0.0, None, controller=False),
+    Scenario("sine_1hz", "sine_velocity", 13.0, 3.0, None, frequency=1.0, amplitude=17.3e-3),
+)
+
+JSON_KEYS = ("name", "kind", "max_force_error", "rms_force_error", "steady_state_error", "peak_q",
+             "natural_frequency_hz", "damping_ratio", "analytic_natural_frequency_hz", "analytic_damping_ratio")
+
+
+@dataclass(frozen=True)
+class ScenarioResult:
+    """One simulated scenario: time series (SI) and metrics after the transient.
+
+    Attributes
+    ----------
+    scenario : the Scenario
+    t : times, s
+    series : force (sling, N), lsm_force (N), q (rad), omega1 (rad/s), motor_torque (N*m),
+        command (rad/s), theta2 (rad), omega2 (rad/s), measured (N), reference (N)
+    metrics : the JSON keys (null where they do not apply) and more
+    grid : for excitation_grid, one dict per cell
+    """
+
+    scenario: Scenario
+    t: np.ndarray = field(repr=False)
+    series: dict = field(repr=False)
+    metrics: dict
+    grid: tuple = ()
+
+    def to_json(self) -> dict:
+        out = {k: self.metrics.get(k) for k in JSON_KEYS}
+        out["name"], out["kind"] = self.scenario.name, self.scenario.kind
+        out.update({k: v for k, v in self.metrics.items() if k not in out})
+        if self.grid:
+            out["grid"] = list(self.grid)
+        return out
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """All scenarios of a problem."""
+
+    problem: Problem
+    design: Design
+    results: tuple
+
+    def to_json(self) -> dict:
+        return {"problem": self.problem.name, "design": self.design.to_dict(),
+                "scenarios": [r.to_json() for r in self.results], "passed": self.passed}
+
+    @property
+    def passed(self) -> bool:
+        return all(r.metrics.get("within_limits", True) for r in self.results)
+
+    def report(self) -> str:
+        from synth.report import fmt, table
+
+        rows = []
+        for r in self.results:
+            m = r.metrics
+            rows.append([r.scenario.name, r.scenario.kind, fmt(m["max_force_error"], "N"),
+                         fmt(m["rms_force_error"], "N"), fmt(m["steady_state_error"], "N"),
+                         fmt(m["peak_q"], "rad"), fmt(m["peak_motor_speed"], "rad/s") if m.get("peak_motor_speed")
+                         is not None else "-",
+                         "-" if m["natural_frequency_hz"] is None else
+                         f"{m['natural_frequency_hz']:.4g} / {m['analytic_natural_frequency_hz']:.4g} Hz",
+                         "-" if m["damping_ratio"] is None else
+                         f"{m['damping_ratio']:.4g} / {m['analytic_damping_ratio']:.4g}",
+                         "ok" if m.get("within_limits", True) else "LIMIT"])
+        lines = [f"synth simulate: {self.problem.name}",
+                 "units: forces N, angles deg, speeds rad/s at the LSM input; after each scenario's transient", "",
+                 table(["scenario", "kind", "max |F-F_ref|", "RMS", "steady state", "peak |q|", "peak speed",
+                        "f_n sim / analytic", "xi sim / analytic", "limits"], rows)]
+        for r in self.results:
+            notes = r.metrics.get("notes")
+            if notes:
+                lines.append(f"{r.scenario.name}: {notes}")
+        return "\n".join(lines)
+
+
+def analytic_recovery(design: Design, problem: Problem, mass: float = 0.0) -> tuple[float, float]:
+    """omega_n = sqrt(K_t / J2), xi = (mu2 + mu3) / (2 sqrt(K_t J2)), K_t = R K_ACFS(0) (Eq. 56)."""
+    dyn = problem.dynamics
+    k_t = design.R * float(lsm.stiffness(design, 0.0))
+    j = dyn.J2 + mass * design.R**2
+    if k_t <= 0:
+        return float("nan"), float("nan")
+    return math.sqrt(k_t / j), (dyn.mu2 + dyn.mu3) / (2 * math.sqrt(k_t * j))
+
+
+class Simulator:
+    """Builds the compiled plant once per (mode, friction switch) for one design and runs scenarios."""
+
+    def __init__(self, problem: Problem, design: Design):
+        if problem.dynamics is None:
+            raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
+        self.problem, self.design = problem, design
+        self._plants = {}
+
+    def plant(self, mode: str, coulomb: bool) -> Plant:
+        key = (mode, coulomb)
+        if key not in self._plants:
+            self._plants[key] = Plant(self.design, self.problem.dynamics, self.problem.controller, mode, coulomb,
+                                      jit=self.problem.dynamics.jit)
+        return self._plants[key]
+
+    def run(self, sc: Scenario) -> ScenarioResult:
+        if sc.kind == "excitation_grid":
+            return self._grid(sc)
+        return self._run(sc)
+
+    def _setpoint(self, sc: Scenario) -> float:
+        if sc.setpoint is not None:
+            return sc.setpoint
+        if sc.kind == "payload":
+            return scn.payload_setpoint(sc)
+        return self.problem.requirements.rated_force
+
+    def _run(self, sc: Scenario, amplitude=None, frequency=None, duration=None, settle=None) -> ScenarioResult:
+        dyn, d = self.problem.dynamics, self.design
+        T = dyn.servo_period
+        duration = sc.duration if duration is None else duration
+        settle = sc.settle if settle is None else settle
+        n = max(2, int(round(duration / T)))
+        t = np.arange(n) * T
+        f_ref = self._setpoint(sc)
+        q_st = f_ref * d.R / d.T_prime  # the pre-twist set for the force (Fig. 10, section 2.3.2)
+        mode = "prescribed" if sc.kind in scn.PRESCRIBED else "free"
+        plant = self.plant(mode, sc.coulomb)
+        rng = np.random.default_rng(sc.seed)
+        noise = dyn.sensor_noise * rng.standard_normal(n)
+        u = np.zeros((8, n))
+        u[6] = f_ref
+        u[7] = noise
+        mass, kg, cg = 0.0, 0.0, 0.0
+        if mode == "prescribed":
+            x, v, a = scn.end_motion(sc, np.append(t, n * T), amplitude, frequency)
+            th, w, al = x / d.R, v / d.R, a / d.R
+            u[0], u[1], u[2], u[3], u[4] = th[:-1], w[:-1], al[:-1], th[1:], w[1:]
+            x0 = plant.initial_state(sc.initial_q, f0=f_ref)
+        elif sc.kind == "impulse":
+            u[5] = f_ref
+            x0 = plant.initial_state(sc.initial_q, omega2=-d.R * sc.impulse / dyn.J2, f0=f_ref)
+        else:  # payload on the ground, optionally walking
+            mass, kg, cg = sc.mass, scn.GROUND_STIFFNESS, scn.GROUND_DAMPING
+            u[5] = mass * scn.G0 - scn.external_force(sc, t)
+            y0 = -(mass * scn.G0 - f_ref) / kg
+            x0 = plant.initial_state(sc.initial_q, theta2=y0 / d.R, f0=f_ref)
+        enabled = bool(sc.controller and self.problem.controller.enabled)
+        out = plant.simulate(x0, u, mass, enabled, kg, cg, q_st)
+        out["reference"] = np.full(n, f_ref)
+        return ScenarioResult(sc, t, out, self._metrics(sc, t, out, f_ref, settle, mass))
+
+    def _metrics(self, sc, t, out, f_ref, settle, mass) -> dict:
+        dyn, req = self.problem.dynamics, self.problem.requirements
+        force = out["lsm_force"] if sc.kind == "impulse" else out["force"]
+        err = force - f_ref
+        after = t >= settle
+        tail = t >= t[0] + 0.8 * (t[-1] - t[0])
+        peak_q = float(np.max(np.abs(out["q"])))
+        speed, torque = float(np.max(np.abs(out["omega1"]))), float(np.max(np.abs(out["motor_torque"])))
+        m = {
+            "max_force_error": float(np.max(np.abs(err[after]))),
+            "rms_force_error": float(np.sqrt(np.mean(err[after] ** 2))),
+            "steady_state_error": float(np.mean(np.abs(err[tail]))),
+            "peak_q": peak_q,
+            "natural_frequency_hz": None, "damping_ratio": None,
+            "analytic_natural_frequency_hz": None, "analytic_damping_ratio": None,
+            "control_window": req.control_window,
+            "peak_motor_speed": speed, "speed_limit": dyn.speed_limit,
+            "peak_motor_torque": torque, "torque_limit": dyn.torque_limit,
+            "setpoint": f_ref, "duration": float(t[-1] + dyn.servo_period), "settle": settle,
+            "coulomb_friction": bool(sc.coulomb and (dyn.coulomb_input or dyn.coulomb_output or dyn.coulomb_relative)),
+            "controller": bool(sc.controller and self.problem.controller.enabled),
+            "finite": bool(np.all(np.isfinite(force))),
+        }
+        notes = []
+        if peak_q > req.control_window:
+            notes.append(f"|q| reached {math.degrees(peak_q):.3g} deg, beyond the control window")
+        if speed >= dyn.speed_limit * (1 - 1e-9):
+            notes.append("the drive reached its speed limit")
+        if torque >= dyn.torque_limit * (1 - 1e-9):
+            notes.append("the drive reached its torque limit")
+        if not m["finite"]:
+            notes.append("the response diverged")
+        m["within_limits"] = m["finite"] and peak_q <= req.control_window and speed < dyn.speed_limit \
+            and torque < dyn.torque_limit
+        if sc.kind == "impulse":
+            wn, xi = analytic_recovery(self.design, self.problem)
+            m["analytic_natural_frequency_hz"], m["analytic_damping_ratio"] = wn / (2 * math.pi), xi
+            try:
+                wn_s, xi_s = damped_oscillation(t, out["theta2"])
+                m["natural_frequency_hz"], m["damping_ratio"] = wn_s / (2 * math.pi), xi_s
+            except ValueError as err_:
+                notes.append(f"no natural frequency: {err_}")
+        if sc.kind == "payload":
+            m["gravity_error_max"] = m["max_force_error"] / mass
+            m["gravity_target"] = sc.gravity_target
+        m["notes"] = "; ".join(notes)
+        return m
+
+    def _grid(self, sc: Scenario) -> ScenarioResult:
+        cells, last = [], None
+        for f in sc.frequencies:
+            duration = (sc.settle_cycles + sc.cycles) / f
+            for a in sc.amplitudes:
+                r = self._run(replace(sc, kind="excitation_grid"), a, f, duration, sc.settle_cycles / f)
+                t, err = r.t, r.series["force"] - r.series["reference"]
+                after = t >= sc.settle_cycles / f - 1e-12
+                v = scn.end_motion(sc, t, a, f)[1]
+                e1, v1 = first_harmonic(t[after], err[after], f), first_harmonic(t[after], v[after], f)
+                lag = (math.degrees(np.angle(v1) - np.angle(e1))) % 360.0
+                cells.append({"frequency_hz": f, "amplitude": a, "force_error_max": r.metrics["max_force_error"],
+                              "force_error_amplitude": float(abs(e1)), "phase_lag_deg": float(lag),
+                              "peak_q": r.metrics["peak_q"], "within_limits": r.metrics["within_limits"]})
+                last = r
+        m = dict(last.metrics)
+        m["max_force_error"] = max(c["force_error_max"] for c in cells)
+        m["rms_force_error"] = None
+        m["steady_state_error"] = None
+        m["peak_q"] = max(c["peak_q"] for c in cells)
+        m["within_limits"] = all(c["within_limits"] for c in cells)
+        return ScenarioResult(sc, last.t, last.series, m, tuple(cells))
+
+
+def simulate(problem: Problem, design: Design | None = None, names=None) -> Simulation:
+    """Simulate the scenarios of a problem (all, or those named) for a design.
+
+    The design defaults to the problem's [design]; the pre-twist is set, as the paper's adjustment
+    mechanism does before each experiment, for each scenario's force.
+    """
+    design = design if design is not None else problem.design
+    if design is None:
+        raise ProblemError(problem.path, "[design]", "a [design] to simulate (or run synth solve first)", "nothing")
+    sims = problem.scenarios or DEFAULT_SCENARIOS
+    if names:
+        known = {s.name for s in sims}
+        for n in names:
+            if n not in known:
+                raise ProblemError(problem.path, "--scenario", f"one of {', '.join(sorted(known))}", repr(n))
+        sims = [s for s in sims if s.name in names]
+    sim = Simulator(problem, design)
+    return Simulation(problem, design, tuple(sim.run(s) for s in sims))

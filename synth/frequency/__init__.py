@@ -1,0 +1,1 @@
+"""Frequency domain: transfer functions of the ACFS, margins, identification, tuning."""

@@ -1,0 +1,214 @@
+"""`synth simulate`: the closed-loop time-domain model against closed forms and linear theory."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from synth.cli import main
+from synth.dynamics import simulate
+from synth.dynamics.analysis import first_harmonic
+from synth.dynamics.controller import controller_tf
+from synth.dynamics.simulate import Simulator, analytic_recovery
+from synth.frequency.transfer import g1, g2
+from synth.model import lsm
+from synth.problem.types import Scenario
+from tests.conftest import EXAMPLE, example_text, run_cli, write_problem
+
+DEG = math.pi / 180
+
+
+def variant(problem, scenarios=(), **dyn):
+    return dataclasses.replace(problem, dynamics=dataclasses.replace(problem.dynamics, **dyn),
+                               scenarios=tuple(scenarios) or problem.scenarios)
+
+
+def scenario(kind, name="s", **kw):
+    defaults = {"duration": 5.0, "settle": 1.0, "setpoint": None}
+    defaults.update(kw)
+    return Scenario(name, kind, **defaults)
+
+
+def run(problem, sc):
+    return Simulator(problem, problem.design).run(sc)
+
+
+def test_self_recovery_matches_eq_56(example):
+    """Controller off, motor held, a small impulse: omega_n and xi within 2 % of the closed forms."""
+    r = run(example, next(s for s in example.scenarios if s.kind == "impulse"))
+    m = r.metrics
+    wn, xi = analytic_recovery(example.design, example)
+    k_t = example.design.R * lsm.stiffness(example.design, 0.0)
+    assert wn == pytest.approx(math.sqrt(k_t / example.dynamics.J2))
+    assert m["analytic_natural_frequency_hz"] == pytest.approx(wn / (2 * math.pi))
+    assert m["natural_frequency_hz"] == pytest.approx(m["analytic_natural_frequency_hz"], rel=0.02)
+    assert m["damping_ratio"] == pytest.approx(m["analytic_damping_ratio"], rel=0.02)
+    assert np.max(np.abs(r.series["omega1"])) < 1e-9  # the motor is held
+
+
+def _energy(problem, r):
+    d, dyn = problem.design, problem.dynamics
+    q_st = r.metrics["setpoint"] * d.R / d.T_prime
+    dd = d.replace(q_st=q_st)
+    th1, th2, w2 = r.series["states"][0], r.series["theta2"], r.series["omega2"]
+    v = np.asarray(lsm.energy(dd, th1 - th2)).ravel()
+    return 0.5 * dyn.J2 * w2**2 + v + r.metrics["setpoint"] * d.R * th2
+
+
+@pytest.mark.parametrize("substeps", [1, 2])
+def test_energy_is_conserved_without_friction_and_control(example, substeps):
+    frictionless = variant(example, mu1=0.0, mu2=0.0, mu3=0.0, coulomb_input=0.0, coulomb_output=0.0,
+                           coulomb_relative=0.0, substeps=substeps)
+    sc = scenario("impulse", impulse=0.5, controller=False, duration=4.0, settle=0.0)
+    r = run(frictionless, sc)
+    e = _energy(frictionless, r)
+    swing = 0.5 * frictionless.dynamics.J2 * np.max(r.series["omega2"] ** 2)
+    drift = np.max(np.abs(e - e[0])) / swing
+    assert drift < 1e-6
+    if substeps == 2:  # fourth order: halving the step cuts the drift about sixteenfold
+        coarse = run(variant(frictionless, substeps=1), sc)
+        assert drift < np.max(np.abs(_energy(frictionless, coarse) - _energy(frictionless, coarse)[0])) / swing / 8
+
+
+@pytest.mark.parametrize("f", [0.5, 1.0, 2.0])
+def test_small_sine_matches_the_linear_closed_loop(example, f):
+    """|F_err / v_end| of the nonlinear discrete loop within 5 % of S(jw) G2(jw) / (R jw)."""
+    linear = variant(example, coulomb_input=0.0, coulomb_output=0.0, coulomb_relative=0.0, sensor_noise=0.0,
+                     sensor_resolution=0.0)
+    a = 1e-3
+    sc = scenario("sine_velocity", frequency=f, amplitude=a, duration=(4 + 6) / f, settle=4 / f)
+    r = run(linear, sc)
+    t, err = r.t, r.series["force"] - r.series["reference"]
+    after = t >= 4 / f
+    measured = abs(first_harmonic(t[after], err[after], f)) / a
+    d, dyn = linear.design, linear.dynamics
+    s = 2j * math.pi * f
+    L = controller_tf(linear.controller)(s) * g1(d, dyn)(s)
+    predicted = abs(g2(d, dyn)(s) / (1 + L) / (d.R * s))
+    assert measured == pytest.approx(predicted, rel=0.05)
+
+
+def test_fixed_end_steady_state_error_below_half_a_newton(example):
+    quiet = variant(example, sensor_noise=0.0)
+    sc = next(s for s in example.scenarios if s.kind == "fixed_end")
+    m = run(quiet, sc).metrics
+    assert m["steady_state_error"] < 0.5
+    assert m["max_force_error"] < 0.5
+    assert m["coulomb_friction"]  # the shipped friction is on, and the loop still holds the paper's 0.5 N
+    ideal = variant(quiet, coulomb_input=0.0, coulomb_output=0.0, coulomb_relative=0.0, sensor_resolution=0.0)
+    assert run(ideal, sc).metrics["steady_state_error"] < 1e-3
+
+
+def test_coulomb_friction_raises_the_sine_error_and_is_reported(example):
+    sc = scenario("sine_velocity", frequency=1.0, amplitude=17.3e-3, duration=6.0, settle=2.0)
+    with_f = run(example, sc).metrics
+    without = run(example, dataclasses.replace(sc, coulomb=False)).metrics
+    assert with_f["coulomb_friction"] and not without["coulomb_friction"]
+    assert with_f["max_force_error"] > 1.5 * without["max_force_error"]
+    assert with_f["rms_force_error"] > without["rms_force_error"]
+
+
+def test_stick_slip_holds_the_reel_below_breakaway(example):
+    """Karnopp: an unbalanced torque below F_C leaves the reel at rest; tanh friction lets it creep."""
+    q0 = 2 * DEG
+    unbalance = example.design.R * lsm.stiffness(example.design, 0.0) * q0
+    sc = scenario("impulse", impulse=1e-9, controller=False, duration=3.0, settle=0.0, initial_q=q0)
+    stick = run(variant(example, coulomb_output=2 * unbalance, coulomb_relative=0.0, friction_model="stick_slip"), sc)
+    smooth = run(variant(example, coulomb_output=2 * unbalance, coulomb_relative=0.0, friction_model="smooth"), sc)
+    moved_stick = np.ptp(stick.series["theta2"])
+    moved_smooth = np.ptp(smooth.series["theta2"])
+    assert moved_stick < 1e-5 * q0
+    assert moved_smooth > 100 * moved_stick
+    slip = run(variant(example, coulomb_output=0.5 * unbalance, coulomb_relative=0.0, friction_model="stick_slip"), sc)
+    assert np.ptp(slip.series["theta2"]) > 0.1 * q0  # above breakaway it slides
+
+
+def test_noise_is_deterministic_by_seed(example):
+    sc = scenario("fixed_end", duration=1.0, settle=0.2, seed=3)
+    a, b = run(example, sc), run(example, sc)
+    np.testing.assert_array_equal(a.series["force"], b.series["force"])
+    c = run(example, dataclasses.replace(sc, seed=4))
+    assert not np.array_equal(a.series["measured"], c.series["measured"])
+
+
+def test_compiled_and_virtual_machine_agree(example):
+    sc = scenario("sine_velocity", frequency=2.0, amplitude=10e-3, duration=2.0, settle=0.5)
+    a = run(example, sc)
+    b = run(variant(example, jit=False), sc)
+    np.testing.assert_allclose(a.series["force"], b.series["force"], rtol=0, atol=1e-9)
+
+
+def test_servo_substeps_converge(example):
+    sc = scenario("payload", mass=50.0, external_force=40.0, duration=3.0, settle=0.5)
+    a = run(variant(example, substeps=2), sc).series["force"]
+    b = run(variant(example, substeps=8), sc).series["force"]
+    assert np.max(np.abs(a - b)) < 1e-3
+
+
+def test_payload_reports_the_gravity_error(example):
+    sc = next(s for s in example.scenarios if s.kind == "payload")
+    m = run(example, sc).metrics
+    assert m["setpoint"] == pytest.approx(sc.mass * (9.80665 - 9.80665 / 6))
+    assert m["gravity_error_max"] == pytest.approx(m["max_force_error"] / sc.mass)
+    assert m["within_limits"]
+
+
+def test_excitation_grid_cells(example):
+    sc = dataclasses.replace(next(s for s in example.scenarios if s.kind == "excitation_grid"),
+                             frequencies=(0.5, 2.0), amplitudes=(3.5e-3, 17.3e-3), cycles=4, settle_cycles=2)
+    r = run(example, sc)
+    assert len(r.grid) == 4
+    for c in r.grid:
+        assert c["force_error_max"] > 0 and 0 <= c["phase_lag_deg"] < 360
+    small, big = (next(c for c in r.grid if c["frequency_hz"] == 2.0 and c["amplitude"] == a) for a in (3.5e-3, 17.3e-3))
+    assert big["force_error_max"] > small["force_error_max"]  # a larger excitation, a larger error (Fig. 27)
+
+
+def test_simulate_cli_json_and_files(tmp_path):
+    proc = run_cli("simulate", EXAMPLE, "--json", "--scenario", "fixed_end", "--scenario", "self_recovery",
+                   "--out", tmp_path / "out", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    obj = json.loads(proc.stdout)
+    names = [s["name"] for s in obj["scenarios"]]
+    assert names == ["fixed_end", "self_recovery"]
+    keys = {"name", "kind", "max_force_error", "rms_force_error", "steady_state_error", "peak_q",
+            "natural_frequency_hz", "damping_ratio", "analytic_natural_frequency_hz", "analytic_damping_ratio"}
+    for s in obj["scenarios"]:
+        assert keys <= set(s)
+    assert obj["scenarios"][0]["natural_frequency_hz"] is None and obj["scenarios"][1]["natural_frequency_hz"] > 0
+    sim = tmp_path / "out" / "simulation"
+    assert (sim / "simulation.json").exists() and (sim / "fixed_end.png").stat().st_size > 0
+
+
+def test_grid_csv_is_written(tmp_path, capsys):
+    text = example_text() + ""
+    path = write_problem(tmp_path, text.replace('kind = "excitation_grid"',
+                                                'kind = "excitation_grid"\nfrequencies = [1.0, 3.0]\n'
+                                                'amplitudes = ["5 mm/s"]\ncycles = 3'))
+    assert main(["simulate", str(path), "--scenario", "excitation_grid", "--out", str(tmp_path / "o")]) == 0
+    rows = (tmp_path / "o" / "simulation" / "excitation_grid.csv").read_text().strip().splitlines()
+    assert rows[0].startswith("frequency_hz,amplitude,force_error_max,force_error_amplitude,phase_lag_deg")
+    assert len(rows) == 3
+
+
+@pytest.mark.parametrize("edit,key", [
+    (('kind = "impulse"', 'kind = "impuls"'), "scenarios.self_recovery.kind"),
+    (('J2 = "200 kg*cm^2"', 'J2 = "200 mm"'), "dynamics.J2"),
+    (('motor_gain = 2.0', 'motor_gian = 2.0'), "dynamics.motor_gian"),
+    (('name = "sine_2hz"', 'name = "sine_1hz"'), "scenarios.sine_1hz.name"),
+])
+def test_bad_dynamics_input_exits_2(tmp_path, capsys, edit, key):
+    path = write_problem(tmp_path, example_text().replace(*edit))
+    assert main(["simulate", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert key in err and len(err.strip().splitlines()) == 1
+
+
+def test_simulate_without_dynamics_exits_2(tmp_path, capsys):
+    text = example_text().split("# ---- ACFS dynamics")[0]
+    assert main(["simulate", str(write_problem(tmp_path, text))]) == 2
+    assert "[dynamics]" in capsys.readouterr().err
