@@ -95,6 +95,114 @@ def cmd_simulate(args) -> int:
     return 0 if sim.passed else 1
 
 
+def cmd_verify(args) -> int:
+    from synth.io import atomic_write_json, atomic_write_text, save_figure
+    from synth.plots import bode_loop, write_simulation_plots
+    from synth.problem import load_problem
+    from synth.verify import verify
+
+    problem = load_problem(args.file)
+    needs_design = not args.skip_simulation or problem.plant is None
+    design = _design_for(problem)[0] if needs_design else problem.design
+    verdict = verify(problem, design, skip_simulation=args.skip_simulation)
+    out = _results_dir(args, problem, "verification")
+    obj = verdict.to_json()
+    atomic_write_json(out / "verification.json", obj)
+    atomic_write_text(out / "report.md", verdict.report() + "\n")
+    save_figure(bode_loop(verdict.bandwidth, f"{problem.name}: open loop L = C Gc G ({verdict.bandwidth.plant} plant)"),
+                out / "bode.png")
+    if verdict.simulation is not None:
+        write_simulation_plots(verdict.simulation, out)
+    _emit(args, obj, verdict.report() + f"\nwritten to {out}/")
+    if not verdict.passed:
+        print(f"synth: {problem.path}: {verdict.summary()}", file=sys.stderr)
+    return 0 if verdict.passed else 1
+
+
+def cmd_tune(args) -> int:
+    from synth.frequency.tune import tune
+    from synth.io import atomic_write_json, atomic_write_text, save_figure
+    from synth.plots import bode_loop
+    from synth.problem import load_problem
+
+    problem = load_problem(args.file)
+    design = _design_for(problem)[0] if problem.plant is None else problem.design
+    result = tune(problem, design, seed=args.seed)
+    out = _results_dir(args, problem, "tuning")
+    obj = result.to_json()
+    atomic_write_json(out / "tuning.json", obj)
+    atomic_write_text(out / "controller.toml", result.toml())
+    save_figure(bode_loop(result.result, f"{problem.name}: tuned open loop"), out / "bode.png")
+    b, b0 = result.result, result.baseline
+    text = (f"synth tune: {problem.name} ({b.plant} plant)\n"
+            f"tuned:    crossover {b.crossover_hz:.4g} Hz, GM {b.gain_margin_db:.4g} dB, PM {b.phase_margin_deg:.4g} deg\n"
+            f"file's:   crossover {b0.crossover_hz:.4g} Hz, GM {b0.gain_margin_db:.4g} dB, PM {b0.phase_margin_deg:.4g} deg\n"
+            f"required: GM >= {result.gain_margin_min_db:.4g} dB, PM >= {result.phase_margin_min_deg:.4g} deg, "
+            f"controller HF gain <= {result.hf_gain_max:.4g} (rad/s)/N; the paper's bandwidth is 3 Hz\n\n"
+            + result.toml() + f"\nwritten to {out}/")
+    _emit(args, obj, text)
+    return 0
+
+
+def cmd_identify(args) -> int:
+    from synth.frequency.identify import fit, read_frequency_response
+    from synth.io import atomic_write_json, atomic_write_text, prepare_output_dir, save_figure
+    from synth.plots import bode_fit
+
+    f, h = read_frequency_response(args.data)
+    if args.zeros < 0 or args.poles < 1 or args.zeros > args.poles:
+        raise ProblemError("<command line>", "--zeros/--poles", "0 <= zeros <= poles and poles >= 1",
+                           f"{args.zeros} zeros, {args.poles} poles")
+    if len(f) < args.zeros + args.poles + 1:
+        raise ProblemError(args.data, None, f"at least {args.zeros + args.poles + 1} frequencies", str(len(f)))
+    ident = fit(f, h, args.zeros, args.poles)
+    out = prepare_output_dir(Path(args.out) if args.out else Path("results") / "identify" / Path(args.data).stem,
+                             force=args.force)
+    obj = ident.to_json()
+    atomic_write_json(out / "identification.json", obj)
+    atomic_write_text(out / "plant.toml", ident.toml(f"synth identify {args.data}"))
+    save_figure(bode_fit(f, h, ident, f"{Path(args.data).name}: data and fit"), out / "bode.png")
+    text = (f"synth identify: {args.data}: {args.zeros} zeros, {args.poles} poles, fit error {ident.fit_error:.3%}\n"
+            + ident.toml() + "zeros: " + ", ".join(f"{z:.5g}" for z in ident.zeros)
+            + "\npoles: " + ", ".join(f"{p:.5g}" for p in ident.poles) + f"\nwritten to {out}/")
+    _emit(args, obj, text)
+    return 0
+
+
+def cmd_swept_sine(args) -> int:
+    import csv
+    import io
+    import math
+
+    import numpy as np
+
+    from synth.frequency.sweep import virtual_sweep
+    from synth.io import atomic_write_json, atomic_write_text
+    from synth.problem import load_problem
+
+    problem = load_problem(args.file)
+    if problem.dynamics is None:
+        raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate", "nothing")
+    if not 0 < args.fmin < args.fmax:
+        raise ProblemError("<command line>", "--fmin/--fmax", "0 < fmin < fmax", f"{args.fmin}, {args.fmax}")
+    design, _ = _design_for(problem)
+    freqs = np.logspace(math.log10(args.fmin), math.log10(args.fmax), args.points)
+    data = virtual_sweep(problem, design, freqs, math.radians(args.amplitude), cycles=args.cycles,
+                         coulomb=args.coulomb)
+    out = _results_dir(args, problem, "swept_sine")
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    keys = ["frequency_hz", "gain", "phase_deg", "real", "imag"]
+    w.writerow(["frequency", "gain", "phase", "real", "imag"])
+    w.writerows(zip(*[data[k] for k in keys]))
+    atomic_write_text(out / "frequency_response.csv", buf.getvalue())
+    obj = {k: [float(x) for x in data[k]] for k in keys}
+    atomic_write_json(out / "frequency_response.json", obj)
+    _emit(args, obj, f"synth swept-sine: {problem.name}: {args.points} frequencies {args.fmin:g}-{args.fmax:g} Hz\n"
+          f"written to {out}/frequency_response.csv (frequency Hz, gain N/(rad/s), phase deg)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="synth", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -115,6 +223,31 @@ def build_parser() -> argparse.ArgumentParser:
     common(p)
     p.add_argument("--scenario", action="append", metavar="NAME", help="run only this scenario (repeatable)")
     p.set_defaults(func=cmd_simulate)
+    p = sub.add_parser("verify", help="bandwidth check and every scenario against [verification]")
+    common(p)
+    p.add_argument("--skip-simulation", action="store_true", help="only the bandwidth check")
+    p.set_defaults(func=cmd_verify)
+    p = sub.add_parser("tune", help="the largest crossover at the required margins (P, D, N, tau_z, tau_p)")
+    common(p)
+    p.add_argument("--seed", type=int, default=0, help="seed of the differential evolution")
+    p.set_defaults(func=cmd_tune)
+    p = sub.add_parser("identify", help="fit a transfer function to frequency-response data (CSV)")
+    p.add_argument("data", help="CSV: frequency (Hz) with gain/gain_db and phase (deg), or real and imag")
+    p.add_argument("--zeros", type=int, required=True)
+    p.add_argument("--poles", type=int, required=True)
+    p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="results folder (default results/identify/<data name>)")
+    p.add_argument("--force", action="store_true", help="write into a folder synth did not make")
+    p.set_defaults(func=cmd_identify)
+    p = sub.add_parser("swept-sine", help="virtual swept-sine experiment on the simulator (writes a CSV)")
+    common(p)
+    p.add_argument("--fmin", type=float, default=0.1, help="Hz (default 0.1)")
+    p.add_argument("--fmax", type=float, default=15.0, help="Hz (default 15)")
+    p.add_argument("--points", type=int, default=30)
+    p.add_argument("--cycles", type=int, default=10, help="full periods analysed per frequency")
+    p.add_argument("--amplitude", type=float, default=0.5, help="LSM angle amplitude, deg (default 0.5)")
+    p.add_argument("--coulomb", action="store_true", help="keep Coulomb friction (default off: linear regime)")
+    p.set_defaults(func=cmd_swept_sine)
     return parser
 
 

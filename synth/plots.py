@@ -175,3 +175,57 @@ def write_simulation_plots(simulation, folder) -> list:
         else:
             paths.append(save_figure(scenario_figure(r, simulation.problem), Path(folder) / f"{r.scenario.name}.png"))
     return paths
+
+
+def bode_loop(result, title: str):
+    """Bode plot of the open loop L(s) with both margins marked (paper Fig. 21)."""
+    import control as ct
+
+    w = np.logspace(-2, 3, 2000) * 2 * np.pi
+    resp = ct.frequency_response(result.loop, w)
+    mag, phase = np.abs(resp.complex).ravel(), np.degrees(np.unwrap(np.angle(resp.complex).ravel()))
+    f = w / (2 * np.pi)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
+    a1.semilogx(f, 20 * np.log10(mag), color="tab:blue")
+    a1.axhline(0, color="k", lw=0.7)
+    a2.semilogx(f, phase, color="tab:blue")
+    a2.axhline(-180, color="k", lw=0.7)
+    if result.gain_crossover_hz:
+        fc = result.gain_crossover_hz
+        a1.axvline(fc, color="tab:green", ls=":", lw=0.8)
+        ph_c = np.interp(fc, f, phase)
+        a2.vlines(fc, -180, ph_c, color="tab:green", lw=2,
+                  label=f"PM = {result.phase_margin_deg:.3g}° at {fc:.3g} Hz")
+    if result.phase_crossover_hz and result.gain_margin_db is not None:
+        fp = result.phase_crossover_hz
+        a2.axvline(fp, color="tab:red", ls=":", lw=0.8)
+        a1.vlines(fp, -result.gain_margin_db, 0, color="tab:red", lw=2,
+                  label=f"GM = {result.gain_margin_db:.3g} dB at {fp:.3g} Hz")
+    a1.set_ylabel("|L| (dB)")
+    a2.set_ylabel("arg L (deg)")
+    a2.set_xlabel("frequency (Hz)")
+    a1.set_title(title)
+    for a in (a1, a2):
+        a.grid(True, which="both", alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(loc="best", fontsize=8)
+    return fig
+
+
+def bode_fit(freq_hz, measured, identification, title: str):
+    """Bode plot of measured frequency-response data against the identified transfer function (Fig. 18)."""
+    ff = np.logspace(np.log10(min(freq_hz)), np.log10(max(freq_hz)), 400)
+    fit = identification.response(ff)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
+    a1.semilogx(freq_hz, 20 * np.log10(np.abs(measured)), "o", ms=4, label="data")
+    a1.semilogx(ff, 20 * np.log10(np.abs(fit)), label=f"fit (error {identification.fit_error:.2%})")
+    a2.semilogx(freq_hz, np.degrees(np.unwrap(np.angle(measured))), "o", ms=4)
+    a2.semilogx(ff, np.degrees(np.unwrap(np.angle(fit))))
+    a1.set_ylabel("gain (dB)")
+    a2.set_ylabel("phase (deg)")
+    a2.set_xlabel("frequency (Hz)")
+    a1.set_title(title)
+    a1.legend(fontsize=8)
+    for a in (a1, a2):
+        a.grid(True, which="both", alpha=0.3)
+    return fig

@@ -40,7 +40,7 @@ def example_text(**replace):
     for line in lines:
         s = line.strip()
         if s.startswith("["):
-            section = s.strip("[]")
+            section = s.split("]")[0].strip("[")
         key = s.split("=")[0].strip() if "=" in s and not s.startswith("#") else None
         full = f"{section}.{key}" if key else None
         if full in replace:

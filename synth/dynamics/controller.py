@@ -19,9 +19,16 @@ def correction_tf(spec: ControllerSpec) -> ct.TransferFunction:
     return ct.tf([spec.correction_zero_time, 1.0], [spec.correction_pole_time, 1.0])
 
 
+def controller_polynomials(spec: ControllerSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator of C(s) Gc(s) = [((P + D N) s + P N)(tau_z s + 1)] / [(s + N)(tau_p s + 1)]."""
+    num = np.convolve([spec.P + spec.D * spec.N, spec.P * spec.N], [spec.correction_zero_time, 1.0])
+    den = np.convolve([1.0, spec.N], [spec.correction_pole_time, 1.0])
+    return num, den
+
+
 def controller_tf(spec: ControllerSpec) -> ct.TransferFunction:
-    """The whole controller C(s) Gc(s)."""
-    return ct.minreal(pd_tf(spec) * correction_tf(spec), verbose=False)
+    """The whole controller C(s) Gc(s) (Eq. 61 times Eq. 62)."""
+    return ct.tf(*controller_polynomials(spec))
 
 
 def discrete_controller(spec: ControllerSpec, period: float):

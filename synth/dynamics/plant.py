@@ -32,6 +32,8 @@ from synth.model import lsm
 from synth.model.design import Design
 from synth.problem.types import ControllerSpec, Dynamics
 
+#: Rows of the per-step input matrix (see Plant.simulate).
+N_INPUTS = 9
 #: Per-step outputs of the simulation, in order.
 OUTPUTS = ("force", "lsm_force", "q", "omega1", "motor_torque", "command", "theta2", "omega2", "measured")
 
@@ -151,15 +153,16 @@ class Plant:
         n_sub = dyn.substeps
         h = T / n_sub
         X = ca.SX.sym("x", self.n_state)
-        # per-step inputs: theta2, omega2, alpha2 at t_k and theta2, omega2 at t_k+1; F_app; F_ref; noise
-        U = ca.SX.sym("u", 8)
+        # per-step inputs: theta2, omega2, alpha2 at t_k and theta2, omega2 at t_k+1; F_app; F_ref; noise;
+        # an external speed command added to the controller's (swept-sine identification)
+        U = ca.SX.sym("u", N_INPUTS)
         m = ca.SX.sym("m")
         enabled = ca.SX.sym("enabled")
         self._kg, self._cg = ca.SX.sym("kg"), ca.SX.sym("cg")
         xp = X[: self.n_plant]
         xc = X[self.n_plant: self.n_plant + self.n_ctrl]
         prev_meas = X[-1]
-        th2a, w2a, a2a, th2b, w2b, f_app, f_ref, noise = (U[i] for i in range(8))
+        th2a, w2a, a2a, th2b, w2b, f_app, f_ref, noise, u_ext = (U[i] for i in range(N_INPUTS))
 
         def end_at(s):
             """Cubic Hermite interpolation of the prescribed reel angle and speed, s in [0, 1]."""
@@ -176,7 +179,7 @@ class Plant:
         used = prev_meas if dyn.delay else meas
         e = f_ref - used
         Ad, Bd, Cd, Dd = (ca.DM(a) for a in (self.Ad, self.Bd, self.Cd, self.Dd))
-        u = enabled * (ca.mtimes(Cd, xc) + Dd * e)
+        u = enabled * (ca.mtimes(Cd, xc) + Dd * e) + u_ext
         xc_next = ca.mtimes(Ad, xc) + Bd * e
         _, tau = self._rhs(xp, u, (th2a, w2a), f_app, m, h)
         x = xp
@@ -200,7 +203,7 @@ class Plant:
     def _build_chunk(self, jit: bool) -> ca.Function:
         """CHUNK steps as one function (mapaccum), compiled to C when a compiler is at hand."""
         loop = self.step.mapaccum("acfs_chunk", self.CHUNK, [0], [0])
-        X, U, P = ca.MX.sym("x", self.n_state), ca.MX.sym("u", 8, self.CHUNK), ca.MX.sym("p", 5)
+        X, U, P = ca.MX.sym("x", self.n_state), ca.MX.sym("u", N_INPUTS, self.CHUNK), ca.MX.sym("p", 5)
         outs = loop(X, U, ca.repmat(P, 1, self.CHUNK))
         vm = ca.Function("acfs_chunk_vm", [X, U, P], outs)
         import shutil
@@ -211,7 +214,7 @@ class Plant:
             f = ca.Function("acfs_chunk_c", [X, U, P], outs, {
                 "jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False},
                 "jit_cleanup": True})
-            f(np.zeros(self.n_state), np.zeros((8, self.CHUNK)), np.zeros(5))
+            f(np.zeros(self.n_state), np.zeros((N_INPUTS, self.CHUNK)), np.zeros(5))
         except RuntimeError:  # no working compiler: CasADi's virtual machine runs the same graph
             return vm
         self.compiled = True
@@ -219,20 +222,21 @@ class Plant:
 
     def simulate(self, x0: np.ndarray, inputs: np.ndarray, mass: float = 0.0, enabled: bool = True,
                  ground_stiffness: float = 0.0, ground_damping: float = 0.0, q_st: float | None = None) -> dict:
-        """Run the closed loop over all columns of ``inputs`` (8 x N); OUTPUTS arrays of length N.
+        """Run the closed loop over all columns of ``inputs`` (N_INPUTS x N); OUTPUTS arrays of length N.
 
         Inputs per column: theta2, omega2, alpha2 at t_k; theta2, omega2 at t_k+1 (prescribed mode);
-        F_app (free mode: the load on the sling, m g - F_ext for a payload); F_ref; sensor noise.
+        F_app (free mode: the load on the sling, m g - F_ext for a payload); F_ref; sensor noise;
+        an external speed command (rad/s) added to the controller's.
         ``q_st`` is the pre-twist (rad).
         """
         n = inputs.shape[1]
         c = self.CHUNK
         n_chunks = -(-n // c)
-        padded = np.empty((8, n_chunks * c))
+        padded = np.empty((N_INPUTS, n_chunks * c))
         padded[:, :n] = inputs
         padded[:, n:] = inputs[:, -1:]
         # zero-copy evaluation: CasADi reads and writes these (column-major) numpy buffers
-        x_buf, u_buf = np.array(x0, float), np.empty(8 * c)
+        x_buf, u_buf = np.array(x0, float), np.empty(N_INPUTS * c)
         p_buf = np.array([mass, 1.0 if enabled else 0.0, ground_stiffness, ground_damping, q_st], float)
         xs_buf, ys_buf = np.empty(self.n_state * c), np.empty(len(OUTPUTS) * c)
         buf, run = self.chunk.buffer()
@@ -240,7 +244,7 @@ class Plant:
             buf.set_arg(i, memoryview(b))
         buf.set_res(0, memoryview(xs_buf))
         buf.set_res(1, memoryview(ys_buf))
-        u_view = u_buf.reshape((8, c), order="F")
+        u_view = u_buf.reshape((N_INPUTS, c), order="F")
         xs_view = xs_buf.reshape((self.n_state, c), order="F")
         ys_view = ys_buf.reshape((len(OUTPUTS), c), order="F")
         states = np.empty((self.n_state, n_chunks * c))

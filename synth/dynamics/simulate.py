@@ -9,7 +9,7 @@ import numpy as np
 
 from synth.dynamics import scenarios as scn
 from synth.dynamics.analysis import damped_oscillation, first_harmonic
-from synth.dynamics.plant import Plant
+from synth.dynamics.plant import N_INPUTS, Plant
 from synth.errors import ProblemError
 from synth.model import lsm
 from synth.model.design import Design
@@ -148,7 +148,7 @@ class Simulator:
         plant = self.plant(mode, sc.coulomb)
         rng = np.random.default_rng(sc.seed)
         noise = dyn.sensor_noise * rng.standard_normal(n)
-        u = np.zeros((8, n))
+        u = np.zeros((N_INPUTS, n))
         u[6] = f_ref
         u[7] = noise
         mass, kg, cg = 0.0, 0.0, 0.0

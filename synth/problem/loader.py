@@ -17,7 +17,7 @@ from synth.model import lsm, torsion_bar
 from synth.model.design import Design
 from synth.problem.schema import DESIGN_PARAMETERS, RESERVED_SECTIONS, SECTIONS, Key
 from synth.problem.types import (
-    ControllerSpec, Dynamics, Envelope, Objective, Problem, Requirements, Scenario, SolverOptions, SpringSpec,
+    ControllerSpec, Dynamics, Envelope, IdentifiedPlant, Verification, Objective, Problem, Requirements, Scenario, SolverOptions, SpringSpec,
     TorsionBarSpec)
 from synth.units import UnitParseError, to_si
 
@@ -90,7 +90,23 @@ class _Reader:
                                           else ("torque", "force")))
         if kind == "any":
             return v
+        if kind == "decibel":
+            return self.decibel(v, full)
         return self.quantity(v, kind, full)
+
+    def decibel(self, v, full):
+        """A gain in dB: a number, or a string like '11 dB'."""
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            return float(v)
+        if isinstance(v, str):
+            text = v.strip()
+            if text.lower().endswith("db"):
+                text = text[:-2]
+            try:
+                return float(text)
+            except ValueError:
+                pass
+        self.fail(full, "a gain in dB like '11 dB' (or a bare number of dB)", repr(v))
 
     def either(self, v, full, rotational, at_sling):
         """A rotational quantity, or its value at the sling: returns (which, SI value)."""
@@ -256,6 +272,8 @@ def load_problem(path) -> Problem:
     rd.positive(sol["tolerance"], "solver.tolerance", "a positive tolerance")
 
     dynamics = _dynamics(rd, tables["dynamics"], envelope) if "dynamics" in data else None
+    plant = _plant(rd, section_values("plant")) if "plant" in data else None
+    verification = Verification(**section_values("verification"))
     controller = _controller(rd, section_values("controller"))
     scenarios = _scenarios(rd, data.get("scenarios", []), requirements, Path(path).parent)
 
@@ -263,7 +281,7 @@ def load_problem(path) -> Problem:
         path=str(path), name=prob["name"], title=prob["title"], requirements=requirements,
         envelope=envelope, torsion_bar=bar, springs=springs, design=design, design_given=given,
         variables=variables, objective=objective, solver=SolverOptions(**sol), raw=data,
-        dynamics=dynamics, controller=controller, scenarios=scenarios)
+        dynamics=dynamics, controller=controller, scenarios=scenarios, plant=plant, verification=verification)
 
 
 def _complete_design(rd, table, req, env, bar, springs):
@@ -453,3 +471,18 @@ def _scenarios(rd, items, req, folder) -> tuple:
             v["controller"] = kind != "impulse"
         out.append(Scenario(**v))
     return tuple(out)
+
+
+def _plant(rd, vals) -> IdentifiedPlant:
+    out = {}
+    for k in ("numerator", "denominator"):
+        c = vals[k]
+        if not c or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in c):
+            rd.fail(f"plant.{k}", "a list of numbers (descending powers of s)", repr(c))
+        out[k] = tuple(float(x) for x in c)
+    if out["denominator"][0] == 0:
+        rd.fail("plant.denominator", "a nonzero leading coefficient", repr(list(out["denominator"])))
+    if len(out["numerator"]) > len(out["denominator"]):
+        rd.fail("plant.numerator", "a proper transfer function (degree <= the denominator's)",
+                f"{len(out['numerator']) - 1} > {len(out['denominator']) - 1}")
+    return IdentifiedPlant(out["numerator"], out["denominator"], vals["source"])

@@ -152,5 +152,22 @@ SCENARIO_KEYS = {
     "coulomb": Key("bool", False, True, "false: Coulomb friction off in this scenario"),
 }
 
+# [plant]: an identified plant F(s)/omega_cmd(s), coefficients in descending powers of s (Eq. 60).
+SECTIONS["plant"] = {
+    "numerator": Key("list", True, doc="descending powers of s"),
+    "denominator": Key("list", True, doc="descending powers of s"),
+    "source": Key("str", False, ""),
+}
+# [verification]: what the closed loop must achieve (synth verify, synth tune).
+SECTIONS["verification"] = {
+    "bandwidth_min": Key("frequency", doc="least gain-crossover frequency, Hz"),
+    "gain_margin_min": Key("decibel", doc="dB"),
+    "phase_margin_min": Key("angle"),
+    "steady_state_error_max": Key("force", doc="fixed-end scenarios"),
+    "dynamic_force_error_max": Key("force", doc="scenarios with a moving sling end or payload"),
+    "peak_q_max": Key("angle", doc="every scenario"),
+    "controller_hf_gain_max": Key("float", doc="tune: bound of |C Gc| at high frequency, (rad/s)/N"),
+}
+
 #: Sections that later commands read and validate themselves; accepted here as tables.
-RESERVED_SECTIONS = ("plant", "verification", "sweep", "tolerances", "solution", "scenarios")
+RESERVED_SECTIONS = ("sweep", "tolerances", "solution", "scenarios")

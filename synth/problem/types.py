@@ -157,6 +157,7 @@ class Problem:
     variables : ``[variables]`` as (min, max, init) per listed parameter, SI, None where not given
     objective, solver : ``[objective]``, ``[solver]``
     dynamics, controller, scenarios : ``[dynamics]`` (or None), ``[controller]``, ``[[scenarios]]``
+    plant, verification : ``[plant]`` (or None), ``[verification]``
     raw : the file's tables as read (later commands parse their own sections from it)
     """
 
@@ -176,6 +177,8 @@ class Problem:
     dynamics: "Dynamics | None" = None
     controller: "ControllerSpec" = None
     scenarios: tuple = ()
+    plant: "IdentifiedPlant | None" = None
+    verification: "Verification" = None
 
 
 @dataclass(frozen=True)
@@ -262,3 +265,35 @@ class Scenario:
     cycles: int = 10
     settle_cycles: int = 3
     coulomb: bool = True
+
+
+@dataclass(frozen=True)
+class IdentifiedPlant:
+    """``[plant]``: F(s) / omega_cmd(s) identified from measurements (Eq. 60), descending powers of s."""
+
+    numerator: tuple
+    denominator: tuple
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class Verification:
+    """``[verification]``: requirements of ``synth verify`` (None: not required).
+
+    Attributes
+    ----------
+    bandwidth_min : least gain-crossover frequency, Hz
+    gain_margin_min : dB;  phase_margin_min : rad
+    steady_state_error_max : fixed-end scenarios, N
+    dynamic_force_error_max : scenarios with a moving end or a payload, N
+    peak_q_max : every scenario, rad
+    controller_hf_gain_max : ``synth tune``'s bound of |C(jw) Gc(jw)| as w -> inf, (rad/s)/N
+    """
+
+    bandwidth_min: float | None = None
+    gain_margin_min: float | None = None
+    phase_margin_min: float | None = None
+    steady_state_error_max: float | None = None
+    dynamic_force_error_max: float | None = None
+    peak_q_max: float | None = None
+    controller_hf_gain_max: float | None = None
