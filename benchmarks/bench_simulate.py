@@ -11,33 +11,21 @@ compilation are excluded (reported as build_s).
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
-import statistics
 import time
-from pathlib import Path
+
+from common import ROOT, arguments, emit, timed
 
 from synth.dynamics.simulate import Simulator
 from synth.problem import load_problem
 
-ROOT = Path(__file__).resolve().parents[1]
-
 
 def median_s(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
+    return timed(fn, repeat)[0] / 1e3
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true")
-    ap.add_argument("--repeat", type=int, default=10)
-    args = ap.parse_args(argv)
+    args = arguments(__doc__, 10, argv)
     problem = load_problem(ROOT / "problems" / "liu2018_example.toml")
     sine = dataclasses.replace(next(s for s in problem.scenarios if s.kind == "sine_velocity"), duration=10.0)
     grid = next(s for s in problem.scenarios if s.kind == "excitation_grid")
@@ -56,11 +44,7 @@ def main(argv=None):
            "baseline_vm_10s_ms": vm_s * 1e3, "realtime_factor_vm": 10.0 / vm_s, "ratio_vm_over_compiled": vm_s / run_s,
            "build_s": build_s, "compiled": compiled, "grid_cells": len(grid.frequencies) * len(grid.amplitudes),
            "repeat": args.repeat}
-    if args.json:
-        print(json.dumps(out))
-    else:
-        for k, v in out.items():
-            print(f"{k:24s} {v:.4g}" if isinstance(v, float) else f"{k:24s} {v}")
+    emit(out, args.json)
 
 
 if __name__ == "__main__":

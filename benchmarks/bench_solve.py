@@ -11,31 +11,16 @@ derivatives (slsqp_ms, median of 5). Process start-up is excluded.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
-import statistics
-import time
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from common import ROOT, arguments, emit, timed
 from scipy.optimize import minimize
 
 from synth.optimise import LSMProgram
 from synth.optimise.solve import start_points
 from synth.problem import load_problem
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def timed(fn, repeat):
-    out, times = None, []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append((time.perf_counter() - t) * 1e3)
-    return statistics.median(times), out
 
 
 def slsqp(program: LSMProgram, problem, x0_si):
@@ -68,10 +53,7 @@ def slsqp(program: LSMProgram, problem, x0_si):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true")
-    ap.add_argument("--repeat", type=int, default=20)
-    args = ap.parse_args(argv)
+    args = arguments(__doc__, 20, argv)
     problem = load_problem(ROOT / "problems" / "liu2018.toml")
     build_ms, program = timed(lambda: LSMProgram(problem), 5)
     x0 = start_points(problem, program.variables)[0]
@@ -91,11 +73,7 @@ def main(argv=None):
         "warm_iterations": warm["iterations"], "objective_warm_nudged": warm["f"],
         "objective_max_force_error_N": base["f"] * program.refs["force"], "repeat": args.repeat,
     }
-    if args.json:
-        print(json.dumps(out))
-    else:
-        for k, v in out.items():
-            print(f"{k:32s} {v:.4g}" if isinstance(v, float) else f"{k:32s} {v}")
+    emit(out, args.json)
 
 
 if __name__ == "__main__":
