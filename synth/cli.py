@@ -58,6 +58,7 @@ def _design_for(problem):
         return problem.design, None
     from synth.optimise.solve import solve
 
+    print(f"synth: {problem.path}: no [design]: using the optimum of synth solve", file=sys.stderr)
     sol = solve(problem)
     if sol.status != "optimal":
         raise ProblemError(problem.path, "[design]", "a [design], or a problem that solves to optimal",
@@ -78,8 +79,12 @@ def cmd_simulate(args) -> int:
     if problem.dynamics is None:
         raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate", "nothing")
     design, _ = _design_for(problem)
-    sim = simulate(problem, design, args.scenario)
     out = _results_dir(args, problem, "simulation")
+
+    def save(result):  # each finished scenario is on disk at once
+        atomic_write_json(out / f"{result.scenario.name}.json", result.to_json())
+
+    sim = simulate(problem, design, args.scenario, on_result=save)
     obj = sim.to_json()
     atomic_write_json(out / "simulation.json", obj)
     atomic_write_text(out / "report.md", sim.report() + "\n")

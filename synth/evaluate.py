@@ -126,7 +126,7 @@ METRIC_UNITS = {
     "min_stiffness_window": "N/rad", "spring_energy_at_zero": "J", "spring_energy_max": "J",
     "ideal_spring_energy": "J", "energy_ratio": "1", "max_shear_stress": "Pa",
     "torsion_bar_rate_from_geometry": "N*m/rad", "spring_force_min": "N", "spring_force_max": "N",
-    "required_force": "N", "spring_preload": "N",
+    "required_force": "N", "spring_preload": "N", "compression_ratio_max": "1",
 }
 ADJUSTMENT_UNITS = {"q_st_for_rated": "rad", "q_st_for_min": "rad", "q_st_for_design": "rad",
                     "l_st_zero_stiffness": "m", "l_st_for_min_stiffness": "m"}
@@ -198,6 +198,7 @@ def evaluate(problem: Problem, design: Design | None = None, points: int = DENSE
         "spring_force_max": float(np.max(f_spr_hi)),
         "required_force": float(lsm.required_force(design)),
         "spring_preload": design.k * (design.l0 - design.l_st),
+        "compression_ratio_max": float(np.max(f_spr_hi)) / design.k / design.l0,
     }
     lo, hi = spr.load_window
     checks = [
@@ -220,6 +221,8 @@ def evaluate(problem: Problem, design: Design | None = None, points: int = DENSE
               f"spring load >= {lo:g} F_max over the stroke"),
         Check("spring_load_max", metrics["spring_force_max"], hi * spr.max_load, "N", "<=", 0,
               f"spring load <= {hi:g} F_max over the stroke"),
+        Check("spring_compression", metrics["compression_ratio_max"], spr.max_compression, "1", "<=", 0,
+              "largest compression over the stroke / free length"),
         Check("e_max", design.e, env.e_max, "m", "<=", 0, "outer hinge radius"),
         Check("r_min", design.r, env.r_min, "m", ">=", 0, "inner hinge radius"),
         Check("hinge_gap", design.e - design.r, env.hinge_gap_min, "m", ">=", 0, "e - r"),

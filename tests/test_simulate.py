@@ -212,3 +212,51 @@ def test_simulate_without_dynamics_exits_2(tmp_path, capsys):
     text = example_text().split("# ---- ACFS dynamics")[0]
     assert main(["simulate", str(write_problem(tmp_path, text))]) == 2
     assert "[dynamics]" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("delay", [False, True])
+def test_controller_uses_this_or_the_previous_measurement(example, delay):
+    """The discrete controller: u_k = C x_k + D (F_ref - F_meas), with F_meas of period k, or of
+    period k - 1 with the one-period delay."""
+    from synth.dynamics.controller import discrete_controller
+
+    p = variant(example, delay=delay, sensor_resolution=0.0)
+    r = run(p, scenario("fixed_end", duration=0.3, settle=0.0, initial_q=1 * DEG, seed=1))
+    A, B, C, D = discrete_controller(p.controller, p.dynamics.servo_period)
+    states, meas, u = r.series["states"], r.series["measured"], r.series["command"]
+    n_plant = 4
+    for k in range(1, 50):
+        xc = states[n_plant:n_plant + A.shape[0], k - 1]
+        used = states[-1, k - 1] if delay else meas[k]
+        expected = float((C @ xc).item() + D.item() * (r.metrics["setpoint"] - used))
+        assert u[k] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+
+
+def test_motion_csv_reproduces_the_analytic_sine(example, tmp_path):
+    f, a = 1.0, 10e-3
+    t = np.linspace(0, 6, 6001)
+    x = a / (2 * math.pi * f) * (1 - np.cos(2 * math.pi * f * t))
+    path = tmp_path / "motion.csv"
+    path.write_text("time,position\n" + "\n".join(f"{ti:.17g},{xi:.17g}" for ti, xi in zip(t, x)))
+    sine = run(example, scenario("sine_velocity", frequency=f, amplitude=a, duration=5.0, settle=2.0))
+    csv_run = run(example, scenario("motion_csv", file=str(path), duration=5.0, settle=2.0))
+    assert csv_run.metrics["max_force_error"] == pytest.approx(sine.metrics["max_force_error"], rel=0.02)
+    np.testing.assert_allclose(csv_run.series["theta2"], sine.series["theta2"], atol=1e-7)
+
+
+def test_step_of_the_end_settles(example):
+    quiet = variant(example, coulomb_input=0.0, coulomb_output=0.0, coulomb_relative=0.0, sensor_noise=0.0,
+                    sensor_resolution=0.0)
+    r = run(quiet, scenario("step", amplitude=2e-3, rise_time=0.2, duration=6.0, settle=1.0))
+    assert r.series["theta2"][-1] == pytest.approx(2e-3 / example.design.R, rel=1e-6)
+    assert r.metrics["steady_state_error"] < 0.01  # the integrating plant removes the offset
+    assert r.metrics["max_force_error"] > 10 * r.metrics["steady_state_error"]
+
+
+def test_bad_motion_csv_exits_2(tmp_path, capsys):
+    (tmp_path / "m.csv").write_text("time,position\n0,0\n1,oops\n")
+    text = example_text() + '\n[[scenarios]]\nname = "recorded"\nkind = "motion_csv"\nfile = "m.csv"\n'
+    path = write_problem(tmp_path, text)
+    assert main(["simulate", str(path), "--scenario", "recorded", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "m.csv" in err and len(err.strip().splitlines()) == 1

@@ -242,11 +242,12 @@ class Simulator:
         return ScenarioResult(sc, last.t, last.series, m, tuple(cells))
 
 
-def simulate(problem: Problem, design: Design | None = None, names=None) -> Simulation:
+def simulate(problem: Problem, design: Design | None = None, names=None, on_result=None) -> Simulation:
     """Simulate the scenarios of a problem (all, or those named) for a design.
 
     The design defaults to the problem's [design]; the pre-twist is set, as the paper's adjustment
-    mechanism does before each experiment, for each scenario's force.
+    mechanism does before each experiment, for each scenario's force. ``on_result`` is called with
+    each ScenarioResult as soon as it is done (the CLI saves it, so an interrupted run keeps it).
     """
     design = design if design is not None else problem.design
     if design is None:
@@ -259,4 +260,9 @@ def simulate(problem: Problem, design: Design | None = None, names=None) -> Simu
                 raise ProblemError(problem.path, "--scenario", f"one of {', '.join(sorted(known))}", repr(n))
         sims = [s for s in sims if s.name in names]
     sim = Simulator(problem, design)
-    return Simulation(problem, design, tuple(sim.run(s) for s in sims))
+    results = []
+    for s in sims:
+        results.append(sim.run(s))
+        if on_result is not None:
+            on_result(results[-1])
+    return Simulation(problem, design, tuple(results))

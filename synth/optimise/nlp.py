@@ -28,7 +28,7 @@ INF = math.inf
 
 #: Families that phase one may relax (the requirements); the physics equalities stay hard.
 RELAXABLE = ("stability", "shear_stress", "torsion_bar_length", "no_torque_reversal", "spring_load_min",
-             "spring_load_max", "compression", "e_max", "r_min", "hinge_gap", "spring_energy_cap",
+             "spring_load_max", "compression", "spring_compression", "e_max", "r_min", "hinge_gap", "spring_energy_cap",
              "force_error_cap", "max_force_error", "max_force_error_window")
 
 
@@ -137,8 +137,10 @@ class LSMProgram:
             for h in halves:
                 add(Row("spring_load_min", forces[h], f_scale, "N", float(s)))
                 add(Row("spring_load_max", forces[h], f_scale, "N", float(s)))
+                delta = lsm.compression(design, q)[h]
+                add(Row("spring_compression", delta / design.l0, 1.0, "1", float(s)))
                 if spr.load_window[0] == 0:
-                    add(Row("compression", lsm.compression(design, q)[h], len_scale, "m", float(s)))
+                    add(Row("compression", delta, len_scale, "m", float(s)))
             energy_exprs.append((float(s), lsm.spring_energy(design, q)))
             if s > 0:
                 fe_rows.append((float(s), lsm.force_error(design, q)))
@@ -261,6 +263,7 @@ class LSMProgram:
             "spring_load_min": (spr.load_window[0] * spr.max_load, INF),
             "spring_load_max": (-INF, spr.load_window[1] * spr.max_load),
             "compression": (0.0, INF),
+            "spring_compression": (-INF, spr.max_compression),
             "max_force_error": (-cap(req.max_force_error), cap(req.max_force_error)),
             "max_force_error_window": (-cap(req.max_force_error_window), cap(req.max_force_error_window)),
             "force_error_slack_upper": (-INF, 0.0),

@@ -124,7 +124,11 @@ def rms_force_error(evaluation) -> float:
 def _new_samples(problem, evaluation, failed) -> tuple[list, list]:
     """Fractions of q_H (and of the window) where the failed dense checks are worst."""
     q_h, w = problem.requirements.stroke, problem.requirements.control_window
-    c = evaluation.curve
+    c = dict(evaluation.curve)
+    from synth.model import lsm
+
+    both = lsm.curves(evaluation.design, c["q"])
+    c["spring_force_max"] = np.maximum(both["spring_force_plus"], both["spring_force_minus"])
     stroke, window = [], []
     for chk in failed:
         if chk.name == "stability":
@@ -134,8 +138,10 @@ def _new_samples(problem, evaluation, failed) -> tuple[list, list]:
             window.append(abs(qw[int(np.argmin(lsm.stiffness(evaluation.design, qw)))]) / w)
         elif chk.name in ("spring_load_min",):
             stroke.append(abs(c["q"][int(np.argmin(c["spring_force"]))]) / q_h)
-        elif chk.name in ("spring_load_max", "spring_energy_cap", "max_force_error", "force_error_cap"):
-            key = {"spring_load_max": "spring_force", "spring_energy_cap": "spring_energy"}.get(chk.name)
+        elif chk.name in ("spring_load_max", "spring_compression", "spring_energy_cap", "max_force_error",
+                          "force_error_cap"):
+            key = {"spring_load_max": "spring_force_max", "spring_compression": "spring_force_max",
+                   "spring_energy_cap": "spring_energy"}.get(chk.name)
             arr = c[key] if key else np.abs(c["force_error"])
             stroke.append(abs(c["q"][int(np.argmax(arr))]) / q_h)
         elif chk.name == "max_force_error_window":
@@ -258,7 +264,7 @@ def _no_feasible_start(problem, program, results, starts, iterations, t0) -> Sol
 
 
 _REQUIREMENT_NAMES = {"stability", "shear_stress", "torsion_bar_length", "no_torque_reversal", "spring_load_min",
-                      "spring_load_max", "e_max", "r_min", "hinge_gap", "spring_energy_cap", "force_error_cap",
+                      "spring_load_max", "spring_compression", "e_max", "r_min", "hinge_gap", "spring_energy_cap", "force_error_cap",
                       "max_force_error", "max_force_error_window", "required_force", "torsion_bar_rate"}
 
 

@@ -6,8 +6,8 @@ Default bounds (SI), with Q_C = design_force * R and q_H the half stroke:
 T_prime    0.01 .. 1 x Q_C / q_H                            N*m/rad
 q_st       0 .. pi                                          rad
 k          100 .. 1e6                                       N/m
-l0         10 mm .. 1 m                                     m
-l_st       1 mm .. 1 m                                      m
+l0         10 mm .. 2 e_max (the envelope's diameter)         m
+l_st       1 mm .. 2 e_max                                  m
 e          r_min + hinge_gap_min .. e_max                   m
 r          r_min .. e_max - hinge_gap_min                   m
 d          0.5 mm .. 200 mm                                 m
@@ -43,8 +43,8 @@ def default_bounds(problem: Problem) -> dict:
         "T_prime": (0.01 * q_c / req.stroke, q_c / req.stroke),
         "q_st": (0.0, math.pi),
         "k": (100.0, 1e6),
-        "l0": (0.01, 1.0),
-        "l_st": (0.001, 1.0),
+        "l0": (0.01, 2 * env.e_max),
+        "l_st": (0.001, 2 * env.e_max),
         "e": (env.r_min + gap, env.e_max),
         "r": (env.r_min, env.e_max - gap),
         "d": (0.5e-3, 0.2),

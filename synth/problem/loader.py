@@ -254,7 +254,11 @@ def load_problem(path) -> Problem:
     if (len(window) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in window)
             or not 0 <= window[0] < window[1] <= 1):
         rd.fail("springs.load_window", "two fractions [low, high] with 0 <= low < high <= 1", repr(window))
-    springs = SpringSpec(spr["count"], spr["max_load"], (float(window[0]), float(window[1])))
+    if not 0 < spr["max_compression"] < 1:
+        rd.fail("springs.max_compression", "a fraction of the free length between 0 and 1",
+                repr(spr["max_compression"]))
+    springs = SpringSpec(spr["count"], spr["max_load"], (float(window[0]), float(window[1])),
+                         spr["max_compression"])
 
     design, given = None, ()
     if "design" in data:
@@ -449,6 +453,9 @@ def _scenarios(rd, items, req, folder) -> tuple:
             v["file"] = str(p if p.is_absolute() else folder / p)
             if not Path(v["file"]).exists():
                 rd.fail(f"{sec}.file", "an existing CSV file", f"no such file {v['file']}")
+            from synth.dynamics.scenarios import read_motion
+
+            read_motion(v["file"])  # validated now, before anything runs
         freqs = v["frequencies"]
         if not all(isinstance(f, (int, float)) and not isinstance(f, bool) and f > 0 for f in freqs) or not freqs:
             rd.fail(f"{sec}.frequencies", "a list of positive frequencies in Hz", repr(freqs))

@@ -65,6 +65,8 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "count": Key("int", True, doc="number of springs n"),
         "max_load": Key("force", True, doc="F_max of one spring"),
         "load_window": Key("list", False, [0.2, 0.8], "working loads as fractions of F_max"),
+        "max_compression": Key("float", False, 0.6,
+                               "largest compression as a fraction of the free length, (l0 - L_n)/l0"),
     },
     "design": {name: Key(kind) for name, kind in DESIGN_PARAMETERS.items()},
     "variables": {name: Key("variable") for name in DESIGN_PARAMETERS},

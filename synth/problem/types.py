@@ -80,11 +80,15 @@ class SpringSpec:
     count : number of springs n
     max_load : maximum load of one spring F_max, N
     load_window : working loads as fractions of F_max, (low, high)
+    max_compression : largest compression over the stroke as a fraction of the free length, (l0 - L_n)/l0
+        with L_n the least working length (solid length plus gaps, EN 13906-1); 0.6 is a typical value
+        for cold-coiled springs to replace by the datasheet's
     """
 
     count: int
     max_load: float
     load_window: tuple[float, float] = (0.2, 0.8)
+    max_compression: float = 0.6
 
 
 @dataclass(frozen=True)
