@@ -7,7 +7,6 @@ terminal summary.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -255,7 +254,3 @@ def fit_force_polynomial(design: Design, half_width: float, degree: int = 3, poi
     q = np.linspace(-half_width, half_width, points)
     return np.polyfit(np.degrees(q), lsm.curves(design, q)["force"], degree)
 
-
-def degrees(x) -> float:
-    """Radians to degrees (for messages)."""
-    return math.degrees(x)

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from synth.cli import main
-from synth.dynamics import simulate
 from synth.dynamics.analysis import first_harmonic
 from synth.dynamics.controller import controller_tf
 from synth.dynamics.simulate import Simulator, analytic_recovery

@@ -73,7 +73,7 @@ class Plant:
         self.chunk = self._build_chunk(jit)
 
     # -- continuous dynamics -----------------------------------------------------------------
-    def _fr(self, v, f_c, which):
+    def _fr(self, v, f_c):
         dyn = self.dyn
         if not self.coulomb or f_c == 0:
             return 0
@@ -85,17 +85,17 @@ class Plant:
         """LSM torque, relative friction, reel-ground friction (without Karnopp)."""
         dyn = self.dyn
         T = lsm.torque(self.design, th1 - th2)
-        rel = dyn.mu2 * (w1 - w2) + self._fr(w1 - w2, dyn.coulomb_relative, "relative")
+        rel = dyn.mu2 * (w1 - w2) + self._fr(w1 - w2, dyn.coulomb_relative)
         return T, rel
 
     def _drive(self, x, u, T, rel):
         """Drive: reference filter and the input terminal. Returns d(th1, w1, w, a), torque."""
         dyn = self.dyn
-        th1, w1, w, a = x[0], x[1], x[2], x[3]
+        w1, w, a = x[1], x[2], x[3]
         wc = _sat(dyn.motor_gain * u, dyn.speed_limit)
         tm = dyn.motor_time_constant
         da = (wc - w - 2 * dyn.motor_damping * tm * a) / tm**2
-        load = dyn.mu1 * w1 + self._fr(w1, dyn.coulomb_input, "input") + T + rel
+        load = dyn.mu1 * w1 + self._fr(w1, dyn.coulomb_input) + T + rel
         tau = _sat(dyn.J1 * (a + (w - w1) / tm) + load, dyn.torque_limit)
         return ca.vertcat(w1, (tau - load) / dyn.J1, a, da), tau
 
@@ -114,7 +114,7 @@ class Plant:
             fr = ca.if_else(stick, _sat(other, dyn.coulomb_output) + j_eff * w2 / (2 * h),
                             dyn.coulomb_output * ca.sign(w2))
         else:
-            fr = self._fr(w2, dyn.coulomb_output, "output")
+            fr = self._fr(w2, dyn.coulomb_output)
         return (other - fr) / j_eff
 
     def _rhs(self, x, u, end, f_app, m, h):
@@ -143,7 +143,7 @@ class Plant:
         if self.coulomb and dyn.coulomb_output > 0 and dyn.friction_model == "stick_slip":
             fr3 = dyn.coulomb_output * ca.if_else(ca.fabs(w2) < dyn.friction_velocity, 0, ca.sign(w2))
         else:
-            fr3 = self._fr(w2, dyn.coulomb_output, "output")
+            fr3 = self._fr(w2, dyn.coulomb_output)
         return (T + rel - dyn.mu3 * w2 - fr3 - dyn.J2 * a2_end) / R, T / R
 
     # -- one servo period ---------------------------------------------------------------------

@@ -315,17 +315,18 @@ class LSMProgram:
                 out.append(1.05 * max(vals) / self.refs["energy"] + 1e-3)
         return out
 
-    def solve(self, x0_design_si: np.ndarray, problem: Problem | None = None, warm: dict | None = None):
-        """One IPOPT solve from a design point (SI, NAMES order). Returns a raw result dict."""
+    def solve(self, x0_design_si, problem: Problem | None = None, warm: dict | None = None):
+        """One IPOPT solve, cold from a design point (SI, NAMES order) or warm from an earlier raw
+        result of this program (primal and dual). Returns a raw result dict."""
         problem = problem or self.problem
         lbx, ubx, lbg, ubg, p = self.bounds(problem)
-        xd = np.asarray(x0_design_si, float) / self.variables.scale
-        xd = np.clip(xd, lbx[: self.n_design], ubx[: self.n_design])
-        if warm is not None and "x" in warm:
+        if warm is not None:
             x0 = np.asarray(warm["x"]).ravel()
             solver = self.warm_solver
             args = {"lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}
         else:
+            xd = np.asarray(x0_design_si, float) / self.variables.scale
+            xd = np.clip(xd, lbx[: self.n_design], ubx[: self.n_design])
             x0 = np.concatenate([xd, self.initial_extra(xd, problem)])
             if self.elastic:
                 x0 = np.concatenate([x0, np.ones(len(self.slack_families))])

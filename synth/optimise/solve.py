@@ -13,7 +13,7 @@ from scipy.stats import qmc
 
 from synth.evaluate import Check, evaluate, installed_length_for_stiffness, window_grid
 from synth.model import torsion_bar
-from synth.optimise.nlp import LSMProgram
+from synth.optimise.nlp import RELAXABLE, LSMProgram
 from synth.optimise.solution import ConstraintReport, Solution
 from synth.optimise.variables import NAMES, VariableSet
 from synth.problem.types import Problem
@@ -152,7 +152,7 @@ def _new_samples(problem, evaluation, failed) -> tuple[list, list]:
     return stroke, window
 
 
-def _objective_si(problem, evaluation, raw, program) -> tuple[float, str]:
+def _objective_si(problem, evaluation, raw) -> tuple[float, str]:
     obj = problem.objective
     if obj.minimise == "force_error":
         if obj.force_error_measure == "max":
@@ -187,7 +187,7 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
     vs = program.variables
     iterations = 0
     if warm is not None:
-        results = [program.solve(None if "x" in warm else warm, problem, warm=warm)]
+        results = [program.solve(None, problem, warm=warm)]
         starts = 1
     else:
         pts = start_points(problem, vs)
@@ -198,32 +198,41 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
     if not ok:
         return _no_feasible_start(problem, program, results, starts, iterations, t0)
     best = min(ok, key=lambda r: r["f"])
+    return _finish(problem, *_refine(problem, program, best, iterations), starts, len(ok), t0)
+
+
+def _refine(problem, program, best, iterations):
+    """Dense re-check; where a constraint fails between samples, add those angles and re-solve.
+
+    Returns (program, best raw result, its dense evaluation, refinements, iterations)."""
     refinements = 0
-    for _ in range(problem.solver.max_refinements + 1):
-        design = program.design(best["design_si"], problem)
-        ev = evaluate(problem, design, points=problem.solver.dense_points)
+    while True:
+        ev = evaluate(problem, program.design(best["design_si"], problem), points=problem.solver.dense_points)
         failed = [c for c in dense_checks(problem, ev) if not c.ok]
         if not failed or refinements == problem.solver.max_refinements:
-            break
+            return program, best, ev, refinements, iterations
         extra_s, extra_w = _new_samples(problem, ev, failed)
-        program = LSMProgram(problem, np.concatenate([program.stroke_fractions, extra_s]),
+        refined = LSMProgram(problem, np.concatenate([program.stroke_fractions, extra_s]),
                              np.concatenate([program.window_fractions, extra_w]))
-        best_new = program.solve(best["design_si"], problem)
-        iterations += best_new["iterations"]
+        new = refined.solve(best["design_si"], problem)
+        iterations += new["iterations"]
         refinements += 1
-        if not best_new["success"]:
-            break
-        best = best_new
+        if not new["success"]:
+            return program, best, ev, refinements, iterations
+        program, best = refined, new
+
+
+def _finish(problem, program, best, ev, refinements, iterations, starts, converged, t0) -> Solution:
+    """The Solution of a converged raw result: optimal when every dense check holds."""
     checks = dense_checks(problem, ev)
     failed = [c for c in checks if not c.ok]
-    status = "optimal" if not failed else "failed"
-    objective, kind = _objective_si(problem, ev, best, program)
+    objective, kind = _objective_si(problem, ev, best)
     message = "" if not failed else ("the dense re-check still finds violations after "
                                      f"{refinements} refinements: " + ", ".join(c.name for c in failed))
-    return Solution(status, ev, float(objective), kind, best["status"], iterations, time.perf_counter() - t0,
-                    starts, len(ok), refinements, constraint_reports(program, best, problem),
-                    tuple((c.name, c.ok, c.margin, c.unit) for c in checks), (), message,
-                    internals={"raw": best, "program": program})
+    return Solution("optimal" if not failed else "failed", ev, float(objective), kind, best["status"], iterations,
+                    time.perf_counter() - t0, starts, converged, refinements,
+                    constraint_reports(program, best, problem), tuple((c.name, c.ok, c.margin, c.unit) for c in checks),
+                    (), message, internals={"raw": best, "program": program})
 
 
 def _no_feasible_start(problem, program, results, starts, iterations, t0) -> Solution:
@@ -245,7 +254,7 @@ def _no_feasible_start(problem, program, results, starts, iterations, t0) -> Sol
         retry = program.solve(best["design_si"], problem)
         iterations += retry["iterations"]
         if retry["success"]:
-            return solve_from_raw(problem, program, retry, starts, iterations, t0)
+            return _finish(problem, *_refine(problem, program, retry, iterations), starts, 1, t0)
     ev = evaluate(problem, design, points=problem.solver.dense_points)
     reports = constraint_reports(phase, best, problem)
     if conflicts:
@@ -263,25 +272,10 @@ def _no_feasible_start(problem, program, results, starts, iterations, t0) -> Sol
                     0, reports, (), (), f"IPOPT failed from every start: {', '.join(statuses)}")
 
 
-_REQUIREMENT_NAMES = {"stability", "shear_stress", "torsion_bar_length", "no_torque_reversal", "spring_load_min",
-                      "spring_load_max", "spring_compression", "e_max", "r_min", "hinge_gap", "spring_energy_cap", "force_error_cap",
-                      "max_force_error", "max_force_error_window", "required_force", "torsion_bar_rate"}
+_REQUIREMENT_NAMES = set(RELAXABLE) | {"required_force", "torsion_bar_rate"}
 
 
 def _fmt(conflict) -> str:
     from synth.report import fmt
 
     return fmt(conflict["violation"], conflict["unit"])
-
-
-def solve_from_raw(problem, program, raw, starts, iterations, t0) -> Solution:
-    """Finish a synthesis from one converged raw result (dense check and report, no refinement)."""
-    design = program.design(raw["design_si"], problem)
-    ev = evaluate(problem, design, points=problem.solver.dense_points)
-    checks = dense_checks(problem, ev)
-    failed = [c for c in checks if not c.ok]
-    objective, kind = _objective_si(problem, ev, raw, program)
-    return Solution("optimal" if not failed else "failed", ev, float(objective), kind, raw["status"], iterations,
-                    time.perf_counter() - t0, starts, 1, 0, constraint_reports(program, raw, problem),
-                    tuple((c.name, c.ok, c.margin, c.unit) for c in checks), (), "", internals={"raw": raw, "program": program})
-

@@ -3,7 +3,7 @@
 from synth.problem.loader import load_problem, read_file
 from synth.problem.schema import DESIGN_PARAMETERS, SECTIONS
 from synth.problem.types import (
-    Bound, Envelope, Objective, Problem, Requirements, SolverOptions, SpringSpec, TorsionBarSpec)
+    Envelope, Objective, Problem, Requirements, SolverOptions, SpringSpec, TorsionBarSpec)
 
-__all__ = ["load_problem", "read_file", "DESIGN_PARAMETERS", "SECTIONS", "Bound", "Envelope", "Objective",
+__all__ = ["load_problem", "read_file", "DESIGN_PARAMETERS", "SECTIONS", "Envelope", "Objective",
            "Problem", "Requirements", "SolverOptions", "SpringSpec", "TorsionBarSpec"]

@@ -92,19 +92,6 @@ class SpringSpec:
 
 
 @dataclass(frozen=True)
-class Bound:
-    """One NLP variable of ``[variables]``: fixed (min == max) or free in [min, max], SI."""
-
-    min: float
-    max: float
-    init: float | None = None
-
-    @property
-    def fixed(self) -> bool:
-        return self.min == self.max
-
-
-@dataclass(frozen=True)
 class Objective:
     """``[objective]``.
 
