@@ -149,7 +149,8 @@ def test_zero_offset_is_exactly_the_papers_equations(design):
     delta = design.l0 + design.e - design.r - design.l_st - l
     sin_a = design.e * np.sin(q) / l
     f = design.T_prime * (q + design.q_st) / design.R - design.n_springs * design.k * design.r * delta * sin_a / design.R
-    np.testing.assert_allclose(np.asarray(lsm.force(design, q)).ravel(), f, rtol=1e-12)
+    scale = design.T_prime * (0.35 + design.q_st) / design.R  # the size of the terms that cancel
+    np.testing.assert_allclose(np.asarray(lsm.force(design, q)).ravel(), f, rtol=1e-12, atol=1e-12 * scale)
     v = 0.5 * design.T_prime * (q + design.q_st) ** 2 + 0.5 * design.n_springs * design.k * delta**2
     np.testing.assert_allclose(np.asarray(lsm.energy(design, q)).ravel(), v, rtol=1e-12)
 
