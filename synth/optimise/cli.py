@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import sys
+from pathlib import Path
 
 from synth.errors import InfeasibleError, SolverFailure
 
@@ -14,6 +15,11 @@ def solution_file(problem, solution) -> dict:
     """The problem as read, with [design] replaced by the optimum (SI) and a [solution] section:
     a valid input of ``synth evaluate`` and ``synth solve``."""
     data = copy.deepcopy(problem.raw)
+    folder = Path(problem.path).resolve().parent
+    scenarios = data.get("scenarios", [])
+    for sc in scenarios if isinstance(scenarios, list) else [scenarios]:
+        if isinstance(sc, dict) and isinstance(sc.get("file"), str):  # keep recorded motions reachable
+            sc["file"] = str((folder / sc["file"]).resolve())
     design = solution.design.to_dict()
     data["design"] = {k: design[k] for k in ("T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor", "phi")}
     info = solution.solver_json()
@@ -28,9 +34,8 @@ def run_solve(args) -> int:
     from synth.io import atomic_write_json, atomic_write_text
     from synth.optimise.solve import solve
     from synth.plots import write_evaluation_plots
-    from synth.problem import load_problem
-    from pathlib import Path
     from synth.io import prepare_output_dir
+    from synth.problem import load_problem
 
     problem = load_problem(args.file)
     solution = solve(problem)
