@@ -47,9 +47,24 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_solve(args) -> int:
-    from synth.optimise.cli import run_solve
+    from synth.io import atomic_write_json, atomic_write_text
+    from synth.optimise.files import EXIT, solution_file
+    from synth.optimise.solve import solve
+    from synth.plots import write_evaluation_plots
+    from synth.problem import load_problem
 
-    return run_solve(args)
+    problem = load_problem(args.file)
+    solution = solve(problem)
+    out = _results_dir(args, problem)
+    obj = solution.to_json()
+    atomic_write_json(out / "solve.json", obj)
+    atomic_write_json(out / "solution.json", solution_file(problem, solution))
+    atomic_write_text(out / "report.md", solution.report() + "\n")
+    write_evaluation_plots(solution.evaluation, out)
+    _emit(args, obj, solution.report() + f"\nwritten to {out}/")
+    if solution.status != "optimal":
+        print(f"synth: {problem.path}: {solution.message}", file=sys.stderr)
+    return EXIT[solution.status]
 
 
 def _design_for(problem):

@@ -1,9 +1,8 @@
-"""``synth solve``: run the synthesis, write solution.json, report.md and plots, map the status."""
+"""What ``synth solve`` writes beside its report: solution.json, and the exit code of each status."""
 
 from __future__ import annotations
 
 import copy
-import sys
 from pathlib import Path
 
 from synth.errors import InfeasibleError, SolverFailure
@@ -28,27 +27,3 @@ def solution_file(problem, solution) -> dict:
     data["solution"]["source"] = str(problem.path)
     data["solution"]["units"] = "SI (m, rad, N, N/m, N*m/rad)"
     return data
-
-
-def run_solve(args) -> int:
-    from synth.io import atomic_write_json, atomic_write_text
-    from synth.optimise.solve import solve
-    from synth.plots import write_evaluation_plots
-    from synth.io import prepare_output_dir
-    from synth.problem import load_problem
-
-    problem = load_problem(args.file)
-    solution = solve(problem)
-    out = prepare_output_dir(Path(args.out) if args.out else Path("results") / problem.name, force=args.force)
-    obj = solution.to_json()
-    atomic_write_json(out / "solve.json", obj)
-    atomic_write_json(out / "solution.json", solution_file(problem, solution))
-    atomic_write_text(out / "report.md", solution.report() + "\n")
-    write_evaluation_plots(solution.evaluation, out)
-    if args.json:
-        sys.stdout.write(__import__("json").dumps(obj, allow_nan=False) + "\n")
-    else:
-        sys.stdout.write(solution.report() + f"\nwritten to {out}/\n")
-    if solution.status != "optimal":
-        print(f"synth: {problem.path}: {solution.message}", file=sys.stderr)
-    return EXIT[solution.status]
