@@ -12,7 +12,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from synth.evaluate import Check, evaluate, installed_length_for_stiffness, window_grid
-from synth.model import torsion_bar
+from synth.model import lsm, torsion_bar
 from synth.optimise.nlp import RELAXABLE, LSMProgram
 from synth.optimise.solution import ConstraintReport, Solution
 from synth.optimise.variables import NAMES, VariableSet
@@ -124,31 +124,20 @@ def rms_force_error(evaluation) -> float:
 def _new_samples(problem, evaluation, failed) -> tuple[list, list]:
     """Fractions of q_H (and of the window) where the failed dense checks are worst."""
     q_h, w = problem.requirements.stroke, problem.requirements.control_window
-    c = dict(evaluation.curve)
-    from synth.model import lsm
-
-    both = lsm.curves(evaluation.design, c["q"])
-    c["spring_force_max"] = np.maximum(both["spring_force_plus"], both["spring_force_minus"])
-    stroke, window = [], []
-    for chk in failed:
-        if chk.name == "stability":
-            from synth.model import lsm
-
-            qw = window_grid(problem)
-            window.append(abs(qw[int(np.argmin(lsm.stiffness(evaluation.design, qw)))]) / w)
-        elif chk.name in ("spring_load_min",):
-            stroke.append(abs(c["q"][int(np.argmin(c["spring_force"]))]) / q_h)
-        elif chk.name in ("spring_load_max", "spring_compression", "spring_energy_cap", "max_force_error",
-                          "force_error_cap"):
-            key = {"spring_load_max": "spring_force_max", "spring_compression": "spring_force_max",
-                   "spring_energy_cap": "spring_energy"}.get(chk.name)
-            arr = c[key] if key else np.abs(c["force_error"])
-            stroke.append(abs(c["q"][int(np.argmax(arr))]) / q_h)
-        elif chk.name == "max_force_error_window":
-            from synth.model import lsm
-
-            qw = window_grid(problem)
-            window.append(abs(qw[int(np.argmax(np.abs(lsm.curves(evaluation.design, qw)["force_error"])))]) / w)
+    q = evaluation.curve["q"]
+    c = lsm.curves(evaluation.design, q)  # both spring halves, not only the weaker one
+    qw = window_grid(problem, len(q))
+    cw = lsm.curves(evaluation.design, qw)
+    spring_max = np.maximum(c["spring_force_plus"], c["spring_force_minus"])
+    spring_min = np.minimum(c["spring_force_plus"], c["spring_force_minus"])
+    worst_stroke = {"spring_load_min": np.argmin(spring_min), "spring_load_max": np.argmax(spring_max),
+                    "spring_compression": np.argmax(spring_max), "spring_energy_cap": np.argmax(c["spring_energy"]),
+                    "max_force_error": np.argmax(np.abs(c["force_error"])),
+                    "force_error_cap": np.argmax(np.abs(c["force_error"]))}
+    worst_window = {"stability": np.argmin(cw["stiffness"]),
+                    "max_force_error_window": np.argmax(np.abs(cw["force_error"]))}
+    stroke = [abs(q[int(worst_stroke[chk.name])]) / q_h for chk in failed if chk.name in worst_stroke]
+    window = [abs(qw[int(worst_window[chk.name])]) / w for chk in failed if chk.name in worst_window]
     return stroke, window
 
 
