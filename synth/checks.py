@@ -1,0 +1,162 @@
+"""One check result type: a value against a limit, shared by evaluate, solve and verify.
+
+A :class:`Check` says what was measured (``value``, SI), against what (``limit``, SI, with a
+``sense``), how much room is left (``margin``, >= 0 when it holds), whether it binds (``active``)
+and, for a solve, the NLP multiplier. Every report prints checks the same way, in engineering
+units (:mod:`synth.report`).
+
+Senses: ``"<="`` and ``">="``; ``"=="`` (equal within ``tolerance``); ``"|<=|"`` (``|value| <= limit``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+SENSES = ("<=", ">=", "==", "|<=|")
+
+
+def _finite_or_none(x):
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+@dataclass(frozen=True)
+class Check:
+    """One requirement checked.
+
+    Attributes
+    ----------
+    name : the requirement's name (``"shear_stress"``, ``"bandwidth"``, ...)
+    value : what was found, SI ``unit`` (None: the quantity does not exist, e.g. an infinite gain
+        margin; it passes a lower limit and fails an upper one)
+    limit : what is required, SI ``unit``
+    sense : ``"<="``, ``">="``, ``"=="`` or ``"|<=|"``
+    unit : SI unit of value and limit (``"N"``, ``"Pa"``, ``"N/rad"``, ``"Hz"``, ``"dB"``, ...)
+    equation : where the requirement comes from (``"Eq. 33"``)
+    note : what it means, one line
+    tolerance : absolute round-off allowance, SI: within it the check holds, shows margin 0 and reads "active"
+    multiplier : the NLP multiplier of the requirement's rows (solve only), per SI unit of the limit
+    where : where it was evaluated (``"stroke"``, ``"window"``, ``"point"``, a loop or a scenario)
+    key : the problem-file key the limit comes from (``"envelope.torsion_bar_length_max"``)
+    """
+
+    name: str
+    value: float | None
+    limit: float
+    sense: str
+    unit: str
+    equation: str = ""
+    note: str = ""
+    tolerance: float = 0.0
+    multiplier: float | None = None
+    where: str = ""
+    key: str | None = None
+
+    def __post_init__(self):
+        if self.sense not in SENSES:
+            raise ValueError(f"sense must be one of {SENSES}, not {self.sense!r}")
+
+    @property
+    def margin(self) -> float:
+        """Room left before the limit, SI (>= 0 holds; -inf/inf for a missing value)."""
+        v, lim = self.value, self.limit
+        if v is None:
+            return math.inf if self.sense == ">=" else -math.inf
+        if self.sense == "<=":
+            return lim - v
+        if self.sense == ">=":
+            return v - lim
+        if self.sense == "|<=|":
+            return lim - abs(v)
+        return -abs(v - lim)
+
+    @property
+    def passed(self) -> bool:
+        """True when the requirement holds (within ``tolerance``)."""
+        m = self.margin
+        return bool(m >= -self.tolerance) if not math.isnan(m) else False
+
+    ok = passed  # the name of the JSON contract
+
+    @property
+    def active(self) -> bool:
+        """True when the limit binds: the margin is within the tolerance, or the NLP multiplier is not zero."""
+        if self.sense == "==":
+            return True
+        m = self.margin
+        if math.isfinite(m) and abs(m) <= self.tolerance:
+            return True
+        return self.multiplier is not None and abs(self.multiplier) * max(abs(self.limit), 1e-300) > 1e-8
+
+    @property
+    def shown_margin(self) -> float:
+        """The margin as reports show it: 0 within the tolerance."""
+        m = self.margin
+        return 0.0 if math.isfinite(m) and abs(m) <= self.tolerance else m
+
+    @property
+    def status(self) -> str:
+        """``"FAIL"``, ``"active"`` or ``"ok"``."""
+        if not self.passed:
+            return "FAIL"
+        return "active" if self.active else "ok"
+
+    @property
+    def lower(self) -> float | None:
+        """The lower bound the sense implies (None: none)."""
+        return {">=": self.limit, "==": self.limit, "|<=|": -self.limit}.get(self.sense)
+
+    @property
+    def upper(self) -> float | None:
+        """The upper bound the sense implies (None: none)."""
+        return {"<=": self.limit, "==": self.limit, "|<=|": self.limit}.get(self.sense)
+
+    def replace(self, **changes) -> "Check":
+        """A copy with some fields changed."""
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+    def to_json(self) -> dict:
+        """The check as JSON (SI; non-finite numbers as null)."""
+        return {
+            "name": self.name, "value": _finite_or_none(self.value), "limit": _finite_or_none(self.limit),
+            "sense": self.sense, "unit": self.unit, "lower": _finite_or_none(self.lower),
+            "upper": _finite_or_none(self.upper), "margin": _finite_or_none(self.shown_margin), "ok": self.passed,
+            "active": self.active, "multiplier": _finite_or_none(self.multiplier), "where": self.where,
+            "key": self.key, "equation": self.equation, "note": self.note,
+        }
+
+    def cells(self) -> list:
+        """Report cells in engineering units: name, value, limit, margin, result."""
+        from synth.report import fmt
+
+        if self.value is None:
+            value = "inf" if self.sense == ">=" else "-"
+        else:
+            value = fmt(self.value, self.unit)
+        return [self.name, value, f"{self.sense} {fmt(self.limit, self.unit)}", fmt(self.shown_margin, self.unit),
+                self.status]
+
+    def describe(self) -> str:
+        """One line: what failed and by how much (for error messages)."""
+        from synth.report import fmt
+
+        if self.note and self.value is None:
+            return f"{self.name}: {self.note}"
+        value = "none" if self.value is None else fmt(self.value, self.unit)
+        short = "" if self.passed else f" (short by {fmt(-self.margin, self.unit)})"
+        return f"{self.name} = {value}, required {self.sense} {fmt(self.limit, self.unit)}{short}"
+
+
+def checks_table(checks, multipliers: bool = False) -> str:
+    """The checks as an aligned table (Markdown), engineering units."""
+    from synth.report import table
+
+    headers = ["requirement", "value", "limit", "margin", "result"]
+    rows = [c.cells() for c in checks]
+    if multipliers:
+        headers.append("multiplier")
+        for row, c in zip(rows, checks):
+            row.append("-" if c.multiplier is None else f"{c.multiplier:.4g}")
+    return table(headers, rows)
