@@ -12,15 +12,16 @@ from __future__ import annotations
 import numpy as np
 from common import ROOT, arguments, emit, timed
 
-from synth.evaluate import evaluate, stroke_grid, window_grid
+from synth.evaluate import evaluate
 from synth.model import lsm
 from synth.problem import load_problem
+from synth.requirements import grid
 
 
 def baseline(problem):
     """The same dense curves, straight through the model functions on arrays."""
     d = problem.design
-    for q in (stroke_grid(problem), window_grid(problem)):
+    for q in (grid(problem, "stroke", 2001), grid(problem, "window", 2001)):
         np.asarray(lsm.force(d, q)), np.asarray(lsm.force_error(d, q)), lsm.stiffness(d, q)
         np.asarray(lsm.spring_energy(d, q)), np.asarray(lsm.torsion_energy(d, q))
         [np.asarray(f) for f in lsm.spring_forces(d, q)]

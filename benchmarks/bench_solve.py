@@ -71,7 +71,7 @@ def main(argv=None):
         "objective": base["f"], "objective_slsqp": float(res.fun), "slsqp_success": bool(res.success),
         "slsqp_message": str(res.message), "cold_iterations": base["iterations"],
         "warm_iterations": warm["iterations"], "objective_warm_nudged": warm["f"],
-        "objective_max_force_error_N": base["f"] * program.refs["force"], "repeat": args.repeat,
+        "objective_max_force_error_N": base["f"] * program.refs["force_error"], "repeat": args.repeat,
     }
     emit(out, args.json)
 

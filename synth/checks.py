@@ -38,6 +38,7 @@ class Check:
     multiplier : the NLP multiplier of the requirement's rows (solve only), per SI unit of the limit
     where : where it was evaluated (``"stroke"``, ``"window"``, ``"point"``, a loop or a scenario)
     key : the problem-file key the limit comes from (``"envelope.torsion_bar_length_max"``)
+    at : the angle of the worst sample, rad (sampled requirements)
     """
 
     name: str
@@ -51,6 +52,7 @@ class Check:
     multiplier: float | None = None
     where: str = ""
     key: str | None = None
+    at: float | None = None
 
     def __post_init__(self):
         if self.sense not in SENSES:
@@ -124,7 +126,7 @@ class Check:
             "sense": self.sense, "unit": self.unit, "lower": _finite_or_none(self.lower),
             "upper": _finite_or_none(self.upper), "margin": _finite_or_none(self.shown_margin), "ok": self.passed,
             "active": self.active, "multiplier": _finite_or_none(self.multiplier), "where": self.where,
-            "key": self.key, "equation": self.equation, "note": self.note,
+            "key": self.key, "at": _finite_or_none(self.at), "equation": self.equation, "note": self.note,
         }
 
     def cells(self) -> list:

@@ -10,6 +10,7 @@ import json
 import sys
 from pathlib import Path
 
+from synth.api import design_for
 from synth.errors import ProblemError, SynthError
 
 
@@ -67,20 +68,6 @@ def cmd_solve(args) -> int:
     return EXIT[solution.status]
 
 
-def _design_for(problem):
-    """The problem's [design], or the optimum of ``synth solve`` when the file has none."""
-    if problem.design is not None:
-        return problem.design, None
-    from synth.optimise.solve import solve
-
-    print(f"synth: {problem.path}: no [design]: using the optimum of synth solve", file=sys.stderr)
-    sol = solve(problem)
-    if sol.status != "optimal":
-        raise ProblemError(problem.path, "[design]", "a [design], or a problem that solves to optimal",
-                           f"no [design] and solve {sol.status}: {sol.message}")
-    return sol.design, sol
-
-
 def cmd_simulate(args) -> int:
     import csv
     import io
@@ -93,7 +80,7 @@ def cmd_simulate(args) -> int:
     problem = load_problem(args.file)
     if problem.dynamics is None:
         raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate", "nothing")
-    design, _ = _design_for(problem)
+    design, _ = design_for(problem)
     out = _results_dir(args, problem, "simulation")
 
     def save(result):  # each finished scenario is on disk at once
@@ -123,7 +110,7 @@ def cmd_verify(args) -> int:
 
     problem = load_problem(args.file)
     needs_design = not args.skip_simulation or problem.plant is None
-    design = _design_for(problem)[0] if needs_design else problem.design
+    design = design_for(problem)[0] if needs_design else problem.design
     verdict = verify(problem, design, skip_simulation=args.skip_simulation)
     out = _results_dir(args, problem, "verification")
     obj = verdict.to_json()
@@ -146,7 +133,7 @@ def cmd_tune(args) -> int:
     from synth.problem import load_problem
 
     problem = load_problem(args.file)
-    design = _design_for(problem)[0] if problem.plant is None else problem.design
+    design = design_for(problem)[0] if problem.plant is None else problem.design
     result = tune(problem, design, seed=args.seed)
     out = _results_dir(args, problem, "tuning")
     obj = result.to_json()
@@ -205,7 +192,7 @@ def cmd_swept_sine(args) -> int:
         raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate", "nothing")
     if not 0 < args.fmin < args.fmax:
         raise ProblemError("<command line>", "--fmin/--fmax", "0 < fmin < fmax", f"{args.fmin}, {args.fmax}")
-    design, _ = _design_for(problem)
+    design, _ = design_for(problem)
     freqs = np.logspace(math.log10(args.fmin), math.log10(args.fmax), args.points)
     data = virtual_sweep(problem, design, freqs, math.radians(args.amplitude), cycles=args.cycles,
                          coulomb=args.coulomb)

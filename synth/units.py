@@ -4,56 +4,85 @@ A dimensional value in a problem file is either a string with its unit (``"100 m
 ``"2.52 N*m/deg"``) or a bare number meaning SI (m, N, N*m, rad, Pa, ...). Angles are
 dimensionless in pint; quantities *per angle* (stiffnesses) must name an angle unit when
 they carry a unit, so that ``"500 N"`` is not silently read as ``500 N/rad``.
+
+Safety: a unit string is checked against a small grammar before pint sees it (a number or a
+fraction such as ``1/6``, then unit names joined by ``*``, ``/`` and one-digit powers), so no
+expression of arbitrary size is ever evaluated (``"9**9**9 mm"`` is refused at once). Every value
+must be finite and, unless zero, of a plausible size for its kind (:attr:`Kind.span`).
 """
 
 from __future__ import annotations
 
+import functools
 import math
+import re
 from dataclasses import dataclass
 
-import pint
 
-UREG = pint.UnitRegistry()
+@functools.lru_cache(maxsize=None)
+def registry():
+    """The one pint registry, made on first use (it takes about 0.2 s)."""
+    import pint
+
+    return pint.UnitRegistry(cache_folder=":auto:")
 
 
 @dataclass(frozen=True)
 class Kind:
-    """A physical kind of value: its pint dimensionality, SI unit and an example."""
+    """A physical kind of value.
+
+    Attributes
+    ----------
+    name : the kind's name (a key of :data:`KINDS`)
+    si : the SI unit (pint spelling)
+    example : an example for error messages
+    span : (smallest, largest) magnitude a nonzero value may have, SI; beyond it a value is refused
+    per_angle : a stiffness per angle: a value with units must name an angle unit
+    """
 
     name: str
-    dimensionality: str
     si: str
     example: str
+    span: tuple[float, float]
     per_angle: bool = False
 
 
 KINDS = {
     k.name: k
     for k in [
-        Kind("length", "[length]", "m", "'100 mm'"),
-        Kind("angle", "", "rad", "'15 deg'"),
-        Kind("force", "[force]", "N", "'500 N'"),
-        Kind("torque", "[force]*[length]", "N*m", "'100 N*m'"),
-        Kind("torsional_stiffness", "[force]*[length]", "N*m/rad", "'2.52 N*m/deg'", True),
-        Kind("force_stiffness", "[force]", "N/rad", "'0.45 N/deg'", True),
-        Kind("spring_rate", "[force]/[length]", "N/m", "'18 N/mm'"),
-        Kind("pressure", "[pressure]", "Pa", "'845 MPa'"),
-        Kind("energy", "[energy]", "J", "'38 J'"),
-        Kind("time", "[time]", "s", "'1 ms'"),
-        Kind("frequency", "1/[time]", "Hz", "'2 Hz'"),
-        Kind("angular_speed", "1/[time]", "rad/s", "'3000 rpm'"),
-        Kind("velocity", "[length]/[time]", "m/s", "'17.3 mm/s'"),
-        Kind("mass", "[mass]", "kg", "'50 kg'"),
-        Kind("acceleration", "[length]/[time]**2", "m/s^2", "'1.62 m/s^2'"),
-        Kind("inertia", "[mass]*[length]**2", "kg*m^2", "'12 kg*cm^2'"),
-        Kind("rotational_damping", "[force]*[length]*[time]", "N*m*s/rad", "'0.01 N*m*s/rad'"),
-        Kind("linear_damping", "[force]*[time]/[length]", "N*s/m", "'0.5 N*s/mm'"),
-        Kind("momentum", "[force]*[time]", "N*s", "'2 N*s'"),
-        Kind("dimensionless", "", "1", "0.5"),
+        Kind("length", "m", "'100 mm'", (1e-6, 100.0)),
+        Kind("angle", "rad", "'15 deg'", (1e-9, 1e3)),
+        Kind("force", "N", "'500 N'", (1e-9, 1e9)),
+        Kind("torque", "N*m", "'100 N*m'", (1e-9, 1e8)),
+        Kind("torsional_stiffness", "N*m/rad", "'2.52 N*m/deg'", (1e-6, 1e9), True),
+        Kind("force_stiffness", "N/rad", "'0.45 N/deg'", (1e-6, 1e10), True),
+        Kind("spring_rate", "N/m", "'18 N/mm'", (1e-3, 1e10)),
+        Kind("pressure", "Pa", "'845 MPa'", (1.0, 1e13)),
+        Kind("energy", "J", "'38 J'", (1e-9, 1e9)),
+        Kind("time", "s", "'1 ms'", (1e-7, 1e6)),
+        Kind("frequency", "Hz", "'2 Hz'", (1e-6, 1e6)),
+        Kind("angular_speed", "rad/s", "'3000 rpm'", (1e-9, 1e6)),
+        Kind("velocity", "m/s", "'17.3 mm/s'", (1e-9, 1e3)),
+        Kind("mass", "kg", "'50 kg'", (1e-9, 1e6)),
+        Kind("acceleration", "m/s**2", "'1.62 m/s^2'", (1e-9, 1e4)),
+        Kind("inertia", "kg*m**2", "'12 kg*cm^2'", (1e-12, 1e6)),
+        Kind("rotational_damping", "N*m*s/rad", "'0.01 N*m*s/rad'", (1e-12, 1e9)),
+        Kind("linear_damping", "N*s/m", "'0.5 N*s/mm'", (1e-12, 1e10)),
+        Kind("momentum", "N*s", "'2 N*s'", (1e-9, 1e6)),
+        Kind("dimensionless", "", "0.5", (1e-12, 1e12)),
     ]
 }
 
 _ANGLE_UNITS = {"radian", "degree", "arcminute", "arcsecond", "turn", "revolution", "gradian"}
+
+_NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?"
+_NAME = r"[A-Za-z_][A-Za-z0-9_]{0,30}"
+_POWER = r"(?:\s*(?:\*\*|\^)\s*-?[1-9])?"
+_FACTOR = rf"(?:{_NAME}|\(\s*{_NAME}(?:\s*[*/]\s*{_NAME})*\s*\)){_POWER}"
+_UNIT_EXPR = rf"{_FACTOR}(?:\s*(?:[*/]\s*)?{_FACTOR})*"
+_QUANTITY = re.compile(rf"\s*(?:{_NUMBER}(?:\s*/\s*{_NUMBER})?)?\s*(?:/?\s*{_UNIT_EXPR})?\s*")
+#: The longest unit string accepted.
+MAX_TEXT = 80
 
 
 class UnitParseError(ValueError):
@@ -65,8 +94,29 @@ class UnitParseError(ValueError):
         self.found = found
 
 
-def _describe(kind: Kind) -> str:
-    return f"a {kind.name.replace('_', ' ')} like {kind.example} (or a bare number in {kind.si})"
+def describe(kind: str) -> str:
+    """What a value of this kind looks like, for error messages."""
+    k = KINDS[kind]
+    return f"a {k.name.replace('_', ' ')} like {k.example} (or a bare number in {k.si or 'SI'})"
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "...'"
+
+
+def _quantity(text: str, k: Kind):
+    """Parse a unit string safely; returns a pint Quantity."""
+    if len(text) > MAX_TEXT or not _QUANTITY.fullmatch(text):
+        raise UnitParseError(describe(k.name), f"{_short(text)}, which is not a number with a unit")
+    ureg = registry()
+    try:
+        q = ureg.Quantity(text.strip())
+    except Exception:  # pint's parser raises many types on malformed text
+        raise UnitParseError(describe(k.name), f"{_short(text)}, which is not a quantity pint can read") from None
+    if not hasattr(q, "dimensionality"):  # a plain number in a string
+        q = ureg.Quantity(float(q), "")
+    return q
 
 
 def to_si(value, kind: str) -> float:
@@ -87,47 +137,36 @@ def to_si(value, kind: str) -> float:
     Raises
     ------
     UnitParseError
-        On a wrong type, an unknown unit, or a unit of the wrong dimension.
+        On a wrong type, an unknown unit, a unit of the wrong dimension, a non-finite value or
+        one outside the kind's plausible span.
     """
     k = KINDS[kind]
     if isinstance(value, bool):
-        raise UnitParseError(_describe(k), f"the boolean {str(value).lower()}")
+        raise UnitParseError(describe(kind), f"the boolean {str(value).lower()}")
     if isinstance(value, (int, float)):
-        out = float(value)
+        out = float(value) if abs(value) < 1e300 else math.inf
     elif isinstance(value, str):
-        try:
-            q = UREG.Quantity(value.strip())
-        except Exception:  # pint's parser raises many types on malformed text
-            raise UnitParseError(_describe(k), f"{value!r}, which is not a quantity pint can read") from None
-        if not isinstance(q, pint.Quantity):  # a plain number in a string
-            q = UREG.Quantity(float(q), "")
-        expected_dim = UREG.Quantity(1, _reference_unit(k)).dimensionality
-        if q.dimensionality != expected_dim:
-            found_dim = _dimension_name(q.dimensionality)
-            raise UnitParseError(_describe(k), f"{value!r} ({found_dim})")
+        q = _quantity(value, k)
+        reference = registry().Quantity(1, k.si)
+        if q.dimensionality != reference.dimensionality:
+            raise UnitParseError(describe(kind), f"{_short(value)} ({_dimension_name(q.dimensionality)})")
         if k.per_angle:
-            names = {UREG.get_name(u) for u, p in q.unit_items() if p < 0}
+            names = {registry().get_name(u) for u, p in q.unit_items() if p < 0}
             if not names & _ANGLE_UNITS:
-                raise UnitParseError(_describe(k), f"{value!r}, which is not per angle")
-        out = float(q.to(_reference_unit(k)).magnitude)
+                raise UnitParseError(describe(kind), f"{_short(value)}, which is not per angle")
+        try:
+            out = float(q.to(k.si).magnitude)
+        except (OverflowError, ValueError):
+            out = math.inf
     else:
-        raise UnitParseError(_describe(k), f"a {type(value).__name__} ({value!r})")
+        raise UnitParseError(describe(kind), f"a {type(value).__name__} ({_short(value)})")
     if not math.isfinite(out):
-        raise UnitParseError(_describe(k), f"{value!r}, which is not finite")
+        raise UnitParseError(describe(kind), f"{_short(value)}, which is not finite")
+    lo, hi = k.span
+    if out != 0 and not lo <= abs(out) <= hi:
+        raise UnitParseError(f"{describe(kind)} of size {lo:g} to {hi:g} {k.si}".rstrip(),
+                             f"{_short(value)} = {out:.3g} {k.si}".rstrip())
     return out
-
-
-_REFERENCE = {
-    "length": "m", "angle": "rad", "force": "N", "torque": "N*m", "torsional_stiffness": "N*m/rad",
-    "force_stiffness": "N/rad", "spring_rate": "N/m", "pressure": "Pa", "energy": "J", "time": "s",
-    "frequency": "Hz", "angular_speed": "rad/s", "velocity": "m/s", "mass": "kg",
-    "acceleration": "m/s**2", "inertia": "kg*m**2", "rotational_damping": "N*m*s/rad",
-    "linear_damping": "N*s/m", "momentum": "N*s", "dimensionless": "",
-}
-
-
-def _reference_unit(k: Kind) -> str:
-    return _REFERENCE[k.name]
 
 
 _NAMED_DIMENSIONS = ["length", "force", "torque", "pressure", "time", "frequency", "velocity", "mass",
@@ -138,12 +177,25 @@ def _dimension_name(dim) -> str:
     if not dim:
         return "dimensionless"
     for name in _NAMED_DIMENSIONS:
-        if UREG.Quantity(1, _REFERENCE[name]).dimensionality == dim:
+        if registry().Quantity(1, KINDS[name].si).dimensionality == dim:
             return "a " + name.replace("_", " ").replace("frequency", "frequency or speed")
     return str(dim)
 
 
-def from_si(value: float, unit: str) -> float:
-    """Express an SI float in an engineering unit (for reports), e.g. ``from_si(0.1, 'mm')``."""
-    q = UREG.Quantity(value, UREG.Quantity(1, unit).to_base_units().units)
-    return float(q.to(unit).magnitude)
+def si_text(value: float, kind: str) -> str:
+    """An SI value written as a problem-file string that :func:`to_si` reads back exactly (``"0.4 m"``)."""
+    unit = KINDS[kind].si
+    return f"{float(value)!r} {unit}".strip() if unit else repr(float(value))
+
+
+def check_si(value, kind: str) -> float:
+    """Check an SI number of a kind (finite, within the kind's span unless zero); returns it as float.
+
+    Raises
+    ------
+    UnitParseError
+        Naming what was expected and what was found.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise UnitParseError(describe(kind), f"a {type(value).__name__} ({_short(value)})")
+    return to_si(value, kind)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from synth.cli import main
-from synth.evaluate import evaluate, installed_length_for_stiffness
+from synth.evaluate import evaluate
 from synth.model import lsm
 from tests.conftest import EXAMPLE, example_text, run_cli, write_problem
 
@@ -69,7 +69,7 @@ def test_adjustment_settings(example):
 def test_installed_length_for_stiffness_meets_the_bound_with_offset(example):
     d = example.design.replace(phi=15 * DEG)
     q = np.linspace(-5 * DEG, 5 * DEG, 201)
-    l_st = installed_length_for_stiffness(d, q, 0.45 / DEG)
+    l_st = lsm.installed_length_for_stiffness(d, q, 0.45 / DEG)
     k = lsm.stiffness(d.replace(l_st=l_st), q)
     assert k.min() == pytest.approx(0.45 / DEG, rel=1e-9)
 

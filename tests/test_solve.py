@@ -41,7 +41,7 @@ def with_values(problem, section, **changes):
 def test_liu2018_recovers_the_hand_design(paper_solution, example, hand):
     s = paper_solution
     assert s.status == "optimal"
-    assert all(ok for _, ok, _, _ in s.dense_check), s.dense_check
+    assert all(c.passed for c in s.checks), s.report()
     assert len(s.evaluation.curve["q"]) >= 2001
     for name in ("T_prime", "k", "d", "L_tor"):
         assert getattr(s.design, name) == pytest.approx(getattr(example.design, name), rel=0.01), name
@@ -69,7 +69,7 @@ def test_longer_torsion_bar_cuts_the_force_error(paper, paper_solution):
 
 def test_offset_layout_beats_the_hand_design_fivefold(hand):
     s = solve(load_problem(PROBLEMS / "liu2018_phi.toml"))
-    assert s.status == "optimal" and all(ok for _, ok, _, _ in s.dense_check)
+    assert s.status == "optimal" and all(c.passed for c in s.checks)
     m = s.evaluation.metrics
     assert m["max_force_error"] * 5 <= hand.metrics["max_force_error"]
     assert m["spring_energy_max"] <= 38.0152 * (1 + 1e-6)
@@ -79,7 +79,7 @@ def test_offset_layout_beats_the_hand_design_fivefold(hand):
 
 def test_offset_layout_no_worse_anywhere_still_threefold(hand):
     s = solve(load_problem(PROBLEMS / "liu2018_phi_window.toml"))
-    assert s.status == "optimal" and all(ok for _, ok, _, _ in s.dense_check)
+    assert s.status == "optimal" and all(c.passed for c in s.checks)
     m = s.evaluation.metrics
     assert m["max_force_error"] * 3 <= hand.metrics["max_force_error"]
     assert m["max_force_error_window"] <= hand.metrics["max_force_error_window"] * (1 + 1e-6)

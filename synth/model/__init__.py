@@ -14,6 +14,8 @@ from synth.model.lsm import (
     force,
     force_error,
     hinge_distance,
+    installed_length_for_stiffness,
+    pretwist_for_force,
     required_force,
     spring_energy,
     spring_forces,
@@ -21,13 +23,15 @@ from synth.model.lsm import (
     stiffness_at_zero_closed_form,
     torque,
     torsion_energy,
+    torsional_stiffness_at_zero,
     zero_stiffness_installed_length,
 )
-from synth.model import torsion_bar
+from synth.model import drive, torsion_bar
 
 __all__ = [
     "CURVE_NAMES", "curves", "DESIGN_VECTOR_FIELDS", "Design", "design_from_vector", "design_vector", "compression", "energy",
     "force", "force_error", "hinge_distance", "required_force", "spring_energy", "spring_forces",
     "stiffness", "stiffness_at_zero_closed_form", "torque", "torsion_energy",
-    "zero_stiffness_installed_length", "torsion_bar",
+    "zero_stiffness_installed_length", "torsion_bar", "drive", "installed_length_for_stiffness",
+    "pretwist_for_force", "torsional_stiffness_at_zero",
 ]

@@ -120,6 +120,31 @@ def stiffness(design: Design, q):
     return np.asarray(out).reshape(qa.shape)
 
 
+def pretwist_for_force(design: Design, force):
+    """The pre-twist that sets the required force: q_st = F R / T' (Eq. 27, 40; section 2.3.2), rad."""
+    return force * design.R / design.T_prime
+
+
+def torsional_stiffness_at_zero(design: Design):
+    """K_t = R K_ACFS(0), the LSM's torsional stiffness at the working point (Eq. 53), N*m/rad."""
+    return design.R * stiffness(design, 0.0)
+
+
+def installed_length_for_stiffness(design: Design, q, target) -> float:
+    """Least l_st with K_ACFS(q) >= target at every angle of ``q`` (numeric design), m.
+
+    Exact: the spring compression, hence the torque and K_ACFS, is affine in l_st (Eq. 24), so
+    one secant step solves K(l_st) = target at each angle.
+    """
+    import numpy as np
+
+    q = np.atleast_1d(np.asarray(q, float))
+    h = 1e-3
+    k_a = stiffness(design, q)
+    k_b = stiffness(design.replace(l_st=design.l_st + h), q)
+    return float(np.max(design.l_st + (target - k_a) * h / (k_b - k_a)))
+
+
 def stiffness_at_zero_closed_form(design: Design):
     """K_ACFS(0) = [T' - n k (l0 - l_st) r e / (e - r)] / R (model.md section 1; phi = 0 only), N/rad."""
     e, r = design.e, design.r

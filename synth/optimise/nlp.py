@@ -1,13 +1,14 @@
 """The parametric NLP of LSM synthesis (CasADi SX graph, IPOPT with exact derivatives).
 
-Built once per problem *structure* (spring count, objective kind, sample points); the
-requirement values, envelope limits and caps enter as NLP parameters or as constraint bounds
-at call time, so sweeps re-solve without rebuilding, warm-started.
+The rows come from the requirement registry (:mod:`synth.requirements`): each requirement the
+problem asks for is applied symbolically at the samples of its domain (0..q_H, 0..window: the
+symmetry of the layout covers the other half). The objective minimises measures (the max or RMS
+force error, the largest spring energy) through epigraph variables; a requirement that caps the
+minimised measure bounds its epigraph variable.
 
-Symmetry: for every offset phi the force error is odd in q and the spring energy, the stiffness
-and the set of spring loads are even (model.md section 1b: the +phi and -phi halves mirror each
-other), so the samples cover 0..q_H (and 0..control window); the dense re-check covers the
-whole stroke.
+Built once per problem *structure* (spring count, objective, sample points, which requirements are
+present); the limits' values are row bounds and the problem quantities (R, q_H, window, Q_C, G) NLP
+parameters, both set at call time, so sweeps re-solve without rebuilding, warm-started.
 """
 
 from __future__ import annotations
@@ -19,42 +20,32 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from synth.model import lsm
 from synth.model.design import Design
 from synth.optimise.variables import NAMES, VariableSet, variable_set
 from synth.problem.types import Problem
+from synth.requirements import DEFAULT, MEASURES, Context, Registry, objective_measures
 
 INF = math.inf
-
-#: Families that phase one may relax (the requirements); the physics equalities stay hard.
-RELAXABLE = ("stability", "shear_stress", "torsion_bar_length", "no_torque_reversal", "spring_load_min",
-             "spring_load_max", "compression", "spring_compression", "e_max", "r_min", "hinge_gap", "spring_energy_cap",
-             "force_error_cap", "max_force_error", "max_force_error_window")
 
 
 @dataclass(frozen=True)
 class Row:
-    """One constraint row: ``expr / scale`` in [lower / scale, upper / scale]; SI ``unit``."""
+    """One constraint row: ``expr / scale`` within the bounds of ``name`` (a requirement or an
+    epigraph row ``"<measure>_epigraph"``), at the sample ``q`` (a fraction of the domain; None at a point)."""
 
-    family: str
+    name: str
     expr: object
     scale: float
-    unit: str
     q: float | None = None
-
-
-def reference_values(problem: Problem) -> dict:
-    """Normalisation of the objectives (documented in the README).
-
-    F_ref = 1 % of the rated force (N); E_ref = rated_force * R * q_H / 2, the ideal spring energy
-    of a torsion bar at the no-reversal limit with min_force = rated_force (J).
-    """
-    req, env = problem.requirements, problem.envelope
-    return {"force": 0.01 * req.rated_force, "energy": 0.5 * req.rated_force * env.reel_radius * req.stroke}
+    side: str = ""  # epigraph rows: "upper" (value - t <= 0) or "lower" (value + t >= 0)
 
 
 def _fractions(n: int) -> np.ndarray:
     return np.linspace(0.0, 1.0, n)
+
+
+def _sense_bounds(sense: str, limit: float) -> tuple[float, float]:
+    return {"<=": (-INF, limit), ">=": (limit, INF), "==": (limit, limit), "|<=|": (-limit, limit)}[sense]
 
 
 class LSMProgram:
@@ -63,17 +54,23 @@ class LSMProgram:
     Parameters
     ----------
     problem : Problem
-        Supplies the structure (spring count, objective, sample counts) and the scales.
+        Supplies the structure (spring count, objective, sample counts, which requirements exist)
+        and the scales.
     stroke_fractions, window_fractions : array, optional
         Sample angles as fractions of q_H (and of the control window), in 0..1; refinement adds
         points here.
-    elastic : bool
-        Build the phase-one problem: one slack per relaxable family, minimise their sum.
+    elastic : bool or tuple of names
+        Build a phase-one problem: one slack per relaxable requirement (or only the named ones),
+        minimise their sum.
+    registry : Registry
+        The requirements (default: :data:`synth.requirements.DEFAULT`).
     """
 
-    def __init__(self, problem: Problem, stroke_fractions=None, window_fractions=None, elastic=False):
+    def __init__(self, problem: Problem, stroke_fractions=None, window_fractions=None, elastic=False,
+                 registry: Registry = DEFAULT):
         t0 = time.perf_counter()
         self.problem = problem
+        self.registry = registry
         self.elastic = elastic
         opts = problem.solver
         self.stroke_fractions = np.unique(np.asarray(
@@ -82,238 +79,177 @@ class LSMProgram:
             window_fractions if window_fractions is not None else _fractions(max(5, (opts.samples + 1) // 6)),
             float))
         self.variables: VariableSet = variable_set(problem)
-        self.refs = reference_values(problem)
+        self.measures = objective_measures(problem)
+        self.refs = {m: MEASURES[m].reference(problem) for m in MEASURES}
+        self.structure = self.structure_of(problem)
         self._build()
         self.build_time = time.perf_counter() - t0
 
+    def structure_of(self, problem: Problem) -> tuple:
+        """What a problem must share with the one this program was built for, to be solved by it."""
+        vs = variable_set(problem)
+        phi = NAMES.index("phi")
+        return (problem.springs.count, problem.objective.minimise, problem.objective.force_error_measure,
+                tuple(r.name for r, _ in self.registry.active(problem)),
+                bool(vs.lower[phi] == 0 == vs.upper[phi]))
+
+    def fits(self, problem: Problem) -> bool:
+        """True when this program can solve ``problem`` (same structure)."""
+        return self.structure_of(problem) == self.structure
+
     # -- construction -------------------------------------------------------------------------
+    def _samples(self, where: str, at_zero: bool) -> list:
+        if where == "point":
+            return [None]
+        fr = self.stroke_fractions if where == "stroke" else self.window_fractions
+        return [float(s) for s in fr if at_zero or s > 0]
+
     def _build(self):
-        pb, vs, refs = self.problem, self.variables, self.refs
-        obj = pb.objective
+        pb, vs = self.problem, self.variables
         x = ca.SX.sym("x", len(NAMES))
-        p = ca.SX.sym("p", 5)  # R, q_H, control window, Q_C, G
-        R, q_h, w, q_c, G = (p[i] for i in range(5))
-        phys = {name: x[i] * vs.scale[i] for i, name in enumerate(NAMES)}
-        design = Design(**phys, n_springs=pb.springs.count, R=R)
+        p = ca.SX.sym("p", 1 + len(Context.FIELDS))  # R, then the Context fields
+        R = p[0]
+        ctx = Context.symbolic(p[1:])
+        design = Design(**{name: x[i] * vs.scale[i] for i, name in enumerate(NAMES)},
+                        n_springs=pb.springs.count, R=R)
         self.symbolic_design = design
-        use_t = obj.minimise in ("force_error", "weighted")
-        use_e = obj.minimise in ("spring_energy", "weighted")
-        extra, extra_names = [], []
-        if use_t:
-            extra.append(ca.SX.sym("t"))
-            extra_names.append("force_error_slack")
-        if use_e:
-            extra.append(ca.SX.sym("E"))
-            extra_names.append("spring_energy_slack")
-        self.extra_names = extra_names
-        t = extra[extra_names.index("force_error_slack")] * refs["force"] if use_t else None
-        E = extra[extra_names.index("spring_energy_slack")] * refs["energy"] if use_e else None
+        one_half = self.structure[-1]  # phi fixed at 0: the two spring halves coincide
 
-        spr, req = pb.springs, pb.requirements
-        fmax = spr.max_load
-        f_scale = max(pb.requirements.rated_force, fmax)
-        k_scale = max(req.min_stiffness, 1e-3 * float(vs.scale[0]) / pb.envelope.reel_radius)
-        len_scale = max(pb.envelope.e_max, 1e-3)
+        def values(fn, where, at_zero, halves):
+            out = []
+            for s in self._samples(where, at_zero):
+                q = None if s is None else s * (ctx.q_H if where == "stroke" else ctx.window)
+                v = fn(design, q, ctx)
+                entries = (list(v)[:1] if one_half else list(v)) if halves else [v]
+                out.extend((s, e) for e in entries)
+            return out
+
+        extra, self.extra_names, epi = [], [], {}
+        for m in self.measures:
+            sym = ca.SX.sym(m)
+            extra.append(sym)
+            self.extra_names.append(m)
+            epi[m] = sym * self.refs[m]
         rows: list[Row] = []
-        add = rows.append
-        T, q_st, d, L = design.T_prime, design.q_st, design.d, design.L_tor
-        add(Row("required_force", T * q_st / R, req.rated_force, "N"))
-        add(Row("torsion_bar_rate", 32 * L * T / (math.pi * d**4 * G), 1.0, "1"))
-        add(Row("shear_stress", 16 * (q_c + T * q_h) / (math.pi * d**3), pb.torsion_bar.allowable_shear_stress, "Pa"))
-        add(Row("torsion_bar_length", L, max(pb.envelope.torsion_bar_length_max, 1e-3), "m"))
-        add(Row("no_torque_reversal", T * q_h / R, req.min_force, "N"))
-        add(Row("e_max", design.e, len_scale, "m"))
-        add(Row("r_min", design.r, len_scale, "m"))
-        add(Row("hinge_gap", design.e - design.r, len_scale, "m"))
-        add(Row("l_st_below_l0", design.l0 - design.l_st, len_scale, "m"))
-        for s in self.window_fractions:
-            add(Row("stability", lsm.stiffness(design, s * w), k_scale, "N/rad", float(s)))
-        phi_fixed_zero = vs.lower[NAMES.index("phi")] == 0 == vs.upper[NAMES.index("phi")]
-        halves = (0,) if phi_fixed_zero else (0, 1)
-        fe_rows, energy_exprs = [], []
-        for s in self.stroke_fractions:
-            q = s * q_h
-            forces = lsm.spring_forces(design, q)
-            for h in halves:
-                add(Row("spring_load_min", forces[h], f_scale, "N", float(s)))
-                add(Row("spring_load_max", forces[h], f_scale, "N", float(s)))
-                delta = lsm.compression(design, q)[h]
-                add(Row("spring_compression", delta / design.l0, 1.0, "1", float(s)))
-                if spr.load_window[0] == 0:
-                    add(Row("compression", delta, len_scale, "m", float(s)))
-            energy_exprs.append((float(s), lsm.spring_energy(design, q)))
-            if s > 0:
-                fe_rows.append((float(s), lsm.force_error(design, q)))
-        for s in self.window_fractions:
-            if s > 0:
-                add(Row("max_force_error_window", lsm.force_error(design, s * w), f_scale, "N", float(s)))
-        for s, fe in fe_rows:
-            add(Row("max_force_error", fe, f_scale, "N", s))
-        rms = ca.sqrt(sum(fe * fe for _, fe in fe_rows) / len(fe_rows)) if fe_rows else 0
-        if use_t:
-            if obj.force_error_measure == "max":
-                for s, fe in fe_rows:
-                    add(Row("force_error_slack_upper", fe - t, refs["force"], "N", s))
-                    add(Row("force_error_slack_lower", fe + t, refs["force"], "N", s))
+        self._measure_exprs = {}
+        for m, aggregate in self.measures.items():
+            meas = MEASURES[m]
+            vals = values(meas.value, meas.where, meas.at_zero, False)
+            ref = self.refs[m]
+            if aggregate == "rms":
+                rms = ca.sqrt(sum(v * v for _, v in vals) / len(vals))
+                rows.append(Row(f"{m}_epigraph", rms - epi[m], ref, side="upper"))
+                self._measure_exprs[m] = rms
+                continue
+            for s, v in vals:
+                rows.append(Row(f"{m}_epigraph", v - epi[m], ref, s, "upper"))
+                if meas.absolute:
+                    rows.append(Row(f"{m}_epigraph", v + epi[m], ref, s, "lower"))
+            self._measure_exprs[m] = ca.mmax(ca.vertcat(*[ca.fabs(v) if meas.absolute else v for _, v in vals]))
+        self.requirement_rows = {}
+        for r, limit in self.registry.active(pb):
+            scale = r.scale_for(pb, limit)
+            aggregate = r.aggregate_for(pb)
+            first = len(rows)
+            if r.measure in self.measures and self.measures[r.measure] == aggregate:
+                rows.append(Row(r.name, epi[r.measure], scale))
             else:
-                add(Row("force_error_slack_upper", rms - t, refs["force"], "N"))
-            add(Row("force_error_cap", t, refs["force"], "N"))
-        else:
-            if obj.force_error_measure == "max":
-                for s, fe in fe_rows:
-                    add(Row("force_error_cap", fe, refs["force"], "N", s))
-            else:
-                add(Row("force_error_cap", rms, refs["force"], "N"))
-        for s, v in energy_exprs:
-            if use_e:
-                add(Row("spring_energy_slack", v - E, refs["energy"], "J", s))
-            else:
-                add(Row("spring_energy_cap", v, refs["energy"], "J", s))
-        if use_e:
-            add(Row("spring_energy_cap", E, refs["energy"], "J"))
-        # rows whose limits are both absent (optional requirements and caps not given) are dropped:
-        # whether a limit is present is part of the structure, its value is not
-        lbg, ubg = self._si_bounds(pb, rows)
-        self.rows = [r for r, lo, hi in zip(rows, lbg, ubg) if np.isfinite(lo) or np.isfinite(hi)]
-        rows = self.rows
+                vals = values(r.value, r.where, r.at_zero, r.halves)
+                if aggregate == "rms":
+                    rows.append(Row(r.name, ca.sqrt(sum(v * v for _, v in vals) / len(vals)), scale))
+                else:
+                    rows.extend(Row(r.name, v, scale, s) for s, v in vals)
+            self.requirement_rows[r.name] = (first, len(rows))
+        self.rows = rows
 
-        if obj.minimise == "force_error":
-            f = t / refs["force"]
-        elif obj.minimise == "spring_energy":
-            f = E / refs["energy"]
-        else:
-            f = obj.weight_force_error * t / refs["force"] + obj.weight_spring_energy * E / refs["energy"]
-        self.rms_expr = rms
+        weights = {"force_error": pb.objective.weight_force_error if pb.objective.minimise == "weighted" else 1.0,
+                   "spring_energy": pb.objective.weight_spring_energy if pb.objective.minimise == "weighted" else 1.0}
+        f = sum(weights[m] * sym for m, sym in zip(self.extra_names, extra))
         self.n_design = len(NAMES)
         X = ca.vertcat(x, *extra)
         g = ca.vertcat(*[r.expr / r.scale for r in rows])
         self._x, self._p, self._g = X, p, g
-        self.slack_families = []
+        self.slack_names = []
         if self.elastic:
             X, f, g = self._elastic(X, g)
         self._f = f
         nlp = {"x": X, "p": p, "f": f, "g": g}
         base = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                 "ipopt.tol": pb.solver.tolerance, "ipopt.max_iter": 3000, "ipopt.acceptable_iter": 15,
-                "ipopt.acceptable_tol": 1e-7, "ipopt.constr_viol_tol": 1e-9,
-                "error_on_fail": False}
+                "ipopt.acceptable_tol": 1e-7, "ipopt.constr_viol_tol": 1e-9, "error_on_fail": False}
         self.solver = ca.nlpsol("lsm", "ipopt", nlp, base)
         warm = dict(base)
         warm.update({"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
                      "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-7,
                      "ipopt.warm_start_slack_bound_push": 1e-9})
         self.warm_solver = ca.nlpsol("lsm_warm", "ipopt", nlp, warm)
-        self._evalf = ca.Function("rows", [self._x, p], [self._g, rms])
+        self._evalf = ca.Function("rows", [self._x, p], [self._g])
+        self._measuref = ca.Function("measures", [x, p], [ca.vertcat(*[self._measure_exprs[m]
+                                                                        for m in self.extra_names] or [0])])
 
     def _elastic(self, X, g):
-        """Phase one: one slack per relaxable family with a finite bound; minimise their sum."""
+        """Phase one: one slack per relaxable requirement (or per named one); minimise their sum."""
         lbg, ubg = self.row_bounds(self.problem)
-        fams = sorted({r.family for r, lo, hi in zip(self.rows, lbg, ubg)
-                       if r.family in RELAXABLE and (np.isfinite(lo) or np.isfinite(hi))})
-        s = ca.SX.sym("s", len(fams))
-        idx = {f: i for i, f in enumerate(fams)}
-        new_g, new_bounds, origin = [], [], []
-        for j, (r, lo, hi) in enumerate(zip(self.rows, lbg, ubg)):
-            if r.family not in idx:
+        chosen = self.elastic if isinstance(self.elastic, (tuple, list)) else None
+        names = [r.name for r, _ in self.registry.active(self.problem)
+                 if r.relaxable and (chosen is None or r.name in chosen)]
+        s = ca.SX.sym("s", len(names))
+        idx = {n: i for i, n in enumerate(names)}
+        new_g, bounds = [], []
+        for j, (row, lo, hi) in enumerate(zip(self.rows, lbg, ubg)):
+            if row.name not in idx:
                 new_g.append(g[j])
-                new_bounds.append((lo, hi))
-                origin.append(j)
+                bounds.append((lo, hi))
                 continue
-            sj = s[idx[r.family]]
+            sj = s[idx[row.name]]
             if np.isfinite(lo):
                 new_g.append(g[j] + sj)
-                new_bounds.append((lo, INF))
-                origin.append(j)
+                bounds.append((lo, INF))
             if np.isfinite(hi):
                 new_g.append(g[j] - sj)
-                new_bounds.append((-INF, hi))
-                origin.append(j)
-        self.slack_families = fams
-        self._elastic_bounds = np.array(new_bounds).reshape(-1, 2)
-        self._elastic_origin = origin
+                bounds.append((-INF, hi))
+        self.slack_names = names
+        self._elastic_rows = np.array(bounds, float).reshape(-1, 2)
         return ca.vertcat(X, s), ca.sum1(s), ca.vertcat(*new_g)
 
     # -- bounds and parameters at call time ------------------------------------------------------
     def parameters(self, problem: Problem) -> np.ndarray:
-        env, req = problem.envelope, problem.requirements
-        return np.array([env.reel_radius, req.stroke, req.control_window, req.design_force * env.reel_radius,
-                         problem.torsion_bar.shear_modulus])
+        return np.array([problem.envelope.reel_radius, *Context.of(problem).vector()], float)
 
     def row_bounds(self, problem: Problem):
-        """(lbg, ubg) of the rows, scaled, from the problem's values (inf where absent)."""
-        lb, ub = self._si_bounds(problem, self.rows)
-        scale = np.array([r.scale for r in self.rows])
-        return lb / scale, ub / scale
-
-    @staticmethod
-    def _si_bounds(problem: Problem, rows):
-        req, env, spr, obj = problem.requirements, problem.envelope, problem.springs, problem.objective
-        cap = lambda v: INF if v is None else v  # noqa: E731
-        si = {
-            "required_force": (req.rated_force, req.rated_force),
-            "torsion_bar_rate": (1.0, 1.0),
-            "shear_stress": (-INF, problem.torsion_bar.allowable_shear_stress),
-            "torsion_bar_length": (-INF, env.torsion_bar_length_max),
-            "no_torque_reversal": (-INF, req.min_force),
-            "e_max": (-INF, env.e_max),
-            "r_min": (env.r_min, INF),
-            "hinge_gap": (env.hinge_gap_min, INF),
-            "l_st_below_l0": (0.0, INF),
-            "stability": (req.min_stiffness, INF),
-            "spring_load_min": (spr.load_window[0] * spr.max_load, INF),
-            "spring_load_max": (-INF, spr.load_window[1] * spr.max_load),
-            "compression": (0.0, INF),
-            "spring_compression": (-INF, spr.max_compression),
-            "max_force_error": (-cap(req.max_force_error), cap(req.max_force_error)),
-            "max_force_error_window": (-cap(req.max_force_error_window), cap(req.max_force_error_window)),
-            "force_error_slack_upper": (-INF, 0.0),
-            "force_error_slack_lower": (0.0, INF),
-            "spring_energy_slack": (-INF, 0.0),
-            "spring_energy_cap": (-INF, cap(obj.spring_energy_max)),
-        }
-        fe_cap = cap(obj.force_error_max)
-        lb, ub = [], []
-        for r in rows:
-            if r.family == "force_error_cap":  # per-sample rows are two-sided, slack/RMS rows not
-                lo, hi = (-fe_cap if r.q is not None else -INF), fe_cap
+        """(lbg, ubg) of the rows, scaled, from the problem's limits."""
+        limits = {r.name: (r, lim) for r, lim in self.registry.active(problem)}
+        lb, ub = np.empty(len(self.rows)), np.empty(len(self.rows))
+        for j, row in enumerate(self.rows):
+            if row.side == "upper":
+                lo, hi = -INF, 0.0
+            elif row.side == "lower":
+                lo, hi = 0.0, INF
             else:
-                lo, hi = si[r.family]
-            lb.append(lo)
-            ub.append(hi)
-        return np.array(lb, float), np.array(ub, float)
+                r, lim = limits[row.name]
+                lo, hi = _sense_bounds(r.sense, lim)
+            lb[j], ub[j] = lo / row.scale, hi / row.scale
+        return lb, ub
 
     def bounds(self, problem: Problem):
         """All call-time inputs: lbx, ubx, lbg, ubg, p (scaled)."""
+        if not self.fits(problem):
+            raise ValueError("the problem's structure differs from the program's: build a new LSMProgram")
         vs = variable_set(problem)
-        lbx = list(vs.lower / self.variables.scale)
-        ubx = list(vs.upper / self.variables.scale)
-        for name in self.extra_names:
-            lbx.append(0.0)
-            ubx.append(INF)
+        lbx = list(vs.lower / self.variables.scale) + [0.0] * len(self.extra_names)
+        ubx = list(vs.upper / self.variables.scale) + [INF] * len(self.extra_names)
         lbg, ubg = self.row_bounds(problem)
         if self.elastic:
-            lbx += [0.0] * len(self.slack_families)
-            ubx += [INF] * len(self.slack_families)
-            lbg, ubg = self._elastic_bounds[:, 0], self._elastic_bounds[:, 1]
+            lbx += [0.0] * len(self.slack_names)
+            ubx += [INF] * len(self.slack_names)
+            lbg, ubg = self._elastic_rows[:, 0], self._elastic_rows[:, 1]
         return np.array(lbx), np.array(ubx), np.asarray(lbg), np.asarray(ubg), self.parameters(problem)
 
     # -- solving --------------------------------------------------------------------------------
     def initial_extra(self, design_x: np.ndarray, problem: Problem) -> list:
-        """Initial slacks consistent with a design point (scaled)."""
-        g, rms = self._evalf(np.concatenate([design_x, np.zeros(len(self.extra_names))]),
-                             self.parameters(problem))
-        g = np.asarray(g).ravel()
-        out = []
-        for name in self.extra_names:
-            if name == "force_error_slack":
-                fam = "max_force_error" if problem.objective.force_error_measure == "max" else None
-                vals = [abs(g[j]) * r.scale for j, r in enumerate(self.rows) if r.family == fam]
-                val = max(vals) if vals else float(rms)
-                out.append(1.05 * val / self.refs["force"] + 1e-3)
-            else:
-                vals = [g[j] * r.scale for j, r in enumerate(self.rows) if r.family == "spring_energy_slack"]
-                out.append(1.05 * max(vals) / self.refs["energy"] + 1e-3)
-        return out
+        """Initial epigraph variables consistent with a design point (scaled): 5 % above the measures."""
+        vals = np.asarray(self._measuref(design_x, self.parameters(problem)), float).ravel()
+        return [1.05 * v / self.refs[m] + 1e-3 for m, v in zip(self.extra_names, vals)]
 
     def solve(self, x0_design_si, problem: Problem | None = None, warm: dict | None = None):
         """One IPOPT solve, cold from a design point (SI, NAMES order) or warm from an earlier raw
@@ -321,7 +257,7 @@ class LSMProgram:
         problem = problem or self.problem
         lbx, ubx, lbg, ubg, p = self.bounds(problem)
         if warm is not None:
-            x0 = np.asarray(warm["x"]).ravel()
+            x0 = np.clip(np.asarray(warm["x"]).ravel(), lbx, ubx)
             solver = self.warm_solver
             args = {"lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}
         else:
@@ -329,7 +265,7 @@ class LSMProgram:
             xd = np.clip(xd, lbx[: self.n_design], ubx[: self.n_design])
             x0 = np.concatenate([xd, self.initial_extra(xd, problem)])
             if self.elastic:
-                x0 = np.concatenate([x0, np.ones(len(self.slack_families))])
+                x0 = np.concatenate([x0, np.ones(len(self.slack_names))])
             solver = self.solver
             args = {}
         t0 = time.perf_counter()
@@ -350,8 +286,19 @@ class LSMProgram:
         vals = {name: float(v) for name, v in zip(NAMES, design_si)}
         return Design(**vals, n_springs=problem.springs.count, R=problem.envelope.reel_radius)
 
-    def row_values(self, raw: dict, problem: Problem | None = None) -> np.ndarray:
-        """Rows (scaled) at a solution of the non-elastic problem."""
-        problem = problem or self.problem
-        g, _ = self._evalf(raw["x"][: self.n_design + len(self.extra_names)], self.parameters(problem))
-        return np.asarray(g).ravel()
+    def multipliers(self, raw: dict) -> dict:
+        """Per requirement: the sum of its rows' IPOPT multipliers divided by the row scale (the change
+        of the normalised objective per SI unit of the limit; positive: an upper limit binds)."""
+        lam = raw["lam_g"]
+        out = {}
+        for name, (a, b) in self.requirement_rows.items():
+            out[name] = float(sum(lam[j] / self.rows[j].scale for j in range(a, b))) if not self.elastic else 0.0
+        return out
+
+    def slacks(self, raw: dict) -> dict:
+        """Phase one: each relaxed requirement's violation at the least-violation point, SI."""
+        if not self.slack_names:
+            return {}
+        s = raw["x"][-len(self.slack_names):]
+        scale = {r.name: r.scale for r in self.rows}
+        return {n: float(v * scale[n]) for n, v in zip(self.slack_names, s)}

@@ -4,33 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from synth.evaluate import Evaluation
+from synth.checks import checks_table
+from synth.evaluate import UNITS_LINE, Evaluation
 from synth.report import DESIGN_UNITS, fmt, table
 
-
-@dataclass(frozen=True)
-class ConstraintReport:
-    """One named constraint family at the optimum (the worst of its rows), SI.
-
-    ``multiplier`` is the sum of the family's IPOPT multipliers divided by the row scale: the
-    change of the normalised objective per SI unit of the limit (positive: an upper limit binds).
-    """
-
-    name: str
-    value: float
-    lower: float | None
-    upper: float | None
-    margin: float
-    active: bool
-    multiplier: float
-    unit: str
-
-    def to_json(self) -> dict:
-        return {"name": self.name, "value": self.value, "lower": self.lower, "upper": self.upper,
-                "margin": self.margin, "active": self.active, "multiplier": self.multiplier, "unit": self.unit}
+OBJECTIVE_UNITS = {"force_error_max": "N", "force_error_rms": "N", "spring_energy": "J", "weighted": "1",
+                   "phase_one_violation": "1", "none": "1"}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Solution:
     """The outcome of a synthesis.
 
@@ -45,9 +27,9 @@ class Solution:
     iterations, solve_time_s : of all IPOPT solves together, and wall time of the whole synthesis
     starts, starts_converged : multi-start counts
     refinements : rounds of adding samples after a dense-check violation
-    constraints : ConstraintReport per family
-    dense_check : the evaluate checks plus the caps on the dense grid, as (name, ok, margin, unit)
-    conflicts : for "infeasible": [{"name", "violation", "unit"}] of phase one, largest first
+    checks : the constraint report: every requirement on the dense grid (the evaluation's checks)
+        with the NLP multipliers of its rows
+    conflicts : for "infeasible": [{"name", "violation", "unit", "key"}] of phase one, largest first
     message : one line for the user
     extra : more JSON-able solver facts (for "infeasible": the binding requirements)
     internals : the raw IPOPT result and the LSMProgram (for warm starts), not serialised
@@ -63,24 +45,47 @@ class Solution:
     starts: int
     starts_converged: int
     refinements: int
-    constraints: tuple
-    dense_check: tuple = ()
+    checks: tuple
     conflicts: tuple = ()
     message: str = ""
     extra: dict = field(default_factory=dict)
-    internals: dict = field(default_factory=dict, repr=False, compare=False)
+    internals: dict = field(default_factory=dict, compare=False)
 
     @property
     def design(self):
         return self.evaluation.design
+
+    @property
+    def problem(self):
+        return self.evaluation.problem
+
+    @property
+    def constraints(self) -> tuple:
+        """The constraint report (the checks with their multipliers)."""
+        return self.checks
+
+    @property
+    def passed(self) -> bool:
+        return self.status == "optimal"
+
+    def check(self, name: str):
+        return next(c for c in self.checks if c.name == name)
+
+    def __repr__(self) -> str:
+        m = self.evaluation.metrics
+        return (f"<Solution {self.evaluation.problem.name}: {self.status} ({self.ipopt_status}); "
+                f"objective {fmt(self.objective, OBJECTIVE_UNITS.get(self.objective_kind, '1'))}, "
+                f"max force error {fmt(m['max_force_error'], 'N')}, spring energy {fmt(m['spring_energy_max'], 'J')}; "
+                f"{self.starts} starts, {self.iterations} iterations, {self.solve_time_s * 1e3:.0f} ms>")
 
     def solver_json(self) -> dict:
         return {
             "status": self.status, "objective": self.objective, "objective_kind": self.objective_kind,
             "iterations": self.iterations, "solve_time_s": self.solve_time_s, "starts": self.starts,
             "starts_converged": self.starts_converged, "ipopt_status": self.ipopt_status,
-            "refinements": self.refinements, "constraints": [c.to_json() for c in self.constraints],
-            "dense_check": [{"name": n, "ok": ok, "margin": m, "unit": u} for n, ok, m, u in self.dense_check],
+            "refinements": self.refinements, "constraints": [c.to_json() for c in self.checks],
+            "dense_check": [{"name": c.name, "ok": c.passed, "margin": c.to_json()["margin"], "unit": c.unit}
+                            for c in self.checks],
             "conflicts": list(self.conflicts), "message": self.message, **self.extra,
         }
 
@@ -90,13 +95,22 @@ class Solution:
         out["solver"] = self.solver_json()
         return out
 
+    def to_pandas(self):
+        """The constraint report as a DataFrame (one row per requirement, SI, with multipliers)."""
+        import pandas as pd
+
+        return pd.DataFrame([c.to_json() for c in self.checks]).set_index("name")
+
+    def plot(self) -> dict:
+        """The evaluation figures of the design (matplotlib), by file name."""
+        return self.evaluation.plot()
+
     def report(self) -> str:
         """Readable report (engineering units: mm, deg, N, N/deg, N*m/deg, MPa, J)."""
         ev = self.evaluation
-        lines = [f"synth solve: {ev.problem.name}: {self.status} ({self.ipopt_status})",
-                 "units: lengths mm, angles deg, forces N, stiffness N/deg, stress MPa, energy J", ""]
-        unit = {"force_error_max": "N", "force_error_rms": "N", "spring_energy": "J"}.get(self.objective_kind, "1")
-        lines.append(f"objective ({self.objective_kind}): {fmt(self.objective, unit)}")
+        lines = [f"synth solve: {ev.problem.name}: {self.status} ({self.ipopt_status})", UNITS_LINE, ""]
+        lines.append(f"objective ({self.objective_kind}): "
+                     f"{fmt(self.objective, OBJECTIVE_UNITS.get(self.objective_kind, '1'))}")
         m = ev.metrics
         lines.append(f"max force error {fmt(m['max_force_error'], 'N')} over the stroke, "
                      f"{fmt(m['max_force_error_window'], 'N')} over the control window; "
@@ -107,16 +121,13 @@ class Solution:
             lines.append(self.message)
         lines += ["", "Design", table(["parameter", "value"],
                                       [[k, fmt(v, DESIGN_UNITS[k])] for k, v in ev.design.to_dict().items()]), ""]
-        rows = [[c.name, fmt(c.value, c.unit), fmt(c.lower, c.unit), fmt(c.upper, c.unit), fmt(c.margin, c.unit),
-                 "active" if c.active else "", f"{c.multiplier:.4g}"] for c in self.constraints]
-        lines += ["Constraints (worst sample of each family)",
-                  table(["constraint", "value", "lower", "upper", "margin", "active", "multiplier"], rows), ""]
-        if self.dense_check:
-            bad = [n for n, ok, _, _ in self.dense_check if not ok]
-            lines.append("Dense re-check (%d points): %s" % (
-                len(ev.curve["q"]), "every constraint holds" if not bad else "VIOLATED: " + ", ".join(bad)))
+        lines += [f"Requirements (dense re-check on {len(ev.curve['q'])} points; multipliers of the NLP rows)",
+                  checks_table(self.checks, multipliers=True), ""]
+        bad = [c.name for c in self.checks if not c.passed]
+        lines.append("Dense re-check: " + ("every requirement holds" if not bad else "VIOLATED: " + ", ".join(bad)))
         if self.conflicts:
             lines.append("Requirements that cannot be met together (phase one, least violation):")
             for c in self.conflicts:
-                lines.append(f"  {c['name']}: violated by {fmt(c['violation'], c['unit'])}")
+                lines.append(f"  {c['name']}: violated by {fmt(c['violation'], c['unit'])}"
+                             + (f" (limit from {c['key']})" if c.get("key") else ""))
         return "\n".join(lines)

@@ -11,12 +11,15 @@ import time
 import numpy as np
 from scipy.stats import qmc
 
-from synth.evaluate import Check, evaluate, installed_length_for_stiffness, window_grid
+from synth.evaluate import evaluate
 from synth.model import lsm, torsion_bar
-from synth.optimise.nlp import RELAXABLE, LSMProgram
-from synth.optimise.solution import ConstraintReport, Solution
+from synth.model.design import Design
+from synth.optimise.nlp import LSMProgram
+from synth.optimise.solution import Solution
 from synth.optimise.variables import NAMES, VariableSet
 from synth.problem.types import Problem
+from synth.report import fmt
+from synth.requirements import DEFAULT, Registry, grid
 
 _I = {name: i for i, name in enumerate(NAMES)}
 
@@ -28,9 +31,13 @@ def repair(x: np.ndarray, problem: Problem, vs: VariableSet) -> np.ndarray:
     x = np.clip(np.array(x, float), vs.lower, vs.upper)
     req, env, bar = problem.requirements, problem.envelope, problem.torsion_bar
     free = vs.free
-    T = x[_I["T_prime"]]
+
+    def design():
+        return Design(**{n: float(x[_I[n]]) for n in NAMES}, n_springs=problem.springs.count, R=env.reel_radius)
+
     if free[_I["q_st"]]:
-        x[_I["q_st"]] = req.rated_force * env.reel_radius / T
+        x[_I["q_st"]] = lsm.pretwist_for_force(design(), req.rated_force)
+    T = x[_I["T_prime"]]
     if free[_I["d"]]:
         x[_I["d"]] = torsion_bar.min_diameter(
             torsion_bar.peak_torque(req.design_force * env.reel_radius, T, req.stroke), bar.allowable_shear_stress)
@@ -41,11 +48,8 @@ def repair(x: np.ndarray, problem: Problem, vs: VariableSet) -> np.ndarray:
         if x[_I["e"]] - x[_I["r"]] < gap:
             x[_I["r"]] = max(vs.lower[_I["r"]], x[_I["e"]] - gap)
     if free[_I["l_st"]]:
-        from synth.model.design import Design
-
-        d = Design(**{n: float(x[_I[n]]) for n in NAMES}, n_springs=problem.springs.count, R=env.reel_radius)
         try:
-            l_st = installed_length_for_stiffness(d, window_grid(problem, 21), req.min_stiffness)
+            l_st = lsm.installed_length_for_stiffness(design(), grid(problem, "window", 21), req.min_stiffness)
             if math.isfinite(l_st):
                 x[_I["l_st"]] = l_st
         except (ZeroDivisionError, FloatingPointError):
@@ -78,82 +82,9 @@ def start_points(problem: Problem, vs: VariableSet) -> list:
     return [repair(x, problem, vs) for x in starts]
 
 
-# -- reports --------------------------------------------------------------------------------
-def constraint_reports(program: LSMProgram, raw: dict, problem: Problem) -> tuple:
-    """Per-family report of the NLP rows at a solution (worst row, summed multipliers), SI."""
-    g = program.row_values(raw, problem)
-    lbg, ubg = program.row_bounds(problem)
-    lam = raw["lam_g"][: len(program.rows)]
-    fams: dict = {}
-    for j, r in enumerate(program.rows):
-        lo, hi = lbg[j] * r.scale, ubg[j] * r.scale
-        val = g[j] * r.scale
-        margin = min(val - lo if np.isfinite(lo) else math.inf, hi - val if np.isfinite(hi) else math.inf)
-        if not (np.isfinite(lo) or np.isfinite(hi)) or "_slack" in r.family:
-            continue  # the minimax / energy slack rows define the objective, not a requirement
-        f = fams.setdefault(r.family, {"rows": [], "mult": 0.0, "scale": r.scale})
-        f["rows"].append((margin, val, lo, hi, r.unit))
-        f["mult"] += float(lam[j]) / r.scale
-    out = []
-    for name, f in fams.items():
-        margin, val, lo, hi, unit = min(f["rows"], key=lambda t: t[0])
-        scale = f["scale"]
-        active = bool(abs(margin) <= 1e-5 * scale or abs(f["mult"]) * scale > 1e-6)
-        out.append(ConstraintReport(name, float(val), float(lo) if np.isfinite(lo) else None,
-                                    float(hi) if np.isfinite(hi) else None, float(margin), active,
-                                    float(f["mult"]), unit))
-    return tuple(out)
-
-
-def dense_checks(problem: Problem, evaluation) -> list:
-    """The evaluate checks plus the epsilon caps, all on the dense grid."""
-    checks = list(evaluation.checks)
-    obj, m = problem.objective, evaluation.metrics
-    if obj.spring_energy_max is not None:
-        checks.append(Check("spring_energy_cap", m["spring_energy_max"], obj.spring_energy_max, "J", "<="))
-    if obj.force_error_max is not None:
-        value = m["max_force_error"] if obj.force_error_measure == "max" else rms_force_error(evaluation)
-        checks.append(Check("force_error_cap", value, obj.force_error_max, "N", "<="))
-    return checks
-
-
-def rms_force_error(evaluation) -> float:
-    return float(np.sqrt(np.mean(evaluation.curve["force_error"] ** 2)))
-
-
-def _new_samples(problem, evaluation, failed) -> tuple[list, list]:
-    """Fractions of q_H (and of the window) where the failed dense checks are worst."""
-    q_h, w = problem.requirements.stroke, problem.requirements.control_window
-    q = evaluation.curve["q"]
-    c = lsm.curves(evaluation.design, q)  # both spring halves, not only the weaker one
-    qw = window_grid(problem, len(q))
-    cw = lsm.curves(evaluation.design, qw)
-    spring_max = np.maximum(c["spring_force_plus"], c["spring_force_minus"])
-    spring_min = np.minimum(c["spring_force_plus"], c["spring_force_minus"])
-    worst_stroke = {"spring_load_min": np.argmin(spring_min), "spring_load_max": np.argmax(spring_max),
-                    "spring_compression": np.argmax(spring_max), "spring_energy_cap": np.argmax(c["spring_energy"]),
-                    "max_force_error": np.argmax(np.abs(c["force_error"])),
-                    "force_error_cap": np.argmax(np.abs(c["force_error"]))}
-    worst_window = {"stability": np.argmin(cw["stiffness"]),
-                    "max_force_error_window": np.argmax(np.abs(cw["force_error"]))}
-    stroke = [abs(q[int(worst_stroke[chk.name])]) / q_h for chk in failed if chk.name in worst_stroke]
-    window = [abs(qw[int(worst_window[chk.name])]) / w for chk in failed if chk.name in worst_window]
-    return stroke, window
-
-
-def _objective_si(problem, evaluation, raw) -> tuple[float, str]:
-    obj = problem.objective
-    if obj.minimise == "force_error":
-        if obj.force_error_measure == "max":
-            return evaluation.metrics["max_force_error"], "force_error_max"
-        return rms_force_error(evaluation), "force_error_rms"
-    if obj.minimise == "spring_energy":
-        return evaluation.metrics["spring_energy_max"], "spring_energy"
-    return raw["f"], "weighted"
-
-
 # -- the driver -----------------------------------------------------------------------------
-def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None = None) -> Solution:
+def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None = None,
+          registry: Registry | None = None) -> Solution:
     """Synthesise the LSM of a problem.
 
     Parameters
@@ -165,6 +96,8 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
     warm : dict, optional
         A raw result of an earlier solve of the same program: one warm-started solve replaces
         the multistart.
+    registry : Registry, optional
+        The requirements (default: the program's, else :data:`synth.requirements.DEFAULT`).
 
     Returns
     -------
@@ -172,9 +105,9 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
         status "optimal", "infeasible" (with the conflicting requirements) or "failed".
     """
     t0 = time.perf_counter()
-    program = program or LSMProgram(problem)
+    if program is None or not program.fits(problem):
+        program = LSMProgram(problem, registry=registry or (program.registry if program else DEFAULT))
     vs = program.variables
-    iterations = 0
     if warm is not None:
         results = [program.solve(None, problem, warm=warm)]
         starts = 1
@@ -182,7 +115,7 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
         pts = start_points(problem, vs)
         starts = len(pts)
         results = [program.solve(x, problem) for x in pts]
-    iterations += sum(r["iterations"] for r in results)
+    iterations = sum(r["iterations"] for r in results)
     ok = [r for r in results if r["success"]]
     if not ok:
         return _no_feasible_start(problem, program, results, starts, iterations, t0)
@@ -190,19 +123,28 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
     return _finish(problem, *_refine(problem, program, best, iterations), starts, len(ok), t0)
 
 
+def _evaluate(problem, program, raw):
+    return evaluate(problem, program.design(raw["design_si"], problem), points=problem.solver.dense_points,
+                    registry=program.registry)
+
+
 def _refine(problem, program, best, iterations):
-    """Dense re-check; where a constraint fails between samples, add those angles and re-solve.
+    """Dense re-check; where a requirement fails between samples, add the worst angles and re-solve.
 
     Returns (program, best raw result, its dense evaluation, refinements, iterations)."""
     refinements = 0
+    q_h, w = problem.requirements.stroke, problem.requirements.control_window
     while True:
-        ev = evaluate(problem, program.design(best["design_si"], problem), points=problem.solver.dense_points)
-        failed = [c for c in dense_checks(problem, ev) if not c.ok]
+        ev = _evaluate(problem, program, best)
+        failed = [c for c in ev.checks if not c.passed]
         if not failed or refinements == problem.solver.max_refinements:
             return program, best, ev, refinements, iterations
-        extra_s, extra_w = _new_samples(problem, ev, failed)
+        extra_s = [abs(c.at) / q_h for c in failed if c.where == "stroke" and c.at is not None]
+        extra_w = [abs(c.at) / w for c in failed if c.where == "window" and c.at is not None]
+        if not extra_s and not extra_w:
+            return program, best, ev, refinements, iterations
         refined = LSMProgram(problem, np.concatenate([program.stroke_fractions, extra_s]),
-                             np.concatenate([program.window_fractions, extra_w]))
+                             np.concatenate([program.window_fractions, extra_w]), registry=program.registry)
         new = refined.solve(best["design_si"], problem)
         iterations += new["iterations"]
         refinements += 1
@@ -211,60 +153,71 @@ def _refine(problem, program, best, iterations):
         program, best = refined, new
 
 
+def _objective_si(problem, evaluation, raw) -> tuple[float, str]:
+    obj, m = problem.objective, evaluation.metrics
+    if obj.minimise == "force_error":
+        if obj.force_error_measure == "max":
+            return m["max_force_error"], "force_error_max"
+        return m["rms_force_error"], "force_error_rms"
+    if obj.minimise == "spring_energy":
+        return m["spring_energy_max"], "spring_energy"
+    return raw["f"], "weighted"
+
+
 def _finish(problem, program, best, ev, refinements, iterations, starts, converged, t0) -> Solution:
     """The Solution of a converged raw result: optimal when every dense check holds."""
-    checks = dense_checks(problem, ev)
-    failed = [c for c in checks if not c.ok]
+    mult = program.multipliers(best)
+    checks = tuple(c.replace(multiplier=mult.get(c.name)) for c in ev.checks)
+    failed = [c for c in checks if not c.passed]
     objective, kind = _objective_si(problem, ev, best)
     message = "" if not failed else ("the dense re-check still finds violations after "
-                                     f"{refinements} refinements: " + ", ".join(c.name for c in failed))
+                                     f"{refinements} refinements: " + "; ".join(c.describe() for c in failed))
     return Solution("optimal" if not failed else "failed", ev, float(objective), kind, best["status"], iterations,
-                    time.perf_counter() - t0, starts, converged, refinements,
-                    constraint_reports(program, best, problem), tuple((c.name, c.ok, c.margin, c.unit) for c in checks),
-                    (), message, internals={"raw": best, "program": program})
+                    time.perf_counter() - t0, starts, converged, refinements, checks, (), message,
+                    internals={"raw": best, "program": program})
+
+
+def phase_one(problem: Problem, program: LSMProgram, only=None) -> tuple:
+    """The least-violation point: every relaxable requirement (or those named in ``only``) gets a
+    slack and their sum is minimised. Returns (raw result, {name: violation SI}, the phase-one program)."""
+    phase = LSMProgram(problem, program.stroke_fractions, program.window_fractions,
+                       elastic=tuple(only) if only else True, registry=program.registry)
+    pts = start_points(problem, program.variables)
+    p1 = [phase.solve(x, problem) for x in pts[: max(1, min(3, len(pts)))]]
+    good = [r for r in p1 if r["success"]] or p1
+    best = min(good, key=lambda r: r["f"])
+    best["iterations_all"] = sum(r["iterations"] for r in p1)
+    return best, phase.slacks(best), phase
 
 
 def _no_feasible_start(problem, program, results, starts, iterations, t0) -> Solution:
     """No start converged: phase one either finds a feasible point (then re-solve from it) or
     names the requirements that cannot be met together."""
-    phase = LSMProgram(problem, program.stroke_fractions, program.window_fractions, elastic=True)
-    pts = start_points(problem, program.variables)
-    p1 = [phase.solve(x, problem) for x in pts[: max(1, min(3, len(pts)))]]
-    iterations += sum(r["iterations"] for r in p1)
-    good = [r for r in p1 if r["success"]] or p1
-    best = min(good, key=lambda r: r["f"])
-    slacks = best["x"][-len(phase.slack_families):] if phase.slack_families else np.zeros(0)
-    row_scale = {r.family: r.scale for r in phase.rows}
-    conflicts = sorted(({"name": f, "violation": float(s * row_scale[f]), "unit": next(
-        r.unit for r in phase.rows if r.family == f)} for f, s in zip(phase.slack_families, slacks) if s > 1e-7),
-        key=lambda c: -c["violation"] / max(row_scale[c["name"]], 1e-12))
-    design = phase.design(best["design_si"], problem)
+    best, slacks, phase = phase_one(problem, program)
+    iterations += best["iterations_all"]
+    scales = {r.name: r.scale for r in phase.rows}
+    registry = program.registry
+    conflicts = sorted(({"name": n, "violation": v, "unit": registry[n].unit, "key": registry[n].key}
+                        for n, v in slacks.items() if v > 1e-7 * scales[n]),
+                       key=lambda c: -c["violation"] / scales[c["name"]])
     if not conflicts and best["success"]:
         retry = program.solve(best["design_si"], problem)
         iterations += retry["iterations"]
         if retry["success"]:
             return _finish(problem, *_refine(problem, program, retry, iterations), starts, 1, t0)
-    ev = evaluate(problem, design, points=problem.solver.dense_points)
-    reports = constraint_reports(phase, best, problem)
+    ev = _evaluate(problem, phase, best)
     if conflicts:
-        binding = [c.name for c in reports if c.active and c.name not in {x["name"] for x in conflicts}
-                   and c.name in _REQUIREMENT_NAMES]
-        names = ", ".join(f"{c['name']} by {_fmt(c)}" for c in conflicts)
-        msg = f"infeasible: the requirements cannot be met together: {names}"
+        names = {c["name"] for c in conflicts}
+        binding = [c.name for c in ev.checks if c.active and c.passed and c.name not in names
+                   and c.sense != "=="]
+        msg = "infeasible: the requirements cannot be met together: " + ", ".join(
+            f"{c['name']} by {fmt(c['violation'], c['unit'])}" for c in conflicts)
         if binding:
             msg += f" (while {', '.join(binding)} bind)"
         return Solution("infeasible", ev, float(best["f"]), "phase_one_violation", results[0]["status"], iterations,
-                        time.perf_counter() - t0, starts, 0, 0, reports, (), tuple(conflicts), msg,
-                        {"binding": binding})
+                        time.perf_counter() - t0, starts, 0, 0, ev.checks, tuple(conflicts), msg,
+                        {"binding": binding}, internals={"raw": best, "program": program})
     statuses = sorted({r["status"] for r in results})
     return Solution("failed", ev, float("nan"), "none", statuses[0], iterations, time.perf_counter() - t0, starts, 0,
-                    0, reports, (), (), f"IPOPT failed from every start: {', '.join(statuses)}")
-
-
-_REQUIREMENT_NAMES = set(RELAXABLE) | {"required_force", "torsion_bar_rate"}
-
-
-def _fmt(conflict) -> str:
-    from synth.report import fmt
-
-    return fmt(conflict["violation"], conflict["unit"])
+                    0, ev.checks, (), f"IPOPT failed from every start: {', '.join(statuses)}",
+                    internals={"program": program})

@@ -1,7 +1,10 @@
-"""The problem-file schema: sections, keys, kinds and defaults (a contract; see README).
+"""The problem-file schema: sections, keys, kinds, defaults and plain ranges (a contract; see README).
 
-A key's ``kind`` is a units kind of :mod:`synth.units` (values with units, or SI numbers),
-or one of ``"str"``, ``"int"``, ``"bool"``, ``"float"``, ``"table"``, ``"list"``.
+A key's ``kind`` is a units kind of :mod:`synth.units` (values with units, or SI numbers), or one of
+``"str"``, ``"int"``, ``"bool"``, ``"float"``, ``"table"``, ``"list"``, or a special reader of the
+loader (``"stiffness"``, ``"damping"``, ``"friction"``, ``"decibel"``, ``"any"``, ``"variable"``).
+``lo``/``hi`` bound the SI value (``lo_open``: strictly above ``lo``); the validator applies them to
+problems built in Python too.
 """
 
 from __future__ import annotations
@@ -11,12 +14,52 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Key:
-    """One key of a section: its kind, whether it is required, its default and meaning."""
+    """One key of a section.
+
+    Attributes
+    ----------
+    kind : how the value is read (see the module docstring)
+    required : the section must give it
+    default : the value when absent (SI)
+    doc : meaning, for the README and error messages
+    lo, hi : plain range of the SI value (None: unbounded)
+    lo_open : the value must be strictly above ``lo``
+    """
 
     kind: str
     required: bool = False
     default: object = None
     doc: str = ""
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+
+    def range_text(self) -> str:
+        """The range in words, e.g. ``"> 0"`` or ``"between 1 and 1000000"``."""
+        if self.lo is not None and self.hi is not None:
+            return f"{'above' if self.lo_open else 'between'} {self.lo:g} {'and at most' if self.lo_open else 'and'} " \
+                   f"{self.hi:g}"
+        if self.lo is not None:
+            return f"{'>' if self.lo_open else '>='} {self.lo:g}"
+        if self.hi is not None:
+            return f"<= {self.hi:g}"
+        return ""
+
+    def admits(self, value) -> bool:
+        """True when a number lies in the range."""
+        if self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo):
+            return False
+        return self.hi is None or value <= self.hi
+
+
+def positive(kind, required=False, default=None, doc="", hi=None) -> Key:
+    """A key whose value must be > 0."""
+    return Key(kind, required, default, doc, 0.0, hi, True)
+
+
+def nonnegative(kind, required=False, default=0.0, doc="", hi=None) -> Key:
+    """A key whose value must be >= 0."""
+    return Key(kind, required, default, doc, 0.0, hi)
 
 
 #: The ten design parameters, with their kinds (model.md section 1).
@@ -33,57 +76,60 @@ DESIGN_PARAMETERS = {
     "phi": "angle",
 }
 
+#: Largest number of points, starts, samples and refinements the solver accepts.
+MAX_POINTS = 1_000_000
+
 SECTIONS: dict[str, dict[str, Key]] = {
     "problem": {
-        "name": Key("str", True, doc="results folder name: letters, digits, - and _"),
+        "name": Key("str", True, doc="results folder name: letters, digits, - and _ (at most 64)"),
         "title": Key("str", False, "", "free text"),
     },
     "requirements": {
-        "rated_force": Key("force", True, doc="F_st at the working point"),
-        "design_force": Key("force", True, doc="largest force setting; sizes the torsion bar"),
-        "min_force": Key("force", True, doc="smallest force setting; no torque reversal"),
-        "stroke": Key("angle", True, doc="half stroke q_H"),
-        "control_window": Key("angle", True, doc="half width where min_stiffness applies"),
+        "rated_force": positive("force", True, doc="F_st at the working point"),
+        "design_force": positive("force", True, doc="largest force setting; sizes the torsion bar"),
+        "min_force": positive("force", True, doc="smallest force setting; no torque reversal"),
+        "stroke": positive("angle", True, doc="half stroke q_H, below 90 deg", hi=1.5707963267948966),
+        "control_window": positive("angle", True, doc="half width where min_stiffness applies"),
         "min_stiffness": Key("stiffness", True, doc="K_ACFS lower bound (N/deg, or N*m/deg divided by R)"),
-        "max_force_error": Key("force", doc="bound of |F - F_st| over the stroke"),
-        "max_force_error_window": Key("force", doc="bound of |F - F_st| over the control window"),
+        "max_force_error": positive("force", doc="bound of |F - F_st| over the stroke"),
+        "max_force_error_window": positive("force", doc="bound of |F - F_st| over the control window"),
     },
     "envelope": {
-        "reel_radius": Key("length", True, doc="R"),
-        "torsion_bar_length_max": Key("length", True),
-        "e_max": Key("length", True),
-        "r_min": Key("length", True),
-        "hinge_gap_min": Key("length", False, 0.0, "least e - r"),
+        "reel_radius": positive("length", True, doc="R"),
+        "torsion_bar_length_max": positive("length", True, doc="largest active torsion-bar length"),
+        "e_max": positive("length", True, doc="largest outer-hinge radius"),
+        "r_min": positive("length", True, doc="smallest inner-hinge radius"),
+        "hinge_gap_min": nonnegative("length", doc="least e - r"),
     },
     "torsion_bar": {
         "material": Key("str", doc="a name of the built-in table (synth.materials)"),
-        "shear_modulus": Key("pressure", doc="G; overrides the material's"),
-        "allowable_shear_stress": Key("pressure", doc="tau_P; overrides the material's"),
+        "shear_modulus": positive("pressure", doc="G; overrides the material's"),
+        "allowable_shear_stress": positive("pressure", doc="tau_P; overrides the material's"),
         "source": Key("str", doc="citation of the values"),
     },
     "springs": {
-        "count": Key("int", True, doc="number of springs n"),
-        "max_load": Key("force", True, doc="F_max of one spring"),
-        "load_window": Key("list", False, [0.2, 0.8], "working loads as fractions of F_max"),
+        "count": Key("int", True, doc="number of springs n", lo=1, hi=1000),
+        "max_load": positive("force", True, doc="F_max of one spring"),
+        "load_window": Key("list", False, [0.2, 0.8], "working loads as fractions of F_max, 0 <= low < high <= 1"),
         "max_compression": Key("float", False, 0.6,
-                               "largest compression as a fraction of the free length, (l0 - L_n)/l0"),
+                               "largest compression as a fraction of the free length, (l0 - L_n)/l0", 0.0, 1.0, True),
     },
     "design": {name: Key(kind) for name, kind in DESIGN_PARAMETERS.items()},
     "variables": {name: Key("variable") for name in DESIGN_PARAMETERS},
     "objective": {
         "minimise": Key("str", False, "force_error", '"force_error" | "spring_energy" | "weighted"'),
         "force_error_measure": Key("str", False, "max", '"max" (minimax) | "rms"'),
-        "weights": Key("table", False, None, "{ force_error = .., spring_energy = .. }"),
-        "spring_energy_max": Key("energy"),
-        "force_error_max": Key("force"),
+        "weights": Key("table", False, None, "{ force_error = .., spring_energy = .. }, numbers >= 0"),
+        "spring_energy_max": positive("energy", doc="epsilon cap on the spring energy"),
+        "force_error_max": positive("force", doc="epsilon cap on the force error measure"),
     },
     "solver": {
-        "samples": Key("int", False, 61),
-        "multistart": Key("int", False, 8),
-        "seed": Key("int", False, 0),
-        "dense_points": Key("int", False, 2001),
-        "max_refinements": Key("int", False, 3),
-        "tolerance": Key("float", False, 1e-9),
+        "samples": Key("int", False, 61, "stroke points of the NLP", 3, 10_000),
+        "multistart": Key("int", False, 8, "number of starts", 1, 1000),
+        "seed": Key("int", False, 0, "seed of the Latin hypercube of starts", 0, 2**32 - 1),
+        "dense_points": Key("int", False, 2001, "points of the dense re-check", 11, MAX_POINTS),
+        "max_refinements": Key("int", False, 3, "rounds of sample refinement", 0, 20),
+        "tolerance": Key("float", False, 1e-9, "IPOPT tol", 0.0, 1e-2, True),
     },
 }
 
@@ -91,66 +137,68 @@ SECTIONS: dict[str, dict[str, Key]] = {
 # rotational (N*m*s/rad) or at the sling (N*s/m, times R^2); Coulomb friction as a torque (N*m) or
 # a force at the sling (N, times R).
 SECTIONS["dynamics"] = {
-    "J_motor": Key("inertia", True, doc="motor rotor, motor side"),
-    "J_brake": Key("inertia", False, 0.0, "brake, motor side"),
-    "gear_ratio": Key("float", False, 1.0, "i, motor turns per LSM input turn"),
-    "J_reducer": Key("inertia", False, 0.0, "reducer, LSM side"),
-    "J_coupling": Key("inertia", False, 0.0),
-    "J_in": Key("inertia", False, 0.0, "LSM input terminal"),
-    "J2": Key("inertia", True, doc="reel and LSM output terminal"),
-    "mu1": Key("damping", False, 0.0, "viscous, input terminal to ground"),
-    "mu2": Key("damping", False, 0.0, "viscous, between the terminals"),
-    "mu3": Key("damping", False, 0.0, "viscous, output terminal to ground"),
-    "coulomb_input": Key("friction", False, 0.0, "Coulomb, input terminal to ground"),
-    "coulomb_output": Key("friction", False, 0.0, "Coulomb, output terminal (reel) to ground"),
-    "coulomb_relative": Key("friction", False, 0.0, "Coulomb, between the terminals"),
+    "J_motor": positive("inertia", True, doc="motor rotor, motor side"),
+    "J_brake": nonnegative("inertia", doc="brake, motor side"),
+    "gear_ratio": Key("float", False, 1.0, "i, motor turns per LSM input turn", 0.0, 1e5, True),
+    "J_reducer": nonnegative("inertia", doc="reducer, LSM side"),
+    "J_coupling": nonnegative("inertia"),
+    "J_in": nonnegative("inertia", doc="LSM input terminal"),
+    "J2": positive("inertia", True, doc="reel and LSM output terminal"),
+    "mu1": nonnegative("damping", doc="viscous, input terminal to ground"),
+    "mu2": nonnegative("damping", doc="viscous, between the terminals"),
+    "mu3": nonnegative("damping", doc="viscous, output terminal to ground"),
+    "coulomb_input": nonnegative("friction", doc="Coulomb, input terminal to ground"),
+    "coulomb_output": nonnegative("friction", doc="Coulomb, output terminal (reel) to ground"),
+    "coulomb_relative": nonnegative("friction", doc="Coulomb, between the terminals"),
     "friction_model": Key("str", False, "smooth", '"smooth" (tanh) | "stick_slip" (Karnopp)'),
-    "friction_velocity": Key("angular_speed", False, 0.01, "tanh width / stick band"),
-    "motor_gain": Key("float", True, doc="Km of the speed loop (Eq. 52)"),
-    "motor_time_constant": Key("time", True, doc="Tm (Eq. 52)"),
-    "motor_damping": Key("float", True, doc="xi_m (Eq. 52)"),
-    "speed_limit": Key("angular_speed", True, doc="at the LSM input"),
-    "torque_limit": Key("torque", True, doc="at the LSM input"),
-    "servo_period": Key("time", False, 1e-3),
-    "sensor_noise": Key("force", False, 0.0, "RMS of the force-sensor noise"),
-    "sensor_resolution": Key("force", False, 0.0, "quantisation step of the force sensor"),
+    "friction_velocity": positive("angular_speed", False, 0.01, "tanh width / stick band"),
+    "motor_gain": Key("float", True, doc="Km of the speed loop (Eq. 52)", lo=0.0, hi=1e6, lo_open=True),
+    "motor_time_constant": positive("time", True, doc="Tm (Eq. 52)"),
+    "motor_damping": Key("float", True, doc="xi_m (Eq. 52)", lo=0.0, hi=100.0, lo_open=True),
+    "speed_limit": positive("angular_speed", True, doc="at the LSM input"),
+    "torque_limit": positive("torque", True, doc="at the LSM input"),
+    "servo_period": Key("time", False, 1e-3, "controller sample time, 1 us to 1 s", 1e-6, 1.0),
+    "sensor_noise": nonnegative("force", doc="RMS of the force-sensor noise"),
+    "sensor_resolution": nonnegative("force", doc="quantisation step of the force sensor"),
     "delay": Key("bool", False, False, "one servo period of delay in the loop"),
-    "substeps": Key("int", False, 2, "RK4 steps per servo period"),
+    "substeps": Key("int", False, 2, "RK4 steps per servo period", 1, 100),
     "jit": Key("bool", False, True, "compile the simulation loop to C (falls back to CasADi's VM)"),
     "source": Key("str", False, "", "where the values come from"),
 }
 SECTIONS["controller"] = {
-    "P": Key("float", False, 4.5, "proportional gain, (rad/s)/N (Eq. 61)"),
-    "D": Key("float", False, 0.006, "derivative gain, (rad/s)/(N/s) (Eq. 61)"),
-    "N": Key("angular_speed", False, 550.0, "derivative filter, rad/s (Eq. 61)"),
-    "correction_zero_time": Key("time", False, 0.01, "tau_z (Eq. 62)"),
-    "correction_pole_time": Key("time", False, 0.8, "tau_p (Eq. 62)"),
+    "P": nonnegative("float", False, 4.5, "proportional gain, (rad/s)/N (Eq. 61)", 1e6),
+    "D": nonnegative("float", False, 0.006, "derivative gain, (rad/s)/(N/s) (Eq. 61)", 1e6),
+    "N": positive("angular_speed", False, 550.0, "derivative filter, rad/s (Eq. 61)"),
+    "correction_zero_time": positive("time", False, 0.01, "tau_z (Eq. 62)"),
+    "correction_pole_time": positive("time", False, 0.8, "tau_p (Eq. 62)"),
     "enabled": Key("bool", False, True),
 }
 SCENARIO_KINDS = ("fixed_end", "impulse", "sine_velocity", "step", "motion_csv", "payload", "excitation_grid")
+#: Largest number of servo periods one scenario may simulate (all cells of a grid together).
+MAX_STEPS = 10_000_000
 SCENARIO_KEYS = {
-    "name": Key("str", True),
+    "name": Key("str", True, doc="letters, digits, - and _ (at most 64); names the result files"),
     "kind": Key("str", True, doc=" | ".join(SCENARIO_KINDS)),
-    "duration": Key("time", False, None, "simulated time (default by kind)"),
-    "settle": Key("time", False, None, "transient excluded from the metrics (default by kind)"),
-    "setpoint": Key("force", False, None, "force reference (default rated_force; payload: m (g - g_target))"),
+    "duration": positive("time", False, None, "simulated time (default by kind)"),
+    "settle": nonnegative("time", False, None, "transient excluded from the metrics (default by kind)"),
+    "setpoint": positive("force", False, None, "force reference (default rated_force; payload: m (g - g_target))"),
     "initial_q": Key("angle", False, 0.0, "LSM angle at t = 0"),
     "controller": Key("bool", False, None, "closed loop on/off (default: off for impulse)"),
-    "seed": Key("int", False, 0, "seed of the sensor noise"),
-    "frequency": Key("frequency", False, 1.0),
+    "seed": Key("int", False, 0, "seed of the sensor noise", 0, 2**32 - 1),
+    "frequency": positive("frequency", False, 1.0),
     "amplitude": Key("any", False, None, "sine_velocity: velocity; step: length"),
-    "impulse": Key("momentum", False, 0.5, "impulse on the sling, N*s"),
-    "rise_time": Key("time", False, 0.05, "step: duration of the smooth step"),
-    "mass": Key("mass", False, 50.0),
-    "gravity_target": Key("acceleration", False, 9.80665 / 6, "payload's reduced gravity"),
-    "external_force": Key("force", False, 0.0, "payload: walking-pattern force amplitude"),
-    "external_frequency": Key("frequency", False, 1.0, "payload: walking-pattern frequency"),
+    "impulse": positive("momentum", False, 0.5, "impulse on the sling, N*s"),
+    "rise_time": positive("time", False, 0.05, "step: duration of the smooth step"),
+    "mass": positive("mass", False, 50.0),
+    "gravity_target": nonnegative("acceleration", False, 9.80665 / 6, "payload's reduced gravity"),
+    "external_force": nonnegative("force", False, 0.0, "payload: walking-pattern force amplitude"),
+    "external_frequency": positive("frequency", False, 1.0, "payload: walking-pattern frequency"),
     "file": Key("str", False, None, "motion_csv: CSV with time (s) and position (m) columns"),
     "frequencies": Key("list", False, [0.5, 1.0, 2.0, 3.0, 4.0, 5.0], "excitation_grid, Hz"),
     "amplitudes": Key("list", False, ["3.5 mm/s", "7 mm/s", "10.4 mm/s", "13.8 mm/s", "17.3 mm/s"],
                       "excitation_grid velocity amplitudes"),
-    "cycles": Key("int", False, 10, "periods analysed per frequency"),
-    "settle_cycles": Key("int", False, 3, "periods discarded per frequency"),
+    "cycles": Key("int", False, 10, "periods analysed per frequency", 1, 10_000),
+    "settle_cycles": Key("int", False, 3, "periods discarded per frequency", 0, 10_000),
     "coulomb": Key("bool", False, True, "false: Coulomb friction off in this scenario"),
 }
 
@@ -162,14 +210,16 @@ SECTIONS["plant"] = {
 }
 # [verification]: what the closed loop must achieve (synth verify, synth tune).
 SECTIONS["verification"] = {
-    "bandwidth_min": Key("frequency", doc="least gain-crossover frequency, Hz"),
-    "gain_margin_min": Key("decibel", doc="dB"),
-    "phase_margin_min": Key("angle"),
-    "steady_state_error_max": Key("force", doc="fixed-end scenarios"),
-    "dynamic_force_error_max": Key("force", doc="scenarios with a moving sling end or payload"),
-    "peak_q_max": Key("angle", doc="every scenario"),
-    "controller_hf_gain_max": Key("float", doc="tune: bound of |C Gc| at high frequency, (rad/s)/N"),
+    "bandwidth_min": positive("frequency", doc="least gain-crossover frequency, Hz"),
+    "gain_margin_min": Key("decibel", doc="dB", lo=-200.0, hi=200.0),
+    "phase_margin_min": Key("angle", doc="least phase margin", lo=-3.2, hi=3.2),
+    "steady_state_error_max": positive("force", doc="fixed-end scenarios"),
+    "dynamic_force_error_max": positive("force", doc="scenarios with a moving sling end or payload"),
+    "peak_q_max": positive("angle", doc="every scenario"),
+    "controller_hf_gain_max": positive("float", doc="tune: bound of |C Gc| at high frequency, (rad/s)/N", hi=1e9),
 }
 
 #: Sections that later commands read and validate themselves; accepted here as tables.
-RESERVED_SECTIONS = ("sweep", "tolerances", "solution", "scenarios")
+RESERVED_SECTIONS = ("sweep", "tolerances")
+#: Sections that synth writes into its outputs (solution.json); ignored on reading.
+OUTPUT_SECTIONS = ("solution",)

@@ -1,10 +1,18 @@
-"""Frozen dataclasses of a problem file, all in SI."""
+"""Frozen dataclasses of a problem, all in SI.
+
+A :class:`Problem` validates itself on construction (:mod:`synth.problem.validate`), whether it
+was read from a file, built from a dict or changed in Python (``problem.replace(...)``,
+``problem.with_values(...)``), and it keeps no copy of the file's text: :meth:`Problem.to_dict`
+writes the file's content from the values.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 from synth.model.design import Design
+from synth.model.drive import input_inertia
 
 
 @dataclass(frozen=True)
@@ -135,50 +143,13 @@ class SolverOptions:
 
 
 @dataclass(frozen=True)
-class Problem:
-    """A validated problem file.
-
-    Attributes
-    ----------
-    path : the file it came from
-    name, title : ``[problem]``
-    requirements, envelope, torsion_bar, springs : their sections
-    design : ``[design]`` completed (q_st, T_prime, d, L_tor derived where absent), or None
-    design_given : the [design] keys the file gave
-    variables : ``[variables]`` as (min, max, init) per listed parameter, SI, None where not given
-    objective, solver : ``[objective]``, ``[solver]``
-    dynamics, controller, scenarios : ``[dynamics]`` (or None), ``[controller]``, ``[[scenarios]]``
-    plant, verification : ``[plant]`` (or None), ``[verification]``
-    raw : the file's tables as read (later commands parse their own sections from it)
-    """
-
-    path: str
-    name: str
-    title: str
-    requirements: Requirements
-    envelope: Envelope
-    torsion_bar: TorsionBarSpec
-    springs: SpringSpec
-    design: Design | None = None
-    design_given: tuple[str, ...] = ()
-    variables: dict = field(default_factory=dict)
-    objective: Objective = field(default_factory=Objective)
-    solver: SolverOptions = field(default_factory=SolverOptions)
-    raw: dict = field(default_factory=dict)
-    dynamics: "Dynamics | None" = None
-    controller: "ControllerSpec" = None
-    scenarios: tuple = ()
-    plant: "IdentifiedPlant | None" = None
-    verification: "Verification" = None
-
-
-@dataclass(frozen=True)
 class Dynamics:
     """``[dynamics]``: drive train, friction, drive and sensor (model.md section 5), SI.
 
     Attributes
     ----------
-    J1 : input-side inertia (J_motor + J_brake) i^2 + J_reducer + J_coupling + J_in (Eq. 44), kg*m^2
+    J_motor, J_brake : motor-side inertias, kg*m^2;  gear_ratio : i, motor turns per LSM input turn
+    J_reducer, J_coupling, J_in : LSM-side inertias of the input, kg*m^2 (J1 by Eq. 44)
     J2 : reel and output terminal, kg*m^2
     mu1, mu2, mu3 : viscous friction: input-ground, input-output, output-ground, N*m*s/rad
     coulomb_input, coulomb_output, coulomb_relative : Coulomb friction torques, N*m
@@ -191,21 +162,26 @@ class Dynamics:
     jit : compile the simulation loop to C (CasADi's virtual machine when no compiler works)
     """
 
-    J1: float
+    J_motor: float
     J2: float
-    mu1: float
-    mu2: float
-    mu3: float
-    coulomb_input: float
-    coulomb_output: float
-    coulomb_relative: float
-    friction_model: str
-    friction_velocity: float
     motor_gain: float
     motor_time_constant: float
     motor_damping: float
     speed_limit: float
     torque_limit: float
+    J_brake: float = 0.0
+    gear_ratio: float = 1.0
+    J_reducer: float = 0.0
+    J_coupling: float = 0.0
+    J_in: float = 0.0
+    mu1: float = 0.0
+    mu2: float = 0.0
+    mu3: float = 0.0
+    coulomb_input: float = 0.0
+    coulomb_output: float = 0.0
+    coulomb_relative: float = 0.0
+    friction_model: str = "smooth"
+    friction_velocity: float = 0.01
     servo_period: float = 1e-3
     sensor_noise: float = 0.0
     sensor_resolution: float = 0.0
@@ -213,6 +189,11 @@ class Dynamics:
     substeps: int = 2
     jit: bool = True
     source: str = ""
+
+    @property
+    def J1(self) -> float:
+        """Input-side inertia at the LSM input terminal (Eq. 44), kg*m^2."""
+        return input_inertia(self.J_motor, self.J_brake, self.gear_ratio, self.J_reducer, self.J_coupling, self.J_in)
 
 
 @dataclass(frozen=True)
@@ -288,3 +269,77 @@ class Verification:
     dynamic_force_error_max: float | None = None
     peak_q_max: float | None = None
     controller_hf_gain_max: float | None = None
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A validated problem.
+
+    Attributes
+    ----------
+    path : the file it came from (``"<dict>"``, ``"<text>"`` or ``"<python>"`` otherwise); errors name it
+    name, title : ``[problem]``
+    requirements, envelope, torsion_bar, springs : their sections
+    design : ``[design]`` completed (q_st, T_prime, d, L_tor derived where absent), or None
+    design_given : the [design] keys the file gave
+    variables : ``[variables]`` as (min, max, init) per listed parameter, SI, None where not given
+    objective, solver : ``[objective]``, ``[solver]``
+    dynamics, controller, scenarios : ``[dynamics]`` (or None), ``[controller]``, ``[[scenarios]]``
+    plant, verification : ``[plant]`` (or None), ``[verification]``
+    extras : sections read by later commands (``[sweep]``, ``[tolerances]``), as tables
+
+    Construction validates every value (ranges, cross-section rules) and raises
+    :class:`~synth.errors.ProblemError` naming ``path`` and the key.
+    """
+
+    path: str
+    name: str
+    title: str
+    requirements: Requirements
+    envelope: Envelope
+    torsion_bar: TorsionBarSpec
+    springs: SpringSpec
+    design: Design | None = None
+    design_given: tuple[str, ...] = ()
+    variables: dict = field(default_factory=dict)
+    objective: Objective = field(default_factory=Objective)
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    dynamics: Dynamics | None = None
+    controller: ControllerSpec = field(default_factory=ControllerSpec)
+    scenarios: tuple = ()
+    plant: IdentifiedPlant | None = None
+    verification: Verification = field(default_factory=Verification)
+    extras: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        from synth.problem.validate import validate
+
+        validate(self)
+
+    def replace(self, **changes) -> "Problem":
+        """A validated copy with some fields (whole sections) changed."""
+        return dataclasses.replace(self, **changes)
+
+    def with_values(self, values: dict | None = None, **sections) -> "Problem":
+        """A validated copy with problem-file keys changed, values as a problem file writes them.
+
+        ``problem.with_values({"envelope.torsion_bar_length_max": "450 mm"})`` or
+        ``problem.with_values(envelope={"torsion_bar_length_max": "450 mm"})``; a value of None
+        removes the key.
+        """
+        from synth.problem.loader import parse
+        from synth.problem.serialise import set_key
+
+        data = self.to_dict()
+        for key, value in (values or {}).items():
+            set_key(data, key, value)
+        for section, table in sections.items():
+            for key, value in table.items():
+                set_key(data, f"{section}.{key}", value)
+        return parse(data, self.path)
+
+    def to_dict(self) -> dict:
+        """The problem as a problem file's tables (values with SI units); :func:`synth.load` reads it back."""
+        from synth.problem.serialise import to_dict
+
+        return to_dict(self)

@@ -1,0 +1,106 @@
+"""The Python API of synth, for notebooks and scripts (exported from :mod:`synth`).
+
+Each function takes a :class:`~synth.problem.Problem` (from :func:`load`) or data and returns a
+result object: short repr (status first), ``to_json()``, ``to_pandas()``, ``plot()`` (matplotlib
+figures), ``report()`` (text in engineering units), and the raw solver data it came from.
+
+>>> import synth
+>>> problem = synth.load("problems/liu2018.toml")
+>>> solution = synth.solve(problem)                    # doctest: +SKIP
+>>> synth.evaluate(problem, solution.design)           # doctest: +SKIP
+>>> synth.verify(problem, solution.design)             # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from synth.errors import ProblemError
+
+
+def load(source):
+    """A validated Problem from a file path, TOML text or a dict of tables.
+
+    Raises :class:`~synth.errors.ProblemError` (one line naming the file and the key) on bad input,
+    exactly as the command line reports it.
+    """
+    from synth.problem.loader import load as _load
+
+    return _load(source)
+
+
+def evaluate(problem, design=None, points: int | None = None, registry=None):
+    """Static analysis of a design (the problem's ``[design]`` by default): an :class:`~synth.evaluate.Evaluation`."""
+    from synth.evaluate import DENSE_POINTS, evaluate as _evaluate
+    from synth.requirements import DEFAULT
+
+    problem = load(problem)
+    return _evaluate(problem, design, points or DENSE_POINTS, registry or DEFAULT)
+
+
+def solve(problem, registry=None, program=None, warm=None):
+    """Synthesise the LSM parameters (CasADi/IPOPT): a :class:`~synth.optimise.Solution`."""
+    from synth.optimise.solve import solve as _solve
+
+    return _solve(load(problem), program=program, warm=warm, registry=registry)
+
+
+def design_for(problem):
+    """The design to simulate or verify: the problem's ``[design]``, else the optimum of a solve.
+
+    Returns (design, solution or None); raises ProblemError when there is no design and the
+    problem does not solve to optimal.
+    """
+    problem = load(problem)
+    if problem.design is not None:
+        return problem.design, None
+    sol = solve(problem)
+    if sol.status != "optimal":
+        raise ProblemError(problem.path, "[design]", "a [design], or a problem that solves to optimal",
+                           f"no [design] and solve {sol.status}: {sol.message}")
+    return sol.design, sol
+
+
+def simulate(problem, design=None, scenarios=None, on_result=None):
+    """Closed-loop time-domain simulation of the scenarios (all, or those named): a Simulation."""
+    from synth.dynamics import simulate as _simulate
+
+    problem = load(problem)
+    if design is None:
+        design = design_for(problem)[0]
+    return _simulate(problem, design, scenarios, on_result=on_result)
+
+
+def verify(problem, design=None, skip_simulation: bool = False):
+    """The bandwidth check and the scenarios against ``[verification]``: a Verdict."""
+    from synth.verify import verify as _verify
+
+    problem = load(problem)
+    if design is None and (not skip_simulation or problem.plant is None):
+        design = design_for(problem)[0]
+    return _verify(problem, design, skip_simulation=skip_simulation)
+
+
+def tune(problem, design=None, seed: int = 0):
+    """Controller tuning for the largest crossover at the required margins: a Tuning."""
+    from synth.frequency.tune import tune as _tune
+
+    problem = load(problem)
+    if design is None and problem.plant is None:
+        design = design_for(problem)[0]
+    return _tune(problem, design if design is not None else problem.design, seed=seed)
+
+
+def identify(data, zeros: int, poles: int):
+    """A transfer function fitted to frequency-response data: an Identification.
+
+    ``data`` is a CSV path (columns as ``synth identify`` reads them) or a pair
+    (frequencies in Hz, complex response).
+    """
+    import os
+
+    from synth.frequency.identify import fit, read_frequency_response
+
+    if isinstance(data, (str, os.PathLike)):
+        f, h = read_frequency_response(data)
+    else:
+        f, h = data
+    return fit(f, h, zeros, poles)

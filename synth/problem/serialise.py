@@ -1,0 +1,101 @@
+"""A Problem written back as a problem file's tables (the inverse of the loader).
+
+Dimensional values are written as strings with their SI unit (``"0.4 m"``, ``"144.385 N*m/rad"``),
+which :func:`synth.units.to_si` reads back exactly; the file a solve or a calibration writes is
+made from the values the run used, never from a stale copy of the input's text.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from synth.problem.schema import DESIGN_PARAMETERS, SCENARIO_KEYS, SECTIONS
+from synth.units import KINDS, si_text
+
+_WRITE_KIND = {"stiffness": "force_stiffness", "damping": "rotational_damping", "friction": "torque"}
+
+
+def _value(spec, value):
+    kind = _WRITE_KIND.get(spec.kind, spec.kind)
+    if kind in KINDS:
+        return si_text(value, kind)
+    if isinstance(value, tuple):
+        return list(value)
+    return value
+
+
+def _section(obj, schema) -> dict:
+    names = {f.name for f in dataclasses.fields(obj)}
+    out = {}
+    for key, spec in schema.items():
+        if key in names:
+            value = getattr(obj, key)
+            if value is not None:
+                out[key] = _value(spec, value)
+    return out
+
+
+def _scenario(sc) -> dict:
+    out = _section(sc, {k: v for k, v in SCENARIO_KEYS.items() if k not in ("amplitude", "amplitudes")})
+    if sc.amplitude is not None:
+        out["amplitude"] = si_text(sc.amplitude, "length" if sc.kind == "step" else "velocity")
+    out["frequencies"] = [float(f) for f in sc.frequencies]
+    out["amplitudes"] = [si_text(a, "velocity") for a in sc.amplitudes]
+    return out
+
+
+def _variables(variables: dict) -> dict:
+    out = {}
+    for name, (lo, hi, init) in variables.items():
+        kind = DESIGN_PARAMETERS[name]
+        if lo is not None and lo == hi == init:
+            out[name] = si_text(lo, kind)
+        else:
+            out[name] = {part: si_text(v, kind) for part, v in (("min", lo), ("max", hi), ("init", init))
+                         if v is not None}
+    return out
+
+
+def to_dict(problem) -> dict:
+    """The tables of a problem file that :func:`synth.problem.loader.parse` turns back into ``problem``."""
+    data = {
+        "problem": {"name": problem.name, "title": problem.title},
+        "requirements": _section(problem.requirements, SECTIONS["requirements"]),
+        "envelope": _section(problem.envelope, SECTIONS["envelope"]),
+        "torsion_bar": _section(problem.torsion_bar, SECTIONS["torsion_bar"]),
+        "springs": _section(problem.springs, SECTIONS["springs"]),
+    }
+    if problem.design is not None:
+        data["design"] = {k: si_text(getattr(problem.design, k), kind) for k, kind in DESIGN_PARAMETERS.items()}
+    if problem.variables:
+        data["variables"] = _variables(problem.variables)
+    obj = problem.objective
+    objective = _section(obj, SECTIONS["objective"])
+    objective["weights"] = {"force_error": obj.weight_force_error, "spring_energy": obj.weight_spring_energy}
+    data["objective"] = objective
+    data["solver"] = _section(problem.solver, SECTIONS["solver"])
+    if problem.dynamics is not None:
+        data["dynamics"] = _section(problem.dynamics, SECTIONS["dynamics"])
+    data["controller"] = _section(problem.controller, SECTIONS["controller"])
+    if problem.plant is not None:
+        data["plant"] = _section(problem.plant, SECTIONS["plant"])
+    verification = _section(problem.verification, SECTIONS["verification"])
+    if verification:
+        data["verification"] = verification
+    if problem.scenarios:
+        data["scenarios"] = [_scenario(sc) for sc in problem.scenarios]
+    for name, table in problem.extras.items():
+        data[name] = table
+    return data
+
+
+def set_key(data: dict, key: str, value) -> None:
+    """Set (or, with None, remove) a dotted problem-file key such as ``"envelope.e_max"`` in tables."""
+    section, _, name = key.partition(".")
+    if not name:
+        raise KeyError(f"{key!r} is not a dotted key like 'envelope.e_max'")
+    table = data.setdefault(section, {})
+    if value is None:
+        table.pop(name, None)
+    else:
+        table[name] = value

@@ -1,0 +1,287 @@
+"""Validation of a :class:`~synth.problem.types.Problem`, run on every construction.
+
+Two layers: each section's values against their schema keys (type, finite, the kind's plausible
+span, the key's plain range), then the rules that tie keys together (force settings in order, the
+control window inside the stroke, e > r, springs in compression over the stroke, scenario sizes).
+Every failure is a :class:`~synth.errors.ProblemError` naming the problem's file and the key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from synth import materials
+from synth.errors import ProblemError
+from synth.model import lsm
+from synth.problem.schema import DESIGN_PARAMETERS, MAX_STEPS, SCENARIO_KEYS, SCENARIO_KINDS, SECTIONS, Key
+from synth.units import KINDS, UnitParseError, check_si, describe
+
+#: Names that become paths (problem, scenarios): a full match of this pattern.
+NAME = re.compile(r"[A-Za-z0-9_-]{1,64}")
+#: Most coefficients of an identified plant.
+MAX_PLANT_ORDER = 20
+
+_SPECIAL_KINDS = {"stiffness": "force_stiffness", "damping": "rotational_damping", "friction": "torque"}
+
+
+def _fail(problem, key, expected, found):
+    raise ProblemError(problem.path, key, expected, found)
+
+
+def _number_text(value, kind) -> str:
+    si = KINDS[kind].si if kind in KINDS else ""
+    return f"{value:g} {si}".strip() if isinstance(value, (int, float)) else repr(value)
+
+
+def _expected(key: Key, kind: str) -> str:
+    what = key.kind.replace("_", " ") if key.kind not in KINDS else KINDS[key.kind].name.replace("_", " ")
+    if key.kind in ("int",):
+        what = "whole number"
+    elif key.kind in ("float", "decibel"):
+        what = "number"
+    if key.lo == 0 and key.hi is None:
+        return f"a positive {what}" if key.lo_open else f"a {what} >= 0"
+    return f"a {what} {key.range_text()}".strip()
+
+
+def check_value(problem, full: str, key: Key, value):
+    """One value against its schema key (None passes unless required)."""
+    if value is None:
+        if key.required:
+            _fail(problem, full, f"the required key {full.split('.')[-1]!r}", "nothing")
+        return
+    kind = key.kind
+    if kind in KINDS or kind in _SPECIAL_KINDS:
+        try:
+            check_si(value, _SPECIAL_KINDS.get(kind, kind))
+        except UnitParseError as err:
+            _fail(problem, full, err.expected, err.found)
+    elif kind in ("float", "decibel"):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            _fail(problem, full, "a finite number", repr(value))
+    elif kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            _fail(problem, full, "a whole number", repr(value))
+    elif kind == "bool":
+        if not isinstance(value, bool):
+            _fail(problem, full, "true or false", repr(value))
+    elif kind == "str":
+        if not isinstance(value, str):
+            _fail(problem, full, "a string", repr(value))
+        if len(value) > 10_000:
+            _fail(problem, full, "a string of at most 10000 characters", f"{len(value)} characters")
+        return
+    else:
+        return
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and not key.admits(value):
+        _fail(problem, full, _expected(key, kind), _number_text(value, kind if kind in KINDS else ""))
+
+
+def check_section(problem, section: str, obj, schema=None):
+    """Every field of a section dataclass that the schema names."""
+    schema = schema if schema is not None else SECTIONS[section]
+    names = {f.name for f in dataclasses.fields(obj)}
+    for key, spec in schema.items():
+        if key in names:
+            check_value(problem, f"{section}.{key}", spec, getattr(obj, key))
+
+
+def _choice(problem, full, value, choices):
+    if value not in choices:
+        from synth.problem.loader import suggest
+
+        _fail(problem, full, " or ".join(repr(c) for c in choices) + suggest(str(value), choices), repr(value))
+
+
+def validate(problem) -> None:
+    """Check a whole problem; see the module docstring. Also makes the design follow the spring
+    count and reel radius of their sections (``design.n_springs``, ``design.R``)."""
+    if not isinstance(problem.name, str) or not NAME.fullmatch(problem.name):
+        _fail(problem, "problem.name", "letters, digits, '-' and '_' only (1 to 64 of them)", repr(problem.name))
+    check_value(problem, "problem.title", SECTIONS["problem"]["title"], problem.title)
+    _requirements(problem)
+    check_section(problem, "envelope", problem.envelope)
+    _torsion_bar(problem)
+    _springs(problem)
+    if problem.design is not None:
+        design = problem.design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius)
+        object.__setattr__(problem, "design", design)
+        _design(problem)
+    _variables(problem)
+    _objective(problem)
+    check_section(problem, "solver", problem.solver)
+    if problem.dynamics is not None:
+        check_section(problem, "dynamics", problem.dynamics)
+        _choice(problem, "dynamics.friction_model", problem.dynamics.friction_model, ("smooth", "stick_slip"))
+    check_section(problem, "controller", problem.controller)
+    check_section(problem, "verification", problem.verification)
+    if problem.plant is not None:
+        _plant(problem)
+    _scenarios(problem)
+
+
+def _requirements(problem):
+    req = problem.requirements
+    check_section(problem, "requirements", req)
+    if not req.min_force <= req.rated_force <= req.design_force:
+        _fail(problem, "requirements", "min_force <= rated_force <= design_force",
+              f"{req.min_force:g} N, {req.rated_force:g} N, {req.design_force:g} N")
+    if req.control_window > req.stroke:
+        _fail(problem, "requirements.control_window", "at most the stroke",
+              f"{math.degrees(req.control_window):g} deg > {math.degrees(req.stroke):g} deg")
+
+
+def _torsion_bar(problem):
+    bar = problem.torsion_bar
+    check_section(problem, "torsion_bar", bar)
+    for k in ("shear_modulus", "allowable_shear_stress"):
+        if getattr(bar, k) is None:
+            _fail(problem, f"torsion_bar.{k}", f"{k} or a material", "neither")
+    if bar.material is not None:
+        _choice(problem, "torsion_bar.material", bar.material, tuple(sorted(materials.MATERIALS)))
+
+
+def _springs(problem):
+    spr = problem.springs
+    check_section(problem, "springs", spr)
+    w = spr.load_window
+    if (not isinstance(w, (tuple, list)) or len(w) != 2
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in w)
+            or not 0 <= w[0] < w[1] <= 1):
+        _fail(problem, "springs.load_window", "two fractions [low, high] with 0 <= low < high <= 1", repr(w))
+
+
+def _design(problem):
+    d, req = problem.design, problem.requirements
+    for name, kind in DESIGN_PARAMETERS.items():
+        value = getattr(d, name)
+        try:
+            check_si(value, kind)
+        except UnitParseError as err:
+            _fail(problem, f"design.{name}", err.expected, err.found)
+        if name != "phi" and not value > 0:
+            _fail(problem, f"design.{name}", f"a positive value ({describe(kind)})", _number_text(value, kind))
+    if abs(d.phi) >= math.pi / 2:
+        _fail(problem, "design.phi", "an offset below 90 deg", f"{math.degrees(d.phi):g} deg")
+    if d.phi != 0 and problem.springs.count % 2:
+        _fail(problem, "design.phi", "an even springs.count when phi != 0 (half the springs at +phi, half at -phi)",
+              f"phi = {math.degrees(d.phi):g} deg with {problem.springs.count} springs")
+    if d.e <= d.r:
+        _fail(problem, "design.e", "e > r (outer hinge farther from the axis than the inner hinge)",
+              f"e = {d.e * 1e3:g} mm, r = {d.r * 1e3:g} mm")
+    q = np.linspace(-req.stroke, req.stroke, 2001)
+    halves = [np.asarray(c, float).ravel() for c in lsm.compression(d, q)]
+    worst = min(halves, key=np.min)
+    if worst.min() <= 0:
+        at = math.degrees(q[int(np.argmin(worst))])
+        _fail(problem, "design.l_st", "springs in compression over the whole stroke",
+              f"a spring in tension (compression {worst.min() * 1e3:.3g} mm at q = {at:.3g} deg)")
+
+
+def _variables(problem):
+    for name, bounds in problem.variables.items():
+        full = f"variables.{name}"
+        if name not in DESIGN_PARAMETERS:
+            from synth.problem.loader import suggest
+
+            _fail(problem, full, f"a design parameter{suggest(name, DESIGN_PARAMETERS)}", repr(name))
+        lo, hi, init = bounds
+        for part, v in (("min", lo), ("max", hi), ("init", init)):
+            if v is not None:
+                try:
+                    check_si(v, DESIGN_PARAMETERS[name])
+                except UnitParseError as err:
+                    _fail(problem, f"{full}.{part}", err.expected, err.found)
+        if lo is not None and hi is not None and lo > hi:
+            _fail(problem, full, "min <= max", f"min {lo:g} > max {hi:g} (SI)")
+
+
+def _objective(problem):
+    obj = problem.objective
+    check_section(problem, "objective", obj)
+    _choice(problem, "objective.minimise", obj.minimise, ("force_error", "spring_energy", "weighted"))
+    _choice(problem, "objective.force_error_measure", obj.force_error_measure, ("max", "rms"))
+    for name in ("force_error", "spring_energy"):
+        w = getattr(obj, f"weight_{name}")
+        if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or not 0 <= w <= 1e6:
+            _fail(problem, f"objective.weights.{name}", "a number between 0 and 1e6", repr(w))
+
+
+def _plant(problem):
+    plant = problem.plant
+    check_value(problem, "plant.source", SECTIONS["plant"]["source"], plant.source)
+    for k in ("numerator", "denominator"):
+        c = getattr(plant, k)
+        if (not isinstance(c, (tuple, list)) or not c or len(c) > MAX_PLANT_ORDER
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                           and abs(x) < 1e30 for x in c)):
+            _fail(problem, f"plant.{k}", f"a list of 1 to {MAX_PLANT_ORDER} finite numbers (descending powers of s)",
+                  repr(list(c) if isinstance(c, tuple) else c)[:80])
+    if plant.denominator[0] == 0:
+        _fail(problem, "plant.denominator", "a nonzero leading coefficient", repr(list(plant.denominator)))
+    if not any(plant.numerator):
+        _fail(problem, "plant.numerator", "a nonzero numerator", repr(list(plant.numerator)))
+    if len(plant.numerator) > len(plant.denominator):
+        _fail(problem, "plant.numerator", "a proper transfer function (degree <= the denominator's)",
+              f"{len(plant.numerator) - 1} > {len(plant.denominator) - 1}")
+
+
+def scenario_steps(sc, period: float) -> float:
+    """Servo periods a scenario simulates (all cells of an excitation grid together)."""
+    if sc.kind == "excitation_grid":
+        return sum((sc.settle_cycles + sc.cycles) / f for f in sc.frequencies) * len(sc.amplitudes) / period
+    return sc.duration / period
+
+
+def _scenarios(problem):
+    names = set()
+    period = problem.dynamics.servo_period if problem.dynamics is not None else 1e-3
+    for n, sc in enumerate(problem.scenarios):
+        if not isinstance(sc.name, str) or not NAME.fullmatch(sc.name):
+            _fail(problem, f"scenarios[{n}].name", "letters, digits, '-' and '_' only (1 to 64 of them)",
+                  repr(sc.name)[:80])
+        sec = f"scenarios.{sc.name}"
+        if sc.name in names:
+            _fail(problem, f"{sec}.name", "a unique scenario name", repr(sc.name))
+        names.add(sc.name)
+        _choice(problem, f"{sec}.kind", sc.kind, SCENARIO_KINDS)
+        check_section(problem, sec, sc, SCENARIO_KEYS)
+        if sc.amplitude is not None:
+            try:
+                check_si(sc.amplitude, "length" if sc.kind == "step" else "velocity")
+            except UnitParseError as err:
+                _fail(problem, f"{sec}.amplitude", err.expected, err.found)
+            if sc.amplitude <= 0:
+                _fail(problem, f"{sec}.amplitude", "a positive amplitude", f"{sc.amplitude:g} (SI)")
+        for key, kind in (("frequencies", "frequency"), ("amplitudes", "velocity")):
+            values = getattr(sc, key)
+            if sc.kind == "excitation_grid" and (not values or len(values) > 1000):
+                _fail(problem, f"{sec}.{key}", f"a list of 1 to 1000 positive values ({describe(kind)})",
+                      repr(values)[:80])
+            for v in values:
+                try:
+                    check_si(v, kind)
+                except UnitParseError as err:
+                    _fail(problem, f"{sec}.{key}", "positive values: " + err.expected, err.found)
+                if v <= 0:
+                    _fail(problem, f"{sec}.{key}", "positive values", _number_text(v, kind))
+        if not 0 <= sc.settle < sc.duration:
+            _fail(problem, f"{sec}.settle", "0 <= settle < duration", f"{sc.settle:g} s of {sc.duration:g} s")
+        steps = scenario_steps(sc, period)
+        if steps > MAX_STEPS:
+            _fail(problem, f"{sec}.duration", f"at most {MAX_STEPS:.0e} servo periods per scenario "
+                  f"(duration / dynamics.servo_period)", f"{steps:.3g} periods")
+        if steps < 2:
+            _fail(problem, f"{sec}.duration", "at least two servo periods", f"{steps:.3g} periods")
+        if sc.kind == "motion_csv":
+            if not sc.file:
+                _fail(problem, f"{sec}.file", "a CSV file of time (s) and position (m)", "nothing")
+            p = Path(sc.file)
+            if not p.is_file():
+                _fail(problem, f"{sec}.file", "an existing regular CSV file",
+                      f"{'a directory or special file' if p.exists() else 'no such file'} {sc.file}")

@@ -1,0 +1,396 @@
+"""Each requirement defined once: the registry that evaluate, the NLP, phase one and every report read.
+
+A :class:`Requirement` is one definition: its name; its value, an expression built from the
+:mod:`synth.model` functions (so it takes floats, numpy and CasADi symbols alike); its sense; where
+its limit comes from (a function of the problem, and the problem-file key); where it is sampled (a
+point, the stroke, the control window); its SI unit; the equation it comes from; and whether phase
+one may relax it. :func:`evaluate_checks` applies the registry numerically on dense grids; the NLP
+(:class:`synth.optimise.nlp.LSMProgram`) applies it symbolically on its samples. Nothing else writes
+a requirement's formula or limit.
+
+Adding a requirement is one ``Requirement(...)`` in :data:`DEFAULT` (or ``DEFAULT.extended(...)``
+passed as ``registry=`` to :func:`synth.evaluate` and :func:`synth.solve`).
+
+Sampling: by the symmetry of the layout (model.md section 1b) the force error is odd in q and the
+spring loads, the energy and the stiffness are even, so the NLP samples 0..q_H (and 0..window); the
+dense check covers the whole stroke.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from synth.checks import Check
+from synth.model import lsm, torsion_bar
+from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector, design_vector
+
+WHERE = ("point", "stroke", "window")
+#: Round-off allowance of the inequality checks, as a fraction of their scale (1 ppm).
+RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class Context:
+    """The problem quantities requirement values use besides the design (floats or NLP parameters).
+
+    Attributes
+    ----------
+    q_H : half stroke, rad;  window : half control window, rad
+    Q_C : design torque design_force * R, N*m;  G : torsion-bar shear modulus, Pa
+    """
+
+    q_H: object
+    window: object
+    Q_C: object
+    G: object
+
+    FIELDS = ("q_H", "window", "Q_C", "G")
+
+    @classmethod
+    def of(cls, problem) -> "Context":
+        req, env = problem.requirements, problem.envelope
+        return cls(req.stroke, req.control_window, req.design_force * env.reel_radius,
+                   problem.torsion_bar.shear_modulus)
+
+    @classmethod
+    def symbolic(cls, p) -> "Context":
+        """From a CasADi column of :attr:`FIELDS`."""
+        return cls(*(p[i] for i in range(len(cls.FIELDS))))
+
+    def vector(self) -> list:
+        return [getattr(self, f) for f in self.FIELDS]
+
+
+@dataclass(frozen=True)
+class Requirement:
+    """One requirement.
+
+    Attributes
+    ----------
+    name : its name in every report
+    value : ``value(design, q, ctx)``, the quantity (SI ``unit``); for ``halves``, a tuple (one value
+        per spring half, equal when phi = 0); q is None for a point requirement
+    sense : ``"<="``, ``">="``, ``"=="`` or ``"|<=|"``
+    limit : ``limit(problem)``, SI, or None when the problem does not ask for it
+    unit : SI unit of value and limit
+    equation : where it comes from (the paper's equation, model.md section)
+    note : what it means, one line
+    where : ``"point"``, ``"stroke"`` or ``"window"``
+    aggregate : ``"worst"`` (every sample) or ``"rms"`` over the samples; or ``aggregate(problem)``
+    relaxable : phase one may relax it (requirements); physics identities stay hard
+    key : the problem-file key of the limit (suggestions name it)
+    key_value : ``key_value(problem, limit)``: the key's SI value that gives that limit (default: the limit)
+    scale : ``scale(problem)``: the NLP row scale, SI (default: the size of the limit)
+    measure : the objective measure the requirement caps (``"force_error"``, ``"spring_energy"``): when
+        the objective minimises that measure with the same aggregate, the NLP bounds its epigraph variable
+    at_zero : sample q = 0 (False where the value is zero there by symmetry)
+    halves : the value is a tuple over the two spring halves
+    rtol : round-off allowance as a fraction of the scale (equalities: the agreement required)
+    """
+
+    name: str
+    value: Callable
+    sense: str
+    limit: Callable
+    unit: str
+    equation: str = ""
+    note: str = ""
+    where: str = "point"
+    aggregate: object = "worst"
+    relaxable: bool = True
+    key: str | None = None
+    key_value: Callable | None = None
+    scale: Callable | None = None
+    measure: str | None = None
+    at_zero: bool = True
+    halves: bool = False
+    rtol: float = RTOL
+
+    def __post_init__(self):
+        if self.where not in WHERE:
+            raise ValueError(f"{self.name}: where must be one of {WHERE}")
+
+    def aggregate_for(self, problem) -> str:
+        return self.aggregate(problem) if callable(self.aggregate) else self.aggregate
+
+    def scale_for(self, problem, limit: float) -> float:
+        s = self.scale(problem) if self.scale is not None else abs(limit)
+        return float(s) if s and math.isfinite(s) else 1.0
+
+    def tolerance(self, problem, limit: float) -> float:
+        """Absolute round-off allowance, SI."""
+        if self.sense == "==":
+            return self.rtol * max(abs(limit), 1e-300)
+        return self.rtol * max(abs(limit), self.scale_for(problem, limit))
+
+    def check(self, problem, value, at=None, multiplier=None) -> Check:
+        """The Check of a value of this requirement (SI)."""
+        limit = self.limit(problem)
+        return Check(self.name, None if value is None else float(value), float(limit), self.sense, self.unit,
+                     self.equation, self.note, self.tolerance(problem, limit), multiplier, self.where, self.key, at)
+
+
+@dataclass(frozen=True)
+class Registry:
+    """An ordered set of requirements with unique names."""
+
+    requirements: tuple = ()
+
+    def __post_init__(self):
+        names = [r.name for r in self.requirements]
+        if len(set(names)) != len(names):
+            raise ValueError(f"duplicate requirement names in {names}")
+
+    def __iter__(self):
+        return iter(self.requirements)
+
+    def __len__(self):
+        return len(self.requirements)
+
+    def __getitem__(self, name: str) -> Requirement:
+        for r in self.requirements:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    def __contains__(self, name) -> bool:
+        return any(r.name == name for r in self.requirements)
+
+    @property
+    def names(self) -> tuple:
+        return tuple(r.name for r in self.requirements)
+
+    def extended(self, *requirements: Requirement) -> "Registry":
+        """A registry with more requirements (appended)."""
+        return Registry(self.requirements + tuple(requirements))
+
+    def without(self, *names: str) -> "Registry":
+        return Registry(tuple(r for r in self.requirements if r.name not in names))
+
+    def active(self, problem) -> list:
+        """The requirements this problem asks for, with their limits: [(Requirement, limit SI)]."""
+        out = []
+        for r in self.requirements:
+            limit = r.limit(problem)
+            if limit is not None:
+                out.append((r, float(limit)))
+        return out
+
+
+# -- objective measures -------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Measure:
+    """A quantity the objective may minimise (its epigraph variable is an NLP variable).
+
+    value(design, q, ctx) over ``where``; ``absolute``: its size is |value|; ``reference(problem)``:
+    the normalisation of the objective (README), SI.
+    """
+
+    name: str
+    value: Callable
+    unit: str
+    reference: Callable
+    where: str = "stroke"
+    absolute: bool = False
+    at_zero: bool = True
+
+
+def _force_reference(problem) -> float:
+    """F_ref = 1 % of the rated force, N."""
+    return 0.01 * problem.requirements.rated_force
+
+
+def _energy_reference(problem) -> float:
+    """E_ref = rated_force R q_H / 2: the ideal spring energy of a torsion bar at the no-reversal
+    limit with min_force = rated_force, J."""
+    req = problem.requirements
+    return 0.5 * req.rated_force * problem.envelope.reel_radius * req.stroke
+
+
+MEASURES = {
+    "force_error": Measure("force_error", lambda d, q, c: lsm.force_error(d, q), "N", _force_reference,
+                           absolute=True, at_zero=False),
+    "spring_energy": Measure("spring_energy", lambda d, q, c: lsm.spring_energy(d, q), "J", _energy_reference),
+}
+
+
+def objective_measures(problem) -> dict:
+    """The measures the objective minimises, with their aggregates: {name: "worst" | "rms"}."""
+    obj = problem.objective
+    out = {}
+    if obj.minimise in ("force_error", "weighted"):
+        out["force_error"] = "worst" if obj.force_error_measure == "max" else "rms"
+    if obj.minimise in ("spring_energy", "weighted"):
+        out["spring_energy"] = "worst"
+    return out
+
+
+# -- the requirements of synth ------------------------------------------------------------------
+
+def _force_scale(problem) -> float:
+    return max(problem.requirements.rated_force, problem.springs.max_load)
+
+
+def _length_scale(problem) -> float:
+    return max(problem.envelope.e_max, 1e-3)
+
+
+def _stiffness_scale(problem) -> float:
+    req, env = problem.requirements, problem.envelope
+    q_c = req.design_force * env.reel_radius
+    return max(abs(req.min_stiffness), 1e-3 * 0.1 * q_c / req.stroke / env.reel_radius)
+
+
+def _spring_loads(d, q, c):
+    return lsm.spring_forces(d, q)
+
+
+def _compression_ratio(d, q, c):
+    return tuple(delta / d.l0 for delta in lsm.compression(d, q))
+
+
+def _rms_if_asked(problem) -> str:
+    return "rms" if problem.objective.force_error_measure == "rms" else "worst"
+
+
+DEFAULT = Registry((
+    Requirement("required_force", lambda d, q, c: lsm.required_force(d), "==",
+                lambda p: p.requirements.rated_force, "N", "Eq. 27, 40",
+                "F_st = T' q_st / R equals the rated force", relaxable=False, key="requirements.rated_force",
+                rtol=1e-3),
+    Requirement("torsion_bar_rate", lambda d, q, c: d.T_prime / torsion_bar.rate_from_geometry(c.G, d.d, d.L_tor),
+                "==", lambda p: 1.0, "1", "Eq. 34", "T' / (G pi d^4 / (32 L_tor)): the rate agrees with the geometry",
+                relaxable=False, rtol=1e-2),
+    Requirement("shear_stress", lambda d, q, c: torsion_bar.shear_stress(
+                    torsion_bar.peak_torque(c.Q_C, d.T_prime, c.q_H), d.d), "<=",
+                lambda p: p.torsion_bar.allowable_shear_stress, "Pa", "Eq. 33",
+                "16 (Q_C + T' q_H) / (pi d^3) <= tau_P", key="torsion_bar.allowable_shear_stress"),
+    Requirement("torsion_bar_length", lambda d, q, c: d.L_tor, "<=",
+                lambda p: p.envelope.torsion_bar_length_max, "m", "Eq. 35", "active length of the torsion bar",
+                key="envelope.torsion_bar_length_max"),
+    Requirement("no_torque_reversal", lambda d, q, c: d.T_prime * c.q_H / d.R, "<=",
+                lambda p: p.requirements.min_force, "N", "Eq. 36 (generalised, model.md 3)",
+                "T' q_H / R <= F_min: no torque reversal over the stroke at the smallest setting",
+                key="requirements.min_force"),
+    Requirement("e_max", lambda d, q, c: d.e, "<=", lambda p: p.envelope.e_max, "m", "envelope",
+                "outer hinge radius", key="envelope.e_max"),
+    Requirement("r_min", lambda d, q, c: d.r, ">=", lambda p: p.envelope.r_min, "m", "envelope",
+                "inner hinge radius", key="envelope.r_min", scale=_length_scale),
+    Requirement("hinge_gap", lambda d, q, c: d.e - d.r, ">=", lambda p: p.envelope.hinge_gap_min, "m", "envelope",
+                "e - r", key="envelope.hinge_gap_min", scale=_length_scale),
+    Requirement("installed_length", lambda d, q, c: d.l0 - d.l_st, ">=", lambda p: 0.0, "m", "Eq. 24",
+                "l0 - l_st: the spring is shorter than free at q = 0 (preload)", relaxable=False,
+                scale=_length_scale),
+    Requirement("stability", lambda d, q, c: lsm.stiffness(d, q), ">=", lambda p: p.requirements.min_stiffness,
+                "N/rad", "Eq. 30-32", "K_ACFS over the control window", where="window",
+                key="requirements.min_stiffness", scale=_stiffness_scale),
+    Requirement("spring_load_min", _spring_loads, ">=",
+                lambda p: p.springs.load_window[0] * p.springs.max_load, "N", "section 2.2.6 step 6",
+                "spring load over the stroke, low end of the load window", where="stroke", halves=True,
+                key="springs.max_load", key_value=lambda p, lim: lim / p.springs.load_window[0],
+                scale=_force_scale),
+    Requirement("spring_load_max", _spring_loads, "<=",
+                lambda p: p.springs.load_window[1] * p.springs.max_load, "N", "section 2.2.6 step 6",
+                "spring load over the stroke, high end of the load window", where="stroke", halves=True,
+                key="springs.max_load", key_value=lambda p, lim: lim / p.springs.load_window[1],
+                scale=_force_scale),
+    Requirement("spring_compression", _compression_ratio, "<=", lambda p: p.springs.max_compression, "1",
+                "EN 13906-1 (least working length)", "largest compression over the stroke / free length",
+                where="stroke", halves=True, key="springs.max_compression", scale=lambda p: 1.0),
+    Requirement("compression", lambda d, q, c: lsm.compression(d, q), ">=",
+                lambda p: 0.0 if p.springs.load_window[0] == 0 else None, "m", "Eq. 24",
+                "springs in compression over the stroke (implied by spring_load_min when its fraction is > 0)",
+                where="stroke", halves=True, relaxable=False, scale=_length_scale),
+    Requirement("max_force_error", MEASURES["force_error"].value, "|<=|", lambda p: p.requirements.max_force_error,
+                "N", "Eq. 29", "|F - F_st| over the stroke", where="stroke", at_zero=False,
+                key="requirements.max_force_error", scale=_force_scale, measure="force_error"),
+    Requirement("max_force_error_window", MEASURES["force_error"].value, "|<=|",
+                lambda p: p.requirements.max_force_error_window, "N", "Eq. 29", "|F - F_st| over the control window",
+                where="window", at_zero=False, key="requirements.max_force_error_window", scale=_force_scale),
+    Requirement("spring_energy_cap", MEASURES["spring_energy"].value, "<=", lambda p: p.objective.spring_energy_max,
+                "J", "Eq. 24; section 2.1", "spring energy over the stroke (epsilon cap)", where="stroke",
+                key="objective.spring_energy_max", scale=_energy_reference, measure="spring_energy"),
+    Requirement("force_error_cap", MEASURES["force_error"].value, "|<=|", lambda p: p.objective.force_error_max,
+                "N", "Eq. 29", "force error measure over the stroke (epsilon cap; RMS when the measure is rms)",
+                where="stroke", aggregate=_rms_if_asked, at_zero=False, key="objective.force_error_max",
+                scale=_force_reference, measure="force_error"),
+))
+
+
+# -- numeric application on dense grids ---------------------------------------------------------
+
+def grid(problem, where: str, points: int) -> np.ndarray:
+    """Dense angles of a requirement's domain: the stroke or the control window (symmetric), rad."""
+    half = problem.requirements.stroke if where == "stroke" else problem.requirements.control_window
+    return np.linspace(-half, half, points)
+
+
+def _entries(requirement, value) -> list:
+    return list(value) if requirement.halves else [value]
+
+
+@functools.lru_cache(maxsize=64)
+def _values_function(registry: Registry, where: str) -> tuple:
+    """One CasADi Function of (q, design vector, context) giving every value of ``where``'s requirements."""
+    q = ca.SX.sym("q")
+    p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
+    c = ca.SX.sym("c", len(Context.FIELDS))
+    design, ctx = design_from_vector(p), Context.symbolic(c)
+    outs, slices = [], {}
+    for r in registry:
+        if r.where != where:
+            continue
+        values = _entries(r, r.value(design, None if where == "point" else q, ctx))
+        slices[r.name] = (len(outs), len(outs) + len(values))
+        outs.extend(values)
+    f = ca.Function(f"requirements_{where}", [q, p, c], [ca.vertcat(*outs) if outs else ca.SX(0, 1)])
+    return f, slices
+
+
+def _dense_values(registry, where, design: Design, ctx: Context, q: np.ndarray):
+    f, slices = _values_function(registry, where)
+    if not slices:
+        return {}, slices
+    if where == "point":
+        out = np.asarray(f(0.0, design_vector(design), ctx.vector()), float).reshape(-1, 1)
+    else:
+        out = np.asarray(f.map(q.size)(q.reshape(1, -1), design_vector(design), ctx.vector()), float)
+    return out, slices
+
+
+def _worst(sense: str, values: np.ndarray):
+    """(index of the worst entry and sample, the worst value) of a (halves x points) array."""
+    key = {"<=": values, ">=": -values, "|<=|": np.abs(values), "==": np.abs(values)}[sense]
+    flat = int(np.argmax(key))
+    i, j = np.unravel_index(flat, values.shape)
+    return j, float(values[i, j])
+
+
+def evaluate_checks(problem, design: Design, points: int = 2001, registry: Registry = DEFAULT) -> tuple:
+    """Every requirement the problem asks for, checked on dense grids (``points`` over the stroke and
+    over the control window); the worst sample's angle is kept in ``Check.at``."""
+    ctx = Context.of(problem)
+    grids = {w: grid(problem, w, points) for w in ("stroke", "window")}
+    values = {w: _dense_values(registry, w, design, ctx, grids.get(w, np.zeros(1))) for w in WHERE}
+    checks = []
+    for r, _limit in registry.active(problem):
+        out, slices = values[r.where]
+        a, b = slices[r.name]
+        v = out[a:b]
+        if r.where == "point":
+            checks.append(r.check(problem, v[0, 0]))
+            continue
+        q = grids[r.where]
+        if r.aggregate_for(problem) == "rms":
+            checks.append(r.check(problem, float(np.sqrt(np.mean(v**2)))))
+        else:
+            j, worst = _worst(r.sense, v)
+            checks.append(r.check(problem, worst, at=float(q[j])))
+    return tuple(checks)
