@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from common import ROOT, arguments, emit, timed
 
-from synth.evaluate import evaluate
+from synth.evaluation import evaluate
 from synth.model import lsm
 from synth.problem import load_problem
 from synth.requirements import grid

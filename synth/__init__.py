@@ -21,7 +21,7 @@ _EXPORTS = {
     "load": "synth.api", "evaluate": "synth.api", "solve": "synth.api", "simulate": "synth.api",
     "verify": "synth.api", "tune": "synth.api", "identify": "synth.api", "design_for": "synth.api",
     "load_problem": "synth.problem.loader", "Problem": "synth.problem.types", "Design": "synth.model.design",
-    "Evaluation": "synth.evaluate", "Solution": "synth.optimise.solution", "Check": "synth.checks",
+    "Evaluation": "synth.evaluation", "Solution": "synth.optimise.solution", "Check": "synth.checks",
     "Requirement": "synth.requirements", "Registry": "synth.requirements", "ProblemError": "synth.errors",
     "InfeasibleError": "synth.errors", "SolverFailure": "synth.errors",
 }

@@ -28,8 +28,8 @@ def load(source):
 
 
 def evaluate(problem, design=None, points: int | None = None, registry=None):
-    """Static analysis of a design (the problem's ``[design]`` by default): an :class:`~synth.evaluate.Evaluation`."""
-    from synth.evaluate import DENSE_POINTS, evaluate as _evaluate
+    """Static analysis of a design (the problem's ``[design]`` by default): an :class:`~synth.evaluation.Evaluation`."""
+    from synth.evaluation import DENSE_POINTS, evaluate as _evaluate
     from synth.requirements import DEFAULT
 
     problem = load(problem)
@@ -71,7 +71,7 @@ def simulate(problem, design=None, scenarios=None, on_result=None):
 
 def verify(problem, design=None, skip_simulation: bool = False):
     """The bandwidth check and the scenarios against ``[verification]``: a Verdict."""
-    from synth.verify import verify as _verify
+    from synth.verification import verify as _verify
 
     problem = load(problem)
     if design is None and (not skip_simulation or problem.plant is None):

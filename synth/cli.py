@@ -29,7 +29,7 @@ def _emit(args, obj, text):
 
 
 def cmd_evaluate(args) -> int:
-    from synth.evaluate import evaluate
+    from synth.evaluation import evaluate
     from synth.io import atomic_write_json, atomic_write_text
     from synth.plots import write_evaluation_plots
     from synth.problem import load_problem
@@ -106,7 +106,7 @@ def cmd_verify(args) -> int:
     from synth.io import atomic_write_json, atomic_write_text, save_figure
     from synth.plots import bode_loop, write_simulation_plots
     from synth.problem import load_problem
-    from synth.verify import verify
+    from synth.verification import verify
 
     problem = load_problem(args.file)
     needs_design = not args.skip_simulation or problem.plant is None

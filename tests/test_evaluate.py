@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from synth.cli import main
-from synth.evaluate import evaluate
+from synth.evaluation import evaluate
 from synth.model import lsm
 from tests.conftest import EXAMPLE, example_text, run_cli, write_problem
 
@@ -52,10 +52,35 @@ def test_metric_definitions(example):
     assert m["max_force_error"] == pytest.approx(abs(fe_end), rel=1e-9)  # largest at the ends of the stroke
 
 
-def test_maxima_converge_with_grid_refinement(example):
-    coarse = evaluate(example, points=201).metrics["max_force_error_window"]
-    fine = evaluate(example, points=4001).metrics["max_force_error_window"]
-    assert fine == pytest.approx(coarse, rel=1e-6)
+@pytest.fixture(scope="module")
+def offset_optimum():
+    """The split-offset optimum: its largest force error lies inside the stroke (about -6.8 deg), not at an end."""
+    from synth.optimise import solve
+    from synth.problem import load_problem
+    from tests.conftest import PROBLEMS
+
+    p = load_problem(PROBLEMS / "liu2018_phi.toml")
+    return p, solve(p).design
+
+
+def test_maxima_converge_with_grid_refinement(offset_optimum):
+    """The sampled maximum of |FE| converges to the true one at the rate of the sampling theorem for a
+    smooth peak: true - sampled <= |FE''(q*)| h^2 / 8 with h the grid step, and never overshoots."""
+    p, d = offset_optimum
+    q = np.linspace(-p.requirements.stroke, p.requirements.stroke, 200001)
+    fe = np.abs(lsm.curves(d, q)["force_error"])
+    peak = q[np.argmax(fe)]
+    assert 0.2 * p.requirements.stroke < abs(peak) < 0.8 * p.requirements.stroke  # an interior maximum
+    curvature = abs((lsm.stiffness(d, peak + 1e-5) - lsm.stiffness(d, peak - 1e-5)) / 2e-5)
+    true = fe.max()
+    errors = []
+    for n in (11, 21, 41, 81, 161, 321):
+        h = 2 * p.requirements.stroke / (n - 1)
+        err = true - evaluate(p, d, points=n).metrics["max_force_error"]
+        assert -1e-9 <= err <= 1.01 * curvature * h**2 / 8, n
+        errors.append(err)
+    assert all(b <= a + 1e-12 for a, b in zip(errors, errors[1:]))  # nested grids: never worse
+    assert errors[0] > 1e-3  # the coarse grid does miss the peak: the test can tell
 
 
 def test_adjustment_settings(example):

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from synth.evaluate import fit_force_polynomial
+from synth.evaluation import fit_force_polynomial
 from synth.model import Design, design_from_vector, design_vector, lsm, torsion_bar
 
 DEG = math.pi / 180
@@ -25,12 +25,15 @@ def test_cubic_fit_of_the_example_reproduces_eq_41(example):
     assert c0 == pytest.approx(500.0, rel=1e-6)
 
 
-def test_ideal_energy_bound_of_table_1():
-    """V_ideal = T' q_H^2 / 2 = 25 pi / 16 J for T' = 2.5 N*m/deg, q_H = 15 deg (Table 1)."""
-    from synth.evaluate import evaluate  # noqa: F401  (the bound is the evaluate metric's formula)
+def test_ideal_energy_bound_of_table_1(tmp_path):
+    """V_ideal = T' q_H^2 / 2 = 25 pi / 16 J for T' = 2.5 N*m/deg, q_H = 15 deg (Table 1), as evaluate reports it."""
+    from synth.evaluation import evaluate
+    from synth.problem import load_problem
+    from tests.conftest import example_text, write_problem
 
-    T, q_h = 2.5 / DEG, 15 * DEG
-    assert 0.5 * T * q_h**2 == pytest.approx(25 * math.pi / 16, rel=1e-12)
+    p = load_problem(write_problem(tmp_path, example_text(**{"design.T_prime": 'T_prime = "2.5 N*m/deg"'})))
+    assert p.requirements.stroke == pytest.approx(15 * DEG)
+    assert evaluate(p).metrics["ideal_spring_energy"] == pytest.approx(25 * math.pi / 16, rel=1e-12)
 
 
 def test_torsion_bar_stress_of_eq_33():
@@ -47,7 +50,7 @@ def test_torsion_bar_length_of_eq_34():
 
 
 def test_example_force_error_and_stiffness(example):
-    from synth.evaluate import evaluate
+    from synth.evaluation import evaluate
 
     m = evaluate(example).metrics
     assert m["max_force_error"] == pytest.approx(41.0, rel=0.01)

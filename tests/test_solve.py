@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from synth.cli import main
-from synth.evaluate import evaluate
+from synth.evaluation import evaluate
 from synth.model import lsm, torsion_bar
 from synth.optimise import LSMProgram, solve
 from synth.problem import load_problem

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from synth.checks import checks_table
-from synth.evaluate import UNITS_LINE, Evaluation
+from synth.evaluation import UNITS_LINE, Evaluation
 from synth.report import DESIGN_UNITS, fmt, table
 
 OBJECTIVE_UNITS = {"force_error_max": "N", "force_error_rms": "N", "spring_energy": "J", "weighted": "1",

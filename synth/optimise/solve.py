@@ -11,7 +11,7 @@ import time
 import numpy as np
 from scipy.stats import qmc
 
-from synth.evaluate import evaluate
+from synth.evaluation import evaluate
 from synth.model import lsm, torsion_bar
 from synth.model.design import Design
 from synth.optimise.nlp import LSMProgram
