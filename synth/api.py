@@ -36,11 +36,14 @@ def evaluate(problem, design=None, points: int | None = None, registry=None):
     return _evaluate(problem, design, points or DENSE_POINTS, registry or DEFAULT)
 
 
-def solve(problem, registry=None, program=None, warm=None):
-    """Synthesise the LSM parameters (CasADi/IPOPT): a :class:`~synth.optimise.Solution`."""
+def solve(problem, registry=None, program=None, warm=None, progress=None):
+    """Synthesise the LSM parameters (CasADi/IPOPT): a :class:`~synth.optimise.Solution`.
+
+    ``progress``, if given, is called with 1 after each start of the multistart.
+    """
     from synth.optimise.solve import solve as _solve
 
-    return _solve(load(problem), program=program, warm=warm, registry=registry)
+    return _solve(load(problem), program=program, warm=warm, registry=registry, progress=progress)
 
 
 def design_for(problem):
@@ -69,24 +72,24 @@ def simulate(problem, design=None, scenarios=None, on_result=None):
     return _simulate(problem, design, scenarios, on_result=on_result)
 
 
-def verify(problem, design=None, skip_simulation: bool = False):
+def verify(problem, design=None, skip_simulation: bool = False, on_result=None):
     """The bandwidth check and the scenarios against ``[verification]``: a Verdict."""
     from synth.verification import verify as _verify
 
     problem = load(problem)
     if design is None and (not skip_simulation or problem.plant is None):
         design = design_for(problem)[0]
-    return _verify(problem, design, skip_simulation=skip_simulation)
+    return _verify(problem, design, skip_simulation=skip_simulation, on_result=on_result)
 
 
-def tune(problem, design=None, seed: int = 0):
+def tune(problem, design=None, seed: int = 0, progress=None):
     """Controller tuning for the largest crossover at the required margins: a Tuning."""
     from synth.frequency.tune import tune as _tune
 
     problem = load(problem)
     if design is None and problem.plant is None:
         design = design_for(problem)[0]
-    return _tune(problem, design if design is not None else problem.design, seed=seed)
+    return _tune(problem, design if design is not None else problem.design, seed=seed, progress=progress)
 
 
 def identify(data, zeros: int, poles: int):

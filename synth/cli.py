@@ -1,274 +1,421 @@
-"""The command line: parses arguments, calls the library, prints, maps errors to exit codes.
+"""The command line: one small runner per command; the library does the work (synth.api, synth.outputs).
 
-Exit codes: 0 success; 1 a check failed; 2 bad input; 3 infeasible; 4 solver failure.
+Exit codes: 0 success; 1 a check failed; 2 bad input (or a result that cannot be written);
+3 infeasible; 4 solver failure (or an internal error). With ``--json`` exactly one JSON object is
+printed on stdout, also on failure: ``{"error": {"message", "file", "key", "exit_code"}}``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import math
+import os
 import sys
 from pathlib import Path
 
-from synth.api import design_for
 from synth.errors import ProblemError, SynthError
 
-
-def _results_dir(args, problem, sub=None) -> Path:
-    from synth.io import prepare_output_dir
-
-    base = Path(args.out) if args.out else Path("results") / problem.name
-    return prepare_output_dir(base / sub if sub else base, force=args.force)
+EXIT_CODES = """exit codes:
+  0  success          1  a requirement or check failed          2  bad input, or results that cannot be written
+  3  infeasible (solve: the conflicting requirements and what to change)          4  solver failure"""
 
 
-def _emit(args, obj, text):
-    if args.json:
-        sys.stdout.write(json.dumps(obj, allow_nan=False) + "\n")
-    else:
-        sys.stdout.write(text + "\n")
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a bad command line as a ProblemError (one line, exit 2, JSON with --json)."""
 
+    def error(self, message):
+        raise ProblemError("<command line>", None, f"valid arguments (see {self.prog} --help)", message)
+
+
+class Run:
+    """One command run: arguments, the problem's results root, progress, printing."""
+
+    def __init__(self, args):
+        self.args = args
+        self.quiet = getattr(args, "quiet", False)
+        plots = getattr(args, "plots", None)
+        self.plots = (not args.json) if plots is None else plots
+
+    def output(self, name: str, sub: str | None):
+        """The output folder ``<root>/<sub>`` (root: --out, else results/<name>), checked now."""
+        from synth.io import Output, check_name
+
+        check_name(name, key="name", what="a results name")
+        root = Path(self.args.out) if self.args.out else Path("results") / name
+        target = root / sub if sub else root
+        return Output(target, force=self.args.force, root=root if sub else None)
+
+    def progress(self, total: int, desc: str):
+        """A tqdm bar on stderr when it is a terminal (not with --quiet); returns its update, or None."""
+        if self.quiet or not sys.stderr.isatty() or total < 1:
+            return None
+        from tqdm import tqdm
+
+        bar = tqdm(total=total, desc=desc, file=sys.stderr, leave=False, unit="")
+        self._bar = bar
+        return bar.update
+
+    def close_progress(self):
+        bar = getattr(self, "_bar", None)
+        if bar is not None:
+            bar.close()
+            self._bar = None
+
+    def emit(self, obj, text: str, out=None) -> None:
+        from synth.io import dumps_json
+
+        self.close_progress()
+        if self.args.json:
+            sys.stdout.write(dumps_json(obj) + "\n")
+        else:
+            sys.stdout.write(text + (f"\nwritten to {out.target}/" if out is not None else "") + "\n")
+
+    def note(self, message: str) -> None:
+        """One line on stderr (not with --quiet)."""
+        if not self.quiet:
+            self.close_progress()
+            print(f"synth: {message}", file=sys.stderr)
+
+
+def _load(path):
+    from synth.problem.loader import load_problem
+
+    return load_problem(path)
+
+
+def _commit(out, write):
+    """Write into the staged folder and swap it in; on any failure the previous result stays."""
+    try:
+        write()
+    except BaseException:
+        out.abort()
+        raise
+    return out.commit()
+
+
+# -- the commands ---------------------------------------------------------------------------------
 
 def cmd_evaluate(args) -> int:
-    from synth.evaluation import evaluate
-    from synth.io import atomic_write_json, atomic_write_text
-    from synth.plots import write_evaluation_plots
-    from synth.problem import load_problem
+    from synth.api import evaluate
+    from synth.outputs import write_evaluation
 
-    problem = load_problem(args.file)
+    run = Run(args)
+    problem = _load(args.file)
     if problem.design is None:
-        raise ProblemError(args.file, "[design]", "a [design] section to evaluate", "nothing")
+        raise ProblemError(args.file, "[design]", "a [design] section to evaluate (synth solve finds one)", "nothing")
+    out = run.output(problem.name, "evaluation")
     ev = evaluate(problem)
-    out = _results_dir(args, problem)
-    obj = ev.to_json()
-    atomic_write_json(out / "evaluation.json", obj)
-    atomic_write_text(out / "evaluation.md", ev.report() + "\n")
-    write_evaluation_plots(ev, out)
-    _emit(args, obj, ev.report() + f"\nwritten to {out}/")
+    _commit(out, lambda: write_evaluation(out, ev, run.plots))
+    run.emit(ev.to_json(), ev.report(), out)
     return 0 if ev.passed else 1
 
 
 def cmd_solve(args) -> int:
-    from synth.io import atomic_write_json, atomic_write_text
-    from synth.optimise.files import EXIT, solution_file
-    from synth.optimise.solve import solve
-    from synth.plots import write_evaluation_plots
-    from synth.problem import load_problem
+    from synth.api import solve
+    from synth.optimise.files import EXIT
+    from synth.outputs import write_solution
 
-    problem = load_problem(args.file)
-    solution = solve(problem)
-    out = _results_dir(args, problem)
+    run = Run(args)
+    problem = _load(args.file)
+    out = run.output(problem.name, None)
+    solution = solve(problem, progress=run.progress(problem.solver.multistart, "multistart"))
     obj = solution.to_json()
-    atomic_write_json(out / "solve.json", obj)
-    atomic_write_json(out / "solution.json", solution_file(problem, solution))
-    atomic_write_text(out / "report.md", solution.report() + "\n")
-    write_evaluation_plots(solution.evaluation, out)
-    _emit(args, obj, solution.report() + f"\nwritten to {out}/")
+    if solution.status == "infeasible" and not args.no_suggestions:
+        from synth.optimise.suggest import suggestions
+
+        found = suggestions(problem, solution, progress=run.progress(6, "what to change"))
+        obj["solver"]["suggestions"] = found
+        solution.extra["suggestions"] = found
+    _commit(out, lambda: write_solution(out, problem, solution, run.plots))
+    text = solution.report()
+    found = obj["solver"].get("suggestions") or []
+    if found:
+        text += "\nTo make it feasible, change one of (each verified by a solve):\n" + "\n".join(
+            f"  {s['key']} = \"{s['value']}\"  (max force error then {s['max_force_error']:.4g} N)" for s in found)
     if solution.status != "optimal":
-        print(f"synth: {problem.path}: {solution.message}", file=sys.stderr)
+        hint = f"; try {found[0]['key']} = \"{found[0]['value']}\"" if found else ""
+        obj["error"] = {"message": solution.message + hint, "file": str(args.file), "key": None,
+                        "exit_code": EXIT[solution.status]}
+        run.note(f"{args.file}: {solution.message}{hint}")
+    run.emit(obj, text, out)
     return EXIT[solution.status]
 
 
+def _scenario_names(problem, names):
+    from synth.dynamics.simulate import DEFAULT_SCENARIOS
+
+    known = {s.name for s in (problem.scenarios or DEFAULT_SCENARIOS)}
+    for n in names or ():
+        if n not in known:
+            raise ProblemError(problem.path, "--scenario", f"one of {', '.join(sorted(known))}", repr(n)[:80])
+    return len(names) if names else len(known)
+
+
 def cmd_simulate(args) -> int:
-    import csv
-    import io
+    from synth.api import design_for, simulate
+    from synth.outputs import write_scenario, write_simulation
 
-    from synth.dynamics import simulate
-    from synth.io import atomic_write_json, atomic_write_text
-    from synth.plots import write_simulation_plots
-    from synth.problem import load_problem
-
-    problem = load_problem(args.file)
+    run = Run(args)
+    problem = _load(args.file)
     if problem.dynamics is None:
         raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate", "nothing")
+    count = _scenario_names(problem, args.scenario)
+    out = run.output(problem.name, "simulation")
     design, _ = design_for(problem)
-    out = _results_dir(args, problem, "simulation")
+    update = run.progress(count, "scenarios")
 
-    def save(result):  # each finished scenario is on disk at once
-        atomic_write_json(out / f"{result.scenario.name}.json", result.to_json())
+    def finished(result):  # each finished scenario is in the stage at once
+        write_scenario(out, result)
+        if update:
+            update(1)
 
-    sim = simulate(problem, design, args.scenario, on_result=save)
-    obj = sim.to_json()
-    atomic_write_json(out / "simulation.json", obj)
-    atomic_write_text(out / "report.md", sim.report() + "\n")
-    for r in sim.results:
-        if r.grid:
-            buf = io.StringIO()
-            w = csv.DictWriter(buf, fieldnames=list(r.grid[0]))
-            w.writeheader()
-            w.writerows(r.grid)
-            atomic_write_text(out / f"{r.scenario.name}.csv", buf.getvalue())
-    write_simulation_plots(sim, out)
-    _emit(args, obj, sim.report() + f"\nwritten to {out}/")
+    try:
+        sim = simulate(problem, design, args.scenario, on_result=finished)
+    except KeyboardInterrupt:
+        kept = out.keep_partial()
+        if kept is not None:
+            run.note(f"interrupted: the finished scenarios are in {kept}/; {out.target}/ keeps the previous result")
+        raise
+    except BaseException:
+        out.abort()
+        raise
+    _commit(out, lambda: write_simulation(out, sim, run.plots))
+    run.emit(sim.to_json(), sim.report(), out)
     return 0 if sim.passed else 1
 
 
 def cmd_verify(args) -> int:
-    from synth.io import atomic_write_json, atomic_write_text, save_figure
-    from synth.plots import bode_loop, write_simulation_plots
-    from synth.problem import load_problem
-    from synth.verification import verify
+    from synth.api import design_for, verify
+    from synth.outputs import write_verdict
 
-    problem = load_problem(args.file)
+    run = Run(args)
+    problem = _load(args.file)
+    if problem.plant is None and problem.dynamics is None:
+        raise ProblemError(args.file, "[plant]", "an identified [plant] or a [dynamics] section for the loop", "neither")
+    if not args.skip_simulation and problem.dynamics is None:
+        raise ProblemError(args.file, "[dynamics]", "a [dynamics] section for the scenarios (or --skip-simulation)",
+                           "nothing")
+    count = 0 if args.skip_simulation else _scenario_names(problem, None)
+    out = run.output(problem.name, "verification")
     needs_design = not args.skip_simulation or problem.plant is None
     design = design_for(problem)[0] if needs_design else problem.design
-    verdict = verify(problem, design, skip_simulation=args.skip_simulation)
-    out = _results_dir(args, problem, "verification")
-    obj = verdict.to_json()
-    atomic_write_json(out / "verification.json", obj)
-    atomic_write_text(out / "report.md", verdict.report() + "\n")
-    save_figure(bode_loop(verdict.bandwidth, f"{problem.name}: open loop L = C Gc G ({verdict.bandwidth.plant} plant)"),
-                out / "bode.png")
-    if verdict.simulation is not None:
-        write_simulation_plots(verdict.simulation, out)
-    _emit(args, obj, verdict.report() + f"\nwritten to {out}/")
+    update = run.progress(count, "scenarios")
+    verdict = verify(problem, design, skip_simulation=args.skip_simulation,
+                     on_result=(lambda r: update(1)) if update else None)
+    _commit(out, lambda: write_verdict(out, verdict, run.plots))
     if not verdict.passed:
-        print(f"synth: {problem.path}: {verdict.summary()}", file=sys.stderr)
+        run.note(f"{args.file}: {verdict.summary()}")
+    run.emit(verdict.to_json(), verdict.report(), out)
     return 0 if verdict.passed else 1
 
 
 def cmd_tune(args) -> int:
-    from synth.frequency.tune import tune
-    from synth.io import atomic_write_json, atomic_write_text, save_figure
-    from synth.plots import bode_loop
-    from synth.problem import load_problem
+    from synth.api import design_for, tune
+    from synth.outputs import write_tuning
 
-    problem = load_problem(args.file)
+    run = Run(args)
+    problem = _load(args.file)
+    if problem.plant is None and problem.dynamics is None:
+        raise ProblemError(args.file, "[plant]", "an identified [plant] or a [dynamics] section to tune on", "neither")
+    out = run.output(problem.name, "tuning")
     design = design_for(problem)[0] if problem.plant is None else problem.design
-    result = tune(problem, design, seed=args.seed)
-    out = _results_dir(args, problem, "tuning")
-    obj = result.to_json()
-    atomic_write_json(out / "tuning.json", obj)
-    atomic_write_text(out / "controller.toml", result.toml())
-    save_figure(bode_loop(result.result, f"{problem.name}: tuned open loop"), out / "bode.png")
-    b, b0 = result.result, result.baseline
-    text = (f"synth tune: {problem.name} ({b.plant} plant)\n"
-            f"tuned:    crossover {b.crossover_hz:.4g} Hz, GM {b.gain_margin_db:.4g} dB, PM {b.phase_margin_deg:.4g} deg\n"
-            f"file's:   crossover {b0.crossover_hz:.4g} Hz, GM {b0.gain_margin_db:.4g} dB, PM {b0.phase_margin_deg:.4g} deg\n"
-            f"required: GM >= {result.gain_margin_min_db:.4g} dB, PM >= {result.phase_margin_min_deg:.4g} deg, "
-            f"controller HF gain <= {result.hf_gain_max:.4g} (rad/s)/N; the paper's bandwidth is 3 Hz\n\n"
-            + result.toml() + f"\nwritten to {out}/")
-    _emit(args, obj, text)
+    result = tune(problem, design, seed=args.seed, progress=run.progress(61, "tuning"))
+    _commit(out, lambda: write_tuning(out, problem, result, run.plots))
+    run.emit(result.to_json(), result.report(), out)
     return 0
 
 
 def cmd_identify(args) -> int:
-    from synth.frequency.identify import fit, read_frequency_response
-    from synth.io import atomic_write_json, atomic_write_text, prepare_output_dir, save_figure
-    from synth.plots import bode_fit
+    from synth.api import identify
+    from synth.frequency.identify import read_frequency_response
+    from synth.io import check_name
+    from synth.outputs import write_identification
 
-    f, h = read_frequency_response(args.data)
-    if args.zeros < 0 or args.poles < 1 or args.zeros > args.poles:
-        raise ProblemError("<command line>", "--zeros/--poles", "0 <= zeros <= poles and poles >= 1",
+    run = Run(args)
+    if not 0 <= args.zeros <= args.poles or not 1 <= args.poles <= 12:
+        raise ProblemError("<command line>", "--zeros/--poles", "0 <= zeros <= poles and 1 <= poles <= 12",
                            f"{args.zeros} zeros, {args.poles} poles")
+    f, h = read_frequency_response(args.data)
     if len(f) < args.zeros + args.poles + 1:
         raise ProblemError(args.data, None, f"at least {args.zeros + args.poles + 1} frequencies", str(len(f)))
-    ident = fit(f, h, args.zeros, args.poles)
-    out = prepare_output_dir(Path(args.out) if args.out else Path("results") / "identify" / Path(args.data).stem,
-                             force=args.force)
-    obj = ident.to_json()
-    atomic_write_json(out / "identification.json", obj)
-    atomic_write_text(out / "plant.toml", ident.toml(f"synth identify {args.data}"))
-    save_figure(bode_fit(f, h, ident, f"{Path(args.data).name}: data and fit"), out / "bode.png")
-    text = (f"synth identify: {args.data}: {args.zeros} zeros, {args.poles} poles, fit error {ident.fit_error:.3%}\n"
-            + ident.toml() + "zeros: " + ", ".join(f"{z:.5g}" for z in ident.zeros)
-            + "\npoles: " + ", ".join(f"{p:.5g}" for p in ident.poles) + f"\nwritten to {out}/")
-    _emit(args, obj, text)
+    name = Path(args.data).stem if args.out else check_name(Path(args.data).stem, args.data, None,
+                                                             "a data file name (or pass --out)")
+    out = run.output(name, "identify")
+    ident = identify((f, h), args.zeros, args.poles)
+    _commit(out, lambda: write_identification(out, ident, f, h, f"synth identify {args.data}", run.plots))
+    run.emit(ident.to_json(), ident.report(), out)
     return 0
 
 
 def cmd_swept_sine(args) -> int:
-    import csv
-    import io
-    import math
-
     import numpy as np
 
+    from synth.api import design_for
     from synth.frequency.sweep import virtual_sweep
-    from synth.io import atomic_write_json, atomic_write_text
-    from synth.problem import load_problem
+    from synth.outputs import write_frequency_response
 
-    problem = load_problem(args.file)
+    run = Run(args)
+    for name in ("fmin", "fmax", "amplitude"):
+        v = getattr(args, name)
+        if not math.isfinite(v) or v <= 0:
+            raise ProblemError("<command line>", f"--{name}", "a finite positive number", repr(v))
+    if not args.fmin < args.fmax <= 1e3:
+        raise ProblemError("<command line>", "--fmin/--fmax", "0 < fmin < fmax <= 1000 Hz", f"{args.fmin}, {args.fmax}")
+    if not 1 <= args.cycles <= 1000 or not 2 <= args.points <= 1000 or not args.amplitude <= 10:
+        raise ProblemError("<command line>", "--cycles/--points/--amplitude",
+                           "1 to 1000 cycles, 2 to 1000 points, an amplitude of at most 10 deg",
+                           f"{args.cycles}, {args.points}, {args.amplitude}")
+    problem = _load(args.file)
     if problem.dynamics is None:
         raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate", "nothing")
-    if not 0 < args.fmin < args.fmax:
-        raise ProblemError("<command line>", "--fmin/--fmax", "0 < fmin < fmax", f"{args.fmin}, {args.fmax}")
+    steps = (args.cycles + 2) * args.points / args.fmin / problem.dynamics.servo_period
+    if steps > 1e8:
+        raise ProblemError("<command line>", "--fmin/--cycles/--points", "a sweep of at most 1e8 servo periods",
+                           f"{steps:.3g}")
+    out = run.output(problem.name, "swept_sine")
     design, _ = design_for(problem)
     freqs = np.logspace(math.log10(args.fmin), math.log10(args.fmax), args.points)
-    data = virtual_sweep(problem, design, freqs, math.radians(args.amplitude), cycles=args.cycles,
-                         coulomb=args.coulomb)
-    out = _results_dir(args, problem, "swept_sine")
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    keys = ["frequency_hz", "gain", "phase_deg", "real", "imag"]
-    w.writerow(["frequency", "gain", "phase", "real", "imag"])
-    w.writerows(zip(*[data[k] for k in keys]))
-    atomic_write_text(out / "frequency_response.csv", buf.getvalue())
-    obj = {k: [float(x) for x in data[k]] for k in keys}
-    atomic_write_json(out / "frequency_response.json", obj)
-    _emit(args, obj, f"synth swept-sine: {problem.name}: {args.points} frequencies {args.fmin:g}-{args.fmax:g} Hz\n"
-          f"written to {out}/frequency_response.csv (frequency Hz, gain N/(rad/s), phase deg)")
+    data = virtual_sweep(problem, design, freqs, math.radians(args.amplitude), cycles=args.cycles, coulomb=args.coulomb)
+    _commit(out, lambda: write_frequency_response(out, data))
+    run.emit({k: [float(x) for x in data[k]] for k in ("frequency_hz", "gain", "phase_deg", "real", "imag")},
+             f"synth swept-sine: {problem.name}: {args.points} frequencies {args.fmin:g}-{args.fmax:g} Hz\n"
+             "frequency_response.csv: frequency (Hz), gain (N per rad/s), phase (deg), real, imag", out)
     return 0
 
 
+# -- the parser -----------------------------------------------------------------------------------
+
+COMMANDS = {
+    "evaluate": ("static analysis of the [design] of a problem file",
+                 "Curves of force, force error, stiffness and energy over the stroke; torsion-bar stress; spring\n"
+                 "loads; adjustment settings; every requirement checked on 2001 points.\n"
+                 "Writes <out>/evaluation/: evaluation.json (the --json object), evaluation.md, force.png,\n"
+                 "energy.png, force_settings.png, installed_lengths.png.\n"
+                 "Exit: 0 every check passes, 1 a check fails, 2 bad input."),
+    "solve": ("synthesise the LSM parameters (CasADi NLP, IPOPT, exact derivatives)",
+              "Multistart, dense re-check with sample refinement, constraint report with multipliers; when\n"
+              "infeasible, the conflicting requirements and up to three verified changes that make it solve.\n"
+              "Writes <out>/: solve.json, solution.json (a valid problem file with the optimum), report.md,\n"
+              "the evaluate figures.\n"
+              "Exit: 0 optimal, 2 bad input, 3 infeasible, 4 solver failure."),
+    "simulate": ("closed-loop time-domain simulation of the ACFS scenarios",
+                 "Every [[scenarios]] table (or those named), for the [design] or the optimum when there is none.\n"
+                 "Writes <out>/simulation/: simulation.json, report.md, <scenario>.json/.png (and .csv for a grid).\n"
+                 "Exit: 0 every scenario within the control window and the drive's limits, 1 otherwise, 2 bad input."),
+    "verify": ("the bandwidth check and every scenario against [verification]",
+               "Crossover, gain and phase margins, closed-loop bandwidth and poles of L = C Gc G, and the scenarios.\n"
+               "Writes <out>/verification/: verification.json, report.md, bode.png, the scenarios' files.\n"
+               "Exit: 0 every requirement passes, 1 one fails (named, with the shortfall), 2 bad input."),
+    "tune": ("controller tuning: the largest crossover at the required margins",
+             "P, D, N, tau_z, tau_p by seeded differential evolution, beside the file's own controller.\n"
+             "Writes <out>/tuning/: tuning.json, controller.toml (a [controller] section), bode.png.\n"
+             "Exit: 0, 2 bad input."),
+    "identify": ("fit a transfer function to frequency-response data (CSV)",
+                 "Columns: frequency (Hz) with gain or gain_db and phase (deg), or real and imag.\n"
+                 "Sanathanan-Koerner iterations, stable poles, nonlinear refinement.\n"
+                 "Writes results/<data name>/identify/ (or <out>/identify/): identification.json, plant.toml, bode.png.\n"
+                 "Exit: 0, 2 bad input."),
+    "swept-sine": ("the paper's swept-sine experiment on the simulator (writes a CSV for identify)",
+                   "Fixed end, controller off, Fourier analysis of the force at each frequency.\n"
+                   "Writes <out>/swept_sine/: frequency_response.csv and .json.\n"
+                   "Exit: 0, 2 bad input."),
+}
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="synth", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    from synth import __version__
 
-    def common(p):
-        p.add_argument("file", help="problem file (TOML, or a solution.json)")
-        p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
-        p.add_argument("--out", metavar="DIR", help="results folder (default results/<name>)")
-        p.add_argument("--force", action="store_true", help="write into a folder synth did not make")
+    fmt = argparse.RawDescriptionHelpFormatter
+    parser = _Parser(prog="synth", formatter_class=fmt,
+                     description="Optimisation-driven synthesis of low-stiffness mechanisms (torsion bar + radial\n"
+                                 "springs) for active constant-force systems, after Liu et al. 2018.",
+                     epilog="commands:\n" + "\n".join(f"  {k:11s} {v[0]}" for k, v in COMMANDS.items())
+                     + "\n\nresults go to results/<name>/ (or --out DIR); see 'synth COMMAND --help'.\n" + EXIT_CODES)
+    parser.add_argument("--version", action="version", version=f"synth {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
 
-    p = sub.add_parser("evaluate", help="static analysis of the [design] of a problem file")
-    common(p)
-    p.set_defaults(func=cmd_evaluate)
-    p = sub.add_parser("solve", help="synthesise the LSM parameters as a CasADi NLP")
-    common(p)
-    p.set_defaults(func=cmd_solve)
-    p = sub.add_parser("simulate", help="closed-loop time-domain simulation of the ACFS scenarios")
-    common(p)
-    p.add_argument("--scenario", action="append", metavar="NAME", help="run only this scenario (repeatable)")
-    p.set_defaults(func=cmd_simulate)
-    p = sub.add_parser("verify", help="bandwidth check and every scenario against [verification]")
-    common(p)
+    def command(name, func, file_help="problem file (TOML, or a solution.json)"):
+        short, long = COMMANDS[name]
+        p = sub.add_parser(name, help=short, description=f"{short}.\n\n{long}", formatter_class=fmt,
+                           epilog=EXIT_CODES)
+        if file_help:
+            p.add_argument("file", help=file_help)
+        p.add_argument("--json", action="store_true",
+                       help="print exactly one JSON object on stdout, SI units (figures only with --plots)")
+        p.add_argument("--out", metavar="DIR",
+                       help="results folder in place of results/<name> (default: %(default)s)")
+        p.add_argument("--force", action="store_true",
+                       help="write into a folder synth did not make (files are added, nothing else touched)")
+        p.add_argument("--quiet", action="store_true", help="no progress bar or notes on stderr")
+        p.add_argument("--plots", action=argparse.BooleanOptionalAction, default=None,
+                       help="draw the figures (default: yes, no with --json)")
+        p.set_defaults(func=func)
+        return p
+
+    command("evaluate", cmd_evaluate)
+    p = command("solve", cmd_solve)
+    p.add_argument("--no-suggestions", action="store_true",
+                   help="when infeasible, do not search for the changes that would make it solve")
+    p = command("simulate", cmd_simulate)
+    p.add_argument("--scenario", action="append", metavar="NAME",
+                   help="run only this scenario (repeatable; default: all)")
+    p = command("verify", cmd_verify)
     p.add_argument("--skip-simulation", action="store_true", help="only the bandwidth check")
-    p.set_defaults(func=cmd_verify)
-    p = sub.add_parser("tune", help="the largest crossover at the required margins (P, D, N, tau_z, tau_p)")
-    common(p)
-    p.add_argument("--seed", type=int, default=0, help="seed of the differential evolution")
-    p.set_defaults(func=cmd_tune)
-    p = sub.add_parser("identify", help="fit a transfer function to frequency-response data (CSV)")
+    p = command("tune", cmd_tune)
+    p.add_argument("--seed", type=int, default=0, help="seed of the differential evolution (default: %(default)s)")
+    p = command("identify", cmd_identify, None)
     p.add_argument("data", help="CSV: frequency (Hz) with gain/gain_db and phase (deg), or real and imag")
-    p.add_argument("--zeros", type=int, required=True)
-    p.add_argument("--poles", type=int, required=True)
-    p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="results folder (default results/identify/<data name>)")
-    p.add_argument("--force", action="store_true", help="write into a folder synth did not make")
-    p.set_defaults(func=cmd_identify)
-    p = sub.add_parser("swept-sine", help="virtual swept-sine experiment on the simulator (writes a CSV)")
-    common(p)
-    p.add_argument("--fmin", type=float, default=0.1, help="Hz (default 0.1)")
-    p.add_argument("--fmax", type=float, default=15.0, help="Hz (default 15)")
-    p.add_argument("--points", type=int, default=30)
-    p.add_argument("--cycles", type=int, default=10, help="full periods analysed per frequency")
-    p.add_argument("--amplitude", type=float, default=0.5, help="LSM angle amplitude, deg (default 0.5)")
-    p.add_argument("--coulomb", action="store_true", help="keep Coulomb friction (default off: linear regime)")
-    p.set_defaults(func=cmd_swept_sine)
+    p.add_argument("--zeros", type=int, required=True, help="numerator degree")
+    p.add_argument("--poles", type=int, required=True, help="denominator degree (1 to 12)")
+    p = command("swept-sine", cmd_swept_sine)
+    p.add_argument("--fmin", type=float, default=0.1, help="lowest frequency, Hz (default: %(default)s)")
+    p.add_argument("--fmax", type=float, default=15.0, help="highest frequency, Hz (default: %(default)s)")
+    p.add_argument("--points", type=int, default=30, help="frequencies, log-spaced (default: %(default)s)")
+    p.add_argument("--cycles", type=int, default=10, help="full periods analysed per frequency (default: %(default)s)")
+    p.add_argument("--amplitude", type=float, default=0.5, help="LSM angle amplitude, deg (default: %(default)s)")
+    p.add_argument("--coulomb", action="store_true", help="keep Coulomb friction (default: off, the linear regime)")
     return parser
+
+
+def _error_json(message, file, key, code) -> None:
+    from synth.io import dumps_json
+
+    sys.stdout.write(dumps_json({"error": {"message": message, "file": file, "key": key, "exit_code": code}}) + "\n")
 
 
 def main(argv=None) -> int:
     """Entry point of the ``synth`` console script; returns the exit code."""
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    as_json = "--json" in argv
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
+    except SystemExit as err:  # --help, --version
+        return int(err.code or 0)
     except SynthError as err:
-        print(f"synth: error: {err}", file=sys.stderr)
-        return err.exit_code
+        file, key = getattr(err, "file", None), getattr(err, "key", None)
+        return _fail(str(err), file, key, err.exit_code, as_json)
+    except OSError as err:
+        where = err.filename or "the results folder"
+        return _fail(f"{where}: cannot write the results: {err.strerror or err}", str(where), "--out", 2, as_json)
     except KeyboardInterrupt:
         print("synth: interrupted", file=sys.stderr)
+        if as_json:
+            _error_json("interrupted", None, None, 130)
         return 130
+    except Exception as err:  # a bug: still one line (SYNTH_DEBUG=1 shows the traceback)
+        if os.environ.get("SYNTH_DEBUG"):
+            raise
+        return _fail(f"internal error: {type(err).__name__}: {' '.join(str(err).split())[:300]} "
+                     "(please report it; SYNTH_DEBUG=1 shows the traceback)", None, None, 4, as_json)
+
+
+def _fail(message, file, key, code, as_json) -> int:
+    message = " ".join(str(message).split())
+    print(f"synth: error: {message}", file=sys.stderr)
+    if as_json:
+        _error_json(message, file, key, code)
+    return code
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,23 +1,115 @@
-"""Writing results: atomic files and output folders that never overwrite a user's own work."""
+"""Writing results safely: names checked, outputs staged and swapped in whole, files atomic.
+
+- Every name that becomes a path (problem, scenario, data stem, file name) is checked with a full
+  match of :data:`SAFE_NAME`, and every file written is checked to lie inside its folder after
+  resolving.
+- A command's output folder is staged in a hidden sibling (``.<name>.synth-stage-<pid>-<token>``)
+  and swapped in whole at the end (an atomic exchange of the two folders where the system has it),
+  so a kill leaves the previous complete result and a rerun never shows files of an earlier run.
+  Sub-folders of other commands inside it (``simulation/`` inside the solve folder) are carried
+  over; a stale stage of a killed run is cleaned, and whatever it still held of them put back, by
+  the next run on that folder.
+- A folder synth did not make (no :data:`MARKER` file), at any depth, is never written into: it is
+  refused unless ``force``, and with ``force`` files are written into it one by one (atomically),
+  nothing else in it is touched.
+- Files are created with the mode the umask gives (0644 usually); JSON never holds NaN or Infinity.
+"""
 
 from __future__ import annotations
 
+import ctypes
+import errno
 import json
+import math
 import os
-import tempfile
+import re
+import secrets
+import shutil
 from pathlib import Path
 
 from synth.errors import ProblemError
 
 #: A file synth puts in each results folder it makes; a folder without it is the user's.
 MARKER = ".synth-results"
+#: Names that become paths: problem and scenario names, data stems.
+SAFE_NAME = re.compile(r"[A-Za-z0-9_-]{1,64}")
+#: File names synth writes: a safe name with up to two short suffixes.
+SAFE_FILE = re.compile(r"[A-Za-z0-9_-]{1,64}(\.[A-Za-z0-9]{1,8}){0,2}")
+_STAGE = re.compile(r"\.(?P<name>.+)\.synth-(?:stage|old)-(?P<pid>\d+)-[0-9a-f]+")
+_TMP = re.compile(r"\..+\.synth-tmp-(?P<pid>\d+)-[0-9a-f]+")
 
+
+def check_name(name: str, file="<command line>", key=None, what="a name") -> str:
+    """A name that becomes a path: letters, digits, '-' and '_' (1 to 64), a full match."""
+    if not isinstance(name, str) or not SAFE_NAME.fullmatch(name):
+        raise ProblemError(file, key, f"{what} of letters, digits, '-' and '_' only (1 to 64 of them)",
+                           repr(name)[:80])
+    return name
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+# -- JSON without non-finite numbers -------------------------------------------------------------
+
+def jsonable(obj, path="", nulled=None):
+    """A copy of ``obj`` that JSON can hold: numpy scalars and arrays as floats and lists, tuples as
+    lists, non-finite floats as None (their dotted paths appended to ``nulled``)."""
+    if nulled is None:
+        nulled = []
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v, f"{path}.{k}" if path else str(k), nulled) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v, f"{path}[{i}]", nulled) for i, v in enumerate(obj)]
+    if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):
+        return jsonable(obj.tolist(), path, nulled)
+    if isinstance(obj, bool) or obj is None or isinstance(obj, (str, int)):
+        return obj
+    if isinstance(obj, float):
+        if math.isfinite(obj):
+            return obj
+        nulled.append(path)
+        return None
+    try:
+        return jsonable(float(obj), path, nulled)
+    except (TypeError, ValueError):
+        return str(obj)
+
+
+def dumps_json(obj, indent=None) -> str:
+    """JSON text of an object; non-finite numbers become null and a top-level ``"non_finite"`` list
+    names where (a note for the reader)."""
+    nulled: list = []
+    clean = jsonable(obj, "", nulled)
+    if nulled and isinstance(clean, dict):
+        clean["non_finite"] = {"note": "non-finite values (NaN or infinity) written as null", "keys": nulled[:100]}
+    return json.dumps(clean, indent=indent, allow_nan=False)
+
+
+# -- atomic files --------------------------------------------------------------------------------
 
 def atomic_write_bytes(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename); the
+    file gets the umask's mode."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = path.parent / f".{path.name}.synth-tmp-{os.getpid()}-{secrets.token_hex(4)}"
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -25,8 +117,10 @@ def atomic_write_bytes(path, data: bytes) -> Path:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
-        if os.path.exists(tmp):
+        try:
             os.unlink(tmp)
+        except OSError:
+            pass
         raise
     return path
 
@@ -37,35 +131,320 @@ def atomic_write_text(path, text: str) -> Path:
 
 
 def atomic_write_json(path, obj) -> Path:
-    """Write an object as indented JSON atomically."""
-    return atomic_write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
+    """Write an object as indented JSON atomically (non-finite numbers as null, with a note)."""
+    return atomic_write_text(path, dumps_json(obj, indent=2) + "\n")
 
 
-def save_figure(fig, path) -> Path:
-    """Save a matplotlib figure as PNG atomically and close it."""
+def figure_png(fig) -> bytes:
+    """A matplotlib figure as PNG bytes (the figure is closed)."""
     import io
 
     import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
-    return atomic_write_bytes(path, buf.getvalue())
+    return buf.getvalue()
+
+
+def save_figure(fig, path) -> Path:
+    """Save a matplotlib figure as PNG atomically and close it."""
+    return atomic_write_bytes(path, figure_png(fig))
+
+
+def csv_text(rows, fieldnames=None) -> str:
+    """CSV text of a list of dicts (header from the first row) or of a header and rows."""
+    import csv
+    import io
+
+    buf = io.StringIO()
+    if fieldnames is None:
+        w = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else [])
+        w.writeheader()
+        w.writerows(rows)
+    else:
+        w = csv.writer(buf)
+        w.writerow(fieldnames)
+        w.writerows(rows)
+    return buf.getvalue()
+
+
+def toml_text(data: dict) -> str:
+    """TOML text through tomli-w (never string formatting): quotes, backslashes and newlines escaped."""
+    import tomli_w
+
+    return tomli_w.dumps(jsonable(data))
+
+
+# -- folders -------------------------------------------------------------------------------------
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths atomically (Linux renameat2 RENAME_EXCHANGE); False where not available."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    if fn(-100, os.fsencode(a), -100, os.fsencode(b), 2) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+def is_synth_folder(path: Path) -> bool:
+    return (Path(path) / MARKER).is_file()
+
+
+def _usable(path: Path, force: bool, what: str):
+    """Refuse a path that is a file, a symbolic link, or a folder synth did not make (unless force)."""
+    if path.is_symlink():
+        raise ProblemError("<command line>", "--out", f"{what} that is a real folder, not a symbolic link",
+                           f"{path}, a symbolic link")
+    if path.exists() and not path.is_dir():
+        raise ProblemError("<command line>", "--out", f"{what} (a folder)", f"{path}, which is a file")
+    if path.is_dir() and not force and not is_synth_folder(path) and any(path.iterdir()):
+        raise ProblemError("<command line>", "--out",
+                           f"{what}: an empty folder or one synth made (pass --force to write into it anyway)",
+                           f"{path}, which holds files synth did not write")
+
+
+def recover(target: Path) -> None:
+    """Clean stale stages and temporary files of dead runs around ``target``; put back the
+    sub-folders a killed swap left in a stale stage."""
+    parent = target.parent
+    if not parent.is_dir():
+        return
+    for entry in parent.iterdir():
+        m = _STAGE.fullmatch(entry.name)
+        if not m or m.group("name") != target.name or _alive(int(m.group("pid"))):
+            continue
+        if entry.is_dir() and target.is_dir() and is_synth_folder(entry):
+            for sub in entry.iterdir():
+                if sub.is_dir() and is_synth_folder(sub) and not (target / sub.name).exists():
+                    os.rename(sub, target / sub.name)
+        shutil.rmtree(entry, ignore_errors=True)
+    for folder in (parent, target) if target.is_dir() else (parent,):
+        for entry in folder.iterdir():
+            m = _TMP.fullmatch(entry.name)
+            if m and not _alive(int(m.group("pid"))):
+                try:
+                    entry.unlink()
+                except OSError:
+                    pass
+
+
+class Output:
+    """The output folder of one command run, staged and swapped in whole (see the module docstring).
+
+    Parameters
+    ----------
+    target : the folder the results end up in
+    force : write into a folder synth did not make (file by file, nothing else touched)
+    root : the problem's results root when ``target`` is a sub-folder of it (checked and made too)
+
+    The target is checked on construction, before anything is created; files are written with
+    :meth:`write_bytes` and friends into the stage; :meth:`commit` swaps the stage in.
+    """
+
+    def __init__(self, target, force: bool = False, root=None):
+        self.target = Path(os.path.abspath(target))
+        self.root = Path(os.path.abspath(root)) if root is not None else None
+        self.force = force
+        for folder in [p for p in (self.root, self.target) if p is not None]:
+            real = Path(os.path.realpath(folder))
+            for ancestor in reversed(real.parents):
+                if ancestor.exists() and not ancestor.is_dir():
+                    raise ProblemError("<command line>", "--out", "a path through folders",
+                                       f"{ancestor}, which is a file")
+            _usable(folder, force, "the results folder")
+        self.direct = self.target.is_dir() and not is_synth_folder(self.target) and any(self.target.iterdir())
+        self._stage = None
+        self.written: list = []
+
+    def __repr__(self):
+        return f"<Output {self.target}>"
+
+    @property
+    def stage(self) -> Path:
+        """The folder files are written to (made on first use)."""
+        if self._stage is None:
+            if self.root is not None and self.root != self.target:
+                _make_synth_folder(self.root)
+            if self.direct:
+                self._stage = self.target
+            else:
+                self.target.parent.mkdir(parents=True, exist_ok=True)
+                recover(self.target)
+                stage = self.target.parent / f".{self.target.name}.synth-stage-{os.getpid()}-{secrets.token_hex(4)}"
+                stage.mkdir(mode=0o777)
+                self._stage = stage
+        return self._stage
+
+    def path(self, name: str) -> Path:
+        """The path of an output file: the name fully matched, the path inside the folder."""
+        if not SAFE_FILE.fullmatch(name):
+            raise ProblemError("<command line>", None, "an output file name of letters, digits, '-', '_' and a suffix",
+                               repr(name)[:80])
+        path = self.stage / name
+        if Path(os.path.realpath(path)).parent != Path(os.path.realpath(self.stage)):
+            raise ProblemError("<command line>", None, "an output path inside the results folder", str(path))
+        self.written.append(name)
+        return path
+
+    def write_bytes(self, name: str, data: bytes) -> Path:
+        return atomic_write_bytes(self.path(name), data)
+
+    def write_text(self, name: str, text: str) -> Path:
+        return self.write_bytes(name, text.encode("utf-8"))
+
+    def write_json(self, name: str, obj) -> Path:
+        return self.write_text(name, dumps_json(obj, indent=2) + "\n")
+
+    def write_toml(self, name: str, data: dict) -> Path:
+        return self.write_text(name, toml_text(data))
+
+    def write_csv(self, name: str, rows, fieldnames=None) -> Path:
+        return self.write_text(name, csv_text(rows, fieldnames))
+
+    def write_figure(self, name: str, fig) -> Path:
+        return self.write_bytes(name, figure_png(fig))
+
+    def commit(self) -> Path:
+        """Swap the staged folder in whole (carrying over sub-folders of other commands)."""
+        stage = self.stage
+        if self.direct:
+            return self.target
+        _write_marker(stage)
+        if self.target.exists():
+            if not _exchange(stage, self.target):
+                old = self.target.parent / stage.name.replace("synth-stage", "synth-old")
+                os.rename(self.target, old)
+                os.rename(stage, self.target)
+                stage = old
+            for sub in stage.iterdir():  # stage now holds the previous result
+                if sub.is_dir() and is_synth_folder(sub) and not (self.target / sub.name).exists():
+                    os.rename(sub, self.target / sub.name)
+            shutil.rmtree(stage, ignore_errors=True)
+        else:
+            os.rename(stage, self.target)
+        self._stage = None
+        return self.target
+
+    def abort(self) -> None:
+        """Drop the staged files (the previous result stays)."""
+        if self._stage is not None and not self.direct:
+            shutil.rmtree(self._stage, ignore_errors=True)
+        self._stage = None
+
+    def keep_partial(self, suffix: str = "interrupted") -> Path | None:
+        """Keep what an interrupted run finished, beside the previous result: ``<target>.<suffix>``."""
+        if self._stage is None or self.direct:
+            return None
+        _write_marker(self._stage)
+        dest = self.target.parent / f"{self.target.name}.{suffix}"
+        if dest.exists() and is_synth_folder(dest):
+            shutil.rmtree(dest, ignore_errors=True)
+        if dest.exists():
+            self.abort()
+            return None
+        os.rename(self._stage, dest)
+        self._stage = None
+        return dest
+
+
+def _write_marker(folder: Path):
+    from synth import __version__
+
+    atomic_write_text(folder / MARKER, json.dumps({"tool": "synth", "version": __version__}) + "\n")
+
+
+def _make_synth_folder(folder: Path):
+    if folder.is_dir():
+        return
+    folder.mkdir(parents=True, exist_ok=True)
+    _write_marker(folder)
 
 
 def prepare_output_dir(path, force: bool = False) -> Path:
-    """Make (or reuse) a results folder.
+    """Make (or reuse) a results folder for files written one by one (notebooks, benchmarks).
 
-    A folder that exists, is not empty and was not made by synth (no marker file) is the
-    user's: it is refused with a ProblemError unless ``force``.
+    A folder that exists, is not empty and was not made by synth is refused unless ``force``.
     """
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise ProblemError("<command line>", "--out", "a folder for the results", f"the file {path}")
-    if path.is_dir() and any(path.iterdir()) and not (path / MARKER).exists() and not force:
-        raise ProblemError("<command line>", "--out",
-                           "an empty folder or one synth made (pass --force to write into it anyway)",
-                           f"{path}, which holds files synth did not write")
-    path.mkdir(parents=True, exist_ok=True)
-    (path / MARKER).touch()
+    path = Path(os.path.abspath(path))
+    _usable(path, force, "the results folder")
+    if not path.exists():
+        _make_synth_folder(path)
     return path
+
+
+# -- reading data files --------------------------------------------------------------------------
+
+#: Largest data file read, bytes.
+MAX_DATA_BYTES = 64 * 1024 * 1024
+
+
+def read_numeric_csv(path, min_columns: int = 2, min_rows: int = 2):
+    """Read a CSV of numbers with an optional header row (``#`` lines are comments).
+
+    Returns (header as lower-case names or None, data as a 2-D float array). Refused with a
+    one-line ProblemError naming the file: a missing, special, binary or non-UTF-8 file, rows of
+    different lengths, fewer than ``min_columns`` columns or ``min_rows`` rows, text or non-finite
+    numbers in the data.
+    """
+    import csv
+    import io
+    import stat
+
+    import numpy as np
+
+    p = Path(path)
+    try:
+        st = os.stat(p)
+    except OSError as err:
+        raise ProblemError(p, None, "an existing CSV file", err.strerror or "no such file") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ProblemError(p, None, "a regular CSV file", "a directory, FIFO or device")
+    if st.st_size > MAX_DATA_BYTES:
+        raise ProblemError(p, None, f"a CSV file of at most {MAX_DATA_BYTES} bytes", f"{st.st_size} bytes")
+    try:
+        raw = p.read_bytes()
+    except OSError as err:
+        raise ProblemError(p, None, "a readable CSV file", err.strerror or str(err)) from None
+    if b"\x00" in raw:
+        raise ProblemError(p, None, "a text CSV file", "binary content")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise ProblemError(p, None, "a UTF-8 CSV file", f"undecodable bytes at offset {err.start}") from None
+    rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
+    header = None
+    if rows and not _is_number(rows[0][0]):
+        header = [c.strip().lower() for c in rows[0]]
+        rows = rows[1:]
+    width = len(header) if header else (len(rows[0]) if rows else 0)
+    if width < min_columns:
+        raise ProblemError(p, "header" if header else None, f"at least {min_columns} columns", f"{width}")
+    for n, r in enumerate(rows, 2 if header else 1):
+        if len(r) != width:
+            raise ProblemError(p, f"line {n}", f"{width} columns", f"{len(r)}")
+    try:
+        data = np.array([[float(x) for x in r] for r in rows], float).reshape(-1, width)
+    except ValueError as err:
+        raise ProblemError(p, None, "numbers below the header", str(err)[:80]) from None
+    if not np.all(np.isfinite(data)):
+        bad = int(np.argwhere(~np.isfinite(data))[0][0]) + (2 if header else 1)
+        raise ProblemError(p, f"line {bad}", "finite numbers", "NaN or infinity")
+    if len(data) < min_rows:
+        raise ProblemError(p, None, f"at least {min_rows} rows of data", f"{len(data)}")
+    return header, data
+
+
+def _is_number(s) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False

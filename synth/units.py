@@ -119,6 +119,74 @@ def _quantity(text: str, k: Kind):
     return q
 
 
+# -- what pint said about a unit, remembered across runs (so a run need not import pint) ----------
+
+_SPLIT = re.compile(rf"\s*(?P<num>{_NUMBER})(?:\s*/\s*(?P<den>{_NUMBER}))?\s*(?P<unit>.*?)\s*")
+
+
+@functools.lru_cache(maxsize=None)
+def _memo_path():
+    import os
+    from pathlib import Path
+
+    base = os.environ.get("SYNTH_CACHE_DIR")
+    if base:
+        return Path(base) / "units.json"
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "synth" / "units.json"
+
+
+@functools.lru_cache(maxsize=None)
+def _memo() -> dict:
+    import json
+
+    try:
+        data = json.loads(_memo_path().read_text())
+        return data if isinstance(data, dict) and data.get("pint") else {}
+    except (OSError, ValueError):
+        return {}
+
+
+def _remember(key: str, entry) -> None:
+    import json
+    import os
+
+    memo = _memo()
+    memo[key] = entry
+    if "pint" not in memo:
+        import pint
+
+        memo["pint"] = pint.__version__
+    try:
+        path = _memo_path()
+        path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+        tmp = path.with_name(f".units.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(memo))
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
+def _unit_facts(unit: str, k: Kind):
+    """(factor to SI, dimensionality text, per-angle) of a unit expression, from pint or the memo."""
+    key = "unit:" + unit
+    if key not in _memo():
+        q = _quantity("1 " + unit if unit else "1", k)
+        base = q.to_base_units()
+        if not math.isfinite(float(base.magnitude)):
+            raise UnitParseError(describe(k.name), f"{_short(unit)}, which is not finite")
+        per_angle = bool({registry().get_name(u) for u, p in q.unit_items() if p < 0} & _ANGLE_UNITS)
+        _remember(key, [float(base.magnitude), str(q.dimensionality), per_angle])
+    return _memo()[key]
+
+
+def _kind_dimensionality(k: Kind) -> str:
+    key = "kind:" + k.name
+    if key not in _memo():
+        _remember(key, str(registry().Quantity(1, k.si).dimensionality))
+    return _memo()[key]
+
+
 def to_si(value, kind: str) -> float:
     """Convert a problem-file value to an SI float.
 
@@ -146,18 +214,26 @@ def to_si(value, kind: str) -> float:
     if isinstance(value, (int, float)):
         out = float(value) if abs(value) < 1e300 else math.inf
     elif isinstance(value, str):
-        q = _quantity(value, k)
-        reference = registry().Quantity(1, k.si)
-        if q.dimensionality != reference.dimensionality:
-            raise UnitParseError(describe(kind), f"{_short(value)} ({_dimension_name(q.dimensionality)})")
-        if k.per_angle:
-            names = {registry().get_name(u) for u, p in q.unit_items() if p < 0}
-            if not names & _ANGLE_UNITS:
-                raise UnitParseError(describe(kind), f"{_short(value)}, which is not per angle")
+        if len(value) > MAX_TEXT or not _QUANTITY.fullmatch(value):
+            raise UnitParseError(describe(kind), f"{_short(value)}, which is not a number with a unit")
+        m = _SPLIT.fullmatch(value)
+        if m is None:  # a unit with no number: pint's reading
+            q = _quantity(value, k)
+            number, unit = 1.0, value.strip()
+        else:
+            number = float(m.group("num")) / (float(m.group("den")) if m.group("den") else 1.0)
+            unit = m.group("unit")
         try:
-            out = float(q.to(k.si).magnitude)
-        except (OverflowError, ValueError):
-            out = math.inf
+            factor, dim, per_angle = _unit_facts(unit, k)
+        except UnitParseError:
+            raise UnitParseError(describe(kind), f"{_short(value)}, which is not a quantity pint can read") from None
+        if not math.isfinite(factor):
+            raise UnitParseError(describe(kind), f"{_short(value)}, which is not finite")
+        if dim != _kind_dimensionality(k):
+            raise UnitParseError(describe(kind), f"{_short(value)} ({_dimension_name(_quantity(value, k).dimensionality)})")
+        if k.per_angle and not per_angle:
+            raise UnitParseError(describe(kind), f"{_short(value)}, which is not per angle")
+        out = number * factor
     else:
         raise UnitParseError(describe(kind), f"a {type(value).__name__} ({_short(value)})")
     if not math.isfinite(out):

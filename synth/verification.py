@@ -87,7 +87,7 @@ class Verdict:
         return "\n".join(lines)
 
 
-def verify(problem: Problem, design=None, skip_simulation: bool = False) -> Verdict:
+def verify(problem: Problem, design=None, skip_simulation: bool = False, on_result=None) -> Verdict:
     """Run the bandwidth check and (unless skipped) the scenarios; check them against [verification].
 
     Requirements: closed-loop stability always; bandwidth_min, gain_margin_min, phase_margin_min on the
@@ -112,7 +112,7 @@ def verify(problem: Problem, design=None, skip_simulation: bool = False) -> Verd
     if not skip_simulation:
         from synth.dynamics import simulate
 
-        sim = simulate(problem, design)
+        sim = simulate(problem, design, on_result=on_result)
         for r in sim.results:
             m, kind = r.metrics, r.scenario.kind
             if kind == "fixed_end" and ver.steady_state_error_max is not None:

@@ -27,7 +27,7 @@ CONTRACT = {
 
 
 def test_json_contract_and_files(tmp_path):
-    proc = run_cli("evaluate", EXAMPLE, "--json", "--out", tmp_path / "out", cwd=tmp_path)
+    proc = run_cli("evaluate", EXAMPLE, "--json", "--plots", "--out", tmp_path / "out", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     obj = json.loads(proc.stdout)  # exactly one JSON object
     assert obj["problem"] == "liu2018_example"
@@ -37,8 +37,8 @@ def test_json_contract_and_files(tmp_path):
     for check in obj["checks"]:
         assert {"name", "value", "limit", "unit", "ok"} <= set(check)
     for name in ("evaluation.json", "force.png", "energy.png", "force_settings.png", "installed_lengths.png"):
-        assert (tmp_path / "out" / name).stat().st_size > 0
-    assert json.loads((tmp_path / "out" / "evaluation.json").read_text()) == obj
+        assert (tmp_path / "out" / "evaluation" / name).stat().st_size > 0
+    assert json.loads((tmp_path / "out" / "evaluation" / "evaluation.json").read_text()) == obj
 
 
 def test_metric_definitions(example):
@@ -105,7 +105,7 @@ def test_a_failed_check_exits_1_and_still_writes(tmp_path, capsys):
     code = main(["evaluate", str(path), "--out", str(tmp_path / "o")])
     out = capsys.readouterr().out
     assert code == 1 and "FAILED: max_force_error" in out
-    assert (tmp_path / "o" / "evaluation.json").exists()
+    assert (tmp_path / "o" / "evaluation" / "evaluation.json").exists()
 
 
 def test_user_folder_is_not_overwritten(tmp_path, capsys):

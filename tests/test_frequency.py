@@ -82,7 +82,7 @@ def test_virtual_sweep_identifies_g1(example):
 
 
 def test_verify_liu2018_passes_with_the_papers_controller(tmp_path):
-    proc = run_cli("verify", PROBLEMS / "liu2018.toml", "--json", "--out", tmp_path / "v", cwd=tmp_path)
+    proc = run_cli("verify", PROBLEMS / "liu2018.toml", "--json", "--plots", "--out", tmp_path / "v", cwd=tmp_path)
     obj = json.loads(proc.stdout)
     assert proc.returncode == 0, [r for r in obj["requirements"] if not r["ok"]]
     b = obj["bandwidth"]
@@ -175,14 +175,14 @@ def test_identify_cli_contract(tmp_path, mode):
     s = 2j * math.pi * f
     h = np.polyval([4.031e5, 2.87e5], s) / np.polyval([1, 29.65, 6233, 4.372e4, 1912], s)
     _write_csv(tmp_path / "data.csv", f, h, mode)
-    proc = run_cli("identify", tmp_path / "data.csv", "--zeros", "1", "--poles", "4", "--json", "--out",
+    proc = run_cli("identify", tmp_path / "data.csv", "--zeros", "1", "--poles", "4", "--json", "--plots", "--out",
                    tmp_path / "id", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     obj = json.loads(proc.stdout)
     assert {"numerator", "denominator", "zeros", "poles", "fit_error"} <= set(obj)
     assert obj["denominator"][0] == 1.0
     np.testing.assert_allclose(obj["denominator"], [1, 29.65, 6233, 4.372e4, 1912], rtol=1e-6)
-    assert (tmp_path / "id" / "bode.png").exists() and (tmp_path / "id" / "plant.toml").exists()
+    assert (tmp_path / "id" / "identify" / "bode.png").exists() and (tmp_path / "id" / "identify" / "plant.toml").exists()
 
 
 @pytest.mark.parametrize("text,words", [

@@ -106,4 +106,6 @@ def test_no_traceback_in_a_real_process(tmp_path):
     path = write_problem(tmp_path, example_text(**{"design.e": 'e = "100 N"'}))
     proc = run_cli("evaluate", path, "--json", cwd=tmp_path)
     assert proc.returncode == 2
-    assert proc.stdout == "" and "Traceback" not in proc.stderr and "design.e" in proc.stderr
+    assert "Traceback" not in proc.stderr and "design.e" in proc.stderr
+    err = json.loads(proc.stdout)["error"]  # --json: one object, also on failure
+    assert err["exit_code"] == 2 and err["key"] == "design.e" and err["file"] == str(path)

@@ -168,7 +168,7 @@ def test_excitation_grid_cells(example):
 
 
 def test_simulate_cli_json_and_files(tmp_path):
-    proc = run_cli("simulate", EXAMPLE, "--json", "--scenario", "fixed_end", "--scenario", "self_recovery",
+    proc = run_cli("simulate", EXAMPLE, "--json", "--plots", "--scenario", "fixed_end", "--scenario", "self_recovery",
                    "--out", tmp_path / "out", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     obj = json.loads(proc.stdout)

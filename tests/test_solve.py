@@ -162,7 +162,7 @@ def test_infeasible_short_torsion_bar_exits_3_and_names_the_conflict(tmp_path):
 
 def test_solve_cli_json_contract_and_solution_roundtrip(tmp_path):
     out = tmp_path / "out"
-    proc = run_cli("solve", PROBLEMS / "liu2018.toml", "--json", "--out", out, cwd=tmp_path)
+    proc = run_cli("solve", PROBLEMS / "liu2018.toml", "--json", "--plots", "--out", out, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     obj = json.loads(proc.stdout)
     s = obj["solver"]

@@ -206,16 +206,12 @@ class Plant:
         X, U, P = ca.MX.sym("x", self.n_state), ca.MX.sym("u", N_INPUTS, self.CHUNK), ca.MX.sym("p", 5)
         outs = loop(X, U, ca.repmat(P, 1, self.CHUNK))
         vm = ca.Function("acfs_chunk_vm", [X, U, P], outs)
-        import shutil
-
-        if not jit or not (shutil.which("gcc") or shutil.which("cc")):
+        if not jit:
             return vm
-        try:
-            f = ca.Function("acfs_chunk_c", [X, U, P], outs, {
-                "jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False},
-                "jit_cleanup": True})
-            f(np.zeros(self.n_state), np.zeros((N_INPUTS, self.CHUNK)), np.zeros(5))
-        except RuntimeError:  # no working compiler: CasADi's virtual machine runs the same graph
+        from synth.jit import compiled  # C in a private cache, no shell; None when no compiler works
+
+        f = compiled(ca.Function("acfs_chunk_c", [X, U, P], outs))
+        if f is None:
             return vm
         self.compiled = True
         return f

@@ -6,7 +6,6 @@ acceleration; free-reel kinds give the load on the sling.
 
 from __future__ import annotations
 
-import csv
 import math
 
 import numpy as np
@@ -47,29 +46,15 @@ def end_motion(sc: Scenario, t: np.ndarray, amplitude=None, frequency=None):
 
 
 def read_motion(path) -> CubicSpline:
-    """Read a CSV of time (s) and position (m): a header row, then two numeric columns."""
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
-    except OSError as err:
-        raise ProblemError(path, None, "a readable CSV file", str(err)) from None
-    if rows and not _is_number(rows[0][0]):
-        rows = rows[1:]
-    try:
-        data = np.array([[float(r[0]), float(r[1])] for r in rows])
-    except (ValueError, IndexError):
-        raise ProblemError(path, None, "two numeric columns: time (s), position (m)", "other text") from None
-    if len(data) < 4 or np.any(np.diff(data[:, 0]) <= 0):
-        raise ProblemError(path, "time", "at least 4 rows with increasing time", f"{len(data)} rows")
+    """Read a CSV of time (s) and position (m): an optional header row, then two numeric columns."""
+    from synth.io import read_numeric_csv
+
+    _, data = read_numeric_csv(path, min_columns=2, min_rows=4)
+    if np.any(np.diff(data[:, 0]) <= 0):
+        raise ProblemError(path, "time", "increasing times", "a time that does not increase")
+    if np.max(np.abs(data[:, 1])) > 100 or data[-1, 0] - data[0, 0] > 1e6:
+        raise ProblemError(path, "position", "positions within 100 m over at most 1e6 s", "larger values")
     return CubicSpline(data[:, 0], data[:, 1])
-
-
-def _is_number(s) -> bool:
-    try:
-        float(s)
-        return True
-    except ValueError:
-        return False
 
 
 def payload_setpoint(sc: Scenario) -> float:

@@ -259,6 +259,9 @@ def simulate(problem: Problem, design: Design | None = None, names=None, on_resu
             if n not in known:
                 raise ProblemError(problem.path, "--scenario", f"one of {', '.join(sorted(known))}", repr(n))
         sims = [s for s in sims if s.name in names]
+    for s in sims:  # recorded motions are read (and refused when bad) before anything runs
+        if s.kind == "motion_csv":
+            scn.read_motion(s.file)
     sim = Simulator(problem, design)
     results = []
     for s in sims:

@@ -9,7 +9,6 @@ normalised internally so the powers of s stay of order one.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 
@@ -48,11 +47,30 @@ class Identification:
                 "poles": [[float(p.real), float(p.imag)] for p in self.poles], "fit_error": float(self.fit_error),
                 "iterations": self.iterations}
 
-    def toml(self, source: str = "") -> str:
-        num = ", ".join(f"{x:.10g}" for x in self.numerator)
-        den = ", ".join(f"{x:.10g}" for x in self.denominator)
-        src = f'source = "{source}"\n' if source else ""
-        return f"[plant]\n{src}numerator = [{num}]\ndenominator = [{den}]\n"
+    def plant_section(self, source: str = "") -> dict:
+        """The fit as problem-file tables ``{"plant": {...}}`` (written with tomli-w)."""
+        table = {"numerator": [float(x) for x in self.numerator], "denominator": [float(x) for x in self.denominator]}
+        if source:
+            table["source"] = source
+        return {"plant": table}
+
+    def report(self) -> str:
+        """Orders, fit error, coefficients, zeros and poles."""
+        fmt = ", ".join
+        return (f"synth identify: {len(self.zeros)} zeros, {len(self.poles)} poles, fit error {self.fit_error:.3%}\n"
+                f"numerator:   [{fmt(f'{x:.10g}' for x in self.numerator)}]\n"
+                f"denominator: [{fmt(f'{x:.10g}' for x in self.denominator)}]\n"
+                f"zeros: {fmt(f'{z:.5g}' for z in self.zeros) or '-'}\n"
+                f"poles: {fmt(f'{p:.5g}' for p in self.poles)}")
+
+    def to_pandas(self, freq_hz=None):
+        """The fitted response (gain, phase in deg) at ``freq_hz`` (default 0.1-15 Hz) as a DataFrame."""
+        import pandas as pd
+
+        f = np.logspace(-1, math.log10(15), 200) if freq_hz is None else np.asarray(freq_hz, float)
+        h = self.response(f)
+        return pd.DataFrame({"frequency_hz": f, "gain": np.abs(h), "phase_deg": np.degrees(np.unwrap(np.angle(h)))}
+                            ).set_index("frequency_hz")
 
 
 def _solve_sk(s, h, w, m, n):
@@ -146,14 +164,11 @@ def fit(freq_hz, response, n_zeros: int, n_poles: int, iterations: int = 50) -> 
 def read_frequency_response(path) -> tuple[np.ndarray, np.ndarray]:
     """Read a CSV: a header with ``frequency`` (Hz) and either ``gain`` (linear) or ``gain_db``, and
     ``phase`` (deg), or ``real`` and ``imag``. Returns (frequency in Hz, complex response)."""
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
-    except OSError as err:
-        raise ProblemError(path, None, "a readable CSV file", str(err)) from None
-    if not rows:
-        raise ProblemError(path, None, "a header and rows", "an empty file")
-    head = [c.strip().lower() for c in rows[0]]
+    from synth.io import read_numeric_csv
+
+    head, data = read_numeric_csv(path, min_columns=2, min_rows=1)
+    if head is None:
+        raise ProblemError(path, "header", "a header row naming the columns (frequency, gain, phase, ...)", "none")
 
     def col(*names):
         for n in names:
@@ -163,26 +178,24 @@ def read_frequency_response(path) -> tuple[np.ndarray, np.ndarray]:
 
     i_f = col("frequency", "frequency_hz", "f")
     if i_f is None:
-        raise ProblemError(path, "header", "a 'frequency' column (Hz)", ", ".join(head))
-    try:
-        data = np.array([[float(x) for x in r] for r in rows[1:]])
-    except ValueError as err:
-        raise ProblemError(path, None, "numbers below the header", str(err)) from None
-    if data.ndim != 2 or len(data) < 2:
-        raise ProblemError(path, None, "at least two rows of data", f"{len(data)}")
+        raise ProblemError(path, "header", "a 'frequency' column (Hz)", ", ".join(head)[:80])
     f = data[:, i_f]
-    if np.any(f <= 0):
-        raise ProblemError(path, "frequency", "positive frequencies in Hz", "a value <= 0")
+    if len(f) < 2:
+        raise ProblemError(path, None, "at least two rows of data", str(len(f)))
+    if np.any(f <= 0) or np.any(f > 1e6):
+        raise ProblemError(path, "frequency", "frequencies in Hz above 0 and at most 1e6", "a value out of range")
     i_re, i_im = col("real", "re"), col("imag", "im")
     i_g, i_gdb, i_p = col("gain", "magnitude"), col("gain_db", "magnitude_db"), col("phase", "phase_deg")
     if i_re is not None and i_im is not None:
         h = data[:, i_re] + 1j * data[:, i_im]
     elif (i_g is not None or i_gdb is not None) and i_p is not None:
-        g = data[:, i_g] if i_g is not None else 10 ** (data[:, i_gdb] / 20)
+        if i_gdb is None and np.any(data[:, i_g] <= 0):
+            raise ProblemError(path, "gain", "positive linear gains", "a value <= 0")
+        g = data[:, i_g] if i_g is not None else 10 ** (np.clip(data[:, i_gdb], -400, 400) / 20)
         h = g * np.exp(1j * np.radians(data[:, i_p]))
     else:
         raise ProblemError(path, "header", "columns gain (or gain_db) and phase (deg), or real and imag",
-                           ", ".join(head))
-    if np.any(h == 0):
-        raise ProblemError(path, "gain", "a nonzero response", "a zero")
+                           ", ".join(head)[:80])
+    if np.any(h == 0) or not np.all(np.isfinite(h)):
+        raise ProblemError(path, "gain", "a finite nonzero response", "a zero or non-finite value")
     return f, h

@@ -36,24 +36,38 @@ class Tuning:
     hf_gain_max: float
     evaluations: int
 
-    def toml(self) -> str:
+    def controller_section(self) -> dict:
+        """The tuned controller as problem-file tables: ``{"controller": {...}}`` (written with tomli-w)."""
         c = self.controller
-        return ("[controller]  # synth tune: crossover %.3g Hz, GM %.3g dB, PM %.3g deg\n"
-                "P = %.6g\nD = %.6g\nN = \"%.6g rad/s\"\ncorrection_zero_time = \"%.6g s\"\n"
-                "correction_pole_time = \"%.6g s\"\n" % (self.result.crossover_hz, self.result.gain_margin_db,
-                                                          self.result.phase_margin_deg, c.P, c.D, c.N,
-                                                          c.correction_zero_time, c.correction_pole_time))
+        table = {"P": c.P, "D": c.D, "N": f"{c.N!r} rad/s", "correction_zero_time": f"{c.correction_zero_time!r} s",
+                 "correction_pole_time": f"{c.correction_pole_time!r} s"}
+        return {"controller": table}
+
+    def report(self) -> str:
+        """The tuned loop beside the file's own controller and the requirements."""
+        b, b0 = self.result, self.baseline
+        c = self.controller
+
+        def loop(x):
+            return f"crossover {x.crossover_hz:.4g} Hz, GM {x.gain_margin_db:.4g} dB, PM {x.phase_margin_deg:.4g} deg"
+
+        return (f"synth tune ({b.plant} plant)\n"
+                f"tuned:             {loop(b)}\n"
+                f"file's controller: {loop(b0)}\n"
+                f"required: GM >= {self.gain_margin_min_db:.4g} dB, PM >= {self.phase_margin_min_deg:.4g} deg, "
+                f"controller HF gain <= {self.hf_gain_max:.4g} (rad/s)/N\n"
+                f"tuned controller: P = {c.P:.6g}, D = {c.D:.6g}, N = {c.N:.6g} rad/s, tau_z = "
+                f"{c.correction_zero_time:.6g} s, tau_p = {c.correction_pole_time:.6g} s")
 
     def to_json(self) -> dict:
         c = self.controller
         return {"controller": {k: getattr(c, k) for k in _FIELDS}, "bandwidth": self.result.to_json(),
                 "baseline": self.baseline.to_json(), "gain_margin_min_db": self.gain_margin_min_db,
                 "phase_margin_min_deg": self.phase_margin_min_deg, "hf_gain_max": self.hf_gain_max,
-                "hf_gain": controller_hf_gain(c), "evaluations": self.evaluations,
-                "paper_bandwidth_hz": 3.0}
+                "hf_gain": controller_hf_gain(c), "evaluations": self.evaluations}
 
 
-def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60) -> Tuning:
+def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, progress=None) -> Tuning:
     """Tune the controller of a problem (margins from [verification], default 6 dB and 30 deg)."""
     g, kind = plant_tf(problem, design)
     ver = problem.verification
@@ -93,7 +107,8 @@ def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60) -> Tun
 
     x0 = np.clip([math.log(getattr(base, k)) for k in _FIELDS], [b[0] for b in bounds], [b[1] for b in bounds])
     res = differential_evolution(cost, bounds, x0=x0, seed=seed, maxiter=maxiter, popsize=12, tol=1e-8,
-                                 polish=False, init="latinhypercube")
+                                 polish=False, init="latinhypercube",
+                                 callback=(lambda *a, **k: progress(1)) if progress else None)
     best = spec(res.x)
     result = analyse(controller_tf(best) * g, kind, g)
     baseline = analyse(controller_tf(base) * g, kind, g)

@@ -231,11 +231,12 @@ class LSMProgram:
             lb[j], ub[j] = lo / row.scale, hi / row.scale
         return lb, ub
 
-    def bounds(self, problem: Problem):
-        """All call-time inputs: lbx, ubx, lbg, ubg, p (scaled)."""
+    def bounds(self, problem: Problem, variables_from: Problem | None = None):
+        """All call-time inputs: lbx, ubx, lbg, ubg, p (scaled); the variable bounds from
+        ``variables_from`` when given (phase one of a suggestion loosens the envelope's)."""
         if not self.fits(problem):
             raise ValueError("the problem's structure differs from the program's: build a new LSMProgram")
-        vs = variable_set(problem)
+        vs = variable_set(variables_from or problem)
         lbx = list(vs.lower / self.variables.scale) + [0.0] * len(self.extra_names)
         ubx = list(vs.upper / self.variables.scale) + [INF] * len(self.extra_names)
         lbg, ubg = self.row_bounds(problem)
@@ -251,11 +252,12 @@ class LSMProgram:
         vals = np.asarray(self._measuref(design_x, self.parameters(problem)), float).ravel()
         return [1.05 * v / self.refs[m] + 1e-3 for m, v in zip(self.extra_names, vals)]
 
-    def solve(self, x0_design_si, problem: Problem | None = None, warm: dict | None = None):
+    def solve(self, x0_design_si, problem: Problem | None = None, warm: dict | None = None,
+              variables_from: Problem | None = None):
         """One IPOPT solve, cold from a design point (SI, NAMES order) or warm from an earlier raw
         result of this program (primal and dual). Returns a raw result dict."""
         problem = problem or self.problem
-        lbx, ubx, lbg, ubg, p = self.bounds(problem)
+        lbx, ubx, lbg, ubg, p = self.bounds(problem, variables_from)
         if warm is not None:
             x0 = np.clip(np.asarray(warm["x"]).ravel(), lbx, ubx)
             solver = self.warm_solver

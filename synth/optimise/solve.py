@@ -84,7 +84,7 @@ def start_points(problem: Problem, vs: VariableSet) -> list:
 
 # -- the driver -----------------------------------------------------------------------------
 def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None = None,
-          registry: Registry | None = None) -> Solution:
+          registry: Registry | None = None, progress=None) -> Solution:
     """Synthesise the LSM of a problem.
 
     Parameters
@@ -98,6 +98,8 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
         the multistart.
     registry : Registry, optional
         The requirements (default: the program's, else :data:`synth.requirements.DEFAULT`).
+    progress : callable, optional
+        Called with 1 after each start (a progress bar's ``update``).
 
     Returns
     -------
@@ -114,7 +116,11 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
     else:
         pts = start_points(problem, vs)
         starts = len(pts)
-        results = [program.solve(x, problem) for x in pts]
+        results = []
+        for x in pts:
+            results.append(program.solve(x, problem))
+            if progress is not None:
+                progress(1)
     iterations = sum(r["iterations"] for r in results)
     ok = [r for r in results if r["success"]]
     if not ok:
@@ -213,7 +219,7 @@ def _no_feasible_start(problem, program, results, starts, iterations, t0) -> Sol
         msg = "infeasible: the requirements cannot be met together: " + ", ".join(
             f"{c['name']} by {fmt(c['violation'], c['unit'])}" for c in conflicts)
         if binding:
-            msg += f" (while {', '.join(binding)} bind)"
+            msg += f" (while {', '.join(binding)} {'bind' if len(binding) > 1 else 'binds'})"
         return Solution("infeasible", ev, float(best["f"]), "phase_one_violation", results[0]["status"], iterations,
                         time.perf_counter() - t0, starts, 0, 0, ev.checks, tuple(conflicts), msg,
                         {"binding": binding}, internals={"raw": best, "program": program})

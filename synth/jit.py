@@ -1,0 +1,96 @@
+"""Compiled CasADi functions, safely: C code generated and compiled in a private cache, no shell.
+
+CasADi's own JIT ("shell" compiler) runs ``sh -c`` on a command line holding the working
+directory's name and leaves ``jit_tmp*`` files there. Here the C source is generated into a private
+temporary folder, compiled with an argument list (``subprocess.run([cc, ...])``, never a shell)
+inside the cache folder, published atomically as ``<name>-<hash>.so`` and loaded with
+``casadi.external``. The hash covers the generated source, the compiler and its flags, so a later
+run with the same function loads the library without compiling. Nothing is written to the working
+directory, even after a kill (a stale temporary folder in the cache is removed by a later run).
+
+Cache folder: ``$SYNTH_CACHE_DIR``, else ``$XDG_CACHE_HOME/synth`` or ``~/.cache/synth`` (made 0700).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import casadi as ca
+
+FLAGS = ("-O2", "-shared", "-fPIC")
+#: Seconds a compilation may take before the VM is used instead.
+TIMEOUT = 600
+
+
+def cache_dir() -> Path:
+    """The private cache folder of compiled functions (made on first use, mode 0700)."""
+    base = os.environ.get("SYNTH_CACHE_DIR")
+    if base:
+        path = Path(base)
+    else:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        path = (Path(xdg) if xdg else Path.home() / ".cache") / "synth"
+    path = path / "jit"
+    path.mkdir(parents=True, exist_ok=True, mode=0o700)
+    return path
+
+
+def compiler() -> str | None:
+    """The C compiler to use (``$CC`` if it names one on PATH, else gcc or cc), or None."""
+    for name in (os.environ.get("CC"), "gcc", "cc"):
+        if name:
+            found = shutil.which(name)
+            if found:
+                return found
+    return None
+
+
+def _clean_stale(folder: Path, age_s: float = 3600.0):
+    now = time.time()
+    for entry in folder.glob("tmp-*"):
+        try:
+            if now - entry.stat().st_mtime > age_s:
+                shutil.rmtree(entry, ignore_errors=True)
+        except OSError:
+            pass
+
+
+def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
+    """``f`` compiled to C and loaded from the cache, or None when no compiler works.
+
+    Raises nothing on a compiler failure: the caller keeps CasADi's virtual machine.
+    """
+    cc = compiler()
+    if cc is None:
+        return None
+    try:
+        cache = cache_dir()
+    except OSError:
+        return None
+    _clean_stale(cache)
+    name = f.name()
+    work = Path(tempfile.mkdtemp(prefix="tmp-", dir=cache))
+    try:
+        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        gen.add(f)
+        source = Path(gen.generate(str(work) + os.sep))
+        digest = hashlib.sha256(source.read_bytes() + "\0".join([cc, *flags, ca.__version__]).encode()).hexdigest()
+        library = cache / f"{name}-{digest[:20]}.so"
+        if not library.exists():
+            out = work / "lib.so"
+            proc = subprocess.run([cc, *flags, "-o", str(out), str(source)], cwd=work, capture_output=True,
+                                  timeout=TIMEOUT, check=False)
+            if proc.returncode != 0 or not out.exists():
+                return None
+            os.replace(out, library)
+        return ca.external(name, str(library))
+    except (OSError, RuntimeError, subprocess.SubprocessError):
+        return None
+    finally:
+        shutil.rmtree(work, ignore_errors=True)

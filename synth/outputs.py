@@ -1,0 +1,101 @@
+"""What each command writes into its output folder (a :class:`synth.io.Output`).
+
+The same functions serve the command line and notebooks: ``write_solution(Output(path), problem,
+solution)`` gives the files of ``synth solve``. Figures are drawn only when ``plots`` is true.
+"""
+
+from __future__ import annotations
+
+
+def write_evaluation(out, evaluation, plots: bool = True) -> None:
+    """evaluation.json (the --json object), evaluation.md (the report), the figures."""
+    out.write_json("evaluation.json", evaluation.to_json())
+    out.write_text("evaluation.md", evaluation.report() + "\n")
+    if plots:
+        _evaluation_figures(out, evaluation)
+
+
+def _evaluation_figures(out, evaluation) -> None:
+    from synth.plots import EVALUATION_PLOTS
+
+    for name, make in EVALUATION_PLOTS.items():
+        out.write_figure(name, make(evaluation))
+
+
+def write_solution(out, problem, solution, plots: bool = True) -> None:
+    """solve.json, solution.json (a valid problem file with the optimum), report.md, the figures."""
+    from synth.optimise.files import solution_file
+
+    out.write_json("solve.json", solution.to_json())
+    out.write_json("solution.json", solution_file(problem, solution))
+    out.write_text("report.md", solution.report() + "\n")
+    if plots:
+        _evaluation_figures(out, solution.evaluation)
+
+
+def write_scenario(out, result) -> None:
+    """<scenario>.json of one finished scenario (and <scenario>.csv for an excitation grid)."""
+    out.write_json(f"{result.scenario.name}.json", result.to_json())
+    if result.grid:
+        out.write_csv(f"{result.scenario.name}.csv", list(result.grid))
+
+
+def write_simulation(out, simulation, plots: bool = True) -> None:
+    """simulation.json, report.md and one figure per scenario (the scenarios' own files are written
+    as each finishes, by :func:`write_scenario`)."""
+    out.write_json("simulation.json", simulation.to_json())
+    out.write_text("report.md", simulation.report() + "\n")
+    if plots:
+        _simulation_figures(out, simulation)
+
+
+def _simulation_figures(out, simulation) -> None:
+    from synth.plots import excitation_grid_figure, scenario_figure
+
+    for r in simulation.results:
+        make = excitation_grid_figure if r.grid else scenario_figure
+        out.write_figure(f"{r.scenario.name}.png", make(r, simulation.problem))
+
+
+def write_verdict(out, verdict, plots: bool = True) -> None:
+    """verification.json, report.md, the Bode plot and the scenarios' figures."""
+    out.write_json("verification.json", verdict.to_json())
+    out.write_text("report.md", verdict.report() + "\n")
+    if verdict.simulation is not None:
+        for r in verdict.simulation.results:
+            write_scenario(out, r)
+    if plots:
+        from synth.plots import bode_loop
+
+        b = verdict.bandwidth
+        out.write_figure("bode.png", bode_loop(b, f"{verdict.problem.name}: open loop L = C Gc G ({b.plant} plant)"))
+        if verdict.simulation is not None:
+            _simulation_figures(out, verdict.simulation)
+
+
+def write_tuning(out, problem, tuning, plots: bool = True) -> None:
+    """tuning.json, controller.toml (a [controller] section to paste), the Bode plot."""
+    out.write_json("tuning.json", tuning.to_json())
+    out.write_toml("controller.toml", tuning.controller_section())
+    if plots:
+        from synth.plots import bode_loop
+
+        out.write_figure("bode.png", bode_loop(tuning.result, f"{problem.name}: tuned open loop"))
+
+
+def write_identification(out, identification, freq_hz, response, source: str, plots: bool = True) -> None:
+    """identification.json, plant.toml (a [plant] section), the Bode plot of data and fit."""
+    out.write_json("identification.json", identification.to_json())
+    out.write_toml("plant.toml", identification.plant_section(source))
+    if plots:
+        from synth.plots import bode_fit
+
+        out.write_figure("bode.png", bode_fit(freq_hz, response, identification, "data and fit"))
+
+
+def write_frequency_response(out, data: dict) -> None:
+    """frequency_response.csv (what ``synth identify`` reads) and .json."""
+    keys = ["frequency_hz", "gain", "phase_deg", "real", "imag"]
+    out.write_csv("frequency_response.csv", list(zip(*[data[k] for k in keys])),
+                  fieldnames=["frequency", "gain", "phase", "real", "imag"])
+    out.write_json("frequency_response.json", {k: [float(x) for x in data[k]] for k in keys})
