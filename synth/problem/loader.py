@@ -15,10 +15,10 @@ from synth import materials
 from synth.errors import ProblemError
 from synth.model import lsm, torsion_bar
 from synth.model.design import Design
-from synth.problem.schema import DESIGN_PARAMETERS, RESERVED_SECTIONS, SECTIONS, Key
+from synth.problem.schema import DESIGN_PARAMETERS, RESERVED_SECTIONS, SECTIONS, TOLERANCE_KINDS, Key
 from synth.problem.types import (
     ControllerSpec, Dynamics, Envelope, IdentifiedPlant, Verification, Objective, Problem, Requirements, Scenario, SolverOptions, SpringSpec,
-    TorsionBarSpec)
+    ToleranceBand, Tolerances, TorsionBarSpec)
 from synth.units import UnitParseError, to_si
 
 _NAME = re.compile(r"^[A-Za-z0-9_-]+$")
@@ -280,12 +280,14 @@ def load_problem(path) -> Problem:
     verification = Verification(**section_values("verification"))
     controller = _controller(rd, section_values("controller"))
     scenarios = _scenarios(rd, data.get("scenarios", []), requirements, Path(path).parent)
+    tolerances = _tolerances(rd, tables["tolerances"], section_values("tolerances"))
 
     return Problem(
         path=str(path), name=prob["name"], title=prob["title"], requirements=requirements,
         envelope=envelope, torsion_bar=bar, springs=springs, design=design, design_given=given,
         variables=variables, objective=objective, solver=SolverOptions(**sol), raw=data,
-        dynamics=dynamics, controller=controller, scenarios=scenarios, plant=plant, verification=verification)
+        dynamics=dynamics, controller=controller, scenarios=scenarios, plant=plant, verification=verification,
+        tolerances=tolerances)
 
 
 def _complete_design(rd, table, req, env, bar, springs):
@@ -493,3 +495,41 @@ def _plant(rd, vals) -> IdentifiedPlant:
         rd.fail("plant.numerator", "a proper transfer function (degree <= the denominator's)",
                 f"{len(out['numerator']) - 1} > {len(out['denominator']) - 1}")
     return IdentifiedPlant(out["numerator"], out["denominator"], vals["source"])
+
+
+def _tolerances(rd, table, vals) -> Tolerances:
+    """``[tolerances]``: each band "0.1 mm" (+-), "2 %" (+- of the nominal) or [lower, upper] deviations."""
+    bands = {}
+    for name, kind in TOLERANCE_KINDS.items():
+        if name not in table:
+            continue
+        full, v = f"tolerances.{name}", table[name]
+        if isinstance(v, str) and v.strip().endswith("%"):
+            try:
+                frac = float(v.strip()[:-1].strip().lstrip("+-\u00b1").strip()) / 100
+            except ValueError:
+                rd.fail(full, "a tolerance like '2 %'", repr(v))
+            if not 0 <= frac < 1:
+                rd.fail(full, "a relative tolerance between 0 % and 100 %", repr(v))
+            bands[name] = ToleranceBand(-frac, frac, relative=True)
+        elif isinstance(v, list):
+            if len(v) != 2:
+                rd.fail(full, "two deviations [lower, upper]", repr(v))
+            lo, hi = (rd.quantity(x, kind, full) for x in v)
+            if not lo <= 0 <= hi:
+                rd.fail(full, "deviations [lower, upper] with lower <= 0 <= upper", repr(v))
+            bands[name] = ToleranceBand(lo, hi)
+        else:
+            t = rd.quantity(v.strip().lstrip("+-\u00b1") if isinstance(v, str) else v, kind, full)
+            if t < 0:
+                rd.fail(full, "a tolerance >= 0 (it is applied as +-)", repr(v))
+            bands[name] = ToleranceBand(-t, t)
+    if vals["distribution"] not in ("normal", "uniform"):
+        rd.fail("tolerances.distribution", '"normal" or "uniform"', repr(vals["distribution"]))
+    if vals["samples"] < 1:
+        rd.fail("tolerances.samples", "at least one sample", str(vals["samples"]))
+    if vals["grade"] not in (1, 2, 3):
+        rd.fail("tolerances.grade", "EN 15800 grade 1, 2 or 3", str(vals["grade"]))
+    rd.positive(vals["max_force_error"], "tolerances.max_force_error", "a positive force")
+    return Tolerances(bands, vals["distribution"], vals["samples"], vals["seed"], vals["grade"],
+                      vals["max_force_error"])

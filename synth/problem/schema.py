@@ -171,5 +171,19 @@ SECTIONS["verification"] = {
     "controller_hf_gain_max": Key("float", doc="tune: bound of |C Gc| at high frequency, (rad/s)/N"),
 }
 
+# [tolerances]: manufacturing tolerances for synth export's Monte Carlo and worst case. Each parameter
+# takes "0.1 mm" (+-), "2 %" (+- of the nominal) or a list [lower, upper] of deviations.
+#: The kind of each toleranced parameter (G is the torsion bar's shear modulus).
+TOLERANCE_KINDS = {"G": "pressure", "k": "spring_rate", "l0": "length", "l_st": "length", "d": "length",
+                   "L_tor": "length", "e": "length", "r": "length", "phi": "angle"}
+SECTIONS["tolerances"] = {
+    **{name: Key("any", doc="+-value, '+-x %', or [lower, upper] deviations") for name in TOLERANCE_KINDS},
+    "distribution": Key("str", False, "normal", '"normal" (sigma = band/3, truncated) | "uniform"'),
+    "samples": Key("int", False, 10000, "Monte Carlo samples"),
+    "seed": Key("int", False, 0),
+    "grade": Key("int", False, 2, "EN 15800 grade (1, 2, 3) of the spring defaults"),
+    "max_force_error": Key("force", doc="acceptance limit of the max force error (default: the requirement's)"),
+}
+
 #: Sections that later commands read and validate themselves; accepted here as tables.
-RESERVED_SECTIONS = ("sweep", "tolerances", "solution", "scenarios")
+RESERVED_SECTIONS = ("sweep", "solution", "scenarios")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from synth.model.design import Design
+from synth.problem.schema import TOLERANCE_KINDS
 
 
 @dataclass(frozen=True)
@@ -135,6 +136,55 @@ class SolverOptions:
 
 
 @dataclass(frozen=True)
+class ToleranceBand:
+    """A manufacturing tolerance: the deviation from nominal lies in [lower, upper] (lower <= 0 <= upper).
+
+    Attributes
+    ----------
+    lower, upper : deviations, SI (or fractions of the nominal when ``relative``)
+    relative : True when given in % of the nominal
+    """
+
+    lower: float
+    upper: float
+    relative: bool = False
+
+    def absolute(self, nominal: float) -> tuple[float, float]:
+        """The band as SI deviations (lower, upper) about ``nominal``."""
+        if self.relative:
+            return self.lower * abs(nominal), self.upper * abs(nominal)
+        return self.lower, self.upper
+
+
+#: The design parameters a ``[tolerances]`` section may tolerance (G is the torsion bar's).
+TOLERANCED = tuple(TOLERANCE_KINDS)
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """``[tolerances]``: manufacturing tolerances and the Monte Carlo settings of ``synth export``.
+
+    Attributes
+    ----------
+    bands : parameter name (one of :data:`TOLERANCED`) -> ToleranceBand; absent ones take the
+        export's documented defaults (EN 15800 for the spring's k and l0)
+    distribution : "normal" (sigma = half band / 3, truncated at the band) or "uniform"
+    samples : Monte Carlo samples
+    seed : seed of the sampling
+    grade : EN 15800 grade of the spring defaults (1, 2 or 3)
+    max_force_error : acceptance limit of the max force error over the stroke, N (None: the
+        requirement's, if any)
+    """
+
+    bands: dict = field(default_factory=dict)
+    distribution: str = "normal"
+    samples: int = 10000
+    seed: int = 0
+    grade: int = 2
+    max_force_error: float | None = None
+
+
+@dataclass(frozen=True)
 class Problem:
     """A validated problem file.
 
@@ -149,6 +199,7 @@ class Problem:
     objective, solver : ``[objective]``, ``[solver]``
     dynamics, controller, scenarios : ``[dynamics]`` (or None), ``[controller]``, ``[[scenarios]]``
     plant, verification : ``[plant]`` (or None), ``[verification]``
+    tolerances : ``[tolerances]``
     raw : the file's tables as read (later commands parse their own sections from it)
     """
 
@@ -170,6 +221,7 @@ class Problem:
     scenarios: tuple = ()
     plant: "IdentifiedPlant | None" = None
     verification: "Verification" = None
+    tolerances: Tolerances = field(default_factory=Tolerances)
 
 
 @dataclass(frozen=True)
