@@ -1,0 +1,257 @@
+"""The compression spring of a buildable LSM: designed from a wire series or taken from a catalogue.
+
+A :class:`SpringDesign` is the spring a workshop orders (EN 13906-1 geometry and data); its
+:func:`spring_checks` are the requirements it must meet in its LSM over the whole stroke (index,
+coils, corrected stress, least working length, buckling, load window, room between neighbours).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from synth.checks import Check
+from synth.materials import SpringWire
+from synth.model import lsm
+from synth.model import spring as en13906
+from synth.model.design import Design
+
+#: Limits of the spring-index check (EN 13906-1 scope for cold-coiled springs, components.md, check).
+INDEX_RANGE = (4.0, 20.0)
+#: The practical index range preferred when ranking (components.md, check).
+PRACTICAL_INDEX = (6.0, 12.0)
+#: Fewest active coils (EN 13906-1: the rate formula needs at least 2).
+MIN_ACTIVE_COILS = 2.0
+#: Step of the active coils of a designed spring and rounding of its mean diameter, m.
+COIL_STEP = 0.5
+DIAMETER_ROUNDING = 0.1e-3
+#: Least clearance between the coils of neighbouring springs, m (a design allowance of this tool).
+NEIGHBOUR_CLEARANCE = 2e-3
+#: Seating coefficient nu of the buckling check: both ends hinged (the LSM's springs).
+SEATING = 1.0
+#: Largest coil pitch as a fraction of D: pitch <= D/2 is a helix angle <= 9 deg, where the EN 13906-1
+#: rate and stress formulas hold (check).
+MAX_PITCH_RATIO = 0.5
+
+
+@dataclass(frozen=True)
+class SpringDesign:
+    """One compression spring, SI.
+
+    Attributes
+    ----------
+    wire_diameter d, mean_diameter D, free_length L0 : m
+    active_coils n, total_coils n_t : coils (ends closed and ground, n_t = n + 2)
+    material : the wire
+    rate : k, N/m (EN 13906-1 for a designed spring; the catalogue's for a stock one)
+    solid_length : L_c, m;  max_load : F_max (static), N
+    origin : "wire series" or "catalogue"
+    part, supplier : catalogue part number and supplier ("" for a designed spring)
+    rate_tolerance, free_length_tolerance : catalogue values (relative, m), None for a designed spring
+        (EN 15800 then applies)
+    target_rate : the rate the spring was designed for, N/m (None for a catalogue spring)
+    """
+
+    wire_diameter: float
+    mean_diameter: float
+    active_coils: float
+    total_coils: float
+    free_length: float
+    material: SpringWire
+    rate: float
+    solid_length: float
+    max_load: float
+    origin: str = "wire series"
+    part: str = ""
+    supplier: str = ""
+    rate_tolerance: float | None = None
+    free_length_tolerance: float | None = None
+    target_rate: float | None = None
+
+    # -- derived data of the datasheet ---------------------------------------------------------
+    @property
+    def index(self) -> float:
+        return self.mean_diameter / self.wire_diameter
+
+    @property
+    def outer_diameter(self) -> float:
+        return self.mean_diameter + self.wire_diameter
+
+    @property
+    def inner_diameter(self) -> float:
+        return self.mean_diameter - self.wire_diameter
+
+    @property
+    def stress_correction_factor(self) -> float:
+        return float(en13906.bergstraesser_factor(self.index))
+
+    @property
+    def tensile_strength(self) -> float:
+        return self.material.tensile_strength(self.wire_diameter)
+
+    @property
+    def allowable_stress(self) -> float:
+        return self.material.allowable_stress(self.wire_diameter)
+
+    @property
+    def gap_sum(self) -> float:
+        return float(en13906.minimum_gap_sum(self.active_coils, self.wire_diameter, self.mean_diameter))
+
+    @property
+    def least_working_length(self) -> float:
+        return self.solid_length + self.gap_sum
+
+    @property
+    def buckling_deflection(self) -> float:
+        return float(en13906.buckling_deflection(self.free_length, self.mean_diameter, self.material.shear_modulus,
+                                                 self.material.youngs_modulus, SEATING))
+
+    @property
+    def surge_frequency(self) -> float:
+        return float(en13906.surge_frequency(self.wire_diameter, self.mean_diameter, self.active_coils,
+                                             self.material.shear_modulus, self.material.density))
+
+    @property
+    def pitch(self) -> float:
+        """Unloaded pitch of the active coils, m = (L0 - L_c)/n + d, m."""
+        return (self.free_length - self.solid_length) / self.active_coils + self.wire_diameter
+
+    @property
+    def mass(self) -> float:
+        """Wire mass, rho (pi d^2 / 4) (pi D n_t), kg."""
+        return self.material.density * math.pi * self.wire_diameter**2 / 4 * math.pi * self.mean_diameter * self.total_coils
+
+    @property
+    def solid_stress(self) -> float:
+        """Uncorrected stress at solid length, 8 D k (L0 - L_c) / (pi d^3), Pa (block safety)."""
+        return float(en13906.shear_stress(self.rate * (self.free_length - self.solid_length), self.wire_diameter,
+                                          self.mean_diameter))
+
+    @property
+    def block_safe(self) -> bool:
+        """True when the spring may be compressed solid: solid stress <= 0.56 R_m (check)."""
+        return self.solid_stress <= self.material.solid_fraction * self.tensile_strength
+
+    @property
+    def rate_rounding(self) -> float | None:
+        """Bound of |k / k_target - 1| that the rounding of D to 0.1 mm allows, 3 (0.05 mm) / D (k ~ D^-3)."""
+        if self.target_rate is None:
+            return None
+        return 3 * (DIAMETER_ROUNDING / 2) / self.mean_diameter * (1 + 1e-9)
+
+    def label(self) -> str:
+        if self.origin == "catalogue":
+            return f"{self.part} ({self.supplier})"
+        return (f"d {self.wire_diameter * 1e3:g} mm, D {self.mean_diameter * 1e3:.1f} mm, n {self.active_coils:g}, "
+                f"L0 {self.free_length * 1e3:.4g} mm")
+
+
+def designed_spring(material: SpringWire, d: float, D: float, n: float, free_length: float,
+                    target_rate: float | None = None) -> SpringDesign:
+    """A spring wound to order from wire ``d``: rate, solid length and F_max from EN 13906-1."""
+    n_t = float(en13906.total_coils(n))
+    return SpringDesign(
+        wire_diameter=d, mean_diameter=D, active_coils=n, total_coils=n_t, free_length=free_length,
+        material=material, rate=float(en13906.rate(material.shear_modulus, d, D, n)),
+        solid_length=float(en13906.solid_length(n_t, d)), max_load=float(en13906.max_load(d, D, material.allowable_stress(d))),
+        target_rate=target_rate)
+
+
+def catalogue_spring(item, material: SpringWire) -> SpringDesign:
+    """A stock spring as its catalogue states it (rate, solid length, max load, tolerances)."""
+    return SpringDesign(
+        wire_diameter=item.wire_diameter, mean_diameter=item.mean_diameter, active_coils=item.active_coils,
+        total_coils=item.total_coils, free_length=item.free_length, material=material, rate=item.rate,
+        solid_length=item.solid_length, max_load=item.max_load, origin="catalogue", part=item.part,
+        supplier=item.supplier, rate_tolerance=item.rate_tolerance or None,
+        free_length_tolerance=item.free_length_tolerance or None)
+
+
+def wire_series_candidates(material: SpringWire, target_rate: float, free_length: float, wire_diameters,
+                           max_coils: float = 40.0) -> list:
+    """Every designable spring of the rate: each wire of the series, active coils in 0.5 steps, the mean
+    diameter solved for the rate and rounded to 0.1 mm; index inside :data:`INDEX_RANGE`."""
+    out = []
+    G = material.shear_modulus
+    lo, hi = material.diameter_range
+    for d in wire_diameters:
+        if not lo <= d <= hi:
+            continue
+        for n in np.arange(MIN_ACTIVE_COILS + COIL_STEP, max_coils + COIL_STEP / 2, COIL_STEP):
+            D = float(en13906.mean_diameter_for_rate(G, d, float(n), target_rate))
+            D = round(D / DIAMETER_ROUNDING) * DIAMETER_ROUNDING
+            if not INDEX_RANGE[0] <= D / d <= INDEX_RANGE[1]:
+                continue
+            out.append(designed_spring(material, d, D, float(n), free_length, target_rate))
+    return out
+
+
+# -- working state and checks --------------------------------------------------------------------
+@dataclass(frozen=True)
+class SpringService:
+    """A spring's loads and lengths over the stroke in its LSM, SI."""
+
+    force_min: float
+    force_max: float
+    length_min: float
+    length_max: float
+    deflection_max: float
+    corrected_stress_max: float
+    shear_stress_max: float
+
+
+def service(spring: SpringDesign, design: Design, stroke: float, points: int = 2001) -> SpringService:
+    """Loads and lengths of one spring over -q_H..q_H (both halves), with the design's k and l0."""
+    q = np.linspace(-stroke, stroke, points)
+    deltas = np.concatenate([np.asarray(c, float).ravel() for c in lsm.compression(design, q)])
+    fmin, fmax = design.k * deltas.min(), design.k * deltas.max()
+    return SpringService(
+        force_min=float(fmin), force_max=float(fmax), length_min=float(design.l0 - deltas.max()),
+        length_max=float(design.l0 - deltas.min()), deflection_max=float(deltas.max()),
+        corrected_stress_max=float(en13906.corrected_stress(fmax, spring.wire_diameter, spring.mean_diameter)),
+        shear_stress_max=float(en13906.shear_stress(fmax, spring.wire_diameter, spring.mean_diameter)))
+
+
+def spring_checks(spring: SpringDesign, design: Design, stroke: float, load_window=(0.2, 0.8),
+                  neighbour_distance: float | None = None, points: int = 2001) -> tuple:
+    """The spring's own requirements in its LSM over the whole stroke (one :class:`Check` each).
+
+    ``neighbour_distance``: the least distance between the axes of neighbouring springs over the
+    stroke (from :func:`synth.export.hinges.neighbour_distance`), None when a spring has no neighbour.
+    """
+    s = service(spring, design, stroke, points)
+    lo, hi = load_window
+    checks = [
+        Check("spring_index_min", spring.index, INDEX_RANGE[0], ">=", "1", "EN 13906-1",
+              "spring index w = D/d within the cold-coiling scope (check)"),
+        Check("spring_index_max", spring.index, INDEX_RANGE[1], "<=", "1", "EN 13906-1",
+              "spring index w = D/d within the cold-coiling scope (check)"),
+        Check("active_coils", spring.active_coils, MIN_ACTIVE_COILS, ">=", "1", "EN 13906-1",
+              "at least 2 active coils for the rate formula"),
+        Check("coil_pitch", spring.pitch, MAX_PITCH_RATIO * spring.mean_diameter, "<=", "m", "EN 13906-1",
+              "unloaded pitch (L0 - L_c)/n + d <= D/2 (helix angle <= 9 deg, where the formulas hold; check)"),
+        Check("spring_stress", s.corrected_stress_max, spring.allowable_stress, "<=", "Pa", "EN 13906-1",
+              f"corrected stress k_B 8 D F / (pi d^3) at the largest working load <= "
+              f"{spring.material.allowable_fraction:g} R_m (conservative: static design allows the uncorrected)"),
+        Check("least_working_length", s.length_min, spring.least_working_length, ">=", "m", "EN 13906-1",
+              "shortest installed length over the stroke >= L_c + S_a"),
+        Check("buckling", s.deflection_max, spring.buckling_deflection, "<=", "m", "EN 13906-1",
+              "largest deflection <= critical deflection s_K, both ends hinged (nu = 1); a guide rod adds margin"),
+        Check("spring_window_min", s.force_min, lo * spring.max_load, ">=", "N", "paper 2.2.6 step 6",
+              f"spring load >= {lo:g} F_max over the stroke"),
+        Check("spring_window_max", s.force_max, hi * spring.max_load, "<=", "N", "paper 2.2.6 step 6",
+              f"spring load <= {hi:g} F_max over the stroke"),
+    ]
+    if neighbour_distance is not None:
+        checks.append(Check("neighbour_clearance", spring.outer_diameter, neighbour_distance - NEIGHBOUR_CLEARANCE,
+                            "<=", "m", "", f"outer coil diameter <= least distance between neighbouring spring axes "
+                            f"over the stroke - {NEIGHBOUR_CLEARANCE * 1e3:g} mm"))
+    return tuple(checks)
+
+
+def rank_key(spring: SpringDesign):
+    """Ranking of designable springs before re-optimisation: practical index, block safety, then light."""
+    practical = PRACTICAL_INDEX[0] <= spring.index <= PRACTICAL_INDEX[1]
+    return (not practical, not spring.block_safe, spring.mass)
