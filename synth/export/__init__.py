@@ -1,0 +1,144 @@
+"""From optimum to a buildable design: standard parts, tolerances and parameter sheets (``synth export``).
+
+``export(path)`` reads a problem file whose ``[design]`` is a continuous optimum (a solution.json of
+``synth solve``), makes it buildable (:mod:`synth.export.buildable`: stock torsion bar, a designed or
+catalogue spring, re-optimised), re-verifies it (evaluate, and verify when the file has dynamics),
+analyses its tolerances (:mod:`synth.export.tolerances`) and writes the parameter sheet
+(:mod:`synth.export.sheet`) as JSON, Markdown, CSV, XLSX and PDF.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from synth.errors import ProblemError
+
+FORMATS = ("md", "csv", "json", "xlsx", "pdf")
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What ``export`` made.
+
+    Attributes
+    ----------
+    sheet : the JSON sheet (dict, SI)
+    files : format -> path written
+    build : the :class:`~synth.export.buildable.Buildable`
+    evaluation : the buildable design's evaluation;  checks : every check of the sheet
+    tolerance : the :class:`~synth.export.tolerances.ToleranceResult`
+    verdict : ``synth.verify`` verdict, or None without dynamics
+    """
+
+    sheet: dict
+    files: dict
+    build: object
+    evaluation: object
+    checks: tuple
+    tolerance: object
+    verdict: object = None
+    folder: Path | None = None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks) and (self.verdict is None or self.verdict.passed)
+
+    def report(self) -> str:
+        from synth.report import fmt
+
+        b, sp, t = self.build, self.build.spring, self.tolerance
+        loss = self.sheet["performance"]["loss_against_optimum"]["max_force_error"]
+        mfe = t.summary["max_force_error_adjusted"]
+        lines = [f"synth export: {self.sheet['sheet']['problem']}",
+                 f"spring: {sp.label()}, k {fmt(sp.rate, 'N/m')}, F_max {fmt(sp.max_load, 'N')} ({sp.origin})",
+                 f"torsion bar: d {fmt(b.design.d, 'm')}, L_tor {fmt(b.design.L_tor, 'm')}, "
+                 f"T' {fmt(b.design.T_prime, 'N*m/rad')}",
+                 f"max force error: optimum {fmt(loss['optimum'], 'N')}, buildable {fmt(loss['buildable'], 'N')}; "
+                 f"under tolerances (adjusted) median {fmt(mfe['median'], 'N')}, 95 % {fmt(mfe['p95'], 'N')}, "
+                 f"worst {fmt(mfe['worst_high'], 'N')}",
+                 f"in spec as built {t.yield_as_built:.1%}, after adjustment {t.yield_adjusted:.1%}"]
+        failed = [c.name for c in self.checks if not c.passed]
+        if self.verdict is not None and not self.verdict.passed:
+            failed.append("verify: " + self.verdict.summary())
+        lines.append("Result: " + ("all checks pass" if not failed else "FAILED: " + ", ".join(failed)))
+        if self.folder is not None:
+            lines.append(f"written to {self.folder}/ ({', '.join(sorted(self.files))})")
+        return "\n".join(lines)
+
+
+def export(path, formats=FORMATS, out=None, catalogue=None, material: str = "EN10270-1-SH", verify: bool = True,
+           simulate: bool = True, force: bool = False, write: bool = True) -> ExportResult:
+    """Export the buildable design of a solved problem as parameter sheets.
+
+    Parameters
+    ----------
+    path : a problem file whose ``[design]`` is the optimum (``results/<name>/solution.json``)
+    formats : any of ``"md", "csv", "json", "xlsx", "pdf"``
+    out : folder (default ``results/<name>/export``)
+    catalogue : a spring catalogue CSV (``problems/catalogues/``); None designs the spring from wire
+    material : spring wire of a designed spring (:data:`synth.materials.SPRING_WIRES`)
+    verify, simulate : run ``synth.verify.verify`` when the problem has dynamics (``simulate=False``:
+        the bandwidth check only)
+    force : write into a folder synth did not make;  write : False returns the sheet without files
+
+    Raises
+    ------
+    ProblemError
+        Bad input (file, key, expected, found).
+    InfeasibleError
+        No buildable design meets the checks.
+    """
+    import synth
+    from synth.evaluate import evaluate
+    from synth.export import tolerances
+    from synth.export.buildable import build as make_buildable
+    from synth.export.sheet import as_check, make_sheet, stock_checks
+    from synth.export.springs import service
+    from synth.materials import SPRING_WIRES
+    from synth.problem import load_problem
+
+    formats = tuple(formats)
+    bad = [f for f in formats if f not in FORMATS]
+    if bad or not formats:
+        raise ProblemError("<command line>", "--format", f"a comma-separated list of {', '.join(FORMATS)}",
+                           ", ".join(bad) or "nothing")
+    if material not in SPRING_WIRES:
+        raise ProblemError("<command line>", "--material", f"one of {', '.join(SPRING_WIRES)}", repr(material))
+    problem = load_problem(path)
+    if problem.design is None:
+        raise ProblemError(path, "[design]", "the optimum in [design] (a solution.json of synth solve)", "nothing")
+    optimum = problem.design
+    b = make_buildable(problem, optimum, material=material, catalogue=catalogue)
+    ev = evaluate(b.problem, b.design)
+    ev_opt = evaluate(problem, optimum)
+    stroke = problem.requirements.stroke
+    # the spring's load-window checks equal evaluate's spring_load_min/max (same F_max): listed once
+    own = tuple(c for c in b.spring_checks if c.name not in ("spring_window_min", "spring_window_max"))
+    checks = tuple(as_check(c) for c in ev.checks) + own + stock_checks(b.problem, b.design)
+    spec = tolerances.spec_for(b.problem, b.design, b.spring)
+    tol = tolerances.analyse(b.design, spec)
+    verdict = None
+    if verify and problem.dynamics is not None:
+        from synth.verify import verify as run_verify
+
+        verdict = run_verify(b.problem, b.design, skip_simulation=not simulate)
+    sheet = make_sheet(problem, b, ev, ev_opt, service(b.spring, b.design, stroke), checks, tol, verdict, path,
+                       synth.__version__)
+    files, folder = {}, None
+    if write:
+        from synth.export.pdf import write_pdf
+        from synth.export.writers import markdown, write_csv, write_json, write_xlsx
+        from synth.io import atomic_write_bytes, prepare_output_dir
+
+        folder = prepare_output_dir(Path(out) if out else Path("results") / problem.name / "export", force=force)
+        makers = {"json": lambda: write_json(sheet), "md": lambda: markdown(sheet).encode("utf-8"),
+                  "csv": lambda: write_csv(sheet), "xlsx": lambda: write_xlsx(sheet),
+                  "pdf": lambda: write_pdf(sheet, tol.samples)}
+        for f in formats:
+            files[f] = atomic_write_bytes(folder / f"sheet.{f}", makers[f]())
+    return ExportResult(sheet, files, b, ev, checks, tol, verdict, folder)
+
+
+__all__ = ["FORMATS", "ExportResult", "export"]

@@ -1,0 +1,216 @@
+"""The PDF parameter sheet: A4 pages drawn with matplotlib (PdfPages), engineering units.
+
+Pages: 1 header, parts, spring and torsion-bar data, settings; 2 force and force error of the
+buildable design against the continuous optimum, spring loads with the load window, K_ACFS;
+3 hinge layout; 4 tolerance distributions with the worst case; 5 checks and notes.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import textwrap
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
+
+from synth.report import fmt  # noqa: E402
+
+A4 = (8.27, 11.69)
+
+
+def _text_page(title: str, blocks: list):
+    """A page of monospaced text blocks (list of lines)."""
+    fig = plt.figure(figsize=A4)
+    fig.text(0.06, 0.965, title, fontsize=13, weight="bold", va="top")
+    y = 0.935
+    for block in blocks:
+        for line in block:
+            for part in textwrap.wrap(line, 105, subsequent_indent="    ") or [""]:
+                fig.text(0.06, y, part, fontsize=7, family="monospace", va="top")
+                y -= 0.0125
+        y -= 0.008
+        if y < 0.04:
+            break
+    return fig
+
+
+def _rows(pairs) -> list:
+    w = max(len(k) for k, _ in pairs)
+    return [f"{k:<{w}}  {v}" for k, v in pairs]
+
+
+def _page_data(sheet):
+    s, sp, tb, dz = sheet["sheet"], sheet["spring"], sheet["torsion_bar"], sheet["design"]
+    head = [f"problem {s['problem']}: {s.get('title', '')}", f"date {s['date']}   tool {s['tool']} {s['tool_version']}",
+            f"problem file {s['problem_file']}", f"SHA-256 {s['problem_sha256']}",
+            "units: mm, deg, N, N/mm, N*m/deg, N/deg, MPa (the JSON/CSV sheets are SI)"]
+    parts = [f"{p['item']}. {p['part']} x{p['quantity']}: {p['description']}" for p in sheet["parts"]]
+    spring = _rows([
+        ("wire d / mean D / outside D_e", f"{fmt(sp['wire_diameter'], 'm')} / {fmt(sp['mean_diameter'], 'm')} / "
+                                         f"{fmt(sp['outer_diameter'], 'm')}"),
+        ("active / total coils", f"{sp['active_coils']:g} / {sp['total_coils']:g} (ends closed and ground)"),
+        ("rate k", fmt(sp["rate"], "N/m")), ("free length L0", fmt(sp["free_length"], "m")),
+        ("solid length L_c / least working L_n", f"{fmt(sp['solid_length'], 'm')} / {fmt(sp['least_working_length'], 'm')}"),
+        ("installed length over the stroke", f"{fmt(sp['installed_length_min'], 'm')} .. {fmt(sp['installed_length_max'], 'm')}"),
+        ("working load / F_max", f"{fmt(sp['working_load_min'], 'N')} .. {fmt(sp['max_working_load'], 'N')} / "
+                                 f"{fmt(sp['max_load'], 'N')}"),
+        ("corrected stress / allowable", f"{fmt(sp['corrected_stress_max'], 'Pa')} / {fmt(sp['allowable_stress'], 'Pa')}"
+                                         f" (k_B {sp['stress_correction_factor']:.4f})"),
+        ("buckling s_K (hinged) / largest deflection",
+         f"{fmt(sp['buckling_deflection'], 'm')} / {fmt(sp['deflection_max'], 'm')}"),
+        ("surge frequency / mass", f"{sp['surge_frequency']:.4g} Hz / {sp['mass'] * 1e3:.1f} g"),
+        ("material", sp["material"]),
+    ])
+    bar = _rows([
+        ("diameter (h9) / effective length", f"{fmt(tb['diameter'], 'm')} / {fmt(tb['length'], 'm')}"),
+        ("rate T'", fmt(tb["rate"], "N*m/rad")),
+        ("largest stress / allowable", f"{fmt(tb['max_shear_stress'], 'Pa')} / {fmt(tb['allowable_shear_stress'], 'Pa')}"),
+        ("material / G", f"{tb.get('material') or '-'} / {fmt(tb['shear_modulus'], 'Pa')}"),
+        ("heat treatment", tb["heat_treatment"]),
+    ])
+    mats = [f"{m['part']}: {m['name']}: {m['source']}" for m in sheet["materials"]]
+    settings = [f"installed spring length l_st = {fmt(dz['l_st'], 'm', 6)}; e = {fmt(dz['e'], 'm', 6)}, "
+                f"r = {fmt(dz['r'], 'm', 6)}, phi = {fmt(dz['phi'], 'rad')}",
+                "force setting    pre-twist q_st    sling travel R q_st"]
+    settings += [f"{fmt(a['force'], 'N'):>13}    {fmt(a['q_st'], 'rad'):>14}    {fmt(a['sling_travel'], 'm'):>12}"
+                 for a in sheet["adjustment"]]
+    return _text_page(f"Parameter sheet: {s['problem']}", [head, ["PARTS"] + parts, ["COMPRESSION SPRING (EN 13906-1)"]
+                                                        + spring, ["TORSION BAR"] + bar,
+                                                        ["MATERIALS ((check): confirm before relying on it)"] + mats,
+                                                        ["INSTALLATION AND ADJUSTMENT"] + settings])
+
+
+def _page_curves(sheet):
+    c, c0 = sheet["performance"]["curve"], sheet["performance"]["optimum_curve"]
+    q, q0 = np.degrees(c["q"]), np.degrees(c0["q"])
+    fig, axes = plt.subplots(3, 1, figsize=A4, sharex=True)
+    a1, a2, a3 = axes
+    a1.plot(q, c["force_error"], label="buildable")
+    a1.plot(q0, c0["force_error"], "--", label="continuous optimum")
+    a1.set_ylabel("force error F - F_st (N)")
+    a1.set_title(f"{sheet['sheet']['problem']}: predicted performance")
+    a2.plot(q, c["spring_force"], label="weaker spring half (min load)")
+    sp = sheet["spring"]
+    lw = sheet["springs"].get("load_window", [0.2, 0.8])
+    for frac in lw:
+        a2.axhline(frac * sp["max_load"], color="tab:red", ls=":", lw=1)
+    a2.axhline(lw[1] * sp["max_load"], color="tab:red", ls=":", lw=1, label=f"load window {lw[0]:g}..{lw[1]:g} F_max")
+    a2.set_ylabel("spring load (N)")
+    a3.plot(q, np.asarray(c["stiffness"]) * math.pi / 180, label="buildable")
+    a3.plot(q0, np.asarray(c0["stiffness"]) * math.pi / 180, "--", label="continuous optimum")
+    a3.set_ylabel("K_ACFS (N/deg)")
+    a3.set_xlabel("LSM angle q (deg)")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def _page_hinges(sheet):
+    h = sheet["hinges"]
+    groups = {}
+    for p in h["positions"]:
+        groups.setdefault(p["group"], []).append(p)
+    fig, axes = plt.subplots(len(groups), 1, figsize=A4, squeeze=False)
+    colours = {"A": "tab:blue", "B": "tab:orange"}
+    t = np.linspace(0, 2 * math.pi, 200)
+    for ax, (g, rows) in zip(axes[:, 0], groups.items()):
+        c = colours.get(g, "k")
+        for p in rows:
+            ax.plot([p["inner_x"] * 1e3, p["outer_x"] * 1e3], [p["inner_y"] * 1e3, p["outer_y"] * 1e3], color=c, lw=2)
+            ax.plot(p["outer_x"] * 1e3, p["outer_y"] * 1e3, "o", color=c)
+            ax.plot(p["inner_x"] * 1e3, p["inner_y"] * 1e3, "s", color=c)
+            ax.annotate(f"spring {p['spring']}: outer {math.degrees(p['outer_angle']):.2f} deg, inner "
+                        f"{math.degrees(p['inner_angle']):.2f} deg", (p["outer_x"] * 1e3, p["outer_y"] * 1e3),
+                        fontsize=7, xytext=(4, 4), textcoords="offset points")
+        for rad, ls in ((h["e"], "-"), (h["r"], "--")):
+            ax.plot(rad * 1e3 * np.cos(t), rad * 1e3 * np.sin(t), color="0.6", ls=ls, lw=0.8)
+        sign = {1: "+phi", -1: "-phi", 0: "no offset"}[rows[0]["offset_sign"]]
+        ax.set_title(f"group {g}: inner hinges at {sign}", fontsize=9)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"Hinges at q = 0: e = {h['e'] * 1e3:.3f} mm (circles), r = {h['r'] * 1e3:.3f} mm (squares), "
+                 f"phi = {math.degrees(h['phi']):.3f} deg; the groups sit axially apart", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def _page_tolerances(sheet, samples):
+    t = sheet["tolerance_analysis"]
+    fig, axes = plt.subplots(3, 1, figsize=A4)
+    spec = [("max_force_error", "max_force_error_adjusted", "max force error over the stroke (N)", 1.0),
+            ("stiffness_at_zero", "stiffness_at_zero_adjusted", "K_ACFS(0) (N/deg)", math.pi / 180)]
+    for ax, (built, adj, label, f) in zip(axes[:2], spec):
+        for key, name, colour in ((built, "as built", "tab:red"), (adj, "after q_st, l_st adjustment", "tab:blue")):
+            if samples is not None:
+                ax.hist(np.asarray(samples[key]) * f, bins=80, alpha=0.5, color=colour, label=name)
+            m = t["metrics"][key]
+            for w in (m["worst_low"], m["worst_high"]):
+                if w is not None:
+                    ax.axvline(w * f, color=colour, ls="--", lw=1)
+            ax.axvline(m["median"] * f, color=colour, lw=1)
+        ax.set_xlabel(label + "   (solid: median, dashed: worst case)")
+        ax.set_ylabel("samples")
+        ax.legend(fontsize=8)
+        ax.grid(True, alpha=0.3)
+    sh = t["shares"]["max_force_error_adjusted"]["by_parameter"]
+    sh0 = t["shares"]["max_force_error"]["by_parameter"]
+    names = list(sh)
+    x = np.arange(len(names))
+    axes[2].bar(x - 0.2, [sh0[n]["variance_share"] * 100 for n in names], 0.4, color="tab:red", label="as built")
+    axes[2].bar(x + 0.2, [sh[n]["variance_share"] * 100 for n in names], 0.4, color="tab:blue", label="adjusted")
+    axes[2].set_xticks(x, names)
+    axes[2].set_ylabel("share of the variance of the max force error (%)")
+    axes[2].legend(fontsize=8)
+    axes[2].grid(True, alpha=0.3)
+    axes[0].set_title(f"Tolerances: {t['samples']} samples ({t['distribution']}, seed {t['seed']}); in spec as built "
+                      f"{t['yield_as_built']:.1%}, adjusted {t['yield_adjusted']:.1%}", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _page_checks(sheet):
+    rows = [f"{'requirement':<26} {'value':>16} {'limit':>20} {'margin':>14}  result"]
+    for c in sheet["checks"]:
+        rows.append(f"{c['name']:<26} {fmt(c['value'], c['unit']):>16} {c['sense'] + ' ' + fmt(c['limit'], c['unit']):>20} "
+                    f"{fmt(c['margin'], c['unit']):>14}  {'ok' if c['ok'] else 'FAIL'}")
+    loss = sheet["performance"]["loss_against_optimum"]
+    units = {"max_force_error": "N", "max_force_error_window": "N", "stiffness_at_zero": "N/rad",
+             "min_stiffness_window": "N/rad", "spring_energy_max": "J", "energy_ratio": "1", "max_shear_stress": "Pa"}
+    perf = [f"{k:<24} optimum {fmt(v['optimum'], units[k]):>12}   buildable {fmt(v['buildable'], units[k]):>12}"
+            for k, v in loss.items()]
+    t = sheet["tolerance_analysis"]["metrics"]
+    tol = [f"{k:<28} median {fmt(m['median'], m['unit']):>12}  95 % {fmt(m['p95'], m['unit']):>12}  worst "
+           f"{fmt(m['worst_low'], m['unit'])} .. {fmt(m['worst_high'], m['unit'])}"
+           for k, m in t.items() if k in ("max_force_error", "max_force_error_adjusted", "stiffness_at_zero",
+                                          "stiffness_at_zero_adjusted", "l_st_adjustment", "force_setting_error")]
+    v = sheet.get("verification_result")
+    ver = ["not run (the problem has no [dynamics])"] if v is None else [
+        f"{r['name']}: {'inf' if r['value'] is None else format(r['value'], '.4g')} {r['unit']} "
+        f"({'ok' if r['ok'] else 'FAIL'})" for r in v["requirements"]]
+    return _text_page("Checks, performance, tolerances", [
+        ["CHECKS"] + rows, ["PERFORMANCE AGAINST THE CONTINUOUS OPTIMUM"] + perf, ["TOLERANCE RESULT"] + tol,
+        ["VERIFICATION"] + ver, ["NOTES"] + sheet["notes"]])
+
+
+def write_pdf(sheet: dict, samples=None) -> bytes:
+    """The PDF sheet; ``samples``: the Monte Carlo metric arrays for the histograms."""
+    buf = io.BytesIO()
+    with PdfPages(buf) as pdf:
+        for make in (lambda: _page_data(sheet), lambda: _page_curves(sheet), lambda: _page_hinges(sheet),
+                     lambda: _page_tolerances(sheet, samples), lambda: _page_checks(sheet)):
+            fig = make()
+            pdf.savefig(fig)
+            plt.close(fig)
+        info = pdf.infodict()
+        info["Title"] = f"synth parameter sheet: {sheet['sheet']['problem']}"
+        info["Creator"] = f"synth {sheet['sheet']['tool_version']}"
+    return buf.getvalue()

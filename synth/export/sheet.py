@@ -1,0 +1,265 @@
+"""The parameter sheet as one JSON-able dict (the contract of ``synth export``), all SI.
+
+Beside a header (``sheet``) and the sheet's own sections it holds the problem-file sections with
+``[design]`` = the buildable design, ``[springs]`` = the chosen spring's F_max and compression limit and
+the sheet keys inside ``torsion_bar``: ``synth evaluate sheet.json`` reproduces its metrics.
+"""
+
+from __future__ import annotations
+
+import copy
+import datetime
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+
+from synth.checks import Check
+from synth.model import lsm, torsion_bar
+
+#: Sections of a sheet beside the problem-file ones (the loader accepts them in a file with ``sheet``).
+SHEET_SECTIONS = ("sheet", "spring", "adjustment", "stiffness_adjustment", "hinges", "parts", "materials",
+                  "performance", "checks", "tolerance_analysis", "spring_selection", "optimum",
+                  "verification_result", "notes")
+
+#: Heat-treatment and handling notes by torsion-bar material.
+HEAT_TREATMENT = {
+    "51CrV4-preset": "51CrV4 (EN 10089) hardened and tempered, shot-peened, then pre-set (scragged) in the working "
+                     "direction; load in the pre-set direction only (no torque reversal holds it) (check)",
+    "51CrV4": "51CrV4 (EN 10089) hardened and tempered, shot-peened; not pre-set (check)",
+    "liu2018": "the paper does not name the bar's material: G = 75.4 GPa and tau_P = 845 MPa are the values its "
+               "example implies; choose a spring steel (e.g. 51CrV4, hardened and tempered, pre-set) that meets "
+               "them and confirm G by test (check)",
+}
+
+
+def sha256(path) -> str | None:
+    p = Path(path)
+    return hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else None
+
+
+def as_check(c) -> Check:
+    """Any check result as a :class:`synth.checks.Check` (evaluate's own type is converted)."""
+    if isinstance(c, Check):
+        return c
+    sense = c.sense
+    tol = getattr(c, "rtol", 0.0) * abs(c.limit) if sense == "==" else 1e-6 * max(abs(c.limit), 1e-9)
+    return Check(c.name, c.value, c.limit, sense, c.unit, note=getattr(c, "description", ""), tolerance=tol)
+
+
+def file_content(problem) -> dict:
+    """The problem file's tables as read (``Problem.to_dict()`` where the API has it)."""
+    if hasattr(problem, "to_dict"):
+        return copy.deepcopy(problem.to_dict())
+    from synth.problem.loader import read_file
+
+    return copy.deepcopy(read_file(problem.path))
+
+
+def spring_section(spring, service) -> dict:
+    """The ``spring`` section: the datasheet of one spring, SI."""
+    m = spring.material
+    return {
+        "origin": spring.origin, "part": spring.part, "supplier": spring.supplier, "material": m.name,
+        "wire_diameter": spring.wire_diameter, "mean_diameter": spring.mean_diameter,
+        "outer_diameter": spring.outer_diameter, "inner_diameter": spring.inner_diameter,
+        "active_coils": spring.active_coils, "total_coils": spring.total_coils, "ends": "closed and ground",
+        "shear_modulus": m.shear_modulus, "youngs_modulus": m.youngs_modulus, "density": m.density,
+        "rate": spring.rate, "target_rate": spring.target_rate, "rate_rounding": spring.rate_rounding,
+        "free_length": spring.free_length, "solid_length": spring.solid_length, "gap_sum": spring.gap_sum,
+        "least_working_length": spring.least_working_length, "pitch": spring.pitch, "index": spring.index,
+        "installed_length_min": service.length_min, "installed_length_max": service.length_max,
+        "working_load_min": service.force_min, "max_working_load": service.force_max,
+        "max_load": spring.max_load, "tensile_strength": spring.tensile_strength,
+        "allowable_stress": spring.allowable_stress, "shear_stress_max": service.shear_stress_max,
+        "corrected_stress_max": service.corrected_stress_max,
+        "stress_correction_factor": spring.stress_correction_factor,
+        "buckling_deflection": None if math.isinf(spring.buckling_deflection) else spring.buckling_deflection,
+        "deflection_max": service.deflection_max, "surge_frequency": spring.surge_frequency,
+        "solid_stress": spring.solid_stress, "block_safe": spring.block_safe, "mass": spring.mass,
+        "rate_tolerance": spring.rate_tolerance, "free_length_tolerance": spring.free_length_tolerance,
+    }
+
+
+def torsion_bar_section(problem, design) -> dict:
+    """The sheet keys of ``torsion_bar`` (beside the problem-file keys), SI."""
+    from synth.export.stock import BAR_SOURCE, iso286_it
+
+    bar, req, env = problem.torsion_bar, problem.requirements, problem.envelope
+    tau = torsion_bar.shear_stress(torsion_bar.peak_torque(req.design_force * env.reel_radius, design.T_prime,
+                                                           req.stroke), design.d)
+    return {
+        "diameter": design.d, "length": design.L_tor, "rate": design.T_prime,
+        "rate_from_geometry": torsion_bar.rate_from_geometry(bar.shear_modulus, design.d, design.L_tor),
+        "polar_moment": math.pi * design.d**4 / 32, "section_modulus": math.pi * design.d**3 / 16,
+        "max_shear_stress": tau, "max_torque": torsion_bar.peak_torque(req.design_force * env.reel_radius,
+                                                                     design.T_prime, req.stroke),
+        "diameter_tolerance": [-iso286_it(design.d, 9), 0.0], "stock": BAR_SOURCE,
+        "heat_treatment": HEAT_TREATMENT.get(bar.material or "", "per the material's datasheet (check)"),
+        "note": "L_tor is the effective length between the clamps; DIN 2091 corrects the shank for the heads",
+    }
+
+
+def adjustment_rows(problem, design, count: int = 6) -> list:
+    """Pre-twist q_st for force settings min_force .. design_force (Eq. 40), and the sling travel R q_st."""
+    req, R = problem.requirements, design.R
+    forces = np.linspace(req.min_force, req.design_force, count)
+    if not np.any(np.isclose(forces, req.rated_force)):
+        forces = np.sort(np.append(forces, req.rated_force))
+    return [{"force": float(f), "q_st": float(f * R / design.T_prime), "sling_travel": float(f * R / design.T_prime * R)}
+            for f in forces]
+
+
+def stiffness_rows(problem, design, evaluation) -> list:
+    """Installed lengths l_st for several K_ACFS(0), K being affine in l_st (section 2.3.3)."""
+    k_now = float(lsm.stiffness(design, 0.0))
+    k_up = float(lsm.stiffness(design.replace(l_st=design.l_st + 1e-3), 0.0))
+    slope = (k_up - k_now) / 1e-3
+    kmin = problem.requirements.min_stiffness
+    rows = []
+    for k in sorted({0.0, kmin, 2 * kmin, 4 * kmin}):
+        rows.append({"stiffness_at_zero": k, "l_st": design.l_st + (k - k_now) / slope})
+    rows.append({"stiffness_at_zero": k_now, "l_st": design.l_st, "note": "as designed"})
+    rows.append({"stiffness_window_min": kmin, "l_st": evaluation.adjustment["l_st_for_min_stiffness"],
+                 "note": "least l_st with K_ACFS >= min_stiffness over the control window"})
+    return rows
+
+
+def materials_rows(problem, spring) -> list:
+    bar = problem.torsion_bar
+    w = spring.material
+    return [
+        {"part": "torsion bar", "name": bar.material or "problem file", "shear_modulus": bar.shear_modulus,
+         "allowable_shear_stress": bar.allowable_shear_stress, "source": bar.source, "check": "(check)" in bar.source},
+        {"part": "compression springs", "name": w.name, "shear_modulus": w.shear_modulus,
+         "youngs_modulus": w.youngs_modulus, "density": w.density,
+         "tensile_strength": spring.tensile_strength, "allowable_stress": spring.allowable_stress,
+         "source": w.source, "check": "(check)" in w.source},
+    ]
+
+
+def parts_rows(problem, design, spring) -> list:
+    n = int(round(design.n_springs))
+    groups = "two axial groups of %d" % (n // 2) if n % 2 == 0 else "one group"
+    sp = (f"helical compression spring, {spring.material.name}, d {spring.wire_diameter * 1e3:g} mm, "
+          f"D {spring.mean_diameter * 1e3:.1f} mm (D_e {spring.outer_diameter * 1e3:.1f} mm), n {spring.active_coils:g} "
+          f"active / {spring.total_coils:g} total, L0 {spring.free_length * 1e3:.2f} mm, ends closed and ground")
+    if spring.origin == "catalogue":
+        sp = f"stock spring {spring.part} ({spring.supplier}): " + sp
+    return [
+        {"item": 1, "part": "torsion bar", "quantity": 1,
+         "description": f"solid round bar d {design.d * 1e3:g} mm h9, effective length {design.L_tor * 1e3:.2f} mm, "
+                        f"{problem.torsion_bar.material or 'material per the materials table'}"},
+        {"item": 2, "part": "compression spring", "quantity": n, "description": sp + f"; {groups}"},
+        {"item": 3, "part": "spring hinges", "quantity": 2 * n,
+         "description": f"outer hinges at e = {design.e * 1e3:.3f} mm, inner at r = {design.r * 1e3:.3f} mm "
+                        f"(angles in the hinge table)"},
+        {"item": 4, "part": "guide rods", "quantity": n, "description": "one per spring, with a sliding bearing "
+                                                                      "(paper section 2.3.4)"},
+    ]
+
+
+def curve_section(evaluation, points: int = 121) -> dict:
+    c = evaluation.curve
+    idx = np.unique(np.linspace(0, len(c["q"]) - 1, points).round().astype(int))
+    return {k: [float(x) for x in np.asarray(c[k])[idx]] for k in ("q", "force", "force_error", "stiffness",
+                                                                      "spring_force")}
+
+
+def loss_section(ev, ev_opt) -> dict:
+    keys = ("max_force_error", "max_force_error_window", "stiffness_at_zero", "min_stiffness_window",
+            "spring_energy_max", "energy_ratio", "max_shear_stress")
+    return {k: {"optimum": ev_opt.metrics[k], "buildable": ev.metrics[k],
+                "change": ev.metrics[k] - ev_opt.metrics[k]} for k in keys}
+
+
+def make_sheet(problem, build, evaluation, optimum_evaluation, spring_service, checks, tolerance, verdict,
+               source_file, version: str, now: datetime.datetime | None = None) -> dict:
+    """The whole sheet (see the module docstring)."""
+    from synth.export.hinges import hinge_table
+
+    design, spring = build.design, build.spring
+    data = file_content(problem)
+    data.pop("solution", None)
+    now = now or datetime.datetime.now(datetime.timezone.utc)
+    src = Path(source_file)
+    sheet = {
+        "kind": "synth parameter sheet", "problem": problem.name, "title": problem.title,
+        "date": now.isoformat(timespec="seconds"), "tool": "synth", "tool_version": version,
+        "problem_file": str(src.resolve()), "problem_sha256": sha256(src),
+        "units": "SI: m, rad, N, N/m, N*m/rad, N/rad, Pa, J, kg, Hz",
+    }
+    prior = file_content(problem).get("solution", {})
+    if isinstance(prior, dict) and prior.get("source"):
+        sheet["source_problem_file"] = prior["source"]
+        sheet["source_problem_sha256"] = sha256(prior["source"])
+    dd = design.to_dict()
+    data["design"] = {k: dd[k] for k in ("T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor", "phi")}
+    springs = dict(data.get("springs", {}))
+    springs.update({"count": int(round(design.n_springs)), "max_load": spring.max_load,
+                    "max_compression": build.problem.springs.max_compression})
+    data["springs"] = springs
+    variables = dict(data.get("variables", {}))
+    for k in ("k", "l0", "d", "e", "r"):
+        variables[k] = dd[k]
+    data["variables"] = variables
+    obj = dict(data.get("objective", {}))
+    if build.problem.objective.spring_energy_max is not None:
+        obj["spring_energy_max"] = build.problem.objective.spring_energy_max
+    data["objective"] = obj
+    bar = problem.torsion_bar
+    tb = {"material": bar.material} if bar.material else {}
+    tb.update({"shear_modulus": bar.shear_modulus, "allowable_shear_stress": bar.allowable_shear_stress,
+               "source": bar.source})
+    tb.update(torsion_bar_section(problem, design))
+    data["torsion_bar"] = tb
+    tol = problem.tolerances
+    data["tolerances"] = {b.name: [b.lower, b.upper] for b in tolerance.spec.bands}
+    data["tolerances"].update({"distribution": tol.distribution, "samples": tol.samples, "seed": tol.seed,
+                               "grade": tol.grade})
+    if tol.max_force_error is not None:
+        data["tolerances"]["max_force_error"] = tol.max_force_error
+    data["sheet"] = sheet
+    data["spring"] = spring_section(spring, spring_service)
+    data["adjustment"] = adjustment_rows(problem, design)
+    data["stiffness_adjustment"] = stiffness_rows(problem, design, evaluation)
+    data["hinges"] = {
+        "e": design.e, "r": design.r, "phi": design.phi,
+        "layout": "group A: inner hinge at +phi from its outer hinge; group B: at -phi; springs equally spaced "
+                  "in each group; angles at q = 0 from the first outer hinge, positive with q",
+        "positions": hinge_table(design),
+    }
+    data["parts"] = parts_rows(problem, design, spring)
+    data["materials"] = materials_rows(problem, spring)
+    data["performance"] = {"metrics": dict(evaluation.metrics), "adjustment": dict(evaluation.adjustment),
+                           "passed": all(c.passed for c in checks), "curve": curve_section(evaluation),
+                           "optimum_curve": curve_section(optimum_evaluation),
+                           "loss_against_optimum": loss_section(evaluation, optimum_evaluation)}
+    data["checks"] = [c.to_json() for c in checks]
+    data["tolerance_analysis"] = tolerance.to_json()
+    data["spring_selection"] = [c.to_json() for c in build.candidates]
+    data["optimum"] = {"design": optimum_evaluation.design.to_dict(), "metrics": dict(optimum_evaluation.metrics),
+                       "solver": prior if isinstance(prior, dict) else {}}
+    data["verification_result"] = None if verdict is None else {
+        "passed": verdict.passed, "requirements": [r.to_json() for r in verdict.requirements],
+        "bandwidth": verdict.bandwidth.to_json() if hasattr(verdict.bandwidth, "to_json") else None,
+        "simulated": verdict.simulation is not None}
+    data["notes"] = list(build.notes)
+    return data
+
+
+def stock_checks(problem, design) -> tuple:
+    """Checks of the stock torsion bar (one :class:`Check` each)."""
+    req, env, bar = problem.requirements, problem.envelope, problem.torsion_bar
+    tau = torsion_bar.shear_stress(torsion_bar.peak_torque(req.design_force * env.reel_radius, design.T_prime,
+                                                           req.stroke), design.d - _h9(design.d))
+    return (Check("stock_bar_stress", tau, bar.allowable_shear_stress, "<=", "Pa", "Eq. 33",
+                  "16 (Q_C + T' q_H) / (pi d^3) <= tau_P at the smallest diameter of the h9 stock bar"),)
+
+
+def _h9(d):
+    from synth.export.stock import iso286_it
+
+    return iso286_it(d, 9)
+
