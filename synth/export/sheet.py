@@ -18,10 +18,6 @@ import numpy as np
 from synth.checks import Check
 from synth.model import lsm, torsion_bar
 
-#: Sections of a sheet beside the problem-file ones (the loader accepts them in a file with ``sheet``).
-SHEET_SECTIONS = ("sheet", "spring", "adjustment", "stiffness_adjustment", "hinges", "parts", "materials",
-                  "performance", "checks", "tolerance_analysis", "spring_selection", "optimum",
-                  "verification_result", "notes")
 
 #: Heat-treatment and handling notes by torsion-bar material.
 HEAT_TREATMENT = {

@@ -15,7 +15,8 @@ from synth import materials
 from synth.errors import ProblemError
 from synth.model import lsm, torsion_bar
 from synth.model.design import Design
-from synth.problem.schema import DESIGN_PARAMETERS, RESERVED_SECTIONS, SECTIONS, TOLERANCE_KINDS, Key
+from synth.problem.schema import (DESIGN_PARAMETERS, RESERVED_SECTIONS, SECTIONS, SHEET_SECTIONS,
+                                  SHEET_TORSION_BAR_KEYS, TOLERANCE_KINDS, Key)
 from synth.problem.types import (
     ControllerSpec, Dynamics, Envelope, IdentifiedPlant, Verification, Objective, Problem, Requirements, Scenario, SolverOptions, SpringSpec,
     ToleranceBand, Tolerances, TorsionBarSpec)
@@ -184,7 +185,8 @@ def load_problem(path) -> Problem:
     """
     data = read_file(path)
     rd = _Reader(path)
-    known = list(SECTIONS) + list(RESERVED_SECTIONS)
+    is_sheet = isinstance(data.get("sheet"), dict)  # a parameter sheet of synth export
+    known = list(SECTIONS) + list(RESERVED_SECTIONS) + (list(SHEET_SECTIONS) if is_sheet else [])
     for section in data:
         if section not in known:
             rd.fail(f"[{section}]", f"a known section{_suggest(section, known)}", f"the unknown section [{section}]")
@@ -195,6 +197,8 @@ def load_problem(path) -> Problem:
     tables = {s: rd.table(data, s) for s in SECTIONS}  # [[scenarios]] is parsed below
     for section, schema in SECTIONS.items():
         if section in data:
+            if is_sheet and section == "torsion_bar":
+                schema = {**schema, **{k: Key("any") for k in SHEET_TORSION_BAR_KEYS}}
             rd.check_keys(tables[section], section, schema)
 
     def section_values(section):
@@ -264,6 +268,8 @@ def load_problem(path) -> Problem:
     if "design" in data:
         design, given = _complete_design(rd, tables["design"], requirements, envelope, bar, springs)
 
+    if is_sheet:
+        _cross_check_sheet(rd, data, design, springs)
     variables = _variables(rd, tables["variables"])
     objective = _objective(rd, section_values("objective"))
     sol = section_values("solver")
@@ -533,3 +539,25 @@ def _tolerances(rd, table, vals) -> Tolerances:
     rd.positive(vals["max_force_error"], "tolerances.max_force_error", "a positive force")
     return Tolerances(bands, vals["distribution"], vals["samples"], vals["seed"], vals["grade"],
                       vals["max_force_error"])
+
+
+def _cross_check_sheet(rd, data, design, springs):
+    """A parameter sheet's spring and torsion-bar data must be those of its [design] and [springs]."""
+    if design is None:
+        rd.fail("[design]", "the buildable design in a parameter sheet", "nothing")
+    tb, sp = data.get("torsion_bar", {}), data.get("spring", {})
+    if not isinstance(sp, dict):
+        rd.fail("spring", "a table", type(sp).__name__)
+    pairs = [("torsion_bar.diameter", tb.get("diameter"), design.d, "design.d"),
+             ("torsion_bar.length", tb.get("length"), design.L_tor, "design.L_tor"),
+             ("torsion_bar.rate", tb.get("rate"), design.T_prime, "design.T_prime"),
+             ("spring.rate", sp.get("rate"), design.k, "design.k"),
+             ("spring.free_length", sp.get("free_length"), design.l0, "design.l0"),
+             ("spring.max_load", sp.get("max_load"), springs.max_load, "springs.max_load")]
+    for key, value, ref, what in pairs:
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            rd.fail(key, "a number (SI)", repr(value))
+        if not math.isclose(value, ref, rel_tol=1e-9):
+            rd.fail(key, f"the sheet's {what} ({ref:.10g} SI)", f"{value:.10g}")

@@ -187,3 +187,12 @@ SECTIONS["tolerances"] = {
 
 #: Sections that later commands read and validate themselves; accepted here as tables.
 RESERVED_SECTIONS = ("sweep", "solution", "scenarios")
+
+#: Sections of a parameter sheet of ``synth export`` (a JSON file with a "sheet" header), accepted beside
+#: the problem-file sections in such a file only; "spring" and the sheet keys of "torsion_bar" are
+#: cross-checked against [design] and [springs].
+SHEET_SECTIONS = ("sheet", "spring", "adjustment", "stiffness_adjustment", "hinges", "parts", "materials",
+                  "performance", "checks", "tolerance_analysis", "spring_selection", "optimum",
+                  "verification_result", "notes")
+SHEET_TORSION_BAR_KEYS = ("diameter", "length", "rate", "rate_from_geometry", "polar_moment", "section_modulus",
+                          "max_shear_stress", "max_torque", "diameter_tolerance", "stock", "heat_treatment", "note")
