@@ -223,6 +223,16 @@ def cmd_swept_sine(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    from synth.export import export
+
+    formats = [f.strip() for f in args.format.split(",") if f.strip()]
+    result = export(args.file, formats=formats, out=args.out, catalogue=args.catalogue, material=args.material,
+                    simulate=not args.skip_simulation, force=args.force)
+    _emit(args, result.sheet, result.report())
+    return 0 if result.passed else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="synth", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -251,6 +261,13 @@ def build_parser() -> argparse.ArgumentParser:
     common(p)
     p.add_argument("--seed", type=int, default=0, help="seed of the differential evolution")
     p.set_defaults(func=cmd_tune)
+    p = sub.add_parser("export", help="buildable design, tolerances and parameter sheets of a solution.json")
+    common(p)
+    p.add_argument("--format", default="md,csv,json,xlsx,pdf", help="comma-separated: md,csv,json,xlsx,pdf")
+    p.add_argument("--catalogue", metavar="CSV", help="choose the spring from a catalogue (problems/catalogues/)")
+    p.add_argument("--material", default="EN10270-1-SH", help="spring wire of a designed spring")
+    p.add_argument("--skip-simulation", action="store_true", help="verify: only the bandwidth check")
+    p.set_defaults(func=cmd_export)
     p = sub.add_parser("identify", help="fit a transfer function to frequency-response data (CSV)")
     p.add_argument("data", help="CSV: frequency (Hz) with gain/gain_db and phase (deg), or real and imag")
     p.add_argument("--zeros", type=int, required=True)
