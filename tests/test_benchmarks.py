@@ -15,6 +15,7 @@ CASES = {
     "bench_solve.py": {"cold_ms", "warm_ms", "build_ms", "slsqp_ms", "ratio_slsqp_over_warm", "objective",
                        "objective_slsqp"},
     "bench_simulate.py": {"realtime_factor", "grid_seconds"},
+    "bench_tolerances.py": {"samples", "mc_ms", "worst_case_ms", "baseline_ms_per_10000", "ratio_baseline_over_mc"},
 }
 
 

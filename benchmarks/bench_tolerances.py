@@ -1,0 +1,74 @@
+"""Benchmark: the Monte Carlo tolerance analysis of synth export, 10,000 samples.
+
+The design is the paper's hand design (problems/liu2018_example.toml) with the lightest wire-series
+spring of its rate that passes its checks. Timed (median of --repeat runs, after a warm-up that builds
+the CasADi function once): the whole Monte Carlo (sampling, one mapped CasADi evaluation of every
+sample at 31 stroke and 11 window angles, the section 2.3.4 adjustment, the metrics and yields;
+mc_ms), and the worst-case search (corners + local search; worst_case_ms). The baseline, in the same
+run, evaluates samples one by one through lsm.curves and lsm.stiffness on the same angles (the
+straightforward loop), timed on 200 samples and scaled to 10,000 (baseline_ms_per_10000).
+
+    python benchmarks/bench_tolerances.py [--json] [--repeat N]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from common import ROOT, arguments, emit, timed
+
+from synth.export import tolerances as tol
+from synth.export.springs import rank_key, spring_checks, wire_series_candidates
+from synth.export.stock import WIRE_DIAMETERS
+from synth.materials import SPRING_WIRES
+from synth.model import lsm, torsion_bar
+from synth.problem import load_problem
+from synth.problem.types import TOLERANCED
+
+SAMPLES = 10_000
+BASELINE_SAMPLES = 200
+
+
+def setup():
+    problem = load_problem(ROOT / "problems" / "liu2018_example.toml")
+    design = problem.design
+    pool = wire_series_candidates(SPRING_WIRES["EN10270-1-SH"], design.k, design.l0, WIRE_DIAMETERS)
+    stroke = problem.requirements.stroke
+    spring = min((s for s in pool if all(c.passed for c in spring_checks(s, design.replace(k=s.rate), stroke,
+                                                                         points=201))), key=rank_key)
+    spec = tol.spec_for(problem, design.replace(k=spring.rate), spring)
+    return design.replace(k=spring.rate), spec
+
+
+def baseline(design, spec, x):
+    """The same per-sample quantities through the model functions, one sample at a time."""
+    q = np.linspace(0, spec.stroke, tol.STROKE_POINTS)
+    w = np.linspace(0, spec.window, tol.WINDOW_POINTS)
+    out = []
+    for j in range(x.shape[1]):
+        dev = dict(zip(TOLERANCED, x[:, j]))
+        T = torsion_bar.rate_from_geometry(spec.shear_modulus + dev["G"], design.d + dev["d"], design.L_tor + dev["L_tor"])
+        dz = design.replace(T_prime=T, k=design.k + dev["k"], l0=design.l0 + dev["l0"], l_st=design.l_st + dev["l_st"],
+                            e=design.e + dev["e"], r=design.r + dev["r"], phi=design.phi + dev["phi"])
+        c = lsm.curves(dz, q)
+        out.append((np.max(np.abs(c["force_error"])), np.min(lsm.stiffness(dz, w))))
+    return out
+
+
+def main(argv=None):
+    args = arguments(__doc__, 7, argv)
+    design, spec = setup()
+    x = tol.sample_deviations(spec, BASELINE_SAMPLES)
+    tol.analyse(design, spec, worst=False), baseline(design, spec, x[:, :2])  # warm-up: builds the functions
+    mc_ms, result = timed(lambda: tol.analyse(design, spec, worst=False), args.repeat)
+    wc_ms, _ = timed(lambda: tol.worst_case(design, spec), max(1, args.repeat // 3))
+    base_ms, _ = timed(lambda: baseline(design, spec, x), max(1, args.repeat // 3))
+    base_10k = base_ms * SAMPLES / BASELINE_SAMPLES
+    out = {"samples": spec.samples, "mc_ms": mc_ms, "worst_case_ms": wc_ms, "baseline_ms_per_10000": base_10k,
+           "ratio_baseline_over_mc": base_10k / mc_ms, "within_500_ms": mc_ms <= 500.0,
+           "median_max_force_error_adjusted": result.summary["max_force_error_adjusted"]["median"],
+           "repeat": args.repeat}
+    emit(out, args.json)
+
+
+if __name__ == "__main__":
+    main()
