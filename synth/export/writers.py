@@ -1,6 +1,7 @@
 """Writers of the parameter sheet: JSON (the contract), Markdown, CSV, XLSX (openpyxl) and PDF (matplotlib).
 
-JSON, CSV and the XLSX "values" worksheet carry the SI numbers; Markdown, the PDF and the other XLSX
+JSON, CSV and the XLSX "values" worksheet carry the SI numbers (XLSX through openpyxl keeps 16
+significant digits, JSON all 17); Markdown, the PDF and the other XLSX
 worksheets show engineering units (mm, N, N/mm, MPa, deg, N/deg, N*m/deg) and say so.
 """
 
