@@ -9,7 +9,7 @@ analyses its tolerances (:mod:`synth.export.tolerances`) and writes the paramete
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from synth.errors import ProblemError
@@ -39,7 +39,6 @@ class ExportResult:
     tolerance: object
     verdict: object = None
     folder: Path | None = None
-    extra: dict = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:

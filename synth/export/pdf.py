@@ -94,7 +94,8 @@ def _page_curves(sheet):
     a1.plot(q0, c0["force_error"], "--", label="continuous optimum")
     a1.set_ylabel("force error F - F_st (N)")
     a1.set_title(f"{sheet['sheet']['problem']}: predicted performance")
-    a2.plot(q, c["spring_force"], label="weaker spring half (min load)")
+    a2.plot(q, c["spring_force"], label="spring load, weaker half")
+    a2.plot(q, c["spring_force_max"], label="spring load, stronger half")
     sp = sheet["spring"]
     lw = sheet["springs"].get("load_window", [0.2, 0.8])
     for frac in lw:

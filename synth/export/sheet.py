@@ -157,10 +157,15 @@ def parts_rows(problem, design, spring) -> list:
 
 
 def curve_section(evaluation, points: int = 121) -> dict:
+    """The evaluation's curves at ``points`` angles, with the load of the stronger spring half beside
+    the weaker one's (``spring_force``), SI."""
     c = evaluation.curve
     idx = np.unique(np.linspace(0, len(c["q"]) - 1, points).round().astype(int))
-    return {k: [float(x) for x in np.asarray(c[k])[idx]] for k in ("q", "force", "force_error", "stiffness",
-                                                                      "spring_force")}
+    out = {k: [float(x) for x in np.asarray(c[k])[idx]] for k in ("q", "force", "force_error", "stiffness",
+                                                                     "spring_force")}
+    both = lsm.curves(evaluation.design, np.asarray(out["q"]))
+    out["spring_force_max"] = [float(x) for x in np.maximum(both["spring_force_plus"], both["spring_force_minus"])]
+    return out
 
 
 def loss_section(ev, ev_opt) -> dict:

@@ -27,7 +27,7 @@ KEY_UNITS = {
                           "q_st_for_design", "q_st_adjustment")},
     **{k: "N" for k in ("force", "max_working_load", "working_load_min", "max_load", "max_force_error",
                         "max_force_error_window", "spring_force_min", "spring_force_max", "required_force",
-                        "spring_preload", "spring_force", "force_error", "force_setting_error",
+                        "spring_preload", "spring_force", "spring_force_max", "force_error", "force_setting_error",
                         "max_force_error_adjusted", "spring_force_min_adjusted", "spring_force_max_adjusted")},
     **{k: "N/m" for k in ("rate", "target_rate", "k")},
     **{k: "Pa" for k in ("shear_modulus", "youngs_modulus", "tensile_strength", "allowable_stress",
