@@ -78,6 +78,28 @@ def _mapped(m: int, mw: int, n: int) -> ca.Function:
     return _sample_function(m, mw).map(n)
 
 
+def _evaluate(q: np.ndarray, w: np.ndarray, p: np.ndarray) -> list:
+    """The mapped function on n designs (columns of ``p``): its outputs as numpy arrays.
+
+    Through a CasADi FunctionBuffer (numpy memory in and out, no DM conversion: half the time of a
+    call for 10,000 samples); a plain call where the CasADi has no buffers.
+    """
+    n = p.shape[1]
+    F = _mapped(len(q), len(w), n)
+    if not hasattr(F, "buffer"):
+        return [np.asarray(v) for v in F(q, w, p)]
+    buf, run = F.buffer()
+    args = [np.asfortranarray(np.broadcast_to(q[:, None], (len(q), n))),
+            np.asfortranarray(np.broadcast_to(w[:, None], (len(w), n))), np.asfortranarray(p, dtype=float)]
+    outs = [np.empty((F.size1_out(i), F.size2_out(i)), order="F") for i in range(F.n_out())]
+    for i, a in enumerate(args):
+        buf.set_arg(i, memoryview(a.reshape(-1, order="F")))
+    for i, o in enumerate(outs):
+        buf.set_res(i, memoryview(o.reshape(-1, order="F")))
+    run()
+    return outs
+
+
 @dataclass(frozen=True)
 class Band:
     """A resolved tolerance band: deviations (lower, upper) about the nominal, SI, and its source."""
@@ -172,7 +194,7 @@ def evaluate_deviations(design: Design, spec: ToleranceSpec, x: np.ndarray) -> d
         p[_IDX[name]] = value
     q = np.linspace(0.0, spec.stroke, STROKE_POINTS)
     w = np.linspace(0.0, spec.window, WINDOW_POINTS)
-    fe, dfe, fp, fm, K, dK = (np.asarray(v) for v in _mapped(STROKE_POINTS, WINDOW_POINTS, n)(q, w, p))
+    fe, dfe, fp, fm, K, dK = _evaluate(q, w, p)
     R = design.R
     l_set = spec.bands[TOLERANCED.index("l_st")]
     # the paper's section 2.3.4: l_st to the least length meeting the stiffness bound (K is affine in l_st),
