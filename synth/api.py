@@ -107,3 +107,16 @@ def identify(data, zeros: int, poles: int):
     else:
         f, h = data
     return fit(f, h, zeros, poles)
+
+
+def export(solution, formats=("md", "csv", "json", "xlsx", "pdf"), out=None, catalogue=None,
+           material: str = "EN10270-1-SH", verify: bool = True, write: bool = True):
+    """The buildable design of a solved problem and its parameter sheets: an ExportResult.
+
+    ``solution`` is a solution.json (or a Problem whose [design] is the optimum); ``out`` the sheet's
+    folder (default results/<name>/export); ``write=False`` computes the sheet without files.
+    """
+    from synth.manufacture import export as _export
+
+    return _export(solution, formats=formats, out=out, catalogue=catalogue, material=material, verify=verify,
+                   write=write)

@@ -283,6 +283,18 @@ def cmd_swept_sine(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    from synth.manufacture import export
+
+    run = Run(args)
+    formats = [f.strip() for f in args.format.split(",") if f.strip()]
+    target = Path(args.out) / "export" if args.out else None
+    result = export(args.file, formats=formats, out=target, catalogue=args.catalogue, material=args.material,
+                    simulate=not args.skip_simulation, force=args.force)
+    run.emit(result.sheet, result.report())
+    return 0 if result.passed else 1
+
+
 # -- the parser -----------------------------------------------------------------------------------
 
 COMMANDS = {
@@ -315,6 +327,12 @@ COMMANDS = {
                  "Sanathanan-Koerner iterations, stable poles, nonlinear refinement.\n"
                  "Writes results/<data name>/identify/ (or <out>/identify/): identification.json, plant.toml, bode.png.\n"
                  "Exit: 0, 2 bad input."),
+    "export": ("buildable design, tolerances and parameter sheets of a solution.json",
+               "Spring to EN 13906-1 from a wire series (or a catalogue CSV), stock torsion bar, hinge positions,\n"
+               "adjustment table, Monte Carlo and worst-case tolerance analysis, re-verification.\n"
+               "Writes <out>/export/: sheet.json (re-evaluates with synth evaluate), sheet.md, sheet.csv,\n"
+               "sheet.xlsx, sheet.pdf.\n"
+               "Exit: 0 every check passes, 1 a check fails, 2 bad input."),
     "swept-sine": ("the paper's swept-sine experiment on the simulator (writes a CSV for identify)",
                    "Fixed end, controller off, Fourier analysis of the force at each frequency.\n"
                    "Writes <out>/swept_sine/: frequency_response.csv and .json.\n"
@@ -367,6 +385,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("data", help="CSV: frequency (Hz) with gain/gain_db and phase (deg), or real and imag")
     p.add_argument("--zeros", type=int, required=True, help="numerator degree")
     p.add_argument("--poles", type=int, required=True, help="denominator degree (1 to 12)")
+    p = command("export", cmd_export, "a solution.json of synth solve (or a file whose [design] is the optimum)")
+    p.add_argument("--format", default="md,csv,json,xlsx,pdf", help="comma-separated: md,csv,json,xlsx,pdf "
+                   "(default: %(default)s)")
+    p.add_argument("--catalogue", metavar="CSV", help="choose the spring from a catalogue (problems/catalogues/)")
+    p.add_argument("--material", default="EN10270-1-SH", help="spring wire of a designed spring (default: %(default)s)")
+    p.add_argument("--skip-simulation", action="store_true", help="verify: only the bandwidth check")
     p = command("swept-sine", cmd_swept_sine)
     p.add_argument("--fmin", type=float, default=0.1, help="lowest frequency, Hz (default: %(default)s)")
     p.add_argument("--fmax", type=float, default=15.0, help="highest frequency, Hz (default: %(default)s)")

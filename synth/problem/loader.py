@@ -23,10 +23,11 @@ from synth.model import torsion_bar
 from synth.model.design import Design
 from synth.problem import validate as checks
 from synth.problem.schema import (
-    DESIGN_PARAMETERS, OUTPUT_SECTIONS, RESERVED_SECTIONS, SCENARIO_KEYS, SECTIONS, Key)
+    DESIGN_PARAMETERS, OUTPUT_SECTIONS, RESERVED_SECTIONS, SCENARIO_KEYS, SECTIONS, SHEET_SECTIONS,
+    SHEET_TORSION_BAR_KEYS, TOLERANCE_KINDS, Key)
 from synth.problem.types import (
     ControllerSpec, Dynamics, Envelope, IdentifiedPlant, Objective, Problem, Requirements, Scenario, SolverOptions,
-    SpringSpec, TorsionBarSpec, Verification)
+    SpringSpec, ToleranceBand, Tolerances, TorsionBarSpec, Verification)
 from synth.units import UnitParseError, to_si
 
 #: Largest problem file read, bytes.
@@ -241,7 +242,9 @@ def parse(data: dict, path="<dict>") -> Problem:
     ctx = SimpleNamespace(path=str(path))
     if not isinstance(data, dict):
         rd.fail(None, "a table of sections", type(data).__name__)
-    known = list(SECTIONS) + list(RESERVED_SECTIONS) + list(OUTPUT_SECTIONS) + ["scenarios"]
+    is_sheet = isinstance(data.get("sheet"), dict)  # a parameter sheet of synth export
+    known = list(SECTIONS) + list(RESERVED_SECTIONS) + list(OUTPUT_SECTIONS) + ["scenarios"] \
+        + (list(SHEET_SECTIONS) if is_sheet else [])
     for section in data:
         if section not in known:
             rd.fail(f"[{section}]", f"a known section{suggest(section, known)}",
@@ -252,6 +255,8 @@ def parse(data: dict, path="<dict>") -> Problem:
     tables = {s: rd.table(data, s) for s in SECTIONS}
     for section, schema in SECTIONS.items():
         if section in data:
+            if is_sheet and section == "torsion_bar":
+                schema = {**schema, **{k: Key("any") for k in SHEET_TORSION_BAR_KEYS}}
             rd.check_keys(tables[section], section, schema)
 
     def values(section):
@@ -278,6 +283,8 @@ def parse(data: dict, path="<dict>") -> Problem:
     design, given = None, ()
     if "design" in data:
         design, given = _complete_design(rd, ctx, tables["design"], requirements, envelope, bar, springs)
+    if is_sheet:
+        _cross_check_sheet(rd, data, design, springs)
     extras = {s: rd.table(data, s) for s in RESERVED_SECTIONS if s in data}
     dynamics = _dynamics(values("dynamics"), envelope) if "dynamics" in data else None
     plant = IdentifiedPlant(**{k: tuple(v) if isinstance(v, list) else v for k, v in values("plant").items()}) \
@@ -288,7 +295,8 @@ def parse(data: dict, path="<dict>") -> Problem:
         variables=_variables(rd, tables["variables"]), objective=_objective(rd, values("objective")),
         solver=SolverOptions(**values("solver")), dynamics=dynamics, controller=ControllerSpec(**values("controller")),
         scenarios=_scenarios(rd, data.get("scenarios", []), path), plant=plant,
-        verification=Verification(**values("verification")), extras=extras)
+        verification=Verification(**values("verification")),
+        tolerances=_tolerances(rd, tables["tolerances"], values("tolerances")), extras=extras)
 
 
 def _torsion_bar(rd, tb, modulus_given) -> TorsionBarSpec:
@@ -424,3 +432,56 @@ def _scenarios(rd, items, path) -> tuple:
             v["controller"] = kind != "impulse"
         out.append(Scenario(**v))
     return tuple(out)
+
+
+def _tolerances(rd, table, vals) -> Tolerances:
+    """``[tolerances]``: each band "0.1 mm" (+-), "2 %" (+- of the nominal) or [lower, upper] deviations."""
+    bands = {}
+    for name, kind in TOLERANCE_KINDS.items():
+        if name not in table:
+            continue
+        full, v = f"tolerances.{name}", table[name]
+        if isinstance(v, str) and v.strip().endswith("%"):
+            try:
+                frac = float(v.strip()[:-1].strip().lstrip("+-\u00b1").strip()) / 100
+            except ValueError:
+                rd.fail(full, "a tolerance like '2 %'", repr(v)[:80])
+            if not 0 <= frac < 1:
+                rd.fail(full, "a relative tolerance between 0 % and 100 %", repr(v)[:80])
+            bands[name] = ToleranceBand(-frac, frac, relative=True)
+        elif isinstance(v, list):
+            if len(v) != 2:
+                rd.fail(full, "two deviations [lower, upper]", repr(v)[:80])
+            lo, hi = (rd.quantity(x, kind, full) for x in v)
+            if not lo <= 0 <= hi:
+                rd.fail(full, "deviations [lower, upper] with lower <= 0 <= upper", repr(v)[:80])
+            bands[name] = ToleranceBand(lo, hi)
+        else:
+            t = rd.quantity(v.strip().lstrip("+-\u00b1") if isinstance(v, str) else v, kind, full)
+            if t < 0:
+                rd.fail(full, "a tolerance >= 0 (it is applied as +-)", repr(v)[:80])
+            bands[name] = ToleranceBand(-t, t)
+    return Tolerances(bands, vals["distribution"], vals["samples"], vals["seed"], vals["grade"],
+                      vals["max_force_error"])
+
+
+def _cross_check_sheet(rd, data, design, springs):
+    """A parameter sheet's spring and torsion-bar data must be those of its [design] and [springs]."""
+    if design is None:
+        rd.fail("[design]", "the buildable design in a parameter sheet", "nothing")
+    tb, sp = data.get("torsion_bar", {}), data.get("spring", {})
+    if not isinstance(sp, dict):
+        rd.fail("spring", "a table", type(sp).__name__)
+    pairs = [("torsion_bar.diameter", tb.get("diameter"), design.d, "design.d"),
+             ("torsion_bar.length", tb.get("length"), design.L_tor, "design.L_tor"),
+             ("torsion_bar.rate", tb.get("rate"), design.T_prime, "design.T_prime"),
+             ("spring.rate", sp.get("rate"), design.k, "design.k"),
+             ("spring.free_length", sp.get("free_length"), design.l0, "design.l0"),
+             ("spring.max_load", sp.get("max_load"), springs.max_load, "springs.max_load")]
+    for key, value, ref, what in pairs:
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            rd.fail(key, "a number (SI)", repr(value)[:80])
+        if not math.isclose(value, ref, rel_tol=1e-9):
+            rd.fail(key, f"the sheet's {what} ({ref:.10g} SI)", f"{value:.10g}")

@@ -219,7 +219,30 @@ SECTIONS["verification"] = {
     "controller_hf_gain_max": positive("float", doc="tune: bound of |C Gc| at high frequency, (rad/s)/N", hi=1e9),
 }
 
+# [tolerances]: manufacturing tolerances for synth export's Monte Carlo and worst case. Each parameter
+# takes "0.1 mm" (+-), "2 %" (+- of the nominal) or a list [lower, upper] of deviations.
+#: The kind of each toleranced parameter (G is the torsion bar's shear modulus).
+TOLERANCE_KINDS = {"G": "pressure", "k": "spring_rate", "l0": "length", "l_st": "length", "d": "length",
+                   "L_tor": "length", "e": "length", "r": "length", "phi": "angle"}
+SECTIONS["tolerances"] = {
+    **{name: Key("any", doc="+-value, '+-x %', or [lower, upper] deviations") for name in TOLERANCE_KINDS},
+    "distribution": Key("str", False, "normal", '"normal" (sigma = band/3, truncated) | "uniform"'),
+    "samples": Key("int", False, 10000, "Monte Carlo samples", 1, 1_000_000),
+    "seed": Key("int", False, 0, "seed of the sampling", 0, 2**32 - 1),
+    "grade": Key("int", False, 2, "EN 15800 grade (1, 2, 3) of the spring defaults", 1, 3),
+    "max_force_error": positive("force", doc="acceptance limit of the max force error (default: the requirement's)"),
+}
+
 #: Sections that later commands read and validate themselves; accepted here as tables.
-RESERVED_SECTIONS = ("sweep", "tolerances")
+RESERVED_SECTIONS = ("sweep",)
 #: Sections that synth writes into its outputs (solution.json); ignored on reading.
 OUTPUT_SECTIONS = ("solution",)
+
+#: Sections of a parameter sheet of ``synth export`` (a JSON file with a "sheet" header), accepted beside
+#: the problem-file sections in such a file only; "spring" and the sheet keys of "torsion_bar" are
+#: cross-checked against [design] and [springs].
+SHEET_SECTIONS = ("sheet", "spring", "adjustment", "stiffness_adjustment", "hinges", "parts", "materials",
+                  "performance", "checks", "tolerance_analysis", "spring_selection", "optimum",
+                  "verification_result", "notes")
+SHEET_TORSION_BAR_KEYS = ("diameter", "length", "rate", "rate_from_geometry", "polar_moment", "section_modulus",
+                          "max_shear_stress", "max_torque", "diameter_tolerance", "stock", "heat_treatment", "note")

@@ -56,6 +56,20 @@ def _variables(variables: dict) -> dict:
     return out
 
 
+def _tolerances(tol) -> dict:
+    from synth.problem.schema import TOLERANCE_KINDS
+    from synth.problem.types import Tolerances
+
+    out = {k: v for k, v in _section(tol, SECTIONS["tolerances"]).items() if k not in TOLERANCE_KINDS}
+    for name, band in tol.bands.items():
+        if band.relative:
+            out[name] = [f"{band.lower * 100!r} %", f"{band.upper * 100!r} %"] if band.lower != -band.upper \
+                else f"{band.upper * 100!r} %"
+        else:
+            out[name] = [si_text(band.lower, TOLERANCE_KINDS[name]), si_text(band.upper, TOLERANCE_KINDS[name])]
+    return {} if tol == Tolerances() else out
+
+
 def to_dict(problem) -> dict:
     """The tables of a problem file that :func:`synth.problem.loader.parse` turns back into ``problem``."""
     data = {
@@ -84,6 +98,9 @@ def to_dict(problem) -> dict:
         data["verification"] = verification
     if problem.scenarios:
         data["scenarios"] = [_scenario(sc) for sc in problem.scenarios]
+    tolerances = _tolerances(problem.tolerances)
+    if tolerances:
+        data["tolerances"] = tolerances
     for name, table in problem.extras.items():
         data[name] = table
     return data

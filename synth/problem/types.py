@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 from synth.model.design import Design
 from synth.model.drive import input_inertia
+from synth.problem.schema import TOLERANCE_KINDS
 
 
 @dataclass(frozen=True)
@@ -140,6 +141,55 @@ class SolverOptions:
     dense_points: int = 2001
     max_refinements: int = 3
     tolerance: float = 1e-9
+
+
+@dataclass(frozen=True)
+class ToleranceBand:
+    """A manufacturing tolerance: the deviation from nominal lies in [lower, upper] (lower <= 0 <= upper).
+
+    Attributes
+    ----------
+    lower, upper : deviations, SI (or fractions of the nominal when ``relative``)
+    relative : True when given in % of the nominal
+    """
+
+    lower: float
+    upper: float
+    relative: bool = False
+
+    def absolute(self, nominal: float) -> tuple[float, float]:
+        """The band as SI deviations (lower, upper) about ``nominal``."""
+        if self.relative:
+            return self.lower * abs(nominal), self.upper * abs(nominal)
+        return self.lower, self.upper
+
+
+#: The design parameters a ``[tolerances]`` section may tolerance (G is the torsion bar's).
+TOLERANCED = tuple(TOLERANCE_KINDS)
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """``[tolerances]``: manufacturing tolerances and the Monte Carlo settings of ``synth export``.
+
+    Attributes
+    ----------
+    bands : parameter name (one of :data:`TOLERANCED`) -> ToleranceBand; absent ones take the
+        export's documented defaults (EN 15800 for the spring's k and l0)
+    distribution : "normal" (sigma = half band / 3, truncated at the band) or "uniform"
+    samples : Monte Carlo samples
+    seed : seed of the sampling
+    grade : EN 15800 grade of the spring defaults (1, 2 or 3)
+    max_force_error : acceptance limit of the max force error over the stroke, N (None: the
+        requirement's, if any)
+    """
+
+    bands: dict = field(default_factory=dict)
+    distribution: str = "normal"
+    samples: int = 10000
+    seed: int = 0
+    grade: int = 2
+    max_force_error: float | None = None
 
 
 @dataclass(frozen=True)
@@ -286,7 +336,8 @@ class Problem:
     objective, solver : ``[objective]``, ``[solver]``
     dynamics, controller, scenarios : ``[dynamics]`` (or None), ``[controller]``, ``[[scenarios]]``
     plant, verification : ``[plant]`` (or None), ``[verification]``
-    extras : sections read by later commands (``[sweep]``, ``[tolerances]``), as tables
+    tolerances : ``[tolerances]`` (synth export)
+    extras : sections read by later commands (``[sweep]``), as tables
 
     Construction validates every value (ranges, cross-section rules) and raises
     :class:`~synth.errors.ProblemError` naming ``path`` and the key.
@@ -309,6 +360,7 @@ class Problem:
     scenarios: tuple = ()
     plant: IdentifiedPlant | None = None
     verification: Verification = field(default_factory=Verification)
+    tolerances: Tolerances = field(default_factory=Tolerances)
     extras: dict = field(default_factory=dict)
 
     def __post_init__(self):

@@ -123,6 +123,23 @@ def validate(problem) -> None:
     if problem.plant is not None:
         _plant(problem)
     _scenarios(problem)
+    _tolerances(problem)
+
+
+def _tolerances(problem):
+    tol = problem.tolerances
+    check_section(problem, "tolerances", tol)
+    _choice(problem, "tolerances.distribution", tol.distribution, ("normal", "uniform"))
+    from synth.problem.schema import TOLERANCE_KINDS
+
+    for name, band in tol.bands.items():
+        if name not in TOLERANCE_KINDS:
+            _fail(problem, f"tolerances.{name}", f"one of {', '.join(TOLERANCE_KINDS)}", repr(name)[:80])
+        if not (math.isfinite(band.lower) and math.isfinite(band.upper) and band.lower <= 0 <= band.upper):
+            _fail(problem, f"tolerances.{name}", "finite deviations with lower <= 0 <= upper",
+                  f"[{band.lower:g}, {band.upper:g}]")
+        if band.relative and not (band.upper < 1 and band.lower > -1):
+            _fail(problem, f"tolerances.{name}", "a relative tolerance below 100 %", f"{band.upper:.0%}")
 
 
 def _requirements(problem):
