@@ -40,8 +40,8 @@ class Run:
         """The output folder ``<root>/<sub>`` (root: --out, else results/<name>), checked now."""
         from synth.io import Output, check_name
 
-        check_name(name, key="name", what="a results name")
-        root = Path(self.args.out) if self.args.out else Path("results") / name
+        root = Path(self.args.out) if self.args.out else Path("results") / check_name(name, key="name",
+                                                                                        what="a results name")
         target = root / sub if sub else root
         return Output(target, force=self.args.force, root=root if sub else None)
 

@@ -91,9 +91,20 @@ def jsonable(obj, path="", nulled=None):
         return str(obj)
 
 
+def _plain(obj):
+    """json's ``default``: numpy scalars and arrays, tuples."""
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
+
+
 def dumps_json(obj, indent=None) -> str:
     """JSON text of an object; non-finite numbers become null and a top-level ``"non_finite"`` list
     names where (a note for the reader)."""
+    try:  # the common case: everything finite
+        return json.dumps(obj, indent=indent, allow_nan=False, default=_plain)
+    except (ValueError, TypeError):
+        pass
     nulled: list = []
     clean = jsonable(obj, "", nulled)
     if nulled and isinstance(clean, dict):

@@ -221,7 +221,10 @@ def to_si(value, kind: str) -> float:
             q = _quantity(value, k)
             number, unit = 1.0, value.strip()
         else:
-            number = float(m.group("num")) / (float(m.group("den")) if m.group("den") else 1.0)
+            den = float(m.group("den")) if m.group("den") else 1.0
+            if den == 0:
+                raise UnitParseError(describe(kind), f"{_short(value)}, a division by zero")
+            number = float(m.group("num")) / den
             unit = m.group("unit")
         try:
             factor, dim, per_angle = _unit_facts(unit, k)

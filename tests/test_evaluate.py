@@ -11,7 +11,7 @@ import pytest
 from synth.cli import main
 from synth.evaluation import evaluate
 from synth.model import lsm
-from tests.conftest import EXAMPLE, example_text, run_cli, write_problem
+from tests.conftest import EXAMPLE, example_text, write_problem
 
 DEG = math.pi / 180
 
@@ -26,10 +26,9 @@ CONTRACT = {
 }
 
 
-def test_json_contract_and_files(tmp_path):
-    proc = run_cli("evaluate", EXAMPLE, "--json", "--plots", "--out", tmp_path / "out", cwd=tmp_path)
-    assert proc.returncode == 0, proc.stderr
-    obj = json.loads(proc.stdout)  # exactly one JSON object
+def test_json_contract_and_files(tmp_path, capsys):
+    assert main(["evaluate", str(EXAMPLE), "--json", "--plots", "--out", str(tmp_path / "out")]) == 0
+    obj = json.loads(capsys.readouterr().out)  # exactly one JSON object
     assert obj["problem"] == "liu2018_example"
     for section, keys in CONTRACT.items():
         assert keys <= set(obj[section]), section

@@ -146,21 +146,22 @@ def test_parametric_resolve_matches_a_fresh_solve(paper, paper_solution):
                                                                        rel=1e-6)
 
 
-def test_infeasible_short_torsion_bar_exits_3_and_names_the_conflict(tmp_path):
+def test_infeasible_short_torsion_bar_exits_3_and_names_the_conflict(tmp_path, capsys):
     text = (PROBLEMS / "liu2018.toml").read_text().replace('torsion_bar_length_max = "400 mm"',
                                                           'torsion_bar_length_max = "100 mm"')
     path = write_problem(tmp_path, text)
-    proc = run_cli("solve", path, "--json", "--out", tmp_path / "out", cwd=tmp_path)
-    assert proc.returncode == 3, proc.stderr
-    assert "Traceback" not in proc.stderr
-    err = proc.stderr.strip()
+    code = main(["solve", str(path), "--json", "--no-suggestions", "--out", str(tmp_path / "out")])
+    cap = capsys.readouterr()
+    assert code == 3, cap.err
+    assert "Traceback" not in cap.err
+    err = cap.err.strip()
     assert len(err.splitlines()) == 1 and "shear_stress" in err and "no_torque_reversal" in err
-    obj = json.loads(proc.stdout)
+    obj = json.loads(cap.out)
     assert obj["solver"]["status"] == "infeasible"
     assert {"shear_stress", "no_torque_reversal"} <= {c["name"] for c in obj["solver"]["conflicts"]}
 
 
-def test_solve_cli_json_contract_and_solution_roundtrip(tmp_path):
+def test_solve_cli_json_contract_and_solution_roundtrip(tmp_path, capsys):
     out = tmp_path / "out"
     proc = run_cli("solve", PROBLEMS / "liu2018.toml", "--json", "--plots", "--out", out, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -173,9 +174,8 @@ def test_solve_cli_json_contract_and_solution_roundtrip(tmp_path):
     assert {"metrics", "checks", "design", "curve", "adjustment"} <= set(obj)
     for name in ("solution.json", "report.md", "force.png", "energy.png"):
         assert (out / name).stat().st_size > 0
-    again = run_cli("evaluate", out / "solution.json", "--json", "--out", tmp_path / "again", cwd=tmp_path)
-    assert again.returncode == 0, again.stderr + again.stdout[-500:]
-    assert json.loads(again.stdout)["design"] == pytest.approx(obj["design"])
+    assert main(["evaluate", str(out / "solution.json"), "--json", "--out", str(tmp_path / "again")]) == 0
+    assert json.loads(capsys.readouterr().out)["design"] == pytest.approx(obj["design"])
 
 
 @pytest.mark.parametrize("line,key", [

@@ -9,7 +9,6 @@ import math
 import time
 
 import numpy as np
-from scipy.stats import qmc
 
 from synth.evaluation import evaluate
 from synth.model import lsm, torsion_bar
@@ -57,6 +56,13 @@ def repair(x: np.ndarray, problem: Problem, vs: VariableSet) -> np.ndarray:
     return np.clip(x, vs.lower, vs.upper)
 
 
+def latin_hypercube(n: int, dims: int, seed: int) -> np.ndarray:
+    """n points of a seeded Latin hypercube in [0, 1)^dims: one point in each of n strata per dimension."""
+    rng = np.random.default_rng(seed)
+    strata = np.argsort(rng.random((dims, n)), axis=1).T
+    return (strata + rng.random((n, dims))) / n
+
+
 def start_points(problem: Problem, vs: VariableSet) -> list:
     """The multistart points (SI): the [design] (if any), the [variables] inits, then a seeded
     Latin hypercube within the bounds (log-uniform where a bound spans more than a decade)."""
@@ -70,7 +76,7 @@ def start_points(problem: Problem, vs: VariableSet) -> list:
     starts = starts[:n]
     free = np.flatnonzero(vs.free)
     if len(starts) < n and free.size:
-        u = qmc.LatinHypercube(d=free.size, rng=np.random.default_rng(problem.solver.seed)).random(n - len(starts))
+        u = latin_hypercube(n - len(starts), free.size, problem.solver.seed)
         for row in u:
             x = centre.copy()
             for j, i in enumerate(free):

@@ -200,6 +200,9 @@ def _design(problem):
               f"a spring in tension (compression {worst.min() * 1e3:.3g} mm at q = {at:.3g} deg)")
 
 
+_POSITIVE = tuple(n for n in DESIGN_PARAMETERS if n != "phi")
+
+
 def _variables(problem):
     for name, bounds in problem.variables.items():
         full = f"variables.{name}"
@@ -208,12 +211,17 @@ def _variables(problem):
 
             _fail(problem, full, f"a design parameter{suggest(name, DESIGN_PARAMETERS)}", repr(name))
         lo, hi, init = bounds
+        fixed = lo is not None and lo == hi == init
         for part, v in (("min", lo), ("max", hi), ("init", init)):
             if v is not None:
+                where = full if fixed else f"{full}.{part}"
                 try:
                     check_si(v, DESIGN_PARAMETERS[name])
                 except UnitParseError as err:
-                    _fail(problem, f"{full}.{part}", err.expected, err.found)
+                    _fail(problem, where, err.expected, err.found)
+                if name in _POSITIVE and not (v > 0 or (name == "q_st" and v == 0 and part == "min")):
+                    _fail(problem, where, f"a positive {name} ({describe(DESIGN_PARAMETERS[name])})",
+                          _number_text(v, DESIGN_PARAMETERS[name]))
         if lo is not None and hi is not None and lo > hi:
             _fail(problem, full, "min <= max", f"min {lo:g} > max {hi:g} (SI)")
 

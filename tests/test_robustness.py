@@ -1,0 +1,160 @@
+"""Kills leave complete results; fuzzed problem files never end in a traceback."""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import pytest
+import tomli_w
+
+from synth.cli import main
+from tests.conftest import EXAMPLE, PROBLEMS
+
+
+def _spawn(args, cwd):
+    return subprocess.Popen([sys.executable, "-m", "synth", *map(str, args)], cwd=cwd, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+
+
+def _fingerprint(folder: Path, read) -> tuple:
+    """What a complete result of one run looks like: its file names and what it computed."""
+    names = frozenset(p.name for p in folder.iterdir())
+    return names, read(folder)
+
+
+def _killed_runs(tmp_path, args_old, args_new, out, read, fractions, sub=None):
+    """Run old to completion, then kill new at fractions of its duration; each time the command's folder
+    (``out`` or ``out/sub``) is the old or the new complete result; a final rerun leaves no temporary file."""
+    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_old)], cwd=tmp_path).returncode == 0
+    folder = out / sub if sub else out
+    old = _fingerprint(folder, read)
+    t = time.perf_counter()
+    probe = tmp_path / "probe"
+    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new[:-1]), probe], cwd=tmp_path).returncode == 0
+    duration = time.perf_counter() - t
+    new = _fingerprint(probe / sub if sub else probe, read)
+    assert new != old
+    seen = set()
+    for fraction in fractions:
+        proc = _spawn(args_new, tmp_path)
+        time.sleep(fraction * duration)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        state = _fingerprint(folder, read)
+        assert state in (old, new), (fraction, state)
+        seen.add("new" if state == new else "old")
+        old = state  # the next kill starts from what is there now
+    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new)], cwd=tmp_path).returncode == 0
+    assert _fingerprint(folder, read) == new
+    leftovers = [p for p in out.parent.rglob("*") if "synth-stage" in p.name or "synth-tmp" in p.name
+                 or "synth-old" in p.name]
+    assert not leftovers, leftovers
+    return seen
+
+
+def test_kill_9_during_solve_leaves_the_previous_or_the_new_result(tmp_path):
+    data = tomllib.loads((PROBLEMS / "liu2018.toml").read_text())
+    data["solver"]["multistart"] = 4
+    (tmp_path / "old.toml").write_text(tomli_w.dumps(data))
+    data["objective"]["spring_energy_max"] = "36 J"
+    (tmp_path / "new.toml").write_text(tomli_w.dumps(data))
+    out = tmp_path / "out"
+
+    def read(folder):
+        sol = json.loads((folder / "solve.json").read_text())
+        spec = json.loads((folder / "solution.json").read_text())
+        return round(sol["design"]["k"], 6), spec["objective"]["spring_energy_max"]
+
+    seen = _killed_runs(tmp_path, ["solve", "old.toml", "--out", out], ["solve", "new.toml", "--out", out],
+                        out, read, (0.6, 0.8, 0.9, 0.97))
+    assert seen  # every state observed was a complete one
+
+
+def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(tmp_path):
+    data = tomllib.loads(EXAMPLE.read_text())
+    data["scenarios"] = [s for s in data["scenarios"] if s["name"] in ("fixed_end", "sine_1hz", "step_2mm")]
+    (tmp_path / "old.toml").write_text(tomli_w.dumps(data))
+    for s in data["scenarios"]:
+        s["duration"] = "4 s"
+    (tmp_path / "new.toml").write_text(tomli_w.dumps(data))
+    out = tmp_path / "out"
+
+    def read(folder):
+        sim = json.loads((folder / "simulation.json").read_text())
+        return tuple(sorted((s["name"], json.loads((folder / f"{s['name']}.json").read_text())["duration"])
+                            for s in sim["scenarios"]))
+
+    _killed_runs(tmp_path, ["simulate", "old.toml", "--out", out], ["simulate", "new.toml", "--out", out],
+                 out, read, (0.5, 0.8, 0.95), sub="simulation")
+
+
+# -- fuzzing ---------------------------------------------------------------------------------------
+
+POOL = [float("nan"), float("inf"), -float("inf"), -1, 0, 1, 2**62, -(2**62), 1e300, -1e-300, 0.5, "", "abc",
+        "1e999 mm", "9**9**9 mm", "nan mm", "1 ns", "1e-300 N*m/deg", "100 N", "0 mm", "-5 mm", "15 deg",
+        "1/0 mm", "(((((mm", "2 N*m/deg", "1 kg", "1 s", "1 Hz", [], [1, 2], [float("nan")], ["1 mm", "x"],
+        {}, {"min": "1 mm"}, {"x": 1}, True, False, "x" * 300, "\n", "../../x", "/abs/path", "\u00e9\u00e8",
+        "1e+32 mm", "1 mm\n", "smooth", "stick_slip", "force_error", "max"]
+
+
+def _mutate(data: dict, rng: random.Random) -> dict:
+    data = json.loads(json.dumps(data))
+    for _ in range(rng.randint(1, 3)):
+        section = rng.choice(list(data))
+        table = data[section]
+        if isinstance(table, list):
+            if not table:
+                continue
+            table = rng.choice(table)
+        roll = rng.random()
+        if not isinstance(table, dict) or roll < 0.05:
+            data[section] = rng.choice(POOL)
+        elif roll < 0.15 and table:
+            table.pop(rng.choice(list(table)))
+        elif roll < 0.22:
+            table[rng.choice(["strok", "e_mx", "x", "k", "name"])] = rng.choice(POOL)
+        elif table:
+            table[rng.choice(list(table))] = rng.choice(POOL)
+    return data
+
+
+def test_fuzzed_problem_files_never_end_in_a_traceback(tmp_path, capsys):
+    """600 seeded mutations of the example (values from a pool of bad and absurd ones, keys dropped or
+    misspelt, sections replaced), as TOML and as JSON: exit codes 0-4 only, one line on stderr for
+    errors, no traceback, and --json always exactly one object."""
+    base = tomllib.loads(EXAMPLE.read_text())
+    rng = random.Random(2026)
+    codes = {}
+    out = tmp_path / "out"
+    for i in range(600):
+        data = _mutate(base, rng)
+        if i % 2:
+            path = tmp_path / f"f{i}.json"
+            path.write_text(json.dumps(data))  # NaN and Infinity as JSON literals
+        else:
+            try:
+                text = tomli_w.dumps(data)
+            except (TypeError, ValueError):
+                continue
+            path = tmp_path / f"f{i}.toml"
+            path.write_text(text)
+        code = main(["evaluate", str(path), "--json", "--out", str(out)])
+        cap = capsys.readouterr()
+        assert code in (0, 1, 2, 3, 4), (i, code, cap.err)
+        assert "Traceback" not in cap.err and "internal error" not in cap.err, (i, cap.err)
+        obj = json.loads(cap.out)  # exactly one object
+        assert isinstance(obj, dict)
+        if code == 2:
+            assert len(cap.err.strip().splitlines()) == 1 and obj["error"]["exit_code"] == 2
+        codes[code] = codes.get(code, 0) + 1
+        path.unlink()
+    assert sum(codes.values()) >= 500
+    assert codes.get(2, 0) > 200 and codes.get(0, 0) + codes.get(1, 0) > 20, codes  # both kinds were reached
