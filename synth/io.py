@@ -397,6 +397,39 @@ def prepare_output_dir(path, force: bool = False) -> Path:
 MAX_DATA_BYTES = 64 * 1024 * 1024
 
 
+def read_text_file(path, what: str = "text file", max_bytes: int = MAX_DATA_BYTES) -> str:
+    """The text of a regular UTF-8 file of at most ``max_bytes`` (a leading BOM dropped).
+
+    A missing, special (FIFO, device, directory: refused before opening), oversized, binary or
+    non-UTF-8 file is a one-line ProblemError naming it.
+    """
+    import stat
+
+    p = Path(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise ProblemError(p, None, f"an existing {what}", "no such file") from None
+    except OSError as err:
+        raise ProblemError(p, None, f"a readable {what}", err.strerror or str(err)) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ProblemError(p, None, f"a {what}", "a directory")
+    if not stat.S_ISREG(st.st_mode):
+        raise ProblemError(p, None, f"a regular {what}", "a FIFO, socket or device")
+    if st.st_size > max_bytes:
+        raise ProblemError(p, None, f"a {what} of at most {max_bytes} bytes", f"{st.st_size} bytes")
+    try:
+        raw = p.read_bytes()
+    except OSError as err:
+        raise ProblemError(p, None, f"a readable {what}", err.strerror or str(err)) from None
+    if b"\x00" in raw:
+        raise ProblemError(p, None, f"a text {what}", "binary content")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        raise ProblemError(p, None, f"a UTF-8 {what}", f"undecodable bytes at offset {err.start}") from None
+
+
 def read_numeric_csv(path, min_columns: int = 2, min_rows: int = 2):
     """Read a CSV of numbers with an optional header row (``#`` lines are comments).
 
@@ -407,29 +440,11 @@ def read_numeric_csv(path, min_columns: int = 2, min_rows: int = 2):
     """
     import csv
     import io
-    import stat
 
     import numpy as np
 
     p = Path(path)
-    try:
-        st = os.stat(p)
-    except OSError as err:
-        raise ProblemError(p, None, "an existing CSV file", err.strerror or "no such file") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise ProblemError(p, None, "a regular CSV file", "a directory, FIFO or device")
-    if st.st_size > MAX_DATA_BYTES:
-        raise ProblemError(p, None, f"a CSV file of at most {MAX_DATA_BYTES} bytes", f"{st.st_size} bytes")
-    try:
-        raw = p.read_bytes()
-    except OSError as err:
-        raise ProblemError(p, None, "a readable CSV file", err.strerror or str(err)) from None
-    if b"\x00" in raw:
-        raise ProblemError(p, None, "a text CSV file", "binary content")
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as err:
-        raise ProblemError(p, None, "a UTF-8 CSV file", f"undecodable bytes at offset {err.start}") from None
+    text = read_text_file(p, "CSV file", MAX_DATA_BYTES)
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
     header = None
     if rows and not _is_number(rows[0][0]):

@@ -12,7 +12,6 @@ import json
 import math
 import os
 import re
-import stat
 import tomllib
 from pathlib import Path
 from types import SimpleNamespace
@@ -155,29 +154,10 @@ def read_file(path) -> dict:
     Only a regular UTF-8 text file of at most 4 MiB is read (a FIFO, a device or a directory is
     refused before it is opened).
     """
+    from synth.io import read_text_file
+
     p = Path(path)
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        raise ProblemError(p, None, "an existing problem file", "no such file") from None
-    except OSError as err:
-        raise ProblemError(p, None, "a readable problem file", err.strerror or str(err)) from None
-    if stat.S_ISDIR(st.st_mode):
-        raise ProblemError(p, None, "a problem file", "a directory")
-    if not stat.S_ISREG(st.st_mode):
-        raise ProblemError(p, None, "a regular problem file", "a FIFO, socket or device")
-    if st.st_size > MAX_FILE_BYTES:
-        raise ProblemError(p, None, f"a problem file of at most {MAX_FILE_BYTES} bytes", f"{st.st_size} bytes")
-    try:
-        raw = p.read_bytes()
-    except OSError as err:
-        raise ProblemError(p, None, "a readable problem file", err.strerror or str(err)) from None
-    if b"\x00" in raw:
-        raise ProblemError(p, None, "a text file", "binary content")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise ProblemError(p, None, "a UTF-8 text file", f"undecodable bytes at offset {err.start}") from None
+    text = read_text_file(p, "problem file", MAX_FILE_BYTES)
     return parse_text(text, p, as_json=p.suffix.lower() == ".json")
 
 
@@ -303,9 +283,10 @@ def _torsion_bar(rd, tb, modulus_given) -> TorsionBarSpec:
     material = None
     if tb["material"] is not None:
         if tb["material"] not in materials.MATERIALS:
-            rd.fail("torsion_bar.material",
-                    f"one of {sorted(materials.MATERIALS)}{suggest(tb['material'], materials.MATERIALS)}",
-                    repr(tb["material"])[:80])
+            listed = "; ".join(f"{m.name} (G {m.shear_modulus / 1e9:g} GPa, tau_P {m.allowable_shear_stress / 1e6:g} MPa)"
+                               for m in materials.MATERIALS.values())
+            rd.fail("torsion_bar.material", f"one of {listed}{suggest(tb['material'], materials.MATERIALS)}, "
+                    "or shear_modulus and allowable_shear_stress", repr(tb["material"])[:80])
         material = materials.MATERIALS[tb["material"]]
     for k in ("shear_modulus", "allowable_shear_stress"):
         if tb[k] is None:
