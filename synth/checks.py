@@ -84,7 +84,7 @@ class Check:
     def active(self) -> bool:
         """True when the limit binds: the margin is within the tolerance, or the NLP multiplier is not zero."""
         if self.sense == "==":
-            return True
+            return self.multiplier is not None  # an equality binds in a solve; in a check it just holds
         m = self.margin
         if math.isfinite(m) and abs(m) <= self.tolerance:
             return True
@@ -92,9 +92,11 @@ class Check:
 
     @property
     def shown_margin(self) -> float:
-        """The margin as reports show it: 0 within the tolerance."""
+        """The margin as reports show it: 0 within the tolerance (an equality: its deviation, 0 within
+        round-off of 1e-9 of the limit)."""
         m = self.margin
-        return 0.0 if math.isfinite(m) and abs(m) <= self.tolerance else m
+        allowance = 1e-9 * max(abs(self.limit), 1e-300) if self.sense == "==" else self.tolerance
+        return 0.0 if math.isfinite(m) and abs(m) <= allowance else m
 
     @property
     def status(self) -> str:
@@ -160,5 +162,7 @@ def checks_table(checks, multipliers: bool = False) -> str:
     if multipliers:
         headers.append("multiplier")
         for row, c in zip(rows, checks):
-            row.append("-" if c.multiplier is None else f"{c.multiplier:.4g}")
+            shown = c.multiplier if c.multiplier is not None and c.active else (0.0 if c.multiplier is not None
+                                                                                  else None)
+            row.append("-" if shown is None else f"{shown:.4g}")
     return table(headers, rows)

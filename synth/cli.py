@@ -17,7 +17,8 @@ from synth.errors import ProblemError, SynthError
 
 EXIT_CODES = """exit codes:
   0  success          1  a requirement or check failed          2  bad input, or results that cannot be written
-  3  infeasible (solve: the conflicting requirements and what to change)          4  solver failure"""
+  3  infeasible (solve: the conflicting requirements and what to change; export: no buildable design)
+  4  solver failure, or an internal error          130  interrupted (Ctrl-C)"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -70,6 +71,11 @@ class Run:
         else:
             sys.stdout.write(text + (f"\nwritten to {out.target}/" if out is not None else "") + "\n")
 
+    def fail_line(self, message: str) -> None:
+        """Why the run failed, one line on stderr (also with --quiet)."""
+        self.close_progress()
+        print(f"synth: {' '.join(message.split())}", file=sys.stderr)
+
     def note(self, message: str) -> None:
         """One line on stderr (not with --quiet)."""
         if not self.quiet:
@@ -81,6 +87,15 @@ def _load(path):
     from synth.problem.loader import load_problem
 
     return load_problem(path)
+
+
+def _design(run, problem):
+    """The problem's [design], or the optimum of a solve (said on stderr)."""
+    from synth.api import design_for
+
+    if problem.design is None:
+        run.note(f"{problem.path}: no [design]: using the optimum of synth solve")
+    return design_for(problem)[0]
 
 
 def _commit(out, write):
@@ -131,12 +146,13 @@ def cmd_solve(args) -> int:
     found = obj["solver"].get("suggestions") or []
     if found:
         text += "\nTo make it feasible, change one of (each verified by a solve):\n" + "\n".join(
-            f"  {s['key']} = \"{s['value']}\"  (max force error then {s['max_force_error']:.4g} N)" for s in found)
+            f"  {s['key']} = \"{s['value']}\"  (max force error then {s['max_force_error']:.4g} N)"
+            + (f"; {s['note']}" if s.get("note") else "") for s in found)
     if solution.status != "optimal":
         hint = f"; try {found[0]['key']} = \"{found[0]['value']}\"" if found else ""
         obj["error"] = {"message": solution.message + hint, "file": str(args.file), "key": None,
                         "exit_code": EXIT[solution.status]}
-        run.note(f"{args.file}: {solution.message}{hint}")
+        run.fail_line(f"{args.file}: {solution.message}{hint}")
     run.emit(obj, text, out)
     return EXIT[solution.status]
 
@@ -152,7 +168,7 @@ def _scenario_names(problem, names):
 
 
 def cmd_simulate(args) -> int:
-    from synth.api import design_for, simulate
+    from synth.api import simulate
     from synth.outputs import write_scenario, write_simulation
 
     run = Run(args)
@@ -161,7 +177,7 @@ def cmd_simulate(args) -> int:
         raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate", "nothing")
     count = _scenario_names(problem, args.scenario)
     out = run.output(problem.name, "simulation")
-    design, _ = design_for(problem)
+    design = _design(run, problem)
     update = run.progress(count, "scenarios")
 
     def finished(result):  # each finished scenario is in the stage at once
@@ -174,7 +190,8 @@ def cmd_simulate(args) -> int:
     except KeyboardInterrupt:
         kept = out.keep_partial()
         if kept is not None:
-            run.note(f"interrupted: the finished scenarios are in {kept}/; {out.target}/ keeps the previous result")
+            before = f"{out.target}/ keeps the previous result" if out.target.exists() else "nothing else was written"
+            run.note(f"interrupted: the finished scenarios are in {kept}/; {before}")
         raise
     except BaseException:
         out.abort()
@@ -185,7 +202,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    from synth.api import design_for, verify
+    from synth.api import verify
     from synth.outputs import write_verdict
 
     run = Run(args)
@@ -198,19 +215,19 @@ def cmd_verify(args) -> int:
     count = 0 if args.skip_simulation else _scenario_names(problem, None)
     out = run.output(problem.name, "verification")
     needs_design = not args.skip_simulation or problem.plant is None
-    design = design_for(problem)[0] if needs_design else problem.design
+    design = _design(run, problem) if needs_design else problem.design
     update = run.progress(count, "scenarios")
     verdict = verify(problem, design, skip_simulation=args.skip_simulation,
                      on_result=(lambda r: update(1)) if update else None)
     _commit(out, lambda: write_verdict(out, verdict, run.plots))
     if not verdict.passed:
-        run.note(f"{args.file}: {verdict.summary()}")
+        run.fail_line(f"{args.file}: {verdict.summary()}")
     run.emit(verdict.to_json(), verdict.report(), out)
     return 0 if verdict.passed else 1
 
 
 def cmd_tune(args) -> int:
-    from synth.api import design_for, tune
+    from synth.api import tune
     from synth.outputs import write_tuning
 
     run = Run(args)
@@ -218,7 +235,7 @@ def cmd_tune(args) -> int:
     if problem.plant is None and problem.dynamics is None:
         raise ProblemError(args.file, "[plant]", "an identified [plant] or a [dynamics] section to tune on", "neither")
     out = run.output(problem.name, "tuning")
-    design = design_for(problem)[0] if problem.plant is None else problem.design
+    design = _design(run, problem) if problem.plant is None else problem.design
     result = tune(problem, design, seed=args.seed, progress=run.progress(61, "tuning"))
     _commit(out, lambda: write_tuning(out, problem, result, run.plots))
     run.emit(result.to_json(), result.report(), out)
@@ -250,7 +267,6 @@ def cmd_identify(args) -> int:
 def cmd_swept_sine(args) -> int:
     import numpy as np
 
-    from synth.api import design_for
     from synth.frequency.sweep import virtual_sweep
     from synth.outputs import write_frequency_response
 
@@ -273,7 +289,7 @@ def cmd_swept_sine(args) -> int:
         raise ProblemError("<command line>", "--fmin/--cycles/--points", "a sweep of at most 1e8 servo periods",
                            f"{steps:.3g}")
     out = run.output(problem.name, "swept_sine")
-    design, _ = design_for(problem)
+    design = _design(run, problem)
     freqs = np.logspace(math.log10(args.fmin), math.log10(args.fmax), args.points)
     data = virtual_sweep(problem, design, freqs, math.radians(args.amplitude), cycles=args.cycles, coulomb=args.coulomb)
     _commit(out, lambda: write_frequency_response(out, data))
@@ -347,8 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="synth", formatter_class=fmt,
                      description="Optimisation-driven synthesis of low-stiffness mechanisms (torsion bar + radial\n"
                                  "springs) for active constant-force systems, after Liu et al. 2018.",
-                     epilog="commands:\n" + "\n".join(f"  {k:11s} {v[0]}" for k, v in COMMANDS.items())
-                     + "\n\nresults go to results/<name>/ (or --out DIR); see 'synth COMMAND --help'.\n" + EXIT_CODES)
+                     epilog="results go to results/<name>/ (or --out DIR); see 'synth COMMAND --help'.\n" + EXIT_CODES)
     parser.add_argument("--version", action="version", version=f"synth {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
 

@@ -8,6 +8,9 @@ from synth.checks import checks_table
 from synth.evaluation import UNITS_LINE, Evaluation
 from synth.report import DESIGN_UNITS, fmt, table
 
+OBJECTIVE_NAMES = {"force_error_max": "max force error over the stroke", "force_error_rms": "RMS force error",
+                   "spring_energy": "largest spring energy", "weighted": "weighted normalised sum",
+                   "phase_one_violation": "phase one: summed violation (scaled)", "none": "none"}
 OBJECTIVE_UNITS = {"force_error_max": "N", "force_error_rms": "N", "spring_energy": "J", "weighted": "1",
                    "phase_one_violation": "1", "none": "1"}
 
@@ -95,11 +98,14 @@ class Solution:
         out["solver"] = self.solver_json()
         return out
 
-    def to_pandas(self):
-        """The constraint report as a DataFrame (one row per requirement, SI, with multipliers)."""
+    def to_pandas(self, what: str = "checks"):
+        """A DataFrame: ``"checks"`` (the constraint report, one row per requirement, SI, with
+        multipliers), ``"curves"`` or ``"metrics"`` (of the design's evaluation)."""
         import pandas as pd
 
-        return pd.DataFrame([c.to_json() for c in self.checks]).set_index("name")
+        if what == "checks":
+            return pd.DataFrame([c.to_json() for c in self.checks]).set_index("name")
+        return self.evaluation.to_pandas(what)
 
     def plot(self) -> dict:
         """The evaluation figures of the design (matplotlib), by file name."""
@@ -109,10 +115,14 @@ class Solution:
         """Readable report (engineering units: mm, deg, N, N/deg, N*m/deg, MPa, J)."""
         ev = self.evaluation
         lines = [f"synth solve: {ev.problem.name}: {self.status} ({self.ipopt_status})", UNITS_LINE, ""]
-        lines.append(f"objective ({self.objective_kind}): "
+        lines.append(f"objective: {OBJECTIVE_NAMES.get(self.objective_kind, self.objective_kind)} "
                      f"{fmt(self.objective, OBJECTIVE_UNITS.get(self.objective_kind, '1'))}")
         m = ev.metrics
-        lines.append(f"max force error {fmt(m['max_force_error'], 'N')} over the stroke, "
+        rated = ev.problem.requirements.rated_force
+        which = "the optimum" if self.status == "optimal" else "the least-violation point of phase one" \
+            if self.status == "infeasible" else "the last iterate"
+        lines.append(f"{which}: max force error {fmt(m['max_force_error'], 'N')} over the stroke "
+                     f"({m['max_force_error'] / rated:.2%} of the rated force), "
                      f"{fmt(m['max_force_error_window'], 'N')} over the control window; "
                      f"spring energy {fmt(m['spring_energy_max'], 'J')}")
         lines.append(f"starts {self.starts}, converged {self.starts_converged}, IPOPT iterations {self.iterations}, "
@@ -121,7 +131,8 @@ class Solution:
             lines.append(self.message)
         lines += ["", "Design", table(["parameter", "value"],
                                       [[k, fmt(v, DESIGN_UNITS[k])] for k, v in ev.design.to_dict().items()]), ""]
-        lines += [f"Requirements (dense re-check on {len(ev.curve['q'])} points; multipliers of the NLP rows)",
+        lines += [f"Requirements (dense re-check on {len(ev.curve['q'])} points; multiplier: the change of the "
+                  "normalised objective per SI unit of the limit, positive where an upper limit binds)",
                   checks_table(self.checks, multipliers=True), ""]
         bad = [c.name for c in self.checks if not c.passed]
         lines.append("Dense re-check: " + ("every requirement holds" if not bad else "VIOLATED: " + ", ".join(bad)))

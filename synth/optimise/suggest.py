@@ -54,6 +54,18 @@ def _loosened(problem, requirement, limit):
         return problem
 
 
+def _plausibility(key: str, value_si: float) -> str:
+    """A note where a suggested value is beyond what a built-in material or part offers ("" otherwise)."""
+    if key == "torsion_bar.allowable_shear_stress":
+        from synth.materials import MATERIALS
+
+        best = max(MATERIALS.values(), key=lambda m: m.allowable_shear_stress)
+        if value_si > best.allowable_shear_stress:
+            return (f"above every built-in torsion-bar material (the highest: {best.name}, "
+                    f"{best.allowable_shear_stress / 1e6:g} MPa)")
+    return ""
+
+
 def suggestions(problem, solution, count: int = 3, progress=None) -> list:
     """Up to ``count`` verified changes for an infeasible solve: [{"key", "value", "requirement",
     "change", "max_force_error", "objective"}], smallest relative change first."""
@@ -96,7 +108,9 @@ def suggestions(problem, solution, count: int = 3, progress=None) -> list:
                 out.append({"key": r.key, "value": text, "requirement": name,
                             "change": abs(new_key - old_key) / max(abs(old_key), 1e-300),
                             "max_force_error": s.evaluation.metrics["max_force_error"],
-                            "objective": s.objective, "objective_kind": s.objective_kind})
+                            "objective": s.objective, "objective_kind": s.objective_kind,
+                            "note": _plausibility(r.key, changed.torsion_bar.allowable_shear_stress
+                                                  if r.key == "torsion_bar.allowable_shear_stress" else new_key)})
                 break
-    out.sort(key=lambda d: d["change"])
+    out.sort(key=lambda d: (bool(d["note"]), d["change"]))  # plausible changes first, smallest first
     return out[:count]

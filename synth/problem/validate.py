@@ -105,7 +105,7 @@ def validate(problem) -> None:
         _fail(problem, "problem.name", "letters, digits, '-' and '_' only (1 to 64 of them)", repr(problem.name))
     check_value(problem, "problem.title", SECTIONS["problem"]["title"], problem.title)
     _requirements(problem)
-    check_section(problem, "envelope", problem.envelope)
+    _envelope(problem)
     _torsion_bar(problem)
     _springs(problem)
     if problem.design is not None:
@@ -151,6 +151,14 @@ def _requirements(problem):
     if req.control_window > req.stroke:
         _fail(problem, "requirements.control_window", "at most the stroke",
               f"{math.degrees(req.control_window):g} deg > {math.degrees(req.stroke):g} deg")
+
+
+def _envelope(problem):
+    env = problem.envelope
+    check_section(problem, "envelope", env)
+    if env.r_min + env.hinge_gap_min >= env.e_max:
+        _fail(problem, "envelope.r_min", "r_min + hinge_gap_min below e_max (room for the inner and outer hinges)",
+              f"{env.r_min * 1e3:g} mm + {env.hinge_gap_min * 1e3:g} mm >= {env.e_max * 1e3:g} mm")
 
 
 def _torsion_bar(problem):
