@@ -387,8 +387,13 @@ def _dynamics(rd, table, envelope) -> Dynamics:
             vals[k] = x if which == "rotational" else x * R
         if vals[k] < 0:
             rd.fail(f"dynamics.{k}", "a friction >= 0", f"{vals[k]:g} N*m")
-    for k in ("J_motor", "J2", "motor_time_constant", "speed_limit", "torque_limit", "servo_period",
-              "friction_velocity", "motor_gain", "motor_damping"):
+    parts = [k for k in ("J_motor", "J_brake", "gear_ratio", "J_reducer", "J_coupling", "J_in") if k in table]
+    if vals["J1"] is not None and parts:
+        rd.fail(f"dynamics.{parts[0]}", "J1 given whole, or its parts (Eq. 44), not both", f"J1 and {parts[0]}")
+    if vals["J1"] is None and vals["J_motor"] is None:
+        rd.fail("dynamics.J_motor", "the required key 'J_motor' (or J1 given whole) in [dynamics]", "nothing")
+    for k in ("J1", "J_motor", "J2", "motor_time_constant", "speed_limit", "torque_limit", "servo_period",
+              "friction_velocity", "motor_gain", "motor_damping", "speed_loop_gain"):
         rd.positive(vals[k], f"dynamics.{k}")
     for k in ("J_brake", "J_reducer", "J_coupling", "J_in", "sensor_noise", "sensor_resolution"):
         if vals[k] < 0:
@@ -399,8 +404,11 @@ def _dynamics(rd, table, envelope) -> Dynamics:
     if vals["substeps"] < 1:
         rd.fail("dynamics.substeps", "at least 1", str(vals["substeps"]))
     i = vals.pop("gear_ratio")
-    J1 = (vals.pop("J_motor") + vals.pop("J_brake")) * i * i + vals.pop("J_reducer") + vals.pop("J_coupling") \
-        + vals.pop("J_in")
+    J1 = vals.pop("J1")
+    parts = (vals.pop("J_motor") or 0.0, vals.pop("J_brake"), vals.pop("J_reducer"), vals.pop("J_coupling"),
+             vals.pop("J_in"))
+    if J1 is None:  # Eq. 44
+        J1 = (parts[0] + parts[1]) * i * i + parts[2] + parts[3] + parts[4]
     return Dynamics(J1=J1, **vals)
 
 

@@ -91,7 +91,8 @@ SECTIONS: dict[str, dict[str, Key]] = {
 # rotational (N*m*s/rad) or at the sling (N*s/m, times R^2); Coulomb friction as a torque (N*m) or
 # a force at the sling (N, times R).
 SECTIONS["dynamics"] = {
-    "J_motor": Key("inertia", True, doc="motor rotor, motor side"),
+    "J1": Key("inertia", False, None, "input-side inertia at the LSM input, given whole (instead of Eq. 44's parts)"),
+    "J_motor": Key("inertia", False, None, "motor rotor, motor side (required unless J1 is given)"),
     "J_brake": Key("inertia", False, 0.0, "brake, motor side"),
     "gear_ratio": Key("float", False, 1.0, "i, motor turns per LSM input turn"),
     "J_reducer": Key("inertia", False, 0.0, "reducer, LSM side"),
@@ -104,11 +105,14 @@ SECTIONS["dynamics"] = {
     "coulomb_input": Key("friction", False, 0.0, "Coulomb, input terminal to ground"),
     "coulomb_output": Key("friction", False, 0.0, "Coulomb, output terminal (reel) to ground"),
     "coulomb_relative": Key("friction", False, 0.0, "Coulomb, between the terminals"),
-    "friction_model": Key("str", False, "smooth", '"smooth" (tanh) | "stick_slip" (Karnopp)'),
-    "friction_velocity": Key("angular_speed", False, 0.01, "tanh width / stick band"),
+    "friction_model": Key("str", False, "stick_slip", '"stick_slip" (Karnopp, every pair) | "smooth" (tanh)'),
+    "friction_velocity": Key("angular_speed", False, 0.01, "Karnopp stick band / tanh width"),
     "motor_gain": Key("float", True, doc="Km of the speed loop (Eq. 52)"),
     "motor_time_constant": Key("time", True, doc="Tm (Eq. 52)"),
     "motor_damping": Key("float", True, doc="xi_m (Eq. 52)"),
+    "speed_loop_gain": Key("rotational_damping", False, None,
+                           "k_v: drive torque per unit speed error at the LSM input; absent: an ideal speed "
+                           "source (Eq. 52-53)"),
     "speed_limit": Key("angular_speed", True, doc="at the LSM input"),
     "torque_limit": Key("torque", True, doc="at the LSM input"),
     "servo_period": Key("time", False, 1e-3),
@@ -168,6 +172,7 @@ SECTIONS["verification"] = {
     "steady_state_error_max": Key("force", doc="fixed-end scenarios"),
     "dynamic_force_error_max": Key("force", doc="scenarios with a moving sling end or payload"),
     "peak_q_max": Key("angle", doc="every scenario"),
+    "settling_time_max": Key("time", doc="4 / |Re p| of the slowest closed-loop pole, each loop"),
     "controller_hf_gain_max": Key("float", doc="tune: bound of |C Gc| at high frequency, (rad/s)/N"),
 }
 

@@ -178,13 +178,16 @@ class Dynamics:
 
     Attributes
     ----------
-    J1 : input-side inertia (J_motor + J_brake) i^2 + J_reducer + J_coupling + J_in (Eq. 44), kg*m^2
+    J1 : input-side inertia (J_motor + J_brake) i^2 + J_reducer + J_coupling + J_in (Eq. 44), or
+        given whole, kg*m^2
     J2 : reel and output terminal, kg*m^2
     mu1, mu2, mu3 : viscous friction: input-ground, input-output, output-ground, N*m*s/rad
     coulomb_input, coulomb_output, coulomb_relative : Coulomb friction torques, N*m
     friction_model : "smooth" (F_C tanh(v / v_s)) or "stick_slip" (Karnopp stick band)
     friction_velocity : v_s, the tanh width or the stick band, rad/s
     motor_gain, motor_time_constant, motor_damping : Km, Tm (s), xi_m of Eq. 52
+    speed_loop_gain : k_v, the drive's torque per unit speed error at the LSM input, N*m*s/rad;
+        None: an ideal speed source (the paper's Eq. 52-53)
     speed_limit : at the LSM input, rad/s;  torque_limit : at the LSM input, N*m
     servo_period : s;  sensor_noise : RMS, N;  sensor_resolution : N;  delay : one period
     substeps : RK4 steps per servo period
@@ -213,6 +216,7 @@ class Dynamics:
     substeps: int = 2
     jit: bool = True
     source: str = ""
+    speed_loop_gain: float | None = None
 
 
 @dataclass(frozen=True)
@@ -279,6 +283,7 @@ class Verification:
     dynamic_force_error_max : scenarios with a moving end or a payload, N
     peak_q_max : every scenario, rad
     controller_hf_gain_max : ``synth tune``'s bound of |C(jw) Gc(jw)| as w -> inf, (rad/s)/N
+    settling_time_max : bound of 4 / |Re p| for the slowest closed-loop pole p of each loop, s
     """
 
     bandwidth_min: float | None = None
@@ -288,3 +293,4 @@ class Verification:
     dynamic_force_error_max: float | None = None
     peak_q_max: float | None = None
     controller_hf_gain_max: float | None = None
+    settling_time_max: float | None = None
