@@ -1,28 +1,56 @@
 """Time-domain model of the ACFS (model.md section 5, Eq. 44-52) as a compiled CasADi step.
 
-States: theta1, omega1 (LSM input terminal), w, a (the drive's speed-loop reference and its
-derivative), and, when the reel is free, theta2, omega2. The drive is a speed servo whose closed
-loop is Km/(Tm^2 s^2 + 2 xi_m Tm s + 1) (Eq. 52) on the command clipped to the speed limit; it
-supplies the torque that tracking needs, clipped to the torque limit, so that J1, mu1 and the
-input friction load it and a saturated drive lags. The LSM torque is the nonlinear
-:func:`synth.model.lsm.torque` of the design.
+Bodies: the input side J1 (motor, brake, reducer, coupling, LSM input terminal; Eq. 44) at angle
+theta1, and the reel J2 (LSM output terminal) at theta2; q = theta1 - theta2. The LSM torque is the
+nonlinear :func:`synth.model.lsm.torque` of the design.
+
+The drive (two models, chosen by ``[dynamics] speed_loop_gain``):
+
+- ``"ideal"`` (no speed_loop_gain: the paper's Eq. 52-53): a speed source. The reference filter
+  Tm^2 w'' + 2 xi_m Tm w' + w = Km sat(u, speed limit) (Eq. 52) gives w; the drive supplies the
+  torque tau = J1 (w' + (w - w1)/Tm) + load that makes w1 track w (computed torque), clipped to the
+  torque limit, so J1, mu1 and the input friction act only at the limit.
+- ``"servo"`` (speed_loop_gain k_v given): a proportional speed loop acting on the real inertia
+  through Eq. 47. With the same reference filter,
+
+      tau = sat(k_v (w - w1), torque limit)
+      J1 w1' = tau - mu1 w1 - f1 - T_LSM(q) - mu2 (w1 - w2) - f_rel                 (Eq. 47)
+
+  The drive yields under load: a steady LSM torque T needs a standing speed error T / k_v. With the
+  reel held, G1(s) = k_v Gm(s) (mu2 s + K_t) / (R (J1 s^2 + (k_v + mu1 + mu2) s + K_t)): four poles
+  and one zero like the identified Eq. 60, and Eq. 53 as k_v -> infinity (synth.frequency.transfer).
 
 The sling: "prescribed" (theta2 given: fixed end or an excitation source; the sling force is what
-holds the reel, F = [T_LSM + mu2 (w1 - w2) - mu3 w2 - Fc3 fr(w2) - J2 a2] / R) or "free" (the reel
-carries a load F_app(t) and an optional payload mass m hanging on the sling:
-(J2 + m R^2) a2 = T_LSM + friction - R (F_app - F_g), sling force F = F_app - F_g + m R a2,
-with F_g a compressive ground contact under the payload).
+holds the reel, F = [T_LSM + mu2 (w1 - w2) + f_rel - mu3 w2 - f3 - J2 a2] / R, Eq. 48) or "free" (the
+reel carries a load F_app(t) and an optional payload mass m on the sling:
+(J2 + m R^2) a2 = T_LSM + mu2 (w1 - w2) + f_rel - mu3 w2 - f3 - R (F_app - F_g), sling force
+F = F_app - F_g + m R a2, with F_g a compressive ground contact under the payload).
 
-Coulomb friction: "smooth" is F_C tanh(v / v_s); "stick_slip" is Karnopp's model on the reel to
-ground pair (inside |v| < v_s the friction holds the reel up to F_C and brings it to rest) and a
-saturated-linear sign, F_C clip(v / v_s, -1, 1), on the other pairs.
+Coulomb friction on the three pairs (input-ground f1, relative f_rel, reel-ground f3), F_C sgn(v)
+while a pair slides (Eq. 45-46):
+
+- ``"stick_slip"`` (Karnopp): inside the stick band |v| < v_s a pair transmits the torque that keeps
+  it locked (with a correction that brings v to zero in 2 substeps), up to F_C. A sliding pair adds
+  a constant torque and no damping, so the small-signal model is the linear one; a stuck pair locks.
+  Where two pairs could both hold (the drive side and the LSM at a fixed end), the drive-side pair
+  takes the torque first: it sits between the motor and the input terminal. The prescribed reel's
+  pair holds nothing inside its band (the sling does). With the ideal drive the input cannot stick
+  (its speed is imposed): f1 and f_rel then follow F_C clip(v / v_s, -1, 1).
+- ``"smooth"``: F_C tanh(v / v_s) on every pair. Near v = 0 it acts as a damper of F_C / v_s.
 
 Each servo period: measure the force (noise, quantisation, optional one-period delay), run the
-discrete controller, hold the command, integrate with RK4 substeps. The step is one CasADi
-Function; ``mapaccum`` runs it over the whole horizon in compiled code.
+discrete controller, hold the command, integrate with RK4 substeps. The step is one CasADi Function
+whose numeric inputs are the state, the per-period inputs and a parameter vector (``PARAMS``: the
+drive, friction, controller and scenario values), so one compiled function serves every controller
+and every [dynamics] value of the same structure (:class:`Structure`); ``mapaccum`` runs it over
+the horizon in compiled code.
 """
 
 from __future__ import annotations
+
+import dataclasses
+import shutil
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -36,198 +64,258 @@ from synth.problem.types import ControllerSpec, Dynamics
 N_INPUTS = 9
 #: Per-step outputs of the simulation, in order.
 OUTPUTS = ("force", "lsm_force", "q", "omega1", "motor_torque", "command", "theta2", "omega2", "measured")
+#: The parameter vector of the compiled step, in order (SI).
+PARAMS = ("mass", "enabled", "ground_stiffness", "ground_damping", "q_st", "brake",
+          "J1", "J2", "mu1", "mu2", "mu3", "coulomb_input", "coulomb_relative", "coulomb_output",
+          "friction_velocity", "motor_gain", "motor_time_constant", "motor_damping", "speed_loop_gain",
+          "speed_limit", "torque_limit", "sensor_resolution",
+          "ctrl_A11", "ctrl_A12", "ctrl_A21", "ctrl_A22", "ctrl_B1", "ctrl_B2", "ctrl_C1", "ctrl_C2", "ctrl_D")
+#: States of the discrete controller C(s) Gc(s) (Eq. 61-62 make it second order).
+N_CTRL = 2
 
 
 def _sat(x, limit):
     return ca.fmin(ca.fmax(x, -limit), limit)
 
 
-class Plant:
-    """The compiled closed-loop step of one design, drive train and controller.
+@dataclass(frozen=True)
+class Structure:
+    """What fixes the compiled graph: everything else is a parameter.
 
-    Parameters
+    Attributes
     ----------
-    design : Design
-    dyn : Dynamics
-    ctrl : ControllerSpec
-    mode : "prescribed" or "free"
-    coulomb : bool
-        False switches Coulomb friction off (the paper's linear analysis).
+    mode : "prescribed" (the sling end's motion is given) or "free" (a load on the sling)
+    coulomb : Coulomb friction on (False: the paper's linear analysis)
+    friction : "stick_slip" or "smooth"
+    drive : "ideal" or "servo"
+    delay : one servo period of delay in the loop
+    quantise : the force sensor quantises (sensor_resolution > 0)
+    substeps : RK4 steps per servo period
+    servo_period : s
+    """
+
+    mode: str
+    coulomb: bool
+    friction: str
+    drive: str
+    delay: bool
+    quantise: bool
+    substeps: int
+    servo_period: float
+
+    @classmethod
+    def of(cls, dyn: Dynamics, mode: str, coulomb: bool = True) -> "Structure":
+        has_coulomb = bool(coulomb and (dyn.coulomb_input or dyn.coulomb_output or dyn.coulomb_relative))
+        return cls(mode, has_coulomb, dyn.friction_model, "ideal" if dyn.speed_loop_gain is None else "servo",
+                   bool(dyn.delay), dyn.sensor_resolution > 0, int(dyn.substeps), float(dyn.servo_period))
+
+
+def parameters(dyn: Dynamics, ctrl: ControllerSpec, q_st: float, mass: float = 0.0, enabled: bool = True,
+               ground_stiffness: float = 0.0, ground_damping: float = 0.0, brake: bool = False) -> np.ndarray:
+    """The parameter vector (``PARAMS`` order) of one run."""
+    A, B, C, D = discrete_controller(ctrl, dyn.servo_period)
+    if A.shape != (N_CTRL, N_CTRL):
+        raise ValueError(f"the controller has {A.shape[0]} states, the compiled step {N_CTRL}")
+    values = {"mass": mass, "enabled": 1.0 if enabled else 0.0, "ground_stiffness": ground_stiffness,
+              "ground_damping": ground_damping, "q_st": q_st, "brake": 1.0 if brake else 0.0,
+              "speed_loop_gain": dyn.speed_loop_gain or 0.0,
+              "ctrl_A11": A[0, 0], "ctrl_A12": A[0, 1], "ctrl_A21": A[1, 0], "ctrl_A22": A[1, 1],
+              "ctrl_B1": B[0, 0], "ctrl_B2": B[1, 0], "ctrl_C1": C[0, 0], "ctrl_C2": C[0, 1], "ctrl_D": D[0, 0]}
+    for name in PARAMS:
+        if name not in values:
+            values[name] = getattr(dyn, name)
+    return np.array([float(values[n]) for n in PARAMS])
+
+
+class Plant:
+    """The compiled closed-loop step of one design for one :class:`Structure`.
+
+    Build with :func:`plant_for` (cached): the numeric values come with each run (:func:`parameters`).
     """
 
     #: Servo periods per compiled chunk: the horizon runs as repeated calls of one compiled loop.
     CHUNK = 1000
 
-    def __init__(self, design: Design, dyn: Dynamics, ctrl: ControllerSpec, mode: str, coulomb: bool = True,
-                 jit: bool = True):
-        self._q_st = ca.SX.sym("q_st")  # a parameter: the pre-twist is set per scenario force
-        self.design = design.replace(q_st=self._q_st)
-        self.dyn, self.ctrl, self.mode = dyn, ctrl, mode
-        self.coulomb = coulomb
-        self.n_plant = 6 if mode == "free" else 4
-        self.Ad, self.Bd, self.Cd, self.Dd = discrete_controller(ctrl, dyn.servo_period)
-        self.n_ctrl = self.Ad.shape[0]
+    def __init__(self, design: Design, structure: Structure, jit: bool = True):
+        self.design = design  # its q_st becomes the parameter's symbol in the step
+        self.structure = structure
+        self.mode = structure.mode
+        self.n_plant = 6 if self.mode == "free" else 4
+        self.n_ctrl = N_CTRL
         self.n_state = self.n_plant + self.n_ctrl + 1
         self.step = self._build_step()
         self.compiled = False
         self.chunk = self._build_chunk(jit)
 
     # -- continuous dynamics -----------------------------------------------------------------
-    def _fr(self, v, f_c):
-        dyn = self.dyn
-        if not self.coulomb or f_c == 0:
-            return 0
-        if dyn.friction_model == "smooth":
-            return f_c * ca.tanh(v / dyn.friction_velocity)
-        return f_c * _sat(v / dyn.friction_velocity, 1.0)
-
-    def _reel_torques(self, th1, w1, th2, w2):
-        """LSM torque, relative friction, reel-ground friction (without Karnopp)."""
-        dyn = self.dyn
-        T = lsm.torque(self.design, th1 - th2)
-        rel = dyn.mu2 * (w1 - w2) + self._fr(w1 - w2, dyn.coulomb_relative)
-        return T, rel
-
-    def _drive(self, x, u, T, rel):
-        """Drive: reference filter and the input terminal. Returns d(th1, w1, w, a), torque."""
-        dyn = self.dyn
-        w1, w, a = x[1], x[2], x[3]
-        wc = _sat(dyn.motor_gain * u, dyn.speed_limit)
-        tm = dyn.motor_time_constant
-        da = (wc - w - 2 * dyn.motor_damping * tm * a) / tm**2
-        load = dyn.mu1 * w1 + self._fr(w1, dyn.coulomb_input) + T + rel
-        tau = _sat(dyn.J1 * (a + (w - w1) / tm) + load, dyn.torque_limit)
-        return ca.vertcat(w1, (tau - load) / dyn.J1, a, da), tau
-
-    def _ground(self, th2, w2):
+    def _ground(self, p, th2, w2):
         """Ground contact under the payload (y = R theta2 < 0): a compressive spring-damper, N."""
         R = self.design.R
         y, v = R * th2, R * w2
-        return ca.if_else(y < 0, ca.fmax(0, -self._kg * y - self._cg * v), 0)
+        return ca.if_else(y < 0, ca.fmax(0, -p["ground_stiffness"] * y - p["ground_damping"] * v), 0)
 
-    def _reel_free(self, th2, w2, T, rel, f_app, m, h):
-        dyn, R = self.dyn, self.design.R
-        j_eff = dyn.J2 + m * R * R
-        other = T + rel - dyn.mu3 * w2 - R * (f_app - self._ground(th2, w2))
-        if self.coulomb and dyn.coulomb_output > 0 and dyn.friction_model == "stick_slip":
-            stick = ca.fabs(w2) < dyn.friction_velocity
-            fr = ca.if_else(stick, _sat(other, dyn.coulomb_output) + j_eff * w2 / (2 * h),
-                            dyn.coulomb_output * ca.sign(w2))
-        else:
-            fr = self._fr(w2, dyn.coulomb_output)
-        return (other - fr) / j_eff
+    def _rhs(self, p, x, u, end, f_app, h):
+        """State derivative, drive torque and sling force at one instant.
 
-    def _rhs(self, x, u, end, f_app, m, h):
-        """State derivative; ``end`` = (theta2, omega2) for prescribed mode."""
-        if self.mode == "free":
-            th2, w2 = x[4], x[5]
-        else:
-            th2, w2 = end
-        T, rel = self._reel_torques(x[0], x[1], th2, w2)
-        dx, tau = self._drive(x, u, T, rel)
-        if self.mode == "free":
-            a2 = self._reel_free(th2, w2, T, rel, f_app, m, h)
-            dx = ca.vertcat(dx, w2, a2)
-        return dx, tau
+        ``end`` = (theta2, omega2, alpha2) of the reel in prescribed mode (None in free mode).
+        Returns (dx, tau, F, F_lsm).
+        """
+        st, R = self.structure, self.design.R
+        free = self.mode == "free"
+        th1, w1, w, a = x[0], x[1], x[2], x[3]
+        th2, w2, a2 = (x[4], x[5], None) if free else end
+        m = p["mass"]
+        J1, J2e = p["J1"], p["J2"] + m * R * R
+        T = lsm.torque(self.design, th1 - th2)
+        vr = w1 - w2
+        visc = p["mu2"] * vr
+        brake = p["brake"]
+        tm = p["motor_time_constant"]
+        wc = _sat(p["motor_gain"] * u, p["speed_limit"])
+        da = (wc - w - 2 * p["motor_damping"] * tm * a) / tm**2
+        tc = 2 * h  # Karnopp: a stuck pair's residual speed decays in two substeps
+        vs = p["friction_velocity"]
+        fc1, fcr, fc3 = p["coulomb_input"], p["coulomb_relative"], p["coulomb_output"]
+        A2 = None
+        if free:
+            A2 = T + visc - p["mu3"] * w2 - R * (f_app - self._ground(p, th2, w2))
+        servo = st.drive == "servo"
+        if servo:
+            tau = _sat(p["speed_loop_gain"] * (w - w1), p["torque_limit"])
+            A1 = tau - p["mu1"] * w1 - T - visc
+        a1_ref = a + (w - w1) / tm  # the ideal drive's acceleration
 
-    def _force(self, x, end, a2_end, f_app, m, h):
-        """Sling force and LSM force at a state."""
-        dyn, R = self.dyn, self.design.R
-        if self.mode == "free":
-            th2, w2 = x[4], x[5]
-            T, rel = self._reel_torques(x[0], x[1], th2, w2)
-            a2 = self._reel_free(th2, w2, T, rel, f_app, m, h)
-            return f_app - self._ground(th2, w2) + m * R * a2, T / R
-        th2, w2 = end
-        T, rel = self._reel_torques(x[0], x[1], th2, w2)
-        if self.coulomb and dyn.coulomb_output > 0 and dyn.friction_model == "stick_slip":
-            fr3 = dyn.coulomb_output * ca.if_else(ca.fabs(w2) < dyn.friction_velocity, 0, ca.sign(w2))
+        # -- Coulomb friction ---------------------------------------------------------------
+        if not st.coulomb:
+            f1 = fr = f3 = 0
+        elif st.friction == "smooth":
+            f1, fr, f3 = fc1 * ca.tanh(w1 / vs), fcr * ca.tanh(vr / vs), fc3 * ca.tanh(w2 / vs)
         else:
-            fr3 = self._fr(w2, dyn.coulomb_output)
-        return (T + rel - dyn.mu3 * w2 - fr3 - dyn.J2 * a2_end) / R, T / R
+            b1, br, b3 = ca.fabs(w1) < vs, ca.fabs(vr) < vs, ca.fabs(w2) < vs
+            k1, kr, k3 = fc1 * ca.sign(w1), fcr * ca.sign(vr), fc3 * ca.sign(w2)
+            fr0 = ca.if_else(br, 0, kr)  # the relative pair before it is resolved: kinetic, or nothing held yet
+            if servo:
+                f1 = ca.if_else(b1, _sat(A1 - fr0 + J1 * w1 / tc, fc1), k1)
+            else:
+                f1 = fc1 * _sat(w1 / vs, 1.0)
+            if free:
+                f3 = ca.if_else(b3, _sat(A2 + fr0 + J2e * w2 / tc, fc3), k3)
+                if servo:  # both bodies move together while the pair holds
+                    c1 = ca.if_else(brake > 0.5, 0, J2e / (J1 + J2e))
+                    need = c1 * (A1 - f1) - (1 - c1) * (A2 - f3) + J2e * (1 - c1) * vr / tc
+                else:  # the ideal drive imposes the input's motion
+                    a1 = ca.if_else(brake > 0.5, 0, a1_ref)
+                    need = J2e * a1 - (A2 - f3) + J2e * vr / tc
+                fr = ca.if_else(br, _sat(need, fcr), kr)
+            else:
+                f3 = ca.if_else(b3, 0, k3)  # inside its band the sling holds the reel
+                if servo:
+                    fr = ca.if_else(br, _sat(A1 - f1 - J1 * a2 + J1 * vr / tc, fcr), kr)
+                else:
+                    fr = fcr * _sat(vr / vs, 1.0)
+
+        # -- the input side -------------------------------------------------------------------
+        if servo:
+            dw1 = (A1 - f1 - fr) / J1
+        else:
+            load = p["mu1"] * w1 + f1 + T + visc + fr
+            tau = _sat(J1 * a1_ref + load, p["torque_limit"])
+            dw1 = (tau - load) / J1
+        held = brake > 0.5
+        dx = ca.vertcat(ca.if_else(held, 0, w1), ca.if_else(held, 0, dw1), a, da)
+        if free:
+            dw2 = (A2 + fr - f3) / J2e
+            dx = ca.vertcat(dx, w2, dw2)
+            F = f_app - self._ground(p, th2, w2) + m * R * dw2
+        else:
+            F = (T + visc + fr - p["mu3"] * w2 - f3 - p["J2"] * a2) / R
+        return dx, tau, F, T / R
 
     # -- one servo period ---------------------------------------------------------------------
     def _build_step(self) -> ca.Function:
-        dyn = self.dyn
-        T = dyn.servo_period
-        n_sub = dyn.substeps
+        st = self.structure
+        T = st.servo_period
+        n_sub = st.substeps
         h = T / n_sub
         X = ca.SX.sym("x", self.n_state)
         # per-step inputs: theta2, omega2, alpha2 at t_k and theta2, omega2 at t_k+1; F_app; F_ref; noise;
         # an external speed command added to the controller's (swept-sine identification)
         U = ca.SX.sym("u", N_INPUTS)
-        m = ca.SX.sym("m")
-        enabled = ca.SX.sym("enabled")
-        self._kg, self._cg = ca.SX.sym("kg"), ca.SX.sym("cg")
+        Pv = ca.SX.sym("p", len(PARAMS))
+        p = {name: Pv[i] for i, name in enumerate(PARAMS)}
+        self.design = self.design.replace(q_st=p["q_st"])
         xp = X[: self.n_plant]
         xc = X[self.n_plant: self.n_plant + self.n_ctrl]
         prev_meas = X[-1]
         th2a, w2a, a2a, th2b, w2b, f_app, f_ref, noise, u_ext = (U[i] for i in range(N_INPUTS))
 
         def end_at(s):
-            """Cubic Hermite interpolation of the prescribed reel angle and speed, s in [0, 1]."""
+            """Cubic Hermite interpolation of the prescribed reel angle, speed and acceleration, s in [0, 1]."""
             h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
             th = h00 * th2a + h10 * T * w2a + h01 * th2b + h11 * T * w2b
             d00, d10, d01, d11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
             w = (d00 * th2a + d01 * th2b) / T + d10 * w2a + d11 * w2b
-            return th, w
+            e00, e10, e01, e11 = 12 * s - 6, 6 * s - 4, -12 * s + 6, 6 * s - 2
+            acc = (e00 * th2a + e01 * th2b) / T**2 + (e10 * w2a + e11 * w2b) / T
+            return th, w, acc
 
-        F, F_lsm = self._force(xp, (th2a, w2a), a2a, f_app, m, h)
+        free = self.mode == "free"
+        _, _, F, F_lsm = self._rhs(p, xp, 0, None if free else (th2a, w2a, a2a), f_app, h)
         meas = F + noise
-        if dyn.sensor_resolution > 0:
-            meas = ca.floor(meas / dyn.sensor_resolution + 0.5) * dyn.sensor_resolution
-        used = prev_meas if dyn.delay else meas
+        if st.quantise:
+            res = p["sensor_resolution"]
+            meas = ca.floor(meas / res + 0.5) * res
+        used = prev_meas if st.delay else meas
         e = f_ref - used
-        Ad, Bd, Cd, Dd = (ca.DM(a) for a in (self.Ad, self.Bd, self.Cd, self.Dd))
-        u = enabled * (ca.mtimes(Cd, xc) + Dd * e) + u_ext
+        Ad = ca.vertcat(ca.horzcat(p["ctrl_A11"], p["ctrl_A12"]), ca.horzcat(p["ctrl_A21"], p["ctrl_A22"]))
+        Bd = ca.vertcat(p["ctrl_B1"], p["ctrl_B2"])
+        Cd = ca.horzcat(p["ctrl_C1"], p["ctrl_C2"])
+        u = p["enabled"] * (ca.mtimes(Cd, xc) + p["ctrl_D"] * e) + u_ext
         xc_next = ca.mtimes(Ad, xc) + Bd * e
-        _, tau = self._rhs(xp, u, (th2a, w2a), f_app, m, h)
+        _, tau, _, _ = self._rhs(p, xp, u, None if free else (th2a, w2a, a2a), f_app, h)
         x = xp
         for k in range(n_sub):
             s0 = k / n_sub
-            def f(xx, s):  # noqa: E306
-                return self._rhs(xx, u, end_at(s), f_app, m, h)[0]
+
+            def f(xx, s):
+                return self._rhs(p, xx, u, None if free else end_at(s), f_app, h)[0]
+
             k1 = f(x, s0)
             k2 = f(x + h / 2 * k1, s0 + 0.5 / n_sub)
             k3 = f(x + h / 2 * k2, s0 + 0.5 / n_sub)
             k4 = f(x + h * k3, s0 + 1.0 / n_sub)
             x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        th2_now = xp[4] if self.mode == "free" else th2a
-        w2_now = xp[5] if self.mode == "free" else w2a
+        th2_now = xp[4] if free else th2a
+        w2_now = xp[5] if free else w2a
         y = ca.vertcat(F, F_lsm, xp[0] - th2_now, xp[1], tau, u, th2_now, w2_now, meas)
         X_next = ca.vertcat(x, xc_next, meas)
-        params = ca.vertcat(m, enabled, self._kg, self._cg, self._q_st)
         outs = [ca.cse(X_next), ca.cse(y)]  # the two spring halves and the RK4 stages share terms
-        return ca.Function("acfs_step", [X, U, params], outs, ["x", "u", "p"], ["x_next", "y"])
+        return ca.Function("acfs_step", [X, U, Pv], outs, ["x", "u", "p"], ["x_next", "y"])
 
     def _build_chunk(self, jit: bool) -> ca.Function:
         """CHUNK steps as one function (mapaccum), compiled to C when a compiler is at hand."""
         loop = self.step.mapaccum("acfs_chunk", self.CHUNK, [0], [0])
-        X, U, P = ca.MX.sym("x", self.n_state), ca.MX.sym("u", N_INPUTS, self.CHUNK), ca.MX.sym("p", 5)
+        X, U, P = ca.MX.sym("x", self.n_state), ca.MX.sym("u", N_INPUTS, self.CHUNK), ca.MX.sym("p", len(PARAMS))
         outs = loop(X, U, ca.repmat(P, 1, self.CHUNK))
         vm = ca.Function("acfs_chunk_vm", [X, U, P], outs)
-        import shutil
-
         if not jit or not (shutil.which("gcc") or shutil.which("cc")):
             return vm
         try:
             f = ca.Function("acfs_chunk_c", [X, U, P], outs, {
                 "jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False},
                 "jit_cleanup": True})
-            f(np.zeros(self.n_state), np.zeros((N_INPUTS, self.CHUNK)), np.zeros(5))
+            f(np.zeros(self.n_state), np.zeros((N_INPUTS, self.CHUNK)), np.zeros(len(PARAMS)))
         except RuntimeError:  # no working compiler: CasADi's virtual machine runs the same graph
             return vm
         self.compiled = True
         return f
 
-    def simulate(self, x0: np.ndarray, inputs: np.ndarray, mass: float = 0.0, enabled: bool = True,
-                 ground_stiffness: float = 0.0, ground_damping: float = 0.0, q_st: float | None = None) -> dict:
+    def simulate(self, x0: np.ndarray, inputs: np.ndarray, params: np.ndarray) -> dict:
         """Run the closed loop over all columns of ``inputs`` (N_INPUTS x N); OUTPUTS arrays of length N.
 
         Inputs per column: theta2, omega2, alpha2 at t_k; theta2, omega2 at t_k+1 (prescribed mode);
         F_app (free mode: the load on the sling, m g - F_ext for a payload); F_ref; sensor noise;
-        an external speed command (rad/s) added to the controller's.
-        ``q_st`` is the pre-twist (rad).
+        an external speed command (rad/s) added to the controller's. ``params``: :func:`parameters`.
         """
         n = inputs.shape[1]
         c = self.CHUNK
@@ -237,7 +325,7 @@ class Plant:
         padded[:, n:] = inputs[:, -1:]
         # zero-copy evaluation: CasADi reads and writes these (column-major) numpy buffers
         x_buf, u_buf = np.array(x0, float), np.empty(N_INPUTS * c)
-        p_buf = np.array([mass, 1.0 if enabled else 0.0, ground_stiffness, ground_damping, q_st], float)
+        p_buf = np.array(params, float)
         xs_buf, ys_buf = np.empty(self.n_state * c), np.empty(len(OUTPUTS) * c)
         buf, run = self.chunk.buffer()
         for i, b in enumerate((x_buf, u_buf, p_buf)):
@@ -260,11 +348,45 @@ class Plant:
         out["states"] = states[:, :n]
         return out
 
-    def initial_state(self, q0: float = 0.0, theta2: float = 0.0, omega2: float = 0.0, f0: float = 0.0) -> np.ndarray:
-        """Rest at LSM angle q0 (theta1 = theta2 + q0); the controller at rest, the last measurement f0."""
+    def initial_state(self, params: np.ndarray, q0: float = 0.0, theta2: float = 0.0, omega2: float = 0.0,
+                      f_ref: float = 0.0) -> np.ndarray:
+        """Rest at LSM angle q0 (theta1 = theta2 + q0), the loop in equilibrium there.
+
+        With the servo drive the drive already holds the LSM torque T(q0): its reference is
+        w = T / k_v and the controller sits at the constant output u = w / Km, i.e. at the error
+        e0 = u / (C Gc)(0); the last measurement is F_ref - e0. With the ideal drive (or the
+        controller off) everything starts at zero and the last measurement is F_ref.
+        """
+        p = dict(zip(PARAMS, np.asarray(params, float)))
         x = np.zeros(self.n_state)
         x[0] = theta2 + q0
         if self.mode == "free":
             x[4], x[5] = theta2, omega2
-        x[-1] = f0
+        x[-1] = f_ref
+        if self.structure.drive == "servo" and p["brake"] < 0.5:
+            t_lsm = float(lsm.torque(self.design.replace(q_st=p["q_st"]), q0))
+            w0 = t_lsm / p["speed_loop_gain"]
+            x[2] = w0
+            if p["enabled"] > 0.5:
+                A = np.array([[p["ctrl_A11"], p["ctrl_A12"]], [p["ctrl_A21"], p["ctrl_A22"]]])
+                B = np.array([p["ctrl_B1"], p["ctrl_B2"]])
+                C = np.array([p["ctrl_C1"], p["ctrl_C2"]])
+                xs_per_e = np.linalg.solve(np.eye(N_CTRL) - A, B)  # steady controller state per unit error
+                e0 = w0 / p["motor_gain"] / (C @ xs_per_e + p["ctrl_D"])
+                x[self.n_plant: self.n_plant + N_CTRL] = xs_per_e * e0
+                x[-1] = f_ref - e0
         return x
+
+
+_CACHE: dict = {}
+
+
+def plant_for(design: Design, structure: Structure, jit: bool = True) -> Plant:
+    """The compiled plant of a design and structure, built once per process (the pre-twist is a parameter)."""
+    key = (dataclasses.replace(design, q_st=0.0), structure, jit)
+    plant = _CACHE.get(key)
+    if plant is None:
+        if len(_CACHE) >= 32:
+            _CACHE.pop(next(iter(_CACHE)))
+        plant = _CACHE[key] = Plant(design, structure, jit)
+    return plant

@@ -9,7 +9,7 @@ import numpy as np
 
 from synth.dynamics import scenarios as scn
 from synth.dynamics.analysis import damped_oscillation, first_harmonic
-from synth.dynamics.plant import N_INPUTS, Plant
+from synth.dynamics.plant import N_INPUTS, Plant, Structure, parameters, plant_for
 from synth.errors import ProblemError
 from synth.model import lsm
 from synth.model.design import Design
@@ -108,20 +108,34 @@ def analytic_recovery(design: Design, problem: Problem, mass: float = 0.0) -> tu
 
 
 class Simulator:
-    """Builds the compiled plant once per (mode, friction switch) for one design and runs scenarios."""
+    """Runs scenarios of one problem and design through the compiled plants (built once per structure).
 
-    def __init__(self, problem: Problem, design: Design):
+    ``controller`` overrides the problem's [controller] (tuning): the controller is a parameter of the
+    compiled step, so changing it compiles nothing.
+    """
+
+    def __init__(self, problem: Problem, design: Design, controller=None):
         if problem.dynamics is None:
             raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
+        dyn = problem.dynamics
+        if dyn.speed_loop_gain is not None:
+            h = dyn.servo_period / dyn.substeps
+            rate = dyn.speed_loop_gain / dyn.J1  # the speed loop's pole, 1/s: RK4 needs rate * h well below 2.8
+            if rate * h > 1.0:
+                need = int(np.ceil(rate * dyn.servo_period))
+                raise ProblemError(problem.path, "dynamics.substeps",
+                                   f"at least {need} substeps for speed_loop_gain / J1 = {rate:.4g} 1/s",
+                                   str(dyn.substeps))
         self.problem, self.design = problem, design
-        self._plants = {}
+        self.controller = controller or problem.controller
 
     def plant(self, mode: str, coulomb: bool) -> Plant:
-        key = (mode, coulomb)
-        if key not in self._plants:
-            self._plants[key] = Plant(self.design, self.problem.dynamics, self.problem.controller, mode, coulomb,
-                                      jit=self.problem.dynamics.jit)
-        return self._plants[key]
+        dyn = self.problem.dynamics
+        return plant_for(self.design, Structure.of(dyn, mode, coulomb), jit=dyn.jit)
+
+    def parameters(self, q_st: float, **kw) -> np.ndarray:
+        """The compiled step's parameter vector for this problem's dynamics and controller."""
+        return parameters(self.problem.dynamics, self.controller, q_st, **kw)
 
     def run(self, sc: Scenario) -> ScenarioResult:
         if sc.kind == "excitation_grid":
@@ -151,22 +165,25 @@ class Simulator:
         u = np.zeros((N_INPUTS, n))
         u[6] = f_ref
         u[7] = noise
+        enabled = bool(sc.controller and self.controller.enabled)
         mass, kg, cg = 0.0, 0.0, 0.0
         if mode == "prescribed":
             x, v, a = scn.end_motion(sc, np.append(t, n * T), amplitude, frequency)
             th, w, al = x / d.R, v / d.R, a / d.R
             u[0], u[1], u[2], u[3], u[4] = th[:-1], w[:-1], al[:-1], th[1:], w[1:]
-            x0 = plant.initial_state(sc.initial_q, f0=f_ref)
-        elif sc.kind == "impulse":
+            params = self.parameters(q_st, enabled=enabled)
+            x0 = plant.initial_state(params, sc.initial_q, f_ref=f_ref)
+        elif sc.kind == "impulse":  # the brake holds the input terminal (Eq. 54-59: theta1 fixed)
             u[5] = f_ref
-            x0 = plant.initial_state(sc.initial_q, omega2=-d.R * sc.impulse / dyn.J2, f0=f_ref)
+            params = self.parameters(q_st, enabled=enabled, brake=not enabled)
+            x0 = plant.initial_state(params, sc.initial_q, omega2=-d.R * sc.impulse / dyn.J2, f_ref=f_ref)
         else:  # payload on the ground, optionally walking
             mass, kg, cg = sc.mass, scn.GROUND_STIFFNESS, scn.GROUND_DAMPING
             u[5] = mass * scn.G0 - scn.external_force(sc, t)
             y0 = -(mass * scn.G0 - f_ref) / kg
-            x0 = plant.initial_state(sc.initial_q, theta2=y0 / d.R, f0=f_ref)
-        enabled = bool(sc.controller and self.problem.controller.enabled)
-        out = plant.simulate(x0, u, mass, enabled, kg, cg, q_st)
+            params = self.parameters(q_st, mass=mass, enabled=enabled, ground_stiffness=kg, ground_damping=cg)
+            x0 = plant.initial_state(params, sc.initial_q, theta2=y0 / d.R, f_ref=f_ref)
+        out = plant.simulate(x0, u, params)
         out["reference"] = np.full(n, f_ref)
         return ScenarioResult(sc, t, out, self._metrics(sc, t, out, f_ref, settle, mass))
 
@@ -190,7 +207,7 @@ class Simulator:
             "peak_motor_torque": torque, "torque_limit": dyn.torque_limit,
             "setpoint": f_ref, "duration": float(t[-1] + dyn.servo_period), "settle": settle,
             "coulomb_friction": bool(sc.coulomb and (dyn.coulomb_input or dyn.coulomb_output or dyn.coulomb_relative)),
-            "controller": bool(sc.controller and self.problem.controller.enabled),
+            "controller": bool(sc.controller and self.controller.enabled),
             "finite": bool(np.all(np.isfinite(force))),
         }
         notes = []
@@ -218,21 +235,38 @@ class Simulator:
         m["notes"] = "; ".join(notes)
         return m
 
+    def cell(self, sc: Scenario, frequency: float, amplitude: float, result: bool = False):
+        """One cell of an excitation grid: a sine of the sling-end velocity (Fig. 26-28).
+
+        ``sc.settle_cycles`` periods are discarded, ``sc.cycles`` analysed. Returns the cell's dict
+        (force_error_max, force_error_amplitude of the first harmonic, phase_lag_deg, peak_q,
+        within_limits), and the ScenarioResult too when ``result``.
+
+        The phase lag is how far the first harmonic of the force error lags the end's velocity, in
+        0-360 deg (Fig. 28), with the velocity counted positive when the end moves toward the reel
+        (the sling shortens, a payload rises) and the error F - F_ref. With this sign the lag grows
+        with frequency through the crossover as Fig. 28's does; the open LSM alone (input held)
+        gives 180 deg from its damping and 270 deg from its stiffness.
+        """
+        f, a = frequency, amplitude
+        duration = (sc.settle_cycles + sc.cycles) / f
+        r = self._run(replace(sc, kind="excitation_grid"), a, f, duration, sc.settle_cycles / f)
+        t, err = r.t, r.series["force"] - r.series["reference"]
+        after = t >= sc.settle_cycles / f - 1e-12
+        v = scn.end_motion(sc, t, a, f)[1]
+        e1, v1 = first_harmonic(t[after], err[after], f), first_harmonic(t[after], v[after], f)
+        lag = (math.degrees(np.angle(v1) - np.angle(e1))) % 360.0
+        out = {"frequency_hz": f, "amplitude": a, "force_error_max": r.metrics["max_force_error"],
+               "force_error_amplitude": float(abs(e1)), "phase_lag_deg": float(lag),
+               "peak_q": r.metrics["peak_q"], "within_limits": r.metrics["within_limits"]}
+        return (out, r) if result else out
+
     def _grid(self, sc: Scenario) -> ScenarioResult:
         cells, last = [], None
         for f in sc.frequencies:
-            duration = (sc.settle_cycles + sc.cycles) / f
             for a in sc.amplitudes:
-                r = self._run(replace(sc, kind="excitation_grid"), a, f, duration, sc.settle_cycles / f)
-                t, err = r.t, r.series["force"] - r.series["reference"]
-                after = t >= sc.settle_cycles / f - 1e-12
-                v = scn.end_motion(sc, t, a, f)[1]
-                e1, v1 = first_harmonic(t[after], err[after], f), first_harmonic(t[after], v[after], f)
-                lag = (math.degrees(np.angle(v1) - np.angle(e1))) % 360.0
-                cells.append({"frequency_hz": f, "amplitude": a, "force_error_max": r.metrics["max_force_error"],
-                              "force_error_amplitude": float(abs(e1)), "phase_lag_deg": float(lag),
-                              "peak_q": r.metrics["peak_q"], "within_limits": r.metrics["within_limits"]})
-                last = r
+                c, last = self.cell(sc, f, a, result=True)
+                cells.append(c)
         m = dict(last.metrics)
         m["max_force_error"] = max(c["force_error_max"] for c in cells)
         m["rms_force_error"] = None

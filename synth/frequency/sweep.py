@@ -5,7 +5,7 @@ angle oscillates about the working point) at each frequency for ``cycles`` full 
 ``settle_cycles`` discarded ones; the linear component of the sling force is taken by Fourier
 analysis. The command amplitude grows with frequency so the LSM angle amplitude stays at
 ``q_amplitude``, as the paper raises its excitation above 1 Hz, but no further than keeps the drive's
-inertial torque below half its limit (the linear regime).
+oscillating torque below half of its limit (the linear regime).
 """
 
 from __future__ import annotations
@@ -18,6 +18,8 @@ import numpy as np
 from synth.dynamics.analysis import first_harmonic
 from synth.dynamics.plant import N_INPUTS
 from synth.dynamics.simulate import Simulator
+from synth.frequency.transfer import drive_torque_tf, input_speed_tf
+from synth.model import lsm
 from synth.model.design import Design
 from synth.problem.types import Problem
 
@@ -26,31 +28,37 @@ def virtual_sweep(problem: Problem, design: Design, frequencies_hz, q_amplitude:
                   cycles: int = 10, settle_cycles: int = 2, coulomb: bool = False) -> dict:
     """Frequency response F/omega_cmd of the simulated plant (G1 of Eq. 53 in its linear regime).
 
+    A drive that yields under load (servo drive) gets the constant command that holds the working
+    point's force on top of the sine, as the paper's sweep holds 500 N.
+
     Returns
     -------
     dict of arrays: frequency_hz, gain (N per rad/s), phase_deg, real, imag
     """
-    sim = Simulator(replace(problem, dynamics=replace(problem.dynamics, sensor_noise=0.0, sensor_resolution=0.0)),
-                    design)
+    dyn = replace(problem.dynamics, sensor_noise=0.0, sensor_resolution=0.0)
+    sim = Simulator(replace(problem, dynamics=dyn), design)
     plant = sim.plant("prescribed", coulomb)
-    dyn = problem.dynamics
     f_ref = problem.requirements.rated_force
     q_st = f_ref * design.R / design.T_prime
+    params = sim.parameters(q_st, enabled=False)
+    x0 = plant.initial_state(params, 0.0, f_ref=f_ref)
+    u_hold = x0[2] / dyn.motor_gain if dyn.speed_loop_gain is not None else 0.0
+    hold_torque = float(lsm.torque(design.replace(q_st=q_st), 0.0)) if dyn.speed_loop_gain is not None else 0.0
+    angle_tf, torque_tf = input_speed_tf(design, dyn), drive_torque_tf(design, dyn)
     out = []
     for f in np.asarray(frequencies_hz, float):
         w = 2 * math.pi * f
-        amp = q_amplitude * w / dyn.motor_gain
-        # stay linear: keep the drive's inertial torque J1 |d omega1/dt| below half its limit
-        gm = abs(dyn.motor_gain / (1 - (w * dyn.motor_time_constant) ** 2
-                                   + 2j * dyn.motor_damping * w * dyn.motor_time_constant))
-        amp = min(amp, 0.5 * dyn.torque_limit / (dyn.J1 * w * gm))
+        s = 1j * w
+        amp = q_amplitude / abs(complex(angle_tf(s)) / s)  # the input angle's amplitude is q_amplitude
+        # stay linear: keep the drive's oscillating torque below half of what the limit leaves
+        amp = min(amp, 0.5 * (dyn.torque_limit - abs(hold_torque)) / abs(complex(torque_tf(s))))
         period_steps = 1.0 / f / dyn.servo_period
         n = int(round((settle_cycles + cycles) * period_steps))
         t = np.arange(n) * dyn.servo_period
         u = np.zeros((N_INPUTS, n))
         u[6] = f_ref
-        u[8] = amp * np.cos(w * t)
-        r = plant.simulate(plant.initial_state(0.0, f0=f_ref), u, 0.0, False, 0.0, 0.0, q_st)
+        u[8] = u_hold + amp * np.cos(w * t)
+        r = plant.simulate(x0, u, params)
         keep = t >= settle_cycles / f - 1e-12
         hf = first_harmonic(t[keep], r["force"][keep] - f_ref, f)
         hu = first_harmonic(t[keep], u[8][keep], f)

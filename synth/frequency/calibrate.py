@@ -1,0 +1,479 @@
+"""Calibration of ``[dynamics]`` to an identified plant or to swept-sine data (``synth calibrate``).
+
+Stage 1, the frequency response. The model's G1 (reel held; :mod:`synth.frequency.transfer`) is
+fitted to the target response H(j w) over a band by nonlinear least squares on log |G1/H| and
+arg(G1/H) at every frequency, within physical bounds, in log-scaled parameters:
+
+- servo drive (``speed_loop_gain`` given): Km, Tm, xi_m, k_v, J1, mu2, with
+  G1 = k_v Gm (mu2 s + K_t) / (R (J1 s^2 + (k_v + mu1 + mu2) s + K_t)), the form of Eq. 60
+  (four poles, one zero);
+- ideal drive (the paper's Eq. 53): Km, Tm, xi_m, mu2.
+
+K_t = R K_ACFS(0) comes from the design (the LSM model); R from the envelope. G1 holds only the
+combinations k_v + mu1 + mu2 and Km k_v, so mu1 is kept from the file (the fitted k_v carries its
+error); J2, mu3 and the Coulomb friction do not enter G1 (the reel is held) and are kept too.
+The start comes from an unconstrained rational fit (:func:`synth.frequency.identify.fit`, one zero
+and four or three poles) read as the model's poles and zero: the complex pair gives Tm and xi_m;
+the real poles p_s, p_f give J1 = K_t / (p_s p_f) and k_v + mu1 + mu2 = J1 (p_s + p_f); the zero z
+gives mu2 = K_t / z; the gain gives Km. Both drive models are fitted; the servo drive is kept unless
+the ideal one fits as well (within 10 % of its cost).
+
+Stage 2 (optional), reel friction from measured sinusoidal force errors: the reel-to-ground Coulomb
+friction ``coulomb_output`` (the paper's "constant force whose direction is opposite to the moving
+direction of the payload", section 6.3) is fitted by simulating the measured cells: least squares
+on log(simulated / measured) over the "=" points, the "<=" points as bounds that may not be
+exceeded. Nothing else is fitted there: with one or a few numbers, one parameter is what the data
+allow.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares, minimize_scalar
+
+from synth.errors import ProblemError
+from synth.frequency.identify import fit as rational_fit
+from synth.frequency.identify import read_frequency_response
+from synth.frequency.transfer import g1_coefficients, torsional_stiffness
+from synth.model.design import Design
+from synth.problem.types import Dynamics, Problem, Scenario
+
+#: Parameters fitted to the frequency response, per drive model.
+FITTED = {"servo": ("motor_gain", "motor_time_constant", "motor_damping", "speed_loop_gain", "J1", "mu2"),
+          "ideal": ("motor_gain", "motor_time_constant", "motor_damping", "mu2")}
+#: Physical bounds of the fitted parameters (SI).
+BOUNDS = {"motor_gain": (1e-4, 1e3), "motor_time_constant": (1e-4, 0.5), "motor_damping": (5e-3, 5.0),
+          "speed_loop_gain": (1e-3, 1e5), "J1": (1e-5, 1e3), "mu2": (1e-6, 1e3), "coulomb_output": (0.0, None)}
+#: SI unit of every [dynamics] value written to a calibrated file.
+UNITS = {"J1": "kg*m^2", "J2": "kg*m^2", "mu1": "N*m*s/rad", "mu2": "N*m*s/rad", "mu3": "N*m*s/rad",
+         "coulomb_input": "N*m", "coulomb_output": "N*m", "coulomb_relative": "N*m", "friction_velocity": "rad/s",
+         "motor_time_constant": "s", "speed_loop_gain": "N*m*s/rad", "speed_limit": "rad/s", "torque_limit": "N*m",
+         "servo_period": "s", "sensor_noise": "N", "sensor_resolution": "N"}
+#: The band fitted to an identified [plant] by default: the paper's swept sine, 0.1-15 Hz (section 5.2).
+DEFAULT_BAND_HZ = (0.1, 15.0)
+RELATIONS = ("=", "<=")
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """A measured sinusoidal force error: max |F - F_ref| at a frequency (Hz) and velocity amplitude (m/s).
+
+    ``relation`` "=" (a value) or "<=" (an upper bound, as the paper's "< 10 N at 1 Hz").
+    """
+
+    frequency: float
+    amplitude: float
+    force_error: float
+    relation: str = "="
+
+
+@dataclass(frozen=True)
+class FrictionFit:
+    """Stage 2: the reel friction fitted to measured errors, and each measurement beside the simulation."""
+
+    coulomb_output: float
+    before: float
+    rows: tuple  # (Measurement, simulated before, simulated after)
+    evaluations: int
+
+    def to_json(self) -> dict:
+        return {"coulomb_output": self.coulomb_output, "coulomb_output_before": self.before,
+                "evaluations": self.evaluations,
+                "measurements": [{"frequency_hz": m.frequency, "amplitude": m.amplitude, "force_error": m.force_error,
+                                  "relation": m.relation, "simulated_before": b, "simulated": a}
+                                 for m, b, a in self.rows]}
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A calibrated problem and how well its model matches the data.
+
+    Attributes
+    ----------
+    problem : the input problem with ``dynamics`` replaced
+    original : the input problem
+    design : the design whose K_t was used
+    drive : "servo" or "ideal"
+    fitted : names of the [dynamics] values fitted to the frequency response
+    data_source : what was fitted ("[plant] (...)" or the CSV path)
+    band_hz : (low, high), the band fitted and where the errors are measured
+    frequency_hz, target : the data fitted (Hz, complex N/(rad/s))
+    max_gain_error : max | |G1| / |H| - 1 | over the band (relative)
+    max_phase_error_deg : max |arg(G1 / H)| over the band, deg
+    fit_error : relative RMS error sqrt(mean |G1 - H|^2 / |H|^2)
+    friction : stage 2 (or None)
+    seconds : wall time
+    alternatives : cost of each drive model's fit
+    """
+
+    problem: Problem
+    original: Problem
+    design: Design
+    drive: str
+    fitted: tuple
+    data_source: str
+    band_hz: tuple
+    frequency_hz: np.ndarray = field(repr=False)
+    target: np.ndarray = field(repr=False)
+    max_gain_error: float = 0.0
+    max_phase_error_deg: float = 0.0
+    fit_error: float = 0.0
+    friction: FrictionFit | None = None
+    seconds: float = 0.0
+    alternatives: dict = field(default_factory=dict)
+
+    @property
+    def dynamics(self) -> Dynamics:
+        return self.problem.dynamics
+
+    def response(self, freq_hz) -> np.ndarray:
+        """The calibrated model's G1 at ``freq_hz`` (complex, N per rad/s)."""
+        return _response(self.dynamics, torsional_stiffness(self.design), self.design.R, freq_hz)
+
+    def provenance(self) -> dict:
+        """Where each [dynamics] value comes from."""
+        low, high = self.band_hz
+        out = {}
+        for f in dataclasses.fields(Dynamics):
+            if f.name == "source":
+                continue
+            if f.name in self.fitted:
+                out[f.name] = f"fitted to {self.data_source} over {low:g}-{high:g} Hz"
+            elif self.friction is not None and f.name == "coulomb_output":
+                out[f.name] = "fitted to the measured sinusoidal force errors"
+            elif f.name == "substeps" and self.drive == "servo":
+                out[f.name] = "kept, raised if the fitted speed loop needs more"
+            elif f.name == "speed_loop_gain" and self.drive == "ideal":
+                out[f.name] = "none: the ideal speed source of Eq. 52-53 fits as well"
+            else:
+                out[f.name] = f"kept from {Path(self.original.path).name}" + (
+                    " (not in G1 with the reel held)" if f.name in ("J2", "mu3", "coulomb_input", "coulomb_output",
+                                                                    "coulomb_relative") else
+                    " (G1 holds only k_v + mu1 + mu2)" if f.name == "mu1" else "")
+        return out
+
+    def source_text(self) -> str:
+        """The ``source`` string of the calibrated [dynamics]: each value's provenance, grouped."""
+        groups: dict = {}
+        for name, where in self.provenance().items():
+            groups.setdefault(where, []).append(name)
+        return "synth calibrate: " + "; ".join(f"{', '.join(names)}: {where}" for where, names in groups.items())
+
+    def dynamics_table(self) -> dict:
+        """The calibrated [dynamics] as a TOML table (values with their SI units)."""
+        dyn = self.dynamics
+        table = {"source": self.source_text()}
+        for f in dataclasses.fields(Dynamics):
+            v = getattr(dyn, f.name)
+            if f.name == "source" or v is None:
+                continue
+            if f.name in UNITS:
+                table[f.name] = f"{float(v)!r} {UNITS[f.name]}"
+            else:
+                table[f.name] = v
+        return table
+
+    def to_json(self, problem_file=None) -> dict:
+        dyn = self.dynamics
+        return {
+            "problem_file": None if problem_file is None else str(problem_file),
+            "max_gain_error": self.max_gain_error, "max_phase_error_deg": self.max_phase_error_deg,
+            "band_hz": [float(self.band_hz[0]), float(self.band_hz[1])], "fit_error": self.fit_error,
+            "drive": self.drive, "data": self.data_source, "seconds": self.seconds,
+            "parameters": {name: {"value": getattr(dyn, name), "unit": UNITS.get(name, ""), "source": where}
+                           for name, where in self.provenance().items()},
+            "alternatives": self.alternatives,
+            "friction": None if self.friction is None else self.friction.to_json(),
+        }
+
+    def report(self) -> str:
+        from synth.report import table
+
+        dyn, old = self.dynamics, self.original.dynamics
+        rows = []
+        for name, where in self.provenance().items():
+            v, v0 = getattr(dyn, name), getattr(old, name)
+            if isinstance(v, bool) or isinstance(v, str):
+                continue
+            unit = UNITS.get(name, "")
+            show = lambda x: "-" if x is None else f"{x:.5g}"  # noqa: E731
+            rows.append([name, show(v), show(v0), unit, where])
+        low, high = self.band_hz
+        lines = [f"synth calibrate: {self.problem.name} against {self.data_source}", "",
+                 f"drive model: {self.drive} ({', '.join(f'{k} cost {v:.3g}' for k, v in self.alternatives.items())})",
+                 f"over {low:g}-{high:g} Hz: max gain error {self.max_gain_error:.2%}, max phase error "
+                 f"{self.max_phase_error_deg:.3g} deg, RMS {self.fit_error:.2%}", "",
+                 table(["[dynamics]", "calibrated", "before", "unit (SI)", "source"], rows)]
+        if self.friction is not None:
+            fr = self.friction
+            lines += ["", f"reel Coulomb friction: {fr.coulomb_output:.4g} N*m (was {fr.before:.4g} N*m)",
+                      table(["frequency", "amplitude", "measured", "simulated before", "simulated"],
+                            [[f"{m.frequency:g} Hz", f"{m.amplitude * 1e3:.3g} mm/s", f"{m.relation} {m.force_error:.3g} N",
+                              f"{b:.3g} N", f"{a:.3g} N"] for m, b, a in fr.rows])]
+        return "\n".join(lines)
+
+
+# -- stage 1: the frequency response ------------------------------------------------------------
+def _response(dyn: Dynamics, k_t: float, R: float, freq_hz) -> np.ndarray:
+    num, den = g1_coefficients(dyn, k_t, R)
+    s = 2j * math.pi * np.asarray(freq_hz, float)
+    return np.polyval(num, s) / np.polyval(den, s)
+
+
+def response_errors(model: np.ndarray, target: np.ndarray) -> tuple[float, float, float]:
+    """Max relative gain error, max phase error (deg) and relative RMS error of a response."""
+    ratio = model / target
+    return (float(np.max(np.abs(np.abs(ratio) - 1))), float(np.max(np.abs(np.degrees(np.angle(ratio))))),
+            float(np.sqrt(np.mean(np.abs(ratio - 1) ** 2))))
+
+
+def _starts(drive: str, f, h, k_t: float, R: float, base: Dynamics) -> list:
+    """Start points (dicts of the fitted values) read from a rational fit, and the file's values."""
+    starts = []
+    n_poles = 4 if drive == "servo" else 3
+    try:
+        ident = rational_fit(f, h, 1, n_poles)
+    except (ValueError, np.linalg.LinAlgError):
+        ident = None
+    if ident is not None:
+        poles, zeros = ident.poles, ident.zeros
+        pair = [p for p in poles if p.imag > 1e-9 * abs(p)]
+        real = sorted((-p.real for p in poles if abs(p.imag) <= 1e-9 * abs(p)))
+        z = -zeros[0].real if len(zeros) and abs(zeros[0].imag) < 1e-9 * abs(zeros[0]) else None
+        if len(pair) == 1 and z is not None and z > 0:
+            wn = abs(pair[0])
+            start = {"motor_time_constant": 1 / wn, "motor_damping": -pair[0].real / wn, "mu2": k_t / z}
+            lead = ident.numerator[0]  # G = lead (s + z) / monic denominator
+            if drive == "servo" and len(real) == 2 and real[0] > 0:
+                ps, pf = real
+                j1 = k_t / (ps * pf)
+                kv = max(j1 * (ps + pf) - base.mu1 - start["mu2"], 1e-3)
+                start.update(J1=j1, speed_loop_gain=kv,
+                             motor_gain=lead * start["motor_time_constant"] ** 2 * j1 * R / (kv * start["mu2"]))
+                starts.append(start)
+            elif drive == "ideal":
+                start["motor_gain"] = lead * R * start["motor_time_constant"] ** 2 / start["mu2"]
+                starts.append(start)
+    file_start = {n: getattr(base, n) for n in FITTED[drive] if getattr(base, n) is not None}
+    if drive == "servo" and "speed_loop_gain" not in file_start:
+        file_start["speed_loop_gain"] = 10 * base.J1 / max(base.motor_time_constant, 1e-3)
+    starts.append(file_start)
+    return starts
+
+
+def fit_response(design: Design, base: Dynamics, freq_hz, target, drive: str) -> tuple[Dynamics, float, int]:
+    """Least-squares fit of one drive model's G1 to ``target``; returns (dynamics, cost, evaluations)."""
+    names = FITTED[drive]
+    k_t, R = torsional_stiffness(design), design.R
+    f = np.asarray(freq_hz, float)
+    h = np.asarray(target, complex)
+    lo = np.log([BOUNDS[n][0] for n in names])
+    hi = np.log([BOUNDS[n][1] for n in names])
+    if drive == "ideal":
+        base = dataclasses.replace(base, speed_loop_gain=None)
+
+    def dyn_of(x):
+        return dataclasses.replace(base, **{n: float(math.exp(v)) for n, v in zip(names, x)})
+
+    def residual(x):
+        ratio = _response(dyn_of(x), k_t, R, f) / h
+        return np.concatenate([np.log(np.abs(ratio)), np.angle(ratio)])
+
+    best, nfev = None, 0
+    for start in _starts(drive, f, h, k_t, R, base):
+        if any(n not in start or not start[n] > 0 for n in names):
+            continue
+        x0 = np.clip(np.log([start[n] for n in names]), lo + 1e-9, hi - 1e-9)
+        sol = least_squares(residual, x0, bounds=(lo, hi), x_scale=1.0, xtol=1e-12, ftol=1e-12, gtol=1e-12,
+                            max_nfev=2000)
+        nfev += sol.nfev
+        if best is None or sol.cost < best.cost:
+            best = sol
+    return dyn_of(best.x), float(best.cost), nfev
+
+
+def _target(problem: Problem, data, band_hz):
+    """(frequencies, response, description, band) of what to fit."""
+    if data is None:
+        if problem.plant is None:
+            raise ProblemError(problem.path, "[plant]", "an identified [plant] to calibrate to (or --data CSV)",
+                               "nothing")
+        band = tuple(band_hz) if band_hz is not None else DEFAULT_BAND_HZ
+        f = np.logspace(math.log10(band[0]), math.log10(band[1]), 80)
+        s = 2j * math.pi * f
+        h = np.polyval(problem.plant.numerator, s) / np.polyval(problem.plant.denominator, s)
+        src = problem.plant.source or "the file's [plant]"
+        return f, h, f"[plant] ({src})", band
+    if isinstance(data, (str, Path)):
+        f, h = read_frequency_response(data)
+        src = str(data)
+    else:
+        f, h = (np.asarray(a) for a in data)
+        src = "frequency-response data"
+    order = np.argsort(f)
+    f, h = np.asarray(f, float)[order], np.asarray(h, complex)[order]
+    band = tuple(band_hz) if band_hz is not None else (float(f[0]), float(f[-1]))
+    keep = (f >= band[0] * (1 - 1e-9)) & (f <= band[1] * (1 + 1e-9))
+    if keep.sum() < 8:
+        raise ProblemError(src, "frequency", f"at least 8 frequencies in {band[0]:g}-{band[1]:g} Hz",
+                           str(int(keep.sum())))
+    return f[keep], h[keep], src, band
+
+
+# -- stage 2: reel friction from measured errors --------------------------------------------------
+def read_errors(path) -> tuple:
+    """Read measured sinusoidal force errors: CSV with ``frequency`` (Hz), ``amplitude`` (m/s),
+    ``force_error`` (N) and optionally ``relation`` ("=" or "<=")."""
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    except OSError as err:
+        raise ProblemError(path, None, "a readable CSV file", str(err)) from None
+    if len(rows) < 2:
+        raise ProblemError(path, None, "a header and at least one row", f"{len(rows)} rows")
+    head = [c.strip().lower() for c in rows[0]]
+    for col in ("frequency", "amplitude", "force_error"):
+        if col not in head:
+            raise ProblemError(path, "header", "columns frequency (Hz), amplitude (m/s), force_error (N)[, relation]",
+                               ", ".join(head))
+    out = []
+    for n, r in enumerate(rows[1:], start=2):
+        try:
+            vals = {c: r[head.index(c)].strip() for c in head}
+            m = Measurement(float(vals["frequency"]), float(vals["amplitude"]), float(vals["force_error"]),
+                            vals.get("relation", "=") or "=")
+        except (ValueError, IndexError):
+            raise ProblemError(path, f"line {n}", "numbers in frequency, amplitude and force_error", ",".join(r)) \
+                from None
+        if m.relation not in RELATIONS:
+            raise ProblemError(path, f"line {n}", 'relation "=" or "<="', repr(m.relation))
+        if not (m.frequency > 0 and m.amplitude > 0 and m.force_error > 0):
+            raise ProblemError(path, f"line {n}", "positive frequency, amplitude and force_error", ",".join(r))
+        out.append(m)
+    return tuple(out)
+
+
+def _grid_scenario(problem: Problem) -> Scenario:
+    grid = next((s for s in problem.scenarios if s.kind == "excitation_grid"), None)
+    return grid or Scenario("calibration", "excitation_grid", 1.0, 0.0, None)
+
+
+def fit_friction(problem: Problem, design: Design, measurements) -> tuple[Problem, FrictionFit]:
+    """Fit the reel's Coulomb friction to measured sinusoidal force errors (stage 2)."""
+    from synth.dynamics.simulate import Simulator
+
+    sc = dataclasses.replace(_grid_scenario(problem), coulomb=True)
+    dyn0 = problem.dynamics
+    count = [0]
+
+    def simulated(fc3):
+        count[0] += 1
+        p = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, coulomb_output=float(fc3)))
+        sim = Simulator(p, design)
+        return [sim.cell(sc, m.frequency, m.amplitude)["force_error_max"] for m in measurements]
+
+    def cost(fc3):
+        c = 0.0
+        for m, v in zip(measurements, simulated(fc3)):
+            r = math.log(v / m.force_error)
+            c += r * r if m.relation == "=" else 100.0 * max(0.0, r) ** 2
+        return c
+
+    before = simulated(dyn0.coulomb_output)
+    top = design.R * max(m.force_error for m in measurements)  # friction cannot exceed the whole error
+    grid = np.linspace(0.0, top, 13)
+    costs = [cost(x) for x in grid]
+    i = int(np.argmin(costs))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    res = minimize_scalar(cost, bounds=(a, b), method="bounded", options={"xatol": 1e-4 * max(top, 1e-9)})
+    fc3 = float(res.x) if res.fun <= costs[i] else float(grid[i])
+    after = simulated(fc3)
+    fitted = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, coulomb_output=fc3))
+    return fitted, FrictionFit(fc3, dyn0.coulomb_output, tuple(zip(measurements, before, after)), count[0])
+
+
+# -- the whole calibration ------------------------------------------------------------------------
+def calibrate(problem: Problem, design: Design | None = None, data=None, errors=None,
+              band_hz=None) -> Calibration:
+    """Fit a problem's ``[dynamics]`` to its identified ``[plant]`` (or to ``data``).
+
+    Parameters
+    ----------
+    problem : Problem
+        With ``[dynamics]`` (the start and every value not fitted) and a design.
+    design : Design, optional
+        The LSM whose K_t the model uses (default: the problem's [design]).
+    data : path or (frequency_hz, complex response), optional
+        Swept-sine data F/omega_cmd instead of the [plant] (a CSV as ``synth identify`` reads).
+    errors : path or sequence of Measurement, optional
+        Measured sinusoidal force errors to fit the reel's Coulomb friction to (stage 2).
+    band_hz : (low, high), optional
+        The band fitted and checked (default: 0.1-15 Hz for a [plant], the data's range for data).
+
+    Returns
+    -------
+    Calibration
+    """
+    t0 = time.perf_counter()
+    if problem.dynamics is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to calibrate (the starting values)",
+                           "nothing")
+    design = design if design is not None else problem.design
+    if design is None:
+        raise ProblemError(problem.path, "[design]", "a design (its K_ACFS sets the model's stiffness)", "nothing")
+    if band_hz is not None and not 0 < band_hz[0] < band_hz[1]:
+        raise ProblemError("<command line>", "--band", "0 < low < high (Hz)", f"{band_hz[0]:g}, {band_hz[1]:g}")
+    f, h, source, band = _target(problem, data, band_hz)
+    fits = {d: fit_response(design, problem.dynamics, f, h, d) for d in ("servo", "ideal")}
+    drive = "ideal" if fits["ideal"][1] <= 1.1 * fits["servo"][1] + 1e-12 else "servo"
+    dyn = fits[drive][0]
+    if drive == "servo":  # RK4 needs the speed loop's pole well inside its stability region
+        need = math.ceil(dyn.speed_loop_gain * dyn.servo_period / dyn.J1)
+        dyn = dataclasses.replace(dyn, substeps=max(dyn.substeps, need))
+    calibrated = dataclasses.replace(problem, dynamics=dyn)
+    friction = None
+    if errors is not None:
+        measurements = read_errors(errors) if isinstance(errors, (str, Path)) else tuple(errors)
+        calibrated, friction = fit_friction(calibrated, design, measurements)
+    dyn = calibrated.dynamics
+    g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
+    cal = Calibration(calibrated, problem, design, drive, FITTED[drive], source, band, f, h, g_err, p_err, rms,
+                      friction, time.perf_counter() - t0, {d: fits[d][1] for d in fits})
+    calibrated = dataclasses.replace(calibrated, dynamics=dataclasses.replace(dyn, source=cal.source_text()))
+    return dataclasses.replace(cal, problem=calibrated)
+
+
+# -- the calibrated problem file ------------------------------------------------------------------
+def _drop_none(obj):
+    if isinstance(obj, dict):
+        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, list):
+        return [_drop_none(v) for v in obj if v is not None]
+    return obj
+
+
+def problem_file_table(cal: Calibration) -> dict:
+    """The calibrated problem file as TOML tables: the input file with ``[dynamics]`` replaced.
+
+    Recorded-motion files of ``[[scenarios]]`` are made absolute so the file works from anywhere.
+    """
+    from synth.problem.loader import read_file
+
+    data = read_file(cal.original.path)
+    data["dynamics"] = cal.dynamics_table()
+    title = data.get("problem", {}).get("title", "")
+    data.setdefault("problem", {})["title"] = (title + " " if title else "") + "(dynamics calibrated)"
+    scenarios = data.get("scenarios")
+    if isinstance(scenarios, list):
+        by_name = {s.name: s for s in cal.original.scenarios}
+        for table in scenarios:
+            if isinstance(table, dict) and "file" in table and table.get("name") in by_name:
+                table["file"] = str(Path(by_name[table["name"]].file).resolve())
+    return _drop_none(data)
