@@ -223,6 +223,31 @@ def cmd_swept_sine(args) -> int:
     return 0
 
 
+def cmd_calibrate(args) -> int:
+    import tomli_w
+
+    from synth.frequency.calibrate import calibrate, problem_file_table
+    from synth.io import atomic_write_json, atomic_write_text, save_figure
+    from synth.plots import bode_fit
+    from synth.problem import load_problem
+
+    problem = load_problem(args.file)
+    design, _ = _design_for(problem)
+    cal = calibrate(problem, design, data=args.data, errors=args.errors, band_hz=args.band)
+    out = _results_dir(args, problem, "calibration")
+    path = atomic_write_text(out / "calibrated.toml", tomli_w.dumps(problem_file_table(cal)))
+    obj = cal.to_json(path.resolve())
+    atomic_write_json(out / "calibration.json", obj)
+    atomic_write_text(out / "report.md", cal.report() + "\n")
+    save_figure(bode_fit(cal.frequency_hz, cal.target, cal, f"{problem.name}: G1 of the calibrated model and "
+                         f"{cal.data_source}"), out / "bode.png")
+    _emit(args, obj, cal.report() + f"\nwritten to {out}/ (calibrated.toml: the problem with these [dynamics])")
+    if cal.max_gain_error > 0.05 or cal.max_phase_error_deg > 5.0:
+        print(f"synth: {problem.path}: the model misses the data by {cal.max_gain_error:.1%} in gain and "
+              f"{cal.max_phase_error_deg:.3g} deg in phase", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="synth", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -251,6 +276,14 @@ def build_parser() -> argparse.ArgumentParser:
     common(p)
     p.add_argument("--seed", type=int, default=0, help="seed of the differential evolution")
     p.set_defaults(func=cmd_tune)
+    p = sub.add_parser("calibrate", help="fit [dynamics] to the identified [plant] or swept-sine data")
+    common(p)
+    p.add_argument("--data", metavar="CSV", help="frequency response F/omega_cmd instead of [plant] (as identify reads)")
+    p.add_argument("--errors", metavar="CSV", help="measured sinusoidal force errors: frequency (Hz), amplitude "
+                   "(m/s), force_error (N), relation (= or <=); fits the reel's Coulomb friction")
+    p.add_argument("--band", nargs=2, type=float, metavar=("LOW", "HIGH"),
+                   help="band fitted and checked, Hz (default: 0.1-15 for [plant], the data's range for --data)")
+    p.set_defaults(func=cmd_calibrate)
     p = sub.add_parser("identify", help="fit a transfer function to frequency-response data (CSV)")
     p.add_argument("data", help="CSV: frequency (Hz) with gain/gain_db and phase (deg), or real and imag")
     p.add_argument("--zeros", type=int, required=True)
