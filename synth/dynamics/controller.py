@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import control as ct
 import numpy as np
 
@@ -31,7 +33,11 @@ def controller_tf(spec: ControllerSpec) -> ct.TransferFunction:
     return ct.tf(*controller_polynomials(spec))
 
 
+@functools.lru_cache(maxsize=256)
 def discrete_controller(spec: ControllerSpec, period: float):
     """State-space matrices (A, B, C, D) of C(s) Gc(s) discretised by Tustin at the servo period."""
     sysd = ct.c2d(ct.ss(controller_tf(spec)), period, method="tustin")
-    return tuple(np.asarray(m, float) for m in (sysd.A, sysd.B, sysd.C, sysd.D))
+    out = tuple(np.asarray(m, float) for m in (sysd.A, sysd.B, sysd.C, sysd.D))
+    for m in out:
+        m.flags.writeable = False  # shared by the cache
+    return out

@@ -18,12 +18,14 @@ the real poles p_s, p_f give J1 = K_t / (p_s p_f) and k_v + mu1 + mu2 = J1 (p_s 
 gives mu2 = K_t / z; the gain gives Km. Both drive models are fitted; the servo drive is kept unless
 the ideal one fits as well (within 10 % of its cost).
 
-Stage 2 (optional), reel friction from measured sinusoidal force errors: the reel-to-ground Coulomb
-friction ``coulomb_output`` (the paper's "constant force whose direction is opposite to the moving
-direction of the payload", section 6.3) is fitted by simulating the measured cells: least squares
-on log(simulated / measured) over the "=" points, the "<=" points as bounds that may not be
-exceeded. Nothing else is fitted there: with one or a few numbers, one parameter is what the data
-allow.
+Stage 2 (optional), measured sinusoidal force errors (Fig. 27): the linear fit says nothing about
+what happens at large amplitude, so one more parameter is fitted by simulating the measured cells
+(least squares on log(simulated / measured) over the "=" points; the "<=" points are bounds that may
+not be exceeded). Two single-parameter explanations are tried and the better kept: the reel-to-ground
+Coulomb friction ``coulomb_output`` (the paper's "constant force whose direction is opposite to the
+moving direction of the payload", section 6.3) and the drive's ``torque_limit`` (the paper's "motor
+hysteresis" at large amplitude from 2 Hz, section 6.2.2). With a few numbers, one parameter is what
+the data allow; everything else stays as the file gives it.
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ FITTED = {"servo": ("motor_gain", "motor_time_constant", "motor_damping", "speed
           "ideal": ("motor_gain", "motor_time_constant", "motor_damping", "mu2")}
 #: Physical bounds of the fitted parameters (SI).
 BOUNDS = {"motor_gain": (1e-4, 1e3), "motor_time_constant": (1e-4, 0.5), "motor_damping": (5e-3, 5.0),
-          "speed_loop_gain": (1e-3, 1e5), "J1": (1e-5, 1e3), "mu2": (1e-6, 1e3), "coulomb_output": (0.0, None)}
+          "speed_loop_gain": (1e-3, 1e5), "J1": (1e-5, 1e3), "mu2": (1e-6, 1e3)}
 #: SI unit of every [dynamics] value written to a calibrated file.
 UNITS = {"J1": "kg*m^2", "J2": "kg*m^2", "mu1": "N*m*s/rad", "mu2": "N*m*s/rad", "mu3": "N*m*s/rad",
          "coulomb_input": "N*m", "coulomb_output": "N*m", "coulomb_relative": "N*m", "friction_velocity": "rad/s",
@@ -75,17 +77,28 @@ class Measurement:
 
 
 @dataclass(frozen=True)
-class FrictionFit:
-    """Stage 2: the reel friction fitted to measured errors, and each measurement beside the simulation."""
+class ErrorFit:
+    """Stage 2: the one parameter fitted to measured sinusoidal errors, each measurement beside the simulation.
 
-    coulomb_output: float
+    Attributes
+    ----------
+    parameter : the [dynamics] key fitted ("coulomb_output" or "torque_limit")
+    value, before : its fitted and its previous value, SI
+    rows : (Measurement, simulated before, simulated after) per measurement
+    candidates : cost and value of each single-parameter explanation tried
+    evaluations : simulations of the measured cells
+    """
+
+    parameter: str
+    value: float
     before: float
-    rows: tuple  # (Measurement, simulated before, simulated after)
+    rows: tuple
+    candidates: dict
     evaluations: int
 
     def to_json(self) -> dict:
-        return {"coulomb_output": self.coulomb_output, "coulomb_output_before": self.before,
-                "evaluations": self.evaluations,
+        return {"parameter": self.parameter, "value": self.value, "before": self.before,
+                "candidates": self.candidates, "evaluations": self.evaluations,
                 "measurements": [{"frequency_hz": m.frequency, "amplitude": m.amplitude, "force_error": m.force_error,
                                   "relation": m.relation, "simulated_before": b, "simulated": a}
                                  for m, b, a in self.rows]}
@@ -108,7 +121,7 @@ class Calibration:
     max_gain_error : max | |G1| / |H| - 1 | over the band (relative)
     max_phase_error_deg : max |arg(G1 / H)| over the band, deg
     fit_error : relative RMS error sqrt(mean |G1 - H|^2 / |H|^2)
-    friction : stage 2 (or None)
+    errors_fit : stage 2 (or None)
     seconds : wall time
     alternatives : cost of each drive model's fit
     """
@@ -125,7 +138,7 @@ class Calibration:
     max_gain_error: float = 0.0
     max_phase_error_deg: float = 0.0
     fit_error: float = 0.0
-    friction: FrictionFit | None = None
+    errors_fit: ErrorFit | None = None
     seconds: float = 0.0
     alternatives: dict = field(default_factory=dict)
 
@@ -146,7 +159,7 @@ class Calibration:
                 continue
             if f.name in self.fitted:
                 out[f.name] = f"fitted to {self.data_source} over {low:g}-{high:g} Hz"
-            elif self.friction is not None and f.name == "coulomb_output":
+            elif self.errors_fit is not None and f.name == self.errors_fit.parameter:
                 out[f.name] = "fitted to the measured sinusoidal force errors"
             elif f.name == "substeps" and self.drive == "servo":
                 out[f.name] = "kept, raised if the fitted speed loop needs more"
@@ -190,7 +203,7 @@ class Calibration:
             "parameters": {name: {"value": getattr(dyn, name), "unit": UNITS.get(name, ""), "source": where}
                            for name, where in self.provenance().items()},
             "alternatives": self.alternatives,
-            "friction": None if self.friction is None else self.friction.to_json(),
+            "errors_fit": None if self.errors_fit is None else self.errors_fit.to_json(),
         }
 
     def report(self) -> str:
@@ -211,9 +224,11 @@ class Calibration:
                  f"over {low:g}-{high:g} Hz: max gain error {self.max_gain_error:.2%}, max phase error "
                  f"{self.max_phase_error_deg:.3g} deg, RMS {self.fit_error:.2%}", "",
                  table(["[dynamics]", "calibrated", "before", "unit (SI)", "source"], rows)]
-        if self.friction is not None:
-            fr = self.friction
-            lines += ["", f"reel Coulomb friction: {fr.coulomb_output:.4g} N*m (was {fr.before:.4g} N*m)",
+        if self.errors_fit is not None:
+            fr = self.errors_fit
+            tried = ", ".join(f"{k} {v['value']:.4g} (cost {v['cost']:.3g})" for k, v in fr.candidates.items())
+            lines += ["", f"fitted to the measured errors: {fr.parameter} = {fr.value:.4g} {UNITS.get(fr.parameter, '')} "
+                      f"(was {fr.before:.4g}; tried {tried})",
                       table(["frequency", "amplitude", "measured", "simulated before", "simulated"],
                             [[f"{m.frequency:g} Hz", f"{m.amplitude * 1e3:.3g} mm/s", f"{m.relation} {m.force_error:.3g} N",
                               f"{b:.3g} N", f"{a:.3g} N"] for m, b, a in fr.rows])]
@@ -327,7 +342,7 @@ def _target(problem: Problem, data, band_hz):
     return f[keep], h[keep], src, band
 
 
-# -- stage 2: reel friction from measured errors --------------------------------------------------
+# -- stage 2: measured sinusoidal errors -----------------------------------------------------------
 def read_errors(path) -> tuple:
     """Read measured sinusoidal force errors: CSV with ``frequency`` (Hz), ``amplitude`` (m/s),
     ``force_error`` (N) and optionally ``relation`` ("=" or "<=")."""
@@ -365,38 +380,65 @@ def _grid_scenario(problem: Problem) -> Scenario:
     return grid or Scenario("calibration", "excitation_grid", 1.0, 0.0, None)
 
 
-def fit_friction(problem: Problem, design: Design, measurements) -> tuple[Problem, FrictionFit]:
-    """Fit the reel's Coulomb friction to measured sinusoidal force errors (stage 2)."""
+def _cells(problem: Problem, design: Design, measurements, count) -> list:
     from synth.dynamics.simulate import Simulator
 
+    count[0] += 1
     sc = dataclasses.replace(_grid_scenario(problem), coulomb=True)
+    sim = Simulator(problem, design)
+    return [sim.cell(sc, m.frequency, m.amplitude)["force_error_max"] for m in measurements]
+
+
+def _errors_cost(measurements, simulated) -> float:
+    c = 0.0
+    for m, v in zip(measurements, simulated):
+        r = math.log(max(v, 1e-12) / m.force_error)
+        c += r * r if m.relation == "=" else 100.0 * max(0.0, r) ** 2
+    return c
+
+
+def fit_errors(problem: Problem, design: Design, measurements) -> tuple[Problem, ErrorFit]:
+    """Stage 2: the single parameter that best explains measured sinusoidal force errors.
+
+    Two physical explanations are tried, each alone, by simulating the measured cells: the reel's
+    Coulomb friction ``coulomb_output`` (0 to R times the largest error: friction cannot exceed the
+    whole error) and the drive's ``torque_limit`` (from 5 % above the torque that holds the rated
+    force to the larger of the file's limit and twice that torque): a drive that saturates at large
+    amplitude stops following and the loop opens (the paper's "motor hysteresis", section 6.2.2).
+    Each is scanned and refined (bounded Brent); the lower cost wins.
+    """
+    if not measurements:
+        raise ProblemError(problem.path, "--errors", "at least one measured error", "none")
     dyn0 = problem.dynamics
     count = [0]
+    hold = problem.requirements.rated_force * design.R
+    spans = {"coulomb_output": (0.0, design.R * max(m.force_error for m in measurements)),
+             "torque_limit": (1.05 * hold, max(dyn0.torque_limit, 2.0 * hold))}
 
-    def simulated(fc3):
-        count[0] += 1
-        p = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, coulomb_output=float(fc3)))
-        sim = Simulator(p, design)
-        return [sim.cell(sc, m.frequency, m.amplitude)["force_error_max"] for m in measurements]
+    def cost_of(name):
+        def cost(x):
+            p = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{name: float(x)}))
+            return _errors_cost(measurements, _cells(p, design, measurements, count))
+        return cost
 
-    def cost(fc3):
-        c = 0.0
-        for m, v in zip(measurements, simulated(fc3)):
-            r = math.log(v / m.force_error)
-            c += r * r if m.relation == "=" else 100.0 * max(0.0, r) ** 2
-        return c
-
-    before = simulated(dyn0.coulomb_output)
-    top = design.R * max(m.force_error for m in measurements)  # friction cannot exceed the whole error
-    grid = np.linspace(0.0, top, 13)
-    costs = [cost(x) for x in grid]
-    i = int(np.argmin(costs))
-    a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    res = minimize_scalar(cost, bounds=(a, b), method="bounded", options={"xatol": 1e-4 * max(top, 1e-9)})
-    fc3 = float(res.x) if res.fun <= costs[i] else float(grid[i])
-    after = simulated(fc3)
-    fitted = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, coulomb_output=fc3))
-    return fitted, FrictionFit(fc3, dyn0.coulomb_output, tuple(zip(measurements, before, after)), count[0])
+    candidates, best = {}, None
+    for name, (lo, hi) in spans.items():
+        cost = cost_of(name)
+        grid = np.linspace(lo, hi, 11)
+        costs = [cost(x) for x in grid]
+        i = int(np.argmin(costs))
+        res = minimize_scalar(cost, bounds=(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]), method="bounded",
+                              options={"xatol": 1e-3 * (hi - lo)})
+        value, c = (float(res.x), float(res.fun)) if res.fun <= costs[i] else (float(grid[i]), float(costs[i]))
+        candidates[name] = {"value": value, "cost": c}
+        if best is None or c < candidates[best]["cost"]:
+            best = name
+    value = candidates[best]["value"]
+    fitted = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{best: value}))
+    before = _cells(problem, design, measurements, count)
+    after = _cells(fitted, design, measurements, count)
+    return fitted, ErrorFit(best, value, getattr(dyn0, best), tuple(zip(measurements, before, after)), candidates,
+                            count[0])
 
 
 # -- the whole calibration ------------------------------------------------------------------------
@@ -413,7 +455,7 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
     data : path or (frequency_hz, complex response), optional
         Swept-sine data F/omega_cmd instead of the [plant] (a CSV as ``synth identify`` reads).
     errors : path or sequence of Measurement, optional
-        Measured sinusoidal force errors to fit the reel's Coulomb friction to (stage 2).
+        Measured sinusoidal force errors (stage 2: the reel friction or the torque limit).
     band_hz : (low, high), optional
         The band fitted and checked (default: 0.1-15 Hz for a [plant], the data's range for data).
 
@@ -438,14 +480,14 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
         need = math.ceil(dyn.speed_loop_gain * dyn.servo_period / dyn.J1)
         dyn = dataclasses.replace(dyn, substeps=max(dyn.substeps, need))
     calibrated = dataclasses.replace(problem, dynamics=dyn)
-    friction = None
+    errors_fit = None
     if errors is not None:
         measurements = read_errors(errors) if isinstance(errors, (str, Path)) else tuple(errors)
-        calibrated, friction = fit_friction(calibrated, design, measurements)
+        calibrated, errors_fit = fit_errors(calibrated, design, measurements)
     dyn = calibrated.dynamics
     g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
     cal = Calibration(calibrated, problem, design, drive, FITTED[drive], source, band, f, h, g_err, p_err, rms,
-                      friction, time.perf_counter() - t0, {d: fits[d][1] for d in fits})
+                      errors_fit, time.perf_counter() - t0, {d: fits[d][1] for d in fits})
     calibrated = dataclasses.replace(calibrated, dynamics=dataclasses.replace(dyn, source=cal.source_text()))
     return dataclasses.replace(cal, problem=calibrated)
 

@@ -44,12 +44,26 @@ class BandwidthResult:
     loop: object = field(default=None, repr=False, compare=False)
     plant_tf: object = field(default=None, repr=False, compare=False)
 
+    @property
+    def slowest_pole(self) -> complex | None:
+        """The closed-loop pole with the largest real part."""
+        return max(self.poles, key=lambda p: p.real) if self.poles else None
+
+    @property
+    def settling_time(self) -> float:
+        """4 / |Re p| of the slowest closed-loop pole (about 2 % of an offset left), s; inf if not stable."""
+        p = self.slowest_pole
+        if p is None or p.real >= 0:
+            return math.inf
+        return 4.0 / -p.real
+
     def to_json(self) -> dict:
         return {"crossover_hz": self.crossover_hz, "gain_margin_db": self.gain_margin_db,
                 "phase_margin_deg": self.phase_margin_deg, "gain_crossover_hz": self.gain_crossover_hz,
                 "phase_crossover_hz": self.phase_crossover_hz,
                 "closed_loop_bandwidth_hz": self.closed_loop_bandwidth_hz, "stable": self.stable,
-                "plant": self.plant, "closed_loop_poles": [[float(p.real), float(p.imag)] for p in self.poles]}
+                "plant": self.plant, "closed_loop_poles": [[float(p.real), float(p.imag)] for p in self.poles],
+                "settling_time_s": _finite(self.settling_time)}
 
 
 def plant_tf(problem: Problem, design=None) -> tuple[ct.TransferFunction, str]:
@@ -82,6 +96,37 @@ def analyse(loop: ct.TransferFunction, plant: str = "model", plant_tf=None) -> B
     to_hz = lambda w: None if w is None or not np.isfinite(w) or w <= 0 else float(w) / (2 * math.pi)  # noqa: E731
     return BandwidthResult(to_hz(wgc), _finite(gm_db), _finite(pm), to_hz(wgc), to_hz(wpc), _finite(bw), stable, plant,
                            poles, loop, plant_tf)
+
+
+def loops(problem: Problem, design=None, controller: ControllerSpec | None = None) -> dict:
+    """Every loop that can be checked: "identified" (the [plant]) and "model" (G1 of [dynamics] and the design)."""
+    c = controller_tf(controller or problem.controller)
+    out = {}
+    if problem.plant is not None:
+        g = ct.tf(list(problem.plant.numerator), list(problem.plant.denominator))
+        out["identified"] = analyse(c * g, "identified", g)
+    if problem.dynamics is not None and design is not None:
+        g = g1(design, problem.dynamics)
+        out["model"] = analyse(c * g, "model", g)
+    return out
+
+
+def disagreement(identified: BandwidthResult, model: BandwidthResult) -> dict | None:
+    """How far the model's plant is from the identified one over the crossover band.
+
+    The band runs from a third of the identified crossover to the larger of three times it and the
+    phase crossover (where the margins are read). Returns band_hz, max_gain_error (relative) and
+    max_phase_error_deg, or None without a crossover.
+    """
+    fc = identified.crossover_hz
+    if fc is None:
+        return None
+    high = max(3 * fc, identified.phase_crossover_hz or 0.0)
+    f = np.logspace(math.log10(fc / 3), math.log10(high), 200)
+    s = 2j * math.pi * f
+    ratio = np.array([complex(model.plant_tf(x)) / complex(identified.plant_tf(x)) for x in s])
+    return {"band_hz": [float(fc / 3), float(high)], "max_gain_error": float(np.max(np.abs(np.abs(ratio) - 1))),
+            "max_phase_error_deg": float(np.max(np.abs(np.degrees(np.angle(ratio)))))}
 
 
 def bandwidth_check(problem: Problem, design=None, controller: ControllerSpec | None = None) -> BandwidthResult:
