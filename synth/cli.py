@@ -122,15 +122,16 @@ def cmd_verify(args) -> int:
     from synth.verify import verify
 
     problem = load_problem(args.file)
-    needs_design = not args.skip_simulation or problem.plant is None
+    needs_design = not args.skip_simulation or problem.plant is None or problem.dynamics is not None  # model loop
     design = _design_for(problem)[0] if needs_design else problem.design
     verdict = verify(problem, design, skip_simulation=args.skip_simulation)
     out = _results_dir(args, problem, "verification")
     obj = verdict.to_json()
     atomic_write_json(out / "verification.json", obj)
     atomic_write_text(out / "report.md", verdict.report() + "\n")
-    save_figure(bode_loop(verdict.bandwidth, f"{problem.name}: open loop L = C Gc G ({verdict.bandwidth.plant} plant)"),
-                out / "bode.png")
+    for name, loop in verdict.loops.items():
+        save_figure(bode_loop(loop.bandwidth, f"{problem.name}: open loop L = C Gc G ({name} plant)"),
+                    out / ("bode.png" if loop.bandwidth is verdict.bandwidth else f"bode_{name}.png"))
     if verdict.simulation is not None:
         write_simulation_plots(verdict.simulation, out)
     _emit(args, obj, verdict.report() + f"\nwritten to {out}/")
