@@ -65,18 +65,24 @@ def loop_checks(name: str, bw: BandwidthResult, ver) -> tuple:
     return tuple(out)
 
 
+#: Simulated forces are checked within this (N): the simulation's own accuracy (2 to 8 RK4 substeps move
+#: a force error by up to 2e-3 N through Karnopp's stick events) and the optimiser's round-off in a design.
+FORCE_TOLERANCE = 0.01
+
+
 def simulation_checks(sim, ver) -> tuple:
     """steady_state_error_max on fixed-end scenarios; dynamic_force_error_max where the end moves or a
     payload hangs (not the controller-off self-recovery); peak_q_max on every scenario."""
     out = []
+    tol = FORCE_TOLERANCE
     for r in sim.results:
         m, kind, name = r.metrics, r.scenario.kind, r.scenario.name
         if kind == "fixed_end" and ver.steady_state_error_max is not None:
             out.append(Check(f"steady_state_error:{name}", m["steady_state_error"], ver.steady_state_error_max, "<=",
-                             "N", "Fig. 24", where=name, key="verification.steady_state_error_max"))
+                             "N", "Fig. 24", tolerance=tol, where=name, key="verification.steady_state_error_max"))
         if kind not in ("fixed_end", "impulse") and ver.dynamic_force_error_max is not None:
             out.append(Check(f"dynamic_force_error:{name}", m["max_force_error"], ver.dynamic_force_error_max, "<=",
-                             "N", "Fig. 27", where=name, key="verification.dynamic_force_error_max"))
+                             "N", "Fig. 27", tolerance=tol, where=name, key="verification.dynamic_force_error_max"))
         if ver.peak_q_max is not None:
             out.append(Check(f"peak_q:{name}", m["peak_q"], ver.peak_q_max, "<=", "rad", "Eq. 43: the linear window",
                              where=name, key="verification.peak_q_max"))
@@ -124,7 +130,8 @@ class Verdict:
     def summary(self) -> str:
         if self.passed:
             return "every requirement passes"
-        return "FAILED: " + "; ".join(f"{c.where}: {c.describe()}" for c in self.failures)
+        return "FAILED: " + "; ".join(f"{c.where}: {c.describe()}" + (f" ({c.note})" if c.note else "")
+                                      for c in self.failures)
 
     def report(self) -> str:
         names = [n for n in LOOP_NAMES if n in self.loops]

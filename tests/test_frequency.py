@@ -70,10 +70,11 @@ def test_identification_enforces_stable_poles():
 
 
 def test_virtual_sweep_identifies_g1(example):
-    """The simulator in its linear regime: identified G1 within 5 % in gain and 5 deg in phase to 5 Hz."""
+    """The simulator in its linear regime: identified G1 (one zero, four poles, as Eq. 60) within 5 % in
+    gain and 5 deg in phase to 5 Hz."""
     f = np.logspace(-1, math.log10(15), 30)
     d = virtual_sweep(example, example.design, f)
-    r = fit(d["frequency_hz"], d["real"] + 1j * d["imag"], 1, 3)
+    r = fit(d["frequency_hz"], d["real"] + 1j * d["imag"], 1, 4)
     band = f <= 5
     true = np.array([complex(g1(example.design, example.dynamics)(2j * math.pi * x)) for x in f[band]])
     got = r.response(f[band])

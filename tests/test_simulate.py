@@ -13,7 +13,7 @@ from synth.cli import main
 from synth.dynamics.analysis import first_harmonic
 from synth.dynamics.controller import controller_tf
 from synth.dynamics.simulate import Simulator, analytic_recovery
-from synth.frequency.transfer import g1, g2
+from synth.frequency.transfer import disturbance_tf, g1, g2
 from synth.model import lsm
 from synth.problem.types import Scenario
 from tests.conftest import EXAMPLE, example_text, run_cli, write_problem
@@ -36,17 +36,23 @@ def run(problem, sc):
     return Simulator(problem, problem.design).run(sc)
 
 
-def test_self_recovery_matches_eq_56(example):
-    """Controller off, motor held, a small impulse: omega_n and xi within 2 % of the closed forms."""
-    r = run(example, next(s for s in example.scenarios if s.kind == "impulse"))
+@pytest.mark.parametrize("mu2", [None, 0.05])
+def test_self_recovery_matches_eq_56(example, mu2):
+    """Controller off, the brake holds the input, a small impulse: omega_n and xi within 2 % of Eq. 56.
+
+    The shipped (calibrated) mu2 makes the recovery overdamped (xi about 8); mu2 = 0.05 N*m*s/rad gives
+    the paper's under-damped oscillation."""
+    p = example if mu2 is None else variant(example, mu2=mu2)
+    r = run(p, next(s for s in p.scenarios if s.kind == "impulse"))
     m = r.metrics
-    wn, xi = analytic_recovery(example.design, example)
-    k_t = example.design.R * lsm.stiffness(example.design, 0.0)
-    assert wn == pytest.approx(math.sqrt(k_t / example.dynamics.J2))
+    wn, xi = analytic_recovery(p.design, p)
+    k_t = p.design.R * lsm.stiffness(p.design, 0.0)
+    assert wn == pytest.approx(math.sqrt(k_t / p.dynamics.J2))
+    assert (xi > 1) == (mu2 is None)
     assert m["analytic_natural_frequency_hz"] == pytest.approx(wn / (2 * math.pi))
     assert m["natural_frequency_hz"] == pytest.approx(m["analytic_natural_frequency_hz"], rel=0.02)
     assert m["damping_ratio"] == pytest.approx(m["analytic_damping_ratio"], rel=0.02)
-    assert np.max(np.abs(r.series["omega1"])) < 1e-9  # the motor is held
+    assert np.max(np.abs(r.series["omega1"])) < 1e-9  # the brake holds the input
 
 
 def _energy(problem, r):
@@ -73,11 +79,15 @@ def test_energy_is_conserved_without_friction_and_control(example, substeps):
         assert drift < np.max(np.abs(_energy(frictionless, coarse) - _energy(frictionless, coarse)[0])) / swing / 8
 
 
+@pytest.mark.parametrize("drive", ["servo", "ideal"])
 @pytest.mark.parametrize("f", [0.5, 1.0, 2.0])
-def test_small_sine_matches_the_linear_closed_loop(example, f):
-    """|F_err / v_end| of the nonlinear discrete loop within 5 % of S(jw) G2(jw) / (R jw)."""
+def test_small_sine_matches_the_linear_closed_loop(example, f, drive):
+    """|F_err / v_end| of the nonlinear discrete loop within 5 % of S(jw) Gd(jw) / (R jw): the
+    disturbance path with the yielding servo drive, G2 of Eq. 53-54 with the ideal one."""
     linear = variant(example, coulomb_input=0.0, coulomb_output=0.0, coulomb_relative=0.0, sensor_noise=0.0,
                      sensor_resolution=0.0)
+    if drive == "ideal":
+        linear = variant(linear, speed_loop_gain=None, mu2=0.05, motor_gain=2.0, J1=0.66565)
     a = 1e-3
     sc = scenario("sine_velocity", frequency=f, amplitude=a, duration=(4 + 6) / f, settle=4 / f)
     r = run(linear, sc)
@@ -87,19 +97,48 @@ def test_small_sine_matches_the_linear_closed_loop(example, f):
     d, dyn = linear.design, linear.dynamics
     s = 2j * math.pi * f
     L = controller_tf(linear.controller)(s) * g1(d, dyn)(s)
-    predicted = abs(g2(d, dyn)(s) / (1 + L) / (d.R * s))
+    predicted = abs(disturbance_tf(d, dyn)(s) / (1 + L) / (d.R * s))
     assert measured == pytest.approx(predicted, rel=0.05)
+    if drive == "ideal":
+        assert complex(disturbance_tf(d, dyn)(s)) == pytest.approx(complex(g2(d, dyn)(s)))
 
 
-def test_fixed_end_steady_state_error_below_half_a_newton(example):
-    quiet = variant(example, sensor_noise=0.0)
-    sc = next(s for s in example.scenarios if s.kind == "fixed_end")
-    m = run(quiet, sc).metrics
-    assert m["steady_state_error"] < 0.5
-    assert m["max_force_error"] < 0.5
-    assert m["coulomb_friction"]  # the shipped friction is on, and the loop still holds the paper's 0.5 N
-    ideal = variant(quiet, coulomb_input=0.0, coulomb_output=0.0, coulomb_relative=0.0, sensor_resolution=0.0)
-    assert run(ideal, sc).metrics["steady_state_error"] < 1e-3
+def _tail_ptp(r, seconds):
+    return float(np.ptp(r.series["force"][r.t > r.t[-1] - seconds]))
+
+
+def test_fixed_end_settles_to_the_drives_static_error_without_a_limit_cycle(example):
+    """Friction on (Karnopp), no noise: the error settles to a constant, the closed form of the yielding
+    drive e = F_ref R / (k_v Km P + R) within the drive-side friction's dead band F_C1 / (k_v Km P)."""
+    quiet = variant(example, sensor_noise=0.0, sensor_resolution=0.0)
+    sc = dataclasses.replace(next(s for s in example.scenarios if s.kind == "fixed_end"), duration=12.0)
+    r = run(quiet, sc)
+    assert r.metrics["coulomb_friction"]
+    dyn, ctrl = quiet.dynamics, quiet.controller
+    f_ref, R = r.metrics["setpoint"], quiet.design.R
+    closed_form = f_ref * R / (dyn.speed_loop_gain * dyn.motor_gain * ctrl.P + R)
+    dead_band = dyn.coulomb_input / (dyn.speed_loop_gain * dyn.motor_gain * ctrl.P)
+    err = f_ref - r.series["force"][-1]
+    assert abs(err - closed_form) <= dead_band * (1 + 1e-6)
+    assert _tail_ptp(r, 2.0) < 1e-3  # settled: no sustained oscillation
+    frictionless = run(variant(quiet, coulomb_input=0.0, coulomb_output=0.0), sc)
+    assert f_ref - frictionless.series["force"][-1] == pytest.approx(closed_form, rel=1e-3)
+
+
+def test_an_lsm_friction_that_locks_the_lsm_chatters(example):
+    """The detector of the test above can fail: Coulomb friction inside the LSM strong enough to lock it
+    turns the fixed end into a sustained stick-slip cycle of several newtons (why the shipped
+    coulomb_relative is 0)."""
+    sticky = variant(example, sensor_noise=0.0, sensor_resolution=0.0, coulomb_relative=0.3)
+    sc = dataclasses.replace(next(s for s in example.scenarios if s.kind == "fixed_end"), duration=12.0)
+    assert _tail_ptp(run(sticky, sc), 2.0) > 1.0
+
+
+def test_fixed_end_error_with_noise_and_quantisation_is_of_the_papers_order(example):
+    """Fig. 24: 0.5 N at the fixed end; the shipped model with its sensor noise and quantisation."""
+    sc = dataclasses.replace(next(s for s in example.scenarios if s.kind == "fixed_end"), duration=8.0)
+    m = run(example, sc).metrics
+    assert 0.25 <= m["steady_state_error"] <= 1.0
 
 
 def test_coulomb_friction_raises_the_sine_error_and_is_reported(example):
@@ -142,7 +181,8 @@ def test_compiled_and_virtual_machine_agree(example):
 
 
 def test_servo_substeps_converge(example):
-    sc = scenario("payload", mass=50.0, external_force=40.0, duration=3.0, settle=0.5)
+    """RK4 converges (Coulomb friction off: Karnopp's stick events fall on the substep grid)."""
+    sc = scenario("payload", mass=50.0, external_force=40.0, duration=3.0, settle=0.5, coulomb=False)
     a = run(variant(example, substeps=2), sc).series["force"]
     b = run(variant(example, substeps=8), sc).series["force"]
     assert np.max(np.abs(a - b)) < 1e-3
@@ -186,8 +226,8 @@ def test_simulate_cli_json_and_files(tmp_path):
 def test_grid_csv_is_written(tmp_path, capsys):
     text = example_text() + ""
     path = write_problem(tmp_path, text.replace('kind = "excitation_grid"',
-                                                'kind = "excitation_grid"\nfrequencies = [1.0, 3.0]\n'
-                                                'amplitudes = ["5 mm/s"]\ncycles = 3'))
+                                                'kind = "excitation_grid"\nfrequencies = [1.0, 2.0]\n'
+                                                'amplitudes = ["3.5 mm/s"]\ncycles = 3'))
     assert main(["simulate", str(path), "--scenario", "excitation_grid", "--out", str(tmp_path / "o")]) == 0
     rows = (tmp_path / "o" / "simulation" / "excitation_grid.csv").read_text().strip().splitlines()
     assert rows[0].startswith("frequency_hz,amplitude,force_error_max,force_error_amplitude,phase_lag_deg")
@@ -197,7 +237,7 @@ def test_grid_csv_is_written(tmp_path, capsys):
 @pytest.mark.parametrize("edit,key", [
     (('kind = "impulse"', 'kind = "impuls"'), "scenarios.self_recovery.kind"),
     (('J2 = "200 kg*cm^2"', 'J2 = "200 mm"'), "dynamics.J2"),
-    (('motor_gain = 2.0', 'motor_gian = 2.0'), "dynamics.motor_gian"),
+    (('motor_gain = 0.2615453', 'motor_gian = 0.2615453'), "dynamics.motor_gian"),
     (('name = "sine_2hz"', 'name = "sine_1hz"'), "scenarios.sine_1hz.name"),
 ])
 def test_bad_dynamics_input_exits_2(tmp_path, capsys, edit, key):
@@ -244,12 +284,15 @@ def test_motion_csv_reproduces_the_analytic_sine(example, tmp_path):
 
 
 def test_step_of_the_end_settles(example):
+    """A 2 mm step of the end: the loop returns to the drive's static error (as at the fixed end)."""
     quiet = variant(example, coulomb_input=0.0, coulomb_output=0.0, coulomb_relative=0.0, sensor_noise=0.0,
                     sensor_resolution=0.0)
-    r = run(quiet, scenario("step", amplitude=2e-3, rise_time=0.2, duration=6.0, settle=1.0))
+    r = run(quiet, scenario("step", amplitude=2e-3, rise_time=0.2, duration=12.0, settle=0.3))
     assert r.series["theta2"][-1] == pytest.approx(2e-3 / example.design.R, rel=1e-6)
-    assert r.metrics["steady_state_error"] < 0.01  # the integrating plant removes the offset
-    assert r.metrics["max_force_error"] > 10 * r.metrics["steady_state_error"]
+    dyn, R, f_ref = quiet.dynamics, quiet.design.R, r.metrics["setpoint"]
+    static = f_ref * R / (dyn.speed_loop_gain * dyn.motor_gain * quiet.controller.P + R)
+    assert f_ref - r.series["force"][-1] == pytest.approx(static, abs=2e-3)
+    assert r.metrics["max_force_error"] > 10 * static  # the step itself disturbs the force
 
 
 def test_bad_motion_csv_exits_2(tmp_path, capsys):

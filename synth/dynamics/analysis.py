@@ -3,21 +3,54 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
-from scipy.optimize import curve_fit
+from scipy.optimize import OptimizeWarning, curve_fit
+
+
+def _overdamped(t: np.ndarray, x: np.ndarray) -> tuple[float, float]:
+    """omega_n and xi >= 1 of a non-oscillating free response: x = A exp(-a t) + B exp(-b t) + c,
+    omega_n = sqrt(a b), xi = (a + b) / (2 sqrt(a b))."""
+    t = np.asarray(t, float) - t[0]
+    x = np.asarray(x, float)
+    scale = np.max(np.abs(x - x[-1])) or 1.0
+    y = (x - x[-1]) / scale
+    i_peak = int(np.argmax(np.abs(y)))
+    # the slow rate from the decay after the peak, the fast one from the rise to it
+    after = y[i_peak:]
+    half = np.argmax(np.abs(after) < 0.5 * abs(after[0])) if np.any(np.abs(after) < 0.5 * abs(after[0])) else len(after) - 1
+    a0 = math.log(2) / max(t[i_peak + half] - t[i_peak], t[1])
+    b0 = max(10 * a0, 3.0 / max(t[i_peak], t[1]))
+
+    def model(tt, A, B, la, lb, c):
+        return A * np.exp(-np.exp(la) * tt) + B * np.exp(-np.exp(lb) * tt) + c
+
+    A0 = y[i_peak] * math.exp(a0 * t[i_peak])
+    with warnings.catch_warnings():  # a flat record has no covariance; the rates are then meaningless anyway
+        warnings.simplefilter("ignore", OptimizeWarning)
+        popt, _ = curve_fit(model, t, y, p0=(A0, -A0, math.log(a0), math.log(b0), 0.0), maxfev=20000)
+    a, b = np.exp(popt[2]), np.exp(popt[3])
+    wn = math.sqrt(a * b)
+    return wn, (a + b) / (2 * wn)
 
 
 def damped_oscillation(t: np.ndarray, x: np.ndarray) -> tuple[float, float]:
-    """Natural frequency (rad/s) and damping ratio of a free decaying oscillation.
+    """Natural frequency (rad/s) and damping ratio of a free decaying response.
 
-    Fits x(t) = A exp(-sigma t) sin(omega_d t + phase) + c by least squares, started from the zero
-    crossings and the logarithmic decrement; omega_n = sqrt(sigma^2 + omega_d^2), xi = sigma/omega_n.
+    Oscillating (three zero crossings or more): fits x(t) = A exp(-sigma t) sin(omega_d t + phase) + c
+    by least squares, started from the zero crossings and the logarithmic decrement;
+    omega_n = sqrt(sigma^2 + omega_d^2), xi = sigma/omega_n. Not oscillating: the sum of two decaying
+    exponentials (xi >= 1).
     """
-    x = np.asarray(x, float) - np.mean(x[-max(3, len(x) // 10):])
+    raw = np.asarray(x, float)
+    x = raw - np.mean(raw[-max(3, len(raw) // 10):])
     crossings = t[1:][np.diff(np.signbit(x)) != 0]
     if len(crossings) < 3:
-        raise ValueError("fewer than three zero crossings: not an oscillation")
+        try:
+            return _overdamped(t, raw)
+        except (RuntimeError, ValueError):
+            raise ValueError("not an oscillation, and no two-exponential decay fits") from None
     wd0 = math.pi / np.mean(np.diff(crossings[: min(len(crossings), 8)]))
     peaks = np.abs(x)
     a0 = peaks.max()

@@ -18,14 +18,19 @@ the real poles p_s, p_f give J1 = K_t / (p_s p_f) and k_v + mu1 + mu2 = J1 (p_s 
 gives mu2 = K_t / z; the gain gives Km. Both drive models are fitted; the servo drive is kept unless
 the ideal one fits as well (within 10 % of its cost).
 
+A measured static error e at the fixed end (closed loop, Fig. 24) fixes what a swept sine from
+0.1 Hz up cannot see, the DC gain: the servo drive holds the LSM torque (F_ref - e) R with the
+command P e, so G1(0) = Km k_v / R = (F_ref - e) / (P e); Km then follows k_v and the rest is fitted
+in the band as above (the ideal drive, with G1(0) infinite, is not tried).
+
 Stage 2 (optional), measured sinusoidal force errors (Fig. 27): the linear fit says nothing about
 what happens at large amplitude, so one more parameter is fitted by simulating the measured cells
 (least squares on log(simulated / measured) over the "=" points; the "<=" points are bounds that may
-not be exceeded). Two single-parameter explanations are tried and the better kept: the reel-to-ground
-Coulomb friction ``coulomb_output`` (the paper's "constant force whose direction is opposite to the
-moving direction of the payload", section 6.3) and the drive's ``torque_limit`` (the paper's "motor
-hysteresis" at large amplitude from 2 Hz, section 6.2.2). With a few numbers, one parameter is what
-the data allow; everything else stays as the file gives it.
+not be exceeded): the drive's ``torque_limit``. A drive that saturates at large amplitude stops
+following and the loop opens: the paper's "motor hysteresis" that sets in from 2 Hz at large
+amplitude (section 6.2.2). (:func:`fit_errors` can fit the reel's Coulomb friction ``coulomb_output``
+instead, the paper's "constant force ... opposite to the moving direction of the payload".) With a
+few numbers, one parameter is what the data allow; everything else stays as the file gives it.
 """
 
 from __future__ import annotations
@@ -65,7 +70,8 @@ RELATIONS = ("=", "<=")
 
 @dataclass(frozen=True)
 class Measurement:
-    """A measured sinusoidal force error: max |F - F_ref| at a frequency (Hz) and velocity amplitude (m/s).
+    """A measured force error: max |F - F_ref| at a frequency (Hz) and velocity amplitude (m/s) of the
+    sling end, or (frequency and amplitude 0) the static error at the fixed end.
 
     ``relation`` "=" (a value) or "<=" (an upper bound, as the paper's "< 10 N at 1 Hz").
     """
@@ -74,6 +80,10 @@ class Measurement:
     amplitude: float
     force_error: float
     relation: str = "="
+
+    @property
+    def static(self) -> bool:
+        return self.frequency == 0
 
 
 @dataclass(frozen=True)
@@ -85,7 +95,7 @@ class ErrorFit:
     parameter : the [dynamics] key fitted ("coulomb_output" or "torque_limit")
     value, before : its fitted and its previous value, SI
     rows : (Measurement, simulated before, simulated after) per measurement
-    candidates : cost and value of each single-parameter explanation tried
+    candidates : value and cost of the fit, by parameter
     evaluations : simulations of the measured cells
     """
 
@@ -124,6 +134,8 @@ class Calibration:
     errors_fit : stage 2 (or None)
     seconds : wall time
     alternatives : cost of each drive model's fit
+    dc_gain : G1(0) held by a measured static error (None: free), N per rad/s
+    static : that measurement
     """
 
     problem: Problem
@@ -141,6 +153,8 @@ class Calibration:
     errors_fit: ErrorFit | None = None
     seconds: float = 0.0
     alternatives: dict = field(default_factory=dict)
+    dc_gain: float | None = None
+    static: Measurement | None = None
 
     @property
     def dynamics(self) -> Dynamics:
@@ -157,7 +171,10 @@ class Calibration:
         for f in dataclasses.fields(Dynamics):
             if f.name == "source":
                 continue
-            if f.name in self.fitted:
+            if f.name == "motor_gain" and self.dc_gain is not None:
+                out[f.name] = (f"set by the static error {self.static.force_error:g} N at the fixed end "
+                               f"(G1(0) = {self.dc_gain:.4g} N per rad/s)")
+            elif f.name in self.fitted:
                 out[f.name] = f"fitted to {self.data_source} over {low:g}-{high:g} Hz"
             elif self.errors_fit is not None and f.name == self.errors_fit.parameter:
                 out[f.name] = "fitted to the measured sinusoidal force errors"
@@ -202,7 +219,7 @@ class Calibration:
             "drive": self.drive, "data": self.data_source, "seconds": self.seconds,
             "parameters": {name: {"value": getattr(dyn, name), "unit": UNITS.get(name, ""), "source": where}
                            for name, where in self.provenance().items()},
-            "alternatives": self.alternatives,
+            "alternatives": self.alternatives, "dc_gain": self.dc_gain,
             "errors_fit": None if self.errors_fit is None else self.errors_fit.to_json(),
         }
 
@@ -226,9 +243,8 @@ class Calibration:
                  table(["[dynamics]", "calibrated", "before", "unit (SI)", "source"], rows)]
         if self.errors_fit is not None:
             fr = self.errors_fit
-            tried = ", ".join(f"{k} {v['value']:.4g} (cost {v['cost']:.3g})" for k, v in fr.candidates.items())
             lines += ["", f"fitted to the measured errors: {fr.parameter} = {fr.value:.4g} {UNITS.get(fr.parameter, '')} "
-                      f"(was {fr.before:.4g}; tried {tried})",
+                      f"(was {fr.before:.4g}; cost {fr.candidates[fr.parameter]['cost']:.3g})",
                       table(["frequency", "amplitude", "measured", "simulated before", "simulated"],
                             [[f"{m.frequency:g} Hz", f"{m.amplitude * 1e3:.3g} mm/s", f"{m.relation} {m.force_error:.3g} N",
                               f"{b:.3g} N", f"{a:.3g} N"] for m, b, a in fr.rows])]
@@ -283,9 +299,16 @@ def _starts(drive: str, f, h, k_t: float, R: float, base: Dynamics) -> list:
     return starts
 
 
-def fit_response(design: Design, base: Dynamics, freq_hz, target, drive: str) -> tuple[Dynamics, float, int]:
-    """Least-squares fit of one drive model's G1 to ``target``; returns (dynamics, cost, evaluations)."""
+def fit_response(design: Design, base: Dynamics, freq_hz, target, drive: str,
+                 dc_gain: float | None = None) -> tuple[Dynamics, float, int]:
+    """Least-squares fit of one drive model's G1 to ``target``; returns (dynamics, cost, evaluations).
+
+    ``dc_gain`` (servo drive only), N per rad/s: G1(0) = Km k_v / R is held there (Km follows k_v),
+    as a measured static error fixes it (see :func:`static_dc_gain`).
+    """
     names = FITTED[drive]
+    if dc_gain is not None:
+        names = tuple(n for n in names if n != "motor_gain")
     k_t, R = torsional_stiffness(design), design.R
     f = np.asarray(freq_hz, float)
     h = np.asarray(target, complex)
@@ -295,7 +318,10 @@ def fit_response(design: Design, base: Dynamics, freq_hz, target, drive: str) ->
         base = dataclasses.replace(base, speed_loop_gain=None)
 
     def dyn_of(x):
-        return dataclasses.replace(base, **{n: float(math.exp(v)) for n, v in zip(names, x)})
+        values = {n: float(math.exp(v)) for n, v in zip(names, x)}
+        if dc_gain is not None:
+            values["motor_gain"] = dc_gain * R / values["speed_loop_gain"]
+        return dataclasses.replace(base, **values)
 
     def residual(x):
         ratio = _response(dyn_of(x), k_t, R, f) / h
@@ -312,6 +338,17 @@ def fit_response(design: Design, base: Dynamics, freq_hz, target, drive: str) ->
         if best is None or sol.cost < best.cost:
             best = sol
     return dyn_of(best.x), float(best.cost), nfev
+
+
+def static_dc_gain(problem: Problem, error: float) -> float:
+    """G1(0) that a measured static error at the fixed end implies, N per rad/s.
+
+    At rest the servo drive holds the LSM torque (F_ref - e) R with the speed command u = C(0) Gc(0) e
+    = P e (Eq. 61-62 at s = 0): k_v Km P e = (F_ref - e) R, so G1(0) = Km k_v / R = (F_ref - e) / (P e).
+    Friction is neglected (a stuck drive side moves e by at most F_C1 / (k_v Km P)).
+    """
+    f_ref = problem.requirements.rated_force
+    return (f_ref - error) / (problem.controller.P * error)
 
 
 def _target(problem: Problem, data, band_hz):
@@ -344,8 +381,9 @@ def _target(problem: Problem, data, band_hz):
 
 # -- stage 2: measured sinusoidal errors -----------------------------------------------------------
 def read_errors(path) -> tuple:
-    """Read measured sinusoidal force errors: CSV with ``frequency`` (Hz), ``amplitude`` (m/s),
-    ``force_error`` (N) and optionally ``relation`` ("=" or "<=")."""
+    """Read measured force errors: CSV with ``frequency`` (Hz), ``amplitude`` (m/s), ``force_error`` (N)
+    and optionally ``relation`` ("=" or "<="). A row with frequency and amplitude 0 is the static error
+    at the fixed end (closed loop, Fig. 24)."""
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
@@ -369,8 +407,10 @@ def read_errors(path) -> tuple:
                 from None
         if m.relation not in RELATIONS:
             raise ProblemError(path, f"line {n}", 'relation "=" or "<="', repr(m.relation))
-        if not (m.frequency > 0 and m.amplitude > 0 and m.force_error > 0):
-            raise ProblemError(path, f"line {n}", "positive frequency, amplitude and force_error", ",".join(r))
+        static = m.frequency == 0 and m.amplitude == 0
+        if not ((static or (m.frequency > 0 and m.amplitude > 0)) and m.force_error > 0):
+            raise ProblemError(path, f"line {n}", "positive frequency, amplitude and force_error (or frequency and "
+                               "amplitude 0 for the static error at the fixed end)", ",".join(r))
         out.append(m)
     return tuple(out)
 
@@ -397,48 +437,44 @@ def _errors_cost(measurements, simulated) -> float:
     return c
 
 
-def fit_errors(problem: Problem, design: Design, measurements) -> tuple[Problem, ErrorFit]:
-    """Stage 2: the single parameter that best explains measured sinusoidal force errors.
+def fit_errors(problem: Problem, design: Design, measurements,
+               parameter: str = "torque_limit") -> tuple[Problem, ErrorFit]:
+    """Stage 2: one [dynamics] value fitted to measured sinusoidal force errors by simulating them.
 
-    Two physical explanations are tried, each alone, by simulating the measured cells: the reel's
-    Coulomb friction ``coulomb_output`` (0 to R times the largest error: friction cannot exceed the
-    whole error) and the drive's ``torque_limit`` (from 5 % above the torque that holds the rated
-    force to the larger of the file's limit and twice that torque): a drive that saturates at large
-    amplitude stops following and the loop opens (the paper's "motor hysteresis", section 6.2.2).
-    Each is scanned and refined (bounded Brent); the lower cost wins.
+    ``parameter`` "torque_limit" (the default): the drive's torque limit, from 5 % above the torque
+    that holds the rated force to the larger of the file's limit and twice that torque. A drive that
+    saturates at large amplitude stops following and the loop opens: the paper's "motor hysteresis"
+    that sets in "from 2 Hz" with a large amplitude (section 6.2.2). Or "coulomb_output": the reel's
+    Coulomb friction, 0 to R times the largest error (friction cannot exceed the whole error), the
+    paper's "constant force ... opposite to the moving direction of the payload" (section 6.3).
+    The span is scanned (11 points) and the best refined by bounded Brent.
     """
     if not measurements:
-        raise ProblemError(problem.path, "--errors", "at least one measured error", "none")
+        raise ProblemError(problem.path, "--errors", "at least one measured sinusoidal error", "none")
     dyn0 = problem.dynamics
     count = [0]
     hold = problem.requirements.rated_force * design.R
     spans = {"coulomb_output": (0.0, design.R * max(m.force_error for m in measurements)),
              "torque_limit": (1.05 * hold, max(dyn0.torque_limit, 2.0 * hold))}
+    if parameter not in spans:
+        raise ValueError(f"parameter must be one of {sorted(spans)}, not {parameter!r}")
+    lo, hi = spans[parameter]
 
-    def cost_of(name):
-        def cost(x):
-            p = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{name: float(x)}))
-            return _errors_cost(measurements, _cells(p, design, measurements, count))
-        return cost
+    def cost(x):
+        p = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{parameter: float(x)}))
+        return _errors_cost(measurements, _cells(p, design, measurements, count))
 
-    candidates, best = {}, None
-    for name, (lo, hi) in spans.items():
-        cost = cost_of(name)
-        grid = np.linspace(lo, hi, 11)
-        costs = [cost(x) for x in grid]
-        i = int(np.argmin(costs))
-        res = minimize_scalar(cost, bounds=(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]), method="bounded",
-                              options={"xatol": 1e-3 * (hi - lo)})
-        value, c = (float(res.x), float(res.fun)) if res.fun <= costs[i] else (float(grid[i]), float(costs[i]))
-        candidates[name] = {"value": value, "cost": c}
-        if best is None or c < candidates[best]["cost"]:
-            best = name
-    value = candidates[best]["value"]
-    fitted = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{best: value}))
+    grid = np.linspace(lo, hi, 11)
+    costs = [cost(x) for x in grid]
+    i = int(np.argmin(costs))
+    res = minimize_scalar(cost, bounds=(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]), method="bounded",
+                          options={"xatol": 1e-3 * (hi - lo)})
+    value, c = (float(res.x), float(res.fun)) if res.fun <= costs[i] else (float(grid[i]), float(costs[i]))
+    fitted = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{parameter: value}))
     before = _cells(problem, design, measurements, count)
     after = _cells(fitted, design, measurements, count)
-    return fitted, ErrorFit(best, value, getattr(dyn0, best), tuple(zip(measurements, before, after)), candidates,
-                            count[0])
+    return fitted, ErrorFit(parameter, value, getattr(dyn0, parameter), tuple(zip(measurements, before, after)),
+                            {parameter: {"value": value, "cost": c}}, count[0])
 
 
 # -- the whole calibration ------------------------------------------------------------------------
@@ -473,21 +509,34 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
     if band_hz is not None and not 0 < band_hz[0] < band_hz[1]:
         raise ProblemError("<command line>", "--band", "0 < low < high (Hz)", f"{band_hz[0]:g}, {band_hz[1]:g}")
     f, h, source, band = _target(problem, data, band_hz)
-    fits = {d: fit_response(design, problem.dynamics, f, h, d) for d in ("servo", "ideal")}
-    drive = "ideal" if fits["ideal"][1] <= 1.1 * fits["servo"][1] + 1e-12 else "servo"
+    measurements = () if errors is None else (read_errors(errors) if isinstance(errors, (str, Path))
+                                              else tuple(errors))
+    static = [m for m in measurements if m.static]
+    dynamic = tuple(m for m in measurements if not m.static)
+    dc_gain = None
+    if static:  # a static error fixes G1(0), which a swept sine from 0.1 Hz up cannot see
+        dc_gain = static_dc_gain(problem, static[0].force_error)
+        fits = {"servo": fit_response(design, problem.dynamics, f, h, "servo", dc_gain)}
+        unconstrained = fit_response(design, problem.dynamics, f, h, "servo")[0]
+        g0 = unconstrained.motor_gain * unconstrained.speed_loop_gain / design.R
+        if static[0].relation == "<=" and g0 >= dc_gain:  # the bound holds already
+            fits["servo"], dc_gain = fit_response(design, problem.dynamics, f, h, "servo"), None
+    else:
+        fits = {d: fit_response(design, problem.dynamics, f, h, d) for d in ("servo", "ideal")}
+    drive = "ideal" if "ideal" in fits and fits["ideal"][1] <= 1.1 * fits["servo"][1] + 1e-12 else "servo"
     dyn = fits[drive][0]
     if drive == "servo":  # RK4 needs the speed loop's pole well inside its stability region
         need = math.ceil(dyn.speed_loop_gain * dyn.servo_period / dyn.J1)
         dyn = dataclasses.replace(dyn, substeps=max(dyn.substeps, need))
     calibrated = dataclasses.replace(problem, dynamics=dyn)
     errors_fit = None
-    if errors is not None:
-        measurements = read_errors(errors) if isinstance(errors, (str, Path)) else tuple(errors)
-        calibrated, errors_fit = fit_errors(calibrated, design, measurements)
+    if dynamic:
+        calibrated, errors_fit = fit_errors(calibrated, design, dynamic)
     dyn = calibrated.dynamics
     g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
     cal = Calibration(calibrated, problem, design, drive, FITTED[drive], source, band, f, h, g_err, p_err, rms,
-                      errors_fit, time.perf_counter() - t0, {d: fits[d][1] for d in fits})
+                      errors_fit, time.perf_counter() - t0, {d: fits[d][1] for d in fits}, dc_gain,
+                      static[0] if static else None)
     calibrated = dataclasses.replace(calibrated, dynamics=dataclasses.replace(dyn, source=cal.source_text()))
     return dataclasses.replace(cal, problem=calibrated)
 

@@ -1,10 +1,18 @@
-"""Controller tuning beyond the paper: the largest crossover at the required margins.
+"""Controller tuning beyond the paper, over P, D, N, tau_z, tau_p (log-scaled).
 
-Maximises the gain-crossover frequency of L = C Gc G over P, D, N, tau_z, tau_p (log-scaled,
-seeded differential evolution started from the file's controller) subject to the gain and phase
-margins, closed-loop stability and a bound on the controller's high-frequency gain
+Two objectives, each subject to the gain and phase margins and the settling time of
+``[verification]``, closed-loop stability and a bound on the controller's high-frequency gain
 (P + D N) tau_z / tau_p, which sets how much sensor noise reaches the speed command (default: that
 of the file's controller). N stays below a quarter of the servo's Nyquist frequency.
+
+- ``"crossover"`` (the default): the largest gain-crossover frequency of L = C Gc G on the file's
+  plant (the identified [plant], else the model's G1); seeded differential evolution started from
+  the file's controller.
+- ``"grid"``: the smallest worst simulated force error over the ``excitation_grid`` scenario (the
+  paper's Fig. 27 test: what the rig is judged by) on the model, with the constraints on every loop
+  verify checks (identified and model). Each candidate that meets the constraints is simulated (the
+  controller is a parameter of the compiled step: nothing is recompiled); a seeded Nelder-Mead search
+  in the log-parameters from the file's controller and from the crossover-tuned one, the better kept.
 """
 
 from __future__ import annotations
@@ -13,20 +21,28 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import differential_evolution
+import tomli_w
+from scipy.optimize import differential_evolution, minimize
 
 import control as ct
 
 from synth.dynamics.controller import controller_polynomials, controller_tf
+from synth.errors import ProblemError
 from synth.frequency.margins import BandwidthResult, analyse, controller_hf_gain, plant_tf
+from synth.frequency.transfer import g1
 from synth.problem.types import ControllerSpec, Problem
 
 _FIELDS = ("P", "D", "N", "correction_zero_time", "correction_pole_time")
+OBJECTIVES = ("crossover", "grid")
 
 
 @dataclass(frozen=True)
 class Tuning:
-    """The tuned controller and its loop, beside the file's."""
+    """The tuned controller and its loop, beside the file's.
+
+    ``grid_error`` / ``baseline_grid_error``: the worst simulated grid force error (N) of the tuned and
+    the file's controller (objective "grid" only).
+    """
 
     controller: ControllerSpec
     result: BandwidthResult
@@ -35,14 +51,21 @@ class Tuning:
     phase_margin_min_deg: float
     hf_gain_max: float
     evaluations: int
+    objective: str = "crossover"
+    settling_time_max: float | None = None
+    grid_error: float | None = None
+    baseline_grid_error: float | None = None
+    simulations: int = 0
 
     def toml(self) -> str:
         c = self.controller
-        return ("[controller]  # synth tune: crossover %.3g Hz, GM %.3g dB, PM %.3g deg\n"
-                "P = %.6g\nD = %.6g\nN = \"%.6g rad/s\"\ncorrection_zero_time = \"%.6g s\"\n"
-                "correction_pole_time = \"%.6g s\"\n" % (self.result.crossover_hz, self.result.gain_margin_db,
-                                                          self.result.phase_margin_deg, c.P, c.D, c.N,
-                                                          c.correction_zero_time, c.correction_pole_time))
+        head = (f"# synth tune ({self.objective}): crossover {self.result.crossover_hz:.3g} Hz, GM "
+                f"{self.result.gain_margin_db:.3g} dB, PM {self.result.phase_margin_deg:.3g} deg")
+        if self.grid_error is not None:
+            head += f", worst grid force error {self.grid_error:.3g} N"
+        table = {"P": c.P, "D": c.D, "N": f"{c.N!r} rad/s", "correction_zero_time": f"{c.correction_zero_time!r} s",
+                 "correction_pole_time": f"{c.correction_pole_time!r} s"}
+        return head + "\n" + tomli_w.dumps({"controller": table})
 
     def to_json(self) -> dict:
         c = self.controller
@@ -50,53 +73,156 @@ class Tuning:
                 "baseline": self.baseline.to_json(), "gain_margin_min_db": self.gain_margin_min_db,
                 "phase_margin_min_deg": self.phase_margin_min_deg, "hf_gain_max": self.hf_gain_max,
                 "hf_gain": controller_hf_gain(c), "evaluations": self.evaluations,
-                "paper_bandwidth_hz": 3.0}
+                "paper_bandwidth_hz": 3.0, "objective": self.objective, "settling_time_max": self.settling_time_max,
+                "grid_error": self.grid_error, "baseline_grid_error": self.baseline_grid_error,
+                "simulations": self.simulations}
 
 
-def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60) -> Tuning:
-    """Tune the controller of a problem (margins from [verification], default 6 dB and 30 deg)."""
-    g, kind = plant_tf(problem, design)
+def _limits(problem: Problem):
     ver = problem.verification
     gm_min = ver.gain_margin_min if ver and ver.gain_margin_min is not None else 6.0
     pm_min = math.degrees(ver.phase_margin_min) if ver and ver.phase_margin_min is not None else 30.0
-    base = problem.controller
-    hf_max = ver.controller_hf_gain_max if ver and ver.controller_hf_gain_max is not None else controller_hf_gain(base)
+    hf_max = ver.controller_hf_gain_max if ver and ver.controller_hf_gain_max is not None \
+        else controller_hf_gain(problem.controller)
+    settle = ver.settling_time_max if ver else None
+    return gm_min, pm_min, hf_max, settle
+
+
+def _bounds(problem: Problem):
     period = problem.dynamics.servo_period if problem.dynamics else 1e-3
     n_max = 0.25 * math.pi / period
-    bounds = [(math.log(1e-3), math.log(1e3)), (math.log(1e-6), math.log(1.0)), (math.log(10.0), math.log(n_max)),
-              (math.log(1e-4), math.log(10.0)), (math.log(1e-3), math.log(100.0))]
-    count = [0]
+    return [(math.log(1e-3), math.log(1e3)), (math.log(1e-6), math.log(1.0)), (math.log(10.0), math.log(n_max)),
+            (math.log(1e-4), math.log(10.0)), (math.log(1e-3), math.log(100.0))]
 
-    def spec(x):
-        return replace(base, **{k: float(math.exp(v)) for k, v in zip(_FIELDS, x)})
 
-    g_num, g_den = (np.asarray(v, float).ravel() for v in (g.num[0][0], g.den[0][0]))
+def _spec(base: ControllerSpec, x) -> ControllerSpec:
+    return replace(base, **{k: float(math.exp(v)) for k, v in zip(_FIELDS, x)})
 
-    def cost(x):
-        count[0] += 1
-        c = spec(x)
-        c_num, c_den = controller_polynomials(c)
+
+def _violation(c: ControllerSpec, plants, gm_min, pm_min, hf_max, settle) -> tuple[float, list]:
+    """Sum of the constraint violations over the plants (0: feasible), and each loop's crossover (rad/s).
+
+    An unstable or degenerate loop counts 1e3.
+    """
+    c_num, c_den = controller_polynomials(c)
+    total, crossovers = 100 * max(0.0, controller_hf_gain(c) / hf_max - 1), []
+    for g_num, g_den in plants:
         num, den = np.convolve(c_num, g_num), np.convolve(c_den, g_den)
-        char = np.polyadd(den, num)  # closed-loop characteristic polynomial
-        if not np.all(np.roots(char).real < 0):
-            return 1e3
+        roots = np.roots(np.polyadd(den, num))  # closed-loop characteristic polynomial
+        if not np.all(roots.real < 0):
+            return 1e3, []
         try:
             gm, pm, _, _, wgc, _ = ct.stability_margins(ct.tf(num, den))
         except (ValueError, np.linalg.LinAlgError):
-            return 1e6
+            return 1e3, []
         if not np.isfinite(wgc) or wgc <= 0:
-            return 1e3
+            return 1e3, []
         gm_db = 20 * math.log10(gm) if np.isfinite(gm) and gm > 0 else 1e3
         pm = pm if np.isfinite(pm) else -180.0
-        penalty = max(0.0, gm_min - gm_db) + max(0.0, pm_min - pm) + 100 * max(0.0, controller_hf_gain(c) / hf_max - 1)
-        return -wgc / (2 * math.pi) + 10.0 * penalty
+        total += max(0.0, gm_min - gm_db) + max(0.0, pm_min - pm)
+        if settle is not None:
+            total += max(0.0, 4.0 / -float(np.max(roots.real)) / settle - 1)
+        crossovers.append(wgc)
+    return total, crossovers
+
+
+def _polynomials(g) -> tuple:
+    return tuple(np.asarray(v, float).ravel() for v in (g.num[0][0], g.den[0][0]))
+
+
+def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, objective: str = "crossover",
+         max_simulations: int = 150) -> Tuning:
+    """Tune the controller of a problem (margins from [verification], default 6 dB and 30 deg).
+
+    Parameters
+    ----------
+    objective : "crossover" (largest crossover, the default) or "grid" (smallest worst simulated
+        force error over the excitation_grid scenario, on the model; needs [dynamics], a design and
+        an excitation_grid scenario)
+    max_simulations : grid objective: simulations per Nelder-Mead start
+    """
+    if objective not in OBJECTIVES:
+        raise ProblemError("<command line>", "--objective", " or ".join(OBJECTIVES), repr(objective))
+    if objective == "grid":
+        return _tune_grid(problem, design, seed, maxiter, max_simulations)
+    g, kind = plant_tf(problem, design)
+    gm_min, pm_min, hf_max, settle = _limits(problem)
+    base = problem.controller
+    bounds = _bounds(problem)
+    count = [0]
+    plants = [_polynomials(g)]
+
+    def cost(x):
+        count[0] += 1
+        v, wgc = _violation(_spec(base, x), plants, gm_min, pm_min, hf_max, settle)
+        if v >= 1e3:
+            return 1e3
+        return -wgc[0] / (2 * math.pi) + 10.0 * v
 
     x0 = np.clip([math.log(getattr(base, k)) for k in _FIELDS], [b[0] for b in bounds], [b[1] for b in bounds])
     res = differential_evolution(cost, bounds, x0=x0, seed=seed, maxiter=maxiter, popsize=12, tol=1e-8,
                                  polish=False, init="latinhypercube")
-    best = spec(res.x)
+    best = _spec(base, res.x)
     result = analyse(controller_tf(best) * g, kind, g)
     baseline = analyse(controller_tf(base) * g, kind, g)
     if cost(res.x) > cost(x0):  # never return worse than the file's controller
         best, result = base, baseline
-    return Tuning(best, result, baseline, gm_min, pm_min, hf_max, count[0])
+    return Tuning(best, result, baseline, gm_min, pm_min, hf_max, count[0], "crossover", settle)
+
+
+def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulations: int) -> Tuning:
+    from synth.dynamics.simulate import Simulator
+
+    design = design if design is not None else problem.design
+    if problem.dynamics is None or design is None:
+        raise ProblemError(problem.path, "[dynamics]", "[dynamics] and a design to simulate the grid", "not both")
+    grid = next((s for s in problem.scenarios if s.kind == "excitation_grid"), None)
+    if grid is None:
+        raise ProblemError(problem.path, "[[scenarios]]", "an excitation_grid scenario to tune on", "none")
+    gm_min, pm_min, hf_max, settle = _limits(problem)
+    base = problem.controller
+    bounds = _bounds(problem)
+    lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
+    model = g1(design, problem.dynamics)
+    plants = [_polynomials(model)]
+    if problem.plant is not None:
+        plants.insert(0, (np.asarray(problem.plant.numerator, float), np.asarray(problem.plant.denominator, float)))
+    counts = {"evaluations": 0, "simulations": 0}
+    cache = {}
+
+    def worst_error(c: ControllerSpec) -> float:
+        counts["simulations"] += 1
+        return float(Simulator(problem, design, controller=c).run(grid).metrics["max_force_error"])
+
+    def cost(x):
+        counts["evaluations"] += 1
+        x = np.clip(x, lo, hi)
+        key = tuple(np.round(x, 12))
+        if key not in cache:
+            c = _spec(base, x)
+            v, _ = _violation(c, plants, gm_min, pm_min, hf_max, settle)
+            cache[key] = 1e4 + 100 * v if v > 0 else worst_error(c)  # infeasible: never better than feasible
+        return cache[key]
+
+    starts = [np.clip([math.log(getattr(base, k)) for k in _FIELDS], lo, hi)]
+    crossover = tune(problem, design, seed=seed, maxiter=maxiter)  # the default objective's controller
+    starts.append(np.clip([math.log(getattr(crossover.controller, k)) for k in _FIELDS], lo, hi))
+    rng = np.random.default_rng(seed)
+    best_x, best_f = None, math.inf
+    for x0 in starts:
+        # a seeded initial simplex around the start: 10 % steps in each log-parameter, in random directions
+        simplex = np.vstack([x0] + [x0 + 0.1 * np.sign(rng.standard_normal()) * np.eye(len(x0))[i]
+                                    for i in range(len(x0))])
+        res = minimize(cost, x0, method="Nelder-Mead",
+                       options={"initial_simplex": simplex, "maxfev": max_simulations, "xatol": 1e-3, "fatol": 1e-3})
+        if res.fun < best_f:
+            best_x, best_f = np.clip(res.x, lo, hi), float(res.fun)
+    baseline_error = cost(starts[0])
+    if best_f >= baseline_error:  # never return worse than the file's controller
+        best_x, best_f = starts[0], baseline_error
+    best = _spec(base, best_x) if best_x is not starts[0] else base
+    g, kind = plant_tf(problem, design)
+    result = analyse(controller_tf(best) * g, kind, g)
+    baseline = analyse(controller_tf(base) * g, kind, g)
+    return Tuning(best, result, baseline, gm_min, pm_min, hf_max, counts["evaluations"], "grid", settle,
+                  best_f, baseline_error, counts["simulations"])
