@@ -10,9 +10,9 @@ of the file's controller). N stays below a quarter of the servo's Nyquist freque
   the file's controller.
 - ``"grid"``: the smallest worst simulated force error over the ``excitation_grid`` scenario (the
   paper's Fig. 27 test: what the rig is judged by) on the model, with the constraints on every loop
-  verify checks (identified and model). Each candidate that meets the constraints is simulated (the
-  controller is a parameter of the compiled step: nothing is recompiled); a seeded Nelder-Mead search
-  in the log-parameters from the file's controller and from the crossover-tuned one, the better kept.
+  verify checks (identified and model), bandwidth_min included. Each candidate that meets the
+  constraints is simulated (the controller is a parameter of the compiled step: nothing is
+  recompiled); a seeded Nelder-Mead search in the log-parameters from the file's controller.
 """
 
 from __future__ import annotations
@@ -85,7 +85,8 @@ def _limits(problem: Problem):
     hf_max = ver.controller_hf_gain_max if ver and ver.controller_hf_gain_max is not None \
         else controller_hf_gain(problem.controller)
     settle = ver.settling_time_max if ver else None
-    return gm_min, pm_min, hf_max, settle
+    bw_min = ver.bandwidth_min if ver else None
+    return gm_min, pm_min, hf_max, settle, bw_min
 
 
 def _bounds(problem: Problem):
@@ -99,7 +100,7 @@ def _spec(base: ControllerSpec, x) -> ControllerSpec:
     return replace(base, **{k: float(math.exp(v)) for k, v in zip(_FIELDS, x)})
 
 
-def _violation(c: ControllerSpec, plants, gm_min, pm_min, hf_max, settle) -> tuple[float, list]:
+def _violation(c: ControllerSpec, plants, gm_min, pm_min, hf_max, settle, bw_min=None) -> tuple[float, list]:
     """Sum of the constraint violations over the plants (0: feasible), and each loop's crossover (rad/s).
 
     An unstable or degenerate loop counts 1e3.
@@ -122,6 +123,8 @@ def _violation(c: ControllerSpec, plants, gm_min, pm_min, hf_max, settle) -> tup
         total += max(0.0, gm_min - gm_db) + max(0.0, pm_min - pm)
         if settle is not None:
             total += max(0.0, 4.0 / -float(np.max(roots.real)) / settle - 1)
+        if bw_min is not None:
+            total += 10.0 * max(0.0, 1.0 - wgc / (2 * math.pi) / bw_min)
         crossovers.append(wgc)
     return total, crossovers
 
@@ -131,7 +134,7 @@ def _polynomials(g) -> tuple:
 
 
 def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, objective: str = "crossover",
-         max_simulations: int = 150) -> Tuning:
+         max_simulations: int = 100) -> Tuning:
     """Tune the controller of a problem (margins from [verification], default 6 dB and 30 deg).
 
     Parameters
@@ -139,14 +142,15 @@ def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, object
     objective : "crossover" (largest crossover, the default) or "grid" (smallest worst simulated
         force error over the excitation_grid scenario, on the model; needs [dynamics], a design and
         an excitation_grid scenario)
-    max_simulations : grid objective: simulations per Nelder-Mead start
+    max_simulations : grid objective: the Nelder-Mead budget (candidates that meet the constraints are
+        simulated; each costs one run of the excitation_grid scenario)
     """
     if objective not in OBJECTIVES:
         raise ProblemError("<command line>", "--objective", " or ".join(OBJECTIVES), repr(objective))
     if objective == "grid":
         return _tune_grid(problem, design, seed, maxiter, max_simulations)
     g, kind = plant_tf(problem, design)
-    gm_min, pm_min, hf_max, settle = _limits(problem)
+    gm_min, pm_min, hf_max, settle, _ = _limits(problem)  # the crossover is maximised anyway
     base = problem.controller
     bounds = _bounds(problem)
     count = [0]
@@ -179,7 +183,7 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
     grid = next((s for s in problem.scenarios if s.kind == "excitation_grid"), None)
     if grid is None:
         raise ProblemError(problem.path, "[[scenarios]]", "an excitation_grid scenario to tune on", "none")
-    gm_min, pm_min, hf_max, settle = _limits(problem)
+    gm_min, pm_min, hf_max, settle, bw_min = _limits(problem)
     base = problem.controller
     bounds = _bounds(problem)
     lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
@@ -200,13 +204,11 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
         key = tuple(np.round(x, 12))
         if key not in cache:
             c = _spec(base, x)
-            v, _ = _violation(c, plants, gm_min, pm_min, hf_max, settle)
+            v, _ = _violation(c, plants, gm_min, pm_min, hf_max, settle, bw_min)
             cache[key] = 1e4 + 100 * v if v > 0 else worst_error(c)  # infeasible: never better than feasible
         return cache[key]
 
     starts = [np.clip([math.log(getattr(base, k)) for k in _FIELDS], lo, hi)]
-    crossover = tune(problem, design, seed=seed, maxiter=maxiter)  # the default objective's controller
-    starts.append(np.clip([math.log(getattr(crossover.controller, k)) for k in _FIELDS], lo, hi))
     rng = np.random.default_rng(seed)
     best_x, best_f = None, math.inf
     for x0 in starts:

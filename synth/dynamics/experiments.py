@@ -1,0 +1,217 @@
+"""The paper's experiments (section 6, Fig. 23-28) on the simulated ACFS, beside the paper's numbers.
+
+Each experiment is run as the paper describes it and compared with what the paper's text states:
+
+- static test (Fig. 23): sling end fixed, controller off, the input rotated slowly across the working
+  area (the control window); the largest |F - F_ref| there against "500 +- 3 N";
+- steady state (Fig. 24): sling end fixed, closed loop, the file's fixed_end scenario with its sensor
+  noise and quantisation; the mean |F - F_ref| after the transient against "0.5 N";
+- sinusoidal grid (Fig. 27): the file's excitation_grid scenario; the worst error at 1 Hz against
+  "< 10 N", at 2 Hz and 17.3 mm/s against "20 N", at 5 Hz against "< 20 N", and where the worst cell is
+  against "2 Hz and 17 mm/s";
+- phase lag (Fig. 28, the sign of :meth:`synth.dynamics.simulate.Simulator.cell`): the frequency where
+  the smallest amplitude's lag passes 180 deg, against "beyond about 3 Hz";
+- payload mode: the file's payload scenario (a walking payload at 1 Hz) against "a force error less
+  than 10 N at 1 Hz" (section 6.3, said of walking simulation).
+
+A value row is "within" when simulated / paper lies in [1/1.5, 1.5]; a bound row ("<") when the
+simulated value is below the bound.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from synth.dynamics.plant import N_INPUTS
+from synth.dynamics.simulate import Simulator
+from synth.errors import ProblemError
+from synth.model import lsm
+from synth.problem.types import Problem
+
+#: Factor within which a simulated value counts as reproducing the paper's.
+FACTOR = 1.5
+
+
+@dataclass(frozen=True)
+class Row:
+    """One experiment: the paper's statement and value beside the simulated one.
+
+    ``relation``: "=" (a value), "<" (an upper bound) or ">" (a lower bound). ``fitted``: the
+    calibration used this number, so agreement here is by construction, not a prediction.
+    """
+
+    key: str
+    experiment: str
+    paper: str
+    relation: str
+    paper_value: float
+    simulated: float | None
+    unit: str
+    note: str = ""
+    fitted: bool = False
+
+    @property
+    def ratio(self) -> float | None:
+        return None if self.simulated is None else self.simulated / self.paper_value
+
+    @property
+    def within(self) -> bool:
+        if self.simulated is None:
+            return False
+        if self.relation == "<":
+            return self.simulated < self.paper_value
+        if self.relation == ">":
+            return self.simulated > self.paper_value
+        return 1 / FACTOR <= self.ratio <= FACTOR
+
+    def to_json(self) -> dict:
+        return {"key": self.key, "experiment": self.experiment, "paper": self.paper, "fitted": self.fitted, "relation": self.relation,
+                "paper_value": self.paper_value, "simulated": self.simulated, "unit": self.unit,
+                "ratio": self.ratio, "within": self.within, "note": self.note}
+
+
+@dataclass(frozen=True)
+class Experiments:
+    """The paper-vs-simulation table, and the raw results behind it."""
+
+    problem: Problem
+    rows: tuple
+    static: dict
+    grid: tuple
+    results: dict
+
+    def to_json(self) -> dict:
+        return {"problem": self.problem.name, "rows": [r.to_json() for r in self.rows], "static": self.static,
+                "grid": list(self.grid)}
+
+    def table(self) -> str:
+        from synth.report import table
+
+        def show(v):
+            return "-" if v is None else f"{v:.3g}"
+
+        rows = [[r.experiment, r.paper, f"{show(r.simulated)} {r.unit}", show(r.ratio), "yes" if r.within else "NO",
+                 "fitted" if r.fitted else "predicted", r.note] for r in self.rows]
+        return table(["experiment", "paper", "simulated", "sim / paper", f"within {FACTOR:g}x", "calibration",
+                      "note"], rows)
+
+
+def static_test(problem: Problem, design, speed: float = math.radians(1.0), window: float | None = None) -> dict:
+    """Fig. 23: sling end fixed, controller off, the input rotated at ``speed`` (rad/s) from -window to
+    +window and back; returns q (rad), force (N) and the largest |F - F_ref| with |q| <= window.
+
+    A drive that yields under load gets the command that holds the LSM torque on top of the ramp
+    (k_v (Km u - w1) = T_LSM(q) + (mu1 + mu2) w1 at quasi-static speed).
+    """
+    dyn = problem.dynamics
+    window = problem.requirements.control_window if window is None else window
+    quiet = replace(problem, dynamics=replace(dyn, sensor_noise=0.0, sensor_resolution=0.0))
+    sim = Simulator(quiet, design)
+    plant = sim.plant("prescribed", True)
+    f_ref = problem.requirements.rated_force
+    q_st = f_ref * design.R / design.T_prime
+    params = sim.parameters(q_st, enabled=False)
+    T = dyn.servo_period
+    leg = 2 * window / speed
+    t = np.arange(int(round((0.5 + 2) * leg / T))) * T  # to -window, then +window, then back to 0
+    reach = 1.1 * window  # a little beyond, so the input covers the whole window although the drive lags
+    tri = np.interp(t, [0, 0.25 * leg, 1.25 * leg, 2.25 * leg, 2.5 * leg], [0, -reach, reach, -reach, 0])
+    w_target = np.gradient(tri, T)
+    if dyn.speed_loop_gain is not None:
+        k = dyn.speed_loop_gain
+        hold = np.asarray(lsm.torque(design.replace(q_st=q_st), tri)).ravel() / k
+        u_ext = (w_target * (1 + (dyn.mu1 + dyn.mu2) / k) + hold) / dyn.motor_gain
+    else:
+        u_ext = w_target / dyn.motor_gain
+    u = np.zeros((N_INPUTS, len(t)))
+    u[6] = f_ref
+    u[8] = u_ext
+    out = plant.simulate(plant.initial_state(params, 0.0, f_ref=f_ref), u, params)
+    q, force = out["q"], out["force"]
+    inside = np.abs(q) <= window
+    return {"t": t, "q": q, "force": force, "window": window, "speed": speed,
+            "max_error": float(np.max(np.abs(force[inside] - f_ref))) if inside.any() else None}
+
+
+def _lag_crossing(cells, amplitude) -> float | None:
+    """The first frequency where the lag at ``amplitude`` passes 180 deg (linear interpolation), Hz."""
+    row = sorted((c for c in cells if c["amplitude"] == amplitude), key=lambda c: c["frequency_hz"])
+    for a, b in zip(row, row[1:]):
+        if a["phase_lag_deg"] < 180 <= b["phase_lag_deg"]:
+            return float(np.interp(180, [a["phase_lag_deg"], b["phase_lag_deg"]], [a["frequency_hz"], b["frequency_hz"]]))
+    return None
+
+
+def fitted_keys(measurements) -> tuple:
+    """The rows a calibration to these measured errors (synth.frequency.calibrate.Measurement) used."""
+    keys = []
+    for m in measurements:
+        if m.static:
+            keys.append("steady_state")
+        elif m.relation == "=":
+            keys.append(f"sine_{m.frequency:g}hz")
+    return tuple(keys)
+
+
+def reproduce(problem: Problem, design=None, controller=None, fitted=()) -> Experiments:
+    """Run the paper's experiments on a problem (its fixed_end, excitation_grid and payload scenarios).
+
+    ``fitted``: keys of the rows whose paper value the calibration used (see :func:`fitted_keys`).
+    """
+    design = design if design is not None else problem.design
+    if problem.dynamics is None or design is None:
+        raise ProblemError(problem.path, "[dynamics]", "[dynamics] and a design to simulate", "not both")
+    by_kind = {s.kind: s for s in reversed(problem.scenarios)}
+    missing = [k for k in ("fixed_end", "excitation_grid", "payload") if k not in by_kind]
+    if missing:
+        raise ProblemError(problem.path, "[[scenarios]]", "fixed_end, excitation_grid and payload scenarios",
+                           f"none of kind {', '.join(missing)}")
+    sim = Simulator(problem, design, controller=controller)
+    static = static_test(problem, design)
+    fixed = sim.run(by_kind["fixed_end"])
+    grid_r = sim.run(by_kind["excitation_grid"])
+    payload = sim.run(by_kind["payload"])
+    cells = grid_r.grid
+    amps = sorted({c["amplitude"] for c in cells})
+    freqs = sorted({c["frequency_hz"] for c in cells})
+
+    def worst(f):
+        vals = [c["force_error_max"] for c in cells if abs(c["frequency_hz"] - f) < 1e-9]
+        return max(vals) if vals else None
+
+    def cell(f, a):
+        return next((c for c in cells if abs(c["frequency_hz"] - f) < 1e-9 and abs(c["amplitude"] - a) < 1e-9), None)
+
+    top = max(cells, key=lambda c: c["force_error_max"])
+    big = cell(2.0, max(amps))
+    m = fixed.metrics
+    rows = [
+        Row("static", "static test, end fixed, open loop (Fig. 23)", "500 +- 3 N in the working area", "=", 3.0,
+            static["max_error"], "N", f"largest |F - F_ref| for |q| <= {math.degrees(static['window']):.3g} deg at "
+            f"{math.degrees(static['speed']):.3g} deg/s"),
+        Row("steady_state", "steady state, end fixed, closed loop (Fig. 24)", "0.5 N", "=", 0.5, m["steady_state_error"], "N",
+            "mean |F - F_ref| over the last 20 %; ripple (peak-to-peak) "
+            f"{np.ptp(fixed.series['force'][fixed.t >= fixed.t[-1] * 0.8]):.3g} N"),
+        Row("sine_1hz_bound", "sine, 1 Hz, worst amplitude (Fig. 27)", "< 10 N at 1 Hz", "<", 10.0, worst(1.0), "N"),
+        Row("sine_2hz", f"sine, 2 Hz, {max(amps) * 1e3:.3g} mm/s (Fig. 27)", "20 N at 2 Hz and 17 mm/s", "=", 20.0,
+            None if big is None else big["force_error_max"], "N",
+            "" if big is None or big["within_limits"] else "the drive reaches its torque limit"),
+        Row("sine_5hz_bound", "sine, 5 Hz, worst amplitude (Fig. 27)", "< 20 N at 5 Hz", "<", 20.0, worst(5.0), "N"),
+        Row("worst_cell", "sine, frequency of the worst cell (Fig. 27)", "2 Hz (at 17 mm/s)", "=", 2.0, top["frequency_hz"], "Hz",
+            f"worst {top['force_error_max']:.3g} N at {top['amplitude'] * 1e3:.3g} mm/s"),
+        Row("phase_lag", f"phase lag passes 180 deg, {min(amps) * 1e3:.3g} mm/s (Fig. 28)", "beyond about 3 Hz", "=", 3.0,
+            _lag_crossing(cells, min(amps)), "Hz",
+            "lag at the highest frequency " + ", ".join(
+                f"{c['phase_lag_deg']:.0f} deg" for c in cells if c["frequency_hz"] == max(freqs)
+                and c["amplitude"] == min(amps))),
+        Row("payload", "payload mode: walking payload, 1 Hz", "< 10 N at 1 Hz (walking, section 6.3)", "<", 10.0,
+            payload.metrics["max_force_error"], "N",
+            f"{by_kind['payload'].mass:g} kg at {by_kind['payload'].gravity_target:.3g} m/s^2, push "
+            f"{by_kind['payload'].external_force:g} N; gravity error {payload.metrics['gravity_error_max']:.3g} m/s^2"),
+    ]
+    rows = [replace(r, fitted=r.key in fitted) for r in rows]
+    return Experiments(problem, tuple(rows), {k: v for k, v in static.items() if k in ("window", "speed", "max_error")},
+                       cells, {"fixed_end": fixed, "excitation_grid": grid_r, "payload": payload, "static": static})
