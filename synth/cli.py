@@ -147,8 +147,9 @@ def cmd_tune(args) -> int:
     from synth.problem import load_problem
 
     problem = load_problem(args.file)
-    design = _design_for(problem)[0] if problem.plant is None else problem.design
-    result = tune(problem, design, seed=args.seed)
+    needs_design = problem.plant is None or args.objective == "grid"
+    design = _design_for(problem)[0] if needs_design else problem.design
+    result = tune(problem, design, seed=args.seed, objective=args.objective)
     out = _results_dir(args, problem, "tuning")
     obj = result.to_json()
     atomic_write_json(out / "tuning.json", obj)
@@ -159,8 +160,10 @@ def cmd_tune(args) -> int:
             f"tuned:    crossover {b.crossover_hz:.4g} Hz, GM {b.gain_margin_db:.4g} dB, PM {b.phase_margin_deg:.4g} deg\n"
             f"file's:   crossover {b0.crossover_hz:.4g} Hz, GM {b0.gain_margin_db:.4g} dB, PM {b0.phase_margin_deg:.4g} deg\n"
             f"required: GM >= {result.gain_margin_min_db:.4g} dB, PM >= {result.phase_margin_min_deg:.4g} deg, "
-            f"controller HF gain <= {result.hf_gain_max:.4g} (rad/s)/N; the paper's bandwidth is 3 Hz\n\n"
-            + result.toml() + f"\nwritten to {out}/")
+            f"controller HF gain <= {result.hf_gain_max:.4g} (rad/s)/N; the paper's bandwidth is 3 Hz\n"
+            + (f"worst grid force error: tuned {result.grid_error:.4g} N, file's {result.baseline_grid_error:.4g} N "
+               f"({result.simulations} grid simulations)\n" if result.grid_error is not None else "")
+            + "\n" + result.toml() + f"\nwritten to {out}/")
     _emit(args, obj, text)
     return 0
 
@@ -273,9 +276,13 @@ def build_parser() -> argparse.ArgumentParser:
     common(p)
     p.add_argument("--skip-simulation", action="store_true", help="only the bandwidth check")
     p.set_defaults(func=cmd_verify)
-    p = sub.add_parser("tune", help="the largest crossover at the required margins (P, D, N, tau_z, tau_p)")
+    p = sub.add_parser("tune", help="P, D, N, tau_z, tau_p at the required margins: the largest crossover, or the "
+                                    "smallest simulated grid error")
     common(p)
     p.add_argument("--seed", type=int, default=0, help="seed of the differential evolution")
+    p.add_argument("--objective", choices=("crossover", "grid"), default="crossover",
+                   help="crossover: the largest bandwidth (default); grid: the smallest worst simulated force "
+                        "error over the excitation_grid scenario")
     p.set_defaults(func=cmd_tune)
     p = sub.add_parser("calibrate", help="fit [dynamics] to the identified [plant] or swept-sine data")
     common(p)
