@@ -12,7 +12,8 @@ of the file's controller). N stays below a quarter of the servo's Nyquist freque
   paper's Fig. 27 test: what the rig is judged by) on the model, with the constraints on every loop
   verify checks (identified and model), bandwidth_min included. Each candidate that meets the
   constraints is simulated (the controller is a parameter of the compiled step: nothing is
-  recompiled); a seeded Nelder-Mead search in the log-parameters from the file's controller.
+  recompiled); a seeded Nelder-Mead search in the log-parameters from the better of the file's
+  controller and the crossover-tuned one.
 """
 
 from __future__ import annotations
@@ -209,6 +210,9 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
         return cache[key]
 
     starts = [np.clip([math.log(getattr(base, k)) for k in _FIELDS], lo, hi)]
+    crossover = tune(problem, design, seed=seed, maxiter=maxiter).controller  # the default objective's
+    starts.append(np.clip([math.log(getattr(crossover, k)) for k in _FIELDS], lo, hi))
+    starts = [min(starts, key=cost)]  # search from the better of the two
     rng = np.random.default_rng(seed)
     best_x, best_f = None, math.inf
     for x0 in starts:
@@ -219,10 +223,11 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
                        options={"initial_simplex": simplex, "maxfev": max_simulations, "xatol": 1e-3, "fatol": 1e-3})
         if res.fun < best_f:
             best_x, best_f = np.clip(res.x, lo, hi), float(res.fun)
-    baseline_error = cost(starts[0])
+    x_file = np.clip([math.log(getattr(base, k)) for k in _FIELDS], lo, hi)
+    baseline_error = cost(x_file)
     if best_f >= baseline_error:  # never return worse than the file's controller
-        best_x, best_f = starts[0], baseline_error
-    best = _spec(base, best_x) if best_x is not starts[0] else base
+        best_x, best_f = x_file, baseline_error
+    best = base if best_x is x_file else _spec(base, best_x)
     g, kind = plant_tf(problem, design)
     result = analyse(controller_tf(best) * g, kind, g)
     baseline = analyse(controller_tf(base) * g, kind, g)
