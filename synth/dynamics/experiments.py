@@ -28,7 +28,6 @@ import numpy as np
 from synth.dynamics.plant import N_INPUTS
 from synth.dynamics.simulate import Simulator
 from synth.errors import ProblemError
-from synth.model import lsm
 from synth.problem.types import Problem
 
 #: Factor within which a simulated value counts as reproducing the paper's.
@@ -100,38 +99,31 @@ class Experiments:
 
 
 def static_test(problem: Problem, design, speed: float = math.radians(1.0), window: float | None = None) -> dict:
-    """Fig. 23: sling end fixed, controller off, the input rotated at ``speed`` (rad/s) from -window to
-    +window and back; returns q (rad), force (N) and the largest |F - F_ref| with |q| <= window.
+    """Fig. 23: sling end fixed, controller off, the input swung slowly across the working area,
+    q = window sin(2 pi f t) with the peak speed ``speed`` (rad/s), one period; returns q (rad),
+    force (N) and the largest |F - F_ref| with |q| <= window.
 
-    A drive that yields under load gets the command that holds the LSM torque on top of the ramp
-    (k_v (Km u - w1) = T_LSM(q) + (mu1 + mu2) w1 at quasi-static speed).
+    The paper turns the input with the motor; the drive's own dynamics do not matter at such speeds,
+    so the input is driven as a speed source (the ideal drive, unit gain) and the sling force shows the
+    LSM's curve with its internal damping and friction: F = [T_LSM(q) + mu2 q' + f_rel] / R.
     """
-    dyn = problem.dynamics
+    dyn = replace(problem.dynamics, sensor_noise=0.0, sensor_resolution=0.0, speed_loop_gain=None, motor_gain=1.0,
+                  torque_limit=1e9)
     window = problem.requirements.control_window if window is None else window
-    quiet = replace(problem, dynamics=replace(dyn, sensor_noise=0.0, sensor_resolution=0.0))
-    sim = Simulator(quiet, design)
+    sim = Simulator(replace(problem, dynamics=dyn), design)
     plant = sim.plant("prescribed", True)
     f_ref = problem.requirements.rated_force
     q_st = f_ref * design.R / design.T_prime
     params = sim.parameters(q_st, enabled=False)
     T = dyn.servo_period
-    leg = 2 * window / speed
-    t = np.arange(int(round((0.5 + 2) * leg / T))) * T  # to -window, then +window, then back to 0
-    reach = 1.1 * window  # a little beyond, so the input covers the whole window although the drive lags
-    tri = np.interp(t, [0, 0.25 * leg, 1.25 * leg, 2.25 * leg, 2.5 * leg], [0, -reach, reach, -reach, 0])
-    w_target = np.gradient(tri, T)
-    if dyn.speed_loop_gain is not None:
-        k = dyn.speed_loop_gain
-        hold = np.asarray(lsm.torque(design.replace(q_st=q_st), tri)).ravel() / k
-        u_ext = (w_target * (1 + (dyn.mu1 + dyn.mu2) / k) + hold) / dyn.motor_gain
-    else:
-        u_ext = w_target / dyn.motor_gain
+    w = speed / window
+    t = np.arange(int(round(2 * math.pi / w / T)) + 1) * T
     u = np.zeros((N_INPUTS, len(t)))
     u[6] = f_ref
-    u[8] = u_ext
+    u[8] = speed * np.cos(w * t)  # a smooth swing: no corner to ring the drive's filter
     out = plant.simulate(plant.initial_state(params, 0.0, f_ref=f_ref), u, params)
     q, force = out["q"], out["force"]
-    inside = np.abs(q) <= window
+    inside = np.abs(q) <= window * (1 + 1e-3)
     return {"t": t, "q": q, "force": force, "window": window, "speed": speed,
             "max_error": float(np.max(np.abs(force[inside] - f_ref))) if inside.any() else None}
 
