@@ -1,10 +1,11 @@
 """Benchmark: the closed-loop ACFS simulation of problems/liu2018_example.toml.
 
 In one run: 10 s of simulated time at the 1 ms servo period (sinusoidal excitation, nonlinear LSM,
-Coulomb friction, noise; inputs, integration and metrics) with the compiled loop, median of N;
-the same with CasADi's virtual machine instead of compiled C (the baseline); and the default
-excitation grid (Fig. 27-28: 6 frequencies x 5 amplitudes), median of 3. Plant construction and
-compilation are excluded (reported as build_s).
+the calibrated servo drive, Karnopp friction, noise; inputs, integration and metrics) with the
+compiled loop, median of N; the same with CasADi's virtual machine instead of compiled C (the
+baseline); the same with the paper's ideal speed-source drive (what issue 4 measured); the default
+excitation grid (Fig. 27-28: 6 frequencies x 5 amplitudes), median of 3; and synth calibrate against
+Eq. 60 (stage 1), median of N. Plant construction and compilation are excluded (reported as build_s).
 
     python benchmarks/bench_simulate.py [--json] [--repeat N]
 """
@@ -17,6 +18,7 @@ import time
 from common import ROOT, arguments, emit, timed
 
 from synth.dynamics.simulate import Simulator
+from synth.frequency.calibrate import calibrate
 from synth.problem import load_problem
 
 
@@ -40,8 +42,15 @@ def main(argv=None):
     vm.run(sine)
     vm_s = median_s(lambda: vm.run(sine), args.repeat)
     grid_s = median_s(lambda: sim.run(grid), 3)
+    ideal_problem = dataclasses.replace(problem, dynamics=dataclasses.replace(
+        problem.dynamics, speed_loop_gain=None, J1=0.66565, mu2=0.05, motor_gain=2.0))
+    ideal = Simulator(ideal_problem, problem.design)
+    ideal.run(sine)
+    ideal_s = median_s(lambda: ideal.run(sine), args.repeat)
+    calibrate_s = median_s(lambda: calibrate(problem), args.repeat)
     out = {"realtime_factor": 10.0 / run_s, "grid_seconds": grid_s, "run_10s_ms": run_s * 1e3,
            "baseline_vm_10s_ms": vm_s * 1e3, "realtime_factor_vm": 10.0 / vm_s, "ratio_vm_over_compiled": vm_s / run_s,
+           "realtime_factor_ideal_drive": 10.0 / ideal_s, "calibrate_ms": calibrate_s * 1e3,
            "build_s": build_s, "compiled": compiled, "grid_cells": len(grid.frequencies) * len(grid.amplitudes),
            "repeat": args.repeat}
     emit(out, args.json)
