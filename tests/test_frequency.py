@@ -145,6 +145,7 @@ def test_tune_reaches_the_papers_bandwidth_at_its_margins():
     assert r.crossover_hz >= 3.0 and r.crossover_hz >= t.baseline.crossover_hz
     assert r.gain_margin_db >= 10.9 - 1e-9 and r.phase_margin_deg >= 29.9 - 1e-9 and r.stable
     assert controller_hf_gain(t.controller) <= t.hf_gain_max * (1 + 1e-9)
+    assert r.settling_time <= p.verification.settling_time_max  # the settling requirement is kept too
     assert tune(p).controller == t.controller  # deterministic by seed
 
 

@@ -114,17 +114,6 @@ def test_tune_grid_lowers_the_worst_grid_error_at_the_required_margins(small_gri
     assert again == pytest.approx(t.grid_error, rel=1e-9)  # the reported error is the tuned controller's
 
 
-def test_tune_crossover_meets_the_settling_requirement():
-    """The default objective now keeps settling_time_max too (the crossover-tuned loop of issue 5 did,
-    by luck: 6.0 s)."""
-    from synth.problem import load_problem
-    from tests.conftest import PROBLEMS
-
-    p = load_problem(PROBLEMS / "liu2018.toml")
-    t = tune(p)
-    assert t.result.settling_time <= p.verification.settling_time_max and t.result.crossover_hz >= 3.4
-
-
 def test_tune_cli_grid_objective(tmp_path, capsys):
     text = example_text().replace('kind = "excitation_grid"', 'kind = "excitation_grid"\nfrequencies = [2.0]\n'
                                   'amplitudes = ["17.3 mm/s"]\ncycles = 2\nsettle_cycles = 1')

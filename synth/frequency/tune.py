@@ -210,7 +210,7 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
         return cache[key]
 
     starts = [np.clip([math.log(getattr(base, k)) for k in _FIELDS], lo, hi)]
-    crossover = tune(problem, design, seed=seed, maxiter=maxiter).controller  # the default objective's
+    crossover = tune(problem, design, seed=seed, maxiter=min(maxiter, 20)).controller  # a start: roughly will do
     starts.append(np.clip([math.log(getattr(crossover, k)) for k in _FIELDS], lo, hi))
     starts = [min(starts, key=cost)]  # search from the better of the two
     rng = np.random.default_rng(seed)
