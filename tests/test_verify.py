@@ -13,7 +13,7 @@ from scipy.optimize import brentq
 
 from synth.cli import main
 from synth.dynamics.controller import controller_tf
-from synth.frequency.margins import analyse, controller_hf_gain, loops
+from synth.frequency.margins import controller_hf_gain, loops
 from synth.frequency.tune import tune
 from synth.problem.types import ControllerSpec
 from synth.verify import verify
