@@ -49,12 +49,10 @@ class Identification:
                 "iterations": self.iterations}
 
     def toml(self, source: str = "") -> str:
-        """The fit as a ``[plant]`` table (TOML, written by tomli-w)."""
-        import tomli_w
-
-        table = {"source": source} if source else {}
-        table.update(numerator=[float(x) for x in self.numerator], denominator=[float(x) for x in self.denominator])
-        return tomli_w.dumps({"plant": table})
+        num = ", ".join(f"{x:.10g}" for x in self.numerator)
+        den = ", ".join(f"{x:.10g}" for x in self.denominator)
+        src = f'source = "{source}"\n' if source else ""
+        return f"[plant]\n{src}numerator = [{num}]\ndenominator = [{den}]\n"
 
 
 def _solve_sk(s, h, w, m, n):
