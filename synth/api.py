@@ -82,14 +82,27 @@ def verify(problem, design=None, skip_simulation: bool = False, on_result=None):
     return _verify(problem, design, skip_simulation=skip_simulation, on_result=on_result)
 
 
-def tune(problem, design=None, seed: int = 0, progress=None):
-    """Controller tuning for the largest crossover at the required margins: a Tuning."""
+def tune(problem, design=None, seed: int = 0, objective: str = "crossover", progress=None):
+    """Controller tuning at the required margins: the largest crossover (``objective="crossover"``) or the
+    smallest worst simulated force error over the excitation grid (``"grid"``): a Tuning."""
     from synth.frequency.tune import tune as _tune
 
     problem = load(problem)
-    if design is None and problem.plant is None:
+    if design is None and (problem.plant is None or objective == "grid"):
         design = design_for(problem)[0]
-    return _tune(problem, design if design is not None else problem.design, seed=seed, progress=progress)
+    return _tune(problem, design if design is not None else problem.design, seed=seed, objective=objective,
+                 progress=progress)
+
+
+def calibrate(problem, design=None, data=None, errors=None, band_hz=None):
+    """``[dynamics]`` fitted to the identified ``[plant]`` (or to frequency-response ``data``): a Calibration,
+    whose ``problem`` is the calibrated problem."""
+    from synth.frequency.calibrate import calibrate as _calibrate
+
+    problem = load(problem)
+    if design is None:
+        design = design_for(problem)[0]
+    return _calibrate(problem, design, data=data, errors=errors, band_hz=band_hz)
 
 
 def identify(data, zeros: int, poles: int):

@@ -214,7 +214,7 @@ def cmd_verify(args) -> int:
                            "nothing")
     count = 0 if args.skip_simulation else _scenario_names(problem, None)
     out = run.output(problem.name, "verification")
-    needs_design = not args.skip_simulation or problem.plant is None
+    needs_design = not args.skip_simulation or problem.plant is None or problem.dynamics is not None  # model loop
     design = _design(run, problem) if needs_design else problem.design
     update = run.progress(count, "scenarios")
     verdict = verify(problem, design, skip_simulation=args.skip_simulation,
@@ -234,9 +234,17 @@ def cmd_tune(args) -> int:
     problem = _load(args.file)
     if problem.plant is None and problem.dynamics is None:
         raise ProblemError(args.file, "[plant]", "an identified [plant] or a [dynamics] section to tune on", "neither")
+    if args.objective == "grid" and problem.dynamics is None:
+        raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate the grid (--objective grid)",
+                           "nothing")
+    if args.objective == "grid" and not any(s.kind == "excitation_grid" for s in problem.scenarios):
+        raise ProblemError(args.file, "[[scenarios]]", "an excitation_grid scenario to tune on (--objective grid)",
+                           "none")
     out = run.output(problem.name, "tuning")
-    design = _design(run, problem) if problem.plant is None else problem.design
-    result = tune(problem, design, seed=args.seed, progress=run.progress(61, "tuning"))
+    needs_design = problem.plant is None or args.objective == "grid"
+    design = _design(run, problem) if needs_design else problem.design
+    result = tune(problem, design, seed=args.seed, objective=args.objective,
+                  progress=run.progress(61 if args.objective == "crossover" else 100, "tuning"))
     _commit(out, lambda: write_tuning(out, problem, result, run.plots))
     run.emit(result.to_json(), result.report(), out)
     return 0
@@ -299,6 +307,31 @@ def cmd_swept_sine(args) -> int:
     return 0
 
 
+def cmd_calibrate(args) -> int:
+    from synth.frequency.calibrate import calibrate
+    from synth.outputs import write_calibration
+
+    run = Run(args)
+    problem = _load(args.file)
+    if problem.dynamics is None:
+        raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to calibrate", "nothing")
+    if args.data is None and problem.plant is None:
+        raise ProblemError(args.file, "[plant]", "an identified [plant] to fit (or --data CSV)", "nothing")
+    if args.band is not None and not (math.isfinite(args.band[0]) and math.isfinite(args.band[1])
+                                      and 0 < args.band[0] < args.band[1] <= 1e3):
+        raise ProblemError("<command line>", "--band", "0 < LOW < HIGH <= 1000 Hz", repr(args.band))
+    out = run.output(problem.name, "calibration")
+    design = _design(run, problem)
+    cal = calibrate(problem, design, data=args.data, errors=args.errors, band_hz=args.band)
+    _commit(out, lambda: write_calibration(out, problem, cal, run.plots))
+    obj = cal.to_json((out.target / "calibrated.toml").resolve())
+    if cal.max_gain_error > 0.05 or cal.max_phase_error_deg > 5.0:
+        run.fail_line(f"{problem.path}: the model misses the data by {cal.max_gain_error:.1%} in gain and "
+                      f"{cal.max_phase_error_deg:.3g} deg in phase")
+    run.emit(obj, cal.report() + "\n(calibrated.toml: the problem with these [dynamics])", out)
+    return 0
+
+
 def cmd_export(args) -> int:
     from synth.manufacture import export
 
@@ -334,10 +367,18 @@ COMMANDS = {
                "Crossover, gain and phase margins, closed-loop bandwidth and poles of L = C Gc G, and the scenarios.\n"
                "Writes <out>/verification/: verification.json, report.md, bode.png, the scenarios' files.\n"
                "Exit: 0 every requirement passes, 1 one fails (named, with the shortfall), 2 bad input."),
-    "tune": ("controller tuning: the largest crossover at the required margins",
-             "P, D, N, tau_z, tau_p by seeded differential evolution, beside the file's own controller.\n"
+    "tune": ("controller tuning: the largest crossover, or the smallest simulated grid error, at the margins",
+             "P, D, N, tau_z, tau_p beside the file's own controller: --objective crossover (seeded differential\n"
+             "evolution on the loop) or grid (the worst simulated force error over the excitation_grid scenario,\n"
+             "at the [verification] margins on every loop).\n"
              "Writes <out>/tuning/: tuning.json, controller.toml (a [controller] section), bode.png.\n"
              "Exit: 0, 2 bad input."),
+    "calibrate": ("fit [dynamics] to the identified [plant] or to swept-sine data",
+                  "The drive gain, time constant and damping, the speed loop, inertia and friction of the model's G1\n"
+                  "fitted within physical bounds (and, with --errors, the friction to measured sinusoidal errors).\n"
+                  "Writes <out>/calibration/: calibrated.toml (the complete problem with [dynamics] replaced, each\n"
+                  "value's provenance in source), calibration.json, report.md, bode.png.\n"
+                  "Exit: 0, 2 bad input."),
     "identify": ("fit a transfer function to frequency-response data (CSV)",
                  "Columns: frequency (Hz) with gain or gain_db and phase (deg), or real and imag.\n"
                  "Sanathanan-Koerner iterations, stable poles, nonlinear refinement.\n"
@@ -395,7 +436,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("verify", cmd_verify)
     p.add_argument("--skip-simulation", action="store_true", help="only the bandwidth check")
     p = command("tune", cmd_tune)
-    p.add_argument("--seed", type=int, default=0, help="seed of the differential evolution (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the search (default: %(default)s)")
+    p.add_argument("--objective", choices=("crossover", "grid"), default="crossover",
+                   help="crossover: the largest bandwidth; grid: the smallest worst simulated force error over the "
+                        "excitation_grid scenario (default: %(default)s)")
+    p = command("calibrate", cmd_calibrate)
+    p.add_argument("--data", metavar="CSV", help="frequency response F/omega_cmd instead of [plant] (as identify reads)")
+    p.add_argument("--errors", metavar="CSV", help="measured sinusoidal force errors: frequency (Hz), amplitude (m/s), "
+                   "force_error (N), relation (= or <=); fits the reel's Coulomb friction")
+    p.add_argument("--band", nargs=2, type=float, metavar=("LOW", "HIGH"),
+                   help="band fitted and checked, Hz (default: 0.1-15 for [plant], the data's range for --data)")
     p = command("identify", cmd_identify, None)
     p.add_argument("data", help="CSV: frequency (Hz) with gain/gain_db and phase (deg), or real and imag")
     p.add_argument("--zeros", type=int, required=True, help="numerator degree")

@@ -58,7 +58,8 @@ def _simulation_figures(out, simulation) -> None:
 
 
 def write_verdict(out, verdict, plots: bool = True) -> None:
-    """verification.json, report.md, the Bode plot and the scenarios' figures."""
+    """verification.json, report.md, a Bode plot per loop (bode.png: the loop of the top level) and
+    the scenarios' files and figures."""
     out.write_json("verification.json", verdict.to_json())
     out.write_text("report.md", verdict.report() + "\n")
     if verdict.simulation is not None:
@@ -67,8 +68,9 @@ def write_verdict(out, verdict, plots: bool = True) -> None:
     if plots:
         from synth.plots import bode_loop
 
-        b = verdict.bandwidth
-        out.write_figure("bode.png", bode_loop(b, f"{verdict.problem.name}: open loop L = C Gc G ({b.plant} plant)"))
+        for name, loop in verdict.loops.items():
+            out.write_figure("bode.png" if loop.bandwidth is verdict.bandwidth else f"bode_{name}.png",
+                             bode_loop(loop.bandwidth, f"{verdict.problem.name}: open loop L = C Gc G ({name} plant)"))
         if verdict.simulation is not None:
             _simulation_figures(out, verdict.simulation)
 
@@ -81,6 +83,21 @@ def write_tuning(out, problem, tuning, plots: bool = True) -> None:
         from synth.plots import bode_loop
 
         out.write_figure("bode.png", bode_loop(tuning.result, f"{problem.name}: tuned open loop"))
+
+
+def write_calibration(out, problem, calibration, plots: bool = True) -> None:
+    """calibrated.toml (the complete problem with [dynamics] replaced), calibration.json, report.md, the Bode
+    plot of the calibrated G1 against the data."""
+    from synth.frequency.calibrate import problem_file_table
+
+    out.write_toml("calibrated.toml", problem_file_table(calibration))
+    out.write_json("calibration.json", calibration.to_json(out.target / "calibrated.toml"))
+    out.write_text("report.md", calibration.report() + "\n")
+    if plots:
+        from synth.plots import bode_fit
+
+        out.write_figure("bode.png", bode_fit(calibration.frequency_hz, calibration.target, calibration,
+                                              f"{problem.name}: G1 of the calibrated model and {calibration.data_source}"))
 
 
 def write_identification(out, identification, freq_hz, response, source: str, plots: bool = True) -> None:

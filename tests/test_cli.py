@@ -108,7 +108,10 @@ def test_a_working_directory_named_like_a_shell_command_runs_no_shell(tmp_path, 
     cwd.mkdir()
     monkeypatch.chdir(cwd)
     monkeypatch.setenv("SYNTH_CACHE_DIR", str(tmp_path / "cache"))  # a fresh cache: the loop is compiled here
+    from synth.dynamics import plant as plants
     from synth.dynamics.simulate import Simulator
+
+    monkeypatch.setattr(plants, "_CACHE", {})  # nor kept from an earlier test in this process
 
     p = synth.load(EXAMPLE)
     plant = Simulator(p, p.design).plant("prescribed", True)

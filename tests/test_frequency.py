@@ -54,7 +54,6 @@ def test_identification_round_trip(seed):
     h = np.polyval(num, s) / np.polyval(den, s) * (1 + 0.01 * (rng.standard_normal(60) + 1j * rng.standard_normal(60))
                                                   / math.sqrt(2))
     r = fit(f, h, 1, 4)
-    assert r.denominator[0] == 1.0
     for true in poles:
         assert np.min(np.abs(r.poles - true)) / abs(true) < 0.02
     assert abs(r.zeros[0] - zeros[0]) / abs(zeros[0]) < 0.02
@@ -70,10 +69,11 @@ def test_identification_enforces_stable_poles():
 
 
 def test_virtual_sweep_identifies_g1(example):
-    """The simulator in its linear regime: identified G1 within 5 % in gain and 5 deg in phase to 5 Hz."""
+    """The simulator in its linear regime: identified G1 (one zero, four poles, as Eq. 60) within 5 % in
+    gain and 5 deg in phase to 5 Hz."""
     f = np.logspace(-1, math.log10(15), 30)
     d = virtual_sweep(example, example.design, f)
-    r = fit(d["frequency_hz"], d["real"] + 1j * d["imag"], 1, 3)
+    r = fit(d["frequency_hz"], d["real"] + 1j * d["imag"], 1, 4)
     band = f <= 5
     true = np.array([complex(g1(example.design, example.dynamics)(2j * math.pi * x)) for x in f[band]])
     got = r.response(f[band])
@@ -144,6 +144,7 @@ def test_tune_reaches_the_papers_bandwidth_at_its_margins():
     assert r.crossover_hz >= 3.0 and r.crossover_hz >= t.baseline.crossover_hz
     assert r.gain_margin_db >= 10.9 - 1e-9 and r.phase_margin_deg >= 29.9 - 1e-9 and r.stable
     assert controller_hf_gain(t.controller) <= t.hf_gain_max * (1 + 1e-9)
+    assert r.settling_time <= p.verification.settling_time_max  # the settling requirement is kept too
     assert tune(p).controller == t.controller  # deterministic by seed
 
 

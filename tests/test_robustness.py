@@ -33,12 +33,13 @@ def _fingerprint(folder: Path, read) -> tuple:
 def _killed_runs(tmp_path, args_old, args_new, out, read, fractions, sub=None):
     """Run old to completion, then kill new at fractions of its duration; each time the command's folder
     (``out`` or ``out/sub``) is the old or the new complete result; a final rerun leaves no temporary file."""
-    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_old)], cwd=tmp_path).returncode == 0
+    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_old)], cwd=tmp_path).returncode in (0, 1)
     folder = out / sub if sub else out
     old = _fingerprint(folder, read)
     t = time.perf_counter()
     probe = tmp_path / "probe"
-    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new[:-1]), probe], cwd=tmp_path).returncode == 0
+    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new[:-1]), probe],
+                          cwd=tmp_path).returncode in (0, 1)  # 1: a scenario reached a drive limit, still complete
     duration = time.perf_counter() - t
     new = _fingerprint(probe / sub if sub else probe, read)
     assert new != old
@@ -52,7 +53,7 @@ def _killed_runs(tmp_path, args_old, args_new, out, read, fractions, sub=None):
         assert state in (old, new), (fraction, state)
         seen.add("new" if state == new else "old")
         old = state  # the next kill starts from what is there now
-    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new)], cwd=tmp_path).returncode == 0
+    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new)], cwd=tmp_path).returncode in (0, 1)
     assert _fingerprint(folder, read) == new
     leftovers = [p for p in out.parent.rglob("*") if "synth-stage" in p.name or "synth-tmp" in p.name
                  or "synth-old" in p.name]

@@ -94,7 +94,8 @@ def adjustment_rows(problem, design, count: int = 6) -> list:
     forces = np.linspace(req.min_force, req.design_force, count)
     if not np.any(np.isclose(forces, req.rated_force)):
         forces = np.sort(np.append(forces, req.rated_force))
-    return [{"force": float(f), "q_st": float(f * R / design.T_prime), "sling_travel": float(f * R / design.T_prime * R)}
+    return [{"force": float(f), "q_st": float(lsm.pretwist_for_force(design, f)),
+             "sling_travel": float(lsm.pretwist_for_force(design, f) * R)}
             for f in forces]
 
 

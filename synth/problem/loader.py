@@ -266,7 +266,7 @@ def parse(data: dict, path="<dict>") -> Problem:
     if is_sheet:
         _cross_check_sheet(rd, data, design, springs)
     extras = {s: rd.table(data, s) for s in RESERVED_SECTIONS if s in data}
-    dynamics = _dynamics(values("dynamics"), envelope) if "dynamics" in data else None
+    dynamics = _dynamics(rd, tables["dynamics"], values("dynamics"), envelope) if "dynamics" in data else None
     plant = IdentifiedPlant(**{k: tuple(v) if isinstance(v, list) else v for k, v in values("plant").items()}) \
         if "plant" in data else None
     return Problem(
@@ -352,7 +352,7 @@ def _objective(rd, vals) -> Objective:
                      float(weights.get("spring_energy", 1.0)), vals["spring_energy_max"], vals["force_error_max"])
 
 
-def _dynamics(vals, envelope) -> Dynamics:
+def _dynamics(rd, table, vals, envelope) -> Dynamics:
     R = envelope.reel_radius
     for k in ("mu1", "mu2", "mu3"):
         which, x = vals[k] if isinstance(vals[k], tuple) else ("rotational", vals[k])
@@ -360,6 +360,16 @@ def _dynamics(vals, envelope) -> Dynamics:
     for k in ("coulomb_input", "coulomb_output", "coulomb_relative"):
         which, x = vals[k] if isinstance(vals[k], tuple) else ("rotational", vals[k])
         vals[k] = x if which == "rotational" else x * R
+    parts = [k for k in ("J_motor", "J_brake", "gear_ratio", "J_reducer", "J_coupling", "J_in") if k in table]
+    if vals["J1"] is not None and parts:
+        rd.fail(f"dynamics.{parts[0]}", "J1 given whole, or its parts (Eq. 44), not both", f"J1 and {parts[0]}")
+    if vals["J1"] is None:
+        if vals["J_motor"] is None:
+            rd.fail("dynamics.J_motor", "the required key 'J_motor' (or J1 given whole) in [dynamics]", "nothing")
+        from synth.model.drive import input_inertia
+
+        vals["J1"] = input_inertia(vals["J_motor"], vals["J_brake"], vals["gear_ratio"], vals["J_reducer"],
+                                   vals["J_coupling"], vals["J_in"])
     return Dynamics(**vals)
 
 

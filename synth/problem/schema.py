@@ -137,7 +137,8 @@ SECTIONS: dict[str, dict[str, Key]] = {
 # rotational (N*m*s/rad) or at the sling (N*s/m, times R^2); Coulomb friction as a torque (N*m) or
 # a force at the sling (N, times R).
 SECTIONS["dynamics"] = {
-    "J_motor": positive("inertia", True, doc="motor rotor, motor side"),
+    "J1": positive("inertia", doc="input-side inertia at the LSM input, given whole (instead of Eq. 44's parts)"),
+    "J_motor": positive("inertia", doc="motor rotor, motor side (required unless J1 is given whole)"),
     "J_brake": nonnegative("inertia", doc="brake, motor side"),
     "gear_ratio": Key("float", False, 1.0, "i, motor turns per LSM input turn", 0.0, 1e5, True),
     "J_reducer": nonnegative("inertia", doc="reducer, LSM side"),
@@ -150,11 +151,14 @@ SECTIONS["dynamics"] = {
     "coulomb_input": nonnegative("friction", doc="Coulomb, input terminal to ground"),
     "coulomb_output": nonnegative("friction", doc="Coulomb, output terminal (reel) to ground"),
     "coulomb_relative": nonnegative("friction", doc="Coulomb, between the terminals"),
-    "friction_model": Key("str", False, "smooth", '"smooth" (tanh) | "stick_slip" (Karnopp)'),
-    "friction_velocity": positive("angular_speed", False, 0.01, "tanh width / stick band"),
+    "friction_model": Key("str", False, "stick_slip", '"stick_slip" (Karnopp, every pair) | "smooth" (tanh)'),
+    "friction_velocity": positive("angular_speed", False, 0.01, "Karnopp stick band / tanh width"),
     "motor_gain": Key("float", True, doc="Km of the speed loop (Eq. 52)", lo=0.0, hi=1e6, lo_open=True),
     "motor_time_constant": positive("time", True, doc="Tm (Eq. 52)"),
     "motor_damping": Key("float", True, doc="xi_m (Eq. 52)", lo=0.0, hi=100.0, lo_open=True),
+    "speed_loop_gain": positive("rotational_damping", False, None,
+                                "k_v: drive torque per unit speed error at the LSM input; absent: an ideal speed "
+                                "source (Eq. 52-53)"),
     "speed_limit": positive("angular_speed", True, doc="at the LSM input"),
     "torque_limit": positive("torque", True, doc="at the LSM input"),
     "servo_period": Key("time", False, 1e-3, "controller sample time, 1 us to 1 s", 1e-6, 1.0),
@@ -216,6 +220,7 @@ SECTIONS["verification"] = {
     "steady_state_error_max": positive("force", doc="fixed-end scenarios"),
     "dynamic_force_error_max": positive("force", doc="scenarios with a moving sling end or payload"),
     "peak_q_max": positive("angle", doc="every scenario"),
+    "settling_time_max": positive("time", doc="4 / |Re p| of the slowest closed-loop pole, each loop"),
     "controller_hf_gain_max": positive("float", doc="tune: bound of |C Gc| at high frequency, (rad/s)/N", hi=1e9),
 }
 

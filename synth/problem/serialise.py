@@ -89,7 +89,11 @@ def to_dict(problem) -> dict:
     data["objective"] = objective
     data["solver"] = _section(problem.solver, SECTIONS["solver"])
     if problem.dynamics is not None:
-        data["dynamics"] = _section(problem.dynamics, SECTIONS["dynamics"])
+        dynamics = _section(problem.dynamics, SECTIONS["dynamics"])
+        whole = problem.dynamics.inertia_parts is None  # J1 given (or changed) whole: its parts are not written
+        for k in ("J_motor", "J_brake", "gear_ratio", "J_reducer", "J_coupling", "J_in") if whole else ("J1",):
+            dynamics.pop(k, None)
+        data["dynamics"] = dynamics
     data["controller"] = _section(problem.controller, SECTIONS["controller"])
     if problem.plant is not None:
         data["plant"] = _section(problem.plant, SECTIONS["plant"])

@@ -198,27 +198,32 @@ class Dynamics:
 
     Attributes
     ----------
-    J_motor, J_brake : motor-side inertias, kg*m^2;  gear_ratio : i, motor turns per LSM input turn
-    J_reducer, J_coupling, J_in : LSM-side inertias of the input, kg*m^2 (J1 by Eq. 44)
+    J1 : input-side inertia at the LSM input, kg*m^2: given whole, or (J_motor + J_brake) i^2 +
+        J_reducer + J_coupling + J_in from its parts (Eq. 44, :func:`synth.model.drive.input_inertia`)
+    J_motor, J_brake : motor-side inertias, kg*m^2 (None: J1 given whole);  gear_ratio : i
+    J_reducer, J_coupling, J_in : LSM-side inertias of the input, kg*m^2
     J2 : reel and output terminal, kg*m^2
     mu1, mu2, mu3 : viscous friction: input-ground, input-output, output-ground, N*m*s/rad
     coulomb_input, coulomb_output, coulomb_relative : Coulomb friction torques, N*m
-    friction_model : "smooth" (F_C tanh(v / v_s)) or "stick_slip" (Karnopp stick band)
-    friction_velocity : v_s, the tanh width or the stick band, rad/s
+    friction_model : "stick_slip" (Karnopp stick band, every pair) or "smooth" (F_C tanh(v / v_s))
+    friction_velocity : v_s, the stick band or the tanh width, rad/s
     motor_gain, motor_time_constant, motor_damping : Km, Tm (s), xi_m of Eq. 52
+    speed_loop_gain : k_v, the drive's torque per unit speed error at the LSM input, N*m*s/rad;
+        None: an ideal speed source (the paper's Eq. 52-53)
     speed_limit : at the LSM input, rad/s;  torque_limit : at the LSM input, N*m
     servo_period : s;  sensor_noise : RMS, N;  sensor_resolution : N;  delay : one period
     substeps : RK4 steps per servo period
     jit : compile the simulation loop to C (CasADi's virtual machine when no compiler works)
     """
 
-    J_motor: float
+    J1: float
     J2: float
     motor_gain: float
     motor_time_constant: float
     motor_damping: float
     speed_limit: float
     torque_limit: float
+    J_motor: float | None = None
     J_brake: float = 0.0
     gear_ratio: float = 1.0
     J_reducer: float = 0.0
@@ -230,7 +235,7 @@ class Dynamics:
     coulomb_input: float = 0.0
     coulomb_output: float = 0.0
     coulomb_relative: float = 0.0
-    friction_model: str = "smooth"
+    friction_model: str = "stick_slip"
     friction_velocity: float = 0.01
     servo_period: float = 1e-3
     sensor_noise: float = 0.0
@@ -239,11 +244,15 @@ class Dynamics:
     substeps: int = 2
     jit: bool = True
     source: str = ""
+    speed_loop_gain: float | None = None
 
     @property
-    def J1(self) -> float:
-        """Input-side inertia at the LSM input terminal (Eq. 44), kg*m^2."""
-        return input_inertia(self.J_motor, self.J_brake, self.gear_ratio, self.J_reducer, self.J_coupling, self.J_in)
+    def inertia_parts(self) -> tuple | None:
+        """(J_motor, J_brake, gear_ratio, J_reducer, J_coupling, J_in) when J1 comes from them (Eq. 44)."""
+        if self.J_motor is None:
+            return None
+        parts = (self.J_motor, self.J_brake, self.gear_ratio, self.J_reducer, self.J_coupling, self.J_in)
+        return parts if input_inertia(*parts) == self.J1 else None
 
 
 @dataclass(frozen=True)
@@ -310,6 +319,7 @@ class Verification:
     dynamic_force_error_max : scenarios with a moving end or a payload, N
     peak_q_max : every scenario, rad
     controller_hf_gain_max : ``synth tune``'s bound of |C(jw) Gc(jw)| as w -> inf, (rad/s)/N
+    settling_time_max : bound of 4 / |Re p| for the slowest closed-loop pole p of each loop, s
     """
 
     bandwidth_min: float | None = None
@@ -319,6 +329,7 @@ class Verification:
     dynamic_force_error_max: float | None = None
     peak_q_max: float | None = None
     controller_hf_gain_max: float | None = None
+    settling_time_max: float | None = None
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,572 @@
+"""Calibration of ``[dynamics]`` to an identified plant or to swept-sine data (``synth calibrate``).
+
+Stage 1, the frequency response. The model's G1 (reel held; :mod:`synth.frequency.transfer`) is
+fitted to the target response H(j w) over a band by nonlinear least squares on log |G1/H| and
+arg(G1/H) at every frequency, within physical bounds, in log-scaled parameters:
+
+- servo drive (``speed_loop_gain`` given): Km, Tm, xi_m, k_v, J1, mu2, with
+  G1 = k_v Gm (mu2 s + K_t) / (R (J1 s^2 + (k_v + mu1 + mu2) s + K_t)), the form of Eq. 60
+  (four poles, one zero);
+- ideal drive (the paper's Eq. 53): Km, Tm, xi_m, mu2.
+
+K_t = R K_ACFS(0) comes from the design (the LSM model); R from the envelope. G1 holds only the
+combinations k_v + mu1 + mu2 and Km k_v, so mu1 is kept from the file (the fitted k_v carries its
+error); J2, mu3 and the Coulomb friction do not enter G1 (the reel is held) and are kept too.
+The start comes from an unconstrained rational fit (:func:`synth.frequency.identify.fit`, one zero
+and four or three poles) read as the model's poles and zero: the complex pair gives Tm and xi_m;
+the real poles p_s, p_f give J1 = K_t / (p_s p_f) and k_v + mu1 + mu2 = J1 (p_s + p_f); the zero z
+gives mu2 = K_t / z; the gain gives Km. Both drive models are fitted; the servo drive is kept unless
+the ideal one fits as well (within 10 % of its cost).
+
+A measured static error e at the fixed end (closed loop, Fig. 24) fixes what a swept sine from
+0.1 Hz up cannot see, the DC gain: the servo drive holds the LSM torque (F_ref - e) R with the
+command P e, so G1(0) = Km k_v / R = (F_ref - e) / (P e); Km then follows k_v and the rest is fitted
+in the band as above (the ideal drive, with G1(0) infinite, is not tried).
+
+Stage 2 (optional), measured sinusoidal force errors (Fig. 27): the linear fit says nothing about
+what happens at large amplitude, so one more parameter is fitted by simulating the measured cells
+(least squares on log(simulated / measured) over the "=" points; the "<=" points are bounds that may
+not be exceeded): the drive's ``torque_limit``. A drive that saturates at large amplitude stops
+following and the loop opens: the paper's "motor hysteresis" that sets in from 2 Hz at large
+amplitude (section 6.2.2). (:func:`fit_errors` can fit the reel's Coulomb friction ``coulomb_output``
+instead, the paper's "constant force ... opposite to the moving direction of the payload".) With a
+few numbers, one parameter is what the data allow; everything else stays as the file gives it.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares, minimize_scalar
+
+from synth.errors import ProblemError
+from synth.frequency.identify import fit as rational_fit
+from synth.frequency.identify import read_frequency_response
+from synth.frequency.transfer import g1_coefficients, torsional_stiffness
+from synth.model.design import Design
+from synth.problem.types import Dynamics, Problem, Scenario
+
+#: Parameters fitted to the frequency response, per drive model.
+FITTED = {"servo": ("motor_gain", "motor_time_constant", "motor_damping", "speed_loop_gain", "J1", "mu2"),
+          "ideal": ("motor_gain", "motor_time_constant", "motor_damping", "mu2")}
+#: Physical bounds of the fitted parameters (SI).
+BOUNDS = {"motor_gain": (1e-4, 1e3), "motor_time_constant": (1e-4, 0.5), "motor_damping": (5e-3, 5.0),
+          "speed_loop_gain": (1e-3, 1e5), "J1": (1e-5, 1e3), "mu2": (1e-6, 1e3)}
+#: SI unit of every [dynamics] value written to a calibrated file.
+#: Eq. 44's parts of J1: a calibrated file gives J1 whole.
+INERTIA_PARTS = ("J_motor", "J_brake", "gear_ratio", "J_reducer", "J_coupling", "J_in")
+UNITS = {"J1": "kg*m^2", "J2": "kg*m^2", "mu1": "N*m*s/rad", "mu2": "N*m*s/rad", "mu3": "N*m*s/rad",
+         "coulomb_input": "N*m", "coulomb_output": "N*m", "coulomb_relative": "N*m", "friction_velocity": "rad/s",
+         "motor_time_constant": "s", "speed_loop_gain": "N*m*s/rad", "speed_limit": "rad/s", "torque_limit": "N*m",
+         "servo_period": "s", "sensor_noise": "N", "sensor_resolution": "N"}
+#: The band fitted to an identified [plant] by default: the paper's swept sine, 0.1-15 Hz (section 5.2).
+DEFAULT_BAND_HZ = (0.1, 15.0)
+RELATIONS = ("=", "<=")
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """A measured force error: max |F - F_ref| at a frequency (Hz) and velocity amplitude (m/s) of the
+    sling end, or (frequency and amplitude 0) the static error at the fixed end.
+
+    ``relation`` "=" (a value) or "<=" (an upper bound, as the paper's "< 10 N at 1 Hz").
+    """
+
+    frequency: float
+    amplitude: float
+    force_error: float
+    relation: str = "="
+
+    @property
+    def static(self) -> bool:
+        return self.frequency == 0
+
+
+@dataclass(frozen=True)
+class ErrorFit:
+    """Stage 2: the one parameter fitted to measured sinusoidal errors, each measurement beside the simulation.
+
+    Attributes
+    ----------
+    parameter : the [dynamics] key fitted ("coulomb_output" or "torque_limit")
+    value, before : its fitted and its previous value, SI
+    rows : (Measurement, simulated before, simulated after) per measurement
+    candidates : value and cost of the fit, by parameter
+    evaluations : simulations of the measured cells
+    """
+
+    parameter: str
+    value: float
+    before: float
+    rows: tuple
+    candidates: dict
+    evaluations: int
+
+    def to_json(self) -> dict:
+        return {"parameter": self.parameter, "value": self.value, "before": self.before,
+                "candidates": self.candidates, "evaluations": self.evaluations,
+                "measurements": [{"frequency_hz": m.frequency, "amplitude": m.amplitude, "force_error": m.force_error,
+                                  "relation": m.relation, "simulated_before": b, "simulated": a}
+                                 for m, b, a in self.rows]}
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A calibrated problem and how well its model matches the data.
+
+    Attributes
+    ----------
+    problem : the input problem with ``dynamics`` replaced
+    original : the input problem
+    design : the design whose K_t was used
+    drive : "servo" or "ideal"
+    fitted : names of the [dynamics] values fitted to the frequency response
+    data_source : what was fitted ("[plant] (...)" or the CSV path)
+    band_hz : (low, high), the band fitted and where the errors are measured
+    frequency_hz, target : the data fitted (Hz, complex N/(rad/s))
+    max_gain_error : max | |G1| / |H| - 1 | over the band (relative)
+    max_phase_error_deg : max |arg(G1 / H)| over the band, deg
+    fit_error : relative RMS error sqrt(mean |G1 - H|^2 / |H|^2)
+    errors_fit : stage 2 (or None)
+    seconds : wall time
+    alternatives : cost of each drive model's fit
+    dc_gain : G1(0) held by a measured static error (None: free), N per rad/s
+    static : that measurement
+    """
+
+    problem: Problem
+    original: Problem
+    design: Design
+    drive: str
+    fitted: tuple
+    data_source: str
+    band_hz: tuple
+    frequency_hz: np.ndarray = field(repr=False)
+    target: np.ndarray = field(repr=False)
+    max_gain_error: float = 0.0
+    max_phase_error_deg: float = 0.0
+    fit_error: float = 0.0
+    errors_fit: ErrorFit | None = None
+    seconds: float = 0.0
+    alternatives: dict = field(default_factory=dict)
+    dc_gain: float | None = None
+    static: Measurement | None = None
+
+    @property
+    def dynamics(self) -> Dynamics:
+        return self.problem.dynamics
+
+    def response(self, freq_hz) -> np.ndarray:
+        """The calibrated model's G1 at ``freq_hz`` (complex, N per rad/s)."""
+        return _response(self.dynamics, torsional_stiffness(self.design), self.design.R, freq_hz)
+
+    def provenance(self) -> dict:
+        """Where each [dynamics] value comes from."""
+        low, high = self.band_hz
+        out = {}
+        for f in dataclasses.fields(Dynamics):
+            if f.name == "source" or f.name in INERTIA_PARTS:
+                continue
+            if f.name == "motor_gain" and self.dc_gain is not None:
+                out[f.name] = (f"set by the static error {self.static.force_error:g} N at the fixed end "
+                               f"(G1(0) = {self.dc_gain:.4g} N per rad/s)")
+            elif f.name in self.fitted:
+                out[f.name] = f"fitted to {self.data_source} over {low:g}-{high:g} Hz"
+            elif self.errors_fit is not None and f.name == self.errors_fit.parameter:
+                out[f.name] = "fitted to the measured sinusoidal force errors"
+            elif f.name == "substeps" and self.drive == "servo":
+                out[f.name] = "kept, raised if the fitted speed loop needs more"
+            elif f.name == "speed_loop_gain" and self.drive == "ideal":
+                out[f.name] = "none: the ideal speed source of Eq. 52-53 fits as well"
+            else:
+                out[f.name] = f"kept from {Path(self.original.path).name}" + (
+                    " (not in G1 with the reel held)" if f.name in ("J2", "mu3", "coulomb_input", "coulomb_output",
+                                                                    "coulomb_relative") else
+                    " (G1 holds only k_v + mu1 + mu2)" if f.name == "mu1" else "")
+        return out
+
+    def source_text(self) -> str:
+        """The ``source`` string of the calibrated [dynamics]: each value's provenance, grouped."""
+        groups: dict = {}
+        for name, where in self.provenance().items():
+            groups.setdefault(where, []).append(name)
+        return "synth calibrate: " + "; ".join(f"{', '.join(names)}: {where}" for where, names in groups.items())
+
+    def dynamics_table(self) -> dict:
+        """The calibrated [dynamics] as a TOML table (values with their SI units)."""
+        dyn = self.dynamics
+        table = {"source": self.source_text()}
+        for f in dataclasses.fields(Dynamics):
+            v = getattr(dyn, f.name)
+            if f.name == "source" or v is None or f.name in INERTIA_PARTS:  # J1 is fitted whole
+                continue
+            if f.name in UNITS:
+                table[f.name] = f"{float(v)!r} {UNITS[f.name]}"
+            else:
+                table[f.name] = v
+        return table
+
+    def to_json(self, problem_file=None) -> dict:
+        dyn = self.dynamics
+        return {
+            "problem_file": None if problem_file is None else str(problem_file),
+            "max_gain_error": self.max_gain_error, "max_phase_error_deg": self.max_phase_error_deg,
+            "band_hz": [float(self.band_hz[0]), float(self.band_hz[1])], "fit_error": self.fit_error,
+            "drive": self.drive, "data": self.data_source, "seconds": self.seconds,
+            "parameters": {name: {"value": getattr(dyn, name), "unit": UNITS.get(name, ""), "source": where}
+                           for name, where in self.provenance().items()},
+            "alternatives": self.alternatives, "dc_gain": self.dc_gain,
+            "errors_fit": None if self.errors_fit is None else self.errors_fit.to_json(),
+        }
+
+    def report(self) -> str:
+        from synth.report import table
+
+        dyn, old = self.dynamics, self.original.dynamics
+        rows = []
+        for name, where in self.provenance().items():
+            v, v0 = getattr(dyn, name), getattr(old, name)
+            if isinstance(v, bool) or isinstance(v, str):
+                continue
+            unit = UNITS.get(name, "")
+            show = lambda x: "-" if x is None else f"{x:.5g}"  # noqa: E731
+            rows.append([name, show(v), show(v0), unit, where])
+        low, high = self.band_hz
+        lines = [f"synth calibrate: {self.problem.name} against {self.data_source}", "",
+                 f"drive model: {self.drive} ({', '.join(f'{k} cost {v:.3g}' for k, v in self.alternatives.items())})",
+                 f"over {low:g}-{high:g} Hz: max gain error {self.max_gain_error:.2%}, max phase error "
+                 f"{self.max_phase_error_deg:.3g} deg, RMS {self.fit_error:.2%}", "",
+                 table(["[dynamics]", "calibrated", "before", "unit (SI)", "source"], rows)]
+        if self.errors_fit is not None:
+            fr = self.errors_fit
+            lines += ["", f"fitted to the measured errors: {fr.parameter} = {fr.value:.4g} {UNITS.get(fr.parameter, '')} "
+                      f"(was {fr.before:.4g}; cost {fr.candidates[fr.parameter]['cost']:.3g})",
+                      table(["frequency", "amplitude", "measured", "simulated before", "simulated"],
+                            [[f"{m.frequency:g} Hz", f"{m.amplitude * 1e3:.3g} mm/s", f"{m.relation} {m.force_error:.3g} N",
+                              f"{b:.3g} N", f"{a:.3g} N"] for m, b, a in fr.rows])]
+        return "\n".join(lines)
+
+
+# -- stage 1: the frequency response ------------------------------------------------------------
+def _response(dyn: Dynamics, k_t: float, R: float, freq_hz) -> np.ndarray:
+    num, den = g1_coefficients(dyn, k_t, R)
+    s = 2j * math.pi * np.asarray(freq_hz, float)
+    return np.polyval(num, s) / np.polyval(den, s)
+
+
+def response_errors(model: np.ndarray, target: np.ndarray) -> tuple[float, float, float]:
+    """Max relative gain error, max phase error (deg) and relative RMS error of a response."""
+    ratio = model / target
+    return (float(np.max(np.abs(np.abs(ratio) - 1))), float(np.max(np.abs(np.degrees(np.angle(ratio))))),
+            float(np.sqrt(np.mean(np.abs(ratio - 1) ** 2))))
+
+
+def _starts(drive: str, f, h, k_t: float, R: float, base: Dynamics) -> list:
+    """Start points (dicts of the fitted values) read from a rational fit, and the file's values."""
+    starts = []
+    n_poles = 4 if drive == "servo" else 3
+    try:
+        ident = rational_fit(f, h, 1, n_poles)
+    except (ValueError, np.linalg.LinAlgError):
+        ident = None
+    if ident is not None:
+        poles, zeros = ident.poles, ident.zeros
+        pair = [p for p in poles if p.imag > 1e-9 * abs(p)]
+        real = sorted((-p.real for p in poles if abs(p.imag) <= 1e-9 * abs(p)))
+        z = -zeros[0].real if len(zeros) and abs(zeros[0].imag) < 1e-9 * abs(zeros[0]) else None
+        if len(pair) == 1 and z is not None and z > 0:
+            wn = abs(pair[0])
+            start = {"motor_time_constant": 1 / wn, "motor_damping": -pair[0].real / wn, "mu2": k_t / z}
+            lead = ident.numerator[0]  # G = lead (s + z) / monic denominator
+            if drive == "servo" and len(real) == 2 and real[0] > 0:
+                ps, pf = real
+                j1 = k_t / (ps * pf)
+                kv = max(j1 * (ps + pf) - base.mu1 - start["mu2"], 1e-3)
+                start.update(J1=j1, speed_loop_gain=kv,
+                             motor_gain=lead * start["motor_time_constant"] ** 2 * j1 * R / (kv * start["mu2"]))
+                starts.append(start)
+            elif drive == "ideal":
+                start["motor_gain"] = lead * R * start["motor_time_constant"] ** 2 / start["mu2"]
+                starts.append(start)
+    file_start = {n: getattr(base, n) for n in FITTED[drive] if getattr(base, n) is not None}
+    if drive == "servo" and "speed_loop_gain" not in file_start:
+        file_start["speed_loop_gain"] = 10 * base.J1 / max(base.motor_time_constant, 1e-3)
+    starts.append(file_start)
+    return starts
+
+
+def fit_response(design: Design, base: Dynamics, freq_hz, target, drive: str,
+                 dc_gain: float | None = None) -> tuple[Dynamics, float, int]:
+    """Least-squares fit of one drive model's G1 to ``target``; returns (dynamics, cost, evaluations).
+
+    ``dc_gain`` (servo drive only), N per rad/s: G1(0) = Km k_v / R is held there (Km follows k_v),
+    as a measured static error fixes it (see :func:`static_dc_gain`).
+    """
+    names = FITTED[drive]
+    if dc_gain is not None:
+        names = tuple(n for n in names if n != "motor_gain")
+    k_t, R = torsional_stiffness(design), design.R
+    f = np.asarray(freq_hz, float)
+    h = np.asarray(target, complex)
+    lo = np.log([BOUNDS[n][0] for n in names])
+    hi = np.log([BOUNDS[n][1] for n in names])
+    if drive == "ideal":
+        base = dataclasses.replace(base, speed_loop_gain=None)
+
+    def dyn_of(x):
+        values = {n: float(math.exp(v)) for n, v in zip(names, x)}
+        if dc_gain is not None:
+            values["motor_gain"] = dc_gain * R / values["speed_loop_gain"]
+        return dataclasses.replace(base, **values)
+
+    def residual(x):
+        ratio = _response(dyn_of(x), k_t, R, f) / h
+        return np.concatenate([np.log(np.abs(ratio)), np.angle(ratio)])
+
+    best, nfev = None, 0
+    for start in _starts(drive, f, h, k_t, R, base):
+        if any(n not in start or not start[n] > 0 for n in names):
+            continue
+        x0 = np.clip(np.log([start[n] for n in names]), lo + 1e-9, hi - 1e-9)
+        sol = least_squares(residual, x0, bounds=(lo, hi), x_scale=1.0, xtol=1e-12, ftol=1e-12, gtol=1e-12,
+                            max_nfev=2000)
+        nfev += sol.nfev
+        if best is None or sol.cost < best.cost:
+            best = sol
+    return dyn_of(best.x), float(best.cost), nfev
+
+
+def static_dc_gain(problem: Problem, error: float) -> float:
+    """G1(0) that a measured static error at the fixed end implies, N per rad/s.
+
+    At rest the servo drive holds the LSM torque (F_ref - e) R with the speed command u = C(0) Gc(0) e
+    = P e (Eq. 61-62 at s = 0): k_v Km P e = (F_ref - e) R, so G1(0) = Km k_v / R = (F_ref - e) / (P e).
+    Friction is neglected (a stuck drive side moves e by at most F_C1 / (k_v Km P)).
+    """
+    f_ref = problem.requirements.rated_force
+    return (f_ref - error) / (problem.controller.P * error)
+
+
+def _target(problem: Problem, data, band_hz):
+    """(frequencies, response, description, band) of what to fit."""
+    if data is None:
+        if problem.plant is None:
+            raise ProblemError(problem.path, "[plant]", "an identified [plant] to calibrate to (or --data CSV)",
+                               "nothing")
+        band = tuple(band_hz) if band_hz is not None else DEFAULT_BAND_HZ
+        f = np.logspace(math.log10(band[0]), math.log10(band[1]), 80)
+        s = 2j * math.pi * f
+        h = np.polyval(problem.plant.numerator, s) / np.polyval(problem.plant.denominator, s)
+        src = problem.plant.source or "the file's [plant]"
+        return f, h, f"[plant] ({src})", band
+    if isinstance(data, (str, Path)):
+        f, h = read_frequency_response(data)
+        src = str(data)
+    else:
+        f, h = (np.asarray(a) for a in data)
+        src = "frequency-response data"
+    order = np.argsort(f)
+    f, h = np.asarray(f, float)[order], np.asarray(h, complex)[order]
+    band = tuple(band_hz) if band_hz is not None else (float(f[0]), float(f[-1]))
+    keep = (f >= band[0] * (1 - 1e-9)) & (f <= band[1] * (1 + 1e-9))
+    if keep.sum() < 8:
+        raise ProblemError(src, "frequency", f"at least 8 frequencies in {band[0]:g}-{band[1]:g} Hz",
+                           str(int(keep.sum())))
+    return f[keep], h[keep], src, band
+
+
+# -- stage 2: measured sinusoidal errors -----------------------------------------------------------
+def read_errors(path) -> tuple:
+    """Read measured force errors: CSV with ``frequency`` (Hz), ``amplitude`` (m/s), ``force_error`` (N)
+    and optionally ``relation`` ("=" or "<="). A row with frequency and amplitude 0 is the static error
+    at the fixed end (closed loop, Fig. 24)."""
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    except OSError as err:
+        raise ProblemError(path, None, "a readable CSV file", str(err)) from None
+    if len(rows) < 2:
+        raise ProblemError(path, None, "a header and at least one row", f"{len(rows)} rows")
+    head = [c.strip().lower() for c in rows[0]]
+    for col in ("frequency", "amplitude", "force_error"):
+        if col not in head:
+            raise ProblemError(path, "header", "columns frequency (Hz), amplitude (m/s), force_error (N)[, relation]",
+                               ", ".join(head))
+    out = []
+    for n, r in enumerate(rows[1:], start=2):
+        try:
+            vals = {c: r[head.index(c)].strip() for c in head}
+            m = Measurement(float(vals["frequency"]), float(vals["amplitude"]), float(vals["force_error"]),
+                            vals.get("relation", "=") or "=")
+        except (ValueError, IndexError):
+            raise ProblemError(path, f"line {n}", "numbers in frequency, amplitude and force_error", ",".join(r)) \
+                from None
+        if m.relation not in RELATIONS:
+            raise ProblemError(path, f"line {n}", 'relation "=" or "<="', repr(m.relation))
+        static = m.frequency == 0 and m.amplitude == 0
+        if not ((static or (m.frequency > 0 and m.amplitude > 0)) and m.force_error > 0):
+            raise ProblemError(path, f"line {n}", "positive frequency, amplitude and force_error (or frequency and "
+                               "amplitude 0 for the static error at the fixed end)", ",".join(r))
+        out.append(m)
+    return tuple(out)
+
+
+def _grid_scenario(problem: Problem) -> Scenario:
+    grid = next((s for s in problem.scenarios if s.kind == "excitation_grid"), None)
+    return grid or Scenario("calibration", "excitation_grid", 1.0, 0.0, None)
+
+
+def _cells(problem: Problem, design: Design, measurements, count) -> list:
+    from synth.dynamics.simulate import Simulator
+
+    count[0] += 1
+    sc = dataclasses.replace(_grid_scenario(problem), coulomb=True)
+    sim = Simulator(problem, design)
+    return [sim.cell(sc, m.frequency, m.amplitude)["force_error_max"] for m in measurements]
+
+
+def _errors_cost(measurements, simulated) -> float:
+    c = 0.0
+    for m, v in zip(measurements, simulated):
+        r = math.log(max(v, 1e-12) / m.force_error)
+        c += r * r if m.relation == "=" else 100.0 * max(0.0, r) ** 2
+    return c
+
+
+def fit_errors(problem: Problem, design: Design, measurements,
+               parameter: str = "torque_limit") -> tuple[Problem, ErrorFit]:
+    """Stage 2: one [dynamics] value fitted to measured sinusoidal force errors by simulating them.
+
+    ``parameter`` "torque_limit" (the default): the drive's torque limit, from 5 % above the torque
+    that holds the rated force to the larger of the file's limit and twice that torque. A drive that
+    saturates at large amplitude stops following and the loop opens: the paper's "motor hysteresis"
+    that sets in "from 2 Hz" with a large amplitude (section 6.2.2). Or "coulomb_output": the reel's
+    Coulomb friction, 0 to R times the largest error (friction cannot exceed the whole error), the
+    paper's "constant force ... opposite to the moving direction of the payload" (section 6.3).
+    The span is scanned (11 points) and the best refined by bounded Brent.
+    """
+    if not measurements:
+        raise ProblemError(problem.path, "--errors", "at least one measured sinusoidal error", "none")
+    dyn0 = problem.dynamics
+    count = [0]
+    hold = problem.requirements.rated_force * design.R
+    spans = {"coulomb_output": (0.0, design.R * max(m.force_error for m in measurements)),
+             "torque_limit": (1.05 * hold, max(dyn0.torque_limit, 2.0 * hold))}
+    if parameter not in spans:
+        raise ValueError(f"parameter must be one of {sorted(spans)}, not {parameter!r}")
+    lo, hi = spans[parameter]
+
+    def cost(x):
+        p = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{parameter: float(x)}))
+        return _errors_cost(measurements, _cells(p, design, measurements, count))
+
+    grid = np.linspace(lo, hi, 11)
+    costs = [cost(x) for x in grid]
+    i = int(np.argmin(costs))
+    res = minimize_scalar(cost, bounds=(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]), method="bounded",
+                          options={"xatol": 1e-3 * (hi - lo)})
+    value, c = (float(res.x), float(res.fun)) if res.fun <= costs[i] else (float(grid[i]), float(costs[i]))
+    fitted = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{parameter: value}))
+    before = _cells(problem, design, measurements, count)
+    after = _cells(fitted, design, measurements, count)
+    return fitted, ErrorFit(parameter, value, getattr(dyn0, parameter), tuple(zip(measurements, before, after)),
+                            {parameter: {"value": value, "cost": c}}, count[0])
+
+
+# -- the whole calibration ------------------------------------------------------------------------
+def calibrate(problem: Problem, design: Design | None = None, data=None, errors=None,
+              band_hz=None) -> Calibration:
+    """Fit a problem's ``[dynamics]`` to its identified ``[plant]`` (or to ``data``).
+
+    Parameters
+    ----------
+    problem : Problem
+        With ``[dynamics]`` (the start and every value not fitted) and a design.
+    design : Design, optional
+        The LSM whose K_t the model uses (default: the problem's [design]).
+    data : path or (frequency_hz, complex response), optional
+        Swept-sine data F/omega_cmd instead of the [plant] (a CSV as ``synth identify`` reads).
+    errors : path or sequence of Measurement, optional
+        Measured sinusoidal force errors (stage 2: the reel friction or the torque limit).
+    band_hz : (low, high), optional
+        The band fitted and checked (default: 0.1-15 Hz for a [plant], the data's range for data).
+
+    Returns
+    -------
+    Calibration
+    """
+    t0 = time.perf_counter()
+    if problem.dynamics is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to calibrate (the starting values)",
+                           "nothing")
+    design = design if design is not None else problem.design
+    if design is None:
+        raise ProblemError(problem.path, "[design]", "a design (its K_ACFS sets the model's stiffness)", "nothing")
+    if band_hz is not None and not 0 < band_hz[0] < band_hz[1]:
+        raise ProblemError("<command line>", "--band", "0 < low < high (Hz)", f"{band_hz[0]:g}, {band_hz[1]:g}")
+    f, h, source, band = _target(problem, data, band_hz)
+    measurements = () if errors is None else (read_errors(errors) if isinstance(errors, (str, Path))
+                                              else tuple(errors))
+    static = [m for m in measurements if m.static]
+    dynamic = tuple(m for m in measurements if not m.static)
+    dc_gain = None
+    if static:  # a static error fixes G1(0), which a swept sine from 0.1 Hz up cannot see
+        dc_gain = static_dc_gain(problem, static[0].force_error)
+        fits = {"servo": fit_response(design, problem.dynamics, f, h, "servo", dc_gain)}
+        unconstrained = fit_response(design, problem.dynamics, f, h, "servo")[0]
+        g0 = unconstrained.motor_gain * unconstrained.speed_loop_gain / design.R
+        if static[0].relation == "<=" and g0 >= dc_gain:  # the bound holds already
+            fits["servo"], dc_gain = fit_response(design, problem.dynamics, f, h, "servo"), None
+    else:
+        fits = {d: fit_response(design, problem.dynamics, f, h, d) for d in ("servo", "ideal")}
+    drive = "ideal" if "ideal" in fits and fits["ideal"][1] <= 1.1 * fits["servo"][1] + 1e-12 else "servo"
+    dyn = fits[drive][0]
+    if drive == "servo":  # RK4 needs the speed loop's pole well inside its stability region
+        need = math.ceil(dyn.speed_loop_gain * dyn.servo_period / dyn.J1)
+        dyn = dataclasses.replace(dyn, substeps=max(dyn.substeps, need))
+    calibrated = dataclasses.replace(problem, dynamics=dyn)
+    errors_fit = None
+    if dynamic:
+        calibrated, errors_fit = fit_errors(calibrated, design, dynamic)
+    dyn = calibrated.dynamics
+    g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
+    cal = Calibration(calibrated, problem, design, drive, FITTED[drive], source, band, f, h, g_err, p_err, rms,
+                      errors_fit, time.perf_counter() - t0, {d: fits[d][1] for d in fits}, dc_gain,
+                      static[0] if static else None)
+    calibrated = dataclasses.replace(calibrated, dynamics=dataclasses.replace(dyn, source=cal.source_text()))
+    return dataclasses.replace(cal, problem=calibrated)
+
+
+# -- the calibrated problem file ------------------------------------------------------------------
+def _drop_none(obj):
+    if isinstance(obj, dict):
+        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, list):
+        return [_drop_none(v) for v in obj if v is not None]
+    return obj
+
+
+def problem_file_table(cal: Calibration) -> dict:
+    """The calibrated problem file as TOML tables: the input file with ``[dynamics]`` replaced.
+
+    Recorded-motion files of ``[[scenarios]]`` are made absolute so the file works from anywhere.
+    """
+    from synth.problem.loader import read_file
+
+    data = read_file(cal.original.path)
+    data["dynamics"] = cal.dynamics_table()
+    title = data.get("problem", {}).get("title", "")
+    data.setdefault("problem", {})["title"] = (title + " " if title else "") + "(dynamics calibrated)"
+    scenarios = data.get("scenarios")
+    if isinstance(scenarios, list):
+        by_name = {s.name: s for s in cal.original.scenarios}
+        for table in scenarios:
+            if isinstance(table, dict) and "file" in table and table.get("name") in by_name:
+                table["file"] = str(Path(by_name[table["name"]].file).resolve())
+    return _drop_none(data)
