@@ -66,6 +66,7 @@ class Run:
         from synth.io import dumps_json
 
         self.close_progress()
+        self.args.emitted = True  # an interrupt from here on adds no error object
         if self.args.json:
             sys.stdout.write(dumps_json(obj) + "\n")
         else:
@@ -260,9 +261,9 @@ def cmd_identify(args) -> int:
     if not 0 <= args.zeros <= args.poles or not 1 <= args.poles <= 12:
         raise ProblemError("<command line>", "--zeros/--poles", "0 <= zeros <= poles and 1 <= poles <= 12",
                            f"{args.zeros} zeros, {args.poles} poles")
-    f, h = read_frequency_response(args.data)
-    if len(f) < args.zeros + args.poles + 1:
-        raise ProblemError(args.data, None, f"at least {args.zeros + args.poles + 1} frequencies", str(len(f)))
+    from synth.frequency.identify import check_response
+
+    f, h = check_response(*read_frequency_response(args.data), args.zeros, args.poles, args.data)
     name = Path(args.data).stem if args.out else check_name(Path(args.data).stem, args.data, None,
                                                              "a data file name (or pass --out)")
     out = run.output(name, "identify")
@@ -300,7 +301,7 @@ def cmd_swept_sine(args) -> int:
     design = _design(run, problem)
     freqs = np.logspace(math.log10(args.fmin), math.log10(args.fmax), args.points)
     data = virtual_sweep(problem, design, freqs, math.radians(args.amplitude), cycles=args.cycles, coulomb=args.coulomb)
-    _commit(out, lambda: write_frequency_response(out, data))
+    _commit(out, lambda: write_frequency_response(out, data, f"{problem.name}: swept sine on the simulator", run.plots))
     run.emit({k: [float(x) for x in data[k]] for k in ("frequency_hz", "gain", "phase_deg", "real", "imag")},
              f"synth swept-sine: {problem.name}: {args.points} frequencies {args.fmin:g}-{args.fmax:g} Hz\n"
              "frequency_response.csv: frequency (Hz), gain (N per rad/s), phase (deg), real, imag", out)
@@ -339,7 +340,7 @@ def cmd_export(args) -> int:
     formats = [f.strip() for f in args.format.split(",") if f.strip()]
     target = Path(args.out) / "export" if args.out else None
     result = export(args.file, formats=formats, out=target, catalogue=args.catalogue, material=args.material,
-                    simulate=not args.skip_simulation, force=args.force)
+                    simulate=not args.skip_simulation, force=args.force, root=Path(args.out) if args.out else None)
     run.emit(result.sheet, result.report())
     return 0 if result.passed else 1
 
@@ -361,7 +362,8 @@ COMMANDS = {
               "Exit: 0 optimal, 2 bad input, 3 infeasible, 4 solver failure."),
     "simulate": ("closed-loop time-domain simulation of the ACFS scenarios",
                  "Every [[scenarios]] table (or those named), for the [design] or the optimum when there is none.\n"
-                 "Writes <out>/simulation/: simulation.json, report.md, <scenario>.json/.png (and .csv for a grid).\n"
+                 "Writes <out>/simulation/: simulation.json, report.md, <scenario>.json, .png and .trace.csv (the\n"
+                 "time series, SI), and <scenario>.csv with the cells of an excitation grid.\n"
                  "Exit: 0 every scenario within the control window and the drive's limits, 1 otherwise, 2 bad input."),
     "verify": ("the bandwidth check and every scenario against [verification]",
                "Crossover, gain and phase margins, closed-loop bandwidth and poles of L = C Gc G, and the scenarios.\n"
@@ -392,7 +394,7 @@ COMMANDS = {
                "Exit: 0 every check passes, 1 a check fails, 2 bad input."),
     "swept-sine": ("the paper's swept-sine experiment on the simulator (writes a CSV for identify)",
                    "Fixed end, controller off, Fourier analysis of the force at each frequency.\n"
-                   "Writes <out>/swept_sine/: frequency_response.csv and .json.\n"
+                   "Writes <out>/swept_sine/: frequency_response.csv, .json and .png.\n"
                    "Exit: 0, 2 bad input."),
 }
 
@@ -436,7 +438,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("verify", cmd_verify)
     p.add_argument("--skip-simulation", action="store_true", help="only the bandwidth check")
     p = command("tune", cmd_tune)
-    p.add_argument("--seed", type=int, default=0, help="seed of the search (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the search, 0 to 2**32 - 1 (default: %(default)s)")
     p.add_argument("--objective", choices=("crossover", "grid"), default="crossover",
                    help="crossover: the largest bandwidth; grid: the smallest worst simulated force error over the "
                         "excitation_grid scenario (default: %(default)s)")
@@ -474,8 +476,13 @@ def _error_json(message, file, key, code) -> None:
 
 def main(argv=None) -> int:
     """Entry point of the ``synth`` console script; returns the exit code."""
+    import warnings
+
     argv = list(sys.argv[1:] if argv is None else argv)
     as_json = "--json" in argv
+    if not os.environ.get("SYNTH_DEBUG"):  # numerical warnings of the libraries are noise to a user
+        warnings.simplefilter("ignore", RuntimeWarning)
+    args = None
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)
@@ -489,7 +496,7 @@ def main(argv=None) -> int:
         return _fail(f"{where}: cannot write the results: {err.strerror or err}", str(where), "--out", 2, as_json)
     except KeyboardInterrupt:
         print("synth: interrupted", file=sys.stderr)
-        if as_json:
+        if as_json and not getattr(args, "emitted", False):  # never a second object after (part of) the result
             _error_json("interrupted", None, None, 130)
         return 130
     except Exception as err:  # a bug: still one line (SYNTH_DEBUG=1 shows the traceback)

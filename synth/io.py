@@ -3,15 +3,17 @@
 - Every name that becomes a path (problem, scenario, data stem, file name) is checked with a full
   match of :data:`SAFE_NAME`, and every file written is checked to lie inside its folder after
   resolving.
-- A command's output folder is staged in a hidden sibling (``.<name>.synth-stage-<pid>-<token>``)
-  and swapped in whole at the end (an atomic exchange of the two folders where the system has it),
-  so a kill leaves the previous complete result and a rerun never shows files of an earlier run.
-  Sub-folders of other commands inside it (``simulation/`` inside the solve folder) are carried
-  over; a stale stage of a killed run is cleaned, and whatever it still held of them put back, by
-  the next run on that folder.
+- A command's output folder is staged in a hidden folder beside the problem's results root
+  (``.<root>[.<sub>].synth-stage-<pid>-<token>``) and swapped in whole at the end (an atomic exchange
+  of the two folders where the system has it, under a lock on the parent folder), so a kill leaves
+  the previous complete result and a rerun never shows files of an earlier run. What the folder holds
+  beyond its own last run's files (listed in its marker), such as other commands' sub-folders
+  (``simulation/`` inside the solve folder) or a user's notes, is carried over; a stale stage of a
+  killed run is cleaned, and whatever it still held of those put back, by the next run on that folder.
 - A folder synth did not make (no :data:`MARKER` file), at any depth, is never written into: it is
-  refused unless ``force``, and with ``force`` files are written into it one by one (atomically),
-  nothing else in it is touched.
+  refused unless ``force``, and with ``force`` the run's files are moved into it at the end (replacing
+  files of the same names), nothing else in it is touched. The working directory and the folders
+  above it are never a results folder.
 - Files are created with the mode the umask gives (0644 usually); JSON never holds NaN or Infinity.
 """
 
@@ -78,7 +80,9 @@ def jsonable(obj, path="", nulled=None):
         return [jsonable(v, f"{path}[{i}]", nulled) for i, v in enumerate(obj)]
     if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):
         return jsonable(obj.tolist(), path, nulled)
-    if isinstance(obj, bool) or obj is None or isinstance(obj, (str, int)):
+    if isinstance(obj, str):  # lone surrogates (undecodable file names) cannot be encoded: replaced
+        return obj.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+    if isinstance(obj, bool) or obj is None or isinstance(obj, int):
         return obj
     if isinstance(obj, float):
         if math.isfinite(obj):
@@ -222,29 +226,89 @@ def _usable(path: Path, force: bool, what: str):
                            f"{path}, which holds files synth did not write")
 
 
-def recover(target: Path) -> None:
-    """Clean stale stages and temporary files of dead runs around ``target``; put back the
-    sub-folders a killed swap left in a stale stage."""
-    parent = target.parent
-    if not parent.is_dir():
-        return
-    for entry in parent.iterdir():
-        m = _STAGE.fullmatch(entry.name)
-        if not m or m.group("name") != target.name or _alive(int(m.group("pid"))):
+def _manifest(folder: Path) -> set | None:
+    """The names a synth folder's last run wrote (from its marker), or None (no marker, or an old one)."""
+    try:
+        data = json.loads((folder / MARKER).read_text())
+    except (OSError, ValueError):
+        return None
+    names = data.get("files") if isinstance(data, dict) else None
+    return set(names) if isinstance(names, list) else None
+
+
+def _carry(old: Path, new: Path) -> None:
+    """Move into ``new`` what ``old`` holds beyond its own run's files: other commands' folders and
+    anything a user put there (never a file of the run ``old`` was, which ``new`` replaces)."""
+    own = _manifest(old)
+    for entry in old.iterdir():
+        if entry.name == MARKER or (new / entry.name).exists() or entry.is_symlink():
             continue
-        if entry.is_dir() and target.is_dir() and is_synth_folder(entry):
-            for sub in entry.iterdir():
-                if sub.is_dir() and is_synth_folder(sub) and not (target / sub.name).exists():
-                    os.rename(sub, target / sub.name)
-        shutil.rmtree(entry, ignore_errors=True)
-    for folder in (parent, target) if target.is_dir() else (parent,):
+        if own is None:  # a folder of an older synth: its sub-folders are the other commands'
+            if not (entry.is_dir() and is_synth_folder(entry)):
+                continue
+        elif entry.name in own:
+            continue
+        os.rename(entry, new / entry.name)
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        try:
+            path.unlink()
+        except OSError:
+            pass
+
+
+def recover(base: Path, stem: str, target: Path) -> None:
+    """Clean the stale stages (``.<stem>.synth-stage-<pid>-...`` of dead runs) in ``base``, putting back
+    into ``target`` what a swap killed half way left in them; and stale temporary files."""
+    if not base.is_dir():
+        return
+    for entry in base.iterdir():
+        m = _STAGE.fullmatch(entry.name)
+        if not m or m.group("name") != stem or _alive(int(m.group("pid"))):
+            continue
+        if entry.is_dir() and not entry.is_symlink() and target.is_dir():
+            _carry(entry, target)
+        _remove(entry)
+    for folder in (base, target) if target.is_dir() else (base,):
         for entry in folder.iterdir():
             m = _TMP.fullmatch(entry.name)
             if m and not _alive(int(m.group("pid"))):
-                try:
-                    entry.unlink()
-                except OSError:
-                    pass
+                _remove(entry)
+
+
+class _Lock:
+    """An exclusive lock on a folder (flock on its descriptor: no file is made) while a result is swapped."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.fd = None
+
+    def __enter__(self):
+        import fcntl
+
+        try:
+            self.fd = os.open(self.folder, os.O_RDONLY)
+            fcntl.flock(self.fd, fcntl.LOCK_EX)
+        except OSError:
+            self.fd = None
+        return self
+
+    def __exit__(self, *exc):
+        if self.fd is not None:
+            os.close(self.fd)  # closing releases the lock
+
+
+def _is_cwd_or_above(path: Path) -> bool:
+    try:
+        cwd = Path(os.path.realpath(os.getcwd()))
+    except OSError:
+        return False
+    real = Path(os.path.realpath(path))
+    return real == cwd or real in cwd.parents
 
 
 class Output:
@@ -253,11 +317,14 @@ class Output:
     Parameters
     ----------
     target : the folder the results end up in
-    force : write into a folder synth did not make (file by file, nothing else touched)
+    force : write into a folder synth did not make (file by file; nothing else in it touched)
     root : the problem's results root when ``target`` is a sub-folder of it (checked and made too)
 
-    The target is checked on construction, before anything is created; files are written with
-    :meth:`write_bytes` and friends into the stage; :meth:`commit` swaps the stage in.
+    The target (and root) are checked on construction, before anything is created: a file on the path,
+    a symbolic link, the working directory or a folder above it, or a folder synth did not make (unless
+    ``force``) is refused. Files are written into a stage beside the root (``.<root>[.<sub>].synth-stage-
+    <pid>-<token>``); :meth:`commit` swaps it in, carrying over what the folder holds beyond the files of
+    its own last run (other commands' folders, a user's files); :meth:`abort` drops it.
     """
 
     def __init__(self, target, force: bool = False, root=None):
@@ -270,8 +337,14 @@ class Output:
                 if ancestor.exists() and not ancestor.is_dir():
                     raise ProblemError("<command line>", "--out", "a path through folders",
                                        f"{ancestor}, which is a file")
+            if _is_cwd_or_above(folder):
+                raise ProblemError("<command line>", "--out", "a results folder that is not the working directory "
+                                   "or a folder above it", str(folder))
             _usable(folder, force, "the results folder")
         self.direct = self.target.is_dir() and not is_synth_folder(self.target) and any(self.target.iterdir())
+        top = self.root or self.target
+        self.base = top.parent
+        self.stem = top.name if self.target == top else f"{top.name}.{self.target.name}"
         self._stage = None
         self.written: list = []
 
@@ -282,34 +355,33 @@ class Output:
     def stage(self) -> Path:
         """The folder files are written to (made on first use)."""
         if self._stage is None:
-            if self.root is not None and self.root != self.target:
-                _make_synth_folder(self.root)
-            if self.direct:
-                self._stage = self.target
-            else:
-                self.target.parent.mkdir(parents=True, exist_ok=True)
-                recover(self.target)
-                stage = self.target.parent / f".{self.target.name}.synth-stage-{os.getpid()}-{secrets.token_hex(4)}"
-                stage.mkdir(mode=0o777)
-                self._stage = stage
+            self.base.mkdir(parents=True, exist_ok=True)
+            recover(self.base, self.stem, self.target)
+            stage = self.base / f".{self.stem}.synth-stage-{os.getpid()}-{secrets.token_hex(4)}"
+            stage.mkdir(mode=0o777)
+            self._stage = stage
         return self._stage
 
     def path(self, name: str) -> Path:
-        """The path of an output file: the name fully matched, the path inside the folder."""
-        if not SAFE_FILE.fullmatch(name):
+        """The path of an output file: the name fully matched, the path inside the stage."""
+        if not SAFE_FILE.fullmatch(name) or name == MARKER:
             raise ProblemError("<command line>", None, "an output file name of letters, digits, '-', '_' and a suffix",
                                repr(name)[:80])
-        path = self.stage / name
-        if Path(os.path.realpath(path)).parent != Path(os.path.realpath(self.stage)):
+        stage = self.stage
+        if not stage.is_dir():
+            raise OSError(errno.ENOENT, "the staging folder was removed (another run on the same folder?)", str(stage))
+        path = stage / name
+        if Path(os.path.realpath(path)).parent != Path(os.path.realpath(stage)):
             raise ProblemError("<command line>", None, "an output path inside the results folder", str(path))
-        self.written.append(name)
+        if name not in self.written:
+            self.written.append(name)
         return path
 
     def write_bytes(self, name: str, data: bytes) -> Path:
         return atomic_write_bytes(self.path(name), data)
 
     def write_text(self, name: str, text: str) -> Path:
-        return self.write_bytes(name, text.encode("utf-8"))
+        return self.write_bytes(name, text.encode("utf-8", "backslashreplace"))
 
     def write_json(self, name: str, obj) -> Path:
         return self.write_text(name, dumps_json(obj, indent=2) + "\n")
@@ -324,52 +396,61 @@ class Output:
         return self.write_bytes(name, figure_png(fig))
 
     def commit(self) -> Path:
-        """Swap the staged folder in whole (carrying over sub-folders of other commands)."""
+        """Swap the staged folder in whole (or, into a user's folder with ``force``, move its files in)."""
         stage = self.stage
-        if self.direct:
-            return self.target
-        _write_marker(stage)
-        if self.target.exists():
-            if not _exchange(stage, self.target):
-                old = self.target.parent / stage.name.replace("synth-stage", "synth-old")
-                os.rename(self.target, old)
-                os.rename(stage, self.target)
-                stage = old
-            for sub in stage.iterdir():  # stage now holds the previous result
-                if sub.is_dir() and is_synth_folder(sub) and not (self.target / sub.name).exists():
-                    os.rename(sub, self.target / sub.name)
-            shutil.rmtree(stage, ignore_errors=True)
-        else:
-            os.rename(stage, self.target)
+        with _Lock(self.base):
+            if self.root is not None and self.root != self.target:
+                _make_synth_folder(self.root)
+            if self.direct:
+                for name in self.written:
+                    os.replace(stage / name, self.target / name)
+                shutil.rmtree(stage, ignore_errors=True)
+            else:
+                _write_marker(stage, self.written)
+                if self.target.exists():
+                    if not _exchange(stage, self.target):
+                        old = self.base / stage.name.replace("synth-stage", "synth-old")
+                        os.rename(self.target, old)
+                        os.rename(stage, self.target)
+                        stage = old
+                    _carry(stage, self.target)  # stage now holds the previous result
+                    shutil.rmtree(stage, ignore_errors=True)
+                else:
+                    os.rename(stage, self.target)
         self._stage = None
         return self.target
 
     def abort(self) -> None:
         """Drop the staged files (the previous result stays)."""
-        if self._stage is not None and not self.direct:
+        if self._stage is not None:
             shutil.rmtree(self._stage, ignore_errors=True)
         self._stage = None
 
     def keep_partial(self, suffix: str = "interrupted") -> Path | None:
         """Keep what an interrupted run finished, beside the previous result: ``<target>.<suffix>``."""
-        if self._stage is None or self.direct:
-            return None
-        _write_marker(self._stage)
-        dest = self.target.parent / f"{self.target.name}.{suffix}"
-        if dest.exists() and is_synth_folder(dest):
-            shutil.rmtree(dest, ignore_errors=True)
-        if dest.exists():
+        if self._stage is None or self.direct or not self.written:
             self.abort()
             return None
-        os.rename(self._stage, dest)
+        dest = self.target.parent / f"{self.target.name}.{suffix}"
+        with _Lock(self.base):
+            if self.root is not None and self.root != self.target:
+                _make_synth_folder(self.root)
+            _write_marker(self._stage, self.written)
+            if dest.exists() and is_synth_folder(dest) and not dest.is_symlink():
+                shutil.rmtree(dest, ignore_errors=True)
+            if dest.exists():
+                self.abort()
+                return None
+            os.rename(self._stage, dest)
         self._stage = None
         return dest
 
 
-def _write_marker(folder: Path):
+def _write_marker(folder: Path, files=()):
     from synth import __version__
 
-    atomic_write_text(folder / MARKER, json.dumps({"tool": "synth", "version": __version__}) + "\n")
+    atomic_write_text(folder / MARKER, json.dumps({"tool": "synth", "version": __version__,
+                                                   "files": sorted(files)}) + "\n")
 
 
 def _make_synth_folder(folder: Path):
@@ -412,6 +493,8 @@ def read_text_file(path, what: str = "text file", max_bytes: int = MAX_DATA_BYTE
         raise ProblemError(p, None, f"an existing {what}", "no such file") from None
     except OSError as err:
         raise ProblemError(p, None, f"a readable {what}", err.strerror or str(err)) from None
+    except ValueError:  # a NUL character in the path
+        raise ProblemError(repr(str(path))[:80], None, f"a {what} path", "a NUL character in it") from None
     if stat.S_ISDIR(st.st_mode):
         raise ProblemError(p, None, f"a {what}", "a directory")
     if not stat.S_ISREG(st.st_mode):

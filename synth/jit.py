@@ -38,6 +38,9 @@ def cache_dir() -> Path:
         path = (Path(xdg) if xdg else Path.home() / ".cache") / "synth"
     path = path / "jit"
     path.mkdir(parents=True, exist_ok=True, mode=0o700)
+    st = os.stat(path)
+    if st.st_uid != os.getuid() or st.st_mode & 0o022:  # a library others could write is never loaded
+        raise PermissionError(f"{path} is not private to this user (owner and mode 0700 needed)")
     return path
 
 
@@ -82,6 +85,10 @@ def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
         source = Path(gen.generate(str(work) + os.sep))
         digest = hashlib.sha256(source.read_bytes() + "\0".join([cc, *flags, ca.__version__]).encode()).hexdigest()
         library = cache / f"{name}-{digest[:20]}.so"
+        if library.exists():
+            st = os.stat(library)
+            if st.st_uid != os.getuid() or st.st_mode & 0o022:
+                os.unlink(library)  # not ours alone: compiled again
         if not library.exists():
             out = work / "lib.so"
             proc = subprocess.run([cc, *flags, "-o", str(out), str(source)], cwd=work, capture_output=True,

@@ -7,6 +7,10 @@ solution)`` gives the files of ``synth solve``. Figures are drawn only when ``pl
 from __future__ import annotations
 
 
+#: Most rows of a scenario's trace CSV (longer runs are written every k-th servo period).
+MAX_TRACE_ROWS = 200_000
+
+
 def write_evaluation(out, evaluation, plots: bool = True) -> None:
     """evaluation.json (the --json object), evaluation.md (the report), the figures."""
     out.write_json("evaluation.json", evaluation.to_json())
@@ -34,8 +38,17 @@ def write_solution(out, problem, solution, plots: bool = True) -> None:
 
 
 def write_scenario(out, result) -> None:
-    """<scenario>.json of one finished scenario (and <scenario>.csv for an excitation grid)."""
+    """<scenario>.json of one finished scenario, its time series <scenario>.trace.csv (SI: s, N, rad, rad/s,
+    N*m; for a grid the last cell's) and, for an excitation grid, the cells in <scenario>.csv."""
     out.write_json(f"{result.scenario.name}.json", result.to_json())
+    trace = result.to_pandas()
+    if len(trace) > MAX_TRACE_ROWS:  # a long run: every k-th servo period, said in the file's first line
+        k = -(-len(trace) // MAX_TRACE_ROWS)
+        trace = trace.iloc[::k]
+        note = f"# every {k}th servo period of {len(result.t)}\n"
+    else:
+        note = ""
+    out.write_text(f"{result.scenario.name}.trace.csv", note + trace.to_csv(float_format="%.9g"))
     if result.grid:
         out.write_csv(f"{result.scenario.name}.csv", list(result.grid))
 
@@ -110,9 +123,16 @@ def write_identification(out, identification, freq_hz, response, source: str, pl
         out.write_figure("bode.png", bode_fit(freq_hz, response, identification, "data and fit"))
 
 
-def write_frequency_response(out, data: dict) -> None:
-    """frequency_response.csv (what ``synth identify`` reads) and .json."""
+def write_frequency_response(out, data: dict, title: str = "swept sine", plots: bool = True) -> None:
+    """frequency_response.csv (what ``synth identify`` reads), .json and its Bode plot."""
     keys = ["frequency_hz", "gain", "phase_deg", "real", "imag"]
     out.write_csv("frequency_response.csv", list(zip(*[data[k] for k in keys])),
                   fieldnames=["frequency", "gain", "phase", "real", "imag"])
     out.write_json("frequency_response.json", {k: [float(x) for x in data[k]] for k in keys})
+    if plots:
+        import numpy as np
+
+        from synth.plots import bode_fit
+
+        response = np.asarray(data["real"]) + 1j * np.asarray(data["imag"])
+        out.write_figure("frequency_response.png", bode_fit(data["frequency_hz"], response, None, title))

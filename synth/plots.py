@@ -213,15 +213,18 @@ def bode_loop(result, title: str):
 
 
 def bode_fit(freq_hz, measured, identification, title: str):
-    """Bode plot of measured frequency-response data against the identified transfer function (Fig. 18)."""
-    ff = np.logspace(np.log10(min(freq_hz)), np.log10(max(freq_hz)), 400)
-    fit = identification.response(ff)
+    """Bode plot of measured frequency-response data against a fitted transfer function (Fig. 18), or of the
+    data alone when ``identification`` is None. Gain in dB of N per rad/s of the speed command."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
     a1.semilogx(freq_hz, 20 * np.log10(np.abs(measured)), "o", ms=4, label="data")
-    a1.semilogx(ff, 20 * np.log10(np.abs(fit)), label=f"fit (error {identification.fit_error:.2%})")
     a2.semilogx(freq_hz, np.degrees(np.unwrap(np.angle(measured))), "o", ms=4)
-    a2.semilogx(ff, np.degrees(np.unwrap(np.angle(fit))))
-    a1.set_ylabel("gain (dB)")
+    if identification is not None:
+        ff = np.logspace(np.log10(min(freq_hz)), np.log10(max(freq_hz)), 400)
+        fit = identification.response(ff)
+        error = getattr(identification, "fit_error", None)
+        a1.semilogx(ff, 20 * np.log10(np.abs(fit)), label="fit" + (f" (error {error:.2%})" if error is not None else ""))
+        a2.semilogx(ff, np.degrees(np.unwrap(np.angle(fit))))
+    a1.set_ylabel("gain (dB re 1 N per rad/s)")
     a2.set_ylabel("phase (deg)")
     a2.set_xlabel("frequency (Hz)")
     a1.set_title(title)

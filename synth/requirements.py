@@ -92,6 +92,7 @@ class Requirement:
     at_zero : sample q = 0 (False where the value is zero there by symmetry)
     halves : the value is a tuple over the two spring halves
     rtol : round-off allowance as a fraction of the scale (equalities: the agreement required)
+    limit_doc : where the limit comes from, in words (default: the key)
     """
 
     name: str
@@ -111,6 +112,7 @@ class Requirement:
     at_zero: bool = True
     halves: bool = False
     rtol: float = RTOL
+    limit_doc: str = ""
 
     def __post_init__(self):
         if self.where not in WHERE:
@@ -267,7 +269,7 @@ DEFAULT = Registry((
                 rtol=1e-3),
     Requirement("torsion_bar_rate", lambda d, q, c: d.T_prime / torsion_bar.rate_from_geometry(c.G, d.d, d.L_tor),
                 "==", lambda p: 1.0, "1", "Eq. 34", "T' / (G pi d^4 / (32 L_tor)): the rate agrees with the geometry",
-                relaxable=False, rtol=1e-2),
+                relaxable=False, rtol=1e-2, limit_doc="1, within 1 % (the NLP holds it exactly)"),
     Requirement("shear_stress", lambda d, q, c: torsion_bar.shear_stress(
                     torsion_bar.peak_torque(c.Q_C, d.T_prime, c.q_H), d.d), "<=",
                 lambda p: p.torsion_bar.allowable_shear_stress, "Pa", "Eq. 33",
@@ -287,7 +289,7 @@ DEFAULT = Registry((
                 "e - r", key="envelope.hinge_gap_min", scale=_length_scale),
     Requirement("installed_length", lambda d, q, c: d.l0 - d.l_st, ">=", lambda p: 0.0, "m", "Eq. 24",
                 "l0 - l_st: the spring is shorter than free at q = 0 (preload)", relaxable=False,
-                scale=_length_scale),
+                scale=_length_scale, limit_doc="0"),
     Requirement("stability", lambda d, q, c: lsm.stiffness(d, q), ">=", lambda p: p.requirements.min_stiffness,
                 "N/rad", "Eq. 30-32", "K_ACFS over the control window", where="window",
                 key="requirements.min_stiffness", scale=_stiffness_scale),
@@ -295,12 +297,12 @@ DEFAULT = Registry((
                 lambda p: p.springs.load_window[0] * p.springs.max_load, "N", "section 2.2.6 step 6",
                 "spring load over the stroke, low end of the load window", where="stroke", halves=True,
                 key="springs.max_load", key_value=lambda p, lim: lim / p.springs.load_window[0],
-                scale=_force_scale),
+                scale=_force_scale, limit_doc="springs.load_window[0] x springs.max_load"),
     Requirement("spring_load_max", _spring_loads, "<=",
                 lambda p: p.springs.load_window[1] * p.springs.max_load, "N", "section 2.2.6 step 6",
                 "spring load over the stroke, high end of the load window", where="stroke", halves=True,
                 key="springs.max_load", key_value=lambda p, lim: lim / p.springs.load_window[1],
-                scale=_force_scale),
+                scale=_force_scale, limit_doc="springs.load_window[1] x springs.max_load"),
     Requirement("spring_compression", _compression_ratio, "<=", lambda p: p.springs.max_compression, "1",
                 "EN 13906-1 (least working length)", "largest compression over the stroke / free length",
                 where="stroke", halves=True, key="springs.max_compression", scale=lambda p: 1.0),

@@ -136,15 +136,42 @@ def _memo_path():
     return (Path(xdg) if xdg else Path.home() / ".cache") / "synth" / "units.json"
 
 
+def _private(path) -> bool:
+    """True when a cache file is the user's own and nobody else can write it (or its folder)."""
+    import os
+    import stat
+
+    try:
+        for p in (path, path.parent):
+            st = os.stat(p)
+            if st.st_uid != os.getuid() or st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+                return False
+    except OSError:
+        return False
+    return True
+
+
+def _entry_ok(key, value) -> bool:
+    if key.startswith("unit:"):
+        return (isinstance(value, list) and len(value) == 3 and isinstance(value[0], float)
+                and math.isfinite(value[0]) and isinstance(value[1], str) and isinstance(value[2], bool))
+    return key == "pint" or (key.startswith("kind:") and isinstance(value, str))
+
+
 @functools.lru_cache(maxsize=None)
 def _memo() -> dict:
     import json
 
+    path = _memo_path()
     try:
-        data = json.loads(_memo_path().read_text())
-        return data if isinstance(data, dict) and data.get("pint") else {}
+        if not _private(path):  # a memo another user could have written is not trusted
+            return {}
+        data = json.loads(path.read_text())
     except (OSError, ValueError):
         return {}
+    if not isinstance(data, dict) or not data.get("pint"):
+        return {}
+    return {k: v for k, v in data.items() if isinstance(k, str) and _entry_ok(k, v)}
 
 
 def _remember(key: str, entry) -> None:
@@ -160,8 +187,11 @@ def _remember(key: str, entry) -> None:
     try:
         path = _memo_path()
         path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+        os.chmod(path.parent, 0o700)
         tmp = path.with_name(f".units.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(memo))
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        with os.fdopen(fd, "w") as fh:
+            fh.write(json.dumps(memo))
         os.replace(tmp, path)
     except OSError:
         pass

@@ -47,8 +47,11 @@ def loop_checks(name: str, bw: BandwidthResult, ver) -> tuple:
         f"{p.real:.4g}{p.imag:+.4g}j" for p in unstable)
     out = [Check("stable", float(worst), 0.0, "<=", "1/s", "closed-loop poles of L / (1 + L)", note, where=where)]
     if ver.bandwidth_min is not None:
-        out.append(Check("bandwidth", bw.crossover_hz, ver.bandwidth_min, ">=", "Hz", "Fig. 21: gain crossover of L",
-                         where=where, key="verification.bandwidth_min"))
+        crossover, note = bw.crossover_hz, ""
+        if crossover is None and bw.loop is not None and abs(complex(bw.loop(1e-6j))) < 1:
+            crossover, note = 0.0, "|L| < 1 at every frequency: the loop has no gain crossover"
+        out.append(Check("bandwidth", crossover, ver.bandwidth_min, ">=", "Hz", "Fig. 21: gain crossover of L",
+                         note, where=where, key="verification.bandwidth_min"))
     if ver.gain_margin_min is not None:
         out.append(Check("gain_margin", bw.gain_margin_db, ver.gain_margin_min, ">=", "dB", "Fig. 21", where=where,
                          key="verification.gain_margin_min"))
@@ -89,7 +92,7 @@ def simulation_checks(sim, ver) -> tuple:
     return tuple(out)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Verdict:
     """Both loops, the simulation and every requirement of one design.
 
@@ -118,6 +121,30 @@ class Verdict:
     @property
     def failures(self) -> list:
         return [c for c in self.requirements if not c.passed]
+
+    def __repr__(self) -> str:
+        b = self.bandwidth
+        bad = ", ".join(f"{c.where + ': ' if c.where else ''}{c.name}" for c in self.failures)
+        return (f"<Verdict {self.problem.name}: {'passed' if self.passed else 'FAILED ' + bad}; crossover "
+                f"{b.crossover_hz or 0:.4g} Hz, GM {b.gain_margin_db or float('nan'):.4g} dB, PM "
+                f"{b.phase_margin_deg or float('nan'):.4g} deg ({b.plant}); {len(self.loops)} loops"
+                f"{', ' + str(len(self.simulation.results)) + ' scenarios' if self.simulation else ''}>")
+
+    def to_pandas(self):
+        """Every requirement checked (both loops and the scenarios), one row each, SI."""
+        import pandas as pd
+
+        return pd.DataFrame([c.to_json() for c in self.requirements])
+
+    def plot(self) -> dict:
+        """A Bode plot per loop (``bode_<loop>``) and a figure per scenario."""
+        from synth.plots import bode_loop
+
+        figs = {f"bode_{name}": bode_loop(loop.bandwidth, f"{self.problem.name}: open loop ({name} plant)")
+                for name, loop in self.loops.items()}
+        if self.simulation is not None:
+            figs.update(self.simulation.plot())
+        return figs
 
     def to_json(self) -> dict:
         sim = None if self.simulation is None else self.simulation.to_json()

@@ -239,7 +239,7 @@ def test_outputs_that_cannot_be_written_are_one_line(tmp_path, capsys, monkeypat
     assert "No space left" in err and obj["exit_code"] == 2
     assert (good / "evaluation" / "evaluation.json").read_bytes() == before  # the previous result stays
     monkeypatch.undo()
-    assert not [p for p in good.iterdir() if p.name.startswith(".evaluation.synth")]
+    assert not [p for p in tmp_path.iterdir() if ".synth-stage" in p.name]
 
 
 def test_a_grid_with_one_cycle_runs(tmp_path, capsys):
@@ -405,3 +405,146 @@ def test_ci_runs_the_readme_quick_start_as_written():
     ci = (ROOT / ".ci" / "run").read_text().splitlines()
     for command in block:
         assert command in ci, command
+
+
+# -- what a hostile tester found, kept fixed --------------------------------------------------------------
+
+def test_a_rerun_keeps_what_a_user_put_into_a_synth_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    problem = str(PROBLEMS / "liu2018.toml")
+    assert main(["solve", problem, "--out", "R", "--quiet", "--no-plots"]) == 0
+    (tmp_path / "R" / "mynotes").mkdir()
+    (tmp_path / "R" / "mynotes" / "notes.txt").write_text("precious")
+    (tmp_path / "R" / "notes.txt").write_text("mine")
+    assert main(["solve", problem, "--out", "R", "--quiet"]) == 0  # now with figures: the file set changes
+    assert (tmp_path / "R" / "mynotes" / "notes.txt").read_text() == "precious"
+    assert (tmp_path / "R" / "notes.txt").read_text() == "mine"
+    assert (tmp_path / "R" / "force.png").exists()
+    assert main(["solve", problem, "--out", "R", "--quiet", "--no-plots"]) == 0
+    assert not (tmp_path / "R" / "force.png").exists()  # the earlier run's own files go
+    assert (tmp_path / "R" / "notes.txt").exists()
+
+
+@pytest.mark.parametrize("out", [".", "..", "sub/.."])
+def test_the_working_directory_is_never_the_results_folder(tmp_path, capsys, monkeypatch, out):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    err, _ = one_line_error(capsys, main(["solve", str(PROBLEMS / "liu2018.toml"), "--out", out]))
+    assert "working directory" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sub"]
+
+
+def test_export_checks_the_folder_it_writes_into(tmp_path, capsys):
+    user = tmp_path / "userdir"
+    user.mkdir()
+    (user / "thesis.tex").write_text("mine")
+    err, _ = one_line_error(capsys, main(["export", str(EXAMPLE), "--out", str(user), "--format", "json"]))
+    assert "--force" in err and sorted(p.name for p in user.iterdir()) == ["thesis.tex"]
+
+
+def test_force_moves_files_in_only_when_the_run_is_complete(tmp_path, capsys, monkeypatch):
+    user = tmp_path / "user"
+    (user / "evaluation").mkdir(parents=True)
+    (user / "evaluation" / "evaluation.md").write_text("MINE")
+
+    def full(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr("synth.io.os.fsync", full)
+    one_line_error(capsys, main(["evaluate", str(EXAMPLE), "--out", str(user), "--force", "--no-plots"]))
+    monkeypatch.undo()
+    assert sorted(p.name for p in (user / "evaluation").iterdir()) == ["evaluation.md"]
+    assert (user / "evaluation" / "evaluation.md").read_text() == "MINE"
+    assert not [p for p in tmp_path.rglob("*") if "synth-stage" in p.name]
+
+
+def test_a_solve_beside_a_running_simulate_leaves_both_complete(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "RF"
+    sim = subprocess.Popen([sys.executable, "-m", "synth", "simulate", str(EXAMPLE), "--scenario", "fixed_end",
+                            "--scenario", "sine_1hz", "--scenario", "step_2mm", "--out", str(out), "--quiet"],
+                           cwd=tmp_path)
+    time.sleep(2.0)
+    assert main(["solve", str(EXAMPLE), "--out", str(out), "--quiet", "--no-plots"]) == 0
+    assert sim.wait(timeout=300) in (0, 1)
+    names = {p.name for p in (out / "simulation").iterdir()}
+    assert {"simulation.json", "report.md", "fixed_end.json", "sine_1hz.json", "step_2mm.json"} <= names
+    assert (out / "solution.json").exists()
+
+
+def test_a_loop_that_never_reaches_0_db_fails_its_bandwidth(tmp_path, capsys):
+    path = write(tmp_path, tables(**{"plant.numerator": [4.031e-4, 2.87e-4]}))
+    assert main(["verify", str(path), "--skip-simulation", "--json", "--out", str(tmp_path / "v")]) == 1
+    checks = {(c["where"], c["name"]): c for c in json.loads(capsys.readouterr().out)["requirements"]}
+    bandwidth = checks[("identified loop", "bandwidth")]
+    assert bandwidth["value"] == 0.0 and not bandwidth["ok"] and "no gain crossover" in bandwidth["note"]
+
+
+@pytest.mark.parametrize("args,words", [
+    (["tune", str(EXAMPLE), "--seed", "-1"], "--seed"),
+    (["tune", str(EXAMPLE), "--seed", "99999999999999999999999"], "--seed"),
+])
+def test_bad_command_line_numbers(tmp_path, capsys, args, words):
+    err, _ = one_line_error(capsys, main([*args, "--out", str(tmp_path / "o")]))
+    assert words in err and not (tmp_path / "o").exists()
+
+
+def test_more_bad_files(tmp_path, capsys):
+    huge = tmp_path / "huge.toml"
+    huge.write_text(EXAMPLE.read_text().replace("count = 8", "count = " + "9" * 5000))
+    err, _ = one_line_error(capsys, main(["evaluate", str(huge)]))
+    assert "huge.toml" in err and "TOML" in err
+    data = tables()
+    data["scenarios"] = [{"name": "m", "kind": "motion_csv", "file": "a\u0000b"}]
+    err, _ = one_line_error(capsys, main(["simulate", str(write(tmp_path, data, "nul.json"))]))
+    assert "scenarios.m.file" in err and "NUL" in err
+    binary = tmp_path / "cat.csv"
+    binary.write_bytes(bytes(range(256)) * 4)
+    err, _ = one_line_error(capsys, main(["export", str(EXAMPLE), "--catalogue", str(binary), "--out",
+                                          str(tmp_path / "x")]))
+    assert "cat.csv" in err
+
+
+def test_a_swept_sine_of_one_cycle_runs(tmp_path, capsys):
+    assert main(["swept-sine", str(EXAMPLE), "--points", "3", "--cycles", "1", "--fmin", "0.7", "--fmax", "3.1",
+                 "--json", "--no-plots", "--out", str(tmp_path / "s")]) == 0
+    assert len(json.loads(capsys.readouterr().out)["gain"]) == 3
+
+
+def test_a_tampered_unit_memo_is_not_trusted(tmp_path, monkeypatch):
+    from synth import units
+
+    monkeypatch.setenv("SYNTH_CACHE_DIR", str(tmp_path))
+    (tmp_path / "units.json").write_text(json.dumps({"pint": "0", "unit:mm": ["x", "y"]}))
+    units._memo_path.cache_clear()
+    units._memo.cache_clear()
+    try:
+        assert units.to_si("400 mm", "length") == pytest.approx(0.4)
+        (tmp_path / "units.json").write_text(json.dumps({"pint": "0", "unit:mm": [1.0, "[length]", False]}))
+        os.chmod(tmp_path / "units.json", 0o666)  # writable by others: ignored
+        units._memo.cache_clear()
+        assert units.to_si("400 mm", "length") == pytest.approx(0.4)
+    finally:
+        units._memo_path.cache_clear()
+        units._memo.cache_clear()
+
+
+def test_the_python_api_refuses_bad_arguments_with_problem_errors(example):
+    import dataclasses
+
+    for values in ({"envelope": 5}, {"": 1}, {5: 1}, {"scenarios.nope.duration": "1 s"}):
+        with pytest.raises(synth.ProblemError):
+            example.with_values(values)
+    changed = example.with_values({"scenarios.fixed_end.duration": "4 s"})
+    assert changed.scenarios[0].duration == 4.0
+    for field, value in (("envelope", None), ("scenarios", None), ("scenarios", ("x",)), ("variables", {"l0": 5}),
+                         ("path", 5)):
+        with pytest.raises(synth.ProblemError):
+            dataclasses.replace(example, **{field: value})
+    with pytest.raises(synth.ProblemError):
+        synth.identify(([1.0, 2.0, float("nan")], [1 + 1j, 2 + 0j, 1j]), 0, 1)
+    with pytest.raises(synth.ProblemError):
+        synth.identify(([1.0, 1.0, 1.0], [1 + 1j, 2 + 0j, 1j]), 1, 1)

@@ -82,9 +82,10 @@ def first_harmonic(t: np.ndarray, x: np.ndarray, frequency: float) -> complex:
     """Complex amplitude of the component at ``frequency`` (Hz) over whole periods of ``t``."""
     period = 1.0 / frequency
     dt = t[1] - t[0]
-    n_per = int(np.floor((t[-1] - t[0] + dt) / period + 1e-9))  # samples cover [t0, t_end + dt)
+    # samples cover [t0, t_end + dt); a window up to one sample short of whole periods still counts
+    n_per = int(np.floor((t[-1] - t[0] + 2 * dt) / period + 1e-9))
     if n_per < 1:
         raise ValueError("less than one period to analyse")
-    n = int(round(n_per * period / dt))
+    n = min(len(t), int(round(n_per * period / dt)))
     tt, xx = t[-n:], x[-n:]
     return 2.0 / n * np.sum(xx * np.exp(-2j * math.pi * frequency * tt))

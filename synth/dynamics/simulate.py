@@ -26,7 +26,7 @@ JSON_KEYS = ("name", "kind", "max_force_error", "rms_force_error", "steady_state
              "natural_frequency_hz", "damping_ratio", "analytic_natural_frequency_hz", "analytic_damping_ratio")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ScenarioResult:
     """One simulated scenario: time series (SI) and metrics after the transient.
 
@@ -46,6 +46,25 @@ class ScenarioResult:
     metrics: dict
     grid: tuple = ()
 
+    def __repr__(self) -> str:
+        m = self.metrics
+        state = "within limits" if m.get("within_limits", True) else "LIMIT"
+        return (f"<ScenarioResult {self.scenario.name} ({self.scenario.kind}): {state}; max |F - F_ref| "
+                f"{m['max_force_error']:.4g} N, peak q {math.degrees(m['peak_q']):.3g} deg>")
+
+    def to_pandas(self):
+        """The time series as a DataFrame indexed by time (s), SI columns (N, rad, rad/s, N*m)."""
+        import pandas as pd
+
+        columns = {k: np.asarray(v) for k, v in self.series.items() if np.ndim(v) == 1}
+        return pd.DataFrame(columns, index=pd.Index(self.t, name="t"))
+
+    def plot(self, problem):
+        """The scenario's figure (force, angle, input speed; or the grid's error and phase lag)."""
+        from synth.plots import excitation_grid_figure, scenario_figure
+
+        return (excitation_grid_figure if self.grid else scenario_figure)(self, problem)
+
     def to_json(self) -> dict:
         out = {k: self.metrics.get(k) for k in JSON_KEYS}
         out["name"], out["kind"] = self.scenario.name, self.scenario.kind
@@ -55,7 +74,7 @@ class ScenarioResult:
         return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Simulation:
     """All scenarios of a problem."""
 
@@ -70,6 +89,23 @@ class Simulation:
     @property
     def passed(self) -> bool:
         return all(r.metrics.get("within_limits", True) for r in self.results)
+
+    def __repr__(self) -> str:
+        worst = max(self.results, key=lambda r: r.metrics["max_force_error"], default=None)
+        tail = f"; worst max |F - F_ref| {worst.metrics['max_force_error']:.4g} N ({worst.scenario.name})" if worst else ""
+        return (f"<Simulation {self.problem.name}: {'within limits' if self.passed else 'LIMIT reached'}; "
+                f"{len(self.results)} scenarios{tail}>")
+
+    def to_pandas(self):
+        """Every scenario's time series in one long DataFrame: columns scenario, t and the series (SI)."""
+        import pandas as pd
+
+        frames = [r.to_pandas().reset_index().assign(scenario=r.scenario.name) for r in self.results]
+        return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+    def plot(self) -> dict:
+        """One figure per scenario, by scenario name."""
+        return {r.scenario.name: r.plot(self.problem) for r in self.results}
 
     def report(self) -> str:
         from synth.report import fmt, table

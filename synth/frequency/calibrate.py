@@ -116,7 +116,7 @@ class ErrorFit:
                                  for m, b, a in self.rows]}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Calibration:
     """A calibrated problem and how well its model matches the data.
 
@@ -161,6 +161,24 @@ class Calibration:
     @property
     def dynamics(self) -> Dynamics:
         return self.problem.dynamics
+
+    def __repr__(self) -> str:
+        low, high = self.band_hz
+        return (f"<Calibration {self.problem.name} ({self.drive} drive): G1 within {self.max_gain_error:.2%} in gain and "
+                f"{self.max_phase_error_deg:.3g} deg over {low:g}-{high:g} Hz of {self.data_source}>")
+
+    def to_pandas(self):
+        """The calibrated [dynamics] values (SI) with where each comes from."""
+        import pandas as pd
+
+        where = self.provenance()
+        return pd.DataFrame({"value": {k: getattr(self.dynamics, k) for k in where}, "source": where})
+
+    def plot(self):
+        """Bode plot of the calibrated model's G1 against the data."""
+        from synth.plots import bode_fit
+
+        return bode_fit(self.frequency_hz, self.target, self, f"{self.problem.name}: calibrated G1 and {self.data_source}")
 
     def response(self, freq_hz) -> np.ndarray:
         """The calibrated model's G1 at ``freq_hz`` (complex, N per rad/s)."""

@@ -18,7 +18,7 @@ from scipy.optimize import least_squares
 from synth.errors import ProblemError
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Identification:
     """A fitted transfer function, descending powers of s, denominator monic.
 
@@ -46,6 +46,16 @@ class Identification:
                 "zeros": [[float(z.real), float(z.imag)] for z in self.zeros],
                 "poles": [[float(p.real), float(p.imag)] for p in self.poles], "fit_error": float(self.fit_error),
                 "iterations": self.iterations}
+
+    def __repr__(self) -> str:
+        return (f"<Identification: {len(self.zeros)} zeros, {len(self.poles)} poles, fit error {self.fit_error:.3%}; "
+                f"poles {', '.join(f'{p:.4g}' for p in self.poles)}>")
+
+    def plot(self, freq_hz, response, title: str = "data and fit"):
+        """Bode plot of data (``freq_hz``, complex ``response``) and this fit."""
+        from synth.plots import bode_fit
+
+        return bode_fit(freq_hz, response, self, title)
 
     def plant_section(self, source: str = "") -> dict:
         """The fit as problem-file tables ``{"plant": {...}}`` (written with tomli-w)."""
@@ -119,12 +129,7 @@ def fit(freq_hz, response, n_zeros: int, n_poles: int, iterations: int = 50) -> 
     response : complex array
         Measured H(j 2 pi f).
     """
-    f = np.asarray(freq_hz, float)
-    h = np.asarray(response, complex)
-    if n_poles < 1 or n_zeros < 0 or n_zeros > n_poles:
-        raise ValueError("need 0 <= zeros <= poles and poles >= 1")
-    if len(f) < n_zeros + n_poles + 1:
-        raise ValueError(f"{len(f)} points cannot fix {n_zeros + n_poles + 1} coefficients")
+    f, h = check_response(freq_hz, response, n_zeros, n_poles)
     w0 = float(np.exp(np.mean(np.log(2 * math.pi * f))))  # normalisation of s
     s = 2j * math.pi * f / w0
     den = np.ones(1)
@@ -161,6 +166,34 @@ def fit(freq_hz, response, n_zeros: int, n_poles: int, iterations: int = 50) -> 
     return Identification(num_s, den_s, np.roots(num_s) if n_zeros else np.zeros(0, complex), np.roots(den_s), err, it)
 
 
+def check_response(freq_hz, response, n_zeros: int, n_poles: int, where="<data>"):
+    """Frequencies (Hz) and a complex response fit to identify from: 1-D, the same length, finite,
+    positive distinct frequencies, a nonzero response of plausible size, enough points for the orders."""
+    try:
+        f = np.asarray(freq_hz, float)
+        h = np.asarray(response, complex)
+    except (TypeError, ValueError):
+        raise ProblemError(where, None, "frequencies (Hz) and a complex response as numbers", "other data") from None
+    if isinstance(n_zeros, bool) or isinstance(n_poles, bool) or not (
+            isinstance(n_zeros, int) and isinstance(n_poles, int) and 0 <= n_zeros <= n_poles and 1 <= n_poles <= 12):
+        raise ProblemError(where, "--zeros/--poles", "0 <= zeros <= poles and 1 <= poles <= 12",
+                           f"{n_zeros} zeros, {n_poles} poles")
+    if f.ndim != 1 or h.shape != f.shape:
+        raise ProblemError(where, None, "frequencies and responses as two 1-D arrays of one length",
+                           f"shapes {f.shape} and {h.shape}")
+    if not (np.all(np.isfinite(f)) and np.all(np.isfinite(h))):
+        raise ProblemError(where, None, "finite frequencies and responses", "NaN or infinity")
+    if np.any(f <= 0) or np.any(f > 1e6):
+        raise ProblemError(where, "frequency", "frequencies in Hz above 0 and at most 1e6", "a value out of range")
+    if np.any(h == 0) or np.any(np.abs(h) > 1e30) or np.any(np.abs(h) < 1e-30):
+        raise ProblemError(where, "gain", "nonzero gains between 1e-30 and 1e30", "a zero or absurd gain")
+    need = n_zeros + n_poles + 1
+    if len(np.unique(f)) < need:
+        raise ProblemError(where, "frequency", f"at least {need} distinct frequencies for {n_zeros} zeros and "
+                           f"{n_poles} poles", str(len(np.unique(f))))
+    return f, h
+
+
 def read_frequency_response(path) -> tuple[np.ndarray, np.ndarray]:
     """Read a CSV: a header with ``frequency`` (Hz) and either ``gain`` (linear) or ``gain_db``, and
     ``phase`` (deg), or ``real`` and ``imag``. Returns (frequency in Hz, complex response)."""
@@ -184,15 +217,25 @@ def read_frequency_response(path) -> tuple[np.ndarray, np.ndarray]:
         raise ProblemError(path, None, "at least two rows of data", str(len(f)))
     if np.any(f <= 0) or np.any(f > 1e6):
         raise ProblemError(path, "frequency", "frequencies in Hz above 0 and at most 1e6", "a value out of range")
+    if len(set(head)) != len(head):
+        raise ProblemError(path, "header", "each column named once", ", ".join(head)[:80])
     i_re, i_im = col("real", "re"), col("imag", "im")
     i_g, i_gdb, i_p = col("gain", "magnitude"), col("gain_db", "magnitude_db"), col("phase", "phase_deg")
-    if i_re is not None and i_im is not None:
-        h = data[:, i_re] + 1j * data[:, i_im]
-    elif (i_g is not None or i_gdb is not None) and i_p is not None:
+    if i_gdb is not None and np.any(np.abs(data[:, i_gdb]) > 400):
+        raise ProblemError(path, "gain_db", "gains within +-400 dB", "a larger value")
+    polar = None
+    if (i_g is not None or i_gdb is not None) and i_p is not None:
         if i_gdb is None and np.any(data[:, i_g] <= 0):
             raise ProblemError(path, "gain", "positive linear gains", "a value <= 0")
-        g = data[:, i_g] if i_g is not None else 10 ** (np.clip(data[:, i_gdb], -400, 400) / 20)
-        h = g * np.exp(1j * np.radians(data[:, i_p]))
+        g = data[:, i_g] if i_g is not None else 10 ** (data[:, i_gdb] / 20)
+        polar = g * np.exp(1j * np.radians(data[:, i_p]))
+    if i_re is not None and i_im is not None:
+        h = data[:, i_re] + 1j * data[:, i_im]
+        if polar is not None and np.any(np.abs(polar - h) > 1e-6 * np.abs(h) + 1e-300):
+            raise ProblemError(path, "header", "gain and phase that agree with real and imag (or only one pair)",
+                               "columns that disagree")
+    elif polar is not None:
+        h = polar
     else:
         raise ProblemError(path, "header", "columns gain (or gain_db) and phase (deg), or real and imag",
                            ", ".join(head)[:80])

@@ -34,10 +34,15 @@ from synth.frequency.transfer import g1
 from synth.problem.types import ControllerSpec, Problem
 
 _FIELDS = ("P", "D", "N", "correction_zero_time", "correction_pole_time")
+
+
+def _g(x, unit: str) -> str:
+    """A loop figure for reports: 'none' where it does not exist (no crossover, infinite margin)."""
+    return "none" if x is None else f"{x:.4g} {unit}"
 OBJECTIVES = ("crossover", "grid")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Tuning:
     """The tuned controller and its loop, beside the file's.
 
@@ -58,6 +63,24 @@ class Tuning:
     baseline_grid_error: float | None = None
     simulations: int = 0
 
+    def __repr__(self) -> str:
+        b, b0 = self.result, self.baseline
+        grid = f", worst grid error {self.grid_error:.4g} N" if self.grid_error is not None else ""
+        return (f"<Tuning ({self.objective}): crossover {_g(b.crossover_hz, 'Hz')} (file's {_g(b0.crossover_hz, 'Hz')}), "
+                f"GM {_g(b.gain_margin_db, 'dB')}, PM {_g(b.phase_margin_deg, 'deg')}{grid}; P {self.controller.P:.4g}>")
+
+    def to_pandas(self):
+        """The tuned controller beside the file's, one row per parameter (SI)."""
+        import pandas as pd
+
+        return pd.DataFrame({"tuned": {k: getattr(self.controller, k) for k in _FIELDS}})
+
+    def plot(self):
+        """The Bode plot of the tuned open loop."""
+        from synth.plots import bode_loop
+
+        return bode_loop(self.result, "tuned open loop")
+
     def controller_section(self) -> dict:
         """The tuned controller as problem-file tables: ``{"controller": {...}}`` (written with tomli-w)."""
         c = self.controller
@@ -67,8 +90,8 @@ class Tuning:
 
     def toml(self) -> str:
         """The [controller] section as TOML text, behind a comment with the loop's figures."""
-        head = (f"# synth tune ({self.objective}): crossover {self.result.crossover_hz:.3g} Hz, GM "
-                f"{self.result.gain_margin_db:.3g} dB, PM {self.result.phase_margin_deg:.3g} deg")
+        head = (f"# synth tune ({self.objective}): crossover {_g(self.result.crossover_hz, 'Hz')}, GM "
+                f"{_g(self.result.gain_margin_db, 'dB')}, PM {_g(self.result.phase_margin_deg, 'deg')}")
         if self.grid_error is not None:
             head += f", worst grid force error {self.grid_error:.3g} N"
         return head + "\n" + tomli_w.dumps(self.controller_section())
@@ -79,7 +102,8 @@ class Tuning:
         c = self.controller
 
         def loop(x):
-            return f"crossover {x.crossover_hz:.4g} Hz, GM {x.gain_margin_db:.4g} dB, PM {x.phase_margin_deg:.4g} deg"
+            return (f"crossover {_g(x.crossover_hz, 'Hz')}, GM {_g(x.gain_margin_db, 'dB')}, "
+                    f"PM {_g(x.phase_margin_deg, 'deg')}")
 
         lines = [f"synth tune ({b.plant} plant, objective {self.objective})",
                  f"tuned:             {loop(b)}", f"file's controller: {loop(b0)}"]
@@ -174,6 +198,8 @@ def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, object
     """
     if objective not in OBJECTIVES:
         raise ProblemError("<command line>", "--objective", " or ".join(OBJECTIVES), repr(objective))
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+        raise ProblemError("<command line>", "--seed", "a whole number from 0 to 2**32 - 1", repr(seed)[:40])
     if objective == "grid":
         return _tune_grid(problem, design, seed, maxiter, max_simulations, progress)
     g, kind = plant_tf(problem, design)

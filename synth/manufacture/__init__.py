@@ -68,7 +68,7 @@ class ExportResult:
 
 
 def export(path, formats=FORMATS, out=None, catalogue=None, material: str = "EN10270-1-SH", verify: bool = True,
-           simulate: bool = True, force: bool = False, write: bool = True) -> ExportResult:
+           simulate: bool = True, force: bool = False, write: bool = True, root=None) -> ExportResult:
     """Export the buildable design of a solved problem as parameter sheets.
 
     Parameters
@@ -81,6 +81,7 @@ def export(path, formats=FORMATS, out=None, catalogue=None, material: str = "EN1
     verify, simulate : run ``synth.verification.verify`` when the problem has dynamics (``simulate=False``:
         the bandwidth check only)
     force : write into a folder synth did not make;  write : False returns the sheet without files
+    root : the problem's results root ``out`` lies in (checked like ``out``; the command line passes --out)
 
     Raises
     ------
@@ -113,8 +114,10 @@ def export(path, formats=FORMATS, out=None, catalogue=None, material: str = "EN1
     if write:  # the folder is checked before any work, and written only at the end
         from synth.io import Output, check_name
 
-        root = Path("results") / check_name(problem.name, path, "problem.name")
-        output = Output(Path(out) if out else root / "export", force=force, root=None if out else root)
+        if out is None:
+            root = Path("results") / check_name(problem.name, path, "problem.name")
+            out = root / "export"
+        output = Output(Path(out), force=force, root=root)
     optimum = problem.design
     b = make_buildable(problem, optimum, material=material, catalogue=catalogue)
     ev = evaluate(b.problem, b.design)

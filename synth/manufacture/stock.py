@@ -108,10 +108,11 @@ def read_catalogue(path) -> tuple[CatalogueSpring, ...]:
     """
     from synth.materials import SPRING_WIRES
 
+    from synth.io import read_text_file
+
     p = Path(path)
-    if not p.is_file():
-        raise ProblemError(p, None, "a spring catalogue CSV", "no such file")
-    lines = [ln for ln in p.read_text(encoding="utf-8").splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    text = read_text_file(p, "spring catalogue CSV", 4 * 1024 * 1024)
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     rows = list(csv.DictReader(lines))
     if not rows:
         raise ProblemError(p, None, "a header and at least one spring", "no rows")

@@ -166,9 +166,9 @@ def parse_text(text: str, path="<text>", as_json: bool = False) -> dict:
     if as_json:
         try:
             data = json.loads(text)
-        except (json.JSONDecodeError, RecursionError) as err:
+        except (ValueError, RecursionError) as err:  # JSONDecodeError, or an integer of thousands of digits
             line = f"line {err.lineno}" if isinstance(err, json.JSONDecodeError) else None
-            raise ProblemError(path, line, "valid JSON", getattr(err, "msg", "nesting too deep")) from None
+            raise ProblemError(path, line, "valid JSON", getattr(err, "msg", None) or str(err)[:80]) from None
         if not isinstance(data, dict):
             raise ProblemError(path, None, "a JSON object", type(data).__name__)
         return data
@@ -179,8 +179,8 @@ def parse_text(text: str, path="<text>", as_json: bool = False) -> dict:
         m = re.search(r"line (\d+)", msg)
         where = f"line {m.group(1)}" if m else None
         raise ProblemError(path, where, "valid TOML", f"a syntax error: {msg}") from None
-    except RecursionError:
-        raise ProblemError(path, None, "valid TOML", "nesting too deep") from None
+    except (RecursionError, ValueError) as err:  # deep nesting, or an integer of thousands of digits
+        raise ProblemError(path, None, "valid TOML", str(err)[:80] or "nesting too deep") from None
 
 
 def load_problem(path) -> Problem:
@@ -404,6 +404,8 @@ def _scenarios(rd, items, path) -> tuple:
         elif kind == "step":
             v["amplitude"] = 5e-3
         if kind == "motion_csv" and v["file"]:
+            if "\x00" in v["file"] or len(v["file"]) > 4096:
+                rd.fail(f"{sec}.file", "a file path (no NUL character, at most 4096 characters)", repr(v["file"])[:80])
             p = Path(v["file"])
             v["file"] = str(p if p.is_absolute() else (folder / p).resolve())
         freqs = v["frequencies"]

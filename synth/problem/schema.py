@@ -76,8 +76,8 @@ DESIGN_PARAMETERS = {
     "phi": "angle",
 }
 
-#: Largest number of points, starts, samples and refinements the solver accepts.
-MAX_POINTS = 1_000_000
+#: Most points of the dense re-check (2e5 points take a few seconds per evaluation).
+MAX_POINTS = 200_001
 
 SECTIONS: dict[str, dict[str, Key]] = {
     "problem": {
@@ -124,8 +124,8 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "force_error_max": positive("force", doc="epsilon cap on the force error measure"),
     },
     "solver": {
-        "samples": Key("int", False, 61, "stroke points of the NLP", 3, 10_000),
-        "multistart": Key("int", False, 8, "number of starts", 1, 1000),
+        "samples": Key("int", False, 61, "stroke points of the NLP", 3, 501),
+        "multistart": Key("int", False, 8, "number of starts", 1, 100),
         "seed": Key("int", False, 0, "seed of the Latin hypercube of starts", 0, 2**32 - 1),
         "dense_points": Key("int", False, 2001, "points of the dense re-check", 11, MAX_POINTS),
         "max_refinements": Key("int", False, 3, "rounds of sample refinement", 0, 20),
@@ -178,8 +178,10 @@ SECTIONS["controller"] = {
     "enabled": Key("bool", False, True),
 }
 SCENARIO_KINDS = ("fixed_end", "impulse", "sine_velocity", "step", "motion_csv", "payload", "excitation_grid")
-#: Largest number of servo periods one scenario may simulate (all cells of a grid together).
+#: Largest number of servo periods one scenario may simulate (all cells of a grid together), and all
+#: scenarios of a problem together.
 MAX_STEPS = 10_000_000
+MAX_TOTAL_STEPS = 30_000_000
 SCENARIO_KEYS = {
     "name": Key("str", True, doc="letters, digits, - and _ (at most 64); names the result files"),
     "kind": Key("str", True, doc=" | ".join(SCENARIO_KINDS)),
@@ -221,7 +223,7 @@ SECTIONS["verification"] = {
     "dynamic_force_error_max": positive("force", doc="scenarios with a moving sling end or payload"),
     "peak_q_max": positive("angle", doc="every scenario"),
     "settling_time_max": positive("time", doc="4 / |Re p| of the slowest closed-loop pole, each loop"),
-    "controller_hf_gain_max": positive("float", doc="tune: bound of |C Gc| at high frequency, (rad/s)/N", hi=1e9),
+    "controller_hf_gain_max": Key("float", doc="tune: bound of |C Gc| at high frequency, (rad/s)/N", lo=1e-9, hi=1e9),
 }
 
 # [tolerances]: manufacturing tolerances for synth export's Monte Carlo and worst case. Each parameter
@@ -232,7 +234,7 @@ TOLERANCE_KINDS = {"G": "pressure", "k": "spring_rate", "l0": "length", "l_st": 
 SECTIONS["tolerances"] = {
     **{name: Key("any", doc="+-value, '+-x %', or [lower, upper] deviations") for name in TOLERANCE_KINDS},
     "distribution": Key("str", False, "normal", '"normal" (sigma = band/3, truncated) | "uniform"'),
-    "samples": Key("int", False, 10000, "Monte Carlo samples", 1, 1_000_000),
+    "samples": Key("int", False, 10000, "Monte Carlo samples", 1, 200_000),
     "seed": Key("int", False, 0, "seed of the sampling", 0, 2**32 - 1),
     "grade": Key("int", False, 2, "EN 15800 grade (1, 2, 3) of the spring defaults", 1, 3),
     "max_force_error": positive("force", doc="acceptance limit of the max force error (default: the requirement's)"),

@@ -111,11 +111,22 @@ def to_dict(problem) -> dict:
 
 
 def set_key(data: dict, key: str, value) -> None:
-    """Set (or, with None, remove) a dotted problem-file key such as ``"envelope.e_max"`` in tables."""
+    """Set (or, with None, remove) a dotted problem-file key such as ``"envelope.e_max"`` in tables;
+    ``"scenarios.<name>.<key>"`` reaches a scenario by its name."""
+    if not isinstance(key, str):
+        raise TypeError(f"{key!r} is not a dotted key like 'envelope.e_max'")
     section, _, name = key.partition(".")
-    if not name:
+    if not section or not name:
         raise KeyError(f"{key!r} is not a dotted key like 'envelope.e_max'")
-    table = data.setdefault(section, {})
+    if section == "scenarios":
+        scenario, _, name = name.partition(".")
+        table = next((s for s in data.get("scenarios", []) if s.get("name") == scenario), None)
+        if table is None or not name:
+            raise KeyError(f"no scenario {scenario!r} with a key in {key!r}")
+    else:
+        table = data.setdefault(section, {})
+        if not isinstance(table, dict):
+            raise TypeError(f"[{section}] is not a table")
     if value is None:
         table.pop(name, None)
     else:

@@ -332,7 +332,7 @@ class Verification:
     settling_time_max: float | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Problem:
     """A validated problem.
 
@@ -379,6 +379,13 @@ class Problem:
 
         validate(self)
 
+    def __repr__(self) -> str:
+        parts = ["a [design]" if self.design is not None else "no [design]",
+                 f"{self.springs.count} springs", f"{len(self.variables)} [variables]",
+                 "[dynamics]" if self.dynamics is not None else "no [dynamics]",
+                 "[plant]" if self.plant is not None else "no [plant]", f"{len(self.scenarios)} scenarios"]
+        return f"<Problem {self.name} ({self.path}): {', '.join(parts)}>"
+
     def replace(self, **changes) -> "Problem":
         """A validated copy with some fields (whole sections) changed."""
         return dataclasses.replace(self, **changes)
@@ -390,15 +397,24 @@ class Problem:
         ``problem.with_values(envelope={"torsion_bar_length_max": "450 mm"})``; a value of None
         removes the key.
         """
+        from synth.errors import ProblemError
         from synth.problem.loader import parse
         from synth.problem.serialise import set_key
 
         data = self.to_dict()
-        for key, value in (values or {}).items():
-            set_key(data, key, value)
-        for section, table in sections.items():
-            for key, value in table.items():
-                set_key(data, f"{section}.{key}", value)
+        try:
+            items = list((values or {}).items())
+            for section, table in sections.items():
+                items += [(f"{section}.{key}", value) for key, value in table.items()]
+        except (AttributeError, TypeError):
+            raise ProblemError(self.path, None, "values as {'section.key': value} or section={key: value}",
+                               repr(values)[:80]) from None
+        for key, value in items:
+            try:
+                set_key(data, key, value)
+            except (KeyError, TypeError, AttributeError, IndexError, ValueError) as err:
+                raise ProblemError(self.path, str(key)[:80], "a problem-file key like 'envelope.e_max' or "
+                                   "'scenarios.<name>.<key>'", str(err)[:80] or repr(key)[:80]) from None
         return parse(data, self.path)
 
     def to_dict(self) -> dict:

@@ -18,7 +18,8 @@ import numpy as np
 from synth import materials
 from synth.errors import ProblemError
 from synth.model import lsm
-from synth.problem.schema import DESIGN_PARAMETERS, MAX_STEPS, SCENARIO_KEYS, SCENARIO_KINDS, SECTIONS, Key
+from synth.problem.schema import (
+    DESIGN_PARAMETERS, MAX_STEPS, MAX_TOTAL_STEPS, SCENARIO_KEYS, SCENARIO_KINDS, SECTIONS, Key)
 from synth.units import KINDS, UnitParseError, check_si, describe
 
 #: Names that become paths (problem, scenarios): a full match of this pattern.
@@ -98,9 +99,41 @@ def _choice(problem, full, value, choices):
         _fail(problem, full, " or ".join(repr(c) for c in choices) + suggest(str(value), choices), repr(value))
 
 
+_SECTION_TYPES = {"requirements": "Requirements", "envelope": "Envelope", "torsion_bar": "TorsionBarSpec",
+                  "springs": "SpringSpec", "objective": "Objective", "solver": "SolverOptions",
+                  "controller": "ControllerSpec", "verification": "Verification", "tolerances": "Tolerances"}
+_OPTIONAL_TYPES = {"design": "Design", "dynamics": "Dynamics", "plant": "IdentifiedPlant"}
+
+
+def _types(problem):
+    """Each field holds what it should (a problem built or changed in Python may hold anything)."""
+    from synth.model.design import Design
+    from synth.problem import types
+
+    known = {**{n: getattr(types, n) for n in set(_SECTION_TYPES.values()) | {"Dynamics", "IdentifiedPlant"}},
+             "Design": Design}
+    for name, cls in _SECTION_TYPES.items():
+        if not isinstance(getattr(problem, name), known[cls]):
+            _fail(problem, f"[{name}]", f"a {cls}", type(getattr(problem, name)).__name__)
+    for name, cls in _OPTIONAL_TYPES.items():
+        value = getattr(problem, name)
+        if value is not None and not isinstance(value, known[cls]):
+            _fail(problem, f"[{name}]", f"a {cls} or None", type(value).__name__)
+    if not isinstance(problem.path, str):
+        _fail(problem, "path", "a string", type(problem.path).__name__)
+    if not isinstance(problem.scenarios, tuple) or not all(isinstance(s, types.Scenario) for s in problem.scenarios):
+        _fail(problem, "[[scenarios]]", "a tuple of Scenario", repr(problem.scenarios)[:80])
+    if not isinstance(problem.variables, dict) or not all(
+            isinstance(v, tuple) and len(v) == 3 for v in problem.variables.values()):
+        _fail(problem, "[variables]", "a dict of (min, max, init) per parameter", repr(problem.variables)[:80])
+    if not isinstance(problem.extras, dict) or not isinstance(problem.design_given, tuple):
+        _fail(problem, "extras", "a dict (and design_given a tuple)", type(problem.extras).__name__)
+
+
 def validate(problem) -> None:
     """Check a whole problem; see the module docstring. Also makes the design follow the spring
     count and reel radius of their sections (``design.n_springs``, ``design.R``)."""
+    _types(problem)
     if not isinstance(problem.name, str) or not NAME.fullmatch(problem.name):
         _fail(problem, "problem.name", "letters, digits, '-' and '_' only (1 to 64 of them)", repr(problem.name))
     check_value(problem, "problem.title", SECTIONS["problem"]["title"], problem.title)
@@ -138,8 +171,17 @@ def _tolerances(problem):
         if not (math.isfinite(band.lower) and math.isfinite(band.upper) and band.lower <= 0 <= band.upper):
             _fail(problem, f"tolerances.{name}", "finite deviations with lower <= 0 <= upper",
                   f"[{band.lower:g}, {band.upper:g}]")
-        if band.relative and not (band.upper < 1 and band.lower > -1):
-            _fail(problem, f"tolerances.{name}", "a relative tolerance below 100 %", f"{band.upper:.0%}")
+        if band.relative and not (band.upper <= 0.5 and band.lower >= -0.5):
+            _fail(problem, f"tolerances.{name}", "a relative tolerance of at most 50 %", f"{band.upper:.0%}")
+        if not band.relative and name == "phi" and max(-band.lower, band.upper) > math.radians(10):
+            _fail(problem, f"tolerances.{name}", "an angle tolerance of at most 10 deg",
+                  f"{math.degrees(max(-band.lower, band.upper)):g} deg")
+        d = problem.design
+        if not band.relative and d is not None and name != "phi":
+            nominal = problem.torsion_bar.shear_modulus if name == "G" else getattr(d, name)
+            if max(-band.lower, band.upper) > 0.5 * abs(nominal):
+                _fail(problem, f"tolerances.{name}", f"a tolerance of at most half the nominal "
+                      f"({0.5 * abs(nominal):.4g} SI)", f"{max(-band.lower, band.upper):.4g} SI")
 
 
 def _requirements(problem):
@@ -230,6 +272,8 @@ def _variables(problem):
                 if name in _POSITIVE and not (v > 0 or (name == "q_st" and v == 0 and part == "min")):
                     _fail(problem, where, f"a positive {name} ({describe(DESIGN_PARAMETERS[name])})",
                           _number_text(v, DESIGN_PARAMETERS[name]))
+                if name == "phi" and abs(v) >= math.pi / 2:
+                    _fail(problem, where, "an offset below 90 deg", f"{math.degrees(v):g} deg")
         if lo is not None and hi is not None and lo > hi:
             _fail(problem, full, "min <= max", f"min {lo:g} > max {hi:g} (SI)")
 
@@ -272,7 +316,7 @@ def scenario_steps(sc, period: float) -> float:
 
 
 def _scenarios(problem):
-    names = set()
+    names, total = set(), 0.0
     period = problem.dynamics.servo_period if problem.dynamics is not None else 1e-3
     for n, sc in enumerate(problem.scenarios):
         if not isinstance(sc.name, str) or not NAME.fullmatch(sc.name):
@@ -306,6 +350,10 @@ def _scenarios(problem):
         if not 0 <= sc.settle < sc.duration:
             _fail(problem, f"{sec}.settle", "0 <= settle < duration", f"{sc.settle:g} s of {sc.duration:g} s")
         steps = scenario_steps(sc, period)
+        total += steps
+        if total > MAX_TOTAL_STEPS:
+            _fail(problem, f"{sec}.duration", f"at most {MAX_TOTAL_STEPS:.0e} servo periods in all the scenarios "
+                  "together", f"{total:.3g} periods up to this one")
         if steps > MAX_STEPS:
             _fail(problem, f"{sec}.duration", f"at most {MAX_STEPS:.0e} servo periods per scenario "
                   f"(duration / dynamics.servo_period)", f"{steps:.3g} periods")
@@ -314,7 +362,14 @@ def _scenarios(problem):
         if sc.kind == "motion_csv":
             if not sc.file:
                 _fail(problem, f"{sec}.file", "a CSV file of time (s) and position (m)", "nothing")
+            if "\x00" in sc.file or len(sc.file) > 4096:
+                _fail(problem, f"{sec}.file", "a file path (no NUL character, at most 4096 characters)",
+                      repr(sc.file)[:80])
             p = Path(sc.file)
-            if not p.is_file():
+            try:
+                regular, exists = p.is_file(), p.exists()
+            except OSError as err:
+                _fail(problem, f"{sec}.file", "a readable file path", err.strerror or str(err))
+            if not regular:
                 _fail(problem, f"{sec}.file", "an existing regular CSV file",
-                      f"{'a directory or special file' if p.exists() else 'no such file'} {sc.file}")
+                      f"{'a directory or special file' if exists else 'no such file'} {sc.file}"[:200])
