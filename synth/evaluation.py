@@ -21,6 +21,8 @@ from synth.requirements import DEFAULT, Registry, evaluate_checks, grid
 
 #: Default number of points of the dense grids.
 DENSE_POINTS = 2001
+#: Most angles of the curves in the JSON of an evaluation.
+MAX_JSON_POINTS = 20001
 
 METRIC_UNITS = {
     "max_force_error": "N", "max_force_error_window": "N", "stiffness_at_zero": "N/rad",
@@ -77,14 +79,18 @@ class Evaluation:
                 f"K(0) {fmt(m['stiffness_at_zero'], 'N/rad')}, spring energy {fmt(m['spring_energy_max'], 'J')}>")
 
     def to_json(self) -> dict:
-        """The ``synth evaluate --json`` object (all SI; stiffness in N/rad, angles in rad)."""
+        """The ``synth evaluate --json`` object (all SI; stiffness in N/rad, angles in rad); the curves on
+        at most :data:`MAX_JSON_POINTS` angles (every k-th of a denser grid, the ends kept)."""
+        n = len(self.curve["q"])
+        k = max(1, -(-(n - 1) // (MAX_JSON_POINTS - 1)))
+        pick = np.unique(np.append(np.arange(0, n, k), n - 1))
         return {
             "problem": self.problem.name,
             "design": self.design.to_dict(),
             "metrics": {k: float(v) for k, v in self.metrics.items()},
             "checks": [c.to_json() for c in self.checks],
             "adjustment": {k: float(v) for k, v in self.adjustment.items()},
-            "curve": {k: [float(x) for x in v] for k, v in self.curve.items()},
+            "curve": {name: [float(x) for x in np.asarray(v)[pick]] for name, v in self.curve.items()},
             "passed": self.passed,
         }
 
