@@ -4,7 +4,10 @@ In one run: NLP construction (build_ms), a cold IPOPT solve from the first multi
 (cold_ms), a warm-started re-solve after a 1 % change of the spring-energy cap (warm_ms; the
 sweep use case: same program, new bounds), each the median of >= 20; and the same formulation
 (same rows, bounds, scaling and start) solved by scipy.optimize SLSQP with finite-difference
-derivatives (slsqp_ms, median of 5). Process start-up is excluded.
+derivatives (slsqp_ms, median of 5). SLSQP calls the NLP's functions through CasADi's virtual
+machine, which answers a single call from Python sooner than the compiled library IPOPT uses
+(the baseline gets the faster of the two). Process start-up is excluded; build_ms is the build of
+a program whose compiled library is in the cache (build_graph_ms: building the graph anew).
 
     python benchmarks/bench_solve.py [--json] [--repeat N]
 """
@@ -13,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import casadi as ca
 import numpy as np
 from common import ROOT, arguments, emit, timed
 from scipy.optimize import minimize
@@ -24,10 +26,10 @@ from synth.problem import load_problem
 
 
 def slsqp(program: LSMProgram, problem, x0_si):
-    """The program's NLP (objective, rows, bounds) handed to SLSQP with finite differences."""
+    """The program's NLP (objective, rows, bounds) handed to SLSQP with finite differences (give it
+    a program built with ``compile=False``: its functions answer single calls sooner)."""
     lbx, ubx, lbg, ubg, p = program.bounds(problem)
-    f_fun = ca.Function("f", [program._x, program._p], [program._f])
-    g_fun = ca.Function("g", [program._x, program._p], [program._g])
+    f_fun, g_fun = program.functions()
     free = ubx > lbx
     fixed = np.where(free, 0.0, lbx)
     xd = np.clip(np.asarray(x0_si) / program.variables.scale, lbx[: program.n_design], ubx[: program.n_design])
@@ -56,6 +58,7 @@ def main(argv=None):
     args = arguments(__doc__, 20, argv)
     problem = load_problem(ROOT / "problems" / "liu2018.toml")
     build_ms, program = timed(lambda: LSMProgram(problem), 5)
+    build_graph_ms, graph = timed(lambda: LSMProgram(problem, compile=False), 3)
     x0 = start_points(problem, program.variables)[0]
     program.solve(x0, problem)  # warm-up of the process (first call)
     cold_ms, base = timed(lambda: program.solve(x0, problem), args.repeat)
@@ -64,9 +67,10 @@ def main(argv=None):
         problem.objective, spring_energy_max=problem.objective.spring_energy_max * 1.01))
     warm_ms, warm = timed(lambda: program.solve(None, nudged, warm=base), args.repeat)
     assert warm["success"], warm["status"]
-    slsqp_ms, res = timed(lambda: slsqp(program, problem, x0), 5)
+    slsqp_ms, res = timed(lambda: slsqp(graph, problem, x0), 5)
     out = {
-        "cold_ms": cold_ms, "warm_ms": warm_ms, "build_ms": build_ms, "slsqp_ms": slsqp_ms,
+        "cold_ms": cold_ms, "warm_ms": warm_ms, "build_ms": build_ms, "build_graph_ms": build_graph_ms,
+        "compiled": program.library is not None, "slsqp_ms": slsqp_ms,
         "ratio_slsqp_over_warm": slsqp_ms / warm_ms, "ratio_slsqp_over_cold": slsqp_ms / cold_ms,
         "objective": base["f"], "objective_slsqp": float(res.fun), "slsqp_success": bool(res.success),
         "slsqp_message": str(res.message), "cold_iterations": base["iterations"],

@@ -61,10 +61,12 @@ def _clean_stale(folder: Path, age_s: float = 3600.0):
             pass
 
 
-def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
-    """``f`` compiled to C and loaded from the cache, or None when no compiler works.
+def compile_library(name: str, functions, flags=FLAGS, options: dict | None = None) -> Path | None:
+    """Generate C for ``functions`` (CasADi Functions) into one source, compile it to a shared
+    library in the cache (no shell) and return its path, or None when no compiler works.
 
-    Raises nothing on a compiler failure: the caller keeps CasADi's virtual machine.
+    The library is named ``<name>-<hash>.so``; the hash covers the generated source, the compiler,
+    its flags and the CasADi version, so an existing library is reused without compiling.
     """
     cc = compiler()
     if cc is None:
@@ -74,11 +76,11 @@ def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
     except OSError:
         return None
     _clean_stale(cache)
-    name = f.name()
     work = Path(tempfile.mkdtemp(prefix="tmp-", dir=cache))
     try:
-        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-        gen.add(f)
+        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False, **(options or {})})
+        for f in functions:
+            gen.add(f)
         source = Path(gen.generate(str(work) + os.sep))
         digest = hashlib.sha256(source.read_bytes() + "\0".join([cc, *flags, ca.__version__]).encode()).hexdigest()
         library = cache / f"{name}-{digest[:20]}.so"
@@ -89,8 +91,22 @@ def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
             if proc.returncode != 0 or not out.exists():
                 return None
             os.replace(out, library)
-        return ca.external(name, str(library))
+        return library
     except (OSError, RuntimeError, subprocess.SubprocessError):
         return None
     finally:
         shutil.rmtree(work, ignore_errors=True)
+
+
+def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
+    """``f`` compiled to C and loaded from the cache, or None when no compiler works.
+
+    Raises nothing on a compiler failure: the caller keeps CasADi's virtual machine.
+    """
+    library = compile_library(f.name(), [f], flags)
+    if library is None:
+        return None
+    try:
+        return ca.external(f.name(), str(library))
+    except RuntimeError:
+        return None

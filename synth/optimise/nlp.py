@@ -2,13 +2,20 @@
 
 The rows come from the requirement registry (:mod:`synth.requirements`): each requirement the
 problem asks for is applied symbolically at the samples of its domain (0..q_H, 0..window: the
-symmetry of the layout covers the other half). The objective minimises measures (the max or RMS
-force error, the largest spring energy) through epigraph variables; a requirement that caps the
-minimised measure bounds its epigraph variable.
+symmetry of the layout covers the other half). A requirement whose value *is* a design variable
+(``e <= e_max``, ``r >= r_min``, ``L_tor <= torsion_bar_length_max``) is no row at all but a bound
+of that variable (``lbx``/``ubx``), its multiplier read from ``lam_x``: a duplicate of a variable
+bound as a row makes the multipliers degenerate and costs the solver iterations. The objective
+minimises measures (the max or RMS force error, the largest spring energy) through epigraph
+variables; a requirement that caps the minimised measure bounds its epigraph variable.
 
 Built once per problem *structure* (spring count, objective, sample points, which requirements are
-present); the limits' values are row bounds and the problem quantities (R, q_H, window, Q_C, G) NLP
-parameters, both set at call time, so sweeps re-solve without rebuilding, warm-started.
+present, phi fixed or free). Every number of the problem is an NLP parameter: the quantities R,
+q_H, window, Q_C and G, and the scales of the variables, the objective and the rows (fixed when the
+program is built); the limits are row and variable bounds. So one program re-solves any problem of
+its structure without rebuilding (sweeps, warm-started), and its functions are compiled to C once
+per structure and kept on disk (:mod:`synth.optimise.compiled`): a later process loads the library
+and skips building the graph.
 """
 
 from __future__ import annotations
@@ -26,12 +33,25 @@ from synth.problem.types import Problem
 from synth.requirements import DEFAULT, MEASURES, Context, Registry, objective_measures
 
 INF = math.inf
+#: The measures in a fixed order (their reference scales are parameters in this order).
+MEASURE_ORDER = tuple(MEASURES)
+
+_BASE_OPTIONS = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 3000,
+                 "ipopt.acceptable_iter": 15, "ipopt.acceptable_tol": 1e-7, "ipopt.constr_viol_tol": 1e-9,
+                 "error_on_fail": False,
+                 # MUMPS' own scaling and permutation cost a third of a warm re-solve of these few rows
+                 # and change no answer here (the rows are scaled by the program)
+                 "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0}
+_WARM_OPTIONS = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
+                 "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-7,
+                 "ipopt.warm_start_slack_bound_push": 1e-9}
 
 
 @dataclass(frozen=True)
 class Row:
     """One constraint row: ``expr / scale`` within the bounds of ``name`` (a requirement or an
-    epigraph row ``"<measure>_epigraph"``), at the sample ``q`` (a fraction of the domain; None at a point)."""
+    epigraph row ``"<measure>_epigraph"``), at the sample ``q`` (a fraction of the domain; None at a
+    point). ``expr`` is None for a program loaded from its compiled library."""
 
     name: str
     expr: object
@@ -42,6 +62,12 @@ class Row:
 
 def _fractions(n: int) -> np.ndarray:
     return np.linspace(0.0, 1.0, n)
+
+
+def default_fractions(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """The default sample fractions of the stroke and of the control window."""
+    n = problem.solver.samples
+    return _fractions((n + 1) // 2), _fractions(max(5, (n + 1) // 6))
 
 
 def _sense_bounds(sense: str, limit: float) -> tuple[float, float]:
@@ -61,28 +87,62 @@ class LSMProgram:
         points here.
     elastic : bool or tuple of names
         Build a phase-one problem: one slack per relaxable requirement (or only the named ones),
-        minimise their sum.
+        minimise their sum (every requirement a row).
     registry : Registry
         The requirements (default: :data:`synth.requirements.DEFAULT`).
+    compile : bool, optional
+        Compile the NLP's functions to C (cached on disk by the structure) and solve with the
+        library. Default: for the default samples of a non-elastic program, when a C compiler
+        works and ``SYNTH_JIT`` is not ``0``; refined and phase-one programs use CasADi's virtual
+        machine.
+
+    Attributes
+    ----------
+    rows : the constraint rows;  requirement_rows : requirement name -> (first, end) row range
+    bound_requirements : requirement name -> index of the variable it bounds (no rows)
+    library : path of the compiled library, or None;  build_time : seconds
     """
 
     def __init__(self, problem: Problem, stroke_fractions=None, window_fractions=None, elastic=False,
-                 registry: Registry = DEFAULT):
+                 registry: Registry = DEFAULT, compile: bool | None = None):
         t0 = time.perf_counter()
         self.problem = problem
         self.registry = registry
         self.elastic = elastic
-        opts = problem.solver
+        s_default, w_default = default_fractions(problem)
         self.stroke_fractions = np.unique(np.asarray(
-            stroke_fractions if stroke_fractions is not None else _fractions((opts.samples + 1) // 2), float))
+            stroke_fractions if stroke_fractions is not None else s_default, float))
         self.window_fractions = np.unique(np.asarray(
-            window_fractions if window_fractions is not None else _fractions(max(5, (opts.samples + 1) // 6)),
-            float))
+            window_fractions if window_fractions is not None else w_default, float))
         self.variables: VariableSet = variable_set(problem)
         self.measures = objective_measures(problem)
         self.refs = {m: MEASURES[m].reference(problem) for m in MEASURES}
         self.structure = self.structure_of(problem)
-        self._build()
+        self.active = registry.active(problem)
+        self.requirement_scales = {r.name: r.scale_for(problem, limit) for r, limit in self.active}
+        obj = problem.objective
+        weighted = obj.minimise == "weighted"
+        self.weights = {"force_error": obj.weight_force_error if weighted else 1.0,
+                        "spring_energy": obj.weight_spring_energy if weighted else 1.0}
+        self.n_design = len(NAMES)
+        self.extra_names = list(self.measures)
+        self.slack_names: list = []
+        self.library = None
+        self._warm_solver = None
+        if compile is None:
+            compile = (not elastic and stroke_fractions is None and window_fractions is None)
+        from synth.optimise import compiled
+
+        loaded = compiled.load(self) if compile and not elastic else None
+        if loaded is None:
+            self._build()
+            if compile and not elastic:
+                loaded = compiled.store(self)
+        if loaded is not None:
+            self._use_library(*loaded)
+        else:
+            self._use_graph()
+        self._prepare_bounds()
         self.build_time = time.perf_counter() - t0
 
     def structure_of(self, problem: Problem) -> tuple:
@@ -98,6 +158,12 @@ class LSMProgram:
         return self.structure_of(problem) == self.structure
 
     # -- construction -------------------------------------------------------------------------
+    @property
+    def n_parameters(self) -> int:
+        """R, the Context fields, the variable scales, the measure references, the objective
+        weights and one scale per requirement."""
+        return 1 + len(Context.FIELDS) + len(NAMES) + 2 * len(MEASURE_ORDER) + len(self.active)
+
     def _samples(self, where: str, at_zero: bool) -> list:
         if where == "point":
             return [None]
@@ -105,14 +171,21 @@ class LSMProgram:
         return [float(s) for s in fr if at_zero or s > 0]
 
     def _build(self):
-        pb, vs = self.problem, self.variables
+        """The symbolic NLP (SX): rows, bounds, objective; common subexpressions shared."""
+        pb = self.problem
         x = ca.SX.sym("x", len(NAMES))
-        p = ca.SX.sym("p", 1 + len(Context.FIELDS))  # R, then the Context fields
-        R = p[0]
-        ctx = Context.symbolic(p[1:])
-        design = Design(**{name: x[i] * vs.scale[i] for i, name in enumerate(NAMES)},
+        p = ca.SX.sym("p", self.n_parameters)
+        i = 1 + len(Context.FIELDS)
+        R, ctx = p[0], Context.symbolic(p[1:i])
+        vscale = p[i:i + len(NAMES)]
+        i += len(NAMES)
+        ref = {m: p[i + j] for j, m in enumerate(MEASURE_ORDER)}
+        i += len(MEASURE_ORDER)
+        weight = {m: p[i + j] for j, m in enumerate(MEASURE_ORDER)}
+        i += len(MEASURE_ORDER)
+        rscale = {r.name: p[i + j] for j, (r, _) in enumerate(self.active)}
+        design = Design(**{name: x[k] * vscale[k] for k, name in enumerate(NAMES)},
                         n_springs=pb.springs.count, R=R)
-        self.symbolic_design = design
         one_half = self.structure[-1]  # phi fixed at 0: the two spring halves coincide
 
         def values(fn, where, at_zero, halves):
@@ -124,75 +197,83 @@ class LSMProgram:
                 out.extend((s, e) for e in entries)
             return out
 
-        extra, self.extra_names, epi = [], [], {}
-        for m in self.measures:
+        extra, epi = [], {}
+        for m in self.extra_names:
             sym = ca.SX.sym(m)
             extra.append(sym)
-            self.extra_names.append(m)
-            epi[m] = sym * self.refs[m]
+            epi[m] = sym * ref[m]
         rows: list[Row] = []
-        self._measure_exprs = {}
+        exprs: list = []  # the scaled row expressions
+        measure_exprs = {}
         for m, aggregate in self.measures.items():
             meas = MEASURES[m]
             vals = values(meas.value, meas.where, meas.at_zero, False)
-            ref = self.refs[m]
             if aggregate == "rms":
                 rms = ca.sqrt(sum(v * v for _, v in vals) / len(vals))
-                rows.append(Row(f"{m}_epigraph", rms - epi[m], ref, side="upper"))
-                self._measure_exprs[m] = rms
+                rows.append(Row(f"{m}_epigraph", rms - epi[m], self.refs[m], side="upper"))
+                exprs.append((rms - epi[m]) / ref[m])
+                measure_exprs[m] = rms
                 continue
             for s, v in vals:
-                rows.append(Row(f"{m}_epigraph", v - epi[m], ref, s, "upper"))
+                rows.append(Row(f"{m}_epigraph", v - epi[m], self.refs[m], s, "upper"))
+                exprs.append((v - epi[m]) / ref[m])
                 if meas.absolute:
-                    rows.append(Row(f"{m}_epigraph", v + epi[m], ref, s, "lower"))
-            self._measure_exprs[m] = ca.mmax(ca.vertcat(*[ca.fabs(v) if meas.absolute else v for _, v in vals]))
-        self.requirement_rows = {}
-        for r, limit in self.registry.active(pb):
-            scale = r.scale_for(pb, limit)
+                    rows.append(Row(f"{m}_epigraph", v + epi[m], self.refs[m], s, "lower"))
+                    exprs.append((v + epi[m]) / ref[m])
+            measure_exprs[m] = ca.mmax(ca.vertcat(*[ca.fabs(v) if meas.absolute else v for _, v in vals]))
+        requirement_rows, bound_requirements = {}, {}
+        for r, _limit in self.active:
+            scale, sym = self.requirement_scales[r.name], rscale[r.name]
             aggregate = r.aggregate_for(pb)
             first = len(rows)
             if r.measure in self.measures and self.measures[r.measure] == aggregate:
                 rows.append(Row(r.name, epi[r.measure], scale))
+                exprs.append(epi[r.measure] / sym)
             else:
                 vals = values(r.value, r.where, r.at_zero, r.halves)
                 if aggregate == "rms":
-                    rows.append(Row(r.name, ca.sqrt(sum(v * v for _, v in vals) / len(vals)), scale))
+                    v = ca.sqrt(sum(v * v for _, v in vals) / len(vals))
+                    rows.append(Row(r.name, v, scale))
+                    exprs.append(v / sym)
                 else:
-                    rows.extend(Row(r.name, v, scale, s) for s, v in vals)
-            self.requirement_rows[r.name] = (first, len(rows))
+                    k = self._bounded_variable(r, vals, design) if not self.elastic else None
+                    if k is not None:
+                        bound_requirements[r.name] = k
+                        continue
+                    for s, v in vals:
+                        rows.append(Row(r.name, v, scale, s))
+                        exprs.append(v / sym)
+            requirement_rows[r.name] = (first, len(rows))
         self.rows = rows
+        self.requirement_rows = requirement_rows
+        self.bound_requirements = bound_requirements
 
-        weights = {"force_error": pb.objective.weight_force_error if pb.objective.minimise == "weighted" else 1.0,
-                   "spring_energy": pb.objective.weight_spring_energy if pb.objective.minimise == "weighted" else 1.0}
-        f = sum(weights[m] * sym for m, sym in zip(self.extra_names, extra))
-        self.n_design = len(NAMES)
+        f = sum(weight[m] * sym for m, sym in zip(self.extra_names, extra))
         X = ca.vertcat(x, *extra)
-        g = ca.vertcat(*[r.expr / r.scale for r in rows])
-        self._x, self._p, self._g = X, p, g
-        self.slack_names = []
+        g = ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
         if self.elastic:
             X, f, g = self._elastic(X, g)
-        self._f = f
-        nlp = {"x": X, "p": p, "f": f, "g": g}
-        base = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.tol": pb.solver.tolerance, "ipopt.max_iter": 3000, "ipopt.acceptable_iter": 15,
-                "ipopt.acceptable_tol": 1e-7, "ipopt.constr_viol_tol": 1e-9, "error_on_fail": False}
-        self.solver = ca.nlpsol("lsm", "ipopt", nlp, base)
-        warm = dict(base)
-        warm.update({"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
-                     "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-7,
-                     "ipopt.warm_start_slack_bound_push": 1e-9})
-        self.warm_solver = ca.nlpsol("lsm_warm", "ipopt", nlp, warm)
-        self._evalf = ca.Function("rows", [self._x, p], [self._g])
-        self._measuref = ca.Function("measures", [x, p], [ca.vertcat(*[self._measure_exprs[m]
-                                                                        for m in self.extra_names] or [0])])
+        self._x, self._p, self._f, self._g = X, p, f, ca.cse(g)
+        self._design_x = x
+        self._measures = ca.vertcat(*[measure_exprs[m] for m in self.extra_names] or [ca.SX(0)])
+
+    @staticmethod
+    def _bounded_variable(requirement, vals, design: Design) -> int | None:
+        """The index of the design variable a point requirement's value is (then it is a bound)."""
+        if requirement.where != "point" or len(vals) != 1:
+            return None
+        v = vals[0][1]
+        for k, name in enumerate(NAMES):
+            field = getattr(design, name)
+            if v is field or ca.is_equal(v, field, 3):
+                return k
+        return None
 
     def _elastic(self, X, g):
         """Phase one: one slack per relaxable requirement (or per named one); minimise their sum."""
-        lbg, ubg = self.row_bounds(self.problem)
+        lbg, ubg = self._row_bounds_loop(self.problem)
         chosen = self.elastic if isinstance(self.elastic, (tuple, list)) else None
-        names = [r.name for r, _ in self.registry.active(self.problem)
-                 if r.relaxable and (chosen is None or r.name in chosen)]
+        names = [r.name for r, _ in self.active if r.relaxable and (chosen is None or r.name in chosen)]
         s = ca.SX.sym("s", len(names))
         idx = {n: i for i, n in enumerate(names)}
         new_g, bounds = [], []
@@ -212,39 +293,137 @@ class LSMProgram:
         self._elastic_rows = np.array(bounds, float).reshape(-1, 2)
         return ca.vertcat(X, s), ca.sum1(s), ca.vertcat(*new_g)
 
-    # -- bounds and parameters at call time ------------------------------------------------------
-    def parameters(self, problem: Problem) -> np.ndarray:
-        return np.array([problem.envelope.reel_radius, *Context.of(problem).vector()], float)
+    def library_functions(self) -> list:
+        """The NLP's functions with exact derivatives (SX, common subexpressions shared), named as
+        ``nlpsol`` loads them from a library, and ``lsm_measures`` (the measures of a design)."""
+        x, p, f, g = self._x, self._p, self._f, self._g
+        lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
+        lag = lam_f * f + ca.dot(lam_g, g)
+        grad_f, jac_g = ca.gradient(f, x), ca.cse(ca.jacobian(g, x))
+        hess = ca.cse(ca.triu(ca.hessian(lag, x)[0]))
+        grad_x, grad_p = ca.cse(ca.gradient(lag, x)), ca.cse(ca.gradient(lag, p))
+        xp, lam = ["x", "p"], ["x", "p", "lam_f", "lam_g"]
+        return [
+            ca.Function("nlp", [x, p], [f, g], xp, ["f", "g"]),
+            ca.Function("nlp_f", [x, p], [f], xp, ["f"]),
+            ca.Function("nlp_g", [x, p], [g], xp, ["g"]),
+            ca.Function("nlp_grad", [x, p, lam_f, lam_g], [f, g, grad_x, grad_p], lam,
+                        ["f", "g", "grad_gamma_x", "grad_gamma_p"]),
+            ca.Function("nlp_grad_f", [x, p], [f, grad_f], xp, ["f", "grad_f_x"]),
+            ca.Function("nlp_jac_g", [x, p], [g, jac_g], xp, ["g", "jac_g_x"]),
+            ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess], lam, ["triu_hess_gamma_x_x"]),
+            ca.Function("lsm_measures", [self._design_x, p], [self._measures], ["x", "p"], ["measures"]),
+        ]
 
-    def row_bounds(self, problem: Problem):
-        """(lbg, ubg) of the rows, scaled, from the problem's limits."""
-        limits = {r.name: (r, lim) for r, lim in self.registry.active(problem)}
+    def _options(self, warm: bool) -> dict:
+        opts = dict(_BASE_OPTIONS, **{"ipopt.tol": self.problem.solver.tolerance})
+        if warm:
+            opts.update(_WARM_OPTIONS)
+        return opts
+
+    def _use_graph(self):
+        nlp = {"x": self._x, "p": self._p, "f": self._f, "g": self._g}
+        self._nlp = nlp
+        self.solver = ca.nlpsol("lsm", "ipopt", nlp, self._options(False))
+        self._measuref = ca.Function("lsm_measures", [self._design_x, self._p], [self._measures])
+
+    def _use_library(self, library, meta):
+        """Solve with a compiled library; ``meta`` gives the rows when the graph was not built."""
+        self.library = str(library)
+        if meta is not None:
+            self.rows = [Row(name, None, self.refs[name[:-len("_epigraph")]] if side else
+                             self.requirement_scales[name], q, side) for name, q, side in meta["rows"]]
+            self.requirement_rows = {k: tuple(v) for k, v in meta["requirement_rows"].items()}
+            self.bound_requirements = dict(meta["bound_requirements"])
+        self._nlp = self.library
+        self.solver = ca.nlpsol("lsm", "ipopt", self.library, self._options(False))
+        self._measuref = ca.external("lsm_measures", self.library)
+
+    @property
+    def warm_solver(self):
+        """The warm-start IPOPT solver (built on first use)."""
+        if self._warm_solver is None:
+            self._warm_solver = ca.nlpsol("lsm_warm", "ipopt", self._nlp, self._options(True))
+        return self._warm_solver
+
+    def functions(self) -> tuple:
+        """(f, g): the objective and the scaled rows as CasADi Functions of (x, p)."""
+        if self.library is not None:
+            return ca.external("nlp_f", self.library), ca.external("nlp_g", self.library)
+        return (ca.Function("f", [self._x, self._p], [self._f]), ca.Function("g", [self._x, self._p], [self._g]))
+
+    # -- bounds and parameters at call time ------------------------------------------------------
+    def _prepare_bounds(self):
+        """Index arrays that turn the requirements' limits into row bounds without a Python loop."""
+        names = [r.name for r, _ in self.active]
+        index = {n: i for i, n in enumerate(names)}
+        self._row_req = np.array([index.get(r.name, -1) for r in self.rows], int)
+        self._row_side = np.array([{"upper": 1, "lower": 2}.get(r.side, 0) for r in self.rows], int)
+        self._row_scale = np.array([r.scale for r in self.rows], float)
+        self._bound_index = [(index[n], k) for n, k in self.bound_requirements.items()]
+        self._params = None
+
+    def parameters(self, problem: Problem) -> np.ndarray:
+        """R, the problem's Context, then the program's fixed scales."""
+        if self._params is None:
+            self._params = np.concatenate([
+                self.variables.scale, [self.refs[m] for m in MEASURE_ORDER],
+                [self.weights[m] for m in MEASURE_ORDER], [self.requirement_scales[r.name] for r, _ in self.active]])
+        return np.concatenate([[problem.envelope.reel_radius], Context.of(problem).vector(), self._params])
+
+    def _limits(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+        """Each requirement's (lower, upper) bound from the problem's limits, SI."""
+        lo, hi = np.empty(len(self.active)), np.empty(len(self.active))
+        for i, (r, _) in enumerate(self.active):
+            lo[i], hi[i] = _sense_bounds(r.sense, float(r.limit(problem)))
+        return lo, hi
+
+    def _row_bounds_loop(self, problem: Problem):
+        lo, hi = self._limits(problem)
+        index = {r.name: i for i, (r, _) in enumerate(self.active)}
         lb, ub = np.empty(len(self.rows)), np.empty(len(self.rows))
         for j, row in enumerate(self.rows):
             if row.side == "upper":
-                lo, hi = -INF, 0.0
+                a, b = -INF, 0.0
             elif row.side == "lower":
-                lo, hi = 0.0, INF
+                a, b = 0.0, INF
             else:
-                r, lim = limits[row.name]
-                lo, hi = _sense_bounds(r.sense, lim)
-            lb[j], ub[j] = lo / row.scale, hi / row.scale
+                a, b = lo[index[row.name]], hi[index[row.name]]
+            lb[j], ub[j] = a / row.scale, b / row.scale
         return lb, ub
+
+    def row_bounds(self, problem: Problem):
+        """(lbg, ubg) of the rows, scaled, from the problem's limits."""
+        lo, hi = self._limits(problem)
+        return self._row_bounds(lo, hi)
+
+    def _row_bounds(self, lo, hi):
+        req = np.maximum(self._row_req, 0)
+        lb = np.where(self._row_side == 0, lo[req], np.where(self._row_side == 1, -INF, 0.0))
+        ub = np.where(self._row_side == 0, hi[req], np.where(self._row_side == 1, 0.0, INF))
+        return lb / self._row_scale, ub / self._row_scale
 
     def bounds(self, problem: Problem, variables_from: Problem | None = None):
         """All call-time inputs: lbx, ubx, lbg, ubg, p (scaled); the variable bounds from
-        ``variables_from`` when given (phase one of a suggestion loosens the envelope's)."""
+        ``variables_from`` when given (phase one of a suggestion loosens the envelope's), each
+        intersected with the limits of the requirements that bound a variable."""
         if not self.fits(problem):
             raise ValueError("the problem's structure differs from the program's: build a new LSMProgram")
         vs = variable_set(variables_from or problem)
-        lbx = list(vs.lower / self.variables.scale) + [0.0] * len(self.extra_names)
-        ubx = list(vs.upper / self.variables.scale) + [INF] * len(self.extra_names)
-        lbg, ubg = self.row_bounds(problem)
+        lo, hi = self._limits(problem)
+        v_lo, v_hi = vs.lower.copy(), vs.upper.copy()
+        for i, k in self._bound_index:
+            v_lo[k], v_hi[k] = max(v_lo[k], lo[i]), min(v_hi[k], hi[i])
+        n_extra = len(self.extra_names)
+        lbx = np.concatenate([v_lo / self.variables.scale, np.zeros(n_extra)])
+        ubx = np.concatenate([v_hi / self.variables.scale, np.full(n_extra, INF)])
         if self.elastic:
-            lbx += [0.0] * len(self.slack_names)
-            ubx += [INF] * len(self.slack_names)
+            lbx = np.concatenate([lbx, np.zeros(len(self.slack_names))])
+            ubx = np.concatenate([ubx, np.full(len(self.slack_names), INF)])
             lbg, ubg = self._elastic_rows[:, 0], self._elastic_rows[:, 1]
-        return np.array(lbx), np.array(ubx), np.asarray(lbg), np.asarray(ubg), self.parameters(problem)
+        else:
+            lbg, ubg = self._row_bounds(lo, hi)
+        return lbx, ubx, np.asarray(lbg), np.asarray(ubg), self.parameters(problem)
 
     # -- solving --------------------------------------------------------------------------------
     def initial_extra(self, design_x: np.ndarray, problem: Problem) -> list:
@@ -258,6 +437,13 @@ class LSMProgram:
         result of this program (primal and dual). Returns a raw result dict."""
         problem = problem or self.problem
         lbx, ubx, lbg, ubg, p = self.bounds(problem, variables_from)
+        if np.any(lbx > ubx):  # a requirement's limit outside its variable's bounds: no point to start from
+            x = np.clip(np.concatenate([np.asarray(x0_design_si if warm is None else warm["design_si"], float)
+                                        / self.variables.scale, np.zeros(len(lbx) - self.n_design)]), lbx, ubx)
+            return {"x": x, "lam_x": np.zeros(len(lbx)), "lam_g": np.zeros(len(lbg)), "g": np.full(len(lbg), np.nan),
+                    "f": math.inf, "status": "Infeasible_Variable_Bounds", "success": False, "iterations": 0,
+                    "time": 0.0, "design_si": x[: self.n_design] * self.variables.scale,
+                    "ubx": ubx[: self.n_design], "lbx": lbx[: self.n_design]}
         if warm is not None:
             x0 = np.clip(np.asarray(warm["x"]).ravel(), lbx, ubx)
             solver = self.warm_solver
@@ -280,6 +466,7 @@ class LSMProgram:
             "g": np.asarray(sol["g"]).ravel(), "f": float(sol["f"]), "status": stats["return_status"],
             "success": bool(stats["success"]), "iterations": int(stats.get("iter_count", 0)),
             "time": elapsed, "design_si": xs[: self.n_design] * self.variables.scale,
+            "ubx": ubx[: self.n_design], "lbx": lbx[: self.n_design],
         }
 
     def design(self, design_si: np.ndarray, problem: Problem | None = None) -> Design:
@@ -288,13 +475,24 @@ class LSMProgram:
         vals = {name: float(v) for name, v in zip(NAMES, design_si)}
         return Design(**vals, n_springs=problem.springs.count, R=problem.envelope.reel_radius)
 
-    def multipliers(self, raw: dict) -> dict:
+    def multipliers(self, raw: dict, problem: Problem | None = None) -> dict:
         """Per requirement: the sum of its rows' IPOPT multipliers divided by the row scale (the change
-        of the normalised objective per SI unit of the limit; positive: an upper limit binds)."""
+        of the normalised objective per SI unit of the limit; positive: an upper limit binds). A
+        requirement that bounds a variable takes the variable's bound multiplier when its limit is
+        the bound in force (not a tighter ``[variables]`` bound)."""
+        if self.elastic:
+            return {name: 0.0 for name in self.requirement_rows}
         lam = raw["lam_g"]
-        out = {}
-        for name, (a, b) in self.requirement_rows.items():
-            out[name] = float(sum(lam[j] / self.rows[j].scale for j in range(a, b))) if not self.elastic else 0.0
+        out = {name: float(np.sum(lam[a:b] / self._row_scale[a:b])) for name, (a, b) in self.requirement_rows.items()}
+        if self.bound_requirements:
+            lo, hi = self._limits(problem or self.problem)
+            index = {r.name: i for i, (r, _) in enumerate(self.active)}
+            for name, k in self.bound_requirements.items():
+                lam_k, i = float(raw["lam_x"][k]), index[name]
+                bound = raw["ubx"][k] if lam_k > 0 else raw["lbx"][k]
+                limit = hi[i] if lam_k > 0 else lo[i]
+                mine = math.isfinite(limit) and math.isclose(bound * self.variables.scale[k], limit, rel_tol=1e-12)
+                out[name] = lam_k / self.variables.scale[k] if mine and lam_k != 0 else 0.0
         return out
 
     def slacks(self, raw: dict) -> dict:

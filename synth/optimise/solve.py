@@ -9,7 +9,6 @@ import math
 import time
 
 import numpy as np
-from scipy.stats import qmc
 
 from synth.evaluation import evaluate
 from synth.model import lsm, torsion_bar
@@ -25,6 +24,22 @@ _I = {name: i for i, name in enumerate(NAMES)}
 
 
 # -- starting points -----------------------------------------------------------------------------
+def latin_hypercube(n: int, d: int, seed: int) -> np.ndarray:
+    """``n`` points of a scrambled Latin hypercube in [0, 1)^d, the points of
+    ``scipy.stats.qmc.LatinHypercube(d, rng=numpy.random.default_rng(seed)).random(n)`` (the
+    engine draws from a child of the seed's generator: uniform offsets in the cells, then one
+    permutation of the cells per dimension). Written out so that a solve does not import
+    scipy.stats (about a second of start-up)."""
+    parent = np.random.default_rng(seed)
+    bits = parent.bit_generator
+    rng = np.random.Generator(type(bits)(bits.seed_seq.spawn(1)[0]))
+    offsets = rng.uniform(size=(n, d))
+    cells = np.tile(np.arange(1, n + 1), (d, 1))
+    for i in range(d):
+        rng.shuffle(cells[i, :])
+    return (cells.T - offsets) / n
+
+
 def repair(x: np.ndarray, problem: Problem, vs: VariableSet) -> np.ndarray:
     """Make a start consistent with the equalities: q_st from the rated force, d from the stress
     limit and L_tor from the rate (where free), l_st for the stiffness bound (where free)."""
@@ -70,7 +85,7 @@ def start_points(problem: Problem, vs: VariableSet) -> list:
     starts = starts[:n]
     free = np.flatnonzero(vs.free)
     if len(starts) < n and free.size:
-        u = qmc.LatinHypercube(d=free.size, rng=np.random.default_rng(problem.solver.seed)).random(n - len(starts))
+        u = latin_hypercube(n - len(starts), free.size, problem.solver.seed)
         for row in u:
             x = centre.copy()
             for j, i in enumerate(free):
@@ -172,7 +187,7 @@ def _objective_si(problem, evaluation, raw) -> tuple[float, str]:
 
 def _finish(problem, program, best, ev, refinements, iterations, starts, converged, t0) -> Solution:
     """The Solution of a converged raw result: optimal when every dense check holds."""
-    mult = program.multipliers(best)
+    mult = program.multipliers(best, problem)
     checks = tuple(c.replace(multiplier=mult.get(c.name)) for c in ev.checks)
     failed = [c for c in checks if not c.passed]
     objective, kind = _objective_si(problem, ev, best)
