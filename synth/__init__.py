@@ -7,6 +7,7 @@ The pipeline, as a Python API (:mod:`synth.api`)::
     solution = synth.solve(problem)                   # CasADi/IPOPT NLP -> Solution
     evaluation = synth.evaluate(problem, solution.design)
     verdict = synth.verify(problem, solution.design)  # bandwidth check + closed-loop scenarios
+    front = synth.sweep(problem, front=50)            # Pareto front (DataFrame); synth.pick(front, knee=True)
 
 Attributes are imported on first use, so ``import synth`` (and the command line) start fast.
 """
@@ -20,7 +21,7 @@ __version__ = "0.2.0"
 _EXPORTS = {
     "load": "synth.api", "evaluate": "synth.api", "solve": "synth.api", "simulate": "synth.api",
     "verify": "synth.api", "tune": "synth.api", "identify": "synth.api", "design_for": "synth.api",
-    "export": "synth.api",
+    "export": "synth.api", "sweep": "synth.api", "pick": "synth.api",
     "load_problem": "synth.problem.loader", "Problem": "synth.problem.types", "Design": "synth.model.design",
     "Evaluation": "synth.evaluation", "Solution": "synth.optimise.solution", "Check": "synth.checks",
     "Requirement": "synth.requirements", "Registry": "synth.requirements", "ProblemError": "synth.errors",

@@ -120,3 +120,24 @@ def export(solution, formats=("md", "csv", "json", "xlsx", "pdf"), out=None, cat
 
     return _export(solution, formats=formats, out=out, catalogue=catalogue, material=material, verify=verify,
                    write=write)
+
+
+def sweep(problem, vary=None, front=None, **options):
+    """Pareto fronts and parameter sweeps: a DataFrame, one row per point (:func:`synth.explore.sweep`).
+
+    ``vary={"torsion_bar_length_max": "350mm:500mm:4"}`` sweeps a grid (the cartesian product of the
+    axes); ``front=N`` adds the epsilon-constraint front of max force error against spring energy
+    at each grid point. Options: ``front_range``, ``chain``, ``workers``, ``scheduler``, ``client``,
+    ``registry``, ``store`` (a folder for the journal that makes it resumable), ``progress``.
+    """
+    from synth.explore import sweep as _sweep
+
+    return _sweep(load(problem), vary=vary, front=front, **options)
+
+
+def pick(df, knee: bool = False, max_force_error=None, spring_energy_max=None, problem=None):
+    """The Problem of one point of a sweep table with its design filled in (:func:`synth.explore.front.pick`):
+    the knee of the front, or the best point within ``max_force_error`` or ``spring_energy_max``."""
+    from synth.explore.front import pick as _pick
+
+    return _pick(df, knee=knee, max_force_error=max_force_error, spring_energy_max=spring_energy_max, problem=problem)

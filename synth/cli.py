@@ -295,6 +295,41 @@ def cmd_export(args) -> int:
     return 0 if result.passed else 1
 
 
+def cmd_sweep(args) -> int:
+    from synth.explore import plan_for, run, spec_for
+    from synth.explore.table import pareto_points
+    from synth.io import prepare_output_dir
+    from synth.outputs import write_sweep
+
+    run_ = Run(args)
+    problem = _load(args.file)
+    spec = spec_for(problem, vary=args.vary, front=args.front, workers=args.workers, scheduler=args.scheduler,
+                    file="<command line>")
+    out = run_.output(problem.name, "sweep")
+    root = Path(args.out) if args.out else Path("results") / problem.name
+    prepare_output_dir(root, force=args.force)
+    store = root / "sweep-journal"
+    plan = plan_for(problem, spec)
+    try:
+        result = run(problem, spec, store=store, progress=run_.progress(plan.total, "sweep"), plan=plan)
+    except KeyboardInterrupt:
+        run_.note(f"interrupted: the finished points are kept in {store}/; run the same command again to resume")
+        raise
+    _commit(out, lambda: write_sweep(out, result, run_.plots))
+    df = result.frame
+    table_path = out.target / "sweep.parquet"
+    obj = {"rows": len(df), "table": str(table_path), "pareto": pareto_points(df),
+           "metadata": str(out.target / "sweep.json"), "computed": result.computed, "resumed": result.resumed,
+           "journal": str(result.journal.path)}
+    failed = int((df["status"] == "failed").sum() + ((df["status"] == "optimal") & ~df["passed"]).sum())
+    text = (out.target / "report.md").read_text().rstrip()
+    text += f"\n{result.computed} tasks solved, {result.resumed} taken from the journal {result.journal.path}"
+    if failed:
+        run_.note(f"{args.file}: {failed} of {len(df)} points did not solve (status failed); see {out.target}/report.md")
+    run_.emit(obj, text, out)
+    return 1 if failed else 0
+
+
 # -- the parser -----------------------------------------------------------------------------------
 
 COMMANDS = {
@@ -333,6 +368,20 @@ COMMANDS = {
                "Writes <out>/export/: sheet.json (re-evaluates with synth evaluate), sheet.md, sheet.csv,\n"
                "sheet.xlsx, sheet.pdf.\n"
                "Exit: 0 every check passes, 1 a check fails, 2 bad input."),
+    "sweep": ("Pareto fronts and parameter sweeps over the parametric NLP",
+              "The epsilon-constraint front of max force error against spring energy (--front N: N caps from\n"
+              "the least spring energy that meets the requirements to that of the least force error), and grids\n"
+              "over any problem-file key (--vary NAME=START:STOP:COUNT, repeatable: their cartesian product;\n"
+              "NAME short like spring_energy_max, torsion_bar_length_max, min_stiffness, count, phi, or dotted;\n"
+              "START and STOP with units, e.g. --vary torsion_bar_length_max=350mm:500mm:4). The [sweep] section\n"
+              "of the file says the same; options replace its keys. Each point warm-starts from its neighbour,\n"
+              "every point is re-checked on the dense grids. Resumable: finished points are journalled in\n"
+              "<out>/sweep-journal/ and a re-run of the same sweep solves only the rest. Local worker processes\n"
+              "(--workers), or an existing Dask cluster (--scheduler tcp://HOST:PORT).\n"
+              "Writes <out>/sweep/: sweep.parquet (one row per point: inputs, status, both objectives, the design,\n"
+              "every requirement's margin, iterations, solve time; SI), sweep.json (metadata), report.md,\n"
+              "front.png, influence_<key>.png.\n"
+              "Exit: 0 every point solved (optimal or infeasible), 1 a point failed, 2 bad input."),
     "swept-sine": ("the paper's swept-sine experiment on the simulator (writes a CSV for identify)",
                    "Fixed end, controller off, Fourier analysis of the force at each frequency.\n"
                    "Writes <out>/swept_sine/: frequency_response.csv and .json.\n"
@@ -391,6 +440,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--catalogue", metavar="CSV", help="choose the spring from a catalogue (problems/catalogues/)")
     p.add_argument("--material", default="EN10270-1-SH", help="spring wire of a designed spring (default: %(default)s)")
     p.add_argument("--skip-simulation", action="store_true", help="verify: only the bandwidth check")
+    p = command("sweep", cmd_sweep)
+    p.add_argument("--vary", action="append", metavar="NAME=START:STOP:COUNT",
+                   help="a grid axis (repeatable): a problem-file key and its range, START and STOP with units "
+                        "(or NAME=V1,V2,...)")
+    p.add_argument("--front", type=int, metavar="N", help="points of the epsilon front at each grid point "
+                   "(default: the file's [sweep], else 20 when nothing is varied)")
+    p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster: its scheduler, tcp://HOST:PORT")
     p = command("swept-sine", cmd_swept_sine)
     p.add_argument("--fmin", type=float, default=0.1, help="lowest frequency, Hz (default: %(default)s)")
     p.add_argument("--fmax", type=float, default=15.0, help="highest frequency, Hz (default: %(default)s)")

@@ -9,6 +9,7 @@ run with the same function loads the library without compiling. Nothing is writt
 directory, even after a kill (a stale temporary folder in the cache is removed by a later run).
 
 Cache folder: ``$SYNTH_CACHE_DIR``, else ``$XDG_CACHE_HOME/synth`` or ``~/.cache/synth`` (made 0700).
+``SYNTH_JIT=0`` turns compilation off where it is optional (the NLP, the dense re-check).
 """
 
 from __future__ import annotations
@@ -26,6 +27,11 @@ import casadi as ca
 FLAGS = ("-O2", "-shared", "-fPIC")
 #: Seconds a compilation may take before the VM is used instead.
 TIMEOUT = 600
+
+
+def enabled() -> bool:
+    """Optional compilation is on unless ``SYNTH_JIT`` is ``0``, ``no``, ``off`` or ``false``."""
+    return os.environ.get("SYNTH_JIT", "1").strip().lower() not in ("0", "no", "false", "off")
 
 
 def cache_dir() -> Path:
@@ -110,3 +116,33 @@ def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
         return ca.external(f.name(), str(library))
     except RuntimeError:
         return None
+
+
+def mapped(f: ca.Function, n: int) -> ca.Function:
+    """``f`` mapped over ``n`` columns, its body compiled when compilation is on and works."""
+    base = compiled(f) if enabled() and n > 1 else None
+    return (base if base is not None else f).map(n)
+
+
+def call_buffered(F: ca.Function, args) -> list:
+    """Evaluate ``F`` on numpy arrays through a FunctionBuffer (numpy memory in and out, no DM
+    conversion); an argument with fewer columns than the input is repeated across them (a mapped
+    function's constant inputs). Returns one Fortran-ordered array per output."""
+    import numpy as np
+
+    if not hasattr(F, "buffer"):
+        return [np.asarray(v, float).reshape(F.size1_out(i), F.size2_out(i))
+                for i, v in enumerate(F.call([np.asarray(a, float) for a in args]))]
+    buf, run = F.buffer()
+    keep = []
+    for i, a in enumerate(args):
+        a = np.asarray(a, float)
+        a = a.reshape(F.size1_in(i), -1) if a.size != F.nnz_in(i) else a.reshape(F.size1_in(i), F.size2_in(i))
+        a = np.asfortranarray(np.broadcast_to(a, (F.size1_in(i), F.size2_in(i)))).reshape(-1, order="F")
+        keep.append(a)
+        buf.set_arg(i, memoryview(a))
+    outs = [np.empty((F.size1_out(i), F.size2_out(i)), order="F") for i in range(F.n_out())]
+    for i, o in enumerate(outs):
+        buf.set_res(i, memoryview(o.reshape(-1, order="F")))
+    run()
+    return outs

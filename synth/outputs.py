@@ -99,3 +99,32 @@ def write_frequency_response(out, data: dict) -> None:
     out.write_csv("frequency_response.csv", list(zip(*[data[k] for k in keys])),
                   fieldnames=["frequency", "gain", "phase", "real", "imag"])
     out.write_json("frequency_response.json", {k: [float(x) for x in data[k]] for k in keys})
+
+
+def write_sweep(out, result, plots: bool = True) -> None:
+    """sweep.parquet (the table), sweep.json (metadata: problem hash, tool version, axes, fronts,
+    columns and units), report.md, front.png (with the problem's [design] marked) and one
+    influence_<key>.png per axis."""
+    import io
+
+    from synth.explore.figures import front_figure, influence_figure, report
+    from synth.explore.store import metadata
+
+    df = result.frame
+    meta = metadata(result.plan, df, result.key)
+    buf = io.BytesIO()
+    df.to_parquet(buf, index=False)
+    out.write_bytes("sweep.parquet", buf.getvalue())
+    out.write_json("sweep.json", meta)
+    out.write_text("report.md", report(df, meta) + "\n")
+    if plots:
+        marks = {}
+        problem = result.plan.problem
+        if problem.design is not None:
+            from synth.explore.recheck import objectives
+
+            m = objectives(problem, problem.design, problem.solver.dense_points)
+            marks = {f"{problem.name} [design]": (m["spring_energy_max"], m["max_force_error"])}
+        out.write_figure("front.png", front_figure(df, marks, f"{problem.name}: max force error against spring energy"))
+        for ax in result.plan.axes:
+            out.write_figure(f"influence_{ax.name}.png", influence_figure(df, ax.key, f"{problem.name}: {ax.key}"))

@@ -354,6 +354,14 @@ def _values_function(registry: Registry, where: str) -> tuple:
     return f, slices
 
 
+@functools.lru_cache(maxsize=64)
+def _mapped_values(registry: Registry, where: str, n: int) -> ca.Function:
+    """The values function mapped over ``n`` angles (its body compiled to C where that works)."""
+    from synth.jit import mapped
+
+    return mapped(_values_function(registry, where)[0], n)
+
+
 def _dense_values(registry, where, design: Design, ctx: Context, q: np.ndarray):
     f, slices = _values_function(registry, where)
     if not slices:
@@ -361,7 +369,10 @@ def _dense_values(registry, where, design: Design, ctx: Context, q: np.ndarray):
     if where == "point":
         out = np.asarray(f(0.0, design_vector(design), ctx.vector()), float).reshape(-1, 1)
     else:
-        out = np.asarray(f.map(q.size)(q.reshape(1, -1), design_vector(design), ctx.vector()), float)
+        from synth.jit import call_buffered
+
+        F = _mapped_values(registry, where, q.size)
+        out = call_buffered(F, [q.reshape(1, -1), np.asarray(design_vector(design), float), ctx.vector()])[0]
     return out, slices
 
 

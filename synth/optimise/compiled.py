@@ -26,16 +26,13 @@ from pathlib import Path
 
 import casadi as ca
 
+from synth.jit import enabled
+
 #: Compiler flags of the NLP library: -O0 compiles in about a fifth of the time of -O1 and solves as
 #: fast (IPOPT's own work, not the function evaluations, dominates a solve of this size).
 FLAGS = ("-O0", "-shared", "-fPIC")
 #: Format of the JSON record; part of the key.
 RECORD_VERSION = 1
-
-
-def enabled() -> bool:
-    """Compilation is on unless ``SYNTH_JIT`` is ``0``, ``no`` or ``false``."""
-    return os.environ.get("SYNTH_JIT", "1").strip().lower() not in ("0", "no", "false", "off")
 
 
 @functools.lru_cache(maxsize=1)

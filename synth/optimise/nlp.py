@@ -74,6 +74,15 @@ def _sense_bounds(sense: str, limit: float) -> tuple[float, float]:
     return {"<=": (-INF, limit), ">=": (limit, INF), "==": (limit, limit), "|<=|": (-limit, limit)}[sense]
 
 
+def structure_of(problem: Problem, registry: Registry = DEFAULT) -> tuple:
+    """The structure of a problem's NLP: spring count, objective, force-error measure, the
+    requirements it asks for, phi fixed at 0 (with the default samples, what one program solves)."""
+    vs = variable_set(problem)
+    phi = NAMES.index("phi")
+    return (problem.springs.count, problem.objective.minimise, problem.objective.force_error_measure,
+            tuple(r.name for r, _ in registry.active(problem)), bool(vs.lower[phi] == 0 == vs.upper[phi]))
+
+
 class LSMProgram:
     """The LSM synthesis NLP of one problem structure.
 
@@ -147,11 +156,7 @@ class LSMProgram:
 
     def structure_of(self, problem: Problem) -> tuple:
         """What a problem must share with the one this program was built for, to be solved by it."""
-        vs = variable_set(problem)
-        phi = NAMES.index("phi")
-        return (problem.springs.count, problem.objective.minimise, problem.objective.force_error_measure,
-                tuple(r.name for r, _ in self.registry.active(problem)),
-                bool(vs.lower[phi] == 0 == vs.upper[phi]))
+        return structure_of(problem, self.registry)
 
     def fits(self, problem: Problem) -> bool:
         """True when this program can solve ``problem`` (same structure)."""

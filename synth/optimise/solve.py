@@ -15,7 +15,7 @@ from synth.model import lsm, torsion_bar
 from synth.model.design import Design
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solution import Solution
-from synth.optimise.variables import NAMES, VariableSet
+from synth.optimise.variables import NAMES, VariableSet, variable_set
 from synth.problem.types import Problem
 from synth.report import fmt
 from synth.requirements import DEFAULT, Registry, grid
@@ -99,7 +99,7 @@ def start_points(problem: Problem, vs: VariableSet) -> list:
 
 # -- the driver -----------------------------------------------------------------------------
 def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None = None,
-          registry: Registry | None = None, progress=None) -> Solution:
+          registry: Registry | None = None, progress=None, starts=None) -> Solution:
     """Synthesise the LSM of a problem.
 
     Parameters
@@ -115,6 +115,9 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
         The requirements (default: the program's, else :data:`synth.requirements.DEFAULT`).
     progress : callable, optional
         Called with 1 after each start (a progress bar's ``update``).
+    starts : list of arrays, optional
+        Start points (SI, in :data:`NAMES` order) in place of the multistart's (a sweep continues
+        from a neighbour's design).
 
     Returns
     -------
@@ -124,12 +127,12 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
     t0 = time.perf_counter()
     if program is None or not program.fits(problem):
         program = LSMProgram(problem, registry=registry or (program.registry if program else DEFAULT))
-    vs = program.variables
+    vs = variable_set(problem)  # the problem's own bounds (the program may have been built for another)
     if warm is not None:
         results = [program.solve(None, problem, warm=warm)]
         starts = 1
     else:
-        pts = start_points(problem, vs)
+        pts = start_points(problem, vs) if starts is None else [repair(x, problem, vs) for x in starts]
         starts = len(pts)
         results = []
         for x in pts:
@@ -149,14 +152,17 @@ def _evaluate(problem, program, raw):
                     registry=program.registry)
 
 
-def _refine(problem, program, best, iterations):
+def _refine(problem, program, best, iterations, evaluator=None):
     """Dense re-check; where a requirement fails between samples, add the worst angles and re-solve.
 
-    Returns (program, best raw result, its dense evaluation, refinements, iterations)."""
+    ``evaluator(problem, program, raw)`` gives the dense re-check (anything with ``checks``; default:
+    the full evaluation). Returns (program, best raw result, its dense re-check, refinements,
+    iterations)."""
+    evaluator = evaluator or _evaluate
     refinements = 0
     q_h, w = problem.requirements.stroke, problem.requirements.control_window
     while True:
-        ev = _evaluate(problem, program, best)
+        ev = evaluator(problem, program, best)
         failed = [c for c in ev.checks if not c.passed]
         if not failed or refinements == problem.solver.max_refinements:
             return program, best, ev, refinements, iterations
@@ -172,6 +178,13 @@ def _refine(problem, program, best, iterations):
         if not new["success"]:
             return program, best, ev, refinements, iterations
         program, best = refined, new
+
+
+def refine(problem, program, raw, evaluator=None):
+    """The dense re-check of a converged raw result with sample refinement (what :func:`solve` does
+    after its multistart; sweeps call it after a warm re-solve). Returns (program, raw result, dense
+    re-check, refinements, IPOPT iterations of the refinements)."""
+    return _refine(problem, program, raw, 0, evaluator)
 
 
 def _objective_si(problem, evaluation, raw) -> tuple[float, str]:
@@ -203,7 +216,7 @@ def phase_one(problem: Problem, program: LSMProgram, only=None) -> tuple:
     slack and their sum is minimised. Returns (raw result, {name: violation SI}, the phase-one program)."""
     phase = LSMProgram(problem, program.stroke_fractions, program.window_fractions,
                        elastic=tuple(only) if only else True, registry=program.registry)
-    pts = start_points(problem, program.variables)
+    pts = start_points(problem, variable_set(problem))
     p1 = [phase.solve(x, problem) for x in pts[: max(1, min(3, len(pts)))]]
     good = [r for r in p1 if r["success"]] or p1
     best = min(good, key=lambda r: r["f"])

@@ -27,7 +27,7 @@ from synth.problem.schema import (
     SHEET_TORSION_BAR_KEYS, TOLERANCE_KINDS, Key)
 from synth.problem.types import (
     ControllerSpec, Dynamics, Envelope, IdentifiedPlant, Objective, Problem, Requirements, Scenario, SolverOptions,
-    SpringSpec, ToleranceBand, Tolerances, TorsionBarSpec, Verification)
+    SpringSpec, SweepSpec, ToleranceBand, Tolerances, TorsionBarSpec, Verification)
 from synth.units import UnitParseError, to_si
 
 #: Largest problem file read, bytes.
@@ -296,7 +296,8 @@ def parse(data: dict, path="<dict>") -> Problem:
         solver=SolverOptions(**values("solver")), dynamics=dynamics, controller=ControllerSpec(**values("controller")),
         scenarios=_scenarios(rd, data.get("scenarios", []), path), plant=plant,
         verification=Verification(**values("verification")),
-        tolerances=_tolerances(rd, tables["tolerances"], values("tolerances")), extras=extras)
+        tolerances=_tolerances(rd, tables["tolerances"], values("tolerances")),
+        sweep=_sweep(rd, values("sweep")), extras=extras)
 
 
 def _torsion_bar(rd, tb, modulus_given) -> TorsionBarSpec:
@@ -463,6 +464,19 @@ def _tolerances(rd, table, vals) -> Tolerances:
             bands[name] = ToleranceBand(-t, t)
     return Tolerances(bands, vals["distribution"], vals["samples"], vals["seed"], vals["grade"],
                       vals["max_force_error"])
+
+
+def _sweep(rd, vals) -> SweepSpec:
+    """``[sweep]``: the axes parsed (synth.problem.axes), the front range in J."""
+    from synth.problem.axes import parse_axis
+
+    axes = tuple(parse_axis(text, rd.path, "sweep.vary") for text in vals["vary"])
+    span = vals["front_range"]
+    if span is not None:
+        if len(span) != 2:
+            rd.fail("sweep.front_range", 'two spring energies [lowest, highest], e.g. ["5 J", "60 J"]', repr(span)[:80])
+        span = tuple(rd.quantity(v, "energy", "sweep.front_range") for v in span)
+    return SweepSpec(axes, vals["front"], span, vals["chain"], vals["workers"], vals["scheduler"])
 
 
 def _cross_check_sheet(rd, data, design, springs):

@@ -70,6 +70,18 @@ def _tolerances(tol) -> dict:
     return {} if tol == Tolerances() else out
 
 
+def _sweep(sw) -> dict:
+    from synth.problem.types import SweepSpec
+
+    if sw == SweepSpec():
+        return {}
+    out = {k: v for k, v in _section(sw, SECTIONS["sweep"]).items() if k not in ("vary", "front_range")}
+    out["vary"] = [ax.spec() for ax in sw.vary]
+    if sw.front_range is not None:
+        out["front_range"] = [si_text(v, "energy") for v in sw.front_range]
+    return out
+
+
 def to_dict(problem) -> dict:
     """The tables of a problem file that :func:`synth.problem.loader.parse` turns back into ``problem``."""
     data = {
@@ -101,6 +113,9 @@ def to_dict(problem) -> dict:
     tolerances = _tolerances(problem.tolerances)
     if tolerances:
         data["tolerances"] = tolerances
+    sweep = _sweep(problem.sweep)
+    if sweep:
+        data["sweep"] = sweep
     for name, table in problem.extras.items():
         data[name] = table
     return data

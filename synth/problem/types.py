@@ -322,6 +322,31 @@ class Verification:
 
 
 @dataclass(frozen=True)
+class SweepSpec:
+    """``[sweep]``: what ``synth sweep`` varies.
+
+    Attributes
+    ----------
+    vary : the grid axes (:class:`synth.problem.axes.Axis`: a dotted key and its SI values); the
+        sweep covers their cartesian product
+    front : points of the epsilon-constraint front (max force error against spring energy) at each
+        grid point; 0: none
+    front_range : (lowest, highest) spring-energy cap of the front, J; None: from the least spring
+        energy that meets the requirements to the spring energy of the least force error
+    chain : points solved one after another, each warm-started from its neighbour
+    workers : local worker processes (None: the cores, at most one per chain)
+    scheduler : address of a Dask distributed scheduler (None: local processes)
+    """
+
+    vary: tuple = ()
+    front: int = 0
+    front_range: tuple | None = None
+    chain: int = 25
+    workers: int | None = None
+    scheduler: str | None = None
+
+
+@dataclass(frozen=True)
 class Problem:
     """A validated problem.
 
@@ -337,7 +362,8 @@ class Problem:
     dynamics, controller, scenarios : ``[dynamics]`` (or None), ``[controller]``, ``[[scenarios]]``
     plant, verification : ``[plant]`` (or None), ``[verification]``
     tolerances : ``[tolerances]`` (synth export)
-    extras : sections read by later commands (``[sweep]``), as tables
+    sweep : ``[sweep]`` (synth sweep)
+    extras : sections read by later commands, as tables
 
     Construction validates every value (ranges, cross-section rules) and raises
     :class:`~synth.errors.ProblemError` naming ``path`` and the key.
@@ -361,6 +387,7 @@ class Problem:
     plant: IdentifiedPlant | None = None
     verification: Verification = field(default_factory=Verification)
     tolerances: Tolerances = field(default_factory=Tolerances)
+    sweep: SweepSpec = field(default_factory=SweepSpec)
     extras: dict = field(default_factory=dict)
 
     def __post_init__(self):

@@ -124,6 +124,33 @@ def validate(problem) -> None:
         _plant(problem)
     _scenarios(problem)
     _tolerances(problem)
+    _sweep(problem)
+
+
+def _sweep(problem):
+    sw = problem.sweep
+    check_section(problem, "sweep", sw)
+    from synth.problem.axes import Axis
+
+    keys = set()
+    for ax in sw.vary:
+        if not isinstance(ax, Axis) or not ax.values:
+            _fail(problem, "sweep.vary", "axes of synth.problem.axes (a key and its values)", repr(ax)[:80])
+        if ax.key in keys:
+            _fail(problem, "sweep.vary", "each key once", repr(ax.key))
+        keys.add(ax.key)
+    if sw.front and "objective.spring_energy_max" in keys:
+        _fail(problem, "sweep.vary", "no spring_energy_max axis beside a front (the front varies it; "
+              "give sweep.front_range instead)", "both")
+    if sw.front_range is not None:
+        lo, hi = sw.front_range
+        for v in (lo, hi):
+            try:
+                check_si(v, "energy")
+            except UnitParseError as err:
+                _fail(problem, "sweep.front_range", err.expected, err.found)
+        if not 0 < lo < hi:
+            _fail(problem, "sweep.front_range", "0 < lowest < highest spring energy", f"[{lo:g} J, {hi:g} J]")
 
 
 def _tolerances(problem):

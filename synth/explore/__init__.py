@@ -1,0 +1,168 @@
+"""Design exploration: Pareto fronts and parameter sweeps over the parametric NLP (``synth sweep``).
+
+    import synth
+    problem = synth.load("problems/liu2018.toml")
+    df = synth.sweep(problem, front=50)                                 # the epsilon front
+    df = synth.sweep(problem, vary={"torsion_bar_length_max": "350mm:500mm:4"}, front=20)
+    knee = synth.pick(df[df["envelope.torsion_bar_length_max"] == 0.45], knee=True)
+    synth.evaluate(knee)
+
+The plan (grid, fronts, anchors, chains) is in :mod:`synth.explore.plan`, a point's solve in
+:mod:`synth.explore.point`, the runners (this process, local workers, Dask) in
+:mod:`synth.explore.runner`, the resumable journal in :mod:`synth.explore.store`, the table in
+:mod:`synth.explore.table`, choosing a point in :mod:`synth.explore.front`. (The package is not
+called ``sweep`` so that ``synth.sweep`` stays the API function.)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from synth.errors import ProblemError
+
+#: Points of the front when neither the call nor the problem's [sweep] asks for anything.
+DEFAULT_FRONT = 20
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """A finished sweep: the table, its plan, the sweep's hash, its journal (or None), how many tasks
+    were solved in this run and how many came from the journal."""
+
+    frame: object
+    plan: object
+    key: str
+    journal: object
+    computed: int
+    resumed: int
+
+
+def spec_for(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None,
+             file="<python>"):
+    """The sweep of a problem: its ``[sweep]`` with the given settings in place of the file's.
+
+    ``vary``: a dict {name: "START:STOP:COUNT" | "V1,V2,..." | [values]} or a list of
+    "NAME=START:STOP:COUNT" strings (names short or dotted, values with units or SI).
+    """
+    from synth.problem.axes import Axis, axis, parse_axis
+    from synth.units import UnitParseError, to_si
+
+    spec = problem.sweep
+    changes = {}
+    if vary is not None:
+        if isinstance(vary, dict):
+            axes = tuple(v if isinstance(v, Axis) else axis(k, v, file, f"vary.{k}") for k, v in vary.items())
+        else:
+            axes = tuple(v if isinstance(v, Axis) else parse_axis(v, file, "--vary") for v in vary)
+        changes["vary"] = axes
+    if front is not None:
+        changes["front"] = front
+    if front_range is not None:
+        try:
+            changes["front_range"] = tuple(to_si(v, "energy") for v in front_range)
+        except (UnitParseError, TypeError, ValueError) as err:
+            raise ProblemError(file, "front_range", "two spring energies like '5 J'", str(err)[:80]) from None
+    for name, value in (("chain", chain), ("workers", workers), ("scheduler", scheduler)):
+        if value is not None:
+            changes[name] = value
+    spec = dataclasses.replace(spec, **changes)
+    if not spec.vary and not spec.front:
+        spec = dataclasses.replace(spec, front=DEFAULT_FRONT)
+    return problem.replace(sweep=spec).sweep  # validated with the problem
+
+
+def plan_for(problem, spec=None, registry=None):
+    """The plan of a sweep (its points, anchors and chains; ``plan.total`` tasks)."""
+    from synth.explore.plan import Plan
+    from synth.requirements import DEFAULT
+
+    return Plan(problem, spec or spec_for(problem), registry or DEFAULT)
+
+
+def run(problem, spec=None, registry=None, store=None, progress=None, client=None, plan=None) -> SweepResult:
+    """Run a sweep (default: the problem's [sweep]); ``store`` is the journal's folder (None: no journal)."""
+    from synth.explore.runner import drive, runner_for
+    from synth.explore.store import Journal, sweep_hash
+    from synth.explore.table import frame
+    from synth.requirements import DEFAULT
+
+    registry = registry or DEFAULT
+    spec = spec or spec_for(problem)
+    plan = plan or plan_for(problem, spec, registry)
+    key = sweep_hash(plan)
+    journal = Journal(store, key) if store is not None else None
+    before = len(journal.load()) if journal is not None else 0
+    runner = runner_for(plan, spec.workers, spec.scheduler, registry, client)
+    try:
+        records = drive(plan, runner, journal, progress)
+    finally:
+        if journal is not None:
+            journal.close()
+    df = frame(plan, records)
+    base = problem.replace(sweep=spec)
+    df.attrs["synth"] = {"problem": base.to_dict(), "front": spec.front, "sweep_hash": key,
+                         "axes": [ax.spec() for ax in spec.vary]}
+    return SweepResult(df, plan, key, journal, len(records) - before, before)
+
+
+def sweep(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None,
+          client=None, registry=None, store=None, progress=None):
+    """Sweep a problem: grids over any problem-file keys and epsilon fronts; a DataFrame.
+
+    Parameters
+    ----------
+    problem : Problem, path, TOML text or dict
+    vary : dict or list, optional
+        Grid axes: {name: "START:STOP:COUNT" | "V1,V2,..." | [values]} or ["NAME=START:STOP:COUNT"];
+        names are problem-file keys, short (``torsion_bar_length_max``) or dotted.
+    front : int, optional
+        Points of the epsilon-constraint front (max force error against spring energy) at each grid
+        point. Default: the problem's [sweep], else a front of :data:`DEFAULT_FRONT` points.
+    front_range : (low, high), optional
+        Spring-energy caps of the front (J or "5 J"); default: from the least spring energy that
+        meets the requirements to the spring energy of the least force error.
+    chain : int, optional
+        Points solved one after another, each warm-started from its neighbour (default 25).
+    workers : int, optional
+        Local worker processes (default: the cores, at most one per chain).
+    scheduler : str, optional
+        A Dask scheduler address (``tcp://HOST:PORT``); ``client``: a ``dask.distributed.Client``.
+    registry : Registry, optional
+    store : path, optional
+        A folder for the journal that makes the sweep resumable.
+    progress : callable, optional
+        Called with the number of tasks finished (a progress bar's ``update``).
+
+    Returns
+    -------
+    DataFrame
+        One row per point (columns: :mod:`synth.explore.table`); ``df.attrs["synth"]`` keeps the
+        problem for :func:`synth.pick`.
+    """
+    from synth.api import load
+
+    problem = load(problem)
+    spec = spec_for(problem, vary, front, front_range, chain, workers, scheduler)
+    return run(problem, spec, registry, store, progress, client).frame
+
+
+def read_table(path):
+    """A sweep table written by ``synth sweep`` (its folder or its ``sweep.parquet``), with the swept
+    problem in ``df.attrs["synth"]`` for :func:`synth.pick`."""
+    import json
+    from pathlib import Path
+
+    import pandas as pd
+
+    path = Path(path)
+    folder = path if path.is_dir() else path.parent
+    try:
+        df = pd.read_parquet(folder / "sweep.parquet")
+        meta = json.loads((folder / "sweep.json").read_text())
+    except (OSError, ValueError) as err:
+        raise ProblemError(str(path), None, "a folder written by synth sweep (sweep.parquet, sweep.json)",
+                           str(err)[:80]) from None
+    df.attrs["synth"] = {"problem": meta.get("problem_tables"), "front": meta.get("front", 0),
+                         "sweep_hash": meta.get("sweep_hash"), "axes": [a["key"] for a in meta.get("axes", [])]}
+    return df

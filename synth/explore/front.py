@@ -1,0 +1,114 @@
+"""Choosing a point of a front: the knee, or the best point within a limit of the other objective."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from synth.errors import ProblemError
+from synth.problem.types import Problem
+
+
+def knee_index(energy, error) -> int:
+    """Index of the knee of a front: the point farthest below the line joining its two ends, both
+    objectives scaled to 0..1 over the front."""
+    x, y = np.asarray(energy, float), np.asarray(error, float)
+    span_x, span_y = np.ptp(x) or 1.0, np.ptp(y) or 1.0
+    xs, ys = (x - x.min()) / span_x, (y - y.min()) / span_y
+    return int(np.argmax(1.0 - xs - ys))
+
+
+def _candidates(df):
+    if "pareto" not in df.columns:
+        raise ProblemError("<python>", "df", "a table of synth.sweep (with its pareto column)", "other columns")
+    cand = df[df["pareto"]]
+    if cand.empty:
+        raise ProblemError("<python>", "df", "a table with at least one optimal, non-dominated point", "none")
+    return cand
+
+
+def _quantity(value, kind: str, key: str) -> float:
+    from synth.units import UnitParseError, to_si
+
+    try:
+        return to_si(value, kind)
+    except UnitParseError as err:
+        raise ProblemError("<python>", key, err.expected, err.found) from None
+
+
+def choose(df, knee: bool = False, max_force_error=None, spring_energy_max=None):
+    """The row chosen by one criterion (see :func:`pick`)."""
+    given = [knee is True, max_force_error is not None, spring_energy_max is not None]
+    if sum(given) != 1:
+        raise ProblemError("<python>", "pick", "exactly one of knee=True, max_force_error=..., spring_energy_max=...",
+                           f"{sum(given)} criteria")
+    cand = _candidates(df)
+    inputs = [c for c in df.columns if "." in c and not c.startswith("margin.") and c != "objective.spring_energy_max"]
+    if knee:
+        if inputs and len(cand.groupby(inputs)) > 1:
+            raise ProblemError("<python>", "pick", "the rows of one front for the knee (select one grid point first)",
+                               f"{len(cand.groupby(inputs))} fronts")
+        return cand.iloc[knee_index(cand["spring_energy_max"], cand["max_force_error"])]
+    if max_force_error is not None:
+        limit = _quantity(max_force_error, "force", "max_force_error")
+        ok = cand[cand["max_force_error"] <= limit]
+        if ok.empty:
+            raise ProblemError("<python>", "max_force_error", f"a limit the front reaches (its least is "
+                               f"{cand['max_force_error'].min():.4g} N)", f"{limit:.4g} N")
+        return ok.loc[ok["spring_energy_max"].idxmin()]
+    limit = _quantity(spring_energy_max, "energy", "spring_energy_max")
+    ok = cand[cand["spring_energy_max"] <= limit * (1 + 1e-9)]
+    if ok.empty:
+        raise ProblemError("<python>", "spring_energy_max", f"a limit the front reaches (its least is "
+                           f"{cand['spring_energy_max'].min():.4g} J)", f"{limit:.4g} J")
+    return ok.loc[ok["max_force_error"].idxmin()]
+
+
+def problem_of(row, base: Problem, front: bool) -> Problem:
+    """The problem of a row: the base problem with the row's inputs and its design."""
+    from synth.problem.axes import sweepable_keys
+    from synth.problem.schema import DESIGN_PARAMETERS
+    from synth.units import si_text
+
+    kinds = sweepable_keys()
+    values = {}
+    for key in row.index:
+        if "." in key and not key.startswith("margin."):
+            kind = kinds[key]
+            v = row[key]
+            values[key] = int(v) if kind == "int" else float(v) if kind == "float" else si_text(float(v), kind)
+    if front:
+        values["objective.minimise"] = "force_error"
+    for name, kind in DESIGN_PARAMETERS.items():
+        values[f"design.{name}"] = si_text(float(row[name]), kind)
+    return base.with_values(values)
+
+
+def pick(df, knee: bool = False, max_force_error=None, spring_energy_max=None, problem=None) -> Problem:
+    """The Problem of one point of a sweep table, with its design filled in.
+
+    Parameters
+    ----------
+    df : DataFrame
+        A table of :func:`synth.sweep` (or its rows of one front).
+    knee : bool
+        The knee of the front (the point farthest below the line joining its ends, both objectives
+        scaled to 0..1).
+    max_force_error : float or str
+        The least spring energy among the points within this max force error (N, or "30 N").
+    spring_energy_max : float or str
+        The least max force error among the points within this spring energy (J, or "40 J").
+    problem : Problem, optional
+        The swept problem (default: the one the table keeps in ``df.attrs["synth"]``).
+
+    Returns
+    -------
+    Problem
+        The point's problem (its swept inputs set) with ``[design]`` the point's design, ready for
+        ``synth.evaluate``, ``synth.verify`` and ``synth.export``.
+    """
+    from synth.api import load
+
+    meta = df.attrs.get("synth", {})
+    base = load(problem if problem is not None else meta.get("problem"))
+    row = choose(df, knee, max_force_error, spring_energy_max)
+    return problem_of(row, base, bool(meta.get("front", "objective.spring_energy_max" in df.columns)))

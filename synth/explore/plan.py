@@ -1,0 +1,225 @@
+"""The plan of a sweep: its grid points, the fronts at each, the anchors that bound them, the chains.
+
+The grid is the cartesian product of the ``vary`` axes (the last axis varies fastest). With a front,
+each grid point (a *group*) has ``front`` points along the spring-energy cap, from the least spring
+energy that meets the requirements (the *low anchor*: minimise the spring energy) to the spring
+energy of the least force error (the *high anchor*: minimise the force error without a cap), or over
+``front_range``. Each front point minimises the max force error under its cap.
+
+Points are solved in *chains* of at most ``chain`` points, one after another, each warm-started from
+its neighbour; chains run in parallel. The chains depend on the sweep alone (never on the number of
+workers), so any runner, resumed or not, gives the same table. A front's first chain climbs from the
+low anchor's design and its last chain descends from the high anchor's; a chain between them (a long
+front) and every chain of a grid starts with the multistart of ``synth solve``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from synth.optimise.nlp import structure_of
+from synth.optimise.variables import NAMES
+from synth.problem.types import Problem, SweepSpec
+from synth.requirements import DEFAULT, Registry
+
+CAP = "objective.spring_energy_max"
+
+
+def problem_key(problem: Problem) -> str:
+    """A hash of a problem's content (the tables it writes)."""
+    text = json.dumps(problem.to_dict(), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def synthesis_only(problem: Problem) -> Problem:
+    """The problem without what the synthesis does not read (dynamics, scenarios, plant,
+    verification, tolerances, sweep): what a sweep's points are solved from (smaller to send to a
+    worker, quicker to validate)."""
+    from synth.problem.types import ControllerSpec, Tolerances, Verification
+
+    return problem.replace(dynamics=None, scenarios=(), plant=None, verification=Verification(),
+                           controller=ControllerSpec(), tolerances=Tolerances(), sweep=SweepSpec(), extras={})
+
+
+@dataclass
+class Group:
+    """A grid point: its inputs, its problem and (with a front) its caps."""
+
+    index: int
+    inputs: dict
+    problem: Problem
+    caps: tuple | None = None
+    anchors: dict = field(default_factory=dict)  # "lo"/"hi" -> anchor record
+
+
+@dataclass(frozen=True)
+class Chain:
+    """Points solved one after another: ids, problems, the program's build problem and key, and the
+    design the first point starts from (None: the multistart)."""
+
+    ids: tuple
+    problems: tuple
+    build: Problem
+    build_key: str
+    start: tuple | None = None
+
+
+class Plan:
+    """The points, anchors and chains of a sweep (see the module docstring)."""
+
+    def __init__(self, problem: Problem, spec: SweepSpec, registry: Registry = DEFAULT):
+        self.problem = problem
+        self.spec = spec
+        self.registry = registry
+        self.axes = tuple(spec.vary)
+        self._builds: dict = {}
+        self.groups = []
+        values = [ax.values for ax in self.axes]
+        synthesis = synthesis_only(problem)
+        for i, combo in enumerate(itertools.product(*values) if values else [()]):
+            inputs = {ax.key: v for ax, v in zip(self.axes, combo)}
+            p = synthesis.with_values({ax.key: ax.text(v) for ax, v in zip(self.axes, combo)}) if combo else synthesis
+            if spec.front and p.objective.minimise != "force_error":
+                p = p.replace(objective=dataclasses.replace(p.objective, minimise="force_error"))
+            self.groups.append(Group(i, inputs, p))
+        if spec.front and spec.front_range is not None:
+            for g in self.groups:
+                g.caps = tuple(np.linspace(spec.front_range[0], spec.front_range[1], spec.front).tolist())
+
+    # -- ids and counts ---------------------------------------------------------------------------
+    def point_ids(self, group: Group) -> list:
+        if not self.spec.front:
+            return [f"g{group.index}"]
+        return [f"g{group.index}.f{j}" for j in range(self.spec.front)]
+
+    @property
+    def needs_anchors(self) -> bool:
+        return bool(self.spec.front) and self.spec.front_range is None
+
+    @property
+    def total(self) -> int:
+        """Tasks of the whole sweep (points and anchors)."""
+        per = self.spec.front or 1
+        return len(self.groups) * (per + (2 if self.needs_anchors else 0))
+
+    def rows(self) -> list:
+        """(id, group, inputs) of every row of the table, in table order."""
+        out = []
+        for g in self.groups:
+            for j, pid in enumerate(self.point_ids(g)):
+                inputs = dict(g.inputs)
+                if self.spec.front:
+                    inputs[CAP] = g.caps[j] if g.caps is not None else math.nan
+                out.append((pid, g, inputs))
+        return out
+
+    # -- programs ---------------------------------------------------------------------------------
+    def build_of(self, problem: Problem) -> tuple[Problem, str]:
+        """The build problem of a problem's structure (the first met) and its key."""
+        key = (structure_of(problem, self.registry), problem.solver.samples, problem.solver.tolerance)
+        if key not in self._builds:
+            self._builds[key] = (problem, problem_key(problem))
+        return self._builds[key]
+
+    def structure_key(self, problem: Problem):
+        return (structure_of(problem, self.registry), problem.solver.samples, problem.solver.tolerance)
+
+    # -- anchors ----------------------------------------------------------------------------------
+    def anchor_problems(self, group: Group) -> dict:
+        """The two anchors of a group's front: lo (least spring energy), hi (least force error, no cap)."""
+        p, obj = group.problem, group.problem.objective
+        return {"lo": p.replace(objective=dataclasses.replace(obj, minimise="spring_energy", spring_energy_max=None)),
+                "hi": p.replace(objective=dataclasses.replace(obj, spring_energy_max=None))}
+
+    def set_anchors(self, group: Group, anchors: dict) -> None:
+        """Give a group its anchors' records; the caps follow when both are optimal."""
+        group.anchors = dict(anchors)
+        lo, hi = anchors["lo"], anchors["hi"]
+        if lo["status"] == hi["status"] == "optimal":
+            e_lo, e_hi = lo["spring_energy_max"], max(hi["spring_energy_max"], lo["spring_energy_max"])
+            group.caps = tuple(np.linspace(e_lo, e_hi, self.spec.front).tolist())
+
+    def anchor_status(self, group: Group) -> str | None:
+        """Why a group has no front (its anchors' status), or None."""
+        if group.caps is not None:
+            return None
+        lo, hi = group.anchors.get("lo"), group.anchors.get("hi")
+        if lo is None or hi is None:
+            return None
+        return "infeasible" if "infeasible" in (lo["status"], hi["status"]) else "failed"
+
+    # -- chains -----------------------------------------------------------------------------------
+    def _point_problem(self, group: Group, j: int) -> Problem:
+        if not self.spec.front:
+            return group.problem
+        p = group.problem
+        return p.replace(objective=dataclasses.replace(p.objective, spring_energy_max=float(group.caps[j])))
+
+    def chains(self, groups=None) -> list:
+        """The chains of the given groups (default: all); a front's only once its caps are known."""
+        groups = self.groups if groups is None else groups
+        L = self.spec.chain
+        out = []
+        if self.spec.front:
+            for g in groups:
+                if g.caps is None:
+                    continue
+                ids = self.point_ids(g)
+                probs = [self._point_problem(g, j) for j in range(len(ids))]
+                segments = np.array_split(np.arange(len(ids)), math.ceil(len(ids) / L))
+                for s, seg in enumerate(segments):
+                    order, start = list(seg), None
+                    if g.anchors:
+                        if len(segments) == 1 or s == len(segments) - 1:
+                            order, start = order[::-1], tuple(g.anchors["hi"]["design"])
+                        elif s == 0:
+                            start = tuple(g.anchors["lo"]["design"])
+                    out.append(self._chain([ids[j] for j in order], [probs[j] for j in order], start))
+            return out
+        # a grid: runs along the last axis with one structure, cut at the chain length
+        run = []
+        last = len(self.axes[-1].values) if self.axes else 1
+        for g in groups:
+            pid = self.point_ids(g)[0]
+            if run and (g.index % last == 0 or len(run) == L
+                        or self.structure_key(run[-1][1]) != self.structure_key(g.problem)):
+                out.append(self._chain([r[0] for r in run], [r[1] for r in run], None))
+                run = []
+            run.append((pid, g.problem))
+        if run:
+            out.append(self._chain([r[0] for r in run], [r[1] for r in run], None))
+        return out
+
+    def _chain(self, ids, problems, start) -> Chain:
+        build, key = self.build_of(problems[0])
+        return Chain(tuple(ids), tuple(problems), build, key, start)
+
+
+def next_step(chain: Chain, records: dict):
+    """The next point of a chain to solve, given the finished records: (index, warm, start), or None.
+
+    The point after a finished one starts warm from its raw result; when that result cannot seed a
+    warm start (its solve was refined or started afresh), from its design; after a point that did
+    not solve, with the multistart.
+    """
+    for k, pid in enumerate(chain.ids):
+        if pid not in records:
+            break
+    else:
+        return None
+    if k == 0:
+        return 0, None, chain.start
+    prev = records[chain.ids[k - 1]]
+    if prev.get("warm"):
+        return k, prev["warm"], None
+    row = prev.get("row") or {}
+    if row.get("status") == "optimal":
+        return k, None, tuple(float(row[n]) for n in NAMES)
+    return k, None, None

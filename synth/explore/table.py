@@ -1,0 +1,101 @@
+"""The sweep table: one row per point, its columns and units, the non-dominated points.
+
+Columns, in order: the swept inputs (dotted problem-file keys, SI), ``status``, the two objectives
+``max_force_error`` (N) and ``spring_energy_max`` (J) of the dense re-check, the design
+(``T_prime, q_st, k, l0, l_st, e, r, d, L_tor, phi, n_springs, R``, SI), the margin of every
+requirement of the registry (``margin.<name>``, SI, NaN where the problem does not ask for it),
+``iterations`` and ``solve_time_s``; then ``passed`` (every dense check holds), ``pareto`` (not
+dominated in both objectives within its group: the points of one front, or of the whole grid),
+``warm_started``, ``refinements``, ``ipopt_status`` and ``point`` (the point's id).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from synth.explore.plan import Plan
+from synth.explore.point import DESIGN_COLUMNS
+
+OBJECTIVES = ("max_force_error", "spring_energy_max")
+_DESIGN_UNITS = {"T_prime": "N*m/rad", "q_st": "rad", "k": "N/m", "l0": "m", "l_st": "m", "e": "m", "r": "m",
+                 "d": "m", "L_tor": "m", "phi": "rad", "n_springs": "1", "R": "m"}
+
+
+@functools.lru_cache(maxsize=1)
+def column_units() -> dict:
+    """SI units of the columns that have one (inputs by their key, margins by their requirement)."""
+    from synth.problem.axes import sweepable_keys
+    from synth.requirements import DEFAULT
+    from synth.units import KINDS
+
+    out = {"max_force_error": "N", "spring_energy_max": "J", "solve_time_s": "s", **_DESIGN_UNITS}
+    for key, kind in sweepable_keys().items():
+        out[key] = KINDS[kind].si if kind in KINDS else "1"
+    for r in DEFAULT:
+        out[f"margin.{r.name}"] = r.unit
+    return out
+
+
+def non_dominated(energy, error, ok) -> np.ndarray:
+    """Mask of the points (among ``ok``) that no other point beats in both objectives (lower is
+    better; a tie in one and better in the other dominates)."""
+    energy, error, ok = np.asarray(energy, float), np.asarray(error, float), np.asarray(ok, bool)
+    out = np.zeros(len(energy), bool)
+    idx = np.flatnonzero(ok & np.isfinite(energy) & np.isfinite(error))
+    for i in idx:
+        e, f = energy[i], error[i]
+        others = idx[idx != i]
+        dominated = np.any((energy[others] <= e) & (error[others] <= f) & ((energy[others] < e) | (error[others] < f)))
+        out[i] = not dominated
+    return out
+
+
+def frame(plan: Plan, records: dict):
+    """The table of a finished plan (see the module docstring)."""
+    import pandas as pd
+
+    rows = []
+    names = plan.registry.names
+    for pid, group, inputs in plan.rows():
+        rec = records.get(pid)
+        if rec is not None:
+            row = dict(rec["row"])
+        else:  # no front at this grid point: its anchors say why
+            row = {"status": plan.anchor_status(group) or "failed", "passed": False, "warm_started": False,
+                   "refinements": 0, "ipopt_status": "", "iterations": 0, "solve_time_s": 0.0}
+            for c in (*OBJECTIVES, *DESIGN_COLUMNS, *(f"margin.{n}" for n in names)):
+                row[c] = math.nan
+        rows.append({**inputs, **row, "point": pid, "_group": group.index})
+    inputs = [ax.key for ax in plan.axes] + (["objective.spring_energy_max"] if plan.spec.front else [])
+    order = inputs + ["status", *OBJECTIVES, *DESIGN_COLUMNS, *(f"margin.{n}" for n in names), "iterations",
+                      "solve_time_s", "passed", "pareto", "warm_started", "refinements", "ipopt_status", "point"]
+    df = pd.DataFrame(rows)
+    df["pareto"] = False
+    ok = (df["status"] == "optimal") & df["passed"].astype(bool)
+    groups = df["_group"] if plan.spec.front else np.zeros(len(df), int)
+    for gval in np.unique(groups):
+        sel = np.asarray(groups == gval)
+        mask = non_dominated(df.loc[sel, "spring_energy_max"], df.loc[sel, "max_force_error"], ok[sel])
+        df.loc[sel, "pareto"] = mask
+    df = df[order]
+    for c in ("passed", "pareto", "warm_started"):
+        df[c] = df[c].astype(bool)
+    for c in ("iterations", "refinements"):
+        df[c] = df[c].astype(int)
+    return df.reset_index(drop=True)
+
+
+def pareto_points(df) -> list:
+    """The non-dominated points as the ``--json`` contract lists them, lowest spring energy first."""
+    inputs = [c for c in df.columns if "." in c and not c.startswith("margin.")]
+    out = []
+    for _, r in df[df["pareto"]].sort_values([c for c in inputs if c != "objective.spring_energy_max"]
+                                             + ["spring_energy_max"]).iterrows():
+        entry = {"spring_energy_max": float(r["spring_energy_max"]), "max_force_error": float(r["max_force_error"]),
+                 "status": r["status"]}
+        entry.update({k: float(r[k]) for k in inputs})
+        out.append(entry)
+    return out

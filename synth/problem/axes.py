@@ -1,0 +1,186 @@
+"""Sweep axes: a problem-file key and the values it takes, ``NAME=START:STOP:COUNT`` or ``NAME=V1,V2,...``.
+
+NAME is a problem-file key, dotted (``envelope.torsion_bar_length_max``) or short
+(``torsion_bar_length_max``, ``spring_energy_max``, ``min_stiffness``, ``count``, ``phi``): a short
+name is looked up in the sections that shape the synthesis, in the order of :data:`SECTIONS_ORDER`
+(so ``phi`` is the fixed variable ``variables.phi``). START and STOP may carry units (``20J``,
+``350 mm``); a bare number is SI. COUNT points are spaced evenly from START to STOP; a whole-number
+key (``count``) needs whole steps. Errors are :class:`~synth.errors.ProblemError` (one line).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from synth.errors import ProblemError
+from synth.problem.schema import DESIGN_PARAMETERS, SECTIONS
+from synth.units import KINDS, UnitParseError, si_text, to_si
+
+#: Sections whose keys a sweep may vary, in the order short names are looked up.
+SECTIONS_ORDER = ("requirements", "envelope", "torsion_bar", "springs", "objective", "variables", "solver")
+#: Most values one axis may take.
+MAX_COUNT = 10_000
+_NUMERIC = ("int", "float", "stiffness", "variable")
+_EXAMPLES = "spring_energy_max, torsion_bar_length_max, min_stiffness, count, phi, or a dotted key"
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept key.
+
+    Attributes
+    ----------
+    key : the dotted problem-file key (``"envelope.torsion_bar_length_max"``)
+    values : the values it takes, SI (ints for a whole-number key)
+    kind : the units kind of the values (``"length"``), or ``"int"`` / ``"float"``
+    """
+
+    key: str
+    values: tuple
+    kind: str
+
+    @property
+    def name(self) -> str:
+        """The short name (the key's last part)."""
+        return self.key.rpartition(".")[2]
+
+    def text(self, value) -> str | int | float:
+        """A value as a problem file writes it (with its SI unit)."""
+        if self.kind == "int":
+            return int(value)
+        if self.kind == "float":
+            return float(value)
+        return si_text(float(value), self.kind)
+
+    def spec(self) -> str:
+        """The axis as ``KEY=V1,V2,...`` (SI text), which :func:`parse_axis` reads back."""
+        return f"{self.key}=" + ",".join(str(self.text(v)) for v in self.values)
+
+
+def sweepable_keys() -> dict:
+    """Every key a sweep may vary: dotted key -> units kind."""
+    out = {}
+    for section in SECTIONS_ORDER:
+        for key, spec in SECTIONS[section].items():
+            kind = _kind(section, key, spec.kind)
+            if kind is not None:
+                out[f"{section}.{key}"] = kind
+    return out
+
+
+def _kind(section, key, kind):
+    if kind == "variable":
+        return DESIGN_PARAMETERS[key]
+    if kind == "stiffness":
+        return "force_stiffness"
+    if kind in KINDS or kind in ("int", "float"):
+        return kind
+    return None
+
+
+def resolve(name: str, file="<command line>", where="--vary") -> tuple[str, str]:
+    """(dotted key, units kind) of a short or dotted key name."""
+    from synth.problem.loader import suggest
+
+    keys = sweepable_keys()
+    if not isinstance(name, str) or not name:
+        raise ProblemError(file, where, f"a problem-file key to vary ({_EXAMPLES})", repr(name)[:80])
+    if "." in name:
+        if name in keys:
+            return name, keys[name]
+    else:
+        for section in SECTIONS_ORDER:
+            if f"{section}.{name}" in keys:
+                return f"{section}.{name}", keys[f"{section}.{name}"]
+    shorts = sorted({k.rpartition(".")[2] for k in keys})
+    raise ProblemError(file, where, f"a problem-file key to vary ({_EXAMPLES}){suggest(name, shorts + list(keys))}",
+                       f"the unknown key {name[:64]!r}")
+
+
+def _value(text, kind, file, where, key):
+    if isinstance(text, (int, float)) and not isinstance(text, bool):
+        value = float(text)
+    elif isinstance(text, str):
+        s = text.strip()
+        try:
+            value = float(s)
+        except ValueError:
+            if kind in ("int", "float"):
+                raise ProblemError(file, where, f"a number for {key}", repr(text)[:80]) from None
+            try:
+                value = to_si(s, kind)
+            except UnitParseError as err:
+                raise ProblemError(file, where, f"{key}: {err.expected}", err.found) from None
+    else:
+        raise ProblemError(file, where, f"a value for {key}", repr(text)[:80])
+    if not math.isfinite(value):
+        raise ProblemError(file, where, f"a finite value for {key}", repr(text)[:80])
+    if kind == "int":
+        if value != int(value):
+            raise ProblemError(file, where, f"a whole number for {key}", repr(text)[:80])
+        return int(value)
+    return value
+
+
+def _check_range(key, values, file, where):
+    section, _, name = key.partition(".")
+    spec = SECTIONS[section][name]
+    for v in values:
+        if not spec.admits(v):
+            raise ProblemError(file, where, f"values of {key} {spec.range_text()}".strip(), f"{v:g} (SI)")
+
+
+def parse_axis(text, file="<command line>", where="--vary") -> Axis:
+    """An axis from ``NAME=START:STOP:COUNT`` or ``NAME=V1,V2,...`` (see the module docstring)."""
+    form = "NAME=START:STOP:COUNT or NAME=V1,V2,..."
+    if not isinstance(text, str) or text.count("=") != 1:
+        raise ProblemError(file, where, form, repr(text)[:80])
+    name, _, rest = text.partition("=")
+    key, kind = resolve(name.strip(), file, where)
+    return axis(key, rest.strip(), file, where, kind)
+
+
+def axis(key: str, values, file="<python>", where="vary", kind: str | None = None) -> Axis:
+    """An axis of a resolved key from ``"START:STOP:COUNT"``, ``"V1,V2,..."`` or a list of values
+    (numbers SI, or strings with units)."""
+    if kind is None:
+        key, kind = resolve(key, file, where)
+    if isinstance(values, str) and ":" in values:
+        parts = values.split(":")
+        if len(parts) != 3:
+            raise ProblemError(file, where, f"{key}: START:STOP:COUNT", repr(values)[:80])
+        try:
+            count = int(parts[2].strip())
+        except ValueError:
+            raise ProblemError(file, where, f"{key}: a whole COUNT of points in START:STOP:COUNT",
+                               repr(parts[2].strip())[:40]) from None
+        if not 1 <= count <= MAX_COUNT:
+            raise ProblemError(file, where, f"{key}: a COUNT between 1 and {MAX_COUNT}", str(count))
+        start, stop = (_value(p, kind, file, where, key) for p in parts[:2])
+        if count == 1:
+            if start != stop:
+                raise ProblemError(file, where, f"{key}: START = STOP for one point (or COUNT >= 2)",
+                                   repr(values)[:80])
+            vals = (start,)
+        elif start == stop:
+            raise ProblemError(file, where, f"{key}: START different from STOP for {count} points", repr(values)[:80])
+        elif kind == "int":
+            step, rem = divmod(stop - start, count - 1)
+            if rem:
+                raise ProblemError(file, where, f"{key}: whole-number steps (STOP - START divisible by COUNT - 1)",
+                                   repr(values)[:80])
+            vals = tuple(start + i * step for i in range(count))
+        else:
+            vals = tuple(start + (stop - start) * i / (count - 1) for i in range(count))
+            vals = vals[:-1] + (stop,)
+    else:
+        items = values.split(",") if isinstance(values, str) else list(values) \
+            if isinstance(values, (list, tuple)) else [values]
+        if not 1 <= len(items) <= MAX_COUNT or (isinstance(values, str) and not values.strip()):
+            raise ProblemError(file, where, f"{key}: 1 to {MAX_COUNT} values", repr(values)[:80])
+        vals = tuple(_value(v, kind, file, where, key) for v in items)
+        if len(set(vals)) != len(vals):
+            raise ProblemError(file, where, f"{key}: distinct values", repr(values)[:80])
+    _check_range(key, vals, file, where)
+    return Axis(key, vals, kind)
