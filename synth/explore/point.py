@@ -97,21 +97,46 @@ def _row(problem, registry, status, design, metrics, checks, iterations, seconds
     return row
 
 
+def _lean_solve(problem, program, warm=None, starts=None):
+    """A warm re-solve, or the best of cold solves from ``starts``, then the dense re-check with
+    refinement: (final program, raw result, Recheck, refinements, iterations), or None with the
+    iterations spent when no solve converged or the re-check still fails (then :func:`solve` decides)."""
+    if warm is not None:
+        results = [program.solve(None, problem, warm={k: np.asarray(v, float) for k, v in warm.items()})]
+    else:
+        results = [program.solve(x, problem) for x in starts]
+    iterations = sum(r["iterations"] for r in results)
+    ok = [r for r in results if r["success"]]
+    if not ok:
+        return None, iterations
+    best = min(ok, key=lambda r: r["f"])
+    final, best, rc, refinements, more = refine(problem, program, best, _lean)
+    if not rc.passed:
+        return None, iterations + more
+    return (final, best, rc, refinements), iterations + more
+
+
 def solve_point(problem: Problem, program: LSMProgram, warm: dict | None = None, start=None,
                 registry: Registry = DEFAULT) -> tuple[dict, dict | None]:
-    """Solve one point: (its row, the raw result its neighbour may warm-start from, or None)."""
+    """Solve one point: (its row, the raw result its neighbour may warm-start from, or None).
+
+    Warm from ``warm`` (a neighbour's raw result), else cold from ``start`` (a design), else from
+    the multistart points of ``synth solve``; what does not converge to a point that passes the
+    dense re-check is solved by :func:`synth.optimise.solve.solve` itself (phase one and all)."""
+    from synth.optimise.solve import repair, start_points
+    from synth.optimise.variables import variable_set
+
     t0 = time.perf_counter()
-    iterations = 0
-    if warm is not None:
-        raw = program.solve(None, problem, warm={k: np.asarray(v, float) for k, v in warm.items()})
-        iterations += raw["iterations"]
-        if raw["success"]:
-            final, best, rc, refinements, more = refine(problem, program, raw, _lean)
-            iterations += more
-            if rc.passed:
-                row = _row(problem, registry, "optimal", rc.design, rc.metrics, rc.checks, iterations,
-                           time.perf_counter() - t0, True, refinements, best["status"])
-                return row, (_warm_of(best) if final is program else None)
+    vs = variable_set(problem)
+    starts = None
+    if warm is None:
+        starts = start_points(problem, vs) if start is None else [repair(np.asarray(start, float), problem, vs)]
+    done, iterations = _lean_solve(problem, program, warm, starts)
+    if done is not None:
+        final, best, rc, refinements = done
+        row = _row(problem, registry, "optimal", rc.design, rc.metrics, rc.checks, iterations,
+                   time.perf_counter() - t0, warm is not None, refinements, best["status"])
+        return row, (_warm_of(best) if final is program else None)
     starts = None if start is None else [np.asarray(start, float)]
     sol = solve(problem, program=program, registry=registry, starts=starts)
     m = sol.evaluation.metrics
@@ -127,12 +152,10 @@ def run_task(task: Task, registry: Registry | None = None) -> dict:
     registry = DEFAULT if registry is None else registry
     program = program_for(task.build, task.build_key, registry)
     if task.kind == "anchor":
-        t0 = time.perf_counter()
-        sol = solve(task.problem, program=program, registry=registry)
-        m = sol.evaluation.metrics
+        row, _ = solve_point(task.problem, program, None, None, registry)
         return {"id": task.id, "anchor": {
-            "status": sol.status, "max_force_error": m["max_force_error"], "spring_energy_max": m["spring_energy_max"],
-            "design": [float(getattr(sol.design, n)) for n in NAMES], "iterations": sol.iterations,
-            "solve_time_s": time.perf_counter() - t0, "message": sol.message}}
+            "status": row["status"], "max_force_error": row["max_force_error"],
+            "spring_energy_max": row["spring_energy_max"], "design": [float(row[n]) for n in NAMES],
+            "iterations": row["iterations"], "solve_time_s": row["solve_time_s"]}}
     row, warm = solve_point(task.problem, program, task.warm, task.start, registry)
     return {"id": task.id, "row": row, "warm": warm}

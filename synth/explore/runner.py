@@ -129,6 +129,35 @@ def runner_for(plan: Plan, workers=None, scheduler=None, registry=DEFAULT, clien
     return PoolRunner(n)
 
 
+class _Interrupts:
+    """Notes Ctrl-C (SIGINT) while a sweep runs, also where a C extension swallows the
+    KeyboardInterrupt or turns it into another error (CasADi does, inside IPOPT and its calls): the
+    driver then stops after the task, without journalling a result the interrupt may have spoilt."""
+
+    def __init__(self):
+        self.hit = False
+        self._old = None
+
+    def _handler(self, signum, frame):
+        self.hit = True
+        raise KeyboardInterrupt
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+        return False
+
+
 def drive(plan: Plan, runner, journal=None, progress=None) -> dict:
     """Run every task of a plan that the journal does not hold yet; returns every record by id.
 
@@ -136,6 +165,16 @@ def drive(plan: Plan, runner, journal=None, progress=None) -> dict:
     submitted when its neighbour has finished, warm-started from it. Each finished task is
     appended to the journal before anything else happens.
     """
+    with _Interrupts() as interrupts:
+        try:
+            return _drive(plan, runner, journal, progress, interrupts)
+        except BaseException as err:
+            if interrupts.hit and not isinstance(err, KeyboardInterrupt):
+                raise KeyboardInterrupt from err
+            raise
+
+
+def _drive(plan: Plan, runner, journal, progress, interrupts) -> dict:
     records = dict(journal.load()) if journal is not None else {}
     if progress is not None and records:
         progress(len(records))
@@ -182,6 +221,8 @@ def drive(plan: Plan, runner, journal=None, progress=None) -> dict:
         while in_flight:
             result = runner.next_result()
             in_flight -= 1
+            if interrupts.hit:  # the result of an interrupted task is not kept
+                raise KeyboardInterrupt
             records[result["id"]] = result
             if journal is not None:
                 journal.append(result)

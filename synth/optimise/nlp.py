@@ -465,6 +465,10 @@ class LSMProgram:
         sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p, **args)
         elapsed = time.perf_counter() - t0
         stats = solver.stats()
+        if stats["return_status"] == "NonIpopt_Exception_Thrown":
+            # CasADi turns Ctrl-C during IPOPT into this status and swallows the KeyboardInterrupt
+            # (the NLP's own functions throw nothing else): give it back to the caller
+            raise KeyboardInterrupt
         xs = np.asarray(sol["x"]).ravel()
         return {
             "x": xs, "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel(),
