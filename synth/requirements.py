@@ -372,7 +372,8 @@ def _dense_values(registry, where, design: Design, ctx: Context, q: np.ndarray):
         from synth.jit import call_buffered
 
         F = _mapped_values(registry, where, q.size)
-        out = call_buffered(F, [q.reshape(1, -1), np.asarray(design_vector(design), float), ctx.vector()])[0]
+        p = np.array([getattr(design, name) for name in DESIGN_VECTOR_FIELDS], float)  # no DM on the way
+        out = call_buffered(F, [q.reshape(1, -1), p, ctx.vector()])[0]
     return out, slices
 
 

@@ -16,6 +16,7 @@ CASES = {
                        "objective_slsqp"},
     "bench_simulate.py": {"realtime_factor", "grid_seconds"},
     "bench_tolerances.py": {"samples", "mc_ms", "worst_case_ms", "baseline_ms_per_10000", "ratio_baseline_over_mc"},
+    "bench_sweep.py": {"points", "seconds", "seconds_one_process", "hypervolume", "pymoo_seconds", "pymoo_hypervolume"},
 }
 
 
@@ -28,3 +29,5 @@ def test_benchmark_prints_its_contract(script):
     assert CASES[script] <= set(obj)
     if script == "bench_solve.py":
         assert obj["objective_slsqp"] == pytest.approx(obj["objective"], rel=1e-3)
+    if script == "bench_sweep.py":
+        assert obj["points"] == 50 and obj["points_passed"] == 50 and obj["same_table_one_process"]

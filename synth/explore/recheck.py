@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector, design_vector
+from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector
 from synth.requirements import DEFAULT, MEASURES, Context, Registry, evaluate_checks, grid
 
 #: The objectives of a sweep: column name -> (measure, absolute value).
@@ -60,8 +60,8 @@ def objectives(problem, design: Design, points: int) -> dict:
     from synth.jit import call_buffered
 
     q = grid(problem, "stroke", points)
-    out = call_buffered(_measures_function(points), [q.reshape(1, -1), np.asarray(design_vector(design), float),
-                                                     Context.of(problem).vector()])[0]
+    p = np.array([getattr(design, name) for name in DESIGN_VECTOR_FIELDS], float)
+    out = call_buffered(_measures_function(points), [q.reshape(1, -1), p, Context.of(problem).vector()])[0]
     return {name: float(np.max(np.abs(out[i]) if absolute else out[i]))
             for i, (name, (_, absolute)) in enumerate(OBJECTIVES.items())}
 
