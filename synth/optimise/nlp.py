@@ -418,7 +418,15 @@ class LSMProgram:
         lo, hi = self._limits(problem)
         v_lo, v_hi = vs.lower.copy(), vs.upper.copy()
         for i, k in self._bound_index:
-            v_lo[k], v_hi[k] = max(v_lo[k], lo[i]), min(v_hi[k], hi[i])
+            a, b = max(v_lo[k], lo[i]), min(v_hi[k], hi[i])
+            if a > b:  # the limit misses the variable's own range: by round-off, keep the variable's
+                r, limit = self.active[i]
+                tol = r.tolerance(problem, float(r.limit(problem)))
+                if lo[i] > v_hi[k] and lo[i] - v_hi[k] <= tol:
+                    a = v_hi[k]
+                elif hi[i] < v_lo[k] and v_lo[k] - hi[i] <= tol:
+                    b = v_lo[k]
+            v_lo[k], v_hi[k] = a, b
         n_extra = len(self.extra_names)
         lbx = np.concatenate([v_lo / self.variables.scale, np.zeros(n_extra)])
         ubx = np.concatenate([v_hi / self.variables.scale, np.full(n_extra, INF)])
