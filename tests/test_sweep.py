@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import signal
 import subprocess
 import sys
@@ -19,7 +18,7 @@ from synth.cli import main
 from synth.errors import ProblemError
 from synth.explore.front import knee_index
 from synth.explore.table import non_dominated
-from tests.conftest import EXAMPLE, PROBLEMS, ROOT, write_problem
+from tests.conftest import EXAMPLE, PROBLEMS, write_problem
 
 PAPER = PROBLEMS / "liu2018.toml"
 #: Columns that differ from run to run (wall time).
@@ -302,6 +301,12 @@ def test_bad_vary_exits_2_with_one_line(tmp_path, capsys, option, key):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and key in err and "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+def test_nothing_to_sweep_exits_2(tmp_path, capsys):
+    assert main(["sweep", str(PAPER), "--front", "0", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--front" in err
 
 
 @pytest.mark.parametrize("section,key", [

@@ -68,6 +68,9 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
             changes[name] = value
     spec = dataclasses.replace(spec, **changes)
     if not spec.vary and not spec.front:
+        if front is not None:
+            raise ProblemError(file, "--front", "something to sweep: --vary NAME=START:STOP:COUNT or --front N >= 1",
+                               f"front {front} and no axis")
         spec = dataclasses.replace(spec, front=DEFAULT_FRONT)
     return problem.replace(sweep=spec).sweep  # validated with the problem
 

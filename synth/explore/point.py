@@ -11,6 +11,7 @@ cold start from a given design).
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -33,6 +34,7 @@ KEEP = 16
 WARM_FIELDS = ("x", "lam_x", "lam_g", "design_si")
 
 _PROGRAMS: OrderedDict = OrderedDict()
+_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -148,8 +150,15 @@ def solve_point(problem: Problem, program: LSMProgram, warm: dict | None = None,
 
 
 def run_task(task: Task, registry: Registry | None = None) -> dict:
-    """Run a task in this process: ``{"id", "row", "warm"}`` of a point, ``{"id", "anchor"}`` of an anchor."""
-    registry = DEFAULT if registry is None else registry
+    """Run a task in this process: ``{"id", "row", "warm"}`` of a point, ``{"id", "anchor"}`` of an anchor.
+
+    Tasks of one process run one at a time (a Dask worker with several threads shares its programs,
+    whose solvers are not for concurrent calls)."""
+    with _LOCK:
+        return _run_task(task, DEFAULT if registry is None else registry)
+
+
+def _run_task(task: Task, registry: Registry) -> dict:
     program = program_for(task.build, task.build_key, registry)
     if task.kind == "anchor":
         row, _ = solve_point(task.problem, program, None, None, registry)

@@ -86,8 +86,16 @@ class DaskRunner:
     def __init__(self, client, registry=DEFAULT):
         from distributed import Client
 
+        from synth.errors import ProblemError
+
         self._own = not isinstance(client, Client)
-        self.client = Client(client) if self._own else client
+        if self._own:
+            try:
+                client = Client(client, timeout="20s")
+            except (OSError, TimeoutError, ValueError, TypeError) as err:
+                raise ProblemError("<command line>", "--scheduler", "the address of a running Dask scheduler "
+                                   "(tcp://HOST:PORT)", f"{client}: {' '.join(str(err).split())[:120]}") from None
+        self.client = client
         self.registry = registry
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
         self._pending = set()

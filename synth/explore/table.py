@@ -28,10 +28,11 @@ _DESIGN_UNITS = {"T_prime": "N*m/rad", "q_st": "rad", "k": "N/m", "l0": "m", "l_
 def column_units() -> dict:
     """SI units of the columns that have one (inputs by their key, margins by their requirement)."""
     from synth.problem.axes import sweepable_keys
+    from synth.report import DESIGN_UNITS
     from synth.requirements import DEFAULT
     from synth.units import KINDS
 
-    out = {"max_force_error": "N", "spring_energy_max": "J", "solve_time_s": "s", **_DESIGN_UNITS}
+    out = {"max_force_error": "N", "spring_energy_max": "J", "solve_time_s": "s", **DESIGN_UNITS}
     for key, kind in sweepable_keys().items():
         out[key] = KINDS[kind].si if kind in KINDS else "1"
     for r in DEFAULT:
