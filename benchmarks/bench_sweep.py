@@ -9,7 +9,9 @@ equalities (required force, rate from geometry) solved for q_st and L_tor, and e
 population in one vectorised call. Both fronts are then re-checked on the dense grid; the
 hypervolume of the points that pass it (their dense objectives) is measured against one reference
 point, 10 % beyond the NLP front's largest spring energy and largest force error.
-The compiled NLP libraries are in the disk cache (a first warm-up sweep makes sure); process
+The compiled NLP libraries are in the disk cache (a sweep in another process makes sure);
+seconds_first_call is the first sweep of this process (it loads them from disk), seconds the
+median of the next ones (the parent keeps what it loaded, the workers it forks inherit it). Process
 start-up and the problem's loading are excluded.
 
     python benchmarks/bench_sweep.py [--json] [--repeat N]
@@ -20,6 +22,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import statistics
+import subprocess
+import sys
 import time
 
 import casadi as ca
@@ -121,7 +125,12 @@ def nsga2(reduced: Reduced, seconds: float, seed: int = 1):
 def main(argv=None):
     args = arguments(__doc__, 3, argv)
     problem = synth.load(ROOT / "problems" / "liu2018.toml")
-    synth.sweep(problem, front=POINTS, workers=2)  # warm-up: every library compiled and in the cache
+    # in another process: every library compiled and in the disk cache
+    subprocess.run([sys.executable, "-c", f"import synth; synth.sweep({str(ROOT / 'problems' / 'liu2018.toml')!r}, "
+                    f"front={POINTS}, workers=2)"], check=True, capture_output=True)
+    t = time.perf_counter()
+    synth.sweep(problem, front=POINTS, workers=2)  # the first in this process: loads the libraries from disk
+    first = time.perf_counter() - t
     times, df = [], None
     for _ in range(max(1, args.repeat)):
         t = time.perf_counter()
@@ -152,6 +161,7 @@ def main(argv=None):
     pymoo_hv = hypervolume(energy, error, ref)
     out = {
         "points": len(df), "seconds": seconds, "seconds_one_process": statistics.median(one),
+        "seconds_first_call": first,
         "hypervolume": hv, "pymoo_seconds": pymoo_seconds, "pymoo_hypervolume": pymoo_hv,
         "ratio_hypervolume": hv / pymoo_hv if pymoo_hv > 0 else math.inf,
         "points_passed": int(len(ok)), "pymoo_front_points": int(len(X)), "pymoo_points_passed": passed,

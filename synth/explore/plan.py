@@ -131,6 +131,17 @@ class Plan:
     def structure_key(self, problem: Problem):
         return (structure_of(problem, self.registry), problem.solver.samples, problem.solver.tolerance)
 
+    def known_builds(self) -> list:
+        """(build problem, key) of every structure known before any solve: the anchors', and the
+        grid's (a front's own structure is known once its caps are)."""
+        out = []
+        if self.needs_anchors:
+            for g in self.groups:
+                out += [self.build_of(p) for p in self.anchor_problems(g).values()]
+        elif not self.spec.front:
+            out += [(c.build, c.build_key) for c in self.chains()]
+        return list({key: (b, key) for b, key in out}.values())
+
     # -- anchors ----------------------------------------------------------------------------------
     def anchor_problems(self, group: Group) -> dict:
         """The two anchors of a group's front: lo (least spring energy), hi (least force error, no cap)."""

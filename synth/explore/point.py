@@ -77,6 +77,20 @@ def program_for(build: Problem, key: str, registry: Registry) -> LSMProgram:
     return program
 
 
+def preload(builds, registry: Registry, dense_points) -> None:
+    """Load the programs of these (build problem, key) pairs and the dense re-check's compiled
+    functions in this process: local workers forked from it then start with them."""
+    from synth.explore.recheck import _measures_function
+    from synth.requirements import _mapped_values
+
+    for build, key in builds:
+        program_for(build, key, registry)
+    for n in set(dense_points):
+        _measures_function(n)
+        for where in ("stroke", "window"):
+            _mapped_values(registry, where, n)
+
+
 def _lean(problem, program, raw):
     return recheck(problem, program.design(raw["design_si"], problem), program.registry)
 

@@ -134,6 +134,10 @@ def runner_for(plan: Plan, workers=None, scheduler=None, registry=DEFAULT, clien
     n = workers or min(os.cpu_count() or 1, max(1, width))
     if n <= 1 or registry is not DEFAULT:  # another registry's lambdas do not travel to local workers
         return SerialRunner(registry)
+    if sys.platform.startswith("linux"):  # forked workers inherit what this process has loaded
+        from synth.explore.point import preload
+
+        preload(plan.known_builds(), registry, [g.problem.solver.dense_points for g in plan.groups])
     return PoolRunner(n)
 
 
