@@ -27,13 +27,30 @@ def load(source):
     return _load(source)
 
 
+def _checked_design(problem, design):
+    """A design given as an argument, validated as a file's [design] is (one-line ProblemError otherwise)."""
+    from synth.model.design import Design
+
+    if design is None:
+        return None
+    if not isinstance(design, Design):
+        raise ProblemError(problem.path, "design", "a synth.Design", type(design).__name__)
+    return problem.replace(design=design).design
+
+
 def evaluate(problem, design=None, points: int | None = None, registry=None):
-    """Static analysis of a design (the problem's ``[design]`` by default): an :class:`~synth.evaluation.Evaluation`."""
+    """Static analysis of a design (the problem's ``[design]`` by default): an :class:`~synth.evaluation.Evaluation`.
+
+    ``points``: angles of the dense grids (11 to 200001, default 2001).
+    """
     from synth.evaluation import DENSE_POINTS, evaluate as _evaluate
+    from synth.problem.schema import MAX_POINTS
     from synth.requirements import DEFAULT
 
     problem = load(problem)
-    return _evaluate(problem, design, points or DENSE_POINTS, registry or DEFAULT)
+    if points is not None and (isinstance(points, bool) or not isinstance(points, int) or not 11 <= points <= MAX_POINTS):
+        raise ProblemError("<python>", "points", f"a whole number from 11 to {MAX_POINTS}", repr(points)[:40])
+    return _evaluate(problem, _checked_design(problem, design), points or DENSE_POINTS, registry or DEFAULT)
 
 
 def solve(problem, registry=None, program=None, warm=None, progress=None):
@@ -67,8 +84,7 @@ def simulate(problem, design=None, scenarios=None, on_result=None):
     from synth.dynamics import simulate as _simulate
 
     problem = load(problem)
-    if design is None:
-        design = design_for(problem)[0]
+    design = _checked_design(problem, design) if design is not None else design_for(problem)[0]
     return _simulate(problem, design, scenarios, on_result=on_result)
 
 
@@ -77,7 +93,8 @@ def verify(problem, design=None, skip_simulation: bool = False, on_result=None):
     from synth.verification import verify as _verify
 
     problem = load(problem)
-    if design is None and (not skip_simulation or problem.plant is None):
+    design = _checked_design(problem, design)
+    if design is None and (not skip_simulation or problem.plant is None or problem.dynamics is not None):
         design = design_for(problem)[0]
     return _verify(problem, design, skip_simulation=skip_simulation, on_result=on_result)
 

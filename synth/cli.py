@@ -470,7 +470,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--out", metavar="DIR",
                        help="results folder in place of results/<name> (default: %(default)s)")
         p.add_argument("--force", action="store_true",
-                       help="write into a folder synth did not make (files are added, nothing else touched)")
+                       help="write into a folder synth did not make (its files moved in at the end, replacing files "
+                            "of the same names; nothing else touched)")
         p.add_argument("--quiet", action="store_true", help="no progress bar or notes on stderr")
         p.add_argument("--plots", action=argparse.BooleanOptionalAction, default=None,
                        help="draw the figures (default: yes, no with --json)")
