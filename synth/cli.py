@@ -426,7 +426,7 @@ COMMANDS = {
                "adjustment table, Monte Carlo and worst-case tolerance analysis, re-verification.\n"
                "Writes <out>/export/: sheet.json (re-evaluates with synth evaluate), sheet.md, sheet.csv,\n"
                "sheet.xlsx, sheet.pdf.\n"
-               "Exit: 0 every check passes, 1 a check fails, 2 bad input."),
+               "Exit: 0 every check passes, 1 a check fails, 2 bad input, 3 no buildable design."),
     "sweep": ("Pareto fronts and parameter sweeps over the parametric NLP",
               "The epsilon-constraint front of max force error against spring energy (--front N: N caps from\n"
               "the least spring energy that meets the requirements to that of the least force error), and grids\n"
@@ -468,7 +468,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--json", action="store_true",
                        help="print exactly one JSON object on stdout, SI units (figures only with --plots)")
         p.add_argument("--out", metavar="DIR",
-                       help="results folder in place of results/<name> (default: %(default)s)")
+                       help="results root in place of results/<name> (results/<data name> for identify)")
         p.add_argument("--force", action="store_true",
                        help="write into a folder synth did not make (its files moved in at the end, replacing files "
                             "of the same names; nothing else touched)")

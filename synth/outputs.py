@@ -140,7 +140,7 @@ def write_frequency_response(out, data: dict, title: str = "swept sine", plots: 
 
 def write_sweep(out, result, plots: bool = True) -> None:
     """sweep.parquet (the table), sweep.json (metadata: problem hash, tool version, axes, fronts,
-    columns and units), report.md, front.png (with the problem's [design] marked) and one
+    columns and units), report.md, front.png (with the problem's [design] marked; with --front) and one
     influence_<key>.png per axis."""
     import io
 
@@ -162,6 +162,8 @@ def write_sweep(out, result, plots: bool = True) -> None:
 
             m = objectives(problem, problem.design, problem.solver.dense_points)
             marks = {f"{problem.name} [design]": (m["spring_energy_max"], m["max_force_error"])}
-        out.write_figure("front.png", front_figure(df, marks, f"{problem.name}: max force error against spring energy"))
+        if result.plan.spec.front:  # a grid alone holds the energy at its cap: no front to draw
+            out.write_figure("front.png", front_figure(df, marks,
+                                                       f"{problem.name}: max force error against spring energy"))
         for ax in result.plan.axes:
             out.write_figure(f"influence_{ax.name}.png", influence_figure(df, ax.key, f"{problem.name}: {ax.key}"))

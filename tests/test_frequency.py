@@ -95,12 +95,12 @@ def test_verify_liu2018_passes_with_the_papers_controller(tmp_path):
     assert (tmp_path / "v" / "verification" / "bode.png").stat().st_size > 0
 
 
-def test_destabilising_gain_exits_1_and_says_unstable(tmp_path):
+def test_destabilising_gain_exits_1_and_says_unstable(tmp_path, capsys):
     path = write_problem(tmp_path, example_text(**{"controller.P": "P = 45"}))
-    proc = run_cli("verify", path, "--skip-simulation", "--out", tmp_path / "v", cwd=tmp_path)
-    assert proc.returncode == 1
-    assert "unstable" in proc.stderr and "unstable" in proc.stdout.lower()
-    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert main(["verify", str(path), "--skip-simulation", "--no-plots", "--out", str(tmp_path / "v")]) == 1
+    cap = capsys.readouterr()
+    assert "unstable" in cap.err and "unstable" in cap.out.lower()
+    assert len(cap.err.strip().splitlines()) == 1 and "Traceback" not in cap.err
 
 
 def test_failed_requirement_is_named_with_its_shortfall(tmp_path, capsys):
@@ -137,26 +137,32 @@ def test_model_plant_is_g1_when_no_plant_is_given(example):
     assert complex(r.plant_tf(s)) == pytest.approx(complex(g1(example.design, example.dynamics)(s)))
 
 
-def test_tune_reaches_the_papers_bandwidth_at_its_margins():
+@pytest.fixture(scope="module")
+def tuned():
+    return tune(load_problem(PROBLEMS / "liu2018.toml"))
+
+
+def test_tune_reaches_the_papers_bandwidth_at_its_margins(tuned):
     p = load_problem(PROBLEMS / "liu2018.toml")
-    t = tune(p)
+    t = tuned
     r = t.result
     assert r.crossover_hz >= 3.0 and r.crossover_hz >= t.baseline.crossover_hz
     assert r.gain_margin_db >= 10.9 - 1e-9 and r.phase_margin_deg >= 29.9 - 1e-9 and r.stable
     assert controller_hf_gain(t.controller) <= t.hf_gain_max * (1 + 1e-9)
     assert r.settling_time <= p.verification.settling_time_max  # the settling requirement is kept too
-    assert tune(p).controller == t.controller  # deterministic by seed
 
 
-def test_tune_cli_writes_a_controller_snippet(tmp_path):
-    proc = run_cli("tune", EXAMPLE, "--json", "--out", tmp_path / "t", cwd=tmp_path)
+def test_tune_cli_writes_a_controller_snippet_deterministic_by_seed(tmp_path, tuned):
+    proc = run_cli("tune", PROBLEMS / "liu2018.toml", "--json", "--out", tmp_path / "t", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     obj = json.loads(proc.stdout)
     snippet = (tmp_path / "t" / "tuning" / "controller.toml").read_text()
     import tomllib
 
-    tuned = tomllib.loads(snippet)["controller"]
-    assert tuned["P"] == pytest.approx(obj["controller"]["P"], rel=1e-5)
+    written = tomllib.loads(snippet)["controller"]
+    assert written["P"] == pytest.approx(obj["controller"]["P"], rel=1e-5)
+    # another process with the same seed finds the same controller
+    assert obj["controller"] == pytest.approx({k: getattr(tuned.controller, k) for k in obj["controller"]}, rel=1e-12)
 
 
 def _write_csv(path, f, h, mode):

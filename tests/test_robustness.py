@@ -81,10 +81,12 @@ def test_kill_9_during_solve_leaves_the_previous_or_the_new_result(tmp_path):
 
 def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(tmp_path):
     data = tomllib.loads(EXAMPLE.read_text())
-    data["scenarios"] = [s for s in data["scenarios"] if s["name"] in ("fixed_end", "sine_1hz", "step_2mm")]
+    data["scenarios"] = [s for s in data["scenarios"] if s["name"] in ("fixed_end", "step_2mm")]
+    for s in data["scenarios"]:
+        s["duration"] = "2 s"
     (tmp_path / "old.toml").write_text(tomli_w.dumps(data))
     for s in data["scenarios"]:
-        s["duration"] = "4 s"
+        s["duration"] = "2.5 s"
     (tmp_path / "new.toml").write_text(tomli_w.dumps(data))
     out = tmp_path / "out"
 

@@ -130,6 +130,9 @@ class Simulation:
             notes = r.metrics.get("notes")
             if notes:
                 lines.append(f"{r.scenario.name}: {notes}")
+        bad = [r.scenario.name for r in self.results if not r.metrics.get("within_limits", True)]
+        lines.append("Result: " + ("every scenario within the control window and the drive's limits" if not bad else
+                                   "LIMIT reached in " + ", ".join(bad) + " (see the notes above)"))
         return "\n".join(lines)
 
 

@@ -268,6 +268,10 @@ class Calibration:
                       table(["frequency", "amplitude", "measured", "simulated before", "simulated"],
                             [[f"{m.frequency:g} Hz", f"{m.amplitude * 1e3:.3g} mm/s", f"{m.relation} {m.force_error:.3g} N",
                               f"{b:.3g} N", f"{a:.3g} N"] for m, b, a in fr.rows])]
+        if self.static is None:
+            lines += ["", "note: no measured static error (--errors with a frequency-0 row): the DC gain is the "
+                      f"fitted response's, an extrapolation below {low:g} Hz, so the fixed-end error follows from it; "
+                      "the shipped liu2018 files were calibrated with --errors problems/liu2018_fig27.csv"]
         return "\n".join(lines)
 
 

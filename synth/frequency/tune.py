@@ -10,7 +10,8 @@ of the file's controller). N stays below a quarter of the servo's Nyquist freque
   the file's controller.
 - ``"grid"``: the smallest worst simulated force error over the ``excitation_grid`` scenario (the
   paper's Fig. 27 test: what the rig is judged by) on the model, with the constraints on every loop
-  verify checks (identified and model), bandwidth_min included. Each candidate that meets the
+  verify checks (identified and model), bandwidth_min included, and the scenario requirements the
+  tuning can move: peak_q_max over the grid and steady_state_error_max at the fixed end. Each candidate that meets the
   constraints is simulated (the controller is a parameter of the compiled step: nothing is
   recompiled); a seeded Nelder-Mead search in the log-parameters from the better of the file's
   controller and the crossover-tuned one.
@@ -248,11 +249,23 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
     counts = {"evaluations": 0, "simulations": 0}
     cache = {}
 
-    def worst_error(c: ControllerSpec) -> float:
+    ver = problem.verification
+    fixed = [s for s in problem.scenarios if s.kind == "fixed_end"] if ver.steady_state_error_max else []
+    errors: dict = {}  # the worst grid error of each simulated candidate (the cost adds penalties)
+
+    def worst_error(c: ControllerSpec) -> tuple[float, float]:
+        """The worst grid force error and the scenario requirements' violation (peak q over the grid,
+        the steady-state error at the fixed end), each relative to its limit."""
         counts["simulations"] += 1
         if progress is not None:
             progress(1)
-        return float(Simulator(problem, design, controller=c).run(grid).metrics["max_force_error"])
+        sim = Simulator(problem, design, controller=c)
+        m = sim.run(grid).metrics
+        violation = max(0.0, m["peak_q"] / ver.peak_q_max - 1) if ver.peak_q_max else 0.0
+        for sc in fixed:
+            e = sim.run(sc).metrics["steady_state_error"]
+            violation += max(0.0, e / ver.steady_state_error_max - 1)
+        return float(m["max_force_error"]), violation
 
     def cost(x):
         counts["evaluations"] += 1
@@ -261,7 +274,12 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
         if key not in cache:
             c = _spec(base, x)
             v, _ = _violation(c, plants, gm_min, pm_min, hf_max, settle, bw_min)
-            cache[key] = 1e4 + 100 * v if v > 0 else worst_error(c)  # infeasible: never better than feasible
+            if v > 0:
+                cache[key] = 1e4 + 100 * v  # infeasible: never better than feasible
+            else:
+                error, scenario_violation = worst_error(c)
+                errors[key] = error
+                cache[key] = 1e4 + 100 * scenario_violation if scenario_violation > 0 else error
         return cache[key]
 
     starts = [np.clip([math.log(getattr(base, k)) for k in _FIELDS], lo, hi)]
@@ -279,9 +297,11 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
         if res.fun < best_f:
             best_x, best_f = np.clip(res.x, lo, hi), float(res.fun)
     x_file = np.clip([math.log(getattr(base, k)) for k in _FIELDS], lo, hi)
-    baseline_error = cost(x_file)
-    if best_f >= baseline_error:  # never return worse than the file's controller
-        best_x, best_f = x_file, baseline_error
+    baseline_cost = cost(x_file)
+    if best_f >= baseline_cost:  # never return worse than the file's controller
+        best_x, best_f = x_file, baseline_cost
+    baseline_error = errors.get(tuple(np.round(np.clip(x_file, lo, hi), 12)), baseline_cost)
+    best_f = errors.get(tuple(np.round(np.clip(best_x, lo, hi), 12)), best_f)
     best = base if best_x is x_file else _spec(base, best_x)
     g, kind = plant_tf(problem, design)
     result = analyse(controller_tf(best) * g, kind, g)

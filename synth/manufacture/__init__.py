@@ -17,7 +17,7 @@ from synth.errors import ProblemError
 FORMATS = ("md", "csv", "json", "xlsx", "pdf")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ExportResult:
     """What ``export`` made.
 
@@ -43,6 +43,15 @@ class ExportResult:
     @property
     def passed(self) -> bool:
         return all(c.passed for c in self.checks) and (self.verdict is None or self.verdict.passed)
+
+    def __repr__(self) -> str:
+        sp, b = self.build.spring, self.build
+        failed = [c.name for c in self.checks if not c.passed]
+        if self.verdict is not None and not self.verdict.passed:
+            failed.append("verify")
+        return (f"<ExportResult {self.sheet['sheet']['problem']}: {'passed' if not failed else 'FAILED ' + ', '.join(failed)}; "
+                f"spring {sp.label()}, bar d {b.design.d * 1e3:.4g} mm x {b.design.L_tor * 1e3:.4g} mm; "
+                f"{len(self.files)} files>")
 
     def report(self) -> str:
         from synth.report import fmt
@@ -106,6 +115,8 @@ def export(path, formats=FORMATS, out=None, catalogue=None, material: str = "EN1
                            ", ".join(bad) or "nothing")
     if material not in SPRING_WIRES:
         raise ProblemError("<command line>", "--material", f"one of {', '.join(SPRING_WIRES)}", repr(material))
+    if hasattr(path, "design") and hasattr(path, "evaluation"):  # a Solution of synth.solve
+        path = path.problem.replace(design=path.design, design_given=())
     problem = path if hasattr(path, "requirements") else load_problem(path)
     path = problem.path
     if problem.design is None:

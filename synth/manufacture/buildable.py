@@ -154,23 +154,36 @@ def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", cat
     if catalogue is None:
         wire = SPRING_WIRES[material]
         pool = wire_series_candidates(wire, base.k, base.l0, wire_series)
-        source = f"designed from {wire.name} wire ({stock.WIRE_SOURCE})"
+        source = f"{wire.name} wire ({stock.WIRE_SOURCE})"
     else:
         items = stock.read_catalogue(catalogue)
         pool = [catalogue_spring(it, SPRING_WIRES[it.material]) for it in items]
         source = f"catalogue {catalogue}"
 
-    def precheck(sp):  # in the intermediate LSM, with the spring's own rate and free length
-        trial = base.replace(k=sp.rate, l_st=sp.free_length - (base.l0 - base.l_st) * base.k / sp.rate, l0=sp.free_length)
-        return all(c.passed for c in spring_checks(sp, trial, stroke, problem.springs.load_window, room, points=201))
+    failing: dict = {}
 
-    viable = sorted((sp for sp in pool if precheck(sp)), key=rank_key)
+    def tally(sp):  # the pre-check in the intermediate LSM, with the spring's own rate and free length
+        trial = base.replace(k=sp.rate, l_st=sp.free_length - (base.l0 - base.l_st) * base.k / sp.rate, l0=sp.free_length)
+        bad = [c.name for c in spring_checks(sp, trial, stroke, problem.springs.load_window, room, points=201)
+               if not c.passed]
+        for name in bad:
+            failing[name] = failing.get(name, 0) + 1
+        return not bad
+
+    viable = sorted((sp for sp in pool if tally(sp)), key=rank_key)
     if catalogue is not None and not viable:  # a catalogue is small: re-optimise the nearest rates anyway
         viable = sorted(pool, key=lambda sp: abs(math.log(sp.rate / base.k)))
     chosen = viable[:keep]
     if not chosen:
-        raise InfeasibleError(f"{problem.path}: no spring of {source} meets index, stress, least working length, "
-                              f"buckling, load window and clearance for k = {base.k * 1e-3:.4g} N/mm")
+        most = ", ".join(f"{name} ({count} of {len(pool)})" for name, count in
+                         sorted(failing.items(), key=lambda kv: -kv[1])[:3])
+        hint = ""
+        if "spring_window_min" in failing or "spring_window_max" in failing:
+            hint = "; the load window follows springs.max_load: a spring whose own F_max suits the preload, or " \
+                   "another springs.max_load and re-solve"
+        raise InfeasibleError(f"{problem.path}: no spring of {source} passes index, stress, least working length, "
+                              f"buckling, load window and clearance for k = {base.k * 1e-3:.4g} N/mm; most often "
+                              f"failed: {most or 'none'}; try --catalogue CSV, another --material{hint}")
     candidates = []
     for sp in chosen:
         pb = _with_spring(bar_problem, sp)
@@ -186,8 +199,9 @@ def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", cat
                                    *rank_key(c.spring)))
     best = candidates[0]
     if not best.passed:
-        why = "; ".join(f"{c.spring.label()}: {c.status}, fails {', '.join(x.name for x in c.checks if not x.passed)}"
-                        for c in candidates)
+        why = "; ".join(f"{c.spring.label()}: {c.status}"
+                        + (f", fails {', '.join(x.name for x in c.checks if not x.passed)}"
+                           if any(not x.passed for x in c.checks) else "") for c in candidates)
         raise InfeasibleError(f"{problem.path}: no spring of {source} passes its checks in a re-optimised LSM ({why})")
     notes.append(f"spring {source}: {len(pool)} candidates, {len(viable)} pass the pre-check, "
                  f"{len(chosen)} re-optimised")

@@ -238,7 +238,17 @@ def make_sheet(problem, build, evaluation, optimum_evaluation, spring_service, c
         "passed": verdict.passed, "requirements": [r.to_json() for r in verdict.requirements],
         "bandwidth": verdict.bandwidth.to_json() if hasattr(verdict.bandwidth, "to_json") else None,
         "simulated": verdict.simulation is not None}
-    data["notes"] = list(build.notes)
+    notes = list(build.notes)
+    if verdict is None:
+        notes.append("closed loop not verified: the problem has no [dynamics] or [plant] (add them, or run "
+                     "synth verify on the rig's own identified plant)")
+    optimum_limits = {c.name: c.limit for c in optimum_evaluation.checks}
+    for c in evaluation.checks:
+        before = optimum_limits.get(c.name)
+        if before is not None and c.limit != before:
+            notes.append(f"{c.name}: the buildable design is checked against {c.limit:.6g} {c.unit} (the chosen "
+                         f"part's own value) instead of the problem's {before:.6g} {c.unit}")
+    data["notes"] = notes
     return data
 
 
