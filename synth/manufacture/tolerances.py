@@ -75,29 +75,18 @@ def _sample_function(m: int, mw: int) -> ca.Function:
 
 @functools.lru_cache(maxsize=32)
 def _mapped(m: int, mw: int, n: int) -> ca.Function:
-    return _sample_function(m, mw).map(n)
+    """The per-design function mapped over n designs, its body compiled to C (cached) where it can be."""
+    from synth.jit import mapped
+
+    return mapped(_sample_function(m, mw), n)
 
 
 def _evaluate(q: np.ndarray, w: np.ndarray, p: np.ndarray) -> list:
-    """The mapped function on n designs (columns of ``p``): its outputs as numpy arrays.
+    """The mapped function on n designs (columns of ``p``): its outputs as numpy arrays (through a
+    CasADi FunctionBuffer: numpy memory in and out, no DM conversion)."""
+    from synth.jit import call_buffered
 
-    Through a CasADi FunctionBuffer (numpy memory in and out, no DM conversion: half the time of a
-    call for 10,000 samples); a plain call where the CasADi has no buffers.
-    """
-    n = p.shape[1]
-    F = _mapped(len(q), len(w), n)
-    if not hasattr(F, "buffer"):
-        return [np.asarray(v) for v in F(q, w, p)]
-    buf, run = F.buffer()
-    args = [np.asfortranarray(np.broadcast_to(q[:, None], (len(q), n))),
-            np.asfortranarray(np.broadcast_to(w[:, None], (len(w), n))), np.asfortranarray(p, dtype=float)]
-    outs = [np.empty((F.size1_out(i), F.size2_out(i)), order="F") for i in range(F.n_out())]
-    for i, a in enumerate(args):
-        buf.set_arg(i, memoryview(a.reshape(-1, order="F")))
-    for i, o in enumerate(outs):
-        buf.set_res(i, memoryview(o.reshape(-1, order="F")))
-    run()
-    return outs
+    return call_buffered(_mapped(len(q), len(w), p.shape[1]), [q[:, None], w[:, None], p])
 
 
 @dataclass(frozen=True)
@@ -361,10 +350,11 @@ def _shares(spec: ToleranceSpec, x: np.ndarray, m: dict, swings: dict) -> dict:
     A = np.vstack([xs, np.ones(xs.shape[1])]).T
     names = [b.name for b, f in zip(spec.bands, free) if f]
     out = {}
-    for metric in METRICS:
+    metrics = list(METRICS)
+    coefs, *_ = np.linalg.lstsq(A, np.column_stack([m[k] for k in metrics]), rcond=None)  # one fit, all metrics
+    for j, metric in enumerate(metrics):
         y = m[metric]
-        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-        beta = coef[:-1]
+        beta = coefs[:-1, j]
         var = float(np.var(y))
         explained = float(np.sum(beta**2))
         r2 = explained / var if var > 0 else 1.0
