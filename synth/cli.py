@@ -348,7 +348,7 @@ def cmd_export(args) -> int:
 def cmd_sweep(args) -> int:
     from synth.explore import plan_for, run, spec_for
     from synth.explore.table import pareto_points
-    from synth.io import prepare_output_dir
+    from synth.io import Output
     from synth.outputs import write_sweep
 
     run_ = Run(args)
@@ -357,11 +357,11 @@ def cmd_sweep(args) -> int:
                     file="<command line>")
     out = run_.output(problem.name, "sweep")
     root = Path(args.out) if args.out else Path("results") / problem.name
-    prepare_output_dir(root, force=args.force)
     store = root / "sweep-journal"
+    Output(store, force=args.force, root=root)  # the journal's folder checked too (made with the first point)
     plan = plan_for(problem, spec)
     try:
-        result = run(problem, spec, store=store, progress=run_.progress(plan.total, "sweep"), plan=plan)
+        result = run(problem, spec, store=store, progress=run_.progress(plan.total, "sweep"), plan=plan, root=root)
     except KeyboardInterrupt:
         run_.note(f"interrupted: the finished points are kept in {store}/; run the same command again to resume")
         raise
@@ -409,7 +409,7 @@ COMMANDS = {
              "evolution on the loop) or grid (the worst simulated force error over the excitation_grid scenario,\n"
              "at the [verification] margins on every loop).\n"
              "Writes <out>/tuning/: tuning.json, controller.toml (a [controller] section), bode.png.\n"
-             "Exit: 0, 2 bad input."),
+             "Exit: 0, 2 bad input, 3 no controller meets the requirements."),
     "calibrate": ("fit [dynamics] to the identified [plant] or to swept-sine data",
                   "The drive gain, time constant and damping, the speed loop, inertia and friction of the model's G1\n"
                   "fitted within physical bounds (and, with --errors, the friction to measured sinusoidal errors).\n"

@@ -513,7 +513,7 @@ def read_text_file(path, what: str = "text file", max_bytes: int = MAX_DATA_BYTE
         raise ProblemError(p, None, f"a UTF-8 {what}", f"undecodable bytes at offset {err.start}") from None
 
 
-def read_numeric_csv(path, min_columns: int = 2, min_rows: int = 2):
+def read_numeric_csv(path, min_columns: int = 2, min_rows: int = 2, max_rows: int | None = None):
     """Read a CSV of numbers with an optional header row (``#`` lines are comments).
 
     Returns (header as lower-case names or None, data as a 2-D float array). Refused with a
@@ -529,6 +529,8 @@ def read_numeric_csv(path, min_columns: int = 2, min_rows: int = 2):
     p = Path(path)
     text = read_text_file(p, "CSV file", MAX_DATA_BYTES)
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
+    if max_rows is not None and len(rows) > max_rows + 1:
+        raise ProblemError(p, None, f"at most {max_rows} rows of data", f"{len(rows) - 1} rows")
     header = None
     if rows and not _is_number(rows[0][0]):
         header = [c.strip().lower() for c in rows[0]]

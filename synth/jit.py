@@ -93,22 +93,68 @@ def compile_library(name: str, functions, flags=FLAGS, options: dict | None = No
         source = Path(gen.generate(str(work) + os.sep))
         digest = hashlib.sha256(source.read_bytes() + "\0".join([cc, *flags, ca.__version__]).encode()).hexdigest()
         library = cache / f"{name}-{digest[:20]}.so"
-        if library.exists():
-            st = os.stat(library)
-            if st.st_uid != os.getuid() or st.st_mode & 0o022:
-                os.unlink(library)  # not ours alone: compiled again
+        if library.exists() and not trusted(library):
+            _discard(library)  # not ours alone, or not what was compiled: compiled again
         if not library.exists():
             out = work / "lib.so"
             proc = subprocess.run([cc, *flags, "-o", str(out), str(source)], cwd=work, capture_output=True,
                                   timeout=TIMEOUT, check=False)
             if proc.returncode != 0 or not out.exists():
                 return None
+            (work / "lib.sha256").write_text(_content_digest(out))
+            os.replace(work / "lib.sha256", _sidecar(library))
             os.replace(out, library)
         return library
     except (OSError, RuntimeError, subprocess.SubprocessError):
         return None
     finally:
         shutil.rmtree(work, ignore_errors=True)
+
+
+def _sidecar(library: Path) -> Path:
+    return library.with_name(library.name + ".sha256")
+
+
+def _content_digest(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _discard(library: Path) -> None:
+    for p in (library, _sidecar(library)):
+        try:
+            p.unlink()
+        except OSError:
+            pass
+
+
+def _private_file(path: Path) -> bool:
+    import stat
+
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return False
+    return stat.S_ISREG(st.st_mode) and st.st_uid == os.getuid() and not st.st_mode & 0o022
+
+
+def trusted(library) -> bool:
+    """True when a library may be loaded: a regular file directly in the private cache folder, the user's
+    own and writable by nobody else, whose content is what synth compiled (the digest written beside it
+    when it was published): a truncated, replaced or foreign file is never loaded."""
+    library = Path(library)
+    try:
+        cache = cache_dir()
+    except OSError:
+        return False
+    if Path(os.path.realpath(library)).parent != Path(os.path.realpath(cache)):
+        return False
+    sidecar = _sidecar(library)
+    if not (_private_file(library) and _private_file(sidecar)):
+        return False
+    try:
+        return sidecar.read_text().strip() == _content_digest(library)
+    except OSError:
+        return False
 
 
 def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
@@ -120,9 +166,14 @@ def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
     if library is None:
         return None
     try:
-        return ca.external(f.name(), str(library))
+        loaded = ca.external(f.name(), str(library))
     except RuntimeError:
+        _discard(library)
         return None
+    if (loaded.n_in(), loaded.n_out()) != (f.n_in(), f.n_out()) or any(
+            loaded.sparsity_in(i).shape != f.sparsity_in(i).shape for i in range(f.n_in())):
+        return None  # not the function asked for: the virtual machine runs it
+    return loaded
 
 
 def mapped(f: ca.Function, n: int) -> ca.Function:

@@ -548,3 +548,87 @@ def test_the_python_api_refuses_bad_arguments_with_problem_errors(example):
         synth.identify(([1.0, 2.0, float("nan")], [1 + 1j, 2 + 0j, 1j]), 0, 1)
     with pytest.raises(synth.ProblemError):
         synth.identify(([1.0, 1.0, 1.0], [1 + 1j, 2 + 0j, 1j]), 1, 1)
+
+
+# -- the second round of attacks, kept fixed ------------------------------------------------------------
+
+def test_a_damaged_or_foreign_compiled_library_is_never_loaded(tmp_path, monkeypatch):
+    monkeypatch.setenv("SYNTH_CACHE_DIR", str(tmp_path / "cache"))
+    problem = str(PROBLEMS / "liu2018.toml")
+    assert main(["solve", problem, "--out", str(tmp_path / "a"), "--quiet", "--no-plots"]) == 0
+    libraries = list((tmp_path / "cache" / "jit").glob("lsm_nlp-*.so"))
+    assert libraries
+    for lib in libraries:
+        lib.write_bytes(lib.read_bytes()[:20000])  # cut short: loading it would crash the process
+    assert main(["solve", problem, "--out", str(tmp_path / "b"), "--quiet", "--no-plots"]) == 0
+    from synth.jit import trusted
+
+    assert all(trusted(lib) for lib in (tmp_path / "cache" / "jit").glob("lsm_nlp-*.so"))  # compiled afresh
+    for lib in (tmp_path / "cache" / "jit").glob("lsm_nlp-*.so"):
+        os.chmod(lib, 0o666)  # writable by others: refused
+        assert not trusted(lib)
+
+
+def test_a_journal_that_is_not_a_regular_file_is_refused(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--quiet", "--no-plots", "--out",
+                 str(out)]) == 0
+    capsys.readouterr()
+    (journal,) = (out / "sweep-journal").glob("*.jsonl")
+    victim = tmp_path / "victim.txt"
+    victim.write_text("mine\n")
+    journal.unlink()
+    journal.symlink_to(victim)
+    err, _ = one_line_error(capsys, main(["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--quiet",
+                                          "--no-plots", "--out", str(out)]))
+    assert "journal" in err and victim.read_text() == "mine\n"
+    journal.unlink()
+    os.mkfifo(journal)
+    err, _ = one_line_error(capsys, main(["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--quiet",
+                                          "--no-plots", "--out", str(out)]))
+    assert "FIFO" in err
+
+
+def test_a_hand_edited_journal_line_is_computed_again(tmp_path, capsys):
+    out = tmp_path / "o"
+    args = ["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--json", "--quiet", "--no-plots", "--out",
+            str(out)]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    (journal,) = (out / "sweep-journal").glob("*.jsonl")
+    lines = journal.read_text().splitlines()
+    forged = json.loads(lines[-1])
+    forged["record"]["row"]["max_force_error"] = 0.001  # the checksum no longer matches
+    journal.write_text("\n".join(lines[:-1] + [json.dumps(forged), '{"id": "g0.f5"}', "{}"]) + "\n")
+    assert main(args) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["computed"] == 1 and again["pareto"] == first["pareto"]
+
+
+def test_sweep_inputs_are_checked_before_anything_is_made(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    problem = str(PROBLEMS / "liu2018.toml")
+    for args in (["--vary", "torsion_bar_length_max=350mm:500mm:10000", "--vary", "e_max=90mm:110mm:10000"],
+                 ["--vary", "r_min=200mm,300mm"], ["--front", "5", "--scheduler", "garbage"]):
+        one_line_error(capsys, main(["sweep", problem, *args]))
+        assert not (tmp_path / "results").exists(), args
+    data = tomllib.loads((PROBLEMS / "liu2018.toml").read_text())
+    data["sweep"] = {"front": 3, "scheduler": "tcp://203.0.113.7:8786"}
+    err, _ = one_line_error(capsys, main(["sweep", str(write(tmp_path, data))]))
+    assert "sweep.scheduler" in err and "--scheduler" in err
+
+
+@pytest.mark.parametrize("row", ["1e-4,0.0173,20,=", "2,inf,20,=", "1e9,0.01,5,=", "2,1e6,20,="])
+def test_calibrate_refuses_absurd_measured_errors(tmp_path, capsys, row):
+    errors = tmp_path / "errors.csv"
+    errors.write_text(f"frequency,amplitude,force_error,relation\n0,0,0.5,=\n{row}\n")
+    err, _ = one_line_error(capsys, main(["calibrate", str(EXAMPLE), "--errors", str(errors), "--out",
+                                          str(tmp_path / "c")]))
+    assert "errors.csv: line 3" in err
+    assert not (tmp_path / "c").exists()
+
+
+def test_tune_of_a_plain_p_controller_runs(tmp_path, capsys):
+    path = write(tmp_path, tables(**{"controller.D": 0.0}))
+    assert main(["tune", str(path), "--json", "--no-plots", "--out", str(tmp_path / "t")]) == 0
+    assert json.loads(capsys.readouterr().out)["bandwidth"]["crossover_hz"] > 0

@@ -206,7 +206,7 @@ def test_a_killed_sweep_resumes_without_recomputing(tmp_path, uninterrupted, cap
     if sig == signal.SIGINT:
         assert "Traceback" not in err and "resume" in err
     before = _journal(out).read_bytes()
-    done = [json.loads(line)["id"] for line in before.splitlines() if line.strip()]
+    done = [json.loads(line)["record"]["id"] for line in before.splitlines() if line.strip()]
     total = len(whole)
     assert 3 <= len(done) < total, "the kill came too late to test a resume"
     assert not (out / "sweep" / "sweep.parquet").exists()
@@ -214,7 +214,7 @@ def test_a_killed_sweep_resumes_without_recomputing(tmp_path, uninterrupted, cap
     obj = json.loads(capsys.readouterr().out)
     after = _journal(out).read_bytes()
     assert after.startswith(before.rstrip(b"\n"))  # the finished points were kept ...
-    ids = [json.loads(line)["id"] for line in after.splitlines() if line.strip()]
+    ids = [json.loads(line)["record"]["id"] for line in after.splitlines() if line.strip()]
     assert len(ids) == len(set(ids)) == total  # ... and none was solved again
     assert obj["resumed"] == len(done) and obj["computed"] == total - len(done)
     _same_table(pd.read_parquet(out / "sweep" / "sweep.parquet"), whole)

@@ -38,6 +38,12 @@ class SweepResult:
     resumed: int
 
 
+def _on_this_machine(address: str) -> bool:
+    import re
+
+    return bool(re.fullmatch(r"(tcp|tls|inproc)://(127\.0\.0\.1|localhost|\[::1\])(:\d{1,5})?/?", address.strip()))
+
+
 def spec_for(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None,
              file="<python>"):
     """The sweep of a problem: its ``[sweep]`` with the given settings in place of the file's.
@@ -66,6 +72,10 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
     for name, value in (("chain", chain), ("workers", workers), ("scheduler", scheduler)):
         if value is not None:
             changes[name] = value
+    if scheduler is None and spec.scheduler is not None and not _on_this_machine(spec.scheduler):
+        # a Dask scheduler runs code in this process: a problem file may not choose a remote one
+        raise ProblemError(problem.path, "sweep.scheduler", "a scheduler on this machine (tcp://127.0.0.1:PORT or "
+                           "tcp://localhost:PORT) in a file; another host only with --scheduler", spec.scheduler[:80])
     spec = dataclasses.replace(spec, **changes)
     if not spec.vary and not spec.front:
         if front is not None:
@@ -83,8 +93,10 @@ def plan_for(problem, spec=None, registry=None):
     return Plan(problem, spec or spec_for(problem), registry or DEFAULT)
 
 
-def run(problem, spec=None, registry=None, store=None, progress=None, client=None, plan=None) -> SweepResult:
-    """Run a sweep (default: the problem's [sweep]); ``store`` is the journal's folder (None: no journal)."""
+def run(problem, spec=None, registry=None, store=None, progress=None, client=None, plan=None,
+        root=None) -> SweepResult:
+    """Run a sweep (default: the problem's [sweep]); ``store`` is the journal's folder (None: no journal),
+    made (with the results ``root`` it lies in) when the first point finishes."""
     from synth.explore.runner import drive, runner_for
     from synth.explore.store import Journal, sweep_hash
     from synth.explore.table import frame
@@ -94,7 +106,7 @@ def run(problem, spec=None, registry=None, store=None, progress=None, client=Non
     spec = spec or spec_for(problem)
     plan = plan or plan_for(problem, spec, registry)
     key = sweep_hash(plan)
-    journal = Journal(store, key) if store is not None else None
+    journal = Journal(store, key, root) if store is not None else None
     before = len(journal.load()) if journal is not None else 0
     runner = runner_for(plan, spec.workers, spec.scheduler, registry, client)
     try:

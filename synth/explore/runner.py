@@ -90,9 +90,13 @@ class DaskRunner:
 
         self._own = not isinstance(client, Client)
         if self._own:
+            import dask
+
             try:
-                client = Client(client, timeout="20s")
-            except (OSError, TimeoutError, ValueError, TypeError) as err:
+                with dask.config.set({"distributed.comm.timeouts.connect": "20s",
+                                      "distributed.comm.timeouts.tcp": "30s"}):
+                    client = Client(client, timeout="20s")
+            except (OSError, TimeoutError, ValueError, TypeError, MemoryError) as err:
                 raise ProblemError("<command line>", "--scheduler", "the address of a running Dask scheduler "
                                    "(tcp://HOST:PORT)", f"{client}: {' '.join(str(err).split())[:120]}") from None
         self.client = client
@@ -131,7 +135,7 @@ def runner_for(plan: Plan, workers=None, scheduler=None, registry=DEFAULT, clien
         width = len(plan.groups) * max(2, -(-plan.spec.front // plan.spec.chain))
     else:
         width = len(plan.chains())
-    n = workers or min(os.cpu_count() or 1, max(1, width))
+    n = min(workers, max(1, width)) if workers else min(os.cpu_count() or 1, max(1, width))  # never more than chains
     if n <= 1 or registry is not DEFAULT:  # another registry's lambdas do not travel to local workers
         return SerialRunner(registry)
     if sys.platform.startswith("linux"):  # forked workers inherit what this process has loaded

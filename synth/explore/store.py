@@ -20,6 +20,8 @@ import json
 import os
 from pathlib import Path
 
+from synth.errors import ProblemError
+
 from synth.explore.plan import Plan, problem_key
 
 
@@ -50,42 +52,95 @@ def sweep_hash(plan: Plan) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
 
+def _digest(body: bytes) -> str:
+    return hashlib.sha256(b"synth-journal\0" + body).hexdigest()[:32]
+
+
+def _sealed(record: dict) -> bytes:
+    """A record as one JSON line with a checksum of its content (``"sum"``)."""
+    body = json.dumps(record, allow_nan=True, sort_keys=True).encode()
+    return json.dumps({"sum": _digest(body), "record": record}, allow_nan=True, sort_keys=True).encode()
+
+
+_ANCHOR_KEYS = {"status": str, "max_force_error": float, "spring_energy_max": float, "design": list}
+
+
+def _verified(line: bytes):
+    """The record of a journal line whose checksum matches and whose shape is a point's or an anchor's."""
+    try:
+        outer = json.loads(line)
+        record = outer["record"]
+        if _digest(json.dumps(record, allow_nan=True, sort_keys=True).encode()) != outer["sum"]:
+            return None
+    except (ValueError, TypeError, KeyError):
+        return None
+    if not isinstance(record, dict) or not isinstance(record.get("id"), str):
+        return None
+    if "anchor" in record:
+        a = record["anchor"]
+        ok = isinstance(a, dict) and all(isinstance(a.get(k), t) or (t is float and isinstance(a.get(k), int))
+                                         for k, t in _ANCHOR_KEYS.items())
+        return record if ok else None
+    row = record.get("row")
+    return record if isinstance(row, dict) and isinstance(row.get("status"), str) else None
+
+
 class Journal:
     """The append-only journal of one sweep in a folder (see the module docstring)."""
 
-    def __init__(self, folder, key: str):
-        from synth.io import prepare_output_dir
-
-        self.folder = prepare_output_dir(folder, force=True)
-        self.path = Path(self.folder) / f"{key}.jsonl"
+    def __init__(self, folder, key: str, root=None):
+        self.folder = Path(folder)
+        self.root = Path(root) if root is not None else None
+        self.path = self.folder / f"{key}.jsonl"
         self._fh = None
 
     def load(self) -> dict:
-        """The finished records by id (a last line cut short by a kill is ignored)."""
+        """The finished records by id. A line cut short by a kill, a line that is not a record of
+        this code (its checksum does not match: edited or corrupt) or a record of another shape is
+        ignored: that point is computed again."""
         out = {}
-        if not self.path.is_file():
-            return out
-        with open(self.path, "rb") as fh:
+        with self._open(os.O_RDONLY) as fh:
+            if fh is None:
+                return out
             for line in fh:
-                try:
-                    record = json.loads(line)
-                except ValueError:
-                    continue
-                if isinstance(record, dict) and "id" in record:
+                record = _verified(line)
+                if record is not None:
                     out[record["id"]] = record
         return out
 
+    def _open(self, flags):
+        """The journal opened without following a link and only if it is a regular file (None when absent)."""
+        import contextlib
+        import stat
+
+        try:
+            fd = os.open(self.path, flags | os.O_NOFOLLOW | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0), 0o666)
+        except FileNotFoundError:
+            return contextlib.nullcontext(None)
+        except OSError as err:
+            raise ProblemError(self.path, None, "a sweep journal that is a regular file", err.strerror or str(err)) \
+                from None
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise ProblemError(self.path, None, "a sweep journal that is a regular file", "a FIFO, device or folder")
+        return os.fdopen(fd, "ab" if flags & os.O_APPEND else "rb")
+
     def append(self, record: dict) -> None:
-        """Write one finished record and sync it to disk."""
-        if self._fh is None:
-            self._fh = open(self.path, "ab")
+        """Write one finished record (with its checksum) and sync it to disk."""
+        if self._fh is None:  # the folders are made with the first finished point, not before
+            from synth.io import prepare_output_dir
+
+            if self.root is not None:
+                prepare_output_dir(self.root, force=True)
+            prepare_output_dir(self.folder, force=True)
+            self._fh = self._open(os.O_WRONLY | os.O_APPEND | os.O_CREAT)
             # a line cut short by a kill: end it, so the next record starts on a line of its own
-            if self._fh.tell() > 0:
+            if self._fh.tell() > 0 or os.fstat(self._fh.fileno()).st_size > 0:
                 with open(self.path, "rb") as fh:
                     fh.seek(-1, os.SEEK_END)
                     if fh.read(1) != b"\n":
                         self._fh.write(b"\n")
-        self._fh.write(json.dumps(record, allow_nan=True).encode() + b"\n")
+        self._fh.write(_sealed(record) + b"\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())
 

@@ -377,6 +377,14 @@ def static_dc_gain(problem: Problem, error: float) -> float:
 
 def _target(problem: Problem, data, band_hz):
     """(frequencies, response, description, band) of what to fit."""
+    if band_hz is not None:
+        try:
+            low, high = (float(x) for x in band_hz)
+        except (TypeError, ValueError):
+            raise ProblemError("<command line>", "--band", "two frequencies LOW HIGH in Hz", repr(band_hz)[:80]) from None
+        if not (math.isfinite(low) and math.isfinite(high) and 0.01 <= low and high <= 1000 and high >= 2 * low):
+            raise ProblemError("<command line>", "--band", "0.01 Hz <= LOW, HIGH <= 1000 Hz, HIGH at least 2 LOW",
+                               f"{low:g}, {high:g}")
     if data is None:
         if problem.plant is None:
             raise ProblemError(problem.path, "[plant]", "an identified [plant] to calibrate to (or --data CSV)",
@@ -393,8 +401,14 @@ def _target(problem: Problem, data, band_hz):
     else:
         f, h = (np.asarray(a) for a in data)
         src = "frequency-response data"
+    from synth.frequency.identify import check_response
+
+    f, h = check_response(f, h, 0, 1, src)
+    if f.min() < 0.01 or f.max() > 1000:
+        raise ProblemError(src, "frequency", "frequencies of 0.01 to 1000 Hz to calibrate to",
+                           f"{f.min():g} to {f.max():g} Hz")
     order = np.argsort(f)
-    f, h = np.asarray(f, float)[order], np.asarray(h, complex)[order]
+    f, h = f[order], h[order]
     band = tuple(band_hz) if band_hz is not None else (float(f[0]), float(f[-1]))
     keep = (f >= band[0] * (1 - 1e-9)) & (f <= band[1] * (1 + 1e-9))
     if keep.sum() < 8:
@@ -408,11 +422,14 @@ def read_errors(path) -> tuple:
     """Read measured force errors: CSV with ``frequency`` (Hz), ``amplitude`` (m/s), ``force_error`` (N)
     and optionally ``relation`` ("=" or "<="). A row with frequency and amplitude 0 is the static error
     at the fixed end (closed loop, Fig. 24)."""
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
-    except OSError as err:
-        raise ProblemError(path, None, "a readable CSV file", str(err)) from None
+    import io
+
+    from synth.io import read_text_file
+
+    text = read_text_file(path, "CSV file of measured errors", 1024 * 1024)
+    rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
+    if len(rows) > 201:
+        raise ProblemError(path, None, "at most 200 measured errors", f"{len(rows) - 1} rows")
     if len(rows) < 2:
         raise ProblemError(path, None, "a header and at least one row", f"{len(rows)} rows")
     head = [c.strip().lower() for c in rows[0]]
@@ -432,9 +449,12 @@ def read_errors(path) -> tuple:
         if m.relation not in RELATIONS:
             raise ProblemError(path, f"line {n}", 'relation "=" or "<="', repr(m.relation))
         static = m.frequency == 0 and m.amplitude == 0
-        if not ((static or (m.frequency > 0 and m.amplitude > 0)) and m.force_error > 0):
-            raise ProblemError(path, f"line {n}", "positive frequency, amplitude and force_error (or frequency and "
-                               "amplitude 0 for the static error at the fixed end)", ",".join(r))
+        finite = all(math.isfinite(x) for x in (m.frequency, m.amplitude, m.force_error))
+        if not (finite and (static or (0.05 <= m.frequency <= 50 and 1e-5 <= m.amplitude <= 1.0))
+                and 0 < m.force_error < 1e5):
+            raise ProblemError(path, f"line {n}", "a frequency of 0.05 to 50 Hz, a velocity amplitude of 1e-5 to 1 m/s "
+                               "and a force error of 0 to 1e5 N (or frequency and amplitude 0 for the static error "
+                               "at the fixed end)", ",".join(r)[:80])
         out.append(m)
     return tuple(out)
 

@@ -166,6 +166,10 @@ def fit(freq_hz, response, n_zeros: int, n_poles: int, iterations: int = 50) -> 
     return Identification(num_s, den_s, np.roots(num_s) if n_zeros else np.zeros(0, complex), np.roots(den_s), err, it)
 
 
+#: Most frequencies of a frequency response read from a file.
+MAX_ROWS = 10_000
+
+
 def check_response(freq_hz, response, n_zeros: int, n_poles: int, where="<data>"):
     """Frequencies (Hz) and a complex response fit to identify from: 1-D, the same length, finite,
     positive distinct frequencies, a nonzero response of plausible size, enough points for the orders."""
@@ -199,7 +203,7 @@ def read_frequency_response(path) -> tuple[np.ndarray, np.ndarray]:
     ``phase`` (deg), or ``real`` and ``imag``. Returns (frequency in Hz, complex response)."""
     from synth.io import read_numeric_csv
 
-    head, data = read_numeric_csv(path, min_columns=2, min_rows=1)
+    head, data = read_numeric_csv(path, min_columns=2, min_rows=1, max_rows=MAX_ROWS)
     if head is None:
         raise ProblemError(path, "header", "a header row naming the columns (frequency, gain, phase, ...)", "none")
 

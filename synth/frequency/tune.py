@@ -29,12 +29,18 @@ from scipy.optimize import differential_evolution, minimize
 import control as ct
 
 from synth.dynamics.controller import controller_polynomials, controller_tf
-from synth.errors import ProblemError
+from synth.errors import InfeasibleError, ProblemError
 from synth.frequency.margins import BandwidthResult, analyse, controller_hf_gain, plant_tf
 from synth.frequency.transfer import g1
 from synth.problem.types import ControllerSpec, Problem
 
 _FIELDS = ("P", "D", "N", "correction_zero_time", "correction_pole_time")
+
+
+def _log_params(c: ControllerSpec) -> list:
+    """The search coordinates of a controller: log of each parameter (a zero gain, e.g. D = 0 for a plain
+    P controller, sits at the bottom of its range)."""
+    return [math.log(max(getattr(c, k), 1e-300)) for k in _FIELDS]
 
 
 def _g(x, unit: str) -> str:
@@ -217,7 +223,7 @@ def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, object
             return 1e3
         return -wgc[0] / (2 * math.pi) + 10.0 * v
 
-    x0 = np.clip([math.log(getattr(base, k)) for k in _FIELDS], [b[0] for b in bounds], [b[1] for b in bounds])
+    x0 = np.clip(_log_params(base), [b[0] for b in bounds], [b[1] for b in bounds])
     res = differential_evolution(cost, bounds, x0=x0, seed=seed, maxiter=maxiter, popsize=12, tol=1e-8,
                                  polish=False, init="latinhypercube",
                                  callback=(lambda *a, **k: progress(1)) if progress else None)
@@ -226,6 +232,12 @@ def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, object
     baseline = analyse(controller_tf(base) * g, kind, g)
     if cost(res.x) > cost(x0):  # never return worse than the file's controller
         best, result = base, baseline
+    violation, _ = _violation(best, plants, gm_min, pm_min, hf_max, settle)
+    if violation > 0:
+        raise InfeasibleError(f"{problem.path}: no controller found meets the margins (GM >= {gm_min:.4g} dB, "
+                              f"PM >= {pm_min:.4g} deg), the settling time and the high-frequency gain bound on this "
+                              f"plant; the best has GM {_g(result.gain_margin_db, 'dB')}, PM "
+                              f"{_g(result.phase_margin_deg, 'deg')}")
     return Tuning(best, result, baseline, gm_min, pm_min, hf_max, count[0], "crossover", settle)
 
 
@@ -282,9 +294,9 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
                 cache[key] = 1e4 + 100 * scenario_violation if scenario_violation > 0 else error
         return cache[key]
 
-    starts = [np.clip([math.log(getattr(base, k)) for k in _FIELDS], lo, hi)]
+    starts = [np.clip(_log_params(base), lo, hi)]
     crossover = tune(problem, design, seed=seed, maxiter=min(maxiter, 20)).controller  # a start: roughly will do
-    starts.append(np.clip([math.log(getattr(crossover, k)) for k in _FIELDS], lo, hi))
+    starts.append(np.clip(_log_params(crossover), lo, hi))
     starts = [min(starts, key=cost)]  # search from the better of the two
     rng = np.random.default_rng(seed)
     best_x, best_f = None, math.inf
@@ -296,12 +308,16 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
                        options={"initial_simplex": simplex, "maxfev": max_simulations, "xatol": 1e-3, "fatol": 1e-3})
         if res.fun < best_f:
             best_x, best_f = np.clip(res.x, lo, hi), float(res.fun)
-    x_file = np.clip([math.log(getattr(base, k)) for k in _FIELDS], lo, hi)
+    x_file = np.clip(_log_params(base), lo, hi)
     baseline_cost = cost(x_file)
     if best_f >= baseline_cost:  # never return worse than the file's controller
         best_x, best_f = x_file, baseline_cost
+    feasible = best_f < 1e4  # a penalty otherwise: no candidate met the loops' and the scenarios' requirements
     baseline_error = errors.get(tuple(np.round(np.clip(x_file, lo, hi), 12)), baseline_cost)
     best_f = errors.get(tuple(np.round(np.clip(best_x, lo, hi), 12)), best_f)
+    if not feasible:
+        raise InfeasibleError(f"{problem.path}: no controller found meets the margins on every loop and the "
+                              "scenario limits (peak_q_max, steady_state_error_max) within the search budget")
     best = base if best_x is x_file else _spec(base, best_x)
     g, kind = plant_tf(problem, design)
     result = analyse(controller_tf(best) * g, kind, g)

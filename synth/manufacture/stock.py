@@ -133,6 +133,9 @@ def read_catalogue(path) -> tuple[CatalogueSpring, ...]:
                 raise ProblemError(p, f"row {i}, {col}", "a number", repr(text)) from None
             if not (math.isfinite(x) and x > 0) and col not in ("rate_tolerance_percent", "free_length_tolerance_mm"):
                 raise ProblemError(p, f"row {i}, {col}", "a positive number", repr(text))
+            if not (math.isfinite(x) and abs(x) <= 1e6):
+                raise ProblemError(p, f"row {i}, {col}", "a number of plausible size (at most 1e6 in its column's unit)",
+                                   repr(text)[:40])
             vals[col] = x * factor
         if vals["material"] not in SPRING_WIRES:
             raise ProblemError(p, f"row {i}, material", f"one of {sorted(SPRING_WIRES)}", repr(vals["material"]))

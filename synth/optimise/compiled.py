@@ -21,6 +21,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import re
 import os
 from pathlib import Path
 
@@ -86,8 +87,13 @@ def load(program):
         if not path.is_file():
             return None
         record = json.loads(path.read_text())
-        library = path.parent.parent / record["library"]
-        if not library.is_file() or record.get("key") != key:
+        name = record["library"]
+        if not isinstance(name, str) or not re.fullmatch(r"lsm_nlp-[0-9a-f]{20}\.so", name) or record.get("key") != key:
+            return None
+        library = path.parent.parent / name
+        from synth.jit import trusted
+
+        if not trusted(library):  # a library is loaded only from the private cache, as compiled
             return None
         return library, record
     except (OSError, ValueError, KeyError):

@@ -148,8 +148,13 @@ class LSMProgram:
             if compile and not elastic:
                 loaded = compiled.store(self)
         if loaded is not None:
-            self._use_library(*loaded)
-        else:
+            try:
+                self._use_library(*loaded)
+            except (RuntimeError, KeyError, TypeError, ValueError):  # a library that does not load or fit
+                loaded, self.library = None, None
+                if not hasattr(self, "_x"):
+                    self._build()
+        if loaded is None:
             self._use_graph()
         self._prepare_bounds()
         self.build_time = time.perf_counter() - t0

@@ -440,8 +440,8 @@ def _tolerances(rd, table, vals) -> Tolerances:
                 frac = float(v.strip()[:-1].strip().lstrip("+-\u00b1").strip()) / 100
             except ValueError:
                 rd.fail(full, "a tolerance like '2 %'", repr(v)[:80])
-            if not 0 <= frac < 1:
-                rd.fail(full, "a relative tolerance between 0 % and 100 %", repr(v)[:80])
+            if not 0 <= frac <= 0.5:
+                rd.fail(full, "a relative tolerance of at most 50 %", repr(v)[:80])
             bands[name] = ToleranceBand(-frac, frac, relative=True)
         elif isinstance(v, list):
             if len(v) != 2:

@@ -245,15 +245,19 @@ SECTIONS["sweep"] = {
     "vary": Key("list", False, [], 'axes "NAME=START:STOP:COUNT" or "NAME=V1,V2,..." (NAME a problem-file key, '
                                    'START and STOP with units); their cartesian product is swept'),
     "front": Key("int", False, 0, "points of the epsilon-constraint front of max force error against spring energy "
-                                  "at each grid point (0: none)", 0, 100_000),
+                                  "at each grid point (0: none)", 0, 1000),
     "front_range": Key("list", False, None, '[lowest, highest] spring-energy cap of the front, e.g. ["5 J", "60 J"] '
                                             "(default: from the least spring energy that meets the requirements to "
                                             "that of the least force error)"),
     "chain": Key("int", False, 25, "points solved one after another, each warm-started from its neighbour", 1,
                  100_000),
-    "workers": Key("int", False, None, "local worker processes (default: the cores, at most one per chain)", 1, 1024),
-    "scheduler": Key("str", False, None, "address of a Dask distributed scheduler, tcp://HOST:PORT"),
+    "workers": Key("int", False, None, "local worker processes (default: the cores, at most one per chain)", 1, 64),
+    "scheduler": Key("str", False, None, "address of a Dask distributed scheduler, tcp://HOST:PORT (trusted: it runs "
+                                         "code in this process; from a file only on this machine, 127.0.0.1 or "
+                                         "localhost, else give --scheduler)"),
 }
+#: Most points (grid points times front points, anchors included) of one sweep.
+MAX_SWEEP_TASKS = 20_000
 
 #: Sections that later commands read and validate themselves; accepted here as tables.
 RESERVED_SECTIONS = ()

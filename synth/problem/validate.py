@@ -172,6 +172,15 @@ def _sweep(problem):
         if ax.key in keys:
             _fail(problem, "sweep.vary", "each key once", repr(ax.key))
         keys.add(ax.key)
+    grid = 1
+    for ax in sw.vary:
+        grid *= len(ax.values)
+    from synth.problem.schema import MAX_SWEEP_TASKS
+
+    tasks = grid * ((sw.front or 1) + (2 if sw.front and sw.front_range is None else 0))
+    if tasks > MAX_SWEEP_TASKS:
+        _fail(problem, "sweep.vary", f"a sweep of at most {MAX_SWEEP_TASKS} solves (grid points x front points)",
+              f"{grid} grid points x {sw.front or 1} = {tasks}")
     if sw.front and "objective.spring_energy_max" in keys:
         _fail(problem, "sweep.vary", "no spring_energy_max axis beside a front (the front varies it; "
               "give sweep.front_range instead)", "both")
