@@ -142,7 +142,7 @@ def cmd_solve(args) -> int:
         found = suggestions(problem, solution, progress=run.progress(6, "what to change"))
         obj["solver"]["suggestions"] = found
         solution.extra["suggestions"] = found
-    _commit(out, lambda: write_solution(out, problem, solution, run.plots))
+    _commit(out, lambda: write_solution(out, problem, solution, run.plots, obj))
     text = solution.report()
     found = obj["solver"].get("suggestions") or []
     if found:

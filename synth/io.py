@@ -383,8 +383,10 @@ class Output:
     def write_text(self, name: str, text: str) -> Path:
         return self.write_bytes(name, text.encode("utf-8", "backslashreplace"))
 
-    def write_json(self, name: str, obj) -> Path:
-        return self.write_text(name, dumps_json(obj, indent=2) + "\n")
+    def write_json(self, name: str, obj, indent: int | None = None) -> Path:
+        """JSON on one line by default (the fast encoder: result files hold long curves); ``indent`` for
+        files people read and edit (a solution.json)."""
+        return self.write_text(name, dumps_json(obj, indent=indent) + "\n")
 
     def write_toml(self, name: str, data: dict) -> Path:
         return self.write_text(name, toml_text(data))

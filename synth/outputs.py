@@ -26,12 +26,13 @@ def _evaluation_figures(out, evaluation) -> None:
         out.write_figure(name, make(evaluation))
 
 
-def write_solution(out, problem, solution, plots: bool = True) -> None:
-    """solve.json, solution.json (a valid problem file with the optimum), report.md, the figures."""
+def write_solution(out, problem, solution, plots: bool = True, obj=None) -> None:
+    """solve.json (``obj``: the --json object when already made), solution.json (a valid problem file with
+    the optimum, indented to be read and edited), report.md, the figures."""
     from synth.optimise.files import solution_file
 
-    out.write_json("solve.json", solution.to_json())
-    out.write_json("solution.json", solution_file(problem, solution))
+    out.write_json("solve.json", solution.to_json() if obj is None else obj)
+    out.write_json("solution.json", solution_file(problem, solution), indent=2)
     out.write_text("report.md", solution.report() + "\n")
     if plots:
         _evaluation_figures(out, solution.evaluation)
