@@ -27,6 +27,24 @@ def load(source):
     return _load(source)
 
 
+def _registry(registry):
+    """The requirements given as ``registry=`` (None: the default ones); a TypeError naming the argument otherwise."""
+    from synth.requirements import DEFAULT, Registry
+
+    if registry is None:
+        return DEFAULT
+    if not isinstance(registry, Registry):
+        raise TypeError(f"registry: expected a synth.requirements.Registry (e.g. synth.requirements.DEFAULT."
+                        f"extended(...)) or None, found {type(registry).__name__}")
+    return registry
+
+
+def _callable(name, value):
+    if value is not None and not callable(value):
+        raise TypeError(f"{name}: expected a callable or None, found {type(value).__name__}")
+    return value
+
+
 def _checked_design(problem, design):
     """A design given as an argument, validated as a file's [design] is (one-line ProblemError otherwise)."""
     from synth.model.design import Design
@@ -45,12 +63,12 @@ def evaluate(problem, design=None, points: int | None = None, registry=None):
     """
     from synth.evaluation import DENSE_POINTS, evaluate as _evaluate
     from synth.problem.schema import MAX_POINTS
-    from synth.requirements import DEFAULT
 
     problem = load(problem)
+    registry = _registry(registry)
     if points is not None and (isinstance(points, bool) or not isinstance(points, int) or not 11 <= points <= MAX_POINTS):
         raise ProblemError("<python>", "points", f"a whole number from 11 to {MAX_POINTS}", repr(points)[:40])
-    return _evaluate(problem, _checked_design(problem, design), points or DENSE_POINTS, registry or DEFAULT)
+    return _evaluate(problem, _checked_design(problem, design), points or DENSE_POINTS, registry)
 
 
 def solve(problem, registry=None, program=None, warm=None, progress=None):
@@ -58,9 +76,17 @@ def solve(problem, registry=None, program=None, warm=None, progress=None):
 
     ``progress``, if given, is called with 1 after each start of the multistart.
     """
+    from synth.optimise.nlp import LSMProgram
     from synth.optimise.solve import solve as _solve
 
-    return _solve(load(problem), program=program, warm=warm, registry=registry, progress=progress)
+    problem = load(problem)
+    registry = None if registry is None else _registry(registry)
+    if program is not None and not isinstance(program, LSMProgram):
+        raise TypeError(f"program: expected a synth.optimise.nlp.LSMProgram or None, found {type(program).__name__}")
+    if warm is not None and not isinstance(warm, dict):
+        raise TypeError(f"warm: expected the raw result (a dict) of an earlier solve or None, "
+                        f"found {type(warm).__name__}")
+    return _solve(problem, program=program, warm=warm, registry=registry, progress=_callable("progress", progress))
 
 
 def design_for(problem):
@@ -162,6 +188,9 @@ def sweep(problem, vary=None, front=None, **options):
     """
     from synth.explore import sweep as _sweep
 
+    if options.get("registry") is not None:
+        _registry(options["registry"])
+    _callable("progress", options.get("progress"))
     return _sweep(load(problem), vary=vary, front=front, **options)
 
 

@@ -52,7 +52,8 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
     "NAME=START:STOP:COUNT" strings (names short or dotted, values with units or SI).
     """
     from synth.problem.axes import Axis, axis, parse_axis
-    from synth.units import UnitParseError, to_si
+    from synth.problem.validate import to_si
+    from synth.units import UnitParseError
 
     spec = problem.sweep
     changes = {}
@@ -108,7 +109,13 @@ def run(problem, spec=None, registry=None, store=None, progress=None, client=Non
     key = sweep_hash(plan)
     journal = Journal(store, key, root) if store is not None else None
     before = len(journal.load()) if journal is not None else 0
-    runner = runner_for(plan, spec.workers, spec.scheduler, registry, client)
+    try:
+        runner = runner_for(plan, spec.workers, spec.scheduler, registry, client)
+    except ProblemError as err:
+        if client is None and err.key == "--scheduler" and spec.scheduler is not None \
+                and spec.scheduler == problem.sweep.scheduler:  # the file's [sweep] scheduler, not the command line's
+            raise ProblemError(problem.path, "sweep.scheduler", err.expected, err.found) from None
+        raise
     try:
         records = drive(plan, runner, journal, progress)
     finally:
@@ -155,11 +162,16 @@ def sweep(problem, vary=None, front=None, front_range=None, chain=None, workers=
         One row per point (columns: :mod:`synth.explore.table`); ``df.attrs["synth"]`` keeps the
         problem for :func:`synth.pick`.
     """
-    from synth.api import load
+    from synth.problem.loader import load
 
     problem = load(problem)
     spec = spec_for(problem, vary, front, front_range, chain, workers, scheduler)
-    return run(problem, spec, registry, store, progress, client).frame
+    try:
+        return run(problem, spec, registry, store, progress, client).frame
+    except ProblemError as err:
+        if scheduler is not None and (err.file, err.key) == ("<command line>", "--scheduler"):
+            raise ProblemError("<python>", "scheduler", err.expected, err.found) from None
+        raise
 
 
 def read_table(path):

@@ -48,6 +48,23 @@ def synthesis_only(problem: Problem) -> Problem:
                            controller=ControllerSpec(), tolerances=Tolerances(), sweep=SweepSpec(), extras={})
 
 
+def _point_problem(synthesis: Problem, axes, combo) -> Problem:
+    """The problem of a grid point, validated as a loaded file is: a point that some axis value makes
+    invalid is refused before anything is solved, naming that axis and its value (the whole point when
+    no single value is to blame)."""
+    from synth.errors import ProblemError
+
+    try:
+        return synthesis.with_values({ax.key: ax.text(v) for ax, v in zip(axes, combo, strict=True)})
+    except ProblemError as err:
+        for ax, v in zip(axes, combo, strict=True):
+            try:
+                synthesis.with_values({ax.key: ax.text(v)})
+            except ProblemError as alone:
+                raise ax.refuse(v, alone) from None
+        raise axes[0].refuse(combo[0], err, list(zip(axes[1:], combo[1:], strict=True))) from None
+
+
 @dataclass
 class Group:
     """A grid point: its inputs, its problem and (with a front) its caps."""
@@ -85,7 +102,7 @@ class Plan:
         synthesis = synthesis_only(problem)
         for i, combo in enumerate(itertools.product(*values) if values else [()]):
             inputs = {ax.key: v for ax, v in zip(self.axes, combo)}
-            p = synthesis.with_values({ax.key: ax.text(v) for ax, v in zip(self.axes, combo)}) if combo else synthesis
+            p = _point_problem(synthesis, self.axes, combo) if combo else synthesis
             if spec.front and p.objective.minimise != "force_error":
                 p = p.replace(objective=dataclasses.replace(p.objective, minimise="force_error"))
             self.groups.append(Group(i, inputs, p))

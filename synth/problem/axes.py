@@ -11,7 +11,8 @@ key (``count``) needs whole steps. Errors are :class:`~synth.errors.ProblemError
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import reprlib
+from dataclasses import dataclass, field
 
 from synth.errors import ProblemError
 from synth.problem.schema import DESIGN_PARAMETERS, SECTIONS
@@ -34,11 +35,14 @@ class Axis:
     key : the dotted problem-file key (``"envelope.torsion_bar_length_max"``)
     values : the values it takes, SI (ints for a whole-number key)
     kind : the units kind of the values (``"length"``), or ``"int"`` / ``"float"``
+    origin : (file, key) where the axis was given, as errors name it: ``("<command line>", "--vary")``,
+        ``("<python>", "vary.count")`` or ``(problem file, "sweep.vary")``
     """
 
     key: str
     values: tuple
     kind: str
+    origin: tuple = field(default=("<python>", "vary"), compare=False)
 
     @property
     def name(self) -> str:
@@ -53,9 +57,33 @@ class Axis:
             return float(value)
         return si_text(float(value), self.kind)
 
+    def point(self, value) -> str:
+        """One value of the axis as its origin names it: ``--vary count=7``, ``sweep.vary count=7``,
+        ``vary.count=7``."""
+        where = self.origin[1]
+        named = where.endswith(f".{self.name}") or where.endswith(f".{self.key}")
+        return f"{where}={self.text(value)}" if named else f"{where} {self.name}={self.text(value)}"
+
+    def refuse(self, value, err: ProblemError, others=()) -> ProblemError:
+        """The one-line error of a sweep point that this value (with the ``others``' (axis, value) pairs)
+        makes invalid: it names the axis and the value where they were given, then the problem's error ``err``."""
+        point = "; ".join([self.point(value)] + [ax.point(v) for ax, v in others])
+        return ProblemError(self.origin[0], point, f"a point that leaves a valid problem ({err.file}: "
+                            f"{err.key}: {err.expected})" if err.key else f"a point that leaves a valid problem "
+                            f"({err.file}: {err.expected})", err.found)
+
     def spec(self) -> str:
         """The axis as ``KEY=V1,V2,...`` (SI text), which :func:`parse_axis` reads back."""
         return f"{self.key}=" + ",".join(str(self.text(v)) for v in self.values)
+
+
+def shown(value, limit: int = 80) -> str:
+    """A value as an error message shows it: its repr bounded in length, depth (a deeply nested list) and
+    digits (an integer of thousands of digits)."""
+    try:
+        return (repr(value) if isinstance(value, str) else reprlib.repr(value))[:limit]
+    except (ValueError, RecursionError):  # an integer beyond str(), a repr of its own that fails
+        return f"a {type(value).__name__}"
 
 
 def sweepable_keys() -> dict:
@@ -85,7 +113,7 @@ def resolve(name: str, file="<command line>", where="--vary") -> tuple[str, str]
 
     keys = sweepable_keys()
     if not isinstance(name, str) or not name:
-        raise ProblemError(file, where, f"a problem-file key to vary ({_EXAMPLES})", repr(name)[:80])
+        raise ProblemError(file, where, f"a problem-file key to vary ({_EXAMPLES})", shown(name))
     if "." in name:
         if name in keys:
             return name, keys[name]
@@ -100,6 +128,8 @@ def resolve(name: str, file="<command line>", where="--vary") -> tuple[str, str]
 
 def _value(text, kind, file, where, key):
     if isinstance(text, (int, float)) and not isinstance(text, bool):
+        if isinstance(text, int) and abs(text) > 1.7e308:  # beyond a float
+            raise ProblemError(file, where, f"a finite value for {key}", shown(text))
         value = float(text)
     elif isinstance(text, str):
         s = text.strip()
@@ -107,18 +137,18 @@ def _value(text, kind, file, where, key):
             value = float(s)
         except ValueError:
             if kind in ("int", "float"):
-                raise ProblemError(file, where, f"a number for {key}", repr(text)[:80]) from None
+                raise ProblemError(file, where, f"a number for {key}", shown(text)) from None
             try:
                 value = to_si(s, kind)
             except UnitParseError as err:
                 raise ProblemError(file, where, f"{key}: {err.expected}", err.found) from None
     else:
-        raise ProblemError(file, where, f"a value for {key}", repr(text)[:80])
+        raise ProblemError(file, where, f"a value for {key}", shown(text))
     if not math.isfinite(value):
-        raise ProblemError(file, where, f"a finite value for {key}", repr(text)[:80])
+        raise ProblemError(file, where, f"a finite value for {key}", shown(text))
     if kind == "int":
         if value != int(value):
-            raise ProblemError(file, where, f"a whole number for {key}", repr(text)[:80])
+            raise ProblemError(file, where, f"a whole number for {key}", shown(text))
         return int(value)
     return value
 
@@ -135,7 +165,7 @@ def parse_axis(text, file="<command line>", where="--vary") -> Axis:
     """An axis from ``NAME=START:STOP:COUNT`` or ``NAME=V1,V2,...`` (see the module docstring)."""
     form = "NAME=START:STOP:COUNT or NAME=V1,V2,..."
     if not isinstance(text, str) or text.count("=") != 1:
-        raise ProblemError(file, where, form, repr(text)[:80])
+        raise ProblemError(file, where, form, shown(text))
     name, _, rest = text.partition("=")
     key, kind = resolve(name.strip(), file, where)
     return axis(key, rest.strip(), file, where, kind)
@@ -149,38 +179,40 @@ def axis(key: str, values, file="<python>", where="vary", kind: str | None = Non
     if isinstance(values, str) and ":" in values:
         parts = values.split(":")
         if len(parts) != 3:
-            raise ProblemError(file, where, f"{key}: START:STOP:COUNT", repr(values)[:80])
+            raise ProblemError(file, where, f"{key}: START:STOP:COUNT", shown(values))
         try:
             count = int(parts[2].strip())
         except ValueError:
             raise ProblemError(file, where, f"{key}: a whole COUNT of points in START:STOP:COUNT",
-                               repr(parts[2].strip())[:40]) from None
+                               shown(parts[2].strip(), 40)) from None
         if not 1 <= count <= MAX_COUNT:
             raise ProblemError(file, where, f"{key}: a COUNT between 1 and {MAX_COUNT}", str(count))
         start, stop = (_value(p, kind, file, where, key) for p in parts[:2])
         if count == 1:
             if start != stop:
                 raise ProblemError(file, where, f"{key}: START = STOP for one point (or COUNT >= 2)",
-                                   repr(values)[:80])
+                                   shown(values))
             vals = (start,)
         elif start == stop:
-            raise ProblemError(file, where, f"{key}: START different from STOP for {count} points", repr(values)[:80])
+            raise ProblemError(file, where, f"{key}: START different from STOP for {count} points", shown(values))
         elif kind == "int":
             step, rem = divmod(stop - start, count - 1)
             if rem:
                 raise ProblemError(file, where, f"{key}: whole-number steps (STOP - START divisible by COUNT - 1)",
-                                   repr(values)[:80])
+                                   shown(values))
             vals = tuple(start + i * step for i in range(count))
         else:
             vals = tuple(start + (stop - start) * i / (count - 1) for i in range(count))
-            vals = vals[:-1] + (stop,)
+            # the ends exactly, and a point that round-off left just beside zero (-0.3:0.3:5) at zero
+            tiny = 1e-12 * max(abs(start), abs(stop))
+            vals = tuple(0.0 if abs(v) < tiny else v for v in vals[:-1]) + (stop,)
     else:
         items = values.split(",") if isinstance(values, str) else list(values) \
             if isinstance(values, (list, tuple)) else [values]
         if not 1 <= len(items) <= MAX_COUNT or (isinstance(values, str) and not values.strip()):
-            raise ProblemError(file, where, f"{key}: 1 to {MAX_COUNT} values", repr(values)[:80])
+            raise ProblemError(file, where, f"{key}: 1 to {MAX_COUNT} values", shown(values))
         vals = tuple(_value(v, kind, file, where, key) for v in items)
         if len(set(vals)) != len(vals):
-            raise ProblemError(file, where, f"{key}: distinct values", repr(values)[:80])
+            raise ProblemError(file, where, f"{key}: distinct values", shown(values))
     _check_range(key, vals, file, where)
-    return Axis(key, vals, kind)
+    return Axis(key, vals, kind, (str(file), where))

@@ -27,7 +27,8 @@ from synth.problem.schema import (
 from synth.problem.types import (
     ControllerSpec, Dynamics, Envelope, IdentifiedPlant, Objective, Problem, Requirements, Scenario, SolverOptions,
     SpringSpec, SweepSpec, ToleranceBand, Tolerances, TorsionBarSpec, Verification)
-from synth.units import UnitParseError, to_si
+from synth.problem.validate import finite_number, shown, snap, to_si
+from synth.units import UnitParseError
 
 #: Largest problem file read, bytes.
 MAX_FILE_BYTES = 4 * 1024 * 1024
@@ -71,27 +72,27 @@ class _Reader:
         kind = spec.kind
         if kind == "str":
             if not isinstance(v, str):
-                self.fail(full, "a string", repr(v)[:80])
+                self.fail(full, "a string", shown(v))
             return v
         if kind == "int":
             if isinstance(v, bool) or not isinstance(v, int):
-                self.fail(full, "a whole number", repr(v)[:80])
+                self.fail(full, "a whole number", shown(v))
             return v
         if kind == "float":
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                self.fail(full, "a finite number", repr(v)[:80])
+            if not finite_number(v):
+                self.fail(full, "a finite number", shown(v))
             return float(v)
         if kind == "bool":
             if not isinstance(v, bool):
-                self.fail(full, "true or false", repr(v)[:80])
+                self.fail(full, "true or false", shown(v))
             return v
         if kind == "table":
             if not isinstance(v, dict):
-                self.fail(full, "a table", repr(v)[:80])
+                self.fail(full, "a table", shown(v))
             return v
         if kind == "list":
             if not isinstance(v, list):
-                self.fail(full, "a list", repr(v)[:80])
+                self.fail(full, "a list", shown(v))
             return v
         if kind == "stiffness":
             return self.stiffness(v, full)
@@ -107,7 +108,7 @@ class _Reader:
     def decibel(self, v, full):
         """A gain in dB: a number, or a string like '11 dB'."""
         x = None
-        if isinstance(v, (int, float)) and not isinstance(v, bool):
+        if finite_number(v):
             x = float(v)
         elif isinstance(v, str) and len(v) < 40:
             text = v.strip()
@@ -118,7 +119,7 @@ class _Reader:
             except ValueError:
                 pass
         if x is None or not math.isfinite(x):
-            self.fail(full, "a finite gain in dB like '11 dB' (or a bare number of dB)", repr(v)[:80])
+            self.fail(full, "a finite gain in dB like '11 dB' (or a bare number of dB)", shown(v))
         return x
 
     def either(self, v, full, rotational, at_sling):
@@ -137,6 +138,20 @@ class _Reader:
         except UnitParseError as err:
             self.fail(full, err.expected, err.found)
 
+    def computed(self, v, kind, full, zero=False):
+        """A value a computation wrote (a [design] value of a solve or a sweep): as :meth:`quantity`, but
+        one that round-off put just outside its kind's span is snapped into it (:func:`snap`)."""
+        try:
+            return to_si(v, kind)
+        except UnitParseError as err:
+            x = _beyond_span(v, kind)
+            if x is not None:
+                try:
+                    return checks.check_si(snap(x, kind, zero), kind)
+                except UnitParseError:
+                    pass
+            self.fail(full, err.expected, err.found)
+
     def stiffness(self, v, full):
         """A K_ACFS bound: force per angle (N/deg), or torque per angle (N*m/deg) to divide by R."""
         try:
@@ -146,6 +161,26 @@ class _Reader:
                 return ("torque", to_si(v, "torsional_stiffness"))
             except UnitParseError:
                 self.fail(full, first.expected + " or a torsional stiffness like '0.2 N*m/deg'", first.found)
+
+
+_LEADING_NUMBER = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?)(.*)", re.S)
+
+
+def _beyond_span(v, kind):
+    """The SI value of a value that :func:`to_si` refuses only for its size (outside the kind's span):
+    its number times what one of its unit is; None when something else is wrong with it."""
+    if finite_number(v):
+        return float(v)
+    if not isinstance(v, str) or len(v) > 80:
+        return None
+    m = _LEADING_NUMBER.fullmatch(v)
+    if m is None:
+        return None
+    try:
+        x = float(m.group(1)) * to_si("1" + m.group(2), kind)
+    except (UnitParseError, ValueError, OverflowError):
+        return None
+    return x if math.isfinite(x) else None
 
 
 def read_file(path) -> dict:
@@ -161,16 +196,51 @@ def read_file(path) -> dict:
     return parse_text(text, p, as_json=p.suffix.lower() == ".json")
 
 
+class _Repeated(dict):
+    """A JSON object that repeats a key (``repeated``: the first such key)."""
+
+    repeated = None
+
+
+def _object(pairs):
+    """A JSON object's pairs as a dict; one that repeats a key is marked (json keeps the last silently)."""
+    out = dict(pairs)
+    if len(out) == len(pairs):
+        return out
+    seen = set()
+    marked = _Repeated(out)
+    marked.repeated = next(k for k, _ in pairs if k in seen or seen.add(k))
+    return marked
+
+
+def _duplicate(data):
+    """(dotted key, key) of the first repeated key in parsed JSON, or None (walked without recursion)."""
+    stack = [("", data)]
+    while stack:
+        where, node = stack.pop()
+        if isinstance(node, _Repeated):
+            return (f"{where}.{node.repeated}" if where else node.repeated), node.repeated
+        if isinstance(node, dict):
+            stack += [(f"{where}.{k}" if where else k, v) for k, v in reversed(node.items())]
+        elif isinstance(node, list):
+            stack += [(f"{where}[{i}]", v) for i, v in reversed(list(enumerate(node)))]
+    return None
+
+
 def parse_text(text: str, path="<text>", as_json: bool = False) -> dict:
     """Parse TOML (or JSON) text into tables."""
     if as_json:
         try:
-            data = json.loads(text)
+            data = json.loads(text, object_pairs_hook=_object)
         except (ValueError, RecursionError) as err:  # JSONDecodeError, or an integer of thousands of digits
             line = f"line {err.lineno}" if isinstance(err, json.JSONDecodeError) else None
             raise ProblemError(path, line, "valid JSON", getattr(err, "msg", None) or str(err)[:80]) from None
         if not isinstance(data, dict):
             raise ProblemError(path, None, "a JSON object", type(data).__name__)
+        where = _duplicate(data)
+        if where is not None:
+            raise ProblemError(path, where[0][:120], "each key once in its object (a JSON file may not repeat one)",
+                               f"{shown(where[1])} twice")
         return data
     try:
         return tomllib.loads(text)
@@ -287,7 +357,7 @@ def _torsion_bar(rd, tb, modulus_given) -> TorsionBarSpec:
             listed = "; ".join(f"{m.name} (G {m.shear_modulus / 1e9:g} GPa, tau_P {m.allowable_shear_stress / 1e6:g} MPa)"
                                for m in materials.MATERIALS.values())
             rd.fail("torsion_bar.material", f"one of {listed}{suggest(tb['material'], materials.MATERIALS)}, "
-                    "or shear_modulus and allowable_shear_stress", repr(tb["material"])[:80])
+                    "or shear_modulus and allowable_shear_stress", shown(tb["material"]))
         material = materials.MATERIALS[tb["material"]]
     for k in ("shear_modulus", "allowable_shear_stress"):
         if tb[k] is None:
@@ -299,7 +369,8 @@ def _torsion_bar(rd, tb, modulus_given) -> TorsionBarSpec:
 
 
 def _complete_design(rd, ctx, table, req, env, bar, springs):
-    vals = {k: rd.value(table, "design", k, spec) for k, spec in SECTIONS["design"].items()}
+    vals = {k: rd.computed(table[k], kind, f"design.{k}", zero=k == "phi") if k in table else None
+            for k, kind in DESIGN_PARAMETERS.items()}
     given = tuple(k for k in DESIGN_PARAMETERS if vals[k] is not None)
     for k in ("k", "l0", "l_st", "e", "r"):
         if vals[k] is None:
@@ -331,7 +402,7 @@ def _variables(rd, table) -> dict:
             for key in v:
                 if key not in ("min", "max", "init"):
                     rd.fail(f"{full}.{key}", f"min, max or init{suggest(key, ['min', 'max', 'init'])}",
-                            repr(key)[:80])
+                            shown(key))
             lo = rd.quantity(v["min"], kind, full + ".min") if "min" in v else None
             hi = rd.quantity(v["max"], kind, full + ".max") if "max" in v else None
             init = rd.quantity(v["init"], kind, full + ".init") if "init" in v else None
@@ -346,9 +417,9 @@ def _objective(rd, vals) -> Objective:
     weights = vals["weights"] or {}
     for key, w in weights.items():
         if key not in ("force_error", "spring_energy"):
-            rd.fail(f"objective.weights.{key}", "force_error or spring_energy", repr(key)[:80])
-        if isinstance(w, bool) or not isinstance(w, (int, float)):
-            rd.fail(f"objective.weights.{key}", "a number >= 0", repr(w)[:80])
+            rd.fail(f"objective.weights.{key}", "force_error or spring_energy", shown(key))
+        if not finite_number(w):
+            rd.fail(f"objective.weights.{key}", "a finite number >= 0", shown(w))
     return Objective(vals["minimise"], vals["force_error_measure"], float(weights.get("force_error", 1.0)),
                      float(weights.get("spring_energy", 1.0)), vals["spring_energy_max"], vals["force_error_max"])
 
@@ -388,16 +459,16 @@ def _scenarios(rd, items, path) -> tuple:
     for n, table in enumerate(items):
         sec = f"scenarios[{n}]"
         if not isinstance(table, dict):
-            rd.fail(sec, "a table", repr(table)[:80])
+            rd.fail(sec, "a table", shown(table))
         rd.check_keys(table, sec, SCENARIO_KEYS)
         v = {k: rd.value(table, sec, k, spec) for k, spec in SCENARIO_KEYS.items()}
         if not checks.NAME.fullmatch(v["name"]):
-            rd.fail(f"{sec}.name", "letters, digits, '-' and '_' only (1 to 64 of them)", repr(v["name"])[:80])
+            rd.fail(f"{sec}.name", "letters, digits, '-' and '_' only (1 to 64 of them)", shown(v["name"]))
         sec = f"scenarios.{v['name']}"
         kind = v["kind"]
         if kind not in _DEFAULT_DURATION:
             rd.fail(f"{sec}.kind", f"one of {', '.join(_DEFAULT_DURATION)}{suggest(kind, _DEFAULT_DURATION)}",
-                    repr(kind)[:80])
+                    shown(kind))
         if v["amplitude"] is not None:
             v["amplitude"] = rd.quantity(v["amplitude"], "length" if kind == "step" else "velocity", f"{sec}.amplitude")
         elif kind == "sine_velocity":
@@ -406,17 +477,17 @@ def _scenarios(rd, items, path) -> tuple:
             v["amplitude"] = 5e-3
         if kind == "motion_csv" and v["file"]:
             if "\x00" in v["file"] or len(v["file"]) > 4096:
-                rd.fail(f"{sec}.file", "a file path (no NUL character, at most 4096 characters)", repr(v["file"])[:80])
+                rd.fail(f"{sec}.file", "a file path (no NUL character, at most 4096 characters)", shown(v["file"]))
             p = Path(v["file"])
             v["file"] = str(p if p.is_absolute() else (folder / p).resolve())
         freqs = v["frequencies"]
         if not all(isinstance(f, (int, float)) and not isinstance(f, bool) for f in freqs):
-            rd.fail(f"{sec}.frequencies", "a list of positive frequencies in Hz", repr(freqs)[:80])
+            rd.fail(f"{sec}.frequencies", "a list of positive frequencies in Hz", shown(freqs))
         v["frequencies"] = tuple(rd.quantity(f, "frequency", f"{sec}.frequencies") for f in freqs)
         v["amplitudes"] = tuple(rd.quantity(a, "velocity", f"{sec}.amplitudes") for a in v["amplitudes"])
         for k in ("frequency", "cycles"):
             if not v[k] > 0:
-                rd.fail(f"{sec}.{k}", "a positive value", repr(v[k]))
+                rd.fail(f"{sec}.{k}", "a positive value", shown(v[k]))
         if v["duration"] is None:
             v["duration"] = _DEFAULT_DURATION[kind] or (v["settle_cycles"] + v["cycles"]) / v["frequency"]
         if v["settle"] is None:
@@ -439,21 +510,21 @@ def _tolerances(rd, table, vals) -> Tolerances:
             try:
                 frac = float(v.strip()[:-1].strip().lstrip("+-\u00b1").strip()) / 100
             except ValueError:
-                rd.fail(full, "a tolerance like '2 %'", repr(v)[:80])
+                rd.fail(full, "a tolerance like '2 %'", shown(v))
             if not 0 <= frac <= 0.5:
-                rd.fail(full, "a relative tolerance of at most 50 %", repr(v)[:80])
+                rd.fail(full, "a relative tolerance of at most 50 %", shown(v))
             bands[name] = ToleranceBand(-frac, frac, relative=True)
         elif isinstance(v, list):
             if len(v) != 2:
-                rd.fail(full, "two deviations [lower, upper]", repr(v)[:80])
+                rd.fail(full, "two deviations [lower, upper]", shown(v))
             lo, hi = (rd.quantity(x, kind, full) for x in v)
             if not lo <= 0 <= hi:
-                rd.fail(full, "deviations [lower, upper] with lower <= 0 <= upper", repr(v)[:80])
+                rd.fail(full, "deviations [lower, upper] with lower <= 0 <= upper", shown(v))
             bands[name] = ToleranceBand(lo, hi)
         else:
             t = rd.quantity(v.strip().lstrip("+-\u00b1") if isinstance(v, str) else v, kind, full)
             if t < 0:
-                rd.fail(full, "a tolerance >= 0 (it is applied as +-)", repr(v)[:80])
+                rd.fail(full, "a tolerance >= 0 (it is applied as +-)", shown(v))
             bands[name] = ToleranceBand(-t, t)
     return Tolerances(bands, vals["distribution"], vals["samples"], vals["seed"], vals["grade"],
                       vals["max_force_error"])
@@ -467,7 +538,7 @@ def _sweep(rd, vals) -> SweepSpec:
     span = vals["front_range"]
     if span is not None:
         if len(span) != 2:
-            rd.fail("sweep.front_range", 'two spring energies [lowest, highest], e.g. ["5 J", "60 J"]', repr(span)[:80])
+            rd.fail("sweep.front_range", 'two spring energies [lowest, highest], e.g. ["5 J", "60 J"]', shown(span))
         span = tuple(rd.quantity(v, "energy", "sweep.front_range") for v in span)
     return SweepSpec(axes, vals["front"], span, vals["chain"], vals["workers"], vals["scheduler"])
 
@@ -488,7 +559,7 @@ def _cross_check_sheet(rd, data, design, springs):
     for key, value, ref, what in pairs:
         if value is None:
             continue
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            rd.fail(key, "a number (SI)", repr(value)[:80])
+        if not finite_number(value):
+            rd.fail(key, "a number (SI)", shown(value))
         if not math.isclose(value, ref, rel_tol=1e-9):
             rd.fail(key, f"the sheet's {what} ({ref:.10g} SI)", f"{value:.10g}")

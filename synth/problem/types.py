@@ -427,15 +427,17 @@ class Problem:
         from synth.errors import ProblemError
         from synth.problem.loader import parse
         from synth.problem.serialise import set_key
+        from synth.problem.validate import shown
 
         data = self.to_dict()
-        try:
-            items = list((values or {}).items())
-            for section, table in sections.items():
-                items += [(f"{section}.{key}", value) for key, value in table.items()]
-        except (AttributeError, TypeError):
-            raise ProblemError(self.path, None, "values as {'section.key': value} or section={key: value}",
-                               repr(values)[:80]) from None
+        if values is not None and not isinstance(values, dict):
+            raise ProblemError("<python>", "with_values(values)", "a dict {'section.key': value}", shown(values))
+        items = list((values or {}).items())
+        for section, table in sections.items():
+            if not isinstance(table, dict):
+                raise ProblemError("<python>", f"with_values({section}=...)", f"a dict {{key: value}} of [{section}]",
+                                   shown(table))
+            items += [(f"{section}.{key}", value) for key, value in table.items()]
         for key, value in items:
             try:
                 set_key(data, key, value)

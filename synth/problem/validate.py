@@ -11,16 +11,17 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import reprlib
 from pathlib import Path
 
 import numpy as np
 
-from synth import materials
+from synth import materials, units
 from synth.errors import ProblemError
 from synth.model import lsm
 from synth.problem.schema import (
     DESIGN_PARAMETERS, MAX_STEPS, MAX_TOTAL_STEPS, SCENARIO_KEYS, SCENARIO_KINDS, SECTIONS, Key)
-from synth.units import KINDS, UnitParseError, check_si, describe
+from synth.units import KINDS, UnitParseError, describe
 
 #: Names that become paths (problem, scenarios): a full match of this pattern.
 NAME = re.compile(r"[A-Za-z0-9_-]{1,64}")
@@ -34,9 +35,106 @@ def _fail(problem, key, expected, found):
     raise ProblemError(problem.path, key, expected, found)
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxstring, _REPR.maxother, _REPR.maxlong = 3, 76, 76, 40
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 8
+
+
+def finite_number(value) -> bool:
+    """A real number (not a bool) that is finite as a float: an integer of hundreds of digits is not."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    return math.isfinite(value) if isinstance(value, float) else abs(value) <= 1.7e308
+
+
+def _int_text(value: int) -> str:
+    if abs(value) < 10**16:
+        return str(value)
+    return f"a whole number of {int(math.log10(abs(value))) + 1} digits"
+
+
+def shown(value, limit: int = 80) -> str:
+    """A value as an error message shows it: its repr cut to ``limit`` characters, bounded in depth (a
+    deeply nested list or table) and in digits (an integer of hundreds of digits)."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        return _int_text(value)
+    if value is None or isinstance(value, (bool, float, str)):
+        return repr(value)[:limit]
+    try:
+        return _REPR.repr(value)[:limit]
+    except (RecursionError, ValueError, OverflowError):  # a repr of its own that fails, an int beyond str()
+        return f"a {type(value).__name__}"
+
+
+def to_si(value, kind: str) -> float:
+    """:func:`synth.units.to_si`, a value that is neither a string nor a number refused first with its repr
+    bounded (a deeply nested list)."""
+    if not isinstance(value, (str, int, float)):
+        raise UnitParseError(describe(kind), f"a {type(value).__name__} ({shown(value, 60)})")
+    return units.to_si(value, kind)
+
+
+def check_si(value, kind: str) -> float:
+    """:func:`synth.units.check_si`, a value that is not a number refused first with its repr bounded."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise UnitParseError(describe(kind), f"a {type(value).__name__} ({shown(value, 60)})")
+    return units.check_si(value, kind)
+
+
 def _number_text(value, kind) -> str:
     si = KINDS[kind].si if kind in KINDS else ""
-    return f"{value:g} {si}".strip() if isinstance(value, (int, float)) else repr(value)
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**16:
+        return _int_text(value)
+    return f"{value:g} {si}".strip() if isinstance(value, (int, float)) else shown(value)
+
+
+#: Relative round-off within which a computed value just beyond an end of its kind's span is that end.
+ROUND_OFF = 1e-6
+
+
+def snap(value, kind: str, zero: bool = False):
+    """A computed SI value (a solver's optimum) put back into its kind's span where only round-off took it
+    out: a nonzero value smaller than the span's least size is 0 when ``zero`` (a quantity that may be 0,
+    like phi: 1e-17 rad is round-off of 0), or the least size when within :data:`ROUND_OFF` of it; a value
+    within ROUND_OFF above the largest size is the largest. Anything else is returned unchanged (and the
+    span check refuses it)."""
+    if not finite_number(value) or value == 0:
+        return value
+    lo, hi = KINDS[kind].span
+    size = abs(value)
+    if size < lo:
+        if zero:
+            return 0.0
+        if size >= lo * (1 - ROUND_OFF):
+            return math.copysign(lo, value)
+    elif hi < size <= hi * (1 + ROUND_OFF):
+        return math.copysign(hi, value)
+    return value
+
+
+def snap_design(design):
+    """A design with each value that round-off put just outside its kind's span snapped (:func:`snap`;
+    phi may snap to 0): the one place where a solve's optimum, a sweep's row and a loaded ``[design]``
+    become the design a Problem holds, so that what a solve writes loads back."""
+    changes = {}
+    for name, kind in DESIGN_PARAMETERS.items():
+        value = getattr(design, name)
+        snapped = snap(value, kind, zero=name == "phi")
+        if snapped != value:
+            changes[name] = float(snapped)
+    return design.replace(**changes) if changes else design
+
+
+def phi_band(problem) -> tuple:
+    """(min, max) that phi takes in a solve: its [variables] bounds, each 0 when not given (an init alone
+    fixes it there), as :func:`synth.optimise.variables.variable_set` resolves them; (0, 0) when not listed."""
+    given = problem.variables.get("phi")
+    if given is None:
+        return 0.0, 0.0
+    lo, hi, init = given
+    if lo is None and hi is None and init is not None:
+        return init, init
+    return (0.0 if lo is None else lo), (0.0 if hi is None else hi)
 
 
 def _expected(key: Key, kind: str) -> str:
@@ -63,17 +161,17 @@ def check_value(problem, full: str, key: Key, value):
         except UnitParseError as err:
             _fail(problem, full, err.expected, err.found)
     elif kind in ("float", "decibel"):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            _fail(problem, full, "a finite number", repr(value))
+        if not finite_number(value):
+            _fail(problem, full, "a finite number", shown(value))
     elif kind == "int":
         if isinstance(value, bool) or not isinstance(value, int):
-            _fail(problem, full, "a whole number", repr(value))
+            _fail(problem, full, "a whole number", shown(value))
     elif kind == "bool":
         if not isinstance(value, bool):
-            _fail(problem, full, "true or false", repr(value))
+            _fail(problem, full, "true or false", shown(value))
     elif kind == "str":
         if not isinstance(value, str):
-            _fail(problem, full, "a string", repr(value))
+            _fail(problem, full, "a string", shown(value))
         if len(value) > 10_000:
             _fail(problem, full, "a string of at most 10000 characters", f"{len(value)} characters")
         return
@@ -96,7 +194,7 @@ def _choice(problem, full, value, choices):
     if value not in choices:
         from synth.problem.loader import suggest
 
-        _fail(problem, full, " or ".join(repr(c) for c in choices) + suggest(str(value), choices), repr(value))
+        _fail(problem, full, " or ".join(shown(c) for c in choices) + suggest(str(value), choices), shown(value))
 
 
 _SECTION_TYPES = {"requirements": "Requirements", "envelope": "Envelope", "torsion_bar": "TorsionBarSpec",
@@ -122,27 +220,28 @@ def _types(problem):
     if not isinstance(problem.path, str):
         _fail(problem, "path", "a string", type(problem.path).__name__)
     if not isinstance(problem.scenarios, tuple) or not all(isinstance(s, types.Scenario) for s in problem.scenarios):
-        _fail(problem, "[[scenarios]]", "a tuple of Scenario", repr(problem.scenarios)[:80])
+        _fail(problem, "[[scenarios]]", "a tuple of Scenario", shown(problem.scenarios))
     if not isinstance(problem.variables, dict) or not all(
             isinstance(v, tuple) and len(v) == 3 for v in problem.variables.values()):
-        _fail(problem, "[variables]", "a dict of (min, max, init) per parameter", repr(problem.variables)[:80])
+        _fail(problem, "[variables]", "a dict of (min, max, init) per parameter", shown(problem.variables))
     if not isinstance(problem.extras, dict) or not isinstance(problem.design_given, tuple):
         _fail(problem, "extras", "a dict (and design_given a tuple)", type(problem.extras).__name__)
 
 
 def validate(problem) -> None:
     """Check a whole problem; see the module docstring. Also makes the design follow the spring
-    count and reel radius of their sections (``design.n_springs``, ``design.R``)."""
+    count and reel radius of their sections (``design.n_springs``, ``design.R``) and snaps its values
+    that round-off put just outside their span (:func:`snap_design`)."""
     _types(problem)
     if not isinstance(problem.name, str) or not NAME.fullmatch(problem.name):
-        _fail(problem, "problem.name", "letters, digits, '-' and '_' only (1 to 64 of them)", repr(problem.name))
+        _fail(problem, "problem.name", "letters, digits, '-' and '_' only (1 to 64 of them)", shown(problem.name))
     check_value(problem, "problem.title", SECTIONS["problem"]["title"], problem.title)
     _requirements(problem)
     _envelope(problem)
     _torsion_bar(problem)
     _springs(problem)
     if problem.design is not None:
-        design = problem.design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius)
+        design = snap_design(problem.design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius))
         object.__setattr__(problem, "design", design)
         _design(problem)
     _variables(problem)
@@ -168,9 +267,9 @@ def _sweep(problem):
     keys = set()
     for ax in sw.vary:
         if not isinstance(ax, Axis) or not ax.values:
-            _fail(problem, "sweep.vary", "axes of synth.problem.axes (a key and its values)", repr(ax)[:80])
+            _fail(problem, "sweep.vary", "axes of synth.problem.axes (a key and its values)", shown(ax))
         if ax.key in keys:
-            _fail(problem, "sweep.vary", "each key once", repr(ax.key))
+            _fail(problem, "sweep.vary", "each key once", shown(ax.key))
         keys.add(ax.key)
     grid = 1
     for ax in sw.vary:
@@ -203,10 +302,10 @@ def _tolerances(problem):
 
     for name, band in tol.bands.items():
         if name not in TOLERANCE_KINDS:
-            _fail(problem, f"tolerances.{name}", f"one of {', '.join(TOLERANCE_KINDS)}", repr(name)[:80])
-        if not (math.isfinite(band.lower) and math.isfinite(band.upper) and band.lower <= 0 <= band.upper):
+            _fail(problem, f"tolerances.{name}", f"one of {', '.join(TOLERANCE_KINDS)}", shown(name))
+        if not (finite_number(band.lower) and finite_number(band.upper) and band.lower <= 0 <= band.upper):
             _fail(problem, f"tolerances.{name}", "finite deviations with lower <= 0 <= upper",
-                  f"[{band.lower:g}, {band.upper:g}]")
+                  f"[{shown(band.lower)}, {shown(band.upper)}]")
         if band.relative and not (band.upper <= 0.5 and band.lower >= -0.5):
             _fail(problem, f"tolerances.{name}", "a relative tolerance of at most 50 %", f"{band.upper:.0%}")
         if not band.relative and name == "phi" and max(-band.lower, band.upper) > math.radians(10):
@@ -254,9 +353,9 @@ def _springs(problem):
     check_section(problem, "springs", spr)
     w = spr.load_window
     if (not isinstance(w, (tuple, list)) or len(w) != 2
-            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in w)
+            or not all(finite_number(x) for x in w)
             or not 0 <= w[0] < w[1] <= 1):
-        _fail(problem, "springs.load_window", "two fractions [low, high] with 0 <= low < high <= 1", repr(w))
+        _fail(problem, "springs.load_window", "two fractions [low, high] with 0 <= low < high <= 1", shown(w))
 
 
 def _design(problem):
@@ -295,7 +394,7 @@ def _variables(problem):
         if name not in DESIGN_PARAMETERS:
             from synth.problem.loader import suggest
 
-            _fail(problem, full, f"a design parameter{suggest(name, DESIGN_PARAMETERS)}", repr(name))
+            _fail(problem, full, f"a design parameter{suggest(name, DESIGN_PARAMETERS)}", shown(name))
         lo, hi, init = bounds
         fixed = lo is not None and lo == hi == init
         for part, v in (("min", lo), ("max", hi), ("init", init)):
@@ -312,6 +411,12 @@ def _variables(problem):
                     _fail(problem, where, "an offset below 90 deg", f"{math.degrees(v):g} deg")
         if lo is not None and hi is not None and lo > hi:
             _fail(problem, full, "min <= max", f"min {lo:g} > max {hi:g} (SI)")
+    lo, hi = phi_band(problem)
+    if (lo != 0 or hi != 0) and problem.springs.count % 2:
+        band = f"fixed at {math.degrees(lo):g} deg" if lo == hi else \
+            f"from {math.degrees(lo):g} deg to {math.degrees(hi):g} deg"
+        _fail(problem, "variables.phi", "an even springs.count when phi is free or not 0 (half the springs at +phi, "
+              "half at -phi), or phi fixed at 0", f"phi {band} with {problem.springs.count} springs")
 
 
 def _objective(problem):
@@ -321,8 +426,8 @@ def _objective(problem):
     _choice(problem, "objective.force_error_measure", obj.force_error_measure, ("max", "rms"))
     for name in ("force_error", "spring_energy"):
         w = getattr(obj, f"weight_{name}")
-        if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or not 0 <= w <= 1e6:
-            _fail(problem, f"objective.weights.{name}", "a number between 0 and 1e6", repr(w))
+        if not finite_number(w) or not 0 <= w <= 1e6:
+            _fail(problem, f"objective.weights.{name}", "a number between 0 and 1e6", shown(w))
 
 
 def _plant(problem):
@@ -331,14 +436,13 @@ def _plant(problem):
     for k in ("numerator", "denominator"):
         c = getattr(plant, k)
         if (not isinstance(c, (tuple, list)) or not c or len(c) > MAX_PLANT_ORDER
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-                           and abs(x) < 1e30 for x in c)):
+                or not all(finite_number(x) and abs(x) < 1e30 for x in c)):
             _fail(problem, f"plant.{k}", f"a list of 1 to {MAX_PLANT_ORDER} finite numbers (descending powers of s)",
-                  repr(list(c) if isinstance(c, tuple) else c)[:80])
+                  shown(list(c) if isinstance(c, tuple) else c))
     if plant.denominator[0] == 0:
-        _fail(problem, "plant.denominator", "a nonzero leading coefficient", repr(list(plant.denominator)))
+        _fail(problem, "plant.denominator", "a nonzero leading coefficient", shown(list(plant.denominator)))
     if not any(plant.numerator):
-        _fail(problem, "plant.numerator", "a nonzero numerator", repr(list(plant.numerator)))
+        _fail(problem, "plant.numerator", "a nonzero numerator", shown(list(plant.numerator)))
     if len(plant.numerator) > len(plant.denominator):
         _fail(problem, "plant.numerator", "a proper transfer function (degree <= the denominator's)",
               f"{len(plant.numerator) - 1} > {len(plant.denominator) - 1}")
@@ -357,10 +461,10 @@ def _scenarios(problem):
     for n, sc in enumerate(problem.scenarios):
         if not isinstance(sc.name, str) or not NAME.fullmatch(sc.name):
             _fail(problem, f"scenarios[{n}].name", "letters, digits, '-' and '_' only (1 to 64 of them)",
-                  repr(sc.name)[:80])
+                  shown(sc.name))
         sec = f"scenarios.{sc.name}"
         if sc.name in names:
-            _fail(problem, f"{sec}.name", "a unique scenario name", repr(sc.name))
+            _fail(problem, f"{sec}.name", "a unique scenario name", shown(sc.name))
         names.add(sc.name)
         _choice(problem, f"{sec}.kind", sc.kind, SCENARIO_KINDS)
         check_section(problem, sec, sc, SCENARIO_KEYS)
@@ -375,7 +479,7 @@ def _scenarios(problem):
             values = getattr(sc, key)
             if sc.kind == "excitation_grid" and (not values or len(values) > 1000):
                 _fail(problem, f"{sec}.{key}", f"a list of 1 to 1000 positive values ({describe(kind)})",
-                      repr(values)[:80])
+                      shown(values))
             for v in values:
                 try:
                     check_si(v, kind)
@@ -400,7 +504,7 @@ def _scenarios(problem):
                 _fail(problem, f"{sec}.file", "a CSV file of time (s) and position (m)", "nothing")
             if "\x00" in sc.file or len(sc.file) > 4096:
                 _fail(problem, f"{sec}.file", "a file path (no NUL character, at most 4096 characters)",
-                      repr(sc.file)[:80])
+                      shown(sc.file))
             p = Path(sc.file)
             try:
                 regular, exists = p.is_file(), p.exists()
