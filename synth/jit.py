@@ -8,8 +8,12 @@ inside the cache folder, published atomically as ``<name>-<hash>.so`` and loaded
 run with the same function loads the library without compiling. Nothing is written to the working
 directory, even after a kill (a stale temporary folder in the cache is removed by a later run).
 
-Cache folder: ``$SYNTH_CACHE_DIR``, else ``$XDG_CACHE_HOME/synth`` or ``~/.cache/synth`` (made 0700).
-``SYNTH_JIT=0`` turns compilation off where it is optional (the NLP, the dense re-check).
+Cache root (:func:`cache_root`, the one rule for every cache of synth: compiled libraries, the NLP
+records, the unit memo): ``$SYNTH_CACHE_DIR``, else ``$XDG_CACHE_HOME/synth`` or ``~/.cache/synth``. It
+is used only when it is a folder of this user that nobody else can write; a missing root is made (mode
+0700) only inside a parent folder that exists and is such a folder, and no other folder is ever made.
+When the root cannot be used, synth runs without a cache (CasADi's virtual machine, no memo) after one
+note on stderr. ``SYNTH_JIT=0`` turns compilation off where it is optional (the NLP, the dense re-check).
 """
 
 from __future__ import annotations
@@ -17,12 +21,17 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import stat
 import subprocess
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import casadi as ca
+from synth.cache import cache_root, private_folder
+
+if TYPE_CHECKING:  # imported where it is used: the cache root is asked for without CasADi
+    import casadi as ca
 
 FLAGS = ("-O2", "-shared", "-fPIC")
 #: Seconds a compilation may take before the VM is used instead.
@@ -35,19 +44,12 @@ def enabled() -> bool:
 
 
 def cache_dir() -> Path:
-    """The private cache folder of compiled functions (made on first use, mode 0700)."""
-    base = os.environ.get("SYNTH_CACHE_DIR")
-    if base:
-        path = Path(base)
-    else:
-        xdg = os.environ.get("XDG_CACHE_HOME")
-        path = (Path(xdg) if xdg else Path.home() / ".cache") / "synth"
-    path = path / "jit"
-    path.mkdir(parents=True, exist_ok=True, mode=0o700)
-    st = os.stat(path)
-    if st.st_uid != os.getuid() or st.st_mode & 0o022:  # a library others could write is never loaded
-        raise PermissionError(f"{path} is not private to this user (owner and mode 0700 needed)")
-    return path
+    """The private cache folder of compiled functions (``<cache root>/jit``, made on first use, mode
+    0700). Raises OSError when there is no usable one (see :func:`cache_root`)."""
+    root = cache_root()
+    if root is None:
+        raise FileNotFoundError("no usable cache folder")
+    return private_folder(root, "jit")
 
 
 def compiler() -> str | None:
@@ -77,6 +79,8 @@ def compile_library(name: str, functions, flags=FLAGS, options: dict | None = No
     The library is named ``<name>-<hash>.so``; the hash covers the generated source, the compiler,
     its flags and the CasADi version, so an existing library is reused without compiling.
     """
+    import casadi as ca
+
     cc = compiler()
     if cc is None:
         return None
@@ -128,8 +132,6 @@ def _discard(library: Path) -> None:
 
 
 def _private_file(path: Path) -> bool:
-    import stat
-
     try:
         st = os.lstat(path)
     except OSError:
@@ -162,6 +164,8 @@ def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
 
     Raises nothing on a compiler failure: the caller keeps CasADi's virtual machine.
     """
+    import casadi as ca
+
     library = compile_library(f.name(), [f], flags)
     if library is None:
         return None

@@ -21,10 +21,12 @@ from dataclasses import dataclass
 
 @functools.lru_cache(maxsize=None)
 def registry():
-    """The one pint registry, made on first use (it takes about 0.2 s)."""
+    """The one pint registry, made on first use (0.4 to 0.9 s; a run whose units are all in the memo
+    never makes it). pint's own disk cache is off: it would load pickles from ``~/.cache/pint``, a
+    folder outside synth's private cache that nobody checks, and a pickle runs code when loaded."""
     import pint
 
-    return pint.UnitRegistry(cache_folder=":auto:")
+    return pint.UnitRegistry(cache_folder=None)
 
 
 @dataclass(frozen=True)
@@ -126,14 +128,11 @@ _SPLIT = re.compile(rf"\s*(?P<num>{_NUMBER})(?:\s*/\s*(?P<den>{_NUMBER}))?\s*(?P
 
 @functools.lru_cache(maxsize=None)
 def _memo_path():
-    import os
-    from pathlib import Path
+    """``<cache root>/units.json`` (:func:`synth.cache.cache_root`), or None when there is no usable cache."""
+    from synth.cache import cache_root
 
-    base = os.environ.get("SYNTH_CACHE_DIR")
-    if base:
-        return Path(base) / "units.json"
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "synth" / "units.json"
+    root = cache_root()
+    return None if root is None else root / "units.json"
 
 
 def _private(path) -> bool:
@@ -146,9 +145,9 @@ def _private(path) -> bool:
             st = os.stat(p)
             if st.st_uid != os.getuid() or st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
                 return False
+        return stat.S_ISREG(os.stat(path).st_mode)  # not a FIFO (a read would wait) nor a folder
     except OSError:
         return False
-    return True
 
 
 def _entry_ok(key, value) -> bool:
@@ -163,6 +162,8 @@ def _memo() -> dict:
     import json
 
     path = _memo_path()
+    if path is None:
+        return {}
     try:
         if not _private(path):  # a memo another user could have written is not trusted
             return {}
@@ -184,12 +185,12 @@ def _remember(key: str, entry) -> None:
         import pint
 
         memo["pint"] = pint.__version__
+    path = _memo_path()  # the root exists and is private (no folder is made here)
+    if path is None:
+        return
     try:
-        path = _memo_path()
-        path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
-        os.chmod(path.parent, 0o700)
         tmp = path.with_name(f".units.{os.getpid()}.tmp")
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
         with os.fdopen(fd, "w") as fh:
             fh.write(json.dumps(memo))
         os.replace(tmp, path)

@@ -113,6 +113,18 @@ def _row(problem, registry, status, design, metrics, checks, iterations, seconds
     return row
 
 
+def fits(program: LSMProgram, warm: dict) -> bool:
+    """A warm start of this program's sizes with finite values (a journalled one may be of another)."""
+    s = program.solver
+    sizes = {"x": s.size1_in("x0"), "lam_x": s.size1_in("lam_x0"), "lam_g": s.size1_in("lam_g0"),
+             "design_si": program.n_design}
+    try:
+        return all(np.size(warm[k]) == n and np.all(np.isfinite(np.asarray(warm[k], float)))
+                   for k, n in sizes.items())
+    except (KeyError, TypeError, ValueError):
+        return False
+
+
 def _lean_solve(problem, program, warm=None, starts=None):
     """A warm re-solve, or the best of cold solves from ``starts``, then the dense re-check with
     refinement: (final program, raw result, Recheck, refinements, iterations), or None with the
@@ -145,6 +157,8 @@ def solve_point(problem: Problem, program: LSMProgram, warm: dict | None = None,
     t0 = time.perf_counter()
     vs = variable_set(problem)
     starts = None
+    if warm is not None and not fits(program, warm):
+        warm = None  # a journalled neighbour of another program's shape: solved cold
     if warm is None:
         starts = start_points(problem, vs) if start is None else [repair(np.asarray(start, float), problem, vs)]
     done, iterations = _lean_solve(problem, program, warm, starts)

@@ -8,6 +8,13 @@ the same sweep finds its journal and solves only what is missing; a line cut sho
 ignored. Floats are written with ``repr`` and read back exactly, so a resumed chain warm-starts from
 the very numbers an uninterrupted one would.
 
+Each line is sealed with an HMAC-SHA256 under a secret of that journal alone, kept beside it in
+``<sweep hash>.key`` (32 random bytes, made with ``O_EXCL``, mode 0600). A line is taken only when the
+key file is a regular file of this user that nobody else can read or write, the line's seal matches
+and its values have the shape and ranges synth writes (:func:`_valid_record`); anything else (a
+missing, foreign or readable key, an edited or re-sealed line, a forged anchor) is computed again,
+and an unusable key is replaced by a new one with the first finished point.
+
 The table is written as Parquet (pyarrow) beside a JSON metadata file (problem hash, tool version,
 axes, fronts, columns with their units).
 """
@@ -16,13 +23,18 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import hmac
 import json
+import math
 import os
+import re
+import secrets
+import stat
 from pathlib import Path
 
 from synth.errors import ProblemError
-
 from synth.explore.plan import Plan, problem_key
+from synth.optimise.variables import NAMES
 
 
 @functools.lru_cache(maxsize=1)
@@ -52,37 +64,164 @@ def sweep_hash(plan: Plan) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
 
-def _digest(body: bytes) -> str:
-    return hashlib.sha256(b"synth-journal\0" + body).hexdigest()[:32]
+#: Bytes of a journal's secret.
+KEY_BYTES = 32
+_KEY_TEXT = re.compile(rb"[0-9a-f]{%d}\n?" % (2 * KEY_BYTES))
 
 
-def _sealed(record: dict) -> bytes:
-    """A record as one JSON line with a checksum of its content (``"sum"``)."""
-    body = json.dumps(record, allow_nan=True, sort_keys=True).encode()
-    return json.dumps({"sum": _digest(body), "record": record}, allow_nan=True, sort_keys=True).encode()
+def _seal(secret: bytes, body: bytes) -> str:
+    """The HMAC-SHA256 of a record's JSON under the journal's secret."""
+    return hmac.new(secret, b"synth-journal\0" + body, hashlib.sha256).hexdigest()
 
 
-_ANCHOR_KEYS = {"status": str, "max_force_error": float, "spring_energy_max": float, "design": list}
+def _body(record) -> bytes:
+    return json.dumps(record, allow_nan=True, sort_keys=True).encode()
 
 
-def _verified(line: bytes):
-    """The record of a journal line whose checksum matches and whose shape is a point's or an anchor's."""
+def _sealed(record: dict, secret: bytes) -> bytes:
+    """A record as one JSON line with its seal (``"sum"``)."""
+    return json.dumps({"sum": _seal(secret, _body(record)), "record": record}, allow_nan=True,
+                      sort_keys=True).encode()
+
+
+def read_key(path) -> bytes | None:
+    """A journal's secret from its key file, or None unless the file is a regular file (not a link) of
+    this user that nobody else can read or write, holding one key as synth writes it."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except (OSError, ValueError):
+        return None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_uid != os.getuid() or st.st_mode & 0o077:
+            return None
+        data = os.read(fd, 4 * KEY_BYTES)
+    except OSError:
+        return None
+    finally:
+        os.close(fd)
+    return bytes.fromhex(data[:2 * KEY_BYTES].decode()) if _KEY_TEXT.fullmatch(data) else None
+
+
+def _new_key(path) -> bytes:
+    """A new secret written to a key file that did not exist (``O_EXCL``, mode 0600, synced)."""
+    secret = secrets.token_bytes(KEY_BYTES)
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0), 0o600)
+    try:
+        os.write(fd, secret.hex().encode() + b"\n")
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    return secret
+
+
+# -- what a line may hold: the shapes and ranges synth writes ------------------------------------------
+
+_STATUSES = ("optimal", "infeasible", "failed")
+_ANCHOR_ID = re.compile(r"g\d{1,9}\.(?:lo|hi)")
+_POINT_ID = re.compile(r"g\d{1,9}(?:\.f\d{1,9})?")
+_MARGIN = re.compile(r"margin\..{1,200}", re.S)  # any requirement's name
+#: Largest magnitude of an objective, a design value or a time in a line (far beyond any real one).
+_LARGEST = 1e12
+#: Longest vector of a warm start in a line.
+_LONGEST = 1_000_000
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _finite(v, lo=-_LARGEST, hi=_LARGEST) -> bool:
+    return _number(v) and math.isfinite(v) and lo <= v <= hi
+
+
+def _count(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 10**9
+
+
+def _vector(v, n=None) -> bool:
+    return (isinstance(v, list) and 0 < len(v) <= _LONGEST and (n is None or len(v) == n)
+            and all(_finite(x, -1e300, 1e300) for x in v))
+
+
+def _objectives_ok(obj: dict) -> bool:
+    """The objectives of a record: finite and non-negative when optimal (they bound a front's caps),
+    numbers otherwise."""
+    if obj["status"] == "optimal":
+        return _finite(obj["max_force_error"], 0.0) and _finite(obj["spring_energy_max"], 0.0)
+    return _number(obj["max_force_error"]) and _number(obj["spring_energy_max"])
+
+
+def _anchor_ok(a) -> bool:
+    keys = {"status", "max_force_error", "spring_energy_max", "design", "iterations", "solve_time_s"}
+    if not isinstance(a, dict) or set(a) != keys or a["status"] not in _STATUSES:
+        return False
+    if a["status"] == "optimal":  # the front's caps are made of it: an energy a problem file may hold
+        from synth.units import KINDS
+
+        lo, hi = KINDS["energy"].span
+        if not _finite(a["spring_energy_max"], lo, hi):
+            return False
+    design = a["design"]
+    design_ok = isinstance(design, list) and len(design) == len(NAMES) and all(
+        (_finite(x) if a["status"] == "optimal" else _number(x)) for x in design)  # a chain starts from it
+    return _objectives_ok(a) and design_ok and _count(a["iterations"]) and _finite(a["solve_time_s"], 0.0)
+
+
+def _row_ok(row) -> bool:
+    from synth.explore.point import DESIGN_COLUMNS
+    from synth.explore.table import OBJECTIVES
+
+    fixed = {"status", *OBJECTIVES, *DESIGN_COLUMNS, "iterations", "solve_time_s", "passed", "warm_started",
+             "refinements", "ipopt_status"}
+    if not isinstance(row, dict) or not fixed <= set(row) or row["status"] not in _STATUSES:
+        return False
+    if not all(isinstance(k, str) and (k in fixed or (_MARGIN.fullmatch(k) and _number(v))) for k, v in row.items()):
+        return False
+    design = [row[c] for c in DESIGN_COLUMNS]
+    design_ok = all(_finite(v) for v in design) if row["status"] == "optimal" else all(_number(v) for v in design)
+    return (design_ok and _objectives_ok(row) and isinstance(row["passed"], bool)
+            and isinstance(row["warm_started"], bool) and _count(row["iterations"]) and _count(row["refinements"])
+            and _finite(row["solve_time_s"], 0.0) and isinstance(row["ipopt_status"], str)
+            and len(row["ipopt_status"]) <= 200)
+
+
+def _warm_ok(warm, row) -> bool:
+    from synth.explore.point import WARM_FIELDS
+
+    if warm is None:
+        return True
+    return (isinstance(warm, dict) and set(warm) == set(WARM_FIELDS) and row["status"] == "optimal"
+            and _vector(warm["design_si"], len(NAMES)) and _vector(warm["x"]) and _vector(warm["lam_x"], len(warm["x"]))
+            and len(warm["x"]) >= len(NAMES) and (warm["lam_g"] == [] or _vector(warm["lam_g"])))
+
+
+def _valid_record(record) -> bool:
+    """True when a record has the shape and ranges of one synth writes: an anchor
+    ``{"id": "g<i>.lo|hi", "anchor": {...}}`` or a point ``{"id": "g<i>[.f<j>]", "row": {...}, "warm": ...}``."""
+    if not isinstance(record, dict) or not isinstance(record.get("id"), str):
+        return False
+    if set(record) == {"id", "anchor"}:
+        return bool(_ANCHOR_ID.fullmatch(record["id"])) and _anchor_ok(record["anchor"])
+    if set(record) == {"id", "row", "warm"}:
+        return bool(_POINT_ID.fullmatch(record["id"])) and _row_ok(record["row"]) \
+            and _warm_ok(record["warm"], record["row"])
+    return False
+
+
+def _verified(line: bytes, secret: bytes):
+    """The record of a journal line whose seal matches under ``secret`` and whose values are valid, or None."""
     try:
         outer = json.loads(line)
-        record = outer["record"]
-        if _digest(json.dumps(record, allow_nan=True, sort_keys=True).encode()) != outer["sum"]:
+        record, seal = outer["record"], outer["sum"]
+        if not isinstance(seal, str) or not hmac.compare_digest(_seal(secret, _body(record)), seal):
             return None
-    except (ValueError, TypeError, KeyError):
+    except (ValueError, TypeError, KeyError, RecursionError):
         return None
-    if not isinstance(record, dict) or not isinstance(record.get("id"), str):
+    try:
+        return record if _valid_record(record) else None
+    except (TypeError, ValueError, KeyError, OverflowError):
         return None
-    if "anchor" in record:
-        a = record["anchor"]
-        ok = isinstance(a, dict) and all(isinstance(a.get(k), t) or (t is float and isinstance(a.get(k), int))
-                                         for k, t in _ANCHOR_KEYS.items())
-        return record if ok else None
-    row = record.get("row")
-    return record if isinstance(row, dict) and isinstance(row.get("status"), str) else None
 
 
 class Journal:
@@ -92,21 +231,49 @@ class Journal:
         self.folder = Path(folder)
         self.root = Path(root) if root is not None else None
         self.path = self.folder / f"{key}.jsonl"
+        self.key_path = self.folder / f"{key}.key"
         self._fh = None
+        self._secret = None
 
     def load(self) -> dict:
-        """The finished records by id. A line cut short by a kill, a line that is not a record of
-        this code (its checksum does not match: edited or corrupt) or a record of another shape is
-        ignored: that point is computed again."""
+        """The finished records by id. Without a usable key (missing, not this user's, readable or
+        writable by others) every point is computed again; so is a line cut short by a kill, a line whose
+        seal does not match (edited, corrupt, or sealed without this journal's key) or whose values are
+        not of the shape and ranges synth writes."""
         out = {}
         with self._open(os.O_RDONLY) as fh:
             if fh is None:
                 return out
+            secret = read_key(self.key_path)
+            if secret is None:
+                return out
+            self._secret = secret
             for line in fh:
-                record = _verified(line)
+                record = _verified(line, secret)
                 if record is not None:
                     out[record["id"]] = record
         return out
+
+    def _usable_key(self) -> bytes:
+        """This journal's secret: the key file's, or (when it is missing or not to be trusted) a new one
+        in a new key file. A key file that cannot be replaced is a one-line error."""
+        secret = read_key(self.key_path)
+        if secret is not None:
+            return secret
+        try:
+            try:
+                os.unlink(self.key_path)  # a foreign, readable, damaged key (or a link): never used
+            except FileNotFoundError:
+                pass
+            return _new_key(self.key_path)
+        except FileExistsError:  # another run of this sweep made it just now
+            secret = read_key(self.key_path)
+            if secret is not None:
+                return secret
+            err = "a key file that is not this user's alone"
+        except OSError as e:
+            err = e.strerror or str(e)
+        raise ProblemError(self.key_path, None, "a sweep journal key of this user (mode 0600)", err)
 
     def _open(self, flags):
         """The journal opened without following a link and only if it is a regular file (None when absent)."""
@@ -126,13 +293,14 @@ class Journal:
         return os.fdopen(fd, "ab" if flags & os.O_APPEND else "rb")
 
     def append(self, record: dict) -> None:
-        """Write one finished record (with its checksum) and sync it to disk."""
+        """Write one finished record (with its seal) and sync it to disk."""
         if self._fh is None:  # the folders are made with the first finished point, not before
             from synth.io import prepare_output_dir
 
             if self.root is not None:
                 prepare_output_dir(self.root, force=True)
             prepare_output_dir(self.folder, force=True)
+            self._secret = self._usable_key()
             self._fh = self._open(os.O_WRONLY | os.O_APPEND | os.O_CREAT)
             # a line cut short by a kill: end it, so the next record starts on a line of its own
             if self._fh.tell() > 0 or os.fstat(self._fh.fileno()).st_size > 0:
@@ -140,7 +308,7 @@ class Journal:
                     fh.seek(-1, os.SEEK_END)
                     if fh.read(1) != b"\n":
                         self._fh.write(b"\n")
-        self._fh.write(_sealed(record) + b"\n")
+        self._fh.write(_sealed(record, self._secret) + b"\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())
 

@@ -68,11 +68,12 @@ def _key(program) -> str | None:
 
 
 def _record_path(key: str) -> Path:
+    """The record's path in ``<cache root>/jit/nlp`` (a private folder, see :func:`synth.cache.cache_root`);
+    OSError when there is no usable cache."""
+    from synth.cache import private_folder
     from synth.jit import cache_dir
 
-    folder = cache_dir() / "nlp"
-    folder.mkdir(exist_ok=True, mode=0o700)
-    return folder / f"{key}.json"
+    return private_folder(cache_dir(), "nlp") / f"{key}.json"
 
 
 def load(program):
@@ -96,7 +97,7 @@ def load(program):
         if not trusted(library):  # a library is loaded only from the private cache, as compiled
             return None
         return library, record
-    except (OSError, ValueError, KeyError):
+    except (OSError, ValueError, KeyError, TypeError):  # TypeError: a record that is not an object
         return None
 
 
@@ -119,7 +120,9 @@ def store(program):
         try:
             path = _record_path(key)
             tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-            tmp.write_text(json.dumps(record))
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
+            with os.fdopen(fd, "w") as fh:
+                fh.write(json.dumps(record))
             os.replace(tmp, path)
         except OSError:
             pass

@@ -1,0 +1,93 @@
+"""The root of synth's private cache: one rule for every cache (compiled libraries, NLP records, the unit memo).
+
+``$SYNTH_CACHE_DIR``, else ``$XDG_CACHE_HOME/synth``, else ``~/.cache/synth``. A root is used only when
+it is a folder of this user that nobody else can write; a missing root is made (mode 0700) only inside
+a parent folder that exists and is such a folder (the XDG default ``~/.cache`` is made in the user's own
+home folder, as the XDG base-directory specification asks; no other parent is ever made). When the
+root cannot be used, synth runs without a cache after one note on stderr.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import sys
+from pathlib import Path
+
+_NOTED = []  # the one note of this process on an unusable cache
+
+
+def _note(text: str) -> None:
+    """Say once per process (on stderr) that synth runs without a cache, and why."""
+    if not _NOTED:
+        _NOTED.append(text)
+        print(f"synth: note: {text}; running without a cache", file=sys.stderr)
+
+
+def _private_dir(st) -> bool:
+    return stat.S_ISDIR(st.st_mode) and st.st_uid == os.getuid() and not st.st_mode & 0o022
+
+
+def cache_root() -> Path | None:
+    """The root of synth's private cache, or None (after one note on stderr) when it cannot be used.
+
+    ``$SYNTH_CACHE_DIR``, else ``$XDG_CACHE_HOME/synth``, else ``~/.cache/synth``. The rule: the root is
+    used when it is a folder (a link to one is followed) owned by this user that nobody else can write;
+    a missing root is made, mode 0700, only when its parent folder exists and is such a folder (its
+    parents are never made). Read again on every call (the environment may change).
+    """
+    base = os.environ.get("SYNTH_CACHE_DIR")
+    try:
+        if base:
+            path = Path(base)
+        else:
+            xdg = os.environ.get("XDG_CACHE_HOME")
+            if xdg:
+                path = Path(xdg) / "synth"
+            else:  # the XDG default ~/.cache is made (0700) in a home folder of this user, as the spec asks
+                home = Path.home()
+                if not (home / ".cache").exists() and _private_dir(os.stat(home)):
+                    os.makedirs(home / ".cache", mode=0o700, exist_ok=True)
+                path = home / ".cache" / "synth"
+        try:
+            st = os.stat(path)
+        except FileNotFoundError:
+            try:
+                parent = os.stat(path.parent)
+            except OSError:
+                _note(f"the cache folder {path} is missing and so is its parent folder")
+                return None
+            if not _private_dir(parent):
+                _note(f"the cache folder {path} is missing and its parent folder is not this user's alone")
+                return None
+            try:
+                os.mkdir(path, 0o700)
+            except FileExistsError:
+                pass
+            st = os.stat(path)
+    except (OSError, RuntimeError, ValueError) as err:  # RuntimeError: no home folder; ValueError: a NUL
+        _note(f"the cache folder {base or '~/.cache/synth'} cannot be used ({err})")
+        return None
+    if not _private_dir(st):
+        _note(f"the cache folder {path} is not a folder of this user that only this user can write")
+        return None
+    return path
+
+
+def private_folder(parent: Path, name: str) -> Path:
+    """``parent/name``, a folder made (mode 0700) if missing and checked: a real folder (not a link) of
+    this user that nobody else can write. Raises OSError (after one note) when it is not."""
+    path = Path(parent) / name
+    try:
+        try:
+            os.mkdir(path, 0o700)
+        except FileExistsError:
+            pass
+        st = os.lstat(path)
+    except OSError as err:
+        _note(f"{path} cannot be used ({err.strerror or err})")
+        raise
+    if not _private_dir(st):
+        _note(f"{path} is not a folder of this user that only this user can write")
+        raise PermissionError(f"{path} is not private to this user (owner and mode 0700 needed)")
+    return path
