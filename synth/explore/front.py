@@ -106,7 +106,7 @@ def pick(df, knee: bool = False, max_force_error=None, spring_energy_max=None, p
         The point's problem (its swept inputs set) with ``[design]`` the point's design, ready for
         ``synth.evaluate``, ``synth.verify`` and ``synth.export``.
     """
-    from synth.api import load
+    from synth.problem.loader import load
 
     meta = df.attrs.get("synth", {})
     base = load(problem if problem is not None else meta.get("problem"))
