@@ -11,11 +11,11 @@ key (``count``) needs whole steps. Errors are :class:`~synth.errors.ProblemError
 from __future__ import annotations
 
 import math
-import reprlib
 from dataclasses import dataclass, field
 
 from synth.errors import ProblemError
 from synth.problem.schema import DESIGN_PARAMETERS, SECTIONS
+from synth.problem.values import shown, suggest
 from synth.units import KINDS, UnitParseError, si_text, to_si
 
 #: Sections whose keys a sweep may vary, in the order short names are looked up.
@@ -77,15 +77,6 @@ class Axis:
         return f"{self.key}=" + ",".join(str(self.text(v)) for v in self.values)
 
 
-def shown(value, limit: int = 80) -> str:
-    """A value as an error message shows it: its repr bounded in length, depth (a deeply nested list) and
-    digits (an integer of thousands of digits)."""
-    try:
-        return (repr(value) if isinstance(value, str) else reprlib.repr(value))[:limit]
-    except (ValueError, RecursionError):  # an integer beyond str(), a repr of its own that fails
-        return f"a {type(value).__name__}"
-
-
 def sweepable_keys() -> dict:
     """Every key a sweep may vary: dotted key -> units kind."""
     out = {}
@@ -109,8 +100,6 @@ def _kind(section, key, kind):
 
 def resolve(name: str, file="<command line>", where="--vary") -> tuple[str, str]:
     """(dotted key, units kind) of a short or dotted key name."""
-    from synth.problem.loader import suggest
-
     keys = sweepable_keys()
     if not isinstance(name, str) or not name:
         raise ProblemError(file, where, f"a problem-file key to vary ({_EXAMPLES})", shown(name))

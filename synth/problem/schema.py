@@ -182,6 +182,14 @@ SCENARIO_KINDS = ("fixed_end", "impulse", "sine_velocity", "step", "motion_csv",
 #: scenarios of a problem together.
 MAX_STEPS = 10_000_000
 MAX_TOTAL_STEPS = 30_000_000
+#: Most [[scenarios]] of a problem (each writes its own files and figure), most cells (frequencies x
+#: amplitudes) of one excitation_grid, and the longest run of all the scenarios together, estimated
+#: before anything runs (synth.dynamics.scenarios.estimate_seconds; calibrate's fit to measured
+#: errors has the same bound). Runs estimated above MAX_QUIET_SECONDS say how long they will take.
+MAX_SCENARIOS = 100
+MAX_GRID_CELLS = 10_000
+MAX_SIMULATION_SECONDS = 600.0
+MAX_QUIET_SECONDS = 30.0
 SCENARIO_KEYS = {
     "name": Key("str", True, doc="letters, digits, - and _ (at most 64); names the result files"),
     "kind": Key("str", True, doc=" | ".join(SCENARIO_KINDS)),

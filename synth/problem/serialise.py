@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 
-from synth.problem.schema import DESIGN_PARAMETERS, SCENARIO_KEYS, SECTIONS
+from synth.problem.schema import DESIGN_PARAMETERS, SCENARIO_KEYS, SECTIONS, TOLERANCE_KINDS
+from synth.problem.sections import SweepSpec, Tolerances
 from synth.units import KINDS, si_text
 
 _WRITE_KIND = {"stiffness": "force_stiffness", "damping": "rotational_damping", "friction": "torque"}
@@ -57,9 +58,6 @@ def _variables(variables: dict) -> dict:
 
 
 def _tolerances(tol) -> dict:
-    from synth.problem.schema import TOLERANCE_KINDS
-    from synth.problem.types import Tolerances
-
     out = {k: v for k, v in _section(tol, SECTIONS["tolerances"]).items() if k not in TOLERANCE_KINDS}
     for name, band in tol.bands.items():
         if band.relative:
@@ -71,8 +69,6 @@ def _tolerances(tol) -> dict:
 
 
 def _sweep(sw) -> dict:
-    from synth.problem.types import SweepSpec
-
     if sw == SweepSpec():
         return {}
     out = {k: v for k, v in _section(sw, SECTIONS["sweep"]).items() if k not in ("vary", "front_range")}

@@ -11,16 +11,27 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import reprlib
 from pathlib import Path
 
 import numpy as np
 
-from synth import materials, units
+from synth import materials
 from synth.errors import ProblemError
 from synth.model import lsm
+from synth.problem import sections as types
+from synth.problem.axes import Axis
 from synth.problem.schema import (
-    DESIGN_PARAMETERS, MAX_STEPS, MAX_TOTAL_STEPS, SCENARIO_KEYS, SCENARIO_KINDS, SECTIONS, Key)
+    DESIGN_PARAMETERS,
+    MAX_STEPS,
+    MAX_SWEEP_TASKS,
+    MAX_TOTAL_STEPS,
+    SCENARIO_KEYS,
+    SCENARIO_KINDS,
+    SECTIONS,
+    TOLERANCE_KINDS,
+    Key,
+)
+from synth.problem.values import _int_text, check_si, finite_number, shown, suggest, to_si  # noqa: F401 (re-exported)
 from synth.units import KINDS, UnitParseError, describe
 
 #: Names that become paths (problem, scenarios): a full match of this pattern.
@@ -33,52 +44,6 @@ _SPECIAL_KINDS = {"stiffness": "force_stiffness", "damping": "rotational_damping
 
 def _fail(problem, key, expected, found):
     raise ProblemError(problem.path, key, expected, found)
-
-
-_REPR = reprlib.Repr()
-_REPR.maxlevel, _REPR.maxstring, _REPR.maxother, _REPR.maxlong = 3, 76, 76, 40
-_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 8
-
-
-def finite_number(value) -> bool:
-    """A real number (not a bool) that is finite as a float: an integer of hundreds of digits is not."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return False
-    return math.isfinite(value) if isinstance(value, float) else abs(value) <= 1.7e308
-
-
-def _int_text(value: int) -> str:
-    if abs(value) < 10**16:
-        return str(value)
-    return f"a whole number of {int(math.log10(abs(value))) + 1} digits"
-
-
-def shown(value, limit: int = 80) -> str:
-    """A value as an error message shows it: its repr cut to ``limit`` characters, bounded in depth (a
-    deeply nested list or table) and in digits (an integer of hundreds of digits)."""
-    if isinstance(value, int) and not isinstance(value, bool):
-        return _int_text(value)
-    if value is None or isinstance(value, (bool, float, str)):
-        return repr(value)[:limit]
-    try:
-        return _REPR.repr(value)[:limit]
-    except (RecursionError, ValueError, OverflowError):  # a repr of its own that fails, an int beyond str()
-        return f"a {type(value).__name__}"
-
-
-def to_si(value, kind: str) -> float:
-    """:func:`synth.units.to_si`, a value that is neither a string nor a number refused first with its repr
-    bounded (a deeply nested list)."""
-    if not isinstance(value, (str, int, float)):
-        raise UnitParseError(describe(kind), f"a {type(value).__name__} ({shown(value, 60)})")
-    return units.to_si(value, kind)
-
-
-def check_si(value, kind: str) -> float:
-    """:func:`synth.units.check_si`, a value that is not a number refused first with its repr bounded."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise UnitParseError(describe(kind), f"a {type(value).__name__} ({shown(value, 60)})")
-    return units.check_si(value, kind)
 
 
 def _number_text(value, kind) -> str:
@@ -192,8 +157,6 @@ def check_section(problem, section: str, obj, schema=None):
 
 def _choice(problem, full, value, choices):
     if value not in choices:
-        from synth.problem.loader import suggest
-
         _fail(problem, full, " or ".join(shown(c) for c in choices) + suggest(str(value), choices), shown(value))
 
 
@@ -206,7 +169,6 @@ _OPTIONAL_TYPES = {"design": "Design", "dynamics": "Dynamics", "plant": "Identif
 def _types(problem):
     """Each field holds what it should (a problem built or changed in Python may hold anything)."""
     from synth.model.design import Design
-    from synth.problem import types
 
     known = {**{n: getattr(types, n) for n in set(_SECTION_TYPES.values()) | {"Dynamics", "IdentifiedPlant"}},
              "Design": Design}
@@ -262,8 +224,6 @@ def validate(problem) -> None:
 def _sweep(problem):
     sw = problem.sweep
     check_section(problem, "sweep", sw)
-    from synth.problem.axes import Axis
-
     keys = set()
     for ax in sw.vary:
         if not isinstance(ax, Axis) or not ax.values:
@@ -274,8 +234,6 @@ def _sweep(problem):
     grid = 1
     for ax in sw.vary:
         grid *= len(ax.values)
-    from synth.problem.schema import MAX_SWEEP_TASKS
-
     tasks = grid * ((sw.front or 1) + (2 if sw.front and sw.front_range is None else 0))
     if tasks > MAX_SWEEP_TASKS:
         _fail(problem, "sweep.vary", f"a sweep of at most {MAX_SWEEP_TASKS} solves (grid points x front points)",
@@ -298,8 +256,6 @@ def _tolerances(problem):
     tol = problem.tolerances
     check_section(problem, "tolerances", tol)
     _choice(problem, "tolerances.distribution", tol.distribution, ("normal", "uniform"))
-    from synth.problem.schema import TOLERANCE_KINDS
-
     for name, band in tol.bands.items():
         if name not in TOLERANCE_KINDS:
             _fail(problem, f"tolerances.{name}", f"one of {', '.join(TOLERANCE_KINDS)}", shown(name))
@@ -392,9 +348,7 @@ def _variables(problem):
     for name, bounds in problem.variables.items():
         full = f"variables.{name}"
         if name not in DESIGN_PARAMETERS:
-            from synth.problem.loader import suggest
-
-            _fail(problem, full, f"a design parameter{suggest(name, DESIGN_PARAMETERS)}", shown(name))
+                _fail(problem, full, f"a design parameter{suggest(name, DESIGN_PARAMETERS)}", shown(name))
         lo, hi, init = bounds
         fixed = lo is not None and lo == hi == init
         for part, v in (("min", lo), ("max", hi), ("init", init)):

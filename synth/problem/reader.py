@@ -1,0 +1,548 @@
+"""Read a problem's tables: a TOML (or JSON) file or TOML text into tables, the tables into the fields
+of a :class:`~synth.problem.types.Problem` (:func:`sections_of`; :mod:`synth.problem.loader` makes the Problem).
+
+The loader reads values (types, units, unknown keys) and completes the design; the ranges and the
+rules between keys are checked by the Problem itself on construction (:mod:`synth.problem.validate`),
+so a problem built or changed in Python is checked just as a file is.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import tomllib
+from pathlib import Path
+from types import SimpleNamespace
+
+from synth import materials
+from synth.errors import ProblemError
+from synth.model import torsion_bar
+from synth.model.design import Design
+from synth.problem import validate as checks
+from synth.problem.schema import (
+    DESIGN_PARAMETERS,
+    OUTPUT_SECTIONS,
+    RESERVED_SECTIONS,
+    SCENARIO_KEYS,
+    SECTIONS,
+    SHEET_SECTIONS,
+    SHEET_TORSION_BAR_KEYS,
+    TOLERANCE_KINDS,
+    Key,
+)
+from synth.problem.sections import (
+    ControllerSpec,
+    Dynamics,
+    Envelope,
+    IdentifiedPlant,
+    Objective,
+    Requirements,
+    Scenario,
+    SolverOptions,
+    SpringSpec,
+    SweepSpec,
+    ToleranceBand,
+    Tolerances,
+    TorsionBarSpec,
+    Verification,
+)
+from synth.problem.validate import snap
+from synth.problem.values import finite_number, shown, suggest, to_si
+from synth.units import UnitParseError
+
+#: Largest problem file read, bytes.
+MAX_FILE_BYTES = 4 * 1024 * 1024
+
+
+class _Reader:
+    """Reads values of one source, raising ProblemError that name the file and the key."""
+
+    def __init__(self, path):
+        self.path = str(path)
+
+    def fail(self, key, expected, found):
+        raise ProblemError(self.path, key, expected, found)
+
+    def table(self, data, section) -> dict:
+        value = data.get(section, {})
+        if not isinstance(value, dict):
+            self.fail(f"[{section}]", "a table", f"a {type(value).__name__}")
+        return value
+
+    def check_keys(self, table, section, schema):
+        for key in table:
+            if key not in schema:
+                self.fail(f"{section}.{key}", f"one of the keys of [{section}]{suggest(key, schema)}",
+                          f"the unknown key {str(key)[:64]!r}")
+        for key, spec in schema.items():
+            if spec.required and key not in table:
+                self.fail(f"{section}.{key}", f"the required key {key!r} in [{section}]", "nothing")
+
+    def value(self, table, section, key, spec: Key):
+        full = f"{section}.{key}"
+        if key not in table:
+            return spec.default
+        v = table[key]
+        kind = spec.kind
+        if kind == "str":
+            if not isinstance(v, str):
+                self.fail(full, "a string", shown(v))
+            return v
+        if kind == "int":
+            if isinstance(v, bool) or not isinstance(v, int):
+                self.fail(full, "a whole number", shown(v))
+            return v
+        if kind == "float":
+            if not finite_number(v):
+                self.fail(full, "a finite number", shown(v))
+            return float(v)
+        if kind == "bool":
+            if not isinstance(v, bool):
+                self.fail(full, "true or false", shown(v))
+            return v
+        if kind == "table":
+            if not isinstance(v, dict):
+                self.fail(full, "a table", shown(v))
+            return v
+        if kind == "list":
+            if not isinstance(v, list):
+                self.fail(full, "a list", shown(v))
+            return v
+        if kind == "stiffness":
+            return self.stiffness(v, full)
+        if kind in ("damping", "friction"):
+            return self.either(v, full, *(("rotational_damping", "linear_damping") if kind == "damping"
+                                          else ("torque", "force")))
+        if kind == "any":
+            return v
+        if kind == "decibel":
+            return self.decibel(v, full)
+        return self.quantity(v, kind, full)
+
+    def decibel(self, v, full):
+        """A gain in dB: a number, or a string like '11 dB'."""
+        x = None
+        if finite_number(v):
+            x = float(v)
+        elif isinstance(v, str) and len(v) < 40:
+            text = v.strip()
+            if text.lower().endswith("db"):
+                text = text[:-2]
+            try:
+                x = float(text)
+            except ValueError:
+                pass
+        if x is None or not math.isfinite(x):
+            self.fail(full, "a finite gain in dB like '11 dB' (or a bare number of dB)", shown(v))
+        return x
+
+    def either(self, v, full, rotational, at_sling):
+        """A rotational quantity, or its value at the sling: returns (which, SI value)."""
+        try:
+            return ("rotational", to_si(v, rotational))
+        except UnitParseError as first:
+            try:
+                return ("sling", to_si(v, at_sling))
+            except UnitParseError:
+                self.fail(full, first.expected + f" or a {at_sling.replace('_', ' ')} at the sling", first.found)
+
+    def quantity(self, v, kind, full):
+        try:
+            return to_si(v, kind)
+        except UnitParseError as err:
+            self.fail(full, err.expected, err.found)
+
+    def computed(self, v, kind, full, zero=False):
+        """A value a computation wrote (a [design] value of a solve or a sweep): as :meth:`quantity`, but
+        one that round-off put just outside its kind's span is snapped into it (:func:`snap`)."""
+        try:
+            return to_si(v, kind)
+        except UnitParseError as err:
+            x = _beyond_span(v, kind)
+            if x is not None:
+                try:
+                    return checks.check_si(snap(x, kind, zero), kind)
+                except UnitParseError:
+                    pass
+            self.fail(full, err.expected, err.found)
+
+    def stiffness(self, v, full):
+        """A K_ACFS bound: force per angle (N/deg), or torque per angle (N*m/deg) to divide by R."""
+        try:
+            return ("force", to_si(v, "force_stiffness"))
+        except UnitParseError as first:
+            try:
+                return ("torque", to_si(v, "torsional_stiffness"))
+            except UnitParseError:
+                self.fail(full, first.expected + " or a torsional stiffness like '0.2 N*m/deg'", first.found)
+
+
+_LEADING_NUMBER = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?)(.*)", re.S)
+
+
+def _beyond_span(v, kind):
+    """The SI value of a value that :func:`to_si` refuses only for its size (outside the kind's span):
+    its number times what one of its unit is; None when something else is wrong with it."""
+    if finite_number(v):
+        return float(v)
+    if not isinstance(v, str) or len(v) > 80:
+        return None
+    m = _LEADING_NUMBER.fullmatch(v)
+    if m is None:
+        return None
+    try:
+        x = float(m.group(1)) * to_si("1" + m.group(2), kind)
+    except (UnitParseError, ValueError, OverflowError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def read_file(path) -> dict:
+    """Parse a TOML (or JSON) file into tables; errors name the file and the line.
+
+    Only a regular UTF-8 text file of at most 4 MiB is read (a FIFO, a device or a directory is
+    refused before it is opened).
+    """
+    from synth.io import read_text_file
+
+    p = Path(path)
+    text = read_text_file(p, "problem file", MAX_FILE_BYTES)
+    return parse_text(text, p, as_json=p.suffix.lower() == ".json")
+
+
+class _Repeated(dict):
+    """A JSON object that repeats a key (``repeated``: the first such key)."""
+
+    repeated = None
+
+
+def _object(pairs):
+    """A JSON object's pairs as a dict; one that repeats a key is marked (json keeps the last silently)."""
+    out = dict(pairs)
+    if len(out) == len(pairs):
+        return out
+    seen = set()
+    marked = _Repeated(out)
+    marked.repeated = next(k for k, _ in pairs if k in seen or seen.add(k))
+    return marked
+
+
+def _duplicate(data):
+    """(dotted key, key) of the first repeated key in parsed JSON, or None (walked without recursion)."""
+    stack = [("", data)]
+    while stack:
+        where, node = stack.pop()
+        if isinstance(node, _Repeated):
+            return (f"{where}.{node.repeated}" if where else node.repeated), node.repeated
+        if isinstance(node, dict):
+            stack += [(f"{where}.{k}" if where else k, v) for k, v in reversed(node.items())]
+        elif isinstance(node, list):
+            stack += [(f"{where}[{i}]", v) for i, v in reversed(list(enumerate(node)))]
+    return None
+
+
+def parse_text(text: str, path="<text>", as_json: bool = False) -> dict:
+    """Parse TOML (or JSON) text into tables."""
+    if as_json:
+        try:
+            data = json.loads(text, object_pairs_hook=_object)
+        except (ValueError, RecursionError) as err:  # JSONDecodeError, or an integer of thousands of digits
+            line = f"line {err.lineno}" if isinstance(err, json.JSONDecodeError) else None
+            raise ProblemError(path, line, "valid JSON", getattr(err, "msg", None) or str(err)[:80]) from None
+        if not isinstance(data, dict):
+            raise ProblemError(path, None, "a JSON object", type(data).__name__)
+        where = _duplicate(data)
+        if where is not None:
+            raise ProblemError(path, where[0][:120], "each key once in its object (a JSON file may not repeat one)",
+                               f"{shown(where[1])} twice")
+        return data
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        msg = str(err)
+        m = re.search(r"line (\d+)", msg)
+        where = f"line {m.group(1)}" if m else None
+        raise ProblemError(path, where, "valid TOML", f"a syntax error: {msg}") from None
+    except (RecursionError, ValueError) as err:  # deep nesting, or an integer of thousands of digits
+        raise ProblemError(path, None, "valid TOML", str(err)[:80] or "nesting too deep") from None
+
+
+def sections_of(data: dict, path="<dict>") -> dict:
+    """The fields of a Problem (its sections, read and completed) from the tables of a problem file
+    (relative paths from ``path``'s folder); the Problem made of them validates them together."""
+    rd = _Reader(path)
+    ctx = SimpleNamespace(path=str(path))
+    if not isinstance(data, dict):
+        rd.fail(None, "a table of sections", type(data).__name__)
+    is_sheet = isinstance(data.get("sheet"), dict)  # a parameter sheet of synth export
+    known = list(SECTIONS) + list(RESERVED_SECTIONS) + list(OUTPUT_SECTIONS) + ["scenarios"] \
+        + (list(SHEET_SECTIONS) if is_sheet else [])
+    for section in data:
+        if section not in known:
+            rd.fail(f"[{section}]", f"a known section{suggest(section, known)}",
+                    f"the unknown section [{str(section)[:64]}]")
+    for required in ("problem", "requirements", "envelope", "torsion_bar", "springs"):
+        if required not in data:
+            rd.fail(f"[{required}]", f"the required section [{required}]", "nothing")
+    tables = {s: rd.table(data, s) for s in SECTIONS}
+    for section, schema in SECTIONS.items():
+        if section in data:
+            if is_sheet and section == "torsion_bar":
+                schema = {**schema, **{k: Key("any") for k in SHEET_TORSION_BAR_KEYS}}
+            rd.check_keys(tables[section], section, schema)
+
+    def values(section):
+        return {k: rd.value(tables[section], section, k, spec) for k, spec in SECTIONS[section].items()}
+
+    prob = values("problem")
+    envelope = Envelope(**values("envelope"))
+    checks.check_section(ctx, "envelope", envelope)
+
+    req = values("requirements")
+    stiff_kind, stiff = req["min_stiffness"]
+    req["min_stiffness"] = stiff if stiff_kind == "force" else stiff / envelope.reel_radius
+    requirements = Requirements(**req)
+    checks.check_section(ctx, "requirements", requirements)
+
+    bar = _torsion_bar(rd, values("torsion_bar"), "shear_modulus" in tables["torsion_bar"])
+    checks.check_section(ctx, "torsion_bar", bar)
+    spr = values("springs")
+    window = spr["load_window"]
+    spr["load_window"] = tuple(window) if isinstance(window, list) else window
+    springs = SpringSpec(**spr)
+    checks.check_section(ctx, "springs", springs)
+
+    design, given = None, ()
+    if "design" in data:
+        design, given = _complete_design(rd, ctx, tables["design"], requirements, envelope, bar, springs)
+    if is_sheet:
+        _cross_check_sheet(rd, data, design, springs)
+    extras = {s: rd.table(data, s) for s in RESERVED_SECTIONS if s in data}
+    dynamics = _dynamics(rd, tables["dynamics"], values("dynamics"), envelope) if "dynamics" in data else None
+    plant = IdentifiedPlant(**{k: tuple(v) if isinstance(v, list) else v for k, v in values("plant").items()}) \
+        if "plant" in data else None
+    return dict(
+        path=str(path), name=prob["name"], title=prob["title"], requirements=requirements, envelope=envelope,
+        torsion_bar=bar, springs=springs, design=design, design_given=given,
+        variables=_variables(rd, tables["variables"]), objective=_objective(rd, values("objective")),
+        solver=SolverOptions(**values("solver")), dynamics=dynamics, controller=ControllerSpec(**values("controller")),
+        scenarios=_scenarios(rd, data.get("scenarios", []), path), plant=plant,
+        verification=Verification(**values("verification")),
+        tolerances=_tolerances(rd, tables["tolerances"], values("tolerances")),
+        sweep=_sweep(rd, values("sweep")), extras=extras)
+
+
+def _torsion_bar(rd, tb, modulus_given) -> TorsionBarSpec:
+    material = None
+    if tb["material"] is not None:
+        if tb["material"] not in materials.MATERIALS:
+            listed = "; ".join(f"{m.name} (G {m.shear_modulus / 1e9:g} GPa, tau_P {m.allowable_shear_stress / 1e6:g} MPa)"
+                               for m in materials.MATERIALS.values())
+            rd.fail("torsion_bar.material", f"one of {listed}{suggest(tb['material'], materials.MATERIALS)}, "
+                    "or shear_modulus and allowable_shear_stress", shown(tb["material"]))
+        material = materials.MATERIALS[tb["material"]]
+    for k in ("shear_modulus", "allowable_shear_stress"):
+        if tb[k] is None:
+            if material is None:
+                rd.fail(f"torsion_bar.{k}", f"{k} or a material", "neither")
+            tb[k] = getattr(material, k)
+    source = tb["source"] or (material.source if material and not modulus_given else "problem file")
+    return TorsionBarSpec(tb["shear_modulus"], tb["allowable_shear_stress"], tb["material"], source)
+
+
+def _complete_design(rd, ctx, table, req, env, bar, springs):
+    vals = {k: rd.computed(table[k], kind, f"design.{k}", zero=k == "phi") if k in table else None
+            for k, kind in DESIGN_PARAMETERS.items()}
+    given = tuple(k for k in DESIGN_PARAMETERS if vals[k] is not None)
+    for k in ("k", "l0", "l_st", "e", "r"):
+        if vals[k] is None:
+            rd.fail(f"design.{k}", f"the key {k!r} (the design to evaluate)", "nothing")
+    for k in ("T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor"):
+        if vals[k] is not None and not vals[k] > 0:
+            rd.fail(f"design.{k}", "a positive value", f"{vals[k]:g} (SI)")
+    if vals["T_prime"] is None and (vals["d"] is None or vals["L_tor"] is None):
+        rd.fail("design.T_prime", "T_prime, or both d and L_tor", "neither")
+    T, d, L = torsion_bar.complete(bar.shear_modulus, bar.allowable_shear_stress,
+                                   req.design_force * env.reel_radius, req.stroke,
+                                   vals["T_prime"], vals["d"], vals["L_tor"])
+    design = Design(T_prime=T, q_st=1.0, k=vals["k"], l0=vals["l0"], l_st=vals["l_st"], e=vals["e"], r=vals["r"],
+                    d=d, L_tor=L, phi=vals["phi"] or 0.0, n_springs=springs.count, R=env.reel_radius)
+    q_st = vals["q_st"]
+    if q_st is None:
+        from synth.model.lsm import pretwist_for_force
+
+        q_st = pretwist_for_force(design, req.rated_force)
+    return design.replace(q_st=q_st), given
+
+
+def _variables(rd, table) -> dict:
+    out = {}
+    for name, v in table.items():
+        kind = DESIGN_PARAMETERS[name]
+        full = f"variables.{name}"
+        if isinstance(v, dict):
+            for key in v:
+                if key not in ("min", "max", "init"):
+                    rd.fail(f"{full}.{key}", f"min, max or init{suggest(key, ['min', 'max', 'init'])}",
+                            shown(key))
+            lo = rd.quantity(v["min"], kind, full + ".min") if "min" in v else None
+            hi = rd.quantity(v["max"], kind, full + ".max") if "max" in v else None
+            init = rd.quantity(v["init"], kind, full + ".init") if "init" in v else None
+            out[name] = (lo, hi, init)
+        else:
+            x = rd.quantity(v, kind, full)
+            out[name] = (x, x, x)
+    return out
+
+
+def _objective(rd, vals) -> Objective:
+    weights = vals["weights"] or {}
+    for key, w in weights.items():
+        if key not in ("force_error", "spring_energy"):
+            rd.fail(f"objective.weights.{key}", "force_error or spring_energy", shown(key))
+        if not finite_number(w):
+            rd.fail(f"objective.weights.{key}", "a finite number >= 0", shown(w))
+    return Objective(vals["minimise"], vals["force_error_measure"], float(weights.get("force_error", 1.0)),
+                     float(weights.get("spring_energy", 1.0)), vals["spring_energy_max"], vals["force_error_max"])
+
+
+def _dynamics(rd, table, vals, envelope) -> Dynamics:
+    R = envelope.reel_radius
+    for k in ("mu1", "mu2", "mu3"):
+        which, x = vals[k] if isinstance(vals[k], tuple) else ("rotational", vals[k])
+        vals[k] = x if which == "rotational" else x * R * R
+    for k in ("coulomb_input", "coulomb_output", "coulomb_relative"):
+        which, x = vals[k] if isinstance(vals[k], tuple) else ("rotational", vals[k])
+        vals[k] = x if which == "rotational" else x * R
+    parts = [k for k in ("J_motor", "J_brake", "gear_ratio", "J_reducer", "J_coupling", "J_in") if k in table]
+    if vals["J1"] is not None and parts:
+        rd.fail(f"dynamics.{parts[0]}", "J1 given whole, or its parts (Eq. 44), not both", f"J1 and {parts[0]}")
+    if vals["J1"] is None:
+        if vals["J_motor"] is None:
+            rd.fail("dynamics.J_motor", "the required key 'J_motor' (or J1 given whole) in [dynamics]", "nothing")
+        from synth.model.drive import input_inertia
+
+        vals["J1"] = input_inertia(vals["J_motor"], vals["J_brake"], vals["gear_ratio"], vals["J_reducer"],
+                                   vals["J_coupling"], vals["J_in"])
+    return Dynamics(**vals)
+
+
+_DEFAULT_DURATION = {"fixed_end": 5.0, "impulse": 5.0, "sine_velocity": None, "step": 3.0, "motion_csv": None,
+                     "payload": 10.0, "excitation_grid": None}
+
+
+def _scenarios(rd, items, path) -> tuple:
+    folder = Path(path).parent if not str(path).startswith("<") else Path.cwd()
+    if isinstance(items, dict):
+        items = [items]
+    if not isinstance(items, list):
+        rd.fail("[[scenarios]]", "an array of tables", type(items).__name__)
+    out = []
+    for n, table in enumerate(items):
+        sec = f"scenarios[{n}]"
+        if not isinstance(table, dict):
+            rd.fail(sec, "a table", shown(table))
+        rd.check_keys(table, sec, SCENARIO_KEYS)
+        v = {k: rd.value(table, sec, k, spec) for k, spec in SCENARIO_KEYS.items()}
+        if not checks.NAME.fullmatch(v["name"]):
+            rd.fail(f"{sec}.name", "letters, digits, '-' and '_' only (1 to 64 of them)", shown(v["name"]))
+        sec = f"scenarios.{v['name']}"
+        kind = v["kind"]
+        if kind not in _DEFAULT_DURATION:
+            rd.fail(f"{sec}.kind", f"one of {', '.join(_DEFAULT_DURATION)}{suggest(kind, _DEFAULT_DURATION)}",
+                    shown(kind))
+        if v["amplitude"] is not None:
+            v["amplitude"] = rd.quantity(v["amplitude"], "length" if kind == "step" else "velocity", f"{sec}.amplitude")
+        elif kind == "sine_velocity":
+            v["amplitude"] = 17.3e-3
+        elif kind == "step":
+            v["amplitude"] = 5e-3
+        if kind == "motion_csv" and v["file"]:
+            if "\x00" in v["file"] or len(v["file"]) > 4096:
+                rd.fail(f"{sec}.file", "a file path (no NUL character, at most 4096 characters)", shown(v["file"]))
+            p = Path(v["file"])
+            v["file"] = str(p if p.is_absolute() else (folder / p).resolve())
+        freqs = v["frequencies"]
+        if not all(isinstance(f, (int, float)) and not isinstance(f, bool) for f in freqs):
+            rd.fail(f"{sec}.frequencies", "a list of positive frequencies in Hz", shown(freqs))
+        v["frequencies"] = tuple(rd.quantity(f, "frequency", f"{sec}.frequencies") for f in freqs)
+        v["amplitudes"] = tuple(rd.quantity(a, "velocity", f"{sec}.amplitudes") for a in v["amplitudes"])
+        for k in ("frequency", "cycles"):
+            if not v[k] > 0:
+                rd.fail(f"{sec}.{k}", "a positive value", shown(v[k]))
+        if v["duration"] is None:
+            v["duration"] = _DEFAULT_DURATION[kind] or (v["settle_cycles"] + v["cycles"]) / v["frequency"]
+        if v["settle"] is None:
+            default = v["settle_cycles"] / v["frequency"] if kind == "sine_velocity" else min(1.0, 0.2 * v["duration"])
+            v["settle"] = default
+        if v["controller"] is None:
+            v["controller"] = kind != "impulse"
+        out.append(Scenario(**v))
+    return tuple(out)
+
+
+def _tolerances(rd, table, vals) -> Tolerances:
+    """``[tolerances]``: each band "0.1 mm" (+-), "2 %" (+- of the nominal) or [lower, upper] deviations."""
+    bands = {}
+    for name, kind in TOLERANCE_KINDS.items():
+        if name not in table:
+            continue
+        full, v = f"tolerances.{name}", table[name]
+        if isinstance(v, str) and v.strip().endswith("%"):
+            try:
+                frac = float(v.strip()[:-1].strip().lstrip("+-\u00b1").strip()) / 100
+            except ValueError:
+                rd.fail(full, "a tolerance like '2 %'", shown(v))
+            if not 0 <= frac <= 0.5:
+                rd.fail(full, "a relative tolerance of at most 50 %", shown(v))
+            bands[name] = ToleranceBand(-frac, frac, relative=True)
+        elif isinstance(v, list):
+            if len(v) != 2:
+                rd.fail(full, "two deviations [lower, upper]", shown(v))
+            lo, hi = (rd.quantity(x, kind, full) for x in v)
+            if not lo <= 0 <= hi:
+                rd.fail(full, "deviations [lower, upper] with lower <= 0 <= upper", shown(v))
+            bands[name] = ToleranceBand(lo, hi)
+        else:
+            t = rd.quantity(v.strip().lstrip("+-\u00b1") if isinstance(v, str) else v, kind, full)
+            if t < 0:
+                rd.fail(full, "a tolerance >= 0 (it is applied as +-)", shown(v))
+            bands[name] = ToleranceBand(-t, t)
+    return Tolerances(bands, vals["distribution"], vals["samples"], vals["seed"], vals["grade"],
+                      vals["max_force_error"])
+
+
+def _sweep(rd, vals) -> SweepSpec:
+    """``[sweep]``: the axes parsed (synth.problem.axes), the front range in J."""
+    from synth.problem.axes import parse_axis
+
+    axes = tuple(parse_axis(text, rd.path, "sweep.vary") for text in vals["vary"])
+    span = vals["front_range"]
+    if span is not None:
+        if len(span) != 2:
+            rd.fail("sweep.front_range", 'two spring energies [lowest, highest], e.g. ["5 J", "60 J"]', shown(span))
+        span = tuple(rd.quantity(v, "energy", "sweep.front_range") for v in span)
+    return SweepSpec(axes, vals["front"], span, vals["chain"], vals["workers"], vals["scheduler"])
+
+
+def _cross_check_sheet(rd, data, design, springs):
+    """A parameter sheet's spring and torsion-bar data must be those of its [design] and [springs]."""
+    if design is None:
+        rd.fail("[design]", "the buildable design in a parameter sheet", "nothing")
+    tb, sp = data.get("torsion_bar", {}), data.get("spring", {})
+    if not isinstance(sp, dict):
+        rd.fail("spring", "a table", type(sp).__name__)
+    pairs = [("torsion_bar.diameter", tb.get("diameter"), design.d, "design.d"),
+             ("torsion_bar.length", tb.get("length"), design.L_tor, "design.L_tor"),
+             ("torsion_bar.rate", tb.get("rate"), design.T_prime, "design.T_prime"),
+             ("spring.rate", sp.get("rate"), design.k, "design.k"),
+             ("spring.free_length", sp.get("free_length"), design.l0, "design.l0"),
+             ("spring.max_load", sp.get("max_load"), springs.max_load, "springs.max_load")]
+    for key, value, ref, what in pairs:
+        if value is None:
+            continue
+        if not finite_number(value):
+            rd.fail(key, "a number (SI)", shown(value))
+        if not math.isclose(value, ref, rel_tol=1e-9):
+            rd.fail(key, f"the sheet's {what} ({ref:.10g} SI)", f"{value:.10g}")
