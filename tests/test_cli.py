@@ -234,7 +234,7 @@ def test_outputs_that_cannot_be_written_are_one_line(tmp_path, capsys, monkeypat
     assert main(["evaluate", str(EXAMPLE), "--no-plots", "--out", str(good)]) == 0
     before = (good / "evaluation" / "evaluation.json").read_bytes()
     capsys.readouterr()
-    monkeypatch.setattr("synth.io.os.fsync", full)
+    monkeypatch.setattr("synth.io.files.os.fsync", full)
     err, obj = one_line_error(capsys, main(["evaluate", str(EXAMPLE), "--no-plots", "--json", "--out", str(good)]))
     assert "No space left" in err and obj["exit_code"] == 2
     assert (good / "evaluation" / "evaluation.json").read_bytes() == before  # the previous result stays
@@ -450,7 +450,7 @@ def test_force_moves_files_in_only_when_the_run_is_complete(tmp_path, capsys, mo
     def full(*a, **k):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr("synth.io.os.fsync", full)
+    monkeypatch.setattr("synth.io.files.os.fsync", full)
     one_line_error(capsys, main(["evaluate", str(EXAMPLE), "--out", str(user), "--force", "--no-plots"]))
     monkeypatch.undo()
     assert sorted(p.name for p in (user / "evaluation").iterdir()) == ["evaluation.md"]

@@ -1,4 +1,4 @@
-"""Writing results safely: names checked, outputs staged and swapped in whole, files atomic.
+"""The results folder: names checked, outputs staged and swapped in whole under a lock.
 
 - Every name that becomes a path (problem, scenario, data stem, file name) is checked with a full
   match of :data:`SAFE_NAME`, and every file written is checked to lie inside its folder after
@@ -22,7 +22,6 @@ from __future__ import annotations
 import ctypes
 import errno
 import json
-import math
 import os
 import re
 import secrets
@@ -30,6 +29,8 @@ import shutil
 from pathlib import Path
 
 from synth.errors import ProblemError
+from synth.io.encode import csv_text, dumps_json, figure_png, toml_text
+from synth.io.files import atomic_write_bytes, atomic_write_text
 
 #: A file synth puts in each results folder it makes; a folder without it is the user's.
 MARKER = ".synth-results"
@@ -66,132 +67,10 @@ def _alive(pid: int) -> bool:
         return True
     return True
 
+#: renameat2(2): a path relative to the working directory, and the flag that swaps two paths atomically.
+AT_FDCWD = -100
+RENAME_EXCHANGE = 2
 
-# -- JSON without non-finite numbers -------------------------------------------------------------
-
-def jsonable(obj, path="", nulled=None):
-    """A copy of ``obj`` that JSON can hold: numpy scalars and arrays as floats and lists, tuples as
-    lists, non-finite floats as None (their dotted paths appended to ``nulled``)."""
-    if nulled is None:
-        nulled = []
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v, f"{path}.{k}" if path else str(k), nulled) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable(v, f"{path}[{i}]", nulled) for i, v in enumerate(obj)]
-    if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):
-        return jsonable(obj.tolist(), path, nulled)
-    if isinstance(obj, str):  # lone surrogates (undecodable file names) cannot be encoded: replaced
-        return obj.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
-    if isinstance(obj, bool) or obj is None or isinstance(obj, int):
-        return obj
-    if isinstance(obj, float):
-        if math.isfinite(obj):
-            return obj
-        nulled.append(path)
-        return None
-    try:
-        return jsonable(float(obj), path, nulled)
-    except (TypeError, ValueError):
-        return str(obj)
-
-
-def _plain(obj):
-    """json's ``default``: numpy scalars and arrays, tuples."""
-    if hasattr(obj, "tolist"):
-        return obj.tolist()
-    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
-
-
-def dumps_json(obj, indent=None) -> str:
-    """JSON text of an object; non-finite numbers become null and a top-level ``"non_finite"`` list
-    names where (a note for the reader)."""
-    try:  # the common case: everything finite
-        return json.dumps(obj, indent=indent, allow_nan=False, default=_plain)
-    except (ValueError, TypeError):
-        pass
-    nulled: list = []
-    clean = jsonable(obj, "", nulled)
-    if nulled and isinstance(clean, dict):
-        clean["non_finite"] = {"note": "non-finite values (NaN or infinity) written as null", "keys": nulled[:100]}
-    return json.dumps(clean, indent=indent, allow_nan=False)
-
-
-# -- atomic files --------------------------------------------------------------------------------
-
-def atomic_write_bytes(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename); the
-    file gets the umask's mode."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.parent / f".{path.name}.synth-tmp-{os.getpid()}-{secrets.token_hex(4)}"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
-
-
-def atomic_write_text(path, text: str) -> Path:
-    """Write text (UTF-8) atomically."""
-    return atomic_write_bytes(path, text.encode("utf-8"))
-
-
-def atomic_write_json(path, obj) -> Path:
-    """Write an object as indented JSON atomically (non-finite numbers as null, with a note)."""
-    return atomic_write_text(path, dumps_json(obj, indent=2) + "\n")
-
-
-def figure_png(fig) -> bytes:
-    """A matplotlib figure as PNG bytes (the figure is closed)."""
-    import io
-
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return buf.getvalue()
-
-
-def save_figure(fig, path) -> Path:
-    """Save a matplotlib figure as PNG atomically and close it."""
-    return atomic_write_bytes(path, figure_png(fig))
-
-
-def csv_text(rows, fieldnames=None) -> str:
-    """CSV text of a list of dicts (header from the first row) or of a header and rows."""
-    import csv
-    import io
-
-    buf = io.StringIO()
-    if fieldnames is None:
-        w = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else [])
-        w.writeheader()
-        w.writerows(rows)
-    else:
-        w = csv.writer(buf)
-        w.writerow(fieldnames)
-        w.writerows(rows)
-    return buf.getvalue()
-
-
-def toml_text(data: dict) -> str:
-    """TOML text through tomli-w (never string formatting): quotes, backslashes and newlines escaped."""
-    import tomli_w
-
-    return tomli_w.dumps(jsonable(data))
-
-
-# -- folders -------------------------------------------------------------------------------------
 
 def _exchange(a: Path, b: Path) -> bool:
     """Swap two paths atomically (Linux renameat2 RENAME_EXCHANGE); False where not available."""
@@ -201,7 +80,7 @@ def _exchange(a: Path, b: Path) -> bool:
     except (OSError, AttributeError):
         return False
     fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
-    if fn(-100, os.fsencode(a), -100, os.fsencode(b), 2) == 0:
+    if fn(AT_FDCWD, os.fsencode(a), AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE) == 0:
         return True
     err = ctypes.get_errno()
     if err in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
@@ -472,92 +351,3 @@ def prepare_output_dir(path, force: bool = False) -> Path:
     if not path.exists():
         _make_synth_folder(path)
     return path
-
-
-# -- reading data files --------------------------------------------------------------------------
-
-#: Largest data file read, bytes.
-MAX_DATA_BYTES = 64 * 1024 * 1024
-
-
-def read_text_file(path, what: str = "text file", max_bytes: int = MAX_DATA_BYTES) -> str:
-    """The text of a regular UTF-8 file of at most ``max_bytes`` (a leading BOM dropped).
-
-    A missing, special (FIFO, device, directory: refused before opening), oversized, binary or
-    non-UTF-8 file is a one-line ProblemError naming it.
-    """
-    import stat
-
-    p = Path(path)
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        raise ProblemError(p, None, f"an existing {what}", "no such file") from None
-    except OSError as err:
-        raise ProblemError(p, None, f"a readable {what}", err.strerror or str(err)) from None
-    except ValueError:  # a NUL character in the path
-        raise ProblemError(repr(str(path))[:80], None, f"a {what} path", "a NUL character in it") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise ProblemError(p, None, f"a {what}", "a directory")
-    if not stat.S_ISREG(st.st_mode):
-        raise ProblemError(p, None, f"a regular {what}", "a FIFO, socket or device")
-    if st.st_size > max_bytes:
-        raise ProblemError(p, None, f"a {what} of at most {max_bytes} bytes", f"{st.st_size} bytes")
-    try:
-        raw = p.read_bytes()
-    except OSError as err:
-        raise ProblemError(p, None, f"a readable {what}", err.strerror or str(err)) from None
-    if b"\x00" in raw:
-        raise ProblemError(p, None, f"a text {what}", "binary content")
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as err:
-        raise ProblemError(p, None, f"a UTF-8 {what}", f"undecodable bytes at offset {err.start}") from None
-
-
-def read_numeric_csv(path, min_columns: int = 2, min_rows: int = 2, max_rows: int | None = None):
-    """Read a CSV of numbers with an optional header row (``#`` lines are comments).
-
-    Returns (header as lower-case names or None, data as a 2-D float array). Refused with a
-    one-line ProblemError naming the file: a missing, special, binary or non-UTF-8 file, rows of
-    different lengths, fewer than ``min_columns`` columns or ``min_rows`` rows, text or non-finite
-    numbers in the data.
-    """
-    import csv
-    import io
-
-    import numpy as np
-
-    p = Path(path)
-    text = read_text_file(p, "CSV file", MAX_DATA_BYTES)
-    rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
-    if max_rows is not None and len(rows) > max_rows + 1:
-        raise ProblemError(p, None, f"at most {max_rows} rows of data", f"{len(rows) - 1} rows")
-    header = None
-    if rows and not _is_number(rows[0][0]):
-        header = [c.strip().lower() for c in rows[0]]
-        rows = rows[1:]
-    width = len(header) if header else (len(rows[0]) if rows else 0)
-    if width < min_columns:
-        raise ProblemError(p, "header" if header else None, f"at least {min_columns} columns", f"{width}")
-    for n, r in enumerate(rows, 2 if header else 1):
-        if len(r) != width:
-            raise ProblemError(p, f"line {n}", f"{width} columns", f"{len(r)}")
-    try:
-        data = np.array([[float(x) for x in r] for r in rows], float).reshape(-1, width)
-    except ValueError as err:
-        raise ProblemError(p, None, "numbers below the header", str(err)[:80]) from None
-    if not np.all(np.isfinite(data)):
-        bad = int(np.argwhere(~np.isfinite(data))[0][0]) + (2 if header else 1)
-        raise ProblemError(p, f"line {bad}", "finite numbers", "NaN or infinity")
-    if len(data) < min_rows:
-        raise ProblemError(p, None, f"at least {min_rows} rows of data", f"{len(data)}")
-    return header, data
-
-
-def _is_number(s) -> bool:
-    try:
-        float(s)
-        return True
-    except ValueError:
-        return False
