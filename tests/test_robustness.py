@@ -19,9 +19,37 @@ from synth.cli import main
 from tests.conftest import EXAMPLE, PROBLEMS
 
 
-def _spawn(args, cwd):
-    return subprocess.Popen([sys.executable, "-m", "synth", *map(str, args)], cwd=cwd, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+#: Where a run is killed (SIGKILL, from inside, so the point is exact): after its first staged file,
+#: with every file staged just before the swap, and after the swap before the old result is cleaned up.
+KILL_POINTS = {"staging": "old", "before_swap": "old", "after_swap": "new"}
+
+_KILLER = """
+import os, signal, sys
+import synth.io.folder as folder
+point = sys.argv.pop(1)
+die = lambda *a, **k: os.kill(os.getpid(), signal.SIGKILL)
+if point == "staging":
+    write, count = folder.atomic_write_bytes, []
+    def staged(*a, **k):
+        if count:
+            die()
+        count.append(1)
+        return write(*a, **k)
+    folder.atomic_write_bytes = staged
+elif point == "before_swap":
+    folder._write_marker = die
+elif point == "after_swap":
+    exchange = folder._exchange
+    folder._exchange = lambda a, b: (exchange(a, b), die())
+from synth.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _killed(point, args, cwd) -> int:
+    """Run synth ``args`` killed at ``point`` (one of :data:`KILL_POINTS`); its return code."""
+    return subprocess.run([sys.executable, "-c", _KILLER, point, *map(str, args)], cwd=cwd,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=600).returncode
 
 
 def _fingerprint(folder: Path, read) -> tuple:
@@ -30,35 +58,31 @@ def _fingerprint(folder: Path, read) -> tuple:
     return names, read(folder)
 
 
-def _killed_runs(tmp_path, args_old, args_new, out, read, fractions, sub=None):
-    """Run old to completion, then kill new at fractions of its duration; each time the command's folder
-    (``out`` or ``out/sub``) is the old or the new complete result; a final rerun leaves no temporary file."""
-    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_old)], cwd=tmp_path).returncode in (0, 1)
+def _killed_runs(tmp_path, args_old, args_new, out, read, code, sub=None):
+    """Run old to completion (exit ``code``), then kill new at each of :data:`KILL_POINTS`: each time the
+    command's folder (``out`` or ``out/sub``) is exactly the complete result the point leaves (the old
+    one before the swap, the new one after it); a final rerun gives the new result and leaves no
+    temporary file."""
+    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_old)], cwd=tmp_path).returncode == code
     folder = out / sub if sub else out
     old = _fingerprint(folder, read)
-    t = time.perf_counter()
     probe = tmp_path / "probe"
-    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new[:-1]), probe],
-                          cwd=tmp_path).returncode in (0, 1)  # 1: a scenario reached a drive limit, still complete
-    duration = time.perf_counter() - t
+    assert subprocess.run([sys.executable, "-m", "synth", *(str(probe if a == out else a) for a in args_new)],
+                          cwd=tmp_path).returncode == code
     new = _fingerprint(probe / sub if sub else probe, read)
     assert new != old
-    seen = set()
-    for fraction in fractions:
-        proc = _spawn(args_new, tmp_path)
-        time.sleep(fraction * duration)
-        proc.send_signal(signal.SIGKILL)
-        proc.wait()
+    for point, expected in KILL_POINTS.items():
+        assert _killed(point, args_new, tmp_path) == -signal.SIGKILL, point
         state = _fingerprint(folder, read)
-        assert state in (old, new), (fraction, state)
-        seen.add("new" if state == new else "old")
-        old = state  # the next kill starts from what is there now
-    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new)], cwd=tmp_path).returncode in (0, 1)
+        assert state == {"old": old, "new": new}[expected], (point, state)
+        if expected == "new":  # back to the old result for the next point
+            assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_old)], cwd=tmp_path).returncode == code
+            assert _fingerprint(folder, read) == old
+    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new)], cwd=tmp_path).returncode == code
     assert _fingerprint(folder, read) == new
     leftovers = [p for p in out.parent.rglob("*") if "synth-stage" in p.name or "synth-tmp" in p.name
                  or "synth-old" in p.name]
     assert not leftovers, leftovers
-    return seen
 
 
 def test_kill_9_during_solve_leaves_the_previous_or_the_new_result(tmp_path):
@@ -74,9 +98,8 @@ def test_kill_9_during_solve_leaves_the_previous_or_the_new_result(tmp_path):
         spec = json.loads((folder / "solution.json").read_text())
         return round(sol["design"]["k"], 6), spec["objective"]["spring_energy_max"]
 
-    seen = _killed_runs(tmp_path, ["solve", "old.toml", "--out", out], ["solve", "new.toml", "--out", out],
-                        out, read, (0.6, 0.8, 0.9, 0.97))
-    assert seen  # every state observed was a complete one
+    _killed_runs(tmp_path, ["solve", "old.toml", "--out", out, "--no-plots"],
+                 ["solve", "new.toml", "--out", out, "--no-plots"], out, read, 0)
 
 
 def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(tmp_path):
@@ -95,8 +118,8 @@ def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(tmp_path):
         return tuple(sorted((s["name"], json.loads((folder / f"{s['name']}.json").read_text())["duration"])
                             for s in sim["scenarios"]))
 
-    _killed_runs(tmp_path, ["simulate", "old.toml", "--out", out], ["simulate", "new.toml", "--out", out],
-                 out, read, (0.5, 0.8, 0.95), sub="simulation")
+    _killed_runs(tmp_path, ["simulate", "old.toml", "--out", out, "--no-plots"],
+                 ["simulate", "new.toml", "--out", out, "--no-plots"], out, read, 1, sub="simulation")
 
 
 # -- fuzzing ---------------------------------------------------------------------------------------
