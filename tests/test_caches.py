@@ -67,7 +67,7 @@ def test_a_planted_pint_pickle_is_never_loaded_by_a_real_run(tmp_path, pint_cach
            "SYNTH_JIT": "0"}  # the VM: this test is about pint, not the compiler
     proc = subprocess.run([sys.executable, "-m", "synth", "evaluate", str(EXAMPLE), "--out", str(tmp_path / "r"),
                            "--json"], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
-    assert proc.returncode in (0, 1), proc.stderr
+    assert proc.returncode == 0, proc.stderr  # the example's design passes every check
     json.loads(proc.stdout)
     assert (cache / "units.json").is_file(), "the unit memo was not written: pint may not have been used"
     assert not (tmp_path / "ran-xdg").exists() and not (tmp_path / "ran-home").exists()
