@@ -1,12 +1,14 @@
 """Benchmark: the Monte Carlo tolerance analysis of synth export, 10,000 samples.
 
 The design is the paper's hand design (problems/liu2018_example.toml) with the lightest wire-series
-spring of its rate that passes its checks. Timed (median of --repeat runs, after a warm-up that builds
-the CasADi function once): the whole Monte Carlo (sampling, one mapped CasADi evaluation of every
-sample at 31 stroke and 11 window angles, the section 2.3.4 adjustment, the metrics and yields;
-mc_ms), and the worst-case search (corners + local search; worst_case_ms). The baseline, in the same
-run, evaluates samples one by one through lsm.curves and lsm.stiffness on the same angles (the
-straightforward loop), timed on 200 samples and scaled to 10,000 (baseline_ms_per_10000).
+spring of its rate that passes its own checks and the registry's load window and least working length.
+Timed (median of --repeat runs, after a warm-up that builds the CasADi functions once): the whole Monte
+Carlo (sampling, the mapped CasADi evaluation of every sample at 31 stroke and 11 window angles, the
+section 2.3.4 adjustment, the metrics and yields; mc_ms: the registry's requirements evaluated on the
+two populations, as built and adjusted, by synth.requirements.evaluate_population, and accepted by each
+requirement's own test), and the worst-case search (corners + local search; worst_case_ms). The
+baseline, in the same run, evaluates samples one by one through lsm.curves and lsm.stiffness on the same
+angles (the straightforward loop), timed on 200 samples and scaled to 10,000 (baseline_ms_per_10000).
 
     python benchmarks/bench_tolerances.py [--json] [--repeat N]
 """
@@ -17,12 +19,20 @@ import numpy as np
 from common import ROOT, arguments, emit, timed
 
 from synth.manufacture import tolerances as tol
-from synth.manufacture.springs import rank_key, spring_checks, wire_series_candidates
+from synth.manufacture.springs import (
+    PRECHECK,
+    export_registry,
+    rank_key,
+    spring_checks,
+    springs_with,
+    wire_series_candidates,
+)
 from synth.manufacture.stock import WIRE_DIAMETERS
 from synth.materials import SPRING_WIRES
 from synth.model import lsm, torsion_bar
 from synth.problem import load_problem
 from synth.problem.types import TOLERANCED
+from synth.requirements import evaluate_population
 
 SAMPLES = 10_000
 BASELINE_SAMPLES = 200
@@ -33,8 +43,16 @@ def setup():
     design = problem.design
     pool = wire_series_candidates(SPRING_WIRES["EN10270-1-SH"], design.k, design.l0, WIRE_DIAMETERS)
     stroke = problem.requirements.stroke
-    spring = min((s for s in pool if all(c.passed for c in spring_checks(s, design.replace(k=s.rate), stroke,
-                                                                         points=201))), key=rank_key)
+
+    def passes(s):  # its own checks and the registry's load window and least working length
+        dz = design.replace(k=s.rate)
+        if not all(c.passed for c in spring_checks(s, dz, stroke, points=201)):
+            return False
+        registry, p = export_registry(s), problem.replace(springs=springs_with(problem.springs, s))
+        values = evaluate_population(p, dz, 201, registry)
+        return all(registry[name].passes(p, values[name])[0] for name in PRECHECK)
+
+    spring = next(s for s in sorted(pool, key=rank_key) if passes(s))
     spec = tol.spec_for(problem, design.replace(k=spring.rate), spring)
     return design.replace(k=spring.rate), spec
 

@@ -20,6 +20,31 @@ def _finite_or_none(x):
     return None if x is None or not math.isfinite(x) else float(x)
 
 
+def margin(sense: str, value, limit):
+    """Room left before the limit, SI (>= 0 holds): floats and numpy arrays alike (elementwise)."""
+    if sense == "<=":
+        return limit - value
+    if sense == ">=":
+        return value - limit
+    if sense == "|<=|":
+        return limit - abs(value)
+    if sense == "==":
+        return -abs(value - limit)
+    raise ValueError(f"sense must be one of {SENSES}, not {sense!r}")
+
+
+def holds(room, tolerance):
+    """The one rule of "meets the limit": a margin of at least minus the round-off allowance (NaN fails);
+    floats and numpy arrays alike."""
+    return room >= -tolerance
+
+
+def meets(sense: str, value, limit, tolerance):
+    """True where ``value`` meets ``limit`` in ``sense`` within ``tolerance`` (NaN fails): the rule of
+    :attr:`Check.passed`, for floats and numpy arrays alike (a Monte Carlo population, say)."""
+    return holds(margin(sense, value, limit), tolerance)
+
+
 @dataclass(frozen=True)
 class Check:
     """One requirement checked.
@@ -61,22 +86,15 @@ class Check:
     @property
     def margin(self) -> float:
         """Room left before the limit, SI (>= 0 holds; -inf/inf for a missing value)."""
-        v, lim = self.value, self.limit
-        if v is None:
+        if self.value is None:
             return math.inf if self.sense == ">=" else -math.inf
-        if self.sense == "<=":
-            return lim - v
-        if self.sense == ">=":
-            return v - lim
-        if self.sense == "|<=|":
-            return lim - abs(v)
-        return -abs(v - lim)
+        return margin(self.sense, self.value, self.limit)
 
     @property
     def passed(self) -> bool:
-        """True when the requirement holds (within ``tolerance``)."""
-        m = self.margin
-        return bool(m >= -self.tolerance) if not math.isnan(m) else False
+        """True when the requirement holds (within ``tolerance``): :func:`holds`, the rule :func:`meets`
+        applies to arrays."""
+        return bool(holds(self.margin, self.tolerance))
 
     ok = passed  # the name of the JSON contract
 

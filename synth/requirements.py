@@ -5,8 +5,11 @@ A :class:`Requirement` is one definition: its name; its value, an expression bui
 its limit comes from (a function of the problem, and the problem-file key); where it is sampled (a
 point, the stroke, the control window); its SI unit; the equation it comes from; and whether phase
 one may relax it. :func:`evaluate_checks` applies the registry numerically on dense grids; the NLP
-(:class:`synth.optimise.nlp.LSMProgram`) applies it symbolically on its samples. Nothing else writes
-a requirement's formula or limit.
+(:class:`synth.optimise.nlp.LSMProgram`) applies it symbolically on its samples;
+:func:`evaluate_population` applies it to a population of designs (the Monte Carlo samples of
+``synth export``) through one CasADi function per domain mapped over the designs, and
+:meth:`Requirement.passes` tests that population with the rule of :attr:`synth.checks.Check.passed`
+(:func:`synth.checks.meets`). Nothing else writes a requirement's formula or limit.
 
 Adding a requirement is one ``Requirement(...)`` in :data:`DEFAULT` (or ``DEFAULT.extended(...)``
 passed as ``registry=`` to :func:`synth.evaluate` and :func:`synth.solve`).
@@ -18,6 +21,7 @@ dense check covers the whole stroke.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
@@ -26,13 +30,19 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from synth.checks import Check
+from synth.checks import Check, meets
 from synth.model import lsm, torsion_bar
 from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector, design_vector
 
 WHERE = ("point", "stroke", "window")
 #: Round-off allowance of the inequality checks, as a fraction of their scale (1 ppm).
 RTOL = 1e-6
+
+
+def design_torque(problem):
+    """Q_C = design_force * R, the torque that sizes the torsion bar (Eq. 33), N*m: every user of Q_C reads it
+    here (:func:`synth.model.lsm.design_torque`)."""
+    return lsm.design_torque(problem.requirements.design_force, problem.envelope.reel_radius)
 
 
 @dataclass(frozen=True)
@@ -54,9 +64,12 @@ class Context:
 
     @classmethod
     def of(cls, problem) -> "Context":
-        req, env = problem.requirements, problem.envelope
-        return cls(req.stroke, req.control_window, req.design_force * env.reel_radius,
-                   problem.torsion_bar.shear_modulus)
+        req = problem.requirements
+        return cls(req.stroke, req.control_window, design_torque(problem), problem.torsion_bar.shear_modulus)
+
+    def replace(self, **changes) -> "Context":
+        """A copy with some quantities changed (floats, or arrays of one value per design of a population)."""
+        return dataclasses.replace(self, **changes)
 
     @classmethod
     def symbolic(cls, p) -> "Context":
@@ -130,6 +143,12 @@ class Requirement:
         if self.sense == "==":
             return self.rtol * max(abs(limit), 1e-300)
         return self.rtol * max(abs(limit), self.scale_for(problem, limit))
+
+    def passes(self, problem, values):
+        """Which values meet this (active) requirement (numpy bool array): the rule of
+        :attr:`Check.passed` (:func:`synth.checks.meets`) with this requirement's limit and tolerance."""
+        limit = float(self.limit(problem))
+        return meets(self.sense, np.asarray(values, float), limit, self.tolerance(problem, limit))
 
     def check(self, problem, value, at=None, multiplier=None) -> Check:
         """The Check of a value of this requirement (SI)."""
@@ -246,8 +265,7 @@ def _length_scale(problem) -> float:
 
 def _stiffness_scale(problem) -> float:
     req, env = problem.requirements, problem.envelope
-    q_c = req.design_force * env.reel_radius
-    return max(abs(req.min_stiffness), 1e-3 * 0.1 * q_c / req.stroke / env.reel_radius)
+    return max(abs(req.min_stiffness), 1e-3 * 0.1 * design_torque(problem) / req.stroke / env.reel_radius)
 
 
 def _spring_loads(d, q, c):
@@ -334,34 +352,49 @@ def grid(problem, where: str, points: int) -> np.ndarray:
     return np.linspace(-half, half, points)
 
 
-def _entries(requirement, value) -> list:
-    return list(value) if requirement.halves else [value]
+def _entries(halves: bool, value) -> list:
+    return list(value) if halves else [value]
+
+
+def _structure(registry: Registry, where: str) -> tuple:
+    """What the values function of ``where`` depends on: (name, value, halves) of its requirements. Limits,
+    senses and keys do not enter it, so registries that differ only there (an export's part limits) share
+    one function."""
+    return tuple((r.name, r.value, r.halves) for r in registry if r.where == where)
 
 
 @functools.lru_cache(maxsize=64)
-def _values_function(registry: Registry, where: str) -> tuple:
-    """One CasADi Function of (q, design vector, context) giving every value of ``where``'s requirements."""
+def _values_function_of(structure: tuple, where: str) -> tuple:
     q = ca.SX.sym("q")
     p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
     c = ca.SX.sym("c", len(Context.FIELDS))
     design, ctx = design_from_vector(p), Context.symbolic(c)
     outs, slices = [], {}
-    for r in registry:
-        if r.where != where:
-            continue
-        values = _entries(r, r.value(design, None if where == "point" else q, ctx))
-        slices[r.name] = (len(outs), len(outs) + len(values))
+    for name, value, halves in structure:
+        values = _entries(halves, value(design, None if where == "point" else q, ctx))
+        slices[name] = (len(outs), len(outs) + len(values))
         outs.extend(values)
-    f = ca.Function(f"requirements_{where}", [q, p, c], [ca.vertcat(*outs) if outs else ca.SX(0, 1)])
+    f = ca.Function(f"requirements_{where}", [q, p, c], [ca.vertcat(*outs) if outs else ca.SX(0, 1)],
+                    {"cse": True})  # requirements sharing a value (the loads, the force error) compute it once
     return f, slices
 
 
+def _values_function(registry: Registry, where: str) -> tuple:
+    """One CasADi Function of (q, design vector, context) giving every value of ``where``'s requirements,
+    and each requirement's rows: (function, {name: (first, end)})."""
+    return _values_function_of(_structure(registry, where), where)
+
+
 @functools.lru_cache(maxsize=64)
-def _mapped_values(registry: Registry, where: str, n: int) -> ca.Function:
-    """The values function mapped over ``n`` angles (its body compiled to C where that works)."""
+def _mapped_values_of(structure: tuple, where: str, n: int) -> ca.Function:
     from synth.jit import mapped
 
-    return mapped(_values_function(registry, where)[0], n)
+    return mapped(_values_function_of(structure, where)[0], n)
+
+
+def _mapped_values(registry: Registry, where: str, n: int) -> ca.Function:
+    """The values function mapped over ``n`` angles (its body compiled to C where that works)."""
+    return _mapped_values_of(_structure(registry, where), where, n)
 
 
 def _dense_values(registry, where, design: Design, ctx: Context, q: np.ndarray):
@@ -408,3 +441,120 @@ def evaluate_checks(problem, design: Design, points: int = 2001, registry: Regis
             j, worst = _worst(r.sense, v)
             checks.append(r.check(problem, worst, at=float(q[j])))
     return tuple(checks)
+
+
+# -- numeric application to a population of designs ------------------------------------------------
+#: Points of the dense grids of :func:`evaluate_checks` (and the default of :func:`evaluate_population`).
+DENSE_POINTS = 2001
+#: Up to this many angles a population function inlines the values at each angle (SX); above, it loops.
+_INLINE_ANGLES = 64
+
+
+def _reduction(structure: tuple) -> tuple:
+    """(name, value, halves, sense, rms) of a population function: the values and how each is reduced
+    over the angles (its worst sample by its sense; and its RMS where the aggregate may be "rms")."""
+    return tuple((r.name, r.value, r.halves, r.sense, r.aggregate != "worst") for r in structure)
+
+
+@functools.lru_cache(maxsize=64)
+def _population_function(reduction: tuple, where: str, m: int) -> tuple:
+    """Per design: each requirement's worst value over ``m`` angles (a column input), then the RMS of those
+    that may take it; built on the values function of ``where`` mapped over the angles. Returns
+    (function, {name: row of the worst}, {name: row of the RMS})."""
+    f, slices = _values_function_of(tuple(r[:3] for r in reduction), where)
+    q = ca.MX.sym("q", m)
+    p = ca.MX.sym("p", len(DESIGN_VECTOR_FIELDS))
+    c = ca.MX.sym("c", len(Context.FIELDS))
+    values = f(0.0, p, c) if where == "point" else f.map(m)(q.T, p, c)
+    worst: list = []
+    rms: list = []
+    rows_worst: dict = {}
+    rows_rms: dict = {}
+    for name, _value, _halves, sense, with_rms in reduction:
+        a, b = slices[name]
+        block = values[a:b, :]
+        hi, lo = ca.mmax(block), ca.mmin(block)
+        rows_worst[name] = len(worst)
+        worst.append({"<=": hi, ">=": lo}.get(sense, ca.if_else(ca.fabs(hi) > ca.fabs(lo), hi, lo)))
+        if with_rms:
+            rows_rms[name] = len(worst) + len(rms)
+            rms.append(ca.sqrt(ca.sumsqr(block) / block.numel()))
+    g = ca.Function(f"population_{where}_{m}", [q, p, c], [ca.vertcat(*worst, *rms)])
+    if m <= _INLINE_ANGLES:  # a few angles: the values at each inlined (SX), what they share computed once
+        e = g.expand()
+        g = ca.Function(g.name(), e.sx_in(), e.call(e.sx_in()), {"cse": True})
+    return g, rows_worst, rows_rms
+
+
+@functools.lru_cache(maxsize=64)
+def _mapped_population(reduction: tuple, where: str, m: int, n: int) -> ca.Function:
+    from synth.jit import mapped
+
+    return mapped(_population_function(reduction, where, m)[0], n)
+
+
+def _design_matrix(designs) -> np.ndarray:
+    """A (fields x n) design matrix (:data:`DESIGN_VECTOR_FIELDS` order) from a Design, a list of them or
+    a matrix."""
+    if isinstance(designs, Design):
+        designs = [designs]
+    if isinstance(designs, (list, tuple)):
+        return np.array([[float(getattr(d, name)) for d in designs] for name in DESIGN_VECTOR_FIELDS])
+    out = np.asarray(designs, float)
+    if out.ndim != 2 or out.shape[0] != len(DESIGN_VECTOR_FIELDS):
+        raise ValueError(f"designs: expected a ({len(DESIGN_VECTOR_FIELDS)} x n) matrix, not {out.shape}")
+    return out
+
+
+def evaluate_population(problem, designs, points=DENSE_POINTS, registry: Registry = DEFAULT,
+                        context: Context | None = None) -> dict:
+    """Every requirement of ``registry`` for a population of designs: {name: value per design, (n,)}.
+
+    The value is what :func:`evaluate_checks` would check for that design: the worst sample over the
+    requirement's domain by its sense (the signed value of largest size for ``"|<=|"``), or the RMS
+    over it where the problem asks for that aggregate; active or not (limits do not enter). One CasADi
+    function per domain (the registry's values mapped over the angles, reduced), mapped over the
+    designs, compiled to C where that works.
+
+    Parameters
+    ----------
+    designs : a (fields x n) matrix in :data:`DESIGN_VECTOR_FIELDS` order, a Design or a list of them
+    points : points of the symmetric dense grids (:func:`grid`), or {"stroke": angles, "window": angles}
+        (e.g. 0..q_H only: the force error is odd and the loads of the two halves mirror each other)
+    context : the problem quantities (default ``Context.of(problem)``); a field may be an array of one
+        value per design (e.g. each sample's shear modulus G)
+    """
+    from synth.jit import call_buffered
+
+    P = _design_matrix(designs)
+    n = P.shape[1]
+    ctx = Context.of(problem) if context is None else context
+    quantities = [np.asarray(v, float) for v in ctx.vector()]
+    if all(v.ndim == 0 for v in quantities):
+        C = np.array(quantities).reshape(-1, 1)  # one context for every design
+    else:
+        C = np.array([np.broadcast_to(v, (n,)) for v in quantities])
+    out = {}
+    for where in WHERE:
+        reqs = [r for r in registry if r.where == where]
+        if not reqs:
+            continue
+        if where == "point":
+            q = np.zeros(1)
+        elif isinstance(points, dict):
+            q = np.asarray(points[where], float).ravel()
+        else:
+            q = grid(problem, where, int(points))
+        reduction = _reduction(tuple(reqs))
+        _, rows_worst, rows_rms = _population_function(reduction, where, q.size)
+        V = call_buffered(_mapped_population(reduction, where, q.size, n), [q.reshape(-1, 1), P, C])[0]
+        for r in reqs:
+            rms = where != "point" and r.aggregate_for(problem) == "rms"
+            out[r.name] = np.array(V[rows_rms[r.name] if rms else rows_worst[r.name]])
+    return out
+
+
+def population_passes(problem, values: dict, registry: Registry = DEFAULT, skip=()) -> dict:
+    """{name: which designs meet it (bool, (n,))} for every active requirement of ``registry`` (those of
+    ``skip`` aside), from :func:`evaluate_population`'s values, by :meth:`Requirement.passes`."""
+    return {r.name: r.passes(problem, values[r.name]) for r, _limit in registry.active(problem) if r.name not in skip}

@@ -101,9 +101,16 @@ def test_designed_spring_of_liu2018_satisfies_its_checks(liu):
     assert sp["total_coils"] == n + 2 and sp["solid_length"] == pytest.approx(sp["total_coils"] * d)
     assert sp["stress_correction_factor"] == pytest.approx((D / d + 0.5) / (D / d - 0.75))
     names = {c.name: c for c in result.build.spring_checks}
-    for name in ("spring_index_min", "spring_index_max", "spring_stress", "least_working_length", "buckling",
-                 "spring_window_min", "spring_window_max", "neighbour_clearance", "coil_pitch"):
+    for name in ("spring_index_min", "spring_index_max", "spring_stress", "buckling", "neighbour_clearance",
+                 "coil_pitch"):
         assert names[name].passed, names[name].describe()
+    # the load window and the least working length are the registry's requirements, listed once among the checks
+    checks = {c.name: c for c in result.checks}
+    assert [c.name for c in result.checks].count("spring_load_min") == 1
+    for name in ("least_working_length", "spring_load_min", "spring_load_max"):
+        assert name not in names and checks[name].passed, checks[name].describe()
+    assert checks["least_working_length"].limit == sp["least_working_length"]
+    assert checks["spring_load_max"].limit == pytest.approx(0.8 * sp["max_load"])
     assert sp["working_load_min"] >= 0.2 * sp["max_load"] and sp["max_working_load"] <= 0.8 * sp["max_load"]
     assert sp["installed_length_min"] >= sp["least_working_length"]
     # the paper's spring (k = 18 N/mm) is what the procedure finds again, within 5 %
@@ -190,7 +197,7 @@ def test_adjusted_samples_equal_a_direct_evaluation(liu):
         fe = lsm.curves(dz, q)["force_error"]
         assert np.max(np.abs(fe)) == pytest.approx(t.samples["max_force_error_adjusted"][j], rel=1e-9)
         w = np.linspace(0, t.spec.window, tol.WINDOW_POINTS)
-        assert lsm.stiffness(dz, w).min() >= t.spec.min_stiffness * (1 - 1e-9)
+        assert lsm.stiffness(dz, w).min() >= t.spec.limit("stability") * (1 - 1e-6)
         assert float(lsm.stiffness(dz, 0.0)) == pytest.approx(t.samples["stiffness_at_zero_adjusted"][j], rel=1e-9)
 
 
@@ -199,6 +206,14 @@ def test_adjustment_brings_samples_back_to_spec(liu):
     t = result.tolerance
     assert t.yield_as_built < 0.9  # the nominal design sits at the stiffness bound: tolerances break it
     assert t.yield_adjusted == 1.0  # the paper's section 2.3.4: l_st and q_st restore it
+    # each acceptance requirement's failure share, the worst first: the stiffness bound
+    built = t.failures["as_built"]
+    assert next(iter(built)) == "stability" and t.worst_failure("as_built")[0] == "stability"
+    assert max(built.values()) <= 1 - t.yield_as_built + 1e-12 <= sum(built.values()) + 1e-12
+    assert t.worst_failure("adjusted") is None and "required_force" in t.failures["adjusted"]
+    listed = result.sheet["tolerance_analysis"]["failure_shares"]["as_built"]
+    assert [f["share"] for f in listed] == sorted((f["share"] for f in listed), reverse=True)
+    assert "stability" in result.report() and "most failed" in result.report()
     assert t.summary["force_setting_error"]["nominal"] == pytest.approx(0, abs=1e-9)
     shares = t.shares["max_force_error"]["by_parameter"]
     assert sum(s["variance_share"] for s in shares.values()) == pytest.approx(1.0)

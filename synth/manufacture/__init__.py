@@ -66,7 +66,10 @@ class ExportResult:
                  f"max force error: optimum {fmt(loss['optimum'], 'N')}, buildable {fmt(loss['buildable'], 'N')}; "
                  f"under tolerances (adjusted) median {fmt(mfe['median'], 'N')}, 95 % {fmt(mfe['p95'], 'N')}, "
                  f"worst {fmt(mfe['worst_high'], 'N')}",
-                 f"in spec as built {t.yield_as_built:.1%}, after adjustment {t.yield_adjusted:.1%}"]
+                 f"in spec as built {t.yield_as_built:.1%}, after adjustment {t.yield_adjusted:.1%}"
+                 + "".join(f"; {pop.replace('_', ' ')} most failed: {w[0]} ({w[1]:.1%})"
+                           for pop, w in (("as_built", t.worst_failure("as_built")),
+                                          ("adjusted", t.worst_failure("adjusted"))) if w is not None)]
         failed = [c.name for c in self.checks if not c.passed]
         if self.verdict is not None and not self.verdict.passed:
             failed.append("verify: " + self.verdict.summary())
@@ -131,13 +134,11 @@ def export(path, formats=FORMATS, out=None, catalogue=None, material: str = "EN1
         output = Output(Path(out), force=force, root=root)
     optimum = problem.design
     b = make_buildable(problem, optimum, material=material, catalogue=catalogue)
-    ev = evaluate(b.problem, b.design)
+    ev = evaluate(b.problem, b.design, registry=b.registry)  # the registry with the spring's least working length
     ev_opt = evaluate(problem, optimum)
     stroke = problem.requirements.stroke
-    # the spring's load-window checks equal evaluate's spring_load_min/max (same F_max): listed once
-    own = tuple(c for c in b.spring_checks if c.name not in ("spring_window_min", "spring_window_max"))
-    checks = tuple(ev.checks) + own + stock_checks(b.problem, b.design)
-    spec = tolerances.spec_for(b.problem, b.design, b.spring)
+    checks = tuple(ev.checks) + tuple(b.spring_checks) + stock_checks(b.problem, b.design, b.registry)
+    spec = tolerances.spec_for(b.problem, b.design, b.spring, b.registry)
     tol = tolerances.analyse(b.design, spec)
     verdict = None
     if verify and problem.dynamics is not None:

@@ -10,10 +10,13 @@ The procedure (the paper's section 2.2.6 steps 3 and 6, done by the NLP instead 
 2. An intermediate optimum with the stock bar gives the spring rate to design for.
 3. Spring candidates: every wire of the series with active coils in 0.5 steps and the mean diameter
    solved for the rate (rounded to 0.1 mm), or every spring of a catalogue. Each candidate's
-   pre-check uses the intermediate design; the best few (by practical index, then mass) are
-   re-optimised with the spring's k, l0, F_max and least working length fixed, the torsion-bar
+   pre-check uses the intermediate design (its own checks and the registry's load window and
+   least working length, :data:`~synth.manufacture.springs.PRECHECK`, for every candidate at once
+   through :func:`synth.requirements.evaluate_population`); the best few (by practical index, then
+   mass) are re-optimised with the spring's k, l0, F_max and least working length fixed, the torsion-bar
    diameter and the hinge radii fixed, and l_st, q_st, T', L_tor and phi (where free) free. They are
-   ranked by all spring checks passing, then the objective, then mass.
+   ranked by all their checks passing (the spring's own and every requirement of
+   :func:`~synth.manufacture.springs.export_registry`), then the objective, then mass.
 """
 
 from __future__ import annotations
@@ -25,12 +28,21 @@ from dataclasses import dataclass, field
 from synth.errors import InfeasibleError
 from synth.manufacture import stock
 from synth.manufacture.hinges import neighbour_distance
-from synth.manufacture.springs import (SpringDesign, catalogue_spring, rank_key, spring_checks,
-                                  wire_series_candidates)
+from synth.manufacture.springs import (
+    PRECHECK,
+    SpringDesign,
+    catalogue_spring,
+    export_registry,
+    rank_key,
+    spring_checks,
+    springs_with,
+    wire_series_candidates,
+)
 from synth.materials import SPRING_WIRES
 from synth.model import torsion_bar
 from synth.model.design import Design
 from synth.problem.types import Problem
+from synth.requirements import Registry, evaluate_checks, evaluate_population
 
 
 @dataclass(frozen=True)
@@ -41,9 +53,15 @@ class Candidate:
     status: str
     objective: float
     design: Design | None
-    checks: tuple
+    spring_checks: tuple
+    requirement_checks: tuple = ()
     problem: Problem | None = field(default=None, repr=False)
     solution: object = field(default=None, repr=False)
+
+    @property
+    def checks(self) -> tuple:
+        """The spring's own checks and every requirement of its export registry."""
+        return tuple(self.spring_checks) + tuple(self.requirement_checks)
 
     @property
     def passed(self) -> bool:
@@ -65,7 +83,9 @@ class Buildable:
     problem : the problem of the buildable design (spring F_max and compression limit, fixed
         variables, scaled caps), whose ``design`` is the buildable design
     design : the buildable design, SI
-    spring : the chosen spring;  spring_checks : its checks in the LSM
+    spring : the chosen spring;  spring_checks : its own checks in the LSM (index, stress, buckling, ...;
+        its load window and least working length are requirements of ``registry``)
+    registry : the requirements the design is checked against (:func:`~synth.manufacture.springs.export_registry`)
     bar_diameter : the stock diameter;  bar_source : the stock list
     optimum : the continuous optimum it started from;  optimum_problem : its problem
     candidates : every re-optimised candidate, ranked
@@ -81,6 +101,7 @@ class Buildable:
     optimum_problem: Problem
     candidates: tuple
     notes: tuple = ()
+    registry: Registry | None = None
 
 
 def fixed(problem: Problem, **values) -> Problem:
@@ -102,9 +123,42 @@ def _solve(problem: Problem, start: Design):
 
 
 def _with_spring(problem: Problem, spring: SpringDesign) -> Problem:
-    springs = dataclasses.replace(problem.springs, max_load=spring.max_load,
-                                  max_compression=(spring.free_length - spring.least_working_length) / spring.free_length)
-    return fixed(dataclasses.replace(problem, springs=springs), k=spring.rate, l0=spring.free_length)
+    return fixed(dataclasses.replace(problem, springs=springs_with(problem.springs, spring)), k=spring.rate,
+                 l0=spring.free_length)
+
+
+class _WithSprings:
+    """A problem with another ``[springs]``, as the registry's limits read it (the pre-check of many
+    candidates: not validated, never solved; the chosen candidates get a validated problem)."""
+
+    def __init__(self, problem: Problem, springs):
+        self._problem, self.springs = problem, springs
+
+    def __getattr__(self, name):
+        return getattr(self._problem, name)
+
+
+def _trial(base: Design, sp: SpringDesign) -> Design:
+    """The intermediate design with the spring's rate and free length, at the same preload."""
+    return base.replace(k=sp.rate, l_st=sp.free_length - (base.l0 - base.l_st) * base.k / sp.rate, l0=sp.free_length)
+
+
+def precheck(problem: Problem, base: Design, pool, room, points: int = 201) -> list:
+    """The names of the failed pre-checks of each candidate spring in the intermediate LSM ``base``: its own
+    checks and the registry's :data:`~synth.manufacture.springs.PRECHECK` requirements (their values for
+    every candidate through one population evaluation, each tested against the candidate's limits)."""
+    if not pool:
+        return []
+    stroke = problem.requirements.stroke
+    trials = [_trial(base, sp) for sp in pool]
+    values = evaluate_population(problem, trials, points, registry=export_registry(pool[0]))
+    out = []
+    for i, (sp, trial) in enumerate(zip(pool, trials, strict=True)):
+        bad = [c.name for c in spring_checks(sp, trial, stroke, room, points=points) if not c.passed]
+        registry, limits = export_registry(sp), _WithSprings(problem, springs_with(problem.springs, sp))
+        bad += [name for name in PRECHECK if not registry[name].passes(limits, values[name][i])]
+        out.append(bad)
+    return out
 
 
 def stock_bar_problem(problem: Problem, optimum: Design, bar_series=stock.BAR_DIAMETERS):
@@ -161,16 +215,11 @@ def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", cat
         source = f"catalogue {catalogue}"
 
     failing: dict = {}
-
-    def tally(sp):  # the pre-check in the intermediate LSM, with the spring's own rate and free length
-        trial = base.replace(k=sp.rate, l_st=sp.free_length - (base.l0 - base.l_st) * base.k / sp.rate, l0=sp.free_length)
-        bad = [c.name for c in spring_checks(sp, trial, stroke, problem.springs.load_window, room, points=201)
-               if not c.passed]
+    failed = precheck(bar_problem, base, pool, room)  # in the intermediate LSM, each spring's rate and length
+    for bad in failed:
         for name in bad:
             failing[name] = failing.get(name, 0) + 1
-        return not bad
-
-    viable = sorted((sp for sp in pool if tally(sp)), key=rank_key)
+    viable = sorted((sp for sp, bad in zip(pool, failed, strict=True) if not bad), key=rank_key)
     if catalogue is not None and not viable:  # a catalogue is small: re-optimise the nearest rates anyway
         viable = sorted(pool, key=lambda sp: abs(math.log(sp.rate / base.k)))
     chosen = viable[:keep]
@@ -178,7 +227,7 @@ def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", cat
         most = ", ".join(f"{name} ({count} of {len(pool)})" for name, count in
                          sorted(failing.items(), key=lambda kv: -kv[1])[:3])
         hint = ""
-        if "spring_window_min" in failing or "spring_window_max" in failing:
+        if "spring_load_min" in failing or "spring_load_max" in failing:
             hint = "; the load window follows springs.max_load: a spring whose own F_max suits the preload, or " \
                    "another springs.max_load and re-solve"
         raise InfeasibleError(f"{problem.path}: no spring of {source} passes index, stress, least working length, "
@@ -187,13 +236,13 @@ def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", cat
     candidates = []
     for sp in chosen:
         pb = _with_spring(bar_problem, sp)
-        start = base.replace(k=sp.rate, l0=sp.free_length,
-                             l_st=sp.free_length - (base.l0 - base.l_st) * base.k / sp.rate)
-        sol = _solve(pb, start)
+        sol = _solve(pb, _trial(base, sp))
         design = sol.design if sol.status == "optimal" else None
-        checks = spring_checks(sp, design, stroke, problem.springs.load_window,
-                               neighbour_distance(design, stroke)) if design is not None else ()
-        candidates.append(Candidate(sp, sol.status, float(sol.objective), design, checks,
+        own, required = (), ()
+        if design is not None:
+            own = spring_checks(sp, design, stroke, neighbour_distance(design, stroke))
+            required = evaluate_checks(pb, design, registry=export_registry(sp))
+        candidates.append(Candidate(sp, sol.status, float(sol.objective), design, own, required,
                                     dataclasses.replace(pb, design=design) if design is not None else None, sol))
     candidates.sort(key=lambda c: (not c.passed, round(c.objective, 1) if math.isfinite(c.objective) else math.inf,
                                    *rank_key(c.spring)))
@@ -205,5 +254,5 @@ def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", cat
         raise InfeasibleError(f"{problem.path}: no spring of {source} passes its checks in a re-optimised LSM ({why})")
     notes.append(f"spring {source}: {len(pool)} candidates, {len(viable)} pass the pre-check, "
                  f"{len(chosen)} re-optimised")
-    return Buildable(best.problem, best.design, best.spring, best.checks, d_bar, optimum, problem,
-                     tuple(candidates), tuple(notes))
+    return Buildable(best.problem, best.design, best.spring, best.spring_checks, d_bar, optimum, problem,
+                     tuple(candidates), tuple(notes), export_registry(best.spring))

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 import textwrap
 
 import matplotlib
@@ -18,20 +19,25 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
 
+from synth.manufacture.writers import tolerance_text  # noqa: E402
 from synth.report import fmt  # noqa: E402
 
 A4 = (8.27, 11.69)
+#: Control characters other than the white space that textwrap turns into spaces.
+_CONTROL = re.compile(r"[\000-\010\016-\037\177]")
 
 
 def _text_page(title: str, blocks: list):
-    """A page of monospaced text blocks (list of lines)."""
+    """A page of monospaced text blocks (list of lines), drawn as they are: a ``$`` of a title, a source or a
+    part number is no mathtext (an invalid formula such as ``$\\frac$`` would stop the PDF), a control
+    character is shown as U+FFFD (no font has a glyph for it)."""
     fig = plt.figure(figsize=A4)
-    fig.text(0.06, 0.965, title, fontsize=13, weight="bold", va="top")
+    fig.text(0.06, 0.965, _CONTROL.sub("\ufffd", title), fontsize=13, weight="bold", va="top", parse_math=False)
     y = 0.935
     for block in blocks:
         for line in block:
-            for part in textwrap.wrap(line, 105, subsequent_indent="    ") or [""]:
-                fig.text(0.06, y, part, fontsize=7, family="monospace", va="top")
+            for part in textwrap.wrap(_CONTROL.sub("\ufffd", line), 105, subsequent_indent="    ") or [""]:
+                fig.text(0.06, y, part, fontsize=7, family="monospace", va="top", parse_math=False)
                 y -= 0.0125
         y -= 0.008
         if y < 0.04:
@@ -64,6 +70,9 @@ def _page_data(sheet):
         ("buckling s_K (hinged) / largest deflection",
          f"{fmt(sp['buckling_deflection'], 'm')} / {fmt(sp['deflection_max'], 'm')}"),
         ("surge frequency / mass", f"{sp['surge_frequency']:.4g} Hz / {sp['mass'] * 1e3:.1f} g"),
+        ("rate / free-length tolerance",
+         f"{tolerance_text(sp.get('rate_tolerance'), sp.get('rate_tolerance_source'), '1')} / "
+         f"{tolerance_text(sp.get('free_length_tolerance'), sp.get('free_length_tolerance_source'), 'm')}"),
         ("material", sp["material"]),
     ])
     bar = _rows([
@@ -193,6 +202,10 @@ def _page_checks(sheet):
            f"{fmt(m['worst_low'], m['unit'])} .. {fmt(m['worst_high'], m['unit'])}"
            for k, m in t.items() if k in ("max_force_error", "max_force_error_adjusted", "stiffness_at_zero",
                                           "stiffness_at_zero_adjusted", "l_st_adjustment", "force_setting_error")]
+    shares = sheet["tolerance_analysis"].get("failure_shares") or {}
+    for pop, label in (("as_built", "as built"), ("adjusted", "adjusted")):
+        failing = [f for f in shares.get(pop, []) if f["share"] > 0][:4]
+        tol.append(f"failing {label}: " + (", ".join(f"{f['name']} {f['share']:.1%}" for f in failing) or "none"))
     v = sheet.get("verification_result")
     ver = ["not run (the problem has no [dynamics])"] if v is None else [
         f"{r['name']}: {'inf' if r['value'] is None else format(r['value'], '.4g')} {r['unit']} "

@@ -15,9 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from synth.checks import Check
 from synth.model import lsm, torsion_bar
-
+from synth.requirements import DEFAULT, Registry, design_torque, evaluate_checks, evaluate_population
 
 #: Heat-treatment and handling notes by torsion-bar material.
 HEAT_TREATMENT = {
@@ -69,19 +68,33 @@ def spring_section(spring, service) -> dict:
     }
 
 
+def tolerance_sources(tolerances, spring) -> dict:
+    """Where the spring's rate and free-length bands of the tolerance analysis come from: the problem's
+    ``[tolerances]``, the catalogue, or (none given) the EN 15800 default."""
+    out = {}
+    for key, name, value in (("rate_tolerance_source", "k", spring.rate_tolerance),
+                             ("free_length_tolerance_source", "l0", spring.free_length_tolerance)):
+        if name in tolerances.bands:
+            out[key] = f"problem file [tolerances] {name}"
+        elif value is not None:
+            out[key] = "catalogue"
+        else:
+            out[key] = f"EN 15800 default (grade {tolerances.grade})"
+    return out
+
+
 def torsion_bar_section(problem, design) -> dict:
     """The sheet keys of ``torsion_bar`` (beside the problem-file keys), SI."""
     from synth.manufacture.stock import BAR_SOURCE, iso286_it
 
-    bar, req, env = problem.torsion_bar, problem.requirements, problem.envelope
-    tau = torsion_bar.shear_stress(torsion_bar.peak_torque(req.design_force * env.reel_radius, design.T_prime,
-                                                           req.stroke), design.d)
+    bar = problem.torsion_bar
+    tau = float(evaluate_population(problem, design, registry=Registry((DEFAULT["shear_stress"],)))["shear_stress"][0])
     return {
         "diameter": design.d, "length": design.L_tor, "rate": design.T_prime,
         "rate_from_geometry": torsion_bar.rate_from_geometry(bar.shear_modulus, design.d, design.L_tor),
         "polar_moment": math.pi * design.d**4 / 32, "section_modulus": math.pi * design.d**3 / 16,
-        "max_shear_stress": tau, "max_torque": torsion_bar.peak_torque(req.design_force * env.reel_radius,
-                                                                     design.T_prime, req.stroke),
+        "max_shear_stress": tau, "max_torque": torsion_bar.peak_torque(design_torque(problem), design.T_prime,
+                                                                     problem.requirements.stroke),
         "diameter_tolerance": [-iso286_it(design.d, 9), 0.0], "stock": BAR_SOURCE,
         "heat_treatment": HEAT_TREATMENT.get(bar.material or "", "per the material's datasheet (check)"),
         "note": "L_tor is the effective length between the clamps; DIN 2091 corrects the shank for the heads",
@@ -99,12 +112,13 @@ def adjustment_rows(problem, design, count: int = 6) -> list:
             for f in forces]
 
 
-def stiffness_rows(problem, design, evaluation) -> list:
-    """Installed lengths l_st for several K_ACFS(0), K being affine in l_st (section 2.3.3)."""
+def stiffness_rows(problem, design, evaluation, registry=DEFAULT) -> list:
+    """Installed lengths l_st for several K_ACFS(0), K being affine in l_st (section 2.3.3), about the
+    limit of the ``stability`` requirement."""
     k_now = float(lsm.stiffness(design, 0.0))
     k_up = float(lsm.stiffness(design.replace(l_st=design.l_st + 1e-3), 0.0))
     slope = (k_up - k_now) / 1e-3
-    kmin = problem.requirements.min_stiffness
+    kmin = float(registry["stability"].limit(problem))
     rows = []
     for k in sorted({0.0, kmin, 2 * kmin, 4 * kmin}):
         rows.append({"stiffness_at_zero": k, "l_st": design.l_st + (k - k_now) / slope})
@@ -215,6 +229,7 @@ def make_sheet(problem, build, evaluation, optimum_evaluation, spring_service, c
         data["tolerances"]["max_force_error"] = tol.max_force_error
     data["sheet"] = sheet
     data["spring"] = spring_section(spring, spring_service)
+    data["spring"].update(tolerance_sources(tol, spring))
     data["adjustment"] = adjustment_rows(problem, design)
     data["stiffness_adjustment"] = stiffness_rows(problem, design, evaluation)
     data["hinges"] = {
@@ -252,13 +267,13 @@ def make_sheet(problem, build, evaluation, optimum_evaluation, spring_service, c
     return data
 
 
-def stock_checks(problem, design) -> tuple:
-    """Checks of the stock torsion bar (one :class:`Check` each)."""
-    req, env, bar = problem.requirements, problem.envelope, problem.torsion_bar
-    tau = torsion_bar.shear_stress(torsion_bar.peak_torque(req.design_force * env.reel_radius, design.T_prime,
-                                                           req.stroke), design.d - _h9(design.d))
-    return (Check("stock_bar_stress", tau, bar.allowable_shear_stress, "<=", "Pa", "Eq. 33",
-                  "16 (Q_C + T' q_H) / (pi d^3) <= tau_P at the smallest diameter of the h9 stock bar"),)
+def stock_checks(problem, design, registry=DEFAULT) -> tuple:
+    """Checks of the stock torsion bar (one :class:`~synth.checks.Check` each): the registry's
+    ``shear_stress`` requirement (Eq. 33) at the smallest diameter of the h9 stock bar."""
+    thinnest = design.replace(d=design.d - _h9(design.d))
+    (check,) = evaluate_checks(problem, thinnest, registry=Registry((registry["shear_stress"],)))
+    return (check.replace(name="stock_bar_stress",
+                          note=f"{check.note} at the smallest diameter of the h9 stock bar"),)
 
 
 def _h9(d):

@@ -1,22 +1,28 @@
 """The compression spring of a buildable LSM: designed from a wire series or taken from a catalogue.
 
 A :class:`SpringDesign` is the spring a workshop orders (EN 13906-1 geometry and data); its
-:func:`spring_checks` are the requirements it must meet in its LSM over the whole stroke (index,
-coils, corrected stress, least working length, buckling, load window, room between neighbours).
+:func:`spring_checks` are the properties of the part itself in its LSM (index, coils, pitch, corrected
+stress, buckling, room between neighbours). What the LSM asks of its spring is in the requirement
+registry: the load window (``spring_load_min``, ``spring_load_max``, with the spring's F_max as
+``springs.max_load``) and the least working length (``least_working_length``, added by
+:func:`export_registry` with the chosen spring's L_n, a number only export knows).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from synth.checks import Check
+from synth.errors import ProblemError
 from synth.materials import SpringWire
 from synth.model import lsm
 from synth.model import spring as en13906
 from synth.model.design import Design
+from synth.requirements import DEFAULT, Registry, Requirement
 
 #: Limits of the spring-index check (EN 13906-1 scope for cold-coiled springs, components.md, check).
 INDEX_RANGE = (4.0, 20.0)
@@ -159,14 +165,42 @@ def designed_spring(material: SpringWire, d: float, D: float, n: float, free_len
         target_rate=target_rate)
 
 
+#: What a catalogue's tolerance must be: a spring is never exact (EN 15800 grades: some 5-10 % on the load).
+CATALOGUE_TOLERANCE = "a tolerance > 0 (EN 15800 classes give 5-10 %)"
+
+
+def _catalogue_tolerance(item, attr: str, column: str, factor: float, unit: str) -> float | None:
+    """The catalogue's +- tolerance ``attr`` of ``item`` (SI), None (the EN 15800 default) when it gives none.
+
+    Raises
+    ------
+    ProblemError
+        For a tolerance <= 0 or not finite: a zero is no spring's tolerance and a negative one a
+        reversed band; neither is replaced by the default.
+    """
+    value = getattr(item, attr)
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+        shown = f"{value * factor:g} {unit}" if isinstance(value, (int, float)) else repr(value)[:40]
+        raise ProblemError("spring catalogue", f"part {item.part!r}"[:60] + f", {column}", CATALOGUE_TOLERANCE, shown)
+    return float(value)
+
+
 def catalogue_spring(item, material: SpringWire) -> SpringDesign:
-    """A stock spring as its catalogue states it (rate, solid length, max load, tolerances)."""
+    """A stock spring as its catalogue states it (rate, solid length, max load, tolerances).
+
+    A tolerance the catalogue leaves out (None) takes the EN 15800 default of the tolerance analysis;
+    one <= 0 is refused (:func:`_catalogue_tolerance`), never replaced.
+    """
     return SpringDesign(
         wire_diameter=item.wire_diameter, mean_diameter=item.mean_diameter, active_coils=item.active_coils,
         total_coils=item.total_coils, free_length=item.free_length, material=material, rate=item.rate,
         solid_length=item.solid_length, max_load=item.max_load, origin="catalogue", part=item.part,
-        supplier=item.supplier, rate_tolerance=item.rate_tolerance or None,
-        free_length_tolerance=item.free_length_tolerance or None)
+        supplier=item.supplier,
+        rate_tolerance=_catalogue_tolerance(item, "rate_tolerance", "rate_tolerance_percent", 100.0, "%"),
+        free_length_tolerance=_catalogue_tolerance(item, "free_length_tolerance", "free_length_tolerance_mm", 1e3,
+                                                   "mm"))
 
 
 def wire_series_candidates(material: SpringWire, target_rate: float, free_length: float, wire_diameters,
@@ -214,15 +248,16 @@ def service(spring: SpringDesign, design: Design, stroke: float, points: int = 2
         shear_stress_max=float(en13906.shear_stress(fmax, spring.wire_diameter, spring.mean_diameter)))
 
 
-def spring_checks(spring: SpringDesign, design: Design, stroke: float, load_window=(0.2, 0.8),
-                  neighbour_distance: float | None = None, points: int = 2001) -> tuple:
-    """The spring's own requirements in its LSM over the whole stroke (one :class:`Check` each).
+def spring_checks(spring: SpringDesign, design: Design, stroke: float, neighbour_distance: float | None = None,
+                  points: int = 2001) -> tuple:
+    """The spring's own checks in its LSM over the whole stroke (one :class:`Check` each): index, coils,
+    pitch, corrected stress, buckling and room between neighbours. The load window and the least working
+    length are requirements of the registry (:func:`export_registry`), not checked here.
 
     ``neighbour_distance``: the least distance between the axes of neighbouring springs over the
     stroke (from :func:`synth.manufacture.hinges.neighbour_distance`), None when a spring has no neighbour.
     """
     s = service(spring, design, stroke, points)
-    lo, hi = load_window
     checks = [
         Check("spring_index_min", spring.index, INDEX_RANGE[0], ">=", "1", "EN 13906-1",
               "spring index w = D/d within the cold-coiling scope (check)"),
@@ -235,20 +270,72 @@ def spring_checks(spring: SpringDesign, design: Design, stroke: float, load_wind
         Check("spring_stress", s.corrected_stress_max, spring.allowable_stress, "<=", "Pa", "EN 13906-1",
               f"corrected stress k_B 8 D F / (pi d^3) at the largest working load <= "
               f"{spring.material.allowable_fraction:g} R_m (conservative: static design allows the uncorrected)"),
-        Check("least_working_length", s.length_min, spring.least_working_length, ">=", "m", "EN 13906-1",
-              "shortest installed length over the stroke >= L_c + S_a"),
         Check("buckling", s.deflection_max, spring.buckling_deflection, "<=", "m", "EN 13906-1",
               "largest deflection <= critical deflection s_K, both ends hinged (nu = 1); a guide rod adds margin"),
-        Check("spring_window_min", s.force_min, lo * spring.max_load, ">=", "N", "paper 2.2.6 step 6",
-              f"spring load >= {lo:g} F_max over the stroke"),
-        Check("spring_window_max", s.force_max, hi * spring.max_load, "<=", "N", "paper 2.2.6 step 6",
-              f"spring load <= {hi:g} F_max over the stroke"),
     ]
     if neighbour_distance is not None:
         checks.append(Check("neighbour_clearance", spring.outer_diameter, neighbour_distance - NEIGHBOUR_CLEARANCE,
                             "<=", "m", "", f"outer coil diameter <= least distance between neighbouring spring axes "
                             f"over the stroke - {NEIGHBOUR_CLEARANCE * 1e3:g} mm"))
     return tuple(checks)
+
+
+# -- the spring's requirements in the registry ------------------------------------------------------
+@dataclass(frozen=True)
+class PartLimits:
+    """What only export knows of the chosen parts, read by the requirements :func:`export_registry` adds (SI).
+
+    Attributes
+    ----------
+    least_working_length : L_n = L_c + S_a of the chosen spring (EN 13906-1), m
+
+    A problem-file key would carry it instead (``springs.least_working_length``, m, optional); until
+    synth/problem has one, export passes it here.
+    """
+
+    least_working_length: float
+
+    @classmethod
+    def of(cls, spring: SpringDesign) -> "PartLimits":
+        return cls(float(spring.least_working_length))
+
+    def least_working_length_limit(self, problem) -> float:
+        """The limit of ``least_working_length`` (the problem aside: the part's own), m."""
+        return self.least_working_length
+
+
+def installed_lengths(design: Design, q, ctx=None):
+    """Installed length of one spring of each half, l0 - delta_i(q) (Eq. 24), m."""
+    return tuple(design.l0 - delta for delta in lsm.compression(design, q))
+
+
+def least_working_length_requirement(parts: PartLimits) -> Requirement:
+    """Coil bind: the shortest installed length over the stroke >= the chosen spring's L_n (EN 13906-1).
+
+    At the nominal free length it is ``spring_compression`` with ``springs.max_compression`` =
+    (l0 - L_n)/l0 (as export sets it); for a spring whose free length deviates (a tolerance sample) it
+    is the exact form: L_n belongs to the wire and the coils, not to l0.
+    """
+    return Requirement("least_working_length", installed_lengths, ">=", parts.least_working_length_limit, "m",
+                       "EN 13906-1", "shortest installed length over the stroke >= L_n = L_c + S_a of the spring",
+                       where="stroke", halves=True, relaxable=False, limit_doc="the chosen spring's L_n (export)")
+
+
+def springs_with(springs, spring: SpringDesign):
+    """``[springs]`` (a :class:`~synth.problem.types.SpringSpec`) with the spring's F_max as ``max_load`` and
+    its least working length as the compression limit, (L0 - L_n)/L0."""
+    return dataclasses.replace(springs, max_load=spring.max_load,
+                               max_compression=(spring.free_length - spring.least_working_length) / spring.free_length)
+
+
+def export_registry(spring: SpringDesign, base: Registry = DEFAULT) -> Registry:
+    """The registry export checks a design with the spring ``spring`` against: ``base`` and the spring's
+    least working length."""
+    return base.extended(least_working_length_requirement(PartLimits.of(spring)))
+
+
+#: The registry requirements the pre-check of a candidate spring asks (its load window and coil bind).
+PRECHECK = ("spring_load_min", "spring_load_max", "least_working_length")
 
 
 def rank_key(spring: SpringDesign):

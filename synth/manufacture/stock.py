@@ -65,7 +65,8 @@ class CatalogueSpring:
     rate : N/m;  max_load : the catalogue's F_n at the least working length, N
     total_coils : n_t (active coils n = n_t - 2, ends closed and ground)
     material : a key of :data:`synth.materials.SPRING_WIRES`
-    rate_tolerance : relative, +-;  free_length_tolerance : +-m
+    rate_tolerance : relative, +-;  free_length_tolerance : +-m; None where the catalogue's cell is empty
+        (the EN 15800 default then applies)
     """
 
     part: str
@@ -78,8 +79,8 @@ class CatalogueSpring:
     max_load: float
     total_coils: float
     material: str
-    rate_tolerance: float
-    free_length_tolerance: float
+    rate_tolerance: float | None
+    free_length_tolerance: float | None
 
     @property
     def mean_diameter(self) -> float:
@@ -127,12 +128,17 @@ def read_catalogue(path) -> tuple[CatalogueSpring, ...]:
             if factor is None:
                 vals[col] = text
                 continue
+            tolerance = col in ("rate_tolerance_percent", "free_length_tolerance_mm")
+            if tolerance and not text:
+                vals[col] = None  # the EN 15800 default
+                continue
             try:
                 x = float(text)
             except ValueError:
                 raise ProblemError(p, f"row {i}, {col}", "a number", repr(text)) from None
-            if not (math.isfinite(x) and x > 0) and col not in ("rate_tolerance_percent", "free_length_tolerance_mm"):
-                raise ProblemError(p, f"row {i}, {col}", "a positive number", repr(text))
+            if not (math.isfinite(x) and x > 0):
+                raise ProblemError(p, f"row {i}, {col}", "a tolerance > 0 (EN 15800 classes give 5-10 %; an empty cell "
+                                   "takes the EN 15800 default)" if tolerance else "a positive number", repr(text)[:40])
             if not (math.isfinite(x) and abs(x) <= 1e6):
                 raise ProblemError(p, f"row {i}, {col}", "a number of plausible size (at most 1e6 in its column's unit)",
                                    repr(text)[:40])

@@ -5,17 +5,22 @@ springs are taken to deviate together (one production lot, one set of hinge plat
 one k, l0, e, r and phi for all springs, and independent per-spring deviations would partly average
 out, so this is the conservative reading. The torsion-bar rate follows from G, d and L_tor (Eq. 34).
 
-For every sample (vectorised: one CasADi function of the design built from :mod:`synth.model.lsm`,
-mapped over the samples):
+The samples are two populations of designs, evaluated by the requirement registry itself
+(:func:`synth.requirements.evaluate_population`: one CasADi function per domain mapped over the
+samples and the angles, 0..q_H and 0..control window, which by symmetry cover the whole stroke):
 
-- as built: the force error over 0..q_H (by symmetry the whole stroke), K_ACFS over 0..control
-  window, the spring loads and lengths, the bar stress, the force at q = 0 with the nominal q_st;
-- adjusted as in the paper's section 2.3.4: q_st is reset for the rated force (F_st = T' q_st / R,
-  the worm gear; it moves the force curve and nothing else), and l_st is reset to the least length that
-  gives K_ACFS >= min_stiffness over the window, aimed above it by the setting tolerance of l_st so
-  that the setting error cannot undo it. K_ACFS, the force error and the spring loads are affine in
-  l_st (delta_i = l0 - l_st + l(phi) - l_i(q)), so the adjusted values follow exactly from one
-  evaluation with d/dl_st.
+- as built: each sample's design, with its own G in the context;
+- adjusted as in the paper's section 2.3.4: q_st is reset for the force the ``required_force``
+  requirement asks (F_st = T' q_st / R, the worm gear; it moves the force curve and nothing else),
+  and l_st is reset to the least length that gives K_ACFS at the ``stability`` limit over the window,
+  aimed above it by the setting tolerance of l_st so that the setting error cannot undo it (K_ACFS
+  is affine in l_st: delta_i = l0 - l_st + l(phi) - l_i(q), so one evaluation of K and dK/dl_st gives
+  that length exactly).
+
+A sample is in spec when every active requirement of the registry passes for it, by the requirement's
+own test (:meth:`synth.requirements.Requirement.passes`, the rule of ``Check.passed``); the
+requirements set aside are :func:`set_aside` (with the reason of each). The metrics (the statistics
+of the sheet) are the registry's values of the samples where a requirement measures them.
 
 The worst case is searched over the box of the bands: all 2^9 corners, then a bounded local search
 (L-BFGS-B) from the worst corner of each metric. Shares: the variance share of each tolerance by
@@ -24,6 +29,7 @@ a linear regression of the metric on the deviations (with R^2), and its one-at-a
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 import math
@@ -33,8 +39,9 @@ import casadi as ca
 import numpy as np
 
 from synth.model import lsm, torsion_bar
-from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector, design_vector
+from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector
 from synth.problem.types import TOLERANCED, Problem, ToleranceBand
+from synth.requirements import Context, Registry, evaluate_population
 
 #: Angles of the analysis: stroke points over 0..q_H and window points over 0..control window.
 STROKE_POINTS = 31
@@ -52,41 +59,79 @@ METRICS = {
     "spring_length_min_adjusted": ("m", "low"), "l_st_adjustment": ("m", "both"), "q_st_adjustment": ("rad", "both"),
 }
 
+#: The registry's value behind each metric that a requirement measures ((metric as built, metric adjusted):
+#: requirement); "max_force_error" is |worst|.
+_MEASURED = {("max_force_error", "max_force_error_adjusted"): "max_force_error",
+             ("min_stiffness_window", None): "stability",
+             ("spring_force_min", "spring_force_min_adjusted"): "spring_load_min",
+             ("spring_force_max", "spring_force_max_adjusted"): "spring_load_max",
+             ("spring_length_min", "spring_length_min_adjusted"): "least_working_length",
+             ("shear_stress", None): "shear_stress"}
+
+#: Requirements no sample is accepted by, and why.
+_ASIDE = {
+    "e_max": "a bound on a toleranced dimension itself (the hinge radius e): the drawing meets it with the nominal "
+             "(checked on the sheet), the part meets its drawing within the tolerance band",
+    "r_min": "a bound on a toleranced dimension itself (the hinge radius r): met by the nominal on the drawing",
+    "hinge_gap": "a bound on toleranced dimensions themselves (e - r): met by the nominals on the drawing",
+    "torsion_bar_length": "a bound on a toleranced dimension itself (L_tor): met by the nominal on the drawing",
+    "spring_energy_cap": "an epsilon cap of [objective] that shapes the optimum (a point of the front), no "
+                         "requirement of the built mechanism",
+    "force_error_cap": "an epsilon cap of [objective] that shapes the optimum (a point of the front), no "
+                       "requirement of the built mechanism ([tolerances] max_force_error is the acceptance limit)",
+}
+_AS_BUILT_ASIDE = {
+    "required_force": "the force setting is made at installation (the worm gear, section 2.3.2); its as-built "
+                      "error is the metric force_setting_error",
+}
+_SAME_AS_LEAST_WORKING_LENGTH = ("the least working length as a fraction of the nominal free length, (L0 - L_n)/L0 "
+                                 "(the form the NLP takes); least_working_length tests it for a sample's own l0")
+
+
+def set_aside(registry: Registry, adjusted: bool) -> dict:
+    """The requirements of ``registry`` the acceptance of a sample leaves aside, with the reason of each.
+
+    Always: the envelope bounds on toleranced dimensions themselves (``e_max``, ``r_min``, ``hinge_gap``,
+    ``torsion_bar_length``: the nominal meets them on the drawing, the part its drawing within the band) and
+    the epsilon caps of ``[objective]`` (``spring_energy_cap``, ``force_error_cap``: they shape the optimum,
+    they are no requirement of the built mechanism); ``spring_compression`` when the registry has
+    ``least_working_length`` (the same coil-bind requirement as a fraction of the nominal free length, where
+    least_working_length is exact for a sample's own l0). As built also ``required_force``: the force
+    setting is made at installation (the worm gear), its error is the metric ``force_setting_error``;
+    after the adjustment it is tested (q_st is set for it).
+    """
+    out = {name: why for name, why in _ASIDE.items() if name in registry}
+    if "least_working_length" in registry and "spring_compression" in registry:
+        out["spring_compression"] = _SAME_AS_LEAST_WORKING_LENGTH
+    if not adjusted:
+        out.update({name: why for name, why in _AS_BUILT_ASIDE.items() if name in registry})
+    return out
+
 
 @functools.lru_cache(maxsize=8)
-def _sample_function(m: int, mw: int) -> ca.Function:
-    """Per design: force error and d/dl_st at m stroke angles, both spring forces, K_ACFS and
-    d/dl_st at mw window angles; all from :mod:`synth.model.lsm`."""
+def _stiffness_function(mw: int) -> ca.Function:
+    """Per design: K_ACFS (:func:`synth.model.lsm.stiffness`) at mw window angles and its d/dl_st."""
     p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
-    qs, ws = ca.SX.sym("q", m), ca.SX.sym("w", mw)
+    ws = ca.SX.sym("w", mw)
     dz = design_from_vector(p)
-    l_st = p[_IDX["l_st"]]
-    fe = ca.vertcat(*[lsm.force_error(dz, qs[j]) for j in range(m)])
-    forces = [lsm.spring_forces(dz, qs[j]) for j in range(m)]
-    fp = ca.vertcat(*[f[0] for f in forces])
-    fm = ca.vertcat(*[f[1] for f in forces])
-    qk = ca.SX.sym("qk")
-    kf = ca.Function("K", [qk, p], [ca.jacobian(lsm.force_error(dz, qk), qk)])
-    K = ca.vertcat(*[kf(ws[j], p) for j in range(mw)])
-    return ca.Function("lsm_samples", [qs, ws, p],
-                       [fe, ca.jacobian(fe, l_st), fp, fm, K, ca.jacobian(K, l_st)],
-                       ["q", "w", "p"], ["fe", "dfe", "fp", "fm", "K", "dK"])
+    K = ca.vertcat(*[lsm.stiffness(dz, ws[j]) for j in range(mw)])
+    return ca.Function("lsm_stiffness_samples", [ws, p], [K, ca.jacobian(K, p[_IDX["l_st"]])], ["w", "p"],
+                       ["K", "dK"])
 
 
 @functools.lru_cache(maxsize=32)
-def _mapped(m: int, mw: int, n: int) -> ca.Function:
+def _mapped(mw: int, n: int) -> ca.Function:
     """The per-design function mapped over n designs, its body compiled to C (cached) where it can be."""
     from synth.jit import mapped
 
-    return mapped(_sample_function(m, mw), n)
+    return mapped(_stiffness_function(mw), n)
 
 
-def _evaluate(q: np.ndarray, w: np.ndarray, p: np.ndarray) -> list:
-    """The mapped function on n designs (columns of ``p``): its outputs as numpy arrays (through a
-    CasADi FunctionBuffer: numpy memory in and out, no DM conversion)."""
+def _stiffness(w: np.ndarray, p: np.ndarray) -> list:
+    """K and dK/dl_st (mw x n) of the designs (columns of ``p``), through a CasADi FunctionBuffer."""
     from synth.jit import call_buffered
 
-    return call_buffered(_mapped(len(q), len(w), p.shape[1]), [q[:, None], w[:, None], p])
+    return call_buffered(_mapped(len(w), p.shape[1]), [w[:, None], p])
 
 
 @dataclass(frozen=True)
@@ -104,36 +149,26 @@ class Band:
                 "source": self.source}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ToleranceSpec:
-    """What the analysis needs besides the design: limits of the spec and the settings.
+    """What the analysis needs besides the design: the bands, the acceptance and the settings.
 
     Attributes
     ----------
     bands : one :class:`Band` per toleranced parameter, in :data:`TOLERANCED` order
-    shear_modulus : nominal G of the torsion bar, Pa
-    rated_force, min_force, design_force : N;  reel_radius : m;  stroke, window : rad
-    min_stiffness : N/rad;  allowable_shear_stress : Pa
-    spring_max_load : F_max, N;  load_window : (low, high) fractions
-    least_working_length : L_n of the spring, m
-    max_force_error : acceptance limit, N, or None
+    problem : the acceptance problem: the buildable design's problem (the chosen spring's F_max and
+        compression limit), with ``requirements.max_force_error`` the ``[tolerances]`` acceptance limit
+        where given; every limit the analysis uses is a registry requirement's limit of it
+    registry : the requirements (:func:`synth.manufacture.springs.export_registry`: the default ones and
+        the chosen spring's least working length; the metrics read the values of ``max_force_error``,
+        ``stability``, ``spring_load_min``, ``spring_load_max``, ``least_working_length``, ``shear_stress``
+        and ``required_force``)
     distribution, samples, seed
     """
 
     bands: tuple
-    shear_modulus: float
-    rated_force: float
-    min_force: float
-    design_force: float
-    reel_radius: float
-    stroke: float
-    window: float
-    min_stiffness: float
-    allowable_shear_stress: float
-    spring_max_load: float
-    load_window: tuple
-    least_working_length: float
-    max_force_error: float | None = None
+    problem: Problem
+    registry: Registry
     distribution: str = "normal"
     samples: int = 10000
     seed: int = 0
@@ -145,6 +180,51 @@ class ToleranceSpec:
     @property
     def upper(self) -> np.ndarray:
         return np.array([b.upper for b in self.bands])
+
+    @property
+    def shear_modulus(self) -> float:
+        """Nominal G of the torsion bar, Pa."""
+        return self.problem.torsion_bar.shear_modulus
+
+    @property
+    def stroke(self) -> float:
+        """Half stroke q_H, rad."""
+        return self.problem.requirements.stroke
+
+    @property
+    def window(self) -> float:
+        """Half control window, rad."""
+        return self.problem.requirements.control_window
+
+    @functools.cached_property
+    def evaluated(self) -> Registry:
+        """The requirements of the registry the samples are evaluated for: those the acceptance tests (as
+        built and adjusted) and those the metrics read; the rest (set aside, not asked for) is not computed."""
+        aside = set_aside(self.registry, True)
+        used = {r.name for r, _limit in self.registry.active(self.problem) if r.name not in aside}
+        used |= set(_MEASURED.values()) | {"required_force", "stability"}
+        return Registry(tuple(r for r in self.registry if r.name in used))
+
+    @functools.cached_property
+    def _limits(self) -> dict:
+        out = {}
+        for r in self.registry:
+            value = r.limit(self.problem)
+            out[r.name] = None if value is None else float(value)
+        return out
+
+    def limit(self, name: str):
+        """The limit of a requirement of the registry (SI), None when absent or not asked for."""
+        return self._limits.get(name)
+
+    def angles(self) -> dict:
+        """The angles of the analysis: {"stroke": 0..q_H, "window": 0..control window}, rad."""
+        return dict(self._angles)
+
+    @functools.cached_property
+    def _angles(self) -> dict:
+        return {"stroke": np.linspace(0.0, self.stroke, STROKE_POINTS),
+                "window": np.linspace(0.0, self.window, WINDOW_POINTS)}
 
 
 def sample_deviations(spec: ToleranceSpec, n: int | None = None, seed: int | None = None) -> np.ndarray:
@@ -166,73 +246,98 @@ def sample_deviations(spec: ToleranceSpec, n: int | None = None, seed: int | Non
     return 0.5 * (lo + hi) + 0.5 * (hi - lo) * z / 3
 
 
-def evaluate_deviations(design: Design, spec: ToleranceSpec, x: np.ndarray) -> dict:
-    """Every metric of :data:`METRICS` for deviations ``x`` (9 x n, :data:`TOLERANCED` order), arrays of n."""
+def sample_designs(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tuple:
+    """The as-built designs of deviations ``x`` (9 x n): a (fields x n) matrix in
+    :data:`DESIGN_VECTOR_FIELDS` order, and each sample's shear modulus G (n,)."""
     x = np.atleast_2d(np.asarray(x, float))
     n = x.shape[1]
-    dev = dict(zip(TOLERANCED, x))
+    dev = dict(zip(TOLERANCED, x, strict=True))
     G = spec.shear_modulus + dev["G"]
     d = design.d + dev["d"]
     L = design.L_tor + dev["L_tor"]
-    T = torsion_bar.rate_from_geometry(G, d, L)
-    k = design.k + dev["k"]
-    p = np.tile(np.asarray(design_vector(design), float).reshape(-1, 1), (1, n))
-    for name, value in (("T_prime", T), ("k", k), ("l0", design.l0 + dev["l0"]), ("l_st", design.l_st + dev["l_st"]),
+    p = np.tile(np.array([[float(getattr(design, f))] for f in DESIGN_VECTOR_FIELDS]), (1, n))
+    for name, value in (("T_prime", torsion_bar.rate_from_geometry(G, d, L)), ("k", design.k + dev["k"]),
+                        ("l0", design.l0 + dev["l0"]), ("l_st", design.l_st + dev["l_st"]),
                         ("e", design.e + dev["e"]), ("r", design.r + dev["r"]), ("d", d), ("L_tor", L),
                         ("phi", design.phi + dev["phi"])):
         p[_IDX[name]] = value
-    q = np.linspace(0.0, spec.stroke, STROKE_POINTS)
-    w = np.linspace(0.0, spec.window, WINDOW_POINTS)
-    fe, dfe, fp, fm, K, dK = _evaluate(q, w, p)
-    R = design.R
+    return p, G
+
+
+def adjusted_designs(spec: ToleranceSpec, p: np.ndarray, x: np.ndarray) -> tuple:
+    """The section 2.3.4 adjustment of the as-built designs ``p`` (deviations ``x``): the designs with
+    q_st for the ``required_force`` limit and l_st for the ``stability`` limit (aimed above by the setting
+    tolerance, then this sample's setting error), and K_ACFS(0) before and after (n,)."""
+    x = np.atleast_2d(np.asarray(x, float))
+    dev = dict(zip(TOLERANCED, x, strict=True))
+    w = spec.angles()["window"]
+    K, dK = _stiffness(w, p)
     l_set = spec.bands[TOLERANCED.index("l_st")]
-    # the paper's section 2.3.4: l_st to the least length meeting the stiffness bound (K is affine in l_st),
-    # aimed above it by the setting tolerance; the setting error of this sample then applies
-    target = p[_IDX["l_st"]] + np.max((spec.min_stiffness - K) / dK, axis=0)
-    l_adj = target - l_set.lower + dev["l_st"]
-    dl = l_adj - p[_IDX["l_st"]]
-    fe_adj = fe + dfe * dl
-    forces = np.concatenate([fp, fm])
-    forces_adj = forces - k * dl
-    l0 = p[_IDX["l0"]]
-    q_st_rated = spec.rated_force * R / T
-    out = {
-        "max_force_error": np.max(np.abs(fe), axis=0),
-        "stiffness_at_zero": K[0],
-        "min_stiffness_window": np.min(K, axis=0),
-        "force_setting_error": T * design.q_st / R - spec.rated_force,
-        "spring_force_min": np.min(forces, axis=0),
-        "spring_force_max": np.max(forces, axis=0),
-        "spring_length_min": l0 - np.max(forces, axis=0) / k,
-        "shear_stress": torsion_bar.shear_stress(torsion_bar.peak_torque(spec.design_force * R, T, spec.stroke), d),
-        "T_prime": T,
-        "max_force_error_adjusted": np.max(np.abs(fe_adj), axis=0),
-        "stiffness_at_zero_adjusted": K[0] + dK[0] * dl,
-        "spring_force_min_adjusted": np.min(forces_adj, axis=0),
-        "spring_force_max_adjusted": np.max(forces_adj, axis=0),
-        "spring_length_min_adjusted": l0 - np.max(forces_adj, axis=0) / k,
-        "l_st_adjustment": l_adj - design.l_st,
-        "q_st_adjustment": q_st_rated - design.q_st,
-        "_min_stiffness_window_adjusted": np.min(K + dK * dl, axis=0),
-    }
-    return out
+    l_st = p[_IDX["l_st"]]
+    target = l_st + np.max((spec.limit("stability") - K) / dK, axis=0)
+    dl = target - l_set.lower + dev["l_st"] - l_st
+    adjusted = p.copy()
+    adjusted[_IDX["l_st"]] = l_st + dl
+    adjusted[_IDX["q_st"]] = lsm.pretwist_for_force(design_from_vector(p), spec.limit("required_force"))
+    return adjusted, K[0], K[0] + dK[0] * dl  # K is affine in l_st: exact
 
 
-def in_spec(spec: ToleranceSpec, m: dict, adjusted: bool) -> np.ndarray:
-    """Which samples meet the spec: stiffness bound, spring load window and least working length, bar
-    stress, no torque reversal, and the force-error limit if any (as built: the force setting aside)."""
-    suffix = "_adjusted" if adjusted else ""
-    lo, hi = spec.load_window
-    kmin = m["_min_stiffness_window_adjusted"] if adjusted else m["min_stiffness_window"]
-    ok = (kmin >= spec.min_stiffness * (1 - 1e-9)) \
-        & (m["spring_force_min" + suffix] >= lo * spec.spring_max_load) \
-        & (m["spring_force_max" + suffix] <= hi * spec.spring_max_load) \
-        & (m["spring_length_min" + suffix] >= spec.least_working_length) \
-        & (m["shear_stress"] <= spec.allowable_shear_stress) \
-        & (m["T_prime"] <= spec.min_force * spec.reel_radius / spec.stroke)
-    if spec.max_force_error is not None:
-        ok &= m["max_force_error" + suffix] <= spec.max_force_error
-    return ok
+def evaluate_samples(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tuple:
+    """The metrics of :data:`METRICS` for deviations ``x`` (9 x n, :data:`TOLERANCED` order), arrays of n, and
+    the registry's values of the two populations, as built and adjusted ({name: (n,)} each, for the
+    requirements of :attr:`ToleranceSpec.evaluated`)."""
+    p, G = sample_designs(design, spec, x)
+    n = p.shape[1]
+    adjusted, k0, k0_adjusted = adjusted_designs(spec, p, x)
+    # the two populations side by side: one call of the registry's functions
+    both = evaluate_population(spec.problem, np.hstack([p, adjusted]), spec.angles(), spec.evaluated,
+                               Context.of(spec.problem).replace(G=np.concatenate([G, G])))
+    built = {name: v[:n] for name, v in both.items()}
+    after = {name: v[n:] for name, v in both.items()}
+    out = {}
+    for (name, name_adjusted), requirement in _MEASURED.items():
+        size = np.abs if requirement == "max_force_error" else (lambda v: v)
+        out[name] = size(built[requirement])
+        if name_adjusted:
+            out[name_adjusted] = size(after[requirement])
+    out.update({
+        "stiffness_at_zero": k0, "stiffness_at_zero_adjusted": k0_adjusted,
+        "force_setting_error": built["required_force"] - spec.limit("required_force"),
+        "T_prime": p[_IDX["T_prime"]],
+        "l_st_adjustment": adjusted[_IDX["l_st"]] - design.l_st,
+        "q_st_adjustment": adjusted[_IDX["q_st"]] - design.q_st,
+    })
+    return {k: out[k] for k in METRICS}, built, after
+
+
+def evaluate_deviations(design: Design, spec: ToleranceSpec, x: np.ndarray) -> dict:
+    """Every metric of :data:`METRICS` for deviations ``x`` (9 x n, :data:`TOLERANCED` order), arrays of n."""
+    return evaluate_samples(design, spec, x)[0]
+
+
+def acceptance(spec: ToleranceSpec, values: dict, adjusted: bool) -> dict:
+    """{requirement: which samples meet it (bool, (n,))} for every active requirement of the registry but
+    those :func:`set_aside`, each by its own test (:meth:`~synth.requirements.Requirement.passes`) on the
+    population's ``values`` (:func:`evaluate_samples`)."""
+    from synth.requirements import population_passes
+
+    return population_passes(spec.problem, values, spec.registry, skip=set_aside(spec.registry, adjusted))
+
+
+def _every(passes: dict, n: int) -> np.ndarray:
+    return np.logical_and.reduce(list(passes.values())) if passes else np.ones(n, bool)
+
+
+def in_spec(spec: ToleranceSpec, values: dict, adjusted: bool) -> np.ndarray:
+    """Which samples are in spec: every requirement of :func:`acceptance` passes (as built: the force
+    setting aside; see :func:`set_aside` for every requirement left out and why)."""
+    return _every(acceptance(spec, values, adjusted), len(next(iter(values.values()))))
+
+
+def failure_shares(passes: dict) -> dict:
+    """{requirement: share of the samples failing it}, the worst first."""
+    shares = {name: float(np.mean(~ok)) for name, ok in passes.items()}
+    return dict(sorted(shares.items(), key=lambda kv: -kv[1]))
 
 
 @dataclass(frozen=True)
@@ -246,7 +351,10 @@ class ToleranceResult:
     shares : metric -> parameter -> {"variance_share", "swing"} (and "r2" per metric)
     yield_as_built, yield_adjusted : fractions of the samples in spec
     worst_case_bounds : True when every sample lies within the worst case (per metric)
+    failures : {"as_built": {requirement: share of the samples failing it}, "adjusted": {...}}, the worst first
     samples : the metric arrays (not serialised)
+    passes : {"as_built": {requirement: bool per sample}, "adjusted": {...}} (not serialised)
+    values : {"as_built": the registry's values of the samples, "adjusted": ...} (not serialised)
     """
 
     spec: ToleranceSpec
@@ -259,20 +367,43 @@ class ToleranceResult:
     samples: dict = field(repr=False)
     deviations: np.ndarray = field(repr=False)
     worst: dict = field(repr=False, default_factory=dict)
+    failures: dict = field(default_factory=dict)
+    passes: dict = field(repr=False, default_factory=dict)
+    values: dict = field(repr=False, default_factory=dict)
+
+    def worst_failure(self, population: str = "adjusted"):
+        """(requirement, share of the samples failing it) of the most failed requirement, or None when none fails."""
+        shares = self.failures.get(population, {})
+        name = next(iter(shares), None)
+        return None if name is None or shares[name] == 0 else (name, shares[name])
 
     def to_json(self) -> dict:
         s = self.spec
+        tested = list(dict.fromkeys([*self.passes.get("as_built", {}), *self.passes.get("adjusted", {})]))
+        requirements = []
+        for name in tested:
+            r = s.registry[name]
+            requirements.append({"name": name, "sense": r.sense, "limit": s.limit(name), "unit": r.unit,
+                                 "where": r.where, "equation": r.equation,
+                                 "as_built": name in self.passes.get("as_built", {}),
+                                 "adjusted": name in self.passes.get("adjusted", {})})
         return {
             "distribution": s.distribution, "samples": s.samples, "seed": s.seed,
             "common_mode": "all springs deviate together (conservative)",
             "stroke_points": STROKE_POINTS, "window_points": WINDOW_POINTS,
             "bands": [b.to_json() for b in s.bands],
-            "acceptance": {"min_stiffness": s.min_stiffness, "max_force_error": s.max_force_error,
-                           "spring_load_window": [s.load_window[0] * s.spring_max_load,
-                                                  s.load_window[1] * s.spring_max_load],
-                           "least_working_length": s.least_working_length,
-                           "allowable_shear_stress": s.allowable_shear_stress},
+            "acceptance": {"min_stiffness": s.limit("stability"), "max_force_error": s.limit("max_force_error"),
+                           "spring_load_window": [s.limit("spring_load_min"), s.limit("spring_load_max")],
+                           "least_working_length": s.limit("least_working_length"),
+                           "allowable_shear_stress": s.limit("shear_stress"),
+                           "rule": "a sample is in spec when every active requirement of the registry passes for it "
+                                   "(its own test, as the sheet's checks), those set aside excepted",
+                           "requirements": requirements,
+                           "set_aside": {"as_built": set_aside(s.registry, False),
+                                         "adjusted": set_aside(s.registry, True)}},
             "yield_as_built": self.yield_as_built, "yield_adjusted": self.yield_adjusted,
+            "failure_shares": {pop: [{"name": k, "share": v} for k, v in shares.items()]
+                               for pop, shares in self.failures.items()},
             "metrics": {k: {"unit": METRICS[k][0], **v} for k, v in self.summary.items()},
             "shares": self.shares, "worst_case_bounds_samples": self.worst_case_bounds,
         }
@@ -351,7 +482,12 @@ def _shares(spec: ToleranceSpec, x: np.ndarray, m: dict, swings: dict) -> dict:
     names = [b.name for b, f in zip(spec.bands, free) if f]
     out = {}
     metrics = list(METRICS)
-    coefs, *_ = np.linalg.lstsq(A, np.column_stack([m[k] for k in metrics]), rcond=None)  # one fit, all metrics
+    Y = np.column_stack([m[k] for k in metrics])
+    try:  # one fit, all metrics: the normal equations of standardised regressors (well conditioned), summed by
+        # einsum, not BLAS (whose threads, on a loaded machine, make a 10000 x 10 product or an SVD take ~0.3 s)
+        coefs = np.linalg.solve(np.einsum("si,sj->ij", A, A), np.einsum("si,sk->ik", A, Y))
+    except np.linalg.LinAlgError:
+        coefs, *_ = np.linalg.lstsq(A, Y, rcond=None)
     for j, metric in enumerate(metrics):
         y = m[metric]
         beta = coefs[:-1, j]
@@ -389,7 +525,7 @@ def _swings(design: Design, spec: ToleranceSpec, nominal: dict) -> dict:
 def analyse(design: Design, spec: ToleranceSpec, worst: bool = True) -> ToleranceResult:
     """The Monte Carlo of ``spec.samples`` samples, its summary, the worst case and the shares."""
     x = sample_deviations(spec)
-    m = evaluate_deviations(design, spec, x)
+    m, built, adjusted = evaluate_samples(design, spec, x)
     nom = {k: float(v[0]) for k, v in evaluate_deviations(design, spec, np.zeros((len(spec.bands), 1))).items()}
     wc = worst_case(design, spec) if worst else {k: (math.nan, math.nan, None, None) for k in METRICS}
     summary = {k: _summary(m[k], nom[k], wc[k][:2]) for k in METRICS}
@@ -404,8 +540,11 @@ def analyse(design: Design, spec: ToleranceSpec, worst: bool = True) -> Toleranc
         ok_hi = math.isnan(hi) or np.max(m[k]) <= hi + 1e-9 * scale
         bounds[k] = bool(ok_lo and ok_hi)
     shares = _shares(spec, x, m, _swings(design, spec, nom))
-    return ToleranceResult(spec, nom, summary, shares, float(np.mean(in_spec(spec, m, False))),
-                           float(np.mean(in_spec(spec, m, True))), bounds, m, x, wc)
+    passes = {"as_built": acceptance(spec, built, False), "adjusted": acceptance(spec, adjusted, True)}
+    yields = {pop: float(np.mean(_every(ok, x.shape[1]))) for pop, ok in passes.items()}
+    return ToleranceResult(spec, nom, summary, shares, yields["as_built"], yields["adjusted"], bounds, m, x, wc,
+                           {pop: failure_shares(ok) for pop, ok in passes.items()}, passes,
+                           {"as_built": built, "adjusted": adjusted})
 
 
 # -- default bands ---------------------------------------------------------------------------------
@@ -481,18 +620,30 @@ def resolve_bands(problem: Problem, design: Design, spring, spring_force: float)
     return tuple(bands)
 
 
-def spec_for(problem: Problem, design: Design, spring) -> ToleranceSpec:
-    """The analysis spec of a buildable design and its spring, from the problem."""
-    req = problem.requirements
+def acceptance_problem(problem: Problem, spring) -> Problem:
+    """The problem the samples are accepted by: ``problem`` with the spring's ``[springs]`` (its F_max and
+    compression limit, as the buildable problem has them) and ``requirements.max_force_error`` =
+    ``[tolerances] max_force_error`` where that is given (the acceptance limit of the yield)."""
+    from synth.manufacture.springs import springs_with
+
+    changes = {}
+    springs = springs_with(problem.springs, spring)
+    if springs != problem.springs:
+        changes["springs"] = springs
+    limit = problem.tolerances.max_force_error
+    if limit is not None and limit != problem.requirements.max_force_error:
+        changes["requirements"] = dataclasses.replace(problem.requirements, max_force_error=limit)
+    return problem.replace(**changes) if changes else problem
+
+
+def spec_for(problem: Problem, design: Design, spring, registry: Registry | None = None) -> ToleranceSpec:
+    """The analysis spec of a buildable design and its spring, from the problem (``registry``: default
+    :func:`synth.manufacture.springs.export_registry` of the spring)."""
+    from synth.manufacture.springs import export_registry
+
     preload = design.k * (design.l0 - design.l_st)
     tol = problem.tolerances
-    spec = ToleranceSpec(
-        bands=resolve_bands(problem, design, spring, preload), shear_modulus=problem.torsion_bar.shear_modulus,
-        rated_force=req.rated_force, min_force=req.min_force, design_force=req.design_force,
-        reel_radius=problem.envelope.reel_radius, stroke=req.stroke,
-        window=req.control_window, min_stiffness=req.min_stiffness,
-        allowable_shear_stress=problem.torsion_bar.allowable_shear_stress, spring_max_load=spring.max_load,
-        load_window=problem.springs.load_window, least_working_length=spring.least_working_length,
-        max_force_error=tol.max_force_error if tol.max_force_error is not None else req.max_force_error,
-        distribution=tol.distribution, samples=tol.samples, seed=tol.seed)
-    return spec
+    return ToleranceSpec(bands=resolve_bands(problem, design, spring, preload),
+                         problem=acceptance_problem(problem, spring),
+                         registry=export_registry(spring) if registry is None else registry,
+                         distribution=tol.distribution, samples=tol.samples, seed=tol.seed)

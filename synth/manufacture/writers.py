@@ -3,6 +3,11 @@
 JSON, CSV and the XLSX "values" worksheet carry the SI numbers (XLSX through openpyxl keeps 16
 significant digits, JSON all 17); Markdown, the PDF and the other XLSX
 worksheets show engineering units (mm, N, N/mm, MPa, deg, N/deg, N*m/deg) and say so.
+
+Text is written as text in every format: XLSX cells from strings are typed as strings (never formulas
+or error values, whatever they begin with), a CSV text cell beginning with ``=``, ``+``, ``-``, ``@``,
+a tab or a carriage return gets a leading ``'`` (OWASP, CSV injection; numbers stay numbers), and a
+Markdown table cell has its ``|`` escaped and its line breaks joined.
 """
 
 from __future__ import annotations
@@ -11,6 +16,7 @@ import csv
 import io
 import json
 import math
+import re
 
 from synth.report import DISPLAY, fmt, table
 
@@ -72,6 +78,35 @@ def _display(value, unit):
     return value * dunit, shown
 
 
+#: First characters that make a spreadsheet read a CSV cell as a formula (OWASP, CSV injection).
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
+def csv_cell(value):
+    """A CSV cell: text beginning with one of :data:`FORMULA_START` gets a leading ``'``; numbers,
+    bools and empty cells are kept as they are (a negative number stays a number)."""
+    if isinstance(value, str) and value.startswith(FORMULA_START):
+        return "'" + value
+    return value
+
+
+def md_cell(value):
+    """A Markdown table cell: ``\\`` and ``|`` escaped, line breaks joined by a space; non-text as it is."""
+    if not isinstance(value, str):
+        return value
+    return " ".join(value.replace("\\", "\\\\").replace("|", "\\|").splitlines())
+
+
+def md_line(value) -> str:
+    """Free text on one Markdown line (its line breaks joined by a space)."""
+    return " ".join(str(value).splitlines())
+
+
+def _table(headers, rows) -> str:
+    """:func:`synth.report.table` with every text cell made safe for Markdown (:func:`md_cell`)."""
+    return table([md_cell(h) for h in headers], [[md_cell(c) for c in r] for r in rows])
+
+
 def write_json(sheet: dict) -> bytes:
     return (json.dumps(sheet, indent=2, allow_nan=False) + "\n").encode("utf-8")
 
@@ -86,7 +121,8 @@ def write_csv(sheet: dict) -> bytes:
             continue
         unit = unit_of(path)
         shown, dunit = _display(value, unit)
-        w.writerow([path, "" if value is None else value, unit, "" if shown is None else shown, dunit])
+        w.writerow([csv_cell(x) for x in (path, "" if value is None else value, unit, "" if shown is None else shown,
+                                          dunit)])
     return buf.getvalue().encode("utf-8")
 
 
@@ -95,17 +131,24 @@ def _f(value, unit, digits=5):
     return "-" if value is None else fmt(value, unit, digits)
 
 
+def tolerance_text(value, source, unit) -> str:
+    """A spring tolerance as the sheet states it: "+-10 % (catalogue)", or where the band comes from."""
+    if source == "catalogue" and value is not None:
+        return f"+-{value * 100:g} % (catalogue)" if unit == "1" else f"+-{_f(value, unit)} (catalogue)"
+    return source or "-"
+
+
 def markdown(sheet: dict) -> str:
     s, sp, tb = sheet["sheet"], sheet["spring"], sheet["torsion_bar"]
     dz, perf = sheet["design"], sheet["performance"]
-    lines = [f"# Parameter sheet: {s['problem']}", "", s.get("title", ""), "",
+    lines = [f"# Parameter sheet: {s['problem']}", "", md_line(s.get("title", "")), "",
              f"- date: {s['date']}", f"- tool: {s['tool']} {s['tool_version']}",
              f"- problem file: `{s['problem_file']}` (SHA-256 `{s['problem_sha256']}`)"]
     if s.get("source_problem_file"):
         lines.append(f"- source problem: `{s['source_problem_file']}` (SHA-256 `{s.get('source_problem_sha256')}`)")
     lines += ["- units: lengths mm, angles deg, forces N, rates N/mm and N*m/deg, stiffness N/deg, stresses MPa; "
               "the JSON and CSV sheets are SI", "", "## Parts", "",
-              table(["item", "part", "qty", "description"],
+              _table(["item", "part", "qty", "description"],
                     [[p["item"], p["part"], p["quantity"], p["description"]] for p in sheet["parts"]]), "",
               "## Materials (values and sources; (check) marks values to confirm before relying on them)", ""]
     rows = []
@@ -113,7 +156,7 @@ def markdown(sheet: dict) -> str:
         rows.append([m["part"], m["name"], _f(m["shear_modulus"], "Pa"), _f(m.get("allowable_stress",
                      m.get("allowable_shear_stress")), "Pa"), _f(m.get("tensile_strength"), "Pa"),
                      m["source"]])
-    lines += [table(["part", "material", "G", "tau allowable", "R_m", "source"], rows), ""]
+    lines += [_table(["part", "material", "G", "tau allowable", "R_m", "source"], rows), ""]
     lines += ["## Compression spring (EN 13906-1)", ""]
     spec = [("origin", sp["origin"] + (f" {sp['part']} ({sp['supplier']})" if sp["part"] else ""), ""),
             ("material", sp["material"], ""), ("wire diameter d", sp["wire_diameter"], "m"),
@@ -134,13 +177,16 @@ def markdown(sheet: dict) -> str:
             ("critical buckling deflection (hinged)", sp["buckling_deflection"], "m"),
             ("largest deflection", sp["deflection_max"], "m"), ("surge frequency", sp["surge_frequency"], "Hz"),
             ("stress at solid length", sp["solid_stress"], "Pa"), ("block safe", sp["block_safe"], ""),
-            ("mass", sp["mass"], "kg")]
+            ("mass", sp["mass"], "kg"),
+            ("rate tolerance", tolerance_text(sp.get("rate_tolerance"), sp.get("rate_tolerance_source"), "1"), ""),
+            ("free-length tolerance", tolerance_text(sp.get("free_length_tolerance"),
+                                                      sp.get("free_length_tolerance_source"), "m"), "")]
     if sp.get("target_rate"):
         spec.insert(10, ("rate wanted by the re-optimised LSM before rounding", sp["target_rate"], "N/m"))
         spec.insert(11, ("rate rounding bound (D to 0.1 mm)", sp["rate_rounding"] * 100, "%"))
-    lines += [table(["quantity", "value"], [[k, v if not isinstance(v, float) or u == "" else _f(v, u)]
+    lines += [_table(["quantity", "value"], [[k, v if not isinstance(v, float) or u == "" else _f(v, u)]
                                             for k, v, u in spec]), ""]
-    lines += ["## Torsion bar", "", table(["quantity", "value"], [
+    lines += ["## Torsion bar", "", _table(["quantity", "value"], [
         ["material", tb.get("material") or "-"], ["diameter d (h9)", _f(tb["diameter"], "m")],
         ["effective length L_tor", _f(tb["length"], "m")], ["rate T'", _f(tb["rate"], "N*m/rad")],
         ["largest torque Q_C + T' q_H", _f(tb["max_torque"], "N*m")],
@@ -151,7 +197,7 @@ def markdown(sheet: dict) -> str:
     h = sheet["hinges"]
     lines += ["## Hinges", "", f"e = {_f(h['e'], 'm', 6)}, r = {_f(h['r'], 'm', 6)}, phi = {_f(h['phi'], 'rad')}. "
               + h["layout"] + ".", "",
-              table(["spring", "group", "offset", "outer angle", "inner angle", "outer x, y", "inner x, y"],
+              _table(["spring", "group", "offset", "outer angle", "inner angle", "outer x, y", "inner x, y"],
                     [[p["spring"], p["group"], {1: "+phi", -1: "-phi", 0: "0"}[p["offset_sign"]],
                       _f(p["outer_angle"], "rad"), _f(p["inner_angle"], "rad"),
                       f"{p['outer_x'] * 1e3:.3f}, {p['outer_y'] * 1e3:.3f} mm",
@@ -160,36 +206,36 @@ def markdown(sheet: dict) -> str:
               f"Installed spring length at q = 0: l_st = {_f(dz['l_st'], 'm', 6)}; pre-twist for the rated force "
               f"{_f(perf['metrics']['required_force'], 'N')}: q_st = {_f(dz['q_st'], 'rad')}.", "",
               "Force settings (worm gear, section 2.3.2; the force error is the same at every setting):", "",
-              table(["force", "pre-twist q_st", "sling travel R q_st"],
+              _table(["force", "pre-twist q_st", "sling travel R q_st"],
                     [[_f(a["force"], "N"), _f(a["q_st"], "rad"), _f(a["sling_travel"], "m")]
                      for a in sheet["adjustment"]]), "",
               "Stiffness settings (installed length, section 2.3.3):", "",
-              table(["K_ACFS", "l_st", "note"],
+              _table(["K_ACFS", "l_st", "note"],
                     [[_f(a.get("stiffness_at_zero", a.get("stiffness_window_min")), "N/rad"), _f(a["l_st"], "m", 6),
                       a.get("note", "at q = 0")] for a in sheet["stiffness_adjustment"]]), ""]
     loss = perf["loss_against_optimum"]
     units = {"max_force_error": "N", "max_force_error_window": "N", "stiffness_at_zero": "N/rad",
              "min_stiffness_window": "N/rad", "spring_energy_max": "J", "energy_ratio": "1", "max_shear_stress": "Pa"}
     lines += ["## Predicted performance (buildable design against the continuous optimum)", "",
-              table(["metric", "optimum", "buildable", "change"],
+              _table(["metric", "optimum", "buildable", "change"],
                     [[k, _f(v["optimum"], units[k]), _f(v["buildable"], units[k]), _f(v["change"], units[k])]
                      for k, v in loss.items()]), ""]
     lines += tolerance_markdown(sheet["tolerance_analysis"])
-    lines += ["## Checks", "", table(["requirement", "value", "limit", "margin", "result"],
+    lines += ["## Checks", "", _table(["requirement", "value", "limit", "margin", "result"],
                                     [[c["name"], _f(c["value"], c["unit"]), f"{c['sense']} {_f(c['limit'], c['unit'])}",
                                       _f(c["margin"], c["unit"]), "ok" if c["ok"] else "FAIL"]
                                      for c in sheet["checks"]]), ""]
     v = sheet.get("verification_result")
     if v is not None:
-        lines += ["## Verification (synth verify)", "", table(["requirement", "value", "limit", "unit", "result"], [
+        lines += ["## Verification (synth verify)", "", _table(["requirement", "value", "limit", "unit", "result"], [
             [r["name"], "-" if r["value"] is None else f"{r['value']:.4g}", f"{r['limit']:.4g}", r["unit"],
              "ok" if r["ok"] else "FAIL"] for r in v["requirements"]]),
             "" if v["simulated"] else "(bandwidth check only: the scenarios were not simulated)", ""]
-    lines += ["## Spring candidates (re-optimised)", "", table(
+    lines += ["## Spring candidates (re-optimised)", "", _table(
         ["spring", "status", "max force error", "mass", "passed"],
         [[c["spring"], c["status"], _f(c["objective"], "N"), f"{c['mass'] * 1e3:.1f} g", "yes" if c["passed"] else
           "no: " + ", ".join(c["failed_checks"])] for c in sheet["spring_selection"]]), ""]
-    lines += ["## Notes", ""] + [f"- {n}" for n in sheet["notes"]] + [""]
+    lines += ["## Notes", ""] + [f"- {md_line(n)}" for n in sheet["notes"]] + [""]
     return "\n".join(lines)
 
 
@@ -198,21 +244,22 @@ def tolerance_markdown(t: dict) -> list:
              f"Monte Carlo: {t['samples']} samples, {t['distribution']} (seed {t['seed']}); {t['common_mode']}; "
              f"worst case over the corners of the bands plus a local search. Angles: {t['stroke_points']} over "
              f"0..q_H, {t['window_points']} over the control window.", "",
-             table(["parameter", "nominal", "lower", "upper", "source"],
+             _table(["parameter", "nominal", "lower", "upper", "source"],
                    [[b["name"], _f(b["nominal"], unit_of(b["name"] if b["name"] != "G" else "shear_modulus")),
                      _f(b["lower"], unit_of(b["name"] if b["name"] != "G" else "shear_modulus")),
                      _f(b["upper"], unit_of(b["name"] if b["name"] != "G" else "shear_modulus")), b["source"]]
                     for b in t["bands"]]), "",
-             f"In spec as built (stiffness, spring loads and length, bar stress, torque reversal"
-             f"{', force error' if t['acceptance']['max_force_error'] else ''}): {t['yield_as_built']:.1%}; "
-             f"after the adjustment of q_st and l_st (section 2.3.4): {t['yield_adjusted']:.1%}.", ""]
+             f"In spec (every active requirement of the registry passes, by its own test; those set aside below "
+             f"excepted) as built: {t['yield_as_built']:.1%}; after the adjustment of q_st and l_st (section 2.3.4): "
+             f"{t['yield_adjusted']:.1%}.", ""]
+    lines += failure_markdown(t)
     rows = []
     for name, m in t["metrics"].items():
         u = m["unit"]
         rows.append([name, _f(m["nominal"], u), _f(m["median"], u), _f(m["p05"], u), _f(m["p95"], u),
                      _f(m["min"], u) + " .. " + _f(m["max"], u),
                      _f(m["worst_low"], u) + " .. " + _f(m["worst_high"], u)])
-    lines += [table(["metric", "nominal", "median", "5 %", "95 %", "sample range", "worst case"], rows), ""]
+    lines += [_table(["metric", "nominal", "median", "5 %", "95 %", "sample range", "worst case"], rows), ""]
     top = []
     for name in ("max_force_error", "max_force_error_adjusted", "stiffness_at_zero", "l_st_adjustment"):
         sh = t["shares"][name]
@@ -220,11 +267,47 @@ def tolerance_markdown(t: dict) -> list:
         top.append([name, f"{sh['r2']:.3f}", ", ".join(f"{k} {v['variance_share']:.0%}" for k, v in parts
                                                       if v["variance_share"] >= 0.005)])
     lines += ["Share of each tolerance in the variance (linear regression on the samples, R^2 given):", "",
-              table(["metric", "R^2", "shares"], top), ""]
+              _table(["metric", "R^2", "shares"], top), ""]
+    return lines
+
+
+def failure_markdown(t: dict) -> list:
+    """The share of the samples failing each acceptance requirement, the worst first, and what is set aside."""
+    shares = t.get("failure_shares") or {}
+    built = {f["name"]: f["share"] for f in shares.get("as_built", [])}
+    adjusted = {f["name"]: f["share"] for f in shares.get("adjusted", [])}
+    names = sorted(dict.fromkeys([*built, *adjusted]), key=lambda n: (-built.get(n, -1.0), -adjusted.get(n, -1.0)))
+    if not names:
+        return []
+    limits = {r["name"]: r for r in t["acceptance"].get("requirements", [])}
+    rows = [[n, f"{limits[n]['sense']} {_f(limits[n]['limit'], limits[n]['unit'])}" if n in limits else "-",
+             f"{built[n]:.2%}" if n in built else "set aside", f"{adjusted[n]:.2%}" if n in adjusted else "set aside"]
+            for n in names]
+    lines = ["Samples failing each requirement (the worst first):", "",
+             _table(["requirement", "limit", "fail as built", "fail adjusted"], rows), ""]
+    aside = t["acceptance"].get("set_aside", {})
+    both = {n: why for n, why in aside.get("adjusted", {}).items()}
+    only_built = {n: why for n, why in aside.get("as_built", {}).items() if n not in both}
+    lines += ["Set aside: " + "; ".join([f"{n} ({why})" for n, why in both.items()]
+                                        + [f"{n}, as built only ({why})" for n, why in only_built.items()]) + ".", ""]
     return lines
 
 
 # -- XLSX ------------------------------------------------------------------------------------------
+#: Control characters that an XLSX cell cannot hold (those of openpyxl's ILLEGAL_CHARACTERS_RE).
+_XLSX_ILLEGAL = re.compile(r"[\000-\010\013\014\016-\037]")
+
+
+def xlsx_value(value):
+    """A cell's value: None as empty, text with its control characters shown as U+FFFD (a worksheet
+    cannot hold them); :func:`write_xlsx` types every text cell as a string."""
+    if value is None:
+        return ""
+    if isinstance(value, str):
+        return _XLSX_ILLEGAL.sub("\ufffd", value)
+    return value
+
+
 def write_xlsx(sheet: dict) -> bytes:
     """Worksheets: Sheet, Parts, Spring, Torsion bar, Hinges, Adjustment, Checks, Tolerances, Curve, Values."""
     from openpyxl import Workbook
@@ -235,11 +318,13 @@ def write_xlsx(sheet: dict) -> bytes:
 
     def sheet_of(title, headers, rows):
         ws = wb.create_sheet(title)
-        ws.append(headers)
+        for r in [headers] + list(rows):
+            ws.append([xlsx_value(x) for x in r])
+            for c in ws[ws.max_row]:
+                if isinstance(c.value, str):
+                    c.data_type = "s"  # text, never a formula ("==", "=HYPERLINK(..)") nor an error ("#N/A")
         for c in ws[1]:
             c.font = bold
-        for r in rows:
-            ws.append(["" if x is None else x for x in r])
         for col in ws.columns:
             width = max(len(str(c.value)) for c in col if c.value is not None) if any(c.value for c in col) else 8
             ws.column_dimensions[col[0].column_letter].width = min(max(10, width + 2), 80)

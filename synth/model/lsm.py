@@ -120,6 +120,12 @@ def stiffness(design: Design, q):
     return np.asarray(out).reshape(qa.shape)
 
 
+def design_torque(force, reel_radius):
+    """The torque of a sling force at the reel, Q = F R; with the design force, Q_C, which sizes the torsion
+    bar (Eq. 33), N*m."""
+    return force * reel_radius
+
+
 def pretwist_for_force(design: Design, force):
     """The pre-twist that sets the required force: q_st = F R / T' (Eq. 27, 40; section 2.3.2), rad."""
     return force * design.R / design.T_prime
@@ -167,9 +173,9 @@ def _curve_function() -> ca.Function:
     q = ca.SX.sym("q")
     p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
     dz = design_from_vector(p)
-    fe = force_error(dz, q)
     f_plus, f_minus = spring_forces(dz, q)
-    outs = [force(dz, q), fe, ca.jacobian(fe, q), spring_energy(dz, q), torsion_energy(dz, q), f_plus, f_minus]
+    outs = [force(dz, q), force_error(dz, q), stiffness(dz, q), spring_energy(dz, q), torsion_energy(dz, q), f_plus,
+            f_minus]
     return ca.Function("lsm_curves", [q, p], outs, ["q", "p"], list(CURVE_NAMES))
 
 
