@@ -4,6 +4,11 @@ Each function takes a :class:`~synth.problem.Problem` (from :func:`load`) or dat
 result object: short repr (status first), ``to_json()``, ``to_pandas()``, ``plot()`` (matplotlib
 figures), ``report()`` (text in engineering units), and the raw solver data it came from.
 
+Every function checks its own arguments before any work: a bad one is a one-line
+:class:`~synth.errors.ProblemError` naming the argument (``<python>: band_hz: expected ...``), or the
+problem file and its key when the problem lacks what the call needs (``p.toml: [dynamics]: ...``).
+The command line calls these same functions and shows an argument as its option (``--band``).
+
 >>> import synth
 >>> problem = synth.load("problems/liu2018.toml")
 >>> solution = synth.solve(problem)                    # doctest: +SKIP
@@ -13,7 +18,31 @@ figures), ``report()`` (text in engineering units), and the raw solver data it c
 
 from __future__ import annotations
 
+import math
+import numbers
+import os
+
 from synth.errors import ProblemError
+
+#: The "file" an error in an argument of a call names (the key is the argument).
+ARGUMENT = "<python>"
+#: What errors of the modules below still call the command line's options, as arguments here.
+_BELOW = {"--out": "out", "--scheduler": "scheduler"}
+#: The band a calibration may fit, Hz: LOW at least BAND_HZ[0], HIGH at most BAND_HZ[1] and at least 2 LOW.
+BAND_HZ = (0.01, 1000.0)
+
+
+def _argument(name, expected, found) -> ProblemError:
+    return ProblemError(ARGUMENT, name, expected, found)
+
+
+def _as_argument(err: ProblemError) -> ProblemError:
+    """An error of a module below that names the command line (``<command line>: --out``) as this API
+    names it (``<python>: out``); any other error as it is."""
+    if err.file != "<command line>":
+        return err
+    expected = err.expected.replace("--force", "force=True")
+    return ProblemError(ARGUMENT, _BELOW.get(err.key, err.key), expected, err.found)
 
 
 def load(source):
@@ -25,6 +54,13 @@ def load(source):
     from synth.problem.loader import load as _load
 
     return _load(source)
+
+
+def load_file(path):
+    """A validated Problem from a file, whatever its name (a path is never taken as TOML text)."""
+    from synth.problem.loader import load_problem
+
+    return load_problem(path)
 
 
 def _registry(registry):
@@ -45,6 +81,23 @@ def _callable(name, value):
     return value
 
 
+def _started(progress):
+    """``progress`` (checked), told with 0 that the work starts (after the checks and the design)."""
+    if _callable("progress", progress) is not None:
+        progress(0)
+    return progress
+
+
+def _flag(name, value) -> bool:
+    if not isinstance(value, bool):
+        raise _argument(name, "True or False", repr(value)[:40])
+    return value
+
+
+def _whole(value) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
 def _checked_design(problem, design):
     """A design given as an argument, validated as a file's [design] is (one-line ProblemError otherwise)."""
     from synth.model.design import Design
@@ -61,20 +114,26 @@ def evaluate(problem, design=None, points: int | None = None, registry=None):
 
     ``points``: angles of the dense grids (11 to 200001, default 2001).
     """
-    from synth.evaluation import DENSE_POINTS, evaluate as _evaluate
+    from synth.evaluation import DENSE_POINTS
+    from synth.evaluation import evaluate as _evaluate
     from synth.problem.schema import MAX_POINTS
 
     problem = load(problem)
     registry = _registry(registry)
-    if points is not None and (isinstance(points, bool) or not isinstance(points, int) or not 11 <= points <= MAX_POINTS):
-        raise ProblemError("<python>", "points", f"a whole number from 11 to {MAX_POINTS}", repr(points)[:40])
-    return _evaluate(problem, _checked_design(problem, design), points or DENSE_POINTS, registry)
+    if points is not None and (not _whole(points) or not 11 <= points <= MAX_POINTS):
+        raise _argument("points", f"a whole number from 11 to {MAX_POINTS}", repr(points)[:40])
+    design = _checked_design(problem, design)
+    if design is None and problem.design is None:
+        raise ProblemError(problem.path, "[design]", "a [design] section to evaluate (synth solve finds one)",
+                           "nothing")
+    return _evaluate(problem, design, int(points or DENSE_POINTS), registry)
 
 
 def solve(problem, registry=None, program=None, warm=None, progress=None):
     """Synthesise the LSM parameters (CasADi/IPOPT): a :class:`~synth.optimise.Solution`.
 
-    ``progress``, if given, is called with 1 after each start of the multistart.
+    ``progress``, if given, is called with 0 when the solve starts and with 1 after each start of the
+    multistart.
     """
     from synth.optimise.nlp import LSMProgram
     from synth.optimise.solve import solve as _solve
@@ -86,11 +145,29 @@ def solve(problem, registry=None, program=None, warm=None, progress=None):
     if warm is not None and not isinstance(warm, dict):
         raise TypeError(f"warm: expected the raw result (a dict) of an earlier solve or None, "
                         f"found {type(warm).__name__}")
-    return _solve(problem, program=program, warm=warm, registry=registry, progress=_callable("progress", progress))
+    return _solve(problem, program=program, warm=warm, registry=registry, progress=_started(progress))
 
 
-def design_for(problem):
-    """The design to simulate or verify: the problem's ``[design]``, else the optimum of a solve.
+def suggest(problem, solution, count: int = 3, progress=None) -> list:
+    """Up to ``count`` verified changes of one limit that make an infeasible solve solve, smallest first
+    ([{"key", "value", "requirement", "change", "max_force_error", "objective"}]); also kept in
+    ``solution.extra["suggestions"]``. ``progress`` is called with 0, then with 1 after each trial solve."""
+    from synth.optimise.solution import Solution
+    from synth.optimise.suggest import suggestions
+
+    problem = load(problem)
+    if not isinstance(solution, Solution):
+        raise _argument("solution", "the Solution of synth.solve", type(solution).__name__)
+    if not _whole(count) or not 1 <= count <= 10:
+        raise _argument("count", "a whole number from 1 to 10", repr(count)[:40])
+    found = suggestions(problem, solution, count=int(count), progress=_started(progress))
+    solution.extra["suggestions"] = found
+    return found
+
+
+def design_for(problem, note=None):
+    """The design to simulate or verify: the problem's ``[design]``, else the optimum of a solve
+    (``note``, a callable taking one line, is told so).
 
     Returns (design, solution or None); raises ProblemError when there is no design and the
     problem does not solve to optimal.
@@ -98,6 +175,8 @@ def design_for(problem):
     problem = load(problem)
     if problem.design is not None:
         return problem.design, None
+    if _callable("note", note) is not None:
+        note(f"{problem.path}: no [design]: using the optimum of synth solve")
     sol = solve(problem)
     if sol.status != "optimal":
         raise ProblemError(problem.path, "[design]", "a [design], or a problem that solves to optimal",
@@ -105,93 +184,297 @@ def design_for(problem):
     return sol.design, sol
 
 
-def simulate(problem, design=None, scenarios=None, on_result=None):
-    """Closed-loop time-domain simulation of the scenarios (all, or those named): a Simulation."""
+def scenarios_of(problem, scenarios=None) -> tuple:
+    """The scenarios a simulation runs: the problem's (or the default ones), all or those named in
+    ``scenarios`` (a list of names; a name it lacks is a ProblemError naming ``scenarios``)."""
+    from synth.dynamics.simulate import DEFAULT_SCENARIOS
+
+    problem = load(problem)
+    known = tuple(problem.scenarios or DEFAULT_SCENARIOS)
+    if not scenarios:
+        return known
+    if isinstance(scenarios, (str, bytes)) or not hasattr(scenarios, "__iter__"):
+        raise _argument("scenarios", "a list of scenario names, or None for all", repr(scenarios)[:80])
+    names = {s.name for s in known}
+    for n in scenarios:
+        if not isinstance(n, str) or n not in names:
+            raise _argument("scenarios", f"one of {', '.join(sorted(names))} (the scenarios of {problem.path})",
+                            repr(n)[:80])
+    return tuple(s for s in known if s.name in set(scenarios))
+
+
+def _each(on_result, progress):
+    """``on_result`` and then ``progress(1)`` for each finished scenario (None when neither is given)."""
+    _callable("on_result", on_result)
+    progress = _callable("progress", progress)
+    if progress is None:
+        return on_result
+
+    def finished(result):
+        if on_result is not None:
+            on_result(result)
+        progress(1)
+    return finished
+
+
+def simulate(problem, design=None, scenarios=None, on_result=None, note=None, progress=None):
+    """Closed-loop time-domain simulation of the scenarios (all, or those named): a Simulation.
+
+    ``on_result`` is called with each finished ScenarioResult; ``note`` (one line) is told when the
+    design is the optimum of a solve; ``progress`` with 0 when the scenarios start, then 1 after each."""
     from synth.dynamics import simulate as _simulate
 
     problem = load(problem)
-    design = _checked_design(problem, design) if design is not None else design_for(problem)[0]
-    return _simulate(problem, design, scenarios, on_result=on_result)
+    if problem.dynamics is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
+    scenarios_of(problem, scenarios)
+    finished = _each(on_result, progress)
+    design = _checked_design(problem, design) if design is not None else design_for(problem, note)[0]
+    _started(progress)
+    return _simulate(problem, design, scenarios, on_result=finished)
 
 
-def verify(problem, design=None, skip_simulation: bool = False, on_result=None):
-    """The bandwidth check and the scenarios against ``[verification]``: a Verdict."""
+def verify(problem, design=None, skip_simulation: bool = False, on_result=None, note=None, progress=None):
+    """The bandwidth check and the scenarios against ``[verification]``: a Verdict.
+
+    ``on_result``, ``note`` and ``progress`` as for :func:`simulate`."""
+    from synth.verification import check_arguments
     from synth.verification import verify as _verify
 
     problem = load(problem)
+    check_arguments(problem, skip_simulation)
+    finished = _each(on_result, progress)
     design = _checked_design(problem, design)
     if design is None and (not skip_simulation or problem.plant is None or problem.dynamics is not None):
-        design = design_for(problem)[0]
-    return _verify(problem, design, skip_simulation=skip_simulation, on_result=on_result)
+        design = design_for(problem, note)[0]
+    _started(progress)
+    return _verify(problem, design, skip_simulation=skip_simulation, on_result=finished)
 
 
-def tune(problem, design=None, seed: int = 0, objective: str = "crossover", progress=None):
+def tune(problem, design=None, seed: int = 0, objective: str = "crossover", progress=None, note=None):
     """Controller tuning at the required margins: the largest crossover (``objective="crossover"``) or the
-    smallest worst simulated force error over the excitation grid (``"grid"``): a Tuning."""
+    smallest worst simulated force error over the excitation grid (``"grid"``): a Tuning.
+
+    ``progress`` is called with 0 when the search starts, then with 1 after each generation (crossover)
+    or simulation (grid); ``note`` (one line) is told when the design is the optimum of a solve."""
+    from synth.frequency.tune import check_arguments
     from synth.frequency.tune import tune as _tune
 
     problem = load(problem)
+    check_arguments(problem, seed, objective)
+    _callable("progress", progress)
+    design = _checked_design(problem, design)
     if design is None and (problem.plant is None or objective == "grid"):
-        design = design_for(problem)[0]
+        design = design_for(problem, note)[0]
     return _tune(problem, design if design is not None else problem.design, seed=seed, objective=objective,
-                 progress=progress)
+                 progress=_started(progress))
 
 
-def calibrate(problem, design=None, data=None, errors=None, band_hz=None):
+def _band(band_hz):
+    """The band of a calibration, (low, high) in Hz, by the one rule: finite, BAND_HZ[0] <= low,
+    high <= BAND_HZ[1], high at least twice low."""
+    if band_hz is None:
+        return None
+    try:
+        if isinstance(band_hz, (str, bytes)):
+            raise TypeError
+        low, high = (float(x) for x in band_hz)
+    except (TypeError, ValueError):
+        raise _argument("band_hz", "two frequencies (low, high) in Hz", repr(band_hz)[:80]) from None
+    lo, hi = BAND_HZ
+    if not (math.isfinite(low) and math.isfinite(high) and lo <= low and high <= hi and high >= 2 * low):
+        raise _argument("band_hz", f"{lo:g} Hz <= low, high <= {hi:g} Hz, high at least 2 low", f"{low:g}, {high:g}")
+    return low, high
+
+
+def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=None):
     """``[dynamics]`` fitted to the identified ``[plant]`` (or to frequency-response ``data``): a Calibration,
-    whose ``problem`` is the calibrated problem."""
+    whose ``problem`` is the calibrated problem.
+
+    ``band_hz``: (low, high), the band fitted and checked (default 0.1-15 Hz for a [plant], the data's
+    range for data); 0.01 Hz <= low, high <= 1000 Hz, high at least twice low.
+    """
     from synth.frequency.calibrate import calibrate as _calibrate
 
     problem = load(problem)
+    if problem.dynamics is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to calibrate", "nothing")
+    if data is None and problem.plant is None:
+        raise ProblemError(problem.path, "[plant]", "an identified [plant] to fit (or data=...)", "nothing")
+    band_hz = _band(band_hz)
+    design = _checked_design(problem, design)
     if design is None:
-        design = design_for(problem)[0]
+        design = design_for(problem, note)[0]
     return _calibrate(problem, design, data=data, errors=errors, band_hz=band_hz)
+
+
+def _orders(zeros, poles) -> None:
+    if not (_whole(zeros) and _whole(poles) and 0 <= zeros <= poles and 1 <= poles <= 12):
+        raise _argument("zeros/poles", "0 <= zeros <= poles and 1 <= poles <= 12",
+                        f"{str(zeros)[:20]} zeros, {str(poles)[:20]} poles")
+
+
+def identify_data(data, zeros: int, poles: int) -> tuple:
+    """The frequency response :func:`identify` fits, read and checked for the orders: (frequencies in Hz,
+    complex response) of a CSV path (errors name the file) or of a pair."""
+    from synth.frequency.identify import check_response, read_frequency_response
+
+    _orders(zeros, poles)
+    if isinstance(data, (str, os.PathLike)):
+        return check_response(*read_frequency_response(data), zeros, poles, str(data))
+    try:
+        f, h = data
+    except (TypeError, ValueError):
+        raise _argument("data", "a CSV path or a pair (frequencies in Hz, complex response)",
+                        type(data).__name__) from None
+    return check_response(f, h, zeros, poles)
 
 
 def identify(data, zeros: int, poles: int):
     """A transfer function fitted to frequency-response data: an Identification.
 
     ``data`` is a CSV path (columns as ``synth identify`` reads them) or a pair
-    (frequencies in Hz, complex response).
+    (frequencies in Hz, complex response); 0 <= zeros <= poles, 1 <= poles <= 12.
     """
-    import os
+    from synth.frequency.identify import fit
 
-    from synth.frequency.identify import fit, read_frequency_response
+    f, h = identify_data(data, zeros, poles)
+    return fit(f, h, int(zeros), int(poles))
 
-    if isinstance(data, (str, os.PathLike)):
-        f, h = read_frequency_response(data)
-    else:
-        f, h = data
-    return fit(f, h, zeros, poles)
+
+def swept_sine(problem, design=None, fmin_hz: float = 0.1, fmax_hz: float = 15.0, points: int = 30,
+               cycles: int = 10, amplitude_deg: float = 0.5, coulomb: bool = False, note=None) -> dict:
+    """The paper's swept-sine experiment on the simulator (fixed end, controller off, Fourier analysis):
+    ``points`` log-spaced frequencies from ``fmin_hz`` to ``fmax_hz`` (at most 1000 Hz), ``cycles`` full
+    periods analysed at each (1 to 1000), an LSM angle amplitude of ``amplitude_deg`` (at most 10 deg).
+
+    Returns a dict of arrays: frequency_hz, gain (N per rad/s), phase_deg, real, imag.
+    """
+    import numpy as np
+
+    from synth.frequency.sweep import virtual_sweep
+
+    for name, v in (("fmin_hz", fmin_hz), ("fmax_hz", fmax_hz), ("amplitude_deg", amplitude_deg)):
+        if not isinstance(v, numbers.Real) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
+            raise _argument(name, "a finite positive number", repr(v)[:40])
+    if not fmin_hz < fmax_hz <= 1e3:
+        raise _argument("fmin_hz/fmax_hz", "0 < fmin < fmax <= 1000 Hz", f"{fmin_hz}, {fmax_hz}")
+    if not (_whole(cycles) and _whole(points) and 1 <= cycles <= 1000 and 2 <= points <= 1000
+            and amplitude_deg <= 10):
+        raise _argument("cycles/points/amplitude_deg",
+                        "1 to 1000 cycles, 2 to 1000 points, an amplitude of at most 10 deg",
+                        f"{str(cycles)[:20]}, {str(points)[:20]}, {amplitude_deg}")
+    _flag("coulomb", coulomb)
+    problem = load(problem)
+    if problem.dynamics is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
+    steps = (cycles + 2) * points / fmin_hz / problem.dynamics.servo_period
+    if steps > 1e8:
+        raise _argument("fmin_hz/cycles/points", "a sweep of at most 1e8 servo periods", f"{steps:.3g}")
+    design = _checked_design(problem, design) if design is not None else design_for(problem, note)[0]
+    freqs = np.logspace(math.log10(fmin_hz), math.log10(fmax_hz), int(points))
+    return virtual_sweep(problem, design, freqs, math.radians(amplitude_deg), cycles=int(cycles), coulomb=coulomb)
 
 
 def export(solution, formats=("md", "csv", "json", "xlsx", "pdf"), out=None, catalogue=None,
-           material: str = "EN10270-1-SH", verify: bool = True, write: bool = True):
+           material: str = "EN10270-1-SH", verify: bool = True, write: bool = True, simulate: bool = True,
+           force: bool = False, root=None):
     """The buildable design of a solved problem and its parameter sheets: an ExportResult.
 
-    ``solution`` is a solution.json (or a Problem whose [design] is the optimum); ``out`` the sheet's
-    folder (default results/<name>/export); ``write=False`` computes the sheet without files.
+    ``solution`` is a solution.json (or a Problem whose [design] is the optimum); ``formats`` any of
+    md, csv, json, xlsx, pdf (a list, or one comma-separated string); ``out`` the sheet's folder
+    (default results/<name>/export), ``root`` the results root it lies in (checked like ``out``);
+    ``force=True`` writes into a folder synth did not make; ``write=False`` computes the sheet without
+    files; ``verify`` re-verifies when the problem has dynamics, with the scenarios unless
+    ``simulate=False``.
     """
+    from synth.manufacture import FORMATS
     from synth.manufacture import export as _export
+    from synth.materials import SPRING_WIRES
 
-    return _export(solution, formats=formats, out=out, catalogue=catalogue, material=material, verify=verify,
-                   write=write)
+    if isinstance(formats, str):
+        formats = [f.strip() for f in formats.split(",") if f.strip()]
+    try:
+        formats = tuple(formats)
+    except TypeError:
+        formats = (formats,)
+    bad = [str(f)[:20] for f in formats if f not in FORMATS]
+    if bad or not formats:
+        raise _argument("formats", f"one or more of {', '.join(FORMATS)}",
+                        ", ".join(bad) or "nothing")
+    if not isinstance(material, str) or material not in SPRING_WIRES:
+        raise _argument("material", f"one of {', '.join(SPRING_WIRES)}", repr(material)[:80])
+    for name, value in (("verify", verify), ("write", write), ("simulate", simulate), ("force", force)):
+        _flag(name, value)
+    try:
+        return _export(solution, formats=formats, out=out, catalogue=catalogue, material=material, verify=verify,
+                       simulate=simulate, force=force, write=write, root=root)
+    except ProblemError as err:
+        if err.file != "<command line>":
+            raise
+        raise _as_argument(err) from None
 
 
-def sweep(problem, vary=None, front=None, **options):
-    """Pareto fronts and parameter sweeps: a DataFrame, one row per point (:func:`synth.explore.sweep`).
+def plan_sweep(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None,
+               registry=None):
+    """The plan of a sweep (:func:`sweep`'s arguments), every point checked before anything is solved:
+    ``plan.total`` tasks, ``plan.spec`` the sweep, ``plan.problem``. Run it with :func:`run_sweep`."""
+    from synth.explore import plan_for, spec_for
+    from synth.problem.axes import Axis, parse_axis
 
-    ``vary={"torsion_bar_length_max": "350mm:500mm:4"}`` sweeps a grid (the cartesian product of the
-    axes); ``front=N`` adds the epsilon-constraint front of max force error against spring energy
-    at each grid point. Options: ``front_range``, ``chain``, ``workers``, ``scheduler``, ``client``,
-    ``registry``, ``store`` (a folder for the journal that makes it resumable), ``progress``.
+    problem = load(problem)
+    registry = _registry(registry)
+    if vary is not None and not isinstance(vary, dict):
+        items = [vary] if isinstance(vary, str) else vary
+        if not isinstance(items, (list, tuple)):
+            raise _argument("vary", "a dict {name: values} or a list of 'NAME=START:STOP:COUNT' strings",
+                            type(vary).__name__)
+        vary = [v if isinstance(v, Axis) else parse_axis(v, ARGUMENT, "vary") for v in items]
+    if front is not None and not front and not (vary if vary is not None else problem.sweep.vary):
+        raise _argument("front", "something to sweep: vary=... or front=N >= 1", f"front {front} and no axis")
+    given = {"front": front, "front_range": front_range, "chain": chain, "workers": workers, "scheduler": scheduler}
+    try:
+        spec = spec_for(problem, vary, front, front_range, chain, workers, scheduler)
+    except ProblemError as err:  # the settings are checked as the file's [sweep] is: name the argument given
+        name = err.key.partition(".")[2] if isinstance(err.key, str) and err.key.startswith("sweep.") else None
+        if err.file == problem.path and given.get(name) is not None:
+            raise _argument(name, err.expected, err.found) from None
+        raise
+    return plan_for(problem, spec, registry)
+
+
+def run_sweep(plan, store=None, root=None, progress=None, client=None):
+    """Run the plan of :func:`plan_sweep`: a SweepResult (``frame`` the table, ``computed`` and ``resumed``
+    tasks, ``journal``). ``store``: a folder for the journal that makes it resumable (made, with the
+    results ``root`` it lies in, when the first point finishes); ``progress`` is called with the number
+    of tasks finished (first with 0); ``client``: a ``dask.distributed.Client``."""
+    from synth.explore import run
+    from synth.explore.plan import Plan
+
+    if not isinstance(plan, Plan):
+        raise _argument("plan", "the plan of synth.api.plan_sweep", type(plan).__name__)
+    _started(progress)
+    try:
+        return run(plan.problem, plan.spec, plan.registry, store=store, progress=progress, client=client, plan=plan,
+                   root=root)
+    except ProblemError as err:
+        if err.file != "<command line>":
+            raise
+        raise _as_argument(err) from None
+
+
+def sweep(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None, client=None,
+          registry=None, store=None, progress=None):
+    """Pareto fronts and parameter sweeps: a DataFrame, one row per point (:func:`plan_sweep`, :func:`run_sweep`).
+
+    ``vary={"torsion_bar_length_max": "350mm:500mm:4"}`` (or ``["torsion_bar_length_max=350mm:500mm:4"]``)
+    sweeps a grid (the cartesian product of the axes); ``front=N`` adds the epsilon-constraint front of
+    max force error against spring energy at each grid point. ``front_range``, ``chain``, ``workers``,
+    ``scheduler``, ``client``, ``registry``; ``store`` (a folder for the journal that makes it
+    resumable), ``progress``.
     """
-    from synth.explore import sweep as _sweep
-
-    if options.get("registry") is not None:
-        _registry(options["registry"])
-    _callable("progress", options.get("progress"))
-    return _sweep(load(problem), vary=vary, front=front, **options)
+    plan = plan_sweep(problem, vary, front, front_range, chain, workers, scheduler, registry)
+    return run_sweep(plan, store=store, progress=progress, client=client).frame
 
 
 def pick(df, knee: bool = False, max_force_error=None, spring_energy_max=None, problem=None):

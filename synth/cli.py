@@ -1,4 +1,11 @@
-"""The command line: one small runner per command; the library does the work (synth.api, synth.outputs).
+"""The command line: it translates options into the arguments of :mod:`synth.api`, and results into
+files (:mod:`synth.outputs`), lines and exit codes. The library checks every argument itself.
+
+Every command is one runner behind one prelude (:func:`runner`): read the input file, resolve the
+results root (``--out``, else ``results/<name>`` with the name checked), set up ``--quiet``, ``--json``,
+``--plots`` and the progress bars, and show the library's errors in the command line's terms: an
+error in an argument (``<python>: band_hz: ...``) names its option (``<command line>: --band: ...``),
+through :data:`FLAGS` and :data:`MENTIONS`.
 
 Exit codes: 0 success; 1 a check failed; 2 bad input (or a result that cannot be written);
 3 infeasible; 4 solver failure (or an internal error). With ``--json`` exactly one JSON object is
@@ -8,17 +15,34 @@ printed on stdout, also on failure: ``{"error": {"message", "file", "key", "exit
 from __future__ import annotations
 
 import argparse
-import math
+import functools
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
-from synth.errors import ProblemError, SynthError
+import synth.api as api
+from synth.errors import InfeasibleError, ProblemError, SolverFailure, SynthError
 
 EXIT_CODES = """exit codes:
   0  success          1  a requirement or check failed          2  bad input, or results that cannot be written
   3  infeasible (solve: the conflicting requirements and what to change; export: no buildable design)
   4  solver failure, or an internal error          130  interrupted (Ctrl-C)"""
+
+#: The option that gives each argument of :mod:`synth.api`, as an error names it (``zeros/poles`` is
+#: ``--zeros/--poles``; ``vary count=7`` is ``--vary count=7``).
+FLAGS = {"band_hz": "--band", "data": "--data", "errors": "--errors", "zeros": "--zeros", "poles": "--poles",
+         "seed": "--seed", "objective": "--objective", "scenarios": "--scenario",
+         "skip_simulation": "--skip-simulation", "out": "--out", "force": "--force", "formats": "--format",
+         "material": "--material", "catalogue": "--catalogue", "vary": "--vary", "front": "--front",
+         "workers": "--workers", "scheduler": "--scheduler", "fmin_hz": "--fmin", "fmax_hz": "--fmax",
+         "points": "--points", "cycles": "--cycles", "amplitude_deg": "--amplitude", "coulomb": "--coulomb"}
+#: How the library's messages mention an argument, and how the command line says it.
+MENTIONS = {'objective="grid"': "--objective grid", "skip_simulation=True": "--skip-simulation",
+            "force=True": "--force", "data=...": "--data CSV", "vary=...": "--vary NAME=START:STOP:COUNT",
+            "front=N": "--front N"}
+#: The exit code of each status of a solve.
+SOLVE_EXIT = {"optimal": 0, "infeasible": InfeasibleError.exit_code, "failed": SolverFailure.exit_code}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -28,38 +52,77 @@ class _Parser(argparse.ArgumentParser):
         raise ProblemError("<command line>", None, f"valid arguments (see {self.prog} --help)", message)
 
 
-class Run:
-    """One command run: arguments, the problem's results root, progress, printing."""
+def _flag_key(key):
+    """An error's key in the command line's terms: each argument named in it as its option."""
+    if not key:
+        return key
+    parts = []
+    for part in key.split("; "):  # "vary count=7; vary e_max=0.1 m": the points of several axes
+        head, sep, rest = part.partition(" ")
+        names = head.split("/")
+        if not all(n in FLAGS for n in names):
+            return key
+        parts.append("/".join(FLAGS[n] for n in names) + sep + rest)
+    return "; ".join(parts)
 
-    def __init__(self, args):
+
+def on_command_line(err: ProblemError) -> ProblemError:
+    """The library's error as the command line shows it: an argument (file ``<python>``) as its option,
+    a mention such as ``skip_simulation=True`` as ``--skip-simulation``; anything else unchanged."""
+    file, key, expected = err.file, err.key, err.expected
+    if file == api.ARGUMENT:
+        file, key = "<command line>", _flag_key(key)
+    if isinstance(expected, str):
+        for said, option in MENTIONS.items():
+            expected = expected.replace(said, option)
+    if (file, key, expected) == (err.file, err.key, err.expected):
+        return err
+    return ProblemError(file, key, expected, err.found)
+
+
+class Run:
+    """One command run: its arguments, input, results root, progress and printing (see :func:`runner`)."""
+
+    def __init__(self, args, sub: str | None):
         self.args = args
+        self.sub = sub
         self.quiet = getattr(args, "quiet", False)
         plots = getattr(args, "plots", None)
         self.plots = (not args.json) if plots is None else plots
+        self.problem: Any = None  # the problem file, loaded
+        self.data: Any = None  # identify: the frequency response, read and checked
+        self.root: Any = None  # the results root (a Path), once resolved
+        self._bar: _Bar | None = None
 
-    def output(self, name: str, sub: str | None):
-        """The output folder ``<root>/<sub>`` (root: --out, else results/<name>), checked now."""
-        from synth.io import Output, check_name
+    def resolve(self, name: str, file, key, what: str) -> Path:
+        """The results root: --out, else results/<name> with the name checked."""
+        from synth.io import check_name
 
-        root = Path(self.args.out) if self.args.out else Path("results") / check_name(name, key="name",
-                                                                                        what="a results name")
-        target = root / sub if sub else root
-        return Output(target, force=self.args.force, root=root if sub else None)
+        self.root = Path(self.args.out) if self.args.out else Path("results") / check_name(name, file, key, what)
+        return self.root
+
+    def target(self, sub: str | None = None) -> Path:
+        """``<root>/<sub>`` (default: the command's folder; solve's is the root itself)."""
+        sub = sub or self.sub
+        return self.root / sub if sub else self.root
+
+    def output(self, sub: str | None = None):
+        """The staged output folder ``<root>/<sub>`` (default: the command's folder), checked now."""
+        from synth.io import Output
+
+        sub = sub or self.sub
+        return Output(self.target(sub), force=self.args.force, root=self.root if sub else None)
 
     def progress(self, total: int, desc: str):
-        """A tqdm bar on stderr when it is a terminal (not with --quiet); returns its update, or None."""
+        """A progress callable for the library: a tqdm bar on stderr when it is a terminal (not with
+        --quiet), shown from its first call (the library calls it with 0 when the work starts); or None."""
         if self.quiet or not sys.stderr.isatty() or total < 1:
             return None
-        from tqdm import tqdm
-
-        bar = tqdm(total=total, desc=desc, file=sys.stderr, leave=False, unit="")
-        self._bar = bar
-        return bar.update
+        return _Bar(self, total, desc)
 
     def close_progress(self):
-        bar = getattr(self, "_bar", None)
-        if bar is not None:
-            bar.close()
+        if self._bar is not None:
+            self._bar.close()
             self._bar = None
 
     def emit(self, obj, text: str, out=None) -> None:
@@ -84,19 +147,60 @@ class Run:
             print(f"synth: {message}", file=sys.stderr)
 
 
-def _load(path):
-    from synth.problem.loader import load_problem
+class _Bar:
+    """A tqdm bar made at its first update and closed for good by the next note or bar."""
 
-    return load_problem(path)
+    def __init__(self, run: Run, total: int, desc: str):
+        self.run, self.total, self.desc = run, total, desc
+        self.bar = None
+        self.done = False
+
+    def __call__(self, n: int = 1) -> None:
+        if self.bar is None and not self.done:
+            from tqdm import tqdm
+
+            self.run.close_progress()
+            self.bar = tqdm(total=self.total, desc=self.desc, file=sys.stderr, leave=False, unit="")
+            self.run._bar = self
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+        self.done = True
 
 
-def _design(run, problem):
-    """The problem's [design], or the optimum of a solve (said on stderr)."""
-    from synth.api import design_for
+def _read_problem(run: Run) -> None:
+    run.problem = api.load_file(run.args.file)
+    run.resolve(run.problem.name, run.problem.path, "problem.name", "a results name")
 
-    if problem.design is None:
-        run.note(f"{problem.path}: no [design]: using the optimum of synth solve")
-    return design_for(problem)[0]
+
+def _read_data(run: Run) -> None:
+    args = run.args
+    run.data = api.identify_data(args.data, args.zeros, args.poles)
+    run.resolve(Path(args.data).stem, args.data, None, "a data file name (or pass --out)")
+
+
+def runner(sub: str | None, read=_read_problem):
+    """The prelude of every command: ``body(run, args)`` gets a :class:`Run` with the input read
+    (``read``: the problem file, or identify's data), the results root resolved (``--out``, else
+    ``results/<name>``, the name checked), quiet/json/plots/progress set up; ``run.output()`` checks the
+    command's folder ``<root>/<sub>``. The library's errors leave in the command line's terms
+    (:func:`on_command_line`), one line each, with their exit codes (:func:`_exit_code`)."""
+
+    def wrap(body):
+        @functools.wraps(body)
+        def cmd(args) -> int:
+            try:
+                run = Run(args, sub)
+                read(run)
+                return body(run, args)
+            except (Exception, KeyboardInterrupt) as err:
+                return _exit_code(err, args, args.json)
+        return cmd
+    return wrap
 
 
 def _commit(out, write):
@@ -111,37 +215,27 @@ def _commit(out, write):
 
 # -- the commands ---------------------------------------------------------------------------------
 
-def cmd_evaluate(args) -> int:
-    from synth.api import evaluate
+@runner("evaluation")
+def cmd_evaluate(run, args) -> int:
     from synth.outputs import write_evaluation
 
-    run = Run(args)
-    problem = _load(args.file)
-    if problem.design is None:
-        raise ProblemError(args.file, "[design]", "a [design] section to evaluate (synth solve finds one)", "nothing")
-    out = run.output(problem.name, "evaluation")
-    ev = evaluate(problem)
+    out = run.output()
+    ev = api.evaluate(run.problem)
     _commit(out, lambda: write_evaluation(out, ev, run.plots))
     run.emit(ev.to_json(), ev.report(), out)
     return 0 if ev.passed else 1
 
 
-def cmd_solve(args) -> int:
-    from synth.api import solve
-    from synth.optimise.files import EXIT
+@runner(None)
+def cmd_solve(run, args) -> int:
     from synth.outputs import write_solution
 
-    run = Run(args)
-    problem = _load(args.file)
-    out = run.output(problem.name, None)
-    solution = solve(problem, progress=run.progress(problem.solver.multistart, "multistart"))
+    problem = run.problem
+    out = run.output()
+    solution = api.solve(problem, progress=run.progress(problem.solver.multistart, "multistart"))
     obj = solution.to_json()
     if solution.status == "infeasible" and not args.no_suggestions:
-        from synth.optimise.suggest import suggestions
-
-        found = suggestions(problem, solution, progress=run.progress(6, "what to change"))
-        obj["solver"]["suggestions"] = found
-        solution.extra["suggestions"] = found
+        obj["solver"]["suggestions"] = api.suggest(problem, solution, progress=run.progress(6, "what to change"))
     _commit(out, lambda: write_solution(out, problem, solution, run.plots, obj))
     text = solution.report()
     found = obj["solver"].get("suggestions") or []
@@ -149,45 +243,25 @@ def cmd_solve(args) -> int:
         text += "\nTo make it feasible, change one of (each verified by a solve):\n" + "\n".join(
             f"  {s['key']} = \"{s['value']}\"  (max force error then {s['max_force_error']:.4g} N)"
             + (f"; {s['note']}" if s.get("note") else "") for s in found)
+    code = SOLVE_EXIT.get(solution.status, SolverFailure.exit_code)
     if solution.status != "optimal":
         hint = f"; try {found[0]['key']} = \"{found[0]['value']}\"" if found else ""
-        obj["error"] = {"message": solution.message + hint, "file": str(args.file), "key": None,
-                        "exit_code": EXIT[solution.status]}
+        obj["error"] = {"message": solution.message + hint, "file": str(args.file), "key": None, "exit_code": code}
         run.fail_line(f"{args.file}: {solution.message}{hint}")
     run.emit(obj, text, out)
-    return EXIT[solution.status]
+    return code
 
 
-def _scenario_names(problem, names):
-    from synth.dynamics.simulate import DEFAULT_SCENARIOS
-
-    known = {s.name for s in (problem.scenarios or DEFAULT_SCENARIOS)}
-    for n in names or ():
-        if n not in known:
-            raise ProblemError(problem.path, "--scenario", f"one of {', '.join(sorted(known))}", repr(n)[:80])
-    return len(names) if names else len(known)
-
-
-def cmd_simulate(args) -> int:
-    from synth.api import simulate
+@runner("simulation")
+def cmd_simulate(run, args) -> int:
     from synth.outputs import write_scenario, write_simulation
 
-    run = Run(args)
-    problem = _load(args.file)
-    if problem.dynamics is None:
-        raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate", "nothing")
-    count = _scenario_names(problem, args.scenario)
-    out = run.output(problem.name, "simulation")
-    design = _design(run, problem)
-    update = run.progress(count, "scenarios")
-
-    def finished(result):  # each finished scenario is in the stage at once
-        write_scenario(out, result)
-        if update:
-            update(1)
-
-    try:
-        sim = simulate(problem, design, args.scenario, on_result=finished)
+    problem = run.problem
+    count = len(api.scenarios_of(problem, args.scenario))
+    out = run.output()
+    try:  # each finished scenario is in the stage at once
+        sim = api.simulate(problem, None, args.scenario, on_result=lambda result: write_scenario(out, result),
+                           note=run.note, progress=run.progress(count, "scenarios"))
     except KeyboardInterrupt:
         kept = out.keep_partial()
         if kept is not None:
@@ -202,24 +276,15 @@ def cmd_simulate(args) -> int:
     return 0 if sim.passed else 1
 
 
-def cmd_verify(args) -> int:
-    from synth.api import verify
+@runner("verification")
+def cmd_verify(run, args) -> int:
     from synth.outputs import write_verdict
 
-    run = Run(args)
-    problem = _load(args.file)
-    if problem.plant is None and problem.dynamics is None:
-        raise ProblemError(args.file, "[plant]", "an identified [plant] or a [dynamics] section for the loop", "neither")
-    if not args.skip_simulation and problem.dynamics is None:
-        raise ProblemError(args.file, "[dynamics]", "a [dynamics] section for the scenarios (or --skip-simulation)",
-                           "nothing")
-    count = 0 if args.skip_simulation else _scenario_names(problem, None)
-    out = run.output(problem.name, "verification")
-    needs_design = not args.skip_simulation or problem.plant is None or problem.dynamics is not None  # model loop
-    design = _design(run, problem) if needs_design else problem.design
-    update = run.progress(count, "scenarios")
-    verdict = verify(problem, design, skip_simulation=args.skip_simulation,
-                     on_result=(lambda r: update(1)) if update else None)
+    problem = run.problem
+    count = 0 if args.skip_simulation else len(api.scenarios_of(problem))
+    out = run.output()
+    verdict = api.verify(problem, None, skip_simulation=args.skip_simulation, note=run.note,
+                         progress=run.progress(count, "scenarios"))
     _commit(out, lambda: write_verdict(out, verdict, run.plots))
     if not verdict.passed:
         run.fail_line(f"{args.file}: {verdict.summary()}")
@@ -227,80 +292,39 @@ def cmd_verify(args) -> int:
     return 0 if verdict.passed else 1
 
 
-def cmd_tune(args) -> int:
-    from synth.api import tune
+@runner("tuning")
+def cmd_tune(run, args) -> int:
     from synth.outputs import write_tuning
 
-    run = Run(args)
-    problem = _load(args.file)
-    if problem.plant is None and problem.dynamics is None:
-        raise ProblemError(args.file, "[plant]", "an identified [plant] or a [dynamics] section to tune on", "neither")
-    if args.objective == "grid" and problem.dynamics is None:
-        raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate the grid (--objective grid)",
-                           "nothing")
-    if args.objective == "grid" and not any(s.kind == "excitation_grid" for s in problem.scenarios):
-        raise ProblemError(args.file, "[[scenarios]]", "an excitation_grid scenario to tune on (--objective grid)",
-                           "none")
-    out = run.output(problem.name, "tuning")
-    needs_design = problem.plant is None or args.objective == "grid"
-    design = _design(run, problem) if needs_design else problem.design
-    result = tune(problem, design, seed=args.seed, objective=args.objective,
-                  progress=run.progress(61 if args.objective == "crossover" else 100, "tuning"))
+    problem = run.problem
+    out = run.output()
+    result = api.tune(problem, None, seed=args.seed, objective=args.objective, note=run.note,
+                      progress=run.progress(61 if args.objective == "crossover" else 100, "tuning"))
     _commit(out, lambda: write_tuning(out, problem, result, run.plots))
     run.emit(result.to_json(), result.report(), out)
     return 0
 
 
-def cmd_identify(args) -> int:
-    from synth.api import identify
-    from synth.frequency.identify import read_frequency_response
-    from synth.io import check_name
+@runner("identify", read=_read_data)
+def cmd_identify(run, args) -> int:
     from synth.outputs import write_identification
 
-    run = Run(args)
-    if not 0 <= args.zeros <= args.poles or not 1 <= args.poles <= 12:
-        raise ProblemError("<command line>", "--zeros/--poles", "0 <= zeros <= poles and 1 <= poles <= 12",
-                           f"{args.zeros} zeros, {args.poles} poles")
-    from synth.frequency.identify import check_response
-
-    f, h = check_response(*read_frequency_response(args.data), args.zeros, args.poles, args.data)
-    name = Path(args.data).stem if args.out else check_name(Path(args.data).stem, args.data, None,
-                                                             "a data file name (or pass --out)")
-    out = run.output(name, "identify")
-    ident = identify((f, h), args.zeros, args.poles)
+    out = run.output()
+    ident = api.identify(run.data, args.zeros, args.poles)
+    f, h = run.data
     _commit(out, lambda: write_identification(out, ident, f, h, f"synth identify {args.data}", run.plots))
     run.emit(ident.to_json(), ident.report(), out)
     return 0
 
 
-def cmd_swept_sine(args) -> int:
-    import numpy as np
-
-    from synth.frequency.sweep import virtual_sweep
+@runner("swept_sine")
+def cmd_swept_sine(run, args) -> int:
     from synth.outputs import write_frequency_response
 
-    run = Run(args)
-    for name in ("fmin", "fmax", "amplitude"):
-        v = getattr(args, name)
-        if not math.isfinite(v) or v <= 0:
-            raise ProblemError("<command line>", f"--{name}", "a finite positive number", repr(v))
-    if not args.fmin < args.fmax <= 1e3:
-        raise ProblemError("<command line>", "--fmin/--fmax", "0 < fmin < fmax <= 1000 Hz", f"{args.fmin}, {args.fmax}")
-    if not 1 <= args.cycles <= 1000 or not 2 <= args.points <= 1000 or not args.amplitude <= 10:
-        raise ProblemError("<command line>", "--cycles/--points/--amplitude",
-                           "1 to 1000 cycles, 2 to 1000 points, an amplitude of at most 10 deg",
-                           f"{args.cycles}, {args.points}, {args.amplitude}")
-    problem = _load(args.file)
-    if problem.dynamics is None:
-        raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to simulate", "nothing")
-    steps = (args.cycles + 2) * args.points / args.fmin / problem.dynamics.servo_period
-    if steps > 1e8:
-        raise ProblemError("<command line>", "--fmin/--cycles/--points", "a sweep of at most 1e8 servo periods",
-                           f"{steps:.3g}")
-    out = run.output(problem.name, "swept_sine")
-    design = _design(run, problem)
-    freqs = np.logspace(math.log10(args.fmin), math.log10(args.fmax), args.points)
-    data = virtual_sweep(problem, design, freqs, math.radians(args.amplitude), cycles=args.cycles, coulomb=args.coulomb)
+    problem = run.problem
+    out = run.output()
+    data = api.swept_sine(problem, None, fmin_hz=args.fmin, fmax_hz=args.fmax, points=args.points, cycles=args.cycles,
+                          amplitude_deg=args.amplitude, coulomb=args.coulomb, note=run.note)
     _commit(out, lambda: write_frequency_response(out, data, f"{problem.name}: swept sine on the simulator", run.plots))
     run.emit({k: [float(x) for x in data[k]] for k in ("frequency_hz", "gain", "phase_deg", "real", "imag")},
              f"synth swept-sine: {problem.name}: {args.points} frequencies {args.fmin:g}-{args.fmax:g} Hz\n"
@@ -308,22 +332,13 @@ def cmd_swept_sine(args) -> int:
     return 0
 
 
-def cmd_calibrate(args) -> int:
-    from synth.frequency.calibrate import calibrate
+@runner("calibration")
+def cmd_calibrate(run, args) -> int:
     from synth.outputs import write_calibration
 
-    run = Run(args)
-    problem = _load(args.file)
-    if problem.dynamics is None:
-        raise ProblemError(args.file, "[dynamics]", "a [dynamics] section to calibrate", "nothing")
-    if args.data is None and problem.plant is None:
-        raise ProblemError(args.file, "[plant]", "an identified [plant] to fit (or --data CSV)", "nothing")
-    if args.band is not None and not (math.isfinite(args.band[0]) and math.isfinite(args.band[1])
-                                      and 0 < args.band[0] < args.band[1] <= 1e3):
-        raise ProblemError("<command line>", "--band", "0 < LOW < HIGH <= 1000 Hz", repr(args.band))
-    out = run.output(problem.name, "calibration")
-    design = _design(run, problem)
-    cal = calibrate(problem, design, data=args.data, errors=args.errors, band_hz=args.band)
+    problem = run.problem
+    out = run.output()
+    cal = api.calibrate(problem, None, data=args.data, errors=args.errors, band_hz=args.band, note=run.note)
     _commit(out, lambda: write_calibration(out, problem, cal, run.plots))
     obj = cal.to_json((out.target / "calibrated.toml").resolve())
     if cal.max_gain_error > 0.05 or cal.max_phase_error_deg > 5.0:
@@ -333,50 +348,36 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
-def cmd_export(args) -> int:
-    from synth.manufacture import export
-
-    run = Run(args)
-    formats = [f.strip() for f in args.format.split(",") if f.strip()]
-    target = Path(args.out) / "export" if args.out else None
-    result = export(args.file, formats=formats, out=target, catalogue=args.catalogue, material=args.material,
-                    simulate=not args.skip_simulation, force=args.force, root=Path(args.out) if args.out else None)
+@runner("export")
+def cmd_export(run, args) -> int:
+    result = api.export(run.problem, formats=args.format, out=run.target(), catalogue=args.catalogue,
+                        material=args.material, simulate=not args.skip_simulation, force=args.force, root=run.root)
     run.emit(result.sheet, result.report())
     return 0 if result.passed else 1
 
 
-def cmd_sweep(args) -> int:
-    from synth.explore import plan_for, run, spec_for
-    from synth.explore.table import pareto_points
-    from synth.io import Output
-    from synth.outputs import write_sweep
+@runner("sweep")
+def cmd_sweep(run, args) -> int:
+    from synth.outputs import sweep_summary, write_sweep
 
-    run_ = Run(args)
-    problem = _load(args.file)
-    spec = spec_for(problem, vary=args.vary, front=args.front, workers=args.workers, scheduler=args.scheduler,
-                    file="<command line>")
-    out = run_.output(problem.name, "sweep")
-    root = Path(args.out) if args.out else Path("results") / problem.name
-    store = root / "sweep-journal"
-    Output(store, force=args.force, root=root)  # the journal's folder checked too (made with the first point)
-    plan = plan_for(problem, spec)
+    problem = run.problem
+    out = run.output()
+    store = run.target("sweep-journal")
+    run.output("sweep-journal")  # the journal's folder checked too (made with the first point)
+    plan = api.plan_sweep(problem, vary=args.vary, front=args.front, workers=args.workers, scheduler=args.scheduler)
     try:
-        result = run(problem, spec, store=store, progress=run_.progress(plan.total, "sweep"), plan=plan, root=root)
+        result = api.run_sweep(plan, store=store, root=run.root, progress=run.progress(plan.total, "sweep"))
     except KeyboardInterrupt:
-        run_.note(f"interrupted: the finished points are kept in {store}/; run the same command again to resume")
+        run.note(f"interrupted: the finished points are kept in {store}/; run the same command again to resume")
         raise
-    _commit(out, lambda: write_sweep(out, result, run_.plots))
+    _commit(out, lambda: write_sweep(out, result, run.plots))
     df = result.frame
-    table_path = out.target / "sweep.parquet"
-    obj = {"rows": len(df), "table": str(table_path), "pareto": pareto_points(df),
-           "metadata": str(out.target / "sweep.json"), "computed": result.computed, "resumed": result.resumed,
-           "journal": str(result.journal.path)}
     failed = int((df["status"] == "failed").sum() + ((df["status"] == "optimal") & ~df["passed"]).sum())
     text = (out.target / "report.md").read_text().rstrip()
     text += f"\n{result.computed} tasks solved, {result.resumed} taken from the journal {result.journal.path}"
     if failed:
-        run_.note(f"{args.file}: {failed} of {len(df)} points did not solve (status failed); see {out.target}/report.md")
-    run_.emit(obj, text, out)
+        run.note(f"{args.file}: {failed} of {len(df)} points did not solve (status failed); see {out.target}/report.md")
+    run.emit(sweep_summary(result, out.target), text, out)
     return 1 if failed else 0
 
 
@@ -419,7 +420,8 @@ COMMANDS = {
     "identify": ("fit a transfer function to frequency-response data (CSV)",
                  "Columns: frequency (Hz) with gain or gain_db and phase (deg), or real and imag.\n"
                  "Sanathanan-Koerner iterations, stable poles, nonlinear refinement.\n"
-                 "Writes results/<data name>/identify/ (or <out>/identify/): identification.json, plant.toml, bode.png.\n"
+                 "Writes results/<data name>/identify/ (or <out>/identify/): identification.json, plant.toml, "
+                 "bode.png.\n"
                  "Exit: 0, 2 bad input."),
     "export": ("buildable design, tolerances and parameter sheets of a solution.json",
                "Spring to EN 13906-1 from a wire series (or a catalogue CSV), stock torsion bar, hinge positions,\n"
@@ -493,7 +495,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="crossover: the largest bandwidth; grid: the smallest worst simulated force error over the "
                         "excitation_grid scenario (default: %(default)s)")
     p = command("calibrate", cmd_calibrate)
-    p.add_argument("--data", metavar="CSV", help="frequency response F/omega_cmd instead of [plant] (as identify reads)")
+    p.add_argument("--data", metavar="CSV",
+                   help="frequency response F/omega_cmd instead of [plant] (as identify reads)")
     p.add_argument("--errors", metavar="CSV", help="measured sinusoidal force errors: frequency (Hz), amplitude (m/s), "
                    "force_error (N), relation (= or <=); fits the reel's Coulomb friction")
     p.add_argument("--band", nargs=2, type=float, metavar=("LOW", "HIGH"),
@@ -532,36 +535,42 @@ def _error_json(message, file, key, code) -> None:
     sys.stdout.write(dumps_json({"error": {"message": message, "file": file, "key": key, "exit_code": code}}) + "\n")
 
 
+def _exit_code(err: BaseException, args, as_json: bool) -> int:
+    """An error as the command line reports it, one line on stderr (and the error object with --json),
+    and its exit code: a library error in the command line's terms, 2 for results that cannot be
+    written, 130 for Ctrl-C, 4 for a bug (SYNTH_DEBUG=1 raises it with its traceback)."""
+    if isinstance(err, SystemExit):  # --help, --version
+        return int(err.code or 0)
+    if isinstance(err, ProblemError):
+        err = on_command_line(err)
+    if isinstance(err, SynthError):
+        return _fail(str(err), getattr(err, "file", None), getattr(err, "key", None), err.exit_code, as_json)
+    if isinstance(err, OSError):
+        where = err.filename or "the results folder"
+        return _fail(f"{where}: cannot write the results: {err.strerror or err}", str(where), "--out", 2, as_json)
+    if isinstance(err, KeyboardInterrupt):
+        print("synth: interrupted", file=sys.stderr)
+        if as_json and not getattr(args, "emitted", False):  # never a second object after (part of) the result
+            _error_json("interrupted", None, None, 130)
+        return 130
+    if os.environ.get("SYNTH_DEBUG") or not isinstance(err, Exception):
+        raise err
+    return _fail(f"internal error: {type(err).__name__}: {' '.join(str(err).split())[:300]} "
+                 "(please report it; SYNTH_DEBUG=1 shows the traceback)", None, None, 4, as_json)
+
+
 def main(argv=None) -> int:
     """Entry point of the ``synth`` console script; returns the exit code."""
     import warnings
 
     argv = list(sys.argv[1:] if argv is None else argv)
-    as_json = "--json" in argv
     if not os.environ.get("SYNTH_DEBUG"):  # numerical warnings of the libraries are noise to a user
         warnings.simplefilter("ignore", RuntimeWarning)
-    args = None
     try:
         args = build_parser().parse_args(argv)
-        return args.func(args)
-    except SystemExit as err:  # --help, --version
-        return int(err.code or 0)
-    except SynthError as err:
-        file, key = getattr(err, "file", None), getattr(err, "key", None)
-        return _fail(str(err), file, key, err.exit_code, as_json)
-    except OSError as err:
-        where = err.filename or "the results folder"
-        return _fail(f"{where}: cannot write the results: {err.strerror or err}", str(where), "--out", 2, as_json)
-    except KeyboardInterrupt:
-        print("synth: interrupted", file=sys.stderr)
-        if as_json and not getattr(args, "emitted", False):  # never a second object after (part of) the result
-            _error_json("interrupted", None, None, 130)
-        return 130
-    except Exception as err:  # a bug: still one line (SYNTH_DEBUG=1 shows the traceback)
-        if os.environ.get("SYNTH_DEBUG"):
-            raise
-        return _fail(f"internal error: {type(err).__name__}: {' '.join(str(err).split())[:300]} "
-                     "(please report it; SYNTH_DEBUG=1 shows the traceback)", None, None, 4, as_json)
+    except (Exception, KeyboardInterrupt, SystemExit) as err:
+        return _exit_code(err, None, "--json" in argv)
+    return args.func(args)  # a runner: it reports its own errors (see runner)
 
 
 def _fail(message, file, key, code, as_json) -> int:

@@ -6,7 +6,6 @@ solution)`` gives the files of ``synth solve``. Figures are drawn only when ``pl
 
 from __future__ import annotations
 
-
 #: Most rows of a scenario's trace CSV (longer runs are written every k-th servo period).
 MAX_TRACE_ROWS = 200_000
 
@@ -110,8 +109,8 @@ def write_calibration(out, problem, calibration, plots: bool = True) -> None:
     if plots:
         from synth.plots import bode_fit
 
-        out.write_figure("bode.png", bode_fit(calibration.frequency_hz, calibration.target, calibration,
-                                              f"{problem.name}: G1 of the calibrated model and {calibration.data_source}"))
+        title = f"{problem.name}: G1 of the calibrated model and {calibration.data_source}"
+        out.write_figure("bode.png", bode_fit(calibration.frequency_hz, calibration.target, calibration, title))
 
 
 def write_identification(out, identification, freq_hz, response, source: str, plots: bool = True) -> None:
@@ -127,7 +126,7 @@ def write_identification(out, identification, freq_hz, response, source: str, pl
 def write_frequency_response(out, data: dict, title: str = "swept sine", plots: bool = True) -> None:
     """frequency_response.csv (what ``synth identify`` reads), .json and its Bode plot."""
     keys = ["frequency_hz", "gain", "phase_deg", "real", "imag"]
-    out.write_csv("frequency_response.csv", list(zip(*[data[k] for k in keys])),
+    out.write_csv("frequency_response.csv", list(zip(*[data[k] for k in keys], strict=False)),
                   fieldnames=["frequency", "gain", "phase", "real", "imag"])
     out.write_json("frequency_response.json", {k: [float(x) for x in data[k]] for k in keys})
     if plots:
@@ -168,3 +167,17 @@ def write_sweep(out, result, plots: bool = True) -> None:
                                                        f"{problem.name}: max force error against spring energy"))
         for ax in result.plan.axes:
             out.write_figure(f"influence_{ax.name}.png", influence_figure(df, ax.key, f"{problem.name}: {ax.key}"))
+
+
+def sweep_summary(result, folder) -> dict:
+    """The ``--json`` object of ``synth sweep`` for a result written to ``folder``: rows, table, pareto
+    (the non-dominated points), metadata, computed, resumed, journal."""
+    from pathlib import Path
+
+    from synth.explore.table import pareto_points
+
+    folder = Path(folder)
+    df = result.frame
+    return {"rows": len(df), "table": str(folder / "sweep.parquet"), "pareto": pareto_points(df),
+            "metadata": str(folder / "sweep.json"), "computed": result.computed, "resumed": result.resumed,
+            "journal": str(result.journal.path)}

@@ -197,6 +197,21 @@ class Verdict:
         return "\n".join(lines)
 
 
+def check_arguments(problem: Problem, skip_simulation: bool = False) -> None:
+    """What :func:`verify` needs, checked before any work: a loop to check (a [plant] or [dynamics]),
+    and [dynamics] for the scenarios unless ``skip_simulation``. A one-line ProblemError otherwise."""
+    from synth.errors import ProblemError
+
+    if not isinstance(skip_simulation, bool):
+        raise ProblemError("<python>", "skip_simulation", "True or False", repr(skip_simulation)[:40])
+    if problem.plant is None and problem.dynamics is None:
+        raise ProblemError(problem.path, "[plant]", "an identified [plant] or a [dynamics] section for the loop",
+                           "neither")
+    if not skip_simulation and problem.dynamics is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section for the scenarios "
+                           "(or skip_simulation=True)", "nothing")
+
+
 def verify(problem: Problem, design=None, skip_simulation: bool = False, on_result=None) -> Verdict:
     """Check both loops (and, unless skipped, simulate every scenario) against ``[verification]``.
 
@@ -205,6 +220,7 @@ def verify(problem: Problem, design=None, skip_simulation: bool = False, on_resu
     """
     from synth.errors import ProblemError
 
+    check_arguments(problem, skip_simulation)
     design = design if design is not None else problem.design
     ver = problem.verification
     found = loops(problem, design)

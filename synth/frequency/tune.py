@@ -22,11 +22,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import control as ct
 import numpy as np
 import tomli_w
 from scipy.optimize import differential_evolution, minimize
-
-import control as ct
 
 from synth.dynamics.controller import controller_polynomials, controller_tf
 from synth.errors import InfeasibleError, ProblemError
@@ -73,8 +72,9 @@ class Tuning:
     def __repr__(self) -> str:
         b, b0 = self.result, self.baseline
         grid = f", worst grid error {self.grid_error:.4g} N" if self.grid_error is not None else ""
-        return (f"<Tuning ({self.objective}): crossover {_g(b.crossover_hz, 'Hz')} (file's {_g(b0.crossover_hz, 'Hz')}), "
-                f"GM {_g(b.gain_margin_db, 'dB')}, PM {_g(b.phase_margin_deg, 'deg')}{grid}; P {self.controller.P:.4g}>")
+        return (f"<Tuning ({self.objective}): crossover {_g(b.crossover_hz, 'Hz')} "
+                f"(file's {_g(b0.crossover_hz, 'Hz')}), GM {_g(b.gain_margin_db, 'dB')}, "
+                f"PM {_g(b.phase_margin_deg, 'deg')}{grid}; P {self.controller.P:.4g}>")
 
     def to_pandas(self):
         """The tuned controller beside the file's, one row per parameter (SI)."""
@@ -154,7 +154,7 @@ def _bounds(problem: Problem):
 
 
 def _spec(base: ControllerSpec, x) -> ControllerSpec:
-    return replace(base, **{k: float(math.exp(v)) for k, v in zip(_FIELDS, x)})
+    return replace(base, **{k: float(math.exp(v)) for k, v in zip(_FIELDS, x, strict=False)})
 
 
 def _violation(c: ControllerSpec, plants, gm_min, pm_min, hf_max, settle, bw_min=None) -> tuple[float, list]:
@@ -190,6 +190,25 @@ def _polynomials(g) -> tuple:
     return tuple(np.asarray(v, float).ravel() for v in (g.num[0][0], g.den[0][0]))
 
 
+def check_arguments(problem: Problem, seed: int = 0, objective: str = "crossover") -> None:
+    """What :func:`tune` needs, checked before any work: a known ``objective``, a ``seed`` from 0 to
+    2**32 - 1, a plant to tune on ([plant] or [dynamics]) and, for the grid, [dynamics] and an
+    excitation_grid scenario. A one-line ProblemError naming the argument or the file's section."""
+    if not isinstance(objective, str) or objective not in OBJECTIVES:
+        raise ProblemError("<python>", "objective", " or ".join(repr(o) for o in OBJECTIVES), repr(objective)[:40])
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+        raise ProblemError("<python>", "seed", "a whole number from 0 to 2**32 - 1", repr(seed)[:40])
+    if problem.plant is None and problem.dynamics is None:
+        raise ProblemError(problem.path, "[plant]", "an identified [plant] or a [dynamics] section to tune on",
+                           "neither")
+    if objective == "grid" and problem.dynamics is None:
+        raise ProblemError(problem.path, "[dynamics]", 'a [dynamics] section to simulate the grid (objective="grid")',
+                           "nothing")
+    if objective == "grid" and not any(s.kind == "excitation_grid" for s in problem.scenarios):
+        raise ProblemError(problem.path, "[[scenarios]]", 'an excitation_grid scenario to tune on (objective="grid")',
+                           "none")
+
+
 def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, objective: str = "crossover",
          max_simulations: int = 100, progress=None) -> Tuning:
     """Tune the controller of a problem (margins from [verification], default 6 dB and 30 deg).
@@ -203,10 +222,7 @@ def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, object
         simulated; each costs one run of the excitation_grid scenario)
     progress : called with 1 after each generation (crossover) or simulation (grid)
     """
-    if objective not in OBJECTIVES:
-        raise ProblemError("<command line>", "--objective", " or ".join(OBJECTIVES), repr(objective))
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
-        raise ProblemError("<command line>", "--seed", "a whole number from 0 to 2**32 - 1", repr(seed)[:40])
+    check_arguments(problem, seed, objective)
     if objective == "grid":
         return _tune_grid(problem, design, seed, maxiter, max_simulations, progress)
     g, kind = plant_tf(problem, design)
