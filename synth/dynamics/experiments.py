@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from synth.dynamics.plant import N_INPUTS
+from synth.dynamics.scenarios import check_budget
 from synth.dynamics.simulate import Simulator
 from synth.errors import ProblemError
 from synth.model import lsm
@@ -162,6 +163,7 @@ def reproduce(problem: Problem, design=None, controller=None, fitted=()) -> Expe
     if missing:
         raise ProblemError(problem.path, "[[scenarios]]", "fixed_end, excitation_grid and payload scenarios",
                            f"none of kind {', '.join(missing)}")
+    check_budget(problem, [by_kind[k] for k in ("fixed_end", "excitation_grid", "payload")])
     sim = Simulator(problem, design, controller=controller)
     static = static_test(problem, design)
     fixed = sim.run(by_kind["fixed_end"])

@@ -167,6 +167,7 @@ class Simulator:
                                    str(dyn.substeps))
         self.problem, self.design = problem, design
         self.controller = controller or problem.controller
+        self._memo: dict = {}  # parameter vectors and initial states: the same for every cell of a grid
 
     def plant(self, mode: str, coulomb: bool) -> Plant:
         dyn = self.problem.dynamics
@@ -174,7 +175,16 @@ class Simulator:
 
     def parameters(self, q_st: float, **kw) -> np.ndarray:
         """The compiled step's parameter vector for this problem's dynamics and controller."""
-        return parameters(self.problem.dynamics, self.controller, q_st, **kw)
+        key = ("p", q_st, tuple(sorted(kw.items())))
+        if key not in self._memo:
+            self._memo[key] = parameters(self.problem.dynamics, self.controller, q_st, **kw)
+        return self._memo[key].copy()
+
+    def _initial_state(self, plant: Plant, params: np.ndarray, q0: float, **kw) -> np.ndarray:
+        key = ("x0", id(plant), params.tobytes(), q0, tuple(sorted(kw.items())))
+        if key not in self._memo:
+            self._memo[key] = (plant, plant.initial_state(params, q0, **kw))  # the plant kept: its id stays unique
+        return self._memo[key][1].copy()
 
     def run(self, sc: Scenario) -> ScenarioResult:
         if sc.kind == "excitation_grid":
@@ -193,7 +203,7 @@ class Simulator:
         T = dyn.servo_period
         duration = sc.duration if duration is None else duration
         settle = sc.settle if settle is None else settle
-        n = max(2, int(round(duration / T)))
+        n = scn.run_steps(duration, T)
         t = np.arange(n) * T
         f_ref = self._setpoint(sc)
         q_st = lsm.pretwist_for_force(d, f_ref)  # the pre-twist set for the force (Fig. 10, section 2.3.2)
@@ -211,17 +221,17 @@ class Simulator:
             th, w, al = x / d.R, v / d.R, a / d.R
             u[0], u[1], u[2], u[3], u[4] = th[:-1], w[:-1], al[:-1], th[1:], w[1:]
             params = self.parameters(q_st, enabled=enabled)
-            x0 = plant.initial_state(params, sc.initial_q, f_ref=f_ref)
+            x0 = self._initial_state(plant, params, sc.initial_q, f_ref=f_ref)
         elif sc.kind == "impulse":  # the brake holds the input terminal (Eq. 54-59: theta1 fixed)
             u[5] = f_ref
             params = self.parameters(q_st, enabled=enabled, brake=not enabled)
-            x0 = plant.initial_state(params, sc.initial_q, omega2=-d.R * sc.impulse / dyn.J2, f_ref=f_ref)
+            x0 = self._initial_state(plant, params, sc.initial_q, omega2=-d.R * sc.impulse / dyn.J2, f_ref=f_ref)
         else:  # payload on the ground, optionally walking
             mass, kg, cg = sc.mass, scn.GROUND_STIFFNESS, scn.GROUND_DAMPING
             u[5] = mass * scn.G0 - scn.external_force(sc, t)
             y0 = -(mass * scn.G0 - f_ref) / kg
             params = self.parameters(q_st, mass=mass, enabled=enabled, ground_stiffness=kg, ground_damping=cg)
-            x0 = plant.initial_state(params, sc.initial_q, theta2=y0 / d.R, f_ref=f_ref)
+            x0 = self._initial_state(plant, params, sc.initial_q, theta2=y0 / d.R, f_ref=f_ref)
         out = plant.simulate(x0, u, params)
         out["reference"] = np.full(n, f_ref)
         return ScenarioResult(sc, t, out, self._metrics(sc, t, out, f_ref, settle, mass))
@@ -288,8 +298,7 @@ class Simulator:
         gives 180 deg from its damping and 270 deg from its stiffness.
         """
         f, a = frequency, amplitude
-        duration = (sc.settle_cycles + sc.cycles) / f
-        r = self._run(replace(sc, kind="excitation_grid"), a, f, duration, sc.settle_cycles / f)
+        r = self._cell_run(sc, f, a)
         t, err = r.t, r.series["force"] - r.series["reference"]
         after = t >= sc.settle_cycles / f - 1e-12
         v = scn.end_motion(sc, t, a, f)[1]
@@ -299,6 +308,20 @@ class Simulator:
                "force_error_amplitude": float(abs(e1)), "phase_lag_deg": float(lag),
                "peak_q": r.metrics["peak_q"], "within_limits": r.metrics["within_limits"]}
         return (out, r) if result else out
+
+    def _cell_run(self, sc: Scenario, frequency: float, amplitude: float) -> ScenarioResult:
+        f = frequency
+        return self._run(replace(sc, kind="excitation_grid"), amplitude, f, (sc.settle_cycles + sc.cycles) / f,
+                         sc.settle_cycles / f)
+
+    def cell_error(self, sc: Scenario, frequency: float, amplitude: float) -> dict:
+        """A cell's force_error_max alone (the same run and number as :meth:`cell`, without the harmonic
+        analysis), with the drive torque it took: peak_motor_torque (max |tau|) and motor_torque_step
+        (the largest change of tau between two servo periods). For fits that simulate many cells."""
+        r = self._cell_run(sc, frequency, amplitude)
+        tau = np.asarray(r.series["motor_torque"], float)
+        return {"force_error_max": r.metrics["max_force_error"], "peak_motor_torque": float(np.max(np.abs(tau))),
+                "motor_torque_step": float(np.max(np.abs(np.diff(tau)))) if len(tau) > 1 else 0.0}
 
     def _grid(self, sc: Scenario) -> ScenarioResult:
         cells, last = [], None
@@ -315,12 +338,15 @@ class Simulator:
         return ScenarioResult(sc, last.t, last.series, m, tuple(cells))
 
 
-def simulate(problem: Problem, design: Design | None = None, names=None, on_result=None) -> Simulation:
+def simulate(problem: Problem, design: Design | None = None, names=None, on_result=None, note=None) -> Simulation:
     """Simulate the scenarios of a problem (all, or those named) for a design.
 
     The design defaults to the problem's [design]; the pre-twist is set, as the paper's adjustment
     mechanism does before each experiment, for each scenario's force. ``on_result`` is called with
     each ScenarioResult as soon as it is done (the CLI saves it, so an interrupted run keeps it).
+    Before anything runs, the scenarios' cost is estimated (:func:`synth.dynamics.scenarios.check_budget`):
+    a problem over the budget is refused, and ``note`` (a callable taking one line) is told how long a
+    run estimated above ``MAX_QUIET_SECONDS`` will take.
     """
     design = design if design is not None else problem.design
     if design is None:
@@ -332,6 +358,12 @@ def simulate(problem: Problem, design: Design | None = None, names=None, on_resu
             if n not in known:
                 raise ProblemError(problem.path, "--scenario", f"one of {', '.join(sorted(known))}", repr(n))
         sims = [s for s in sims if s.name in names]
+    seconds = scn.check_budget(problem, sims)
+    from synth.problem.schema import MAX_QUIET_SECONDS
+
+    if note is not None and seconds > MAX_QUIET_SECONDS:
+        note(f"{problem.path}: simulating {len(sims)} scenario{'s' if len(sims) > 1 else ''} will take "
+             f"{scn.about(seconds)} (estimate)")
     for s in sims:  # recorded motions are read (and refused when bad) before anything runs
         if s.kind == "motion_csv":
             scn.read_motion(s.file)

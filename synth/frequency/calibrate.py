@@ -38,7 +38,9 @@ from __future__ import annotations
 import csv
 import dataclasses
 import math
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -67,6 +69,9 @@ UNITS = {"J1": "kg*m^2", "J2": "kg*m^2", "mu1": "N*m*s/rad", "mu2": "N*m*s/rad",
          "servo_period": "s", "sensor_noise": "N", "sensor_resolution": "N"}
 #: The band fitted to an identified [plant] by default: the paper's swept sine, 0.1-15 Hz (section 5.2).
 DEFAULT_BAND_HZ = (0.1, 15.0)
+#: Least number of distinct frequencies of data to calibrate to (within the band; they must also span
+#: an octave, see :func:`synth.frequency.identify.check_spread`).
+MIN_FREQUENCIES = 8
 RELATIONS = ("=", "<=")
 
 
@@ -98,7 +103,8 @@ class ErrorFit:
     value, before : its fitted and its previous value, SI
     rows : (Measurement, simulated before, simulated after) per measurement
     candidates : value and cost of the fit, by parameter
-    evaluations : simulations of the measured cells
+    evaluations : values of the parameter simulated (each distinct cell at each value once at most)
+    simulations : runs of a cell (those a value cannot change are reused)
     """
 
     parameter: str
@@ -107,10 +113,11 @@ class ErrorFit:
     rows: tuple
     candidates: dict
     evaluations: int
+    simulations: int = 0
 
     def to_json(self) -> dict:
         return {"parameter": self.parameter, "value": self.value, "before": self.before,
-                "candidates": self.candidates, "evaluations": self.evaluations,
+                "candidates": self.candidates, "evaluations": self.evaluations, "simulations": self.simulations,
                 "measurements": [{"frequency_hz": m.frequency, "amplitude": m.amplitude, "force_error": m.force_error,
                                   "relation": m.relation, "simulated_before": b, "simulated": a}
                                  for m, b, a in self.rows]}
@@ -401,9 +408,9 @@ def _target(problem: Problem, data, band_hz):
     else:
         f, h = (np.asarray(a) for a in data)
         src = "frequency-response data"
-    from synth.frequency.identify import check_response
+    from synth.frequency.identify import check_response, check_spread
 
-    f, h = check_response(f, h, 0, 1, src)
+    f, h = check_response(f, h, 0, 1, src, spread=False)
     if f.min() < 0.01 or f.max() > 1000:
         raise ProblemError(src, "frequency", "frequencies of 0.01 to 1000 Hz to calibrate to",
                            f"{f.min():g} to {f.max():g} Hz")
@@ -411,9 +418,12 @@ def _target(problem: Problem, data, band_hz):
     f, h = f[order], h[order]
     band = tuple(band_hz) if band_hz is not None else (float(f[0]), float(f[-1]))
     keep = (f >= band[0] * (1 - 1e-9)) & (f <= band[1] * (1 + 1e-9))
-    if keep.sum() < 8:
-        raise ProblemError(src, "frequency", f"at least 8 frequencies in {band[0]:g}-{band[1]:g} Hz",
-                           str(int(keep.sum())))
+    if not keep.any():
+        raise ProblemError(src, "frequency", f"at least {MIN_FREQUENCIES} frequencies in {band[0]:g}-{band[1]:g} Hz",
+                           "none")
+    # the servo drive's six parameters (and the rational start's 1 zero and 4 poles) need a spread
+    check_spread(f[keep], MIN_FREQUENCIES, src, f"the {len(FITTED['servo'])} parameters of G1" +
+                 ("" if band_hz is None else f" in {band[0]:g}-{band[1]:g} Hz"))
     return f[keep], h[keep], src, band
 
 
@@ -459,18 +469,141 @@ def read_errors(path) -> tuple:
     return tuple(out)
 
 
+#: Stage 2's search: a scan of the span at this many points, then bounded Brent (at most
+#: BRENT_MAXITER evaluations) between the best point's neighbours.
+SCAN_POINTS = 11
+BRENT_MAXITER = 40
+#: Evaluations of the cost a fit typically takes (the scan, Brent's ten or so, the file's own value):
+#: the estimate of its time before it runs.
+TYPICAL_EVALUATIONS = 23
+
+
 def _grid_scenario(problem: Problem) -> Scenario:
     grid = next((s for s in problem.scenarios if s.kind == "excitation_grid"), None)
     return grid or Scenario("calibration", "excitation_grid", 1.0, 0.0, None)
 
 
-def _cells(problem: Problem, design: Design, measurements, count) -> list:
-    from synth.dynamics.simulate import Simulator
+def _distinct_cells(measurements) -> list:
+    """The distinct (frequency, amplitude) cells of the measurements, in order of appearance."""
+    return list(dict.fromkeys((m.frequency, m.amplitude) for m in measurements))
 
-    count[0] += 1
-    sc = dataclasses.replace(_grid_scenario(problem), coulomb=True)
-    sim = Simulator(problem, design)
-    return [sim.cell(sc, m.frequency, m.amplitude)["force_error_max"] for m in measurements]
+
+def errors_seconds(problem: Problem, measurements) -> float:
+    """Estimated seconds of :func:`fit_errors` on ``measurements``: TYPICAL_EVALUATIONS runs of each
+    distinct cell of the file's excitation grid scenario (its cycles), at the scenarios' cost model
+    (:mod:`synth.dynamics.scenarios`). Runs a torque limit cannot change are reused, so it is an
+    upper estimate."""
+    from synth.dynamics.scenarios import cell_seconds, run_steps
+
+    sc, dyn = _grid_scenario(problem), problem.dynamics
+    if dyn is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate the measured errors", "nothing")
+    per_evaluation = sum((cell_seconds(run_steps((sc.settle_cycles + sc.cycles) / f, dyn.servo_period), dyn.substeps)
+                          for f, _ in _distinct_cells(measurements) if f > 0), 0.0)
+    return TYPICAL_EVALUATIONS * per_evaluation
+
+
+def check_errors_budget(problem: Problem, measurements, where=None, note=None) -> float:
+    """Refuse measured errors whose fit is estimated above ``MAX_SIMULATION_SECONDS`` (ProblemError on
+    ``--errors``); tell ``note`` how long a fit estimated above ``MAX_QUIET_SECONDS`` takes. Returns
+    the estimate, s."""
+    from synth.dynamics.scenarios import about
+    from synth.problem.schema import MAX_QUIET_SECONDS, MAX_SIMULATION_SECONDS
+
+    seconds = errors_seconds(problem, measurements)
+    cells = len(_distinct_cells([m for m in measurements if not m.static]))
+    if seconds > MAX_SIMULATION_SECONDS:
+        raise ProblemError(where or problem.path, "--errors", f"measured errors that fit in "
+                           f"{about(MAX_SIMULATION_SECONDS)} at most (each distinct frequency and amplitude is "
+                           f"simulated about {TYPICAL_EVALUATIONS} times, {_grid_scenario(problem).settle_cycles} + "
+                           f"{_grid_scenario(problem).cycles} periods each: fewer distinct cells, fewer low "
+                           "frequencies)", f"{len(measurements)} rows, {cells} distinct cells: {about(seconds)}")
+    if note is not None and seconds > MAX_QUIET_SECONDS:
+        note(f"{where or problem.path}: fitting to {cells} measured cells will take {about(seconds)} (estimate)")
+    return seconds
+
+
+def workers() -> int:
+    """Threads that simulate the measured cells: the cores this process may use, at most 4."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(1, min(4, cores))
+
+
+class _Cells:
+    """The measured cells simulated at values of one [dynamics] parameter: each distinct (frequency,
+    amplitude) once per value, each value once.
+
+    For the torque limit, a run that never meets the limit is the same run under any higher limit:
+    the cells are first run at the top of the span, and a cell whose drive torque there stays below
+    a limit (its peak plus 2 %, or plus twice its largest change between two servo periods, for the
+    RK4 stages between the samples) keeps that run's error for every limit above it.
+    """
+
+    def __init__(self, problem: Problem, design: Design, measurements, parameter: str, top: float | None = None):
+        self.problem, self.design, self.parameter = problem, design, parameter
+        self.keys = _distinct_cells(measurements)
+        index = {k: i for i, k in enumerate(self.keys)}
+        self.where = [index[(m.frequency, m.amplitude)] for m in measurements]
+        self.scenario = dataclasses.replace(_grid_scenario(problem), coulomb=True)
+        self.top = top if parameter == "torque_limit" else None
+        self.values: dict = {}  # parameter value -> error per distinct cell
+        self.free: dict = {}  # cell -> (limit from which the top run holds, its error)
+        self.simulations = 0
+        self.workers = workers()
+
+    def errors(self, x: float) -> tuple:
+        from synth.dynamics.simulate import Simulator
+
+        x = float(x)
+        if x in self.values:
+            return self.values[x]
+        if self.top is not None and x != self.top and self.top not in self.values:
+            self.errors(self.top)
+        dyn = self.problem.dynamics
+        assert dyn is not None  # fit_errors has estimated its cost from it
+        p = dataclasses.replace(self.problem, dynamics=dataclasses.replace(dyn, **{self.parameter: x}))
+        sim = Simulator(p, self.design)
+        todo = [i for i in range(len(self.keys)) if not (i in self.free and x >= self.free[i][0])]
+        runs = dict(zip(todo, self._run(sim, todo), strict=True))
+        self.simulations += len(todo)
+        out = []
+        for i in range(len(self.keys)):
+            if i not in runs:
+                out.append(self.free[i][1])
+                continue
+            cell = runs[i]
+            out.append(float(cell["force_error_max"]))
+            if x == self.top:
+                peak, step = cell["peak_motor_torque"], cell["motor_torque_step"]
+                bound = max(1.02 * peak, peak + 2.0 * step)
+                if bound < x:
+                    self.free[i] = (bound, out[-1])
+        self.values[x] = tuple(out)
+        return self.values[x]
+
+    def _run(self, sim, todo) -> list:
+        """The cells ``todo`` simulated, on the cores (threads: the compiled loop runs without the GIL;
+        each run is independent, so the numbers are those of a serial run). The first runs alone, so
+        the compiled plant is built once."""
+        run = lambda i: sim.cell_error(self.scenario, *self.keys[i])  # noqa: E731
+        if len(todo) < 2 or self.workers < 2:
+            return [run(i) for i in todo]
+        done = {todo[0]: run(todo[0])}
+        longest_first = sorted(todo[1:], key=lambda i: self.keys[i][0])  # low frequencies run longest
+        pool = ThreadPoolExecutor(self.workers)
+        try:
+            done.update(zip(longest_first, pool.map(run, longest_first), strict=True))
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        return [done[i] for i in todo]
+
+    def simulated(self, x: float) -> list:
+        """The simulated error of each measurement at the parameter value ``x``."""
+        errors = self.errors(x)
+        return [errors[i] for i in self.where]
 
 
 def _errors_cost(measurements, simulated) -> float:
@@ -482,7 +615,7 @@ def _errors_cost(measurements, simulated) -> float:
 
 
 def fit_errors(problem: Problem, design: Design, measurements,
-               parameter: str = "torque_limit") -> tuple[Problem, ErrorFit]:
+               parameter: str = "torque_limit", note=None, where=None) -> tuple[Problem, ErrorFit]:
     """Stage 2: one [dynamics] value fitted to measured sinusoidal force errors by simulating them.
 
     ``parameter`` "torque_limit" (the default): the drive's torque limit, from 5 % above the torque
@@ -492,38 +625,43 @@ def fit_errors(problem: Problem, design: Design, measurements,
     Coulomb friction, 0 to R times the largest error (friction cannot exceed the whole error), the
     paper's "constant force ... opposite to the moving direction of the payload" (section 6.3).
     The span is scanned (11 points) and the best refined by bounded Brent.
+
+    Each distinct (frequency, amplitude) is simulated once per value tried, each value once, and runs
+    the torque limit cannot change are reused (:class:`_Cells`). Refused before anything runs when
+    estimated above ``MAX_SIMULATION_SECONDS`` (:func:`check_errors_budget`; ``note`` is told the
+    estimate above ``MAX_QUIET_SECONDS``; ``where`` names the measurements' file).
     """
     if not measurements:
         raise ProblemError(problem.path, "--errors", "at least one measured sinusoidal error", "none")
     dyn0 = problem.dynamics
-    count = [0]
     hold = problem.requirements.rated_force * design.R
     spans = {"coulomb_output": (0.0, design.R * max(m.force_error for m in measurements)),
              "torque_limit": (1.05 * hold, max(dyn0.torque_limit, 2.0 * hold))}
     if parameter not in spans:
         raise ValueError(f"parameter must be one of {sorted(spans)}, not {parameter!r}")
+    check_errors_budget(problem, measurements, where, note)
     lo, hi = spans[parameter]
+    grid = np.linspace(lo, hi, SCAN_POINTS)
+    cells = _Cells(problem, design, measurements, parameter, top=float(grid[-1]))
 
     def cost(x):
-        p = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{parameter: float(x)}))
-        return _errors_cost(measurements, _cells(p, design, measurements, count))
+        return _errors_cost(measurements, cells.simulated(x))
 
-    grid = np.linspace(lo, hi, 11)
     costs = [cost(x) for x in grid]
     i = int(np.argmin(costs))
     res = minimize_scalar(cost, bounds=(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]), method="bounded",
-                          options={"xatol": 1e-3 * (hi - lo)})
+                          options={"xatol": 1e-3 * (hi - lo), "maxiter": BRENT_MAXITER})
     value, c = (float(res.x), float(res.fun)) if res.fun <= costs[i] else (float(grid[i]), float(costs[i]))
     fitted = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{parameter: value}))
-    before = _cells(problem, design, measurements, count)
-    after = _cells(fitted, design, measurements, count)
+    before = cells.simulated(getattr(dyn0, parameter))
+    after = cells.simulated(value)
     return fitted, ErrorFit(parameter, value, getattr(dyn0, parameter), tuple(zip(measurements, before, after)),
-                            {parameter: {"value": value, "cost": c}}, count[0])
+                            {parameter: {"value": value, "cost": c}}, len(cells.values), cells.simulations)
 
 
 # -- the whole calibration ------------------------------------------------------------------------
 def calibrate(problem: Problem, design: Design | None = None, data=None, errors=None,
-              band_hz=None) -> Calibration:
+              band_hz=None, note=None) -> Calibration:
     """Fit a problem's ``[dynamics]`` to its identified ``[plant]`` (or to ``data``).
 
     Parameters
@@ -538,6 +676,9 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
         Measured sinusoidal force errors (stage 2: the reel friction or the torque limit).
     band_hz : (low, high), optional
         The band fitted and checked (default: 0.1-15 Hz for a [plant], the data's range for data).
+    note : callable, optional
+        Told (one line) how long stage 2 will take when it is estimated above ``MAX_QUIET_SECONDS``;
+        an estimate above ``MAX_SIMULATION_SECONDS`` is refused before anything runs.
 
     Returns
     -------
@@ -557,6 +698,9 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
                                               else tuple(errors))
     static = [m for m in measurements if m.static]
     dynamic = tuple(m for m in measurements if not m.static)
+    where = str(errors) if isinstance(errors, (str, Path)) else None
+    if dynamic:
+        check_errors_budget(problem, dynamic, where, note)
     dc_gain = None
     if static:  # a static error fixes G1(0), which a swept sine from 0.1 Hz up cannot see
         dc_gain = static_dc_gain(problem, static[0].force_error)
@@ -575,7 +719,7 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
     calibrated = dataclasses.replace(problem, dynamics=dyn)
     errors_fit = None
     if dynamic:
-        calibrated, errors_fit = fit_errors(calibrated, design, dynamic)
+        calibrated, errors_fit = fit_errors(calibrated, design, dynamic, where=where)
     dyn = calibrated.dynamics
     g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
     cal = Calibration(calibrated, problem, design, drive, FITTED[drive], source, band, f, h, g_err, p_err, rms,

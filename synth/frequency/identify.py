@@ -5,6 +5,15 @@ Sanathanan-Koerner iteration: linearised weighted least squares B(s) - H A(s) = 
 into the left half plane, the numerator refitted, and the whole fit refined by nonlinear least
 squares on the relative error, kept only if it stays stable and fits better. Frequencies are
 normalised internally so the powers of s stay of order one.
+
+What data can be fitted (:func:`check_response`, shared by ``synth identify`` and ``synth calibrate``):
+the frequencies must span at least a factor of :data:`MIN_SPAN` (an octave) from the lowest to the
+highest, and hold at least zeros + poles + 1 distinct values (the fit's free parameters: the numerator's
+zeros + 1 coefficients and the monic denominator's poles; each frequency gives two equations, so this
+is twice what the algebra needs), frequencies within a relative :data:`FREQUENCY_RESOLUTION` of each
+other counting once (a CSV's rounding). A fit whose zeros or poles lie in the right half plane says so
+(``rhp_zeros``, ``rhp_poles``, ``warnings``): a non-minimum-phase or unstable plant is rarely what a
+rig has and usually means too little or inconsistent data.
 """
 
 from __future__ import annotations
@@ -41,11 +50,33 @@ class Identification:
         s = 2j * math.pi * np.asarray(freq_hz, float)
         return np.polyval(self.numerator, s) / np.polyval(self.denominator, s)
 
+    @property
+    def rhp_zeros(self) -> int:
+        """Zeros in the right half plane (non-minimum phase)."""
+        return _rhp(self.zeros)
+
+    @property
+    def rhp_poles(self) -> int:
+        """Poles in the right half plane (an unstable plant)."""
+        return _rhp(self.poles)
+
+    @property
+    def warnings(self) -> tuple:
+        """What a user should know about the fit (right-half-plane zeros or poles), one line each."""
+        out = []
+        for count, what, means in ((self.rhp_zeros, "zero", "non-minimum phase"),
+                                   (self.rhp_poles, "pole", "unstable")):
+            if count:
+                out.append(f"the fit has {count} right-half-plane {what}{'s' if count > 1 else ''} ({means}): "
+                           "check the data (phase sign, spread, noise) and the orders")
+        return tuple(out)
+
     def to_json(self) -> dict:
         return {"numerator": [float(x) for x in self.numerator], "denominator": [float(x) for x in self.denominator],
                 "zeros": [[float(z.real), float(z.imag)] for z in self.zeros],
                 "poles": [[float(p.real), float(p.imag)] for p in self.poles], "fit_error": float(self.fit_error),
-                "iterations": self.iterations}
+                "iterations": self.iterations, "rhp_zeros": self.rhp_zeros, "rhp_poles": self.rhp_poles,
+                "warnings": list(self.warnings)}
 
     def __repr__(self) -> str:
         return (f"<Identification: {len(self.zeros)} zeros, {len(self.poles)} poles, fit error {self.fit_error:.3%}; "
@@ -71,7 +102,8 @@ class Identification:
                 f"numerator:   [{fmt(f'{x:.10g}' for x in self.numerator)}]\n"
                 f"denominator: [{fmt(f'{x:.10g}' for x in self.denominator)}]\n"
                 f"zeros: {fmt(f'{z:.5g}' for z in self.zeros) or '-'}\n"
-                f"poles: {fmt(f'{p:.5g}' for p in self.poles)}")
+                f"poles: {fmt(f'{p:.5g}' for p in self.poles)}"
+                + "".join(f"\nwarning: {w}" for w in self.warnings))
 
     def to_pandas(self, freq_hz=None):
         """The fitted response (gain, phase in deg) at ``freq_hz`` (default 0.1-15 Hz) as a DataFrame."""
@@ -81,6 +113,12 @@ class Identification:
         h = self.response(f)
         return pd.DataFrame({"frequency_hz": f, "gain": np.abs(h), "phase_deg": np.degrees(np.unwrap(np.angle(h)))}
                             ).set_index("frequency_hz")
+
+
+def _rhp(roots) -> int:
+    """Roots with a positive real part (beyond rounding: Re > 1e-9 |root|)."""
+    r = np.asarray(roots, complex)
+    return int(np.count_nonzero(r.real > 1e-9 * np.abs(r)))
 
 
 def _solve_sk(s, h, w, m, n):
@@ -168,11 +206,45 @@ def fit(freq_hz, response, n_zeros: int, n_poles: int, iterations: int = 50) -> 
 
 #: Most frequencies of a frequency response read from a file.
 MAX_ROWS = 10_000
+#: Least ratio of the highest to the lowest frequency of data to fit (an octave).
+MIN_SPAN = 2.0
+#: Frequencies within this relative distance of each other count as one (the rounding of a CSV).
+FREQUENCY_RESOLUTION = 1e-6
+#: Largest disagreement of two columns that give one quantity (gain and gain_db; f and frequency).
+GAIN_TOLERANCE_DB = 0.01
+PHASE_TOLERANCE_DEG = 0.01
+FREQUENCY_TOLERANCE = 1e-6
 
 
-def check_response(freq_hz, response, n_zeros: int, n_poles: int, where="<data>"):
+def distinct_frequencies(freq_hz) -> int:
+    """How many distinct frequencies: in increasing order, a frequency counts when it lies more than a
+    relative :data:`FREQUENCY_RESOLUTION` above the last one counted (the rounding of a CSV)."""
+    count, last = 0, -math.inf
+    for x in np.sort(np.asarray(freq_hz, float)):
+        if x > last * (1 + FREQUENCY_RESOLUTION):
+            count, last = count + 1, x
+    return count
+
+
+def check_spread(freq_hz, need: int, where, purpose: str) -> None:
+    """Frequencies spread enough to fit ``need`` distinct ones for ``purpose``: at least ``need``
+    distinct values (:func:`distinct_frequencies`) spanning at least a factor of :data:`MIN_SPAN`."""
+    f = np.asarray(freq_hz, float)
+    n = distinct_frequencies(f)
+    if n < need:
+        raise ProblemError(where, "frequency", f"at least {need} distinct frequencies for {purpose} (frequencies "
+                           f"within a relative {FREQUENCY_RESOLUTION:g} count once)",
+                           f"{n} in {f.min():.13g} to {f.max():.13g} Hz")
+    if f.max() < MIN_SPAN * f.min():
+        raise ProblemError(where, "frequency", f"frequencies spanning at least a factor of {MIN_SPAN:g} (highest / "
+                           f"lowest) for {purpose}",
+                           f"{f.min():.13g} to {f.max():.13g} Hz (a factor of {f.max() / f.min():.6g})")
+
+
+def check_response(freq_hz, response, n_zeros: int, n_poles: int, where="<data>", spread: bool = True):
     """Frequencies (Hz) and a complex response fit to identify from: 1-D, the same length, finite,
-    positive distinct frequencies, a nonzero response of plausible size, enough points for the orders."""
+    positive frequencies, a nonzero response of plausible size and (``spread``, see
+    :func:`check_spread`) enough distinct frequencies for the orders over at least an octave."""
     try:
         f = np.asarray(freq_hz, float)
         h = np.asarray(response, complex)
@@ -191,50 +263,89 @@ def check_response(freq_hz, response, n_zeros: int, n_poles: int, where="<data>"
         raise ProblemError(where, "frequency", "frequencies in Hz above 0 and at most 1e6", "a value out of range")
     if np.any(h == 0) or np.any(np.abs(h) > 1e30) or np.any(np.abs(h) < 1e-30):
         raise ProblemError(where, "gain", "nonzero gains between 1e-30 and 1e30", "a zero or absurd gain")
-    need = n_zeros + n_poles + 1
-    if len(np.unique(f)) < need:
-        raise ProblemError(where, "frequency", f"at least {need} distinct frequencies for {n_zeros} zeros and "
-                           f"{n_poles} poles", str(len(np.unique(f))))
+    if spread:
+        check_spread(f, n_zeros + n_poles + 1, where, f"{n_zeros} zeros and {n_poles} poles")
     return f, h
+
+
+#: The column names of each quantity a frequency-response CSV may give (any one of them).
+COLUMNS = {"frequency": ("frequency", "frequency_hz", "f"), "gain": ("gain", "magnitude"),
+           "gain_db": ("gain_db", "magnitude_db"), "phase": ("phase", "phase_deg"), "real": ("real", "re"),
+           "imag": ("imag", "im")}
+
+
+def _disagree(a, b, quantity):
+    """Rows where two columns of one quantity (or gain and gain_db) disagree beyond their tolerance."""
+    if quantity == "frequency":
+        return np.abs(a - b) > FREQUENCY_TOLERANCE * np.maximum(np.abs(a), np.abs(b))
+    if quantity in ("gain_db",):
+        return np.abs(a - b) > GAIN_TOLERANCE_DB
+    if quantity == "gain":  # linear gains compared in dB (0.01 dB is 1.2e-3 relative)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return ~(np.abs(20 * np.log10(np.abs(a) / np.abs(b))) <= GAIN_TOLERANCE_DB)
+    if quantity == "phase":  # the same angle, in deg, whatever the wrapping
+        return np.abs((a - b + 180.0) % 360.0 - 180.0) > PHASE_TOLERANCE_DEG
+    return np.abs(a - b) > 1e-6 * np.maximum(np.abs(a), np.abs(b))
 
 
 def read_frequency_response(path) -> tuple[np.ndarray, np.ndarray]:
     """Read a CSV: a header with ``frequency`` (Hz) and either ``gain`` (linear) or ``gain_db``, and
-    ``phase`` (deg), or ``real`` and ``imag``. Returns (frequency in Hz, complex response)."""
+    ``phase`` (deg), or ``real`` and ``imag``. Returns (frequency in Hz, complex response).
+
+    Every column given is used: two columns of one quantity (``f`` and ``frequency``, ``phase`` and
+    ``phase_deg``, ...) must agree, ``gain`` and ``gain_db`` within 0.01 dB (1.2e-3 relative), gain and
+    phase with real and imag within 1e-6; otherwise the file is refused as ambiguous. The spread of
+    the frequencies is checked by :func:`check_response`."""
     from synth.io import read_numeric_csv
 
     head, data = read_numeric_csv(path, min_columns=2, min_rows=1, max_rows=MAX_ROWS)
     if head is None:
         raise ProblemError(path, "header", "a header row naming the columns (frequency, gain, phase, ...)", "none")
+    if len(set(head)) != len(head):
+        raise ProblemError(path, "header", "each column named once", ", ".join(head)[:80])
+    given = {q: [n for n in names if n in head] for q, names in COLUMNS.items()}
 
-    def col(*names):
-        for n in names:
-            if n in head:
-                return head.index(n)
-        return None
+    def agreed(quantity):
+        """The one column of a quantity (None when absent), after checking its aliases agree."""
+        names = given[quantity]
+        if not names:
+            return None
+        first = data[:, head.index(names[0])]
+        for other in names[1:]:
+            bad = _disagree(first, data[:, head.index(other)], quantity)
+            if np.any(bad):
+                k = int(np.argmax(bad))
+                raise ProblemError(path, other, f"the same values as {names[0]} (or only one of the columns)",
+                                   f"row {k + 1}: {names[0]} {first[k]:.10g}, {other} "
+                                   f"{data[k, head.index(other)]:.10g}")
+        return first
 
-    i_f = col("frequency", "frequency_hz", "f")
-    if i_f is None:
+    f = agreed("frequency")
+    if f is None:
         raise ProblemError(path, "header", "a 'frequency' column (Hz)", ", ".join(head)[:80])
-    f = data[:, i_f]
     if len(f) < 2:
         raise ProblemError(path, None, "at least two rows of data", str(len(f)))
     if np.any(f <= 0) or np.any(f > 1e6):
         raise ProblemError(path, "frequency", "frequencies in Hz above 0 and at most 1e6", "a value out of range")
-    if len(set(head)) != len(head):
-        raise ProblemError(path, "header", "each column named once", ", ".join(head)[:80])
-    i_re, i_im = col("real", "re"), col("imag", "im")
-    i_g, i_gdb, i_p = col("gain", "magnitude"), col("gain_db", "magnitude_db"), col("phase", "phase_deg")
-    if i_gdb is not None and np.any(np.abs(data[:, i_gdb]) > 400):
-        raise ProblemError(path, "gain_db", "gains within +-400 dB", "a larger value")
+    gain, gain_db, phase = agreed("gain"), agreed("gain_db"), agreed("phase")
+    re, im = agreed("real"), agreed("imag")
+    if gain_db is not None and np.any(np.abs(gain_db) > 400):
+        raise ProblemError(path, given["gain_db"][0], "gains within +-400 dB", "a larger value")
+    if gain is not None and np.any(gain <= 0):
+        raise ProblemError(path, given["gain"][0], "positive linear gains", "a value <= 0")
+    if gain is not None and gain_db is not None:
+        bad = _disagree(gain, 10 ** (gain_db / 20), "gain")
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise ProblemError(path, given["gain_db"][0], f"gain and gain_db that agree within {GAIN_TOLERANCE_DB:g} "
+                               "dB (or only one of them)", f"row {k + 1}: gain {gain[k]:.10g} "
+                               f"({20 * math.log10(gain[k]):.6g} dB), gain_db {gain_db[k]:.10g}")
     polar = None
-    if (i_g is not None or i_gdb is not None) and i_p is not None:
-        if i_gdb is None and np.any(data[:, i_g] <= 0):
-            raise ProblemError(path, "gain", "positive linear gains", "a value <= 0")
-        g = data[:, i_g] if i_g is not None else 10 ** (data[:, i_gdb] / 20)
-        polar = g * np.exp(1j * np.radians(data[:, i_p]))
-    if i_re is not None and i_im is not None:
-        h = data[:, i_re] + 1j * data[:, i_im]
+    if (gain is not None or gain_db is not None) and phase is not None:
+        g = gain if gain is not None else 10 ** (gain_db / 20)
+        polar = g * np.exp(1j * np.radians(phase))
+    if re is not None and im is not None:
+        h = re + 1j * im
         if polar is not None and np.any(np.abs(polar - h) > 1e-6 * np.abs(h) + 1e-300):
             raise ProblemError(path, "header", "gain and phase that agree with real and imag (or only one pair)",
                                "columns that disagree")
