@@ -231,7 +231,7 @@ def simulate(problem, design=None, scenarios=None, on_result=None, note=None, pr
     finished = _each(on_result, progress)
     design = _checked_design(problem, design) if design is not None else design_for(problem, note)[0]
     _started(progress)
-    return _simulate(problem, design, scenarios, on_result=finished)
+    return _simulate(problem, design, scenarios, on_result=finished, note=note)
 
 
 def verify(problem, design=None, skip_simulation: bool = False, on_result=None, note=None, progress=None):
@@ -248,7 +248,7 @@ def verify(problem, design=None, skip_simulation: bool = False, on_result=None, 
     if design is None and (not skip_simulation or problem.plant is None or problem.dynamics is not None):
         design = design_for(problem, note)[0]
     _started(progress)
-    return _verify(problem, design, skip_simulation=skip_simulation, on_result=finished)
+    return _verify(problem, design, skip_simulation=skip_simulation, on_result=finished, note=note)
 
 
 def tune(problem, design=None, seed: int = 0, objective: str = "crossover", progress=None, note=None):
@@ -305,7 +305,7 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
     design = _checked_design(problem, design)
     if design is None:
         design = design_for(problem, note)[0]
-    return _calibrate(problem, design, data=data, errors=errors, band_hz=band_hz)
+    return _calibrate(problem, design, data=data, errors=errors, band_hz=band_hz, note=note)
 
 
 def _orders(zeros, poles) -> None:

@@ -311,6 +311,8 @@ def cmd_identify(run, args) -> int:
 
     out = run.output()
     ident = api.identify(run.data, args.zeros, args.poles)
+    for warning in ident.warnings:
+        run.note(f"{args.data}: {warning}")
     f, h = run.data
     _commit(out, lambda: write_identification(out, ident, f, h, f"synth identify {args.data}", run.plots))
     run.emit(ident.to_json(), ident.report(), out)

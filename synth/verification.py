@@ -212,7 +212,7 @@ def check_arguments(problem: Problem, skip_simulation: bool = False) -> None:
                            "(or skip_simulation=True)", "nothing")
 
 
-def verify(problem: Problem, design=None, skip_simulation: bool = False, on_result=None) -> Verdict:
+def verify(problem: Problem, design=None, skip_simulation: bool = False, on_result=None, note=None) -> Verdict:
     """Check both loops (and, unless skipped, simulate every scenario) against ``[verification]``.
 
     The identified loop needs a [plant]; the model loop needs [dynamics] and a design (``design`` or
@@ -233,6 +233,6 @@ def verify(problem: Problem, design=None, skip_simulation: bool = False, on_resu
     if not skip_simulation:
         from synth.dynamics import simulate
 
-        sim = simulate(problem, design, on_result=on_result)
+        sim = simulate(problem, design, on_result=on_result, note=note)
         sim_checks = simulation_checks(sim, ver)
     return Verdict(problem, verdicts, sim, sim_checks, gap)

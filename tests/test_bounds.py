@@ -120,15 +120,18 @@ def test_an_rhp_zero_is_reported_in_the_json(tmp_path, capsys):
     s = 2j * math.pi * f
     path = response_csv(tmp_path / "nmp.csv", f, 3.0 * (1 - s / 4.0) / (1 + s / 20.0))
     assert main(["identify", str(path), "--zeros", "1", "--poles", "1", "--json", "--out", str(tmp_path / "i")]) == 0
-    obj = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    obj = json.loads(captured.out)
+    assert "right-half-plane zero" in captured.err  # also said on stderr, as a note
     assert obj["rhp_zeros"] == 1 and obj["rhp_poles"] == 0
     assert len(obj["warnings"]) == 1 and "right-half-plane zero" in obj["warnings"][0]
     assert obj["zeros"][0][0] == pytest.approx(4.0, rel=1e-6)  # the zero itself is right: +4 rad/s
     assert {"numerator", "denominator", "zeros", "poles", "fit_error", "iterations"} <= set(obj)
     path = response_csv(tmp_path / "mp.csv", f, 3.0 * (1 + s / 4.0) / (1 + s / 20.0))
     assert main(["identify", str(path), "--zeros", "1", "--poles", "1", "--json", "--out", str(tmp_path / "m")]) == 0
-    obj = json.loads(capsys.readouterr().out)
-    assert obj["rhp_zeros"] == 0 and obj["warnings"] == []
+    captured = capsys.readouterr()
+    obj = json.loads(captured.out)
+    assert obj["rhp_zeros"] == 0 and obj["warnings"] == [] and "right-half-plane" not in captured.err
 
 
 def test_the_report_warns_of_rhp_zeros():
@@ -300,3 +303,15 @@ def test_calibrate_says_how_long_a_long_fit_takes(tmp_path, example):
     seconds = cal.check_errors_budget(example, [m for m in rows if not m.static], "low.csv", lines.append)
     assert 30 < seconds < 600 and len(lines) == 1
     assert lines[0].startswith("low.csv: fitting to 5 measured cells will take about") and "(estimate)" in lines[0]
+
+
+def test_too_many_scenarios_and_too_large_a_grid_are_refused_at_load(tmp_path, capsys):
+    """The structural caps hold for every problem, also one loaded in Python or by evaluate (no simulation)."""
+    import synth
+
+    path = problem_with_scenarios(tmp_path, fixed_ends(MAX_SCENARIOS + 1))
+    with pytest.raises(synth.ProblemError, match=r"at most 100 scenarios"):
+        synth.load(path)
+    err = one_line(capsys, main(["evaluate", str(path), "--out", str(tmp_path / "o"), "--no-plots"]))
+    assert "[[scenarios]]" in err and "(about" in err
+    assert not (tmp_path / "o").exists()

@@ -20,6 +20,7 @@ from synth.errors import ProblemError
 from synth.model import lsm
 from synth.problem import sections as types
 from synth.problem.axes import Axis
+from synth.problem.cost import check_budget
 from synth.problem.schema import (
     DESIGN_PARAMETERS,
     MAX_STEPS,
@@ -467,3 +468,4 @@ def _scenarios(problem):
             if not regular:
                 _fail(problem, f"{sec}.file", "an existing regular CSV file",
                       f"{'a directory or special file' if exists else 'no such file'} {sc.file}"[:200])
+    check_budget(problem, total=False)  # how many scenarios and grid cells: refused at load, with the estimate
