@@ -315,3 +315,19 @@ def test_too_many_scenarios_and_too_large_a_grid_are_refused_at_load(tmp_path, c
     err = one_line(capsys, main(["evaluate", str(path), "--out", str(tmp_path / "o"), "--no-plots"]))
     assert "[[scenarios]]" in err and "(about" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_the_grid_tuner_refuses_a_grid_it_cannot_simulate_its_budget_of_times(capsys):
+    """100 simulations of the grid must fit the 10-minute budget; a 20 x 20 grid does not (refused at once)."""
+    import synth
+    from synth.problem.cost import scenario_cost
+
+    problem = synth.load(EXAMPLE)
+    grid = next(s for s in problem.scenarios if s.kind == "excitation_grid")
+    big = dataclasses.replace(grid, frequencies=tuple(np.linspace(1.0, 5.0, 20)),
+                              amplitudes=tuple(np.linspace(0.003, 0.017, 20)))
+    wide = problem.replace(scenarios=tuple(big if s is grid else s for s in problem.scenarios))
+    each = scenario_cost(big, wide.dynamics.servo_period, wide.dynamics.substeps)[1]
+    assert 100 * each > 600  # the premise: beyond the budget
+    with pytest.raises(synth.ProblemError, match=r"simulate 100 times in about 10\.0 min"):
+        synth.tune(wide, objective="grid")

@@ -31,6 +31,8 @@ from synth.dynamics.controller import controller_polynomials, controller_tf
 from synth.errors import InfeasibleError, ProblemError
 from synth.frequency.margins import BandwidthResult, analyse, controller_hf_gain, plant_tf
 from synth.frequency.transfer import g1
+from synth.problem.cost import about, scenario_cost
+from synth.problem.schema import MAX_SIMULATION_SECONDS
 from synth.problem.types import ControllerSpec, Problem
 
 _FIELDS = ("P", "D", "N", "correction_zero_time", "correction_pole_time")
@@ -266,6 +268,12 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
     grid = next((s for s in problem.scenarios if s.kind == "excitation_grid"), None)
     if grid is None:
         raise ProblemError(problem.path, "[[scenarios]]", "an excitation_grid scenario to tune on", "none")
+    dyn = problem.dynamics
+    each = scenario_cost(grid, dyn.servo_period, dyn.substeps)[1]
+    if max_simulations * each > MAX_SIMULATION_SECONDS:  # a budget of grid simulations a user can wait for
+        raise ProblemError(problem.path, f"scenarios.{grid.name}", f"a grid that the tuner can simulate "
+                           f"{max_simulations} times in {about(MAX_SIMULATION_SECONDS)} (fewer cells or cycles)",
+                           f"{about(each)} per simulation, {about(max_simulations * each)} in all")
     gm_min, pm_min, hf_max, settle, bw_min = _limits(problem)
     base = problem.controller
     bounds = _bounds(problem)
