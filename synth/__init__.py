@@ -21,6 +21,7 @@ __version__ = "0.2.0"
 _EXPORTS = {
     "load": "synth.api", "evaluate": "synth.api", "solve": "synth.api", "simulate": "synth.api",
     "verify": "synth.api", "tune": "synth.api", "identify": "synth.api", "design_for": "synth.api",
+    "suggest": "synth.api", "swept_sine": "synth.api",
     "export": "synth.api", "calibrate": "synth.api", "sweep": "synth.api", "pick": "synth.api",
     "load_problem": "synth.problem.loader", "Problem": "synth.problem.types", "Design": "synth.model.design",
     "Evaluation": "synth.evaluation", "Solution": "synth.optimise.solution", "Check": "synth.checks",

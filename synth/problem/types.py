@@ -41,6 +41,9 @@ from synth.problem.values import shown
 class Problem:
     """A validated problem.
 
+    Construction validates every value (ranges, cross-section rules) and raises
+    :class:`~synth.errors.ProblemError` naming ``path`` and the key.
+
     Attributes
     ----------
     path : the file it came from (``"<dict>"``, ``"<text>"`` or ``"<python>"`` otherwise); errors name it
@@ -55,9 +58,6 @@ class Problem:
     tolerances : ``[tolerances]`` (synth export)
     sweep : ``[sweep]`` (synth sweep)
     extras : sections read by later commands, as tables
-
-    Construction validates every value (ranges, cross-section rules) and raises
-    :class:`~synth.errors.ProblemError` naming ``path`` and the key.
     """
 
     path: str
