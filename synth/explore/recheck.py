@@ -1,7 +1,8 @@
 """The dense re-check of a sweep point: the registry's checks and both objectives, without the curves.
 
 A sweep needs of each point what ``synth solve`` re-checks (every requirement of the registry on
-the dense grids, :func:`synth.requirements.evaluate_checks`) and the two objectives of the front,
+the dense grids, :func:`synth.requirements.evaluate_checks`, on the same number of points,
+:func:`synth.optimise.solve.dense_points`) and the two objectives of the front,
 the largest |force error| and the largest spring energy over the dense stroke grid: the objective
 measures of the registry (:data:`synth.requirements.MEASURES`) mapped over the same grid that
 :func:`synth.evaluate` uses, through one compiled function. The curves, figures and adjustment of
@@ -17,6 +18,7 @@ import casadi as ca
 import numpy as np
 
 from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector
+from synth.optimise.solve import dense_points
 from synth.requirements import DEFAULT, MEASURES, Context, Registry, evaluate_checks, grid
 
 #: The objectives of a sweep: column name -> (measure, absolute value).
@@ -67,7 +69,8 @@ def objectives(problem, design: Design, points: int) -> dict:
 
 
 def recheck(problem, design: Design, registry: Registry = DEFAULT) -> Recheck:
-    """The dense re-check of a design (``problem.solver.dense_points`` points)."""
+    """The dense re-check of a design, on as many points as ``synth solve``'s
+    (:func:`synth.optimise.solve.dense_points`: never the NLP's own samples)."""
     design = design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius)
-    points = problem.solver.dense_points
+    points = dense_points(problem)
     return Recheck(design, evaluate_checks(problem, design, points, registry), objectives(problem, design, points))

@@ -199,12 +199,20 @@ class LSMProgram:
         one_half = self.structure[-1]  # phi fixed at 0: the two spring halves coincide
 
         def values(fn, where, at_zero, halves):
+            if where == "point":
+                v = fn(design, None, ctx)
+                return [(None, e) for e in ((list(v)[:1] if one_half else list(v)) if halves else [v])]
+            # traced once as a function of the angle, then called (inlined) at each sample: building
+            # a program of many samples (a refinement's) costs the samples' rows, not a Python trace each
+            qs = ca.SX.sym("q")
+            v = fn(design, qs, ctx)
+            entries = (list(v)[:1] if one_half else list(v)) if halves else [v]
+            at = ca.Function("value_at", [qs, x, p], [ca.vertcat(*entries)])
+            half = ctx.q_H if where == "stroke" else ctx.window
             out = []
             for s in self._samples(where, at_zero):
-                q = None if s is None else s * (ctx.q_H if where == "stroke" else ctx.window)
-                v = fn(design, q, ctx)
-                entries = (list(v)[:1] if one_half else list(v)) if halves else [v]
-                out.extend((s, e) for e in entries)
+                column = at(s * half, x, p)
+                out.extend((s, column[k]) for k in range(len(entries)))
             return out
 
         extra, epi = [], {}

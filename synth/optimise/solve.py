@@ -1,6 +1,9 @@
 """Synthesis driver: multi-start, dense re-check with sample refinement, phase one.
 
-``solve(problem)`` is what ``synth solve`` and the sweeps call.
+``solve(problem)`` is what ``synth solve`` and the sweeps call. The dense re-check of both is
+:func:`dense_points` angles (never the NLP's own samples) with a close look between them
+(:func:`between_points`); :func:`estimate_seconds` and :func:`cost_note` say before a solve how
+long it may take.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from synth.optimise.solution import Solution
 from synth.optimise.variables import NAMES, VariableSet, variable_set
 from synth.problem.types import Problem
 from synth.report import fmt
-from synth.requirements import DEFAULT, Registry, grid
+from synth.requirements import DEFAULT, Context, Registry, grid
 
 _I = {name: i for i, name in enumerate(NAMES)}
 
@@ -147,36 +150,241 @@ def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None
     return _finish(problem, *_refine(problem, program, best, iterations), starts, len(ok), t0)
 
 
+# -- the dense re-check ----------------------------------------------------------------------
+#: Least points of the dense re-check, and its least number of points per NLP sample.
+MIN_DENSE_POINTS = 2001
+DENSE_PER_SAMPLE = 10
+
+
+def dense_points(problem: Problem) -> int:
+    """Points of the dense re-check of a solve or a sweep point (over the stroke, and as many over the
+    control window): ``max(dense_points, 2001, 10 x samples)``, made odd so that q = 0 is one of them.
+
+    The NLP constrains ``(samples + 1) // 2`` angles over 0..q_H and at most as many over the window,
+    so this grid puts at least 9 points strictly between any two neighbouring samples (a requirement
+    that dips between samples is seen, whatever ``[solver] dense_points`` says): a re-check on the
+    sample angles themselves, which the NLP holds by construction, cannot pass a design."""
+    s = problem.solver
+    return max(s.dense_points, MIN_DENSE_POINTS, DENSE_PER_SAMPLE * s.samples) | 1
+
+
+#: Angles of the close look between two dense points around a local worst value; most local worst
+#: values looked at per requirement.
+ZOOM_POINTS = 41
+ZOOM_PEAKS = 8
+
+
+def _excess(sense: str, values: np.ndarray, limit: float) -> np.ndarray:
+    """How far values lie beyond their limit (positive: violated), for the worst-sample senses."""
+    return {"<=": values - limit, ">=": limit - values, "|<=|": np.abs(values) - limit}[sense]
+
+
+def _target(problem: Problem, requirement, limit: float) -> float:
+    """What a refinement aims at: within the requirement's round-off of the limit itself (1 ppm of
+    it), or its check's allowance when that is smaller (a check allows round-off of its scale, which
+    for a small limit is far more than the limit's 1 ppm)."""
+    tol = requirement.tolerance(problem, limit)
+    return min(tol, requirement.rtol * abs(limit)) if limit else tol
+
+
+def _peaks(excess: np.ndarray) -> list:
+    """The dense points (row, index) around which a requirement may exceed its limit between the
+    points: local maxima of the excess (row by row) that a parabola through the neighbours could lift
+    above zero, twice over (a local maximum rises at most (2 b_j - b_j-1 - b_j+1) / 8 between its
+    neighbours); the ends count with their one neighbour. At most :data:`ZOOM_PEAKS`, the highest."""
+    out: list = []
+    n = excess.shape[1]
+    if n < 3:
+        return out
+    mid, left, right = excess[:, 1:-1], excess[:, :-2], excess[:, 2:]
+    lift = np.maximum(2 * mid - left - right, 0.0) / 4
+    peak = (mid >= left) & (mid >= right) & (mid + lift > 0)
+    rows, cols = np.nonzero(peak)
+    cand = [(float(mid[i, j] + lift[i, j]), int(i), int(j) + 1) for i, j in zip(rows, cols, strict=True)]
+    for end, nxt, nxt2 in ((0, 1, 2), (n - 1, n - 2, n - 3)):
+        e = excess[:, end]
+        lift_end = np.maximum(2 * excess[:, nxt] - e - excess[:, nxt2], 0.0) / 4
+        for i in np.flatnonzero((e >= excess[:, nxt]) & (e + lift_end > 0)):
+            cand.append((float(e[i] + lift_end[i]), int(i), end))
+    cand.sort(reverse=True)
+    return [(i, j) for _, i, j in cand[:ZOOM_PEAKS]]
+
+
+def between_points(problem: Problem, design: Design, checks, points: int, registry: Registry = DEFAULT) -> tuple:
+    """The checks with each sampled requirement's worst value between the dense points, and the angles
+    of every local violation found.
+
+    A requirement the NLP holds at its samples, re-checked on ``points`` angles, can still dip
+    between two of them (by up to its curvature times the spacing squared over 8, more than the
+    1 ppm round-off once a refinement has put samples on the dense points themselves). Around every
+    local worst value that could cross the limit between its neighbours (:func:`_peaks`) the
+    requirement is evaluated on :data:`ZOOM_POINTS` angles from one neighbour to the other; where
+    that finds a worse value than the dense grid, the check carries it and its angle. Worst-sample
+    requirements over the stroke and the control window only; the other checks are returned as
+    they are.
+
+    Returns (checks, {"stroke": [...], "window": [...]}): for each local excess over the limit beyond
+    what a refinement aims at (:func:`_target`), (the angle of its worst value (rad), the excess over
+    that target), for a refinement to treat all at once (a failure triggers it; then the excesses
+    within the check's round-off go too, so that the refined optimum holds its limits to 1 ppm)."""
+    from synth.requirements import _dense_values
+
+    design = design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius)
+    ctx = Context.of(problem)
+    by_name = {c.name: i for i, c in enumerate(checks)}
+    out = list(checks)
+    violations: dict[str, list] = {"stroke": [], "window": []}
+    active = [(r, limit) for r, limit in registry.active(problem)
+              if r.where in violations and r.sense != "==" and r.aggregate_for(problem) == "worst"
+              and r.name in by_name and checks[by_name[r.name]].value is not None]
+    for where in violations:
+        mine = [(r, limit) for r, limit in active if r.where == where]
+        if not mine:
+            continue
+        q = grid(problem, where, points)
+        values, slices = _dense_values(registry, where, design, ctx, q)
+        zooms = {}
+        for r, limit in mine:
+            a, b = slices[r.name]
+            zooms[r.name] = [np.linspace(q[max(j - 1, 0)], q[min(j + 1, q.size - 1)], ZOOM_POINTS)
+                             for _, j in _peaks(_excess(r.sense, values[a:b], limit))]
+        angles = [z for name in zooms for z in zooms[name]]
+        if not angles:
+            continue
+        qz = np.concatenate(angles)
+        zv, _ = _dense_values(registry, where, design, ctx, qz)
+        k = 0
+        for r, limit in mine:
+            a, b = slices[r.name]
+            target = _target(problem, r, limit)
+            for _ in zooms[r.name]:
+                ex = _excess(r.sense, zv[a:b, k:k + ZOOM_POINTS], limit)
+                i, j = np.unravel_index(int(np.argmax(ex)), ex.shape)
+                c = out[by_name[r.name]]
+                if ex[i, j] > target:
+                    violations[where].append((float(qz[k + j]), float(ex[i, j] / target)))
+                if ex[i, j] > _excess(r.sense, np.array([c.value]), limit)[0]:
+                    out[by_name[r.name]] = r.check(problem, float(zv[a + i, k + j]), at=float(qz[k + j]))
+                k += ZOOM_POINTS
+    return tuple(out), violations
+
+
+#: Most sub-intervals a refinement splits one sample interval into.
+MAX_SPLIT = 32
+
+
+def _refined(fractions: np.ndarray, violations) -> np.ndarray:
+    """The sample fractions with a refinement's: each violation's angle, and its sample interval
+    split into m = 2 sqrt(excess / target) equal parts (2 to :data:`MAX_SPLIT`): a dip between
+    samples shrinks with the square of their spacing, so the next solve holds the requirement over
+    the whole interval (to a quarter of the target) instead of moving the dip next to the one new
+    sample. ``violations``: (fraction of the half domain, excess / target)."""
+    fr = np.unique(np.asarray(fractions, float))
+    extra = []
+    for f, ratio in violations:
+        f = min(1.0, max(0.0, f))
+        i = min(max(int(np.searchsorted(fr, f)) - 1, 0), fr.size - 2)
+        m = int(min(MAX_SPLIT, max(2, math.ceil(2 * math.sqrt(ratio)))))
+        extra.append(f)
+        extra.extend(np.linspace(fr[i], fr[i + 1], m + 1)[1:-1])
+    out = np.sort(np.concatenate([fr, extra]))
+    return out[np.concatenate([[True], np.diff(out) > 1e-9])]
+
+
+# -- the cost of a solve ------------------------------------------------------------------------
+#: Seconds of the parts of a solve on the reference machine (2 cores, gcc -O0 libraries), fitted to
+#: measurements at 31..501 samples: one IPOPT start at S samples, building a program of S samples in
+#: CasADi's virtual machine (each refinement does), compiling one to C (once per structure; cached),
+#: and the dense re-check per point.
+START_S = (0.02, 1.1e-4)  # a + b S^1.5
+BUILD_S = (0.1, 2.5e-5)  # a + b S^2
+COMPILE_S = (3.0, 6e-3)  # a + b S^1.5
+RECHECK_S_PER_POINT = 1.4e-5
+#: Above this estimate, say how long a solve will take before starting it.
+NOTE_SECONDS = 30.0
+
+
+def estimate_seconds(problem: Problem, compile: bool = False) -> float:
+    """An upper estimate of the wall time of :func:`solve` (the reference machine, an idle core): every
+    start of the multistart, the dense re-check (:func:`dense_points`) once and after every
+    refinement, and ``max_refinements`` refinements, each building a program with half as many samples
+    again and re-solving; with ``compile``, compiling the program to C (a structure not yet in the
+    cache). Phase one (no start converges) and the suggestions of ``synth solve`` come on top."""
+    s = problem.solver
+    n = s.samples
+    start = START_S[0] + START_S[1] * n**1.5
+    refined = 1.5 * n
+    recheck = RECHECK_S_PER_POINT * dense_points(problem)
+    seconds = s.multistart * start + (1 + s.max_refinements) * recheck
+    seconds += s.max_refinements * (BUILD_S[0] + BUILD_S[1] * refined**2 + START_S[0] + START_S[1] * refined**1.5)
+    if compile:
+        seconds += COMPILE_S[0] + COMPILE_S[1] * n**1.5
+    return float(seconds)
+
+
+def cost_note(problem: Problem, compile: bool = False) -> str | None:
+    """The line to show before a solve estimated above :data:`NOTE_SECONDS`, else None."""
+    seconds = estimate_seconds(problem, compile)
+    if seconds <= NOTE_SECONDS:
+        return None
+    s = problem.solver
+    return (f"this solve will take up to about {max(1, round(seconds / 60))} min ({s.multistart} starts at "
+            f"{s.samples} samples, {dense_points(problem)} dense points, up to {s.max_refinements} refinements); "
+            "fewer [solver] samples, multistart or dense_points make it faster")
+
+
 def _evaluate(problem, program, raw):
-    return evaluate(problem, program.design(raw["design_si"], problem), points=problem.solver.dense_points,
+    return evaluate(problem, program.design(raw["design_si"], problem), points=dense_points(problem),
                     registry=program.registry)
 
 
 def _refine(problem, program, best, iterations, evaluator=None):
-    """Dense re-check; where a requirement fails between samples, add the worst angles and re-solve.
+    """Dense re-check (:func:`dense_points`, with the close look of :func:`between_points`); where a
+    requirement fails between samples, add the worst angles (their sample intervals split) and
+    re-solve, until no excess over the limits' 1 ppm is left (:func:`_target`) or ``max_refinements``
+    rounds are done (a later round that fails gives back the last that passed).
 
     ``evaluator(problem, program, raw)`` gives the dense re-check (anything with ``checks``; default:
     the full evaluation). Returns (program, best raw result, its dense re-check, refinements,
     iterations)."""
+    import dataclasses
+
     evaluator = evaluator or _evaluate
     refinements = 0
     q_h, w = problem.requirements.stroke, problem.requirements.control_window
+    points = dense_points(problem)
+    passing = None  # the last round that passed (a later one, aiming below round-off, may not)
+
+    def done():
+        kept = passing if failed and passing is not None else (program, best, ev)
+        return (*kept, refinements, iterations)
+
     while True:
         ev = evaluator(problem, program, best)
+        checks, between = between_points(problem, ev.design, ev.checks, points, program.registry)
+        ev = dataclasses.replace(ev, checks=checks)
         failed = [c for c in ev.checks if not c.passed]
-        if not failed or refinements == problem.solver.max_refinements:
-            return program, best, ev, refinements, iterations
-        extra_s = [abs(c.at) / q_h for c in failed if c.where == "stroke" and c.at is not None]
-        extra_w = [abs(c.at) / w for c in failed if c.where == "window" and c.at is not None]
-        if not extra_s and not extra_w:
-            return program, best, ev, refinements, iterations
-        refined = LSMProgram(problem, np.concatenate([program.stroke_fractions, extra_s]),
-                             np.concatenate([program.window_fractions, extra_w]), registry=program.registry)
+        if not failed:
+            passing = program, best, ev
+        # a failure starts the refinement; once started, it goes on while an excess within round-off is left
+        if refinements == problem.solver.max_refinements or not (failed or (refinements and any(between.values()))):
+            return done()
+        for c in failed:  # the worst of each failure too (the close look keeps only the highest peaks)
+            if c.where in between and c.at is not None:
+                excess = _excess(c.sense, np.array([c.value]), c.limit)[0]
+                target = _target(problem, program.registry[c.name], c.limit)
+                between[c.where].append((c.at, excess / max(target, 1e-300)))
+        if not between["stroke"] and not between["window"]:
+            return done()
+        refined = LSMProgram(problem,
+                             _refined(program.stroke_fractions, [(abs(a) / q_h, x) for a, x in between["stroke"]]),
+                             _refined(program.window_fractions, [(abs(a) / w, x) for a, x in between["window"]]),
+                             registry=program.registry)
         new = refined.solve(best["design_si"], problem)
         iterations += new["iterations"]
         refinements += 1
         if not new["success"]:
-            return program, best, ev, refinements, iterations
+            return done()
         program, best = refined, new
 
 

@@ -5,11 +5,21 @@ A key's ``kind`` is a units kind of :mod:`synth.units` (values with units, or SI
 loader (``"stiffness"``, ``"damping"``, ``"friction"``, ``"decibel"``, ``"any"``, ``"variable"``).
 ``lo``/``hi`` bound the SI value (``lo_open``: strictly above ``lo``); the validator applies them to
 problems built in Python too.
+
+The defaults written here are the only ones: the section dataclasses (:mod:`synth.problem.sections`)
+and the reader take theirs from :data:`SECTIONS` and :data:`SCENARIO_KEYS`, and a scenario's defaults
+that depend on its kind from :func:`scenario_defaults`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from synth.units import KINDS
+
+#: The units kind (of :data:`synth.units.KINDS`) the SI value of a special reader is held in: a
+#: stiffness bound per angle of the sling force, damping rotational, Coulomb friction a torque.
+HELD_AS = {"stiffness": "force_stiffness", "damping": "rotational_damping", "friction": "torque"}
 
 
 @dataclass(frozen=True)
@@ -45,6 +55,18 @@ class Key:
             return f"<= {self.hi:g}"
         return ""
 
+    @property
+    def units_kind(self) -> str | None:
+        """The units kind of the SI value (a special reader's as :data:`HELD_AS`), None for a value
+        without one (a string, a whole number, a plain float, a table)."""
+        kind = HELD_AS.get(self.kind, self.kind)
+        return kind if kind in KINDS else None
+
+    def si_unit(self, none: str = "1") -> str:
+        """The SI unit of the value (:data:`synth.units.KINDS`), ``none`` for a value without one."""
+        kind = self.units_kind
+        return KINDS[kind].si if kind is not None else none
+
     def admits(self, value) -> bool:
         """True when a number lies in the range."""
         if self.lo is not None and (value <= self.lo if self.lo_open else value < self.lo):
@@ -75,6 +97,11 @@ DESIGN_PARAMETERS = {
     "L_tor": "length",
     "phi": "angle",
 }
+
+#: The SI unit of each field of a :class:`synth.model.design.Design` (the ten parameters, the spring
+#: count and the reel radius R).
+DESIGN_UNITS = {**{name: KINDS[kind].si for name, kind in DESIGN_PARAMETERS.items()}, "n_springs": "1",
+                "R": KINDS["length"].si}
 
 #: Most points of the dense re-check (2e5 points take a few seconds per evaluation).
 MAX_POINTS = 200_001
@@ -124,11 +151,11 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "force_error_max": positive("force", doc="epsilon cap on the force error measure"),
     },
     "solver": {
-        "samples": Key("int", False, 61, "stroke points of the NLP", 3, 501),
+        "samples": Key("int", False, 61, "stroke points of the NLP", 3, 201),
         "multistart": Key("int", False, 8, "number of starts", 1, 100),
         "seed": Key("int", False, 0, "seed of the Latin hypercube of starts", 0, 2**32 - 1),
         "dense_points": Key("int", False, 2001, "points of the dense re-check", 11, MAX_POINTS),
-        "max_refinements": Key("int", False, 3, "rounds of sample refinement", 0, 20),
+        "max_refinements": Key("int", False, 3, "rounds of sample refinement", 0, 10),
         "tolerance": Key("float", False, 1e-9, "IPOPT tol", 0.0, 1e-2, True),
     },
 }
@@ -177,7 +204,45 @@ SECTIONS["controller"] = {
     "correction_pole_time": positive("time", False, 0.8, "tau_p (Eq. 62)"),
     "enabled": Key("bool", False, True),
 }
-SCENARIO_KINDS = ("fixed_end", "impulse", "sine_velocity", "step", "motion_csv", "payload", "excitation_grid")
+#: The simulated time of a scenario of each kind that gives no ``duration``, s (None: its periods,
+#: (settle_cycles + cycles) / frequency); the kinds in order.
+SCENARIO_DURATION = {"fixed_end": 5.0, "impulse": 5.0, "sine_velocity": None, "step": 3.0, "motion_csv": None,
+                     "payload": 10.0, "excitation_grid": None}
+SCENARIO_KINDS = tuple(SCENARIO_DURATION)
+#: The ``amplitude`` of a kind that gives none, SI: sine_velocity's velocity (m/s), step's length (m).
+SCENARIO_AMPLITUDE = {"sine_velocity": 17.3e-3, "step": 5e-3}
+
+
+def scenario_defaults(kind, duration=None, settle=None, controller=None, amplitude=None, frequency=1.0, cycles=10,
+                      settle_cycles=3) -> dict:
+    """``duration``, ``settle``, ``controller`` and ``amplitude`` of a ``[[scenarios]]`` table of ``kind``: each as
+    given, or (None) its default by kind: the duration of :data:`SCENARIO_DURATION` (else the periods at
+    ``frequency``), a settle of ``settle_cycles`` periods for sine_velocity and of a fifth of the duration (at
+    most 1 s) for the others, the loop closed but for an impulse, the amplitude of :data:`SCENARIO_AMPLITUDE`.
+    Values that cannot make a default (an unknown kind, a frequency that is not positive) leave it None, for
+    the validation to refuse them."""
+    known = isinstance(kind, str) and kind in SCENARIO_DURATION
+    periodic = _positive(frequency) and all(_positive(c, 0) for c in (cycles, settle_cycles))
+    if duration is None and known:
+        duration = SCENARIO_DURATION[kind] or ((settle_cycles + cycles) / frequency if periodic else None)
+    if settle is None and known:
+        if kind == "sine_velocity":
+            settle = settle_cycles / frequency if periodic else None
+        elif _positive(duration, float("-inf")):
+            settle = min(1.0, 0.2 * duration)
+    if controller is None and known:
+        controller = kind != "impulse"
+    if amplitude is None and known:
+        amplitude = SCENARIO_AMPLITUDE.get(kind)
+    return {"duration": duration, "settle": settle, "controller": controller, "amplitude": amplitude}
+
+
+def _positive(value, least=None) -> bool:
+    """A real number above 0 (or, given ``least``, at least that)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    return value >= least if least is not None else value > 0
+
 #: Largest number of servo periods one scenario may simulate (all cells of a grid together), and all
 #: scenarios of a problem together.
 MAX_STEPS = 10_000_000
@@ -209,8 +274,8 @@ SCENARIO_KEYS = {
     "external_frequency": positive("frequency", False, 1.0, "payload: walking-pattern frequency"),
     "file": Key("str", False, None, "motion_csv: CSV with time (s) and position (m) columns"),
     "frequencies": Key("list", False, [0.5, 1.0, 2.0, 3.0, 4.0, 5.0], "excitation_grid, Hz"),
-    "amplitudes": Key("list", False, ["3.5 mm/s", "7 mm/s", "10.4 mm/s", "13.8 mm/s", "17.3 mm/s"],
-                      "excitation_grid velocity amplitudes"),
+    "amplitudes": Key("list", False, [mm_s * 1e-3 for mm_s in (3.5, 7.0, 10.4, 13.8, 17.3)],
+                      "excitation_grid velocity amplitudes (default 3.5 to 17.3 mm/s)"),
     "cycles": Key("int", False, 10, "periods analysed per frequency", 1, 10_000),
     "settle_cycles": Key("int", False, 3, "periods discarded per frequency", 0, 10_000),
     "coulomb": Key("bool", False, True, "false: Coulomb friction off in this scenario"),
