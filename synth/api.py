@@ -18,31 +18,18 @@ The command line calls these same functions and shows an argument as its option 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import os
+from pathlib import Path
 
-from synth.errors import ProblemError
-
-#: The "file" an error in an argument of a call names (the key is the argument).
-ARGUMENT = "<python>"
-#: What errors of the modules below still call the command line's options, as arguments here.
-_BELOW = {"--out": "out", "--scheduler": "scheduler"}
-#: The band a calibration may fit, Hz: LOW at least BAND_HZ[0], HIGH at most BAND_HZ[1] and at least 2 LOW.
-BAND_HZ = (0.01, 1000.0)
+from synth.errors import ARGUMENT, ProblemError
+from synth.manufacture import DEFAULT_MATERIAL, FORMATS, check_formats, check_material, problem_of
 
 
 def _argument(name, expected, found) -> ProblemError:
     return ProblemError(ARGUMENT, name, expected, found)
-
-
-def _as_argument(err: ProblemError) -> ProblemError:
-    """An error of a module below that names the command line (``<command line>: --out``) as this API
-    names it (``<python>: out``); any other error as it is."""
-    if err.file != "<command line>":
-        return err
-    expected = err.expected.replace("--force", "force=True")
-    return ProblemError(ARGUMENT, _BELOW.get(err.key, err.key), expected, err.found)
 
 
 def load(source):
@@ -187,20 +174,9 @@ def design_for(problem, note=None):
 def scenarios_of(problem, scenarios=None) -> tuple:
     """The scenarios a simulation runs: the problem's (or the default ones), all or those named in
     ``scenarios`` (a list of names; a name it lacks is a ProblemError naming ``scenarios``)."""
-    from synth.dynamics.simulate import DEFAULT_SCENARIOS
+    from synth.dynamics.simulate import scenarios_of as _scenarios_of
 
-    problem = load(problem)
-    known = tuple(problem.scenarios or DEFAULT_SCENARIOS)
-    if not scenarios:
-        return known
-    if isinstance(scenarios, (str, bytes)) or not hasattr(scenarios, "__iter__"):
-        raise _argument("scenarios", "a list of scenario names, or None for all", repr(scenarios)[:80])
-    names = {s.name for s in known}
-    for n in scenarios:
-        if not isinstance(n, str) or n not in names:
-            raise _argument("scenarios", f"one of {', '.join(sorted(names))} (the scenarios of {problem.path})",
-                            repr(n)[:80])
-    return tuple(s for s in known if s.name in set(scenarios))
+    return _scenarios_of(load(problem), scenarios)
 
 
 def _each(on_result, progress):
@@ -270,23 +246,6 @@ def tune(problem, design=None, seed: int = 0, objective: str = "crossover", prog
                  progress=_started(progress))
 
 
-def _band(band_hz):
-    """The band of a calibration, (low, high) in Hz, by the one rule: finite, BAND_HZ[0] <= low,
-    high <= BAND_HZ[1], high at least twice low."""
-    if band_hz is None:
-        return None
-    try:
-        if isinstance(band_hz, (str, bytes)):
-            raise TypeError
-        low, high = (float(x) for x in band_hz)
-    except (TypeError, ValueError):
-        raise _argument("band_hz", "two frequencies (low, high) in Hz", repr(band_hz)[:80]) from None
-    lo, hi = BAND_HZ
-    if not (math.isfinite(low) and math.isfinite(high) and lo <= low and high <= hi and high >= 2 * low):
-        raise _argument("band_hz", f"{lo:g} Hz <= low, high <= {hi:g} Hz, high at least 2 low", f"{low:g}, {high:g}")
-    return low, high
-
-
 def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=None):
     """``[dynamics]`` fitted to the identified ``[plant]`` (or to frequency-response ``data``): a Calibration,
     whose ``problem`` is the calibrated problem.
@@ -295,31 +254,22 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
     range for data); 0.01 Hz <= low, high <= 1000 Hz, high at least twice low.
     """
     from synth.frequency.calibrate import calibrate as _calibrate
+    from synth.frequency.calibrate import check_arguments
 
     problem = load(problem)
-    if problem.dynamics is None:
-        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to calibrate", "nothing")
-    if data is None and problem.plant is None:
-        raise ProblemError(problem.path, "[plant]", "an identified [plant] to fit (or data=...)", "nothing")
-    band_hz = _band(band_hz)
+    band_hz = check_arguments(problem, data, band_hz)
     design = _checked_design(problem, design)
     if design is None:
         design = design_for(problem, note)[0]
     return _calibrate(problem, design, data=data, errors=errors, band_hz=band_hz, note=note)
 
 
-def _orders(zeros, poles) -> None:
-    if not (_whole(zeros) and _whole(poles) and 0 <= zeros <= poles and 1 <= poles <= 12):
-        raise _argument("zeros/poles", "0 <= zeros <= poles and 1 <= poles <= 12",
-                        f"{str(zeros)[:20]} zeros, {str(poles)[:20]} poles")
-
-
 def identify_data(data, zeros: int, poles: int) -> tuple:
     """The frequency response :func:`identify` fits, read and checked for the orders: (frequencies in Hz,
     complex response) of a CSV path (errors name the file) or of a pair."""
-    from synth.frequency.identify import check_response, read_frequency_response
+    from synth.frequency.identify import check_orders, check_response, read_frequency_response
 
-    _orders(zeros, poles)
+    check_orders(zeros, poles)
     if isinstance(data, (str, os.PathLike)):
         return check_response(*read_frequency_response(data), zeros, poles, str(data))
     try:
@@ -376,43 +326,37 @@ def swept_sine(problem, design=None, fmin_hz: float = 0.1, fmax_hz: float = 15.0
     return virtual_sweep(problem, design, freqs, math.radians(amplitude_deg), cycles=int(cycles), coulomb=coulomb)
 
 
-def export(solution, formats=("md", "csv", "json", "xlsx", "pdf"), out=None, catalogue=None,
-           material: str = "EN10270-1-SH", verify: bool = True, write: bool = True, simulate: bool = True,
-           force: bool = False, root=None):
+def export(solution, formats=FORMATS, out=None, catalogue=None, material: str = DEFAULT_MATERIAL, verify: bool = True,
+           write: bool = True, simulate: bool = True, force: bool = False, root=None):
     """The buildable design of a solved problem and its parameter sheets: an ExportResult.
 
-    ``solution`` is a solution.json (or a Problem whose [design] is the optimum); ``formats`` any of
-    md, csv, json, xlsx, pdf (a list, or one comma-separated string); ``out`` the sheet's folder
+    ``solution`` is a solution.json (or a Problem whose [design] is the optimum, or a Solution); ``formats``
+    any of md, csv, json, xlsx, pdf (a list, or one comma-separated string); ``out`` the sheet's folder
     (default results/<name>/export), ``root`` the results root it lies in (checked like ``out``);
     ``force=True`` writes into a folder synth did not make; ``write=False`` computes the sheet without
     files; ``verify`` re-verifies when the problem has dynamics, with the scenarios unless
-    ``simulate=False``.
+    ``simulate=False``. The files are those of :func:`synth.outputs.write_export`.
     """
-    from synth.manufacture import FORMATS
     from synth.manufacture import export as _export
-    from synth.materials import SPRING_WIRES
 
-    if isinstance(formats, str):
-        formats = [f.strip() for f in formats.split(",") if f.strip()]
-    try:
-        formats = tuple(formats)
-    except TypeError:
-        formats = (formats,)
-    bad = [str(f)[:20] for f in formats if f not in FORMATS]
-    if bad or not formats:
-        raise _argument("formats", f"one or more of {', '.join(FORMATS)}",
-                        ", ".join(bad) or "nothing")
-    if not isinstance(material, str) or material not in SPRING_WIRES:
-        raise _argument("material", f"one of {', '.join(SPRING_WIRES)}", repr(material)[:80])
+    formats = check_formats(formats)
+    check_material(material)
     for name, value in (("verify", verify), ("write", write), ("simulate", simulate), ("force", force)):
         _flag(name, value)
-    try:
-        return _export(solution, formats=formats, out=out, catalogue=catalogue, material=material, verify=verify,
-                       simulate=simulate, force=force, write=write, root=root)
-    except ProblemError as err:
-        if err.file != "<command line>":
-            raise
-        raise _as_argument(err) from None
+    problem = problem_of(solution)
+    if not write:
+        return _export(problem, catalogue=catalogue, material=material, verify=verify, simulate=simulate)
+    from synth.io import Output, check_name
+    from synth.outputs import commit, write_export
+
+    if out is None:
+        root = Path("results") / check_name(problem.name, problem.path, "problem.name")
+        out = root / "export"
+    output = Output(Path(out), force=force, root=root)  # checked before any work, written only at the end
+    result = _export(problem, catalogue=catalogue, material=material, verify=verify, simulate=simulate)
+    files = {}
+    folder = commit(output, lambda: files.update(write_export(output, result, formats)))
+    return dataclasses.replace(result, files=files, folder=folder)
 
 
 def plan_sweep(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None,
@@ -420,18 +364,9 @@ def plan_sweep(problem, vary=None, front=None, front_range=None, chain=None, wor
     """The plan of a sweep (:func:`sweep`'s arguments), every point checked before anything is solved:
     ``plan.total`` tasks, ``plan.spec`` the sweep, ``plan.problem``. Run it with :func:`run_sweep`."""
     from synth.explore import plan_for, spec_for
-    from synth.problem.axes import Axis, parse_axis
 
     problem = load(problem)
     registry = _registry(registry)
-    if vary is not None and not isinstance(vary, dict):
-        items = [vary] if isinstance(vary, str) else vary
-        if not isinstance(items, (list, tuple)):
-            raise _argument("vary", "a dict {name: values} or a list of 'NAME=START:STOP:COUNT' strings",
-                            type(vary).__name__)
-        vary = [v if isinstance(v, Axis) else parse_axis(v, ARGUMENT, "vary") for v in items]
-    if front is not None and not front and not (vary if vary is not None else problem.sweep.vary):
-        raise _argument("front", "something to sweep: vary=... or front=N >= 1", f"front {front} and no axis")
     given = {"front": front, "front_range": front_range, "chain": chain, "workers": workers, "scheduler": scheduler}
     try:
         spec = spec_for(problem, vary, front, front_range, chain, workers, scheduler)
@@ -454,13 +389,8 @@ def run_sweep(plan, store=None, root=None, progress=None, client=None):
     if not isinstance(plan, Plan):
         raise _argument("plan", "the plan of synth.api.plan_sweep", type(plan).__name__)
     _started(progress)
-    try:
-        return run(plan.problem, plan.spec, plan.registry, store=store, progress=progress, client=client, plan=plan,
-                   root=root)
-    except ProblemError as err:
-        if err.file != "<command line>":
-            raise
-        raise _as_argument(err) from None
+    return run(plan.problem, plan.spec, plan.registry, store=store, progress=progress, client=client, plan=plan,
+               root=root)
 
 
 def sweep(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None, client=None,

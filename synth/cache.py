@@ -91,3 +91,13 @@ def private_folder(parent: Path, name: str) -> Path:
         _note(f"{path} is not a folder of this user that only this user can write")
         raise PermissionError(f"{path} is not private to this user (owner and mode 0700 needed)")
     return path
+
+
+def write_private(path: Path, text: str) -> None:
+    """Write a cache file atomically: ``text`` into a new file of this user alone (mode 0600, never opened
+    through a link) beside ``path``, renamed onto it. Raises OSError when it cannot be written."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)

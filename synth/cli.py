@@ -23,6 +23,7 @@ from typing import Any
 
 import synth.api as api
 from synth.errors import InfeasibleError, ProblemError, SolverFailure, SynthError
+from synth.outputs import commit as _commit
 
 EXIT_CODES = """exit codes:
   0  success          1  a requirement or check failed          2  bad input, or results that cannot be written
@@ -40,7 +41,8 @@ FLAGS = {"band_hz": "--band", "data": "--data", "errors": "--errors", "zeros": "
 #: How the library's messages mention an argument, and how the command line says it.
 MENTIONS = {'objective="grid"': "--objective grid", "skip_simulation=True": "--skip-simulation",
             "force=True": "--force", "data=...": "--data CSV", "vary=...": "--vary NAME=START:STOP:COUNT",
-            "front=N": "--front N"}
+            "front=N": "--front N", "catalogue=CSV": "--catalogue CSV", "material=...": "--material NAME",
+            "scheduler=...": "--scheduler ADDRESS"}
 #: The exit code of each status of a solve.
 SOLVE_EXIT = {"optimal": 0, "infeasible": InfeasibleError.exit_code, "failed": SolverFailure.exit_code}
 
@@ -66,15 +68,24 @@ def _flag_key(key):
     return "; ".join(parts)
 
 
-def on_command_line(err: ProblemError) -> ProblemError:
-    """The library's error as the command line shows it: an argument (file ``<python>``) as its option,
-    a mention such as ``skip_simulation=True`` as ``--skip-simulation``; anything else unchanged."""
-    file, key, expected = err.file, err.key, err.expected
-    if file == api.ARGUMENT:
-        file, key = "<command line>", _flag_key(key)
-    if isinstance(expected, str):
+def _mentions(text):
+    """A message with each mention of an argument (``skip_simulation=True``) said as its option."""
+    if isinstance(text, str):
         for said, option in MENTIONS.items():
-            expected = expected.replace(said, option)
+            text = text.replace(said, option)
+    return text
+
+
+def on_command_line(err: SynthError) -> SynthError:
+    """The library's error as the command line shows it: an argument (file ``<python>``) as its option,
+    a key that is an argument (``errors`` of a CSV file's error) as its option, a mention such as
+    ``skip_simulation=True`` as ``--skip-simulation``; anything else unchanged."""
+    if not isinstance(err, ProblemError):
+        message = _mentions(str(err))
+        return err if message == str(err) else type(err)(message)
+    file, key, expected = err.file, _flag_key(err.key), _mentions(err.expected)
+    if file == api.ARGUMENT:
+        file = "<command line>"
     if (file, key, expected) == (err.file, err.key, err.expected):
         return err
     return ProblemError(file, key, expected, err.found)
@@ -201,16 +212,6 @@ def runner(sub: str | None, read=_read_problem):
                 return _exit_code(err, args, args.json)
         return cmd
     return wrap
-
-
-def _commit(out, write):
-    """Write into the staged folder and swap it in; on any failure the previous result stays."""
-    try:
-        write()
-    except BaseException:
-        out.abort()
-        raise
-    return out.commit()
 
 
 # -- the commands ---------------------------------------------------------------------------------
@@ -352,9 +353,13 @@ def cmd_calibrate(run, args) -> int:
 
 @runner("export")
 def cmd_export(run, args) -> int:
-    result = api.export(run.problem, formats=args.format, out=run.target(), catalogue=args.catalogue,
-                        material=args.material, simulate=not args.skip_simulation, force=args.force, root=run.root)
-    run.emit(result.sheet, result.report())
+    from synth.outputs import write_export
+
+    out = run.output()
+    result = api.export(run.problem, formats=args.format, catalogue=args.catalogue, material=args.material,
+                        simulate=not args.skip_simulation, write=False)
+    _commit(out, lambda: write_export(out, result, args.format))
+    run.emit(result.sheet, result.report(), out)
     return 0 if result.passed else 1
 
 
@@ -508,10 +513,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--zeros", type=int, required=True, help="numerator degree")
     p.add_argument("--poles", type=int, required=True, help="denominator degree (1 to 12)")
     p = command("export", cmd_export, "a solution.json of synth solve (or a file whose [design] is the optimum)")
-    p.add_argument("--format", default="md,csv,json,xlsx,pdf", help="comma-separated: md,csv,json,xlsx,pdf "
+    p.add_argument("--format", default=",".join(api.FORMATS), help=f"comma-separated: {','.join(api.FORMATS)} "
                    "(default: %(default)s)")
     p.add_argument("--catalogue", metavar="CSV", help="choose the spring from a catalogue (problems/catalogues/)")
-    p.add_argument("--material", default="EN10270-1-SH", help="spring wire of a designed spring (default: %(default)s)")
+    p.add_argument("--material", default=api.DEFAULT_MATERIAL,
+                   help="spring wire of a designed spring (default: %(default)s)")
     p.add_argument("--skip-simulation", action="store_true", help="verify: only the bandwidth check")
     p = command("sweep", cmd_sweep)
     p.add_argument("--vary", action="append", metavar="NAME=START:STOP:COUNT",
@@ -543,9 +549,8 @@ def _exit_code(err: BaseException, args, as_json: bool) -> int:
     written, 130 for Ctrl-C, 4 for a bug (SYNTH_DEBUG=1 raises it with its traceback)."""
     if isinstance(err, SystemExit):  # --help, --version
         return int(err.code or 0)
-    if isinstance(err, ProblemError):
-        err = on_command_line(err)
     if isinstance(err, SynthError):
+        err = on_command_line(err)
         return _fail(str(err), getattr(err, "file", None), getattr(err, "key", None), err.exit_code, as_json)
     if isinstance(err, OSError):
         where = err.filename or "the results folder"

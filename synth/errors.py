@@ -6,6 +6,10 @@ Exit codes: 0 success, 1 a check failed, 2 bad input (:class:`ProblemError`),
 
 from __future__ import annotations
 
+#: The "file" an error in an argument of a call names (its key is the argument, e.g. ``band_hz``); the
+#: command line shows such an error with the argument's option (``<command line>: --band``).
+ARGUMENT = "<python>"
+
 
 class SynthError(Exception):
     """Base class of the errors a user can act on."""
@@ -19,7 +23,7 @@ class ProblemError(SynthError):
     Parameters
     ----------
     file : str
-        The file the error is in (or ``"<command line>"``).
+        The file the error is in (or :data:`ARGUMENT` for an argument of a call).
     key : str or None
         The dotted key, for example ``"requirements.stroke"``; None for the whole file.
     expected : str

@@ -15,8 +15,9 @@ import numpy as np
 from synth.checks import checks_table
 from synth.model import lsm, torsion_bar
 from synth.model.design import Design
+from synth.problem.schema import DESIGN_UNITS
 from synth.problem.types import Problem
-from synth.report import DESIGN_UNITS, fmt, table
+from synth.report import fmt, table
 from synth.requirements import DEFAULT, Registry, evaluate_checks, grid
 
 #: Default number of points of the dense grids.

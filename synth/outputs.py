@@ -10,6 +10,17 @@ from __future__ import annotations
 MAX_TRACE_ROWS = 200_000
 
 
+def commit(out, write):
+    """``write()`` into the staged folder ``out`` and swap it in (returns its path); on any failure the
+    staged files are dropped and the previous result stays."""
+    try:
+        write()
+    except BaseException:
+        out.abort()
+        raise
+    return out.commit()
+
+
 def write_evaluation(out, evaluation, plots: bool = True) -> None:
     """evaluation.json (the --json object), evaluation.md (the report), the figures."""
     out.write_json("evaluation.json", evaluation.to_json())
@@ -167,6 +178,24 @@ def write_sweep(out, result, plots: bool = True) -> None:
                                                        f"{problem.name}: max force error against spring energy"))
         for ax in result.plan.axes:
             out.write_figure(f"influence_{ax.name}.png", influence_figure(df, ax.key, f"{problem.name}: {ax.key}"))
+
+
+def write_export(out, result, formats=None) -> dict:
+    """sheet.<format> for each of ``formats`` (default all: md, csv, json, xlsx, pdf; a list or a comma-separated
+    string) of an ExportResult's parameter sheet; returns format -> the file's path in ``out.target``."""
+    from synth.manufacture import FORMATS, check_formats
+    from synth.manufacture.pdf import write_pdf
+    from synth.manufacture.writers import markdown, write_csv, write_json, write_xlsx
+
+    sheet = result.sheet
+    makers = {"json": lambda: write_json(sheet), "md": lambda: markdown(sheet).encode("utf-8"),
+              "csv": lambda: write_csv(sheet), "xlsx": lambda: write_xlsx(sheet),
+              "pdf": lambda: write_pdf(sheet, result.tolerance.samples)}
+    files = {}
+    for f in check_formats(FORMATS if formats is None else formats):
+        out.write_bytes(f"sheet.{f}", makers[f]())
+        files[f] = out.target / f"sheet.{f}"
+    return files
 
 
 def sweep_summary(result, folder) -> dict:

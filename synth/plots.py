@@ -1,7 +1,8 @@
 """Figures of the static analysis, one function per figure, labelled with units.
 
 Angles are shown in degrees, forces in N, energies in J. Every function returns a
-matplotlib Figure; :func:`write_evaluation_plots` saves them as PNG.
+matplotlib Figure; :mod:`synth.outputs` saves them as PNG (:data:`EVALUATION_PLOTS` names the
+evaluation's files).
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from synth.io import save_figure  # noqa: E402
 from synth.model import lsm  # noqa: E402
 
 
@@ -63,6 +63,15 @@ def energies(evaluation):
     return fig
 
 
+def _force_axes(ax, title: str) -> None:
+    """Labels, grid and legend of a figure of sling-force curves over the LSM angle."""
+    ax.set_xlabel("LSM angle q (deg)")
+    ax.set_ylabel("sling force F (N)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
 def force_settings(evaluation, count: int = 5):
     """Force curves for several pre-twists q_st between the min and design settings (Fig. 10)."""
     ev, d = evaluation, evaluation.design
@@ -71,11 +80,7 @@ def force_settings(evaluation, count: int = 5):
     for q_st in np.linspace(ev.adjustment["q_st_for_min"], ev.adjustment["q_st_for_design"], count):
         f = lsm.curves(d.replace(q_st=float(q_st)), q)["force"]
         ax.plot(np.degrees(q), f, label=f"q_st = {np.degrees(q_st):.1f}° (F_st = {d.T_prime * q_st / d.R:.0f} N)")
-    ax.set_xlabel("LSM angle q (deg)")
-    ax.set_ylabel("sling force F (N)")
-    ax.set_title(f"{ev.problem.name}: force settings by pre-twist (FE unchanged)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    _force_axes(ax, f"{ev.problem.name}: force settings by pre-twist (FE unchanged)")
     return fig
 
 
@@ -92,11 +97,7 @@ def installed_lengths(evaluation):
         c = lsm.curves(dd, q)
         k0 = float(lsm.stiffness(dd, 0.0)) * np.pi / 180
         ax.plot(np.degrees(q), c["force"], label=f"l_st = {l_st * 1e3:.2f} mm (K(0) = {k0:+.3f} N/deg)")
-    ax.set_xlabel("LSM angle q (deg)")
-    ax.set_ylabel("sling force F (N)")
-    ax.set_title(f"{ev.problem.name}: force by installed spring length")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    _force_axes(ax, f"{ev.problem.name}: force by installed spring length")
     return fig
 
 
@@ -106,13 +107,6 @@ EVALUATION_PLOTS = {
     "force_settings.png": force_settings,
     "installed_lengths.png": installed_lengths,
 }
-
-
-def write_evaluation_plots(evaluation, folder) -> list:
-    """Save the evaluation figures into ``folder``; returns the paths."""
-    from pathlib import Path
-
-    return [save_figure(make(evaluation), Path(folder) / name) for name, make in EVALUATION_PLOTS.items()]
 
 
 def scenario_figure(result, problem):
@@ -162,19 +156,6 @@ def excitation_grid_figure(result, problem):
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     return fig
-
-
-def write_simulation_plots(simulation, folder) -> list:
-    """One PNG per scenario, plus the grid figure for excitation grids."""
-    from pathlib import Path
-
-    paths = []
-    for r in simulation.results:
-        if r.grid:
-            paths.append(save_figure(excitation_grid_figure(r, simulation.problem), Path(folder) / f"{r.scenario.name}.png"))
-        else:
-            paths.append(save_figure(scenario_figure(r, simulation.problem), Path(folder) / f"{r.scenario.name}.png"))
-    return paths
 
 
 def bode_loop(result, title: str):

@@ -22,10 +22,6 @@ DISPLAY = {
     "deg": ("deg", 1.0),
 }
 
-#: SI unit of each design parameter.
-DESIGN_UNITS = {"T_prime": "N*m/rad", "q_st": "rad", "k": "N/m", "l0": "m", "l_st": "m", "e": "m", "r": "m",
-                "d": "m", "L_tor": "m", "phi": "rad", "n_springs": "1", "R": "m"}
-
 
 def display(value, si_unit: str) -> tuple[float, str]:
     """Convert an SI value to its display unit: returns (value, unit)."""

@@ -177,7 +177,8 @@ def _memo() -> dict:
 
 def _remember(key: str, entry) -> None:
     import json
-    import os
+
+    from synth.cache import write_private
 
     memo = _memo()
     memo[key] = entry
@@ -189,11 +190,7 @@ def _remember(key: str, entry) -> None:
     if path is None:
         return
     try:
-        tmp = path.with_name(f".units.{os.getpid()}.tmp")
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
-        with os.fdopen(fd, "w") as fh:
-            fh.write(json.dumps(memo))
-        os.replace(tmp, path)
+        write_private(path, json.dumps(memo))
     except OSError:
         pass
 

@@ -60,3 +60,21 @@ def example_text(**replace):
 
 
 DEG = math.pi / 180
+
+
+@pytest.fixture()
+def refusing_dask(monkeypatch):
+    """Stand-ins for dask and distributed whose Client refuses the connection at once (no cluster, no
+    timeout): a sweep on a scheduler fails as one that cannot be reached does."""
+    import types
+
+    class Client:
+        def __init__(self, address, timeout=None):
+            raise OSError(f"Timed out trying to connect to {address}")
+
+    fake_dask = types.ModuleType("dask")
+    fake_dask.config = types.SimpleNamespace(set=lambda *a, **k: __import__("contextlib").nullcontext())
+    fake_distributed = types.ModuleType("distributed")
+    fake_distributed.Client = Client
+    monkeypatch.setitem(sys.modules, "dask", fake_dask)
+    monkeypatch.setitem(sys.modules, "distributed", fake_distributed)

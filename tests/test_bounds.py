@@ -219,9 +219,9 @@ def test_a_long_simulation_says_how_long_first(example, monkeypatch):
     from synth.dynamics.simulate import simulate
 
     quiet, told = [], []
-    simulate(example, names=["fixed_end"], note=quiet.append)
+    simulate(example, scenarios=["fixed_end"], note=quiet.append)
     monkeypatch.setattr("synth.problem.schema.MAX_QUIET_SECONDS", 0.0)
-    simulate(example, names=["fixed_end"], note=told.append)
+    simulate(example, scenarios=["fixed_end"], note=told.append)
     assert quiet == [] and len(told) == 1
     assert "simulating 1 scenario will take about" in told[0] and told[0].endswith("(estimate)")
 

@@ -530,8 +530,7 @@ def test_the_tutorial_keeps_the_readme_commands():
     commands = set(re.findall(r"^\| `synth ([a-z-]+)", readme, re.M))
     used = set(re.findall(r"\.venv/bin/synth ([a-z-]+)", tutorial))
     assert used and used <= commands, used - commands
-    for line in ('df = synth.sweep(problem, vary={"torsion_bar_length_max": "350mm:500mm:4"}, front=20)',
-                 "--vary torsion_bar_length_max=350mm:500mm:4"):
+    for line in ("synth.pick(df, knee=True)", "--vary torsion_bar_length_max=350mm:500mm:4"):
         assert line in readme and line in tutorial
 
 

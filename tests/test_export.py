@@ -10,9 +10,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from synth.api import export
 from synth.cli import main
 from synth.errors import ProblemError
-from synth.manufacture import export
 from synth.manufacture import tolerances as tol
 from synth.manufacture.hinges import hinge_table, neighbour_distance
 from synth.manufacture.stock import WIRE_DIAMETERS, iso286_it, next_stock, read_catalogue

@@ -5,9 +5,7 @@ hostile values are one-line errors naming the argument or the key."""
 from __future__ import annotations
 
 import json
-import sys
 import tomllib
-import types
 
 import pandas as pd
 import pytest
@@ -276,20 +274,9 @@ def test_a_repeated_key_in_a_json_problem_file_is_an_error_naming_it(tmp_path, c
     assert err.startswith(f"{path}: problem.name:")
 
 
-def test_a_file_scheduler_that_fails_is_named_as_the_files_key(tmp_path, capsys, monkeypatch):
+def test_a_file_scheduler_that_fails_is_named_as_the_files_key(tmp_path, capsys, refusing_dask):
     """A Dask scheduler of the file's [sweep] that cannot be reached: the file and sweep.scheduler, not the
     command line (dask stand-ins that refuse the connection at once, so no cluster or timeout is needed)."""
-
-    class Client:
-        def __init__(self, address, timeout=None):
-            raise OSError(f"Timed out trying to connect to {address}")
-
-    fake_dask = types.ModuleType("dask")
-    fake_dask.config = types.SimpleNamespace(set=lambda *a, **k: __import__("contextlib").nullcontext())
-    fake_distributed = types.ModuleType("distributed")
-    fake_distributed.Client = Client
-    monkeypatch.setitem(sys.modules, "dask", fake_dask)
-    monkeypatch.setitem(sys.modules, "distributed", fake_distributed)
     data = tables(PROBLEMS / "liu2018.toml")
     data["sweep"] = {"vary": ["torsion_bar_length_max=350mm,400mm"], "scheduler": "tcp://127.0.0.1:1"}
     path = write(tmp_path, data)

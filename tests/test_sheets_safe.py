@@ -15,9 +15,9 @@ import zipfile
 
 import pytest
 
+from synth.api import export
 from synth.cli import main
 from synth.errors import ProblemError
-from synth.manufacture import export
 from synth.manufacture.pdf import write_pdf
 from synth.manufacture.sheet import tolerance_sources
 from synth.manufacture.springs import catalogue_spring, designed_spring

@@ -214,12 +214,14 @@ def test_calibrate_refuses_a_bad_band_by_one_rule(example, band):
 
 
 def test_the_one_band_rule():
+    from synth.frequency.calibrate import check_band
+
     ok = [(0.01, 0.02), (0.1, 15), (1, 1000), (500, 1000)]
     bad = [(0.005, 1), (1, 1.99), (0.0, 1), (-1, 1), (1, 1001), (2, 1)]
-    assert [api._band(b) for b in ok] == [tuple(map(float, b)) for b in ok]
+    assert [check_band(b) for b in ok] == [tuple(map(float, b)) for b in ok]
     for b in bad:
         with pytest.raises(ProblemError, match="band_hz"):
-            api._band(b)
+            check_band(b)
 
 
 def test_calibrate_refuses_what_it_cannot_fit_before_any_work():
@@ -349,20 +351,9 @@ def test_the_cases_cover_every_case(tmp_path):
 
 # -- (d) no library message names the command line ------------------------------------------------
 
-#: Messages of modules still to change (not this item's files): module -> what they still name. Their
-#: preconditions are checked first by synth.api (so its calls do not reach them) or translated there
-#: (io's --out, the runner's --scheduler); the owners are to name the argument instead. May only shrink.
-PENDING = {
-    "synth/dynamics/simulate.py": {"--scenario"},
-    "synth/explore/__init__.py": {"--scheduler", "--front", "--vary"},
-    "synth/explore/runner.py": {"<command line>", "--scheduler"},
-    "synth/frequency/calibrate.py": {"<command line>", "--band", "--errors", "--data"},
-    "synth/frequency/identify.py": {"--zeros", "--poles"},
-    "synth/io.py": {"<command line>", "--out", "--force"},
-    "synth/io/folder.py": {"<command line>", "--out", "--force"},
-    "synth/manufacture/__init__.py": {"<command line>", "--format", "--material"},
-    "synth/manufacture/buildable.py": {"--catalogue", "--material"},
-}
+#: Messages of modules still to change: module -> what they still name. Empty: every module names the
+#: argument (``band_hz``, ``scenarios``, ``out``), and the command line translates (FLAGS, MENTIONS). May only shrink.
+PENDING: dict = {}
 #: The files of this item: none may name the command line in an error.
 OWN = {"synth/api.py", "synth/outputs.py", "synth/frequency/tune.py", "synth/verification.py"}
 
@@ -400,16 +391,20 @@ def test_the_scan_sees_a_planted_message(tmp_path):
     assert not FLAG.findall("0 <= zeros <= poles; x-->y; 1--2")
 
 
-def test_the_api_s_errors_from_modules_below_are_in_its_terms(example, tmp_path, monkeypatch):
-    """What the API translates from modules below (io's folder checks, the Dask runner) names the argument."""
+def test_the_errors_of_modules_below_the_api_name_the_argument(example, tmp_path, refusing_dask):
+    """What the API passes on from modules below (io's folder checks, the Dask runner) names the argument."""
     err = _refused(lambda: synth.export(example, out=tmp_path / "f.txt" / "x", formats=["json"]) if
                    (tmp_path / "f.txt").write_text("a file") else None)
     assert (err.file, err.key) == ("<python>", "out")
-    from synth.explore import runner
-
-    def refuse(*a, **k):
-        raise ProblemError("<command line>", "--scheduler", "the address of a running Dask scheduler", "tcp://x:1")
-
-    monkeypatch.setattr(runner, "runner_for", refuse)
     err = _refused(lambda: synth.sweep(PAPER, front=3, scheduler="tcp://127.0.0.1:1"))
     assert (err.file, err.key) == ("<python>", "scheduler")
+
+
+def test_a_mention_in_any_error_is_said_as_its_option():
+    from synth.errors import InfeasibleError
+
+    shown = on_command_line(InfeasibleError("p.toml: no spring passes; try catalogue=CSV, another material=..."))
+    assert isinstance(shown, InfeasibleError)
+    assert str(shown) == "p.toml: no spring passes; try --catalogue CSV, another --material NAME"
+    shown = on_command_line(ProblemError("low.csv", "errors", "fewer cells", "199 cells"))
+    assert str(shown) == "low.csv: --errors: expected fewer cells, found 199 cells"

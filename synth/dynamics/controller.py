@@ -10,22 +10,31 @@ import numpy as np
 from synth.problem.types import ControllerSpec
 
 
+def _pd(spec: ControllerSpec) -> tuple[list, list]:
+    """Numerator and denominator of C(s) = P + D N s / (s + N) = ((P + D N) s + P N) / (s + N) (Eq. 61)."""
+    return [spec.P + spec.D * spec.N, spec.P * spec.N], [1.0, spec.N]
+
+
+def _correction(spec: ControllerSpec) -> tuple[list, list]:
+    """Numerator and denominator of Gc(s) = (tau_z s + 1) / (tau_p s + 1) (Eq. 62)."""
+    return [spec.correction_zero_time, 1.0], [spec.correction_pole_time, 1.0]
+
+
 def pd_tf(spec: ControllerSpec) -> ct.TransferFunction:
     """C(s) = P + D N s / (s + N) (Eq. 61): force error (N) to speed command (rad/s)."""
-    s = ct.tf("s")
-    return spec.P + spec.D * spec.N * s / (s + spec.N)
+    return ct.tf(*_pd(spec))
 
 
 def correction_tf(spec: ControllerSpec) -> ct.TransferFunction:
     """Gc(s) = (tau_z s + 1) / (tau_p s + 1) (Eq. 62)."""
-    return ct.tf([spec.correction_zero_time, 1.0], [spec.correction_pole_time, 1.0])
+    return ct.tf(*_correction(spec))
 
 
 def controller_polynomials(spec: ControllerSpec) -> tuple[np.ndarray, np.ndarray]:
-    """Numerator and denominator of C(s) Gc(s) = [((P + D N) s + P N)(tau_z s + 1)] / [(s + N)(tau_p s + 1)]."""
-    num = np.convolve([spec.P + spec.D * spec.N, spec.P * spec.N], [spec.correction_zero_time, 1.0])
-    den = np.convolve([1.0, spec.N], [spec.correction_pole_time, 1.0])
-    return num, den
+    """Numerator and denominator of C(s) Gc(s) = [((P + D N) s + P N)(tau_z s + 1)] / [(s + N)(tau_p s + 1)]
+    (:func:`pd_tf` times :func:`correction_tf`)."""
+    (pn, pd), (cn, cd) = _pd(spec), _correction(spec)
+    return np.convolve(pn, cn), np.convolve(pd, cd)
 
 
 def controller_tf(spec: ControllerSpec) -> ct.TransferFunction:

@@ -10,16 +10,16 @@ import numpy as np
 from synth.dynamics import scenarios as scn
 from synth.dynamics.analysis import damped_oscillation, first_harmonic
 from synth.dynamics.plant import N_INPUTS, Plant, Structure, parameters, plant_for
-from synth.errors import ProblemError
+from synth.errors import ARGUMENT, ProblemError
 from synth.model import lsm
 from synth.model.design import Design
 from synth.problem.types import Problem, Scenario
 
 #: The scenarios run when a file has none: the paper's fixed-end, self-recovery and 1 Hz tests.
-DEFAULT_SCENARIOS = (
-    Scenario("fixed_end", "fixed_end", 5.0, 1.0, None, initial_q=math.radians(2)),
-    Scenario("self_recovery", "impulse", 5.0, 0.0, None, controller=False),
-    Scenario("sine_1hz", "sine_velocity", 13.0, 3.0, None, frequency=1.0, amplitude=17.3e-3),
+DEFAULT_SCENARIOS = (  # the rest of each by its kind (synth.problem.schema.scenario_defaults)
+    Scenario("fixed_end", "fixed_end", initial_q=math.radians(2)),
+    Scenario("self_recovery", "impulse", settle=0.0),
+    Scenario("sine_1hz", "sine_velocity", frequency=1.0),
 )
 
 JSON_KEYS = ("name", "kind", "max_force_error", "rms_force_error", "steady_state_error", "peak_q",
@@ -338,8 +338,26 @@ class Simulator:
         return ScenarioResult(sc, last.t, last.series, m, tuple(cells))
 
 
-def simulate(problem: Problem, design: Design | None = None, names=None, on_result=None, note=None) -> Simulation:
-    """Simulate the scenarios of a problem (all, or those named) for a design.
+def scenarios_of(problem: Problem, scenarios=None) -> tuple:
+    """The scenarios a simulation runs: the problem's (or :data:`DEFAULT_SCENARIOS`), all or those named in
+    ``scenarios`` (a list of names; a name it lacks is a ProblemError naming ``scenarios``)."""
+    known = tuple(problem.scenarios or DEFAULT_SCENARIOS)
+    if not scenarios:
+        return known
+    if isinstance(scenarios, (str, bytes)) or not hasattr(scenarios, "__iter__"):
+        raise ProblemError(ARGUMENT, "scenarios", "a list of scenario names, or None for all", repr(scenarios)[:80])
+    scenarios = list(scenarios)
+    names = {s.name for s in known}
+    for n in scenarios:
+        if not isinstance(n, str) or n not in names:
+            raise ProblemError(ARGUMENT, "scenarios", f"one of {', '.join(sorted(names))} (the scenarios of "
+                               f"{problem.path})", repr(n)[:80])
+    return tuple(s for s in known if s.name in set(scenarios))
+
+
+def simulate(problem: Problem, design: Design | None = None, scenarios=None, on_result=None,
+             note=None) -> Simulation:
+    """Simulate the scenarios of a problem (all, or those named in ``scenarios``) for a design.
 
     The design defaults to the problem's [design]; the pre-twist is set, as the paper's adjustment
     mechanism does before each experiment, for each scenario's force. ``on_result`` is called with
@@ -351,13 +369,7 @@ def simulate(problem: Problem, design: Design | None = None, names=None, on_resu
     design = design if design is not None else problem.design
     if design is None:
         raise ProblemError(problem.path, "[design]", "a [design] to simulate (or run synth solve first)", "nothing")
-    sims = problem.scenarios or DEFAULT_SCENARIOS
-    if names:
-        known = {s.name for s in sims}
-        for n in names:
-            if n not in known:
-                raise ProblemError(problem.path, "--scenario", f"one of {', '.join(sorted(known))}", repr(n))
-        sims = [s for s in sims if s.name in names]
+    sims = scenarios_of(problem, scenarios)
     seconds = scn.check_budget(problem, sims)
     from synth.problem.schema import MAX_QUIET_SECONDS
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from synth.errors import ProblemError
+from synth.errors import ARGUMENT, ProblemError
 
 #: Points of the front when neither the call nor the problem's [sweep] asks for anything.
 DEFAULT_FRONT = 20
@@ -45,7 +45,7 @@ def _on_this_machine(address: str) -> bool:
 
 
 def spec_for(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None,
-             file="<python>"):
+             file=ARGUMENT):
     """The sweep of a problem: its ``[sweep]`` with the given settings in place of the file's.
 
     ``vary``: a dict {name: "START:STOP:COUNT" | "V1,V2,..." | [values]} or a list of
@@ -61,7 +61,11 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
         if isinstance(vary, dict):
             axes = tuple(v if isinstance(v, Axis) else axis(k, v, file, f"vary.{k}") for k, v in vary.items())
         else:
-            axes = tuple(v if isinstance(v, Axis) else parse_axis(v, file, "--vary") for v in vary)
+            items = [vary] if isinstance(vary, str) else vary
+            if not isinstance(items, (list, tuple)):
+                raise ProblemError(file, "vary", "a dict {name: values} or a list of 'NAME=START:STOP:COUNT' strings",
+                                   type(vary).__name__)
+            axes = tuple(v if isinstance(v, Axis) else parse_axis(v, file, "vary") for v in items)
         changes["vary"] = axes
     if front is not None:
         changes["front"] = front
@@ -76,11 +80,11 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
     if scheduler is None and spec.scheduler is not None and not _on_this_machine(spec.scheduler):
         # a Dask scheduler runs code in this process: a problem file may not choose a remote one
         raise ProblemError(problem.path, "sweep.scheduler", "a scheduler on this machine (tcp://127.0.0.1:PORT or "
-                           "tcp://localhost:PORT) in a file; another host only with --scheduler", spec.scheduler[:80])
+                           "tcp://localhost:PORT) in a file; another host only with scheduler=...", spec.scheduler[:80])
     spec = dataclasses.replace(spec, **changes)
     if not spec.vary and not spec.front:
         if front is not None:
-            raise ProblemError(file, "--front", "something to sweep: --vary NAME=START:STOP:COUNT or --front N >= 1",
+            raise ProblemError(file, "front", "something to sweep: vary=... or front=N >= 1",
                                f"front {front} and no axis")
         spec = dataclasses.replace(spec, front=DEFAULT_FRONT)
     return problem.replace(sweep=spec).sweep  # validated with the problem
@@ -112,8 +116,8 @@ def run(problem, spec=None, registry=None, store=None, progress=None, client=Non
     try:
         runner = runner_for(plan, spec.workers, spec.scheduler, registry, client)
     except ProblemError as err:
-        if client is None and err.key == "--scheduler" and spec.scheduler is not None \
-                and spec.scheduler == problem.sweep.scheduler:  # the file's [sweep] scheduler, not the command line's
+        if client is None and err.key == "scheduler" and spec.scheduler is not None \
+                and spec.scheduler == problem.sweep.scheduler:  # the file's [sweep] scheduler, not an argument's
             raise ProblemError(problem.path, "sweep.scheduler", err.expected, err.found) from None
         raise
     try:
@@ -126,52 +130,6 @@ def run(problem, spec=None, registry=None, store=None, progress=None, client=Non
     df.attrs["synth"] = {"problem": base.to_dict(), "front": spec.front, "sweep_hash": key,
                          "axes": [ax.spec() for ax in spec.vary]}
     return SweepResult(df, plan, key, journal, len(records) - before, before)
-
-
-def sweep(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None,
-          client=None, registry=None, store=None, progress=None):
-    """Sweep a problem: grids over any problem-file keys and epsilon fronts; a DataFrame.
-
-    Parameters
-    ----------
-    problem : Problem, path, TOML text or dict
-    vary : dict or list, optional
-        Grid axes: {name: "START:STOP:COUNT" | "V1,V2,..." | [values]} or ["NAME=START:STOP:COUNT"];
-        names are problem-file keys, short (``torsion_bar_length_max``) or dotted.
-    front : int, optional
-        Points of the epsilon-constraint front (max force error against spring energy) at each grid
-        point. Default: the problem's [sweep], else a front of :data:`DEFAULT_FRONT` points.
-    front_range : (low, high), optional
-        Spring-energy caps of the front (J or "5 J"); default: from the least spring energy that
-        meets the requirements to the spring energy of the least force error.
-    chain : int, optional
-        Points solved one after another, each warm-started from its neighbour (default 25).
-    workers : int, optional
-        Local worker processes (default: the cores, at most one per chain).
-    scheduler : str, optional
-        A Dask scheduler address (``tcp://HOST:PORT``); ``client``: a ``dask.distributed.Client``.
-    registry : Registry, optional
-    store : path, optional
-        A folder for the journal that makes the sweep resumable.
-    progress : callable, optional
-        Called with the number of tasks finished (a progress bar's ``update``).
-
-    Returns
-    -------
-    DataFrame
-        One row per point (columns: :mod:`synth.explore.table`); ``df.attrs["synth"]`` keeps the
-        problem for :func:`synth.pick`.
-    """
-    from synth.problem.loader import load
-
-    problem = load(problem)
-    spec = spec_for(problem, vary, front, front_range, chain, workers, scheduler)
-    try:
-        return run(problem, spec, registry, store, progress, client).frame
-    except ProblemError as err:
-        if scheduler is not None and (err.file, err.key) == ("<command line>", "--scheduler"):
-            raise ProblemError("<python>", "scheduler", err.expected, err.found) from None
-        raise
 
 
 def read_table(path):

@@ -12,6 +12,7 @@ import collections
 import os
 import sys
 
+from synth.errors import ARGUMENT, ProblemError
 from synth.explore.plan import Plan, next_step
 from synth.explore.point import Task, run_task
 from synth.requirements import DEFAULT
@@ -86,8 +87,6 @@ class DaskRunner:
     def __init__(self, client, registry=DEFAULT):
         from distributed import Client
 
-        from synth.errors import ProblemError
-
         self._own = not isinstance(client, Client)
         if self._own:
             import dask
@@ -97,7 +96,7 @@ class DaskRunner:
                                       "distributed.comm.timeouts.tcp": "30s"}):
                     client = Client(client, timeout="20s")
             except (OSError, TimeoutError, ValueError, TypeError, MemoryError) as err:
-                raise ProblemError("<command line>", "--scheduler", "the address of a running Dask scheduler "
+                raise ProblemError(ARGUMENT, "scheduler", "the address of a running Dask scheduler "
                                    "(tcp://HOST:PORT)", f"{client}: {' '.join(str(err).split())[:120]}") from None
         self.client = client
         self.registry = registry

@@ -20,15 +20,13 @@ from synth.explore.plan import Plan
 from synth.explore.point import DESIGN_COLUMNS
 
 OBJECTIVES = ("max_force_error", "spring_energy_max")
-_DESIGN_UNITS = {"T_prime": "N*m/rad", "q_st": "rad", "k": "N/m", "l0": "m", "l_st": "m", "e": "m", "r": "m",
-                 "d": "m", "L_tor": "m", "phi": "rad", "n_springs": "1", "R": "m"}
 
 
 @functools.lru_cache(maxsize=1)
 def column_units() -> dict:
     """SI units of the columns that have one (inputs by their key, margins by their requirement)."""
     from synth.problem.axes import sweepable_keys
-    from synth.report import DESIGN_UNITS
+    from synth.problem.schema import DESIGN_UNITS
     from synth.requirements import DEFAULT
     from synth.units import KINDS
 

@@ -47,11 +47,14 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares, minimize_scalar
 
-from synth.errors import ProblemError
+from synth.errors import ARGUMENT, ProblemError
 from synth.frequency.identify import fit as rational_fit
 from synth.frequency.identify import read_frequency_response
 from synth.frequency.transfer import g1_coefficients, torsional_stiffness
 from synth.model.design import Design
+from synth.model.drive import INERTIA_PARTS
+from synth.problem.schema import SECTIONS
+from synth.problem.serialise import section_table
 from synth.problem.types import Dynamics, Problem, Scenario
 
 #: Parameters fitted to the frequency response, per drive model.
@@ -60,15 +63,15 @@ FITTED = {"servo": ("motor_gain", "motor_time_constant", "motor_damping", "speed
 #: Physical bounds of the fitted parameters (SI).
 BOUNDS = {"motor_gain": (1e-4, 1e3), "motor_time_constant": (1e-4, 0.5), "motor_damping": (5e-3, 5.0),
           "speed_loop_gain": (1e-3, 1e5), "J1": (1e-5, 1e3), "mu2": (1e-6, 1e3)}
-#: SI unit of every [dynamics] value written to a calibrated file.
-#: Eq. 44's parts of J1: a calibrated file gives J1 whole.
-INERTIA_PARTS = ("J_motor", "J_brake", "gear_ratio", "J_reducer", "J_coupling", "J_in")
-UNITS = {"J1": "kg*m^2", "J2": "kg*m^2", "mu1": "N*m*s/rad", "mu2": "N*m*s/rad", "mu3": "N*m*s/rad",
-         "coulomb_input": "N*m", "coulomb_output": "N*m", "coulomb_relative": "N*m", "friction_velocity": "rad/s",
-         "motor_time_constant": "s", "speed_loop_gain": "N*m*s/rad", "speed_limit": "rad/s", "torque_limit": "N*m",
-         "servo_period": "s", "sensor_noise": "N", "sensor_resolution": "N"}
+#: SI unit of every [dynamics] value with one that a calibrated file writes (J1 whole: not Eq. 44's
+#: parts, :data:`~synth.model.drive.INERTIA_PARTS`).
+UNITS = {name: spec.si_unit() for name, spec in SECTIONS["dynamics"].items()
+         if spec.units_kind is not None and name not in INERTIA_PARTS}
 #: The band fitted to an identified [plant] by default: the paper's swept sine, 0.1-15 Hz (section 5.2).
 DEFAULT_BAND_HZ = (0.1, 15.0)
+#: The band a calibration may fit, Hz: LOW at least BAND_HZ[0], HIGH at most BAND_HZ[1] and at least 2 LOW
+#: (:func:`check_band`); data to calibrate to lie within it.
+BAND_HZ = (0.01, 1000.0)
 #: Least number of distinct frequencies of data to calibrate to (within the band; they must also span
 #: an octave, see :func:`synth.frequency.identify.check_spread`).
 MIN_FREQUENCIES = 8
@@ -224,18 +227,11 @@ class Calibration:
         return "synth calibrate: " + "; ".join(f"{', '.join(names)}: {where}" for where, names in groups.items())
 
     def dynamics_table(self) -> dict:
-        """The calibrated [dynamics] as a TOML table (values with their SI units)."""
-        dyn = self.dynamics
-        table = {"source": self.source_text()}
-        for f in dataclasses.fields(Dynamics):
-            v = getattr(dyn, f.name)
-            if f.name == "source" or v is None or f.name in INERTIA_PARTS:  # J1 is fitted whole
-                continue
-            if f.name in UNITS:
-                table[f.name] = f"{float(v)!r} {UNITS[f.name]}"
-            else:
-                table[f.name] = v
-        return table
+        """The calibrated [dynamics] as a TOML table (values with their SI units), J1 whole."""
+        table = section_table(self.dynamics, "dynamics")
+        for name in ("source", *INERTIA_PARTS):
+            table.pop(name, None)
+        return {"source": self.source_text(), **table}
 
     def to_json(self, problem_file=None) -> dict:
         dyn = self.dynamics
@@ -382,25 +378,46 @@ def static_dc_gain(problem: Problem, error: float) -> float:
     return (f_ref - error) / (problem.controller.P * error)
 
 
+def check_band(band_hz) -> tuple | None:
+    """The band of a calibration, (low, high) in Hz, by the one rule: finite, BAND_HZ[0] <= low,
+    high <= BAND_HZ[1], high at least twice low (None: the default band); a ProblemError naming
+    ``band_hz`` otherwise."""
+    if band_hz is None:
+        return None
+    try:
+        if isinstance(band_hz, (str, bytes)):
+            raise TypeError
+        low, high = (float(x) for x in band_hz)
+    except (TypeError, ValueError):
+        raise ProblemError(ARGUMENT, "band_hz", "two frequencies (low, high) in Hz", repr(band_hz)[:80]) from None
+    lo, hi = BAND_HZ
+    if not (math.isfinite(low) and math.isfinite(high) and lo <= low and high <= hi and high >= 2 * low):
+        raise ProblemError(ARGUMENT, "band_hz", f"{lo:g} Hz <= low, high <= {hi:g} Hz, high at least 2 low",
+                           f"{low:g}, {high:g}")
+    return low, high
+
+
+def check_arguments(problem: Problem, data=None, band_hz=None) -> tuple | None:
+    """What :func:`calibrate` needs, checked before any work: a ``[dynamics]`` (the start), a ``[plant]``
+    unless ``data`` is given, a band by :func:`check_band` (returned)."""
+    if problem.dynamics is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to calibrate (the starting values)",
+                           "nothing")
+    if data is None and problem.plant is None:
+        raise ProblemError(problem.path, "[plant]", "an identified [plant] to calibrate to (or data=...)", "nothing")
+    return check_band(band_hz)
+
+
 def _target(problem: Problem, data, band_hz):
-    """(frequencies, response, description, band) of what to fit."""
-    if band_hz is not None:
-        try:
-            low, high = (float(x) for x in band_hz)
-        except (TypeError, ValueError):
-            raise ProblemError("<command line>", "--band", "two frequencies LOW HIGH in Hz", repr(band_hz)[:80]) from None
-        if not (math.isfinite(low) and math.isfinite(high) and 0.01 <= low and high <= 1000 and high >= 2 * low):
-            raise ProblemError("<command line>", "--band", "0.01 Hz <= LOW, HIGH <= 1000 Hz, HIGH at least 2 LOW",
-                               f"{low:g}, {high:g}")
+    """(frequencies, response, description, band) of what to fit (the band checked by :func:`check_band`)."""
     if data is None:
-        if problem.plant is None:
-            raise ProblemError(problem.path, "[plant]", "an identified [plant] to calibrate to (or --data CSV)",
-                               "nothing")
+        plant = problem.plant
+        assert plant is not None  # refused by check_arguments
         band = tuple(band_hz) if band_hz is not None else DEFAULT_BAND_HZ
         f = np.logspace(math.log10(band[0]), math.log10(band[1]), 80)
         s = 2j * math.pi * f
-        h = np.polyval(problem.plant.numerator, s) / np.polyval(problem.plant.denominator, s)
-        src = problem.plant.source or "the file's [plant]"
+        h = np.polyval(plant.numerator, s) / np.polyval(plant.denominator, s)
+        src = plant.source or "the file's [plant]"
         return f, h, f"[plant] ({src})", band
     if isinstance(data, (str, Path)):
         f, h = read_frequency_response(data)
@@ -411,8 +428,8 @@ def _target(problem: Problem, data, band_hz):
     from synth.frequency.identify import check_response, check_spread
 
     f, h = check_response(f, h, 0, 1, src, spread=False)
-    if f.min() < 0.01 or f.max() > 1000:
-        raise ProblemError(src, "frequency", "frequencies of 0.01 to 1000 Hz to calibrate to",
+    if f.min() < BAND_HZ[0] or f.max() > BAND_HZ[1]:
+        raise ProblemError(src, "frequency", f"frequencies of {BAND_HZ[0]:g} to {BAND_HZ[1]:g} Hz to calibrate to",
                            f"{f.min():g} to {f.max():g} Hz")
     order = np.argsort(f)
     f, h = f[order], h[order]
@@ -480,7 +497,7 @@ TYPICAL_EVALUATIONS = 23
 
 def _grid_scenario(problem: Problem) -> Scenario:
     grid = next((s for s in problem.scenarios if s.kind == "excitation_grid"), None)
-    return grid or Scenario("calibration", "excitation_grid", 1.0, 0.0, None)
+    return grid or Scenario("calibration", "excitation_grid")
 
 
 def _distinct_cells(measurements) -> list:
@@ -505,7 +522,7 @@ def errors_seconds(problem: Problem, measurements) -> float:
 
 def check_errors_budget(problem: Problem, measurements, where=None, note=None) -> float:
     """Refuse measured errors whose fit is estimated above ``MAX_SIMULATION_SECONDS`` (ProblemError on
-    ``--errors``); tell ``note`` how long a fit estimated above ``MAX_QUIET_SECONDS`` takes. Returns
+    ``errors``); tell ``note`` how long a fit estimated above ``MAX_QUIET_SECONDS`` takes. Returns
     the estimate, s."""
     from synth.dynamics.scenarios import about
     from synth.problem.schema import MAX_QUIET_SECONDS, MAX_SIMULATION_SECONDS
@@ -513,7 +530,7 @@ def check_errors_budget(problem: Problem, measurements, where=None, note=None) -
     seconds = errors_seconds(problem, measurements)
     cells = len(_distinct_cells([m for m in measurements if not m.static]))
     if seconds > MAX_SIMULATION_SECONDS:
-        raise ProblemError(where or problem.path, "--errors", f"measured errors that fit in "
+        raise ProblemError(where or problem.path, "errors", f"measured errors that fit in "
                            f"{about(MAX_SIMULATION_SECONDS)} at most (each distinct frequency and amplitude is "
                            f"simulated about {TYPICAL_EVALUATIONS} times, {_grid_scenario(problem).settle_cycles} + "
                            f"{_grid_scenario(problem).cycles} periods each: fewer distinct cells, fewer low "
@@ -632,7 +649,7 @@ def fit_errors(problem: Problem, design: Design, measurements,
     estimate above ``MAX_QUIET_SECONDS``; ``where`` names the measurements' file).
     """
     if not measurements:
-        raise ProblemError(problem.path, "--errors", "at least one measured sinusoidal error", "none")
+        raise ProblemError(problem.path, "errors", "at least one measured sinusoidal error", "none")
     dyn0 = problem.dynamics
     hold = problem.requirements.rated_force * design.R
     spans = {"coulomb_output": (0.0, design.R * max(m.force_error for m in measurements)),
@@ -685,14 +702,12 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
     Calibration
     """
     t0 = time.perf_counter()
-    if problem.dynamics is None:
-        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to calibrate (the starting values)",
-                           "nothing")
+    band_hz = check_arguments(problem, data, band_hz)
+    start = problem.dynamics
+    assert start is not None  # refused by check_arguments
     design = design if design is not None else problem.design
     if design is None:
         raise ProblemError(problem.path, "[design]", "a design (its K_ACFS sets the model's stiffness)", "nothing")
-    if band_hz is not None and not 0 < band_hz[0] < band_hz[1]:
-        raise ProblemError("<command line>", "--band", "0 < low < high (Hz)", f"{band_hz[0]:g}, {band_hz[1]:g}")
     f, h, source, band = _target(problem, data, band_hz)
     measurements = () if errors is None else (read_errors(errors) if isinstance(errors, (str, Path))
                                               else tuple(errors))
@@ -704,13 +719,13 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
     dc_gain = None
     if static:  # a static error fixes G1(0), which a swept sine from 0.1 Hz up cannot see
         dc_gain = static_dc_gain(problem, static[0].force_error)
-        fits = {"servo": fit_response(design, problem.dynamics, f, h, "servo", dc_gain)}
-        unconstrained = fit_response(design, problem.dynamics, f, h, "servo")[0]
+        fits = {"servo": fit_response(design, start, f, h, "servo", dc_gain)}
+        unconstrained = fit_response(design, start, f, h, "servo")[0]
         g0 = unconstrained.motor_gain * unconstrained.speed_loop_gain / design.R
         if static[0].relation == "<=" and g0 >= dc_gain:  # the bound holds already
-            fits["servo"], dc_gain = fit_response(design, problem.dynamics, f, h, "servo"), None
+            fits["servo"], dc_gain = fit_response(design, start, f, h, "servo"), None
     else:
-        fits = {d: fit_response(design, problem.dynamics, f, h, d) for d in ("servo", "ideal")}
+        fits = {d: fit_response(design, start, f, h, d) for d in ("servo", "ideal")}
     drive = "ideal" if "ideal" in fits and fits["ideal"][1] <= 1.1 * fits["servo"][1] + 1e-12 else "servo"
     dyn = fits[drive][0]
     if drive == "servo":  # RK4 needs the speed loop's pole well inside its stability region
@@ -722,9 +737,11 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
         calibrated, errors_fit = fit_errors(calibrated, design, dynamic, where=where)
     dyn = calibrated.dynamics
     g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
-    cal = Calibration(calibrated, problem, design, drive, FITTED[drive], source, band, f, h, g_err, p_err, rms,
-                      errors_fit, time.perf_counter() - t0, {d: fits[d][1] for d in fits}, dc_gain,
-                      static[0] if static else None)
+    cal = Calibration(problem=calibrated, original=problem, design=design, drive=drive, fitted=FITTED[drive],
+                      data_source=source, band_hz=band, frequency_hz=f, target=h, max_gain_error=g_err,
+                      max_phase_error_deg=p_err, fit_error=rms, errors_fit=errors_fit,
+                      seconds=time.perf_counter() - t0, alternatives={d: fits[d][1] for d in fits}, dc_gain=dc_gain,
+                      static=static[0] if static else None)
     calibrated = dataclasses.replace(calibrated, dynamics=dataclasses.replace(dyn, source=cal.source_text()))
     return dataclasses.replace(cal, problem=calibrated)
 

@@ -19,12 +19,13 @@ rig has and usually means too little or inconsistent data.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from synth.errors import ProblemError
+from synth.errors import ARGUMENT, ProblemError
 
 
 @dataclass(frozen=True, repr=False)
@@ -241,6 +242,22 @@ def check_spread(freq_hz, need: int, where, purpose: str) -> None:
                            f"{f.min():.13g} to {f.max():.13g} Hz (a factor of {f.max() / f.min():.6g})")
 
 
+#: The largest denominator degree :func:`fit` takes.
+MAX_POLES = 12
+
+
+def check_orders(n_zeros, n_poles) -> None:
+    """Whole numbers 0 <= zeros <= poles, 1 <= poles <= :data:`MAX_POLES` (a ProblemError naming
+    ``zeros/poles`` otherwise)."""
+    if not (_whole(n_zeros) and _whole(n_poles) and 0 <= n_zeros <= n_poles and 1 <= n_poles <= MAX_POLES):
+        raise ProblemError(ARGUMENT, "zeros/poles", f"0 <= zeros <= poles and 1 <= poles <= {MAX_POLES}",
+                           f"{str(n_zeros)[:20]} zeros, {str(n_poles)[:20]} poles")
+
+
+def _whole(value) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
 def check_response(freq_hz, response, n_zeros: int, n_poles: int, where="<data>", spread: bool = True):
     """Frequencies (Hz) and a complex response fit to identify from: 1-D, the same length, finite,
     positive frequencies, a nonzero response of plausible size and (``spread``, see
@@ -250,10 +267,7 @@ def check_response(freq_hz, response, n_zeros: int, n_poles: int, where="<data>"
         h = np.asarray(response, complex)
     except (TypeError, ValueError):
         raise ProblemError(where, None, "frequencies (Hz) and a complex response as numbers", "other data") from None
-    if isinstance(n_zeros, bool) or isinstance(n_poles, bool) or not (
-            isinstance(n_zeros, int) and isinstance(n_poles, int) and 0 <= n_zeros <= n_poles and 1 <= n_poles <= 12):
-        raise ProblemError(where, "--zeros/--poles", "0 <= zeros <= poles and 1 <= poles <= 12",
-                           f"{n_zeros} zeros, {n_poles} poles")
+    check_orders(n_zeros, n_poles)
     if f.ndim != 1 or h.shape != f.shape:
         raise ProblemError(where, None, "frequencies and responses as two 1-D arrays of one length",
                            f"shapes {f.shape} and {h.shape}")

@@ -6,7 +6,7 @@ import os
 import secrets
 from pathlib import Path
 
-from synth.io.encode import dumps_json, figure_png
+from synth.io.encode import dumps_json
 
 
 def atomic_write_bytes(path, data: bytes) -> Path:
@@ -39,8 +39,3 @@ def atomic_write_text(path, text: str) -> Path:
 def atomic_write_json(path, obj) -> Path:
     """Write an object as indented JSON atomically (non-finite numbers as null, with a note)."""
     return atomic_write_text(path, dumps_json(obj, indent=2) + "\n")
-
-
-def save_figure(fig, path) -> Path:
-    """Save a matplotlib figure as PNG atomically and close it."""
-    return atomic_write_bytes(path, figure_png(fig))

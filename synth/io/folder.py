@@ -28,7 +28,7 @@ import secrets
 import shutil
 from pathlib import Path
 
-from synth.errors import ProblemError
+from synth.errors import ARGUMENT, ProblemError
 from synth.io.encode import csv_text, dumps_json, figure_png, toml_text
 from synth.io.files import atomic_write_bytes, atomic_write_text
 
@@ -42,7 +42,7 @@ _STAGE = re.compile(r"\.(?P<name>.+)\.synth-(?:stage|old)-(?P<pid>\d+)-[0-9a-f]+
 _TMP = re.compile(r"\..+\.synth-tmp-(?P<pid>\d+)-[0-9a-f]+")
 
 
-def check_name(name: str, file="<command line>", key=None, what="a name") -> str:
+def check_name(name: str, file=ARGUMENT, key=None, what="a name") -> str:
     """A name that becomes a path: letters, digits, '-' and '_' (1 to 64), a full match."""
     if not isinstance(name, str) or not SAFE_NAME.fullmatch(name):
         raise ProblemError(file, key, f"{what} of letters, digits, '-' and '_' only (1 to 64 of them)",
@@ -93,15 +93,16 @@ def is_synth_folder(path: Path) -> bool:
 
 
 def _usable(path: Path, force: bool, what: str):
-    """Refuse a path that is a file, a symbolic link, or a folder synth did not make (unless force)."""
+    """Refuse a path that is a file, a symbolic link, or a folder synth did not make (unless force): a
+    ProblemError naming the argument ``out`` (the command line's ``--out``)."""
     if path.is_symlink():
-        raise ProblemError("<command line>", "--out", f"{what} that is a real folder, not a symbolic link",
+        raise ProblemError(ARGUMENT, "out", f"{what} that is a real folder, not a symbolic link",
                            f"{path}, a symbolic link")
     if path.exists() and not path.is_dir():
-        raise ProblemError("<command line>", "--out", f"{what} (a folder)", f"{path}, which is a file")
+        raise ProblemError(ARGUMENT, "out", f"{what} (a folder)", f"{path}, which is a file")
     if path.is_dir() and not force and not is_synth_folder(path) and any(path.iterdir()):
-        raise ProblemError("<command line>", "--out",
-                           f"{what}: an empty folder or one synth made (pass --force to write into it anyway)",
+        raise ProblemError(ARGUMENT, "out",
+                           f"{what}: an empty folder or one synth made (pass force=True to write into it anyway)",
                            f"{path}, which holds files synth did not write")
 
 
@@ -214,10 +215,10 @@ class Output:
             real = Path(os.path.realpath(folder))
             for ancestor in reversed(real.parents):
                 if ancestor.exists() and not ancestor.is_dir():
-                    raise ProblemError("<command line>", "--out", "a path through folders",
+                    raise ProblemError(ARGUMENT, "out", "a path through folders",
                                        f"{ancestor}, which is a file")
             if _is_cwd_or_above(folder):
-                raise ProblemError("<command line>", "--out", "a results folder that is not the working directory "
+                raise ProblemError(ARGUMENT, "out", "a results folder that is not the working directory "
                                    "or a folder above it", str(folder))
             _usable(folder, force, "the results folder")
         self.direct = self.target.is_dir() and not is_synth_folder(self.target) and any(self.target.iterdir())
@@ -244,14 +245,14 @@ class Output:
     def path(self, name: str) -> Path:
         """The path of an output file: the name fully matched, the path inside the stage."""
         if not SAFE_FILE.fullmatch(name) or name == MARKER:
-            raise ProblemError("<command line>", None, "an output file name of letters, digits, '-', '_' and a suffix",
+            raise ProblemError(ARGUMENT, None, "an output file name of letters, digits, '-', '_' and a suffix",
                                repr(name)[:80])
         stage = self.stage
         if not stage.is_dir():
             raise OSError(errno.ENOENT, "the staging folder was removed (another run on the same folder?)", str(stage))
         path = stage / name
         if Path(os.path.realpath(path)).parent != Path(os.path.realpath(stage)):
-            raise ProblemError("<command line>", None, "an output path inside the results folder", str(path))
+            raise ProblemError(ARGUMENT, None, "an output path inside the results folder", str(path))
         if name not in self.written:
             self.written.append(name)
         return path

@@ -3,18 +3,60 @@
 ``export(path)`` reads a problem file whose ``[design]`` is a continuous optimum (a solution.json of
 ``synth solve``), makes it buildable (:mod:`synth.manufacture.buildable`: stock torsion bar, a designed or
 catalogue spring, re-optimised), re-verifies it (evaluate, and verify when the file has dynamics),
-analyses its tolerances (:mod:`synth.manufacture.tolerances`) and writes the parameter sheet
-(:mod:`synth.manufacture.sheet`) as JSON, Markdown, CSV, XLSX and PDF.
+analyses its tolerances (:mod:`synth.manufacture.tolerances`) and makes the parameter sheet
+(:mod:`synth.manufacture.sheet`); it writes nothing. The sheet's files (JSON, Markdown, CSV, XLSX and
+PDF, :data:`FORMATS`) are written by :func:`synth.outputs.write_export`, as every command's are.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from synth.errors import ProblemError
+from synth.errors import ARGUMENT, ProblemError
 
+#: The formats of the parameter sheet, each written as ``sheet.<format>``.
 FORMATS = ("md", "csv", "json", "xlsx", "pdf")
+#: The spring wire of a designed spring unless another is asked for.
+DEFAULT_MATERIAL = "EN10270-1-SH"
+
+
+def check_formats(formats) -> tuple:
+    """The sheet's formats: any of :data:`FORMATS`, a list or one comma-separated string (a ProblemError
+    naming ``formats`` otherwise)."""
+    if isinstance(formats, str):
+        formats = [f.strip() for f in formats.split(",") if f.strip()]
+    try:
+        formats = tuple(formats)
+    except TypeError:
+        formats = (formats,)
+    bad = [str(f)[:20] for f in formats if f not in FORMATS]
+    if bad or not formats:
+        raise ProblemError(ARGUMENT, "formats", f"one or more of {', '.join(FORMATS)}", ", ".join(bad) or "nothing")
+    return formats
+
+
+def check_material(material) -> str:
+    """A spring wire of :data:`synth.materials.SPRING_WIRES` (a ProblemError naming ``material`` otherwise)."""
+    from synth.materials import SPRING_WIRES
+
+    if not isinstance(material, str) or material not in SPRING_WIRES:
+        raise ProblemError(ARGUMENT, "material", f"one of {', '.join(SPRING_WIRES)}", repr(material)[:80])
+    return material
+
+
+def problem_of(source):
+    """The problem to export: of a Solution of ``synth.solve`` (its optimum as the design), a Problem, or a
+    problem file (a solution.json); its ``[design]`` is the optimum (a ProblemError when it has none)."""
+    from synth.problem import load_problem
+
+    if hasattr(source, "design") and hasattr(source, "evaluation"):  # a Solution of synth.solve
+        source = source.problem.replace(design=source.design, design_given=())
+    problem = source if hasattr(source, "requirements") else load_problem(source)
+    if problem.design is None:
+        raise ProblemError(problem.path, "[design]", "the optimum in [design] (a solution.json of synth solve)",
+                           "nothing")
+    return problem
 
 
 @dataclass(frozen=True, repr=False)
@@ -24,20 +66,21 @@ class ExportResult:
     Attributes
     ----------
     sheet : the JSON sheet (dict, SI)
-    files : format -> path written
     build : the :class:`~synth.manufacture.buildable.Buildable`
     evaluation : the buildable design's evaluation;  checks : every check of the sheet
     tolerance : the :class:`~synth.manufacture.tolerances.ToleranceResult`
     verdict : ``synth.verify`` verdict, or None without dynamics
+    files : format -> path written (empty until written: ``synth.export``, :func:`synth.outputs.write_export`)
+    folder : the folder they are in, or None
     """
 
     sheet: dict
-    files: dict
     build: object
     evaluation: object
     checks: tuple
     tolerance: object
     verdict: object = None
+    files: dict = field(default_factory=dict)
     folder: Path | None = None
 
     @property
@@ -79,21 +122,18 @@ class ExportResult:
         return "\n".join(lines)
 
 
-def export(path, formats=FORMATS, out=None, catalogue=None, material: str = "EN10270-1-SH", verify: bool = True,
-           simulate: bool = True, force: bool = False, write: bool = True, root=None) -> ExportResult:
-    """Export the buildable design of a solved problem as parameter sheets.
+def export(source, catalogue=None, material: str = DEFAULT_MATERIAL, verify: bool = True,
+           simulate: bool = True) -> ExportResult:
+    """The buildable design of a solved problem and its parameter sheet (nothing written).
 
     Parameters
     ----------
-    path : a problem file whose ``[design]`` is the optimum (``results/<name>/solution.json``)
-    formats : any of ``"md", "csv", "json", "xlsx", "pdf"``
-    out : the sheet's folder (default ``results/<name>/export``), staged and swapped in whole
+    source : a problem file whose ``[design]`` is the optimum (``results/<name>/solution.json``), a Problem
+        or a Solution (:func:`problem_of`)
     catalogue : a spring catalogue CSV (``problems/catalogues/``); None designs the spring from wire
     material : spring wire of a designed spring (:data:`synth.materials.SPRING_WIRES`)
     verify, simulate : run ``synth.verification.verify`` when the problem has dynamics (``simulate=False``:
         the bandwidth check only)
-    force : write into a folder synth did not make;  write : False returns the sheet without files
-    root : the problem's results root ``out`` lies in (checked like ``out``; the command line passes --out)
 
     Raises
     ------
@@ -108,30 +148,9 @@ def export(path, formats=FORMATS, out=None, catalogue=None, material: str = "EN1
     from synth.manufacture.buildable import build as make_buildable
     from synth.manufacture.sheet import make_sheet, stock_checks
     from synth.manufacture.springs import service
-    from synth.materials import SPRING_WIRES
-    from synth.problem import load_problem
 
-    formats = tuple(formats)
-    bad = [f for f in formats if f not in FORMATS]
-    if bad or not formats:
-        raise ProblemError("<command line>", "--format", f"a comma-separated list of {', '.join(FORMATS)}",
-                           ", ".join(bad) or "nothing")
-    if material not in SPRING_WIRES:
-        raise ProblemError("<command line>", "--material", f"one of {', '.join(SPRING_WIRES)}", repr(material))
-    if hasattr(path, "design") and hasattr(path, "evaluation"):  # a Solution of synth.solve
-        path = path.problem.replace(design=path.design, design_given=())
-    problem = path if hasattr(path, "requirements") else load_problem(path)
-    path = problem.path
-    if problem.design is None:
-        raise ProblemError(path, "[design]", "the optimum in [design] (a solution.json of synth solve)", "nothing")
-    output = None
-    if write:  # the folder is checked before any work, and written only at the end
-        from synth.io import Output, check_name
-
-        if out is None:
-            root = Path("results") / check_name(problem.name, path, "problem.name")
-            out = root / "export"
-        output = Output(Path(out), force=force, root=root)
+    check_material(material)
+    problem = problem_of(source)
     optimum = problem.design
     b = make_buildable(problem, optimum, material=material, catalogue=catalogue)
     ev = evaluate(b.problem, b.design, registry=b.registry)  # the registry with the spring's least working length
@@ -145,25 +164,9 @@ def export(path, formats=FORMATS, out=None, catalogue=None, material: str = "EN1
         from synth.verification import verify as run_verify
 
         verdict = run_verify(b.problem, b.design, skip_simulation=not simulate)
-    sheet = make_sheet(problem, b, ev, ev_opt, service(b.spring, b.design, stroke), checks, tol, verdict, path,
-                       synth.__version__)
-    files, folder = {}, None
-    if output is not None:
-        from synth.manufacture.pdf import write_pdf
-        from synth.manufacture.writers import markdown, write_csv, write_json, write_xlsx
-
-        makers = {"json": lambda: write_json(sheet), "md": lambda: markdown(sheet).encode("utf-8"),
-                  "csv": lambda: write_csv(sheet), "xlsx": lambda: write_xlsx(sheet),
-                  "pdf": lambda: write_pdf(sheet, tol.samples)}
-        try:
-            for f in formats:
-                output.write_bytes(f"sheet.{f}", makers[f]())
-        except BaseException:
-            output.abort()
-            raise
-        folder = output.commit()
-        files = {f: folder / f"sheet.{f}" for f in formats}
-    return ExportResult(sheet, files, b, ev, checks, tol, verdict, folder)
+    sheet = make_sheet(problem, b, ev, ev_opt, service(b.spring, b.design, stroke), checks, tol, verdict,
+                       problem.path, synth.__version__)
+    return ExportResult(sheet=sheet, build=b, evaluation=ev, checks=checks, tolerance=tol, verdict=verdict)
 
 
-__all__ = ["FORMATS", "ExportResult", "export"]
+__all__ = ["DEFAULT_MATERIAL", "FORMATS", "ExportResult", "check_formats", "check_material", "export", "problem_of"]

@@ -232,7 +232,7 @@ def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", cat
                    "another springs.max_load and re-solve"
         raise InfeasibleError(f"{problem.path}: no spring of {source} passes index, stress, least working length, "
                               f"buckling, load window and clearance for k = {base.k * 1e-3:.4g} N/mm; most often "
-                              f"failed: {most or 'none'}; try --catalogue CSV, another --material{hint}")
+                              f"failed: {most or 'none'}; try catalogue=CSV, another material=...{hint}")
     candidates = []
     for sp in chosen:
         pb = _with_spring(bar_problem, sp)

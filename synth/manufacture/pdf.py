@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
 
-from synth.manufacture.writers import tolerance_text  # noqa: E402
+from synth.manufacture.writers import tolerance_text, unit_of  # noqa: E402
 from synth.report import fmt  # noqa: E402
 
 A4 = (8.27, 11.69)
@@ -193,9 +193,7 @@ def _page_checks(sheet):
         rows.append(f"{c['name']:<26} {fmt(c['value'], c['unit']):>16} {c['sense'] + ' ' + fmt(c['limit'], c['unit']):>20} "
                     f"{fmt(c['margin'], c['unit']):>14}  {'ok' if c['ok'] else 'FAIL'}")
     loss = sheet["performance"]["loss_against_optimum"]
-    units = {"max_force_error": "N", "max_force_error_window": "N", "stiffness_at_zero": "N/rad",
-             "min_stiffness_window": "N/rad", "spring_energy_max": "J", "energy_ratio": "1", "max_shear_stress": "Pa"}
-    perf = [f"{k:<24} optimum {fmt(v['optimum'], units[k]):>12}   buildable {fmt(v['buildable'], units[k]):>12}"
+    perf = [f"{k:<24} optimum {fmt(v['optimum'], unit_of(k)):>12}   buildable {fmt(v['buildable'], unit_of(k)):>12}"
             for k, v in loss.items()]
     t = sheet["tolerance_analysis"]["metrics"]
     tol = [f"{k:<28} median {fmt(m['median'], m['unit']):>12}  95 % {fmt(m['p95'], m['unit']):>12}  worst "

@@ -214,11 +214,9 @@ def markdown(sheet: dict) -> str:
                     [[_f(a.get("stiffness_at_zero", a.get("stiffness_window_min")), "N/rad"), _f(a["l_st"], "m", 6),
                       a.get("note", "at q = 0")] for a in sheet["stiffness_adjustment"]]), ""]
     loss = perf["loss_against_optimum"]
-    units = {"max_force_error": "N", "max_force_error_window": "N", "stiffness_at_zero": "N/rad",
-             "min_stiffness_window": "N/rad", "spring_energy_max": "J", "energy_ratio": "1", "max_shear_stress": "Pa"}
     lines += ["## Predicted performance (buildable design against the continuous optimum)", "",
               _table(["metric", "optimum", "buildable", "change"],
-                    [[k, _f(v["optimum"], units[k]), _f(v["buildable"], units[k]), _f(v["change"], units[k])]
+                    [[k, _f(v["optimum"], unit_of(k)), _f(v["buildable"], unit_of(k)), _f(v["change"], unit_of(k))]
                      for k, v in loss.items()]), ""]
     lines += tolerance_markdown(sheet["tolerance_analysis"])
     lines += ["## Checks", "", _table(["requirement", "value", "limit", "margin", "result"],

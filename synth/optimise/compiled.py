@@ -22,11 +22,11 @@ import functools
 import hashlib
 import json
 import re
-import os
 from pathlib import Path
 
 import casadi as ca
 
+from synth.cache import write_private
 from synth.jit import enabled
 
 #: Compiler flags of the NLP library: -O0 compiles in about a fifth of the time of -O1 and solves as
@@ -118,12 +118,7 @@ def store(program):
                   "requirement_rows": {k: list(v) for k, v in program.requirement_rows.items()},
                   "bound_requirements": program.bound_requirements}
         try:
-            path = _record_path(key)
-            tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
-            with os.fdopen(fd, "w") as fh:
-                fh.write(json.dumps(record))
-            os.replace(tmp, path)
-        except OSError:
+            write_private(_record_path(key), json.dumps(record))
+        except OSError:  # no usable cache, or it cannot be written
             pass
     return library, None

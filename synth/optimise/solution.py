@@ -6,7 +6,8 @@ from dataclasses import dataclass, field
 
 from synth.checks import checks_table
 from synth.evaluation import UNITS_LINE, Evaluation
-from synth.report import DESIGN_UNITS, fmt, table
+from synth.problem.schema import DESIGN_UNITS
+from synth.report import fmt, table
 
 OBJECTIVE_NAMES = {"force_error_max": "max force error over the stroke", "force_error_rms": "RMS force error",
                    "spring_energy": "largest spring energy", "weighted": "weighted normalised sum",

@@ -17,14 +17,11 @@ from synth.optimise.solve import solve, start_points
 from synth.problem.schema import SECTIONS
 from synth.report import display
 
-_KIND_UNIT = {"length": "m", "force": "N", "pressure": "Pa", "energy": "J", "stiffness": "N/rad", "float": "1",
-              "angle": "rad"}
-
 
 def _key_unit(key: str) -> str:
     section, _, name = key.partition(".")
     spec = SECTIONS.get(section, {}).get(name)
-    return _KIND_UNIT.get(spec.kind if spec else "float", "1")
+    return spec.si_unit() if spec else "1"
 
 
 def _outward(value: float, up: bool) -> float:

@@ -13,16 +13,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from synth.errors import ProblemError
+from synth.errors import ARGUMENT, ProblemError
 from synth.problem.schema import DESIGN_PARAMETERS, SECTIONS
 from synth.problem.values import shown, suggest
-from synth.units import KINDS, UnitParseError, si_text, to_si
+from synth.units import UnitParseError, si_text, to_si
 
 #: Sections whose keys a sweep may vary, in the order short names are looked up.
 SECTIONS_ORDER = ("requirements", "envelope", "torsion_bar", "springs", "objective", "variables", "solver")
 #: Most values one axis may take.
 MAX_COUNT = 10_000
-_NUMERIC = ("int", "float", "stiffness", "variable")
 _EXAMPLES = "spring_energy_max, torsion_bar_length_max, min_stiffness, count, phi, or a dotted key"
 
 
@@ -35,14 +34,14 @@ class Axis:
     key : the dotted problem-file key (``"envelope.torsion_bar_length_max"``)
     values : the values it takes, SI (ints for a whole-number key)
     kind : the units kind of the values (``"length"``), or ``"int"`` / ``"float"``
-    origin : (file, key) where the axis was given, as errors name it: ``("<command line>", "--vary")``,
-        ``("<python>", "vary.count")`` or ``(problem file, "sweep.vary")``
+    origin : (file, key) where the axis was given, as errors name it: ``("<python>", "vary")`` (the
+        command line shows it as ``--vary``), ``("<python>", "vary.count")`` or ``(problem file, "sweep.vary")``
     """
 
     key: str
     values: tuple
     kind: str
-    origin: tuple = field(default=("<python>", "vary"), compare=False)
+    origin: tuple = field(default=(ARGUMENT, "vary"), compare=False)
 
     @property
     def name(self) -> str:
@@ -58,7 +57,7 @@ class Axis:
         return si_text(float(value), self.kind)
 
     def point(self, value) -> str:
-        """One value of the axis as its origin names it: ``--vary count=7``, ``sweep.vary count=7``,
+        """One value of the axis as its origin names it: ``vary count=7``, ``sweep.vary count=7``,
         ``vary.count=7``."""
         where = self.origin[1]
         named = where.endswith(f".{self.name}") or where.endswith(f".{self.key}")
@@ -82,23 +81,21 @@ def sweepable_keys() -> dict:
     out = {}
     for section in SECTIONS_ORDER:
         for key, spec in SECTIONS[section].items():
-            kind = _kind(section, key, spec.kind)
+            kind = _kind(key, spec)
             if kind is not None:
                 out[f"{section}.{key}"] = kind
     return out
 
 
-def _kind(section, key, kind):
-    if kind == "variable":
+def _kind(key, spec):
+    if spec.kind == "variable":
         return DESIGN_PARAMETERS[key]
-    if kind == "stiffness":
-        return "force_stiffness"
-    if kind in KINDS or kind in ("int", "float"):
-        return kind
-    return None
+    if spec.kind in ("int", "float"):
+        return spec.kind
+    return spec.units_kind
 
 
-def resolve(name: str, file="<command line>", where="--vary") -> tuple[str, str]:
+def resolve(name: str, file=ARGUMENT, where="vary") -> tuple[str, str]:
     """(dotted key, units kind) of a short or dotted key name."""
     keys = sweepable_keys()
     if not isinstance(name, str) or not name:
@@ -150,7 +147,7 @@ def _check_range(key, values, file, where):
             raise ProblemError(file, where, f"values of {key} {spec.range_text()}".strip(), f"{v:g} (SI)")
 
 
-def parse_axis(text, file="<command line>", where="--vary") -> Axis:
+def parse_axis(text, file=ARGUMENT, where="vary") -> Axis:
     """An axis from ``NAME=START:STOP:COUNT`` or ``NAME=V1,V2,...`` (see the module docstring)."""
     form = "NAME=START:STOP:COUNT or NAME=V1,V2,..."
     if not isinstance(text, str) or text.count("=") != 1:
@@ -160,7 +157,7 @@ def parse_axis(text, file="<command line>", where="--vary") -> Axis:
     return axis(key, rest.strip(), file, where, kind)
 
 
-def axis(key: str, values, file="<python>", where="vary", kind: str | None = None) -> Axis:
+def axis(key: str, values, file=ARGUMENT, where="vary", kind: str | None = None) -> Axis:
     """An axis of a resolved key from ``"START:STOP:COUNT"``, ``"V1,V2,..."`` or a list of values
     (numbers SI, or strings with units)."""
     if kind is None:

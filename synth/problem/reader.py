@@ -19,33 +19,20 @@ from synth import materials
 from synth.errors import ProblemError
 from synth.model import torsion_bar
 from synth.model.design import Design
+from synth.model.drive import INERTIA_PARTS, input_inertia
+from synth.problem import sections
 from synth.problem import validate as checks
 from synth.problem.schema import (
     DESIGN_PARAMETERS,
     OUTPUT_SECTIONS,
     RESERVED_SECTIONS,
     SCENARIO_KEYS,
+    SCENARIO_KINDS,
     SECTIONS,
     SHEET_SECTIONS,
     SHEET_TORSION_BAR_KEYS,
     TOLERANCE_KINDS,
     Key,
-)
-from synth.problem.sections import (
-    ControllerSpec,
-    Dynamics,
-    Envelope,
-    IdentifiedPlant,
-    Objective,
-    Requirements,
-    Scenario,
-    SolverOptions,
-    SpringSpec,
-    SweepSpec,
-    ToleranceBand,
-    Tolerances,
-    TorsionBarSpec,
-    Verification,
 )
 from synth.problem.validate import snap
 from synth.problem.values import finite_number, shown, suggest, to_si
@@ -296,13 +283,13 @@ def sections_of(data: dict, path="<dict>") -> dict:
         return {k: rd.value(tables[section], section, k, spec) for k, spec in SECTIONS[section].items()}
 
     prob = values("problem")
-    envelope = Envelope(**values("envelope"))
+    envelope = sections.Envelope(**values("envelope"))
     checks.check_section(ctx, "envelope", envelope)
 
     req = values("requirements")
     stiff_kind, stiff = req["min_stiffness"]
     req["min_stiffness"] = stiff if stiff_kind == "force" else stiff / envelope.reel_radius
-    requirements = Requirements(**req)
+    requirements = sections.Requirements(**req)
     checks.check_section(ctx, "requirements", requirements)
 
     bar = _torsion_bar(rd, values("torsion_bar"), "shear_modulus" in tables["torsion_bar"])
@@ -310,7 +297,7 @@ def sections_of(data: dict, path="<dict>") -> dict:
     spr = values("springs")
     window = spr["load_window"]
     spr["load_window"] = tuple(window) if isinstance(window, list) else window
-    springs = SpringSpec(**spr)
+    springs = sections.SpringSpec(**spr)
     checks.check_section(ctx, "springs", springs)
 
     design, given = None, ()
@@ -320,20 +307,23 @@ def sections_of(data: dict, path="<dict>") -> dict:
         _cross_check_sheet(rd, data, design, springs)
     extras = {s: rd.table(data, s) for s in RESERVED_SECTIONS if s in data}
     dynamics = _dynamics(rd, tables["dynamics"], values("dynamics"), envelope) if "dynamics" in data else None
-    plant = IdentifiedPlant(**{k: tuple(v) if isinstance(v, list) else v for k, v in values("plant").items()}) \
-        if "plant" in data else None
+    plant = None
+    if "plant" in data:
+        plant = sections.IdentifiedPlant(**{k: tuple(v) if isinstance(v, list) else v
+                                            for k, v in values("plant").items()})
     return dict(
         path=str(path), name=prob["name"], title=prob["title"], requirements=requirements, envelope=envelope,
         torsion_bar=bar, springs=springs, design=design, design_given=given,
         variables=_variables(rd, tables["variables"]), objective=_objective(rd, values("objective")),
-        solver=SolverOptions(**values("solver")), dynamics=dynamics, controller=ControllerSpec(**values("controller")),
+        solver=sections.SolverOptions(**values("solver")), dynamics=dynamics,
+        controller=sections.ControllerSpec(**values("controller")),
         scenarios=_scenarios(rd, data.get("scenarios", []), path), plant=plant,
-        verification=Verification(**values("verification")),
+        verification=sections.Verification(**values("verification")),
         tolerances=_tolerances(rd, tables["tolerances"], values("tolerances")),
         sweep=_sweep(rd, values("sweep")), extras=extras)
 
 
-def _torsion_bar(rd, tb, modulus_given) -> TorsionBarSpec:
+def _torsion_bar(rd, tb, modulus_given) -> sections.TorsionBarSpec:
     material = None
     if tb["material"] is not None:
         if tb["material"] not in materials.MATERIALS:
@@ -347,8 +337,8 @@ def _torsion_bar(rd, tb, modulus_given) -> TorsionBarSpec:
             if material is None:
                 rd.fail(f"torsion_bar.{k}", f"{k} or a material", "neither")
             tb[k] = getattr(material, k)
-    source = tb["source"] or (material.source if material and not modulus_given else "problem file")
-    return TorsionBarSpec(tb["shear_modulus"], tb["allowable_shear_stress"], tb["material"], source)
+    source = tb["source"] or (material.source if material and not modulus_given else sections.TorsionBarSpec.source)
+    return sections.TorsionBarSpec(tb["shear_modulus"], tb["allowable_shear_stress"], tb["material"], source)
 
 
 def _complete_design(rd, ctx, table, req, env, bar, springs):
@@ -396,18 +386,20 @@ def _variables(rd, table) -> dict:
     return out
 
 
-def _objective(rd, vals) -> Objective:
+def _objective(rd, vals) -> sections.Objective:
     weights = vals["weights"] or {}
     for key, w in weights.items():
         if key not in ("force_error", "spring_energy"):
             rd.fail(f"objective.weights.{key}", "force_error or spring_energy", shown(key))
         if not finite_number(w):
             rd.fail(f"objective.weights.{key}", "a finite number >= 0", shown(w))
-    return Objective(vals["minimise"], vals["force_error_measure"], float(weights.get("force_error", 1.0)),
-                     float(weights.get("spring_energy", 1.0)), vals["spring_energy_max"], vals["force_error_max"])
+    default = sections.Objective
+    return sections.Objective(**{k: v for k, v in vals.items() if k != "weights"},
+                              weight_force_error=float(weights.get("force_error", default.weight_force_error)),
+                              weight_spring_energy=float(weights.get("spring_energy", default.weight_spring_energy)))
 
 
-def _dynamics(rd, table, vals, envelope) -> Dynamics:
+def _dynamics(rd, table, vals, envelope) -> sections.Dynamics:
     R = envelope.reel_radius
     for k in ("mu1", "mu2", "mu3"):
         which, x = vals[k] if isinstance(vals[k], tuple) else ("rotational", vals[k])
@@ -415,21 +407,14 @@ def _dynamics(rd, table, vals, envelope) -> Dynamics:
     for k in ("coulomb_input", "coulomb_output", "coulomb_relative"):
         which, x = vals[k] if isinstance(vals[k], tuple) else ("rotational", vals[k])
         vals[k] = x if which == "rotational" else x * R
-    parts = [k for k in ("J_motor", "J_brake", "gear_ratio", "J_reducer", "J_coupling", "J_in") if k in table]
+    parts = [k for k in INERTIA_PARTS if k in table]
     if vals["J1"] is not None and parts:
         rd.fail(f"dynamics.{parts[0]}", "J1 given whole, or its parts (Eq. 44), not both", f"J1 and {parts[0]}")
     if vals["J1"] is None:
         if vals["J_motor"] is None:
             rd.fail("dynamics.J_motor", "the required key 'J_motor' (or J1 given whole) in [dynamics]", "nothing")
-        from synth.model.drive import input_inertia
-
-        vals["J1"] = input_inertia(vals["J_motor"], vals["J_brake"], vals["gear_ratio"], vals["J_reducer"],
-                                   vals["J_coupling"], vals["J_in"])
-    return Dynamics(**vals)
-
-
-_DEFAULT_DURATION = {"fixed_end": 5.0, "impulse": 5.0, "sine_velocity": None, "step": 3.0, "motion_csv": None,
-                     "payload": 10.0, "excitation_grid": None}
+        vals["J1"] = input_inertia(*(vals[k] for k in INERTIA_PARTS))
+    return sections.Dynamics(**vals)
 
 
 def _scenarios(rd, items, path) -> tuple:
@@ -449,15 +434,10 @@ def _scenarios(rd, items, path) -> tuple:
             rd.fail(f"{sec}.name", "letters, digits, '-' and '_' only (1 to 64 of them)", shown(v["name"]))
         sec = f"scenarios.{v['name']}"
         kind = v["kind"]
-        if kind not in _DEFAULT_DURATION:
-            rd.fail(f"{sec}.kind", f"one of {', '.join(_DEFAULT_DURATION)}{suggest(kind, _DEFAULT_DURATION)}",
-                    shown(kind))
+        if kind not in SCENARIO_KINDS:
+            rd.fail(f"{sec}.kind", f"one of {', '.join(SCENARIO_KINDS)}{suggest(kind, SCENARIO_KINDS)}", shown(kind))
         if v["amplitude"] is not None:
             v["amplitude"] = rd.quantity(v["amplitude"], "length" if kind == "step" else "velocity", f"{sec}.amplitude")
-        elif kind == "sine_velocity":
-            v["amplitude"] = 17.3e-3
-        elif kind == "step":
-            v["amplitude"] = 5e-3
         if kind == "motion_csv" and v["file"]:
             if "\x00" in v["file"] or len(v["file"]) > 4096:
                 rd.fail(f"{sec}.file", "a file path (no NUL character, at most 4096 characters)", shown(v["file"]))
@@ -471,18 +451,11 @@ def _scenarios(rd, items, path) -> tuple:
         for k in ("frequency", "cycles"):
             if not v[k] > 0:
                 rd.fail(f"{sec}.{k}", "a positive value", shown(v[k]))
-        if v["duration"] is None:
-            v["duration"] = _DEFAULT_DURATION[kind] or (v["settle_cycles"] + v["cycles"]) / v["frequency"]
-        if v["settle"] is None:
-            default = v["settle_cycles"] / v["frequency"] if kind == "sine_velocity" else min(1.0, 0.2 * v["duration"])
-            v["settle"] = default
-        if v["controller"] is None:
-            v["controller"] = kind != "impulse"
-        out.append(Scenario(**v))
+        out.append(sections.Scenario(**v))  # what the table leaves out by kind is the schema's (scenario_defaults)
     return tuple(out)
 
 
-def _tolerances(rd, table, vals) -> Tolerances:
+def _tolerances(rd, table, vals) -> sections.Tolerances:
     """``[tolerances]``: each band "0.1 mm" (+-), "2 %" (+- of the nominal) or [lower, upper] deviations."""
     bands = {}
     for name, kind in TOLERANCE_KINDS.items():
@@ -496,24 +469,23 @@ def _tolerances(rd, table, vals) -> Tolerances:
                 rd.fail(full, "a tolerance like '2 %'", shown(v))
             if not 0 <= frac <= 0.5:
                 rd.fail(full, "a relative tolerance of at most 50 %", shown(v))
-            bands[name] = ToleranceBand(-frac, frac, relative=True)
+            bands[name] = sections.ToleranceBand(-frac, frac, relative=True)
         elif isinstance(v, list):
             if len(v) != 2:
                 rd.fail(full, "two deviations [lower, upper]", shown(v))
             lo, hi = (rd.quantity(x, kind, full) for x in v)
             if not lo <= 0 <= hi:
                 rd.fail(full, "deviations [lower, upper] with lower <= 0 <= upper", shown(v))
-            bands[name] = ToleranceBand(lo, hi)
+            bands[name] = sections.ToleranceBand(lo, hi)
         else:
             t = rd.quantity(v.strip().lstrip("+-\u00b1") if isinstance(v, str) else v, kind, full)
             if t < 0:
                 rd.fail(full, "a tolerance >= 0 (it is applied as +-)", shown(v))
-            bands[name] = ToleranceBand(-t, t)
-    return Tolerances(bands, vals["distribution"], vals["samples"], vals["seed"], vals["grade"],
-                      vals["max_force_error"])
+            bands[name] = sections.ToleranceBand(-t, t)
+    return sections.Tolerances(bands=bands, **{k: v for k, v in vals.items() if k not in TOLERANCE_KINDS})
 
 
-def _sweep(rd, vals) -> SweepSpec:
+def _sweep(rd, vals) -> sections.SweepSpec:
     """``[sweep]``: the axes parsed (synth.problem.axes), the front range in J."""
     from synth.problem.axes import parse_axis
 
@@ -523,7 +495,7 @@ def _sweep(rd, vals) -> SweepSpec:
         if len(span) != 2:
             rd.fail("sweep.front_range", 'two spring energies [lowest, highest], e.g. ["5 J", "60 J"]', shown(span))
         span = tuple(rd.quantity(v, "energy", "sweep.front_range") for v in span)
-    return SweepSpec(axes, vals["front"], span, vals["chain"], vals["workers"], vals["scheduler"])
+    return sections.SweepSpec(**{**vals, "vary": axes, "front_range": span})
 
 
 def _cross_check_sheet(rd, data, design, springs):

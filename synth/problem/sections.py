@@ -1,15 +1,43 @@
 """The sections of a problem file as frozen dataclasses, all in SI (the :class:`~synth.problem.types.Problem`
-holds one of each; it validates them together on construction)."""
+holds one of each; it validates them together on construction).
+
+Every default is the schema's: a field ``x: float = SCHEMA`` takes its key's default
+(:func:`_schema_defaults`; a scenario's by kind from
+:func:`synth.problem.schema.scenario_defaults`), so a section built in Python and one read from a file
+that leaves the key out hold the same value.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
-from synth.model.drive import input_inertia
-from synth.problem.schema import TOLERANCE_KINDS
+from synth.model.drive import INERTIA_PARTS, input_inertia
+from synth.problem.schema import SCENARIO_KEYS, SECTIONS, TOLERANCE_KINDS, scenario_defaults
+
+#: The default of a field that is its schema key's (``x: float = SCHEMA``), put in by :func:`_schema_defaults`.
+SCHEMA: Any = object()
+
+
+def _schema_defaults(section: str):
+    """A class decorator (below ``@dataclass``): each field whose value in the class body is :data:`SCHEMA`
+    takes the default of its key in the schema of ``section`` (``"scenarios"``: of a scenario table), a
+    list as a tuple; a field that is not an optional key there is a mistake (KeyError)."""
+    schema = SCENARIO_KEYS if section == "scenarios" else SECTIONS[section]
+
+    def decorate(cls):
+        for name, value in list(vars(cls).items()):
+            if value is SCHEMA:
+                key = schema[name]
+                if key.required:
+                    raise KeyError(f"{section}.{name} is required: it has no default")
+                setattr(cls, name, tuple(key.default) if isinstance(key.default, list) else key.default)
+        return cls
+    return decorate
 
 
 @dataclass(frozen=True)
+@_schema_defaults("requirements")
 class Requirements:
     """``[requirements]``.
 
@@ -31,11 +59,12 @@ class Requirements:
     stroke: float
     control_window: float
     min_stiffness: float
-    max_force_error: float | None = None
-    max_force_error_window: float | None = None
+    max_force_error: float | None = SCHEMA
+    max_force_error_window: float | None = SCHEMA
 
 
 @dataclass(frozen=True)
+@_schema_defaults("envelope")
 class Envelope:
     """``[envelope]``.
 
@@ -52,7 +81,7 @@ class Envelope:
     torsion_bar_length_max: float
     e_max: float
     r_min: float
-    hinge_gap_min: float = 0.0
+    hinge_gap_min: float = SCHEMA
 
 
 @dataclass(frozen=True)
@@ -74,6 +103,7 @@ class TorsionBarSpec:
 
 
 @dataclass(frozen=True)
+@_schema_defaults("springs")
 class SpringSpec:
     """``[springs]``.
 
@@ -89,11 +119,12 @@ class SpringSpec:
 
     count: int
     max_load: float
-    load_window: tuple[float, float] = (0.2, 0.8)
-    max_compression: float = 0.6
+    load_window: tuple[float, float] = SCHEMA
+    max_compression: float = SCHEMA
 
 
 @dataclass(frozen=True)
+@_schema_defaults("objective")
 class Objective:
     """``[objective]``.
 
@@ -106,15 +137,16 @@ class Objective:
     force_error_max : optional epsilon cap on the force error measure, N
     """
 
-    minimise: str = "force_error"
-    force_error_measure: str = "max"
+    minimise: str = SCHEMA
+    force_error_measure: str = SCHEMA
     weight_force_error: float = 1.0
     weight_spring_energy: float = 1.0
-    spring_energy_max: float | None = None
-    force_error_max: float | None = None
+    spring_energy_max: float | None = SCHEMA
+    force_error_max: float | None = SCHEMA
 
 
 @dataclass(frozen=True)
+@_schema_defaults("solver")
 class SolverOptions:
     """``[solver]``.
 
@@ -128,12 +160,12 @@ class SolverOptions:
     tolerance : IPOPT tol
     """
 
-    samples: int = 61
-    multistart: int = 8
-    seed: int = 0
-    dense_points: int = 2001
-    max_refinements: int = 3
-    tolerance: float = 1e-9
+    samples: int = SCHEMA
+    multistart: int = SCHEMA
+    seed: int = SCHEMA
+    dense_points: int = SCHEMA
+    max_refinements: int = SCHEMA
+    tolerance: float = SCHEMA
 
 
 @dataclass(frozen=True)
@@ -162,6 +194,7 @@ TOLERANCED = tuple(TOLERANCE_KINDS)
 
 
 @dataclass(frozen=True)
+@_schema_defaults("tolerances")
 class Tolerances:
     """``[tolerances]``: manufacturing tolerances and the Monte Carlo settings of ``synth export``.
 
@@ -178,14 +211,15 @@ class Tolerances:
     """
 
     bands: dict = field(default_factory=dict)
-    distribution: str = "normal"
-    samples: int = 10000
-    seed: int = 0
-    grade: int = 2
-    max_force_error: float | None = None
+    distribution: str = SCHEMA
+    samples: int = SCHEMA
+    seed: int = SCHEMA
+    grade: int = SCHEMA
+    max_force_error: float | None = SCHEMA
 
 
 @dataclass(frozen=True)
+@_schema_defaults("dynamics")
 class Dynamics:
     """``[dynamics]``: drive train, friction, drive and sensor (model.md section 5), SI.
 
@@ -216,91 +250,103 @@ class Dynamics:
     motor_damping: float
     speed_limit: float
     torque_limit: float
-    J_motor: float | None = None
-    J_brake: float = 0.0
-    gear_ratio: float = 1.0
-    J_reducer: float = 0.0
-    J_coupling: float = 0.0
-    J_in: float = 0.0
-    mu1: float = 0.0
-    mu2: float = 0.0
-    mu3: float = 0.0
-    coulomb_input: float = 0.0
-    coulomb_output: float = 0.0
-    coulomb_relative: float = 0.0
-    friction_model: str = "stick_slip"
-    friction_velocity: float = 0.01
-    servo_period: float = 1e-3
-    sensor_noise: float = 0.0
-    sensor_resolution: float = 0.0
-    delay: bool = False
-    substeps: int = 2
-    jit: bool = True
-    source: str = ""
-    speed_loop_gain: float | None = None
+    J_motor: float | None = SCHEMA
+    J_brake: float = SCHEMA
+    gear_ratio: float = SCHEMA
+    J_reducer: float = SCHEMA
+    J_coupling: float = SCHEMA
+    J_in: float = SCHEMA
+    mu1: float = SCHEMA
+    mu2: float = SCHEMA
+    mu3: float = SCHEMA
+    coulomb_input: float = SCHEMA
+    coulomb_output: float = SCHEMA
+    coulomb_relative: float = SCHEMA
+    friction_model: str = SCHEMA
+    friction_velocity: float = SCHEMA
+    servo_period: float = SCHEMA
+    sensor_noise: float = SCHEMA
+    sensor_resolution: float = SCHEMA
+    delay: bool = SCHEMA
+    substeps: int = SCHEMA
+    jit: bool = SCHEMA
+    source: str = SCHEMA
+    speed_loop_gain: float | None = SCHEMA
 
     @property
     def inertia_parts(self) -> tuple | None:
-        """(J_motor, J_brake, gear_ratio, J_reducer, J_coupling, J_in) when J1 comes from them (Eq. 44)."""
+        """The values of :data:`~synth.model.drive.INERTIA_PARTS` when J1 comes from them (Eq. 44)."""
         if self.J_motor is None:
             return None
-        parts = (self.J_motor, self.J_brake, self.gear_ratio, self.J_reducer, self.J_coupling, self.J_in)
+        parts = tuple(getattr(self, k) for k in INERTIA_PARTS)
         return parts if input_inertia(*parts) == self.J1 else None
 
 
 @dataclass(frozen=True)
+@_schema_defaults("controller")
 class ControllerSpec:
     """``[controller]``: C(s) = P + D N s/(s + N) (Eq. 61), Gc(s) = (tz s + 1)/(tp s + 1) (Eq. 62).
 
     Units: P in (rad/s)/N, D in (rad/s)/(N/s), N in rad/s, times in s.
     """
 
-    P: float = 4.5
-    D: float = 0.006
-    N: float = 550.0
-    correction_zero_time: float = 0.01
-    correction_pole_time: float = 0.8
-    enabled: bool = True
+    P: float = SCHEMA
+    D: float = SCHEMA
+    N: float = SCHEMA
+    correction_zero_time: float = SCHEMA
+    correction_pole_time: float = SCHEMA
+    enabled: bool = SCHEMA
 
 
 @dataclass(frozen=True)
+@_schema_defaults("scenarios")
 class Scenario:
-    """One ``[[scenarios]]`` table, SI (see README for the keys of each kind)."""
+    """One ``[[scenarios]]`` table, SI (see README for the keys of each kind); ``duration``, ``settle``,
+    ``controller`` and ``amplitude`` left None take their defaults by kind
+    (:func:`synth.problem.schema.scenario_defaults`), ``setpoint`` None is the rated force."""
 
     name: str
     kind: str
-    duration: float
-    settle: float
-    setpoint: float | None
-    initial_q: float = 0.0
-    controller: bool = True
-    seed: int = 0
-    frequency: float = 1.0
-    amplitude: float | None = None
-    impulse: float = 0.5
-    rise_time: float = 0.05
-    mass: float = 50.0
-    gravity_target: float = 9.80665 / 6
-    external_force: float = 0.0
-    external_frequency: float = 1.0
-    file: str | None = None
-    frequencies: tuple = ()
-    amplitudes: tuple = ()
-    cycles: int = 10
-    settle_cycles: int = 3
-    coulomb: bool = True
+    duration: float = SCHEMA
+    settle: float = SCHEMA
+    setpoint: float | None = SCHEMA
+    initial_q: float = SCHEMA
+    controller: bool = SCHEMA
+    seed: int = SCHEMA
+    frequency: float = SCHEMA
+    amplitude: float | None = SCHEMA
+    impulse: float = SCHEMA
+    rise_time: float = SCHEMA
+    mass: float = SCHEMA
+    gravity_target: float = SCHEMA
+    external_force: float = SCHEMA
+    external_frequency: float = SCHEMA
+    file: str | None = SCHEMA
+    frequencies: tuple = SCHEMA
+    amplitudes: tuple = SCHEMA
+    cycles: int = SCHEMA
+    settle_cycles: int = SCHEMA
+    coulomb: bool = SCHEMA
+
+    def __post_init__(self):
+        # duration, settle, controller and amplitude left None take their defaults by kind
+        for key, value in scenario_defaults(self.kind, self.duration, self.settle, self.controller, self.amplitude,
+                                            self.frequency, self.cycles, self.settle_cycles).items():
+            object.__setattr__(self, key, value)
 
 
 @dataclass(frozen=True)
+@_schema_defaults("plant")
 class IdentifiedPlant:
     """``[plant]``: F(s) / omega_cmd(s) identified from measurements (Eq. 60), descending powers of s."""
 
     numerator: tuple
     denominator: tuple
-    source: str = ""
+    source: str = SCHEMA
 
 
 @dataclass(frozen=True)
+@_schema_defaults("verification")
 class Verification:
     """``[verification]``: requirements of ``synth verify`` (None: not required).
 
@@ -315,17 +361,18 @@ class Verification:
     settling_time_max : bound of 4 / |Re p| for the slowest closed-loop pole p of each loop, s
     """
 
-    bandwidth_min: float | None = None
-    gain_margin_min: float | None = None
-    phase_margin_min: float | None = None
-    steady_state_error_max: float | None = None
-    dynamic_force_error_max: float | None = None
-    peak_q_max: float | None = None
-    controller_hf_gain_max: float | None = None
-    settling_time_max: float | None = None
+    bandwidth_min: float | None = SCHEMA
+    gain_margin_min: float | None = SCHEMA
+    phase_margin_min: float | None = SCHEMA
+    steady_state_error_max: float | None = SCHEMA
+    dynamic_force_error_max: float | None = SCHEMA
+    peak_q_max: float | None = SCHEMA
+    controller_hf_gain_max: float | None = SCHEMA
+    settling_time_max: float | None = SCHEMA
 
 
 @dataclass(frozen=True)
+@_schema_defaults("sweep")
 class SweepSpec:
     """``[sweep]``: what ``synth sweep`` varies.
 
@@ -342,9 +389,9 @@ class SweepSpec:
     scheduler : address of a Dask distributed scheduler (None: local processes)
     """
 
-    vary: tuple = ()
-    front: int = 0
-    front_range: tuple | None = None
-    chain: int = 25
-    workers: int | None = None
-    scheduler: str | None = None
+    vary: tuple = SCHEMA
+    front: int = SCHEMA
+    front_range: tuple | None = SCHEMA
+    chain: int = SCHEMA
+    workers: int | None = SCHEMA
+    scheduler: str | None = SCHEMA

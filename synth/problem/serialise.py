@@ -9,17 +9,15 @@ from __future__ import annotations
 
 import dataclasses
 
+from synth.model.drive import INERTIA_PARTS
 from synth.problem.schema import DESIGN_PARAMETERS, SCENARIO_KEYS, SECTIONS, TOLERANCE_KINDS
 from synth.problem.sections import SweepSpec, Tolerances
-from synth.units import KINDS, si_text
-
-_WRITE_KIND = {"stiffness": "force_stiffness", "damping": "rotational_damping", "friction": "torque"}
+from synth.units import si_text
 
 
 def _value(spec, value):
-    kind = _WRITE_KIND.get(spec.kind, spec.kind)
-    if kind in KINDS:
-        return si_text(value, kind)
+    if spec.units_kind is not None:
+        return si_text(value, spec.units_kind)
     if isinstance(value, tuple):
         return list(value)
     return value
@@ -34,6 +32,11 @@ def _section(obj, schema) -> dict:
             if value is not None:
                 out[key] = _value(spec, value)
     return out
+
+
+def section_table(obj, section: str) -> dict:
+    """A section's dataclass as its problem-file table: values with their SI units, None left out."""
+    return _section(obj, SECTIONS[section])
 
 
 def _scenario(sc) -> dict:
@@ -99,7 +102,7 @@ def to_dict(problem) -> dict:
     if problem.dynamics is not None:
         dynamics = _section(problem.dynamics, SECTIONS["dynamics"])
         whole = problem.dynamics.inertia_parts is None  # J1 given (or changed) whole: its parts are not written
-        for k in ("J_motor", "J_brake", "gear_ratio", "J_reducer", "J_coupling", "J_in") if whole else ("J1",):
+        for k in INERTIA_PARTS if whole else ("J1",):
             dynamics.pop(k, None)
         data["dynamics"] = dynamics
     data["controller"] = _section(problem.controller, SECTIONS["controller"])

@@ -40,9 +40,6 @@ NAME = re.compile(r"[A-Za-z0-9_-]{1,64}")
 #: Most coefficients of an identified plant.
 MAX_PLANT_ORDER = 20
 
-_SPECIAL_KINDS = {"stiffness": "force_stiffness", "damping": "rotational_damping", "friction": "torque"}
-
-
 def _fail(problem, key, expected, found):
     raise ProblemError(problem.path, key, expected, found)
 
@@ -121,9 +118,9 @@ def check_value(problem, full: str, key: Key, value):
             _fail(problem, full, f"the required key {full.split('.')[-1]!r}", "nothing")
         return
     kind = key.kind
-    if kind in KINDS or kind in _SPECIAL_KINDS:
+    if key.units_kind is not None:
         try:
-            check_si(value, _SPECIAL_KINDS.get(kind, kind))
+            check_si(value, key.units_kind)
         except UnitParseError as err:
             _fail(problem, full, err.expected, err.found)
     elif kind in ("float", "decibel"):
