@@ -116,13 +116,14 @@ def evaluate(problem, design=None, points: int | None = None, registry=None):
     return _evaluate(problem, design, int(points or DENSE_POINTS), registry)
 
 
-def solve(problem, registry=None, program=None, warm=None, progress=None):
+def solve(problem, registry=None, program=None, warm=None, progress=None, note=None):
     """Synthesise the LSM parameters (CasADi/IPOPT): a :class:`~synth.optimise.Solution`.
 
     ``progress``, if given, is called with 0 when the solve starts and with 1 after each start of the
-    multistart.
+    multistart; ``note``, if given, is called with one line before a solve estimated above 30 s.
     """
     from synth.optimise.nlp import LSMProgram
+    from synth.optimise.solve import cost_note
     from synth.optimise.solve import solve as _solve
 
     problem = load(problem)
@@ -132,6 +133,9 @@ def solve(problem, registry=None, program=None, warm=None, progress=None):
     if warm is not None and not isinstance(warm, dict):
         raise TypeError(f"warm: expected the raw result (a dict) of an earlier solve or None, "
                         f"found {type(warm).__name__}")
+    line = cost_note(problem) if note is not None else None
+    if line:
+        note(line)
     return _solve(problem, program=program, warm=warm, registry=registry, progress=_started(progress))
 
 

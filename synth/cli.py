@@ -233,7 +233,7 @@ def cmd_solve(run, args) -> int:
 
     problem = run.problem
     out = run.output()
-    solution = api.solve(problem, progress=run.progress(problem.solver.multistart, "multistart"))
+    solution = api.solve(problem, progress=run.progress(problem.solver.multistart, "multistart"), note=run.note)
     obj = solution.to_json()
     if solution.status == "infeasible" and not args.no_suggestions:
         obj["solver"]["suggestions"] = api.suggest(problem, solution, progress=run.progress(6, "what to change"))

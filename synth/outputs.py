@@ -170,8 +170,9 @@ def write_sweep(out, result, plots: bool = True) -> None:
         problem = result.plan.problem
         if problem.design is not None:
             from synth.explore.recheck import objectives
+            from synth.optimise.solve import dense_points
 
-            m = objectives(problem, problem.design, problem.solver.dense_points)
+            m = objectives(problem, problem.design, dense_points(problem))
             marks = {f"{problem.name} [design]": (m["spring_energy_max"], m["max_force_error"])}
         if result.plan.spec.front:  # a grid alone holds the energy at its cap: no front to draw
             out.write_figure("front.png", front_figure(df, marks,

@@ -15,7 +15,7 @@ from synth.optimise.solve import DENSE_PER_SAMPLE, MIN_DENSE_POINTS
 from synth.optimise.suggest import suggestions
 from synth.problem.schema import MAX_POINTS, MAX_STEPS, MAX_SWEEP_TASKS, MAX_TOTAL_STEPS, SECTIONS
 from synth.units import KINDS
-from tests.conftest import ROOT
+from tests.conftest import PROBLEMS, ROOT
 
 README = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())  # one line: statements wrap
 #: A number as the README writes one: 200001, 20,000, 10^7, 3 x 10^7, 2^32-1, 1e9.
@@ -96,3 +96,16 @@ def test_the_largest_documented_settings_are_estimated_under_ten_minutes():
     # the estimate grows with each setting
     for key, value in (("samples", 101), ("multistart", 50), ("dense_points", 100001), ("max_refinements", 5)):
         assert estimate_seconds(paper.with_values({f"solver.{key}": value})) > estimate_seconds(paper), key
+
+
+def test_solve_says_how_long_a_long_solve_will_take(tmp_path, capsys, monkeypatch):
+    """The estimate reaches the user before the work: a note on stderr (here with the threshold at 0 s)."""
+    from synth.cli import main
+    import importlib
+
+    solve_module = importlib.import_module("synth.optimise.solve")
+
+    monkeypatch.setattr(solve_module, "NOTE_SECONDS", 0.0)
+    assert main(["solve", str(PROBLEMS / "liu2018.toml"), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
+    err = capsys.readouterr().err
+    assert "this solve will take up to about" in err and "multistart" in err

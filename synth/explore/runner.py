@@ -139,8 +139,9 @@ def runner_for(plan: Plan, workers=None, scheduler=None, registry=DEFAULT, clien
         return SerialRunner(registry)
     if sys.platform.startswith("linux"):  # forked workers inherit what this process has loaded
         from synth.explore.point import preload
+        from synth.optimise.solve import dense_points
 
-        preload(plan.known_builds(), registry, [g.problem.solver.dense_points for g in plan.groups])
+        preload(plan.known_builds(), registry, [dense_points(g.problem) for g in plan.groups])
     return PoolRunner(n)
 
 

@@ -10,10 +10,14 @@ are suggested, smallest relative change first.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from synth.errors import ProblemError
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solve import solve, start_points
+
+#: Starts of the multistart that verifies each suggested change.
+VERIFY_STARTS = 8
 from synth.problem.schema import SECTIONS
 from synth.report import display
 
@@ -100,7 +104,10 @@ def suggestions(problem, solution, count: int = 3, progress=None) -> list:
                 changed = problem.with_values({r.key: text})
             except ProblemError:
                 break
-            s = solve(changed, registry=registry)
+            # verified by a solve of at most VERIFY_STARTS starts (up to 18 of them follow an infeasible one)
+            s = solve(changed.replace(solver=replace(changed.solver, multistart=min(changed.solver.multistart,
+                                                                                     VERIFY_STARTS))),
+                      registry=registry)
             if s.status == "optimal":
                 out.append({"key": r.key, "value": text, "requirement": name,
                             "change": abs(new_key - old_key) / max(abs(old_key), 1e-300),
