@@ -24,8 +24,28 @@ import numbers
 import os
 from pathlib import Path
 
+import numpy as np
+
 from synth.errors import ARGUMENT, ProblemError
+from synth.evaluation import DENSE_POINTS
+from synth.evaluation import evaluate as _evaluate
+from synth.explore import plan_for, run, spec_for
+from synth.explore.front import pick as _pick
+from synth.explore.plan import Plan
+from synth.io import Output, check_name
 from synth.manufacture import DEFAULT_MATERIAL, FORMATS, check_formats, check_material, problem_of
+from synth.manufacture import export as _export
+from synth.model.design import Design
+from synth.optimise.nlp import LSMProgram
+from synth.optimise.solution import Solution
+from synth.optimise.solve import cost_note
+from synth.optimise.solve import solve as _solve
+from synth.optimise.suggest import suggestions
+from synth.outputs import commit, write_export
+from synth.problem.loader import load as _load
+from synth.problem.loader import load_problem
+from synth.problem.schema import MAX_POINTS
+from synth.requirements import DEFAULT, Registry
 
 
 def _argument(name, expected, found) -> ProblemError:
@@ -38,21 +58,18 @@ def load(source):
     Raises :class:`~synth.errors.ProblemError` (one line naming the file and the key) on bad input,
     exactly as the command line reports it.
     """
-    from synth.problem.loader import load as _load
 
     return _load(source)
 
 
 def load_file(path):
     """A validated Problem from a file, whatever its name (a path is never taken as TOML text)."""
-    from synth.problem.loader import load_problem
 
     return load_problem(path)
 
 
 def _registry(registry):
     """The requirements given as ``registry=`` (None: the default ones); a TypeError naming the argument otherwise."""
-    from synth.requirements import DEFAULT, Registry
 
     if registry is None:
         return DEFAULT
@@ -87,7 +104,6 @@ def _whole(value) -> bool:
 
 def _checked_design(problem, design):
     """A design given as an argument, validated as a file's [design] is (one-line ProblemError otherwise)."""
-    from synth.model.design import Design
 
     if design is None:
         return None
@@ -101,9 +117,6 @@ def evaluate(problem, design=None, points: int | None = None, registry=None):
 
     ``points``: angles of the dense grids (11 to 200001, default 2001).
     """
-    from synth.evaluation import DENSE_POINTS
-    from synth.evaluation import evaluate as _evaluate
-    from synth.problem.schema import MAX_POINTS
 
     problem = load(problem)
     registry = _registry(registry)
@@ -122,9 +135,6 @@ def solve(problem, registry=None, program=None, warm=None, progress=None, note=N
     ``progress``, if given, is called with 0 when the solve starts and with 1 after each start of the
     multistart; ``note``, if given, is called with one line before a solve estimated above 30 s.
     """
-    from synth.optimise.nlp import LSMProgram
-    from synth.optimise.solve import cost_note
-    from synth.optimise.solve import solve as _solve
 
     problem = load(problem)
     registry = None if registry is None else _registry(registry)
@@ -143,8 +153,6 @@ def suggest(problem, solution, count: int = 3, progress=None) -> list:
     """Up to ``count`` verified changes of one limit that make an infeasible solve solve, smallest first
     ([{"key", "value", "requirement", "change", "max_force_error", "objective"}]); also kept in
     ``solution.extra["suggestions"]``. ``progress`` is called with 0, then with 1 after each trial solve."""
-    from synth.optimise.solution import Solution
-    from synth.optimise.suggest import suggestions
 
     problem = load(problem)
     if not isinstance(solution, Solution):
@@ -178,7 +186,9 @@ def design_for(problem, note=None):
 def scenarios_of(problem, scenarios=None) -> tuple:
     """The scenarios a simulation runs: the problem's (or the default ones), all or those named in
     ``scenarios`` (a list of names; a name it lacks is a ProblemError naming ``scenarios``)."""
-    from synth.dynamics.simulate import scenarios_of as _scenarios_of
+    from synth.dynamics.simulate import (  # lazy: python-control, scipy only when this runs (start-up time)
+        scenarios_of as _scenarios_of,  # lazy: python-control, scipy only when this runs (start-up time)
+    )
 
     return _scenarios_of(load(problem), scenarios)
 
@@ -202,7 +212,7 @@ def simulate(problem, design=None, scenarios=None, on_result=None, note=None, pr
 
     ``on_result`` is called with each finished ScenarioResult; ``note`` (one line) is told when the
     design is the optimum of a solve; ``progress`` with 0 when the scenarios start, then 1 after each."""
-    from synth.dynamics import simulate as _simulate
+    from synth.dynamics import simulate as _simulate  # lazy: python-control, scipy only when this runs (start-up time)
 
     problem = load(problem)
     if problem.dynamics is None:
@@ -218,8 +228,8 @@ def verify(problem, design=None, skip_simulation: bool = False, on_result=None, 
     """The bandwidth check and the scenarios against ``[verification]``: a Verdict.
 
     ``on_result``, ``note`` and ``progress`` as for :func:`simulate`."""
-    from synth.verification import check_arguments
-    from synth.verification import verify as _verify
+    from synth.verification import check_arguments  # lazy: python-control only when this runs (start-up time)
+    from synth.verification import verify as _verify  # lazy: python-control only when this runs (start-up time)
 
     problem = load(problem)
     check_arguments(problem, skip_simulation)
@@ -237,8 +247,8 @@ def tune(problem, design=None, seed: int = 0, objective: str = "crossover", prog
 
     ``progress`` is called with 0 when the search starts, then with 1 after each generation (crossover)
     or simulation (grid); ``note`` (one line) is told when the design is the optimum of a solve."""
-    from synth.frequency.tune import check_arguments
-    from synth.frequency.tune import tune as _tune
+    from synth.frequency.tune import check_arguments  # lazy: python-control, scipy only when this runs (start-up time)
+    from synth.frequency.tune import tune as _tune  # lazy: python-control, scipy only when this runs (start-up time)
 
     problem = load(problem)
     check_arguments(problem, seed, objective)
@@ -257,8 +267,12 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
     ``band_hz``: (low, high), the band fitted and checked (default 0.1-15 Hz for a [plant], the data's
     range for data); 0.01 Hz <= low, high <= 1000 Hz, high at least twice low.
     """
-    from synth.frequency.calibrate import calibrate as _calibrate
-    from synth.frequency.calibrate import check_arguments
+    from synth.frequency.calibrate import (  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
+        calibrate as _calibrate,  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
+    )
+    from synth.frequency.calibrate import (  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
+        check_arguments,  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
+    )
 
     problem = load(problem)
     band_hz = check_arguments(problem, data, band_hz)
@@ -271,7 +285,11 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
 def identify_data(data, zeros: int, poles: int) -> tuple:
     """The frequency response :func:`identify` fits, read and checked for the orders: (frequencies in Hz,
     complex response) of a CSV path (errors name the file) or of a pair."""
-    from synth.frequency.identify import check_orders, check_response, read_frequency_response
+    from synth.frequency.identify import (  # lazy: scipy only when this runs (start-up time)
+        check_orders,
+        check_response,
+        read_frequency_response,
+    )
 
     check_orders(zeros, poles)
     if isinstance(data, (str, os.PathLike)):
@@ -290,7 +308,7 @@ def identify(data, zeros: int, poles: int):
     ``data`` is a CSV path (columns as ``synth identify`` reads them) or a pair
     (frequencies in Hz, complex response); 0 <= zeros <= poles, 1 <= poles <= 12.
     """
-    from synth.frequency.identify import fit
+    from synth.frequency.identify import fit  # lazy: scipy only when this runs (start-up time)
 
     f, h = identify_data(data, zeros, poles)
     return fit(f, h, int(zeros), int(poles))
@@ -304,9 +322,8 @@ def swept_sine(problem, design=None, fmin_hz: float = 0.1, fmax_hz: float = 15.0
 
     Returns a dict of arrays: frequency_hz, gain (N per rad/s), phase_deg, real, imag.
     """
-    import numpy as np
 
-    from synth.frequency.sweep import virtual_sweep
+    from synth.frequency.sweep import virtual_sweep  # lazy: python-control, scipy only when this runs (start-up time)
 
     for name, v in (("fmin_hz", fmin_hz), ("fmax_hz", fmax_hz), ("amplitude_deg", amplitude_deg)):
         if not isinstance(v, numbers.Real) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
@@ -341,7 +358,6 @@ def export(solution, formats=FORMATS, out=None, catalogue=None, material: str = 
     files; ``verify`` re-verifies when the problem has dynamics, with the scenarios unless
     ``simulate=False``. The files are those of :func:`synth.outputs.write_export`.
     """
-    from synth.manufacture import export as _export
 
     formats = check_formats(formats)
     check_material(material)
@@ -350,8 +366,6 @@ def export(solution, formats=FORMATS, out=None, catalogue=None, material: str = 
     problem = problem_of(solution)
     if not write:
         return _export(problem, catalogue=catalogue, material=material, verify=verify, simulate=simulate)
-    from synth.io import Output, check_name
-    from synth.outputs import commit, write_export
 
     if out is None:
         root = Path("results") / check_name(problem.name, problem.path, "problem.name")
@@ -367,7 +381,6 @@ def plan_sweep(problem, vary=None, front=None, front_range=None, chain=None, wor
                registry=None):
     """The plan of a sweep (:func:`sweep`'s arguments), every point checked before anything is solved:
     ``plan.total`` tasks, ``plan.spec`` the sweep, ``plan.problem``. Run it with :func:`run_sweep`."""
-    from synth.explore import plan_for, spec_for
 
     problem = load(problem)
     registry = _registry(registry)
@@ -387,8 +400,6 @@ def run_sweep(plan, store=None, root=None, progress=None, client=None):
     tasks, ``journal``). ``store``: a folder for the journal that makes it resumable (made, with the
     results ``root`` it lies in, when the first point finishes); ``progress`` is called with the number
     of tasks finished (first with 0); ``client``: a ``dask.distributed.Client``."""
-    from synth.explore import run
-    from synth.explore.plan import Plan
 
     if not isinstance(plan, Plan):
         raise _argument("plan", "the plan of synth.api.plan_sweep", type(plan).__name__)
@@ -414,6 +425,5 @@ def sweep(problem, vary=None, front=None, front_range=None, chain=None, workers=
 def pick(df, knee: bool = False, max_force_error=None, spring_energy_max=None, problem=None):
     """The Problem of one point of a sweep table with its design filled in (:func:`synth.explore.front.pick`):
     the knee of the front, or the best point within ``max_force_error`` or ``spring_energy_max``."""
-    from synth.explore.front import pick as _pick
 
     return _pick(df, knee=knee, max_force_error=max_force_error, spring_energy_max=spring_energy_max, problem=problem)

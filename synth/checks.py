@@ -11,7 +11,9 @@ Senses: ``"<="`` and ``">="``; ``"=="`` (equal within ``tolerance``); ``"|<=|"``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+from synth.report import fmt, table
 
 SENSES = ("<=", ">=", "==", "|<=|")
 
@@ -135,7 +137,6 @@ class Check:
 
     def replace(self, **changes) -> "Check":
         """A copy with some fields changed."""
-        from dataclasses import replace
 
         return replace(self, **changes)
 
@@ -151,7 +152,6 @@ class Check:
 
     def cells(self) -> list:
         """Report cells in engineering units: name, value, limit, margin, result."""
-        from synth.report import fmt
 
         if self.value is None:
             value = "inf" if self.sense == ">=" else "-"
@@ -162,7 +162,6 @@ class Check:
 
     def describe(self) -> str:
         """One line: what failed and by how much (for error messages)."""
-        from synth.report import fmt
 
         if self.note and self.value is None:
             return f"{self.name}: {self.note}"
@@ -173,7 +172,6 @@ class Check:
 
 def checks_table(checks, multipliers: bool = False) -> str:
     """The checks as an aligned table (Markdown), engineering units."""
-    from synth.report import table
 
     headers = ["requirement", "value", "limit", "margin", "result"]
     rows = [c.cells() for c in checks]

@@ -18,12 +18,29 @@ import argparse
 import functools
 import os
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
 import synth.api as api
+from synth import __version__
 from synth.errors import InfeasibleError, ProblemError, SolverFailure, SynthError
+from synth.io import Output, check_name, dumps_json
 from synth.outputs import commit as _commit
+from synth.outputs import (
+    sweep_summary,
+    write_calibration,
+    write_evaluation,
+    write_export,
+    write_frequency_response,
+    write_identification,
+    write_scenario,
+    write_simulation,
+    write_solution,
+    write_sweep,
+    write_tuning,
+    write_verdict,
+)
 
 EXIT_CODES = """exit codes:
   0  success          1  a requirement or check failed          2  bad input, or results that cannot be written
@@ -107,7 +124,6 @@ class Run:
 
     def resolve(self, name: str, file, key, what: str) -> Path:
         """The results root: --out, else results/<name> with the name checked."""
-        from synth.io import check_name
 
         self.root = Path(self.args.out) if self.args.out else Path("results") / check_name(name, file, key, what)
         return self.root
@@ -119,7 +135,6 @@ class Run:
 
     def output(self, sub: str | None = None):
         """The staged output folder ``<root>/<sub>`` (default: the command's folder), checked now."""
-        from synth.io import Output
 
         sub = sub or self.sub
         return Output(self.target(sub), force=self.args.force, root=self.root if sub else None)
@@ -137,7 +152,6 @@ class Run:
             self._bar = None
 
     def emit(self, obj, text: str, out=None) -> None:
-        from synth.io import dumps_json
 
         self.close_progress()
         self.args.emitted = True  # an interrupt from here on adds no error object
@@ -168,7 +182,7 @@ class _Bar:
 
     def __call__(self, n: int = 1) -> None:
         if self.bar is None and not self.done:
-            from tqdm import tqdm
+            from tqdm import tqdm  # lazy: tqdm only when this runs (start-up time)
 
             self.run.close_progress()
             self.bar = tqdm(total=self.total, desc=self.desc, file=sys.stderr, leave=False, unit="")
@@ -218,7 +232,6 @@ def runner(sub: str | None, read=_read_problem):
 
 @runner("evaluation")
 def cmd_evaluate(run, args) -> int:
-    from synth.outputs import write_evaluation
 
     out = run.output()
     ev = api.evaluate(run.problem)
@@ -229,7 +242,6 @@ def cmd_evaluate(run, args) -> int:
 
 @runner(None)
 def cmd_solve(run, args) -> int:
-    from synth.outputs import write_solution
 
     problem = run.problem
     out = run.output()
@@ -255,7 +267,6 @@ def cmd_solve(run, args) -> int:
 
 @runner("simulation")
 def cmd_simulate(run, args) -> int:
-    from synth.outputs import write_scenario, write_simulation
 
     problem = run.problem
     count = len(api.scenarios_of(problem, args.scenario))
@@ -279,7 +290,6 @@ def cmd_simulate(run, args) -> int:
 
 @runner("verification")
 def cmd_verify(run, args) -> int:
-    from synth.outputs import write_verdict
 
     problem = run.problem
     count = 0 if args.skip_simulation else len(api.scenarios_of(problem))
@@ -295,7 +305,6 @@ def cmd_verify(run, args) -> int:
 
 @runner("tuning")
 def cmd_tune(run, args) -> int:
-    from synth.outputs import write_tuning
 
     problem = run.problem
     out = run.output()
@@ -308,7 +317,6 @@ def cmd_tune(run, args) -> int:
 
 @runner("identify", read=_read_data)
 def cmd_identify(run, args) -> int:
-    from synth.outputs import write_identification
 
     out = run.output()
     ident = api.identify(run.data, args.zeros, args.poles)
@@ -322,7 +330,6 @@ def cmd_identify(run, args) -> int:
 
 @runner("swept_sine")
 def cmd_swept_sine(run, args) -> int:
-    from synth.outputs import write_frequency_response
 
     problem = run.problem
     out = run.output()
@@ -337,7 +344,6 @@ def cmd_swept_sine(run, args) -> int:
 
 @runner("calibration")
 def cmd_calibrate(run, args) -> int:
-    from synth.outputs import write_calibration
 
     problem = run.problem
     out = run.output()
@@ -353,7 +359,6 @@ def cmd_calibrate(run, args) -> int:
 
 @runner("export")
 def cmd_export(run, args) -> int:
-    from synth.outputs import write_export
 
     out = run.output()
     result = api.export(run.problem, formats=args.format, catalogue=args.catalogue, material=args.material,
@@ -365,7 +370,6 @@ def cmd_export(run, args) -> int:
 
 @runner("sweep")
 def cmd_sweep(run, args) -> int:
-    from synth.outputs import sweep_summary, write_sweep
 
     problem = run.problem
     out = run.output()
@@ -458,7 +462,6 @@ COMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from synth import __version__
 
     fmt = argparse.RawDescriptionHelpFormatter
     parser = _Parser(prog="synth", formatter_class=fmt,
@@ -538,7 +541,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _error_json(message, file, key, code) -> None:
-    from synth.io import dumps_json
 
     sys.stdout.write(dumps_json({"error": {"message": message, "file": file, "key": key, "exit_code": code}}) + "\n")
 
@@ -568,7 +570,6 @@ def _exit_code(err: BaseException, args, as_json: bool) -> int:
 
 def main(argv=None) -> int:
     """Entry point of the ``synth`` console script; returns the exit code."""
-    import warnings
 
     argv = list(sys.argv[1:] if argv is None else argv)
     if not os.environ.get("SYNTH_DEBUG"):  # numerical warnings of the libraries are noise to a user

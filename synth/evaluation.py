@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synth.checks import checks_table
+from synth.errors import ProblemError
 from synth.model import lsm, torsion_bar
 from synth.model.design import Design
 from synth.problem.schema import DESIGN_UNITS
@@ -97,7 +98,7 @@ class Evaluation:
 
     def to_pandas(self, what: str = "curves"):
         """A DataFrame: ``"curves"`` (one row per angle, SI), ``"checks"`` or ``"metrics"``."""
-        import pandas as pd
+        import pandas as pd  # lazy: pandas only when this runs (start-up time)
 
         if what == "curves":
             return pd.DataFrame(self.curve).set_index("q")
@@ -109,7 +110,7 @@ class Evaluation:
 
     def plot(self) -> dict:
         """The evaluation figures (matplotlib), by file name."""
-        from synth.plots import EVALUATION_PLOTS
+        from synth.plots import EVALUATION_PLOTS  # lazy: matplotlib only when this runs (start-up time)
 
         return {name: make(self) for name, make in EVALUATION_PLOTS.items()}
 
@@ -148,7 +149,6 @@ def evaluate(problem: Problem, design: Design | None = None, points: int = DENSE
     -------
     Evaluation
     """
-    from synth.errors import ProblemError
 
     design = design if design is not None else problem.design
     if design is None:

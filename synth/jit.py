@@ -28,6 +28,9 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import casadi as ca
+import numpy as np
+
 from synth.cache import cache_root, private_folder
 
 if TYPE_CHECKING:  # imported where it is used: the cache root is asked for without CasADi
@@ -79,7 +82,6 @@ def compile_library(name: str, functions, flags=FLAGS, options: dict | None = No
     The library is named ``<name>-<hash>.so``; the hash covers the generated source, the compiler,
     its flags and the CasADi version, so an existing library is reused without compiling.
     """
-    import casadi as ca
 
     cc = compiler()
     if cc is None:
@@ -164,7 +166,6 @@ def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
 
     Raises nothing on a compiler failure: the caller keeps CasADi's virtual machine.
     """
-    import casadi as ca
 
     library = compile_library(f.name(), [f], flags)
     if library is None:
@@ -190,7 +191,6 @@ def call_buffered(F: ca.Function, args) -> list:
     """Evaluate ``F`` on numpy arrays through a FunctionBuffer (numpy memory in and out, no DM
     conversion); an argument with fewer columns than the input is repeated across them (a mapped
     function's constant inputs). Returns one Fortran-ordered array per output."""
-    import numpy as np
 
     if not hasattr(F, "buffer"):
         return [np.asarray(v, float).reshape(F.size1_out(i), F.size2_out(i))

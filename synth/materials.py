@@ -6,6 +6,7 @@ that a parameter sheet must cite before it relies on them; the ``source`` says s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -75,7 +76,6 @@ class SpringWire:
 
     def tensile_strength(self, d):
         """Minimum tensile strength R_m at wire diameter ``d`` (m), Pa."""
-        import math
 
         cap, a, b = self.strength
         return min(cap, a - b * math.log10(d * 1e3)) * 1e6

@@ -6,6 +6,20 @@ solution)`` gives the files of ``synth solve``. Figures are drawn only when ``pl
 
 from __future__ import annotations
 
+import io
+from pathlib import Path
+
+import numpy as np
+
+from synth.explore.figures import front_figure, influence_figure, report
+from synth.explore.recheck import objectives
+from synth.explore.store import metadata
+from synth.explore.table import pareto_points
+from synth.manufacture import FORMATS, check_formats
+from synth.manufacture.writers import markdown, write_csv, write_json, write_xlsx
+from synth.optimise.files import solution_file
+from synth.optimise.solve import dense_points
+
 #: Most rows of a scenario's trace CSV (longer runs are written every k-th servo period).
 MAX_TRACE_ROWS = 200_000
 
@@ -30,7 +44,7 @@ def write_evaluation(out, evaluation, plots: bool = True) -> None:
 
 
 def _evaluation_figures(out, evaluation) -> None:
-    from synth.plots import EVALUATION_PLOTS
+    from synth.plots import EVALUATION_PLOTS  # lazy: matplotlib only when this runs (start-up time)
 
     for name, make in EVALUATION_PLOTS.items():
         out.write_figure(name, make(evaluation))
@@ -39,7 +53,6 @@ def _evaluation_figures(out, evaluation) -> None:
 def write_solution(out, problem, solution, plots: bool = True, obj=None) -> None:
     """solve.json (``obj``: the --json object when already made), solution.json (a valid problem file with
     the optimum, indented to be read and edited), report.md, the figures."""
-    from synth.optimise.files import solution_file
 
     out.write_json("solve.json", solution.to_json() if obj is None else obj)
     out.write_json("solution.json", solution_file(problem, solution), indent=2)
@@ -74,7 +87,10 @@ def write_simulation(out, simulation, plots: bool = True) -> None:
 
 
 def _simulation_figures(out, simulation) -> None:
-    from synth.plots import excitation_grid_figure, scenario_figure
+    from synth.plots import (  # lazy: matplotlib only when this runs (start-up time)
+        excitation_grid_figure,
+        scenario_figure,
+    )
 
     for r in simulation.results:
         make = excitation_grid_figure if r.grid else scenario_figure
@@ -90,7 +106,7 @@ def write_verdict(out, verdict, plots: bool = True) -> None:
         for r in verdict.simulation.results:
             write_scenario(out, r)
     if plots:
-        from synth.plots import bode_loop
+        from synth.plots import bode_loop  # lazy: matplotlib only when this runs (start-up time)
 
         for name, loop in verdict.loops.items():
             out.write_figure("bode.png" if loop.bandwidth is verdict.bandwidth else f"bode_{name}.png",
@@ -104,7 +120,7 @@ def write_tuning(out, problem, tuning, plots: bool = True) -> None:
     out.write_json("tuning.json", tuning.to_json())
     out.write_toml("controller.toml", tuning.controller_section())
     if plots:
-        from synth.plots import bode_loop
+        from synth.plots import bode_loop  # lazy: matplotlib only when this runs (start-up time)
 
         out.write_figure("bode.png", bode_loop(tuning.result, f"{problem.name}: tuned open loop"))
 
@@ -112,13 +128,15 @@ def write_tuning(out, problem, tuning, plots: bool = True) -> None:
 def write_calibration(out, problem, calibration, plots: bool = True) -> None:
     """calibrated.toml (the complete problem with [dynamics] replaced), calibration.json, report.md, the Bode
     plot of the calibrated G1 against the data."""
-    from synth.frequency.calibrate import problem_file_table
+    from synth.frequency.calibrate import (  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
+        problem_file_table,  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
+    )
 
     out.write_toml("calibrated.toml", problem_file_table(calibration))
     out.write_json("calibration.json", calibration.to_json(out.target / "calibrated.toml"))
     out.write_text("report.md", calibration.report() + "\n")
     if plots:
-        from synth.plots import bode_fit
+        from synth.plots import bode_fit  # lazy: matplotlib only when this runs (start-up time)
 
         title = f"{problem.name}: G1 of the calibrated model and {calibration.data_source}"
         out.write_figure("bode.png", bode_fit(calibration.frequency_hz, calibration.target, calibration, title))
@@ -129,7 +147,7 @@ def write_identification(out, identification, freq_hz, response, source: str, pl
     out.write_json("identification.json", identification.to_json())
     out.write_toml("plant.toml", identification.plant_section(source))
     if plots:
-        from synth.plots import bode_fit
+        from synth.plots import bode_fit  # lazy: matplotlib only when this runs (start-up time)
 
         out.write_figure("bode.png", bode_fit(freq_hz, response, identification, "data and fit"))
 
@@ -141,9 +159,8 @@ def write_frequency_response(out, data: dict, title: str = "swept sine", plots: 
                   fieldnames=["frequency", "gain", "phase", "real", "imag"])
     out.write_json("frequency_response.json", {k: [float(x) for x in data[k]] for k in keys})
     if plots:
-        import numpy as np
 
-        from synth.plots import bode_fit
+        from synth.plots import bode_fit  # lazy: matplotlib only when this runs (start-up time)
 
         response = np.asarray(data["real"]) + 1j * np.asarray(data["imag"])
         out.write_figure("frequency_response.png", bode_fit(data["frequency_hz"], response, None, title))
@@ -153,10 +170,7 @@ def write_sweep(out, result, plots: bool = True) -> None:
     """sweep.parquet (the table), sweep.json (metadata: problem hash, tool version, axes, fronts,
     columns and units), report.md, front.png (with the problem's [design] marked; with --front) and one
     influence_<key>.png per axis."""
-    import io
 
-    from synth.explore.figures import front_figure, influence_figure, report
-    from synth.explore.store import metadata
 
     df = result.frame
     meta = metadata(result.plan, df, result.key)
@@ -169,8 +183,6 @@ def write_sweep(out, result, plots: bool = True) -> None:
         marks = {}
         problem = result.plan.problem
         if problem.design is not None:
-            from synth.explore.recheck import objectives
-            from synth.optimise.solve import dense_points
 
             m = objectives(problem, problem.design, dense_points(problem))
             marks = {f"{problem.name} [design]": (m["spring_energy_max"], m["max_force_error"])}
@@ -184,9 +196,7 @@ def write_sweep(out, result, plots: bool = True) -> None:
 def write_export(out, result, formats=None) -> dict:
     """sheet.<format> for each of ``formats`` (default all: md, csv, json, xlsx, pdf; a list or a comma-separated
     string) of an ExportResult's parameter sheet; returns format -> the file's path in ``out.target``."""
-    from synth.manufacture import FORMATS, check_formats
-    from synth.manufacture.pdf import write_pdf
-    from synth.manufacture.writers import markdown, write_csv, write_json, write_xlsx
+    from synth.manufacture.pdf import write_pdf  # lazy: matplotlib only when this runs (start-up time)
 
     sheet = result.sheet
     makers = {"json": lambda: write_json(sheet), "md": lambda: markdown(sheet).encode("utf-8"),
@@ -202,9 +212,7 @@ def write_export(out, result, formats=None) -> dict:
 def sweep_summary(result, folder) -> dict:
     """The ``--json`` object of ``synth sweep`` for a result written to ``folder``: rows, table, pareto
     (the non-dominated points), metadata, computed, resumed, journal."""
-    from pathlib import Path
 
-    from synth.explore.table import pareto_points
 
     folder = Path(folder)
     df = result.frame

@@ -160,7 +160,7 @@ def excitation_grid_figure(result, problem):
 
 def bode_loop(result, title: str):
     """Bode plot of the open loop L(s) with both margins marked (paper Fig. 21)."""
-    import control as ct
+    import control as ct  # lazy: python-control only when this runs (start-up time)
 
     w = np.logspace(-2, 3, 2000) * 2 * np.pi
     resp = ct.frequency_response(result.loop, w)

@@ -24,13 +24,14 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import casadi as ca
 import numpy as np
 
 from synth.checks import Check, meets
+from synth.jit import call_buffered, mapped
 from synth.model import lsm, torsion_bar
 from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector, design_vector
 
@@ -387,7 +388,6 @@ def _values_function(registry: Registry, where: str) -> tuple:
 
 @functools.lru_cache(maxsize=64)
 def _mapped_values_of(structure: tuple, where: str, n: int) -> ca.Function:
-    from synth.jit import mapped
 
     return mapped(_values_function_of(structure, where)[0], n)
 
@@ -404,7 +404,6 @@ def _dense_values(registry, where, design: Design, ctx: Context, q: np.ndarray):
     if where == "point":
         out = np.asarray(f(0.0, design_vector(design), ctx.vector()), float).reshape(-1, 1)
     else:
-        from synth.jit import call_buffered
 
         F = _mapped_values(registry, where, q.size)
         p = np.array([getattr(design, name) for name in DESIGN_VECTOR_FIELDS], float)  # no DM on the way
@@ -488,7 +487,6 @@ def _population_function(reduction: tuple, where: str, m: int) -> tuple:
 
 @functools.lru_cache(maxsize=64)
 def _mapped_population(reduction: tuple, where: str, m: int, n: int) -> ca.Function:
-    from synth.jit import mapped
 
     return mapped(_population_function(reduction, where, m)[0], n)
 
@@ -524,7 +522,6 @@ def evaluate_population(problem, designs, points=DENSE_POINTS, registry: Registr
     context : the problem quantities (default ``Context.of(problem)``); a field may be an array of one
         value per design (e.g. each sample's shear modulus G)
     """
-    from synth.jit import call_buffered
 
     P = _design_matrix(designs)
     n = P.shape[1]

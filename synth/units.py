@@ -14,9 +14,14 @@ must be finite and, unless zero, of a plausible size for its kind (:attr:`Kind.s
 from __future__ import annotations
 
 import functools
+import json
 import math
+import os
 import re
+import stat
 from dataclasses import dataclass
+
+from synth.cache import cache_root, write_private
 
 
 @functools.lru_cache(maxsize=None)
@@ -24,7 +29,7 @@ def registry():
     """The one pint registry, made on first use (0.4 to 0.9 s; a run whose units are all in the memo
     never makes it). pint's own disk cache is off: it would load pickles from ``~/.cache/pint``, a
     folder outside synth's private cache that nobody checks, and a pickle runs code when loaded."""
-    import pint
+    import pint  # lazy: pint only when this runs (start-up time)
 
     return pint.UnitRegistry(cache_folder=None)
 
@@ -129,7 +134,6 @@ _SPLIT = re.compile(rf"\s*(?P<num>{_NUMBER})(?:\s*/\s*(?P<den>{_NUMBER}))?\s*(?P
 @functools.lru_cache(maxsize=None)
 def _memo_path():
     """``<cache root>/units.json`` (:func:`synth.cache.cache_root`), or None when there is no usable cache."""
-    from synth.cache import cache_root
 
     root = cache_root()
     return None if root is None else root / "units.json"
@@ -137,8 +141,6 @@ def _memo_path():
 
 def _private(path) -> bool:
     """True when a cache file is the user's own and nobody else can write it (or its folder)."""
-    import os
-    import stat
 
     try:
         for p in (path, path.parent):
@@ -159,7 +161,6 @@ def _entry_ok(key, value) -> bool:
 
 @functools.lru_cache(maxsize=None)
 def _memo() -> dict:
-    import json
 
     path = _memo_path()
     if path is None:
@@ -176,14 +177,12 @@ def _memo() -> dict:
 
 
 def _remember(key: str, entry) -> None:
-    import json
 
-    from synth.cache import write_private
 
     memo = _memo()
     memo[key] = entry
     if "pint" not in memo:
-        import pint
+        import pint  # lazy: pint only when this runs (start-up time)
 
         memo["pint"] = pint.__version__
     path = _memo_path()  # the root exists and is private (no folder is made here)
@@ -246,7 +245,7 @@ def to_si(value, kind: str) -> float:
             raise UnitParseError(describe(kind), f"{_short(value)}, which is not a number with a unit")
         m = _SPLIT.fullmatch(value)
         if m is None:  # a unit with no number: pint's reading
-            q = _quantity(value, k)
+            _quantity(value, k)  # pint checks the unit
             number, unit = 1.0, value.strip()
         else:
             den = float(m.group("den")) if m.group("den") else 1.0

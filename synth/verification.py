@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, field
 
 from synth.checks import Check, checks_table
+from synth.errors import ProblemError
 from synth.frequency.margins import BandwidthResult, disagreement, loops
 from synth.problem.types import Problem
 from synth.report import fmt, table
@@ -132,13 +133,13 @@ class Verdict:
 
     def to_pandas(self):
         """Every requirement checked (both loops and the scenarios), one row each, SI."""
-        import pandas as pd
+        import pandas as pd  # lazy: pandas only when this runs (start-up time)
 
         return pd.DataFrame([c.to_json() for c in self.requirements])
 
     def plot(self) -> dict:
         """A Bode plot per loop (``bode_<loop>``) and a figure per scenario."""
-        from synth.plots import bode_loop
+        from synth.plots import bode_loop  # lazy: matplotlib only when this runs (start-up time)
 
         figs = {f"bode_{name}": bode_loop(loop.bandwidth, f"{self.problem.name}: open loop ({name} plant)")
                 for name, loop in self.loops.items()}
@@ -200,7 +201,6 @@ class Verdict:
 def check_arguments(problem: Problem, skip_simulation: bool = False) -> None:
     """What :func:`verify` needs, checked before any work: a loop to check (a [plant] or [dynamics]),
     and [dynamics] for the scenarios unless ``skip_simulation``. A one-line ProblemError otherwise."""
-    from synth.errors import ProblemError
 
     if not isinstance(skip_simulation, bool):
         raise ProblemError("<python>", "skip_simulation", "True or False", repr(skip_simulation)[:40])
@@ -218,7 +218,6 @@ def verify(problem: Problem, design=None, skip_simulation: bool = False, on_resu
     The identified loop needs a [plant]; the model loop needs [dynamics] and a design (``design`` or
     the problem's). Closed-loop stability is always required of each loop.
     """
-    from synth.errors import ProblemError
 
     check_arguments(problem, skip_simulation)
     design = design if design is not None else problem.design
@@ -231,7 +230,7 @@ def verify(problem: Problem, design=None, skip_simulation: bool = False, on_resu
     gap = disagreement(found["identified"], found["model"]) if len(found) == 2 else None
     sim, sim_checks = None, ()
     if not skip_simulation:
-        from synth.dynamics import simulate
+        from synth.dynamics import simulate  # lazy: scipy only when this runs (start-up time)
 
         sim = simulate(problem, design, on_result=on_result, note=note)
         sim_checks = simulation_checks(sim, ver)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import json
 import math
 from pathlib import Path
@@ -220,7 +221,7 @@ def test_a_long_simulation_says_how_long_first(example, monkeypatch):
 
     quiet, told = [], []
     simulate(example, scenarios=["fixed_end"], note=quiet.append)
-    monkeypatch.setattr("synth.problem.schema.MAX_QUIET_SECONDS", 0.0)
+    monkeypatch.setattr(importlib.import_module("synth.dynamics.simulate"), "MAX_QUIET_SECONDS", 0.0)
     simulate(example, scenarios=["fixed_end"], note=told.append)
     assert quiet == [] and len(told) == 1
     assert "simulating 1 scenario will take about" in told[0] and told[0].endswith("(estimate)")

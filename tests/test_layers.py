@@ -72,3 +72,51 @@ def test_a_planted_cycle_between_modules_of_a_package_is_caught(tree_copy):
         lsm.write_text(original)
     assert run.returncode == 1, run.stdout[-2000:]
     assert "No cycles are allowed in synth.model" in run.stdout
+
+
+def _function_level_imports(path: Path):
+    """(line number, the import's lines, the line above) of every import inside a function or class."""
+    import ast
+
+    source = path.read_text()
+    lines = source.splitlines()
+    tree = ast.parse(source)
+    top = {id(node) for node in tree.body}
+    guarded = set()  # imports under a module-level if/try (TYPE_CHECKING, optional dependencies)
+    for node in tree.body:
+        if isinstance(node, (ast.If, ast.Try)):
+            guarded.update(id(n) for n in ast.walk(node))
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Import, ast.ImportFrom)) and id(node) not in top and id(node) not in guarded:
+            yield (node.lineno, "\n".join(lines[node.lineno - 1:node.end_lineno]),
+                   lines[node.lineno - 2] if node.lineno > 1 else "")
+
+
+def test_every_import_inside_a_function_says_why_it_is_there():
+    """Imports sit at the head of their module, where a reader sees the real graph; the few that start-up
+    time needs inside a function (heavy libraries, stages the command line imports only when it runs
+    them) carry a one-line ``# lazy:`` reason."""
+    missing = []
+    for path in sorted((ROOT / "synth").rglob("*.py")):
+        for lineno, line, above in _function_level_imports(path):
+            if "# lazy:" not in line and not above.strip().startswith("# lazy:"):
+                missing.append(f"{path.relative_to(ROOT)}:{lineno}: {line.strip().splitlines()[0]}")
+    assert not missing, "imports inside functions without a '# lazy:' reason:\n" + "\n".join(missing)
+
+
+def test_the_lazy_import_check_finds_an_import_without_a_reason(tmp_path):
+    planted = tmp_path / "m.py"
+    planted.write_text("import os\n\n\ndef f():\n    import json\n\n    return json, os\n\n\ndef g():\n"
+                       "    import pandas  # lazy: pandas only when this runs (start-up time)\n\n    return pandas\n")
+    found = [line.strip() for _, line, _ in _function_level_imports(planted)]
+    assert found == ["import json", "import pandas  # lazy: pandas only when this runs (start-up time)"]
+    assert [f for f in found if "# lazy:" not in f] == ["import json"]
+
+
+def test_the_command_line_starts_without_the_heavy_libraries():
+    """What the lazy imports are for: ``import synth.cli`` (every command's start) loads none of them."""
+    code = ("import sys, synth.cli, synth.api, synth.problem; heavy = ('matplotlib', 'pandas', 'scipy', 'control', "
+            "'pint', 'dask', 'openpyxl', 'pyarrow'); print(sorted(k for k in heavy if k in sys.modules))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "[]"

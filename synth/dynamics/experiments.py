@@ -31,6 +31,7 @@ from synth.dynamics.simulate import Simulator
 from synth.errors import ProblemError
 from synth.model import lsm
 from synth.problem.types import Problem
+from synth.report import table
 
 #: Factor within which a simulated value counts as reproducing the paper's.
 FACTOR = 1.5
@@ -89,7 +90,6 @@ class Experiments:
                 "grid": list(self.grid)}
 
     def table(self) -> str:
-        from synth.report import table
 
         def show(v):
             return "-" if v is None else f"{v:.3g}"

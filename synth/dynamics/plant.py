@@ -55,6 +55,7 @@ import casadi as ca
 import numpy as np
 
 from synth.dynamics.controller import discrete_controller
+from synth.jit import compiled
 from synth.model import lsm
 from synth.model.design import Design
 from synth.problem.types import ControllerSpec, Dynamics
@@ -299,7 +300,6 @@ class Plant:
         vm = ca.Function("acfs_chunk_vm", [X, U, P], outs)
         if not jit:
             return vm
-        from synth.jit import compiled  # C in a private cache, no shell; None when no compiler works
 
         f = compiled(ca.Function("acfs_chunk_c", [X, U, P], outs))
         if f is None:

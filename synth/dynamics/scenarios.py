@@ -24,9 +24,19 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from synth.errors import ProblemError
+from synth.io import read_numeric_csv
 from synth.problem.cost import (  # noqa: F401 (the cost of running, for the simulator)
-    CHUNK, TRACE_ROWS, about, cell_seconds, check_budget, chunked, estimate_seconds, run_steps, scenario_cost,
-    step_seconds)
+    CHUNK,
+    TRACE_ROWS,
+    about,
+    cell_seconds,
+    check_budget,
+    chunked,
+    estimate_seconds,
+    run_steps,
+    scenario_cost,
+    step_seconds,
+)
 from synth.problem.types import Scenario
 
 if TYPE_CHECKING:
@@ -65,9 +75,8 @@ def end_motion(sc: Scenario, t: np.ndarray, amplitude=None, frequency=None):
 
 def read_motion(path) -> CubicSpline:
     """Read a CSV of time (s) and position (m): an optional header row, then two numeric columns."""
-    from scipy.interpolate import CubicSpline
+    from scipy.interpolate import CubicSpline  # lazy: scipy only when this runs (start-up time)
 
-    from synth.io import read_numeric_csv
 
     _, data = read_numeric_csv(path, min_columns=2, min_rows=4)
     if np.any(np.diff(data[:, 0]) <= 0):

@@ -13,7 +13,9 @@ from synth.dynamics.plant import N_INPUTS, Plant, Structure, parameters, plant_f
 from synth.errors import ARGUMENT, ProblemError
 from synth.model import lsm
 from synth.model.design import Design
+from synth.problem.schema import MAX_QUIET_SECONDS
 from synth.problem.types import Problem, Scenario
+from synth.report import fmt, table
 
 #: The scenarios run when a file has none: the paper's fixed-end, self-recovery and 1 Hz tests.
 DEFAULT_SCENARIOS = (  # the rest of each by its kind (synth.problem.schema.scenario_defaults)
@@ -54,14 +56,17 @@ class ScenarioResult:
 
     def to_pandas(self):
         """The time series as a DataFrame indexed by time (s), SI columns (N, rad, rad/s, N*m)."""
-        import pandas as pd
+        import pandas as pd  # lazy: pandas only when this runs (start-up time)
 
         columns = {k: np.asarray(v) for k, v in self.series.items() if np.ndim(v) == 1}
         return pd.DataFrame(columns, index=pd.Index(self.t, name="t"))
 
     def plot(self, problem):
         """The scenario's figure (force, angle, input speed; or the grid's error and phase lag)."""
-        from synth.plots import excitation_grid_figure, scenario_figure
+        from synth.plots import (  # lazy: matplotlib only when this runs (start-up time)
+            excitation_grid_figure,
+            scenario_figure,
+        )
 
         return (excitation_grid_figure if self.grid else scenario_figure)(self, problem)
 
@@ -98,7 +103,7 @@ class Simulation:
 
     def to_pandas(self):
         """Every scenario's time series in one long DataFrame: columns scenario, t and the series (SI)."""
-        import pandas as pd
+        import pandas as pd  # lazy: pandas only when this runs (start-up time)
 
         frames = [r.to_pandas().reset_index().assign(scenario=r.scenario.name) for r in self.results]
         return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
@@ -108,7 +113,6 @@ class Simulation:
         return {r.scenario.name: r.plot(self.problem) for r in self.results}
 
     def report(self) -> str:
-        from synth.report import fmt, table
 
         rows = []
         for r in self.results:
@@ -371,7 +375,6 @@ def simulate(problem: Problem, design: Design | None = None, scenarios=None, on_
         raise ProblemError(problem.path, "[design]", "a [design] to simulate (or run synth solve first)", "nothing")
     sims = scenarios_of(problem, scenarios)
     seconds = scn.check_budget(problem, sims)
-    from synth.problem.schema import MAX_QUIET_SECONDS
 
     if note is not None and seconds > MAX_QUIET_SECONDS:
         note(f"{problem.path}: simulating {len(sims)} scenario{'s' if len(sims) > 1 else ''} will take "

@@ -17,9 +17,20 @@ called ``sweep`` so that ``synth.sweep`` stays the API function.)
 from __future__ import annotations
 
 import dataclasses
+import json
+import re
 from dataclasses import dataclass
+from pathlib import Path
 
 from synth.errors import ARGUMENT, ProblemError
+from synth.explore.plan import Plan
+from synth.explore.runner import drive, runner_for
+from synth.explore.store import Journal, sweep_hash
+from synth.explore.table import frame
+from synth.problem.axes import Axis, axis, parse_axis
+from synth.problem.validate import to_si
+from synth.requirements import DEFAULT
+from synth.units import UnitParseError
 
 #: Points of the front when neither the call nor the problem's [sweep] asks for anything.
 DEFAULT_FRONT = 20
@@ -39,7 +50,6 @@ class SweepResult:
 
 
 def _on_this_machine(address: str) -> bool:
-    import re
 
     return bool(re.fullmatch(r"(tcp|tls|inproc)://(127\.0\.0\.1|localhost|\[::1\])(:\d{1,5})?/?", address.strip()))
 
@@ -51,9 +61,6 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
     ``vary``: a dict {name: "START:STOP:COUNT" | "V1,V2,..." | [values]} or a list of
     "NAME=START:STOP:COUNT" strings (names short or dotted, values with units or SI).
     """
-    from synth.problem.axes import Axis, axis, parse_axis
-    from synth.problem.validate import to_si
-    from synth.units import UnitParseError
 
     spec = problem.sweep
     changes = {}
@@ -92,8 +99,6 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
 
 def plan_for(problem, spec=None, registry=None):
     """The plan of a sweep (its points, anchors and chains; ``plan.total`` tasks)."""
-    from synth.explore.plan import Plan
-    from synth.requirements import DEFAULT
 
     return Plan(problem, spec or spec_for(problem), registry or DEFAULT)
 
@@ -102,10 +107,6 @@ def run(problem, spec=None, registry=None, store=None, progress=None, client=Non
         root=None) -> SweepResult:
     """Run a sweep (default: the problem's [sweep]); ``store`` is the journal's folder (None: no journal),
     made (with the results ``root`` it lies in) when the first point finishes."""
-    from synth.explore.runner import drive, runner_for
-    from synth.explore.store import Journal, sweep_hash
-    from synth.explore.table import frame
-    from synth.requirements import DEFAULT
 
     registry = registry or DEFAULT
     spec = spec or spec_for(problem)
@@ -135,10 +136,8 @@ def run(problem, spec=None, registry=None, store=None, progress=None, client=Non
 def read_table(path):
     """A sweep table written by ``synth sweep`` (its folder or its ``sweep.parquet``), with the swept
     problem in ``df.attrs["synth"]`` for :func:`synth.pick`."""
-    import json
-    from pathlib import Path
 
-    import pandas as pd
+    import pandas as pd  # lazy: pandas only when this runs (start-up time)
 
     path = Path(path)
     folder = path if path.is_dir() else path.parent

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from synth.explore.table import column_units
 from synth.report import display, fmt, table
 
 
 def _label(key: str, value) -> str:
-    from synth.explore.table import column_units
 
     v, unit = display(float(value), column_units().get(key, "1"))
     return f"{key.rpartition('.')[2]} = {v:.4g} {unit}".strip()
@@ -25,10 +25,10 @@ def _groups(df):
 def front_figure(df, marks=None, title: str = ""):
     """Max force error against spring energy: every point, the non-dominated ones joined (one line
     per grid point), and marked designs ``{label: (spring energy J, max force error N)}``."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib only when this runs (start-up time)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib only when this runs (start-up time)
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for label, g in _groups(df):
@@ -55,12 +55,11 @@ def front_figure(df, marks=None, title: str = ""):
 def influence_figure(df, key: str, title: str = ""):
     """Both objectives against one swept key (the paper's Fig. 6-7 manner), one line per value of
     the other keys (and per cap of a front)."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib only when this runs (start-up time)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib only when this runs (start-up time)
 
-    from synth.explore.table import column_units
 
     unit = column_units().get(key, "1")
     others = [c for c in df.columns if "." in c and not c.startswith("margin.") and c != key]
@@ -86,7 +85,6 @@ def influence_figure(df, key: str, title: str = ""):
 
 def report(df, meta: dict) -> str:
     """The sweep as text: what was swept, how the points ended, the non-dominated points."""
-    from synth.explore.table import column_units
 
     units = column_units()
     lines = [f"synth sweep: {meta['problem']}: {len(df)} points", "units: energies J, forces N, lengths mm, "

@@ -5,7 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from synth.errors import ProblemError
+from synth.problem.axes import sweepable_keys
+from synth.problem.loader import load
+from synth.problem.schema import DESIGN_PARAMETERS
 from synth.problem.types import Problem
+from synth.units import UnitParseError, si_text, to_si
 
 
 def knee_index(energy, error) -> int:
@@ -27,7 +31,6 @@ def _candidates(df):
 
 
 def _quantity(value, kind: str, key: str) -> float:
-    from synth.units import UnitParseError, to_si
 
     try:
         return to_si(value, kind)
@@ -65,9 +68,6 @@ def choose(df, knee: bool = False, max_force_error=None, spring_energy_max=None)
 
 def problem_of(row, base: Problem, front: bool) -> Problem:
     """The problem of a row: the base problem with the row's inputs and its design."""
-    from synth.problem.axes import sweepable_keys
-    from synth.problem.schema import DESIGN_PARAMETERS
-    from synth.units import si_text
 
     kinds = sweepable_keys()
     values = {}
@@ -106,7 +106,6 @@ def pick(df, knee: bool = False, max_force_error=None, spring_energy_max=None, p
         The point's problem (its swept inputs set) with ``[design]`` the point's design, ready for
         ``synth.evaluate``, ``synth.verify`` and ``synth.export``.
     """
-    from synth.problem.loader import load
 
     meta = df.attrs.get("synth", {})
     base = load(problem if problem is not None else meta.get("problem"))

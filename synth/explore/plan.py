@@ -24,9 +24,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from synth.errors import ProblemError
 from synth.optimise.nlp import structure_of
 from synth.optimise.variables import NAMES
-from synth.problem.types import Problem, SweepSpec
+from synth.problem.types import ControllerSpec, Problem, SweepSpec, Tolerances, Verification
 from synth.requirements import DEFAULT, Registry
 
 CAP = "objective.spring_energy_max"
@@ -42,7 +43,6 @@ def synthesis_only(problem: Problem) -> Problem:
     """The problem without what the synthesis does not read (dynamics, scenarios, plant,
     verification, tolerances, sweep): what a sweep's points are solved from (smaller to send to a
     worker, quicker to validate)."""
-    from synth.problem.types import ControllerSpec, Tolerances, Verification
 
     return problem.replace(dynamics=None, scenarios=(), plant=None, verification=Verification(),
                            controller=ControllerSpec(), tolerances=Tolerances(), sweep=SweepSpec(), extras={})
@@ -52,7 +52,6 @@ def _point_problem(synthesis: Problem, axes, combo) -> Problem:
     """The problem of a grid point, validated as a loaded file is: a point that some axis value makes
     invalid is refused before anything is solved, naming that axis and its value (the whole point when
     no single value is to blame)."""
-    from synth.errors import ProblemError
 
     try:
         return synthesis.with_values({ax.key: ax.text(v) for ax, v in zip(axes, combo, strict=True)})

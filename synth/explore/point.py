@@ -18,13 +18,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synth.explore.recheck import recheck
+from synth.explore.recheck import _measures_function, recheck
 from synth.model.design import DESIGN_VECTOR_FIELDS
 from synth.optimise.nlp import LSMProgram
-from synth.optimise.solve import refine, solve
-from synth.optimise.variables import NAMES
+from synth.optimise.solve import refine, repair, solve, start_points
+from synth.optimise.variables import NAMES, variable_set
 from synth.problem.types import Problem
-from synth.requirements import DEFAULT, Registry
+from synth.requirements import DEFAULT, Registry, _mapped_values
 
 #: Columns of the design in the table, SI (all of :class:`synth.model.design.Design`).
 DESIGN_COLUMNS = DESIGN_VECTOR_FIELDS
@@ -80,8 +80,6 @@ def program_for(build: Problem, key: str, registry: Registry) -> LSMProgram:
 def preload(builds, registry: Registry, dense_points) -> None:
     """Load the programs of these (build problem, key) pairs and the dense re-check's compiled
     functions in this process: local workers forked from it then start with them."""
-    from synth.explore.recheck import _measures_function
-    from synth.requirements import _mapped_values
 
     for build, key in builds:
         program_for(build, key, registry)
@@ -151,8 +149,6 @@ def solve_point(problem: Problem, program: LSMProgram, warm: dict | None = None,
     Warm from ``warm`` (a neighbour's raw result), else cold from ``start`` (a design), else from
     the multistart points of ``synth solve``; what does not converge to a point that passes the
     dense re-check is solved by :func:`synth.optimise.solve.solve` itself (phase one and all)."""
-    from synth.optimise.solve import repair, start_points
-    from synth.optimise.variables import variable_set
 
     t0 = time.perf_counter()
     vs = variable_set(problem)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from synth.jit import call_buffered, mapped
 from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector
 from synth.optimise.solve import dense_points
 from synth.requirements import DEFAULT, MEASURES, Context, Registry, evaluate_checks, grid
@@ -52,14 +53,12 @@ def _measures_function(n: int) -> ca.Function:
     c = ca.SX.sym("c", len(Context.FIELDS))
     d, ctx = design_from_vector(p), Context.symbolic(c)
     outs = [MEASURES[m].value(d, q, ctx) for m, _ in OBJECTIVES.values()]
-    from synth.jit import mapped
 
     return mapped(ca.Function("sweep_objectives", [q, p, c], [ca.vertcat(*outs)]), n)
 
 
 def objectives(problem, design: Design, points: int) -> dict:
     """Both objectives of a design over ``points`` angles of the stroke, SI."""
-    from synth.jit import call_buffered
 
     q = grid(problem, "stroke", points)
     p = np.array([getattr(design, name) for name in DESIGN_VECTOR_FIELDS], float)

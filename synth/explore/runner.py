@@ -9,12 +9,16 @@ structure is built (or its compiled library loaded) once per worker.
 from __future__ import annotations
 
 import collections
+import ctypes
 import os
+import signal
 import sys
+import threading
 
 from synth.errors import ARGUMENT, ProblemError
 from synth.explore.plan import Plan, next_step
-from synth.explore.point import Task, run_task
+from synth.explore.point import Task, preload, run_task
+from synth.optimise.solve import dense_points
 from synth.requirements import DEFAULT
 
 
@@ -39,12 +43,10 @@ class SerialRunner:
 
 def _worker_init():  # pragma: no cover - runs in the workers
     """A local worker: ends with its parent (Linux), leaves Ctrl-C to the parent."""
-    import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         try:
-            import ctypes
 
             ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
         except (OSError, AttributeError):
@@ -55,8 +57,8 @@ class PoolRunner:
     """Tasks run in local worker processes (forked where the system can, so they start at once)."""
 
     def __init__(self, workers: int):
-        import concurrent.futures as cf
-        import multiprocessing as mp
+        import concurrent.futures as cf  # lazy: a process pool only when this runs (start-up time)
+        import multiprocessing as mp  # lazy: a process pool only when this runs (start-up time)
 
         method = "fork" if sys.platform.startswith("linux") else "spawn"
         self.workers = workers
@@ -85,11 +87,11 @@ class DaskRunner:
     """Tasks run on a Dask distributed cluster (a ``Client``, or the address of its scheduler)."""
 
     def __init__(self, client, registry=DEFAULT):
-        from distributed import Client
+        from distributed import Client  # lazy: dask.distributed only when this runs (start-up time)
 
         self._own = not isinstance(client, Client)
         if self._own:
-            import dask
+            import dask  # lazy: dask only when this runs (start-up time)
 
             try:
                 with dask.config.set({"distributed.comm.timeouts.connect": "20s",
@@ -110,7 +112,7 @@ class DaskRunner:
                                              key=f"synth-{task.id}-{os.urandom(4).hex()}"))
 
     def next_result(self) -> dict:
-        from distributed import wait
+        from distributed import wait  # lazy: dask.distributed only when this runs (start-up time)
 
         while not self._ready:
             done, self._pending = wait(list(self._pending), return_when="FIRST_COMPLETED")
@@ -138,8 +140,6 @@ def runner_for(plan: Plan, workers=None, scheduler=None, registry=DEFAULT, clien
     if n <= 1 or registry is not DEFAULT:  # another registry's lambdas do not travel to local workers
         return SerialRunner(registry)
     if sys.platform.startswith("linux"):  # forked workers inherit what this process has loaded
-        from synth.explore.point import preload
-        from synth.optimise.solve import dense_points
 
         preload(plan.known_builds(), registry, [dense_points(g.problem) for g in plan.groups])
     return PoolRunner(n)
@@ -159,15 +159,12 @@ class _Interrupts:
         raise KeyboardInterrupt
 
     def __enter__(self):
-        import signal
-        import threading
 
         if threading.current_thread() is threading.main_thread():
             self._old = signal.signal(signal.SIGINT, self._handler)
         return self
 
     def __exit__(self, *exc):
-        import signal
 
         if self._old is not None:
             signal.signal(signal.SIGINT, self._old)

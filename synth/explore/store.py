@@ -21,6 +21,7 @@ axes, fronts, columns with their units).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import hmac
@@ -32,9 +33,14 @@ import secrets
 import stat
 from pathlib import Path
 
+from synth import __version__
 from synth.errors import ProblemError
 from synth.explore.plan import Plan, problem_key
+from synth.explore.point import DESIGN_COLUMNS, WARM_FIELDS
+from synth.explore.table import OBJECTIVES, column_units
+from synth.io import prepare_output_dir
 from synth.optimise.variables import NAMES
+from synth.units import KINDS
 
 
 @functools.lru_cache(maxsize=1)
@@ -53,7 +59,6 @@ def code_fingerprint() -> str:
 
 def sweep_hash(plan: Plan) -> str:
     """The identity of a sweep: problem, axes, front, front range, chain length, tool and code."""
-    from synth import __version__
 
     problem = plan.problem.to_dict()
     problem.pop("sweep", None)
@@ -157,7 +162,6 @@ def _anchor_ok(a) -> bool:
     if not isinstance(a, dict) or set(a) != keys or a["status"] not in _STATUSES:
         return False
     if a["status"] == "optimal":  # the front's caps are made of it: an energy a problem file may hold
-        from synth.units import KINDS
 
         lo, hi = KINDS["energy"].span
         if not _finite(a["spring_energy_max"], lo, hi):
@@ -169,8 +173,6 @@ def _anchor_ok(a) -> bool:
 
 
 def _row_ok(row) -> bool:
-    from synth.explore.point import DESIGN_COLUMNS
-    from synth.explore.table import OBJECTIVES
 
     fixed = {"status", *OBJECTIVES, *DESIGN_COLUMNS, "iterations", "solve_time_s", "passed", "warm_started",
              "refinements", "ipopt_status"}
@@ -187,7 +189,6 @@ def _row_ok(row) -> bool:
 
 
 def _warm_ok(warm, row) -> bool:
-    from synth.explore.point import WARM_FIELDS
 
     if warm is None:
         return True
@@ -277,8 +278,6 @@ class Journal:
 
     def _open(self, flags):
         """The journal opened without following a link and only if it is a regular file (None when absent)."""
-        import contextlib
-        import stat
 
         try:
             fd = os.open(self.path, flags | os.O_NOFOLLOW | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0), 0o666)
@@ -295,7 +294,6 @@ class Journal:
     def append(self, record: dict) -> None:
         """Write one finished record (with its seal) and sync it to disk."""
         if self._fh is None:  # the folders are made with the first finished point, not before
-            from synth.io import prepare_output_dir
 
             if self.root is not None:
                 prepare_output_dir(self.root, force=True)
@@ -327,8 +325,6 @@ class Journal:
 
 def metadata(plan: Plan, frame, key: str) -> dict:
     """The JSON metadata of a sweep table."""
-    from synth import __version__
-    from synth.explore.table import column_units
 
     fronts = []
     for g in plan.groups:

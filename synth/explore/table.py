@@ -18,6 +18,10 @@ import numpy as np
 
 from synth.explore.plan import Plan
 from synth.explore.point import DESIGN_COLUMNS
+from synth.problem.axes import sweepable_keys
+from synth.problem.schema import DESIGN_UNITS
+from synth.requirements import DEFAULT
+from synth.units import KINDS
 
 OBJECTIVES = ("max_force_error", "spring_energy_max")
 
@@ -25,10 +29,6 @@ OBJECTIVES = ("max_force_error", "spring_energy_max")
 @functools.lru_cache(maxsize=1)
 def column_units() -> dict:
     """SI units of the columns that have one (inputs by their key, margins by their requirement)."""
-    from synth.problem.axes import sweepable_keys
-    from synth.problem.schema import DESIGN_UNITS
-    from synth.requirements import DEFAULT
-    from synth.units import KINDS
 
     out = {"max_force_error": "N", "spring_energy_max": "J", "solve_time_s": "s", **DESIGN_UNITS}
     for key, kind in sweepable_keys().items():
@@ -54,7 +54,7 @@ def non_dominated(energy, error, ok) -> np.ndarray:
 
 def frame(plan: Plan, records: dict):
     """The table of a finished plan (see the module docstring)."""
-    import pandas as pd
+    import pandas as pd  # lazy: pandas only when this runs (start-up time)
 
     rows = []
     names = plan.registry.names

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import math
 import os
 import time
@@ -47,15 +48,20 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares, minimize_scalar
 
+from synth.dynamics.scenarios import about, cell_seconds, run_steps
+from synth.dynamics.simulate import Simulator
 from synth.errors import ARGUMENT, ProblemError
+from synth.frequency.identify import check_response, check_spread, read_frequency_response
 from synth.frequency.identify import fit as rational_fit
-from synth.frequency.identify import read_frequency_response
 from synth.frequency.transfer import g1_coefficients, torsional_stiffness
+from synth.io import read_text_file
 from synth.model.design import Design
 from synth.model.drive import INERTIA_PARTS
-from synth.problem.schema import SECTIONS
+from synth.problem.loader import read_file
+from synth.problem.schema import MAX_QUIET_SECONDS, MAX_SIMULATION_SECONDS, SECTIONS
 from synth.problem.serialise import section_table
 from synth.problem.types import Dynamics, Problem, Scenario
+from synth.report import table
 
 #: Parameters fitted to the frequency response, per drive model.
 FITTED = {"servo": ("motor_gain", "motor_time_constant", "motor_damping", "speed_loop_gain", "J1", "mu2"),
@@ -179,14 +185,14 @@ class Calibration:
 
     def to_pandas(self):
         """The calibrated [dynamics] values (SI) with where each comes from."""
-        import pandas as pd
+        import pandas as pd  # lazy: pandas only when this runs (start-up time)
 
         where = self.provenance()
         return pd.DataFrame({"value": {k: getattr(self.dynamics, k) for k in where}, "source": where})
 
     def plot(self):
         """Bode plot of the calibrated model's G1 against the data."""
-        from synth.plots import bode_fit
+        from synth.plots import bode_fit  # lazy: matplotlib only when this runs (start-up time)
 
         return bode_fit(self.frequency_hz, self.target, self, f"{self.problem.name}: calibrated G1 and {self.data_source}")
 
@@ -247,7 +253,6 @@ class Calibration:
         }
 
     def report(self) -> str:
-        from synth.report import table
 
         dyn, old = self.dynamics, self.original.dynamics
         rows = []
@@ -425,7 +430,6 @@ def _target(problem: Problem, data, band_hz):
     else:
         f, h = (np.asarray(a) for a in data)
         src = "frequency-response data"
-    from synth.frequency.identify import check_response, check_spread
 
     f, h = check_response(f, h, 0, 1, src, spread=False)
     if f.min() < BAND_HZ[0] or f.max() > BAND_HZ[1]:
@@ -449,9 +453,7 @@ def read_errors(path) -> tuple:
     """Read measured force errors: CSV with ``frequency`` (Hz), ``amplitude`` (m/s), ``force_error`` (N)
     and optionally ``relation`` ("=" or "<="). A row with frequency and amplitude 0 is the static error
     at the fixed end (closed loop, Fig. 24)."""
-    import io
 
-    from synth.io import read_text_file
 
     text = read_text_file(path, "CSV file of measured errors", 1024 * 1024)
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
@@ -510,7 +512,6 @@ def errors_seconds(problem: Problem, measurements) -> float:
     distinct cell of the file's excitation grid scenario (its cycles), at the scenarios' cost model
     (:mod:`synth.dynamics.scenarios`). Runs a torque limit cannot change are reused, so it is an
     upper estimate."""
-    from synth.dynamics.scenarios import cell_seconds, run_steps
 
     sc, dyn = _grid_scenario(problem), problem.dynamics
     if dyn is None:
@@ -524,8 +525,6 @@ def check_errors_budget(problem: Problem, measurements, where=None, note=None) -
     """Refuse measured errors whose fit is estimated above ``MAX_SIMULATION_SECONDS`` (ProblemError on
     ``errors``); tell ``note`` how long a fit estimated above ``MAX_QUIET_SECONDS`` takes. Returns
     the estimate, s."""
-    from synth.dynamics.scenarios import about
-    from synth.problem.schema import MAX_QUIET_SECONDS, MAX_SIMULATION_SECONDS
 
     seconds = errors_seconds(problem, measurements)
     cells = len(_distinct_cells([m for m in measurements if not m.static]))
@@ -572,7 +571,6 @@ class _Cells:
         self.workers = workers()
 
     def errors(self, x: float) -> tuple:
-        from synth.dynamics.simulate import Simulator
 
         x = float(x)
         if x in self.values:
@@ -760,7 +758,6 @@ def problem_file_table(cal: Calibration) -> dict:
 
     Recorded-motion files of ``[[scenarios]]`` are made absolute so the file works from anywhere.
     """
-    from synth.problem.loader import read_file
 
     data = read_file(cal.original.path)
     data["dynamics"] = cal.dynamics_table()
@@ -769,7 +766,7 @@ def problem_file_table(cal: Calibration) -> dict:
     scenarios = data.get("scenarios")
     if isinstance(scenarios, list):
         by_name = {s.name: s for s in cal.original.scenarios}
-        for table in scenarios:
-            if isinstance(table, dict) and "file" in table and table.get("name") in by_name:
-                table["file"] = str(Path(by_name[table["name"]].file).resolve())
+        for entry in scenarios:
+            if isinstance(entry, dict) and "file" in entry and entry.get("name") in by_name:
+                entry["file"] = str(Path(by_name[entry["name"]].file).resolve())
     return _drop_none(data)

@@ -26,6 +26,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from synth.errors import ARGUMENT, ProblemError
+from synth.io import read_numeric_csv
 
 
 @dataclass(frozen=True, repr=False)
@@ -85,7 +86,7 @@ class Identification:
 
     def plot(self, freq_hz, response, title: str = "data and fit"):
         """Bode plot of data (``freq_hz``, complex ``response``) and this fit."""
-        from synth.plots import bode_fit
+        from synth.plots import bode_fit  # lazy: matplotlib only when this runs (start-up time)
 
         return bode_fit(freq_hz, response, self, title)
 
@@ -108,7 +109,7 @@ class Identification:
 
     def to_pandas(self, freq_hz=None):
         """The fitted response (gain, phase in deg) at ``freq_hz`` (default 0.1-15 Hz) as a DataFrame."""
-        import pandas as pd
+        import pandas as pd  # lazy: pandas only when this runs (start-up time)
 
         f = np.logspace(-1, math.log10(15), 200) if freq_hz is None else np.asarray(freq_hz, float)
         h = self.response(f)
@@ -310,7 +311,6 @@ def read_frequency_response(path) -> tuple[np.ndarray, np.ndarray]:
     ``phase_deg``, ...) must agree, ``gain`` and ``gain_db`` within 0.01 dB (1.2e-3 relative), gain and
     phase with real and imag within 1e-6; otherwise the file is refused as ambiguous. The spread of
     the frequencies is checked by :func:`check_response`."""
-    from synth.io import read_numeric_csv
 
     head, data = read_numeric_csv(path, min_columns=2, min_rows=1, max_rows=MAX_ROWS)
     if head is None:

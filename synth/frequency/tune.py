@@ -28,6 +28,7 @@ import tomli_w
 from scipy.optimize import differential_evolution, minimize
 
 from synth.dynamics.controller import controller_polynomials, controller_tf
+from synth.dynamics.simulate import Simulator
 from synth.errors import InfeasibleError, ProblemError
 from synth.frequency.margins import BandwidthResult, analyse, controller_hf_gain, plant_tf
 from synth.frequency.transfer import g1
@@ -80,13 +81,13 @@ class Tuning:
 
     def to_pandas(self):
         """The tuned controller beside the file's, one row per parameter (SI)."""
-        import pandas as pd
+        import pandas as pd  # lazy: pandas only when this runs (start-up time)
 
         return pd.DataFrame({"tuned": {k: getattr(self.controller, k) for k in _FIELDS}})
 
     def plot(self):
         """The Bode plot of the tuned open loop."""
-        from synth.plots import bode_loop
+        from synth.plots import bode_loop  # lazy: matplotlib only when this runs (start-up time)
 
         return bode_loop(self.result, "tuned open loop")
 
@@ -260,7 +261,6 @@ def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, object
 
 
 def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulations: int, progress=None) -> Tuning:
-    from synth.dynamics.simulate import Simulator
 
     design = design if design is not None else problem.design
     if problem.dynamics is None or design is None:

@@ -7,6 +7,8 @@ import io
 import json
 import math
 
+import tomli_w
+
 
 def jsonable(obj, path="", nulled=None):
     """A copy of ``obj`` that JSON can hold: numpy scalars and arrays as floats and lists, tuples as
@@ -57,7 +59,7 @@ def dumps_json(obj, indent=None) -> str:
 
 def figure_png(fig) -> bytes:
     """A matplotlib figure as PNG bytes (the figure is closed)."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib only when this runs (start-up time)
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
@@ -81,6 +83,5 @@ def csv_text(rows, fieldnames=None) -> str:
 
 def toml_text(data: dict) -> str:
     """TOML text through tomli-w (never string formatting): quotes, backslashes and newlines escaped."""
-    import tomli_w
 
     return tomli_w.dumps(jsonable(data))

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import ctypes
 import errno
+import fcntl
 import json
 import os
 import re
@@ -28,6 +29,7 @@ import secrets
 import shutil
 from pathlib import Path
 
+from synth import __version__
 from synth.errors import ARGUMENT, ProblemError
 from synth.io.encode import csv_text, dumps_json, figure_png, toml_text
 from synth.io.files import atomic_write_bytes, atomic_write_text
@@ -168,7 +170,6 @@ class _Lock:
         self.fd = None
 
     def __enter__(self):
-        import fcntl
 
         try:
             self.fd = os.open(self.folder, os.O_RDONLY)
@@ -329,7 +330,6 @@ class Output:
 
 
 def _write_marker(folder: Path, files=()):
-    from synth import __version__
 
     atomic_write_text(folder / MARKER, json.dumps({"tool": "synth", "version": __version__,
                                                    "files": sorted(files)}) + "\n")

@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import os
+import stat
 from pathlib import Path
+
+import numpy as np
 
 from synth.errors import ProblemError
 
@@ -17,7 +22,6 @@ def read_text_file(path, what: str = "text file", max_bytes: int = MAX_DATA_BYTE
     A missing, special (FIFO, device, directory: refused before opening), oversized, binary or
     non-UTF-8 file is a one-line ProblemError naming it.
     """
-    import stat
 
     p = Path(path)
     try:
@@ -54,10 +58,7 @@ def read_numeric_csv(path, min_columns: int = 2, min_rows: int = 2, max_rows: in
     different lengths, fewer than ``min_columns`` columns or ``min_rows`` rows, text or non-finite
     numbers in the data.
     """
-    import csv
-    import io
 
-    import numpy as np
 
     p = Path(path)
     text = read_text_file(p, "CSV file", MAX_DATA_BYTES)

@@ -13,7 +13,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import synth
 from synth.errors import ARGUMENT, ProblemError
+from synth.evaluation import evaluate
+from synth.manufacture import tolerances
+from synth.manufacture.buildable import build as make_buildable
+from synth.manufacture.sheet import make_sheet, stock_checks
+from synth.manufacture.springs import service
+from synth.materials import SPRING_WIRES
+from synth.problem import load_problem
+from synth.report import fmt
 
 #: The formats of the parameter sheet, each written as ``sheet.<format>``.
 FORMATS = ("md", "csv", "json", "xlsx", "pdf")
@@ -38,7 +47,6 @@ def check_formats(formats) -> tuple:
 
 def check_material(material) -> str:
     """A spring wire of :data:`synth.materials.SPRING_WIRES` (a ProblemError naming ``material`` otherwise)."""
-    from synth.materials import SPRING_WIRES
 
     if not isinstance(material, str) or material not in SPRING_WIRES:
         raise ProblemError(ARGUMENT, "material", f"one of {', '.join(SPRING_WIRES)}", repr(material)[:80])
@@ -48,7 +56,6 @@ def check_material(material) -> str:
 def problem_of(source):
     """The problem to export: of a Solution of ``synth.solve`` (its optimum as the design), a Problem, or a
     problem file (a solution.json); its ``[design]`` is the optimum (a ProblemError when it has none)."""
-    from synth.problem import load_problem
 
     if hasattr(source, "design") and hasattr(source, "evaluation"):  # a Solution of synth.solve
         source = source.problem.replace(design=source.design, design_given=())
@@ -97,7 +104,6 @@ class ExportResult:
                 f"{len(self.files)} files>")
 
     def report(self) -> str:
-        from synth.report import fmt
 
         b, sp, t = self.build, self.build.spring, self.tolerance
         loss = self.sheet["performance"]["loss_against_optimum"]["max_force_error"]
@@ -142,12 +148,6 @@ def export(source, catalogue=None, material: str = DEFAULT_MATERIAL, verify: boo
     InfeasibleError
         No buildable design meets the checks.
     """
-    import synth
-    from synth.evaluation import evaluate
-    from synth.manufacture import tolerances
-    from synth.manufacture.buildable import build as make_buildable
-    from synth.manufacture.sheet import make_sheet, stock_checks
-    from synth.manufacture.springs import service
 
     check_material(material)
     problem = problem_of(source)
@@ -161,7 +161,7 @@ def export(source, catalogue=None, material: str = DEFAULT_MATERIAL, verify: boo
     tol = tolerances.analyse(b.design, spec)
     verdict = None
     if verify and problem.dynamics is not None:
-        from synth.verification import verify as run_verify
+        from synth.verification import verify as run_verify  # lazy: python-control only when this runs (start-up time)
 
         verdict = run_verify(b.problem, b.design, skip_simulation=not simulate)
     sheet = make_sheet(problem, b, ev, ev_opt, service(b.spring, b.design, stroke), checks, tol, verdict,

@@ -41,6 +41,7 @@ from synth.manufacture.springs import (
 from synth.materials import SPRING_WIRES
 from synth.model import torsion_bar
 from synth.model.design import Design
+from synth.optimise.solve import solve
 from synth.problem.types import Problem
 from synth.requirements import Registry, evaluate_checks, evaluate_population
 
@@ -113,7 +114,6 @@ def fixed(problem: Problem, **values) -> Problem:
 
 def _solve(problem: Problem, start: Design):
     """Re-optimise from ``start``: one warm start, then the problem's multistart if it fails."""
-    from synth.optimise.solve import solve
 
     one = dataclasses.replace(problem, design=start, solver=dataclasses.replace(problem.solver, multistart=1))
     sol = solve(one)

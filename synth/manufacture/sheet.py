@@ -15,7 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
+from synth.manufacture.hinges import hinge_table
+from synth.manufacture.stock import BAR_SOURCE, iso286_it
 from synth.model import lsm, torsion_bar
+from synth.problem.loader import read_file
 from synth.requirements import DEFAULT, Registry, design_torque, evaluate_checks, evaluate_population
 
 #: Heat-treatment and handling notes by torsion-bar material.
@@ -38,7 +41,6 @@ def file_content(problem) -> dict:
     """The problem file's tables as read (``Problem.to_dict()`` where the API has it)."""
     if hasattr(problem, "to_dict"):
         return copy.deepcopy(problem.to_dict())
-    from synth.problem.loader import read_file
 
     return copy.deepcopy(read_file(problem.path))
 
@@ -85,7 +87,6 @@ def tolerance_sources(tolerances, spring) -> dict:
 
 def torsion_bar_section(problem, design) -> dict:
     """The sheet keys of ``torsion_bar`` (beside the problem-file keys), SI."""
-    from synth.manufacture.stock import BAR_SOURCE, iso286_it
 
     bar = problem.torsion_bar
     tau = float(evaluate_population(problem, design, registry=Registry((DEFAULT["shear_stress"],)))["shear_stress"][0])
@@ -184,7 +185,6 @@ def loss_section(ev, ev_opt) -> dict:
 def make_sheet(problem, build, evaluation, optimum_evaluation, spring_service, checks, tolerance, verdict,
                source_file, version: str, now: datetime.datetime | None = None) -> dict:
     """The whole sheet (see the module docstring)."""
-    from synth.manufacture.hinges import hinge_table
 
     design, spring = build.design, build.spring
     data = file_content(problem)
@@ -277,7 +277,6 @@ def stock_checks(problem, design, registry=DEFAULT) -> tuple:
 
 
 def _h9(d):
-    from synth.manufacture.stock import iso286_it
 
     return iso286_it(d, 9)
 

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from synth.errors import ProblemError
+from synth.io import read_text_file
+from synth.materials import SPRING_WIRES
 
 #: Nominal spring-wire diameters, m: the preferred sizes spring makers stock in EN 10270-1 wire
 #: (1.0-10 mm). Source: common wire-stock lists of spring makers (check).
@@ -107,9 +109,7 @@ def read_catalogue(path) -> tuple[CatalogueSpring, ...]:
     ProblemError
         Naming the file, the row and the column.
     """
-    from synth.materials import SPRING_WIRES
 
-    from synth.io import read_text_file
 
     p = Path(path)
     text = read_text_file(p, "spring catalogue CSV", 4 * 1024 * 1024)

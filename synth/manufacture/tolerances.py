@@ -38,10 +38,14 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from synth.jit import call_buffered, mapped
+from synth.manufacture.springs import export_registry, springs_with
+from synth.manufacture.stock import iso286_it
 from synth.model import lsm, torsion_bar
+from synth.model import spring as en13906
 from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector
 from synth.problem.types import TOLERANCED, Problem, ToleranceBand
-from synth.requirements import Context, Registry, evaluate_population
+from synth.requirements import Context, Registry, evaluate_population, population_passes
 
 #: Angles of the analysis: stroke points over 0..q_H and window points over 0..control window.
 STROKE_POINTS = 31
@@ -122,14 +126,12 @@ def _stiffness_function(mw: int) -> ca.Function:
 @functools.lru_cache(maxsize=32)
 def _mapped(mw: int, n: int) -> ca.Function:
     """The per-design function mapped over n designs, its body compiled to C (cached) where it can be."""
-    from synth.jit import mapped
 
     return mapped(_stiffness_function(mw), n)
 
 
 def _stiffness(w: np.ndarray, p: np.ndarray) -> list:
     """K and dK/dl_st (mw x n) of the designs (columns of ``p``), through a CasADi FunctionBuffer."""
-    from synth.jit import call_buffered
 
     return call_buffered(_mapped(len(w), p.shape[1]), [w[:, None], p])
 
@@ -319,7 +321,6 @@ def acceptance(spec: ToleranceSpec, values: dict, adjusted: bool) -> dict:
     """{requirement: which samples meet it (bool, (n,))} for every active requirement of the registry but
     those :func:`set_aside`, each by its own test (:meth:`~synth.requirements.Requirement.passes`) on the
     population's ``values`` (:func:`evaluate_samples`)."""
-    from synth.requirements import population_passes
 
     return population_passes(spec.problem, values, spec.registry, skip=set_aside(spec.registry, adjusted))
 
@@ -427,7 +428,7 @@ def worst_case(design: Design, spec: ToleranceSpec, names=None) -> dict:
     first; then, from the worst corner, a bounded L-BFGS-B search with central differences (one
     batched evaluation per gradient).
     """
-    from scipy.optimize import minimize
+    from scipy.optimize import minimize  # lazy: scipy only when this runs (start-up time)
 
     names = list(METRICS) if names is None else list(names)
     lo, hi = spec.lower, spec.upper
@@ -571,8 +572,6 @@ def iso2768_fine(size: float) -> float:
 
 def default_bands(design: Design, shear_modulus: float, spring, spring_force: float, grade: int = 2) -> dict:
     """The default band of each parameter: name -> (lower, upper, source), SI."""
-    from synth.manufacture.stock import iso286_it
-    from synth.model import spring as en13906
 
     out = {
         "G": (-0.02 * shear_modulus, 0.02 * shear_modulus, DEFAULT_SOURCES["G"]),
@@ -624,7 +623,6 @@ def acceptance_problem(problem: Problem, spring) -> Problem:
     """The problem the samples are accepted by: ``problem`` with the spring's ``[springs]`` (its F_max and
     compression limit, as the buildable problem has them) and ``requirements.max_force_error`` =
     ``[tolerances] max_force_error`` where that is given (the acceptance limit of the yield)."""
-    from synth.manufacture.springs import springs_with
 
     changes = {}
     springs = springs_with(problem.springs, spring)
@@ -639,7 +637,6 @@ def acceptance_problem(problem: Problem, spring) -> Problem:
 def spec_for(problem: Problem, design: Design, spring, registry: Registry | None = None) -> ToleranceSpec:
     """The analysis spec of a buildable design and its spring, from the problem (``registry``: default
     :func:`synth.manufacture.springs.export_registry` of the spring)."""
-    from synth.manufacture.springs import export_registry
 
     preload = design.k * (design.l0 - design.l_st)
     tol = problem.tolerances

@@ -308,8 +308,8 @@ def xlsx_value(value):
 
 def write_xlsx(sheet: dict) -> bytes:
     """Worksheets: Sheet, Parts, Spring, Torsion bar, Hinges, Adjustment, Checks, Tolerances, Curve, Values."""
-    from openpyxl import Workbook
-    from openpyxl.styles import Font
+    from openpyxl import Workbook  # lazy: openpyxl only when this runs (start-up time)
+    from openpyxl.styles import Font  # lazy: openpyxl only when this runs (start-up time)
 
     wb = Workbook()
     bold = Font(bold=True)

@@ -5,6 +5,7 @@ arrays or CasADi symbols, and an angle ``q`` of the same kinds; it uses only ``c
 operations, so the optimiser, the simulator and the reports all call the same code.
 """
 
+from synth.model import drive, torsion_bar
 from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector, design_vector
 from synth.model.lsm import (
     CURVE_NAMES,
@@ -26,7 +27,6 @@ from synth.model.lsm import (
     torsional_stiffness_at_zero,
     zero_stiffness_installed_length,
 )
-from synth.model import drive, torsion_bar
 
 __all__ = [
     "CURVE_NAMES", "curves", "DESIGN_VECTOR_FIELDS", "Design", "design_from_vector", "design_vector", "compression", "energy",

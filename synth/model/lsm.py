@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 
 import casadi as ca
+import numpy as np
 
 from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector, design_vector
 
@@ -111,7 +112,6 @@ def stiffness(design: Design, q):
     p = design_vector(design)
     if isinstance(q, (ca.SX, ca.MX)) or isinstance(p, (ca.SX, ca.MX)):
         return f(q, p)
-    import numpy as np
 
     qa = np.asarray(q, dtype=float)
     if qa.ndim == 0:
@@ -142,7 +142,6 @@ def installed_length_for_stiffness(design: Design, q, target) -> float:
     Exact: the spring compression, hence the torque and K_ACFS, is affine in l_st (Eq. 24), so
     one secant step solves K(l_st) = target at each angle.
     """
-    import numpy as np
 
     q = np.atleast_1d(np.asarray(q, float))
     h = 1e-3
@@ -190,7 +189,6 @@ def curves(design: Design, q) -> dict:
     One compiled CasADi function built from the functions above (so the same model), mapped
     over the points. Keys: :data:`CURVE_NAMES`, SI units (N, N, N/rad, J, J, N, N).
     """
-    import numpy as np
 
     qa = np.atleast_1d(np.asarray(q, dtype=float))
     outs = _mapped_curves(qa.size)(qa.reshape(1, -1), design_vector(design))

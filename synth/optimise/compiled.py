@@ -26,8 +26,9 @@ from pathlib import Path
 
 import casadi as ca
 
-from synth.cache import write_private
-from synth.jit import enabled
+from synth.cache import private_folder, write_private
+from synth.jit import cache_dir, compile_library, compiler, enabled, trusted
+from synth.requirements import DEFAULT
 
 #: Compiler flags of the NLP library: -O0 compiles in about a fifth of the time of -O1 and solves as
 #: fast (IPOPT's own work, not the function evaluations, dominates a solve of this size).
@@ -50,8 +51,6 @@ def code_fingerprint() -> str:
 
 
 def _key(program) -> str | None:
-    from synth.jit import compiler
-    from synth.requirements import DEFAULT
 
     if program.registry is not DEFAULT:
         return None
@@ -70,8 +69,6 @@ def _key(program) -> str | None:
 def _record_path(key: str) -> Path:
     """The record's path in ``<cache root>/jit/nlp`` (a private folder, see :func:`synth.cache.cache_root`);
     OSError when there is no usable cache."""
-    from synth.cache import private_folder
-    from synth.jit import cache_dir
 
     return private_folder(cache_dir(), "nlp") / f"{key}.json"
 
@@ -92,7 +89,6 @@ def load(program):
         if not isinstance(name, str) or not re.fullmatch(r"lsm_nlp-[0-9a-f]{20}\.so", name) or record.get("key") != key:
             return None
         library = path.parent.parent / name
-        from synth.jit import trusted
 
         if not trusted(library):  # a library is loaded only from the private cache, as compiled
             return None
@@ -106,7 +102,6 @@ def store(program):
     None when no compiler works."""
     if not enabled():
         return None
-    from synth.jit import compile_library
 
     library = compile_library("lsm_nlp", program.library_functions(), FLAGS)
     if library is None:

@@ -28,6 +28,7 @@ import casadi as ca
 import numpy as np
 
 from synth.model.design import Design
+from synth.optimise import compiled
 from synth.optimise.variables import NAMES, VariableSet, variable_set
 from synth.problem.types import Problem
 from synth.requirements import DEFAULT, MEASURES, Context, Registry, objective_measures
@@ -140,7 +141,6 @@ class LSMProgram:
         self._warm_solver = None
         if compile is None:
             compile = (not elastic and stroke_fractions is None and window_fractions is None)
-        from synth.optimise import compiled
 
         loaded = compiled.load(self) if compile and not elastic else None
         if loaded is None:

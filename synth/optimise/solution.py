@@ -102,7 +102,7 @@ class Solution:
     def to_pandas(self, what: str = "checks"):
         """A DataFrame: ``"checks"`` (the constraint report, one row per requirement, SI, with
         multipliers), ``"curves"`` or ``"metrics"`` (of the design's evaluation)."""
-        import pandas as pd
+        import pandas as pd  # lazy: pandas only when this runs (start-up time)
 
         if what == "checks":
             return pd.DataFrame([c.to_json() for c in self.checks]).set_index("name")

@@ -8,6 +8,7 @@ long it may take.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -21,7 +22,7 @@ from synth.optimise.solution import Solution
 from synth.optimise.variables import NAMES, VariableSet, variable_set
 from synth.problem.types import Problem
 from synth.report import fmt
-from synth.requirements import DEFAULT, Context, Registry, grid
+from synth.requirements import DEFAULT, Context, Registry, _dense_values, grid
 
 _I = {name: i for i, name in enumerate(NAMES)}
 
@@ -227,7 +228,6 @@ def between_points(problem: Problem, design: Design, checks, points: int, regist
     what a refinement aims at (:func:`_target`), (the angle of its worst value (rad), the excess over
     that target), for a refinement to treat all at once (a failure triggers it; then the excesses
     within the check's round-off go too, so that the refined optimum holds its limits to 1 ppm)."""
-    from synth.requirements import _dense_values
 
     design = design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius)
     ctx = Context.of(problem)
@@ -347,7 +347,6 @@ def _refine(problem, program, best, iterations, evaluator=None):
     ``evaluator(problem, program, raw)`` gives the dense re-check (anything with ``checks``; default:
     the full evaluation). Returns (program, best raw result, its dense re-check, refinements,
     iterations)."""
-    import dataclasses
 
     evaluator = evaluator or _evaluate
     refinements = 0

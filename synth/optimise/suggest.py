@@ -13,6 +13,7 @@ import math
 from dataclasses import replace
 
 from synth.errors import ProblemError
+from synth.materials import MATERIALS
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solve import solve, start_points
 
@@ -58,7 +59,6 @@ def _loosened(problem, requirement, limit):
 def _plausibility(key: str, value_si: float) -> str:
     """A note where a suggested value is beyond what a built-in material or part offers ("" otherwise)."""
     if key == "torsion_bar.allowable_shear_stress":
-        from synth.materials import MATERIALS
 
         best = max(MATERIALS.values(), key=lambda m: m.allowable_shear_stress)
         if value_si > best.allowable_shear_stress:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from synth.errors import ProblemError
 from synth.problem.schema import DESIGN_PARAMETERS
 from synth.problem.types import Problem
 
@@ -94,7 +95,6 @@ def variable_set(problem: Problem) -> VariableSet:
             if name == "phi" and given[0] is None and given[1] is None and x0 is not None:
                 a = b = x0
         if a > b:
-            from synth.errors import ProblemError
 
             raise ProblemError(problem.path, f"variables.{name}",
                                f"bounds that leave room (the default is {d_lo:g} .. {d_hi:g} SI)",

@@ -17,11 +17,14 @@ from types import SimpleNamespace
 
 from synth import materials
 from synth.errors import ProblemError
+from synth.io import read_text_file
 from synth.model import torsion_bar
 from synth.model.design import Design
 from synth.model.drive import INERTIA_PARTS, input_inertia
+from synth.model.lsm import pretwist_for_force
 from synth.problem import sections
 from synth.problem import validate as checks
+from synth.problem.axes import parse_axis
 from synth.problem.schema import (
     DESIGN_PARAMETERS,
     OUTPUT_SECTIONS,
@@ -191,7 +194,6 @@ def read_file(path) -> dict:
     Only a regular UTF-8 text file of at most 4 MiB is read (a FIFO, a device or a directory is
     refused before it is opened).
     """
-    from synth.io import read_text_file
 
     p = Path(path)
     text = read_text_file(p, "problem file", MAX_FILE_BYTES)
@@ -360,7 +362,6 @@ def _complete_design(rd, ctx, table, req, env, bar, springs):
                     d=d, L_tor=L, phi=vals["phi"] or 0.0, n_springs=springs.count, R=env.reel_radius)
     q_st = vals["q_st"]
     if q_st is None:
-        from synth.model.lsm import pretwist_for_force
 
         q_st = pretwist_for_force(design, req.rated_force)
     return design.replace(q_st=q_st), given
@@ -487,7 +488,6 @@ def _tolerances(rd, table, vals) -> sections.Tolerances:
 
 def _sweep(rd, vals) -> sections.SweepSpec:
     """``[sweep]``: the axes parsed (synth.problem.axes), the front range in J."""
-    from synth.problem.axes import parse_axis
 
     axes = tuple(parse_axis(text, rd.path, "sweep.vary") for text in vals["vary"])
     span = vals["front_range"]

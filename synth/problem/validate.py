@@ -18,6 +18,7 @@ import numpy as np
 from synth import materials
 from synth.errors import ProblemError
 from synth.model import lsm
+from synth.model.design import Design
 from synth.problem import sections as types
 from synth.problem.axes import Axis
 from synth.problem.cost import check_budget
@@ -166,7 +167,6 @@ _OPTIONAL_TYPES = {"design": "Design", "dynamics": "Dynamics", "plant": "Identif
 
 def _types(problem):
     """Each field holds what it should (a problem built or changed in Python may hold anything)."""
-    from synth.model.design import Design
 
     known = {**{n: getattr(types, n) for n in set(_SECTION_TYPES.values()) | {"Dynamics", "IdentifiedPlant"}},
              "Design": Design}
