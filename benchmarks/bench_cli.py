@@ -39,13 +39,22 @@ def main(argv=None):
         "import_floor_s": [py, "-c", "import casadi, numpy"],
         "evaluate_s": [py, "-m", "synth", "evaluate", problems / "liu2018_example.toml", "--json"],
         "solve_s": [py, "-m", "synth", "solve", problems / "liu2018.toml", "--json"],
-        "simulate_s": [py, "-m", "synth", "simulate", problems / "liu2018_example.toml", "--scenario", "fixed_end",
-                       "--json"],
+        "simulate_s": [
+            py,
+            "-m",
+            "synth",
+            "simulate",
+            problems / "liu2018_example.toml",
+            "--scenario",
+            "fixed_end",
+            "--json",
+        ],
     }
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, cmd in commands.items():
-            def run(i):
+
+            def run(i, name=name, cmd=cmd):
                 extra = [] if name == "import_floor_s" else ["--out", str(Path(tmp) / f"{name}{i}")]
                 return _wall([*map(str, cmd), *extra], tmp)
 

@@ -33,8 +33,12 @@ def main(argv=None):
     evaluate(problem), baseline(problem)  # warm-up: builds the CasADi functions once
     ev_ms, _ = timed(lambda: evaluate(problem), args.repeat)
     base_ms, _ = timed(lambda: baseline(problem), args.repeat)
-    out = {"evaluate_ms": ev_ms, "baseline_curves_ms": base_ms, "ratio_baseline_over_evaluate": base_ms / ev_ms,
-           "repeat": args.repeat}
+    out = {
+        "evaluate_ms": ev_ms,
+        "baseline_curves_ms": base_ms,
+        "ratio_baseline_over_evaluate": base_ms / ev_ms,
+        "repeat": args.repeat,
+    }
     emit(out, args.json)
 
 

@@ -42,17 +42,28 @@ def main(argv=None):
     vm.run(sine)
     vm_s = median_s(lambda: vm.run(sine), args.repeat)
     grid_s = median_s(lambda: sim.run(grid), 3)
-    ideal_problem = dataclasses.replace(problem, dynamics=dataclasses.replace(
-        problem.dynamics, speed_loop_gain=None, J1=0.66565, mu2=0.05, motor_gain=2.0))
+    ideal_problem = dataclasses.replace(
+        problem,
+        dynamics=dataclasses.replace(problem.dynamics, speed_loop_gain=None, J1=0.66565, mu2=0.05, motor_gain=2.0),
+    )
     ideal = Simulator(ideal_problem, problem.design)
     ideal.run(sine)
     ideal_s = median_s(lambda: ideal.run(sine), args.repeat)
     calibrate_s = median_s(lambda: calibrate(problem), args.repeat)
-    out = {"realtime_factor": 10.0 / run_s, "grid_seconds": grid_s, "run_10s_ms": run_s * 1e3,
-           "baseline_vm_10s_ms": vm_s * 1e3, "realtime_factor_vm": 10.0 / vm_s, "ratio_vm_over_compiled": vm_s / run_s,
-           "realtime_factor_ideal_drive": 10.0 / ideal_s, "calibrate_ms": calibrate_s * 1e3,
-           "build_s": build_s, "compiled": compiled, "grid_cells": len(grid.frequencies) * len(grid.amplitudes),
-           "repeat": args.repeat}
+    out = {
+        "realtime_factor": 10.0 / run_s,
+        "grid_seconds": grid_s,
+        "run_10s_ms": run_s * 1e3,
+        "baseline_vm_10s_ms": vm_s * 1e3,
+        "realtime_factor_vm": 10.0 / vm_s,
+        "ratio_vm_over_compiled": vm_s / run_s,
+        "realtime_factor_ideal_drive": 10.0 / ideal_s,
+        "calibrate_ms": calibrate_s * 1e3,
+        "build_s": build_s,
+        "compiled": compiled,
+        "grid_cells": len(grid.frequencies) * len(grid.amplitudes),
+        "repeat": args.repeat,
+    }
     emit(out, args.json)
 
 

@@ -45,12 +45,24 @@ def slsqp(program: LSMProgram, problem, x0_si):
     hi = np.isfinite(ubg) & ~eq
     cons = [
         {"type": "eq", "fun": lambda z: np.asarray(g_fun(full(z), p)).ravel()[eq] - lbg[eq]},
-        {"type": "ineq", "fun": lambda z: np.concatenate([np.asarray(g_fun(full(z), p)).ravel()[lo] - lbg[lo],
-                                                          ubg[hi] - np.asarray(g_fun(full(z), p)).ravel()[hi]])},
+        {
+            "type": "ineq",
+            "fun": lambda z: np.concatenate(
+                [
+                    np.asarray(g_fun(full(z), p)).ravel()[lo] - lbg[lo],
+                    ubg[hi] - np.asarray(g_fun(full(z), p)).ravel()[hi],
+                ]
+            ),
+        },
     ]
-    res = minimize(lambda z: float(f_fun(full(z), p)), x0[free], method="SLSQP",
-                   bounds=list(zip(lbx[free], np.where(np.isfinite(ubx[free]), ubx[free], None))),
-                   constraints=cons, options={"maxiter": 1000, "ftol": 1e-12})
+    res = minimize(
+        lambda z: float(f_fun(full(z), p)),
+        x0[free],
+        method="SLSQP",
+        bounds=list(zip(lbx[free], np.where(np.isfinite(ubx[free]), ubx[free], None))),
+        constraints=cons,
+        options={"maxiter": 1000, "ftol": 1e-12},
+    )
     return res
 
 
@@ -63,19 +75,31 @@ def main(argv=None):
     program.solve(x0, problem)  # warm-up of the process (first call)
     cold_ms, base = timed(lambda: program.solve(x0, problem), args.repeat)
     assert base["success"], base["status"]
-    nudged = dataclasses.replace(problem, objective=dataclasses.replace(
-        problem.objective, spring_energy_max=problem.objective.spring_energy_max * 1.01))
+    nudged = dataclasses.replace(
+        problem,
+        objective=dataclasses.replace(problem.objective, spring_energy_max=problem.objective.spring_energy_max * 1.01),
+    )
     warm_ms, warm = timed(lambda: program.solve(None, nudged, warm=base), args.repeat)
     assert warm["success"], warm["status"]
     slsqp_ms, res = timed(lambda: slsqp(graph, problem, x0), 5)
     out = {
-        "cold_ms": cold_ms, "warm_ms": warm_ms, "build_ms": build_ms, "build_graph_ms": build_graph_ms,
-        "compiled": program.library is not None, "slsqp_ms": slsqp_ms,
-        "ratio_slsqp_over_warm": slsqp_ms / warm_ms, "ratio_slsqp_over_cold": slsqp_ms / cold_ms,
-        "objective": base["f"], "objective_slsqp": float(res.fun), "slsqp_success": bool(res.success),
-        "slsqp_message": str(res.message), "cold_iterations": base["iterations"],
-        "warm_iterations": warm["iterations"], "objective_warm_nudged": warm["f"],
-        "objective_max_force_error_N": base["f"] * program.refs["force_error"], "repeat": args.repeat,
+        "cold_ms": cold_ms,
+        "warm_ms": warm_ms,
+        "build_ms": build_ms,
+        "build_graph_ms": build_graph_ms,
+        "compiled": program.library is not None,
+        "slsqp_ms": slsqp_ms,
+        "ratio_slsqp_over_warm": slsqp_ms / warm_ms,
+        "ratio_slsqp_over_cold": slsqp_ms / cold_ms,
+        "objective": base["f"],
+        "objective_slsqp": float(res.fun),
+        "slsqp_success": bool(res.success),
+        "slsqp_message": str(res.message),
+        "cold_iterations": base["iterations"],
+        "warm_iterations": warm["iterations"],
+        "objective_warm_nudged": warm["f"],
+        "objective_max_force_error_N": base["f"] * program.refs["force_error"],
+        "repeat": args.repeat,
     }
     emit(out, args.json)
 

@@ -83,8 +83,11 @@ class Reduced:
         x = ca.vertcat(x_design / scale, t)
         _, g_fun = self.program.functions()
         g = g_fun(x, self.p)
-        viol = ca.vertcat(ca.fmax(self.lbg - g, g - self.ubg), lbx[:len(NAMES)] - x_design / scale,
-                          x_design / scale - ubx[:len(NAMES)])
+        viol = ca.vertcat(
+            ca.fmax(self.lbg - g, g - self.ubg),
+            lbx[: len(NAMES)] - x_design / scale,
+            x_design / scale - ubx[: len(NAMES)],
+        )
         self.f = ca.Function("reduced", [z], [ca.vertcat(energy, error), ca.mmax(viol)])
         self._mapped = {}
         self.to_design = ca.Function("design", [z], [x_design])
@@ -98,8 +101,9 @@ class Reduced:
 
     def design(self, z) -> Design:
         x = np.asarray(self.to_design(z), float).ravel()
-        return Design(**dict(zip(NAMES, map(float, x))), n_springs=self.problem.springs.count,
-                      R=self.problem.envelope.reel_radius)
+        return Design(
+            **dict(zip(NAMES, map(float, x))), n_springs=self.problem.springs.count, R=self.problem.envelope.reel_radius
+        )
 
 
 def nsga2(reduced: Reduced, seconds: float, seed: int = 1):
@@ -126,8 +130,15 @@ def main(argv=None):
     args = arguments(__doc__, 3, argv)
     problem = synth.load(ROOT / "problems" / "liu2018.toml")
     # in another process: every library compiled and in the disk cache
-    subprocess.run([sys.executable, "-c", f"import synth; synth.sweep({str(ROOT / 'problems' / 'liu2018.toml')!r}, "
-                    f"front={POINTS}, workers=2)"], check=True, capture_output=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            f"import synth; synth.sweep({str(ROOT / 'problems' / 'liu2018.toml')!r}, front={POINTS}, workers=2)",
+        ],
+        check=True,
+        capture_output=True,
+    )
     import pandas  # noqa: F401  (imported by the first sweep otherwise; a library import, not the sweep's work)
 
     t = time.perf_counter()
@@ -162,14 +173,25 @@ def main(argv=None):
             error.append(rc.metrics["max_force_error"])
     pymoo_hv = hypervolume(energy, error, ref)
     out = {
-        "points": len(df), "seconds": seconds, "seconds_one_process": statistics.median(one),
+        "points": len(df),
+        "seconds": seconds,
+        "seconds_one_process": statistics.median(one),
         "seconds_first_call": first,
-        "hypervolume": hv, "pymoo_seconds": pymoo_seconds, "pymoo_hypervolume": pymoo_hv,
+        "hypervolume": hv,
+        "pymoo_seconds": pymoo_seconds,
+        "pymoo_hypervolume": pymoo_hv,
         "ratio_hypervolume": hv / pymoo_hv if pymoo_hv > 0 else math.inf,
-        "points_passed": int(len(ok)), "pymoo_front_points": int(len(X)), "pymoo_points_passed": passed,
-        "pymoo_generations": generations, "pymoo_evaluations": evaluations, "reference_point": list(ref),
-        "same_table_one_process": same, "seconds_all": times, "repeat": args.repeat,
-        "warm_started": int(df["warm_started"].sum()), "iterations": int(df["iterations"].sum()),
+        "points_passed": int(len(ok)),
+        "pymoo_front_points": int(len(X)),
+        "pymoo_points_passed": passed,
+        "pymoo_generations": generations,
+        "pymoo_evaluations": evaluations,
+        "reference_point": list(ref),
+        "same_table_one_process": same,
+        "seconds_all": times,
+        "repeat": args.repeat,
+        "warm_started": int(df["warm_started"].sum()),
+        "iterations": int(df["iterations"].sum()),
     }
     emit(out, args.json)
 

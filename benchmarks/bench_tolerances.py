@@ -64,9 +64,18 @@ def baseline(design, spec, x):
     out = []
     for j in range(x.shape[1]):
         dev = dict(zip(TOLERANCED, x[:, j]))
-        T = torsion_bar.rate_from_geometry(spec.shear_modulus + dev["G"], design.d + dev["d"], design.L_tor + dev["L_tor"])
-        dz = design.replace(T_prime=T, k=design.k + dev["k"], l0=design.l0 + dev["l0"], l_st=design.l_st + dev["l_st"],
-                            e=design.e + dev["e"], r=design.r + dev["r"], phi=design.phi + dev["phi"])
+        T = torsion_bar.rate_from_geometry(
+            spec.shear_modulus + dev["G"], design.d + dev["d"], design.L_tor + dev["L_tor"]
+        )
+        dz = design.replace(
+            T_prime=T,
+            k=design.k + dev["k"],
+            l0=design.l0 + dev["l0"],
+            l_st=design.l_st + dev["l_st"],
+            e=design.e + dev["e"],
+            r=design.r + dev["r"],
+            phi=design.phi + dev["phi"],
+        )
         c = lsm.curves(dz, q)
         out.append((np.max(np.abs(c["force_error"])), np.min(lsm.stiffness(dz, w))))
     return out
@@ -81,10 +90,16 @@ def main(argv=None):
     wc_ms, _ = timed(lambda: tol.worst_case(design, spec), max(1, args.repeat // 3))
     base_ms, _ = timed(lambda: baseline(design, spec, x), max(1, args.repeat // 3))
     base_10k = base_ms * SAMPLES / BASELINE_SAMPLES
-    out = {"samples": spec.samples, "mc_ms": mc_ms, "worst_case_ms": wc_ms, "baseline_ms_per_10000": base_10k,
-           "ratio_baseline_over_mc": base_10k / mc_ms, "within_500_ms": mc_ms <= 500.0,
-           "median_max_force_error_adjusted": result.summary["max_force_error_adjusted"]["median"],
-           "repeat": args.repeat}
+    out = {
+        "samples": spec.samples,
+        "mc_ms": mc_ms,
+        "worst_case_ms": wc_ms,
+        "baseline_ms_per_10000": base_10k,
+        "ratio_baseline_over_mc": base_10k / mc_ms,
+        "within_500_ms": mc_ms <= 500.0,
+        "median_max_force_error_adjusted": result.summary["max_force_error_adjusted"]["median"],
+        "repeat": args.repeat,
+    }
     emit(out, args.json)
 
 

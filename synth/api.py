@@ -74,8 +74,10 @@ def _registry(registry):
     if registry is None:
         return DEFAULT
     if not isinstance(registry, Registry):
-        raise TypeError(f"registry: expected a synth.requirements.Registry (e.g. synth.requirements.DEFAULT."
-                        f"extended(...)) or None, found {type(registry).__name__}")
+        raise TypeError(
+            f"registry: expected a synth.requirements.Registry (e.g. synth.requirements.DEFAULT."
+            f"extended(...)) or None, found {type(registry).__name__}"
+        )
     return registry
 
 
@@ -124,8 +126,9 @@ def evaluate(problem, design=None, points: int | None = None, registry=None):
         raise _argument("points", f"a whole number from 11 to {MAX_POINTS}", repr(points)[:40])
     design = _checked_design(problem, design)
     if design is None and problem.design is None:
-        raise ProblemError(problem.path, "[design]", "a [design] section to evaluate (synth solve finds one)",
-                           "nothing")
+        raise ProblemError(
+            problem.path, "[design]", "a [design] section to evaluate (synth solve finds one)", "nothing"
+        )
     return _evaluate(problem, design, int(points or DENSE_POINTS), registry)
 
 
@@ -141,8 +144,9 @@ def solve(problem, registry=None, program=None, warm=None, progress=None, note=N
     if program is not None and not isinstance(program, LSMProgram):
         raise TypeError(f"program: expected a synth.optimise.nlp.LSMProgram or None, found {type(program).__name__}")
     if warm is not None and not isinstance(warm, dict):
-        raise TypeError(f"warm: expected the raw result (a dict) of an earlier solve or None, "
-                        f"found {type(warm).__name__}")
+        raise TypeError(
+            f"warm: expected the raw result (a dict) of an earlier solve or None, found {type(warm).__name__}"
+        )
     line = cost_note(problem) if note is not None else None
     if line:
         note(line)
@@ -178,16 +182,20 @@ def design_for(problem, note=None):
         note(f"{problem.path}: no [design]: using the optimum of synth solve")
     sol = solve(problem)
     if sol.status != "optimal":
-        raise ProblemError(problem.path, "[design]", "a [design], or a problem that solves to optimal",
-                           f"no [design] and solve {sol.status}: {sol.message}")
+        raise ProblemError(
+            problem.path,
+            "[design]",
+            "a [design], or a problem that solves to optimal",
+            f"no [design] and solve {sol.status}: {sol.message}",
+        )
     return sol.design, sol
 
 
 def scenarios_of(problem, scenarios=None) -> tuple:
     """The scenarios a simulation runs: the problem's (or the default ones), all or those named in
     ``scenarios`` (a list of names; a name it lacks is a ProblemError naming ``scenarios``)."""
-    from synth.dynamics.simulate import (  # lazy: python-control, scipy only when this runs (start-up time)
-        scenarios_of as _scenarios_of,  # lazy: python-control, scipy only when this runs (start-up time)
+    from synth.dynamics.simulate import (  # lazy: python-control, scipy (start-up time)
+        scenarios_of as _scenarios_of,  # lazy: python-control, scipy (start-up time)
     )
 
     return _scenarios_of(load(problem), scenarios)
@@ -204,6 +212,7 @@ def _each(on_result, progress):
         if on_result is not None:
             on_result(result)
         progress(1)
+
     return finished
 
 
@@ -212,7 +221,7 @@ def simulate(problem, design=None, scenarios=None, on_result=None, note=None, pr
 
     ``on_result`` is called with each finished ScenarioResult; ``note`` (one line) is told when the
     design is the optimum of a solve; ``progress`` with 0 when the scenarios start, then 1 after each."""
-    from synth.dynamics import simulate as _simulate  # lazy: python-control, scipy only when this runs (start-up time)
+    from synth.dynamics import simulate as _simulate  # lazy: python-control, scipy (start-up time)
 
     problem = load(problem)
     if problem.dynamics is None:
@@ -228,8 +237,8 @@ def verify(problem, design=None, skip_simulation: bool = False, on_result=None, 
     """The bandwidth check and the scenarios against ``[verification]``: a Verdict.
 
     ``on_result``, ``note`` and ``progress`` as for :func:`simulate`."""
-    from synth.verification import check_arguments  # lazy: python-control only when this runs (start-up time)
-    from synth.verification import verify as _verify  # lazy: python-control only when this runs (start-up time)
+    from synth.verification import check_arguments  # lazy: python-control (start-up time)
+    from synth.verification import verify as _verify  # lazy: python-control (start-up time)
 
     problem = load(problem)
     check_arguments(problem, skip_simulation)
@@ -247,8 +256,8 @@ def tune(problem, design=None, seed: int = 0, objective: str = "crossover", prog
 
     ``progress`` is called with 0 when the search starts, then with 1 after each generation (crossover)
     or simulation (grid); ``note`` (one line) is told when the design is the optimum of a solve."""
-    from synth.frequency.tune import check_arguments  # lazy: python-control, scipy only when this runs (start-up time)
-    from synth.frequency.tune import tune as _tune  # lazy: python-control, scipy only when this runs (start-up time)
+    from synth.frequency.tune import check_arguments  # lazy: python-control, scipy (start-up time)
+    from synth.frequency.tune import tune as _tune  # lazy: python-control, scipy (start-up time)
 
     problem = load(problem)
     check_arguments(problem, seed, objective)
@@ -256,8 +265,13 @@ def tune(problem, design=None, seed: int = 0, objective: str = "crossover", prog
     design = _checked_design(problem, design)
     if design is None and (problem.plant is None or objective == "grid"):
         design = design_for(problem, note)[0]
-    return _tune(problem, design if design is not None else problem.design, seed=seed, objective=objective,
-                 progress=_started(progress))
+    return _tune(
+        problem,
+        design if design is not None else problem.design,
+        seed=seed,
+        objective=objective,
+        progress=_started(progress),
+    )
 
 
 def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=None):
@@ -267,11 +281,11 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
     ``band_hz``: (low, high), the band fitted and checked (default 0.1-15 Hz for a [plant], the data's
     range for data); 0.01 Hz <= low, high <= 1000 Hz, high at least twice low.
     """
-    from synth.frequency.calibrate import (  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
-        calibrate as _calibrate,  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
+    from synth.frequency.calibrate import (  # lazy: a process pool, python-control, scipy (start-up time)
+        calibrate as _calibrate,  # lazy: a process pool, python-control, scipy (start-up time)
     )
-    from synth.frequency.calibrate import (  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
-        check_arguments,  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
+    from synth.frequency.calibrate import (  # lazy: a process pool, python-control, scipy (start-up time)
+        check_arguments,  # lazy: a process pool, python-control, scipy (start-up time)
     )
 
     problem = load(problem)
@@ -285,7 +299,7 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
 def identify_data(data, zeros: int, poles: int) -> tuple:
     """The frequency response :func:`identify` fits, read and checked for the orders: (frequencies in Hz,
     complex response) of a CSV path (errors name the file) or of a pair."""
-    from synth.frequency.identify import (  # lazy: scipy only when this runs (start-up time)
+    from synth.frequency.identify import (  # lazy: scipy (start-up time)
         check_orders,
         check_response,
         read_frequency_response,
@@ -297,8 +311,9 @@ def identify_data(data, zeros: int, poles: int) -> tuple:
     try:
         f, h = data
     except (TypeError, ValueError):
-        raise _argument("data", "a CSV path or a pair (frequencies in Hz, complex response)",
-                        type(data).__name__) from None
+        raise _argument(
+            "data", "a CSV path or a pair (frequencies in Hz, complex response)", type(data).__name__
+        ) from None
     return check_response(f, h, zeros, poles)
 
 
@@ -308,14 +323,23 @@ def identify(data, zeros: int, poles: int):
     ``data`` is a CSV path (columns as ``synth identify`` reads them) or a pair
     (frequencies in Hz, complex response); 0 <= zeros <= poles, 1 <= poles <= 12.
     """
-    from synth.frequency.identify import fit  # lazy: scipy only when this runs (start-up time)
+    from synth.frequency.identify import fit  # lazy: scipy (start-up time)
 
     f, h = identify_data(data, zeros, poles)
     return fit(f, h, int(zeros), int(poles))
 
 
-def swept_sine(problem, design=None, fmin_hz: float = 0.1, fmax_hz: float = 15.0, points: int = 30,
-               cycles: int = 10, amplitude_deg: float = 0.5, coulomb: bool = False, note=None) -> dict:
+def swept_sine(
+    problem,
+    design=None,
+    fmin_hz: float = 0.1,
+    fmax_hz: float = 15.0,
+    points: int = 30,
+    cycles: int = 10,
+    amplitude_deg: float = 0.5,
+    coulomb: bool = False,
+    note=None,
+) -> dict:
     """The paper's swept-sine experiment on the simulator (fixed end, controller off, Fourier analysis):
     ``points`` log-spaced frequencies from ``fmin_hz`` to ``fmax_hz`` (at most 1000 Hz), ``cycles`` full
     periods analysed at each (1 to 1000), an LSM angle amplitude of ``amplitude_deg`` (at most 10 deg).
@@ -323,18 +347,19 @@ def swept_sine(problem, design=None, fmin_hz: float = 0.1, fmax_hz: float = 15.0
     Returns a dict of arrays: frequency_hz, gain (N per rad/s), phase_deg, real, imag.
     """
 
-    from synth.frequency.sweep import virtual_sweep  # lazy: python-control, scipy only when this runs (start-up time)
+    from synth.frequency.sweep import virtual_sweep  # lazy: python-control, scipy (start-up time)
 
     for name, v in (("fmin_hz", fmin_hz), ("fmax_hz", fmax_hz), ("amplitude_deg", amplitude_deg)):
         if not isinstance(v, numbers.Real) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
             raise _argument(name, "a finite positive number", repr(v)[:40])
     if not fmin_hz < fmax_hz <= 1e3:
         raise _argument("fmin_hz/fmax_hz", "0 < fmin < fmax <= 1000 Hz", f"{fmin_hz}, {fmax_hz}")
-    if not (_whole(cycles) and _whole(points) and 1 <= cycles <= 1000 and 2 <= points <= 1000
-            and amplitude_deg <= 10):
-        raise _argument("cycles/points/amplitude_deg",
-                        "1 to 1000 cycles, 2 to 1000 points, an amplitude of at most 10 deg",
-                        f"{str(cycles)[:20]}, {str(points)[:20]}, {amplitude_deg}")
+    if not (_whole(cycles) and _whole(points) and 1 <= cycles <= 1000 and 2 <= points <= 1000 and amplitude_deg <= 10):
+        raise _argument(
+            "cycles/points/amplitude_deg",
+            "1 to 1000 cycles, 2 to 1000 points, an amplitude of at most 10 deg",
+            f"{str(cycles)[:20]}, {str(points)[:20]}, {amplitude_deg}",
+        )
     _flag("coulomb", coulomb)
     problem = load(problem)
     if problem.dynamics is None:
@@ -347,8 +372,18 @@ def swept_sine(problem, design=None, fmin_hz: float = 0.1, fmax_hz: float = 15.0
     return virtual_sweep(problem, design, freqs, math.radians(amplitude_deg), cycles=int(cycles), coulomb=coulomb)
 
 
-def export(solution, formats=FORMATS, out=None, catalogue=None, material: str = DEFAULT_MATERIAL, verify: bool = True,
-           write: bool = True, simulate: bool = True, force: bool = False, root=None):
+def export(
+    solution,
+    formats=FORMATS,
+    out=None,
+    catalogue=None,
+    material: str = DEFAULT_MATERIAL,
+    verify: bool = True,
+    write: bool = True,
+    simulate: bool = True,
+    force: bool = False,
+    root=None,
+):
     """The buildable design of a solved problem and its parameter sheets: an ExportResult.
 
     ``solution`` is a solution.json (or a Problem whose [design] is the optimum, or a Solution); ``formats``
@@ -377,8 +412,9 @@ def export(solution, formats=FORMATS, out=None, catalogue=None, material: str = 
     return dataclasses.replace(result, files=files, folder=folder)
 
 
-def plan_sweep(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None,
-               registry=None):
+def plan_sweep(
+    problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None, registry=None
+):
     """The plan of a sweep (:func:`sweep`'s arguments), every point checked before anything is solved:
     ``plan.total`` tasks, ``plan.spec`` the sweep, ``plan.problem``. Run it with :func:`run_sweep`."""
 
@@ -404,12 +440,24 @@ def run_sweep(plan, store=None, root=None, progress=None, client=None):
     if not isinstance(plan, Plan):
         raise _argument("plan", "the plan of synth.api.plan_sweep", type(plan).__name__)
     _started(progress)
-    return run(plan.problem, plan.spec, plan.registry, store=store, progress=progress, client=client, plan=plan,
-               root=root)
+    return run(
+        plan.problem, plan.spec, plan.registry, store=store, progress=progress, client=client, plan=plan, root=root
+    )
 
 
-def sweep(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None, client=None,
-          registry=None, store=None, progress=None):
+def sweep(
+    problem,
+    vary=None,
+    front=None,
+    front_range=None,
+    chain=None,
+    workers=None,
+    scheduler=None,
+    client=None,
+    registry=None,
+    store=None,
+    progress=None,
+):
     """Pareto fronts and parameter sweeps: a DataFrame, one row per point (:func:`plan_sweep`, :func:`run_sweep`).
 
     ``vary={"torsion_bar_length_max": "350mm:500mm:4"}`` (or ``["torsion_bar_length_max=350mm:500mm:4"]``)

@@ -135,7 +135,7 @@ class Check:
         """The upper bound the sense implies (None: none)."""
         return {"<=": self.limit, "==": self.limit, "|<=|": self.limit}.get(self.sense)
 
-    def replace(self, **changes) -> "Check":
+    def replace(self, **changes) -> Check:
         """A copy with some fields changed."""
 
         return replace(self, **changes)
@@ -143,11 +143,22 @@ class Check:
     def to_json(self) -> dict:
         """The check as JSON (SI; non-finite numbers as null)."""
         return {
-            "name": self.name, "value": _finite_or_none(self.value), "limit": _finite_or_none(self.limit),
-            "sense": self.sense, "unit": self.unit, "lower": _finite_or_none(self.lower),
-            "upper": _finite_or_none(self.upper), "margin": _finite_or_none(self.shown_margin), "ok": self.passed,
-            "active": self.active, "multiplier": _finite_or_none(self.multiplier), "where": self.where,
-            "key": self.key, "at": _finite_or_none(self.at), "equation": self.equation, "note": self.note,
+            "name": self.name,
+            "value": _finite_or_none(self.value),
+            "limit": _finite_or_none(self.limit),
+            "sense": self.sense,
+            "unit": self.unit,
+            "lower": _finite_or_none(self.lower),
+            "upper": _finite_or_none(self.upper),
+            "margin": _finite_or_none(self.shown_margin),
+            "ok": self.passed,
+            "active": self.active,
+            "multiplier": _finite_or_none(self.multiplier),
+            "where": self.where,
+            "key": self.key,
+            "at": _finite_or_none(self.at),
+            "equation": self.equation,
+            "note": self.note,
         }
 
     def cells(self) -> list:
@@ -157,8 +168,13 @@ class Check:
             value = "inf" if self.sense == ">=" else "-"
         else:
             value = fmt(self.value, self.unit)
-        return [self.name, value, f"{self.sense} {fmt(self.limit, self.unit)}", fmt(self.shown_margin, self.unit),
-                self.status]
+        return [
+            self.name,
+            value,
+            f"{self.sense} {fmt(self.limit, self.unit)}",
+            fmt(self.shown_margin, self.unit),
+            self.status,
+        ]
 
     def describe(self) -> str:
         """One line: what failed and by how much (for error messages)."""
@@ -178,7 +194,8 @@ def checks_table(checks, multipliers: bool = False) -> str:
     if multipliers:
         headers.append("multiplier")
         for row, c in zip(rows, checks):
-            shown = c.multiplier if c.multiplier is not None and c.active else (0.0 if c.multiplier is not None
-                                                                                  else None)
+            shown = (
+                c.multiplier if c.multiplier is not None and c.active else (0.0 if c.multiplier is not None else None)
+            )
             row.append("-" if shown is None else f"{shown:.4g}")
     return table(headers, rows)

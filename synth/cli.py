@@ -49,17 +49,44 @@ EXIT_CODES = """exit codes:
 
 #: The option that gives each argument of :mod:`synth.api`, as an error names it (``zeros/poles`` is
 #: ``--zeros/--poles``; ``vary count=7`` is ``--vary count=7``).
-FLAGS = {"band_hz": "--band", "data": "--data", "errors": "--errors", "zeros": "--zeros", "poles": "--poles",
-         "seed": "--seed", "objective": "--objective", "scenarios": "--scenario",
-         "skip_simulation": "--skip-simulation", "out": "--out", "force": "--force", "formats": "--format",
-         "material": "--material", "catalogue": "--catalogue", "vary": "--vary", "front": "--front",
-         "workers": "--workers", "scheduler": "--scheduler", "fmin_hz": "--fmin", "fmax_hz": "--fmax",
-         "points": "--points", "cycles": "--cycles", "amplitude_deg": "--amplitude", "coulomb": "--coulomb"}
+FLAGS = {
+    "band_hz": "--band",
+    "data": "--data",
+    "errors": "--errors",
+    "zeros": "--zeros",
+    "poles": "--poles",
+    "seed": "--seed",
+    "objective": "--objective",
+    "scenarios": "--scenario",
+    "skip_simulation": "--skip-simulation",
+    "out": "--out",
+    "force": "--force",
+    "formats": "--format",
+    "material": "--material",
+    "catalogue": "--catalogue",
+    "vary": "--vary",
+    "front": "--front",
+    "workers": "--workers",
+    "scheduler": "--scheduler",
+    "fmin_hz": "--fmin",
+    "fmax_hz": "--fmax",
+    "points": "--points",
+    "cycles": "--cycles",
+    "amplitude_deg": "--amplitude",
+    "coulomb": "--coulomb",
+}
 #: How the library's messages mention an argument, and how the command line says it.
-MENTIONS = {'objective="grid"': "--objective grid", "skip_simulation=True": "--skip-simulation",
-            "force=True": "--force", "data=...": "--data CSV", "vary=...": "--vary NAME=START:STOP:COUNT",
-            "front=N": "--front N", "catalogue=CSV": "--catalogue CSV", "material=...": "--material NAME",
-            "scheduler=...": "--scheduler ADDRESS"}
+MENTIONS = {
+    'objective="grid"': "--objective grid",
+    "skip_simulation=True": "--skip-simulation",
+    "force=True": "--force",
+    "data=...": "--data CSV",
+    "vary=...": "--vary NAME=START:STOP:COUNT",
+    "front=N": "--front N",
+    "catalogue=CSV": "--catalogue CSV",
+    "material=...": "--material NAME",
+    "scheduler=...": "--scheduler ADDRESS",
+}
 #: The exit code of each status of a solve.
 SOLVE_EXIT = {"optimal": 0, "infeasible": InfeasibleError.exit_code, "failed": SolverFailure.exit_code}
 
@@ -182,7 +209,7 @@ class _Bar:
 
     def __call__(self, n: int = 1) -> None:
         if self.bar is None and not self.done:
-            from tqdm import tqdm  # lazy: tqdm only when this runs (start-up time)
+            from tqdm import tqdm  # lazy: tqdm (start-up time)
 
             self.run.close_progress()
             self.bar = tqdm(total=self.total, desc=self.desc, file=sys.stderr, leave=False, unit="")
@@ -224,11 +251,14 @@ def runner(sub: str | None, read=_read_problem):
                 return body(run, args)
             except (Exception, KeyboardInterrupt) as err:
                 return _exit_code(err, args, args.json)
+
         return cmd
+
     return wrap
 
 
 # -- the commands ---------------------------------------------------------------------------------
+
 
 @runner("evaluation")
 def cmd_evaluate(run, args) -> int:
@@ -254,11 +284,13 @@ def cmd_solve(run, args) -> int:
     found = obj["solver"].get("suggestions") or []
     if found:
         text += "\nTo make it feasible, change one of (each verified by a solve):\n" + "\n".join(
-            f"  {s['key']} = \"{s['value']}\"  (max force error then {s['max_force_error']:.4g} N)"
-            + (f"; {s['note']}" if s.get("note") else "") for s in found)
+            f'  {s["key"]} = "{s["value"]}"  (max force error then {s["max_force_error"]:.4g} N)'
+            + (f"; {s['note']}" if s.get("note") else "")
+            for s in found
+        )
     code = SOLVE_EXIT.get(solution.status, SolverFailure.exit_code)
     if solution.status != "optimal":
-        hint = f"; try {found[0]['key']} = \"{found[0]['value']}\"" if found else ""
+        hint = f'; try {found[0]["key"]} = "{found[0]["value"]}"' if found else ""
         obj["error"] = {"message": solution.message + hint, "file": str(args.file), "key": None, "exit_code": code}
         run.fail_line(f"{args.file}: {solution.message}{hint}")
     run.emit(obj, text, out)
@@ -272,8 +304,14 @@ def cmd_simulate(run, args) -> int:
     count = len(api.scenarios_of(problem, args.scenario))
     out = run.output()
     try:  # each finished scenario is in the stage at once
-        sim = api.simulate(problem, None, args.scenario, on_result=lambda result: write_scenario(out, result),
-                           note=run.note, progress=run.progress(count, "scenarios"))
+        sim = api.simulate(
+            problem,
+            None,
+            args.scenario,
+            on_result=lambda result: write_scenario(out, result),
+            note=run.note,
+            progress=run.progress(count, "scenarios"),
+        )
     except KeyboardInterrupt:
         kept = out.keep_partial()
         if kept is not None:
@@ -294,8 +332,9 @@ def cmd_verify(run, args) -> int:
     problem = run.problem
     count = 0 if args.skip_simulation else len(api.scenarios_of(problem))
     out = run.output()
-    verdict = api.verify(problem, None, skip_simulation=args.skip_simulation, note=run.note,
-                         progress=run.progress(count, "scenarios"))
+    verdict = api.verify(
+        problem, None, skip_simulation=args.skip_simulation, note=run.note, progress=run.progress(count, "scenarios")
+    )
     _commit(out, lambda: write_verdict(out, verdict, run.plots))
     if not verdict.passed:
         run.fail_line(f"{args.file}: {verdict.summary()}")
@@ -308,8 +347,14 @@ def cmd_tune(run, args) -> int:
 
     problem = run.problem
     out = run.output()
-    result = api.tune(problem, None, seed=args.seed, objective=args.objective, note=run.note,
-                      progress=run.progress(61 if args.objective == "crossover" else 100, "tuning"))
+    result = api.tune(
+        problem,
+        None,
+        seed=args.seed,
+        objective=args.objective,
+        note=run.note,
+        progress=run.progress(61 if args.objective == "crossover" else 100, "tuning"),
+    )
     _commit(out, lambda: write_tuning(out, problem, result, run.plots))
     run.emit(result.to_json(), result.report(), out)
     return 0
@@ -333,12 +378,24 @@ def cmd_swept_sine(run, args) -> int:
 
     problem = run.problem
     out = run.output()
-    data = api.swept_sine(problem, None, fmin_hz=args.fmin, fmax_hz=args.fmax, points=args.points, cycles=args.cycles,
-                          amplitude_deg=args.amplitude, coulomb=args.coulomb, note=run.note)
+    data = api.swept_sine(
+        problem,
+        None,
+        fmin_hz=args.fmin,
+        fmax_hz=args.fmax,
+        points=args.points,
+        cycles=args.cycles,
+        amplitude_deg=args.amplitude,
+        coulomb=args.coulomb,
+        note=run.note,
+    )
     _commit(out, lambda: write_frequency_response(out, data, f"{problem.name}: swept sine on the simulator", run.plots))
-    run.emit({k: [float(x) for x in data[k]] for k in ("frequency_hz", "gain", "phase_deg", "real", "imag")},
-             f"synth swept-sine: {problem.name}: {args.points} frequencies {args.fmin:g}-{args.fmax:g} Hz\n"
-             "frequency_response.csv: frequency (Hz), gain (N per rad/s), phase (deg), real, imag", out)
+    run.emit(
+        {k: [float(x) for x in data[k]] for k in ("frequency_hz", "gain", "phase_deg", "real", "imag")},
+        f"synth swept-sine: {problem.name}: {args.points} frequencies {args.fmin:g}-{args.fmax:g} Hz\n"
+        "frequency_response.csv: frequency (Hz), gain (N per rad/s), phase (deg), real, imag",
+        out,
+    )
     return 0
 
 
@@ -351,8 +408,10 @@ def cmd_calibrate(run, args) -> int:
     _commit(out, lambda: write_calibration(out, problem, cal, run.plots))
     obj = cal.to_json((out.target / "calibrated.toml").resolve())
     if cal.max_gain_error > 0.05 or cal.max_phase_error_deg > 5.0:
-        run.fail_line(f"{problem.path}: the model misses the data by {cal.max_gain_error:.1%} in gain and "
-                      f"{cal.max_phase_error_deg:.3g} deg in phase")
+        run.fail_line(
+            f"{problem.path}: the model misses the data by {cal.max_gain_error:.1%} in gain and "
+            f"{cal.max_phase_error_deg:.3g} deg in phase"
+        )
     run.emit(obj, cal.report() + "\n(calibrated.toml: the problem with these [dynamics])", out)
     return 0
 
@@ -361,8 +420,14 @@ def cmd_calibrate(run, args) -> int:
 def cmd_export(run, args) -> int:
 
     out = run.output()
-    result = api.export(run.problem, formats=args.format, catalogue=args.catalogue, material=args.material,
-                        simulate=not args.skip_simulation, write=False)
+    result = api.export(
+        run.problem,
+        formats=args.format,
+        catalogue=args.catalogue,
+        material=args.material,
+        simulate=not args.skip_simulation,
+        write=False,
+    )
     _commit(out, lambda: write_export(out, result, args.format))
     run.emit(result.sheet, result.report(), out)
     return 0 if result.passed else 1
@@ -395,139 +460,203 @@ def cmd_sweep(run, args) -> int:
 # -- the parser -----------------------------------------------------------------------------------
 
 COMMANDS = {
-    "evaluate": ("static analysis of the [design] of a problem file",
-                 "Curves of force, force error, stiffness and energy over the stroke; torsion-bar stress; spring\n"
-                 "loads; adjustment settings; every requirement checked on 2001 points.\n"
-                 "Writes <out>/evaluation/: evaluation.json (the --json object), evaluation.md, force.png,\n"
-                 "energy.png, force_settings.png, installed_lengths.png.\n"
-                 "Exit: 0 every check passes, 1 a check fails, 2 bad input."),
-    "solve": ("synthesise the LSM parameters (CasADi NLP, IPOPT, exact derivatives)",
-              "Multistart, dense re-check with sample refinement, constraint report with multipliers; when\n"
-              "infeasible, the conflicting requirements and up to three verified changes that make it solve.\n"
-              "Writes <out>/: solve.json, solution.json (a valid problem file with the optimum), report.md,\n"
-              "the evaluate figures.\n"
-              "Exit: 0 optimal, 2 bad input, 3 infeasible, 4 solver failure."),
-    "simulate": ("closed-loop time-domain simulation of the ACFS scenarios",
-                 "Every [[scenarios]] table (or those named), for the [design] or the optimum when there is none.\n"
-                 "Writes <out>/simulation/: simulation.json, report.md, <scenario>.json, .png and .trace.csv (the\n"
-                 "time series, SI), and <scenario>.csv with the cells of an excitation grid.\n"
-                 "Exit: 0 every scenario within the control window and the drive's limits, 1 otherwise, 2 bad input."),
-    "verify": ("the bandwidth check and every scenario against [verification]",
-               "Crossover, gain and phase margins, closed-loop bandwidth and poles of L = C Gc G, and the scenarios.\n"
-               "Writes <out>/verification/: verification.json, report.md, bode.png, the scenarios' files.\n"
-               "Exit: 0 every requirement passes, 1 one fails (named, with the shortfall), 2 bad input."),
-    "tune": ("controller tuning: the largest crossover, or the smallest simulated grid error, at the margins",
-             "P, D, N, tau_z, tau_p beside the file's own controller: --objective crossover (seeded differential\n"
-             "evolution on the loop) or grid (the worst simulated force error over the excitation_grid scenario,\n"
-             "at the [verification] margins on every loop).\n"
-             "Writes <out>/tuning/: tuning.json, controller.toml (a [controller] section), bode.png.\n"
-             "Exit: 0, 2 bad input, 3 no controller meets the requirements."),
-    "calibrate": ("fit [dynamics] to the identified [plant] or to swept-sine data",
-                  "The drive gain, time constant and damping, the speed loop, inertia and friction of the model's G1\n"
-                  "fitted within physical bounds (and, with --errors, the friction to measured sinusoidal errors).\n"
-                  "Writes <out>/calibration/: calibrated.toml (the complete problem with [dynamics] replaced, each\n"
-                  "value's provenance in source), calibration.json, report.md, bode.png.\n"
-                  "Exit: 0, 2 bad input."),
-    "identify": ("fit a transfer function to frequency-response data (CSV)",
-                 "Columns: frequency (Hz) with gain or gain_db and phase (deg), or real and imag.\n"
-                 "Sanathanan-Koerner iterations, stable poles, nonlinear refinement.\n"
-                 "Writes results/<data name>/identify/ (or <out>/identify/): identification.json, plant.toml, "
-                 "bode.png.\n"
-                 "Exit: 0, 2 bad input."),
-    "export": ("buildable design, tolerances and parameter sheets of a solution.json",
-               "Spring to EN 13906-1 from a wire series (or a catalogue CSV), stock torsion bar, hinge positions,\n"
-               "adjustment table, Monte Carlo and worst-case tolerance analysis, re-verification.\n"
-               "Writes <out>/export/: sheet.json (re-evaluates with synth evaluate), sheet.md, sheet.csv,\n"
-               "sheet.xlsx, sheet.pdf.\n"
-               "Exit: 0 every check passes, 1 a check fails, 2 bad input, 3 no buildable design."),
-    "sweep": ("Pareto fronts and parameter sweeps over the parametric NLP",
-              "The epsilon-constraint front of max force error against spring energy (--front N: N caps from\n"
-              "the least spring energy that meets the requirements to that of the least force error), and grids\n"
-              "over any problem-file key (--vary NAME=START:STOP:COUNT, repeatable: their cartesian product;\n"
-              "NAME short like spring_energy_max, torsion_bar_length_max, min_stiffness, count, phi, or dotted;\n"
-              "START and STOP with units, e.g. --vary torsion_bar_length_max=350mm:500mm:4). The [sweep] section\n"
-              "of the file says the same; options replace its keys. Each point warm-starts from its neighbour,\n"
-              "every point is re-checked on the dense grids. Resumable: finished points are journalled in\n"
-              "<out>/sweep-journal/ and a re-run of the same sweep solves only the rest. Local worker processes\n"
-              "(--workers), or an existing Dask cluster (--scheduler tcp://HOST:PORT).\n"
-              "Writes <out>/sweep/: sweep.parquet (one row per point: inputs, status, both objectives, the design,\n"
-              "every requirement's margin, iterations, solve time; SI), sweep.json (metadata), report.md,\n"
-              "front.png, influence_<key>.png.\n"
-              "Exit: 0 every point solved (optimal or infeasible), 1 a point failed, 2 bad input."),
-    "swept-sine": ("the paper's swept-sine experiment on the simulator (writes a CSV for identify)",
-                   "Fixed end, controller off, Fourier analysis of the force at each frequency.\n"
-                   "Writes <out>/swept_sine/: frequency_response.csv, .json and .png.\n"
-                   "Exit: 0, 2 bad input."),
+    "evaluate": (
+        "static analysis of the [design] of a problem file",
+        "Curves of force, force error, stiffness and energy over the stroke; torsion-bar stress; spring\n"
+        "loads; adjustment settings; every requirement checked on 2001 points.\n"
+        "Writes <out>/evaluation/: evaluation.json (the --json object), evaluation.md, force.png,\n"
+        "energy.png, force_settings.png, installed_lengths.png.\n"
+        "Exit: 0 every check passes, 1 a check fails, 2 bad input.",
+    ),
+    "solve": (
+        "synthesise the LSM parameters (CasADi NLP, IPOPT, exact derivatives)",
+        "Multistart, dense re-check with sample refinement, constraint report with multipliers; when\n"
+        "infeasible, the conflicting requirements and up to three verified changes that make it solve.\n"
+        "Writes <out>/: solve.json, solution.json (a valid problem file with the optimum), report.md,\n"
+        "the evaluate figures.\n"
+        "Exit: 0 optimal, 2 bad input, 3 infeasible, 4 solver failure.",
+    ),
+    "simulate": (
+        "closed-loop time-domain simulation of the ACFS scenarios",
+        "Every [[scenarios]] table (or those named), for the [design] or the optimum when there is none.\n"
+        "Writes <out>/simulation/: simulation.json, report.md, <scenario>.json, .png and .trace.csv (the\n"
+        "time series, SI), and <scenario>.csv with the cells of an excitation grid.\n"
+        "Exit: 0 every scenario within the control window and the drive's limits, 1 otherwise, 2 bad input.",
+    ),
+    "verify": (
+        "the bandwidth check and every scenario against [verification]",
+        "Crossover, gain and phase margins, closed-loop bandwidth and poles of L = C Gc G, and the scenarios.\n"
+        "Writes <out>/verification/: verification.json, report.md, bode.png, the scenarios' files.\n"
+        "Exit: 0 every requirement passes, 1 one fails (named, with the shortfall), 2 bad input.",
+    ),
+    "tune": (
+        "controller tuning: the largest crossover, or the smallest simulated grid error, at the margins",
+        "P, D, N, tau_z, tau_p beside the file's own controller: --objective crossover (seeded differential\n"
+        "evolution on the loop) or grid (the worst simulated force error over the excitation_grid scenario,\n"
+        "at the [verification] margins on every loop).\n"
+        "Writes <out>/tuning/: tuning.json, controller.toml (a [controller] section), bode.png.\n"
+        "Exit: 0, 2 bad input, 3 no controller meets the requirements.",
+    ),
+    "calibrate": (
+        "fit [dynamics] to the identified [plant] or to swept-sine data",
+        "The drive gain, time constant and damping, the speed loop, inertia and friction of the model's G1\n"
+        "fitted within physical bounds (and, with --errors, the friction to measured sinusoidal errors).\n"
+        "Writes <out>/calibration/: calibrated.toml (the complete problem with [dynamics] replaced, each\n"
+        "value's provenance in source), calibration.json, report.md, bode.png.\n"
+        "Exit: 0, 2 bad input.",
+    ),
+    "identify": (
+        "fit a transfer function to frequency-response data (CSV)",
+        "Columns: frequency (Hz) with gain or gain_db and phase (deg), or real and imag.\n"
+        "Sanathanan-Koerner iterations, stable poles, nonlinear refinement.\n"
+        "Writes results/<data name>/identify/ (or <out>/identify/): identification.json, plant.toml, "
+        "bode.png.\n"
+        "Exit: 0, 2 bad input.",
+    ),
+    "export": (
+        "buildable design, tolerances and parameter sheets of a solution.json",
+        "Spring to EN 13906-1 from a wire series (or a catalogue CSV), stock torsion bar, hinge positions,\n"
+        "adjustment table, Monte Carlo and worst-case tolerance analysis, re-verification.\n"
+        "Writes <out>/export/: sheet.json (re-evaluates with synth evaluate), sheet.md, sheet.csv,\n"
+        "sheet.xlsx, sheet.pdf.\n"
+        "Exit: 0 every check passes, 1 a check fails, 2 bad input, 3 no buildable design.",
+    ),
+    "sweep": (
+        "Pareto fronts and parameter sweeps over the parametric NLP",
+        "The epsilon-constraint front of max force error against spring energy (--front N: N caps from\n"
+        "the least spring energy that meets the requirements to that of the least force error), and grids\n"
+        "over any problem-file key (--vary NAME=START:STOP:COUNT, repeatable: their cartesian product;\n"
+        "NAME short like spring_energy_max, torsion_bar_length_max, min_stiffness, count, phi, or dotted;\n"
+        "START and STOP with units, e.g. --vary torsion_bar_length_max=350mm:500mm:4). The [sweep] section\n"
+        "of the file says the same; options replace its keys. Each point warm-starts from its neighbour,\n"
+        "every point is re-checked on the dense grids. Resumable: finished points are journalled in\n"
+        "<out>/sweep-journal/ and a re-run of the same sweep solves only the rest. Local worker processes\n"
+        "(--workers), or an existing Dask cluster (--scheduler tcp://HOST:PORT).\n"
+        "Writes <out>/sweep/: sweep.parquet (one row per point: inputs, status, both objectives, the design,\n"
+        "every requirement's margin, iterations, solve time; SI), sweep.json (metadata), report.md,\n"
+        "front.png, influence_<key>.png.\n"
+        "Exit: 0 every point solved (optimal or infeasible), 1 a point failed, 2 bad input.",
+    ),
+    "swept-sine": (
+        "the paper's swept-sine experiment on the simulator (writes a CSV for identify)",
+        "Fixed end, controller off, Fourier analysis of the force at each frequency.\n"
+        "Writes <out>/swept_sine/: frequency_response.csv, .json and .png.\n"
+        "Exit: 0, 2 bad input.",
+    ),
 }
 
 
 def build_parser() -> argparse.ArgumentParser:
 
     fmt = argparse.RawDescriptionHelpFormatter
-    parser = _Parser(prog="synth", formatter_class=fmt,
-                     description="Optimisation-driven synthesis of low-stiffness mechanisms (torsion bar + radial\n"
-                                 "springs) for active constant-force systems, after Liu et al. 2018.",
-                     epilog="results go to results/<name>/ (or --out DIR); see 'synth COMMAND --help'.\n" + EXIT_CODES)
+    parser = _Parser(
+        prog="synth",
+        formatter_class=fmt,
+        description="Optimisation-driven synthesis of low-stiffness mechanisms (torsion bar + radial\n"
+        "springs) for active constant-force systems, after Liu et al. 2018.",
+        epilog="results go to results/<name>/ (or --out DIR); see 'synth COMMAND --help'.\n" + EXIT_CODES,
+    )
     parser.add_argument("--version", action="version", version=f"synth {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
 
     def command(name, func, file_help="problem file (TOML, or a solution.json)"):
         short, long = COMMANDS[name]
-        p = sub.add_parser(name, help=short, description=f"{short}.\n\n{long}", formatter_class=fmt,
-                           epilog=EXIT_CODES)
+        p = sub.add_parser(name, help=short, description=f"{short}.\n\n{long}", formatter_class=fmt, epilog=EXIT_CODES)
         if file_help:
             p.add_argument("file", help=file_help)
-        p.add_argument("--json", action="store_true",
-                       help="print exactly one JSON object on stdout, SI units (figures only with --plots)")
-        p.add_argument("--out", metavar="DIR",
-                       help="results root in place of results/<name> (results/<data name> for identify)")
-        p.add_argument("--force", action="store_true",
-                       help="write into a folder synth did not make (its files moved in at the end, replacing files "
-                            "of the same names; nothing else touched)")
+        p.add_argument(
+            "--json",
+            action="store_true",
+            help="print exactly one JSON object on stdout, SI units (figures only with --plots)",
+        )
+        p.add_argument(
+            "--out", metavar="DIR", help="results root in place of results/<name> (results/<data name> for identify)"
+        )
+        p.add_argument(
+            "--force",
+            action="store_true",
+            help="write into a folder synth did not make (its files moved in at the end, replacing files "
+            "of the same names; nothing else touched)",
+        )
         p.add_argument("--quiet", action="store_true", help="no progress bar or notes on stderr")
-        p.add_argument("--plots", action=argparse.BooleanOptionalAction, default=None,
-                       help="draw the figures (default: yes, no with --json)")
+        p.add_argument(
+            "--plots",
+            action=argparse.BooleanOptionalAction,
+            default=None,
+            help="draw the figures (default: yes, no with --json)",
+        )
         p.set_defaults(func=func)
         return p
 
     command("evaluate", cmd_evaluate)
     p = command("solve", cmd_solve)
-    p.add_argument("--no-suggestions", action="store_true",
-                   help="when infeasible, do not search for the changes that would make it solve")
+    p.add_argument(
+        "--no-suggestions",
+        action="store_true",
+        help="when infeasible, do not search for the changes that would make it solve",
+    )
     p = command("simulate", cmd_simulate)
-    p.add_argument("--scenario", action="append", metavar="NAME",
-                   help="run only this scenario (repeatable; default: all)")
+    p.add_argument(
+        "--scenario", action="append", metavar="NAME", help="run only this scenario (repeatable; default: all)"
+    )
     p = command("verify", cmd_verify)
     p.add_argument("--skip-simulation", action="store_true", help="only the bandwidth check")
     p = command("tune", cmd_tune)
     p.add_argument("--seed", type=int, default=0, help="seed of the search, 0 to 2**32 - 1 (default: %(default)s)")
-    p.add_argument("--objective", choices=("crossover", "grid"), default="crossover",
-                   help="crossover: the largest bandwidth; grid: the smallest worst simulated force error over the "
-                        "excitation_grid scenario (default: %(default)s)")
+    p.add_argument(
+        "--objective",
+        choices=("crossover", "grid"),
+        default="crossover",
+        help="crossover: the largest bandwidth; grid: the smallest worst simulated force error over the "
+        "excitation_grid scenario (default: %(default)s)",
+    )
     p = command("calibrate", cmd_calibrate)
-    p.add_argument("--data", metavar="CSV",
-                   help="frequency response F/omega_cmd instead of [plant] (as identify reads)")
-    p.add_argument("--errors", metavar="CSV", help="measured sinusoidal force errors: frequency (Hz), amplitude (m/s), "
-                   "force_error (N), relation (= or <=); fits the reel's Coulomb friction")
-    p.add_argument("--band", nargs=2, type=float, metavar=("LOW", "HIGH"),
-                   help="band fitted and checked, Hz (default: 0.1-15 for [plant], the data's range for --data)")
+    p.add_argument(
+        "--data", metavar="CSV", help="frequency response F/omega_cmd instead of [plant] (as identify reads)"
+    )
+    p.add_argument(
+        "--errors",
+        metavar="CSV",
+        help="measured sinusoidal force errors: frequency (Hz), amplitude (m/s), "
+        "force_error (N), relation (= or <=); fits the reel's Coulomb friction",
+    )
+    p.add_argument(
+        "--band",
+        nargs=2,
+        type=float,
+        metavar=("LOW", "HIGH"),
+        help="band fitted and checked, Hz (default: 0.1-15 for [plant], the data's range for --data)",
+    )
     p = command("identify", cmd_identify, None)
     p.add_argument("data", help="CSV: frequency (Hz) with gain/gain_db and phase (deg), or real and imag")
     p.add_argument("--zeros", type=int, required=True, help="numerator degree")
     p.add_argument("--poles", type=int, required=True, help="denominator degree (1 to 12)")
     p = command("export", cmd_export, "a solution.json of synth solve (or a file whose [design] is the optimum)")
-    p.add_argument("--format", default=",".join(api.FORMATS), help=f"comma-separated: {','.join(api.FORMATS)} "
-                   "(default: %(default)s)")
+    p.add_argument(
+        "--format",
+        default=",".join(api.FORMATS),
+        help=f"comma-separated: {','.join(api.FORMATS)} (default: %(default)s)",
+    )
     p.add_argument("--catalogue", metavar="CSV", help="choose the spring from a catalogue (problems/catalogues/)")
-    p.add_argument("--material", default=api.DEFAULT_MATERIAL,
-                   help="spring wire of a designed spring (default: %(default)s)")
+    p.add_argument(
+        "--material", default=api.DEFAULT_MATERIAL, help="spring wire of a designed spring (default: %(default)s)"
+    )
     p.add_argument("--skip-simulation", action="store_true", help="verify: only the bandwidth check")
     p = command("sweep", cmd_sweep)
-    p.add_argument("--vary", action="append", metavar="NAME=START:STOP:COUNT",
-                   help="a grid axis (repeatable): a problem-file key and its range, START and STOP with units "
-                        "(or NAME=V1,V2,...)")
-    p.add_argument("--front", type=int, metavar="N", help="points of the epsilon front at each grid point "
-                   "(default: the file's [sweep], else 20 when nothing is varied)")
+    p.add_argument(
+        "--vary",
+        action="append",
+        metavar="NAME=START:STOP:COUNT",
+        help="a grid axis (repeatable): a problem-file key and its range, START and STOP with units "
+        "(or NAME=V1,V2,...)",
+    )
+    p.add_argument(
+        "--front",
+        type=int,
+        metavar="N",
+        help="points of the epsilon front at each grid point "
+        "(default: the file's [sweep], else 20 when nothing is varied)",
+    )
     p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the cores)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster: its scheduler, tcp://HOST:PORT")
     p = command("swept-sine", cmd_swept_sine)
@@ -564,8 +693,14 @@ def _exit_code(err: BaseException, args, as_json: bool) -> int:
         return 130
     if os.environ.get("SYNTH_DEBUG") or not isinstance(err, Exception):
         raise err
-    return _fail(f"internal error: {type(err).__name__}: {' '.join(str(err).split())[:300]} "
-                 "(please report it; SYNTH_DEBUG=1 shows the traceback)", None, None, 4, as_json)
+    return _fail(
+        f"internal error: {type(err).__name__}: {' '.join(str(err).split())[:300]} "
+        "(please report it; SYNTH_DEBUG=1 shows the traceback)",
+        None,
+        None,
+        4,
+        as_json,
+    )
 
 
 def main(argv=None) -> int:

@@ -27,16 +27,33 @@ DENSE_POINTS = 2001
 MAX_JSON_POINTS = 20001
 
 METRIC_UNITS = {
-    "max_force_error": "N", "max_force_error_window": "N", "stiffness_at_zero": "N/rad",
-    "min_stiffness_window": "N/rad", "spring_energy_at_zero": "J", "spring_energy_max": "J",
-    "ideal_spring_energy": "J", "energy_ratio": "1", "max_shear_stress": "Pa",
-    "torsion_bar_rate_from_geometry": "N*m/rad", "spring_force_min": "N", "spring_force_max": "N",
-    "required_force": "N", "spring_preload": "N", "compression_ratio_max": "1", "rms_force_error": "N",
+    "max_force_error": "N",
+    "max_force_error_window": "N",
+    "stiffness_at_zero": "N/rad",
+    "min_stiffness_window": "N/rad",
+    "spring_energy_at_zero": "J",
+    "spring_energy_max": "J",
+    "ideal_spring_energy": "J",
+    "energy_ratio": "1",
+    "max_shear_stress": "Pa",
+    "torsion_bar_rate_from_geometry": "N*m/rad",
+    "spring_force_min": "N",
+    "spring_force_max": "N",
+    "required_force": "N",
+    "spring_preload": "N",
+    "compression_ratio_max": "1",
+    "rms_force_error": "N",
 }
-ADJUSTMENT_UNITS = {"q_st_for_rated": "rad", "q_st_for_min": "rad", "q_st_for_design": "rad",
-                    "l_st_zero_stiffness": "m", "l_st_for_min_stiffness": "m"}
-UNITS_LINE = "units: lengths mm, angles deg, forces N, stiffness N/deg, torsional stiffness N*m/deg, " \
-             "stress MPa, energy J"
+ADJUSTMENT_UNITS = {
+    "q_st_for_rated": "rad",
+    "q_st_for_min": "rad",
+    "q_st_for_design": "rad",
+    "l_st_zero_stiffness": "m",
+    "l_st_for_min_stiffness": "m",
+}
+UNITS_LINE = (
+    "units: lengths mm, angles deg, forces N, stiffness N/deg, torsional stiffness N*m/deg, stress MPa, energy J"
+)
 
 
 @dataclass(frozen=True, repr=False)
@@ -77,8 +94,10 @@ class Evaluation:
     def __repr__(self) -> str:
         m = self.metrics
         status = "passed" if self.passed else "FAILED " + ",".join(c.name for c in self.failed)
-        return (f"<Evaluation {self.problem.name}: {status}; max force error {fmt(m['max_force_error'], 'N')}, "
-                f"K(0) {fmt(m['stiffness_at_zero'], 'N/rad')}, spring energy {fmt(m['spring_energy_max'], 'J')}>")
+        return (
+            f"<Evaluation {self.problem.name}: {status}; max force error {fmt(m['max_force_error'], 'N')}, "
+            f"K(0) {fmt(m['stiffness_at_zero'], 'N/rad')}, spring energy {fmt(m['spring_energy_max'], 'J')}>"
+        )
 
     def to_json(self) -> dict:
         """The ``synth evaluate --json`` object (all SI; stiffness in N/rad, angles in rad); the curves on
@@ -98,7 +117,7 @@ class Evaluation:
 
     def to_pandas(self, what: str = "curves"):
         """A DataFrame: ``"curves"`` (one row per angle, SI), ``"checks"`` or ``"metrics"``."""
-        import pandas as pd  # lazy: pandas only when this runs (start-up time)
+        import pandas as pd  # lazy: pandas (start-up time)
 
         if what == "curves":
             return pd.DataFrame(self.curve).set_index("q")
@@ -110,28 +129,38 @@ class Evaluation:
 
     def plot(self) -> dict:
         """The evaluation figures (matplotlib), by file name."""
-        from synth.plots import EVALUATION_PLOTS  # lazy: matplotlib only when this runs (start-up time)
+        from synth.plots import EVALUATION_PLOTS  # lazy: matplotlib (start-up time)
 
         return {name: make(self) for name, make in EVALUATION_PLOTS.items()}
 
     def report(self) -> str:
         """A readable summary in engineering units (mm, deg, N, N/deg, N*m/deg, MPa, J)."""
         d = self.design.to_dict()
-        lines = [f"synth evaluate: {self.problem.name}" + (f" ({self.problem.title})" if self.problem.title else ""),
-                 UNITS_LINE, ""]
+        lines = [
+            f"synth evaluate: {self.problem.name}" + (f" ({self.problem.title})" if self.problem.title else ""),
+            UNITS_LINE,
+            "",
+        ]
         lines += ["Design", table(["parameter", "value"], [[k, fmt(v, DESIGN_UNITS[k])] for k, v in d.items()]), ""]
-        lines += ["Metrics", table(["metric", "value"], [[k, fmt(v, METRIC_UNITS[k])]
-                                                         for k, v in self.metrics.items()]), ""]
+        lines += [
+            "Metrics",
+            table(["metric", "value"], [[k, fmt(v, METRIC_UNITS[k])] for k, v in self.metrics.items()]),
+            "",
+        ]
         lines += ["Checks", checks_table(self.checks), ""]
-        lines += ["Adjustment", table(["setting", "value"],
-                                      [[k, fmt(v, ADJUSTMENT_UNITS[k])] for k, v in self.adjustment.items()]), ""]
+        lines += [
+            "Adjustment",
+            table(["setting", "value"], [[k, fmt(v, ADJUSTMENT_UNITS[k])] for k, v in self.adjustment.items()]),
+            "",
+        ]
         verdict = "all checks pass" if self.passed else "FAILED: " + ", ".join(c.name for c in self.failed)
         lines.append(f"Result: {verdict}")
         return "\n".join(lines)
 
 
-def evaluate(problem: Problem, design: Design | None = None, points: int = DENSE_POINTS,
-             registry: Registry = DEFAULT) -> Evaluation:
+def evaluate(
+    problem: Problem, design: Design | None = None, points: int = DENSE_POINTS, registry: Registry = DEFAULT
+) -> Evaluation:
     """Analyse a design against its problem's requirements.
 
     Parameters
@@ -172,8 +201,11 @@ def evaluate(problem: Problem, design: Design | None = None, points: int = DENSE
         "spring_energy_max": float(np.max(c["spring_energy"])),
         "ideal_spring_energy": ideal,
         "energy_ratio": float(c0["spring_energy"][0]) / ideal,
-        "max_shear_stress": float(torsion_bar.shear_stress(torsion_bar.peak_torque(
-            req.design_force * env.reel_radius, design.T_prime, req.stroke), design.d)),
+        "max_shear_stress": float(
+            torsion_bar.shear_stress(
+                torsion_bar.peak_torque(req.design_force * env.reel_radius, design.T_prime, req.stroke), design.d
+            )
+        ),
         "torsion_bar_rate_from_geometry": torsion_bar.rate_from_geometry(bar.shear_modulus, design.d, design.L_tor),
         "spring_force_min": float(np.min(f_lo)),
         "spring_force_max": float(np.max(f_hi)),
@@ -186,11 +218,19 @@ def evaluate(problem: Problem, design: Design | None = None, points: int = DENSE
         "q_st_for_min": lsm.pretwist_for_force(design, req.min_force),
         "q_st_for_design": lsm.pretwist_for_force(design, req.design_force),
         "l_st_zero_stiffness": lsm.installed_length_for_stiffness(design, 0.0, 0.0),
-        "l_st_for_min_stiffness": lsm.installed_length_for_stiffness(design, grid(problem, "window", points),
-                                                                     req.min_stiffness),
+        "l_st_for_min_stiffness": lsm.installed_length_for_stiffness(
+            design, grid(problem, "window", points), req.min_stiffness
+        ),
     }
-    curve = {"q": q, "force": c["force"], "force_error": c["force_error"], "stiffness": c["stiffness"],
-             "spring_energy": c["spring_energy"], "torsion_energy": c["torsion_energy"], "spring_force": f_lo}
+    curve = {
+        "q": q,
+        "force": c["force"],
+        "force_error": c["force_error"],
+        "stiffness": c["stiffness"],
+        "spring_energy": c["spring_energy"],
+        "torsion_energy": c["torsion_energy"],
+        "spring_force": f_lo,
+    }
     return Evaluation(problem, design, metrics, evaluate_checks(problem, design, points, registry), adjustment, curve)
 
 

@@ -103,8 +103,9 @@ def compile_library(name: str, functions, flags=FLAGS, options: dict | None = No
             _discard(library)  # not ours alone, or not what was compiled: compiled again
         if not library.exists():
             out = work / "lib.so"
-            proc = subprocess.run([cc, *flags, "-o", str(out), str(source)], cwd=work, capture_output=True,
-                                  timeout=TIMEOUT, check=False)
+            proc = subprocess.run(
+                [cc, *flags, "-o", str(out), str(source)], cwd=work, capture_output=True, timeout=TIMEOUT, check=False
+            )
             if proc.returncode != 0 or not out.exists():
                 return None
             (work / "lib.sha256").write_text(_content_digest(out))
@@ -176,7 +177,8 @@ def compiled(f: ca.Function, flags=FLAGS) -> ca.Function | None:
         _discard(library)
         return None
     if (loaded.n_in(), loaded.n_out()) != (f.n_in(), f.n_out()) or any(
-            loaded.sparsity_in(i).shape != f.sparsity_in(i).shape for i in range(f.n_in())):
+        loaded.sparsity_in(i).shape != f.sparsity_in(i).shape for i in range(f.n_in())
+    ):
         return None  # not the function asked for: the virtual machine runs it
     return loaded
 
@@ -193,8 +195,10 @@ def call_buffered(F: ca.Function, args) -> list:
     function's constant inputs). Returns one Fortran-ordered array per output."""
 
     if not hasattr(F, "buffer"):
-        return [np.asarray(v, float).reshape(F.size1_out(i), F.size2_out(i))
-                for i, v in enumerate(F.call([np.asarray(a, float) for a in args]))]
+        return [
+            np.asarray(v, float).reshape(F.size1_out(i), F.size2_out(i))
+            for i, v in enumerate(F.call([np.asarray(a, float) for a in args]))
+        ]
     buf, run = F.buffer()
     keep = []
     for i, a in enumerate(args):

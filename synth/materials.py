@@ -32,17 +32,26 @@ MATERIALS = {
     m.name: m
     for m in [
         TorsionBarMaterial(
-            "51CrV4-preset", 78.5e9, 1020e6,
+            "51CrV4-preset",
+            78.5e9,
+            1020e6,
             "EN 10089 hot-rolled spring steel, hardened and tempered, pre-set (scragged) bar; "
-            "tau_P per DIN 2091 practice as quoted in components.md (check)"),
+            "tau_P per DIN 2091 practice as quoted in components.md (check)",
+        ),
         TorsionBarMaterial(
-            "51CrV4", 78.5e9, 700e6,
+            "51CrV4",
+            78.5e9,
+            700e6,
             "EN 10089 hot-rolled spring steel, not pre-set; tau_P per DIN 2091 practice as quoted "
-            "in components.md (check)"),
+            "in components.md (check)",
+        ),
         TorsionBarMaterial(
-            "liu2018", 75.4e9, 845e6,
+            "liu2018",
+            75.4e9,
+            845e6,
             "Liu et al. 2018, section 2.2.6: the values implied by its design example "
-            "(T' = 2.52 N*m/deg, d = 9.4 mm, L_tor = 400 mm, Q_C = 100 N*m), model.md section 3"),
+            "(T' = 2.52 N*m/deg, d = 9.4 mm, L_tor = 400 mm, Q_C = 100 N*m), model.md section 3",
+        ),
     ]
 }
 
@@ -88,14 +97,41 @@ class SpringWire:
 SPRING_WIRES = {
     w.name: w
     for w in [
-        SpringWire("EN10270-1-SH", 81.5e9, 206e9, 7850.0, (2660, 2220, 820), 0.5, 0.56, (0.3e-3, 20e-3),
-                   "EN 10270-1 SH patented cold-drawn spring wire: G, E and R_m(d) approximation as quoted in "
-                   "components.md; tau_allow = 0.5 R_m and 0.56 R_m at solid length per EN 13906-1 practice (check)"),
-        SpringWire("EN10270-1-DH", 81.5e9, 206e9, 7850.0, (2800, 2218, 817), 0.5, 0.56, (0.05e-3, 20e-3),
-                   "EN 10270-1 DH patented cold-drawn spring wire: G, E and R_m(d) approximation as quoted in "
-                   "components.md; tau_allow = 0.5 R_m and 0.56 R_m at solid length per EN 13906-1 practice (check)"),
-        SpringWire("EN10270-2-VDSiCr", 79.5e9, 206e9, 7850.0, (2080, 2125, 466), 0.6, 0.56, (0.5e-3, 10e-3),
-                   "EN 10270-2 VDSiCr oil-tempered valve-spring wire: G, E and R_m(d) approximation as quoted in "
-                   "components.md; tau_allow = 0.6 R_m (oil-tempered) per EN 13906-1 practice (check)"),
+        SpringWire(
+            "EN10270-1-SH",
+            81.5e9,
+            206e9,
+            7850.0,
+            (2660, 2220, 820),
+            0.5,
+            0.56,
+            (0.3e-3, 20e-3),
+            "EN 10270-1 SH patented cold-drawn spring wire: G, E and R_m(d) approximation as quoted in "
+            "components.md; tau_allow = 0.5 R_m and 0.56 R_m at solid length per EN 13906-1 practice (check)",
+        ),
+        SpringWire(
+            "EN10270-1-DH",
+            81.5e9,
+            206e9,
+            7850.0,
+            (2800, 2218, 817),
+            0.5,
+            0.56,
+            (0.05e-3, 20e-3),
+            "EN 10270-1 DH patented cold-drawn spring wire: G, E and R_m(d) approximation as quoted in "
+            "components.md; tau_allow = 0.5 R_m and 0.56 R_m at solid length per EN 13906-1 practice (check)",
+        ),
+        SpringWire(
+            "EN10270-2-VDSiCr",
+            79.5e9,
+            206e9,
+            7850.0,
+            (2080, 2125, 466),
+            0.6,
+            0.56,
+            (0.5e-3, 10e-3),
+            "EN 10270-2 VDSiCr oil-tempered valve-spring wire: G, E and R_m(d) approximation as quoted in "
+            "components.md; tau_allow = 0.6 R_m (oil-tempered) per EN 13906-1 practice (check)",
+        ),
     ]
 }

@@ -44,7 +44,7 @@ def write_evaluation(out, evaluation, plots: bool = True) -> None:
 
 
 def _evaluation_figures(out, evaluation) -> None:
-    from synth.plots import EVALUATION_PLOTS  # lazy: matplotlib only when this runs (start-up time)
+    from synth.plots import EVALUATION_PLOTS  # lazy: matplotlib (start-up time)
 
     for name, make in EVALUATION_PLOTS.items():
         out.write_figure(name, make(evaluation))
@@ -87,7 +87,7 @@ def write_simulation(out, simulation, plots: bool = True) -> None:
 
 
 def _simulation_figures(out, simulation) -> None:
-    from synth.plots import (  # lazy: matplotlib only when this runs (start-up time)
+    from synth.plots import (  # lazy: matplotlib (start-up time)
         excitation_grid_figure,
         scenario_figure,
     )
@@ -106,11 +106,13 @@ def write_verdict(out, verdict, plots: bool = True) -> None:
         for r in verdict.simulation.results:
             write_scenario(out, r)
     if plots:
-        from synth.plots import bode_loop  # lazy: matplotlib only when this runs (start-up time)
+        from synth.plots import bode_loop  # lazy: matplotlib (start-up time)
 
         for name, loop in verdict.loops.items():
-            out.write_figure("bode.png" if loop.bandwidth is verdict.bandwidth else f"bode_{name}.png",
-                             bode_loop(loop.bandwidth, f"{verdict.problem.name}: open loop L = C Gc G ({name} plant)"))
+            out.write_figure(
+                "bode.png" if loop.bandwidth is verdict.bandwidth else f"bode_{name}.png",
+                bode_loop(loop.bandwidth, f"{verdict.problem.name}: open loop L = C Gc G ({name} plant)"),
+            )
         if verdict.simulation is not None:
             _simulation_figures(out, verdict.simulation)
 
@@ -120,7 +122,7 @@ def write_tuning(out, problem, tuning, plots: bool = True) -> None:
     out.write_json("tuning.json", tuning.to_json())
     out.write_toml("controller.toml", tuning.controller_section())
     if plots:
-        from synth.plots import bode_loop  # lazy: matplotlib only when this runs (start-up time)
+        from synth.plots import bode_loop  # lazy: matplotlib (start-up time)
 
         out.write_figure("bode.png", bode_loop(tuning.result, f"{problem.name}: tuned open loop"))
 
@@ -128,15 +130,15 @@ def write_tuning(out, problem, tuning, plots: bool = True) -> None:
 def write_calibration(out, problem, calibration, plots: bool = True) -> None:
     """calibrated.toml (the complete problem with [dynamics] replaced), calibration.json, report.md, the Bode
     plot of the calibrated G1 against the data."""
-    from synth.frequency.calibrate import (  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
-        problem_file_table,  # lazy: a process pool, python-control, scipy only when this runs (start-up time)
+    from synth.frequency.calibrate import (  # lazy: a process pool, python-control, scipy (start-up time)
+        problem_file_table,  # lazy: a process pool, python-control, scipy (start-up time)
     )
 
     out.write_toml("calibrated.toml", problem_file_table(calibration))
     out.write_json("calibration.json", calibration.to_json(out.target / "calibrated.toml"))
     out.write_text("report.md", calibration.report() + "\n")
     if plots:
-        from synth.plots import bode_fit  # lazy: matplotlib only when this runs (start-up time)
+        from synth.plots import bode_fit  # lazy: matplotlib (start-up time)
 
         title = f"{problem.name}: G1 of the calibrated model and {calibration.data_source}"
         out.write_figure("bode.png", bode_fit(calibration.frequency_hz, calibration.target, calibration, title))
@@ -147,7 +149,7 @@ def write_identification(out, identification, freq_hz, response, source: str, pl
     out.write_json("identification.json", identification.to_json())
     out.write_toml("plant.toml", identification.plant_section(source))
     if plots:
-        from synth.plots import bode_fit  # lazy: matplotlib only when this runs (start-up time)
+        from synth.plots import bode_fit  # lazy: matplotlib (start-up time)
 
         out.write_figure("bode.png", bode_fit(freq_hz, response, identification, "data and fit"))
 
@@ -155,12 +157,14 @@ def write_identification(out, identification, freq_hz, response, source: str, pl
 def write_frequency_response(out, data: dict, title: str = "swept sine", plots: bool = True) -> None:
     """frequency_response.csv (what ``synth identify`` reads), .json and its Bode plot."""
     keys = ["frequency_hz", "gain", "phase_deg", "real", "imag"]
-    out.write_csv("frequency_response.csv", list(zip(*[data[k] for k in keys], strict=False)),
-                  fieldnames=["frequency", "gain", "phase", "real", "imag"])
+    out.write_csv(
+        "frequency_response.csv",
+        list(zip(*[data[k] for k in keys], strict=False)),
+        fieldnames=["frequency", "gain", "phase", "real", "imag"],
+    )
     out.write_json("frequency_response.json", {k: [float(x) for x in data[k]] for k in keys})
     if plots:
-
-        from synth.plots import bode_fit  # lazy: matplotlib only when this runs (start-up time)
+        from synth.plots import bode_fit  # lazy: matplotlib (start-up time)
 
         response = np.asarray(data["real"]) + 1j * np.asarray(data["imag"])
         out.write_figure("frequency_response.png", bode_fit(data["frequency_hz"], response, None, title))
@@ -170,7 +174,6 @@ def write_sweep(out, result, plots: bool = True) -> None:
     """sweep.parquet (the table), sweep.json (metadata: problem hash, tool version, axes, fronts,
     columns and units), report.md, front.png (with the problem's [design] marked; with --front) and one
     influence_<key>.png per axis."""
-
 
     df = result.frame
     meta = metadata(result.plan, df, result.key)
@@ -183,12 +186,12 @@ def write_sweep(out, result, plots: bool = True) -> None:
         marks = {}
         problem = result.plan.problem
         if problem.design is not None:
-
             m = objectives(problem, problem.design, dense_points(problem))
             marks = {f"{problem.name} [design]": (m["spring_energy_max"], m["max_force_error"])}
         if result.plan.spec.front:  # a grid alone holds the energy at its cap: no front to draw
-            out.write_figure("front.png", front_figure(df, marks,
-                                                       f"{problem.name}: max force error against spring energy"))
+            out.write_figure(
+                "front.png", front_figure(df, marks, f"{problem.name}: max force error against spring energy")
+            )
         for ax in result.plan.axes:
             out.write_figure(f"influence_{ax.name}.png", influence_figure(df, ax.key, f"{problem.name}: {ax.key}"))
 
@@ -196,12 +199,16 @@ def write_sweep(out, result, plots: bool = True) -> None:
 def write_export(out, result, formats=None) -> dict:
     """sheet.<format> for each of ``formats`` (default all: md, csv, json, xlsx, pdf; a list or a comma-separated
     string) of an ExportResult's parameter sheet; returns format -> the file's path in ``out.target``."""
-    from synth.manufacture.pdf import write_pdf  # lazy: matplotlib only when this runs (start-up time)
+    from synth.manufacture.pdf import write_pdf  # lazy: matplotlib (start-up time)
 
     sheet = result.sheet
-    makers = {"json": lambda: write_json(sheet), "md": lambda: markdown(sheet).encode("utf-8"),
-              "csv": lambda: write_csv(sheet), "xlsx": lambda: write_xlsx(sheet),
-              "pdf": lambda: write_pdf(sheet, result.tolerance.samples)}
+    makers = {
+        "json": lambda: write_json(sheet),
+        "md": lambda: markdown(sheet).encode("utf-8"),
+        "csv": lambda: write_csv(sheet),
+        "xlsx": lambda: write_xlsx(sheet),
+        "pdf": lambda: write_pdf(sheet, result.tolerance.samples),
+    }
     files = {}
     for f in check_formats(FORMATS if formats is None else formats):
         out.write_bytes(f"sheet.{f}", makers[f]())
@@ -213,9 +220,14 @@ def sweep_summary(result, folder) -> dict:
     """The ``--json`` object of ``synth sweep`` for a result written to ``folder``: rows, table, pareto
     (the non-dominated points), metadata, computed, resumed, journal."""
 
-
     folder = Path(folder)
     df = result.frame
-    return {"rows": len(df), "table": str(folder / "sweep.parquet"), "pareto": pareto_points(df),
-            "metadata": str(folder / "sweep.json"), "computed": result.computed, "resumed": result.resumed,
-            "journal": str(result.journal.path)}
+    return {
+        "rows": len(df),
+        "table": str(folder / "sweep.parquet"),
+        "pareto": pareto_points(df),
+        "metadata": str(folder / "sweep.json"),
+        "computed": result.computed,
+        "resumed": result.resumed,
+        "journal": str(result.journal.path),
+    }

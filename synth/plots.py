@@ -53,8 +53,9 @@ def energies(evaluation):
     ax.plot(qd, c["torsion_energy"], label="torsion bar V_tor")
     ax.plot(qd, c["spring_energy"], label="springs V_spr")
     ax.plot(qd, c["torsion_energy"] + c["spring_energy"], label="LSM V_tor + V_spr")
-    ax.axhline(evaluation.metrics["ideal_spring_energy"], color="k", ls="--", lw=0.8,
-               label="ideal spring energy T′q_H²/2")
+    ax.axhline(
+        evaluation.metrics["ideal_spring_energy"], color="k", ls="--", lw=0.8, label="ideal spring energy T′q_H²/2"
+    )
     ax.set_xlabel("LSM angle q (deg)")
     ax.set_ylabel("elastic energy (J)")
     ax.set_title(f"{evaluation.problem.name}: energies")
@@ -160,7 +161,7 @@ def excitation_grid_figure(result, problem):
 
 def bode_loop(result, title: str):
     """Bode plot of the open loop L(s) with both margins marked (paper Fig. 21)."""
-    import control as ct  # lazy: python-control only when this runs (start-up time)
+    import control as ct  # lazy: python-control (start-up time)
 
     w = np.logspace(-2, 3, 2000) * 2 * np.pi
     resp = ct.frequency_response(result.loop, w)
@@ -175,13 +176,18 @@ def bode_loop(result, title: str):
         fc = result.gain_crossover_hz
         a1.axvline(fc, color="tab:green", ls=":", lw=0.8)
         ph_c = np.interp(fc, f, phase)
-        a2.vlines(fc, -180, ph_c, color="tab:green", lw=2,
-                  label=f"PM = {result.phase_margin_deg:.3g}° at {fc:.3g} Hz")
+        a2.vlines(fc, -180, ph_c, color="tab:green", lw=2, label=f"PM = {result.phase_margin_deg:.3g}° at {fc:.3g} Hz")
     if result.phase_crossover_hz and result.gain_margin_db is not None:
         fp = result.phase_crossover_hz
         a2.axvline(fp, color="tab:red", ls=":", lw=0.8)
-        a1.vlines(fp, -result.gain_margin_db, 0, color="tab:red", lw=2,
-                  label=f"GM = {result.gain_margin_db:.3g} dB at {fp:.3g} Hz")
+        a1.vlines(
+            fp,
+            -result.gain_margin_db,
+            0,
+            color="tab:red",
+            lw=2,
+            label=f"GM = {result.gain_margin_db:.3g} dB at {fp:.3g} Hz",
+        )
     a1.set_ylabel("|L| (dB)")
     a2.set_ylabel("arg L (deg)")
     a2.set_xlabel("frequency (Hz)")
@@ -203,7 +209,9 @@ def bode_fit(freq_hz, measured, identification, title: str):
         ff = np.logspace(np.log10(min(freq_hz)), np.log10(max(freq_hz)), 400)
         fit = identification.response(ff)
         error = getattr(identification, "fit_error", None)
-        a1.semilogx(ff, 20 * np.log10(np.abs(fit)), label="fit" + (f" (error {error:.2%})" if error is not None else ""))
+        a1.semilogx(
+            ff, 20 * np.log10(np.abs(fit)), label="fit" + (f" (error {error:.2%})" if error is not None else "")
+        )
         a2.semilogx(ff, np.degrees(np.unwrap(np.angle(fit))))
     a1.set_ylabel("gain (dB re 1 N per rad/s)")
     a2.set_ylabel("phase (deg)")

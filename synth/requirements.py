@@ -24,8 +24,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -64,16 +64,16 @@ class Context:
     FIELDS = ("q_H", "window", "Q_C", "G")
 
     @classmethod
-    def of(cls, problem) -> "Context":
+    def of(cls, problem) -> Context:
         req = problem.requirements
         return cls(req.stroke, req.control_window, design_torque(problem), problem.torsion_bar.shear_modulus)
 
-    def replace(self, **changes) -> "Context":
+    def replace(self, **changes) -> Context:
         """A copy with some quantities changed (floats, or arrays of one value per design of a population)."""
         return dataclasses.replace(self, **changes)
 
     @classmethod
-    def symbolic(cls, p) -> "Context":
+    def symbolic(cls, p) -> Context:
         """From a CasADi column of :attr:`FIELDS`."""
         return cls(*(p[i] for i in range(len(cls.FIELDS))))
 
@@ -154,8 +154,20 @@ class Requirement:
     def check(self, problem, value, at=None, multiplier=None) -> Check:
         """The Check of a value of this requirement (SI)."""
         limit = self.limit(problem)
-        return Check(self.name, None if value is None else float(value), float(limit), self.sense, self.unit,
-                     self.equation, self.note, self.tolerance(problem, limit), multiplier, self.where, self.key, at)
+        return Check(
+            self.name,
+            None if value is None else float(value),
+            float(limit),
+            self.sense,
+            self.unit,
+            self.equation,
+            self.note,
+            self.tolerance(problem, limit),
+            multiplier,
+            self.where,
+            self.key,
+            at,
+        )
 
 
 @dataclass(frozen=True)
@@ -188,11 +200,11 @@ class Registry:
     def names(self) -> tuple:
         return tuple(r.name for r in self.requirements)
 
-    def extended(self, *requirements: Requirement) -> "Registry":
+    def extended(self, *requirements: Requirement) -> Registry:
         """A registry with more requirements (appended)."""
         return Registry(self.requirements + tuple(requirements))
 
-    def without(self, *names: str) -> "Registry":
+    def without(self, *names: str) -> Registry:
         return Registry(tuple(r for r in self.requirements if r.name not in names))
 
     def active(self, problem) -> list:
@@ -206,6 +218,7 @@ class Registry:
 
 
 # -- objective measures -------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Measure:
@@ -237,8 +250,9 @@ def _energy_reference(problem) -> float:
 
 
 MEASURES = {
-    "force_error": Measure("force_error", lambda d, q, c: lsm.force_error(d, q), "N", _force_reference,
-                           absolute=True, at_zero=False),
+    "force_error": Measure(
+        "force_error", lambda d, q, c: lsm.force_error(d, q), "N", _force_reference, absolute=True, at_zero=False
+    ),
     "spring_energy": Measure("spring_energy", lambda d, q, c: lsm.spring_energy(d, q), "J", _energy_reference),
 }
 
@@ -255,6 +269,7 @@ def objective_measures(problem) -> dict:
 
 
 # -- the requirements of synth ------------------------------------------------------------------
+
 
 def _force_scale(problem) -> float:
     return max(problem.requirements.rated_force, problem.springs.max_load)
@@ -281,71 +296,235 @@ def _rms_if_asked(problem) -> str:
     return "rms" if problem.objective.force_error_measure == "rms" else "worst"
 
 
-DEFAULT = Registry((
-    Requirement("required_force", lambda d, q, c: lsm.required_force(d), "==",
-                lambda p: p.requirements.rated_force, "N", "Eq. 27, 40",
-                "F_st = T' q_st / R equals the rated force", relaxable=False, key="requirements.rated_force",
-                rtol=1e-3),
-    Requirement("torsion_bar_rate", lambda d, q, c: d.T_prime / torsion_bar.rate_from_geometry(c.G, d.d, d.L_tor),
-                "==", lambda p: 1.0, "1", "Eq. 34", "T' / (G pi d^4 / (32 L_tor)): the rate agrees with the geometry",
-                relaxable=False, rtol=1e-2, limit_doc="1, within 1 % (the NLP holds it exactly)"),
-    Requirement("shear_stress", lambda d, q, c: torsion_bar.shear_stress(
-                    torsion_bar.peak_torque(c.Q_C, d.T_prime, c.q_H), d.d), "<=",
-                lambda p: p.torsion_bar.allowable_shear_stress, "Pa", "Eq. 33",
-                "16 (Q_C + T' q_H) / (pi d^3) <= tau_P", key="torsion_bar.allowable_shear_stress"),
-    Requirement("torsion_bar_length", lambda d, q, c: d.L_tor, "<=",
-                lambda p: p.envelope.torsion_bar_length_max, "m", "Eq. 35", "active length of the torsion bar",
-                key="envelope.torsion_bar_length_max"),
-    Requirement("no_torque_reversal", lambda d, q, c: d.T_prime * c.q_H / d.R, "<=",
-                lambda p: p.requirements.min_force, "N", "Eq. 36 (generalised, model.md 3)",
-                "T' q_H / R <= F_min: no torque reversal over the stroke at the smallest setting",
-                key="requirements.min_force"),
-    Requirement("e_max", lambda d, q, c: d.e, "<=", lambda p: p.envelope.e_max, "m", "envelope",
-                "outer hinge radius", key="envelope.e_max"),
-    Requirement("r_min", lambda d, q, c: d.r, ">=", lambda p: p.envelope.r_min, "m", "envelope",
-                "inner hinge radius", key="envelope.r_min", scale=_length_scale),
-    Requirement("hinge_gap", lambda d, q, c: d.e - d.r, ">=", lambda p: p.envelope.hinge_gap_min, "m", "envelope",
-                "e - r", key="envelope.hinge_gap_min", scale=_length_scale),
-    Requirement("installed_length", lambda d, q, c: d.l0 - d.l_st, ">=", lambda p: 0.0, "m", "Eq. 24",
-                "l0 - l_st: the spring is shorter than free at q = 0 (preload)", relaxable=False,
-                scale=_length_scale, limit_doc="0"),
-    Requirement("stability", lambda d, q, c: lsm.stiffness(d, q), ">=", lambda p: p.requirements.min_stiffness,
-                "N/rad", "Eq. 30-32", "K_ACFS over the control window", where="window",
-                key="requirements.min_stiffness", scale=_stiffness_scale),
-    Requirement("spring_load_min", _spring_loads, ">=",
-                lambda p: p.springs.load_window[0] * p.springs.max_load, "N", "section 2.2.6 step 6",
-                "spring load over the stroke, low end of the load window", where="stroke", halves=True,
-                key="springs.max_load", key_value=lambda p, lim: lim / p.springs.load_window[0],
-                scale=_force_scale, limit_doc="springs.load_window[0] x springs.max_load"),
-    Requirement("spring_load_max", _spring_loads, "<=",
-                lambda p: p.springs.load_window[1] * p.springs.max_load, "N", "section 2.2.6 step 6",
-                "spring load over the stroke, high end of the load window", where="stroke", halves=True,
-                key="springs.max_load", key_value=lambda p, lim: lim / p.springs.load_window[1],
-                scale=_force_scale, limit_doc="springs.load_window[1] x springs.max_load"),
-    Requirement("spring_compression", _compression_ratio, "<=", lambda p: p.springs.max_compression, "1",
-                "EN 13906-1 (least working length)", "largest compression over the stroke / free length",
-                where="stroke", halves=True, key="springs.max_compression", scale=lambda p: 1.0),
-    Requirement("compression", lambda d, q, c: lsm.compression(d, q), ">=",
-                lambda p: 0.0 if p.springs.load_window[0] == 0 else None, "m", "Eq. 24",
-                "springs in compression over the stroke (implied by spring_load_min when its fraction is > 0)",
-                where="stroke", halves=True, relaxable=False, scale=_length_scale),
-    Requirement("max_force_error", MEASURES["force_error"].value, "|<=|", lambda p: p.requirements.max_force_error,
-                "N", "Eq. 29", "|F - F_st| over the stroke", where="stroke", at_zero=False,
-                key="requirements.max_force_error", scale=_force_scale, measure="force_error"),
-    Requirement("max_force_error_window", MEASURES["force_error"].value, "|<=|",
-                lambda p: p.requirements.max_force_error_window, "N", "Eq. 29", "|F - F_st| over the control window",
-                where="window", at_zero=False, key="requirements.max_force_error_window", scale=_force_scale),
-    Requirement("spring_energy_cap", MEASURES["spring_energy"].value, "<=", lambda p: p.objective.spring_energy_max,
-                "J", "Eq. 24; section 2.1", "spring energy over the stroke (epsilon cap)", where="stroke",
-                key="objective.spring_energy_max", scale=_energy_reference, measure="spring_energy"),
-    Requirement("force_error_cap", MEASURES["force_error"].value, "|<=|", lambda p: p.objective.force_error_max,
-                "N", "Eq. 29", "force error measure over the stroke (epsilon cap; RMS when the measure is rms)",
-                where="stroke", aggregate=_rms_if_asked, at_zero=False, key="objective.force_error_max",
-                scale=_force_reference, measure="force_error"),
-))
+DEFAULT = Registry(
+    (
+        Requirement(
+            "required_force",
+            lambda d, q, c: lsm.required_force(d),
+            "==",
+            lambda p: p.requirements.rated_force,
+            "N",
+            "Eq. 27, 40",
+            "F_st = T' q_st / R equals the rated force",
+            relaxable=False,
+            key="requirements.rated_force",
+            rtol=1e-3,
+        ),
+        Requirement(
+            "torsion_bar_rate",
+            lambda d, q, c: d.T_prime / torsion_bar.rate_from_geometry(c.G, d.d, d.L_tor),
+            "==",
+            lambda p: 1.0,
+            "1",
+            "Eq. 34",
+            "T' / (G pi d^4 / (32 L_tor)): the rate agrees with the geometry",
+            relaxable=False,
+            rtol=1e-2,
+            limit_doc="1, within 1 % (the NLP holds it exactly)",
+        ),
+        Requirement(
+            "shear_stress",
+            lambda d, q, c: torsion_bar.shear_stress(torsion_bar.peak_torque(c.Q_C, d.T_prime, c.q_H), d.d),
+            "<=",
+            lambda p: p.torsion_bar.allowable_shear_stress,
+            "Pa",
+            "Eq. 33",
+            "16 (Q_C + T' q_H) / (pi d^3) <= tau_P",
+            key="torsion_bar.allowable_shear_stress",
+        ),
+        Requirement(
+            "torsion_bar_length",
+            lambda d, q, c: d.L_tor,
+            "<=",
+            lambda p: p.envelope.torsion_bar_length_max,
+            "m",
+            "Eq. 35",
+            "active length of the torsion bar",
+            key="envelope.torsion_bar_length_max",
+        ),
+        Requirement(
+            "no_torque_reversal",
+            lambda d, q, c: d.T_prime * c.q_H / d.R,
+            "<=",
+            lambda p: p.requirements.min_force,
+            "N",
+            "Eq. 36 (generalised, model.md 3)",
+            "T' q_H / R <= F_min: no torque reversal over the stroke at the smallest setting",
+            key="requirements.min_force",
+        ),
+        Requirement(
+            "e_max",
+            lambda d, q, c: d.e,
+            "<=",
+            lambda p: p.envelope.e_max,
+            "m",
+            "envelope",
+            "outer hinge radius",
+            key="envelope.e_max",
+        ),
+        Requirement(
+            "r_min",
+            lambda d, q, c: d.r,
+            ">=",
+            lambda p: p.envelope.r_min,
+            "m",
+            "envelope",
+            "inner hinge radius",
+            key="envelope.r_min",
+            scale=_length_scale,
+        ),
+        Requirement(
+            "hinge_gap",
+            lambda d, q, c: d.e - d.r,
+            ">=",
+            lambda p: p.envelope.hinge_gap_min,
+            "m",
+            "envelope",
+            "e - r",
+            key="envelope.hinge_gap_min",
+            scale=_length_scale,
+        ),
+        Requirement(
+            "installed_length",
+            lambda d, q, c: d.l0 - d.l_st,
+            ">=",
+            lambda p: 0.0,
+            "m",
+            "Eq. 24",
+            "l0 - l_st: the spring is shorter than free at q = 0 (preload)",
+            relaxable=False,
+            scale=_length_scale,
+            limit_doc="0",
+        ),
+        Requirement(
+            "stability",
+            lambda d, q, c: lsm.stiffness(d, q),
+            ">=",
+            lambda p: p.requirements.min_stiffness,
+            "N/rad",
+            "Eq. 30-32",
+            "K_ACFS over the control window",
+            where="window",
+            key="requirements.min_stiffness",
+            scale=_stiffness_scale,
+        ),
+        Requirement(
+            "spring_load_min",
+            _spring_loads,
+            ">=",
+            lambda p: p.springs.load_window[0] * p.springs.max_load,
+            "N",
+            "section 2.2.6 step 6",
+            "spring load over the stroke, low end of the load window",
+            where="stroke",
+            halves=True,
+            key="springs.max_load",
+            key_value=lambda p, lim: lim / p.springs.load_window[0],
+            scale=_force_scale,
+            limit_doc="springs.load_window[0] x springs.max_load",
+        ),
+        Requirement(
+            "spring_load_max",
+            _spring_loads,
+            "<=",
+            lambda p: p.springs.load_window[1] * p.springs.max_load,
+            "N",
+            "section 2.2.6 step 6",
+            "spring load over the stroke, high end of the load window",
+            where="stroke",
+            halves=True,
+            key="springs.max_load",
+            key_value=lambda p, lim: lim / p.springs.load_window[1],
+            scale=_force_scale,
+            limit_doc="springs.load_window[1] x springs.max_load",
+        ),
+        Requirement(
+            "spring_compression",
+            _compression_ratio,
+            "<=",
+            lambda p: p.springs.max_compression,
+            "1",
+            "EN 13906-1 (least working length)",
+            "largest compression over the stroke / free length",
+            where="stroke",
+            halves=True,
+            key="springs.max_compression",
+            scale=lambda p: 1.0,
+        ),
+        Requirement(
+            "compression",
+            lambda d, q, c: lsm.compression(d, q),
+            ">=",
+            lambda p: 0.0 if p.springs.load_window[0] == 0 else None,
+            "m",
+            "Eq. 24",
+            "springs in compression over the stroke (implied by spring_load_min when its fraction is > 0)",
+            where="stroke",
+            halves=True,
+            relaxable=False,
+            scale=_length_scale,
+        ),
+        Requirement(
+            "max_force_error",
+            MEASURES["force_error"].value,
+            "|<=|",
+            lambda p: p.requirements.max_force_error,
+            "N",
+            "Eq. 29",
+            "|F - F_st| over the stroke",
+            where="stroke",
+            at_zero=False,
+            key="requirements.max_force_error",
+            scale=_force_scale,
+            measure="force_error",
+        ),
+        Requirement(
+            "max_force_error_window",
+            MEASURES["force_error"].value,
+            "|<=|",
+            lambda p: p.requirements.max_force_error_window,
+            "N",
+            "Eq. 29",
+            "|F - F_st| over the control window",
+            where="window",
+            at_zero=False,
+            key="requirements.max_force_error_window",
+            scale=_force_scale,
+        ),
+        Requirement(
+            "spring_energy_cap",
+            MEASURES["spring_energy"].value,
+            "<=",
+            lambda p: p.objective.spring_energy_max,
+            "J",
+            "Eq. 24; section 2.1",
+            "spring energy over the stroke (epsilon cap)",
+            where="stroke",
+            key="objective.spring_energy_max",
+            scale=_energy_reference,
+            measure="spring_energy",
+        ),
+        Requirement(
+            "force_error_cap",
+            MEASURES["force_error"].value,
+            "|<=|",
+            lambda p: p.objective.force_error_max,
+            "N",
+            "Eq. 29",
+            "force error measure over the stroke (epsilon cap; RMS when the measure is rms)",
+            where="stroke",
+            aggregate=_rms_if_asked,
+            at_zero=False,
+            key="objective.force_error_max",
+            scale=_force_reference,
+            measure="force_error",
+        ),
+    )
+)
 
 
 # -- numeric application on dense grids ---------------------------------------------------------
+
 
 def grid(problem, where: str, points: int) -> np.ndarray:
     """Dense angles of a requirement's domain: the stroke or the control window (symmetric), rad."""
@@ -375,8 +554,9 @@ def _values_function_of(structure: tuple, where: str) -> tuple:
         values = _entries(halves, value(design, None if where == "point" else q, ctx))
         slices[name] = (len(outs), len(outs) + len(values))
         outs.extend(values)
-    f = ca.Function(f"requirements_{where}", [q, p, c], [ca.vertcat(*outs) if outs else ca.SX(0, 1)],
-                    {"cse": True})  # requirements sharing a value (the loads, the force error) compute it once
+    f = ca.Function(
+        f"requirements_{where}", [q, p, c], [ca.vertcat(*outs) if outs else ca.SX(0, 1)], {"cse": True}
+    )  # requirements sharing a value (the loads, the force error) compute it once
     return f, slices
 
 
@@ -404,7 +584,6 @@ def _dense_values(registry, where, design: Design, ctx: Context, q: np.ndarray):
     if where == "point":
         out = np.asarray(f(0.0, design_vector(design), ctx.vector()), float).reshape(-1, 1)
     else:
-
         F = _mapped_values(registry, where, q.size)
         p = np.array([getattr(design, name) for name in DESIGN_VECTOR_FIELDS], float)  # no DM on the way
         out = call_buffered(F, [q.reshape(1, -1), p, ctx.vector()])[0]
@@ -504,8 +683,9 @@ def _design_matrix(designs) -> np.ndarray:
     return out
 
 
-def evaluate_population(problem, designs, points=DENSE_POINTS, registry: Registry = DEFAULT,
-                        context: Context | None = None) -> dict:
+def evaluate_population(
+    problem, designs, points=DENSE_POINTS, registry: Registry = DEFAULT, context: Context | None = None
+) -> dict:
     """Every requirement of ``registry`` for a population of designs: {name: value per design, (n,)}.
 
     The value is what :func:`evaluate_checks` would check for that design: the worst sample over the

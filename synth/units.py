@@ -24,12 +24,12 @@ from dataclasses import dataclass
 from synth.cache import cache_root, write_private
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def registry():
     """The one pint registry, made on first use (0.4 to 0.9 s; a run whose units are all in the memo
     never makes it). pint's own disk cache is off: it would load pickles from ``~/.cache/pint``, a
     folder outside synth's private cache that nobody checks, and a pickle runs code when loaded."""
-    import pint  # lazy: pint only when this runs (start-up time)
+    import pint  # lazy: pint (start-up time)
 
     return pint.UnitRegistry(cache_folder=None)
 
@@ -131,7 +131,7 @@ def _quantity(text: str, k: Kind):
 _SPLIT = re.compile(rf"\s*(?P<num>{_NUMBER})(?:\s*/\s*(?P<den>{_NUMBER}))?\s*(?P<unit>.*?)\s*")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _memo_path():
     """``<cache root>/units.json`` (:func:`synth.cache.cache_root`), or None when there is no usable cache."""
 
@@ -154,12 +154,18 @@ def _private(path) -> bool:
 
 def _entry_ok(key, value) -> bool:
     if key.startswith("unit:"):
-        return (isinstance(value, list) and len(value) == 3 and isinstance(value[0], float)
-                and math.isfinite(value[0]) and isinstance(value[1], str) and isinstance(value[2], bool))
+        return (
+            isinstance(value, list)
+            and len(value) == 3
+            and isinstance(value[0], float)
+            and math.isfinite(value[0])
+            and isinstance(value[1], str)
+            and isinstance(value[2], bool)
+        )
     return key == "pint" or (key.startswith("kind:") and isinstance(value, str))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _memo() -> dict:
 
     path = _memo_path()
@@ -178,11 +184,10 @@ def _memo() -> dict:
 
 def _remember(key: str, entry) -> None:
 
-
     memo = _memo()
     memo[key] = entry
     if "pint" not in memo:
-        import pint  # lazy: pint only when this runs (start-up time)
+        import pint  # lazy: pint (start-up time)
 
         memo["pint"] = pint.__version__
     path = _memo_path()  # the root exists and is private (no folder is made here)
@@ -260,7 +265,9 @@ def to_si(value, kind: str) -> float:
         if not math.isfinite(factor):
             raise UnitParseError(describe(kind), f"{_short(value)}, which is not finite")
         if dim != _kind_dimensionality(k):
-            raise UnitParseError(describe(kind), f"{_short(value)} ({_dimension_name(_quantity(value, k).dimensionality)})")
+            raise UnitParseError(
+                describe(kind), f"{_short(value)} ({_dimension_name(_quantity(value, k).dimensionality)})"
+            )
         if k.per_angle and not per_angle:
             raise UnitParseError(describe(kind), f"{_short(value)}, which is not per angle")
         out = number * factor
@@ -270,13 +277,27 @@ def to_si(value, kind: str) -> float:
         raise UnitParseError(describe(kind), f"{_short(value)}, which is not finite")
     lo, hi = k.span
     if out != 0 and not lo <= abs(out) <= hi:
-        raise UnitParseError(f"{describe(kind)} of size {lo:g} to {hi:g} {k.si}".rstrip(),
-                             f"{_short(value)} = {out:.3g} {k.si}".rstrip())
+        raise UnitParseError(
+            f"{describe(kind)} of size {lo:g} to {hi:g} {k.si}".rstrip(), f"{_short(value)} = {out:.3g} {k.si}".rstrip()
+        )
     return out
 
 
-_NAMED_DIMENSIONS = ["length", "force", "torque", "pressure", "time", "frequency", "velocity", "mass",
-                     "acceleration", "inertia", "spring_rate", "linear_damping", "momentum"]
+_NAMED_DIMENSIONS = [
+    "length",
+    "force",
+    "torque",
+    "pressure",
+    "time",
+    "frequency",
+    "velocity",
+    "mass",
+    "acceleration",
+    "inertia",
+    "spring_rate",
+    "linear_damping",
+    "momentum",
+]
 
 
 def _dimension_name(dim) -> str:

@@ -28,8 +28,9 @@ def example():
 
 def run_cli(*args, cwd=None):
     """Run ``python -m synth`` in a subprocess; returns CompletedProcess (text)."""
-    return subprocess.run([sys.executable, "-m", "synth", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "synth", *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=600
+    )
 
 
 def write_problem(tmp_path, text, name="p.toml"):

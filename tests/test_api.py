@@ -105,6 +105,17 @@ def test_results_have_short_reprs_frames_and_figures(example):
 
 
 def test_public_api_is_exported():
-    for name in ("load", "evaluate", "solve", "simulate", "verify", "tune", "identify", "Problem", "Check",
-                 "Requirement", "Registry"):
+    for name in (
+        "load",
+        "evaluate",
+        "solve",
+        "simulate",
+        "verify",
+        "tune",
+        "identify",
+        "Problem",
+        "Check",
+        "Requirement",
+        "Registry",
+    ):
         assert name in synth.__all__ and getattr(synth, name) is not None

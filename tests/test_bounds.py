@@ -36,8 +36,15 @@ def write(path: Path, text: str) -> Path:
 
 def response_csv(path, freq, h, columns=("frequency", "gain", "phase"), **extra) -> Path:
     """A frequency-response CSV: the named columns from ``freq`` and ``h``, plus ``extra`` columns (arrays)."""
-    values = {"frequency": freq, "gain": np.abs(h), "phase": np.degrees(np.angle(h)),
-              "gain_db": 20 * np.log10(np.abs(h)), "real": h.real, "imag": h.imag, **extra}
+    values = {
+        "frequency": freq,
+        "gain": np.abs(h),
+        "phase": np.degrees(np.angle(h)),
+        "gain_db": 20 * np.log10(np.abs(h)),
+        "real": h.real,
+        "imag": h.imag,
+        **extra,
+    }
     names = list(columns) + list(extra)
     rows = [",".join(names)] + [",".join(f"{float(values[n][k])!r}" for n in names) for k in range(len(freq))]
     return write(path, "\n".join(rows) + "\n")
@@ -50,19 +57,23 @@ def eq60(f):
 
 # -- finding 6: degenerate or inconsistent frequency data ------------------------------------------
 
+
 @pytest.fixture
 def degenerate(tmp_path):
     """The issue's 8 rows at 1.000000000000 to 1.000000000007 Hz."""
     f = 1.0 + np.arange(8) * 1e-12
-    return write(tmp_path / "degenerate.csv", "frequency,gain,phase\n" + "".join(
-        f"{x:.12f},{100.0 + k},{-90.0 - k}\n" for k, x in enumerate(f)))
+    return write(
+        tmp_path / "degenerate.csv",
+        "frequency,gain,phase\n" + "".join(f"{x:.12f},{100.0 + k},{-90.0 - k}\n" for k, x in enumerate(f)),
+    )
 
 
 def test_degenerate_frequencies_are_refused_by_calibrate_and_identify(tmp_path, capsys, degenerate):
     err = one_line(capsys, main(["calibrate", str(EXAMPLE), "--data", str(degenerate), "--out", str(tmp_path / "c")]))
     assert "degenerate.csv" in err and "distinct frequencies" in err and "found 1 " in err
-    err = one_line(capsys, main(["identify", str(degenerate), "--zeros", "1", "--poles", "4",
-                                 "--out", str(tmp_path / "i")]))
+    err = one_line(
+        capsys, main(["identify", str(degenerate), "--zeros", "1", "--poles", "4", "--out", str(tmp_path / "i")])
+    )
     assert "degenerate.csv" in err and "distinct frequencies" in err
     assert not (tmp_path / "c").exists() and not (tmp_path / "i").exists()
 
@@ -77,8 +88,23 @@ def test_frequencies_must_span_an_octave(tmp_path, capsys):
     with pytest.raises(ProblemError, match="a factor of 2"):
         cal.calibrate(cal_problem(), data=(narrow, eq60(narrow)))
     wide = np.linspace(0.75, 1.5, 12)
-    assert main(["identify", str(response_csv(tmp_path / "wide.csv", wide, eq60(wide))), "--zeros", "0", "--poles",
-                 "1", "--out", str(tmp_path / "w"), "--no-plots", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "identify",
+                str(response_csv(tmp_path / "wide.csv", wide, eq60(wide))),
+                "--zeros",
+                "0",
+                "--poles",
+                "1",
+                "--out",
+                str(tmp_path / "w"),
+                "--no-plots",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
 
 
 def cal_problem():
@@ -87,12 +113,15 @@ def cal_problem():
     return load_problem(EXAMPLE)
 
 
-@pytest.mark.parametrize("extra,key", [
-    ({"gain_db": lambda h: 20 * np.log10(10 * np.abs(h))}, "gain_db"),  # 10x (20 dB) off: was silently ignored
-    ({"gain_db": lambda h: 20 * np.log10(np.abs(h)) + 0.05}, "gain_db"),  # 0.05 dB off
-    ({"f": lambda h: np.logspace(-1, math.log10(15), 40) * 1.01}, "f"),  # f beside frequency, 1 % off
-    ({"phase_deg": lambda h: np.degrees(np.angle(h)) + 1.0}, "phase_deg"),
-])
+@pytest.mark.parametrize(
+    "extra,key",
+    [
+        ({"gain_db": lambda h: 20 * np.log10(10 * np.abs(h))}, "gain_db"),  # 10x (20 dB) off: was silently ignored
+        ({"gain_db": lambda h: 20 * np.log10(np.abs(h)) + 0.05}, "gain_db"),  # 0.05 dB off
+        ({"f": lambda h: np.logspace(-1, math.log10(15), 40) * 1.01}, "f"),  # f beside frequency, 1 % off
+        ({"phase_deg": lambda h: np.degrees(np.angle(h)) + 1.0}, "phase_deg"),
+    ],
+)
 def test_columns_of_one_quantity_must_agree(tmp_path, capsys, extra, key):
     f = np.logspace(-1, math.log10(15), 40)
     h = eq60(f)
@@ -108,8 +137,14 @@ def test_columns_that_agree_are_accepted(tmp_path):
 
     f = np.logspace(-1, math.log10(15), 40)
     h = eq60(f)
-    path = response_csv(tmp_path / "d.csv", f, h, gain_db=np.round(20 * np.log10(np.abs(h)), 3), f=f.copy(),
-                        phase_deg=np.degrees(np.angle(h)) + 360.0)
+    path = response_csv(
+        tmp_path / "d.csv",
+        f,
+        h,
+        gain_db=np.round(20 * np.log10(np.abs(h)), 3),
+        f=f.copy(),
+        phase_deg=np.degrees(np.angle(h)) + 360.0,
+    )
     f2, h2 = read_frequency_response(path)
     np.testing.assert_allclose(f2, f)
     np.testing.assert_allclose(h2, h, rtol=1e-12)
@@ -146,6 +181,7 @@ def test_the_report_warns_of_rhp_zeros():
 
 # -- finding 7: work bounded before it runs --------------------------------------------------------
 
+
 def problem_with_scenarios(tmp_path, scenarios: str) -> Path:
     """The shipped example with its [[scenarios]] replaced."""
     head = EXAMPLE.read_text().split("[[scenarios]]")[0]
@@ -155,13 +191,16 @@ def problem_with_scenarios(tmp_path, scenarios: str) -> Path:
 def grid(nf: int, na: int, f0=40.0, f1=50.0, cycles=1, settle=0) -> str:
     fs = ", ".join(f"{x:.6g}" for x in np.geomspace(f0, f1, nf))
     amps = ", ".join(f'"{x:.6g} mm/s"' for x in np.linspace(3.5, 17.3, na))
-    return (f'[[scenarios]]\nname = "grid"\nkind = "excitation_grid"\nfrequencies = [{fs}]\namplitudes = [{amps}]\n'
-            f"cycles = {cycles}\nsettle_cycles = {settle}\n")
+    return (
+        f'[[scenarios]]\nname = "grid"\nkind = "excitation_grid"\nfrequencies = [{fs}]\namplitudes = [{amps}]\n'
+        f"cycles = {cycles}\nsettle_cycles = {settle}\n"
+    )
 
 
 def fixed_ends(n: int, duration="0.1 s") -> str:
-    return "".join(f'[[scenarios]]\nname = "s{i}"\nkind = "fixed_end"\nduration = "{duration}"\nsettle = "0 s"\n'
-                   for i in range(n))
+    return "".join(
+        f'[[scenarios]]\nname = "s{i}"\nkind = "fixed_end"\nduration = "{duration}"\nsettle = "0 s"\n' for i in range(n)
+    )
 
 
 @pytest.fixture
@@ -229,6 +268,7 @@ def test_a_long_simulation_says_how_long_first(example, monkeypatch):
 
 # -- calibrate --errors: the measured cells simulated a bounded number of times --------------------
 
+
 def fake_cell(calls):
     """Simulator.cell_error of a drive that needs 40 + 400 A f N*m: the error grows where the limit cuts it."""
 
@@ -248,8 +288,12 @@ def test_200_measured_errors_are_simulated_a_bounded_number_of_times(example, mo
     previous code ran all 200 rows at each of the 23 values: 4600 runs; 200 real rows now take about
     45 s on this machine under load, 85 s before.)"""
     rng = np.random.default_rng(3)
-    cells = [(float(f), float(a)) for f, a in zip(np.exp(rng.uniform(math.log(0.5), math.log(5), 100)),
-                                                  rng.uniform(3.5e-3, 17.3e-3, 100), strict=True)]
+    cells = [
+        (float(f), float(a))
+        for f, a in zip(
+            np.exp(rng.uniform(math.log(0.5), math.log(5), 100)), rng.uniform(3.5e-3, 17.3e-3, 100), strict=True
+        )
+    ]
     truth = []
     monkeypatch.setattr(Simulator, "cell_error", fake_cell(truth))
     at_60 = dataclasses.replace(example, dynamics=dataclasses.replace(example.dynamics, torque_limit=60.0))
@@ -287,8 +331,11 @@ def test_a_limit_the_drive_never_meets_reuses_the_run_exactly(example):
 
 def low_frequency_errors(tmp_path, rows: int) -> Path:
     """``rows`` measured errors at the documented lowest frequency, 0.05 Hz, each a distinct amplitude."""
-    return write(tmp_path / "low.csv", "frequency,amplitude,force_error,relation\n0,0,0.5,=\n" + "".join(
-        f"0.05,{0.001 + k * 1e-4:.6g},{5 + k * 0.01:.6g},=\n" for k in range(rows)))
+    return write(
+        tmp_path / "low.csv",
+        "frequency,amplitude,force_error,relation\n0,0,0.5,=\n"
+        + "".join(f"0.05,{0.001 + k * 1e-4:.6g},{5 + k * 0.01:.6g},=\n" for k in range(rows)),
+    )
 
 
 def test_calibrate_refuses_errors_estimated_over_10_minutes(tmp_path, capsys, no_simulation):
@@ -325,8 +372,9 @@ def test_the_grid_tuner_refuses_a_grid_it_cannot_simulate_its_budget_of_times(ca
 
     problem = synth.load(EXAMPLE)
     grid = next(s for s in problem.scenarios if s.kind == "excitation_grid")
-    big = dataclasses.replace(grid, frequencies=tuple(np.linspace(1.0, 5.0, 20)),
-                              amplitudes=tuple(np.linspace(0.003, 0.017, 20)))
+    big = dataclasses.replace(
+        grid, frequencies=tuple(np.linspace(1.0, 5.0, 20)), amplitudes=tuple(np.linspace(0.003, 0.017, 20))
+    )
     wide = problem.replace(scenarios=tuple(big if s is grid else s for s in problem.scenarios))
     each = scenario_cost(big, wide.dynamics.servo_period, wide.dynamics.substeps)[1]
     assert 100 * each > 600  # the premise: beyond the budget

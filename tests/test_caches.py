@@ -25,6 +25,7 @@ from tests.conftest import EXAMPLE, PROBLEMS
 
 # -- pint's disk cache: a planted pickle is never loaded ---------------------------------------------
 
+
 class _Payload:
     """A pickle that, when loaded, writes ``marker`` (what an attacker's code would do)."""
 
@@ -63,10 +64,21 @@ def test_a_planted_pint_pickle_is_never_loaded_by_a_real_run(tmp_path, pint_cach
     _plant(pint_cache_names, xdg / "pint", tmp_path / "ran-xdg")
     _plant(pint_cache_names, home / ".cache" / "pint", tmp_path / "ran-home")
     before = sorted(p.name for p in (xdg / "pint").iterdir())
-    env = {**os.environ, "XDG_CACHE_HOME": str(xdg), "HOME": str(home), "SYNTH_CACHE_DIR": str(cache),
-           "SYNTH_JIT": "0"}  # the VM: this test is about pint, not the compiler
-    proc = subprocess.run([sys.executable, "-m", "synth", "evaluate", str(EXAMPLE), "--out", str(tmp_path / "r"),
-                           "--json"], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+    env = {
+        **os.environ,
+        "XDG_CACHE_HOME": str(xdg),
+        "HOME": str(home),
+        "SYNTH_CACHE_DIR": str(cache),
+        "SYNTH_JIT": "0",
+    }  # the VM: this test is about pint, not the compiler
+    proc = subprocess.run(
+        [sys.executable, "-m", "synth", "evaluate", str(EXAMPLE), "--out", str(tmp_path / "r"), "--json"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr  # the example's design passes every check
     json.loads(proc.stdout)
     assert (cache / "units.json").is_file(), "the unit memo was not written: pint may not have been used"
@@ -113,6 +125,7 @@ def test_a_planted_pint_pickle_under_home_is_never_loaded(tmp_path, monkeypatch,
 
 # -- the one cache root rule ----------------------------------------------------------------------------
 
+
 def _tiny_function():
     import casadi as ca
 
@@ -120,8 +133,7 @@ def _tiny_function():
     return ca.Function("tiny_cache_probe", [x], [ca.sin(x) * 3.0 + x[0] * x[1]])
 
 
-def test_a_cache_root_in_a_missing_folder_is_not_made_and_the_run_goes_on(tmp_path, monkeypatch, capsys,
-                                                                         fresh_units):
+def test_a_cache_root_in_a_missing_folder_is_not_made_and_the_run_goes_on(tmp_path, monkeypatch, capsys, fresh_units):
     from synth import cache, jit
     from synth.optimise import compiled
 
@@ -244,6 +256,7 @@ def test_a_journal_line_resealed_with_the_public_hash_is_computed_again(sweep_co
             return None
         record["row"]["max_force_error"] = 0.001
         return record, _old_unkeyed_seal
+
     assert _rewrite(journal, edit) == [best]
     again = _run(capsys, args)
     assert again["computed"] == 1 and again["resumed"] == 4
@@ -261,8 +274,9 @@ def _keyed(key):
     return lambda record: _seal(secret, _body(record))
 
 
-@pytest.mark.parametrize("forge", ["public_hash", "wrong_length", "negative_energy", "nan_error", "text_design",
-                                   "point_as_anchor"])
+@pytest.mark.parametrize(
+    "forge", ["public_hash", "wrong_length", "negative_energy", "nan_error", "text_design", "point_as_anchor"]
+)
 def test_a_forged_anchor_is_computed_again_not_an_internal_error(sweep_copy, capsys, forge):
     args, out, journal, key, first = sweep_copy
     seal = _old_unkeyed_seal if forge == "public_hash" else _keyed(key)
@@ -282,6 +296,7 @@ def test_a_forged_anchor_is_computed_again_not_an_internal_error(sweep_copy, cap
         else:  # an anchor's id holding a point's record
             record = {"id": "g0.lo", "row": {"status": "optimal"}, "warm": None}
         return record, seal
+
     assert _rewrite(journal, edit) == ["g0.lo"]
     again = _run(capsys, args)  # no exit 4 ("internal error: ValueError")
     assert again["computed"] == 1
@@ -353,15 +368,30 @@ def test_journal_records_of_the_wrong_shape_are_refused_even_when_sealed(tmp_pat
             target[path[-1]] = value
         return record
 
-    bad = [changed(point, ["row", "max_force_error"], -1.0), changed(point, ["row", "max_force_error"], "0.001"),
-           changed(point, ["row", "status"], "great"), changed(point, ["row", "passed"], 1),
-           changed(point, ["row", "k"], float("inf")), changed(point, ["row", "iterations"], -3),
-           changed(point, ["row", "L_tor"], KeyError), changed(point, ["row", "margin.r_min"], "x"),
-           changed(point, ["row", "surprise"], 1.0), changed(point, ["id"], "g0.lo"), changed(point, ["id"], 5),
-           changed(point, ["warm"], {"x": [1.0]}), changed(point, ["row"], []),
-           changed(anchor, ["anchor", "design"], [1.0] * 11), changed(anchor, ["anchor", "status"], 3),
-           changed(anchor, ["anchor", "spring_energy_max"], 1e300), changed(anchor, ["id"], "g0.f1"),
-           changed(anchor, ["anchor"], None), {"id": "g0.lo"}, [], "x", None]
+    bad = [
+        changed(point, ["row", "max_force_error"], -1.0),
+        changed(point, ["row", "max_force_error"], "0.001"),
+        changed(point, ["row", "status"], "great"),
+        changed(point, ["row", "passed"], 1),
+        changed(point, ["row", "k"], float("inf")),
+        changed(point, ["row", "iterations"], -3),
+        changed(point, ["row", "L_tor"], KeyError),
+        changed(point, ["row", "margin.r_min"], "x"),
+        changed(point, ["row", "surprise"], 1.0),
+        changed(point, ["id"], "g0.lo"),
+        changed(point, ["id"], 5),
+        changed(point, ["warm"], {"x": [1.0]}),
+        changed(point, ["row"], []),
+        changed(anchor, ["anchor", "design"], [1.0] * 11),
+        changed(anchor, ["anchor", "status"], 3),
+        changed(anchor, ["anchor", "spring_energy_max"], 1e300),
+        changed(anchor, ["id"], "g0.f1"),
+        changed(anchor, ["anchor"], None),
+        {"id": "g0.lo"},
+        [],
+        "x",
+        None,
+    ]
     if point["warm"] is not None:
         bad.append(changed(point, ["warm", "lam_x"], point["warm"]["lam_x"][:-1]))
         bad.append(changed(point, ["warm", "x", 0], float("nan")))
@@ -401,8 +431,12 @@ def test_a_warm_start_of_another_programs_shape_is_solved_cold():
     program = LSMProgram(problem)
     good_row, warm = solve_point(problem, program)
     assert good_row["status"] == "optimal" and warm is not None and fits(program, warm)
-    for bad in ({**warm, "x": warm["x"][:3]}, {**warm, "lam_g": warm["lam_g"] + [0.0]},
-                {**warm, "x": [float("nan")] * len(warm["x"])}, {k: v for k, v in warm.items() if k != "lam_x"}):
+    for bad in (
+        {**warm, "x": warm["x"][:3]},
+        {**warm, "lam_g": warm["lam_g"] + [0.0]},
+        {**warm, "x": [float("nan")] * len(warm["x"])},
+        {k: v for k, v in warm.items() if k != "lam_x"},
+    ):
         assert not fits(program, bad)
         row, _ = solve_point(problem, program, warm=bad)
         assert row["status"] == "optimal" and not row["warm_started"]

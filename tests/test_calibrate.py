@@ -42,9 +42,19 @@ def with_plant(problem, tf, source="test"):
 @pytest.fixture(scope="module")
 def start(example):
     """The shipped example with its [dynamics] put back to the catalogue estimates (ideal drive)."""
-    return dataclasses.replace(example, dynamics=dataclasses.replace(
-        example.dynamics, speed_loop_gain=None, J1=0.66565, mu2=0.05, motor_gain=2.0, motor_time_constant=0.0128,
-        motor_damping=0.15, torque_limit=120.0))
+    return dataclasses.replace(
+        example,
+        dynamics=dataclasses.replace(
+            example.dynamics,
+            speed_loop_gain=None,
+            J1=0.66565,
+            mu2=0.05,
+            motor_gain=2.0,
+            motor_time_constant=0.0128,
+            motor_damping=0.15,
+            torque_limit=120.0,
+        ),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -85,8 +95,14 @@ def test_the_starting_model_misses_eq_60(start):
     assert r.crossover_hz == pytest.approx(2.887, abs=0.005) and r.gain_margin_db == pytest.approx(9.40, abs=0.01)
 
 
-RIG = {"J1": 2.5, "speed_loop_gain": 30.0, "mu2": 1.2, "motor_gain": 0.8, "motor_time_constant": 0.008,
-       "motor_damping": 0.35}
+RIG = {
+    "J1": 2.5,
+    "speed_loop_gain": 30.0,
+    "mu2": 1.2,
+    "motor_gain": 0.8,
+    "motor_time_constant": 0.008,
+    "motor_damping": 0.35,
+}
 
 
 def test_a_plant_of_my_own_making_is_recovered(start):
@@ -160,8 +176,10 @@ def test_a_static_error_fixes_the_dc_gain(start, error):
     assert d.motor_gain * d.speed_loop_gain / cal.design.R == pytest.approx(static_dc_gain(start, error), rel=1e-9)
     gain, phase = g1_errors(cal.problem, EQ60)
     assert gain < 0.05 and phase < 5.0  # Eq. 60's DC gain was an extrapolation: the band barely moves
-    quiet = dataclasses.replace(cal.problem, dynamics=dataclasses.replace(d, sensor_noise=0.0, sensor_resolution=0.0,
-                                                                           coulomb_input=0.0, coulomb_output=0.0))
+    quiet = dataclasses.replace(
+        cal.problem,
+        dynamics=dataclasses.replace(d, sensor_noise=0.0, sensor_resolution=0.0, coulomb_input=0.0, coulomb_output=0.0),
+    )
     sc = dataclasses.replace(next(s for s in quiet.scenarios if s.kind == "fixed_end"), duration=10.0)
     r = Simulator(quiet, quiet.design).run(sc)
     assert r.metrics["setpoint"] - r.series["force"][-1] == pytest.approx(error, rel=2e-3)
@@ -182,7 +200,8 @@ def test_fit_errors_recovers_a_torque_limit(eq60):
     unsaturated = Simulator(p, p.design).cell(grid, 2.0, 17.3e-3)["force_error_max"]
     assert measured[2.0] > 1.5 * unsaturated  # the limit matters in this cell
     data = [Measurement(2.0, 17.3e-3, measured[2.0])] + [
-        Measurement(f, 17.3e-3, 1.05 * measured[f], "<=") for f in (1.0, 5.0)]
+        Measurement(f, 17.3e-3, 1.05 * measured[f], "<=") for f in (1.0, 5.0)
+    ]
     fitted, fit = fit_errors(p, p.design, data)
     assert fit.value == pytest.approx(66.0, abs=1.5)
     assert fit.rows[0][2] == pytest.approx(measured[2.0], rel=0.02)
@@ -206,11 +225,14 @@ def test_calibrate_cli_json_contract_and_a_complete_problem_file(tmp_path):
     assert main(["verify", str(path), "--skip-simulation", "--out", str(tmp_path / "v")]) == 0
 
 
-@pytest.mark.parametrize("args,words", [
-    (["--data", "missing.csv"], "missing.csv"),
-    (["--band", "10", "1"], "--band"),
-    (["--errors", "bad.csv"], "relation"),
-])
+@pytest.mark.parametrize(
+    "args,words",
+    [
+        (["--data", "missing.csv"], "missing.csv"),
+        (["--band", "10", "1"], "--band"),
+        (["--errors", "bad.csv"], "relation"),
+    ],
+)
 def test_calibrate_bad_input_exits_2(tmp_path, capsys, args, words):
     (tmp_path / "bad.csv").write_text("frequency,amplitude,force_error,relation\n2,0.0173,20,~\n")
     args = [str(tmp_path / a) if a.endswith(".csv") else a for a in args]

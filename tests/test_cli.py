@@ -60,6 +60,7 @@ def one_line_error(capsys, code, expected_code=2) -> tuple[str, dict]:
 
 # -- nothing is written outside the output folder --------------------------------------------------
 
+
 @pytest.mark.parametrize("name", ["/tmp/synth-escaped", "../../../ESCAPED", "evil\n", "a" * 65, "", "x y", "é"])
 @pytest.mark.parametrize("command", ["simulate", "verify"])
 def test_scenario_names_that_would_be_paths_are_refused(tmp_path, capsys, monkeypatch, name, command):
@@ -175,27 +176,42 @@ def test_a_motion_csv_with_nan_is_refused_before_anything_runs(tmp_path, capsys)
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("content,words", [
-    (b"frequency,gain,phase\n1,2,3\n2,nan,3\n3,4,5\n", "line 3"),
-    (b"frequency,gain\n1,2\n2,3\n", "phase"),
-    (b"frequency\n1\n2\n", "columns"),
-    (b"frequency,gain,phase\n1,2,3\n2,3\n", "line 3"),
-    (b"\x00\x01\x02binary\xff\xfe", "binary"),
-    (b"\xff\xfe\xfd not utf-8", "UTF-8"),
-])
+@pytest.mark.parametrize(
+    "content,words",
+    [
+        (b"frequency,gain,phase\n1,2,3\n2,nan,3\n3,4,5\n", "line 3"),
+        (b"frequency,gain\n1,2\n2,3\n", "phase"),
+        (b"frequency\n1\n2\n", "columns"),
+        (b"frequency,gain,phase\n1,2,3\n2,3\n", "line 3"),
+        (b"\x00\x01\x02binary\xff\xfe", "binary"),
+        (b"\xff\xfe\xfd not utf-8", "UTF-8"),
+    ],
+)
 def test_bad_identify_data_is_refused(tmp_path, capsys, content, words):
     (tmp_path / "d.csv").write_bytes(content)
-    err, _ = one_line_error(capsys, main(["identify", str(tmp_path / "d.csv"), "--zeros", "0", "--poles", "1",
-                                          "--out", str(tmp_path / "o")]))
+    err, _ = one_line_error(
+        capsys,
+        main(["identify", str(tmp_path / "d.csv"), "--zeros", "0", "--poles", "1", "--out", str(tmp_path / "o")]),
+    )
     assert "d.csv" in err and words in err
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("option", [["--cycles", "0"], ["--amplitude", "nan"], ["--fmax", "inf"], ["--points", "1"],
-                                    ["--fmin", "-1"], ["--cycles", "x"]])
+@pytest.mark.parametrize(
+    "option",
+    [
+        ["--cycles", "0"],
+        ["--amplitude", "nan"],
+        ["--fmax", "inf"],
+        ["--points", "1"],
+        ["--fmin", "-1"],
+        ["--cycles", "x"],
+    ],
+)
 def test_bad_swept_sine_options(tmp_path, capsys, option):
-    err, obj = one_line_error(capsys, main(["swept-sine", str(EXAMPLE), *option, "--json", "--out",
-                                            str(tmp_path / "o")]))
+    err, obj = one_line_error(
+        capsys, main(["swept-sine", str(EXAMPLE), *option, "--json", "--out", str(tmp_path / "o")])
+    )
     assert option[0] in err or "argument" in err
     assert obj["exit_code"] == 2 and not (tmp_path / "o").exists()
 
@@ -243,8 +259,14 @@ def test_outputs_that_cannot_be_written_are_one_line(tmp_path, capsys, monkeypat
 
 
 def test_a_grid_with_one_cycle_runs(tmp_path, capsys):
-    data = tables(**{"scenarios.6.cycles": 1, "scenarios.6.settle_cycles": 0, "scenarios.6.frequencies": [2.0],
-                     "scenarios.6.amplitudes": ["5 mm/s"]})
+    data = tables(
+        **{
+            "scenarios.6.cycles": 1,
+            "scenarios.6.settle_cycles": 0,
+            "scenarios.6.frequencies": [2.0],
+            "scenarios.6.amplitudes": ["5 mm/s"],
+        }
+    )
     path = write(tmp_path, data)
     assert main(["simulate", str(path), "--scenario", "excitation_grid", "--json", "--out", str(tmp_path / "o")]) == 0
     obj = json.loads(capsys.readouterr().out)
@@ -253,10 +275,25 @@ def test_a_grid_with_one_cycle_runs(tmp_path, capsys):
 
 # -- outputs replaced whole ----------------------------------------------------------------------------
 
+
 def test_a_rerun_shows_only_its_own_files_and_a_failed_run_creates_nothing(tmp_path, capsys):
     out = tmp_path / "o"
-    assert main(["simulate", str(EXAMPLE), "--scenario", "fixed_end", "--scenario", "self_recovery", "--out",
-                 str(out), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                str(EXAMPLE),
+                "--scenario",
+                "fixed_end",
+                "--scenario",
+                "self_recovery",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     sim = out / "simulation"
     assert {"fixed_end.png", "self_recovery.png", "fixed_end.json"} <= files_under(sim)
     assert main(["simulate", str(EXAMPLE), "--scenario", "self_recovery", "--out", str(out), "--quiet"]) == 0
@@ -292,8 +329,9 @@ def test_files_get_the_umask_mode(tmp_path):
 def test_identify_writes_one_folder_per_data_set(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for stem in ("rig_a", "rig_b"):
-        (tmp_path / f"{stem}.csv").write_text("frequency,gain,phase\n" + "".join(
-            f"{f},{100 / f},{-90 + f}\n" for f in (0.5, 1, 2, 4, 8)))
+        (tmp_path / f"{stem}.csv").write_text(
+            "frequency,gain,phase\n" + "".join(f"{f},{100 / f},{-90 + f}\n" for f in (0.5, 1, 2, 4, 8))
+        )
         assert main(["identify", f"{stem}.csv", "--zeros", "0", "--poles", "1", "--no-plots", "--quiet"]) == 0
     assert (tmp_path / "results" / "rig_a" / "identify" / "plant.toml").exists()
     assert (tmp_path / "results" / "rig_b" / "identify" / "plant.toml").exists()
@@ -301,11 +339,13 @@ def test_identify_writes_one_folder_per_data_set(tmp_path, monkeypatch):
 
 # -- TOML through a library ---------------------------------------------------------------------------
 
+
 def test_every_toml_file_parses_back_with_awkward_names(tmp_path, capsys):
     weird = tmp_path / 'x"y\\z\nq.csv'
     weird.write_text("frequency,gain,phase\n" + "".join(f"{f},{100 / f},{-90 + f}\n" for f in (0.5, 1, 2, 4, 8)))
-    assert main(["identify", str(weird), "--zeros", "0", "--poles", "1", "--out", str(tmp_path / "o"),
-                 "--no-plots"]) == 0
+    assert (
+        main(["identify", str(weird), "--zeros", "0", "--poles", "1", "--out", str(tmp_path / "o"), "--no-plots"]) == 0
+    )
     plant = tomllib.loads((tmp_path / "o" / "identify" / "plant.toml").read_text())["plant"]
     assert plant["source"] == f"synth identify {weird}" and len(plant["denominator"]) == 2
     assert main(["tune", str(EXAMPLE), "--out", str(tmp_path / "t"), "--no-plots", "--quiet"]) == 0
@@ -318,6 +358,7 @@ def test_every_toml_file_parses_back_with_awkward_names(tmp_path, capsys):
 
 
 # -- errors that say what to do -------------------------------------------------------------------------
+
 
 def test_an_infeasible_solve_suggests_a_change_that_solves(tmp_path, capsys):
     data = tomllib.loads((PROBLEMS / "liu2018.toml").read_text())
@@ -359,6 +400,7 @@ def test_readme_lists_the_materials_with_their_values():
 
 
 # -- help, version, progress -----------------------------------------------------------------------------
+
 
 def test_help_describes_every_command_option_and_exit_code(capsys):
     assert main(["--help"]) == 0
@@ -408,6 +450,7 @@ def test_ci_runs_the_readme_quick_start_as_written():
 
 
 # -- what a hostile tester found, kept fixed --------------------------------------------------------------
+
 
 def test_a_rerun_keeps_what_a_user_put_into_a_synth_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -464,9 +507,25 @@ def test_a_solve_beside_a_running_simulate_leaves_both_complete(tmp_path):
     import time
 
     out = tmp_path / "RF"
-    sim = subprocess.Popen([sys.executable, "-m", "synth", "simulate", str(EXAMPLE), "--scenario", "fixed_end",
-                            "--scenario", "sine_1hz", "--scenario", "step_2mm", "--out", str(out), "--quiet"],
-                           cwd=tmp_path)
+    sim = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "synth",
+            "simulate",
+            str(EXAMPLE),
+            "--scenario",
+            "fixed_end",
+            "--scenario",
+            "sine_1hz",
+            "--scenario",
+            "step_2mm",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        cwd=tmp_path,
+    )
     time.sleep(2.0)
     assert main(["solve", str(EXAMPLE), "--out", str(out), "--quiet", "--no-plots"]) == 0
     assert sim.wait(timeout=300) == 1  # step_2mm reaches the drive's torque limit (exit 1), complete all the same
@@ -483,10 +542,13 @@ def test_a_loop_that_never_reaches_0_db_fails_its_bandwidth(tmp_path, capsys):
     assert bandwidth["value"] == 0.0 and not bandwidth["ok"] and "no gain crossover" in bandwidth["note"]
 
 
-@pytest.mark.parametrize("args,words", [
-    (["tune", str(EXAMPLE), "--seed", "-1"], "--seed"),
-    (["tune", str(EXAMPLE), "--seed", "99999999999999999999999"], "--seed"),
-])
+@pytest.mark.parametrize(
+    "args,words",
+    [
+        (["tune", str(EXAMPLE), "--seed", "-1"], "--seed"),
+        (["tune", str(EXAMPLE), "--seed", "99999999999999999999999"], "--seed"),
+    ],
+)
 def test_bad_command_line_numbers(tmp_path, capsys, args, words):
     err, _ = one_line_error(capsys, main([*args, "--out", str(tmp_path / "o")]))
     assert words in err and not (tmp_path / "o").exists()
@@ -503,14 +565,34 @@ def test_more_bad_files(tmp_path, capsys):
     assert "scenarios.m.file" in err and "NUL" in err
     binary = tmp_path / "cat.csv"
     binary.write_bytes(bytes(range(256)) * 4)
-    err, _ = one_line_error(capsys, main(["export", str(EXAMPLE), "--catalogue", str(binary), "--out",
-                                          str(tmp_path / "x")]))
+    err, _ = one_line_error(
+        capsys, main(["export", str(EXAMPLE), "--catalogue", str(binary), "--out", str(tmp_path / "x")])
+    )
     assert "cat.csv" in err
 
 
 def test_a_swept_sine_of_one_cycle_runs(tmp_path, capsys):
-    assert main(["swept-sine", str(EXAMPLE), "--points", "3", "--cycles", "1", "--fmin", "0.7", "--fmax", "3.1",
-                 "--json", "--no-plots", "--out", str(tmp_path / "s")]) == 0
+    assert (
+        main(
+            [
+                "swept-sine",
+                str(EXAMPLE),
+                "--points",
+                "3",
+                "--cycles",
+                "1",
+                "--fmin",
+                "0.7",
+                "--fmax",
+                "3.1",
+                "--json",
+                "--no-plots",
+                "--out",
+                str(tmp_path / "s"),
+            ]
+        )
+        == 0
+    )
     assert len(json.loads(capsys.readouterr().out)["gain"]) == 3
 
 
@@ -540,8 +622,13 @@ def test_the_python_api_refuses_bad_arguments_with_problem_errors(example):
             example.with_values(values)
     changed = example.with_values({"scenarios.fixed_end.duration": "4 s"})
     assert changed.scenarios[0].duration == 4.0
-    for field, value in (("envelope", None), ("scenarios", None), ("scenarios", ("x",)), ("variables", {"l0": 5}),
-                         ("path", 5)):
+    for field, value in (
+        ("envelope", None),
+        ("scenarios", None),
+        ("scenarios", ("x",)),
+        ("variables", {"l0": 5}),
+        ("path", 5),
+    ):
         with pytest.raises(synth.ProblemError):
             dataclasses.replace(example, **{field: value})
     with pytest.raises(synth.ProblemError):
@@ -551,6 +638,7 @@ def test_the_python_api_refuses_bad_arguments_with_problem_errors(example):
 
 
 # -- the second round of attacks, kept fixed ------------------------------------------------------------
+
 
 def test_a_damaged_or_foreign_compiled_library_is_never_loaded(tmp_path, monkeypatch):
     monkeypatch.setenv("SYNTH_CACHE_DIR", str(tmp_path / "cache"))
@@ -571,28 +659,42 @@ def test_a_damaged_or_foreign_compiled_library_is_never_loaded(tmp_path, monkeyp
 
 def test_a_journal_that_is_not_a_regular_file_is_refused(tmp_path, capsys):
     out = tmp_path / "o"
-    assert main(["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--quiet", "--no-plots", "--out",
-                 str(out)]) == 0
+    assert (
+        main(["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--quiet", "--no-plots", "--out", str(out)]) == 0
+    )
     capsys.readouterr()
     (journal,) = (out / "sweep-journal").glob("*.jsonl")
     victim = tmp_path / "victim.txt"
     victim.write_text("mine\n")
     journal.unlink()
     journal.symlink_to(victim)
-    err, _ = one_line_error(capsys, main(["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--quiet",
-                                          "--no-plots", "--out", str(out)]))
+    err, _ = one_line_error(
+        capsys,
+        main(["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--quiet", "--no-plots", "--out", str(out)]),
+    )
     assert "journal" in err and victim.read_text() == "mine\n"
     journal.unlink()
     os.mkfifo(journal)
-    err, _ = one_line_error(capsys, main(["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--quiet",
-                                          "--no-plots", "--out", str(out)]))
+    err, _ = one_line_error(
+        capsys,
+        main(["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--quiet", "--no-plots", "--out", str(out)]),
+    )
     assert "FIFO" in err
 
 
 def test_a_hand_edited_journal_line_is_computed_again(tmp_path, capsys):
     out = tmp_path / "o"
-    args = ["sweep", str(PROBLEMS / "liu2018.toml"), "--front", "3", "--json", "--quiet", "--no-plots", "--out",
-            str(out)]
+    args = [
+        "sweep",
+        str(PROBLEMS / "liu2018.toml"),
+        "--front",
+        "3",
+        "--json",
+        "--quiet",
+        "--no-plots",
+        "--out",
+        str(out),
+    ]
     assert main(args) == 0
     first = json.loads(capsys.readouterr().out)
     (journal,) = (out / "sweep-journal").glob("*.jsonl")
@@ -608,8 +710,11 @@ def test_a_hand_edited_journal_line_is_computed_again(tmp_path, capsys):
 def test_sweep_inputs_are_checked_before_anything_is_made(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     problem = str(PROBLEMS / "liu2018.toml")
-    for args in (["--vary", "torsion_bar_length_max=350mm:500mm:10000", "--vary", "e_max=90mm:110mm:10000"],
-                 ["--vary", "r_min=200mm,300mm"], ["--front", "5", "--scheduler", "garbage"]):
+    for args in (
+        ["--vary", "torsion_bar_length_max=350mm:500mm:10000", "--vary", "e_max=90mm:110mm:10000"],
+        ["--vary", "r_min=200mm,300mm"],
+        ["--front", "5", "--scheduler", "garbage"],
+    ):
         one_line_error(capsys, main(["sweep", problem, *args]))
         assert not (tmp_path / "results").exists(), args
     data = tomllib.loads((PROBLEMS / "liu2018.toml").read_text())
@@ -622,8 +727,9 @@ def test_sweep_inputs_are_checked_before_anything_is_made(tmp_path, capsys, monk
 def test_calibrate_refuses_absurd_measured_errors(tmp_path, capsys, row):
     errors = tmp_path / "errors.csv"
     errors.write_text(f"frequency,amplitude,force_error,relation\n0,0,0.5,=\n{row}\n")
-    err, _ = one_line_error(capsys, main(["calibrate", str(EXAMPLE), "--errors", str(errors), "--out",
-                                          str(tmp_path / "c")]))
+    err, _ = one_line_error(
+        capsys, main(["calibrate", str(EXAMPLE), "--errors", str(errors), "--out", str(tmp_path / "c")])
+    )
     assert "errors.csv: line 3" in err
     assert not (tmp_path / "c").exists()
 

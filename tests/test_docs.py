@@ -30,14 +30,37 @@ REL = 1e-9
 
 # The paper's design example (problems/liu2018_example.toml; model.md section 7).
 T_EXAMPLE = 2.52 / DEG
-EXAMPLE = Design(T_prime=T_EXAMPLE, q_st=500 * 0.1 / T_EXAMPLE, k=18e3, l0=0.1, l_st=0.0770221, e=0.1, r=0.03,
-                 d=9.4e-3, L_tor=0.4)
+EXAMPLE = Design(
+    T_prime=T_EXAMPLE, q_st=500 * 0.1 / T_EXAMPLE, k=18e3, l0=0.1, l_st=0.0770221, e=0.1, r=0.03, d=9.4e-3, L_tor=0.4
+)
 # Near the optimum of problems/liu2018_phi.toml (model.md section 1b), as its report rounds it.
-OFFSET = Design(T_prime=2.5225 / DEG, q_st=19.822 * DEG, k=11938.0, l0=0.1, l_st=0.071785, e=0.081332, r=0.050421,
-                d=9.4e-3, L_tor=0.4, phi=15.442 * DEG)
+OFFSET = Design(
+    T_prime=2.5225 / DEG,
+    q_st=19.822 * DEG,
+    k=11938.0,
+    l0=0.1,
+    l_st=0.071785,
+    e=0.081332,
+    r=0.050421,
+    d=9.4e-3,
+    L_tor=0.4,
+    phi=15.442 * DEG,
+)
 # Another layout: six springs, a large offset.
-OTHER = Design(T_prime=150.0, q_st=0.4, k=9000.0, l0=0.12, l_st=0.09, e=0.09, r=0.04, d=0.01, L_tor=0.4,
-               phi=25 * DEG, n_springs=6, R=0.12)
+OTHER = Design(
+    T_prime=150.0,
+    q_st=0.4,
+    k=9000.0,
+    l0=0.12,
+    l_st=0.09,
+    e=0.09,
+    r=0.04,
+    d=0.01,
+    L_tor=0.4,
+    phi=25 * DEG,
+    n_springs=6,
+    R=0.12,
+)
 DESIGNS = {"example": EXAMPLE, "offset": OFFSET, "other": OTHER}
 ANGLES = np.array([-15, -9, -2.5, 0.7, 4, 11, 15]) * DEG
 
@@ -68,12 +91,20 @@ def stiffness_closed(design, q):
         th = q + s * design.phi
         li = l_of(e, r, th)
         delta = design.l0 - design.l_st + l_phi - li
-        total += design.n_springs / 2 * k * (e * e * r * r * math.sin(th) ** 2 / li**2
-                                             - delta * e * r * (li * li * math.cos(th) - e * r * math.sin(th) ** 2) / li**3)
+        total += (
+            design.n_springs
+            / 2
+            * k
+            * (
+                e * e * r * r * math.sin(th) ** 2 / li**2
+                - delta * e * r * (li * li * math.cos(th) - e * r * math.sin(th) ** 2) / li**3
+            )
+        )
     return total / design.R
 
 
 # -- section 1: kinematics, compression, energies, torque ----------------------------------------------
+
 
 def test_1_1_lever_arm_is_dl_dq():
     e, r = EXAMPLE.e, EXAMPLE.r
@@ -121,12 +152,12 @@ def test_1_4_required_force_and_force_error(name):
     d = DESIGNS[name]
     f_st = d.T_prime * d.q_st / d.R
     assert close(f(lsm.required_force(d)), f_st)
-    assert close(f(lsm.force(d, 0.0)), f_st)             # F(0) = F_st, also with the offset (section 1b)
+    assert close(f(lsm.force(d, 0.0)), f_st)  # F(0) = F_st, also with the offset (section 1b)
     scale = d.T_prime * 0.3 / d.R
     for q in ANGLES:
         fe = f(lsm.force_error(d, q))
         assert abs(fe - (f(lsm.force(d, q)) - f_st)) <= REL * scale
-        assert abs(fe - f(lsm.force_error(d.replace(q_st=2 * d.q_st), q))) <= REL * scale   # q_st shifts only
+        assert abs(fe - f(lsm.force_error(d.replace(q_st=2 * d.q_st), q))) <= REL * scale  # q_st shifts only
         # Eq. 28: d V_ACFS / dq = R FE with V_ACFS = V_LSM - F_st R q
         v_acfs = lambda y: f(lsm.energy(d, y)) - f_st * d.R * y  # noqa: E731
         assert abs(d5(v_acfs, q) - d.R * fe) <= REL * d.R * scale
@@ -134,6 +165,7 @@ def test_1_4_required_force_and_force_error(name):
 
 
 # -- 1.5-1.7: stiffness, stability, zero stiffness -----------------------------------------------------
+
 
 @pytest.mark.parametrize("name", DESIGNS)
 def test_1_5_stiffness_closed_form_at_any_angle(name):
@@ -150,7 +182,7 @@ def test_1_5_stiffness_at_zero_closed_form():
     closed = (d.T_prime - d.n_springs * d.k * (d.l0 - d.l_st) * d.r * d.e / (d.e - d.r)) / d.R
     assert close(lsm.stiffness(d, 0.0), closed)
     assert close(f(lsm.stiffness_at_zero_closed_form(d)), closed)
-    assert round(closed, 3) == 25.789 and round(closed * DEG, 4) == 0.4501    # the page's numbers
+    assert round(closed, 3) == 25.789 and round(closed * DEG, 4) == 0.4501  # the page's numbers
     assert close(f(lsm.torsional_stiffness_at_zero(d)), d.R * closed)
 
 
@@ -180,7 +212,7 @@ def test_1_6_corrected_eq_31_at_any_angle():
     for q in ANGLES:
         assert close(eq31_boundary(d, q), lsm.installed_length_for_stiffness(d, float(q), 0.0))
     stroke = np.linspace(-15, 15, 301) * DEG
-    assert max(eq31_boundary(d, q) for q in stroke) <= eq31_boundary(d, 0.0) * (1 + 1e-12)   # largest at q = 0
+    assert max(eq31_boundary(d, q) for q in stroke) <= eq31_boundary(d, 0.0) * (1 + 1e-12)  # largest at q = 0
     assert close(eq31_boundary(d, 0.0), f(lsm.zero_stiffness_installed_length(d)))
 
 
@@ -190,7 +222,7 @@ def test_1_6_installed_length_for_a_least_stiffness():
     expected = d.l0 - (d.T_prime - d.R * k_min) * (d.e - d.r) / (d.n_springs * d.k * d.r * d.e)
     assert close(lsm.installed_length_for_stiffness(d, 0.0, k_min), expected)
     assert round(expected * 1e3, 4) == 77.0220
-    assert d.l_st >= expected and round(d.l_st - expected, 7) == 1e-7   # the example's 77.0221 mm: rounded up
+    assert d.l_st >= expected and round(d.l_st - expected, 7) == 1e-7  # the example's 77.0221 mm: rounded up
 
 
 def test_1_7_eq_38_is_the_limit_r_over_e_to_zero():
@@ -217,6 +249,7 @@ def test_1_7_spring_energy_at_zero_stiffness():
 
 
 # -- section 1b: the split-offset layout -----------------------------------------------------------------
+
 
 @pytest.mark.parametrize("name", ["offset", "other"])
 def test_1b_offset_force_law(name):
@@ -245,14 +278,14 @@ def test_1b_symmetry(name):
     d = DESIGNS[name]
     q = np.linspace(0, 15, 61) * DEG
     fe_p, fe_m = (np.asarray(lsm.force_error(d, x)).ravel() for x in (q, -q))
-    assert np.max(np.abs(fe_p + fe_m)) <= REL * np.max(np.abs(fe_p))              # FE odd
+    assert np.max(np.abs(fe_p + fe_m)) <= REL * np.max(np.abs(fe_p))  # FE odd
     k_p, k_m = lsm.stiffness(d, q), lsm.stiffness(d, -q)
-    assert np.max(np.abs(k_p - k_m)) <= REL * d.T_prime / d.R                       # K even
+    assert np.max(np.abs(k_p - k_m)) <= REL * d.T_prime / d.R  # K even
     v_p, v_m = (np.asarray(lsm.spring_energy(d, x)).ravel() for x in (q, -q))
-    assert np.max(np.abs(v_p - v_m)) <= REL * np.max(v_p)                           # V_spr even
+    assert np.max(np.abs(v_p - v_m)) <= REL * np.max(v_p)  # V_spr even
     f_st = f(lsm.required_force(d))
     acfs = [np.asarray(lsm.energy(d, x)).ravel() - f_st * d.R * x for x in (q, -q)]
-    assert np.max(np.abs(acfs[0] - acfs[1])) <= REL * np.max(np.abs(acfs[0]))      # V_ACFS even
+    assert np.max(np.abs(acfs[0] - acfs[1])) <= REL * np.max(np.abs(acfs[0]))  # V_ACFS even
     (pp, pm), (mp, mm) = ([np.asarray(v).ravel() for v in lsm.spring_forces(d, x)] for x in (q, -q))
     assert np.max(np.abs(pp - mm)) <= REL * np.max(pp) and np.max(np.abs(pm - mp)) <= REL * np.max(pp)  # loads swap
 
@@ -297,11 +330,12 @@ def test_1b_least_stiffness_is_not_at_zero_with_an_offset():
 
 # -- section 2: the ideal energy bound -------------------------------------------------------------------
 
+
 def peak_energy(T, q_h, a):
     """Least peak of V_rem over [-q_H, q_H] with V_rem >= 0 there, brute force over the candidates."""
     v = lambda q, c1: -0.5 * T * q * q + T * a * q + c1  # noqa: E731  (Q_C - T' q_st = T' a)
     ends = (-q_h, q_h)
-    c1 = -min(v(q, 0.0) for q in ends)       # lowest point (an end, the function being concave) at zero
+    c1 = -min(v(q, 0.0) for q in ends)  # lowest point (an end, the function being concave) at zero
     candidates = list(ends) + ([a] if -q_h <= a <= q_h else [])
     return max(v(q, c1) for q in candidates)
 
@@ -335,6 +369,7 @@ def test_2_energy_ratio_of_the_example():
 
 # -- section 3: the torsion bar --------------------------------------------------------------------------
 
+
 def test_3_rate_stress_and_the_paper_example():
     from synth.materials import MATERIALS
 
@@ -351,7 +386,9 @@ def test_3_rate_stress_and_the_paper_example():
     assert round(torsion_bar.rate_from_geometry(m.shear_modulus, d, L) * DEG, 4) == 2.5217
     assert round(torsion_bar.length_for_rate(79.3e9, d, T_EXAMPLE) * 1e3) == 421
     d_min = torsion_bar.min_diameter(torsion_bar.peak_torque(Q_C, T_EXAMPLE, q_h), m.allowable_shear_stress)
-    assert close(torsion_bar.shear_stress(torsion_bar.peak_torque(Q_C, T_EXAMPLE, q_h), d_min), m.allowable_shear_stress)
+    assert close(
+        torsion_bar.shear_stress(torsion_bar.peak_torque(Q_C, T_EXAMPLE, q_h), d_min), m.allowable_shear_stress
+    )
 
 
 def test_3_generalised_no_torque_reversal():
@@ -360,9 +397,9 @@ def test_3_generalised_no_torque_reversal():
     for f_min in (200.0, 500.0, 800.0):
         limit = torsion_bar.no_reversal_rate_limit(f_min, R, q_h)
         assert close(limit, f_min * R / q_h)
-        q_st_min = f_min * R / limit                    # the smallest setting at that rate
-        assert abs(limit * (-q_h + q_st_min)) <= REL * limit * q_h        # the bar's torque reaches 0 at -q_H
-    assert close(torsion_bar.no_reversal_rate_limit(f_design / 2, R, q_h), Q_C / (2 * q_h))   # the paper's Eq. 36
+        q_st_min = f_min * R / limit  # the smallest setting at that rate
+        assert abs(limit * (-q_h + q_st_min)) <= REL * limit * q_h  # the bar's torque reaches 0 at -q_H
+    assert close(torsion_bar.no_reversal_rate_limit(f_design / 2, R, q_h), Q_C / (2 * q_h))  # the paper's Eq. 36
     assert round(T_EXAMPLE * q_h / R, 1) == 378.0 and round(500 * R / q_h * DEG, 2) == 3.33
 
 
@@ -375,12 +412,13 @@ def test_3_shortest_bar_is_at_the_no_reversal_limit():
     t_max = torsion_bar.no_reversal_rate_limit(f_min, R, q_h)
     closed = G * math.pi / (32 * t_max) * (16 * (Q_C + t_max * q_h) / (math.pi * tau_p)) ** (4 / 3)
     assert close(length(t_max), closed) and round(closed * 1e3, 1) == 338.8
-    for T in np.linspace(0.2, 1.0, 9) * t_max:       # d ln L / dT' < 0 over the allowed range
+    for T in np.linspace(0.2, 1.0, 9) * t_max:  # d ln L / dT' < 0 over the allowed range
         slope = d5(lambda x: math.log(length(x)), T, h=1e-3 * T)
         assert close(slope, (T * q_h / 3 - Q_C) / (T * (Q_C + T * q_h))) and slope < 0
 
 
 # -- section 4: the spring-load window -----------------------------------------------------------------
+
 
 def test_4_spring_load_extremes():
     d, q_h = EXAMPLE, 15 * DEG
@@ -401,6 +439,7 @@ def test_4_spring_load_extremes():
 
 
 # -- sections 5-6: dynamics, transfer functions, controller, bandwidth -----------------------------------
+
 
 @pytest.fixture(scope="module")
 def paper():
@@ -423,7 +462,7 @@ def test_5_g1_ideal_and_servo(paper):
     Km, Tm, xi = dyn.motor_gain, dyn.motor_time_constant, dyn.motor_damping
     gm = lambda s: Km / (Tm * Tm * s * s + 2 * xi * Tm * s + 1)  # noqa: E731
     ideal = dataclasses.replace(dyn, speed_loop_gain=None)
-    stiff = dataclasses.replace(dyn, speed_loop_gain=1e12)      # k_v -> infinity: the ideal G1
+    stiff = dataclasses.replace(dyn, speed_loop_gain=1e12)  # k_v -> infinity: the ideal G1
     for w in (0.3, 3.0, 30.0, 300.0):
         s = 1j * w
         num, den = g1_coefficients(ideal, k_t, R)
@@ -432,8 +471,9 @@ def test_5_g1_ideal_and_servo(paper):
         num, den = g1_coefficients(dyn, k_t, R)
         kv = dyn.speed_loop_gain
         d1 = dyn.J1 * s * s + (kv + dyn.mu1 + dyn.mu2) * s + k_t
-        assert np.polyval(num, s) / np.polyval(den, s) == pytest.approx(kv * gm(s) * (dyn.mu2 * s + k_t) / (R * d1),
-                                                                        rel=REL)
+        assert np.polyval(num, s) / np.polyval(den, s) == pytest.approx(
+            kv * gm(s) * (dyn.mu2 * s + k_t) / (R * d1), rel=REL
+        )
         num, den = g1_coefficients(stiff, k_t, R)
         assert np.polyval(num, s) / np.polyval(den, s) == pytest.approx(g_ideal, rel=1e-6)
 
@@ -484,7 +524,7 @@ def test_6_controller_forms_and_bandwidth(paper):
     P, D, N, tz, tp = c.P, c.D, c.N, c.correction_zero_time, c.correction_pole_time
     for w in (0.5, 5.0, 50.0, 500.0):
         s = 1j * w
-        assert complex(pd_tf(c)(s)) == pytest.approx(P + D * N / (1 + N / s), rel=REL)   # the printed Eq. 61
+        assert complex(pd_tf(c)(s)) == pytest.approx(P + D * N / (1 + N / s), rel=REL)  # the printed Eq. 61
         assert complex(pd_tf(c)(s)) == pytest.approx(P + D * s / (1 + s / N), rel=REL)
         assert complex(correction_tf(c)(s)) == pytest.approx((tz * s + 1) / (tp * s + 1), rel=REL)
     assert close(controller_hf_gain(c), (P + D * N) * tz / tp) and round(controller_hf_gain(c), 4) == 0.0975
@@ -498,12 +538,17 @@ def test_6_controller_forms_and_bandwidth(paper):
     wc = brentq(lambda w: abs(L(w)) - 1, 2 * math.pi, 20 * math.pi, xtol=1e-14, rtol=1e-15)
     assert close(result.crossover_hz, wc / (2 * math.pi))
     assert close(result.phase_margin_deg, 180 + math.degrees(np.angle(L(wc))))
-    assert (round(result.crossover_hz, 2), round(result.phase_margin_deg, 2), round(result.gain_margin_db, 2),
-            round(result.phase_crossover_hz, 2)) == (3.10, 29.99, 10.95, 10.78)
+    assert (
+        round(result.crossover_hz, 2),
+        round(result.phase_margin_deg, 2),
+        round(result.gain_margin_db, 2),
+        round(result.phase_crossover_hz, 2),
+    ) == (3.10, 29.99, 10.95, 10.78)
     assert result.stable and round(result.settling_time, 1) == 5.7
 
 
 # -- the pages themselves --------------------------------------------------------------------------------
+
 
 def model_page() -> str:
     return (DOCS / "model.md").read_text(encoding="utf-8")
@@ -540,31 +585,71 @@ def _page_text(path: Path) -> str:
     return html.unescape(re.sub(r"<[^>]+>", " ", raw))
 
 
-@pytest.mark.skipif(importlib.util.find_spec("mkdocs") is None or importlib.util.find_spec("mkdocstrings") is None,
-                    reason="mkdocs and mkdocstrings are not installed (the docs extras)")
+@pytest.mark.skipif(
+    importlib.util.find_spec("mkdocs") is None or importlib.util.find_spec("mkdocstrings") is None,
+    reason="mkdocs and mkdocstrings are not installed (the docs extras)",
+)
 def test_the_site_builds_strictly_and_holds_the_derivations(tmp_path):
     site = tmp_path / "site"
-    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet", "-f", str(ROOT / "mkdocs.yml"),
-                           "-d", str(site)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mkdocs",
+            "build",
+            "--strict",
+            "--quiet",
+            "-f",
+            str(ROOT / "mkdocs.yml"),
+            "-d",
+            str(site),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     model = _page_text(site / "model" / "index.html")
     raw = (site / "model" / "index.html").read_text(encoding="utf-8")
-    for anchor in ("section-1", "section-1b", "offset-force-law", "offset-working-point", "symmetry", "stability",
-                   "no-torque-reversal", "section-3", "section-5", "section-6", "section-7"):
+    for anchor in (
+        "section-1",
+        "section-1b",
+        "offset-force-law",
+        "offset-working-point",
+        "symmetry",
+        "stability",
+        "no-torque-reversal",
+        "section-3",
+        "section-5",
+        "section-6",
+        "section-7",
+    ):
         assert f'id="{anchor}"' in raw, anchor
     # the offset layout's force law, derived: compression, torque, and why F(0) = F_st
-    for tex in (r"\delta_i(q) = l_0 - l_{st} + l(\varphi) - l_i(q)",
-                r"T_{LSM}(q) = \frac{dV_{LSM}}{dq} = T'(q + q_{st}) - \sum_i k\,\delta_i(q)\,\frac{e r \sin(q + s_i\varphi)}{l_i(q)}",
-                r"\big[\sin\varphi + \sin(-\varphi)\big] = 0",
-                r"l_\pm(-q) = l_\mp(q), \qquad \delta_\pm(-q) = \delta_\mp(q)"):
+    for tex in (
+        r"\delta_i(q) = l_0 - l_{st} + l(\varphi) - l_i(q)",
+        r"T_{LSM}(q) = \frac{dV_{LSM}}{dq} = T'(q + q_{st}) - "
+        r"\sum_i k\,\delta_i(q)\,\frac{e r \sin(q + s_i\varphi)}{l_i(q)}",
+        r"\big[\sin\varphi + \sin(-\varphi)\big] = 0",
+        r"l_\pm(-q) = l_\mp(q), \qquad \delta_\pm(-q) = \delta_\mp(q)",
+    ):
         assert tex in model, tex
     # the corrected stability condition, its derivation from K_ACFS(0), and the generalised Eq. 36
-    for tex in (r"l_{st} > l_0 - \frac{T'(e - r)}{n k r e} \qquad \text{(Eq. 32, corrected)}",
-                r"K_{ACFS}(0) = \frac{1}{R}\Big[T' - n k\,(l_0 - l_{st})\,\frac{r e}{e - r}\Big]",
-                r"T' \le \frac{F_{min}\, R}{q_H}"):
+    for tex in (
+        r"l_{st} > l_0 - \frac{T'(e - r)}{n k r e} \qquad \text{(Eq. 32, corrected)}",
+        r"K_{ACFS}(0) = \frac{1}{R}\Big[T' - n k\,(l_0 - l_{st})\,\frac{r e}{e - r}\Big]",
+        r"T' \le \frac{F_{min}\, R}{q_H}",
+    ):
         assert tex in model, tex
     assert "the limit" in model and "Eq. 38 therefore drops a relative term" in model
     api = (site / "api" / "index.html").read_text(encoding="utf-8")
-    for name in ("synth.api.solve", "synth.evaluation.Evaluation", "synth.optimise.solution.Solution",
-                 "synth.requirements.Requirement", "synth.model.lsm.stiffness", "synth.model.torsion_bar.complete"):
+    for name in (
+        "synth.api.solve",
+        "synth.evaluation.Evaluation",
+        "synth.optimise.solution.Solution",
+        "synth.requirements.Requirement",
+        "synth.model.lsm.stiffness",
+        "synth.model.torsion_bar.complete",
+    ):
         assert f'id="{name}"' in api, name

@@ -17,11 +17,26 @@ DEG = math.pi / 180
 
 CONTRACT = {
     "design": {"T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor", "phi", "n_springs", "R"},
-    "metrics": {"max_force_error", "max_force_error_window", "stiffness_at_zero", "min_stiffness_window",
-                "spring_energy_at_zero", "spring_energy_max", "ideal_spring_energy", "max_shear_stress",
-                "torsion_bar_rate_from_geometry", "spring_force_min", "spring_force_max"},
-    "adjustment": {"q_st_for_rated", "q_st_for_min", "q_st_for_design", "l_st_zero_stiffness",
-                   "l_st_for_min_stiffness"},
+    "metrics": {
+        "max_force_error",
+        "max_force_error_window",
+        "stiffness_at_zero",
+        "min_stiffness_window",
+        "spring_energy_at_zero",
+        "spring_energy_max",
+        "ideal_spring_energy",
+        "max_shear_stress",
+        "torsion_bar_rate_from_geometry",
+        "spring_force_min",
+        "spring_force_max",
+    },
+    "adjustment": {
+        "q_st_for_rated",
+        "q_st_for_min",
+        "q_st_for_design",
+        "l_st_zero_stiffness",
+        "l_st_for_min_stiffness",
+    },
     "curve": {"q", "force", "force_error", "stiffness", "spring_energy", "torsion_energy", "spring_force"},
 }
 
@@ -99,8 +114,10 @@ def test_installed_length_for_stiffness_meets_the_bound_with_offset(example):
 
 
 def test_a_failed_check_exits_1_and_still_writes(tmp_path, capsys):
-    path = write_problem(tmp_path, example_text(**{"requirements.min_stiffness":
-                                                   'min_stiffness = "0.45 N/deg"\nmax_force_error = "30 N"'}))
+    path = write_problem(
+        tmp_path,
+        example_text(**{"requirements.min_stiffness": 'min_stiffness = "0.45 N/deg"\nmax_force_error = "30 N"'}),
+    )
     code = main(["evaluate", str(path), "--out", str(tmp_path / "o")])
     out = capsys.readouterr().out
     assert code == 1 and "FAILED: max_force_error" in out

@@ -27,14 +27,14 @@ def test_static_test_shows_the_lsm_curve(example):
     the LSM's damping adding little at the swing's ends, where the speed is zero."""
     st = static_test(example, example.design)
     q = np.linspace(-st["window"], st["window"], 2001)
-    curve = float(np.max(np.abs(np.asarray(lsm.force(example.design, q)).ravel()
-                                - example.requirements.rated_force)))
+    curve = float(np.max(np.abs(np.asarray(lsm.force(example.design, q)).ravel() - example.requirements.rated_force)))
     assert st["max_error"] == pytest.approx(curve, rel=0.03)
     assert np.degrees(np.max(np.abs(st["q"]))) == pytest.approx(5.0, rel=1e-3)
 
 
-@pytest.mark.parametrize("key", ["static", "steady_state", "sine_1hz_bound", "sine_2hz", "sine_5hz_bound",
-                                 "worst_cell", "payload"])
+@pytest.mark.parametrize(
+    "key", ["static", "steady_state", "sine_1hz_bound", "sine_2hz", "sine_5hz_bound", "worst_cell", "payload"]
+)
 def test_within_a_factor_of_the_papers_value(table, key):
     r = rows(table)[key]
     assert r.within, (r.experiment, r.simulated, r.paper)

@@ -64,12 +64,14 @@ def test_spring_closed_forms():
     g = G / 206e9
     a = (1 - g) / (0.5 + g) * (math.pi * 0.02 / 0.1) ** 2
     assert float(en13906.buckling_deflection(0.1, 0.02, G, 206e9)) == pytest.approx(
-        0.1 * (1 - math.sqrt(1 - a)) / (2 * (1 - g)))
+        0.1 * (1 - math.sqrt(1 - a)) / (2 * (1 - g))
+    )
     # EN 15800: the grade factor Q scales the load tolerance (0.63 : 1 : 1.6)
     a1, a2, a3 = (en13906.en15800_load_tolerance(400, 5e-3, 35e-3, 8, g) for g in (1, 2, 3))
     assert (a1 / a2, a3 / a2) == pytest.approx((0.63, 1.6))
     assert en13906.en15800_free_length_tolerance(5e-3, 35e-3, 8, 18e3) * 18e3 == pytest.approx(
-        en13906.en15800_alpha(5e-3, 35e-3) * en13906.en15800_coil_factor(8))
+        en13906.en15800_alpha(5e-3, 35e-3) * en13906.en15800_coil_factor(8)
+    )
 
 
 def test_spring_functions_take_symbols():
@@ -101,8 +103,14 @@ def test_designed_spring_of_liu2018_satisfies_its_checks(liu):
     assert sp["total_coils"] == n + 2 and sp["solid_length"] == pytest.approx(sp["total_coils"] * d)
     assert sp["stress_correction_factor"] == pytest.approx((D / d + 0.5) / (D / d - 0.75))
     names = {c.name: c for c in result.build.spring_checks}
-    for name in ("spring_index_min", "spring_index_max", "spring_stress", "buckling", "neighbour_clearance",
-                 "coil_pitch"):
+    for name in (
+        "spring_index_min",
+        "spring_index_max",
+        "spring_stress",
+        "buckling",
+        "neighbour_clearance",
+        "coil_pitch",
+    ):
         assert names[name].passed, names[name].describe()
     # the load window and the least working length are the registry's requirements, listed once among the checks
     checks = {c.name: c for c in result.checks}
@@ -189,11 +197,18 @@ def test_adjusted_samples_equal_a_direct_evaluation(liu):
     q = np.linspace(0, t.spec.stroke, tol.STROKE_POINTS)
     for j in range(3):
         dev = dict(zip(tol.TOLERANCED, t.deviations[:, j]))
-        T = tol.torsion_bar.rate_from_geometry(t.spec.shear_modulus + dev["G"], design.d + dev["d"],
-                                               design.L_tor + dev["L_tor"])
-        dz = design.replace(T_prime=T, k=design.k + dev["k"], l0=design.l0 + dev["l0"],
-                            l_st=design.l_st + t.samples["l_st_adjustment"][j], e=design.e + dev["e"],
-                            r=design.r + dev["r"], phi=design.phi + dev["phi"])
+        T = tol.torsion_bar.rate_from_geometry(
+            t.spec.shear_modulus + dev["G"], design.d + dev["d"], design.L_tor + dev["L_tor"]
+        )
+        dz = design.replace(
+            T_prime=T,
+            k=design.k + dev["k"],
+            l0=design.l0 + dev["l0"],
+            l_st=design.l_st + t.samples["l_st_adjustment"][j],
+            e=design.e + dev["e"],
+            r=design.r + dev["r"],
+            phi=design.phi + dev["phi"],
+        )
         fe = lsm.curves(dz, q)["force_error"]
         assert np.max(np.abs(fe)) == pytest.approx(t.samples["max_force_error_adjusted"][j], rel=1e-9)
         w = np.linspace(0, t.spec.window, tol.WINDOW_POINTS)
@@ -246,8 +261,19 @@ def test_sheet_header_and_contract(liu):
     head = sheet["sheet"]
     assert head["problem"] == "liu2018" and head["tool_version"]
     assert head["problem_sha256"] == hashlib.sha256(solution.read_bytes()).hexdigest()
-    assert {"wire_diameter", "mean_diameter", "active_coils", "total_coils", "shear_modulus", "rate", "free_length",
-            "solid_length", "max_working_load", "corrected_stress_max", "stress_correction_factor"} <= set(sheet["spring"])
+    assert {
+        "wire_diameter",
+        "mean_diameter",
+        "active_coils",
+        "total_coils",
+        "shear_modulus",
+        "rate",
+        "free_length",
+        "solid_length",
+        "max_working_load",
+        "corrected_stress_max",
+        "stress_correction_factor",
+    } <= set(sheet["spring"])
     assert {"diameter", "length", "rate", "max_shear_stress"} <= set(sheet["torsion_bar"])
     assert all(set(a) >= {"force", "q_st", "sling_travel"} for a in sheet["adjustment"])
     assert any(m["check"] for m in sheet["materials"])  # EN 10270 values carry their (check) mark
@@ -261,8 +287,13 @@ def test_xlsx_holds_the_json_numbers(liu):
     sheet = json.loads(result.files["json"].read_text())
     wb = load_workbook(result.files["xlsx"])
     values = {row[0]: row[1] for row in wb["Values"].iter_rows(min_row=2, values_only=True)}
-    expected = {p: v for p, v in flatten(sheet) if isinstance(v, (int, float)) and not isinstance(v, bool)
-                and not p.startswith(("performance.curve", "performance.optimum_curve"))}
+    expected = {
+        p: v
+        for p, v in flatten(sheet)
+        if isinstance(v, (int, float))
+        and not isinstance(v, bool)
+        and not p.startswith(("performance.curve", "performance.optimum_curve"))
+    }
     assert len(expected) > 300
     for path, v in expected.items():  # openpyxl writes 16 significant digits (JSON: 17)
         assert values[path] == pytest.approx(v, rel=1e-15, abs=0), path
@@ -293,10 +324,16 @@ def test_tampered_sheet_is_refused(liu, tmp_path, capsys):
     assert err.count("\n") == 0 and "bad.json: spring.rate" in err
 
 
-@pytest.mark.parametrize("line, key", [
-    ('k = "200 %"', "tolerances.k"), ('d = ["0.1 mm", "0.2 mm"]', "tolerances.d"),
-    ('distribution = "triangular"', "tolerances.distribution"), ("grade = 4", "tolerances.grade"),
-    ('e = "3 N"', "tolerances.e")])
+@pytest.mark.parametrize(
+    "line, key",
+    [
+        ('k = "200 %"', "tolerances.k"),
+        ('d = ["0.1 mm", "0.2 mm"]', "tolerances.d"),
+        ('distribution = "triangular"', "tolerances.distribution"),
+        ("grade = 4", "tolerances.grade"),
+        ('e = "3 N"', "tolerances.e"),
+    ],
+)
 def test_bad_tolerances_exit_2_one_line(tmp_path, capsys, line, key):
     text = example_text() + f"\n[tolerances]\n{line}\n"
     path = write_problem(tmp_path, text)

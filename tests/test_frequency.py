@@ -51,8 +51,11 @@ def test_identification_round_trip(seed):
     f = np.logspace(math.log10(0.02), math.log10(25), 60)
     s = 2j * math.pi * f
     rng = np.random.default_rng(seed)
-    h = np.polyval(num, s) / np.polyval(den, s) * (1 + 0.01 * (rng.standard_normal(60) + 1j * rng.standard_normal(60))
-                                                  / math.sqrt(2))
+    h = (
+        np.polyval(num, s)
+        / np.polyval(den, s)
+        * (1 + 0.01 * (rng.standard_normal(60) + 1j * rng.standard_normal(60)) / math.sqrt(2))
+    )
     r = fit(f, h, 1, 4)
     for true in poles:
         assert np.min(np.abs(r.poles - true)) / abs(true) < 0.02
@@ -86,8 +89,16 @@ def test_verify_liu2018_passes_with_the_papers_controller(tmp_path):
     obj = json.loads(proc.stdout)
     assert proc.returncode == 0, [r for r in obj["requirements"] if not r["ok"]]
     b = obj["bandwidth"]
-    assert {"crossover_hz", "gain_margin_db", "phase_margin_deg", "gain_crossover_hz", "phase_crossover_hz",
-            "closed_loop_bandwidth_hz", "stable", "plant"} <= set(b)
+    assert {
+        "crossover_hz",
+        "gain_margin_db",
+        "phase_margin_deg",
+        "gain_crossover_hz",
+        "phase_crossover_hz",
+        "closed_loop_bandwidth_hz",
+        "stable",
+        "plant",
+    } <= set(b)
     assert b["plant"] == "identified" and b["stable"]
     assert obj["simulation"]["scenarios"] and obj["passed"] is True
     names = {r["name"] for r in obj["requirements"]}
@@ -111,7 +122,9 @@ def test_failed_requirement_is_named_with_its_shortfall(tmp_path, capsys):
 
 
 def test_identified_plant_needs_no_dynamics(tmp_path):
-    text = example_text().split("# ---- ACFS dynamics")[0] + """
+    text = (
+        example_text().split("# ---- ACFS dynamics")[0]
+        + """
 [controller]
 P = 4.5
 
@@ -122,8 +135,10 @@ denominator = [1, 29.65, 6233, 4.372e4, 1912]
 [verification]
 bandwidth_min = "3 Hz"
 """
-    proc = run_cli("verify", write_problem(tmp_path, text), "--skip-simulation", "--json", "--out", tmp_path / "v",
-                   cwd=tmp_path)
+    )
+    proc = run_cli(
+        "verify", write_problem(tmp_path, text), "--skip-simulation", "--json", "--out", tmp_path / "v", cwd=tmp_path
+    )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["simulation"] is None
 
@@ -182,21 +197,37 @@ def test_identify_cli_contract(tmp_path, mode):
     s = 2j * math.pi * f
     h = np.polyval([4.031e5, 2.87e5], s) / np.polyval([1, 29.65, 6233, 4.372e4, 1912], s)
     _write_csv(tmp_path / "data.csv", f, h, mode)
-    proc = run_cli("identify", tmp_path / "data.csv", "--zeros", "1", "--poles", "4", "--json", "--plots", "--out",
-                   tmp_path / "id", cwd=tmp_path)
+    proc = run_cli(
+        "identify",
+        tmp_path / "data.csv",
+        "--zeros",
+        "1",
+        "--poles",
+        "4",
+        "--json",
+        "--plots",
+        "--out",
+        tmp_path / "id",
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     obj = json.loads(proc.stdout)
     assert {"numerator", "denominator", "zeros", "poles", "fit_error"} <= set(obj)
     assert obj["denominator"][0] == 1.0
     np.testing.assert_allclose(obj["denominator"], [1, 29.65, 6233, 4.372e4, 1912], rtol=1e-6)
-    assert (tmp_path / "id" / "identify" / "bode.png").exists() and (tmp_path / "id" / "identify" / "plant.toml").exists()
+    assert (tmp_path / "id" / "identify" / "bode.png").exists() and (
+        tmp_path / "id" / "identify" / "plant.toml"
+    ).exists()
 
 
-@pytest.mark.parametrize("text,words", [
-    ("freq,gain,phase\n1,2,3\n", "frequency"),
-    ("frequency,gain\n1,2\n2,3\n", "phase"),
-    ("frequency,gain,phase\n1,x,3\n2,3,4\n", "numbers"),
-])
+@pytest.mark.parametrize(
+    "text,words",
+    [
+        ("freq,gain,phase\n1,2,3\n", "frequency"),
+        ("frequency,gain\n1,2\n2,3\n", "phase"),
+        ("frequency,gain,phase\n1,x,3\n2,3,4\n", "numbers"),
+    ],
+)
 def test_identify_bad_csv_exits_2(tmp_path, capsys, text, words):
     (tmp_path / "d.csv").write_text(text)
     assert main(["identify", str(tmp_path / "d.csv"), "--zeros", "0", "--poles", "1"]) == 2
@@ -208,7 +239,8 @@ def test_swept_sine_cli_writes_an_identifiable_csv(tmp_path):
     proc = run_cli("swept-sine", EXAMPLE, "--points", "12", "--fmax", "5", "--out", tmp_path / "s", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     csv_path = tmp_path / "s" / "swept_sine" / "frequency_response.csv"
-    proc = run_cli("identify", csv_path, "--zeros", "1", "--poles", "3", "--json", "--out", tmp_path / "i",
-                   cwd=tmp_path)
+    proc = run_cli(
+        "identify", csv_path, "--zeros", "1", "--poles", "3", "--json", "--out", tmp_path / "i", cwd=tmp_path
+    )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["fit_error"] < 0.05

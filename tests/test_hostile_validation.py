@@ -63,8 +63,10 @@ def no_solving(monkeypatch):
 
 # -- finding 1: an odd spring count with phi free -----------------------------------------------
 
-@pytest.mark.parametrize("phi", [BAND, {"min": "0 deg", "max": "30 deg"}, {"min": "-5 deg"}, "5 deg",
-                                 {"init": "5 deg"}])
+
+@pytest.mark.parametrize(
+    "phi", [BAND, {"min": "0 deg", "max": "30 deg"}, {"min": "-5 deg"}, "5 deg", {"init": "5 deg"}]
+)
 def test_an_odd_count_with_phi_free_or_not_zero_is_refused_at_load(phi):
     with pytest.raises(ProblemError) as err:
         synth.load(phi_tables(7, phi))
@@ -125,6 +127,7 @@ def test_a_linspace_axis_through_zero_gives_zero_not_round_off(phi_problem):
 
 # -- finding 5: round-off of a solve is snapped where a design becomes a problem ----------------
 
+
 @pytest.fixture(scope="module")
 def tiny_phi(phi_problem):
     """The example's design with the phi of round-off that a spring-energy solve returned."""
@@ -153,8 +156,14 @@ def test_a_loaded_design_value_within_round_off_of_zero_is_zero(phi):
 
 
 def test_pick_of_a_row_with_round_off_phi_gives_its_problem(phi_problem, tiny_phi):
-    row = {**tiny_phi.to_dict(), "status": "optimal", "passed": True, "pareto": True,
-           "max_force_error": 1.0, "spring_energy_max": 30.0}
+    row = {
+        **tiny_phi.to_dict(),
+        "status": "optimal",
+        "passed": True,
+        "pareto": True,
+        "max_force_error": 1.0,
+        "spring_energy_max": 30.0,
+    }
     df = pd.DataFrame([row])
     df.attrs["synth"] = {"problem": phi_problem.to_dict(), "front": 0}
     picked = synth.pick(df, spring_energy_max="40 J")
@@ -176,6 +185,7 @@ def test_snap_takes_only_round_off_into_the_span():
 
 # -- finding 9: hostile values ---------------------------------------------------------------------
 
+
 def test_an_integer_of_401_digits_in_a_toml_file_exits_2(tmp_path, capsys):
     path = tmp_path / "p.toml"
     path.write_text(EXAMPLE.read_text().replace("count = 8", "count = 1" + "0" * 400))
@@ -191,15 +201,18 @@ def _deep(n=100_000):
     return root
 
 
-@pytest.mark.parametrize("where,key", [
-    (("problem", "title"), "problem.title"),
-    (("springs", "load_window"), "springs.load_window"),
-    (("springs", "count"), "springs.count"),
-    (("plant", "numerator"), "plant.numerator"),
-    (("design", "phi"), "design.phi"),
-    (("requirements", "stroke"), "requirements.stroke"),
-    (("sweep", "front_range"), "sweep.front_range"),
-])
+@pytest.mark.parametrize(
+    "where,key",
+    [
+        (("problem", "title"), "problem.title"),
+        (("springs", "load_window"), "springs.load_window"),
+        (("springs", "count"), "springs.count"),
+        (("plant", "numerator"), "plant.numerator"),
+        (("design", "phi"), "design.phi"),
+        (("requirements", "stroke"), "requirements.stroke"),
+        (("sweep", "front_range"), "sweep.front_range"),
+    ],
+)
 def test_a_deeply_nested_value_is_a_problem_error(where, key):
     data = tables()
     data.setdefault(where[0], {})[where[1]] = _deep()
@@ -215,14 +228,17 @@ def test_deeply_nested_scenarios_are_a_problem_error():
         synth.load(data)
 
 
-@pytest.mark.parametrize("section,key,value,named", [
-    ("springs", "count", 10**400, "springs.count"),
-    ("springs", "load_window", [0.2, 10**400], "springs.load_window"),
-    ("objective", "weights", {"force_error": 10**400}, "objective.weights.force_error"),
-    ("plant", "numerator", [10**400], "plant.numerator"),
-    ("solver", "tolerance", 10**400, "solver.tolerance"),
-    ("controller", "P", -10**400, "controller.P"),
-])
+@pytest.mark.parametrize(
+    "section,key,value,named",
+    [
+        ("springs", "count", 10**400, "springs.count"),
+        ("springs", "load_window", [0.2, 10**400], "springs.load_window"),
+        ("objective", "weights", {"force_error": 10**400}, "objective.weights.force_error"),
+        ("plant", "numerator", [10**400], "plant.numerator"),
+        ("solver", "tolerance", 10**400, "solver.tolerance"),
+        ("controller", "P", -(10**400), "controller.P"),
+    ],
+)
 def test_huge_integers_from_python_are_problem_errors(section, key, value, named):
     data = tables()
     data.setdefault(section, {})[key] = value
@@ -238,24 +254,30 @@ def test_a_huge_integer_sweep_value_is_a_problem_error(phi_problem):
         spec_for(phi_problem, vary={"count": [10**400]})
 
 
-@pytest.mark.parametrize("call,argument", [
-    (lambda p: synth.solve(p, registry="x"), "registry"),
-    (lambda p: synth.evaluate(p, registry="x"), "registry"),
-    (lambda p: synth.sweep(p, registry="x"), "registry"),
-    (lambda p: synth.solve(p, program="x"), "program"),
-    (lambda p: synth.solve(p, warm=[1]), "warm"),
-    (lambda p: synth.solve(p, progress=5), "progress"),
-])
+@pytest.mark.parametrize(
+    "call,argument",
+    [
+        (lambda p: synth.solve(p, registry="x"), "registry"),
+        (lambda p: synth.evaluate(p, registry="x"), "registry"),
+        (lambda p: synth.sweep(p, registry="x"), "registry"),
+        (lambda p: synth.solve(p, program="x"), "program"),
+        (lambda p: synth.solve(p, warm=[1]), "warm"),
+        (lambda p: synth.solve(p, progress=5), "progress"),
+    ],
+)
 def test_api_arguments_of_the_wrong_type_are_type_errors_naming_them(phi_problem, call, argument):
     with pytest.raises(TypeError, match=f"^{argument}: expected"):
         call(phi_problem)
 
 
-@pytest.mark.parametrize("args,kwargs,key,found", [
-    ((), {"requirements": "x"}, "with_values(requirements=...)", "'x'"),
-    (({"envelope.e_max": "90 mm"},), {"requirements": 3}, "with_values(requirements=...)", "3"),
-    (("envelope.e_max",), {}, "with_values(values)", "'envelope.e_max'"),
-])
+@pytest.mark.parametrize(
+    "args,kwargs,key,found",
+    [
+        ((), {"requirements": "x"}, "with_values(requirements=...)", "'x'"),
+        (({"envelope.e_max": "90 mm"},), {"requirements": 3}, "with_values(requirements=...)", "3"),
+        (("envelope.e_max",), {}, "with_values(values)", "'envelope.e_max'"),
+    ],
+)
 def test_with_values_misuse_names_the_argument(phi_problem, args, kwargs, key, found):
     with pytest.raises(ProblemError) as err:
         phi_problem.with_values(*args, **kwargs)
@@ -282,8 +304,9 @@ def test_a_file_scheduler_that_fails_is_named_as_the_files_key(tmp_path, capsys,
     path = write(tmp_path, data)
     err = one_line(capsys, main(["sweep", str(path), "--out", str(tmp_path / "out")]))
     assert err.startswith(f"{path}: sweep.scheduler:") and "tcp://127.0.0.1:1" in err
-    err = one_line(capsys, main(["sweep", str(path), "--scheduler", "tcp://127.0.0.1:2", "--out",
-                                 str(tmp_path / "out")]))
+    err = one_line(
+        capsys, main(["sweep", str(path), "--scheduler", "tcp://127.0.0.1:2", "--out", str(tmp_path / "out")])
+    )
     assert err.startswith("<command line>: --scheduler:")
     with pytest.raises(ProblemError) as python:
         synth.sweep(synth.load(path), scheduler="tcp://127.0.0.1:3")

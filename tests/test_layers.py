@@ -24,8 +24,14 @@ def _lint(tree: Path) -> subprocess.CompletedProcess:
     """lint-imports on the ``synth`` package of ``tree`` with its pyproject.toml (no cache: a cache is not trusted)."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["PYTHONPATH"] = str(tree)  # the copy's synth, ahead of the installed (editable) one
-    return subprocess.run([str(LINT), "--no-cache", str(tree / "pyproject.toml")], cwd=tree, env=env,
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [str(LINT), "--no-cache", str(tree / "pyproject.toml")],
+        cwd=tree,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -47,8 +53,10 @@ def test_the_tree_keeps_every_contract():
 def test_a_planted_import_of_the_optimiser_inside_the_problem_package_is_caught(tree_copy):
     planted = tree_copy / "synth" / "problem" / "planted.py"
     # inside a function, where a reader of the module's head would not see it
-    planted.write_text('"""Planted by tests/test_layers.py."""\n\n\ndef f():\n    import synth.optimise.solve\n\n'
-                       '    return synth.optimise.solve\n')
+    planted.write_text(
+        '"""Planted by tests/test_layers.py."""\n\n\ndef f():\n    import synth.optimise.solve\n\n'
+        "    return synth.optimise.solve\n"
+    )
     try:
         run = _lint(tree_copy)
     finally:
@@ -88,8 +96,11 @@ def _function_level_imports(path: Path):
             guarded.update(id(n) for n in ast.walk(node))
     for node in ast.walk(tree):
         if isinstance(node, (ast.Import, ast.ImportFrom)) and id(node) not in top and id(node) not in guarded:
-            yield (node.lineno, "\n".join(lines[node.lineno - 1:node.end_lineno]),
-                   lines[node.lineno - 2] if node.lineno > 1 else "")
+            yield (
+                node.lineno,
+                "\n".join(lines[node.lineno - 1 : node.end_lineno]),
+                lines[node.lineno - 2] if node.lineno > 1 else "",
+            )
 
 
 def test_every_import_inside_a_function_says_why_it_is_there():
@@ -106,17 +117,21 @@ def test_every_import_inside_a_function_says_why_it_is_there():
 
 def test_the_lazy_import_check_finds_an_import_without_a_reason(tmp_path):
     planted = tmp_path / "m.py"
-    planted.write_text("import os\n\n\ndef f():\n    import json\n\n    return json, os\n\n\ndef g():\n"
-                       "    import pandas  # lazy: pandas only when this runs (start-up time)\n\n    return pandas\n")
+    planted.write_text(
+        "import os\n\n\ndef f():\n    import json\n\n    return json, os\n\n\ndef g():\n"
+        "    import pandas  # lazy: pandas (start-up time)\n\n    return pandas\n"
+    )
     found = [line.strip() for _, line, _ in _function_level_imports(planted)]
-    assert found == ["import json", "import pandas  # lazy: pandas only when this runs (start-up time)"]
+    assert found == ["import json", "import pandas  # lazy: pandas (start-up time)"]
     assert [f for f in found if "# lazy:" not in f] == ["import json"]
 
 
 def test_the_command_line_starts_without_the_heavy_libraries():
     """What the lazy imports are for: ``import synth.cli`` (every command's start) loads none of them."""
-    code = ("import sys, synth.cli, synth.api, synth.problem; heavy = ('matplotlib', 'pandas', 'scipy', 'control', "
-            "'pint', 'dask', 'openpyxl', 'pyarrow'); print(sorted(k for k in heavy if k in sys.modules))")
+    code = (
+        "import sys, synth.cli, synth.api, synth.problem; heavy = ('matplotlib', 'pandas', 'scipy', 'control', "
+        "'pint', 'dask', 'openpyxl', 'pyarrow'); print(sorted(k for k in heavy if k in sys.modules))"
+    )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "[]"

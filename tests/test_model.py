@@ -59,6 +59,7 @@ def test_example_force_error_and_stiffness(example):
 
 # --- property tests on random valid designs -------------------------------------------------
 
+
 @st.composite
 def designs(draw, offset=False):
     e = draw(st.floats(0.05, 0.2))
@@ -71,9 +72,20 @@ def designs(draw, offset=False):
     base = float(lsm.hinge_distance(e, r, phi))
     delta0 = (grow - base) + draw(st.floats(1e-3, 0.03))
     l0 = draw(st.floats(0.06, 0.2))
-    return Design(T_prime=draw(st.floats(20.0, 500.0)), q_st=draw(st.floats(0.05, 1.0)),
-                  k=draw(st.floats(3e3, 6e4)), l0=l0, l_st=l0 - delta0, e=e, r=r, d=0.01, L_tor=0.4,
-                  phi=phi, n_springs=n, R=draw(st.floats(0.05, 0.2)))
+    return Design(
+        T_prime=draw(st.floats(20.0, 500.0)),
+        q_st=draw(st.floats(0.05, 1.0)),
+        k=draw(st.floats(3e3, 6e4)),
+        l0=l0,
+        l_st=l0 - delta0,
+        e=e,
+        r=r,
+        d=0.01,
+        L_tor=0.4,
+        phi=phi,
+        n_springs=n,
+        R=draw(st.floats(0.05, 0.2)),
+    )
 
 
 angles = st.floats(-0.35, 0.35)
@@ -101,8 +113,9 @@ def test_energy_derivative_equals_torque_with_offset(design, q):
 @settings(max_examples=60, deadline=None)
 @given(designs())
 def test_stiffness_at_zero_equals_closed_form(design):
-    assert lsm.stiffness(design, 0.0) == pytest.approx(lsm.stiffness_at_zero_closed_form(design),
-                                                       rel=1e-9, abs=1e-9 * design.T_prime / design.R)
+    assert lsm.stiffness(design, 0.0) == pytest.approx(
+        lsm.stiffness_at_zero_closed_form(design), rel=1e-9, abs=1e-9 * design.T_prime / design.R
+    )
 
 
 @settings(max_examples=60, deadline=None)
@@ -151,7 +164,10 @@ def test_zero_offset_is_exactly_the_papers_equations(design):
     l = np.sqrt(design.r**2 + design.e**2 - 2 * design.e * design.r * np.cos(q))
     delta = design.l0 + design.e - design.r - design.l_st - l
     sin_a = design.e * np.sin(q) / l
-    f = design.T_prime * (q + design.q_st) / design.R - design.n_springs * design.k * design.r * delta * sin_a / design.R
+    f = (
+        design.T_prime * (q + design.q_st) / design.R
+        - design.n_springs * design.k * design.r * delta * sin_a / design.R
+    )
     scale = design.T_prime * (0.35 + design.q_st) / design.R  # the size of the terms that cancel
     np.testing.assert_allclose(np.asarray(lsm.force(design, q)).ravel(), f, rtol=1e-12, atol=1e-12 * scale)
     v = 0.5 * design.T_prime * (q + design.q_st) ** 2 + 0.5 * design.n_springs * design.k * delta**2
@@ -163,5 +179,4 @@ def test_curves_match_the_pointwise_functions(example):
     c = lsm.curves(example.design, q)
     np.testing.assert_allclose(c["force"], np.asarray(lsm.force(example.design, q)).ravel(), rtol=1e-13)
     np.testing.assert_allclose(c["stiffness"], lsm.stiffness(example.design, q), rtol=1e-12)
-    np.testing.assert_allclose(c["spring_energy"], np.asarray(lsm.spring_energy(example.design, q)).ravel(),
-                               rtol=1e-13)
+    np.testing.assert_allclose(c["spring_energy"], np.asarray(lsm.spring_energy(example.design, q)).ravel(), rtol=1e-13)

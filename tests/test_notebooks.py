@@ -14,7 +14,9 @@ EXPECTED = {"paper_experiments.ipynb": ("phase lag passes 180 deg", "grid-tuned"
 
 
 def test_every_notebook_is_tested():
-    assert {"paper_experiments.ipynb", "pareto_sweeps.ipynb", "parameter_influence.ipynb"} <= {p.name for p in NOTEBOOKS}
+    assert {"paper_experiments.ipynb", "pareto_sweeps.ipynb", "parameter_influence.ipynb"} <= {
+        p.name for p in NOTEBOOKS
+    }
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
@@ -28,13 +30,17 @@ def test_notebook_executes_clean(path, monkeypatch):
     code = [c for c in book.cells if c.cell_type == "code"]
     assert code, "a notebook without code"
     assert not any(c.get("outputs") or c.get("execution_count") for c in code), "committed with outputs"
-    NotebookClient(book, timeout=600, kernel_name="python3", allow_errors=False,
-                   resources={"metadata": {"path": str(path.parent)}}).execute()
+    NotebookClient(
+        book, timeout=600, kernel_name="python3", allow_errors=False, resources={"metadata": {"path": str(path.parent)}}
+    ).execute()
     for cell in code:
         for out in cell.get("outputs", []):
             assert out.get("output_type") != "error", out
             assert "Traceback" not in str(out.get("text", "")), out["text"]
-    text = "\n".join(str(o.get("text", "")) + str(o.get("data", {}).get("text/plain", ""))
-                     for c in code for o in c.get("outputs", []))
+    text = "\n".join(
+        str(o.get("text", "")) + str(o.get("data", {}).get("text/plain", ""))
+        for c in code
+        for o in c.get("outputs", [])
+    )
     for phrase in EXPECTED.get(path.name, ()):
         assert phrase in text, phrase

@@ -40,14 +40,18 @@ LIMIT_NAMES = "|".join(sorted({r.key.rsplit(".", 1)[-1] for r in DEFAULT if r.ke
 PATTERNS = {
     "min_stiffness times a factor": r"\bmin_stiffness\s*\*",
     "load-window fraction times F_max": r"\bload_window\s*\[\s*\d\s*\]\s*\*|\b(lo|hi|low|high)\s*\*\s*[\w.]*max_load\b",
-    "shear stress compared with tau_P": (r"(stress|tau)\w*[\"'\]]*\s*(<=|>=|<|>)\s*[\w.\[\]\"']*allowable_shear_stress"
-                                         r"|Check\([^\n]*\b(tau|stress)\w*\s*,\s*[\w.]*allowable_shear_stress\s*,"
-                                         r"\s*\"(<=|>=)\""),
+    "shear stress compared with tau_P": (
+        r"(stress|tau)\w*[\"'\]]*\s*(<=|>=|<|>)\s*[\w.\[\]\"']*allowable_shear_stress"
+        r"|Check\([^\n]*\b(tau|stress)\w*\s*,\s*[\w.]*allowable_shear_stress\s*,"
+        r"\s*\"(<=|>=)\""
+    ),
     "Q_C = design_force * R": r"\bdesign_force\s*\*\s*(\w+\.)*(reel_radius|R)\b",
     "no torque reversal, F_min R / q_H": r"\bmin_force\s*\*[^\n]*/[^\n]*\bstroke\b",
     "K = d(force error)/dq": r"jacobian\([^\n]*force_error\(|jacobian\(\s*fe\s*,\s*q\w*\s*\)",
-    "own 1e-9 tolerance on a limit": (rf"(<=|>=|<|>)[^\n]*\.({LIMIT_NAMES})\b[^\n]*1e-9"
-                                      rf"|\.({LIMIT_NAMES})\b[^\n]*(<=|>=|<|>)[^\n]*1e-9"),
+    "own 1e-9 tolerance on a limit": (
+        rf"(<=|>=|<|>)[^\n]*\.({LIMIT_NAMES})\b[^\n]*1e-9"
+        rf"|\.({LIMIT_NAMES})\b[^\n]*(<=|>=|<|>)[^\n]*1e-9"
+    ),
     "a check dropped by its name": r"\bc\.name\s+not\s+in\s*\(",
 }
 _COMPILED = {name: re.compile(p) for name, p in PATTERNS.items()}
@@ -100,8 +104,7 @@ def find_restatements(source: str) -> list:
 
 def scanned_files() -> list:
     """The sources of synth/ outside synth/requirements.py and synth/model/."""
-    return sorted(p for p in SYNTH.rglob("*.py")
-                  if p != SYNTH / "requirements.py" and SYNTH / "model" not in p.parents)
+    return sorted(p for p in SYNTH.rglob("*.py") if p != SYNTH / "requirements.py" and SYNTH / "model" not in p.parents)
 
 
 def scan() -> dict:
@@ -135,7 +138,9 @@ def test_export_and_the_checks_restate_nothing():
 
 #: Lines of synth/manufacture before this change (git history), each planted into a copy of a file.
 PLANTED = [
-    ("tolerances.py", '''
+    (
+        "tolerances.py",
+        """
 def in_spec(spec, m, adjusted):
     kmin = m["min_stiffness_window"]
     ok = (kmin >= spec.min_stiffness * (1 - 1e-9)) \\
@@ -143,31 +148,62 @@ def in_spec(spec, m, adjusted):
         & (m["shear_stress"] <= spec.allowable_shear_stress) \\
         & (m["T_prime"] <= spec.min_force * spec.reel_radius / spec.stroke)
     return ok
-''', {"min_stiffness times a factor", "own 1e-9 tolerance on a limit", "load-window fraction times F_max",
-      "shear stress compared with tau_P", "no torque reversal, F_min R / q_H"}),
-    ("tolerances.py", '''
+""",
+        {
+            "min_stiffness times a factor",
+            "own 1e-9 tolerance on a limit",
+            "load-window fraction times F_max",
+            "shear stress compared with tau_P",
+            "no torque reversal, F_min R / q_H",
+        },
+    ),
+    (
+        "tolerances.py",
+        """
     out = {"shear_stress": torsion_bar.shear_stress(torsion_bar.peak_torque(spec.design_force * R, T, spec.stroke), d)}
-''', {"Q_C = design_force * R"}),
-    ("tolerances.py", '''
+""",
+        {"Q_C = design_force * R"},
+    ),
+    (
+        "tolerances.py",
+        """
     kf = ca.Function("K", [qk, p], [ca.jacobian(lsm.force_error(dz, qk), qk)])
-''', {"K = d(force error)/dq"}),
-    ("springs.py", '''
+""",
+        {"K = d(force error)/dq"},
+    ),
+    (
+        "springs.py",
+        """
         Check("spring_window_min", s.force_min, lo * spring.max_load, ">=", "N", "paper 2.2.6 step 6",
               f"spring load >= {lo:g} F_max over the stroke"),
-''', {"load-window fraction times F_max"}),
-    ("sheet.py", '''
+""",
+        {"load-window fraction times F_max"},
+    ),
+    (
+        "sheet.py",
+        """
     tau = torsion_bar.shear_stress(torsion_bar.peak_torque(req.design_force * env.reel_radius, design.T_prime,
                                                            req.stroke), design.d - _h9(design.d))
     return (Check("stock_bar_stress", tau, bar.allowable_shear_stress, "<=", "Pa", "Eq. 33",
                   "16 (Q_C + T' q_H) / (pi d^3) <= tau_P at the smallest diameter of the h9 stock bar"),)
-''', {"Q_C = design_force * R", "shear stress compared with tau_P"}),
-    ("tolerances.py", '''
+""",
+        {"Q_C = design_force * R", "shear stress compared with tau_P"},
+    ),
+    (
+        "tolerances.py",
+        """
             "acceptance": {"spring_load_window": [s.load_window[0] * s.spring_max_load,
                                                   s.load_window[1] * s.spring_max_load]},
-''', {"load-window fraction times F_max"}),
-    ("__init__.py", '''
+""",
+        {"load-window fraction times F_max"},
+    ),
+    (
+        "__init__.py",
+        """
     own = tuple(c for c in b.spring_checks if c.name not in ("spring_window_min", "spring_window_max"))
-''', {"a check dropped by its name"}),
+""",
+        {"a check dropped by its name"},
+    ),
 ]
 
 
@@ -187,7 +223,8 @@ def test_the_scanner_reads_code_not_text():
     text = 'def f():\n    """Q_C = design_force * R (Eq. 33)."""\n    return 1  # min_stiffness * 2\n'
     assert find_restatements(text) == []
     assert [n for _, n, _ in find_restatements("x = req.design_force * env.reel_radius\n")] == [
-        "Q_C = design_force * R"]
+        "Q_C = design_force * R"
+    ]
 
 
 # -- one rule of "meets the limit" -------------------------------------------------------------------
@@ -220,8 +257,17 @@ def test_population_values_equal_the_dense_check(example):
             assert values[check.name][j] == pytest.approx(check.value, rel=1e-12, abs=1e-12), check.name
     # and limits do not enter: a requirement not asked for still has its values
     assert "max_force_error" not in {c.name for c in evaluate_checks(example, d)}
-    assert abs(values["max_force_error"][0]) == pytest.approx(float(np.max(np.abs(lsm.curves(
-        d, np.linspace(-example.requirements.stroke, example.requirements.stroke, 401))["force_error"]))))
+    assert abs(values["max_force_error"][0]) == pytest.approx(
+        float(
+            np.max(
+                np.abs(
+                    lsm.curves(d, np.linspace(-example.requirements.stroke, example.requirements.stroke, 401))[
+                        "force_error"
+                    ]
+                )
+            )
+        )
+    )
 
 
 def test_a_limit_of_another_registry_shares_the_compiled_function(example):
@@ -255,8 +301,9 @@ def mixed():
     d = 9.42e-3
     design = p.design.replace(k=spring.rate, d=d, L_tor=torsion_bar.length_for_rate(G, d, p.design.T_prime))
     window = np.linspace(-p.requirements.control_window, p.requirements.control_window, 21)
-    design = design.replace(l_st=lsm.installed_length_for_stiffness(design, window, p.requirements.min_stiffness)
-                            + 0.08e-3)
+    design = design.replace(
+        l_st=lsm.installed_length_for_stiffness(design, window, p.requirements.min_stiffness) + 0.08e-3
+    )
     p = p.replace(tolerances=dataclasses.replace(p.tolerances, max_force_error=44.5))
     spec = tol.spec_for(p, design, spring)
     x = tol.sample_deviations(spec, 50, seed=11)
@@ -270,10 +317,20 @@ def _sample(spec, design: Design, dev: dict, l_st_change=0.0, q_st_change=0.0):
     G = bar.shear_modulus + dev["G"]
     d, L = design.d + dev["d"], design.L_tor + dev["L_tor"]
     problem = spec.problem.replace(torsion_bar=dataclasses.replace(bar, shear_modulus=G))
-    sample = Design(T_prime=G * math.pi * d**4 / (32 * L), q_st=design.q_st + q_st_change, k=design.k + dev["k"],
-                    l0=design.l0 + dev["l0"], l_st=design.l_st + dev["l_st"] + l_st_change, e=design.e + dev["e"],
-                    r=design.r + dev["r"], d=d, L_tor=L, phi=design.phi + dev["phi"], n_springs=design.n_springs,
-                    R=design.R)
+    sample = Design(
+        T_prime=G * math.pi * d**4 / (32 * L),
+        q_st=design.q_st + q_st_change,
+        k=design.k + dev["k"],
+        l0=design.l0 + dev["l0"],
+        l_st=design.l_st + dev["l_st"] + l_st_change,
+        e=design.e + dev["e"],
+        r=design.r + dev["r"],
+        d=d,
+        L_tor=L,
+        phi=design.phi + dev["phi"],
+        n_springs=design.n_springs,
+        R=design.R,
+    )
     return problem, sample
 
 
@@ -283,7 +340,8 @@ def _evaluated(problem, design, registry) -> dict:
     stroke = synth.evaluate(problem, design, points=2 * tol.STROKE_POINTS - 1, registry=registry)
     window = synth.evaluate(problem, design, points=2 * tol.WINDOW_POINTS - 1, registry=registry)
     return {c.name: c.passed for c in stroke.checks if c.where != "window"} | {
-        c.name: c.passed for c in window.checks if c.where == "window"}
+        c.name: c.passed for c in window.checks if c.where == "window"
+    }
 
 
 @pytest.mark.parametrize("population", ["as_built", "adjusted"])
@@ -300,8 +358,11 @@ def test_monte_carlo_acceptance_equals_evaluate_sample_by_sample(mixed, populati
     assert len(mixed_names) >= 2, per_requirement
     for j in range(x.shape[1]):
         dev = dict(zip(TOLERANCED, x[:, j], strict=True))
-        changes = ({"l_st_change": metrics["l_st_adjustment"][j] - dev["l_st"],
-                    "q_st_change": metrics["q_st_adjustment"][j]} if adjusted else {})
+        changes = (
+            {"l_st_change": metrics["l_st_adjustment"][j] - dev["l_st"], "q_st_change": metrics["q_st_adjustment"][j]}
+            if adjusted
+            else {}
+        )
         problem, sample = _sample(spec, design, dev, **changes)
         passed = _evaluated(problem, sample, registry)
         assert set(passed) == set(per_requirement), j

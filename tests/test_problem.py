@@ -24,14 +24,18 @@ def test_example_loads_in_si(example):
 
 
 def test_torsional_min_stiffness_is_divided_by_the_reel_radius(tmp_path):
-    p = load_problem(write_problem(tmp_path, example_text(**{
-        "requirements.min_stiffness": 'min_stiffness = "0.2 N*m/deg"'})))
+    p = load_problem(
+        write_problem(tmp_path, example_text(**{"requirements.min_stiffness": 'min_stiffness = "0.2 N*m/deg"'}))
+    )
     assert p.requirements.min_stiffness == pytest.approx(0.2 / DEG / 0.1)
 
 
 def test_bare_numbers_are_si(tmp_path):
-    p = load_problem(write_problem(tmp_path, example_text(**{"design.e": "e = 0.1", "requirements.stroke":
-                                                             "stroke = 0.2617993877991494"})))
+    p = load_problem(
+        write_problem(
+            tmp_path, example_text(**{"design.e": "e = 0.1", "requirements.stroke": "stroke = 0.2617993877991494"})
+        )
+    )
     assert p.design.e == 0.1 and p.requirements.stroke == pytest.approx(15 * DEG)
 
 
@@ -57,11 +61,17 @@ BAD = {
     "negative_length": ({"envelope.reel_radius": 'reel_radius = "-100 mm"'}, "envelope.reel_radius", "positive"),
     "e_not_above_r": ({"design.r": 'r = "100 mm"'}, "design.e", "e > r"),
     "springs_in_tension": ({"design.l_st": 'l_st = "99.5 mm"'}, "design.l_st", "tension"),
-    "odd_count_with_offset": ({"springs.count": "count = 7", "design.L_tor": 'L_tor = "400 mm"\nphi = "10 deg"'},
-                              "design.phi", "even"),
+    "odd_count_with_offset": (
+        {"springs.count": "count = 7", "design.L_tor": 'L_tor = "400 mm"\nphi = "10 deg"'},
+        "design.phi",
+        "even",
+    ),
     "unknown_unit": ({"design.k": 'k = "18 Nerds/mm"'}, "design.k", "pint"),
-    "stiffness_not_per_angle": ({"requirements.min_stiffness": 'min_stiffness = "0.45 N"'},
-                                "requirements.min_stiffness", "per angle"),
+    "stiffness_not_per_angle": (
+        {"requirements.min_stiffness": 'min_stiffness = "0.45 N"'},
+        "requirements.min_stiffness",
+        "per angle",
+    ),
     "bad_name": ({"problem.name": 'name = "my problem!"'}, "problem.name", "letters"),
     "unknown_material": ({"torsion_bar.material": 'material = "unobtainium"'}, "torsion_bar.material", "one of"),
     "string_for_count": ({"springs.count": 'count = "8"'}, "springs.count", "whole number"),
@@ -113,14 +123,25 @@ def test_no_traceback_in_a_real_process(tmp_path):
 
 # -- each default once: the schema's (issue 16, item 5) ----------------------------------------------
 
+
 #: Each section dataclass and the schema table its defaults come from.
 def _sections():
     from synth.problem import sections as s
 
-    return [(s.Requirements, "requirements"), (s.Envelope, "envelope"), (s.SpringSpec, "springs"),
-            (s.Objective, "objective"), (s.SolverOptions, "solver"), (s.Tolerances, "tolerances"),
-            (s.Dynamics, "dynamics"), (s.ControllerSpec, "controller"), (s.IdentifiedPlant, "plant"),
-            (s.Verification, "verification"), (s.SweepSpec, "sweep"), (s.Scenario, "scenarios")]
+    return [
+        (s.Requirements, "requirements"),
+        (s.Envelope, "envelope"),
+        (s.SpringSpec, "springs"),
+        (s.Objective, "objective"),
+        (s.SolverOptions, "solver"),
+        (s.Tolerances, "tolerances"),
+        (s.Dynamics, "dynamics"),
+        (s.ControllerSpec, "controller"),
+        (s.IdentifiedPlant, "plant"),
+        (s.Verification, "verification"),
+        (s.SweepSpec, "sweep"),
+        (s.Scenario, "scenarios"),
+    ]
 
 
 def _schema(section) -> dict:
@@ -154,8 +175,10 @@ def _minimal_tables() -> dict:
     from synth.problem.schema import SCENARIO_KINDS, SECTIONS
 
     data = tomllib.loads(EXAMPLE.read_text())
-    out = {s: {k: v for k, v in data[s].items() if SECTIONS[s][k].required}
-           for s in ("problem", "requirements", "envelope", "springs", "dynamics")}
+    out = {
+        s: {k: v for k, v in data[s].items() if SECTIONS[s][k].required}
+        for s in ("problem", "requirements", "envelope", "springs", "dynamics")
+    }
     out["torsion_bar"] = {"material": "liu2018"}
     out["design"] = data["design"]
     out["dynamics"]["J1"] = data["dynamics"]["J1"]
@@ -198,16 +221,29 @@ def test_the_scenario_defaults_by_kind():
 
     assert scenario_defaults("fixed_end") == {"duration": 5.0, "settle": 1.0, "controller": True, "amplitude": None}
     assert scenario_defaults("impulse")["controller"] is False
-    assert scenario_defaults("sine_velocity") == {"duration": 13.0, "settle": 3.0, "controller": True,
-                                                  "amplitude": 17.3e-3}
+    assert scenario_defaults("sine_velocity") == {
+        "duration": 13.0,
+        "settle": 3.0,
+        "controller": True,
+        "amplitude": 17.3e-3,
+    }
     assert scenario_defaults("sine_velocity", frequency=2.0, cycles=4, settle_cycles=2)["duration"] == 3.0
-    assert scenario_defaults("step", duration=10.0) == {"duration": 10.0, "settle": 1.0, "controller": True,
-                                                        "amplitude": 5e-3}
+    assert scenario_defaults("step", duration=10.0) == {
+        "duration": 10.0,
+        "settle": 1.0,
+        "controller": True,
+        "amplitude": 5e-3,
+    }
     assert scenario_defaults("sine_velocity", frequency=0.0)["duration"] is None  # left for the validation
     assert scenario_defaults("nope") == {"duration": None, "settle": None, "controller": None, "amplitude": None}
     fixed, recovery, sine = DEFAULT_SCENARIOS
-    assert (fixed.duration, fixed.settle, recovery.duration, recovery.settle, recovery.controller) == \
-        (5.0, 1.0, 5.0, 0.0, False)
+    assert (fixed.duration, fixed.settle, recovery.duration, recovery.settle, recovery.controller) == (
+        5.0,
+        1.0,
+        5.0,
+        0.0,
+        False,
+    )
     assert (sine.duration, sine.settle, sine.amplitude) == (13.0, 3.0, 17.3e-3)
 
 

@@ -39,7 +39,9 @@ def draw(rng: np.random.Generator) -> dict:
         "envelope.r_min": f"{rng.uniform(25.0, 35.0):.1f} mm",
         "objective.spring_energy_max": f"{rng.uniform(35.0, 60.0):.2f} J",
         "springs.max_load": f"{rng.uniform(550.0, 800.0):.0f} N",
-        "solver.samples": samples, "solver.dense_points": dense, "solver.multistart": 1,
+        "solver.samples": samples,
+        "solver.dense_points": dense,
+        "solver.multistart": 1,
     }
     if rng.random() < 1 / 3:
         values["variables.phi"] = PHI_FREE
@@ -117,14 +119,21 @@ def test_a_passed_optimum_passes_evaluate_on_20001_points(paper, programs, chunk
 
 # -- the exact finding ---------------------------------------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def dip(paper):
     """samples = dense_points = 21 on the paper's problem with phi free and the stiffness bound over the
     whole stroke: the re-check on 21 angles (over the stroke the NLP's own samples; over the window the
     angles its refinement had just added as samples) passed a design whose K_ACFS lies 4.2 % below the
     bound at +-8.3 deg, between two of them."""
-    return paper.with_values({"solver.samples": 21, "solver.dense_points": 21, "requirements.control_window": "15 deg",
-                              "variables.phi": PHI_FREE})
+    return paper.with_values(
+        {
+            "solver.samples": 21,
+            "solver.dense_points": 21,
+            "requirements.control_window": "15 deg",
+            "variables.phi": PHI_FREE,
+        }
+    )
 
 
 def test_samples_equal_to_dense_points_cannot_pass_a_dip_between_samples(dip, programs):
@@ -141,18 +150,23 @@ def test_a_sweep_rechecks_by_the_same_rule(dip):
     assert df["passed"].all() and (df["status"] == "optimal").all()
     for _, row in df.iterrows():
         problem = dip.with_values({"requirements.min_stiffness": f"{float(row['requirements.min_stiffness'])!r} N/rad"})
-        design = Design(**{k: float(row[k]) for k in DESIGN_VECTOR_FIELDS if k not in ("n_springs", "R")},
-                        n_springs=int(row["n_springs"]), R=float(row["R"]))
+        design = Design(
+            **{k: float(row[k]) for k in DESIGN_VECTOR_FIELDS if k not in ("n_springs", "R")},
+            n_springs=int(row["n_springs"]),
+            R=float(row["R"]),
+        )
         ev = synth.evaluate(problem, design, points=EVALUATE_POINTS)
         assert ev.passed, [c.describe() for c in ev.failed]
 
 
 # -- the rule ------------------------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("samples", [3, 4, 11, 21, 60, 61, 121, SECTIONS["solver"]["samples"].hi])
 def test_the_dense_grid_is_denser_than_the_samples_and_between_each_two(paper, samples):
-    for dense in sorted({max(11, d) for d in (11, samples, samples - 1, 2 * samples + 1, 2001, MAX_POINTS - 1)}
-                        | {MAX_POINTS}):
+    for dense in sorted(
+        {max(11, d) for d in (11, samples, samples - 1, 2 * samples + 1, 2001, MAX_POINTS - 1)} | {MAX_POINTS}
+    ):
         p = paper.with_values({"solver.samples": samples, "solver.dense_points": dense})
         n = dense_points(p)
         assert n >= max(dense, 2001, 10 * samples) and n % 2 == 1 and n <= MAX_POINTS

@@ -52,8 +52,10 @@ def test_solver_ranges(key):
 def test_dense_points_cap_and_the_recheck_rule():
     assert stated(r"`dense_points` at most {n}") == (MAX_POINTS,) == (SECTIONS["solver"]["dense_points"].hi,)
     assert stated(r"at least max\(`dense_points`, {n}, {n} x `samples`\)") == (MIN_DENSE_POINTS, DENSE_PER_SAMPLE)
-    assert stated(r"re-checked on max\(`dense_points`, {n}, {n} x `samples`\) points") == (MIN_DENSE_POINTS,
-                                                                                            DENSE_PER_SAMPLE)
+    assert stated(r"re-checked on max\(`dense_points`, {n}, {n} x `samples`\) points") == (
+        MIN_DENSE_POINTS,
+        DENSE_PER_SAMPLE,
+    )
     assert stated(r"every requirement checked on {n} points") == (DENSE_POINTS,)
 
 
@@ -68,14 +70,21 @@ def test_spans_names_and_suggestions():
     assert (lo * 1e-6, hi) == KINDS["length"].span
     assert stated(r"forces below {n} N") == (KINDS["force"].span[1],)
     assert stated(r"must be {n}-{n} letters, digits") == tuple(
-        float(x) for x in re.search(r"\{(\d+),(\d+)\}", SAFE_NAME.pattern).groups())
+        float(x) for x in re.search(r"\{(\d+),(\d+)\}", SAFE_NAME.pattern).groups()
+    )
     words = re.findall(r"up to (\w+) verified changes", README)
     assert len(words) == 1 and WORDS[words[0]] == inspect.signature(suggestions).parameters["count"].default
 
 
 def test_the_parser_reads_the_readme_notation():
     assert [number(t) for t in ("200001", "20,000", "10^7", "3 x 10^7", "2^32-1", "1e9")] == [
-        200001, 20000, 10**7, 3 * 10**7, 2**32 - 1, 1e9]
+        200001,
+        20000,
+        10**7,
+        3 * 10**7,
+        2**32 - 1,
+        1e9,
+    ]
 
 
 def test_the_largest_documented_settings_are_estimated_under_ten_minutes():
@@ -87,8 +96,9 @@ def test_the_largest_documented_settings_are_estimated_under_ten_minutes():
     from tests.conftest import PROBLEMS
 
     paper = synth.load(PROBLEMS / "liu2018.toml")
-    largest = paper.with_values({f"solver.{k}": SECTIONS["solver"][k].hi
-                                 for k in ("samples", "multistart", "dense_points", "max_refinements")})
+    largest = paper.with_values(
+        {f"solver.{k}": SECTIONS["solver"][k].hi for k in ("samples", "multistart", "dense_points", "max_refinements")}
+    )
     assert estimate_seconds(largest, compile=True) < 600
     note = cost_note(largest)
     assert note is not None and note.startswith("this solve will take up to about ") and " min " in note
@@ -100,8 +110,9 @@ def test_the_largest_documented_settings_are_estimated_under_ten_minutes():
 
 def test_solve_says_how_long_a_long_solve_will_take(tmp_path, capsys, monkeypatch):
     """The estimate reaches the user before the work: a note on stderr (here with the threshold at 0 s)."""
-    from synth.cli import main
     import importlib
+
+    from synth.cli import main
 
     solve_module = importlib.import_module("synth.optimise.solve")
 

@@ -16,8 +16,9 @@ from tests.conftest import PROBLEMS, ROOT
 DEG = math.pi / 180
 
 #: A requirement defined here only: the outer hinges inside a 95 mm radius (a housing, say).
-HOUSING = Requirement("housing_radius", lambda d, q, c: d.e, "<=", lambda p: 0.095, "m", "test",
-                      "outer hinge radius inside the housing")
+HOUSING = Requirement(
+    "housing_radius", lambda d, q, c: d.e, "<=", lambda p: 0.095, "m", "test", "outer hinge radius inside the housing"
+)
 REGISTRY = DEFAULT.extended(HOUSING)
 
 
@@ -62,8 +63,9 @@ def test_a_new_requirement_constrains_solve(paper_solution, housed):
 
 def test_a_new_requirement_is_relaxed_and_named_by_phase_one(paper):
     tight = Requirement("housing_radius", lambda d, q, c: d.e, "<=", lambda p: 0.04, "m", "test")
-    s = synth.solve(paper.replace(solver=paper.solver.__class__(samples=31, multistart=2, seed=1)),
-                    registry=DEFAULT.extended(tight))
+    s = synth.solve(
+        paper.replace(solver=paper.solver.__class__(samples=31, multistart=2, seed=1)), registry=DEFAULT.extended(tight)
+    )
     assert s.status == "infeasible"
     named = {c["name"]: c["violation"] for c in s.conflicts}
     # e >= r_min + hinge_gap_min = 50 mm by the variable bounds: 10 mm too far out
@@ -83,8 +85,9 @@ def test_the_same_requirement_reads_the_same_in_evaluate_and_solve(paper, paper_
 def test_active_constraints_show_margin_zero_and_active(paper_solution):
     report = paper_solution.report()
     active = [c for c in paper_solution.checks if c.active]
-    assert {"torsion_bar_length", "shear_stress", "e_max", "r_min", "spring_energy_cap", "stability"} <= \
-        {c.name for c in active}
+    assert {"torsion_bar_length", "shear_stress", "e_max", "r_min", "spring_energy_cap", "stability"} <= {
+        c.name for c in active
+    }
     for c in active:
         row = _row(report, c.name)
         assert row[3].split()[0] == "0" and row[4] == "active", row
@@ -100,6 +103,7 @@ def test_registry_names_are_unique():
 
 # --- layers point one way ----------------------------------------------------------------------
 
+
 def _synth_imports(path: Path) -> set:
     tree = ast.parse(path.read_text())
     out = set()
@@ -111,10 +115,16 @@ def _synth_imports(path: Path) -> set:
     return {m for m in out if m == "synth" or m.startswith("synth.")}
 
 
-@pytest.mark.parametrize("package,forbidden", [
-    ("model", None),
-    ("problem", ("synth.dynamics", "synth.optimise", "synth.frequency", "synth.cli", "synth.sweep", "synth.export")),
-])
+@pytest.mark.parametrize(
+    "package,forbidden",
+    [
+        ("model", None),
+        (
+            "problem",
+            ("synth.dynamics", "synth.optimise", "synth.frequency", "synth.cli", "synth.sweep", "synth.export"),
+        ),
+    ],
+)
 def test_the_import_graph_points_down(package, forbidden):
     files = sorted((ROOT / "synth" / package).glob("*.py"))
     assert files

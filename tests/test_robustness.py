@@ -3,21 +3,17 @@
 from __future__ import annotations
 
 import json
-import math
 import random
 import signal
 import subprocess
 import sys
-import time
 import tomllib
 from pathlib import Path
 
-import pytest
 import tomli_w
 
 from synth.cli import main
 from tests.conftest import EXAMPLE, PROBLEMS
-
 
 #: Where a run is killed (SIGKILL, from inside, so the point is exact): after its first staged file,
 #: with every file staged just before the swap, and after the swap before the old result is cleaned up.
@@ -48,8 +44,13 @@ sys.exit(main(sys.argv[1:]))
 
 def _killed(point, args, cwd) -> int:
     """Run synth ``args`` killed at ``point`` (one of :data:`KILL_POINTS`); its return code."""
-    return subprocess.run([sys.executable, "-c", _KILLER, point, *map(str, args)], cwd=cwd,
-                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=600).returncode
+    return subprocess.run(
+        [sys.executable, "-c", _KILLER, point, *map(str, args)],
+        cwd=cwd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        timeout=600,
+    ).returncode
 
 
 def _fingerprint(folder: Path, read) -> tuple:
@@ -67,8 +68,12 @@ def _killed_runs(tmp_path, args_old, args_new, out, read, code, sub=None):
     folder = out / sub if sub else out
     old = _fingerprint(folder, read)
     probe = tmp_path / "probe"
-    assert subprocess.run([sys.executable, "-m", "synth", *(str(probe if a == out else a) for a in args_new)],
-                          cwd=tmp_path).returncode == code
+    assert (
+        subprocess.run(
+            [sys.executable, "-m", "synth", *(str(probe if a == out else a) for a in args_new)], cwd=tmp_path
+        ).returncode
+        == code
+    )
     new = _fingerprint(probe / sub if sub else probe, read)
     assert new != old
     for point, expected in KILL_POINTS.items():
@@ -80,8 +85,9 @@ def _killed_runs(tmp_path, args_old, args_new, out, read, code, sub=None):
             assert _fingerprint(folder, read) == old
     assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new)], cwd=tmp_path).returncode == code
     assert _fingerprint(folder, read) == new
-    leftovers = [p for p in out.parent.rglob("*") if "synth-stage" in p.name or "synth-tmp" in p.name
-                 or "synth-old" in p.name]
+    leftovers = [
+        p for p in out.parent.rglob("*") if "synth-stage" in p.name or "synth-tmp" in p.name or "synth-old" in p.name
+    ]
     assert not leftovers, leftovers
 
 
@@ -98,8 +104,14 @@ def test_kill_9_during_solve_leaves_the_previous_or_the_new_result(tmp_path):
         spec = json.loads((folder / "solution.json").read_text())
         return round(sol["design"]["k"], 6), spec["objective"]["spring_energy_max"]
 
-    _killed_runs(tmp_path, ["solve", "old.toml", "--out", out, "--no-plots"],
-                 ["solve", "new.toml", "--out", out, "--no-plots"], out, read, 0)
+    _killed_runs(
+        tmp_path,
+        ["solve", "old.toml", "--out", out, "--no-plots"],
+        ["solve", "new.toml", "--out", out, "--no-plots"],
+        out,
+        read,
+        0,
+    )
 
 
 def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(tmp_path):
@@ -115,20 +127,76 @@ def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(tmp_path):
 
     def read(folder):
         sim = json.loads((folder / "simulation.json").read_text())
-        return tuple(sorted((s["name"], json.loads((folder / f"{s['name']}.json").read_text())["duration"])
-                            for s in sim["scenarios"]))
+        return tuple(
+            sorted(
+                (s["name"], json.loads((folder / f"{s['name']}.json").read_text())["duration"])
+                for s in sim["scenarios"]
+            )
+        )
 
-    _killed_runs(tmp_path, ["simulate", "old.toml", "--out", out, "--no-plots"],
-                 ["simulate", "new.toml", "--out", out, "--no-plots"], out, read, 1, sub="simulation")
+    _killed_runs(
+        tmp_path,
+        ["simulate", "old.toml", "--out", out, "--no-plots"],
+        ["simulate", "new.toml", "--out", out, "--no-plots"],
+        out,
+        read,
+        1,
+        sub="simulation",
+    )
 
 
 # -- fuzzing ---------------------------------------------------------------------------------------
 
-POOL = [float("nan"), float("inf"), -float("inf"), -1, 0, 1, 2**62, -(2**62), 1e300, -1e-300, 0.5, "", "abc",
-        "1e999 mm", "9**9**9 mm", "nan mm", "1 ns", "1e-300 N*m/deg", "100 N", "0 mm", "-5 mm", "15 deg",
-        "1/0 mm", "(((((mm", "2 N*m/deg", "1 kg", "1 s", "1 Hz", [], [1, 2], [float("nan")], ["1 mm", "x"],
-        {}, {"min": "1 mm"}, {"x": 1}, True, False, "x" * 300, "\n", "../../x", "/abs/path", "\u00e9\u00e8",
-        "1e+32 mm", "1 mm\n", "smooth", "stick_slip", "force_error", "max"]
+POOL = [
+    float("nan"),
+    float("inf"),
+    -float("inf"),
+    -1,
+    0,
+    1,
+    2**62,
+    -(2**62),
+    1e300,
+    -1e-300,
+    0.5,
+    "",
+    "abc",
+    "1e999 mm",
+    "9**9**9 mm",
+    "nan mm",
+    "1 ns",
+    "1e-300 N*m/deg",
+    "100 N",
+    "0 mm",
+    "-5 mm",
+    "15 deg",
+    "1/0 mm",
+    "(((((mm",
+    "2 N*m/deg",
+    "1 kg",
+    "1 s",
+    "1 Hz",
+    [],
+    [1, 2],
+    [float("nan")],
+    ["1 mm", "x"],
+    {},
+    {"min": "1 mm"},
+    {"x": 1},
+    True,
+    False,
+    "x" * 300,
+    "\n",
+    "../../x",
+    "/abs/path",
+    "\u00e9\u00e8",
+    "1e+32 mm",
+    "1 mm\n",
+    "smooth",
+    "stick_slip",
+    "force_error",
+    "max",
+]
 
 
 def _mutate(data: dict, rng: random.Random) -> dict:

@@ -56,8 +56,9 @@ def shipped(tmp_path_factory):
     out = {}
     for name in SHIPPED:
         assert main(["solve", str(PROBLEMS / f"{name}.toml"), "--out", str(tmp / name), "--quiet", "--no-plots"]) == 0
-        out[name] = export(tmp / name / "solution.json", formats=("xlsx", "csv"), out=tmp / name / "export",
-                           verify=False)
+        out[name] = export(
+            tmp / name / "solution.json", formats=("xlsx", "csv"), out=tmp / name / "export", verify=False
+        )
     return out
 
 
@@ -66,8 +67,12 @@ def hostile_export(tmp_path_factory):
     """The example problem with a hostile title and torsion-bar source, exported with a hostile catalogue,
     not written (each test calls its writer)."""
     tmp = tmp_path_factory.mktemp("hostile")
-    text = example_text(**{"problem.title": f"title = {json.dumps(TITLE)}",
-                           "torsion_bar.material": f'material = "liu2018"\nsource = {json.dumps(SOURCE)}'})
+    text = example_text(
+        **{
+            "problem.title": f"title = {json.dumps(TITLE)}",
+            "torsion_bar.material": f'material = "liu2018"\nsource = {json.dumps(SOURCE)}',
+        }
+    )
     problem = write_problem(tmp, text, "hostile.toml")
     result = export(problem, catalogue=_hostile_catalogue(tmp / "cat.csv"), verify=False, write=False)
     assert result.sheet["sheet"]["title"] == TITLE and result.sheet["torsion_bar"]["source"] == SOURCE
@@ -136,8 +141,13 @@ def test_hostile_text_is_neutralised_in_csv_and_numbers_stay_numbers(hostile):
     rows = list(csv.reader(io.StringIO(write_csv(hostile).decode())))
     cells = {r[0]: r for r in rows[1:]}
     sp = hostile["spring"]
-    for path, raw in (("sheet.title", TITLE), ("torsion_bar.source", SOURCE), ("spring.part", sp["part"]),
-                      ("spring.supplier", sp["supplier"]), ("problem.title", TITLE)):
+    for path, raw in (
+        ("sheet.title", TITLE),
+        ("torsion_bar.source", SOURCE),
+        ("spring.part", sp["part"]),
+        ("spring.supplier", sp["supplier"]),
+        ("problem.title", TITLE),
+    ):
         assert cells[path][1] == "'" + raw and cells[path][3] == "'" + raw, path
     negative = 0
     for path, value in flatten(hostile):
@@ -190,11 +200,15 @@ def test_hostile_text_in_the_pdf(hostile_export):
 
 
 # -- finding 9: catalogue tolerances --------------------------------------------------------------
-@pytest.mark.parametrize("attr, column, value, found", [
-    ("rate_tolerance", "rate_tolerance_percent", -0.10, "-10 %"),
-    ("rate_tolerance", "rate_tolerance_percent", 0.0, "0 %"),
-    ("free_length_tolerance", "free_length_tolerance_mm", -1.7e-3, "-1.7 mm"),
-    ("free_length_tolerance", "free_length_tolerance_mm", 0.0, "0 mm")])
+@pytest.mark.parametrize(
+    "attr, column, value, found",
+    [
+        ("rate_tolerance", "rate_tolerance_percent", -0.10, "-10 %"),
+        ("rate_tolerance", "rate_tolerance_percent", 0.0, "0 %"),
+        ("free_length_tolerance", "free_length_tolerance_mm", -1.7e-3, "-1.7 mm"),
+        ("free_length_tolerance", "free_length_tolerance_mm", 0.0, "0 mm"),
+    ],
+)
 def test_catalogue_tolerance_must_be_positive(attr, column, value, found):
     item = read_catalogue(CATALOGUE)[2]
     assert catalogue_spring(item, SPRING_WIRES[item.material]).rate_tolerance == pytest.approx(0.10)
@@ -226,4 +240,5 @@ def test_the_sheet_says_where_the_spring_tolerances_come_from(hostile, shipped, 
     spring = designed_spring(SPRING_WIRES["EN10270-1-SH"], 4.5e-3, 30.9e-3, 7.5, p.design.l0)
     assert tolerance_sources(p.tolerances, spring) == {
         "rate_tolerance_source": "problem file [tolerances] k",
-        "free_length_tolerance_source": "EN 15800 default (grade 3)"}
+        "free_length_tolerance_source": "EN 15800 default (grade 3)",
+    }

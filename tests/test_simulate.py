@@ -22,8 +22,9 @@ DEG = math.pi / 180
 
 
 def variant(problem, scenarios=(), **dyn):
-    return dataclasses.replace(problem, dynamics=dataclasses.replace(problem.dynamics, **dyn),
-                               scenarios=tuple(scenarios) or problem.scenarios)
+    return dataclasses.replace(
+        problem, dynamics=dataclasses.replace(problem.dynamics, **dyn), scenarios=tuple(scenarios) or problem.scenarios
+    )
 
 
 def scenario(kind, name="s", **kw):
@@ -66,8 +67,16 @@ def _energy(problem, r):
 
 @pytest.mark.parametrize("substeps", [1, 2])
 def test_energy_is_conserved_without_friction_and_control(example, substeps):
-    frictionless = variant(example, mu1=0.0, mu2=0.0, mu3=0.0, coulomb_input=0.0, coulomb_output=0.0,
-                           coulomb_relative=0.0, substeps=substeps)
+    frictionless = variant(
+        example,
+        mu1=0.0,
+        mu2=0.0,
+        mu3=0.0,
+        coulomb_input=0.0,
+        coulomb_output=0.0,
+        coulomb_relative=0.0,
+        substeps=substeps,
+    )
     sc = scenario("impulse", impulse=0.5, controller=False, duration=4.0, settle=0.0)
     r = run(frictionless, sc)
     e = _energy(frictionless, r)
@@ -84,8 +93,9 @@ def test_energy_is_conserved_without_friction_and_control(example, substeps):
 def test_small_sine_matches_the_linear_closed_loop(example, f, drive):
     """|F_err / v_end| of the nonlinear discrete loop within 5 % of S(jw) Gd(jw) / (R jw): the
     disturbance path with the yielding servo drive, G2 of Eq. 53-54 with the ideal one."""
-    linear = variant(example, coulomb_input=0.0, coulomb_output=0.0, coulomb_relative=0.0, sensor_noise=0.0,
-                     sensor_resolution=0.0)
+    linear = variant(
+        example, coulomb_input=0.0, coulomb_output=0.0, coulomb_relative=0.0, sensor_noise=0.0, sensor_resolution=0.0
+    )
     if drive == "ideal":
         linear = variant(linear, speed_loop_gain=None, mu2=0.05, motor_gain=2.0, J1=0.66565)
     a = 1e-3
@@ -199,24 +209,37 @@ def test_payload_reports_the_gravity_error(example):
 
 
 def test_excitation_grid_cells(example):
-    sc = dataclasses.replace(next(s for s in example.scenarios if s.kind == "excitation_grid"),
-                             frequencies=(0.5, 2.0), amplitudes=(3.5e-3, 17.3e-3), cycles=4, settle_cycles=2)
+    sc = dataclasses.replace(
+        next(s for s in example.scenarios if s.kind == "excitation_grid"),
+        frequencies=(0.5, 2.0),
+        amplitudes=(3.5e-3, 17.3e-3),
+        cycles=4,
+        settle_cycles=2,
+    )
     r = run(example, sc)
     assert len(r.grid) == 4
     assert all(c["force_error_max"] > 0 for c in r.grid)
-    small, big = (next(c for c in r.grid if c["frequency_hz"] == 2.0 and c["amplitude"] == a) for a in (3.5e-3, 17.3e-3))
+    small, big = (
+        next(c for c in r.grid if c["frequency_hz"] == 2.0 and c["amplitude"] == a) for a in (3.5e-3, 17.3e-3)
+    )
     assert big["force_error_max"] > small["force_error_max"]  # a larger excitation, a larger error (Fig. 27)
 
 
 def test_grid_phase_lag_and_amplitude_match_linear_theory(example):
     """Coulomb friction off, small amplitude: each cell's first harmonic of the force error against the
-    sling-end velocity equals Gd / (R s (1 + C Gc G1)), in gain (3 %: the discrete controller) and phase lag (1 deg, with the sign of Fig. 28)."""
+    sling-end velocity equals Gd / (R s (1 + C Gc G1)), in gain (3 %: the discrete controller) and phase
+    lag (1 deg, with the sign of Fig. 28)."""
     from synth.dynamics.controller import controller_tf
     from synth.frequency.transfer import disturbance_tf
 
-    sc = dataclasses.replace(next(s for s in example.scenarios if s.kind == "excitation_grid"),
-                             frequencies=(0.5, 1.0, 2.0, 4.0), amplitudes=(3.5e-3,), cycles=4, settle_cycles=2,
-                             coulomb=False)
+    sc = dataclasses.replace(
+        next(s for s in example.scenarios if s.kind == "excitation_grid"),
+        frequencies=(0.5, 1.0, 2.0, 4.0),
+        amplitudes=(3.5e-3,),
+        cycles=4,
+        settle_cycles=2,
+        coulomb=False,
+    )
     r = run(example, sc)
     d, dyn = example.design, example.dynamics
     loop = controller_tf(example.controller) * g1(d, dyn)
@@ -230,14 +253,35 @@ def test_grid_phase_lag_and_amplitude_match_linear_theory(example):
 
 
 def test_simulate_cli_json_and_files(tmp_path):
-    proc = run_cli("simulate", EXAMPLE, "--json", "--plots", "--scenario", "fixed_end", "--scenario", "self_recovery",
-                   "--out", tmp_path / "out", cwd=tmp_path)
+    proc = run_cli(
+        "simulate",
+        EXAMPLE,
+        "--json",
+        "--plots",
+        "--scenario",
+        "fixed_end",
+        "--scenario",
+        "self_recovery",
+        "--out",
+        tmp_path / "out",
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     obj = json.loads(proc.stdout)
     names = [s["name"] for s in obj["scenarios"]]
     assert names == ["fixed_end", "self_recovery"]
-    keys = {"name", "kind", "max_force_error", "rms_force_error", "steady_state_error", "peak_q",
-            "natural_frequency_hz", "damping_ratio", "analytic_natural_frequency_hz", "analytic_damping_ratio"}
+    keys = {
+        "name",
+        "kind",
+        "max_force_error",
+        "rms_force_error",
+        "steady_state_error",
+        "peak_q",
+        "natural_frequency_hz",
+        "damping_ratio",
+        "analytic_natural_frequency_hz",
+        "analytic_damping_ratio",
+    }
     for s in obj["scenarios"]:
         assert keys <= set(s)
     assert obj["scenarios"][0]["natural_frequency_hz"] is None and obj["scenarios"][1]["natural_frequency_hz"] > 0
@@ -247,21 +291,28 @@ def test_simulate_cli_json_and_files(tmp_path):
 
 def test_grid_csv_is_written(tmp_path, capsys):
     text = example_text() + ""
-    path = write_problem(tmp_path, text.replace('kind = "excitation_grid"',
-                                                'kind = "excitation_grid"\nfrequencies = [1.0, 2.0]\n'
-                                                'amplitudes = ["3.5 mm/s"]\ncycles = 3'))
+    path = write_problem(
+        tmp_path,
+        text.replace(
+            'kind = "excitation_grid"',
+            'kind = "excitation_grid"\nfrequencies = [1.0, 2.0]\namplitudes = ["3.5 mm/s"]\ncycles = 3',
+        ),
+    )
     assert main(["simulate", str(path), "--scenario", "excitation_grid", "--out", str(tmp_path / "o")]) == 0
     rows = (tmp_path / "o" / "simulation" / "excitation_grid.csv").read_text().strip().splitlines()
     assert rows[0].startswith("frequency_hz,amplitude,force_error_max,force_error_amplitude,phase_lag_deg")
     assert len(rows) == 3
 
 
-@pytest.mark.parametrize("edit,key", [
-    (('kind = "impulse"', 'kind = "impuls"'), "scenarios.self_recovery.kind"),
-    (('J2 = "200 kg*cm^2"', 'J2 = "200 mm"'), "dynamics.J2"),
-    (('motor_gain = 0.2615453', 'motor_gian = 0.2615453'), "dynamics.motor_gian"),
-    (('name = "sine_2hz"', 'name = "sine_1hz"'), "scenarios.sine_1hz.name"),
-])
+@pytest.mark.parametrize(
+    "edit,key",
+    [
+        (('kind = "impulse"', 'kind = "impuls"'), "scenarios.self_recovery.kind"),
+        (('J2 = "200 kg*cm^2"', 'J2 = "200 mm"'), "dynamics.J2"),
+        (("motor_gain = 0.2615453", "motor_gian = 0.2615453"), "dynamics.motor_gian"),
+        (('name = "sine_2hz"', 'name = "sine_1hz"'), "scenarios.sine_1hz.name"),
+    ],
+)
 def test_bad_dynamics_input_exits_2(tmp_path, capsys, edit, key):
     path = write_problem(tmp_path, example_text().replace(*edit))
     assert main(["simulate", str(path), "--out", str(tmp_path / "o")]) == 2
@@ -287,7 +338,7 @@ def test_controller_uses_this_or_the_previous_measurement(example, delay):
     states, meas, u = r.series["states"], r.series["measured"], r.series["command"]
     n_plant = 4
     for k in range(1, 50):
-        xc = states[n_plant:n_plant + A.shape[0], k - 1]
+        xc = states[n_plant : n_plant + A.shape[0], k - 1]
         used = states[-1, k - 1] if delay else meas[k]
         expected = float((C @ xc).item() + D.item() * (r.metrics["setpoint"] - used))
         assert u[k] == pytest.approx(expected, rel=1e-9, abs=1e-12)
@@ -307,8 +358,9 @@ def test_motion_csv_reproduces_the_analytic_sine(example, tmp_path):
 
 def test_step_of_the_end_settles(example):
     """A 2 mm step of the end: the loop returns to the drive's static error (as at the fixed end)."""
-    quiet = variant(example, coulomb_input=0.0, coulomb_output=0.0, coulomb_relative=0.0, sensor_noise=0.0,
-                    sensor_resolution=0.0)
+    quiet = variant(
+        example, coulomb_input=0.0, coulomb_output=0.0, coulomb_relative=0.0, sensor_noise=0.0, sensor_resolution=0.0
+    )
     r = run(quiet, scenario("step", amplitude=2e-3, rise_time=0.2, duration=12.0, settle=0.3))
     assert r.series["theta2"][-1] == pytest.approx(2e-3 / example.design.R, rel=1e-6)
     dyn, R, f_ref = quiet.dynamics, quiet.design.R, r.metrics["setpoint"]

@@ -127,8 +127,12 @@ def test_refinement_adds_samples_where_the_dense_check_fails():
 def test_multistart_is_deterministic_by_seed(paper):
     p = with_values(paper, "solver", multistart=4, seed=7)
     a, b = solve(p), solve(p)
-    np.testing.assert_allclose(np.array(list(a.design.to_dict().values()), float),
-                               np.array(list(b.design.to_dict().values()), float), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        np.array(list(a.design.to_dict().values()), float),
+        np.array(list(b.design.to_dict().values()), float),
+        rtol=0,
+        atol=1e-9,
+    )
     from synth.optimise.solve import start_points
 
     s1 = start_points(p, LSMProgram(p).variables)
@@ -142,13 +146,17 @@ def test_parametric_resolve_matches_a_fresh_solve(paper, paper_solution):
     warm = solve(tighter, program=program, warm=paper_solution.internals["raw"])
     cold = solve(tighter)
     assert warm.status == cold.status == "optimal"
-    assert warm.evaluation.metrics["max_force_error"] == pytest.approx(cold.evaluation.metrics["max_force_error"],
-                                                                       rel=1e-6)
+    assert warm.evaluation.metrics["max_force_error"] == pytest.approx(
+        cold.evaluation.metrics["max_force_error"], rel=1e-6
+    )
 
 
 def test_infeasible_short_torsion_bar_exits_3_and_names_the_conflict(tmp_path, capsys):
-    text = (PROBLEMS / "liu2018.toml").read_text().replace('torsion_bar_length_max = "400 mm"',
-                                                          'torsion_bar_length_max = "100 mm"')
+    text = (
+        (PROBLEMS / "liu2018.toml")
+        .read_text()
+        .replace('torsion_bar_length_max = "400 mm"', 'torsion_bar_length_max = "100 mm"')
+    )
     path = write_problem(tmp_path, text)
     code = main(["solve", str(path), "--json", "--no-suggestions", "--out", str(tmp_path / "out")])
     cap = capsys.readouterr()
@@ -178,11 +186,14 @@ def test_solve_cli_json_contract_and_solution_roundtrip(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["design"] == pytest.approx(obj["design"])
 
 
-@pytest.mark.parametrize("line,key", [
-    ('l_st = { min = "90 mm", max = "80 mm" }', "variables.l_st"),
-    ('l_st = { mni = "90 mm" }', "variables.l_st.mni"),
-    ('e = "100 N"', "variables.e"),
-])
+@pytest.mark.parametrize(
+    "line,key",
+    [
+        ('l_st = { min = "90 mm", max = "80 mm" }', "variables.l_st"),
+        ('l_st = { mni = "90 mm" }', "variables.l_st.mni"),
+        ('e = "100 N"', "variables.e"),
+    ],
+)
 def test_bad_variables_exit_2(tmp_path, capsys, line, key):
     text = (PROBLEMS / "liu2018.toml").read_text().replace('l0 = "100 mm"', f'l0 = "100 mm"\n{line}')
     assert main(["solve", str(write_problem(tmp_path, text)), "--out", str(tmp_path / "o")]) == 2

@@ -53,13 +53,20 @@ def _same_table(a, b):
 
 # -- the front ---------------------------------------------------------------------------------------
 
+
 def test_front_has_every_column_of_the_contract(front):
     from synth.requirements import DEFAULT
 
     names = DEFAULT.names
     cols = set(front.columns)
-    assert {"objective.spring_energy_max", "status", "max_force_error", "spring_energy_max", "iterations",
-            "solve_time_s"} <= cols
+    assert {
+        "objective.spring_energy_max",
+        "status",
+        "max_force_error",
+        "spring_energy_max",
+        "iterations",
+        "solve_time_s",
+    } <= cols
     assert {"T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor", "phi", "n_springs", "R"} <= cols
     assert {f"margin.{n}" for n in names} <= cols
     assert len(front) == 50 and (front["status"] == "optimal").all()
@@ -70,8 +77,9 @@ def test_every_front_point_passes_the_dense_recheck(front, paper):
     # the margins are the dense re-check's: re-evaluate a few points from their designs
     for i in (0, 17, 49):
         row = front.iloc[i]
-        ev = synth.evaluate(synth.pick(front.iloc[[i]], spring_energy_max=row["spring_energy_max"] * (1 + 1e-12),
-                                       problem=paper))
+        ev = synth.evaluate(
+            synth.pick(front.iloc[[i]], spring_energy_max=row["spring_energy_max"] * (1 + 1e-12), problem=paper)
+        )
         assert ev.passed, ev.report()
         assert ev.metrics["max_force_error"] == pytest.approx(row["max_force_error"], rel=1e-9)
         assert ev.check("stability").margin == pytest.approx(row["margin.stability"], rel=1e-6, abs=1e-9)
@@ -107,7 +115,9 @@ def test_front_ends_are_the_anchors(front, paper):
     # the warm-started points agree with a fresh solve at their cap
     row = f.iloc[30]
     assert row["warm_started"]
-    fresh = synth.solve(paper.with_values({"objective.spring_energy_max": f"{float(row['objective.spring_energy_max'])!r} J"}))
+    fresh = synth.solve(
+        paper.with_values({"objective.spring_energy_max": f"{float(row['objective.spring_energy_max'])!r} J"})
+    )
     assert fresh.evaluation.metrics["max_force_error"] == pytest.approx(row["max_force_error"], rel=1e-6)
 
 
@@ -190,9 +200,13 @@ def test_a_killed_sweep_resumes_without_recomputing(tmp_path, uninterrupted, cap
     _, whole = uninterrupted
     path = _kill_problem(tmp_path)
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "synth", "sweep", str(path), *KILLED, "--workers", workers,
-                             "--out", str(out), "--json"], cwd=tmp_path, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "synth", "sweep", str(path), *KILLED, "--workers", workers, "--out", str(out), "--json"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline:
         j = _journal(out)
@@ -233,11 +247,16 @@ def test_a_finished_sweep_rerun_solves_nothing(tmp_path, capsys):
 
 # -- Dask ----------------------------------------------------------------------------------------------
 
+
 def test_a_local_cluster_gives_the_same_table(paper):
     distributed = pytest.importorskip("distributed")
     local = synth.sweep(paper, front=8, chain=4, workers=2)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=50) as cluster, distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         remote = synth.sweep(paper, front=8, chain=4, client=client)
         by_address = synth.sweep(paper, vary={"e_max": "95mm,100mm"}, scheduler=cluster.scheduler_address)
     _same_table(remote, local)
@@ -246,10 +265,27 @@ def test_a_local_cluster_gives_the_same_table(paper):
 
 # -- the command line ----------------------------------------------------------------------------------
 
+
 def test_sweep_cli_json_contract_and_files(tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["sweep", str(PAPER), "--front", "6", "--vary", "torsion_bar_length_max=400mm,450mm",
-                 "--out", str(out), "--json", "--plots", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                str(PAPER),
+                "--front",
+                "6",
+                "--vary",
+                "torsion_bar_length_max=400mm,450mm",
+                "--out",
+                str(out),
+                "--json",
+                "--plots",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     obj = json.loads(capsys.readouterr().out)
     assert obj["rows"] == 12 and obj["table"] == str(out / "sweep" / "sweep.parquet")
     assert len(obj["pareto"]) == 12
@@ -265,8 +301,10 @@ def test_sweep_cli_json_contract_and_files(tmp_path, capsys):
         assert (out / "sweep" / name).stat().st_size > 0
     # the longer bar's front lies below the shorter's everywhere
     a, b = (df[df["envelope.torsion_bar_length_max"] == v].sort_values("spring_energy_max") for v in (0.4, 0.45))
-    assert np.all(np.interp(a["spring_energy_max"], b["spring_energy_max"], b["max_force_error"])
-                  < a["max_force_error"].to_numpy() + 1e-9)
+    assert np.all(
+        np.interp(a["spring_energy_max"], b["spring_energy_max"], b["max_force_error"])
+        < a["max_force_error"].to_numpy() + 1e-9
+    )
     # the table reads back with its problem, for pick
     table = synth.explore.read_table(out / "sweep")
     chosen = synth.pick(table[table["envelope.torsion_bar_length_max"] == 0.45], knee=True)
@@ -287,15 +325,18 @@ def test_sweep_section_of_the_file_is_used(tmp_path, capsys):
     assert np.all(np.diff(df.sort_values("requirements.min_stiffness")["max_force_error"]) > 0)
 
 
-@pytest.mark.parametrize("option,key", [
-    ("bogus=1:2:3", "--vary"),
-    ("spring_energy_max=20J:60J", "--vary"),
-    ("spring_energy_max=20J:60J:x", "--vary"),
-    ("torsion_bar_length_max=20J:60J:3", "--vary"),
-    ("count=6:10:4", "--vary"),
-    ("e_max=-1:1:3", "--vary"),
-    ("count", "--vary"),
-])
+@pytest.mark.parametrize(
+    "option,key",
+    [
+        ("bogus=1:2:3", "--vary"),
+        ("spring_energy_max=20J:60J", "--vary"),
+        ("spring_energy_max=20J:60J:x", "--vary"),
+        ("torsion_bar_length_max=20J:60J:3", "--vary"),
+        ("count=6:10:4", "--vary"),
+        ("e_max=-1:1:3", "--vary"),
+        ("count", "--vary"),
+    ],
+)
 def test_bad_vary_exits_2_with_one_line(tmp_path, capsys, option, key):
     assert main(["sweep", str(PAPER), "--vary", option, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
@@ -309,12 +350,15 @@ def test_nothing_to_sweep_exits_2(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "--front" in err
 
 
-@pytest.mark.parametrize("section,key", [
-    ('[sweep]\nfront = -1', "sweep.front"),
-    ('[sweep]\nfront_range = ["60 J", "5 J"]', "sweep.front_range"),
-    ('[sweep]\nvary = ["phi=0deg:30deg"]', "sweep.vary"),
-    ('[sweep]\nfornt = 3', "sweep.fornt"),
-])
+@pytest.mark.parametrize(
+    "section,key",
+    [
+        ("[sweep]\nfront = -1", "sweep.front"),
+        ('[sweep]\nfront_range = ["60 J", "5 J"]', "sweep.front_range"),
+        ('[sweep]\nvary = ["phi=0deg:30deg"]', "sweep.vary"),
+        ("[sweep]\nfornt = 3", "sweep.fornt"),
+    ],
+)
 def test_bad_sweep_section_exits_2(tmp_path, capsys, section, key):
     path = write_problem(tmp_path, PAPER.read_text() + "\n" + section + "\n")
     assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
@@ -329,6 +373,7 @@ def test_an_infeasible_grid_point_is_an_answer(paper):
 
 
 # -- the NLP -------------------------------------------------------------------------------------------
+
 
 def test_requirements_that_are_variables_are_bounds_not_rows(paper):
     from synth.optimise import LSMProgram
@@ -358,9 +403,11 @@ def test_compiled_and_interpreted_programs_agree(paper):
 
 
 def test_a_fresh_process_loads_the_compiled_program_without_building_it(tmp_path):
-    code = ("import time, synth; from synth.optimise import LSMProgram; p = synth.load(%r); "
-            "t = time.perf_counter(); prog = LSMProgram(p); "
-            "print(prog.library is not None, hasattr(prog, '_g'), time.perf_counter() - t)") % str(PAPER)
+    code = (
+        f"import time, synth; from synth.optimise import LSMProgram; p = synth.load({str(PAPER)!r}); "
+        "t = time.perf_counter(); prog = LSMProgram(p); "
+        "print(prog.library is not None, hasattr(prog, '_g'), time.perf_counter() - t)"
+    )
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)  # compiles once if need be
     proc = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     loaded, built, _seconds = proc.stdout.split()

@@ -80,6 +80,7 @@ def example():
 
 # -- (a) the command line only translates ---------------------------------------------------------
 
+
 def _synth_imports(tree) -> list[tuple[str, tuple, int]]:
     """(module, names, line) of every import of synth in the tree, module level and inside functions."""
     found = []
@@ -97,8 +98,13 @@ def test_the_command_line_imports_only_the_api_the_outputs_io_and_errors():
     tree = ast.parse(CLI.read_text())
     imports = _synth_imports(tree)
     assert any(m == "synth.api" for m, _, _ in imports)
-    inside = [n for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)
-              for n in ast.walk(f) if isinstance(n, (ast.Import, ast.ImportFrom))]
+    inside = [
+        n
+        for f in ast.walk(tree)
+        if isinstance(f, ast.FunctionDef)
+        for n in ast.walk(f)
+        if isinstance(n, (ast.Import, ast.ImportFrom))
+    ]
     assert inside, "the check must see the imports inside functions too"
     for module, names, line in imports:
         if module == "synth":  # the package itself: its version only (``from synth import __version__``)
@@ -107,8 +113,11 @@ def test_the_command_line_imports_only_the_api_the_outputs_io_and_errors():
             assert module in ALLOWED, f"synth/cli.py:{line} imports {module}"
     # no dynamic imports around the rule either
     calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)]
-    assert not [c for c in calls if getattr(c.func, "id", None) == "__import__"
-                or getattr(c.func, "attr", None) == "import_module"]
+    assert not [
+        c
+        for c in calls
+        if getattr(c.func, "id", None) == "__import__" or getattr(c.func, "attr", None) == "import_module"
+    ]
 
 
 def test_the_check_catches_a_planted_import():
@@ -157,11 +166,16 @@ def test_an_argument_error_is_shown_as_its_option():
     assert str(shown) == "p.toml: [dynamics]: expected a section (or --skip-simulation), found nothing"
     same = ProblemError("p.toml", "dynamics.J2", "a mass moment of inertia", "'200 mm'")
     assert on_command_line(same) is same
-    assert set(FLAGS.values()) <= {a for p in build_parser()._subparsers._group_actions[0].choices.values()
-                                   for act in p._actions for a in act.option_strings}
+    assert set(FLAGS.values()) <= {
+        a
+        for p in build_parser()._subparsers._group_actions[0].choices.values()
+        for act in p._actions
+        for a in act.option_strings
+    }
 
 
 # -- (b) the library refuses a bad argument itself, naming the argument ------------------------------
+
 
 def _refused(call) -> ProblemError:
     with pytest.raises(ProblemError) as err:
@@ -171,10 +185,17 @@ def _refused(call) -> ProblemError:
     return err.value
 
 
-@pytest.mark.parametrize("kwargs,key", [
-    ({"seed": -1}, "seed"), ({"seed": 2**32}, "seed"), ({"seed": True}, "seed"), ({"seed": 1.5}, "seed"),
-    ({"objective": "fastest"}, "objective"), ({"objective": ["grid"]}, "objective"),
-])
+@pytest.mark.parametrize(
+    "kwargs,key",
+    [
+        ({"seed": -1}, "seed"),
+        ({"seed": 2**32}, "seed"),
+        ({"seed": True}, "seed"),
+        ({"seed": 1.5}, "seed"),
+        ({"objective": "fastest"}, "objective"),
+        ({"objective": ["grid"]}, "objective"),
+    ],
+)
 def test_tune_refuses_bad_arguments_itself(example, kwargs, key):
     err = _refused(lambda: synth.tune(example, **kwargs))
     assert (err.file, err.key) == ("<python>", key)
@@ -206,8 +227,9 @@ def test_identify_names_the_data_file_and_refuses_data_of_another_kind(tmp_path)
     assert len(ident.poles) == 1
 
 
-@pytest.mark.parametrize("band", [(10, 1), (1, 1.5), (0.001, 1), (1, 2000), (math.nan, 5), (1, math.inf),
-                                  "10", (1, 2, 3), 5, ("a", "b")])
+@pytest.mark.parametrize(
+    "band", [(10, 1), (1, 1.5), (0.001, 1), (1, 2000), (math.nan, 5), (1, math.inf), "10", (1, 2, 3), 5, ("a", "b")]
+)
 def test_calibrate_refuses_a_bad_band_by_one_rule(example, band):
     err = _refused(lambda: synth.calibrate(example, band_hz=band))
     assert (err.file, err.key) == ("<python>", "band_hz")
@@ -231,11 +253,20 @@ def test_calibrate_refuses_what_it_cannot_fit_before_any_work():
     assert err.key == "[dynamics]"
 
 
-@pytest.mark.parametrize("kwargs,key", [
-    ({"vary": ["bogus=1:2:3"]}, "vary"), ({"vary": ["count=6:10:4"]}, "vary"), ({"vary": "count"}, "vary"),
-    ({"vary": 5}, "vary"), ({"front": 0}, "front"), ({"front": -1}, "front"), ({"front": 3, "workers": 0}, "workers"),
-    ({"front": 3, "chain": 0}, "chain"), ({"front": 3, "scheduler": 5}, "scheduler"),
-])
+@pytest.mark.parametrize(
+    "kwargs,key",
+    [
+        ({"vary": ["bogus=1:2:3"]}, "vary"),
+        ({"vary": ["count=6:10:4"]}, "vary"),
+        ({"vary": "count"}, "vary"),
+        ({"vary": 5}, "vary"),
+        ({"front": 0}, "front"),
+        ({"front": -1}, "front"),
+        ({"front": 3, "workers": 0}, "workers"),
+        ({"front": 3, "chain": 0}, "chain"),
+        ({"front": 3, "scheduler": 5}, "scheduler"),
+    ],
+)
 def test_sweep_refuses_bad_arguments_before_solving(kwargs, key, monkeypatch):
     import synth.explore
 
@@ -252,10 +283,17 @@ def test_a_sweep_point_names_the_vary_argument():
     assert (err.file, err.key) == ("<python>", "vary count=7") and "variables.phi" in str(err)
 
 
-@pytest.mark.parametrize("kwargs,key", [
-    ({"formats": ["docx"]}, "formats"), ({"formats": "md,docx"}, "formats"), ({"formats": []}, "formats"),
-    ({"material": "nope"}, "material"), ({"material": 5}, "material"), ({"verify": "yes"}, "verify"),
-])
+@pytest.mark.parametrize(
+    "kwargs,key",
+    [
+        ({"formats": ["docx"]}, "formats"),
+        ({"formats": "md,docx"}, "formats"),
+        ({"formats": []}, "formats"),
+        ({"material": "nope"}, "material"),
+        ({"material": 5}, "material"),
+        ({"verify": "yes"}, "verify"),
+    ],
+)
 def test_export_refuses_bad_arguments_itself(example, kwargs, key):
     err = _refused(lambda: synth.export(example, **kwargs))
     assert (err.file, err.key) == ("<python>", key)
@@ -281,18 +319,27 @@ def test_simulate_verify_and_evaluate_refuse_what_they_cannot_do(example):
     assert _refused(lambda: synth.evaluate(synth.load(tables(drop=("design",))))).key == "[design]"
 
 
-@pytest.mark.parametrize("kwargs,key", [
-    ({"cycles": 0}, "cycles/points/amplitude_deg"), ({"points": 1}, "cycles/points/amplitude_deg"),
-    ({"amplitude_deg": 11}, "cycles/points/amplitude_deg"), ({"amplitude_deg": math.nan}, "amplitude_deg"),
-    ({"fmin_hz": -1}, "fmin_hz"), ({"fmax_hz": math.inf}, "fmax_hz"), ({"fmin_hz": 2, "fmax_hz": 1}, "fmin_hz/fmax_hz"),
-    ({"fmin_hz": 0.001, "points": 1000, "cycles": 1000}, "fmin_hz/cycles/points"), ({"coulomb": "yes"}, "coulomb"),
-])
+@pytest.mark.parametrize(
+    "kwargs,key",
+    [
+        ({"cycles": 0}, "cycles/points/amplitude_deg"),
+        ({"points": 1}, "cycles/points/amplitude_deg"),
+        ({"amplitude_deg": 11}, "cycles/points/amplitude_deg"),
+        ({"amplitude_deg": math.nan}, "amplitude_deg"),
+        ({"fmin_hz": -1}, "fmin_hz"),
+        ({"fmax_hz": math.inf}, "fmax_hz"),
+        ({"fmin_hz": 2, "fmax_hz": 1}, "fmin_hz/fmax_hz"),
+        ({"fmin_hz": 0.001, "points": 1000, "cycles": 1000}, "fmin_hz/cycles/points"),
+        ({"coulomb": "yes"}, "coulomb"),
+    ],
+)
 def test_swept_sine_refuses_bad_arguments_itself(example, kwargs, key):
     err = _refused(lambda: api.swept_sine(example, **kwargs))
     assert (err.file, err.key) == ("<python>", key)
 
 
 # -- (c) the command line: the same bad input, exit 2, one line naming the option ---------------------
+
 
 def _cases(tmp):
     user = tmp / "user"
@@ -307,8 +354,10 @@ def _cases(tmp):
         (["calibrate", ex, "--band", "0.001", "1"], "<command line>: --band:"),
         (["calibrate", ex, "--band", "nan", "5"], "<command line>: --band:"),
         (["calibrate", str(write(tmp, tables(drop=("plant",)), "noplant.json"))], "(or --data CSV)"),
-        (["sweep", paper, "--front", "0"], "<command line>: --front: expected something to sweep: "
-                                           "--vary NAME=START:STOP:COUNT or --front N >= 1"),
+        (
+            ["sweep", paper, "--front", "0"],
+            "<command line>: --front: expected something to sweep: --vary NAME=START:STOP:COUNT or --front N >= 1",
+        ),
         (["sweep", paper, "--front", "3", "--workers", "0"], "<command line>: --workers:"),
         (["sweep", paper, "--vary", "bogus=1:2:3"], "<command line>: --vary:"),
         (["export", ex, "--format", "md,docx"], "<command line>: --format:"),
@@ -367,8 +416,9 @@ def _raised_messages():
             continue
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Raise) and node.exc is not None:
-                text = " ".join(n.value for n in ast.walk(node.exc)
-                                if isinstance(n, ast.Constant) and isinstance(n.value, str))
+                text = " ".join(
+                    n.value for n in ast.walk(node.exc) if isinstance(n, ast.Constant) and isinstance(n.value, str)
+                )
                 names = ({"<command line>"} if "<command line>" in text else set()) | set(FLAG.findall(text))
                 if names:
                     found.append((rel, node.lineno, names))
@@ -393,8 +443,13 @@ def test_the_scan_sees_a_planted_message(tmp_path):
 
 def test_the_errors_of_modules_below_the_api_name_the_argument(example, tmp_path, refusing_dask):
     """What the API passes on from modules below (io's folder checks, the Dask runner) names the argument."""
-    err = _refused(lambda: synth.export(example, out=tmp_path / "f.txt" / "x", formats=["json"]) if
-                   (tmp_path / "f.txt").write_text("a file") else None)
+    err = _refused(
+        lambda: (
+            synth.export(example, out=tmp_path / "f.txt" / "x", formats=["json"])
+            if (tmp_path / "f.txt").write_text("a file")
+            else None
+        )
+    )
     assert (err.file, err.key) == ("<python>", "out")
     err = _refused(lambda: synth.sweep(PAPER, front=3, scheduler="tcp://127.0.0.1:1"))
     assert (err.file, err.key) == ("<python>", "scheduler")

@@ -21,10 +21,14 @@ from tests.conftest import example_text, write_problem
 
 EQ60_NUM, EQ60_DEN = [4.031e5, 2.87e5], [1, 29.65, 6233, 4.372e4, 1912]
 #: The shipped file's [dynamics] put back to the catalogue estimates (the ideal drive of Eq. 53).
-ESTIMATES = {"dynamics.speed_loop_gain": None, "dynamics.motor_gain": "motor_gain = 2.0",
-             "dynamics.mu2": 'mu2 = "0.05 N*m*s/rad"', "dynamics.J1": 'J1 = "0.66565 kg*m^2"',
-             "dynamics.motor_time_constant": 'motor_time_constant = "12.8 ms"',
-             "dynamics.motor_damping": "motor_damping = 0.15"}
+ESTIMATES = {
+    "dynamics.speed_loop_gain": None,
+    "dynamics.motor_gain": "motor_gain = 2.0",
+    "dynamics.mu2": 'mu2 = "0.05 N*m*s/rad"',
+    "dynamics.J1": 'J1 = "0.66565 kg*m^2"',
+    "dynamics.motor_time_constant": 'motor_time_constant = "12.8 ms"',
+    "dynamics.motor_damping": "motor_damping = 0.15",
+}
 
 
 def test_the_shipped_file_passes_both_loops(example):
@@ -77,8 +81,12 @@ def _slow_plant(pole=0.02, target=-0.024):
 
 def test_a_slow_closed_loop_pole_fails_on_settling(tmp_path, capsys):
     num, den = _slow_plant()
-    text = example_text(**{"plant.numerator": f"numerator = {list(map(float, num))}",
-                           "plant.denominator": f"denominator = {list(map(float, den))}"})
+    text = example_text(
+        **{
+            "plant.numerator": f"numerator = {list(map(float, num))}",
+            "plant.denominator": f"denominator = {list(map(float, den))}",
+        }
+    )
     path = write_problem(tmp_path, text)
     assert main(["verify", str(path), "--skip-simulation", "--json", "--plots", "--out", str(tmp_path / "v")]) == 1
     out, err = capsys.readouterr()
@@ -92,8 +100,12 @@ def test_a_slow_closed_loop_pole_fails_on_settling(tmp_path, capsys):
 @pytest.fixture(scope="module")
 def small_grid(example):
     """The shipped example with a small excitation grid (two frequencies, the largest amplitude)."""
-    sc = tuple(dataclasses.replace(s, frequencies=(1.0, 2.0), amplitudes=(17.3e-3,), cycles=3, settle_cycles=2)
-               if s.kind == "excitation_grid" else s for s in example.scenarios)
+    sc = tuple(
+        dataclasses.replace(s, frequencies=(1.0, 2.0), amplitudes=(17.3e-3,), cycles=3, settle_cycles=2)
+        if s.kind == "excitation_grid"
+        else s
+        for s in example.scenarios
+    )
     return dataclasses.replace(example, scenarios=sc)
 
 
@@ -115,8 +127,10 @@ def test_tune_grid_lowers_the_worst_grid_error_at_the_required_margins(small_gri
 
 
 def test_tune_cli_grid_objective(tmp_path, capsys):
-    text = example_text().replace('kind = "excitation_grid"', 'kind = "excitation_grid"\nfrequencies = [2.0]\n'
-                                  'amplitudes = ["17.3 mm/s"]\ncycles = 2\nsettle_cycles = 1')
+    text = example_text().replace(
+        'kind = "excitation_grid"',
+        'kind = "excitation_grid"\nfrequencies = [2.0]\namplitudes = ["17.3 mm/s"]\ncycles = 2\nsettle_cycles = 1',
+    )
     path = write_problem(tmp_path, text)
     assert main(["tune", str(path), "--objective", "grid", "--json", "--out", str(tmp_path / "t")]) == 0
     obj = json.loads(capsys.readouterr().out)

@@ -19,7 +19,11 @@ def _overdamped(t: np.ndarray, x: np.ndarray) -> tuple[float, float]:
     i_peak = int(np.argmax(np.abs(y)))
     # the slow rate from the decay after the peak, the fast one from the rise to it
     after = y[i_peak:]
-    half = np.argmax(np.abs(after) < 0.5 * abs(after[0])) if np.any(np.abs(after) < 0.5 * abs(after[0])) else len(after) - 1
+    half = (
+        np.argmax(np.abs(after) < 0.5 * abs(after[0]))
+        if np.any(np.abs(after) < 0.5 * abs(after[0]))
+        else len(after) - 1
+    )
     a0 = math.log(2) / max(t[i_peak + half] - t[i_peak], t[1])
     b0 = max(10 * a0, 3.0 / max(t[i_peak], t[1]))
 
@@ -44,7 +48,7 @@ def damped_oscillation(t: np.ndarray, x: np.ndarray) -> tuple[float, float]:
     exponentials (xi >= 1).
     """
     raw = np.asarray(x, float)
-    x = raw - np.mean(raw[-max(3, len(raw) // 10):])
+    x = raw - np.mean(raw[-max(3, len(raw) // 10) :])
     crossings = t[1:][np.diff(np.signbit(x)) != 0]
     if len(crossings) < 3:
         try:
@@ -55,7 +59,7 @@ def damped_oscillation(t: np.ndarray, x: np.ndarray) -> tuple[float, float]:
     peaks = np.abs(x)
     a0 = peaks.max()
     k_half = max(1, int(round(math.pi / wd0 / (t[1] - t[0]))))
-    p1, p2 = np.max(peaks[:k_half * 2]), np.max(peaks[k_half * 2: k_half * 4]) if len(x) > 4 * k_half else a0 / 2
+    p1, p2 = np.max(peaks[: k_half * 2]), np.max(peaks[k_half * 2 : k_half * 4]) if len(x) > 4 * k_half else a0 / 2
     sigma0 = max(1e-6, math.log(max(p1, 1e-300) / max(p2, 1e-300)) * wd0 / (2 * math.pi))
 
     def model(tt, a, sigma, wd, ph, c):

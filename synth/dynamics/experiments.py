@@ -70,9 +70,19 @@ class Row:
         return 1 / FACTOR <= self.ratio <= FACTOR
 
     def to_json(self) -> dict:
-        return {"key": self.key, "experiment": self.experiment, "paper": self.paper, "fitted": self.fitted, "relation": self.relation,
-                "paper_value": self.paper_value, "simulated": self.simulated, "unit": self.unit,
-                "ratio": self.ratio, "within": self.within, "note": self.note}
+        return {
+            "key": self.key,
+            "experiment": self.experiment,
+            "paper": self.paper,
+            "fitted": self.fitted,
+            "relation": self.relation,
+            "paper_value": self.paper_value,
+            "simulated": self.simulated,
+            "unit": self.unit,
+            "ratio": self.ratio,
+            "within": self.within,
+            "note": self.note,
+        }
 
 
 @dataclass(frozen=True)
@@ -86,18 +96,33 @@ class Experiments:
     results: dict
 
     def to_json(self) -> dict:
-        return {"problem": self.problem.name, "rows": [r.to_json() for r in self.rows], "static": self.static,
-                "grid": list(self.grid)}
+        return {
+            "problem": self.problem.name,
+            "rows": [r.to_json() for r in self.rows],
+            "static": self.static,
+            "grid": list(self.grid),
+        }
 
     def table(self) -> str:
 
         def show(v):
             return "-" if v is None else f"{v:.3g}"
 
-        rows = [[r.experiment, r.paper, f"{show(r.simulated)} {r.unit}", show(r.ratio), "yes" if r.within else "NO",
-                 "fitted" if r.fitted else "predicted", r.note] for r in self.rows]
-        return table(["experiment", "paper", "simulated", "sim / paper", f"within {FACTOR:g}x", "calibration",
-                      "note"], rows)
+        rows = [
+            [
+                r.experiment,
+                r.paper,
+                f"{show(r.simulated)} {r.unit}",
+                show(r.ratio),
+                "yes" if r.within else "NO",
+                "fitted" if r.fitted else "predicted",
+                r.note,
+            ]
+            for r in self.rows
+        ]
+        return table(
+            ["experiment", "paper", "simulated", "sim / paper", f"within {FACTOR:g}x", "calibration", "note"], rows
+        )
 
 
 def static_test(problem: Problem, design, speed: float = math.radians(1.0), window: float | None = None) -> dict:
@@ -109,8 +134,14 @@ def static_test(problem: Problem, design, speed: float = math.radians(1.0), wind
     so the input is driven as a speed source (the ideal drive, unit gain) and the sling force shows the
     LSM's curve with its internal damping and friction: F = [T_LSM(q) + mu2 q' + f_rel] / R.
     """
-    dyn = replace(problem.dynamics, sensor_noise=0.0, sensor_resolution=0.0, speed_loop_gain=None, motor_gain=1.0,
-                  torque_limit=1e7)  # no limit that matters
+    dyn = replace(
+        problem.dynamics,
+        sensor_noise=0.0,
+        sensor_resolution=0.0,
+        speed_loop_gain=None,
+        motor_gain=1.0,
+        torque_limit=1e7,
+    )  # no limit that matters
     window = problem.requirements.control_window if window is None else window
     sim = Simulator(replace(problem, dynamics=dyn), design)
     plant = sim.plant("prescribed", True)
@@ -126,8 +157,14 @@ def static_test(problem: Problem, design, speed: float = math.radians(1.0), wind
     out = plant.simulate(plant.initial_state(params, 0.0, f_ref=f_ref), u, params)
     q, force = out["q"], out["force"]
     inside = np.abs(q) <= window * (1 + 1e-3)
-    return {"t": t, "q": q, "force": force, "window": window, "speed": speed,
-            "max_error": float(np.max(np.abs(force[inside] - f_ref))) if inside.any() else None}
+    return {
+        "t": t,
+        "q": q,
+        "force": force,
+        "window": window,
+        "speed": speed,
+        "max_error": float(np.max(np.abs(force[inside] - f_ref))) if inside.any() else None,
+    }
 
 
 def _lag_crossing(cells, amplitude) -> float | None:
@@ -135,7 +172,9 @@ def _lag_crossing(cells, amplitude) -> float | None:
     row = sorted((c for c in cells if c["amplitude"] == amplitude), key=lambda c: c["frequency_hz"])
     for a, b in zip(row, row[1:]):
         if a["phase_lag_deg"] < 180 <= b["phase_lag_deg"]:
-            return float(np.interp(180, [a["phase_lag_deg"], b["phase_lag_deg"]], [a["frequency_hz"], b["frequency_hz"]]))
+            return float(
+                np.interp(180, [a["phase_lag_deg"], b["phase_lag_deg"]], [a["frequency_hz"], b["frequency_hz"]])
+            )
     return None
 
 
@@ -161,8 +200,12 @@ def reproduce(problem: Problem, design=None, controller=None, fitted=()) -> Expe
     by_kind = {s.kind: s for s in reversed(problem.scenarios)}
     missing = [k for k in ("fixed_end", "excitation_grid", "payload") if k not in by_kind]
     if missing:
-        raise ProblemError(problem.path, "[[scenarios]]", "fixed_end, excitation_grid and payload scenarios",
-                           f"none of kind {', '.join(missing)}")
+        raise ProblemError(
+            problem.path,
+            "[[scenarios]]",
+            "fixed_end, excitation_grid and payload scenarios",
+            f"none of kind {', '.join(missing)}",
+        )
     check_budget(problem, [by_kind[k] for k in ("fixed_end", "excitation_grid", "payload")])
     sim = Simulator(problem, design, controller=controller)
     static = static_test(problem, design)
@@ -184,29 +227,82 @@ def reproduce(problem: Problem, design=None, controller=None, fitted=()) -> Expe
     big = cell(2.0, max(amps))
     m = fixed.metrics
     rows = [
-        Row("static", "static test, end fixed, open loop (Fig. 23)", "500 +- 3 N in the working area", "=", 3.0,
-            static["max_error"], "N", f"largest |F - F_ref| for |q| <= {math.degrees(static['window']):.3g} deg at "
-            f"{math.degrees(static['speed']):.3g} deg/s"),
-        Row("steady_state", "steady state, end fixed, closed loop (Fig. 24)", "0.5 N", "=", 0.5, m["steady_state_error"], "N",
+        Row(
+            "static",
+            "static test, end fixed, open loop (Fig. 23)",
+            "500 +- 3 N in the working area",
+            "=",
+            3.0,
+            static["max_error"],
+            "N",
+            f"largest |F - F_ref| for |q| <= {math.degrees(static['window']):.3g} deg at "
+            f"{math.degrees(static['speed']):.3g} deg/s",
+        ),
+        Row(
+            "steady_state",
+            "steady state, end fixed, closed loop (Fig. 24)",
+            "0.5 N",
+            "=",
+            0.5,
+            m["steady_state_error"],
+            "N",
             "mean |F - F_ref| over the last 20 %; ripple (peak-to-peak) "
-            f"{np.ptp(fixed.series['force'][fixed.t >= fixed.t[-1] * 0.8]):.3g} N"),
+            f"{np.ptp(fixed.series['force'][fixed.t >= fixed.t[-1] * 0.8]):.3g} N",
+        ),
         Row("sine_1hz_bound", "sine, 1 Hz, worst amplitude (Fig. 27)", "< 10 N at 1 Hz", "<", 10.0, worst(1.0), "N"),
-        Row("sine_2hz", f"sine, 2 Hz, {max(amps) * 1e3:.3g} mm/s (Fig. 27)", "20 N at 2 Hz and 17 mm/s", "=", 20.0,
-            None if big is None else big["force_error_max"], "N",
-            "" if big is None or big["within_limits"] else "the drive reaches its torque limit"),
+        Row(
+            "sine_2hz",
+            f"sine, 2 Hz, {max(amps) * 1e3:.3g} mm/s (Fig. 27)",
+            "20 N at 2 Hz and 17 mm/s",
+            "=",
+            20.0,
+            None if big is None else big["force_error_max"],
+            "N",
+            "" if big is None or big["within_limits"] else "the drive reaches its torque limit",
+        ),
         Row("sine_5hz_bound", "sine, 5 Hz, worst amplitude (Fig. 27)", "< 20 N at 5 Hz", "<", 20.0, worst(5.0), "N"),
-        Row("worst_cell", "sine, frequency of the worst cell (Fig. 27)", "2 Hz (at 17 mm/s)", "=", 2.0, top["frequency_hz"], "Hz",
-            f"worst {top['force_error_max']:.3g} N at {top['amplitude'] * 1e3:.3g} mm/s"),
-        Row("phase_lag", f"phase lag passes 180 deg, {min(amps) * 1e3:.3g} mm/s (Fig. 28)", "beyond about 3 Hz", "=", 3.0,
-            _lag_crossing(cells, min(amps)), "Hz",
-            "lag at the highest frequency " + ", ".join(
-                f"{c['phase_lag_deg']:.0f} deg" for c in cells if c["frequency_hz"] == max(freqs)
-                and c["amplitude"] == min(amps))),
-        Row("payload", "payload mode: walking payload, 1 Hz", "< 10 N at 1 Hz (walking, section 6.3)", "<", 10.0,
-            payload.metrics["max_force_error"], "N",
+        Row(
+            "worst_cell",
+            "sine, frequency of the worst cell (Fig. 27)",
+            "2 Hz (at 17 mm/s)",
+            "=",
+            2.0,
+            top["frequency_hz"],
+            "Hz",
+            f"worst {top['force_error_max']:.3g} N at {top['amplitude'] * 1e3:.3g} mm/s",
+        ),
+        Row(
+            "phase_lag",
+            f"phase lag passes 180 deg, {min(amps) * 1e3:.3g} mm/s (Fig. 28)",
+            "beyond about 3 Hz",
+            "=",
+            3.0,
+            _lag_crossing(cells, min(amps)),
+            "Hz",
+            "lag at the highest frequency "
+            + ", ".join(
+                f"{c['phase_lag_deg']:.0f} deg"
+                for c in cells
+                if c["frequency_hz"] == max(freqs) and c["amplitude"] == min(amps)
+            ),
+        ),
+        Row(
+            "payload",
+            "payload mode: walking payload, 1 Hz",
+            "< 10 N at 1 Hz (walking, section 6.3)",
+            "<",
+            10.0,
+            payload.metrics["max_force_error"],
+            "N",
             f"{by_kind['payload'].mass:g} kg at {by_kind['payload'].gravity_target:.3g} m/s^2, push "
-            f"{by_kind['payload'].external_force:g} N; gravity error {payload.metrics['gravity_error_max']:.3g} m/s^2"),
+            f"{by_kind['payload'].external_force:g} N; gravity error {payload.metrics['gravity_error_max']:.3g} m/s^2",
+        ),
     ]
     rows = [replace(r, fitted=r.key in fitted) for r in rows]
-    return Experiments(problem, tuple(rows), {k: v for k, v in static.items() if k in ("window", "speed", "max_error")},
-                       cells, {"fixed_end": fixed, "excitation_grid": grid_r, "payload": payload, "static": static})
+    return Experiments(
+        problem,
+        tuple(rows),
+        {k: v for k, v in static.items() if k in ("window", "speed", "max_error")},
+        cells,
+        {"fixed_end": fixed, "excitation_grid": grid_r, "payload": payload, "static": static},
+    )

@@ -65,11 +65,39 @@ N_INPUTS = 9
 #: Per-step outputs of the simulation, in order.
 OUTPUTS = ("force", "lsm_force", "q", "omega1", "motor_torque", "command", "theta2", "omega2", "measured")
 #: The parameter vector of the compiled step, in order (SI).
-PARAMS = ("mass", "enabled", "ground_stiffness", "ground_damping", "q_st", "brake",
-          "J1", "J2", "mu1", "mu2", "mu3", "coulomb_input", "coulomb_relative", "coulomb_output",
-          "friction_velocity", "motor_gain", "motor_time_constant", "motor_damping", "speed_loop_gain",
-          "speed_limit", "torque_limit", "sensor_resolution",
-          "ctrl_A11", "ctrl_A12", "ctrl_A21", "ctrl_A22", "ctrl_B1", "ctrl_B2", "ctrl_C1", "ctrl_C2", "ctrl_D")
+PARAMS = (
+    "mass",
+    "enabled",
+    "ground_stiffness",
+    "ground_damping",
+    "q_st",
+    "brake",
+    "J1",
+    "J2",
+    "mu1",
+    "mu2",
+    "mu3",
+    "coulomb_input",
+    "coulomb_relative",
+    "coulomb_output",
+    "friction_velocity",
+    "motor_gain",
+    "motor_time_constant",
+    "motor_damping",
+    "speed_loop_gain",
+    "speed_limit",
+    "torque_limit",
+    "sensor_resolution",
+    "ctrl_A11",
+    "ctrl_A12",
+    "ctrl_A21",
+    "ctrl_A22",
+    "ctrl_B1",
+    "ctrl_B2",
+    "ctrl_C1",
+    "ctrl_C2",
+    "ctrl_D",
+)
 #: States of the discrete controller C(s) Gc(s) (Eq. 61-62 make it second order).
 N_CTRL = 2
 
@@ -104,23 +132,52 @@ class Structure:
     servo_period: float
 
     @classmethod
-    def of(cls, dyn: Dynamics, mode: str, coulomb: bool = True) -> "Structure":
+    def of(cls, dyn: Dynamics, mode: str, coulomb: bool = True) -> Structure:
         has_coulomb = bool(coulomb and (dyn.coulomb_input or dyn.coulomb_output or dyn.coulomb_relative))
-        return cls(mode, has_coulomb, dyn.friction_model, "ideal" if dyn.speed_loop_gain is None else "servo",
-                   bool(dyn.delay), dyn.sensor_resolution > 0, int(dyn.substeps), float(dyn.servo_period))
+        return cls(
+            mode,
+            has_coulomb,
+            dyn.friction_model,
+            "ideal" if dyn.speed_loop_gain is None else "servo",
+            bool(dyn.delay),
+            dyn.sensor_resolution > 0,
+            int(dyn.substeps),
+            float(dyn.servo_period),
+        )
 
 
-def parameters(dyn: Dynamics, ctrl: ControllerSpec, q_st: float, mass: float = 0.0, enabled: bool = True,
-               ground_stiffness: float = 0.0, ground_damping: float = 0.0, brake: bool = False) -> np.ndarray:
+def parameters(
+    dyn: Dynamics,
+    ctrl: ControllerSpec,
+    q_st: float,
+    mass: float = 0.0,
+    enabled: bool = True,
+    ground_stiffness: float = 0.0,
+    ground_damping: float = 0.0,
+    brake: bool = False,
+) -> np.ndarray:
     """The parameter vector (``PARAMS`` order) of one run."""
     A, B, C, D = discrete_controller(ctrl, dyn.servo_period)
     if A.shape != (N_CTRL, N_CTRL):
         raise ValueError(f"the controller has {A.shape[0]} states, the compiled step {N_CTRL}")
-    values = {"mass": mass, "enabled": 1.0 if enabled else 0.0, "ground_stiffness": ground_stiffness,
-              "ground_damping": ground_damping, "q_st": q_st, "brake": 1.0 if brake else 0.0,
-              "speed_loop_gain": dyn.speed_loop_gain or 0.0,
-              "ctrl_A11": A[0, 0], "ctrl_A12": A[0, 1], "ctrl_A21": A[1, 0], "ctrl_A22": A[1, 1],
-              "ctrl_B1": B[0, 0], "ctrl_B2": B[1, 0], "ctrl_C1": C[0, 0], "ctrl_C2": C[0, 1], "ctrl_D": D[0, 0]}
+    values = {
+        "mass": mass,
+        "enabled": 1.0 if enabled else 0.0,
+        "ground_stiffness": ground_stiffness,
+        "ground_damping": ground_damping,
+        "q_st": q_st,
+        "brake": 1.0 if brake else 0.0,
+        "speed_loop_gain": dyn.speed_loop_gain or 0.0,
+        "ctrl_A11": A[0, 0],
+        "ctrl_A12": A[0, 1],
+        "ctrl_A21": A[1, 0],
+        "ctrl_A22": A[1, 1],
+        "ctrl_B1": B[0, 0],
+        "ctrl_B2": B[1, 0],
+        "ctrl_C1": C[0, 0],
+        "ctrl_C2": C[0, 1],
+        "ctrl_D": D[0, 0],
+    }
     for name in PARAMS:
         if name not in values:
             values[name] = getattr(dyn, name)
@@ -245,7 +302,7 @@ class Plant:
         p = {name: Pv[i] for i, name in enumerate(PARAMS)}
         self.design = self.design.replace(q_st=p["q_st"])
         xp = X[: self.n_plant]
-        xc = X[self.n_plant: self.n_plant + self.n_ctrl]
+        xc = X[self.n_plant : self.n_plant + self.n_ctrl]
         prev_meas = X[-1]
         th2a, w2a, a2a, th2b, w2b, f_app, f_ref, noise, u_ext = (U[i] for i in range(N_INPUTS))
 
@@ -335,18 +392,19 @@ class Plant:
         states = np.empty((self.n_state, n_chunks * c))
         ys = np.empty((len(OUTPUTS), n_chunks * c))
         for k in range(n_chunks):
-            u_view[:] = padded[:, k * c:(k + 1) * c]
+            u_view[:] = padded[:, k * c : (k + 1) * c]
             run()
-            states[:, k * c:(k + 1) * c] = xs_view
-            ys[:, k * c:(k + 1) * c] = ys_view
+            states[:, k * c : (k + 1) * c] = xs_view
+            ys[:, k * c : (k + 1) * c] = ys_view
             x_buf[:] = xs_view[:, -1]
         ys = ys[:, :n]
         out = {name: ys[i].copy() for i, name in enumerate(OUTPUTS)}
         out["states"] = states[:, :n]
         return out
 
-    def initial_state(self, params: np.ndarray, q0: float = 0.0, theta2: float = 0.0, omega2: float = 0.0,
-                      f_ref: float = 0.0) -> np.ndarray:
+    def initial_state(
+        self, params: np.ndarray, q0: float = 0.0, theta2: float = 0.0, omega2: float = 0.0, f_ref: float = 0.0
+    ) -> np.ndarray:
         """Rest at LSM angle q0 (theta1 = theta2 + q0), the loop in equilibrium there.
 
         With the servo drive the drive already holds the LSM torque T(q0): its reference is
@@ -370,7 +428,7 @@ class Plant:
                 C = np.array([p["ctrl_C1"], p["ctrl_C2"]])
                 xs_per_e = np.linalg.solve(np.eye(N_CTRL) - A, B)  # steady controller state per unit error
                 e0 = w0 / p["motor_gain"] / (C @ xs_per_e + p["ctrl_D"])
-                x[self.n_plant: self.n_plant + N_CTRL] = xs_per_e * e0
+                x[self.n_plant : self.n_plant + N_CTRL] = xs_per_e * e0
                 x[-1] = f_ref - e0
         return x
 

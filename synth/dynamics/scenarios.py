@@ -11,7 +11,8 @@ run's set-up and analysis (every cell of an excitation grid is a run), :data:`SE
 for its files and figure and :data:`SECONDS_PER_TRACE_ROW` for each row of its trace CSV (the time
 series of its last run, at most :data:`TRACE_ROWS` rows). The constants are this project's test
 machine (2 cores, shared) rounded up: 900 grid cells at 40-50 Hz are estimated at 4 s and took 3.3 s,
-100 at 0.5-5 Hz at 3 s and took 2.5 s (simulation and files, without figures). A problem whose scenarios are estimated above ``MAX_SIMULATION_SECONDS`` (10 min), holds more
+100 at 0.5-5 Hz at 3 s and took 2.5 s (simulation and files, without figures). A problem whose
+scenarios are estimated above ``MAX_SIMULATION_SECONDS`` (10 min), holds more
 than ``MAX_SCENARIOS`` scenarios or a grid of more than ``MAX_GRID_CELLS`` cells is refused before
 anything runs (:func:`synth.dynamics.simulate.simulate` checks first).
 """
@@ -75,8 +76,7 @@ def end_motion(sc: Scenario, t: np.ndarray, amplitude=None, frequency=None):
 
 def read_motion(path) -> CubicSpline:
     """Read a CSV of time (s) and position (m): an optional header row, then two numeric columns."""
-    from scipy.interpolate import CubicSpline  # lazy: scipy only when this runs (start-up time)
-
+    from scipy.interpolate import CubicSpline  # lazy: scipy (start-up time)
 
     _, data = read_numeric_csv(path, min_columns=2, min_rows=4)
     if np.any(np.diff(data[:, 0]) <= 0):

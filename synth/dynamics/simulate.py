@@ -24,8 +24,18 @@ DEFAULT_SCENARIOS = (  # the rest of each by its kind (synth.problem.schema.scen
     Scenario("sine_1hz", "sine_velocity", frequency=1.0),
 )
 
-JSON_KEYS = ("name", "kind", "max_force_error", "rms_force_error", "steady_state_error", "peak_q",
-             "natural_frequency_hz", "damping_ratio", "analytic_natural_frequency_hz", "analytic_damping_ratio")
+JSON_KEYS = (
+    "name",
+    "kind",
+    "max_force_error",
+    "rms_force_error",
+    "steady_state_error",
+    "peak_q",
+    "natural_frequency_hz",
+    "damping_ratio",
+    "analytic_natural_frequency_hz",
+    "analytic_damping_ratio",
+)
 
 
 @dataclass(frozen=True, repr=False)
@@ -51,19 +61,21 @@ class ScenarioResult:
     def __repr__(self) -> str:
         m = self.metrics
         state = "within limits" if m.get("within_limits", True) else "LIMIT"
-        return (f"<ScenarioResult {self.scenario.name} ({self.scenario.kind}): {state}; max |F - F_ref| "
-                f"{m['max_force_error']:.4g} N, peak q {math.degrees(m['peak_q']):.3g} deg>")
+        return (
+            f"<ScenarioResult {self.scenario.name} ({self.scenario.kind}): {state}; max |F - F_ref| "
+            f"{m['max_force_error']:.4g} N, peak q {math.degrees(m['peak_q']):.3g} deg>"
+        )
 
     def to_pandas(self):
         """The time series as a DataFrame indexed by time (s), SI columns (N, rad, rad/s, N*m)."""
-        import pandas as pd  # lazy: pandas only when this runs (start-up time)
+        import pandas as pd  # lazy: pandas (start-up time)
 
         columns = {k: np.asarray(v) for k, v in self.series.items() if np.ndim(v) == 1}
         return pd.DataFrame(columns, index=pd.Index(self.t, name="t"))
 
     def plot(self, problem):
         """The scenario's figure (force, angle, input speed; or the grid's error and phase lag)."""
-        from synth.plots import (  # lazy: matplotlib only when this runs (start-up time)
+        from synth.plots import (  # lazy: matplotlib (start-up time)
             excitation_grid_figure,
             scenario_figure,
         )
@@ -88,8 +100,12 @@ class Simulation:
     results: tuple
 
     def to_json(self) -> dict:
-        return {"problem": self.problem.name, "design": self.design.to_dict(),
-                "scenarios": [r.to_json() for r in self.results], "passed": self.passed}
+        return {
+            "problem": self.problem.name,
+            "design": self.design.to_dict(),
+            "scenarios": [r.to_json() for r in self.results],
+            "passed": self.passed,
+        }
 
     @property
     def passed(self) -> bool:
@@ -97,13 +113,17 @@ class Simulation:
 
     def __repr__(self) -> str:
         worst = max(self.results, key=lambda r: r.metrics["max_force_error"], default=None)
-        tail = f"; worst max |F - F_ref| {worst.metrics['max_force_error']:.4g} N ({worst.scenario.name})" if worst else ""
-        return (f"<Simulation {self.problem.name}: {'within limits' if self.passed else 'LIMIT reached'}; "
-                f"{len(self.results)} scenarios{tail}>")
+        tail = (
+            f"; worst max |F - F_ref| {worst.metrics['max_force_error']:.4g} N ({worst.scenario.name})" if worst else ""
+        )
+        return (
+            f"<Simulation {self.problem.name}: {'within limits' if self.passed else 'LIMIT reached'}; "
+            f"{len(self.results)} scenarios{tail}>"
+        )
 
     def to_pandas(self):
         """Every scenario's time series in one long DataFrame: columns scenario, t and the series (SI)."""
-        import pandas as pd  # lazy: pandas only when this runs (start-up time)
+        import pandas as pd  # lazy: pandas (start-up time)
 
         frames = [r.to_pandas().reset_index().assign(scenario=r.scenario.name) for r in self.results]
         return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
@@ -117,26 +137,57 @@ class Simulation:
         rows = []
         for r in self.results:
             m = r.metrics
-            rows.append([r.scenario.name, r.scenario.kind, fmt(m["max_force_error"], "N"),
-                         fmt(m["rms_force_error"], "N"), fmt(m["steady_state_error"], "N"),
-                         fmt(m["peak_q"], "rad"), fmt(m["peak_motor_speed"], "rad/s") if m.get("peak_motor_speed")
-                         is not None else "-",
-                         "-" if m["natural_frequency_hz"] is None else
-                         f"{m['natural_frequency_hz']:.4g} / {m['analytic_natural_frequency_hz']:.4g} Hz",
-                         "-" if m["damping_ratio"] is None else
-                         f"{m['damping_ratio']:.4g} / {m['analytic_damping_ratio']:.4g}",
-                         "ok" if m.get("within_limits", True) else "LIMIT"])
-        lines = [f"synth simulate: {self.problem.name}",
-                 "units: forces N, angles deg, speeds rad/s at the LSM input; after each scenario's transient", "",
-                 table(["scenario", "kind", "max |F-F_ref|", "RMS", "steady state", "peak |q|", "peak speed",
-                        "f_n sim / analytic", "xi sim / analytic", "limits"], rows)]
+            rows.append(
+                [
+                    r.scenario.name,
+                    r.scenario.kind,
+                    fmt(m["max_force_error"], "N"),
+                    fmt(m["rms_force_error"], "N"),
+                    fmt(m["steady_state_error"], "N"),
+                    fmt(m["peak_q"], "rad"),
+                    fmt(m["peak_motor_speed"], "rad/s") if m.get("peak_motor_speed") is not None else "-",
+                    "-"
+                    if m["natural_frequency_hz"] is None
+                    else f"{m['natural_frequency_hz']:.4g} / {m['analytic_natural_frequency_hz']:.4g} Hz",
+                    "-"
+                    if m["damping_ratio"] is None
+                    else f"{m['damping_ratio']:.4g} / {m['analytic_damping_ratio']:.4g}",
+                    "ok" if m.get("within_limits", True) else "LIMIT",
+                ]
+            )
+        lines = [
+            f"synth simulate: {self.problem.name}",
+            "units: forces N, angles deg, speeds rad/s at the LSM input; after each scenario's transient",
+            "",
+            table(
+                [
+                    "scenario",
+                    "kind",
+                    "max |F-F_ref|",
+                    "RMS",
+                    "steady state",
+                    "peak |q|",
+                    "peak speed",
+                    "f_n sim / analytic",
+                    "xi sim / analytic",
+                    "limits",
+                ],
+                rows,
+            ),
+        ]
         for r in self.results:
             notes = r.metrics.get("notes")
             if notes:
                 lines.append(f"{r.scenario.name}: {notes}")
         bad = [r.scenario.name for r in self.results if not r.metrics.get("within_limits", True)]
-        lines.append("Result: " + ("every scenario within the control window and the drive's limits" if not bad else
-                                   "LIMIT reached in " + ", ".join(bad) + " (see the notes above)"))
+        lines.append(
+            "Result: "
+            + (
+                "every scenario within the control window and the drive's limits"
+                if not bad
+                else "LIMIT reached in " + ", ".join(bad) + " (see the notes above)"
+            )
+        )
         return "\n".join(lines)
 
 
@@ -166,9 +217,12 @@ class Simulator:
             rate = dyn.speed_loop_gain / dyn.J1  # the speed loop's pole, 1/s: RK4 needs rate * h well below 2.8
             if rate * h > 1.0:
                 need = int(np.ceil(rate * dyn.servo_period))
-                raise ProblemError(problem.path, "dynamics.substeps",
-                                   f"at least {need} substeps for speed_loop_gain / J1 = {rate:.4g} 1/s",
-                                   str(dyn.substeps))
+                raise ProblemError(
+                    problem.path,
+                    "dynamics.substeps",
+                    f"at least {need} substeps for speed_loop_gain / J1 = {rate:.4g} 1/s",
+                    str(dyn.substeps),
+                )
         self.problem, self.design = problem, design
         self.controller = controller or problem.controller
         self._memo: dict = {}  # parameter vectors and initial states: the same for every cell of a grid
@@ -253,12 +307,18 @@ class Simulator:
             "rms_force_error": float(np.sqrt(np.mean(err[after] ** 2))),
             "steady_state_error": float(np.mean(np.abs(err[tail]))),
             "peak_q": peak_q,
-            "natural_frequency_hz": None, "damping_ratio": None,
-            "analytic_natural_frequency_hz": None, "analytic_damping_ratio": None,
+            "natural_frequency_hz": None,
+            "damping_ratio": None,
+            "analytic_natural_frequency_hz": None,
+            "analytic_damping_ratio": None,
             "control_window": req.control_window,
-            "peak_motor_speed": speed, "speed_limit": dyn.speed_limit,
-            "peak_motor_torque": torque, "torque_limit": dyn.torque_limit,
-            "setpoint": f_ref, "duration": float(t[-1] + dyn.servo_period), "settle": settle,
+            "peak_motor_speed": speed,
+            "speed_limit": dyn.speed_limit,
+            "peak_motor_torque": torque,
+            "torque_limit": dyn.torque_limit,
+            "setpoint": f_ref,
+            "duration": float(t[-1] + dyn.servo_period),
+            "settle": settle,
             "coulomb_friction": bool(sc.coulomb and (dyn.coulomb_input or dyn.coulomb_output or dyn.coulomb_relative)),
             "controller": bool(sc.controller and self.controller.enabled),
             "finite": bool(np.all(np.isfinite(force))),
@@ -272,8 +332,9 @@ class Simulator:
             notes.append("the drive reached its torque limit")
         if not m["finite"]:
             notes.append("the response diverged")
-        m["within_limits"] = m["finite"] and peak_q <= req.control_window and speed < dyn.speed_limit \
-            and torque < dyn.torque_limit
+        m["within_limits"] = (
+            m["finite"] and peak_q <= req.control_window and speed < dyn.speed_limit and torque < dyn.torque_limit
+        )
         if sc.kind == "impulse":
             wn, xi = analytic_recovery(self.design, self.problem)
             m["analytic_natural_frequency_hz"], m["analytic_damping_ratio"] = wn / (2 * math.pi), xi
@@ -308,15 +369,22 @@ class Simulator:
         v = scn.end_motion(sc, t, a, f)[1]
         e1, v1 = first_harmonic(t[after], err[after], f), first_harmonic(t[after], v[after], f)
         lag = (math.degrees(np.angle(v1) - np.angle(e1))) % 360.0
-        out = {"frequency_hz": f, "amplitude": a, "force_error_max": r.metrics["max_force_error"],
-               "force_error_amplitude": float(abs(e1)), "phase_lag_deg": float(lag),
-               "peak_q": r.metrics["peak_q"], "within_limits": r.metrics["within_limits"]}
+        out = {
+            "frequency_hz": f,
+            "amplitude": a,
+            "force_error_max": r.metrics["max_force_error"],
+            "force_error_amplitude": float(abs(e1)),
+            "phase_lag_deg": float(lag),
+            "peak_q": r.metrics["peak_q"],
+            "within_limits": r.metrics["within_limits"],
+        }
         return (out, r) if result else out
 
     def _cell_run(self, sc: Scenario, frequency: float, amplitude: float) -> ScenarioResult:
         f = frequency
-        return self._run(replace(sc, kind="excitation_grid"), amplitude, f, (sc.settle_cycles + sc.cycles) / f,
-                         sc.settle_cycles / f)
+        return self._run(
+            replace(sc, kind="excitation_grid"), amplitude, f, (sc.settle_cycles + sc.cycles) / f, sc.settle_cycles / f
+        )
 
     def cell_error(self, sc: Scenario, frequency: float, amplitude: float) -> dict:
         """A cell's force_error_max alone (the same run and number as :meth:`cell`, without the harmonic
@@ -324,8 +392,11 @@ class Simulator:
         (the largest change of tau between two servo periods). For fits that simulate many cells."""
         r = self._cell_run(sc, frequency, amplitude)
         tau = np.asarray(r.series["motor_torque"], float)
-        return {"force_error_max": r.metrics["max_force_error"], "peak_motor_torque": float(np.max(np.abs(tau))),
-                "motor_torque_step": float(np.max(np.abs(np.diff(tau)))) if len(tau) > 1 else 0.0}
+        return {
+            "force_error_max": r.metrics["max_force_error"],
+            "peak_motor_torque": float(np.max(np.abs(tau))),
+            "motor_torque_step": float(np.max(np.abs(np.diff(tau)))) if len(tau) > 1 else 0.0,
+        }
 
     def _grid(self, sc: Scenario) -> ScenarioResult:
         cells, last = [], None
@@ -354,13 +425,16 @@ def scenarios_of(problem: Problem, scenarios=None) -> tuple:
     names = {s.name for s in known}
     for n in scenarios:
         if not isinstance(n, str) or n not in names:
-            raise ProblemError(ARGUMENT, "scenarios", f"one of {', '.join(sorted(names))} (the scenarios of "
-                               f"{problem.path})", repr(n)[:80])
+            raise ProblemError(
+                ARGUMENT,
+                "scenarios",
+                f"one of {', '.join(sorted(names))} (the scenarios of {problem.path})",
+                repr(n)[:80],
+            )
     return tuple(s for s in known if s.name in set(scenarios))
 
 
-def simulate(problem: Problem, design: Design | None = None, scenarios=None, on_result=None,
-             note=None) -> Simulation:
+def simulate(problem: Problem, design: Design | None = None, scenarios=None, on_result=None, note=None) -> Simulation:
     """Simulate the scenarios of a problem (all, or those named in ``scenarios``) for a design.
 
     The design defaults to the problem's [design]; the pre-twist is set, as the paper's adjustment
@@ -377,8 +451,10 @@ def simulate(problem: Problem, design: Design | None = None, scenarios=None, on_
     seconds = scn.check_budget(problem, sims)
 
     if note is not None and seconds > MAX_QUIET_SECONDS:
-        note(f"{problem.path}: simulating {len(sims)} scenario{'s' if len(sims) > 1 else ''} will take "
-             f"{scn.about(seconds)} (estimate)")
+        note(
+            f"{problem.path}: simulating {len(sims)} scenario{'s' if len(sims) > 1 else ''} will take "
+            f"{scn.about(seconds)} (estimate)"
+        )
     for s in sims:  # recorded motions are read (and refused when bad) before anything runs
         if s.kind == "motion_csv":
             scn.read_motion(s.file)

@@ -54,8 +54,7 @@ def _on_this_machine(address: str) -> bool:
     return bool(re.fullmatch(r"(tcp|tls|inproc)://(127\.0\.0\.1|localhost|\[::1\])(:\d{1,5})?/?", address.strip()))
 
 
-def spec_for(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None,
-             file=ARGUMENT):
+def spec_for(problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None, file=ARGUMENT):
     """The sweep of a problem: its ``[sweep]`` with the given settings in place of the file's.
 
     ``vary``: a dict {name: "START:STOP:COUNT" | "V1,V2,..." | [values]} or a list of
@@ -70,8 +69,12 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
         else:
             items = [vary] if isinstance(vary, str) else vary
             if not isinstance(items, (list, tuple)):
-                raise ProblemError(file, "vary", "a dict {name: values} or a list of 'NAME=START:STOP:COUNT' strings",
-                                   type(vary).__name__)
+                raise ProblemError(
+                    file,
+                    "vary",
+                    "a dict {name: values} or a list of 'NAME=START:STOP:COUNT' strings",
+                    type(vary).__name__,
+                )
             axes = tuple(v if isinstance(v, Axis) else parse_axis(v, file, "vary") for v in items)
         changes["vary"] = axes
     if front is not None:
@@ -86,13 +89,19 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
             changes[name] = value
     if scheduler is None and spec.scheduler is not None and not _on_this_machine(spec.scheduler):
         # a Dask scheduler runs code in this process: a problem file may not choose a remote one
-        raise ProblemError(problem.path, "sweep.scheduler", "a scheduler on this machine (tcp://127.0.0.1:PORT or "
-                           "tcp://localhost:PORT) in a file; another host only with scheduler=...", spec.scheduler[:80])
+        raise ProblemError(
+            problem.path,
+            "sweep.scheduler",
+            "a scheduler on this machine (tcp://127.0.0.1:PORT or "
+            "tcp://localhost:PORT) in a file; another host only with scheduler=...",
+            spec.scheduler[:80],
+        )
     spec = dataclasses.replace(spec, **changes)
     if not spec.vary and not spec.front:
         if front is not None:
-            raise ProblemError(file, "front", "something to sweep: vary=... or front=N >= 1",
-                               f"front {front} and no axis")
+            raise ProblemError(
+                file, "front", "something to sweep: vary=... or front=N >= 1", f"front {front} and no axis"
+            )
         spec = dataclasses.replace(spec, front=DEFAULT_FRONT)
     return problem.replace(sweep=spec).sweep  # validated with the problem
 
@@ -103,8 +112,7 @@ def plan_for(problem, spec=None, registry=None):
     return Plan(problem, spec or spec_for(problem), registry or DEFAULT)
 
 
-def run(problem, spec=None, registry=None, store=None, progress=None, client=None, plan=None,
-        root=None) -> SweepResult:
+def run(problem, spec=None, registry=None, store=None, progress=None, client=None, plan=None, root=None) -> SweepResult:
     """Run a sweep (default: the problem's [sweep]); ``store`` is the journal's folder (None: no journal),
     made (with the results ``root`` it lies in) when the first point finishes."""
 
@@ -117,8 +125,12 @@ def run(problem, spec=None, registry=None, store=None, progress=None, client=Non
     try:
         runner = runner_for(plan, spec.workers, spec.scheduler, registry, client)
     except ProblemError as err:
-        if client is None and err.key == "scheduler" and spec.scheduler is not None \
-                and spec.scheduler == problem.sweep.scheduler:  # the file's [sweep] scheduler, not an argument's
+        if (
+            client is None
+            and err.key == "scheduler"
+            and spec.scheduler is not None
+            and spec.scheduler == problem.sweep.scheduler
+        ):  # the file's [sweep] scheduler, not an argument's
             raise ProblemError(problem.path, "sweep.scheduler", err.expected, err.found) from None
         raise
     try:
@@ -128,8 +140,12 @@ def run(problem, spec=None, registry=None, store=None, progress=None, client=Non
             journal.close()
     df = frame(plan, records)
     base = problem.replace(sweep=spec)
-    df.attrs["synth"] = {"problem": base.to_dict(), "front": spec.front, "sweep_hash": key,
-                         "axes": [ax.spec() for ax in spec.vary]}
+    df.attrs["synth"] = {
+        "problem": base.to_dict(),
+        "front": spec.front,
+        "sweep_hash": key,
+        "axes": [ax.spec() for ax in spec.vary],
+    }
     return SweepResult(df, plan, key, journal, len(records) - before, before)
 
 
@@ -137,7 +153,7 @@ def read_table(path):
     """A sweep table written by ``synth sweep`` (its folder or its ``sweep.parquet``), with the swept
     problem in ``df.attrs["synth"]`` for :func:`synth.pick`."""
 
-    import pandas as pd  # lazy: pandas only when this runs (start-up time)
+    import pandas as pd  # lazy: pandas (start-up time)
 
     path = Path(path)
     folder = path if path.is_dir() else path.parent
@@ -145,8 +161,13 @@ def read_table(path):
         df = pd.read_parquet(folder / "sweep.parquet")
         meta = json.loads((folder / "sweep.json").read_text())
     except (OSError, ValueError) as err:
-        raise ProblemError(str(path), None, "a folder written by synth sweep (sweep.parquet, sweep.json)",
-                           str(err)[:80]) from None
-    df.attrs["synth"] = {"problem": meta.get("problem_tables"), "front": meta.get("front", 0),
-                         "sweep_hash": meta.get("sweep_hash"), "axes": [a["key"] for a in meta.get("axes", [])]}
+        raise ProblemError(
+            str(path), None, "a folder written by synth sweep (sweep.parquet, sweep.json)", str(err)[:80]
+        ) from None
+    df.attrs["synth"] = {
+        "problem": meta.get("problem_tables"),
+        "front": meta.get("front", 0),
+        "sweep_hash": meta.get("sweep_hash"),
+        "axes": [a["key"] for a in meta.get("axes", [])],
+    }
     return df

@@ -18,24 +18,31 @@ def _groups(df):
     inputs = [c for c in df.columns if "." in c and not c.startswith("margin.") and c != "objective.spring_energy_max"]
     if not inputs:
         return [("", df)]
-    return [(", ".join(_label(k, v) for k, v in zip(inputs, np.atleast_1d(key))), g)
-            for key, g in df.groupby(inputs, sort=True)]
+    return [
+        (", ".join(_label(k, v) for k, v in zip(inputs, np.atleast_1d(key))), g)
+        for key, g in df.groupby(inputs, sort=True)
+    ]
 
 
 def front_figure(df, marks=None, title: str = ""):
     """Max force error against spring energy: every point, the non-dominated ones joined (one line
     per grid point), and marked designs ``{label: (spring energy J, max force error N)}``."""
-    import matplotlib  # lazy: matplotlib only when this runs (start-up time)
+    import matplotlib  # lazy: matplotlib (start-up time)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # lazy: matplotlib only when this runs (start-up time)
+    import matplotlib.pyplot as plt  # lazy: matplotlib (start-up time)
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for label, g in _groups(df):
         ok = g[g["status"] == "optimal"]
         front = ok[ok["pareto"]].sort_values("spring_energy_max")
-        (line,) = ax.plot(front["spring_energy_max"], front["max_force_error"], "-o", ms=3,
-                          label=f"non-dominated{': ' + label if label else ''}")
+        (line,) = ax.plot(
+            front["spring_energy_max"],
+            front["max_force_error"],
+            "-o",
+            ms=3,
+            label=f"non-dominated{': ' + label if label else ''}",
+        )
         other = ok[~ok["pareto"]]
         if len(other):
             ax.plot(other["spring_energy_max"], other["max_force_error"], "x", color=line.get_color(), ms=4)
@@ -55,11 +62,10 @@ def front_figure(df, marks=None, title: str = ""):
 def influence_figure(df, key: str, title: str = ""):
     """Both objectives against one swept key (the paper's Fig. 6-7 manner), one line per value of
     the other keys (and per cap of a front)."""
-    import matplotlib  # lazy: matplotlib only when this runs (start-up time)
+    import matplotlib  # lazy: matplotlib (start-up time)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # lazy: matplotlib only when this runs (start-up time)
-
+    import matplotlib.pyplot as plt  # lazy: matplotlib (start-up time)
 
     unit = column_units().get(key, "1")
     others = [c for c in df.columns if "." in c and not c.startswith("margin.") and c != key]
@@ -87,23 +93,36 @@ def report(df, meta: dict) -> str:
     """The sweep as text: what was swept, how the points ended, the non-dominated points."""
 
     units = column_units()
-    lines = [f"synth sweep: {meta['problem']}: {len(df)} points", "units: energies J, forces N, lengths mm, "
-             "angles deg", ""]
+    lines = [
+        f"synth sweep: {meta['problem']}: {len(df)} points",
+        "units: energies J, forces N, lengths mm, angles deg",
+        "",
+    ]
     for ax in meta["axes"]:
         shown = ", ".join(fmt(v, units.get(ax["key"], "1"), 4) for v in ax["values"])
         lines.append(f"axis {ax['key']}: {shown}")
     if meta["front"]:
-        lines.append(f"front: {meta['front']} caps of objective.spring_energy_max per grid point"
-                     + ("" if meta["front_range"] is None else f" over {meta['front_range'][0]:.4g}..."
-                        f"{meta['front_range'][1]:.4g} J"))
+        lines.append(
+            f"front: {meta['front']} caps of objective.spring_energy_max per grid point"
+            + (
+                ""
+                if meta["front_range"] is None
+                else f" over {meta['front_range'][0]:.4g}...{meta['front_range'][1]:.4g} J"
+            )
+        )
     counts = df["status"].value_counts().to_dict()
-    lines.append("status: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
-                 + f"; dense re-check holds at {int(df['passed'].sum())} of {len(df)} points")
+    lines.append(
+        "status: "
+        + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+        + f"; dense re-check holds at {int(df['passed'].sum())} of {len(df)} points"
+    )
     inputs = [c for c in df.columns if "." in c and not c.startswith("margin.")]
     rows = []
     for _, r in df[df["pareto"]].iterrows():
-        rows.append([fmt(r[k], units.get(k, "1"), 5) for k in inputs]
-                    + [fmt(r["spring_energy_max"], "J"), fmt(r["max_force_error"], "N"), r["status"]])
+        rows.append(
+            [fmt(r[k], units.get(k, "1"), 5) for k in inputs]
+            + [fmt(r["spring_energy_max"], "J"), fmt(r["max_force_error"], "N"), r["status"]]
+        )
     lines += ["", "Non-dominated points", table([*inputs, "spring energy", "max force error", "status"], rows)]
     grid = [ax["key"] for ax in meta["axes"]]
     if grid and not meta["front"]:
@@ -115,9 +134,13 @@ def report(df, meta: dict) -> str:
         for _, g in groups:
             g = g.sort_values(key)
             for (_, a), (_, b) in zip(g.iloc[:-1].iterrows(), g.iloc[1:].iterrows()):
-                steps.append([*(fmt(a[k], units.get(k, "1"), 4) for k in others),
-                              f"{fmt(a[key], units.get(key, '1'), 4)} -> {fmt(b[key], units.get(key, '1'), 4)}",
-                              fmt(b["max_force_error"] - a["max_force_error"], "N", 4),
-                              fmt(b["spring_energy_max"] - a["spring_energy_max"], "J", 4)])
+                steps.append(
+                    [
+                        *(fmt(a[k], units.get(k, "1"), 4) for k in others),
+                        f"{fmt(a[key], units.get(key, '1'), 4)} -> {fmt(b[key], units.get(key, '1'), 4)}",
+                        fmt(b["max_force_error"] - a["max_force_error"], "N", 4),
+                        fmt(b["spring_energy_max"] - a["spring_energy_max"], "J", 4),
+                    ]
+                )
         lines.append(table([*others, key, "change of max force error", "change of spring energy"], steps))
     return "\n".join(lines)

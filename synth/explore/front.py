@@ -42,27 +42,43 @@ def choose(df, knee: bool = False, max_force_error=None, spring_energy_max=None)
     """The row chosen by one criterion (see :func:`pick`)."""
     given = [knee is True, max_force_error is not None, spring_energy_max is not None]
     if sum(given) != 1:
-        raise ProblemError("<python>", "pick", "exactly one of knee=True, max_force_error=..., spring_energy_max=...",
-                           f"{sum(given)} criteria")
+        raise ProblemError(
+            "<python>",
+            "pick",
+            "exactly one of knee=True, max_force_error=..., spring_energy_max=...",
+            f"{sum(given)} criteria",
+        )
     cand = _candidates(df)
     inputs = [c for c in df.columns if "." in c and not c.startswith("margin.") and c != "objective.spring_energy_max"]
     if knee:
         if inputs and len(cand.groupby(inputs)) > 1:
-            raise ProblemError("<python>", "pick", "the rows of one front for the knee (select one grid point first)",
-                               f"{len(cand.groupby(inputs))} fronts")
+            raise ProblemError(
+                "<python>",
+                "pick",
+                "the rows of one front for the knee (select one grid point first)",
+                f"{len(cand.groupby(inputs))} fronts",
+            )
         return cand.iloc[knee_index(cand["spring_energy_max"], cand["max_force_error"])]
     if max_force_error is not None:
         limit = _quantity(max_force_error, "force", "max_force_error")
         ok = cand[cand["max_force_error"] <= limit]
         if ok.empty:
-            raise ProblemError("<python>", "max_force_error", f"a limit the front reaches (its least is "
-                               f"{cand['max_force_error'].min():.4g} N)", f"{limit:.4g} N")
+            raise ProblemError(
+                "<python>",
+                "max_force_error",
+                f"a limit the front reaches (its least is {cand['max_force_error'].min():.4g} N)",
+                f"{limit:.4g} N",
+            )
         return ok.loc[ok["spring_energy_max"].idxmin()]
     limit = _quantity(spring_energy_max, "energy", "spring_energy_max")
     ok = cand[cand["spring_energy_max"] <= limit * (1 + 1e-9)]
     if ok.empty:
-        raise ProblemError("<python>", "spring_energy_max", f"a limit the front reaches (its least is "
-                           f"{cand['spring_energy_max'].min():.4g} J)", f"{limit:.4g} J")
+        raise ProblemError(
+            "<python>",
+            "spring_energy_max",
+            f"a limit the front reaches (its least is {cand['spring_energy_max'].min():.4g} J)",
+            f"{limit:.4g} J",
+        )
     return ok.loc[ok["max_force_error"].idxmin()]
 
 

@@ -44,8 +44,16 @@ def synthesis_only(problem: Problem) -> Problem:
     verification, tolerances, sweep): what a sweep's points are solved from (smaller to send to a
     worker, quicker to validate)."""
 
-    return problem.replace(dynamics=None, scenarios=(), plant=None, verification=Verification(),
-                           controller=ControllerSpec(), tolerances=Tolerances(), sweep=SweepSpec(), extras={})
+    return problem.replace(
+        dynamics=None,
+        scenarios=(),
+        plant=None,
+        verification=Verification(),
+        controller=ControllerSpec(),
+        tolerances=Tolerances(),
+        sweep=SweepSpec(),
+        extras={},
+    )
 
 
 def _point_problem(synthesis: Problem, axes, combo) -> Problem:
@@ -162,8 +170,10 @@ class Plan:
     def anchor_problems(self, group: Group) -> dict:
         """The two anchors of a group's front: lo (least spring energy), hi (least force error, no cap)."""
         p, obj = group.problem, group.problem.objective
-        return {"lo": p.replace(objective=dataclasses.replace(obj, minimise="spring_energy", spring_energy_max=None)),
-                "hi": p.replace(objective=dataclasses.replace(obj, spring_energy_max=None))}
+        return {
+            "lo": p.replace(objective=dataclasses.replace(obj, minimise="spring_energy", spring_energy_max=None)),
+            "hi": p.replace(objective=dataclasses.replace(obj, spring_energy_max=None)),
+        }
 
     def set_anchors(self, group: Group, anchors: dict) -> None:
         """Give a group its anchors' records; the caps follow when both are optimal."""
@@ -215,8 +225,9 @@ class Plan:
         last = len(self.axes[-1].values) if self.axes else 1
         for g in groups:
             pid = self.point_ids(g)[0]
-            if run and (g.index % last == 0 or len(run) == L
-                        or self.structure_key(run[-1][1]) != self.structure_key(g.problem)):
+            if run and (
+                g.index % last == 0 or len(run) == L or self.structure_key(run[-1][1]) != self.structure_key(g.problem)
+            ):
                 out.append(self._chain([r[0] for r in run], [r[1] for r in run], None))
                 run = []
             run.append((pid, g.problem))
@@ -236,7 +247,7 @@ def next_step(chain: Chain, records: dict):
     warm start (its solve was refined or started afresh), from its design; after a point that did
     not solve, with the multistart.
     """
-    for k, pid in enumerate(chain.ids):
+    for k, pid in enumerate(chain.ids):  # noqa: B007 (k: the first unfinished point, used after the loop)
         if pid not in records:
             break
     else:

@@ -99,26 +99,40 @@ def _warm_of(raw) -> dict:
 
 def _row(problem, registry, status, design, metrics, checks, iterations, seconds, warm, refinements, ipopt) -> dict:
     by_name = {c.name: c for c in checks}
-    row = {"status": status, "max_force_error": metrics["max_force_error"],
-           "spring_energy_max": metrics["spring_energy_max"]}
+    row = {
+        "status": status,
+        "max_force_error": metrics["max_force_error"],
+        "spring_energy_max": metrics["spring_energy_max"],
+    }
     d = design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius).to_dict()
     row.update({name: d[name] for name in DESIGN_COLUMNS})
     for r in registry:
         c = by_name.get(r.name)
         row[f"margin.{r.name}"] = float(c.margin) if c is not None and math.isfinite(c.margin) else math.nan
-    row.update({"iterations": int(iterations), "solve_time_s": float(seconds), "passed": all(c.passed for c in checks),
-                "warm_started": bool(warm), "refinements": int(refinements), "ipopt_status": ipopt})
+    row.update(
+        {
+            "iterations": int(iterations),
+            "solve_time_s": float(seconds),
+            "passed": all(c.passed for c in checks),
+            "warm_started": bool(warm),
+            "refinements": int(refinements),
+            "ipopt_status": ipopt,
+        }
+    )
     return row
 
 
 def fits(program: LSMProgram, warm: dict) -> bool:
     """A warm start of this program's sizes with finite values (a journalled one may be of another)."""
     s = program.solver
-    sizes = {"x": s.size1_in("x0"), "lam_x": s.size1_in("lam_x0"), "lam_g": s.size1_in("lam_g0"),
-             "design_si": program.n_design}
+    sizes = {
+        "x": s.size1_in("x0"),
+        "lam_x": s.size1_in("lam_x0"),
+        "lam_g": s.size1_in("lam_g0"),
+        "design_si": program.n_design,
+    }
     try:
-        return all(np.size(warm[k]) == n and np.all(np.isfinite(np.asarray(warm[k], float)))
-                   for k, n in sizes.items())
+        return all(np.size(warm[k]) == n and np.all(np.isfinite(np.asarray(warm[k], float))) for k, n in sizes.items())
     except (KeyError, TypeError, ValueError):
         return False
 
@@ -142,8 +156,9 @@ def _lean_solve(problem, program, warm=None, starts=None):
     return (final, best, rc, refinements), iterations + more
 
 
-def solve_point(problem: Problem, program: LSMProgram, warm: dict | None = None, start=None,
-                registry: Registry = DEFAULT) -> tuple[dict, dict | None]:
+def solve_point(
+    problem: Problem, program: LSMProgram, warm: dict | None = None, start=None, registry: Registry = DEFAULT
+) -> tuple[dict, dict | None]:
     """Solve one point: (its row, the raw result its neighbour may warm-start from, or None).
 
     Warm from ``warm`` (a neighbour's raw result), else cold from ``start`` (a design), else from
@@ -160,14 +175,36 @@ def solve_point(problem: Problem, program: LSMProgram, warm: dict | None = None,
     done, iterations = _lean_solve(problem, program, warm, starts)
     if done is not None:
         final, best, rc, refinements = done
-        row = _row(problem, registry, "optimal", rc.design, rc.metrics, rc.checks, iterations,
-                   time.perf_counter() - t0, warm is not None, refinements, best["status"])
+        row = _row(
+            problem,
+            registry,
+            "optimal",
+            rc.design,
+            rc.metrics,
+            rc.checks,
+            iterations,
+            time.perf_counter() - t0,
+            warm is not None,
+            refinements,
+            best["status"],
+        )
         return row, (_warm_of(best) if final is program else None)
     starts = None if start is None else [np.asarray(start, float)]
     sol = solve(problem, program=program, registry=registry, starts=starts)
     m = sol.evaluation.metrics
-    row = _row(problem, registry, sol.status, sol.design, m, sol.checks, iterations + sol.iterations,
-               time.perf_counter() - t0, False, sol.refinements, sol.ipopt_status)
+    row = _row(
+        problem,
+        registry,
+        sol.status,
+        sol.design,
+        m,
+        sol.checks,
+        iterations + sol.iterations,
+        time.perf_counter() - t0,
+        False,
+        sol.refinements,
+        sol.ipopt_status,
+    )
     raw = sol.internals.get("raw")
     compatible = sol.status == "optimal" and sol.internals.get("program") is program and raw is not None
     return row, (_warm_of(raw) if compatible else None)
@@ -186,9 +223,16 @@ def _run_task(task: Task, registry: Registry) -> dict:
     program = program_for(task.build, task.build_key, registry)
     if task.kind == "anchor":
         row, _ = solve_point(task.problem, program, None, None, registry)
-        return {"id": task.id, "anchor": {
-            "status": row["status"], "max_force_error": row["max_force_error"],
-            "spring_energy_max": row["spring_energy_max"], "design": [float(row[n]) for n in NAMES],
-            "iterations": row["iterations"], "solve_time_s": row["solve_time_s"]}}
+        return {
+            "id": task.id,
+            "anchor": {
+                "status": row["status"],
+                "max_force_error": row["max_force_error"],
+                "spring_energy_max": row["spring_energy_max"],
+                "design": [float(row[n]) for n in NAMES],
+                "iterations": row["iterations"],
+                "solve_time_s": row["solve_time_s"],
+            },
+        }
     row, warm = solve_point(task.problem, program, task.warm, task.start, registry)
     return {"id": task.id, "row": row, "warm": warm}

@@ -63,8 +63,10 @@ def objectives(problem, design: Design, points: int) -> dict:
     q = grid(problem, "stroke", points)
     p = np.array([getattr(design, name) for name in DESIGN_VECTOR_FIELDS], float)
     out = call_buffered(_measures_function(points), [q.reshape(1, -1), p, Context.of(problem).vector()])[0]
-    return {name: float(np.max(np.abs(out[i]) if absolute else out[i]))
-            for i, (name, (_, absolute)) in enumerate(OBJECTIVES.items())}
+    return {
+        name: float(np.max(np.abs(out[i]) if absolute else out[i]))
+        for i, (name, (_, absolute)) in enumerate(OBJECTIVES.items())
+    }
 
 
 def recheck(problem, design: Design, registry: Registry = DEFAULT) -> Recheck:

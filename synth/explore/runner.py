@@ -47,7 +47,6 @@ def _worker_init():  # pragma: no cover - runs in the workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         try:
-
             ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
         except (OSError, AttributeError):
             pass
@@ -57,8 +56,8 @@ class PoolRunner:
     """Tasks run in local worker processes (forked where the system can, so they start at once)."""
 
     def __init__(self, workers: int):
-        import concurrent.futures as cf  # lazy: a process pool only when this runs (start-up time)
-        import multiprocessing as mp  # lazy: a process pool only when this runs (start-up time)
+        import concurrent.futures as cf  # lazy: a process pool (start-up time)
+        import multiprocessing as mp  # lazy: a process pool (start-up time)
 
         method = "fork" if sys.platform.startswith("linux") else "spawn"
         self.workers = workers
@@ -87,19 +86,24 @@ class DaskRunner:
     """Tasks run on a Dask distributed cluster (a ``Client``, or the address of its scheduler)."""
 
     def __init__(self, client, registry=DEFAULT):
-        from distributed import Client  # lazy: dask.distributed only when this runs (start-up time)
+        from distributed import Client  # lazy: dask.distributed (start-up time)
 
         self._own = not isinstance(client, Client)
         if self._own:
-            import dask  # lazy: dask only when this runs (start-up time)
+            import dask  # lazy: dask (start-up time)
 
             try:
-                with dask.config.set({"distributed.comm.timeouts.connect": "20s",
-                                      "distributed.comm.timeouts.tcp": "30s"}):
+                with dask.config.set(
+                    {"distributed.comm.timeouts.connect": "20s", "distributed.comm.timeouts.tcp": "30s"}
+                ):
                     client = Client(client, timeout="20s")
             except (OSError, TimeoutError, ValueError, TypeError, MemoryError) as err:
-                raise ProblemError(ARGUMENT, "scheduler", "the address of a running Dask scheduler "
-                                   "(tcp://HOST:PORT)", f"{client}: {' '.join(str(err).split())[:120]}") from None
+                raise ProblemError(
+                    ARGUMENT,
+                    "scheduler",
+                    "the address of a running Dask scheduler (tcp://HOST:PORT)",
+                    f"{client}: {' '.join(str(err).split())[:120]}",
+                ) from None
         self.client = client
         self.registry = registry
         self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
@@ -108,11 +112,12 @@ class DaskRunner:
 
     def submit(self, task: Task) -> None:
         registry = None if self.registry is DEFAULT else self.registry  # the workers' own DEFAULT
-        self._pending.add(self.client.submit(run_task, task, registry, pure=False,
-                                             key=f"synth-{task.id}-{os.urandom(4).hex()}"))
+        self._pending.add(
+            self.client.submit(run_task, task, registry, pure=False, key=f"synth-{task.id}-{os.urandom(4).hex()}")
+        )
 
     def next_result(self) -> dict:
-        from distributed import wait  # lazy: dask.distributed only when this runs (start-up time)
+        from distributed import wait  # lazy: dask.distributed (start-up time)
 
         while not self._ready:
             done, self._pending = wait(list(self._pending), return_when="FIRST_COMPLETED")
@@ -140,7 +145,6 @@ def runner_for(plan: Plan, workers=None, scheduler=None, registry=DEFAULT, clien
     if n <= 1 or registry is not DEFAULT:  # another registry's lambdas do not travel to local workers
         return SerialRunner(registry)
     if sys.platform.startswith("linux"):  # forked workers inherit what this process has loaded
-
         preload(plan.known_builds(), registry, [dense_points(g.problem) for g in plan.groups])
     return PoolRunner(n)
 

@@ -47,10 +47,19 @@ from synth.units import KINDS
 def code_fingerprint() -> str:
     """A hash of the source of every module a sweep's answers come from."""
     root = Path(__file__).resolve().parents[1]
-    files = sorted(list((root / "model").glob("*.py")) + list((root / "optimise").glob("*.py"))
-                   + list((root / "explore").glob("*.py")) + list((root / "problem").glob("*.py"))
-                   + [root / "requirements.py", root / "evaluation.py", root / "checks.py", root / "units.py",
-                      root / "materials.py"])
+    files = sorted(
+        list((root / "model").glob("*.py"))
+        + list((root / "optimise").glob("*.py"))
+        + list((root / "explore").glob("*.py"))
+        + list((root / "problem").glob("*.py"))
+        + [
+            root / "requirements.py",
+            root / "evaluation.py",
+            root / "checks.py",
+            root / "units.py",
+            root / "materials.py",
+        ]
+    )
     h = hashlib.sha256()
     for f in files:
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
@@ -63,9 +72,16 @@ def sweep_hash(plan: Plan) -> str:
     problem = plan.problem.to_dict()
     problem.pop("sweep", None)
     spec = plan.spec
-    data = {"problem": problem, "axes": [ax.spec() for ax in plan.axes], "front": spec.front,
-            "front_range": list(spec.front_range) if spec.front_range else None, "chain": spec.chain,
-            "registry": list(plan.registry.names), "version": __version__, "code": code_fingerprint()}
+    data = {
+        "problem": problem,
+        "axes": [ax.spec() for ax in plan.axes],
+        "front": spec.front,
+        "front_range": list(spec.front_range) if spec.front_range else None,
+        "chain": spec.chain,
+        "registry": list(plan.registry.names),
+        "version": __version__,
+        "code": code_fingerprint(),
+    }
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
 
@@ -85,8 +101,7 @@ def _body(record) -> bytes:
 
 def _sealed(record: dict, secret: bytes) -> bytes:
     """A record as one JSON line with its seal (``"sum"``)."""
-    return json.dumps({"sum": _seal(secret, _body(record)), "record": record}, allow_nan=True,
-                      sort_keys=True).encode()
+    return json.dumps({"sum": _seal(secret, _body(record)), "record": record}, allow_nan=True, sort_keys=True).encode()
 
 
 def read_key(path) -> bytes | None:
@@ -105,7 +120,7 @@ def read_key(path) -> bytes | None:
         return None
     finally:
         os.close(fd)
-    return bytes.fromhex(data[:2 * KEY_BYTES].decode()) if _KEY_TEXT.fullmatch(data) else None
+    return bytes.fromhex(data[: 2 * KEY_BYTES].decode()) if _KEY_TEXT.fullmatch(data) else None
 
 
 def _new_key(path) -> bytes:
@@ -145,8 +160,12 @@ def _count(v) -> bool:
 
 
 def _vector(v, n=None) -> bool:
-    return (isinstance(v, list) and 0 < len(v) <= _LONGEST and (n is None or len(v) == n)
-            and all(_finite(x, -1e300, 1e300) for x in v))
+    return (
+        isinstance(v, list)
+        and 0 < len(v) <= _LONGEST
+        and (n is None or len(v) == n)
+        and all(_finite(x, -1e300, 1e300) for x in v)
+    )
 
 
 def _objectives_ok(obj: dict) -> bool:
@@ -162,39 +181,64 @@ def _anchor_ok(a) -> bool:
     if not isinstance(a, dict) or set(a) != keys or a["status"] not in _STATUSES:
         return False
     if a["status"] == "optimal":  # the front's caps are made of it: an energy a problem file may hold
-
         lo, hi = KINDS["energy"].span
         if not _finite(a["spring_energy_max"], lo, hi):
             return False
     design = a["design"]
-    design_ok = isinstance(design, list) and len(design) == len(NAMES) and all(
-        (_finite(x) if a["status"] == "optimal" else _number(x)) for x in design)  # a chain starts from it
+    design_ok = (
+        isinstance(design, list)
+        and len(design) == len(NAMES)
+        and all((_finite(x) if a["status"] == "optimal" else _number(x)) for x in design)
+    )  # a chain starts from it
     return _objectives_ok(a) and design_ok and _count(a["iterations"]) and _finite(a["solve_time_s"], 0.0)
 
 
 def _row_ok(row) -> bool:
 
-    fixed = {"status", *OBJECTIVES, *DESIGN_COLUMNS, "iterations", "solve_time_s", "passed", "warm_started",
-             "refinements", "ipopt_status"}
+    fixed = {
+        "status",
+        *OBJECTIVES,
+        *DESIGN_COLUMNS,
+        "iterations",
+        "solve_time_s",
+        "passed",
+        "warm_started",
+        "refinements",
+        "ipopt_status",
+    }
     if not isinstance(row, dict) or not fixed <= set(row) or row["status"] not in _STATUSES:
         return False
     if not all(isinstance(k, str) and (k in fixed or (_MARGIN.fullmatch(k) and _number(v))) for k, v in row.items()):
         return False
     design = [row[c] for c in DESIGN_COLUMNS]
     design_ok = all(_finite(v) for v in design) if row["status"] == "optimal" else all(_number(v) for v in design)
-    return (design_ok and _objectives_ok(row) and isinstance(row["passed"], bool)
-            and isinstance(row["warm_started"], bool) and _count(row["iterations"]) and _count(row["refinements"])
-            and _finite(row["solve_time_s"], 0.0) and isinstance(row["ipopt_status"], str)
-            and len(row["ipopt_status"]) <= 200)
+    return (
+        design_ok
+        and _objectives_ok(row)
+        and isinstance(row["passed"], bool)
+        and isinstance(row["warm_started"], bool)
+        and _count(row["iterations"])
+        and _count(row["refinements"])
+        and _finite(row["solve_time_s"], 0.0)
+        and isinstance(row["ipopt_status"], str)
+        and len(row["ipopt_status"]) <= 200
+    )
 
 
 def _warm_ok(warm, row) -> bool:
 
     if warm is None:
         return True
-    return (isinstance(warm, dict) and set(warm) == set(WARM_FIELDS) and row["status"] == "optimal"
-            and _vector(warm["design_si"], len(NAMES)) and _vector(warm["x"]) and _vector(warm["lam_x"], len(warm["x"]))
-            and len(warm["x"]) >= len(NAMES) and (warm["lam_g"] == [] or _vector(warm["lam_g"])))
+    return (
+        isinstance(warm, dict)
+        and set(warm) == set(WARM_FIELDS)
+        and row["status"] == "optimal"
+        and _vector(warm["design_si"], len(NAMES))
+        and _vector(warm["x"])
+        and _vector(warm["lam_x"], len(warm["x"]))
+        and len(warm["x"]) >= len(NAMES)
+        and (warm["lam_g"] == [] or _vector(warm["lam_g"]))
+    )
 
 
 def _valid_record(record) -> bool:
@@ -205,8 +249,11 @@ def _valid_record(record) -> bool:
     if set(record) == {"id", "anchor"}:
         return bool(_ANCHOR_ID.fullmatch(record["id"])) and _anchor_ok(record["anchor"])
     if set(record) == {"id", "row", "warm"}:
-        return bool(_POINT_ID.fullmatch(record["id"])) and _row_ok(record["row"]) \
+        return (
+            bool(_POINT_ID.fullmatch(record["id"]))
+            and _row_ok(record["row"])
             and _warm_ok(record["warm"], record["row"])
+        )
     return False
 
 
@@ -284,8 +331,9 @@ class Journal:
         except FileNotFoundError:
             return contextlib.nullcontext(None)
         except OSError as err:
-            raise ProblemError(self.path, None, "a sweep journal that is a regular file", err.strerror or str(err)) \
-                from None
+            raise ProblemError(
+                self.path, None, "a sweep journal that is a regular file", err.strerror or str(err)
+            ) from None
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             os.close(fd)
             raise ProblemError(self.path, None, "a sweep journal that is a regular file", "a FIFO, device or folder")
@@ -294,7 +342,6 @@ class Journal:
     def append(self, record: dict) -> None:
         """Write one finished record (with its seal) and sync it to disk."""
         if self._fh is None:  # the folders are made with the first finished point, not before
-
             if self.root is not None:
                 prepare_output_dir(self.root, force=True)
             prepare_output_dir(self.folder, force=True)
@@ -331,16 +378,27 @@ def metadata(plan: Plan, frame, key: str) -> dict:
         if plan.spec.front:
             entry = {"inputs": g.inputs, "caps": list(g.caps) if g.caps is not None else None}
             if g.anchors:
-                entry["anchors"] = {w: {k: a[k] for k in ("status", "max_force_error", "spring_energy_max")}
-                                    for w, a in g.anchors.items()}
+                entry["anchors"] = {
+                    w: {k: a[k] for k in ("status", "max_force_error", "spring_energy_max")}
+                    for w, a in g.anchors.items()
+                }
             fronts.append(entry)
     return {
-        "tool": "synth", "version": __version__, "problem": plan.problem.name, "problem_hash": problem_key(plan.problem),
-        "sweep_hash": key, "rows": len(frame),
-        "axes": [{"key": ax.key, "name": ax.name, "unit": column_units().get(ax.key, ax.kind),
-                  "values": list(ax.values)} for ax in plan.axes],
-        "front": plan.spec.front, "front_range": list(plan.spec.front_range) if plan.spec.front_range else None,
-        "chain": plan.spec.chain, "fronts": fronts, "requirements": list(plan.registry.names),
+        "tool": "synth",
+        "version": __version__,
+        "problem": plan.problem.name,
+        "problem_hash": problem_key(plan.problem),
+        "sweep_hash": key,
+        "rows": len(frame),
+        "axes": [
+            {"key": ax.key, "name": ax.name, "unit": column_units().get(ax.key, ax.kind), "values": list(ax.values)}
+            for ax in plan.axes
+        ],
+        "front": plan.spec.front,
+        "front_range": list(plan.spec.front_range) if plan.spec.front_range else None,
+        "chain": plan.spec.chain,
+        "fronts": fronts,
+        "requirements": list(plan.registry.names),
         "columns": {c: column_units().get(c, "") for c in frame.columns},
         "problem_tables": frame.attrs.get("synth", {}).get("problem"),
     }

@@ -54,7 +54,7 @@ def non_dominated(energy, error, ok) -> np.ndarray:
 
 def frame(plan: Plan, records: dict):
     """The table of a finished plan (see the module docstring)."""
-    import pandas as pd  # lazy: pandas only when this runs (start-up time)
+    import pandas as pd  # lazy: pandas (start-up time)
 
     rows = []
     names = plan.registry.names
@@ -63,14 +63,33 @@ def frame(plan: Plan, records: dict):
         if rec is not None:
             row = dict(rec["row"])
         else:  # no front at this grid point: its anchors say why
-            row = {"status": plan.anchor_status(group) or "failed", "passed": False, "warm_started": False,
-                   "refinements": 0, "ipopt_status": "", "iterations": 0, "solve_time_s": 0.0}
+            row = {
+                "status": plan.anchor_status(group) or "failed",
+                "passed": False,
+                "warm_started": False,
+                "refinements": 0,
+                "ipopt_status": "",
+                "iterations": 0,
+                "solve_time_s": 0.0,
+            }
             for c in (*OBJECTIVES, *DESIGN_COLUMNS, *(f"margin.{n}" for n in names)):
                 row[c] = math.nan
         rows.append({**inputs, **row, "point": pid, "_group": group.index})
     inputs = [ax.key for ax in plan.axes] + (["objective.spring_energy_max"] if plan.spec.front else [])
-    order = inputs + ["status", *OBJECTIVES, *DESIGN_COLUMNS, *(f"margin.{n}" for n in names), "iterations",
-                      "solve_time_s", "passed", "pareto", "warm_started", "refinements", "ipopt_status", "point"]
+    order = inputs + [
+        "status",
+        *OBJECTIVES,
+        *DESIGN_COLUMNS,
+        *(f"margin.{n}" for n in names),
+        "iterations",
+        "solve_time_s",
+        "passed",
+        "pareto",
+        "warm_started",
+        "refinements",
+        "ipopt_status",
+        "point",
+    ]
     df = pd.DataFrame(rows)
     df["pareto"] = False
     ok = (df["status"] == "optimal") & df["passed"].astype(bool)
@@ -91,10 +110,16 @@ def pareto_points(df) -> list:
     """The non-dominated points as the ``--json`` contract lists them, lowest spring energy first."""
     inputs = [c for c in df.columns if "." in c and not c.startswith("margin.")]
     out = []
-    for _, r in df[df["pareto"]].sort_values([c for c in inputs if c != "objective.spring_energy_max"]
-                                             + ["spring_energy_max"]).iterrows():
-        entry = {"spring_energy_max": float(r["spring_energy_max"]), "max_force_error": float(r["max_force_error"]),
-                 "status": r["status"]}
+    for _, r in (
+        df[df["pareto"]]
+        .sort_values([c for c in inputs if c != "objective.spring_energy_max"] + ["spring_energy_max"])
+        .iterrows()
+    ):
+        entry = {
+            "spring_energy_max": float(r["spring_energy_max"]),
+            "max_force_error": float(r["max_force_error"]),
+            "status": r["status"],
+        }
         entry.update({k: float(r[k]) for k in inputs})
         out.append(entry)
     return out

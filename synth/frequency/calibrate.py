@@ -64,15 +64,26 @@ from synth.problem.types import Dynamics, Problem, Scenario
 from synth.report import table
 
 #: Parameters fitted to the frequency response, per drive model.
-FITTED = {"servo": ("motor_gain", "motor_time_constant", "motor_damping", "speed_loop_gain", "J1", "mu2"),
-          "ideal": ("motor_gain", "motor_time_constant", "motor_damping", "mu2")}
+FITTED = {
+    "servo": ("motor_gain", "motor_time_constant", "motor_damping", "speed_loop_gain", "J1", "mu2"),
+    "ideal": ("motor_gain", "motor_time_constant", "motor_damping", "mu2"),
+}
 #: Physical bounds of the fitted parameters (SI).
-BOUNDS = {"motor_gain": (1e-4, 1e3), "motor_time_constant": (1e-4, 0.5), "motor_damping": (5e-3, 5.0),
-          "speed_loop_gain": (1e-3, 1e5), "J1": (1e-5, 1e3), "mu2": (1e-6, 1e3)}
+BOUNDS = {
+    "motor_gain": (1e-4, 1e3),
+    "motor_time_constant": (1e-4, 0.5),
+    "motor_damping": (5e-3, 5.0),
+    "speed_loop_gain": (1e-3, 1e5),
+    "J1": (1e-5, 1e3),
+    "mu2": (1e-6, 1e3),
+}
 #: SI unit of every [dynamics] value with one that a calibrated file writes (J1 whole: not Eq. 44's
 #: parts, :data:`~synth.model.drive.INERTIA_PARTS`).
-UNITS = {name: spec.si_unit() for name, spec in SECTIONS["dynamics"].items()
-         if spec.units_kind is not None and name not in INERTIA_PARTS}
+UNITS = {
+    name: spec.si_unit()
+    for name, spec in SECTIONS["dynamics"].items()
+    if spec.units_kind is not None and name not in INERTIA_PARTS
+}
 #: The band fitted to an identified [plant] by default: the paper's swept sine, 0.1-15 Hz (section 5.2).
 DEFAULT_BAND_HZ = (0.1, 15.0)
 #: The band a calibration may fit, Hz: LOW at least BAND_HZ[0], HIGH at most BAND_HZ[1] and at least 2 LOW
@@ -125,11 +136,25 @@ class ErrorFit:
     simulations: int = 0
 
     def to_json(self) -> dict:
-        return {"parameter": self.parameter, "value": self.value, "before": self.before,
-                "candidates": self.candidates, "evaluations": self.evaluations, "simulations": self.simulations,
-                "measurements": [{"frequency_hz": m.frequency, "amplitude": m.amplitude, "force_error": m.force_error,
-                                  "relation": m.relation, "simulated_before": b, "simulated": a}
-                                 for m, b, a in self.rows]}
+        return {
+            "parameter": self.parameter,
+            "value": self.value,
+            "before": self.before,
+            "candidates": self.candidates,
+            "evaluations": self.evaluations,
+            "simulations": self.simulations,
+            "measurements": [
+                {
+                    "frequency_hz": m.frequency,
+                    "amplitude": m.amplitude,
+                    "force_error": m.force_error,
+                    "relation": m.relation,
+                    "simulated_before": b,
+                    "simulated": a,
+                }
+                for m, b, a in self.rows
+            ],
+        }
 
 
 @dataclass(frozen=True, repr=False)
@@ -180,21 +205,25 @@ class Calibration:
 
     def __repr__(self) -> str:
         low, high = self.band_hz
-        return (f"<Calibration {self.problem.name} ({self.drive} drive): G1 within {self.max_gain_error:.2%} in gain and "
-                f"{self.max_phase_error_deg:.3g} deg over {low:g}-{high:g} Hz of {self.data_source}>")
+        return (
+            f"<Calibration {self.problem.name} ({self.drive} drive): G1 within {self.max_gain_error:.2%} in gain and "
+            f"{self.max_phase_error_deg:.3g} deg over {low:g}-{high:g} Hz of {self.data_source}>"
+        )
 
     def to_pandas(self):
         """The calibrated [dynamics] values (SI) with where each comes from."""
-        import pandas as pd  # lazy: pandas only when this runs (start-up time)
+        import pandas as pd  # lazy: pandas (start-up time)
 
         where = self.provenance()
         return pd.DataFrame({"value": {k: getattr(self.dynamics, k) for k in where}, "source": where})
 
     def plot(self):
         """Bode plot of the calibrated model's G1 against the data."""
-        from synth.plots import bode_fit  # lazy: matplotlib only when this runs (start-up time)
+        from synth.plots import bode_fit  # lazy: matplotlib (start-up time)
 
-        return bode_fit(self.frequency_hz, self.target, self, f"{self.problem.name}: calibrated G1 and {self.data_source}")
+        return bode_fit(
+            self.frequency_hz, self.target, self, f"{self.problem.name}: calibrated G1 and {self.data_source}"
+        )
 
     def response(self, freq_hz) -> np.ndarray:
         """The calibrated model's G1 at ``freq_hz`` (complex, N per rad/s)."""
@@ -208,8 +237,10 @@ class Calibration:
             if f.name == "source" or f.name in INERTIA_PARTS:
                 continue
             if f.name == "motor_gain" and self.dc_gain is not None:
-                out[f.name] = (f"set by the static error {self.static.force_error:g} N at the fixed end "
-                               f"(G1(0) = {self.dc_gain:.4g} N per rad/s)")
+                out[f.name] = (
+                    f"set by the static error {self.static.force_error:g} N at the fixed end "
+                    f"(G1(0) = {self.dc_gain:.4g} N per rad/s)"
+                )
             elif f.name in self.fitted:
                 out[f.name] = f"fitted to {self.data_source} over {low:g}-{high:g} Hz"
             elif self.errors_fit is not None and f.name == self.errors_fit.parameter:
@@ -220,9 +251,12 @@ class Calibration:
                 out[f.name] = "none: the ideal speed source of Eq. 52-53 fits as well"
             else:
                 out[f.name] = f"kept from {Path(self.original.path).name}" + (
-                    " (not in G1 with the reel held)" if f.name in ("J2", "mu3", "coulomb_input", "coulomb_output",
-                                                                    "coulomb_relative") else
-                    " (G1 holds only k_v + mu1 + mu2)" if f.name == "mu1" else "")
+                    " (not in G1 with the reel held)"
+                    if f.name in ("J2", "mu3", "coulomb_input", "coulomb_output", "coulomb_relative")
+                    else " (G1 holds only k_v + mu1 + mu2)"
+                    if f.name == "mu1"
+                    else ""
+                )
         return out
 
     def source_text(self) -> str:
@@ -243,12 +277,19 @@ class Calibration:
         dyn = self.dynamics
         return {
             "problem_file": None if problem_file is None else str(problem_file),
-            "max_gain_error": self.max_gain_error, "max_phase_error_deg": self.max_phase_error_deg,
-            "band_hz": [float(self.band_hz[0]), float(self.band_hz[1])], "fit_error": self.fit_error,
-            "drive": self.drive, "data": self.data_source, "seconds": self.seconds,
-            "parameters": {name: {"value": getattr(dyn, name), "unit": UNITS.get(name, ""), "source": where}
-                           for name, where in self.provenance().items()},
-            "alternatives": self.alternatives, "dc_gain": self.dc_gain,
+            "max_gain_error": self.max_gain_error,
+            "max_phase_error_deg": self.max_phase_error_deg,
+            "band_hz": [float(self.band_hz[0]), float(self.band_hz[1])],
+            "fit_error": self.fit_error,
+            "drive": self.drive,
+            "data": self.data_source,
+            "seconds": self.seconds,
+            "parameters": {
+                name: {"value": getattr(dyn, name), "unit": UNITS.get(name, ""), "source": where}
+                for name, where in self.provenance().items()
+            },
+            "alternatives": self.alternatives,
+            "dc_gain": self.dc_gain,
             "errors_fit": None if self.errors_fit is None else self.errors_fit.to_json(),
         }
 
@@ -264,22 +305,42 @@ class Calibration:
             show = lambda x: "-" if x is None else f"{x:.5g}"  # noqa: E731
             rows.append([name, show(v), show(v0), unit, where])
         low, high = self.band_hz
-        lines = [f"synth calibrate: {self.problem.name} against {self.data_source}", "",
-                 f"drive model: {self.drive} ({', '.join(f'{k} cost {v:.3g}' for k, v in self.alternatives.items())})",
-                 f"over {low:g}-{high:g} Hz: max gain error {self.max_gain_error:.2%}, max phase error "
-                 f"{self.max_phase_error_deg:.3g} deg, RMS {self.fit_error:.2%}", "",
-                 table(["[dynamics]", "calibrated", "before", "unit (SI)", "source"], rows)]
+        lines = [
+            f"synth calibrate: {self.problem.name} against {self.data_source}",
+            "",
+            f"drive model: {self.drive} ({', '.join(f'{k} cost {v:.3g}' for k, v in self.alternatives.items())})",
+            f"over {low:g}-{high:g} Hz: max gain error {self.max_gain_error:.2%}, max phase error "
+            f"{self.max_phase_error_deg:.3g} deg, RMS {self.fit_error:.2%}",
+            "",
+            table(["[dynamics]", "calibrated", "before", "unit (SI)", "source"], rows),
+        ]
         if self.errors_fit is not None:
             fr = self.errors_fit
-            lines += ["", f"fitted to the measured errors: {fr.parameter} = {fr.value:.4g} {UNITS.get(fr.parameter, '')} "
-                      f"(was {fr.before:.4g}; cost {fr.candidates[fr.parameter]['cost']:.3g})",
-                      table(["frequency", "amplitude", "measured", "simulated before", "simulated"],
-                            [[f"{m.frequency:g} Hz", f"{m.amplitude * 1e3:.3g} mm/s", f"{m.relation} {m.force_error:.3g} N",
-                              f"{b:.3g} N", f"{a:.3g} N"] for m, b, a in fr.rows])]
+            lines += [
+                "",
+                f"fitted to the measured errors: {fr.parameter} = {fr.value:.4g} {UNITS.get(fr.parameter, '')} "
+                f"(was {fr.before:.4g}; cost {fr.candidates[fr.parameter]['cost']:.3g})",
+                table(
+                    ["frequency", "amplitude", "measured", "simulated before", "simulated"],
+                    [
+                        [
+                            f"{m.frequency:g} Hz",
+                            f"{m.amplitude * 1e3:.3g} mm/s",
+                            f"{m.relation} {m.force_error:.3g} N",
+                            f"{b:.3g} N",
+                            f"{a:.3g} N",
+                        ]
+                        for m, b, a in fr.rows
+                    ],
+                ),
+            ]
         if self.static is None:
-            lines += ["", "note: no measured static error (--errors with a frequency-0 row): the DC gain is the "
-                      f"fitted response's, an extrapolation below {low:g} Hz, so the fixed-end error follows from it; "
-                      "the shipped liu2018 files were calibrated with --errors problems/liu2018_fig27.csv"]
+            lines += [
+                "",
+                "note: no measured static error (--errors with a frequency-0 row): the DC gain is the "
+                f"fitted response's, an extrapolation below {low:g} Hz, so the fixed-end error follows from it; "
+                "the shipped liu2018 files were calibrated with --errors problems/liu2018_fig27.csv",
+            ]
         return "\n".join(lines)
 
 
@@ -293,8 +354,11 @@ def _response(dyn: Dynamics, k_t: float, R: float, freq_hz) -> np.ndarray:
 def response_errors(model: np.ndarray, target: np.ndarray) -> tuple[float, float, float]:
     """Max relative gain error, max phase error (deg) and relative RMS error of a response."""
     ratio = model / target
-    return (float(np.max(np.abs(np.abs(ratio) - 1))), float(np.max(np.abs(np.degrees(np.angle(ratio))))),
-            float(np.sqrt(np.mean(np.abs(ratio - 1) ** 2))))
+    return (
+        float(np.max(np.abs(np.abs(ratio) - 1))),
+        float(np.max(np.abs(np.degrees(np.angle(ratio))))),
+        float(np.sqrt(np.mean(np.abs(ratio - 1) ** 2))),
+    )
 
 
 def _starts(drive: str, f, h, k_t: float, R: float, base: Dynamics) -> list:
@@ -308,7 +372,7 @@ def _starts(drive: str, f, h, k_t: float, R: float, base: Dynamics) -> list:
     if ident is not None:
         poles, zeros = ident.poles, ident.zeros
         pair = [p for p in poles if p.imag > 1e-9 * abs(p)]
-        real = sorted((-p.real for p in poles if abs(p.imag) <= 1e-9 * abs(p)))
+        real = sorted(-p.real for p in poles if abs(p.imag) <= 1e-9 * abs(p))
         z = -zeros[0].real if len(zeros) and abs(zeros[0].imag) < 1e-9 * abs(zeros[0]) else None
         if len(pair) == 1 and z is not None and z > 0:
             wn = abs(pair[0])
@@ -318,8 +382,11 @@ def _starts(drive: str, f, h, k_t: float, R: float, base: Dynamics) -> list:
                 ps, pf = real
                 j1 = k_t / (ps * pf)
                 kv = max(j1 * (ps + pf) - base.mu1 - start["mu2"], 1e-3)
-                start.update(J1=j1, speed_loop_gain=kv,
-                             motor_gain=lead * start["motor_time_constant"] ** 2 * j1 * R / (kv * start["mu2"]))
+                start.update(
+                    J1=j1,
+                    speed_loop_gain=kv,
+                    motor_gain=lead * start["motor_time_constant"] ** 2 * j1 * R / (kv * start["mu2"]),
+                )
                 starts.append(start)
             elif drive == "ideal":
                 start["motor_gain"] = lead * R * start["motor_time_constant"] ** 2 / start["mu2"]
@@ -331,8 +398,9 @@ def _starts(drive: str, f, h, k_t: float, R: float, base: Dynamics) -> list:
     return starts
 
 
-def fit_response(design: Design, base: Dynamics, freq_hz, target, drive: str,
-                 dc_gain: float | None = None) -> tuple[Dynamics, float, int]:
+def fit_response(
+    design: Design, base: Dynamics, freq_hz, target, drive: str, dc_gain: float | None = None
+) -> tuple[Dynamics, float, int]:
     """Least-squares fit of one drive model's G1 to ``target``; returns (dynamics, cost, evaluations).
 
     ``dc_gain`` (servo drive only), N per rad/s: G1(0) = Km k_v / R is held there (Km follows k_v),
@@ -364,8 +432,9 @@ def fit_response(design: Design, base: Dynamics, freq_hz, target, drive: str,
         if any(n not in start or not start[n] > 0 for n in names):
             continue
         x0 = np.clip(np.log([start[n] for n in names]), lo + 1e-9, hi - 1e-9)
-        sol = least_squares(residual, x0, bounds=(lo, hi), x_scale=1.0, xtol=1e-12, ftol=1e-12, gtol=1e-12,
-                            max_nfev=2000)
+        sol = least_squares(
+            residual, x0, bounds=(lo, hi), x_scale=1.0, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=2000
+        )
         nfev += sol.nfev
         if best is None or sol.cost < best.cost:
             best = sol
@@ -397,8 +466,9 @@ def check_band(band_hz) -> tuple | None:
         raise ProblemError(ARGUMENT, "band_hz", "two frequencies (low, high) in Hz", repr(band_hz)[:80]) from None
     lo, hi = BAND_HZ
     if not (math.isfinite(low) and math.isfinite(high) and lo <= low and high <= hi and high >= 2 * low):
-        raise ProblemError(ARGUMENT, "band_hz", f"{lo:g} Hz <= low, high <= {hi:g} Hz, high at least 2 low",
-                           f"{low:g}, {high:g}")
+        raise ProblemError(
+            ARGUMENT, "band_hz", f"{lo:g} Hz <= low, high <= {hi:g} Hz, high at least 2 low", f"{low:g}, {high:g}"
+        )
     return low, high
 
 
@@ -406,8 +476,9 @@ def check_arguments(problem: Problem, data=None, band_hz=None) -> tuple | None:
     """What :func:`calibrate` needs, checked before any work: a ``[dynamics]`` (the start), a ``[plant]``
     unless ``data`` is given, a band by :func:`check_band` (returned)."""
     if problem.dynamics is None:
-        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to calibrate (the starting values)",
-                           "nothing")
+        raise ProblemError(
+            problem.path, "[dynamics]", "a [dynamics] section to calibrate (the starting values)", "nothing"
+        )
     if data is None and problem.plant is None:
         raise ProblemError(problem.path, "[plant]", "an identified [plant] to calibrate to (or data=...)", "nothing")
     return check_band(band_hz)
@@ -433,18 +504,27 @@ def _target(problem: Problem, data, band_hz):
 
     f, h = check_response(f, h, 0, 1, src, spread=False)
     if f.min() < BAND_HZ[0] or f.max() > BAND_HZ[1]:
-        raise ProblemError(src, "frequency", f"frequencies of {BAND_HZ[0]:g} to {BAND_HZ[1]:g} Hz to calibrate to",
-                           f"{f.min():g} to {f.max():g} Hz")
+        raise ProblemError(
+            src,
+            "frequency",
+            f"frequencies of {BAND_HZ[0]:g} to {BAND_HZ[1]:g} Hz to calibrate to",
+            f"{f.min():g} to {f.max():g} Hz",
+        )
     order = np.argsort(f)
     f, h = f[order], h[order]
     band = tuple(band_hz) if band_hz is not None else (float(f[0]), float(f[-1]))
     keep = (f >= band[0] * (1 - 1e-9)) & (f <= band[1] * (1 + 1e-9))
     if not keep.any():
-        raise ProblemError(src, "frequency", f"at least {MIN_FREQUENCIES} frequencies in {band[0]:g}-{band[1]:g} Hz",
-                           "none")
+        raise ProblemError(
+            src, "frequency", f"at least {MIN_FREQUENCIES} frequencies in {band[0]:g}-{band[1]:g} Hz", "none"
+        )
     # the servo drive's six parameters (and the rational start's 1 zero and 4 poles) need a spread
-    check_spread(f[keep], MIN_FREQUENCIES, src, f"the {len(FITTED['servo'])} parameters of G1" +
-                 ("" if band_hz is None else f" in {band[0]:g}-{band[1]:g} Hz"))
+    check_spread(
+        f[keep],
+        MIN_FREQUENCIES,
+        src,
+        f"the {len(FITTED['servo'])} parameters of G1" + ("" if band_hz is None else f" in {band[0]:g}-{band[1]:g} Hz"),
+    )
     return f[keep], h[keep], src, band
 
 
@@ -453,7 +533,6 @@ def read_errors(path) -> tuple:
     """Read measured force errors: CSV with ``frequency`` (Hz), ``amplitude`` (m/s), ``force_error`` (N)
     and optionally ``relation`` ("=" or "<="). A row with frequency and amplitude 0 is the static error
     at the fixed end (closed loop, Fig. 24)."""
-
 
     text = read_text_file(path, "CSV file of measured errors", 1024 * 1024)
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
@@ -464,26 +543,40 @@ def read_errors(path) -> tuple:
     head = [c.strip().lower() for c in rows[0]]
     for col in ("frequency", "amplitude", "force_error"):
         if col not in head:
-            raise ProblemError(path, "header", "columns frequency (Hz), amplitude (m/s), force_error (N)[, relation]",
-                               ", ".join(head))
+            raise ProblemError(
+                path, "header", "columns frequency (Hz), amplitude (m/s), force_error (N)[, relation]", ", ".join(head)
+            )
     out = []
     for n, r in enumerate(rows[1:], start=2):
         try:
             vals = {c: r[head.index(c)].strip() for c in head}
-            m = Measurement(float(vals["frequency"]), float(vals["amplitude"]), float(vals["force_error"]),
-                            vals.get("relation", "=") or "=")
+            m = Measurement(
+                float(vals["frequency"]),
+                float(vals["amplitude"]),
+                float(vals["force_error"]),
+                vals.get("relation", "=") or "=",
+            )
         except (ValueError, IndexError):
-            raise ProblemError(path, f"line {n}", "numbers in frequency, amplitude and force_error", ",".join(r)) \
-                from None
+            raise ProblemError(
+                path, f"line {n}", "numbers in frequency, amplitude and force_error", ",".join(r)
+            ) from None
         if m.relation not in RELATIONS:
             raise ProblemError(path, f"line {n}", 'relation "=" or "<="', repr(m.relation))
         static = m.frequency == 0 and m.amplitude == 0
         finite = all(math.isfinite(x) for x in (m.frequency, m.amplitude, m.force_error))
-        if not (finite and (static or (0.05 <= m.frequency <= 50 and 1e-5 <= m.amplitude <= 1.0))
-                and 0 < m.force_error < 1e5):
-            raise ProblemError(path, f"line {n}", "a frequency of 0.05 to 50 Hz, a velocity amplitude of 1e-5 to 1 m/s "
-                               "and a force error of 0 to 1e5 N (or frequency and amplitude 0 for the static error "
-                               "at the fixed end)", ",".join(r)[:80])
+        if not (
+            finite
+            and (static or (0.05 <= m.frequency <= 50 and 1e-5 <= m.amplitude <= 1.0))
+            and 0 < m.force_error < 1e5
+        ):
+            raise ProblemError(
+                path,
+                f"line {n}",
+                "a frequency of 0.05 to 50 Hz, a velocity amplitude of 1e-5 to 1 m/s "
+                "and a force error of 0 to 1e5 N (or frequency and amplitude 0 for the static error "
+                "at the fixed end)",
+                ",".join(r)[:80],
+            )
         out.append(m)
     return tuple(out)
 
@@ -515,9 +608,17 @@ def errors_seconds(problem: Problem, measurements) -> float:
 
     sc, dyn = _grid_scenario(problem), problem.dynamics
     if dyn is None:
-        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate the measured errors", "nothing")
-    per_evaluation = sum((cell_seconds(run_steps((sc.settle_cycles + sc.cycles) / f, dyn.servo_period), dyn.substeps)
-                          for f, _ in _distinct_cells(measurements) if f > 0), 0.0)
+        raise ProblemError(
+            problem.path, "[dynamics]", "a [dynamics] section to simulate the measured errors", "nothing"
+        )
+    per_evaluation = sum(
+        (
+            cell_seconds(run_steps((sc.settle_cycles + sc.cycles) / f, dyn.servo_period), dyn.substeps)
+            for f, _ in _distinct_cells(measurements)
+            if f > 0
+        ),
+        0.0,
+    )
     return TYPICAL_EVALUATIONS * per_evaluation
 
 
@@ -529,11 +630,16 @@ def check_errors_budget(problem: Problem, measurements, where=None, note=None) -
     seconds = errors_seconds(problem, measurements)
     cells = len(_distinct_cells([m for m in measurements if not m.static]))
     if seconds > MAX_SIMULATION_SECONDS:
-        raise ProblemError(where or problem.path, "errors", f"measured errors that fit in "
-                           f"{about(MAX_SIMULATION_SECONDS)} at most (each distinct frequency and amplitude is "
-                           f"simulated about {TYPICAL_EVALUATIONS} times, {_grid_scenario(problem).settle_cycles} + "
-                           f"{_grid_scenario(problem).cycles} periods each: fewer distinct cells, fewer low "
-                           "frequencies)", f"{len(measurements)} rows, {cells} distinct cells: {about(seconds)}")
+        raise ProblemError(
+            where or problem.path,
+            "errors",
+            f"measured errors that fit in "
+            f"{about(MAX_SIMULATION_SECONDS)} at most (each distinct frequency and amplitude is "
+            f"simulated about {TYPICAL_EVALUATIONS} times, {_grid_scenario(problem).settle_cycles} + "
+            f"{_grid_scenario(problem).cycles} periods each: fewer distinct cells, fewer low "
+            "frequencies)",
+            f"{len(measurements)} rows, {cells} distinct cells: {about(seconds)}",
+        )
     if note is not None and seconds > MAX_QUIET_SECONDS:
         note(f"{where or problem.path}: fitting to {cells} measured cells will take {about(seconds)} (estimate)")
     return seconds
@@ -629,8 +735,9 @@ def _errors_cost(measurements, simulated) -> float:
     return c
 
 
-def fit_errors(problem: Problem, design: Design, measurements,
-               parameter: str = "torque_limit", note=None, where=None) -> tuple[Problem, ErrorFit]:
+def fit_errors(
+    problem: Problem, design: Design, measurements, parameter: str = "torque_limit", note=None, where=None
+) -> tuple[Problem, ErrorFit]:
     """Stage 2: one [dynamics] value fitted to measured sinusoidal force errors by simulating them.
 
     ``parameter`` "torque_limit" (the default): the drive's torque limit, from 5 % above the torque
@@ -650,8 +757,10 @@ def fit_errors(problem: Problem, design: Design, measurements,
         raise ProblemError(problem.path, "errors", "at least one measured sinusoidal error", "none")
     dyn0 = problem.dynamics
     hold = problem.requirements.rated_force * design.R
-    spans = {"coulomb_output": (0.0, design.R * max(m.force_error for m in measurements)),
-             "torque_limit": (1.05 * hold, max(dyn0.torque_limit, 2.0 * hold))}
+    spans = {
+        "coulomb_output": (0.0, design.R * max(m.force_error for m in measurements)),
+        "torque_limit": (1.05 * hold, max(dyn0.torque_limit, 2.0 * hold)),
+    }
     if parameter not in spans:
         raise ValueError(f"parameter must be one of {sorted(spans)}, not {parameter!r}")
     check_errors_budget(problem, measurements, where, note)
@@ -664,19 +773,31 @@ def fit_errors(problem: Problem, design: Design, measurements,
 
     costs = [cost(x) for x in grid]
     i = int(np.argmin(costs))
-    res = minimize_scalar(cost, bounds=(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]), method="bounded",
-                          options={"xatol": 1e-3 * (hi - lo), "maxiter": BRENT_MAXITER})
+    res = minimize_scalar(
+        cost,
+        bounds=(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]),
+        method="bounded",
+        options={"xatol": 1e-3 * (hi - lo), "maxiter": BRENT_MAXITER},
+    )
     value, c = (float(res.x), float(res.fun)) if res.fun <= costs[i] else (float(grid[i]), float(costs[i]))
     fitted = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{parameter: value}))
     before = cells.simulated(getattr(dyn0, parameter))
     after = cells.simulated(value)
-    return fitted, ErrorFit(parameter, value, getattr(dyn0, parameter), tuple(zip(measurements, before, after)),
-                            {parameter: {"value": value, "cost": c}}, len(cells.values), cells.simulations)
+    return fitted, ErrorFit(
+        parameter,
+        value,
+        getattr(dyn0, parameter),
+        tuple(zip(measurements, before, after)),
+        {parameter: {"value": value, "cost": c}},
+        len(cells.values),
+        cells.simulations,
+    )
 
 
 # -- the whole calibration ------------------------------------------------------------------------
-def calibrate(problem: Problem, design: Design | None = None, data=None, errors=None,
-              band_hz=None, note=None) -> Calibration:
+def calibrate(
+    problem: Problem, design: Design | None = None, data=None, errors=None, band_hz=None, note=None
+) -> Calibration:
     """Fit a problem's ``[dynamics]`` to its identified ``[plant]`` (or to ``data``).
 
     Parameters
@@ -707,8 +828,7 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
     if design is None:
         raise ProblemError(problem.path, "[design]", "a design (its K_ACFS sets the model's stiffness)", "nothing")
     f, h, source, band = _target(problem, data, band_hz)
-    measurements = () if errors is None else (read_errors(errors) if isinstance(errors, (str, Path))
-                                              else tuple(errors))
+    measurements = () if errors is None else (read_errors(errors) if isinstance(errors, (str, Path)) else tuple(errors))
     static = [m for m in measurements if m.static]
     dynamic = tuple(m for m in measurements if not m.static)
     where = str(errors) if isinstance(errors, (str, Path)) else None
@@ -735,11 +855,25 @@ def calibrate(problem: Problem, design: Design | None = None, data=None, errors=
         calibrated, errors_fit = fit_errors(calibrated, design, dynamic, where=where)
     dyn = calibrated.dynamics
     g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
-    cal = Calibration(problem=calibrated, original=problem, design=design, drive=drive, fitted=FITTED[drive],
-                      data_source=source, band_hz=band, frequency_hz=f, target=h, max_gain_error=g_err,
-                      max_phase_error_deg=p_err, fit_error=rms, errors_fit=errors_fit,
-                      seconds=time.perf_counter() - t0, alternatives={d: fits[d][1] for d in fits}, dc_gain=dc_gain,
-                      static=static[0] if static else None)
+    cal = Calibration(
+        problem=calibrated,
+        original=problem,
+        design=design,
+        drive=drive,
+        fitted=FITTED[drive],
+        data_source=source,
+        band_hz=band,
+        frequency_hz=f,
+        target=h,
+        max_gain_error=g_err,
+        max_phase_error_deg=p_err,
+        fit_error=rms,
+        errors_fit=errors_fit,
+        seconds=time.perf_counter() - t0,
+        alternatives={d: fits[d][1] for d in fits},
+        dc_gain=dc_gain,
+        static=static[0] if static else None,
+    )
     calibrated = dataclasses.replace(calibrated, dynamics=dataclasses.replace(dyn, source=cal.source_text()))
     return dataclasses.replace(cal, problem=calibrated)
 

@@ -66,27 +66,36 @@ class Identification:
     def warnings(self) -> tuple:
         """What a user should know about the fit (right-half-plane zeros or poles), one line each."""
         out = []
-        for count, what, means in ((self.rhp_zeros, "zero", "non-minimum phase"),
-                                   (self.rhp_poles, "pole", "unstable")):
+        for count, what, means in ((self.rhp_zeros, "zero", "non-minimum phase"), (self.rhp_poles, "pole", "unstable")):
             if count:
-                out.append(f"the fit has {count} right-half-plane {what}{'s' if count > 1 else ''} ({means}): "
-                           "check the data (phase sign, spread, noise) and the orders")
+                out.append(
+                    f"the fit has {count} right-half-plane {what}{'s' if count > 1 else ''} ({means}): "
+                    "check the data (phase sign, spread, noise) and the orders"
+                )
         return tuple(out)
 
     def to_json(self) -> dict:
-        return {"numerator": [float(x) for x in self.numerator], "denominator": [float(x) for x in self.denominator],
-                "zeros": [[float(z.real), float(z.imag)] for z in self.zeros],
-                "poles": [[float(p.real), float(p.imag)] for p in self.poles], "fit_error": float(self.fit_error),
-                "iterations": self.iterations, "rhp_zeros": self.rhp_zeros, "rhp_poles": self.rhp_poles,
-                "warnings": list(self.warnings)}
+        return {
+            "numerator": [float(x) for x in self.numerator],
+            "denominator": [float(x) for x in self.denominator],
+            "zeros": [[float(z.real), float(z.imag)] for z in self.zeros],
+            "poles": [[float(p.real), float(p.imag)] for p in self.poles],
+            "fit_error": float(self.fit_error),
+            "iterations": self.iterations,
+            "rhp_zeros": self.rhp_zeros,
+            "rhp_poles": self.rhp_poles,
+            "warnings": list(self.warnings),
+        }
 
     def __repr__(self) -> str:
-        return (f"<Identification: {len(self.zeros)} zeros, {len(self.poles)} poles, fit error {self.fit_error:.3%}; "
-                f"poles {', '.join(f'{p:.4g}' for p in self.poles)}>")
+        return (
+            f"<Identification: {len(self.zeros)} zeros, {len(self.poles)} poles, fit error {self.fit_error:.3%}; "
+            f"poles {', '.join(f'{p:.4g}' for p in self.poles)}>"
+        )
 
     def plot(self, freq_hz, response, title: str = "data and fit"):
         """Bode plot of data (``freq_hz``, complex ``response``) and this fit."""
-        from synth.plots import bode_fit  # lazy: matplotlib only when this runs (start-up time)
+        from synth.plots import bode_fit  # lazy: matplotlib (start-up time)
 
         return bode_fit(freq_hz, response, self, title)
 
@@ -100,21 +109,23 @@ class Identification:
     def report(self) -> str:
         """Orders, fit error, coefficients, zeros and poles."""
         fmt = ", ".join
-        return (f"synth identify: {len(self.zeros)} zeros, {len(self.poles)} poles, fit error {self.fit_error:.3%}\n"
-                f"numerator:   [{fmt(f'{x:.10g}' for x in self.numerator)}]\n"
-                f"denominator: [{fmt(f'{x:.10g}' for x in self.denominator)}]\n"
-                f"zeros: {fmt(f'{z:.5g}' for z in self.zeros) or '-'}\n"
-                f"poles: {fmt(f'{p:.5g}' for p in self.poles)}"
-                + "".join(f"\nwarning: {w}" for w in self.warnings))
+        return (
+            f"synth identify: {len(self.zeros)} zeros, {len(self.poles)} poles, fit error {self.fit_error:.3%}\n"
+            f"numerator:   [{fmt(f'{x:.10g}' for x in self.numerator)}]\n"
+            f"denominator: [{fmt(f'{x:.10g}' for x in self.denominator)}]\n"
+            f"zeros: {fmt(f'{z:.5g}' for z in self.zeros) or '-'}\n"
+            f"poles: {fmt(f'{p:.5g}' for p in self.poles)}" + "".join(f"\nwarning: {w}" for w in self.warnings)
+        )
 
     def to_pandas(self, freq_hz=None):
         """The fitted response (gain, phase in deg) at ``freq_hz`` (default 0.1-15 Hz) as a DataFrame."""
-        import pandas as pd  # lazy: pandas only when this runs (start-up time)
+        import pandas as pd  # lazy: pandas (start-up time)
 
         f = np.logspace(-1, math.log10(15), 200) if freq_hz is None else np.asarray(freq_hz, float)
         h = self.response(f)
-        return pd.DataFrame({"frequency_hz": f, "gain": np.abs(h), "phase_deg": np.degrees(np.unwrap(np.angle(h)))}
-                            ).set_index("frequency_hz")
+        return pd.DataFrame(
+            {"frequency_hz": f, "gain": np.abs(h), "phase_deg": np.degrees(np.unwrap(np.angle(h)))}
+        ).set_index("frequency_hz")
 
 
 def _rhp(roots) -> int:
@@ -134,7 +145,7 @@ def _solve_sk(s, h, w, m, n):
     norms[norms == 0] = 1
     x, *_ = np.linalg.lstsq(Ar / norms, br, rcond=None)
     x /= norms
-    return x[: m + 1], np.concatenate([[1.0], x[m + 1:]])
+    return x[: m + 1], np.concatenate([[1.0], x[m + 1 :]])
 
 
 def _numerator_for(s, h, den, m):
@@ -186,13 +197,13 @@ def fit(freq_hz, response, n_zeros: int, n_poles: int, iterations: int = 50) -> 
     best = (num, den, _rel_error(s, h, num, den))
 
     def residual(x):
-        nn, dd = x[: n_zeros + 1], np.concatenate([[1.0], x[n_zeros + 1:]])
+        nn, dd = x[: n_zeros + 1], np.concatenate([[1.0], x[n_zeros + 1 :]])
         r = (np.polyval(nn, s) / np.polyval(dd, s) - h) / np.abs(h)
         return np.concatenate([r.real, r.imag])
 
     try:
         sol = least_squares(residual, np.concatenate([num, den[1:]]), method="lm", xtol=1e-14, ftol=1e-14)
-        nn, dd = sol.x[: n_zeros + 1], np.concatenate([[1.0], sol.x[n_zeros + 1:]])
+        nn, dd = sol.x[: n_zeros + 1], np.concatenate([[1.0], sol.x[n_zeros + 1 :]])
         if np.all(np.roots(dd).real < 0):
             err = _rel_error(s, h, nn, dd)
             if err < best[2]:
@@ -234,13 +245,20 @@ def check_spread(freq_hz, need: int, where, purpose: str) -> None:
     f = np.asarray(freq_hz, float)
     n = distinct_frequencies(f)
     if n < need:
-        raise ProblemError(where, "frequency", f"at least {need} distinct frequencies for {purpose} (frequencies "
-                           f"within a relative {FREQUENCY_RESOLUTION:g} count once)",
-                           f"{n} in {f.min():.13g} to {f.max():.13g} Hz")
+        raise ProblemError(
+            where,
+            "frequency",
+            f"at least {need} distinct frequencies for {purpose} (frequencies "
+            f"within a relative {FREQUENCY_RESOLUTION:g} count once)",
+            f"{n} in {f.min():.13g} to {f.max():.13g} Hz",
+        )
     if f.max() < MIN_SPAN * f.min():
-        raise ProblemError(where, "frequency", f"frequencies spanning at least a factor of {MIN_SPAN:g} (highest / "
-                           f"lowest) for {purpose}",
-                           f"{f.min():.13g} to {f.max():.13g} Hz (a factor of {f.max() / f.min():.6g})")
+        raise ProblemError(
+            where,
+            "frequency",
+            f"frequencies spanning at least a factor of {MIN_SPAN:g} (highest / lowest) for {purpose}",
+            f"{f.min():.13g} to {f.max():.13g} Hz (a factor of {f.max() / f.min():.6g})",
+        )
 
 
 #: The largest denominator degree :func:`fit` takes.
@@ -251,8 +269,12 @@ def check_orders(n_zeros, n_poles) -> None:
     """Whole numbers 0 <= zeros <= poles, 1 <= poles <= :data:`MAX_POLES` (a ProblemError naming
     ``zeros/poles`` otherwise)."""
     if not (_whole(n_zeros) and _whole(n_poles) and 0 <= n_zeros <= n_poles and 1 <= n_poles <= MAX_POLES):
-        raise ProblemError(ARGUMENT, "zeros/poles", f"0 <= zeros <= poles and 1 <= poles <= {MAX_POLES}",
-                           f"{str(n_zeros)[:20]} zeros, {str(n_poles)[:20]} poles")
+        raise ProblemError(
+            ARGUMENT,
+            "zeros/poles",
+            f"0 <= zeros <= poles and 1 <= poles <= {MAX_POLES}",
+            f"{str(n_zeros)[:20]} zeros, {str(n_poles)[:20]} poles",
+        )
 
 
 def _whole(value) -> bool:
@@ -270,8 +292,9 @@ def check_response(freq_hz, response, n_zeros: int, n_poles: int, where="<data>"
         raise ProblemError(where, None, "frequencies (Hz) and a complex response as numbers", "other data") from None
     check_orders(n_zeros, n_poles)
     if f.ndim != 1 or h.shape != f.shape:
-        raise ProblemError(where, None, "frequencies and responses as two 1-D arrays of one length",
-                           f"shapes {f.shape} and {h.shape}")
+        raise ProblemError(
+            where, None, "frequencies and responses as two 1-D arrays of one length", f"shapes {f.shape} and {h.shape}"
+        )
     if not (np.all(np.isfinite(f)) and np.all(np.isfinite(h))):
         raise ProblemError(where, None, "finite frequencies and responses", "NaN or infinity")
     if np.any(f <= 0) or np.any(f > 1e6):
@@ -284,9 +307,14 @@ def check_response(freq_hz, response, n_zeros: int, n_poles: int, where="<data>"
 
 
 #: The column names of each quantity a frequency-response CSV may give (any one of them).
-COLUMNS = {"frequency": ("frequency", "frequency_hz", "f"), "gain": ("gain", "magnitude"),
-           "gain_db": ("gain_db", "magnitude_db"), "phase": ("phase", "phase_deg"), "real": ("real", "re"),
-           "imag": ("imag", "im")}
+COLUMNS = {
+    "frequency": ("frequency", "frequency_hz", "f"),
+    "gain": ("gain", "magnitude"),
+    "gain_db": ("gain_db", "magnitude_db"),
+    "phase": ("phase", "phase_deg"),
+    "real": ("real", "re"),
+    "imag": ("imag", "im"),
+}
 
 
 def _disagree(a, b, quantity):
@@ -329,9 +357,12 @@ def read_frequency_response(path) -> tuple[np.ndarray, np.ndarray]:
             bad = _disagree(first, data[:, head.index(other)], quantity)
             if np.any(bad):
                 k = int(np.argmax(bad))
-                raise ProblemError(path, other, f"the same values as {names[0]} (or only one of the columns)",
-                                   f"row {k + 1}: {names[0]} {first[k]:.10g}, {other} "
-                                   f"{data[k, head.index(other)]:.10g}")
+                raise ProblemError(
+                    path,
+                    other,
+                    f"the same values as {names[0]} (or only one of the columns)",
+                    f"row {k + 1}: {names[0]} {first[k]:.10g}, {other} {data[k, head.index(other)]:.10g}",
+                )
         return first
 
     f = agreed("frequency")
@@ -351,9 +382,12 @@ def read_frequency_response(path) -> tuple[np.ndarray, np.ndarray]:
         bad = _disagree(gain, 10 ** (gain_db / 20), "gain")
         if np.any(bad):
             k = int(np.argmax(bad))
-            raise ProblemError(path, given["gain_db"][0], f"gain and gain_db that agree within {GAIN_TOLERANCE_DB:g} "
-                               "dB (or only one of them)", f"row {k + 1}: gain {gain[k]:.10g} "
-                               f"({20 * math.log10(gain[k]):.6g} dB), gain_db {gain_db[k]:.10g}")
+            raise ProblemError(
+                path,
+                given["gain_db"][0],
+                f"gain and gain_db that agree within {GAIN_TOLERANCE_DB:g} dB (or only one of them)",
+                f"row {k + 1}: gain {gain[k]:.10g} ({20 * math.log10(gain[k]):.6g} dB), gain_db {gain_db[k]:.10g}",
+            )
     polar = None
     if (gain is not None or gain_db is not None) and phase is not None:
         g = gain if gain is not None else 10 ** (gain_db / 20)
@@ -361,13 +395,18 @@ def read_frequency_response(path) -> tuple[np.ndarray, np.ndarray]:
     if re is not None and im is not None:
         h = re + 1j * im
         if polar is not None and np.any(np.abs(polar - h) > 1e-6 * np.abs(h) + 1e-300):
-            raise ProblemError(path, "header", "gain and phase that agree with real and imag (or only one pair)",
-                               "columns that disagree")
+            raise ProblemError(
+                path,
+                "header",
+                "gain and phase that agree with real and imag (or only one pair)",
+                "columns that disagree",
+            )
     elif polar is not None:
         h = polar
     else:
-        raise ProblemError(path, "header", "columns gain (or gain_db) and phase (deg), or real and imag",
-                           ", ".join(head)[:80])
+        raise ProblemError(
+            path, "header", "columns gain (or gain_db) and phase (deg), or real and imag", ", ".join(head)[:80]
+        )
     if np.any(h == 0) or not np.all(np.isfinite(h)):
         raise ProblemError(path, "gain", "a finite nonzero response", "a zero or non-finite value")
     return f, h

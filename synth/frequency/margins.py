@@ -58,12 +58,18 @@ class BandwidthResult:
         return 4.0 / -p.real
 
     def to_json(self) -> dict:
-        return {"crossover_hz": self.crossover_hz, "gain_margin_db": self.gain_margin_db,
-                "phase_margin_deg": self.phase_margin_deg, "gain_crossover_hz": self.gain_crossover_hz,
-                "phase_crossover_hz": self.phase_crossover_hz,
-                "closed_loop_bandwidth_hz": self.closed_loop_bandwidth_hz, "stable": self.stable,
-                "plant": self.plant, "closed_loop_poles": [[float(p.real), float(p.imag)] for p in self.poles],
-                "settling_time_s": _finite(self.settling_time)}
+        return {
+            "crossover_hz": self.crossover_hz,
+            "gain_margin_db": self.gain_margin_db,
+            "phase_margin_deg": self.phase_margin_deg,
+            "gain_crossover_hz": self.gain_crossover_hz,
+            "phase_crossover_hz": self.phase_crossover_hz,
+            "closed_loop_bandwidth_hz": self.closed_loop_bandwidth_hz,
+            "stable": self.stable,
+            "plant": self.plant,
+            "closed_loop_poles": [[float(p.real), float(p.imag)] for p in self.poles],
+            "settling_time_s": _finite(self.settling_time),
+        }
 
 
 def plant_tf(problem: Problem, design=None) -> tuple[ct.TransferFunction, str]:
@@ -71,8 +77,7 @@ def plant_tf(problem: Problem, design=None) -> tuple[ct.TransferFunction, str]:
     if problem.plant is not None:
         return ct.tf(list(problem.plant.numerator), list(problem.plant.denominator)), "identified"
     if problem.dynamics is None:
-        raise ProblemError(problem.path, "[plant]", "an identified [plant] or a [dynamics] section for G1",
-                           "neither")
+        raise ProblemError(problem.path, "[plant]", "an identified [plant] or a [dynamics] section for G1", "neither")
     if design is None:
         raise ProblemError(problem.path, "[design]", "a design for the model plant G1", "nothing")
     return g1(design, problem.dynamics), "model"
@@ -94,8 +99,19 @@ def analyse(loop: ct.TransferFunction, plant: str = "model", plant_tf=None) -> B
         bw = None
     gm_db = 20 * math.log10(gm) if gm is not None and np.isfinite(gm) and gm > 0 else None
     to_hz = lambda w: None if w is None or not np.isfinite(w) or w <= 0 else float(w) / (2 * math.pi)  # noqa: E731
-    return BandwidthResult(to_hz(wgc), _finite(gm_db), _finite(pm), to_hz(wgc), to_hz(wpc), _finite(bw), stable, plant,
-                           poles, loop, plant_tf)
+    return BandwidthResult(
+        to_hz(wgc),
+        _finite(gm_db),
+        _finite(pm),
+        to_hz(wgc),
+        to_hz(wpc),
+        _finite(bw),
+        stable,
+        plant,
+        poles,
+        loop,
+        plant_tf,
+    )
 
 
 def loops(problem: Problem, design=None, controller: ControllerSpec | None = None) -> dict:
@@ -125,8 +141,11 @@ def disagreement(identified: BandwidthResult, model: BandwidthResult) -> dict | 
     f = np.logspace(math.log10(fc / 3), math.log10(high), 200)
     s = 2j * math.pi * f
     ratio = np.array([complex(model.plant_tf(x)) / complex(identified.plant_tf(x)) for x in s])
-    return {"band_hz": [float(fc / 3), float(high)], "max_gain_error": float(np.max(np.abs(np.abs(ratio) - 1))),
-            "max_phase_error_deg": float(np.max(np.abs(np.degrees(np.angle(ratio)))))}
+    return {
+        "band_hz": [float(fc / 3), float(high)],
+        "max_gain_error": float(np.max(np.abs(np.abs(ratio) - 1))),
+        "max_phase_error_deg": float(np.max(np.abs(np.degrees(np.angle(ratio))))),
+    }
 
 
 def bandwidth_check(problem: Problem, design=None, controller: ControllerSpec | None = None) -> BandwidthResult:

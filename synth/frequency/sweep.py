@@ -24,8 +24,15 @@ from synth.model.design import Design
 from synth.problem.types import Problem
 
 
-def virtual_sweep(problem: Problem, design: Design, frequencies_hz, q_amplitude: float = math.radians(0.5),
-                  cycles: int = 10, settle_cycles: int = 2, coulomb: bool = False) -> dict:
+def virtual_sweep(
+    problem: Problem,
+    design: Design,
+    frequencies_hz,
+    q_amplitude: float = math.radians(0.5),
+    cycles: int = 10,
+    settle_cycles: int = 2,
+    coulomb: bool = False,
+) -> dict:
     """Frequency response F/omega_cmd of the simulated plant (G1 of Eq. 53 in its linear regime).
 
     A drive that yields under load (servo drive) gets the constant command that holds the working
@@ -65,5 +72,10 @@ def virtual_sweep(problem: Problem, design: Design, frequencies_hz, q_amplitude:
         out.append(hf / hu)
     h = np.array(out)
     f = np.asarray(frequencies_hz, float)
-    return {"frequency_hz": f, "gain": np.abs(h), "phase_deg": np.degrees(np.unwrap(np.angle(h))), "real": h.real,
-            "imag": h.imag}
+    return {
+        "frequency_hz": f,
+        "gain": np.abs(h),
+        "phase_deg": np.degrees(np.unwrap(np.angle(h))),
+        "real": h.real,
+        "imag": h.imag,
+    }

@@ -48,6 +48,8 @@ def _log_params(c: ControllerSpec) -> list:
 def _g(x, unit: str) -> str:
     """A loop figure for reports: 'none' where it does not exist (no crossover, infinite margin)."""
     return "none" if x is None else f"{x:.4g} {unit}"
+
+
 OBJECTIVES = ("crossover", "grid")
 
 
@@ -75,33 +77,42 @@ class Tuning:
     def __repr__(self) -> str:
         b, b0 = self.result, self.baseline
         grid = f", worst grid error {self.grid_error:.4g} N" if self.grid_error is not None else ""
-        return (f"<Tuning ({self.objective}): crossover {_g(b.crossover_hz, 'Hz')} "
-                f"(file's {_g(b0.crossover_hz, 'Hz')}), GM {_g(b.gain_margin_db, 'dB')}, "
-                f"PM {_g(b.phase_margin_deg, 'deg')}{grid}; P {self.controller.P:.4g}>")
+        return (
+            f"<Tuning ({self.objective}): crossover {_g(b.crossover_hz, 'Hz')} "
+            f"(file's {_g(b0.crossover_hz, 'Hz')}), GM {_g(b.gain_margin_db, 'dB')}, "
+            f"PM {_g(b.phase_margin_deg, 'deg')}{grid}; P {self.controller.P:.4g}>"
+        )
 
     def to_pandas(self):
         """The tuned controller beside the file's, one row per parameter (SI)."""
-        import pandas as pd  # lazy: pandas only when this runs (start-up time)
+        import pandas as pd  # lazy: pandas (start-up time)
 
         return pd.DataFrame({"tuned": {k: getattr(self.controller, k) for k in _FIELDS}})
 
     def plot(self):
         """The Bode plot of the tuned open loop."""
-        from synth.plots import bode_loop  # lazy: matplotlib only when this runs (start-up time)
+        from synth.plots import bode_loop  # lazy: matplotlib (start-up time)
 
         return bode_loop(self.result, "tuned open loop")
 
     def controller_section(self) -> dict:
         """The tuned controller as problem-file tables: ``{"controller": {...}}`` (written with tomli-w)."""
         c = self.controller
-        table = {"P": c.P, "D": c.D, "N": f"{c.N!r} rad/s", "correction_zero_time": f"{c.correction_zero_time!r} s",
-                 "correction_pole_time": f"{c.correction_pole_time!r} s"}
+        table = {
+            "P": c.P,
+            "D": c.D,
+            "N": f"{c.N!r} rad/s",
+            "correction_zero_time": f"{c.correction_zero_time!r} s",
+            "correction_pole_time": f"{c.correction_pole_time!r} s",
+        }
         return {"controller": table}
 
     def toml(self) -> str:
         """The [controller] section as TOML text, behind a comment with the loop's figures."""
-        head = (f"# synth tune ({self.objective}): crossover {_g(self.result.crossover_hz, 'Hz')}, GM "
-                f"{_g(self.result.gain_margin_db, 'dB')}, PM {_g(self.result.phase_margin_deg, 'deg')}")
+        head = (
+            f"# synth tune ({self.objective}): crossover {_g(self.result.crossover_hz, 'Hz')}, GM "
+            f"{_g(self.result.gain_margin_db, 'dB')}, PM {_g(self.result.phase_margin_deg, 'deg')}"
+        )
         if self.grid_error is not None:
             head += f", worst grid force error {self.grid_error:.3g} N"
         return head + "\n" + tomli_w.dumps(self.controller_section())
@@ -112,38 +123,58 @@ class Tuning:
         c = self.controller
 
         def loop(x):
-            return (f"crossover {_g(x.crossover_hz, 'Hz')}, GM {_g(x.gain_margin_db, 'dB')}, "
-                    f"PM {_g(x.phase_margin_deg, 'deg')}")
+            return (
+                f"crossover {_g(x.crossover_hz, 'Hz')}, GM {_g(x.gain_margin_db, 'dB')}, "
+                f"PM {_g(x.phase_margin_deg, 'deg')}"
+            )
 
-        lines = [f"synth tune ({b.plant} plant, objective {self.objective})",
-                 f"tuned:             {loop(b)}", f"file's controller: {loop(b0)}"]
+        lines = [
+            f"synth tune ({b.plant} plant, objective {self.objective})",
+            f"tuned:             {loop(b)}",
+            f"file's controller: {loop(b0)}",
+        ]
         if self.grid_error is not None:
-            lines.append(f"worst simulated grid force error: tuned {self.grid_error:.4g} N, file's controller "
-                         f"{self.baseline_grid_error:.4g} N ({self.simulations} simulations)")
-        lines += [f"required: GM >= {self.gain_margin_min_db:.4g} dB, PM >= {self.phase_margin_min_deg:.4g} deg, "
-                  f"controller HF gain <= {self.hf_gain_max:.4g} (rad/s)/N"
-                  + (f", settling <= {self.settling_time_max:.4g} s" if self.settling_time_max else ""),
-                  f"tuned controller: P = {c.P:.6g}, D = {c.D:.6g}, N = {c.N:.6g} rad/s, tau_z = "
-                  f"{c.correction_zero_time:.6g} s, tau_p = {c.correction_pole_time:.6g} s"]
+            lines.append(
+                f"worst simulated grid force error: tuned {self.grid_error:.4g} N, file's controller "
+                f"{self.baseline_grid_error:.4g} N ({self.simulations} simulations)"
+            )
+        lines += [
+            f"required: GM >= {self.gain_margin_min_db:.4g} dB, PM >= {self.phase_margin_min_deg:.4g} deg, "
+            f"controller HF gain <= {self.hf_gain_max:.4g} (rad/s)/N"
+            + (f", settling <= {self.settling_time_max:.4g} s" if self.settling_time_max else ""),
+            f"tuned controller: P = {c.P:.6g}, D = {c.D:.6g}, N = {c.N:.6g} rad/s, tau_z = "
+            f"{c.correction_zero_time:.6g} s, tau_p = {c.correction_pole_time:.6g} s",
+        ]
         return "\n".join(lines)
 
     def to_json(self) -> dict:
         c = self.controller
-        return {"controller": {k: getattr(c, k) for k in _FIELDS}, "bandwidth": self.result.to_json(),
-                "baseline": self.baseline.to_json(), "gain_margin_min_db": self.gain_margin_min_db,
-                "phase_margin_min_deg": self.phase_margin_min_deg, "hf_gain_max": self.hf_gain_max,
-                "hf_gain": controller_hf_gain(c), "evaluations": self.evaluations,
-                "objective": self.objective, "settling_time_max": self.settling_time_max,
-                "grid_error": self.grid_error, "baseline_grid_error": self.baseline_grid_error,
-                "simulations": self.simulations}
+        return {
+            "controller": {k: getattr(c, k) for k in _FIELDS},
+            "bandwidth": self.result.to_json(),
+            "baseline": self.baseline.to_json(),
+            "gain_margin_min_db": self.gain_margin_min_db,
+            "phase_margin_min_deg": self.phase_margin_min_deg,
+            "hf_gain_max": self.hf_gain_max,
+            "hf_gain": controller_hf_gain(c),
+            "evaluations": self.evaluations,
+            "objective": self.objective,
+            "settling_time_max": self.settling_time_max,
+            "grid_error": self.grid_error,
+            "baseline_grid_error": self.baseline_grid_error,
+            "simulations": self.simulations,
+        }
 
 
 def _limits(problem: Problem):
     ver = problem.verification
     gm_min = ver.gain_margin_min if ver and ver.gain_margin_min is not None else 6.0
     pm_min = math.degrees(ver.phase_margin_min) if ver and ver.phase_margin_min is not None else 30.0
-    hf_max = ver.controller_hf_gain_max if ver and ver.controller_hf_gain_max is not None \
+    hf_max = (
+        ver.controller_hf_gain_max
+        if ver and ver.controller_hf_gain_max is not None
         else controller_hf_gain(problem.controller)
+    )
     settle = ver.settling_time_max if ver else None
     bw_min = ver.bandwidth_min if ver else None
     return gm_min, pm_min, hf_max, settle, bw_min
@@ -152,8 +183,13 @@ def _limits(problem: Problem):
 def _bounds(problem: Problem):
     period = problem.dynamics.servo_period if problem.dynamics else 1e-3
     n_max = 0.25 * math.pi / period
-    return [(math.log(1e-3), math.log(1e3)), (math.log(1e-6), math.log(1.0)), (math.log(10.0), math.log(n_max)),
-            (math.log(1e-4), math.log(10.0)), (math.log(1e-3), math.log(100.0))]
+    return [
+        (math.log(1e-3), math.log(1e3)),
+        (math.log(1e-6), math.log(1.0)),
+        (math.log(10.0), math.log(n_max)),
+        (math.log(1e-4), math.log(10.0)),
+        (math.log(1e-3), math.log(100.0)),
+    ]
 
 
 def _spec(base: ControllerSpec, x) -> ControllerSpec:
@@ -202,18 +238,28 @@ def check_arguments(problem: Problem, seed: int = 0, objective: str = "crossover
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
         raise ProblemError("<python>", "seed", "a whole number from 0 to 2**32 - 1", repr(seed)[:40])
     if problem.plant is None and problem.dynamics is None:
-        raise ProblemError(problem.path, "[plant]", "an identified [plant] or a [dynamics] section to tune on",
-                           "neither")
+        raise ProblemError(
+            problem.path, "[plant]", "an identified [plant] or a [dynamics] section to tune on", "neither"
+        )
     if objective == "grid" and problem.dynamics is None:
-        raise ProblemError(problem.path, "[dynamics]", 'a [dynamics] section to simulate the grid (objective="grid")',
-                           "nothing")
+        raise ProblemError(
+            problem.path, "[dynamics]", 'a [dynamics] section to simulate the grid (objective="grid")', "nothing"
+        )
     if objective == "grid" and not any(s.kind == "excitation_grid" for s in problem.scenarios):
-        raise ProblemError(problem.path, "[[scenarios]]", 'an excitation_grid scenario to tune on (objective="grid")',
-                           "none")
+        raise ProblemError(
+            problem.path, "[[scenarios]]", 'an excitation_grid scenario to tune on (objective="grid")', "none"
+        )
 
 
-def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, objective: str = "crossover",
-         max_simulations: int = 100, progress=None) -> Tuning:
+def tune(
+    problem: Problem,
+    design=None,
+    seed: int = 0,
+    maxiter: int = 60,
+    objective: str = "crossover",
+    max_simulations: int = 100,
+    progress=None,
+) -> Tuning:
     """Tune the controller of a problem (margins from [verification], default 6 dB and 30 deg).
 
     Parameters
@@ -243,9 +289,18 @@ def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, object
         return -wgc[0] / (2 * math.pi) + 10.0 * v
 
     x0 = np.clip(_log_params(base), [b[0] for b in bounds], [b[1] for b in bounds])
-    res = differential_evolution(cost, bounds, x0=x0, seed=seed, maxiter=maxiter, popsize=12, tol=1e-8,
-                                 polish=False, init="latinhypercube",
-                                 callback=(lambda *a, **k: progress(1)) if progress else None)
+    res = differential_evolution(
+        cost,
+        bounds,
+        x0=x0,
+        seed=seed,
+        maxiter=maxiter,
+        popsize=12,
+        tol=1e-8,
+        polish=False,
+        init="latinhypercube",
+        callback=(lambda *a, **k: progress(1)) if progress else None,
+    )
     best = _spec(base, res.x)
     result = analyse(controller_tf(best) * g, kind, g)
     baseline = analyse(controller_tf(base) * g, kind, g)
@@ -253,10 +308,12 @@ def tune(problem: Problem, design=None, seed: int = 0, maxiter: int = 60, object
         best, result = base, baseline
     violation, _ = _violation(best, plants, gm_min, pm_min, hf_max, settle)
     if violation > 0:
-        raise InfeasibleError(f"{problem.path}: no controller found meets the margins (GM >= {gm_min:.4g} dB, "
-                              f"PM >= {pm_min:.4g} deg), the settling time and the high-frequency gain bound on this "
-                              f"plant; the best has GM {_g(result.gain_margin_db, 'dB')}, PM "
-                              f"{_g(result.phase_margin_deg, 'deg')}")
+        raise InfeasibleError(
+            f"{problem.path}: no controller found meets the margins (GM >= {gm_min:.4g} dB, "
+            f"PM >= {pm_min:.4g} deg), the settling time and the high-frequency gain bound on this "
+            f"plant; the best has GM {_g(result.gain_margin_db, 'dB')}, PM "
+            f"{_g(result.phase_margin_deg, 'deg')}"
+        )
     return Tuning(best, result, baseline, gm_min, pm_min, hf_max, count[0], "crossover", settle)
 
 
@@ -271,9 +328,13 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
     dyn = problem.dynamics
     each = scenario_cost(grid, dyn.servo_period, dyn.substeps)[1]
     if max_simulations * each > MAX_SIMULATION_SECONDS:  # a budget of grid simulations a user can wait for
-        raise ProblemError(problem.path, f"scenarios.{grid.name}", f"a grid that the tuner can simulate "
-                           f"{max_simulations} times in {about(MAX_SIMULATION_SECONDS)} (fewer cells or cycles)",
-                           f"{about(each)} per simulation, {about(max_simulations * each)} in all")
+        raise ProblemError(
+            problem.path,
+            f"scenarios.{grid.name}",
+            f"a grid that the tuner can simulate "
+            f"{max_simulations} times in {about(MAX_SIMULATION_SECONDS)} (fewer cells or cycles)",
+            f"{about(each)} per simulation, {about(max_simulations * each)} in all",
+        )
     gm_min, pm_min, hf_max, settle, bw_min = _limits(problem)
     base = problem.controller
     bounds = _bounds(problem)
@@ -326,10 +387,15 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
     best_x, best_f = None, math.inf
     for x0 in starts:
         # a seeded initial simplex around the start: 10 % steps in each log-parameter, in random directions
-        simplex = np.vstack([x0] + [x0 + 0.1 * np.sign(rng.standard_normal()) * np.eye(len(x0))[i]
-                                    for i in range(len(x0))])
-        res = minimize(cost, x0, method="Nelder-Mead",
-                       options={"initial_simplex": simplex, "maxfev": max_simulations, "xatol": 1e-3, "fatol": 1e-3})
+        simplex = np.vstack(
+            [x0] + [x0 + 0.1 * np.sign(rng.standard_normal()) * np.eye(len(x0))[i] for i in range(len(x0))]
+        )
+        res = minimize(
+            cost,
+            x0,
+            method="Nelder-Mead",
+            options={"initial_simplex": simplex, "maxfev": max_simulations, "xatol": 1e-3, "fatol": 1e-3},
+        )
         if res.fun < best_f:
             best_x, best_f = np.clip(res.x, lo, hi), float(res.fun)
     x_file = np.clip(_log_params(base), lo, hi)
@@ -340,11 +406,25 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
     baseline_error = errors.get(tuple(np.round(np.clip(x_file, lo, hi), 12)), baseline_cost)
     best_f = errors.get(tuple(np.round(np.clip(best_x, lo, hi), 12)), best_f)
     if not feasible:
-        raise InfeasibleError(f"{problem.path}: no controller found meets the margins on every loop and the "
-                              "scenario limits (peak_q_max, steady_state_error_max) within the search budget")
+        raise InfeasibleError(
+            f"{problem.path}: no controller found meets the margins on every loop and the "
+            "scenario limits (peak_q_max, steady_state_error_max) within the search budget"
+        )
     best = base if best_x is x_file else _spec(base, best_x)
     g, kind = plant_tf(problem, design)
     result = analyse(controller_tf(best) * g, kind, g)
     baseline = analyse(controller_tf(base) * g, kind, g)
-    return Tuning(best, result, baseline, gm_min, pm_min, hf_max, counts["evaluations"], "grid", settle,
-                  best_f, baseline_error, counts["simulations"])
+    return Tuning(
+        best,
+        result,
+        baseline,
+        gm_min,
+        pm_min,
+        hf_max,
+        counts["evaluations"],
+        "grid",
+        settle,
+        best_f,
+        baseline_error,
+        counts["simulations"],
+    )

@@ -18,6 +18,24 @@ from synth.io.folder import (
 )
 from synth.io.read import MAX_DATA_BYTES, read_numeric_csv, read_text_file
 
-__all__ = ["MARKER", "MAX_DATA_BYTES", "SAFE_FILE", "SAFE_NAME", "Output", "atomic_write_bytes", "atomic_write_json",
-           "atomic_write_text", "check_name", "csv_text", "dumps_json", "figure_png", "is_synth_folder", "jsonable",
-           "prepare_output_dir", "read_numeric_csv", "read_text_file", "recover", "toml_text"]
+__all__ = [
+    "MARKER",
+    "MAX_DATA_BYTES",
+    "SAFE_FILE",
+    "SAFE_NAME",
+    "Output",
+    "atomic_write_bytes",
+    "atomic_write_json",
+    "atomic_write_text",
+    "check_name",
+    "csv_text",
+    "dumps_json",
+    "figure_png",
+    "is_synth_folder",
+    "jsonable",
+    "prepare_output_dir",
+    "read_numeric_csv",
+    "read_text_file",
+    "recover",
+    "toml_text",
+]

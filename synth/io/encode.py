@@ -59,7 +59,7 @@ def dumps_json(obj, indent=None) -> str:
 
 def figure_png(fig) -> bytes:
     """A matplotlib figure as PNG bytes (the figure is closed)."""
-    import matplotlib.pyplot as plt  # lazy: matplotlib only when this runs (start-up time)
+    import matplotlib.pyplot as plt  # lazy: matplotlib (start-up time)
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)

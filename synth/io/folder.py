@@ -47,8 +47,7 @@ _TMP = re.compile(r"\..+\.synth-tmp-(?P<pid>\d+)-[0-9a-f]+")
 def check_name(name: str, file=ARGUMENT, key=None, what="a name") -> str:
     """A name that becomes a path: letters, digits, '-' and '_' (1 to 64), a full match."""
     if not isinstance(name, str) or not SAFE_NAME.fullmatch(name):
-        raise ProblemError(file, key, f"{what} of letters, digits, '-' and '_' only (1 to 64 of them)",
-                           repr(name)[:80])
+        raise ProblemError(file, key, f"{what} of letters, digits, '-' and '_' only (1 to 64 of them)", repr(name)[:80])
     return name
 
 
@@ -68,6 +67,7 @@ def _alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
 
 #: renameat2(2): a path relative to the working directory, and the flag that swaps two paths atomically.
 AT_FDCWD = -100
@@ -98,14 +98,18 @@ def _usable(path: Path, force: bool, what: str):
     """Refuse a path that is a file, a symbolic link, or a folder synth did not make (unless force): a
     ProblemError naming the argument ``out`` (the command line's ``--out``)."""
     if path.is_symlink():
-        raise ProblemError(ARGUMENT, "out", f"{what} that is a real folder, not a symbolic link",
-                           f"{path}, a symbolic link")
+        raise ProblemError(
+            ARGUMENT, "out", f"{what} that is a real folder, not a symbolic link", f"{path}, a symbolic link"
+        )
     if path.exists() and not path.is_dir():
         raise ProblemError(ARGUMENT, "out", f"{what} (a folder)", f"{path}, which is a file")
     if path.is_dir() and not force and not is_synth_folder(path) and any(path.iterdir()):
-        raise ProblemError(ARGUMENT, "out",
-                           f"{what}: an empty folder or one synth made (pass force=True to write into it anyway)",
-                           f"{path}, which holds files synth did not write")
+        raise ProblemError(
+            ARGUMENT,
+            "out",
+            f"{what}: an empty folder or one synth made (pass force=True to write into it anyway)",
+            f"{path}, which holds files synth did not write",
+        )
 
 
 def _manifest(folder: Path) -> set | None:
@@ -216,11 +220,14 @@ class Output:
             real = Path(os.path.realpath(folder))
             for ancestor in reversed(real.parents):
                 if ancestor.exists() and not ancestor.is_dir():
-                    raise ProblemError(ARGUMENT, "out", "a path through folders",
-                                       f"{ancestor}, which is a file")
+                    raise ProblemError(ARGUMENT, "out", "a path through folders", f"{ancestor}, which is a file")
             if _is_cwd_or_above(folder):
-                raise ProblemError(ARGUMENT, "out", "a results folder that is not the working directory "
-                                   "or a folder above it", str(folder))
+                raise ProblemError(
+                    ARGUMENT,
+                    "out",
+                    "a results folder that is not the working directory or a folder above it",
+                    str(folder),
+                )
             _usable(folder, force, "the results folder")
         self.direct = self.target.is_dir() and not is_synth_folder(self.target) and any(self.target.iterdir())
         top = self.root or self.target
@@ -246,8 +253,9 @@ class Output:
     def path(self, name: str) -> Path:
         """The path of an output file: the name fully matched, the path inside the stage."""
         if not SAFE_FILE.fullmatch(name) or name == MARKER:
-            raise ProblemError(ARGUMENT, None, "an output file name of letters, digits, '-', '_' and a suffix",
-                               repr(name)[:80])
+            raise ProblemError(
+                ARGUMENT, None, "an output file name of letters, digits, '-', '_' and a suffix", repr(name)[:80]
+            )
         stage = self.stage
         if not stage.is_dir():
             raise OSError(errno.ENOENT, "the staging folder was removed (another run on the same folder?)", str(stage))
@@ -331,8 +339,9 @@ class Output:
 
 def _write_marker(folder: Path, files=()):
 
-    atomic_write_text(folder / MARKER, json.dumps({"tool": "synth", "version": __version__,
-                                                   "files": sorted(files)}) + "\n")
+    atomic_write_text(
+        folder / MARKER, json.dumps({"tool": "synth", "version": __version__, "files": sorted(files)}) + "\n"
+    )
 
 
 def _make_synth_folder(folder: Path):

@@ -59,7 +59,6 @@ def read_numeric_csv(path, min_columns: int = 2, min_rows: int = 2, max_rows: in
     numbers in the data.
     """
 
-
     p = Path(path)
     text = read_text_file(p, "CSV file", MAX_DATA_BYTES)
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]

@@ -61,8 +61,9 @@ def problem_of(source):
         source = source.problem.replace(design=source.design, design_given=())
     problem = source if hasattr(source, "requirements") else load_problem(source)
     if problem.design is None:
-        raise ProblemError(problem.path, "[design]", "the optimum in [design] (a solution.json of synth solve)",
-                           "nothing")
+        raise ProblemError(
+            problem.path, "[design]", "the optimum in [design] (a solution.json of synth solve)", "nothing"
+        )
     return problem
 
 
@@ -99,26 +100,33 @@ class ExportResult:
         failed = [c.name for c in self.checks if not c.passed]
         if self.verdict is not None and not self.verdict.passed:
             failed.append("verify")
-        return (f"<ExportResult {self.sheet['sheet']['problem']}: {'passed' if not failed else 'FAILED ' + ', '.join(failed)}; "
-                f"spring {sp.label()}, bar d {b.design.d * 1e3:.4g} mm x {b.design.L_tor * 1e3:.4g} mm; "
-                f"{len(self.files)} files>")
+        return (
+            f"<ExportResult {self.sheet['sheet']['problem']}: "
+            f"{'passed' if not failed else 'FAILED ' + ', '.join(failed)}; "
+            f"spring {sp.label()}, bar d {b.design.d * 1e3:.4g} mm x {b.design.L_tor * 1e3:.4g} mm; "
+            f"{len(self.files)} files>"
+        )
 
     def report(self) -> str:
 
         b, sp, t = self.build, self.build.spring, self.tolerance
         loss = self.sheet["performance"]["loss_against_optimum"]["max_force_error"]
         mfe = t.summary["max_force_error_adjusted"]
-        lines = [f"synth export: {self.sheet['sheet']['problem']}",
-                 f"spring: {sp.label()}, k {fmt(sp.rate, 'N/m')}, F_max {fmt(sp.max_load, 'N')} ({sp.origin})",
-                 f"torsion bar: d {fmt(b.design.d, 'm')}, L_tor {fmt(b.design.L_tor, 'm')}, "
-                 f"T' {fmt(b.design.T_prime, 'N*m/rad')}",
-                 f"max force error: optimum {fmt(loss['optimum'], 'N')}, buildable {fmt(loss['buildable'], 'N')}; "
-                 f"under tolerances (adjusted) median {fmt(mfe['median'], 'N')}, 95 % {fmt(mfe['p95'], 'N')}, "
-                 f"worst {fmt(mfe['worst_high'], 'N')}",
-                 f"in spec as built {t.yield_as_built:.1%}, after adjustment {t.yield_adjusted:.1%}"
-                 + "".join(f"; {pop.replace('_', ' ')} most failed: {w[0]} ({w[1]:.1%})"
-                           for pop, w in (("as_built", t.worst_failure("as_built")),
-                                          ("adjusted", t.worst_failure("adjusted"))) if w is not None)]
+        lines = [
+            f"synth export: {self.sheet['sheet']['problem']}",
+            f"spring: {sp.label()}, k {fmt(sp.rate, 'N/m')}, F_max {fmt(sp.max_load, 'N')} ({sp.origin})",
+            f"torsion bar: d {fmt(b.design.d, 'm')}, L_tor {fmt(b.design.L_tor, 'm')}, "
+            f"T' {fmt(b.design.T_prime, 'N*m/rad')}",
+            f"max force error: optimum {fmt(loss['optimum'], 'N')}, buildable {fmt(loss['buildable'], 'N')}; "
+            f"under tolerances (adjusted) median {fmt(mfe['median'], 'N')}, 95 % {fmt(mfe['p95'], 'N')}, "
+            f"worst {fmt(mfe['worst_high'], 'N')}",
+            f"in spec as built {t.yield_as_built:.1%}, after adjustment {t.yield_adjusted:.1%}"
+            + "".join(
+                f"; {pop.replace('_', ' ')} most failed: {w[0]} ({w[1]:.1%})"
+                for pop, w in (("as_built", t.worst_failure("as_built")), ("adjusted", t.worst_failure("adjusted")))
+                if w is not None
+            ),
+        ]
         failed = [c.name for c in self.checks if not c.passed]
         if self.verdict is not None and not self.verdict.passed:
             failed.append("verify: " + self.verdict.summary())
@@ -128,8 +136,9 @@ class ExportResult:
         return "\n".join(lines)
 
 
-def export(source, catalogue=None, material: str = DEFAULT_MATERIAL, verify: bool = True,
-           simulate: bool = True) -> ExportResult:
+def export(
+    source, catalogue=None, material: str = DEFAULT_MATERIAL, verify: bool = True, simulate: bool = True
+) -> ExportResult:
     """The buildable design of a solved problem and its parameter sheet (nothing written).
 
     Parameters
@@ -161,11 +170,21 @@ def export(source, catalogue=None, material: str = DEFAULT_MATERIAL, verify: boo
     tol = tolerances.analyse(b.design, spec)
     verdict = None
     if verify and problem.dynamics is not None:
-        from synth.verification import verify as run_verify  # lazy: python-control only when this runs (start-up time)
+        from synth.verification import verify as run_verify  # lazy: python-control (start-up time)
 
         verdict = run_verify(b.problem, b.design, skip_simulation=not simulate)
-    sheet = make_sheet(problem, b, ev, ev_opt, service(b.spring, b.design, stroke), checks, tol, verdict,
-                       problem.path, synth.__version__)
+    sheet = make_sheet(
+        problem,
+        b,
+        ev,
+        ev_opt,
+        service(b.spring, b.design, stroke),
+        checks,
+        tol,
+        verdict,
+        problem.path,
+        synth.__version__,
+    )
     return ExportResult(sheet=sheet, build=b, evaluation=ev, checks=checks, tolerance=tol, verdict=verdict)
 
 

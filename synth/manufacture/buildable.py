@@ -69,10 +69,16 @@ class Candidate:
         return self.status == "optimal" and all(c.passed for c in self.checks)
 
     def to_json(self) -> dict:
-        return {"spring": self.spring.label(), "origin": self.spring.origin, "status": self.status,
-                "objective": self.objective if math.isfinite(self.objective) else None,
-                "mass": self.spring.mass, "rate": self.spring.rate, "passed": self.passed,
-                "failed_checks": [c.name for c in self.checks if not c.passed]}
+        return {
+            "spring": self.spring.label(),
+            "origin": self.spring.origin,
+            "status": self.status,
+            "objective": self.objective if math.isfinite(self.objective) else None,
+            "mass": self.spring.mass,
+            "rate": self.spring.rate,
+            "passed": self.passed,
+            "failed_checks": [c.name for c in self.checks if not c.passed],
+        }
 
 
 @dataclass(frozen=True)
@@ -123,8 +129,11 @@ def _solve(problem: Problem, start: Design):
 
 
 def _with_spring(problem: Problem, spring: SpringDesign) -> Problem:
-    return fixed(dataclasses.replace(problem, springs=springs_with(problem.springs, spring)), k=spring.rate,
-                 l0=spring.free_length)
+    return fixed(
+        dataclasses.replace(problem, springs=springs_with(problem.springs, spring)),
+        k=spring.rate,
+        l0=spring.free_length,
+    )
 
 
 class _WithSprings:
@@ -167,18 +176,28 @@ def stock_bar_problem(problem: Problem, optimum: Design, bar_series=stock.BAR_DI
     out = fixed(problem, d=d, e=optimum.e, r=optimum.r)
     notes = [f"torsion bar diameter {optimum.d * 1e3:.4g} mm rounded up to the stock {d * 1e3:g} mm"]
     obj = problem.objective
-    t_min = torsion_bar.rate_from_geometry(problem.torsion_bar.shear_modulus, d, problem.envelope.torsion_bar_length_max)
+    t_min = torsion_bar.rate_from_geometry(
+        problem.torsion_bar.shear_modulus, d, problem.envelope.torsion_bar_length_max
+    )
     if obj.spring_energy_max is not None and t_min > optimum.T_prime:
         ratio = t_min / optimum.T_prime
         cap = obj.spring_energy_max * ratio
         out = dataclasses.replace(out, objective=dataclasses.replace(obj, spring_energy_max=cap))
-        notes.append(f"objective.spring_energy_max scaled by {ratio:.5f} to {cap:.5g} J: the stock bar at its longest "
-                     f"is stiffer than the optimum's (T' >= {math.degrees(1) ** -1 * t_min:.5g} N*m/deg)")
+        notes.append(
+            f"objective.spring_energy_max scaled by {ratio:.5f} to {cap:.5g} J: the stock bar at its longest "
+            f"is stiffer than the optimum's (T' >= {math.degrees(1) ** -1 * t_min:.5g} N*m/deg)"
+        )
     return out, d, notes
 
 
-def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", catalogue=None,
-          keep: int = 4, wire_series=stock.WIRE_DIAMETERS) -> Buildable:
+def build(
+    problem: Problem,
+    optimum: Design,
+    material: str = "EN10270-1-SH",
+    catalogue=None,
+    keep: int = 4,
+    wire_series=stock.WIRE_DIAMETERS,
+) -> Buildable:
     """Make the optimum buildable (see the module docstring).
 
     Parameters
@@ -197,11 +216,17 @@ def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", cat
     notes = []
     bar_problem, d_bar, bar_notes = stock_bar_problem(problem, optimum)
     notes += bar_notes
-    inter = _solve(bar_problem, optimum.replace(d=d_bar, L_tor=torsion_bar.length_for_rate(
-        problem.torsion_bar.shear_modulus, d_bar, optimum.T_prime)))
+    inter = _solve(
+        bar_problem,
+        optimum.replace(
+            d=d_bar, L_tor=torsion_bar.length_for_rate(problem.torsion_bar.shear_modulus, d_bar, optimum.T_prime)
+        ),
+    )
     if inter.status != "optimal":
-        raise InfeasibleError(f"{problem.path}: with the stock torsion bar ({d_bar * 1e3:g} mm) the problem is "
-                              f"{inter.status}: {inter.message}")
+        raise InfeasibleError(
+            f"{problem.path}: with the stock torsion bar ({d_bar * 1e3:g} mm) the problem is "
+            f"{inter.status}: {inter.message}"
+        )
     base = inter.design
     stroke = problem.requirements.stroke
     room = neighbour_distance(base, stroke)
@@ -224,15 +249,20 @@ def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", cat
         viable = sorted(pool, key=lambda sp: abs(math.log(sp.rate / base.k)))
     chosen = viable[:keep]
     if not chosen:
-        most = ", ".join(f"{name} ({count} of {len(pool)})" for name, count in
-                         sorted(failing.items(), key=lambda kv: -kv[1])[:3])
+        most = ", ".join(
+            f"{name} ({count} of {len(pool)})" for name, count in sorted(failing.items(), key=lambda kv: -kv[1])[:3]
+        )
         hint = ""
         if "spring_load_min" in failing or "spring_load_max" in failing:
-            hint = "; the load window follows springs.max_load: a spring whose own F_max suits the preload, or " \
-                   "another springs.max_load and re-solve"
-        raise InfeasibleError(f"{problem.path}: no spring of {source} passes index, stress, least working length, "
-                              f"buckling, load window and clearance for k = {base.k * 1e-3:.4g} N/mm; most often "
-                              f"failed: {most or 'none'}; try catalogue=CSV, another material=...{hint}")
+            hint = (
+                "; the load window follows springs.max_load: a spring whose own F_max suits the preload, or "
+                "another springs.max_load and re-solve"
+            )
+        raise InfeasibleError(
+            f"{problem.path}: no spring of {source} passes index, stress, least working length, "
+            f"buckling, load window and clearance for k = {base.k * 1e-3:.4g} N/mm; most often "
+            f"failed: {most or 'none'}; try catalogue=CSV, another material=...{hint}"
+        )
     candidates = []
     for sp in chosen:
         pb = _with_spring(bar_problem, sp)
@@ -242,17 +272,49 @@ def build(problem: Problem, optimum: Design, material: str = "EN10270-1-SH", cat
         if design is not None:
             own = spring_checks(sp, design, stroke, neighbour_distance(design, stroke))
             required = evaluate_checks(pb, design, registry=export_registry(sp))
-        candidates.append(Candidate(sp, sol.status, float(sol.objective), design, own, required,
-                                    dataclasses.replace(pb, design=design) if design is not None else None, sol))
-    candidates.sort(key=lambda c: (not c.passed, round(c.objective, 1) if math.isfinite(c.objective) else math.inf,
-                                   *rank_key(c.spring)))
+        candidates.append(
+            Candidate(
+                sp,
+                sol.status,
+                float(sol.objective),
+                design,
+                own,
+                required,
+                dataclasses.replace(pb, design=design) if design is not None else None,
+                sol,
+            )
+        )
+    candidates.sort(
+        key=lambda c: (
+            not c.passed,
+            round(c.objective, 1) if math.isfinite(c.objective) else math.inf,
+            *rank_key(c.spring),
+        )
+    )
     best = candidates[0]
     if not best.passed:
-        why = "; ".join(f"{c.spring.label()}: {c.status}"
-                        + (f", fails {', '.join(x.name for x in c.checks if not x.passed)}"
-                           if any(not x.passed for x in c.checks) else "") for c in candidates)
+        why = "; ".join(
+            f"{c.spring.label()}: {c.status}"
+            + (
+                f", fails {', '.join(x.name for x in c.checks if not x.passed)}"
+                if any(not x.passed for x in c.checks)
+                else ""
+            )
+            for c in candidates
+        )
         raise InfeasibleError(f"{problem.path}: no spring of {source} passes its checks in a re-optimised LSM ({why})")
-    notes.append(f"spring {source}: {len(pool)} candidates, {len(viable)} pass the pre-check, "
-                 f"{len(chosen)} re-optimised")
-    return Buildable(best.problem, best.design, best.spring, best.spring_checks, d_bar, optimum, problem,
-                     tuple(candidates), tuple(notes), export_registry(best.spring))
+    notes.append(
+        f"spring {source}: {len(pool)} candidates, {len(viable)} pass the pre-check, {len(chosen)} re-optimised"
+    )
+    return Buildable(
+        best.problem,
+        best.design,
+        best.spring,
+        best.spring_checks,
+        d_bar,
+        optimum,
+        problem,
+        tuple(candidates),
+        tuple(notes),
+        export_registry(best.spring),
+    )

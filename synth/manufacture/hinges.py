@@ -35,12 +35,21 @@ def hinge_table(design: Design) -> list:
         for j in range(count):
             theta = 2 * math.pi * j / count
             inner = theta + sign * design.phi
-            rows.append({
-                "spring": number, "group": name, "offset_sign": int(sign) if sign else 0,
-                "outer_angle": theta, "inner_angle": inner, "e": design.e, "r": design.r,
-                "outer_x": design.e * math.cos(theta), "outer_y": design.e * math.sin(theta),
-                "inner_x": design.r * math.cos(inner), "inner_y": design.r * math.sin(inner),
-            })
+            rows.append(
+                {
+                    "spring": number,
+                    "group": name,
+                    "offset_sign": int(sign) if sign else 0,
+                    "outer_angle": theta,
+                    "inner_angle": inner,
+                    "e": design.e,
+                    "r": design.r,
+                    "outer_x": design.e * math.cos(theta),
+                    "outer_y": design.e * math.sin(theta),
+                    "inner_x": design.r * math.cos(inner),
+                    "inner_y": design.r * math.sin(inner),
+                }
+            )
             number += 1
     return rows
 
@@ -56,8 +65,9 @@ def _segment_distance(p1, p2, q1, q2) -> np.ndarray:
     def cross(u, v):
         return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
-    d = np.minimum.reduce([point_segment(p1, q1, q2), point_segment(p2, q1, q2),
-                           point_segment(q1, p1, p2), point_segment(q2, p1, p2)])
+    d = np.minimum.reduce(
+        [point_segment(p1, q1, q2), point_segment(p2, q1, q2), point_segment(q1, p1, p2), point_segment(q2, p1, p2)]
+    )
     r, s = p2 - p1, q2 - q1
     den = cross(r, s)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -82,7 +92,9 @@ def neighbour_distance(design: Design, stroke: float, points: int = 61) -> float
         ends = []
         for j in (0, 1):
             theta = j * step
-            outer = np.stack([np.full_like(q, design.e * math.cos(theta)), np.full_like(q, design.e * math.sin(theta))], -1)
+            outer = np.stack(
+                [np.full_like(q, design.e * math.cos(theta)), np.full_like(q, design.e * math.sin(theta))], -1
+            )
             a = theta + sign * design.phi + q
             inner = np.stack([design.r * np.cos(a), design.r * np.sin(a)], -1)
             ends.append((inner, outer))

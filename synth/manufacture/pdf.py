@@ -52,46 +52,87 @@ def _rows(pairs) -> list:
 
 def _page_data(sheet):
     s, sp, tb, dz = sheet["sheet"], sheet["spring"], sheet["torsion_bar"], sheet["design"]
-    head = [f"problem {s['problem']}: {s.get('title', '')}", f"date {s['date']}   tool {s['tool']} {s['tool_version']}",
-            f"problem file {s['problem_file']}", f"SHA-256 {s['problem_sha256']}",
-            "units: mm, deg, N, N/mm, N*m/deg, N/deg, MPa (the JSON/CSV sheets are SI)"]
+    head = [
+        f"problem {s['problem']}: {s.get('title', '')}",
+        f"date {s['date']}   tool {s['tool']} {s['tool_version']}",
+        f"problem file {s['problem_file']}",
+        f"SHA-256 {s['problem_sha256']}",
+        "units: mm, deg, N, N/mm, N*m/deg, N/deg, MPa (the JSON/CSV sheets are SI)",
+    ]
     parts = [f"{p['item']}. {p['part']} x{p['quantity']}: {p['description']}" for p in sheet["parts"]]
-    spring = _rows([
-        ("wire d / mean D / outside D_e", f"{fmt(sp['wire_diameter'], 'm')} / {fmt(sp['mean_diameter'], 'm')} / "
-                                         f"{fmt(sp['outer_diameter'], 'm')}"),
-        ("active / total coils", f"{sp['active_coils']:g} / {sp['total_coils']:g} (ends closed and ground)"),
-        ("rate k", fmt(sp["rate"], "N/m")), ("free length L0", fmt(sp["free_length"], "m")),
-        ("solid length L_c / least working L_n", f"{fmt(sp['solid_length'], 'm')} / {fmt(sp['least_working_length'], 'm')}"),
-        ("installed length over the stroke", f"{fmt(sp['installed_length_min'], 'm')} .. {fmt(sp['installed_length_max'], 'm')}"),
-        ("working load / F_max", f"{fmt(sp['working_load_min'], 'N')} .. {fmt(sp['max_working_load'], 'N')} / "
-                                 f"{fmt(sp['max_load'], 'N')}"),
-        ("corrected stress / allowable", f"{fmt(sp['corrected_stress_max'], 'Pa')} / {fmt(sp['allowable_stress'], 'Pa')}"
-                                         f" (k_B {sp['stress_correction_factor']:.4f})"),
-        ("buckling s_K (hinged) / largest deflection",
-         f"{fmt(sp['buckling_deflection'], 'm')} / {fmt(sp['deflection_max'], 'm')}"),
-        ("surge frequency / mass", f"{sp['surge_frequency']:.4g} Hz / {sp['mass'] * 1e3:.1f} g"),
-        ("rate / free-length tolerance",
-         f"{tolerance_text(sp.get('rate_tolerance'), sp.get('rate_tolerance_source'), '1')} / "
-         f"{tolerance_text(sp.get('free_length_tolerance'), sp.get('free_length_tolerance_source'), 'm')}"),
-        ("material", sp["material"]),
-    ])
-    bar = _rows([
-        ("diameter (h9) / effective length", f"{fmt(tb['diameter'], 'm')} / {fmt(tb['length'], 'm')}"),
-        ("rate T'", fmt(tb["rate"], "N*m/rad")),
-        ("largest stress / allowable", f"{fmt(tb['max_shear_stress'], 'Pa')} / {fmt(tb['allowable_shear_stress'], 'Pa')}"),
-        ("material / G", f"{tb.get('material') or '-'} / {fmt(tb['shear_modulus'], 'Pa')}"),
-        ("heat treatment", tb["heat_treatment"]),
-    ])
+    spring = _rows(
+        [
+            (
+                "wire d / mean D / outside D_e",
+                f"{fmt(sp['wire_diameter'], 'm')} / {fmt(sp['mean_diameter'], 'm')} / {fmt(sp['outer_diameter'], 'm')}",
+            ),
+            ("active / total coils", f"{sp['active_coils']:g} / {sp['total_coils']:g} (ends closed and ground)"),
+            ("rate k", fmt(sp["rate"], "N/m")),
+            ("free length L0", fmt(sp["free_length"], "m")),
+            (
+                "solid length L_c / least working L_n",
+                f"{fmt(sp['solid_length'], 'm')} / {fmt(sp['least_working_length'], 'm')}",
+            ),
+            (
+                "installed length over the stroke",
+                f"{fmt(sp['installed_length_min'], 'm')} .. {fmt(sp['installed_length_max'], 'm')}",
+            ),
+            (
+                "working load / F_max",
+                f"{fmt(sp['working_load_min'], 'N')} .. {fmt(sp['max_working_load'], 'N')} / "
+                f"{fmt(sp['max_load'], 'N')}",
+            ),
+            (
+                "corrected stress / allowable",
+                f"{fmt(sp['corrected_stress_max'], 'Pa')} / {fmt(sp['allowable_stress'], 'Pa')}"
+                f" (k_B {sp['stress_correction_factor']:.4f})",
+            ),
+            (
+                "buckling s_K (hinged) / largest deflection",
+                f"{fmt(sp['buckling_deflection'], 'm')} / {fmt(sp['deflection_max'], 'm')}",
+            ),
+            ("surge frequency / mass", f"{sp['surge_frequency']:.4g} Hz / {sp['mass'] * 1e3:.1f} g"),
+            (
+                "rate / free-length tolerance",
+                f"{tolerance_text(sp.get('rate_tolerance'), sp.get('rate_tolerance_source'), '1')} / "
+                f"{tolerance_text(sp.get('free_length_tolerance'), sp.get('free_length_tolerance_source'), 'm')}",
+            ),
+            ("material", sp["material"]),
+        ]
+    )
+    bar = _rows(
+        [
+            ("diameter (h9) / effective length", f"{fmt(tb['diameter'], 'm')} / {fmt(tb['length'], 'm')}"),
+            ("rate T'", fmt(tb["rate"], "N*m/rad")),
+            (
+                "largest stress / allowable",
+                f"{fmt(tb['max_shear_stress'], 'Pa')} / {fmt(tb['allowable_shear_stress'], 'Pa')}",
+            ),
+            ("material / G", f"{tb.get('material') or '-'} / {fmt(tb['shear_modulus'], 'Pa')}"),
+            ("heat treatment", tb["heat_treatment"]),
+        ]
+    )
     mats = [f"{m['part']}: {m['name']}: {m['source']}" for m in sheet["materials"]]
-    settings = [f"installed spring length l_st = {fmt(dz['l_st'], 'm', 6)}; e = {fmt(dz['e'], 'm', 6)}, "
-                f"r = {fmt(dz['r'], 'm', 6)}, phi = {fmt(dz['phi'], 'rad')}",
-                "force setting    pre-twist q_st    sling travel R q_st"]
-    settings += [f"{fmt(a['force'], 'N'):>13}    {fmt(a['q_st'], 'rad'):>14}    {fmt(a['sling_travel'], 'm'):>12}"
-                 for a in sheet["adjustment"]]
-    return _text_page(f"Parameter sheet: {s['problem']}", [head, ["PARTS"] + parts, ["COMPRESSION SPRING (EN 13906-1)"]
-                                                        + spring, ["TORSION BAR"] + bar,
-                                                        ["MATERIALS ((check): confirm before relying on it)"] + mats,
-                                                        ["INSTALLATION AND ADJUSTMENT"] + settings])
+    settings = [
+        f"installed spring length l_st = {fmt(dz['l_st'], 'm', 6)}; e = {fmt(dz['e'], 'm', 6)}, "
+        f"r = {fmt(dz['r'], 'm', 6)}, phi = {fmt(dz['phi'], 'rad')}",
+        "force setting    pre-twist q_st    sling travel R q_st",
+    ]
+    settings += [
+        f"{fmt(a['force'], 'N'):>13}    {fmt(a['q_st'], 'rad'):>14}    {fmt(a['sling_travel'], 'm'):>12}"
+        for a in sheet["adjustment"]
+    ]
+    return _text_page(
+        f"Parameter sheet: {s['problem']}",
+        [
+            head,
+            ["PARTS"] + parts,
+            ["COMPRESSION SPRING (EN 13906-1)"] + spring,
+            ["TORSION BAR"] + bar,
+            ["MATERIALS ((check): confirm before relying on it)"] + mats,
+            ["INSTALLATION AND ADJUSTMENT"] + settings,
+        ],
+    )
 
 
 def _page_curves(sheet):
@@ -136,9 +177,14 @@ def _page_hinges(sheet):
             ax.plot([p["inner_x"] * 1e3, p["outer_x"] * 1e3], [p["inner_y"] * 1e3, p["outer_y"] * 1e3], color=c, lw=2)
             ax.plot(p["outer_x"] * 1e3, p["outer_y"] * 1e3, "o", color=c)
             ax.plot(p["inner_x"] * 1e3, p["inner_y"] * 1e3, "s", color=c)
-            ax.annotate(f"spring {p['spring']}: outer {math.degrees(p['outer_angle']):.2f} deg, inner "
-                        f"{math.degrees(p['inner_angle']):.2f} deg", (p["outer_x"] * 1e3, p["outer_y"] * 1e3),
-                        fontsize=7, xytext=(4, 4), textcoords="offset points")
+            ax.annotate(
+                f"spring {p['spring']}: outer {math.degrees(p['outer_angle']):.2f} deg, inner "
+                f"{math.degrees(p['inner_angle']):.2f} deg",
+                (p["outer_x"] * 1e3, p["outer_y"] * 1e3),
+                fontsize=7,
+                xytext=(4, 4),
+                textcoords="offset points",
+            )
         for rad, ls in ((h["e"], "-"), (h["r"], "--")):
             ax.plot(rad * 1e3 * np.cos(t), rad * 1e3 * np.sin(t), color="0.6", ls=ls, lw=0.8)
         sign = {1: "+phi", -1: "-phi", 0: "no offset"}[rows[0]["offset_sign"]]
@@ -147,8 +193,11 @@ def _page_hinges(sheet):
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"Hinges at q = 0: e = {h['e'] * 1e3:.3f} mm (circles), r = {h['r'] * 1e3:.3f} mm (squares), "
-                 f"phi = {math.degrees(h['phi']):.3f} deg; the groups sit axially apart", fontsize=9)
+    fig.suptitle(
+        f"Hinges at q = 0: e = {h['e'] * 1e3:.3f} mm (circles), r = {h['r'] * 1e3:.3f} mm (squares), "
+        f"phi = {math.degrees(h['phi']):.3f} deg; the groups sit axially apart",
+        fontsize=9,
+    )
     fig.tight_layout()
     return fig
 
@@ -156,8 +205,10 @@ def _page_hinges(sheet):
 def _page_tolerances(sheet, samples):
     t = sheet["tolerance_analysis"]
     fig, axes = plt.subplots(3, 1, figsize=A4)
-    spec = [("max_force_error", "max_force_error_adjusted", "max force error over the stroke (N)", 1.0),
-            ("stiffness_at_zero", "stiffness_at_zero_adjusted", "K_ACFS(0) (N/deg)", math.pi / 180)]
+    spec = [
+        ("max_force_error", "max_force_error_adjusted", "max force error over the stroke (N)", 1.0),
+        ("stiffness_at_zero", "stiffness_at_zero_adjusted", "K_ACFS(0) (N/deg)", math.pi / 180),
+    ]
     for ax, (built, adj, label, f) in zip(axes[:2], spec):
         for key, name, colour in ((built, "as built", "tab:red"), (adj, "after q_st, l_st adjustment", "tab:blue")):
             if samples is not None:
@@ -181,8 +232,11 @@ def _page_tolerances(sheet, samples):
     axes[2].set_ylabel("share of the variance of the max force error (%)")
     axes[2].legend(fontsize=8)
     axes[2].grid(True, alpha=0.3)
-    axes[0].set_title(f"Tolerances: {t['samples']} samples ({t['distribution']}, seed {t['seed']}); in spec as built "
-                      f"{t['yield_as_built']:.1%}, adjusted {t['yield_adjusted']:.1%}", fontsize=10)
+    axes[0].set_title(
+        f"Tolerances: {t['samples']} samples ({t['distribution']}, seed {t['seed']}); in spec as built "
+        f"{t['yield_as_built']:.1%}, adjusted {t['yield_adjusted']:.1%}",
+        fontsize=10,
+    )
     fig.tight_layout()
     return fig
 
@@ -190,35 +244,67 @@ def _page_tolerances(sheet, samples):
 def _page_checks(sheet):
     rows = [f"{'requirement':<26} {'value':>16} {'limit':>20} {'margin':>14}  result"]
     for c in sheet["checks"]:
-        rows.append(f"{c['name']:<26} {fmt(c['value'], c['unit']):>16} {c['sense'] + ' ' + fmt(c['limit'], c['unit']):>20} "
-                    f"{fmt(c['margin'], c['unit']):>14}  {'ok' if c['ok'] else 'FAIL'}")
+        rows.append(
+            f"{c['name']:<26} {fmt(c['value'], c['unit']):>16} {c['sense'] + ' ' + fmt(c['limit'], c['unit']):>20} "
+            f"{fmt(c['margin'], c['unit']):>14}  {'ok' if c['ok'] else 'FAIL'}"
+        )
     loss = sheet["performance"]["loss_against_optimum"]
-    perf = [f"{k:<24} optimum {fmt(v['optimum'], unit_of(k)):>12}   buildable {fmt(v['buildable'], unit_of(k)):>12}"
-            for k, v in loss.items()]
+    perf = [
+        f"{k:<24} optimum {fmt(v['optimum'], unit_of(k)):>12}   buildable {fmt(v['buildable'], unit_of(k)):>12}"
+        for k, v in loss.items()
+    ]
     t = sheet["tolerance_analysis"]["metrics"]
-    tol = [f"{k:<28} median {fmt(m['median'], m['unit']):>12}  95 % {fmt(m['p95'], m['unit']):>12}  worst "
-           f"{fmt(m['worst_low'], m['unit'])} .. {fmt(m['worst_high'], m['unit'])}"
-           for k, m in t.items() if k in ("max_force_error", "max_force_error_adjusted", "stiffness_at_zero",
-                                          "stiffness_at_zero_adjusted", "l_st_adjustment", "force_setting_error")]
+    tol = [
+        f"{k:<28} median {fmt(m['median'], m['unit']):>12}  95 % {fmt(m['p95'], m['unit']):>12}  worst "
+        f"{fmt(m['worst_low'], m['unit'])} .. {fmt(m['worst_high'], m['unit'])}"
+        for k, m in t.items()
+        if k
+        in (
+            "max_force_error",
+            "max_force_error_adjusted",
+            "stiffness_at_zero",
+            "stiffness_at_zero_adjusted",
+            "l_st_adjustment",
+            "force_setting_error",
+        )
+    ]
     shares = sheet["tolerance_analysis"].get("failure_shares") or {}
     for pop, label in (("as_built", "as built"), ("adjusted", "adjusted")):
         failing = [f for f in shares.get(pop, []) if f["share"] > 0][:4]
         tol.append(f"failing {label}: " + (", ".join(f"{f['name']} {f['share']:.1%}" for f in failing) or "none"))
     v = sheet.get("verification_result")
-    ver = ["not run (the problem has no [dynamics])"] if v is None else [
-        f"{r['name']}: {'inf' if r['value'] is None else format(r['value'], '.4g')} {r['unit']} "
-        f"({'ok' if r['ok'] else 'FAIL'})" for r in v["requirements"]]
-    return _text_page("Checks, performance, tolerances", [
-        ["CHECKS"] + rows, ["PERFORMANCE AGAINST THE CONTINUOUS OPTIMUM"] + perf, ["TOLERANCE RESULT"] + tol,
-        ["VERIFICATION"] + ver, ["NOTES"] + sheet["notes"]])
+    ver = (
+        ["not run (the problem has no [dynamics])"]
+        if v is None
+        else [
+            f"{r['name']}: {'inf' if r['value'] is None else format(r['value'], '.4g')} {r['unit']} "
+            f"({'ok' if r['ok'] else 'FAIL'})"
+            for r in v["requirements"]
+        ]
+    )
+    return _text_page(
+        "Checks, performance, tolerances",
+        [
+            ["CHECKS"] + rows,
+            ["PERFORMANCE AGAINST THE CONTINUOUS OPTIMUM"] + perf,
+            ["TOLERANCE RESULT"] + tol,
+            ["VERIFICATION"] + ver,
+            ["NOTES"] + sheet["notes"],
+        ],
+    )
 
 
 def write_pdf(sheet: dict, samples=None) -> bytes:
     """The PDF sheet; ``samples``: the Monte Carlo metric arrays for the histograms."""
     buf = io.BytesIO()
     with PdfPages(buf) as pdf:
-        for make in (lambda: _page_data(sheet), lambda: _page_curves(sheet), lambda: _page_hinges(sheet),
-                     lambda: _page_tolerances(sheet, samples), lambda: _page_checks(sheet)):
+        for make in (
+            lambda: _page_data(sheet),
+            lambda: _page_curves(sheet),
+            lambda: _page_hinges(sheet),
+            lambda: _page_tolerances(sheet, samples),
+            lambda: _page_checks(sheet),
+        ):
             fig = make()
             pdf.savefig(fig)
             plt.close(fig)

@@ -24,11 +24,11 @@ from synth.requirements import DEFAULT, Registry, design_torque, evaluate_checks
 #: Heat-treatment and handling notes by torsion-bar material.
 HEAT_TREATMENT = {
     "51CrV4-preset": "51CrV4 (EN 10089) hardened and tempered, shot-peened, then pre-set (scragged) in the working "
-                     "direction; load in the pre-set direction only (no torque reversal holds it) (check)",
+    "direction; load in the pre-set direction only (no torque reversal holds it) (check)",
     "51CrV4": "51CrV4 (EN 10089) hardened and tempered, shot-peened; not pre-set (check)",
     "liu2018": "the paper does not name the bar's material: G = 75.4 GPa and tau_P = 845 MPa are the values its "
-               "example implies; choose a spring steel (e.g. 51CrV4, hardened and tempered, pre-set) that meets "
-               "them and confirm G by test (check)",
+    "example implies; choose a spring steel (e.g. 51CrV4, hardened and tempered, pre-set) that meets "
+    "them and confirm G by test (check)",
 }
 
 
@@ -49,24 +49,47 @@ def spring_section(spring, service) -> dict:
     """The ``spring`` section: the datasheet of one spring, SI."""
     m = spring.material
     return {
-        "origin": spring.origin, "part": spring.part, "supplier": spring.supplier, "material": m.name,
-        "wire_diameter": spring.wire_diameter, "mean_diameter": spring.mean_diameter,
-        "outer_diameter": spring.outer_diameter, "inner_diameter": spring.inner_diameter,
-        "active_coils": spring.active_coils, "total_coils": spring.total_coils, "ends": "closed and ground",
-        "shear_modulus": m.shear_modulus, "youngs_modulus": m.youngs_modulus, "density": m.density,
-        "rate": spring.rate, "target_rate": spring.target_rate, "rate_rounding": spring.rate_rounding,
-        "free_length": spring.free_length, "solid_length": spring.solid_length, "gap_sum": spring.gap_sum,
-        "least_working_length": spring.least_working_length, "pitch": spring.pitch, "index": spring.index,
-        "installed_length_min": service.length_min, "installed_length_max": service.length_max,
-        "working_load_min": service.force_min, "max_working_load": service.force_max,
-        "max_load": spring.max_load, "tensile_strength": spring.tensile_strength,
-        "allowable_stress": spring.allowable_stress, "shear_stress_max": service.shear_stress_max,
+        "origin": spring.origin,
+        "part": spring.part,
+        "supplier": spring.supplier,
+        "material": m.name,
+        "wire_diameter": spring.wire_diameter,
+        "mean_diameter": spring.mean_diameter,
+        "outer_diameter": spring.outer_diameter,
+        "inner_diameter": spring.inner_diameter,
+        "active_coils": spring.active_coils,
+        "total_coils": spring.total_coils,
+        "ends": "closed and ground",
+        "shear_modulus": m.shear_modulus,
+        "youngs_modulus": m.youngs_modulus,
+        "density": m.density,
+        "rate": spring.rate,
+        "target_rate": spring.target_rate,
+        "rate_rounding": spring.rate_rounding,
+        "free_length": spring.free_length,
+        "solid_length": spring.solid_length,
+        "gap_sum": spring.gap_sum,
+        "least_working_length": spring.least_working_length,
+        "pitch": spring.pitch,
+        "index": spring.index,
+        "installed_length_min": service.length_min,
+        "installed_length_max": service.length_max,
+        "working_load_min": service.force_min,
+        "max_working_load": service.force_max,
+        "max_load": spring.max_load,
+        "tensile_strength": spring.tensile_strength,
+        "allowable_stress": spring.allowable_stress,
+        "shear_stress_max": service.shear_stress_max,
         "corrected_stress_max": service.corrected_stress_max,
         "stress_correction_factor": spring.stress_correction_factor,
         "buckling_deflection": None if math.isinf(spring.buckling_deflection) else spring.buckling_deflection,
-        "deflection_max": service.deflection_max, "surge_frequency": spring.surge_frequency,
-        "solid_stress": spring.solid_stress, "block_safe": spring.block_safe, "mass": spring.mass,
-        "rate_tolerance": spring.rate_tolerance, "free_length_tolerance": spring.free_length_tolerance,
+        "deflection_max": service.deflection_max,
+        "surge_frequency": spring.surge_frequency,
+        "solid_stress": spring.solid_stress,
+        "block_safe": spring.block_safe,
+        "mass": spring.mass,
+        "rate_tolerance": spring.rate_tolerance,
+        "free_length_tolerance": spring.free_length_tolerance,
     }
 
 
@@ -74,8 +97,10 @@ def tolerance_sources(tolerances, spring) -> dict:
     """Where the spring's rate and free-length bands of the tolerance analysis come from: the problem's
     ``[tolerances]``, the catalogue, or (none given) the EN 15800 default."""
     out = {}
-    for key, name, value in (("rate_tolerance_source", "k", spring.rate_tolerance),
-                             ("free_length_tolerance_source", "l0", spring.free_length_tolerance)):
+    for key, name, value in (
+        ("rate_tolerance_source", "k", spring.rate_tolerance),
+        ("free_length_tolerance_source", "l0", spring.free_length_tolerance),
+    ):
         if name in tolerances.bands:
             out[key] = f"problem file [tolerances] {name}"
         elif value is not None:
@@ -91,12 +116,16 @@ def torsion_bar_section(problem, design) -> dict:
     bar = problem.torsion_bar
     tau = float(evaluate_population(problem, design, registry=Registry((DEFAULT["shear_stress"],)))["shear_stress"][0])
     return {
-        "diameter": design.d, "length": design.L_tor, "rate": design.T_prime,
+        "diameter": design.d,
+        "length": design.L_tor,
+        "rate": design.T_prime,
         "rate_from_geometry": torsion_bar.rate_from_geometry(bar.shear_modulus, design.d, design.L_tor),
-        "polar_moment": math.pi * design.d**4 / 32, "section_modulus": math.pi * design.d**3 / 16,
-        "max_shear_stress": tau, "max_torque": torsion_bar.peak_torque(design_torque(problem), design.T_prime,
-                                                                     problem.requirements.stroke),
-        "diameter_tolerance": [-iso286_it(design.d, 9), 0.0], "stock": BAR_SOURCE,
+        "polar_moment": math.pi * design.d**4 / 32,
+        "section_modulus": math.pi * design.d**3 / 16,
+        "max_shear_stress": tau,
+        "max_torque": torsion_bar.peak_torque(design_torque(problem), design.T_prime, problem.requirements.stroke),
+        "diameter_tolerance": [-iso286_it(design.d, 9), 0.0],
+        "stock": BAR_SOURCE,
         "heat_treatment": HEAT_TREATMENT.get(bar.material or "", "per the material's datasheet (check)"),
         "note": "L_tor is the effective length between the clamps; DIN 2091 corrects the shank for the heads",
     }
@@ -108,9 +137,14 @@ def adjustment_rows(problem, design, count: int = 6) -> list:
     forces = np.linspace(req.min_force, req.design_force, count)
     if not np.any(np.isclose(forces, req.rated_force)):
         forces = np.sort(np.append(forces, req.rated_force))
-    return [{"force": float(f), "q_st": float(lsm.pretwist_for_force(design, f)),
-             "sling_travel": float(lsm.pretwist_for_force(design, f) * R)}
-            for f in forces]
+    return [
+        {
+            "force": float(f),
+            "q_st": float(lsm.pretwist_for_force(design, f)),
+            "sling_travel": float(lsm.pretwist_for_force(design, f) * R),
+        }
+        for f in forces
+    ]
 
 
 def stiffness_rows(problem, design, evaluation, registry=DEFAULT) -> list:
@@ -124,8 +158,13 @@ def stiffness_rows(problem, design, evaluation, registry=DEFAULT) -> list:
     for k in sorted({0.0, kmin, 2 * kmin, 4 * kmin}):
         rows.append({"stiffness_at_zero": k, "l_st": design.l_st + (k - k_now) / slope})
     rows.append({"stiffness_at_zero": k_now, "l_st": design.l_st, "note": "as designed"})
-    rows.append({"stiffness_window_min": kmin, "l_st": evaluation.adjustment["l_st_for_min_stiffness"],
-                 "note": "least l_st with K_ACFS >= min_stiffness over the control window"})
+    rows.append(
+        {
+            "stiffness_window_min": kmin,
+            "l_st": evaluation.adjustment["l_st_for_min_stiffness"],
+            "note": "least l_st with K_ACFS >= min_stiffness over the control window",
+        }
+    )
     return rows
 
 
@@ -133,33 +172,60 @@ def materials_rows(problem, spring) -> list:
     bar = problem.torsion_bar
     w = spring.material
     return [
-        {"part": "torsion bar", "name": bar.material or "problem file", "shear_modulus": bar.shear_modulus,
-         "allowable_shear_stress": bar.allowable_shear_stress, "source": bar.source, "check": "(check)" in bar.source},
-        {"part": "compression springs", "name": w.name, "shear_modulus": w.shear_modulus,
-         "youngs_modulus": w.youngs_modulus, "density": w.density,
-         "tensile_strength": spring.tensile_strength, "allowable_stress": spring.allowable_stress,
-         "source": w.source, "check": "(check)" in w.source},
+        {
+            "part": "torsion bar",
+            "name": bar.material or "problem file",
+            "shear_modulus": bar.shear_modulus,
+            "allowable_shear_stress": bar.allowable_shear_stress,
+            "source": bar.source,
+            "check": "(check)" in bar.source,
+        },
+        {
+            "part": "compression springs",
+            "name": w.name,
+            "shear_modulus": w.shear_modulus,
+            "youngs_modulus": w.youngs_modulus,
+            "density": w.density,
+            "tensile_strength": spring.tensile_strength,
+            "allowable_stress": spring.allowable_stress,
+            "source": w.source,
+            "check": "(check)" in w.source,
+        },
     ]
 
 
 def parts_rows(problem, design, spring) -> list:
     n = int(round(design.n_springs))
-    groups = "two axial groups of %d" % (n // 2) if n % 2 == 0 else "one group"
-    sp = (f"helical compression spring, {spring.material.name}, d {spring.wire_diameter * 1e3:g} mm, "
-          f"D {spring.mean_diameter * 1e3:.1f} mm (D_e {spring.outer_diameter * 1e3:.1f} mm), n {spring.active_coils:g} "
-          f"active / {spring.total_coils:g} total, L0 {spring.free_length * 1e3:.2f} mm, ends closed and ground")
+    groups = f"two axial groups of {n // 2}" if n % 2 == 0 else "one group"
+    sp = (
+        f"helical compression spring, {spring.material.name}, d {spring.wire_diameter * 1e3:g} mm, "
+        f"D {spring.mean_diameter * 1e3:.1f} mm (D_e {spring.outer_diameter * 1e3:.1f} mm), n {spring.active_coils:g} "
+        f"active / {spring.total_coils:g} total, L0 {spring.free_length * 1e3:.2f} mm, ends closed and ground"
+    )
     if spring.origin == "catalogue":
         sp = f"stock spring {spring.part} ({spring.supplier}): " + sp
     return [
-        {"item": 1, "part": "torsion bar", "quantity": 1,
-         "description": f"solid round bar d {design.d * 1e3:g} mm h9, effective length {design.L_tor * 1e3:.2f} mm, "
-                        f"{problem.torsion_bar.material or 'material per the materials table'}"},
+        {
+            "item": 1,
+            "part": "torsion bar",
+            "quantity": 1,
+            "description": f"solid round bar d {design.d * 1e3:g} mm h9, effective length {design.L_tor * 1e3:.2f} mm, "
+            f"{problem.torsion_bar.material or 'material per the materials table'}",
+        },
         {"item": 2, "part": "compression spring", "quantity": n, "description": sp + f"; {groups}"},
-        {"item": 3, "part": "spring hinges", "quantity": 2 * n,
-         "description": f"outer hinges at e = {design.e * 1e3:.3f} mm, inner at r = {design.r * 1e3:.3f} mm "
-                        f"(angles in the hinge table)"},
-        {"item": 4, "part": "guide rods", "quantity": n, "description": "one per spring, with a sliding bearing "
-                                                                      "(paper section 2.3.4)"},
+        {
+            "item": 3,
+            "part": "spring hinges",
+            "quantity": 2 * n,
+            "description": f"outer hinges at e = {design.e * 1e3:.3f} mm, inner at r = {design.r * 1e3:.3f} mm "
+            f"(angles in the hinge table)",
+        },
+        {
+            "item": 4,
+            "part": "guide rods",
+            "quantity": n,
+            "description": "one per spring, with a sliding bearing (paper section 2.3.4)",
+        },
     ]
 
 
@@ -168,33 +234,59 @@ def curve_section(evaluation, points: int = 121) -> dict:
     the weaker one's (``spring_force``), SI."""
     c = evaluation.curve
     idx = np.unique(np.linspace(0, len(c["q"]) - 1, points).round().astype(int))
-    out = {k: [float(x) for x in np.asarray(c[k])[idx]] for k in ("q", "force", "force_error", "stiffness",
-                                                                     "spring_force")}
+    out = {
+        k: [float(x) for x in np.asarray(c[k])[idx]] for k in ("q", "force", "force_error", "stiffness", "spring_force")
+    }
     both = lsm.curves(evaluation.design, np.asarray(out["q"]))
     out["spring_force_max"] = [float(x) for x in np.maximum(both["spring_force_plus"], both["spring_force_minus"])]
     return out
 
 
 def loss_section(ev, ev_opt) -> dict:
-    keys = ("max_force_error", "max_force_error_window", "stiffness_at_zero", "min_stiffness_window",
-            "spring_energy_max", "energy_ratio", "max_shear_stress")
-    return {k: {"optimum": ev_opt.metrics[k], "buildable": ev.metrics[k],
-                "change": ev.metrics[k] - ev_opt.metrics[k]} for k in keys}
+    keys = (
+        "max_force_error",
+        "max_force_error_window",
+        "stiffness_at_zero",
+        "min_stiffness_window",
+        "spring_energy_max",
+        "energy_ratio",
+        "max_shear_stress",
+    )
+    return {
+        k: {"optimum": ev_opt.metrics[k], "buildable": ev.metrics[k], "change": ev.metrics[k] - ev_opt.metrics[k]}
+        for k in keys
+    }
 
 
-def make_sheet(problem, build, evaluation, optimum_evaluation, spring_service, checks, tolerance, verdict,
-               source_file, version: str, now: datetime.datetime | None = None) -> dict:
+def make_sheet(
+    problem,
+    build,
+    evaluation,
+    optimum_evaluation,
+    spring_service,
+    checks,
+    tolerance,
+    verdict,
+    source_file,
+    version: str,
+    now: datetime.datetime | None = None,
+) -> dict:
     """The whole sheet (see the module docstring)."""
 
     design, spring = build.design, build.spring
     data = file_content(problem)
     data.pop("solution", None)
-    now = now or datetime.datetime.now(datetime.timezone.utc)
+    now = now or datetime.datetime.now(datetime.UTC)
     src = Path(source_file)
     sheet = {
-        "kind": "synth parameter sheet", "problem": problem.name, "title": problem.title,
-        "date": now.isoformat(timespec="seconds"), "tool": "synth", "tool_version": version,
-        "problem_file": str(src.resolve()), "problem_sha256": sha256(src),
+        "kind": "synth parameter sheet",
+        "problem": problem.name,
+        "title": problem.title,
+        "date": now.isoformat(timespec="seconds"),
+        "tool": "synth",
+        "tool_version": version,
+        "problem_file": str(src.resolve()),
+        "problem_sha256": sha256(src),
         "units": "SI: m, rad, N, N/m, N*m/rad, N/rad, Pa, J, kg, Hz",
     }
     prior = file_content(problem).get("solution", {})
@@ -204,8 +296,13 @@ def make_sheet(problem, build, evaluation, optimum_evaluation, spring_service, c
     dd = design.to_dict()
     data["design"] = {k: dd[k] for k in ("T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor", "phi")}
     springs = dict(data.get("springs", {}))
-    springs.update({"count": int(round(design.n_springs)), "max_load": spring.max_load,
-                    "max_compression": build.problem.springs.max_compression})
+    springs.update(
+        {
+            "count": int(round(design.n_springs)),
+            "max_load": spring.max_load,
+            "max_compression": build.problem.springs.max_compression,
+        }
+    )
     data["springs"] = springs
     variables = dict(data.get("variables", {}))
     for k in ("k", "l0", "d", "e", "r"):
@@ -217,14 +314,16 @@ def make_sheet(problem, build, evaluation, optimum_evaluation, spring_service, c
     data["objective"] = obj
     bar = problem.torsion_bar
     tb = {"material": bar.material} if bar.material else {}
-    tb.update({"shear_modulus": bar.shear_modulus, "allowable_shear_stress": bar.allowable_shear_stress,
-               "source": bar.source})
+    tb.update(
+        {"shear_modulus": bar.shear_modulus, "allowable_shear_stress": bar.allowable_shear_stress, "source": bar.source}
+    )
     tb.update(torsion_bar_section(problem, design))
     data["torsion_bar"] = tb
     tol = problem.tolerances
     data["tolerances"] = {b.name: [b.lower, b.upper] for b in tolerance.spec.bands}
-    data["tolerances"].update({"distribution": tol.distribution, "samples": tol.samples, "seed": tol.seed,
-                               "grade": tol.grade})
+    data["tolerances"].update(
+        {"distribution": tol.distribution, "samples": tol.samples, "seed": tol.seed, "grade": tol.grade}
+    )
     if tol.max_force_error is not None:
         data["tolerances"]["max_force_error"] = tol.max_force_error
     data["sheet"] = sheet
@@ -233,36 +332,55 @@ def make_sheet(problem, build, evaluation, optimum_evaluation, spring_service, c
     data["adjustment"] = adjustment_rows(problem, design)
     data["stiffness_adjustment"] = stiffness_rows(problem, design, evaluation)
     data["hinges"] = {
-        "e": design.e, "r": design.r, "phi": design.phi,
+        "e": design.e,
+        "r": design.r,
+        "phi": design.phi,
         "layout": "group A: inner hinge at +phi from its outer hinge; group B: at -phi; springs equally spaced "
-                  "in each group; angles at q = 0 from the first outer hinge, positive with q",
+        "in each group; angles at q = 0 from the first outer hinge, positive with q",
         "positions": hinge_table(design),
     }
     data["parts"] = parts_rows(problem, design, spring)
     data["materials"] = materials_rows(problem, spring)
-    data["performance"] = {"metrics": dict(evaluation.metrics), "adjustment": dict(evaluation.adjustment),
-                           "passed": all(c.passed for c in checks), "curve": curve_section(evaluation),
-                           "optimum_curve": curve_section(optimum_evaluation),
-                           "loss_against_optimum": loss_section(evaluation, optimum_evaluation)}
+    data["performance"] = {
+        "metrics": dict(evaluation.metrics),
+        "adjustment": dict(evaluation.adjustment),
+        "passed": all(c.passed for c in checks),
+        "curve": curve_section(evaluation),
+        "optimum_curve": curve_section(optimum_evaluation),
+        "loss_against_optimum": loss_section(evaluation, optimum_evaluation),
+    }
     data["checks"] = [c.to_json() for c in checks]
     data["tolerance_analysis"] = tolerance.to_json()
     data["spring_selection"] = [c.to_json() for c in build.candidates]
-    data["optimum"] = {"design": optimum_evaluation.design.to_dict(), "metrics": dict(optimum_evaluation.metrics),
-                       "solver": prior if isinstance(prior, dict) else {}}
-    data["verification_result"] = None if verdict is None else {
-        "passed": verdict.passed, "requirements": [r.to_json() for r in verdict.requirements],
-        "bandwidth": verdict.bandwidth.to_json() if hasattr(verdict.bandwidth, "to_json") else None,
-        "simulated": verdict.simulation is not None}
+    data["optimum"] = {
+        "design": optimum_evaluation.design.to_dict(),
+        "metrics": dict(optimum_evaluation.metrics),
+        "solver": prior if isinstance(prior, dict) else {},
+    }
+    data["verification_result"] = (
+        None
+        if verdict is None
+        else {
+            "passed": verdict.passed,
+            "requirements": [r.to_json() for r in verdict.requirements],
+            "bandwidth": verdict.bandwidth.to_json() if hasattr(verdict.bandwidth, "to_json") else None,
+            "simulated": verdict.simulation is not None,
+        }
+    )
     notes = list(build.notes)
     if verdict is None:
-        notes.append("closed loop not verified: the problem has no [dynamics] or [plant] (add them, or run "
-                     "synth verify on the rig's own identified plant)")
+        notes.append(
+            "closed loop not verified: the problem has no [dynamics] or [plant] (add them, or run "
+            "synth verify on the rig's own identified plant)"
+        )
     optimum_limits = {c.name: c.limit for c in optimum_evaluation.checks}
     for c in evaluation.checks:
         before = optimum_limits.get(c.name)
         if before is not None and c.limit != before:
-            notes.append(f"{c.name}: the buildable design is checked against {c.limit:.6g} {c.unit} (the chosen "
-                         f"part's own value) instead of the problem's {before:.6g} {c.unit}")
+            notes.append(
+                f"{c.name}: the buildable design is checked against {c.limit:.6g} {c.unit} (the chosen "
+                f"part's own value) instead of the problem's {before:.6g} {c.unit}"
+            )
     data["notes"] = notes
     return data
 
@@ -272,11 +390,9 @@ def stock_checks(problem, design, registry=DEFAULT) -> tuple:
     ``shear_stress`` requirement (Eq. 33) at the smallest diameter of the h9 stock bar."""
     thinnest = design.replace(d=design.d - _h9(design.d))
     (check,) = evaluate_checks(problem, thinnest, registry=Registry((registry["shear_stress"],)))
-    return (check.replace(name="stock_bar_stress",
-                          note=f"{check.note} at the smallest diameter of the h9 stock bar"),)
+    return (check.replace(name="stock_bar_stress", note=f"{check.note} at the smallest diameter of the h9 stock bar"),)
 
 
 def _h9(d):
 
     return iso286_it(d, 9)
-

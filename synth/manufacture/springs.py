@@ -111,13 +111,23 @@ class SpringDesign:
 
     @property
     def buckling_deflection(self) -> float:
-        return float(en13906.buckling_deflection(self.free_length, self.mean_diameter, self.material.shear_modulus,
-                                                 self.material.youngs_modulus, SEATING))
+        return float(
+            en13906.buckling_deflection(
+                self.free_length, self.mean_diameter, self.material.shear_modulus, self.material.youngs_modulus, SEATING
+            )
+        )
 
     @property
     def surge_frequency(self) -> float:
-        return float(en13906.surge_frequency(self.wire_diameter, self.mean_diameter, self.active_coils,
-                                             self.material.shear_modulus, self.material.density))
+        return float(
+            en13906.surge_frequency(
+                self.wire_diameter,
+                self.mean_diameter,
+                self.active_coils,
+                self.material.shear_modulus,
+                self.material.density,
+            )
+        )
 
     @property
     def pitch(self) -> float:
@@ -127,13 +137,24 @@ class SpringDesign:
     @property
     def mass(self) -> float:
         """Wire mass, rho (pi d^2 / 4) (pi D n_t), kg."""
-        return self.material.density * math.pi * self.wire_diameter**2 / 4 * math.pi * self.mean_diameter * self.total_coils
+        return (
+            self.material.density
+            * math.pi
+            * self.wire_diameter**2
+            / 4
+            * math.pi
+            * self.mean_diameter
+            * self.total_coils
+        )
 
     @property
     def solid_stress(self) -> float:
         """Uncorrected stress at solid length, 8 D k (L0 - L_c) / (pi d^3), Pa (block safety)."""
-        return float(en13906.shear_stress(self.rate * (self.free_length - self.solid_length), self.wire_diameter,
-                                          self.mean_diameter))
+        return float(
+            en13906.shear_stress(
+                self.rate * (self.free_length - self.solid_length), self.wire_diameter, self.mean_diameter
+            )
+        )
 
     @property
     def block_safe(self) -> bool:
@@ -150,19 +171,29 @@ class SpringDesign:
     def label(self) -> str:
         if self.origin == "catalogue":
             return f"{self.part} ({self.supplier})"
-        return (f"d {self.wire_diameter * 1e3:g} mm, D {self.mean_diameter * 1e3:.1f} mm, n {self.active_coils:g}, "
-                f"L0 {self.free_length * 1e3:.4g} mm")
+        return (
+            f"d {self.wire_diameter * 1e3:g} mm, D {self.mean_diameter * 1e3:.1f} mm, n {self.active_coils:g}, "
+            f"L0 {self.free_length * 1e3:.4g} mm"
+        )
 
 
-def designed_spring(material: SpringWire, d: float, D: float, n: float, free_length: float,
-                    target_rate: float | None = None) -> SpringDesign:
+def designed_spring(
+    material: SpringWire, d: float, D: float, n: float, free_length: float, target_rate: float | None = None
+) -> SpringDesign:
     """A spring wound to order from wire ``d``: rate, solid length and F_max from EN 13906-1."""
     n_t = float(en13906.total_coils(n))
     return SpringDesign(
-        wire_diameter=d, mean_diameter=D, active_coils=n, total_coils=n_t, free_length=free_length,
-        material=material, rate=float(en13906.rate(material.shear_modulus, d, D, n)),
-        solid_length=float(en13906.solid_length(n_t, d)), max_load=float(en13906.max_load(d, D, material.allowable_stress(d))),
-        target_rate=target_rate)
+        wire_diameter=d,
+        mean_diameter=D,
+        active_coils=n,
+        total_coils=n_t,
+        free_length=free_length,
+        material=material,
+        rate=float(en13906.rate(material.shear_modulus, d, D, n)),
+        solid_length=float(en13906.solid_length(n_t, d)),
+        max_load=float(en13906.max_load(d, D, material.allowable_stress(d))),
+        target_rate=target_rate,
+    )
 
 
 #: What a catalogue's tolerance must be: a spring is never exact (EN 15800 grades: some 5-10 % on the load).
@@ -194,17 +225,28 @@ def catalogue_spring(item, material: SpringWire) -> SpringDesign:
     one <= 0 is refused (:func:`_catalogue_tolerance`), never replaced.
     """
     return SpringDesign(
-        wire_diameter=item.wire_diameter, mean_diameter=item.mean_diameter, active_coils=item.active_coils,
-        total_coils=item.total_coils, free_length=item.free_length, material=material, rate=item.rate,
-        solid_length=item.solid_length, max_load=item.max_load, origin="catalogue", part=item.part,
+        wire_diameter=item.wire_diameter,
+        mean_diameter=item.mean_diameter,
+        active_coils=item.active_coils,
+        total_coils=item.total_coils,
+        free_length=item.free_length,
+        material=material,
+        rate=item.rate,
+        solid_length=item.solid_length,
+        max_load=item.max_load,
+        origin="catalogue",
+        part=item.part,
         supplier=item.supplier,
         rate_tolerance=_catalogue_tolerance(item, "rate_tolerance", "rate_tolerance_percent", 100.0, "%"),
-        free_length_tolerance=_catalogue_tolerance(item, "free_length_tolerance", "free_length_tolerance_mm", 1e3,
-                                                   "mm"))
+        free_length_tolerance=_catalogue_tolerance(
+            item, "free_length_tolerance", "free_length_tolerance_mm", 1e3, "mm"
+        ),
+    )
 
 
-def wire_series_candidates(material: SpringWire, target_rate: float, free_length: float, wire_diameters,
-                           max_coils: float = 40.0) -> list:
+def wire_series_candidates(
+    material: SpringWire, target_rate: float, free_length: float, wire_diameters, max_coils: float = 40.0
+) -> list:
     """Every designable spring of the rate: each wire of the series, active coils in 0.5 steps, the mean
     diameter solved for the rate and rounded to 0.1 mm; index inside :data:`INDEX_RANGE`."""
     out = []
@@ -242,14 +284,19 @@ def service(spring: SpringDesign, design: Design, stroke: float, points: int = 2
     deltas = np.concatenate([np.asarray(c, float).ravel() for c in lsm.compression(design, q)])
     fmin, fmax = design.k * deltas.min(), design.k * deltas.max()
     return SpringService(
-        force_min=float(fmin), force_max=float(fmax), length_min=float(design.l0 - deltas.max()),
-        length_max=float(design.l0 - deltas.min()), deflection_max=float(deltas.max()),
+        force_min=float(fmin),
+        force_max=float(fmax),
+        length_min=float(design.l0 - deltas.max()),
+        length_max=float(design.l0 - deltas.min()),
+        deflection_max=float(deltas.max()),
         corrected_stress_max=float(en13906.corrected_stress(fmax, spring.wire_diameter, spring.mean_diameter)),
-        shear_stress_max=float(en13906.shear_stress(fmax, spring.wire_diameter, spring.mean_diameter)))
+        shear_stress_max=float(en13906.shear_stress(fmax, spring.wire_diameter, spring.mean_diameter)),
+    )
 
 
-def spring_checks(spring: SpringDesign, design: Design, stroke: float, neighbour_distance: float | None = None,
-                  points: int = 2001) -> tuple:
+def spring_checks(
+    spring: SpringDesign, design: Design, stroke: float, neighbour_distance: float | None = None, points: int = 2001
+) -> tuple:
     """The spring's own checks in its LSM over the whole stroke (one :class:`Check` each): index, coils,
     pitch, corrected stress, buckling and room between neighbours. The load window and the least working
     length are requirements of the registry (:func:`export_registry`), not checked here.
@@ -259,24 +306,75 @@ def spring_checks(spring: SpringDesign, design: Design, stroke: float, neighbour
     """
     s = service(spring, design, stroke, points)
     checks = [
-        Check("spring_index_min", spring.index, INDEX_RANGE[0], ">=", "1", "EN 13906-1",
-              "spring index w = D/d within the cold-coiling scope (check)"),
-        Check("spring_index_max", spring.index, INDEX_RANGE[1], "<=", "1", "EN 13906-1",
-              "spring index w = D/d within the cold-coiling scope (check)"),
-        Check("active_coils", spring.active_coils, MIN_ACTIVE_COILS, ">=", "1", "EN 13906-1",
-              "at least 2 active coils for the rate formula"),
-        Check("coil_pitch", spring.pitch, MAX_PITCH_RATIO * spring.mean_diameter, "<=", "m", "EN 13906-1",
-              "unloaded pitch (L0 - L_c)/n + d <= D/2 (helix angle <= 9 deg, where the formulas hold; check)"),
-        Check("spring_stress", s.corrected_stress_max, spring.allowable_stress, "<=", "Pa", "EN 13906-1",
-              f"corrected stress k_B 8 D F / (pi d^3) at the largest working load <= "
-              f"{spring.material.allowable_fraction:g} R_m (conservative: static design allows the uncorrected)"),
-        Check("buckling", s.deflection_max, spring.buckling_deflection, "<=", "m", "EN 13906-1",
-              "largest deflection <= critical deflection s_K, both ends hinged (nu = 1); a guide rod adds margin"),
+        Check(
+            "spring_index_min",
+            spring.index,
+            INDEX_RANGE[0],
+            ">=",
+            "1",
+            "EN 13906-1",
+            "spring index w = D/d within the cold-coiling scope (check)",
+        ),
+        Check(
+            "spring_index_max",
+            spring.index,
+            INDEX_RANGE[1],
+            "<=",
+            "1",
+            "EN 13906-1",
+            "spring index w = D/d within the cold-coiling scope (check)",
+        ),
+        Check(
+            "active_coils",
+            spring.active_coils,
+            MIN_ACTIVE_COILS,
+            ">=",
+            "1",
+            "EN 13906-1",
+            "at least 2 active coils for the rate formula",
+        ),
+        Check(
+            "coil_pitch",
+            spring.pitch,
+            MAX_PITCH_RATIO * spring.mean_diameter,
+            "<=",
+            "m",
+            "EN 13906-1",
+            "unloaded pitch (L0 - L_c)/n + d <= D/2 (helix angle <= 9 deg, where the formulas hold; check)",
+        ),
+        Check(
+            "spring_stress",
+            s.corrected_stress_max,
+            spring.allowable_stress,
+            "<=",
+            "Pa",
+            "EN 13906-1",
+            f"corrected stress k_B 8 D F / (pi d^3) at the largest working load <= "
+            f"{spring.material.allowable_fraction:g} R_m (conservative: static design allows the uncorrected)",
+        ),
+        Check(
+            "buckling",
+            s.deflection_max,
+            spring.buckling_deflection,
+            "<=",
+            "m",
+            "EN 13906-1",
+            "largest deflection <= critical deflection s_K, both ends hinged (nu = 1); a guide rod adds margin",
+        ),
     ]
     if neighbour_distance is not None:
-        checks.append(Check("neighbour_clearance", spring.outer_diameter, neighbour_distance - NEIGHBOUR_CLEARANCE,
-                            "<=", "m", "", f"outer coil diameter <= least distance between neighbouring spring axes "
-                            f"over the stroke - {NEIGHBOUR_CLEARANCE * 1e3:g} mm"))
+        checks.append(
+            Check(
+                "neighbour_clearance",
+                spring.outer_diameter,
+                neighbour_distance - NEIGHBOUR_CLEARANCE,
+                "<=",
+                "m",
+                "",
+                f"outer coil diameter <= least distance between neighbouring spring axes "
+                f"over the stroke - {NEIGHBOUR_CLEARANCE * 1e3:g} mm",
+            )
+        )
     return tuple(checks)
 
 
@@ -296,7 +394,7 @@ class PartLimits:
     least_working_length: float
 
     @classmethod
-    def of(cls, spring: SpringDesign) -> "PartLimits":
+    def of(cls, spring: SpringDesign) -> PartLimits:
         return cls(float(spring.least_working_length))
 
     def least_working_length_limit(self, problem) -> float:
@@ -316,16 +414,29 @@ def least_working_length_requirement(parts: PartLimits) -> Requirement:
     (l0 - L_n)/l0 (as export sets it); for a spring whose free length deviates (a tolerance sample) it
     is the exact form: L_n belongs to the wire and the coils, not to l0.
     """
-    return Requirement("least_working_length", installed_lengths, ">=", parts.least_working_length_limit, "m",
-                       "EN 13906-1", "shortest installed length over the stroke >= L_n = L_c + S_a of the spring",
-                       where="stroke", halves=True, relaxable=False, limit_doc="the chosen spring's L_n (export)")
+    return Requirement(
+        "least_working_length",
+        installed_lengths,
+        ">=",
+        parts.least_working_length_limit,
+        "m",
+        "EN 13906-1",
+        "shortest installed length over the stroke >= L_n = L_c + S_a of the spring",
+        where="stroke",
+        halves=True,
+        relaxable=False,
+        limit_doc="the chosen spring's L_n (export)",
+    )
 
 
 def springs_with(springs, spring: SpringDesign):
     """``[springs]`` (a :class:`~synth.problem.types.SpringSpec`) with the spring's F_max as ``max_load`` and
     its least working length as the compression limit, (L0 - L_n)/L0."""
-    return dataclasses.replace(springs, max_load=spring.max_load,
-                               max_compression=(spring.free_length - spring.least_working_length) / spring.free_length)
+    return dataclasses.replace(
+        springs,
+        max_load=spring.max_load,
+        max_compression=(spring.free_length - spring.least_working_length) / spring.free_length,
+    )
 
 
 def export_registry(spring: SpringDesign, base: Registry = DEFAULT) -> Registry:

@@ -17,25 +17,109 @@ from synth.materials import SPRING_WIRES
 
 #: Nominal spring-wire diameters, m: the preferred sizes spring makers stock in EN 10270-1 wire
 #: (1.0-10 mm). Source: common wire-stock lists of spring makers (check).
-WIRE_DIAMETERS = tuple(x * 1e-3 for x in (
-    1.0, 1.1, 1.25, 1.4, 1.6, 1.8, 2.0, 2.25, 2.5, 2.8, 3.0, 3.2, 3.5, 3.8, 4.0, 4.5, 5.0, 5.5, 6.0,
-    6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5, 10.0))
+WIRE_DIAMETERS = tuple(
+    x * 1e-3
+    for x in (
+        1.0,
+        1.1,
+        1.25,
+        1.4,
+        1.6,
+        1.8,
+        2.0,
+        2.25,
+        2.5,
+        2.8,
+        3.0,
+        3.2,
+        3.5,
+        3.8,
+        4.0,
+        4.5,
+        5.0,
+        5.5,
+        6.0,
+        6.5,
+        7.0,
+        7.5,
+        8.0,
+        8.5,
+        9.0,
+        9.5,
+        10.0,
+    )
+)
 WIRE_SOURCE = "preferred EN 10270-1 wire diameters of spring makers' stock lists (check)"
 
 #: Torsion-bar stock diameters, m: ground (h9) spring-steel bar in 0.5 mm steps up to 20 mm, then
 #: 1-2 mm steps. Source: typical ground-bar stock lists (check).
-BAR_DIAMETERS = tuple(x * 1e-3 for x in (
-    5.0, 5.5, 6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5, 10.0, 10.5, 11.0, 11.5, 12.0, 12.5, 13.0, 13.5, 14.0,
-    14.5, 15.0, 15.5, 16.0, 16.5, 17.0, 17.5, 18.0, 18.5, 19.0, 19.5, 20.0, 21.0, 22.0, 24.0, 25.0, 26.0,
-    28.0, 30.0, 32.0, 35.0, 36.0, 38.0, 40.0))
+BAR_DIAMETERS = tuple(
+    x * 1e-3
+    for x in (
+        5.0,
+        5.5,
+        6.0,
+        6.5,
+        7.0,
+        7.5,
+        8.0,
+        8.5,
+        9.0,
+        9.5,
+        10.0,
+        10.5,
+        11.0,
+        11.5,
+        12.0,
+        12.5,
+        13.0,
+        13.5,
+        14.0,
+        14.5,
+        15.0,
+        15.5,
+        16.0,
+        16.5,
+        17.0,
+        17.5,
+        18.0,
+        18.5,
+        19.0,
+        19.5,
+        20.0,
+        21.0,
+        22.0,
+        24.0,
+        25.0,
+        26.0,
+        28.0,
+        30.0,
+        32.0,
+        35.0,
+        36.0,
+        38.0,
+        40.0,
+    )
+)
 BAR_SOURCE = "ground spring-steel bar, h9, 0.5 mm steps to 20 mm (typical stock lists, check)"
 
 #: ISO 286-1 standard tolerance grades IT9, IT11, IT13 in micrometres by nominal size range (mm, upper
 #: limit inclusive).
 _IT = (  # up to size, IT9, IT11, IT13
-    (3, 25, 60, 140), (6, 30, 75, 180), (10, 36, 90, 220), (18, 43, 110, 270), (30, 52, 130, 330),
-    (50, 62, 160, 390), (80, 74, 190, 460), (120, 87, 220, 540), (180, 100, 250, 630), (250, 115, 290, 720),
-    (315, 130, 320, 810), (400, 140, 360, 890), (500, 155, 400, 970))
+    (3, 25, 60, 140),
+    (6, 30, 75, 180),
+    (10, 36, 90, 220),
+    (18, 43, 110, 270),
+    (30, 52, 130, 330),
+    (50, 62, 160, 390),
+    (80, 74, 190, 460),
+    (120, 87, 220, 540),
+    (180, 100, 250, 630),
+    (250, 115, 290, 720),
+    (315, 130, 320, 810),
+    (400, 140, 360, 890),
+    (500, 155, 400, 970),
+)
 _GRADES = {9: 1, 11: 2, 13: 3}
 
 
@@ -95,9 +179,18 @@ class CatalogueSpring:
 
 #: Columns of a catalogue CSV and the factor to SI.
 CATALOGUE_COLUMNS = {
-    "part": None, "supplier": None, "wire_diameter_mm": 1e-3, "outer_diameter_mm": 1e-3,
-    "free_length_mm": 1e-3, "solid_length_mm": 1e-3, "rate_N_per_mm": 1e3, "max_load_N": 1.0,
-    "total_coils": 1.0, "material": None, "rate_tolerance_percent": 1e-2, "free_length_tolerance_mm": 1e-3,
+    "part": None,
+    "supplier": None,
+    "wire_diameter_mm": 1e-3,
+    "outer_diameter_mm": 1e-3,
+    "free_length_mm": 1e-3,
+    "solid_length_mm": 1e-3,
+    "rate_N_per_mm": 1e3,
+    "max_load_N": 1.0,
+    "total_coils": 1.0,
+    "material": None,
+    "rate_tolerance_percent": 1e-2,
+    "free_length_tolerance_mm": 1e-3,
 }
 
 
@@ -109,7 +202,6 @@ def read_catalogue(path) -> tuple[CatalogueSpring, ...]:
     ProblemError
         Naming the file, the row and the column.
     """
-
 
     p = Path(path)
     text = read_text_file(p, "spring catalogue CSV", 4 * 1024 * 1024)
@@ -137,19 +229,40 @@ def read_catalogue(path) -> tuple[CatalogueSpring, ...]:
             except ValueError:
                 raise ProblemError(p, f"row {i}, {col}", "a number", repr(text)) from None
             if not (math.isfinite(x) and x > 0):
-                raise ProblemError(p, f"row {i}, {col}", "a tolerance > 0 (EN 15800 classes give 5-10 %; an empty cell "
-                                   "takes the EN 15800 default)" if tolerance else "a positive number", repr(text)[:40])
+                raise ProblemError(
+                    p,
+                    f"row {i}, {col}",
+                    "a tolerance > 0 (EN 15800 classes give 5-10 %; an empty cell takes the EN 15800 default)"
+                    if tolerance
+                    else "a positive number",
+                    repr(text)[:40],
+                )
             if not (math.isfinite(x) and abs(x) <= 1e6):
-                raise ProblemError(p, f"row {i}, {col}", "a number of plausible size (at most 1e6 in its column's unit)",
-                                   repr(text)[:40])
+                raise ProblemError(
+                    p,
+                    f"row {i}, {col}",
+                    "a number of plausible size (at most 1e6 in its column's unit)",
+                    repr(text)[:40],
+                )
             vals[col] = x * factor
         if vals["material"] not in SPRING_WIRES:
             raise ProblemError(p, f"row {i}, material", f"one of {sorted(SPRING_WIRES)}", repr(vals["material"]))
         if vals["outer_diameter_mm"] <= vals["wire_diameter_mm"] or vals["total_coils"] <= 2:
-            raise ProblemError(p, f"row {i}", "outer diameter > wire diameter and more than 2 total coils",
-                               f"{row}")
-        out.append(CatalogueSpring(
-            vals["part"], vals["supplier"], vals["wire_diameter_mm"], vals["outer_diameter_mm"],
-            vals["free_length_mm"], vals["solid_length_mm"], vals["rate_N_per_mm"], vals["max_load_N"],
-            vals["total_coils"], vals["material"], vals["rate_tolerance_percent"], vals["free_length_tolerance_mm"]))
+            raise ProblemError(p, f"row {i}", "outer diameter > wire diameter and more than 2 total coils", f"{row}")
+        out.append(
+            CatalogueSpring(
+                vals["part"],
+                vals["supplier"],
+                vals["wire_diameter_mm"],
+                vals["outer_diameter_mm"],
+                vals["free_length_mm"],
+                vals["solid_length_mm"],
+                vals["rate_N_per_mm"],
+                vals["max_load_N"],
+                vals["total_coils"],
+                vals["material"],
+                vals["rate_tolerance_percent"],
+                vals["free_length_tolerance_mm"],
+            )
+        )
     return tuple(out)

@@ -54,42 +54,55 @@ _IDX = {name: i for i, name in enumerate(DESIGN_VECTOR_FIELDS)}
 
 #: Metrics of each sample, with their SI unit and the side that is worse.
 METRICS = {
-    "max_force_error": ("N", "high"), "stiffness_at_zero": ("N/rad", "both"),
-    "min_stiffness_window": ("N/rad", "low"), "force_setting_error": ("N", "both"),
-    "spring_force_min": ("N", "low"), "spring_force_max": ("N", "high"),
-    "spring_length_min": ("m", "low"), "shear_stress": ("Pa", "high"), "T_prime": ("N*m/rad", "both"),
-    "max_force_error_adjusted": ("N", "high"), "stiffness_at_zero_adjusted": ("N/rad", "both"),
-    "spring_force_min_adjusted": ("N", "low"), "spring_force_max_adjusted": ("N", "high"),
-    "spring_length_min_adjusted": ("m", "low"), "l_st_adjustment": ("m", "both"), "q_st_adjustment": ("rad", "both"),
+    "max_force_error": ("N", "high"),
+    "stiffness_at_zero": ("N/rad", "both"),
+    "min_stiffness_window": ("N/rad", "low"),
+    "force_setting_error": ("N", "both"),
+    "spring_force_min": ("N", "low"),
+    "spring_force_max": ("N", "high"),
+    "spring_length_min": ("m", "low"),
+    "shear_stress": ("Pa", "high"),
+    "T_prime": ("N*m/rad", "both"),
+    "max_force_error_adjusted": ("N", "high"),
+    "stiffness_at_zero_adjusted": ("N/rad", "both"),
+    "spring_force_min_adjusted": ("N", "low"),
+    "spring_force_max_adjusted": ("N", "high"),
+    "spring_length_min_adjusted": ("m", "low"),
+    "l_st_adjustment": ("m", "both"),
+    "q_st_adjustment": ("rad", "both"),
 }
 
 #: The registry's value behind each metric that a requirement measures ((metric as built, metric adjusted):
 #: requirement); "max_force_error" is |worst|.
-_MEASURED = {("max_force_error", "max_force_error_adjusted"): "max_force_error",
-             ("min_stiffness_window", None): "stability",
-             ("spring_force_min", "spring_force_min_adjusted"): "spring_load_min",
-             ("spring_force_max", "spring_force_max_adjusted"): "spring_load_max",
-             ("spring_length_min", "spring_length_min_adjusted"): "least_working_length",
-             ("shear_stress", None): "shear_stress"}
+_MEASURED = {
+    ("max_force_error", "max_force_error_adjusted"): "max_force_error",
+    ("min_stiffness_window", None): "stability",
+    ("spring_force_min", "spring_force_min_adjusted"): "spring_load_min",
+    ("spring_force_max", "spring_force_max_adjusted"): "spring_load_max",
+    ("spring_length_min", "spring_length_min_adjusted"): "least_working_length",
+    ("shear_stress", None): "shear_stress",
+}
 
 #: Requirements no sample is accepted by, and why.
 _ASIDE = {
     "e_max": "a bound on a toleranced dimension itself (the hinge radius e): the drawing meets it with the nominal "
-             "(checked on the sheet), the part meets its drawing within the tolerance band",
+    "(checked on the sheet), the part meets its drawing within the tolerance band",
     "r_min": "a bound on a toleranced dimension itself (the hinge radius r): met by the nominal on the drawing",
     "hinge_gap": "a bound on toleranced dimensions themselves (e - r): met by the nominals on the drawing",
     "torsion_bar_length": "a bound on a toleranced dimension itself (L_tor): met by the nominal on the drawing",
     "spring_energy_cap": "an epsilon cap of [objective] that shapes the optimum (a point of the front), no "
-                         "requirement of the built mechanism",
+    "requirement of the built mechanism",
     "force_error_cap": "an epsilon cap of [objective] that shapes the optimum (a point of the front), no "
-                       "requirement of the built mechanism ([tolerances] max_force_error is the acceptance limit)",
+    "requirement of the built mechanism ([tolerances] max_force_error is the acceptance limit)",
 }
 _AS_BUILT_ASIDE = {
     "required_force": "the force setting is made at installation (the worm gear, section 2.3.2); its as-built "
-                      "error is the metric force_setting_error",
+    "error is the metric force_setting_error",
 }
-_SAME_AS_LEAST_WORKING_LENGTH = ("the least working length as a fraction of the nominal free length, (L0 - L_n)/L0 "
-                                 "(the form the NLP takes); least_working_length tests it for a sample's own l0")
+_SAME_AS_LEAST_WORKING_LENGTH = (
+    "the least working length as a fraction of the nominal free length, (L0 - L_n)/L0 "
+    "(the form the NLP takes); least_working_length tests it for a sample's own l0"
+)
 
 
 def set_aside(registry: Registry, adjusted: bool) -> dict:
@@ -119,8 +132,7 @@ def _stiffness_function(mw: int) -> ca.Function:
     ws = ca.SX.sym("w", mw)
     dz = design_from_vector(p)
     K = ca.vertcat(*[lsm.stiffness(dz, ws[j]) for j in range(mw)])
-    return ca.Function("lsm_stiffness_samples", [ws, p], [K, ca.jacobian(K, p[_IDX["l_st"]])], ["w", "p"],
-                       ["K", "dK"])
+    return ca.Function("lsm_stiffness_samples", [ws, p], [K, ca.jacobian(K, p[_IDX["l_st"]])], ["w", "p"], ["K", "dK"])
 
 
 @functools.lru_cache(maxsize=32)
@@ -147,8 +159,13 @@ class Band:
     source: str
 
     def to_json(self) -> dict:
-        return {"name": self.name, "nominal": self.nominal, "lower": self.lower, "upper": self.upper,
-                "source": self.source}
+        return {
+            "name": self.name,
+            "nominal": self.nominal,
+            "lower": self.lower,
+            "upper": self.upper,
+            "source": self.source,
+        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -225,8 +242,10 @@ class ToleranceSpec:
 
     @functools.cached_property
     def _angles(self) -> dict:
-        return {"stroke": np.linspace(0.0, self.stroke, STROKE_POINTS),
-                "window": np.linspace(0.0, self.window, WINDOW_POINTS)}
+        return {
+            "stroke": np.linspace(0.0, self.stroke, STROKE_POINTS),
+            "window": np.linspace(0.0, self.window, WINDOW_POINTS),
+        }
 
 
 def sample_deviations(spec: ToleranceSpec, n: int | None = None, seed: int | None = None) -> np.ndarray:
@@ -258,10 +277,17 @@ def sample_designs(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tuple:
     d = design.d + dev["d"]
     L = design.L_tor + dev["L_tor"]
     p = np.tile(np.array([[float(getattr(design, f))] for f in DESIGN_VECTOR_FIELDS]), (1, n))
-    for name, value in (("T_prime", torsion_bar.rate_from_geometry(G, d, L)), ("k", design.k + dev["k"]),
-                        ("l0", design.l0 + dev["l0"]), ("l_st", design.l_st + dev["l_st"]),
-                        ("e", design.e + dev["e"]), ("r", design.r + dev["r"]), ("d", d), ("L_tor", L),
-                        ("phi", design.phi + dev["phi"])):
+    for name, value in (
+        ("T_prime", torsion_bar.rate_from_geometry(G, d, L)),
+        ("k", design.k + dev["k"]),
+        ("l0", design.l0 + dev["l0"]),
+        ("l_st", design.l_st + dev["l_st"]),
+        ("e", design.e + dev["e"]),
+        ("r", design.r + dev["r"]),
+        ("d", d),
+        ("L_tor", L),
+        ("phi", design.phi + dev["phi"]),
+    ):
         p[_IDX[name]] = value
     return p, G
 
@@ -292,8 +318,13 @@ def evaluate_samples(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tupl
     n = p.shape[1]
     adjusted, k0, k0_adjusted = adjusted_designs(spec, p, x)
     # the two populations side by side: one call of the registry's functions
-    both = evaluate_population(spec.problem, np.hstack([p, adjusted]), spec.angles(), spec.evaluated,
-                               Context.of(spec.problem).replace(G=np.concatenate([G, G])))
+    both = evaluate_population(
+        spec.problem,
+        np.hstack([p, adjusted]),
+        spec.angles(),
+        spec.evaluated,
+        Context.of(spec.problem).replace(G=np.concatenate([G, G])),
+    )
     built = {name: v[:n] for name, v in both.items()}
     after = {name: v[n:] for name, v in both.items()}
     out = {}
@@ -302,13 +333,16 @@ def evaluate_samples(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tupl
         out[name] = size(built[requirement])
         if name_adjusted:
             out[name_adjusted] = size(after[requirement])
-    out.update({
-        "stiffness_at_zero": k0, "stiffness_at_zero_adjusted": k0_adjusted,
-        "force_setting_error": built["required_force"] - spec.limit("required_force"),
-        "T_prime": p[_IDX["T_prime"]],
-        "l_st_adjustment": adjusted[_IDX["l_st"]] - design.l_st,
-        "q_st_adjustment": adjusted[_IDX["q_st"]] - design.q_st,
-    })
+    out.update(
+        {
+            "stiffness_at_zero": k0,
+            "stiffness_at_zero_adjusted": k0_adjusted,
+            "force_setting_error": built["required_force"] - spec.limit("required_force"),
+            "T_prime": p[_IDX["T_prime"]],
+            "l_st_adjustment": adjusted[_IDX["l_st"]] - design.l_st,
+            "q_st_adjustment": adjusted[_IDX["q_st"]] - design.q_st,
+        }
+    )
     return {k: out[k] for k in METRICS}, built, after
 
 
@@ -384,37 +418,62 @@ class ToleranceResult:
         requirements = []
         for name in tested:
             r = s.registry[name]
-            requirements.append({"name": name, "sense": r.sense, "limit": s.limit(name), "unit": r.unit,
-                                 "where": r.where, "equation": r.equation,
-                                 "as_built": name in self.passes.get("as_built", {}),
-                                 "adjusted": name in self.passes.get("adjusted", {})})
+            requirements.append(
+                {
+                    "name": name,
+                    "sense": r.sense,
+                    "limit": s.limit(name),
+                    "unit": r.unit,
+                    "where": r.where,
+                    "equation": r.equation,
+                    "as_built": name in self.passes.get("as_built", {}),
+                    "adjusted": name in self.passes.get("adjusted", {}),
+                }
+            )
         return {
-            "distribution": s.distribution, "samples": s.samples, "seed": s.seed,
+            "distribution": s.distribution,
+            "samples": s.samples,
+            "seed": s.seed,
             "common_mode": "all springs deviate together (conservative)",
-            "stroke_points": STROKE_POINTS, "window_points": WINDOW_POINTS,
+            "stroke_points": STROKE_POINTS,
+            "window_points": WINDOW_POINTS,
             "bands": [b.to_json() for b in s.bands],
-            "acceptance": {"min_stiffness": s.limit("stability"), "max_force_error": s.limit("max_force_error"),
-                           "spring_load_window": [s.limit("spring_load_min"), s.limit("spring_load_max")],
-                           "least_working_length": s.limit("least_working_length"),
-                           "allowable_shear_stress": s.limit("shear_stress"),
-                           "rule": "a sample is in spec when every active requirement of the registry passes for it "
-                                   "(its own test, as the sheet's checks), those set aside excepted",
-                           "requirements": requirements,
-                           "set_aside": {"as_built": set_aside(s.registry, False),
-                                         "adjusted": set_aside(s.registry, True)}},
-            "yield_as_built": self.yield_as_built, "yield_adjusted": self.yield_adjusted,
-            "failure_shares": {pop: [{"name": k, "share": v} for k, v in shares.items()]
-                               for pop, shares in self.failures.items()},
+            "acceptance": {
+                "min_stiffness": s.limit("stability"),
+                "max_force_error": s.limit("max_force_error"),
+                "spring_load_window": [s.limit("spring_load_min"), s.limit("spring_load_max")],
+                "least_working_length": s.limit("least_working_length"),
+                "allowable_shear_stress": s.limit("shear_stress"),
+                "rule": "a sample is in spec when every active requirement of the registry passes for it "
+                "(its own test, as the sheet's checks), those set aside excepted",
+                "requirements": requirements,
+                "set_aside": {"as_built": set_aside(s.registry, False), "adjusted": set_aside(s.registry, True)},
+            },
+            "yield_as_built": self.yield_as_built,
+            "yield_adjusted": self.yield_adjusted,
+            "failure_shares": {
+                pop: [{"name": k, "share": v} for k, v in shares.items()] for pop, shares in self.failures.items()
+            },
             "metrics": {k: {"unit": METRICS[k][0], **v} for k, v in self.summary.items()},
-            "shares": self.shares, "worst_case_bounds_samples": self.worst_case_bounds,
+            "shares": self.shares,
+            "worst_case_bounds_samples": self.worst_case_bounds,
         }
 
 
 def _summary(values: np.ndarray, nominal: float, worst: tuple) -> dict:
     p05, p50, p95 = np.percentile(values, [5, 50, 95])
-    return {"nominal": float(nominal), "mean": float(np.mean(values)), "std": float(np.std(values)),
-            "median": float(p50), "p05": float(p05), "p95": float(p95), "min": float(np.min(values)),
-            "max": float(np.max(values)), "worst_low": _finite(worst[0]), "worst_high": _finite(worst[1])}
+    return {
+        "nominal": float(nominal),
+        "mean": float(np.mean(values)),
+        "std": float(np.std(values)),
+        "median": float(p50),
+        "p05": float(p05),
+        "p95": float(p95),
+        "min": float(np.min(values)),
+        "max": float(np.max(values)),
+        "worst_low": _finite(worst[0]),
+        "worst_high": _finite(worst[1]),
+    }
 
 
 def _finite(x):
@@ -428,7 +487,7 @@ def worst_case(design: Design, spec: ToleranceSpec, names=None) -> dict:
     first; then, from the worst corner, a bounded L-BFGS-B search with central differences (one
     batched evaluation per gradient).
     """
-    from scipy.optimize import minimize  # lazy: scipy only when this runs (start-up time)
+    from scipy.optimize import minimize  # lazy: scipy (start-up time)
 
     names = list(METRICS) if names is None else list(names)
     lo, hi = spec.lower, spec.upper
@@ -463,8 +522,14 @@ def worst_case(design: Design, spec: ToleranceSpec, names=None) -> dict:
                 return float(v[0]), g
 
             u0 = np.where(free, (x0 - lo) / span, 0.0)
-            r = minimize(fun, u0, jac=True, method="L-BFGS-B", bounds=[(0, 1) if f else (0, 0) for f in free],
-                         options={"maxiter": 50})
+            r = minimize(
+                fun,
+                u0,
+                jac=True,
+                method="L-BFGS-B",
+                bounds=[(0, 1) if f else (0, 0) for f in free],
+                options={"maxiter": 50},
+            )
             xr = lo + np.clip(r.x, 0, 1) * span
             vr = float(evaluate_deviations(design, spec, xr[:, None])[name][0])
             if sign * vr < sign * best[0]:
@@ -496,8 +561,10 @@ def _shares(spec: ToleranceSpec, x: np.ndarray, m: dict, swings: dict) -> dict:
         explained = float(np.sum(beta**2))
         r2 = explained / var if var > 0 else 1.0
         total = explained if explained > 0 else 1.0
-        shares = {n: {"variance_share": float(b * b / total), "swing": float(swings[metric].get(n, 0.0))}
-                  for n, b in zip(names, beta)}
+        shares = {
+            n: {"variance_share": float(b * b / total), "swing": float(swings[metric].get(n, 0.0))}
+            for n, b in zip(names, beta)
+        }
         for b in spec.bands:
             shares.setdefault(b.name, {"variance_share": 0.0, "swing": 0.0})
         out[metric] = {"r2": float(min(r2, 1.0)), "by_parameter": shares}
@@ -543,9 +610,21 @@ def analyse(design: Design, spec: ToleranceSpec, worst: bool = True) -> Toleranc
     shares = _shares(spec, x, m, _swings(design, spec, nom))
     passes = {"as_built": acceptance(spec, built, False), "adjusted": acceptance(spec, adjusted, True)}
     yields = {pop: float(np.mean(_every(ok, x.shape[1]))) for pop, ok in passes.items()}
-    return ToleranceResult(spec, nom, summary, shares, yields["as_built"], yields["adjusted"], bounds, m, x, wc,
-                           {pop: failure_shares(ok) for pop, ok in passes.items()}, passes,
-                           {"as_built": built, "adjusted": adjusted})
+    return ToleranceResult(
+        spec,
+        nom,
+        summary,
+        shares,
+        yields["as_built"],
+        yields["adjusted"],
+        bounds,
+        m,
+        x,
+        wc,
+        {pop: failure_shares(ok) for pop, ok in passes.items()},
+        passes,
+        {"as_built": built, "adjusted": adjusted},
+    )
 
 
 # -- default bands ---------------------------------------------------------------------------------
@@ -579,8 +658,11 @@ def default_bands(design: Design, shear_modulus: float, spring, spring_force: fl
         "L_tor": (-iso286_it(design.L_tor, 13) / 2, iso286_it(design.L_tor, 13) / 2, DEFAULT_SOURCES["L_tor"]),
         "e": (-iso2768_fine(design.e), iso2768_fine(design.e), DEFAULT_SOURCES["e"]),
         "r": (-iso2768_fine(design.r), iso2768_fine(design.r), DEFAULT_SOURCES["r"]),
-        "phi": ((-iso2768_fine(design.r) / design.r, iso2768_fine(design.r) / design.r, DEFAULT_SOURCES["phi"])
-                if design.phi != 0 else (0.0, 0.0, "phi = 0 by construction (inner and outer hinge on one radius)")),
+        "phi": (
+            (-iso2768_fine(design.r) / design.r, iso2768_fine(design.r) / design.r, DEFAULT_SOURCES["phi"])
+            if design.phi != 0
+            else (0.0, 0.0, "phi = 0 by construction (inner and outer hinge on one radius)")
+        ),
         "l_st": (-0.1e-3, 0.1e-3, DEFAULT_SOURCES["l_st"]),
     }
     d, D, n = spring.wire_diameter, spring.mean_diameter, spring.active_coils
@@ -590,8 +672,12 @@ def default_bands(design: Design, shear_modulus: float, spring, spring_force: fl
     else:
         a_f = float(en13906.en15800_load_tolerance(spring_force, d, D, n, grade))
         t = a_f / spring_force * spring.rate
-        out["k"] = (-t, t, f"EN 15800 grade {grade} load tolerance at the installed load, A_F = {a_f:.3g} N of "
-                           f"{spring_force:.4g} N, read as a rate tolerance (check)")
+        out["k"] = (
+            -t,
+            t,
+            f"EN 15800 grade {grade} load tolerance at the installed load, A_F = {a_f:.3g} N of "
+            f"{spring_force:.4g} N, read as a rate tolerance (check)",
+        )
     if spring.free_length_tolerance is not None:
         t = spring.free_length_tolerance
         out["l0"] = (-t, t, "catalogue free-length tolerance")
@@ -605,8 +691,17 @@ def resolve_bands(problem: Problem, design: Design, spring, spring_force: float)
     """The bands in :data:`TOLERANCED` order: the problem's ``[tolerances]`` where given, else the defaults."""
     tol = problem.tolerances
     defaults = default_bands(design, problem.torsion_bar.shear_modulus, spring, spring_force, tol.grade)
-    nominal = {"G": problem.torsion_bar.shear_modulus, "k": design.k, "l0": design.l0, "l_st": design.l_st,
-               "d": design.d, "L_tor": design.L_tor, "e": design.e, "r": design.r, "phi": design.phi}
+    nominal = {
+        "G": problem.torsion_bar.shear_modulus,
+        "k": design.k,
+        "l0": design.l0,
+        "l_st": design.l_st,
+        "d": design.d,
+        "L_tor": design.L_tor,
+        "e": design.e,
+        "r": design.r,
+        "phi": design.phi,
+    }
     bands = []
     for name in TOLERANCED:
         given: ToleranceBand | None = tol.bands.get(name)
@@ -640,7 +735,11 @@ def spec_for(problem: Problem, design: Design, spring, registry: Registry | None
 
     preload = design.k * (design.l0 - design.l_st)
     tol = problem.tolerances
-    return ToleranceSpec(bands=resolve_bands(problem, design, spring, preload),
-                         problem=acceptance_problem(problem, spring),
-                         registry=export_registry(spring) if registry is None else registry,
-                         distribution=tol.distribution, samples=tol.samples, seed=tol.seed)
+    return ToleranceSpec(
+        bands=resolve_bands(problem, design, spring, preload),
+        problem=acceptance_problem(problem, spring),
+        registry=export_registry(spring) if registry is None else registry,
+        distribution=tol.distribution,
+        samples=tol.samples,
+        seed=tol.seed,
+    )

@@ -44,7 +44,7 @@ class Design:
     n_springs: object = 8
     R: object = 0.1
 
-    def replace(self, **changes) -> "Design":
+    def replace(self, **changes) -> Design:
         """A copy with some fields changed."""
         return dataclasses.replace(self, **changes)
 

@@ -89,7 +89,7 @@ def force_error(design: Design, q):
     return (design.T_prime * q - _spring_torque(design, q)) / design.R
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _stiffness_function() -> ca.Function:
     q = ca.SX.sym("q")
     p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
@@ -163,18 +163,32 @@ def zero_stiffness_installed_length(design: Design):
 
 
 #: Outputs of :func:`curves`, in order.
-CURVE_NAMES = ("force", "force_error", "stiffness", "spring_energy", "torsion_energy",
-               "spring_force_plus", "spring_force_minus")
+CURVE_NAMES = (
+    "force",
+    "force_error",
+    "stiffness",
+    "spring_energy",
+    "torsion_energy",
+    "spring_force_plus",
+    "spring_force_minus",
+)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _curve_function() -> ca.Function:
     q = ca.SX.sym("q")
     p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
     dz = design_from_vector(p)
     f_plus, f_minus = spring_forces(dz, q)
-    outs = [force(dz, q), force_error(dz, q), stiffness(dz, q), spring_energy(dz, q), torsion_energy(dz, q), f_plus,
-            f_minus]
+    outs = [
+        force(dz, q),
+        force_error(dz, q),
+        stiffness(dz, q),
+        spring_energy(dz, q),
+        torsion_energy(dz, q),
+        f_plus,
+        f_minus,
+    ]
     return ca.Function("lsm_curves", [q, p], outs, ["q", "p"], list(CURVE_NAMES))
 
 

@@ -41,9 +41,12 @@ RECORD_VERSION = 1
 def code_fingerprint() -> str:
     """A hash of the source files the NLP graph is built from."""
     root = Path(__file__).resolve().parents[1]
-    files = sorted((root / "model").glob("*.py")) + [root / "requirements.py", root / "optimise" / "nlp.py",
-                                                       root / "optimise" / "variables.py",
-                                                       root / "problem" / "schema.py"]
+    files = sorted((root / "model").glob("*.py")) + [
+        root / "requirements.py",
+        root / "optimise" / "nlp.py",
+        root / "optimise" / "variables.py",
+        root / "problem" / "schema.py",
+    ]
     h = hashlib.sha256()
     for f in files:
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
@@ -58,8 +61,12 @@ def _key(program) -> str | None:
     if cc is None:
         return None
     data = {
-        "record": RECORD_VERSION, "code": code_fingerprint(), "casadi": ca.__version__, "cc": cc,
-        "flags": FLAGS, "structure": list(program.structure),
+        "record": RECORD_VERSION,
+        "code": code_fingerprint(),
+        "casadi": ca.__version__,
+        "cc": cc,
+        "flags": FLAGS,
+        "structure": list(program.structure),
         "stroke": [float(s).hex() for s in program.stroke_fractions],
         "window": [float(s).hex() for s in program.window_fractions],
     }
@@ -108,10 +115,13 @@ def store(program):
         return None
     key = _key(program)
     if key is not None:
-        record = {"key": key, "library": library.name,
-                  "rows": [[r.name, r.q, r.side] for r in program.rows],
-                  "requirement_rows": {k: list(v) for k, v in program.requirement_rows.items()},
-                  "bound_requirements": program.bound_requirements}
+        record = {
+            "key": key,
+            "library": library.name,
+            "rows": [[r.name, r.q, r.side] for r in program.rows],
+            "requirement_rows": {k: list(v) for k, v in program.requirement_rows.items()},
+            "bound_requirements": program.bound_requirements,
+        }
         try:
             write_private(_record_path(key), json.dumps(record))
         except OSError:  # no usable cache, or it cannot be written

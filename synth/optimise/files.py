@@ -12,8 +12,20 @@ def solution_file(problem, solution) -> dict:
     section: a valid input of ``synth evaluate`` and ``synth solve``."""
     data = problem.replace(design=solution.design, design_given=()).to_dict()
     info = solution.solver_json()
-    data["solution"] = {k: info[k] for k in ("status", "objective", "objective_kind", "ipopt_status", "iterations",
-                                             "solve_time_s", "starts", "starts_converged", "refinements")}
+    data["solution"] = {
+        k: info[k]
+        for k in (
+            "status",
+            "objective",
+            "objective_kind",
+            "ipopt_status",
+            "iterations",
+            "solve_time_s",
+            "starts",
+            "starts_converged",
+            "refinements",
+        )
+    }
     data["solution"]["source"] = str(problem.path)
     data["solution"]["units"] = "SI (m, rad, N, N/m, N*m/rad)"
     return data

@@ -37,15 +37,27 @@ INF = math.inf
 #: The measures in a fixed order (their reference scales are parameters in this order).
 MEASURE_ORDER = tuple(MEASURES)
 
-_BASE_OPTIONS = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 3000,
-                 "ipopt.acceptable_iter": 15, "ipopt.acceptable_tol": 1e-7, "ipopt.constr_viol_tol": 1e-9,
-                 "error_on_fail": False,
-                 # MUMPS' own scaling and permutation cost a third of a warm re-solve of these few rows
-                 # and change no answer here (the rows are scaled by the program)
-                 "ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0}
-_WARM_OPTIONS = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
-                 "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-7,
-                 "ipopt.warm_start_slack_bound_push": 1e-9}
+_BASE_OPTIONS = {
+    "ipopt.print_level": 0,
+    "print_time": False,
+    "ipopt.sb": "yes",
+    "ipopt.max_iter": 3000,
+    "ipopt.acceptable_iter": 15,
+    "ipopt.acceptable_tol": 1e-7,
+    "ipopt.constr_viol_tol": 1e-9,
+    "error_on_fail": False,
+    # MUMPS' own scaling and permutation cost a third of a warm re-solve of these few rows
+    # and change no answer here (the rows are scaled by the program)
+    "ipopt.mumps_permuting_scaling": 0,
+    "ipopt.mumps_scaling": 0,
+}
+_WARM_OPTIONS = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-9,
+    "ipopt.warm_start_mult_bound_push": 1e-9,
+    "ipopt.mu_init": 1e-7,
+    "ipopt.warm_start_slack_bound_push": 1e-9,
+}
 
 
 @dataclass(frozen=True)
@@ -80,8 +92,13 @@ def structure_of(problem: Problem, registry: Registry = DEFAULT) -> tuple:
     requirements it asks for, phi fixed at 0 (with the default samples, what one program solves)."""
     vs = variable_set(problem)
     phi = NAMES.index("phi")
-    return (problem.springs.count, problem.objective.minimise, problem.objective.force_error_measure,
-            tuple(r.name for r, _ in registry.active(problem)), bool(vs.lower[phi] == 0 == vs.upper[phi]))
+    return (
+        problem.springs.count,
+        problem.objective.minimise,
+        problem.objective.force_error_measure,
+        tuple(r.name for r, _ in registry.active(problem)),
+        bool(vs.lower[phi] == 0 == vs.upper[phi]),
+    )
 
 
 class LSMProgram:
@@ -113,17 +130,26 @@ class LSMProgram:
     library : path of the compiled library, or None;  build_time : seconds
     """
 
-    def __init__(self, problem: Problem, stroke_fractions=None, window_fractions=None, elastic=False,
-                 registry: Registry = DEFAULT, compile: bool | None = None):
+    def __init__(
+        self,
+        problem: Problem,
+        stroke_fractions=None,
+        window_fractions=None,
+        elastic=False,
+        registry: Registry = DEFAULT,
+        compile: bool | None = None,
+    ):
         t0 = time.perf_counter()
         self.problem = problem
         self.registry = registry
         self.elastic = elastic
         s_default, w_default = default_fractions(problem)
-        self.stroke_fractions = np.unique(np.asarray(
-            stroke_fractions if stroke_fractions is not None else s_default, float))
-        self.window_fractions = np.unique(np.asarray(
-            window_fractions if window_fractions is not None else w_default, float))
+        self.stroke_fractions = np.unique(
+            np.asarray(stroke_fractions if stroke_fractions is not None else s_default, float)
+        )
+        self.window_fractions = np.unique(
+            np.asarray(window_fractions if window_fractions is not None else w_default, float)
+        )
         self.variables: VariableSet = variable_set(problem)
         self.measures = objective_measures(problem)
         self.refs = {m: MEASURES[m].reference(problem) for m in MEASURES}
@@ -132,15 +158,17 @@ class LSMProgram:
         self.requirement_scales = {r.name: r.scale_for(problem, limit) for r, limit in self.active}
         obj = problem.objective
         weighted = obj.minimise == "weighted"
-        self.weights = {"force_error": obj.weight_force_error if weighted else 1.0,
-                        "spring_energy": obj.weight_spring_energy if weighted else 1.0}
+        self.weights = {
+            "force_error": obj.weight_force_error if weighted else 1.0,
+            "spring_energy": obj.weight_spring_energy if weighted else 1.0,
+        }
         self.n_design = len(NAMES)
         self.extra_names = list(self.measures)
         self.slack_names: list = []
         self.library = None
         self._warm_solver = None
         if compile is None:
-            compile = (not elastic and stroke_fractions is None and window_fractions is None)
+            compile = not elastic and stroke_fractions is None and window_fractions is None
 
         loaded = compiled.load(self) if compile and not elastic else None
         if loaded is None:
@@ -187,15 +215,14 @@ class LSMProgram:
         p = ca.SX.sym("p", self.n_parameters)
         i = 1 + len(Context.FIELDS)
         R, ctx = p[0], Context.symbolic(p[1:i])
-        vscale = p[i:i + len(NAMES)]
+        vscale = p[i : i + len(NAMES)]
         i += len(NAMES)
         ref = {m: p[i + j] for j, m in enumerate(MEASURE_ORDER)}
         i += len(MEASURE_ORDER)
         weight = {m: p[i + j] for j, m in enumerate(MEASURE_ORDER)}
         i += len(MEASURE_ORDER)
         rscale = {r.name: p[i + j] for j, (r, _) in enumerate(self.active)}
-        design = Design(**{name: x[k] * vscale[k] for k, name in enumerate(NAMES)},
-                        n_springs=pb.springs.count, R=R)
+        design = Design(**{name: x[k] * vscale[k] for k, name in enumerate(NAMES)}, n_springs=pb.springs.count, R=R)
         one_half = self.structure[-1]  # phi fixed at 0: the two spring halves coincide
 
         def values(fn, where, at_zero, halves):
@@ -325,8 +352,13 @@ class LSMProgram:
             ca.Function("nlp", [x, p], [f, g], xp, ["f", "g"]),
             ca.Function("nlp_f", [x, p], [f], xp, ["f"]),
             ca.Function("nlp_g", [x, p], [g], xp, ["g"]),
-            ca.Function("nlp_grad", [x, p, lam_f, lam_g], [f, g, grad_x, grad_p], lam,
-                        ["f", "g", "grad_gamma_x", "grad_gamma_p"]),
+            ca.Function(
+                "nlp_grad",
+                [x, p, lam_f, lam_g],
+                [f, g, grad_x, grad_p],
+                lam,
+                ["f", "g", "grad_gamma_x", "grad_gamma_p"],
+            ),
             ca.Function("nlp_grad_f", [x, p], [f, grad_f], xp, ["f", "grad_f_x"]),
             ca.Function("nlp_jac_g", [x, p], [g, jac_g], xp, ["g", "jac_g_x"]),
             ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess], lam, ["triu_hess_gamma_x_x"]),
@@ -349,8 +381,12 @@ class LSMProgram:
         """Solve with a compiled library; ``meta`` gives the rows when the graph was not built."""
         self.library = str(library)
         if meta is not None:
-            self.rows = [Row(name, None, self.refs[name[:-len("_epigraph")]] if side else
-                             self.requirement_scales[name], q, side) for name, q, side in meta["rows"]]
+            self.rows = [
+                Row(
+                    name, None, self.refs[name[: -len("_epigraph")]] if side else self.requirement_scales[name], q, side
+                )
+                for name, q, side in meta["rows"]
+            ]
             self.requirement_rows = {k: tuple(v) for k, v in meta["requirement_rows"].items()}
             self.bound_requirements = dict(meta["bound_requirements"])
         self._nlp = self.library
@@ -384,9 +420,14 @@ class LSMProgram:
     def parameters(self, problem: Problem) -> np.ndarray:
         """R, the problem's Context, then the program's fixed scales."""
         if self._params is None:
-            self._params = np.concatenate([
-                self.variables.scale, [self.refs[m] for m in MEASURE_ORDER],
-                [self.weights[m] for m in MEASURE_ORDER], [self.requirement_scales[r.name] for r, _ in self.active]])
+            self._params = np.concatenate(
+                [
+                    self.variables.scale,
+                    [self.refs[m] for m in MEASURE_ORDER],
+                    [self.weights[m] for m in MEASURE_ORDER],
+                    [self.requirement_scales[r.name] for r, _ in self.active],
+                ]
+            )
         return np.concatenate([[problem.envelope.reel_radius], Context.of(problem).vector(), self._params])
 
     def _limits(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
@@ -457,19 +498,42 @@ class LSMProgram:
         vals = np.asarray(self._measuref(design_x, self.parameters(problem)), float).ravel()
         return [1.05 * v / self.refs[m] + 1e-3 for m, v in zip(self.extra_names, vals)]
 
-    def solve(self, x0_design_si, problem: Problem | None = None, warm: dict | None = None,
-              variables_from: Problem | None = None):
+    def solve(
+        self,
+        x0_design_si,
+        problem: Problem | None = None,
+        warm: dict | None = None,
+        variables_from: Problem | None = None,
+    ):
         """One IPOPT solve, cold from a design point (SI, NAMES order) or warm from an earlier raw
         result of this program (primal and dual). Returns a raw result dict."""
         problem = problem or self.problem
         lbx, ubx, lbg, ubg, p = self.bounds(problem, variables_from)
         if np.any(lbx > ubx):  # a requirement's limit outside its variable's bounds: no point to start from
-            x = np.clip(np.concatenate([np.asarray(x0_design_si if warm is None else warm["design_si"], float)
-                                        / self.variables.scale, np.zeros(len(lbx) - self.n_design)]), lbx, ubx)
-            return {"x": x, "lam_x": np.zeros(len(lbx)), "lam_g": np.zeros(len(lbg)), "g": np.full(len(lbg), np.nan),
-                    "f": math.inf, "status": "Infeasible_Variable_Bounds", "success": False, "iterations": 0,
-                    "time": 0.0, "design_si": x[: self.n_design] * self.variables.scale,
-                    "ubx": ubx[: self.n_design], "lbx": lbx[: self.n_design]}
+            x = np.clip(
+                np.concatenate(
+                    [
+                        np.asarray(x0_design_si if warm is None else warm["design_si"], float) / self.variables.scale,
+                        np.zeros(len(lbx) - self.n_design),
+                    ]
+                ),
+                lbx,
+                ubx,
+            )
+            return {
+                "x": x,
+                "lam_x": np.zeros(len(lbx)),
+                "lam_g": np.zeros(len(lbg)),
+                "g": np.full(len(lbg), np.nan),
+                "f": math.inf,
+                "status": "Infeasible_Variable_Bounds",
+                "success": False,
+                "iterations": 0,
+                "time": 0.0,
+                "design_si": x[: self.n_design] * self.variables.scale,
+                "ubx": ubx[: self.n_design],
+                "lbx": lbx[: self.n_design],
+            }
         if warm is not None:
             x0 = np.clip(np.asarray(warm["x"]).ravel(), lbx, ubx)
             solver = self.warm_solver
@@ -492,11 +556,18 @@ class LSMProgram:
             raise KeyboardInterrupt
         xs = np.asarray(sol["x"]).ravel()
         return {
-            "x": xs, "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel(),
-            "g": np.asarray(sol["g"]).ravel(), "f": float(sol["f"]), "status": stats["return_status"],
-            "success": bool(stats["success"]), "iterations": int(stats.get("iter_count", 0)),
-            "time": elapsed, "design_si": xs[: self.n_design] * self.variables.scale,
-            "ubx": ubx[: self.n_design], "lbx": lbx[: self.n_design],
+            "x": xs,
+            "lam_x": np.asarray(sol["lam_x"]).ravel(),
+            "lam_g": np.asarray(sol["lam_g"]).ravel(),
+            "g": np.asarray(sol["g"]).ravel(),
+            "f": float(sol["f"]),
+            "status": stats["return_status"],
+            "success": bool(stats["success"]),
+            "iterations": int(stats.get("iter_count", 0)),
+            "time": elapsed,
+            "design_si": xs[: self.n_design] * self.variables.scale,
+            "ubx": ubx[: self.n_design],
+            "lbx": lbx[: self.n_design],
         }
 
     def design(self, design_si: np.ndarray, problem: Problem | None = None) -> Design:
@@ -529,6 +600,6 @@ class LSMProgram:
         """Phase one: each relaxed requirement's violation at the least-violation point, SI."""
         if not self.slack_names:
             return {}
-        s = raw["x"][-len(self.slack_names):]
+        s = raw["x"][-len(self.slack_names) :]
         scale = {r.name: r.scale for r in self.rows}
         return {n: float(v * scale[n]) for n, v in zip(self.slack_names, s)}

@@ -9,11 +9,22 @@ from synth.evaluation import UNITS_LINE, Evaluation
 from synth.problem.schema import DESIGN_UNITS
 from synth.report import fmt, table
 
-OBJECTIVE_NAMES = {"force_error_max": "max force error over the stroke", "force_error_rms": "RMS force error",
-                   "spring_energy": "largest spring energy", "weighted": "weighted normalised sum",
-                   "phase_one_violation": "phase one: summed violation (scaled)", "none": "none"}
-OBJECTIVE_UNITS = {"force_error_max": "N", "force_error_rms": "N", "spring_energy": "J", "weighted": "1",
-                   "phase_one_violation": "1", "none": "1"}
+OBJECTIVE_NAMES = {
+    "force_error_max": "max force error over the stroke",
+    "force_error_rms": "RMS force error",
+    "spring_energy": "largest spring energy",
+    "weighted": "weighted normalised sum",
+    "phase_one_violation": "phase one: summed violation (scaled)",
+    "none": "none",
+}
+OBJECTIVE_UNITS = {
+    "force_error_max": "N",
+    "force_error_rms": "N",
+    "spring_energy": "J",
+    "weighted": "1",
+    "phase_one_violation": "1",
+    "none": "1",
+}
 
 
 @dataclass(frozen=True, repr=False)
@@ -77,20 +88,31 @@ class Solution:
 
     def __repr__(self) -> str:
         m = self.evaluation.metrics
-        return (f"<Solution {self.evaluation.problem.name}: {self.status} ({self.ipopt_status}); "
-                f"objective {fmt(self.objective, OBJECTIVE_UNITS.get(self.objective_kind, '1'))}, "
-                f"max force error {fmt(m['max_force_error'], 'N')}, spring energy {fmt(m['spring_energy_max'], 'J')}; "
-                f"{self.starts} starts, {self.iterations} iterations, {self.solve_time_s * 1e3:.0f} ms>")
+        return (
+            f"<Solution {self.evaluation.problem.name}: {self.status} ({self.ipopt_status}); "
+            f"objective {fmt(self.objective, OBJECTIVE_UNITS.get(self.objective_kind, '1'))}, "
+            f"max force error {fmt(m['max_force_error'], 'N')}, spring energy {fmt(m['spring_energy_max'], 'J')}; "
+            f"{self.starts} starts, {self.iterations} iterations, {self.solve_time_s * 1e3:.0f} ms>"
+        )
 
     def solver_json(self) -> dict:
         return {
-            "status": self.status, "objective": self.objective, "objective_kind": self.objective_kind,
-            "iterations": self.iterations, "solve_time_s": self.solve_time_s, "starts": self.starts,
-            "starts_converged": self.starts_converged, "ipopt_status": self.ipopt_status,
-            "refinements": self.refinements, "constraints": [c.to_json() for c in self.checks],
-            "dense_check": [{"name": c.name, "ok": c.passed, "margin": c.to_json()["margin"], "unit": c.unit}
-                            for c in self.checks],
-            "conflicts": list(self.conflicts), "message": self.message, **self.extra,
+            "status": self.status,
+            "objective": self.objective,
+            "objective_kind": self.objective_kind,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time_s,
+            "starts": self.starts,
+            "starts_converged": self.starts_converged,
+            "ipopt_status": self.ipopt_status,
+            "refinements": self.refinements,
+            "constraints": [c.to_json() for c in self.checks],
+            "dense_check": [
+                {"name": c.name, "ok": c.passed, "margin": c.to_json()["margin"], "unit": c.unit} for c in self.checks
+            ],
+            "conflicts": list(self.conflicts),
+            "message": self.message,
+            **self.extra,
         }
 
     def to_json(self) -> dict:
@@ -102,7 +124,7 @@ class Solution:
     def to_pandas(self, what: str = "checks"):
         """A DataFrame: ``"checks"`` (the constraint report, one row per requirement, SI, with
         multipliers), ``"curves"`` or ``"metrics"`` (of the design's evaluation)."""
-        import pandas as pd  # lazy: pandas only when this runs (start-up time)
+        import pandas as pd  # lazy: pandas (start-up time)
 
         if what == "checks":
             return pd.DataFrame([c.to_json() for c in self.checks]).set_index("name")
@@ -116,30 +138,50 @@ class Solution:
         """Readable report (engineering units: mm, deg, N, N/deg, N*m/deg, MPa, J)."""
         ev = self.evaluation
         lines = [f"synth solve: {ev.problem.name}: {self.status} ({self.ipopt_status})", UNITS_LINE, ""]
-        lines.append(f"objective: {OBJECTIVE_NAMES.get(self.objective_kind, self.objective_kind)} "
-                     f"{fmt(self.objective, OBJECTIVE_UNITS.get(self.objective_kind, '1'))}")
+        lines.append(
+            f"objective: {OBJECTIVE_NAMES.get(self.objective_kind, self.objective_kind)} "
+            f"{fmt(self.objective, OBJECTIVE_UNITS.get(self.objective_kind, '1'))}"
+        )
         m = ev.metrics
         rated = ev.problem.requirements.rated_force
-        which = "the optimum" if self.status == "optimal" else "the least-violation point of phase one" \
-            if self.status == "infeasible" else "the last iterate"
-        lines.append(f"{which}: max force error {fmt(m['max_force_error'], 'N')} over the stroke "
-                     f"({m['max_force_error'] / rated:.2%} of the rated force), "
-                     f"{fmt(m['max_force_error_window'], 'N')} over the control window; "
-                     f"spring energy {fmt(m['spring_energy_max'], 'J')}")
-        lines.append(f"starts {self.starts}, converged {self.starts_converged}, IPOPT iterations {self.iterations}, "
-                     f"refinements {self.refinements}, time {self.solve_time_s * 1e3:.1f} ms")
+        which = (
+            "the optimum"
+            if self.status == "optimal"
+            else "the least-violation point of phase one"
+            if self.status == "infeasible"
+            else "the last iterate"
+        )
+        lines.append(
+            f"{which}: max force error {fmt(m['max_force_error'], 'N')} over the stroke "
+            f"({m['max_force_error'] / rated:.2%} of the rated force), "
+            f"{fmt(m['max_force_error_window'], 'N')} over the control window; "
+            f"spring energy {fmt(m['spring_energy_max'], 'J')}"
+        )
+        lines.append(
+            f"starts {self.starts}, converged {self.starts_converged}, IPOPT iterations {self.iterations}, "
+            f"refinements {self.refinements}, time {self.solve_time_s * 1e3:.1f} ms"
+        )
         if self.message:
             lines.append(self.message)
-        lines += ["", "Design", table(["parameter", "value"],
-                                      [[k, fmt(v, DESIGN_UNITS[k])] for k, v in ev.design.to_dict().items()]), ""]
-        lines += [f"Requirements (dense re-check on {len(ev.curve['q'])} points; multiplier: the change of the "
-                  "normalised objective per SI unit of the limit, positive where an upper limit binds)",
-                  checks_table(self.checks, multipliers=True), ""]
+        lines += [
+            "",
+            "Design",
+            table(["parameter", "value"], [[k, fmt(v, DESIGN_UNITS[k])] for k, v in ev.design.to_dict().items()]),
+            "",
+        ]
+        lines += [
+            f"Requirements (dense re-check on {len(ev.curve['q'])} points; multiplier: the change of the "
+            "normalised objective per SI unit of the limit, positive where an upper limit binds)",
+            checks_table(self.checks, multipliers=True),
+            "",
+        ]
         bad = [c.name for c in self.checks if not c.passed]
         lines.append("Dense re-check: " + ("every requirement holds" if not bad else "VIOLATED: " + ", ".join(bad)))
         if self.conflicts:
             lines.append("Requirements that cannot be met together (phase one, least violation):")
             for c in self.conflicts:
-                lines.append(f"  {c['name']}: violated by {fmt(c['violation'], c['unit'])}"
-                             + (f" (limit from {c['key']})" if c.get("key") else ""))
+                lines.append(
+                    f"  {c['name']}: violated by {fmt(c['violation'], c['unit'])}"
+                    + (f" (limit from {c['key']})" if c.get("key") else "")
+                )
         return "\n".join(lines)

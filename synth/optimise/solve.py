@@ -59,7 +59,8 @@ def repair(x: np.ndarray, problem: Problem, vs: VariableSet) -> np.ndarray:
     T = x[_I["T_prime"]]
     if free[_I["d"]]:
         x[_I["d"]] = torsion_bar.min_diameter(
-            torsion_bar.peak_torque(req.design_force * env.reel_radius, T, req.stroke), bar.allowable_shear_stress)
+            torsion_bar.peak_torque(req.design_force * env.reel_radius, T, req.stroke), bar.allowable_shear_stress
+        )
     if free[_I["L_tor"]]:
         x[_I["L_tor"]] = torsion_bar.length_for_rate(bar.shear_modulus, x[_I["d"]], T)
     if free[_I["e"]] or free[_I["r"]]:
@@ -102,8 +103,14 @@ def start_points(problem: Problem, vs: VariableSet) -> list:
 
 
 # -- the driver -----------------------------------------------------------------------------
-def solve(problem: Problem, program: LSMProgram | None = None, warm: dict | None = None,
-          registry: Registry | None = None, progress=None, starts=None) -> Solution:
+def solve(
+    problem: Problem,
+    program: LSMProgram | None = None,
+    warm: dict | None = None,
+    registry: Registry | None = None,
+    progress=None,
+    starts=None,
+) -> Solution:
     """Synthesise the LSM of a problem.
 
     Parameters
@@ -234,9 +241,15 @@ def between_points(problem: Problem, design: Design, checks, points: int, regist
     by_name = {c.name: i for i, c in enumerate(checks)}
     out = list(checks)
     violations: dict[str, list] = {"stroke": [], "window": []}
-    active = [(r, limit) for r, limit in registry.active(problem)
-              if r.where in violations and r.sense != "==" and r.aggregate_for(problem) == "worst"
-              and r.name in by_name and checks[by_name[r.name]].value is not None]
+    active = [
+        (r, limit)
+        for r, limit in registry.active(problem)
+        if r.where in violations
+        and r.sense != "=="
+        and r.aggregate_for(problem) == "worst"
+        and r.name in by_name
+        and checks[by_name[r.name]].value is not None
+    ]
     for where in violations:
         mine = [(r, limit) for r, limit in active if r.where == where]
         if not mine:
@@ -246,8 +259,10 @@ def between_points(problem: Problem, design: Design, checks, points: int, regist
         zooms = {}
         for r, limit in mine:
             a, b = slices[r.name]
-            zooms[r.name] = [np.linspace(q[max(j - 1, 0)], q[min(j + 1, q.size - 1)], ZOOM_POINTS)
-                             for _, j in _peaks(_excess(r.sense, values[a:b], limit))]
+            zooms[r.name] = [
+                np.linspace(q[max(j - 1, 0)], q[min(j + 1, q.size - 1)], ZOOM_POINTS)
+                for _, j in _peaks(_excess(r.sense, values[a:b], limit))
+            ]
         angles = [z for name in zooms for z in zooms[name]]
         if not angles:
             continue
@@ -258,7 +273,7 @@ def between_points(problem: Problem, design: Design, checks, points: int, regist
             a, b = slices[r.name]
             target = _target(problem, r, limit)
             for _ in zooms[r.name]:
-                ex = _excess(r.sense, zv[a:b, k:k + ZOOM_POINTS], limit)
+                ex = _excess(r.sense, zv[a:b, k : k + ZOOM_POINTS], limit)
                 i, j = np.unravel_index(int(np.argmax(ex)), ex.shape)
                 c = out[by_name[r.name]]
                 if ex[i, j] > target:
@@ -328,14 +343,17 @@ def cost_note(problem: Problem, compile: bool = False) -> str | None:
     if seconds <= NOTE_SECONDS:
         return None
     s = problem.solver
-    return (f"this solve will take up to about {max(1, round(seconds / 60))} min ({s.multistart} starts at "
-            f"{s.samples} samples, {dense_points(problem)} dense points, up to {s.max_refinements} refinements); "
-            "fewer [solver] samples, multistart or dense_points make it faster")
+    return (
+        f"this solve will take up to about {max(1, round(seconds / 60))} min ({s.multistart} starts at "
+        f"{s.samples} samples, {dense_points(problem)} dense points, up to {s.max_refinements} refinements); "
+        "fewer [solver] samples, multistart or dense_points make it faster"
+    )
 
 
 def _evaluate(problem, program, raw):
-    return evaluate(problem, program.design(raw["design_si"], problem), points=dense_points(problem),
-                    registry=program.registry)
+    return evaluate(
+        problem, program.design(raw["design_si"], problem), points=dense_points(problem), registry=program.registry
+    )
 
 
 def _refine(problem, program, best, iterations, evaluator=None):
@@ -375,10 +393,12 @@ def _refine(problem, program, best, iterations, evaluator=None):
                 between[c.where].append((c.at, excess / max(target, 1e-300)))
         if not between["stroke"] and not between["window"]:
             return done()
-        refined = LSMProgram(problem,
-                             _refined(program.stroke_fractions, [(abs(a) / q_h, x) for a, x in between["stroke"]]),
-                             _refined(program.window_fractions, [(abs(a) / w, x) for a, x in between["window"]]),
-                             registry=program.registry)
+        refined = LSMProgram(
+            problem,
+            _refined(program.stroke_fractions, [(abs(a) / q_h, x) for a, x in between["stroke"]]),
+            _refined(program.window_fractions, [(abs(a) / w, x) for a, x in between["window"]]),
+            registry=program.registry,
+        )
         new = refined.solve(best["design_si"], problem)
         iterations += new["iterations"]
         refinements += 1
@@ -411,18 +431,42 @@ def _finish(problem, program, best, ev, refinements, iterations, starts, converg
     checks = tuple(c.replace(multiplier=mult.get(c.name)) for c in ev.checks)
     failed = [c for c in checks if not c.passed]
     objective, kind = _objective_si(problem, ev, best)
-    message = "" if not failed else ("the dense re-check still finds violations after "
-                                     f"{refinements} refinements: " + "; ".join(c.describe() for c in failed))
-    return Solution("optimal" if not failed else "failed", ev, float(objective), kind, best["status"], iterations,
-                    time.perf_counter() - t0, starts, converged, refinements, checks, (), message,
-                    internals={"raw": best, "program": program})
+    message = (
+        ""
+        if not failed
+        else (
+            "the dense re-check still finds violations after "
+            f"{refinements} refinements: " + "; ".join(c.describe() for c in failed)
+        )
+    )
+    return Solution(
+        "optimal" if not failed else "failed",
+        ev,
+        float(objective),
+        kind,
+        best["status"],
+        iterations,
+        time.perf_counter() - t0,
+        starts,
+        converged,
+        refinements,
+        checks,
+        (),
+        message,
+        internals={"raw": best, "program": program},
+    )
 
 
 def phase_one(problem: Problem, program: LSMProgram, only=None) -> tuple:
     """The least-violation point: every relaxable requirement (or those named in ``only``) gets a
     slack and their sum is minimised. Returns (raw result, {name: violation SI}, the phase-one program)."""
-    phase = LSMProgram(problem, program.stroke_fractions, program.window_fractions,
-                       elastic=tuple(only) if only else True, registry=program.registry)
+    phase = LSMProgram(
+        problem,
+        program.stroke_fractions,
+        program.window_fractions,
+        elastic=tuple(only) if only else True,
+        registry=program.registry,
+    )
     pts = start_points(problem, variable_set(problem))
     p1 = [phase.solve(x, problem) for x in pts[: max(1, min(3, len(pts)))]]
     good = [r for r in p1 if r["success"]] or p1
@@ -438,9 +482,14 @@ def _no_feasible_start(problem, program, results, starts, iterations, t0) -> Sol
     iterations += best["iterations_all"]
     scales = {r.name: r.scale for r in phase.rows}
     registry = program.registry
-    conflicts = sorted(({"name": n, "violation": v, "unit": registry[n].unit, "key": registry[n].key}
-                        for n, v in slacks.items() if v > 1e-7 * scales[n]),
-                       key=lambda c: -c["violation"] / scales[c["name"]])
+    conflicts = sorted(
+        (
+            {"name": n, "violation": v, "unit": registry[n].unit, "key": registry[n].key}
+            for n, v in slacks.items()
+            if v > 1e-7 * scales[n]
+        ),
+        key=lambda c: -c["violation"] / scales[c["name"]],
+    )
     if not conflicts and best["success"]:
         retry = program.solve(best["design_si"], problem)
         iterations += retry["iterations"]
@@ -449,16 +498,43 @@ def _no_feasible_start(problem, program, results, starts, iterations, t0) -> Sol
     ev = _evaluate(problem, phase, best)
     if conflicts:
         names = {c["name"] for c in conflicts}
-        binding = [c.name for c in ev.checks if c.active and c.passed and c.name not in names
-                   and c.sense != "=="]
+        binding = [c.name for c in ev.checks if c.active and c.passed and c.name not in names and c.sense != "=="]
         msg = "infeasible: the requirements cannot be met together: " + ", ".join(
-            f"{c['name']} by {fmt(c['violation'], c['unit'])}" for c in conflicts)
+            f"{c['name']} by {fmt(c['violation'], c['unit'])}" for c in conflicts
+        )
         if binding:
             msg += f" (while {', '.join(binding)} {'bind' if len(binding) > 1 else 'binds'})"
-        return Solution("infeasible", ev, float(best["f"]), "phase_one_violation", results[0]["status"], iterations,
-                        time.perf_counter() - t0, starts, 0, 0, ev.checks, tuple(conflicts), msg,
-                        {"binding": binding}, internals={"raw": best, "program": program})
+        return Solution(
+            "infeasible",
+            ev,
+            float(best["f"]),
+            "phase_one_violation",
+            results[0]["status"],
+            iterations,
+            time.perf_counter() - t0,
+            starts,
+            0,
+            0,
+            ev.checks,
+            tuple(conflicts),
+            msg,
+            {"binding": binding},
+            internals={"raw": best, "program": program},
+        )
     statuses = sorted({r["status"] for r in results})
-    return Solution("failed", ev, float("nan"), "none", statuses[0], iterations, time.perf_counter() - t0, starts, 0,
-                    0, ev.checks, (), f"IPOPT failed from every start: {', '.join(statuses)}",
-                    internals={"program": program})
+    return Solution(
+        "failed",
+        ev,
+        float("nan"),
+        "none",
+        statuses[0],
+        iterations,
+        time.perf_counter() - t0,
+        starts,
+        0,
+        0,
+        ev.checks,
+        (),
+        f"IPOPT failed from every start: {', '.join(statuses)}",
+        internals={"program": program},
+    )

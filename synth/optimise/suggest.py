@@ -16,11 +16,11 @@ from synth.errors import ProblemError
 from synth.materials import MATERIALS
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solve import solve, start_points
+from synth.problem.schema import SECTIONS
+from synth.report import display
 
 #: Starts of the multistart that verifies each suggested change.
 VERIFY_STARTS = 8
-from synth.problem.schema import SECTIONS
-from synth.report import display
 
 
 def _key_unit(key: str) -> str:
@@ -34,7 +34,7 @@ def _outward(value: float, up: bool) -> float:
     if value == 0:
         return 0.0
     exp = math.floor(math.log10(abs(value))) - 2
-    step = 10.0 ** exp
+    step = 10.0**exp
     n = value / step
     return (math.ceil(n - 1e-9) if up else math.floor(n + 1e-9)) * step
 
@@ -59,11 +59,12 @@ def _loosened(problem, requirement, limit):
 def _plausibility(key: str, value_si: float) -> str:
     """A note where a suggested value is beyond what a built-in material or part offers ("" otherwise)."""
     if key == "torsion_bar.allowable_shear_stress":
-
         best = max(MATERIALS.values(), key=lambda m: m.allowable_shear_stress)
         if value_si > best.allowable_shear_stress:
-            return (f"above every built-in torsion-bar material (the highest: {best.name}, "
-                    f"{best.allowable_shear_stress / 1e6:g} MPa)")
+            return (
+                f"above every built-in torsion-bar material (the highest: {best.name}, "
+                f"{best.allowable_shear_stress / 1e6:g} MPa)"
+            )
     return ""
 
 
@@ -87,8 +88,9 @@ def suggestions(problem, solution, count: int = 3, progress=None) -> list:
         if progress is not None:
             progress(1)
         loose = _loosened(problem, r, limit)
-        phase = LSMProgram(problem, program.stroke_fractions, program.window_fractions, elastic=(name,),
-                           registry=registry)
+        phase = LSMProgram(
+            problem, program.stroke_fractions, program.window_fractions, elastic=(name,), registry=registry
+        )
         results = [phase.solve(x, problem, variables_from=loose) for x in start_points(loose, phase.variables)[:3]]
         good = [x for x in results if x["success"]]
         if not good:
@@ -105,16 +107,30 @@ def suggestions(problem, solution, count: int = 3, progress=None) -> list:
             except ProblemError:
                 break
             # verified by a solve of at most VERIFY_STARTS starts (up to 18 of them follow an infeasible one)
-            s = solve(changed.replace(solver=replace(changed.solver, multistart=min(changed.solver.multistart,
-                                                                                     VERIFY_STARTS))),
-                      registry=registry)
+            s = solve(
+                changed.replace(
+                    solver=replace(changed.solver, multistart=min(changed.solver.multistart, VERIFY_STARTS))
+                ),
+                registry=registry,
+            )
             if s.status == "optimal":
-                out.append({"key": r.key, "value": text, "requirement": name,
-                            "change": abs(new_key - old_key) / max(abs(old_key), 1e-300),
-                            "max_force_error": s.evaluation.metrics["max_force_error"],
-                            "objective": s.objective, "objective_kind": s.objective_kind,
-                            "note": _plausibility(r.key, changed.torsion_bar.allowable_shear_stress
-                                                  if r.key == "torsion_bar.allowable_shear_stress" else new_key)})
+                out.append(
+                    {
+                        "key": r.key,
+                        "value": text,
+                        "requirement": name,
+                        "change": abs(new_key - old_key) / max(abs(old_key), 1e-300),
+                        "max_force_error": s.evaluation.metrics["max_force_error"],
+                        "objective": s.objective,
+                        "objective_kind": s.objective_kind,
+                        "note": _plausibility(
+                            r.key,
+                            changed.torsion_bar.allowable_shear_stress
+                            if r.key == "torsion_bar.allowable_shear_stress"
+                            else new_key,
+                        ),
+                    }
+                )
                 break
     out.sort(key=lambda d: (bool(d["note"]), d["change"]))  # plausible changes first, smallest first
     return out[:count]

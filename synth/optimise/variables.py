@@ -95,10 +95,12 @@ def variable_set(problem: Problem) -> VariableSet:
             if name == "phi" and given[0] is None and given[1] is None and x0 is not None:
                 a = b = x0
         if a > b:
-
-            raise ProblemError(problem.path, f"variables.{name}",
-                               f"bounds that leave room (the default is {d_lo:g} .. {d_hi:g} SI)",
-                               f"min {a:g} > max {b:g}")
+            raise ProblemError(
+                problem.path,
+                f"variables.{name}",
+                f"bounds that leave room (the default is {d_lo:g} .. {d_hi:g} SI)",
+                f"min {a:g} > max {b:g}",
+            )
         lo.append(a)
         hi.append(b)
         init.append(np.nan if x0 is None else x0)

@@ -17,6 +17,23 @@ from synth.problem.types import (
     Verification,
 )
 
-__all__ = ["load", "load_problem", "parse", "read_file", "DESIGN_PARAMETERS", "SECTIONS", "ControllerSpec",
-           "Dynamics", "Envelope", "IdentifiedPlant", "Objective", "Problem", "Requirements", "Scenario",
-           "SolverOptions", "SpringSpec", "TorsionBarSpec", "Verification"]
+__all__ = [
+    "load",
+    "load_problem",
+    "parse",
+    "read_file",
+    "DESIGN_PARAMETERS",
+    "SECTIONS",
+    "ControllerSpec",
+    "Dynamics",
+    "Envelope",
+    "IdentifiedPlant",
+    "Objective",
+    "Problem",
+    "Requirements",
+    "Scenario",
+    "SolverOptions",
+    "SpringSpec",
+    "TorsionBarSpec",
+    "Verification",
+]

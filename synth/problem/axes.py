@@ -67,9 +67,14 @@ class Axis:
         """The one-line error of a sweep point that this value (with the ``others``' (axis, value) pairs)
         makes invalid: it names the axis and the value where they were given, then the problem's error ``err``."""
         point = "; ".join([self.point(value)] + [ax.point(v) for ax, v in others])
-        return ProblemError(self.origin[0], point, f"a point that leaves a valid problem ({err.file}: "
-                            f"{err.key}: {err.expected})" if err.key else f"a point that leaves a valid problem "
-                            f"({err.file}: {err.expected})", err.found)
+        return ProblemError(
+            self.origin[0],
+            point,
+            f"a point that leaves a valid problem ({err.file}: {err.key}: {err.expected})"
+            if err.key
+            else f"a point that leaves a valid problem ({err.file}: {err.expected})",
+            err.found,
+        )
 
     def spec(self) -> str:
         """The axis as ``KEY=V1,V2,...`` (SI text), which :func:`parse_axis` reads back."""
@@ -108,8 +113,12 @@ def resolve(name: str, file=ARGUMENT, where="vary") -> tuple[str, str]:
             if f"{section}.{name}" in keys:
                 return f"{section}.{name}", keys[f"{section}.{name}"]
     shorts = sorted({k.rpartition(".")[2] for k in keys})
-    raise ProblemError(file, where, f"a problem-file key to vary ({_EXAMPLES}){suggest(name, shorts + list(keys))}",
-                       f"the unknown key {name[:64]!r}")
+    raise ProblemError(
+        file,
+        where,
+        f"a problem-file key to vary ({_EXAMPLES}){suggest(name, shorts + list(keys))}",
+        f"the unknown key {name[:64]!r}",
+    )
 
 
 def _value(text, kind, file, where, key):
@@ -169,23 +178,24 @@ def axis(key: str, values, file=ARGUMENT, where="vary", kind: str | None = None)
         try:
             count = int(parts[2].strip())
         except ValueError:
-            raise ProblemError(file, where, f"{key}: a whole COUNT of points in START:STOP:COUNT",
-                               shown(parts[2].strip(), 40)) from None
+            raise ProblemError(
+                file, where, f"{key}: a whole COUNT of points in START:STOP:COUNT", shown(parts[2].strip(), 40)
+            ) from None
         if not 1 <= count <= MAX_COUNT:
             raise ProblemError(file, where, f"{key}: a COUNT between 1 and {MAX_COUNT}", str(count))
         start, stop = (_value(p, kind, file, where, key) for p in parts[:2])
         if count == 1:
             if start != stop:
-                raise ProblemError(file, where, f"{key}: START = STOP for one point (or COUNT >= 2)",
-                                   shown(values))
+                raise ProblemError(file, where, f"{key}: START = STOP for one point (or COUNT >= 2)", shown(values))
             vals = (start,)
         elif start == stop:
             raise ProblemError(file, where, f"{key}: START different from STOP for {count} points", shown(values))
         elif kind == "int":
             step, rem = divmod(stop - start, count - 1)
             if rem:
-                raise ProblemError(file, where, f"{key}: whole-number steps (STOP - START divisible by COUNT - 1)",
-                                   shown(values))
+                raise ProblemError(
+                    file, where, f"{key}: whole-number steps (STOP - START divisible by COUNT - 1)", shown(values)
+                )
             vals = tuple(start + i * step for i in range(count))
         else:
             vals = tuple(start + (stop - start) * i / (count - 1) for i in range(count))
@@ -193,8 +203,13 @@ def axis(key: str, values, file=ARGUMENT, where="vary", kind: str | None = None)
             tiny = 1e-12 * max(abs(start), abs(stop))
             vals = tuple(0.0 if abs(v) < tiny else v for v in vals[:-1]) + (stop,)
     else:
-        items = values.split(",") if isinstance(values, str) else list(values) \
-            if isinstance(values, (list, tuple)) else [values]
+        items = (
+            values.split(",")
+            if isinstance(values, str)
+            else list(values)
+            if isinstance(values, (list, tuple))
+            else [values]
+        )
         if not 1 <= len(items) <= MAX_COUNT or (isinstance(values, str) and not values.strip()):
             raise ProblemError(file, where, f"{key}: 1 to {MAX_COUNT} values", shown(values))
         vals = tuple(_value(v, kind, file, where, key) for v in items)

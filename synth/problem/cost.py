@@ -86,21 +86,31 @@ def check_budget(problem, scenarios=None, total: bool = True) -> float:
     dyn = problem.dynamics
     period, sub = (dyn.servo_period, dyn.substeps) if dyn is not None else (1e-3, 2)
     if len(every) > MAX_SCENARIOS:
-        raise ProblemError(problem.path, "[[scenarios]]", f"at most {MAX_SCENARIOS} scenarios (each writes its own "
-                           f"files and figure)", f"{len(every)} ({about(estimate_seconds(every, period, sub))} to "
-                           "simulate)")
+        raise ProblemError(
+            problem.path,
+            "[[scenarios]]",
+            f"at most {MAX_SCENARIOS} scenarios (each writes its own files and figure)",
+            f"{len(every)} ({about(estimate_seconds(every, period, sub))} to simulate)",
+        )
     spent = 0.0
     for sc in every:
         runs, seconds = scenario_cost(sc, period, sub)
         spent += seconds
         if sc.kind == "excitation_grid" and runs > MAX_GRID_CELLS:
-            raise ProblemError(problem.path, f"scenarios.{sc.name}.frequencies", f"an excitation grid of at most "
-                               f"{MAX_GRID_CELLS} cells (frequencies x amplitudes)",
-                               f"{len(sc.frequencies)} x {len(sc.amplitudes)} = {runs} cells ({about(seconds)} to "
-                               "simulate)")
+            raise ProblemError(
+                problem.path,
+                f"scenarios.{sc.name}.frequencies",
+                f"an excitation grid of at most {MAX_GRID_CELLS} cells (frequencies x amplitudes)",
+                f"{len(sc.frequencies)} x {len(sc.amplitudes)} = {runs} cells ({about(seconds)} to simulate)",
+            )
         if total and spent > MAX_SIMULATION_SECONDS:
-            raise ProblemError(problem.path, f"scenarios.{sc.name}", f"scenarios that simulate in at most "
-                               f"{about(MAX_SIMULATION_SECONDS)} all together (fewer or shorter scenarios, fewer grid "
-                               "cells or cycles)", f"{about(estimate_seconds(every, period, sub))} for all "
-                               f"{len(every)} scenarios, over the limit from this one on")
+            raise ProblemError(
+                problem.path,
+                f"scenarios.{sc.name}",
+                f"scenarios that simulate in at most "
+                f"{about(MAX_SIMULATION_SECONDS)} all together (fewer or shorter scenarios, fewer grid "
+                "cells or cycles)",
+                f"{about(estimate_seconds(every, period, sub))} for all "
+                f"{len(every)} scenarios, over the limit from this one on",
+            )
     return spent if scenarios is None else estimate_seconds(scenarios, period, sub)

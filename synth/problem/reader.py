@@ -63,8 +63,11 @@ class _Reader:
     def check_keys(self, table, section, schema):
         for key in table:
             if key not in schema:
-                self.fail(f"{section}.{key}", f"one of the keys of [{section}]{suggest(key, schema)}",
-                          f"the unknown key {str(key)[:64]!r}")
+                self.fail(
+                    f"{section}.{key}",
+                    f"one of the keys of [{section}]{suggest(key, schema)}",
+                    f"the unknown key {str(key)[:64]!r}",
+                )
         for key, spec in schema.items():
             if spec.required and key not in table:
                 self.fail(f"{section}.{key}", f"the required key {key!r} in [{section}]", "nothing")
@@ -102,8 +105,9 @@ class _Reader:
         if kind == "stiffness":
             return self.stiffness(v, full)
         if kind in ("damping", "friction"):
-            return self.either(v, full, *(("rotational_damping", "linear_damping") if kind == "damping"
-                                          else ("torque", "force")))
+            return self.either(
+                v, full, *(("rotational_damping", "linear_damping") if kind == "damping" else ("torque", "force"))
+            )
         if kind == "any":
             return v
         if kind == "decibel":
@@ -243,8 +247,12 @@ def parse_text(text: str, path="<text>", as_json: bool = False) -> dict:
             raise ProblemError(path, None, "a JSON object", type(data).__name__)
         where = _duplicate(data)
         if where is not None:
-            raise ProblemError(path, where[0][:120], "each key once in its object (a JSON file may not repeat one)",
-                               f"{shown(where[1])} twice")
+            raise ProblemError(
+                path,
+                where[0][:120],
+                "each key once in its object (a JSON file may not repeat one)",
+                f"{shown(where[1])} twice",
+            )
         return data
     try:
         return tomllib.loads(text)
@@ -265,12 +273,20 @@ def sections_of(data: dict, path="<dict>") -> dict:
     if not isinstance(data, dict):
         rd.fail(None, "a table of sections", type(data).__name__)
     is_sheet = isinstance(data.get("sheet"), dict)  # a parameter sheet of synth export
-    known = list(SECTIONS) + list(RESERVED_SECTIONS) + list(OUTPUT_SECTIONS) + ["scenarios"] \
+    known = (
+        list(SECTIONS)
+        + list(RESERVED_SECTIONS)
+        + list(OUTPUT_SECTIONS)
+        + ["scenarios"]
         + (list(SHEET_SECTIONS) if is_sheet else [])
+    )
     for section in data:
         if section not in known:
-            rd.fail(f"[{section}]", f"a known section{suggest(section, known)}",
-                    f"the unknown section [{str(section)[:64]}]")
+            rd.fail(
+                f"[{section}]",
+                f"a known section{suggest(section, known)}",
+                f"the unknown section [{str(section)[:64]}]",
+            )
     for required in ("problem", "requirements", "envelope", "torsion_bar", "springs"):
         if required not in data:
             rd.fail(f"[{required}]", f"the required section [{required}]", "nothing")
@@ -311,28 +327,47 @@ def sections_of(data: dict, path="<dict>") -> dict:
     dynamics = _dynamics(rd, tables["dynamics"], values("dynamics"), envelope) if "dynamics" in data else None
     plant = None
     if "plant" in data:
-        plant = sections.IdentifiedPlant(**{k: tuple(v) if isinstance(v, list) else v
-                                            for k, v in values("plant").items()})
+        plant = sections.IdentifiedPlant(
+            **{k: tuple(v) if isinstance(v, list) else v for k, v in values("plant").items()}
+        )
     return dict(
-        path=str(path), name=prob["name"], title=prob["title"], requirements=requirements, envelope=envelope,
-        torsion_bar=bar, springs=springs, design=design, design_given=given,
-        variables=_variables(rd, tables["variables"]), objective=_objective(rd, values("objective")),
-        solver=sections.SolverOptions(**values("solver")), dynamics=dynamics,
+        path=str(path),
+        name=prob["name"],
+        title=prob["title"],
+        requirements=requirements,
+        envelope=envelope,
+        torsion_bar=bar,
+        springs=springs,
+        design=design,
+        design_given=given,
+        variables=_variables(rd, tables["variables"]),
+        objective=_objective(rd, values("objective")),
+        solver=sections.SolverOptions(**values("solver")),
+        dynamics=dynamics,
         controller=sections.ControllerSpec(**values("controller")),
-        scenarios=_scenarios(rd, data.get("scenarios", []), path), plant=plant,
+        scenarios=_scenarios(rd, data.get("scenarios", []), path),
+        plant=plant,
         verification=sections.Verification(**values("verification")),
         tolerances=_tolerances(rd, tables["tolerances"], values("tolerances")),
-        sweep=_sweep(rd, values("sweep")), extras=extras)
+        sweep=_sweep(rd, values("sweep")),
+        extras=extras,
+    )
 
 
 def _torsion_bar(rd, tb, modulus_given) -> sections.TorsionBarSpec:
     material = None
     if tb["material"] is not None:
         if tb["material"] not in materials.MATERIALS:
-            listed = "; ".join(f"{m.name} (G {m.shear_modulus / 1e9:g} GPa, tau_P {m.allowable_shear_stress / 1e6:g} MPa)"
-                               for m in materials.MATERIALS.values())
-            rd.fail("torsion_bar.material", f"one of {listed}{suggest(tb['material'], materials.MATERIALS)}, "
-                    "or shear_modulus and allowable_shear_stress", shown(tb["material"]))
+            listed = "; ".join(
+                f"{m.name} (G {m.shear_modulus / 1e9:g} GPa, tau_P {m.allowable_shear_stress / 1e6:g} MPa)"
+                for m in materials.MATERIALS.values()
+            )
+            rd.fail(
+                "torsion_bar.material",
+                f"one of {listed}{suggest(tb['material'], materials.MATERIALS)}, "
+                "or shear_modulus and allowable_shear_stress",
+                shown(tb["material"]),
+            )
         material = materials.MATERIALS[tb["material"]]
     for k in ("shear_modulus", "allowable_shear_stress"):
         if tb[k] is None:
@@ -344,8 +379,10 @@ def _torsion_bar(rd, tb, modulus_given) -> sections.TorsionBarSpec:
 
 
 def _complete_design(rd, ctx, table, req, env, bar, springs):
-    vals = {k: rd.computed(table[k], kind, f"design.{k}", zero=k == "phi") if k in table else None
-            for k, kind in DESIGN_PARAMETERS.items()}
+    vals = {
+        k: rd.computed(table[k], kind, f"design.{k}", zero=k == "phi") if k in table else None
+        for k, kind in DESIGN_PARAMETERS.items()
+    }
     given = tuple(k for k in DESIGN_PARAMETERS if vals[k] is not None)
     for k in ("k", "l0", "l_st", "e", "r"):
         if vals[k] is None:
@@ -355,14 +392,31 @@ def _complete_design(rd, ctx, table, req, env, bar, springs):
             rd.fail(f"design.{k}", "a positive value", f"{vals[k]:g} (SI)")
     if vals["T_prime"] is None and (vals["d"] is None or vals["L_tor"] is None):
         rd.fail("design.T_prime", "T_prime, or both d and L_tor", "neither")
-    T, d, L = torsion_bar.complete(bar.shear_modulus, bar.allowable_shear_stress,
-                                   req.design_force * env.reel_radius, req.stroke,
-                                   vals["T_prime"], vals["d"], vals["L_tor"])
-    design = Design(T_prime=T, q_st=1.0, k=vals["k"], l0=vals["l0"], l_st=vals["l_st"], e=vals["e"], r=vals["r"],
-                    d=d, L_tor=L, phi=vals["phi"] or 0.0, n_springs=springs.count, R=env.reel_radius)
+    T, d, L = torsion_bar.complete(
+        bar.shear_modulus,
+        bar.allowable_shear_stress,
+        req.design_force * env.reel_radius,
+        req.stroke,
+        vals["T_prime"],
+        vals["d"],
+        vals["L_tor"],
+    )
+    design = Design(
+        T_prime=T,
+        q_st=1.0,
+        k=vals["k"],
+        l0=vals["l0"],
+        l_st=vals["l_st"],
+        e=vals["e"],
+        r=vals["r"],
+        d=d,
+        L_tor=L,
+        phi=vals["phi"] or 0.0,
+        n_springs=springs.count,
+        R=env.reel_radius,
+    )
     q_st = vals["q_st"]
     if q_st is None:
-
         q_st = pretwist_for_force(design, req.rated_force)
     return design.replace(q_st=q_st), given
 
@@ -375,8 +429,7 @@ def _variables(rd, table) -> dict:
         if isinstance(v, dict):
             for key in v:
                 if key not in ("min", "max", "init"):
-                    rd.fail(f"{full}.{key}", f"min, max or init{suggest(key, ['min', 'max', 'init'])}",
-                            shown(key))
+                    rd.fail(f"{full}.{key}", f"min, max or init{suggest(key, ['min', 'max', 'init'])}", shown(key))
             lo = rd.quantity(v["min"], kind, full + ".min") if "min" in v else None
             hi = rd.quantity(v["max"], kind, full + ".max") if "max" in v else None
             init = rd.quantity(v["init"], kind, full + ".init") if "init" in v else None
@@ -395,9 +448,11 @@ def _objective(rd, vals) -> sections.Objective:
         if not finite_number(w):
             rd.fail(f"objective.weights.{key}", "a finite number >= 0", shown(w))
     default = sections.Objective
-    return sections.Objective(**{k: v for k, v in vals.items() if k != "weights"},
-                              weight_force_error=float(weights.get("force_error", default.weight_force_error)),
-                              weight_spring_energy=float(weights.get("spring_energy", default.weight_spring_energy)))
+    return sections.Objective(
+        **{k: v for k, v in vals.items() if k != "weights"},
+        weight_force_error=float(weights.get("force_error", default.weight_force_error)),
+        weight_spring_energy=float(weights.get("spring_energy", default.weight_spring_energy)),
+    )
 
 
 def _dynamics(rd, table, vals, envelope) -> sections.Dynamics:
@@ -505,12 +560,14 @@ def _cross_check_sheet(rd, data, design, springs):
     tb, sp = data.get("torsion_bar", {}), data.get("spring", {})
     if not isinstance(sp, dict):
         rd.fail("spring", "a table", type(sp).__name__)
-    pairs = [("torsion_bar.diameter", tb.get("diameter"), design.d, "design.d"),
-             ("torsion_bar.length", tb.get("length"), design.L_tor, "design.L_tor"),
-             ("torsion_bar.rate", tb.get("rate"), design.T_prime, "design.T_prime"),
-             ("spring.rate", sp.get("rate"), design.k, "design.k"),
-             ("spring.free_length", sp.get("free_length"), design.l0, "design.l0"),
-             ("spring.max_load", sp.get("max_load"), springs.max_load, "springs.max_load")]
+    pairs = [
+        ("torsion_bar.diameter", tb.get("diameter"), design.d, "design.d"),
+        ("torsion_bar.length", tb.get("length"), design.L_tor, "design.L_tor"),
+        ("torsion_bar.rate", tb.get("rate"), design.T_prime, "design.T_prime"),
+        ("spring.rate", sp.get("rate"), design.k, "design.k"),
+        ("spring.free_length", sp.get("free_length"), design.l0, "design.l0"),
+        ("spring.max_load", sp.get("max_load"), springs.max_load, "springs.max_load"),
+    ]
     for key, value, ref, what in pairs:
         if value is None:
             continue

@@ -47,8 +47,10 @@ class Key:
     def range_text(self) -> str:
         """The range in words, e.g. ``"> 0"`` or ``"between 1 and 1000000"``."""
         if self.lo is not None and self.hi is not None:
-            return f"{'above' if self.lo_open else 'between'} {self.lo:g} {'and at most' if self.lo_open else 'and'} " \
-                   f"{self.hi:g}"
+            return (
+                f"{'above' if self.lo_open else 'between'} {self.lo:g} {'and at most' if self.lo_open else 'and'} "
+                f"{self.hi:g}"
+            )
         if self.lo is not None:
             return f"{'>' if self.lo_open else '>='} {self.lo:g}"
         if self.hi is not None:
@@ -100,8 +102,11 @@ DESIGN_PARAMETERS = {
 
 #: The SI unit of each field of a :class:`synth.model.design.Design` (the ten parameters, the spring
 #: count and the reel radius R).
-DESIGN_UNITS = {**{name: KINDS[kind].si for name, kind in DESIGN_PARAMETERS.items()}, "n_springs": "1",
-                "R": KINDS["length"].si}
+DESIGN_UNITS = {
+    **{name: KINDS[kind].si for name, kind in DESIGN_PARAMETERS.items()},
+    "n_springs": "1",
+    "R": KINDS["length"].si,
+}
 
 #: Most points of the dense re-check (2e5 points take a few seconds per evaluation).
 MAX_POINTS = 200_001
@@ -138,8 +143,9 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "count": Key("int", True, doc="number of springs n", lo=1, hi=1000),
         "max_load": positive("force", True, doc="F_max of one spring"),
         "load_window": Key("list", False, [0.2, 0.8], "working loads as fractions of F_max, 0 <= low < high <= 1"),
-        "max_compression": Key("float", False, 0.6,
-                               "largest compression as a fraction of the free length, (l0 - L_n)/l0", 0.0, 1.0, True),
+        "max_compression": Key(
+            "float", False, 0.6, "largest compression as a fraction of the free length, (l0 - L_n)/l0", 0.0, 1.0, True
+        ),
     },
     "design": {name: Key(kind) for name, kind in DESIGN_PARAMETERS.items()},
     "variables": {name: Key("variable") for name in DESIGN_PARAMETERS},
@@ -183,9 +189,12 @@ SECTIONS["dynamics"] = {
     "motor_gain": Key("float", True, doc="Km of the speed loop (Eq. 52)", lo=0.0, hi=1e6, lo_open=True),
     "motor_time_constant": positive("time", True, doc="Tm (Eq. 52)"),
     "motor_damping": Key("float", True, doc="xi_m (Eq. 52)", lo=0.0, hi=100.0, lo_open=True),
-    "speed_loop_gain": positive("rotational_damping", False, None,
-                                "k_v: drive torque per unit speed error at the LSM input; absent: an ideal speed "
-                                "source (Eq. 52-53)"),
+    "speed_loop_gain": positive(
+        "rotational_damping",
+        False,
+        None,
+        "k_v: drive torque per unit speed error at the LSM input; absent: an ideal speed source (Eq. 52-53)",
+    ),
     "speed_limit": positive("angular_speed", True, doc="at the LSM input"),
     "torque_limit": positive("torque", True, doc="at the LSM input"),
     "servo_period": Key("time", False, 1e-3, "controller sample time, 1 us to 1 s", 1e-6, 1.0),
@@ -206,15 +215,23 @@ SECTIONS["controller"] = {
 }
 #: The simulated time of a scenario of each kind that gives no ``duration``, s (None: its periods,
 #: (settle_cycles + cycles) / frequency); the kinds in order.
-SCENARIO_DURATION = {"fixed_end": 5.0, "impulse": 5.0, "sine_velocity": None, "step": 3.0, "motion_csv": None,
-                     "payload": 10.0, "excitation_grid": None}
+SCENARIO_DURATION = {
+    "fixed_end": 5.0,
+    "impulse": 5.0,
+    "sine_velocity": None,
+    "step": 3.0,
+    "motion_csv": None,
+    "payload": 10.0,
+    "excitation_grid": None,
+}
 SCENARIO_KINDS = tuple(SCENARIO_DURATION)
 #: The ``amplitude`` of a kind that gives none, SI: sine_velocity's velocity (m/s), step's length (m).
 SCENARIO_AMPLITUDE = {"sine_velocity": 17.3e-3, "step": 5e-3}
 
 
-def scenario_defaults(kind, duration=None, settle=None, controller=None, amplitude=None, frequency=1.0, cycles=10,
-                      settle_cycles=3) -> dict:
+def scenario_defaults(
+    kind, duration=None, settle=None, controller=None, amplitude=None, frequency=1.0, cycles=10, settle_cycles=3
+) -> dict:
     """``duration``, ``settle``, ``controller`` and ``amplitude`` of a ``[[scenarios]]`` table of ``kind``: each as
     given, or (None) its default by kind: the duration of :data:`SCENARIO_DURATION` (else the periods at
     ``frequency``), a settle of ``settle_cycles`` periods for sine_velocity and of a fifth of the duration (at
@@ -242,6 +259,7 @@ def _positive(value, least=None) -> bool:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return False
     return value >= least if least is not None else value > 0
+
 
 #: Largest number of servo periods one scenario may simulate (all cells of a grid together), and all
 #: scenarios of a problem together.
@@ -274,8 +292,12 @@ SCENARIO_KEYS = {
     "external_frequency": positive("frequency", False, 1.0, "payload: walking-pattern frequency"),
     "file": Key("str", False, None, "motion_csv: CSV with time (s) and position (m) columns"),
     "frequencies": Key("list", False, [0.5, 1.0, 2.0, 3.0, 4.0, 5.0], "excitation_grid, Hz"),
-    "amplitudes": Key("list", False, [mm_s * 1e-3 for mm_s in (3.5, 7.0, 10.4, 13.8, 17.3)],
-                      "excitation_grid velocity amplitudes (default 3.5 to 17.3 mm/s)"),
+    "amplitudes": Key(
+        "list",
+        False,
+        [mm_s * 1e-3 for mm_s in (3.5, 7.0, 10.4, 13.8, 17.3)],
+        "excitation_grid velocity amplitudes (default 3.5 to 17.3 mm/s)",
+    ),
     "cycles": Key("int", False, 10, "periods analysed per frequency", 1, 10_000),
     "settle_cycles": Key("int", False, 3, "periods discarded per frequency", 0, 10_000),
     "coulomb": Key("bool", False, True, "false: Coulomb friction off in this scenario"),
@@ -302,8 +324,17 @@ SECTIONS["verification"] = {
 # [tolerances]: manufacturing tolerances for synth export's Monte Carlo and worst case. Each parameter
 # takes "0.1 mm" (+-), "2 %" (+- of the nominal) or a list [lower, upper] of deviations.
 #: The kind of each toleranced parameter (G is the torsion bar's shear modulus).
-TOLERANCE_KINDS = {"G": "pressure", "k": "spring_rate", "l0": "length", "l_st": "length", "d": "length",
-                   "L_tor": "length", "e": "length", "r": "length", "phi": "angle"}
+TOLERANCE_KINDS = {
+    "G": "pressure",
+    "k": "spring_rate",
+    "l0": "length",
+    "l_st": "length",
+    "d": "length",
+    "L_tor": "length",
+    "e": "length",
+    "r": "length",
+    "phi": "angle",
+}
 SECTIONS["tolerances"] = {
     **{name: Key("any", doc="+-value, '+-x %', or [lower, upper] deviations") for name in TOLERANCE_KINDS},
     "distribution": Key("str", False, "normal", '"normal" (sigma = band/3, truncated) | "uniform"'),
@@ -315,19 +346,39 @@ SECTIONS["tolerances"] = {
 
 # [sweep]: what synth sweep varies (the same content as its command-line options).
 SECTIONS["sweep"] = {
-    "vary": Key("list", False, [], 'axes "NAME=START:STOP:COUNT" or "NAME=V1,V2,..." (NAME a problem-file key, '
-                                   'START and STOP with units); their cartesian product is swept'),
-    "front": Key("int", False, 0, "points of the epsilon-constraint front of max force error against spring energy "
-                                  "at each grid point (0: none)", 0, 1000),
-    "front_range": Key("list", False, None, '[lowest, highest] spring-energy cap of the front, e.g. ["5 J", "60 J"] '
-                                            "(default: from the least spring energy that meets the requirements to "
-                                            "that of the least force error)"),
-    "chain": Key("int", False, 25, "points solved one after another, each warm-started from its neighbour", 1,
-                 100_000),
+    "vary": Key(
+        "list",
+        False,
+        [],
+        'axes "NAME=START:STOP:COUNT" or "NAME=V1,V2,..." (NAME a problem-file key, '
+        "START and STOP with units); their cartesian product is swept",
+    ),
+    "front": Key(
+        "int",
+        False,
+        0,
+        "points of the epsilon-constraint front of max force error against spring energy at each grid point (0: none)",
+        0,
+        1000,
+    ),
+    "front_range": Key(
+        "list",
+        False,
+        None,
+        '[lowest, highest] spring-energy cap of the front, e.g. ["5 J", "60 J"] '
+        "(default: from the least spring energy that meets the requirements to "
+        "that of the least force error)",
+    ),
+    "chain": Key("int", False, 25, "points solved one after another, each warm-started from its neighbour", 1, 100_000),
     "workers": Key("int", False, None, "local worker processes (default: the cores, at most one per chain)", 1, 64),
-    "scheduler": Key("str", False, None, "address of a Dask distributed scheduler, tcp://HOST:PORT (trusted: it runs "
-                                         "code in this process; from a file only on this machine, 127.0.0.1 or "
-                                         "localhost, else give --scheduler)"),
+    "scheduler": Key(
+        "str",
+        False,
+        None,
+        "address of a Dask distributed scheduler, tcp://HOST:PORT (trusted: it runs "
+        "code in this process; from a file only on this machine, 127.0.0.1 or "
+        "localhost, else give --scheduler)",
+    ),
 }
 #: Most points (grid points times front points, anchors included) of one sweep.
 MAX_SWEEP_TASKS = 20_000
@@ -340,8 +391,33 @@ OUTPUT_SECTIONS = ("solution",)
 #: Sections of a parameter sheet of ``synth export`` (a JSON file with a "sheet" header), accepted beside
 #: the problem-file sections in such a file only; "spring" and the sheet keys of "torsion_bar" are
 #: cross-checked against [design] and [springs].
-SHEET_SECTIONS = ("sheet", "spring", "adjustment", "stiffness_adjustment", "hinges", "parts", "materials",
-                  "performance", "checks", "tolerance_analysis", "spring_selection", "optimum",
-                  "verification_result", "notes")
-SHEET_TORSION_BAR_KEYS = ("diameter", "length", "rate", "rate_from_geometry", "polar_moment", "section_modulus",
-                          "max_shear_stress", "max_torque", "diameter_tolerance", "stock", "heat_treatment", "note")
+SHEET_SECTIONS = (
+    "sheet",
+    "spring",
+    "adjustment",
+    "stiffness_adjustment",
+    "hinges",
+    "parts",
+    "materials",
+    "performance",
+    "checks",
+    "tolerance_analysis",
+    "spring_selection",
+    "optimum",
+    "verification_result",
+    "notes",
+)
+SHEET_TORSION_BAR_KEYS = (
+    "diameter",
+    "length",
+    "rate",
+    "rate_from_geometry",
+    "polar_moment",
+    "section_modulus",
+    "max_shear_stress",
+    "max_torque",
+    "diameter_tolerance",
+    "stock",
+    "heat_treatment",
+    "note",
+)

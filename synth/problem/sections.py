@@ -33,6 +33,7 @@ def _schema_defaults(section: str):
                     raise KeyError(f"{section}.{name} is required: it has no default")
                 setattr(cls, name, tuple(key.default) if isinstance(key.default, list) else key.default)
         return cls
+
     return decorate
 
 
@@ -330,8 +331,16 @@ class Scenario:
 
     def __post_init__(self):
         # duration, settle, controller and amplitude left None take their defaults by kind
-        for key, value in scenario_defaults(self.kind, self.duration, self.settle, self.controller, self.amplitude,
-                                            self.frequency, self.cycles, self.settle_cycles).items():
+        for key, value in scenario_defaults(
+            self.kind,
+            self.duration,
+            self.settle,
+            self.controller,
+            self.amplitude,
+            self.frequency,
+            self.cycles,
+            self.settle_cycles,
+        ).items():
             object.__setattr__(self, key, value)
 
 

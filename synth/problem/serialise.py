@@ -55,8 +55,9 @@ def _variables(variables: dict) -> dict:
         if lo is not None and lo == hi == init:
             out[name] = si_text(lo, kind)
         else:
-            out[name] = {part: si_text(v, kind) for part, v in (("min", lo), ("max", hi), ("init", init))
-                         if v is not None}
+            out[name] = {
+                part: si_text(v, kind) for part, v in (("min", lo), ("max", hi), ("init", init)) if v is not None
+            }
     return out
 
 
@@ -64,8 +65,11 @@ def _tolerances(tol) -> dict:
     out = {k: v for k, v in _section(tol, SECTIONS["tolerances"]).items() if k not in TOLERANCE_KINDS}
     for name, band in tol.bands.items():
         if band.relative:
-            out[name] = [f"{band.lower * 100!r} %", f"{band.upper * 100!r} %"] if band.lower != -band.upper \
+            out[name] = (
+                [f"{band.lower * 100!r} %", f"{band.upper * 100!r} %"]
+                if band.lower != -band.upper
                 else f"{band.upper * 100!r} %"
+            )
         else:
             out[name] = [si_text(band.lower, TOLERANCE_KINDS[name]), si_text(band.upper, TOLERANCE_KINDS[name])]
     return {} if tol == Tolerances() else out

@@ -85,17 +85,21 @@ class Problem:
         validate(self)
 
     def __repr__(self) -> str:
-        parts = ["a [design]" if self.design is not None else "no [design]",
-                 f"{self.springs.count} springs", f"{len(self.variables)} [variables]",
-                 "[dynamics]" if self.dynamics is not None else "no [dynamics]",
-                 "[plant]" if self.plant is not None else "no [plant]", f"{len(self.scenarios)} scenarios"]
+        parts = [
+            "a [design]" if self.design is not None else "no [design]",
+            f"{self.springs.count} springs",
+            f"{len(self.variables)} [variables]",
+            "[dynamics]" if self.dynamics is not None else "no [dynamics]",
+            "[plant]" if self.plant is not None else "no [plant]",
+            f"{len(self.scenarios)} scenarios",
+        ]
         return f"<Problem {self.name} ({self.path}): {', '.join(parts)}>"
 
-    def replace(self, **changes) -> "Problem":
+    def replace(self, **changes) -> Problem:
         """A validated copy with some fields (whole sections) changed."""
         return dataclasses.replace(self, **changes)
 
-    def with_values(self, values: dict | None = None, **sections) -> "Problem":
+    def with_values(self, values: dict | None = None, **sections) -> Problem:
         """A validated copy with problem-file keys changed, values as a problem file writes them.
 
         ``problem.with_values({"envelope.torsion_bar_length_max": "450 mm"})`` or
@@ -108,15 +112,20 @@ class Problem:
         items = list((values or {}).items())
         for section, table in sections.items():
             if not isinstance(table, dict):
-                raise ProblemError("<python>", f"with_values({section}=...)", f"a dict {{key: value}} of [{section}]",
-                                   shown(table))
+                raise ProblemError(
+                    "<python>", f"with_values({section}=...)", f"a dict {{key: value}} of [{section}]", shown(table)
+                )
             items += [(f"{section}.{key}", value) for key, value in table.items()]
         for key, value in items:
             try:
                 set_key(data, key, value)
             except (KeyError, TypeError, AttributeError, IndexError, ValueError) as err:
-                raise ProblemError(self.path, str(key)[:80], "a problem-file key like 'envelope.e_max' or "
-                                   "'scenarios.<name>.<key>'", str(err)[:80] or repr(key)[:80]) from None
+                raise ProblemError(
+                    self.path,
+                    str(key)[:80],
+                    "a problem-file key like 'envelope.e_max' or 'scenarios.<name>.<key>'",
+                    str(err)[:80] or repr(key)[:80],
+                ) from None
         return Problem(**sections_of(data, self.path))
 
     def to_dict(self) -> dict:

@@ -41,6 +41,7 @@ NAME = re.compile(r"[A-Za-z0-9_-]{1,64}")
 #: Most coefficients of an identified plant.
 MAX_PLANT_ORDER = 20
 
+
 def _fail(problem, key, expected, found):
     raise ProblemError(problem.path, key, expected, found)
 
@@ -159,17 +160,27 @@ def _choice(problem, full, value, choices):
         _fail(problem, full, " or ".join(shown(c) for c in choices) + suggest(str(value), choices), shown(value))
 
 
-_SECTION_TYPES = {"requirements": "Requirements", "envelope": "Envelope", "torsion_bar": "TorsionBarSpec",
-                  "springs": "SpringSpec", "objective": "Objective", "solver": "SolverOptions",
-                  "controller": "ControllerSpec", "verification": "Verification", "tolerances": "Tolerances"}
+_SECTION_TYPES = {
+    "requirements": "Requirements",
+    "envelope": "Envelope",
+    "torsion_bar": "TorsionBarSpec",
+    "springs": "SpringSpec",
+    "objective": "Objective",
+    "solver": "SolverOptions",
+    "controller": "ControllerSpec",
+    "verification": "Verification",
+    "tolerances": "Tolerances",
+}
 _OPTIONAL_TYPES = {"design": "Design", "dynamics": "Dynamics", "plant": "IdentifiedPlant"}
 
 
 def _types(problem):
     """Each field holds what it should (a problem built or changed in Python may hold anything)."""
 
-    known = {**{n: getattr(types, n) for n in set(_SECTION_TYPES.values()) | {"Dynamics", "IdentifiedPlant"}},
-             "Design": Design}
+    known = {
+        **{n: getattr(types, n) for n in set(_SECTION_TYPES.values()) | {"Dynamics", "IdentifiedPlant"}},
+        "Design": Design,
+    }
     for name, cls in _SECTION_TYPES.items():
         if not isinstance(getattr(problem, name), known[cls]):
             _fail(problem, f"[{name}]", f"a {cls}", type(getattr(problem, name)).__name__)
@@ -182,7 +193,8 @@ def _types(problem):
     if not isinstance(problem.scenarios, tuple) or not all(isinstance(s, types.Scenario) for s in problem.scenarios):
         _fail(problem, "[[scenarios]]", "a tuple of Scenario", shown(problem.scenarios))
     if not isinstance(problem.variables, dict) or not all(
-            isinstance(v, tuple) and len(v) == 3 for v in problem.variables.values()):
+        isinstance(v, tuple) and len(v) == 3 for v in problem.variables.values()
+    ):
         _fail(problem, "[variables]", "a dict of (min, max, init) per parameter", shown(problem.variables))
     if not isinstance(problem.extras, dict) or not isinstance(problem.design_given, tuple):
         _fail(problem, "extras", "a dict (and design_given a tuple)", type(problem.extras).__name__)
@@ -234,11 +246,19 @@ def _sweep(problem):
         grid *= len(ax.values)
     tasks = grid * ((sw.front or 1) + (2 if sw.front and sw.front_range is None else 0))
     if tasks > MAX_SWEEP_TASKS:
-        _fail(problem, "sweep.vary", f"a sweep of at most {MAX_SWEEP_TASKS} solves (grid points x front points)",
-              f"{grid} grid points x {sw.front or 1} = {tasks}")
+        _fail(
+            problem,
+            "sweep.vary",
+            f"a sweep of at most {MAX_SWEEP_TASKS} solves (grid points x front points)",
+            f"{grid} grid points x {sw.front or 1} = {tasks}",
+        )
     if sw.front and "objective.spring_energy_max" in keys:
-        _fail(problem, "sweep.vary", "no spring_energy_max axis beside a front (the front varies it; "
-              "give sweep.front_range instead)", "both")
+        _fail(
+            problem,
+            "sweep.vary",
+            "no spring_energy_max axis beside a front (the front varies it; give sweep.front_range instead)",
+            "both",
+        )
     if sw.front_range is not None:
         lo, hi = sw.front_range
         for v in (lo, hi):
@@ -258,38 +278,62 @@ def _tolerances(problem):
         if name not in TOLERANCE_KINDS:
             _fail(problem, f"tolerances.{name}", f"one of {', '.join(TOLERANCE_KINDS)}", shown(name))
         if not (finite_number(band.lower) and finite_number(band.upper) and band.lower <= 0 <= band.upper):
-            _fail(problem, f"tolerances.{name}", "finite deviations with lower <= 0 <= upper",
-                  f"[{shown(band.lower)}, {shown(band.upper)}]")
+            _fail(
+                problem,
+                f"tolerances.{name}",
+                "finite deviations with lower <= 0 <= upper",
+                f"[{shown(band.lower)}, {shown(band.upper)}]",
+            )
         if band.relative and not (band.upper <= 0.5 and band.lower >= -0.5):
             _fail(problem, f"tolerances.{name}", "a relative tolerance of at most 50 %", f"{band.upper:.0%}")
         if not band.relative and name == "phi" and max(-band.lower, band.upper) > math.radians(10):
-            _fail(problem, f"tolerances.{name}", "an angle tolerance of at most 10 deg",
-                  f"{math.degrees(max(-band.lower, band.upper)):g} deg")
+            _fail(
+                problem,
+                f"tolerances.{name}",
+                "an angle tolerance of at most 10 deg",
+                f"{math.degrees(max(-band.lower, band.upper)):g} deg",
+            )
         d = problem.design
         if not band.relative and d is not None and name != "phi":
             nominal = problem.torsion_bar.shear_modulus if name == "G" else getattr(d, name)
             if max(-band.lower, band.upper) > 0.5 * abs(nominal):
-                _fail(problem, f"tolerances.{name}", f"a tolerance of at most half the nominal "
-                      f"({0.5 * abs(nominal):.4g} SI)", f"{max(-band.lower, band.upper):.4g} SI")
+                _fail(
+                    problem,
+                    f"tolerances.{name}",
+                    f"a tolerance of at most half the nominal ({0.5 * abs(nominal):.4g} SI)",
+                    f"{max(-band.lower, band.upper):.4g} SI",
+                )
 
 
 def _requirements(problem):
     req = problem.requirements
     check_section(problem, "requirements", req)
     if not req.min_force <= req.rated_force <= req.design_force:
-        _fail(problem, "requirements", "min_force <= rated_force <= design_force",
-              f"{req.min_force:g} N, {req.rated_force:g} N, {req.design_force:g} N")
+        _fail(
+            problem,
+            "requirements",
+            "min_force <= rated_force <= design_force",
+            f"{req.min_force:g} N, {req.rated_force:g} N, {req.design_force:g} N",
+        )
     if req.control_window > req.stroke:
-        _fail(problem, "requirements.control_window", "at most the stroke",
-              f"{math.degrees(req.control_window):g} deg > {math.degrees(req.stroke):g} deg")
+        _fail(
+            problem,
+            "requirements.control_window",
+            "at most the stroke",
+            f"{math.degrees(req.control_window):g} deg > {math.degrees(req.stroke):g} deg",
+        )
 
 
 def _envelope(problem):
     env = problem.envelope
     check_section(problem, "envelope", env)
     if env.r_min + env.hinge_gap_min >= env.e_max:
-        _fail(problem, "envelope.r_min", "r_min + hinge_gap_min below e_max (room for the inner and outer hinges)",
-              f"{env.r_min * 1e3:g} mm + {env.hinge_gap_min * 1e3:g} mm >= {env.e_max * 1e3:g} mm")
+        _fail(
+            problem,
+            "envelope.r_min",
+            "r_min + hinge_gap_min below e_max (room for the inner and outer hinges)",
+            f"{env.r_min * 1e3:g} mm + {env.hinge_gap_min * 1e3:g} mm >= {env.e_max * 1e3:g} mm",
+        )
 
 
 def _torsion_bar(problem):
@@ -306,9 +350,12 @@ def _springs(problem):
     spr = problem.springs
     check_section(problem, "springs", spr)
     w = spr.load_window
-    if (not isinstance(w, (tuple, list)) or len(w) != 2
-            or not all(finite_number(x) for x in w)
-            or not 0 <= w[0] < w[1] <= 1):
+    if (
+        not isinstance(w, (tuple, list))
+        or len(w) != 2
+        or not all(finite_number(x) for x in w)
+        or not 0 <= w[0] < w[1] <= 1
+    ):
         _fail(problem, "springs.load_window", "two fractions [low, high] with 0 <= low < high <= 1", shown(w))
 
 
@@ -325,18 +372,30 @@ def _design(problem):
     if abs(d.phi) >= math.pi / 2:
         _fail(problem, "design.phi", "an offset below 90 deg", f"{math.degrees(d.phi):g} deg")
     if d.phi != 0 and problem.springs.count % 2:
-        _fail(problem, "design.phi", "an even springs.count when phi != 0 (half the springs at +phi, half at -phi)",
-              f"phi = {math.degrees(d.phi):g} deg with {problem.springs.count} springs")
+        _fail(
+            problem,
+            "design.phi",
+            "an even springs.count when phi != 0 (half the springs at +phi, half at -phi)",
+            f"phi = {math.degrees(d.phi):g} deg with {problem.springs.count} springs",
+        )
     if d.e <= d.r:
-        _fail(problem, "design.e", "e > r (outer hinge farther from the axis than the inner hinge)",
-              f"e = {d.e * 1e3:g} mm, r = {d.r * 1e3:g} mm")
+        _fail(
+            problem,
+            "design.e",
+            "e > r (outer hinge farther from the axis than the inner hinge)",
+            f"e = {d.e * 1e3:g} mm, r = {d.r * 1e3:g} mm",
+        )
     q = np.linspace(-req.stroke, req.stroke, 2001)
     halves = [np.asarray(c, float).ravel() for c in lsm.compression(d, q)]
     worst = min(halves, key=np.min)
     if worst.min() <= 0:
         at = math.degrees(q[int(np.argmin(worst))])
-        _fail(problem, "design.l_st", "springs in compression over the whole stroke",
-              f"a spring in tension (compression {worst.min() * 1e3:.3g} mm at q = {at:.3g} deg)")
+        _fail(
+            problem,
+            "design.l_st",
+            "springs in compression over the whole stroke",
+            f"a spring in tension (compression {worst.min() * 1e3:.3g} mm at q = {at:.3g} deg)",
+        )
 
 
 _POSITIVE = tuple(n for n in DESIGN_PARAMETERS if n != "phi")
@@ -346,7 +405,7 @@ def _variables(problem):
     for name, bounds in problem.variables.items():
         full = f"variables.{name}"
         if name not in DESIGN_PARAMETERS:
-                _fail(problem, full, f"a design parameter{suggest(name, DESIGN_PARAMETERS)}", shown(name))
+            _fail(problem, full, f"a design parameter{suggest(name, DESIGN_PARAMETERS)}", shown(name))
         lo, hi, init = bounds
         fixed = lo is not None and lo == hi == init
         for part, v in (("min", lo), ("max", hi), ("init", init)):
@@ -357,18 +416,30 @@ def _variables(problem):
                 except UnitParseError as err:
                     _fail(problem, where, err.expected, err.found)
                 if name in _POSITIVE and not (v > 0 or (name == "q_st" and v == 0 and part == "min")):
-                    _fail(problem, where, f"a positive {name} ({describe(DESIGN_PARAMETERS[name])})",
-                          _number_text(v, DESIGN_PARAMETERS[name]))
+                    _fail(
+                        problem,
+                        where,
+                        f"a positive {name} ({describe(DESIGN_PARAMETERS[name])})",
+                        _number_text(v, DESIGN_PARAMETERS[name]),
+                    )
                 if name == "phi" and abs(v) >= math.pi / 2:
                     _fail(problem, where, "an offset below 90 deg", f"{math.degrees(v):g} deg")
         if lo is not None and hi is not None and lo > hi:
             _fail(problem, full, "min <= max", f"min {lo:g} > max {hi:g} (SI)")
     lo, hi = phi_band(problem)
     if (lo != 0 or hi != 0) and problem.springs.count % 2:
-        band = f"fixed at {math.degrees(lo):g} deg" if lo == hi else \
-            f"from {math.degrees(lo):g} deg to {math.degrees(hi):g} deg"
-        _fail(problem, "variables.phi", "an even springs.count when phi is free or not 0 (half the springs at +phi, "
-              "half at -phi), or phi fixed at 0", f"phi {band} with {problem.springs.count} springs")
+        band = (
+            f"fixed at {math.degrees(lo):g} deg"
+            if lo == hi
+            else f"from {math.degrees(lo):g} deg to {math.degrees(hi):g} deg"
+        )
+        _fail(
+            problem,
+            "variables.phi",
+            "an even springs.count when phi is free or not 0 (half the springs at +phi, "
+            "half at -phi), or phi fixed at 0",
+            f"phi {band} with {problem.springs.count} springs",
+        )
 
 
 def _objective(problem):
@@ -387,17 +458,29 @@ def _plant(problem):
     check_value(problem, "plant.source", SECTIONS["plant"]["source"], plant.source)
     for k in ("numerator", "denominator"):
         c = getattr(plant, k)
-        if (not isinstance(c, (tuple, list)) or not c or len(c) > MAX_PLANT_ORDER
-                or not all(finite_number(x) and abs(x) < 1e30 for x in c)):
-            _fail(problem, f"plant.{k}", f"a list of 1 to {MAX_PLANT_ORDER} finite numbers (descending powers of s)",
-                  shown(list(c) if isinstance(c, tuple) else c))
+        if (
+            not isinstance(c, (tuple, list))
+            or not c
+            or len(c) > MAX_PLANT_ORDER
+            or not all(finite_number(x) and abs(x) < 1e30 for x in c)
+        ):
+            _fail(
+                problem,
+                f"plant.{k}",
+                f"a list of 1 to {MAX_PLANT_ORDER} finite numbers (descending powers of s)",
+                shown(list(c) if isinstance(c, tuple) else c),
+            )
     if plant.denominator[0] == 0:
         _fail(problem, "plant.denominator", "a nonzero leading coefficient", shown(list(plant.denominator)))
     if not any(plant.numerator):
         _fail(problem, "plant.numerator", "a nonzero numerator", shown(list(plant.numerator)))
     if len(plant.numerator) > len(plant.denominator):
-        _fail(problem, "plant.numerator", "a proper transfer function (degree <= the denominator's)",
-              f"{len(plant.numerator) - 1} > {len(plant.denominator) - 1}")
+        _fail(
+            problem,
+            "plant.numerator",
+            "a proper transfer function (degree <= the denominator's)",
+            f"{len(plant.numerator) - 1} > {len(plant.denominator) - 1}",
+        )
 
 
 def scenario_steps(sc, period: float) -> float:
@@ -412,8 +495,9 @@ def _scenarios(problem):
     period = problem.dynamics.servo_period if problem.dynamics is not None else 1e-3
     for n, sc in enumerate(problem.scenarios):
         if not isinstance(sc.name, str) or not NAME.fullmatch(sc.name):
-            _fail(problem, f"scenarios[{n}].name", "letters, digits, '-' and '_' only (1 to 64 of them)",
-                  shown(sc.name))
+            _fail(
+                problem, f"scenarios[{n}].name", "letters, digits, '-' and '_' only (1 to 64 of them)", shown(sc.name)
+            )
         sec = f"scenarios.{sc.name}"
         if sc.name in names:
             _fail(problem, f"{sec}.name", "a unique scenario name", shown(sc.name))
@@ -430,8 +514,7 @@ def _scenarios(problem):
         for key, kind in (("frequencies", "frequency"), ("amplitudes", "velocity")):
             values = getattr(sc, key)
             if sc.kind == "excitation_grid" and (not values or len(values) > 1000):
-                _fail(problem, f"{sec}.{key}", f"a list of 1 to 1000 positive values ({describe(kind)})",
-                      shown(values))
+                _fail(problem, f"{sec}.{key}", f"a list of 1 to 1000 positive values ({describe(kind)})", shown(values))
             for v in values:
                 try:
                     check_si(v, kind)
@@ -444,25 +527,36 @@ def _scenarios(problem):
         steps = scenario_steps(sc, period)
         total += steps
         if total > MAX_TOTAL_STEPS:
-            _fail(problem, f"{sec}.duration", f"at most {MAX_TOTAL_STEPS:.0e} servo periods in all the scenarios "
-                  "together", f"{total:.3g} periods up to this one")
+            _fail(
+                problem,
+                f"{sec}.duration",
+                f"at most {MAX_TOTAL_STEPS:.0e} servo periods in all the scenarios together",
+                f"{total:.3g} periods up to this one",
+            )
         if steps > MAX_STEPS:
-            _fail(problem, f"{sec}.duration", f"at most {MAX_STEPS:.0e} servo periods per scenario "
-                  f"(duration / dynamics.servo_period)", f"{steps:.3g} periods")
+            _fail(
+                problem,
+                f"{sec}.duration",
+                f"at most {MAX_STEPS:.0e} servo periods per scenario (duration / dynamics.servo_period)",
+                f"{steps:.3g} periods",
+            )
         if steps < 2:
             _fail(problem, f"{sec}.duration", "at least two servo periods", f"{steps:.3g} periods")
         if sc.kind == "motion_csv":
             if not sc.file:
                 _fail(problem, f"{sec}.file", "a CSV file of time (s) and position (m)", "nothing")
             if "\x00" in sc.file or len(sc.file) > 4096:
-                _fail(problem, f"{sec}.file", "a file path (no NUL character, at most 4096 characters)",
-                      shown(sc.file))
+                _fail(problem, f"{sec}.file", "a file path (no NUL character, at most 4096 characters)", shown(sc.file))
             p = Path(sc.file)
             try:
                 regular, exists = p.is_file(), p.exists()
             except OSError as err:
                 _fail(problem, f"{sec}.file", "a readable file path", err.strerror or str(err))
             if not regular:
-                _fail(problem, f"{sec}.file", "an existing regular CSV file",
-                      f"{'a directory or special file' if exists else 'no such file'} {sc.file}"[:200])
+                _fail(
+                    problem,
+                    f"{sec}.file",
+                    "an existing regular CSV file",
+                    f"{'a directory or special file' if exists else 'no such file'} {sc.file}"[:200],
+                )
     check_budget(problem, total=False)  # how many scenarios and grid cells: refused at load, with the estimate
