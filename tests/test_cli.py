@@ -447,6 +447,11 @@ def test_ci_runs_the_readme_quick_start_as_written():
     ci = (ROOT / ".ci" / "run").read_text().splitlines()
     for command in block:
         assert command in ci, command
+    # and the house checks, before the tests: lint and format, types, layers
+    house = [".venv/bin/ruff check synth tests benchmarks", ".venv/bin/ruff format --check synth tests benchmarks",
+             ".venv/bin/mypy", ".venv/bin/lint-imports --no-cache"]
+    assert all(line in ci for line in house)
+    assert max(ci.index(line) for line in house) < ci.index(block[1])
 
 
 # -- what a hostile tester found, kept fixed --------------------------------------------------------------
