@@ -203,7 +203,10 @@ def evaluate(
         "energy_ratio": float(c0["spring_energy"][0]) / ideal,
         "max_shear_stress": float(
             torsion_bar.shear_stress(
-                torsion_bar.peak_torque(req.design_force * env.reel_radius, design.T_prime, req.stroke), design.d
+                torsion_bar.peak_torque(
+                    lsm.design_torque(req.design_force, env.reel_radius), design.T_prime, req.stroke
+                ),
+                design.d,
             )
         ),
         "torsion_bar_rate_from_geometry": torsion_bar.rate_from_geometry(bar.shear_modulus, design.d, design.L_tor),

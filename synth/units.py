@@ -14,6 +14,7 @@ must be finite and, unless zero, of a plausible size for its kind (:attr:`Kind.s
 from __future__ import annotations
 
 import functools
+import importlib.metadata
 import json
 import math
 import os
@@ -165,21 +166,38 @@ def _entry_ok(key, value) -> bool:
     return key == "pint" or (key.startswith("kind:") and isinstance(value, str))
 
 
+#: Largest unit memo read, bytes (a few hundred entries take a few kB).
+MEMO_BYTES = 1 << 20
+
+
 @functools.cache
 def _memo() -> dict:
-
+    """What pint said about units, remembered: trusted only when private, small, well-formed and from the
+    installed pint."""
     path = _memo_path()
     if path is None:
         return {}
     try:
         if not _private(path):  # a memo another user could have written is not trusted
             return {}
-        data = json.loads(path.read_text())
-    except (OSError, ValueError):
+        text = path.read_text()
+        if len(text) > MEMO_BYTES:
+            return {}
+        data = json.loads(text)
+    except (OSError, ValueError, RecursionError):  # RecursionError: a deeply nested (tampered) file
         return {}
-    if not isinstance(data, dict) or not data.get("pint"):
+    if not isinstance(data, dict) or data.get("pint") != _pint_version():  # another pint read units otherwise
         return {}
     return {k: v for k, v in data.items() if isinstance(k, str) and _entry_ok(k, v)}
+
+
+@functools.lru_cache(maxsize=1)
+def _pint_version() -> str | None:
+    """The installed pint's version, from its metadata (without importing it)."""
+    try:
+        return importlib.metadata.version("pint")
+    except importlib.metadata.PackageNotFoundError:
+        return None
 
 
 def _remember(key: str, entry) -> None:
@@ -187,9 +205,7 @@ def _remember(key: str, entry) -> None:
     memo = _memo()
     memo[key] = entry
     if "pint" not in memo:
-        import pint  # lazy: pint (start-up time)
-
-        memo["pint"] = pint.__version__
+        memo["pint"] = _pint_version()
     path = _memo_path()  # the root exists and is private (no folder is made here)
     if path is None:
         return

@@ -441,3 +441,28 @@ def test_a_warm_start_of_another_programs_shape_is_solved_cold():
         row, _ = solve_point(problem, program, warm=bad)
         assert row["status"] == "optimal" and not row["warm_started"]
         assert np.isclose(row["max_force_error"], good_row["max_force_error"], rtol=1e-6)
+
+
+@pytest.mark.parametrize("memo", ["deep", "other_pint"])
+def test_a_tampered_unit_memo_is_ignored_not_trusted_or_fatal(tmp_path, memo):
+    """A memo nested 100,000 deep (no RecursionError) or written for another pint (with a 1 % wrong mm)
+    is ignored: the run reads its units afresh and gets them right."""
+    cache = tmp_path / "cache"
+    cache.mkdir(mode=0o700)
+    path = cache / "units.json"
+    if memo == "deep":
+        path.write_text("[" * 100_000 + "]" * 100_000)
+    else:
+        path.write_text(json.dumps({"pint": "0.1", "unit:mm": [0.00101, "[length]", False]}))
+    os.chmod(path, 0o600)
+    env = {**os.environ, "SYNTH_CACHE_DIR": str(cache), "SYNTH_JIT": "0"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "synth", "evaluate", str(EXAMPLE), "--json", "--no-plots", "--out", str(tmp_path / "r")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    e = json.loads(proc.stdout)["design"]["e"]
+    assert e == pytest.approx(0.1, rel=1e-12)  # 100 mm, not 101 mm

@@ -311,3 +311,14 @@ def test_a_file_scheduler_that_fails_is_named_as_the_files_key(tmp_path, capsys,
     with pytest.raises(ProblemError) as python:
         synth.sweep(synth.load(path), scheduler="tcp://127.0.0.1:3")
     assert (python.value.file, python.value.key) == ("<python>", "scheduler")
+
+
+@pytest.mark.parametrize("name", ["simulation", "report", "verification", "bode", "Bode_model"])
+def test_a_scenario_may_not_take_the_name_of_a_file_simulate_or_verify_writes(name):
+    """A scenario called "simulation" would be overwritten by simulation.json (hostile round 3, after)."""
+    import synth
+
+    data = tomllib.loads(EXAMPLE.read_text())
+    data["scenarios"][0]["name"] = name
+    with pytest.raises(synth.ProblemError, match=r"scenarios\.\w+\.name: expected a name other than simulation"):
+        synth.load(data)

@@ -59,11 +59,7 @@ _COMPILED = {name: re.compile(p) for name, p in PATTERNS.items()}
 #: Restatements found in files other engineers own (reported in issue 16, not edited here): (file or
 #: package folder, pattern) -> how many. A finding beyond these fails; fixing one passes (then lower
 #: the count, so that it stays fixed).
-REPORTED = {
-    ("synth/evaluation.py", "Q_C = design_force * R"): 1,  # the max_shear_stress metric: Eq. 33 again
-    ("synth/optimise/", "Q_C = design_force * R"): 2,  # solve.py (start point's d), variables.py (T' bounds)
-    ("synth/problem/", "Q_C = design_force * R"): 1,  # the loader completing the torsion bar
-}
+REPORTED: dict = {}  # every restatement found in the first review is gone
 
 
 def _reported(file: str, name: str):

@@ -63,7 +63,7 @@ def _key(program) -> str | None:
     data = {
         "record": RECORD_VERSION,
         "code": code_fingerprint(),
-        "casadi": ca.__version__,
+        "casadi": ca.__version__,  # type: ignore[attr-defined]  # casadi's stub omits __version__
         "cc": cc,
         "flags": FLAGS,
         "structure": list(program.structure),

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +37,9 @@ def latin_hypercube(n: int, d: int, seed: int) -> np.ndarray:
     scipy.stats (about a second of start-up)."""
     parent = np.random.default_rng(seed)
     bits = parent.bit_generator
-    rng = np.random.Generator(type(bits)(bits.seed_seq.spawn(1)[0]))
+    seq = bits.seed_seq
+    assert isinstance(seq, np.random.SeedSequence)  # default_rng(int) seeds from a SeedSequence
+    rng = np.random.Generator(type(bits)(seq.spawn(1)[0]))
     offsets = rng.uniform(size=(n, d))
     cells = np.tile(np.arange(1, n + 1), (d, 1))
     for i in range(d):
@@ -59,7 +62,8 @@ def repair(x: np.ndarray, problem: Problem, vs: VariableSet) -> np.ndarray:
     T = x[_I["T_prime"]]
     if free[_I["d"]]:
         x[_I["d"]] = torsion_bar.min_diameter(
-            torsion_bar.peak_torque(req.design_force * env.reel_radius, T, req.stroke), bar.allowable_shear_stress
+            torsion_bar.peak_torque(lsm.design_torque(req.design_force, env.reel_radius), T, req.stroke),
+            bar.allowable_shear_stress,
         )
     if free[_I["L_tor"]]:
         x[_I["L_tor"]] = torsion_bar.length_for_rate(bar.shear_modulus, x[_I["d"]], T)
@@ -356,7 +360,7 @@ def _evaluate(problem, program, raw):
     )
 
 
-def _refine(problem, program, best, iterations, evaluator=None):
+def _refine(problem, program, best, iterations, evaluator=None) -> tuple[LSMProgram, dict, Any, int, int]:
     """Dense re-check (:func:`dense_points`, with the close look of :func:`between_points`); where a
     requirement fails between samples, add the worst angles (their sample intervals split) and
     re-solve, until no excess over the limits' 1 ppm is left (:func:`_target`) or ``max_refinements``

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from synth.errors import ProblemError
+from synth.model import lsm
 from synth.problem.schema import DESIGN_PARAMETERS
 from synth.problem.types import Problem
 
@@ -38,7 +39,7 @@ NAMES = tuple(DESIGN_PARAMETERS)
 def default_bounds(problem: Problem) -> dict:
     """The documented default bounds of each parameter, SI: name -> (lo, hi)."""
     env, req = problem.envelope, problem.requirements
-    q_c = req.design_force * env.reel_radius
+    q_c = lsm.design_torque(req.design_force, env.reel_radius)
     gap = env.hinge_gap_min
     return {
         "T_prime": (0.01 * q_c / req.stroke, q_c / req.stroke),
@@ -82,7 +83,9 @@ class VariableSet:
 def variable_set(problem: Problem) -> VariableSet:
     """Resolve ``[variables]`` against the defaults; see the module docstring."""
     defaults = default_bounds(problem)
-    lo, hi, init = [], [], []
+    lo_list: list[float] = []
+    hi_list: list[float] = []
+    init: list[float] = []
     for name in NAMES:
         d_lo, d_hi = defaults[name]
         given = problem.variables.get(name)
@@ -101,10 +104,10 @@ def variable_set(problem: Problem) -> VariableSet:
                 f"bounds that leave room (the default is {d_lo:g} .. {d_hi:g} SI)",
                 f"min {a:g} > max {b:g}",
             )
-        lo.append(a)
-        hi.append(b)
+        lo_list.append(a)
+        hi_list.append(b)
         init.append(np.nan if x0 is None else x0)
-    lo, hi = np.array(lo), np.array(hi)
+    lo, hi = np.array(lo_list), np.array(hi_list)
     scale = np.where((lo > 0) & (hi > 0), np.sqrt(np.abs(lo * hi)), np.maximum(np.abs(lo), np.abs(hi)))
     scale = np.where(scale > 0, scale, 1.0)
     return VariableSet(lo, hi, np.array(init, dtype=float), scale)

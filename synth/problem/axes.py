@@ -171,6 +171,7 @@ def axis(key: str, values, file=ARGUMENT, where="vary", kind: str | None = None)
     (numbers SI, or strings with units)."""
     if kind is None:
         key, kind = resolve(key, file, where)
+    vals: tuple[float, ...]  # ints for a whole-number key
     if isinstance(values, str) and ":" in values:
         parts = values.split(":")
         if len(parts) != 3:

@@ -14,11 +14,12 @@ import re
 import tomllib
 from pathlib import Path
 from types import SimpleNamespace
+from typing import Any
 
 from synth import materials
 from synth.errors import ProblemError
 from synth.io import read_text_file
-from synth.model import torsion_bar
+from synth.model import lsm, torsion_bar
 from synth.model.design import Design
 from synth.model.drive import INERTIA_PARTS, input_inertia
 from synth.model.lsm import pretwist_for_force
@@ -327,9 +328,8 @@ def sections_of(data: dict, path="<dict>") -> dict:
     dynamics = _dynamics(rd, tables["dynamics"], values("dynamics"), envelope) if "dynamics" in data else None
     plant = None
     if "plant" in data:
-        plant = sections.IdentifiedPlant(
-            **{k: tuple(v) if isinstance(v, list) else v for k, v in values("plant").items()}
-        )
+        plant_fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in values("plant").items()}
+        plant = sections.IdentifiedPlant(**plant_fields)
     return dict(
         path=str(path),
         name=prob["name"],
@@ -395,7 +395,7 @@ def _complete_design(rd, ctx, table, req, env, bar, springs):
     T, d, L = torsion_bar.complete(
         bar.shear_modulus,
         bar.allowable_shear_stress,
-        req.design_force * env.reel_radius,
+        lsm.design_torque(req.design_force, env.reel_radius),
         req.stroke,
         vals["T_prime"],
         vals["d"],

@@ -384,7 +384,7 @@ SECTIONS["sweep"] = {
 MAX_SWEEP_TASKS = 20_000
 
 #: Sections that later commands read and validate themselves; accepted here as tables.
-RESERVED_SECTIONS = ()
+RESERVED_SECTIONS: tuple[str, ...] = ()
 #: Sections that synth writes into its outputs (solution.json); ignored on reading.
 OUTPUT_SECTIONS = ("solution",)
 

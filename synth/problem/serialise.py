@@ -49,7 +49,7 @@ def _scenario(sc) -> dict:
 
 
 def _variables(variables: dict) -> dict:
-    out = {}
+    out: dict[str, str | dict[str, str]] = {}
     for name, (lo, hi, init) in variables.items():
         kind = DESIGN_PARAMETERS[name]
         if lo is not None and lo == hi == init:
@@ -87,7 +87,7 @@ def _sweep(sw) -> dict:
 
 def to_dict(problem) -> dict:
     """The tables of a problem file that :func:`synth.problem.loader.parse` turns back into ``problem``."""
-    data = {
+    data: dict[str, dict | list[dict]] = {
         "problem": {"name": problem.name, "title": problem.title},
         "requirements": _section(problem.requirements, SECTIONS["requirements"]),
         "envelope": _section(problem.envelope, SECTIONS["envelope"]),

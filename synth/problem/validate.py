@@ -38,6 +38,9 @@ from synth.units import KINDS, UnitParseError, describe
 
 #: Names that become paths (problem, scenarios): a full match of this pattern.
 NAME = re.compile(r"[A-Za-z0-9_-]{1,64}")
+#: Scenario names that would be the files of simulate and verify themselves (simulation.json, report.md,
+#: verification.json, bode.png, bode_model.png).
+RESERVED_SCENARIO_NAMES = ("simulation", "report", "verification", "bode", "bode_model")
 #: Most coefficients of an identified plant.
 MAX_PLANT_ORDER = 20
 
@@ -499,6 +502,15 @@ def _scenarios(problem):
                 problem, f"scenarios[{n}].name", "letters, digits, '-' and '_' only (1 to 64 of them)", shown(sc.name)
             )
         sec = f"scenarios.{sc.name}"
+        if sc.name.lower() in RESERVED_SCENARIO_NAMES:
+            _fail(
+                problem,
+                f"{sec}.name",
+                "a name other than "
+                + ", ".join(RESERVED_SCENARIO_NAMES)
+                + " (the files simulate and verify write beside the scenarios')",
+                shown(sc.name),
+            )
         if sc.name in names:
             _fail(problem, f"{sec}.name", "a unique scenario name", shown(sc.name))
         names.add(sc.name)
