@@ -322,3 +322,22 @@ def test_a_scenario_may_not_take_the_name_of_a_file_simulate_or_verify_writes(na
     data["scenarios"][0]["name"] = name
     with pytest.raises(synth.ProblemError, match=r"scenarios\.\w+\.name: expected a name other than simulation"):
         synth.load(data)
+
+
+def test_an_infeasible_solve_whose_last_point_is_no_valid_design_still_exits_3(tmp_path, capsys):
+    """A reel of 1 um: the solve ends infeasible on a point that is no valid [design] (springs out of
+    compression); the writer keeps the report and the exit code (3, not 2) and files the point under
+    [solution] closest_design with the reason."""
+    import json
+
+    from synth.cli import main
+
+    text = (PROBLEMS / "liu2018.toml").read_text().replace('reel_radius = "100 mm"', 'reel_radius = "1 um"')
+    assert 'reel_radius = "1 um"' in text
+    path = tmp_path / "p.toml"
+    path.write_text(text)
+    assert main(["solve", str(path), "--out", str(tmp_path / "o"), "--no-suggestions", "--no-plots", "--quiet"]) == 3
+    sol = json.loads((tmp_path / "o" / "solution.json").read_text())
+    assert sol["solution"]["status"] == "infeasible"
+    assert set(sol["solution"]["closest_design"]) == {"design", "not_a_valid_design"}
+    assert "expected" in sol["solution"]["closest_design"]["not_a_valid_design"]

@@ -2,15 +2,27 @@
 
 from __future__ import annotations
 
-from synth.errors import InfeasibleError, SolverFailure
+from synth.errors import InfeasibleError, ProblemError, SolverFailure
 
 EXIT = {"optimal": 0, "infeasible": InfeasibleError.exit_code, "failed": SolverFailure.exit_code}
 
 
 def solution_file(problem, solution) -> dict:
     """The problem the solve used, with [design] replaced by the optimum (SI) and a [solution]
-    section: a valid input of ``synth evaluate`` and ``synth solve``."""
-    data = problem.replace(design=solution.design, design_given=()).to_dict()
+    section: a valid input of ``synth evaluate`` and ``synth solve``.
+
+    The point an infeasible or failed solve ends on may not be a valid [design] at all (springs out of
+    compression, say): then the file keeps the problem's own [design] and holds that point in
+    ``[solution] closest_design`` (SI) with the reason, so the report and its exit code are never lost
+    to the writer."""
+    closest = None
+    try:
+        data = problem.replace(design=solution.design, design_given=()).to_dict()
+    except ProblemError as err:
+        if solution.status == "optimal":
+            raise
+        data = problem.to_dict()
+        closest = {"design": solution.design.to_dict(), "not_a_valid_design": str(err)[:300]}
     info = solution.solver_json()
     data["solution"] = {
         k: info[k]
@@ -26,6 +38,8 @@ def solution_file(problem, solution) -> dict:
             "refinements",
         )
     }
+    if closest is not None:
+        data["solution"]["closest_design"] = closest
     data["solution"]["source"] = str(problem.path)
     data["solution"]["units"] = "SI (m, rad, N, N/m, N*m/rad)"
     return data
