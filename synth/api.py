@@ -431,14 +431,43 @@ def plan_sweep(
     return plan_for(problem, spec, registry)
 
 
-def run_sweep(plan, store=None, root=None, progress=None, client=None):
+def sweep_seconds(plan) -> float:
+    """An estimate of a sweep's wall time on this project's machines, s: each chain's first point solved
+    with the multistart, every other point one warm start, every point its dense re-check, spread over
+    the local workers (one per chain at most; a Dask cluster is not counted)."""
+    import os
+
+    from synth.optimise.solve import RECHECK_S_PER_POINT, START_S, dense_points
+
+    problem, spec = plan.problem, plan.spec
+    s = problem.solver
+    start = START_S[0] + START_S[1] * s.samples**1.5
+    heads = -(-plan.total // max(1, spec.chain))
+    work = heads * s.multistart * start + (plan.total - heads) * start
+    work += plan.total * RECHECK_S_PER_POINT * dense_points(problem)
+    workers = max(1, min(spec.workers or os.cpu_count() or 1, heads))
+    return SWEEP_MARGIN * work / workers
+
+
+#: Measured over the estimate of :func:`sweep_seconds`'s terms on this project's (shared) machines: about 3.
+SWEEP_MARGIN = 3.0
+
+
+def run_sweep(plan, store=None, root=None, progress=None, client=None, note=None):
     """Run the plan of :func:`plan_sweep`: a SweepResult (``frame`` the table, ``computed`` and ``resumed``
     tasks, ``journal``). ``store``: a folder for the journal that makes it resumable (made, with the
     results ``root`` it lies in, when the first point finishes); ``progress`` is called with the number
-    of tasks finished (first with 0); ``client``: a ``dask.distributed.Client``."""
+    of tasks finished (first with 0); ``client``: a ``dask.distributed.Client``; ``note``: told (one line)
+    how long a sweep estimated above 30 s will take (:func:`sweep_seconds`)."""
 
     if not isinstance(plan, Plan):
         raise _argument("plan", "the plan of synth.api.plan_sweep", type(plan).__name__)
+    seconds = sweep_seconds(plan)
+    if note is not None and seconds > 30.0:  # the finished points are journalled: an interrupt loses none
+        note(
+            f"this sweep of {plan.total} solves will take about {max(1, round(seconds / 60))} min; the finished "
+            "points are kept, so it can be stopped and resumed"
+        )
     _started(progress)
     return run(
         plan.problem, plan.spec, plan.registry, store=store, progress=progress, client=client, plan=plan, root=root

@@ -442,7 +442,9 @@ def cmd_sweep(run, args) -> int:
     run.output("sweep-journal")  # the journal's folder checked too (made with the first point)
     plan = api.plan_sweep(problem, vary=args.vary, front=args.front, workers=args.workers, scheduler=args.scheduler)
     try:
-        result = api.run_sweep(plan, store=store, root=run.root, progress=run.progress(plan.total, "sweep"))
+        result = api.run_sweep(
+            plan, store=store, root=run.root, progress=run.progress(plan.total, "sweep"), note=run.note
+        )
     except KeyboardInterrupt:
         run.note(f"interrupted: the finished points are kept in {store}/; run the same command again to resume")
         raise

@@ -120,3 +120,27 @@ def test_solve_says_how_long_a_long_solve_will_take(tmp_path, capsys, monkeypatc
     assert main(["solve", str(PROBLEMS / "liu2018.toml"), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
     err = capsys.readouterr().err
     assert "this solve will take up to about" in err and "multistart" in err
+
+
+def test_a_long_sweep_says_how_long_before_it_starts(tmp_path, capsys, monkeypatch):
+    """3,000 points (within the 20,000 cap) are estimated at minutes and say so first; a small sweep
+    is quiet. The estimate is not run here: the runner is stopped at once."""
+    import synth
+    from synth import api
+
+    problem = synth.load(PROBLEMS / "liu2018.toml")
+    big = api.plan_sweep(problem, vary=["torsion_bar_length_max=300mm:500mm:60", "min_stiffness=0.3N/deg:0.6N/deg:50"])
+    small = api.plan_sweep(problem, vary=["torsion_bar_length_max=350mm:450mm:3"])
+    assert big.total == 3000 and api.sweep_seconds(big) > 5 * 60 and api.sweep_seconds(small) < 30
+
+    class Stop(Exception):
+        pass
+
+    def stop(*args, **kwargs):
+        raise Stop
+
+    monkeypatch.setattr(api, "run", stop)  # the sweep's runner, as the API calls it
+    told = []
+    with pytest.raises(Stop):
+        api.run_sweep(big, note=told.append)
+    assert len(told) == 1 and "this sweep of 3000 solves will take about" in told[0]
