@@ -38,7 +38,7 @@ from synth.manufacture import export as _export
 from synth.model.design import Design
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solution import Solution
-from synth.optimise.solve import cost_note
+from synth.optimise.solve import RECHECK_S_PER_POINT, START_S, cost_note, dense_points
 from synth.optimise.solve import solve as _solve
 from synth.optimise.suggest import suggestions
 from synth.outputs import commit, write_export
@@ -435,10 +435,6 @@ def sweep_seconds(plan) -> float:
     """An estimate of a sweep's wall time on this project's machines, s: each chain's first point solved
     with the multistart, every other point one warm start, every point its dense re-check, spread over
     the local workers (one per chain at most; a Dask cluster is not counted)."""
-    import os
-
-    from synth.optimise.solve import RECHECK_S_PER_POINT, START_S, dense_points
-
     problem, spec = plan.problem, plan.spec
     s = problem.solver
     start = START_S[0] + START_S[1] * s.samples**1.5

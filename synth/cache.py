@@ -14,7 +14,7 @@ import stat
 import sys
 from pathlib import Path
 
-_NOTED = []  # the one note of this process on an unusable cache
+_NOTED: list[str] = []  # the one note of this process on an unusable cache
 
 
 def _note(text: str) -> None:
@@ -40,6 +40,9 @@ def cache_root() -> Path | None:
     try:
         if base:
             path = Path(base)
+            if not path.is_absolute():  # it would put the cache in the working directory
+                _note(f"SYNTH_CACHE_DIR must be an absolute path, found {base!r}")
+                return None
         else:
             xdg = os.environ.get("XDG_CACHE_HOME")
             if xdg:

@@ -97,7 +97,8 @@ def compile_library(name: str, functions, flags=FLAGS, options: dict | None = No
         for f in functions:
             gen.add(f)
         source = Path(gen.generate(str(work) + os.sep))
-        digest = hashlib.sha256(source.read_bytes() + "\0".join([cc, *flags, ca.__version__]).encode()).hexdigest()
+        version = ca.__version__  # type: ignore[attr-defined]  # casadi's stub omits __version__ (set at runtime)
+        digest = hashlib.sha256(source.read_bytes() + "\0".join([cc, *flags, version]).encode()).hexdigest()
         library = cache / f"{name}-{digest[:20]}.so"
         if library.exists() and not trusted(library):
             _discard(library)  # not ours alone, or not what was compiled: compiled again
@@ -206,9 +207,9 @@ def call_buffered(F: ca.Function, args) -> list:
         a = a.reshape(F.size1_in(i), -1) if a.size != F.nnz_in(i) else a.reshape(F.size1_in(i), F.size2_in(i))
         a = np.asfortranarray(np.broadcast_to(a, (F.size1_in(i), F.size2_in(i)))).reshape(-1, order="F")
         keep.append(a)
-        buf.set_arg(i, memoryview(a))
+        buf.set_arg(i, a.data)  # type: ignore[call-arg]  # the stub's size: the SWIG typemap takes it from the buffer
     outs = [np.empty((F.size1_out(i), F.size2_out(i)), order="F") for i in range(F.n_out())]
     for i, o in enumerate(outs):
-        buf.set_res(i, memoryview(o.reshape(-1, order="F")))
+        buf.set_res(i, o.reshape(-1, order="F").data)  # type: ignore[call-arg]  # as set_arg
     run()
     return outs

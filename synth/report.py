@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any, overload
 
 #: SI unit -> (display unit, factor to multiply the SI value by).
 DISPLAY = {
@@ -23,8 +24,12 @@ DISPLAY = {
 }
 
 
-def display(value, si_unit: str) -> tuple[float, str]:
-    """Convert an SI value to its display unit: returns (value, unit)."""
+@overload
+def display(value: None, si_unit: str) -> tuple[None, str]: ...
+@overload
+def display(value: Any, si_unit: str) -> tuple[Any, str]: ...
+def display(value, si_unit: str) -> tuple[Any, str]:
+    """Convert an SI value (float or array; None passes through) to its display unit: returns (value, unit)."""
     unit, factor = DISPLAY.get(si_unit, (si_unit, 1.0))
     return (None if value is None else value * factor), unit
 

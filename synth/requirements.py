@@ -117,7 +117,7 @@ class Requirement:
     equation: str = ""
     note: str = ""
     where: str = "point"
-    aggregate: object = "worst"
+    aggregate: str | Callable[..., str] = "worst"
     relaxable: bool = True
     key: str | None = None
     key_value: Callable | None = None
@@ -549,7 +549,8 @@ def _values_function_of(structure: tuple, where: str) -> tuple:
     p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
     c = ca.SX.sym("c", len(Context.FIELDS))
     design, ctx = design_from_vector(p), Context.symbolic(c)
-    outs, slices = [], {}
+    outs: list = []  # CasADi expressions
+    slices: dict[str, tuple[int, int]] = {}
     for name, value, halves in structure:
         values = _entries(halves, value(design, None if where == "point" else q, ctx))
         slices[name] = (len(outs), len(outs) + len(values))

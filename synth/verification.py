@@ -11,12 +11,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from synth.checks import Check, checks_table
 from synth.errors import ProblemError
 from synth.frequency.margins import BandwidthResult, disagreement, loops
 from synth.problem.types import Problem
 from synth.report import fmt, table
+
+if TYPE_CHECKING:
+    from synth.dynamics.simulate import Simulation
 
 #: The loops in the order they are reported; "identified" leads (the top level of the JSON describes it).
 LOOP_NAMES = ("identified", "model")
@@ -46,7 +50,8 @@ class LoopVerdict:
 def loop_checks(name: str, bw: BandwidthResult, ver) -> tuple:
     """The requirements of one loop as Checks (SI: Hz, dB, rad, s, 1/s)."""
     where = f"{name} loop"
-    worst = bw.slowest_pole.real if bw.poles else -math.inf
+    slowest = bw.slowest_pole
+    worst = slowest.real if slowest is not None else -math.inf
     unstable = [p for p in bw.poles if p.real >= 0]
     note = (
         ""
@@ -184,7 +189,7 @@ class Verdict:
 
     problem: Problem
     loops: dict
-    simulation: object
+    simulation: Simulation | None
     simulation_checks: tuple = ()
     disagreement: dict | None = field(default=None)
 

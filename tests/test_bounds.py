@@ -380,3 +380,16 @@ def test_the_grid_tuner_refuses_a_grid_it_cannot_simulate_its_budget_of_times(ca
     assert 100 * each > 600  # the premise: beyond the budget
     with pytest.raises(synth.ProblemError, match=r"simulate 100 times in about 10\.0 min"):
         synth.tune(wide, objective="grid")
+
+
+def test_identify_warns_when_the_fit_misses_unstable_data(tmp_path, capsys):
+    """H = 1 / ((s - 1)(s + 3)) has a right-half-plane pole; the fit is kept stable and misses the data:
+    identify says so in the JSON and on stderr (hostile round 3, after the fixes)."""
+    f = np.logspace(-1, np.log10(15), 30)
+    s = 2j * math.pi * f
+    path = response_csv(tmp_path / "rhp_pole.csv", f, 1 / ((s - 1) * (s + 3)))
+    assert main(["identify", str(path), "--zeros", "0", "--poles", "2", "--json", "--out", str(tmp_path / "i")]) == 0
+    captured = capsys.readouterr()
+    obj = json.loads(captured.out)
+    assert obj["fit_error"] > 0.1
+    assert any("the fit misses the data" in w for w in obj["warnings"]) and "the fit misses the data" in captured.err

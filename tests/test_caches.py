@@ -466,3 +466,14 @@ def test_a_tampered_unit_memo_is_ignored_not_trusted_or_fatal(tmp_path, memo):
     assert proc.returncode == 0, proc.stderr
     e = json.loads(proc.stdout)["design"]["e"]
     assert e == pytest.approx(0.1, rel=1e-12)  # 100 mm, not 101 mm
+
+
+def test_a_relative_cache_dir_is_not_used(tmp_path, monkeypatch, capsys):
+    """SYNTH_CACHE_DIR=rel would make the cache in the working directory, which synth never writes."""
+    from synth import cache
+
+    monkeypatch.setattr(cache, "_NOTED", [])
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("SYNTH_CACHE_DIR", "rel/cache")
+    assert cache.cache_root() is None and not (tmp_path / "rel").exists()
+    assert "must be an absolute path" in capsys.readouterr().err

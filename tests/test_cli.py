@@ -448,8 +448,12 @@ def test_ci_runs_the_readme_quick_start_as_written():
     for command in block:
         assert command in ci, command
     # and the house checks, before the tests: lint and format, types, layers
-    house = [".venv/bin/ruff check synth tests benchmarks", ".venv/bin/ruff format --check synth tests benchmarks",
-             ".venv/bin/mypy", ".venv/bin/lint-imports --no-cache"]
+    house = [
+        ".venv/bin/ruff check synth tests benchmarks",
+        ".venv/bin/ruff format --check synth tests benchmarks",
+        ".venv/bin/mypy",
+        ".venv/bin/lint-imports --no-cache",
+    ]
     assert all(line in ci for line in house)
     assert max(ci.index(line) for line in house) < ci.index(block[1])
 

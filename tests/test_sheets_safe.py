@@ -242,3 +242,26 @@ def test_the_sheet_says_where_the_spring_tolerances_come_from(hostile, shipped, 
         "rate_tolerance_source": "problem file [tolerances] k",
         "free_length_tolerance_source": "EN 15800 default (grade 3)",
     }
+
+
+@pytest.mark.parametrize("value", ["100", "150", "1e5"])
+def test_a_catalogue_rate_tolerance_beyond_50_percent_is_refused(tmp_path, value):
+    """A band of 100 % or more would put negative spring rates into the Monte Carlo (hostile round 3, after)."""
+    bad = tmp_path / "cat.csv"
+    bad.write_text(CATALOGUE.read_text().replace("EN10270-1-SH,10,", f"EN10270-1-SH,{value},"))
+    with pytest.raises(ProblemError, match=r"rate_tolerance_percent: expected a rate tolerance of at most 50 %"):
+        read_catalogue(bad)
+
+
+def test_a_csv_cell_beyond_the_csv_modules_limit_is_bad_input(tmp_path):
+    """A cell of 200,000 characters is one line of bad input, not an internal error."""
+    from synth.io import read_numeric_csv
+
+    path = tmp_path / "big.csv"
+    path.write_text("frequency,gain,phase\n1," + "1" * 200_000 + ",0\n2,1,0\n")
+    with pytest.raises(ProblemError, match=r"big\.csv: line \d+: expected CSV cells of numbers"):
+        read_numeric_csv(path)
+    rows = tmp_path / "rows.csv"
+    rows.write_text("frequency,gain,phase\n" + "1,1,0\n" * 50)
+    with pytest.raises(ProblemError, match=r"at most 10 rows of data, found more than 10 rows"):
+        read_numeric_csv(rows, max_rows=10)

@@ -67,7 +67,7 @@ class Row:
             return self.simulated < self.paper_value
         if self.relation == ">":
             return self.simulated > self.paper_value
-        return 1 / FACTOR <= self.ratio <= FACTOR
+        return 1 / FACTOR <= self.simulated / self.paper_value <= FACTOR  # the ratio
 
     def to_json(self) -> dict:
         return {
@@ -134,6 +134,8 @@ def static_test(problem: Problem, design, speed: float = math.radians(1.0), wind
     so the input is driven as a speed source (the ideal drive, unit gain) and the sling force shows the
     LSM's curve with its internal damping and friction: F = [T_LSM(q) + mu2 q' + f_rel] / R.
     """
+    if problem.dynamics is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
     dyn = replace(
         problem.dynamics,
         sensor_noise=0.0,

@@ -353,7 +353,7 @@ class Plant:
         """CHUNK steps as one function (mapaccum), compiled to C when a compiler is at hand."""
         loop = self.step.mapaccum("acfs_chunk", self.CHUNK, [0], [0])
         X, U, P = ca.MX.sym("x", self.n_state), ca.MX.sym("u", N_INPUTS, self.CHUNK), ca.MX.sym("p", len(PARAMS))
-        outs = loop(X, U, ca.repmat(P, 1, self.CHUNK))
+        outs = loop.call([X, U, ca.repmat(P, 1, self.CHUNK)])  # both outputs, as a list
         vm = ca.Function("acfs_chunk_vm", [X, U, P], outs)
         if not jit:
             return vm
@@ -382,10 +382,12 @@ class Plant:
         p_buf = np.array(params, float)
         xs_buf, ys_buf = np.empty(self.n_state * c), np.empty(len(OUTPUTS) * c)
         buf, run = self.chunk.buffer()
+        # The ignores below: casadi's stub asks for the byte size that its SWIG wrapper takes from the
+        # memoryview itself, and numpy's stub gives ndarray the buffer protocol only for Python >= 3.12
         for i, b in enumerate((x_buf, u_buf, p_buf)):
-            buf.set_arg(i, memoryview(b))
-        buf.set_res(0, memoryview(xs_buf))
-        buf.set_res(1, memoryview(ys_buf))
+            buf.set_arg(i, memoryview(b))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
+        for i, b in enumerate((xs_buf, ys_buf)):
+            buf.set_res(i, memoryview(b))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
         u_view = u_buf.reshape((N_INPUTS, c), order="F")
         xs_view = xs_buf.reshape((self.n_state, c), order="F")
         ys_view = ys_buf.reshape((len(OUTPUTS), c), order="F")

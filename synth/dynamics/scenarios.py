@@ -56,10 +56,12 @@ def end_motion(sc: Scenario, t: np.ndarray, amplitude=None, frequency=None):
         return z, z, z
     if sc.kind in ("sine_velocity", "excitation_grid"):
         a = sc.amplitude if amplitude is None else amplitude
+        assert a is not None  # sine_velocity's default; an excitation_grid's cells pass theirs
         w = 2 * math.pi * (sc.frequency if frequency is None else frequency)
         return a / w * (1 - np.cos(w * t)), a * np.sin(w * t), a * w * np.cos(w * t)
     if sc.kind == "step":
         t0, tr, a = min(0.5, 0.25 * sc.duration), sc.rise_time, sc.amplitude
+        assert a is not None  # the step's default (synth.problem.schema.SCENARIO_AMPLITUDE)
         s = np.clip((t - t0) / tr, 0, 1)
         inside = (t >= t0) & (t <= t0 + tr)
         x = a * (1 - np.cos(math.pi * s)) / 2

@@ -14,7 +14,7 @@ from synth.errors import ARGUMENT, ProblemError
 from synth.model import lsm
 from synth.model.design import Design
 from synth.problem.schema import MAX_QUIET_SECONDS
-from synth.problem.types import Problem, Scenario
+from synth.problem.types import Dynamics, Problem, Scenario
 from synth.report import fmt, table
 
 #: The scenarios run when a file has none: the paper's fixed-end, self-recovery and 1 Hz tests.
@@ -194,6 +194,8 @@ class Simulation:
 def analytic_recovery(design: Design, problem: Problem, mass: float = 0.0) -> tuple[float, float]:
     """omega_n = sqrt(K_t / J2), xi = (mu2 + mu3) / (2 sqrt(K_t J2)), K_t = R K_ACFS(0) (Eq. 56)."""
     dyn = problem.dynamics
+    if dyn is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section for J2, mu2 and mu3", "nothing")
     k_t = float(lsm.torsional_stiffness_at_zero(design))
     j = dyn.J2 + mass * design.R**2
     if k_t <= 0:
@@ -227,15 +229,22 @@ class Simulator:
         self.controller = controller or problem.controller
         self._memo: dict = {}  # parameter vectors and initial states: the same for every cell of a grid
 
-    def plant(self, mode: str, coulomb: bool) -> Plant:
+    @property
+    def dynamics(self) -> Dynamics:
+        """The problem's [dynamics] (``__init__`` refuses a problem without one)."""
         dyn = self.problem.dynamics
+        assert dyn is not None
+        return dyn
+
+    def plant(self, mode: str, coulomb: bool) -> Plant:
+        dyn = self.dynamics
         return plant_for(self.design, Structure.of(dyn, mode, coulomb), jit=dyn.jit)
 
     def parameters(self, q_st: float, **kw) -> np.ndarray:
         """The compiled step's parameter vector for this problem's dynamics and controller."""
         key = ("p", q_st, tuple(sorted(kw.items())))
         if key not in self._memo:
-            self._memo[key] = parameters(self.problem.dynamics, self.controller, q_st, **kw)
+            self._memo[key] = parameters(self.dynamics, self.controller, q_st, **kw)
         return self._memo[key].copy()
 
     def _initial_state(self, plant: Plant, params: np.ndarray, q0: float, **kw) -> np.ndarray:
@@ -257,7 +266,7 @@ class Simulator:
         return self.problem.requirements.rated_force
 
     def _run(self, sc: Scenario, amplitude=None, frequency=None, duration=None, settle=None) -> ScenarioResult:
-        dyn, d = self.problem.dynamics, self.design
+        dyn, d = self.dynamics, self.design
         T = dyn.servo_period
         duration = sc.duration if duration is None else duration
         settle = sc.settle if settle is None else settle
@@ -295,7 +304,7 @@ class Simulator:
         return ScenarioResult(sc, t, out, self._metrics(sc, t, out, f_ref, settle, mass))
 
     def _metrics(self, sc, t, out, f_ref, settle, mass) -> dict:
-        dyn, req = self.problem.dynamics, self.problem.requirements
+        dyn, req = self.dynamics, self.problem.requirements
         force = out["lsm_force"] if sc.kind == "impulse" else out["force"]
         err = force - f_ref
         after = t >= settle
@@ -399,11 +408,13 @@ class Simulator:
         }
 
     def _grid(self, sc: Scenario) -> ScenarioResult:
-        cells, last = [], None
+        cells: list[dict] = []
+        last: ScenarioResult | None = None
         for f in sc.frequencies:
             for a in sc.amplitudes:
                 c, last = self.cell(sc, f, a, result=True)
                 cells.append(c)
+        assert last is not None  # the validation refuses an excitation_grid without frequencies or amplitudes
         m = dict(last.metrics)
         m["max_force_error"] = max(c["force_error_max"] for c in cells)
         m["rms_force_error"] = None

@@ -197,6 +197,7 @@ class Plan:
         if not self.spec.front:
             return group.problem
         p = group.problem
+        assert group.caps is not None  # a front's points are asked for once its caps are known
         return p.replace(objective=dataclasses.replace(p.objective, spring_energy_max=float(group.caps[j])))
 
     def chains(self, groups=None) -> list:
@@ -221,7 +222,7 @@ class Plan:
                     out.append(self._chain([ids[j] for j in order], [probs[j] for j in order], start))
             return out
         # a grid: runs along the last axis with one structure, cut at the chain length
-        run = []
+        run: list[tuple[str, Problem]] = []
         last = len(self.axes[-1].values) if self.axes else 1
         for g in groups:
             pid = self.point_ids(g)[0]

@@ -63,8 +63,8 @@ class PoolRunner:
         self.workers = workers
         self._cf = cf
         self._pool = cf.ProcessPoolExecutor(workers, mp_context=mp.get_context(method), initializer=_worker_init)
-        self._pending = set()
-        self._ready = collections.deque()
+        self._pending: set[cf.Future[dict]] = set()
+        self._ready: collections.deque[cf.Future[dict]] = collections.deque()
 
     def submit(self, task: Task) -> None:
         self._pending.add(self._pool.submit(run_task, task))

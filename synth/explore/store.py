@@ -32,6 +32,7 @@ import re
 import secrets
 import stat
 from pathlib import Path
+from typing import IO
 
 from synth import __version__
 from synth.errors import ProblemError
@@ -280,15 +281,15 @@ class Journal:
         self.root = Path(root) if root is not None else None
         self.path = self.folder / f"{key}.jsonl"
         self.key_path = self.folder / f"{key}.key"
-        self._fh = None
-        self._secret = None
+        self._fh: IO[bytes] | None = None
+        self._secret: bytes | None = None
 
     def load(self) -> dict:
         """The finished records by id. Without a usable key (missing, not this user's, readable or
         writable by others) every point is computed again; so is a line cut short by a kill, a line whose
         seal does not match (edited, corrupt, or sealed without this journal's key) or whose values are
         not of the shape and ranges synth writes."""
-        out = {}
+        out: dict[str, dict] = {}
         with self._open(os.O_RDONLY) as fh:
             if fh is None:
                 return out
@@ -323,7 +324,7 @@ class Journal:
             err = e.strerror or str(e)
         raise ProblemError(self.key_path, None, "a sweep journal key of this user (mode 0600)", err)
 
-    def _open(self, flags):
+    def _open(self, flags: int) -> contextlib.nullcontext[None] | IO[bytes]:
         """The journal opened without following a link and only if it is a regular file (None when absent)."""
 
         try:
@@ -346,13 +347,16 @@ class Journal:
                 prepare_output_dir(self.root, force=True)
             prepare_output_dir(self.folder, force=True)
             self._secret = self._usable_key()
-            self._fh = self._open(os.O_WRONLY | os.O_APPEND | os.O_CREAT)
+            opened = self._open(os.O_WRONLY | os.O_APPEND | os.O_CREAT)
+            assert not isinstance(opened, contextlib.nullcontext)  # O_CREAT: the journal is never absent
+            self._fh = opened
             # a line cut short by a kill: end it, so the next record starts on a line of its own
             if self._fh.tell() > 0 or os.fstat(self._fh.fileno()).st_size > 0:
                 with open(self.path, "rb") as fh:
                     fh.seek(-1, os.SEEK_END)
                     if fh.read(1) != b"\n":
                         self._fh.write(b"\n")
+        assert self._secret is not None  # set with the journal's file
         self._fh.write(_sealed(record, self._secret) + b"\n")
         self._fh.flush()
         os.fsync(self._fh.fileno())

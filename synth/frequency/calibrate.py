@@ -201,7 +201,9 @@ class Calibration:
 
     @property
     def dynamics(self) -> Dynamics:
-        return self.problem.dynamics
+        dyn = self.problem.dynamics
+        assert dyn is not None  # calibrate() puts the fitted [dynamics] in
+        return dyn
 
     def __repr__(self) -> str:
         low, high = self.band_hz
@@ -237,6 +239,7 @@ class Calibration:
             if f.name == "source" or f.name in INERTIA_PARTS:
                 continue
             if f.name == "motor_gain" and self.dc_gain is not None:
+                assert self.static is not None  # dc_gain comes from the static measurement
                 out[f.name] = (
                     f"set by the static error {self.static.force_error:g} N at the fixed end "
                     f"(G1(0) = {self.dc_gain:.4g} N per rad/s)"
@@ -438,6 +441,8 @@ def fit_response(
         nfev += sol.nfev
         if best is None or sol.cost < best.cost:
             best = sol
+    if best is None:  # no start had a positive value of every fitted parameter (e.g. mu2 = 0, no rational fit)
+        raise ValueError(f"no start point for the {drive} drive with positive {', '.join(names)}")
     return dyn_of(best.x), float(best.cost), nfev
 
 
@@ -685,7 +690,7 @@ class _Cells:
             self.errors(self.top)
         dyn = self.problem.dynamics
         assert dyn is not None  # fit_errors has estimated its cost from it
-        p = dataclasses.replace(self.problem, dynamics=dataclasses.replace(dyn, **{self.parameter: x}))
+        p = dataclasses.replace(self.problem, dynamics=_with_value(dyn, self.parameter, x))
         sim = Simulator(p, self.design)
         todo = [i for i in range(len(self.keys)) if not (i in self.free and x >= self.free[i][0])]
         runs = dict(zip(todo, self._run(sim, todo), strict=True))
@@ -727,6 +732,15 @@ class _Cells:
         return [errors[i] for i in self.where]
 
 
+def _with_value(dyn: Dynamics, parameter: str, value: float) -> Dynamics:
+    """``dyn`` with the value that stage 2 fits (``parameter``: torque_limit or coulomb_output) set."""
+    if parameter == "torque_limit":
+        return dataclasses.replace(dyn, torque_limit=value)
+    if parameter == "coulomb_output":
+        return dataclasses.replace(dyn, coulomb_output=value)
+    raise ValueError(f"parameter must be one of ['coulomb_output', 'torque_limit'], not {parameter!r}")
+
+
 def _errors_cost(measurements, simulated) -> float:
     c = 0.0
     for m, v in zip(measurements, simulated):
@@ -756,6 +770,8 @@ def fit_errors(
     if not measurements:
         raise ProblemError(problem.path, "errors", "at least one measured sinusoidal error", "none")
     dyn0 = problem.dynamics
+    if dyn0 is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section whose value to fit", "nothing")
     hold = problem.requirements.rated_force * design.R
     spans = {
         "coulomb_output": (0.0, design.R * max(m.force_error for m in measurements)),
@@ -780,7 +796,7 @@ def fit_errors(
         options={"xatol": 1e-3 * (hi - lo), "maxiter": BRENT_MAXITER},
     )
     value, c = (float(res.x), float(res.fun)) if res.fun <= costs[i] else (float(grid[i]), float(costs[i]))
-    fitted = dataclasses.replace(problem, dynamics=dataclasses.replace(dyn0, **{parameter: value}))
+    fitted = dataclasses.replace(problem, dynamics=_with_value(dyn0, parameter, value))
     before = cells.simulated(getattr(dyn0, parameter))
     after = cells.simulated(value)
     return fitted, ErrorFit(
@@ -839,6 +855,7 @@ def calibrate(
         dc_gain = static_dc_gain(problem, static[0].force_error)
         fits = {"servo": fit_response(design, start, f, h, "servo", dc_gain)}
         unconstrained = fit_response(design, start, f, h, "servo")[0]
+        assert unconstrained.speed_loop_gain is not None  # the servo fit fits it
         g0 = unconstrained.motor_gain * unconstrained.speed_loop_gain / design.R
         if static[0].relation == "<=" and g0 >= dc_gain:  # the bound holds already
             fits["servo"], dc_gain = fit_response(design, start, f, h, "servo"), None
@@ -847,13 +864,15 @@ def calibrate(
     drive = "ideal" if "ideal" in fits and fits["ideal"][1] <= 1.1 * fits["servo"][1] + 1e-12 else "servo"
     dyn = fits[drive][0]
     if drive == "servo":  # RK4 needs the speed loop's pole well inside its stability region
+        assert dyn.speed_loop_gain is not None  # the servo fit fits it
         need = math.ceil(dyn.speed_loop_gain * dyn.servo_period / dyn.J1)
         dyn = dataclasses.replace(dyn, substeps=max(dyn.substeps, need))
     calibrated = dataclasses.replace(problem, dynamics=dyn)
     errors_fit = None
     if dynamic:
         calibrated, errors_fit = fit_errors(calibrated, design, dynamic, where=where)
-    dyn = calibrated.dynamics
+        assert calibrated.dynamics is not None  # fit_errors puts its fitted value in
+        dyn = calibrated.dynamics
     g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
     cal = Calibration(
         problem=calibrated,

@@ -29,6 +29,10 @@ from synth.errors import ARGUMENT, ProblemError
 from synth.io import read_numeric_csv
 
 
+#: A relative RMS fit error above which identify warns that the fit does not describe the data.
+POOR_FIT = 0.10
+
+
 @dataclass(frozen=True, repr=False)
 class Identification:
     """A fitted transfer function, descending powers of s, denominator monic.
@@ -64,8 +68,15 @@ class Identification:
 
     @property
     def warnings(self) -> tuple:
-        """What a user should know about the fit (right-half-plane zeros or poles), one line each."""
+        """What a user should know about the fit (right-half-plane zeros or poles, a fit that misses the
+        data by more than :data:`POOR_FIT`), one line each."""
         out = []
+        if self.fit_error > POOR_FIT:
+            out.append(
+                f"the fit misses the data by {self.fit_error:.1%} (relative RMS): the data may come from an "
+                "unstable plant (the fit is kept stable, so a right-half-plane pole cannot show), have the phase "
+                "sign flipped, or need other orders"
+            )
         for count, what, means in ((self.rhp_zeros, "zero", "non-minimum phase"), (self.rhp_poles, "pole", "unstable")):
             if count:
                 out.append(
@@ -101,7 +112,10 @@ class Identification:
 
     def plant_section(self, source: str = "") -> dict:
         """The fit as problem-file tables ``{"plant": {...}}`` (written with tomli-w)."""
-        table = {"numerator": [float(x) for x in self.numerator], "denominator": [float(x) for x in self.denominator]}
+        table: dict[str, list[float] | str] = {
+            "numerator": [float(x) for x in self.numerator],
+            "denominator": [float(x) for x in self.denominator],
+        }
         if source:
             table["source"] = source
         return {"plant": table}

@@ -41,8 +41,8 @@ class BandwidthResult:
     stable: bool
     plant: str
     poles: tuple = ()
-    loop: object = field(default=None, repr=False, compare=False)
-    plant_tf: object = field(default=None, repr=False, compare=False)
+    loop: ct.TransferFunction | None = field(default=None, repr=False, compare=False)
+    plant_tf: ct.TransferFunction | None = field(default=None, repr=False, compare=False)
 
     @property
     def slowest_pole(self) -> complex | None:
@@ -140,6 +140,7 @@ def disagreement(identified: BandwidthResult, model: BandwidthResult) -> dict | 
     high = max(3 * fc, identified.phase_crossover_hz or 0.0)
     f = np.logspace(math.log10(fc / 3), math.log10(high), 200)
     s = 2j * math.pi * f
+    assert model.plant_tf is not None and identified.plant_tf is not None  # loops() keeps each loop's plant
     ratio = np.array([complex(model.plant_tf(x)) / complex(identified.plant_tf(x)) for x in s])
     return {
         "band_hz": [float(fc / 3), float(high)],

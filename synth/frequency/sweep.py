@@ -18,6 +18,7 @@ import numpy as np
 from synth.dynamics.analysis import first_harmonic
 from synth.dynamics.plant import N_INPUTS
 from synth.dynamics.simulate import Simulator
+from synth.errors import ProblemError
 from synth.frequency.transfer import drive_torque_tf, input_speed_tf
 from synth.model import lsm
 from synth.model.design import Design
@@ -42,6 +43,8 @@ def virtual_sweep(
     -------
     dict of arrays: frequency_hz, gain (N per rad/s), phase_deg, real, imag
     """
+    if problem.dynamics is None:
+        raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
     dyn = replace(problem.dynamics, sensor_noise=0.0, sensor_resolution=0.0)
     sim = Simulator(replace(problem, dynamics=dyn), design)
     plant = sim.plant("prescribed", coulomb)

@@ -48,8 +48,9 @@ def drive_tf(dyn: Dynamics) -> ct.TransferFunction:
     return ct.tf([dyn.motor_gain], [tm * tm, 2 * dyn.motor_damping * tm, 1.0])
 
 
-def _d1(design: Design, dyn: Dynamics) -> ct.TransferFunction:
-    return ct.tf([dyn.J1, dyn.speed_loop_gain + dyn.mu1 + dyn.mu2, torsional_stiffness(design)], [1.0])
+def _d1(design: Design, dyn: Dynamics, k_v: float) -> ct.TransferFunction:
+    """D1(s) = J1 s^2 + (k_v + mu1 + mu2) s + K_t of the servo drive (k_v: its speed_loop_gain)."""
+    return ct.tf([dyn.J1, k_v + dyn.mu1 + dyn.mu2, torsional_stiffness(design)], [1.0])
 
 
 def input_speed_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
@@ -57,7 +58,7 @@ def input_speed_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
     if dyn.speed_loop_gain is None:
         return drive_tf(dyn)
     s = ct.tf("s")
-    return dyn.speed_loop_gain * drive_tf(dyn) * s / _d1(design, dyn)
+    return dyn.speed_loop_gain * drive_tf(dyn) * s / _d1(design, dyn, dyn.speed_loop_gain)
 
 
 def g1_coefficients(dyn: Dynamics, k_t: float, R: float) -> tuple[np.ndarray, np.ndarray]:
@@ -82,7 +83,7 @@ def drive_torque_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
     load = dyn.J1 * s * s + (dyn.mu1 + dyn.mu2) * s + torsional_stiffness(design)
     if dyn.speed_loop_gain is None:
         return drive_tf(dyn) * load / s
-    return dyn.speed_loop_gain * drive_tf(dyn) * load / _d1(design, dyn)
+    return dyn.speed_loop_gain * drive_tf(dyn) * load / _d1(design, dyn, dyn.speed_loop_gain)
 
 
 def g2(design: Design, dyn: Dynamics) -> ct.TransferFunction:
@@ -96,5 +97,9 @@ def disturbance_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
         return g2(design, dyn)
     s = ct.tf("s")
     k_t = torsional_stiffness(design)
-    yielding = (dyn.mu2 * s + k_t) * (dyn.J1 * s * s + (dyn.speed_loop_gain + dyn.mu1) * s) / _d1(design, dyn)
+    yielding = (
+        (dyn.mu2 * s + k_t)
+        * (dyn.J1 * s * s + (dyn.speed_loop_gain + dyn.mu1) * s)
+        / _d1(design, dyn, dyn.speed_loop_gain)
+    )
     return -(yielding + dyn.J2 * s * s + dyn.mu3 * s) / design.R

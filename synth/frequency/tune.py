@@ -193,7 +193,9 @@ def _bounds(problem: Problem):
 
 
 def _spec(base: ControllerSpec, x) -> ControllerSpec:
-    return replace(base, **{k: float(math.exp(v)) for k, v in zip(_FIELDS, x, strict=False)})
+    """The controller at the search coordinates ``x`` (the log of each of :data:`_FIELDS`, in order)."""
+    P, D, N, tz, tp = (float(math.exp(v)) for v in x)
+    return replace(base, P=P, D=D, N=N, correction_zero_time=tz, correction_pole_time=tp)
 
 
 def _violation(c: ControllerSpec, plants, gm_min, pm_min, hf_max, settle, bw_min=None) -> tuple[float, list]:
@@ -384,7 +386,8 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
     starts.append(np.clip(_log_params(crossover), lo, hi))
     starts = [min(starts, key=cost)]  # search from the better of the two
     rng = np.random.default_rng(seed)
-    best_x, best_f = None, math.inf
+    best_x: np.ndarray | None = None
+    best_f = math.inf
     for x0 in starts:
         # a seeded initial simplex around the start: 10 % steps in each log-parameter, in random directions
         simplex = np.vstack(
@@ -403,13 +406,14 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
     if best_f >= baseline_cost:  # never return worse than the file's controller
         best_x, best_f = x_file, baseline_cost
     feasible = best_f < 1e4  # a penalty otherwise: no candidate met the loops' and the scenarios' requirements
-    baseline_error = errors.get(tuple(np.round(np.clip(x_file, lo, hi), 12)), baseline_cost)
-    best_f = errors.get(tuple(np.round(np.clip(best_x, lo, hi), 12)), best_f)
     if not feasible:
         raise InfeasibleError(
             f"{problem.path}: no controller found meets the margins on every loop and the "
             "scenario limits (peak_q_max, steady_state_error_max) within the search budget"
         )
+    assert best_x is not None  # a finite best_f came with its x (a start's or the file's)
+    baseline_error = errors.get(tuple(np.round(np.clip(x_file, lo, hi), 12)), baseline_cost)
+    best_f = errors.get(tuple(np.round(np.clip(best_x, lo, hi), 12)), best_f)
     best = base if best_x is x_file else _spec(base, best_x)
     g, kind = plant_tf(problem, design)
     result = analyse(controller_tf(best) * g, kind, g)

@@ -71,9 +71,9 @@ def csv_text(rows, fieldnames=None) -> str:
     """CSV text of a list of dicts (header from the first row) or of a header and rows."""
     buf = io.StringIO()
     if fieldnames is None:
-        w = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else [])
-        w.writeheader()
-        w.writerows(rows)
+        dw = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else [])
+        dw.writeheader()
+        dw.writerows(rows)
     else:
         w = csv.writer(buf)
         w.writerow(fieldnames)

@@ -233,7 +233,7 @@ class Output:
         top = self.root or self.target
         self.base = top.parent
         self.stem = top.name if self.target == top else f"{top.name}.{self.target.name}"
-        self._stage = None
+        self._stage: Path | None = None
         self.written: list = []
 
     def __repr__(self):

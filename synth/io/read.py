@@ -61,9 +61,15 @@ def read_numeric_csv(path, min_columns: int = 2, min_rows: int = 2, max_rows: in
 
     p = Path(path)
     text = read_text_file(p, "CSV file", MAX_DATA_BYTES)
-    rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
-    if max_rows is not None and len(rows) > max_rows + 1:
-        raise ProblemError(p, None, f"at most {max_rows} rows of data", f"{len(rows) - 1} rows")
+    rows = []
+    try:  # rows read one by one, so a file far beyond max_rows is refused before it is all in memory
+        for r in csv.reader(io.StringIO(text)):
+            if r and not r[0].lstrip().startswith("#"):
+                rows.append(r)
+                if max_rows is not None and len(rows) > max_rows + 1:
+                    raise ProblemError(p, None, f"at most {max_rows} rows of data", f"more than {max_rows} rows")
+    except csv.Error as err:  # a field beyond the csv module's limit (131,072 characters), a bad quote
+        raise ProblemError(p, f"line {len(rows) + 1}", "CSV cells of numbers", str(err)[:80]) from None
     header = None
     if rows and not _is_number(rows[0][0]):
         header = [c.strip().lower() for c in rows[0]]

@@ -12,17 +12,22 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import synth
 from synth.errors import ARGUMENT, ProblemError
-from synth.evaluation import evaluate
+from synth.evaluation import Evaluation, evaluate
 from synth.manufacture import tolerances
+from synth.manufacture.buildable import Buildable
 from synth.manufacture.buildable import build as make_buildable
 from synth.manufacture.sheet import make_sheet, stock_checks
 from synth.manufacture.springs import service
 from synth.materials import SPRING_WIRES
 from synth.problem import load_problem
 from synth.report import fmt
+
+if TYPE_CHECKING:  # for the annotation only: verify is imported where it runs (python-control, start-up time)
+    from synth.verification import Verdict
 
 #: The formats of the parameter sheet, each written as ``sheet.<format>``.
 FORMATS = ("md", "csv", "json", "xlsx", "pdf")
@@ -83,11 +88,11 @@ class ExportResult:
     """
 
     sheet: dict
-    build: object
-    evaluation: object
+    build: Buildable
+    evaluation: Evaluation
     checks: tuple
-    tolerance: object
-    verdict: object = None
+    tolerance: tolerances.ToleranceResult
+    verdict: Verdict | None = None
     files: dict = field(default_factory=dict)
     folder: Path | None = None
 
@@ -162,6 +167,7 @@ def export(
     problem = problem_of(source)
     optimum = problem.design
     b = make_buildable(problem, optimum, material=material, catalogue=catalogue)
+    assert b.registry is not None  # build always gives the spring's export registry
     ev = evaluate(b.problem, b.design, registry=b.registry)  # the registry with the spring's least working length
     ev_opt = evaluate(problem, optimum)
     stroke = problem.requirements.stroke

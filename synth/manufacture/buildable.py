@@ -303,6 +303,7 @@ def build(
             for c in candidates
         )
         raise InfeasibleError(f"{problem.path}: no spring of {source} passes its checks in a re-optimised LSM ({why})")
+    assert best.problem is not None and best.design is not None  # passed: solved optimal, so both are set
     notes.append(
         f"spring {source}: {len(pool)} candidates, {len(viable)} pass the pre-check, {len(chosen)} re-optimised"
     )

@@ -194,6 +194,12 @@ CATALOGUE_COLUMNS = {
 }
 
 
+#: Largest catalogue tolerances accepted: the rate within 50 % (the cap of ``[tolerances] k``; beyond it
+#: the Monte Carlo would draw negative rates), the free length within 20 mm.
+MAX_RATE_TOLERANCE_PERCENT = 50.0
+MAX_FREE_LENGTH_TOLERANCE_MM = 20.0
+
+
 def read_catalogue(path) -> tuple[CatalogueSpring, ...]:
     """Read a spring catalogue CSV (columns :data:`CATALOGUE_COLUMNS`; lines starting with # are notes).
 
@@ -214,15 +220,17 @@ def read_catalogue(path) -> tuple[CatalogueSpring, ...]:
         raise ProblemError(p, "header", f"the columns {', '.join(CATALOGUE_COLUMNS)}", f"no {', '.join(missing)}")
     out = []
     for i, row in enumerate(rows, start=1):
-        vals = {}
+        texts: dict[str, str] = {}  # the columns without a factor (part, supplier, material)
+        nums: dict[str, float] = {}
+        tols: dict[str, float | None] = {}  # the two tolerance columns, None where empty
         for col, factor in CATALOGUE_COLUMNS.items():
             text = (row.get(col) or "").strip()
             if factor is None:
-                vals[col] = text
+                texts[col] = text
                 continue
             tolerance = col in ("rate_tolerance_percent", "free_length_tolerance_mm")
             if tolerance and not text:
-                vals[col] = None  # the EN 15800 default
+                tols[col] = None  # the EN 15800 default
                 continue
             try:
                 x = float(text)
@@ -232,9 +240,7 @@ def read_catalogue(path) -> tuple[CatalogueSpring, ...]:
                 raise ProblemError(
                     p,
                     f"row {i}, {col}",
-                    "a tolerance > 0 (EN 15800 classes give 5-10 %; an empty cell takes the EN 15800 default)"
-                    if tolerance
-                    else "a positive number",
+                    "a tolerance > 0 (an empty cell takes the EN 15800 default)" if tolerance else "a positive number",
                     repr(text)[:40],
                 )
             if not (math.isfinite(x) and abs(x) <= 1e6):
@@ -244,25 +250,43 @@ def read_catalogue(path) -> tuple[CatalogueSpring, ...]:
                     "a number of plausible size (at most 1e6 in its column's unit)",
                     repr(text)[:40],
                 )
-            vals[col] = x * factor
-        if vals["material"] not in SPRING_WIRES:
-            raise ProblemError(p, f"row {i}, material", f"one of {sorted(SPRING_WIRES)}", repr(vals["material"]))
-        if vals["outer_diameter_mm"] <= vals["wire_diameter_mm"] or vals["total_coils"] <= 2:
+            if col == "rate_tolerance_percent" and x > MAX_RATE_TOLERANCE_PERCENT:
+                raise ProblemError(
+                    p,
+                    f"row {i}, {col}",
+                    f"a rate tolerance of at most {MAX_RATE_TOLERANCE_PERCENT:g} % (as [tolerances] k; EN 15800 "
+                    "classes give 5-10 %)",
+                    repr(text)[:40],
+                )
+            if col == "free_length_tolerance_mm" and x > MAX_FREE_LENGTH_TOLERANCE_MM:
+                raise ProblemError(
+                    p,
+                    f"row {i}, {col}",
+                    f"a free-length tolerance of at most {MAX_FREE_LENGTH_TOLERANCE_MM:g} mm",
+                    repr(text)[:40],
+                )
+            if tolerance:
+                tols[col] = x * factor
+            else:
+                nums[col] = x * factor
+        if texts["material"] not in SPRING_WIRES:
+            raise ProblemError(p, f"row {i}, material", f"one of {sorted(SPRING_WIRES)}", repr(texts["material"]))
+        if nums["outer_diameter_mm"] <= nums["wire_diameter_mm"] or nums["total_coils"] <= 2:
             raise ProblemError(p, f"row {i}", "outer diameter > wire diameter and more than 2 total coils", f"{row}")
         out.append(
             CatalogueSpring(
-                vals["part"],
-                vals["supplier"],
-                vals["wire_diameter_mm"],
-                vals["outer_diameter_mm"],
-                vals["free_length_mm"],
-                vals["solid_length_mm"],
-                vals["rate_N_per_mm"],
-                vals["max_load_N"],
-                vals["total_coils"],
-                vals["material"],
-                vals["rate_tolerance_percent"],
-                vals["free_length_tolerance_mm"],
+                texts["part"],
+                texts["supplier"],
+                nums["wire_diameter_mm"],
+                nums["outer_diameter_mm"],
+                nums["free_length_mm"],
+                nums["solid_length_mm"],
+                nums["rate_N_per_mm"],
+                nums["max_load_N"],
+                nums["total_coils"],
+                texts["material"],
+                tols["rate_tolerance_percent"],
+                tols["free_length_tolerance_mm"],
             )
         )
     return tuple(out)

@@ -406,7 +406,7 @@ class ToleranceResult:
     passes: dict = field(repr=False, default_factory=dict)
     values: dict = field(repr=False, default_factory=dict)
 
-    def worst_failure(self, population: str = "adjusted"):
+    def worst_failure(self, population: str = "adjusted") -> tuple[str, float] | None:
         """(requirement, share of the samples failing it) of the most failed requirement, or None when none fails."""
         shares = self.failures.get(population, {})
         name = next(iter(shares), None)
@@ -500,7 +500,7 @@ def worst_case(design: Design, spec: ToleranceSpec, names=None) -> dict:
     out = {}
     for name in names:
         side = METRICS[name][1]
-        res = [(math.nan, None), (math.nan, None)]
+        res: list[tuple[float, np.ndarray | None]] = [(math.nan, None), (math.nan, None)]
         for j, sign in enumerate((1.0, -1.0)):  # minimise sign * metric: +1 the low side, -1 the high side
             if (sign > 0 and side == "high") or (sign < 0 and side == "low"):
                 continue
@@ -583,7 +583,7 @@ def _swings(design: Design, spec: ToleranceSpec, nominal: dict) -> dict:
     m = evaluate_deviations(design, spec, np.array(pts).T)
     out = {}
     for metric in METRICS:
-        s = {}
+        s: dict[str, float] = {}
         for j, name in enumerate(who):
             s[name] = max(s.get(name, 0.0), abs(float(m[metric][j]) - nominal[metric]))
         out[metric] = s
@@ -597,7 +597,7 @@ def analyse(design: Design, spec: ToleranceSpec, worst: bool = True) -> Toleranc
     nom = {k: float(v[0]) for k, v in evaluate_deviations(design, spec, np.zeros((len(spec.bands), 1))).items()}
     wc = worst_case(design, spec) if worst else {k: (math.nan, math.nan, None, None) for k in METRICS}
     summary = {k: _summary(m[k], nom[k], wc[k][:2]) for k in METRICS}
-    bounds = {}
+    bounds: dict[str, bool | None] = {}  # None: no worst case searched
     for k in METRICS:
         lo, hi = wc[k][:2]
         if not worst:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 
@@ -31,18 +32,18 @@ class Design:
     R : reel radius, m
     """
 
-    T_prime: object
-    q_st: object
-    k: object
-    l0: object
-    l_st: object
-    e: object
-    r: object
-    d: object
-    L_tor: object
-    phi: object = 0.0
-    n_springs: object = 8
-    R: object = 0.1
+    T_prime: Any
+    q_st: Any
+    k: Any
+    l0: Any
+    l_st: Any
+    e: Any
+    r: Any
+    d: Any
+    L_tor: Any
+    phi: Any = 0.0
+    n_springs: Any = 8
+    R: Any = 0.1
 
     def replace(self, **changes) -> Design:
         """A copy with some fields changed."""
