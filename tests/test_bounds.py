@@ -393,3 +393,16 @@ def test_identify_warns_when_the_fit_misses_unstable_data(tmp_path, capsys):
     obj = json.loads(captured.out)
     assert obj["fit_error"] > 0.1
     assert any("the fit misses the data" in w for w in obj["warnings"]) and "the fit misses the data" in captured.err
+
+
+def test_the_estimate_counts_the_virtual_machine(example):
+    """[dynamics] jit = false runs the loop in CasADi's VM, 3.5-4.5 times slower: the estimate says so."""
+    from synth.problem.cost import VM_FACTOR
+
+    sc = scn.Scenario("g", "fixed_end", 100.0, 0.0, None)
+    compiled = scn.scenario_cost(sc, 1e-3)[1]
+    vm = scn.scenario_cost(sc, 1e-3, vm=True)[1]
+    loop = scn.chunked(scn.run_steps(100.0, 1e-3)) * scn.step_seconds(2)  # the compiled loop's share
+    assert 3.5 <= VM_FACTOR and vm - compiled == pytest.approx((VM_FACTOR - 1) * loop)
+    slow = example.replace(dynamics=dataclasses.replace(example.dynamics, jit=False))
+    assert scn.check_budget(slow, [sc]) == pytest.approx(vm)

@@ -28,7 +28,6 @@ from scipy.optimize import least_squares
 from synth.errors import ARGUMENT, ProblemError
 from synth.io import read_numeric_csv
 
-
 #: A relative RMS fit error above which identify warns that the fit does not describe the data.
 POOR_FIT = 0.10
 

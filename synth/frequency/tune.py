@@ -328,7 +328,7 @@ def _tune_grid(problem: Problem, design, seed: int, maxiter: int, max_simulation
     if grid is None:
         raise ProblemError(problem.path, "[[scenarios]]", "an excitation_grid scenario to tune on", "none")
     dyn = problem.dynamics
-    each = scenario_cost(grid, dyn.servo_period, dyn.substeps)[1]
+    each = scenario_cost(grid, dyn.servo_period, dyn.substeps, vm=not dyn.jit)[1]
     if max_simulations * each > MAX_SIMULATION_SECONDS:  # a budget of grid simulations a user can wait for
         raise ProblemError(
             problem.path,

@@ -23,6 +23,8 @@ SECONDS_PER_SCENARIO = 0.5
 SECONDS_PER_TRACE_ROW = 5e-5
 #: Most rows of a scenario's trace CSV (``synth.outputs.MAX_TRACE_ROWS``, a layer above this one).
 TRACE_ROWS = 200_000
+#: How much slower the simulation loop runs in CasADi's virtual machine than compiled (measured 3.5-4.5).
+VM_FACTOR = 4.5
 
 
 def run_steps(duration: float, period: float) -> int:
@@ -35,32 +37,33 @@ def chunked(steps: int) -> int:
     return -(-int(steps) // CHUNK) * CHUNK
 
 
-def step_seconds(substeps: int = 2) -> float:
-    """Estimated seconds per simulated servo period with ``substeps`` RK4 steps each."""
-    return SECONDS_PER_STEP[0] + SECONDS_PER_STEP[1] * substeps
+def step_seconds(substeps: int = 2, vm: bool = False) -> float:
+    """Estimated seconds per simulated servo period with ``substeps`` RK4 steps each (``vm``: in CasADi's
+    virtual machine, ``[dynamics] jit = false``, :data:`VM_FACTOR` times slower)."""
+    return (SECONDS_PER_STEP[0] + SECONDS_PER_STEP[1] * substeps) * (VM_FACTOR if vm else 1.0)
 
 
-def cell_seconds(steps: int, substeps: int = 2) -> float:
+def cell_seconds(steps: int, substeps: int = 2, vm: bool = False) -> float:
     """Estimated seconds of one run of ``steps`` servo periods (a scenario, or a cell of a grid)."""
-    return chunked(steps) * step_seconds(substeps) + SECONDS_PER_CELL
+    return chunked(steps) * step_seconds(substeps, vm) + SECONDS_PER_CELL
 
 
-def scenario_cost(sc: Scenario, period: float, substeps: int = 2) -> tuple[int, float]:
+def scenario_cost(sc: Scenario, period: float, substeps: int = 2, vm: bool = False) -> tuple[int, float]:
     """(runs, estimated seconds) of one scenario: the cells of an excitation grid, or one run."""
     if sc.kind == "excitation_grid":
         steps = [run_steps((sc.settle_cycles + sc.cycles) / f, period) for f in sc.frequencies]
         runs = len(sc.frequencies) * len(sc.amplitudes)
-        seconds = sum(cell_seconds(n, substeps) for n in steps) * len(sc.amplitudes)
+        seconds = sum(cell_seconds(n, substeps, vm) for n in steps) * len(sc.amplitudes)
         last = steps[-1]
     else:
         runs, last = 1, run_steps(sc.duration, period)
-        seconds = cell_seconds(last, substeps)
+        seconds = cell_seconds(last, substeps, vm)
     return runs, seconds + SECONDS_PER_SCENARIO + min(last, TRACE_ROWS) * SECONDS_PER_TRACE_ROW
 
 
-def estimate_seconds(scenarios, period: float, substeps: int = 2) -> float:
+def estimate_seconds(scenarios, period: float, substeps: int = 2, vm: bool = False) -> float:
     """Estimated seconds to simulate ``scenarios`` (and write their files) at a servo ``period``."""
-    return sum(scenario_cost(sc, period, substeps)[1] for sc in scenarios)
+    return sum(scenario_cost(sc, period, substeps, vm)[1] for sc in scenarios)
 
 
 def about(seconds: float) -> str:
@@ -85,16 +88,17 @@ def check_budget(problem, scenarios=None, total: bool = True) -> float:
     every = tuple(problem.scenarios)
     dyn = problem.dynamics
     period, sub = (dyn.servo_period, dyn.substeps) if dyn is not None else (1e-3, 2)
+    vm = dyn is not None and not dyn.jit
     if len(every) > MAX_SCENARIOS:
         raise ProblemError(
             problem.path,
             "[[scenarios]]",
             f"at most {MAX_SCENARIOS} scenarios (each writes its own files and figure)",
-            f"{len(every)} ({about(estimate_seconds(every, period, sub))} to simulate)",
+            f"{len(every)} ({about(estimate_seconds(every, period, sub, vm))} to simulate)",
         )
     spent = 0.0
     for sc in every:
-        runs, seconds = scenario_cost(sc, period, sub)
+        runs, seconds = scenario_cost(sc, period, sub, vm)
         spent += seconds
         if sc.kind == "excitation_grid" and runs > MAX_GRID_CELLS:
             raise ProblemError(
@@ -110,7 +114,7 @@ def check_budget(problem, scenarios=None, total: bool = True) -> float:
                 f"scenarios that simulate in at most "
                 f"{about(MAX_SIMULATION_SECONDS)} all together (fewer or shorter scenarios, fewer grid "
                 "cells or cycles)",
-                f"{about(estimate_seconds(every, period, sub))} for all "
+                f"{about(estimate_seconds(every, period, sub, vm))} for all "
                 f"{len(every)} scenarios, over the limit from this one on",
             )
-    return spent if scenarios is None else estimate_seconds(scenarios, period, sub)
+    return spent if scenarios is None else estimate_seconds(scenarios, period, sub, vm)
