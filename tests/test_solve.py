@@ -205,3 +205,33 @@ def test_bad_objective_exits_2(tmp_path, capsys):
     text = (PROBLEMS / "liu2018.toml").read_text().replace('minimise = "force_error"', 'minimise = "cost"')
     assert main(["solve", str(write_problem(tmp_path, text))]) == 2
     assert "objective.minimise" in capsys.readouterr().err
+
+
+def test_the_nlp_parameters_are_laid_out_by_name():
+    """The parameter vector packs and unpacks by part (no offsets): the problem's R and Context where the
+    program reads them, every part of its own size."""
+    import numpy as np
+
+    import synth
+    from synth.optimise.nlp import LSMProgram, ParameterLayout
+    from synth.requirements import Context
+
+    problem = synth.load(PROBLEMS / "liu2018.toml")
+    program = LSMProgram(problem)
+    p = program.parameters(problem)
+    assert p.size == program.n_parameters == program.layout.size
+    part = program.layout.unpack(p)
+    assert part["R"][0] == problem.envelope.reel_radius
+    np.testing.assert_array_equal(part["context"], Context.of(problem).vector())
+    assert [name for name, _ in program.layout.parts] == [
+        "R",
+        "context",
+        "scale",
+        "reference",
+        "weight",
+        "requirement_scale",
+    ]
+    with pytest.raises(ValueError, match="parameter part R: 1 values expected, 2 given"):
+        ParameterLayout.of(0).pack(
+            R=[1, 2], context=[0] * 4, scale=part["scale"], reference=[1, 1], weight=[1, 1], requirement_scale=[]
+        )

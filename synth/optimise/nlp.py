@@ -37,6 +37,57 @@ INF = math.inf
 #: The measures in a fixed order (their reference scales are parameters in this order).
 MEASURE_ORDER = tuple(MEASURES)
 
+
+@dataclass(frozen=True)
+class ParameterLayout:
+    """The NLP's parameter vector by name: each part's name and size, in order (every problem number is
+    a parameter, so one program serves every problem of its structure).
+
+    Parts: ``R`` (reel radius, m), ``context`` (:attr:`synth.requirements.Context.FIELDS`, SI), ``scale``
+    (the variables' scales, SI per unit), ``reference`` and ``weight`` (per objective measure of
+    :data:`MEASURE_ORDER`), ``requirement_scale`` (one per active requirement, SI).
+    """
+
+    parts: tuple  # ((name, size), ...)
+
+    @classmethod
+    def of(cls, n_requirements: int) -> ParameterLayout:
+        return cls(
+            (
+                ("R", 1),
+                ("context", len(Context.FIELDS)),
+                ("scale", len(NAMES)),
+                ("reference", len(MEASURE_ORDER)),
+                ("weight", len(MEASURE_ORDER)),
+                ("requirement_scale", n_requirements),
+            )
+        )
+
+    @property
+    def size(self) -> int:
+        return sum(n for _, n in self.parts)
+
+    def unpack(self, p) -> dict:
+        """{part: p's slice} of a vector (numpy or CasADi) of :attr:`size`."""
+        out, i = {}, 0
+        for name, n in self.parts:
+            out[name] = p[i : i + n]
+            i += n
+        return out
+
+    def pack(self, **values) -> np.ndarray:
+        """The vector from every part's values (each of its size)."""
+        if set(values) != {name for name, _ in self.parts}:
+            raise ValueError(f"the parts {[name for name, _ in self.parts]} are needed, given {sorted(values)}")
+        chunks = []
+        for name, n in self.parts:
+            v = np.atleast_1d(np.asarray(values[name], float)).ravel()
+            if v.size != n:
+                raise ValueError(f"parameter part {name}: {n} values expected, {v.size} given")
+            chunks.append(v)
+        return np.concatenate(chunks)
+
+
 _BASE_OPTIONS = {
     "ipopt.print_level": 0,
     "print_time": False,
@@ -197,10 +248,13 @@ class LSMProgram:
 
     # -- construction -------------------------------------------------------------------------
     @property
+    def layout(self) -> ParameterLayout:
+        """The parameter vector's parts by name (:class:`ParameterLayout`)."""
+        return ParameterLayout.of(len(self.active))
+
+    @property
     def n_parameters(self) -> int:
-        """R, the Context fields, the variable scales, the measure references, the objective
-        weights and one scale per requirement."""
-        return 1 + len(Context.FIELDS) + len(NAMES) + 2 * len(MEASURE_ORDER) + len(self.active)
+        return self.layout.size
 
     def _samples(self, where: str, at_zero: bool) -> list:
         if where == "point":
@@ -213,15 +267,11 @@ class LSMProgram:
         pb = self.problem
         x = ca.SX.sym("x", len(NAMES))
         p = ca.SX.sym("p", self.n_parameters)
-        i = 1 + len(Context.FIELDS)
-        R, ctx = p[0], Context.symbolic(p[1:i])
-        vscale = p[i : i + len(NAMES)]
-        i += len(NAMES)
-        ref = {m: p[i + j] for j, m in enumerate(MEASURE_ORDER)}
-        i += len(MEASURE_ORDER)
-        weight = {m: p[i + j] for j, m in enumerate(MEASURE_ORDER)}
-        i += len(MEASURE_ORDER)
-        rscale = {r.name: p[i + j] for j, (r, _) in enumerate(self.active)}
+        part = self.layout.unpack(p)
+        R, ctx, vscale = part["R"][0], Context.symbolic(part["context"]), part["scale"]
+        ref = {m: part["reference"][j] for j, m in enumerate(MEASURE_ORDER)}
+        weight = {m: part["weight"][j] for j, m in enumerate(MEASURE_ORDER)}
+        rscale = {r.name: part["requirement_scale"][j] for j, (r, _) in enumerate(self.active)}
         design = Design(**{name: x[k] * vscale[k] for k, name in enumerate(NAMES)}, n_springs=pb.springs.count, R=R)
         one_half = self.structure[-1]  # phi fixed at 0: the two spring halves coincide
 
@@ -419,16 +469,14 @@ class LSMProgram:
 
     def parameters(self, problem: Problem) -> np.ndarray:
         """R, the problem's Context, then the program's fixed scales."""
-        if self._params is None:
-            self._params = np.concatenate(
-                [
-                    self.variables.scale,
-                    [self.refs[m] for m in MEASURE_ORDER],
-                    [self.weights[m] for m in MEASURE_ORDER],
-                    [self.requirement_scales[r.name] for r, _ in self.active],
-                ]
-            )
-        return np.concatenate([[problem.envelope.reel_radius], Context.of(problem).vector(), self._params])
+        if self._params is None:  # the program's own parts, fixed
+            self._params = {
+                "scale": self.variables.scale,
+                "reference": [self.refs[m] for m in MEASURE_ORDER],
+                "weight": [self.weights[m] for m in MEASURE_ORDER],
+                "requirement_scale": [self.requirement_scales[r.name] for r, _ in self.active],
+            }
+        return self.layout.pack(R=problem.envelope.reel_radius, context=Context.of(problem).vector(), **self._params)
 
     def _limits(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
         """Each requirement's (lower, upper) bound from the problem's limits, SI."""
