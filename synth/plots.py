@@ -7,13 +7,18 @@ evaluation's files).
 
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from synth.model import lsm
 
-from synth.model import lsm  # noqa: E402
+
+def subplots(*args, figsize, **kwargs):
+    """A figure of its own and its axes, as ``pyplot.subplots`` gives them, but outside pyplot: the
+    library never chooses a backend or keeps figures in pyplot's state (a notebook shows them inline,
+    ``synth.io.figure_png`` draws them to PNG)."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
 
 
 def _window(ax, evaluation):
@@ -25,7 +30,7 @@ def force_and_error(evaluation):
     """F_LSM(q) and FE(q) over the stroke with the control window marked (paper Fig. 16)."""
     c = evaluation.curve
     qd = np.degrees(c["q"])
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, (a1, a2) = subplots(2, 1, figsize=(7, 6), sharex=True)
     a1.plot(qd, c["force"], color="tab:blue", label="F_LSM")
     a1.axhline(evaluation.metrics["required_force"], color="k", ls="--", lw=0.8, label="F_st")
     _window(a1, evaluation)
@@ -49,7 +54,7 @@ def energies(evaluation):
     """Energy of torsion bar, springs and LSM over the stroke, with the ideal bound (Fig. 2, 7)."""
     c = evaluation.curve
     qd = np.degrees(c["q"])
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = subplots(figsize=(7, 4.5))
     ax.plot(qd, c["torsion_energy"], label="torsion bar V_tor")
     ax.plot(qd, c["spring_energy"], label="springs V_spr")
     ax.plot(qd, c["torsion_energy"] + c["spring_energy"], label="LSM V_tor + V_spr")
@@ -77,7 +82,7 @@ def force_settings(evaluation, count: int = 5):
     """Force curves for several pre-twists q_st between the min and design settings (Fig. 10)."""
     ev, d = evaluation, evaluation.design
     q = ev.curve["q"]
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = subplots(figsize=(7, 4.5))
     for q_st in np.linspace(ev.adjustment["q_st_for_min"], ev.adjustment["q_st_for_design"], count):
         f = lsm.curves(d.replace(q_st=float(q_st)), q)["force"]
         ax.plot(np.degrees(q), f, label=f"q_st = {np.degrees(q_st):.1f}° (F_st = {d.T_prime * q_st / d.R:.0f} N)")
@@ -92,7 +97,7 @@ def installed_lengths(evaluation):
     l_zero = ev.adjustment["l_st_zero_stiffness"]
     span = max(abs(d.l_st - l_zero), 0.5e-3)
     lengths = sorted({l_zero - span, l_zero, d.l_st, l_zero + 2 * span})
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = subplots(figsize=(7, 4.5))
     for l_st in lengths:
         dd = d.replace(l_st=float(l_st))
         c = lsm.curves(dd, q)
@@ -113,7 +118,7 @@ EVALUATION_PLOTS = {
 def scenario_figure(result, problem):
     """Sling force, LSM angle and motor speed of one simulated scenario, with the limits marked."""
     t, s, sc = result.t, result.series, result.scenario
-    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig, (a1, a2, a3) = subplots(3, 1, figsize=(8, 8), sharex=True)
     key = "lsm_force" if sc.kind == "impulse" else "force"
     a1.plot(t, s[key], lw=0.9, label="LSM force" if key == "lsm_force" else "sling force")
     a1.plot(t, s["reference"], "k--", lw=0.8, label="reference")
@@ -143,7 +148,7 @@ def excitation_grid_figure(result, problem):
     """Force-error amplitude and phase lag over the excitation grid (paper Fig. 27-28)."""
     cells = result.grid
     amps = sorted({c["amplitude"] for c in cells})
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
+    fig, (a1, a2) = subplots(2, 1, figsize=(7, 7), sharex=True)
     for a in amps:
         row = sorted((c for c in cells if c["amplitude"] == a), key=lambda c: c["frequency_hz"])
         f = [c["frequency_hz"] for c in row]
@@ -167,7 +172,7 @@ def bode_loop(result, title: str):
     resp = ct.frequency_response(result.loop, w)
     mag, phase = np.abs(resp.complex).ravel(), np.degrees(np.unwrap(np.angle(resp.complex).ravel()))
     f = w / (2 * np.pi)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
+    fig, (a1, a2) = subplots(2, 1, figsize=(7, 6.5), sharex=True)
     a1.semilogx(f, 20 * np.log10(mag), color="tab:blue")
     a1.axhline(0, color="k", lw=0.7)
     a2.semilogx(f, phase, color="tab:blue")
@@ -202,7 +207,7 @@ def bode_loop(result, title: str):
 def bode_fit(freq_hz, measured, identification, title: str):
     """Bode plot of measured frequency-response data against a fitted transfer function (Fig. 18), or of the
     data alone when ``identification`` is None. Gain in dB of N per rad/s of the speed command."""
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
+    fig, (a1, a2) = subplots(2, 1, figsize=(7, 6.5), sharex=True)
     a1.semilogx(freq_hz, 20 * np.log10(np.abs(measured)), "o", ms=4, label="data")
     a2.semilogx(freq_hz, np.degrees(np.unwrap(np.angle(measured))), "o", ms=4)
     if identification is not None:

@@ -27,12 +27,9 @@ def _groups(df):
 def front_figure(df, marks=None, title: str = ""):
     """Max force error against spring energy: every point, the non-dominated ones joined (one line
     per grid point), and marked designs ``{label: (spring energy J, max force error N)}``."""
-    import matplotlib  # lazy: matplotlib (start-up time)
+    from synth.plots import subplots  # lazy: matplotlib (start-up time)
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # lazy: matplotlib (start-up time)
-
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = subplots(figsize=(7, 4.5))
     for label, g in _groups(df):
         ok = g[g["status"] == "optimal"]
         front = ok[ok["pareto"]].sort_values("spring_energy_max")
@@ -62,14 +59,11 @@ def front_figure(df, marks=None, title: str = ""):
 def influence_figure(df, key: str, title: str = ""):
     """Both objectives against one swept key (the paper's Fig. 6-7 manner), one line per value of
     the other keys (and per cap of a front)."""
-    import matplotlib  # lazy: matplotlib (start-up time)
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # lazy: matplotlib (start-up time)
+    from synth.plots import subplots  # lazy: matplotlib (start-up time)
 
     unit = column_units().get(key, "1")
     others = [c for c in df.columns if "." in c and not c.startswith("margin.") and c != key]
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, (a1, a2) = subplots(2, 1, figsize=(7, 6), sharex=True)
     groups = df.groupby(others, sort=True) if others else [((), df)]
     for val, g in groups:
         g = g[g["status"] == "optimal"].sort_values(key)

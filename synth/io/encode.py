@@ -6,6 +6,7 @@ import csv
 import io
 import json
 import math
+import sys
 
 import tomli_w
 
@@ -58,12 +59,13 @@ def dumps_json(obj, indent=None) -> str:
 
 
 def figure_png(fig) -> bytes:
-    """A matplotlib figure as PNG bytes (the figure is closed)."""
-    import matplotlib.pyplot as plt  # lazy: matplotlib (start-up time)
-
+    """A matplotlib figure as PNG bytes (drawn on its own Agg canvas: no backend is chosen; a figure of
+    pyplot's, if given one, is closed there)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
+    pyplot = sys.modules.get("matplotlib.pyplot")
+    if pyplot is not None and pyplot.fignum_exists(getattr(fig, "number", -1)):
+        pyplot.close(fig)
     return buf.getvalue()
 
 

@@ -12,15 +12,13 @@ import math
 import re
 import textwrap
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_pdf import PdfPages
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
-
-from synth.manufacture.writers import tolerance_text, unit_of  # noqa: E402
-from synth.report import fmt  # noqa: E402
+from synth.manufacture.writers import tolerance_text, unit_of
+from synth.plots import subplots
+from synth.report import fmt
 
 A4 = (8.27, 11.69)
 #: Control characters other than the white space that textwrap turns into spaces.
@@ -31,7 +29,7 @@ def _text_page(title: str, blocks: list):
     """A page of monospaced text blocks (list of lines), drawn as they are: a ``$`` of a title, a source or a
     part number is no mathtext (an invalid formula such as ``$\\frac$`` would stop the PDF), a control
     character is shown as U+FFFD (no font has a glyph for it)."""
-    fig = plt.figure(figsize=A4)
+    fig = Figure(figsize=A4)
     fig.text(0.06, 0.965, _CONTROL.sub("\ufffd", title), fontsize=13, weight="bold", va="top", parse_math=False)
     y = 0.935
     for block in blocks:
@@ -138,7 +136,7 @@ def _page_data(sheet):
 def _page_curves(sheet):
     c, c0 = sheet["performance"]["curve"], sheet["performance"]["optimum_curve"]
     q, q0 = np.degrees(c["q"]), np.degrees(c0["q"])
-    fig, axes = plt.subplots(3, 1, figsize=A4, sharex=True)
+    fig, axes = subplots(3, 1, figsize=A4, sharex=True)
     a1, a2, a3 = axes
     a1.plot(q, c["force_error"], label="buildable")
     a1.plot(q0, c0["force_error"], "--", label="continuous optimum")
@@ -168,7 +166,7 @@ def _page_hinges(sheet):
     groups = {}
     for p in h["positions"]:
         groups.setdefault(p["group"], []).append(p)
-    fig, axes = plt.subplots(len(groups), 1, figsize=A4, squeeze=False)
+    fig, axes = subplots(len(groups), 1, figsize=A4, squeeze=False)
     colours = {"A": "tab:blue", "B": "tab:orange"}
     t = np.linspace(0, 2 * math.pi, 200)
     for ax, (g, rows) in zip(axes[:, 0], groups.items()):
@@ -204,7 +202,7 @@ def _page_hinges(sheet):
 
 def _page_tolerances(sheet, samples):
     t = sheet["tolerance_analysis"]
-    fig, axes = plt.subplots(3, 1, figsize=A4)
+    fig, axes = subplots(3, 1, figsize=A4)
     spec = [
         ("max_force_error", "max_force_error_adjusted", "max force error over the stroke (N)", 1.0),
         ("stiffness_at_zero", "stiffness_at_zero_adjusted", "K_ACFS(0) (N/deg)", math.pi / 180),
@@ -307,7 +305,6 @@ def write_pdf(sheet: dict, samples=None) -> bytes:
         ):
             fig = make()
             pdf.savefig(fig)
-            plt.close(fig)
         info = pdf.infodict()
         info["Title"] = f"synth parameter sheet: {sheet['sheet']['problem']}"
         info["Creator"] = f"synth {sheet['sheet']['tool_version']}"
