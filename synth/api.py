@@ -38,13 +38,13 @@ from synth.manufacture import export as _export
 from synth.model.design import Design
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solution import Solution
-from synth.optimise.solve import RECHECK_S_PER_POINT, START_S, cost_note, dense_points
+from synth.optimise.solve import cost_note
 from synth.optimise.solve import solve as _solve
 from synth.optimise.suggest import suggestions
 from synth.outputs import commit, write_export
 from synth.problem.loader import load as _load
 from synth.problem.loader import load_problem
-from synth.problem.schema import MAX_POINTS
+from synth.problem.schema import MAX_POINTS, MAX_QUIET_SECONDS
 from synth.requirements import DEFAULT, Registry
 
 
@@ -432,21 +432,8 @@ def plan_sweep(
 
 
 def sweep_seconds(plan) -> float:
-    """An estimate of a sweep's wall time on this project's machines, s: each chain's first point solved
-    with the multistart, every other point one warm start, every point its dense re-check, spread over
-    the local workers (one per chain at most; a Dask cluster is not counted)."""
-    problem, spec = plan.problem, plan.spec
-    s = problem.solver
-    start = START_S[0] + START_S[1] * s.samples**1.5
-    heads = -(-plan.total // max(1, spec.chain))
-    work = heads * s.multistart * start + (plan.total - heads) * start
-    work += plan.total * RECHECK_S_PER_POINT * dense_points(problem)
-    workers = max(1, min(spec.workers or os.cpu_count() or 1, heads))
-    return SWEEP_MARGIN * work / workers
-
-
-#: Measured over the estimate of :func:`sweep_seconds`'s terms on this project's (shared) machines: about 3.
-SWEEP_MARGIN = 3.0
+    """An estimate of a sweep's wall time, s (:meth:`synth.explore.plan.Plan.estimate_seconds`)."""
+    return plan.estimate_seconds()
 
 
 def run_sweep(plan, store=None, root=None, progress=None, client=None, note=None):
@@ -459,7 +446,7 @@ def run_sweep(plan, store=None, root=None, progress=None, client=None, note=None
     if not isinstance(plan, Plan):
         raise _argument("plan", "the plan of synth.api.plan_sweep", type(plan).__name__)
     seconds = sweep_seconds(plan)
-    if note is not None and seconds > 30.0:  # the finished points are journalled: an interrupt loses none
+    if note is not None and seconds > MAX_QUIET_SECONDS:  # the finished points are journalled: an interrupt loses none
         note(
             f"this sweep of {plan.total} solves will take about {max(1, round(seconds / 60))} min; the finished "
             "points are kept, so it can be stopped and resumed"

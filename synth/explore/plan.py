@@ -20,12 +20,14 @@ import hashlib
 import itertools
 import json
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from synth.errors import ProblemError
 from synth.optimise.nlp import structure_of
+from synth.optimise.solve import RECHECK_S_PER_POINT, START_S, dense_points
 from synth.optimise.variables import NAMES
 from synth.problem.types import ControllerSpec, Problem, SweepSpec, Tolerances, Verification
 from synth.requirements import DEFAULT, Registry
@@ -70,6 +72,10 @@ def _point_problem(synthesis: Problem, axes, combo) -> Problem:
             except ProblemError as alone:
                 raise ax.refuse(v, alone) from None
         raise axes[0].refuse(combo[0], err, list(zip(axes[1:], combo[1:], strict=True))) from None
+
+
+#: Measured sweep time over the cost model's terms on this project's (shared) machines: about 3.
+SWEEP_MARGIN = 3.0
 
 
 @dataclass
@@ -132,6 +138,19 @@ class Plan:
         """Tasks of the whole sweep (points and anchors)."""
         per = self.spec.front or 1
         return len(self.groups) * (per + (2 if self.needs_anchors else 0))
+
+    def estimate_seconds(self) -> float:
+        """The sweep's wall time on this project's machines, s, from the solver's cost model
+        (:mod:`synth.optimise.solve`): each chain's first point solved with the multistart, every other
+        point one warm start, every point its dense re-check, spread over the local workers (one per
+        chain at most; a Dask cluster is not counted), times :data:`SWEEP_MARGIN`."""
+        s = self.problem.solver
+        start = START_S[0] + START_S[1] * s.samples**1.5
+        heads = -(-self.total // max(1, self.spec.chain))
+        work = heads * s.multistart * start + (self.total - heads) * start
+        work += self.total * RECHECK_S_PER_POINT * dense_points(self.problem)
+        workers = max(1, min(self.spec.workers or os.cpu_count() or 1, heads))
+        return SWEEP_MARGIN * work / workers
 
     def rows(self) -> list:
         """(id, group, inputs) of every row of the table, in table order."""
