@@ -102,13 +102,16 @@ class Check:
 
     @property
     def active(self) -> bool:
-        """True when the limit binds: the margin is within the tolerance, or the NLP multiplier is not zero."""
+        """True when the limit binds: the margin is within the tolerance, or the NLP multiplier is not zero
+        and the margin within a thousand tolerances (an interior point's residual multiplier on a limit
+        with room left does not bind)."""
         if self.sense == "==":
             return self.multiplier is not None  # an equality binds in a solve; in a check it just holds
         m = self.margin
         if math.isfinite(m) and abs(m) <= self.tolerance:
             return True
-        return self.multiplier is not None and abs(self.multiplier) * max(abs(self.limit), 1e-300) > 1e-8
+        near = math.isfinite(m) and abs(m) <= 1e3 * self.tolerance
+        return near and self.multiplier is not None and abs(self.multiplier) * max(abs(self.limit), 1e-300) > 1e-8
 
     @property
     def shown_margin(self) -> float:

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from synth import loop
 from synth.checks import Check, meets
 from synth.jit import call_buffered, mapped
 from synth.model import lsm, torsion_bar
@@ -296,6 +297,32 @@ def _rms_if_asked(problem) -> str:
     return "rms" if problem.objective.force_error_measure == "rms" else "worst"
 
 
+def _loop_low(problem):
+    """The least K_ACFS(0) at which the model loop meets [verification] (:mod:`synth.loop`), N/rad."""
+    w = loop.problem_window(problem)
+    return None if w is None or w.low <= 0 or not math.isfinite(w.low) else w.low
+
+
+def _loop_high(problem):
+    """The largest K_ACFS(0) at which the model loop meets [verification] (:mod:`synth.loop`), N/rad."""
+    w = loop.problem_window(problem)
+    return None if w is None or not math.isfinite(w.high) else w.high
+
+
+def _loop_key_value(key: str) -> Callable:
+    """The value of a [verification] loop key (SI) that the loop has at a stiffness ``limit``: what
+    relaxing that key to admit the stiffness means."""
+
+    def value(problem, limit):
+        return loop.limit_at(problem, key, limit)
+
+    return value
+
+
+def _stiffness_at_zero(d, q, c):
+    return lsm.stiffness(d, 0.0)
+
+
 DEFAULT = Registry(
     (
         Requirement(
@@ -407,6 +434,32 @@ DEFAULT = Registry(
             where="window",
             key="requirements.min_stiffness",
             scale=_stiffness_scale,
+        ),
+        Requirement(
+            "loop_stiffness_min",
+            _stiffness_at_zero,
+            ">=",
+            _loop_low,
+            "N/rad",
+            "Eq. 53, 61-62; model.md 6b",
+            "K_ACFS(0) at least where the model loop (G1, [controller]) meets [verification]'s settling time",
+            key="verification.settling_time_max",
+            key_value=_loop_key_value("settling_time_max"),
+            scale=_stiffness_scale,
+            limit_doc="the low end of the model loop's stiffness window (synth.loop)",
+        ),
+        Requirement(
+            "loop_stiffness_max",
+            _stiffness_at_zero,
+            "<=",
+            _loop_high,
+            "N/rad",
+            "Eq. 53, 61-62; model.md 6b",
+            "K_ACFS(0) at most where the model loop (G1, [controller]) meets [verification]'s margins",
+            key="verification.phase_margin_min",
+            key_value=_loop_key_value("phase_margin_min"),
+            scale=_stiffness_scale,
+            limit_doc="the high end of the model loop's stiffness window (synth.loop)",
         ),
         Requirement(
             "spring_load_min",

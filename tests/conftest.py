@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -79,3 +80,12 @@ def refusing_dask(monkeypatch):
     fake_distributed.Client = Client
     monkeypatch.setitem(sys.modules, "dask", fake_dask)
     monkeypatch.setitem(sys.modules, "distributed", fake_distributed)
+
+
+def without_loop(problem):
+    """The problem without the model loop's requirements (crossover, margins, settling time): the
+    mechanism alone, as before the loop was part of the synthesis (synth.loop)."""
+    ver = dataclasses.replace(
+        problem.verification, bandwidth_min=None, gain_margin_min=None, phase_margin_min=None, settling_time_max=None
+    )
+    return problem.replace(verification=ver)

@@ -71,9 +71,9 @@ def offset_optimum():
     """The split-offset optimum: its largest force error lies inside the stroke (about -6.8 deg), not at an end."""
     from synth.optimise import solve
     from synth.problem import load_problem
-    from tests.conftest import PROBLEMS
+    from tests.conftest import PROBLEMS, without_loop
 
-    p = load_problem(PROBLEMS / "liu2018_phi.toml")
+    p = without_loop(load_problem(PROBLEMS / "liu2018_phi.toml"))  # with the loop the peak is at the stroke's end
     return p, solve(p).design
 
 

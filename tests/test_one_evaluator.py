@@ -28,7 +28,7 @@ from synth.model import lsm, torsion_bar
 from synth.model.design import Design
 from synth.problem.types import TOLERANCED
 from synth.requirements import DEFAULT, Registry, evaluate_checks, evaluate_population
-from tests.conftest import PROBLEMS, ROOT
+from tests.conftest import PROBLEMS, ROOT, without_loop
 
 SYNTH = ROOT / "synth"
 
@@ -291,7 +291,7 @@ def mixed():
     """The example LSM with a designed spring, a bar of 9.42 mm at the stress limit within its h9 band, the
     installed length just above the stiffness bound and a force-error acceptance limit of 44.5 N: the
     samples pass and fail the stability, force-error and stress requirements in both populations."""
-    p = synth.load(PROBLEMS / "liu2018_example.toml")
+    p = without_loop(synth.load(PROBLEMS / "liu2018_example.toml"))  # the loop's window would fail every adjusted one
     spring = designed_spring(SPRING_WIRES["EN10270-1-SH"], 4.5e-3, 30.9e-3, 7.5, p.design.l0)
     G = p.torsion_bar.shear_modulus
     d = 9.42e-3

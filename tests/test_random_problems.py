@@ -13,7 +13,7 @@ from synth.optimise import LSMProgram
 from synth.optimise.nlp import default_fractions, structure_of
 from synth.optimise.solve import dense_points
 from synth.problem.schema import MAX_POINTS, SECTIONS
-from tests.conftest import PROBLEMS
+from tests.conftest import PROBLEMS, without_loop
 
 #: The split-offset layout (model.md 1b) free: its stiffness dips between samples most readily.
 PHI_FREE = {"min": "0 deg", "max": "30 deg", "init": "15 deg"}
@@ -71,7 +71,9 @@ CHUNK_CASES = _chunks()
 
 @pytest.fixture(scope="module")
 def paper():
-    return synth.load(PROBLEMS / "liu2018.toml")
+    # the mechanism's dense re-check rule is what these cases test; the loop's window (synth.loop) would
+    # make most random stiffness bounds infeasible (tests/test_loop_synthesis.py covers it)
+    return without_loop(synth.load(PROBLEMS / "liu2018.toml"))
 
 
 @pytest.fixture(scope="module")

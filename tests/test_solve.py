@@ -14,7 +14,7 @@ from synth.evaluation import evaluate
 from synth.model import lsm, torsion_bar
 from synth.optimise import LSMProgram, solve
 from synth.problem import load_problem
-from tests.conftest import PROBLEMS, ROOT, run_cli, write_problem
+from tests.conftest import PROBLEMS, ROOT, run_cli, without_loop, write_problem
 
 DEG = math.pi / 180
 
@@ -68,7 +68,8 @@ def test_longer_torsion_bar_cuts_the_force_error(paper, paper_solution):
 
 
 def test_offset_layout_beats_the_hand_design_fivefold(hand):
-    s = solve(load_problem(PROBLEMS / "liu2018_phi.toml"))
+    """The mechanism alone (the loop aside: tests/test_loop_synthesis.py has the price of the loop)."""
+    s = solve(without_loop(load_problem(PROBLEMS / "liu2018_phi.toml")))
     assert s.status == "optimal" and all(c.passed for c in s.checks)
     m = s.evaluation.metrics
     assert m["max_force_error"] * 5 <= hand.metrics["max_force_error"]
@@ -78,7 +79,7 @@ def test_offset_layout_beats_the_hand_design_fivefold(hand):
 
 
 def test_offset_layout_no_worse_anywhere_still_threefold(hand):
-    s = solve(load_problem(PROBLEMS / "liu2018_phi_window.toml"))
+    s = solve(without_loop(load_problem(PROBLEMS / "liu2018_phi_window.toml")))
     assert s.status == "optimal" and all(c.passed for c in s.checks)
     m = s.evaluation.metrics
     assert m["max_force_error"] * 3 <= hand.metrics["max_force_error"]

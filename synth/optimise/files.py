@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from synth.errors import InfeasibleError, ProblemError, SolverFailure
+from synth.model import lsm
 
 EXIT = {"optimal": 0, "infeasible": InfeasibleError.exit_code, "failed": SolverFailure.exit_code}
 
@@ -16,6 +19,14 @@ def solution_file(problem, solution) -> dict:
     ``[solution] closest_design`` (SI) with the reason, so the report and its exit code are never lost
     to the writer."""
     closest = None
+    if solution.extra.get("controller", {}).get("codesigned"):
+        problem = solution.problem  # the co-designed [controller] the design was checked with
+    plant = problem.plant
+    if plant is not None and plant.identified_at_stiffness is None and problem.design is not None:
+        # the [plant] was identified at the input's [design]: pinned, or the optimum written as [design]
+        # would become the stiffness it applies to
+        at = float(lsm.stiffness(problem.design, 0.0))
+        problem = problem.replace(plant=dataclasses.replace(plant, identified_at_stiffness=at))
     try:
         data = problem.replace(design=solution.design, design_given=()).to_dict()
     except ProblemError as err:

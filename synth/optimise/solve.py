@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from synth import loop
 from synth.evaluation import evaluate
 from synth.model import lsm, torsion_bar
 from synth.model.design import Design
@@ -159,7 +160,53 @@ def solve(
     if not ok:
         return _no_feasible_start(problem, program, results, starts, iterations, t0)
     best = min(ok, key=lambda r: r["f"])
-    return _finish(problem, *_refine(problem, program, best, iterations), starts, len(ok), t0)
+    solution = _finish(problem, *_refine(problem, program, best, iterations), starts, len(ok), t0)
+    if problem.objective.controller == "free" and solution.status == "optimal":
+        solution = _with_codesigned_controller(problem, solution)
+    return solution
+
+
+def _with_codesigned_controller(problem: Problem, solution: Solution) -> Solution:
+    """The co-designed controller ([objective] controller = "free", :mod:`synth.loop`) at the optimum's
+    K_ACFS(0), and the dense re-check repeated with it as a fixed [controller]: the solution's problem then
+    holds the controller the design was checked with (its solution.json passes verify's model loop)."""
+    spec = problem.controller
+    found = loop.controller_for(problem, float(lsm.stiffness(solution.design, 0.0)))  # N/rad
+    if found is None:
+        return dataclasses.replace(
+            solution, status="failed", message="no controller meets the loop limits at the optimum's K(0)"
+        )
+    P, D, N, tz, tp = found
+    K = float(lsm.stiffness(solution.design, 0.0))
+    designed = dataclasses.replace(
+        spec, P=P, D=D, N=N, correction_zero_time=tz, correction_pole_time=tp, designed_at_stiffness=K
+    )
+    fixed = problem.replace(
+        controller=designed,
+        objective=dataclasses.replace(problem.objective, controller="fixed"),
+    )
+    registry = solution.internals["program"].registry
+    ev = evaluate(fixed, solution.design, points=dense_points(problem), registry=registry)
+    multipliers = {c.name: c.multiplier for c in solution.checks}
+    checks = tuple(c.replace(multiplier=multipliers.get(c.name)) for c in ev.checks)
+    failed = [c for c in checks if not c.passed]
+    file_c = (spec.P, spec.D, spec.N, spec.correction_zero_time, spec.correction_pole_time)
+    names = ("P", "D", "N", "correction_zero_time", "correction_pole_time")
+    return dataclasses.replace(
+        solution,
+        status="optimal" if not failed else "failed",
+        evaluation=ev,
+        checks=checks,
+        message="" if not failed else "with the co-designed controller: " + "; ".join(c.describe() for c in failed),
+        extra={
+            **solution.extra,
+            "controller": {
+                "codesigned": True,
+                "file": dict(zip(names, file_c)),
+                "designed": dict(zip(names, found)),
+            },
+        },
+    )
 
 
 # -- the dense re-check ----------------------------------------------------------------------

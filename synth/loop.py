@@ -1,0 +1,467 @@
+"""The model loop as a requirement on the design: the window of K_ACFS(0) where it meets [verification].
+
+model.md section 6b states the derivation.
+
+The loop of the bandwidth check (paper section 5.3, Fig. 21) is L(s) = C(s) Gc(s) G1(s): the force
+controller (Eq. 61-62) around the plant G1 of the drive and the LSM (Eq. 53, model.md section 5).
+The design enters G1 only through its torsional stiffness at the working point, K_t = R K_ACFS(0)
+(the reel radius R is the envelope's): the controller, the drive and the friction are the file's.
+So every loop requirement of ``[verification]`` (least crossover frequency, gain and phase margins,
+closed-loop stability, longest settling time 4 / |Re p| of the slowest closed-loop pole) is a
+condition on one number, K_ACFS(0), and the set of stiffnesses that meet them all is a union of
+intervals found once per problem (:func:`stiffness_window`). The registry
+(:mod:`synth.requirements`) holds K_ACFS(0) inside that window (``loop_stiffness_min`` and
+``loop_stiffness_max``): a smooth, exact constraint for the NLP, the dense check, every sweep point
+and every Monte Carlo sample of an export, without margins on a frequency grid.
+
+The margins are python-control's (``stability_margins``, the poles of the closed loop), as in
+:mod:`synth.frequency.margins`, so a design inside the window passes verify's model loop. The window
+is shrunk by :data:`INSIDE` (relative) so that a design on its edge passes with round-off to spare.
+
+The polynomials here take floats only; :mod:`synth.frequency.transfer` and
+:mod:`synth.dynamics.controller` build their transfer functions from them.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: The window's edges are moved inwards by this fraction, so a design on an edge meets the margins.
+INSIDE = 1e-5
+#: Stiffnesses scanned for the window: this many per decade over :data:`SPAN` decades each side.
+PER_DECADE = 8
+SPAN = 4
+#: The [verification] keys of the loop, in the order of :attr:`LoopWindow.binding`.
+KEYS = ("bandwidth_min", "gain_margin_min", "phase_margin_min", "settling_time_max")
+
+
+def controller_polynomials(P, D, N, zero_time, pole_time) -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator (descending powers of s) of C(s) Gc(s) =
+    [((P + D N) s + P N)(tau_z s + 1)] / [(s + N)(tau_p s + 1)]: the PD with incomplete derivative
+    (Eq. 61) times the correction link (Eq. 62); force error (N) to speed command (rad/s)."""
+    return np.convolve([P + D * N, P * N], [zero_time, 1.0]), np.convolve([1.0, N], [pole_time, 1.0])
+
+
+def g1_polynomials(dyn, k_t: float, R: float) -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator of G1 (descending powers of s) for a torsional stiffness K_t (N*m/rad)
+    and reel radius R (m): the ideal drive of Eq. 53, or the servo drive (``speed_loop_gain`` k_v) of
+    model.md section 5, G1 = k_v Km (mu2 s + K_t) / (R (Tm^2 s^2 + 2 xi_m Tm s + 1) D1(s)) with
+    D1(s) = J1 s^2 + (k_v + mu1 + mu2) s + K_t."""
+    tm = dyn.motor_time_constant
+    gm_den = np.array([tm * tm, 2 * dyn.motor_damping * tm, 1.0])
+    lsm_path = np.array([dyn.mu2, k_t])
+    if dyn.speed_loop_gain is None:
+        return dyn.motor_gain * lsm_path / R, np.convolve(gm_den, [1.0, 0.0])
+    d1 = np.array([dyn.J1, dyn.speed_loop_gain + dyn.mu1 + dyn.mu2, k_t])
+    return dyn.speed_loop_gain * dyn.motor_gain * lsm_path / R, np.convolve(gm_den, d1)
+
+
+@dataclass(frozen=True)
+class LoopLimits:
+    """What the model loop must achieve (SI; None: not asked): the loop part of ``[verification]``.
+
+    Attributes
+    ----------
+    bandwidth_min : least gain-crossover frequency, Hz
+    gain_margin_min : dB;  phase_margin_min : deg
+    settling_time_max : longest 4 / |Re p| of the slowest closed-loop pole, s
+    """
+
+    bandwidth_min: float | None
+    gain_margin_min: float | None
+    phase_margin_min: float | None
+    settling_time_max: float | None
+
+    @classmethod
+    def of(cls, verification) -> LoopLimits:
+        pm = verification.phase_margin_min
+        return cls(
+            verification.bandwidth_min,
+            verification.gain_margin_min,
+            None if pm is None else math.degrees(pm),
+            verification.settling_time_max,
+        )
+
+    @property
+    def asked(self) -> bool:
+        asked = (self.bandwidth_min, self.gain_margin_min, self.phase_margin_min, self.settling_time_max)
+        return any(v is not None for v in asked)
+
+
+@dataclass(frozen=True)
+class LoopWindow:
+    """The stiffnesses K_ACFS(0) (N/rad) at which the model loop meets its limits.
+
+    Attributes
+    ----------
+    low, high : the window's edges, N/rad (moved inwards by :data:`INSIDE`); ``low > high`` when no
+        stiffness meets the limits (then both are the stiffness closest to meeting them)
+    binding : (the [verification] key that sets ``low``, the one that sets ``high``); None at an end of
+        the scanned span (no loop limit there)
+    intervals : every interval of the scanned span that meets the limits, N/rad
+    """
+
+    low: float
+    high: float
+    binding: tuple
+    intervals: tuple
+
+    @property
+    def empty(self) -> bool:
+        return self.low > self.high
+
+
+def slacks(limits: LoopLimits, num, den) -> dict:
+    """Each loop limit's relative slack (>= 0: met) for an open loop num/den, with ``stable``."""
+    import control as ct  # lazy: python-control is needed only by problems with a loop
+
+    loop = ct.tf(num, den)
+    gm, pm, _sm, _wpc, wgc, _wms = ct.stability_margins(loop)
+    poles = np.roots(np.polyadd(den, num))
+    slowest = float(np.max(poles.real))
+    out = {"stable": -slowest}
+    if limits.bandwidth_min is not None:
+        fc = float(wgc) / (2 * math.pi) if wgc is not None and np.isfinite(wgc) and wgc > 0 else 0.0
+        out["bandwidth_min"] = fc / limits.bandwidth_min - 1.0
+    if limits.gain_margin_min is not None:
+        gm_db = 20 * math.log10(gm) if gm is not None and np.isfinite(gm) and gm > 0 else math.inf
+        out["gain_margin_min"] = (gm_db - limits.gain_margin_min) / max(abs(limits.gain_margin_min), 1.0)
+    if limits.phase_margin_min is not None:
+        pm = float(pm) if pm is not None and np.isfinite(pm) else -180.0
+        out["phase_margin_min"] = (pm - limits.phase_margin_min) / max(abs(limits.phase_margin_min), 1.0)
+    if limits.settling_time_max is not None:
+        ts = 4.0 / -slowest if slowest < 0 else math.inf
+        out["settling_time_max"] = 1.0 - ts / limits.settling_time_max
+    return out
+
+
+def _worst(s: dict) -> float:
+    return min(s.values())
+
+
+def window(dyn, controller, limits: LoopLimits, R: float, reference: float, hint: float | None = None) -> LoopWindow:
+    """The K_ACFS(0) window of a loop: scanned on a log grid around ``reference`` (N/rad), each
+    interval's edges found by bisection on the worst slack (to 1e-10 relative).
+
+    The interval kept is the one that holds ``hint`` (the stiffness the controller was designed for,
+    a point of the scan), else the one reaching highest above ``reference`` (the least stiffness the
+    problem asks for); when none reaches it, the highest.
+    """
+    cnum, cden = controller_polynomials(*controller)
+
+    def worst(K: float) -> tuple[float, str]:
+        n, d = g1_polynomials(dyn, R * K, R)
+        s = slacks(limits, np.convolve(cnum, n), np.convolve(cden, d))
+        key = min(s, key=lambda k: s[k])
+        return s[key], key
+
+    ks = reference * np.logspace(-SPAN, SPAN, 2 * SPAN * PER_DECADE + 1)
+    if hint is not None and ks[0] < hint < ks[-1]:
+        ks = np.unique(np.append(ks, hint))
+    values = [worst(float(k)) for k in ks]
+    ok = [v >= 0 for v, _ in values]
+
+    def edge(a: float, b: float) -> tuple[float, str]:
+        """The boundary between a (meets) and b (does not), bisected in log K."""
+        fa = True
+        la, lb = math.log(a), math.log(b)
+        while abs(lb - la) > 1e-10:
+            m = 0.5 * (la + lb)
+            if (worst(math.exp(m))[0] >= 0) == fa:
+                la = m
+            else:
+                lb = m
+        return math.exp(la), worst(math.exp(lb))[1]
+
+    intervals = []
+    i = 0
+    while i < len(ks):
+        if not ok[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < len(ks) and ok[j + 1]:
+            j += 1
+        lo, lo_key = (ks[i], None) if i == 0 else edge(ks[i], ks[i - 1])
+        hi, hi_key = (ks[j], None) if j == len(ks) - 1 else edge(ks[j], ks[j + 1])
+        if i == 0:
+            lo = 0.0
+        if j == len(ks) - 1:
+            hi = math.inf
+        intervals.append((float(lo), float(hi), lo_key, hi_key))
+        i = j + 1
+    if not intervals:
+        best = float(ks[int(np.argmax([v for v, _ in values]))])
+        key = min(values, key=lambda v: -v[0])[1]
+        return LoopWindow(best * (1 + INSIDE), best, (key, key), ())
+    holding = [iv for iv in intervals if hint is not None and iv[0] <= hint <= iv[1]]
+    above = [iv for iv in intervals if iv[1] >= reference]
+    lo, hi, lo_key, hi_key = max(holding or above or intervals, key=lambda iv: iv[1])
+    return LoopWindow(lo * (1 + INSIDE), hi * (1 - INSIDE), (lo_key, hi_key), tuple((a, b) for a, b, _, _ in intervals))
+
+
+def _controller_tuple(spec) -> tuple:
+    return (spec.P, spec.D, spec.N, spec.correction_zero_time, spec.correction_pole_time)
+
+
+@functools.lru_cache(maxsize=256)
+def _cached_window(
+    dyn, controller: tuple, limits: LoopLimits, R: float, reference: float, hint: float | None
+) -> LoopWindow:
+    return window(dyn, controller, limits, R, reference, hint)
+
+
+def problem_window(problem) -> LoopWindow | None:
+    """The model loop's K_ACFS(0) window of a problem, or None when it asks for no loop: it needs
+    ``[dynamics]``, ``[controller]`` and a crossover, margin or settling time in ``[verification]``.
+    With ``[objective] controller = "free"`` the window any controller opens (:func:`codesigned_window`)."""
+    if getattr(problem.objective, "controller", "fixed") == "free":
+        return codesigned_window(problem)
+    return _fixed_window(problem)
+
+
+def margins_at(problem, stiffness: float) -> dict:
+    """The model loop's figures at K_ACFS(0) = ``stiffness`` (N/rad): crossover_hz, gain_margin_db,
+    phase_margin_deg, settling_time_s (python-control's, as :mod:`synth.frequency.margins`)."""
+    import control as ct  # lazy: python-control is needed only by problems with a loop
+
+    R = float(problem.envelope.reel_radius)
+    n, d = g1_polynomials(problem.dynamics, R * stiffness, R)
+    cnum, cden = controller_polynomials(*_controller_tuple(problem.controller))
+    num, den = np.convolve(cnum, n), np.convolve(cden, d)
+    gm, pm, _sm, _wpc, wgc, _wms = ct.stability_margins(ct.tf(num, den))
+    slowest = float(np.max(np.roots(np.polyadd(den, num)).real))
+    return {
+        "crossover_hz": float(wgc) / (2 * math.pi),
+        "gain_margin_db": 20 * math.log10(gm) if gm and np.isfinite(gm) and gm > 0 else math.inf,
+        "phase_margin_deg": float(pm),
+        "settling_time_s": 4.0 / -slowest if slowest < 0 else math.inf,
+    }
+
+
+def limit_at(problem, key: str, stiffness: float) -> float:
+    """The value of the [verification] loop ``key`` (SI: Hz, dB, rad, s) the model loop has at
+    K_ACFS(0) = ``stiffness``: the key's limit that would admit that stiffness."""
+    m = margins_at(problem, stiffness)
+    return {
+        "bandwidth_min": m["crossover_hz"],
+        "gain_margin_min": m["gain_margin_db"],
+        "phase_margin_min": math.radians(m["phase_margin_deg"]),
+        "settling_time_max": m["settling_time_s"],
+    }[key]
+
+
+# -- the controller designed with the mechanism ([objective] controller = "free") -----------------
+#: The controller's times and gains may move this factor either way from the file's.
+FREE_RANGE = 20.0
+#: The margins the co-design NLP asks for exceed [verification]'s by this fraction (round-off room).
+FREE_MARGIN = 1e-4
+
+
+def _conv(a: list, b: list) -> list:
+    """The product of two polynomials (descending coefficients; floats or CasADi expressions)."""
+    out = [0] * (len(a) + len(b) - 1)
+    for i, x in enumerate(a):
+        for j, y in enumerate(b):
+            out[i + j] = out[i + j] + x * y
+    return out
+
+
+def _at_jw(coefficients: list, w) -> tuple:
+    """(Re, Im) of a polynomial at s = j w (descending coefficients; CasADi-friendly)."""
+    re, im = 0, 0
+    n = len(coefficients) - 1
+    for i, a in enumerate(coefficients):
+        k = n - i
+        term = a * w**k
+        if k % 4 == 0:
+            re = re + term
+        elif k % 4 == 1:
+            im = im + term
+        elif k % 4 == 2:
+            re = re - term
+        else:
+            im = im - term
+    return re, im
+
+
+def loop_at_jw(dyn, R: float, stiffness, controller, w) -> tuple:
+    """(Re, Im) of L(j w) = C Gc G1 at K_ACFS(0) = stiffness, for CasADi or float arguments; ``controller``
+    is (P, D, N, tau_z, tau_p)."""
+    P, D, N, tz, tp = controller
+    k_t = R * stiffness
+    tm = dyn.motor_time_constant
+    cnum = _conv([P + D * N, P * N], [tz, 1.0])
+    cden = _conv([1.0, N], [tp, 1.0])
+    gm_den = [tm * tm, 2 * dyn.motor_damping * tm, 1.0]
+    if dyn.speed_loop_gain is None:
+        gnum = [dyn.motor_gain * dyn.mu2 / R, dyn.motor_gain * k_t / R]
+        gden = _conv(gm_den, [1.0, 0.0])
+    else:
+        gain = dyn.speed_loop_gain * dyn.motor_gain / R
+        gnum = [gain * dyn.mu2, gain * k_t]
+        gden = _conv(gm_den, [dyn.J1, dyn.speed_loop_gain + dyn.mu1 + dyn.mu2, k_t])
+    nr, ni = _at_jw(_conv(cnum, gnum), w)
+    dr, di = _at_jw(_conv(cden, gden), w)
+    d2 = dr * dr + di * di
+    return (nr * dr + ni * di) / d2, (ni * dr - nr * di) / d2
+
+
+@dataclass(frozen=True)
+class CoDesign:
+    """A stiffness and a controller that meet the loop limits together.
+
+    Attributes
+    ----------
+    stiffness : K_ACFS(0), N/rad;  controller : (P, D, N, tau_z, tau_p) (SI)
+    margins : the loop's figures there (:func:`margins_at`'s keys)
+    """
+
+    stiffness: float
+    controller: tuple
+    margins: dict
+
+
+def _crossovers(dyn, R, stiffness, controller) -> tuple[float, float]:
+    """(gain crossover, phase crossover) of the loop, rad/s (python-control)."""
+    import control as ct  # lazy: python-control is needed only by problems with a loop
+
+    n, d = g1_polynomials(dyn, R * stiffness, R)
+    cnum, cden = controller_polynomials(*controller)
+    gm, _pm, _sm, wpc, wgc, _wms = ct.stability_margins(ct.tf(np.convolve(cnum, n), np.convolve(cden, d)))
+    return float(wgc), float(wpc)
+
+
+def _codesign(dyn, R, limits: LoopLimits, file_controller: tuple, start: float, fixed: float | None) -> tuple | None:
+    """The co-design NLP (CasADi, IPOPT, exact derivatives): variables log K, log P, log D, log tau_z,
+    log tau_p (N stays) and the log gain and phase crossovers w_g, w_p, with
+
+        |L(j w_g)| = 1,  Im L(j w_p) = 0,  Re L(j w_p) >= -10^(-GM/20),  Re L(j w_g) >= -cos PM,
+        Im L(j w_g) <= 0,  w_g >= 2 pi f_min,  w_p >= w_g,  P >= the file's P
+
+    (the margins FREE_MARGIN above [verification]'s; P no lower, so the static error, which only the DC
+    gain P Km k_v / R sets, is no larger). ``fixed`` None: maximise K (the top of the window any controller
+    opens); else K = fixed and the controller nearest the file's (least squares in log). Returns
+    (stiffness, controller) or None when IPOPT does not converge."""
+    import casadi as ca  # lazy: only the co-design builds an NLP here
+
+    P0, D0, N, tz0, tp0 = file_controller
+    wg0, wp0 = _crossovers(dyn, R, start, file_controller)
+    if not (np.isfinite(wg0) and np.isfinite(wp0) and wg0 > 0 and wp0 > 0):
+        return None
+    z = ca.SX.sym("z", 7)
+    K = start * ca.exp(z[0])
+    c = (P0 * ca.exp(z[1]), D0 * ca.exp(z[2]), N, tz0 * ca.exp(z[3]), tp0 * ca.exp(z[4]))
+    wg, wp = wg0 * ca.exp(z[5]), wp0 * ca.exp(z[6])
+    gr, gi = loop_at_jw(dyn, R, K, c, wg)
+    pr, pi = loop_at_jw(dyn, R, K, c, wp)
+    g = [ca.log(gr * gr + gi * gi), pi / ca.sqrt(pr * pr + pi * pi), gi]
+    lbg: list[float] = [0.0, 0.0, -ca.inf]
+    ubg: list[float] = [0.0, 0.0, 0.0]
+    if limits.gain_margin_min is not None:
+        g.append(pr)
+        lbg.append(-(10 ** (-limits.gain_margin_min * (1 + FREE_MARGIN) / 20)))
+        ubg.append(0)
+    if limits.phase_margin_min is not None:
+        g.append(gr)
+        lbg.append(-math.cos(math.radians(limits.phase_margin_min * (1 + FREE_MARGIN))))
+        ubg.append(ca.inf)
+    g.append(z[6] - z[5] + math.log(wp0 / wg0))
+    lbg.append(0)
+    ubg.append(ca.inf)
+    span = math.log(FREE_RANGE)
+    lbx = [-5.0, 0.0, -span, -span, -span, -5.0, -5.0]
+    ubx = [5.0, span, span, span, span, 5.0, 5.0]
+    if limits.bandwidth_min is not None:
+        lbx[5] = math.log(2 * math.pi * limits.bandwidth_min * (1 + FREE_MARGIN) / wg0)
+    if fixed is None:
+        f = -z[0]
+    else:
+        lbx[0] = ubx[0] = math.log(fixed / start)
+        f = ca.sumsqr(z[1:5])
+    solver = ca.nlpsol(
+        "codesign",
+        "ipopt",
+        {"x": z, "f": f, "g": ca.vertcat(*g)},
+        {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False, "ipopt.tol": 1e-10},
+    )
+    x0 = [lbx[0] if fixed is not None else 0.0, 0, 0, 0, 0, 0, 0]
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=ca.vertcat(*lbg), ubg=ca.vertcat(*ubg))
+    if not solver.stats()["success"]:
+        return None
+    zs = np.clip(np.asarray(sol["x"], float).ravel(), lbx, ubx)  # IPOPT may relax a bound by 1e-8
+    controller = (P0 * math.exp(zs[1]), D0 * math.exp(zs[2]), N, tz0 * math.exp(zs[3]), tp0 * math.exp(zs[4]))
+    return start * math.exp(zs[0]), controller
+
+
+def _meets(dyn, R, limits: LoopLimits, stiffness: float, controller: tuple) -> bool:
+    n, d = g1_polynomials(dyn, R * stiffness, R)
+    cnum, cden = controller_polynomials(*controller)
+    return all(v >= 0 for v in slacks(limits, np.convolve(cnum, n), np.convolve(cden, d)).values())
+
+
+@functools.lru_cache(maxsize=64)
+def _free_top(dyn, controller: tuple, limits: LoopLimits, R: float, start: float) -> tuple | None:
+    """(the largest K_ACFS(0) some controller meets the limits at, that controller), checked by
+    python-control; None when the co-design finds none above ``start``."""
+    found = _codesign(dyn, R, limits, controller, start, None)
+    if found is None:
+        return None
+    K, c = found
+    K *= 1 - INSIDE
+    return (K, c) if K > start and _meets(dyn, R, limits, K, c) else None
+
+
+def _fixed_window(problem) -> LoopWindow | None:
+    dyn, spec, ver = problem.dynamics, problem.controller, problem.verification
+    if dyn is None or spec is None or ver is None:
+        return None
+    limits = LoopLimits.of(ver)
+    if not limits.asked:
+        return None
+    reference = problem.requirements.min_stiffness
+    if not reference or reference <= 0:
+        reference = 0.01 * problem.requirements.rated_force  # N/rad: 1 % of the rated force per rad
+    R = float(problem.envelope.reel_radius)
+    return _cached_window(dyn, _controller_tuple(spec), limits, R, float(reference), spec.designed_at_stiffness)
+
+
+def codesigned_window(problem) -> LoopWindow | None:
+    """With ``[objective] controller = "free"``: the stiffnesses at which *some* controller of the file's
+    structure (P >= the file's, D and the correction times within FREE_RANGE of the file's) meets the loop
+    limits. Because the design enters the loop only through K_ACFS(0), designing mechanism and controller
+    together is the mechanism's NLP with this window: its low end is the file controller's (a bound some
+    controller reaches, kept), its high end the co-design NLP's largest stiffness (:func:`_codesign`)."""
+    base = _fixed_window(problem)
+    if base is None or base.empty:
+        return base
+    top = _free_top(
+        problem.dynamics,
+        _controller_tuple(problem.controller),
+        LoopLimits.of(problem.verification),
+        float(problem.envelope.reel_radius),
+        float(base.high),
+    )
+    if top is None:
+        return base
+    return LoopWindow(base.low, top[0], (base.binding[0], "controller (co-design)"), base.intervals)
+
+
+def controller_for(problem, stiffness: float) -> tuple | None:
+    """The controller (P, D, N, tau_z, tau_p) of a co-designed problem at K_ACFS(0) = ``stiffness``: the
+    file's when its loop meets the limits there, else the nearest (in log) that does; None if none found."""
+    base = _fixed_window(problem)
+    if base is None:
+        return None
+    file_c = _controller_tuple(problem.controller)
+    dyn, R, limits = problem.dynamics, float(problem.envelope.reel_radius), LoopLimits.of(problem.verification)
+    if base.low <= stiffness <= base.high:
+        return file_c
+    found = _codesign(dyn, R, limits, file_c, float(base.high), float(stiffness))
+    if found is None or not _meets(dyn, R, limits, stiffness, found[1]):
+        return None
+    return found[1]
