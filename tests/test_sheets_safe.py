@@ -11,6 +11,7 @@ import csv
 import dataclasses
 import io
 import json
+import math
 import zipfile
 
 import pytest
@@ -22,7 +23,7 @@ from synth.manufacture.pdf import write_pdf
 from synth.manufacture.sheet import tolerance_sources
 from synth.manufacture.springs import catalogue_spring, designed_spring
 from synth.manufacture.stock import read_catalogue
-from synth.manufacture.writers import FORMULA_START, flatten, markdown, write_csv, write_xlsx
+from synth.manufacture.writers import FORMULA_START, flatten, markdown, si_value, write_csv, write_xlsx
 from synth.materials import SPRING_WIRES
 from synth.problem import load_problem
 from tests.conftest import EXAMPLE, PROBLEMS, example_text, write_problem
@@ -154,13 +155,19 @@ def test_hostile_text_is_neutralised_in_csv_and_numbers_stay_numbers(hostile):
         if path.startswith(("performance.curve", "performance.optimum_curve")):
             continue
         cell = cells[path][1]
-        if isinstance(value, str):
+        if isinstance(value, str) and not isinstance(si_value(path, value, "")[0], str):
+            assert float(cell) == si_value(path, value, "")[0], path  # a problem-file value, as its SI number
+        elif isinstance(value, str):
             assert cell == ("'" + value if value.startswith(FORMULA_START) else value), path
             assert not cell.startswith(FORMULA_START), path
         elif isinstance(value, (int, float)) and not isinstance(value, bool):
             assert float(cell) == value, path  # the SI number, parseable and exact
             negative += value < 0
     assert negative > 10  # negative numbers are written as numbers, no quote
+    # the problem-file values the user wrote in their units are SI in value_si, display units beside
+    stiffness = cells["requirements.min_stiffness"]
+    assert float(stiffness[1]) == pytest.approx(0.45 * 180 / math.pi) and stiffness[2] == "N/rad"
+    assert float(stiffness[3]) == pytest.approx(0.45, rel=1e-12) and stiffness[4] == "N/deg"
 
 
 # -- finding 4: Markdown and PDF ------------------------------------------------------------------
@@ -195,7 +202,7 @@ def test_hostile_text_in_the_pdf(hostile_export):
     from pypdf import PdfReader
 
     reader = PdfReader(io.BytesIO(write_pdf(hostile_export.sheet, hostile_export.tolerance.samples)))
-    assert len(reader.pages) == 5
+    assert len(reader.pages) >= 5
     assert "HYPERLINK" in reader.pages[0].extract_text()
 
 

@@ -1,10 +1,13 @@
 """From optimum to a buildable design: standard parts, tolerances and parameter sheets (``synth export``).
 
-``export(path)`` reads a problem file whose ``[design]`` is a continuous optimum (a solution.json of
-``synth solve``), makes it buildable (:mod:`synth.manufacture.buildable`: stock torsion bar, a designed or
-catalogue spring, re-optimised), re-verifies it (evaluate, and verify when the file has dynamics),
-analyses its tolerances (:mod:`synth.manufacture.tolerances`) and makes the parameter sheet
-(:mod:`synth.manufacture.sheet`); it writes nothing. The sheet's files (JSON, Markdown, CSV, XLSX and
+``export(path)`` reads a problem file with a ``[design]`` (a hand design, or a solution.json of ``synth
+solve``), makes it buildable (:mod:`synth.manufacture.buildable`: the given design realised with a stock
+torsion bar and a designed or catalogue spring, only l_st and q_st re-adjusted and each change stated; or,
+with ``redesign=True``, re-optimised around stock parts), re-verifies it (evaluate, and verify when the file
+has dynamics), analyses its tolerances (:mod:`synth.manufacture.tolerances`) and makes the parameter sheet
+(:mod:`synth.manufacture.sheet`); it writes nothing. It passes only when every nominal check passes, the
+loop verifies and at least ``[tolerances] yield_min`` of the samples are in spec after the adjustment
+(:data:`synth.manufacture.sheet.VERDICT_RULE`). The sheet's files (JSON, Markdown, CSV, XLSX and
 PDF, :data:`FORMATS`) are written by :func:`synth.outputs.write_export`, as every command's are.
 """
 
@@ -18,9 +21,9 @@ import synth
 from synth.errors import ARGUMENT, ProblemError
 from synth.evaluation import Evaluation, evaluate
 from synth.manufacture import tolerances
-from synth.manufacture.buildable import Buildable
+from synth.manufacture.buildable import Buildable, ExportInfeasible, realise
 from synth.manufacture.buildable import build as make_buildable
-from synth.manufacture.sheet import make_sheet, stock_checks
+from synth.manufacture.sheet import criterion, make_sheet, stock_checks
 from synth.manufacture.springs import service
 from synth.materials import SPRING_WIRES
 from synth.problem import load_problem
@@ -60,14 +63,18 @@ def check_material(material) -> str:
 
 def problem_of(source):
     """The problem to export: of a Solution of ``synth.solve`` (its optimum as the design), a Problem, or a
-    problem file (a solution.json); its ``[design]`` is the optimum (a ProblemError when it has none)."""
+    problem file (a hand design, or a solution.json); its ``[design]`` is what is built (a ProblemError when it
+    has none)."""
 
     if hasattr(source, "design") and hasattr(source, "evaluation"):  # a Solution of synth.solve
         source = source.problem.replace(design=source.design, design_given=())
     problem = source if hasattr(source, "requirements") else load_problem(source)
     if problem.design is None:
         raise ProblemError(
-            problem.path, "[design]", "the optimum in [design] (a solution.json of synth solve)", "nothing"
+            problem.path,
+            "[design]",
+            "a [design] to build (a hand design, or a solution.json of synth solve)",
+            "nothing",
         )
     return problem
 
@@ -98,13 +105,22 @@ class ExportResult:
 
     @property
     def passed(self) -> bool:
-        return all(c.passed for c in self.checks) and (self.verdict is None or self.verdict.passed)
+        """Every nominal check passes, the loop verifies (with dynamics) and the yield after adjustment is
+        at least ``[tolerances] yield_min`` (the sheet's ``verdict``)."""
+        return bool(self.sheet["verdict"]["passed"])
+
+    def summary(self) -> str:
+        """One line: "all checks pass", or what fails (the most failed tolerance criterion first)."""
+        v = self.sheet["verdict"]
+        return "all checks pass" if v["passed"] else "FAILED: " + "; ".join(v["reasons"])
 
     def __repr__(self) -> str:
         sp, b = self.build.spring, self.build
         failed = [c.name for c in self.checks if not c.passed]
         if self.verdict is not None and not self.verdict.passed:
             failed.append("verify")
+        if not self.sheet["verdict"]["yield_passed"]:
+            failed.append(f"yield ({self.sheet['verdict']['worst_criterion']})")
         return (
             f"<ExportResult {self.sheet['sheet']['problem']}: "
             f"{'passed' if not failed else 'FAILED ' + ', '.join(failed)}; "
@@ -115,58 +131,78 @@ class ExportResult:
     def report(self) -> str:
 
         b, sp, t = self.build, self.build.spring, self.tolerance
+        v = self.sheet["verdict"]
         loss = self.sheet["performance"]["loss_against_optimum"]["max_force_error"]
         mfe = t.summary["max_force_error_adjusted"]
+        start = "given" if b.mode == "keep" else "optimum"
         lines = [
-            f"synth export: {self.sheet['sheet']['problem']}",
+            f"synth export: {self.sheet['sheet']['problem']} ("
+            + ("the given design kept, realised with stock parts" if b.mode == "keep" else "redesigned for stock parts")
+            + ")",
             f"spring: {sp.label()}, k {fmt(sp.rate, 'N/m')}, F_max {fmt(sp.max_load, 'N')} ({sp.origin})",
             f"torsion bar: d {fmt(b.design.d, 'm')}, L_tor {fmt(b.design.L_tor, 'm')}, "
             f"T' {fmt(b.design.T_prime, 'N*m/rad')}",
-            f"max force error: optimum {fmt(loss['optimum'], 'N')}, buildable {fmt(loss['buildable'], 'N')}; "
+        ]
+        if b.changes:
+            lines.append("changes to the given design:")
+            lines += [f"  {c.text()}" for c in b.changes]
+        lines += [
+            f"max force error: {start} {fmt(loss['optimum'], 'N')}, buildable {fmt(loss['buildable'], 'N')}; "
             f"under tolerances (adjusted) median {fmt(mfe['median'], 'N')}, 95 % {fmt(mfe['p95'], 'N')}, "
             f"worst {fmt(mfe['worst_high'], 'N')}",
-            f"in spec as built {t.yield_as_built:.1%}, after adjustment {t.yield_adjusted:.1%}"
-            + "".join(
-                f"; {pop.replace('_', ' ')} most failed: {w[0]} ({w[1]:.1%})"
-                for pop, w in (("as_built", t.worst_failure("as_built")), ("adjusted", t.worst_failure("adjusted")))
-                if w is not None
-            ),
+            f"in spec as built {t.yield_as_built:.1%}, after adjustment {t.yield_adjusted:.1%} "
+            f"(required: at least {v['yield_min']:.1%}, [tolerances] yield_min)",
         ]
-        failed = [c.name for c in self.checks if not c.passed]
-        if self.verdict is not None and not self.verdict.passed:
-            failed.append("verify: " + self.verdict.summary())
-        lines.append("Result: " + ("all checks pass" if not failed else "FAILED: " + ", ".join(failed)))
+        for key, label in (("failure_shares_adjusted", "after adjustment"), ("failure_shares_as_built", "as built")):
+            if v[key]:
+                lines.append(
+                    f"failing {label} (share of the samples, the worst first): "
+                    + ", ".join(f"{criterion(f['name'])} {f['share']:.1%}" for f in v[key])
+                )
+        lines.append("Result: " + self.summary())
         if self.folder is not None:
             lines.append(f"written to {self.folder}/ ({', '.join(sorted(self.files))})")
         return "\n".join(lines)
 
 
 def export(
-    source, catalogue=None, material: str = DEFAULT_MATERIAL, verify: bool = True, simulate: bool = True
+    source,
+    catalogue=None,
+    material: str = DEFAULT_MATERIAL,
+    verify: bool = True,
+    simulate: bool = True,
+    redesign: bool = False,
 ) -> ExportResult:
-    """The buildable design of a solved problem and its parameter sheet (nothing written).
+    """The buildable design of a design and its parameter sheet (nothing written).
 
     Parameters
     ----------
-    source : a problem file whose ``[design]`` is the optimum (``results/<name>/solution.json``), a Problem
-        or a Solution (:func:`problem_of`)
+    source : a problem file with a ``[design]`` (a hand design, or ``results/<name>/solution.json``), a
+        Problem or a Solution (:func:`problem_of`)
     catalogue : a spring catalogue CSV (``problems/catalogues/``); None designs the spring from wire
     material : spring wire of a designed spring (:data:`synth.materials.SPRING_WIRES`)
     verify, simulate : run ``synth.verification.verify`` when the problem has dynamics (``simulate=False``:
         the bandwidth check only)
+    redesign : False (default): keep the given design, realised with stock parts, only l_st and q_st
+        re-adjusted (:func:`synth.manufacture.buildable.realise`); True: re-optimise the LSM around stock
+        parts (:func:`synth.manufacture.buildable.build`)
 
     Raises
     ------
     ProblemError
         Bad input (file, key, expected, found).
     InfeasibleError
-        No buildable design meets the checks.
+        No buildable design (:class:`~synth.manufacture.buildable.ExportInfeasible`: what would do, and the
+        verified changes of an infeasible solve with the stock parts in ``suggestions``).
     """
 
     check_material(material)
     problem = problem_of(source)
     optimum = problem.design
-    b = make_buildable(problem, optimum, material=material, catalogue=catalogue)
+    if redesign:
+        b = make_buildable(problem, optimum, material=material, catalogue=catalogue)
+    else:
+        b = realise(problem, optimum, material=material, catalogue=catalogue)
     assert b.registry is not None  # build always gives the spring's export registry
     ev = evaluate(b.problem, b.design, registry=b.registry)  # the registry with the spring's least working length
     ev_opt = evaluate(problem, optimum)
@@ -194,4 +230,13 @@ def export(
     return ExportResult(sheet=sheet, build=b, evaluation=ev, checks=checks, tolerance=tol, verdict=verdict)
 
 
-__all__ = ["DEFAULT_MATERIAL", "FORMATS", "ExportResult", "check_formats", "check_material", "export", "problem_of"]
+__all__ = [
+    "DEFAULT_MATERIAL",
+    "FORMATS",
+    "ExportInfeasible",
+    "ExportResult",
+    "check_formats",
+    "check_material",
+    "export",
+    "problem_of",
+]

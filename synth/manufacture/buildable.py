@@ -1,4 +1,23 @@
-"""From the continuous optimum to a buildable design: stock torsion bar, a real spring, re-optimised.
+"""From a design to a buildable one: stock torsion bar and a real spring, the given design kept or re-optimised.
+
+Two procedures. :func:`realise` (the default of ``synth export``) keeps the design it is given: it
+realises the given k, l0, e, r and phi with stock parts and re-adjusts only what a workshop adjusts,
+and states each change (:class:`Change`):
+
+1. Torsion bar: the diameter is rounded up to the next stock size (the stress limit, Eq. 33, makes
+   rounding down unsafe) and cut to the length that keeps the given T' (Eq. 34); when that length
+   exceeds ``envelope.torsion_bar_length_max`` the bar is cut to the longest allowed and is stiffer.
+2. Spring: every wire of the series with active coils in 0.5 steps and the mean diameter solved for
+   the given rate (rounded to 0.1 mm, so the rate is within that rounding), the given free length;
+   or the springs of a catalogue whose rate is within their own rate tolerance of the given one.
+3. Settings: the installed length l_st for the given K_ACFS(0) (K is affine in l_st), raised where
+   needed to meet ``min_stiffness`` over the control window; the pre-twist q_st for the rated force.
+4. The springs that realise the design (their own checks, the load window and coil bind pass in the
+   realised LSM) are ranked by :data:`KEEP_RULE`; when none does, an :class:`ExportInfeasible` says
+   what fails most often and what spring would realise it.
+
+:func:`build` (``--redesign``) re-optimises the LSM around stock parts
+(the paper's section 2.2.6 steps 3 and 6, done by the NLP instead of by hand):
 
 The procedure (the paper's section 2.2.6 steps 3 and 6, done by the NLP instead of by hand):
 
@@ -15,8 +34,8 @@ The procedure (the paper's section 2.2.6 steps 3 and 6, done by the NLP instead 
    through :func:`synth.requirements.evaluate_population`); the best few (by practical index, then
    mass) are re-optimised with the spring's k, l0, F_max and least working length fixed, the torsion-bar
    diameter and the hinge radii fixed, and l_st, q_st, T', L_tor and phi (where free) free. They are
-   ranked by all their checks passing (the spring's own and every requirement of
-   :func:`~synth.manufacture.springs.export_registry`), then the objective, then mass.
+   ranked by :data:`REDESIGN_RULE`. When the problem with the stock bar is infeasible, the verified
+   changes of :mod:`synth.optimise.suggest` for that problem come with the error.
 """
 
 from __future__ import annotations
@@ -25,25 +44,83 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from synth.errors import InfeasibleError
 from synth.manufacture import stock
 from synth.manufacture.hinges import neighbour_distance
 from synth.manufacture.springs import (
+    NEIGHBOUR_CLEARANCE,
+    PRACTICAL_INDEX,
     PRECHECK,
     SpringDesign,
     catalogue_spring,
     export_registry,
+    part_checks,
     rank_key,
+    service_of,
     spring_checks,
     springs_with,
     wire_series_candidates,
 )
+from synth.manufacture.tolerances import WINDOW_POINTS, stiffness_and_slope
 from synth.materials import SPRING_WIRES
-from synth.model import torsion_bar
-from synth.model.design import Design
+from synth.model import lsm, torsion_bar
+from synth.model.design import DESIGN_VECTOR_FIELDS, Design
 from synth.optimise.solve import solve
+from synth.optimise.suggest import suggestions
 from synth.problem.types import Problem
-from synth.requirements import Registry, evaluate_checks, evaluate_population
+from synth.report import fmt
+from synth.requirements import DEFAULT, DENSE_POINTS, Registry, evaluate_checks, evaluate_population, grid
+
+#: How :func:`realise` ranks the springs that realise the given design (the sheet states it).
+KEEP_RULE = (
+    "springs whose every check passes first; then those with an index in the practical range "
+    f"{PRACTICAL_INDEX[0]:g}-{PRACTICAL_INDEX[1]:g} first, then the block-safe ones (solid stress <= 0.56 R_m), "
+    "then the lighter (from a catalogue: after the checks, the rate nearest the given one first)"
+)
+#: How :func:`build` ranks the re-optimised candidates (the sheet states it).
+REDESIGN_RULE = (
+    "candidates whose every check passes first; then the objective of the re-optimised LSM rounded to one "
+    "decimal (0.1 N for a force error, 0.1 J for an energy: closer values count as equal), then an index in the "
+    f"practical range {PRACTICAL_INDEX[0]:g}-{PRACTICAL_INDEX[1]:g} first, then block-safe ones first, then the lighter"
+)
+#: A catalogue spring realises a rate within its own rate tolerance of it, or within this when the
+#: catalogue gives none (the +-10 % common for stock springs).
+CATALOGUE_RATE_MATCH = 0.10
+
+
+class ExportInfeasible(InfeasibleError):
+    """No buildable design: the message says why and what would do; ``suggestions`` are the verified
+    changes of :func:`synth.optimise.suggest.suggestions` where a solve with the stock parts was infeasible."""
+
+    def __init__(self, message: str, suggestions: tuple | list = ()):
+        super().__init__(message)
+        self.suggestions = list(suggestions)
+
+
+@dataclass(frozen=True)
+class Change:
+    """One parameter the buildable design has differently from the given one, and why (SI ``unit``)."""
+
+    name: str
+    given: float
+    realised: float
+    unit: str
+    reason: str
+
+    def to_json(self) -> dict:
+        return {
+            "name": self.name,
+            "given": self.given,
+            "realised": self.realised,
+            "change": self.realised - self.given,
+            "unit": self.unit,
+            "reason": self.reason,
+        }
+
+    def text(self) -> str:
+        return f"{self.name} {fmt(self.given, self.unit, 6)} -> {fmt(self.realised, self.unit, 6)}: {self.reason}"
 
 
 @dataclass(frozen=True)
@@ -58,6 +135,8 @@ class Candidate:
     requirement_checks: tuple = ()
     problem: Problem | None = field(default=None, repr=False)
     solution: object = field(default=None, repr=False)
+    objective_kind: str = "force_error_max"
+    max_force_error: float | None = None
 
     @property
     def checks(self) -> tuple:
@@ -66,16 +145,22 @@ class Candidate:
 
     @property
     def passed(self) -> bool:
-        return self.status == "optimal" and all(c.passed for c in self.checks)
+        """Re-optimised to optimal (or realised without a solve) and every check passing."""
+        return self.status in ("optimal", "realised") and all(c.passed for c in self.checks)
 
     def to_json(self) -> dict:
+        mfe = self.max_force_error
         return {
             "spring": self.spring.label(),
             "origin": self.spring.origin,
             "status": self.status,
             "objective": self.objective if math.isfinite(self.objective) else None,
+            "objective_kind": self.objective_kind,
+            "max_force_error": mfe if mfe is not None and math.isfinite(mfe) else None,
             "mass": self.spring.mass,
             "rate": self.spring.rate,
+            "index": self.spring.index,
+            "block_safe": self.spring.block_safe,
             "passed": self.passed,
             "failed_checks": [c.name for c in self.checks if not c.passed],
         }
@@ -94,9 +179,13 @@ class Buildable:
         its load window and least working length are requirements of ``registry``)
     registry : the requirements the design is checked against (:func:`~synth.manufacture.springs.export_registry`)
     bar_diameter : the stock diameter;  bar_source : the stock list
-    optimum : the continuous optimum it started from;  optimum_problem : its problem
-    candidates : every re-optimised candidate, ranked
+    optimum : the design it started from (the given design; with ``redesign`` the continuous optimum);
+        optimum_problem : its problem
+    candidates : every candidate re-optimised (or realised), ranked by ``rule``
     notes : what the procedure changed (caps scaled, ...), one line each
+    mode : "keep" (:func:`realise`) or "redesign" (:func:`build`)
+    changes : the :class:`Change` of each parameter the buildable design has differently from the given one
+    rule : how the candidates are ranked (:data:`KEEP_RULE`, :data:`REDESIGN_RULE`)
     """
 
     problem: Problem
@@ -109,6 +198,9 @@ class Buildable:
     candidates: tuple
     notes: tuple = ()
     registry: Registry | None = None
+    mode: str = "redesign"
+    changes: tuple = ()
+    rule: str = REDESIGN_RULE
 
 
 def fixed(problem: Problem, **values) -> Problem:
@@ -152,18 +244,21 @@ def _trial(base: Design, sp: SpringDesign) -> Design:
     return base.replace(k=sp.rate, l_st=sp.free_length - (base.l0 - base.l_st) * base.k / sp.rate, l0=sp.free_length)
 
 
-def precheck(problem: Problem, base: Design, pool, room, points: int = 201) -> list:
+def precheck(problem: Problem, base: Design, pool, room, points: int = 201, trials=None) -> list:
     """The names of the failed pre-checks of each candidate spring in the intermediate LSM ``base``: its own
     checks and the registry's :data:`~synth.manufacture.springs.PRECHECK` requirements (their values for
-    every candidate through one population evaluation, each tested against the candidate's limits)."""
+    every candidate through one population evaluation, each tested against the candidate's limits).
+    ``trials``: each candidate's design (default: ``base`` with the spring at the same preload)."""
     if not pool:
         return []
-    stroke = problem.requirements.stroke
-    trials = [_trial(base, sp) for sp in pool]
+    trials = [_trial(base, sp) for sp in pool] if trials is None else list(trials)
     values = evaluate_population(problem, trials, points, registry=export_registry(pool[0]))
     out = []
     for i, (sp, trial) in enumerate(zip(pool, trials, strict=True)):
-        bad = [c.name for c in spring_checks(sp, trial, stroke, room, points=points) if not c.passed]
+        s = service_of(
+            sp, trial, values["spring_load_min"][i], values["spring_load_max"][i], values["least_working_length"][i]
+        )  # the registry's worst values on the same grid as service(): one population evaluation for all
+        bad = [c.name for c in part_checks(sp, s, room) if not c.passed]
         registry, limits = export_registry(sp), _WithSprings(problem, springs_with(problem.springs, sp))
         bad += [name for name in PRECHECK if not registry[name].passes(limits, values[name][i])]
         out.append(bad)
@@ -223,9 +318,12 @@ def build(
         ),
     )
     if inter.status != "optimal":
-        raise InfeasibleError(
+        found = suggestions(bar_problem, inter) if inter.status == "infeasible" else []
+        raise ExportInfeasible(
             f"{problem.path}: with the stock torsion bar ({d_bar * 1e3:g} mm) the problem is "
-            f"{inter.status}: {inter.message}"
+            + (inter.message if inter.message.startswith(inter.status) else f"{inter.status}: {inter.message}")
+            + suggestion_text(found, inter.status),
+            found,
         )
     base = inter.design
     stroke = problem.requirements.stroke
@@ -282,6 +380,8 @@ def build(
                 required,
                 dataclasses.replace(pb, design=design) if design is not None else None,
                 sol,
+                sol.objective_kind,
+                float(sol.evaluation.metrics["max_force_error"]) if design is not None else None,
             )
         )
     candidates.sort(
@@ -318,4 +418,304 @@ def build(
         tuple(candidates),
         tuple(notes),
         export_registry(best.spring),
+        "redesign",
+        changes_between(optimum, best.design, _redesign_reasons(best.spring)),
+        REDESIGN_RULE,
+    )
+
+
+def suggestion_text(found, status: str = "infeasible") -> str:
+    """The verified changes of :func:`synth.optimise.suggest.suggestions` as the end of a one-line message."""
+    if status != "infeasible":
+        return ""
+    if not found:
+        return "; no verified change of one limit (or of two) makes it solve with the stock parts"
+    items = []
+    for s in found:
+        changes = s.get("changes") or [s]
+        text = " and ".join(f'{c["key"]} = "{c["value"]}"' for c in changes)
+        mfe = s.get("max_force_error")
+        items.append(text + (f" (max force error then {mfe:.4g} N)" if mfe is not None else ""))
+    return "; with the stock parts fixed, change one of (each verified by a solve): " + "; or ".join(items)
+
+
+_UNITS = {"T_prime": "N*m/rad", "q_st": "rad", "k": "N/m", "phi": "rad"}
+
+
+def changes_between(given: Design, realised: Design, reasons: dict) -> tuple:
+    """The :class:`Change` of each design parameter that differs (beyond 1 ppm), with ``reasons[name]``."""
+    out = []
+    for name in ("d", "L_tor", "T_prime", "k", "l0", "l_st", "q_st", "e", "r", "phi"):
+        a, b = float(getattr(given, name)), float(getattr(realised, name))
+        scale = max(abs(a), abs(b), 1e-3)
+        if abs(b - a) > 1e-6 * scale:
+            out.append(Change(name, a, b, _UNITS.get(name, "m"), reasons.get(name, "re-optimised")))
+    return tuple(out)
+
+
+def _redesign_reasons(spring: SpringDesign) -> dict:
+    return {
+        "d": "the next stock diameter (ground bar h9)",
+        "k": f"the chosen spring's rate ({spring.label()})",
+        "l0": f"the chosen spring's free length ({spring.label()})",
+    }
+
+
+# -- keep the given design (the default) ----------------------------------------------------------------
+def stock_bar(problem: Problem, given: Design, bar_series=stock.BAR_DIAMETERS) -> tuple:
+    """The given design with the stock torsion bar: d rounded up to stock, cut to the length of the given T'
+    (at most ``envelope.torsion_bar_length_max``, then stiffer); and the reasons of the changes."""
+    G = problem.torsion_bar.shear_modulus
+    try:
+        d = stock.next_stock(given.d, bar_series)
+    except ValueError:
+        raise ExportInfeasible(
+            f"{problem.path}: no stock torsion bar realises d = {fmt(given.d, 'm')}: the stock list "
+            f"({stock.BAR_SOURCE}) ends at {fmt(max(bar_series), 'm')}; a bar of at least {fmt(given.d, 'm')} "
+            f"would (a special order), or redesign=True"
+        ) from None
+    length = float(torsion_bar.length_for_rate(G, d, given.T_prime))
+    longest = problem.envelope.torsion_bar_length_max
+    reasons = {"d": f"the next stock diameter at or above {fmt(given.d, 'm')} ({stock.BAR_SOURCE})"}
+    if length <= longest * (1 + 1e-9):
+        T = float(given.T_prime)
+        reasons["L_tor"] = "cut for the given T' with the stock diameter (Eq. 34)"
+    else:
+        T = float(torsion_bar.rate_from_geometry(G, d, longest))
+        reasons["L_tor"] = (
+            f"the given T' would need {fmt(length, 'm')} of the stock bar, beyond envelope.torsion_bar_length_max: "
+            "cut to the longest allowed"
+        )
+        reasons["T_prime"] = "the stock bar at the longest allowed length is stiffer (Eq. 34)"
+        length = longest
+    return given.replace(d=d, L_tor=length, T_prime=T), reasons
+
+
+def installed_lengths_for(problem: Problem, designs: np.ndarray, k0: float) -> np.ndarray:
+    """l_st of each design (a design matrix) for K_ACFS(0) = ``k0``, raised where needed to the least that
+    meets the ``stability`` limit over 0..control window (the tolerance analysis's angles; K is even in q by
+    the layout's symmetry and affine in l_st, Eq. 24: exact), m."""
+    q = np.linspace(0.0, problem.requirements.control_window, WINDOW_POINTS)
+    K, dK = stiffness_and_slope(q, designs)
+    l_st = designs[DESIGN_VECTOR_FIELDS.index("l_st")]
+    for_k0 = l_st + (k0 - K[0]) / dK[0]
+    for_window = l_st + np.max((DEFAULT["stability"].limit(problem) - K) / dK, axis=0)
+    return np.maximum(for_k0, for_window)
+
+
+def settings_for(problem: Problem, design: Design, k0: float) -> Design:
+    """``design`` with the workshop's settings: l_st for K_ACFS(0) = ``k0``, raised where needed to the least
+    that meets the ``stability`` limit on the dense window grid
+    (:func:`synth.model.lsm.installed_length_for_stiffness`), and q_st for the rated force (Eq. 40)."""
+    h = 1e-3
+    k_a = float(lsm.stiffness(design, 0.0))
+    k_b = float(lsm.stiffness(design.replace(l_st=design.l_st + h), 0.0))
+    for_k0 = design.l_st + (k0 - k_a) * h / (k_b - k_a)
+    for_window = lsm.installed_length_for_stiffness(
+        design, grid(problem, "window", DENSE_POINTS), DEFAULT["stability"].limit(problem)
+    )
+    out = design.replace(l_st=float(max(for_k0, for_window)))
+    return out.replace(q_st=float(lsm.pretwist_for_force(out, DEFAULT["required_force"].limit(problem))))
+
+
+def _design_matrix(designs) -> np.ndarray:
+    return np.array([[float(getattr(d, name)) for d in designs] for name in DESIGN_VECTOR_FIELDS])
+
+
+def realised_designs(problem: Problem, given: Design, bar: Design, pool) -> list:
+    """The given design with the stock bar and each spring of ``pool`` (anything with ``rate`` and
+    ``free_length``): its rate and free length, l_st for the given K_ACFS(0) (raised to meet
+    ``min_stiffness`` over the window, :func:`installed_lengths_for`; a free length other than the given
+    one moves l_st with it first) and q_st for the rated force (Eq. 40)."""
+    if not pool:
+        return []
+    start = [bar.replace(k=sp.rate, l0=sp.free_length, l_st=given.l_st + sp.free_length - given.l0) for sp in pool]
+    l_st = installed_lengths_for(problem, _design_matrix(start), float(lsm.stiffness(given, 0.0)))
+    rated = DEFAULT["required_force"].limit(problem)
+    out = []
+    for d, length in zip(start, l_st, strict=True):
+        d = d.replace(l_st=float(length))
+        out.append(d.replace(q_st=float(lsm.pretwist_for_force(d, rated))))
+    return out
+
+
+def _without_caps(problem: Problem) -> tuple:
+    """The problem without the epsilon caps of ``[objective]`` (they shape an optimum; a design kept as given
+    is not re-optimised), and a note naming each cap dropped."""
+    obj = problem.objective
+    caps = {"spring_energy_max": ("J", obj.spring_energy_max), "force_error_max": ("N", obj.force_error_max)}
+    given = {k: v for k, v in caps.items() if v[1] is not None}
+    if not given:
+        return problem, []
+    none: dict = dict.fromkeys(given)
+    out = problem.replace(objective=dataclasses.replace(obj, **none))
+    note = (
+        "not checked: "
+        + ", ".join(f"objective.{k} = {fmt(v, u)}" for k, (u, v) in given.items())
+        + " (epsilon caps that shape an optimum; the given design is realised, not re-optimised: "
+        "export redesign=True keeps them)"
+    )
+    return out, [note]
+
+
+def wanted_spring(problem: Problem, design: Design, room: float | None) -> str:
+    """What a spring must offer to realise ``design`` (its rate and free length, the load window, coil bind,
+    room, buckling), in words."""
+    stroke = problem.requirements.stroke
+    q = np.linspace(-stroke, stroke, 2001)
+    deltas = np.concatenate([np.asarray(c, float).ravel() for c in lsm.compression(design, q)])
+    f_lo, f_hi = design.k * deltas.min(), design.k * deltas.max()
+    lw = problem.springs.load_window
+    lo = f_hi / lw[1]
+    hi = f_lo / lw[0] if lw[0] > 0 else math.inf
+    load = (
+        f"F_max {fmt(lo, 'N')} to {fmt(hi, 'N')}"
+        if hi >= lo
+        else f"no F_max (the working loads {fmt(f_lo, 'N')}..{fmt(f_hi, 'N')} span more than the load window "
+        f"{lw[0]:g}..{lw[1]:g} F_max)"
+    )
+    parts = [
+        f"k {fmt(design.k, 'N/m')}",
+        f"L0 {fmt(design.l0, 'm')} (another free length moves l_st with it)",
+        load,
+        f"least working length L_n <= {fmt(design.l0 - deltas.max(), 'm')}",
+        f"critical buckling deflection >= {fmt(deltas.max(), 'm')} (or a guide rod)",
+    ]
+    if room is not None:
+        parts.append(f"outside diameter <= {fmt(room - NEIGHBOUR_CLEARANCE, 'm')}")
+    return ", ".join(parts)
+
+
+def _spring_pool(given: Design, material: str, catalogue, wire_series) -> tuple:
+    """The springs that may realise the given rate and free length, and where they come from."""
+    if catalogue is None:
+        wire = SPRING_WIRES[material]
+        return wire_series_candidates(wire, given.k, given.l0, wire_series), f"{wire.name} wire ({stock.WIRE_SOURCE})"
+    items = stock.read_catalogue(catalogue)
+    springs = [catalogue_spring(it, SPRING_WIRES[it.material]) for it in items]
+    near = [
+        sp
+        for sp in springs
+        if abs(sp.rate / given.k - 1) <= (CATALOGUE_RATE_MATCH if sp.rate_tolerance is None else sp.rate_tolerance)
+    ]
+    near.sort(key=lambda sp: abs(math.log(sp.rate / given.k)))
+    if not near:
+        nearest = min(springs, key=lambda sp: abs(math.log(sp.rate / given.k)))
+        raise ExportInfeasible(
+            f"catalogue {catalogue}: no spring's rate is within its rate tolerance of the given k = "
+            f"{fmt(given.k, 'N/m')} (the nearest: {nearest.label()}, {fmt(nearest.rate, 'N/m')}); "
+            "a spring of that rate from another catalogue, the wire series (no catalogue=CSV), or redesign=True"
+        )
+    return near, f"catalogue {catalogue}"
+
+
+def realise(
+    problem: Problem,
+    given: Design,
+    material: str = "EN10270-1-SH",
+    catalogue=None,
+    keep: int = 4,
+    wire_series=stock.WIRE_DIAMETERS,
+    bar_series=stock.BAR_DIAMETERS,
+) -> Buildable:
+    """The given design with stock parts, re-adjusting only l_st and q_st (see the module docstring).
+
+    Raises
+    ------
+    ExportInfeasible
+        When no stock bar or no spring of the series (or the catalogue) realises the design: what fails
+        most often and what spring would.
+    """
+    bar, reasons = stock_bar(problem, given, bar_series)
+    checked, notes = _without_caps(problem)
+    stroke = problem.requirements.stroke
+    room = neighbour_distance(bar, stroke)
+    pool, source = _spring_pool(given, material, catalogue, wire_series)
+    trials = realised_designs(checked, given, bar, pool)
+    failed = precheck(checked, bar, pool, room, trials=trials)
+    failing: dict = {}
+    for bad in failed:
+        for name in bad:
+            failing[name] = failing.get(name, 0) + 1
+    order = sorted(
+        (i for i, bad in enumerate(failed) if not bad),
+        key=lambda i: (abs(math.log(pool[i].rate / given.k)) if catalogue is not None else 0.0, *rank_key(pool[i])),
+    )
+    if not order:
+        most = ", ".join(
+            f"{name} ({count} of {len(pool)})" for name, count in sorted(failing.items(), key=lambda kv: -kv[1])[:3]
+        )
+        target = settings_for(
+            checked, bar.replace(k=given.k, l0=given.l0, l_st=given.l_st), float(lsm.stiffness(given, 0.0))
+        )
+        raise ExportInfeasible(
+            f"{problem.path}: no spring of {source} realises the given design (k = {fmt(given.k, 'N/m')}, "
+            f"l0 = {fmt(given.l0, 'm')}): {len(pool)} candidate{'' if len(pool) == 1 else 's'}, most often "
+            f"failed: {most or 'none'}; a spring that would: {wanted_spring(checked, target, room)}; or "
+            "catalogue=CSV, another material=..., or "
+            "redesign=True (re-optimises the LSM around a stock spring)"
+        )
+    candidates = []
+    k0 = float(lsm.stiffness(given, 0.0))
+    for i in order[:keep]:
+        sp = pool[i]
+        design = settings_for(checked, trials[i], k0)
+        pb = checked.replace(springs=springs_with(checked.springs, sp), design=design)
+        own = spring_checks(sp, design, stroke, neighbour_distance(design, stroke))
+        registry = export_registry(sp)
+        required = evaluate_checks(pb, design, registry=registry)
+        mfe = float(
+            evaluate_population(pb, design, registry=Registry((DEFAULT["max_force_error"],)))["max_force_error"][0]
+        )
+        candidates.append(
+            Candidate(sp, "realised", abs(mfe), design, own, required, pb, None, "force_error_max", abs(mfe))
+        )
+    candidates.sort(
+        key=lambda c: (
+            not c.passed,
+            abs(math.log(c.spring.rate / given.k)) if catalogue is not None else 0.0,
+            *rank_key(c.spring),
+        )
+    )
+    best = candidates[0]
+    assert best.problem is not None and best.design is not None  # realised: both are set
+    wanted_k0 = fmt(k0, "N/rad")
+    raised = float(lsm.stiffness(best.design, 0.0)) > k0 * (1 + 1e-6) + 1e-9
+    reasons.update(
+        {
+            "k": (
+                f"the spring's rate: wire {fmt(best.spring.wire_diameter, 'm')}, D rounded to 0.1 mm "
+                f"(within +-{(best.spring.rate_rounding or 0) * 100:.2g} % of the given rate)"
+                if catalogue is None
+                else f"the catalogue spring's rate ({best.spring.label()})"
+            ),
+            "l0": f"the catalogue spring's free length ({best.spring.label()}); l_st moves with it",
+            "l_st": (
+                f"installed length set for the given K_ACFS(0) = {wanted_k0}"
+                if not raised
+                else f"installed length raised from the given K_ACFS(0) = {wanted_k0} to meet "
+                "requirements.min_stiffness over the control window"
+            ),
+            "q_st": f"pre-twist set for the rated force {fmt(DEFAULT['required_force'].limit(checked), 'N')} (Eq. 40)",
+        }
+    )
+    changes = changes_between(given, best.design, reasons)
+    notes.append(
+        f"spring {source}: {len(pool)} candidates, {len(order)} realise the given design, "
+        f"{len(candidates)} checked in full"
+    )
+    return Buildable(
+        best.problem,
+        best.design,
+        best.spring,
+        best.spring_checks,
+        bar.d,
+        given,
+        problem,
+        tuple(candidates),
+        tuple(notes),
+        export_registry(best.spring),
+        "keep",
+        changes,
+        KEEP_RULE,
     )

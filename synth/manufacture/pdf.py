@@ -1,8 +1,10 @@
 """The PDF parameter sheet: A4 pages drawn with matplotlib (PdfPages), engineering units.
 
-Pages: 1 header, parts, spring and torsion-bar data, settings; 2 force and force error of the
-buildable design against the continuous optimum, spring loads with the load window, K_ACFS;
-3 hinge layout; 4 tolerance distributions with the worst case; 5 checks and notes.
+Pages: 1 header (the result and the changes to the given design), parts, spring and torsion-bar data,
+settings; 2 force and force error of the buildable design against the given design (or the continuous
+optimum), spring loads with the load window, K_ACFS; 3 hinge layout; 4 tolerance distributions with the
+worst case; 5 checks, verification, candidates and notes. A text page that does not fit continues on
+the next.
 """
 
 from __future__ import annotations
@@ -16,31 +18,56 @@ import numpy as np
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
 
-from synth.manufacture.writers import tolerance_text, unit_of
+from synth.manufacture.writers import DISPLAY_UNITS_LINE, OBJECTIVE_UNITS, tolerance_text, unit_of, verification_cells
 from synth.plots import subplots
 from synth.report import fmt
 
 A4 = (8.27, 11.69)
+#: Height of a line of the text pages, as a fraction of the page, and the line spacing (of the 7 pt font) it is.
+LINE = 0.0125
+LINESPACING = 1.46  # DejaVu Sans Mono's line pitch is 1.025 x linespacing x the size: 7.2 pt x 1.46 = LINE of A4
 #: Control characters other than the white space that textwrap turns into spaces.
 _CONTROL = re.compile(r"[\000-\010\016-\037\177]")
 
 
-def _text_page(title: str, blocks: list):
-    """A page of monospaced text blocks (list of lines), drawn as they are: a ``$`` of a title, a source or a
+def _text_page(title: str, blocks: list) -> list:
+    """Pages of monospaced text blocks (list of lines), drawn as they are: a ``$`` of a title, a source or a
     part number is no mathtext (an invalid formula such as ``$\\frac$`` would stop the PDF), a control
-    character is shown as U+FFFD (no font has a glyph for it)."""
-    fig = Figure(figsize=A4)
-    fig.text(0.06, 0.965, _CONTROL.sub("\ufffd", title), fontsize=13, weight="bold", va="top", parse_math=False)
-    y = 0.935
+    character is shown as U+FFFD (no font has a glyph for it). What does not fit goes on to a page
+    "(continued)": nothing is cut."""
+    pages: list = []
+
+    def new_page():
+        page = Figure(figsize=A4)
+        heading = title if not pages else f"{title} (continued)"
+        page.text(0.06, 0.965, _CONTROL.sub("\ufffd", heading), fontsize=13, weight="bold", va="top", parse_math=False)
+        pages.append(page)
+        return page, 0.935
+
+    fig, y = new_page()
     for block in blocks:
+        parts = []
         for line in block:
-            for part in textwrap.wrap(_CONTROL.sub("\ufffd", line), 105, subsequent_indent="    ") or [""]:
-                fig.text(0.06, y, part, fontsize=7, family="monospace", va="top", parse_math=False)
-                y -= 0.0125
-        y -= 0.008
-        if y < 0.04:
-            break
-    return fig
+            parts += textwrap.wrap(_CONTROL.sub("\ufffd", line), 105, subsequent_indent="    ") or [""]
+        while parts:
+            room = int((y - 0.03) / LINE)
+            if room < min(len(parts), 3):  # a block starts where at least three of its lines fit
+                fig, y = new_page()
+                continue
+            here, parts = parts[:room], parts[room:]
+            # one text per block and page, LINE apart (one artist: drawing hundreds of lines one by one is slow)
+            fig.text(
+                0.06,
+                y,
+                "\n".join(here),
+                fontsize=7,
+                family="monospace",
+                va="top",
+                linespacing=LINESPACING,
+                parse_math=False,
+            )
+            y -= LINE * len(here) + 0.008
+    return pages
 
 
 def _rows(pairs) -> list:
@@ -55,8 +82,22 @@ def _page_data(sheet):
         f"date {s['date']}   tool {s['tool']} {s['tool_version']}",
         f"problem file {s['problem_file']}",
         f"SHA-256 {s['problem_sha256']}",
-        "units: mm, deg, N, N/mm, N*m/deg, N/deg, MPa (the JSON/CSV sheets are SI)",
+        f"units: {DISPLAY_UNITS_LINE} (the JSON and the CSV's value_si column are SI)",
     ]
+    v = sheet.get("verdict")
+    if v:
+        head.append(
+            "RESULT: "
+            + ("all checks pass" if v["passed"] else "FAILED: " + "; ".join(v["reasons"]))
+            + f" (in spec after the adjustment {v['yield_adjusted']:.1%}, at least {v['yield_min']:.1%} required)"
+        )
+    r = sheet.get("realisation")
+    changes = [r["meaning"]] if r else []
+    if r:
+        changes += [
+            f"{c['name']}: {fmt(c['given'], c['unit'], 6)} -> {fmt(c['realised'], c['unit'], 6)} ({c['reason']})"
+            for c in r["changes"]
+        ]
     parts = [f"{p['item']}. {p['part']} x{p['quantity']}: {p['description']}" for p in sheet["parts"]]
     spring = _rows(
         [
@@ -87,7 +128,8 @@ def _page_data(sheet):
             ),
             (
                 "buckling s_K (hinged) / largest deflection",
-                f"{fmt(sp['buckling_deflection'], 'm')} / {fmt(sp['deflection_max'], 'm')}",
+                ("none (cannot buckle)" if sp["buckling_deflection"] is None else fmt(sp["buckling_deflection"], "m"))
+                + f" / {fmt(sp['deflection_max'], 'm')}",
             ),
             ("surge frequency / mass", f"{sp['surge_frequency']:.4g} Hz / {sp['mass'] * 1e3:.1f} g"),
             (
@@ -124,6 +166,7 @@ def _page_data(sheet):
         f"Parameter sheet: {s['problem']}",
         [
             head,
+            ["CHANGES TO THE GIVEN DESIGN"] + changes,
             ["PARTS"] + parts,
             ["COMPRESSION SPRING (EN 13906-1)"] + spring,
             ["TORSION BAR"] + bar,
@@ -247,8 +290,9 @@ def _page_checks(sheet):
             f"{fmt(c['margin'], c['unit']):>14}  {'ok' if c['ok'] else 'FAIL'}"
         )
     loss = sheet["performance"]["loss_against_optimum"]
+    start = "given" if sheet.get("realisation", {}).get("mode") == "keep" else "optimum"
     perf = [
-        f"{k:<24} optimum {fmt(v['optimum'], unit_of(k)):>12}   buildable {fmt(v['buildable'], unit_of(k)):>12}"
+        f"{k:<24} {start} {fmt(v['optimum'], unit_of(k)):>12}   buildable {fmt(v['buildable'], unit_of(k)):>12}"
         for k, v in loss.items()
     ]
     t = sheet["tolerance_analysis"]["metrics"]
@@ -275,18 +319,25 @@ def _page_checks(sheet):
         ["not run (the problem has no [dynamics])"]
         if v is None
         else [
-            f"{r['name']}: {'inf' if r['value'] is None else format(r['value'], '.4g')} {r['unit']} "
-            f"({'ok' if r['ok'] else 'FAIL'})"
-            for r in v["requirements"]
+            f"{where}: {name} {value} (limit {limit}) {result}"
+            for where, name, value, limit, result in (verification_cells(r) for r in v["requirements"])
         ]
     )
+    ranking = sheet.get("realisation", {}).get("ranking")
+    candidates = ([f"ranked: {ranking}"] if ranking else []) + [
+        f"{i + 1}. {c['spring']}: {c['status']}, objective "
+        f"{fmt(c['objective'], OBJECTIVE_UNITS.get(str(c.get('objective_kind')), 'N'))}, "
+        f"{c['mass'] * 1e3:.1f} g, {'passed' if c['passed'] else 'fails ' + ', '.join(c['failed_checks'])}"
+        for i, c in enumerate(sheet["spring_selection"])
+    ]
     return _text_page(
         "Checks, performance, tolerances",
         [
             ["CHECKS"] + rows,
-            ["PERFORMANCE AGAINST THE CONTINUOUS OPTIMUM"] + perf,
+            [f"PERFORMANCE AGAINST THE {'GIVEN DESIGN' if start == 'given' else 'CONTINUOUS OPTIMUM'}"] + perf,
             ["TOLERANCE RESULT"] + tol,
             ["VERIFICATION"] + ver,
+            ["SPRING CANDIDATES"] + candidates,
             ["NOTES"] + sheet["notes"],
         ],
     )
@@ -303,8 +354,9 @@ def write_pdf(sheet: dict, samples=None) -> bytes:
             lambda: _page_tolerances(sheet, samples),
             lambda: _page_checks(sheet),
         ):
-            fig = make()
-            pdf.savefig(fig)
+            made = make()
+            for fig in made if isinstance(made, list) else [made]:
+                pdf.savefig(fig)
         info = pdf.infodict()
         info["Title"] = f"synth parameter sheet: {sheet['sheet']['problem']}"
         info["Creator"] = f"synth {sheet['sheet']['tool_version']}"

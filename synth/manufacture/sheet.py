@@ -19,7 +19,72 @@ from synth.manufacture.hinges import hinge_table
 from synth.manufacture.stock import BAR_SOURCE, iso286_it
 from synth.model import lsm, torsion_bar
 from synth.problem.loader import read_file
+from synth.report import fmt
 from synth.requirements import DEFAULT, Registry, design_torque, evaluate_checks, evaluate_population
+
+#: What each acceptance criterion of a tolerance sample means, in words (the registry's note otherwise).
+CRITERIA = {
+    "least_working_length": "coil bind: the shortest installed length over the stroke below the spring's L_n",
+    "positive_stiffness": "K_ACFS(0) <= 0: unstable at the working point",
+    "stability": "K_ACFS below requirements.min_stiffness over the control window",
+    "spring_load_min": "a spring load below the load window",
+    "spring_load_max": "a spring load above the load window",
+    "max_force_error": "the force error above its acceptance limit",
+    "shear_stress": "the torsion-bar stress above tau_P",
+    "required_force": "the force setting missed",
+    "no_torque_reversal": "torque reversal over the stroke at the smallest setting",
+}
+#: The rule of the export's exit code (the sheet's ``verdict``).
+VERDICT_RULE = (
+    "pass (exit 0) only when every nominal check passes, the closed loop verifies (where the problem has "
+    "[dynamics]) and at least [tolerances] yield_min of the tolerance samples are in spec after the adjustment "
+    "of q_st and l_st; otherwise exit 1, naming the most failed criterion"
+)
+
+
+def criterion(name: str) -> str:
+    """``name (what it means)`` of an acceptance criterion."""
+    return f"{name} ({CRITERIA[name]})" if name in CRITERIA else name
+
+
+def export_verdict(checks, tolerance, verdict, yield_min: float) -> dict:
+    """The export's verdict (the sheet's ``verdict``, SI): the nominal checks, the closed loop, the yield after
+    the adjustment against ``yield_min``, each criterion's failure share after it (the worst first) and the
+    reasons of a failure, one line each (:data:`VERDICT_RULE`)."""
+    failed = [c for c in checks if not c.passed]
+    shares = [{"name": k, "share": v} for k, v in tolerance.failures.get("adjusted", {}).items() if v > 0]
+    built = [{"name": k, "share": v} for k, v in tolerance.failures.get("as_built", {}).items() if v > 0]
+    worst = shares[0]["name"] if shares else None
+    yield_ok = bool(tolerance.yield_adjusted >= yield_min)
+    loop_ok = None if verdict is None else bool(verdict.passed)
+    reasons = []
+    if not yield_ok:
+        reasons.append(
+            f"in spec after adjustment {tolerance.yield_adjusted:.1%} < yield_min {yield_min:.1%}: most failed "
+            f"{criterion(worst)} in {shares[0]['share']:.1%} of the samples"
+            + "".join(f", {f['name']} {f['share']:.1%}" for f in shares[1:4])
+            if worst
+            else f"in spec after adjustment {tolerance.yield_adjusted:.1%} < yield_min {yield_min:.1%}"
+        )
+    reasons += [c.describe() for c in failed]
+    if loop_ok is False:
+        reasons += [f"verify: {c.where + ': ' if c.where else ''}{c.describe()}" for c in verdict.failures]
+    return {
+        "passed": bool(not failed and yield_ok and loop_ok is not False),
+        "rule": VERDICT_RULE,
+        "nominal_checks_passed": not failed,
+        "failed_checks": [c.name for c in failed],
+        "verification_passed": loop_ok,
+        "yield_as_built": tolerance.yield_as_built,
+        "yield_adjusted": tolerance.yield_adjusted,
+        "yield_min": yield_min,
+        "yield_passed": yield_ok,
+        "worst_criterion": worst,
+        "failure_shares_adjusted": shares,
+        "failure_shares_as_built": built,
+        "reasons": reasons,
+    }
+
 
 #: Heat-treatment and handling notes by torsion-bar material.
 HEAT_TREATMENT = {
@@ -287,7 +352,8 @@ def make_sheet(
         "tool_version": version,
         "problem_file": str(src.resolve()),
         "problem_sha256": sha256(src),
-        "units": "SI: m, rad, N, N/m, N*m/rad, N/rad, Pa, J, kg, Hz",
+        "units": "SI: m, rad, N, N/m, N*m/rad, N/rad, Pa, J, kg, Hz (the Markdown, PDF and XLSX sheets: mm, deg, "
+        "N, N/mm, N*m/deg, N/deg, MPa; the XLSX Values worksheet and the CSV value_si column SI)",
     }
     prior = file_content(problem).get("solution", {})
     if isinstance(prior, dict) and prior.get("source"):
@@ -309,8 +375,12 @@ def make_sheet(
         variables[k] = dd[k]
     data["variables"] = variables
     obj = dict(data.get("objective", {}))
-    if build.problem.objective.spring_energy_max is not None:
-        obj["spring_energy_max"] = build.problem.objective.spring_energy_max
+    for cap in ("spring_energy_max", "force_error_max"):  # a design kept as given is checked without them
+        value = getattr(build.problem.objective, cap)
+        if value is None:
+            obj.pop(cap, None)
+        else:
+            obj[cap] = value
     data["objective"] = obj
     bar = problem.torsion_bar
     tb = {"material": bar.material} if bar.material else {}
@@ -326,6 +396,7 @@ def make_sheet(
     )
     if tol.max_force_error is not None:
         data["tolerances"]["max_force_error"] = tol.max_force_error
+    data["tolerances"]["yield_min"] = tol.yield_min
     data["sheet"] = sheet
     data["spring"] = spring_section(spring, spring_service)
     data["spring"].update(tolerance_sources(tol, spring))
@@ -351,7 +422,18 @@ def make_sheet(
     }
     data["checks"] = [c.to_json() for c in checks]
     data["tolerance_analysis"] = tolerance.to_json()
-    data["spring_selection"] = [c.to_json() for c in build.candidates]
+    data["spring_selection"] = [{"rank": i + 1, **c.to_json()} for i, c in enumerate(build.candidates)]
+    data["realisation"] = {
+        "mode": build.mode,
+        "meaning": (
+            "the given design realised with stock parts, only l_st and q_st re-adjusted"
+            if build.mode == "keep"
+            else "the LSM re-optimised around a stock torsion bar and a stock spring (--redesign)"
+        ),
+        "changes": [c.to_json() for c in build.changes],
+        "ranking": build.rule,
+    }
+    data["verdict"] = export_verdict(checks, tolerance, verdict, tol.yield_min)
     data["optimum"] = {
         "design": optimum_evaluation.design.to_dict(),
         "metrics": dict(optimum_evaluation.metrics),
@@ -378,8 +460,8 @@ def make_sheet(
         before = optimum_limits.get(c.name)
         if before is not None and c.limit != before:
             notes.append(
-                f"{c.name}: the buildable design is checked against {c.limit:.6g} {c.unit} (the chosen "
-                f"part's own value) instead of the problem's {before:.6g} {c.unit}"
+                f"{c.name}: the buildable design is checked against {fmt(c.limit, c.unit, 6)} (the chosen "
+                f"part's own value) instead of the problem's {fmt(before, c.unit, 6)}"
             )
     data["notes"] = notes
     return data

@@ -294,6 +294,20 @@ def service(spring: SpringDesign, design: Design, stroke: float, points: int = 2
     )
 
 
+def service_of(spring: SpringDesign, design: Design, force_min: float, force_max: float, length_min: float):
+    """The :class:`SpringService` from the extreme loads and the shortest installed length over the stroke
+    (the registry's values of ``spring_load_min``, ``spring_load_max`` and ``least_working_length``)."""
+    return SpringService(
+        force_min=float(force_min),
+        force_max=float(force_max),
+        length_min=float(length_min),
+        length_max=float(design.l0 - force_min / design.k),
+        deflection_max=float(design.l0 - length_min),
+        corrected_stress_max=float(en13906.corrected_stress(force_max, spring.wire_diameter, spring.mean_diameter)),
+        shear_stress_max=float(en13906.shear_stress(force_max, spring.wire_diameter, spring.mean_diameter)),
+    )
+
+
 def spring_checks(
     spring: SpringDesign, design: Design, stroke: float, neighbour_distance: float | None = None, points: int = 2001
 ) -> tuple:
@@ -304,7 +318,11 @@ def spring_checks(
     ``neighbour_distance``: the least distance between the axes of neighbouring springs over the
     stroke (from :func:`synth.manufacture.hinges.neighbour_distance`), None when a spring has no neighbour.
     """
-    s = service(spring, design, stroke, points)
+    return part_checks(spring, service(spring, design, stroke, points), neighbour_distance)
+
+
+def part_checks(spring: SpringDesign, s: SpringService, neighbour_distance: float | None = None) -> tuple:
+    """The checks of :func:`spring_checks` from the spring's :class:`SpringService` in its LSM."""
     checks = [
         Check(
             "spring_index_min",
@@ -439,10 +457,35 @@ def springs_with(springs, spring: SpringDesign):
     )
 
 
+def _stiffness_at_zero(design: Design, q, ctx=None):
+    """K_ACFS(0), N/rad (Eq. 30; the registry's stiffness at the working point)."""
+    return lsm.stiffness(design, 0.0)
+
+
+#: K_ACFS(0) > 0: the build's working point is statically stable, whatever ``min_stiffness`` says (a
+#: limit of 0 with no round-off allowance, so a negative stiffness never passes).
+POSITIVE_STIFFNESS = Requirement(
+    "positive_stiffness",
+    _stiffness_at_zero,
+    ">=",
+    lambda p: 0.0,
+    "N/rad",
+    "Eq. 30-32",
+    "K_ACFS(0) > 0: the LSM is stable at the working point (a sample with K(0) <= 0 falls off it)",
+    relaxable=False,
+    rtol=0.0,
+    limit_doc="0 (export)",
+)
+
+
 def export_registry(spring: SpringDesign, base: Registry = DEFAULT) -> Registry:
-    """The registry export checks a design with the spring ``spring`` against: ``base`` and the spring's
-    least working length."""
-    return base.extended(least_working_length_requirement(PartLimits.of(spring)))
+    """The registry export checks a design with the spring ``spring`` against: ``base``, the spring's
+    least working length (coil bind) and K_ACFS(0) > 0 (:data:`POSITIVE_STIFFNESS`); every sample of the
+    tolerance analysis is accepted by the same requirements."""
+    extra = [least_working_length_requirement(PartLimits.of(spring))]
+    if POSITIVE_STIFFNESS.name not in base:
+        extra.append(POSITIVE_STIFFNESS)
+    return base.extended(*extra)
 
 
 #: The registry requirements the pre-check of a candidate spring asks (its load window and coil bind).

@@ -12,15 +12,18 @@ samples and the angles, 0..q_H and 0..control window, which by symmetry cover th
 - as built: each sample's design, with its own G in the context;
 - adjusted as in the paper's section 2.3.4: q_st is reset for the force the ``required_force``
   requirement asks (F_st = T' q_st / R, the worm gear; it moves the force curve and nothing else),
-  and l_st is reset to the least length that gives K_ACFS at the ``stability`` limit over the window,
-  aimed above it by the setting tolerance of l_st so that the setting error cannot undo it (K_ACFS
-  is affine in l_st: delta_i = l0 - l_st + l(phi) - l_i(q), so one evaluation of K and dK/dl_st gives
-  that length exactly).
+  and l_st is reset for the design's own K_ACFS(0) (the stiffness the sheet gives the workshop), raised
+  where needed to the least length that gives K_ACFS at the ``stability`` limit over the window, aimed
+  above it by the setting tolerance of l_st so that the setting error cannot undo it (K_ACFS is affine
+  in l_st: delta_i = l0 - l_st + l(phi) - l_i(q), so one evaluation of K and dK/dl_st gives that length
+  exactly). For a design at the stability limit (liu2018) the two agree.
 
-A sample is in spec when every active requirement of the registry passes for it, by the requirement's
-own test (:meth:`synth.requirements.Requirement.passes`, the rule of ``Check.passed``); the
-requirements set aside are :func:`set_aside` (with the reason of each). The metrics (the statistics
-of the sheet) are the registry's values of the samples where a requirement measures them.
+A sample is in spec when every active requirement of the registry passes for it (coil bind,
+``least_working_length``, and K_ACFS(0) > 0, ``positive_stiffness``, among them: the export registry
+:func:`~synth.manufacture.springs.export_registry` adds both), by the requirement's own test
+(:meth:`synth.requirements.Requirement.passes`, the rule of ``Check.passed``); the requirements set
+aside are :func:`set_aside` (with the reason of each). The metrics (the statistics of the sheet) are
+the registry's values of the samples where a requirement measures them.
 
 The worst case is searched over the box of the bands: all 2^9 corners, then a bounded local search
 (L-BFGS-B) from the worst corner of each metric. Shares: the variance share of each tolerance by
@@ -142,10 +145,16 @@ def _mapped(mw: int, n: int) -> ca.Function:
     return mapped(_stiffness_function(mw), n)
 
 
-def _stiffness(w: np.ndarray, p: np.ndarray) -> list:
-    """K and dK/dl_st (mw x n) of the designs (columns of ``p``), through a CasADi FunctionBuffer."""
+def stiffness_and_slope(w: np.ndarray, p: np.ndarray) -> list:
+    """K_ACFS at the angles ``w`` and its derivative in l_st, (mw x n) each, of the designs (columns of a
+    design matrix ``p``), through a CasADi FunctionBuffer: K is affine in l_st (Eq. 24), so the two give the
+    l_st of any stiffness exactly."""
 
+    w = np.asarray(w, float)
     return call_buffered(_mapped(len(w), p.shape[1]), [w[:, None], p])
+
+
+_stiffness = stiffness_and_slope
 
 
 @dataclass(frozen=True)
@@ -292,18 +301,21 @@ def sample_designs(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tuple:
     return p, G
 
 
-def adjusted_designs(spec: ToleranceSpec, p: np.ndarray, x: np.ndarray) -> tuple:
+def adjusted_designs(spec: ToleranceSpec, p: np.ndarray, x: np.ndarray, k0: float | None = None) -> tuple:
     """The section 2.3.4 adjustment of the as-built designs ``p`` (deviations ``x``): the designs with
-    q_st for the ``required_force`` limit and l_st for the ``stability`` limit (aimed above by the setting
-    tolerance, then this sample's setting error), and K_ACFS(0) before and after (n,)."""
+    q_st for the ``required_force`` limit and l_st set for the design's K_ACFS(0) = ``k0`` (None: none
+    aimed at), raised where needed to meet the ``stability`` limit over the window aimed above it by the
+    setting tolerance; then this sample's setting error. Returns them and K_ACFS(0) before and after (n,)."""
     x = np.atleast_2d(np.asarray(x, float))
     dev = dict(zip(TOLERANCED, x, strict=True))
     w = spec.angles()["window"]
     K, dK = _stiffness(w, p)
     l_set = spec.bands[TOLERANCED.index("l_st")]
     l_st = p[_IDX["l_st"]]
-    target = l_st + np.max((spec.limit("stability") - K) / dK, axis=0)
-    dl = target - l_set.lower + dev["l_st"] - l_st
+    target = l_st + np.max((spec.limit("stability") - K) / dK, axis=0) - l_set.lower
+    if k0 is not None:  # w[0] = 0: the working point
+        target = np.maximum(target, l_st + (k0 - K[0]) / dK[0])
+    dl = target + dev["l_st"] - l_st
     adjusted = p.copy()
     adjusted[_IDX["l_st"]] = l_st + dl
     adjusted[_IDX["q_st"]] = lsm.pretwist_for_force(design_from_vector(p), spec.limit("required_force"))
@@ -316,7 +328,7 @@ def evaluate_samples(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tupl
     requirements of :attr:`ToleranceSpec.evaluated`)."""
     p, G = sample_designs(design, spec, x)
     n = p.shape[1]
-    adjusted, k0, k0_adjusted = adjusted_designs(spec, p, x)
+    adjusted, k0, k0_adjusted = adjusted_designs(spec, p, x, float(lsm.stiffness(design, 0.0)))
     # the two populations side by side: one call of the registry's functions
     both = evaluate_population(
         spec.problem,

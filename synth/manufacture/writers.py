@@ -18,7 +18,16 @@ import json
 import math
 import re
 
+from synth.manufacture.tolerances import METRICS
+from synth.problem.schema import DESIGN_PARAMETERS, SCENARIO_KEYS, SECTIONS, TOLERANCE_KINDS
 from synth.report import DISPLAY, fmt, table
+from synth.units import KINDS
+
+#: The units every sheet but the SI ones (JSON, the CSV's value_si column, the XLSX Values worksheet) shows.
+DISPLAY_UNITS_LINE = (
+    "lengths mm, angles deg, forces N, spring rates N/mm, torsion-bar rate N*m/deg, stiffness N/deg, stresses "
+    "and moduli MPa, torques N*m, energies J, masses kg (g in the candidates), frequencies Hz"
+)
 
 #: SI unit of the sheet's keys (by the last name of the path); keys not listed are dimensionless or text.
 KEY_UNITS = {
@@ -96,6 +105,10 @@ KEY_UNITS = {
             "max_force_error_adjusted",
             "spring_force_min_adjusted",
             "spring_force_max_adjusted",
+            "rms_force_error",
+            "spring_load_window",
+            "working_load",
+            "rated_force",
         )
     },
     **{k: "N/m" for k in ("rate", "target_rate", "k")},
@@ -136,13 +149,140 @@ KEY_UNITS = {
 }
 #: The torsion-bar rate is N*m/rad wherever "rate" sits under torsion_bar.
 _PATH_UNITS = {"torsion_bar.rate": "N*m/rad"}
+#: Display units beyond :data:`synth.report.DISPLAY` that the sheets use.
+SHEET_DISPLAY = {**DISPLAY, "m^4": ("mm^4", 1e12), "m^3": ("mm^3", 1e9)}
+#: Keys of a row that carries its own ``unit`` (a check, a metric, a change) whose numbers are in that unit.
+ROW_VALUE_KEYS = frozenset(
+    (
+        "value",
+        "limit",
+        "lower",
+        "upper",
+        "margin",
+        "given",
+        "realised",
+        "change",
+        "nominal",
+        "mean",
+        "std",
+        "median",
+        "p05",
+        "p95",
+        "min",
+        "max",
+        "worst_low",
+        "worst_high",
+    )
+)
+#: Units of the objective of a candidate by its kind.
+OBJECTIVE_UNITS = {"force_error_max": "N", "force_error_rms": "N", "spring_energy": "J"}
+#: Key endings that name their unit (the verify JSON's ``crossover_hz``, ``gain_margin_db``, ``phase_margin_deg``).
+_SUFFIX_UNITS = {"_hz": "Hz", "_db": "dB", "_deg": "deg", "_s": "s"}
 
 
 def unit_of(path: str) -> str:
     if path in _PATH_UNITS:
         return _PATH_UNITS[path]
     parts = [p for p in path.split(".") if not p.isdigit()]
-    return KEY_UNITS.get(parts[-1], "") if parts else ""
+    if not parts:
+        return ""
+    if parts[-1] in KEY_UNITS:
+        return KEY_UNITS[parts[-1]]
+    return next((u for end, u in _SUFFIX_UNITS.items() if parts[-1].endswith(end)), "")
+
+
+def _kind_unit(kind: str) -> str:
+    return KINDS[kind].si
+
+
+def _problem_kind(parts: list) -> str | None:
+    """The units kind of a problem-file key of the sheet (its schema's; "" for a key without one), None when
+    ``parts`` is no such key."""
+    section = parts[0]
+    names = [p for p in parts[1:] if not p.isdigit()]
+    if (section not in SECTIONS and section != "scenarios") or not names:
+        return None
+    if section in ("design", "variables") and names[0] in DESIGN_PARAMETERS:
+        return DESIGN_PARAMETERS[names[0]]
+    if section == "tolerances" and names[0] in TOLERANCE_KINDS:
+        return TOLERANCE_KINDS[names[0]]
+    if section == "scenarios":
+        key = SCENARIO_KEYS.get(names[0])
+        return None if key is None else key.units_kind or ""
+    if section == "torsion_bar" and names[0] not in SECTIONS["torsion_bar"]:
+        return None  # a sheet key of the torsion bar
+    key = SECTIONS[section].get(names[0])
+    return None if key is None else key.units_kind or ""
+
+
+def _problem_unit(parts: list) -> str | None:
+    """The SI unit of a problem-file key of the sheet (its schema's), None when ``parts`` is no such key."""
+    kind = _problem_kind(parts)
+    return None if kind is None else (_kind_unit(kind) if kind else "")
+
+
+def si_value(path: str, value, unit: str) -> tuple:
+    """(value, unit) in SI: a problem-file value written with its unit ("0.45 N/deg") as the SI number of its
+    key's kind (the problem's ``to_dict`` keeps the units the user wrote); anything else as it is."""
+    kind = _problem_kind([p for p in path.split(".")]) if isinstance(value, str) else None
+    if not kind or not _QUANTITY.match(value):
+        return value, quantity_unit(value) or unit
+    from synth.units import to_si  # lazy: pint, on the first conversion only (start-up time)
+
+    try:
+        return to_si(value, kind), _kind_unit(kind)
+    except Exception:  # a value the kind does not read (a torsional stiffness bound): kept as written
+        return value, quantity_unit(value) or unit
+
+
+def _row_unit(path: str, key: str, row: dict, band: str | None) -> str:
+    """The SI unit of the number ``row[key]`` at ``path`` (see :func:`sheet_rows`)."""
+    parts = [p for p in path.split(".") if not p.isdigit()]
+    unit = row.get("unit")
+    if isinstance(unit, str) and key in ROW_VALUE_KEYS:
+        return unit
+    if isinstance(unit, str) and key == "at":
+        return "rad"
+    if band is not None and key in ("nominal", "lower", "upper"):
+        return "Pa" if band == "G" else _kind_unit(TOLERANCE_KINDS[band])
+    if parts[:2] == ["performance", "loss_against_optimum"] and len(parts) == 4:
+        return unit_of(parts[2])
+    if parts[:2] == ["tolerance_analysis", "shares"]:
+        return METRICS[parts[2]][0] if key == "swing" and parts[2] in METRICS else ""
+    if parts[0] == "spring_selection" and key == "objective":
+        return OBJECTIVE_UNITS.get(str(row.get("objective_kind")), "")
+    problem = _problem_unit(parts)
+    if problem is not None:
+        return problem
+    return unit_of(path)
+
+
+def sheet_rows(sheet: dict) -> list:
+    """(path, value, SI unit) of every number, string and bool of the sheet (lists by index): the unit from
+    the row's own ``unit`` where it has one (checks, metrics, changes), the schema for the problem-file
+    keys, else by the key's name (:data:`KEY_UNITS`)."""
+    out: list = []
+
+    def walk(obj, path, band):
+        if isinstance(obj, dict):
+            name = obj.get("name")
+            here = name if path.startswith("tolerance_analysis.bands.") and name in TOLERANCE_KINDS else None
+            for k, v in obj.items():
+                p = f"{path}.{k}" if path else str(k)
+                if isinstance(v, (dict, list)):
+                    walk(v, p, None)
+                else:
+                    out.append((p, v, _row_unit(p, str(k), obj, here)))
+        elif isinstance(obj, list):
+            for i, v in enumerate(obj):
+                p = f"{path}.{i}"
+                if isinstance(v, (dict, list)):
+                    walk(v, p, None)
+                else:
+                    out.append((p, v, _row_unit(p, str(i), {}, None)))
+
+    walk(sheet, "", None)
+    return out
 
 
 def flatten(obj, prefix="") -> list:
@@ -159,10 +299,28 @@ def flatten(obj, prefix="") -> list:
     return out
 
 
+#: A problem-file value as the problem's ``to_dict`` writes it: an SI number and its unit.
+_QUANTITY = re.compile(r"^(-?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?) (\S+)$")
+
+
+def quantity_unit(value) -> str | None:
+    """The unit of a value written as "<number> <unit>" (a problem-file value), None otherwise."""
+    m = _QUANTITY.match(value) if isinstance(value, str) else None
+    return m.group(2) if m else None
+
+
 def _display(value, unit):
+    """The value and its unit in the display system (:data:`SHEET_DISPLAY`); text "<number> <SI unit>"
+    converted the same way; other text and bools as they are."""
+    if isinstance(value, str):
+        m = _QUANTITY.match(value)
+        if m:
+            shown, factor = SHEET_DISPLAY.get(m.group(2), (m.group(2), 1.0))
+            return f"{float(m.group(1)) * factor:.10g} {shown}".strip(), shown
+        return value, ""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or value is None:
         return value, ""
-    shown, dunit = DISPLAY.get(unit, (unit, 1.0))
+    shown, dunit = SHEET_DISPLAY.get(unit, (unit, 1.0))
     return value * dunit, shown
 
 
@@ -200,14 +358,15 @@ def write_json(sheet: dict) -> bytes:
 
 
 def write_csv(sheet: dict) -> bytes:
-    """Every value as a row: path, value (SI), SI unit, value in engineering units, that unit."""
+    """Every value as a row: path, value (SI), SI unit, value in engineering units, that unit (each column in
+    one system: value_si and unit_si SI, value_display and unit_display those of :data:`DISPLAY_UNITS_LINE`)."""
     buf = io.StringIO()
     w = csv.writer(buf)
     w.writerow(["path", "value_si", "unit_si", "value_display", "unit_display"])
-    for path, value in flatten(sheet):
+    for path, value, unit in sheet_rows(sheet):
         if path.startswith(("performance.curve", "performance.optimum_curve")):
             continue
-        unit = unit_of(path)
+        value, unit = si_value(path, value, unit)
         shown, dunit = _display(value, unit)
         w.writerow(
             [csv_cell(x) for x in (path, "" if value is None else value, unit, "" if shown is None else shown, dunit)]
@@ -242,9 +401,12 @@ def markdown(sheet: dict) -> str:
     if s.get("source_problem_file"):
         lines.append(f"- source problem: `{s['source_problem_file']}` (SHA-256 `{s.get('source_problem_sha256')}`)")
     lines += [
-        "- units: lengths mm, angles deg, forces N, rates N/mm and N*m/deg, stiffness N/deg, stresses MPa; "
-        "the JSON and CSV sheets are SI",
+        f"- units: {DISPLAY_UNITS_LINE} (this sheet throughout; the JSON and the CSV's value_si column are SI)",
         "",
+    ]
+    lines += verdict_markdown(sheet)
+    lines += realisation_markdown(sheet)
+    lines += [
         "## Parts",
         "",
         _table(
@@ -294,7 +456,13 @@ def markdown(sheet: dict) -> str:
         ("allowable stress", sp["allowable_stress"], "Pa"),
         ("stress correction factor k_B", sp["stress_correction_factor"], "1"),
         ("corrected stress at max working load", sp["corrected_stress_max"], "Pa"),
-        ("critical buckling deflection (hinged)", sp["buckling_deflection"], "m"),
+        (
+            "critical buckling deflection (hinged)",
+            "none: it cannot buckle (L0/D below the critical slenderness)"
+            if sp["buckling_deflection"] is None
+            else sp["buckling_deflection"],
+            "m",
+        ),
         ("largest deflection", sp["deflection_max"], "m"),
         ("surge frequency", sp["surge_frequency"], "Hz"),
         ("stress at solid length", sp["solid_stress"], "Pa"),
@@ -308,14 +476,9 @@ def markdown(sheet: dict) -> str:
         ),
     ]
     if sp.get("target_rate"):
-        spec.insert(10, ("rate wanted by the re-optimised LSM before rounding", sp["target_rate"], "N/m"))
+        spec.insert(10, ("rate designed for, before the rounding of D", sp["target_rate"], "N/m"))
         spec.insert(11, ("rate rounding bound (D to 0.1 mm)", sp["rate_rounding"] * 100, "%"))
-    lines += [
-        _table(
-            ["quantity", "value"], [[k, v if not isinstance(v, float) or u == "" else _f(v, u)] for k, v, u in spec]
-        ),
-        "",
-    ]
+    lines += [_table(["quantity", "value"], [[k, _cell(v, u)] for k, v, u in spec]), ""]
     lines += [
         "## Torsion bar",
         "",
@@ -390,11 +553,13 @@ def markdown(sheet: dict) -> str:
         "",
     ]
     loss = perf["loss_against_optimum"]
+    keep = sheet.get("realisation", {}).get("mode") == "keep"
     lines += [
-        "## Predicted performance (buildable design against the continuous optimum)",
+        "## Predicted performance (buildable design against the "
+        + ("given design)" if keep else "continuous optimum)"),
         "",
         _table(
-            ["metric", "optimum", "buildable", "change"],
+            ["metric", "given" if keep else "optimum", "buildable", "change"],
             [
                 [k, _f(v["optimum"], unit_of(k)), _f(v["buildable"], unit_of(k)), _f(v["change"], unit_of(k))]
                 for k, v in loss.items()
@@ -427,41 +592,111 @@ def markdown(sheet: dict) -> str:
             "## Verification (synth verify)",
             "",
             _table(
-                ["requirement", "value", "limit", "unit", "result"],
-                [
-                    [
-                        r["name"],
-                        "-" if r["value"] is None else f"{r['value']:.4g}",
-                        f"{r['limit']:.4g}",
-                        r["unit"],
-                        "ok" if r["ok"] else "FAIL",
-                    ]
-                    for r in v["requirements"]
-                ],
+                ["loop or scenario", "requirement", "value", "limit", "result"],
+                [verification_cells(r) for r in v["requirements"]],
             ),
-            "" if v["simulated"] else "(bandwidth check only: the scenarios were not simulated)",
             "",
         ]
+        if not v["simulated"]:
+            lines += ["(bandwidth check only: the scenarios were not simulated)", ""]
+    ranking = sheet.get("realisation", {}).get("ranking")
     lines += [
-        "## Spring candidates (re-optimised)",
+        "## Spring candidates (" + ("realised in the given design" if keep else "re-optimised") + ")",
+        "",
+        f"Ranked: {md_line(ranking)}." if ranking else "",
         "",
         _table(
-            ["spring", "status", "max force error", "mass", "passed"],
+            ["rank", "spring", "status", "objective", "max force error", "index", "mass", "passed"],
             [
                 [
+                    c.get("rank", i + 1),
                     c["spring"],
                     c["status"],
-                    _f(c["objective"], "N"),
+                    _f(c["objective"], OBJECTIVE_UNITS.get(str(c.get("objective_kind")), "N")),
+                    _f(c.get("max_force_error"), "N"),
+                    "-" if c.get("index") is None else f"{c['index']:.3g}",
                     f"{c['mass'] * 1e3:.1f} g",
                     "yes" if c["passed"] else "no: " + ", ".join(c["failed_checks"]),
                 ]
-                for c in sheet["spring_selection"]
+                for i, c in enumerate(sheet["spring_selection"])
             ],
         ),
         "",
     ]
     lines += ["## Notes", ""] + [f"- {md_line(n)}" for n in sheet["notes"]] + [""]
     return "\n".join(lines)
+
+
+def _cell(value, unit):
+    """A value of a datasheet table in the display units: "-" for none, yes/no for a bool."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (int, float)) and unit:
+        return _f(value, unit)
+    return value
+
+
+def verification_cells(r: dict) -> list:
+    """A row of the verification table: where (the loop or the scenario), requirement, value and limit in the
+    display units, result."""
+    if r["value"] is None:
+        value = "inf" if r["sense"] == ">=" else "none"
+    else:
+        value = _f(r["value"], r["unit"], 4)
+    limit = "-" if r["limit"] is None else f"{r['sense']} {_f(r['limit'], r['unit'], 4)}"
+    return [r.get("where") or "-", r["name"], value, limit, "ok" if r["ok"] else "FAIL"]
+
+
+def verdict_markdown(sheet: dict) -> list:
+    """The export's verdict: the result, the rule, the yield against yield_min and each criterion's failure
+    share after the adjustment (the worst first)."""
+    v = sheet.get("verdict")
+    if not v:
+        return []
+    lines = [
+        "## Verdict",
+        "",
+        "Result: " + ("all checks pass" if v["passed"] else "FAILED: " + md_line("; ".join(v["reasons"]))),
+        "",
+        f"Rule: {v['rule']}.",
+        "",
+        f"In spec after the adjustment: {v['yield_adjusted']:.1%} of the samples (at least {v['yield_min']:.1%} "
+        f"required); as built {v['yield_as_built']:.1%}.",
+        "",
+    ]
+    if v["failure_shares_adjusted"]:
+        lines += [
+            _table(
+                ["criterion (after the adjustment, the worst first)", "samples failing it"],
+                [[f["name"], f"{f['share']:.2%}"] for f in v["failure_shares_adjusted"]],
+            ),
+            "",
+        ]
+    return lines
+
+
+def realisation_markdown(sheet: dict) -> list:
+    """How the buildable design was reached and each change to the given design."""
+    r = sheet.get("realisation")
+    if not r:
+        return []
+    lines = ["## Realisation", "", md_line(r["meaning"]) + ".", ""]
+    if r["changes"]:
+        lines += [
+            _table(
+                ["parameter", "given", "buildable", "why"],
+                [
+                    [c["name"], _f(c["given"], c["unit"], 6), _f(c["realised"], c["unit"], 6), c["reason"]]
+                    for c in r["changes"]
+                ],
+            ),
+            "",
+        ]
+    else:
+        lines += ["No parameter changed.", ""]
+    return lines
 
 
 def tolerance_markdown(t: dict) -> list:
@@ -581,59 +816,110 @@ def xlsx_value(value):
     return value
 
 
+def _shown(value, unit):
+    """The value in the display system (a number, or the value as it is)."""
+    return _display(value, unit)[0]
+
+
+def _shown_unit(unit: str) -> str:
+    return SHEET_DISPLAY.get(unit, (unit, 1.0))[0]
+
+
 def write_xlsx(sheet: dict) -> bytes:
-    """Worksheets: Sheet, Parts, Spring, Torsion bar, Hinges, Adjustment, Checks, Tolerances, Curve, Values."""
+    """Worksheets: Sheet, Verdict, Changes, Parts, Spring, Torsion bar, Materials, Hinges, Adjustment, Checks,
+    Verification (with dynamics), Tolerances, Curve in the display units (:data:`DISPLAY_UNITS_LINE`, each
+    column's unit in its header or in a unit column), and Values: every number of the JSON sheet in SI."""
     from openpyxl import Workbook  # lazy: openpyxl (start-up time)
     from openpyxl.styles import Font  # lazy: openpyxl (start-up time)
+    from openpyxl.utils import get_column_letter  # lazy: openpyxl (start-up time)
 
     wb = Workbook()
     bold = Font(bold=True)
 
     def sheet_of(title, headers, rows):
         ws = wb.create_sheet(title)
-        for r in [headers] + list(rows):
-            ws.append([xlsx_value(x) for x in r])
-            for c in ws[ws.max_row]:
-                if isinstance(c.value, str):
+        table = [[xlsx_value(x) for x in r] for r in [headers] + list(rows)]
+        for i, r in enumerate(table, start=1):
+            for j, x in enumerate(r, start=1):
+                c = ws.cell(row=i, column=j, value=x)
+                if isinstance(x, str):
                     c.data_type = "s"  # text, never a formula ("==", "=HYPERLINK(..)") nor an error ("#N/A")
-        for c in ws[1]:
-            c.font = bold
-        for col in ws.columns:
-            width = max(len(str(c.value)) for c in col if c.value is not None) if any(c.value for c in col) else 8
-            ws.column_dimensions[col[0].column_letter].width = min(max(10, width + 2), 80)
+                if i == 1:
+                    c.font = bold
+        for j in range(max((len(r) for r in table), default=0)):
+            shown = [len(str(r[j])) for r in table if j < len(r) and r[j] not in (None, "")]
+            width = max(shown) if shown else 8
+            ws.column_dimensions[get_column_letter(j + 1)].width = min(max(10, width + 2), 80)
         return ws
 
+    def col(name, unit):
+        shown = _shown_unit(unit)
+        return f"{name} ({shown})" if shown else name
+
     wb.remove(wb.active)
-    sheet_of("Sheet", ["key", "value"], [[k, v] for k, v in sheet["sheet"].items()])
+    head = [[k, v] for k, v in sheet["sheet"].items()]
+    head.append(["worksheet units", f"{DISPLAY_UNITS_LINE}; the Values worksheet SI"])
+    sheet_of("Sheet", ["key", "value"], head)
+    v = sheet.get("verdict")
+    if v:
+        rows = [
+            ["result", "pass" if v["passed"] else "FAILED"],
+            ["rule", v["rule"]],
+            ["in spec after the adjustment (%)", v["yield_adjusted"] * 100],
+            ["required: at least (%)", v["yield_min"] * 100],
+            ["in spec as built (%)", v["yield_as_built"] * 100],
+        ]
+        rows += [
+            [f"fails after the adjustment (%): {f['name']}", f["share"] * 100] for f in v["failure_shares_adjusted"]
+        ]
+        rows += [["reason", r] for r in v["reasons"]]
+        sheet_of("Verdict", ["item", "value"], rows)
+    r = sheet.get("realisation")
+    if r:
+        sheet_of(
+            "Changes",
+            ["parameter", "given", "buildable", "unit", "why"],
+            [
+                [
+                    c["name"],
+                    _shown(c["given"], c["unit"]),
+                    _shown(c["realised"], c["unit"]),
+                    _shown_unit(c["unit"]),
+                    c["reason"],
+                ]
+                for c in r["changes"]
+            ]
+            + [["(ranking of the candidates)", "", "", "", r["ranking"]]],
+        )
     sheet_of(
         "Parts",
         ["item", "part", "quantity", "description"],
         [[p["item"], p["part"], p["quantity"], p["description"]] for p in sheet["parts"]],
     )
 
-    def si_rows(section):
+    def shown_rows(section, prefix):
         rows = []
-        for k, v in section.items():
-            if isinstance(v, (dict, list)):
+        for k, value in section.items():
+            if isinstance(value, (dict, list)):
                 continue
-            u = unit_of(f"torsion_bar.{k}" if section is sheet["torsion_bar"] else k)
-            shown, du = _display(v, u)
-            rows.append([k, v, u, shown, du])
+            u = unit_of(f"{prefix}.{k}")
+            shown, du = _display(value, u)
+            rows.append([k, "-" if shown is None else shown, du])
         return rows
 
-    headers = ["key", "value (SI)", "SI unit", "value", "unit"]
-    sheet_of("Spring", headers, si_rows(sheet["spring"]))
-    sheet_of("Torsion bar", headers, si_rows(sheet["torsion_bar"]))
+    headers = ["key", "value", "unit"]
+    sheet_of("Spring", headers, shown_rows(sheet["spring"], "spring"))
+    sheet_of("Torsion bar", headers, shown_rows(sheet["torsion_bar"], "torsion_bar"))
     sheet_of(
         "Materials",
-        ["part", "material", "G (Pa)", "allowable stress (Pa)", "R_m (Pa)", "source", "check"],
+        ["part", "material", "G (MPa)", "allowable stress (MPa)", "R_m (MPa)", "source", "check"],
         [
             [
                 m["part"],
                 m["name"],
-                m["shear_modulus"],
-                m.get("allowable_stress", m.get("allowable_shear_stress")),
-                m.get("tensile_strength"),
+                _shown(m["shear_modulus"], "Pa"),
+                _shown(m.get("allowable_stress", m.get("allowable_shear_stress")), "Pa"),
+                "-" if m.get("tensile_strength") is None else _shown(m["tensile_strength"], "Pa"),
                 m["source"],
                 m["check"],
             ]
@@ -641,42 +927,68 @@ def write_xlsx(sheet: dict) -> bytes:
         ],
     )
     pos = sheet["hinges"]["positions"]
-    sheet_of("Hinges", list(pos[0]), [list(p.values()) for p in pos])
+    keys = list(pos[0])
+    sheet_of(
+        "Hinges",
+        [col(k, unit_of(f"hinges.positions.0.{k}")) for k in keys],
+        [[_shown(p[k], unit_of(f"hinges.positions.0.{k}")) for k in keys] for p in pos],
+    )
     sheet_of(
         "Adjustment",
-        ["force (N)", "q_st (rad)", "sling_travel (m)", "q_st (deg)", "sling travel (mm)"],
-        [
-            [a["force"], a["q_st"], a["sling_travel"], math.degrees(a["q_st"]), a["sling_travel"] * 1e3]
-            for a in sheet["adjustment"]
-        ],
+        ["force (N)", "q_st (deg)", "sling travel (mm)"],
+        [[a["force"], math.degrees(a["q_st"]), a["sling_travel"] * 1e3] for a in sheet["adjustment"]],
     )
     sheet_of(
         "Checks",
-        ["name", "value", "limit", "sense", "unit", "margin", "ok", "equation", "note"],
+        ["name", "where", "value", "sense", "limit", "unit", "margin", "ok", "equation", "note"],
         [
-            [c["name"], c["value"], c["limit"], c["sense"], c["unit"], c["margin"], c["ok"], c["equation"], c["note"]]
+            [
+                c["name"],
+                c.get("where") or "-",
+                "-" if c["value"] is None else _shown(c["value"], c["unit"]),
+                c["sense"],
+                "-" if c["limit"] is None else _shown(c["limit"], c["unit"]),
+                _shown_unit(c["unit"]),
+                "-" if c["margin"] is None else _shown(c["margin"], c["unit"]),
+                c["ok"],
+                c["equation"],
+                c["note"],
+            ]
             for c in sheet["checks"]
         ],
     )
+    verification = sheet.get("verification_result")
+    if verification is not None:
+        sheet_of(
+            "Verification",
+            ["loop or scenario", "requirement", "value", "limit", "result"],
+            [verification_cells(r) for r in verification["requirements"]],
+        )
     t = sheet["tolerance_analysis"]
     keys = ["nominal", "mean", "std", "median", "p05", "p95", "min", "max", "worst_low", "worst_high"]
     sheet_of(
         "Tolerances",
         ["metric", "unit"] + keys,
-        [[k, m["unit"]] + [m[x] for x in keys] for k, m in t["metrics"].items()],
+        [
+            [k, _shown_unit(m["unit"])] + ["-" if m[x] is None else _shown(m[x], m["unit"]) for x in keys]
+            for k, m in t["metrics"].items()
+        ],
     )
     c = sheet["performance"]["curve"]
     sheet_of(
         "Curve",
-        ["q (rad)", "force (N)", "force_error (N)", "stiffness (N/rad)", "spring_force (N)"],
-        list(zip(c["q"], c["force"], c["force_error"], c["stiffness"], c["spring_force"])),
+        ["q (deg)", "force (N)", "force_error (N)", "stiffness (N/deg)", "spring_force (N)"],
+        [
+            [_shown(q, "rad"), f, fe, _shown(k, "N/rad"), sf]
+            for q, f, fe, k, sf in zip(c["q"], c["force"], c["force_error"], c["stiffness"], c["spring_force"])
+        ],
     )
     sheet_of(
         "Values",
         ["path", "value (SI)", "SI unit"],
         [
-            [p, v, unit_of(p)]
-            for p, v in flatten(sheet)
+            [p, *si_value(p, value, unit)]
+            for p, value, unit in sheet_rows(sheet)
             if not p.startswith(("performance.curve", "performance.optimum_curve"))
         ],
     )
