@@ -4,7 +4,14 @@ Two loops are checked side by side with the same controller: the one around the 
 ``[plant]`` (what the rig measured, Eq. 60) and the one around the model's G1 (what is simulated:
 ``[dynamics]`` and the design, Eq. 53 or its servo-drive form). Each must be stable and meet
 bandwidth_min, gain_margin_min, phase_margin_min and settling_time_max; their disagreement over the
-crossover band is reported. The simulation (of the model) is checked per scenario.
+crossover band is reported. The model loop always decides; the identified loop decides only for a
+design within 5 % of the K_ACFS(0) the plant was identified at (``plant.identified_at_stiffness``,
+default: that of the file's [design]), else it is reported "not applicable"
+(:func:`synth.frequency.margins.judge_loops`). The simulation (of the model) is checked per scenario,
+a limit reached failing it or warning of it as ``[verification] limits`` says, the rule ``synth
+simulate`` applies too (:func:`synth.dynamics.simulate.simulation_checks`).
+
+The verdict is :attr:`Verdict.passed` of :func:`verify`; its report has one Result line.
 """
 
 from __future__ import annotations
@@ -13,178 +20,47 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from synth.checks import Check, checks_table
+from synth.checks import checks_table
 from synth.errors import ProblemError
-from synth.frequency.margins import BandwidthResult, disagreement, loops
+from synth.frequency.margins import (  # noqa: F401 (loop_checks, LoopVerdict and LOOP_NAMES: this module's API)
+    LOOP_NAMES,
+    Applicability,
+    BandwidthResult,
+    LoopJudgement,
+    LoopVerdict,
+    disagreement,
+    judge_loops,
+    loop_checks,
+)
 from synth.problem.types import Problem
 from synth.report import fmt, table
 
 if TYPE_CHECKING:
     from synth.dynamics.simulate import Simulation
 
-#: The loops in the order they are reported; "identified" leads (the top level of the JSON describes it).
-LOOP_NAMES = ("identified", "model")
-
-
-@dataclass(frozen=True)
-class LoopVerdict:
-    """One loop: its margins and its checks."""
-
-    name: str
-    bandwidth: BandwidthResult
-    checks: tuple
-
-    @property
-    def passed(self) -> bool:
-        return all(c.passed for c in self.checks)
-
-    def to_json(self, simulation=None) -> dict:
-        return {
-            "bandwidth": self.bandwidth.to_json(),
-            "simulation": simulation,
-            "requirements": [c.to_json() for c in self.checks],
-            "passed": self.passed,
-        }
-
-
-def loop_checks(name: str, bw: BandwidthResult, ver) -> tuple:
-    """The requirements of one loop as Checks (SI: Hz, dB, rad, s, 1/s)."""
-    where = f"{name} loop"
-    slowest = bw.slowest_pole
-    worst = slowest.real if slowest is not None else -math.inf
-    unstable = [p for p in bw.poles if p.real >= 0]
-    note = (
-        ""
-        if bw.stable
-        else "unstable: closed-loop poles with non-negative real part: "
-        + ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in unstable)
-    )
-    out = [Check("stable", float(worst), 0.0, "<=", "1/s", "closed-loop poles of L / (1 + L)", note, where=where)]
-    if ver.bandwidth_min is not None:
-        crossover, note = bw.crossover_hz, ""
-        if crossover is None and bw.loop is not None and abs(complex(bw.loop(1e-6j))) < 1:
-            crossover, note = 0.0, "|L| < 1 at every frequency: the loop has no gain crossover"
-        out.append(
-            Check(
-                "bandwidth",
-                crossover,
-                ver.bandwidth_min,
-                ">=",
-                "Hz",
-                "Fig. 21: gain crossover of L",
-                note,
-                where=where,
-                key="verification.bandwidth_min",
-            )
-        )
-    if ver.gain_margin_min is not None:
-        out.append(
-            Check(
-                "gain_margin",
-                bw.gain_margin_db,
-                ver.gain_margin_min,
-                ">=",
-                "dB",
-                "Fig. 21",
-                where=where,
-                key="verification.gain_margin_min",
-            )
-        )
-    if ver.phase_margin_min is not None:
-        pm = None if bw.phase_margin_deg is None else math.radians(bw.phase_margin_deg)
-        out.append(
-            Check(
-                "phase_margin",
-                pm,
-                ver.phase_margin_min,
-                ">=",
-                "rad",
-                "Fig. 21",
-                where=where,
-                key="verification.phase_margin_min",
-            )
-        )
-    if ver.settling_time_max is not None:
-        p = bw.slowest_pole
-        note = "" if p is None else f"slowest closed-loop pole {p.real:.4g}{p.imag:+.4g}j 1/s"
-        out.append(
-            Check(
-                "settling_time",
-                bw.settling_time,
-                ver.settling_time_max,
-                "<=",
-                "s",
-                "4 / |Re p| of the slowest closed-loop pole",
-                note,
-                where=where,
-                key="verification.settling_time_max",
-            )
-        )
-    return tuple(out)
-
-
-#: Simulated forces are checked within this (N): the simulation's own accuracy (2 to 8 RK4 substeps move
-#: a force error by up to 2e-3 N through Karnopp's stick events) and the optimiser's round-off in a design.
+#: Simulated forces are checked within this (N); see :data:`synth.dynamics.simulate.FORCE_TOLERANCE`.
 FORCE_TOLERANCE = 0.01
 
 
 def simulation_checks(sim, ver) -> tuple:
-    """steady_state_error_max on fixed-end scenarios; dynamic_force_error_max where the end moves or a
-    payload hangs (not the controller-off self-recovery); peak_q_max on every scenario."""
-    out = []
-    tol = FORCE_TOLERANCE
-    for r in sim.results:
-        m, kind, name = r.metrics, r.scenario.kind, r.scenario.name
-        if kind == "fixed_end" and ver.steady_state_error_max is not None:
-            out.append(
-                Check(
-                    f"steady_state_error:{name}",
-                    m["steady_state_error"],
-                    ver.steady_state_error_max,
-                    "<=",
-                    "N",
-                    "Fig. 24",
-                    tolerance=tol,
-                    where=name,
-                    key="verification.steady_state_error_max",
-                )
-            )
-        if kind not in ("fixed_end", "impulse") and ver.dynamic_force_error_max is not None:
-            out.append(
-                Check(
-                    f"dynamic_force_error:{name}",
-                    m["max_force_error"],
-                    ver.dynamic_force_error_max,
-                    "<=",
-                    "N",
-                    "Fig. 27",
-                    tolerance=tol,
-                    where=name,
-                    key="verification.dynamic_force_error_max",
-                )
-            )
-        if ver.peak_q_max is not None:
-            out.append(
-                Check(
-                    f"peak_q:{name}",
-                    m["peak_q"],
-                    ver.peak_q_max,
-                    "<=",
-                    "rad",
-                    "Eq. 43: the linear window",
-                    where=name,
-                    key="verification.peak_q_max",
-                )
-            )
-    return tuple(out)
+    """The scenarios' requirements as Checks (:func:`synth.dynamics.simulate.simulation_checks`):
+    steady_state_error_max on fixed-end scenarios; dynamic_force_error_max where the end moves or a
+    payload hangs (not the controller-off self-recovery); peak_q_max on every scenario; the limits a
+    scenario reached that fail it under ``[verification] limits``."""
+    from synth.dynamics.simulate import simulation_checks as checks  # lazy: scipy (start-up time)
+
+    return checks(sim, ver)
 
 
 @dataclass(frozen=True, repr=False)
 class Verdict:
     """Both loops, the simulation and every requirement of one design.
 
-    ``bandwidth`` is the identified loop's (the model's when the file has no [plant]), as the top
-    level of the JSON has always described it; ``loops`` holds each loop.
+    ``loops`` holds each loop (each says whether it ``decides``); ``judgement`` which loops decide and
+    why (:class:`synth.frequency.margins.LoopJudgement`). ``bandwidth`` is the first deciding loop's
+    (the identified loop's when it applies, as the top level of the JSON has always described it; else
+    the model's). ``requirements`` are what decides: the deciding loops' checks and the scenarios';
+    ``informative`` the checks of a loop that does not decide (reported, not counted).
     """
 
     problem: Problem
@@ -192,14 +68,33 @@ class Verdict:
     simulation: Simulation | None
     simulation_checks: tuple = ()
     disagreement: dict | None = field(default=None)
+    judgement: LoopJudgement | None = field(default=None)
+
+    def _judgement(self) -> LoopJudgement:
+        return self.judgement if self.judgement is not None else LoopJudgement(self.loops, None)
+
+    @property
+    def deciding(self) -> tuple:
+        """The names of the loops that decide the verdict."""
+        return self._judgement().deciding
+
+    @property
+    def applicability(self) -> Applicability | None:
+        """Whether the identified [plant] applies to the design (None without a [plant])."""
+        return self._judgement().applicability
 
     @property
     def bandwidth(self) -> BandwidthResult:
-        return next(self.loops[n].bandwidth for n in LOOP_NAMES if n in self.loops)
+        names = self.deciding or tuple(n for n in LOOP_NAMES if n in self.loops)
+        return self.loops[names[0]].bandwidth
 
     @property
     def requirements(self) -> tuple:
-        return tuple(c for n in LOOP_NAMES if n in self.loops for c in self.loops[n].checks) + self.simulation_checks
+        return self._judgement().checks + self.simulation_checks
+
+    @property
+    def informative(self) -> tuple:
+        return self._judgement().informative
 
     @property
     def passed(self) -> bool:
@@ -209,21 +104,30 @@ class Verdict:
     def failures(self) -> list:
         return [c for c in self.requirements if not c.passed]
 
+    @property
+    def warnings(self) -> list:
+        """The scenarios that reached a limit that ``[verification] limits = "warn"`` makes a warning."""
+        return [] if self.simulation is None else self.simulation.warned
+
     def __repr__(self) -> str:
         b = self.bandwidth
         bad = ", ".join(f"{c.where + ': ' if c.where else ''}{c.name}" for c in self.failures)
         return (
             f"<Verdict {self.problem.name}: {'passed' if self.passed else 'FAILED ' + bad}; crossover "
             f"{b.crossover_hz or 0:.4g} Hz, GM {b.gain_margin_db or float('nan'):.4g} dB, PM "
-            f"{b.phase_margin_deg or float('nan'):.4g} deg ({b.plant}); {len(self.loops)} loops"
+            f"{b.phase_margin_deg or float('nan'):.4g} deg ({b.plant}); {len(self.loops)} loops, deciding "
+            f"{'+'.join(self.deciding) or 'none'}"
             f"{', ' + str(len(self.simulation.results)) + ' scenarios' if self.simulation else ''}>"
         )
 
     def to_pandas(self):
-        """Every requirement checked (both loops and the scenarios), one row each, SI."""
+        """Every requirement checked (the loops and the scenarios), one row each, SI; ``decides`` is False
+        for the rows of a loop that does not decide."""
         import pandas as pd  # lazy: pandas (start-up time)
 
-        return pd.DataFrame([c.to_json() for c in self.requirements])
+        rows = [dict(c.to_json(), decides=True) for c in self.requirements]
+        rows += [dict(c.to_json(), decides=False) for c in self.informative]
+        return pd.DataFrame(rows)
 
     def plot(self) -> dict:
         """A Bode plot per loop (``bode_<loop>``) and a figure per scenario."""
@@ -239,6 +143,7 @@ class Verdict:
 
     def to_json(self) -> dict:
         sim = None if self.simulation is None else self.simulation.to_json()
+        app = self.applicability
         return {
             "bandwidth": self.bandwidth.to_json(),
             "simulation": sim,
@@ -249,14 +154,42 @@ class Verdict:
                 for n in LOOP_NAMES
             },
             "disagreement": self.disagreement,
+            "bandwidth_loop": self.bandwidth.plant,
+            "deciding_loops": list(self.deciding),
+            "decision": self._judgement().decision(),
+            "identified_applicability": None if app is None else app.to_json(),
+            "not_counted": [c.to_json() for c in self.informative],
+            "limits": self.problem.verification.limits or "fail",
+            "warnings": self.warnings,
+            "summary": self.summary(),
         }
 
     def summary(self) -> str:
+        """The verdict in words (the text of the Result line and of the failure line)."""
         if self.passed:
-            return "every requirement passes"
-        return "FAILED: " + "; ".join(
-            f"{c.where}: {c.describe()}" + (f" ({c.note})" if c.note else "") for c in self.failures
-        )
+            text = "every requirement passes"
+        else:
+            limits = [c for c in self.failures if c.key == "verification.limits"]
+            parts = [
+                f"{c.where}: {c.describe()}" + (f" ({c.note})" if c.note else "")
+                for c in self.failures
+                if c not in limits
+            ]
+            if limits:
+                assert self.simulation is not None  # the limits' checks are the simulation's
+                parts.append(self.simulation.limits_text())
+            text = "FAILED: " + "; ".join(parts)
+        if "identified" in self.loops and self.deciding and "identified" not in self.deciding:
+            text += " (on the model loop; the identified loop does not decide: " + (
+                "not applicable to this design)"
+                if self.applicability is not None and self.applicability.status == "not applicable"
+                else "its applicability is unknown)"
+            )
+        if self.warnings:
+            sim = self.simulation
+            assert sim is not None  # warnings come from the simulation
+            text += "; warning: " + sim.limits_text(warned=True) + ' ([verification] limits = "warn")'
+        return text
 
     def report(self) -> str:
         names = [n for n in LOOP_NAMES if n in self.loops]
@@ -279,11 +212,24 @@ class Verdict:
             limit = None
             for n in names:
                 c = by_name[n].get(req)
-                cells += ["-", "-"] if c is None else [c.cells()[1], c.status]
+                status = None if c is None else (c.status if self.loops[n].decides else f"({c.status})")
+                cells += ["-", "-"] if c is None else [c.cells()[1], status]
                 limit = limit or (None if c is None else c.cells()[2])
             rows.append(cells[:1] + [limit] + cells[1:])
-        headers = ["requirement", "limit"] + [h for n in names for h in (n, "result")]
+        headers = ["requirement", "limit"] + [
+            h for n in names for h in ((n if self.loops[n].decides else f"{n} (not counted)"), "result")
+        ]
         lines += [table(headers, rows), ""]
+        judgement = self._judgement()
+        lines.append(f"Loops: {judgement.decision()}:")
+        for n in names:
+            if self.loops[n].why:
+                lines.append(
+                    f"- {n} loop: {'decides' if self.loops[n].decides else 'not counted'}; {self.loops[n].why}"
+                )
+        if judgement.extra:
+            lines += ["", checks_table(judgement.extra)]
+        lines.append("")
         if self.disagreement is not None:
             d = self.disagreement
             lines += [
@@ -295,7 +241,7 @@ class Verdict:
         if self.simulation_checks:
             lines += ["simulation of the model:", checks_table(self.simulation_checks), ""]
         if self.simulation is not None:
-            lines += [self.simulation.report(), ""]
+            lines += [self.simulation.report(result=False), ""]
         lines.append(f"Result: {self.summary()}")
         return "\n".join(lines)
 
@@ -316,27 +262,33 @@ def check_arguments(problem: Problem, skip_simulation: bool = False) -> None:
         )
 
 
-def verify(problem: Problem, design=None, skip_simulation: bool = False, on_result=None, note=None) -> Verdict:
+def verify(
+    problem: Problem, design=None, skip_simulation: bool = False, on_result=None, note=None, controller=None
+) -> Verdict:
     """Check both loops (and, unless skipped, simulate every scenario) against ``[verification]``.
 
     The identified loop needs a [plant]; the model loop needs [dynamics] and a design (``design`` or
-    the problem's). Closed-loop stability is always required of each loop.
+    the problem's). Closed-loop stability is always required of each loop. Which loops decide:
+    :func:`synth.frequency.margins.judge_loops`. ``controller`` (a ControllerSpec) replaces the
+    problem's [controller] in the loops and the scenarios (a tuner's candidate). The verdict is
+    :attr:`Verdict.passed`.
     """
 
     check_arguments(problem, skip_simulation)
+    if controller is not None:
+        problem = problem.replace(controller=controller)
     design = design if design is not None else problem.design
-    ver = problem.verification
-    found = loops(problem, design)
+    judgement = judge_loops(problem, design)
+    found = {n: v.bandwidth for n, v in judgement.loops.items()}
     if not found:
         raise ProblemError(
             problem.path, "[plant]", "an identified [plant], or [dynamics] and a design for G1", "neither"
         )
-    verdicts = {n: LoopVerdict(n, bw, loop_checks(n, bw, ver)) for n, bw in found.items()}
     gap = disagreement(found["identified"], found["model"]) if len(found) == 2 else None
     sim, sim_checks = None, ()
     if not skip_simulation:
         from synth.dynamics import simulate  # lazy: scipy (start-up time)
 
         sim = simulate(problem, design, on_result=on_result, note=note)
-        sim_checks = simulation_checks(sim, ver)
-    return Verdict(problem, verdicts, sim, sim_checks, gap)
+        sim_checks = simulation_checks(sim, problem.verification)
+    return Verdict(problem, judgement.loops, sim, sim_checks, gap, judgement)

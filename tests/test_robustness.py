@@ -140,7 +140,7 @@ def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(tmp_path):
         ["simulate", "new.toml", "--out", out, "--no-plots"],
         out,
         read,
-        1,
+        0,  # step_2mm reaches the torque limit: a warning under the example's limits = "warn"
         sub="simulation",
     )
 

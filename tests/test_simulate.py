@@ -12,7 +12,14 @@ import pytest
 from synth.cli import main
 from synth.dynamics.analysis import first_harmonic
 from synth.dynamics.controller import controller_tf
-from synth.dynamics.simulate import Simulator, analytic_recovery
+from synth.dynamics.simulate import (
+    Simulation,
+    Simulator,
+    analytic_recovery,
+    failing_limits,
+    simulation_checks,
+    warned_limits,
+)
 from synth.frequency.transfer import disturbance_tf, g1, g2
 from synth.model import lsm
 from synth.problem.types import Scenario
@@ -223,6 +230,38 @@ def test_excitation_grid_cells(example):
         next(c for c in r.grid if c["frequency_hz"] == 2.0 and c["amplitude"] == a) for a in (3.5e-3, 17.3e-3)
     )
     assert big["force_error_max"] > small["force_error_max"]  # a larger excitation, a larger error (Fig. 27)
+    # the grid reaches what any of its cells reaches (not only its last cell's): the big 2 Hz cell saturates
+    assert not big["within_limits"] and r.metrics["limits_reached"] == ["torque limit"]
+    bad = sum(not c["within_limits"] for c in r.grid)
+    assert r.metrics["notes"].startswith(f"torque limit reached in {bad} of 4 cells")
+
+
+def test_a_limit_fails_or_warns_as_the_file_says(example):
+    """One run that reaches the drive's torque limit, judged under each ``[verification] limits``: the
+    simulation's verdict, its one Result line and verify's check of the scenario agree."""
+    sc = Scenario("sine_2hz", "sine_velocity", frequency=2.0, amplitude=17.3e-3, cycles=1, settle_cycles=1)
+    r = run(example, sc)
+    assert r.metrics["limits_reached"] == ["torque limit"] and not r.metrics["within_limits"]
+    tau = np.abs(r.series["motor_torque"])
+    assert tau.max() == pytest.approx(example.dynamics.torque_limit, rel=1e-12)  # saturated, by the series itself
+    for limits, passed in ((None, False), ("fail", False), ("warn", True)):
+        p = example.replace(verification=dataclasses.replace(example.verification, limits=limits))
+        sim = Simulation(p, p.design, (r,))
+        assert sim.passed is passed and sim.failed == ([] if passed else ["sine_2hz"])
+        assert sim.warned == (["sine_2hz"] if passed else [])
+        results = [line for line in sim.report().splitlines() if line.startswith("Result:")]
+        assert len(results) == 1 and results[0].startswith("Result: FAILED") is (not passed), results
+        assert "LIMIT reached in sine_2hz (torque limit)" in results[0]
+        check = next(c for c in simulation_checks(sim, p.verification) if c.name == "limits_reached:sine_2hz")
+        assert check.passed is passed and check.key == "verification.limits"
+        assert sim.to_json()["scenarios"][0]["limits_failed"] == ([] if passed else ["torque limit"])
+
+
+def test_a_diverged_response_fails_under_either_rule():
+    m = {"limits_reached": ["control window", "torque limit", "diverged"]}
+    assert failing_limits(m, "fail") == m["limits_reached"] and warned_limits(m, "fail") == []
+    assert failing_limits(m, "warn") == ["diverged"] and warned_limits(m, "warn") == ["control window", "torque limit"]
+    assert failing_limits({"limits_reached": []}, "fail") == []
 
 
 def test_grid_phase_lag_and_amplitude_match_linear_theory(example):

@@ -48,7 +48,10 @@ def test_verify_fails_when_the_model_loop_fails_naming_the_loop(tmp_path, capsys
     assert len(err.strip().splitlines()) == 1 and "model loop: bandwidth" in err and "identified loop" not in err
     assert obj["loops"]["identified"]["passed"] is True and obj["loops"]["model"]["passed"] is False
     keys = {"bandwidth", "simulation", "requirements", "passed"}
-    assert keys <= set(obj) and all(set(obj["loops"][n]) == keys for n in ("identified", "model"))
+    assert keys <= set(obj) and all(set(obj["loops"][n]) == keys | {"decides", "why"} for n in ("identified", "model"))
+    assert (
+        obj["deciding_loops"] == ["identified", "model"] and obj["identified_applicability"]["status"] == "applicable"
+    )
     assert obj["bandwidth"] == obj["loops"]["identified"]["bandwidth"]  # the top level describes the identified loop
     model = {r["name"]: r for r in obj["loops"]["model"]["requirements"]}
     assert model["bandwidth"]["value"] == pytest.approx(2.887, abs=0.005) and not model["bandwidth"]["ok"]

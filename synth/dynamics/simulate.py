@@ -1,4 +1,10 @@
-"""``simulate(problem)``: every scenario of a problem through the compiled closed loop."""
+"""``simulate(problem)``: every scenario of a problem through the compiled closed loop.
+
+The one rule of a limit reached (the control window, the drive's speed or torque limit; a diverged
+response is always a failure): ``[verification] limits`` says whether it fails the scenario
+("fail", the default) or is a warning ("warn"), in ``synth simulate`` (:attr:`Simulation.passed`)
+and ``synth verify`` (:func:`simulation_checks`) alike (:func:`failing_limits`).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +13,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from synth.checks import Check
 from synth.dynamics import scenarios as scn
 from synth.dynamics.analysis import damped_oscillation, first_harmonic
 from synth.dynamics.plant import N_INPUTS, Plant, Structure, parameters, plant_for
@@ -23,6 +30,30 @@ DEFAULT_SCENARIOS = (  # the rest of each by its kind (synth.problem.schema.scen
     Scenario("self_recovery", "impulse", settle=0.0),
     Scenario("sine_1hz", "sine_velocity", frequency=1.0),
 )
+
+#: What a scenario can reach (``metrics["limits_reached"]``), in this order.
+LIMITS = ("control window", "speed limit", "torque limit", "diverged")
+#: What ``[verification] limits`` may say; None means the first.
+LIMIT_POLICIES = ("fail", "warn")
+
+
+def limit_policy(problem: Problem) -> str:
+    """``[verification] limits``: "fail" (the default) or "warn"."""
+    return problem.verification.limits or LIMIT_POLICIES[0]
+
+
+def failing_limits(metrics: dict, policy: str) -> list:
+    """The limits a scenario reached that fail it under ``policy``: all of them under "fail", only a
+    diverged response under "warn" (the one rule of simulate and verify)."""
+    reached = list(metrics.get("limits_reached", ()))
+    return reached if policy == "fail" else [x for x in reached if x == "diverged"]
+
+
+def warned_limits(metrics: dict, policy: str) -> list:
+    """The limits a scenario reached that are only a warning under ``policy``."""
+    failing = failing_limits(metrics, policy)
+    return [x for x in metrics.get("limits_reached", ()) if x not in failing]
+
 
 JSON_KEYS = (
     "name",
@@ -100,16 +131,41 @@ class Simulation:
     results: tuple
 
     def to_json(self) -> dict:
+        scenarios = []
+        for r in self.results:
+            out = r.to_json()
+            out["limits_failed"] = failing_limits(r.metrics, self.policy)
+            out["limits_warned"] = warned_limits(r.metrics, self.policy)
+            scenarios.append(out)
         return {
             "problem": self.problem.name,
             "design": self.design.to_dict(),
-            "scenarios": [r.to_json() for r in self.results],
+            "scenarios": scenarios,
             "passed": self.passed,
+            "limits": self.policy,
+            "failed": self.failed,
+            "warnings": self.warned,
         }
 
     @property
+    def policy(self) -> str:
+        """``[verification] limits`` of the problem: "fail" or "warn"."""
+        return limit_policy(self.problem)
+
+    @property
+    def failed(self) -> list:
+        """The scenarios a limit reached fails (:func:`failing_limits`), by name."""
+        return [r.scenario.name for r in self.results if failing_limits(r.metrics, self.policy)]
+
+    @property
+    def warned(self) -> list:
+        """The scenarios that reached a limit that is only a warning, by name."""
+        return [r.scenario.name for r in self.results if warned_limits(r.metrics, self.policy)]
+
+    @property
     def passed(self) -> bool:
-        return all(r.metrics.get("within_limits", True) for r in self.results)
+        """No scenario failed by a limit reached (under ``[verification] limits``)."""
+        return not self.failed
 
     def __repr__(self) -> str:
         worst = max(self.results, key=lambda r: r.metrics["max_force_error"], default=None)
@@ -117,7 +173,8 @@ class Simulation:
             f"; worst max |F - F_ref| {worst.metrics['max_force_error']:.4g} N ({worst.scenario.name})" if worst else ""
         )
         return (
-            f"<Simulation {self.problem.name}: {'within limits' if self.passed else 'LIMIT reached'}; "
+            f"<Simulation {self.problem.name}: {'passed' if self.passed else 'FAILED: LIMIT reached'}"
+            f"{'' if not self.warned else ' (limits warned)'}; "
             f"{len(self.results)} scenarios{tail}>"
         )
 
@@ -132,7 +189,30 @@ class Simulation:
         """One figure per scenario, by scenario name."""
         return {r.scenario.name: r.plot(self.problem) for r in self.results}
 
-    def report(self) -> str:
+    def limits_text(self, warned: bool = False) -> str:
+        """ "LIMIT reached in <scenario> (<limits>), ..." for the scenarios a limit fails (``warned``: those
+        it only warns of), each with those limits; "" when there are none."""
+        which = warned_limits if warned else failing_limits
+        found = [(r.scenario.name, which(r.metrics, self.policy)) for r in self.results]
+        found = [(name, limits) for name, limits in found if limits]
+        if not found:
+            return ""
+        return "LIMIT reached in " + ", ".join(f"{name} ({', '.join(limits)})" for name, limits in found)
+
+    def summary(self) -> str:
+        """The verdict in words (the text of the Result line): the scenarios a limit reached fails, then
+        those it only warns of."""
+        if self.failed:
+            text = "FAILED: " + self.limits_text() + " (see the notes above)"
+        else:
+            text = "every scenario within the control window and the drive's limits"
+        if self.warned:
+            text += ("; warning: " if self.failed else " but for warnings: ") + self.limits_text(warned=True)
+            text += ' ([verification] limits = "warn")'
+        return text
+
+    def report(self, result: bool = True) -> str:
+        """The table of the scenarios, their notes and (``result``) the Result line."""
 
         rows = []
         for r in self.results:
@@ -152,7 +232,9 @@ class Simulation:
                     "-"
                     if m["damping_ratio"] is None
                     else f"{m['damping_ratio']:.4g} / {m['analytic_damping_ratio']:.4g}",
-                    "ok" if m.get("within_limits", True) else "LIMIT",
+                    "ok"
+                    if not m.get("limits_reached")
+                    else ("LIMIT" if failing_limits(m, self.policy) else "LIMIT (warn)"),
                 ]
             )
         lines = [
@@ -179,15 +261,8 @@ class Simulation:
             notes = r.metrics.get("notes")
             if notes:
                 lines.append(f"{r.scenario.name}: {notes}")
-        bad = [r.scenario.name for r in self.results if not r.metrics.get("within_limits", True)]
-        lines.append(
-            "Result: "
-            + (
-                "every scenario within the control window and the drive's limits"
-                if not bad
-                else "LIMIT reached in " + ", ".join(bad) + " (see the notes above)"
-            )
-        )
+        if result:
+            lines.append("Result: " + self.summary())
         return "\n".join(lines)
 
 
@@ -332,18 +407,21 @@ class Simulator:
             "controller": bool(sc.controller and self.controller.enabled),
             "finite": bool(np.all(np.isfinite(force))),
         }
-        notes = []
+        notes, reached = [], []
         if peak_q > req.control_window:
+            reached.append("control window")
             notes.append(f"|q| reached {math.degrees(peak_q):.3g} deg, beyond the control window")
         if speed >= dyn.speed_limit * (1 - 1e-9):
+            reached.append("speed limit")
             notes.append("the drive reached its speed limit")
         if torque >= dyn.torque_limit * (1 - 1e-9):
+            reached.append("torque limit")
             notes.append("the drive reached its torque limit")
         if not m["finite"]:
+            reached.append("diverged")
             notes.append("the response diverged")
-        m["within_limits"] = (
-            m["finite"] and peak_q <= req.control_window and speed < dyn.speed_limit and torque < dyn.torque_limit
-        )
+        m["limits_reached"] = reached
+        m["within_limits"] = not reached
         if sc.kind == "impulse":
             wn, xi = analytic_recovery(self.design, self.problem)
             m["analytic_natural_frequency_hz"], m["analytic_damping_ratio"] = wn / (2 * math.pi), xi
@@ -410,17 +488,26 @@ class Simulator:
     def _grid(self, sc: Scenario) -> ScenarioResult:
         cells: list[dict] = []
         last: ScenarioResult | None = None
+        reached: dict[str, list] = {}  # limit -> the cells (Hz, m/s) that reached it
         for f in sc.frequencies:
             for a in sc.amplitudes:
                 c, last = self.cell(sc, f, a, result=True)
                 cells.append(c)
+                for x in last.metrics["limits_reached"]:
+                    reached.setdefault(x, []).append((f, a))
         assert last is not None  # the validation refuses an excitation_grid without frequencies or amplitudes
         m = dict(last.metrics)
+        m["limits_reached"] = [x for x in LIMITS if x in reached]
+        m["notes"] = "; ".join(
+            f"{x} reached in {len(at)} of {len(cells)} cells (first at {at[0][0]:g} Hz, {at[0][1] * 1e3:.3g} mm/s)"
+            for x, at in ((x, reached[x]) for x in m["limits_reached"])
+        )
         m["max_force_error"] = max(c["force_error_max"] for c in cells)
         m["rms_force_error"] = None
         m["steady_state_error"] = None
         m["peak_q"] = max(c["peak_q"] for c in cells)
         m["within_limits"] = all(c["within_limits"] for c in cells)
+        assert m["within_limits"] == (not m["limits_reached"])  # one rule, cell by cell and for the grid
         return ScenarioResult(sc, last.t, last.series, m, tuple(cells))
 
 
@@ -476,3 +563,81 @@ def simulate(problem: Problem, design: Design | None = None, scenarios=None, on_
         if on_result is not None:
             on_result(results[-1])
     return Simulation(problem, design, tuple(results))
+
+
+#: Simulated forces are checked within this (N): the simulation's own accuracy (2 to 8 RK4 substeps move
+#: a force error by up to 2e-3 N through Karnopp's stick events) and the optimiser's round-off in a design.
+FORCE_TOLERANCE = 0.01
+
+
+def simulation_checks(sim: Simulation, ver) -> tuple:
+    """The scenarios' requirements as Checks: steady_state_error_max on fixed-end scenarios;
+    dynamic_force_error_max where the end moves or a payload hangs (not the controller-off
+    self-recovery); peak_q_max on every scenario; and on every scenario ``limits_reached``, the number
+    of limits it reached that fail it under ``[verification] limits`` (:func:`failing_limits`, the rule
+    of :attr:`Simulation.passed`), required to be 0."""
+    out = []
+    tol = FORCE_TOLERANCE
+    policy = ver.limits or LIMIT_POLICIES[0]
+    for r in sim.results:
+        m, kind, name = r.metrics, r.scenario.kind, r.scenario.name
+        if kind == "fixed_end" and ver.steady_state_error_max is not None:
+            out.append(
+                Check(
+                    f"steady_state_error:{name}",
+                    m["steady_state_error"],
+                    ver.steady_state_error_max,
+                    "<=",
+                    "N",
+                    "Fig. 24",
+                    tolerance=tol,
+                    where=name,
+                    key="verification.steady_state_error_max",
+                )
+            )
+        if kind not in ("fixed_end", "impulse") and ver.dynamic_force_error_max is not None:
+            out.append(
+                Check(
+                    f"dynamic_force_error:{name}",
+                    m["max_force_error"],
+                    ver.dynamic_force_error_max,
+                    "<=",
+                    "N",
+                    "Fig. 27",
+                    tolerance=tol,
+                    where=name,
+                    key="verification.dynamic_force_error_max",
+                )
+            )
+        if ver.peak_q_max is not None:
+            out.append(
+                Check(
+                    f"peak_q:{name}",
+                    m["peak_q"],
+                    ver.peak_q_max,
+                    "<=",
+                    "rad",
+                    "Eq. 43: the linear window",
+                    where=name,
+                    key="verification.peak_q_max",
+                )
+            )
+        failing, warned = failing_limits(m, policy), warned_limits(m, policy)
+        parts = [", ".join(failing)] if failing else []
+        if warned:
+            parts.append('a warning ([verification] limits = "warn"): ' + ", ".join(warned))
+        note = "; ".join(parts)
+        out.append(
+            Check(
+                f"limits_reached:{name}",
+                float(len(failing)),
+                0.0,
+                "==",
+                "1",
+                "the control window and the drive's speed and torque limits",
+                note,
+                where=name,
+                key="verification.limits",
+            )
+        )
+    return tuple(out)
