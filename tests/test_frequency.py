@@ -16,8 +16,6 @@ from synth.frequency.identify import fit
 from synth.frequency.margins import analyse, bandwidth_check, controller_hf_gain
 from synth.frequency.sweep import virtual_sweep
 from synth.frequency.transfer import g1
-from synth.frequency.tune import tune
-from synth.problem import load_problem
 from synth.problem.types import ControllerSpec
 from tests.conftest import EXAMPLE, PROBLEMS, example_text, run_cli, write_problem
 
@@ -152,32 +150,8 @@ def test_model_plant_is_g1_when_no_plant_is_given(example):
     assert complex(r.plant_tf(s)) == pytest.approx(complex(g1(example.design, example.dynamics)(s)))
 
 
-@pytest.fixture(scope="module")
-def tuned():
-    return tune(load_problem(PROBLEMS / "liu2018.toml"))
-
-
-def test_tune_reaches_the_papers_bandwidth_at_its_margins(tuned):
-    p = load_problem(PROBLEMS / "liu2018.toml")
-    t = tuned
-    r = t.result
-    assert r.crossover_hz >= 3.0 and r.crossover_hz >= t.baseline.crossover_hz
-    assert r.gain_margin_db >= 10.9 - 1e-9 and r.phase_margin_deg >= 29.9 - 1e-9 and r.stable
-    assert controller_hf_gain(t.controller) <= t.hf_gain_max * (1 + 1e-9)
-    assert r.settling_time <= p.verification.settling_time_max  # the settling requirement is kept too
-
-
-def test_tune_cli_writes_a_controller_snippet_deterministic_by_seed(tmp_path, tuned):
-    proc = run_cli("tune", PROBLEMS / "liu2018.toml", "--json", "--out", tmp_path / "t", cwd=tmp_path)
-    assert proc.returncode == 0, proc.stderr
-    obj = json.loads(proc.stdout)
-    snippet = (tmp_path / "t" / "tuning" / "controller.toml").read_text()
-    import tomllib
-
-    written = tomllib.loads(snippet)["controller"]
-    assert written["P"] == pytest.approx(obj["controller"]["P"], rel=1e-5)
-    # another process with the same seed finds the same controller
-    assert obj["controller"] == pytest.approx({k: getattr(tuned.controller, k) for k in obj["controller"]}, rel=1e-12)
+# The tuner's tests (its answer passes synth verify, the report, the CLI contract, the seed):
+# tests/test_tune_verify.py.
 
 
 def _write_csv(path, f, h, mode):
