@@ -46,8 +46,10 @@ class Solution:
         with the NLP multipliers of its rows
     conflicts : for "infeasible": [{"name", "violation", "unit", "key"}] of phase one, largest first
     message : one line for the user
-    extra : more JSON-able solver facts (for "infeasible": the binding requirements)
-    internals : the raw IPOPT result and the LSMProgram (for warm starts), not serialised
+    extra : more JSON-able solver facts (for "infeasible": the binding requirements; once searched, the
+        suggestions and what the search found: see :attr:`suggestions`)
+    internals : the raw IPOPT result and the LSMProgram (for warm starts); from ``synth.solve``, "suggest":
+        the search :attr:`suggestions` runs on first access; not serialised
     """
 
     status: str
@@ -85,6 +87,32 @@ class Solution:
 
     def check(self, name: str):
         return next(c for c in self.checks if c.name == name)
+
+    @property
+    def suggestions(self) -> list:
+        """For "infeasible": the verified changes that make it solve (the objects ``synth solve --json`` writes
+        as ``solver.suggestions``): single changes of one limit, or, when none suffices, pairs (``kind``
+        "pair", both keys in ``changes``); [] for any other status. For a solution of ``synth.solve`` they are
+        searched on first access (trial solves: about 1-3 s when a single change suffices, 5-15 s when pairs
+        are searched), then kept in ``extra`` with ``single_change_suffices`` and ``suggestions_note``, so
+        ``to_json()`` and ``report()`` show them from then on. ``synth.suggest`` searches with a count and a
+        progress callable."""
+        if self.status != "infeasible":
+            return []
+        if "suggestions" not in self.extra and callable(self.internals.get("suggest")):
+            self.internals["suggest"](self)  # synth.suggest with the problem bound, put there by synth.solve
+        return self.extra.get("suggestions", [])
+
+    def suggestion_hint(self) -> str:
+        """What to try, for the one-line failure message ("" when nothing was searched or found)."""
+        found = self.extra.get("suggestions")
+        if found is None:
+            return ""
+        if not found:
+            return "; " + self.extra.get("suggestions_note", "no verified change")
+        changes = found[0].get("changes") or [found[0]]
+        hint = "; try " + " and ".join(f"{c['key']} = {toml_value(c['value'])}" for c in changes)
+        return hint + (" (no single change suffices)" if len(changes) > 1 else "")
 
     def __repr__(self) -> str:
         m = self.evaluation.metrics
@@ -184,4 +212,37 @@ class Solution:
                     f"  {c['name']}: violated by {fmt(c['violation'], c['unit'])}"
                     + (f" (limit from {c['key']})" if c.get("key") else "")
                 )
+        lines += suggestions_lines(self.extra)
         return "\n".join(lines)
+
+
+def toml_value(value) -> str:
+    """A suggested value as the problem file writes it: a quoted quantity, or a bare number."""
+    return f'"{value}"' if isinstance(value, str) else f"{value:g}"
+
+
+def suggestions_lines(extra: dict) -> list:
+    """The report's lines on the suggestions kept in a solution's ``extra`` ([] when none were searched)."""
+    if "suggestions" not in extra:
+        return []
+    found, note = extra["suggestions"], extra.get("suggestions_note", "")
+    if not found:
+        return [f"No verified change: {note}." if note else "No verified change."]
+
+    def line(s):
+        changes = s.get("changes") or [s]
+        text = " and ".join(f"{c['key']} = {toml_value(c['value'])}" for c in changes)
+        return f"  {text}  (max force error then {s['max_force_error']:.4g} N)" + (
+            f"; {s['note']}" if s.get("note") else ""
+        )
+
+    if extra.get("single_change_suffices", True):
+        head = "To make it feasible, change one of (each verified by a solve):"
+    else:
+        tried = extra.get("suggestions_tried", {})
+        head = (
+            f"No single change suffices ({tried.get('single', '?')} limits tried, none solves alone). To make it "
+            f"feasible, change both keys of one of these pairs (each pair verified by a solve; "
+            f"{tried.get('pair', '?')} pairs tried):"
+        )
+    return [head] + [line(s) for s in found]
