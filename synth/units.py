@@ -102,10 +102,15 @@ class UnitParseError(ValueError):
         self.found = found
 
 
+def article(words: str) -> str:
+    """``words`` with its indefinite article: "an angle", "a length"."""
+    return f"{'an' if words[:1].lower() in 'aeiou' else 'a'} {words}"
+
+
 def describe(kind: str) -> str:
     """What a value of this kind looks like, for error messages."""
     k = KINDS[kind]
-    return f"a {k.name.replace('_', ' ')} like {k.example} (or a bare number in {k.si or 'SI'})"
+    return f"{article(k.name.replace('_', ' '))} like {k.example} (or a bare number in {k.si or 'SI'})"
 
 
 def _short(value) -> str:
@@ -323,6 +328,59 @@ def _dimension_name(dim) -> str:
         if registry().Quantity(1, KINDS[name].si).dimensionality == dim:
             return "a " + name.replace("_", " ").replace("frequency", "frequency or speed")
     return str(dim)
+
+
+def unit_of(text) -> str | None:
+    """The unit a problem-file string is written in (``"100 mm"`` -> ``"mm"``, ``"0.45 N/deg"`` ->
+    ``"N/deg"``); None for a bare number or a text that is not a number with a unit."""
+    if not isinstance(text, str) or len(text) > MAX_TEXT:
+        return None
+    m = _SPLIT.fullmatch(text)
+    unit = m.group("unit") if m is not None else None
+    return unit or None
+
+
+def factor(unit: str, kind: str) -> float:
+    """What one ``unit`` is in the SI unit of ``kind`` (``factor("mm", "length")`` = 0.001).
+
+    Raises
+    ------
+    UnitParseError
+        When the unit is not one of that kind.
+    """
+    if not unit:
+        return 1.0
+    k = KINDS[kind]
+    if len(unit) > MAX_TEXT or not _QUANTITY.fullmatch("1 " + unit):
+        raise UnitParseError(describe(kind), f"{_short(unit)}, which is not a unit")
+    try:
+        f, dim, _ = _unit_facts(unit, k)
+    except UnitParseError:
+        raise UnitParseError(describe(kind), f"{_short(unit)}, which is not a unit pint can read") from None
+    if dim != _kind_dimensionality(k) or not math.isfinite(f) or f == 0:
+        raise UnitParseError(describe(kind), f"{_short(unit)}, which is not a unit of {k.name.replace('_', ' ')}")
+    return f
+
+
+def in_unit(value: float, unit: str | None, kind: str) -> float:
+    """An SI value of ``kind`` expressed in ``unit`` (SI when ``unit`` is None or not of the kind)."""
+    if not unit:
+        return float(value)
+    try:
+        return float(value) / factor(unit, kind)
+    except (UnitParseError, ZeroDivisionError):
+        return float(value)
+
+
+def text_in(value: float, unit: str | None, kind: str, digits: int = 6) -> str:
+    """An SI value of ``kind`` as text in ``unit`` (``"95.4930 deg"``), in the SI unit when ``unit`` is None."""
+    if not unit:
+        return f"{float(value):.{digits}g} {KINDS[kind].si}".strip()
+    try:
+        x = float(value) / factor(unit, kind)
+    except (UnitParseError, ZeroDivisionError):
+        return f"{float(value):.{digits}g} {KINDS[kind].si}".strip()
+    return f"{x:.{digits}g} {unit}"
 
 
 def si_text(value: float, kind: str) -> str:

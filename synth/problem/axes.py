@@ -6,6 +6,13 @@ name is looked up in the sections that shape the synthesis, in the order of :dat
 (so ``phi`` is the fixed variable ``variables.phi``). START and STOP may carry units (``20J``,
 ``350 mm``); a bare number is SI. COUNT points are spaced evenly from START to STOP; a whole-number
 key (``count``) needs whole steps. Errors are :class:`~synth.errors.ProblemError` (one line).
+
+A key that a problem file may give at the sling (:data:`~synth.problem.schema.SLING_TRAVEL`, a stiffness
+in N/mm or N*m/deg) may be swept so too: ``stroke=50mm:100mm:3`` is the axis ``requirements.stroke_travel``
+(a sling travel, m), each point's stroke its travel over that point's reel radius (so a sweep of
+``reel_radius`` beside it converts the travel per point); ``min_stiffness=0.2N/mm,0.3N/mm`` is
+``requirements.min_stiffness_linear`` (times R) and ``0.2N*m/deg,...`` ``requirements.min_stiffness_torsional``
+(divided by R). These keys (:func:`sling_keys`) are set as the key itself in that form.
 """
 
 from __future__ import annotations
@@ -14,9 +21,9 @@ import math
 from dataclasses import dataclass, field
 
 from synth.errors import ARGUMENT, ProblemError
-from synth.problem.schema import DESIGN_PARAMETERS, SECTIONS
+from synth.problem.schema import DESIGN_PARAMETERS, SECTIONS, SLING_TRAVEL, STIFFNESS_FORMS
 from synth.problem.values import shown, suggest
-from synth.units import UnitParseError, si_text, to_si
+from synth.units import UnitParseError, si_text, text_in, to_si, unit_of
 
 #: Sections whose keys a sweep may vary, in the order short names are looked up.
 SECTIONS_ORDER = ("requirements", "envelope", "torsion_bar", "springs", "objective", "variables", "solver")
@@ -81,14 +88,38 @@ class Axis:
         return f"{self.key}=" + ",".join(str(self.text(v)) for v in self.values)
 
 
+#: The suffix of the sweep key of each form a value may be given in at the sling (units kind -> suffix).
+_FORM_SUFFIX = {"length": "travel", "torsional_stiffness": "torsional", "spring_rate": "linear"}
+
+
+def sling_keys() -> dict:
+    """The sweep keys of the values given at the sling: ``"requirements.stroke_travel"`` -> (the key it
+    sets, ``"requirements.stroke"``, and the units kind of its values, ``"length"``)."""
+    out = {}
+    for section in SECTIONS_ORDER:
+        for key, spec in SECTIONS[section].items():
+            full = f"{section}.{key}"
+            forms = [k for k, _ in STIFFNESS_FORMS] if spec.kind == "stiffness" else []
+            forms += ["length"] if full in SLING_TRAVEL else []
+            for kind in forms:
+                out[f"{full}_{_FORM_SUFFIX[kind]}"] = (full, kind)
+    return out
+
+
+def real_key(key: str) -> str:
+    """The problem-file key a sweep key sets (``requirements.stroke_travel`` -> ``requirements.stroke``)."""
+    return sling_keys().get(key, (key,))[0]
+
+
 def sweepable_keys() -> dict:
-    """Every key a sweep may vary: dotted key -> units kind."""
+    """Every key a sweep may vary: dotted key -> units kind (with the keys of :func:`sling_keys`)."""
     out = {}
     for section in SECTIONS_ORDER:
         for key, spec in SECTIONS[section].items():
             kind = _kind(key, spec)
             if kind is not None:
                 out[f"{section}.{key}"] = kind
+    out.update({key: kind for key, (_, kind) in sling_keys().items()})
     return out
 
 
@@ -148,12 +179,61 @@ def _value(text, kind, file, where, key):
     return value
 
 
-def _check_range(key, values, file, where):
-    section, _, name = key.partition(".")
+def _check_range(key, values, file, where, kind, unit=None):
+    """Each value in its key's plain range; the range and the value shown in ``unit`` (the one the axis
+    was written in) where it has one."""
+    section, _, name = real_key(key).partition(".")
     spec = SECTIONS[section][name]
+    if key in sling_keys():  # converted with each point's reel radius: its range is checked at each point
+        spec = type(spec)(spec.kind, lo=spec.lo if spec.lo == 0 else None, lo_open=spec.lo_open)
     for v in values:
         if not spec.admits(v):
-            raise ProblemError(file, where, f"values of {key} {spec.range_text()}".strip(), f"{v:g} (SI)")
+            if unit is None or kind in ("int", "float"):
+                raise ProblemError(file, where, f"values of {key} {spec.range_text()}".strip(), f"{v:g} (SI)")
+            lo, hi = (None if b is None else text_in(b, unit, kind) for b in (spec.lo, spec.hi))
+            if lo is not None and hi is not None:
+                bounds = f"above {lo} and at most {hi}" if spec.lo_open else f"between {lo} and {hi}"
+            else:
+                bounds = f"{'above' if spec.lo_open else 'of at least'} {lo}" if lo is not None else f"of at most {hi}"
+            raise ProblemError(file, where, f"values of {key} {bounds}", text_in(v, unit, kind))
+
+
+def _read(key, kind, items, file, where):
+    """(sweep key, kind, values) of an axis's value texts: of the key's own kind, or all of one form the key
+    may be given in at the sling (``stroke`` in mm: the key ``requirements.stroke_travel``)."""
+    try:
+        return key, kind, tuple(_value(v, kind, file, where, key) for v in items)
+    except ProblemError as first:
+        forms = [(k, form) for k, (real, form) in sling_keys().items() if real == key]
+        if not forms:
+            raise
+        for sweep_key, form in forms:
+            if any(not isinstance(v, str) or _bare(v) for v in items):  # a bare number is SI of the key's kind
+                break
+            try:
+                return sweep_key, form, tuple(_value(v, form, file, where, sweep_key) for v in items)
+            except ProblemError:
+                continue
+        named = " or ".join(_FORM_NAMES[form] for _, form in forms)
+        raise ProblemError(
+            first.file, first.key, f"{first.expected}; or every value {named} with its unit", first.found
+        ) from None
+
+
+#: The forms at the sling in words.
+_FORM_NAMES = {
+    "length": "a sling travel like '100 mm'",
+    "torsional_stiffness": "a torsional stiffness like '0.2 N*m/deg'",
+    "spring_rate": "a sling force per sling travel like '0.26 N/mm'",
+}
+
+
+def _bare(text: str) -> bool:
+    try:
+        float(text.strip())
+    except ValueError:
+        return False
+    return True
 
 
 def parse_axis(text, file=ARGUMENT, where="vary") -> Axis:
@@ -184,7 +264,7 @@ def axis(key: str, values, file=ARGUMENT, where="vary", kind: str | None = None)
             ) from None
         if not 1 <= count <= MAX_COUNT:
             raise ProblemError(file, where, f"{key}: a COUNT between 1 and {MAX_COUNT}", str(count))
-        start, stop = (_value(p, kind, file, where, key) for p in parts[:2])
+        key, kind, (start, stop) = _read(key, kind, parts[:2], file, where)
         if count == 1:
             if start != stop:
                 raise ProblemError(file, where, f"{key}: START = STOP for one point (or COUNT >= 2)", shown(values))
@@ -213,8 +293,15 @@ def axis(key: str, values, file=ARGUMENT, where="vary", kind: str | None = None)
         )
         if not 1 <= len(items) <= MAX_COUNT or (isinstance(values, str) and not values.strip()):
             raise ProblemError(file, where, f"{key}: 1 to {MAX_COUNT} values", shown(values))
-        vals = tuple(_value(v, kind, file, where, key) for v in items)
+        key, kind, vals = _read(key, kind, items, file, where)
         if len(set(vals)) != len(vals):
             raise ProblemError(file, where, f"{key}: distinct values", shown(values))
-    _check_range(key, vals, file, where)
+    _check_range(key, vals, file, where, kind, _unit(values))
     return Axis(key, vals, kind, (str(file), where))
+
+
+def _unit(values):
+    """The unit an axis's values are written in (the first one that names one), or None."""
+    texts = values.replace(":", ",").split(",") if isinstance(values, str) else values
+    texts = texts if isinstance(texts, (list, tuple)) else [texts]
+    return next((u for u in (unit_of(t.strip()) if isinstance(t, str) else None for t in texts) if u), None)

@@ -35,25 +35,42 @@ from synth.problem.schema import (
     SECTIONS,
     SHEET_SECTIONS,
     SHEET_TORSION_BAR_KEYS,
+    SLING_TRAVEL,
+    STIFFNESS_FORMS,
     TOLERANCE_KINDS,
     Key,
 )
 from synth.problem.validate import snap
-from synth.problem.values import finite_number, shown, suggest, to_si
-from synth.units import UnitParseError
+from synth.problem.values import finite_number, shown, suggest, to_si, written
+from synth.units import UnitParseError, factor, unit_of
 
 #: Largest problem file read, bytes.
 MAX_FILE_BYTES = 4 * 1024 * 1024
 
 
 class _Reader:
-    """Reads values of one source, raising ProblemError that name the file and the key."""
+    """Reads values of one source, raising ProblemError that name the file and the key, and notes how the
+    source wrote each dimensional value (``written``: dotted key -> :class:`~synth.problem.values.Written`).
 
-    def __init__(self, path):
+    ``hints``: earlier records of the same keys (of the problem a changed copy is made from), whose units
+    a value written back in SI keeps. ``reel_radius``: R, once ``[envelope]`` is read, for the values
+    given at the sling.
+    """
+
+    def __init__(self, path, hints=None):
         self.path = str(path)
+        self.hints = hints if isinstance(hints, dict) else {}
+        self.written: dict = {}
+        self.reel_radius = None
 
     def fail(self, key, expected, found):
         raise ProblemError(self.path, key, expected, found)
+
+    def note(self, full, v, kind, value, held=None, power=0):
+        """Remember how ``full`` was written (nothing for a bare number, which is SI)."""
+        record = written(v, kind, value, held, power, self.reel_radius if power else None, self.hints.get(full))
+        if record is not None:
+            self.written[full] = record
 
     def table(self, data, section) -> dict:
         value = data.get(section, {})
@@ -66,7 +83,7 @@ class _Reader:
             if key not in schema:
                 self.fail(
                     f"{section}.{key}",
-                    f"one of the keys of [{section}]{suggest(key, schema)}",
+                    f"one of the keys of [{section}]{_elsewhere(key, section) or suggest(key, schema)}",
                     f"the unknown key {str(key)[:64]!r}",
                 )
         for key, spec in schema.items():
@@ -105,6 +122,8 @@ class _Reader:
             return v
         if kind == "stiffness":
             return self.stiffness(v, full)
+        if kind == "angle" and full in SLING_TRAVEL:
+            return self.angle_or_travel(v, full)
         if kind in ("damping", "friction"):
             return self.either(
                 v, full, *(("rotational_damping", "linear_damping") if kind == "damping" else ("torque", "force"))
@@ -142,11 +161,34 @@ class _Reader:
             except UnitParseError:
                 self.fail(full, first.expected + f" or a {at_sling.replace('_', ' ')} at the sling", first.found)
 
-    def quantity(self, v, kind, full):
+    def quantity(self, v, kind, full, note=True):
+        """A value of a units kind, SI (``note``: remember how it was written; not for a list's items)."""
         try:
-            return to_si(v, kind)
+            x = to_si(v, kind)
         except UnitParseError as err:
             self.fail(full, err.expected, err.found)
+        if note:
+            self.note(full, v, kind, x)
+        return x
+
+    def angle_or_travel(self, v, full):
+        """An angle, or a sling travel (a length L: the angle is L / R)."""
+        try:
+            x = to_si(v, "angle")
+        except UnitParseError as first:
+            try:
+                travel = to_si(v, "length")
+            except UnitParseError as second:
+                if _of_kind(v, "length"):  # a length, refused for its size
+                    self.fail(full, "a sling travel: " + second.expected, second.found)
+                self.fail(full, first.expected + " or a sling travel like '100 mm' (divided by R)", first.found)
+            if self.reel_radius is None:  # not reached: [envelope] is read first
+                self.fail(full, "an angle (a sling travel needs envelope.reel_radius)", shown(v))
+            x = travel / self.reel_radius
+            self.note(full, v, "length", travel, x, -1)
+            return x
+        self.note(full, v, "angle", x)
+        return x
 
     def computed(self, v, kind, full, zero=False):
         """A value a computation wrote (a [design] value of a solve or a sweep): as :meth:`quantity`, but
@@ -157,20 +199,58 @@ class _Reader:
             x = _beyond_span(v, kind)
             if x is not None:
                 try:
-                    return checks.check_si(snap(x, kind, zero), kind)
+                    x = checks.check_si(snap(x, kind, zero), kind)
                 except UnitParseError:
                     pass
+                else:
+                    self.note(full, v, kind, x)
+                    return x
             self.fail(full, err.expected, err.found)
 
     def stiffness(self, v, full):
-        """A K_ACFS bound: force per angle (N/deg), or torque per angle (N*m/deg) to divide by R."""
+        """A stiffness of the sling force (N/rad), given per angle (N/deg), as a torque per angle (N*m/deg,
+        divided by R) or as a sling force per sling travel (N/mm, times R: K = k R)."""
         try:
-            return ("force", to_si(v, "force_stiffness"))
+            x = to_si(v, "force_stiffness")
         except UnitParseError as first:
-            try:
-                return ("torque", to_si(v, "torsional_stiffness"))
-            except UnitParseError:
-                self.fail(full, first.expected + " or a torsional stiffness like '0.2 N*m/deg'", first.found)
+            for kind, power in STIFFNESS_FORMS:
+                try:
+                    given = to_si(v, kind)
+                except UnitParseError as err:
+                    if _of_kind(v, kind):  # of this form, refused for its size
+                        self.fail(full, err.expected, err.found)
+                    continue
+                if self.reel_radius is None:  # not reached: [envelope] is read first
+                    self.fail(full, "a stiffness per angle (other forms need envelope.reel_radius)", shown(v))
+                x = given * self.reel_radius**power
+                self.note(full, v, kind, given, x, power)
+                return x
+            self.fail(
+                full,
+                first.expected + ", a torsional stiffness like '0.2 N*m/deg' (divided by R) or a sling force per "
+                "sling travel like '0.26 N/mm' (times R)",
+                first.found,
+            )
+        self.note(full, v, "force_stiffness", x)
+        return x
+
+
+def _of_kind(v, kind) -> bool:
+    """True when ``v`` is a text whose unit is one of ``kind`` (whatever its number)."""
+    unit = unit_of(v)
+    if unit is None:
+        return False
+    try:
+        factor(unit, kind)
+    except UnitParseError:
+        return False
+    return True
+
+
+def _elsewhere(key, section) -> str:
+    """`` (it is a key of [envelope])`` when ``key`` belongs to another section, else nothing."""
+    others = [s for s, schema in SECTIONS.items() if s != section and key in schema]
+    return f" ({key!r} is a key of [{others[0]}])" if others else ""
 
 
 _LEADING_NUMBER = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d{1,3})?)(.*)", re.S)
@@ -266,11 +346,14 @@ def parse_text(text: str, path="<text>", as_json: bool = False) -> dict:
         raise ProblemError(path, None, "valid TOML", str(err)[:80] or "nesting too deep") from None
 
 
-def sections_of(data: dict, path="<dict>") -> dict:
+def sections_of(data: dict, path="<dict>", hints=None) -> dict:
     """The fields of a Problem (its sections, read and completed) from the tables of a problem file
-    (relative paths from ``path``'s folder); the Problem made of them validates them together."""
-    rd = _Reader(path)
-    ctx = SimpleNamespace(path=str(path))
+    (relative paths from ``path``'s folder); the Problem made of them validates them together.
+
+    ``hints``: the ``as_written`` of a problem these tables were written from (``Problem.with_values``),
+    so that a value written back in SI keeps the unit its file gave it in errors."""
+    rd = _Reader(path, hints)
+    ctx = SimpleNamespace(path=str(path), as_written=rd.written, envelope=None)
     if not isinstance(data, dict):
         rd.fail(None, "a table of sections", type(data).__name__)
     is_sheet = isinstance(data.get("sheet"), dict)  # a parameter sheet of synth export
@@ -304,11 +387,10 @@ def sections_of(data: dict, path="<dict>") -> dict:
     prob = values("problem")
     envelope = sections.Envelope(**values("envelope"))
     checks.check_section(ctx, "envelope", envelope)
+    ctx.envelope = envelope
+    rd.reel_radius = envelope.reel_radius  # the values given at the sling are converted with it
 
-    req = values("requirements")
-    stiff_kind, stiff = req["min_stiffness"]
-    req["min_stiffness"] = stiff if stiff_kind == "force" else stiff / envelope.reel_radius
-    requirements = sections.Requirements(**req)
+    requirements = sections.Requirements(**values("requirements"))
     checks.check_section(ctx, "requirements", requirements)
 
     bar = _torsion_bar(rd, values("torsion_bar"), "shear_modulus" in tables["torsion_bar"])
@@ -351,6 +433,7 @@ def sections_of(data: dict, path="<dict>") -> dict:
         tolerances=_tolerances(rd, tables["tolerances"], values("tolerances")),
         sweep=_sweep(rd, values("sweep")),
         extras=extras,
+        as_written=rd.written,
     )
 
 
@@ -389,7 +472,9 @@ def _complete_design(rd, ctx, table, req, env, bar, springs):
             rd.fail(f"design.{k}", f"the key {k!r} (the design to evaluate)", "nothing")
     for k in ("T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor"):
         if vals[k] is not None and not vals[k] > 0:
-            rd.fail(f"design.{k}", "a positive value", f"{vals[k]:g} (SI)")
+            rd.fail(
+                f"design.{k}", "a positive value", shown(table[k]) if isinstance(table[k], str) else f"{vals[k]:g} (SI)"
+            )
     if vals["T_prime"] is None and (vals["d"] is None or vals["L_tor"] is None):
         rd.fail("design.T_prime", "T_prime, or both d and L_tor", "neither")
     T, d, L = torsion_bar.complete(
@@ -424,27 +509,40 @@ def _complete_design(rd, ctx, table, req, env, bar, springs):
 def _variables(rd, table) -> dict:
     out = {}
     for name, v in table.items():
-        kind = DESIGN_PARAMETERS[name]
         full = f"variables.{name}"
         if isinstance(v, dict):
             for key in v:
                 if key not in ("min", "max", "init"):
                     rd.fail(f"{full}.{key}", f"min, max or init{suggest(key, ['min', 'max', 'init'])}", shown(key))
-            lo = rd.quantity(v["min"], kind, full + ".min") if "min" in v else None
-            hi = rd.quantity(v["max"], kind, full + ".max") if "max" in v else None
-            init = rd.quantity(v["init"], kind, full + ".init") if "init" in v else None
+            lo, hi, init = (
+                _variable(rd, v[p], name, f"{full}.{p}") if p in v else None for p in ("min", "max", "init")
+            )
             out[name] = (lo, hi, init)
         else:
-            x = rd.quantity(v, kind, full)
+            x = _variable(rd, v, name, full)
             out[name] = (x, x, x)
     return out
+
+
+def _variable(rd, v, name, full):
+    """A bound of a design parameter: phi's of a size below any angle (``"1e-17 rad"``, round-off of 0, as
+    a solve may write it) is 0, as in [design]."""
+    return (
+        rd.computed(v, DESIGN_PARAMETERS[name], full, zero=True)
+        if name == "phi"
+        else rd.quantity(v, DESIGN_PARAMETERS[name], full)
+    )
 
 
 def _objective(rd, vals) -> sections.Objective:
     weights = vals["weights"] or {}
     for key, w in weights.items():
         if key not in ("force_error", "spring_energy"):
-            rd.fail(f"objective.weights.{key}", "force_error or spring_energy", shown(key))
+            rd.fail(
+                f"objective.weights.{key}",
+                f"force_error or spring_energy{suggest(key, ['force_error', 'spring_energy'])}",
+                shown(key),
+            )
         if not finite_number(w):
             rd.fail(f"objective.weights.{key}", "a finite number >= 0", shown(w))
     default = sections.Objective
@@ -488,6 +586,8 @@ def _scenarios(rd, items, path) -> tuple:
         v = {k: rd.value(table, sec, k, spec) for k, spec in SCENARIO_KEYS.items()}
         if not checks.NAME.fullmatch(v["name"]):
             rd.fail(f"{sec}.name", "letters, digits, '-' and '_' only (1 to 64 of them)", shown(v["name"]))
+        for key in [k for k in rd.written if k.startswith(f"{sec}.")]:  # as the validation names them
+            rd.written[f"scenarios.{v['name']}.{key[len(sec) + 1 :]}"] = rd.written.pop(key)
         sec = f"scenarios.{v['name']}"
         kind = v["kind"]
         if kind not in SCENARIO_KINDS:
@@ -502,8 +602,8 @@ def _scenarios(rd, items, path) -> tuple:
         freqs = v["frequencies"]
         if not all(isinstance(f, (int, float)) and not isinstance(f, bool) for f in freqs):
             rd.fail(f"{sec}.frequencies", "a list of positive frequencies in Hz", shown(freqs))
-        v["frequencies"] = tuple(rd.quantity(f, "frequency", f"{sec}.frequencies") for f in freqs)
-        v["amplitudes"] = tuple(rd.quantity(a, "velocity", f"{sec}.amplitudes") for a in v["amplitudes"])
+        v["frequencies"] = tuple(rd.quantity(f, "frequency", f"{sec}.frequencies", False) for f in freqs)
+        v["amplitudes"] = tuple(rd.quantity(a, "velocity", f"{sec}.amplitudes", False) for a in v["amplitudes"])
         for k in ("frequency", "cycles"):
             if not v[k] > 0:
                 rd.fail(f"{sec}.{k}", "a positive value", shown(v[k]))
@@ -511,30 +611,66 @@ def _scenarios(rd, items, path) -> tuple:
     return tuple(out)
 
 
+#: The marks of a tolerance applied both ways.
+_PLUS_MINUS = ("+-", "+/-", "\u00b1")
+_ONE_BAND = "a tolerance applied as +- ('5 %', '+-5 %', '0.1 mm') or deviations [lower, upper] like ['-5 %', '0 %']"
+
+
+def _magnitude(rd, full, v) -> str:
+    """The size of a +- tolerance text (``"+-0.1 mm"`` -> ``"0.1 mm"``); a lone sign is refused: ``"-5 %"``
+    is no band (write ``["-5 %", "0 %"]`` for one below the nominal, or ``"5 %"`` for +-5 %)."""
+    text = v.strip()
+    for mark in _PLUS_MINUS:
+        if text.startswith(mark):
+            return text[len(mark) :].strip()
+    if text[:1] in "+-":
+        rd.fail(full, _ONE_BAND + " (a sign alone is no band)", shown(v))
+    return text
+
+
+def _percent(rd, full, text, v) -> float:
+    """A fraction from a percentage text (``"5 %"`` -> 0.05, ``"-5 %"`` -> -0.05)."""
+    try:
+        frac = float(text.strip()[:-1].strip()) / 100
+    except ValueError:
+        rd.fail(full, "a tolerance like '2 %'", shown(v))
+    if not math.isfinite(frac) or abs(frac) > 0.5:
+        rd.fail(full, "a relative tolerance of at most 50 %", shown(v))
+    return frac
+
+
+def _is_percent(v) -> bool:
+    return isinstance(v, str) and v.strip().endswith("%")
+
+
 def _tolerances(rd, table, vals) -> sections.Tolerances:
-    """``[tolerances]``: each band "0.1 mm" (+-), "2 %" (+- of the nominal) or [lower, upper] deviations."""
+    """``[tolerances]``: each band "0.1 mm" (+-), "2 %" (+- of the nominal) or [lower, upper] deviations
+    (lengths, or percentages of the nominal)."""
     bands = {}
     for name, kind in TOLERANCE_KINDS.items():
         if name not in table:
             continue
         full, v = f"tolerances.{name}", table[name]
-        if isinstance(v, str) and v.strip().endswith("%"):
-            try:
-                frac = float(v.strip()[:-1].strip().lstrip("+-\u00b1").strip()) / 100
-            except ValueError:
-                rd.fail(full, "a tolerance like '2 %'", shown(v))
-            if not 0 <= frac <= 0.5:
-                rd.fail(full, "a relative tolerance of at most 50 %", shown(v))
+        if _is_percent(v):
+            frac = _percent(rd, full, _magnitude(rd, full, v), v)
+            if frac < 0:
+                rd.fail(full, _ONE_BAND, shown(v))
             bands[name] = sections.ToleranceBand(-frac, frac, relative=True)
         elif isinstance(v, list):
             if len(v) != 2:
                 rd.fail(full, "two deviations [lower, upper]", shown(v))
-            lo, hi = (rd.quantity(x, kind, full) for x in v)
+            relative = [_is_percent(x) for x in v]
+            if any(relative) and not all(relative):
+                rd.fail(full, "deviations [lower, upper] both in % or both with units", shown(v))
+            if all(relative):
+                lo, hi = (_percent(rd, full, x, v) for x in v)
+            else:
+                lo, hi = (rd.quantity(x, kind, full, False) for x in v)
             if not lo <= 0 <= hi:
                 rd.fail(full, "deviations [lower, upper] with lower <= 0 <= upper", shown(v))
-            bands[name] = sections.ToleranceBand(lo, hi)
+            bands[name] = sections.ToleranceBand(lo, hi, relative=all(relative))
         else:
-            t = rd.quantity(v.strip().lstrip("+-\u00b1") if isinstance(v, str) else v, kind, full)
+            t = rd.quantity(_magnitude(rd, full, v) if isinstance(v, str) else v, kind, full, False)
             if t < 0:
                 rd.fail(full, "a tolerance >= 0 (it is applied as +-)", shown(v))
             bands[name] = sections.ToleranceBand(-t, t)
@@ -549,7 +685,7 @@ def _sweep(rd, vals) -> sections.SweepSpec:
     if span is not None:
         if len(span) != 2:
             rd.fail("sweep.front_range", 'two spring energies [lowest, highest], e.g. ["5 J", "60 J"]', shown(span))
-        span = tuple(rd.quantity(v, "energy", "sweep.front_range") for v in span)
+        span = tuple(rd.quantity(v, "energy", "sweep.front_range", False) for v in span)
     return sections.SweepSpec(**{**vals, "vary": axes, "front_range": span})
 
 

@@ -20,6 +20,12 @@ from synth.units import KINDS
 #: The units kind (of :data:`synth.units.KINDS`) the SI value of a special reader is held in: a
 #: stiffness bound per angle of the sling force, damping rotational, Coulomb friction a torque.
 HELD_AS = {"stiffness": "force_stiffness", "damping": "rotational_damping", "friction": "torque"}
+#: The other forms a "stiffness" value (a sling force per angle, N/rad) may be given in, each (units kind,
+#: power of the reel radius R that turns it into N/rad): a torque per angle (N*m/deg, divided by R) or a
+#: sling force per sling travel (N/mm, times R).
+STIFFNESS_FORMS = (("torsional_stiffness", -1), ("spring_rate", 1))
+#: Angle keys that may be given as a sling travel instead: a length L, the angle L / R.
+SLING_TRAVEL = ("requirements.stroke", "requirements.control_window")
 
 
 @dataclass(frozen=True)
@@ -120,9 +126,19 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "rated_force": positive("force", True, doc="F_st at the working point"),
         "design_force": positive("force", True, doc="largest force setting; sizes the torsion bar"),
         "min_force": positive("force", True, doc="smallest force setting; no torque reversal"),
-        "stroke": positive("angle", True, doc="half stroke q_H, below 90 deg", hi=1.5707963267948966),
-        "control_window": positive("angle", True, doc="half width where min_stiffness applies"),
-        "min_stiffness": Key("stiffness", True, doc="K_ACFS lower bound (N/deg, or N*m/deg divided by R)"),
+        "stroke": positive(
+            "angle",
+            True,
+            doc="half stroke q_H, at most 180 deg: a half turn, where the hinge kinematics turn back (or a sling "
+            "travel, divided by R)",
+            hi=3.141592653589793,
+        ),
+        "control_window": positive(
+            "angle", True, doc="half width where min_stiffness applies (or a sling travel, divided by R)"
+        ),
+        "min_stiffness": Key(
+            "stiffness", True, doc="K_ACFS lower bound (N/deg; N*m/deg divided by R; or N/mm, times R)"
+        ),
         "max_force_error": positive("force", doc="bound of |F - F_st| over the stroke"),
         "max_force_error_window": positive("force", doc="bound of |F - F_st| over the control window"),
     },
@@ -152,6 +168,12 @@ SECTIONS: dict[str, dict[str, Key]] = {
     "objective": {
         "minimise": Key("str", False, "force_error", '"force_error" | "spring_energy" | "weighted"'),
         "force_error_measure": Key("str", False, "max", '"max" (minimax) | "rms"'),
+        "controller": Key(
+            "str",
+            False,
+            "fixed",
+            '"fixed" ([controller] as given) | "free" (P, D and the correction link designed with the mechanism)',
+        ),
         "weights": Key("table", False, None, "{ force_error = .., spring_energy = .. }, numbers >= 0"),
         "spring_energy_max": positive("energy", doc="epsilon cap on the spring energy"),
         "force_error_max": positive("force", doc="epsilon cap on the force error measure"),
@@ -212,6 +234,9 @@ SECTIONS["controller"] = {
     "correction_zero_time": positive("time", False, 0.01, "tau_z (Eq. 62)"),
     "correction_pole_time": positive("time", False, 0.8, "tau_p (Eq. 62)"),
     "enabled": Key("bool", False, True),
+    "designed_at_stiffness": Key(
+        "stiffness", False, None, "K_ACFS(0) the controller was designed for (synth solve with controller = free)"
+    ),
 }
 #: The simulated time of a scenario of each kind that gives no ``duration``, s (None: its periods,
 #: (settle_cycles + cycles) / frequency); the kinds in order.
@@ -308,6 +333,12 @@ SECTIONS["plant"] = {
     "numerator": Key("list", True, doc="descending powers of s"),
     "denominator": Key("list", True, doc="descending powers of s"),
     "source": Key("str", False, ""),
+    "identified_at_stiffness": positive(
+        "stiffness",
+        doc="K_ACFS(0) of the design the plant was identified on, N/deg (or N*m/deg divided by R, or N/mm "
+        "times R; default: that of the file's [design]); "
+        "verify checks the identified loop only for a design within 5 % of it",
+    ),
 }
 # [verification]: what the closed loop must achieve (synth verify, synth tune).
 SECTIONS["verification"] = {
@@ -319,6 +350,11 @@ SECTIONS["verification"] = {
     "peak_q_max": positive("angle", doc="every scenario"),
     "settling_time_max": positive("time", doc="4 / |Re p| of the slowest closed-loop pole, each loop"),
     "controller_hf_gain_max": Key("float", doc="tune: bound of |C Gc| at high frequency, (rad/s)/N", lo=1e-9, hi=1e9),
+    "limits": Key(
+        "str",
+        doc='"fail" (default) | "warn": a scenario that reaches the control window or the drive\'s speed or torque '
+        "limit fails simulate and verify, or is reported as a warning (a diverged response always fails)",
+    ),
 }
 
 # [tolerances]: manufacturing tolerances for synth export's Monte Carlo and worst case. Each parameter
@@ -342,6 +378,14 @@ SECTIONS["tolerances"] = {
     "seed": Key("int", False, 0, "seed of the sampling", 0, 2**32 - 1),
     "grade": Key("int", False, 2, "EN 15800 grade (1, 2, 3) of the spring defaults", 1, 3),
     "max_force_error": positive("force", doc="acceptance limit of the max force error (default: the requirement's)"),
+    "yield_min": Key(
+        "float",
+        False,
+        0.99,
+        "least share of the samples in spec after the adjustment for synth export to pass (0 to 1)",
+        0.0,
+        1.0,
+    ),
 }
 
 # [sweep]: what synth sweep varies (the same content as its command-line options).
@@ -406,6 +450,8 @@ SHEET_SECTIONS = (
     "optimum",
     "verification_result",
     "notes",
+    "realisation",
+    "verdict",
 )
 SHEET_TORSION_BAR_KEYS = (
     "diameter",

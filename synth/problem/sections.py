@@ -136,10 +136,13 @@ class Objective:
     weight_force_error, weight_spring_energy : weights of the normalised objectives
     spring_energy_max : optional epsilon cap on the spring energy, J
     force_error_max : optional epsilon cap on the force error measure, N
+    controller : "fixed" (the [controller] as given) or "free" (its P, D and correction-link times are
+        designed with the mechanism: :mod:`synth.loop`)
     """
 
     minimise: str = SCHEMA
     force_error_measure: str = SCHEMA
+    controller: str = SCHEMA
     weight_force_error: float = 1.0
     weight_spring_energy: float = 1.0
     spring_energy_max: float | None = SCHEMA
@@ -209,6 +212,7 @@ class Tolerances:
     grade : EN 15800 grade of the spring defaults (1, 2 or 3)
     max_force_error : acceptance limit of the max force error over the stroke, N (None: the
         requirement's, if any)
+    yield_min : least share of the samples in spec after the adjustment for ``synth export`` to pass
     """
 
     bands: dict = field(default_factory=dict)
@@ -217,6 +221,7 @@ class Tolerances:
     seed: int = SCHEMA
     grade: int = SCHEMA
     max_force_error: float | None = SCHEMA
+    yield_min: float = SCHEMA
 
 
 @dataclass(frozen=True)
@@ -288,7 +293,9 @@ class Dynamics:
 class ControllerSpec:
     """``[controller]``: C(s) = P + D N s/(s + N) (Eq. 61), Gc(s) = (tz s + 1)/(tp s + 1) (Eq. 62).
 
-    Units: P in (rad/s)/N, D in (rad/s)/(N/s), N in rad/s, times in s.
+    Units: P in (rad/s)/N, D in (rad/s)/(N/s), N in rad/s, times in s; ``designed_at_stiffness``: the
+    K_ACFS(0) it was designed for, N/rad (None: not stated); the model loop's stiffness window is the
+    interval around it (:mod:`synth.loop`).
     """
 
     P: float = SCHEMA
@@ -297,6 +304,7 @@ class ControllerSpec:
     correction_zero_time: float = SCHEMA
     correction_pole_time: float = SCHEMA
     enabled: bool = SCHEMA
+    designed_at_stiffness: float | None = SCHEMA
 
 
 @dataclass(frozen=True)
@@ -347,11 +355,15 @@ class Scenario:
 @dataclass(frozen=True)
 @_schema_defaults("plant")
 class IdentifiedPlant:
-    """``[plant]``: F(s) / omega_cmd(s) identified from measurements (Eq. 60), descending powers of s."""
+    """``[plant]``: F(s) / omega_cmd(s) identified from measurements (Eq. 60), descending powers of s.
+
+    ``identified_at_stiffness``: K_ACFS(0) of the design it was identified on, N/rad (None: that of the
+    file's [design], or unknown without one); verify checks the identified loop only near it."""
 
     numerator: tuple
     denominator: tuple
     source: str = SCHEMA
+    identified_at_stiffness: float | None = SCHEMA
 
 
 @dataclass(frozen=True)
@@ -368,6 +380,8 @@ class Verification:
     peak_q_max : every scenario, rad
     controller_hf_gain_max : ``synth tune``'s bound of |C(jw) Gc(jw)| as w -> inf, (rad/s)/N
     settling_time_max : bound of 4 / |Re p| for the slowest closed-loop pole p of each loop, s
+    limits : "fail" (None: the default) or "warn": what a scenario that reaches the control window or a
+        drive limit is, in simulate and verify alike
     """
 
     bandwidth_min: float | None = SCHEMA
@@ -378,6 +392,7 @@ class Verification:
     peak_q_max: float | None = SCHEMA
     controller_hf_gain_max: float | None = SCHEMA
     settling_time_max: float | None = SCHEMA
+    limits: str | None = SCHEMA
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from synth.errors import ProblemError
 from synth.model.design import Design
 from synth.problem.reader import sections_of
+from synth.problem.schema import SECTIONS
 from synth.problem.sections import (  # noqa: F401 (the sections are imported from here too)
     TOLERANCED,
     ControllerSpec,
@@ -33,7 +34,7 @@ from synth.problem.sections import (  # noqa: F401 (the sections are imported fr
     Verification,
 )
 from synth.problem.serialise import set_key, to_dict
-from synth.problem.validate import validate
+from synth.problem.validate import shown_as, validate
 from synth.problem.values import shown
 
 
@@ -58,6 +59,11 @@ class Problem:
     tolerances : ``[tolerances]`` (synth export)
     sweep : ``[sweep]`` (synth sweep)
     extras : sections read by later commands, as tables
+    as_written : how the file wrote its dimensional values: dotted key -> :class:`~synth.problem.values.Written`
+        (the unit, and for a value given at the sling, such as a stroke as a sling travel or a stiffness in
+        N/mm, that form); errors show limits in these units, and :meth:`to_dict` writes a value given at the
+        sling back in its form, so that a changed reel radius converts it anew. Not part of the comparison
+        of two problems (it says how values are shown, not what they are).
     """
 
     path: str
@@ -80,6 +86,7 @@ class Problem:
     tolerances: Tolerances = field(default_factory=Tolerances)
     sweep: SweepSpec = field(default_factory=SweepSpec)
     extras: dict = field(default_factory=dict)
+    as_written: dict = field(default_factory=dict, compare=False)
 
     def __post_init__(self):
         validate(self)
@@ -100,7 +107,9 @@ class Problem:
         return dataclasses.replace(self, **changes)
 
     def with_values(self, values: dict | None = None, **sections) -> Problem:
-        """A validated copy with problem-file keys changed, values as a problem file writes them.
+        """A validated copy with problem-file keys changed, values as a problem file writes them (the keys
+        not changed keep the units the file gave them in errors; a value given at the sling, such as a stroke
+        as a sling travel, follows a changed reel radius).
 
         ``problem.with_values({"envelope.torsion_bar_length_max": "450 mm"})`` or
         ``problem.with_values(envelope={"torsion_bar_length_max": "450 mm"})``; a value of None
@@ -124,9 +133,22 @@ class Problem:
                     self.path,
                     str(key)[:80],
                     "a problem-file key like 'envelope.e_max' or 'scenarios.<name>.<key>'",
-                    str(err)[:80] or repr(key)[:80],
+                    str(err.args[0] if isinstance(err, KeyError) and err.args else err)[:160] or repr(key)[:80],
                 ) from None
-        return Problem(**sections_of(data, self.path))
+        return Problem(**sections_of(data, self.path, self.as_written))
+
+    def in_units_written(self, key: str, value: float, kind: str | None = None) -> str:
+        """An SI value of a problem-file key as text in the unit (and form) the file wrote the key in, so
+        that a report shows a limit as its user wrote it: ``"100 mm"`` for a stroke given as a sling
+        travel, ``"15 deg"``; a key the file gave as a bare number in SI (an angle in deg). ``kind``: the
+        units kind of the value (default: the key's, from the schema)."""
+        if kind is None:
+            section, _, name = key.partition(".")
+            spec = SECTIONS.get(section, {}).get(name)
+            kind = spec.units_kind if spec is not None else None
+        if kind is None:
+            return f"{value:g}"
+        return shown_as(self, key, value, kind)
 
     def to_dict(self) -> dict:
         """The problem as a problem file's tables (values with SI units); :func:`synth.load` reads it back."""

@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from synth import materials
+from synth import materials, units
 from synth.errors import ProblemError
 from synth.model import lsm
 from synth.model.design import Design
 from synth.problem import sections as types
-from synth.problem.axes import Axis
+from synth.problem.axes import Axis, real_key
 from synth.problem.cost import check_budget
 from synth.problem.schema import (
     DESIGN_PARAMETERS,
@@ -33,8 +33,16 @@ from synth.problem.schema import (
     TOLERANCE_KINDS,
     Key,
 )
-from synth.problem.values import _int_text, check_si, finite_number, shown, suggest, to_si  # noqa: F401 (re-exported)
-from synth.units import KINDS, UnitParseError, describe
+from synth.problem.values import (  # noqa: F401 (re-exported)
+    Written,
+    _int_text,
+    check_si,
+    finite_number,
+    shown,
+    suggest,
+    to_si,
+)
+from synth.units import KINDS, UnitParseError, article, describe
 
 #: Names that become paths (problem, scenarios): a full match of this pattern.
 NAME = re.compile(r"[A-Za-z0-9_-]{1,64}")
@@ -106,14 +114,10 @@ def phi_band(problem) -> tuple:
 
 
 def _expected(key: Key, kind: str) -> str:
-    what = key.kind.replace("_", " ") if key.kind not in KINDS else KINDS[key.kind].name.replace("_", " ")
-    if key.kind in ("int",):
-        what = "whole number"
-    elif key.kind in ("float", "decibel"):
-        what = "number"
+    what = key_name(key)
     if key.lo == 0 and key.hi is None:
-        return f"a positive {what}" if key.lo_open else f"a {what} >= 0"
-    return f"a {what} {key.range_text()}".strip()
+        return f"a positive {what}" if key.lo_open else f"{article(what)} >= 0"
+    return f"{article(what)} {key.range_text()}".strip()
 
 
 def check_value(problem, full: str, key: Key, value):
@@ -146,7 +150,104 @@ def check_value(problem, full: str, key: Key, value):
     else:
         return
     if isinstance(value, (int, float)) and not isinstance(value, bool) and not key.admits(value):
-        _fail(problem, full, _expected(key, kind), _number_text(value, kind if kind in KINDS else ""))
+        _out_of_range(problem, full, key, value)
+
+
+def _written(problem, full):
+    """How the file wrote ``full`` (:class:`~synth.problem.values.Written`), or None (a bare number, a
+    problem built in Python)."""
+    rec = (getattr(problem, "as_written", None) or {}).get(full)
+    return rec if isinstance(rec, Written) else None
+
+
+def _reel_radius(problem):
+    return getattr(getattr(problem, "envelope", None), "reel_radius", None)
+
+
+def round_up(x: float) -> float:
+    """``x`` rounded up to a whole number from 10 on, else to 3 significant digits (a size to propose)."""
+    if not finite_number(x) or x <= 0:
+        return x
+    if x >= 10:
+        return float(math.ceil(x - 1e-9 * x))
+    step = 10.0 ** (math.floor(math.log10(x)) - 2)
+    return math.ceil(x / step - 1e-9) * step
+
+
+def _out_of_range(problem, full, key: Key, value):
+    """Refuse a value outside its key's plain range, the range and the value in the unit (and form) the
+    file wrote it in; a sling travel beyond an angle cap names the reel radius that would take it."""
+    kind = key.units_kind
+    rec = _written(problem, full) if kind is not None else None
+    R = _reel_radius(problem)
+    if kind is None or rec is None or (rec.at_sling and not R):
+        _fail(problem, full, _expected(key, key.kind), _number_text(value, kind or ""))
+        return
+    _fail(problem, full, *_range_in(problem, rec, R, key, kind, value))
+
+
+def _range_in(problem, rec: Written, R, key: Key, kind: str, value) -> tuple[str, str]:
+    """(expected, found) of a value outside its key's range, in the unit and form of ``rec``."""
+
+    def show(x):
+        return rec.show(x, R)
+
+    what = _FORM_NAMES.get(rec.kind, rec.kind.replace("_", " ")) if rec.at_sling else key_name(key)
+    lo = None if key.lo is None else show(key.lo)
+    hi = None if key.hi is None else show(key.hi)
+    if key.lo == 0 and key.hi is None:
+        bounds = "" if key.lo_open else ">= 0"
+    elif lo is not None and hi is not None:
+        bounds = f"above {lo} and at most {hi}" if key.lo_open else f"between {lo} and {hi}"
+    elif lo is not None:
+        bounds = f"above {lo}" if key.lo_open else f"of at least {lo}"
+    else:
+        bounds = f"of at most {hi}"
+    expected = f"a positive {what}" if key.lo == 0 and key.hi is None and key.lo_open else f"{article(what)} {bounds}"
+    found = show(value)
+    if rec.at_sling:
+        length = _written(problem, "envelope.reel_radius")
+        r_text = length.show(R) if length is not None else f"{R:g} m"
+        held = f"{value:.6g} {KINDS[kind].si}".strip()
+        found += f" ({held} at the reel radius of {r_text})"
+        if rec.kind == "length" and key.hi is not None and value > key.hi:  # a travel beyond an angle cap
+            cap = units.text_in(key.hi, "deg", "angle")
+            need = round_up(units.in_unit(rec.form(value, R) / key.hi, length.unit if length else None, "length"))
+            unit = length.unit if length is not None else "m"
+            expected += (
+                f" ({cap} at the reel radius of {r_text}), or a reel radius (envelope.reel_radius) of at least "
+                f"{need:.6g} {unit} for {show(value)}"
+            )
+    return expected, found
+
+
+#: What a value given at the sling is called in errors, by the kind it was read as.
+_FORM_NAMES = {
+    "length": "sling travel",
+    "spring_rate": "sling force per sling travel",
+    "torsional_stiffness": "torsional stiffness",
+}
+
+
+def shown_as(problem, full: str, value: float, kind: str, default: str | None = None) -> str:
+    """An SI value of the key ``full`` as text in the unit (and form) its file wrote it in; otherwise in
+    ``default`` (an angle in deg unless told), or SI."""
+    rec = _written(problem, full)
+    R = _reel_radius(problem)
+    if rec is not None and (R or not rec.at_sling):
+        return rec.show(value, R)
+    unit = default if default is not None else ("deg" if kind == "angle" else None)
+    return units.text_in(value, unit, kind)
+
+
+def key_name(key: Key) -> str:
+    """What a key's value is, in words ("angle", "length", "whole number", "number")."""
+    if key.kind == "int":
+        return "whole number"
+    if key.kind in ("float", "decibel"):
+        return "number"
+    kind = key.units_kind
+    return KINDS[kind].name.replace("_", " ") if kind is not None else key.kind.replace("_", " ")
 
 
 def check_section(problem, section: str, obj, schema=None):
@@ -227,6 +328,8 @@ def validate(problem) -> None:
         _choice(problem, "dynamics.friction_model", problem.dynamics.friction_model, ("smooth", "stick_slip"))
     check_section(problem, "controller", problem.controller)
     check_section(problem, "verification", problem.verification)
+    if problem.verification.limits is not None:
+        _choice(problem, "verification.limits", problem.verification.limits, ("fail", "warn"))
     if problem.plant is not None:
         _plant(problem)
     _scenarios(problem)
@@ -241,9 +344,9 @@ def _sweep(problem):
     for ax in sw.vary:
         if not isinstance(ax, Axis) or not ax.values:
             _fail(problem, "sweep.vary", "axes of synth.problem.axes (a key and its values)", shown(ax))
-        if ax.key in keys:
+        if real_key(ax.key) in keys:  # requirements.stroke_travel sets requirements.stroke
             _fail(problem, "sweep.vary", "each key once", shown(ax.key))
-        keys.add(ax.key)
+        keys.add(real_key(ax.key))
     grid = 1
     for ax in sw.vary:
         grid *= len(ax.values)
@@ -319,12 +422,14 @@ def _requirements(problem):
             f"{req.min_force:g} N, {req.rated_force:g} N, {req.design_force:g} N",
         )
     if req.control_window > req.stroke:
-        _fail(
-            problem,
-            "requirements.control_window",
-            "at most the stroke",
-            f"{math.degrees(req.control_window):g} deg > {math.degrees(req.stroke):g} deg",
+        window, stroke = (
+            shown_as(problem, f"requirements.{k}", getattr(req, k), "angle") for k in ("control_window", "stroke")
         )
+        keys = ("control_window", "stroke")
+        if any(getattr(_written(problem, f"requirements.{k}"), "at_sling", False) for k in keys):
+            # a sling travel: the angles too
+            stroke += f" ({math.degrees(req.control_window):g} deg > {math.degrees(req.stroke):g} deg)"
+        _fail(problem, "requirements.control_window", "at most the stroke", f"{window} > {stroke}")
 
 
 def _envelope(problem):
@@ -371,7 +476,12 @@ def _design(problem):
         except UnitParseError as err:
             _fail(problem, f"design.{name}", err.expected, err.found)
         if name != "phi" and not value > 0:
-            _fail(problem, f"design.{name}", f"a positive value ({describe(kind)})", _number_text(value, kind))
+            _fail(
+                problem,
+                f"design.{name}",
+                f"a positive value ({describe(kind)})",
+                shown_as(problem, f"design.{name}", value, kind, ""),
+            )
     if abs(d.phi) >= math.pi / 2:
         _fail(problem, "design.phi", "an offset below 90 deg", f"{math.degrees(d.phi):g} deg")
     if d.phi != 0 and problem.springs.count % 2:
@@ -423,7 +533,7 @@ def _variables(problem):
                         problem,
                         where,
                         f"a positive {name} ({describe(DESIGN_PARAMETERS[name])})",
-                        _number_text(v, DESIGN_PARAMETERS[name]),
+                        shown_as(problem, where, v, DESIGN_PARAMETERS[name], ""),
                     )
                 if name == "phi" and abs(v) >= math.pi / 2:
                     _fail(problem, where, "an offset below 90 deg", f"{math.degrees(v):g} deg")
@@ -450,6 +560,7 @@ def _objective(problem):
     check_section(problem, "objective", obj)
     _choice(problem, "objective.minimise", obj.minimise, ("force_error", "spring_energy", "weighted"))
     _choice(problem, "objective.force_error_measure", obj.force_error_measure, ("max", "rms"))
+    _choice(problem, "objective.controller", obj.controller, ("fixed", "free"))
     for name in ("force_error", "spring_energy"):
         w = getattr(obj, f"weight_{name}")
         if not finite_number(w) or not 0 <= w <= 1e6:
@@ -459,6 +570,8 @@ def _objective(problem):
 def _plant(problem):
     plant = problem.plant
     check_value(problem, "plant.source", SECTIONS["plant"]["source"], plant.source)
+    at = "identified_at_stiffness"
+    check_value(problem, f"plant.{at}", SECTIONS["plant"][at], plant.identified_at_stiffness)
     for k in ("numerator", "denominator"):
         c = getattr(plant, k)
         if (
