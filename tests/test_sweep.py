@@ -14,6 +14,7 @@ import pandas as pd
 import pytest
 
 import synth
+from synth import loop
 from synth.cli import main
 from synth.errors import ProblemError
 from synth.explore.front import knee_index
@@ -21,6 +22,7 @@ from synth.explore.table import non_dominated
 from tests.conftest import EXAMPLE, PROBLEMS, write_problem
 
 PAPER = PROBLEMS / "liu2018.toml"
+DEG = math.pi / 180
 #: Columns that differ from run to run (wall time).
 TIMING = ["solve_time_s"]
 
@@ -83,6 +85,28 @@ def test_every_front_point_passes_the_dense_recheck(front, paper):
         assert ev.passed, ev.report()
         assert ev.metrics["max_force_error"] == pytest.approx(row["max_force_error"], rel=1e-9)
         assert ev.check("stability").margin == pytest.approx(row["margin.stability"], rel=1e-6, abs=1e-9)
+
+
+def test_sweep_points_are_solved_with_the_files_loop(paper, front):
+    """A point is solved from the problem with its [dynamics], [controller] and [verification] (what the
+    registry's model-loop requirements read), so the dense re-check holds every point inside the loop's
+    stiffness window: no front point has a model loop that fails."""
+    plan = synth.api.plan_sweep(paper, front=3)
+    point = plan.groups[0].problem
+    assert point.dynamics == paper.dynamics and point.controller == paper.controller
+    assert point.verification == paper.verification
+    assert not point.scenarios and point.plant is None  # what the synthesis does not read is left out
+    window = loop.problem_window(paper)
+    assert window is not None and not window.empty
+    margin = front["margin.loop_stiffness_max"].to_numpy()
+    assert np.isfinite(margin).all() and front["passed"].all()
+    assert (margin >= -1e-6).all() and (front["margin.loop_stiffness_min"] >= -1e-6).all()  # N/rad, round-off
+    # by another route: python-control's margins of the model loop at each end of the front's K(0)
+    k0 = window.high - margin  # K(0) = the window's high end less the margin (N/rad)
+    for k in (k0.min(), k0.max()):
+        m = loop.margins_at(paper, float(k))
+        assert m["phase_margin_deg"] >= math.degrees(paper.verification.phase_margin_min) - 1e-6
+        assert m["gain_margin_db"] >= paper.verification.gain_margin_min - 1e-6
 
 
 def test_front_is_non_dominated_and_monotone(front):
@@ -175,6 +199,8 @@ def test_non_dominated_by_hand():
 # -- the journal: resumed sweeps ----------------------------------------------------------------------
 
 KILLED = ["--vary", "torsion_bar_length_max=350mm:600mm:6", "--vary", "e_max=95mm,100mm"]
+#: Its folder: the sweep's name by default from its axes.
+KILLED_FOLDER = "sweep-torsion_bar_length_max-e_max"
 
 
 def _kill_problem(tmp_path):
@@ -187,7 +213,7 @@ def uninterrupted(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("whole")
     path = _kill_problem(tmp)
     assert main(["sweep", str(path), *KILLED, "--workers", "2", "--out", str(tmp / "out"), "--quiet", "--json"]) == 0
-    return path, pd.read_parquet(tmp / "out" / "sweep" / "sweep.parquet")
+    return path, pd.read_parquet(tmp / "out" / KILLED_FOLDER / "sweep.parquet")
 
 
 def _journal(out):
@@ -223,7 +249,7 @@ def test_a_killed_sweep_resumes_without_recomputing(tmp_path, uninterrupted, cap
     done = [json.loads(line)["record"]["id"] for line in before.splitlines() if line.strip()]
     total = len(whole)
     assert 3 <= len(done) < total, "the kill came too late to test a resume"
-    assert not (out / "sweep" / "sweep.parquet").exists()
+    assert not (out / KILLED_FOLDER / "sweep.parquet").exists()
     assert main(["sweep", str(path), *KILLED, "--workers", "2", "--out", str(out), "--quiet", "--json"]) == 0
     obj = json.loads(capsys.readouterr().out)
     after = _journal(out).read_bytes()
@@ -231,7 +257,7 @@ def test_a_killed_sweep_resumes_without_recomputing(tmp_path, uninterrupted, cap
     ids = [json.loads(line)["record"]["id"] for line in after.splitlines() if line.strip()]
     assert len(ids) == len(set(ids)) == total  # ... and none was solved again
     assert obj["resumed"] == len(done) and obj["computed"] == total - len(done)
-    _same_table(pd.read_parquet(out / "sweep" / "sweep.parquet"), whole)
+    _same_table(pd.read_parquet(out / KILLED_FOLDER / "sweep.parquet"), whole)
 
 
 def test_a_finished_sweep_rerun_solves_nothing(tmp_path, capsys):
@@ -287,18 +313,19 @@ def test_sweep_cli_json_contract_and_files(tmp_path, capsys):
         == 0
     )
     obj = json.loads(capsys.readouterr().out)
-    assert obj["rows"] == 12 and obj["table"] == str(out / "sweep" / "sweep.parquet")
+    folder = out / "sweep-torsion_bar_length_max-front"  # named by default from its axis and its front
+    assert obj["rows"] == 12 and obj["table"] == str(folder / "sweep.parquet")
     assert len(obj["pareto"]) == 12
     for p in obj["pareto"]:
         assert {"spring_energy_max", "max_force_error", "status"} <= set(p) and p["status"] == "optimal"
     df = pd.read_parquet(obj["table"])
-    meta = json.loads((out / "sweep" / "sweep.json").read_text())
+    meta = json.loads((folder / "sweep.json").read_text())
     assert meta["version"] == synth.__version__ and len(meta["problem_hash"]) >= 16
     assert meta["axes"][0]["key"] == "envelope.torsion_bar_length_max"
     assert meta["axes"][0]["values"] == pytest.approx([0.4, 0.45])
     assert meta["columns"]["max_force_error"] == "N" and meta["columns"]["envelope.torsion_bar_length_max"] == "m"
     for name in ("front.png", "influence_torsion_bar_length_max.png", "report.md"):
-        assert (out / "sweep" / name).stat().st_size > 0
+        assert (folder / name).stat().st_size > 0
     # the longer bar's front lies below the shorter's everywhere
     a, b = (df[df["envelope.torsion_bar_length_max"] == v].sort_values("spring_energy_max") for v in (0.4, 0.45))
     assert np.all(
@@ -306,7 +333,7 @@ def test_sweep_cli_json_contract_and_files(tmp_path, capsys):
         < a["max_force_error"].to_numpy() + 1e-9
     )
     # the table reads back with its problem, for pick
-    table = synth.explore.read_table(out / "sweep")
+    table = synth.explore.read_table(folder)
     chosen = synth.pick(table[table["envelope.torsion_bar_length_max"] == 0.45], knee=True)
     assert chosen.envelope.torsion_bar_length_max == pytest.approx(0.45)
 
@@ -319,10 +346,19 @@ def test_sweep_section_of_the_file_is_used(tmp_path, capsys):
     assert synth.load(problem.to_dict()).sweep == problem.sweep
     assert main(["sweep", str(path), "--out", str(tmp_path / "o"), "--json", "--quiet"]) == 0
     obj = json.loads(capsys.readouterr().out)
-    df = pd.read_parquet(obj["table"])
-    assert len(df) == 3 and df["passed"].all()
+    assert obj["table"].endswith("sweep-min_stiffness/sweep.parquet")  # named by its axis
+    df = pd.read_parquet(obj["table"]).sort_values("requirements.min_stiffness")
+    assert len(df) == 3
+    # the points are solved with the file's loop (its [dynamics], [controller], [verification]): the
+    # model loop of a K(0) of 0.6 N/deg misses the phase margin (python-control's margins, not the NLP),
+    # so 0.6 N/deg is infeasible, not an optimum whose loop fails
+    stiff = loop.margins_at(problem, 0.6 / DEG)
+    assert stiff["phase_margin_deg"] < math.degrees(problem.verification.phase_margin_min)
+    assert df["status"].tolist() == ["optimal", "optimal", "infeasible"]
+    ok = df[df["status"] == "optimal"]
+    assert ok["passed"].all() and (ok["margin.loop_stiffness_max"] >= 0).all()
     # a stiffer LSM is less constant: the force error grows with the stiffness bound
-    assert np.all(np.diff(df.sort_values("requirements.min_stiffness")["max_force_error"]) > 0)
+    assert np.all(np.diff(ok["max_force_error"]) > 0)
 
 
 @pytest.mark.parametrize(

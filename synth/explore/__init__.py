@@ -7,6 +7,11 @@
     knee = synth.pick(df[df["envelope.torsion_bar_length_max"] == 0.45], knee=True)
     synth.evaluate(knee)
 
+On the command line each sweep writes a folder of its own under the results root (:func:`folder_name`):
+``sweep/`` for a front alone, ``sweep-<name>/`` otherwise, the name given (``--name``) or made of the
+axes (:func:`default_name`), so a sweep of other axes keeps the earlier one; the journals of all of
+them share ``sweep-journal/``.
+
 The plan (grid, fronts, anchors, chains) is in :mod:`synth.explore.plan`, a point's solve in
 :mod:`synth.explore.point`, the runners (this process, local workers, Dask) in
 :mod:`synth.explore.runner`, the resumable journal in :mod:`synth.explore.store`, the table in
@@ -17,7 +22,9 @@ called ``sweep`` so that ``synth.sweep`` stays the API function.)
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +34,7 @@ from synth.explore.plan import Plan
 from synth.explore.runner import drive, runner_for
 from synth.explore.store import Journal, sweep_hash
 from synth.explore.table import frame
+from synth.io import check_name
 from synth.problem.axes import Axis, axis, parse_axis
 from synth.problem.validate import to_si
 from synth.requirements import DEFAULT
@@ -34,12 +42,16 @@ from synth.units import UnitParseError
 
 #: Points of the front when neither the call nor the problem's [sweep] asks for anything.
 DEFAULT_FRONT = 20
+#: The folder of a sweep without a name (a front alone): ``<root>/sweep/``; a named one's is ``sweep-<name>``.
+FOLDER = "sweep"
+#: The journals' folder (one journal per sweep, by its hash): ``<root>/sweep-journal/``.
+JOURNAL = "sweep-journal"
 
 
 @dataclass(frozen=True)
 class SweepResult:
     """A finished sweep: the table, its plan, the sweep's hash, its journal (or None), how many tasks
-    were solved in this run and how many came from the journal."""
+    were solved in this run and how many came from the journal, and its name (None: unnamed)."""
 
     frame: object
     plan: object
@@ -47,6 +59,7 @@ class SweepResult:
     journal: object
     computed: int
     resumed: int
+    name: str | None = None
 
 
 def _on_this_machine(address: str) -> bool:
@@ -106,15 +119,55 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
     return problem.replace(sweep=spec).sweep  # validated with the problem
 
 
+def default_name(spec) -> str | None:
+    """The name of a sweep that is given none: its axes' short names joined by ``-`` (``count``,
+    ``torsion_bar_length_max-e_max``), ``-front`` added when a front is taken at each grid point; None
+    for a front alone (its folder is ``<root>/sweep/``). A name longer than 64 characters keeps its
+    first 55 and a hash of the whole."""
+
+    if not spec.vary:
+        return None
+    name = "-".join(ax.name for ax in spec.vary) + ("-front" if spec.front else "")
+    if len(name) > 64:
+        name = f"{name[:55]}-{hashlib.sha256(name.encode()).hexdigest()[:8]}"
+    return name
+
+
+def folder_name(spec, name=None, root=None) -> str:
+    """The folder (one path component under the results root) of a sweep named ``name`` (default:
+    :func:`default_name`): ``sweep`` for a front alone without a name, else ``sweep-<name>``, so a sweep
+    of other axes (or another name) keeps the earlier one's files. A given name must be 1-64 letters,
+    digits, ``-`` and ``_`` (a full match) and not ``journal`` (the journals' folder); with ``root``, the
+    folder must lie directly inside it after resolving (a symbolic link named like it is refused)."""
+
+    if name is None:
+        name = default_name(spec)
+    else:
+        check_name(name, ARGUMENT, "name", "a sweep name")
+        if f"{FOLDER}-{name}" == JOURNAL:
+            raise ProblemError(
+                ARGUMENT, "name", f"a sweep name other than 'journal' (the journals' folder is {JOURNAL}/)", repr(name)
+            )
+    folder = FOLDER if name is None else f"{FOLDER}-{name}"
+    if root is not None:
+        path = Path(root) / folder
+        if path.is_symlink() or Path(os.path.realpath(path)).parent != Path(os.path.realpath(root)):
+            raise ProblemError(ARGUMENT, "name", "a sweep folder inside the results folder", str(path))
+    return folder
+
+
 def plan_for(problem, spec=None, registry=None):
     """The plan of a sweep (its points, anchors and chains; ``plan.total`` tasks)."""
 
     return Plan(problem, spec or spec_for(problem), registry or DEFAULT)
 
 
-def run(problem, spec=None, registry=None, store=None, progress=None, client=None, plan=None, root=None) -> SweepResult:
+def run(
+    problem, spec=None, registry=None, store=None, progress=None, client=None, plan=None, root=None, name=None
+) -> SweepResult:
     """Run a sweep (default: the problem's [sweep]); ``store`` is the journal's folder (None: no journal),
-    made (with the results ``root`` it lies in) when the first point finishes."""
+    made (with the results ``root`` it lies in) when the first point finishes; ``name``: the sweep's
+    name (:func:`folder_name`; kept in the table's attrs and its metadata)."""
 
     registry = registry or DEFAULT
     spec = spec or spec_for(problem)
@@ -145,13 +198,14 @@ def run(problem, spec=None, registry=None, store=None, progress=None, client=Non
         "front": spec.front,
         "sweep_hash": key,
         "axes": [ax.spec() for ax in spec.vary],
+        "name": name,
     }
-    return SweepResult(df, plan, key, journal, len(records) - before, before)
+    return SweepResult(df, plan, key, journal, len(records) - before, before, name)
 
 
 def read_table(path):
-    """A sweep table written by ``synth sweep`` (its folder or its ``sweep.parquet``), with the swept
-    problem in ``df.attrs["synth"]`` for :func:`synth.pick`."""
+    """A sweep table written by ``synth sweep`` (its folder, ``<root>/sweep/`` or ``<root>/sweep-<name>/``,
+    or its ``sweep.parquet``), with the swept problem in ``df.attrs["synth"]`` for :func:`synth.pick`."""
 
     import pandas as pd  # lazy: pandas (start-up time)
 
@@ -169,5 +223,6 @@ def read_table(path):
         "front": meta.get("front", 0),
         "sweep_hash": meta.get("sweep_hash"),
         "axes": [a["key"] for a in meta.get("axes", [])],
+        "name": meta.get("name"),
     }
     return df

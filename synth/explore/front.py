@@ -49,7 +49,7 @@ def choose(df, knee: bool = False, max_force_error=None, spring_energy_max=None)
             f"{sum(given)} criteria",
         )
     cand = _candidates(df)
-    inputs = [c for c in df.columns if "." in c and not c.startswith("margin.") and c != "objective.spring_energy_max"]
+    inputs = grid_inputs(df)
     if knee:
         if inputs and len(cand.groupby(inputs)) > 1:
             raise ProblemError(
@@ -80,6 +80,26 @@ def choose(df, knee: bool = False, max_force_error=None, spring_energy_max=None)
             f"{limit:.4g} J",
         )
     return ok.loc[ok["max_force_error"].idxmin()]
+
+
+#: The column of a front's cap on the spring energy (an input of every front point).
+CAP = "objective.spring_energy_max"
+
+
+def grid_inputs(df) -> list:
+    """The swept keys of a sweep table (its dotted columns), without a front's cap."""
+    return [c for c in df.columns if "." in c and not c.startswith("margin.") and c != CAP]
+
+
+def knees(df) -> list:
+    """The index labels of the knee of each front in a sweep table, by the rule of
+    ``pick(..., knee=True)`` (:func:`choose`) on the rows of each grid point; empty for a grid without
+    a front, and for a grid point whose front has no non-dominated point."""
+    if CAP not in df.columns or "pareto" not in df.columns:
+        return []
+    inputs = grid_inputs(df)
+    groups = [g for _, g in df.groupby(inputs, sort=True)] if inputs else [df]
+    return [choose(g, knee=True).name for g in groups if bool(g["pareto"].any())]
 
 
 def problem_of(row, base: Problem, front: bool) -> Problem:

@@ -29,7 +29,7 @@ from synth.errors import ProblemError
 from synth.optimise.nlp import structure_of
 from synth.optimise.solve import RECHECK_S_PER_POINT, START_S, dense_points
 from synth.optimise.variables import NAMES
-from synth.problem.types import ControllerSpec, Problem, SweepSpec, Tolerances, Verification
+from synth.problem.types import Problem, SweepSpec, Tolerances
 from synth.requirements import DEFAULT, Registry
 
 CAP = "objective.spring_energy_max"
@@ -42,16 +42,15 @@ def problem_key(problem: Problem) -> str:
 
 
 def synthesis_only(problem: Problem) -> Problem:
-    """The problem without what the synthesis does not read (dynamics, scenarios, plant,
-    verification, tolerances, sweep): what a sweep's points are solved from (smaller to send to a
-    worker, quicker to validate)."""
+    """The problem without what the synthesis does not read (scenarios, plant, tolerances, sweep):
+    what a sweep's points are solved from (smaller to send to a worker, quicker to validate). The
+    ``[dynamics]``, ``[controller]`` and ``[verification]`` stay: the registry's model-loop
+    requirements (:mod:`synth.loop`) read them, so a point is solved and re-checked against the loop
+    exactly as ``synth solve`` solves the whole file."""
 
     return problem.replace(
-        dynamics=None,
         scenarios=(),
         plant=None,
-        verification=Verification(),
-        controller=ControllerSpec(),
         tolerances=Tolerances(),
         sweep=SweepSpec(),
         extras={},

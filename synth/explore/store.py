@@ -378,9 +378,17 @@ def metadata(plan: Plan, frame, key: str) -> dict:
     """The JSON metadata of a sweep table."""
 
     fronts = []
+    knee_of = {}
+    if plan.spec.front and "knee" in frame.columns and "point" in frame.columns:
+        for pid in frame.loc[frame["knee"], "point"]:
+            knee_of[str(pid).partition(".")[0]] = str(pid)
     for g in plan.groups:
         if plan.spec.front:
-            entry = {"inputs": g.inputs, "caps": list(g.caps) if g.caps is not None else None}
+            entry = {
+                "inputs": g.inputs,
+                "caps": list(g.caps) if g.caps is not None else None,
+                "knee": knee_of.get(f"g{g.index}"),
+            }
             if g.anchors:
                 entry["anchors"] = {
                     w: {k: a[k] for k in ("status", "max_force_error", "spring_energy_max")}
@@ -393,7 +401,10 @@ def metadata(plan: Plan, frame, key: str) -> dict:
         "problem": plan.problem.name,
         "problem_hash": problem_key(plan.problem),
         "sweep_hash": key,
+        "name": frame.attrs.get("synth", {}).get("name"),
         "rows": len(frame),
+        "statuses": {str(k): int(v) for k, v in frame["status"].value_counts().sort_index().items()},
+        "passed": int(frame["passed"].sum()),
         "axes": [
             {"key": ax.key, "name": ax.name, "unit": column_units().get(ax.key, ax.kind), "values": list(ax.values)}
             for ax in plan.axes

@@ -6,7 +6,11 @@ Columns, in order: the swept inputs (dotted problem-file keys, SI), ``status``, 
 requirement of the registry (``margin.<name>``, SI, NaN where the problem does not ask for it),
 ``iterations`` and ``solve_time_s``; then ``passed`` (every dense check holds), ``pareto`` (not
 dominated in both objectives within its group: the points of one front, or of the whole grid),
+``knee`` (the knee of its front, the rule of ``synth.pick(..., knee=True)``; False without a front),
 ``warm_started``, ``refinements``, ``ipopt_status`` and ``point`` (the point's id).
+
+A point *holds* when its status is ``optimal`` and its dense re-check passes; only such points are
+non-dominated, knees, or drawn as answers (the others are marked as infeasible or failed).
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import math
 
 import numpy as np
 
+from synth.explore.front import knees
 from synth.explore.plan import Plan
 from synth.explore.point import DESIGN_COLUMNS
 from synth.problem.axes import sweepable_keys
@@ -24,6 +29,33 @@ from synth.requirements import DEFAULT
 from synth.units import KINDS
 
 OBJECTIVES = ("max_force_error", "spring_energy_max")
+#: Values that differ by less than this fraction of their magnitude are one value: the solver's and the
+#: dense re-check's round-off (a cap that binds is met within about 1e-11 of it), far below the five
+#: digits a report shows.
+ROUND_OFF = 1e-6
+
+
+def constant(values) -> bool:
+    """True when the finite values (at least one) differ by no more than :data:`ROUND_OFF` of their
+    largest magnitude: one value up to round-off."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    return bool(v.size) and float(np.ptp(v)) <= ROUND_OFF * float(np.max(np.abs(v)))
+
+
+def verdict(df):
+    """Each row's verdict: ``"holds"`` (optimal, dense re-check passed), ``"infeasible"``, or ``"failed"``
+    (the solver failed, or an optimum's dense re-check fails)."""
+    holds = (df["status"] == "optimal") & df["passed"].astype(bool)
+    return np.where(holds, "holds", np.where(df["status"] == "infeasible", "infeasible", "failed"))
+
+
+def status_text(row) -> str:
+    """A row's status as the reports show it: the status, with an optimum whose dense re-check fails
+    said so."""
+    if row["status"] == "optimal" and not bool(row["passed"]):
+        return "optimal, re-check fails"
+    return str(row["status"])
 
 
 @functools.lru_cache(maxsize=1)
@@ -85,6 +117,7 @@ def frame(plan: Plan, records: dict):
         "solve_time_s",
         "passed",
         "pareto",
+        "knee",
         "warm_started",
         "refinements",
         "ipopt_status",
@@ -98,8 +131,11 @@ def frame(plan: Plan, records: dict):
         sel = np.asarray(groups == gval)
         mask = non_dominated(df.loc[sel, "spring_energy_max"], df.loc[sel, "max_force_error"], ok[sel])
         df.loc[sel, "pareto"] = mask
+    df["knee"] = False
+    if plan.spec.front:
+        df.loc[knees(df.drop(columns="_group")), "knee"] = True
     df = df[order]
-    for c in ("passed", "pareto", "warm_started"):
+    for c in ("passed", "pareto", "knee", "warm_started"):
         df[c] = df[c].astype(bool)
     for c in ("iterations", "refinements"):
         df[c] = df[c].astype(int)
@@ -119,6 +155,9 @@ def pareto_points(df) -> list:
             "spring_energy_max": float(r["spring_energy_max"]),
             "max_force_error": float(r["max_force_error"]),
             "status": r["status"],
+            "passed": bool(r["passed"]),
+            "knee": bool(r["knee"]) if "knee" in r.index else False,
+            "point": str(r["point"]) if "point" in r.index else None,
         }
         entry.update({k: float(r[k]) for k in inputs})
         out.append(entry)
