@@ -19,6 +19,7 @@ The command line calls these same functions and shows an argument as its option 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 import os
@@ -29,7 +30,7 @@ import numpy as np
 from synth.errors import ARGUMENT, ProblemError
 from synth.evaluation import DENSE_POINTS
 from synth.evaluation import evaluate as _evaluate
-from synth.explore import plan_for, run, spec_for
+from synth.explore import folder_name, plan_for, run, spec_for
 from synth.explore.front import pick as _pick
 from synth.explore.plan import Plan
 from synth.io import Output, check_name
@@ -136,7 +137,9 @@ def solve(problem, registry=None, program=None, warm=None, progress=None, note=N
     """Synthesise the LSM parameters (CasADi/IPOPT): a :class:`~synth.optimise.Solution`.
 
     ``progress``, if given, is called with 0 when the solve starts and with 1 after each start of the
-    multistart; ``note``, if given, is called with one line before a solve estimated above 30 s.
+    multistart; ``note``, if given, is called with one line before a solve estimated above 30 s. For an
+    infeasible solve, ``solution.suggestions`` gives the verified changes that make it solve (searched on
+    first access, as ``synth solve`` does unless ``--no-suggestions``).
     """
 
     problem = load(problem)
@@ -150,13 +153,19 @@ def solve(problem, registry=None, program=None, warm=None, progress=None, note=N
     line = cost_note(problem) if note is not None else None
     if line:
         note(line)
-    return _solve(problem, program=program, warm=warm, registry=registry, progress=_started(progress))
+    solution = _solve(problem, program=program, warm=warm, registry=registry, progress=_started(progress))
+    # run by solution.suggestions on first access, given the solution (no reference cycle: the program and its
+    # compiled library are freed with the solution)
+    solution.internals["suggest"] = functools.partial(suggest, problem)
+    return solution
 
 
 def suggest(problem, solution, count: int = 3, progress=None) -> list:
     """Up to ``count`` verified changes of one limit that make an infeasible solve solve, smallest first
-    ([{"key", "value", "requirement", "change", "max_force_error", "objective"}]); also kept in
-    ``solution.extra["suggestions"]``. ``progress`` is called with 0, then with 1 after each trial solve."""
+    ([{"key", "value", "requirement", "change", "max_force_error", "objective", "changes", ...}]), or, when no
+    single change suffices, verified pairs (``kind`` "pair", both keys in ``changes``); also kept in
+    ``solution.extra`` with ``single_change_suffices`` and ``suggestions_note`` (``solution.suggestions``
+    searches the same on first access). ``progress`` is called with 0, then with 1 after each trial."""
 
     problem = load(problem)
     if not isinstance(solution, Solution):
@@ -233,15 +242,20 @@ def simulate(problem, design=None, scenarios=None, on_result=None, note=None, pr
     return _simulate(problem, design, scenarios, on_result=finished, note=note)
 
 
-def verify(problem, design=None, skip_simulation: bool = False, on_result=None, note=None, progress=None):
-    """The bandwidth check and the scenarios against ``[verification]``: a Verdict.
+def verify(
+    problem, design=None, skip_simulation: bool = False, on_result=None, note=None, progress=None, controller=None
+):
+    """The bandwidth check and the scenarios against ``[verification]``: a Verdict (``.passed`` is the verdict).
 
-    ``on_result``, ``note`` and ``progress`` as for :func:`simulate`."""
+    ``on_result``, ``note`` and ``progress`` as for :func:`simulate`; ``controller`` (a
+    ``synth.problem.types.ControllerSpec``) replaces the file's [controller]."""
     from synth.verification import check_arguments  # lazy: python-control (start-up time)
     from synth.verification import verify as _verify  # lazy: python-control (start-up time)
 
     problem = load(problem)
     check_arguments(problem, skip_simulation)
+    if controller is not None:
+        problem = problem.replace(controller=controller)  # validated as a file's [controller] is
     finished = _each(on_result, progress)
     design = _checked_design(problem, design)
     if design is None and (not skip_simulation or problem.plant is None or problem.dynamics is not None):
@@ -250,26 +264,43 @@ def verify(problem, design=None, skip_simulation: bool = False, on_result=None, 
     return _verify(problem, design, skip_simulation=skip_simulation, on_result=finished, note=note)
 
 
-def tune(problem, design=None, seed: int = 0, objective: str = "crossover", progress=None, note=None):
-    """Controller tuning at the required margins: the largest crossover (``objective="crossover"``) or the
-    smallest worst simulated force error over the excitation grid (``"grid"``): a Tuning.
+def tune(
+    problem,
+    design=None,
+    seed: int = 0,
+    objective: str = "crossover",
+    progress=None,
+    note=None,
+    max_simulations: int = 100,
+    max_verifications: int = 12,
+    maxiter: int = 30,
+):
+    """Controller tuning at the requirements of [verification]: the largest crossover
+    (``objective="crossover"``) or the smallest worst simulated force error over the excitation grid
+    (``"grid"``), judged by ``synth verify`` (:func:`synth.tuning.tune`): a Tuning whose controller
+    passes verify, or InfeasibleError naming what the nearest controller fails.
 
     ``progress`` is called with 0 when the search starts, then with 1 after each generation (crossover)
-    or simulation (grid); ``note`` (one line) is told when the design is the optimum of a solve."""
-    from synth.frequency.tune import check_arguments  # lazy: python-control, scipy (start-up time)
-    from synth.frequency.tune import tune as _tune  # lazy: python-control, scipy (start-up time)
+    and each controller verified; ``note`` (one line) is told when the design is the optimum of a solve.
+    ``max_simulations`` (grid) and ``max_verifications`` (crossover): the budgets of verify's judgements;
+    ``maxiter``: the generations of the crossover search (the grid's start: at most 20)."""
+    from synth.tuning import check_arguments  # lazy: python-control, scipy (start-up time)
+    from synth.tuning import tune as _tune  # lazy: python-control, scipy (start-up time)
 
     problem = load(problem)
-    check_arguments(problem, seed, objective)
+    check_arguments(problem, seed, objective, max_simulations, max_verifications, maxiter)
     _callable("progress", progress)
     design = _checked_design(problem, design)
-    if design is None and (problem.plant is None or objective == "grid"):
-        design = design_for(problem, note)[0]
+    if design is None and (problem.plant is None or problem.dynamics is not None):
+        design = design_for(problem, note)[0]  # verify's design: the model loop and the scenarios
     return _tune(
         problem,
         design if design is not None else problem.design,
         seed=seed,
         objective=objective,
+        max_simulations=max_simulations,
+        max_verifications=max_verifications,
+        maxiter=maxiter,
         progress=_started(progress),
     )
 
@@ -383,10 +414,13 @@ def export(
     simulate: bool = True,
     force: bool = False,
     root=None,
+    redesign: bool = False,
 ):
-    """The buildable design of a solved problem and its parameter sheets: an ExportResult.
+    """The buildable design of a design and its parameter sheets: an ExportResult.
 
-    ``solution`` is a solution.json (or a Problem whose [design] is the optimum, or a Solution); ``formats``
+    ``solution`` is a problem file with a [design] (a hand design, a solution.json; or a Problem, or a
+    Solution); the design is kept, realised with stock parts with only l_st and q_st re-adjusted, each change
+    stated, unless ``redesign=True`` (the LSM re-optimised around stock parts); ``formats``
     any of md, csv, json, xlsx, pdf (a list, or one comma-separated string); ``out`` the sheet's folder
     (default results/<name>/export), ``root`` the results root it lies in (checked like ``out``);
     ``force=True`` writes into a folder synth did not make; ``write=False`` computes the sheet without
@@ -396,17 +430,27 @@ def export(
 
     formats = check_formats(formats)
     check_material(material)
-    for name, value in (("verify", verify), ("write", write), ("simulate", simulate), ("force", force)):
+    for name, value in (
+        ("verify", verify),
+        ("write", write),
+        ("simulate", simulate),
+        ("force", force),
+        ("redesign", redesign),
+    ):
         _flag(name, value)
     problem = problem_of(solution)
     if not write:
-        return _export(problem, catalogue=catalogue, material=material, verify=verify, simulate=simulate)
+        return _export(
+            problem, catalogue=catalogue, material=material, verify=verify, simulate=simulate, redesign=redesign
+        )
 
     if out is None:
         root = Path("results") / check_name(problem.name, problem.path, "problem.name")
         out = root / "export"
     output = Output(Path(out), force=force, root=root)  # checked before any work, written only at the end
-    result = _export(problem, catalogue=catalogue, material=material, verify=verify, simulate=simulate)
+    result = _export(
+        problem, catalogue=catalogue, material=material, verify=verify, simulate=simulate, redesign=redesign
+    )
     files = {}
     folder = commit(output, lambda: files.update(write_export(output, result, formats)))
     return dataclasses.replace(result, files=files, folder=folder)
@@ -436,12 +480,24 @@ def sweep_seconds(plan) -> float:
     return plan.estimate_seconds()
 
 
-def run_sweep(plan, store=None, root=None, progress=None, client=None, note=None):
+def sweep_folder(plan, name=None, root=None) -> str:
+    """The folder of a sweep under its results root (:func:`synth.explore.folder_name`): ``sweep`` for a
+    front alone without a name, else ``sweep-<name>``, the name by default from the axes (``count``,
+    ``torsion_bar_length_max-front``), so a sweep of other axes keeps the earlier one. A ``name`` must
+    be 1-64 letters, digits, '-' and '_' and not ``journal``."""
+
+    if not isinstance(plan, Plan):
+        raise _argument("plan", "the plan of synth.api.plan_sweep", type(plan).__name__)
+    return folder_name(plan.spec, name, root)
+
+
+def run_sweep(plan, store=None, root=None, progress=None, client=None, note=None, name=None):
     """Run the plan of :func:`plan_sweep`: a SweepResult (``frame`` the table, ``computed`` and ``resumed``
     tasks, ``journal``). ``store``: a folder for the journal that makes it resumable (made, with the
     results ``root`` it lies in, when the first point finishes); ``progress`` is called with the number
     of tasks finished (first with 0); ``client``: a ``dask.distributed.Client``; ``note``: told (one line)
-    how long a sweep estimated above 30 s will take (:func:`sweep_seconds`)."""
+    how long a sweep estimated above 30 s will take (:func:`sweep_seconds`); ``name``: the sweep's name
+    (:func:`sweep_folder`), kept in its table and metadata."""
 
     if not isinstance(plan, Plan):
         raise _argument("plan", "the plan of synth.api.plan_sweep", type(plan).__name__)
@@ -453,7 +509,15 @@ def run_sweep(plan, store=None, root=None, progress=None, client=None, note=None
         )
     _started(progress)
     return run(
-        plan.problem, plan.spec, plan.registry, store=store, progress=progress, client=client, plan=plan, root=root
+        plan.problem,
+        plan.spec,
+        plan.registry,
+        store=store,
+        progress=progress,
+        client=client,
+        plan=plan,
+        root=root,
+        name=name,
     )
 
 

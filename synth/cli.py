@@ -57,6 +57,9 @@ FLAGS = {
     "poles": "--poles",
     "seed": "--seed",
     "objective": "--objective",
+    "max_simulations": "--max-simulations",
+    "max_verifications": "--max-verifications",
+    "maxiter": "--generations",
     "scenarios": "--scenario",
     "skip_simulation": "--skip-simulation",
     "out": "--out",
@@ -68,6 +71,7 @@ FLAGS = {
     "front": "--front",
     "workers": "--workers",
     "scheduler": "--scheduler",
+    "name": "--name",
     "fmin_hz": "--fmin",
     "fmax_hz": "--fmax",
     "points": "--points",
@@ -85,6 +89,7 @@ MENTIONS = {
     "front=N": "--front N",
     "catalogue=CSV": "--catalogue CSV",
     "material=...": "--material NAME",
+    "redesign=True": "--redesign",
     "scheduler=...": "--scheduler ADDRESS",
 }
 #: The exit code of each status of a solve.
@@ -276,21 +281,14 @@ def cmd_solve(run, args) -> int:
     problem = run.problem
     out = run.output()
     solution = api.solve(problem, progress=run.progress(problem.solver.multistart, "multistart"), note=run.note)
+    if solution.status == "infeasible" and not args.no_suggestions:  # kept in solution.extra: JSON and report
+        api.suggest(problem, solution, progress=run.progress(6, "what to change"))
     obj = solution.to_json()
-    if solution.status == "infeasible" and not args.no_suggestions:
-        obj["solver"]["suggestions"] = api.suggest(problem, solution, progress=run.progress(6, "what to change"))
     _commit(out, lambda: write_solution(out, problem, solution, run.plots, obj))
     text = solution.report()
-    found = obj["solver"].get("suggestions") or []
-    if found:
-        text += "\nTo make it feasible, change one of (each verified by a solve):\n" + "\n".join(
-            f'  {s["key"]} = "{s["value"]}"  (max force error then {s["max_force_error"]:.4g} N)'
-            + (f"; {s['note']}" if s.get("note") else "")
-            for s in found
-        )
     code = SOLVE_EXIT.get(solution.status, SolverFailure.exit_code)
     if solution.status != "optimal":
-        hint = f'; try {found[0]["key"]} = "{found[0]["value"]}"' if found else ""
+        hint = solution.suggestion_hint()
         obj["error"] = {"message": solution.message + hint, "file": str(args.file), "key": None, "exit_code": code}
         run.fail_line(f"{args.file}: {solution.message}{hint}")
     run.emit(obj, text, out)
@@ -353,7 +351,15 @@ def cmd_tune(run, args) -> int:
         seed=args.seed,
         objective=args.objective,
         note=run.note,
-        progress=run.progress(61 if args.objective == "crossover" else 100, "tuning"),
+        progress=run.progress(
+            args.generations + 1 + args.max_verifications
+            if args.objective == "crossover"
+            else args.max_simulations + args.max_verifications,
+            "tuning",
+        ),
+        max_simulations=args.max_simulations,
+        max_verifications=args.max_verifications,
+        maxiter=args.generations,
     )
     _commit(out, lambda: write_tuning(out, problem, result, run.plots))
     run.emit(result.to_json(), result.report(), out)
@@ -427,8 +433,11 @@ def cmd_export(run, args) -> int:
         material=args.material,
         simulate=not args.skip_simulation,
         write=False,
+        redesign=args.redesign,
     )
     _commit(out, lambda: write_export(out, result, args.format))
+    if not result.passed:  # the most failed criterion first
+        run.fail_line(f"{args.file}: {result.summary()}")
     run.emit(result.sheet, result.report(), out)
     return 0 if result.passed else 1
 
@@ -437,13 +446,19 @@ def cmd_export(run, args) -> int:
 def cmd_sweep(run, args) -> int:
 
     problem = run.problem
-    out = run.output()
+    plan = api.plan_sweep(problem, vary=args.vary, front=args.front, workers=args.workers, scheduler=args.scheduler)
+    folder = api.sweep_folder(plan, args.name, run.root)  # sweep/, or sweep-<name>/: another sweep's kept
+    out = run.output(folder)
     store = run.target("sweep-journal")
     run.output("sweep-journal")  # the journal's folder checked too (made with the first point)
-    plan = api.plan_sweep(problem, vary=args.vary, front=args.front, workers=args.workers, scheduler=args.scheduler)
     try:
         result = api.run_sweep(
-            plan, store=store, root=run.root, progress=run.progress(plan.total, "sweep"), note=run.note
+            plan,
+            store=store,
+            root=run.root,
+            progress=run.progress(plan.total, "sweep"),
+            note=run.note,
+            name=None if folder == "sweep" else folder.removeprefix("sweep-"),
         )
     except KeyboardInterrupt:
         run.note(f"interrupted: the finished points are kept in {store}/; run the same command again to resume")
@@ -483,21 +498,30 @@ COMMANDS = {
         "Every [[scenarios]] table (or those named), for the [design] or the optimum when there is none.\n"
         "Writes <out>/simulation/: simulation.json, report.md, <scenario>.json, .png and .trace.csv (the\n"
         "time series, SI), and <scenario>.csv with the cells of an excitation grid.\n"
-        "Exit: 0 every scenario within the control window and the drive's limits, 1 otherwise, 2 bad input.",
+        'A limit reached (control window, drive speed or torque) fails, or with [verification] limits = "warn"\n'
+        "is a warning, as in verify; a diverged response always fails.\n"
+        "Exit: 0 every scenario within the control window and the drive's limits (or warned of), 1 otherwise,\n"
+        "2 bad input.",
     ),
     "verify": (
         "the bandwidth check and every scenario against [verification]",
         "Crossover, gain and phase margins, closed-loop bandwidth and poles of L = C Gc G, and the scenarios.\n"
+        "The model loop decides; the identified [plant] too, for a design within 5 % of the K_ACFS(0) it was\n"
+        "identified at (plant.identified_at_stiffness); else it is reported not applicable. A limit reached\n"
+        "in a scenario fails, or is a warning, as [verification] limits says (the rule of simulate).\n"
         "Writes <out>/verification/: verification.json, report.md, bode.png, the scenarios' files.\n"
         "Exit: 0 every requirement passes, 1 one fails (named, with the shortfall), 2 bad input.",
     ),
     "tune": (
         "controller tuning: the largest crossover, or the smallest simulated grid error, at the margins",
         "P, D, N, tau_z, tau_p beside the file's own controller: --objective crossover (seeded differential\n"
-        "evolution on the loop) or grid (the worst simulated force error over the excitation_grid scenario,\n"
-        "at the [verification] margins on every loop).\n"
+        "evolution on the loops) or grid (the worst simulated force error over the excitation_grid scenario,\n"
+        "at the [verification] margins on every loop). The answer is judged by synth verify (every\n"
+        "requirement it checks: loops, settling, steady state, peak q, dynamic errors) and kept only if it\n"
+        "passes: otherwise the best that passes, backtracking toward the file's controller.\n"
         "Writes <out>/tuning/: tuning.json, controller.toml (a [controller] section), bode.png.\n"
-        "Exit: 0, 2 bad input, 3 no controller meets the requirements.",
+        "Exit: 0 the tuned controller passes verify, 2 bad input, 3 no controller found passes verify\n"
+        "(the message names what the nearest fails).",
     ),
     "calibrate": (
         "fit [dynamics] to the identified [plant] or to swept-sine data",
@@ -516,12 +540,17 @@ COMMANDS = {
         "Exit: 0, 2 bad input.",
     ),
     "export": (
-        "buildable design, tolerances and parameter sheets of a solution.json",
-        "Spring to EN 13906-1 from a wire series (or a catalogue CSV), stock torsion bar, hinge positions,\n"
-        "adjustment table, Monte Carlo and worst-case tolerance analysis, re-verification.\n"
+        "buildable design, tolerances and parameter sheets of a [design] (a hand design or a solution.json)",
+        "Keeps the given design: realises its k, l0, e, r, phi with a spring to EN 13906-1 from a wire series\n"
+        "(or a catalogue CSV) and a stock torsion bar, re-adjusts only l_st and q_st and states each change\n"
+        "(--redesign: re-optimises the LSM around stock parts instead); hinge positions, adjustment table,\n"
+        "Monte Carlo and worst-case tolerance analysis (coil bind and K(0) > 0 in every sample's acceptance),\n"
+        "re-verification.\n"
         "Writes <out>/export/: sheet.json (re-evaluates with synth evaluate), sheet.md, sheet.csv,\n"
         "sheet.xlsx, sheet.pdf.\n"
-        "Exit: 0 every check passes, 1 a check fails, 2 bad input, 3 no buildable design.",
+        "Exit: 0 every check passes and at least [tolerances] yield_min (0.99) of the samples are in spec\n"
+        "after the adjustment, 1 otherwise (the most failed criterion named), 2 bad input, 3 no buildable\n"
+        "design (what would do, and the verified changes when the stock parts make it infeasible).",
     ),
     "sweep": (
         "Pareto fronts and parameter sweeps over the parametric NLP",
@@ -534,9 +563,12 @@ COMMANDS = {
         "every point is re-checked on the dense grids. Resumable: finished points are journalled in\n"
         "<out>/sweep-journal/ and a re-run of the same sweep solves only the rest. Local worker processes\n"
         "(--workers), or an existing Dask cluster (--scheduler tcp://HOST:PORT).\n"
-        "Writes <out>/sweep/: sweep.parquet (one row per point: inputs, status, both objectives, the design,\n"
-        "every requirement's margin, iterations, solve time; SI), sweep.json (metadata), report.md,\n"
-        "front.png, influence_<key>.png.\n"
+        "Writes <out>/sweep/ (a front alone) or <out>/sweep-<name>/ (--name; default: the axes' names,\n"
+        "e.g. sweep-count, sweep-torsion_bar_length_max-front), so a sweep of other axes keeps the earlier\n"
+        "one: sweep.parquet (one row per point: inputs, status, both objectives, the design, every\n"
+        "requirement's margin, iterations, solve time, non-dominated, knee; SI), sweep.json (metadata),\n"
+        "report.md (every point with its status and design, each front's knee marked), front.png,\n"
+        "influence_<key>.png (infeasible and failed points marked).\n"
         "Exit: 0 every point solved (optimal or infeasible), 1 a point failed, 2 bad input.",
     ),
     "swept-sine": (
@@ -612,6 +644,28 @@ def build_parser() -> argparse.ArgumentParser:
         help="crossover: the largest bandwidth; grid: the smallest worst simulated force error over the "
         "excitation_grid scenario (default: %(default)s)",
     )
+    p.add_argument(
+        "--max-simulations",
+        type=int,
+        default=100,
+        metavar="N",
+        help="grid: the search's budget of candidates, each verified (default: %(default)s)",
+    )
+    p.add_argument(
+        "--max-verifications",
+        type=int,
+        default=12,
+        metavar="N",
+        help="crossover: how many controllers synth verify may judge (default: %(default)s)",
+    )
+    p.add_argument(
+        "--generations",
+        type=int,
+        default=30,
+        metavar="N",
+        help="generations of the crossover search's differential evolution (the grid's start: at most 20; "
+        "default: %(default)s)",
+    )
     p = command("calibrate", cmd_calibrate)
     p.add_argument(
         "--data", metavar="CSV", help="frequency response F/omega_cmd instead of [plant] (as identify reads)"
@@ -633,7 +687,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("data", help="CSV: frequency (Hz) with gain/gain_db and phase (deg), or real and imag")
     p.add_argument("--zeros", type=int, required=True, help="numerator degree")
     p.add_argument("--poles", type=int, required=True, help="denominator degree (1 to 12)")
-    p = command("export", cmd_export, "a solution.json of synth solve (or a file whose [design] is the optimum)")
+    p = command("export", cmd_export, "a problem file with a [design] (a hand design, or a solution.json)")
     p.add_argument(
         "--format",
         default=",".join(api.FORMATS),
@@ -644,6 +698,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--material", default=api.DEFAULT_MATERIAL, help="spring wire of a designed spring (default: %(default)s)"
     )
     p.add_argument("--skip-simulation", action="store_true", help="verify: only the bandwidth check")
+    p.add_argument(
+        "--redesign",
+        action="store_true",
+        help="re-optimise the LSM around a stock bar and spring instead of keeping the given design",
+    )
     p = command("sweep", cmd_sweep)
     p.add_argument(
         "--vary",
@@ -661,6 +720,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the cores)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster: its scheduler, tcp://HOST:PORT")
+    p.add_argument(
+        "--name",
+        metavar="NAME",
+        help="the sweep's name: it writes <out>/sweep-NAME/ (letters, digits, - and _; default: the axes' "
+        "names, a front alone <out>/sweep/)",
+    )
     p = command("swept-sine", cmd_swept_sine)
     p.add_argument("--fmin", type=float, default=0.1, help="lowest frequency, Hz (default: %(default)s)")
     p.add_argument("--fmax", type=float, default=15.0, help="highest frequency, Hz (default: %(default)s)")

@@ -537,7 +537,7 @@ def test_a_solve_beside_a_running_simulate_leaves_both_complete(tmp_path):
     )
     time.sleep(2.0)
     assert main(["solve", str(EXAMPLE), "--out", str(out), "--quiet", "--no-plots"]) == 0
-    assert sim.wait(timeout=300) == 1  # step_2mm reaches the drive's torque limit (exit 1), complete all the same
+    assert sim.wait(timeout=300) == 0  # step_2mm reaches the torque limit: a warning under the shipped limits = "warn"
     names = {p.name for p in (out / "simulation").iterdir()}
     assert {"simulation.json", "report.md", "fixed_end.json", "sine_1hz.json", "step_2mm.json"} <= names
     assert (out / "solution.json").exists()
