@@ -256,10 +256,56 @@ def limit_at(problem, key: str, stiffness: float) -> float:
 
 
 # -- the controller designed with the mechanism ([objective] controller = "free") -----------------
-#: The controller's times and gains may move this factor either way from the file's.
-FREE_RANGE = 20.0
 #: The margins the co-design NLP asks for exceed [verification]'s by this fraction (round-off room).
 FREE_MARGIN = 1e-4
+
+
+def controller_bounds(servo_period: float) -> tuple:
+    """(lowest, highest) of P ((rad/s)/N), D ((rad/s)/(N/s)), N (rad/s, up to a quarter of the Nyquist
+    frequency of the servo period), tau_z and tau_p (s): the controllers ``synth tune`` and the co-design
+    search among."""
+    return ((1e-3, 1e3), (1e-6, 1.0), (10.0, 0.25 * math.pi / servo_period), (1e-4, 10.0), (1e-3, 100.0))
+
+
+def hf_gain(P, D, N, zero_time, pole_time):
+    """|C(jw) Gc(jw)| as w -> inf: (P + D N) tau_z / tau_p, (rad/s)/N (what the sensor noise sees)."""
+    return (P + D * N) * zero_time / pole_time
+
+
+@dataclass(frozen=True)
+class FreeSpec:
+    """What a co-designed controller must meet besides the loop limits.
+
+    Attributes
+    ----------
+    bounds : :func:`controller_bounds`
+    least_dc_gain : least DC loop gain L(0) = P G1(0) (the static error F_ref / (1 + L(0)) of each fixed-end
+        scenario within steady_state_error_max), or None (an integrating drive, or no such requirement)
+    hf_gain_max : largest :func:`hf_gain`: [verification] controller_hf_gain_max, else the file controller's
+    """
+
+    bounds: tuple
+    least_dc_gain: float | None
+    hf_gain_max: float
+
+    @classmethod
+    def of(cls, problem) -> FreeSpec:
+        dyn, ver, spec = problem.dynamics, problem.verification, problem.controller
+        least = None
+        if dyn.speed_loop_gain is not None and ver.steady_state_error_max:
+            refs = [
+                abs(sc.setpoint if sc.setpoint is not None else problem.requirements.rated_force)
+                for sc in problem.scenarios
+                if sc.kind == "fixed_end" and sc.controller
+            ]
+            if refs:
+                least = max(refs) / ver.steady_state_error_max - 1.0
+        hf = ver.controller_hf_gain_max
+        return cls(
+            controller_bounds(dyn.servo_period),
+            least,
+            float(hf) if hf is not None else float(hf_gain(*_controller_tuple(spec))),
+        )
 
 
 def _conv(a: list, b: list) -> list:
@@ -289,9 +335,8 @@ def _at_jw(coefficients: list, w) -> tuple:
     return re, im
 
 
-def loop_at_jw(dyn, R: float, stiffness, controller, w) -> tuple:
-    """(Re, Im) of L(j w) = C Gc G1 at K_ACFS(0) = stiffness, for CasADi or float arguments; ``controller``
-    is (P, D, N, tau_z, tau_p)."""
+def _loop_polynomials(dyn, R: float, stiffness, controller) -> tuple[list, list]:
+    """Numerator and denominator of L = C Gc G1 as coefficient lists (CasADi-friendly)."""
     P, D, N, tz, tp = controller
     k_t = R * stiffness
     tm = dyn.motor_time_constant
@@ -305,10 +350,48 @@ def loop_at_jw(dyn, R: float, stiffness, controller, w) -> tuple:
         gain = dyn.speed_loop_gain * dyn.motor_gain / R
         gnum = [gain * dyn.mu2, gain * k_t]
         gden = _conv(gm_den, [dyn.J1, dyn.speed_loop_gain + dyn.mu1 + dyn.mu2, k_t])
-    nr, ni = _at_jw(_conv(cnum, gnum), w)
-    dr, di = _at_jw(_conv(cden, gden), w)
+    return _conv(cnum, gnum), _conv(cden, gden)
+
+
+def loop_at_jw(dyn, R: float, stiffness, controller, w) -> tuple:
+    """(Re, Im) of L(j w) = C Gc G1 at K_ACFS(0) = stiffness, for CasADi or float arguments; ``controller``
+    is (P, D, N, tau_z, tau_p)."""
+    num, den = _loop_polynomials(dyn, R, stiffness, controller)
+    nr, ni = _at_jw(num, w)
+    dr, di = _at_jw(den, w)
     d2 = dr * dr + di * di
     return (nr * dr + ni * di) / d2, (ni * dr - nr * di) / d2
+
+
+def _shifted(coefficients: list, sigma: float) -> list:
+    """The coefficients of p(s - sigma) (descending): its roots are those of p moved right by sigma."""
+    n = len(coefficients) - 1
+    out = [0] * (n + 1)
+    for i, a in enumerate(coefficients):
+        k = n - i  # a s^k -> a (s - sigma)^k
+        for j in range(k + 1):
+            out[n - j] = out[n - j] + a * math.comb(k, j) * (-sigma) ** (k - j)
+    return out
+
+
+def hurwitz_rows(coefficients: list, sigma: float, w0: float) -> list:
+    """Rows that are all >= 0 exactly when every root of the polynomial has real part <= -sigma (Routh-Hurwitz
+    on p(s - sigma), with s scaled by w0 and the leading coefficient divided out): asinh of the leading
+    principal minors of its Hurwitz matrix and its constant term (asinh keeps the sign, tames the size)."""
+    import casadi as ca  # lazy: only the co-design builds an NLP here
+
+    c = _shifted(coefficients, sigma)
+    n = len(c) - 1
+    b = [c[i] * w0 ** (n - i) / (c[0] * w0**n) for i in range(n + 1)]
+
+    def a(k):
+        return b[k] if 0 <= k <= n else 0
+
+    H = ca.SX(n, n)
+    for i in range(n):
+        for j in range(n):
+            H[i, j] = a(2 * (j + 1) - (i + 1))
+    return [ca.asinh(ca.det(H[:k, :k])) for k in range(1, n)] + [ca.asinh(b[n])]
 
 
 @dataclass(frozen=True)
@@ -318,12 +401,10 @@ class CoDesign:
     Attributes
     ----------
     stiffness : K_ACFS(0), N/rad;  controller : (P, D, N, tau_z, tau_p) (SI)
-    margins : the loop's figures there (:func:`margins_at`'s keys)
     """
 
     stiffness: float
     controller: tuple
-    margins: dict
 
 
 def _crossovers(dyn, R, stiffness, controller) -> tuple[float, float]:
@@ -336,84 +417,110 @@ def _crossovers(dyn, R, stiffness, controller) -> tuple[float, float]:
     return float(wgc), float(wpc)
 
 
-def _codesign(dyn, R, limits: LoopLimits, file_controller: tuple, start: float, fixed: float | None) -> tuple | None:
-    """The co-design NLP (CasADi, IPOPT, exact derivatives): variables log K, log P, log D, log tau_z,
-    log tau_p (N stays) and the log gain and phase crossovers w_g, w_p, with
+def _codesign(
+    dyn, R, limits: LoopLimits, free: FreeSpec, start_controller: tuple, start: float, fixed: float | None
+) -> CoDesign | None:
+    """The co-design NLP (CasADi, IPOPT, exact derivatives): variables log K, log P, log D, log N, log tau_z,
+    log tau_p and the log gain and phase crossovers w_g, w_p, with
 
         |L(j w_g)| = 1,  Im L(j w_p) = 0,  Re L(j w_p) >= -10^(-GM/20),  Re L(j w_g) >= -cos PM,
-        Im L(j w_g) <= 0,  w_g >= 2 pi f_min,  w_p >= w_g,  P >= the file's P
+        Im L(j w_g) <= 0,  w_g >= 2 pi f_min,  w_p >= w_g,
+        every closed-loop pole's real part <= -4 / settling_time_max (Routh-Hurwitz, :func:`hurwitz_rows`),
+        P G1(0) >= least_dc_gain (the static error),  (P + D N) tau_z / tau_p <= hf_gain_max
 
-    (the margins FREE_MARGIN above [verification]'s; P no lower, so the static error, which only the DC
-    gain P Km k_v / R sets, is no larger). ``fixed`` None: maximise K (the top of the window any controller
-    opens); else K = fixed and the controller nearest the file's (least squares in log). Returns
-    (stiffness, controller) or None when IPOPT does not converge."""
+    (the margins FREE_MARGIN above [verification]'s), the controller within :func:`controller_bounds`.
+    ``fixed`` None: maximise K (the top of the window a controller opens); else K = fixed and the
+    controller nearest ``start_controller`` (least squares in log). Started at ``start_controller`` and
+    K = ``start``; None when IPOPT does not converge."""
     import casadi as ca  # lazy: only the co-design builds an NLP here
 
-    P0, D0, N, tz0, tp0 = file_controller
-    wg0, wp0 = _crossovers(dyn, R, start, file_controller)
+    c0 = np.array(start_controller, float)
+    wg0, wp0 = _crossovers(dyn, R, start, start_controller)
     if not (np.isfinite(wg0) and np.isfinite(wp0) and wg0 > 0 and wp0 > 0):
         return None
-    z = ca.SX.sym("z", 7)
+    z = ca.SX.sym("z", 8)
     K = start * ca.exp(z[0])
-    c = (P0 * ca.exp(z[1]), D0 * ca.exp(z[2]), N, tz0 * ca.exp(z[3]), tp0 * ca.exp(z[4]))
-    wg, wp = wg0 * ca.exp(z[5]), wp0 * ca.exp(z[6])
+    c = tuple(c0[i] * ca.exp(z[1 + i]) for i in range(5))
+    wg, wp = wg0 * ca.exp(z[6]), wp0 * ca.exp(z[7])
     gr, gi = loop_at_jw(dyn, R, K, c, wg)
     pr, pi = loop_at_jw(dyn, R, K, c, wp)
-    g = [ca.log(gr * gr + gi * gi), pi / ca.sqrt(pr * pr + pi * pi), gi]
-    lbg: list[float] = [0.0, 0.0, -ca.inf]
-    ubg: list[float] = [0.0, 0.0, 0.0]
+    rows = [(ca.log(gr * gr + gi * gi), 0.0, 0.0), (pi / ca.sqrt(pr * pr + pi * pi), 0.0, 0.0), (gi, -ca.inf, 0.0)]
     if limits.gain_margin_min is not None:
-        g.append(pr)
-        lbg.append(-(10 ** (-limits.gain_margin_min * (1 + FREE_MARGIN) / 20)))
-        ubg.append(0)
+        rows.append((pr, -(10 ** (-limits.gain_margin_min * (1 + FREE_MARGIN) / 20)), 0.0))
     if limits.phase_margin_min is not None:
-        g.append(gr)
-        lbg.append(-math.cos(math.radians(limits.phase_margin_min * (1 + FREE_MARGIN))))
-        ubg.append(ca.inf)
-    g.append(z[6] - z[5] + math.log(wp0 / wg0))
-    lbg.append(0)
-    ubg.append(ca.inf)
-    span = math.log(FREE_RANGE)
-    lbx = [-5.0, 0.0, -span, -span, -span, -5.0, -5.0]
-    ubx = [5.0, span, span, span, span, 5.0, 5.0]
+        rows.append((gr, -math.cos(math.radians(limits.phase_margin_min * (1 + FREE_MARGIN))), ca.inf))
+    rows.append((z[7] - z[6] + math.log(wp0 / wg0), 0.0, ca.inf))
+    num, den = _loop_polynomials(dyn, R, K, c)
+    sigma = 0.0 if limits.settling_time_max is None else 4.0 * (1 + FREE_MARGIN) / limits.settling_time_max
+    closed = [0] * (len(den) - len(num)) + num
+    closed = [d + n for d, n in zip(den, closed)]
+    rows.extend((h, 0.0, ca.inf) for h in hurwitz_rows(closed, sigma, wg0))
+    if free.least_dc_gain is not None:
+        dc = c[0] * dyn.speed_loop_gain * dyn.motor_gain / R  # L(0) = P G1(0), G1(0) = k_v Km / R
+        rows.append((ca.log(dc / free.least_dc_gain), 0.0, ca.inf))
+    rows.append((ca.log(hf_gain(*c) / free.hf_gain_max), -ca.inf, 0.0))
+    lbx = [-5.0] + [math.log(lo / v) for (lo, _), v in zip(free.bounds, c0)] + [-5.0, -5.0]
+    ubx = [5.0] + [math.log(hi / v) for (_, hi), v in zip(free.bounds, c0)] + [5.0, 5.0]
     if limits.bandwidth_min is not None:
-        lbx[5] = math.log(2 * math.pi * limits.bandwidth_min * (1 + FREE_MARGIN) / wg0)
+        lbx[6] = math.log(2 * math.pi * limits.bandwidth_min * (1 + FREE_MARGIN) / wg0)
+    x0 = [0.0] * 8
     if fixed is None:
         f = -z[0]
     else:
-        lbx[0] = ubx[0] = math.log(fixed / start)
-        f = ca.sumsqr(z[1:5])
+        lbx[0] = ubx[0] = x0[0] = math.log(fixed / start)
+        f = ca.sumsqr(z[1:6])
+    if any(lo > hi for lo, hi in zip(lbx, ubx)):
+        return None
     solver = ca.nlpsol(
         "codesign",
         "ipopt",
-        {"x": z, "f": f, "g": ca.vertcat(*g)},
+        {"x": z, "f": f, "g": ca.vertcat(*[r[0] for r in rows])},
         {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False, "ipopt.tol": 1e-10},
     )
-    x0 = [lbx[0] if fixed is not None else 0.0, 0, 0, 0, 0, 0, 0]
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=ca.vertcat(*lbg), ubg=ca.vertcat(*ubg))
+    x0 = list(np.clip(x0, lbx, ubx))
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=ca.vertcat(*[r[1] for r in rows]), ubg=ca.vertcat(*[r[2] for r in rows]))
     if not solver.stats()["success"]:
         return None
     zs = np.clip(np.asarray(sol["x"], float).ravel(), lbx, ubx)  # IPOPT may relax a bound by 1e-8
-    controller = (P0 * math.exp(zs[1]), D0 * math.exp(zs[2]), N, tz0 * math.exp(zs[3]), tp0 * math.exp(zs[4]))
-    return start * math.exp(zs[0]), controller
+    controller = tuple(float(c0[i] * math.exp(zs[1 + i])) for i in range(5))
+    return CoDesign(float(start * math.exp(zs[0])), controller)
 
 
-def _meets(dyn, R, limits: LoopLimits, stiffness: float, controller: tuple) -> bool:
+def _meets(dyn, R, limits: LoopLimits, stiffness: float, controller: tuple, free: FreeSpec | None = None) -> bool:
+    """The loop limits (python-control, :func:`slacks`) and, for a co-designed controller, its bounds,
+    static error and high-frequency gain."""
     n, d = g1_polynomials(dyn, R * stiffness, R)
     cnum, cden = controller_polynomials(*controller)
-    return all(v >= 0 for v in slacks(limits, np.convolve(cnum, n), np.convolve(cden, d)).values())
+    if not all(v >= 0 for v in slacks(limits, np.convolve(cnum, n), np.convolve(cden, d)).values()):
+        return False
+    if free is None:
+        return True
+    inside = all(lo * (1 - 1e-9) <= v <= hi * (1 + 1e-9) for (lo, hi), v in zip(free.bounds, controller))
+    dc_ok = free.least_dc_gain is None or controller[0] * dyn.speed_loop_gain * dyn.motor_gain / R >= free.least_dc_gain
+    return inside and dc_ok and hf_gain(*controller) <= free.hf_gain_max * (1 + 1e-9)
+
+
+#: Starts of the co-design's search for the window's top, besides the file's controller: the file's with its
+#: derivative action and correction link moved (log-spaced), deterministic.
+FREE_STARTS = ((1.0, 10.0, 0.1, 1.0, 1.0), (1.0, 100.0, 0.03, 1.0, 5.0), (2.0, 30.0, 0.1, 1.0, 3.0))
 
 
 @functools.lru_cache(maxsize=64)
-def _free_top(dyn, controller: tuple, limits: LoopLimits, R: float, start: float) -> tuple | None:
-    """(the largest K_ACFS(0) some controller meets the limits at, that controller), checked by
-    python-control; None when the co-design finds none above ``start``."""
-    found = _codesign(dyn, R, limits, controller, start, None)
-    if found is None:
-        return None
-    K, c = found
-    K *= 1 - INSIDE
-    return (K, c) if K > start and _meets(dyn, R, limits, K, c) else None
+def _free_top(dyn, controller: tuple, limits: LoopLimits, free: FreeSpec, R: float, start: float) -> CoDesign | None:
+    """The largest K_ACFS(0) some controller meets the limits at, with that controller (checked by
+    python-control), from the file's controller and :data:`FREE_STARTS`; None when none is above ``start``."""
+    best = None
+    for factors in ((1.0,) * 5, *FREE_STARTS):
+        c = tuple(
+            float(np.clip(v * f, lo, hi)) for v, f, (lo, hi) in zip(controller, factors, free.bounds, strict=True)
+        )
+        found = _codesign(dyn, R, limits, free, c, start, None)
+        if found is None:
+            continue
+        K = found.stiffness * (1 - INSIDE)
+        if K > start and (best is None or K > best.stiffness) and _meets(dyn, R, limits, K, found.controller, free):
+            best = CoDesign(K, found.controller)
+    return best
 
 
 def _fixed_window(problem) -> LoopWindow | None:
@@ -431,8 +538,8 @@ def _fixed_window(problem) -> LoopWindow | None:
 
 
 def codesigned_window(problem) -> LoopWindow | None:
-    """With ``[objective] controller = "free"``: the stiffnesses at which *some* controller of the file's
-    structure (P >= the file's, D and the correction times within FREE_RANGE of the file's) meets the loop
+    """With ``[objective] controller = "free"``: the stiffnesses at which *some* controller (within
+    :func:`controller_bounds`, the static error and high-frequency gain of :class:`FreeSpec`) meets the loop
     limits. Because the design enters the loop only through K_ACFS(0), designing mechanism and controller
     together is the mechanism's NLP with this window: its low end is the file controller's (a bound some
     controller reaches, kept), its high end the co-design NLP's largest stiffness (:func:`_codesign`)."""
@@ -443,17 +550,19 @@ def codesigned_window(problem) -> LoopWindow | None:
         problem.dynamics,
         _controller_tuple(problem.controller),
         LoopLimits.of(problem.verification),
+        FreeSpec.of(problem),
         float(problem.envelope.reel_radius),
         float(base.high),
     )
     if top is None:
         return base
-    return LoopWindow(base.low, top[0], (base.binding[0], "controller (co-design)"), base.intervals)
+    return LoopWindow(base.low, top.stiffness, (base.binding[0], "controller (co-design)"), base.intervals)
 
 
 def controller_for(problem, stiffness: float) -> tuple | None:
     """The controller (P, D, N, tau_z, tau_p) of a co-designed problem at K_ACFS(0) = ``stiffness``: the
-    file's when its loop meets the limits there, else the nearest (in log) that does; None if none found."""
+    file's when its loop meets the limits there, else the nearest (least squares in log, from the window
+    top's controller) that does; None if none is found."""
     base = _fixed_window(problem)
     if base is None:
         return None
@@ -461,7 +570,12 @@ def controller_for(problem, stiffness: float) -> tuple | None:
     dyn, R, limits = problem.dynamics, float(problem.envelope.reel_radius), LoopLimits.of(problem.verification)
     if base.low <= stiffness <= base.high:
         return file_c
-    found = _codesign(dyn, R, limits, file_c, float(base.high), float(stiffness))
-    if found is None or not _meets(dyn, R, limits, stiffness, found[1]):
+    free = FreeSpec.of(problem)
+    top = _free_top(dyn, file_c, limits, free, R, float(base.high))
+    if top is None:
         return None
-    return found[1]
+    found = _codesign(dyn, R, limits, free, top.controller, top.stiffness, float(stiffness))
+    for c in ([] if found is None else [found.controller]) + [top.controller]:
+        if _meets(dyn, R, limits, stiffness, c, free):
+            return c
+    return None

@@ -148,6 +148,11 @@ def test_codesigned_controller_opens_a_wider_window(phi, free):
     assert model.stable and model.settling_time <= 10.0
     fe_free, fe_fixed = s.evaluation.metrics["max_force_error"], fixed.evaluation.metrics["max_force_error"]
     assert fe_free < 0.5 * fe_fixed
+    # here the loop no longer binds: the mechanism alone's optimum (5.12 N at 1.22 N/deg) with its own controller
+    assert fe_free == pytest.approx(synth.solve(without_loop(p)).evaluation.metrics["max_force_error"], rel=1e-4)
+    assert {"loop_stiffness_max"}.isdisjoint(c.name for c in s.checks if c.active)
+    assert loop.hf_gain(c.P, c.D, c.N, c.correction_zero_time, c.correction_pole_time) <= 0.0975 * (1 + 1e-9)
+    assert synth.verify(s.problem, s.design).passed  # the simulated requirements too
     assert s.extra["controller"]["designed"]["P"] == pytest.approx(c.P)
 
 
@@ -165,3 +170,23 @@ def test_front_never_holds_a_point_whose_loop_fails(phi):
         )
         model = margins.loops(p, design)["model"]
         assert model.phase_margin_deg >= 29.9 - 1e-6 and model.gain_margin_db >= 10.9, row.to_dict()
+
+
+def test_hurwitz_rows_agree_with_the_roots():
+    """Routh-Hurwitz on p(s - sigma) (the co-design's settling rows): all rows >= 0 exactly when every root of
+    p has real part <= -sigma, checked against numpy's roots on seeded random stable and unstable polynomials."""
+    import casadi as ca
+
+    rng = np.random.default_rng(7)
+    agree = 0
+    for _ in range(200):
+        roots = rng.uniform(-3, 0.5, 6) + 1j * np.repeat(rng.uniform(0, 2, 3), 2) * np.array([1, -1] * 3)
+        coefficients = list(np.real(np.poly(roots)) * rng.uniform(0.5, 2))
+        sigma = float(rng.uniform(0, 1))
+        rows = np.array([float(ca.evalf(r)) for r in loop.hurwitz_rows(coefficients, sigma, 1.5)])
+        slowest = float(np.max(np.roots(coefficients).real))
+        if abs(slowest + sigma) < 1e-6:
+            continue  # on the boundary
+        assert (rows.min() >= 0) == (slowest < -sigma), (roots, sigma, rows)
+        agree += 1
+    assert agree >= 190

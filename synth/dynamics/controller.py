@@ -7,6 +7,7 @@ import functools
 import control as ct
 import numpy as np
 
+from synth import loop
 from synth.problem.types import ControllerSpec
 
 
@@ -32,9 +33,8 @@ def correction_tf(spec: ControllerSpec) -> ct.TransferFunction:
 
 def controller_polynomials(spec: ControllerSpec) -> tuple[np.ndarray, np.ndarray]:
     """Numerator and denominator of C(s) Gc(s) = [((P + D N) s + P N)(tau_z s + 1)] / [(s + N)(tau_p s + 1)]
-    (:func:`pd_tf` times :func:`correction_tf`)."""
-    (pn, pd), (cn, cd) = _pd(spec), _correction(spec)
-    return np.convolve(pn, cn), np.convolve(pd, cd)
+    (:func:`synth.loop.controller_polynomials`, which the loop's window uses)."""
+    return loop.controller_polynomials(spec.P, spec.D, spec.N, spec.correction_zero_time, spec.correction_pole_time)
 
 
 def controller_tf(spec: ControllerSpec) -> ct.TransferFunction:

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
+from synth import loop
 from synth.checks import Check
 from synth.dynamics.controller import controller_tf
 from synth.errors import ProblemError
@@ -166,7 +167,7 @@ def bandwidth_check(problem: Problem, design=None, controller: ControllerSpec | 
 
 def controller_hf_gain(spec: ControllerSpec) -> float:
     """|C(jw) Gc(jw)| as w -> inf: (P + D N) tau_z / tau_p, (rad/s)/N (what sensor noise sees)."""
-    return (spec.P + spec.D * spec.N) * spec.correction_zero_time / spec.correction_pole_time
+    return float(loop.hf_gain(spec.P, spec.D, spec.N, spec.correction_zero_time, spec.correction_pole_time))
 
 
 #: The identified [plant] applies to a design whose K_ACFS(0) is within this share of the K_ACFS(0) it

@@ -32,6 +32,7 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
+from synth import loop
 from synth.model import lsm
 from synth.model.design import Design
 from synth.problem.types import Dynamics
@@ -62,14 +63,9 @@ def input_speed_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
 
 
 def g1_coefficients(dyn: Dynamics, k_t: float, R: float) -> tuple[np.ndarray, np.ndarray]:
-    """Numerator and denominator of G1 (descending powers of s) for a stiffness K_t and reel radius R."""
-    tm = dyn.motor_time_constant
-    gm_den = np.array([tm * tm, 2 * dyn.motor_damping * tm, 1.0])
-    lsm_path = np.array([dyn.mu2, k_t])
-    if dyn.speed_loop_gain is None:
-        return dyn.motor_gain * lsm_path / R, np.convolve(gm_den, [1.0, 0.0])
-    d1 = np.array([dyn.J1, dyn.speed_loop_gain + dyn.mu1 + dyn.mu2, k_t])
-    return dyn.speed_loop_gain * dyn.motor_gain * lsm_path / R, np.convolve(gm_den, d1)
+    """Numerator and denominator of G1 (descending powers of s) for a stiffness K_t and reel radius R
+    (:func:`synth.loop.g1_polynomials`, which the loop's window uses)."""
+    return loop.g1_polynomials(dyn, k_t, R)
 
 
 def g1(design: Design, dyn: Dynamics) -> ct.TransferFunction:

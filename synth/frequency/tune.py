@@ -35,6 +35,7 @@ import numpy as np
 import tomli_w
 from scipy.optimize import differential_evolution, minimize
 
+from synth import loop
 from synth.dynamics.controller import controller_polynomials
 from synth.dynamics.simulate import FORCE_TOLERANCE, Simulator
 from synth.errors import InfeasibleError, ProblemError
@@ -255,15 +256,10 @@ def _limits(problem: Problem):
 
 
 def search_bounds(problem: Problem):
+    """The log bounds of P, D, N, tau_z, tau_p searched (:func:`synth.loop.controller_bounds`, shared with the
+    co-design of ``[objective] controller = "free"``)."""
     period = problem.dynamics.servo_period if problem.dynamics else 1e-3
-    n_max = 0.25 * math.pi / period
-    return [
-        (math.log(1e-3), math.log(1e3)),
-        (math.log(1e-6), math.log(1.0)),
-        (math.log(10.0), math.log(n_max)),
-        (math.log(1e-4), math.log(10.0)),
-        (math.log(1e-3), math.log(100.0)),
-    ]
+    return [(math.log(lo), math.log(hi)) for lo, hi in loop.controller_bounds(period)]
 
 
 def spec_at(base: ControllerSpec, x) -> ControllerSpec:
