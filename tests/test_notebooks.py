@@ -1,46 +1,135 @@
-"""Every notebook in notebooks/ runs top to bottom on a fresh kernel without an error (committed without outputs)."""
+"""Every notebook in notebooks/ runs as a user runs it: a copy in a folder outside the repository, on a fresh
+kernel with the default backend (inline; MPLBACKEND unset), on the public API only. Each plotting cell shows an
+image, and the concluding assertions run (committed without outputs)."""
 
 from __future__ import annotations
+
+import ast
+import os
+import re
+import shutil
+import time
 
 import pytest
 
 from tests.conftest import ROOT
 
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+NAMES = [p.name for p in NOTEBOOKS]
+
+#: What each notebook must print: its conclusions, so a silent change shows.
+EXPECTED = {
+    "paper_experiments.ipynb": ("conclusions hold", "grid-tuned", "phase lag at"),
+    "pareto_sweeps.ipynb": ("verified; 50 mm steps buy",),
+    "parameter_influence.ipynb": ("the paper's design rules hold",),
+}
+
+#: The modules a notebook may import from synth: the package, its shipped problems, and the model functions
+#: the API reference documents (docs/api.md).
+PUBLIC = {"synth", "synth.examples", "synth.model", "synth.model.lsm", "synth.model.torsion_bar"}
+
+#: A cell that draws: pyplot, a result's or an Axes' plot(), or a Figure displayed.
+PLOTS = re.compile(r"\.plot\(|\bplt\.|display\(fig|^fig\s*$", re.M)
 
 
-#: What each notebook must print (beyond running clean): its conclusions, so a silent change shows.
-EXPECTED = {"paper_experiments.ipynb": ("phase lag passes 180 deg", "grid-tuned")}
+def _code(book):
+    return [c for c in book.cells if c.cell_type == "code"]
 
 
 def test_every_notebook_is_tested():
-    assert {"paper_experiments.ipynb", "pareto_sweeps.ipynb", "parameter_influence.ipynb"} <= {
-        p.name for p in NOTEBOOKS
-    }
+    assert {"paper_experiments.ipynb", "pareto_sweeps.ipynb", "parameter_influence.ipynb"} <= set(NAMES)
+    assert set(EXPECTED) == set(NAMES)
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
-def test_notebook_executes_clean(path, monkeypatch):
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=NAMES)
+def test_notebook_is_committed_clean_on_the_public_api(path):
+    import nbformat
+
+    book = nbformat.read(path, as_version=4)
+    code = _code(book)
+    assert code, "a notebook without code"
+    assert not any(c.get("outputs") or c.get("execution_count") for c in code), "committed with outputs"
+    first = book.cells[0]
+    assert first.cell_type == "markdown" and first.source.startswith("# ") and "own" in first.source, (
+        "the first cell says what the notebook shows and what to change for one's own problem"
+    )
+    assert "assert" in code[-1].source, "the last code cell checks the conclusion"
+    for cell in code:
+        tree = ast.parse("\n".join(line for line in cell.source.splitlines() if not line.lstrip().startswith("%")))
+        for node in ast.walk(tree):
+            modules = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
+            for module in modules:
+                if module.split(".")[0] == "synth":
+                    assert module in PUBLIC, f"{path.name} imports {module}: not public"
+            if isinstance(node, ast.Attribute | ast.Name):
+                name = node.attr if isinstance(node, ast.Attribute) else node.id
+                assert not (name.startswith("_") and not name.startswith("__")), f"{path.name} uses {name}"
+        assert "problems/" not in cell.source.replace("synth sweep problems/", ""), "load through synth.examples"
+        assert "front_figure" not in cell.source and "influence_figure" not in cell.source
+
+
+@pytest.fixture(scope="module")
+def executed(tmp_path_factory):
+    """Each notebook executed once, from a copy in a temporary folder, with the kernel's default backend."""
     import nbformat
     from nbclient import NotebookClient
 
-    monkeypatch.setenv("SYNTH_NOTEBOOK_TUNE_BUDGET", "12")  # paper_experiments' grid tuning, short (default 100)
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    book = nbformat.read(path, as_version=4)
-    code = [c for c in book.cells if c.cell_type == "code"]
-    assert code, "a notebook without code"
-    assert not any(c.get("outputs") or c.get("execution_count") for c in code), "committed with outputs"
-    NotebookClient(
-        book, timeout=600, kernel_name="python3", allow_errors=False, resources={"metadata": {"path": str(path.parent)}}
-    ).execute()
-    for cell in code:
-        for out in cell.get("outputs", []):
+    saved = {k: os.environ.get(k) for k in ("MPLBACKEND", "SYNTH_NOTEBOOK_FAST")}
+    os.environ.pop("MPLBACKEND", None)  # the kernel picks its own: inline
+    os.environ["SYNTH_NOTEBOOK_FAST"] = "1"  # paper_experiments' tuning budgets, short
+    done = {}
+    try:
+        for path in NOTEBOOKS:
+            folder = tmp_path_factory.mktemp(path.stem)
+            assert ROOT not in folder.resolve().parents
+            copy = shutil.copy(path, folder / path.name)
+            book = nbformat.read(copy, as_version=4)
+            start = time.perf_counter()
+            error = None
+            try:
+                NotebookClient(
+                    book, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(folder)}}
+                ).execute(cwd=str(folder))
+            except Exception as exc:  # the test names the cell
+                error = exc
+            done[path.name] = (book, error, time.perf_counter() - start)
+            print(f"{path.name}: {done[path.name][2]:.1f} s")
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return done
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_notebook_runs_from_a_copy_shows_every_figure_and_its_conclusion(executed, name):
+    book, error, _ = executed[name]
+    assert error is None, str(error)[-2000:]
+    code = _code(book)
+    for i, cell in enumerate(code):
+        outputs = cell.get("outputs", [])
+        assert cell.get("execution_count"), f"cell {i} did not run"
+        for out in outputs:
             assert out.get("output_type") != "error", out
-            assert "Traceback" not in str(out.get("text", "")), out["text"]
+        if PLOTS.search(cell.source):
+            images = [o for o in outputs if "image/png" in o.get("data", {})]
+            assert images, f"{name} cell {i} plots but shows no image:\n{cell.source[:300]}"
+        for out in outputs:  # a Figure shown as its text repr: the backend did not display it
+            assert not str(out.get("data", {}).get("text/plain", "")).startswith("{'"), out
     text = "\n".join(
         str(o.get("text", "")) + str(o.get("data", {}).get("text/plain", ""))
         for c in code
         for o in c.get("outputs", [])
     )
-    for phrase in EXPECTED.get(path.name, ()):
+    for phrase in EXPECTED[name]:
         assert phrase in text, phrase
+    last = code[-1]
+    assert "assert" in last.source and last.get("execution_count") and last.get("outputs"), "the conclusion ran"
