@@ -45,10 +45,12 @@ _EXPORTS = {
     "InfeasibleError": "synth.errors",
     "SolverFailure": "synth.errors",
 }
-__all__ = sorted(_EXPORTS) + ["__version__"]
+__all__ = sorted([*_EXPORTS, "examples"]) + ["__version__"]
 
 
 def __getattr__(name):
+    if name == "examples":  # the shipped problems (a subpackage): synth.examples.load("liu2018")
+        return importlib.import_module("synth.examples")
     if name in _EXPORTS:
         value = getattr(importlib.import_module(_EXPORTS[name]), name)
         globals()[name] = value

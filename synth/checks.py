@@ -66,6 +66,13 @@ class Check:
     where : where it was evaluated (``"stroke"``, ``"window"``, ``"point"``, a loop or a scenario)
     key : the problem-file key the limit comes from (``"envelope.torsion_bar_length_max"``)
     at : the angle of the worst sample, rad (sampled requirements)
+
+    Examples
+    --------
+    >>> import synth
+    >>> check = synth.evaluate("problems/liu2018_example.toml").check("stability")  # doctest: +SKIP
+    >>> check.passed, check.sense  # doctest: +SKIP
+    (True, '>=')
     """
 
     name: str

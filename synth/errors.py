@@ -30,6 +30,11 @@ class ProblemError(SynthError):
         What was expected there.
     found : str
         What was found there.
+
+    Examples
+    --------
+    >>> str(ProblemError("p.toml", "requirements.stroke", "an angle", "'fast'"))
+    "p.toml: requirements.stroke: expected an angle, found 'fast'"
     """
 
     exit_code = 2
@@ -45,12 +50,24 @@ class ProblemError(SynthError):
 
 
 class InfeasibleError(SynthError):
-    """The requirements cannot be met together (the solver's phase one says which)."""
+    """The requirements cannot be met together (the solver's phase one says which).
+
+    Examples
+    --------
+    >>> InfeasibleError("no controller passes").exit_code
+    3
+    """
 
     exit_code = 3
 
 
 class SolverFailure(SynthError):
-    """The NLP solver failed for a reason other than infeasibility."""
+    """The NLP solver failed for a reason other than infeasibility.
+
+    Examples
+    --------
+    >>> SolverFailure("IPOPT: Restoration_Failed").exit_code
+    4
+    """
 
     exit_code = 4

@@ -20,6 +20,7 @@ from synth.problem.schema import DESIGN_UNITS
 from synth.problem.types import Problem
 from synth.report import fmt, table
 from synth.requirements import DEFAULT, Registry, evaluate_checks, grid
+from synth.result import ResultMixin, json_result
 
 #: Default number of points of the dense grids.
 DENSE_POINTS = 2001
@@ -57,18 +58,31 @@ UNITS_LINE = (
 
 
 @dataclass(frozen=True, repr=False)
-class Evaluation:
+class Evaluation(ResultMixin):
     """The static analysis of one design (model.md sections 1-4).
 
     Attributes
     ----------
-    problem : the problem it belongs to
-    design : the design, SI
-    metrics : dict of the JSON contract's metrics, SI (:data:`METRIC_UNITS`)
-    checks : the requirement checks (:class:`synth.checks.Check`), dense grids
-    adjustment : settings of the adjustment mechanisms (section 2.3.2-2.3.3), SI
-    curve : dense curves over the stroke (q, force, force_error, stiffness, spring_energy,
-        torsion_energy, spring_force), SI
+    problem : Problem
+        The problem it belongs to.
+    design : Design
+        The design, SI.
+    metrics : dict
+        The JSON contract's metrics, SI (:data:`METRIC_UNITS`).
+    checks : tuple of Check
+        The requirement checks (:class:`synth.checks.Check`), dense grids.
+    adjustment : dict
+        Settings of the adjustment mechanisms (section 2.3.2-2.3.3), SI.
+    curve : dict
+        Dense curves over the stroke (q, force, force_error, stiffness, spring_energy,
+        torsion_energy, spring_force), SI.
+
+    Examples
+    --------
+    >>> import synth
+    >>> ev = synth.evaluate("problems/liu2018_example.toml")
+    >>> ev.passed, round(ev.metrics["max_force_error"], 1)  # doctest: +SKIP
+    (False, 12.0)
     """
 
     problem: Problem
@@ -80,16 +94,64 @@ class Evaluation:
 
     @property
     def passed(self) -> bool:
-        """True when every check holds."""
+        """True when every check holds.
+
+        Examples
+        --------
+        >>> ev.passed  # doctest: +SKIP
+        True
+        """
         return all(c.passed for c in self.checks)
 
     @property
     def failed(self) -> list:
+        """The checks that fail, in the registry's order.
+
+        Examples
+        --------
+        >>> [c.name for c in ev.failed]  # doctest: +SKIP
+        []
+        """
         return [c for c in self.checks if not c.passed]
 
     def check(self, name: str):
-        """The check of a requirement, by name."""
+        """The check of a requirement, by name.
+
+        Parameters
+        ----------
+        name : str
+            The requirement's name (``"stability"``, ``"shear_stress"``, ...).
+
+        Returns
+        -------
+        Check
+            Its check on the dense grid.
+
+        Raises
+        ------
+        StopIteration
+            When no check has that name.
+
+        Examples
+        --------
+        >>> ev.check("stability").passed  # doctest: +SKIP
+        True
+        """
         return next(c for c in self.checks if c.name == name)
+
+    def _summary(self) -> tuple:
+        m = self.metrics
+        figures = [
+            ("max force error (stroke)", fmt(m["max_force_error"], "N", 4)),
+            ("max force error (window)", fmt(m["max_force_error_window"], "N", 4)),
+            ("stiffness K(0)", fmt(m["stiffness_at_zero"], "N/rad", 4)),
+            ("min stiffness (window)", fmt(m["min_stiffness_window"], "N/rad", 4)),
+            ("spring energy (max)", fmt(m["spring_energy_max"], "J", 4)),
+            ("max shear stress", fmt(m["max_shear_stress"], "Pa", 4)),
+        ]
+        failing = [(c.name, c.describe()) for c in self.failed]
+        status = "passed" if self.passed else "FAILED"
+        return f"Evaluation {self.problem.name}", status, self.passed, figures, failing
 
     def __repr__(self) -> str:
         m = self.metrics
@@ -99,9 +161,22 @@ class Evaluation:
             f"K(0) {fmt(m['stiffness_at_zero'], 'N/rad')}, spring energy {fmt(m['spring_energy_max'], 'J')}>"
         )
 
+    @json_result
     def to_json(self) -> dict:
-        """The ``synth evaluate --json`` object (all SI; stiffness in N/rad, angles in rad); the curves on
-        at most :data:`MAX_JSON_POINTS` angles (every k-th of a denser grid, the ends kept)."""
+        """The ``synth evaluate --json`` object (all SI; stiffness in N/rad, angles in rad).
+
+        The curves are on at most :data:`MAX_JSON_POINTS` angles (every k-th of a denser grid, the ends kept).
+
+        Returns
+        -------
+        dict
+            JSON-able: keys problem, design, metrics, checks, adjustment, curve, passed.
+
+        Examples
+        --------
+        >>> ev.to_json()["passed"]  # doctest: +SKIP
+        True
+        """
         n = len(self.curve["q"])
         k = max(1, -(-(n - 1) // (MAX_JSON_POINTS - 1)))
         pick = np.unique(np.append(np.arange(0, n, k), n - 1))
@@ -116,7 +191,29 @@ class Evaluation:
         }
 
     def to_pandas(self, what: str = "curves"):
-        """A DataFrame: ``"curves"`` (one row per angle, SI), ``"checks"`` or ``"metrics"``."""
+        """The evaluation as a table.
+
+        Parameters
+        ----------
+        what : {"curves", "checks", "metrics"}
+            ``"curves"``: one row per angle, SI; ``"checks"``: one row per requirement;
+            ``"metrics"``: value and SI unit of each metric.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table.
+
+        Raises
+        ------
+        ValueError
+            For any other ``what``.
+
+        Examples
+        --------
+        >>> ev.to_pandas("metrics").loc["max_force_error", "unit"]  # doctest: +SKIP
+        'N'
+        """
         import pandas as pd  # lazy: pandas (start-up time)
 
         if what == "curves":
@@ -128,13 +225,36 @@ class Evaluation:
         raise ValueError(f"what must be 'curves', 'checks' or 'metrics', not {what!r}")
 
     def plot(self) -> dict:
-        """The evaluation figures (matplotlib), by file name."""
+        """The evaluation figures, by file name.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            ``force.png`` and the others of :data:`synth.plots.EVALUATION_PLOTS`: figures of their own
+            (not pyplot's), shown inline in a notebook.
+
+        Examples
+        --------
+        >>> sorted(ev.plot())  # doctest: +SKIP
+        ['energies.png', 'force.png', ...]
+        """
         from synth.plots import EVALUATION_PLOTS  # lazy: matplotlib (start-up time)
 
         return {name: make(self) for name, make in EVALUATION_PLOTS.items()}
 
     def report(self) -> str:
-        """A readable summary in engineering units (mm, deg, N, N/deg, N*m/deg, MPa, J)."""
+        """A readable summary in engineering units (mm, deg, N, N/deg, N*m/deg, MPa, J).
+
+        Returns
+        -------
+        str
+            Text whose tables are Markdown, ending with the Result line.
+
+        Examples
+        --------
+        >>> print(ev.report())  # doctest: +SKIP
+        synth evaluate: liu2018_example ...
+        """
         d = self.design.to_dict()
         lines = [
             f"synth evaluate: {self.problem.name}" + (f" ({self.problem.title})" if self.problem.title else ""),

@@ -108,6 +108,12 @@ class Requirement:
     halves : the value is a tuple over the two spring halves
     rtol : round-off allowance as a fraction of the scale (equalities: the agreement required)
     limit_doc : where the limit comes from, in words (default: the key)
+
+    Examples
+    --------
+    >>> from synth.requirements import DEFAULT
+    >>> DEFAULT["stability"].sense  # doctest: +SKIP
+    '>='
     """
 
     name: str
@@ -173,7 +179,19 @@ class Requirement:
 
 @dataclass(frozen=True)
 class Registry:
-    """An ordered set of requirements with unique names."""
+    """An ordered set of requirements with unique names.
+
+    Attributes
+    ----------
+    requirements : tuple of Requirement
+        In the order they are checked and reported.
+
+    Examples
+    --------
+    >>> from synth.requirements import DEFAULT
+    >>> "stability" in DEFAULT.names
+    True
+    """
 
     requirements: tuple = ()
 

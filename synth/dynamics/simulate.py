@@ -23,6 +23,7 @@ from synth.model.design import Design
 from synth.problem.schema import MAX_QUIET_SECONDS
 from synth.problem.types import Dynamics, Problem, Scenario
 from synth.report import fmt, table
+from synth.result import ResultMixin, json_result, pick_frame
 
 #: The scenarios run when a file has none: the paper's fixed-end, self-recovery and 1 Hz tests.
 DEFAULT_SCENARIOS = (  # the rest of each by its kind (synth.problem.schema.scenario_defaults)
@@ -123,14 +124,59 @@ class ScenarioResult:
 
 
 @dataclass(frozen=True, repr=False)
-class Simulation:
-    """All scenarios of a problem."""
+class Simulation(ResultMixin):
+    """All scenarios of a problem, simulated in closed loop.
+
+    Attributes
+    ----------
+    problem : Problem
+        The problem simulated.
+    design : Design
+        The design simulated, SI.
+    results : tuple of ScenarioResult
+        One per scenario, in the problem's order.
+
+    Examples
+    --------
+    >>> import synth
+    >>> sim = synth.simulate("problems/liu2018_example.toml", scenarios=["fixed_end"])  # doctest: +SKIP
+    >>> sim.passed  # doctest: +SKIP
+    True
+    """
 
     problem: Problem
     design: Design
     results: tuple
 
+    def _summary(self) -> tuple:
+        figures = []
+        for r in self.results:
+            m = r.metrics
+            text = f"max |F - F_ref| {fmt(m['max_force_error'], 'N', 4)}, peak |q| {fmt(m['peak_q'], 'rad', 4)}"
+            figures.append((f"{r.scenario.name} ({r.scenario.kind})", text))
+        failing = [
+            (r.scenario.name, "LIMIT reached: " + ", ".join(failing_limits(r.metrics, self.policy)))
+            for r in self.results
+            if failing_limits(r.metrics, self.policy)
+        ]
+        status = ("passed" if self.passed else "FAILED: LIMIT reached") + (" (limits warned)" if self.warned else "")
+        return f"Simulation {self.problem.name}", status, self.passed, figures, failing
+
+    @json_result
     def to_json(self) -> dict:
+        """The ``synth simulate --json`` object.
+
+        Returns
+        -------
+        dict
+            JSON-able: problem, design, scenarios (metrics, limits failed and warned), passed, limits,
+            failed, warnings.
+
+        Examples
+        --------
+        >>> sim.to_json()["passed"]  # doctest: +SKIP
+        True
+        """
         scenarios = []
         for r in self.results:
             out = r.to_json()
@@ -149,22 +195,46 @@ class Simulation:
 
     @property
     def policy(self) -> str:
-        """``[verification] limits`` of the problem: "fail" or "warn"."""
+        """``[verification] limits`` of the problem: "fail" or "warn".
+
+        Examples
+        --------
+        >>> sim.policy  # doctest: +SKIP
+        'fail'
+        """
         return limit_policy(self.problem)
 
     @property
     def failed(self) -> list:
-        """The scenarios a limit reached fails (:func:`failing_limits`), by name."""
+        """The scenarios a limit reached fails (:func:`failing_limits`), by name.
+
+        Examples
+        --------
+        >>> sim.failed  # doctest: +SKIP
+        []
+        """
         return [r.scenario.name for r in self.results if failing_limits(r.metrics, self.policy)]
 
     @property
     def warned(self) -> list:
-        """The scenarios that reached a limit that is only a warning, by name."""
+        """The scenarios that reached a limit that is only a warning, by name.
+
+        Examples
+        --------
+        >>> sim.warned  # doctest: +SKIP
+        []
+        """
         return [r.scenario.name for r in self.results if warned_limits(r.metrics, self.policy)]
 
     @property
     def passed(self) -> bool:
-        """No scenario failed by a limit reached (under ``[verification] limits``)."""
+        """No scenario failed by a limit reached (under ``[verification] limits``).
+
+        Examples
+        --------
+        >>> sim.passed  # doctest: +SKIP
+        True
+        """
         return not self.failed
 
     def __repr__(self) -> str:
@@ -178,20 +248,77 @@ class Simulation:
             f"{len(self.results)} scenarios{tail}>"
         )
 
-    def to_pandas(self):
-        """Every scenario's time series in one long DataFrame: columns scenario, t and the series (SI)."""
+    def to_pandas(self, what: str = "series"):
+        """The simulation as a table.
+
+        Parameters
+        ----------
+        what : {"series", "metrics"}
+            ``"series"``: every scenario's time series in one long DataFrame (columns scenario, t and the
+            series, SI); ``"metrics"``: one row per scenario, the JSON metrics (SI).
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table.
+
+        Raises
+        ------
+        ValueError
+            For any other ``what``.
+
+        Examples
+        --------
+        >>> sim.to_pandas("metrics").loc["fixed_end", "max_force_error"]  # doctest: +SKIP
+        0.5
+        """
         import pandas as pd  # lazy: pandas (start-up time)
 
-        frames = [r.to_pandas().reset_index().assign(scenario=r.scenario.name) for r in self.results]
-        return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+        def series():
+            frames = [r.to_pandas().reset_index().assign(scenario=r.scenario.name) for r in self.results]
+            return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+        def metrics():
+            rows = [{k: v for k, v in s.items() if k != "grid"} for s in self.to_json()["scenarios"]]
+            return pd.DataFrame(rows).set_index("name") if rows else pd.DataFrame()
+
+        return pick_frame(what, {"series": series, "metrics": metrics})
 
     def plot(self) -> dict:
-        """One figure per scenario, by scenario name."""
+        """One figure per scenario, by scenario name.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            Force, angle and input speed over time (the excitation grid: its error and phase lag);
+            figures of their own (not pyplot's).
+
+        Examples
+        --------
+        >>> list(sim.plot())  # doctest: +SKIP
+        ['fixed_end']
+        """
         return {r.scenario.name: r.plot(self.problem) for r in self.results}
 
     def limits_text(self, warned: bool = False) -> str:
         """ "LIMIT reached in <scenario> (<limits>), ..." for the scenarios a limit fails (``warned``: those
-        it only warns of), each with those limits; "" when there are none."""
+        it only warns of), each with those limits; "" when there are none.
+
+        Parameters
+        ----------
+        warned : bool
+            The limits only warned of, instead of those that fail.
+
+        Returns
+        -------
+        str
+            The text, or "".
+
+        Examples
+        --------
+        >>> sim.limits_text()  # doctest: +SKIP
+        ''
+        """
         which = warned_limits if warned else failing_limits
         found = [(r.scenario.name, which(r.metrics, self.policy)) for r in self.results]
         found = [(name, limits) for name, limits in found if limits]
@@ -201,7 +328,18 @@ class Simulation:
 
     def summary(self) -> str:
         """The verdict in words (the text of the Result line): the scenarios a limit reached fails, then
-        those it only warns of."""
+        those it only warns of.
+
+        Returns
+        -------
+        str
+            One line.
+
+        Examples
+        --------
+        >>> sim.summary()  # doctest: +SKIP
+        'every scenario within the control window and the drive\'s limits'
+        """
         if self.failed:
             text = "FAILED: " + self.limits_text() + " (see the notes above)"
         else:
@@ -212,7 +350,23 @@ class Simulation:
         return text
 
     def report(self, result: bool = True) -> str:
-        """The table of the scenarios, their notes and (``result``) the Result line."""
+        """The table of the scenarios, their notes and (``result``) the Result line.
+
+        Parameters
+        ----------
+        result : bool
+            End with the Result line.
+
+        Returns
+        -------
+        str
+            Text whose table is Markdown (forces N, angles deg).
+
+        Examples
+        --------
+        >>> print(sim.report())  # doctest: +SKIP
+        synth simulate: liu2018_example ...
+        """
 
         rows = []
         for r in self.results:

@@ -28,6 +28,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from synth.errors import ARGUMENT, ProblemError
 from synth.explore.plan import Plan
@@ -37,7 +38,9 @@ from synth.explore.table import frame
 from synth.io import check_name
 from synth.problem.axes import Axis, axis, parse_axis
 from synth.problem.validate import to_si
+from synth.report import fmt
 from synth.requirements import DEFAULT
+from synth.result import ResultMixin, json_result, pick_frame
 from synth.units import UnitParseError
 
 #: Points of the front when neither the call nor the problem's [sweep] asks for anything.
@@ -48,18 +51,198 @@ FOLDER = "sweep"
 JOURNAL = "sweep-journal"
 
 
-@dataclass(frozen=True)
-class SweepResult:
+@dataclass(frozen=True, repr=False)
+class SweepResult(ResultMixin):
     """A finished sweep: the table, its plan, the sweep's hash, its journal (or None), how many tasks
-    were solved in this run and how many came from the journal, and its name (None: unnamed)."""
+    were solved in this run and how many came from the journal, and its name (None: unnamed).
+
+    Examples
+    --------
+    >>> import synth
+    >>> from synth.api import plan_sweep, run_sweep
+    >>> result = run_sweep(plan_sweep("problems/liu2018.toml", front=5))  # doctest: +SKIP
+    >>> len(result.frame)  # doctest: +SKIP
+    5
+    """
 
     frame: object
-    plan: object
+    plan: Plan
     key: str
     journal: object
     computed: int
     resumed: int
     name: str | None = None
+
+    def _counts(self) -> tuple:
+        df: Any = self.frame
+        return len(df), int(df["passed"].sum()) if "passed" in df else 0
+
+    def _knee(self):
+        df: Any = self.frame
+        rows = df[df["knee"].astype(bool)] if "knee" in df else df.iloc[:0]
+        return None if rows.empty else rows.iloc[0]
+
+    def __repr__(self) -> str:
+        n, held = self._counts()
+        knee = self._knee()
+        tail = (
+            ""
+            if knee is None
+            else f"; knee {fmt(knee['max_force_error'], 'N', 4)} at {fmt(knee['spring_energy_max'], 'J', 4)}"
+        )
+        return (
+            f"<SweepResult {self.plan.problem.name}{f' ({self.name})' if self.name else ''}: {held} of {n} points "
+            f"hold (dense re-check){tail}; {self.computed} computed, {self.resumed} resumed>"
+        )
+
+    def _summary(self) -> tuple:
+        df: Any = self.frame
+        n, held = self._counts()
+        statuses = df["status"].value_counts().sort_index().to_dict() if "status" in df else {}
+        figures = [
+            ("points", f"{n} ({', '.join(f'{k} {v}' for k, v in statuses.items())})"),
+            ("tasks", f"{self.computed} computed, {self.resumed} from the journal"),
+        ]
+        knee = self._knee()
+        if knee is not None:
+            figures.append(
+                (
+                    "knee",
+                    f"max force error {fmt(knee['max_force_error'], 'N', 4)} at spring energy "
+                    f"{fmt(knee['spring_energy_max'], 'J', 4)}",
+                )
+            )
+        if "pareto" in df:
+            figures.append(("non-dominated points", str(int(df["pareto"].astype(bool).sum()))))
+        failing = []
+        if "status" in df and "point" in df:
+            failing = [
+                (str(r["point"]), f"{r['status']}, dense re-check fails")
+                for _, r in df[~df["passed"].astype(bool)].head(10).iterrows()
+            ]
+        status = f"{held} of {n} points hold"
+        return f"SweepResult {self.plan.problem.name}", status, (None if held else False), figures, failing
+
+    def metadata(self) -> dict:
+        """The sweep's metadata (what ``sweep.json`` holds).
+
+        Returns
+        -------
+        dict
+            Problem, hashes, statuses, axes, fronts, columns and their units.
+
+        Examples
+        --------
+        >>> result.metadata()["rows"]  # doctest: +SKIP
+        5
+        """
+        from synth.explore.store import metadata  # lazy: the same function synth sweep writes sweep.json by
+
+        return metadata(self.plan, self.frame, self.key)
+
+    @json_result
+    def to_json(self) -> dict:
+        """The sweep as JSON: its metadata (as ``sweep.json``), the counts and every point.
+
+        Returns
+        -------
+        dict
+            JSON-able (non-finite numbers as null): ``sweep`` (the metadata), ``computed``, ``resumed`` and
+            ``points`` (one dict per row of the table, SI).
+
+        Examples
+        --------
+        >>> len(result.to_json()["points"])  # doctest: +SKIP
+        5
+        """
+        df: Any = self.frame
+        return {
+            "sweep": self.metadata(),
+            "computed": self.computed,
+            "resumed": self.resumed,
+            "points": df.to_dict("records"),
+        }
+
+    def to_pandas(self, what: str = "points"):
+        """The sweep's table.
+
+        Parameters
+        ----------
+        what : {"points", "pareto"}
+            ``"points"``: every point (one row each, SI); ``"pareto"``: the non-dominated points only.
+
+        Returns
+        -------
+        pandas.DataFrame
+            A copy of the table (its ``attrs`` kept, for :func:`synth.pick`).
+
+        Raises
+        ------
+        ValueError
+            For any other ``what``.
+
+        Examples
+        --------
+        >>> result.to_pandas("pareto")["max_force_error"].min()  # doctest: +SKIP
+        41.1
+        """
+        df: Any = self.frame
+        return pick_frame(
+            what,
+            {
+                "points": lambda: df.copy(),
+                "pareto": lambda: df[df["pareto"].astype(bool)].copy() if "pareto" in df else df.iloc[:0].copy(),
+            },
+        )
+
+    def plot(self) -> dict:
+        """The sweep's figures, as ``synth sweep`` draws them.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            ``front`` (with a front; the problem's [design] marked when it has one) and ``influence_<axis>``
+            per axis; figures of their own (not pyplot's).
+
+        Examples
+        --------
+        >>> sorted(result.plot())  # doctest: +SKIP
+        ['front']
+        """
+        from synth.explore.figures import (  # lazy: matplotlib (start-up time)
+            front_figure,
+            influence_figure,
+        )
+        from synth.explore.recheck import objectives  # lazy: the dense re-check (casadi)
+        from synth.optimise.solve import dense_points  # lazy: the solver (casadi)
+
+        problem, figs = self.plan.problem, {}
+        if self.plan.spec.front:
+            marks = {}
+            if problem.design is not None:
+                m = objectives(problem, problem.design, dense_points(problem))
+                marks = {f"{problem.name} [design]": (m["spring_energy_max"], m["max_force_error"])}
+            figs["front"] = front_figure(self.frame, marks, f"{problem.name}: max force error against spring energy")
+        for ax in self.plan.axes:
+            figs[f"influence_{ax.name}"] = influence_figure(self.frame, ax.key, f"{problem.name}: {ax.key}")
+        return figs
+
+    def report(self) -> str:
+        """The sweep as text, as ``synth sweep`` writes ``report.md``.
+
+        Returns
+        -------
+        str
+            What was swept, how the points ended, every point, the non-dominated points.
+
+        Examples
+        --------
+        >>> print(result.report())  # doctest: +SKIP
+        synth sweep: liu2018: 5 points ...
+        """
+        from synth.explore.figures import report  # lazy: the report's tables (its module draws figures)
+
+        return report(self.frame, self.metadata())
 
 
 def _on_this_machine(address: str) -> bool:
@@ -137,14 +320,14 @@ def folder_name(spec, name=None, root=None) -> str:
     """The folder (one path component under the results root) of a sweep named ``name`` (default:
     :func:`default_name`): ``sweep`` for a front alone without a name, else ``sweep-<name>``, so a sweep
     of other axes (or another name) keeps the earlier one's files. A given name must be 1-64 letters,
-    digits, ``-`` and ``_`` (a full match) and not ``journal`` (the journals' folder); with ``root``, the
+    digits, ``-`` and ``_`` (a full match) and not ``journal`` in any case (the journals' folder); with ``root``, the
     folder must lie directly inside it after resolving (a symbolic link named like it is refused)."""
 
     if name is None:
         name = default_name(spec)
     else:
         check_name(name, ARGUMENT, "name", "a sweep name")
-        if f"{FOLDER}-{name}" == JOURNAL:
+        if f"{FOLDER}-{name}".lower() == JOURNAL:  # in any case: the same folder where case is not told apart
             raise ProblemError(
                 ARGUMENT, "name", f"a sweep name other than 'journal' (the journals' folder is {JOURNAL}/)", repr(name)
             )

@@ -62,6 +62,7 @@ from synth.problem.schema import MAX_QUIET_SECONDS, MAX_SIMULATION_SECONDS, SECT
 from synth.problem.serialise import section_table
 from synth.problem.types import Dynamics, Problem, Scenario
 from synth.report import table
+from synth.result import ResultMixin, json_result, pick_frame
 
 #: Parameters fitted to the frequency response, per drive model.
 FITTED = {
@@ -158,7 +159,7 @@ class ErrorFit:
 
 
 @dataclass(frozen=True, repr=False)
-class Calibration:
+class Calibration(ResultMixin):
     """A calibrated problem and how well its model matches the data.
 
     Attributes
@@ -179,6 +180,13 @@ class Calibration:
     alternatives : cost of each drive model's fit
     dc_gain : G1(0) held by a measured static error (None: free), N per rad/s
     static : that measurement
+
+    Examples
+    --------
+    >>> import synth
+    >>> cal = synth.calibrate("problems/liu2018_example.toml")  # doctest: +SKIP
+    >>> cal.max_gain_error < 0.01  # doctest: +SKIP
+    True
     """
 
     problem: Problem
@@ -201,6 +209,13 @@ class Calibration:
 
     @property
     def dynamics(self) -> Dynamics:
+        """The calibrated [dynamics] (of :attr:`problem`).
+
+        Examples
+        --------
+        >>> cal.dynamics.J1  # doctest: +SKIP
+        12.5
+        """
         dyn = self.problem.dynamics
         assert dyn is not None  # calibrate() puts the fitted [dynamics] in
         return dyn
@@ -208,31 +223,128 @@ class Calibration:
     def __repr__(self) -> str:
         low, high = self.band_hz
         return (
-            f"<Calibration {self.problem.name} ({self.drive} drive): G1 within {self.max_gain_error:.2%} in gain and "
+            f"<Calibration {self.problem.name}: calibrated ({self.drive} drive); G1 within {self.max_gain_error:.2%} "
+            "in gain and "
             f"{self.max_phase_error_deg:.3g} deg over {low:g}-{high:g} Hz of {self.data_source}>"
         )
 
-    def to_pandas(self):
-        """The calibrated [dynamics] values (SI) with where each comes from."""
+    def _summary(self) -> tuple:
+        low, high = self.band_hz
+        figures = [
+            ("drive model", self.drive),
+            ("band", f"{low:g}-{high:g} Hz of {self.data_source}"),
+            ("max gain error", f"{self.max_gain_error:.2%}"),
+            ("max phase error", f"{self.max_phase_error_deg:.3g} deg"),
+            ("fit error (relative RMS)", f"{self.fit_error:.2%}"),
+            ("fitted", ", ".join(self.fitted) or "-"),
+            ("time", f"{self.seconds:.3g} s"),
+        ]
+        if self.errors_fit is not None:
+            fr = self.errors_fit
+            figures.append(
+                ("fitted to the measured errors", f"{fr.parameter} = {fr.value:.4g} {UNITS.get(fr.parameter, '')}")
+            )
+        return f"Calibration {self.problem.name}", "calibrated", None, figures, []
+
+    def to_pandas(self, what: str = "dynamics"):
+        """The calibration as a table.
+
+        Parameters
+        ----------
+        what : {"dynamics", "response"}
+            ``"dynamics"``: the calibrated [dynamics] values (SI) with where each comes from;
+            ``"response"``: the data fitted and the calibrated G1 at its frequencies (gain, phase in deg).
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table.
+
+        Raises
+        ------
+        ValueError
+            For any other ``what``.
+
+        Examples
+        --------
+        >>> cal.to_pandas().loc["J1", "value"]  # doctest: +SKIP
+        12.5
+        """
         import pandas as pd  # lazy: pandas (start-up time)
 
-        where = self.provenance()
-        return pd.DataFrame({"value": {k: getattr(self.dynamics, k) for k in where}, "source": where})
+        def dynamics():
+            where = self.provenance()
+            return pd.DataFrame({"value": {k: getattr(self.dynamics, k) for k in where}, "source": where})
 
-    def plot(self):
-        """Bode plot of the calibrated model's G1 against the data."""
+        def response():
+            f = np.asarray(self.frequency_hz, float)
+            h, model = np.asarray(self.target), self.response(f)
+            return pd.DataFrame(
+                {
+                    "frequency_hz": f,
+                    "data_gain": np.abs(h),
+                    "data_phase_deg": np.degrees(np.unwrap(np.angle(h))),
+                    "model_gain": np.abs(model),
+                    "model_phase_deg": np.degrees(np.unwrap(np.angle(model))),
+                }
+            ).set_index("frequency_hz")
+
+        return pick_frame(what, {"dynamics": dynamics, "response": response})
+
+    def plot(self) -> dict:
+        """The Bode plot of the calibrated model's G1 against the data.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            ``{"bode": figure}``, a figure of its own (not pyplot's).
+
+        Examples
+        --------
+        >>> cal.plot()['bode']  # doctest: +SKIP
+        <Figure size 700x650 with 2 Axes>
+        """
         from synth.plots import bode_fit  # lazy: matplotlib (start-up time)
 
-        return bode_fit(
-            self.frequency_hz, self.target, self, f"{self.problem.name}: calibrated G1 and {self.data_source}"
-        )
+        return {
+            "bode": bode_fit(
+                self.frequency_hz, self.target, self, f"{self.problem.name}: calibrated G1 and {self.data_source}"
+            )
+        }
 
     def response(self, freq_hz) -> np.ndarray:
-        """The calibrated model's G1 at ``freq_hz`` (complex, N per rad/s)."""
+        """The calibrated model's G1 at ``freq_hz`` (complex, N per rad/s).
+
+        Parameters
+        ----------
+        freq_hz : array_like
+            Frequencies, Hz.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex G1, N per rad/s of the speed command.
+
+        Examples
+        --------
+        >>> abs(cal.response([1.0]))  # doctest: +SKIP
+        array([...])
+        """
         return _response(self.dynamics, torsional_stiffness(self.design), self.design.R, freq_hz)
 
     def provenance(self) -> dict:
-        """Where each [dynamics] value comes from."""
+        """Where each [dynamics] value comes from.
+
+        Returns
+        -------
+        dict of str to str
+            [dynamics] key -> its source in words.
+
+        Examples
+        --------
+        >>> cal.provenance()["mu2"]  # doctest: +SKIP
+        'fitted to [plant] ...'
+        """
         low, high = self.band_hz
         out = {}
         for f in dataclasses.fields(Dynamics):
@@ -263,20 +375,60 @@ class Calibration:
         return out
 
     def source_text(self) -> str:
-        """The ``source`` string of the calibrated [dynamics]: each value's provenance, grouped."""
+        """The ``source`` string of the calibrated [dynamics]: each value's provenance, grouped.
+
+        Returns
+        -------
+        str
+            ``"synth calibrate: ..."``.
+
+        Examples
+        --------
+        >>> cal.source_text()[:16]  # doctest: +SKIP
+        'synth calibrate:'
+        """
         groups: dict = {}
         for name, where in self.provenance().items():
             groups.setdefault(where, []).append(name)
         return "synth calibrate: " + "; ".join(f"{', '.join(names)}: {where}" for where, names in groups.items())
 
     def dynamics_table(self) -> dict:
-        """The calibrated [dynamics] as a TOML table (values with their SI units), J1 whole."""
+        """The calibrated [dynamics] as a TOML table (values with their SI units), J1 whole.
+
+        Returns
+        -------
+        dict
+            The table, ``source`` first.
+
+        Examples
+        --------
+        >>> cal.dynamics_table()["source"][:16]  # doctest: +SKIP
+        'synth calibrate:'
+        """
         table = section_table(self.dynamics, "dynamics")
         for name in ("source", *INERTIA_PARTS):
             table.pop(name, None)
         return {"source": self.source_text(), **table}
 
+    @json_result
     def to_json(self, problem_file=None) -> dict:
+        """The ``synth calibrate --json`` object.
+
+        Parameters
+        ----------
+        problem_file : str or path, optional
+            The calibrated problem file written (None: none).
+
+        Returns
+        -------
+        dict
+            JSON-able (non-finite numbers as null): errors, band, drive, parameters with unit and source, ...
+
+        Examples
+        --------
+        >>> cal.to_json()["drive"]  # doctest: +SKIP
+        'servo'
+        """
         dyn = self.dynamics
         return {
             "problem_file": None if problem_file is None else str(problem_file),
@@ -297,7 +449,18 @@ class Calibration:
         }
 
     def report(self) -> str:
+        """The calibrated [dynamics] beside the file's, how well G1 fits, and the errors fitted.
 
+        Returns
+        -------
+        str
+            Text whose tables are Markdown.
+
+        Examples
+        --------
+        >>> print(cal.report())  # doctest: +SKIP
+        synth calibrate: liu2018_example against ...
+        """
         dyn, old = self.dynamics, self.original.dynamics
         rows = []
         for name, where in self.provenance().items():

@@ -27,21 +27,37 @@ from scipy.optimize import least_squares
 
 from synth.errors import ARGUMENT, ProblemError
 from synth.io import read_numeric_csv
+from synth.result import ResultMixin, json_result, pick_frame
 
 #: A relative RMS fit error above which identify warns that the fit does not describe the data.
 POOR_FIT = 0.10
 
 
 @dataclass(frozen=True, repr=False)
-class Identification:
+class Identification(ResultMixin):
     """A fitted transfer function, descending powers of s, denominator monic.
 
     Attributes
     ----------
-    numerator, denominator : coefficients
-    zeros, poles : roots
-    fit_error : relative RMS error sqrt(mean |H_fit - H|^2 / |H|^2)
-    iterations : SK iterations used
+    numerator : numpy.ndarray
+        Numerator coefficients, descending powers of s.
+    denominator : numpy.ndarray
+        Denominator coefficients (monic), descending powers of s.
+    zeros : numpy.ndarray
+        Roots of the numerator.
+    poles : numpy.ndarray
+        Roots of the denominator.
+    fit_error : float
+        Relative RMS error sqrt(mean |H_fit - H|^2 / |H|^2).
+    iterations : int
+        SK iterations used.
+
+    Examples
+    --------
+    >>> import synth
+    >>> fit = synth.identify("response.csv", zeros=1, poles=4)  # doctest: +SKIP
+    >>> fit.fit_error < 0.01  # doctest: +SKIP
+    True
     """
 
     numerator: np.ndarray
@@ -52,23 +68,58 @@ class Identification:
     iterations: int
 
     def response(self, freq_hz) -> np.ndarray:
+        """The fitted transfer function at some frequencies.
+
+        Parameters
+        ----------
+        freq_hz : array_like
+            Frequencies, Hz.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex response (the data's unit, e.g. N per rad/s).
+
+        Examples
+        --------
+        >>> abs(fit.response([1.0]))  # doctest: +SKIP
+        array([...])
+        """
         s = 2j * math.pi * np.asarray(freq_hz, float)
         return np.polyval(self.numerator, s) / np.polyval(self.denominator, s)
 
     @property
     def rhp_zeros(self) -> int:
-        """Zeros in the right half plane (non-minimum phase)."""
+        """Zeros in the right half plane (non-minimum phase).
+
+        Examples
+        --------
+        >>> fit.rhp_zeros  # doctest: +SKIP
+        0
+        """
         return _rhp(self.zeros)
 
     @property
     def rhp_poles(self) -> int:
-        """Poles in the right half plane (an unstable plant)."""
+        """Poles in the right half plane (an unstable plant).
+
+        Examples
+        --------
+        >>> fit.rhp_poles  # doctest: +SKIP
+        0
+        """
         return _rhp(self.poles)
 
     @property
     def warnings(self) -> tuple:
         """What a user should know about the fit (right-half-plane zeros or poles, a fit that misses the
-        data by more than :data:`POOR_FIT`), one line each."""
+        data by more than :data:`POOR_FIT`), one line each.
+
+        Examples
+        --------
+        >>> fit.warnings  # doctest: +SKIP
+        ()
+        """
         out = []
         if self.fit_error > POOR_FIT:
             out.append(
@@ -84,7 +135,20 @@ class Identification:
                 )
         return tuple(out)
 
+    @json_result
     def to_json(self) -> dict:
+        """The ``synth identify --json`` object.
+
+        Returns
+        -------
+        dict
+            JSON-able: coefficients, zeros and poles as [re, im], fit error, iterations, warnings.
+
+        Examples
+        --------
+        >>> fit.to_json()["rhp_poles"]  # doctest: +SKIP
+        0
+        """
         return {
             "numerator": [float(x) for x in self.numerator],
             "denominator": [float(x) for x in self.denominator],
@@ -99,18 +163,80 @@ class Identification:
 
     def __repr__(self) -> str:
         return (
-            f"<Identification: {len(self.zeros)} zeros, {len(self.poles)} poles, fit error {self.fit_error:.3%}; "
+            f"<Identification: {'fitted' if not self.warnings else 'fitted, with WARNINGS'}; "
+            f"{len(self.zeros)} zeros, {len(self.poles)} poles, fit error {self.fit_error:.3%}; "
             f"poles {', '.join(f'{p:.4g}' for p in self.poles)}>"
         )
 
-    def plot(self, freq_hz, response, title: str = "data and fit"):
-        """Bode plot of data (``freq_hz``, complex ``response``) and this fit."""
-        from synth.plots import bode_fit  # lazy: matplotlib (start-up time)
+    def _summary(self) -> tuple:
+        figures = [
+            ("orders", f"{len(self.zeros)} zeros, {len(self.poles)} poles"),
+            ("fit error (relative RMS)", f"{self.fit_error:.3%}"),
+            ("poles", ", ".join(f"{p:.4g}" for p in self.poles) + " rad/s"),
+            ("zeros", (", ".join(f"{z:.4g}" for z in self.zeros) or "-") + " rad/s"),
+        ]
+        failing = [("warning", w) for w in self.warnings]
+        status = "fitted" if not self.warnings else "fitted, with WARNINGS"
+        return "Identification", status, not self.warnings, figures, failing
 
-        return bode_fit(freq_hz, response, self, title)
+    def plot(self, freq_hz=None, response=None, title: str = "data and fit") -> dict:
+        """The Bode plot of this fit, over the data when given.
+
+        Parameters
+        ----------
+        freq_hz : array_like, optional
+            The data's frequencies, Hz (default: the fit alone over 0.1-15 Hz).
+        response : array_like, optional
+            The data's complex response at ``freq_hz``.
+        title : str
+            The figure's title.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            ``{"bode": figure}``, a figure of its own (not pyplot's).
+
+        Examples
+        --------
+        >>> fit.plot(f, h)['bode']  # doctest: +SKIP
+        <Figure size 700x650 with 2 Axes>
+        """
+        from synth.plots import bode_fit, subplots  # lazy: matplotlib (start-up time)
+
+        if freq_hz is not None and response is not None:
+            return {"bode": bode_fit(freq_hz, response, self, title)}
+        f = np.logspace(-1, math.log10(15), 400)
+        h = self.response(f)
+        fig, (a1, a2) = subplots(2, 1, figsize=(7, 6.5), sharex=True)
+        a1.semilogx(f, 20 * np.log10(np.abs(h)), label=f"fit (error {self.fit_error:.2%})")
+        a2.semilogx(f, np.degrees(np.unwrap(np.angle(h))))
+        a1.set_ylabel("gain (dB re 1 N per rad/s)")
+        a2.set_ylabel("phase (deg)")
+        a2.set_xlabel("frequency (Hz)")
+        a1.set_title("fit" if title == "data and fit" else title)
+        a1.legend(fontsize=8)
+        for a in (a1, a2):
+            a.grid(True, which="both", alpha=0.3)
+        return {"bode": fig}
 
     def plant_section(self, source: str = "") -> dict:
-        """The fit as problem-file tables ``{"plant": {...}}`` (written with tomli-w)."""
+        """The fit as problem-file tables ``{"plant": {...}}`` (written with tomli-w).
+
+        Parameters
+        ----------
+        source : str
+            The ``source`` text of the [plant] ("" : none).
+
+        Returns
+        -------
+        dict
+            ``{"plant": {"numerator": [...], "denominator": [...]}}``.
+
+        Examples
+        --------
+        >>> fit.plant_section()["plant"]["denominator"][0]  # doctest: +SKIP
+        1.0
+        """
         table: dict[str, list[float] | str] = {
             "numerator": [float(x) for x in self.numerator],
             "denominator": [float(x) for x in self.denominator],
@@ -120,7 +246,18 @@ class Identification:
         return {"plant": table}
 
     def report(self) -> str:
-        """Orders, fit error, coefficients, zeros and poles."""
+        """Orders, fit error, coefficients, zeros and poles.
+
+        Returns
+        -------
+        str
+            Text, one figure a line, then the warnings.
+
+        Examples
+        --------
+        >>> print(fit.report())  # doctest: +SKIP
+        synth identify: 1 zeros, 4 poles, ...
+        """
         fmt = ", ".join
         return (
             f"synth identify: {len(self.zeros)} zeros, {len(self.poles)} poles, fit error {self.fit_error:.3%}\n"
@@ -130,15 +267,51 @@ class Identification:
             f"poles: {fmt(f'{p:.5g}' for p in self.poles)}" + "".join(f"\nwarning: {w}" for w in self.warnings)
         )
 
-    def to_pandas(self, freq_hz=None):
-        """The fitted response (gain, phase in deg) at ``freq_hz`` (default 0.1-15 Hz) as a DataFrame."""
+    def to_pandas(self, what="response", freq_hz=None):
+        """The fit as a table.
+
+        Parameters
+        ----------
+        what : {"response", "roots"}
+            ``"response"``: gain and phase (deg) at ``freq_hz``; ``"roots"``: the zeros and poles (rad/s).
+            An array here is taken as ``freq_hz`` (the former signature ``to_pandas(freq_hz)``).
+        freq_hz : array_like, optional
+            Frequencies of the response, Hz (default: 200 from 0.1 to 15 Hz).
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table.
+
+        Raises
+        ------
+        ValueError
+            For any other ``what``.
+
+        Examples
+        --------
+        >>> fit.to_pandas("roots")  # doctest: +SKIP
+        """
         import pandas as pd  # lazy: pandas (start-up time)
 
-        f = np.logspace(-1, math.log10(15), 200) if freq_hz is None else np.asarray(freq_hz, float)
-        h = self.response(f)
-        return pd.DataFrame(
-            {"frequency_hz": f, "gain": np.abs(h), "phase_deg": np.degrees(np.unwrap(np.angle(h)))}
-        ).set_index("frequency_hz")
+        if not isinstance(what, str):  # to_pandas(freq_hz), as before
+            what, freq_hz = "response", what
+
+        def response():
+            f = np.logspace(-1, math.log10(15), 200) if freq_hz is None else np.asarray(freq_hz, float)
+            h = self.response(f)
+            return pd.DataFrame(
+                {"frequency_hz": f, "gain": np.abs(h), "phase_deg": np.degrees(np.unwrap(np.angle(h)))}
+            ).set_index("frequency_hz")
+
+        def roots():
+            rows = [("zero", z) for z in self.zeros] + [("pole", p) for p in self.poles]
+            return pd.DataFrame(
+                [{"kind": k, "real": float(np.real(r)), "imag": float(np.imag(r))} for k, r in rows],
+                columns=["kind", "real", "imag"],
+            )
+
+        return pick_frame(what, {"response": response, "roots": roots})
 
 
 def _rhp(roots) -> int:

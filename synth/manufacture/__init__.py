@@ -28,6 +28,7 @@ from synth.manufacture.springs import service
 from synth.materials import SPRING_WIRES
 from synth.problem import load_problem
 from synth.report import fmt
+from synth.result import ResultMixin, json_result, pick_frame
 
 if TYPE_CHECKING:  # for the annotation only: verify is imported where it runs (python-control, start-up time)
     from synth.verification import Verdict
@@ -80,7 +81,7 @@ def problem_of(source):
 
 
 @dataclass(frozen=True, repr=False)
-class ExportResult:
+class ExportResult(ResultMixin):
     """What ``export`` made.
 
     Attributes
@@ -92,6 +93,13 @@ class ExportResult:
     verdict : ``synth.verify`` verdict, or None without dynamics
     files : format -> path written (empty until written: ``synth.export``, :func:`synth.outputs.write_export`)
     folder : the folder they are in, or None
+
+    Examples
+    --------
+    >>> import synth
+    >>> result = synth.export("problems/liu2018_example.toml", write=False)  # doctest: +SKIP
+    >>> result.passed  # doctest: +SKIP
+    False
     """
 
     sheet: dict
@@ -106,11 +114,28 @@ class ExportResult:
     @property
     def passed(self) -> bool:
         """Every nominal check passes, the loop verifies (with dynamics) and the yield after adjustment is
-        at least ``[tolerances] yield_min`` (the sheet's ``verdict``)."""
+        at least ``[tolerances] yield_min`` (the sheet's ``verdict``).
+
+        Examples
+        --------
+        >>> result.passed  # doctest: +SKIP
+        True
+        """
         return bool(self.sheet["verdict"]["passed"])
 
     def summary(self) -> str:
-        """One line: "all checks pass", or what fails (the most failed tolerance criterion first)."""
+        """One line: "all checks pass", or what fails (the most failed tolerance criterion first).
+
+        Returns
+        -------
+        str
+            The verdict in words.
+
+        Examples
+        --------
+        >>> result.summary()  # doctest: +SKIP
+        'all checks pass'
+        """
         v = self.sheet["verdict"]
         return "all checks pass" if v["passed"] else "FAILED: " + "; ".join(v["reasons"])
 
@@ -128,8 +153,122 @@ class ExportResult:
             f"{len(self.files)} files>"
         )
 
-    def report(self) -> str:
+    def _failing(self) -> list:
+        failed = [(c.name, c.describe()) for c in self.checks if not c.passed]
+        if self.verdict is not None and not self.verdict.passed:
+            failed.append(("verify", self.verdict.summary()))
+        if not self.sheet["verdict"]["yield_passed"]:
+            failed.append(("yield", "; ".join(self.sheet["verdict"]["reasons"])))
+        return failed
 
+    def _summary(self) -> tuple:
+        sp, b, t = self.build.spring, self.build, self.tolerance
+        loss = self.sheet["performance"]["loss_against_optimum"]["max_force_error"]
+        figures = [
+            ("spring", f"{sp.label()}, k {fmt(sp.rate, 'N/m', 4)}, F_max {fmt(sp.max_load, 'N', 4)}"),
+            ("torsion bar", f"d {fmt(b.design.d, 'm', 4)}, L_tor {fmt(b.design.L_tor, 'm', 4)}"),
+            ("max force error", f"{fmt(loss['buildable'], 'N', 4)} (given design {fmt(loss['optimum'], 'N', 4)})"),
+            ("in spec", f"as built {t.yield_as_built:.1%}, after adjustment {t.yield_adjusted:.1%}"),
+            ("files", ", ".join(sorted(self.files)) or "none written"),
+        ]
+        status = "passed" if self.passed else "FAILED"
+        return f"ExportResult {self.sheet['sheet']['problem']}", status, self.passed, figures, self._failing()
+
+    @json_result
+    def to_json(self) -> dict:
+        """The parameter sheet as JSON (what ``sheet.json`` holds) and the files written.
+
+        Returns
+        -------
+        dict
+            JSON-able (non-finite numbers as null): the sheet's keys (SI), then ``files`` (format -> path)
+            and ``folder`` (None until written).
+
+        Examples
+        --------
+        >>> result.to_json()["verdict"]["passed"]  # doctest: +SKIP
+        True
+        """
+        return {
+            **self.sheet,
+            "files": {k: str(v) for k, v in self.files.items()},
+            "folder": None if self.folder is None else str(self.folder),
+        }
+
+    def to_pandas(self, what: str = "checks"):
+        """The export as a table.
+
+        Parameters
+        ----------
+        what : {"checks", "samples", "parts"}
+            ``"checks"``: every check of the sheet, one row each, SI; ``"samples"``: the tolerance analysis's
+            samples, one row each (SI); ``"parts"``: the parts list of the sheet.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table.
+
+        Raises
+        ------
+        ValueError
+            For any other ``what``.
+
+        Examples
+        --------
+        >>> result.to_pandas("checks")["passed"].all()  # doctest: +SKIP
+        True
+        """
+        import pandas as pd  # lazy: pandas (start-up time)
+
+        def parts():
+            p = self.sheet.get("parts")
+            return pd.DataFrame(p if isinstance(p, list) else [p] if isinstance(p, dict) else [])
+
+        return pick_frame(
+            what,
+            {
+                "checks": lambda: pd.DataFrame([c.to_json() for c in self.checks]).set_index("name"),
+                "samples": lambda: pd.DataFrame({k: list(v) for k, v in (self.tolerance.samples or {}).items()}),
+                "parts": parts,
+            },
+        )
+
+    def plot(self) -> dict:
+        """The figures of the PDF sheet.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            ``performance`` (force error, spring loads and K_ACFS against the given design), ``hinges`` (the
+            layout) and ``tolerances`` (the distributions); figures of their own (not pyplot's).
+
+        Examples
+        --------
+        >>> sorted(result.plot())  # doctest: +SKIP
+        ['hinges', 'performance', 'tolerances']
+        """
+        from synth.manufacture import pdf  # lazy: matplotlib (start-up time)
+
+        return {
+            "performance": pdf._page_curves(self.sheet),
+            "hinges": pdf._page_hinges(self.sheet),
+            "tolerances": pdf._page_tolerances(self.sheet, self.tolerance.samples),
+        }
+
+    def report(self) -> str:
+        """The parts, the changes to the given design, the predicted performance, the tolerances' yield.
+
+        Returns
+        -------
+        str
+            Text ending with the Result line (and where the files were written).
+
+        Examples
+        --------
+        >>> print(result.report())  # doctest: +SKIP
+        synth export: liu2018_example ...
+        """
         b, sp, t = self.build, self.build.spring, self.tolerance
         v = self.sheet["verdict"]
         loss = self.sheet["performance"]["loss_against_optimum"]["max_force_error"]

@@ -8,6 +8,7 @@ from synth.checks import checks_table
 from synth.evaluation import UNITS_LINE, Evaluation
 from synth.problem.schema import DESIGN_UNITS
 from synth.report import fmt, table
+from synth.result import ResultMixin, json_result
 
 OBJECTIVE_NAMES = {
     "force_error_max": "max force error over the stroke",
@@ -28,28 +29,52 @@ OBJECTIVE_UNITS = {
 
 
 @dataclass(frozen=True, repr=False)
-class Solution:
+class Solution(ResultMixin):
     """The outcome of a synthesis.
 
     Attributes
     ----------
-    status : "optimal" | "infeasible" | "failed"
-    evaluation : dense evaluation of the design (the optimum, or phase one's least-violation point)
-    objective : the objective in SI (max or RMS force error in N, spring energy in J, or the weighted
-        normalised sum)
-    objective_kind : what ``objective`` measures
-    ipopt_status : IPOPT's return status of the solve that decided
-    iterations, solve_time_s : of all IPOPT solves together, and wall time of the whole synthesis
-    starts, starts_converged : multi-start counts
-    refinements : rounds of adding samples after a dense-check violation
-    checks : the constraint report: every requirement on the dense grid (the evaluation's checks)
-        with the NLP multipliers of its rows
-    conflicts : for "infeasible": [{"name", "violation", "unit", "key"}] of phase one, largest first
-    message : one line for the user
-    extra : more JSON-able solver facts (for "infeasible": the binding requirements; once searched, the
-        suggestions and what the search found: see :attr:`suggestions`)
-    internals : the raw IPOPT result and the LSMProgram (for warm starts); from ``synth.solve``, "suggest":
-        the search :attr:`suggestions` runs on first access; not serialised
+    status : str
+        "optimal", "infeasible" or "failed".
+    evaluation : Evaluation
+        Dense evaluation of the design (the optimum, or phase one's least-violation point).
+    objective : float
+        The objective in SI (max or RMS force error in N, spring energy in J, or the weighted
+        normalised sum).
+    objective_kind : str
+        What ``objective`` measures.
+    ipopt_status : str
+        IPOPT's return status of the solve that decided.
+    iterations : int
+        IPOPT iterations of all solves together.
+    solve_time_s : float
+        Wall time of the whole synthesis, s.
+    starts : int
+        Multi-start count.
+    starts_converged : int
+        Starts that converged.
+    refinements : int
+        Rounds of adding samples after a dense-check violation.
+    checks : tuple of Check
+        The constraint report: every requirement on the dense grid (the evaluation's checks)
+        with the NLP multipliers of its rows.
+    conflicts : tuple of dict
+        For "infeasible": [{"name", "violation", "unit", "key"}] of phase one, largest first.
+    message : str
+        One line for the user.
+    extra : dict
+        More JSON-able solver facts (for "infeasible": the binding requirements; once searched, the
+        suggestions and what the search found: see :attr:`suggestions`).
+    internals : dict
+        The raw IPOPT result and the LSMProgram (for warm starts); from ``synth.solve``, "suggest":
+        the search :attr:`suggestions` runs on first access; not serialised.
+
+    Examples
+    --------
+    >>> import synth
+    >>> sol = synth.solve("problems/liu2018.toml")
+    >>> sol.status  # doctest: +SKIP
+    'optimal'
     """
 
     status: str
@@ -70,23 +95,88 @@ class Solution:
 
     @property
     def design(self):
+        """The design found (the optimum, or phase one's least-violation point), SI.
+
+        Examples
+        --------
+        >>> sol.design  # doctest: +SKIP
+        Design(T_prime=2.52 N*m/deg, ...)
+        """
         return self.evaluation.design
 
     @property
     def problem(self):
+        """The problem solved.
+
+        Examples
+        --------
+        >>> sol.problem.name  # doctest: +SKIP
+        'liu2018'
+        """
         return self.evaluation.problem
 
     @property
     def constraints(self) -> tuple:
-        """The constraint report (the checks with their multipliers)."""
+        """The constraint report (the checks with their multipliers).
+
+        Examples
+        --------
+        >>> [c.name for c in sol.constraints][:2]  # doctest: +SKIP
+        ['required_force', 'torsion_bar_rate']
+        """
         return self.checks
 
     @property
     def passed(self) -> bool:
+        """True when the status is "optimal".
+
+        Examples
+        --------
+        >>> sol.passed  # doctest: +SKIP
+        True
+        """
         return self.status == "optimal"
 
     def check(self, name: str):
+        """The constraint report's check of a requirement, by name.
+
+        Parameters
+        ----------
+        name : str
+            The requirement's name.
+
+        Returns
+        -------
+        Check
+            Its check, with the NLP multiplier.
+
+        Raises
+        ------
+        StopIteration
+            When no check has that name.
+
+        Examples
+        --------
+        >>> sol.check("stability").passed  # doctest: +SKIP
+        True
+        """
         return next(c for c in self.checks if c.name == name)
+
+    def _summary(self) -> tuple:
+        m = self.evaluation.metrics
+        figures = [
+            ("objective", fmt(self.objective, OBJECTIVE_UNITS.get(self.objective_kind, "1"), 4)),
+            ("max force error (stroke)", fmt(m["max_force_error"], "N", 4)),
+            ("spring energy (max)", fmt(m["spring_energy_max"], "J", 4)),
+            ("stiffness K(0)", fmt(m["stiffness_at_zero"], "N/rad", 4)),
+            ("IPOPT", f"{self.ipopt_status}, {self.iterations} iterations, {self.starts} starts"),
+            ("time", f"{self.solve_time_s * 1e3:.0f} ms"),
+        ]
+        failing = [(c["name"], f"violated by {fmt(c['violation'], c['unit'], 4)}") for c in self.conflicts]
+        failing += [(c.name, c.describe()) for c in self.checks if not c.passed and c.name not in dict(failing)]
+        if self.message:
+            figures.append(("message", self.message))
+        return f"Solution {self.problem.name}", self.status, self.passed, figures, failing
 
     @property
     def suggestions(self) -> list:
@@ -96,7 +186,13 @@ class Solution:
         searched on first access (trial solves: about 1-3 s when a single change suffices, 5-15 s when pairs
         are searched), then kept in ``extra`` with ``single_change_suffices`` and ``suggestions_note``, so
         ``to_json()`` and ``report()`` show them from then on. ``synth.suggest`` searches with a count and a
-        progress callable."""
+        progress callable.
+
+        Examples
+        --------
+        >>> [s['key'] for s in sol.suggestions]  # doctest: +SKIP
+        ['requirements.stroke']
+        """
         if self.status != "infeasible":
             return []
         if "suggestions" not in self.extra and callable(self.internals.get("suggest")):
@@ -104,7 +200,18 @@ class Solution:
         return self.extra.get("suggestions", [])
 
     def suggestion_hint(self) -> str:
-        """What to try, for the one-line failure message ("" when nothing was searched or found)."""
+        """What to try, for the one-line failure message.
+
+        Returns
+        -------
+        str
+            ``"; try KEY = VALUE"`` or the search's note; "" when nothing was searched.
+
+        Examples
+        --------
+        >>> sol.suggestion_hint()  # doctest: +SKIP
+        '; try requirements.stroke = 12'
+        """
         found = self.extra.get("suggestions")
         if found is None:
             return ""
@@ -124,6 +231,18 @@ class Solution:
         )
 
     def solver_json(self) -> dict:
+        """The ``"solver"`` object of ``synth solve --json``.
+
+        Returns
+        -------
+        dict
+            Status, objective, counts, the constraint report, conflicts, message and the extra facts.
+
+        Examples
+        --------
+        >>> sol.solver_json()["status"]  # doctest: +SKIP
+        'optimal'
+        """
         return {
             "status": self.status,
             "objective": self.objective,
@@ -143,15 +262,48 @@ class Solution:
             **self.extra,
         }
 
+    @json_result
     def to_json(self) -> dict:
-        """The ``synth solve --json`` object: the evaluate JSON of the design plus "solver"."""
+        """The ``synth solve --json`` object: the evaluate JSON of the design plus "solver".
+
+        Returns
+        -------
+        dict
+            JSON-able (non-finite numbers as null).
+
+        Examples
+        --------
+        >>> sol.to_json()["solver"]["status"]  # doctest: +SKIP
+        'optimal'
+        """
         out = self.evaluation.to_json()
         out["solver"] = self.solver_json()
         return out
 
     def to_pandas(self, what: str = "checks"):
-        """A DataFrame: ``"checks"`` (the constraint report, one row per requirement, SI, with
-        multipliers), ``"curves"`` or ``"metrics"`` (of the design's evaluation)."""
+        """The solution as a table.
+
+        Parameters
+        ----------
+        what : {"checks", "curves", "metrics"}
+            ``"checks"``: the constraint report, one row per requirement, SI, with multipliers;
+            ``"curves"`` or ``"metrics"``: of the design's evaluation.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table.
+
+        Raises
+        ------
+        ValueError
+            For any other ``what``.
+
+        Examples
+        --------
+        >>> sol.to_pandas("checks").loc["stability", "passed"]  # doctest: +SKIP
+        True
+        """
         import pandas as pd  # lazy: pandas (start-up time)
 
         if what == "checks":
@@ -159,11 +311,33 @@ class Solution:
         return self.evaluation.to_pandas(what)
 
     def plot(self) -> dict:
-        """The evaluation figures of the design (matplotlib), by file name."""
+        """The evaluation figures of the design, by file name (:meth:`Evaluation.plot`).
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            Figures of their own (not pyplot's).
+
+        Examples
+        --------
+        >>> sorted(sol.plot())[:1]  # doctest: +SKIP
+        ['energies.png']
+        """
         return self.evaluation.plot()
 
     def report(self) -> str:
-        """Readable report (engineering units: mm, deg, N, N/deg, N*m/deg, MPa, J)."""
+        """Readable report (engineering units: mm, deg, N, N/deg, N*m/deg, MPa, J).
+
+        Returns
+        -------
+        str
+            Text whose tables are Markdown: objective, design, requirements, conflicts and suggestions.
+
+        Examples
+        --------
+        >>> print(sol.report())  # doctest: +SKIP
+        synth solve: liu2018: optimal ...
+        """
         ev = self.evaluation
         lines = [f"synth solve: {ev.problem.name}: {self.status} ({self.ipopt_status})", UNITS_LINE, ""]
         lines.append(

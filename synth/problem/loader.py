@@ -18,6 +18,11 @@ from synth.problem.values import suggest  # noqa: F401 (re-exported)
 def load_problem(path) -> Problem:
     """Read, validate and complete a problem file.
 
+    Parameters
+    ----------
+    path : str or path
+        The problem file (TOML).
+
     Returns
     -------
     Problem
@@ -27,6 +32,12 @@ def load_problem(path) -> Problem:
     ------
     ProblemError
         Naming the file, the key, what was expected and what was found.
+
+    Examples
+    --------
+    >>> from synth.problem import load_problem
+    >>> load_problem("problems/liu2018_example.toml").design.n_springs
+    8
     """
     return parse(read_file(path), path)
 

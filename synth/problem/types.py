@@ -64,6 +64,13 @@ class Problem:
         N/mm, that form); errors show limits in these units, and :meth:`to_dict` writes a value given at the
         sling back in its form, so that a changed reel radius converts it anew. Not part of the comparison
         of two problems (it says how values are shown, not what they are).
+
+    Examples
+    --------
+    >>> import synth
+    >>> problem = synth.load("problems/liu2018.toml")
+    >>> problem.requirements.rated_force
+    500.0
     """
 
     path: str
