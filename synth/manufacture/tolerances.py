@@ -305,16 +305,24 @@ def adjusted_designs(spec: ToleranceSpec, p: np.ndarray, x: np.ndarray, k0: floa
     """The section 2.3.4 adjustment of the as-built designs ``p`` (deviations ``x``): the designs with
     q_st for the ``required_force`` limit and l_st set for the design's K_ACFS(0) = ``k0`` (None: none
     aimed at), raised where needed to meet the ``stability`` limit over the window aimed above it by the
-    setting tolerance; then this sample's setting error. Returns them and K_ACFS(0) before and after (n,)."""
+    setting tolerance, and lowered where needed to keep K_ACFS(0) below the model loop's
+    ``loop_stiffness_max`` by the setting tolerance (half way between the two when the setting tolerance
+    leaves no room for both); then this sample's setting error. Returns them and K_ACFS(0) before and after (n,)."""
     x = np.atleast_2d(np.asarray(x, float))
     dev = dict(zip(TOLERANCED, x, strict=True))
     w = spec.angles()["window"]
     K, dK = _stiffness(w, p)
     l_set = spec.bands[TOLERANCED.index("l_st")]
     l_st = p[_IDX["l_st"]]
-    target = l_st + np.max((spec.limit("stability") - K) / dK, axis=0) - l_set.lower
+    lowest = l_st + np.max((spec.limit("stability") - K) / dK, axis=0) - l_set.lower
+    target = lowest
     if k0 is not None:  # w[0] = 0: the working point
         target = np.maximum(target, l_st + (k0 - K[0]) / dK[0])
+    high = spec.limit("loop_stiffness_max")
+    if high is not None:  # the model loop's window on K(0): aimed below its top by the setting tolerance too
+        highest = np.where(dK[0] > 0, l_st + (high - K[0]) / np.where(dK[0] > 0, dK[0], 1.0) - l_set.upper, np.inf)
+        # inside [lowest, highest] where there is room, else half way: the best chance for both bounds
+        target = np.where(lowest <= highest, np.minimum(target, highest), 0.5 * (lowest + highest))
     dl = target + dev["l_st"] - l_st
     adjusted = p.copy()
     adjusted[_IDX["l_st"]] = l_st + dl

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 from synth.checks import checks_table
 from synth.evaluation import UNITS_LINE, Evaluation
+from synth.model import lsm
 from synth.problem.schema import DESIGN_UNITS
 from synth.report import fmt, table
 from synth.result import ResultMixin, json_result
@@ -325,6 +326,43 @@ class Solution(ResultMixin):
         """
         return self.evaluation.plot()
 
+    def _band_lines(self) -> list:
+        """The K_ACFS(0) band the stiffness bound and the model loop's window leave, in N/deg and in um of
+        l_st (K is affine in l_st): what a build's setting of the installed length must hold."""
+        band = _stiffness_band(self.checks)
+        if band is None or self.status != "optimal":
+            return []
+        low, high = band
+        d = self.design
+        per_m = float(lsm.stiffness(d.replace(l_st=d.l_st + 1e-4), 0.0) - lsm.stiffness(d, 0.0)) / 1e-4
+        width = high - low
+        um = f", {abs(width / per_m) * 1e6:.3g} um of l_st" if per_m else ""
+        return [
+            f"K_ACFS(0) band left by the stiffness bound and the model loop: {fmt(low, 'N/rad')} to "
+            f"{fmt(high, 'N/rad')} ({fmt(width, 'N/rad')} wide{um}; synth export checks that builds hold it)"
+        ]
+
+    def _controller_lines(self) -> list:
+        """The controller designed with the mechanism ([objective] controller = "free"), beside the file's."""
+        designed = self.extra.get("controller", {})
+        if not designed.get("codesigned"):
+            return []
+        rows = [
+            [name, f"{designed['file'][name]:.6g}", f"{designed['designed'][name]:.6g}", unit]
+            for name, unit in (
+                ("P", "(rad/s)/N"),
+                ("D", "(rad/s)/(N/s)"),
+                ("N", "rad/s"),
+                ("correction_zero_time", "s"),
+                ("correction_pole_time", "s"),
+            )
+        ]
+        return [
+            "",
+            'Controller designed with the mechanism ([objective] controller = "free"; solution.json\'s [controller])',
+            table(["parameter", "file", "designed", "unit"], rows),
+        ]
+
     def report(self) -> str:
         """Readable report (engineering units: mm, deg, N, N/deg, N*m/deg, MPa, J).
 
@@ -379,6 +417,7 @@ class Solution(ResultMixin):
         ]
         bad = [c.name for c in self.checks if not c.passed]
         lines.append("Dense re-check: " + ("every requirement holds" if not bad else "VIOLATED: " + ", ".join(bad)))
+        lines += self._band_lines() + self._controller_lines()
         if self.conflicts:
             lines.append("Requirements that cannot be met together (phase one, least violation):")
             for c in self.conflicts:
@@ -388,6 +427,15 @@ class Solution(ResultMixin):
                 )
         lines += suggestions_lines(self.extra)
         return "\n".join(lines)
+
+
+def _stiffness_band(checks) -> tuple | None:
+    """(lowest, highest) K_ACFS(0) the checks allow (stability's and the loop window's limits), N/rad."""
+    by = {c.name: c for c in checks}
+    if "loop_stiffness_max" not in by:
+        return None
+    low = max(by[n].limit for n in ("stability", "loop_stiffness_min") if n in by)
+    return low, by["loop_stiffness_max"].limit
 
 
 def toml_value(value) -> str:
