@@ -56,8 +56,28 @@ def _argument(name, expected, found) -> ProblemError:
 def load(source):
     """A validated Problem from a file path, TOML text or a dict of tables.
 
-    Raises :class:`~synth.errors.ProblemError` (one line naming the file and the key) on bad input,
-    exactly as the command line reports it.
+    Parameters
+    ----------
+    source : str, path, dict or Problem
+        A problem file's path, TOML text (a string holding a newline or starting with ``[``), a dict of
+        tables, or a Problem (returned as it is).
+
+    Returns
+    -------
+    Problem
+        Validated, all values SI.
+
+    Raises
+    ------
+    ProblemError
+        One line naming the file and the key, exactly as the command line reports it, on bad input.
+
+    Examples
+    --------
+    >>> import synth
+    >>> problem = synth.load("problems/liu2018.toml")
+    >>> problem.name
+    'liu2018'
     """
 
     return _load(source)
@@ -116,9 +136,35 @@ def _checked_design(problem, design):
 
 
 def evaluate(problem, design=None, points: int | None = None, registry=None):
-    """Static analysis of a design (the problem's ``[design]`` by default): an :class:`~synth.evaluation.Evaluation`.
+    """Static analysis of a design (the problem's ``[design]`` by default).
 
-    ``points``: angles of the dense grids (11 to 200001, default 2001).
+    Parameters
+    ----------
+    problem : str, path, dict or Problem
+        The problem (anything :func:`load` takes).
+    design : Design, optional
+        The design to analyse (default: the problem's ``[design]``), validated as a file's is.
+    points : int, optional
+        Angles of the dense grids (11 to 200001, default 2001).
+    registry : Registry, optional
+        The requirements to check (default: :data:`synth.requirements.DEFAULT`).
+
+    Returns
+    -------
+    Evaluation
+        Curves, metrics, checks and adjustment settings (:class:`~synth.evaluation.Evaluation`).
+
+    Raises
+    ------
+    ProblemError
+        On a bad argument, or when there is neither a ``design`` nor a ``[design]``.
+
+    Examples
+    --------
+    >>> import synth
+    >>> ev = synth.evaluate("problems/liu2018_example.toml")
+    >>> ev.passed  # doctest: +SKIP
+    True
     """
 
     problem = load(problem)
@@ -134,12 +180,47 @@ def evaluate(problem, design=None, points: int | None = None, registry=None):
 
 
 def solve(problem, registry=None, program=None, warm=None, progress=None, note=None):
-    """Synthesise the LSM parameters (CasADi/IPOPT): a :class:`~synth.optimise.Solution`.
+    """Synthesise the LSM parameters (CasADi/IPOPT).
 
-    ``progress``, if given, is called with 0 when the solve starts and with 1 after each start of the
-    multistart; ``note``, if given, is called with one line before a solve estimated above 30 s. For an
-    infeasible solve, ``solution.suggestions`` gives the verified changes that make it solve (searched on
-    first access, as ``synth solve`` does unless ``--no-suggestions``).
+    An infeasible problem does not raise: it returns a Solution with ``status`` "infeasible", its
+    ``conflicts`` (phase one's least violation) and, on first access of ``solution.suggestions``, the verified
+    changes that make it solve (as ``synth solve`` shows unless ``--no-suggestions``). A solver failure returns
+    ``status`` "failed".
+
+    Parameters
+    ----------
+    problem : str, path, dict or Problem
+        The problem (anything :func:`load` takes), with its ``[variables]``, ``[objective]`` and ``[solver]``.
+    registry : Registry, optional
+        The requirements made constraints (default: :data:`synth.requirements.DEFAULT`).
+    program : synth.optimise.nlp.LSMProgram, optional
+        A compiled NLP of the same problem structure to reuse (saves the compile; sweeps pass theirs).
+    warm : dict, optional
+        The raw IPOPT result of an earlier solve (``solution.internals["raw"]``): its point starts this
+        solve (a warm start) instead of the multistart.
+    progress : callable, optional
+        Called with 0 when the solve starts and with 1 after each start of the multistart.
+    note : callable, optional
+        Called with one line before a solve estimated above 30 s.
+
+    Returns
+    -------
+    Solution
+        ``status`` "optimal", "infeasible" or "failed" (:class:`~synth.optimise.Solution`).
+
+    Raises
+    ------
+    ProblemError
+        On a bad problem (one line naming the file and the key) or registry.
+    TypeError
+        When ``program`` is not an LSMProgram or ``warm`` not a dict.
+
+    Examples
+    --------
+    >>> import synth
+    >>> sol = synth.solve("problems/liu2018.toml")
+    >>> sol.status, round(sol.objective, 1)  # doctest: +SKIP
+    ('optimal', 41.1)
     """
 
     problem = load(problem)
@@ -161,11 +242,41 @@ def solve(problem, registry=None, program=None, warm=None, progress=None, note=N
 
 
 def suggest(problem, solution, count: int = 3, progress=None) -> list:
-    """Up to ``count`` verified changes of one limit that make an infeasible solve solve, smallest first
-    ([{"key", "value", "requirement", "change", "max_force_error", "objective", "changes", ...}]), or, when no
-    single change suffices, verified pairs (``kind`` "pair", both keys in ``changes``); also kept in
-    ``solution.extra`` with ``single_change_suffices`` and ``suggestions_note`` (``solution.suggestions``
-    searches the same on first access). ``progress`` is called with 0, then with 1 after each trial."""
+    """Verified changes of the limits that make an infeasible solve solve, smallest first.
+
+    Up to ``count`` single changes of one limit ([{"key", "value", "requirement", "change",
+    "max_force_error", "objective", "changes", ...}]), or, when no single change suffices, verified pairs
+    (``kind`` "pair", both keys in ``changes``). They are also kept in ``solution.extra`` with
+    ``single_change_suffices`` and ``suggestions_note`` (``solution.suggestions`` searches the same on first
+    access).
+
+    Parameters
+    ----------
+    problem : str, path, dict or Problem
+        The problem solved.
+    solution : Solution
+        Its Solution of :func:`solve`.
+    count : int
+        How many changes to find (1 to 10).
+    progress : callable, optional
+        Called with 0, then with 1 after each trial solve.
+
+    Returns
+    -------
+    list of dict
+        The changes, each verified by a solve ([] for a solution that is not infeasible).
+
+    Raises
+    ------
+    ProblemError
+        When ``solution`` is not a Solution or ``count`` is out of range.
+
+    Examples
+    --------
+    >>> sol = synth.solve(problem)  # doctest: +SKIP
+    >>> [s["key"] for s in synth.suggest(problem, sol, count=1)]  # doctest: +SKIP
+    ['requirements.stroke']
+    """
 
     problem = load(problem)
     if not isinstance(solution, Solution):
@@ -178,11 +289,30 @@ def suggest(problem, solution, count: int = 3, progress=None) -> list:
 
 
 def design_for(problem, note=None):
-    """The design to simulate or verify: the problem's ``[design]``, else the optimum of a solve
-    (``note``, a callable taking one line, is told so).
+    """The design to simulate or verify: the problem's ``[design]``, else the optimum of a solve.
 
-    Returns (design, solution or None); raises ProblemError when there is no design and the
-    problem does not solve to optimal.
+    Parameters
+    ----------
+    problem : str, path, dict or Problem
+        The problem.
+    note : callable, optional
+        Told (one line) when the design is the optimum of a solve.
+
+    Returns
+    -------
+    tuple
+        ``(design, solution)``: the Design and the Solution it came from (None for the file's [design]).
+
+    Raises
+    ------
+    ProblemError
+        When there is no [design] and the problem does not solve to optimal.
+
+    Examples
+    --------
+    >>> design, solution = synth.design_for("problems/liu2018_example.toml")
+    >>> solution is None
+    True
     """
     problem = load(problem)
     if problem.design is not None:
@@ -226,10 +356,39 @@ def _each(on_result, progress):
 
 
 def simulate(problem, design=None, scenarios=None, on_result=None, note=None, progress=None):
-    """Closed-loop time-domain simulation of the scenarios (all, or those named): a Simulation.
+    """Closed-loop time-domain simulation of the scenarios (all, or those named).
 
-    ``on_result`` is called with each finished ScenarioResult; ``note`` (one line) is told when the
-    design is the optimum of a solve; ``progress`` with 0 when the scenarios start, then 1 after each."""
+    Parameters
+    ----------
+    problem : str, path, dict or Problem
+        The problem, with ``[dynamics]``.
+    design : Design, optional
+        The design (default: :func:`design_for`).
+    scenarios : list of str, optional
+        The names of the scenarios to run (default: all of the problem's, or the default ones).
+    on_result : callable, optional
+        Called with each finished ScenarioResult.
+    note : callable, optional
+        Told (one line) when the design is the optimum of a solve, or a simulation will take long.
+    progress : callable, optional
+        Called with 0 when the scenarios start, then with 1 after each.
+
+    Returns
+    -------
+    Simulation
+        Every scenario's time series and metrics (:class:`~synth.dynamics.simulate.Simulation`).
+
+    Raises
+    ------
+    ProblemError
+        On a bad argument, a problem without ``[dynamics]`` or an unknown scenario name.
+
+    Examples
+    --------
+    >>> sim = synth.simulate("problems/liu2018_example.toml", scenarios=["fixed_end"])  # doctest: +SKIP
+    >>> sim.passed  # doctest: +SKIP
+    True
+    """
     from synth.dynamics import simulate as _simulate  # lazy: python-control, scipy (start-up time)
 
     problem = load(problem)
@@ -245,10 +404,41 @@ def simulate(problem, design=None, scenarios=None, on_result=None, note=None, pr
 def verify(
     problem, design=None, skip_simulation: bool = False, on_result=None, note=None, progress=None, controller=None
 ):
-    """The bandwidth check and the scenarios against ``[verification]``: a Verdict (``.passed`` is the verdict).
+    """The bandwidth check and the scenarios against ``[verification]``: one verdict.
 
-    ``on_result``, ``note`` and ``progress`` as for :func:`simulate`; ``controller`` (a
-    ``synth.problem.types.ControllerSpec``) replaces the file's [controller]."""
+    Parameters
+    ----------
+    problem : str, path, dict or Problem
+        The problem, with a ``[plant]`` or ``[dynamics]``.
+    design : Design, optional
+        The design (default: :func:`design_for`).
+    skip_simulation : bool
+        Check the loops only, without the scenarios.
+    on_result : callable, optional
+        As for :func:`simulate`.
+    note : callable, optional
+        As for :func:`simulate`.
+    progress : callable, optional
+        As for :func:`simulate`.
+    controller : synth.problem.types.ControllerSpec, optional
+        Replaces the file's [controller].
+
+    Returns
+    -------
+    Verdict
+        ``.passed`` is the verdict (:class:`~synth.verification.Verdict`).
+
+    Raises
+    ------
+    ProblemError
+        On a bad argument or a problem without a loop to check.
+
+    Examples
+    --------
+    >>> verdict = synth.verify("problems/liu2018_example.toml", skip_simulation=True)  # doctest: +SKIP
+    >>> verdict.passed  # doctest: +SKIP
+    True
+    """
     from synth.verification import check_arguments  # lazy: python-control (start-up time)
     from synth.verification import verify as _verify  # lazy: python-control (start-up time)
 
@@ -275,15 +465,50 @@ def tune(
     max_verifications: int = 12,
     maxiter: int = 30,
 ):
-    """Controller tuning at the requirements of [verification]: the largest crossover
-    (``objective="crossover"``) or the smallest worst simulated force error over the excitation grid
-    (``"grid"``), judged by ``synth verify`` (:func:`synth.tuning.tune`): a Tuning whose controller
-    passes verify, or InfeasibleError naming what the nearest controller fails.
+    """Controller tuning at the requirements of [verification], judged by ``synth verify``.
 
-    ``progress`` is called with 0 when the search starts, then with 1 after each generation (crossover)
-    and each controller verified; ``note`` (one line) is told when the design is the optimum of a solve.
-    ``max_simulations`` (grid) and ``max_verifications`` (crossover): the budgets of verify's judgements;
-    ``maxiter``: the generations of the crossover search (the grid's start: at most 20)."""
+    The largest crossover (``objective="crossover"``) or the smallest worst simulated force error over the
+    excitation grid (``"grid"``) (:func:`synth.tuning.tune`).
+
+    Parameters
+    ----------
+    problem : str, path, dict or Problem
+        The problem, with [controller] and [verification].
+    design : Design, optional
+        The design of the model loop and the scenarios (default: :func:`design_for`).
+    seed : int
+        Seed of the searches.
+    objective : {"crossover", "grid"}
+        What the search optimises.
+    progress : callable, optional
+        Called with 0 when the search starts, then with 1 after each generation (crossover) and each
+        controller verified.
+    note : callable, optional
+        Told (one line) when the design is the optimum of a solve.
+    max_simulations : int
+        Grid objective: the search's budget of simulated candidates.
+    max_verifications : int
+        How many controllers the whole of verify may judge.
+    maxiter : int
+        Generations of the crossover search (the grid's start: at most 20).
+
+    Returns
+    -------
+    Tuning
+        Its controller passes verify (:class:`~synth.frequency.tune.Tuning`).
+
+    Raises
+    ------
+    InfeasibleError
+        When no controller judged passes verify; the message names what the nearest fails.
+    ProblemError
+        On a bad argument.
+
+    Examples
+    --------
+    >>> tuning = synth.tune("problems/liu2018_example.toml", maxiter=2)  # doctest: +SKIP
+    >>> print(tuning.toml())  # doctest: +SKIP
+    """
     from synth.tuning import check_arguments  # lazy: python-control, scipy (start-up time)
     from synth.tuning import tune as _tune  # lazy: python-control, scipy (start-up time)
 
@@ -306,11 +531,39 @@ def tune(
 
 
 def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=None):
-    """``[dynamics]`` fitted to the identified ``[plant]`` (or to frequency-response ``data``): a Calibration,
-    whose ``problem`` is the calibrated problem.
+    """``[dynamics]`` fitted to the identified ``[plant]`` (or to frequency-response ``data``).
 
-    ``band_hz``: (low, high), the band fitted and checked (default 0.1-15 Hz for a [plant], the data's
-    range for data); 0.01 Hz <= low, high <= 1000 Hz, high at least twice low.
+    Parameters
+    ----------
+    problem : str, path, dict or Problem
+        The problem, with [dynamics] (and a [plant] unless ``data`` is given).
+    design : Design, optional
+        The design whose K_t is used (default: :func:`design_for`).
+    data : str, path or tuple, optional
+        A frequency-response CSV, or (frequencies in Hz, complex response), to fit instead of the [plant].
+    errors : str or path, optional
+        A CSV of measured force errors (stage 2: one [dynamics] value fitted to them).
+    band_hz : tuple of float, optional
+        (low, high), the band fitted and checked (default 0.1-15 Hz for a [plant], the data's range for
+        data); 0.01 Hz <= low, high <= 1000 Hz, high at least twice low.
+    note : callable, optional
+        Told (one line) when the design is the optimum of a solve, or the fit will take long.
+
+    Returns
+    -------
+    Calibration
+        Its ``problem`` is the calibrated problem (:class:`~synth.frequency.calibrate.Calibration`).
+
+    Raises
+    ------
+    ProblemError
+        On a bad argument or data.
+
+    Examples
+    --------
+    >>> cal = synth.calibrate("problems/liu2018_example.toml")  # doctest: +SKIP
+    >>> cal.max_gain_error < 0.01  # doctest: +SKIP
+    True
     """
     from synth.frequency.calibrate import (  # lazy: a process pool, python-control, scipy (start-up time)
         calibrate as _calibrate,  # lazy: a process pool, python-control, scipy (start-up time)
@@ -349,10 +602,32 @@ def identify_data(data, zeros: int, poles: int) -> tuple:
 
 
 def identify(data, zeros: int, poles: int):
-    """A transfer function fitted to frequency-response data: an Identification.
+    """A transfer function fitted to frequency-response data.
 
-    ``data`` is a CSV path (columns as ``synth identify`` reads them) or a pair
-    (frequencies in Hz, complex response); 0 <= zeros <= poles, 1 <= poles <= 12.
+    Parameters
+    ----------
+    data : str, path or tuple
+        A CSV path (columns as ``synth identify`` reads them) or a pair (frequencies in Hz, complex response).
+    zeros : int
+        Zeros of the fit, 0 <= zeros <= poles.
+    poles : int
+        Poles of the fit, 1 <= poles <= 12.
+
+    Returns
+    -------
+    Identification
+        The fit (:class:`~synth.frequency.identify.Identification`).
+
+    Raises
+    ------
+    ProblemError
+        On bad data or orders (too few distinct frequencies, a span below an octave, ...).
+
+    Examples
+    --------
+    >>> fit = synth.identify("response.csv", zeros=1, poles=4)  # doctest: +SKIP
+    >>> fit.plant_section()["plant"]["denominator"][0]  # doctest: +SKIP
+    1.0
     """
     from synth.frequency.identify import fit  # lazy: scipy (start-up time)
 
@@ -371,11 +646,44 @@ def swept_sine(
     coulomb: bool = False,
     note=None,
 ) -> dict:
-    """The paper's swept-sine experiment on the simulator (fixed end, controller off, Fourier analysis):
-    ``points`` log-spaced frequencies from ``fmin_hz`` to ``fmax_hz`` (at most 1000 Hz), ``cycles`` full
-    periods analysed at each (1 to 1000), an LSM angle amplitude of ``amplitude_deg`` (at most 10 deg).
+    """The paper's swept-sine experiment on the simulator (fixed end, controller off, Fourier analysis).
 
-    Returns a dict of arrays: frequency_hz, gain (N per rad/s), phase_deg, real, imag.
+    Parameters
+    ----------
+    problem : str, path, dict or Problem
+        The problem, with [dynamics].
+    design : Design, optional
+        The design (default: :func:`design_for`).
+    fmin_hz : float
+        Lowest frequency, Hz.
+    fmax_hz : float
+        Highest frequency, Hz (at most 1000 Hz).
+    points : int
+        Log-spaced frequencies from ``fmin_hz`` to ``fmax_hz``.
+    cycles : int
+        Full periods analysed at each frequency (1 to 1000).
+    amplitude_deg : float
+        The LSM angle amplitude, deg (at most 10 deg).
+    coulomb : bool
+        Include Coulomb friction.
+    note : callable, optional
+        Told (one line) when the design is the optimum of a solve.
+
+    Returns
+    -------
+    dict
+        Arrays: frequency_hz, gain (N per rad/s), phase_deg, real, imag.
+
+    Raises
+    ------
+    ProblemError
+        On a bad argument or a problem without [dynamics].
+
+    Examples
+    --------
+    >>> fr = synth.swept_sine("problems/liu2018_example.toml", points=5)  # doctest: +SKIP
+    >>> len(fr["gain"])  # doctest: +SKIP
+    5
     """
 
     from synth.frequency.sweep import virtual_sweep  # lazy: python-control, scipy (start-up time)
@@ -416,16 +724,55 @@ def export(
     root=None,
     redesign: bool = False,
 ):
-    """The buildable design of a design and its parameter sheets: an ExportResult.
+    """The buildable design of a design and its parameter sheets.
 
-    ``solution`` is a problem file with a [design] (a hand design, a solution.json; or a Problem, or a
-    Solution); the design is kept, realised with stock parts with only l_st and q_st re-adjusted, each change
-    stated, unless ``redesign=True`` (the LSM re-optimised around stock parts); ``formats``
-    any of md, csv, json, xlsx, pdf (a list, or one comma-separated string); ``out`` the sheet's folder
-    (default results/<name>/export), ``root`` the results root it lies in (checked like ``out``);
-    ``force=True`` writes into a folder synth did not make; ``write=False`` computes the sheet without
-    files; ``verify`` re-verifies when the problem has dynamics, with the scenarios unless
-    ``simulate=False``. The files are those of :func:`synth.outputs.write_export`.
+    The design is kept, realised with stock parts with only l_st and q_st re-adjusted, each change stated,
+    unless ``redesign=True`` (the LSM re-optimised around stock parts). The files are those of
+    :func:`synth.outputs.write_export`.
+
+    Parameters
+    ----------
+    solution : str, path, Problem or Solution
+        A problem file with a [design] (a hand design, a solution.json), a Problem, or a Solution.
+    formats : list of str or str
+        Any of md, csv, json, xlsx, pdf (a list, or one comma-separated string).
+    out : str or path, optional
+        The sheet's folder (default results/<name>/export).
+    catalogue : str or path, optional
+        A spring catalogue CSV (default: springs are designed).
+    material : str
+        The spring wire of a designed spring (:data:`synth.materials.SPRING_WIRES`).
+    verify : bool
+        Re-verify when the problem has dynamics.
+    write : bool
+        Write the files (False: compute the sheet only).
+    simulate : bool
+        Verify with the scenarios (False: the loops only).
+    force : bool
+        Write into a folder synth did not make.
+    root : str or path, optional
+        The results root ``out`` lies in (checked like ``out``).
+    redesign : bool
+        Re-optimise the LSM around stock parts.
+
+    Returns
+    -------
+    ExportResult
+        The sheet, the buildable design, its checks, tolerances and verdict, and the files written
+        (:class:`~synth.manufacture.ExportResult`).
+
+    Raises
+    ------
+    ProblemError
+        On a bad argument or a problem without a [design].
+    InfeasibleError
+        When no buildable design exists (``ExportInfeasible``: why, and what would do).
+
+    Examples
+    --------
+    >>> result = synth.export("problems/liu2018_example.toml", write=False)  # doctest: +SKIP
+    >>> result.summary()  # doctest: +SKIP
+    'all checks pass'
     """
 
     formats = check_formats(formats)
@@ -534,20 +881,85 @@ def sweep(
     store=None,
     progress=None,
 ):
-    """Pareto fronts and parameter sweeps: a DataFrame, one row per point (:func:`plan_sweep`, :func:`run_sweep`).
+    """Pareto fronts and parameter sweeps: one row per point (:func:`plan_sweep`, :func:`run_sweep`).
 
-    ``vary={"torsion_bar_length_max": "350mm:500mm:4"}`` (or ``["torsion_bar_length_max=350mm:500mm:4"]``)
-    sweeps a grid (the cartesian product of the axes); ``front=N`` adds the epsilon-constraint front of
-    max force error against spring energy at each grid point. ``front_range``, ``chain``, ``workers``,
-    ``scheduler``, ``client``, ``registry``; ``store`` (a folder for the journal that makes it
-    resumable), ``progress``.
+    Parameters
+    ----------
+    problem : str, path, dict or Problem
+        The problem to sweep.
+    vary : dict or list of str, optional
+        Grid axes: ``{"torsion_bar_length_max": "350mm:500mm:4"}`` or
+        ``["torsion_bar_length_max=350mm:500mm:4"]`` (the cartesian product of the axes).
+    front : int, optional
+        Points of the epsilon-constraint front of max force error against spring energy at each grid point.
+    front_range : tuple of str, optional
+        The spring energies the front spans (e.g. ``("5 J", "60 J")``).
+    chain : int, optional
+        Points solved one after another, each warm-started from its neighbour (default 25).
+    workers : int, optional
+        Local worker processes.
+    scheduler : str, optional
+        A Dask scheduler address.
+    client : dask.distributed.Client, optional
+        A Dask client to run on.
+    registry : Registry, optional
+        The requirements (default: :data:`synth.requirements.DEFAULT`).
+    store : str or path, optional
+        A folder for the journal that makes the sweep resumable.
+    progress : callable, optional
+        Called with the number of tasks finished (first with 0).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point (status, objectives, design, margins, pareto, knee); the swept problem in
+        ``df.attrs["synth"]`` for :func:`pick`.
+
+    Raises
+    ------
+    ProblemError
+        On a bad argument (naming it) or nothing to sweep.
+
+    Examples
+    --------
+    >>> df = synth.sweep("problems/liu2018.toml", front=5)  # doctest: +SKIP
+    >>> synth.pick(df, knee=True).design  # doctest: +SKIP
     """
     plan = plan_sweep(problem, vary, front, front_range, chain, workers, scheduler, registry)
     return run_sweep(plan, store=store, progress=progress, client=client).frame
 
 
 def pick(df, knee: bool = False, max_force_error=None, spring_energy_max=None, problem=None):
-    """The Problem of one point of a sweep table with its design filled in (:func:`synth.explore.front.pick`):
-    the knee of the front, or the best point within ``max_force_error`` or ``spring_energy_max``."""
+    """The Problem of one point of a sweep table, its design filled in (:func:`synth.explore.front.pick`).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table of :func:`sweep` (or ``synth.explore.read_table``).
+    knee : bool
+        The knee of the front.
+    max_force_error : float or str, optional
+        The point of least spring energy within this max force error.
+    spring_energy_max : float or str, optional
+        The point of least max force error within this spring energy.
+    problem : Problem, optional
+        The swept problem (default: the table's ``attrs``).
+
+    Returns
+    -------
+    Problem
+        The swept problem with the point's design as its [design].
+
+    Raises
+    ------
+    ProblemError
+        When no point matches or the choice is ambiguous.
+
+    Examples
+    --------
+    >>> knee = synth.pick(df, knee=True)  # doctest: +SKIP
+    >>> synth.evaluate(knee).passed  # doctest: +SKIP
+    True
+    """
 
     return _pick(df, knee=knee, max_force_error=max_force_error, spring_energy_max=spring_energy_max, problem=problem)

@@ -143,9 +143,35 @@ def _worst(s: dict) -> float:
     return min(s.values())
 
 
+#: Golden-section steps between two scanned stiffnesses when none meets the limits (1e-10 of the span left).
+BETWEEN_STEPS = 48
+
+
+def _best_between(f, a: float, b: float) -> float:
+    """The K in [a, b] with the largest f(K) (golden section in log K), stopped at the first K with f >= 0."""
+    g = (math.sqrt(5) - 1) / 2
+    la, lb = math.log(a), math.log(b)
+    x1, x2 = lb - g * (lb - la), la + g * (lb - la)
+    f1, f2 = f(math.exp(x1)), f(math.exp(x2))
+    for _ in range(BETWEEN_STEPS):
+        if max(f1, f2) >= 0:
+            break
+        if f1 > f2:
+            lb, x2, f2 = x2, x1, f1
+            x1 = lb - g * (lb - la)
+            f1 = f(math.exp(x1))
+        else:
+            la, x1, f1 = x1, x2, f2
+            x2 = la + g * (lb - la)
+            f2 = f(math.exp(x2))
+    return math.exp(x1 if f1 >= f2 else x2)
+
+
 def window(dyn, controller, limits: LoopLimits, R: float, reference: float, hint: float | None = None) -> LoopWindow:
     """The K_ACFS(0) window of a loop: scanned on a log grid around ``reference`` (N/rad), each
-    interval's edges found by bisection on the worst slack (to 1e-10 relative).
+    interval's edges found by bisection on the worst slack (to 1e-10 relative). When no scanned point
+    meets the limits, the best one's neighbourhood is searched (:func:`_best_between`): a controller tuned
+    at one design may meet them on a band narrower than the scan's step.
 
     The interval kept is the one that holds ``hint`` (the stiffness the controller was designed for,
     a point of the scan), else the one reaching highest above ``reference`` (the least stiffness the
@@ -163,6 +189,13 @@ def window(dyn, controller, limits: LoopLimits, R: float, reference: float, hint
     if hint is not None and ks[0] < hint < ks[-1]:
         ks = np.unique(np.append(ks, hint))
     values = [worst(float(k)) for k in ks]
+    if not any(v >= 0 for v, _ in values):  # a band narrower than the scan's step (a tuned controller's)
+        i = int(np.argmax([v for v, _ in values]))
+        k = _best_between(lambda K: worst(K)[0], float(ks[max(i - 1, 0)]), float(ks[min(i + 1, len(ks) - 1)]))
+        if worst(k)[0] >= 0:
+            j = int(np.searchsorted(ks, k))
+            ks = np.insert(ks, j, k)
+            values.insert(j, worst(k))
     ok = [v >= 0 for v, _ in values]
 
     def edge(a: float, b: float) -> tuple[float, str]:
@@ -258,6 +291,10 @@ def limit_at(problem, key: str, stiffness: float) -> float:
 # -- the controller designed with the mechanism ([objective] controller = "free") -----------------
 #: The margins the co-design NLP asks for exceed [verification]'s by this fraction (round-off room).
 FREE_MARGIN = 1e-4
+#: A co-designed controller's static error and high-frequency gain may exceed their bounds by this fraction.
+FREE_ROUNDING = 1e-6
+#: IPOPT iterations of a co-design NLP (those that converge take under 60; one that does not finds none).
+FREE_MAX_ITER = 300
 
 
 def controller_bounds(servo_period: float) -> tuple:
@@ -475,7 +512,15 @@ def _codesign(
         "codesign",
         "ipopt",
         {"x": z, "f": f, "g": ca.vertcat(*[r[0] for r in rows])},
-        {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False, "ipopt.tol": 1e-10},
+        {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "error_on_fail": False,
+            "ipopt.tol": 1e-10,
+            "ipopt.max_iter": FREE_MAX_ITER,
+            "show_eval_warnings": False,
+        },
     )
     x0 = list(np.clip(x0, lbx, ubx))
     sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=ca.vertcat(*[r[1] for r in rows]), ubg=ca.vertcat(*[r[2] for r in rows]))
@@ -496,8 +541,11 @@ def _meets(dyn, R, limits: LoopLimits, stiffness: float, controller: tuple, free
     if free is None:
         return True
     inside = all(lo * (1 - 1e-9) <= v <= hi * (1 + 1e-9) for (lo, hi), v in zip(free.bounds, controller))
-    dc_ok = free.least_dc_gain is None or controller[0] * dyn.speed_loop_gain * dyn.motor_gain / R >= free.least_dc_gain
-    return inside and dc_ok and hf_gain(*controller) <= free.hf_gain_max * (1 + 1e-9)
+    # the static error and the high-frequency gain within IPOPT's tolerance (the file's own controller is on
+    # the static error's bound to 1e-8)
+    least = free.least_dc_gain
+    dc_ok = least is None or controller[0] * dyn.speed_loop_gain * dyn.motor_gain / R >= least * (1 - FREE_ROUNDING)
+    return inside and dc_ok and hf_gain(*controller) <= free.hf_gain_max * (1 + FREE_ROUNDING)
 
 
 #: Starts of the co-design's search for the window's top, besides the file's controller: the file's with its
@@ -523,6 +571,15 @@ def _free_top(dyn, controller: tuple, limits: LoopLimits, free: FreeSpec, R: flo
     return best
 
 
+def _reference(problem) -> float:
+    """The stiffness the window's scan is centred on, N/rad: the least the problem asks for, else 1 % of the
+    rated force per rad."""
+    reference = problem.requirements.min_stiffness
+    if not reference or reference <= 0:
+        reference = 0.01 * problem.requirements.rated_force  # N/rad: 1 % of the rated force per rad
+    return float(reference)
+
+
 def _fixed_window(problem) -> LoopWindow | None:
     dyn, spec, ver = problem.dynamics, problem.controller, problem.verification
     if dyn is None or spec is None or ver is None:
@@ -530,11 +587,87 @@ def _fixed_window(problem) -> LoopWindow | None:
     limits = LoopLimits.of(ver)
     if not limits.asked:
         return None
-    reference = problem.requirements.min_stiffness
-    if not reference or reference <= 0:
-        reference = 0.01 * problem.requirements.rated_force  # N/rad: 1 % of the rated force per rad
     R = float(problem.envelope.reel_radius)
-    return _cached_window(dyn, _controller_tuple(spec), limits, R, float(reference), spec.designed_at_stiffness)
+    return _cached_window(dyn, _controller_tuple(spec), limits, R, _reference(problem), spec.designed_at_stiffness)
+
+
+#: Steps per decade of the co-design's walk up from the file controller's window, and how many times a step
+#: that finds no controller is halved before the walk ends there (:func:`_free_path`).
+FREE_STEPS_PER_DECADE = 8
+FREE_HALVINGS = 5
+
+
+def _free_step(dyn, R, limits: LoopLimits, free: FreeSpec, K0: float, c0: tuple, K: float) -> tuple | None:
+    """The controller nearest ``c0`` (which meets the limits at ``K0``) that meets them at ``K`` (co-design NLP
+    at a fixed K, checked by python-control), or None."""
+    found = _codesign(dyn, R, limits, free, c0, K0, K)
+    if found is not None and _meets(dyn, R, limits, K, found.controller, free):
+        return found.controller
+    return None
+
+
+@functools.lru_cache(maxsize=64)
+def _free_path(dyn, controller: tuple, limits: LoopLimits, free: FreeSpec, R: float, start: float, top) -> tuple:
+    """The co-design's walk up in K_ACFS(0) from ``start`` (where ``controller`` meets the limits) toward the
+    stiffness of ``top`` (:func:`_free_top`): ((K, controller), ...), :data:`FREE_STEPS_PER_DECADE` steps a
+    decade, each step's controller co-designed from the previous step's (else from the top's); a step that
+    finds none is halved, and after :data:`FREE_HALVINGS` halvings the walk ends there. The stiffnesses
+    some controller meets need not be one interval (with the bounds of :class:`FreeSpec`, liu2018_phi has
+    none from about 6.5 to 45 N/deg): the walk keeps to the one that holds ``start``."""
+    path = [(start, controller)]
+    full = math.log(10) / FREE_STEPS_PER_DECADE
+    step = full
+    while path[-1][0] < top.stiffness * (1 - 1e-12) and step > full / 2**FREE_HALVINGS:
+        K0, c0 = path[-1]
+        K = min(K0 * math.exp(step), top.stiffness)
+        c = _free_step(dyn, R, limits, free, K0, c0, K) or _free_step(
+            dyn, R, limits, free, top.stiffness, top.controller, K
+        )
+        if c is None:
+            step /= 2
+        else:
+            path.append((K, c))
+            step = min(2 * step, full)
+    return tuple(path)
+
+
+@functools.lru_cache(maxsize=64)
+def _free_start(dyn, controller: tuple, limits: LoopLimits, free: FreeSpec, R: float, stiffness: float):
+    """A controller that meets the limits at ``stiffness`` (the co-design at a fixed K from the file's controller
+    and :data:`FREE_STARTS`), for a file controller that meets them nowhere; None if none is found."""
+    for factors in ((1.0,) * 5, *FREE_STARTS):
+        c = tuple(
+            float(np.clip(v * f, lo, hi)) for v, f, (lo, hi) in zip(controller, factors, free.bounds, strict=True)
+        )
+        found = _free_step(dyn, R, limits, free, stiffness, c, stiffness)
+        if found is not None:
+            return found
+    return None
+
+
+def _free_plan(problem) -> tuple | None:
+    """(the co-designed window's low end, its binding key, the walk of :func:`_free_path`) of a problem with a
+    loop, or None when no controller is found. The walk starts at the top of the file controller's window
+    with the file's controller; when that controller meets the limits nowhere, at the top of the window of a
+    controller co-designed at the stiffness closest to meeting them."""
+    base = _fixed_window(problem)
+    if base is None:
+        return None
+    dyn, R, limits = problem.dynamics, float(problem.envelope.reel_radius), LoopLimits.of(problem.verification)
+    free = FreeSpec.of(problem)
+    file_c = _controller_tuple(problem.controller)
+    low, key, start, c = base.low, base.binding[0], float(base.high), file_c
+    if base.empty:
+        c = _free_start(dyn, file_c, limits, free, R, start)
+        if c is None:
+            return None
+        own = _cached_window(dyn, c, limits, R, _reference(problem), start)
+        if own.empty:
+            return None
+        low, key, start = own.low, own.binding[0], float(own.high)
+    top = _free_top(dyn, file_c, limits, free, R, start)
+    path = ((start, c),) if top is None else _free_path(dyn, c, limits, free, R, start, top)
+    return low, key, path
 
 
 def codesigned_window(problem) -> LoopWindow | None:
@@ -542,40 +675,40 @@ def codesigned_window(problem) -> LoopWindow | None:
     :func:`controller_bounds`, the static error and high-frequency gain of :class:`FreeSpec`) meets the loop
     limits. Because the design enters the loop only through K_ACFS(0), designing mechanism and controller
     together is the mechanism's NLP with this window: its low end is the file controller's (a bound some
-    controller reaches, kept), its high end the co-design NLP's largest stiffness (:func:`_codesign`)."""
+    controller reaches, kept; a co-designed controller's when the file's meets the limits nowhere), its high
+    end where the controllers followed up from there end (:func:`_free_path`), at most the co-design NLP's
+    largest stiffness (:func:`_free_top`)."""
     base = _fixed_window(problem)
-    if base is None or base.empty:
+    plan = None if base is None else _free_plan(problem)
+    if base is None or plan is None:
         return base
-    top = _free_top(
-        problem.dynamics,
-        _controller_tuple(problem.controller),
-        LoopLimits.of(problem.verification),
-        FreeSpec.of(problem),
-        float(problem.envelope.reel_radius),
-        float(base.high),
-    )
-    if top is None:
+    low, key, path = plan
+    top = path[-1][0]
+    if not base.empty and top <= base.high:
         return base
-    return LoopWindow(base.low, top.stiffness, (base.binding[0], "controller (co-design)"), base.intervals)
+    return LoopWindow(low, top, (key, "controller (co-design)"), base.intervals)
 
 
 def controller_for(problem, stiffness: float) -> tuple | None:
     """The controller (P, D, N, tau_z, tau_p) of a co-designed problem at K_ACFS(0) = ``stiffness``: the
-    file's when its loop meets the limits there, else the nearest (least squares in log, from the window
-    top's controller) that does; None if none is found."""
+    file's when its loop meets the limits there, else the nearest (least squares in log) to a controller of
+    the co-design's walk (:func:`_free_path`) next to it that does; None if none is found."""
     base = _fixed_window(problem)
     if base is None:
         return None
     file_c = _controller_tuple(problem.controller)
-    dyn, R, limits = problem.dynamics, float(problem.envelope.reel_radius), LoopLimits.of(problem.verification)
-    if base.low <= stiffness <= base.high:
+    if not base.empty and base.low <= stiffness <= base.high:
         return file_c
-    free = FreeSpec.of(problem)
-    top = _free_top(dyn, file_c, limits, free, R, float(base.high))
-    if top is None:
+    plan = _free_plan(problem)
+    if plan is None:
         return None
-    found = _codesign(dyn, R, limits, free, top.controller, top.stiffness, float(stiffness))
-    for c in ([] if found is None else [found.controller]) + [top.controller]:
-        if _meets(dyn, R, limits, stiffness, c, free):
+    dyn, R, limits = problem.dynamics, float(problem.envelope.reel_radius), LoopLimits.of(problem.verification)
+    free = FreeSpec.of(problem)
+    path = plan[2]
+    i = max([j for j, (K, _c) in enumerate(path) if K <= stiffness] or [0])
+    near = [path[i], *path[i + 1 : i + 2], *path[max(i - 1, 0) : i]]  # the steps below and above it
+    for K0, c0 in near:
+        c = c0 if K0 == stiffness else _free_step(dyn, R, limits, free, K0, c0, float(stiffness))
+        if c is not None:
             return c
-    return None
+    return next((c for _K, c in near if _meets(dyn, R, limits, stiffness, c, free)), None)

@@ -183,7 +183,7 @@ def pick_frame(what: str, frames: dict[str, Callable[[], Any]]):
     >>> pick_frame("a", {"a": lambda: 1})
     1
     """
-    if what not in frames:
+    if not isinstance(what, str) or what not in frames:  # a list or dict is unhashable: the same clear error
         raise ValueError(f"what must be one of {', '.join(map(repr, frames))}, not {what!r}")
     return frames[what]()
 

@@ -25,6 +25,7 @@ limits of the scenarios). Simulating every scenario for every candidate would be
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -46,6 +47,7 @@ from synth.frequency.tune import (
     spec_at,
 )
 from synth.frequency.tune import check_arguments as check_search_arguments
+from synth.model import lsm
 from synth.problem.cost import about, estimate_seconds
 from synth.problem.schema import MAX_SIMULATION_SECONDS
 from synth.problem.types import ControllerSpec, Problem
@@ -194,6 +196,9 @@ def _settle(judge: _Judge, problem: Problem, shortlist: list, seed: int, notes: 
             notes.insert(0, "the search's best passes verify" if c is shortlist[0] else "a runner-up passes verify")
             return
     best = shortlist[0]
+    if judge.key(best) not in judge.verdicts:  # the budget was spent before it: no more judgements
+        notes.insert(0, f"verify's budget ({judge.budget}) was spent before the search's best was judged")
+        return
     notes.insert(0, f"the search's best fails verify ({_names(judge(best))})")
     if baseline.passed:
         notes.insert(1, _backtrack(judge, problem.controller, best, BACKTRACK_STEPS))
@@ -316,6 +321,8 @@ def tune(
     best, verdict = min(passing, key=lambda cv: score(cv[1]))
     if best is base and found.controller is not base:
         notes.append("the file's controller is the best that passes")
+    if design is not None:  # where it was judged: the model loop's window holds that stiffness (synth.loop)
+        best = dataclasses.replace(best, designed_at_stiffness=float(lsm.stiffness(design, 0.0)))
     return Tuning(
         best,
         verdict.bandwidth,

@@ -34,6 +34,7 @@ from synth.frequency.margins import (  # noqa: F401 (loop_checks, LoopVerdict an
 )
 from synth.problem.types import Problem
 from synth.report import fmt, table
+from synth.result import ResultMixin, json_result, pick_frame
 
 if TYPE_CHECKING:
     from synth.dynamics.simulate import Simulation
@@ -53,7 +54,7 @@ def simulation_checks(sim, ver) -> tuple:
 
 
 @dataclass(frozen=True, repr=False)
-class Verdict:
+class Verdict(ResultMixin):
     """Both loops, the simulation and every requirement of one design.
 
     ``loops`` holds each loop (each says whether it ``decides``); ``judgement`` which loops decide and
@@ -61,6 +62,13 @@ class Verdict:
     (the identified loop's when it applies, as the top level of the JSON has always described it; else
     the model's). ``requirements`` are what decides: the deciding loops' checks and the scenarios';
     ``informative`` the checks of a loop that does not decide (reported, not counted).
+
+    Examples
+    --------
+    >>> import synth
+    >>> verdict = synth.verify("problems/liu2018_example.toml", skip_simulation=True)  # doctest: +SKIP
+    >>> verdict.passed  # doctest: +SKIP
+    True
     """
 
     problem: Problem
@@ -75,38 +83,91 @@ class Verdict:
 
     @property
     def deciding(self) -> tuple:
-        """The names of the loops that decide the verdict."""
+        """The names of the loops that decide the verdict.
+
+        Examples
+        --------
+        >>> verdict.deciding  # doctest: +SKIP
+        ('identified', 'model')
+        """
         return self._judgement().deciding
 
     @property
     def applicability(self) -> Applicability | None:
-        """Whether the identified [plant] applies to the design (None without a [plant])."""
+        """Whether the identified [plant] applies to the design (None without a [plant]).
+
+        Examples
+        --------
+        >>> verdict.applicability.status  # doctest: +SKIP
+        'applicable'
+        """
         return self._judgement().applicability
 
     @property
     def bandwidth(self) -> BandwidthResult:
+        """The first deciding loop's bandwidth check (the identified loop's when it applies, else the model's).
+
+        Examples
+        --------
+        >>> verdict.bandwidth.crossover_hz  # doctest: +SKIP
+        3.1
+        """
         names = self.deciding or tuple(n for n in LOOP_NAMES if n in self.loops)
         return self.loops[names[0]].bandwidth
 
     @property
     def requirements(self) -> tuple:
+        """What decides: the deciding loops' checks and the scenarios'.
+
+        Examples
+        --------
+        >>> [c.name for c in verdict.requirements][:1]  # doctest: +SKIP
+        ['bandwidth_min']
+        """
         return self._judgement().checks + self.simulation_checks
 
     @property
     def informative(self) -> tuple:
+        """The checks of a loop that does not decide (reported, not counted).
+
+        Examples
+        --------
+        >>> verdict.informative  # doctest: +SKIP
+        ()
+        """
         return self._judgement().informative
 
     @property
     def passed(self) -> bool:
+        """True when every requirement that decides passes.
+
+        Examples
+        --------
+        >>> verdict.passed  # doctest: +SKIP
+        True
+        """
         return all(c.passed for c in self.requirements)
 
     @property
     def failures(self) -> list:
+        """The requirements that fail.
+
+        Examples
+        --------
+        >>> verdict.failures  # doctest: +SKIP
+        []
+        """
         return [c for c in self.requirements if not c.passed]
 
     @property
     def warnings(self) -> list:
-        """The scenarios that reached a limit that ``[verification] limits = "warn"`` makes a warning."""
+        """The scenarios that reached a limit that ``[verification] limits = "warn"`` makes a warning.
+
+        Examples
+        --------
+        >>> verdict.warnings  # doctest: +SKIP
+        []
+        """
         return [] if self.simulation is None else self.simulation.warned
 
     def __repr__(self) -> str:
@@ -120,17 +181,75 @@ class Verdict:
             f"{', ' + str(len(self.simulation.results)) + ' scenarios' if self.simulation else ''}>"
         )
 
-    def to_pandas(self):
-        """Every requirement checked (the loops and the scenarios), one row each, SI; ``decides`` is False
-        for the rows of a loop that does not decide."""
+    def _summary(self) -> tuple:
+        figures = []
+        for name, loop in self.loops.items():
+            b = loop.bandwidth
+            g = lambda x, u: "none" if x is None else f"{x:.4g} {u}"  # noqa: E731
+            figures.append(
+                (
+                    f"{name} loop" + ("" if loop.decides else " (not counted)"),
+                    f"crossover {g(b.crossover_hz, 'Hz')}, GM {g(b.gain_margin_db, 'dB')}, "
+                    f"PM {g(b.phase_margin_deg, 'deg')}, {'stable' if b.stable else 'UNSTABLE'}",
+                )
+            )
+        if self.simulation is not None:
+            figures.append(("scenarios", f"{len(self.simulation.results)} simulated"))
+        failing = [(f"{c.where + ': ' if c.where else ''}{c.name}", c.describe()) for c in self.failures]
+        status = "passed" if self.passed else "FAILED"
+        return f"Verdict {self.problem.name}", status, self.passed, figures, failing
+
+    def to_pandas(self, what: str = "requirements"):
+        """The verdict as a table.
+
+        Parameters
+        ----------
+        what : {"requirements", "loops"}
+            ``"requirements"``: every requirement checked (the loops and the scenarios), one row each, SI,
+            ``decides`` False for the rows of a loop that does not decide; ``"loops"``: each loop's
+            bandwidth figures, one row per loop.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table.
+
+        Raises
+        ------
+        ValueError
+            For any other ``what``.
+
+        Examples
+        --------
+        >>> verdict.to_pandas()["passed"].all()  # doctest: +SKIP
+        True
+        """
         import pandas as pd  # lazy: pandas (start-up time)
 
-        rows = [dict(c.to_json(), decides=True) for c in self.requirements]
-        rows += [dict(c.to_json(), decides=False) for c in self.informative]
-        return pd.DataFrame(rows)
+        def requirements():
+            rows = [dict(c.to_json(), decides=True) for c in self.requirements]
+            rows += [dict(c.to_json(), decides=False) for c in self.informative]
+            return pd.DataFrame(rows)
+
+        def loops():
+            rows = {n: dict(self.loops[n].bandwidth.to_json(), decides=self.loops[n].decides) for n in self.loops}
+            return pd.DataFrame(rows).T
+
+        return pick_frame(what, {"requirements": requirements, "loops": loops})
 
     def plot(self) -> dict:
-        """A Bode plot per loop (``bode_<loop>``) and a figure per scenario."""
+        """A Bode plot per loop (``bode_<loop>``) and a figure per scenario.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            Figures of their own (not pyplot's).
+
+        Examples
+        --------
+        >>> sorted(verdict.plot())  # doctest: +SKIP
+        ['bode_identified', 'bode_model']
+        """
         from synth.plots import bode_loop  # lazy: matplotlib (start-up time)
 
         figs = {
@@ -141,7 +260,20 @@ class Verdict:
             figs.update(self.simulation.plot())
         return figs
 
+    @json_result
     def to_json(self) -> dict:
+        """The ``synth verify --json`` object.
+
+        Returns
+        -------
+        dict
+            JSON-able (non-finite numbers as null): bandwidth, simulation, requirements, passed, loops, ...
+
+        Examples
+        --------
+        >>> verdict.to_json()["passed"]  # doctest: +SKIP
+        True
+        """
         sim = None if self.simulation is None else self.simulation.to_json()
         app = self.applicability
         return {
@@ -165,7 +297,18 @@ class Verdict:
         }
 
     def summary(self) -> str:
-        """The verdict in words (the text of the Result line and of the failure line)."""
+        """The verdict in words (the text of the Result line and of the failure line).
+
+        Returns
+        -------
+        str
+            One line.
+
+        Examples
+        --------
+        >>> verdict.summary()  # doctest: +SKIP
+        'every requirement passes'
+        """
         if self.passed:
             text = "every requirement passes"
         else:
@@ -192,6 +335,18 @@ class Verdict:
         return text
 
     def report(self) -> str:
+        """The loops, every requirement, the loops' decision, the scenarios and the Result line.
+
+        Returns
+        -------
+        str
+            Text whose tables are Markdown.
+
+        Examples
+        --------
+        >>> print(verdict.report())  # doctest: +SKIP
+        synth verify: liu2018_example ...
+        """
         names = [n for n in LOOP_NAMES if n in self.loops]
         lines = [f"synth verify: {self.problem.name} (loops: {', '.join(names)})", ""]
         f = lambda x, u: "-" if x is None else f"{x:.4g} {u}"  # noqa: E731

@@ -159,3 +159,11 @@ def test_load_from_a_zip_install(wheel, tmp_path):
     """Imported from the zipped wheel itself (zipimport): the files are extracted to a real folder."""
     path = _run_outside(tmp_path, wheel, str(wheel.resolve()))
     assert not str(path).startswith(str(wheel)) and "synth-examples-" in str(path)
+
+
+def test_an_overlong_name_is_cut_in_the_one_line_error():
+    import synth.examples
+
+    with pytest.raises(synth.ProblemError) as info:
+        synth.examples.path("x" * 10_000)
+    assert len(str(info.value)) < 600 and "x" * 80 in str(info.value)

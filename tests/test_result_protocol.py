@@ -234,3 +234,11 @@ def test_design_reprs_in_engineering_units():
     shown = float(re.search(r"q_st=([\d.]+) deg", text).group(1))
     assert shown == pytest.approx(q_st, rel=1e-5)
     assert not re.search(r"\d\.\d{7,}", text)
+
+
+@pytest.mark.parametrize("what", [["checks"], {"checks": 1}, None, 5])
+def test_pick_frame_refuses_a_non_name_with_the_same_clear_error(what):
+    from synth.result import pick_frame
+
+    with pytest.raises(ValueError, match="what must be one of 'checks', 'parts'"):
+        pick_frame(what, {"checks": lambda: 1, "parts": lambda: 2})

@@ -135,7 +135,7 @@ def path(name: str) -> Path:
         hint = f"; did you mean {close[0]!r}?" if close else ""
         data = ", ".join(f for f in shipped if not f.endswith(".toml") or "/" in f)
         raise ProblemError(
-            ARGUMENT, "name", f"a shipped problem ({', '.join(names())}) or data file ({data})", f"{name!r}{hint}"
+            ARGUMENT, "name", f"a shipped problem ({', '.join(names())}) or data file ({data})", f"{name[:80]!r}{hint}"
         )
     return folder().joinpath(*key.split("/"))
 

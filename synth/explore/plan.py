@@ -46,10 +46,13 @@ def synthesis_only(problem: Problem) -> Problem:
     what a sweep's points are solved from (smaller to send to a worker, quicker to validate). The
     ``[dynamics]``, ``[controller]`` and ``[verification]`` stay: the registry's model-loop
     requirements (:mod:`synth.loop`) read them, so a point is solved and re-checked against the loop
-    exactly as ``synth solve`` solves the whole file."""
+    exactly as ``synth solve`` solves the whole file; so do the closed-loop fixed-end scenarios of a problem
+    that co-designs its controller (``[objective] controller = "free"``: their static error bounds the
+    controller's DC gain, :class:`synth.loop.FreeSpec`)."""
 
+    free = problem.objective.controller == "free"
     return problem.replace(
-        scenarios=(),
+        scenarios=tuple(s for s in problem.scenarios if free and s.kind == "fixed_end" and s.controller),
         plant=None,
         tolerances=Tolerances(),
         sweep=SweepSpec(),

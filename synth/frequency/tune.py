@@ -44,6 +44,7 @@ from synth.problem.cost import about, scenario_cost
 from synth.problem.schema import MAX_SIMULATION_SECONDS
 from synth.problem.types import ControllerSpec, Problem
 from synth.report import fmt, table
+from synth.result import ResultMixin, json_result, pick_frame
 
 FIELDS = ("P", "D", "N", "correction_zero_time", "correction_pole_time")
 
@@ -77,7 +78,7 @@ def _cell(c) -> str:
 
 
 @dataclass(frozen=True, repr=False)
-class Tuning:
+class Tuning(ResultMixin):
     """The tuned controller and its loop, beside the file's.
 
     ``grid_error`` / ``baseline_grid_error``: the worst simulated grid force error (N) of the tuned and
@@ -85,6 +86,13 @@ class Tuning:
     verdict of the tuned and of the file's controller (:func:`synth.tuning.tune`; None from the bare
     search); ``verifications`` of at most ``max_verifications`` candidates were judged by verify beyond
     the search's own, in ``seconds`` for the whole tuning; ``how`` says how the answer was reached.
+
+    Examples
+    --------
+    >>> import synth
+    >>> tuning = synth.tune("problems/liu2018_example.toml", maxiter=2)  # doctest: +SKIP
+    >>> tuning.passed, tuning.controller.P  # doctest: +SKIP
+    (True, 4.5)
     """
 
     controller: ControllerSpec
@@ -108,33 +116,116 @@ class Tuning:
 
     @property
     def passed(self) -> bool | None:
-        """Whether ``synth verify`` passes the tuned controller (None: not judged)."""
+        """Whether ``synth verify`` passes the tuned controller (None: not judged).
+
+        Examples
+        --------
+        >>> tuning.passed  # doctest: +SKIP
+        True
+        """
         return None if self.verdict is None else bool(self.verdict.passed)
 
     def __repr__(self) -> str:
         b, b0 = self.result, self.baseline
         grid = f", worst grid error {self.grid_error:.4g} N" if self.grid_error is not None else ""
-        judged = "" if self.verdict is None else ("; verify passes" if self.passed else "; verify FAILS")
+        judged = "not judged" if self.verdict is None else ("verify passes" if self.passed else "verify FAILS")
         return (
-            f"<Tuning ({self.objective}): crossover {_g(b.crossover_hz, 'Hz')} "
+            f"<Tuning ({self.objective}): {judged}; crossover {_g(b.crossover_hz, 'Hz')} "
             f"(file's {_g(b0.crossover_hz, 'Hz')}), GM {_g(b.gain_margin_db, 'dB')}, "
-            f"PM {_g(b.phase_margin_deg, 'deg')}{grid}; P {self.controller.P:.4g}{judged}>"
+            f"PM {_g(b.phase_margin_deg, 'deg')}{grid}; P {self.controller.P:.4g}>"
         )
 
-    def to_pandas(self):
-        """The tuned controller beside the file's, one row per parameter (SI)."""
+    def _summary(self) -> tuple:
+        b, b0, c = self.result, self.baseline, self.controller
+        figures = [
+            ("crossover", f"{_g(b.crossover_hz, 'Hz')} (file's controller {_g(b0.crossover_hz, 'Hz')})"),
+            ("gain margin", f"{_g(b.gain_margin_db, 'dB')} (at least {self.gain_margin_min_db:.4g} dB)"),
+            ("phase margin", f"{_g(b.phase_margin_deg, 'deg')} (at least {self.phase_margin_min_deg:.4g} deg)"),
+            (
+                "controller",
+                f"P {c.P:.4g}, D {c.D:.4g}, N {c.N:.4g} rad/s, tau_z {c.correction_zero_time:.4g} s, "
+                f"tau_p {c.correction_pole_time:.4g} s",
+            ),
+        ]
+        if self.grid_error is not None:
+            figures.append(("worst grid force error", f"{self.grid_error:.4g} N"))
+        failing = (
+            [] if self.verdict is None else [(f"{r.where}: {r.name}", r.describe()) for r in self.verdict.failures]
+        )
+        status = "not judged" if self.passed is None else ("verify passes" if self.passed else "verify FAILS")
+        return f"Tuning ({self.objective})", status, self.passed, figures, failing
+
+    def to_pandas(self, what: str = "controller"):
+        """The tuning as a table.
+
+        Parameters
+        ----------
+        what : {"controller", "requirements"}
+            ``"controller"``: the tuned controller, one row per parameter (SI); ``"requirements"``: every
+            requirement verify checks for the tuned controller (empty when not judged).
+
+        Returns
+        -------
+        pandas.DataFrame
+            The table.
+
+        Raises
+        ------
+        ValueError
+            For any other ``what``.
+
+        Examples
+        --------
+        >>> tuning.to_pandas().loc["P", "tuned"]  # doctest: +SKIP
+        4.5
+        """
         import pandas as pd  # lazy: pandas (start-up time)
 
-        return pd.DataFrame({"tuned": {k: getattr(self.controller, k) for k in FIELDS}})
+        def requirements():
+            return pd.DataFrame([] if self.verdict is None else [r.to_json() for r in self.verdict.requirements])
 
-    def plot(self):
-        """The Bode plot of the tuned open loop."""
+        return pick_frame(
+            what,
+            {
+                "controller": lambda: pd.DataFrame({"tuned": {k: getattr(self.controller, k) for k in FIELDS}}),
+                "requirements": requirements,
+            },
+        )
+
+    def plot(self) -> dict:
+        """The Bode plots of the tuned open loop and of the file's controller's.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            ``bode`` (tuned) and ``bode_baseline`` (the file's controller); figures of their own.
+
+        Examples
+        --------
+        >>> sorted(tuning.plot())  # doctest: +SKIP
+        ['bode', 'bode_baseline']
+        """
         from synth.plots import bode_loop  # lazy: matplotlib (start-up time)
 
-        return bode_loop(self.result, "tuned open loop")
+        return {
+            "bode": bode_loop(self.result, "tuned open loop"),
+            "bode_baseline": bode_loop(self.baseline, "open loop with the file's controller"),
+        }
 
     def controller_section(self) -> dict:
-        """The tuned controller as problem-file tables: ``{"controller": {...}}`` (written with tomli-w)."""
+        """The tuned controller as problem-file tables: ``{"controller": {...}}`` (written with tomli-w).
+
+        Returns
+        -------
+        dict
+            ``{"controller": {P, D, N, correction_zero_time, correction_pole_time}}``, values with units, and
+            ``designed_at_stiffness`` (the K_ACFS(0) of the design it was judged on) when it has one.
+
+        Examples
+        --------
+        >>> tuning.controller_section()["controller"]["P"]  # doctest: +SKIP
+        4.5
+        """
         c = self.controller
         table = {
             "P": c.P,
@@ -143,10 +234,23 @@ class Tuning:
             "correction_zero_time": f"{c.correction_zero_time!r} s",
             "correction_pole_time": f"{c.correction_pole_time!r} s",
         }
+        if c.designed_at_stiffness is not None:  # the model loop's window holds it (synth.loop)
+            table["designed_at_stiffness"] = f"{c.designed_at_stiffness!r} N/rad"
         return {"controller": table}
 
     def toml(self) -> str:
-        """The [controller] section as TOML text, behind a comment with the loop's figures."""
+        """The [controller] section as TOML text, behind a comment with the loop's figures.
+
+        Returns
+        -------
+        str
+            TOML to paste into the problem file.
+
+        Examples
+        --------
+        >>> print(tuning.toml())  # doctest: +SKIP
+        # synth tune (crossover): ...
+        """
         head = (
             f"# synth tune ({self.objective}): crossover {_g(self.result.crossover_hz, 'Hz')}, GM "
             f"{_g(self.result.gain_margin_db, 'dB')}, PM {_g(self.result.phase_margin_deg, 'deg')}"
@@ -158,7 +262,23 @@ class Tuning:
         return head + "\n" + tomli_w.dumps(self.controller_section())
 
     def requirements_table(self) -> str:
-        """Every requirement verify checks: its limit, the tuned controller's value and the file's."""
+        """Every requirement verify checks: its limit, the tuned controller's value and the file's.
+
+        Returns
+        -------
+        str
+            A Markdown table.
+
+        Raises
+        ------
+        AssertionError
+            When the tuning was not judged by verify (``verdict`` None).
+
+        Examples
+        --------
+        >>> print(tuning.requirements_table())  # doctest: +SKIP
+        | where | requirement | ...
+        """
         assert self.verdict is not None  # only a judged tuning has one
         before = {}
         if self.baseline_verdict is not None:
@@ -172,7 +292,18 @@ class Tuning:
         return table(["where", "requirement", "limit", "tuned", "result", "file's controller"], rows)
 
     def report(self) -> str:
-        """The tuned loop beside the file's own controller and every requirement verify checks."""
+        """The tuned loop beside the file's own controller and every requirement verify checks.
+
+        Returns
+        -------
+        str
+            Text whose tables are Markdown, ending with the Result line when judged.
+
+        Examples
+        --------
+        >>> print(tuning.report())  # doctest: +SKIP
+        synth tune (identified plant, objective crossover) ...
+        """
         b, b0 = self.result, self.baseline
         c = self.controller
 
@@ -212,10 +343,24 @@ class Tuning:
             ]
         return "\n".join(lines)
 
+    @json_result
     def to_json(self) -> dict:
+        """The ``synth tune --json`` object.
+
+        Returns
+        -------
+        dict
+            JSON-able (non-finite numbers as null): controller, bandwidth, baseline, limits, counts, passed,
+            requirements.
+
+        Examples
+        --------
+        >>> tuning.to_json()["controller"]["P"]  # doctest: +SKIP
+        4.5
+        """
         c = self.controller
         out = {
-            "controller": {k: getattr(c, k) for k in FIELDS},
+            "controller": {**{k: getattr(c, k) for k in FIELDS}, "designed_at_stiffness": c.designed_at_stiffness},
             "bandwidth": self.result.to_json(),
             "baseline": self.baseline.to_json(),
             "gain_margin_min_db": self.gain_margin_min_db,

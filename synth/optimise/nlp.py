@@ -97,6 +97,8 @@ _BASE_OPTIONS = {
     "ipopt.acceptable_tol": 1e-7,
     "ipopt.constr_viol_tol": 1e-9,
     "error_on_fail": False,
+    # an iterate whose rows overflow is rejected by IPOPT (it steps back): no CasADi line on stderr for each
+    "show_eval_warnings": False,
     # MUMPS' own scaling and permutation cost a third of a warm re-solve of these few rows
     # and change no answer here (the rows are scaled by the program)
     "ipopt.mumps_permuting_scaling": 0,

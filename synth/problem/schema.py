@@ -172,7 +172,8 @@ SECTIONS: dict[str, dict[str, Key]] = {
             "str",
             False,
             "fixed",
-            '"fixed" ([controller] as given) | "free" (P, D and the correction link designed with the mechanism)',
+            '"fixed" ([controller] as given) | "free" (P, D and the correction link designed with the mechanism; '
+            "needs [dynamics] and a crossover, margin or settling time in [verification])",
         ),
         "weights": Key("table", False, None, "{ force_error = .., spring_energy = .. }, numbers >= 0"),
         "spring_energy_max": positive("energy", doc="epsilon cap on the spring energy"),
@@ -234,8 +235,8 @@ SECTIONS["controller"] = {
     "correction_zero_time": positive("time", False, 0.01, "tau_z (Eq. 62)"),
     "correction_pole_time": positive("time", False, 0.8, "tau_p (Eq. 62)"),
     "enabled": Key("bool", False, True),
-    "designed_at_stiffness": Key(
-        "stiffness", False, None, "K_ACFS(0) the controller was designed for (synth solve with controller = free)"
+    "designed_at_stiffness": positive(
+        "stiffness", doc="K_ACFS(0) the controller was designed for (synth solve with controller = free, synth tune)"
     ),
 }
 #: The simulated time of a scenario of each kind that gives no ``duration``, s (None: its periods,

@@ -131,6 +131,9 @@ def check_value(problem, full: str, key: Key, value):
         try:
             check_si(value, key.units_kind)
         except UnitParseError as err:
+            rec = _written(problem, full)
+            if rec is not None and rec.at_sling and key.hi is not None and finite_number(value) and value > key.hi:
+                _out_of_range(problem, full, key, value)  # a travel over a tiny reel: its cap, the reel that would do
             _fail(problem, full, err.expected, err.found)
     elif kind in ("float", "decibel"):
         if not finite_number(value):
@@ -328,6 +331,8 @@ def validate(problem) -> None:
         _choice(problem, "dynamics.friction_model", problem.dynamics.friction_model, ("smooth", "stick_slip"))
     check_section(problem, "controller", problem.controller)
     check_section(problem, "verification", problem.verification)
+    if problem.objective.controller == "free":
+        _free_controller(problem)
     if problem.verification.limits is not None:
         _choice(problem, "verification.limits", problem.verification.limits, ("fail", "warn"))
     if problem.plant is not None:
@@ -335,6 +340,27 @@ def validate(problem) -> None:
     _scenarios(problem)
     _tolerances(problem)
     _sweep(problem)
+
+
+#: The [verification] keys of the model loop (synth.loop.KEYS): what a co-designed controller is designed for.
+LOOP_KEYS = ("bandwidth_min", "gain_margin_min", "phase_margin_min", "settling_time_max")
+
+
+def _free_controller(problem):
+    """``[objective] controller = "free"`` needs a model loop to design the controller for."""
+    if problem.dynamics is None:
+        missing = "no [dynamics]"
+    elif all(getattr(problem.verification, k) is None for k in LOOP_KEYS):
+        missing = "no crossover, margin or settling time in [verification]"
+    else:
+        return
+    _fail(
+        problem,
+        "objective.controller",
+        "'fixed', or 'free' with a model loop to design the controller for ([dynamics] and a crossover, "
+        "margin or settling time in [verification])",
+        f"'free' with {missing}",
+    )
 
 
 def _sweep(problem):
