@@ -104,3 +104,16 @@ def write_private(path: Path, text: str) -> None:
     with os.fdopen(fd, "w") as fh:
         fh.write(text)
     os.replace(tmp, path)
+
+
+def private_file(path: Path) -> bool:
+    """True when a cache file is a regular file of this user that nobody else can write (nor its folder): the
+    rule every cache read obeys."""
+    try:
+        for p in (path, path.parent):
+            st = os.stat(p)
+            if st.st_uid != os.getuid() or st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+                return False
+        return stat.S_ISREG(os.stat(path).st_mode)  # not a FIFO (a read would wait) nor a folder
+    except OSError:
+        return False

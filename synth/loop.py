@@ -25,10 +25,14 @@ The polynomials here take floats only; :mod:`synth.frequency.transfer` and
 from __future__ import annotations
 
 import functools
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+
+from synth.cache import cache_root, private_file, write_private
 
 #: The window's edges are moved inwards by this fraction, so a design on an edge meets the margins.
 INSIDE = 1e-5
@@ -245,7 +249,120 @@ def _controller_tuple(spec) -> tuple:
 def _cached_window(
     dyn, controller: tuple, limits: LoopLimits, R: float, reference: float, hint: float | None
 ) -> LoopWindow:
-    return window(dyn, controller, limits, R, reference, hint)
+    """:func:`window`, remembered in this process and across runs (:func:`_memo`): a run whose window is
+    known imports no python-control (about 1.5 s)."""
+    key = _memo_key(dyn, controller, limits, R, reference, hint)
+    known = _memo().get(key)
+    if known is not None:
+        return known
+    found = window(dyn, controller, limits, R, reference, hint)
+    _remember(key, found)
+    return found
+
+
+# -- windows remembered across runs: <cache root>/loop.json, JSON only, trusted only when private --------
+#: Largest memo read, bytes; entries beyond :data:`MEMO_ENTRIES` are dropped oldest first.
+MEMO_BYTES = 1 << 20
+MEMO_ENTRIES = 200
+
+
+@functools.cache
+def _source_digest() -> str:
+    """What a remembered window depends on besides its inputs: this module's source and python-control's version."""
+    import hashlib  # lazy: only the memo hashes
+    import importlib.metadata  # lazy: the version without importing python-control
+
+    try:
+        version = importlib.metadata.version("control")
+    except importlib.metadata.PackageNotFoundError:
+        version = "?"
+    return hashlib.sha256(Path(__file__).read_bytes() + version.encode()).hexdigest()
+
+
+def _memo_key(dyn, controller, limits, R, reference, hint) -> str:
+    import hashlib  # lazy: only the memo hashes
+
+    text = repr((_source_digest(), repr(dyn), tuple(map(float, controller)), repr(limits), R, reference, hint))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+@functools.cache
+def _memo_path() -> Path | None:
+    root = cache_root()
+    return None if root is None else root / "loop.json"
+
+
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _from_json(entry) -> LoopWindow | None:
+    """A remembered window, or None when the entry is not well formed (then it is computed again)."""
+    if not isinstance(entry, dict):
+        return None
+    low, high = entry.get("low"), entry.get("high")
+    binding, intervals = entry.get("binding"), entry.get("intervals")
+    if not (_number(low) and (high is None or _number(high))):
+        return None
+    if not (isinstance(binding, list) and len(binding) == 2 and all(b is None or isinstance(b, str) for b in binding)):
+        return None
+    if not (isinstance(intervals, list) and all(isinstance(iv, list) and len(iv) == 2 for iv in intervals)):
+        return None
+    pairs = []
+    for a, b in intervals:
+        if not (_number(a) and (b is None or _number(b))):
+            return None
+        pairs.append((float(a), math.inf if b is None else float(b)))
+    assert low is not None  # _number(low) held
+    return LoopWindow(float(low), math.inf if high is None else float(high), tuple(binding), tuple(pairs))
+
+
+def _to_json(w: LoopWindow) -> dict:
+    finite = lambda x: None if not math.isfinite(x) else float(x)  # noqa: E731
+    return {
+        "low": float(w.low),
+        "high": finite(w.high),
+        "binding": list(w.binding),
+        "intervals": [[float(a), finite(b)] for a, b in w.intervals],
+    }
+
+
+@functools.cache
+def _memo() -> dict:
+    """The remembered windows {key: LoopWindow}: read once per process, trusted only when private to this
+    user (:func:`synth.cache.private_file`), small and well formed."""
+    path = _memo_path()
+    if path is None or not private_file(path):
+        return {}
+    try:
+        text = path.read_text()
+        if len(text) > MEMO_BYTES:
+            return {}
+        data = json.loads(text)
+    except (OSError, ValueError, RecursionError):
+        return {}
+    if not isinstance(data, dict):
+        return {}
+    out = {}
+    for k, v in data.items():
+        w = _from_json(v)
+        if isinstance(k, str) and w is not None:
+            out[k] = w
+    return out
+
+
+def _remember(key: str, w: LoopWindow) -> None:
+    memo = _memo()
+    memo[key] = w
+    while len(memo) > MEMO_ENTRIES:
+        memo.pop(next(iter(memo)))
+    path = _memo_path()
+    if path is None:
+        return
+    try:
+        write_private(path, json.dumps({k: _to_json(v) for k, v in memo.items()}))
+    except OSError:
+        pass
 
 
 def problem_window(problem) -> LoopWindow | None:

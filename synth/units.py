@@ -17,12 +17,10 @@ import functools
 import importlib.metadata
 import json
 import math
-import os
 import re
-import stat
 from dataclasses import dataclass
 
-from synth.cache import cache_root, write_private
+from synth.cache import cache_root, private_file, write_private
 
 
 @functools.cache
@@ -147,15 +145,7 @@ def _memo_path():
 
 def _private(path) -> bool:
     """True when a cache file is the user's own and nobody else can write it (or its folder)."""
-
-    try:
-        for p in (path, path.parent):
-            st = os.stat(p)
-            if st.st_uid != os.getuid() or st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
-                return False
-        return stat.S_ISREG(os.stat(path).st_mode)  # not a FIFO (a read would wait) nor a folder
-    except OSError:
-        return False
+    return private_file(path)
 
 
 def _entry_ok(key, value) -> bool:

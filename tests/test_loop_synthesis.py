@@ -190,3 +190,47 @@ def test_hurwitz_rows_agree_with_the_roots():
         assert (rows.min() >= 0) == (slowest < -sigma), (roots, sigma, rows)
         agree += 1
     assert agree >= 190
+
+
+_MEMO_RUN = """
+import sys, synth
+from synth import loop
+w = loop.problem_window(synth.load(sys.argv[1]))
+print(repr((w.low, w.high)), "control" in sys.modules)
+"""
+
+
+def test_a_window_is_remembered_across_runs_and_a_foreign_memo_is_not_trusted(tmp_path):
+    """The second run reads the window from <cache>/loop.json and imports no python-control; a memo others
+    can write, or one with a planted wrong window, is not used."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    cache = tmp_path / "cache"
+    cache.mkdir(mode=0o700)
+    env = dict(os.environ, SYNTH_CACHE_DIR=str(cache))
+    problem = str(PROBLEMS / "liu2018.toml")
+
+    def run():
+        out = subprocess.run([sys.executable, "-c", _MEMO_RUN, problem], env=env, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        window, imported = out.stdout.rsplit(" ", 1)
+        return window, imported.strip() == "True"
+
+    first, imported_first = run()
+    assert imported_first and (cache / "loop.json").exists()
+    again, imported_again = run()
+    assert again == first and not imported_again  # remembered: no python-control
+    memo = json.loads((cache / "loop.json").read_text())
+    key = next(iter(memo))
+    memo[key]["high"] = 1e6  # a planted window
+    (cache / "loop.json").write_text(json.dumps(memo))
+    os.chmod(cache / "loop.json", 0o666)  # writable by others: not trusted
+    third, imported_third = run()
+    assert third == first and imported_third
+    os.chmod(cache / "loop.json", 0o600)
+    (cache / "loop.json").write_text(json.dumps({key: {"low": "x"}}))  # malformed: computed again
+    fourth, imported_fourth = run()
+    assert fourth == first and imported_fourth

@@ -19,7 +19,10 @@ def jsonable(obj, path="", nulled=None):
     if isinstance(obj, dict):
         return {str(k): jsonable(v, f"{path}.{k}" if path else str(k), nulled) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [jsonable(v, f"{path}[{i}]", nulled) for i, v in enumerate(obj)]
+        return [
+            v if type(v) is float and math.isfinite(v) else jsonable(v, f"{path}[{i}]", nulled)
+            for i, v in enumerate(obj)
+        ]  # a finite float as it is: a curve's thousands of points need no path each
     if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):
         return jsonable(obj.tolist(), path, nulled)
     if isinstance(obj, str):  # lone surrogates (undecodable file names) cannot be encoded: replaced
