@@ -147,12 +147,40 @@ def test_wheel_ships_the_problems(wheel):
 
 
 def test_load_from_the_installed_wheel_outside_the_repository(wheel, tmp_path):
-    """The wheel unpacked as pip installs it (site-packages layout), imported from a folder outside the repo."""
-    site = tmp_path / "site-packages"
-    with zipfile.ZipFile(wheel) as z:
-        z.extractall(site)
-    path = _run_outside(tmp_path, site, str(site.resolve()))
-    assert str(path).startswith(str(site))
+    """The wheel installed by pip into a fresh venv (no synth but the wheel's; the dependencies come from this
+    venv's site-packages through a .pth line, without a network), used from a folder outside the repo."""
+    import sysconfig
+
+    fresh = tmp_path / "fresh"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(fresh)], check=True, timeout=120)
+    python = fresh / "bin" / "python"
+    run = subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-deps", "--no-index", str(wheel)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stdout + run.stderr
+    site = Path(
+        subprocess.run(
+            [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    )
+    assert (site / "synth" / "examples" / "problems" / "liu2018.toml").is_file()  # installed, not linked
+    (site / "dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MPLBACKEND")}
+    cwd = tmp_path / "elsewhere"
+    cwd.mkdir()
+    out = subprocess.run(
+        [str(python), "-c", CHECK, str(site.resolve())], capture_output=True, text=True, cwd=cwd, env=env, timeout=120
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
+    name, names, path = out.stdout.split()
+    assert name == "liu2018" and names.split(",") == synth.examples.names()
+    assert path.startswith(str(site.resolve()))  # the installed copy, not the repository's
 
 
 def test_load_from_a_zip_install(wheel, tmp_path):
