@@ -9,6 +9,7 @@ root cannot be used, synth runs without a cache after one note on stderr.
 
 from __future__ import annotations
 
+import json
 import os
 import stat
 import sys
@@ -117,3 +118,18 @@ def private_file(path: Path) -> bool:
         return stat.S_ISREG(os.stat(path).st_mode)  # not a FIFO (a read would wait) nor a folder
     except OSError:
         return False
+
+
+def read_private_json(path: Path | None, max_bytes: int) -> dict:
+    """The JSON object of a cache file, or {} when there is none, it is not :func:`private_file`, it is larger
+    than ``max_bytes`` or it is not a JSON object (a tampered or foreign cache is never trusted)."""
+    if path is None or not private_file(path):
+        return {}
+    try:
+        text = path.read_text()
+        if len(text) > max_bytes:
+            return {}
+        data = json.loads(text)
+    except (OSError, ValueError, RecursionError):  # RecursionError: a deeply nested (tampered) file
+        return {}
+    return data if isinstance(data, dict) else {}

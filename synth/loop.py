@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from synth.cache import cache_root, private_file, write_private
+from synth.cache import cache_root, read_private_json, write_private
 
 #: The window's edges are moved inwards by this fraction, so a design on an edge meets the margins.
 INSIDE = 1e-5
@@ -119,14 +119,26 @@ class LoopWindow:
         return self.low > self.high
 
 
-def slacks(limits: LoopLimits, num, den) -> dict:
-    """Each loop limit's relative slack (>= 0: met) for an open loop num/den, with ``stable``."""
+def _open_loop(dyn, R: float, stiffness: float, controller: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator of L = C Gc G1 at K_ACFS(0) = ``stiffness`` (floats; ``controller`` is
+    (P, D, N, tau_z, tau_p))."""
+    n, d = g1_polynomials(dyn, R * stiffness, R)
+    cnum, cden = controller_polynomials(*controller)
+    return np.convolve(cnum, n), np.convolve(cden, d)
+
+
+def _margins(num, den) -> tuple:
+    """(gain margin, phase margin deg, phase crossover, gain crossover rad/s, real part of the slowest
+    closed-loop pole) of the open loop num/den: python-control's margins, numpy's roots of den + num."""
     import control as ct  # lazy: python-control is needed only by problems with a loop
 
-    loop = ct.tf(num, den)
-    gm, pm, _sm, _wpc, wgc, _wms = ct.stability_margins(loop)
-    poles = np.roots(np.polyadd(den, num))
-    slowest = float(np.max(poles.real))
+    gm, pm, _sm, wpc, wgc, _wms = ct.stability_margins(ct.tf(num, den))
+    return gm, pm, wpc, wgc, float(np.max(np.roots(np.polyadd(den, num)).real))
+
+
+def slacks(limits: LoopLimits, num, den) -> dict:
+    """Each loop limit's relative slack (>= 0: met) for an open loop num/den, with ``stable``."""
+    gm, pm, _wpc, wgc, slowest = _margins(num, den)
     out = {"stable": -slowest}
     if limits.bandwidth_min is not None:
         fc = float(wgc) / (2 * math.pi) if wgc is not None and np.isfinite(wgc) and wgc > 0 else 0.0
@@ -181,11 +193,9 @@ def window(dyn, controller, limits: LoopLimits, R: float, reference: float, hint
     a point of the scan), else the one reaching highest above ``reference`` (the least stiffness the
     problem asks for); when none reaches it, the highest.
     """
-    cnum, cden = controller_polynomials(*controller)
 
     def worst(K: float) -> tuple[float, str]:
-        n, d = g1_polynomials(dyn, R * K, R)
-        s = slacks(limits, np.convolve(cnum, n), np.convolve(cden, d))
+        s = slacks(limits, *_open_loop(dyn, R, K, controller))
         key = min(s, key=lambda k: s[k])
         return s[key], key
 
@@ -330,19 +340,8 @@ def _to_json(w: LoopWindow) -> dict:
 @functools.cache
 def _memo() -> dict:
     """The remembered windows {key: LoopWindow}: read once per process, trusted only when private to this
-    user (:func:`synth.cache.private_file`), small and well formed."""
-    path = _memo_path()
-    if path is None or not private_file(path):
-        return {}
-    try:
-        text = path.read_text()
-        if len(text) > MEMO_BYTES:
-            return {}
-        data = json.loads(text)
-    except (OSError, ValueError, RecursionError):
-        return {}
-    if not isinstance(data, dict):
-        return {}
+    user, small and well formed (:func:`synth.cache.read_private_json`)."""
+    data = read_private_json(_memo_path(), MEMO_BYTES)
     out = {}
     for k, v in data.items():
         w = _from_json(v)
@@ -377,14 +376,9 @@ def problem_window(problem) -> LoopWindow | None:
 def margins_at(problem, stiffness: float) -> dict:
     """The model loop's figures at K_ACFS(0) = ``stiffness`` (N/rad): crossover_hz, gain_margin_db,
     phase_margin_deg, settling_time_s (python-control's, as :mod:`synth.frequency.margins`)."""
-    import control as ct  # lazy: python-control is needed only by problems with a loop
-
     R = float(problem.envelope.reel_radius)
-    n, d = g1_polynomials(problem.dynamics, R * stiffness, R)
-    cnum, cden = controller_polynomials(*_controller_tuple(problem.controller))
-    num, den = np.convolve(cnum, n), np.convolve(cden, d)
-    gm, pm, _sm, _wpc, wgc, _wms = ct.stability_margins(ct.tf(num, den))
-    slowest = float(np.max(np.roots(np.polyadd(den, num)).real))
+    controller = _controller_tuple(problem.controller)
+    gm, pm, _wpc, wgc, slowest = _margins(*_open_loop(problem.dynamics, R, stiffness, controller))
     return {
         "crossover_hz": float(wgc) / (2 * math.pi),
         "gain_margin_db": 20 * math.log10(gm) if gm and np.isfinite(gm) and gm > 0 else math.inf,
@@ -563,11 +557,7 @@ class CoDesign:
 
 def _crossovers(dyn, R, stiffness, controller) -> tuple[float, float]:
     """(gain crossover, phase crossover) of the loop, rad/s (python-control)."""
-    import control as ct  # lazy: python-control is needed only by problems with a loop
-
-    n, d = g1_polynomials(dyn, R * stiffness, R)
-    cnum, cden = controller_polynomials(*controller)
-    gm, _pm, _sm, wpc, wgc, _wms = ct.stability_margins(ct.tf(np.convolve(cnum, n), np.convolve(cden, d)))
+    _gm, _pm, wpc, wgc, _slowest = _margins(*_open_loop(dyn, R, stiffness, controller))
     return float(wgc), float(wpc)
 
 
@@ -651,9 +641,7 @@ def _codesign(
 def _meets(dyn, R, limits: LoopLimits, stiffness: float, controller: tuple, free: FreeSpec | None = None) -> bool:
     """The loop limits (python-control, :func:`slacks`) and, for a co-designed controller, its bounds,
     static error and high-frequency gain."""
-    n, d = g1_polynomials(dyn, R * stiffness, R)
-    cnum, cden = controller_polynomials(*controller)
-    if not all(v >= 0 for v in slacks(limits, np.convolve(cnum, n), np.convolve(cden, d)).values()):
+    if not all(v >= 0 for v in slacks(limits, *_open_loop(dyn, R, stiffness, controller)).values()):
         return False
     if free is None:
         return True

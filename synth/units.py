@@ -20,7 +20,7 @@ import math
 import re
 from dataclasses import dataclass
 
-from synth.cache import cache_root, private_file, write_private
+from synth.cache import cache_root, read_private_json, write_private
 
 
 @functools.cache
@@ -143,11 +143,6 @@ def _memo_path():
     return None if root is None else root / "units.json"
 
 
-def _private(path) -> bool:
-    """True when a cache file is the user's own and nobody else can write it (or its folder)."""
-    return private_file(path)
-
-
 def _entry_ok(key, value) -> bool:
     if key.startswith("unit:"):
         return (
@@ -169,19 +164,8 @@ MEMO_BYTES = 1 << 20
 def _memo() -> dict:
     """What pint said about units, remembered: trusted only when private, small, well-formed and from the
     installed pint."""
-    path = _memo_path()
-    if path is None:
-        return {}
-    try:
-        if not _private(path):  # a memo another user could have written is not trusted
-            return {}
-        text = path.read_text()
-        if len(text) > MEMO_BYTES:
-            return {}
-        data = json.loads(text)
-    except (OSError, ValueError, RecursionError):  # RecursionError: a deeply nested (tampered) file
-        return {}
-    if not isinstance(data, dict) or data.get("pint") != _pint_version():  # another pint read units otherwise
+    data = read_private_json(_memo_path(), MEMO_BYTES)  # a memo another user could have written is not trusted
+    if data.get("pint") != _pint_version():  # another pint read units otherwise
         return {}
     return {k: v for k, v in data.items() if isinstance(k, str) and _entry_ok(k, v)}
 
