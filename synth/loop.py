@@ -52,16 +52,37 @@ def controller_polynomials(P, D, N, zero_time, pole_time) -> tuple[np.ndarray, n
 
 def g1_polynomials(dyn, k_t: float, R: float) -> tuple[np.ndarray, np.ndarray]:
     """Numerator and denominator of G1 (descending powers of s) for a torsional stiffness K_t (N*m/rad)
-    and reel radius R (m): the ideal drive of Eq. 53, or the servo drive (``speed_loop_gain`` k_v) of
-    model.md section 5, G1 = k_v Km (mu2 s + K_t) / (R (Tm^2 s^2 + 2 xi_m Tm s + 1) D1(s)) with
-    D1(s) = J1 s^2 + (k_v + mu1 + mu2) s + K_t."""
+    and reel radius R (m), the reel held (model.md section 5):
+
+    - ideal drive (Eq. 53): Km (mu2 s + K_t) / (R s Gm_den);
+    - servo drive (``speed_loop_gain`` k_v), rigid input: k_v Km (mu2 s + K_t) / (R Gm_den D1), with
+      D1 = J1 s^2 + (k_v + mu1 + mu2) s + K_t;
+    - servo drive with a compliant element (``coupling_stiffness`` k_c, ``coupling_damping`` c_c) between the
+      drive body J_d = J1 - J_i and the input body J_i = ``coupling_inertia``:
+      k_v Km (mu2 s + K_t) (c_c s + k_c) / (R Gm_den D2), with
+      D2 = (J_d s + mu1 + k_v) s Dm + (c_c s + k_c) (J_i s^2 + mu2 s + K_t), Dm = J_i s^2 + (c_c + mu2) s + k_c + K_t
+      (D2 -> k_c D1 as k_c -> infinity);
+
+    and a force sensor with a first-order filter (``sensor_time_constant`` tau_s > 0) multiplies the
+    denominator by (tau_s s + 1). Gm_den = Tm^2 s^2 + 2 xi_m Tm s + 1 (Eq. 52)."""
     tm = dyn.motor_time_constant
-    gm_den = np.array([tm * tm, 2 * dyn.motor_damping * tm, 1.0])
+    den = np.array([tm * tm, 2 * dyn.motor_damping * tm, 1.0])
+    tau_s = getattr(dyn, "sensor_time_constant", 0.0) or 0.0
+    if tau_s > 0:
+        den = np.convolve(den, [tau_s, 1.0])
     lsm_path = np.array([dyn.mu2, k_t])
     if dyn.speed_loop_gain is None:
-        return dyn.motor_gain * lsm_path / R, np.convolve(gm_den, [1.0, 0.0])
-    d1 = np.array([dyn.J1, dyn.speed_loop_gain + dyn.mu1 + dyn.mu2, k_t])
-    return dyn.speed_loop_gain * dyn.motor_gain * lsm_path / R, np.convolve(gm_den, d1)
+        return dyn.motor_gain * lsm_path / R, np.convolve(den, [1.0, 0.0])
+    k_v = dyn.speed_loop_gain
+    if getattr(dyn, "coupling_stiffness", None) is None:
+        d1 = np.array([dyn.J1, k_v + dyn.mu1 + dyn.mu2, k_t])
+        return k_v * dyn.motor_gain * lsm_path / R, np.convolve(den, d1)
+    k_c, c_c, j_i = dyn.coupling_stiffness, dyn.coupling_damping, dyn.coupling_inertia
+    j_d = dyn.J1 - j_i
+    coupling = np.array([c_c, k_c])
+    dm = np.array([j_i, c_c + dyn.mu2, k_c + k_t])
+    d2 = np.polyadd(np.convolve([j_d, dyn.mu1 + k_v, 0.0], dm), np.convolve(coupling, [j_i, dyn.mu2, k_t]))
+    return k_v * dyn.motor_gain * np.convolve(lsm_path, coupling) / R, np.convolve(den, d2)
 
 
 @dataclass(frozen=True)

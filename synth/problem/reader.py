@@ -421,6 +421,15 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
     if "plant" in data:
         plant_fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in values("plant").items()}
         plant = sections.IdentifiedPlant(**plant_fields)
+    uncertainty = None
+    if "uncertainty" in data:
+        unc = values("uncertainty")
+        for k in ("parameters", "log_standard_errors", "band"):
+            unc[k] = tuple(unc[k]) if isinstance(unc[k], list) else unc[k]
+        corr = unc["correlations"]
+        if isinstance(corr, list):
+            unc["correlations"] = tuple(tuple(r) if isinstance(r, list) else r for r in corr)
+        uncertainty = sections.Uncertainty(**unc)
     return dict(
         path=str(path),
         name=prob["name"],
@@ -440,6 +449,7 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
         controller=sections.ControllerSpec(**values("controller")),
         scenarios=_scenarios(rd, data.get("scenarios", []), path),
         plant=plant,
+        uncertainty=uncertainty,
         verification=sections.Verification(**values("verification")),
         tolerances=_tolerances(rd, tables["tolerances"], values("tolerances")),
         sweep=_sweep(rd, values("sweep")),

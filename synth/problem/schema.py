@@ -246,6 +246,25 @@ SECTIONS["dynamics"] = {
         None,
         "k_v: drive torque per unit speed error at the LSM input; absent: an ideal speed source (Eq. 52-53)",
     ),
+    "coupling_stiffness": positive(
+        "torsional_stiffness",
+        False,
+        None,
+        "a compliant element between the drive body and the LSM input body (the coupling, the spring-end "
+        "blocks): its torsional stiffness; absent: one rigid input body",
+    ),
+    "coupling_damping": nonnegative("rotational_damping", doc="viscous damping of the compliant element"),
+    "coupling_inertia": positive(
+        "inertia",
+        False,
+        None,
+        "the part of J1 beyond the compliant element (LSM input terminal, its shaft, the assemblies moving "
+        "with it): required with coupling_stiffness, less than J1",
+    ),
+    "sensor_time_constant": nonnegative(
+        "time",
+        doc="first-order filter of the force sensor and its amplifier (0: none); the loop sees the filtered force",
+    ),
     "speed_limit": positive("angular_speed", True, doc="at the LSM input"),
     "torque_limit": positive("torque", True, doc="at the LSM input"),
     "servo_period": Key("time", False, 1e-3, "controller sample time, 1 us to 1 s", 1e-6, 1.0),
@@ -511,6 +530,18 @@ SECTIONS["duty"] = {
         "the cycles at 1 Hz, the time the duty's cycles take)",
         hi=1e7,
     ),
+}
+
+# [uncertainty]: the posterior of a calibration (synth calibrate writes it): the spread of the calibrated
+# [dynamics] values, which simulate and verify propagate into bands (synth.dynamics.posterior).
+SECTIONS["uncertainty"] = {
+    "parameters": Key("list", True, doc="the [dynamics] names whose spread is given"),
+    "log_standard_errors": Key("list", True, doc="standard error of the natural log of each (0.1: about 10 %)"),
+    "correlations": Key("list", False, None, "correlation matrix of the logs, rows in the order of parameters"),
+    "samples": Key("int", False, 32, "parameter samples drawn for a band", 2, 1000),
+    "seed": Key("int", False, 0, "seed of the samples", 0, 2**32 - 1),
+    "band": Key("list", False, [5.0, 95.0], "the band's percentiles, [low, high]"),
+    "source": Key("str", False, "", "where the spread comes from"),
 }
 
 # [sweep]: what synth sweep varies (the same content as its command-line options).

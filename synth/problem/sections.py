@@ -265,6 +265,11 @@ class Dynamics:
     speed_limit : at the LSM input, rad/s;  torque_limit : at the LSM input, N*m
     servo_period : s;  sensor_noise : RMS, N;  sensor_resolution : N;  delay : one period
     substeps : RK4 steps per servo period
+    coupling_stiffness, coupling_damping : a compliant element (N*m/rad, N*m*s/rad) between the drive body
+        (J1 - coupling_inertia, on which the speed loop acts) and the LSM input body (coupling_inertia):
+        a two-mass mode; None: one rigid input body J1
+    coupling_inertia : the part of J1 beyond the compliant element, kg*m^2
+    sensor_time_constant : first-order filter of the force sensor, s (0: none)
     jit : compile the simulation loop to C (CasADi's virtual machine when no compiler works)
     """
 
@@ -299,6 +304,21 @@ class Dynamics:
     speed_loop_gain: float | None = SCHEMA
     J1_assemblies: float = SCHEMA
     J2_assemblies: float = SCHEMA
+    coupling_stiffness: float | None = SCHEMA
+    coupling_damping: float = SCHEMA
+    coupling_inertia: float | None = SCHEMA
+    sensor_time_constant: float = SCHEMA
+
+    @property
+    def coupled(self) -> bool:
+        """The input side is two bodies joined by a compliant element (``coupling_stiffness`` given)."""
+        return self.coupling_stiffness is not None
+
+    @property
+    def drive_inertia(self) -> float:
+        """The drive body's inertia at the LSM input, kg*m^2: J1 less the ``coupling_inertia`` beyond the
+        compliant element (all of J1 when rigid)."""
+        return self.J1 - (self.coupling_inertia or 0.0) if self.coupled else self.J1
 
     @property
     def inertia_parts(self) -> tuple | None:
@@ -469,6 +489,30 @@ class Duty:
     temperature: float = SCHEMA
     readjust_interval: float | None = SCHEMA
     hours_under_load: float | None = SCHEMA
+
+
+@dataclass(frozen=True)
+@_schema_defaults("uncertainty")
+class Uncertainty:
+    """``[uncertainty]``: the posterior spread of calibrated ``[dynamics]`` values (``synth calibrate``).
+
+    Attributes
+    ----------
+    parameters : the [dynamics] names, in order
+    log_standard_errors : standard error of ln(value) of each (dimensionless)
+    correlations : correlation matrix of the logs (None: independent)
+    samples : parameter samples of a band;  seed : their seed
+    band : the band's percentiles (low, high)
+    source : where it comes from
+    """
+
+    parameters: tuple
+    log_standard_errors: tuple
+    correlations: tuple | None = SCHEMA
+    samples: int = SCHEMA
+    seed: int = SCHEMA
+    band: tuple = SCHEMA
+    source: str = SCHEMA
 
 
 @dataclass(frozen=True)

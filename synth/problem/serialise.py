@@ -149,7 +149,7 @@ def to_dict(problem) -> dict:
     sweep = _sweep(problem.sweep)
     if sweep:
         data["sweep"] = sweep
-    for name in ("hinges", "duty"):
+    for name in ("hinges", "duty", "uncertainty"):
         part = getattr(problem, name)
         if part is not None:
             data[name] = _section(part, SECTIONS[name], problem, name)

@@ -33,6 +33,7 @@ from synth.problem.sections import (  # noqa: F401 (the sections are imported fr
     ToleranceBand,
     Tolerances,
     TorsionBarSpec,
+    Uncertainty,
     Verification,
 )
 from synth.problem.serialise import set_key, to_dict
@@ -93,6 +94,7 @@ class Problem:
     controller: ControllerSpec = field(default_factory=ControllerSpec)
     scenarios: tuple = ()
     plant: IdentifiedPlant | None = None
+    uncertainty: Uncertainty | None = None
     verification: Verification = field(default_factory=Verification)
     tolerances: Tolerances = field(default_factory=Tolerances)
     sweep: SweepSpec = field(default_factory=SweepSpec)

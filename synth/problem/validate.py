@@ -287,6 +287,7 @@ _OPTIONAL_TYPES = {
     "plant": "IdentifiedPlant",
     "hinges": "Hinges",
     "duty": "Duty",
+    "uncertainty": "Uncertainty",
 }
 
 
@@ -296,7 +297,7 @@ def _types(problem):
     known = {
         **{
             n: getattr(types, n)
-            for n in set(_SECTION_TYPES.values()) | {"Dynamics", "IdentifiedPlant", "Hinges", "Duty"}
+            for n in set(_SECTION_TYPES.values()) | {"Dynamics", "IdentifiedPlant", "Hinges", "Duty", "Uncertainty"}
         },
         "Design": Design,
     }
@@ -350,6 +351,7 @@ def validate(problem) -> None:
                     f"{getattr(dyn, share) * 1e4:.6g} kg*cm^2",
                 )
         _choice(problem, "dynamics.friction_model", problem.dynamics.friction_model, ("smooth", "stick_slip"))
+        _coupling(problem)
     check_section(problem, "controller", problem.controller)
     check_section(problem, "verification", problem.verification)
     if problem.objective.controller == "free":
@@ -363,6 +365,7 @@ def validate(problem) -> None:
     _sweep(problem)
     _hinges(problem)
     _duty(problem)
+    _uncertainty(problem)
 
 
 #: The [verification] keys of the model loop (synth.loop.KEYS): what a co-designed controller is designed for.
@@ -446,6 +449,68 @@ def _hinges(problem):
                 _fail(
                     problem, f"hinges.{key}", 'no guide data without guide rods (guide = "rod")', shown(getattr(h, key))
                 )
+
+
+#: Largest log standard error of [uncertainty] (a factor e^3 = 20 at one standard deviation: beyond, a band
+#: says nothing) and how far a correlation matrix may be from symmetric with a unit diagonal.
+MAX_LOG_SE = 3.0
+CORRELATION_TOL = 1e-6
+
+
+def _uncertainty(problem):
+    unc = problem.uncertainty
+    if unc is None:
+        return
+    check_section(problem, "uncertainty", unc)
+    if problem.dynamics is None:
+        _fail(problem, "uncertainty.parameters", "a problem with [dynamics] (whose values it spreads)", "none")
+    names, ses = unc.parameters, unc.log_standard_errors
+    known = [n for n in SECTIONS["dynamics"] if isinstance(getattr(problem.dynamics, n, None), float)]
+    if not isinstance(names, tuple) or not names or len(set(names)) != len(names):
+        _fail(problem, "uncertainty.parameters", "a list of distinct [dynamics] names", shown(names))
+    for n in names:
+        value = getattr(problem.dynamics, n, None) if isinstance(n, str) else None
+        if not isinstance(value, float) or not value > 0:
+            _fail(
+                problem,
+                "uncertainty.parameters",
+                f"names of positive [dynamics] values{suggest(str(n), known)}",
+                shown(n),
+            )
+    if (
+        not isinstance(ses, tuple)
+        or len(ses) != len(names)
+        or not all(finite_number(x) and 0 <= x <= MAX_LOG_SE for x in ses)
+    ):
+        _fail(
+            problem,
+            "uncertainty.log_standard_errors",
+            f"{len(names)} numbers between 0 and {MAX_LOG_SE:g}, one per parameter",
+            shown(list(ses) if isinstance(ses, tuple) else ses),
+        )
+    band = unc.band
+    two = isinstance(band, tuple) and len(band) == 2 and all(finite_number(x) for x in band)
+    if not (two and 0 < band[0] < band[1] < 100):
+        _fail(problem, "uncertainty.band", "two percentiles 0 < low < high < 100", shown(band))
+    corr = unc.correlations
+    if corr is not None:
+        n = len(names)
+        ok = isinstance(corr, tuple) and len(corr) == n
+        ok = ok and all(isinstance(r, tuple) and len(r) == n and all(finite_number(x) for x in r) for r in corr)
+        if ok:
+            c = np.array(corr, float)
+            ok = bool(
+                np.allclose(c, c.T, atol=CORRELATION_TOL)
+                and np.allclose(np.diag(c), 1.0, atol=CORRELATION_TOL)
+                and np.min(np.linalg.eigvalsh((c + c.T) / 2)) > -CORRELATION_TOL
+            )
+        if not ok:
+            _fail(
+                problem,
+                "uncertainty.correlations",
+                f"a symmetric positive semi-definite {n} x {n} matrix with a unit diagonal",
+                shown(corr),
+            )
 
 
 def _duty(problem):
@@ -679,6 +744,32 @@ def _objective(problem):
         w = getattr(obj, f"weight_{name}")
         if not finite_number(w) or not 0 <= w <= 1e6:
             _fail(problem, f"objective.weights.{name}", "a number between 0 and 1e6", shown(w))
+
+
+def _coupling(problem) -> None:
+    """A compliant element needs the servo drive and the inertia beyond it, less than J1; its inertia and
+    damping mean nothing without it."""
+    dyn = problem.dynamics
+    if dyn.coupled:
+        if dyn.speed_loop_gain is None:
+            _fail(
+                problem,
+                "dynamics.speed_loop_gain",
+                "a speed_loop_gain with coupling_stiffness (the speed loop acts on the drive body)",
+                "nothing",
+            )
+        if dyn.coupling_inertia is None:
+            _fail(problem, "dynamics.coupling_inertia", "the inertia beyond the compliant element", "nothing")
+        if dyn.coupling_inertia >= dyn.J1:
+            _fail(
+                problem,
+                "dynamics.coupling_inertia",
+                f"less than J1 ({dyn.J1 * 1e4:.6g} kg*cm^2), which includes it",
+                f"{dyn.coupling_inertia * 1e4:.6g} kg*cm^2",
+            )
+    elif dyn.coupling_inertia is not None or dyn.coupling_damping:
+        key = "coupling_inertia" if dyn.coupling_inertia is not None else "coupling_damping"
+        _fail(problem, f"dynamics.{key}", "coupling_stiffness with it (a compliant element)", "no coupling_stiffness")
 
 
 def _plant(problem):
