@@ -50,7 +50,13 @@ def controller_polynomials(P, D, N, zero_time, pole_time) -> tuple[np.ndarray, n
     return np.convolve([P + D * N, P * N], [zero_time, 1.0]), np.convolve([1.0, N], [pole_time, 1.0])
 
 
-def g1_polynomials(dyn, k_t: float, R: float) -> tuple[np.ndarray, np.ndarray]:
+def _add(a, b) -> list:
+    n = max(len(a), len(b))
+    a, b = [0.0] * (n - len(a)) + list(a), [0.0] * (n - len(b)) + list(b)
+    return [x + y for x, y in zip(a, b)]
+
+
+def g1_coefficients(dyn, k_t, R) -> tuple[list, list]:
     """Numerator and denominator of G1 (descending powers of s) for a torsional stiffness K_t (N*m/rad)
     and reel radius R (m), the reel held (model.md section 5):
 
@@ -64,25 +70,34 @@ def g1_polynomials(dyn, k_t: float, R: float) -> tuple[np.ndarray, np.ndarray]:
       (D2 -> k_c D1 as k_c -> infinity);
 
     and a force sensor with a first-order filter (``sensor_time_constant`` tau_s > 0) multiplies the
-    denominator by (tau_s s + 1). Gm_den = Tm^2 s^2 + 2 xi_m Tm s + 1 (Eq. 52)."""
+    denominator by (tau_s s + 1). Gm_den = Tm^2 s^2 + 2 xi_m Tm s + 1 (Eq. 52).
+
+    Lists whose entries are floats or CasADi symbols: ``dyn`` is any object with the [dynamics] attributes
+    (a CasADi fit passes its symbols); the structure, which elements are present, is read from which
+    attributes are None (no speed loop, no coupling) or a number <= 0 (no sensor filter)."""
     tm = dyn.motor_time_constant
-    den = np.array([tm * tm, 2 * dyn.motor_damping * tm, 1.0])
-    tau_s = getattr(dyn, "sensor_time_constant", 0.0) or 0.0
-    if tau_s > 0:
-        den = np.convolve(den, [tau_s, 1.0])
-    lsm_path = np.array([dyn.mu2, k_t])
+    den = [tm * tm, 2 * dyn.motor_damping * tm, 1.0]
+    tau_s = getattr(dyn, "sensor_time_constant", 0.0)
+    if not (isinstance(tau_s, (int, float)) and tau_s <= 0):  # a symbol, or a filter
+        den = _conv(den, [tau_s, 1.0])
+    lsm_path = [dyn.mu2, k_t]
     if dyn.speed_loop_gain is None:
-        return dyn.motor_gain * lsm_path / R, np.convolve(den, [1.0, 0.0])
+        return [dyn.motor_gain * c / R for c in lsm_path], _conv(den, [1.0, 0.0])
     k_v = dyn.speed_loop_gain
+    gain = k_v * dyn.motor_gain / R
     if getattr(dyn, "coupling_stiffness", None) is None:
-        d1 = np.array([dyn.J1, k_v + dyn.mu1 + dyn.mu2, k_t])
-        return k_v * dyn.motor_gain * lsm_path / R, np.convolve(den, d1)
+        return [gain * c for c in lsm_path], _conv(den, [dyn.J1, k_v + dyn.mu1 + dyn.mu2, k_t])
     k_c, c_c, j_i = dyn.coupling_stiffness, dyn.coupling_damping, dyn.coupling_inertia
-    j_d = dyn.J1 - j_i
-    coupling = np.array([c_c, k_c])
-    dm = np.array([j_i, c_c + dyn.mu2, k_c + k_t])
-    d2 = np.polyadd(np.convolve([j_d, dyn.mu1 + k_v, 0.0], dm), np.convolve(coupling, [j_i, dyn.mu2, k_t]))
-    return k_v * dyn.motor_gain * np.convolve(lsm_path, coupling) / R, np.convolve(den, d2)
+    coupling = [c_c, k_c]
+    dm = [j_i, c_c + dyn.mu2, k_c + k_t]
+    d2 = _add(_conv([dyn.J1 - j_i, dyn.mu1 + k_v, 0.0], dm), _conv(coupling, [j_i, dyn.mu2, k_t]))
+    return [gain * c for c in _conv(lsm_path, coupling)], _conv(den, d2)
+
+
+def g1_polynomials(dyn, k_t: float, R: float) -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator of G1 (descending powers of s) as arrays of numbers (:func:`g1_coefficients`)."""
+    num, den = g1_coefficients(dyn, k_t, R)
+    return np.array(num, float), np.array(den, float)
 
 
 @dataclass(frozen=True)
@@ -486,7 +501,7 @@ def _conv(a: list, b: list) -> list:
     return out
 
 
-def _at_jw(coefficients: list, w) -> tuple:
+def at_jw(coefficients: list, w) -> tuple:
     """(Re, Im) of a polynomial at s = j w (descending coefficients; CasADi-friendly)."""
     re, im = 0, 0
     n = len(coefficients) - 1
@@ -507,18 +522,9 @@ def _at_jw(coefficients: list, w) -> tuple:
 def _loop_polynomials(dyn, R: float, stiffness, controller) -> tuple[list, list]:
     """Numerator and denominator of L = C Gc G1 as coefficient lists (CasADi-friendly)."""
     P, D, N, tz, tp = controller
-    k_t = R * stiffness
-    tm = dyn.motor_time_constant
     cnum = _conv([P + D * N, P * N], [tz, 1.0])
     cden = _conv([1.0, N], [tp, 1.0])
-    gm_den = [tm * tm, 2 * dyn.motor_damping * tm, 1.0]
-    if dyn.speed_loop_gain is None:
-        gnum = [dyn.motor_gain * dyn.mu2 / R, dyn.motor_gain * k_t / R]
-        gden = _conv(gm_den, [1.0, 0.0])
-    else:
-        gain = dyn.speed_loop_gain * dyn.motor_gain / R
-        gnum = [gain * dyn.mu2, gain * k_t]
-        gden = _conv(gm_den, [dyn.J1, dyn.speed_loop_gain + dyn.mu1 + dyn.mu2, k_t])
+    gnum, gden = g1_coefficients(dyn, R * stiffness, R)
     return _conv(cnum, gnum), _conv(cden, gden)
 
 
@@ -526,8 +532,8 @@ def loop_at_jw(dyn, R: float, stiffness, controller, w) -> tuple:
     """(Re, Im) of L(j w) = C Gc G1 at K_ACFS(0) = stiffness, for CasADi or float arguments; ``controller``
     is (P, D, N, tau_z, tau_p)."""
     num, den = _loop_polynomials(dyn, R, stiffness, controller)
-    nr, ni = _at_jw(num, w)
-    dr, di = _at_jw(den, w)
+    nr, ni = at_jw(num, w)
+    dr, di = at_jw(den, w)
     d2 = dr * dr + di * di
     return (nr * dr + ni * di) / d2, (ni * dr - nr * di) / d2
 

@@ -58,6 +58,7 @@ from scipy.optimize import least_squares, minimize_scalar
 from synth.dynamics.scenarios import about, cell_seconds, run_steps
 from synth.dynamics.simulate import Simulator, grid_workers
 from synth.errors import ARGUMENT, ProblemError
+from synth.frequency import physical
 from synth.frequency.identify import check_response, check_spread, read_frequency_response
 from synth.frequency.identify import fit as rational_fit
 from synth.frequency.transfer import g1_coefficients, torsional_stiffness
@@ -315,6 +316,7 @@ def estimate_uncertainty(fit: _ResponseFit) -> Uncertainty:
         rows.append(row)
     a = np.array(rows)
     c = a @ cov @ a.T
+    c = (c + c.T) / 2  # symmetric to the last bit
     se = np.sqrt(np.clip(np.diag(c), 0.0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = np.where(np.outer(se, se) > 0, c / np.outer(se, se), 0.0)
@@ -424,6 +426,14 @@ class Calibration(ResultMixin):
     dc_gain: float | None = None
     static: Measurement | None = None
     uncertainty: Uncertainty | None = None
+    map_fit: physical.MapFit | None = None
+    structures: tuple = ()
+
+    @property
+    def accuracy(self) -> float:
+        """The data's accuracy a MAP calibration weighed them by (``[plant] accuracy``; DATA_ACCURACY for data)."""
+        plant = self.original.plant
+        return plant.accuracy if plant is not None and self.data_source.startswith("[plant]") else DATA_ACCURACY
 
     @property
     def dynamics(self) -> Dynamics:
@@ -565,10 +575,23 @@ class Calibration(ResultMixin):
         """
         low, high = self.band_hz
         out = {}
+        mf = self.map_fit
         for f in dataclasses.fields(Dynamics):
             if f.name == "source" or f.name in INERTIA_PARTS:
                 continue
-            if f.name == "motor_gain" and self.dc_gain is not None:
+            if mf is not None and f.name in mf.names:
+                prior = mf.priors[f.name]
+                where = prior.source or "no source given"
+                out[f.name] = (
+                    f"MAP fit to {self.data_source} over {low:g}-{high:g} Hz"
+                    + (" and the static error" if self.static is not None else "")
+                    + f" with its prior {prior.value:.4g} x/ {prior.spread:g} ({where})"
+                    if f.name in mf.fitted
+                    else f"at its prior {prior.value:.4g} x/ {prior.spread:g} ({where}): not identified by the data"
+                )
+            elif mf is not None and f.name in physical.BOUNDS:
+                out[f.name] = f"not in the {mf.structure} structure the data prefer"
+            elif f.name == "motor_gain" and self.dc_gain is not None:
                 assert self.static is not None  # dc_gain comes from the static measurement
                 out[f.name] = (
                     f"set by the static error {self.static.force_error:g} N at the fixed end "
@@ -671,6 +694,10 @@ class Calibration(ResultMixin):
             "errors_fit": None if self.errors_fit is None else self.errors_fit.to_json(),
             "correlations": {} if self.uncertainty is None else self.uncertainty.correlations,
             "identifiability": self._identifiability(),
+            "method": "MAP" if self.map_fit is not None else "least squares",
+            "structure": None if self.map_fit is None else self.map_fit.structure,
+            "structures": [m.to_json() for m in self.structures],
+            "forced": [] if self.map_fit is None else list(self.map_fit.forced),
         }
 
     def parameter_uncertainty(self, name: str) -> dict:
@@ -695,6 +722,17 @@ class Calibration(ResultMixin):
         True
         """
         unc = self.uncertainty
+        mf = self.map_fit
+        if mf is not None and name in mf.names:
+            value = mf.values[name]
+            return {
+                "standard_error": value * mf.log_sd[name],
+                "relative_standard_error": mf.log_sd[name],
+                "identified": mf.identified[name],
+                "uncertainty_from": "posterior" if name in mf.fitted else "prior",
+                "prior": mf.priors[name].to_json(),
+                "prior_z": mf.z[name],  # (ln value - ln prior) / prior log sd
+            }
         if unc is not None and name in unc.names:
             return {
                 "standard_error": unc.standard_error(name),
@@ -712,6 +750,20 @@ class Calibration(ResultMixin):
 
     def _identifiability(self) -> dict:
         unc = self.uncertainty
+        mf = self.map_fit
+        if mf is not None:
+            return {
+                "method": "MAP",
+                "rule": (
+                    f"identified when the posterior standard deviation of its log (Laplace, (J^T J)^-1 of the data "
+                    f"residuals weighted by the accuracy {self.accuracy:g} and the prior rows) is below "
+                    f"{physical.IDENTIFIED_FRACTION:g} of its prior's; the others are left at their priors unless "
+                    "the fit at the priors is worse than the parameters it saves (then fitted, not identified)"
+                ),
+                "data_accuracy": self.accuracy,
+                "not_identified": {n: {"reason": mf.reasons[n]} for n in mf.names if not mf.identified[n]},
+                "not_fitted": [n for n in self.provenance() if n not in mf.names],
+            }
         out = {} if unc is None else unc.to_json()
         out["not_fitted"] = [
             n for n in self.provenance() if self.parameter_uncertainty(n)["uncertainty_from"] == "file"
@@ -725,6 +777,35 @@ class Calibration(ResultMixin):
 
     def _identifiability_lines(self) -> list:
         unc = self.uncertainty
+        mf = self.map_fit
+        if mf is not None:
+            lines = [
+                "",
+                f"MAP calibration (data weighed at {self.accuracy:g} in log gain and rad of phase); the structures "
+                "the data could be (score = chi2 + prior cost + k ln n, lowest preferred):",
+                table(
+                    ["structure", "chi2", "prior cost", "k identified", "AIC", "BIC", "score", "max gain / phase"],
+                    [
+                        [
+                            m.structure + (" (preferred)" if m is mf else ""),
+                            f"{m.chi2:.4g}",
+                            f"{m.prior_cost:.4g}",
+                            str(m.k),
+                            f"{m.aic:.4g}",
+                            f"{m.bic:.4g}",
+                            f"{m.score:.4g}",
+                            f"{m.max_gain_error:.2%} / {m.max_phase_error_deg:.2f} deg",
+                        ]
+                        for m in self.structures
+                    ],
+                ),
+            ]
+            for n in mf.names:
+                if not mf.identified[n]:
+                    lines.append(f"not identified: {n}: {mf.reasons[n]}")
+            for statement in mf.forced:
+                lines.append(f"forced by the data: {statement}")
+            return lines
         if unc is None:
             return []
         lines = [
@@ -1360,6 +1441,9 @@ def calibrate(
     where = str(errors) if isinstance(errors, (str, Path)) else None
     if dynamic:
         check_errors_budget(problem, dynamic, where, note)
+    priors = physical.read_priors(problem)
+    if priors:
+        return _calibrate_map(problem, design, f, h, source, band, static, dynamic, where, priors, t0)
     dc_gain = None
     if static:  # a static error fixes G1(0), which a swept sine from 0.1 Hz up cannot see
         dc_gain = static_dc_gain(problem, static[0].force_error)
@@ -1410,6 +1494,93 @@ def calibrate(
     return dataclasses.replace(cal, problem=calibrated)
 
 
+def _substeps(dyn: Dynamics) -> Dynamics:
+    """``dyn`` with enough RK4 substeps for its fastest pole: the speed loop k_v / J_d, the two-mass mode
+    sqrt(k_c / J_i) and its damping c_c / J_i (each times the substep at most 1, well inside RK4's region)."""
+    if dyn.speed_loop_gain is None:
+        return dyn
+    rates = [dyn.speed_loop_gain / dyn.drive_inertia]
+    if dyn.coupled:
+        assert dyn.coupling_stiffness is not None and dyn.coupling_inertia is not None  # coupled
+        rates += [math.sqrt(dyn.coupling_stiffness / dyn.coupling_inertia), dyn.coupling_damping / dyn.coupling_inertia]
+    need = math.ceil(max(rates) * dyn.servo_period)
+    return dataclasses.replace(dyn, substeps=max(dyn.substeps, need))
+
+
+def _calibrate_map(problem, design, f, h, source, band, static, dynamic, where, priors, t0) -> Calibration:
+    """:func:`calibrate` by MAP (:mod:`synth.frequency.physical`): every structure with priors for its
+    parameters fitted and compared; the preferred one's values and posterior are the calibration."""
+    start = problem.dynamics
+    plant = problem.plant
+    accuracy = plant.accuracy if plant is not None and source.startswith("[plant]") else DATA_ACCURACY
+    dc_gain = static_dc_gain(problem, static[0].force_error) if static else None
+    fits = physical.compare(design, start, f, h, priors, dc_gain, accuracy=accuracy)
+    if not fits:
+        raise ProblemError(
+            problem.path,
+            "[priors]",
+            f"a prior (or a positive [dynamics] value) for every parameter of a structure: {', '.join(physical.BASE)}",
+            ", ".join(priors),
+        )
+    best = fits[0]
+    dyn = _substeps(best.dynamics)
+    calibrated = dataclasses.replace(problem, dynamics=dyn)
+    errors_fit = None
+    if dynamic:
+        calibrated, errors_fit = fit_errors(calibrated, design, dynamic, where=where)
+        assert calibrated.dynamics is not None  # fit_errors puts its fitted value in
+        dyn = calibrated.dynamics
+    g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
+    cal = Calibration(
+        problem=calibrated,
+        original=problem,
+        design=design,
+        drive=best.structure,
+        fitted=best.fitted,
+        data_source=source,
+        band_hz=band,
+        frequency_hz=f,
+        target=h,
+        max_gain_error=g_err,
+        max_phase_error_deg=p_err,
+        fit_error=rms,
+        errors_fit=errors_fit,
+        seconds=time.perf_counter() - t0,
+        alternatives={m.structure: m.score for m in fits},
+        dc_gain=dc_gain,
+        static=static[0] if static else None,
+        map_fit=best,
+        structures=tuple(fits),
+    )
+    calibrated = dataclasses.replace(calibrated, dynamics=dataclasses.replace(dyn, source=cal.source_text()))
+    return dataclasses.replace(cal, problem=calibrated)
+
+
+def uncertainty_table(cal: Calibration) -> dict | None:
+    """The ``[uncertainty]`` a MAP calibration writes: every parameter of its structure with the standard
+    error of its log (the posterior's, or the prior's for one left at its prior) and their correlations."""
+    mf = cal.map_fit
+    if mf is None:
+        return None
+    names = list(mf.names)
+    corr = np.eye(len(names))
+    for i, a in enumerate(names):
+        for j, b in enumerate(names):
+            if a in mf.correlations and b in mf.correlations[a] and i != j:
+                corr[i, j] = mf.correlations[a][b]
+    corr = (corr + corr.T) / 2
+    w, v = np.linalg.eigh(corr)  # round-off may leave it a hair off semi-definite
+    corr = (v * np.clip(w, 0.0, None)) @ v.T
+    d = np.sqrt(np.diag(corr))
+    corr = corr / np.outer(d, d)
+    return {
+        "source": f"synth calibrate (MAP, {mf.structure}): posterior of the fitted, prior of the others",
+        "parameters": names,
+        "log_standard_errors": [float(mf.log_sd[n]) for n in names],
+        "correlations": [[round(float(x), 12) for x in row] for row in corr],
+    }
+
+
 # -- the calibrated problem file ------------------------------------------------------------------
 def _drop_none(obj):
     if isinstance(obj, dict):
@@ -1427,6 +1598,11 @@ def problem_file_table(cal: Calibration) -> dict:
 
     data = read_file(cal.original.path)
     data["dynamics"] = cal.dynamics_table()
+    unc = uncertainty_table(cal)
+    if unc is not None:
+        data["uncertainty"] = unc
+    else:
+        data.pop("uncertainty", None)  # the spread of values this calibration replaced
     title = data.get("problem", {}).get("title", "")
     data.setdefault("problem", {})["title"] = (title + " " if title else "") + "(dynamics calibrated)"
     scenarios = data.get("scenarios")

@@ -378,6 +378,15 @@ SCENARIO_KEYS = {
 
 # [plant]: an identified plant F(s)/omega_cmd(s), coefficients in descending powers of s (Eq. 60).
 SECTIONS["plant"] = {
+    "accuracy": Key(
+        "float",
+        False,
+        0.01,
+        "the data's accuracy a MAP calibration weighs them by: relative in gain and in rad of phase (0.01: 1 %, "
+        "0.57 deg)",
+        1e-4,
+        1.0,
+    ),
     "numerator": Key("list", True, doc="descending powers of s"),
     "denominator": Key("list", True, doc="descending powers of s"),
     "source": Key("str", False, ""),
@@ -584,7 +593,7 @@ SECTIONS["sweep"] = {
 MAX_SWEEP_TASKS = 20_000
 
 #: Sections that later commands read and validate themselves; accepted here as tables.
-RESERVED_SECTIONS: tuple[str, ...] = ()
+RESERVED_SECTIONS: tuple[str, ...] = ("priors",)
 #: Sections that synth writes into its outputs (solution.json); ignored on reading.
 OUTPUT_SECTIONS = ("solution",)
 

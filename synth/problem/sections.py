@@ -405,6 +405,7 @@ class IdentifiedPlant:
     denominator: tuple
     source: str = SCHEMA
     identified_at_stiffness: float | None = SCHEMA
+    accuracy: float = SCHEMA
 
 
 @dataclass(frozen=True)

@@ -777,6 +777,7 @@ def _plant(problem):
     check_value(problem, "plant.source", SECTIONS["plant"]["source"], plant.source)
     at = "identified_at_stiffness"
     check_value(problem, f"plant.{at}", SECTIONS["plant"][at], plant.identified_at_stiffness)
+    check_value(problem, "plant.accuracy", SECTIONS["plant"]["accuracy"], plant.accuracy)
     for k in ("numerator", "denominator"):
         c = getattr(plant, k)
         if (
