@@ -10,6 +10,13 @@ way it ran before: baseline_grid_sequential_seconds), median of max(3, N) each, 
 whether both gave the same cells; and synth calibrate against Eq. 60 (stage 1), median of N. Plant
 construction and compilation are excluded (reported as build_s).
 
+"verify" and "verify with bands" (issue 20): ``synth.verification.verify`` of problems/liu2018.toml (its
+solved design; every loop and all seven scenarios) as it is and with an ``[uncertainty]`` of six
+calibrated values (:data:`SPREAD`, 32 samples: every requirement on each sample's loop and simulation,
+the samples' scenarios as one batch on the cores), interleaved, median of 3 each after a warm-up round
+(one run each without it for --repeat < 3), with their ratio; and the same with the scenarios of only the
+first 8 samples (the loops take all 32), one of the cheaper bands.
+
     python benchmarks/bench_simulate.py [--json] [--repeat N]
 """
 
@@ -21,9 +28,23 @@ import time
 
 from common import ROOT, arguments, emit, timed
 
+from synth.api import design_for
 from synth.dynamics.simulate import Simulator, grid_workers
 from synth.frequency.calibrate import calibrate
 from synth.problem import load_problem
+from synth.problem.sections import Uncertainty
+from synth.verification import verify
+
+#: The [uncertainty] of the "verify with bands" case: a spread like a calibration's, J1 and k_v correlated.
+SPREAD = Uncertainty(
+    ("J1", "mu2", "motor_time_constant", "motor_damping", "speed_loop_gain", "motor_gain"),
+    (0.3, 0.2, 0.05, 0.1, 0.3, 0.05),
+    tuple(tuple(0.9 if {i, j} == {0, 4} else float(i == j) for j in range(6)) for i in range(6)),
+    32,
+    0,
+    (5.0, 95.0),
+    "bench_simulate",
+)
 
 
 def median_s(fn, repeat):
@@ -41,6 +62,29 @@ def grid_medians(sim, grid, repeat):
             cells[workers] = sim.run(grid, workers=workers).grid
             times[workers].append(time.perf_counter() - t)
     return statistics.median(times[None]), statistics.median(times[1]), cells[1] == cells[None]
+
+
+def verify_medians(repeat):
+    """(median s of verify, of verify with bands, of verify with bands on 8 scenario samples), interleaved."""
+    plain = load_problem(ROOT / "problems" / "liu2018.toml")
+    design = design_for(plain)[0]
+    banded = dataclasses.replace(plain, uncertainty=SPREAD)
+    runs = {
+        "plain": lambda: verify(plain, design),
+        "bands": lambda: verify(banded, design),
+        "bands_8": lambda: verify(banded, design, scenario_samples=8),
+    }
+    rounds = 3 if repeat >= 3 else 1
+    if rounds > 1:  # plants built, libraries loaded (a quick run, as the tests' --repeat 2, skips it)
+        for fn in runs.values():
+            fn()
+    times: dict = {k: [] for k in runs}
+    for _ in range(rounds):
+        for k, fn in runs.items():
+            t = time.perf_counter()
+            fn()
+            times[k].append(time.perf_counter() - t)
+    return tuple(statistics.median(times[k]) for k in runs)
 
 
 def main(argv=None):
@@ -67,6 +111,7 @@ def main(argv=None):
     ideal.run(sine)
     ideal_s = median_s(lambda: ideal.run(sine), args.repeat)
     calibrate_s = median_s(lambda: calibrate(problem), args.repeat)
+    verify_s, verify_bands_s, verify_bands_8_s = verify_medians(args.repeat)
     out = {
         "realtime_factor": 10.0 / run_s,
         "grid_seconds": grid_s,
@@ -80,6 +125,12 @@ def main(argv=None):
         "ratio_vm_over_compiled": vm_s / run_s,
         "realtime_factor_ideal_drive": 10.0 / ideal_s,
         "calibrate_ms": calibrate_s * 1e3,
+        "verify_ms": verify_s * 1e3,
+        "verify_bands_ms": verify_bands_s * 1e3,
+        "ratio_verify_bands_over_verify": verify_bands_s / verify_s,
+        "verify_bands_8_scenario_samples_ms": verify_bands_8_s * 1e3,
+        "ratio_verify_bands_8_over_verify": verify_bands_8_s / verify_s,
+        "verify_band_samples": SPREAD.samples,
         "build_s": build_s,
         "compiled": compiled,
         "grid_cells": len(grid.frequencies) * len(grid.amplitudes),

@@ -500,6 +500,8 @@ COMMANDS = {
         "time series, SI), and <scenario>.csv with the cells of an excitation grid.\n"
         'A limit reached (control window, drive speed or torque) fails, or with [verification] limits = "warn"\n'
         "is a warning, as in verify; a diverged response always fails.\n"
+        "With [uncertainty], every scenario runs for each parameter sample too (one batch on the cores): each\n"
+        "scenario's JSON gains band (5-95 % of its force errors, peak q, ...); the exit code is the nominal's.\n"
         "Exit: 0 every scenario within the control window and the drive's limits (or warned of), 1 otherwise,\n"
         "2 bad input.",
     ),
@@ -509,8 +511,11 @@ COMMANDS = {
         "The model loop decides; the identified [plant] too, for a design within 5 % of the K_ACFS(0) it was\n"
         "identified at (plant.identified_at_stiffness); else it is reported not applicable. A limit reached\n"
         "in a scenario fails, or is a warning, as [verification] limits says (the rule of simulate).\n"
+        "With [uncertainty], each requirement is checked on the parameter samples too and has a band and a\n"
+        "verdict: passed (the band's worst side passes), failed, or uncertain (the band straddles the limit).\n"
         "Writes <out>/verification/: verification.json, report.md, bode.png, the scenarios' files.\n"
-        "Exit: 0 every requirement passes, 1 one fails (named, with the shortfall), 2 bad input.",
+        "Exit: 0 every requirement passes, 1 one fails or is uncertain (named, with the shortfall or the band),\n"
+        "2 bad input.",
     ),
     "tune": (
         "controller tuning: the largest crossover, or the smallest simulated grid error, at the margins",

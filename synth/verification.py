@@ -11,16 +11,30 @@ default: that of the file's [design]), else it is reported "not applicable"
 a limit reached failing it or warning of it as ``[verification] limits`` says, the rule ``synth
 simulate`` applies too (:func:`synth.dynamics.simulate.simulation_checks`).
 
+With ``[uncertainty]`` (the posterior spread of calibrated [dynamics] values) each requirement is checked
+on the nominal and on every parameter sample (:mod:`synth.dynamics.posterior`): the model loop's figures
+with each sample's G1 (an identified [plant] is measured, not sampled: its loop keeps its one value), the
+scenarios with each sample's simulation (all samples as one batch on the cores,
+:func:`synth.dynamics.simulate.run_samples`). Each requirement then has a band (the ``[uncertainty]
+band`` percentiles of the samples' values) and a verdict: "passed" when the band's adverse side (and the
+nominal) passes, "failed" when its favourable side (and the nominal) fails, "uncertain" when it straddles
+the limit; the verdict passes only when every requirement that decides has passed.
+
 The verdict is :attr:`Verdict.passed` of :func:`verify`; its report has one Result line.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
+import control as ct
+import numpy as np
+
 from synth.checks import checks_table
+from synth.dynamics.controller import controller_tf
+from synth.dynamics.posterior import Posterior, banded, posterior
 from synth.errors import ProblemError
 from synth.frequency.margins import (  # noqa: F401 (loop_checks, LoopVerdict and LOOP_NAMES: this module's API)
     LOOP_NAMES,
@@ -32,6 +46,7 @@ from synth.frequency.margins import (  # noqa: F401 (loop_checks, LoopVerdict an
     judge_loops,
     loop_checks,
 )
+from synth.frequency.transfer import g1_coefficients, torsional_stiffness
 from synth.problem.types import Problem
 from synth.report import fmt, table
 from synth.result import ResultMixin, json_result, pick_frame
@@ -61,7 +76,10 @@ class Verdict(ResultMixin):
     why (:class:`synth.frequency.margins.LoopJudgement`). ``bandwidth`` is the first deciding loop's
     (the identified loop's when it applies, as the top level of the JSON has always described it; else
     the model's). ``requirements`` are what decides: the deciding loops' checks and the scenarios';
-    ``informative`` the checks of a loop that does not decide (reported, not counted).
+    ``informative`` the checks of a loop that does not decide (reported, not counted). With
+    ``[uncertainty]``: ``posterior`` the parameter samples and ``loop_bands`` the bands of each sampled
+    loop's figures (:func:`sampled_loops`); every requirement is then a
+    :class:`~synth.dynamics.posterior.BandedCheck`.
 
     Examples
     --------
@@ -77,6 +95,8 @@ class Verdict(ResultMixin):
     simulation_checks: tuple = ()
     disagreement: dict | None = field(default=None)
     judgement: LoopJudgement | None = field(default=None)
+    posterior: Posterior | None = field(default=None)
+    loop_bands: dict = field(default_factory=dict)
 
     def _judgement(self) -> LoopJudgement:
         return self.judgement if self.judgement is not None else LoopJudgement(self.loops, None)
@@ -149,6 +169,21 @@ class Verdict(ResultMixin):
         return all(c.passed for c in self.requirements)
 
     @property
+    def verdict(self) -> str:
+        """ "passed", "failed" (a requirement that decides fails) or "uncertain" (none fails, but the band
+        of one straddles its limit: with ``[uncertainty]`` only).
+
+        Examples
+        --------
+        >>> verdict.verdict  # doctest: +SKIP
+        'uncertain'
+        """
+        if self.passed:
+            return "passed"
+        states = {getattr(c, "verdict", "failed") for c in self.failures}
+        return "failed" if "failed" in states else "uncertain"
+
+    @property
     def failures(self) -> list:
         """The requirements that fail.
 
@@ -195,8 +230,10 @@ class Verdict(ResultMixin):
             )
         if self.simulation is not None:
             figures.append(("scenarios", f"{len(self.simulation.results)} simulated"))
+        if self.posterior is not None:
+            figures.append(("bands", self._loop_bands_text() or self.posterior.describe()))
         failing = [(f"{c.where + ': ' if c.where else ''}{c.name}", c.describe()) for c in self.failures]
-        status = "passed" if self.passed else "FAILED"
+        status = "passed" if self.passed else ("FAILED" if self.verdict == "failed" else "FAILED (uncertain)")
         return f"Verdict {self.problem.name}", status, self.passed, figures, failing
 
     def to_pandas(self, what: str = "requirements"):
@@ -294,7 +331,33 @@ class Verdict(ResultMixin):
             "limits": self.problem.verification.limits or "fail",
             "warnings": self.warnings,
             "summary": self.summary(),
+            **self._bands_json(),
         }
+
+    def _bands_json(self) -> dict:
+        """With ``[uncertainty]``: verdict, uncertain (the requirements whose band straddles the limit),
+        uncertainty (the samples) and loop_bands; {} without (the JSON of a problem without it is unchanged)."""
+        if self.posterior is None:
+            return {}
+        return {
+            "verdict": self.verdict,
+            "uncertain": [c.to_json() for c in self.failures if getattr(c, "verdict", "") == "uncertain"],
+            "uncertainty": self.posterior.to_json(),
+            "loop_bands": self.loop_bands,
+        }
+
+    def _loop_bands_text(self) -> str:
+        """The sampled loops' bands in words ("" without)."""
+        out = []
+        for name, b in self.loop_bands.items():
+            span = lambda x, u: "-" if x is None else f"{x[0]:.4g}-{x[1]:.4g} {u}"  # noqa: E731
+            out.append(
+                f"{name} loop: crossover {span(b['crossover_hz'], 'Hz')}, "
+                f"gain margin {span(b['gain_margin_db'], 'dB')}, phase margin {span(b['phase_margin_deg'], 'deg')}, "
+                f"settling {span(b['settling_time_s'], 's')}, "
+                f"stable in {b['samples_stable']} of {b['samples']} samples"
+            )
+        return "; ".join(out)
 
     def summary(self) -> str:
         """The verdict in words (the text of the Result line and of the failure line).
@@ -311,8 +374,13 @@ class Verdict(ResultMixin):
         """
         if self.passed:
             text = "every requirement passes"
+            if self.posterior is not None:
+                text += f" on every band ({self.posterior.describe()})"
         else:
-            limits = [c for c in self.failures if c.key == "verification.limits"]
+            # the limits the nominal reaches are told by the simulation; a band's are told as the others
+            limits = [
+                c for c in self.failures if c.key == "verification.limits" and not getattr(c, "nominal_passed", False)
+            ]
             parts = [
                 f"{c.where}: {c.describe()}" + (f" ({c.note})" if c.note else "")
                 for c in self.failures
@@ -359,6 +427,10 @@ class Verdict(ResultMixin):
                 f"settling {fmt(b.settling_time, 's', 4) if math.isfinite(b.settling_time) else '-'}, "
                 f"{'stable' if b.stable else 'UNSTABLE'}"
             )
+        if self.posterior is not None:
+            lines.append(f"bands: {self.posterior.describe()}")
+            if self.loop_bands:
+                lines.append(self._loop_bands_text())
         lines.append("")
         by_name = {n: {c.name: c for c in self.loops[n].checks} for n in names}
         rows = []
@@ -417,23 +489,98 @@ def check_arguments(problem: Problem, skip_simulation: bool = False) -> None:
         )
 
 
+def _sample_loop(num: np.ndarray, den: np.ndarray) -> BandwidthResult:
+    """The figures of one open loop L = num / den that the requirements read (as
+    :func:`synth.frequency.margins.analyse` gives them: python-control's margins, the closed-loop poles
+    roots of den + num), without the closed-loop -3 dB bandwidth (no requirement reads it)."""
+    loop = ct.tf(num, den)
+    gm, pm, _sm, wpc, wgc, _wms = ct.stability_margins(loop)
+    poles = tuple(complex(p) for p in np.roots(np.polyadd(den, num)))
+    finite = lambda x: None if x is None or not np.isfinite(x) else float(x)  # noqa: E731
+    to_hz = lambda w: None if w is None or not np.isfinite(w) or w <= 0 else float(w) / (2 * math.pi)  # noqa: E731
+    gm_db = 20 * math.log10(gm) if gm is not None and np.isfinite(gm) and gm > 0 else None
+    stable = bool(all(p.real < 0 for p in poles))
+    return BandwidthResult(
+        to_hz(wgc), finite(gm_db), finite(pm), to_hz(wgc), to_hz(wpc), None, stable, "model", poles, loop, None
+    )
+
+
+def sampled_loops(problem: Problem, design, post: Posterior) -> tuple:
+    """The model loop of every parameter sample: C Gc G1 with each sample's [dynamics] (the problem's
+    controller), a :class:`~synth.frequency.margins.BandwidthResult` each (no closed-loop -3 dB bandwidth)."""
+    c = controller_tf(problem.controller)
+    c_num, c_den = np.asarray(c.num[0][0], float), np.asarray(c.den[0][0], float)
+    k_t, R = torsional_stiffness(design), design.R
+    out = []
+    for dyn in post.samples:
+        g_num, g_den = g1_coefficients(dyn, k_t, R)
+        out.append(_sample_loop(np.polymul(c_num, g_num), np.polymul(c_den, g_den)))
+    return tuple(out)
+
+
+def _figure_band(post: Posterior, values, sense: str) -> list | None:
+    """[low, high] of a loop figure over the samples (None without samples)."""
+    band = post.band(values, sense)
+    return None if band is None else [band[0], band[1]]
+
+
+def banded_judgement(problem: Problem, design, judgement: LoopJudgement, post: Posterior) -> tuple:
+    """``judgement`` with every check a :class:`~synth.dynamics.posterior.BandedCheck`: the model loop's with
+    the band of its parameter samples (:func:`sampled_loops`), the identified loop's (a measured [plant])
+    and the extra ones without; and the model loop's bands of its figures ({"model": ...}, or {})."""
+    ver, pct = problem.verification, post.percentiles
+    loops, bands = {}, {}
+    for name, lv in judgement.loops.items():
+        values = None
+        if name == "model":
+            samples = sampled_loops(problem, design, post)
+            per = [loop_checks(name, bw, ver) for bw in samples]
+            values = [[p[i].value for p in per] for i in range(len(lv.checks))]
+            bands[name] = {
+                "crossover_hz": _figure_band(post, [b.crossover_hz for b in samples], ">="),
+                "gain_margin_db": _figure_band(post, [b.gain_margin_db for b in samples], ">="),
+                "phase_margin_deg": _figure_band(post, [b.phase_margin_deg for b in samples], ">="),
+                "settling_time_s": _figure_band(post, [b.settling_time for b in samples], "<="),
+                "samples_stable": sum(b.stable for b in samples),
+                "samples": len(samples),
+                "band_percentiles": list(pct),
+            }
+        checks = tuple(banded(c, None if values is None else values[i], pct) for i, c in enumerate(lv.checks))
+        loops[name] = replace(lv, checks=checks)
+    extra = tuple(banded(c, None, pct) for c in judgement.extra)
+    return LoopJudgement(loops, judgement.applicability, extra), bands
+
+
 def verify(
-    problem: Problem, design=None, skip_simulation: bool = False, on_result=None, note=None, controller=None
+    problem: Problem,
+    design=None,
+    skip_simulation: bool = False,
+    on_result=None,
+    note=None,
+    controller=None,
+    bands: bool = True,
+    scenario_samples: int | None = None,
 ) -> Verdict:
     """Check both loops (and, unless skipped, simulate every scenario) against ``[verification]``.
 
     The identified loop needs a [plant]; the model loop needs [dynamics] and a design (``design`` or
     the problem's). Closed-loop stability is always required of each loop. Which loops decide:
     :func:`synth.frequency.margins.judge_loops`. ``controller`` (a ControllerSpec) replaces the
-    problem's [controller] in the loops and the scenarios (a tuner's candidate). The verdict is
-    :attr:`Verdict.passed`.
+    problem's [controller] in the loops and the scenarios (a tuner's candidate). With ``[uncertainty]``
+    (and ``bands``) every requirement is checked on the parameter samples too (the module's description);
+    ``scenario_samples`` simulates only the first so many of them (the loops take them all). The verdict
+    is :attr:`Verdict.passed`.
     """
 
     check_arguments(problem, skip_simulation)
     if controller is not None:
         problem = problem.replace(controller=controller)
     design = design if design is not None else problem.design
+    post = posterior(problem) if bands else None  # refuses what cannot be sampled before any work
     judgement = judge_loops(problem, design)
+    loop_bands: dict = {}
+    if post is not None:
+        judgement, loop_bands = banded_judgement(problem, design, judgement, post)
     found = {n: v.bandwidth for n, v in judgement.loops.items()}
     if not found:
         raise ProblemError(
@@ -444,6 +591,8 @@ def verify(
     if not skip_simulation:
         from synth.dynamics import simulate  # lazy: scipy (start-up time)
 
-        sim = simulate(problem, design, on_result=on_result, note=note)
+        sim = simulate(
+            problem, design, on_result=on_result, note=note, bands=post is not None, scenario_samples=scenario_samples
+        )
         sim_checks = simulation_checks(sim, problem.verification)
-    return Verdict(problem, judgement.loops, sim, sim_checks, gap, judgement)
+    return Verdict(problem, judgement.loops, sim, sim_checks, gap, judgement, post, loop_bands)

@@ -143,6 +143,9 @@ def static_test(problem: Problem, design, speed: float = math.radians(1.0), wind
         speed_loop_gain=None,
         motor_gain=1.0,
         torque_limit=1e7,
+        coupling_stiffness=None,  # the input rotated slowly: a compliant element carries the torque unchanged
+        coupling_damping=0.0,
+        coupling_inertia=None,
     )  # no limit that matters
     window = problem.requirements.control_window if window is None else window
     sim = Simulator(replace(problem, dynamics=dyn), design)

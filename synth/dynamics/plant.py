@@ -20,6 +20,19 @@ The drive (two models, chosen by ``[dynamics] speed_loop_gain``):
   reel held, G1(s) = k_v Gm(s) (mu2 s + K_t) / (R (J1 s^2 + (k_v + mu1 + mu2) s + K_t)): four poles
   and one zero like the identified Eq. 60, and Eq. 53 as k_v -> infinity (synth.frequency.transfer).
 
+  With a compliant element (``coupling_stiffness`` k_c, ``coupling_damping`` c_c; :attr:`Structure.coupled`)
+  the input side is two bodies: the drive body J_d = J1 - J_i (motor, brake, reducer) at theta_d, on which
+  the speed loop acts, and the LSM input body J_i = ``coupling_inertia`` at theta1, joined by the coupling
+  torque T_c = k_c (theta_d - theta1) + c_c (omega_d - omega1):
+
+      tau = sat(k_v (w - omega_d), torque limit)
+      J_d omega_d' = tau - mu1 omega_d - f1 - T_c
+      J_i omega1'  = T_c - T_LSM(q) - mu2 (omega1 - omega2) - f_rel
+
+  (a two-mass mode; G1 in :func:`synth.loop.g1_polynomials`). The input-ground friction f1 acts on the
+  drive body, the relative pair's on the input body. (theta_d, omega_d) are the last two plant states, so
+  the first two stay the LSM input terminal's.
+
 The sling: "prescribed" (theta2 given: fixed end or an excitation source; the sling force is what
 holds the reel, F = [T_LSM + mu2 (w1 - w2) + f_rel - mu3 w2 - f3 - J2 a2] / R, Eq. 48) or "free" (the
 reel carries a load F_app(t) and an optional payload mass m on the sling:
@@ -38,22 +51,34 @@ friction models:
   it locked (with a correction that brings v to zero in 2 substeps), up to F_C. A sliding pair adds
   a constant torque and no damping, so the small-signal model is the linear one; a stuck pair locks.
   Where two pairs could both hold (the drive side and the LSM at a fixed end), the drive-side pair
-  takes the torque first: it sits between the motor and the input terminal. The prescribed reel's
-  pair holds nothing inside its band (the sling does). With the ideal drive the input cannot stick
+  takes the torque first: it sits between the motor and the input terminal; with a coupling the drive
+  body's pair sees only its own torques and J_d, the relative pair J_i in place of J1. The prescribed
+  reel's pair holds nothing inside its band (the sling does). With the ideal drive the input cannot stick
   (its speed is imposed): f1 and f_rel then follow F_C clip(v / v_s, -1, 1).
 - ``"smooth"``: F_C tanh(v / v_s) on every pair. Near v = 0 it acts as a damper of F_C / v_s.
 
-Each servo period: measure the force (noise, quantisation, optional one-period delay), run the
-discrete controller, hold the command, integrate with RK4 substeps. The step is one CasADi Function
-whose numeric inputs are the state, the per-period inputs and a parameter vector (``PARAMS``: the
-drive, friction, controller and scenario values), so one compiled function serves every controller
-and every [dynamics] value of the same structure (:class:`Structure`); ``mapaccum`` runs it over
-the horizon in compiled code.
+Each servo period: measure the force (noise, the sensor's filter, quantisation, optional one-period
+delay), run the discrete controller, hold the command, integrate with RK4 substeps. The step is one
+CasADi Function whose numeric inputs are the state, the per-period inputs and a parameter vector
+(``PARAMS``: the drive, friction, controller and scenario values), so one compiled function serves
+every controller and every [dynamics] value of the same structure (:class:`Structure`); ``mapaccum``
+runs it over the horizon in compiled code.
+
+The force sensor's first-order filter (``sensor_time_constant`` tau_s) runs at the servo rate on the noisy
+force before quantisation: m_f[k] = a m_f[k-1] + (1 - a) (F[k] + noise[k]), a = exp(-T / tau_s) (the
+parameter ``sensor_filter``; a = 0 without a filter, a pass-through with the same numbers). Against the
+continuous 1 / (tau_s s + 1) of G1 it leads by about (omega T / 2) / (1 + (omega tau_s)^2), which the
+zero-order hold of the command (a lag of omega T / 2) about cancels. The output "measured" is what the
+controller sees (filtered, quantised); "force" the true sling force.
+
+State vector: the plant's (theta1, omega1, w, w', [theta2, omega2 when free], [theta_d, omega_d when
+coupled]), the controller's two, the filter's m_f, the last measurement.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -105,6 +130,10 @@ PARAMS = (
     "ctrl_D",
     "pin_friction",
     "guide_friction",
+    "coupling_stiffness",
+    "coupling_damping",
+    "coupling_inertia",
+    "sensor_filter",
 )
 #: States of the discrete controller C(s) Gc(s) (Eq. 61-62 make it second order).
 N_CTRL = 2
@@ -130,6 +159,8 @@ class Structure:
     servo_period : s
     hinges : the relative pair carries the hinge friction T_f(q) of the pins and guides (``[hinges]``
         with a friction above zero; the parameters pin_friction and guide_friction give its numbers)
+    coupled : a compliant element between the drive body and the LSM input body (``coupling_stiffness``
+        given; servo drive only): two more plant states, theta_d and omega_d
     """
 
     mode: str
@@ -141,6 +172,7 @@ class Structure:
     substeps: int
     servo_period: float
     hinges: bool = False
+    coupled: bool = False
 
     @classmethod
     def of(cls, dyn: Dynamics, mode: str, coulomb: bool = True, hinges: bool = False) -> Structure:
@@ -157,6 +189,7 @@ class Structure:
             int(dyn.substeps),
             float(dyn.servo_period),
             hinges,
+            bool(dyn.coupled),
         )
 
 
@@ -173,10 +206,14 @@ def parameters(
     guide_friction: float = 0.0,
 ) -> np.ndarray:
     """The parameter vector (``PARAMS`` order) of one run; ``pin_friction`` (mu r_p, m) and ``guide_friction``
-    (mu_g c_t) are the hinges' (:class:`synth.materials.HingeFriction`), used where :attr:`Structure.hinges`."""
+    (mu_g c_t) are the hinges' (:class:`synth.materials.HingeFriction`), used where :attr:`Structure.hinges`.
+
+    The coupling's stiffness, damping and inertia are 0 for a rigid input (unused by its step); the
+    sensor filter's ``sensor_filter`` = exp(-servo_period / sensor_time_constant), 0 without a filter."""
     A, B, C, D = discrete_controller(ctrl, dyn.servo_period)
     if A.shape != (N_CTRL, N_CTRL):
         raise ValueError(f"the controller has {A.shape[0]} states, the compiled step {N_CTRL}")
+    tau_s = dyn.sensor_time_constant or 0.0
     values = {
         "mass": mass,
         "enabled": 1.0 if enabled else 0.0,
@@ -196,6 +233,10 @@ def parameters(
         "ctrl_D": D[0, 0],
         "pin_friction": pin_friction,
         "guide_friction": guide_friction,
+        "coupling_stiffness": dyn.coupling_stiffness if dyn.coupled else 0.0,
+        "coupling_damping": dyn.coupling_damping if dyn.coupled else 0.0,
+        "coupling_inertia": dyn.coupling_inertia if dyn.coupled else 0.0,
+        "sensor_filter": math.exp(-dyn.servo_period / tau_s) if tau_s > 0 else 0.0,
     }
     for name in PARAMS:
         if name not in values:
@@ -216,9 +257,11 @@ class Plant:
         self.design = design  # its q_st becomes the parameter's symbol in the step
         self.structure = structure
         self.mode = structure.mode
-        self.n_plant = 6 if self.mode == "free" else 4
+        if structure.coupled and structure.drive != "servo":
+            raise ValueError("a compliant element (coupling_stiffness) needs the servo drive (speed_loop_gain)")
+        self.n_plant = (6 if self.mode == "free" else 4) + (2 if structure.coupled else 0)
         self.n_ctrl = N_CTRL
-        self.n_state = self.n_plant + self.n_ctrl + 1
+        self.n_state = self.n_plant + self.n_ctrl + 2  # and the sensor filter's state, the last measurement
         self.step = self._build_step()
         self.compiled = False
         self.chunk = self._build_chunk(jit)
@@ -238,10 +281,16 @@ class Plant:
         """
         st, R = self.structure, self.design.R
         free = self.mode == "free"
+        coupled = st.coupled
         th1, w1, w, a = x[0], x[1], x[2], x[3]
         th2, w2, a2 = (x[4], x[5], None) if free else end
         m = p["mass"]
         J1, J2e = p["J1"], p["J2"] + m * R * R
+        if coupled:  # the drive body (theta_d, omega_d) and the LSM input body J_i beyond the coupling
+            thd, wd = x[-2], x[-1]
+            Ji = p["coupling_inertia"]
+            Jd = J1 - Ji
+            Tc = p["coupling_stiffness"] * (thd - th1) + p["coupling_damping"] * (wd - w1)
         T = lsm.torque(self.design, th1 - th2)
         vr = w1 - w2
         visc = p["mu2"] * vr
@@ -258,7 +307,11 @@ class Plant:
         if free:
             A2 = T + visc - p["mu3"] * w2 - R * (f_app - self._ground(p, th2, w2))
         servo = st.drive == "servo"
-        if servo:
+        if coupled:  # A_d: the drive body's torques but its friction; A1: the input body's but the relative pair's
+            tau = _sat(p["speed_loop_gain"] * (w - wd), p["torque_limit"])
+            Ad = tau - p["mu1"] * wd - Tc
+            A1 = Tc - T - visc
+        elif servo:
             tau = _sat(p["speed_loop_gain"] * (w - w1), p["torque_limit"])
             A1 = tau - p["mu1"] * w1 - T - visc
         a1_ref = a + (w - w1) / tm  # the ideal drive's acceleration
@@ -267,20 +320,25 @@ class Plant:
         if not st.coulomb:
             f1 = fr = f3 = 0
         elif st.friction == "smooth":
-            f1, fr, f3 = fc1 * ca.tanh(w1 / vs), fcr * ca.tanh(vr / vs), fc3 * ca.tanh(w2 / vs)
+            f1 = fc1 * ca.tanh((wd if coupled else w1) / vs)
+            fr, f3 = fcr * ca.tanh(vr / vs), fc3 * ca.tanh(w2 / vs)
         else:
             b1, br, b3 = ca.fabs(w1) < vs, ca.fabs(vr) < vs, ca.fabs(w2) < vs
             k1, kr, k3 = fc1 * ca.sign(w1), fcr * ca.sign(vr), fc3 * ca.sign(w2)
             fr0 = ca.if_else(br, 0, kr)  # the relative pair before it is resolved: kinetic, or nothing held yet
-            if servo:
+            if coupled:  # the drive body's pair: its own torques (the coupling's is a state's), J_d
+                f1 = ca.if_else(ca.fabs(wd) < vs, _sat(Ad + Jd * wd / tc, fc1), fc1 * ca.sign(wd))
+                A1_net, J1_rel = A1, Ji  # the relative pair sees the input body alone
+            elif servo:
                 f1 = ca.if_else(b1, _sat(A1 - fr0 + J1 * w1 / tc, fc1), k1)
+                A1_net, J1_rel = A1 - f1, J1
             else:
                 f1 = fc1 * _sat(w1 / vs, 1.0)
             if free:
                 f3 = ca.if_else(b3, _sat(A2 + fr0 + J2e * w2 / tc, fc3), k3)
                 if servo:  # both bodies move together while the pair holds
-                    c1 = ca.if_else(brake > 0.5, 0, J2e / (J1 + J2e))
-                    need = c1 * (A1 - f1) - (1 - c1) * (A2 - f3) + J2e * (1 - c1) * vr / tc
+                    c1 = ca.if_else(brake > 0.5, 0, J2e / (J1_rel + J2e))
+                    need = c1 * A1_net - (1 - c1) * (A2 - f3) + J2e * (1 - c1) * vr / tc
                 else:  # the ideal drive imposes the input's motion
                     a1 = ca.if_else(brake > 0.5, 0, a1_ref)
                     need = J2e * a1 - (A2 - f3) + J2e * vr / tc
@@ -288,18 +346,20 @@ class Plant:
             else:
                 f3 = ca.if_else(b3, 0, k3)  # inside its band the sling holds the reel
                 if servo:
-                    fr = ca.if_else(br, _sat(A1 - f1 - J1 * a2 + J1 * vr / tc, fcr), kr)
+                    fr = ca.if_else(br, _sat(A1_net - J1_rel * a2 + J1_rel * vr / tc, fcr), kr)
                 else:
                     fr = fcr * _sat(vr / vs, 1.0)
 
         # -- the input side -------------------------------------------------------------------
-        if servo:
+        if coupled:
+            dw1 = (A1 - fr) / Ji
+        elif servo:
             dw1 = (A1 - f1 - fr) / J1
         else:
             load = p["mu1"] * w1 + f1 + T + visc + fr
             tau = _sat(J1 * a1_ref + load, p["torque_limit"])
             dw1 = (tau - load) / J1
-        held = brake > 0.5
+        held = brake > 0.5  # the brake holds the input side (with a coupling: both of its bodies)
         dx = ca.vertcat(ca.if_else(held, 0, w1), ca.if_else(held, 0, dw1), a, da)
         if free:
             dw2 = (A2 + fr - f3) / J2e
@@ -307,6 +367,8 @@ class Plant:
             F = f_app - self._ground(p, th2, w2) + m * R * dw2
         else:
             F = (T + visc + fr - p["mu3"] * w2 - f3 - p["J2"] * a2) / R
+        if coupled:
+            dx = ca.vertcat(dx, ca.if_else(held, 0, wd), ca.if_else(held, 0, (Ad - f1) / Jd))
         return dx, tau, F, T / R
 
     # -- one servo period ---------------------------------------------------------------------
@@ -324,6 +386,7 @@ class Plant:
         self.design = self.design.replace(q_st=p["q_st"])
         xp = X[: self.n_plant]
         xc = X[self.n_plant : self.n_plant + self.n_ctrl]
+        prev_filtered = X[self.n_plant + self.n_ctrl]
         prev_meas = X[-1]
         th2a, w2a, a2a, th2b, w2b, f_app, f_ref, noise, u_ext = (U[i] for i in range(N_INPUTS))
 
@@ -346,7 +409,9 @@ class Plant:
             q_k = xp[0] - (xp[4] if free else th2a)
             t_f = friction_torque(self.design, q_k, p["pin_friction"], p["guide_friction"])
         _, _, F, F_lsm = self._rhs(p, xp, 0, None if free else (th2a, w2a, a2a), f_app, h, t_f)
-        meas = F + noise
+        af = p["sensor_filter"]  # 0: no filter, and the same numbers (0 * m + 1 * x is x)
+        filtered = af * prev_filtered + (1 - af) * (F + noise)
+        meas = filtered
         if st.quantise:
             res = p["sensor_resolution"]
             meas = ca.floor(meas / res + 0.5) * res
@@ -373,7 +438,7 @@ class Plant:
         th2_now = xp[4] if free else th2a
         w2_now = xp[5] if free else w2a
         y = ca.vertcat(F, F_lsm, xp[0] - th2_now, xp[1], tau, u, th2_now, w2_now, meas)
-        X_next = ca.vertcat(x, xc_next, meas)
+        X_next = ca.vertcat(x, xc_next, filtered, meas)
         outs = [ca.cse(X_next), ca.cse(y)]  # the two spring halves and the RK4 stages share terms
         return ca.Function("acfs_step", [X, U, Pv], outs, ["x", "u", "p"], ["x_next", "y"])
 
@@ -440,7 +505,9 @@ class Plant:
         With the servo drive the drive already holds the LSM torque T(q0): its reference is
         w = T / k_v and the controller sits at the constant output u = w / Km, i.e. at the error
         e0 = u / (C Gc)(0); the last measurement is F_ref - e0. With the ideal drive (or the
-        controller off) everything starts at zero and the last measurement is F_ref.
+        controller off) everything starts at zero and the last measurement is F_ref. A coupling carries
+        T(q0) at rest: theta_d = theta1 + T(q0) / k_c, omega_d = 0 (the drive body then holds it as the
+        rigid input does). The sensor filter's state is the last measurement (before quantisation).
         """
         p = dict(zip(PARAMS, np.asarray(params, float)))
         x = np.zeros(self.n_state)
@@ -448,8 +515,10 @@ class Plant:
         if self.mode == "free":
             x[4], x[5] = theta2, omega2
         x[-1] = f_ref
+        t_lsm = float(lsm.torque(self.design.replace(q_st=p["q_st"]), q0))
+        if self.structure.coupled:
+            x[self.n_plant - 2] = x[0] + t_lsm / p["coupling_stiffness"]
         if self.structure.drive == "servo" and p["brake"] < 0.5:
-            t_lsm = float(lsm.torque(self.design.replace(q_st=p["q_st"]), q0))
             w0 = t_lsm / p["speed_loop_gain"]
             x[2] = w0
             if p["enabled"] > 0.5:
@@ -460,6 +529,7 @@ class Plant:
                 e0 = w0 / p["motor_gain"] / (C @ xs_per_e + p["ctrl_D"])
                 x[self.n_plant : self.n_plant + N_CTRL] = xs_per_e * e0
                 x[-1] = f_ref - e0
+        x[self.n_plant + N_CTRL] = x[-1]  # the filter at rest on the last measurement
         return x
 
 

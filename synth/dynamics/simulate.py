@@ -19,12 +19,13 @@ from synth.checks import Check
 from synth.dynamics import scenarios as scn
 from synth.dynamics.analysis import damped_oscillation, first_harmonic
 from synth.dynamics.plant import N_INPUTS, Plant, Structure, parameters, plant_for
+from synth.dynamics.posterior import Posterior, banded, posterior
 from synth.errors import ARGUMENT, ProblemError
 from synth.materials import HingeFriction, hinge_friction_of
 from synth.model import lsm
 from synth.model.design import Design
 from synth.model.friction import hysteresis_curve
-from synth.problem.schema import MAX_QUIET_SECONDS
+from synth.problem.schema import MAX_QUIET_SECONDS, MAX_SIMULATION_SECONDS
 from synth.problem.types import Dynamics, Problem, Scenario
 from synth.report import fmt, table
 from synth.result import ResultMixin, json_result, pick_frame
@@ -71,6 +72,19 @@ def warned_limits(metrics: dict, policy: str) -> list:
     failing = failing_limits(metrics, policy)
     return [x for x in metrics.get("limits_reached", ()) if x not in failing]
 
+
+#: The metrics whose band :meth:`Simulation.bands` gives.
+BAND_KEYS = (
+    "max_force_error",
+    "rms_force_error",
+    "steady_state_error",
+    "peak_q",
+    "peak_motor_speed",
+    "peak_motor_torque",
+)
+
+#: The figures of an excitation grid's cells whose band :meth:`Simulation.bands` gives.
+CELL_BAND_KEYS = ("force_error_max", "force_error_amplitude", "phase_lag_deg", "peak_q")
 
 JSON_KEYS = (
     "name",
@@ -151,6 +165,11 @@ class Simulation(ResultMixin):
         The design simulated, SI.
     results : tuple of ScenarioResult
         One per scenario, in the problem's order.
+    samples : tuple of tuple of ScenarioResult
+        With ``[uncertainty]``: per parameter sample, its results (metrics and grid cells, no time series)
+        in the order of ``results``; () without.
+    posterior : synth.dynamics.posterior.Posterior or None
+        The parameter samples (None without ``[uncertainty]``).
 
     Examples
     --------
@@ -163,6 +182,73 @@ class Simulation(ResultMixin):
     problem: Problem
     design: Design
     results: tuple
+    samples: tuple = ()
+    posterior: Posterior | None = None
+
+    def bands(self) -> dict:
+        """Per scenario, the bands of its figures over the parameter samples of ``[uncertainty]``.
+
+        Returns
+        -------
+        dict
+            Scenario name -> ``max_force_error``, ``rms_force_error``, ``steady_state_error``, ``peak_q``,
+            ``peak_motor_speed``, ``peak_motor_torque``: each [low, high] at the band's percentiles (SI as the
+            metric: N, rad, rad/s, N*m; None where the metric does not apply), ``samples``,
+            ``samples_reaching`` (limit -> how many samples reached it) and ``samples_failing_limits`` (how
+            many a limit fails under ``[verification] limits``); an excitation grid's ``grid`` too, per cell its
+            frequency_hz, amplitude and the bands of ``CELL_BAND_KEYS`` (the phase lag's in 0-360 deg as the
+            cells give it). {} without ``[uncertainty]``.
+
+        Examples
+        --------
+        >>> sim.bands()["sine_2hz"]["max_force_error"]  # doctest: +SKIP
+        [18.7, 20.9]
+        """
+        post = self.posterior
+        if post is None or not self.samples:
+            return {}
+        out = {}
+        for j, r in enumerate(self.results):
+            ms = [results[j].metrics for results in self.samples]
+            b: dict = {}
+            for key in BAND_KEYS:
+                values = [m.get(key) for m in ms]
+                band = None if all(v is None for v in values) else post.band(values, "<=")
+                b[key] = None if band is None else [band[0], band[1]]
+            b["samples"] = len(ms)
+            reached = {x: sum(x in m.get("limits_reached", ()) for m in ms) for x in LIMITS}
+            b["samples_reaching"] = {x: n for x, n in reached.items() if n}
+            b["samples_failing_limits"] = sum(bool(failing_limits(m, self.policy)) for m in ms)
+            if r.grid:  # each cell's figures
+                b["grid"] = [
+                    {
+                        "frequency_hz": cell["frequency_hz"],
+                        "amplitude": cell["amplitude"],
+                        **{
+                            key: list(post.band([results[j].grid[i][key] for results in self.samples], "<=") or ())
+                            for key in CELL_BAND_KEYS
+                        },
+                    }
+                    for i, cell in enumerate(r.grid)
+                ]
+            out[r.scenario.name] = b
+        return out
+
+    def _bands_text(self) -> str:
+        """The bands in words for the summary ("" without [uncertainty]): the worst band of the force error
+        and the samples a limit fails."""
+        bands, post = self.bands(), self.posterior
+        if not bands or post is None:
+            return ""
+        worst = max(bands, key=lambda n: bands[n]["max_force_error"][1])
+        lo, hi = bands[worst]["max_force_error"]
+        text = f"{post.describe()}: max |F - F_ref| {lo:.4g}-{hi:.4g} N in {worst} (the highest)"
+        failing = {n: b["samples_failing_limits"] for n, b in bands.items() if b["samples_failing_limits"]}
+        if failing:
+            text += "; a limit fails in " + ", ".join(
+                f"{k} of {len(self.samples)} samples of {n}" for n, k in failing.items()
+            )
+        return text
 
     def _summary(self) -> tuple:
         figures = []
@@ -170,6 +256,8 @@ class Simulation(ResultMixin):
             m = r.metrics
             text = f"max |F - F_ref| {fmt(m['max_force_error'], 'N', 4)}, peak |q| {fmt(m['peak_q'], 'rad', 4)}"
             figures.append((f"{r.scenario.name} ({r.scenario.kind})", text))
+        if self.posterior is not None:
+            figures.append(("bands", self._bands_text()))
         failing = [
             (r.scenario.name, "LIMIT reached: " + ", ".join(failing_limits(r.metrics, self.policy)))
             for r in self.results
@@ -187,7 +275,8 @@ class Simulation(ResultMixin):
         dict
             JSON-able: problem, design, scenarios (metrics, limits failed and warned; hinge_bearing and the
             T_f range over the q each visited), passed, limits, failed, warnings, hinges (the hinge friction
-            used, :meth:`hinges`).
+            used, :meth:`hinges`); with ``[uncertainty]`` each scenario's ``band`` (:meth:`bands`) and
+            ``uncertainty`` (the samples: :meth:`synth.dynamics.posterior.Posterior.to_json`).
 
         Examples
         --------
@@ -195,11 +284,15 @@ class Simulation(ResultMixin):
         True
         """
         scenarios = []
+        bands = self.bands()
         for r in self.results:
             out = r.to_json()
             out["limits_failed"] = failing_limits(r.metrics, self.policy)
             out["limits_warned"] = warned_limits(r.metrics, self.policy)
+            if bands:
+                out["band"] = bands[r.scenario.name]
             scenarios.append(out)
+        extra = {} if self.posterior is None else {"uncertainty": self.posterior.to_json()}
         return {
             "problem": self.problem.name,
             "design": self.design.to_dict(),
@@ -209,6 +302,7 @@ class Simulation(ResultMixin):
             "failed": self.failed,
             "warnings": self.warned,
             "hinges": self.hinges(),
+            **extra,
         }
 
     def hinges(self) -> dict | None:
@@ -414,6 +508,9 @@ class Simulation(ResultMixin):
         if self.warned:
             text += ("; warning: " if self.failed else " but for warnings: ") + self.limits_text(warned=True)
             text += ' ([verification] limits = "warn")'
+        bands = self._bands_text()
+        if bands:
+            text += "; bands: " + bands
         return text
 
     def report(self, result: bool = True) -> str:
@@ -485,14 +582,35 @@ class Simulation(ResultMixin):
         hinges = self._hinges_text()
         if hinges:
             lines.append(hinges)
+        bands = self.bands()
+        if bands and self.posterior is not None:
+            span = lambda b, u: "-" if b is None else f"{fmt(b[0], u, 4)} .. {fmt(b[1], u, 4)}"  # noqa: E731
+            rows = [
+                [
+                    name,
+                    span(b["max_force_error"], "N"),
+                    span(b["peak_q"], "rad"),
+                    span(b["peak_motor_torque"], "N*m"),
+                    ", ".join(f"{x} {n}" for x, n in b["samples_reaching"].items()) or "none",
+                ]
+                for name, b in bands.items()
+            ]
+            lines += [
+                "",
+                f"bands: {self.posterior.describe()}:",
+                table(["scenario", "max |F-F_ref|", "peak |q|", "peak torque", "samples reaching a limit"], rows),
+            ]
         if result:
             lines.append("Result: " + self.summary())
         return "\n".join(lines)
 
 
-def analytic_recovery(design: Design, problem: Problem, mass: float = 0.0) -> tuple[float, float]:
-    """omega_n = sqrt(K_t / J2), xi = (mu2 + mu3) / (2 sqrt(K_t J2)), K_t = R K_ACFS(0) (Eq. 56)."""
-    dyn = problem.dynamics
+def analytic_recovery(
+    design: Design, problem: Problem, mass: float = 0.0, dynamics: Dynamics | None = None
+) -> tuple[float, float]:
+    """omega_n = sqrt(K_t / J2), xi = (mu2 + mu3) / (2 sqrt(K_t J2)), K_t = R K_ACFS(0) (Eq. 56), of the
+    problem's [dynamics] (or ``dynamics``: a parameter sample's)."""
+    dyn = problem.dynamics if dynamics is None else dynamics
     if dyn is None:
         raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section for J2, mu2 and mu3", "nothing")
     k_t = float(lsm.torsional_stiffness_at_zero(design))
@@ -506,25 +624,35 @@ class Simulator:
     """Runs scenarios of one problem and design through the compiled plants (built once per structure).
 
     ``controller`` overrides the problem's [controller] (tuning): the controller is a parameter of the
-    compiled step, so changing it compiles nothing.
+    compiled step, so changing it compiles nothing. ``dynamics`` overrides the problem's [dynamics] (a
+    parameter sample of ``[uncertainty]``, :mod:`synth.dynamics.posterior`): its values are parameters of
+    the same compiled step too.
     """
 
-    def __init__(self, problem: Problem, design: Design, controller=None):
-        if problem.dynamics is None:
+    def __init__(self, problem: Problem, design: Design, controller=None, dynamics: Dynamics | None = None):
+        dyn = problem.dynamics if dynamics is None else dynamics
+        if dyn is None:
             raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
-        dyn = problem.dynamics
         if dyn.speed_loop_gain is not None:
             h = dyn.servo_period / dyn.substeps
-            rate = dyn.speed_loop_gain / dyn.J1  # the speed loop's pole, 1/s: RK4 needs rate * h well below 2.8
+            # the speed loop's pole on the drive body, 1/s: RK4 needs rate * h well below 2.8
+            rate = dyn.speed_loop_gain / dyn.drive_inertia
+            what = "speed_loop_gain / J1" if not dyn.coupled else "speed_loop_gain / (J1 - coupling_inertia)"
+            if dyn.coupled:  # and the two-mass mode sqrt(k_c (1 / J_d + 1 / J_i)), rad/s
+                k_c, j_i = dyn.coupling_stiffness or 0.0, dyn.coupling_inertia or 1.0
+                mode = math.sqrt(k_c * (1 / dyn.drive_inertia + 1 / j_i))
+                if mode > rate:
+                    rate, what = mode, "the coupling's mode sqrt(k_c (1 / (J1 - J_i) + 1 / J_i))"
             if rate * h > 1.0:
                 need = int(np.ceil(rate * dyn.servo_period))
                 raise ProblemError(
                     problem.path,
                     "dynamics.substeps",
-                    f"at least {need} substeps for speed_loop_gain / J1 = {rate:.4g} 1/s",
+                    f"at least {need} substeps for {what} = {rate:.4g} 1/s",
                     str(dyn.substeps),
                 )
         self.problem, self.design = problem, design
+        self._dynamics: Dynamics = dyn
         self.controller = controller or problem.controller
         self._memo: dict = {}  # parameter vectors and initial states: the same for every cell of a grid
         #: the hinges' friction numbers ([hinges]; None without): the relative pair's T_f(q) (synth.dynamics.plant)
@@ -538,10 +666,8 @@ class Simulator:
 
     @property
     def dynamics(self) -> Dynamics:
-        """The problem's [dynamics] (``__init__`` refuses a problem without one)."""
-        dyn = self.problem.dynamics
-        assert dyn is not None
-        return dyn
+        """The problem's [dynamics], or the one given instead (``__init__`` refuses a problem without one)."""
+        return self._dynamics
 
     def plant(self, mode: str, coulomb: bool) -> Plant:
         dyn = self.dynamics
@@ -667,7 +793,7 @@ class Simulator:
         m["limits_reached"] = reached
         m["within_limits"] = not reached
         if sc.kind == "impulse":
-            wn, xi = analytic_recovery(self.design, self.problem)
+            wn, xi = analytic_recovery(self.design, self.problem, dynamics=dyn)
             m["analytic_natural_frequency_hz"], m["analytic_damping_ratio"] = wn / (2 * math.pi), xi
             try:
                 wn_s, xi_s = damped_oscillation(t, out["theta2"])
@@ -786,35 +912,132 @@ class Simulator:
         return ran, last[0]
 
     def _grid(self, sc: Scenario, workers: int | None = None) -> ScenarioResult:
-        keys = [(f, a) for f in sc.frequencies for a in sc.amplitudes]
-        assert keys  # the validation refuses an excitation_grid without frequencies or amplitudes
+        keys = grid_keys(sc)
         ran, last = self._cells(sc, keys, workers)
-        cells = [c for c, _ in ran]
-        reached: dict[str, list] = {}  # limit -> the cells (Hz, m/s) that reached it
-        torques: list[tuple] = []  # each cell's (T_f min, T_f max, H max) over the q it visited
-        for (f, a), (_, lm) in zip(keys, ran, strict=True):
-            for x in lm["limits_reached"]:
-                reached.setdefault(x, []).append((f, a))
-            torques.append(
-                (lm["hinge_friction_torque_min"], lm["hinge_friction_torque_max"], lm["hinge_hysteresis_max"])
-            )
-        m = dict(last.metrics)
-        if m["hinge_friction_torque_min"] is not None:  # over every cell
-            m["hinge_friction_torque_min"] = min(x[0] for x in torques)
-            m["hinge_friction_torque_max"] = max(x[1] for x in torques)
-            m["hinge_hysteresis_max"] = max(x[2] for x in torques)
-        m["limits_reached"] = [x for x in LIMITS if x in reached]
-        m["notes"] = "; ".join(
-            f"{x} reached in {len(at)} of {len(cells)} cells (first at {at[0][0]:g} Hz, {at[0][1] * 1e3:.3g} mm/s)"
-            for x, at in ((x, reached[x]) for x in m["limits_reached"])
-        )
-        m["max_force_error"] = max(c["force_error_max"] for c in cells)
-        m["rms_force_error"] = None
-        m["steady_state_error"] = None
-        m["peak_q"] = max(c["peak_q"] for c in cells)
-        m["within_limits"] = all(c["within_limits"] for c in cells)
-        assert m["within_limits"] == (not m["limits_reached"])  # one rule, cell by cell and for the grid
-        return ScenarioResult(sc, last.t, last.series, m, tuple(cells))
+        return grid_result(sc, keys, ran, last)
+
+
+def grid_keys(sc: Scenario) -> list:
+    """The (frequency, amplitude) cells of an excitation grid, in the order its results keep."""
+    keys = [(f, a) for f in sc.frequencies for a in sc.amplitudes]
+    assert keys  # the validation refuses an excitation_grid without frequencies or amplitudes
+    return keys
+
+
+def grid_result(sc: Scenario, keys: list, ran: list, last: ScenarioResult) -> ScenarioResult:
+    """The grid's result from its cells ``ran`` (each (cell dict, run metrics), in the order of ``keys``)
+    and the last cell's run ``last`` (whose time series it keeps): its metrics over every cell."""
+    cells = [c for c, _ in ran]
+    reached: dict[str, list] = {}  # limit -> the cells (Hz, m/s) that reached it
+    torques: list[tuple] = []  # each cell's (T_f min, T_f max, H max) over the q it visited
+    for (f, a), (_, lm) in zip(keys, ran, strict=True):
+        for x in lm["limits_reached"]:
+            reached.setdefault(x, []).append((f, a))
+        torques.append((lm["hinge_friction_torque_min"], lm["hinge_friction_torque_max"], lm["hinge_hysteresis_max"]))
+    m = dict(last.metrics)
+    if m["hinge_friction_torque_min"] is not None:  # over every cell
+        m["hinge_friction_torque_min"] = min(x[0] for x in torques)
+        m["hinge_friction_torque_max"] = max(x[1] for x in torques)
+        m["hinge_hysteresis_max"] = max(x[2] for x in torques)
+    m["limits_reached"] = [x for x in LIMITS if x in reached]
+    m["notes"] = "; ".join(
+        f"{x} reached in {len(at)} of {len(cells)} cells (first at {at[0][0]:g} Hz, {at[0][1] * 1e3:.3g} mm/s)"
+        for x, at in ((x, reached[x]) for x in m["limits_reached"])
+    )
+    m["max_force_error"] = max(c["force_error_max"] for c in cells)
+    m["rms_force_error"] = None
+    m["steady_state_error"] = None
+    m["peak_q"] = max(c["peak_q"] for c in cells)
+    m["within_limits"] = all(c["within_limits"] for c in cells)
+    assert m["within_limits"] == (not m["limits_reached"])  # one rule, cell by cell and for the grid
+    return ScenarioResult(sc, last.t, last.series, m, tuple(cells))
+
+
+def _metrics_only(r: ScenarioResult) -> ScenarioResult:
+    """``r`` without its time series (a parameter sample keeps its metrics and grid cells only)."""
+    return ScenarioResult(r.scenario, np.empty(0), {}, r.metrics, r.grid)
+
+
+def sample_simulators(problem: Problem, design: Design, dynamics) -> list:
+    """One :class:`Simulator` per parameter sample (``dynamics``: [dynamics] sets); a sample the simulator
+    refuses (too few substeps for its speed loop) is a ProblemError naming ``uncertainty.log_standard_errors``."""
+    out = []
+    for k, dyn in enumerate(dynamics):
+        try:
+            out.append(Simulator(problem, design, dynamics=dyn))
+        except ProblemError as err:
+            raise ProblemError(
+                problem.path,
+                "uncertainty.log_standard_errors",
+                f"parameter samples the simulation can run (sample {k + 1} of {len(dynamics)} needs "
+                f"{err.expected} at {err.key}: a smaller spread, or more substeps)",
+                err.found,
+            ) from None
+    return out
+
+
+def run_samples(problem: Problem, design: Design, sims, dynamics, workers: int | None = None) -> tuple:
+    """Every scenario of ``sims`` for every [dynamics] of ``dynamics`` (the parameter samples of
+    :mod:`synth.dynamics.posterior`), as one batch.
+
+    The runs (a scenario's, or each cell of an excitation grid) of all samples go to ``workers`` threads
+    (default :func:`grid_workers`), the longest first: every sample of a structure shares its compiled
+    plant (its values are the step's parameter vector), built here before the threads start, and the
+    compiled loop runs without the GIL, as the grid's cells do (:meth:`Simulator._cells`). Each run's noise
+    comes from its scenario's seed, the same for every sample. Returns per sample a tuple of
+    ScenarioResult in the order of ``sims``: metrics and grid cells, no time series.
+    """
+    sims = tuple(sims)
+    simulators = sample_simulators(problem, design, dynamics)
+    workers = grid_workers() if workers is None else max(1, int(workers))
+    period = problem.dynamics.servo_period if problem.dynamics is not None else 1e-3
+    tasks: list[tuple[int, int, int, int | None]] = []  # (servo periods, sample, scenario, cell or None)
+    keys = {}
+    for j, sc in enumerate(sims):
+        mode = "prescribed" if sc.kind in scn.PRESCRIBED else "free"
+        for sim in simulators:
+            sim.plant(mode, sc.coulomb)  # compiled once per structure, here, not by two threads at once
+        if sc.kind == "excitation_grid":
+            keys[j] = grid_keys(sc)
+            for i, (f, _) in enumerate(keys[j]):
+                steps = scn.run_steps((sc.settle_cycles + sc.cycles) / f, period)
+                tasks += [(steps, k, j, i) for k in range(len(simulators))]
+        else:
+            tasks += [(scn.run_steps(sc.duration, period), k, j, None) for k in range(len(simulators))]
+
+    def run(task):
+        _, k, j, i = task
+        sim, sc = simulators[k], sims[j]
+        if i is None:
+            return _metrics_only(sim.run(sc, workers=1))
+        c, r = sim.cell(sc, *keys[j][i], result=True)
+        return c, _metrics_only(r)
+
+    order = sorted(range(len(tasks)), key=lambda t: -tasks[t][0])
+    if workers < 2 or len(tasks) < 2:
+        done = {t: run(tasks[t]) for t in order}
+    else:
+        pool = ThreadPoolExecutor(min(workers, len(tasks)))
+        try:
+            done = dict(zip(order, pool.map(run, [tasks[t] for t in order]), strict=True))
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+    per: dict = {}
+    for t, (_, k, j, cell) in enumerate(tasks):
+        per.setdefault((k, j), []).append((cell or 0, done[t]))
+    out = []
+    for k in range(len(simulators)):
+        results = []
+        for j, sc in enumerate(sims):
+            got = per[(k, j)]
+            if j not in keys:
+                results.append(got[0][1])
+                continue
+            cells = [x for _, x in sorted(got, key=lambda g: g[0])]
+            ran = [(c, r.metrics) for c, r in cells]
+            results.append(grid_result(sc, keys[j], ran, cells[-1][1]))
+        out.append(tuple(results))
+    return tuple(out)
 
 
 def scenarios_of(problem: Problem, scenarios=None) -> tuple:
@@ -838,7 +1061,15 @@ def scenarios_of(problem: Problem, scenarios=None) -> tuple:
     return tuple(s for s in known if s.name in set(scenarios))
 
 
-def simulate(problem: Problem, design: Design | None = None, scenarios=None, on_result=None, note=None) -> Simulation:
+def simulate(
+    problem: Problem,
+    design: Design | None = None,
+    scenarios=None,
+    on_result=None,
+    note=None,
+    bands: bool = True,
+    scenario_samples: int | None = None,
+) -> Simulation:
     """Simulate the scenarios of a problem (all, or those named in ``scenarios``) for a design.
 
     The design defaults to the problem's [design]; the pre-twist is set, as the paper's adjustment
@@ -847,17 +1078,29 @@ def simulate(problem: Problem, design: Design | None = None, scenarios=None, on_
     Before anything runs, the scenarios' cost is estimated (:func:`synth.dynamics.scenarios.check_budget`):
     a problem over the budget is refused, and ``note`` (a callable taking one line) is told how long a
     run estimated above ``MAX_QUIET_SECONDS`` will take.
+
+    With ``[uncertainty]`` (and ``bands``) the scenarios run too for every parameter sample
+    (:func:`synth.dynamics.posterior.posterior`), all samples as one batch on the cores
+    (:func:`run_samples`): :attr:`Simulation.samples`, whose bands :meth:`Simulation.bands` gives. The
+    samples are budgeted with the scenarios (too many is a ProblemError naming ``uncertainty.samples``);
+    ``scenario_samples`` runs only the first so many of them (:meth:`~synth.dynamics.posterior.Posterior.first`).
     """
     design = design if design is not None else problem.design
     if design is None:
         raise ProblemError(problem.path, "[design]", "a [design] to simulate (or run synth solve first)", "nothing")
     sims = scenarios_of(problem, scenarios)
     seconds = scn.check_budget(problem, sims)
+    post = posterior(problem) if bands else None
+    if post is not None:
+        post = post.first(scenario_samples)
+        seconds += sample_seconds(problem, sims, len(post.samples), seconds)
 
     if note is not None and seconds > MAX_QUIET_SECONDS:
         note(
             f"{problem.path}: simulating {len(sims)} scenario{'s' if len(sims) > 1 else ''} will take "
-            f"{scn.about(seconds)} (estimate)"
+            f"{scn.about(seconds)} (estimate"
+            + ("" if post is None else f", with {len(post.samples)} parameter samples of [uncertainty]")
+            + ")"
         )
     for s in sims:  # recorded motions are read (and refused when bad) before anything runs
         if s.kind == "motion_csv":
@@ -868,7 +1111,38 @@ def simulate(problem: Problem, design: Design | None = None, scenarios=None, on_
         results.append(sim.run(s))
         if on_result is not None:
             on_result(results[-1])
-    return Simulation(problem, design, tuple(results))
+    if post is None:
+        return Simulation(problem, design, tuple(results))
+    samples = run_samples(problem, design, sims, post.samples)
+    return Simulation(problem, design, tuple(results), samples, post)
+
+
+def sample_seconds(problem: Problem, sims, samples: int, spent: float = 0.0) -> float:
+    """Estimated seconds of the runs of ``samples`` parameter samples of ``sims`` on :func:`grid_workers`
+    threads (no files); refused (ProblemError naming ``uncertainty.samples``) when, with the ``spent``
+    seconds of the nominal, it passes ``MAX_SIMULATION_SECONDS``."""
+    dyn = problem.dynamics
+    assert dyn is not None  # [uncertainty] needs [dynamics]
+    period, sub, vm = dyn.servo_period, dyn.substeps, not dyn.jit
+    one = 0.0
+    for sc in sims:
+        if sc.kind == "excitation_grid":
+            steps = [scn.run_steps((sc.settle_cycles + sc.cycles) / f, period) for f in sc.frequencies]
+            one += sum(scn.cell_seconds(n, sub, vm) for n in steps) * len(sc.amplitudes)
+        else:
+            one += scn.cell_seconds(scn.run_steps(sc.duration, period), sub, vm)
+    workers = grid_workers()
+    seconds = samples * one / workers
+    if spent + seconds > MAX_SIMULATION_SECONDS:
+        most = max(0, int((MAX_SIMULATION_SECONDS - spent) * workers / max(one, 1e-12)))
+        raise ProblemError(
+            problem.path,
+            "uncertainty.samples",
+            f"at most {most} parameter samples for these scenarios (all together within "
+            f"{scn.about(MAX_SIMULATION_SECONDS)}: fewer samples, or fewer or shorter scenarios)",
+            f"{samples} ({scn.about(spent + seconds)})",
+        )
+    return seconds
 
 
 #: Simulated forces are checked within this (N): the simulation's own accuracy (2 to 8 RK4 substeps move
@@ -881,11 +1155,26 @@ def simulation_checks(sim: Simulation, ver) -> tuple:
     dynamic_force_error_max where the end moves or a payload hangs (not the controller-off
     self-recovery); peak_q_max on every scenario; and on every scenario ``limits_reached``, the number
     of limits it reached that fail it under ``[verification] limits`` (:func:`failing_limits`, the rule
-    of :attr:`Simulation.passed`), required to be 0."""
+    of :attr:`Simulation.passed`), required to be 0.
+
+    With parameter samples (``[uncertainty]``: :attr:`Simulation.samples`) each is a
+    :class:`~synth.dynamics.posterior.BandedCheck`: the nominal's value and the band of the samples' values
+    of the same requirement, with its verdict (passed, failed or uncertain)."""
+    out = _checks(sim.results, ver)
+    if not sim.samples or sim.posterior is None:
+        return out
+    per = [_checks(results, ver) for results in sim.samples]
+    assert all([c.name for c in p] == [c.name for c in out] for p in per)  # the same scenarios, the same checks
+    pct = sim.posterior.percentiles
+    return tuple(banded(c, [p[i].value for p in per], pct) for i, c in enumerate(out))
+
+
+def _checks(results, ver) -> tuple:
+    """:func:`simulation_checks` of one set of scenario results (the nominal's, or a parameter sample's)."""
     out = []
     tol = FORCE_TOLERANCE
     policy = ver.limits or LIMIT_POLICIES[0]
-    for r in sim.results:
+    for r in results:
         m, kind, name = r.metrics, r.scenario.kind, r.scenario.name
         if kind == "fixed_end" and ver.steady_state_error_max is not None:
             out.append(

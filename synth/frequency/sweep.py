@@ -3,9 +3,11 @@
 With the sling end fixed and the force controller off, the speed command is a cosine (so the input
 angle oscillates about the working point) at each frequency for ``cycles`` full periods after
 ``settle_cycles`` discarded ones; the linear component of the sling force is taken by Fourier
-analysis. The command amplitude grows with frequency so the LSM angle amplitude stays at
-``q_amplitude``, as the paper raises its excitation above 1 Hz, but no further than keeps the drive's
-oscillating torque below half of its limit (the linear regime).
+analysis (the force the controller sees: through the sensor's filter when ``sensor_time_constant``
+gives one, as G1 of :func:`synth.loop.g1_polynomials`; noise and quantisation are off). The command
+amplitude grows with frequency so the LSM angle amplitude stays at ``q_amplitude``, as the paper raises
+its excitation above 1 Hz, but no further than keeps the drive's oscillating torque below half of its
+limit (the linear regime).
 """
 
 from __future__ import annotations
@@ -37,7 +39,8 @@ def virtual_sweep(
     """Frequency response F/omega_cmd of the simulated plant (G1 of Eq. 53 in its linear regime).
 
     A drive that yields under load (servo drive) gets the constant command that holds the working
-    point's force on top of the sine, as the paper's sweep holds 500 N.
+    point's force on top of the sine, as the paper's sweep holds 500 N. The input angle's amplitude is
+    that of the LSM input terminal (beyond a coupling, :func:`synth.frequency.transfer.input_speed_tf`).
 
     Returns
     -------
@@ -70,7 +73,7 @@ def virtual_sweep(
         u[8] = u_hold + amp * np.cos(w * t)
         r = plant.simulate(x0, u, params)
         keep = t >= settle_cycles / f - 1e-12
-        hf = first_harmonic(t[keep], r["force"][keep] - f_ref, f)
+        hf = first_harmonic(t[keep], r["measured"][keep] - f_ref, f)  # the filtered force (no noise, no steps)
         hu = first_harmonic(t[keep], u[8][keep], f)
         out.append(hf / hu)
     h = np.array(out)

@@ -465,12 +465,14 @@ def _uncertainty(problem):
     if problem.dynamics is None:
         _fail(problem, "uncertainty.parameters", "a problem with [dynamics] (whose values it spreads)", "none")
     names, ses = unc.parameters, unc.log_standard_errors
-    known = [n for n in SECTIONS["dynamics"] if isinstance(getattr(problem.dynamics, n, None), float)]
+    # a name whose value a later change removed (a variant without the coupling, an ideal drive) is skipped
+    # by the samples; one that is no [dynamics] number at all is refused
+    known = [n for n, spec in SECTIONS["dynamics"].items() if spec.kind not in ("str", "bool", "int")]
     if not isinstance(names, tuple) or not names or len(set(names)) != len(names):
         _fail(problem, "uncertainty.parameters", "a list of distinct [dynamics] names", shown(names))
     for n in names:
-        value = getattr(problem.dynamics, n, None) if isinstance(n, str) else None
-        if not isinstance(value, float) or not value > 0:
+        value = getattr(problem.dynamics, n, None) if isinstance(n, str) and n in known else False
+        if not (value is None or (isinstance(value, float) and value >= 0)):
             _fail(
                 problem,
                 "uncertainty.parameters",
