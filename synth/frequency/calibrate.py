@@ -431,7 +431,19 @@ class Calibration(ResultMixin):
 
     @property
     def accuracy(self) -> float:
-        """The data's accuracy a MAP calibration weighed them by (``[plant] accuracy``; DATA_ACCURACY for data)."""
+        """The data's accuracy a MAP calibration weighed them by.
+
+        Returns
+        -------
+        float
+            ``[plant] accuracy`` for an identified [plant], :data:`DATA_ACCURACY` for data: relative in gain and
+            in rad of phase.
+
+        Examples
+        --------
+        >>> cal.accuracy  # doctest: +SKIP
+        0.01
+        """
         plant = self.original.plant
         return plant.accuracy if plant is not None and self.data_source.startswith("[plant]") else DATA_ACCURACY
 

@@ -63,7 +63,9 @@ class Problem:
     sweep : ``[sweep]`` (synth sweep)
     hinges : ``[hinges]`` (the bearings of the springs' pins; the built unit's friction), or None
     duty : ``[duty]`` (the service life of fatigue and relaxation, synth export), or None
-    extras : sections read by later commands, as tables
+    uncertainty : ``[uncertainty]`` (the posterior spread of calibrated [dynamics] values: the bands of
+        simulate and verify), or None
+    extras : sections read by later commands, as tables (``[priors]``: synth calibrate's priors)
     as_written : how the file wrote its dimensional values: dotted key -> :class:`~synth.problem.values.Written`
         (the unit, and for a value given at the sling, such as a stroke as a sling travel or a stiffness in
         N/mm, that form); errors show limits in these units, and :meth:`to_dict` writes a value given at the
