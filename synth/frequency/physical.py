@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import least_squares
 
-from synth import loop, units
+from synth import jit, loop, units
 from synth.errors import ProblemError
 from synth.frequency.transfer import torsional_stiffness
 from synth.model.design import Design
@@ -264,16 +264,18 @@ class MapFit:
 _RESIDUALS: dict = {}
 
 
-def _residual_function(structure: str) -> tuple:
-    """The data residuals of a structure and their exact Jacobian (CasADi), in the logs of all its
-    parameters: inputs x (names_of(structure)), w (rad/s), the target's log gain and phase, K_t, R;
-    outputs log|G1| - log|H| and arg(G1 / H) at each w, G1(0), and the Jacobians of the three."""
-    fn = _RESIDUALS.get(structure)
+def _residual_function(structure: str, m: int) -> ca.Function:
+    """The data residuals of a structure at ``m`` frequencies and their exact Jacobian (CasADi, compiled to C
+    where a compiler works), in the logs of all its parameters. Inputs: x (names_of(structure)), w (rad/s,
+    m), the target's log gain and phase (m each), K_t, R. Outputs: r = [log|G1| - log|H| (m), arg(G1 / H)
+    (m), log G1(0)] and dr/dx."""
+    key = (structure, m)
+    fn = _RESIDUALS.get(key)
     if fn is not None:
         return fn
     names = names_of(structure)
     x = ca.SX.sym("x", len(names))
-    w, lg, ph = ca.SX.sym("w"), ca.SX.sym("log_gain"), ca.SX.sym("phase")
+    w, lg, ph = ca.SX.sym("w", m), ca.SX.sym("log_gain", m), ca.SX.sym("phase", m)
     k_t, R = ca.SX.sym("k_t"), ca.SX.sym("R")
     values = {n: ca.exp(x[i]) for i, n in enumerate(names)}
     elements = STRUCTURES[structure]
@@ -283,7 +285,6 @@ def _residual_function(structure: str) -> tuple:
         **({} if "sensor" in elements else {"sensor_time_constant": 0.0}),
     )
     num, den = loop.g1_coefficients(dyn, k_t, R)
-
     nr, ni = loop.at_jw(num, w)
     dr, di = loop.at_jw(den, w)
     gain = 0.5 * ca.log(nr**2 + ni**2) - 0.5 * ca.log(dr**2 + di**2) - lg
@@ -291,11 +292,11 @@ def _residual_function(structure: str) -> tuple:
     pr, pi_ = nr * dr + ni * di, ni * dr - nr * di
     c, sn = ca.cos(ph), ca.sin(ph)
     phase = ca.atan2(pi_ * c - pr * sn, pr * c + pi_ * sn)
-    both = ca.vertcat(gain, phase)
-    point = ca.Function("point", [x, w, lg, ph, k_t, R], [both, ca.jacobian(both, x)])
-    g0 = num[-1] / den[-1]
-    dc = ca.Function("dc", [x, k_t, R], [ca.log(g0), ca.jacobian(ca.log(g0), x)])
-    fn = _RESIDUALS[structure] = (point, dc)
+    r = ca.vertcat(gain, phase, ca.log(num[-1] / den[-1]))
+    f = ca.Function(
+        f"g1_residual_{structure.replace('+', '_')}_{m}", [x, w, lg, ph, k_t, R], [r, ca.densify(ca.jacobian(r, x))]
+    )
+    fn = _RESIDUALS[key] = (jit.compiled(f) if jit.enabled() else None) or f
     return fn
 
 
@@ -316,11 +317,9 @@ def _solve(base, structure, names, priors, fixed, f, h, k_t, R, acc, starts):
         return dynamics_of(base, structure, values)
 
     every = names_of(structure)
-    point, dc = _residual_function(structure)
+    fn = _residual_function(structure, len(f))
     m = len(f)
-    batch = point.map(m)
-    w_row = (2 * math.pi * f)[None, :]
-    lg_row, ph_row = np.log(np.abs(h))[None, :], np.angle(h)[None, :]
+    w, lg, ph = 2 * math.pi * f, np.log(np.abs(h)), np.angle(h)
     cols = [every.index(n) for n in names]
     fixed_x = np.array([math.log(fixed[n]) if n in fixed else 0.0 for n in every])
 
@@ -333,17 +332,14 @@ def _solve(base, structure, names, priors, fixed, f, h, k_t, R, acc, starts):
         return xf
 
     def data_and_jacobian(x):
-        xf = full(x)
-        r, jac = batch(np.repeat(xf[:, None], m, axis=1), w_row, lg_row, ph_row, k_t, R)
-        r = np.asarray(r)  # 2 x m: the log gain and phase errors
-        jac = np.asarray(jac).reshape(2, m, len(every))  # 2 x (m n): block j holds point j's Jacobian
-        res_rows = [r[0] / accuracy, r[1] / accuracy]
-        jac_rows = [jac[0][:, cols] / accuracy, jac[1][:, cols] / accuracy]
+        r, jac = fn(full(x), w, lg, ph, k_t, R)
+        r, jac = np.asarray(r).ravel(), np.asarray(jac)[:, cols]
+        res = [r[: 2 * m] / accuracy]
+        jacs = [jac[: 2 * m] / accuracy]
         if static_dc is not None:
-            g, gj = dc(xf, k_t, R)
-            res_rows.append(np.array([(float(g) - math.log(static_dc)) / STATIC_ACCURACY]))
-            jac_rows.append(np.asarray(gj)[:, cols] / STATIC_ACCURACY)
-        return np.concatenate(res_rows), np.vstack(jac_rows)
+            res.append(np.array([(r[2 * m] - math.log(static_dc)) / STATIC_ACCURACY]))
+            jacs.append(jac[2 * m :] / STATIC_ACCURACY)
+        return np.concatenate(res), np.vstack(jacs)
 
     memo: dict = {}
 
@@ -367,16 +363,88 @@ def _solve(base, structure, names, priors, fixed, f, h, k_t, R, acc, starts):
 
     if not starts:  # the functions only
         return np.zeros(len(names)), data_residual, residual, dyn_of, None
-    best = None
+
+    def run(x0, max_nfev):
+        return least_squares(
+            residual,
+            x0,
+            jac=jacobian,
+            bounds=(lo, hi),
+            x_scale=1.0,
+            xtol=1e-12,
+            ftol=1e-12,
+            gtol=1e-10,
+            max_nfev=max_nfev,
+        )
+
+    # a race: every start a few iterations, the best RACE_KEPT of them on to convergence
+    firsts = []
     for start in starts:
         x0 = np.clip(np.log([start.get(n, priors[n].value) for n in names]), lo + 1e-9, hi - 1e-9)
-        sol = least_squares(
-            residual, x0, jac=jacobian, bounds=(lo, hi), x_scale=1.0, xtol=1e-12, ftol=1e-12, gtol=1e-10, max_nfev=300
-        )
-        if best is None or sol.cost < best.cost:
-            best = sol
-    assert best is not None  # starts is never empty
+        firsts.append(run(x0, RACE_ITERATIONS) if len(starts) > RACE_KEPT else None)
+        if firsts[-1] is None:
+            firsts[-1] = run(x0, MAX_ITERATIONS)
+    if len(starts) > RACE_KEPT:
+        leaders = sorted(firsts, key=lambda r: r.cost)[:RACE_KEPT]
+        firsts = [r if r.status != 0 else run(r.x, MAX_ITERATIONS) for r in leaders]
+    best = min(firsts, key=lambda r: r.cost)
     return np.array(best.x), data_residual, residual, dyn_of, best
+
+
+#: The starts of one fit race RACE_ITERATIONS iterations each; the best RACE_KEPT go on to MAX_ITERATIONS.
+RACE_ITERATIONS = 15
+RACE_KEPT = 2
+MAX_ITERATIONS = 300
+#: Candidates screened (the MAP objective evaluated at once, vectorised) and how many of the best are
+#: refined by least squares beside the given starts.
+SCREENED = 2000
+REFINED = 3
+#: The screened box: +- this many prior standard deviations.
+SCREEN_WIDTH = 2.0
+
+
+def _screened(base, structure, names, priors, f, h, k_t, R, acc, starts) -> list:
+    """The given starts and the REFINED best of SCREENED candidates: a Latin hypercube over +-SCREEN_WIDTH prior
+    standard deviations (seeded), each scored by the MAP objective in one vectorised evaluation of G1
+    (:func:`synth.loop.g1_coefficients` on arrays); the objective of a two-mass structure has local minima."""
+    accuracy, static_dc = acc
+    rng = np.random.default_rng(0)
+    n = len(names)
+    cells = np.array([rng.permutation(SCREENED) for _ in range(n)]).T
+    u = (cells + rng.random((SCREENED, n))) / SCREENED
+    mu = np.log([priors[nm].value for nm in names])
+    sd = np.array([priors[nm].log_sd for nm in names])
+    lo = np.log([BOUNDS[nm][0] for nm in names])
+    hi = np.log([BOUNDS[nm][1] for nm in names])
+    x = np.clip(mu + (2 * u - 1) * SCREEN_WIDTH * sd, lo, hi)  # (candidates, names)
+    values = {nm: np.exp(x[:, i]) for i, nm in enumerate(names)}
+    if "coupling_inertia" in values:
+        values["coupling_inertia"] = np.minimum(values["coupling_inertia"], 0.999 * values["J1"])
+    elements = STRUCTURES[structure]
+    dyn = SimpleNamespace(
+        **values,
+        **({} if "coupling" in elements else {"coupling_stiffness": None}),
+        **({} if "sensor" in elements else {"sensor_time_constant": 0.0}),
+    )
+    num, den = loop.g1_coefficients(dyn, k_t, R)
+    s = 2j * math.pi * np.asarray(f, float)[None, :]
+
+    def at(c):
+        out = np.zeros((SCREENED, s.shape[1]), complex)
+        for coef in c:
+            out = out * s + np.asarray(coef, float).reshape(-1, 1)
+        return out
+
+    with np.errstate(all="ignore"):
+        ratio = at(num) / at(den) / np.asarray(h, complex)[None, :]
+        cost = np.sum((np.log(np.abs(ratio)) ** 2 + np.angle(ratio) ** 2), axis=1) / accuracy**2
+        if static_dc is not None:
+            g0 = np.asarray(num[-1], float) / np.asarray(den[-1], float)
+            cost = cost + (np.log(g0 / static_dc) / STATIC_ACCURACY) ** 2
+        cost = cost + np.sum(((x - mu) / sd) ** 2, axis=1)
+    cost = np.where(np.isfinite(cost), cost, np.inf)
+    best = np.argsort(cost)[:REFINED]
+    return list(starts) + [{nm: float(values[nm][k]) for nm in names} for k in best]
 
 
 #: Starts drawn from the priors (a Latin hypercube over +-1.5 prior standard deviations, seeded): the MAP
@@ -442,7 +510,8 @@ def fit_map(
     h = np.asarray(target, complex)
     k_t, R = torsional_stiffness(design), design.R
     names = names_of(structure)
-    starts = _starts(structure, priors, f, h) + list(starts) + _scattered(names, priors)
+    starts = _starts(structure, priors, f, h) + list(starts)
+    starts = _screened(base, structure, names, priors, f, h, k_t, R, (accuracy, static_dc), starts)
     acc = (accuracy, static_dc)
     x, data_res, res, _, _ = _solve(base, structure, names, priors, {}, f, h, k_t, R, acc, starts)
     post = _posterior(res, x)
