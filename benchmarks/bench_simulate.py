@@ -7,7 +7,8 @@ baseline); the same with the paper's ideal speed-source drive (what issue 4 meas
 excitation grid (Fig. 27-28: 6 frequencies x 5 amplitudes), its cells on the cores (threads, as
 ``synth simulate`` runs it: grid_seconds) and, interleaved with it, cell by cell in one thread (the
 way it ran before: baseline_grid_sequential_seconds), median of max(3, N) each, with the ratio and
-whether both gave the same cells; and synth calibrate against Eq. 60 (stage 1), median of N. Plant
+whether both gave the same cells; and synth calibrate against Eq. 60 (stage 1), median of N, beside
+the MAP calibration of liu2018_physical.toml (priors, four structures, the posterior) and their ratio. Plant
 construction and compilation are excluded (reported as build_s).
 
 "verify" and "verify with bands" (issue 20): ``synth.verification.verify`` of problems/liu2018.toml (its
@@ -111,6 +112,10 @@ def main(argv=None):
     ideal.run(sine)
     ideal_s = median_s(lambda: ideal.run(sine), args.repeat)
     calibrate_s = median_s(lambda: calibrate(problem), args.repeat)
+    physical = load_problem(ROOT / "problems" / "liu2018_physical.toml")
+    static = ROOT / "problems" / "liu2018_static.csv"
+    calibrate(physical, errors=static)  # its compiled residuals loaded once, as a second run finds them
+    calibrate_map_s = median_s(lambda: calibrate(physical, errors=static), args.repeat)
     verify_s, verify_bands_s, verify_bands_8_s = verify_medians(args.repeat)
     out = {
         "realtime_factor": 10.0 / run_s,
@@ -125,6 +130,8 @@ def main(argv=None):
         "ratio_vm_over_compiled": vm_s / run_s,
         "realtime_factor_ideal_drive": 10.0 / ideal_s,
         "calibrate_ms": calibrate_s * 1e3,
+        "calibrate_map_ms": calibrate_map_s * 1e3,
+        "ratio_calibrate_map_over_calibrate": calibrate_map_s / calibrate_s,
         "verify_ms": verify_s * 1e3,
         "verify_bands_ms": verify_bands_s * 1e3,
         "ratio_verify_bands_over_verify": verify_bands_s / verify_s,

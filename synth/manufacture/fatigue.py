@@ -168,7 +168,8 @@ def duty_history(problem, design, notes: bool = True) -> DutyHistory:
     if sc.kind == "excitation_grid":
         raise ProblemError(problem.path, "duty.scenario", "a scenario of one trace (not an excitation_grid)", sc.name)
     note = (lambda line: print(f"synth export: [duty] {line}", file=sys.stderr)) if notes else None
-    result = simulate(problem, design, scenarios=[sc.name], note=note).results[0]  # simulated even with
+    # the nominal trace counts the cycles (no parameter bands: a band of traces has no rainflow count)
+    result = simulate(problem, design, scenarios=[sc.name], note=note, bands=False).results[0]  # simulated even with
     q = np.asarray(result.series["q"], float)  # --skip-simulation: the duty's own trace
     if not np.all(np.isfinite(q)):
         raise ProblemError(
