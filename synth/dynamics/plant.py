@@ -139,6 +139,25 @@ PARAMS = (
 N_CTRL = 2
 
 
+def fastest_rate(dyn: Dynamics) -> tuple[float, str]:
+    """The fastest rate of the drive's linear dynamics, 1/s, and what it is (RK4 needs rate x substep well
+    below 2.8): the speed loop and the viscous terms on the drive body (k_v + mu1 (+ mu2 when rigid)) / J_d,
+    and with a compliant element the two-mass mode sqrt(k_c (1 / J_d + 1 / J_i)) and the input body's damping
+    (c_c + mu2) / J_i (the reel held: mu2 acts on J_i alone). (0, "") for the ideal drive."""
+    if dyn.speed_loop_gain is None:
+        return 0.0, ""
+    j_d = dyn.drive_inertia
+    if not dyn.coupled:
+        return (dyn.speed_loop_gain + dyn.mu1 + dyn.mu2) / j_d, "(speed_loop_gain + mu1 + mu2) / J1"
+    k_c, j_i = dyn.coupling_stiffness or 0.0, dyn.coupling_inertia or 1.0
+    rates = [
+        ((dyn.speed_loop_gain + dyn.mu1) / j_d, "(speed_loop_gain + mu1) / (J1 - coupling_inertia)"),
+        (math.sqrt(k_c * (1 / j_d + 1 / j_i)), "the coupling's mode sqrt(k_c (1 / (J1 - J_i) + 1 / J_i))"),
+        ((dyn.coupling_damping + dyn.mu2) / j_i, "(coupling_damping + mu2) / coupling_inertia"),
+    ]
+    return max(rates)
+
+
 def _sat(x, limit):
     return ca.fmin(ca.fmax(x, -limit), limit)
 

@@ -18,7 +18,7 @@ import numpy as np
 from synth.checks import Check
 from synth.dynamics import scenarios as scn
 from synth.dynamics.analysis import damped_oscillation, first_harmonic
-from synth.dynamics.plant import N_INPUTS, Plant, Structure, parameters, plant_for
+from synth.dynamics.plant import N_INPUTS, Plant, Structure, fastest_rate, parameters, plant_for
 from synth.dynamics.posterior import Posterior, banded, posterior
 from synth.errors import ARGUMENT, ProblemError
 from synth.materials import HingeFriction, hinge_friction_of
@@ -633,24 +633,18 @@ class Simulator:
         dyn = problem.dynamics if dynamics is None else dynamics
         if dyn is None:
             raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
-        if dyn.speed_loop_gain is not None:
-            h = dyn.servo_period / dyn.substeps
-            # the speed loop's pole on the drive body, 1/s: RK4 needs rate * h well below 2.8
-            rate = dyn.speed_loop_gain / dyn.drive_inertia
-            what = "speed_loop_gain / J1" if not dyn.coupled else "speed_loop_gain / (J1 - coupling_inertia)"
-            if dyn.coupled:  # and the two-mass mode sqrt(k_c (1 / J_d + 1 / J_i)), rad/s
-                k_c, j_i = dyn.coupling_stiffness or 0.0, dyn.coupling_inertia or 1.0
-                mode = math.sqrt(k_c * (1 / dyn.drive_inertia + 1 / j_i))
-                if mode > rate:
-                    rate, what = mode, "the coupling's mode sqrt(k_c (1 / (J1 - J_i) + 1 / J_i))"
-            if rate * h > 1.0:
-                need = int(np.ceil(rate * dyn.servo_period))
-                raise ProblemError(
-                    problem.path,
-                    "dynamics.substeps",
-                    f"at least {need} substeps for {what} = {rate:.4g} 1/s",
-                    str(dyn.substeps),
-                )
+        rate, what = fastest_rate(dyn)
+        # RK4 needs rate * h well below 2.8: at most 1 for the file's values, 2 for a parameter sample (stable,
+        # with the accuracy of a step twice as long) so that a band's tail runs on the file's compiled plant
+        limit = 1.0 if dynamics is None else SAMPLE_RATE_LIMIT
+        if rate * dyn.servo_period / dyn.substeps > limit:
+            need = int(np.ceil(rate * dyn.servo_period / limit))
+            raise ProblemError(
+                problem.path,
+                "dynamics.substeps",
+                f"at least {need} substeps for {what} = {rate:.4g} 1/s",
+                str(dyn.substeps),
+            )
         self.problem, self.design = problem, design
         self._dynamics: Dynamics = dyn
         self.controller = controller or problem.controller
@@ -951,6 +945,10 @@ def grid_result(sc: Scenario, keys: list, ran: list, last: ScenarioResult) -> Sc
     m["within_limits"] = all(c["within_limits"] for c in cells)
     assert m["within_limits"] == (not m["limits_reached"])  # one rule, cell by cell and for the grid
     return ScenarioResult(sc, last.t, last.series, m, tuple(cells))
+
+
+#: The largest fastest-rate times substep of a parameter sample's run (the file's own values: 1).
+SAMPLE_RATE_LIMIT = 2.0
 
 
 def _metrics_only(r: ScenarioResult) -> ScenarioResult:

@@ -55,6 +55,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares, minimize_scalar
 
+from synth.dynamics.plant import fastest_rate
 from synth.dynamics.scenarios import about, cell_seconds, run_steps
 from synth.dynamics.simulate import Simulator, grid_workers
 from synth.errors import ARGUMENT, ProblemError
@@ -1506,16 +1507,16 @@ def calibrate(
     return dataclasses.replace(cal, problem=calibrated)
 
 
+#: A calibrated file's substeps keep the fastest rate times the substep below this (RK4's limit is 2.8): the
+#: parameter samples of its [uncertainty] stay stable up to 1 / SUBSTEP_RATE times the nominal rate.
+SUBSTEP_RATE = 0.5
+
+
 def _substeps(dyn: Dynamics) -> Dynamics:
-    """``dyn`` with enough RK4 substeps for its fastest pole: the speed loop k_v / J_d, the two-mass mode
-    sqrt(k_c / J_i) and its damping c_c / J_i (each times the substep at most 1, well inside RK4's region)."""
-    if dyn.speed_loop_gain is None:
-        return dyn
-    rates = [dyn.speed_loop_gain / dyn.drive_inertia]
-    if dyn.coupled:
-        assert dyn.coupling_stiffness is not None and dyn.coupling_inertia is not None  # coupled
-        rates += [math.sqrt(dyn.coupling_stiffness / dyn.coupling_inertia), dyn.coupling_damping / dyn.coupling_inertia]
-    need = math.ceil(max(rates) * dyn.servo_period)
+    """``dyn`` with enough RK4 substeps for its fastest rate (:func:`synth.dynamics.plant.fastest_rate`) times
+    the substep to stay below SUBSTEP_RATE."""
+    rate, _ = fastest_rate(dyn)
+    need = math.ceil(rate * dyn.servo_period / SUBSTEP_RATE)
     return dataclasses.replace(dyn, substeps=max(dyn.substeps, need))
 
 
