@@ -66,3 +66,35 @@ def test_the_worst_cell_saturates_the_drive(table):
     slow = [c for c in cells if c["frequency_hz"] <= 1.0]
     assert all(c["within_limits"] for c in slow)
     assert math.isfinite(worst["phase_lag_deg"])
+
+
+def test_the_banded_table_is_the_percentiles_of_each_sample_run_alone(example):
+    """With [uncertainty], each row's band is the percentiles of the same experiment run on each parameter
+    sample; checked here against each sample simulated one by one (short scenarios, four samples)."""
+    import dataclasses
+
+    from synth.dynamics import posterior
+    from synth.dynamics.simulate import Simulator
+    from synth.problem.sections import Uncertainty
+
+    short = []
+    for sc in example.scenarios:
+        if sc.kind == "excitation_grid":
+            sc = dataclasses.replace(sc, frequencies=(1.0, 3.0), amplitudes=(0.0035,), cycles=2, settle_cycles=1)
+        elif sc.kind in ("fixed_end", "payload"):
+            sc = dataclasses.replace(sc, duration=1.0, settle=0.2)
+        short.append(sc)
+    unc = Uncertainty(("J1", "mu2", "speed_loop_gain"), (0.2, 0.2, 0.2), None, samples=4, seed=3)
+    problem = example.replace(scenarios=tuple(short), uncertainty=unc)
+    table = reproduce(problem)
+    by_key = {r.key: r for r in table.rows}
+    assert by_key["static"].band is None  # the LSM's own curve: no drive parameter in it
+    post = posterior.posterior(problem)
+    payload = next(s for s in problem.scenarios if s.kind == "payload")
+    alone = [Simulator(problem, problem.design, dynamics=d).run(payload).metrics["max_force_error"] for d in post.samples]
+    lo, hi = np.percentile(alone, [5, 95])
+    assert by_key["payload"].band == pytest.approx((lo, hi), rel=1e-9)
+    assert lo < by_key["payload"].simulated * 1.2 and hi > by_key["payload"].simulated * 0.8
+    lag = by_key["phase_lag_3hz"]
+    assert lag.relation == ">" and lag.band is not None and lag.band[0] <= lag.band[1]
+    assert lag.shortfall == pytest.approx(max(180.0 - max(lag.simulated, lag.band[1]), 0.0) or None)

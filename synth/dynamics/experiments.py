@@ -26,8 +26,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from synth.dynamics.plant import N_INPUTS
+from synth.dynamics.posterior import percentile_band, posterior
 from synth.dynamics.scenarios import check_budget
-from synth.dynamics.simulate import Simulator
+from synth.dynamics.simulate import Simulator, run_samples
 from synth.errors import ProblemError
 from synth.model import lsm
 from synth.problem.types import Problem
@@ -54,6 +55,16 @@ class Row:
     unit: str
     note: str = ""
     fitted: bool = False
+    band: tuple | None = None  # (low, high) over the [uncertainty] samples, the file's percentiles
+
+    @property
+    def shortfall(self) -> float | None:
+        """How far the prediction falls short of a lower bound ("> x"): x - simulated at the band's upper end
+        (None: not a lower bound, or met)."""
+        if self.relation != ">" or self.simulated is None:
+            return None
+        top = self.simulated if self.band is None or self.band[1] is None else max(self.simulated, self.band[1])
+        return max(self.paper_value - top, 0.0) or None
 
     @property
     def ratio(self) -> float | None:
@@ -82,6 +93,8 @@ class Row:
             "ratio": self.ratio,
             "within": self.within,
             "note": self.note,
+            "band": None if self.band is None else list(self.band),
+            "shortfall": self.shortfall,
         }
 
 
@@ -108,20 +121,38 @@ class Experiments:
         def show(v):
             return "-" if v is None else f"{v:.3g}"
 
+        def band(r):
+            if r.band is None:
+                return "-"
+            if all(v is not None and math.isinf(v) for v in r.band):
+                return "none reaches it"
+            return f"{show(r.band[0])}-{show(r.band[1])}"
+
         rows = [
             [
                 r.experiment,
                 r.paper,
                 f"{show(r.simulated)} {r.unit}",
+                band(r),
                 show(r.ratio),
                 "yes" if r.within else "NO",
                 "fitted" if r.fitted else "predicted",
-                r.note,
+                r.note + ("" if r.shortfall is None else f" ({r.shortfall:.3g} {r.unit})"),
             ]
             for r in self.rows
         ]
         return table(
-            ["experiment", "paper", "simulated", "sim / paper", f"within {FACTOR:g}x", "calibration", "note"], rows
+            [
+                "experiment",
+                "paper",
+                "simulated",
+                "5-95 % band",
+                "sim / paper",
+                f"within {FACTOR:g}x",
+                "calibration",
+                "note",
+            ],
+            rows,
         )
 
 
@@ -194,29 +225,13 @@ def fitted_keys(measurements) -> tuple:
     return tuple(keys)
 
 
-def reproduce(problem: Problem, design=None, controller=None, fitted=()) -> Experiments:
-    """Run the paper's experiments on a problem (its fixed_end, excitation_grid and payload scenarios).
+#: How a missing value reads in a band, by the row's relation (an upper bound: adverse is high).
+_SENSE = {"<": "<=", "=": "<=", ">": ">="}
 
-    ``fitted``: keys of the rows whose paper value the calibration used (see :func:`fitted_keys`).
-    """
-    design = design if design is not None else problem.design
-    if problem.dynamics is None or design is None:
-        raise ProblemError(problem.path, "[dynamics]", "[dynamics] and a design to simulate", "not both")
-    by_kind = {s.kind: s for s in reversed(problem.scenarios)}
-    missing = [k for k in ("fixed_end", "excitation_grid", "payload") if k not in by_kind]
-    if missing:
-        raise ProblemError(
-            problem.path,
-            "[[scenarios]]",
-            "fixed_end, excitation_grid and payload scenarios",
-            f"none of kind {', '.join(missing)}",
-        )
-    check_budget(problem, [by_kind[k] for k in ("fixed_end", "excitation_grid", "payload")])
-    sim = Simulator(problem, design, controller=controller)
-    static = static_test(problem, design)
-    fixed = sim.run(by_kind["fixed_end"])
-    grid_r = sim.run(by_kind["excitation_grid"])
-    payload = sim.run(by_kind["payload"])
+
+def _rows(static, fixed, grid_r, payload, payload_scenario, series: bool = True) -> list:
+    """The table's rows from the results of the static test, the fixed end, the grid and the payload
+    (``series``: the results carry their time series)."""
     cells = grid_r.grid
     amps = sorted({c["amplitude"] for c in cells})
     freqs = sorted({c["frequency_hz"] for c in cells})
@@ -231,6 +246,7 @@ def reproduce(problem: Problem, design=None, controller=None, fitted=()) -> Expe
     top = max(cells, key=lambda c: c["force_error_max"])
     big = cell(2.0, max(amps))
     m = fixed.metrics
+    payload_sc = payload_scenario
     rows = [
         Row(
             "static",
@@ -251,8 +267,12 @@ def reproduce(problem: Problem, design=None, controller=None, fitted=()) -> Expe
             0.5,
             m["steady_state_error"],
             "N",
-            "mean |F - F_ref| over the last 20 %; ripple (peak-to-peak) "
-            f"{np.ptp(fixed.series['force'][fixed.t >= fixed.t[-1] * 0.8]):.3g} N",
+            "mean |F - F_ref| over the last 20 %"
+            + (
+                f"; ripple (peak-to-peak) {np.ptp(fixed.series['force'][fixed.t >= fixed.t[-1] * 0.8]):.3g} N"
+                if series
+                else ""
+            ),
         ),
         Row("sine_1hz_bound", "sine, 1 Hz, worst amplitude (Fig. 27)", "< 10 N at 1 Hz", "<", 10.0, worst(1.0), "N"),
         Row(
@@ -291,6 +311,19 @@ def reproduce(problem: Problem, design=None, controller=None, fitted=()) -> Expe
                 if c["frequency_hz"] == max(freqs) and c["amplitude"] == min(amps)
             ),
         ),
+        *[
+            Row(
+                f"phase_lag_{f:g}hz",
+                f"phase lag at {f:g} Hz, {min(amps) * 1e3:.3g} mm/s (Fig. 28)",
+                "beyond 180 deg after about 3 Hz",
+                ">",
+                180.0,
+                None if cell(f, min(amps)) is None else cell(f, min(amps))["phase_lag_deg"],
+                "deg",
+                "shortfall: 180 deg less the band's upper end",
+            )
+            for f in (3.0, 5.0)
+        ],
         Row(
             "payload",
             "payload mode: walking payload, 1 Hz",
@@ -299,15 +332,59 @@ def reproduce(problem: Problem, design=None, controller=None, fitted=()) -> Expe
             10.0,
             payload.metrics["max_force_error"],
             "N",
-            f"{by_kind['payload'].mass:g} kg at {by_kind['payload'].gravity_target:.3g} m/s^2, push "
-            f"{by_kind['payload'].external_force:g} N; gravity error {payload.metrics['gravity_error_max']:.3g} m/s^2",
+            f"{payload_sc.mass:g} kg at {payload_sc.gravity_target:.3g} m/s^2, push "
+            f"{payload_sc.external_force:g} N; gravity error {payload.metrics['gravity_error_max']:.3g} m/s^2",
         ),
     ]
+    return rows
+
+
+def reproduce(problem: Problem, design=None, controller=None, fitted=(), bands: bool = True) -> Experiments:
+    """Run the paper's experiments on a problem (its fixed_end, excitation_grid and payload scenarios).
+
+    ``fitted``: keys of the rows whose paper value the calibration used (see :func:`fitted_keys`).
+    ``bands``: with ``[uncertainty]``, each row (but the static test, the LSM's alone) gets the band of its
+    value over the parameter samples, run as one batch (:func:`synth.dynamics.simulate.run_samples`).
+    """
+    design = design if design is not None else problem.design
+    if problem.dynamics is None or design is None:
+        raise ProblemError(problem.path, "[dynamics]", "[dynamics] and a design to simulate", "not both")
+    by_kind = {s.kind: s for s in reversed(problem.scenarios)}
+    missing = [k for k in ("fixed_end", "excitation_grid", "payload") if k not in by_kind]
+    if missing:
+        raise ProblemError(
+            problem.path,
+            "[[scenarios]]",
+            "fixed_end, excitation_grid and payload scenarios",
+            f"none of kind {', '.join(missing)}",
+        )
+    check_budget(problem, [by_kind[k] for k in ("fixed_end", "excitation_grid", "payload")])
+    sim = Simulator(problem, design, controller=controller)
+    static = static_test(problem, design)
+    fixed = sim.run(by_kind["fixed_end"])
+    grid_r = sim.run(by_kind["excitation_grid"])
+    payload = sim.run(by_kind["payload"])
+    rows = _rows(static, fixed, grid_r, payload, by_kind["payload"])
+    post = posterior(problem) if bands else None
+    if post is not None:  # the same experiments on each parameter sample, one batch (the static test is the LSM's)
+        scen = [by_kind[k] for k in ("fixed_end", "excitation_grid", "payload")]
+        per_sample = run_samples(problem, design, scen, post.samples)
+        values = [
+            {r.key: r.simulated for r in _rows(static, f_, g_, p_, by_kind["payload"], series=False)}
+            for f_, g_, p_ in per_sample
+        ]
+        pct = post.uncertainty.band
+        rows = [
+            r
+            if r.key == "static"
+            else replace(r, band=percentile_band([v[r.key] for v in values], pct, _SENSE.get(r.relation, "<=")))
+            for r in rows
+        ]
     rows = [replace(r, fitted=r.key in fitted) for r in rows]
     return Experiments(
         problem,
         tuple(rows),
         {k: v for k, v in static.items() if k in ("window", "speed", "max_error")},
-        cells,
+        grid_r.grid,
         {"fixed_end": fixed, "excitation_grid": grid_r, "payload": payload, "static": static},
     )
