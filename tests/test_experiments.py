@@ -91,7 +91,9 @@ def test_the_banded_table_is_the_percentiles_of_each_sample_run_alone(example):
     assert by_key["static"].band is None  # the LSM's own curve: no drive parameter in it
     post = posterior.posterior(problem)
     payload = next(s for s in problem.scenarios if s.kind == "payload")
-    alone = [Simulator(problem, problem.design, dynamics=d).run(payload).metrics["max_force_error"] for d in post.samples]
+    alone = [
+        Simulator(problem, problem.design, dynamics=d).run(payload).metrics["max_force_error"] for d in post.samples
+    ]
     lo, hi = np.percentile(alone, [5, 95])
     assert by_key["payload"].band == pytest.approx((lo, hi), rel=1e-9)
     assert lo < by_key["payload"].simulated * 1.2 and hi > by_key["payload"].simulated * 0.8
