@@ -680,7 +680,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--errors",
         metavar="CSV",
         help="measured sinusoidal force errors: frequency (Hz), amplitude (m/s), "
-        "force_error (N), relation (= or <=); fits the reel's Coulomb friction",
+        "force_error (N), relation (= or <=); a frequency-0 row is the static error at the fixed end "
+        "(it fixes G1(0)); the sinusoidal rows fit the drive's torque_limit",
     )
     p.add_argument(
         "--band",

@@ -214,3 +214,24 @@ def test_bad_priors_are_refused(tmp_path):
     bad = text.replace("[priors]\n", "[priors]\nwheel = { value = 1.0 }\n")
     path.write_text(bad)
     assert main(["calibrate", str(path), "--out", str(tmp_path / "o")]) == 2
+
+
+def test_the_optimum_does_not_hang_on_the_screening_seed(liu_cal, monkeypatch):
+    """The MAP objective has local minima: the screened starts must find the same optimum from another seed."""
+    problem = load(PHYSICAL)
+    monkeypatch.setattr(physical, "SCREEN_SEED", 3)
+    other = cb.calibrate(problem, errors=STATIC)
+    assert other.map_fit.structure == liu_cal.map_fit.structure
+    assert other.map_fit.score == pytest.approx(liu_cal.map_fit.score, rel=1e-6)
+    for n in liu_cal.map_fit.names:
+        assert other.map_fit.values[n] == pytest.approx(liu_cal.map_fit.values[n], rel=1e-4), n
+
+
+def test_the_drive_body_keeps_the_motor_side_inertia(liu_cal):
+    """Eq. 44's motor side stays on the drive body: J1 - coupling_inertia within 3 prior sd of its prior."""
+    mf = liu_cal.map_fit
+    body = physical.drive_body_prior(mf.priors)
+    assert body is not None
+    j_d = mf.values["J1"] - mf.values["coupling_inertia"]
+    assert abs(math.log(j_d) - body[0]) / body[1] < 3
+    assert abs(mf.z["J1"]) < 3  # Eq. 44's J1 within three prior standard deviations

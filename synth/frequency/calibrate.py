@@ -705,7 +705,13 @@ class Calibration(ResultMixin):
             "alternatives": self.alternatives,
             "dc_gain": self.dc_gain,
             "errors_fit": None if self.errors_fit is None else self.errors_fit.to_json(),
-            "correlations": {} if self.uncertainty is None else self.uncertainty.correlations,
+            "correlations": (
+                self.map_fit.correlations
+                if self.map_fit is not None
+                else {}
+                if self.uncertainty is None
+                else self.uncertainty.correlations
+            ),
             "identifiability": self._identifiability(),
             "method": "MAP" if self.map_fit is not None else "least squares",
             "structure": None if self.map_fit is None else self.map_fit.structure,
@@ -727,7 +733,9 @@ class Calibration(ResultMixin):
             ``standard_error`` (SI, the value's unit; None: not estimated), ``relative_standard_error``
             (of its log), ``identified`` (True or False, by :meth:`Uncertainty.rule`) and
             ``uncertainty_from``: "fit" (the frequency-response fit's Jacobian), "errors" (fitted by
-            simulating the measured errors: no standard error estimated) or "file" (not fitted).
+            simulating the measured errors: no standard error estimated) or "file" (not fitted); after a MAP
+            calibration ([priors]) "posterior" (fitted: the Laplace posterior's spread) or "prior" (left at
+            its prior: the prior's spread), with ``prior`` (value, spread, log_sd, source) and ``prior_z``.
 
         Examples
         --------
@@ -795,15 +803,24 @@ class Calibration(ResultMixin):
             lines = [
                 "",
                 f"MAP calibration (data weighed at {self.accuracy:g} in log gain and rad of phase); the structures "
-                "the data could be (score = chi2 + prior cost + k ln n, lowest preferred):",
+                "the data could be (score = chi2 + prior cost + k ln n, k the parameters fitted; lowest preferred):",
                 table(
-                    ["structure", "chi2", "prior cost", "k identified", "AIC", "BIC", "score", "max gain / phase"],
+                    [
+                        "structure",
+                        "chi2",
+                        "prior cost",
+                        "k fitted (identified)",
+                        "AIC",
+                        "BIC",
+                        "score",
+                        "max gain / phase",
+                    ],
                     [
                         [
                             m.structure + (" (preferred)" if m is mf else ""),
                             f"{m.chi2:.4g}",
                             f"{m.prior_cost:.4g}",
-                            str(m.k),
+                            f"{m.k} ({m.n_identified})",
                             f"{m.aic:.4g}",
                             f"{m.bic:.4g}",
                             f"{m.score:.4g}",
@@ -813,6 +830,20 @@ class Calibration(ResultMixin):
                     ],
                 ),
             ]
+            by_data = min(self.structures, key=lambda m: m.bic)
+            if by_data is not mf:
+                lines.append(
+                    f"preferred on the priors: the data alone (BIC) prefer {by_data.structure} "
+                    f"({by_data.bic:.4g} against {mf.bic:.4g}), at a prior cost of {by_data.prior_cost:.4g} against "
+                    f"{mf.prior_cost:.4g}"
+                )
+            if self.dc_gain is not None:
+                num, den = g1_coefficients(self.dynamics, torsional_stiffness(self.design), self.design.R)
+                lines.append(
+                    f"static error: G1(0) = {self.dc_gain:.4g} N per rad/s from it (weighed at "
+                    f"{physical.STATIC_ACCURACY:.0%}); the calibrated model's G1(0) = {num[-1] / den[-1]:.4g} "
+                    "N per rad/s"
+                )
             for n in mf.names:
                 if not mf.identified[n]:
                     lines.append(f"not identified: {n}: {mf.reasons[n]}")
@@ -1569,6 +1600,20 @@ def _calibrate_map(problem, design, f, h, source, band, static, dynamic, where, 
     return dataclasses.replace(cal, problem=calibrated)
 
 
+def priors_table(cal: Calibration) -> dict:
+    """The ``[priors]`` a MAP calibration writes: the input's, and for every other parameter of a structure
+    tried the prior it took (its [dynamics] value before the calibration, spread DEFAULT_SPREAD), so that a
+    calibrated file calibrates to the same values (its [dynamics] are the posterior, not a prior)."""
+    table = dict(cal.original.extras.get("priors", {}))
+    for m in cal.structures:
+        for name, prior in m.priors.items():
+            if name not in table:
+                unit = SECTIONS["dynamics"][name].si_unit("")
+                value = f"{prior.value!r} {unit}" if unit else prior.value
+                table[name] = {"value": value, "spread": prior.spread, "source": prior.source}
+    return table
+
+
 def uncertainty_table(cal: Calibration) -> dict | None:
     """The ``[uncertainty]`` a MAP calibration writes: every parameter of its structure with the standard
     error of its log (the posterior's, or the prior's for one left at its prior) and their correlations."""
@@ -1614,6 +1659,7 @@ def problem_file_table(cal: Calibration) -> dict:
     unc = uncertainty_table(cal)
     if unc is not None:
         data["uncertainty"] = unc
+        data["priors"] = priors_table(cal)  # every prior used, the defaulted ones too: calibrating again is the same
     else:
         data.pop("uncertainty", None)  # the spread of values this calibration replaced
     title = data.get("problem", {}).get("title", "")

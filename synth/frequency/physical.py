@@ -19,7 +19,7 @@ these stacked, weighted residuals at the optimum (Laplace). A parameter is ident
 posterior standard deviation is below IDENTIFIED_FRACTION of its prior's; the others are left at their
 priors and the identified ones fitted again. Structures (the rigid input or the two-mass mode, with
 or without a sensor filter) are compared by their data misfit, their prior cost and a penalty for the
-parameters the data identify: AIC = chi2 + 2 k, BIC = chi2 + k ln n, and the score used to choose,
+parameters it fits: AIC = chi2 + 2 k, BIC = chi2 + k ln n, and the score used to choose,
 chi2 + prior cost + k ln n (BIC on the MAP objective).
 """
 
@@ -42,8 +42,10 @@ from synth.problem.schema import SECTIONS
 from synth.problem.types import Dynamics, Problem
 from synth.problem.values import shown, suggest
 
-#: The parameters of the rigid input (a speed loop on J1), then of each optional element.
-BASE = ("motor_gain", "motor_time_constant", "motor_damping", "speed_loop_gain", "J1", "mu1", "mu2")
+#: The parameters of the rigid input (a speed loop on J1), then of each optional element. mu1 (the drive
+#: body's viscous friction) enters G1 only as k_v + mu1: it is kept at the file's value and its error is
+#: carried by k_v (fitted separately, its spread would be the prior's along a direction the data do fix).
+BASE = ("motor_gain", "motor_time_constant", "motor_damping", "speed_loop_gain", "J1", "mu2")
 ELEMENTS = {
     "coupling": ("coupling_inertia", "coupling_stiffness", "coupling_damping"),
     "sensor": ("sensor_time_constant",),
@@ -62,7 +64,6 @@ BOUNDS = {
     "motor_damping": (5e-3, 5.0),
     "speed_loop_gain": (1e-3, 1e5),
     "J1": (1e-5, 1e3),
-    "mu1": (1e-6, 1e3),
     "mu2": (1e-6, 1e3),
     "coupling_inertia": (1e-7, 1e2),
     "coupling_stiffness": (1e-2, 1e8),
@@ -87,14 +88,16 @@ SETTLES = {
     "motor_damping": "the drive's speed-reference filter setting (its commissioning tool)",
     "speed_loop_gain": "the drive's own speed-loop response (its commissioning tool's Bode plot)",
     "J1": "an acceleration run of the drive side alone (torque over angular acceleration)",
-    "mu1": "a constant-speed run of the drive side alone (torque against speed)",
     "mu2": (
         "a swept sine at two amplitudes: a Coulomb friction's describing function moves the zero as 1/amplitude, "
         "a viscous mu2 does not"
     ),
     "coupling_inertia": "the parts' masses and drawings (the LSM input body and what moves with it)",
-    "coupling_stiffness": "a tap test of the input side with the reel held (the mode's frequency)",
-    "coupling_damping": "the same tap test's decay",
+    "coupling_stiffness": (
+        "a swept sine of the drive side's speed against the LSM input's angle to 50 Hz with the reel held "
+        "(the compliant element's pole and zero)"
+    ),
+    "coupling_damping": "the same sweep (the zero k_c / c_c)",
     "sensor_time_constant": "a step of the force sensor alone, or its amplifier's filter setting",
 }
 
@@ -140,10 +143,13 @@ def read_priors(problem: Problem) -> dict:
             )
         spec = SECTIONS["dynamics"][name]
         kind = spec.units_kind or "float"
+        what = units.describe(kind) if spec.units_kind else "a number"
+        if isinstance(entry["value"], bool):
+            raise ProblemError(problem.path, f"{key}.value", what, shown(entry["value"]))
         try:
             value = float(units.to_si(entry["value"], kind)) if spec.units_kind else float(entry["value"])
         except (TypeError, ValueError) as exc:
-            raise ProblemError(problem.path, f"{key}.value", f"a {kind} value", shown(entry["value"])) from exc
+            raise ProblemError(problem.path, f"{key}.value", what, shown(entry["value"])) from exc
         lo, hi = BOUNDS[name]
         if not (math.isfinite(value) and lo <= value <= hi):
             raise ProblemError(
@@ -214,8 +220,10 @@ class MapFit:
     correlations : {name: {name: r}} of the fitted ones
     identified : {name: bool};  reasons : {name: str}
     z : {name: (ln value - ln prior) / prior log sd}
-    chi2 : the data misfit (weighted sum of squares);  prior_cost : the priors' sum of squares
-    n_data : residuals of the data;  k : parameters identified
+    chi2 : the data misfit (weighted sum of squares);  prior_cost : the priors' sum of squares (with a
+        coupling, the drive body's too: :func:`drive_body_prior`)
+    n_data : residuals of the data;  k : parameters fitted (the penalty's count);  n_identified : of them
+        identified
     aic, bic, score : chi2 + 2k, chi2 + k ln n, chi2 + prior_cost + k ln n
     max_gain_error, max_phase_error_deg : of G1 over the band
     forced : statements of the values the data push beyond FORCED_Z prior standard deviations
@@ -236,6 +244,7 @@ class MapFit:
     prior_cost: float
     n_data: int
     k: int
+    n_identified: int
     aic: float
     bic: float
     score: float
@@ -251,7 +260,8 @@ class MapFit:
             "chi2": self.chi2,
             "prior_cost": self.prior_cost,
             "residuals": self.n_data,
-            "identified": self.k,
+            "parameters_fitted": self.k,
+            "identified": self.n_identified,
             "aic": self.aic,
             "bic": self.bic,
             "score": self.score,
@@ -267,8 +277,8 @@ _RESIDUALS: dict = {}
 def _residual_function(structure: str, m: int) -> ca.Function:
     """The data residuals of a structure at ``m`` frequencies and their exact Jacobian (CasADi, compiled to C
     where a compiler works), in the logs of all its parameters. Inputs: x (names_of(structure)), w (rad/s,
-    m), the target's log gain and phase (m each), K_t, R. Outputs: r = [log|G1| - log|H| (m), arg(G1 / H)
-    (m), log G1(0)] and dr/dx."""
+    m), the target's log gain and phase (m each), K_t, R, mu1 (kept, not fitted). Outputs:
+    r = [log|G1| - log|H| (m), arg(G1 / H) (m), log G1(0)] and dr/dx."""
     key = (structure, m)
     fn = _RESIDUALS.get(key)
     if fn is not None:
@@ -276,11 +286,12 @@ def _residual_function(structure: str, m: int) -> ca.Function:
     names = names_of(structure)
     x = ca.SX.sym("x", len(names))
     w, lg, ph = ca.SX.sym("w", m), ca.SX.sym("log_gain", m), ca.SX.sym("phase", m)
-    k_t, R = ca.SX.sym("k_t"), ca.SX.sym("R")
+    k_t, R, mu1 = ca.SX.sym("k_t"), ca.SX.sym("R"), ca.SX.sym("mu1")
     values = {n: ca.exp(x[i]) for i, n in enumerate(names)}
     elements = STRUCTURES[structure]
     dyn = SimpleNamespace(
         **values,
+        mu1=mu1,
         **({} if "coupling" in elements else {"coupling_stiffness": None}),
         **({} if "sensor" in elements else {"sensor_time_constant": 0.0}),
     )
@@ -294,10 +305,30 @@ def _residual_function(structure: str, m: int) -> ca.Function:
     phase = ca.atan2(pi_ * c - pr * sn, pr * c + pi_ * sn)
     r = ca.vertcat(gain, phase, ca.log(num[-1] / den[-1]))
     f = ca.Function(
-        f"g1_residual_{structure.replace('+', '_')}_{m}", [x, w, lg, ph, k_t, R], [r, ca.densify(ca.jacobian(r, x))]
+        f"g1_residual_{structure.replace('+', '_')}_{m}",
+        [x, w, lg, ph, k_t, R, mu1],
+        [r, ca.densify(ca.jacobian(r, x))],
     )
     fn = _RESIDUALS[key] = (jit.compiled(f) if jit.enabled() else None) or f
     return fn
+
+
+def drive_body_prior(priors: dict) -> tuple[float, float] | None:
+    """(ln value, log sd) of the drive body's inertia J1 - coupling_inertia: Eq. 44's motor side (motor, brake,
+    reducer), the priors' J1 less their coupling_inertia with J1's spread (None without a coupling). Without
+    it the drive body could vanish: a basin of Eq. 60 puts nearly all of J1 beyond the compliant element."""
+    if "coupling_inertia" not in priors or "J1" not in priors:
+        return None
+    j1, j_i = priors["J1"].value, priors["coupling_inertia"].value
+    return (math.log(j1 - j_i), priors["J1"].log_sd) if j1 > j_i else None
+
+
+def _drive_row(x_j1, x_ji, body):
+    """The drive body's prior residual and its derivatives in ln J1 and ln J_i."""
+    j1, j_i = math.exp(x_j1), math.exp(x_ji)
+    j_d = max(j1 - j_i, 1e-3 * j1)
+    mu_d, sd_d = body
+    return (math.log(j_d) - mu_d) / sd_d, j1 / j_d / sd_d, -j_i / j_d / sd_d
 
 
 def _solve(base, structure, names, priors, fixed, f, h, k_t, R, acc, starts):
@@ -332,7 +363,7 @@ def _solve(base, structure, names, priors, fixed, f, h, k_t, R, acc, starts):
         return xf
 
     def data_and_jacobian(x):
-        r, jac = fn(full(x), w, lg, ph, k_t, R)
+        r, jac = fn(full(x), w, lg, ph, k_t, R, base.mu1)
         r, jac = np.asarray(r).ravel(), np.asarray(jac)[:, cols]
         res = [r[: 2 * m] / accuracy]
         jacs = [jac[: 2 * m] / accuracy]
@@ -353,11 +384,27 @@ def _solve(base, structure, names, priors, fixed, f, h, k_t, R, acc, starts):
     def data_residual(x):
         return data_and_jacobian_memo(x)[0]
 
+    body = drive_body_prior(priors) if "coupling_inertia" in every else None
+    i_j1, i_ji = (every.index("J1"), every.index("coupling_inertia")) if body is not None else (0, 0)
+
     def residual(x):
-        return np.concatenate([data_residual(x), (x - mu) / sd])
+        rows = [data_residual(x), (x - mu) / sd]
+        if body is not None:
+            xf = full(x)
+            rows.append(np.array([_drive_row(xf[i_j1], xf[i_ji], body)[0]]))
+        return np.concatenate(rows)
 
     def jacobian(x):
-        return np.vstack([data_and_jacobian_memo(x)[1], np.diag(1 / sd)])
+        rows = [data_and_jacobian_memo(x)[1], np.diag(1 / sd)]
+        if body is not None:
+            xf = full(x)
+            _, d1, di = _drive_row(xf[i_j1], xf[i_ji], body)
+            row = np.zeros((1, len(names)))
+            for col, d in ((i_j1, d1), (i_ji, di)):
+                if col in cols:
+                    row[0, cols.index(col)] = d
+            rows.append(row)
+        return np.vstack(rows)
 
     residual.jacobian = jacobian  # the exact Jacobian travels with it
 
@@ -398,9 +445,10 @@ MAX_ITERATIONS = 300
 #: Candidates screened (the MAP objective evaluated at once, vectorised) and how many of the best are
 #: refined by least squares beside the given starts.
 SCREENED = 2000
-REFINED = 3
-#: The screened box: +- this many prior standard deviations.
+REFINED = 2
+#: The screened box: +- this many prior standard deviations; the seed of its Latin hypercube.
 SCREEN_WIDTH = 2.0
+SCREEN_SEED = 0
 
 
 def _screened(base, structure, names, priors, f, h, k_t, R, acc, starts) -> list:
@@ -408,7 +456,7 @@ def _screened(base, structure, names, priors, f, h, k_t, R, acc, starts) -> list
     standard deviations (seeded), each scored by the MAP objective in one vectorised evaluation of G1
     (:func:`synth.loop.g1_coefficients` on arrays); the objective of a two-mass structure has local minima."""
     accuracy, static_dc = acc
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng(SCREEN_SEED)
     n = len(names)
     cells = np.array([rng.permutation(SCREENED) for _ in range(n)]).T
     u = (cells + rng.random((SCREENED, n))) / SCREENED
@@ -423,6 +471,7 @@ def _screened(base, structure, names, priors, f, h, k_t, R, acc, starts) -> list
     elements = STRUCTURES[structure]
     dyn = SimpleNamespace(
         **values,
+        mu1=base.mu1,
         **({} if "coupling" in elements else {"coupling_stiffness": None}),
         **({} if "sensor" in elements else {"sensor_time_constant": 0.0}),
     )
@@ -442,30 +491,19 @@ def _screened(base, structure, names, priors, f, h, k_t, R, acc, starts) -> list
             g0 = np.asarray(num[-1], float) / np.asarray(den[-1], float)
             cost = cost + (np.log(g0 / static_dc) / STATIC_ACCURACY) ** 2
         cost = cost + np.sum(((x - mu) / sd) ** 2, axis=1)
+        body = drive_body_prior(priors) if "coupling_inertia" in values else None
+        if body is not None:
+            j_d = np.maximum(values["J1"] - values["coupling_inertia"], 1e-3 * values["J1"])
+            cost = cost + ((np.log(j_d) - body[0]) / body[1]) ** 2
     cost = np.where(np.isfinite(cost), cost, np.inf)
     best = np.argsort(cost)[:REFINED]
     return list(starts) + [{nm: float(values[nm][k]) for nm in names} for k in best]
 
 
-#: Starts drawn from the priors (a Latin hypercube over +-1.5 prior standard deviations, seeded): the MAP
-#: objective of a two-mass structure has local minima.
-SCATTERED_STARTS = 16
-
-
-def _scattered(names, priors) -> list:
-    rng = np.random.default_rng(0)
-    n = len(names)
-    cells = np.array([rng.permutation(SCATTERED_STARTS) for _ in range(n)]).T  # (starts, names)
-    u = (cells + rng.random((SCATTERED_STARTS, n))) / SCATTERED_STARTS
-    out = []
-    for row in u:
-        out.append({nm: priors[nm].value * math.exp((3 * ui - 1.5) * priors[nm].log_sd) for nm, ui in zip(names, row)})
-    return out
-
-
-def _starts(structure: str, priors: dict, f, h) -> list:
-    """The priors' centres, and a start read from the data's poles (the complex pair as the two-mass mode
-    or the command filter, the middle real pole as the sensor filter)."""
+def _starts(structure: str, priors: dict, f, h, k_t: float | None = None) -> list:
+    """The priors' centres, and starts read from the data's poles and zero (the complex pair as the two-mass
+    mode or the command filter, the middle real pole as the sensor filter or, with the zero, as a compliant
+    element in series with mu2)."""
     from synth.frequency.identify import fit as rational_fit  # lazy: only for the start points
 
     starts: list = [{}]
@@ -487,6 +525,21 @@ def _starts(structure: str, priors: dict, f, h) -> list:
         start["sensor_time_constant"] = 1 / real[-1]
     if start:
         starts.append(start)
+    zero = [-z.real for z in ident.zeros if abs(z.imag) <= 1e-9 * abs(z) and z.real < 0]
+    if "coupling" in STRUCTURES[structure] and pair and zero and len(real) >= 2 and k_t is not None:
+        # the compliant element in series with mu2: the zero K_t / mu2 and the middle real pole (k_c + K_t) / mu2,
+        # the complex pair as the command filter, the input body light (its pole (c_c + mu2) / J_i above the band)
+        mu2 = k_t / zero[0]
+        wn, zeta = abs(pair[0]), -pair[0].real / abs(pair[0])
+        starts.append(
+            {
+                "mu2": mu2,
+                "coupling_stiffness": max(real[-1] * mu2 - k_t, 1e-2),
+                "coupling_inertia": 0.1 * priors["coupling_inertia"].value,
+                "motor_time_constant": 1 / wn,
+                "motor_damping": max(zeta, 6e-3),
+            }
+        )
     return starts
 
 
@@ -500,6 +553,7 @@ def fit_map(
     static_dc: float | None = None,
     starts=(),
     accuracy: float = DATA_ACCURACY,
+    screen: bool = True,
 ) -> MapFit:
     """The MAP fit of one structure to a frequency response (and a static DC gain), with its posterior.
 
@@ -510,8 +564,9 @@ def fit_map(
     h = np.asarray(target, complex)
     k_t, R = torsional_stiffness(design), design.R
     names = names_of(structure)
-    starts = _starts(structure, priors, f, h) + list(starts)
-    starts = _screened(base, structure, names, priors, f, h, k_t, R, (accuracy, static_dc), starts)
+    starts = _starts(structure, priors, f, h, k_t) + list(starts)
+    if screen:
+        starts = _screened(base, structure, names, priors, f, h, k_t, R, (accuracy, static_dc), starts)
     acc = (accuracy, static_dc)
     x, data_res, res, _, _ = _solve(base, structure, names, priors, {}, f, h, k_t, R, acc, starts)
     post = _posterior(res, x)
@@ -548,8 +603,8 @@ def fit_map(
             reasons[n] = f"posterior sd {sd2[j]:.3g} is {frac:.2f} of the prior's {priors[n].log_sd:.3g}" + (
                 ""
                 if identified[n]
-                else ": the data fix it only in combination with others (at its prior the fit is worse than the "
-                "parameter it saves), so it is fitted but not identified"
+                else ": the data fix it only in combination with others; put back at its prior, the score "
+                "(chi2 + prior cost + k ln n) would be worse, so it stays fitted, not identified"
             )
         else:
             log_sd[n] = priors[n].log_sd
@@ -568,10 +623,22 @@ def fit_map(
     r_data = data_res(x2)
     chi2 = float(r_data @ r_data)
     prior_cost = float(sum(v * v for v in z.values()))
+    body = drive_body_prior(priors) if "coupling_inertia" in names else None
+    z_body = None
+    if body is not None:
+        z_body = (math.log(values["J1"] - values["coupling_inertia"]) - body[0]) / body[1]
+        prior_cost += z_body * z_body
     k = len(fitted)
     model = response(dyn, k_t, R, f)
     ratio_c = model / h
     forced = tuple(_forced(n, values[n], priors[n], z[n], structure) for n in names if abs(z[n]) > FORCED_Z)
+    if z_body is not None and body is not None and abs(z_body) > FORCED_Z:
+        j_d = values["J1"] - values["coupling_inertia"]
+        forced += (
+            f"the drive body J1 - coupling_inertia = {j_d:.4g} kg*m^2 is {j_d / math.exp(body[0]):.3g} times its prior "
+            f"{math.exp(body[0]):.4g} ({z_body:+.1f} prior sd; Eq. 44's motor side): forced by the split of J1 across "
+            f"the compliant element; what would settle it: {SETTLES['J1']}",
+        )
     return MapFit(
         structure=structure,
         names=names,
@@ -588,6 +655,7 @@ def fit_map(
         prior_cost=prior_cost,
         n_data=n_data,
         k=k,
+        n_identified=sum(1 for n in names if identified[n]),
         aic=chi2 + 2 * k,
         bic=chi2 + k * math.log(n_data),
         score=chi2 + prior_cost + k * math.log(n_data),
@@ -616,20 +684,21 @@ ANSWERS_TO = {
     "sensor_time_constant": "the real pole 1 / tau_s",
     "speed_loop_gain": "the slow pole K_t / k_v and, with G1(0) held, the gain",
     "J1": "the real poles of J1 s^2 + (k_v + mu1 + mu2) s + K_t",
-    "coupling_stiffness": "the complex pair sqrt(k_c / J_i)",
-    "coupling_damping": "the damping of the complex pair",
-    "coupling_inertia": "the complex pair sqrt(k_c / J_i)",
+    "coupling_stiffness": "the real pole near (k_c + K_t) / mu2 (the compliant element in series with mu2)",
+    "coupling_damping": "the zero k_c / c_c and the input body's pole (c_c + mu2) / J_i",
+    "coupling_inertia": "the input body's pole (c_c + mu2) / J_i, above the band",
     "motor_time_constant": "the complex pair 1 / Tm",
     "motor_damping": "the damping of the complex pair",
     "motor_gain": "the gain",
-    "mu1": "the real poles (with k_v + mu1 + mu2)",
 }
 
 
 def _forced(name: str, value: float, prior: Prior, z: float, structure: str) -> str:
     factor = value / prior.value
+    unit = SECTIONS["dynamics"][name].si_unit("")
+    unit = f" {unit}" if unit else ""
     return (
-        f"{name} = {value:.4g} (SI) is {factor:.3g} times its prior {prior.value:.4g} ({z:+.1f} prior sd; "
+        f"{name} = {value:.4g}{unit} is {factor:.3g} times its prior {prior.value:.4g}{unit} ({z:+.1f} prior sd; "
         f"{prior.source or 'no source given'}): forced by {ANSWERS_TO.get(name, 'the data')}; "
         f"what would settle it: {SETTLES.get(name, 'a measurement of it alone')}"
     )
@@ -667,5 +736,17 @@ def compare(
                     motor_damping=pri["motor_damping"].value,
                 )
                 extra.append(start)
-        fits.append(fit_map(design, base, freq_hz, target, name, pri, static_dc, extra, accuracy))
+        # a structure that adds the sensor filter to one fitted already starts from that optimum (the filter
+        # at its prior): no screening
+        nested = any(
+            set(STRUCTURES[m.structure]) < set(STRUCTURES[name]) and "sensor" in STRUCTURES[name] for m in fits
+        )
+        if nested:
+            extra = [
+                {**{n: v for n, v in m.values.items() if n in pri}, "sensor_time_constant": tau}
+                for m in fits
+                if set(STRUCTURES[m.structure]) < set(STRUCTURES[name])
+                for tau in (pri["sensor_time_constant"].value, 1e-4)
+            ]
+        fits.append(fit_map(design, base, freq_hz, target, name, pri, static_dc, extra, accuracy, screen=not nested))
     return sorted(fits, key=lambda m: m.score)

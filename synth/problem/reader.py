@@ -430,6 +430,14 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
         if isinstance(corr, list):
             unc["correlations"] = tuple(tuple(r) if isinstance(r, list) else r for r in corr)
         uncertainty = sections.Uncertainty(**unc)
+        names = uncertainty.parameters if isinstance(uncertainty.parameters, tuple) else ()
+        absent = [n for n in names if isinstance(n, str) and dynamics is not None and not getattr(dynamics, n, 1.0)]
+        if absent:  # a variant made in Python may drop a value (its samples skip it); a file may not
+            rd.fail(
+                "uncertainty.parameters",
+                "names of [dynamics] values the file gives (a spread of nothing spreads nothing)",
+                f"{', '.join(absent)} (0 or absent in [dynamics])",
+            )
     return dict(
         path=str(path),
         name=prob["name"],
