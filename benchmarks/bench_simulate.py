@@ -15,8 +15,8 @@ construction and compilation are excluded (reported as build_s).
 solved design; every loop and all seven scenarios) as it is and with an ``[uncertainty]`` of six
 calibrated values (:data:`SPREAD`, 32 samples: every requirement on each sample's loop and simulation,
 the samples' scenarios as one batch on the cores), interleaved, median of 3 each after a warm-up round
-(one run each without it for --repeat < 3), with their ratio; and the same with the scenarios of only the
-first 8 samples (the loops take all 32), one of the cheaper bands.
+(one run each without it, and 4 samples, for --repeat < 3), with their ratio; and the same with the
+scenarios of only the first 8 samples (the loops take all 32), one of the cheaper bands.
 
     python benchmarks/bench_simulate.py [--json] [--repeat N]
 """
@@ -65,11 +65,17 @@ def grid_medians(sim, grid, repeat):
     return statistics.median(times[None]), statistics.median(times[1]), cells[1] == cells[None]
 
 
+def band_samples(repeat):
+    """The parameter samples of the banded verify: SPREAD's, or 4 for a quick run (--repeat < 3)."""
+    return SPREAD.samples if repeat >= 3 else 4
+
+
 def verify_medians(repeat):
     """(median s of verify, of verify with bands, of verify with bands on 8 scenario samples), interleaved."""
     plain = load_problem(ROOT / "problems" / "liu2018.toml")
     design = design_for(plain)[0]
-    banded = dataclasses.replace(plain, uncertainty=SPREAD)
+    # a quick run (the tests' --repeat 2: the contract, not the figure) draws 4 samples instead of 32
+    banded = dataclasses.replace(plain, uncertainty=dataclasses.replace(SPREAD, samples=band_samples(repeat)))
     runs = {
         "plain": lambda: verify(plain, design),
         "bands": lambda: verify(banded, design),
@@ -137,7 +143,7 @@ def main(argv=None):
         "ratio_verify_bands_over_verify": verify_bands_s / verify_s,
         "verify_bands_8_scenario_samples_ms": verify_bands_8_s * 1e3,
         "ratio_verify_bands_8_over_verify": verify_bands_8_s / verify_s,
-        "verify_band_samples": SPREAD.samples,
+        "verify_band_samples": band_samples(args.repeat),
         "build_s": build_s,
         "compiled": compiled,
         "grid_cells": len(grid.frequencies) * len(grid.amplitudes),
