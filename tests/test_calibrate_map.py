@@ -235,3 +235,38 @@ def test_the_drive_body_keeps_the_motor_side_inertia(liu_cal):
     j_d = mf.values["J1"] - mf.values["coupling_inertia"]
     assert abs(math.log(j_d) - body[0]) / body[1] < 3
     assert abs(mf.z["J1"]) < 3  # Eq. 44's J1 within three prior standard deviations
+
+
+def test_calibrating_the_calibrated_file_again_changes_nothing(liu_cal, tmp_path):
+    """Every prior used is written into the calibrated file's [priors] (the defaulted ones too), so its
+    [dynamics], now the posterior, is not taken as a prior: the data are not counted twice."""
+    import tomli_w
+
+    path = tmp_path / "calibrated.toml"
+    path.write_text(tomli_w.dumps(cb.problem_file_table(liu_cal)))
+    again = cb.calibrate(load(path), errors=STATIC)
+    assert again.map_fit.structure == liu_cal.map_fit.structure
+    for n in liu_cal.map_fit.names:
+        assert getattr(again.dynamics, n) == pytest.approx(getattr(liu_cal.dynamics, n), rel=1e-6), n
+
+
+def test_mu1_is_kept_and_its_prior_refused(tmp_path):
+    """mu1 enters G1 only as k_v + mu1: not fitted, not spread, and a prior for it is refused (it would be
+    silently unused)."""
+    text = open(PHYSICAL).read()
+    path = tmp_path / "mu1.toml"
+    path.write_text(text.replace("[priors]\n", '[priors]\nmu1 = { value = "0.5 N*m*s/rad", spread = 10.0 }\n'))
+    assert main(["calibrate", str(path), "--out", str(tmp_path / "o")]) == 2
+    problem = load(PHYSICAL)
+    assert "mu1" not in problem.uncertainty.parameters
+
+
+def test_an_uncertainty_of_a_value_the_file_lacks_is_refused(tmp_path, capsys):
+    text = open(PHYSICAL).read()
+    head, _, _ = text.partition("\n[uncertainty]\n")
+    bad = head + '\n[uncertainty]\nparameters = ["sensor_time_constant"]\nlog_standard_errors = [1.0]\n'
+    path = tmp_path / "absent.toml"
+    path.write_text(bad)
+    assert main(["verify", str(path), "--skip-simulation", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "uncertainty.parameters" in err and "sensor_time_constant" in err and "Traceback" not in err
