@@ -439,12 +439,12 @@ def _solve(base, structure, names, priors, fixed, f, h, k_t, R, acc, starts):
 
 
 #: The starts of one fit race RACE_ITERATIONS iterations each; the best RACE_KEPT go on to MAX_ITERATIONS.
-RACE_ITERATIONS = 15
+RACE_ITERATIONS = 8
 RACE_KEPT = 2
 MAX_ITERATIONS = 300
 #: Candidates screened (the MAP objective evaluated at once, vectorised) and how many of the best are
 #: refined by least squares beside the given starts.
-SCREENED = 2000
+SCREENED = 1000
 REFINED = 2
 #: The screened box: +- this many prior standard deviations; the seed of its Latin hypercube.
 SCREEN_WIDTH = 2.0
