@@ -557,6 +557,9 @@ def fit_map(
 ) -> MapFit:
     """The MAP fit of one structure to a frequency response (and a static DC gain), with its posterior.
 
+    ``starts`` (dicts of values) are tried beside the priors' centres, the data's poles and the screened
+    candidates; with ``screen`` False only they are (a structure that nests a fitted one starts from it).
+
     Pass 1 fits every parameter; the ones whose posterior spread stays above IDENTIFIED_FRACTION of the
     prior's are put back at their priors, and pass 2 fits the rest. ``priors``: :func:`priors_for`.
     """
@@ -564,9 +567,11 @@ def fit_map(
     h = np.asarray(target, complex)
     k_t, R = torsional_stiffness(design), design.R
     names = names_of(structure)
-    starts = _starts(structure, priors, f, h, k_t) + list(starts)
     if screen:
+        starts = _starts(structure, priors, f, h, k_t) + list(starts)
         starts = _screened(base, structure, names, priors, f, h, k_t, R, (accuracy, static_dc), starts)
+    elif not starts:  # no screening asked, and nothing given: the priors' centres and the data's poles
+        starts = _starts(structure, priors, f, h, k_t)
     acc = (accuracy, static_dc)
     x, data_res, res, _, _ = _solve(base, structure, names, priors, {}, f, h, k_t, R, acc, starts)
     post = _posterior(res, x)
