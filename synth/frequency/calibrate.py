@@ -493,7 +493,8 @@ class Calibration(ResultMixin):
         Parameters
         ----------
         what : {"dynamics", "response"}
-            ``"dynamics"``: the calibrated [dynamics] values (SI) with where each comes from;
+            ``"dynamics"``: the calibrated [dynamics] values (SI) with their standard error (SI, None: not
+            estimated), whether the data identify them, and where each comes from;
             ``"response"``: the data fitted and the calibrated G1 at its frequencies (gain, phase in deg).
 
         Returns
@@ -515,7 +516,15 @@ class Calibration(ResultMixin):
 
         def dynamics():
             where = self.provenance()
-            return pd.DataFrame({"value": {k: getattr(self.dynamics, k) for k in where}, "source": where})
+            spread = {k: self.parameter_uncertainty(k) for k in where}
+            return pd.DataFrame(
+                {
+                    "value": {k: getattr(self.dynamics, k) for k in where},
+                    "standard_error": {k: u["standard_error"] for k, u in spread.items()},
+                    "identified": {k: u["identified"] for k, u in spread.items()},
+                    "source": where,
+                }
+            )
 
         def response():
             f = np.asarray(self.frequency_hz, float)

@@ -487,7 +487,7 @@ def _uncertainty(problem):
         _fail(
             problem,
             "uncertainty.log_standard_errors",
-            f"{len(names)} numbers between 0 and {MAX_LOG_SE:g}, one per parameter",
+            f"{len(names)} number{'s' if len(names) != 1 else ''} between 0 and {MAX_LOG_SE:g}, one per parameter",
             shown(list(ses) if isinstance(ses, tuple) else ses),
         )
     band = unc.band
