@@ -538,7 +538,8 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
     problem : str, path, dict or Problem
         The problem, with [dynamics] (and a [plant] unless ``data`` is given).
     design : Design, optional
-        The design whose K_t is used (default: :func:`design_for`).
+        The design whose K_t is used, as given (default: :func:`design_for`, re-installed for
+        ``plant.identified_at_stiffness`` when the [plant] was identified at another stiffness).
     data : str, path or tuple, optional
         A frequency-response CSV, or (frequencies in Hz, complex response), to fit instead of the [plant].
     errors : str or path, optional
@@ -575,9 +576,12 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
     problem = load(problem)
     band_hz = check_arguments(problem, data, band_hz)
     design = _checked_design(problem, design)
+    given = design is not None
     if design is None:
         design = design_for(problem, note)[0]
-    return _calibrate(problem, design, data=data, errors=errors, band_hz=band_hz, note=note)
+    # a design given is fitted to as it is; the file's (or the optimum) is the rig of its [plant] only when it
+    # was identified at its stiffness (plant.identified_at_stiffness): calibrate re-installs it otherwise
+    return _calibrate(problem, design, data=data, errors=errors, band_hz=band_hz, note=note, design_given=given)
 
 
 def identify_data(data, zeros: int, poles: int) -> tuple:

@@ -270,3 +270,21 @@ def test_an_uncertainty_of_a_value_the_file_lacks_is_refused(tmp_path, capsys):
     assert main(["verify", str(path), "--skip-simulation", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "uncertainty.parameters" in err and "sensor_time_constant" in err and "Traceback" not in err
+
+
+def test_the_command_line_calibrates_on_the_rig_too(tmp_path, liu_cal):
+    """synth calibrate of a file whose [design] was changed to 1.2 N/deg fits on the rig of its [plant]
+    (0.45 N/deg) as the Python call does: the same calibrated values (the CLI passes the file's design on)."""
+    import tomli_w
+
+    problem = load(PHYSICAL)
+    d = problem.design
+    stiff = d.replace(l_st=lsm.installed_length_for_stiffness(d, 0.0, 1.2 / math.radians(1)))
+    table = problem.replace(design=stiff).to_dict()
+    path = tmp_path / "stiff.toml"
+    path.write_text(tomli_w.dumps(table))
+    out = tmp_path / "o"
+    assert main(["calibrate", str(path), "--errors", STATIC, "--out", str(out)]) == 0
+    again = load(out / "calibration" / "calibrated.toml")
+    for n in liu_cal.map_fit.names:
+        assert getattr(again.dynamics, n) == pytest.approx(getattr(liu_cal.dynamics, n), rel=2e-3), n

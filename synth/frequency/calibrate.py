@@ -1453,7 +1453,13 @@ def identified_design(problem: Problem, design: Design) -> Design:
 
 
 def calibrate(
-    problem: Problem, design: Design | None = None, data=None, errors=None, band_hz=None, note=None
+    problem: Problem,
+    design: Design | None = None,
+    data=None,
+    errors=None,
+    band_hz=None,
+    note=None,
+    design_given: bool | None = None,
 ) -> Calibration:
     """Fit a problem's ``[dynamics]`` to its identified ``[plant]`` (or to ``data``).
 
@@ -1472,6 +1478,10 @@ def calibrate(
     note : callable, optional
         Told (one line) how long stage 2 will take when it is estimated above ``MAX_QUIET_SECONDS``;
         an estimate above ``MAX_SIMULATION_SECONDS`` is refused before anything runs.
+    design_given : bool, optional
+        Whether ``design`` is one the caller chose (fitted to as it is) or the problem's own (the optimum of
+        a file without [design]: re-installed for ``plant.identified_at_stiffness`` like the file's
+        [design]); default: whether ``design`` is given.
 
     Returns
     -------
@@ -1481,7 +1491,7 @@ def calibrate(
     band_hz = check_arguments(problem, data, band_hz)
     start = problem.dynamics
     assert start is not None  # refused by check_arguments
-    given = design is not None
+    given = design is not None if design_given is None else bool(design_given)
     design = design if design is not None else problem.design
     if design is None:
         raise ProblemError(problem.path, "[design]", "a design (its K_ACFS sets the model's stiffness)", "nothing")
