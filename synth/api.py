@@ -530,7 +530,7 @@ def tune(
     )
 
 
-def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=None):
+def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=None, structure=None):
     """``[dynamics]`` fitted to the identified ``[plant]`` (or to frequency-response ``data``).
 
     Parameters
@@ -549,6 +549,9 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
         data); 0.01 Hz <= low, high <= 1000 Hz, high at least twice low.
     note : callable, optional
         Told (one line) when the design is the optimum of a solve, or the fit will take long.
+    structure : str, optional
+        With ``[priors]``: the one structure to fit ("rigid", "rigid+sensor", "two_mass",
+        "two_mass+sensor"; default: all, compared).
 
     Returns
     -------
@@ -581,7 +584,9 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
         design = design_for(problem, note)[0]
     # a design given is fitted to as it is; the file's (or the optimum) is the rig of its [plant] only when it
     # was identified at its stiffness (plant.identified_at_stiffness): calibrate re-installs it otherwise
-    return _calibrate(problem, design, data=data, errors=errors, band_hz=band_hz, note=note, design_given=given)
+    return _calibrate(
+        problem, design, data=data, errors=errors, band_hz=band_hz, note=note, design_given=given, structure=structure
+    )
 
 
 def identify_data(data, zeros: int, poles: int) -> tuple:

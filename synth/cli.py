@@ -51,6 +51,7 @@ EXIT_CODES = """exit codes:
 #: ``--zeros/--poles``; ``vary count=7`` is ``--vary count=7``).
 FLAGS = {
     "band_hz": "--band",
+    "structure": "--structure",
     "data": "--data",
     "errors": "--errors",
     "zeros": "--zeros",
@@ -410,7 +411,9 @@ def cmd_calibrate(run, args) -> int:
 
     problem = run.problem
     out = run.output()
-    cal = api.calibrate(problem, None, data=args.data, errors=args.errors, band_hz=args.band, note=run.note)
+    cal = api.calibrate(
+        problem, None, data=args.data, errors=args.errors, band_hz=args.band, note=run.note, structure=args.structure
+    )
     _commit(out, lambda: write_calibration(out, problem, cal, run.plots))
     obj = cal.to_json((out.target / "calibrated.toml").resolve())
     if cal.max_gain_error > 0.05 or cal.max_phase_error_deg > 5.0:
@@ -682,6 +685,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="measured sinusoidal force errors: frequency (Hz), amplitude (m/s), "
         "force_error (N), relation (= or <=); a frequency-0 row is the static error at the fixed end "
         "(it fixes G1(0)); the sinusoidal rows fit the drive's torque_limit",
+    )
+    p.add_argument(
+        "--structure",
+        choices=("rigid", "rigid+sensor", "two_mass", "two_mass+sensor"),
+        help="with [priors]: fit this structure only (default: all four, the best score chosen)",
     )
     p.add_argument(
         "--band",

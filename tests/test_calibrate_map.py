@@ -288,3 +288,16 @@ def test_the_command_line_calibrates_on_the_rig_too(tmp_path, liu_cal):
     again = load(out / "calibration" / "calibrated.toml")
     for n in liu_cal.map_fit.names:
         assert getattr(again.dynamics, n) == pytest.approx(getattr(liu_cal.dynamics, n), rel=2e-3), n
+
+
+def test_one_structure_can_be_asked_for(tmp_path):
+    """--structure fits that structure only: the rigid input on Eq. 60 needs the heavy J1 it names."""
+    import json
+
+    out = tmp_path / "o"
+    assert main(["calibrate", PHYSICAL, "--errors", STATIC, "--structure", "rigid", "--json", "--out", str(out)]) == 0
+    obj = json.loads((out / "calibration" / "calibration.json").read_text())
+    assert obj["structure"] == "rigid" and [s["structure"] for s in obj["structures"]] == ["rigid"]
+    assert obj["parameters"]["J1"]["value"] > 5.0  # Eq. 60's middle real pole on a rigid input
+    assert any(s.startswith("J1 = ") for s in obj["forced"])
+    assert main(["calibrate", PHYSICAL, "--structure", "three_mass", "--out", str(tmp_path / "x")]) == 2

@@ -1460,6 +1460,7 @@ def calibrate(
     band_hz=None,
     note=None,
     design_given: bool | None = None,
+    structure: str | None = None,
 ) -> Calibration:
     """Fit a problem's ``[dynamics]`` to its identified ``[plant]`` (or to ``data``).
 
@@ -1478,6 +1479,9 @@ def calibrate(
     note : callable, optional
         Told (one line) how long stage 2 will take when it is estimated above ``MAX_QUIET_SECONDS``;
         an estimate above ``MAX_SIMULATION_SECONDS`` is refused before anything runs.
+    structure : str, optional
+        With ``[priors]``: fit this structure of :data:`synth.frequency.physical.STRUCTURES` only (default:
+        all, the best score chosen).
     design_given : bool, optional
         Whether ``design`` is one the caller chose (fitted to as it is) or the problem's own (the optimum of
         a file without [design]: re-installed for ``plant.identified_at_stiffness`` like the file's
@@ -1505,8 +1509,12 @@ def calibrate(
     if dynamic:
         check_errors_budget(problem, dynamic, where, note)
     priors = physical.read_priors(problem)
+    if structure is not None and structure not in physical.STRUCTURES:
+        raise ProblemError(ARGUMENT, "structure", f"one of {', '.join(physical.STRUCTURES)}", repr(structure)[:80])
+    if structure is not None and not priors:
+        raise ProblemError(problem.path, "[priors]", "a [priors] section to fit a structure by MAP", "nothing")
     if priors:
-        return _calibrate_map(problem, design, f, h, source, band, static, dynamic, where, priors, t0)
+        return _calibrate_map(problem, design, f, h, source, band, static, dynamic, where, priors, t0, structure)
     dc_gain = None
     if static:  # a static error fixes G1(0), which a swept sine from 0.1 Hz up cannot see
         dc_gain = static_dc_gain(problem, static[0].force_error)
@@ -1570,14 +1578,17 @@ def _substeps(dyn: Dynamics) -> Dynamics:
     return dataclasses.replace(dyn, substeps=max(dyn.substeps, need))
 
 
-def _calibrate_map(problem, design, f, h, source, band, static, dynamic, where, priors, t0) -> Calibration:
+def _calibrate_map(
+    problem, design, f, h, source, band, static, dynamic, where, priors, t0, structure=None
+) -> Calibration:
     """:func:`calibrate` by MAP (:mod:`synth.frequency.physical`): every structure with priors for its
     parameters fitted and compared; the preferred one's values and posterior are the calibration."""
     start = problem.dynamics
     plant = problem.plant
     accuracy = plant.accuracy if plant is not None and source.startswith("[plant]") else DATA_ACCURACY
     dc_gain = static_dc_gain(problem, static[0].force_error) if static else None
-    fits = physical.compare(design, start, f, h, priors, dc_gain, accuracy=accuracy)
+    only = None if structure is None else (structure,)
+    fits = physical.compare(design, start, f, h, priors, dc_gain, structures=only, accuracy=accuracy)
     if not fits:
         raise ProblemError(
             problem.path,
