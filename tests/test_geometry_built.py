@@ -318,3 +318,21 @@ def test_each_check_of_an_export_is_listed_once(exported):
     names = [c.name for c in exported.checks]
     assert len(names) == len(set(names)), sorted(n for n in names if names.count(n) > 1)
     assert {"coil_overhang", "spring_collision", "assembly_inner_radius"} <= set(names)
+
+
+def test_with_a_compliant_element_the_assemblies_turn_with_the_input_body(given):
+    """The assemblies' J1 share goes into J1 and into coupling_inertia (the LSM input body beyond the
+    compliant element), so the drive body J1 - coupling_inertia keeps Eq. 44's motor side unchanged."""
+    import dataclasses
+
+    example, _, _, geo = given
+    coupled = dataclasses.replace(
+        example.dynamics, coupling_stiffness=24.0, coupling_damping=0.2, coupling_inertia=1.3e-3, J1=0.58
+    )
+    out = geo.dynamics(coupled)
+    added = geo.inertia.J1_added
+    assert added > 0
+    assert out.J1 == pytest.approx(0.58 + added) and out.coupling_inertia == pytest.approx(1.3e-3 + added)
+    assert out.drive_inertia == pytest.approx(coupled.drive_inertia)
+    again = geo.dynamics(out)  # a sheet exported again: the share replaced, not added twice
+    assert again.coupling_inertia == pytest.approx(out.coupling_inertia)

@@ -513,14 +513,19 @@ class BuiltGeometry:
     def dynamics(self, dynamics):
         """``[dynamics]`` with the assemblies' inertia in J1 and J2 (:attr:`AssemblyInertia.RULE`): a share
         the file already holds (``J1_assemblies``, ``J2_assemblies``, e.g. a sheet exported again) replaced,
-        not added twice."""
+        not added twice. With a compliant element the J1 share is the LSM input body's (``coupling_inertia``)."""
         i = self.inertia
+        changes = {}
+        if dynamics.coupled and dynamics.coupling_inertia is not None:
+            # the assemblies turn with the LSM input body, beyond the compliant element
+            changes["coupling_inertia"] = dynamics.coupling_inertia - dynamics.J1_assemblies + i.J1_added
         return dataclasses.replace(
             dynamics,
             J1=dynamics.J1 - dynamics.J1_assemblies + i.J1_added,
             J2=dynamics.J2 - dynamics.J2_assemblies + i.J2_added,
             J1_assemblies=i.J1_added,
             J2_assemblies=i.J2_added,
+            **changes,
         )
 
     def sheet(self, dynamics=None) -> dict:
