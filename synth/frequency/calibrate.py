@@ -464,7 +464,8 @@ class Calibration(ResultMixin):
     def __repr__(self) -> str:
         low, high = self.band_hz
         return (
-            f"<Calibration {self.problem.name}: calibrated ({self.drive} drive); G1 within {self.max_gain_error:.2%} "
+            f"<Calibration {self.problem.name}: calibrated ({self.drive} {'structure' if self.map_fit else 'drive'}); "
+            f"G1 within {self.max_gain_error:.2%} "
             "in gain and "
             f"{self.max_phase_error_deg:.3g} deg over {low:g}-{high:g} Hz of {self.data_source}>"
         )
@@ -914,7 +915,11 @@ class Calibration(ResultMixin):
         lines = [
             f"synth calibrate: {self.problem.name} against {self.data_source}",
             "",
-            f"drive model: {self.drive} ({', '.join(f'{k} cost {v:.3g}' for k, v in self.alternatives.items())})",
+            (
+                f"structure: {self.drive} (MAP; score {', '.join(f'{k} {v:.4g}' for k, v in self.alternatives.items())})"
+                if self.map_fit is not None
+                else f"drive model: {self.drive} ({', '.join(f'{k} cost {v:.3g}' for k, v in self.alternatives.items())})"
+            ),
             f"over {low:g}-{high:g} Hz: max gain error {self.max_gain_error:.2%}, max phase error "
             f"{self.max_phase_error_deg:.3g} deg, RMS {self.fit_error:.2%}",
             "",
