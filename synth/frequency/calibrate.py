@@ -912,13 +912,14 @@ class Calibration(ResultMixin):
             ident = "yes" if u["identified"] else "no" if u["uncertainty_from"] != "file" else "no (kept)"
             rows.append([name, show(v), show(v0), se, ident, unit, where])
         low, high = self.band_hz
+        alts = self.alternatives.items()
         lines = [
             f"synth calibrate: {self.problem.name} against {self.data_source}",
             "",
             (
-                f"structure: {self.drive} (MAP; score {', '.join(f'{k} {v:.4g}' for k, v in self.alternatives.items())})"
+                f"structure: {self.drive} (MAP; score {', '.join(f'{k} {v:.4g}' for k, v in alts)})"
                 if self.map_fit is not None
-                else f"drive model: {self.drive} ({', '.join(f'{k} cost {v:.3g}' for k, v in self.alternatives.items())})"
+                else f"drive model: {self.drive} ({', '.join(f'{k} cost {v:.3g}' for k, v in alts)})"
             ),
             f"over {low:g}-{high:g} Hz: max gain error {self.max_gain_error:.2%}, max phase error "
             f"{self.max_phase_error_deg:.3g} deg, RMS {self.fit_error:.2%}",
