@@ -279,3 +279,16 @@ def test_a_csv_cell_beyond_the_csv_modules_limit_is_bad_input(tmp_path):
     rows.write_text("frequency,gain,phase\n" + "1,1,0\n" * 50)
     with pytest.raises(ProblemError, match=r"at most 10 rows of data, found more than 10 rows"):
         read_numeric_csv(rows, max_rows=10)
+
+
+def test_a_sheet_with_an_uncertainty_matrix_writes_every_format(tmp_path):
+    """A calibrated problem's [uncertainty] holds a correlation matrix (tuples of tuples): the xlsx writer
+    took it for one cell and failed with an internal error; it writes it element by element now."""
+    physical = PROBLEMS / "liu2018_physical.toml"
+    result = export(physical, formats=("xlsx", "csv", "json"), out=tmp_path / "export", verify=False)
+    wb = _assert_text_is_text(result.files["xlsx"].read_bytes())
+    values = {r[0].value: r[1].value for r in wb["Values"].iter_rows(min_row=2)}
+    n = len(result.sheet["uncertainty"]["parameters"])
+    corr = [[values[f"uncertainty.correlations.{i}.{j}"] for j in range(n)] for i in range(n)]
+    assert all(corr[i][i] == pytest.approx(1.0) for i in range(n))
+    assert corr == [list(r) for r in result.sheet["uncertainty"]["correlations"]]

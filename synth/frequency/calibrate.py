@@ -613,7 +613,9 @@ class Calibration(ResultMixin):
                     else f"at its prior {prior.value:.4g} x/ {prior.spread:g} ({where}): not identified by the data"
                 )
             elif mf is not None and f.name in physical.BOUNDS:
-                out[f.name] = f"not in the {mf.structure} structure the data prefer"
+                out[f.name] = f"not in the {mf.structure} structure " + (
+                    "asked for (structure=)" if len(self.structures) == 1 else "the data prefer"
+                )
             elif f.name == "motor_gain" and self.dc_gain is not None:
                 assert self.static is not None  # dc_gain comes from the static measurement
                 out[f.name] = (
@@ -624,7 +626,7 @@ class Calibration(ResultMixin):
                 out[f.name] = f"fitted to {self.data_source} over {low:g}-{high:g} Hz"
             elif self.errors_fit is not None and f.name == self.errors_fit.parameter:
                 out[f.name] = "fitted to the measured sinusoidal force errors"
-            elif f.name == "substeps" and self.drive == "servo":
+            elif f.name == "substeps" and (self.drive == "servo" or mf is not None):
                 out[f.name] = "kept, raised if the fitted speed loop needs more"
             elif f.name == "speed_loop_gain" and self.drive == "ideal":
                 out[f.name] = "none: the ideal speed source of Eq. 52-53 fits as well"
@@ -840,6 +842,22 @@ class Calibration(ResultMixin):
                     ],
                 ),
             ]
+            k0 = float(lsm.stiffness(self.design, 0.0))
+            lines.append(
+                f"fitted at K_ACFS(0) = {k0 * math.pi / 180:.4g} N/deg (K_t = {torsional_stiffness(self.design):.4g} "
+                "N*m/rad): the rig the data were measured on"
+                + ("" if self.original.design is None or self.original.design == self.design else " (re-installed)")
+            )
+            tried = {m.structure for m in self.structures}
+            skipped = [name for name in physical.STRUCTURES if name not in tried]
+            if skipped and len(self.structures) > 1:
+                base = self.original.dynamics
+                assert base is not None  # a calibration starts from one
+                missing = sorted({n for name in skipped for n in physical.missing_priors(name, mf.priors, base)})
+                lines.append(
+                    f"not tried: {', '.join(skipped)} (no prior and no positive [dynamics] value for "
+                    f"{', '.join(missing)})"
+                )
             by_data = min(self.structures, key=lambda m: m.bic)
             if by_data is not mf:
                 lines.append(
@@ -1596,11 +1614,13 @@ def _calibrate_map(
     only = None if structure is None else (structure,)
     fits = physical.compare(design, start, f, h, priors, dc_gain, structures=only, accuracy=accuracy)
     if not fits:
+        asked = only or tuple(physical.STRUCTURES)
+        missing = sorted({n for name in asked for n in physical.missing_priors(name, priors, start)})
         raise ProblemError(
             problem.path,
             "[priors]",
-            f"a prior (or a positive [dynamics] value) for every parameter of a structure: {', '.join(physical.BASE)}",
-            ", ".join(priors),
+            f"a prior (or a positive [dynamics] value) for every parameter of {' or '.join(asked)}",
+            f"none for {', '.join(missing)}",
         )
     best = fits[0]
     dyn = _substeps(best.dynamics)

@@ -187,6 +187,17 @@ def priors_for(structure: str, priors: dict, base: Dynamics) -> dict | None:
     return out
 
 
+def missing_priors(structure: str, priors: dict, base: Dynamics) -> list:
+    """The parameters of ``structure`` with neither a prior nor a positive [dynamics] value (why
+    :func:`priors_for` does not try it)."""
+    out = []
+    for name in names_of(structure):
+        value = getattr(base, name, None)
+        if name not in priors and (not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0):
+            out.append(name)
+    return out
+
+
 def dynamics_of(base: Dynamics, structure: str, values: dict) -> Dynamics:
     """``base`` with ``values`` set and the elements ``structure`` lacks removed (rigid: no coupling; no
     sensor filter: 0)."""

@@ -323,14 +323,14 @@ def sheet_rows(sheet: dict) -> list:
             here = name if path.startswith("tolerance_analysis.bands.") and name in TOLERANCE_KINDS else None
             for k, v in obj.items():
                 p = f"{path}.{k}" if path else str(k)
-                if isinstance(v, (dict, list)):
+                if isinstance(v, (dict, list, tuple)):
                     walk(v, p, None)
                 else:
                     out.append((p, v, _row_unit(p, str(k), obj, here)))
-        elif isinstance(obj, list):
+        elif isinstance(obj, (list, tuple)):  # a tuple too: a problem section's matrix ([uncertainty] correlations)
             for i, v in enumerate(obj):
                 p = f"{path}.{i}"
-                if isinstance(v, (dict, list)):
+                if isinstance(v, (dict, list, tuple)):
                     walk(v, p, None)
                 else:
                     out.append((p, v, _row_unit(p, str(i), {}, None)))
@@ -345,7 +345,7 @@ def flatten(obj, prefix="") -> list:
     if isinstance(obj, dict):
         for k, v in obj.items():
             out += flatten(v, f"{prefix}.{k}" if prefix else str(k))
-    elif isinstance(obj, list):
+    elif isinstance(obj, (list, tuple)):
         for i, v in enumerate(obj):
             out += flatten(v, f"{prefix}.{i}")
     else:
