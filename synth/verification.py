@@ -42,6 +42,7 @@ from synth.frequency.margins import (  # noqa: F401 (loop_checks, LoopVerdict an
     BandwidthResult,
     LoopJudgement,
     LoopVerdict,
+    analyse,
     disagreement,
     judge_loops,
     loop_checks,
@@ -489,22 +490,6 @@ def check_arguments(problem: Problem, skip_simulation: bool = False) -> None:
         )
 
 
-def _sample_loop(num: np.ndarray, den: np.ndarray) -> BandwidthResult:
-    """The figures of one open loop L = num / den that the requirements read (as
-    :func:`synth.frequency.margins.analyse` gives them: python-control's margins, the closed-loop poles
-    roots of den + num), without the closed-loop -3 dB bandwidth (no requirement reads it)."""
-    loop = ct.tf(num, den)
-    gm, pm, _sm, wpc, wgc, _wms = ct.stability_margins(loop)
-    poles = tuple(complex(p) for p in np.roots(np.polyadd(den, num)))
-    finite = lambda x: None if x is None or not np.isfinite(x) else float(x)  # noqa: E731
-    to_hz = lambda w: None if w is None or not np.isfinite(w) or w <= 0 else float(w) / (2 * math.pi)  # noqa: E731
-    gm_db = 20 * math.log10(gm) if gm is not None and np.isfinite(gm) and gm > 0 else None
-    stable = bool(all(p.real < 0 for p in poles))
-    return BandwidthResult(
-        to_hz(wgc), finite(gm_db), finite(pm), to_hz(wgc), to_hz(wpc), None, stable, "model", poles, loop, None
-    )
-
-
 def sampled_loops(problem: Problem, design, post: Posterior) -> tuple:
     """The model loop of every parameter sample: C Gc G1 with each sample's [dynamics] (the problem's
     controller), a :class:`~synth.frequency.margins.BandwidthResult` each (no closed-loop -3 dB bandwidth)."""
@@ -514,7 +499,8 @@ def sampled_loops(problem: Problem, design, post: Posterior) -> tuple:
     out = []
     for dyn in post.samples:
         g_num, g_den = g1_coefficients(dyn, k_t, R)
-        out.append(_sample_loop(np.polymul(c_num, g_num), np.polymul(c_den, g_den)))
+        loop = ct.tf(np.polymul(c_num, g_num), np.polymul(c_den, g_den))
+        out.append(analyse(loop, "model", None, closed_loop_bandwidth=False))
     return tuple(out)
 
 

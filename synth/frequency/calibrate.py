@@ -581,7 +581,7 @@ class Calibration(ResultMixin):
         >>> abs(cal.response([1.0]))  # doctest: +SKIP
         array([...])
         """
-        return _response(self.dynamics, torsional_stiffness(self.design), self.design.R, freq_hz)
+        return physical.response(self.dynamics, torsional_stiffness(self.design), self.design.R, freq_hz)
 
     def provenance(self) -> dict:
         """Where each [dynamics] value comes from.
@@ -976,12 +976,6 @@ class Calibration(ResultMixin):
 
 
 # -- stage 1: the frequency response ------------------------------------------------------------
-def _response(dyn: Dynamics, k_t: float, R: float, freq_hz) -> np.ndarray:
-    num, den = g1_coefficients(dyn, k_t, R)
-    s = 2j * math.pi * np.asarray(freq_hz, float)
-    return np.polyval(num, s) / np.polyval(den, s)
-
-
 def response_errors(model: np.ndarray, target: np.ndarray) -> tuple[float, float, float]:
     """Max relative gain error, max phase error (deg) and relative RMS error of a response."""
     ratio = model / target
@@ -1083,7 +1077,7 @@ def _fit_response(
         return dataclasses.replace(base, **values)
 
     def residual(x):
-        ratio = _response(dyn_of(x), k_t, R, f) / h
+        ratio = physical.response(dyn_of(x), k_t, R, f) / h
         return np.concatenate([np.log(np.abs(ratio)), np.angle(ratio)])
 
     best, nfev = None, 0
@@ -1564,7 +1558,7 @@ def calibrate(
         calibrated, errors_fit = fit_errors(calibrated, design, dynamic, where=where)
         assert calibrated.dynamics is not None  # fit_errors puts its fitted value in
         dyn = calibrated.dynamics
-    g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
+    g_err, p_err, rms = response_errors(physical.response(dyn, torsional_stiffness(design), design.R, f), h)
     cal = Calibration(
         problem=calibrated,
         original=problem,
@@ -1630,7 +1624,7 @@ def _calibrate_map(
         calibrated, errors_fit = fit_errors(calibrated, design, dynamic, where=where)
         assert calibrated.dynamics is not None  # fit_errors puts its fitted value in
         dyn = calibrated.dynamics
-    g_err, p_err, rms = response_errors(_response(dyn, torsional_stiffness(design), design.R, f), h)
+    g_err, p_err, rms = response_errors(physical.response(dyn, torsional_stiffness(design), design.R, f), h)
     cal = Calibration(
         problem=calibrated,
         original=problem,

@@ -96,16 +96,21 @@ def _finite(x):
     return None if x is None or not np.isfinite(x) else float(x)
 
 
-def analyse(loop: ct.TransferFunction, plant: str = "model", plant_tf=None) -> BandwidthResult:
-    """Margins, crossovers, closed-loop bandwidth and stability of an open loop L(s)."""
+def analyse(
+    loop: ct.TransferFunction, plant: str = "model", plant_tf=None, closed_loop_bandwidth: bool = True
+) -> BandwidthResult:
+    """Margins, crossovers, closed-loop bandwidth and stability of an open loop L(s) (``closed_loop_bandwidth``
+    False: without the -3 dB bandwidth, which no requirement reads, for a parameter sample's loop)."""
     gm, pm, _sm, wpc, wgc, _wms = ct.stability_margins(loop)
     cl = ct.feedback(loop, 1)
     poles = tuple(complex(p) for p in ct.poles(cl))
     stable = bool(all(p.real < 0 for p in poles))
-    try:
-        bw = float(ct.bandwidth(cl)) / (2 * math.pi)
-    except (ValueError, ct.ControlMIMONotImplemented, ZeroDivisionError):
-        bw = None
+    bw = None
+    if closed_loop_bandwidth:
+        try:
+            bw = float(ct.bandwidth(cl)) / (2 * math.pi)
+        except (ValueError, ct.ControlMIMONotImplemented, ZeroDivisionError):
+            bw = None
     gm_db = 20 * math.log10(gm) if gm is not None and np.isfinite(gm) and gm > 0 else None
     to_hz = lambda w: None if w is None or not np.isfinite(w) or w <= 0 else float(w) / (2 * math.pi)  # noqa: E731
     return BandwidthResult(

@@ -285,6 +285,18 @@ class MapFit:
 _RESIDUALS: dict = {}
 
 
+def _structured(structure: str, values: dict, mu1):
+    """The attributes :func:`synth.loop.g1_coefficients` reads for ``structure``: ``values`` (numbers, arrays or
+    CasADi symbols), mu1, and the elements the structure lacks marked absent (no coupling, no sensor filter)."""
+    elements = STRUCTURES[structure]
+    return SimpleNamespace(
+        **values,
+        mu1=mu1,
+        **({} if "coupling" in elements else {"coupling_stiffness": None}),
+        **({} if "sensor" in elements else {"sensor_time_constant": 0.0}),
+    )
+
+
 def _residual_function(structure: str, m: int) -> ca.Function:
     """The data residuals of a structure at ``m`` frequencies and their exact Jacobian (CasADi, compiled to C
     where a compiler works), in the logs of all its parameters. Inputs: x (names_of(structure)), w (rad/s,
@@ -298,14 +310,7 @@ def _residual_function(structure: str, m: int) -> ca.Function:
     x = ca.SX.sym("x", len(names))
     w, lg, ph = ca.SX.sym("w", m), ca.SX.sym("log_gain", m), ca.SX.sym("phase", m)
     k_t, R, mu1 = ca.SX.sym("k_t"), ca.SX.sym("R"), ca.SX.sym("mu1")
-    values = {n: ca.exp(x[i]) for i, n in enumerate(names)}
-    elements = STRUCTURES[structure]
-    dyn = SimpleNamespace(
-        **values,
-        mu1=mu1,
-        **({} if "coupling" in elements else {"coupling_stiffness": None}),
-        **({} if "sensor" in elements else {"sensor_time_constant": 0.0}),
-    )
+    dyn = _structured(structure, {n: ca.exp(x[i]) for i, n in enumerate(names)}, mu1)
     num, den = loop.g1_coefficients(dyn, k_t, R)
     nr, ni = loop.at_jw(num, w)
     dr, di = loop.at_jw(den, w)
@@ -351,14 +356,11 @@ def _solve(base, structure, names, priors, fixed, f, h, k_t, R, acc, starts):
     mu = np.log([priors[n].value for n in names])
     sd = np.array([priors[n].log_sd for n in names])
 
-    def dyn_of(x):
-        values = dict(fixed)
-        values.update({n: float(math.exp(v)) for n, v in zip(names, x)})
-        if "coupling_inertia" in values and values["coupling_inertia"] >= values["J1"]:
-            values["coupling_inertia"] = 0.999 * values["J1"]  # the drive body keeps an inertia
-        return dynamics_of(base, structure, values)
-
     every = names_of(structure)
+
+    def dyn_of(x):
+        return dynamics_of(base, structure, {n: float(math.exp(v)) for n, v in zip(every, full(x))})
+
     fn = _residual_function(structure, len(f))
     m = len(f)
     w, lg, ph = 2 * math.pi * f, np.log(np.abs(h)), np.angle(h)
@@ -479,21 +481,12 @@ def _screened(base, structure, names, priors, f, h, k_t, R, acc, starts) -> list
     values = {nm: np.exp(x[:, i]) for i, nm in enumerate(names)}
     if "coupling_inertia" in values:
         values["coupling_inertia"] = np.minimum(values["coupling_inertia"], 0.999 * values["J1"])
-    elements = STRUCTURES[structure]
-    dyn = SimpleNamespace(
-        **values,
-        mu1=base.mu1,
-        **({} if "coupling" in elements else {"coupling_stiffness": None}),
-        **({} if "sensor" in elements else {"sensor_time_constant": 0.0}),
-    )
-    num, den = loop.g1_coefficients(dyn, k_t, R)
-    s = 2j * math.pi * np.asarray(f, float)[None, :]
+    num, den = loop.g1_coefficients(_structured(structure, values, base.mu1), k_t, R)
+    w = 2 * math.pi * np.asarray(f, float)[None, :]
 
-    def at(c):
-        out = np.zeros((SCREENED, s.shape[1]), complex)
-        for coef in c:
-            out = out * s + np.asarray(coef, float).reshape(-1, 1)
-        return out
+    def at(c):  # each candidate's polynomial (a row) at every frequency (a column)
+        re, im = loop.at_jw([np.reshape(coef, (-1, 1)) for coef in c], w)
+        return re + 1j * im
 
     with np.errstate(all="ignore"):
         ratio = at(num) / at(den) / np.asarray(h, complex)[None, :]
@@ -642,7 +635,7 @@ def fit_map(
     body = drive_body_prior(priors) if "coupling_inertia" in names else None
     z_body = None
     if body is not None:
-        z_body = (math.log(values["J1"] - values["coupling_inertia"]) - body[0]) / body[1]
+        z_body = _drive_row(math.log(values["J1"]), math.log(values["coupling_inertia"]), body)[0]
         prior_cost += z_body * z_body
     k = len(fitted)
     model = response(dyn, k_t, R, f)
