@@ -15,7 +15,7 @@ import numpy as np
 from synth.checks import checks_table
 from synth.errors import ProblemError
 from synth.model import friction, lsm, torsion_bar
-from synth.model.design import Design
+from synth.model.design import GROUP_FIELDS, Design
 from synth.problem.schema import DESIGN_UNITS
 from synth.problem.types import Problem
 from synth.report import fmt, table
@@ -27,6 +27,15 @@ DENSE_POINTS = 2001
 #: Most angles of the curves in the JSON of an evaluation.
 MAX_JSON_POINTS = 20001
 
+#: The SI unit of each figure of a spring group (``Evaluation.groups``).
+GROUP_METRIC_UNITS = {
+    "count": "1",
+    "spring_force_min": "N",
+    "spring_force_max": "N",
+    "spring_preload": "N",
+    "compression_ratio_max": "1",
+    "spring_torque_max": "N*m",
+}
 METRIC_UNITS = {
     "max_force_error": "N",
     "max_force_error_window": "N",
@@ -58,6 +67,21 @@ ADJUSTMENT_UNITS = {
 UNITS_LINE = (
     "units: lengths mm, angles deg, forces N, stiffness N/deg, torsional stiffness N*m/deg, stress MPa, energy J"
 )
+
+
+def design_table(design: Design) -> str:
+    """The design as a Markdown table in engineering units; with more spring groups, one column per group
+    for the springs' parameters after the mechanism's (the torsion bar, R)."""
+    d = design.to_dict()
+    groups = d.pop("groups", None)
+    if groups is None:
+        return table(["parameter", "value"], [[k, fmt(v, DESIGN_UNITS[k])] for k, v in d.items()])
+    shared = [k for k in d if k not in GROUP_FIELDS and k != "n_springs"]
+    rows = [[k, fmt(d[k], DESIGN_UNITS[k])] + [""] * (len(groups) - 1) for k in shared]
+    rows += [
+        [k] + [fmt(g[k], DESIGN_UNITS.get(k, "1")) if k != "count" else str(g[k]) for g in groups] for k in GROUP_FIELDS
+    ]
+    return table(["parameter"] + [f"group {i}" for i in range(1, len(groups) + 1)], rows)
 
 
 @dataclass(frozen=True, repr=False)
@@ -94,6 +118,7 @@ class Evaluation(ResultMixin):
     checks: tuple
     adjustment: dict
     curve: dict = field(repr=False)
+    groups: tuple = ()
 
     @property
     def passed(self) -> bool:
@@ -199,7 +224,7 @@ class Evaluation(ResultMixin):
             "adjustment": {k: float(v) for k, v in self.adjustment.items()},
             "curve": {name: [float(x) for x in np.asarray(v)[pick]] for name, v in self.curve.items()},
             "passed": self.passed,
-        }
+        } | ({"groups": [dict(g) for g in self.groups]} if self.groups else {})
 
     def to_pandas(self, what: str = "curves"):
         """The evaluation as a table.
@@ -266,18 +291,30 @@ class Evaluation(ResultMixin):
         >>> print(ev.report())  # doctest: +SKIP
         synth evaluate: liu2018_example ...
         """
-        d = self.design.to_dict()
         lines = [
             f"synth evaluate: {self.problem.name}" + (f" ({self.problem.title})" if self.problem.title else ""),
             UNITS_LINE,
             "",
         ]
-        lines += ["Design", table(["parameter", "value"], [[k, fmt(v, DESIGN_UNITS[k])] for k, v in d.items()]), ""]
+        lines += ["Design", design_table(self.design), ""]
         lines += [
             "Metrics",
             table(["metric", "value"], [[k, fmt(v, METRIC_UNITS[k])] for k, v in self.metrics.items()]),
             "",
         ]
+        if self.groups:
+            keys = [k for k in self.groups[0] if k != "count"]
+            lines += [
+                "Spring groups",
+                table(
+                    ["group", "springs"] + keys,
+                    [
+                        [str(i), str(g["count"])] + [fmt(g[k], GROUP_METRIC_UNITS[k]) for k in keys]
+                        for i, g in enumerate(self.groups, start=1)
+                    ],
+                ),
+                "",
+            ]
         lines += ["Checks", checks_table(self.checks), ""]
         lines += [
             "Adjustment",
@@ -313,14 +350,21 @@ def evaluate(
     design = design if design is not None else problem.design
     if design is None:
         raise ProblemError(problem.path, "[design]", "a [design] to evaluate", "nothing")
-    design = design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius)
+    design = problem.fitted(design)
     req, env, bar = problem.requirements, problem.envelope, problem.torsion_bar
     q = grid(problem, "stroke", points)
     c = lsm.curves(design, q)
     cw = lsm.curves(design, grid(problem, "window", points))
     c0 = lsm.curves(design, np.array([0.0]))
-    f_lo = np.minimum(c["spring_force_plus"], c["spring_force_minus"])
-    f_hi = np.maximum(c["spring_force_plus"], c["spring_force_minus"])
+    n_groups = design.n_groups
+    names = (
+        [("spring_force_plus", "spring_force_minus")]
+        if n_groups == 1
+        else [(f"spring_force_plus_{g}", f"spring_force_minus_{g}") for g in range(1, n_groups + 1)]
+    )
+    lows = [np.minimum(c[a], c[b]) for a, b in names]  # per group: its least loaded half at each angle
+    highs = [np.maximum(c[a], c[b]) for a, b in names]
+    f_lo, f_hi = np.min(lows, axis=0), np.max(highs, axis=0)
     ideal = 0.5 * design.T_prime * req.stroke**2
     ctx = Context.of(problem)  # the hinge friction of [hinges] (zero without): the built unit's band
     mu = float(ctx.pin_friction), float(ctx.guide_friction)  # type: ignore[arg-type]
@@ -352,8 +396,21 @@ def evaluate(
         "spring_force_max": float(np.max(f_hi)),
         "required_force": float(lsm.required_force(design)),
         "spring_preload": design.k * (design.l0 - design.l_st),
-        "compression_ratio_max": float(np.max(f_hi)) / design.k / design.l0,
+        "compression_ratio_max": max(float(np.max(hi)) / g.k / g.l0 for hi, g in zip(highs, design.groups)),
     }
+    groups: list = []
+    if n_groups > 1:  # each group's own: its springs' loads and its share of the spring torque
+        groups = [
+            {
+                "count": int(g.count),
+                "spring_force_min": float(np.min(lo)),
+                "spring_force_max": float(np.max(hi)),
+                "spring_preload": float(g.k * (g.l0 - g.l_st)),
+                "compression_ratio_max": float(np.max(hi)) / g.k / g.l0,
+                "spring_torque_max": float(np.max(np.abs(c[f"spring_torque_{i}"]))),
+            }
+            for i, (g, lo, hi) in enumerate(zip(design.groups, lows, highs), start=1)
+        ]
     adjustment = {
         "q_st_for_rated": lsm.pretwist_for_force(design, req.rated_force),
         "q_st_for_min": lsm.pretwist_for_force(design, req.min_force),
@@ -373,7 +430,11 @@ def evaluate(
         "torsion_energy": c["torsion_energy"],
         "spring_force": f_lo,
     }
-    return Evaluation(problem, design, metrics, evaluate_checks(problem, design, points, registry), adjustment, curve)
+    if n_groups > 1:
+        for i in range(1, n_groups + 1):
+            curve[f"spring_torque_{i}"] = c[f"spring_torque_{i}"]
+    checks = evaluate_checks(problem, design, points, registry)
+    return Evaluation(problem, design, metrics, checks, adjustment, curve, tuple(groups))
 
 
 def fit_force_polynomial(design: Design, half_width: float, degree: int = 3, points: int = DENSE_POINTS):

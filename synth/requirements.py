@@ -34,7 +34,15 @@ from synth import loop, materials
 from synth.checks import Check, meets
 from synth.jit import call_buffered, mapped
 from synth.model import friction, lsm, torsion_bar
-from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector, design_vector
+from synth.model.design import (
+    DESIGN_VECTOR_FIELDS,
+    Design,
+    design_from_vector,
+    design_values,
+    design_vector,
+    groups_of,
+    vector_size,
+)
 
 WHERE = ("point", "stroke", "window")
 #: s of the smooth |x| of the hinge friction in the NLP (rates per radian): above the exact value by at most
@@ -123,7 +131,9 @@ class Requirement:
     measure : the objective measure the requirement caps (``"force_error"``, ``"spring_energy"``): when
         the objective minimises that measure with the same aggregate, the NLP bounds its epigraph variable
     at_zero : sample q = 0 (False where the value is zero there by symmetry)
-    halves : the value is a tuple over the two spring halves
+    halves : the value is a tuple over the two spring halves (of each spring group, in order)
+    groups : the value is one per spring group (a tuple when there is more than one; a shared parameter's
+        entries are the same expression, which the NLP takes once)
     sides : the value is a tuple over the two directions of motion of the built unit (never merged)
     rtol : round-off allowance as a fraction of the scale (equalities: the agreement required)
     limit_doc : where the limit comes from, in words (default: the key)
@@ -151,6 +161,7 @@ class Requirement:
     measure: str | None = None
     at_zero: bool = True
     halves: bool = False
+    groups: bool = False
     sides: bool = False
     rtol: float = RTOL
     limit_doc: str = ""
@@ -341,7 +352,20 @@ def _spring_loads(d, q, c):
 
 
 def _compression_ratio(d, q, c):
-    return tuple(delta / d.l0 for delta in lsm.compression(d, q))
+    l0 = [g.l0 for g in d.groups for _ in range(2)]
+    return tuple(delta / free for delta, free in zip(lsm.compression(d, q), l0))
+
+
+def _per_group(of_group: Callable) -> Callable:
+    """A requirement value ``of_group(group)`` of each spring group: a tuple over them when there is more than
+    one, else the one value (the paper's layout: the same expression as before)."""
+
+    def value(d, q, c):
+        if not d.more_groups:
+            return of_group(d)
+        return tuple(of_group(g) for g in d.groups)
+
+    return value
 
 
 def _rms_if_asked(problem) -> str:
@@ -441,17 +465,18 @@ DEFAULT = Registry(
         ),
         Requirement(
             "e_max",
-            lambda d, q, c: d.e,
+            _per_group(lambda g: g.e),
             "<=",
             lambda p: p.envelope.e_max,
             "m",
             "envelope",
             "outer hinge radius",
             key="envelope.e_max",
+            groups=True,
         ),
         Requirement(
             "r_min",
-            lambda d, q, c: d.r,
+            _per_group(lambda g: g.r),
             ">=",
             lambda p: p.envelope.r_min,
             "m",
@@ -459,10 +484,11 @@ DEFAULT = Registry(
             "inner hinge radius",
             key="envelope.r_min",
             scale=_length_scale,
+            groups=True,
         ),
         Requirement(
             "hinge_gap",
-            lambda d, q, c: d.e - d.r,
+            _per_group(lambda g: g.e - g.r),
             ">=",
             lambda p: p.envelope.hinge_gap_min,
             "m",
@@ -470,10 +496,11 @@ DEFAULT = Registry(
             "e - r",
             key="envelope.hinge_gap_min",
             scale=_length_scale,
+            groups=True,
         ),
         Requirement(
             "installed_length",
-            lambda d, q, c: d.l0 - d.l_st,
+            _per_group(lambda g: g.l0 - g.l_st),
             ">=",
             lambda p: 0.0,
             "m",
@@ -482,6 +509,7 @@ DEFAULT = Registry(
             relaxable=False,
             scale=_length_scale,
             limit_doc="0",
+            groups=True,
         ),
         Requirement(
             "stability",
@@ -700,7 +728,8 @@ def grid(problem, where: str, points: int) -> np.ndarray:
 
 
 def _entries(halves: bool, value) -> list:
-    return list(value) if halves else [value]
+    """The entries of a value: a tuple's (the halves, the groups, the sides), else the one value."""
+    return list(value) if halves or isinstance(value, tuple) else [value]
 
 
 def _structure(registry: Registry, where: str) -> tuple:
@@ -711,11 +740,11 @@ def _structure(registry: Registry, where: str) -> tuple:
 
 
 @functools.lru_cache(maxsize=64)
-def _values_function_of(structure: tuple, where: str) -> tuple:
+def _values_function_of(structure: tuple, where: str, n_groups: int = 1) -> tuple:
     q = ca.SX.sym("q")
-    p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
+    p = ca.SX.sym("p", vector_size(n_groups))
     c = ca.SX.sym("c", len(Context.FIELDS))
-    design, ctx = design_from_vector(p), Context.symbolic(c)
+    design, ctx = design_from_vector(p, n_groups), Context.symbolic(c)
     outs: list = []  # CasADi expressions
     slices: dict[str, tuple[int, int]] = {}
     for name, value, halves in structure:
@@ -728,32 +757,33 @@ def _values_function_of(structure: tuple, where: str) -> tuple:
     return f, slices
 
 
-def _values_function(registry: Registry, where: str) -> tuple:
+def _values_function(registry: Registry, where: str, n_groups: int = 1) -> tuple:
     """One CasADi Function of (q, design vector, context) giving every value of ``where``'s requirements,
-    and each requirement's rows: (function, {name: (first, end)})."""
-    return _values_function_of(_structure(registry, where), where)
+    and each requirement's rows: (function, {name: (first, end)}), for designs of ``n_groups`` spring groups."""
+    return _values_function_of(_structure(registry, where), where, n_groups)
 
 
 @functools.lru_cache(maxsize=64)
-def _mapped_values_of(structure: tuple, where: str, n: int) -> ca.Function:
+def _mapped_values_of(structure: tuple, where: str, n: int, n_groups: int = 1) -> ca.Function:
 
-    return mapped(_values_function_of(structure, where)[0], n)
+    return mapped(_values_function_of(structure, where, n_groups)[0], n)
 
 
-def _mapped_values(registry: Registry, where: str, n: int) -> ca.Function:
+def _mapped_values(registry: Registry, where: str, n: int, n_groups: int = 1) -> ca.Function:
     """The values function mapped over ``n`` angles (its body compiled to C where that works)."""
-    return _mapped_values_of(_structure(registry, where), where, n)
+    return _mapped_values_of(_structure(registry, where), where, n, n_groups)
 
 
 def _dense_values(registry, where, design: Design, ctx: Context, q: np.ndarray):
-    f, slices = _values_function(registry, where)
+    n_groups = groups_of(design)
+    f, slices = _values_function(registry, where, n_groups)
     if not slices:
         return {}, slices
     if where == "point":
         out = np.asarray(f(0.0, design_vector(design), ctx.vector()), float).reshape(-1, 1)
     else:
-        F = _mapped_values(registry, where, q.size)
-        p = np.array([getattr(design, name) for name in DESIGN_VECTOR_FIELDS], float)  # no DM on the way
+        F = _mapped_values(registry, where, q.size, n_groups)
+        p = np.array(design_values(design), float)  # no DM on the way
         out = call_buffered(F, [q.reshape(1, -1), p, ctx.vector()])[0]
     return out, slices
 
@@ -803,13 +833,13 @@ def _reduction(structure: tuple) -> tuple:
 
 
 @functools.lru_cache(maxsize=64)
-def _population_function(reduction: tuple, where: str, m: int) -> tuple:
+def _population_function(reduction: tuple, where: str, m: int, n_groups: int = 1) -> tuple:
     """Per design: each requirement's worst value over ``m`` angles (a column input), then the RMS of those
     that may take it; built on the values function of ``where`` mapped over the angles. Returns
     (function, {name: row of the worst}, {name: row of the RMS})."""
-    f, slices = _values_function_of(tuple(r[:3] for r in reduction), where)
+    f, slices = _values_function_of(tuple(r[:3] for r in reduction), where, n_groups)
     q = ca.MX.sym("q", m)
-    p = ca.MX.sym("p", len(DESIGN_VECTOR_FIELDS))
+    p = ca.MX.sym("p", vector_size(n_groups))
     c = ca.MX.sym("c", len(Context.FIELDS))
     values = f(0.0, p, c) if where == "point" else f.map(m)(q.T, p, c)
     worst: list = []
@@ -833,22 +863,30 @@ def _population_function(reduction: tuple, where: str, m: int) -> tuple:
 
 
 @functools.lru_cache(maxsize=64)
-def _mapped_population(reduction: tuple, where: str, m: int, n: int) -> ca.Function:
+def _mapped_population(reduction: tuple, where: str, m: int, n: int, n_groups: int = 1) -> ca.Function:
 
-    return mapped(_population_function(reduction, where, m)[0], n)
+    return mapped(_population_function(reduction, where, m, n_groups)[0], n)
 
 
 def _design_matrix(designs) -> np.ndarray:
-    """A (fields x n) design matrix (:data:`DESIGN_VECTOR_FIELDS` order) from a Design, a list of them or
-    a matrix."""
+    """A (fields x n) design matrix (:func:`~synth.model.design.design_values` order) from a Design, a list of
+    them (of one number of spring groups) or a matrix."""
     if isinstance(designs, Design):
         designs = [designs]
     if isinstance(designs, (list, tuple)):
-        return np.array([[float(getattr(d, name)) for d in designs] for name in DESIGN_VECTOR_FIELDS])
+        if len({groups_of(d) for d in designs}) > 1:
+            raise ValueError("designs: a population of one number of spring groups")
+        return np.array([[float(v) for v in design_values(d)] for d in designs]).T
     out = np.asarray(designs, float)
-    if out.ndim != 2 or out.shape[0] != len(DESIGN_VECTOR_FIELDS):
+    extra = (out.shape[0] - len(DESIGN_VECTOR_FIELDS)) if out.ndim == 2 else -1
+    if extra < 0 or extra % (vector_size(2) - vector_size(1)):
         raise ValueError(f"designs: expected a ({len(DESIGN_VECTOR_FIELDS)} x n) matrix, not {out.shape}")
     return out
+
+
+def _groups_of_matrix(P: np.ndarray) -> int:
+    per_group = vector_size(2) - vector_size(1)
+    return 1 + (P.shape[0] - len(DESIGN_VECTOR_FIELDS)) // per_group
 
 
 def evaluate_population(
@@ -891,8 +929,9 @@ def evaluate_population(
         else:
             q = grid(problem, where, int(points))
         reduction = _reduction(tuple(reqs))
-        _, rows_worst, rows_rms = _population_function(reduction, where, q.size)
-        V = call_buffered(_mapped_population(reduction, where, q.size, n), [q.reshape(-1, 1), P, C])[0]
+        n_groups = _groups_of_matrix(P)
+        _, rows_worst, rows_rms = _population_function(reduction, where, q.size, n_groups)
+        V = call_buffered(_mapped_population(reduction, where, q.size, n, n_groups), [q.reshape(-1, 1), P, C])[0]
         for r in reqs:
             rms = where != "point" and r.aggregate_for(problem) == "rms"
             out[r.name] = np.array(V[rows_rms[r.name] if rms else rows_worst[r.name]])

@@ -276,7 +276,7 @@ def test_the_unit_tables_are_those_of_the_kinds():
     from synth.problem.schema import DESIGN_PARAMETERS, DESIGN_UNITS, HELD_AS, SECTIONS
     from synth.units import KINDS
 
-    assert set(DESIGN_UNITS) == {f.name for f in dataclasses.fields(Design)}
+    assert set(DESIGN_UNITS) == {f.name for f in dataclasses.fields(Design)} - {"more_groups"}
     assert all(DESIGN_UNITS[k] == KINDS[kind].si for k, kind in DESIGN_PARAMETERS.items())
     assert set(HELD_AS.values()) <= set(KINDS)
     assert UNITS["J1"] == KINDS["inertia"].si and UNITS["mu2"] == "N*m*s/rad" and UNITS["coulomb_input"] == "N*m"

@@ -105,7 +105,7 @@ def _row(problem, registry, status, design, metrics, checks, iterations, seconds
         "spring_energy_max": metrics["spring_energy_max"],
         **{name: float(metrics[name]) for name in BUILT},
     }
-    d = design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius).to_dict()
+    d = problem.fitted(design).to_dict()
     row.update({name: d[name] for name in DESIGN_COLUMNS})
     for r in registry:
         c = by_name.get(r.name)

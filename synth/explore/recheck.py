@@ -90,6 +90,6 @@ def objectives(problem, design: Design, points: int) -> dict:
 def recheck(problem, design: Design, registry: Registry = DEFAULT) -> Recheck:
     """The dense re-check of a design, on as many points as ``synth solve``'s
     (:func:`synth.optimise.solve.dense_points`: never the NLP's own samples)."""
-    design = design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius)
+    design = problem.fitted(design)
     points = dense_points(problem)
     return Recheck(design, evaluate_checks(problem, design, points, registry), objectives(problem, design, points))

@@ -32,7 +32,7 @@ import casadi as ca
 import numpy as np
 
 from synth.model import lsm
-from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector, design_vector
+from synth.model.design import Design, design_from_vector, design_vector, groups_of, vector_size
 
 
 def _abs(x, smoothing):
@@ -41,8 +41,9 @@ def _abs(x, smoothing):
 
 
 def swing_rates(design: Design, q) -> tuple:
-    """Per spring half: (d alpha/dq, d alpha/dq - 1, d l/dq): the spring axis' rotation rate against the
-    frame (outer pin) and against the disc (inner pin), 1, and its length rate, m/rad (module docstring)."""
+    """Per spring half of a one-group design: (d alpha/dq, d alpha/dq - 1, d l/dq): the spring axis' rotation
+    rate against the frame (outer pin) and against the disc (inner pin), 1, and its length rate, m/rad (module
+    docstring)."""
     e, r = design.e, design.r
     out = []
     for s in (1.0, -1.0):
@@ -63,7 +64,17 @@ def friction_torque(design: Design, q, pin_friction, guide_friction, smoothing=0
     pin_friction : mu * pin radius (the friction torque of a pin per newton of its load), m
     guide_friction : mu_g * c_t (the guide's friction force per newton of axial spring force), 1
     smoothing : s of the smooth |x| (0: exact)
+
+    Summed over the spring groups, each with its own geometry.
     """
+    if design.more_groups:
+        return sum(
+            (
+                friction_torque(design.group(i), q, pin_friction, guide_friction, smoothing)
+                for i in range(1, design.n_groups)
+            ),
+            friction_torque(design.group(0), q, pin_friction, guide_friction, smoothing),
+        )
     total = 0
     forces = lsm.spring_forces(design, q)  # the load of each of a half's pins
     for (n_half, _), force, (frame, disc, rate) in zip(lsm.spring_halves(design), forces, swing_rates(design, q)):
@@ -89,17 +100,17 @@ def built_force_error(design: Design, q, pin_friction, guide_friction, smoothing
 
 
 @functools.cache
-def _hysteresis_function() -> ca.Function:
+def _hysteresis_function(n_groups: int = 1) -> ca.Function:
     q = ca.SX.sym("q")
-    p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
+    p = ca.SX.sym("p", vector_size(n_groups))
     mu = ca.SX.sym("mu", 2)
-    h = hysteresis(design_from_vector(p), q, mu[0], mu[1])
+    h = hysteresis(design_from_vector(p, n_groups), q, mu[0], mu[1])
     return ca.Function("hysteresis", [q, p, mu], [h], ["q", "p", "friction"], ["H"])
 
 
 @functools.lru_cache(maxsize=64)
-def _mapped_hysteresis(n: int) -> ca.Function:
-    return _hysteresis_function().map(n)
+def _mapped_hysteresis(n: int, n_groups: int = 1) -> ca.Function:
+    return _hysteresis_function(n_groups).map(n)
 
 
 def hysteresis_curve(design: Design, q, pin_friction: float, guide_friction: float) -> np.ndarray:
@@ -107,5 +118,7 @@ def hysteresis_curve(design: Design, q, pin_friction: float, guide_friction: flo
     qa = np.atleast_1d(np.asarray(q, dtype=float))
     if pin_friction == 0 and guide_friction == 0:
         return np.zeros(qa.shape)
-    out = _mapped_hysteresis(qa.size)(qa.reshape(1, -1), design_vector(design), [pin_friction, guide_friction])
+    out = _mapped_hysteresis(qa.size, groups_of(design))(
+        qa.reshape(1, -1), design_vector(design), [pin_friction, guide_friction]
+    )
     return np.asarray(out).reshape(qa.shape)

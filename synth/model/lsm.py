@@ -2,18 +2,22 @@
 
 Paper Eq. 22-30 and model.md sections 1-1b. Half the springs have their inner hinge offset
 by +phi, half by -phi; with phi = 0 both halves coincide and the paper's equations result
-exactly. All functions accept floats, numpy arrays (then return CasADi DM columns; use
-``np.asarray``) and CasADi SX/MX symbols.
+exactly. A design may have several spring groups (issue 21), each with its own rate, lengths,
+hinge radii and offset: the springs' terms (compression, forces, energy, torque) are summed over
+the groups, and the per-spring values are tuples over (group, half) in that order. All functions
+accept floats, numpy arrays (then return CasADi DM columns; use ``np.asarray``) and CasADi SX/MX
+symbols.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import casadi as ca
 import numpy as np
 
-from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector, design_vector
+from synth.model.design import Design, design_from_vector, design_vector, groups_of, vector_size
 
 
 def hinge_distance(e, r, angle):
@@ -22,24 +26,33 @@ def hinge_distance(e, r, angle):
 
 
 def spring_halves(design: Design):
-    """The two spring groups as (count, offset sign): n/2 springs at +phi, n/2 at -phi."""
+    """The two halves of a one-group design as (count, offset sign): n/2 springs at +phi, n/2 at -phi."""
     half = design.n_springs / 2
     return ((half, 1.0), (half, -1.0))
 
 
-def compression(design: Design, q):
-    """Compression of one spring of each half, (delta_plus, delta_minus), m.
-
-    delta_i(q) = l0 - l_st + l(phi) - l_i(q) (Eq. 24; model.md section 1b).
-    """
+def _group_compression(design: Design, q):
     l_ref = hinge_distance(design.e, design.r, design.phi)
     pre = design.l0 - design.l_st + l_ref
     return tuple(pre - hinge_distance(design.e, design.r, q + s * design.phi) for _, s in spring_halves(design))
 
 
+def compression(design: Design, q):
+    """Compression of one spring of each half of each group, (delta_1+, delta_1-, delta_2+, ...), m.
+
+    delta_i(q) = l0 - l_st + l(phi) - l_i(q) (Eq. 24; model.md section 1b), each group with its own.
+    """
+    return tuple(delta for i in range(design.n_groups) for delta in _group_compression(design.group(i), q))
+
+
 def spring_forces(design: Design, q):
-    """Force of one spring of each half, (F_plus, F_minus) = k * delta, N."""
-    return tuple(design.k * delta for delta in compression(design, q))
+    """Force of one spring of each half of each group, (F_1+, F_1-, F_2+, ...) = k_g * delta, N."""
+    return tuple(g.k * delta for i, g in enumerate(design.groups) for delta in _group_compression(design.group(i), q))
+
+
+def group_of_entry(design: Design) -> tuple:
+    """The group number (1-based) of each entry of :func:`compression` and :func:`spring_forces`."""
+    return tuple(i + 1 for i in range(design.n_groups) for _ in range(2))
 
 
 def torsion_energy(design: Design, q):
@@ -47,11 +60,18 @@ def torsion_energy(design: Design, q):
     return 0.5 * design.T_prime * (q + design.q_st) ** 2
 
 
-def spring_energy(design: Design, q):
-    """V_spr = k/2 * sum_i delta_i^2 over all springs (Eq. 24), J."""
+def _group_spring_energy(design: Design, q):
     (n1, _), (n2, _) = spring_halves(design)
-    d1, d2 = compression(design, q)
+    d1, d2 = _group_compression(design, q)
     return 0.5 * design.k * (n1 * d1 * d1 + n2 * d2 * d2)
+
+
+def spring_energy(design: Design, q):
+    """V_spr = sum over groups of k_g/2 * sum_i delta_i^2 over the group's springs (Eq. 24), J."""
+    return sum(
+        (_group_spring_energy(design.group(i), q) for i in range(1, design.n_groups)),
+        _group_spring_energy(design.group(0), q),
+    )
 
 
 def energy(design: Design, q):
@@ -59,14 +79,23 @@ def energy(design: Design, q):
     return torsion_energy(design, q) + spring_energy(design, q)
 
 
-def _spring_torque(design: Design, q):
-    """Torque of all springs about the LSM axis, sum_i k delta_i e r sin(q + s_i phi) / l_i, N*m."""
+def group_spring_torque(design: Design, q):
+    """Torque of the springs of a one-group design about the LSM axis, sum_i k delta_i e r sin(q + s_i phi) / l_i,
+    N*m (apply to ``design.group(i)`` for group i's share)."""
     e, r = design.e, design.r
     total = 0
-    for (n_half, s), delta in zip(spring_halves(design), compression(design, q)):
+    for (n_half, s), delta in zip(spring_halves(design), _group_compression(design, q)):
         angle = q + s * design.phi
         total = total + n_half * design.k * delta * e * r * ca.sin(angle) / hinge_distance(e, r, angle)
     return total
+
+
+def _spring_torque(design: Design, q):
+    """Torque of all springs of every group about the LSM axis, N*m."""
+    return sum(
+        (group_spring_torque(design.group(i), q) for i in range(1, design.n_groups)),
+        group_spring_torque(design.group(0), q),
+    )
 
 
 def torque(design: Design, q):
@@ -90,16 +119,16 @@ def force_error(design: Design, q):
 
 
 @functools.cache
-def _stiffness_function() -> ca.Function:
+def _stiffness_function(n_groups: int = 1) -> ca.Function:
     q = ca.SX.sym("q")
-    p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
-    fe = force_error(design_from_vector(p), q)
+    p = ca.SX.sym("p", vector_size(n_groups))
+    fe = force_error(design_from_vector(p, n_groups), q)
     return ca.Function("K_ACFS", [q, p], [ca.jacobian(fe, q)], ["q", "p"], ["K"])
 
 
 @functools.lru_cache(maxsize=64)
-def _mapped_stiffness(n: int) -> ca.Function:
-    return _stiffness_function().map(n)
+def _mapped_stiffness(n: int, n_groups: int = 1) -> ca.Function:
+    return _stiffness_function(n_groups).map(n)
 
 
 def stiffness(design: Design, q):
@@ -108,7 +137,8 @@ def stiffness(design: Design, q):
     ``q`` may be a float (returns float), a numpy array (returns a numpy array of its shape)
     or a CasADi expression (returns an expression).
     """
-    f = _stiffness_function()
+    n_groups = groups_of(design)
+    f = _stiffness_function(n_groups)
     p = design_vector(design)
     if isinstance(q, (ca.SX, ca.MX)) or isinstance(p, (ca.SX, ca.MX)):
         return f(q, p)
@@ -116,7 +146,7 @@ def stiffness(design: Design, q):
     qa = np.asarray(q, dtype=float)
     if qa.ndim == 0:
         return float(f(float(qa), p))
-    out = _mapped_stiffness(qa.size)(qa.reshape(1, -1), p)
+    out = _mapped_stiffness(qa.size, n_groups)(qa.reshape(1, -1), p)
     return np.asarray(out).reshape(qa.shape)
 
 
@@ -140,24 +170,40 @@ def installed_length_for_stiffness(design: Design, q, target) -> float:
     """Least l_st with K_ACFS(q) >= target at every angle of ``q`` (numeric design), m.
 
     Exact: the spring compression, hence the torque and K_ACFS, is affine in l_st (Eq. 24), so
-    one secant step solves K(l_st) = target at each angle.
+    one secant step solves K(l_st) = target at each angle. With more spring groups every group's l_st
+    moves by the same amount (:func:`installed_shift_for_stiffness`); the first group's is returned.
     """
+    return float(design.l_st + installed_shift_for_stiffness(design, q, target))
 
+
+def installed_shift_for_stiffness(design: Design, q, target) -> float:
+    """The least common change of every group's l_st with K_ACFS(q) >= target at every angle of ``q``, m
+    (affine in it, as :func:`installed_length_for_stiffness`)."""
     q = np.atleast_1d(np.asarray(q, float))
     h = 1e-3
     k_a = stiffness(design, q)
-    k_b = stiffness(design.replace(l_st=design.l_st + h), q)
-    return float(np.max(design.l_st + (target - k_a) * h / (k_b - k_a)))
+    shifted = design.with_groups(dataclasses.replace(g, l_st=g.l_st + h) for g in design.groups)
+    k_b = stiffness(shifted, q)
+    return float(np.max((target - k_a) * h / (k_b - k_a)))
+
+
+def _one_group(design: Design, what: str) -> None:
+    if design.more_groups:
+        raise ValueError(f"{what} is for a design of one spring group, not {design.n_groups}")
 
 
 def stiffness_at_zero_closed_form(design: Design):
-    """K_ACFS(0) = [T' - n k (l0 - l_st) r e / (e - r)] / R (model.md section 1; phi = 0 only), N/rad."""
-    e, r = design.e, design.r
-    return (design.T_prime - design.n_springs * design.k * (design.l0 - design.l_st) * r * e / (e - r)) / design.R
+    """K_ACFS(0) = [T' - sum_g n_g k_g (l0_g - l_st_g) r_g e_g / (e_g - r_g)] / R (model.md section 1; phi = 0
+    only), N/rad."""
+    springs = 0
+    for g in design.groups:
+        springs = springs + g.count * g.k * (g.l0 - g.l_st) * g.r * g.e / (g.e - g.r)
+    return (design.T_prime - springs) / design.R
 
 
 def zero_stiffness_installed_length(design: Design):
-    """l_st at the stability boundary, l0 - T'(e - r)/(n k r e) (Eq. 32, corrected; phi = 0), m."""
+    """l_st at the stability boundary, l0 - T'(e - r)/(n k r e) (Eq. 32, corrected; phi = 0; one group), m."""
+    _one_group(design, "zero_stiffness_installed_length")
     e, r = design.e, design.r
     return design.l0 - design.T_prime * (e - r) / (design.n_springs * design.k * r * e)
 
@@ -174,36 +220,53 @@ CURVE_NAMES = (
 )
 
 
+#: Outputs of :func:`curves` for each spring group g = 1, 2, .. of a design of more than one: the group's
+#: share of the spring torque (N*m) and the force of one of its springs in each half (N).
+GROUP_CURVE_NAMES = ("spring_torque_{g}", "spring_force_plus_{g}", "spring_force_minus_{g}")
+
+
+def curve_names(n_groups: int = 1) -> tuple:
+    """The keys of :func:`curves` for a design of ``n_groups`` spring groups."""
+    per_group = tuple(n.format(g=g) for g in range(1, n_groups + 1) for n in GROUP_CURVE_NAMES)
+    return CURVE_NAMES + (per_group if n_groups > 1 else ())
+
+
 @functools.cache
-def _curve_function() -> ca.Function:
+def _curve_function(n_groups: int = 1) -> ca.Function:
     q = ca.SX.sym("q")
-    p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
-    dz = design_from_vector(p)
-    f_plus, f_minus = spring_forces(dz, q)
+    p = ca.SX.sym("p", vector_size(n_groups))
+    dz = design_from_vector(p, n_groups)
+    forces = spring_forces(dz, q)
     outs = [
         force(dz, q),
         force_error(dz, q),
         stiffness(dz, q),
         spring_energy(dz, q),
         torsion_energy(dz, q),
-        f_plus,
-        f_minus,
+        forces[0],
+        forces[1],
     ]
-    return ca.Function("lsm_curves", [q, p], outs, ["q", "p"], list(CURVE_NAMES))
+    if n_groups > 1:
+        for i in range(n_groups):
+            outs += [group_spring_torque(dz.group(i), q), forces[2 * i], forces[2 * i + 1]]
+    return ca.Function("lsm_curves", [q, p], outs, ["q", "p"], list(curve_names(n_groups)))
 
 
 @functools.lru_cache(maxsize=64)
-def _mapped_curves(n: int) -> ca.Function:
-    return _curve_function().map(n)
+def _mapped_curves(n: int, n_groups: int = 1) -> ca.Function:
+    return _curve_function(n_groups).map(n)
 
 
 def curves(design: Design, q) -> dict:
     """All static curves of a numeric design at the angles ``q`` (numpy), as numpy arrays.
 
     One compiled CasADi function built from the functions above (so the same model), mapped
-    over the points. Keys: :data:`CURVE_NAMES`, SI units (N, N, N/rad, J, J, N, N).
+    over the points. Keys: :func:`curve_names` (:data:`CURVE_NAMES`, then per spring group its torque share and
+    spring forces when there is more than one; ``spring_force_plus/minus`` are the first group's), SI units
+    (N, N, N/rad, J, J, N, N; N*m, N, N).
     """
 
     qa = np.atleast_1d(np.asarray(q, dtype=float))
-    outs = _mapped_curves(qa.size)(qa.reshape(1, -1), design_vector(design))
-    return {name: np.asarray(v).ravel() for name, v in zip(CURVE_NAMES, outs)}
+    n_groups = groups_of(design)
+    outs = _mapped_curves(qa.size, n_groups)(qa.reshape(1, -1), design_vector(design))
+    return {name: np.asarray(v).ravel() for name, v in zip(curve_names(n_groups), outs)}

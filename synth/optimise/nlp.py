@@ -29,7 +29,7 @@ import numpy as np
 
 from synth.model.design import Design
 from synth.optimise import compiled
-from synth.optimise.variables import NAMES, VariableSet, variable_set
+from synth.optimise.variables import NAMES, VariableSet, design_of_values, variable_set
 from synth.problem.types import Problem
 from synth.requirements import DEFAULT, FRICTION_SMOOTHING, MEASURES, Context, Registry, objective_measures
 
@@ -51,12 +51,12 @@ class ParameterLayout:
     parts: tuple  # ((name, size), ...)
 
     @classmethod
-    def of(cls, n_requirements: int) -> ParameterLayout:
+    def of(cls, n_requirements: int, n_variables: int = len(NAMES)) -> ParameterLayout:
         return cls(
             (
                 ("R", 1),
                 ("context", len(Context.FIELDS)),
-                ("scale", len(NAMES)),
+                ("scale", n_variables),
                 ("reference", len(MEASURE_ORDER)),
                 ("weight", len(MEASURE_ORDER)),
                 ("requirement_scale", n_requirements),
@@ -144,16 +144,20 @@ def _sense_bounds(sense: str, limit: float) -> tuple[float, float]:
 
 def structure_of(problem: Problem, registry: Registry = DEFAULT) -> tuple:
     """The structure of a problem's NLP: spring count, objective, force-error measure, the
-    requirements it asks for, phi fixed at 0 (with the default samples, what one program solves)."""
+    requirements it asks for, phi fixed at 0 (with the default samples, what one program solves); with more
+    than one spring group, also the groups' counts and the variables (which parameters are per group)."""
     vs = variable_set(problem)
-    phi = NAMES.index("phi")
-    return (
+    phis = vs.indices("phi")
+    out: tuple = (
         problem.springs.count,
         problem.objective.minimise,
         problem.objective.force_error_measure,
         tuple(r.name for r, _ in registry.active(problem)),
-        bool(vs.lower[phi] == 0 == vs.upper[phi]),
+        bool(all(vs.lower[i] == 0 == vs.upper[i] for i in phis)),
     )
+    if problem.springs.groups:
+        out = out[:-1] + ((tuple(problem.springs.group_counts), vs.names),) + out[-1:]
+    return out
 
 
 class LSMProgram:
@@ -218,7 +222,7 @@ class LSMProgram:
             "force_error_built": obj.weight_force_error if weighted else 1.0,
             "spring_energy": obj.weight_spring_energy if weighted else 1.0,
         }
-        self.n_design = len(NAMES)
+        self.n_design = len(self.variables.names)
         self.extra_names = list(self.measures)
         self.slack_names: list = []
         self.library = None
@@ -255,7 +259,7 @@ class LSMProgram:
     @property
     def layout(self) -> ParameterLayout:
         """The parameter vector's parts by name (:class:`ParameterLayout`)."""
-        return ParameterLayout.of(len(self.active))
+        return ParameterLayout.of(len(self.active), len(self.variables.names))
 
     @property
     def n_parameters(self) -> int:
@@ -270,20 +274,28 @@ class LSMProgram:
     def _build(self):
         """The symbolic NLP (SX): rows, bounds, objective; common subexpressions shared."""
         pb = self.problem
-        x = ca.SX.sym("x", len(NAMES))
+        x = ca.SX.sym("x", self.n_design)
         p = ca.SX.sym("p", self.n_parameters)
         part = self.layout.unpack(p)
         R, ctx, vscale = part["R"][0], Context.symbolic(part["context"]), part["scale"]
         ref = {m: part["reference"][j] for j, m in enumerate(MEASURE_ORDER)}
         weight = {m: part["weight"][j] for j, m in enumerate(MEASURE_ORDER)}
         rscale = {r.name: part["requirement_scale"][j] for j, (r, _) in enumerate(self.active)}
-        design = Design(**{name: x[k] * vscale[k] for k, name in enumerate(NAMES)}, n_springs=pb.springs.count, R=R)
-        one_half = self.structure[-1]  # phi fixed at 0: the two spring halves coincide
+        design = design_of_values(self.variables.names, [x[k] * vscale[k] for k in range(self.n_design)], pb, R)
+        one_half = self.structure[-1]  # phi fixed at 0: the two spring halves (of each group) coincide
 
         def entries_of(v, halves, sides):
             if sides:  # both directions of motion: never merged
                 return list(v)
-            return (list(v)[:1] if one_half else list(v)) if halves else [v]
+            if halves:
+                return list(v)[::2] if one_half else list(v)
+            if isinstance(v, tuple):  # one per spring group: a value the groups share (a shared variable) once
+                out: list = []
+                for e in v:
+                    if not any(e is o or ca.is_equal(e, o, 3) for o in out):
+                        out.append(e)
+                return out
+            return [v]
 
         def values(fn, where, at_zero, halves, sides=False):
             if where == "point":
@@ -339,7 +351,7 @@ class LSMProgram:
                     rows.append(Row(r.name, v, scale))
                     exprs.append(v / sym)
                 else:
-                    k = self._bounded_variable(r, vals, design) if not self.elastic else None
+                    k = self._bounded_variables(r, vals, x, vscale) if not self.elastic else None
                     if k is not None:
                         bound_requirements[r.name] = k
                         continue
@@ -360,17 +372,21 @@ class LSMProgram:
         self._design_x = x
         self._measures = ca.vertcat(*[measure_exprs[m] for m in self.extra_names] or [ca.SX(0)])
 
-    @staticmethod
-    def _bounded_variable(requirement, vals, design: Design) -> int | None:
-        """The index of the design variable a point requirement's value is (then it is a bound)."""
-        if requirement.where != "point" or len(vals) != 1:
+    def _bounded_variables(self, requirement, vals, x, vscale):
+        """The index of the design variable a point requirement's value is (then it is a bound), or with one
+        value per spring group the list of their indices, when each is a variable; else None."""
+        if requirement.where != "point" or not vals:
             return None
-        v = vals[0][1]
-        for k, name in enumerate(NAMES):
-            field = getattr(design, name)
-            if v is field or ca.is_equal(v, field, 3):
-                return k
-        return None
+        found = []
+        for _, v in vals:
+            for k in range(self.n_design):
+                field = x[k] * vscale[k]
+                if ca.is_equal(v, field, 3):
+                    found.append(k)
+                    break
+            else:
+                return None
+        return found[0] if len(found) == 1 else found
 
     def _elastic(self, X, g):
         """Phase one: one slack per relaxable requirement (or per named one); minimise their sum."""
@@ -472,7 +488,9 @@ class LSMProgram:
         self._row_req = np.array([index.get(r.name, -1) for r in self.rows], int)
         self._row_side = np.array([{"upper": 1, "lower": 2}.get(r.side, 0) for r in self.rows], int)
         self._row_scale = np.array([r.scale for r in self.rows], float)
-        self._bound_index = [(index[n], k) for n, k in self.bound_requirements.items()]
+        self._bound_index = [
+            (index[n], k) for n, ks in self.bound_requirements.items() for k in ([ks] if isinstance(ks, int) else ks)
+        ]
         self._params = None
 
     def parameters(self, problem: Problem) -> np.ndarray:
@@ -630,8 +648,7 @@ class LSMProgram:
     def design(self, design_si: np.ndarray, problem: Problem | None = None) -> Design:
         """A numeric Design from a solution vector (SI)."""
         problem = problem or self.problem
-        vals = {name: float(v) for name, v in zip(NAMES, design_si)}
-        return Design(**vals, n_springs=problem.springs.count, R=problem.envelope.reel_radius)
+        return design_of_values(self.variables.names, [float(v) for v in design_si], problem)
 
     def multipliers(self, raw: dict, problem: Problem | None = None) -> dict:
         """Per requirement: the sum of its rows' IPOPT multipliers divided by the row scale (the change
@@ -645,12 +662,15 @@ class LSMProgram:
         if self.bound_requirements:
             lo, hi = self._limits(problem or self.problem)
             index = {r.name: i for i, (r, _) in enumerate(self.active)}
-            for name, k in self.bound_requirements.items():
-                lam_k, i = float(raw["lam_x"][k]), index[name]
-                bound = raw["ubx"][k] if lam_k > 0 else raw["lbx"][k]
-                limit = hi[i] if lam_k > 0 else lo[i]
-                mine = math.isfinite(limit) and math.isclose(bound * self.variables.scale[k], limit, rel_tol=1e-12)
-                out[name] = lam_k / self.variables.scale[k] if mine and lam_k != 0 else 0.0
+            for name, ks in self.bound_requirements.items():
+                total, i = 0.0, index[name]
+                for k in [ks] if isinstance(ks, int) else ks:
+                    lam_k = float(raw["lam_x"][k])
+                    bound = raw["ubx"][k] if lam_k > 0 else raw["lbx"][k]
+                    limit = hi[i] if lam_k > 0 else lo[i]
+                    mine = math.isfinite(limit) and math.isclose(bound * self.variables.scale[k], limit, rel_tol=1e-12)
+                    total += lam_k / self.variables.scale[k] if mine and lam_k != 0 else 0.0
+                out[name] = total
         return out
 
     def slacks(self, raw: dict) -> dict:

@@ -5,9 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from synth.checks import checks_table
-from synth.evaluation import UNITS_LINE, Evaluation
+from synth.evaluation import UNITS_LINE, Evaluation, design_table
 from synth.model import lsm
-from synth.problem.schema import DESIGN_UNITS
 from synth.report import fmt, table
 from synth.result import ResultMixin, json_result
 
@@ -414,7 +413,7 @@ class Solution(ResultMixin):
         lines += [
             "",
             "Design",
-            table(["parameter", "value"], [[k, fmt(v, DESIGN_UNITS[k])] for k, v in ev.design.to_dict().items()]),
+            design_table(ev.design),
             "",
         ]
         lines += [

@@ -21,12 +21,10 @@ from synth.model import lsm, torsion_bar
 from synth.model.design import Design
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solution import Solution
-from synth.optimise.variables import NAMES, VariableSet, variable_set
+from synth.optimise.variables import VariableSet, design_of_values, values_of_design, variable_set
 from synth.problem.types import Problem
 from synth.report import fmt
 from synth.requirements import DEFAULT, Context, Registry, _dense_values, grid
-
-_I = {name: i for i, name in enumerate(NAMES)}
 
 
 # -- starting points -----------------------------------------------------------------------------
@@ -54,29 +52,34 @@ def repair(x: np.ndarray, problem: Problem, vs: VariableSet) -> np.ndarray:
     x = np.clip(np.array(x, float), vs.lower, vs.upper)
     req, env, bar = problem.requirements, problem.envelope, problem.torsion_bar
     free = vs.free
+    at = {name: i for i, name in enumerate(vs.names)}
 
     def design():
-        return Design(**{n: float(x[_I[n]]) for n in NAMES}, n_springs=problem.springs.count, R=env.reel_radius)
+        return design_of_values(vs.names, [float(v) for v in x], problem)
 
-    if free[_I["q_st"]]:
-        x[_I["q_st"]] = lsm.pretwist_for_force(design(), req.rated_force)
-    T = x[_I["T_prime"]]
-    if free[_I["d"]]:
-        x[_I["d"]] = torsion_bar.min_diameter(
+    if free[at["q_st"]]:
+        x[at["q_st"]] = lsm.pretwist_for_force(design(), req.rated_force)
+    T = x[at["T_prime"]]
+    if free[at["d"]]:
+        x[at["d"]] = torsion_bar.min_diameter(
             torsion_bar.peak_torque(lsm.design_torque(req.design_force, env.reel_radius), T, req.stroke),
             bar.allowable_shear_stress,
         )
-    if free[_I["L_tor"]]:
-        x[_I["L_tor"]] = torsion_bar.length_for_rate(bar.shear_modulus, x[_I["d"]], T)
-    if free[_I["e"]] or free[_I["r"]]:
-        gap = max(env.hinge_gap_min, 1e-3)
-        if x[_I["e"]] - x[_I["r"]] < gap:
-            x[_I["r"]] = max(vs.lower[_I["r"]], x[_I["e"]] - gap)
-    if free[_I["l_st"]]:
+    if free[at["L_tor"]]:
+        x[at["L_tor"]] = torsion_bar.length_for_rate(bar.shear_modulus, x[at["d"]], T)
+    es, rs = vs.indices("e"), vs.indices("r")
+    for i_e, i_r in zip(es * len(rs) if len(es) == 1 else es, rs * len(es) if len(rs) == 1 else rs):
+        if free[i_e] or free[i_r]:  # each group's hinges (a shared radius with every group's other one)
+            gap = max(env.hinge_gap_min, 1e-3)
+            if x[i_e] - x[i_r] < gap:
+                x[i_r] = max(vs.lower[i_r], x[i_e] - gap)
+    l_sts = [i for i in vs.indices("l_st") if free[i]]
+    if l_sts and len(l_sts) == len(vs.indices("l_st")):
         try:
-            l_st = lsm.installed_length_for_stiffness(design(), grid(problem, "window", 21), req.min_stiffness)
-            if math.isfinite(l_st):
-                x[_I["l_st"]] = l_st
+            shift = lsm.installed_shift_for_stiffness(design(), grid(problem, "window", 21), req.min_stiffness)
+            if math.isfinite(shift):
+                for i in l_sts:
+                    x[i] += shift
         except (ZeroDivisionError, FloatingPointError):
             pass
     return np.clip(x, vs.lower, vs.upper)
@@ -90,7 +93,7 @@ def start_points(problem: Problem, vs: VariableSet) -> list:
     centre = np.where((lo > 0) & (hi > 10 * lo), np.sqrt(np.abs(lo * hi)), 0.5 * (lo + hi))
     starts = []
     if problem.design is not None:
-        starts.append(np.array([getattr(problem.design, k) for k in NAMES], float))
+        starts.append(values_of_design(vs.names, problem.design))
     starts.append(np.where(np.isnan(vs.init), centre, vs.init))
     starts = starts[:n]
     free = np.flatnonzero(vs.free)
@@ -320,7 +323,7 @@ def between_points(problem: Problem, design: Design, checks, points: int, regist
     that target), for a refinement to treat all at once (a failure triggers it; then the excesses
     within the check's round-off go too, so that the refined optimum holds its limits to 1 ppm)."""
 
-    design = design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius)
+    design = problem.fitted(design)
     ctx = Context.of(problem)
     by_name = {c.name: i for i, c in enumerate(checks)}
     out = list(checks)

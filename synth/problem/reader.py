@@ -20,12 +20,13 @@ from synth import materials
 from synth.errors import ProblemError
 from synth.io import read_text_file
 from synth.model import lsm, torsion_bar
-from synth.model.design import Design
+from synth.model.design import design_of, group_parameter, split_parameter
 from synth.model.drive import INERTIA_PARTS, input_inertia
 from synth.model.lsm import pretwist_for_force
 from synth.problem import sections
 from synth.problem import validate as checks
 from synth.problem.axes import parse_axis
+from synth.problem.groups import group_counts, normalised_keys, per_group_schema
 from synth.problem.schema import (
     DESIGN_PARAMETERS,
     OUTPUT_SECTIONS,
@@ -376,7 +377,14 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
         if required not in data:
             rd.fail(f"[{required}]", f"the required section [{required}]", "nothing")
     tables = {s: rd.table(data, s) for s in SECTIONS}
+    counts = group_counts(rd.fail, tables["springs"])
+    if "springs" in data and "groups" in tables["springs"]:
+        tables["springs"] = {"count": sum(counts), **tables["springs"]}
+    for section in ("design", "variables"):
+        tables[section] = normalised_keys(rd.fail, tables[section], section, len(counts))
     for section, schema in SECTIONS.items():
+        if section in ("design", "variables"):
+            schema = per_group_schema(schema, len(counts))
         if section in data:
             if is_sheet and section == "torsion_bar":
                 schema = {**schema, **{k: Key("any") for k in SHEET_TORSION_BAR_KEYS}}
@@ -403,6 +411,8 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
     spr = values("springs")
     window = spr["load_window"]
     spr["load_window"] = tuple(window) if isinstance(window, list) else window
+    spr["count"] = sum(counts)
+    spr["groups"] = counts if len(counts) > 1 else None
     springs = sections.SpringSpec(**spr)
     checks.check_section(ctx, "springs", springs)
 
@@ -493,16 +503,22 @@ def _torsion_bar(rd, tb, modulus_given) -> sections.TorsionBarSpec:
 
 
 def _complete_design(rd, ctx, table, req, env, bar, springs):
+    counts = springs.group_counts
+    names = tuple(per_group_schema({k: k for k in DESIGN_PARAMETERS}, len(counts)))
     vals = {
-        k: rd.computed(table[k], kind, f"design.{k}", zero=k == "phi") if k in table else None
-        for k, kind in DESIGN_PARAMETERS.items()
+        k: rd.computed(table[k], DESIGN_PARAMETERS[split_parameter(k)[0]], f"design.{k}", zero=k.startswith("phi"))
+        if k in table
+        else None
+        for k in names
     }
-    given = tuple(k for k in DESIGN_PARAMETERS if vals[k] is not None)
+    given = tuple(k for k in names if vals[k] is not None)
     for k in ("k", "l0", "l_st", "e", "r"):
-        if vals[k] is None:
-            rd.fail(f"design.{k}", f"the key {k!r} (the design to evaluate)", "nothing")
-    for k in ("T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor"):
-        if vals[k] is not None and not vals[k] > 0:
+        for g in range(1, len(counts) + 1):
+            if vals[k] is None and vals.get(group_parameter(k, g)) is None:
+                one = f"{k!r}" if len(counts) == 1 else f"{k!r} or {group_parameter(k, g)!r}"
+                rd.fail(f"design.{k}", f"the key {one} (the design to evaluate)", "nothing")
+    for k in names:
+        if not k.startswith("phi") and vals[k] is not None and not vals[k] > 0:
             rd.fail(
                 f"design.{k}", "a positive value", shown(table[k]) if isinstance(table[k], str) else f"{vals[k]:g} (SI)"
             )
@@ -517,19 +533,10 @@ def _complete_design(rd, ctx, table, req, env, bar, springs):
         vals["d"],
         vals["L_tor"],
     )
-    design = Design(
-        T_prime=T,
-        q_st=1.0,
-        k=vals["k"],
-        l0=vals["l0"],
-        l_st=vals["l_st"],
-        e=vals["e"],
-        r=vals["r"],
-        d=d,
-        L_tor=L,
-        phi=vals["phi"] or 0.0,
-        n_springs=springs.count,
-        R=env.reel_radius,
+    design = design_of(
+        {**{k: v for k, v in vals.items() if v is not None}, "T_prime": T, "q_st": 1.0, "d": d, "L_tor": L},
+        counts,
+        env.reel_radius,
     )
     q_st = vals["q_st"]
     if q_st is None:
@@ -556,12 +563,13 @@ def _variables(rd, table) -> dict:
 
 
 def _variable(rd, v, name, full):
-    """A bound of a design parameter: phi's of a size below any angle (``"1e-17 rad"``, round-off of 0, as
-    a solve may write it) is 0, as in [design]."""
+    """A bound of a design parameter (``e`` or a group's ``e_2``): phi's of a size below any angle
+    (``"1e-17 rad"``, round-off of 0, as a solve may write it) is 0, as in [design]."""
+    base = split_parameter(name)[0]
     return (
-        rd.computed(v, DESIGN_PARAMETERS[name], full, zero=True)
-        if name == "phi"
-        else rd.quantity(v, DESIGN_PARAMETERS[name], full)
+        rd.computed(v, DESIGN_PARAMETERS[base], full, zero=True)
+        if base == "phi"
+        else rd.quantity(v, DESIGN_PARAMETERS[base], full)
     )
 
 

@@ -168,7 +168,16 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "source": Key("str", doc="citation of the values"),
     },
     "springs": {
-        "count": Key("int", True, doc="number of springs n", lo=1, hi=1000),
+        "count": Key(
+            "int", True, doc="number of springs n (with groups: their sum, which it may leave out)", lo=1, hi=1000
+        ),
+        "groups": Key(
+            "list",
+            False,
+            None,
+            "springs of each group, e.g. [4, 4]: each group half at +phi_g, half at -phi_g, with its own k, l0, l_st, "
+            "e, r, phi given as k_1, k_2, .. in [design] and [variables] (or one value for every group)",
+        ),
         "max_load": positive("force", True, doc="F_max of one spring"),
         "load_window": Key("list", False, [0.2, 0.8], "working loads as fractions of F_max, 0 <= low < high <= 1"),
         "max_compression": Key(

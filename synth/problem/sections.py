@@ -114,18 +114,25 @@ class SpringSpec:
 
     Attributes
     ----------
-    count : number of springs n
-    max_load : maximum load of one spring F_max, N
+    count : number of springs n, of every group together
+    max_load : maximum load of one spring F_max, N (of every group)
     load_window : working loads as fractions of F_max, (low, high)
     max_compression : largest compression over the stroke as a fraction of the free length, (l0 - L_n)/l0
         with L_n the least working length (solid length plus gaps, EN 13906-1); 0.6 is a typical value
         for cold-coiled springs to replace by the datasheet's
+    groups : the springs of each group when there is more than one (:mod:`synth.problem.groups`), None for one
     """
 
     count: int
     max_load: float
     load_window: tuple[float, float] = SCHEMA
     max_compression: float = SCHEMA
+    groups: tuple | None = SCHEMA
+
+    @property
+    def group_counts(self) -> tuple:
+        """The springs of each group: ``groups``, or ``(count,)`` for the one group of the paper's layout."""
+        return tuple(self.groups) if self.groups else (self.count,)
 
 
 @dataclass(frozen=True)

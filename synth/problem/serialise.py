@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from synth.model.design import GROUP_PARAMETERS, group_parameter, split_parameter
 from synth.model.drive import INERTIA_PARTS
 from synth.problem.axes import real_key
 from synth.problem.schema import DESIGN_PARAMETERS, SCENARIO_KEYS, SECTIONS, TOLERANCE_KINDS
@@ -65,10 +66,25 @@ def _scenario(sc, problem=None) -> dict:
     return out
 
 
+def design_table(design, problem=None) -> dict:
+    """``[design]`` of a design: each parameter with its SI unit; with more than one spring group, a per-group
+    parameter whose groups differ as ``e_1``, ``e_2``, .. (one value where they agree)."""
+    out = {}
+    for k, kind in DESIGN_PARAMETERS.items():
+        values = [getattr(g, k) for g in design.groups] if k in GROUP_PARAMETERS else [getattr(design, k)]
+        if all(v == values[0] for v in values):
+            out[k] = _as_written(problem, f"design.{k}", values[0], lambda v, kind=kind: si_text(v, kind))
+            continue
+        for g, v in enumerate(values, start=1):
+            name = group_parameter(k, g)
+            out[name] = _as_written(problem, f"design.{name}", v, lambda v, kind=kind: si_text(v, kind))
+    return out
+
+
 def _variables(variables: dict, problem=None) -> dict:
     out: dict[str, str | dict[str, str]] = {}
     for name, (lo, hi, init) in variables.items():
-        kind = DESIGN_PARAMETERS[name]
+        kind = DESIGN_PARAMETERS[split_parameter(name)[0]]
 
         def text(v, full, kind=kind):
             return _as_written(problem, full, v, lambda x: si_text(x, kind))
@@ -118,10 +134,7 @@ def to_dict(problem) -> dict:
         "springs": _section(problem.springs, SECTIONS["springs"], problem, "springs"),
     }
     if problem.design is not None:
-        data["design"] = {
-            k: _as_written(problem, f"design.{k}", getattr(problem.design, k), lambda v, kind=kind: si_text(v, kind))
-            for k, kind in DESIGN_PARAMETERS.items()
-        }
+        data["design"] = design_table(problem.design, problem)
     if problem.variables:
         data["variables"] = _variables(problem.variables, problem)
     obj = problem.objective

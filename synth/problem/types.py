@@ -111,13 +111,27 @@ class Problem:
     def __repr__(self) -> str:
         parts = [
             "a [design]" if self.design is not None else "no [design]",
-            f"{self.springs.count} springs",
+            f"{self.springs.count} springs"
+            + (f" in groups of {', '.join(map(str, self.springs.groups))}" if self.springs.groups else ""),
             f"{len(self.variables)} [variables]",
             "[dynamics]" if self.dynamics is not None else "no [dynamics]",
             "[plant]" if self.plant is not None else "no [plant]",
             f"{len(self.scenarios)} scenarios",
         ]
         return f"<Problem {self.name} ({self.path}): {', '.join(parts)}>"
+
+    def fitted(self, design):
+        """``design`` with this problem's spring counts (``[springs]``: count or groups) and reel radius; a
+        design of another number of spring groups is a ProblemError."""
+        counts = self.springs.group_counts
+        if design.n_groups != len(counts):
+            raise ProblemError(
+                self.path,
+                "springs.groups",
+                f"a design of {len(counts)} spring group{'s' if len(counts) != 1 else ''}",
+                f"a design of {design.n_groups}",
+            )
+        return design.with_counts(counts).replace(R=self.envelope.reel_radius)
 
     def replace(self, **changes) -> Problem:
         """A validated copy with some fields (whole sections) changed."""

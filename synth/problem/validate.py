@@ -18,7 +18,7 @@ import numpy as np
 from synth import materials, units
 from synth.errors import ProblemError
 from synth.model import lsm
-from synth.model.design import Design
+from synth.model.design import GROUP_PARAMETERS, SHARED_PARAMETERS, Design, group_parameter, split_parameter
 from synth.problem import sections as types
 from synth.problem.axes import Axis, real_key
 from synth.problem.cost import check_budget
@@ -101,13 +101,31 @@ def snap_design(design):
         snapped = snap(value, kind, zero=name == "phi")
         if snapped != value:
             changes[name] = float(snapped)
-    return design.replace(**changes) if changes else design
+    out = design.replace(**changes) if changes else design
+    if design.more_groups:
+        more = []
+        for g in design.more_groups:
+            snapped = {n: snap(getattr(g, n), DESIGN_PARAMETERS[n], zero=n == "phi") for n in GROUP_PARAMETERS}
+            more.append(dataclasses.replace(g, **{n: float(v) for n, v in snapped.items() if v != getattr(g, n)}))
+        out = out.replace(more_groups=tuple(more))
+    return out
 
 
-def phi_band(problem) -> tuple:
-    """(min, max) that phi takes in a solve: its [variables] bounds, each 0 when not given (an init alone
-    fixes it there), as :func:`synth.optimise.variables.variable_set` resolves them; (0, 0) when not listed."""
-    given = problem.variables.get("phi")
+def group_key(problem, section: str, base: str, group: int) -> str:
+    """The file's key of group ``group``'s (1-based) ``base``: ``design.e_2``, or ``design.e`` for one group or a
+    value the groups share."""
+    if len(problem.springs.group_counts) == 1:
+        return f"{section}.{base}"
+    own = group_parameter(base, group)
+    given = problem.design_given if section == "design" else tuple(problem.variables)
+    return f"{section}.{own}" if own in given else f"{section}.{base}"
+
+
+def phi_band(problem, name: str = "phi") -> tuple:
+    """(min, max) that phi (or a group's, ``phi_2``) takes in a solve: its [variables] bounds, each 0 when not
+    given (an init alone fixes it there), as :func:`synth.optimise.variables.variable_set` resolves them; (0, 0)
+    when not listed."""
+    given = problem.variables.get(name)
     if given is None:
         return 0.0, 0.0
     lo, hi, init = given
@@ -333,7 +351,15 @@ def validate(problem) -> None:
     _torsion_bar(problem)
     _springs(problem)
     if problem.design is not None:
-        design = snap_design(problem.design.replace(n_springs=problem.springs.count, R=problem.envelope.reel_radius))
+        counts = problem.springs.group_counts
+        if problem.design.n_groups != len(counts):
+            _fail(
+                problem,
+                "[design]",
+                f"a design of {len(counts)} spring group{'s' if len(counts) != 1 else ''} (springs.groups)",
+                f"{problem.design.n_groups} groups",
+            )
+        design = snap_design(problem.design.with_counts(counts).replace(R=problem.envelope.reel_radius))
         object.__setattr__(problem, "design", design)
         _design(problem)
     _variables(problem)
@@ -638,6 +664,23 @@ def _torsion_bar(problem):
 def _springs(problem):
     spr = problem.springs
     check_section(problem, "springs", spr)
+    if isinstance(spr.count, bool) or not isinstance(spr.count, int):
+        _fail(problem, "springs.count", "a whole number of springs", shown(spr.count))
+    groups = spr.groups
+    if not (groups is None or isinstance(groups, tuple)) or (
+        groups
+        and (
+            len(groups) < 2
+            or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in groups)
+            or sum(groups) != spr.count
+        )
+    ):
+        _fail(
+            problem,
+            "springs.groups",
+            f"None for one group, or a tuple of two or more spring counts summing to springs.count ({spr.count})",
+            shown(groups),
+        )
     w = spr.load_window
     if (
         not isinstance(w, (tuple, list))
@@ -650,43 +693,45 @@ def _springs(problem):
 
 def _design(problem):
     d, req = problem.design, problem.requirements
-    for name, kind in DESIGN_PARAMETERS.items():
-        value = getattr(d, name)
+    values = [(f"design.{n}", getattr(d, n), DESIGN_PARAMETERS[n]) for n in SHARED_PARAMETERS]
+    for i, g in enumerate(d.groups, start=1):
+        values += [(group_key(problem, "design", n, i), getattr(g, n), DESIGN_PARAMETERS[n]) for n in GROUP_PARAMETERS]
+    for full, value, kind in values:
         try:
             check_si(value, kind)
         except UnitParseError as err:
-            _fail(problem, f"design.{name}", err.expected, err.found)
-        if name != "phi" and not value > 0:
+            _fail(problem, full, err.expected, err.found)
+        if not full.split(".")[1].startswith("phi") and not value > 0:
+            _fail(problem, full, f"a positive value ({describe(kind)})", shown_as(problem, full, value, kind, ""))
+    for i, g in enumerate(d.groups, start=1):
+        phi_key, e_key = group_key(problem, "design", "phi", i), group_key(problem, "design", "e", i)
+        if abs(g.phi) >= math.pi / 2:
+            _fail(problem, phi_key, "an offset below 90 deg", f"{math.degrees(g.phi):g} deg")
+        if g.phi != 0 and g.count % 2:
+            what = "springs.count" if d.n_groups == 1 else f"number of springs in group {i}"
             _fail(
                 problem,
-                f"design.{name}",
-                f"a positive value ({describe(kind)})",
-                shown_as(problem, f"design.{name}", value, kind, ""),
+                phi_key,
+                f"an even {what} when phi != 0 (half the springs at +phi, half at -phi)",
+                f"phi = {math.degrees(g.phi):g} deg with {g.count} springs",
             )
-    if abs(d.phi) >= math.pi / 2:
-        _fail(problem, "design.phi", "an offset below 90 deg", f"{math.degrees(d.phi):g} deg")
-    if d.phi != 0 and problem.springs.count % 2:
-        _fail(
-            problem,
-            "design.phi",
-            "an even springs.count when phi != 0 (half the springs at +phi, half at -phi)",
-            f"phi = {math.degrees(d.phi):g} deg with {problem.springs.count} springs",
-        )
-    if d.e <= d.r:
-        _fail(
-            problem,
-            "design.e",
-            "e > r (outer hinge farther from the axis than the inner hinge)",
-            f"e = {d.e * 1e3:g} mm, r = {d.r * 1e3:g} mm",
-        )
+        if g.e <= g.r:
+            _fail(
+                problem,
+                e_key,
+                "e > r (outer hinge farther from the axis than the inner hinge)"
+                + (f" in group {i}" if d.n_groups > 1 else ""),
+                f"e = {g.e * 1e3:g} mm, r = {g.r * 1e3:g} mm",
+            )
     q = np.linspace(-req.stroke, req.stroke, 2001)
     halves = [np.asarray(c, float).ravel() for c in lsm.compression(d, q)]
-    worst = min(halves, key=np.min)
+    entry = min(range(len(halves)), key=lambda j: float(np.min(halves[j])))
+    worst = halves[entry]
     if worst.min() <= 0:
         at = math.degrees(q[int(np.argmin(worst))])
         _fail(
             problem,
-            "design.l_st",
+            group_key(problem, "design", "l_st", lsm.group_of_entry(d)[entry]),
             "springs in compression over the whole stroke",
             f"a spring in tension (compression {worst.min() * 1e3:.3g} mm at q = {at:.3g} deg)",
         )
@@ -696,10 +741,24 @@ _POSITIVE = tuple(n for n in DESIGN_PARAMETERS if n != "phi")
 
 
 def _variables(problem):
+    n_groups = len(problem.springs.group_counts)
     for name, bounds in problem.variables.items():
         full = f"variables.{name}"
-        if name not in DESIGN_PARAMETERS:
+        base, group = split_parameter(name)
+        if base not in DESIGN_PARAMETERS:
             _fail(problem, full, f"a design parameter{suggest(name, DESIGN_PARAMETERS)}", shown(name))
+        if group is not None and (base not in GROUP_PARAMETERS or not 1 <= group <= n_groups or n_groups == 1):
+            _fail(
+                problem,
+                full,
+                f"a per-group parameter ({', '.join(GROUP_PARAMETERS)}) with a group number 1 to {n_groups}"
+                if n_groups > 1
+                else "a design parameter without a group number (springs.groups has one group)",
+                shown(name),
+            )
+        if group is not None and base in problem.variables:
+            _fail(problem, full, f"{base} for every group, or {base}_1 .. {base}_{n_groups}, not both", shown(name))
+        name = base
         lo, hi, init = bounds
         fixed = lo is not None and lo == hi == init
         for part, v in (("min", lo), ("max", hi), ("init", init)):
@@ -720,20 +779,22 @@ def _variables(problem):
                     _fail(problem, where, "an offset below 90 deg", f"{math.degrees(v):g} deg")
         if lo is not None and hi is not None and lo > hi:
             _fail(problem, full, "min <= max", f"min {lo:g} > max {hi:g} (SI)")
-    lo, hi = phi_band(problem)
-    if (lo != 0 or hi != 0) and problem.springs.count % 2:
-        band = (
-            f"fixed at {math.degrees(lo):g} deg"
-            if lo == hi
-            else f"from {math.degrees(lo):g} deg to {math.degrees(hi):g} deg"
-        )
-        _fail(
-            problem,
-            "variables.phi",
-            "an even springs.count when phi is free or not 0 (half the springs at +phi, "
-            "half at -phi), or phi fixed at 0",
-            f"phi {band} with {problem.springs.count} springs",
-        )
+    for i, count in enumerate(problem.springs.group_counts, start=1):
+        full = group_key(problem, "variables", "phi", i)
+        lo, hi = phi_band(problem, full.split(".")[1])
+        if (lo != 0 or hi != 0) and count % 2:
+            band = (
+                f"fixed at {math.degrees(lo):g} deg"
+                if lo == hi
+                else f"from {math.degrees(lo):g} deg to {math.degrees(hi):g} deg"
+            )
+            what = "springs.count" if n_groups == 1 else f"number of springs in group {i}"
+            _fail(
+                problem,
+                full,
+                f"an even {what} when phi is free or not 0 (half the springs at +phi, half at -phi), or phi fixed at 0",
+                f"phi {band} with {count} springs",
+            )
 
 
 def _objective(problem):
