@@ -66,6 +66,7 @@ class Check:
     where : where it was evaluated (``"stroke"``, ``"window"``, ``"point"``, a loop or a scenario)
     key : the problem-file key the limit comes from (``"envelope.torsion_bar_length_max"``)
     at : the angle of the worst sample, rad (sampled requirements)
+    entry : which of a requirement's entries is the worst, in words (the two springs of a packaging check), or ""
 
     Examples
     --------
@@ -87,6 +88,7 @@ class Check:
     where: str = ""
     key: str | None = None
     at: float | None = None
+    entry: str = ""
 
     def __post_init__(self):
         if self.sense not in SENSES:
@@ -169,7 +171,7 @@ class Check:
             "at": _finite_or_none(self.at),
             "equation": self.equation,
             "note": self.note,
-        }
+        } | ({"entry": self.entry} if self.entry else {})
 
     def cells(self) -> list:
         """Report cells in engineering units: name, value, limit, margin, result."""
@@ -193,7 +195,8 @@ class Check:
             return f"{self.name}: {self.note}"
         value = "none" if self.value is None else fmt(self.value, self.unit)
         short = "" if self.passed else f" (short by {fmt(-self.margin, self.unit)})"
-        return f"{self.name} = {value}, required {self.sense} {fmt(self.limit, self.unit)}{short}"
+        entry = f" between {self.entry}" if self.entry else ""
+        return f"{self.name}{entry} = {value}, required {self.sense} {fmt(self.limit, self.unit)}{short}"
 
 
 def checks_table(checks, multipliers: bool = False) -> str:

@@ -102,7 +102,9 @@ class Evaluation(ResultMixin):
         Settings of the adjustment mechanisms (section 2.3.2-2.3.3), SI.
     curve : dict
         Dense curves over the stroke (q, force, force_error, stiffness, spring_energy,
-        torsion_energy, spring_force), SI.
+        torsion_energy, spring_force; with more spring groups each group's spring_torque_<g>), SI.
+    groups : tuple of dict
+        Each spring group's figures (:data:`GROUP_METRIC_UNITS`) when there is more than one, else empty.
 
     Examples
     --------

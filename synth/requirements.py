@@ -33,7 +33,7 @@ import numpy as np
 from synth import loop, materials
 from synth.checks import Check, meets
 from synth.jit import call_buffered, mapped
-from synth.model import friction, lsm, torsion_bar
+from synth.model import friction, layout, lsm, torsion_bar
 from synth.model.design import (
     DESIGN_VECTOR_FIELDS,
     Design,
@@ -137,6 +137,9 @@ class Requirement:
     sides : the value is a tuple over the two directions of motion of the built unit (never merged)
     rtol : round-off allowance as a fraction of the scale (equalities: the agreement required)
     limit_doc : where the limit comes from, in words (default: the key)
+    entry_label : ``entry_label(design, i)``: entry i of the value in words (the check names the worst), or None
+    layout : the value depends on the spring counts (:mod:`synth.model.layout`), so its functions are built for
+        given counts
 
     Examples
     --------
@@ -165,6 +168,8 @@ class Requirement:
     sides: bool = False
     rtol: float = RTOL
     limit_doc: str = ""
+    entry_label: Callable | None = None
+    layout: bool = False
 
     def __post_init__(self):
         if self.where not in WHERE:
@@ -189,7 +194,7 @@ class Requirement:
         limit = float(self.limit(problem))
         return meets(self.sense, np.asarray(values, float), limit, self.tolerance(problem, limit))
 
-    def check(self, problem, value, at=None, multiplier=None) -> Check:
+    def check(self, problem, value, at=None, multiplier=None, entry="") -> Check:
         """The Check of a value of this requirement (SI)."""
         limit = self.limit(problem)
         return Check(
@@ -205,6 +210,7 @@ class Requirement:
             self.where,
             self.key,
             at,
+            entry,
         )
 
 
@@ -619,6 +625,34 @@ DEFAULT = Registry(
             scale=_length_scale,
         ),
         Requirement(
+            "spring_spacing",
+            lambda d, q, c: layout.neighbour_distances(d, q),
+            ">=",
+            lambda p: p.springs.outer_diameter,
+            "m",
+            "packaging (synth.model.layout)",
+            "least distance between the axes of neighbouring springs in a plane (every group's) over the stroke",
+            where="stroke",
+            key="springs.outer_diameter",
+            scale=_length_scale,
+            entry_label=lambda d, i: layout.pair_label(d, i),
+            layout=True,
+        ),
+        Requirement(
+            "hinge_order",
+            lambda d, q, c: layout.order_margins(d),
+            ">=",
+            lambda p: 0.0 if p.springs.outer_diameter is not None else None,
+            "rad",
+            "packaging (synth.model.layout)",
+            "each spring's inner hinge stays ahead of its neighbour's as the outer hinges are: the axes do not cross",
+            key="springs.outer_diameter",
+            scale=lambda p: 1.0,
+            limit_doc="0 (with springs.outer_diameter)",
+            entry_label=lambda d, i: layout.pair_label(d, i, 1),
+            layout=True,
+        ),
+        Requirement(
             "max_force_error",
             MEASURES["force_error"].value,
             "|<=|",
@@ -740,11 +774,15 @@ def _structure(registry: Registry, where: str) -> tuple:
 
 
 @functools.lru_cache(maxsize=64)
-def _values_function_of(structure: tuple, where: str, n_groups: int = 1) -> tuple:
+def _values_function_of(structure: tuple, where: str, n_groups: int = 1, counts: tuple | None = None) -> tuple:
+    """The values function of a structure for designs of ``n_groups`` spring groups; with ``counts`` (the
+    springs of each group), for those counts only (a layout requirement's value depends on them)."""
     q = ca.SX.sym("q")
     p = ca.SX.sym("p", vector_size(n_groups))
     c = ca.SX.sym("c", len(Context.FIELDS))
     design, ctx = design_from_vector(p, n_groups), Context.symbolic(c)
+    if counts is not None:
+        design = design.with_counts(counts)
     outs: list = []  # CasADi expressions
     slices: dict[str, tuple[int, int]] = {}
     for name, value, halves in structure:
@@ -757,43 +795,58 @@ def _values_function_of(structure: tuple, where: str, n_groups: int = 1) -> tupl
     return f, slices
 
 
-def _values_function(registry: Registry, where: str, n_groups: int = 1) -> tuple:
+def counts_for(problem, design: Design, registry: Registry) -> tuple | None:
+    """The design's spring counts when the problem asks for a layout requirement of ``registry`` (its values are
+    built for them), else None (a layout requirement then has no entries: the counts of a design vector are
+    symbols)."""
+    if not any(r.layout for r, _ in registry.active(problem)):
+        return None
+    return tuple(int(round(float(g.count))) for g in design.groups)
+
+
+def _values_function(registry: Registry, where: str, n_groups: int = 1, counts: tuple | None = None) -> tuple:
     """One CasADi Function of (q, design vector, context) giving every value of ``where``'s requirements,
-    and each requirement's rows: (function, {name: (first, end)}), for designs of ``n_groups`` spring groups."""
-    return _values_function_of(_structure(registry, where), where, n_groups)
+    and each requirement's rows: (function, {name: (first, end)}), for designs of ``n_groups`` spring groups
+    (of ``counts`` springs, where a layout requirement needs them)."""
+    return _values_function_of(_structure(registry, where), where, n_groups, counts)
 
 
 @functools.lru_cache(maxsize=64)
-def _mapped_values_of(structure: tuple, where: str, n: int, n_groups: int = 1) -> ca.Function:
+def _mapped_values_of(structure: tuple, where: str, n: int, n_groups: int = 1, counts=None) -> ca.Function:
 
-    return mapped(_values_function_of(structure, where, n_groups)[0], n)
+    return mapped(_values_function_of(structure, where, n_groups, counts)[0], n)
 
 
-def _mapped_values(registry: Registry, where: str, n: int, n_groups: int = 1) -> ca.Function:
+def _mapped_values(registry: Registry, where: str, n: int, n_groups: int = 1, counts=None) -> ca.Function:
     """The values function mapped over ``n`` angles (its body compiled to C where that works)."""
-    return _mapped_values_of(_structure(registry, where), where, n, n_groups)
+    return _mapped_values_of(_structure(registry, where), where, n, n_groups, counts)
 
 
-def _dense_values(registry, where, design: Design, ctx: Context, q: np.ndarray):
+def _dense_values(registry, where, design: Design, ctx: Context, q: np.ndarray, counts: tuple | None = None):
     n_groups = groups_of(design)
-    f, slices = _values_function(registry, where, n_groups)
+    f, slices = _values_function(registry, where, n_groups, counts)
     if not slices:
         return {}, slices
     if where == "point":
         out = np.asarray(f(0.0, design_vector(design), ctx.vector()), float).reshape(-1, 1)
     else:
-        F = _mapped_values(registry, where, q.size, n_groups)
+        F = _mapped_values(registry, where, q.size, n_groups, counts)
         p = np.array(design_values(design), float)  # no DM on the way
         out = call_buffered(F, [q.reshape(1, -1), p, ctx.vector()])[0]
     return out, slices
 
 
 def _worst(sense: str, values: np.ndarray):
-    """(index of the worst entry and sample, the worst value) of a (halves x points) array."""
+    """(index of the worst sample, the worst value, index of its entry) of an (entries x points) array."""
     key = {"<=": values, ">=": -values, "|<=|": np.abs(values), "==": np.abs(values)}[sense]
     flat = int(np.argmax(key))
     i, j = np.unravel_index(flat, values.shape)
-    return j, float(values[i, j])
+    return j, float(values[i, j]), int(i)
+
+
+def _label(r: Requirement, design: Design, entry: int, entries: int) -> str:
+    """The requirement's worst entry in words, where it names its entries and has more than one."""
+    return r.entry_label(design, entry) if r.entry_label is not None and entries > 1 else ""
 
 
 def evaluate_checks(problem, design: Design, points: int = 2001, registry: Registry = DEFAULT) -> tuple:
@@ -801,21 +854,23 @@ def evaluate_checks(problem, design: Design, points: int = 2001, registry: Regis
     over the control window); the worst sample's angle is kept in ``Check.at``."""
     ctx = Context.of(problem)
     grids = {w: grid(problem, w, points) for w in ("stroke", "window")}
-    values = {w: _dense_values(registry, w, design, ctx, grids.get(w, np.zeros(1))) for w in WHERE}
+    counts = counts_for(problem, design, registry)
+    values = {w: _dense_values(registry, w, design, ctx, grids.get(w, np.zeros(1)), counts) for w in WHERE}
     checks = []
     for r, _limit in registry.active(problem):
         out, slices = values[r.where]
         a, b = slices[r.name]
         v = out[a:b]
         if r.where == "point":
-            checks.append(r.check(problem, v[0, 0]))
+            j, worst, i = _worst(r.sense, v)
+            checks.append(r.check(problem, worst, entry=_label(r, design, i, v.shape[0])))
             continue
         q = grids[r.where]
         if r.aggregate_for(problem) == "rms":
             checks.append(r.check(problem, float(np.sqrt(np.mean(v**2)))))
         else:
-            j, worst = _worst(r.sense, v)
-            checks.append(r.check(problem, worst, at=float(q[j])))
+            j, worst, i = _worst(r.sense, v)
+            checks.append(r.check(problem, worst, at=float(q[j]), entry=_label(r, design, i, v.shape[0])))
     return tuple(checks)
 
 
@@ -833,11 +888,11 @@ def _reduction(structure: tuple) -> tuple:
 
 
 @functools.lru_cache(maxsize=64)
-def _population_function(reduction: tuple, where: str, m: int, n_groups: int = 1) -> tuple:
+def _population_function(reduction: tuple, where: str, m: int, n_groups: int = 1, counts=None) -> tuple:
     """Per design: each requirement's worst value over ``m`` angles (a column input), then the RMS of those
     that may take it; built on the values function of ``where`` mapped over the angles. Returns
     (function, {name: row of the worst}, {name: row of the RMS})."""
-    f, slices = _values_function_of(tuple(r[:3] for r in reduction), where, n_groups)
+    f, slices = _values_function_of(tuple(r[:3] for r in reduction), where, n_groups, counts)
     q = ca.MX.sym("q", m)
     p = ca.MX.sym("p", vector_size(n_groups))
     c = ca.MX.sym("c", len(Context.FIELDS))
@@ -848,6 +903,13 @@ def _population_function(reduction: tuple, where: str, m: int, n_groups: int = 1
     rows_rms: dict = {}
     for name, _value, _halves, sense, with_rms in reduction:
         a, b = slices[name]
+        if a == b:  # no entries (a layout requirement without the counts): not a number
+            rows_worst[name] = len(worst)
+            worst.append(ca.MX(np.nan))
+            if with_rms:
+                rows_rms[name] = len(worst) + len(rms)
+                rms.append(ca.MX(np.nan))
+            continue
         block = values[a:b, :]
         hi, lo = ca.mmax(block), ca.mmin(block)
         rows_worst[name] = len(worst)
@@ -863,9 +925,9 @@ def _population_function(reduction: tuple, where: str, m: int, n_groups: int = 1
 
 
 @functools.lru_cache(maxsize=64)
-def _mapped_population(reduction: tuple, where: str, m: int, n: int, n_groups: int = 1) -> ca.Function:
+def _mapped_population(reduction: tuple, where: str, m: int, n: int, n_groups: int = 1, counts=None) -> ca.Function:
 
-    return mapped(_population_function(reduction, where, m, n_groups)[0], n)
+    return mapped(_population_function(reduction, where, m, n_groups, counts)[0], n)
 
 
 def _design_matrix(designs) -> np.ndarray:
@@ -882,6 +944,16 @@ def _design_matrix(designs) -> np.ndarray:
     if extra < 0 or extra % (vector_size(2) - vector_size(1)):
         raise ValueError(f"designs: expected a ({len(DESIGN_VECTOR_FIELDS)} x n) matrix, not {out.shape}")
     return out
+
+
+def _counts_of_matrix(P: np.ndarray, n_groups: int) -> tuple:
+    """The spring counts of every design of a matrix (one for all: a layout requirement is built for them)."""
+    base, per_group = len(DESIGN_VECTOR_FIELDS), vector_size(2) - vector_size(1)
+    rows = [DESIGN_VECTOR_FIELDS.index("n_springs")] + [base + j * per_group for j in range(n_groups - 1)]
+    counts = np.rint(P[rows, :]).astype(int)
+    if np.any(counts != counts[:, :1]):
+        raise ValueError("designs: a population of one spring layout (the same counts) for the packaging checks")
+    return tuple(int(n) for n in counts[:, 0])
 
 
 def _groups_of_matrix(P: np.ndarray) -> int:
@@ -930,8 +1002,10 @@ def evaluate_population(
             q = grid(problem, where, int(points))
         reduction = _reduction(tuple(reqs))
         n_groups = _groups_of_matrix(P)
-        _, rows_worst, rows_rms = _population_function(reduction, where, q.size, n_groups)
-        V = call_buffered(_mapped_population(reduction, where, q.size, n, n_groups), [q.reshape(-1, 1), P, C])[0]
+        counts = _counts_of_matrix(P, n_groups) if any(r.layout for r, _ in registry.active(problem)) else None
+        _, rows_worst, rows_rms = _population_function(reduction, where, q.size, n_groups, counts)
+        F = _mapped_population(reduction, where, q.size, n, n_groups, counts)
+        V = call_buffered(F, [q.reshape(-1, 1), P, C])[0]
         for r in reqs:
             rms = where != "point" and r.aggregate_for(problem) == "rms"
             out[r.name] = np.array(V[rows_rms[r.name] if rms else rows_worst[r.name]])

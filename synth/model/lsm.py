@@ -17,7 +17,14 @@ import functools
 import casadi as ca
 import numpy as np
 
-from synth.model.design import Design, design_from_vector, design_vector, groups_of, vector_size
+from synth.model.design import (  # noqa: F401 (DESIGN_VECTOR_FIELDS: imported from here too)
+    DESIGN_VECTOR_FIELDS,
+    Design,
+    design_from_vector,
+    design_vector,
+    groups_of,
+    vector_size,
+)
 
 
 def hinge_distance(e, r, angle):

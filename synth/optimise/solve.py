@@ -24,7 +24,7 @@ from synth.optimise.solution import Solution
 from synth.optimise.variables import VariableSet, design_of_values, values_of_design, variable_set
 from synth.problem.types import Problem
 from synth.report import fmt
-from synth.requirements import DEFAULT, Context, Registry, _dense_values, grid
+from synth.requirements import DEFAULT, Context, Registry, _dense_values, counts_for, grid
 
 
 # -- starting points -----------------------------------------------------------------------------
@@ -342,7 +342,8 @@ def between_points(problem: Problem, design: Design, checks, points: int, regist
         if not mine:
             continue
         q = grid(problem, where, points)
-        values, slices = _dense_values(registry, where, design, ctx, q)
+        counts = counts_for(problem, design, registry)
+        values, slices = _dense_values(registry, where, design, ctx, q, counts)
         zooms = {}
         for r, limit in mine:
             a, b = slices[r.name]
@@ -354,7 +355,7 @@ def between_points(problem: Problem, design: Design, checks, points: int, regist
         if not angles:
             continue
         qz = np.concatenate(angles)
-        zv, _ = _dense_values(registry, where, design, ctx, qz)
+        zv, _ = _dense_values(registry, where, design, ctx, qz, counts)
         k = 0
         for r, limit in mine:
             a, b = slices[r.name]

@@ -183,6 +183,11 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "max_compression": Key(
             "float", False, 0.6, "largest compression as a fraction of the free length, (l0 - L_n)/l0", 0.0, 1.0, True
         ),
+        "outer_diameter": positive(
+            "length",
+            doc="the widest of a spring assembly across its axis (coil or seat): with it, neighbouring springs keep "
+            "this distance between their axes over the stroke (spring_spacing, synth.model.layout)",
+        ),
     },
     "design": {name: Key(kind) for name, kind in DESIGN_PARAMETERS.items()},
     "variables": {name: Key("variable") for name in DESIGN_PARAMETERS},

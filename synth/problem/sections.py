@@ -121,6 +121,8 @@ class SpringSpec:
         with L_n the least working length (solid length plus gaps, EN 13906-1); 0.6 is a typical value
         for cold-coiled springs to replace by the datasheet's
     groups : the springs of each group when there is more than one (:mod:`synth.problem.groups`), None for one
+    outer_diameter : the widest of a spring assembly across its axis, m, or None: the least distance between
+        neighbouring spring axes (:mod:`synth.model.layout`)
     """
 
     count: int
@@ -128,6 +130,7 @@ class SpringSpec:
     load_window: tuple[float, float] = SCHEMA
     max_compression: float = SCHEMA
     groups: tuple | None = SCHEMA
+    outer_diameter: float | None = SCHEMA
 
     @property
     def group_counts(self) -> tuple:
