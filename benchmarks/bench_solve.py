@@ -9,6 +9,12 @@ machine, which answers a single call from Python sooner than the compiled librar
 (the baseline gets the faster of the two). Process start-up is excluded; build_ms is the build of
 a program whose compiled library is in the cache (build_graph_ms: building the graph anew).
 
+Spring groups (issue 21), in the same run: the whole solve (multistart as shipped, refinement and dense
+re-check: ``synth.optimise.solve``) of problems/liu2018_groups.toml ([4, 4], each group its own e, r, phi, l_st;
+groups_solve_ms) against liu2018.toml's (one group; one_group_solve_ms), and the warm re-solve of each
+(groups_warm_ms against warm_ms), with their ratios. A quick run (--repeat < 3) builds the groups' program
+without the C compile (CasADi's VM) and times one solve of each: its ratios are not the shipped figures.
+
     python benchmarks/bench_solve.py [--json] [--repeat N]
 """
 
@@ -21,7 +27,7 @@ from common import ROOT, arguments, emit, timed
 from scipy.optimize import minimize
 
 from synth.optimise import LSMProgram
-from synth.optimise.solve import start_points
+from synth.optimise.solve import solve, start_points
 from synth.problem import load_problem
 
 
@@ -82,6 +88,7 @@ def main(argv=None):
     warm_ms, warm = timed(lambda: program.solve(None, nudged, warm=base), args.repeat)
     assert warm["success"], warm["status"]
     slsqp_ms, res = timed(lambda: slsqp(graph, problem, x0), 5)
+    groups = _groups(problem, program, args.repeat, warm_ms)
     out = {
         "cold_ms": cold_ms,
         "warm_ms": warm_ms,
@@ -100,8 +107,41 @@ def main(argv=None):
         "objective_warm_nudged": warm["f"],
         "objective_max_force_error_N": base["f"] * program.refs["force_error"],
         "repeat": args.repeat,
+        **groups,
     }
     emit(out, args.json)
+
+
+def _nudged(problem):
+    """The problem with its spring-energy cap 1 % higher (the sweep use case of a warm re-solve)."""
+    cap = problem.objective.spring_energy_max * 1.01
+    return dataclasses.replace(problem, objective=dataclasses.replace(problem.objective, spring_energy_max=cap))
+
+
+def _groups(one, one_program, repeat: int, one_warm_ms: float) -> dict:
+    """The two-group problem's whole solve and warm re-solve against the one group's, in this run."""
+    quick = repeat < 3
+    problem = load_problem(ROOT / "problems" / "liu2018_groups.toml")
+    program = LSMProgram(problem, compile=not quick)
+    n = 1 if quick else max(3, repeat // 4)
+    one_solve_ms, one_solution = timed(lambda: solve(one, program=one_program), n)
+    solve_ms, solution = timed(lambda: solve(problem, program=program), n)
+    assert solution.status == "optimal", solution.status
+    x0 = start_points(problem, program.variables)[0]
+    base = program.solve(x0, problem)
+    nudged = _nudged(problem)
+    warm_ms, warm = timed(lambda: program.solve(None, nudged, warm=base), max(n, 3))
+    return {
+        "one_group_solve_ms": one_solve_ms,
+        "groups_solve_ms": solve_ms,
+        "ratio_groups_over_one_group_solve": solve_ms / one_solve_ms,
+        "groups_warm_ms": warm_ms,
+        "ratio_groups_over_one_group_warm": warm_ms / one_warm_ms,
+        "groups_compiled": program.library is not None,
+        "groups_max_force_error_N": solution.evaluation.metrics["max_force_error"],
+        "one_group_max_force_error_N": one_solution.evaluation.metrics["max_force_error"],
+        "groups_warm_success": bool(warm["success"]),
+    }
 
 
 if __name__ == "__main__":
