@@ -27,10 +27,16 @@ def _window(ax, evaluation):
 
 
 def force_and_error(evaluation):
-    """F_LSM(q) and FE(q) over the stroke with the control window marked (paper Fig. 16)."""
+    """F_LSM(q) and FE(q) over the stroke with the control window marked (paper Fig. 16); with more spring
+    groups a third panel: each group's share of the spring torque against the torsion bar's increment T' q."""
     c = evaluation.curve
     qd = np.degrees(c["q"])
-    fig, (a1, a2) = subplots(2, 1, figsize=(7, 6), sharex=True)
+    n_groups = evaluation.design.n_groups
+    if n_groups > 1:
+        fig, (a1, a2, a3) = subplots(3, 1, figsize=(7, 8.5), sharex=True)
+        _group_shares(a3, evaluation)
+    else:
+        fig, (a1, a2) = subplots(2, 1, figsize=(7, 6), sharex=True)
     a1.plot(qd, c["force"], color="tab:blue", label="F_LSM")
     h = c.get("hysteresis")
     built = evaluation.problem.hinges is not None and h is not None and np.any(h > 0)
@@ -52,12 +58,31 @@ def force_and_error(evaluation):
     m = evaluation.metrics["max_force_error"]
     a2.axhline(m, color="tab:red", ls=":", lw=0.8)
     a2.axhline(-m, color="tab:red", ls=":", lw=0.8, label=f"max |FE| = {m:.3g} N")
-    a2.set_xlabel("LSM angle q (deg)")
+    a2.set_xlabel("LSM angle q (deg)" if n_groups == 1 else "")
     a2.set_ylabel("force error F − F_st (N)")
     a2.legend(loc="best")
-    for a in (a1, a2):
+    for a in fig.axes:
         a.grid(True, alpha=0.3)
     return fig
+
+
+def _group_shares(ax, evaluation) -> None:
+    """Each spring group's share of the spring torque, less its value at q = 0 (what cancels T' q), N*m."""
+    c, d = evaluation.curve, evaluation.design
+    qd = np.degrees(c["q"])
+    zero = int(np.argmin(np.abs(c["q"])))
+    total = np.zeros_like(c["q"])
+    for i, g in enumerate(d.groups, start=1):
+        share = c[f"spring_torque_{i}"] - c[f"spring_torque_{i}"][zero]
+        total += share
+        label = f"group {i}: {int(g.count)} springs, e {g.e * 1e3:.1f} mm, r {g.r * 1e3:.1f} mm"
+        label += f", phi {np.degrees(g.phi):.1f}°"
+        ax.plot(qd, share, label=label)
+    ax.plot(qd, total, color="k", lw=1.2, label="all springs")
+    ax.plot(qd, d.T_prime * c["q"], color="k", ls="--", lw=0.8, label="torsion bar T′q")
+    ax.set_xlabel("LSM angle q (deg)")
+    ax.set_ylabel("spring torque − its value at 0 (N·m)")
+    ax.legend(loc="best", fontsize=7)
 
 
 def energies(evaluation):
@@ -109,10 +134,11 @@ def installed_lengths(evaluation):
     lengths = sorted({l_zero - span, l_zero, d.l_st, l_zero + 2 * span})
     fig, ax = subplots(figsize=(7, 4.5))
     for l_st in lengths:
-        dd = d.replace(l_st=float(l_st))
+        dd = lsm.with_installed_shift(d, float(l_st) - d.l_st)  # every group's by the same
         c = lsm.curves(dd, q)
         k0 = float(lsm.stiffness(dd, 0.0)) * np.pi / 180
-        ax.plot(np.degrees(q), c["force"], label=f"l_st = {l_st * 1e3:.2f} mm (K(0) = {k0:+.3f} N/deg)")
+        which = "l_st" if d.n_groups == 1 else "l_st_1 (all groups shifted alike)"
+        ax.plot(np.degrees(q), c["force"], label=f"{which} = {l_st * 1e3:.2f} mm (K(0) = {k0:+.3f} N/deg)")
     _force_axes(ax, f"{ev.problem.name}: force by installed spring length")
     return fig
 

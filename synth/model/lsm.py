@@ -183,14 +183,20 @@ def installed_length_for_stiffness(design: Design, q, target) -> float:
     return float(design.l_st + installed_shift_for_stiffness(design, q, target))
 
 
+def with_installed_shift(design: Design, shift) -> Design:
+    """The design with every group's installed length l_st changed by ``shift``, m."""
+    if not design.more_groups:
+        return design.replace(l_st=design.l_st + shift)
+    return design.with_groups(dataclasses.replace(g, l_st=g.l_st + shift) for g in design.groups)
+
+
 def installed_shift_for_stiffness(design: Design, q, target) -> float:
     """The least common change of every group's l_st with K_ACFS(q) >= target at every angle of ``q``, m
     (affine in it, as :func:`installed_length_for_stiffness`)."""
     q = np.atleast_1d(np.asarray(q, float))
     h = 1e-3
     k_a = stiffness(design, q)
-    shifted = design.with_groups(dataclasses.replace(g, l_st=g.l_st + h) for g in design.groups)
-    k_b = stiffness(shifted, q)
+    k_b = stiffness(with_installed_shift(design, h), q)
     return float(np.max((target - k_a) * h / (k_b - k_a)))
 
 
