@@ -17,6 +17,10 @@ On the command line each sweep writes a folder of its own under the results root
 axes (:func:`default_name`), so a sweep of other axes keeps the earlier one; the journals of all of
 them share ``sweep-journal/``.
 
+With spring groups (``[springs] groups``) a group's design parameter is an axis (``vary={"e_2": "80mm:100mm:3"}``)
+and so is the layout (``vary={"groups": "[8];[4,4];[2,2,4]"}``, :mod:`synth.problem.axes`); the table then has
+every group's design columns (``e_1``, ``e_2``, .., :func:`synth.explore.point.design_columns`).
+
 The plan (grid, fronts, anchors, chains) is in :mod:`synth.explore.plan`, a point's solve in
 :mod:`synth.explore.point`, the runners (this process, local workers, Dask) in
 :mod:`synth.explore.runner`, the resumable journal in :mod:`synth.explore.store`, the table in
@@ -375,7 +379,7 @@ def run(
     spec = spec or spec_for(problem)
     plan = plan or plan_for(problem, spec, registry)
     key = sweep_hash(plan)
-    journal = Journal(store, key, root) if store is not None else None
+    journal = Journal(store, key, root, plan.shape_of) if store is not None else None
     before = len(journal.load()) if journal is not None else 0
     try:
         runner = runner_for(plan, spec.workers, spec.scheduler, registry, client)

@@ -7,6 +7,10 @@ so a sweep with one answer among many infeasible points shows them all. An axis 
 (:data:`synth.explore.table.ROUND_OFF`) is drawn flat around its value and said to be constant,
 never magnified into a trend by an offset ("1e-9+3.8e1").
 
+A layout axis (``springs.groups``, a column of text such as ``[4,4]``) is drawn with one tick per layout, in
+the order of the axis; the report lists each group's design columns (``e_1``, ``e_2``, ..) when a point has
+more than one spring group.
+
 The force error drawn and listed is the table's error column (:func:`synth.explore.front.error_column`):
 the built unit's |FE| + H, labelled so, when the problem's ``[objective] force_error_measure`` is
 ``"built"``; the frictionless |FE| otherwise.
@@ -20,6 +24,7 @@ import numpy as np
 
 from synth.explore.front import BUILT, CAP, ERROR, LABELS, error_column, grid_inputs, knees
 from synth.explore.table import ROUND_OFF, column_units, constant, status_text, verdict
+from synth.model.design import GROUP_PARAMETERS
 from synth.problem.axes import sweepable_keys
 from synth.report import display, fmt, table
 
@@ -40,8 +45,47 @@ IN_TABLES = {ERROR: "max force error", BUILT: "built force error"}
 
 def _label(key: str, value) -> str:
 
+    if isinstance(value, str):  # a layout: [4,4]
+        return f"{key.rpartition('.')[2]} = {value}"
     v, unit = display(float(value), column_units().get(key, "1"))
     return f"{key.rpartition('.')[2]} = {v:.4g} {unit}".strip()
+
+
+def _input(value, si_unit: str, digits: int = 5) -> str:
+    """An input of the table as the report shows it: in its unit, a layout as its text."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, (list, tuple)):  # a layout of the metadata's axes
+        return "[" + ",".join(str(int(n)) for n in value) + "]"
+    return fmt(value, si_unit, digits)
+
+
+def design_listed(df) -> tuple:
+    """The design columns the report lists: :data:`DESIGN`, and with more than one spring group in the table each
+    per-group parameter of every group in place of the flat (first group's) one, and each group's spring count."""
+    n = 1
+    while f"n_springs_{n + 1}" in df.columns:
+        n += 1
+    if n == 1:
+        return DESIGN
+    out: list[str] = []
+    for name in DESIGN:
+        out += [f"{name}_{g}" for g in range(1, n + 1)] if name in GROUP_PARAMETERS else [name]
+    return (*out, *(f"n_springs_{g}" for g in range(1, n + 1)))
+
+
+def _text(column) -> bool:
+    """True for a column of text (a layout axis), whatever pandas stores it as."""
+    return len(column) > 0 and all(isinstance(v, str) for v in column)
+
+
+def _categories(df, key: str):
+    """A table with a text column ``key`` (a layout axis) as positions 0, 1, .. in the order the values first
+    appear, and the values in that order; ``(df, None)`` for a numeric column."""
+    if not _text(df[key]):
+        return df, None
+    order = list(dict.fromkeys(df[key]))
+    return df.assign(**{key: df[key].map({v: float(i) for i, v in enumerate(order)})}), order
 
 
 def _groups(df):
@@ -238,6 +282,7 @@ def influence_figure(df, key: str, title: str = ""):
 
     from synth.plots import subplots  # lazy: matplotlib (start-up time)
 
+    df, categories = _categories(df, key)
     unit = column_units().get(key, "1")
     error = error_column(df)
     front = CAP in df.columns
@@ -282,7 +327,12 @@ def influence_figure(df, key: str, title: str = ""):
         if not np.isfinite(np.asarray(drawn[col], float)).any():  # nothing to draw but the marks
             a.set_yticks([])
             a.text(0.5, 0.5, "no point holds", transform=a.transAxes, ha="center", va="center", color="tab:red")
-    whole_ticks(a2, key, display(df[key].to_numpy(float), unit)[0])
+    if categories is not None:
+        a2.set_xticks(range(len(categories)), categories)
+        a2.set_xlim(-0.5, len(categories) - 0.5)
+        a2.set_xlabel(key)
+    else:
+        whole_ticks(a2, key, display(df[key].to_numpy(float), unit)[0])
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     if (others and len(groups) <= 12) or labelled or front:
@@ -322,6 +372,7 @@ def _points_table(df, units: dict, inputs: list) -> list:
     knee = set(knees(df))
     built = error_column(df) == BUILT
     errors = [ERROR, "hysteresis_max", BUILT] if built else [ERROR]
+    design = design_listed(df)
     headers = [
         *(_header(k, units.get(k, "1")) for k in inputs),
         "status",
@@ -329,7 +380,7 @@ def _points_table(df, units: dict, inputs: list) -> list:
         "max force error, N",
         *(["hysteresis H, N", f"{IN_TABLES[BUILT]}, N"] if built else []),
         "spring energy, J",
-        *(_header(n, units.get(n, "1")) for n in DESIGN),
+        *(_header(n, units.get(n, "1")) for n in design),
         "mark",
     ]
     rows = []
@@ -341,12 +392,12 @@ def _points_table(df, units: dict, inputs: list) -> list:
         shown = r["status"] == "optimal"  # an optimum's values, also when its re-check fails
         rows.append(
             [
-                *(_number(r[k], units.get(k, "1")) for k in inputs),
+                *(r[k] if isinstance(r[k], str) else _number(r[k], units.get(k, "1")) for k in inputs),
                 r["status"],
                 "passes" if bool(r["passed"]) else ("FAILS" if r["status"] == "optimal" else "-"),
                 *(_number(r[c], "N") if shown else "-" for c in errors),
                 _number(r["spring_energy_max"], "J") if shown else "-",
-                *(_number(r[c], units.get(c, "1")) if shown else "-" for c in DESIGN),
+                *(_number(r[c], units.get(c, "1")) if shown else "-" for c in design),
                 mark if holds else "",
             ]
         )
@@ -371,7 +422,7 @@ def report(df, meta: dict) -> str:
         "",
     ]
     for ax in meta["axes"]:
-        shown = ", ".join(fmt(v, units.get(ax["key"], "1"), 4) for v in ax["values"])
+        shown = ", ".join(_input(v, units.get(ax["key"], "1"), 4) for v in ax["values"])
         lines.append(f"axis {ax['key']}: {shown}")
     if meta["front"]:
         lines.append(
@@ -411,7 +462,7 @@ def report(df, meta: dict) -> str:
     rows = []
     for _, r in df[df["pareto"]].iterrows():
         rows.append(
-            [fmt(r[k], units.get(k, "1"), 5) for k in inputs]
+            [_input(r[k], units.get(k, "1"), 5) for k in inputs]
             + [
                 fmt(r["spring_energy_max"], "J"),
                 fmt(r[error], "N"),
@@ -430,15 +481,18 @@ def report(df, meta: dict) -> str:
         key = grid[-1]
         steps = []
         others = [k for k in grid if k != key]
-        groups = df.groupby(others, sort=True) if others else [((), df)]
+        text = any(_text(df[k]) for k in others)  # a layout axis: its points in the axis's order, not the text's
+        groups = df.groupby(others, sort=not text) if others else [((), df)]
+        layouts: list = next((a["values"] for a in meta["axes"] if a["key"] == key), [])
+        rank = {_input(v, "1"): i for i, v in enumerate(layouts)}  # a layout axis: in the axis's order
         for _, g in groups:
-            g = g.sort_values(key)
+            g = g.sort_values(key, key=lambda c: c.map(rank)) if _text(g[key]) else g.sort_values(key)
             for (_, a), (_, b) in zip(g.iloc[:-1].iterrows(), g.iloc[1:].iterrows()):
                 both = all(r["status"] == "optimal" and bool(r["passed"]) for r in (a, b))
                 steps.append(
                     [
-                        *(fmt(a[k], units.get(k, "1"), 4) for k in others),
-                        f"{fmt(a[key], units.get(key, '1'), 4)} -> {fmt(b[key], units.get(key, '1'), 4)}",
+                        *(_input(a[k], units.get(k, "1"), 4) for k in others),
+                        f"{_input(a[key], units.get(key, '1'), 4)} -> {_input(b[key], units.get(key, '1'), 4)}",
                         f"{status_text(a)} -> {status_text(b)}",
                         _change(a[error], b[error], "N") if both else "-",
                         _change(a["spring_energy_max"], b["spring_energy_max"], "J") if both else "-",

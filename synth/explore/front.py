@@ -11,9 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from synth.errors import ProblemError
-from synth.problem.axes import sweepable_keys
+from synth.explore.point import design_of_row
+from synth.problem.axes import layout_of, layout_values, sweepable_keys
 from synth.problem.loader import load
 from synth.problem.schema import DESIGN_PARAMETERS
+from synth.problem.serialise import design_table
 from synth.problem.types import Problem
 from synth.units import UnitParseError, si_text, to_si
 
@@ -145,19 +147,33 @@ def knees(df) -> list:
 
 
 def problem_of(row, base: Problem, front: bool) -> Problem:
-    """The problem of a row: the base problem with the row's inputs and its design."""
+    """The problem of a row: the base problem with the row's inputs and its design (a row of a layout sweep,
+    ``springs.groups``, with the layout's keys, :func:`synth.problem.axes.layout_values`, and every group's
+    design)."""
 
     kinds = sweepable_keys()
-    values = {}
-    for key in row.index:
-        if "." in key and not key.startswith("margin."):
-            kind = kinds[key]
-            v = row[key]
+    values: dict = {}
+    counts = tuple(base.springs.group_counts)
+    inputs = [key for key in row.index if "." in key and not key.startswith("margin.")]
+    for key in inputs:
+        if kinds[key] == "groups":
+            counts = layout_of(row[key])
+            values.update(layout_values(base, counts))
+    for key in inputs:
+        kind = kinds[key]
+        v = row[key]
+        if kind != "groups":
             values[key] = int(v) if kind == "int" else float(v) if kind == "float" else si_text(float(v), kind)
     if front:
         values["objective.minimise"] = "force_error"
-    for name, kind in DESIGN_PARAMETERS.items():
-        values[f"design.{name}"] = si_text(float(row[name]), kind)
+    if len(counts) == 1 and base.springs.groups is None:
+        for name, kind in DESIGN_PARAMETERS.items():
+            values[f"design.{name}"] = si_text(float(row[name]), kind)
+    else:  # the base's [design] keys replaced by the row's design (per group where its groups differ)
+        for name in base.to_dict().get("design") or {}:
+            values[f"design.{name}"] = None
+        for name, text in design_table(design_of_row(row, len(counts))).items():
+            values[f"design.{name}"] = text
     return base.with_values(values)
 
 

@@ -11,6 +11,11 @@ its neighbour; chains run in parallel. The chains depend on the sweep alone (nev
 workers), so any runner, resumed or not, gives the same table. A front's first chain climbs from the
 low anchor's design and its last chain descends from the high anchor's; a chain between them (a long
 front) and every chain of a grid starts with the multistart of ``synth solve``.
+
+A chain holds points of one structure (:func:`synth.optimise.nlp.structure_of`: the spring layout, the
+variables, the requirements asked for), so a chain is cut where the structure changes (a ``springs.groups``
+axis: every layout is solved by its own program, and a point is never started from a point of another layout).
+The design a point starts from is in the order of its NLP's variables (:func:`synth.optimise.variables.names_of`).
 """
 
 from __future__ import annotations
@@ -26,9 +31,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synth.errors import ProblemError
+from synth.explore.point import start_of_row
 from synth.optimise.nlp import structure_of
 from synth.optimise.solve import RECHECK_S_PER_POINT, START_S, dense_points
-from synth.optimise.variables import NAMES
+from synth.optimise.variables import names_of
+from synth.problem.axes import GROUPS, point_values
 from synth.problem.types import Problem, SweepSpec, Tolerances
 from synth.requirements import DEFAULT, Registry
 
@@ -68,11 +75,11 @@ def _point_problem(synthesis: Problem, axes, combo) -> Problem:
     no single value is to blame)."""
 
     try:
-        return synthesis.with_values({ax.key: ax.text(v) for ax, v in zip(axes, combo, strict=True)})
+        return synthesis.with_values(point_values(synthesis, axes, combo))
     except ProblemError as err:
         for ax, v in zip(axes, combo, strict=True):
             try:
-                synthesis.with_values({ax.key: ax.text(v)})
+                synthesis.with_values(point_values(synthesis, [ax], [v]))
             except ProblemError as alone:
                 raise ax.refuse(v, alone) from None
         raise axes[0].refuse(combo[0], err, list(zip(axes[1:], combo[1:], strict=True))) from None
@@ -116,9 +123,18 @@ class Plan:
         self._builds: dict = {}
         self.groups = []
         values = [ax.values for ax in self.axes]
+        keys = {ax.key: ax for ax in self.axes}
+        if GROUPS in keys and "springs.count" in keys:
+            ax = keys["springs.count"]
+            raise ProblemError(
+                ax.origin[0],
+                ax.origin[1],
+                f"springs.count or {GROUPS}, not both (a layout sets the count: the springs of its groups)",
+                f"{ax.name} and {keys[GROUPS].name}",
+            )
         synthesis = synthesis_only(problem)
         for i, combo in enumerate(itertools.product(*values) if values else [()]):
-            inputs = {ax.key: v for ax, v in zip(self.axes, combo)}
+            inputs = {ax.key: ax.cell(v) for ax, v in zip(self.axes, combo)}
             p = _point_problem(synthesis, self.axes, combo) if combo else synthesis
             if spec.front and p.objective.minimise != "force_error":
                 p = p.replace(objective=dataclasses.replace(p.objective, minimise="force_error"))
@@ -128,6 +144,20 @@ class Plan:
                 g.caps = tuple(np.linspace(spec.front_range[0], spec.front_range[1], spec.front).tolist())
 
     # -- ids and counts ---------------------------------------------------------------------------
+    @property
+    def n_groups(self) -> int:
+        """The most spring groups of any point (the table has a design column per group of these)."""
+        return max((len(g.problem.springs.group_counts) for g in self.groups), default=1)
+
+    def shape_of(self, pid: str) -> tuple | None:
+        """(variables, spring groups) of a task's problem by its id (``g3``, ``g3.f1``, ``g3.lo``): what its
+        journalled design, row and warm start must fit; None for an id that is not of this plan."""
+        head = pid.partition(".")[0]
+        if not head.startswith("g") or not head[1:].isdigit() or int(head[1:]) >= len(self.groups):
+            return None
+        p = self.groups[int(head[1:])].problem
+        return len(names_of(p)), len(p.springs.group_counts)
+
     def point_ids(self, group: Group) -> list:
         if not self.spec.front:
             return [f"g{group.index}"]
@@ -283,5 +313,5 @@ def next_step(chain: Chain, records: dict):
         return k, prev["warm"], None
     row = prev.get("row") or {}
     if row.get("status") == "optimal":
-        return k, None, tuple(float(row[n]) for n in NAMES)
+        return k, None, start_of_row(row, chain.problems[k])
     return k, None, None

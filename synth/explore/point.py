@@ -15,19 +15,94 @@ import threading
 import time
 from collections import OrderedDict
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from synth.explore.recheck import BUILT, _measures_function, recheck
-from synth.model.design import DESIGN_VECTOR_FIELDS
+from synth.model.design import DESIGN_VECTOR_FIELDS, GROUP_PARAMETERS, Design, SpringGroup
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solve import refine, repair, solve, start_points
-from synth.optimise.variables import NAMES, variable_set
+from synth.optimise.variables import names_of, values_of_design, variable_set
 from synth.problem.types import Problem
 from synth.requirements import DEFAULT, Registry, _mapped_values
 
-#: Columns of the design in the table, SI (all of :class:`synth.model.design.Design`).
+#: Columns of the design in the table, SI (all of :class:`synth.model.design.Design`; with spring groups the
+#: flat spring fields are the first group's, as in the design's JSON).
 DESIGN_COLUMNS = DESIGN_VECTOR_FIELDS
+#: The columns of each spring group (suffixed ``_<g>``, g from 1) in a table of points of more than one group.
+GROUP_COLUMNS = ("n_springs",) + GROUP_PARAMETERS
+
+
+def design_columns(n_groups: int = 1) -> tuple:
+    """The design's columns of a table whose points have up to ``n_groups`` spring groups: :data:`DESIGN_COLUMNS`,
+    and with more than one group each group's :data:`GROUP_COLUMNS` (``n_springs_1, k_1, .. phi_1, n_springs_2,
+    ..``; NaN for a group a point does not have)."""
+    if n_groups <= 1:
+        return DESIGN_COLUMNS
+    return DESIGN_COLUMNS + tuple(f"{c}_{g}" for g in range(1, n_groups + 1) for c in GROUP_COLUMNS)
+
+
+def design_cells(design: Design, n_groups: int | None = None) -> dict:
+    """A numeric design's columns (:func:`design_columns` of ``n_groups``, default the design's groups): the flat
+    fields, and each group's with more than one group (NaN for the groups beyond the design's)."""
+    out = {name: float(getattr(design, name)) for name in DESIGN_COLUMNS}
+    out["n_springs"] = _count(out["n_springs"])
+    n = design.n_groups if n_groups is None else n_groups
+    if n > 1:
+        groups = design.groups
+        for i in range(n):
+            g = groups[i] if i < len(groups) else None
+            out[f"n_springs_{i + 1}"] = _count(float(g.count)) if g is not None else math.nan
+            for c in GROUP_PARAMETERS:
+                out[f"{c}_{i + 1}"] = float(getattr(g, c)) if g is not None else math.nan
+    return out
+
+
+def _count(v: float):
+    """A spring count as the table holds it: an int (NaN when not finite)."""
+    return int(round(v)) if math.isfinite(v) else math.nan
+
+
+def groups_of_row(row) -> int:
+    """The spring groups of a table's row (the last group with a finite spring count; 1 without group columns)."""
+    n = 1
+    while f"n_springs_{n + 1}" in row and _finite(row[f"n_springs_{n + 1}"]):
+        n += 1
+    return n
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float, np.number)) and not isinstance(v, bool) and math.isfinite(float(v))
+
+
+def design_of_row(row, n_groups: int | None = None) -> Design:
+    """The design of a table's row (a dict or a pandas row) of ``n_groups`` spring groups (default: the row's,
+    :func:`groups_of_row`), SI."""
+    n = groups_of_row(row) if n_groups is None else n_groups
+    fields: dict[str, Any] = {name: float(row[name]) for name in DESIGN_COLUMNS}
+    design = Design(**fields)
+    if n > 1:
+        design = design.with_groups(
+            SpringGroup(float(row[f"n_springs_{g}"]), *(float(row[f"{c}_{g}"]) for c in GROUP_PARAMETERS))
+            for g in range(1, n + 1)
+        )
+    return design
+
+
+def start_of_row(row, problem: Problem) -> tuple | None:
+    """The design of a row as a start of ``problem``'s NLP (SI, in the order of its variables,
+    :func:`synth.optimise.variables.names_of`), or None when the row's spring layout is not the problem's (a start
+    from a point of another layout is never used)."""
+    counts = tuple(problem.springs.group_counts)
+    if groups_of_row(row) != len(counts):
+        return None
+    design = design_of_row(row, len(counts))
+    if len(counts) > 1 and tuple(int(round(g.count)) for g in design.groups) != counts:
+        return None
+    return tuple(float(v) for v in values_of_design(names_of(problem), design))
+
+
 #: Programs a worker keeps (one per structure it has met).
 KEEP = 16
 #: The fields of a raw IPOPT result a warm start needs.
@@ -51,7 +126,8 @@ class Task:
         structure, so every worker builds the same program)
     build_key : a hash of ``build`` (the worker's cache key)
     warm : the neighbour's raw result (``WARM_FIELDS``), or None
-    start : a design to start from (SI, :data:`NAMES` order) in place of the multistart, or None
+    start : a design to start from (SI, in the order of the problem's NLP variables,
+        :func:`synth.optimise.variables.names_of`) in place of the multistart, or None
     """
 
     id: str
@@ -83,8 +159,9 @@ def preload(builds, registry: Registry, dense_points) -> None:
 
     for build, key in builds:
         program_for(build, key, registry)
-    for n in set(dense_points):
-        _measures_function(n)
+    for n in set(dense_points):  # (points, spring groups), or points of one group
+        n, groups = n if isinstance(n, tuple) else (n, 1)
+        _measures_function(n, groups)
         for where in ("stroke", "window"):
             _mapped_values(registry, where, n)
 
@@ -105,8 +182,7 @@ def _row(problem, registry, status, design, metrics, checks, iterations, seconds
         "spring_energy_max": metrics["spring_energy_max"],
         **{name: float(metrics[name]) for name in BUILT},
     }
-    d = problem.fitted(design).to_dict()
-    row.update({name: d[name] for name in DESIGN_COLUMNS})
+    row.update(design_cells(problem.fitted(design)))
     for r in registry:
         c = by_name.get(r.name)
         row[f"margin.{r.name}"] = float(c.margin) if c is not None and math.isfinite(c.margin) else math.nan
@@ -169,6 +245,8 @@ def solve_point(
     t0 = time.perf_counter()
     vs = variable_set(problem)
     starts = None
+    if start is not None and np.size(start) != len(vs.names):
+        start = None  # a design of another layout's variables: the multistart
     if warm is not None and not fits(program, warm):
         warm = None  # a journalled neighbour of another program's shape: solved cold
     if warm is None:
@@ -231,7 +309,7 @@ def _run_task(task: Task, registry: Registry) -> dict:
                 "max_force_error": row["max_force_error"],
                 "spring_energy_max": row["spring_energy_max"],
                 "max_force_error_built": row["max_force_error_built"],
-                "design": [float(row[n]) for n in NAMES],
+                "design": [float(v) for v in values_of_design(names_of(task.problem), design_of_row(row))],
                 "iterations": row["iterations"],
                 "solve_time_s": row["solve_time_s"],
             },

@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from synth.jit import call_buffered, mapped
-from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector
+from synth.model.design import Design, design_from_vector, design_values, groups_of, vector_size
 from synth.optimise.solve import dense_points
 from synth.requirements import DEFAULT, MEASURES, Context, Registry, evaluate_checks, grid
 
@@ -56,11 +56,12 @@ class Recheck:
 
 
 @functools.lru_cache(maxsize=8)
-def _measures_function(n: int) -> ca.Function:
+def _measures_function(n: int, n_groups: int = 1) -> ca.Function:
+    """The measures over ``n`` angles of a design of ``n_groups`` spring groups (its design vector's size)."""
     q = ca.SX.sym("q")
-    p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
+    p = ca.SX.sym("p", vector_size(n_groups))
     c = ca.SX.sym("c", len(Context.FIELDS))
-    d, ctx = design_from_vector(p), Context.symbolic(c)
+    d, ctx = design_from_vector(p, n_groups), Context.symbolic(c)
     outs = []
     for name in MEASURED:
         value = MEASURES[name].value(d, q, ctx)
@@ -74,8 +75,9 @@ def objectives(problem, design: Design, points: int) -> dict:
     (:data:`BUILT`), SI."""
 
     q = grid(problem, "stroke", points)
-    p = np.array([getattr(design, name) for name in DESIGN_VECTOR_FIELDS], float)
-    out = call_buffered(_measures_function(points), [q.reshape(1, -1), p, Context.of(problem).vector()])[0]
+    p = np.array(design_values(design), float)
+    f = _measures_function(points, groups_of(design))
+    out = call_buffered(f, [q.reshape(1, -1), p, Context.of(problem).vector()])[0]
     rows = dict(zip(MEASURED[:2], out[:2], strict=True))
     metrics = {
         name: float(np.max(np.abs(rows[measure]) if absolute else rows[measure]))

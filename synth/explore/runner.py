@@ -145,7 +145,8 @@ def runner_for(plan: Plan, workers=None, scheduler=None, registry=DEFAULT, clien
     if n <= 1 or registry is not DEFAULT:  # another registry's lambdas do not travel to local workers
         return SerialRunner(registry)
     if sys.platform.startswith("linux"):  # forked workers inherit what this process has loaded
-        preload(plan.known_builds(), registry, [dense_points(g.problem) for g in plan.groups])
+        dense = [(dense_points(g.problem), len(g.problem.springs.group_counts)) for g in plan.groups]
+        preload(plan.known_builds(), registry, dense)
     return PoolRunner(n)
 
 

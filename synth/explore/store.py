@@ -15,6 +15,10 @@ and its values have the shape and ranges synth writes (:func:`_valid_record`); a
 missing, foreign or readable key, an edited or re-sealed line, a forged anchor) is computed again,
 and an unusable key is replaced by a new one with the first finished point.
 
+A record's design, design columns and warm start must have the sizes of its own point's problem (its NLP's
+variables and spring groups, :meth:`synth.explore.plan.Plan.shape_of`): a line of another point's layout is
+computed again, never used as a start.
+
 The journal's entries are versioned by the hash: it covers the tool's version and the source of every
 module an answer comes from (:func:`code_fingerprint`), so a journal written by other code is never
 resumed (its points are solved again). A row without the built unit's columns (``max_force_error_built``,
@@ -45,11 +49,14 @@ from synth import __version__
 from synth.errors import ProblemError
 from synth.explore.front import error_column_of
 from synth.explore.plan import Plan, problem_key
-from synth.explore.point import DESIGN_COLUMNS, WARM_FIELDS
+from synth.explore.point import WARM_FIELDS, design_columns
 from synth.explore.table import BUILT_COLUMNS, OBJECTIVES, column_units
 from synth.io import prepare_output_dir
 from synth.optimise.variables import NAMES
 from synth.units import KINDS
+
+#: The shape of a record of a one-group problem: its NLP's variables and its spring groups.
+ONE_GROUP = (len(NAMES), 1)
 
 
 @functools.lru_cache(maxsize=1)
@@ -192,7 +199,7 @@ _ANCHOR_KEYS = {"status", "max_force_error", "spring_energy_max", "design", "ite
 _ANCHOR_KEYS_NOW = _ANCHOR_KEYS | {"max_force_error_built"}
 
 
-def _anchor_ok(a) -> bool:
+def _anchor_ok(a, n_names: int = len(NAMES)) -> bool:
     if not isinstance(a, dict) or set(a) not in (_ANCHOR_KEYS, _ANCHOR_KEYS_NOW) or a["status"] not in _STATUSES:
         return False
     if a["status"] == "optimal":  # the front's caps are made of it: an energy a problem file may hold
@@ -202,18 +209,19 @@ def _anchor_ok(a) -> bool:
     design = a["design"]
     design_ok = (
         isinstance(design, list)
-        and len(design) == len(NAMES)
+        and len(design) == n_names
         and all((_finite(x) if a["status"] == "optimal" else _number(x)) for x in design)
     )  # a chain starts from it
     return _objectives_ok(a) and design_ok and _count(a["iterations"]) and _finite(a["solve_time_s"], 0.0)
 
 
-def _row_ok(row) -> bool:
+def _row_ok(row, n_groups: int = 1) -> bool:
 
+    columns = design_columns(n_groups)
     fixed = {
         "status",
         *OBJECTIVES,
-        *DESIGN_COLUMNS,
+        *columns,
         "iterations",
         "solve_time_s",
         "passed",
@@ -229,7 +237,7 @@ def _row_ok(row) -> bool:
         for k, v in row.items()
     ):
         return False
-    design = [row[c] for c in DESIGN_COLUMNS]
+    design = [row[c] for c in columns]
     design_ok = all(_finite(v) for v in design) if row["status"] == "optimal" else all(_number(v) for v in design)
     return (
         design_ok
@@ -244,7 +252,7 @@ def _row_ok(row) -> bool:
     )
 
 
-def _warm_ok(warm, row) -> bool:
+def _warm_ok(warm, row, n_names: int = len(NAMES)) -> bool:
 
     if warm is None:
         return True
@@ -252,31 +260,43 @@ def _warm_ok(warm, row) -> bool:
         isinstance(warm, dict)
         and set(warm) == set(WARM_FIELDS)
         and row["status"] == "optimal"
-        and _vector(warm["design_si"], len(NAMES))
+        and _vector(warm["design_si"], n_names)
         and _vector(warm["x"])
         and _vector(warm["lam_x"], len(warm["x"]))
-        and len(warm["x"]) >= len(NAMES)
+        and len(warm["x"]) >= n_names
         and (warm["lam_g"] == [] or _vector(warm["lam_g"]))
     )
 
 
-def _valid_record(record) -> bool:
+def _valid_record(record, shape=None) -> bool:
     """True when a record has the shape and ranges of one synth writes: an anchor
-    ``{"id": "g<i>.lo|hi", "anchor": {...}}`` or a point ``{"id": "g<i>[.f<j>]", "row": {...}, "warm": ...}``."""
+    ``{"id": "g<i>.lo|hi", "anchor": {...}}`` or a point ``{"id": "g<i>[.f<j>]", "row": {...}, "warm": ...}``;
+    its design, design columns and warm start of the sizes ``shape(id)`` gives, (NLP variables, spring groups)
+    of the task's problem (:meth:`synth.explore.plan.Plan.shape_of`; None: not a task of the sweep), or of one
+    spring group without ``shape``."""
     if not isinstance(record, dict) or not isinstance(record.get("id"), str):
         return False
+    if shape is None:
+        n_names, n_groups = ONE_GROUP
+    else:
+        if not (_ANCHOR_ID.fullmatch(record["id"]) or _POINT_ID.fullmatch(record["id"])):
+            return False
+        expected = shape(record["id"])
+        if expected is None:
+            return False
+        n_names, n_groups = expected
     if set(record) == {"id", "anchor"}:
-        return bool(_ANCHOR_ID.fullmatch(record["id"])) and _anchor_ok(record["anchor"])
+        return bool(_ANCHOR_ID.fullmatch(record["id"])) and _anchor_ok(record["anchor"], n_names)
     if set(record) == {"id", "row", "warm"}:
         return (
             bool(_POINT_ID.fullmatch(record["id"]))
-            and _row_ok(record["row"])
-            and _warm_ok(record["warm"], record["row"])
+            and _row_ok(record["row"], n_groups)
+            and _warm_ok(record["warm"], record["row"], n_names)
         )
     return False
 
 
-def _verified(line: bytes, secret: bytes):
+def _verified(line: bytes, secret: bytes, shape=None):
     """The record of a journal line whose seal matches under ``secret`` and whose values are valid, or None."""
     try:
         outer = json.loads(line)
@@ -286,15 +306,17 @@ def _verified(line: bytes, secret: bytes):
     except (ValueError, TypeError, KeyError, RecursionError):
         return None
     try:
-        return record if _valid_record(record) else None
+        return record if _valid_record(record, shape) else None
     except (TypeError, ValueError, KeyError, OverflowError):
         return None
 
 
 class Journal:
-    """The append-only journal of one sweep in a folder (see the module docstring)."""
+    """The append-only journal of one sweep in a folder (see the module docstring); ``shape``: the sizes a
+    record of each task id must have (:meth:`synth.explore.plan.Plan.shape_of`; default: one spring group)."""
 
-    def __init__(self, folder, key: str, root=None):
+    def __init__(self, folder, key: str, root=None, shape=None):
+        self.shape = shape
         self.folder = Path(folder)
         self.root = Path(root) if root is not None else None
         self.path = self.folder / f"{key}.jsonl"
@@ -316,7 +338,7 @@ class Journal:
                 return out
             self._secret = secret
             for line in fh:
-                record = _verified(line, secret)
+                record = _verified(line, secret, self.shape)
                 if record is not None:
                     out[record["id"]] = record
         return out

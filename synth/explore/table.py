@@ -5,7 +5,10 @@ Columns, in order: the swept inputs (dotted problem-file keys, SI), ``status``, 
 ``max_force_error_built`` (|FE| + H over the stroke and both directions, N) and ``hysteresis_max`` (the
 largest hysteresis H of the hinges of ``[hinges]``, N; without them the two are ``max_force_error`` and 0),
 the design
-(``T_prime, q_st, k, l0, l_st, e, r, d, L_tor, phi, n_springs, R``, SI), the margin of every
+(``T_prime, q_st, k, l0, l_st, e, r, d, L_tor, phi, n_springs, R``, SI; when a point has more than one
+spring group, the flat spring columns are the first group's and each group's follow,
+``n_springs_<g>, k_<g>, l0_<g>, l_st_<g>, e_<g>, r_<g>, phi_<g>``, NaN for a group a point does not have,
+:func:`synth.explore.point.design_columns`), the margin of every
 requirement of the registry (``margin.<name>``, SI, NaN where the problem does not ask for it),
 ``iterations`` and ``solve_time_s``; then ``passed`` (every dense check holds), ``pareto`` (not
 dominated in both objectives within its group: the points of one front, or of the whole grid; the force
@@ -13,6 +16,8 @@ error of the error column, :func:`synth.explore.front.error_column`: ``max_force
 problem's ``[objective] force_error_measure`` is ``"built"``, else ``max_force_error``),
 ``knee`` (the knee of its front, the rule of ``synth.pick(..., knee=True)``; False without a front),
 ``warm_started``, ``refinements``, ``ipopt_status`` and ``point`` (the point's id).
+
+A layout axis (``springs.groups``) is a column of text, each point's layout as ``[4,4]``.
 
 A point *holds* when its status is ``optimal`` and its dense re-check passes; only such points are
 non-dominated, knees, or drawn as answers (the others are marked as infeasible or failed).
@@ -27,8 +32,9 @@ import numpy as np
 
 from synth.explore.front import error_column_of, knees
 from synth.explore.plan import Plan
-from synth.explore.point import DESIGN_COLUMNS
-from synth.problem.axes import sweepable_keys
+from synth.explore.point import GROUP_COLUMNS, design_cells, design_columns, design_of_row
+from synth.problem.axes import layout_of, sweepable_keys
+from synth.problem.groups import MAX_GROUPS
 from synth.problem.schema import DESIGN_UNITS
 from synth.requirements import DEFAULT
 from synth.units import KINDS
@@ -70,6 +76,7 @@ def column_units() -> dict:
     """SI units of the columns that have one (inputs by their key, margins by their requirement)."""
 
     out = {"max_force_error": "N", "spring_energy_max": "J", "solve_time_s": "s", **DESIGN_UNITS}
+    out.update({f"{c}_{g}": DESIGN_UNITS[c] for c in GROUP_COLUMNS for g in range(1, MAX_GROUPS + 1)})
     out.update({c: "N" for c in BUILT_COLUMNS})
     for key, kind in sweepable_keys().items():
         out[key] = KINDS[kind].si if kind in KINDS else "1"
@@ -98,14 +105,14 @@ def filled(row: dict, problem) -> dict:
     NaN where its design is not finite (a point that did not solve)."""
     if all(c in row for c in BUILT_COLUMNS):
         return row
-    design = [row.get(c, math.nan) for c in DESIGN_COLUMNS]
+    columns = design_columns(len(problem.springs.group_counts))
+    design = [row.get(c, math.nan) for c in columns]
     values = dict.fromkeys(BUILT_COLUMNS, math.nan)
     if all(isinstance(v, (int, float)) and math.isfinite(v) for v in design):
         from synth.explore.recheck import objectives  # lazy: the dense re-check (casadi)
-        from synth.model.design import design_from_vector  # lazy: with the re-check
         from synth.optimise.solve import dense_points  # lazy: the solver's grid (casadi)
 
-        m = objectives(problem, design_from_vector(design), dense_points(problem))
+        m = objectives(problem, design_of_row(row, len(problem.springs.group_counts)), dense_points(problem))
         values = {c: m[c] for c in BUILT_COLUMNS}
     return {**row, **values}
 
@@ -116,10 +123,14 @@ def frame(plan: Plan, records: dict):
 
     rows = []
     names = plan.registry.names
+    n_groups = plan.n_groups
+    columns = design_columns(n_groups)
     for pid, group, inputs in plan.rows():
         rec = records.get(pid)
         if rec is not None:
             row = filled(dict(rec["row"]), group.problem)
+            if n_groups > 1 and len(group.problem.springs.group_counts) < n_groups:  # every group's columns
+                row.update(design_cells(design_of_row(row, len(group.problem.springs.group_counts)), n_groups))
         else:  # no front at this grid point: its anchors say why
             row = {
                 "status": plan.anchor_status(group) or "failed",
@@ -130,7 +141,7 @@ def frame(plan: Plan, records: dict):
                 "iterations": 0,
                 "solve_time_s": 0.0,
             }
-            for c in (*OBJECTIVES, *BUILT_COLUMNS, *DESIGN_COLUMNS, *(f"margin.{n}" for n in names)):
+            for c in (*OBJECTIVES, *BUILT_COLUMNS, *columns, *(f"margin.{n}" for n in names)):
                 row[c] = math.nan
         rows.append({**inputs, **row, "point": pid, "_group": group.index})
     inputs = [ax.key for ax in plan.axes] + (["objective.spring_energy_max"] if plan.spec.front else [])
@@ -138,7 +149,7 @@ def frame(plan: Plan, records: dict):
         "status",
         *OBJECTIVES,
         *BUILT_COLUMNS,
-        *DESIGN_COLUMNS,
+        *columns,
         *(f"margin.{n}" for n in names),
         "iterations",
         "solve_time_s",
@@ -171,6 +182,11 @@ def frame(plan: Plan, records: dict):
     return df.reset_index(drop=True)
 
 
+def input_value(value):
+    """A table's input as the ``--json`` contract gives it: a float (SI), a layout as its list of springs."""
+    return list(layout_of(value)) if isinstance(value, str) else float(value)
+
+
 def pareto_points(df) -> list:
     """The non-dominated points as the ``--json`` contract lists them, lowest spring energy first."""
     inputs = [c for c in df.columns if "." in c and not c.startswith("margin.")]
@@ -189,6 +205,6 @@ def pareto_points(df) -> list:
             "knee": bool(r["knee"]) if "knee" in r.index else False,
             "point": str(r["point"]) if "point" in r.index else None,
         }
-        entry.update({k: float(r[k]) for k in inputs})
+        entry.update({k: input_value(r[k]) for k in inputs})
         out.append(entry)
     return out

@@ -13,14 +13,26 @@ in N/mm or N*m/deg) may be swept so too: ``stroke=50mm:100mm:3`` is the axis ``r
 ``reel_radius`` beside it converts the travel per point); ``min_stiffness=0.2N/mm,0.3N/mm`` is
 ``requirements.min_stiffness_linear`` (times R) and ``0.2N*m/deg,...`` ``requirements.min_stiffness_torsional``
 (divided by R). These keys (:func:`sling_keys`) are set as the key itself in that form.
+
+With spring groups (``[springs] groups``): a per-group design parameter is a key of its own
+(``e_2=80mm:100mm:3`` is ``variables.e_2``, fixed at each value like any design parameter), and the
+layout itself is the axis ``springs.groups`` (short ``groups``), its values lists of the springs of each
+group in brackets, separated by ``;`` (or ``,``): ``groups=[8];[4,4];[2,2,4]`` (:data:`GROUPS`). A point of
+a layout sets ``springs.groups`` and ``springs.count`` (their sum) and carries the problem's per-group keys
+of ``[design]`` and ``[variables]`` over to its groups (:func:`layout_values`): a group the problem does not
+have takes its last group's keys (``e_3`` as ``e_2``), the keys of groups beyond the point's are left out,
+and a parameter the problem gives one value for every group (``e``) stays shared.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 from synth.errors import ARGUMENT, ProblemError
+from synth.model.design import GROUP_PARAMETERS, SHARED_PARAMETERS, group_parameter, split_parameter
+from synth.problem.groups import MAX_GROUPS
 from synth.problem.schema import DESIGN_PARAMETERS, SECTIONS, SLING_TRAVEL, STIFFNESS_FORMS
 from synth.problem.values import shown, suggest
 from synth.units import UnitParseError, si_text, text_in, to_si, unit_of
@@ -39,7 +51,11 @@ SECTIONS_ORDER = (
 )
 #: Most values one axis may take.
 MAX_COUNT = 10_000
-_EXAMPLES = "spring_energy_max, torsion_bar_length_max, min_stiffness, count, phi, or a dotted key"
+_EXAMPLES = "spring_energy_max, torsion_bar_length_max, min_stiffness, count, phi, e_2, groups, or a dotted key"
+#: The sweep key of the spring layout: each value the springs of every group, ``(4, 4)`` (units kind ``"groups"``).
+GROUPS = "springs.groups"
+#: How a layout axis is written.
+LAYOUTS = "lists of the springs of each group in brackets, separated by ';', like [8];[4,4];[2,2,4]"
 
 
 @dataclass(frozen=True)
@@ -65,8 +81,10 @@ class Axis:
         """The short name (the key's last part)."""
         return self.key.rpartition(".")[2]
 
-    def text(self, value) -> str | int | float:
-        """A value as a problem file writes it (with its SI unit)."""
+    def text(self, value) -> str | int | float | list:
+        """A value as a problem file writes it (with its SI unit; a layout as its list of springs)."""
+        if self.kind == "groups":
+            return [int(n) for n in value]
         if self.kind == "int":
             return int(value)
         if self.kind == "float":
@@ -78,7 +96,15 @@ class Axis:
         ``vary.count=7``."""
         where = self.origin[1]
         named = where.endswith(f".{self.name}") or where.endswith(f".{self.key}")
-        return f"{where}={self.text(value)}" if named else f"{where} {self.name}={self.text(value)}"
+        return f"{where}={self.label(value)}" if named else f"{where} {self.name}={self.label(value)}"
+
+    def label(self, value) -> str:
+        """One value as text: ``0.45 m``, ``7``; a layout ``[4,4]`` (:func:`layout_text`)."""
+        return layout_text(value) if self.kind == "groups" else str(self.text(value))
+
+    def cell(self, value):
+        """One value as the sweep table holds it: the value (SI), a layout as its text ``[4,4]``."""
+        return layout_text(value) if self.kind == "groups" else value
 
     def refuse(self, value, err: ProblemError, others=()) -> ProblemError:
         """The one-line error of a sweep point that this value (with the ``others``' (axis, value) pairs)
@@ -94,8 +120,9 @@ class Axis:
         )
 
     def spec(self) -> str:
-        """The axis as ``KEY=V1,V2,...`` (SI text), which :func:`parse_axis` reads back."""
-        return f"{self.key}=" + ",".join(str(self.text(v)) for v in self.values)
+        """The axis as ``KEY=V1,V2,...`` (SI text; a layout axis ``KEY=[8];[4,4]``), which :func:`parse_axis`
+        reads back."""
+        return f"{self.key}=" + (";" if self.kind == "groups" else ",").join(self.label(v) for v in self.values)
 
 
 #: The suffix of the sweep key of each form a value may be given in at the sling (units kind -> suffix).
@@ -122,15 +149,28 @@ def real_key(key: str) -> str:
 
 
 def sweepable_keys() -> dict:
-    """Every key a sweep may vary: dotted key -> units kind (with the keys of :func:`sling_keys`)."""
+    """Every key a sweep may vary: dotted key -> units kind (with the keys of :func:`sling_keys`, the layout
+    :data:`GROUPS` and the per-group design parameters ``variables.e_2`` of up to
+    :data:`~synth.problem.groups.MAX_GROUPS` groups)."""
     out = {}
     for section in SECTIONS_ORDER:
         for key, spec in SECTIONS[section].items():
             kind = _kind(key, spec)
             if kind is not None:
                 out[f"{section}.{key}"] = kind
+            if spec.kind == "variable" and key in GROUP_PARAMETERS:
+                for g in range(1, MAX_GROUPS + 1):
+                    out[f"{section}.{group_parameter(key, g)}"] = kind
+    out[GROUPS] = "groups"
     out.update({key: kind for key, (_, kind) in sling_keys().items()})
     return out
+
+
+def _spec_of(key: str):
+    """The schema entry of a sweep key (a per-group key's is its base's)."""
+    section, _, name = real_key(key).partition(".")
+    table = SECTIONS[section]
+    return table[name] if name in table else table[split_parameter(name)[0]]
 
 
 def _kind(key, spec):
@@ -153,6 +193,16 @@ def resolve(name: str, file=ARGUMENT, where="vary") -> tuple[str, str]:
         for section in SECTIONS_ORDER:
             if f"{section}.{name}" in keys:
                 return f"{section}.{name}", keys[f"{section}.{name}"]
+    section, _, short = name.rpartition(".")
+    base, group = split_parameter(short) if section in ("", "variables") else (short, None)
+    if group is not None and base in SHARED_PARAMETERS:
+        raise ProblemError(
+            file, where, f"{base} without a group number (the torsion bar's {base} is one value for every group)", name
+        )
+    if group is not None and base in GROUP_PARAMETERS:
+        raise ProblemError(
+            file, where, f"{base} of a spring group 1 to {MAX_GROUPS} ({base}_1, {base}_2, ..)", f"group {group}"
+        )
     shorts = sorted({k.rpartition(".")[2] for k in keys})
     raise ProblemError(
         file,
@@ -192,8 +242,7 @@ def _value(text, kind, file, where, key):
 def _check_range(key, values, file, where, kind, unit=None):
     """Each value in its key's plain range; the range and the value shown in ``unit`` (the one the axis
     was written in) where it has one."""
-    section, _, name = real_key(key).partition(".")
-    spec = SECTIONS[section][name]
+    spec = _spec_of(key)
     if key in sling_keys():  # converted with each point's reel radius: its range is checked at each point
         spec = type(spec)(spec.kind, lo=spec.lo if spec.lo == 0 else None, lo_open=spec.lo_open)
     for v in values:
@@ -261,6 +310,8 @@ def axis(key: str, values, file=ARGUMENT, where="vary", kind: str | None = None)
     (numbers SI, or strings with units)."""
     if kind is None:
         key, kind = resolve(key, file, where)
+    if kind == "groups":
+        return Axis(key, _layouts(values, file, where), kind, (str(file), where))
     vals: tuple[float, ...]  # ints for a whole-number key
     if isinstance(values, str) and ":" in values:
         parts = values.split(":")
@@ -315,3 +366,100 @@ def _unit(values):
     texts = values.replace(":", ",").split(",") if isinstance(values, str) else values
     texts = texts if isinstance(texts, (list, tuple)) else [texts]
     return next((u for u in (unit_of(t.strip()) if isinstance(t, str) else None for t in texts) if u), None)
+
+
+# -- the spring layout as an axis ------------------------------------------------------------------
+
+_LAYOUT_LIST = re.compile(r"\[([^\[\]]*)\]")
+_LAYOUTS_TEXT = re.compile(r"\s*\[[^\[\]]*\]\s*(?:[;,]\s*\[[^\[\]]*\]\s*)*[;,]?\s*")
+
+
+def layout_text(counts) -> str:
+    """A layout as the sweep writes it: ``[4,4]``."""
+    return "[" + ",".join(str(int(n)) for n in counts) + "]"
+
+
+def _layout(item, file, where) -> tuple:
+    """One layout (the springs of each group) from ``[4, 4]``, ``"[4,4]"`` or ``(4, 4)``."""
+    if isinstance(item, str):
+        m = _LAYOUT_LIST.fullmatch(item.strip())
+        if m is None:
+            raise ProblemError(file, where, f"{GROUPS}: {LAYOUTS}", shown(item, 40))
+        parts = [p.strip() for p in m[1].split(",")]
+        try:
+            item = [int(p) for p in parts]
+        except ValueError:
+            raise ProblemError(
+                file, where, f"{GROUPS}: whole numbers of springs in {LAYOUTS}", shown(m[0], 40)
+            ) from None
+    if (
+        not isinstance(item, (list, tuple))
+        or not 1 <= len(item) <= MAX_GROUPS
+        or not all(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 1000 for n in item)
+    ):
+        raise ProblemError(
+            file,
+            where,
+            f"{GROUPS}: layouts of 1 to {MAX_GROUPS} groups of 1 to 1000 springs each, {LAYOUTS}",
+            shown(item, 40),
+        )
+    return tuple(item)
+
+
+def _layouts(values, file, where) -> tuple:
+    """The layouts of a :data:`GROUPS` axis: ``"[8];[4,4]"`` (or with ``,`` between the lists), or a list of
+    layouts (``[[8], [4, 4]]``, ``["[8]", "[4,4]"]``)."""
+    if isinstance(values, str):
+        if not _LAYOUTS_TEXT.fullmatch(values):
+            raise ProblemError(file, where, f"{GROUPS}: {LAYOUTS}", shown(values, 60))
+        items: list = [m[0] for m in _LAYOUT_LIST.finditer(values)]
+    elif isinstance(values, (list, tuple)):
+        items = list(values)
+    else:
+        items = [values]
+    if not 1 <= len(items) <= MAX_COUNT:
+        raise ProblemError(file, where, f"{GROUPS}: 1 to {MAX_COUNT} layouts, {LAYOUTS}", shown(values))
+    out = tuple(_layout(item, file, where) for item in items)
+    if len(set(out)) != len(out):
+        raise ProblemError(file, where, f"{GROUPS}: distinct layouts", shown(values))
+    return out
+
+
+def layout_of(text) -> tuple:
+    """The layout of a table's cell (``"[4,4]"``) or of a layout given as a list."""
+    return _layout(text, ARGUMENT, GROUPS)
+
+
+def layout_values(problem, counts) -> dict:
+    """The problem-file keys that give ``problem`` the spring layout ``counts`` (see the module docstring):
+    ``springs.groups`` (None for one group) and ``springs.count``, and the per-group keys of ``[design]`` and
+    ``[variables]`` carried over to the layout's groups (None: a key left out)."""
+    counts = tuple(int(n) for n in counts)
+    have = len(problem.springs.group_counts)
+    out: dict = {"springs.groups": list(counts) if len(counts) > 1 else None, "springs.count": sum(counts)}
+    data = problem.to_dict()
+    for section in ("design", "variables"):
+        for key, value in (data.get(section) or {}).items():
+            base, group = split_parameter(key)
+            if group is None:
+                continue
+            if group > len(counts):
+                out[f"{section}.{key}"] = None
+            elif group == have:
+                for g in range(have + 1, len(counts) + 1):
+                    out[f"{section}.{group_parameter(base, g)}"] = value
+    return out
+
+
+def point_values(problem, axes, combo) -> dict:
+    """The problem-file keys a sweep point sets (``problem.with_values`` takes them): each axis's key at its
+    value, a layout's keys by :func:`layout_values` (the other axes' keys after them, so an axis ``e_3`` fixes
+    the value a new group took over)."""
+    out: dict = {}
+    for ax, v in zip(axes, combo, strict=True):
+        if ax.kind == "groups":
+            out.update(layout_values(problem, v))
+    for ax, v in zip(axes, combo, strict=True):
+        if ax.kind != "groups":
+            out[ax.key] = ax.text(v)
+    return out
