@@ -32,6 +32,7 @@ import numpy as np
 
 from synth import loop, materials
 from synth.checks import Check, meets
+from synth.errors import ProblemError
 from synth.jit import call_buffered, mapped
 from synth.model import friction, layout, lsm, torsion_bar
 from synth.model.design import (
@@ -118,7 +119,8 @@ class Requirement:
     value : ``value(design, q, ctx)``, the quantity (SI ``unit``); for ``halves``, a tuple (one value
         per spring half, equal when phi = 0); q is None for a point requirement
     sense : ``"<="``, ``">="``, ``"=="`` or ``"|<=|"``
-    limit : ``limit(problem)``, SI, or None when the problem does not ask for it
+    limit : ``limit(problem)``, SI, or None when the problem does not ask for it; a tuple of one limit per entry
+        of the value where the spring groups have their own (``[springs] max_load_2``)
     unit : SI unit of value and limit
     equation : where it comes from (the paper's equation, model.md section)
     note : what it means, one line
@@ -182,8 +184,9 @@ class Requirement:
         s = self.scale(problem) if self.scale is not None else abs(limit)
         return float(s) if s and math.isfinite(s) else 1.0
 
-    def tolerance(self, problem, limit: float) -> float:
-        """Absolute round-off allowance, SI."""
+    def tolerance(self, problem, limit) -> float:
+        """Absolute round-off allowance, SI (of the largest, for one limit per entry)."""
+        limit = float(np.max(np.abs(limit))) if isinstance(limit, (tuple, np.ndarray)) else limit
         if self.sense == "==":
             return self.rtol * max(abs(limit), 1e-300)
         return self.rtol * max(abs(limit), self.scale_for(problem, limit))
@@ -191,12 +194,20 @@ class Requirement:
     def passes(self, problem, values):
         """Which values meet this (active) requirement (numpy bool array): the rule of
         :attr:`Check.passed` (:func:`synth.checks.meets`) with this requirement's limit and tolerance."""
-        limit = float(self.limit(problem))
+        limit = self.limit(problem)
+        if isinstance(limit, tuple):
+            raise ProblemError(
+                problem.path, self.key, f"one {self.name} limit for every spring group here", "one per group"
+            )
+        limit = float(limit)
         return meets(self.sense, np.asarray(values, float), limit, self.tolerance(problem, limit))
 
-    def check(self, problem, value, at=None, multiplier=None, entry="") -> Check:
-        """The Check of a value of this requirement (SI)."""
+    def check(self, problem, value, at=None, multiplier=None, entry="", index: int = 0) -> Check:
+        """The Check of a value of this requirement (SI); ``index``: the value's entry, whose limit applies where
+        the requirement has one per entry (a spring group's own)."""
         limit = self.limit(problem)
+        if isinstance(limit, tuple):
+            limit = limit[index]
         return Check(
             self.name,
             None if value is None else float(value),
@@ -269,7 +280,7 @@ class Registry:
         for r in self.requirements:
             limit = r.limit(problem)
             if limit is not None:
-                out.append((r, float(limit)))
+                out.append((r, np.asarray(limit, float) if isinstance(limit, tuple) else float(limit)))
         return out
 
 
@@ -355,6 +366,19 @@ def _stiffness_scale(problem) -> float:
 
 def _spring_loads(d, q, c):
     return lsm.spring_forces(d, q)
+
+
+def _spring_limit(of_group: Callable) -> Callable:
+    """A limit of ``[springs]`` (``of_group(max_load, load_window, max_compression)``): one number for every
+    group, or with per-group keys one per entry of the spring values (two per group: its halves)."""
+
+    def limit(p):
+        spr = p.springs
+        if not spr.group_limits:
+            return of_group(spr.max_load, spr.load_window, spr.max_compression)
+        return tuple(float(of_group(*spr.limits_of(g))) for g in range(1, len(spr.group_counts) + 1) for _ in range(2))
+
+    return limit
 
 
 def _compression_ratio(d, q, c):
@@ -572,7 +596,7 @@ DEFAULT = Registry(
             "spring_load_min",
             _spring_loads,
             ">=",
-            lambda p: p.springs.load_window[0] * p.springs.max_load,
+            _spring_limit(lambda load, window, _: window[0] * load),
             "N",
             "section 2.2.6 step 6",
             "spring load over the stroke, low end of the load window",
@@ -587,7 +611,7 @@ DEFAULT = Registry(
             "spring_load_max",
             _spring_loads,
             "<=",
-            lambda p: p.springs.load_window[1] * p.springs.max_load,
+            _spring_limit(lambda load, window, _: window[1] * load),
             "N",
             "section 2.2.6 step 6",
             "spring load over the stroke, high end of the load window",
@@ -602,7 +626,7 @@ DEFAULT = Registry(
             "spring_compression",
             _compression_ratio,
             "<=",
-            lambda p: p.springs.max_compression,
+            _spring_limit(lambda load, window, compression: compression),
             "1",
             "EN 13906-1 (least working length)",
             "largest compression over the stroke / free length",
@@ -615,7 +639,11 @@ DEFAULT = Registry(
             "compression",
             lambda d, q, c: lsm.compression(d, q),
             ">=",
-            lambda p: 0.0 if p.springs.load_window[0] == 0 else None,
+            lambda p: (
+                0.0
+                if any(p.springs.limits_of(g)[1][0] == 0 for g in range(1, len(p.springs.group_counts) + 1))
+                else None
+            ),
             "m",
             "Eq. 24",
             "springs in compression over the stroke (implied by spring_load_min when its fraction is > 0)",
@@ -844,9 +872,20 @@ def _worst(sense: str, values: np.ndarray):
     return j, float(values[i, j]), int(i)
 
 
-def _label(r: Requirement, design: Design, entry: int, entries: int) -> str:
-    """The requirement's worst entry in words, where it names its entries and has more than one."""
-    return r.entry_label(design, entry) if r.entry_label is not None and entries > 1 else ""
+def _least_margin(sense: str, values: np.ndarray, limits: np.ndarray) -> tuple:
+    """(sample, entry) of an (entries x points) array where its limits (one per entry) are met by the least."""
+    lim = limits.reshape(-1, 1)
+    excess = {"<=": values - lim, ">=": lim - values, "|<=|": np.abs(values) - lim, "==": np.abs(values - lim)}[sense]
+    i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    return int(j), int(i)
+
+
+def _label(r: Requirement, design: Design, entry: int, entries: int, own_limits: bool = False) -> str:
+    """The requirement's worst entry in words, where it names its entries and has more than one; with a limit
+    per entry (a spring group's own), the entry's group."""
+    if r.entry_label is not None and entries > 1:
+        return r.entry_label(design, entry)
+    return f"group {lsm.group_of_entry(design)[entry]}" if own_limits else ""
 
 
 def evaluate_checks(problem, design: Design, points: int = 2001, registry: Registry = DEFAULT) -> tuple:
@@ -868,6 +907,10 @@ def evaluate_checks(problem, design: Design, points: int = 2001, registry: Regis
         q = grids[r.where]
         if r.aggregate_for(problem) == "rms":
             checks.append(r.check(problem, float(np.sqrt(np.mean(v**2)))))
+        elif isinstance(_limit, np.ndarray):  # one limit per entry: the entry of least margin
+            j, i = _least_margin(r.sense, v, _limit)
+            label = _label(r, design, i, v.shape[0], own_limits=True)
+            checks.append(r.check(problem, float(v[i, j]), at=float(q[j]), entry=label, index=i))
         else:
             j, worst, i = _worst(r.sense, v)
             checks.append(r.check(problem, worst, at=float(q[j]), entry=_label(r, design, i, v.shape[0])))
@@ -983,6 +1026,14 @@ def evaluate_population(
 
     P = _design_matrix(designs)
     n = P.shape[1]
+    for r, limit in registry.active(problem):
+        if isinstance(limit, np.ndarray):
+            raise ProblemError(
+                problem.path,
+                r.key,
+                "one limit for every spring group (the population checks of export and tolerances take one)",
+                f"{r.name} per group",
+            )
     ctx = Context.of(problem) if context is None else context
     quantities = [np.asarray(v, float) for v in ctx.vector()]
     if all(v.ndim == 0 for v in quantities):

@@ -196,3 +196,35 @@ def test_bad_group_keys_are_one_line_errors(tmp_path, capsys, old, new, key, say
     assert main(["evaluate", str(path)]) == 2
     cap = capsys.readouterr()
     assert len(cap.err.strip().splitlines()) == 1 and key in cap.err and "Traceback" not in cap.err
+
+
+# -- a group's own spring limits -------------------------------------------------------------------------
+def test_a_groups_own_spring_limits_hold_in_the_solve_and_the_check(two_groups, tmp_path):
+    from synth.optimise.nlp import LSMProgram
+    from synth.optimise.solve import solve
+
+    text = GROUPS.read_text().replace(
+        'outer_diameter = "40 mm"', 'outer_diameter = "40 mm"\nmax_load_2 = "200 N"\nload_window_2 = [0.3, 0.8]'
+    )
+    problem = synth.load(write_problem(tmp_path, text))
+    assert problem.springs.limits_of(1) == (600.0, (0.2, 0.8), 0.6)
+    assert problem.springs.limits_of(2) == (200.0, (0.3, 0.8), 0.6)
+    # the two-group optimum of the shared limits loads group 2 beyond its own 160 N: named, with its limit
+    ev = synth.evaluate(problem, two_groups.design)
+    high = ev.check("spring_load_max")
+    loads = ev.groups[1]["spring_force_max"]
+    assert loads > 160 and not high.passed and high.limit == 160 and high.entry == "group 2"
+    assert high.value == pytest.approx(loads, rel=1e-12)
+    # the solve holds each group to its own window: by the springs' own loads (curves of the model)
+    s = solve(problem, program=LSMProgram(problem, compile=False))
+    assert s.status == "optimal" and s.evaluation.passed
+    from synth.model import lsm
+
+    q = np.linspace(-math.radians(15), math.radians(15), 4001)
+    c = lsm.curves(s.design, q)
+    for g, (load, window, _) in ((1, problem.springs.limits_of(1)), (2, problem.springs.limits_of(2))):
+        forces = np.concatenate([c[f"spring_force_plus_{g}"], c[f"spring_force_minus_{g}"]])
+        assert window[0] * load * (1 - 1e-6) <= forces.min() and forces.max() <= window[1] * load * (1 + 1e-6)
+    # and its solution file keeps them
+    again = synth.load(solution_file(problem, s))
+    assert again.springs.group_limits == problem.springs.group_limits

@@ -34,7 +34,7 @@ from synth.requirements import DEFAULT
 #: fast (IPOPT's own work, not the function evaluations, dominates a solve of this size).
 FLAGS = ("-O0", "-shared", "-fPIC")
 #: Format of the JSON record; part of the key.
-RECORD_VERSION = 1
+RECORD_VERSION = 2
 
 
 @functools.lru_cache(maxsize=1)
@@ -118,7 +118,7 @@ def store(program):
         record = {
             "key": key,
             "library": library.name,
-            "rows": [[r.name, r.q, r.side] for r in program.rows],
+            "rows": [[r.name, r.q, r.side, r.entry] for r in program.rows],
             "requirement_rows": {k: list(v) for k, v in program.requirement_rows.items()},
             "bound_requirements": program.bound_requirements,
         }

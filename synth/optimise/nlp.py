@@ -124,6 +124,7 @@ class Row:
     scale: float
     q: float | None = None
     side: str = ""  # epigraph rows: "upper" (value - t <= 0) or "lower" (value + t >= 0)
+    entry: int = 0  # which entry of the requirement's value (its limit where it has one per entry)
 
 
 def _fractions(n: int) -> np.ndarray:
@@ -285,31 +286,33 @@ class LSMProgram:
         one_half = self.structure[-1]  # phi fixed at 0: the two spring halves (of each group) coincide
 
         def entries_of(v, halves, sides):
+            """The (index, expression) of each entry taken: an index is its place in the value's tuple."""
             if sides:  # both directions of motion: never merged
-                return list(v)
+                return list(enumerate(v))
             if halves:
-                return list(v)[::2] if one_half else list(v)
+                return list(enumerate(v))[::2] if one_half else list(enumerate(v))
             if isinstance(v, tuple):  # one per spring group: a value the groups share (a shared variable) once
                 out: list = []
-                for e in v:
-                    if not any(e is o or ca.is_equal(e, o, 3) for o in out):
-                        out.append(e)
+                for k, e in enumerate(v):
+                    if not any(e is o or ca.is_equal(e, o, 3) for _, o in out):
+                        out.append((k, e))
                 return out
-            return [v]
+            return [(0, v)]
 
         def values(fn, where, at_zero, halves, sides=False):
+            """(sample, expression, entry index) of every row of a value."""
             if where == "point":
-                return [(None, e) for e in entries_of(fn(design, None, ctx), halves, sides)]
+                return [(None, e, k) for k, e in entries_of(fn(design, None, ctx), halves, sides)]
             # traced once as a function of the angle, then called (inlined) at each sample: building
             # a program of many samples (a refinement's) costs the samples' rows, not a Python trace each
             qs = ca.SX.sym("q")
             entries = entries_of(fn(design, qs, ctx), halves, sides)
-            at = ca.Function("value_at", [qs, x, p], [ca.vertcat(*entries)])
+            at = ca.Function("value_at", [qs, x, p], [ca.vertcat(*[e for _, e in entries])])
             half = ctx.q_H if where == "stroke" else ctx.window
             out = []
             for s in self._samples(where, at_zero):
                 column = at(s * half, x, p)
-                out.extend((s, column[k]) for k in range(len(entries)))
+                out.extend((s, column[j], k) for j, (k, _) in enumerate(entries))
             return out
 
         extra, epi = [], {}
@@ -324,18 +327,18 @@ class LSMProgram:
             meas = MEASURES[m]
             vals = values(meas.value, meas.where, meas.at_zero, False, meas.sides)
             if aggregate == "rms":
-                rms = ca.sqrt(sum(v * v for _, v in vals) / len(vals))
+                rms = ca.sqrt(sum(v * v for _, v, _ in vals) / len(vals))
                 rows.append(Row(f"{m}_epigraph", rms - epi[m], self.refs[m], side="upper"))
                 exprs.append((rms - epi[m]) / ref[m])
                 measure_exprs[m] = rms
                 continue
-            for s, v in vals:
+            for s, v, _ in vals:
                 rows.append(Row(f"{m}_epigraph", v - epi[m], self.refs[m], s, "upper"))
                 exprs.append((v - epi[m]) / ref[m])
                 if meas.absolute:
                     rows.append(Row(f"{m}_epigraph", v + epi[m], self.refs[m], s, "lower"))
                     exprs.append((v + epi[m]) / ref[m])
-            measure_exprs[m] = ca.mmax(ca.vertcat(*[ca.fabs(v) if meas.absolute else v for _, v in vals]))
+            measure_exprs[m] = ca.mmax(ca.vertcat(*[ca.fabs(v) if meas.absolute else v for _, v, _ in vals]))
         requirement_rows, bound_requirements = {}, {}
         for r, _limit in self.active:
             scale, sym = self.requirement_scales[r.name], rscale[r.name]
@@ -347,7 +350,7 @@ class LSMProgram:
             else:
                 vals = values(r.value, r.where, r.at_zero, r.halves, r.sides)
                 if aggregate == "rms":
-                    v = ca.sqrt(sum(v * v for _, v in vals) / len(vals))
+                    v = ca.sqrt(sum(v * v for _, v, _ in vals) / len(vals))
                     rows.append(Row(r.name, v, scale))
                     exprs.append(v / sym)
                 else:
@@ -355,8 +358,8 @@ class LSMProgram:
                     if k is not None:
                         bound_requirements[r.name] = k
                         continue
-                    for s, v in vals:
-                        rows.append(Row(r.name, v, scale, s))
+                    for s, v, k in vals:
+                        rows.append(Row(r.name, v, scale, s, entry=k))
                         exprs.append(v / sym)
             requirement_rows[r.name] = (first, len(rows))
         self.rows = rows
@@ -378,7 +381,7 @@ class LSMProgram:
         if requirement.where != "point" or not vals:
             return None
         found = []
-        for _, v in vals:
+        for _, v, _ in vals:
             for k in range(self.n_design):
                 field = x[k] * vscale[k]
                 if ca.is_equal(v, field, 3):
@@ -457,9 +460,14 @@ class LSMProgram:
         if meta is not None:
             self.rows = [
                 Row(
-                    name, None, self.refs[name[: -len("_epigraph")]] if side else self.requirement_scales[name], q, side
+                    name,
+                    None,
+                    self.refs[name[: -len("_epigraph")]] if side else self.requirement_scales[name],
+                    q,
+                    side,
+                    *rest,
                 )
-                for name, q, side in meta["rows"]
+                for name, q, side, *rest in meta["rows"]
             ]
             self.requirement_rows = {k: tuple(v) for k, v in meta["requirement_rows"].items()}
             self.bound_requirements = dict(meta["bound_requirements"])
@@ -488,6 +496,7 @@ class LSMProgram:
         self._row_req = np.array([index.get(r.name, -1) for r in self.rows], int)
         self._row_side = np.array([{"upper": 1, "lower": 2}.get(r.side, 0) for r in self.rows], int)
         self._row_scale = np.array([r.scale for r in self.rows], float)
+        self._row_entry = np.array([r.entry for r in self.rows], int)
         self._bound_index = [
             (index[n], k) for n, ks in self.bound_requirements.items() for k in ([ks] if isinstance(ks, int) else ks)
         ]
@@ -506,10 +515,14 @@ class LSMProgram:
         return self.layout.pack(R=problem.envelope.reel_radius, context=context.vector(), **self._params)
 
     def _limits(self, problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-        """Each requirement's (lower, upper) bound from the problem's limits, SI."""
-        lo, hi = np.empty(len(self.active)), np.empty(len(self.active))
-        for i, (r, _) in enumerate(self.active):
-            lo[i], hi[i] = _sense_bounds(r.sense, float(r.limit(problem)))
+        """Each requirement's (lower, upper) bound from the problem's limits, SI: (requirements x entries)
+        arrays, a requirement of one limit for every entry (the most) having it in each column."""
+        limits = [r.limit(problem) for r, _ in self.active]
+        width = max([len(v) for v in limits if isinstance(v, tuple)] + [1])
+        lo, hi = np.empty((len(self.active), width)), np.empty((len(self.active), width))
+        for i, ((r, _), limit) in enumerate(zip(self.active, limits)):
+            for k, value in enumerate(limit if isinstance(limit, tuple) else [limit] * width):
+                lo[i, k], hi[i, k] = _sense_bounds(r.sense, float(value))
         return lo, hi
 
     def _row_bounds_loop(self, problem: Problem):
@@ -522,7 +535,7 @@ class LSMProgram:
             elif row.side == "lower":
                 a, b = 0.0, INF
             else:
-                a, b = lo[index[row.name]], hi[index[row.name]]
+                a, b = lo[index[row.name], row.entry], hi[index[row.name], row.entry]
             lb[j], ub[j] = a / row.scale, b / row.scale
         return lb, ub
 
@@ -533,8 +546,9 @@ class LSMProgram:
 
     def _row_bounds(self, lo, hi):
         req = np.maximum(self._row_req, 0)
-        lb = np.where(self._row_side == 0, lo[req], np.where(self._row_side == 1, -INF, 0.0))
-        ub = np.where(self._row_side == 0, hi[req], np.where(self._row_side == 1, 0.0, INF))
+        entry = np.minimum(self._row_entry, lo.shape[1] - 1)
+        lb = np.where(self._row_side == 0, lo[req, entry], np.where(self._row_side == 1, -INF, 0.0))
+        ub = np.where(self._row_side == 0, hi[req, entry], np.where(self._row_side == 1, 0.0, INF))
         return lb / self._row_scale, ub / self._row_scale
 
     def bounds(self, problem: Problem, variables_from: Problem | None = None):
@@ -544,7 +558,8 @@ class LSMProgram:
         if not self.fits(problem):
             raise ValueError("the problem's structure differs from the program's: build a new LSMProgram")
         vs = variable_set(variables_from or problem)
-        lo, hi = self._limits(problem)
+        lo2, hi2 = self._limits(problem)
+        lo, hi = lo2[:, 0], hi2[:, 0]  # a requirement that bounds a variable has one limit
         v_lo, v_hi = vs.lower.copy(), vs.upper.copy()
         for i, k in self._bound_index:
             a, b = max(v_lo[k], lo[i]), min(v_hi[k], hi[i])
@@ -564,7 +579,7 @@ class LSMProgram:
             ubx = np.concatenate([ubx, np.full(len(self.slack_names), INF)])
             lbg, ubg = self._elastic_rows[:, 0], self._elastic_rows[:, 1]
         else:
-            lbg, ubg = self._row_bounds(lo, hi)
+            lbg, ubg = self._row_bounds(lo2, hi2)
         return lbx, ubx, np.asarray(lbg), np.asarray(ubg), self.parameters(problem)
 
     # -- solving --------------------------------------------------------------------------------
@@ -660,7 +675,8 @@ class LSMProgram:
         lam = raw["lam_g"]
         out = {name: float(np.sum(lam[a:b] / self._row_scale[a:b])) for name, (a, b) in self.requirement_rows.items()}
         if self.bound_requirements:
-            lo, hi = self._limits(problem or self.problem)
+            lo2, hi2 = self._limits(problem or self.problem)
+            lo, hi = lo2[:, 0], hi2[:, 0]
             index = {r.name: i for i, (r, _) in enumerate(self.active)}
             for name, ks in self.bound_requirements.items():
                 total, i = 0.0, index[name]

@@ -24,7 +24,7 @@ from synth.optimise.solution import Solution
 from synth.optimise.variables import VariableSet, design_of_values, values_of_design, variable_set
 from synth.problem.types import Problem
 from synth.report import fmt
-from synth.requirements import DEFAULT, Context, Registry, _dense_values, counts_for, grid
+from synth.requirements import DEFAULT, Context, Registry, _dense_values, _label, counts_for, grid
 
 
 # -- starting points -----------------------------------------------------------------------------
@@ -274,12 +274,18 @@ def _excess(sense: str, values: np.ndarray, limit: float) -> np.ndarray:
     return {"<=": values - limit, ">=": limit - values, "|<=|": np.abs(values) - limit}[sense]
 
 
-def _target(problem: Problem, requirement, limit: float) -> float:
+def _column(limit):
+    """A limit against an (entries x points) array: one per entry as a column."""
+    return limit.reshape(-1, 1) if isinstance(limit, np.ndarray) else limit
+
+
+def _target(problem: Problem, requirement, limit) -> float:
     """What a refinement aims at: within the requirement's round-off of the limit itself (1 ppm of
     it), or its check's allowance when that is smaller (a check allows round-off of its scale, which
     for a small limit is far more than the limit's 1 ppm)."""
     tol = requirement.tolerance(problem, limit)
-    return min(tol, requirement.rtol * abs(limit)) if limit else tol
+    size = float(np.min(np.abs(limit))) if isinstance(limit, np.ndarray) else abs(limit)
+    return min(tol, requirement.rtol * size) if size else tol
 
 
 def _peaks(excess: np.ndarray) -> list:
@@ -349,7 +355,7 @@ def between_points(problem: Problem, design: Design, checks, points: int, regist
             a, b = slices[r.name]
             zooms[r.name] = [
                 np.linspace(q[max(j - 1, 0)], q[min(j + 1, q.size - 1)], ZOOM_POINTS)
-                for _, j in _peaks(_excess(r.sense, values[a:b], limit))
+                for _, j in _peaks(_excess(r.sense, values[a:b], _column(limit)))
             ]
         angles = [z for name in zooms for z in zooms[name]]
         if not angles:
@@ -361,13 +367,16 @@ def between_points(problem: Problem, design: Design, checks, points: int, regist
             a, b = slices[r.name]
             target = _target(problem, r, limit)
             for _ in zooms[r.name]:
-                ex = _excess(r.sense, zv[a:b, k : k + ZOOM_POINTS], limit)
+                ex = _excess(r.sense, zv[a:b, k : k + ZOOM_POINTS], _column(limit))
                 i, j = np.unravel_index(int(np.argmax(ex)), ex.shape)
                 c = out[by_name[r.name]]
                 if ex[i, j] > target:
                     violations[where].append((float(qz[k + j]), float(ex[i, j] / target)))
-                if ex[i, j] > _excess(r.sense, np.array([c.value]), limit)[0]:
-                    out[by_name[r.name]] = r.check(problem, float(zv[a + i, k + j]), at=float(qz[k + j]))
+                if ex[i, j] > _excess(r.sense, np.array([c.value]), c.limit)[0]:
+                    entry = _label(r, design, int(i), b - a, isinstance(limit, np.ndarray))
+                    out[by_name[r.name]] = r.check(
+                        problem, float(zv[a + i, k + j]), at=float(qz[k + j]), entry=entry, index=int(i)
+                    )
                 k += ZOOM_POINTS
     return tuple(out), violations
 

@@ -103,7 +103,7 @@ def _candidates(problem, solution, registry) -> list:
         seen.add(name)
         r = registry[name]
         limit = r.limit(problem)
-        if r.relaxable and r.key is not None and limit is not None:
+        if r.relaxable and r.key is not None and limit is not None and not isinstance(limit, tuple):
             out.append((name, r, float(limit), name in conflicting))
     return out
 

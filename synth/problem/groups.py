@@ -10,6 +10,8 @@ are one value for the whole mechanism. With one group, ``e_1`` is ``e``.
 
 from __future__ import annotations
 
+import dataclasses
+
 from synth.model.design import GROUP_PARAMETERS, SHARED_PARAMETERS, group_parameter, split_parameter
 from synth.problem.values import shown
 
@@ -86,3 +88,42 @@ def per_group_parameters(keys) -> tuple:
     """The per-group parameters (bases) given with a group number among ``keys``, in model order."""
     given = {split_parameter(k)[0] for k in keys if split_parameter(k)[1] is not None}
     return tuple(b for b in GROUP_PARAMETERS if b in given)
+
+
+#: The ``[springs]`` keys a group may have of its own (``max_load_2``).
+SPRING_GROUP_KEYS = ("max_load", "load_window", "max_compression")
+
+
+def spring_keys(fail, table: dict, n_groups: int) -> dict:
+    """``[springs]`` with its per-group keys checked (a known key, a group 1..n_groups; the shared key is the
+    others' default, so both may be given); with one group ``max_load_1`` becomes ``max_load``."""
+    out = dict(table)
+    for key in list(table):
+        base, _, number = str(key).rpartition("_")
+        if base not in SPRING_GROUP_KEYS or not number.isdigit():
+            continue
+        group = int(number)
+        if not 1 <= group <= n_groups:
+            fail(
+                f"springs.{key}",
+                f"a group number from 1 to {n_groups} (springs.groups has {n_groups} group"
+                f"{'s' if n_groups != 1 else ''})",
+                f"group {group}",
+            )
+        if n_groups == 1:
+            if base in table:
+                fail(f"springs.{key}", f"{base} or {key} (one group), not both", f"{base} and {key}")
+            out[base] = out.pop(key)
+    return out
+
+
+def spring_schema(schema: dict, n_groups: int) -> dict:
+    """``[springs]``'s schema with the per-group keys of ``n_groups`` groups (each like its base key, optional)."""
+    if n_groups == 1:
+        return schema
+    extra = {}
+    for base in SPRING_GROUP_KEYS:
+        spec = schema[base]
+        for g in range(1, n_groups + 1):
+            extra[f"{base}_{g}"] = dataclasses.replace(spec, required=False)
+    return {**schema, **extra}

@@ -26,7 +26,14 @@ from synth.model.lsm import pretwist_for_force
 from synth.problem import sections
 from synth.problem import validate as checks
 from synth.problem.axes import parse_axis
-from synth.problem.groups import group_counts, normalised_keys, per_group_schema
+from synth.problem.groups import (
+    SPRING_GROUP_KEYS,
+    group_counts,
+    normalised_keys,
+    per_group_schema,
+    spring_keys,
+    spring_schema,
+)
 from synth.problem.schema import (
     DESIGN_PARAMETERS,
     OUTPUT_SECTIONS,
@@ -382,9 +389,12 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
         tables["springs"] = {"count": sum(counts), **tables["springs"]}
     for section in ("design", "variables"):
         tables[section] = normalised_keys(rd.fail, tables[section], section, len(counts))
+    tables["springs"] = spring_keys(rd.fail, tables["springs"], len(counts))
     for section, schema in SECTIONS.items():
         if section in ("design", "variables"):
             schema = per_group_schema(schema, len(counts))
+        if section == "springs":
+            schema = spring_schema(schema, len(counts))
         if section in data:
             if is_sheet and section == "torsion_bar":
                 schema = {**schema, **{k: Key("any") for k in SHEET_TORSION_BAR_KEYS}}
@@ -413,6 +423,7 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
     spr["load_window"] = tuple(window) if isinstance(window, list) else window
     spr["count"] = sum(counts)
     spr["groups"] = counts if len(counts) > 1 else None
+    spr["group_limits"] = _group_limits(rd, tables["springs"], spr, len(counts))
     springs = sections.SpringSpec(**spr)
     checks.check_section(ctx, "springs", springs)
 
@@ -476,6 +487,23 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
         extras=extras,
         as_written=rd.written,
     )
+
+
+def _group_limits(rd, table: dict, shared: dict, n_groups: int):
+    """Each group's (max_load, load_window, max_compression) when ``[springs]`` gives one of them per group
+    (``max_load_2``), the section's values for the rest; None when it gives none."""
+    if n_groups == 1 or not any(f"{b}_{g}" in table for b in SPRING_GROUP_KEYS for g in range(1, n_groups + 1)):
+        return None
+    schema = spring_schema(SECTIONS["springs"], n_groups)
+    out = []
+    for g in range(1, n_groups + 1):
+        own = []
+        for base in SPRING_GROUP_KEYS:
+            key = f"{base}_{g}"
+            v = rd.value(table, "springs", key, schema[key]) if key in table else shared[base]
+            own.append(tuple(v) if isinstance(v, list) else v)
+        out.append(tuple(own))
+    return tuple(out)
 
 
 def _torsion_bar(rd, tb, modulus_given) -> sections.TorsionBarSpec:

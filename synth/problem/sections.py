@@ -123,6 +123,8 @@ class SpringSpec:
     groups : the springs of each group when there is more than one (:mod:`synth.problem.groups`), None for one
     outer_diameter : the widest of a spring assembly across its axis, m, or None: the least distance between
         neighbouring spring axes (:mod:`synth.model.layout`)
+    group_limits : with per-group keys (``max_load_2``, ``load_window_2``, ``max_compression_2``), each group's
+        ``(max_load, load_window, max_compression)``; None when every group has the section's
     """
 
     count: int
@@ -131,11 +133,19 @@ class SpringSpec:
     max_compression: float = SCHEMA
     groups: tuple | None = SCHEMA
     outer_diameter: float | None = SCHEMA
+    group_limits: tuple | None = None
 
     @property
     def group_counts(self) -> tuple:
         """The springs of each group: ``groups``, or ``(count,)`` for the one group of the paper's layout."""
         return tuple(self.groups) if self.groups else (self.count,)
+
+    def limits_of(self, group: int) -> tuple:
+        """``(max_load, load_window, max_compression)`` of a spring group (1-based): its own (``max_load_2``, ..)
+        where given, else the section's."""
+        if self.group_limits:
+            return self.group_limits[group - 1]
+        return self.max_load, self.load_window, self.max_compression
 
 
 @dataclass(frozen=True)

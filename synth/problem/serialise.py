@@ -66,6 +66,19 @@ def _scenario(sc, problem=None) -> dict:
     return out
 
 
+def _group_limits(springs) -> dict:
+    """``[springs]``'s per-group keys (``max_load_2``, ..) where a group's differs from the section's."""
+    out: dict = {}
+    for g, (load, window, compression) in enumerate(springs.group_limits or (), start=1):
+        if load != springs.max_load:
+            out[f"max_load_{g}"] = si_text(load, "force")
+        if tuple(window) != tuple(springs.load_window):
+            out[f"load_window_{g}"] = list(window)
+        if compression != springs.max_compression:
+            out[f"max_compression_{g}"] = compression
+    return out
+
+
 def design_table(design, problem=None) -> dict:
     """``[design]`` of a design: each parameter with its SI unit; with more than one spring group, a per-group
     parameter whose groups differ as ``e_1``, ``e_2``, .. (one value where they agree)."""
@@ -131,7 +144,7 @@ def to_dict(problem) -> dict:
         "requirements": _section(problem.requirements, SECTIONS["requirements"], problem, "requirements"),
         "envelope": _section(problem.envelope, SECTIONS["envelope"], problem, "envelope"),
         "torsion_bar": _section(problem.torsion_bar, SECTIONS["torsion_bar"], problem, "torsion_bar"),
-        "springs": _section(problem.springs, SECTIONS["springs"], problem, "springs"),
+        "springs": _section(problem.springs, SECTIONS["springs"], problem, "springs") | _group_limits(problem.springs),
     }
     if problem.design is not None:
         data["design"] = design_table(problem.design, problem)

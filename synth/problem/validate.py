@@ -664,6 +664,30 @@ def _torsion_bar(problem):
 def _springs(problem):
     spr = problem.springs
     check_section(problem, "springs", spr)
+    if spr.group_limits is not None:
+        limits = spr.group_limits
+        if not isinstance(limits, tuple) or len(limits) != len(spr.group_counts):
+            _fail(
+                problem, "springs.group_limits", "one (max_load, load_window, max_compression) per group", shown(limits)
+            )
+        for g, own in enumerate(limits, start=1):
+            if not isinstance(own, tuple) or len(own) != 3:
+                _fail(problem, f"springs.max_load_{g}", "(max_load, load_window, max_compression)", shown(own))
+            load, window, compression = own
+            check_value(problem, f"springs.max_load_{g}", SECTIONS["springs"]["max_load"], load)
+            check_value(problem, f"springs.max_compression_{g}", SECTIONS["springs"]["max_compression"], compression)
+            if (
+                not isinstance(window, (tuple, list))
+                or len(window) != 2
+                or not all(finite_number(x) for x in window)
+                or not 0 <= window[0] < window[1] <= 1
+            ):
+                _fail(
+                    problem,
+                    f"springs.load_window_{g}",
+                    "two fractions [low, high] with 0 <= low < high <= 1",
+                    shown(window),
+                )
     if isinstance(spr.count, bool) or not isinstance(spr.count, int):
         _fail(problem, "springs.count", "a whole number of springs", shown(spr.count))
     groups = spr.groups
