@@ -1,0 +1,305 @@
+"""The cam LSM (paper section 2.3.1, Fig. 3a; issue 22): a cam on the LSM shaft and N roller followers, each
+pressed on it by a compression spring, in place of the radial springs. The torsion bar is the paper's.
+
+Kinematics. The followers translate along radial lines evenly spaced around the shaft (no offset); the
+cam has one lobe per follower. With the cam turned by q, a follower's roller centre sits at the pitch radius
+rho(q) = R_b + r_r + s(q) (base radius R_b, roller radius r_r, lift s over the base circle); in the cam's own
+frame the roller centre traces the pitch curve P(theta) = rho (cos theta, sin theta), theta = -q.
+
+Mechanics (virtual work, exact for a radial follower without friction). Each follower spring is compressed by
+x(q) = c0 + s(q) (c0: its compression on the base circle, the follower preload) and stores k_f x^2 / 2; the
+LSM's energy is V = T'(q + q_st)^2 / 2 + N k_f x^2 / 2 and its torque T_LSM = dV/dq = T'(q + q_st) +
+N k_f x s'(q), so the force error is FE(q) = [T' q + N k_f x s'(q)] / R (as Eq. 29). The followers cancel the
+torsion bar's increment T' q exactly when N k_f x^2 / 2 = N k_f x_H^2 / 2 + T'(q_H^2 - q^2) / 2: the lobe is
+highest at q = 0 and the springs give back, as the cam turns, what the bar takes (a negative stiffness, as the
+radial springs'). So the closed form
+
+    x(q) = sqrt(x_H^2 + T'(q_H^2 - q^2) / (N k_f)),  s(q) = x(q) - c0,  x_H = c0 + s(q_H)
+
+and the springs' energy at q = 0 is N k_f x_H^2 / 2 + T' q_H^2 / 2: the ideal bound T' q_H^2 / 2 as x_H goes to
+0. (Issue 22 writes the lift the other way round, compression growing with |q|; that stores energy with q^2
+and would add T' q instead of cancelling it.) The slope is steepest at the stroke's ends, |s'(q_H)| =
+T' q_H / (N k_f x_H): at twice the ideal energy (N k_f x_H^2 = T' q_H^2) it is sqrt(T' / (N k_f)).
+
+The lift is a C2 cubic spline in u = |q| / q_H with ``n`` knots u_j = j / (n - 1), s'(0) = 0 (even in q) and
+a not-a-knot end at u = 1 (no condition the profile must meet there): its value and derivatives at given angles
+are linear in the knot values (:func:`spline_weights`), so the NLP's rows are exact in them.
+
+Geometry of contact (exact). Pressure angle: tan(alpha) = |rho'| / rho (rho' = ds/dq). Pitch-curve
+curvature kappa = (rho^2 + 2 rho'^2 - rho rho'') / (rho^2 + rho'^2)^(3/2) (positive: convex); the cam surface is
+the pitch curve offset inward by r_r, of radius 1/kappa - r_r where convex (an undercut where kappa > 1/r_r)
+and 1/|kappa| + r_r where concave. Contact point C = P - r_r n, n = (rho e_r - rho' e_theta) / sqrt(rho^2 +
+rho'^2) the pitch curve's outward normal. The normal force F_n = k_f x / cos(alpha); the Hertz line contact
+of the roller (width b) on the cam: p_max = sqrt(F_n E* / (pi b R')), 1/R' = 1/r_r + kappa_s (kappa_s the cam
+surface's curvature, negative where concave), E* = 1 / ((1 - nu1^2)/E1 + (1 - nu2^2)/E2).
+
+All functions take floats, numpy arrays or CasADi symbols for the design's fields; the angles q are numbers
+(the spline's weights are computed for them).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass(frozen=True)
+class CamDesign:
+    """A cam LSM (module docstring), SI.
+
+    Attributes
+    ----------
+    T_prime : torsion-bar rate, N*m/rad;  q_st : its pre-twist at the working point, rad
+    d : torsion-bar diameter, m;  L_tor : its active length, m;  R : reel radius, m
+    stroke : half stroke q_H the profile spans, rad
+    base_radius : least radius of the cam R_b, m;  roller_radius : r_r, m;  roller_width : b, m
+    followers : number of followers N (and lobes), evenly spaced
+    follower_rate : k_f of one follower spring, N/m
+    follower_preload : c0, the spring's compression with the roller on the base circle, m
+    lift : lift over the base circle at the knots u_j = j / (n - 1) of |q| / q_H, m (n = len(lift) >= 4), or
+        :data:`CLOSED_FORM` (the closed form itself)
+    contact_modulus : E* of the roller on the cam, Pa
+    """
+
+    T_prime: Any
+    q_st: Any
+    d: Any
+    L_tor: Any
+    R: Any
+    stroke: float
+    base_radius: Any
+    roller_radius: Any
+    follower_rate: Any
+    follower_preload: Any
+    lift: tuple
+    followers: int = 1
+    roller_width: Any = 0.01
+    contact_modulus: float = 115.4e9
+
+    def replace(self, **changes) -> CamDesign:
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """The design as floats (followers as int, lift as a list), SI."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out = {
+            k: v if isinstance(v, str) else (float(v) if not isinstance(v, tuple) else [float(x) for x in v])
+            for k, v in out.items()
+        }
+        out["followers"] = int(round(out["followers"]))
+        return out
+
+
+#: The scalar fields of a cam design that the NLP may vary, in order (then the lift's knots).
+CAM_VARIABLES = ("T_prime", "q_st", "d", "L_tor", "base_radius", "roller_radius", "follower_rate", "follower_preload")
+
+
+def knots(n: int) -> np.ndarray:
+    """The spline's knots in u = |q| / q_H (n >= 4: the not-a-knot end needs three intervals)."""
+    return np.linspace(0.0, 1.0, n)
+
+
+def _second_derivative_map(n: int) -> np.ndarray:
+    """M = A^-1 B: the spline's second derivatives (in u) at the knots from the knot values, (n x n)."""
+    h = 1.0 / (n - 1)
+    A, B = np.zeros((n, n)), np.zeros((n, n))
+    A[0, 0], A[0, 1] = h / 3, h / 6  # s'(0) = 0
+    B[0, 0], B[0, 1] = -1 / h, 1 / h
+    for i in range(1, n - 1):
+        A[i, i - 1], A[i, i], A[i, i + 1] = h / 6, 2 * h / 3, h / 6
+        B[i, i - 1], B[i, i], B[i, i + 1] = 1 / h, -2 / h, 1 / h
+    if n >= 4:  # not-a-knot at the end: one cubic over the last two intervals (the stroke's end is free)
+        A[n - 1, n - 3], A[n - 1, n - 2], A[n - 1, n - 1] = 1.0, -2.0, 1.0
+    else:
+        A[n - 1, n - 1] = 1.0  # natural end
+    return np.linalg.solve(A, B)
+
+
+def spline_weights(n: int, u) -> tuple:
+    """(W0, W1, W2), each (len(u) x n): s(u) = W0 v, ds/du = W1 v, d2s/du2 = W2 v for knot values v; u in
+    [0, 1] (beyond 1 the last cubic continues)."""
+    u = np.atleast_1d(np.asarray(u, float))
+    h = 1.0 / (n - 1)
+    M = _second_derivative_map(n)
+    i = np.clip(np.floor(u / h).astype(int), 0, n - 2)
+    t = u / h - i
+    W0, W1, W2 = np.zeros((u.size, n)), np.zeros((u.size, n)), np.zeros((u.size, n))
+    rows = np.arange(u.size)
+    a, b = 1 - t, t
+    W0[rows, i] += a
+    W0[rows, i + 1] += b
+    W1[rows, i] += -1 / h
+    W1[rows, i + 1] += 1 / h
+    c0 = h * h / 6 * (a**3 - a)
+    c1 = h * h / 6 * (b**3 - b)
+    d0 = h / 6 * -(3 * a * a - 1)
+    d1 = h / 6 * (3 * b * b - 1)
+    W0 += c0[:, None] * M[i] + c1[:, None] * M[i + 1]
+    W1 += d0[:, None] * M[i] + d1[:, None] * M[i + 1]
+    W2 += a[:, None] * M[i] + b[:, None] * M[i + 1]
+    return W0, W1, W2
+
+
+#: The ``lift`` of a design whose profile is the closed form itself (for its T', N, k_f and preload).
+CLOSED_FORM = "closed_form"
+
+
+def lift_at(design: CamDesign, q) -> tuple:
+    """(s, ds/dq, d2s/dq2) at the angles ``q`` (numbers), each a CasADi column, m, m/rad, m/rad^2: of the
+    spline through ``design.lift``, or of the closed form itself when ``design.lift`` is :data:`CLOSED_FORM`
+    (the follower preload then the compression at the stroke's ends)."""
+    q = np.atleast_1d(np.asarray(q, float))
+    if isinstance(design.lift, str):
+        if design.lift != CLOSED_FORM:
+            raise ValueError(f"lift: knot values or {CLOSED_FORM!r}, not {design.lift!r}")
+        a = design.T_prime / (design.followers * design.follower_rate)
+        qc = ca.DM(q)
+        x = ca.sqrt(design.follower_preload**2 + a * (design.stroke**2 - qc * qc))
+        return x - design.follower_preload, -a * qc / x, -a / x - a * a * qc * qc / x**3
+    n, qH = len(design.lift), design.stroke
+    W0, W1, W2 = spline_weights(n, np.abs(q) / qH)
+    v = ca.vertcat(*design.lift)
+    sign = np.sign(q)
+    return ca.mtimes(ca.DM(W0), v), ca.mtimes(ca.DM(W1 * sign[:, None] / qH), v), ca.mtimes(ca.DM(W2 / qH**2), v)
+
+
+def _numeric(x):
+    return np.asarray(ca.evalf(x), float).ravel() if isinstance(x, ca.DM) else x
+
+
+def compression(design: CamDesign, q):
+    """x(q) = c0 + s(q), each follower spring's compression, m."""
+    s, _, _ = lift_at(design, q)
+    return design.follower_preload + s
+
+
+def follower_forces(design: CamDesign, q):
+    """The force of one follower spring k_f x(q), N."""
+    return design.follower_rate * compression(design, q)
+
+
+def cam_torque(design: CamDesign, q):
+    """N k_f x s'(q): the followers' share of dV/dq, N*m (negative stiffness: opposite to T' q)."""
+    s, ds, _ = lift_at(design, q)
+    return design.followers * design.follower_rate * (design.follower_preload + s) * ds
+
+
+def force_error(design: CamDesign, q):
+    """FE(q) = [T' q + N k_f x s'(q)] / R (module docstring), N."""
+    qc = ca.DM(np.atleast_1d(np.asarray(q, float)))
+    return (design.T_prime * qc + cam_torque(design, q)) / design.R
+
+
+def force(design: CamDesign, q):
+    """F_LSM(q) = [T'(q + q_st) + N k_f x s'] / R, N."""
+    return force_error(design, q) + design.T_prime * design.q_st / design.R
+
+
+def stiffness(design: CamDesign, q):
+    """K_ACFS(q) = dFE/dq = [T' + N k_f (s'^2 + x s'')] / R, N/rad."""
+    s, ds, dds = lift_at(design, q)
+    x = design.follower_preload + s
+    return (design.T_prime + design.followers * design.follower_rate * (ds * ds + x * dds)) / design.R
+
+
+def spring_energy(design: CamDesign, q):
+    """N k_f x(q)^2 / 2, the followers' springs, J."""
+    x = compression(design, q)
+    return 0.5 * design.followers * design.follower_rate * x * x
+
+
+def ideal_energy(design: CamDesign):
+    """T' q_H^2 / 2: the least spring energy that cancels T' q over the stroke (section 2.1), J."""
+    return 0.5 * design.T_prime * design.stroke**2
+
+
+def pitch_radius(design: CamDesign, q):
+    """rho(q) = R_b + r_r + s(q), m."""
+    s, _, _ = lift_at(design, q)
+    return design.base_radius + design.roller_radius + s
+
+
+def pressure_angle(design: CamDesign, q):
+    """alpha(q) = atan(|s'| / rho), rad (exact for a radial roller follower)."""
+    s, ds, _ = lift_at(design, q)
+    rho = design.base_radius + design.roller_radius + s
+    return ca.atan(ca.fabs(ds) / rho)
+
+
+def pitch_curvature(design: CamDesign, q):
+    """kappa(q) of the pitch curve, 1/m (positive: convex)."""
+    s, ds, dds = lift_at(design, q)
+    rho = design.base_radius + design.roller_radius + s
+    return (rho * rho + 2 * ds * ds - rho * dds) / (rho * rho + ds * ds) ** 1.5
+
+
+def surface_curvature(design: CamDesign, q):
+    """The cam surface's curvature kappa / (1 - r_r kappa), 1/m: its radius 1/kappa - r_r where convex; it grows
+    without bound as the pitch curve's radius falls to r_r (an undercut beyond)."""
+    k = pitch_curvature(design, q)
+    return k / (1 - design.roller_radius * k)
+
+
+def undercut_margin(design: CamDesign, q):
+    """1 - r_r kappa: positive where the roller fits the pitch curve (the cam surface exists), 1."""
+    return 1 - design.roller_radius * pitch_curvature(design, q)
+
+
+def contact_stress(design: CamDesign, q):
+    """The Hertz line contact pressure p_max of a roller on the cam (module docstring), Pa."""
+    s, ds, _ = lift_at(design, q)
+    rho = design.base_radius + design.roller_radius + s
+    normal = design.follower_rate * (design.follower_preload + s) * ca.sqrt(1 + ds * ds / (rho * rho))
+    inv_r = 1 / design.roller_radius + surface_curvature(design, q)
+    return ca.sqrt(normal * design.contact_modulus * inv_r / (math.pi * design.roller_width))
+
+
+# -- the closed form ---------------------------------------------------------------------------------------
+def closed_form_lift(T_prime: float, followers: int, rate: float, x_H: float, stroke: float, q) -> np.ndarray:
+    """s(q) = sqrt(x_H^2 + T'(q_H^2 - q^2) / (N k_f)) - x_H, the lift that cancels T' q exactly with every
+    spring compressed x_H at the stroke's ends (module docstring), m."""
+    q = np.asarray(q, float)
+    return np.sqrt(x_H * x_H + T_prime * (stroke * stroke - q * q) / (followers * rate)) - x_H
+
+
+def closed_form_design(base: CamDesign, x_H: float, n: int) -> CamDesign:
+    """``base`` with the lift at ``n`` knots of the closed form for its T', N and k_f (the follower preload x_H:
+    the lift is 0 at the stroke's ends); the spline through them is the NLP's start."""
+    u = knots(n)
+    lift = closed_form_lift(
+        float(base.T_prime), int(base.followers), float(base.follower_rate), x_H, base.stroke, u * base.stroke
+    )
+    return base.replace(follower_preload=x_H, lift=tuple(float(v) for v in lift))
+
+
+# -- the outline for manufacture -----------------------------------------------------------------------------
+def profile(design: CamDesign, q) -> dict:
+    """The numeric design's profile at the cam angles ``q`` (the follower's angle against the cam is -q):
+    pitch radius, the contact point (cam surface) in polar and cartesian coordinates of the cam's frame, SI."""
+    q = np.asarray(q, float)
+    s, ds, _ = (np.asarray(ca.evalf(v), float).ravel() for v in lift_at(design, q))
+    rho = float(design.base_radius) + float(design.roller_radius) + s
+    theta = -q
+    drho = -ds  # d rho / d theta
+    norm = np.sqrt(rho * rho + drho * drho)
+    er = np.stack([np.cos(theta), np.sin(theta)], -1)
+    et = np.stack([-np.sin(theta), np.cos(theta)], -1)
+    n = (rho[:, None] * er - drho[:, None] * et) / norm[:, None]
+    pitch = rho[:, None] * er
+    contact = pitch - float(design.roller_radius) * n
+    return {
+        "angle": q,
+        "lift": s,
+        "pitch_radius": rho,
+        "pitch_x": pitch[:, 0],
+        "pitch_y": pitch[:, 1],
+        "cam_x": contact[:, 0],
+        "cam_y": contact[:, 1],
+        "cam_radius": np.hypot(contact[:, 0], contact[:, 1]),
+        "cam_angle": np.arctan2(contact[:, 1], contact[:, 0]),
+    }
