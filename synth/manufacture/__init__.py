@@ -9,6 +9,14 @@ has dynamics), analyses its tolerances (:mod:`synth.manufacture.tolerances`) and
 loop verifies and at least ``[tolerances] yield_min`` of the samples are in spec after the adjustment
 (:data:`synth.manufacture.sheet.VERDICT_RULE`). The sheet's files (JSON, Markdown, CSV, XLSX and
 PDF, :data:`FORMATS`) are written by :func:`synth.outputs.write_export`, as every command's are.
+
+A design of more than one spring group (issue 21) gets one spring type per group, each designed to EN 13906-1
+for its own group's loads, its own seats and pins, and toleranced on its own (the bar's bands shared); every
+group's hinges are in the hinge table, every group's assemblies are checked against each other around the disc
+and enter J1 and J2. The sheet keeps the keys of one group for the first group (as the design's flat fields)
+and lists every group's in ``groups`` (``spring.groups``, ``hinges.seats.groups``, ``hinges.geometry.groups``,
+the tolerance analysis' ``spring_specification.groups``); a group's checks, bands and metrics are named
+``<name>_<group>``. Not yet for spring groups: ``redesign=True`` (a ProblemError naming springs.groups).
 """
 
 from __future__ import annotations
@@ -26,7 +34,7 @@ from synth.manufacture.buildable import Buildable, ExportInfeasible, realise
 from synth.manufacture.buildable import build as make_buildable
 from synth.manufacture.hinges import built_geometry
 from synth.manufacture.sheet import criterion, make_sheet, stock_checks
-from synth.manufacture.springs import preferred_wire, service
+from synth.manufacture.springs import preferred_wire, service, services
 from synth.materials import SPRING_WIRES
 from synth.problem import load_problem
 from synth.report import fmt
@@ -152,8 +160,15 @@ class ExportResult(ResultMixin):
         v = self.sheet["verdict"]
         return "all checks pass" if v["passed"] else "FAILED: " + "; ".join(v["reasons"])
 
+    def _springs_text(self) -> str:
+        """The spring (of each group), in words."""
+        springs = self.build.group_springs
+        if len(springs) == 1:
+            return f"spring {springs[0].label()}"
+        return "springs " + "; ".join(f"group {g}: {sp.label()}" for g, sp in enumerate(springs, start=1))
+
     def __repr__(self) -> str:
-        sp, b = self.build.spring, self.build
+        b = self.build
         failed = [c.name for c in self.checks if not c.passed]
         if self.verdict is not None and not self.verdict.passed:
             failed.append("verify")
@@ -162,7 +177,7 @@ class ExportResult(ResultMixin):
         return (
             f"<ExportResult {self.sheet['sheet']['problem']}: "
             f"{'passed' if not failed else 'FAILED ' + ', '.join(failed)}; "
-            f"spring {sp.label()}, bar d {b.design.d * 1e3:.4g} mm x {b.design.L_tor * 1e3:.4g} mm; "
+            f"{self._springs_text()}, bar d {b.design.d * 1e3:.4g} mm x {b.design.L_tor * 1e3:.4g} mm; "
             f"{len(self.files)} files>"
         )
 
@@ -175,10 +190,17 @@ class ExportResult(ResultMixin):
         return failed
 
     def _summary(self) -> tuple:
-        sp, b, t = self.build.spring, self.build, self.tolerance
+        b, t = self.build, self.tolerance
         loss = self.sheet["performance"]["loss_against_optimum"]["max_force_error"]
+        springs = b.group_springs
         figures = [
-            ("spring", f"{sp.label()}, k {fmt(sp.rate, 'N/m', 4)}, F_max {fmt(sp.max_load, 'N', 4)}"),
+            (
+                "spring" if len(springs) == 1 else f"spring of group {g}",
+                f"{sp.label()}, k {fmt(sp.rate, 'N/m', 4)}, F_max {fmt(sp.max_load, 'N', 4)}",
+            )
+            for g, sp in enumerate(springs, start=1)
+        ]
+        figures += [
             ("torsion bar", f"d {fmt(b.design.d, 'm', 4)}, L_tor {fmt(b.design.L_tor, 'm', 4)}"),
             ("max force error", f"{fmt(loss['buildable'], 'N', 4)} (given design {fmt(loss['optimum'], 'N', 4)})"),
             ("in spec", f"as built {t.yield_as_built:.1%}, after adjustment {t.yield_adjusted:.1%}"),
@@ -282,7 +304,7 @@ class ExportResult(ResultMixin):
         >>> print(result.report())  # doctest: +SKIP
         synth export: liu2018_example ...
         """
-        b, sp, t = self.build, self.build.spring, self.tolerance
+        b, t = self.build, self.tolerance
         v = self.sheet["verdict"]
         loss = self.sheet["performance"]["loss_against_optimum"]["max_force_error"]
         mfe = t.summary["max_force_error_adjusted"]
@@ -291,7 +313,11 @@ class ExportResult(ResultMixin):
             f"synth export: {self.sheet['sheet']['problem']} ("
             + ("the given design kept, realised with stock parts" if b.mode == "keep" else "redesigned for stock parts")
             + ")",
-            f"spring: {sp.label()}, k {fmt(sp.rate, 'N/m')}, F_max {fmt(sp.max_load, 'N')} ({sp.origin})",
+            *(
+                f"spring{'' if len(b.group_springs) == 1 else f' of group {g}'}: {sp.label()}, "
+                f"k {fmt(sp.rate, 'N/m')}, F_max {fmt(sp.max_load, 'N')} ({sp.origin})"
+                for g, sp in enumerate(b.group_springs, start=1)
+            ),
             f"torsion bar: d {fmt(b.design.d, 'm')}, L_tor {fmt(b.design.L_tor, 'm')}, "
             f"T' {fmt(b.design.T_prime, 'N*m/rad')}",
         ]
@@ -375,12 +401,13 @@ def export(
     ev = evaluate(b.problem, b.design, registry=b.registry)  # the registry with the spring's least working length
     ev_opt = evaluate(problem, optimum)
     stroke = problem.requirements.stroke
-    geometry = built_geometry(b.problem, b.design, b.spring)  # seats, swing, collision, assemblies' inertia
+    chosen = b.chosen  # the spring, or the spring of each group of a design of more groups
+    geometry = built_geometry(b.problem, b.design, chosen)  # seats, swing, collision, assemblies' inertia
     # the spring's checks hold the built bodies' (seats, neighbours, pins, housing): the realisation ranks with them
     checks = tuple(ev.checks) + tuple(b.spring_checks) + stock_checks(b.problem, b.design, b.registry)
-    fat = fatigue.analyse(b.problem, b.design, b.spring)  # the springs and the bar under [duty] (none without)
+    fat = fatigue.analyse(b.problem, b.design, chosen)  # the springs and the bar under [duty] (none without)
     checks += fat.checks
-    spec = tolerances.spec_for(b.problem, b.design, b.spring, b.registry)
+    spec = tolerances.spec_for(b.problem, b.design, chosen, b.registry)
     tol = tolerances.analyse(b.design, spec)
     verdict = None
     if verify and problem.dynamics is not None:
@@ -394,7 +421,7 @@ def export(
         b,
         ev,
         ev_opt,
-        service(b.spring, b.design, stroke),
+        services(chosen, b.design, stroke) if b.design.more_groups else service(b.spring, b.design, stroke),
         checks,
         tol,
         verdict,

@@ -41,14 +41,15 @@ The procedure (the paper's section 2.2.6 steps 3 and 6, done by the NLP instead 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from synth.errors import InfeasibleError
+from synth.errors import InfeasibleError, ProblemError
 from synth.manufacture import stock
-from synth.manufacture.hinges import built_geometry, neighbour_distance
+from synth.manufacture.hinges import built_geometry, group_rooms, neighbour_distance
 from synth.manufacture.springs import (
     NEIGHBOUR_CLEARANCE,
     PRACTICAL_INDEX,
@@ -56,6 +57,8 @@ from synth.manufacture.springs import (
     SpringDesign,
     catalogue_spring,
     export_registry,
+    for_group,
+    group_springs,
     is_cyclic,
     part_checks,
     rank_key,
@@ -138,6 +141,12 @@ class Candidate:
     solution: object = field(default=None, repr=False)
     objective_kind: str = "force_error_max"
     max_force_error: float | None = None
+    springs: tuple = ()
+
+    @property
+    def group_springs(self) -> tuple:
+        """The spring of each group (``springs`` for a design of more than one group, else ``(spring,)``)."""
+        return self.springs or (self.spring,)
 
     @property
     def checks(self) -> tuple:
@@ -151,6 +160,19 @@ class Candidate:
 
     def to_json(self) -> dict:
         mfe = self.max_force_error
+        if len(self.springs) > 1:  # one spring of each group
+            more = {
+                "spring": "; ".join(f"group {g}: {sp.label()}" for g, sp in enumerate(self.springs, start=1)),
+                "origin": self.spring.origin,
+                "mass": float(sum(sp.mass for sp in self.springs)),
+                "rate": self.spring.rate,
+                "index": self.spring.index,
+                "block_safe": all(sp.block_safe for sp in self.springs),
+                "springs": [
+                    {"group": g, "spring": sp.label(), "rate": sp.rate, "index": sp.index, "mass": sp.mass}
+                    for g, sp in enumerate(self.springs, start=1)
+                ],
+            }
         return {
             "spring": self.spring.label(),
             "origin": self.spring.origin,
@@ -164,6 +186,7 @@ class Candidate:
             "block_safe": self.spring.block_safe,
             "passed": self.passed,
             "failed_checks": [c.name for c in self.checks if not c.passed],
+            **(more if len(self.springs) > 1 else {}),
         }
 
 
@@ -187,6 +210,8 @@ class Buildable:
     mode : "keep" (:func:`realise`) or "redesign" (:func:`build`)
     changes : the :class:`Change` of each parameter the buildable design has differently from the given one
     rule : how the candidates are ranked (:data:`KEEP_RULE`, :data:`REDESIGN_RULE`)
+    springs : the spring of each group of a design of more than one spring group (``spring`` is the first's);
+        empty for one group (:attr:`group_springs` gives them either way)
     """
 
     problem: Problem
@@ -202,6 +227,19 @@ class Buildable:
     mode: str = "redesign"
     changes: tuple = ()
     rule: str = REDESIGN_RULE
+    springs: tuple = ()
+
+    @property
+    def group_springs(self) -> tuple:
+        """The spring of each group (``springs`` for a design of more than one group, else ``(spring,)``)."""
+        return self.springs or (self.spring,)
+
+    @property
+    def chosen(self):
+        """The chosen spring, or with more spring groups the spring of each group (what
+        :func:`~synth.manufacture.hinges.built_geometry`, :func:`~synth.manufacture.fatigue.analyse` and
+        :func:`~synth.manufacture.tolerances.spec_for` take)."""
+        return self.springs if len(self.springs) > 1 else self.spring
 
 
 def fixed(problem: Problem, **values) -> Problem:
@@ -308,7 +346,18 @@ def build(
     ------
     InfeasibleError
         When no candidate spring passes its checks in a re-optimised LSM.
+    ProblemError
+        For a design of more than one spring group (not yet: its groups' springs are realised as given,
+        :func:`realise`).
     """
+    if optimum.more_groups:
+        raise ProblemError(
+            problem.path,
+            "springs.groups",
+            "a design of one spring group for export --redesign (a design of more groups is exported as given, "
+            "without --redesign; re-optimising around each group's stock spring is not yet supported)",
+            f"a design of {optimum.n_groups} groups",
+        )
     notes = []
     bar_problem, d_bar, bar_notes = stock_bar_problem(problem, optimum)
     notes += bar_notes
@@ -446,13 +495,34 @@ _UNITS = {"T_prime": "N*m/rad", "q_st": "rad", "k": "N/m", "phi": "rad"}
 
 
 def changes_between(given: Design, realised: Design, reasons: dict) -> tuple:
-    """The :class:`Change` of each design parameter that differs (beyond 1 ppm), with ``reasons[name]``."""
+    """The :class:`Change` of each design parameter that differs (beyond 1 ppm), with ``reasons[name]``; with more
+    than one spring group each group's parameters named ``<name>_<group>`` (``k_2``; the reason of ``k_2``, else of
+    ``k``)."""
+    if given.more_groups:
+        return _group_changes(given, realised, reasons)
     out = []
     for name in ("d", "L_tor", "T_prime", "k", "l0", "l_st", "q_st", "e", "r", "phi"):
         a, b = float(getattr(given, name)), float(getattr(realised, name))
         scale = max(abs(a), abs(b), 1e-3)
         if abs(b - a) > 1e-6 * scale:
             out.append(Change(name, a, b, _UNITS.get(name, "m"), reasons.get(name, "re-optimised")))
+    return tuple(out)
+
+
+def _group_changes(given: Design, realised: Design, reasons: dict) -> tuple:
+    out = []
+    values = []
+    for name in ("d", "L_tor", "T_prime", "q_st"):
+        values.append((name, name, getattr(given, name), getattr(realised, name)))
+    for base in ("k", "l0", "l_st", "e", "r", "phi"):
+        for g, (a, b) in enumerate(zip(given.groups, realised.groups, strict=True), start=1):
+            values.append((f"{base}_{g}", base, getattr(a, base), getattr(b, base)))
+    for name, base, a, b in values:
+        a, b = float(a), float(b)
+        scale = max(abs(a), abs(b), 1e-3)
+        if abs(b - a) > 1e-6 * scale:
+            why = reasons.get(name, reasons.get(base, "re-optimised"))
+            out.append(Change(name, a, b, _UNITS.get(base, "m"), why))
     return tuple(out)
 
 
@@ -509,7 +579,11 @@ def installed_lengths_for(problem: Problem, designs: np.ndarray, k0: float) -> n
 def settings_for(problem: Problem, design: Design, k0: float) -> Design:
     """``design`` with the workshop's settings: l_st for K_ACFS(0) = ``k0``, raised where needed to the least
     that meets the ``stability`` limit on the dense window grid
-    (:func:`synth.model.lsm.installed_length_for_stiffness`), and q_st for the rated force (Eq. 40)."""
+    (:func:`synth.model.lsm.installed_length_for_stiffness`), and q_st for the rated force (Eq. 40). With more
+    than one spring group every group's l_st moves by the same amount (one adjustment,
+    :func:`synth.model.lsm.installed_shift_for_stiffness`)."""
+    if design.more_groups:
+        return _group_settings(problem, design, k0)
     h = 1e-3
     k_a = float(lsm.stiffness(design, 0.0))
     k_b = float(lsm.stiffness(design.replace(l_st=design.l_st + h), 0.0))
@@ -518,6 +592,23 @@ def settings_for(problem: Problem, design: Design, k0: float) -> Design:
         design, grid(problem, "window", DENSE_POINTS), DEFAULT["stability"].limit(problem)
     )
     out = design.replace(l_st=float(max(for_k0, for_window)))
+    return out.replace(q_st=float(lsm.pretwist_for_force(out, DEFAULT["required_force"].limit(problem))))
+
+
+def _shifted(design: Design, shift: float) -> Design:
+    """The design with every group's l_st longer by ``shift``."""
+    return design.with_groups(dataclasses.replace(g, l_st=float(g.l_st + shift)) for g in design.groups)
+
+
+def _group_settings(problem: Problem, design: Design, k0: float) -> Design:
+    h = 1e-3
+    k_a = float(lsm.stiffness(design, 0.0))
+    k_b = float(lsm.stiffness(_shifted(design, h), 0.0))
+    for_k0 = (k0 - k_a) * h / (k_b - k_a)
+    for_window = lsm.installed_shift_for_stiffness(
+        design, grid(problem, "window", DENSE_POINTS), DEFAULT["stability"].limit(problem)
+    )
+    out = _shifted(design, float(max(for_k0, for_window)))
     return out.replace(q_st=float(lsm.pretwist_for_force(out, DEFAULT["required_force"].limit(problem))))
 
 
@@ -628,7 +719,12 @@ def realise(
     ExportInfeasible
         When no stock bar or no spring of the series (or the catalogue) realises the design: what fails
         most often and what spring would.
+
+    A design of more than one spring group: each group's spring realised in its own group
+    (:func:`_realise_groups`).
     """
+    if given.more_groups:
+        return _realise_groups(problem, given, material, catalogue, keep, wire_series, bar_series)
     bar, reasons = stock_bar(problem, given, bar_series)
     checked, notes = _without_caps(problem)
     stroke = problem.requirements.stroke
@@ -725,4 +821,151 @@ def realise(
         "keep",
         changes,
         KEEP_RULE,
+    )
+
+
+# -- a design of more than one spring group ------------------------------------------------------------
+#: How :func:`_realise_groups` chooses the springs of the groups (the sheet states it).
+GROUPS_RULE = (
+    "each group's springs that realise its given rate and free length in its own group (the pre-check with the "
+    "given geometry) ranked as for one group (" + KEEP_RULE + "); then the combinations of the groups' best "
+    "springs, fewest rank steps first, each checked in full in the whole LSM (every group's l_st moved by one "
+    "adjustment) until one passes every check: it is chosen (else the first of those checked)"
+)
+
+
+def _group_pools(problem: Problem, checked: Problem, given: Design, bar: Design, material, catalogue, wire_series):
+    """Per group: (pool, source, order, failing, room, trials) of the springs realising its rate and free length,
+    pre-checked in its own one-group design (its loads, coil bind, own checks; the other groups do not enter) with
+    the group's own ``[springs]`` limits; and the problem of the group."""
+    stroke = problem.requirements.stroke
+    rooms = group_rooms(bar, stroke)
+    cyclic = is_cyclic(problem)  # a dynamic-duty wire first under a [duty]
+    out = []
+    for i in range(given.n_groups):
+        gd, bd = given.group(i), bar.group(i)
+        try:
+            pool, source = _spring_pool(gd, material, catalogue, wire_series)
+        except ExportInfeasible as err:  # no redesign of spring groups yet: not offered
+            raise ExportInfeasible(f"spring group {i + 1}: " + str(err).replace(", or redesign=True", "")) from None
+        trials = [bd.replace(k=sp.rate, l0=sp.free_length, l_st=gd.l_st + sp.free_length - gd.l0) for sp in pool]
+        own = checked.replace(springs=group_springs(checked.springs, i + 1))  # the group's limits as [springs]'s
+        failed = precheck(own, bd, pool, rooms[i], trials=trials)
+        failing: dict = {}
+        for bad in failed:
+            for name in bad:
+                failing[name] = failing.get(name, 0) + 1
+
+        def rank(j: int, pool=pool, gd=gd) -> tuple:
+            return (abs(math.log(pool[j].rate / gd.k)) if catalogue is not None else 0.0, *rank_key(pool[j], cyclic))
+
+        order = sorted((j for j, bad in enumerate(failed) if not bad), key=rank)
+        out.append((pool, source, order, failing, rooms[i], own))
+    return out
+
+
+def _combinations(orders, keep: int) -> list:
+    """The combinations of one candidate per group (positions in each group's ranking), fewest rank steps
+    first, at most ``keep``."""
+    ranges = [range(min(len(o), keep)) for o in orders]
+    combos = sorted(itertools.product(*ranges), key=lambda c: (sum(c), c))
+    return combos[:keep]
+
+
+def _realise_groups(problem, given, material, catalogue, keep, wire_series, bar_series) -> Buildable:
+    """:func:`realise` of a design of more than one spring group: the stock bar (shared), then one spring per
+    group realising the group's given rate and free length, each pre-checked in its own group
+    (:func:`_group_pools`); the best combinations (:func:`_combinations`) checked in full in the whole LSM with
+    every group's l_st moved by one adjustment for the given K_ACFS(0) (raised to meet min_stiffness over the
+    window) and q_st for the rated force, until one passes every check (:data:`GROUPS_RULE`)."""
+    bar, reasons = stock_bar(problem, given, bar_series)
+    checked, notes = _without_caps(problem)
+    stroke = problem.requirements.stroke
+    pools = _group_pools(problem, checked, given, bar, material, catalogue, wire_series)
+    for g, (pool, source, order, failing, room, limits) in enumerate(pools, start=1):
+        if order:
+            continue
+        gd = given.group(g - 1)
+        most = ", ".join(
+            f"{name} ({count} of {len(pool)})" for name, count in sorted(failing.items(), key=lambda kv: -kv[1])[:3]
+        )
+        target = bar.group(g - 1)  # the group's given geometry and preload with the stock bar
+        raise ExportInfeasible(
+            f"{problem.path}: no spring of {source} realises spring group {g} of the given design (k_{g} = "
+            f"{fmt(gd.k, 'N/m')}, l0_{g} = {fmt(gd.l0, 'm')}): {len(pool)} candidate{'' if len(pool) == 1 else 's'}, "
+            f"most often failed: {most or 'none'}; a spring that would: {wanted_spring(limits, target, room)}; or "
+            "catalogue=CSV, or another material=..."
+        )
+    k0 = float(lsm.stiffness(given, 0.0))
+    candidates = []
+    for combo in _combinations([p[2] for p in pools], keep):
+        springs = tuple(pools[g][0][pools[g][2][j]] for g, j in enumerate(combo))
+        start = given.replace(d=bar.d, L_tor=bar.L_tor, T_prime=bar.T_prime).with_groups(
+            dataclasses.replace(grp, k=sp.rate, l0=sp.free_length, l_st=float(grp.l_st + sp.free_length - grp.l0))
+            for grp, sp in zip(given.groups, springs, strict=True)
+        )
+        design = settings_for(checked, start, k0)
+        pb = checked.replace(springs=springs_with(checked.springs, springs), design=design)
+        rooms = group_rooms(design, stroke)
+        own: tuple = ()
+        for g, sp in enumerate(springs, start=1):
+            own += for_group(spring_checks(sp, design.group(g - 1), stroke, rooms[g - 1]), g)
+        own += built_geometry(pb, design, springs).checks()  # every group's real bodies around the disc
+        registry = export_registry(springs)
+        required = evaluate_checks(pb, design, registry=registry)
+        mfe = float(
+            evaluate_population(pb, design, registry=Registry((DEFAULT["max_force_error"],)))["max_force_error"][0]
+        )
+        candidates.append(
+            Candidate(
+                springs[0], "realised", abs(mfe), design, own, required, pb, None, "force_error_max", abs(mfe), springs
+            )
+        )
+        if candidates[-1].passed:  # the combinations come best first: the first that passes is chosen
+            break
+    candidates.sort(key=lambda c: not c.passed)  # stable: the fewest rank steps first among equals
+    best = candidates[0]
+    assert best.problem is not None and best.design is not None  # realised: both are set
+    raised = float(lsm.stiffness(best.design, 0.0)) > k0 * (1 + 1e-6) + 1e-9
+    wanted_k0 = fmt(k0, "N/rad")
+    for g, sp in enumerate(best.springs, start=1):
+        reasons[f"k_{g}"] = (
+            f"group {g}'s spring's rate: wire {fmt(sp.wire_diameter, 'm')}, D rounded to 0.1 mm (within "
+            f"+-{(sp.rate_rounding or 0) * 100:.2g} % of the given rate)"
+            if catalogue is None
+            else f"group {g}'s catalogue spring's rate ({sp.label()})"
+        )
+        reasons[f"l0_{g}"] = f"group {g}'s catalogue spring's free length ({sp.label()}); l_st_{g} moves with it"
+    reasons.update(
+        {
+            "l_st": (
+                f"every group's installed length moved by one adjustment for the given K_ACFS(0) = {wanted_k0}"
+                if not raised
+                else "every group's installed length moved by one adjustment to raise K_ACFS(0) above the given "
+                f"{wanted_k0} to meet requirements.min_stiffness over the control window"
+            ),
+            "q_st": f"pre-twist set for the rated force {fmt(DEFAULT['required_force'].limit(checked), 'N')} (Eq. 40)",
+        }
+    )
+    sources = "; ".join(f"group {g}: {p[1]}" for g, p in enumerate(pools, start=1))
+    notes.append(
+        f"springs of {sources}: "
+        + ", ".join(f"group {g} {len(p[0])} candidates, {len(p[2])} realise it" for g, p in enumerate(pools, start=1))
+        + f"; {len(candidates)} combinations checked in full"
+    )
+    return Buildable(
+        best.problem,
+        best.design,
+        best.spring,
+        best.spring_checks,
+        bar.d,
+        given,
+        problem,
+        tuple(candidates),
+        tuple(notes),
+        export_registry(best.springs),
+        "keep",
+        changes_between(given, best.design, reasons),
+        GROUPS_RULE,
+        best.springs,
     )

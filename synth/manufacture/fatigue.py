@@ -39,7 +39,7 @@ import rainflow
 
 from synth.checks import Check
 from synth.errors import ProblemError
-from synth.manufacture.springs import SpringDesign, block_check, is_cyclic
+from synth.manufacture.springs import SpringDesign, block_check, for_group, is_cyclic
 from synth.manufacture.stock import iso286_it
 from synth.materials import (
     BAR_HEAD_SOURCE,
@@ -568,16 +568,28 @@ def bar_fatigue(problem, design, history: DutyHistory) -> PartFatigue:
 
 @dataclass(frozen=True)
 class FatigueResult:
-    """The fatigue of the built unit: None parts without a ``[duty]``."""
+    """The fatigue of the built unit: None parts without a ``[duty]``.
+
+    With more than one spring group ``springs`` and ``block`` are the first group's, ``groups`` every group's
+    (springs, block) pair, each group's springs under their own loads (its checks named ``<check>_<group>``)."""
 
     springs: PartFatigue | None = None
     bar: PartFatigue | None = None
     block: Check | None = None
     history: DutyHistory | None = None
+    groups: tuple = ()
 
     @property
     def checks(self) -> tuple:
         """The export's checks: each part's fatigue and the springs' block stress (none without a duty)."""
+        if self.groups:
+            out: list = []
+            for g, (springs, _block) in enumerate(self.groups, start=1):
+                out += for_group([springs.check], g)
+            out += [self.bar.check] if self.bar is not None else []
+            for g, (_springs, block) in enumerate(self.groups, start=1):
+                out += for_group([block], g)
+            return tuple(out)
         out = [p.check for p in (self.springs, self.bar) if p is not None]
         return tuple(out + ([self.block] if self.block is not None else []))
 
@@ -598,15 +610,32 @@ class FatigueResult:
             "springs": self.springs.to_json(),
             "torsion_bar": self.bar.to_json(),
             "block_stress": self.block.to_json() if self.block is not None else None,
+            **(
+                {
+                    "groups": [
+                        {"group": g, "springs": p.to_json(), "block_stress": b.to_json()}
+                        for g, (p, b) in enumerate(self.groups, start=1)
+                    ]
+                }
+                if self.groups
+                else {}
+            ),
         }
 
 
-def analyse(problem, design, spring: SpringDesign) -> FatigueResult:
+def analyse(problem, design, spring) -> FatigueResult:
     """The fatigue of the built unit (the buildable design and its spring) under the problem's ``[duty]``;
-    an empty result without one."""
+    an empty result without one. A design of more than one spring group: ``spring`` is a sequence of one spring
+    per group, each group's springs counted under their own loads over the q history of the whole unit."""
     if not is_cyclic(problem):
         return FatigueResult()
     history = duty_history(problem, design)
+    if design.more_groups:
+        springs = tuple(spring)
+        groups = tuple(
+            (spring_fatigue(problem, design.group(i), sp, history), block_check(sp)) for i, sp in enumerate(springs)
+        )
+        return FatigueResult(groups[0][0], bar_fatigue(problem, design, history), groups[0][1], history, groups)
     return FatigueResult(
         spring_fatigue(problem, design, spring, history),
         bar_fatigue(problem, design, history),
@@ -621,8 +650,10 @@ def table_rows(section) -> list:
     if not section or not section.get("checked"):
         return [["-", "fatigue", (section or {}).get("note", NOT_CHECKED)]]
     rows = [["duty", "load cycle", section["cycle"]], ["duty", "repetitions", f"{section['repetitions']:.4g}"]]
-    for key, title in (("springs", "springs"), ("torsion_bar", "torsion bar")):
-        p = section[key]
+    parts = [(section["springs"], "springs", "springs"), (section["torsion_bar"], "torsion_bar", "torsion bar")]
+    if section.get("groups"):  # each spring group's springs
+        parts = [(g["springs"], "springs", f"springs of group {g['group']}") for g in section["groups"]] + parts[1:]
+    for p, key, title in parts:
         life = "infinite (above the endurance limit)" if p["life_infinite"] else f"{p['life']:.4g} {p['life_unit']}"
         sf = "inf" if p["safety_factor"] is None else f"{p['safety_factor']:.4g}"
         rows += [
@@ -670,15 +701,18 @@ def table_rows(section) -> list:
         rows.append([title, "method", p["method"]])
         rows += [[title, f"source ({k})", v] for k, v in p["sources"].items()]
         rows += [[title, "note", n] for n in p["notes"]]
-    b = section.get("block_stress")
-    if b:
-        rows.append(
-            [
-                "springs",
-                "block stress",
-                f"{fmt(b['value'], 'Pa')} <= {fmt(b['limit'], 'Pa')}: {'ok' if b['ok'] else 'FAIL'} ({b['note']})",
-            ]
-        )
+    blocks = [("springs", section.get("block_stress"))]
+    if section.get("groups"):
+        blocks = [(f"springs of group {g['group']}", g["block_stress"]) for g in section["groups"]]
+    for title, b in blocks:
+        if b:
+            rows.append(
+                [
+                    title,
+                    "block stress",
+                    f"{fmt(b['value'], 'Pa')} <= {fmt(b['limit'], 'Pa')}: {'ok' if b['ok'] else 'FAIL'} ({b['note']})",
+                ]
+            )
     return rows
 
 

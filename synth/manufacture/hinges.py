@@ -23,6 +23,11 @@ the pivot's axis outside the coil, turn in the frame's (or the disc's) clevis. A
 pin distance (c <= 0) sits on a flat seat with an eye lug on the pin. Each seat turns on its pivot with
 the spring axis: against the frame at the outer pivot, against the disc at the inner one (the seat swing,
 :func:`axis_angles`).
+
+Spring groups (issue 21): every group's springs sit where :func:`synth.model.layout.spring_positions` puts
+them, plane A holding every group's half at +phi_g, plane B every group's half at -phi_g, the groups
+interleaved; each group's assemblies have its own spring, seats and pins (:class:`GroupsGeometry`), and the
+bodies of any two springs of a plane, of any groups, are checked against each other.
 """
 
 from __future__ import annotations
@@ -35,9 +40,11 @@ from typing import Any
 import numpy as np
 
 from synth.checks import Check
+from synth.manufacture.springs import SpringsView, for_group, group_springs, springs_with
 from synth.materials import BEARINGS, PIN_SHEAR_STRESS, hinge_friction_of, pin_diameter
 from synth.model import assembly, lsm
 from synth.model.design import Design
+from synth.model.layout import spring_positions
 
 #: The seat rules of :func:`seats_for`, SI (a design allowance of this tool; confirm on the drawing).
 SEAT_RULES = {
@@ -66,7 +73,14 @@ def groups(n_springs: int) -> list:
 
 def hinge_table(design: Design) -> list:
     """One row per spring: group, offset sign, outer and inner hinge angle (rad) and radius (m), and
-    the hinge coordinates at q = 0 (m; x along the first outer hinge)."""
+    the hinge coordinates at q = 0 (m; x along the first outer hinge).
+
+    A design of more than one spring group (issue 21): every group's springs where
+    :func:`synth.model.layout.spring_positions` puts them (plane A every group's half at +phi_g, plane B the
+    half at -phi_g, the groups interleaved), each with its group's e, r and phi; ``group`` is then the spring
+    group (1-based) and ``plane`` the axial plane ("A", "B")."""
+    if design.more_groups:
+        return _group_hinge_table(design)
     rows, number = [], 1
     for name, sign, count in groups(int(round(design.n_springs))):
         for j in range(count):
@@ -88,6 +102,31 @@ def hinge_table(design: Design) -> list:
                 }
             )
             number += 1
+    return rows
+
+
+def _group_hinge_table(design: Design) -> list:
+    rows = []
+    for number, (g, sign, plane, theta) in enumerate(spring_positions(design), start=1):
+        grp = design.groups[g - 1]
+        e, r = float(grp.e), float(grp.r)
+        inner = theta + sign * float(grp.phi)
+        rows.append(
+            {
+                "spring": number,
+                "group": g,
+                "plane": plane,
+                "offset_sign": int(sign) if sign else 0,
+                "outer_angle": theta,
+                "inner_angle": inner,
+                "e": e,
+                "r": r,
+                "outer_x": e * math.cos(theta),
+                "outer_y": e * math.sin(theta),
+                "inner_x": r * math.cos(inner),
+                "inner_y": r * math.sin(inner),
+            }
+        )
     return rows
 
 
@@ -130,6 +169,9 @@ def neighbour_distance(design: Design, stroke: float, points: int = 61) -> float
     ``spring_collision`` check). A quick measure of the room for choosing a spring. None when a group has
     one spring.
     """
+    if design.more_groups:
+        rooms = [room for room in group_rooms(design, stroke, points) if room is not None]
+        return min(rooms) if rooms else None
     q = np.linspace(-stroke, stroke, points)
     best = math.inf
     for _, sign, count in groups(int(round(design.n_springs))):
@@ -139,6 +181,35 @@ def neighbour_distance(design: Design, stroke: float, points: int = 61) -> float
         ends = [_hinges(design, q, j * step, sign) for j in (0, 1)]
         best = min(best, float(np.min(_segment_distance(ends[0][1], ends[0][0], ends[1][1], ends[1][0]))))
     return None if math.isinf(best) else best
+
+
+def _neighbours(design: Design) -> list:
+    """The neighbouring springs in each plane of a design of spring groups: pairs of (index into
+    :func:`~synth.model.layout.spring_positions`, its entry), each spring with the next counter-clockwise."""
+    positions = list(enumerate(spring_positions(design)))
+    out = []
+    for plane in ("A", "B"):
+        ring = sorted((s for s in positions if s[1][2] == plane), key=lambda s: s[1][3])
+        if len(ring) >= 2:
+            out += list(zip(ring, ring[1:] + ring[:1]))[: len(ring) if len(ring) > 2 else 1]
+    return out
+
+
+def group_rooms(design: Design, stroke: float, points: int = 61) -> tuple:
+    """Per spring group of a design of more than one: the least distance between the pin-to-pin segments of a
+    spring of the group and its neighbours in its plane (of any group) over -q_H..q_H, m; None for a spring
+    without a neighbour. The quick measure of :func:`neighbour_distance` for choosing each group's spring; the
+    real bodies are checked by :func:`built_geometry`."""
+    q = np.linspace(-stroke, stroke, points)
+    best = [math.inf] * design.n_groups
+    for (_, a), (_, b) in _neighbours(design):
+        ends = []
+        for g, sign, _, theta in (a, b):
+            ends.append(_hinges(design.group(g - 1), q, theta, sign))
+        gap = float(np.min(_segment_distance(ends[0][1], ends[0][0], ends[1][1], ends[1][0])))
+        for g in {a[0], b[0]}:
+            best[g - 1] = min(best[g - 1], gap)
+    return tuple(None if math.isinf(b) else b for b in best)
 
 
 # -- the spring assemblies: seats, bodies, swing, collision, envelope, inertia ------------------------------
@@ -514,19 +585,7 @@ class BuiltGeometry:
         """``[dynamics]`` with the assemblies' inertia in J1 and J2 (:attr:`AssemblyInertia.RULE`): a share
         the file already holds (``J1_assemblies``, ``J2_assemblies``, e.g. a sheet exported again) replaced,
         not added twice. With a compliant element the J1 share is the LSM input body's (``coupling_inertia``)."""
-        i = self.inertia
-        changes = {}
-        if dynamics.coupled and dynamics.coupling_inertia is not None:
-            # the assemblies turn with the LSM input body, beyond the compliant element
-            changes["coupling_inertia"] = dynamics.coupling_inertia - dynamics.J1_assemblies + i.J1_added
-        return dataclasses.replace(
-            dynamics,
-            J1=dynamics.J1 - dynamics.J1_assemblies + i.J1_added,
-            J2=dynamics.J2 - dynamics.J2_assemblies + i.J2_added,
-            J1_assemblies=i.J1_added,
-            J2_assemblies=i.J2_added,
-            **changes,
-        )
+        return with_inertia(dynamics, self.inertia)
 
     def sheet(self, dynamics=None) -> dict:
         """The sheet's ``hinges.seats`` and ``hinges.geometry``, SI."""
@@ -635,6 +694,22 @@ class BuiltGeometry:
         return out
 
 
+def with_inertia(dynamics, i: assembly.AssemblyInertia):
+    """``[dynamics]`` with the assemblies' inertia ``i`` in J1 and J2 (:meth:`BuiltGeometry.dynamics`)."""
+    changes = {}
+    if dynamics.coupled and dynamics.coupling_inertia is not None:
+        # the assemblies turn with the LSM input body, beyond the compliant element
+        changes["coupling_inertia"] = dynamics.coupling_inertia - dynamics.J1_assemblies + i.J1_added
+    return dataclasses.replace(
+        dynamics,
+        J1=dynamics.J1 - dynamics.J1_assemblies + i.J1_added,
+        J2=dynamics.J2 - dynamics.J2_assemblies + i.J2_added,
+        J1_assemblies=i.J1_added,
+        J2_assemblies=i.J2_added,
+        **changes,
+    )
+
+
 @dataclass(frozen=True)
 class PairCheck(Check):
     """A :class:`~synth.checks.Check` between two parts: a failing one names them and the angle (``where``, ``at``)."""
@@ -671,11 +746,45 @@ def _collision(design: Design, seats: Seats, spring, q) -> dict | None:
     return best
 
 
-def built_geometry(problem, design: Design, spring, points: int = 241) -> BuiltGeometry:
+def built_geometry(problem, design: Design, spring, points: int = 241):
     """The spring assemblies of a numeric design with its chosen spring over -q_H..q_H (``points`` angles,
-    an odd number keeps q = 0): seats, seat swing, clearance between neighbours, envelope, mass and inertia."""
+    an odd number keeps q = 0): seats, seat swing, clearance between neighbours, envelope, mass and inertia.
+
+    A design of more than one spring group: ``spring`` is a sequence of one spring per group, and the result a
+    :class:`GroupsGeometry` (each group's assemblies with its own spring, seats and pins, every group's bodies
+    against each other around the disc)."""
     stroke = problem.requirements.stroke
     q = np.linspace(-stroke, stroke, points | 1)
+    if design.more_groups:
+        springs = tuple(spring)
+        if len(springs) != design.n_groups:
+            raise ValueError(f"{len(springs)} springs for a design of {design.n_groups} spring groups")
+        each = tuple(
+            _built(
+                SpringsView(problem, springs_with(group_springs(problem.springs, i + 1), sp)),
+                design.group(i),
+                sp,
+                q,
+                collide=False,
+            )
+            for i, sp in enumerate(springs)
+        )
+        return GroupsGeometry(
+            design=design,
+            stroke=stroke,
+            q=q,
+            groups=each,
+            collision=_group_collision(design, each, q),
+            inertia=assembly.combined(g.inertia for g in each),
+            e_max=problem.envelope.e_max,
+            housing_radius=problem.envelope.housing_radius,
+        )
+    return _built(problem, design, spring, q)
+
+
+def _built(problem, design: Design, spring, q, collide: bool = True) -> BuiltGeometry:
+    """The :class:`BuiltGeometry` of a one-group design (``collide``: with the collision of its neighbours)."""
+    stroke = problem.requirements.stroke
     seats = seats_for(problem, design, spring)
     n = int(round(design.n_springs))
     halves = {"plus": 1.0, "minus": -1.0} if n % 2 == 0 and float(design.phi) != 0 else {"plus": 1.0}
@@ -695,7 +804,7 @@ def built_geometry(problem, design: Design, spring, points: int = 241) -> BuiltG
         spring=spring,
         q=q,
         swing=swing,
-        collision=_collision(design, seats, spring, q),
+        collision=_collision(design, seats, spring, q) if collide else None,
         outer_radius=max(far),
         inner_radius=min(near),
         e_max=problem.envelope.e_max,
@@ -704,3 +813,184 @@ def built_geometry(problem, design: Design, spring, points: int = 241) -> BuiltG
         pin_load=float(max(np.max(np.asarray(f)) for f in lsm.spring_forces(design, q))),
         bearing=None if getattr(problem, "hinges", None) is None else problem.hinges.bearing,
     )
+
+
+def _group_collision(design: Design, each: tuple, q) -> dict | None:
+    """The least signed clearance between any two springs of a plane (of any groups) over ``q``: every pair of
+    every plane, the groups' bodies with their own springs and seats (:func:`outline`)."""
+    positions = spring_positions(design)
+    shapes = []
+    for g, sign, plane, theta in positions:
+        b = each[g - 1]
+        shapes.append((plane, g, outline(b.design, b.seats, b.spring, q, theta, sign)))
+    best = None
+    for i, (plane, ga, a) in enumerate(shapes):
+        for j in range(i + 1, len(shapes)):
+            other_plane, gb, b = shapes[j]
+            if other_plane != plane:
+                continue
+            gap = np.min([_signed_distance(x, y) for x in a for y in b], axis=0)
+            k = int(np.argmin(gap))
+            if best is None or gap[k] < best["clearance"]:
+                best = {
+                    "clearance": float(gap[k]),
+                    "q": float(q[k]),
+                    "springs": (i + 1, j + 1),
+                    "groups": (ga, gb),
+                    "plane": plane,
+                }
+    return best
+
+
+@dataclass(frozen=True)
+class GroupsGeometry:
+    """The built unit's spring assemblies of a design of more than one spring group (:func:`built_geometry`), SI.
+
+    Attributes
+    ----------
+    design : the design (every group);  stroke : q_H;  q : the angles sampled, rad
+    groups : each group's :class:`BuiltGeometry` (its one-group design, spring, seats, pins, swing, envelope and
+        inertia; no collision of its own)
+    collision : the closest pair of springs of one plane, of any groups: {"clearance" (m), "q" (rad), "springs"
+        (two numbers of the hinge table), "groups" (their groups), "plane"}, None without neighbours
+    inertia : every group's assemblies together (:func:`synth.model.assembly.combined`)
+    e_max, housing_radius : the problem's envelope.e_max and envelope.housing_radius (or None), m
+    """
+
+    design: Design
+    stroke: float
+    q: np.ndarray
+    groups: tuple
+    collision: dict | None
+    inertia: assembly.AssemblyInertia
+    e_max: float
+    housing_radius: float | None = None
+
+    @property
+    def seats(self) -> Seats:
+        """The first group's seats (as the design's flat fields are the first group's)."""
+        return self.groups[0].seats
+
+    @property
+    def spring(self):
+        return self.groups[0].spring
+
+    @property
+    def outer_radius(self) -> float:
+        return max(g.outer_radius for g in self.groups)
+
+    @property
+    def inner_radius(self) -> float:
+        return min(g.inner_radius for g in self.groups)
+
+    def checks(self) -> tuple:
+        """Each group's checks of its assemblies (coil overhang, reach toward the bar, pins, housing; named
+        ``<check>_<group>``) and the least clearance between any two springs of a plane (``spring_collision``)."""
+        out: list = []
+        for g, b in enumerate(self.groups, start=1):
+            out += for_group(b.checks(), g)
+        if self.collision is not None:
+            c = self.collision
+            where = self._pair()
+            out.append(
+                PairCheck(
+                    "spring_collision",
+                    c["clearance"],
+                    0.0,
+                    ">=",
+                    "m",
+                    "",
+                    f"least clearance between the outlines (coil D_e, seats; each group its own) of any two springs of "
+                    f"a plane over the stroke: {where} the closest (every group's springs around the disc, "
+                    "synth.model.layout; planes A and B apart)",
+                    where=where,
+                    at=c["q"],
+                )
+            )
+        return tuple(out)
+
+    def _pair(self) -> str:
+        c = self.collision
+        assert c is not None
+        (a, b), (ga, gb) = c["springs"], c["groups"]
+        return f"springs {a} (group {ga}) and {b} (group {gb}) of plane {c['plane']}"
+
+    def dynamics(self, dynamics):
+        """``[dynamics]`` with every group's assemblies' inertia in J1 and J2 (:func:`with_inertia`)."""
+        return with_inertia(dynamics, self.inertia)
+
+    def sheet(self, dynamics=None) -> dict:
+        """The sheet's ``hinges.seats`` and ``hinges.geometry``, SI: the first group's seats and geometry (as the
+        flat design fields), the whole unit's assemblies (count, masses, inertia, J1/J2 shares), the least
+        clearance of every spring of a plane and the envelope of every group; each group's in ``groups``."""
+        first = self.groups[0].sheet()
+        i = self.inertia
+        seats = dict(first["seats"])
+        seats.update(
+            {
+                "count": i.count,
+                "total_mass": i.total_mass,
+                "inertia_matrix": [list(map(list, m)) for m in i.matrix],
+                "axis_inertia": i.axis_inertia,
+                "J1_added": i.J1_added,
+                "J2_added": i.J2_added,
+                "J2_added_input_held": i.J2_held,
+                "groups": [{"group": g, **b.sheet()["seats"]} for g, b in enumerate(self.groups, start=1)],
+            }
+        )
+        if dynamics is not None:
+            used = self.dynamics(dynamics)
+            seats.update({"J1_file": dynamics.J1, "J2_file": dynamics.J2, "J1_used": used.J1, "J2_used": used.J2})
+        local = ("clearance", "clearance_q", "clearance_springs", "envelope", "planes")
+        geometry = dict(first["geometry"])
+        geometry.update(
+            {
+                "seat_requirement": self.requirement(),
+                "clearance": None if self.collision is None else self.collision["clearance"],
+                "clearance_q": None if self.collision is None else self.collision["q"],
+                "clearance_springs": None if self.collision is None else self._pair(),
+                "outer_radius": self.outer_radius,
+                "outer_radius_beyond_e_max": self.outer_radius - self.e_max,
+                "inner_radius": self.inner_radius,
+                "envelope": self.envelope_note(),
+                "planes": "plane A holds every group's half at +phi_g, plane B every group's half at -phi_g, the "
+                "groups interleaved around the disc (synth.model.layout): springs of one plane, of any groups, can "
+                "touch",
+                "groups": [
+                    {"group": g, **{k: v for k, v in b.sheet()["geometry"].items() if k not in local}}
+                    for g, b in enumerate(self.groups, start=1)
+                ],
+            }
+        )
+        return {"seats": seats, "geometry": geometry}
+
+    def requirement(self) -> str:
+        """The seats' pivot requirement of every group, in words (display units)."""
+        return "; ".join(f"group {g}: {b.requirement()}" for g, b in enumerate(self.groups, start=1))
+
+    def envelope_note(self) -> str:
+        """What the envelope of every group's assemblies means for the housing, in words (display units)."""
+        beyond = self.outer_radius - self.e_max
+        return (
+            f"the coils and seats of every group sweep out to radius {self.outer_radius * 1e3:.1f} mm over the "
+            f"stroke, {beyond * 1e3:.1f} mm {'beyond' if beyond > 0 else 'inside'} envelope.e_max = "
+            f"{self.e_max * 1e3:.1f} mm (which bounds the outer hinge radii e_g): the housing and the reel's bore "
+            f"must clear that radius; inward they reach {self.inner_radius * 1e3:.1f} mm from the axis"
+        )
+
+    def notes(self, dynamics=None) -> list:
+        """The sheet's notes of the assemblies, one line each (display units)."""
+        out = [f"drawing requirement: {self.requirement()}", self.envelope_note()]
+        for g, b in enumerate(self.groups, start=1):
+            out += [f"group {g}: {n}" for n in b.notes()[2:]]  # the trunnion cups' note
+        if dynamics is not None:
+            i, used = self.inertia, self.dynamics(dynamics)
+            each = ", ".join(f"group {g}: {x.count} x {x.mass:.3f} kg" for g, x in enumerate(i.groups, start=1))
+            out.append(
+                f"spring assemblies of every group ({each}) = {i.total_mass:.3f} kg, {i.axis_inertia * 1e4:.4g} "
+                f"kg*cm^2 about the LSM axis; the closed loop is verified with J2 = {used.J2 * 1e4:.4g} kg*cm^2 (the "
+                f"rest {(dynamics.J2 - dynamics.J2_assemblies) * 1e4:.4g} + {i.J2_added * 1e4:.4g}) and J1 = "
+                f"{used.J1 * 1e4:.6g} kg*cm^2 (+ {i.J1_added * 1e4:.4g}); the sheet's [dynamics] holds these, with "
+                "the assemblies' share in J1_assemblies and J2_assemblies"
+            )
+        return out

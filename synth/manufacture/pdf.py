@@ -23,6 +23,8 @@ from synth.manufacture.writers import (
     DISPLAY_UNITS_LINE,
     OBJECTIVE_UNITS,
     assembly_rows,
+    hinge_radii_text,
+    installed_text,
     tolerance_life_lines,
     tolerance_text,
     unit_of,
@@ -85,7 +87,7 @@ def _rows(pairs) -> list:
 
 
 def _page_data(sheet):
-    s, sp, tb, dz = sheet["sheet"], sheet["spring"], sheet["torsion_bar"], sheet["design"]
+    s, sp, tb = sheet["sheet"], sheet["spring"], sheet["torsion_bar"]
     head = [
         f"problem {s['problem']}: {s.get('title', '')}",
         f"date {s['date']}   tool {s['tool']} {s['tool_version']}",
@@ -108,7 +110,53 @@ def _page_data(sheet):
             for c in r["changes"]
         ]
     parts = [f"{p['item']}. {p['part']} x{p['quantity']}: {p['description']}" for p in sheet["parts"]]
-    spring = _rows(
+    if sp.get("groups"):  # one spring type per group
+        springs = [
+            [f"COMPRESSION SPRING OF GROUP {g['group']} ({g['count']} springs, EN 13906-1)"] + _spring_rows(g)
+            for g in sp["groups"]
+        ]
+    else:
+        springs = [["COMPRESSION SPRING (EN 13906-1)"] + _spring_rows(sp)]
+    bar = _rows(
+        [
+            ("diameter (h9) / effective length", f"{fmt(tb['diameter'], 'm')} / {fmt(tb['length'], 'm')}"),
+            ("rate T'", fmt(tb["rate"], "N*m/rad")),
+            (
+                "largest stress / allowable",
+                f"{fmt(tb['max_shear_stress'], 'Pa')} / {fmt(tb['allowable_shear_stress'], 'Pa')}",
+            ),
+            ("material / G", f"{tb.get('material') or '-'} / {fmt(tb['shear_modulus'], 'Pa')}"),
+            ("heat treatment", tb["heat_treatment"]),
+        ]
+    )
+    mats = [f"{m['part']}: {m['name']}: {m['source']}" for m in sheet["materials"]]
+    settings = [
+        f"installed spring length {installed_text(sheet)}; {hinge_radii_text(sheet)[:-1]}",
+        "force setting    pre-twist q_st    sling travel R q_st",
+    ]
+    settings += [
+        f"{fmt(a['force'], 'N'):>13}    {fmt(a['q_st'], 'rad'):>14}    {fmt(a['sling_travel'], 'm'):>12}"
+        for a in sheet["adjustment"]
+    ]
+    return _text_page(
+        f"Parameter sheet: {s['problem']}",
+        [
+            head,
+            ["CHANGES TO THE GIVEN DESIGN"] + changes,
+            ["PARTS"] + parts,
+            *springs,
+            ["TORSION BAR"] + bar,
+            ["FATIGUE ([duty])"] + fatigue_lines(sheet.get("fatigue")),
+            ["MATERIALS ((check): confirm before relying on it)"] + mats,
+            ["INSTALLATION AND ADJUSTMENT"] + settings,
+            *_assembly_block(sheet["hinges"]),
+        ],
+    )
+
+
+def _spring_rows(sp) -> list:
+    """The text rows of one spring's datasheet (the sheet's ``spring``, or one of its ``groups``)."""
+    return _rows(
         [
             (
                 "wire d / mean D / outside D_e",
@@ -148,42 +196,6 @@ def _page_data(sheet):
             ),
             ("material", sp["material"]),
         ]
-    )
-    bar = _rows(
-        [
-            ("diameter (h9) / effective length", f"{fmt(tb['diameter'], 'm')} / {fmt(tb['length'], 'm')}"),
-            ("rate T'", fmt(tb["rate"], "N*m/rad")),
-            (
-                "largest stress / allowable",
-                f"{fmt(tb['max_shear_stress'], 'Pa')} / {fmt(tb['allowable_shear_stress'], 'Pa')}",
-            ),
-            ("material / G", f"{tb.get('material') or '-'} / {fmt(tb['shear_modulus'], 'Pa')}"),
-            ("heat treatment", tb["heat_treatment"]),
-        ]
-    )
-    mats = [f"{m['part']}: {m['name']}: {m['source']}" for m in sheet["materials"]]
-    settings = [
-        f"installed spring length l_st = {fmt(dz['l_st'], 'm', 6)}; e = {fmt(dz['e'], 'm', 6)}, "
-        f"r = {fmt(dz['r'], 'm', 6)}, phi = {fmt(dz['phi'], 'rad')}",
-        "force setting    pre-twist q_st    sling travel R q_st",
-    ]
-    settings += [
-        f"{fmt(a['force'], 'N'):>13}    {fmt(a['q_st'], 'rad'):>14}    {fmt(a['sling_travel'], 'm'):>12}"
-        for a in sheet["adjustment"]
-    ]
-    return _text_page(
-        f"Parameter sheet: {s['problem']}",
-        [
-            head,
-            ["CHANGES TO THE GIVEN DESIGN"] + changes,
-            ["PARTS"] + parts,
-            ["COMPRESSION SPRING (EN 13906-1)"] + spring,
-            ["TORSION BAR"] + bar,
-            ["FATIGUE ([duty])"] + fatigue_lines(sheet.get("fatigue")),
-            ["MATERIALS ((check): confirm before relying on it)"] + mats,
-            ["INSTALLATION AND ADJUSTMENT"] + settings,
-            *_assembly_block(sheet["hinges"]),
-        ],
     )
 
 
@@ -234,13 +246,23 @@ def _page_curves(sheet):
     a1.plot(q0, c0["force_error"], "--", label="continuous optimum")
     a1.set_ylabel("force error F - F_st (N)")
     a1.set_title(f"{sheet['sheet']['problem']}: predicted performance")
-    a2.plot(q, c["spring_force"], label="spring load, weaker half")
-    a2.plot(q, c["spring_force_max"], label="spring load, stronger half")
     sp = sheet["spring"]
     lw = sheet["springs"].get("load_window", [0.2, 0.8])
-    for frac in lw:
-        a2.axhline(frac * sp["max_load"], color="tab:red", ls=":", lw=1)
-    a2.axhline(lw[1] * sp["max_load"], color="tab:red", ls=":", lw=1, label=f"load window {lw[0]:g}..{lw[1]:g} F_max")
+    if c.get("groups"):  # each group's loads against its own spring's load window
+        for grp, spg in zip(c["groups"], sp["groups"], strict=True):
+            line = a2.plot(q, grp["spring_force"], label=f"group {grp['group']}: weaker half")[0]
+            a2.plot(q, grp["spring_force_max"], color=line.get_color(), ls="--", label="stronger half")
+            for frac in lw:
+                a2.axhline(frac * spg["max_load"], color=line.get_color(), ls=":", lw=1)
+        a2.plot([], [], color="0.5", ls=":", lw=1, label=f"each group's load window {lw[0]:g}..{lw[1]:g} F_max")
+    else:
+        a2.plot(q, c["spring_force"], label="spring load, weaker half")
+        a2.plot(q, c["spring_force_max"], label="spring load, stronger half")
+        for frac in lw:
+            a2.axhline(frac * sp["max_load"], color="tab:red", ls=":", lw=1)
+        a2.axhline(
+            lw[1] * sp["max_load"], color="tab:red", ls=":", lw=1, label=f"load window {lw[0]:g}..{lw[1]:g} F_max"
+        )
     a2.set_ylabel("spring load (N)")
     a3.plot(q, np.asarray(c["stiffness"]) * math.pi / 180, label="buildable")
     a3.plot(q0, np.asarray(c0["stiffness"]) * math.pi / 180, "--", label="continuous optimum")
@@ -255,6 +277,8 @@ def _page_curves(sheet):
 
 def _page_hinges(sheet):
     h = sheet["hinges"]
+    if any("plane" in p for p in h["positions"]):
+        return _page_group_hinges(sheet)
     groups = {}
     for p in h["positions"]:
         groups.setdefault(p["group"], []).append(p)
@@ -288,6 +312,46 @@ def _page_hinges(sheet):
         f"phi = {math.degrees(h['phi']):.3f} deg; the groups sit axially apart",
         fontsize=9,
     )
+    fig.tight_layout()
+    return fig
+
+
+def _page_group_hinges(sheet):
+    """The hinges of a design of spring groups: one plot per plane (A: +phi_g, B: -phi_g), a colour per group,
+    each group's hinge circles e_g and r_g."""
+    h, d = sheet["hinges"], sheet["design"]
+    planes: dict = {}
+    for p in h["positions"]:
+        planes.setdefault(p["plane"], []).append(p)
+    fig, axes = subplots(len(planes), 1, figsize=A4, squeeze=False)
+    colours = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
+    groups = sorted({p["group"] for p in h["positions"]})
+    t = np.linspace(0, 2 * math.pi, 200)
+    for ax, (plane, rows) in zip(axes[:, 0], sorted(planes.items())):
+        for p in rows:
+            c = colours[(p["group"] - 1) % len(colours)]
+            ax.plot([p["inner_x"] * 1e3, p["outer_x"] * 1e3], [p["inner_y"] * 1e3, p["outer_y"] * 1e3], color=c, lw=2)
+            ax.plot(p["outer_x"] * 1e3, p["outer_y"] * 1e3, "o", color=c)
+            ax.plot(p["inner_x"] * 1e3, p["inner_y"] * 1e3, "s", color=c)
+            ax.annotate(
+                f"spring {p['spring']} (group {p['group']}): outer {math.degrees(p['outer_angle']):.2f} deg, inner "
+                f"{math.degrees(p['inner_angle']):.2f} deg",
+                (p["outer_x"] * 1e3, p["outer_y"] * 1e3),
+                fontsize=7,
+                xytext=(4, 4),
+                textcoords="offset points",
+            )
+        for g in groups:
+            c = colours[(g - 1) % len(colours)]
+            for rad, ls in ((d[f"e_{g}"], "-"), (d[f"r_{g}"], "--")):
+                ax.plot(rad * 1e3 * np.cos(t), rad * 1e3 * np.sin(t), color=c, ls=ls, lw=0.6, alpha=0.6)
+        ax.set_title(f"plane {plane}: inner hinges at {'+' if plane == 'A' else '-'}phi_g of each group", fontsize=9)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.grid(True, alpha=0.3)
+    title = f"Hinges at q = 0: {hinge_radii_text(sheet)} Circles e_g, dashed r_g; the planes sit axially apart"
+    fig.suptitle(textwrap.fill(title, 130), fontsize=8)
     fig.tight_layout()
     return fig
 

@@ -8,6 +8,7 @@ the sheet keys inside ``torsion_bar``: ``synth evaluate sheet.json`` reproduces 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import datetime
 import hashlib
 import math
@@ -21,6 +22,7 @@ from synth.manufacture.hinges import hinge_table
 from synth.manufacture.springs import sheet_keys as spring_keys
 from synth.manufacture.stock import BAR_SOURCE, iso286_it
 from synth.model import lsm, torsion_bar
+from synth.model.design import GROUP_PARAMETERS, split_parameter
 from synth.problem.loader import read_file
 from synth.problem.serialise import section_table
 from synth.report import fmt
@@ -48,8 +50,14 @@ VERDICT_RULE = (
 
 
 def criterion(name: str) -> str:
-    """``name (what it means)`` of an acceptance criterion."""
-    return f"{name} ({CRITERIA[name]})" if name in CRITERIA else name
+    """``name (what it means)`` of an acceptance criterion (of a spring group's, ``spring_load_min_2``, for the
+    group)."""
+    if name in CRITERIA:
+        return f"{name} ({CRITERIA[name]})"
+    base, group = split_parameter(name)
+    if group is not None and base in CRITERIA:
+        return f"{name} ({CRITERIA[base]}, spring group {group})"
+    return name
 
 
 def export_verdict(checks, tolerance, verdict, yield_min: float) -> dict:
@@ -249,7 +257,10 @@ def adjustment_rows(problem, design, count: int = 6) -> list:
 
 def stiffness_rows(problem, design, evaluation, registry=DEFAULT) -> list:
     """Installed lengths l_st for several K_ACFS(0), K being affine in l_st (section 2.3.3), about the
-    limit of the ``stability`` requirement."""
+    limit of the ``stability`` requirement. With more spring groups every group's l_st moves by the same amount
+    (one adjustment): ``l_st`` is the first group's, ``l_st_groups`` every group's."""
+    if design.more_groups:
+        return _group_stiffness_rows(problem, design, evaluation, registry)
     k_now = float(lsm.stiffness(design, 0.0))
     k_up = float(lsm.stiffness(design.replace(l_st=design.l_st + 1e-3), 0.0))
     slope = (k_up - k_now) / 1e-3
@@ -264,6 +275,31 @@ def stiffness_rows(problem, design, evaluation, registry=DEFAULT) -> list:
             "l_st": evaluation.adjustment["l_st_for_min_stiffness"],
             "note": "least l_st with K_ACFS >= min_stiffness over the control window",
         }
+    )
+    return rows
+
+
+def _group_stiffness_rows(problem, design, evaluation, registry) -> list:
+    def shifted(h):
+        return design.with_groups(dataclasses.replace(g, l_st=g.l_st + h) for g in design.groups)
+
+    k_now = float(lsm.stiffness(design, 0.0))
+    slope = (float(lsm.stiffness(shifted(1e-3), 0.0)) - k_now) / 1e-3
+    kmin = float(registry["stability"].limit(problem))
+
+    def row(shift, **more):
+        lengths = [float(g.l_st + shift) for g in design.groups]
+        return {**more, "l_st": lengths[0], "l_st_groups": lengths}
+
+    rows = [row((k - k_now) / slope, stiffness_at_zero=k) for k in sorted({0.0, kmin, 2 * kmin, 4 * kmin})]
+    rows.append(row(0.0, stiffness_at_zero=k_now, note="as designed"))
+    shift = evaluation.adjustment["l_st_for_min_stiffness"] - design.l_st
+    rows.append(
+        row(
+            shift,
+            stiffness_window_min=kmin,
+            note="least l_st with K_ACFS >= min_stiffness over the control window (every group's moved alike)",
+        )
     )
     return rows
 
@@ -295,6 +331,10 @@ def materials_rows(problem, spring) -> list:
 
 
 def parts_rows(problem, design, spring) -> list:
+    """The parts list; a design of more than one spring group: ``spring`` is the spring of each group, one row
+    of springs per group."""
+    if design.more_groups:
+        return _group_parts_rows(problem, design, tuple(spring))
     n = int(round(design.n_springs))
     groups = f"two axial groups of {n // 2}" if n % 2 == 0 else "one group"
     sp = (
@@ -332,6 +372,62 @@ def parts_rows(problem, design, spring) -> list:
             }
         ]
     )
+
+
+def _spring_text(spring) -> str:
+    sp = (
+        f"helical compression spring, {spring.material.name}, d {spring.wire_diameter * 1e3:g} mm, "
+        f"D {spring.mean_diameter * 1e3:.1f} mm (D_e {spring.outer_diameter * 1e3:.1f} mm), n {spring.active_coils:g} "
+        f"active / {spring.total_coils:g} total, L0 {spring.free_length * 1e3:.2f} mm, ends closed and ground"
+    )
+    return f"stock spring {spring.part} ({spring.supplier}): " + sp if spring.origin == "catalogue" else sp
+
+
+def _group_parts_rows(problem, design, springs) -> list:
+    total = int(round(float(design.spring_count)))
+    rows = [
+        {
+            "item": 1,
+            "part": "torsion bar",
+            "quantity": 1,
+            "description": f"solid round bar d {design.d * 1e3:g} mm h9, effective length {design.L_tor * 1e3:.2f} mm, "
+            f"{problem.torsion_bar.material or 'material per the materials table'}",
+        }
+    ]
+    for g, (grp, sp) in enumerate(zip(design.groups, springs, strict=True), start=1):
+        n = int(round(float(grp.count)))
+        halves = f"{n // 2} in each plane (+phi_{g}, -phi_{g})" if n % 2 == 0 else "all in plane A"
+        rows.append(
+            {
+                "item": len(rows) + 1,
+                "part": f"compression spring, group {g}",
+                "quantity": n,
+                "description": _spring_text(sp) + f"; group {g}: {halves}",
+                "group": g,
+            }
+        )
+    radii = "; ".join(
+        f"group {g}: outer at e_{g} = {grp.e * 1e3:.3f} mm, inner at r_{g} = {grp.r * 1e3:.3f} mm"
+        for g, grp in enumerate(design.groups, start=1)
+    )
+    rows.append(
+        {
+            "item": len(rows) + 1,
+            "part": "spring hinges",
+            "quantity": 2 * total,
+            "description": f"{radii} (angles in the hinge table)" + _bearing_text(problem),
+        }
+    )
+    if problem.hinges is None or problem.hinges.guide == "rod":
+        rows.append(
+            {
+                "item": len(rows) + 1,
+                "part": "guide rods",
+                "quantity": total,
+                "description": "one per spring, with a sliding bearing (paper section 2.3.4)",
+            }
+        )
+    return rows
 
 
 def _bearing_text(problem) -> str:
@@ -381,6 +477,18 @@ def curve_section(evaluation, points: int = 121) -> dict:
     }
     both = lsm.curves(evaluation.design, np.asarray(out["q"]))
     out["spring_force_max"] = [float(x) for x in np.maximum(both["spring_force_plus"], both["spring_force_minus"])]
+    if evaluation.design.more_groups:  # each group's weaker and stronger half (the flat keys: the first group's)
+        groups: list = []
+        for g in range(1, evaluation.design.n_groups + 1):
+            plus, minus = both[f"spring_force_plus_{g}"], both[f"spring_force_minus_{g}"]
+            groups.append(
+                {
+                    "group": g,
+                    "spring_force": [float(x) for x in np.minimum(plus, minus)],
+                    "spring_force_max": [float(x) for x in np.maximum(plus, minus)],
+                }
+            )
+        return {**out, "groups": groups}
     return out
 
 
@@ -443,19 +551,40 @@ def make_sheet(
         sheet["source_problem_file"] = prior["source"]
         sheet["source_problem_sha256"] = sha256(prior["source"])
     dd = design.to_dict()
-    data["design"] = {k: dd[k] for k in ("T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor", "phi")}
+    multi = bool(design.more_groups)
+    if multi:  # every group's own keys (e_1, e_2, ..): the [design] of a problem file of the groups
+        data["design"] = {k: dd[k] for k in ("T_prime", "q_st", "d", "L_tor")}
+        for base in GROUP_PARAMETERS:
+            for g, grp in enumerate(design.groups, start=1):
+                data["design"][f"{base}_{g}"] = float(getattr(grp, base))
+    else:
+        data["design"] = {k: dd[k] for k in ("T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor", "phi")}
     springs = dict(data.get("springs", {}))
     springs.update(
         {
-            "count": int(round(design.n_springs)),
-            "max_load": spring.max_load,
+            "count": int(round(float(design.spring_count))),
+            "max_load": build.problem.springs.max_load if multi else spring.max_load,
             "max_compression": build.problem.springs.max_compression,
         }
     )
+    if multi:  # each group's own spring: its F_max and compression limit (and its load window where its own)
+        spr = build.problem.springs
+        for g, (load, window, compression) in enumerate(spr.group_limits or (), start=1):
+            springs.update({f"max_load_{g}": load, f"max_compression_{g}": compression})
+            if tuple(window) != tuple(spr.load_window):
+                springs[f"load_window_{g}"] = list(window)
     data["springs"] = springs
     variables = dict(data.get("variables", {}))
-    for k in ("k", "l0", "d", "e", "r"):
-        variables[k] = dd[k]
+    if multi:  # the parts fix each group's k, l0, e, r (given per group); d the bar's
+        fixed = ("k", "l0", "e", "r")
+        variables = {k: v for k, v in variables.items() if split_parameter(k)[0] not in fixed}
+        for base in fixed:
+            for g, grp in enumerate(design.groups, start=1):
+                variables[f"{base}_{g}"] = float(getattr(grp, base))
+        variables["d"] = dd["d"]
+    else:
+        for k in ("k", "l0", "d", "e", "r"):
+            variables[k] = dd[k]
     data["variables"] = variables
     obj = dict(data.get("objective", {}))
     for cap in ("spring_energy_max", "force_error_max"):  # a design kept as given is checked without them
@@ -473,7 +602,10 @@ def make_sheet(
     tb.update(torsion_bar_section(problem, design))
     data["torsion_bar"] = tb
     tol = problem.tolerances
-    data["tolerances"] = tolerance.spec.problem_bands()  # the drawn bands (l0 a reference dimension: not given)
+    given_bands = {k: v for k, v in (data.get("tolerances") or {}).items() if k in tol.bands} if multi else {}
+    # the drawn bands (l0 a reference dimension: not given); with more spring groups the bar's, and the bands the
+    # problem gave for every group as it wrote them (each group's defaults are its own parts')
+    data["tolerances"] = {**given_bands, **tolerance.spec.problem_bands()}
     data["tolerances"].update(
         {"distribution": tol.distribution, "samples": tol.samples, "seed": tol.seed, "grade": tol.grade}
     )
@@ -484,9 +616,20 @@ def make_sheet(
     if tol.relaxation is not None:
         data["tolerances"]["relaxation"] = tol.relaxation
     data["sheet"] = sheet
-    data["spring"] = spring_section(spring, spring_service)
-    data["spring"].update(tolerance_sources(tol, spring))
-    data["spring"].update(spring_keys(spring, problem))  # L_c at d_max, the S_a applied, scopes, block rule
+    group_springs = build.group_springs
+    services = tuple(spring_service) if multi else (spring_service,)
+    sections = []
+    for sp, sv in zip(group_springs, services, strict=True):
+        section = spring_section(sp, sv)
+        section.update(tolerance_sources(tol, sp))
+        section.update(spring_keys(sp, problem))  # L_c at d_max, the S_a applied, scopes, block rule
+        sections.append(section)
+    data["spring"] = dict(sections[0])
+    if multi:  # one spring specification per group (the flat keys: the first group's, as [design]'s k, l0)
+        data["spring"]["groups"] = [
+            {"group": g, "count": int(round(float(grp.count))), **section}
+            for g, (grp, section) in enumerate(zip(design.groups, sections, strict=True), start=1)
+        ]
     data["fatigue"] = fatigue.to_json() if fatigue is not None else {"checked": False, "note": NOT_CHECKED}
     data["adjustment"] = adjustment_rows(problem, design)
     data["stiffness_adjustment"] = stiffness_rows(problem, design, evaluation)
@@ -495,14 +638,27 @@ def make_sheet(
         "r": design.r,
         "phi": design.phi,
         "layout": "group A: inner hinge at +phi from its outer hinge; group B: at -phi; springs equally spaced "
-        "in each group; angles at q = 0 from the first outer hinge, positive with q",
+        "in each group; angles at q = 0 from the first outer hinge, positive with q"
+        if not multi
+        else "spring groups 1.."
+        + str(design.n_groups)
+        + ", each with its own e_g, r_g, phi_g (e, r, phi: group 1's): plane A holds every group's half with the "
+        "inner hinge at +phi_g from its outer hinge, plane B the half at -phi_g; each group's springs equally spaced "
+        "in a plane, the groups interleaved (synth.model.layout); angles at q = 0 from the first outer hinge, "
+        "positive with q",
         "positions": hinge_table(design),
     }
     if geometry is not None:  # the seats, the seat swing, the clearance, the envelope, the assemblies' inertia
         data["hinges"].update(geometry.sheet(problem.dynamics))
     data["hinges"].update(hinge_bearings(problem, evaluation))
-    data["parts"] = parts_rows(problem, design, spring)
+    data["parts"] = parts_rows(problem, design, group_springs if multi else spring)
     data["materials"] = materials_rows(problem, spring)
+    if multi:  # the wire of every group (a catalogue's springs may differ)
+        seen = {spring.material.name}
+        for sp in group_springs[1:]:
+            if sp.material.name not in seen:
+                seen.add(sp.material.name)
+                data["materials"].append(materials_rows(problem, sp)[1])
     data["performance"] = {
         "metrics": dict(evaluation.metrics),
         "adjustment": dict(evaluation.adjustment),
@@ -541,6 +697,12 @@ def make_sheet(
         }
     )
     notes = list(build.notes) + list(extra_notes)
+    if multi:
+        notes.append(
+            "[springs] max_load_<g> and max_compression_<g> of this sheet are each group's spring's F_max and "
+            "(L0 - L_n)/L0 (max_load and max_compression: group 1's); each group's load window and coil bind are "
+            "checked against its own spring (spring_load_min_<g>, spring_load_max_<g>, least_working_length_<g>)"
+        )
     if geometry is not None:
         notes += geometry.notes(problem.dynamics)
     if verdict is None:

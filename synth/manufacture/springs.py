@@ -11,6 +11,7 @@ registry: the load window (``spring_load_min``, ``spring_load_max``, with the sp
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -337,7 +338,9 @@ class SpringService:
 
 
 def service(spring: SpringDesign, design: Design, stroke: float, points: int = 2001) -> SpringService:
-    """Loads and lengths of one spring over -q_H..q_H (both halves), with the design's k and l0."""
+    """Loads and lengths of one spring over -q_H..q_H (both halves), with the design's k and l0 (of one spring
+    group: for group i of a design of more, ``design.group(i)``, :func:`services`)."""
+    _one_group(design, "the service of a spring")
     q = np.linspace(-stroke, stroke, points)
     deltas = np.concatenate([np.asarray(c, float).ravel() for c in lsm.compression(design, q)])
     fmin, fmax = design.k * deltas.min(), design.k * deltas.max()
@@ -350,6 +353,33 @@ def service(spring: SpringDesign, design: Design, stroke: float, points: int = 2
         corrected_stress_max=float(en13906.corrected_stress(fmax, spring.wire_diameter, spring.mean_diameter)),
         shear_stress_max=float(en13906.shear_stress(fmax, spring.wire_diameter, spring.mean_diameter)),
     )
+
+
+def services(springs, design: Design, stroke: float, points: int = 2001) -> tuple:
+    """The :func:`service` of each spring group's spring in its own group (``springs``: one per group)."""
+    springs = tuple(springs)
+    if len(springs) != design.n_groups:
+        raise ValueError(f"{len(springs)} springs for a design of {design.n_groups} spring groups")
+    return tuple(service(sp, design.group(i), stroke, points) for i, sp in enumerate(springs))
+
+
+def _one_group(design: Design, what: str) -> None:
+    if design.more_groups:
+        raise ValueError(f"{what} is of one spring group: pass design.group(i) (a design of {design.n_groups})")
+
+
+def group_name(name: str, group: int | None) -> str:
+    """The name of a check or requirement of spring group ``group`` (1-based): ``name_<group>``; ``name`` for
+    None (a design of one group)."""
+    return name if group is None else f"{name}_{group}"
+
+
+def for_group(checks, group: int | None) -> tuple:
+    """Checks of one spring group's part named for the group (:func:`group_name`) and their notes saying so;
+    as they are for None (one group)."""
+    if group is None:
+        return tuple(checks)
+    return tuple(c.replace(name=group_name(c.name, group), note=f"group {group}: {c.note}") for c in checks)
 
 
 def service_of(spring: SpringDesign, design: Design, force_min: float, force_max: float, length_min: float):
@@ -490,25 +520,43 @@ def is_cyclic(problem) -> bool:
 
 
 def installed_lengths(design: Design, q, ctx=None):
-    """Installed length of one spring of each half, l0 - delta_i(q) (Eq. 24), m."""
-    return tuple(design.l0 - delta for delta in lsm.compression(design, q))
+    """Installed length of one spring of each half (of each group), l0 - delta_i(q) (Eq. 24), m."""
+    if not design.more_groups:
+        return tuple(design.l0 - delta for delta in lsm.compression(design, q))
+    free = [g.l0 for g in design.groups for _ in range(2)]
+    return tuple(l0 - delta for l0, delta in zip(free, lsm.compression(design, q), strict=True))
 
 
-def least_working_length_requirement(parts: PartLimits) -> Requirement:
+@functools.cache
+def _of_group(value, group: int):
+    """A requirement value of the springs of group ``group`` (1-based) only: ``value`` of its one-group design
+    (one function per value and group: the registry's compiled functions are cached by their values)."""
+
+    def of_group(design: Design, q, ctx=None):
+        return value(design.group(group - 1), q, ctx)
+
+    return of_group
+
+
+def least_working_length_requirement(parts: PartLimits, group: int | None = None) -> Requirement:
     """Coil bind: the shortest installed length over the stroke >= the chosen spring's L_n (EN 13906-1).
 
     At the nominal free length it is ``spring_compression`` with ``springs.max_compression`` =
     (l0 - L_n)/l0 (as export sets it); for a spring whose free length deviates (a tolerance sample) it
     is the exact form: L_n belongs to the wire and the coils, not to l0.
+
+    ``group``: the requirement of the springs of that group (1-based) of a design of more, with its own spring's
+    L_n (named ``least_working_length_<group>``); None: every spring of a one-group design.
     """
     return Requirement(
-        "least_working_length",
-        installed_lengths,
+        group_name("least_working_length", group),
+        installed_lengths if group is None else _of_group(installed_lengths, group),
         ">=",
         parts.least_working_length_limit,
         "m",
         "EN 13906-1",
-        "shortest installed length over the stroke >= L_n = L_c,max + S_a of the spring (L_c at the largest wire "
+        ("" if group is None else f"group {group}: ")
+        + "shortest installed length over the stroke >= L_n = L_c,max + S_a of the spring (L_c at the largest wire "
         "diameter of EN 10270; S_a x 1.5 under a cyclic [duty])",
         where="stroke",
         halves=True,
@@ -517,9 +565,48 @@ def least_working_length_requirement(parts: PartLimits) -> Requirement:
     )
 
 
-def springs_with(springs, spring: SpringDesign):
+def compression_limit(spring: SpringDesign) -> float:
+    """The largest compression the spring allows as a fraction of its free length, (L0 - L_n)/L0."""
+    return (spring.free_length - spring.least_working_length) / spring.free_length
+
+
+def group_springs(springs, group: int):
+    """``[springs]`` of one spring group (1-based) of a problem of more: the group's own limits (``max_load_2``,
+    ``load_window_2``, ``max_compression_2``, else the section's) as the section's, no per-group keys."""
+    load, window, compression = springs.limits_of(group)
+    return dataclasses.replace(
+        springs, max_load=load, load_window=tuple(window), max_compression=compression, group_limits=None
+    )
+
+
+class SpringsView:
+    """A problem with another ``[springs]``, as the limits and the seats read it (one spring group's spring of
+    a design of more: not validated, never solved)."""
+
+    def __init__(self, problem, springs):
+        self._problem, self.springs = problem, springs
+
+    def __getattr__(self, name):
+        return getattr(self._problem, name)
+
+
+def springs_with(springs, spring):
     """``[springs]`` (a :class:`~synth.problem.types.SpringSpec`) with the spring's F_max as ``max_load`` and
-    its least working length as the compression limit, (L0 - L_n)/L0."""
+    its least working length as the compression limit, (L0 - L_n)/L0.
+
+    ``spring``: a sequence of one spring per group for a design of more than one group: each group's own limits
+    (``group_limits``, ``[springs] max_load_<g>``, ``max_compression_<g>``) are then its spring's, its load window
+    its own as the problem gives it, and ``max_load``, ``max_compression`` the first group's (the flat spring of
+    the sheet, as the flat design fields are the first group's)."""
+    if not isinstance(spring, SpringDesign):
+        springs_of = tuple(spring)
+        if len(springs_of) > 1:
+            own = tuple(
+                (sp.max_load, tuple(springs.limits_of(g)[1]), compression_limit(sp))
+                for g, sp in enumerate(springs_of, start=1)
+            )
+            return dataclasses.replace(springs, max_load=own[0][0], max_compression=own[0][2], group_limits=own)
+        spring = springs_of[0]
     return dataclasses.replace(
         springs,
         max_load=spring.max_load,
@@ -548,10 +635,51 @@ POSITIVE_STIFFNESS = Requirement(
 )
 
 
-def export_registry(spring: SpringDesign, base: Registry = DEFAULT) -> Registry:
+#: The registry requirements of every spring at once that :func:`export_registry` gives each group of its own
+#: (the load window and the compression limit, whose limits are the spring's).
+PER_SPRING = ("spring_load_min", "spring_load_max", "spring_compression")
+
+
+def group_load_requirements(spring: SpringDesign, group: int) -> tuple:
+    """The load window of the springs of group ``group`` (1-based) with their own spring's F_max:
+    ``spring_load_min_<group>``, ``spring_load_max_<group>`` (the registry's ``spring_load_min``,
+    ``spring_load_max`` of that group's springs, the limits ``springs.load_window`` x this spring's F_max)."""
+    out = []
+    for name, end in (("spring_load_min", 0), ("spring_load_max", 1)):
+        r = DEFAULT[name]
+        out.append(
+            dataclasses.replace(
+                r,
+                name=group_name(name, group),
+                value=_of_group(r.value, group),
+                limit=lambda p, end=end, f_max=spring.max_load: p.springs.limits_of(group)[1][end] * f_max,
+                note=f"group {group}: {r.note} (F_max of the group's spring)",
+                key=None,
+                key_value=None,
+                limit_doc=f"springs.load_window_{group}[{end}] (or load_window) x F_max of group {group}'s spring",
+            )
+        )
+    return tuple(out)
+
+
+def export_registry(spring, base: Registry = DEFAULT) -> Registry:
     """The registry export checks a design with the spring ``spring`` against: ``base``, the spring's
     least working length (coil bind) and K_ACFS(0) > 0 (:data:`POSITIVE_STIFFNESS`); every sample of the
-    tolerance analysis is accepted by the same requirements."""
+    tolerance analysis is accepted by the same requirements.
+
+    ``spring``: a sequence of one spring per group for a design of more than one spring group: the
+    requirements of :data:`PER_SPRING` are then each group's, with its own spring's F_max and L_n
+    (:func:`group_load_requirements`, ``least_working_length_<g>``), not one for every spring."""
+    if not isinstance(spring, SpringDesign):
+        springs = tuple(spring)
+        if len(springs) == 1:
+            return export_registry(springs[0], base)
+        extra = []
+        for g, sp in enumerate(springs, start=1):
+            extra += [*group_load_requirements(sp, g), least_working_length_requirement(PartLimits.of(sp), g)]
+        if POSITIVE_STIFFNESS.name not in base:
+            extra.append(POSITIVE_STIFFNESS)
+        return base.without(*PER_SPRING).extended(*extra)
     extra = [least_working_length_requirement(PartLimits.of(spring))]
     if POSITIVE_STIFFNESS.name not in base:
         extra.append(POSITIVE_STIFFNESS)

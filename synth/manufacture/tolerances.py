@@ -66,7 +66,15 @@ from synth.manufacture.springs import export_registry, service, springs_with
 from synth.manufacture.stock import iso286_it
 from synth.model import lsm, torsion_bar
 from synth.model import spring as en13906
-from synth.model.design import DESIGN_VECTOR_FIELDS, Design, design_from_vector
+from synth.model.design import (
+    DESIGN_VECTOR_FIELDS,
+    GROUP_FIELDS,
+    Design,
+    design_from_vector,
+    design_values,
+    split_parameter,
+    vector_size,
+)
 from synth.problem.types import TOLERANCED, Problem, ToleranceBand
 from synth.requirements import Context, Registry, evaluate_population, population_passes
 
@@ -75,6 +83,49 @@ STROKE_POINTS = 31
 WINDOW_POINTS = 11
 _IDX = {name: i for i, name in enumerate(DESIGN_VECTOR_FIELDS)}
 _TOL = {name: i for i, name in enumerate(TOLERANCED)}
+#: The toleranced quantities that are one value of the whole mechanism (the torsion bar's); the rest are each spring
+#: group's own (issue 21).
+SHARED_TOLERANCED = ("G", "d", "L_tor")
+
+
+def parameter_names(n_groups: int = 1) -> tuple:
+    """The design parameters of the deviations, in order: :data:`TOLERANCED` for one spring group; with more, each
+    group's own in its place as ``<name>_<group>`` (``k_1``, ``k_2``, ..; G, d and L_tor once)."""
+    if n_groups == 1:
+        return TOLERANCED
+    return tuple(
+        n
+        for name in TOLERANCED
+        for n in ((name,) if name in SHARED_TOLERANCED else (f"{name}_{g}" for g in range(1, n_groups + 1)))
+    )
+
+
+def group_name(name: str, group: int, n_groups: int) -> str:
+    """The name of a band, metric or requirement ``name`` of spring group ``group`` (1-based) in an analysis of
+    ``n_groups`` groups: ``name`` for one group or a quantity of the whole mechanism, else ``name_<group>``."""
+    return name if n_groups == 1 or name in SHARED_TOLERANCED else f"{name}_{group}"
+
+
+def _row(name: str) -> int:
+    """The design-vector row of a design parameter of :func:`parameter_names` (``k_2``: group 2's k)."""
+    base, group = split_parameter(name)
+    if group is None or group == 1 or base in SHARED_TOLERANCED:
+        return _IDX[base]
+    return len(DESIGN_VECTOR_FIELDS) + (group - 2) * len(GROUP_FIELDS) + GROUP_FIELDS.index(base)
+
+
+def _nominal(design: Design, name: str):
+    """The design's value of a design parameter of :func:`parameter_names`."""
+    base, group = split_parameter(name)
+    if group is None or base in SHARED_TOLERANCED:
+        return getattr(design, base)
+    return getattr(design.groups[group - 1], base)
+
+
+def _groups_of(p: np.ndarray) -> int:
+    """The spring groups of the designs of a design matrix."""
+    return 1 + (p.shape[0] - len(DESIGN_VECTOR_FIELDS)) // len(GROUP_FIELDS)
+
 
 #: Metrics of each sample, with their SI unit and the side that is worse.
 METRICS = {
@@ -96,6 +147,29 @@ METRICS = {
     "q_st_adjustment": ("rad", "both"),
 }
 
+#: The metrics of each spring group's springs, named ``<metric>_<group>`` with more than one group.
+GROUP_METRICS = (
+    "spring_force_min",
+    "spring_force_max",
+    "spring_length_min",
+    "spring_force_min_adjusted",
+    "spring_force_max_adjusted",
+    "spring_length_min_adjusted",
+    "l_st_adjustment",
+)
+
+
+def metrics_of(n_groups: int = 1) -> dict:
+    """:data:`METRICS` of an analysis of ``n_groups`` spring groups (:data:`GROUP_METRICS` per group)."""
+    if n_groups == 1:
+        return METRICS
+    out = {}
+    for name, v in METRICS.items():
+        for g in range(1, n_groups + 1) if name in GROUP_METRICS else (1,):
+            out[f"{name}_{g}" if name in GROUP_METRICS else name] = v
+    return out
+
+
 #: The registry's value behind each metric that a requirement measures ((metric as built, metric adjusted):
 #: requirement); "max_force_error" is |worst|.
 _MEASURED = {
@@ -106,6 +180,22 @@ _MEASURED = {
     ("spring_length_min", "spring_length_min_adjusted"): "least_working_length",
     ("shear_stress", None): "shear_stress",
 }
+
+
+def _measured(n_groups: int = 1) -> dict:
+    """:data:`_MEASURED` of ``n_groups`` spring groups: each group's spring metrics of its own requirements
+    (``spring_force_min_2``: ``spring_load_min_2``, :func:`synth.manufacture.springs.export_registry`)."""
+    if n_groups == 1:
+        return _MEASURED
+    out: dict = {}
+    for (built, adjusted), requirement in _MEASURED.items():
+        for g in range(1, n_groups + 1) if built in GROUP_METRICS else (1,):
+            if built in GROUP_METRICS:
+                out[(f"{built}_{g}", adjusted and f"{adjusted}_{g}")] = f"{requirement}_{g}"
+            else:
+                out[(built, adjusted)] = requirement
+    return out
+
 
 #: Requirements no sample is accepted by, and why.
 _ASIDE = {
@@ -150,8 +240,16 @@ def set_aside(registry: Registry, adjusted: bool) -> dict:
 
 
 @functools.lru_cache(maxsize=8)
-def _stiffness_function(mw: int) -> ca.Function:
-    """Per design: K_ACFS (:func:`synth.model.lsm.stiffness`) at mw window angles and its d/dl_st."""
+def _stiffness_function(mw: int, n_groups: int = 1) -> ca.Function:
+    """Per design: K_ACFS (:func:`synth.model.lsm.stiffness`) at mw window angles and its d/dl_st (with more spring
+    groups: the derivative in a common change of every group's l_st, the one adjustment)."""
+    if n_groups > 1:
+        p = ca.SX.sym("p", vector_size(n_groups))
+        ws = ca.SX.sym("w", mw)
+        K = ca.vertcat(*[lsm.stiffness(design_from_vector(p, n_groups), ws[j]) for j in range(mw)])
+        rows = [_row(f"l_st_{g}") for g in range(1, n_groups + 1)]
+        dK = sum((ca.jacobian(K, p[r]) for r in rows[1:]), ca.jacobian(K, p[rows[0]]))
+        return ca.Function(f"lsm_stiffness_samples_{n_groups}", [ws, p], [K, dK], ["w", "p"], ["K", "dK"])
     p = ca.SX.sym("p", len(DESIGN_VECTOR_FIELDS))
     ws = ca.SX.sym("w", mw)
     dz = design_from_vector(p)
@@ -160,10 +258,10 @@ def _stiffness_function(mw: int) -> ca.Function:
 
 
 @functools.lru_cache(maxsize=32)
-def _mapped(mw: int, n: int) -> ca.Function:
+def _mapped(mw: int, n: int, n_groups: int = 1) -> ca.Function:
     """The per-design function mapped over n designs, its body compiled to C (cached) where it can be."""
 
-    return mapped(_stiffness_function(mw), n)
+    return mapped(_stiffness_function(mw, n_groups), n)
 
 
 def stiffness_and_slope(w: np.ndarray, p: np.ndarray) -> list:
@@ -172,6 +270,9 @@ def stiffness_and_slope(w: np.ndarray, p: np.ndarray) -> list:
     l_st of any stiffness exactly."""
 
     w = np.asarray(w, float)
+    n_groups = _groups_of(p)
+    if n_groups > 1:
+        return call_buffered(_mapped(len(w), p.shape[1], n_groups), [w[:, None], p])
     return call_buffered(_mapped(len(w), p.shape[1]), [w[:, None], p])
 
 
@@ -218,6 +319,11 @@ class ToleranceSpec:
     hinges : the hinge holes' angular tolerances (:class:`HingeTolerance`), None: phi drawn as one band
     relaxation : the springs' relaxation over the duty (:class:`synth.manufacture.relaxation.Relaxation`), or None
     assembly : the assembly the yields are of (:data:`ASSEMBLY_OPTIONS`)
+    n_groups : the spring groups of the design (issue 21): with more than one, the bands, the drawn quantities and
+        the metrics of each group's springs are named ``<name>_<group>`` (:func:`parameter_names`,
+        :func:`metrics_of`), and ``spring``, ``hinges`` and ``relaxation`` are the first group's;
+    springs, group_hinges, relaxations : with more groups, each group's specification, hinge holes and relaxation
+        (empty for one group: :attr:`spring_specifications` .. give them either way)
     """
 
     bands: tuple
@@ -231,6 +337,39 @@ class ToleranceSpec:
     hinges: HingeTolerance | None = None
     relaxation: relax.Relaxation | None = None
     assembly: str = "default"
+    n_groups: int = 1
+    springs: tuple = ()
+    group_hinges: tuple = ()
+    relaxations: tuple = ()
+
+    @property
+    def parameters(self) -> tuple:
+        """The names of the design bands, in order (:func:`parameter_names`)."""
+        return parameter_names(self.n_groups)
+
+    @property
+    def metrics(self) -> dict:
+        """The metrics of each sample, with their SI unit and worse side (:func:`metrics_of`)."""
+        return metrics_of(self.n_groups)
+
+    @property
+    def spring_specifications(self) -> tuple:
+        """Each spring group's :class:`SpringSpecification` (or None)."""
+        return self.springs or (self.spring,)
+
+    @property
+    def hinge_tolerances(self) -> tuple:
+        """Each spring group's :class:`HingeTolerance` (or None)."""
+        return self.group_hinges or (self.hinges,)
+
+    @property
+    def group_relaxations(self) -> tuple:
+        """Each spring group's springs' relaxation (or None)."""
+        return self.relaxations or (self.relaxation,)
+
+    def band(self, name: str) -> Band:
+        """The design band of a parameter of :attr:`parameters`."""
+        return self.bands[self.parameters.index(name)]
 
     @property
     def lower(self) -> np.ndarray:
@@ -262,6 +401,8 @@ class ToleranceSpec:
         """The drawn bands as ``[tolerances]`` keys, {name: [lower, upper]} SI, that give this analysis again: the
         implied ones (l0 of a spring specified by its force at a length, phi of the hinge positions) left out, the
         hinge holes' band where the problem gave it."""
+        if self.n_groups > 1:  # the bar's: each group's bands are its spring's and hinges' own ([tolerances] has one)
+            return {b.name: [b.lower, b.upper] for b in self.draws if b.name in SHARED_TOLERANCED}
         out = {b.name: [b.lower, b.upper] for b in self.draws if b.name != "hinge_position"}
         if self.hinges is not None and self.hinges.given:
             out["hinge_position"] = list(self.hinges.inner)
@@ -294,7 +435,7 @@ class ToleranceSpec:
         built and adjusted) and those the metrics read; the rest (set aside, not asked for) is not computed."""
         aside = set_aside(self.registry, True)
         used = {r.name for r, _limit in self.registry.active(self.problem) if r.name not in aside}
-        used |= set(_MEASURED.values()) | {"required_force", "stability"}
+        used |= set(_measured(self.n_groups).values()) | {"required_force", "stability"}
         return Registry(tuple(r for r in self.registry if r.name in used))
 
     @functools.cached_property
@@ -346,8 +487,10 @@ def sample_drawn(spec: ToleranceSpec, n: int | None = None, seed: int | None = N
     rng = np.random.default_rng(spec.seed if seed is None else seed)
     lo, hi = spec.drawn_lower[:, None], spec.drawn_upper[:, None]
     u = 0.5 * (lo + hi) + 0.5 * (hi - lo) * _unit_draws(rng, (len(spec.draws), n), spec.distribution)
-    if spec.hinges is not None and "hinge_position" in spec.drawn_names:
-        u[spec.drawn_names.index("hinge_position")] = spec.hinges.draw(rng, n, spec.distribution)
+    for g, hinges in enumerate(spec.hinge_tolerances, start=1):
+        name = group_name("hinge_position", g, spec.n_groups)
+        if hinges is not None and name in spec.drawn_names:
+            u[spec.drawn_names.index(name)] = hinges.draw(rng, n, spec.distribution)
     return u
 
 
@@ -360,6 +503,8 @@ def design_deviations(spec: ToleranceSpec, u: np.ndarray) -> np.ndarray:
     """
     u = np.atleast_2d(np.asarray(u, float))
     drawn = dict(zip(spec.drawn_names, u, strict=True))
+    if spec.n_groups > 1:
+        return _group_deviations(spec, drawn, u.shape[1])
     x = np.zeros((len(TOLERANCED), u.shape[1]))
     for i, name in enumerate(TOLERANCED):
         if name in drawn:
@@ -374,6 +519,26 @@ def design_deviations(spec: ToleranceSpec, u: np.ndarray) -> np.ndarray:
     return x
 
 
+def _group_deviations(spec: ToleranceSpec, drawn: dict, n: int) -> np.ndarray:
+    """:func:`design_deviations` of a design of more than one spring group: each group's implied l0 and phi from
+    its own drawn force, rate and hinge holes."""
+    names = spec.parameters
+    x = np.zeros((len(names), n))
+    for i, name in enumerate(names):
+        if name in drawn:
+            x[i] = drawn[name]
+    for g, s in enumerate(spec.spring_specifications, start=1):
+        k, l0, preload = (f"{name}_{g}" for name in ("k", "l0", "preload"))
+        if preload in drawn:
+            assert s is not None  # a preload is drawn only for a spring specified by its force at a length
+            x[names.index(l0)] = (
+                s.test_length + (s.force + drawn[preload]) / (spec.band(k).nominal + drawn[k]) - spec.band(l0).nominal
+            )
+        if f"hinge_position_{g}" in drawn:
+            x[names.index(f"phi_{g}")] = drawn[f"hinge_position_{g}"]
+    return x
+
+
 def sample_deviations(spec: ToleranceSpec, n: int | None = None, seed: int | None = None) -> np.ndarray:
     """Deviations of the design parameters, shape (9, n), :data:`TOLERANCED` order, within the design bands: the
     :func:`design_deviations` of :func:`sample_drawn`. Reproducible by ``seed``."""
@@ -385,6 +550,8 @@ def sample_designs(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tuple:
     :data:`DESIGN_VECTOR_FIELDS` order, and each sample's shear modulus G (n,)."""
     x = np.atleast_2d(np.asarray(x, float))
     n = x.shape[1]
+    if spec.n_groups > 1:
+        return _group_designs(design, spec, x)
     dev = dict(zip(TOLERANCED, x, strict=True))
     G = spec.shear_modulus + dev["G"]
     d = design.d + dev["d"]
@@ -405,6 +572,19 @@ def sample_designs(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tuple:
     return p, G
 
 
+def _group_designs(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tuple:
+    """:func:`sample_designs` of a design of more than one spring group (every group's deviations in its rows)."""
+    dev = dict(zip(spec.parameters, x, strict=True))
+    G = spec.shear_modulus + dev["G"]
+    d, L = design.d + dev["d"], design.L_tor + dev["L_tor"]
+    p = np.tile(np.array([[float(v)] for v in design_values(design)]), (1, x.shape[1]))
+    p[_IDX["T_prime"]] = torsion_bar.rate_from_geometry(G, d, L)
+    for name in spec.parameters:
+        if name != "G":
+            p[_row(name)] = _nominal(design, name) + dev[name]
+    return p, G
+
+
 def adjusted_designs(
     spec: ToleranceSpec, p: np.ndarray, x: np.ndarray, k0: float | None = None, setting: float | None = None
 ) -> tuple:
@@ -418,6 +598,8 @@ def adjusted_designs(
     K_ACFS(0) before and after (n,)."""
     setting = spec.setting if setting is None else setting
     x = np.atleast_2d(np.asarray(x, float))
+    if spec.n_groups > 1:
+        return _group_adjusted(spec, p, x, k0, setting)
     dev = dict(zip(TOLERANCED, x, strict=True))
     w = spec.angles()["window"]
     K, dK = _stiffness(w, p)
@@ -439,6 +621,34 @@ def adjusted_designs(
     adjusted[_IDX["l_st"]] = l_st + dl
     adjusted[_IDX["q_st"]] = lsm.pretwist_for_force(design_from_vector(p), spec.limit("required_force"))
     return adjusted, K[0], K[0] + dK[0] * dl  # K is affine in l_st: exact
+
+
+def _group_adjusted(spec: ToleranceSpec, p: np.ndarray, x: np.ndarray, k0: float | None, setting: float) -> tuple:
+    """:func:`adjusted_designs` of a design of more than one spring group: one adjustment moves every group's l_st
+    by the same amount (aimed as for one group, with the widest of the groups' setting bands), each group's seats
+    set with its own setting error."""
+    dev = dict(zip(spec.parameters, x, strict=True))
+    w = spec.angles()["window"]
+    K, dK = _stiffness(w, p)
+    names = [f"l_st_{g}" for g in range(1, spec.n_groups + 1)]
+    lower = min(spec.band(n).lower for n in names)
+    upper = max(spec.band(n).upper for n in names)
+    l_st = p[_IDX["l_st"]]  # group 1's: the adjustment as a change of it
+    lowest = l_st + np.max((spec.limit("stability") - K) / dK, axis=0) - setting * lower
+    target = lowest
+    if k0 is not None:
+        target = np.maximum(target, l_st + (k0 - K[0]) / dK[0])
+    high = spec.limit("loop_stiffness_max")
+    if high is not None:
+        highest = np.where(dK[0] > 0, l_st + (high - K[0]) / np.where(dK[0] > 0, dK[0], 1.0) - setting * upper, np.inf)
+        target = np.where(lowest <= highest, np.minimum(target, highest), 0.5 * (lowest + highest))
+    shift = target - l_st
+    adjusted = p.copy()
+    for name in names:
+        adjusted[_row(name)] = p[_row(name)] + shift + setting * dev[name]
+    adjusted[_IDX["q_st"]] = lsm.pretwist_for_force(design_from_vector(p, spec.n_groups), spec.limit("required_force"))
+    after = _stiffness(w[:1], adjusted)[0][0]  # K is affine in each l_st: the adjusted designs' own K(0)
+    return adjusted, K[0], after
 
 
 def evaluate_samples(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tuple:
@@ -464,7 +674,7 @@ def _evaluate(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tuple:
     built = {name: v[:n] for name, v in both.items()}
     after = {name: v[n:] for name, v in both.items()}
     out = {}
-    for (name, name_adjusted), requirement in _MEASURED.items():
+    for (name, name_adjusted), requirement in _measured(spec.n_groups).items():
         size = np.abs if requirement == "max_force_error" else (lambda v: v)
         out[name] = size(built[requirement])
         if name_adjusted:
@@ -479,7 +689,10 @@ def _evaluate(design: Design, spec: ToleranceSpec, x: np.ndarray) -> tuple:
             "q_st_adjustment": adjusted[_IDX["q_st"]] - design.q_st,
         }
     )
-    return {k: out[k] for k in METRICS}, built, after, p, adjusted, G
+    if spec.n_groups > 1:  # each group's installed length
+        for g, grp in enumerate(design.groups, start=1):
+            out[f"l_st_adjustment_{g}"] = adjusted[_row(f"l_st_{g}")] - grp.l_st
+    return {k: out[k] for k in spec.metrics}, built, after, p, adjusted, G
 
 
 def evaluate_deviations(design: Design, spec: ToleranceSpec, x: np.ndarray) -> dict:
@@ -579,6 +792,22 @@ class ToleranceResult:
                     "adjusted": name in self.passes.get("adjusted", {}),
                 }
             )
+        first = {name: group_name(name, 1, s.n_groups) for name in ("spring_load_min", "spring_load_max")}
+        first["least_working_length"] = group_name("least_working_length", 1, s.n_groups)
+        acceptance_groups = (
+            {
+                "groups": [
+                    {
+                        "group": g,
+                        "spring_load_window": [s.limit(f"spring_load_min_{g}"), s.limit(f"spring_load_max_{g}")],
+                        "least_working_length": s.limit(f"least_working_length_{g}"),
+                    }
+                    for g in range(1, s.n_groups + 1)
+                ]
+            }
+            if s.n_groups > 1
+            else {}
+        )
         return {
             "distribution": s.distribution,
             "samples": s.samples,
@@ -591,29 +820,41 @@ class ToleranceResult:
             "acceptance": {
                 "min_stiffness": s.limit("stability"),
                 "max_force_error": s.limit("max_force_error"),
-                "spring_load_window": [s.limit("spring_load_min"), s.limit("spring_load_max")],
-                "least_working_length": s.limit("least_working_length"),
+                "spring_load_window": [s.limit(first["spring_load_min"]), s.limit(first["spring_load_max"])],
+                "least_working_length": s.limit(first["least_working_length"]),
                 "allowable_shear_stress": s.limit("shear_stress"),
                 "rule": "a sample is in spec when every active requirement of the registry passes for it "
                 "(its own test, as the sheet's checks), those set aside excepted",
                 "requirements": requirements,
                 "set_aside": {"as_built": set_aside(s.registry, False), "adjusted": set_aside(s.registry, True)},
+                **acceptance_groups,
             },
             "yield_as_built": self.yield_as_built,
             "yield_adjusted": self.yield_adjusted,
             "failure_shares": {
                 pop: [{"name": k, "share": v} for k, v in shares.items()] for pop, shares in self.failures.items()
             },
-            "metrics": {k: {"unit": METRICS[k][0], **v} for k, v in self.summary.items()},
+            "metrics": {k: {"unit": s.metrics[k][0], **v} for k, v in self.summary.items()},
             "shares": self.shares,
             "worst_case_bounds_samples": self.worst_case_bounds,
             "drawn": [dict(b.to_json(), unit=_band_unit(b.name)) for b in s.draws],
-            "spring_specification": None if s.spring is None else s.spring.to_json(),
-            "hinge_positions": None if s.hinges is None else s.hinges.to_json(),
+            "spring_specification": _with_groups(s.spring_specifications),
+            "hinge_positions": _with_groups(s.hinge_tolerances),
             "assembly": s.assembly,
             "yield_life": self.yield_life if self.yield_life is not None else self.yield_adjusted,
             **self.life,
         }
+
+
+def _with_groups(items) -> dict | None:
+    """The JSON of the first group's item (None: none), with more groups each group's in ``groups``."""
+    items = tuple(items)
+    if items[0] is None:
+        return None
+    out = items[0].to_json()
+    if len(items) > 1:
+        out["groups"] = [None if x is None else {"group": g, **x.to_json()} for g, x in enumerate(items, start=1)]
+    return out
 
 
 def _summary(values: np.ndarray, nominal: float, worst: tuple) -> dict:
@@ -636,18 +877,35 @@ def _finite(x):
     return float(x) if x is not None and math.isfinite(x) else None
 
 
+#: Most drawn bands whose every corner the worst case evaluates (2^15 = 32768 corners: two spring groups).
+MAX_CORNER_BANDS = 15
+
+
+def _corners(spec: ToleranceSpec, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The corners of the box of the drawn bands (columns): all of them up to :data:`MAX_CORNER_BANDS` bands; with
+    more (three spring groups and more), every combination of the ends of each quantity's band with the same end in
+    every group (``k_1``, ``k_2``, .. together), the local search then moving each band on its own."""
+    if len(lo) <= MAX_CORNER_BANDS:
+        return np.array(list(itertools.product(*zip(lo, hi)))).T
+    kinds = [split_parameter(name)[0] for name in spec.drawn_names]
+    bases = list(dict.fromkeys(kinds))
+    ends = np.array(list(itertools.product((0, 1), repeat=len(bases)))).T  # (bases, corners)
+    pick = ends[[bases.index(k) for k in kinds]]
+    return np.where(pick == 1, hi[:, None], lo[:, None])
+
+
 def worst_case(design: Design, spec: ToleranceSpec, names=None) -> dict:
     """Worst value of each metric over the box of the drawn bands: (low, high, u_low, u_high), u drawn deviations.
 
     Only the side(s) that are worse (:data:`METRICS`) are searched; the other is NaN. The 2^9 corners
-    first; then, from the worst corner, a bounded L-BFGS-B search with central differences (one
-    batched evaluation per gradient).
+    first (:func:`_corners` with more spring groups); then, from the worst corner, a bounded L-BFGS-B search
+    with central differences (one batched evaluation per gradient).
     """
     from scipy.optimize import minimize  # lazy: scipy (start-up time)
 
-    names = list(METRICS) if names is None else list(names)
+    names = list(spec.metrics) if names is None else list(names)
     lo, hi = spec.drawn_lower, spec.drawn_upper
-    corners = np.array(list(itertools.product(*zip(lo, hi)))).T
+    corners = _corners(spec, lo, hi)
     cm = evaluate_drawn(design, spec, corners)
     free = hi > lo
     span = np.where(free, hi - lo, 1.0)
@@ -655,7 +913,7 @@ def worst_case(design: Design, spec: ToleranceSpec, names=None) -> dict:
     h = 1e-4
     out = {}
     for name in names:
-        side = METRICS[name][1]
+        side = spec.metrics[name][1]
         res: list[tuple[float, np.ndarray | None]] = [(math.nan, None), (math.nan, None)]
         for j, sign in enumerate((1.0, -1.0)):  # minimise sign * metric: +1 the low side, -1 the high side
             if (sign > 0 and side == "high") or (sign < 0 and side == "low"):
@@ -704,7 +962,7 @@ def _shares(spec: ToleranceSpec, x: np.ndarray, m: dict, swings: dict) -> dict:
     A = np.vstack([xs, np.ones(xs.shape[1])]).T
     names = [b.name for b, f in zip(spec.draws, free) if f]
     out = {}
-    metrics = list(METRICS)
+    metrics = list(spec.metrics)
     Y = np.column_stack([m[k] for k in metrics])
     try:  # one fit, all metrics: the normal equations of standardised regressors (well conditioned), summed by
         # einsum, not BLAS (whose threads, on a loaded machine, make a 10000 x 10 product or an SVD take ~0.3 s)
@@ -739,7 +997,7 @@ def _swings(design: Design, spec: ToleranceSpec, nominal: dict) -> dict:
             who.append(b.name)
     m = evaluate_drawn(design, spec, np.array(pts).T)
     out = {}
-    for metric in METRICS:
+    for metric in spec.metrics:
         s: dict[str, float] = {}
         for j, name in enumerate(who):
             s[name] = max(s.get(name, 0.0), abs(float(m[metric][j]) - nominal[metric]))
@@ -753,10 +1011,11 @@ def analyse(design: Design, spec: ToleranceSpec, worst: bool = True) -> Toleranc
     x = design_deviations(spec, u)
     m, built, adjusted, p, p_adjusted, G = _evaluate(design, spec, x)
     nom = {k: float(v[0]) for k, v in evaluate_deviations(design, spec, np.zeros((len(spec.bands), 1))).items()}
-    wc = worst_case(design, spec) if worst else {k: (math.nan, math.nan, None, None) for k in METRICS}
-    summary = {k: _summary(m[k], nom[k], wc[k][:2]) for k in METRICS}
+    metrics = spec.metrics
+    wc = worst_case(design, spec) if worst else {k: (math.nan, math.nan, None, None) for k in metrics}
+    summary = {k: _summary(m[k], nom[k], wc[k][:2]) for k in metrics}
     bounds: dict[str, bool | None] = {}  # None: no worst case searched
-    for k in METRICS:
+    for k in metrics:
         lo, hi = wc[k][:2]
         if not worst:
             bounds[k] = None
@@ -829,14 +1088,19 @@ ADJUSTER_COVERAGE = 0.99
 
 
 def _drifts(spec: ToleranceSpec) -> bool:
-    return spec.relaxation is not None and spec.relaxation.drift > 0
+    return any(r is not None and r.drift > 0 for r in spec.group_relaxations)
 
 
 def relaxed_designs(spec: ToleranceSpec, adjusted: np.ndarray) -> np.ndarray:
     """The adjusted designs at the end of the springs' relaxation before a re-adjustment: the free length
     shortened by drift / k (:attr:`synth.manufacture.relaxation.Relaxation.drift`, at every length)."""
     out = adjusted.copy()
-    if _drifts(spec):
+    if _drifts(spec) and spec.n_groups > 1:  # each group's springs by their own relaxation
+        for g, rel in enumerate(spec.group_relaxations, start=1):
+            if rel is not None and rel.drift > 0:
+                l0, k = _row(f"l0_{g}"), _row(f"k_{g}")
+                out[l0] = adjusted[l0] - rel.drift / adjusted[k]
+    elif _drifts(spec):
         assert spec.relaxation is not None
         out[_IDX["l0"]] = adjusted[_IDX["l0"]] - spec.relaxation.drift / adjusted[_IDX["k"]]
     return out
@@ -870,8 +1134,11 @@ def adjuster_range(design: Design, spec: ToleranceSpec, p: np.ndarray, adjusted:
     compression: K(0) and the force curve restored); q_st: the pre-twists of the force settings min_force ..
     design_force for the sample's T' (Eq. 40). The range is the central quantile interval of each, widened until
     every setting of the covered share of the builds lies inside it; a build outside it cannot be adjusted and
-    counts as failed in the yield with the range.
+    counts as failed in the yield with the range. With more spring groups each group's l_st has its range (the
+    first group's as ``l_st``, every group's in ``groups``), a build inside when every setting is.
     """
+    if spec.n_groups > 1:
+        return _group_adjuster_range(design, spec, p, adjusted, over_life)
     k = adjusted[_IDX["k"]]
     first = adjusted[_IDX["l_st"]]
     rel = spec.relaxation
@@ -910,6 +1177,54 @@ def adjuster_range(design: Design, spec: ToleranceSpec, p: np.ndarray, adjusted:
     }
 
 
+def _group_adjuster_range(design: Design, spec: ToleranceSpec, p, adjusted, over_life) -> dict:
+    """:func:`adjuster_range` of a design of more than one spring group."""
+    lows, highs, readjusted = [], [], False
+    for g, rel in enumerate(spec.group_relaxations, start=1):
+        first = adjusted[_row(f"l_st_{g}")]
+        again = rel is not None and rel.readjusted and rel.drift_life > 0
+        readjusted = readjusted or again
+        last = first - rel.drift_life / adjusted[_row(f"k_{g}")] if again and rel is not None else first
+        lows.append(np.minimum(first, last))
+        highs.append(np.maximum(first, last))
+    req = spec.problem.requirements
+    dz = design_from_vector(p, spec.n_groups)
+    q_lo = np.asarray(lsm.pretwist_for_force(dz, req.min_force), float).ravel()
+    q_hi = np.asarray(lsm.pretwist_for_force(dz, req.design_force), float).ravel()
+    over_life = np.asarray(over_life, bool)
+    inside = np.ones(len(q_lo), bool)
+    lengths: list = []
+    twists = (float(q_lo.min()), float(q_hi.max()))
+    for c in (ADJUSTER_COVERAGE, 0.995, 0.998, 0.999, 0.9995, 1.0):
+        a = (1 - c) / 2
+        lengths = [(float(np.quantile(lo, a)), float(np.quantile(hi, 1 - a))) for lo, hi in zip(lows, highs)]
+        twists = (float(np.quantile(q_lo, a)), float(np.quantile(q_hi, 1 - a)))
+        inside = (q_lo >= twists[0]) & (q_hi <= twists[1])
+        for (a_lo, a_hi), lo, hi in zip(lengths, lows, highs):
+            inside &= (lo >= a_lo) & (hi <= a_hi)
+        lost = float(np.mean(over_life & ~inside))
+        if np.mean(inside) >= ADJUSTER_COVERAGE and lost <= ADJUSTER_LOSS:
+            break
+    return {
+        "l_st": list(lengths[0]),
+        "q_st": list(twists),
+        "l_st_nominal": float(design.l_st),
+        "q_st_nominal": float(design.q_st),
+        "coverage_target": ADJUSTER_COVERAGE,
+        "coverage": float(np.mean(inside)),
+        "readjusted": bool(readjusted),
+        "yield": float(np.mean(over_life & inside)),
+        "rule": "l_st: each group's adjusted installed length of each build (one adjustment moves every group's) "
+        "and, with re-adjustments, the one that makes up the relaxation of the life; q_st: the pre-twists of "
+        "min_force .. design_force for each build's T'; the range covers the share of the builds stated; a build "
+        "outside it counts as failed in the yield",
+        "groups": [
+            {"group": g, "l_st": list(rng), "l_st_nominal": float(grp.l_st)}
+            for g, (rng, grp) in enumerate(zip(lengths, design.groups), start=1)
+        ],
+    }
+
+
 def _stats(values) -> dict:
     v = np.asarray(values, float)
     return {"mean": float(np.mean(v)), "std": float(np.std(v)), "min": float(np.min(v)), "max": float(np.max(v))}
@@ -919,19 +1234,26 @@ def life_analysis(design: Design, spec: ToleranceSpec, u, x, p, adjusted, G, ove
     """The sheet's figures beside the yields (JSON-able, SI): the spring's drawn force, rate and implied free
     length, the bar's one-sided diameter and its T', the relaxation, the adjuster range and the assembly options."""
     drawn = dict(zip(spec.drawn_names, u, strict=True))
-    dev = dict(zip(TOLERANCED, x, strict=True))
-    k = design.k + dev["k"]
-    l0 = design.l0 + dev["l0"]
-    springs = {
-        "force_at_installed_length": _stats(k * (l0 - design.l_st)),
-        "rate": _stats(k),
-        "free_length": _stats(l0),
-        "free_length_drawn": "l0" in drawn,
-    }
+    dev = dict(zip(spec.parameters, x, strict=True))
+    each = []
+    for g, grp in enumerate(design.groups, start=1):
+        k = grp.k + dev[group_name("k", g, spec.n_groups)]
+        l0 = grp.l0 + dev[group_name("l0", g, spec.n_groups)]
+        each.append(
+            {
+                "force_at_installed_length": _stats(k * (l0 - grp.l_st)),
+                "rate": _stats(k),
+                "free_length": _stats(l0),
+                "free_length_drawn": group_name("l0", g, spec.n_groups) in drawn,
+            }
+        )
+    springs = dict(each[0])
+    if spec.n_groups > 1:
+        springs["groups"] = [{"group": g, **e} for g, e in enumerate(each, start=1)]
     nominal_rate = float(torsion_bar.rate_from_geometry(spec.shear_modulus, design.d, design.L_tor))
     T = p[_IDX["T_prime"]]
     bar = {
-        "diameter_band": [spec.bands[_TOL["d"]].lower, spec.bands[_TOL["d"]].upper],
+        "diameter_band": [spec.band("d").lower, spec.band("d").upper],
         "diameter_deviation_mean": float(np.mean(dev["d"])),
         "rate_change_mean": float(np.mean(T) / nominal_rate - 1),
         "rate_change_mean_from_diameter": float(np.mean(((design.d + dev["d"]) / design.d) ** 4) - 1),
@@ -961,7 +1283,7 @@ def life_analysis(design: Design, spec: ToleranceSpec, u, x, p, adjusted, G, ove
     return {
         "spring_samples": springs,
         "bar_diameter": bar,
-        "relaxation": None if spec.relaxation is None else spec.relaxation.to_json(),
+        "relaxation": _with_groups(spec.group_relaxations),
         "adjuster_range": adjuster_range(design, spec, p, adjusted, over_life),
         "assembly_options": options,
     }
@@ -1013,7 +1335,8 @@ def iso2768_fine(size: float) -> float:
 
 
 def _band_unit(name: str) -> str:
-    """The SI unit of a band's deviations."""
+    """The SI unit of a band's deviations (of a group's band, ``k_2``, its quantity's)."""
+    name = split_parameter(name)[0]
     return {
         "G": "Pa",
         "k": "N/m",
@@ -1331,7 +1654,14 @@ def acceptance_problem(problem: Problem, spring) -> Problem:
 
 def spec_for(problem: Problem, design: Design, spring, registry: Registry | None = None) -> ToleranceSpec:
     """The analysis spec of a buildable design and its spring, from the problem (``registry``: default
-    :func:`synth.manufacture.springs.export_registry` of the spring)."""
+    :func:`synth.manufacture.springs.export_registry` of the spring).
+
+    A design of more than one spring group: ``spring`` is a sequence of one spring per group; each group's bands
+    are its own spring's and hinges' (the defaults, or ``[tolerances]`` for every group), named
+    ``<name>_<group>`` (the bar's G, d, L_tor once), each group's spring specified by its own force at its
+    installed length (EN 15800) and relaxing by its own stress."""
+    if design.more_groups:
+        return _group_spec(problem, design, tuple(spring), registry)
 
     preload = design.k * (design.l0 - design.l_st)
     tol = problem.tolerances
@@ -1350,4 +1680,51 @@ def spec_for(problem: Problem, design: Design, spring, registry: Registry | None
         hinges=hinges,
         relaxation=relax.spring_relaxation(spring.material.name, tau_k, most.force_max, problem.duty, tol.relaxation),
         assembly=tol.assembly,
+    )
+
+
+def _group_spec(problem: Problem, design: Design, springs: tuple, registry: Registry | None) -> ToleranceSpec:
+    """:func:`spec_for` of a design of more than one spring group."""
+    n = design.n_groups
+    if len(springs) != n:
+        raise ValueError(f"{len(springs)} springs for a design of {n} spring groups")
+    tol = problem.tolerances
+    stroke = problem.requirements.stroke
+    each, relaxations = [], []
+    for i, sp in enumerate(springs):
+        gd = design.group(i)
+        each.append(_resolve(problem, gd, sp, gd.k * (gd.l0 - gd.l_st)))
+        most = service(sp, gd, stroke)
+        tau_k = float(en13906.corrected_stress(most.force_max, sp.wire_diameter, sp.mean_diameter))
+        relaxations.append(
+            relax.spring_relaxation(sp.material.name, tau_k, most.force_max, problem.duty, tol.relaxation)
+        )
+
+    def of_group(band: Band, g: int) -> Band:
+        return band if band.name in SHARED_TOLERANCED else dataclasses.replace(band, name=f"{band.name}_{g}")
+
+    by_name = [{b.name: of_group(b, g) for b in bands} for g, (bands, *_rest) in enumerate(each, start=1)]
+    bands = []
+    for name in parameter_names(n):
+        base, g = split_parameter(name)
+        bands.append(by_name[(g or 1) - 1][base])
+    drawn = [b for b in each[0][1] if b.name in SHARED_TOLERANCED]
+    for g, (_bands, group_drawn, *_rest) in enumerate(each, start=1):
+        drawn += [of_group(b, g) for b in group_drawn if b.name not in SHARED_TOLERANCED]
+    return ToleranceSpec(
+        bands=tuple(bands),
+        problem=acceptance_problem(problem, springs),
+        registry=export_registry(springs) if registry is None else registry,
+        distribution=tol.distribution,
+        samples=tol.samples,
+        seed=tol.seed,
+        drawn=tuple(drawn),
+        spring=each[0][2],
+        hinges=each[0][3],
+        relaxation=relaxations[0],
+        assembly=tol.assembly,
+        n_groups=n,
+        springs=tuple(e[2] for e in each),
+        group_hinges=tuple(e[3] for e in each),
+        relaxations=tuple(relaxations),
     )

@@ -21,6 +21,7 @@ import re
 from synth.manufacture.fatigue import SHEET_UNITS as FATIGUE_UNITS
 from synth.manufacture.fatigue import table_rows as fatigue_rows
 from synth.manufacture.tolerances import METRICS
+from synth.model.design import split_parameter
 from synth.problem.schema import DESIGN_PARAMETERS, SCENARIO_KEYS, SECTIONS, TOLERANCE_KINDS
 from synth.report import DISPLAY, fmt, table
 from synth.units import KINDS
@@ -256,8 +257,8 @@ def _problem_kind(parts: list) -> str | None:
     names = [p for p in parts[1:] if not p.isdigit()]
     if (section not in SECTIONS and section != "scenarios") or not names:
         return None
-    if section in ("design", "variables") and names[0] in DESIGN_PARAMETERS:
-        return DESIGN_PARAMETERS[names[0]]
+    if section in ("design", "variables") and split_parameter(names[0])[0] in DESIGN_PARAMETERS:
+        return DESIGN_PARAMETERS[split_parameter(names[0])[0]]  # a spring group's (e_2) as its parameter's
     if section == "tolerances" and names[0] in TOLERANCE_KINDS:
         return TOLERANCE_KINDS[names[0]]
     if section == "scenarios":
@@ -302,13 +303,28 @@ def _row_unit(path: str, key: str, row: dict, band: str | None) -> str:
     if parts[:2] == ["performance", "loss_against_optimum"] and len(parts) == 4:
         return unit_of(parts[2])
     if parts[:2] == ["tolerance_analysis", "shares"]:
-        return METRICS[parts[2]][0] if key == "swing" and parts[2] in METRICS else ""
+        metric = _metric_base(parts[2])
+        return METRICS[metric][0] if key == "swing" and metric in METRICS else ""
     if parts[0] == "spring_selection" and key == "objective":
         return OBJECTIVE_UNITS.get(str(row.get("objective_kind")), "")
     problem = _problem_unit(parts)
     if problem is not None:
         return problem
     return unit_of(path)
+
+
+def _metric_base(name: str) -> str:
+    """The metric of :data:`synth.manufacture.tolerances.METRICS` a spring group's metric is (``spring_force_min_2``:
+    ``spring_force_min``)."""
+    return name if name in METRICS else split_parameter(name)[0]
+
+
+def _band_base(name) -> str | None:
+    """The ``[tolerances]`` kind of a band's name (a spring group's, ``k_2``, as ``k``), None for another name."""
+    if not isinstance(name, str):
+        return None
+    base = name if name in TOLERANCE_KINDS else split_parameter(name)[0]
+    return base if base in TOLERANCE_KINDS else None
 
 
 def sheet_rows(sheet: dict) -> list:
@@ -320,7 +336,7 @@ def sheet_rows(sheet: dict) -> list:
     def walk(obj, path, band):
         if isinstance(obj, dict):
             name = obj.get("name")
-            here = name if path.startswith("tolerance_analysis.bands.") and name in TOLERANCE_KINDS else None
+            here = _band_base(name) if path.startswith("tolerance_analysis.bands.") else None
             for k, v in obj.items():
                 p = f"{path}.{k}" if path else str(k)
                 if isinstance(v, (dict, list, tuple)):
@@ -462,8 +478,25 @@ def _bearing_lines(f: dict) -> list:
 
 
 def assemblies_markdown(h: dict) -> list:
-    """The Markdown of the spring assemblies (the sheet's hinges.seats and hinges.geometry)."""
+    """The Markdown of the spring assemblies (the sheet's hinges.seats and hinges.geometry; of spring groups, each
+    group's seats, pins and swing, then the whole unit's clearance, envelope, mass and inertia)."""
     s, g = h["seats"], h["geometry"]
+    rows = []
+    if s.get("groups"):
+        for gs, gg in zip(s["groups"], g["groups"], strict=True):
+            rows += [[f"group {gs['group']}: {k}", v] for k, v in _seat_rows(gs, gg)]
+            rows.append([f"group {gs['group']}: mass of a spring / an assembly", _mass_text(gs)])
+    else:
+        rows += _seat_rows(s, g)
+    return _assembly_tail(s, g, rows)
+
+
+def _mass_text(s: dict) -> str:
+    return f"{s['spring_mass']:.4g} kg / {s['assembly_mass']:.4g} kg ({s['count']})"
+
+
+def _seat_rows(s: dict, g: dict) -> list:
+    """The rows of one spring's seats, pins and swing (of the assemblies' Markdown)."""
     sw = g["seat_swing"]
 
     def seat(end):
@@ -480,7 +513,7 @@ def assemblies_markdown(h: dict) -> list:
             f"{e['kind']}, coil face {_f(e['face_offset'], 'm', 4)} beyond the pivot; {size}; {e['mass'] * 1e3:.1f} g"
         )
 
-    rows = [
+    return [
         [
             "pin distance at q = 0 / installed length l_st",
             f"{_f(g['pin_distance_at_zero'], 'm')} / {_f(g['installed_length'], 'm')}",
@@ -494,6 +527,12 @@ def assemblies_markdown(h: dict) -> list:
             f"+-{_f(sw['outer']['swing_amplitude'], 'rad', 3)} ({_f(sw['outer']['swing'], 'rad', 3)}) / "
             f"+-{_f(sw['inner']['swing_amplitude'], 'rad', 3)} ({_f(sw['inner']['swing'], 'rad', 3)})",
         ],
+    ]
+
+
+def _assembly_tail(s: dict, g: dict, rows: list) -> list:
+    """The assemblies' Markdown: ``rows`` of the seats, then the clearance, envelope, mass and inertia."""
+    rows = rows + [
         [
             "least clearance between neighbours",
             "no neighbours"
@@ -507,7 +546,9 @@ def assemblies_markdown(h: dict) -> list:
         [
             "mass: spring / assembly / all",
             f"{s['spring_mass']:.4g} kg / {s['assembly_mass']:.4g} kg / {s['total_mass']:.4g} kg ({s['count']})",
-        ],
+        ]
+        if not s.get("groups")
+        else ["mass of every group's assemblies", f"{s['total_mass']:.4g} kg ({s['count']})"],
         [
             "inertia about the LSM axis / added to J1 / added to J2",
             f"{s['axis_inertia'] * 1e4:.4g} / {s['J1_added'] * 1e4:.4g} / {s['J2_added'] * 1e4:.4g} kg*cm^2",
@@ -529,51 +570,8 @@ def assemblies_markdown(h: dict) -> list:
     ]
 
 
-def markdown(sheet: dict) -> str:
-    s, sp, tb = sheet["sheet"], sheet["spring"], sheet["torsion_bar"]
-    dz, perf = sheet["design"], sheet["performance"]
-    lines = [
-        f"# Parameter sheet: {s['problem']}",
-        "",
-        md_line(s.get("title", "")),
-        "",
-        f"- date: {s['date']}",
-        f"- tool: {s['tool']} {s['tool_version']}",
-        f"- problem file: `{s['problem_file']}` (SHA-256 `{s['problem_sha256']}`)",
-    ]
-    if s.get("source_problem_file"):
-        lines.append(f"- source problem: `{s['source_problem_file']}` (SHA-256 `{s.get('source_problem_sha256')}`)")
-    lines += [
-        f"- units: {DISPLAY_UNITS_LINE} (this sheet throughout; the JSON and the CSV's value_si column are SI)",
-        "",
-    ]
-    lines += verdict_markdown(sheet)
-    lines += realisation_markdown(sheet)
-    lines += [
-        "## Parts",
-        "",
-        _table(
-            ["item", "part", "qty", "description"],
-            [[p["item"], p["part"], p["quantity"], p["description"]] for p in sheet["parts"]],
-        ),
-        "",
-        "## Materials (values and sources; (check) marks values to confirm before relying on them)",
-        "",
-    ]
-    rows = []
-    for m in sheet["materials"]:
-        rows.append(
-            [
-                m["part"],
-                m["name"],
-                _f(m["shear_modulus"], "Pa"),
-                _f(m.get("allowable_stress", m.get("allowable_shear_stress")), "Pa"),
-                _f(m.get("tensile_strength"), "Pa"),
-                m["source"],
-            ]
-        )
-    lines += [_table(["part", "material", "G", "tau allowable", "R_m", "source"], rows), ""]
-    lines += ["## Compression spring (EN 13906-1)", ""]
+def spring_table(sp: dict) -> str:
+    """The Markdown datasheet of one spring (the sheet's ``spring``, or one of its ``groups``)."""
     spec = [
         ("origin", sp["origin"] + (f" {sp['part']} ({sp['supplier']})" if sp["part"] else ""), ""),
         ("material", sp["material"], ""),
@@ -622,7 +620,60 @@ def markdown(sheet: dict) -> str:
     if sp.get("target_rate"):
         spec.insert(10, ("rate designed for, before the rounding of D", sp["target_rate"], "N/m"))
         spec.insert(11, ("rate rounding bound (D to 0.1 mm)", sp["rate_rounding"] * 100, "%"))
-    lines += [_table(["quantity", "value"], [[k, _cell(v, u)] for k, v, u in spec]), ""]
+    return _table(["quantity", "value"], [[k, _cell(v, u)] for k, v, u in spec])
+
+
+def markdown(sheet: dict) -> str:
+    s, sp, tb = sheet["sheet"], sheet["spring"], sheet["torsion_bar"]
+    dz, perf = sheet["design"], sheet["performance"]
+    lines = [
+        f"# Parameter sheet: {s['problem']}",
+        "",
+        md_line(s.get("title", "")),
+        "",
+        f"- date: {s['date']}",
+        f"- tool: {s['tool']} {s['tool_version']}",
+        f"- problem file: `{s['problem_file']}` (SHA-256 `{s['problem_sha256']}`)",
+    ]
+    if s.get("source_problem_file"):
+        lines.append(f"- source problem: `{s['source_problem_file']}` (SHA-256 `{s.get('source_problem_sha256')}`)")
+    lines += [
+        f"- units: {DISPLAY_UNITS_LINE} (this sheet throughout; the JSON and the CSV's value_si column are SI)",
+        "",
+    ]
+    lines += verdict_markdown(sheet)
+    lines += realisation_markdown(sheet)
+    lines += [
+        "## Parts",
+        "",
+        _table(
+            ["item", "part", "qty", "description"],
+            [[p["item"], p["part"], p["quantity"], p["description"]] for p in sheet["parts"]],
+        ),
+        "",
+        "## Materials (values and sources; (check) marks values to confirm before relying on them)",
+        "",
+    ]
+    rows = []
+    for m in sheet["materials"]:
+        rows.append(
+            [
+                m["part"],
+                m["name"],
+                _f(m["shear_modulus"], "Pa"),
+                _f(m.get("allowable_stress", m.get("allowable_shear_stress")), "Pa"),
+                _f(m.get("tensile_strength"), "Pa"),
+                m["source"],
+            ]
+        )
+    lines += [_table(["part", "material", "G", "tau allowable", "R_m", "source"], rows), ""]
+    if sp.get("groups"):  # one spring type per group
+        lines += ["## Compression springs (EN 13906-1), one type per group", ""]
+        for grp in sp["groups"]:
+            lines += [f"### Spring group {grp['group']} ({grp['count']} springs)", "", spring_table(grp), ""]
+    else:
+        lines += ["## Compression spring (EN 13906-1)", ""]
+        lines += [spring_table(sp), ""]
     lines += [
         "## Torsion bar",
         "",
@@ -650,17 +701,21 @@ def markdown(sheet: dict) -> str:
         "",
     ]
     h = sheet["hinges"]
+    planes = any("plane" in p for p in h["positions"])  # spring groups: each spring's group and plane
     lines += [
         "## Hinges",
         "",
-        f"e = {_f(h['e'], 'm', 6)}, r = {_f(h['r'], 'm', 6)}, phi = {_f(h['phi'], 'rad')}. " + h["layout"] + ".",
+        hinge_radii_text(sheet) + " " + h["layout"] + ".",
         "",
         _table(
-            ["spring", "group", "offset", "outer angle", "inner angle", "outer x, y", "inner x, y"],
+            ["spring", "group"]
+            + (["plane"] if planes else [])
+            + ["offset", "outer angle", "inner angle", "outer x, y", "inner x, y"],
             [
                 [
                     p["spring"],
                     p["group"],
+                    *([p["plane"]] if planes else []),
                     {1: "+phi", -1: "-phi", 0: "0"}[p["offset_sign"]],
                     _f(p["outer_angle"], "rad"),
                     _f(p["inner_angle"], "rad"),
@@ -678,7 +733,7 @@ def markdown(sheet: dict) -> str:
     lines += [
         "## Installation and adjustment",
         "",
-        f"Installed spring length at q = 0: l_st = {_f(dz['l_st'], 'm', 6)}; pre-twist for the rated force "
+        f"Installed spring length at q = 0: {installed_text(sheet)}; pre-twist for the rated force "
         f"{_f(perf['metrics']['required_force'], 'N')}: q_st = {_f(dz['q_st'], 'rad')}.",
         "",
         "Force settings (worm gear, section 2.3.2; the force error is the same at every setting):",
@@ -695,7 +750,7 @@ def markdown(sheet: dict) -> str:
             [
                 [
                     _f(a.get("stiffness_at_zero", a.get("stiffness_window_min")), "N/rad"),
-                    _f(a["l_st"], "m", 6),
+                    " / ".join(_f(x, "m", 6) for x in a.get("l_st_groups", [a["l_st"]])),
                     a.get("note", "at q = 0"),
                 ]
                 for a in sheet["stiffness_adjustment"]
@@ -776,6 +831,31 @@ def markdown(sheet: dict) -> str:
     ]
     lines += ["## Notes", ""] + [f"- {md_line(n)}" for n in sheet["notes"]] + [""]
     return "\n".join(lines)
+
+
+def hinge_radii_text(sheet: dict) -> str:
+    """``e = .., r = .., phi = ..`` of the design (of each spring group), display units, ending in a full stop."""
+    d, h = sheet["design"], sheet["hinges"]
+    groups = sorted({p["group"] for p in h["positions"] if isinstance(p["group"], int)})
+    if not groups:
+        return f"e = {_f(h['e'], 'm', 6)}, r = {_f(h['r'], 'm', 6)}, phi = {_f(h['phi'], 'rad')}."
+    return (
+        "; ".join(
+            f"group {g}: e_{g} = {_f(d[f'e_{g}'], 'm', 6)}, r_{g} = {_f(d[f'r_{g}'], 'm', 6)}, phi_{g} = "
+            f"{_f(d[f'phi_{g}'], 'rad')}"
+            for g in groups
+        )
+        + "."
+    )
+
+
+def installed_text(sheet: dict) -> str:
+    """``l_st = ..`` of the design (of each spring group: ``l_st_1 = .., l_st_2 = ..``), display units."""
+    d = sheet["design"]
+    if "l_st" in d:
+        return f"l_st = {_f(d['l_st'], 'm', 6)}"
+    names = sorted((k for k in d if split_parameter(k)[0] == "l_st"), key=lambda k: split_parameter(k)[1])
+    return ", ".join(f"{k} = {_f(d[k], 'm', 6)}" for k in names)
 
 
 def _cell(value, unit):
@@ -863,9 +943,9 @@ def tolerance_markdown(t: dict) -> list:
             [
                 [
                     b["name"],
-                    _f(b["nominal"], unit_of(b["name"] if b["name"] != "G" else "shear_modulus")),
-                    _f(b["lower"], unit_of(b["name"] if b["name"] != "G" else "shear_modulus")),
-                    _f(b["upper"], unit_of(b["name"] if b["name"] != "G" else "shear_modulus")),
+                    _f(b["nominal"], _band_unit(b["name"])),
+                    _f(b["lower"], _band_unit(b["name"])),
+                    _f(b["upper"], _band_unit(b["name"])),
                     b["source"],
                 ]
                 for b in t["bands"]
@@ -903,7 +983,9 @@ def tolerance_markdown(t: dict) -> list:
         )
     lines += [_table(["metric", "nominal", "median", "5 %", "95 %", "sample range", "worst case"], rows), ""]
     top = []
-    for name in ("max_force_error", "max_force_error_adjusted", "stiffness_at_zero", "l_st_adjustment"):
+    for name in [n for n in t["shares"] if _metric_base(n) in ("max_force_error", "max_force_error_adjusted")] + [
+        n for n in t["shares"] if _metric_base(n) in ("stiffness_at_zero", "l_st_adjustment")
+    ]:
         sh = t["shares"][name]
         parts = sorted(sh["by_parameter"].items(), key=lambda kv: -kv[1]["variance_share"])
         top.append(
@@ -922,14 +1004,22 @@ def tolerance_markdown(t: dict) -> list:
     return lines
 
 
+def _band_unit(name: str) -> str:
+    """The unit of a band's numbers (a spring group's band as its quantity's)."""
+    base = split_parameter(name)[0]
+    return unit_of("shear_modulus" if base == "G" else base)
+
+
 def tolerance_life_lines(t: dict) -> list:
     """The spring's specification, the bar's one-sided diameter, the relaxation and the adjuster range of the
     tolerance analysis, one line each (display units)."""
     lines = []
     spec = t.get("spring_specification")
-    if spec:
-        kind = "a force at a length (EN 15800)" if spec["kind"] == "force_at_length" else "its free length"
-        lines.append(f"Spring specified by {kind}; drawing: " + "; ".join(spec["drawing_requirements"]))
+    for g, one in [(None, spec)] if not (spec and spec.get("groups")) else [(x["group"], x) for x in spec["groups"]]:
+        if one:
+            kind = "a force at a length (EN 15800)" if one["kind"] == "force_at_length" else "its free length"
+            whose = "Spring" if g is None else f"Spring of group {g}"
+            lines.append(f"{whose} specified by {kind}; drawing: " + "; ".join(one["drawing_requirements"]))
     bar = t.get("bar_diameter")
     if bar:
         lines.append(
@@ -937,12 +1027,15 @@ def tolerance_life_lines(t: dict) -> list:
             f"{bar['rate_change_mean']:+.2%} on average (the adjustment of l_st restores K(0))"
         )
     hinges = t.get("hinge_positions")
-    if hinges:
-        lines.append(
-            f"Hinge holes on their own: outer +-{_f(hinges['outer_angle_tolerance'][1], 'rad')}, inner "
-            f"+-{_f(hinges['inner_angle_tolerance'][1], 'rad')}; the halves' mean gives phi within "
-            f"+-{_f(hinges['phi_band'][1], 'rad')}"
-        )
+    each = [(None, hinges)] if not (hinges and hinges.get("groups")) else [(x["group"], x) for x in hinges["groups"]]
+    for g, h in each:
+        if h:
+            lines.append(
+                ("Hinge holes" if g is None else f"Hinge holes of group {g}")
+                + f" on their own: outer +-{_f(h['outer_angle_tolerance'][1], 'rad')}, inner "
+                f"+-{_f(h['inner_angle_tolerance'][1], 'rad')}; the halves' mean gives phi within "
+                f"+-{_f(h['phi_band'][1], 'rad')}"
+            )
     rel = t.get("relaxation")
     if rel:
         when = (
@@ -960,10 +1053,15 @@ def tolerance_life_lines(t: dict) -> list:
         lines.append("Relaxation: none (no [duty])")
     rng = t.get("adjuster_range")
     if rng:
+        lengths = (
+            ", ".join(f"l_st_{x['group']} {_f(x['l_st'][0], 'm')} .. {_f(x['l_st'][1], 'm')}" for x in rng["groups"])
+            if rng.get("groups")
+            else f"l_st {_f(rng['l_st'][0], 'm')} .. {_f(rng['l_st'][1], 'm')}"
+        )
         lines.append(
-            f"Adjuster range for {rng['coverage']:.1%} of the builds over the life: l_st {_f(rng['l_st'][0], 'm')} .. "
-            f"{_f(rng['l_st'][1], 'm')}, q_st {_f(rng['q_st'][0], 'rad')} .. {_f(rng['q_st'][1], 'rad')} "
-            f"(force settings min .. design); in spec with it: {rng['yield']:.1%}"
+            f"Adjuster range for {rng['coverage']:.1%} of the builds over the life: {lengths}, q_st "
+            f"{_f(rng['q_st'][0], 'rad')} .. {_f(rng['q_st'][1], 'rad')} (force settings min .. design); in spec "
+            f"with it: {rng['yield']:.1%}"
         )
     return lines
 
@@ -1127,7 +1225,11 @@ def write_xlsx(sheet: dict) -> bytes:
         return rows
 
     headers = ["key", "value", "unit"]
-    sheet_of("Spring", headers, shown_rows(sheet["spring"], "spring"))
+    if sheet["spring"].get("groups"):  # one worksheet per spring group
+        for grp in sheet["spring"]["groups"]:
+            sheet_of(f"Spring {grp['group']}", headers, shown_rows(grp, "spring"))
+    else:
+        sheet_of("Spring", headers, shown_rows(sheet["spring"], "spring"))
     sheet_of("Torsion bar", headers, shown_rows(sheet["torsion_bar"], "torsion_bar"))
     sheet_of("Fatigue", ["part", "quantity", "value"], fatigue_rows(sheet.get("fatigue")))
     sheet_of(

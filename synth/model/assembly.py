@@ -28,6 +28,9 @@ whole inertia it sees in that motion; with theta1 held (self-recovery, Eq. 55-59
 is J2 + M22, M12 less than the lumped one (stated on the sheet). J1 (the drive through the reducer) is
 larger than the assemblies' M11 + M12 by orders of magnitude.
 
+A design of more spring groups (issue 21): each group's assemblies with its own parts and geometry, the
+figures summed over the groups (:func:`assemblies`, :func:`combined`): they turn with the same two terminals.
+
 Every function takes numbers (floats, numpy); nothing here is used by the NLP.
 """
 
@@ -154,6 +157,9 @@ class AssemblyInertia:
     axis_inertia : all assemblies about the LSM axis, kg*m^2
     J1_added, J2_added : what they add to J1 and J2 (rows of M summed: M11 + M12, M22 + M12), kg*m^2
     J2_held : what they add to J2 with theta1 held (M22: the exact figure of self-recovery), kg*m^2
+    groups : with more than one spring group, each group's own :class:`AssemblyInertia` (its spring, seats and
+        hinge geometry); the figures above are then their sums over every group (``mass``: the mean of one
+        assembly, ``matrix``: every group's halves in turn); empty for one group
     """
 
     count: int
@@ -164,6 +170,7 @@ class AssemblyInertia:
     J1_added: float
     J2_added: float
     J2_held: float
+    groups: tuple = ()
 
     #: How they enter the two-inertia model, in words.
     RULE = (
@@ -173,9 +180,47 @@ class AssemblyInertia:
     )
 
 
-def assemblies(design, parts, inner_offset: float, outer_offset: float, q: float = 0.0) -> AssemblyInertia:
+def assemblies(design, parts, inner_offset, outer_offset, q: float = 0.0) -> AssemblyInertia:
     """The assemblies of a numeric design (``n_springs`` of them, half at +phi, half at -phi; all alike
-    with phi = 0) in the two-inertia model at the angle ``q`` (the working point: 0)."""
+    with phi = 0) in the two-inertia model at the angle ``q`` (the working point: 0).
+
+    A design of more than one spring group (issue 21): ``parts``, ``inner_offset`` and ``outer_offset`` are
+    sequences of one entry per group (each group's own spring and seats), each group's assemblies are those of
+    its own geometry (``design.group(i)``: its e, r, phi, l_st and count), and the figures are summed over every
+    group (:func:`combined`)."""
+    if getattr(design, "more_groups", ()):
+        n = design.n_groups
+        sizes = [len(x) if isinstance(x, (list, tuple)) else None for x in (parts, inner_offset, outer_offset)]
+        if sizes != [n, n, n] or not all(isinstance(p, (list, tuple)) for p in parts):
+            raise ValueError(
+                f"assemblies of a design of {n} spring groups: the parts and both offsets of each group, "
+                f"{n} each (sequences of {sizes} given)"
+            )
+        return combined([_assemblies(design.group(i), parts[i], inner_offset[i], outer_offset[i], q) for i in range(n)])
+    return _assemblies(design, parts, float(inner_offset), float(outer_offset), q)
+
+
+def combined(groups) -> AssemblyInertia:
+    """The assemblies of every spring group together: counts, masses, inertias and the J1/J2 shares summed (the
+    groups' assemblies turn with the same two terminals, so their kinetic energies add); ``groups`` kept."""
+    groups = tuple(groups)
+    count = sum(g.count for g in groups)
+    total = sum(g.total_mass for g in groups)
+    return AssemblyInertia(
+        count=count,
+        mass=float(total / count) if count else 0.0,
+        total_mass=float(total),
+        matrix=tuple(m for g in groups for m in g.matrix),
+        axis_inertia=float(sum(g.axis_inertia for g in groups)),
+        J1_added=float(sum(g.J1_added for g in groups)),
+        J2_added=float(sum(g.J2_added for g in groups)),
+        J2_held=float(sum(g.J2_held for g in groups)),
+        groups=groups,
+    )
+
+
+def _assemblies(design, parts, inner_offset: float, outer_offset: float, q: float = 0.0) -> AssemblyInertia:
+    """The assemblies of a one-group design (:func:`assemblies`)."""
     n = int(round(float(design.n_springs)))
     halves = ((n / 2, 1.0), (n / 2, -1.0)) if n % 2 == 0 else ((float(n), 1.0),)
     mats = [(count, inertia_matrix(design, parts, inner_offset, outer_offset, q, s)) for count, s in halves]
