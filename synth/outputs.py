@@ -18,6 +18,8 @@ from synth.explore.store import metadata
 from synth.explore.table import pareto_points
 from synth.manufacture import FORMATS, check_formats
 from synth.manufacture.writers import markdown, write_csv, write_json, write_xlsx
+from synth.optimise.cam import CamSolution, cam_profile_rows
+from synth.optimise.cam import solution_file as cam_solution_file
 from synth.optimise.files import solution_file
 from synth.optimise.solve import dense_points
 
@@ -37,11 +39,23 @@ def commit(out, write):
 
 
 def write_evaluation(out, evaluation, plots: bool = True) -> None:
-    """evaluation.json (the --json object), evaluation.md (the report), the figures."""
+    """evaluation.json (the --json object), evaluation.md (the report), the figures; of a cam, its profile
+    table cam_profile.csv too."""
     out.write_json("evaluation.json", evaluation.to_json())
     out.write_text("evaluation.md", evaluation.report() + "\n")
-    if plots:
+    if isinstance(evaluation, CamSolution):
+        _cam_outputs(out, evaluation, plots)
+    elif plots:
         _evaluation_figures(out, evaluation)
+
+
+def _cam_outputs(out, solution, plots: bool) -> None:
+    """cam_profile.csv (angle, lift, pitch radius, the cam surface's point; SI) and cam.png."""
+    out.write_csv("cam_profile.csv", cam_profile_rows(solution))
+    if plots:
+        from synth.plots import cam_figure  # lazy: matplotlib (start-up time)
+
+        out.write_figure("cam.png", cam_figure(solution))
 
 
 def _evaluation_figures(out, evaluation) -> None:
@@ -56,6 +70,12 @@ def write_solution(out, problem, solution, plots: bool = True, obj=None) -> None
     the optimum, indented to be read and edited), report.md, the figures."""
 
     out.write_json("solve.json", solution.to_json() if obj is None else obj)
+    if isinstance(solution, CamSolution):
+        out.write_json("solution.json", cam_solution_file(problem, solution), indent=2)
+        out.write_text("report.md", solution.report() + "\n")
+        if solution.design is not None:
+            _cam_outputs(out, solution, plots)
+        return
     out.write_json("solution.json", solution_file(problem, solution), indent=2)
     out.write_text("report.md", solution.report() + "\n")
     if plots:

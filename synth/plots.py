@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from synth.model import lsm
+from synth.model import cam, lsm
 
 
 def subplots(*args, figsize, **kwargs):
@@ -140,6 +140,49 @@ def installed_lengths(evaluation):
         which = "l_st" if d.n_groups == 1 else "l_st_1 (all groups shifted alike)"
         ax.plot(np.degrees(q), c["force"], label=f"{which} = {l_st * 1e3:.2f} mm (K(0) = {k0:+.3f} N/deg)")
     _force_axes(ax, f"{ev.problem.name}: force by installed spring length")
+    return fig
+
+
+def cam_figure(solution):
+    """The cam LSM: its force error over the stroke, and the cam's outline (a lobe per follower, the stroke's
+    part drawn) with the pitch curve and the roller at q = 0, to scale."""
+    prof = solution.profile(361)
+    q = prof["angle"]
+    fig, (a1, a2) = subplots(1, 2, figsize=(11, 4.5))
+    fe = np.asarray(cam.force_error(solution.design, q), float).ravel()
+    a1.plot(np.degrees(q), fe, color="tab:red")
+    a1.set_xlabel("LSM angle q (deg)")
+    a1.set_ylabel("force error F − F_st (N)")
+    a1.set_title(f"{solution.problem.name}: cam LSM force error (max {np.max(np.abs(fe)):.3g} N)")
+    a1.grid(True, alpha=0.3)
+    n = int(solution.design.followers)
+    for k in range(n):
+        c, s_ = np.cos(2 * np.pi * k / n), np.sin(2 * np.pi * k / n)
+        a2.plot(1e3 * (c * prof["cam_x"] - s_ * prof["cam_y"]), 1e3 * (s_ * prof["cam_x"] + c * prof["cam_y"]), "k")
+        a2.plot(
+            1e3 * (c * prof["pitch_x"] - s_ * prof["pitch_y"]),
+            1e3 * (s_ * prof["pitch_x"] + c * prof["pitch_y"]),
+            "tab:blue",
+            ls="--",
+            lw=0.8,
+        )
+    t = np.linspace(0, 2 * np.pi, 361)
+    rb = float(solution.design.base_radius) * 1e3
+    a2.plot(rb * np.cos(t), rb * np.sin(t), color="0.6", lw=0.8, label="base circle")
+    mid = len(q) // 2
+    rr = float(solution.design.roller_radius) * 1e3
+    a2.plot(
+        1e3 * prof["pitch_x"][mid] + rr * np.cos(t),
+        1e3 * prof["pitch_y"][mid] + rr * np.sin(t),
+        "tab:orange",
+        label="roller at q = 0",
+    )
+    a2.set_aspect("equal")
+    a2.set_xlabel("x (mm)")
+    a2.set_ylabel("y (mm)")
+    a2.set_title("cam outline over the stroke (solid), pitch curve (dashed)")
+    a2.legend(loc="best", fontsize=8)
+    a2.grid(True, alpha=0.3)
     return fig
 
 

@@ -34,6 +34,7 @@ from synth import loop, materials
 from synth.checks import Check, meets
 from synth.errors import ProblemError
 from synth.jit import call_buffered, mapped
+from synth.model import cam as cam_model
 from synth.model import friction, layout, lsm, torsion_bar
 from synth.model.design import (
     DESIGN_VECTOR_FIELDS,
@@ -1067,3 +1068,177 @@ def population_passes(problem, values: dict, registry: Registry = DEFAULT, skip=
     """{name: which designs meet it (bool, (n,))} for every active requirement of ``registry`` (those of
     ``skip`` aside), from :func:`evaluate_population`'s values, by :meth:`Requirement.passes`."""
     return {r.name: r.passes(problem, values[r.name]) for r, _limit in registry.active(problem) if r.name not in skip}
+
+
+# -- the cam LSM (issue 22) --------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CamContext:
+    """The problem quantities the cam's requirement values use besides the design: those of :class:`Context`
+    the torsion bar's requirements read, and the least cam surface radius, SI."""
+
+    q_H: object
+    window: object
+    Q_C: object
+    G: object
+    min_radius: object
+
+    @classmethod
+    def of(cls, problem) -> CamContext:
+        req = problem.requirements
+        return cls(
+            req.stroke,
+            req.control_window,
+            design_torque(problem),
+            problem.torsion_bar.shear_modulus,
+            problem.cam.min_radius,
+        )
+
+
+def _cam_force_scale(problem) -> float:
+    return max(problem.requirements.rated_force, problem.cam.follower_max_load or 0.0)
+
+
+def _cam_follower_limit(side: int) -> Callable:
+    def limit(p):
+        spec = p.cam
+        return None if spec.follower_max_load is None else spec.follower_load_window[side] * spec.follower_max_load
+
+    return limit
+
+
+#: The requirements of the cam LSM: the torsion bar's as the springs' LSM, the force law's from the cam's model
+#: (:mod:`synth.model.cam`), and the cam's own (pressure angle, undercut, cutter radius, contact stress,
+#: follower loads, envelope). Values take the angles as numbers (the spline's weights are computed for them).
+CAM = Registry(
+    tuple(DEFAULT[n] for n in ("required_force", "torsion_bar_rate", "shear_stress", "torsion_bar_length"))
+    + (
+        DEFAULT["no_torque_reversal"],
+        dataclasses.replace(DEFAULT["stability"], value=lambda d, q, c: cam_model.stiffness(d, q)),
+        dataclasses.replace(DEFAULT["loop_stiffness_min"], value=lambda d, q, c: cam_model.stiffness(d, [0.0])),
+        dataclasses.replace(DEFAULT["loop_stiffness_max"], value=lambda d, q, c: cam_model.stiffness(d, [0.0])),
+        dataclasses.replace(
+            DEFAULT["max_force_error"], value=lambda d, q, c: cam_model.force_error(d, q), scale=_cam_force_scale
+        ),
+        dataclasses.replace(
+            DEFAULT["max_force_error_window"], value=lambda d, q, c: cam_model.force_error(d, q), scale=_cam_force_scale
+        ),
+        dataclasses.replace(DEFAULT["spring_energy_cap"], value=lambda d, q, c: cam_model.spring_energy(d, q)),
+        Requirement(
+            "pressure_angle",
+            lambda d, q, c: cam_model.pressure_angle(d, q),
+            "<=",
+            lambda p: p.cam.pressure_angle_max,
+            "rad",
+            "synth.model.cam (tan alpha = |s'| / rho)",
+            "pressure angle of the followers over the stroke",
+            where="stroke",
+            key="cam.pressure_angle_max",
+            scale=lambda p: 1.0,
+        ),
+        Requirement(
+            "cam_undercut",
+            lambda d, q, c: cam_model.undercut_margin(d, q),
+            ">=",
+            lambda p: 0.0,
+            "1",
+            "synth.model.cam (1 - r_r kappa)",
+            "the roller fits the pitch curve: its radius of curvature above the roller's (no undercut)",
+            where="stroke",
+            relaxable=False,
+            scale=lambda p: 1.0,
+            limit_doc="0",
+        ),
+        Requirement(
+            "cam_min_radius",
+            lambda d, q, c: 1 - (d.roller_radius + c.min_radius) * cam_model.pitch_curvature(d, q),
+            ">=",
+            lambda p: 0.0,
+            "1",
+            "synth.model.cam (1 - (r_r + rho_min) kappa)",
+            "the cam surface's radius, 1/kappa - r_r where convex, at least cam.min_radius (the cutter's)",
+            where="stroke",
+            key="cam.min_radius",
+            scale=lambda p: 1.0,
+            limit_doc="0 (the radius at least cam.min_radius)",
+        ),
+        Requirement(
+            "contact_stress",
+            lambda d, q, c: cam_model.contact_stress(d, q),
+            "<=",
+            lambda p: p.cam.contact_stress_max,
+            "Pa",
+            "Hertz line contact (synth.model.cam)",
+            "the roller's contact pressure on the cam over the stroke",
+            where="stroke",
+            key="cam.contact_stress_max",
+        ),
+        Requirement(
+            "follower_load_min",
+            lambda d, q, c: cam_model.follower_forces(d, q),
+            ">=",
+            _cam_follower_limit(0),
+            "N",
+            "EN 13906-1 (the follower spring's working loads)",
+            "follower spring load over the stroke, low end of its window",
+            where="stroke",
+            key="cam.follower_max_load",
+            scale=_cam_force_scale,
+        ),
+        Requirement(
+            "follower_load_max",
+            lambda d, q, c: cam_model.follower_forces(d, q),
+            "<=",
+            _cam_follower_limit(1),
+            "N",
+            "EN 13906-1 (the follower spring's working loads)",
+            "follower spring load over the stroke, high end of its window",
+            where="stroke",
+            key="cam.follower_max_load",
+            scale=_cam_force_scale,
+        ),
+        Requirement(
+            "cam_envelope",
+            lambda d, q, c: cam_model.pitch_radius(d, q) + d.roller_radius,
+            "<=",
+            lambda p: p.envelope.e_max,
+            "m",
+            "envelope",
+            "the rollers' outer edge over the stroke (pitch radius + r_r)",
+            where="stroke",
+            key="envelope.e_max",
+            scale=_length_scale,
+        ),
+        Requirement(
+            "cam_lift",
+            lambda d, q, c: cam_model.lift_at(d, q)[0],
+            ">=",
+            lambda p: 0.0,
+            "m",
+            "synth.model.cam",
+            "the lift over the base circle (the base circle is the cam's least radius)",
+            where="stroke",
+            relaxable=False,
+            scale=_length_scale,
+            limit_doc="0",
+        ),
+    )
+)
+
+
+def cam_checks(problem, design, points: int = DENSE_POINTS, registry: Registry = CAM) -> tuple:
+    """Every requirement of the cam problem, checked on dense grids (``points`` over the stroke and the control
+    window); the worst sample's angle in ``Check.at``."""
+    ctx = CamContext.of(problem)
+    out = []
+    for r, _limit in registry.active(problem):
+        q = grid(problem, r.where, points) if r.where != "point" else np.zeros(1)
+        v = np.atleast_1d(np.asarray(ca.evalf(ca.DM(r.value(design, q, ctx))), float).ravel())
+        if r.where == "point":
+            out.append(r.check(problem, float(v[0])))
+            continue
+        if r.aggregate_for(problem) == "rms":
+            out.append(r.check(problem, float(np.sqrt(np.mean(v**2)))))
+            continue
+        j, worst, _ = _worst(r.sense, v.reshape(1, -1))
+        out.append(r.check(problem, worst, at=float(q[j])))
+    return tuple(out)

@@ -59,7 +59,9 @@ def test_to_dict_reads_back_to_the_same_problem(name):
     p = synth.load(PROBLEMS / f"{name}.toml")
     again = synth.load(p.to_dict())
     for f in dataclasses.fields(p):
-        if f.name not in ("path", "design_given"):
+        if f.name == "base":  # a cam problem's shared sections: a Problem of its own path
+            assert dataclasses.replace(again.base, path=p.base.path) == p.base
+        elif f.name not in ("path", "design_given"):
             assert getattr(again, f.name) == getattr(p, f.name), f.name
 
 

@@ -13,6 +13,7 @@ import numpy as np
 from synth.errors import ProblemError
 from synth.explore.point import design_of_row
 from synth.problem.axes import layout_of, layout_values, sweepable_keys
+from synth.problem.cam import check_cam
 from synth.problem.loader import load
 from synth.problem.schema import DESIGN_PARAMETERS
 from synth.problem.serialise import design_table
@@ -208,6 +209,6 @@ def pick(
     """
 
     meta = df.attrs.get("synth", {})
-    base = load(problem if problem is not None else meta.get("problem"))
+    base: Problem = check_cam(load(problem if problem is not None else meta.get("problem")))
     row = choose(df, knee, max_force_error, spring_energy_max, max_force_error_built)
     return problem_of(row, base, bool(meta.get("front", "objective.spring_energy_max" in df.columns)))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 
 from synth.errors import ProblemError
+from synth.problem.cam import CamProblem, is_cam, read_cam
 from synth.problem.reader import MAX_FILE_BYTES, parse_text, read_file, sections_of  # noqa: F401 (re-exported)
 from synth.problem.types import Problem
 from synth.problem.values import suggest  # noqa: F401 (re-exported)
@@ -42,13 +43,13 @@ def load_problem(path) -> Problem:
     return parse(read_file(path), path)
 
 
-def load(source) -> Problem:
+def load(source) -> Problem | CamProblem:
     """A validated Problem from a file path, TOML text or a dict of tables (``synth.load``).
 
     A string holding a newline or starting with ``[`` is TOML text; any other string or a
     :class:`~pathlib.Path` is a file.
     """
-    if isinstance(source, Problem):
+    if isinstance(source, (Problem, CamProblem)):
         return source
     if isinstance(source, dict):
         return parse(source, "<dict>")
@@ -59,6 +60,9 @@ def load(source) -> Problem:
     raise ProblemError("<python>", None, "a path, TOML text or a dict of tables", type(source).__name__)
 
 
-def parse(data: dict, path="<dict>") -> Problem:
-    """A validated Problem from the tables of a problem file (relative paths from ``path``'s folder)."""
+def parse(data: dict, path="<dict>"):
+    """A validated Problem from the tables of a problem file (relative paths from ``path``'s folder); a
+    :class:`~synth.problem.cam.CamProblem` for ``[mechanism] kind = "cam"``."""
+    if is_cam(data):
+        return read_cam(data, path, sections_of, Problem)
     return Problem(**sections_of(data, path))

@@ -407,6 +407,9 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
     def values(section):
         return {k: rd.value(tables[section], section, k, spec) for k, spec in SECTIONS[section].items()}
 
+    kind = values("mechanism")["kind"]
+    if kind not in ("springs", "cam"):
+        rd.fail("mechanism.kind", '"springs" or "cam"' + suggest(kind, ("springs", "cam")), shown(kind))
     prob = values("problem")
     envelope = sections.Envelope(**values("envelope"))
     checks.check_section(ctx, "envelope", envelope)

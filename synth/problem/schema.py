@@ -118,6 +118,15 @@ DESIGN_UNITS = {
 MAX_POINTS = 200_001
 
 SECTIONS: dict[str, dict[str, Key]] = {
+    "mechanism": {
+        "kind": Key(
+            "str",
+            False,
+            "springs",
+            '"springs" (the torsion bar and radial springs, the paper\'s LSM) | "cam" (a cam and roller followers '
+            "in place of the springs: [cam], synth.problem.cam)",
+        ),
+    },
     "problem": {
         "name": Key("str", True, doc="results folder name: letters, digits, - and _ (at most 64)"),
         "title": Key("str", False, "", "free text"),

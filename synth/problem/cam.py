@@ -1,0 +1,338 @@
+"""A problem of the cam LSM (issue 22): ``[mechanism] kind = "cam"`` and its ``[cam]`` section.
+
+The file is the LSM's (requirements, envelope, torsion bar, objective, solver, dynamics, controller,
+scenarios, verification), with ``[springs]`` replaced by ``[cam]``; every ``[cam]`` key has a default, so
+liu2018's file with ``[springs]`` removed and ``[mechanism] kind = "cam"`` added is a problem as it stands.
+
+``[cam]``: the followers and the contact (``followers``, ``roller_width``, ``material``,
+``contact_stress_max``), the limits of the profile (``pressure_angle_max``, ``min_radius``), the follower
+spring's load window (``follower_max_load``, ``follower_load_window``), the spline's knots
+(``profile_points``), and a design's values: ``base_radius``, ``roller_radius``, ``follower_rate``,
+``follower_preload`` and ``profile`` (the lift at the knots, a list of lengths, or ``"closed_form"``). A
+design is complete when ``[cam]`` gives these five and ``[design]`` the torsion bar (``T_prime``, or ``d``
+and ``L_tor``; ``q_st`` from the rated force when absent). ``[variables]`` bounds the NLP's variables:
+``T_prime``, ``q_st``, ``d``, ``L_tor``, ``base_radius``, ``roller_radius``, ``follower_rate``,
+``follower_preload`` and ``lift`` (every knot), each with a default range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from synth.errors import ProblemError
+from synth.model import lsm, torsion_bar
+from synth.model.cam import CLOSED_FORM, CamDesign
+from synth.problem.schema import DESIGN_PARAMETERS, Key, nonnegative, positive
+from synth.problem.values import shown, suggest
+
+#: The contact materials: E, Poisson's ratio and the allowable Hertz pressure of a line contact, SI.
+CONTACT_MATERIALS: dict[str, dict[str, Any]] = {
+    "hardened_steel": {
+        "E": 210e9,
+        "nu": 0.3,
+        "contact_stress_max": 1.5e9,
+        "source": "through-hardened bearing steel 100Cr6, 58-62 HRC, roller on cam (line contact, static and "
+        "slow rolling): allowable Hertz pressure about 1.5 GPa, Niemann, Winter, Hoehn: Maschinenelemente 1, "
+        "Hertzian pressure tables (check)",
+    },
+    "steel": {
+        "E": 210e9,
+        "nu": 0.3,
+        "contact_stress_max": 0.65e9,
+        "source": "quenched and tempered steel 42CrMo4 (about 300 HB): allowable Hertz pressure about 0.65 GPa, "
+        "Niemann, Winter, Hoehn: Maschinenelemente 1 (check)",
+    },
+}
+
+#: ``[cam]``'s keys.
+CAM_KEYS: dict[str, Key] = {
+    "followers": Key("int", False, 2, "roller followers (and cam lobes), evenly spaced around the shaft", 1, 12),
+    "profile_points": Key("int", False, 9, "knots of the lift's spline over 0..q_H (even in q)", 4, 65),
+    "roller_width": positive("length", default=0.012, doc="b, the roller's width in contact"),
+    "material": Key("str", False, "hardened_steel", "contact material of roller and cam (synth.problem.cam)"),
+    "contact_stress_max": positive("pressure", doc="allowable Hertz pressure; overrides the material's"),
+    "pressure_angle_max": positive("angle", default=math.radians(30), doc="largest pressure angle", hi=1.4),
+    "min_radius": positive("length", default=0.003, doc="least radius of the cam surface (the cutter's)"),
+    "follower_max_load": positive("force", doc="F_max of the follower spring (with it, the load window holds)"),
+    "follower_load_window": Key("list", False, [0.2, 0.8], "working loads as fractions of follower_max_load"),
+    "base_radius": positive("length", doc="R_b, the least radius of the cam (a design's)"),
+    "roller_radius": positive("length", doc="r_r (a design's)"),
+    "follower_rate": positive("spring_rate", doc="k_f of one follower spring (a design's)"),
+    "follower_preload": nonnegative("length", default=None, doc="c0, the spring's compression on the base circle"),
+    "profile": Key("any", False, None, 'the lift at the knots (lengths), or "closed_form" (a design\'s)'),
+}
+#: The cam's design values that ``[variables]`` may bound (then every knot of the lift: ``lift``).
+CAM_VARIABLES = ("base_radius", "roller_radius", "follower_rate", "follower_preload")
+#: The torsion bar's, in ``[design]`` and ``[variables]``.
+BAR_VARIABLES = ("T_prime", "q_st", "d", "L_tor")
+#: The kind of each variable (the lift's: a length).
+VARIABLE_KINDS = {
+    **{k: DESIGN_PARAMETERS[k] for k in BAR_VARIABLES},
+    "base_radius": "length",
+    "roller_radius": "length",
+    "follower_rate": "spring_rate",
+    "follower_preload": "length",
+    "lift": "length",
+}
+#: The sections a cam problem replaces: its [springs] and the springs' [hinges], [tolerances] of the layout.
+NOT_FOR_THE_CAM = ("springs", "hinges")
+
+
+@dataclass(frozen=True)
+class CamSpec:
+    """``[cam]`` (module docstring), SI.
+
+    Attributes
+    ----------
+    followers : N;  profile_points : knots of the lift;  roller_width : b, m
+    material : contact material name;  contact_modulus : E* of roller on cam, Pa
+    contact_stress_max : allowable Hertz pressure, Pa;  source : where the contact values come from
+    pressure_angle_max : rad;  min_radius : least cam surface radius, m
+    follower_max_load : N or None;  follower_load_window : (low, high) fractions of it
+    """
+
+    followers: int
+    profile_points: int
+    roller_width: float
+    material: str
+    contact_modulus: float
+    contact_stress_max: float
+    source: str
+    pressure_angle_max: float
+    min_radius: float
+    follower_max_load: float | None
+    follower_load_window: tuple
+
+
+@dataclass(frozen=True, repr=False)
+class CamProblem:
+    """A validated problem of the cam LSM.
+
+    Attributes
+    ----------
+    base : the shared sections as a :class:`~synth.problem.types.Problem` (requirements, envelope, torsion
+        bar, objective, solver, dynamics, controller, scenarios, verification); its ``springs`` are not the
+        cam's and nothing of the cam reads them
+    cam : ``[cam]`` (:class:`CamSpec`)
+    design : the design ``[cam]`` and ``[design]`` give, or None
+    variables : ``[variables]``: name -> (min, max, init), SI
+    data : the file's tables
+    unused : ``[variables]`` keys of the spring layout's parameters (k, l0, ..): not the cam's, reported unused
+    """
+
+    path: str
+    base: Any
+    cam: CamSpec
+    design: CamDesign | None = None
+    variables: dict = field(default_factory=dict)
+    data: dict = field(default_factory=dict, compare=False)
+    unused: tuple = ()
+
+    kind = "cam"
+
+    def __getattr__(self, name):
+        if name in ("name", "title", "requirements", "envelope", "torsion_bar", "objective", "solver"):
+            return getattr(self.base, name)
+        if name in ("dynamics", "controller", "scenarios", "verification", "plant", "uncertainty", "extras"):
+            return getattr(self.base, name)
+        raise AttributeError(name)
+
+    def __repr__(self) -> str:
+        return (
+            f"<CamProblem {self.base.name} ({self.path}): {self.cam.followers} followers, "
+            f"{'a design' if self.design is not None else 'no design'}, {len(self.variables)} [variables]>"
+        )
+
+    def replace(self, **changes) -> CamProblem:
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """The problem file's tables (the design's values in SI)."""
+        return dict(self.data)
+
+
+def is_cam(data: dict) -> bool:
+    """True when the tables say ``[mechanism] kind = "cam"``."""
+    mech = data.get("mechanism") if isinstance(data, dict) else None
+    return isinstance(mech, dict) and mech.get("kind") == "cam"
+
+
+def read_cam(data: dict, path, sections_of, problem_type) -> CamProblem:
+    """The CamProblem of a file's tables: the shared sections through the LSM's reader (with a neutral
+    ``[springs]`` it does not keep), then ``[cam]``, ``[design]`` and ``[variables]`` here."""
+    from synth.problem.reader import _Reader  # lazy: the reader imports this module's caller
+
+    rd = _Reader(path)
+    for section in NOT_FOR_THE_CAM:
+        if section in data:
+            rd.fail(f"[{section}]", f'no [{section}] with mechanism.kind = "cam" ([cam] holds the followers)', "it")
+    shared = {k: v for k, v in data.items() if k not in ("cam", "design", "variables", "solution")}
+    shared["springs"] = {"count": 2, "max_load": "1 N"}  # read, not kept: the cam's followers are in [cam]
+    base = problem_type(**sections_of(shared, path))
+    table = rd.table(data, "cam") if "cam" in data else {}
+    rd.check_keys(table, "cam", CAM_KEYS)
+    vals = {k: rd.value(table, "cam", k, spec) for k, spec in CAM_KEYS.items()}
+    spec = _spec(rd, vals, base)
+    design = _design(rd, data, vals, spec, base)
+    table = data.get("variables", {})
+    springs_only = tuple(k for k in table if k in DESIGN_PARAMETERS and k not in VARIABLE_KINDS)
+    variables = _variables(rd, {k: v for k, v in table.items() if k not in springs_only}, spec)
+    return CamProblem(str(path), base, spec, design, variables, data, springs_only)
+
+
+def _spec(rd, vals, base) -> CamSpec:
+    material = vals["material"]
+    if material not in CONTACT_MATERIALS:
+        rd.fail(
+            "cam.material",
+            f"one of {', '.join(CONTACT_MATERIALS)}{suggest(material, CONTACT_MATERIALS)}",
+            shown(material),
+        )
+    m = CONTACT_MATERIALS[material]
+    e_star = 1.0 / (2 * (1 - m["nu"] ** 2) / m["E"])
+    window = vals["follower_load_window"]
+    if (
+        not isinstance(window, list)
+        or len(window) != 2
+        or not all(isinstance(x, (int, float)) for x in window)
+        or not (0 <= window[0] < window[1] <= 1)
+    ):
+        rd.fail("cam.follower_load_window", "two fractions [low, high] with 0 <= low < high <= 1", shown(window))
+    n = vals["followers"]
+    if 2 * base.requirements.stroke * n >= 2 * math.pi * 0.9:
+        rd.fail(
+            "cam.followers",
+            f"lobes of +-q_H that fit the cam (N 2 q_H below 0.9 of a turn: at most "
+            f"{int(0.9 * math.pi / base.requirements.stroke)} followers for this stroke)",
+            str(n),
+        )
+    given = vals["contact_stress_max"]
+    return CamSpec(
+        followers=n,
+        profile_points=vals["profile_points"],
+        roller_width=vals["roller_width"],
+        material=material,
+        contact_modulus=e_star,
+        contact_stress_max=given if given is not None else m["contact_stress_max"],
+        source="cam.contact_stress_max (problem file)" if given is not None else m["source"],
+        pressure_angle_max=vals["pressure_angle_max"],
+        min_radius=vals["min_radius"],
+        follower_max_load=vals["follower_max_load"],
+        follower_load_window=tuple(float(x) for x in window),
+    )
+
+
+def _design(rd, data, vals, spec: CamSpec, base) -> CamDesign | None:
+    """The design of [cam] and [design], or None when [cam] gives none of its design values."""
+    names = ("base_radius", "roller_radius", "follower_rate", "follower_preload", "profile")
+    given = [k for k in names if vals[k] is not None]
+    if not given:
+        if "design" in data:
+            rd.fail("cam.base_radius", "the cam's design values in [cam] with a [design]", "none")
+        return None
+    for k in names:
+        if vals[k] is None:
+            rd.fail(f"cam.{k}", f"the key {k!r} (with {given[0]}: the design to evaluate)", "nothing")
+    profile = vals["profile"]
+    lift: Any
+    if profile == CLOSED_FORM:
+        lift = CLOSED_FORM
+    elif isinstance(profile, list) and len(profile) == spec.profile_points:
+        lift = tuple(rd.quantity(v, "length", f"cam.profile[{i}]") for i, v in enumerate(profile))
+        if any(not (0 <= x < 1) for x in lift):
+            rd.fail("cam.profile", "lifts from 0 to below 1 m", shown(profile))
+    else:
+        rd.fail(
+            "cam.profile",
+            f'{spec.profile_points} lifts (cam.profile_points), or "closed_form"',
+            shown(profile) if not isinstance(profile, list) else f"{len(profile)} values",
+        )
+    table = rd.table(data, "design") if "design" in data else {}
+    rd.check_keys(table, "design", {k: Key(DESIGN_PARAMETERS[k]) for k in BAR_VARIABLES})
+    bar = {k: rd.quantity(table[k], DESIGN_PARAMETERS[k], f"design.{k}") if k in table else None for k in BAR_VARIABLES}
+    req, env, tb = base.requirements, base.envelope, base.torsion_bar
+    if bar["T_prime"] is None and (bar["d"] is None or bar["L_tor"] is None):
+        rd.fail("design.T_prime", "T_prime, or both d and L_tor", "neither")
+    T, d, L = torsion_bar.complete(
+        tb.shear_modulus,
+        tb.allowable_shear_stress,
+        lsm.design_torque(req.design_force, env.reel_radius),
+        req.stroke,
+        bar["T_prime"],
+        bar["d"],
+        bar["L_tor"],
+    )
+    q_st = bar["q_st"] if bar["q_st"] is not None else req.rated_force * env.reel_radius / T
+    design = CamDesign(
+        T_prime=T,
+        q_st=q_st,
+        d=d,
+        L_tor=L,
+        R=env.reel_radius,
+        stroke=req.stroke,
+        base_radius=vals["base_radius"],
+        roller_radius=vals["roller_radius"],
+        follower_rate=vals["follower_rate"],
+        follower_preload=vals["follower_preload"],
+        lift=lift,
+        followers=spec.followers,
+        roller_width=spec.roller_width,
+        contact_modulus=spec.contact_modulus,
+    )
+    for k in ("base_radius", "roller_radius", "follower_rate"):
+        value = getattr(design, k)
+        if not (value > 0 and math.isfinite(value)):
+            rd.fail(f"cam.{k}", "a positive value", f"{value:g} (SI)")
+    return design
+
+
+def _variables(rd, table, spec: CamSpec) -> dict:
+    """``[variables]`` of a cam problem: name -> (min, max, init), SI."""
+    if not isinstance(table, dict):
+        rd.fail("[variables]", "a table", type(table).__name__)
+    out = {}
+    for name, v in table.items():
+        full = f"variables.{name}"
+        if name not in VARIABLE_KINDS:
+            rd.fail(
+                full,
+                f"a variable of the cam LSM ({', '.join(VARIABLE_KINDS)}){suggest(name, VARIABLE_KINDS)}",
+                shown(name),
+            )
+        kind = VARIABLE_KINDS[name]
+        if isinstance(v, dict):
+            for key in v:
+                if key not in ("min", "max", "init"):
+                    rd.fail(f"{full}.{key}", "min, max or init", shown(key))
+            lo, hi, init = (rd.quantity(v[p], kind, f"{full}.{p}") if p in v else None for p in ("min", "max", "init"))
+        else:
+            lo = hi = init = rd.quantity(v, kind, full)
+        if lo is not None and hi is not None and lo > hi:
+            rd.fail(full, "min <= max", f"min {lo:g} > max {hi:g} (SI)")
+        for part, x in (("min", lo), ("max", hi), ("init", init)):
+            if x is not None and (
+                not math.isfinite(x) or (x < 0 if name in ("q_st", "follower_preload", "lift") else x <= 0)
+            ):
+                rd.fail(
+                    f"{full}.{part}",
+                    f"a {'non-negative' if name in ('q_st', 'follower_preload', 'lift') else 'positive'} value",
+                    f"{x:g} (SI)",
+                )
+        out[name] = (lo, hi, init)
+    return out
+
+
+def check_cam(problem) -> Any:
+    """Refuse a cam problem where a command does not take one yet (a one-line error, exit 2); the problem
+    otherwise (typed as the springs' LSM's)."""
+    if isinstance(problem, CamProblem):
+        raise ProblemError(
+            problem.path,
+            "mechanism.kind",
+            '"springs" for this command (the cam LSM is solved and evaluated; the rest follows)',
+            '"cam"',
+        )
+    return problem
