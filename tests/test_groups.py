@@ -76,7 +76,7 @@ def test_two_groups_on_liu2018s_constraints_reach_3_7_n(two_groups):
     # a finer grid than the dense re-check's, by the independent sum below
     q = np.linspace(-math.radians(15), math.radians(15), 20001)
     assert np.max(np.abs(_independent_force(s.design, q) - 500.0)) <= 3.7
-    # the paper's one group on the same constraints: liu2018_phi's one offset pair reaches 5.1 N
+    # one offset pair on the same constraints without the loop's window reaches 5.12 N (liu2018_phi: 18.5 N with it)
     assert ev.metrics["max_force_error"] < 0.75 * 5.11
 
 
@@ -228,3 +228,30 @@ def test_a_groups_own_spring_limits_hold_in_the_solve_and_the_check(two_groups, 
     # and its solution file keeps them
     again = synth.load(solution_file(problem, s))
     assert again.springs.group_limits == problem.springs.group_limits
+
+
+def test_plane_b_is_plane_as_mirror_so_half_the_stroke_covers_both():
+    """For groups of unequal counts ([2, 2, 4]), a -phi spring at q is a +phi spring at -q mirrored: the
+    spacing of plane B's pairs at q is plane A's at -q (the NLP samples 0..q_H only)."""
+    from synth.model import layout
+    from synth.model.design import Design, SpringGroup
+
+    d = Design(
+        T_prime=190.0, q_st=0.26, k=7e3, l0=0.1, l_st=0.07, e=0.1, r=0.07, d=0.01, L_tor=0.37, phi=0.2, n_springs=2
+    )
+    d = d.with_groups(
+        [
+            d.groups[0],
+            SpringGroup(2, 7e3, 0.1, 0.075, 0.09, 0.06, 0.35),
+            SpringGroup(4, 7e3, 0.1, 0.08, 0.085, 0.05, 0.1),
+        ]
+    )
+    pairs = layout.neighbour_pairs(d)
+    planes = [a[2] for a, _ in pairs]
+    assert "A" in planes and "B" in planes
+    for q in (0.05, 0.2):
+        dist = np.asarray(layout.neighbour_distances(d, q), float).reshape(-1, 4).min(axis=1)
+        back = np.asarray(layout.neighbour_distances(d, -q), float).reshape(-1, 4).min(axis=1)
+        a = sorted(dist[i] for i, p in enumerate(planes) if p == "A")
+        b = sorted(back[i] for i, p in enumerate(planes) if p == "B")
+        assert np.allclose(a, b, rtol=1e-12)

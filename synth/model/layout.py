@@ -1,10 +1,12 @@
 """Where the springs sit around the LSM axis, and how close neighbours come (issue 21; model.md section 1b).
 
 The springs lie in two planes along the axis (the paper's prototype, section 2.2.6 step 4): plane A holds
-every group's half at +phi_g, plane B every group's half at -phi_g. In a plane, group g's m_g = n_g / 2
+every group's half at +phi_g, plane B every group's half at -phi_g. In plane A, group g's m_g = n_g / 2
 springs are equally spaced (so each group loads the shaft with a torque but no radial force), its first
 outer hinge at the angle delta_g = 2 pi (g - 1) / (G m_max) from the first group's: the groups interleave
-([4, 4]: group 1 at 0 and 180 deg, group 2 at 90 and 270 deg). A group of an odd count (phi_g = 0 only)
+([4, 4]: group 1 at 0 and 180 deg, group 2 at 90 and 270 deg). Plane B is plane A's mirror image (its
+angles negated): a -phi spring at q is then a +phi spring at -q mirrored, so requirements sampled over 0..q_H
+cover both planes over the whole stroke whatever the groups' counts. A group of an odd count (phi_g = 0 only)
 lies whole in plane A. Angles at q = 0 from the first outer hinge; at the angle q the inner hinges have
 turned by q (Eq. 22).
 
@@ -39,7 +41,11 @@ def spring_positions(design: Design) -> list:
         signs = ((1.0, "A"), (-1.0, "B")) if n % 2 == 0 else ((0.0, "A"),)
         m = halves[g - 1]
         for sign, plane in signs:
-            out.extend((g, sign, plane, (g - 1) * step + 2 * math.pi * j / m) for j in range(m))
+            mirror = -1.0 if plane == "B" else 1.0  # plane B the mirror of plane A: the -phi half at q is the +phi
+            # half at -q mirrored, so the samples over 0..q_H of both planes cover the whole stroke
+            out.extend(
+                (g, sign, plane, (mirror * ((g - 1) * step + 2 * math.pi * j / m)) % (2 * math.pi)) for j in range(m)
+            )
     return out
 
 
