@@ -11,8 +11,12 @@ base_radius       r_min .. e_max                           m
 roller_radius     3 .. 30 mm                               m
 follower_rate     10 .. 5000 N/mm                          N/m
 follower_preload  0.1 .. 50 mm                             m
-lift (each knot)  0 .. e_max - r_min                       m
+lift (each knot)  0 .. e_max - r_min; the last 0             m
 ================  ======================================  ===========
+
+The lift is 0 at the stroke's ends (its last knot fixed): the base circle is where the rollers are at +-q_H and
+the follower preload their springs' compression there. Without it the base radius, the preload and the lift
+would be one direction of the same cam (R_b + t, c0 + t, s - t).
 
 Rows: every requirement of :data:`synth.requirements.CAM` the problem asks for, at the samples of its domain
 (0..q_H and 0..window: the profile is even, the force error odd). The objective minimises the largest |force
@@ -93,12 +97,15 @@ def bounds_of(problem: CamProblem) -> Bounds:
     defaults = default_bounds(problem)
     names = names_of(problem)
     lo, hi, init = [], [], []
+    last = f"lift_{problem.cam.profile_points - 1}"
     for name in names:
         base = "lift" if name.startswith("lift_") else name
         a, b = defaults[base]
         given = problem.variables.get(base)
         x0 = None
-        if given is not None:
+        if name == last:  # the base circle at the stroke's ends: R_b, c0 and the lift are otherwise one
+            a = b = 0.0  # direction (R_b + t, c0 + t, s - t is the same cam), and R_b a circle never touched
+        elif given is not None:
             ga, gb, x0 = given
             a, b = (a if ga is None else ga), (b if gb is None else gb)
         lo.append(a)
