@@ -17,6 +17,7 @@ from synth.explore.recheck import objectives
 from synth.explore.store import metadata
 from synth.explore.table import pareto_points
 from synth.manufacture import FORMATS, check_formats
+from synth.manufacture import cam as cam_manufacture
 from synth.manufacture.writers import markdown, write_csv, write_json, write_xlsx
 from synth.optimise.cam import CamSolution, cam_profile_rows
 from synth.optimise.cam import solution_file as cam_solution_file
@@ -223,6 +224,8 @@ def write_export(out, result, formats=None) -> dict:
     string) of an ExportResult's parameter sheet; returns format -> the file's path in ``out.target``."""
     from synth.manufacture.pdf import write_pdf  # lazy: matplotlib (start-up time)
 
+    if isinstance(result, cam_manufacture.CamExport):
+        return write_cam_export(out, result, formats)
     sheet = result.sheet
     makers = {
         "json": lambda: write_json(sheet),
@@ -236,6 +239,32 @@ def write_export(out, result, formats=None) -> dict:
         out.write_bytes(f"sheet.{f}", makers[f]())
         files[f] = out.target / f"sheet.{f}"
     return files
+
+
+def write_cam_export(out, result, formats=None) -> dict:
+    """The files of a cam's export (:mod:`synth.manufacture.cam`): cam.dxf (the outline and the followers, mm),
+    cam_profile.csv (every lobe's outline points, SI), buildable.json (a problem file of the realised cam that
+    ``synth evaluate`` reads) and sheet.json and sheet.md where ``formats`` has them (the cam has no xlsx, csv or
+    pdf sheet yet); returns name -> path."""
+    wanted = check_formats(FORMATS if formats is None else formats)
+    sheet = result.sheet
+    out.write_bytes("cam.dxf", cam_manufacture.drawing(result.design, result.outline, _cam_title(sheet)))
+    out.write_csv("cam_profile.csv", cam_manufacture.profile_rows(result.outline))
+    out.write_json("buildable.json", cam_manufacture.buildable_file(result), indent=2)
+    files = {"dxf": "cam.dxf", "profile": "cam_profile.csv", "problem": "buildable.json"}
+    if "json" in wanted:
+        clean = {k: v for k, v in result.to_json().items() if k not in ("files", "folder")}  # non-finite: null
+        out.write_bytes("sheet.json", write_json(clean))
+        files["json"] = "sheet.json"
+    if "md" in wanted:
+        out.write_text("sheet.md", cam_manufacture.markdown(sheet))
+        files["md"] = "sheet.md"
+    return {k: out.target / name for k, name in files.items()}
+
+
+def _cam_title(sheet: dict) -> str:
+    s, c = sheet["sheet"], sheet["cam"]
+    return f"{s['problem']}: cam of {c['followers']} lobes, rollers at q = 0; mm; synth {s['tool_version']}"
 
 
 def sweep_summary(result, folder) -> dict:

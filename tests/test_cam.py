@@ -127,6 +127,6 @@ def test_a_command_that_does_not_take_the_cam_yet_refuses_it_in_one_line(capsys)
     with pytest.raises(ProblemError) as err:
         synth.simulate(CAM)
     assert err.value.key == "mechanism.kind"
-    assert main(["export", str(CAM)]) == 2
+    assert main(["simulate", str(CAM)]) == 2
     cap = capsys.readouterr()
     assert len(cap.err.strip().splitlines()) == 1 and "mechanism.kind" in cap.err

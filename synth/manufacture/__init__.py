@@ -17,6 +17,9 @@ and enter J1 and J2. The sheet keeps the keys of one group for the first group (
 and lists every group's in ``groups`` (``spring.groups``, ``hinges.seats.groups``, ``hinges.geometry.groups``,
 the tolerance analysis' ``spring_specification.groups``); a group's checks, bands and metrics are named
 ``<name>_<group>``. Not yet for spring groups: ``redesign=True`` (a ProblemError naming springs.groups).
+
+A cam problem (``[mechanism] kind = "cam"``) is exported by :mod:`synth.manufacture.cam`: its outline (DXF and
+profile table), its follower spring to EN 13906-1 and its sheet (``synth.export`` dispatches to it).
 """
 
 from __future__ import annotations

@@ -354,8 +354,8 @@ def build(
         raise ProblemError(
             problem.path,
             "springs.groups",
-            "a design of one spring group for export --redesign (a design of more groups is exported as given, "
-            "without --redesign; re-optimising around each group's stock spring is not yet supported)",
+            "a design of one spring group to re-optimise around its stock spring (a design of more groups is "
+            "exported as given; re-optimising around each group's stock spring is not yet supported)",
             f"a design of {optimum.n_groups} groups",
         )
     notes = []

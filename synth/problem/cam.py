@@ -332,7 +332,7 @@ def check_cam(problem) -> Any:
         raise ProblemError(
             problem.path,
             "mechanism.kind",
-            '"springs" for this command (the cam LSM is solved and evaluated; the rest follows)',
+            '"springs" for this command (the cam LSM is solved, evaluated and exported; the rest follows)',
             '"cam"',
         )
     return problem
