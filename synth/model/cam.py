@@ -163,8 +163,11 @@ def lift_at(design: CamDesign, q) -> tuple:
         return x - design.follower_preload, -a * qc / x, -a / x - a * a * qc * qc / x**3
     n, qH = len(design.lift), design.stroke
     W0, W1, W2 = spline_weights(n, np.abs(q) / qH)
-    v = ca.vertcat(*design.lift)
     sign = np.sign(q)
+    if not any(isinstance(x, (ca.SX, ca.MX)) for x in design.lift):  # numbers: numpy's products, then columns
+        v = np.array([float(x) for x in design.lift])
+        return ca.DM(W0 @ v), ca.DM((W1 @ v) * sign / qH), ca.DM((W2 @ v) / qH**2)
+    v = ca.vertcat(*design.lift)
     return ca.mtimes(ca.DM(W0), v), ca.mtimes(ca.DM(W1 * sign[:, None] / qH), v), ca.mtimes(ca.DM(W2 / qH**2), v)
 
 
