@@ -181,7 +181,7 @@ class Check:
         else:
             value = fmt(self.value, self.unit)
         return [
-            self.name,
+            self.name + (f" ({self.entry})" if self.entry else ""),
             value,
             f"{self.sense} {fmt(self.limit, self.unit)}",
             fmt(self.shown_margin, self.unit),

@@ -203,9 +203,10 @@ class Requirement:
         limit = float(limit)
         return meets(self.sense, np.asarray(values, float), limit, self.tolerance(problem, limit))
 
-    def check(self, problem, value, at=None, multiplier=None, entry="", index: int = 0) -> Check:
+    def check(self, problem, value, at=None, multiplier=None, entry="", index: int = 0, key=None) -> Check:
         """The Check of a value of this requirement (SI); ``index``: the value's entry, whose limit applies where
-        the requirement has one per entry (a spring group's own)."""
+        the requirement has one per entry (a spring group's own); ``key``: the problem-file key of that limit
+        (default :attr:`key`)."""
         limit = self.limit(problem)
         if isinstance(limit, tuple):
             limit = limit[index]
@@ -220,7 +221,7 @@ class Requirement:
             self.tolerance(problem, limit),
             multiplier,
             self.where,
-            self.key,
+            self.key if key is None else key,
             at,
             entry,
         )
@@ -385,6 +386,17 @@ def _spring_limit(of_group: Callable) -> Callable:
 def _compression_ratio(d, q, c):
     l0 = [g.l0 for g in d.groups for _ in range(2)]
     return tuple(delta / free for delta, free in zip(lsm.compression(d, q), l0))
+
+
+def _radial_force_limit(p):
+    """``springs.radial_force_max``, or 1 % of the rated force where a group has fewer than two springs in a plane
+    (their sideways push on the shaft is not balanced by the layout), else not asked."""
+    spr = p.springs
+    if spr.radial_force_max is not None:
+        return spr.radial_force_max
+    if any((n // 2 if n % 2 == 0 else n) < 2 for n in spr.group_counts):
+        return 0.01 * p.requirements.rated_force
+    return None
 
 
 def _per_group(of_group: Callable) -> Callable:
@@ -668,6 +680,22 @@ DEFAULT = Registry(
             layout=True,
         ),
         Requirement(
+            "shaft_radial_force",
+            lambda d, q, c: layout.radial_force(d, q),
+            "<=",
+            _radial_force_limit,
+            "N",
+            "packaging (synth.model.layout)",
+            "the springs' net sideways force on the disc over the stroke (zero for two or more springs of each group "
+            "in each plane)",
+            where="stroke",
+            key="springs.radial_force_max",
+            scale=_force_scale,
+            layout=True,
+            limit_doc="springs.radial_force_max; 1 % of the rated force for a layout with a group of fewer than two "
+            "springs in a plane",
+        ),
+        Requirement(
             "hinge_order",
             lambda d, q, c: layout.order_margins(d),
             ">=",
@@ -911,7 +939,8 @@ def evaluate_checks(problem, design: Design, points: int = 2001, registry: Regis
         elif isinstance(_limit, np.ndarray):  # one limit per entry: the entry of least margin
             j, i = _least_margin(r.sense, v, _limit)
             label = _label(r, design, i, v.shape[0], own_limits=True)
-            checks.append(r.check(problem, float(v[i, j]), at=float(q[j]), entry=label, index=i))
+            own = f"{r.key}_{lsm.group_of_entry(design)[i]}" if r.key else None  # the group's key (max_load_2)
+            checks.append(r.check(problem, float(v[i, j]), at=float(q[j]), entry=label, index=i, key=own))
         else:
             j, worst, i = _worst(r.sense, v)
             checks.append(r.check(problem, worst, at=float(q[j]), entry=_label(r, design, i, v.shape[0])))

@@ -255,3 +255,48 @@ def test_plane_b_is_plane_as_mirror_so_half_the_stroke_covers_both():
         a = sorted(dist[i] for i, p in enumerate(planes) if p == "A")
         b = sorted(back[i] for i, p in enumerate(planes) if p == "B")
         assert np.allclose(a, b, rtol=1e-12)
+
+
+def _sideways(design, q: float) -> float:
+    """The springs' net sideways force on the disc at q, by the test's own sum over the layout's springs."""
+    from synth.model import layout
+
+    fx = fy = 0.0
+    for g, sign, _, theta in layout.spring_positions(design):
+        grp = design.groups[g - 1]
+        o = np.array([grp.e * math.cos(theta), grp.e * math.sin(theta)])
+
+        def inner(a, theta=theta, sign=sign, grp=grp):
+            return grp.r * np.array([math.cos(theta + sign * grp.phi + a), math.sin(theta + sign * grp.phi + a)])
+
+        i, i0 = inner(q), inner(0.0)
+        length = np.linalg.norm(i - o)
+        force = grp.k * (grp.l0 - (grp.l_st + length - np.linalg.norm(i0 - o)))
+        fx, fy = fx + force * (i - o)[0] / length, fy + force * (i - o)[1] / length
+    return math.hypot(fx, fy)
+
+
+def test_a_group_of_one_spring_per_plane_pushes_the_shaft_and_is_held_to_a_limit(two_groups, tmp_path):
+    # two groups of four: each group balanced in each plane, the requirement not asked
+    assert _sideways(two_groups.design, 0.2) < 1e-9
+    assert "shaft_radial_force" not in {c.name for c in two_groups.evaluation.checks}
+    # [2, 2, 4]: groups 1 and 2 have one spring per plane; held to 1 % of the rated force by default
+    from synth.model.design import SpringGroup
+
+    d = two_groups.design
+    three = d.with_groups(
+        [
+            d.groups[0].__class__(2, *(getattr(d.groups[0], k) for k in ("k", "l0", "l_st", "e", "r", "phi"))),
+            SpringGroup(2, *(getattr(d.groups[1], k) for k in ("k", "l0", "l_st", "e", "r", "phi"))),
+            SpringGroup(4, d.k, d.l0, 0.07, 0.09, 0.06, 0.1),
+        ]
+    )
+    problem = two_groups.problem.with_values({"springs.groups": [2, 2, 4]})
+    ev = synth.evaluate(problem, three)
+    check = ev.check("shaft_radial_force")
+    assert check.limit == pytest.approx(5.0) and not check.passed
+    q = check.at
+    assert check.value == pytest.approx(_sideways(three, q), rel=1e-9)
+    # a given limit is the user's
+    loose = problem.with_values({"springs.radial_force_max": "5 kN"})
+    assert synth.evaluate(loose, three).check("shaft_radial_force").passed

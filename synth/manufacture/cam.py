@@ -497,7 +497,11 @@ def choose_spring(
         service = service_of(sp, x)
         own = spring_own_checks(sp, service, cyclic)
         bad = [c.name for c in own if not c.passed]
-        if not low * sp.max_load <= service.force_min or not service.force_max <= high * sp.max_load:
+        held = problem.replace(cam=dataclasses.replace(problem.cam, follower_max_load=sp.max_load))
+        if not (
+            CAM["follower_load_min"].passes(held, service.force_min)
+            and CAM["follower_load_max"].passes(held, service.force_max)
+        ):  # the registry's window, with this spring's F_max
             bad.append("follower_load_window")
         for name in bad:
             failing[name] = failing.get(name, 0) + 1

@@ -24,6 +24,7 @@ import math
 
 import casadi as ca
 
+from synth.model import lsm
 from synth.model.design import Design
 
 
@@ -121,3 +122,32 @@ def pair_label(design: Design, entry: int, per_pair: int = 4) -> str:
         return f"group {s[0]} ({sign}, {math.degrees(s[3]):.0f} deg)"
 
     return f"{one(a)} and {one(b)}, plane {a[2]}"
+
+
+def unbalanced(design: Design) -> bool:
+    """True when a group has fewer than two springs in a plane: its springs then push the shaft sideways (a
+    group of two has one spring in each plane, both at its angle)."""
+    for g in design.groups:
+        n = int(round(float(g.count)))
+        if (n // 2 if n % 2 == 0 else n) < 2:
+            return True
+    return False
+
+
+def radial_force(design: Design, q):
+    """The net sideways force of every spring on the disc (at the inner hinges, along each spring's axis,
+    k delta outward from its outer hinge), its magnitude, N: zero for groups of two or more springs in each
+    plane (equally spaced), not otherwise. Empty tuple when the counts are symbols."""
+    springs = spring_positions(design)
+    if not springs:
+        return ()
+    delta = lsm.compression(design, q)
+    fx, fy = 0, 0
+    for g, sign, _, theta in springs:
+        grp = design.groups[g - 1]
+        (ox, oy), (ix, iy) = _hinges(design, (g, sign, None, theta), q)
+        dx, dy = ix - ox, iy - oy
+        length = ca.sqrt(dx * dx + dy * dy)
+        force = grp.k * delta[2 * (g - 1) + (1 if sign < 0 else 0)]
+        fx, fy = fx + force * dx / length, fy + force * dy / length
+    return (ca.sqrt(fx * fx + fy * fy),)

@@ -278,7 +278,7 @@ def start_points(problem: CamProblem, bounds: Bounds) -> list:
             return lo + frac * (hi - lo)
 
         x = np.where(np.isnan(bounds.init), 0.5 * (bounds.lower + bounds.upper), bounds.init)
-        T = min(between("T_prime", 0.5 + 0.5 * row[0]), req.min_force * env.reel_radius / req.stroke)
+        T = between("T_prime", 0.7 + 0.25 * row[0])  # high in the range: a bar within its length limit
         k = between("follower_rate", 0.3 + 0.6 * row[1])
         ratio = 1.3 + 1.5 * row[2]  # the springs' energy at q = 0 over the ideal bound
         x_H = req.stroke * math.sqrt((ratio - 1) * T / (N * k))

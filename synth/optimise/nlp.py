@@ -535,7 +535,8 @@ class LSMProgram:
             elif row.side == "lower":
                 a, b = 0.0, INF
             else:
-                a, b = lo[index[row.name], row.entry], hi[index[row.name], row.entry]
+                k = min(row.entry, lo.shape[1] - 1)  # a requirement of one limit has it in every column
+                a, b = lo[index[row.name], k], hi[index[row.name], k]
             lb[j], ub[j] = a / row.scale, b / row.scale
         return lb, ub
 

@@ -192,6 +192,11 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "max_compression": Key(
             "float", False, 0.6, "largest compression as a fraction of the free length, (l0 - L_n)/l0", 0.0, 1.0, True
         ),
+        "radial_force_max": positive(
+            "force",
+            doc="largest net sideways force of the springs on the disc (shaft_radial_force); default 1 % of the rated "
+            "force where a group has fewer than two springs in a plane",
+        ),
         "outer_diameter": positive(
             "length",
             doc="the widest of a spring assembly across its axis (coil or seat): with it, neighbouring springs keep "

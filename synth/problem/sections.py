@@ -123,6 +123,8 @@ class SpringSpec:
     groups : the springs of each group when there is more than one (:mod:`synth.problem.groups`), None for one
     outer_diameter : the widest of a spring assembly across its axis, m, or None: the least distance between
         neighbouring spring axes (:mod:`synth.model.layout`)
+    radial_force_max : the largest net sideways force of the springs on the disc, N, or None (then 1 % of the rated
+        force where a group has fewer than two springs in a plane)
     group_limits : with per-group keys (``max_load_2``, ``load_window_2``, ``max_compression_2``), each group's
         ``(max_load, load_window, max_compression)``; None when every group has the section's
     """
@@ -133,6 +135,7 @@ class SpringSpec:
     max_compression: float = SCHEMA
     groups: tuple | None = SCHEMA
     outer_diameter: float | None = SCHEMA
+    radial_force_max: float | None = SCHEMA
     group_limits: tuple | None = None
 
     @property
