@@ -370,11 +370,16 @@ class CamSolution:
         return out
 
     def report(self) -> str:
-        lines = [f"synth solve: {self.problem.name} (the cam LSM, {self.problem.cam.followers} followers)", ""]
-        lines.append(
-            f"status: {self.status}; starts {self.starts}, converged {self.starts_converged}, "
-            f"IPOPT iterations {self.iterations}, {self.solve_time_s:.2f} s"
-        )
+        evaluated = bool(self.extra.get("evaluated"))
+        command = "evaluate" if evaluated else "solve"
+        lines = [f"synth {command}: {self.problem.name} (the cam LSM, {self.problem.cam.followers} followers)", ""]
+        if evaluated:
+            lines.append(f"the design of the file, checked on the dense grids: {'passed' if self.passed else 'FAILED'}")
+        else:
+            lines.append(
+                f"status: {self.status}; starts {self.starts}, converged {self.starts_converged}, "
+                f"IPOPT iterations {self.iterations}, {self.solve_time_s:.2f} s"
+            )
         if self.problem.unused:
             unused = ", ".join(self.problem.unused)
             lines.append(f"[variables] {unused}: parameters of the springs' layout, not the cam's (unused)")

@@ -17,6 +17,7 @@ and ``L_tor``; ``q_st`` from the rated force when absent). ``[variables]`` bound
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
@@ -152,6 +153,25 @@ class CamProblem:
     def to_dict(self) -> dict:
         """The problem file's tables (the design's values in SI)."""
         return dict(self.data)
+
+    def with_values(self, values: dict | None = None, **sections) -> CamProblem:
+        """A validated copy with problem-file keys changed (as :meth:`synth.problem.types.Problem.with_values`:
+        ``{"cam.roller_radius": "12 mm"}`` or ``cam={"roller_radius": "12 mm"}``; None removes a key)."""
+        from synth.problem.loader import parse  # lazy: the loader imports this module
+        from synth.problem.serialise import set_key  # lazy: with the loader
+
+        data = copy.deepcopy(self.data)
+        items = list((values or {}).items()) + [
+            (f"{section}.{key}", value) for section, table in sections.items() for key, value in dict(table).items()
+        ]
+        for key, value in items:
+            try:
+                set_key(data, key, value)
+            except (KeyError, TypeError, AttributeError, IndexError, ValueError) as err:
+                raise ProblemError(
+                    self.path, str(key)[:80], "a problem-file key like 'cam.roller_radius'", str(err)[:160]
+                ) from None
+        return parse(data, self.path)
 
 
 def is_cam(data: dict) -> bool:
