@@ -77,11 +77,13 @@ def design_table(design: Design) -> str:
     if groups is None:
         return table(["parameter", "value"], [[k, fmt(v, DESIGN_UNITS[k])] for k, v in d.items()])
     shared = [k for k in d if k not in GROUP_FIELDS and k != "n_springs"]
-    rows = [[k, fmt(d[k], DESIGN_UNITS[k])] + [""] * (len(groups) - 1) for k in shared]
+    blank = [""] * len(groups)
+    rows = [[k, fmt(d[k], DESIGN_UNITS[k])] + blank for k in shared]  # the mechanism's: one value
     rows += [
-        [k] + [fmt(g[k], DESIGN_UNITS.get(k, "1")) if k != "count" else str(g[k]) for g in groups] for k in GROUP_FIELDS
+        [k, ""] + [fmt(g[k], DESIGN_UNITS.get(k, "1")) if k != "count" else str(g[k]) for g in groups]
+        for k in GROUP_FIELDS
     ]
-    return table(["parameter"] + [f"group {i}" for i in range(1, len(groups) + 1)], rows)
+    return table(["parameter", "every group"] + [f"group {i}" for i in range(1, len(groups) + 1)], rows)
 
 
 @dataclass(frozen=True, repr=False)
