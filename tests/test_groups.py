@@ -300,3 +300,40 @@ def test_a_group_of_one_spring_per_plane_pushes_the_shaft_and_is_held_to_a_limit
     # a given limit is the user's
     loose = problem.with_values({"springs.radial_force_max": "5 kN"})
     assert synth.evaluate(loose, three).check("shaft_radial_force").passed
+
+
+def test_spacing_holds_between_every_pair_in_a_plane_not_only_neighbours(two_groups):
+    """[4, 4, 4] with a short group-2 spring between two long ones (the hostile review's case): groups 1 and 3,
+    120 deg apart, come closest; the check is the least distance over every pair, by brute force here."""
+    from synth.model import layout
+    from synth.model.design import SpringGroup
+
+    d = two_groups.design
+    deg = math.pi / 180
+    three = d.with_groups(
+        [
+            SpringGroup(4, d.k, 0.1, 0.05, 0.1, 0.03, 40 * deg),
+            SpringGroup(4, d.k, 0.1, 0.07, 0.1, 0.075, 10 * deg),
+            SpringGroup(4, d.k, 0.1, 0.05, 0.1, 0.03, 0.0),
+        ]
+    )
+    problem = synth.load(GROUPS).with_values({"springs.groups": [4, 4, 4], "springs.count": 12})
+    check = synth.evaluate(problem, three).check("spring_spacing")
+    t = np.linspace(0, 1, 301)
+    best = math.inf
+    for q in np.linspace(-15 * deg, 15 * deg, 31):
+        for plane in ("A", "B"):
+            axes = []
+            for g, sign, p, theta in layout.spring_positions(three):
+                if p != plane:
+                    continue
+                grp = three.groups[g - 1]
+                o = np.array([grp.e * math.cos(theta), grp.e * math.sin(theta)])
+                a = theta + sign * grp.phi + q
+                i = grp.r * np.array([math.cos(a), math.sin(a)])
+                axes.append(o + t[:, None] * (i - o))
+            for j in range(len(axes)):
+                for k in range(j + 1, len(axes)):
+                    best = min(best, float(np.min(np.linalg.norm(axes[j][:, None] - axes[k][None], axis=-1))))
+    assert check.value == pytest.approx(best, rel=2e-3)
+    assert "group 1" in check.entry and "group 3" in check.entry

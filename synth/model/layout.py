@@ -10,8 +10,8 @@ cover both planes over the whole stroke whatever the groups' counts. A group of 
 lies whole in plane A. Angles at q = 0 from the first outer hinge; at the angle q the inner hinges have
 turned by q (Eq. 22).
 
-Neighbours in a plane must not touch: the least distance between their pin-to-pin segments (the spring
-axes) is at least the springs' outer diameter (``[springs] outer_diameter``: the coil or its seat, the
+Springs in a plane must not touch: the least distance between the pin-to-pin segments (the spring axes) of
+every pair is at least the springs' outer diameter (``[springs] outer_diameter``: the coil or its seat, the
 widest), over the stroke. For segments that do not cross, that distance is the least of the four distances
 from an end of one to the other segment (each a smooth function almost everywhere, so the NLP holds each),
 and segments do not cross while each group's inner hinges keep the angular order of the outer ones
@@ -51,9 +51,28 @@ def spring_positions(design: Design) -> list:
 
 
 def neighbour_pairs(design: Design) -> list:
-    """The distinct pairs of neighbouring springs in a plane, as ``(spring a, spring b)`` of
-    :func:`spring_positions` with b the next after a counter-clockwise; pairs alike by rotation (the same
-    groups, signs and angular step) are listed once. Empty for a plane of one spring."""
+    """The distinct pairs of springs in a plane, as ``(spring a, spring b)`` of :func:`spring_positions` with b
+    counter-clockwise of a by less than half a turn (or by half a turn): every pair, not only angular neighbours
+    (a long spring reaches past a short one between them); pairs alike by rotation (the same groups, signs and
+    angular step) are listed once. Empty for a plane of one spring."""
+    out: list = []
+    seen: set = set()
+    for plane in ("A", "B"):
+        springs = sorted((s for s in spring_positions(design) if s[2] == plane), key=lambda s: s[3])
+        for i, a in enumerate(springs):
+            for b in springs[i + 1 :]:
+                step = (b[3] - a[3]) % (2 * math.pi)
+                first, second = (a, b) if step <= math.pi + 1e-12 else (b, a)
+                step = (second[3] - first[3]) % (2 * math.pi)
+                key = (first[0], first[1], second[0], second[1], round(step, 9))
+                if key not in seen:
+                    seen.add(key)
+                    out.append((first, second))
+    return out
+
+
+def _angular_neighbours(design: Design) -> list:
+    """The distinct pairs of angular neighbours in a plane (b the next after a counter-clockwise)."""
     out: list = []
     seen: set = set()
     for plane in ("A", "B"):
@@ -61,8 +80,7 @@ def neighbour_pairs(design: Design) -> list:
         if len(springs) < 2:
             continue
         for a, b in zip(springs, springs[1:] + springs[:1]):
-            step = (b[3] - a[3]) % (2 * math.pi)
-            key = (a[0], a[1], b[0], b[1], round(step, 9))
+            key = (a[0], a[1], b[0], b[1], round((b[3] - a[3]) % (2 * math.pi), 9))
             if key not in seen:
                 seen.add(key)
                 out.append((a, b))
@@ -103,19 +121,22 @@ def neighbour_distances(design: Design, q) -> tuple:
 
 
 def order_margins(design: Design) -> tuple:
-    """Per neighbouring pair, how far (rad) the inner hinge of the next spring stays ahead of this one's, in
-    the sense of the outer hinges: positive while the spring axes do not cross (q turns both alike)."""
+    """Per pair of angular neighbours in a plane, how far (rad) the inner hinge of the next spring stays ahead of
+    this one's, in the sense of the outer hinges: positive while the spring axes do not cross (q turns both
+    alike)."""
     out: list = []
-    for a, b in neighbour_pairs(design):
+    for a, b in _angular_neighbours(design):
         step = (b[3] - a[3]) % (2 * math.pi)
         out.append(step + b[1] * design.groups[b[0] - 1].phi - a[1] * design.groups[a[0] - 1].phi)
     return tuple(out)
 
 
 def pair_label(design: Design, entry: int, per_pair: int = 4) -> str:
-    """The springs of entry ``entry`` of :func:`neighbour_distances` (``per_pair`` entries per pair), in words:
-    ``"group 1 (+phi, 0 deg) and group 2 (+phi, 90 deg), plane A"``."""
-    a, b = neighbour_pairs(design)[entry // per_pair]
+    """The springs of entry ``entry`` of :func:`neighbour_distances` (``per_pair`` entries per pair) or, with
+    ``per_pair = 1``, of :func:`order_margins`, in words: ``"group 1 (+phi, 0 deg) and group 2 (+phi, 90 deg),
+    plane A"``."""
+    pairs = neighbour_pairs(design) if per_pair == 4 else _angular_neighbours(design)
+    a, b = pairs[entry // per_pair]
 
     def one(s):
         sign = {1.0: "+phi", -1.0: "-phi", 0.0: "phi 0"}[s[1]]
