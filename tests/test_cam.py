@@ -130,3 +130,38 @@ def test_a_command_that_does_not_take_the_cam_yet_refuses_it_in_one_line(capsys)
     assert main(["simulate", str(CAM)]) == 2
     cap = capsys.readouterr()
     assert len(cap.err.strip().splitlines()) == 1 and "mechanism.kind" in cap.err
+
+
+@pytest.mark.parametrize(
+    "line, key",
+    [
+        ("followers = 1", "cam.followers"),
+        ("followers = -2", "cam.followers"),
+        ("profile_points = 3", "cam.profile_points"),
+        ("profile_points = 100000", "cam.profile_points"),
+        ('pressure_angle_max = "2 rad"', "cam.pressure_angle_max"),
+        ('min_radius = "-3 mm"', "cam.min_radius"),
+        ('roller_width = "0 mm"', "cam.roller_width"),
+    ],
+)
+def test_cam_keys_out_of_range_are_one_line_errors(tmp_path, line, key):
+    text = CAM.read_text()
+    name = line.split(" =")[0]
+    text = "\n".join(ln for ln in text.splitlines() if not ln.startswith(f"{name} ="))
+    with pytest.raises(ProblemError) as err:
+        synth.load(write_problem(tmp_path, text.replace("[cam]\n", f"[cam]\n{line}\n", 1)))
+    assert err.value.key == key
+
+
+def test_rollers_that_overlap_their_neighbours_fail(tmp_path):
+    ev = synth.evaluate(_closed(tmp_path, followers="10", roller_radius='"25 mm"', base_radius='"20 mm"'))
+    check = next(c for c in ev.checks if c.name == "roller_clearance")
+    # by hand: centres 2 rho sin(18 deg) apart on the pitch circle at the stroke's end (rho = R_b + r_r there)
+    assert check.value == pytest.approx(2 * 0.045 * math.sin(math.pi / 10) - 0.05, rel=1e-9)
+    assert not check.passed
+
+
+def test_a_misspelt_mechanism_kind_is_named_as_such(tmp_path):
+    with pytest.raises(ProblemError) as err:
+        synth.load(write_problem(tmp_path, CAM.read_text().replace('kind = "cam"', 'kind = "Cam"')))
+    assert err.value.key == "mechanism.kind" and "cam" in str(err.value)

@@ -259,7 +259,18 @@ def contact_stress(design: CamDesign, q):
     rho = design.base_radius + design.roller_radius + s
     normal = design.follower_rate * (design.follower_preload + s) * ca.sqrt(1 + ds * ds / (rho * rho))
     inv_r = 1 / design.roller_radius + surface_curvature(design, q)
-    return ca.sqrt(normal * design.contact_modulus * inv_r / (math.pi * design.roller_width))
+    # where the roller undercuts the pitch curve (1 - r_r kappa <= 0) there is no surface to press on: the pressure
+    # is then that of the sharpest surface the roller fits (cam_undercut fails there), finite for the NLP's rows
+    inv_r = ca.if_else(undercut_margin(design, q) > 0, inv_r, 1 / design.roller_radius + 1e6)
+    return ca.sqrt(ca.fmax(normal, 0) * design.contact_modulus * ca.fmax(inv_r, 0) / (math.pi * design.roller_width))
+
+
+def roller_clearance(design: CamDesign, q):
+    """2 rho sin(pi / N) - 2 r_r: the gap between neighbouring rollers (their centres on the pitch circle of the
+    same lift), m; negative where they overlap."""
+    s, _, _ = lift_at(design, q)
+    rho = design.base_radius + design.roller_radius + s
+    return 2 * rho * math.sin(math.pi / int(design.followers)) - 2 * design.roller_radius
 
 
 # -- the closed form ---------------------------------------------------------------------------------------

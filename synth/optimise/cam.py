@@ -57,6 +57,10 @@ _OPTIONS: dict[str, Any] = {
     "ipopt.constr_viol_tol": 1e-9,
     "error_on_fail": False,
     "show_eval_warnings": False,  # an iterate whose rows overflow is rejected by IPOPT (it steps back)
+    # the starts lie on the lift's bounds (the closed form is 0 at the stroke's end, next to the fixed knot): a
+    # default push off them kinks the profile into an undercut before the first iteration
+    "ipopt.bound_push": 1e-8,
+    "ipopt.bound_frac": 1e-8,
 }
 
 
@@ -402,10 +406,16 @@ class CamSolution:
             + (
                 "all checks pass"
                 if self.passed
-                else f"{self.status}: " + ", ".join(c.name for c in self.checks if not c.passed)
+                else f"{self.status}: " + "; ".join(_failing(c) for c in self.checks if not c.passed)
             )
         )
         return "\n".join(lines)
+
+
+def _failing(check) -> str:
+    """A failing check in words, with the angle of its worst sample (a sampled requirement)."""
+    at = f" at q = {math.degrees(check.at):.4g} deg" if check.at is not None else ""
+    return check.describe() + at
 
 
 def _design_rows(design: cam_model.CamDesign) -> list:

@@ -27,6 +27,7 @@ from synth.errors import ProblemError
 from synth.model import lsm, torsion_bar
 from synth.model.cam import CLOSED_FORM, CamDesign
 from synth.problem.schema import DESIGN_PARAMETERS, Key, nonnegative, positive
+from synth.problem.validate import check_value
 from synth.problem.values import shown, suggest
 
 #: The contact materials: E, Poisson's ratio and the allowable Hertz pressure of a line contact, SI.
@@ -50,7 +51,15 @@ CONTACT_MATERIALS: dict[str, dict[str, Any]] = {
 
 #: ``[cam]``'s keys.
 CAM_KEYS: dict[str, Key] = {
-    "followers": Key("int", False, 2, "roller followers (and cam lobes), evenly spaced around the shaft", 1, 12),
+    "followers": Key(
+        "int",
+        False,
+        2,
+        "roller followers (and cam lobes), evenly spaced around the shaft: at least 2 (one alone pushes the shaft "
+        "sideways with its whole load)",
+        2,
+        12,
+    ),
     "profile_points": Key("int", False, 9, "knots of the lift's spline over 0..q_H (even in q)", 4, 65),
     "roller_width": positive("length", default=0.012, doc="b, the roller's width in contact"),
     "material": Key("str", False, "hardened_steel", "contact material of roller and cam (synth.problem.cam)"),
@@ -204,6 +213,9 @@ def read_cam(data: dict, path, sections_of, problem_type) -> CamProblem:
 
 
 def _spec(rd, vals, base) -> CamSpec:
+    for key, spec in CAM_KEYS.items():  # the ranges of the keys (types were read)
+        if vals[key] is not None and key != "profile":
+            check_value(base, f"cam.{key}", spec, vals[key])
     material = vals["material"]
     if material not in CONTACT_MATERIALS:
         rd.fail(

@@ -365,6 +365,10 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
     ctx = SimpleNamespace(path=str(path), as_written=rd.written, envelope=None)
     if not isinstance(data, dict):
         rd.fail(None, "a table of sections", type(data).__name__)
+    mechanism = data.get("mechanism")
+    if isinstance(mechanism, dict) and mechanism.get("kind", "springs") not in ("springs", "cam"):
+        kind = mechanism.get("kind")  # before the sections: a misspelt kind is not an unknown [cam]
+        rd.fail("mechanism.kind", '"springs" or "cam"' + suggest(str(kind), ("springs", "cam")), shown(kind))
     is_sheet = isinstance(data.get("sheet"), dict)  # a parameter sheet of synth export
     known = (
         list(SECTIONS)
