@@ -26,7 +26,10 @@ from typing import Any
 from synth.errors import ProblemError
 from synth.model import lsm, torsion_bar
 from synth.model.cam import CLOSED_FORM, CamDesign
+from synth.problem.reader import _Reader, sections_of
 from synth.problem.schema import DESIGN_PARAMETERS, Key, nonnegative, positive
+from synth.problem.serialise import set_key
+from synth.problem.types import Problem
 from synth.problem.validate import check_value
 from synth.problem.values import shown, suggest
 
@@ -166,9 +169,6 @@ class CamProblem:
     def with_values(self, values: dict | None = None, **sections) -> CamProblem:
         """A validated copy with problem-file keys changed (as :meth:`synth.problem.types.Problem.with_values`:
         ``{"cam.roller_radius": "12 mm"}`` or ``cam={"roller_radius": "12 mm"}``; None removes a key)."""
-        from synth.problem.loader import parse  # lazy: the loader imports this module
-        from synth.problem.serialise import set_key  # lazy: with the loader
-
         data = copy.deepcopy(self.data)
         items = list((values or {}).items()) + [
             (f"{section}.{key}", value) for section, table in sections.items() for key, value in dict(table).items()
@@ -180,7 +180,7 @@ class CamProblem:
                 raise ProblemError(
                     self.path, str(key)[:80], "a problem-file key like 'cam.roller_radius'", str(err)[:160]
                 ) from None
-        return parse(data, self.path)
+        return read_cam(data, self.path, sections_of, Problem)
 
 
 def is_cam(data: dict) -> bool:
@@ -192,8 +192,6 @@ def is_cam(data: dict) -> bool:
 def read_cam(data: dict, path, sections_of, problem_type) -> CamProblem:
     """The CamProblem of a file's tables: the shared sections through the LSM's reader (with a neutral
     ``[springs]`` it does not keep), then ``[cam]``, ``[design]`` and ``[variables]`` here."""
-    from synth.problem.reader import _Reader  # lazy: the reader imports this module's caller
-
     rd = _Reader(path)
     for section in NOT_FOR_THE_CAM:
         if section in data:
