@@ -23,7 +23,12 @@ EXPECTED = {
     "pareto_sweeps.ipynb": ("verified; 50 mm steps buy",),
     "parameter_influence.ipynb": ("the paper's design rules hold",),
     "built_unit.ipynb": ("the built optimum beats the frictionless one built",),
-    "layouts.ipynb": ("two groups beat one offset", "a third group adds nothing there", "but pays at"),
+    "layouts.ipynb": (
+        "two groups beat one offset",
+        "a third group adds nothing there",
+        "but pays at",
+        "infeasible within the default",
+    ),
 }
 
 #: The modules a notebook may import from synth: the package, its shipped problems, and the model functions
