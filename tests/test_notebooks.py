@@ -81,19 +81,25 @@ def test_notebook_is_committed_clean_on_the_public_api(path):
         assert "front_figure" not in cell.source and "influence_figure" not in cell.source
 
 
-@pytest.fixture(scope="module")
-def executed(tmp_path_factory):
-    """Each notebook executed once, from a copy in a temporary folder, with the kernel's default backend."""
-    import nbformat
-    from nbclient import NotebookClient
+class _Executed(dict):
+    """Each notebook executed once, on first use, from a copy in a temporary folder, with the kernel's default
+    backend: (book, error, seconds) by name. On first use only, so that the workers of ``pytest -n`` each run the
+    notebooks of their own tests, not every notebook."""
 
-    saved = {k: os.environ.get(k) for k in ("MPLBACKEND", "SYNTH_NOTEBOOK_FAST")}
-    os.environ.pop("MPLBACKEND", None)  # the kernel picks its own: inline
-    os.environ["SYNTH_NOTEBOOK_FAST"] = "1"  # paper_experiments' tuning budgets, short
-    done = {}
-    try:
-        for path in NOTEBOOKS:
-            folder = tmp_path_factory.mktemp(path.stem)
+    def __init__(self, tmp_path_factory):
+        super().__init__()
+        self.factory = tmp_path_factory
+
+    def __missing__(self, name):
+        import nbformat
+        from nbclient import NotebookClient
+
+        path = next(p for p in NOTEBOOKS if p.name == name)
+        saved = {k: os.environ.get(k) for k in ("MPLBACKEND", "SYNTH_NOTEBOOK_FAST")}
+        os.environ.pop("MPLBACKEND", None)  # the kernel picks its own: inline
+        os.environ["SYNTH_NOTEBOOK_FAST"] = "1"  # paper_experiments' tuning budgets, short
+        try:
+            folder = self.factory.mktemp(path.stem)
             assert ROOT not in folder.resolve().parents
             copy = shutil.copy(path, folder / path.name)
             book = nbformat.read(copy, as_version=4)
@@ -105,15 +111,21 @@ def executed(tmp_path_factory):
                 ).execute(cwd=str(folder))
             except Exception as exc:  # the test names the cell
                 error = exc
-            done[path.name] = (book, error, time.perf_counter() - start)
-            print(f"{path.name}: {done[path.name][2]:.1f} s")
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-    return done
+            self[name] = (book, error, time.perf_counter() - start)
+            print(f"{name}: {self[name][2]:.1f} s")
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+        return self[name]
+
+
+@pytest.fixture(scope="module")
+def executed(tmp_path_factory):
+    """The notebooks, each executed once when a test first asks for it (:class:`_Executed`)."""
+    return _Executed(tmp_path_factory)
 
 
 @pytest.mark.parametrize("name", NAMES)
