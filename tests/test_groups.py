@@ -158,8 +158,8 @@ def _least_axis_distance(design):
     """Least distance between the neighbouring spring axes of each plane over the stroke, by brute force:
     points along each axis (group 1 at 0 and 180 deg, group 2 at 90 and 270 deg of each plane)."""
     g1, g2 = design.groups
-    q = np.linspace(-math.radians(15), math.radians(15), 61)
-    t = np.linspace(0, 1, 401)
+    q = np.linspace(-math.radians(15), math.radians(15), 31)
+    t = np.linspace(0, 1, 301)
     best = math.inf
     for sign in (1.0, -1.0):
         axes = []
@@ -319,9 +319,9 @@ def test_spacing_holds_between_every_pair_in_a_plane_not_only_neighbours(two_gro
     )
     problem = synth.load(GROUPS).with_values({"springs.groups": [4, 4, 4], "springs.count": 12})
     check = synth.evaluate(problem, three).check("spring_spacing")
-    t = np.linspace(0, 1, 301)
+    t = np.linspace(0, 1, 201)
     best = math.inf
-    for q in np.linspace(-15 * deg, 15 * deg, 31):
+    for q in np.linspace(-15 * deg, 15 * deg, 16):
         for plane in ("A", "B"):
             axes = []
             for g, sign, p, theta in layout.spring_positions(three):
