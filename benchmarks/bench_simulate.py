@@ -13,10 +13,16 @@ construction and compilation are excluded (reported as build_s).
 
 "verify" and "verify with bands" (issue 20): ``synth.verification.verify`` of problems/liu2018.toml (its
 solved design; every loop and all seven scenarios) as it is and with an ``[uncertainty]`` of six
-calibrated values (:data:`SPREAD`, 32 samples: every requirement on each sample's loop and simulation,
-the samples' scenarios as one batch on the cores), interleaved, median of 3 each after a warm-up round
-(one run each without it, and 4 samples, for --repeat < 3), with their ratio; and the same with the
-scenarios of only the first 8 samples (the loops take all 32), one of the cheaper bands.
+calibrated values (:data:`SPREAD`, 32 samples: every requirement on each sample's loop), its scenarios'
+bands by each method: "linearised" (the default: the scenarios one standard deviation along each of the six
+principal axes, a grid in the cells that can decide it, and the requirements near their limit again at their
+band's two ends along their gradient, each stage one batch on the cores) and "samples" (every
+scenario on each of the 32 samples, one batch), interleaved, median of 3 each after a warm-up round (one
+run each without it, and 4 samples, for --repeat < 3), with their ratios to plain verify; and the samples
+method with the scenarios of only the first 8 samples (the loops take all 32). Beside the times, how the
+two methods' bands of the scenario requirements agree: the largest gap between their ends over the
+sampled band's half-width (band_gap_*: over every requirement, and over those of scenarios that reach no
+limit) and the requirements whose verdicts differ.
 
     python benchmarks/bench_simulate.py [--json] [--repeat N]
 """
@@ -30,6 +36,7 @@ import time
 from common import ROOT, arguments, emit, timed
 
 from synth.api import design_for
+from synth.dynamics.posterior import principal_directions
 from synth.dynamics.simulate import Simulator, grid_workers
 from synth.frequency.calibrate import calibrate
 from synth.problem import load_problem
@@ -70,8 +77,34 @@ def band_samples(repeat):
     return SPREAD.samples if repeat >= 3 else 4
 
 
+def band_agreement(linear, sampled) -> dict:
+    """How the linearised and the sampled bands of the scenario requirements agree: the largest gap of an end
+    over the sampled half-width (over all, and over the scenarios that reach no limit: near-linear ones),
+    and the requirements whose verdicts differ."""
+    sim = linear.simulation
+    saturated = {r.scenario.name for j, r in enumerate(sim.results) if sim.saturated(j)}
+    gaps, quiet, differ = [], [], []
+    for a, b in zip(linear.simulation_checks, sampled.simulation_checks, strict=True):
+        if a.verdict != b.verdict:
+            differ.append(f"{a.where}: {a.name.split(':')[0]} {a.verdict} (samples: {b.verdict})")
+        half = (b.band[1] - b.band[0]) / 2
+        if a.key == "verification.limits" or half <= 0:
+            continue
+        gap = max(abs(a.band[0] - b.band[0]), abs(a.band[1] - b.band[1])) / half
+        gaps.append(gap)
+        if a.where not in saturated:
+            quiet.append(gap)
+    return {
+        "band_gap_max": max(gaps, default=0.0),
+        "band_gap_max_no_limit_reached": max(quiet, default=0.0),
+        "band_verdicts_differ": differ,
+        "band_scenarios_reaching_a_limit": sorted(saturated),
+    }
+
+
 def verify_medians(repeat):
-    """(median s of verify, of verify with bands, of verify with bands on 8 scenario samples), interleaved."""
+    """(median s of verify, of verify with linearised bands, with sampled bands, with sampled bands on 8
+    scenario samples), interleaved, and :func:`band_agreement` of the last two verdicts."""
     plain = load_problem(ROOT / "problems" / "liu2018.toml")
     design = design_for(plain)[0]
     # a quick run (the tests' --repeat 2: the contract, not the figure) draws 4 samples instead of 32
@@ -79,19 +112,22 @@ def verify_medians(repeat):
     runs = {
         "plain": lambda: verify(plain, design),
         "bands": lambda: verify(banded, design),
-        "bands_8": lambda: verify(banded, design, scenario_samples=8),
+        "bands_samples": lambda: verify(banded, design, band_method="samples"),
+        "bands_8": lambda: verify(banded, design, scenario_samples=8),  # the samples method, on 8 of them
     }
     rounds = 3 if repeat >= 3 else 1
     if rounds > 1:  # plants built, libraries loaded (a quick run, as the tests' --repeat 2, skips it)
         for fn in runs.values():
             fn()
     times: dict = {k: [] for k in runs}
+    last: dict = {}
     for _ in range(rounds):
         for k, fn in runs.items():
             t = time.perf_counter()
-            fn()
+            last[k] = fn()
             times[k].append(time.perf_counter() - t)
-    return tuple(statistics.median(times[k]) for k in runs)
+    medians = tuple(statistics.median(times[k]) for k in runs)
+    return medians, band_agreement(last["bands"], last["bands_samples"])
 
 
 def main(argv=None):
@@ -122,7 +158,7 @@ def main(argv=None):
     static = ROOT / "problems" / "liu2018_static.csv"
     calibrate(physical, errors=static)  # its compiled residuals loaded once, as a second run finds them
     calibrate_map_s = median_s(lambda: calibrate(physical, errors=static), args.repeat)
-    verify_s, verify_bands_s, verify_bands_8_s = verify_medians(args.repeat)
+    (verify_s, verify_bands_s, verify_samples_s, verify_bands_8_s), agreement = verify_medians(args.repeat)
     out = {
         "realtime_factor": 10.0 / run_s,
         "grid_seconds": grid_s,
@@ -141,9 +177,16 @@ def main(argv=None):
         "verify_ms": verify_s * 1e3,
         "verify_bands_ms": verify_bands_s * 1e3,
         "ratio_verify_bands_over_verify": verify_bands_s / verify_s,
+        "verify_bands_method": "linearised",
+        "verify_bands_linearised_ms": verify_bands_s * 1e3,
+        "ratio_verify_bands_linearised_over_verify": verify_bands_s / verify_s,
+        "verify_bands_samples_ms": verify_samples_s * 1e3,
+        "ratio_verify_bands_samples_over_verify": verify_samples_s / verify_s,
         "verify_bands_8_scenario_samples_ms": verify_bands_8_s * 1e3,
         "ratio_verify_bands_8_over_verify": verify_bands_8_s / verify_s,
         "verify_band_samples": band_samples(args.repeat),
+        "verify_band_axes": len(principal_directions(SPREAD)),
+        **agreement,
         "build_s": build_s,
         "compiled": compiled,
         "grid_cells": len(grid.frequencies) * len(grid.amplitudes),

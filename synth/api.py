@@ -35,14 +35,18 @@ from synth.explore.front import pick as _pick
 from synth.explore.plan import Plan
 from synth.io import Output, check_name
 from synth.manufacture import FORMATS, check_formats, check_material, problem_of
+from synth.manufacture import cam as _cam_export
 from synth.manufacture import export as _export
+from synth.model.cam import CamDesign
 from synth.model.design import Design
+from synth.optimise import cam as _cam
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solution import Solution
 from synth.optimise.solve import cost_note
 from synth.optimise.solve import solve as _solve
 from synth.optimise.suggest import suggestions
 from synth.outputs import commit, write_export
+from synth.problem.cam import CamProblem, check_cam
 from synth.problem.loader import load as _load
 from synth.problem.loader import load_problem
 from synth.problem.schema import MAX_POINTS, MAX_QUIET_SECONDS
@@ -87,6 +91,13 @@ def load_file(path):
     """A validated Problem from a file, whatever its name (a path is never taken as TOML text)."""
 
     return load_problem(path)
+
+
+def _springs(problem):
+    """The problem loaded, refused in one line when it is of the cam LSM (a command that does not take it yet)."""
+    problem = load(problem)
+    check_cam(problem)
+    return problem
 
 
 def _registry(registry):
@@ -168,6 +179,8 @@ def evaluate(problem, design=None, points: int | None = None, registry=None):
     """
 
     problem = load(problem)
+    if isinstance(problem, CamProblem):
+        return _evaluate_cam(problem, design, points)
     registry = _registry(registry)
     if points is not None and (not _whole(points) or not 11 <= points <= MAX_POINTS):
         raise _argument("points", f"a whole number from 11 to {MAX_POINTS}", repr(points)[:40])
@@ -177,6 +190,20 @@ def evaluate(problem, design=None, points: int | None = None, registry=None):
             problem.path, "[design]", "a [design] section to evaluate (synth solve finds one)", "nothing"
         )
     return _evaluate(problem, design, int(points or DENSE_POINTS), registry)
+
+
+def _evaluate_cam(problem, design, points):
+    """A cam problem's design checked on the dense grids (a CamSolution of status "optimal" when it passes)."""
+    design = design if design is not None else problem.design
+    if design is None:
+        raise ProblemError(
+            problem.path, "cam.base_radius", "a cam design in [cam] to evaluate (synth solve finds one)", "nothing"
+        )
+    if not isinstance(design, CamDesign):
+        raise ProblemError(problem.path, "design", "a synth.model.cam.CamDesign (a cam problem)", type(design).__name__)
+    if points is not None and (not _whole(points) or not 11 <= points <= MAX_POINTS):
+        raise _argument("points", f"a whole number from 11 to {MAX_POINTS}", repr(points)[:40])
+    return _cam.evaluate(problem, design, int(points or DENSE_POINTS))
 
 
 def solve(problem, registry=None, program=None, warm=None, progress=None, note=None):
@@ -224,6 +251,10 @@ def solve(problem, registry=None, program=None, warm=None, progress=None, note=N
     """
 
     problem = load(problem)
+    if isinstance(problem, CamProblem):
+        if registry is not None or program is not None or warm is not None:
+            raise _argument("registry, program, warm", "None for a cam problem (its own NLP)", "given")
+        return _cam.solve(problem, progress=_started(progress))
     registry = None if registry is None else _registry(registry)
     if program is not None and not isinstance(program, LSMProgram):
         raise TypeError(f"program: expected a synth.optimise.nlp.LSMProgram or None, found {type(program).__name__}")
@@ -278,7 +309,7 @@ def suggest(problem, solution, count: int = 3, progress=None) -> list:
     ['requirements.stroke']
     """
 
-    problem = load(problem)
+    problem = _springs(problem)
     if not isinstance(solution, Solution):
         raise _argument("solution", "the Solution of synth.solve", type(solution).__name__)
     if not _whole(count) or not 1 <= count <= 10:
@@ -314,7 +345,7 @@ def design_for(problem, note=None):
     >>> solution is None
     True
     """
-    problem = load(problem)
+    problem = _springs(problem)
     if problem.design is not None:
         return problem.design, None
     if _callable("note", note) is not None:
@@ -337,7 +368,7 @@ def scenarios_of(problem, scenarios=None) -> tuple:
         scenarios_of as _scenarios_of,  # lazy: python-control, scipy (start-up time)
     )
 
-    return _scenarios_of(load(problem), scenarios)
+    return _scenarios_of(_springs(problem), scenarios)
 
 
 def _each(on_result, progress):
@@ -355,7 +386,7 @@ def _each(on_result, progress):
     return finished
 
 
-def simulate(problem, design=None, scenarios=None, on_result=None, note=None, progress=None):
+def simulate(problem, design=None, scenarios=None, on_result=None, note=None, progress=None, band_method="linearised"):
     """Closed-loop time-domain simulation of the scenarios (all, or those named).
 
     Parameters
@@ -372,6 +403,9 @@ def simulate(problem, design=None, scenarios=None, on_result=None, note=None, pr
         Told (one line) when the design is the optimum of a solve, or a simulation will take long.
     progress : callable, optional
         Called with 0 when the scenarios start, then with 1 after each.
+    band_method : {"linearised", "samples"}
+        With ``[uncertainty]``: the scenarios' bands to first order from runs along the posterior's principal
+        axes (the default), or from every parameter sample (the check of the first).
 
     Returns
     -------
@@ -391,18 +425,25 @@ def simulate(problem, design=None, scenarios=None, on_result=None, note=None, pr
     """
     from synth.dynamics import simulate as _simulate  # lazy: python-control, scipy (start-up time)
 
-    problem = load(problem)
+    problem = _springs(problem)
     if problem.dynamics is None:
         raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
     scenarios_of(problem, scenarios)
     finished = _each(on_result, progress)
     design = _checked_design(problem, design) if design is not None else design_for(problem, note)[0]
     _started(progress)
-    return _simulate(problem, design, scenarios, on_result=finished, note=note)
+    return _simulate(problem, design, scenarios, on_result=finished, note=note, band_method=band_method)
 
 
 def verify(
-    problem, design=None, skip_simulation: bool = False, on_result=None, note=None, progress=None, controller=None
+    problem,
+    design=None,
+    skip_simulation: bool = False,
+    on_result=None,
+    note=None,
+    progress=None,
+    controller=None,
+    band_method="linearised",
 ):
     """The bandwidth check and the scenarios against ``[verification]``: one verdict.
 
@@ -422,6 +463,8 @@ def verify(
         As for :func:`simulate`.
     controller : synth.problem.types.ControllerSpec, optional
         Replaces the file's [controller].
+    band_method : {"linearised", "samples"}
+        As for :func:`simulate` (the loops' bands are always of every parameter sample).
 
     Returns
     -------
@@ -442,7 +485,7 @@ def verify(
     from synth.verification import check_arguments  # lazy: python-control (start-up time)
     from synth.verification import verify as _verify  # lazy: python-control (start-up time)
 
-    problem = load(problem)
+    problem = _springs(problem)
     check_arguments(problem, skip_simulation)
     if controller is not None:
         problem = problem.replace(controller=controller)  # validated as a file's [controller] is
@@ -451,7 +494,9 @@ def verify(
     if design is None and (not skip_simulation or problem.plant is None or problem.dynamics is not None):
         design = design_for(problem, note)[0]
     _started(progress)
-    return _verify(problem, design, skip_simulation=skip_simulation, on_result=finished, note=note)
+    return _verify(
+        problem, design, skip_simulation=skip_simulation, on_result=finished, note=note, band_method=band_method
+    )
 
 
 def tune(
@@ -512,7 +557,7 @@ def tune(
     from synth.tuning import check_arguments  # lazy: python-control, scipy (start-up time)
     from synth.tuning import tune as _tune  # lazy: python-control, scipy (start-up time)
 
-    problem = load(problem)
+    problem = _springs(problem)
     check_arguments(problem, seed, objective, max_simulations, max_verifications, maxiter)
     _callable("progress", progress)
     design = _checked_design(problem, design)
@@ -576,7 +621,7 @@ def calibrate(problem, design=None, data=None, errors=None, band_hz=None, note=N
         check_arguments,  # lazy: a process pool, python-control, scipy (start-up time)
     )
 
-    problem = load(problem)
+    problem = _springs(problem)
     band_hz = check_arguments(problem, data, band_hz)
     design = _checked_design(problem, design)
     given = design is not None
@@ -709,7 +754,7 @@ def swept_sine(
             f"{str(cycles)[:20]}, {str(points)[:20]}, {amplitude_deg}",
         )
     _flag("coulomb", coulomb)
-    problem = load(problem)
+    problem = _springs(problem)
     if problem.dynamics is None:
         raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
     steps = (cycles + 2) * points / fmin_hz / problem.dynamics.servo_period
@@ -742,7 +787,8 @@ def export(
     Parameters
     ----------
     solution : str, path, Problem or Solution
-        A problem file with a [design] (a hand design, a solution.json), a Problem, or a Solution.
+        A problem file with a [design] (a hand design, a solution.json), a Problem, or a Solution; or a cam's
+        (a design in [cam]: a file, a CamProblem or a CamSolution), exported by :mod:`synth.manufacture.cam`.
     formats : list of str or str
         Any of md, csv, json, xlsx, pdf (a list, or one comma-separated string).
     out : str or path, optional
@@ -769,7 +815,9 @@ def export(
     -------
     ExportResult
         The sheet, the buildable design, its checks, tolerances and verdict, and the files written
-        (:class:`~synth.manufacture.ExportResult`).
+        (:class:`~synth.manufacture.ExportResult`); of a cam a :class:`~synth.manufacture.cam.CamExport` (the
+        outline, the follower spring, the realised cam and its checks; cam.dxf, cam_profile.csv, buildable.json
+        and the sheets).
 
     Raises
     ------
@@ -796,9 +844,9 @@ def export(
         ("redesign", redesign),
     ):
         _flag(name, value)
-    problem = problem_of(solution)
+    problem = _export_problem(solution, catalogue, redesign)
     if not write:
-        return _export(
+        return _export_of(
             problem, catalogue=catalogue, material=material, verify=verify, simulate=simulate, redesign=redesign
         )
 
@@ -806,12 +854,39 @@ def export(
         root = Path("results") / check_name(problem.name, problem.path, "problem.name")
         out = root / "export"
     output = Output(Path(out), force=force, root=root)  # checked before any work, written only at the end
-    result = _export(
+    result = _export_of(
         problem, catalogue=catalogue, material=material, verify=verify, simulate=simulate, redesign=redesign
     )
     files = {}
     folder = commit(output, lambda: files.update(write_export(output, result, formats)))
     return dataclasses.replace(result, files=files, folder=folder)
+
+
+def _export_problem(source, catalogue, redesign):
+    """The problem export builds: a cam's (of a CamSolution, a CamProblem or a file of one) or the LSM's
+    (:func:`synth.manufacture.problem_of`); a ProblemError naming ``catalogue`` or ``redesign`` for a cam (not yet)."""
+    if isinstance(source, (str, os.PathLike)):
+        source = load_problem(source)
+    cam = _cam_export.problem_of(source)
+    if cam is None:
+        return problem_of(source)
+    if catalogue is not None:
+        raise _argument(
+            "catalogue",
+            "no catalogue=CSV for a cam problem (its follower spring is designed from wire)",
+            repr(str(catalogue))[:80],
+        )
+    if redesign:
+        raise _argument("redesign", "no redesign=True for a cam problem (its design is realised as given)", "True")
+    return cam
+
+
+def _export_of(problem, material=None, **options):
+    """The export of a problem: the cam's (:func:`synth.manufacture.cam.export`; verify and simulate do not take
+    the cam yet) or the LSM's (:func:`synth.manufacture.export`)."""
+    if isinstance(problem, CamProblem):
+        return _cam_export.export(problem, material=material)
+    return _export(problem, material=material, **options)
 
 
 def plan_sweep(
@@ -820,7 +895,7 @@ def plan_sweep(
     """The plan of a sweep (:func:`sweep`'s arguments), every point checked before anything is solved:
     ``plan.total`` tasks, ``plan.spec`` the sweep, ``plan.problem``. Run it with :func:`run_sweep`."""
 
-    problem = load(problem)
+    problem = _springs(problem)
     registry = _registry(registry)
     given = {"front": front, "front_range": front_range, "chain": chain, "workers": workers, "scheduler": scheduler}
     try:

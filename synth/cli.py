@@ -63,6 +63,7 @@ FLAGS = {
     "maxiter": "--generations",
     "scenarios": "--scenario",
     "skip_simulation": "--skip-simulation",
+    "band_method": "--band-method",
     "out": "--out",
     "force": "--force",
     "formats": "--format",
@@ -230,8 +231,14 @@ class _Bar:
         self.done = True
 
 
+#: The commands that take a problem of the cam LSM ([mechanism] kind = "cam"); the others refuse it in one line.
+CAM_COMMANDS = ("solve", "evaluate", "export")
+
+
 def _read_problem(run: Run) -> None:
     run.problem = api.load_file(run.args.file)
+    if getattr(run.args, "command", None) not in CAM_COMMANDS:
+        api.check_cam(run.problem)
     run.resolve(run.problem.name, run.problem.path, "problem.name", "a results name")
 
 
@@ -310,6 +317,7 @@ def cmd_simulate(run, args) -> int:
             on_result=lambda result: write_scenario(out, result),
             note=run.note,
             progress=run.progress(count, "scenarios"),
+            band_method=args.band_method,
         )
     except KeyboardInterrupt:
         kept = out.keep_partial()
@@ -332,7 +340,12 @@ def cmd_verify(run, args) -> int:
     count = 0 if args.skip_simulation else len(api.scenarios_of(problem))
     out = run.output()
     verdict = api.verify(
-        problem, None, skip_simulation=args.skip_simulation, note=run.note, progress=run.progress(count, "scenarios")
+        problem,
+        None,
+        skip_simulation=args.skip_simulation,
+        note=run.note,
+        progress=run.progress(count, "scenarios"),
+        band_method=args.band_method,
     )
     _commit(out, lambda: write_verdict(out, verdict, run.plots))
     if not verdict.passed:
@@ -503,8 +516,9 @@ COMMANDS = {
         "time series, SI), and <scenario>.csv with the cells of an excitation grid.\n"
         'A limit reached (control window, drive speed or torque) fails, or with [verification] limits = "warn"\n'
         "is a warning, as in verify; a diverged response always fails.\n"
-        "With [uncertainty], every scenario runs for each parameter sample too (one batch on the cores): each\n"
-        "scenario's JSON gains band (5-95 % of its force errors, peak q, ...); the exit code is the nominal's.\n"
+        "With [uncertainty], each scenario's JSON gains band (5-95 % of its force errors, peak q, ...): to first\n"
+        "order from runs along the posterior's principal axes, or (--band-method samples) from every parameter\n"
+        "sample; the runs are one batch on the cores. The exit code is the nominal's.\n"
         "Exit: 0 every scenario within the control window and the drive's limits (or warned of), 1 otherwise,\n"
         "2 bad input.",
     ),
@@ -514,7 +528,8 @@ COMMANDS = {
         "The model loop decides; the identified [plant] too, for a design within 5 % of the K_ACFS(0) it was\n"
         "identified at (plant.identified_at_stiffness); else it is reported not applicable. A limit reached\n"
         "in a scenario fails, or is a warning, as [verification] limits says (the rule of simulate).\n"
-        "With [uncertainty], each requirement is checked on the parameter samples too and has a band and a\n"
+        "With [uncertainty], each requirement is checked on a band too (the loops' of every parameter sample, the\n"
+        "scenarios' to first order along the posterior's principal axes, or --band-method samples) and has a\n"
         "verdict: passed (the band's worst side passes), failed, or uncertain (the band straddles the limit).\n"
         "Writes <out>/verification/: verification.json, report.md, bode.png, the scenarios' files.\n"
         "Exit: 0 every requirement passes, 1 one fails or is uncertain (named, with the shortfall or the band),\n"
@@ -559,7 +574,11 @@ COMMANDS = {
         "Exit: 0 every check passes and at least [tolerances] yield_min (0.99) of the samples are in spec\n"
         "after the adjustment (with a [duty]: over the life, adjusted within the stated adjuster range, then\n"
         "relaxed), 1 otherwise (the most failed criterion named), 2 bad input, 3 no buildable\n"
-        "design (what would do, and the verified changes when the stock parts make it infeasible).",
+        "design (what would do, and the verified changes when the stock parts make it infeasible).\n"
+        'A cam problem ([mechanism] kind = "cam", a design in [cam]): the follower spring to EN 13906-1, the\n'
+        "preload re-adjusted for the given K_ACFS(0); writes cam.dxf (outline and followers, mm),\n"
+        "cam_profile.csv (every lobe, SI), buildable.json (synth evaluate reads it), sheet.json, sheet.md.\n"
+        "Exit: 0 every check passes, 1 one fails, 2 bad input, 3 no follower spring.",
     ),
     "sweep": (
         "Pareto fronts and parameter sweeps over the parametric NLP",
@@ -567,8 +586,11 @@ COMMANDS = {
         "the least spring energy that meets the requirements to that of the least force error), and grids\n"
         "over any problem-file key (--vary NAME=START:STOP:COUNT, repeatable: their cartesian product;\n"
         "NAME short like spring_energy_max, torsion_bar_length_max, min_stiffness, count, phi, or dotted;\n"
-        "START and STOP with units, e.g. --vary torsion_bar_length_max=350mm:500mm:4). The [sweep] section\n"
-        "of the file says the same; options replace its keys. Each point warm-starts from its neighbour,\n"
+        "START and STOP with units, e.g. --vary torsion_bar_length_max=350mm:500mm:4). With spring groups\n"
+        "a group's design parameter is a key (--vary e_2=80mm:100mm:3), and the layout an axis of lists of\n"
+        "the springs of each group, separated by ';' (--vary \"groups=[8];[4,4];[2,2,4]\": each layout its\n"
+        "own program, the file's per-group keys carried over, a new group taking the last one's). The [sweep]\n"
+        "section of the file says the same; options replace its keys. Each point warm-starts from its neighbour,\n"
         "every point is re-checked on the dense grids. Resumable: finished points are journalled in\n"
         "<out>/sweep-journal/ and a re-run of the same sweep solves only the rest. Local worker processes\n"
         "(--workers), or an existing Dask cluster (--scheduler tcp://HOST:PORT).\n"
@@ -638,12 +660,20 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="when infeasible, do not search for the changes that would make it solve",
     )
+    band_method = {
+        "choices": ("linearised", "samples"),
+        "default": "linearised",
+        "help": "with [uncertainty]: the scenarios' bands to first order from runs along the posterior's "
+        "principal axes, or from every parameter sample (the check of the first; default: %(default)s)",
+    }
     p = command("simulate", cmd_simulate)
     p.add_argument(
         "--scenario", action="append", metavar="NAME", help="run only this scenario (repeatable; default: all)"
     )
+    p.add_argument("--band-method", **band_method)
     p = command("verify", cmd_verify)
     p.add_argument("--skip-simulation", action="store_true", help="only the bandwidth check")
+    p.add_argument("--band-method", **band_method)
     p = command("tune", cmd_tune)
     p.add_argument("--seed", type=int, default=0, help="seed of the search, 0 to 2**32 - 1 (default: %(default)s)")
     p.add_argument(
@@ -727,7 +757,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         metavar="NAME=START:STOP:COUNT",
         help="a grid axis (repeatable): a problem-file key and its range, START and STOP with units "
-        "(or NAME=V1,V2,...)",
+        '(or NAME=V1,V2,...; the spring layout: "groups=[8];[4,4]")',
     )
     p.add_argument(
         "--front",

@@ -12,13 +12,16 @@ a limit reached failing it or warning of it as ``[verification] limits`` says, t
 simulate`` applies too (:func:`synth.dynamics.simulate.simulation_checks`).
 
 With ``[uncertainty]`` (the posterior spread of calibrated [dynamics] values) each requirement is checked
-on the nominal and on every parameter sample (:mod:`synth.dynamics.posterior`): the model loop's figures
-with each sample's G1 (an identified [plant] is measured, not sampled: its loop keeps its one value), the
-scenarios with each sample's simulation (all samples as one batch on the cores,
-:func:`synth.dynamics.simulate.run_samples`). Each requirement then has a band (the ``[uncertainty]
-band`` percentiles of the samples' values) and a verdict: "passed" when the band's adverse side (and the
-nominal) passes, "failed" when its favourable side (and the nominal) fails, "uncertain" when it straddles
-the limit; the verdict passes only when every requirement that decides has passed.
+on the nominal and on a band (:mod:`synth.dynamics.posterior`): the model loop's figures on every parameter
+sample's G1 (cheap; an identified [plant] is measured, not sampled: its loop keeps its one value), the
+scenarios' as ``band_method`` says: "linearised" (the default) the first-order band of each requirement
+from runs one standard deviation along each principal axis of the posterior (one batch on the cores,
+:func:`synth.dynamics.simulate.run_directions`), "samples" every sample's simulation (one batch,
+:func:`synth.dynamics.simulate.run_samples`), the check of the first. Each requirement then has a band (the
+``[uncertainty] band`` percentiles) and a verdict: "passed" when the band's adverse side (and the nominal)
+passes, "failed" when its favourable side (and the nominal) fails, "uncertain" when it straddles the limit;
+the verdict passes only when every requirement that decides has passed. The JSON says how each band was
+computed (``band_method``).
 
 The verdict is :attr:`Verdict.passed` of :func:`verify`; its report has one Result line.
 """
@@ -26,6 +29,7 @@ The verdict is :attr:`Verdict.passed` of :func:`verify`; its report has one Resu
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
@@ -34,7 +38,7 @@ import numpy as np
 
 from synth.checks import checks_table
 from synth.dynamics.controller import controller_tf
-from synth.dynamics.posterior import Posterior, banded, posterior
+from synth.dynamics.posterior import Posterior, banded, posterior, resolve_band_method
 from synth.errors import ProblemError
 from synth.frequency.margins import (  # noqa: F401 (loop_checks, LoopVerdict and LOOP_NAMES: this module's API)
     LOOP_NAMES,
@@ -337,14 +341,19 @@ class Verdict(ResultMixin):
 
     def _bands_json(self) -> dict:
         """With ``[uncertainty]``: verdict, uncertain (the requirements whose band straddles the limit),
-        uncertainty (the samples) and loop_bands; {} without (the JSON of a problem without it is unchanged)."""
+        uncertainty (the samples; its band_method the scenarios', loop_band_method the loops', always
+        "samples"), loop_bands and band_method (the scenarios' bands': "linearised" or "samples", None
+        without the simulation); {} without (the JSON of a problem without it is unchanged)."""
         if self.posterior is None:
             return {}
+        sim = self.simulation
+        method = None if sim is None else sim.band_method
         return {
             "verdict": self.verdict,
             "uncertain": [c.to_json() for c in self.failures if getattr(c, "verdict", "") == "uncertain"],
-            "uncertainty": self.posterior.to_json(),
+            "uncertainty": dict(self.posterior.to_json(), band_method=method, loop_band_method="samples"),
             "loop_bands": self.loop_bands,
+            "band_method": method,
         }
 
     def _loop_bands_text(self) -> str:
@@ -376,7 +385,11 @@ class Verdict(ResultMixin):
         if self.passed:
             text = "every requirement passes"
             if self.posterior is not None:
-                text += f" on every band ({self.posterior.describe()})"
+                text += f" on every band ({self.posterior.describe()}"
+                sim = self.simulation
+                if sim is not None and sim.linear is not None:
+                    text += f"; the scenarios' {sim.describe_bands()}"
+                text += ")"
         else:
             # the limits the nominal reaches are told by the simulation; a band's are told as the others
             limits = [
@@ -432,6 +445,8 @@ class Verdict(ResultMixin):
             lines.append(f"bands: {self.posterior.describe()}")
             if self.loop_bands:
                 lines.append(self._loop_bands_text())
+            if self.simulation is not None and self.simulation.linear is not None:
+                lines.append(f"scenario bands: {self.simulation.describe_bands()}")
         lines.append("")
         by_name = {n: {c.name: c for c in self.loops[n].checks} for n in names}
         rows = []
@@ -530,6 +545,7 @@ def banded_judgement(problem: Problem, design, judgement: LoopJudgement, post: P
                 "samples_stable": sum(b.stable for b in samples),
                 "samples": len(samples),
                 "band_percentiles": list(pct),
+                "band_method": "samples",
             }
         checks = tuple(banded(c, None if values is None else values[i], pct) for i, c in enumerate(lv.checks))
         loops[name] = replace(lv, checks=checks)
@@ -546,6 +562,7 @@ def verify(
     controller=None,
     bands: bool = True,
     scenario_samples: int | None = None,
+    band_method: str | None = None,
 ) -> Verdict:
     """Check both loops (and, unless skipped, simulate every scenario) against ``[verification]``.
 
@@ -553,32 +570,51 @@ def verify(
     the problem's). Closed-loop stability is always required of each loop. Which loops decide:
     :func:`synth.frequency.margins.judge_loops`. ``controller`` (a ControllerSpec) replaces the
     problem's [controller] in the loops and the scenarios (a tuner's candidate). With ``[uncertainty]``
-    (and ``bands``) every requirement is checked on the parameter samples too (the module's description);
-    ``scenario_samples`` simulates only the first so many of them (the loops take them all). The verdict
-    is :attr:`Verdict.passed`.
+    (and ``bands``) every requirement is checked on a band too (the module's description): the loops' of
+    every parameter sample, the scenarios' as ``band_method`` says ("linearised", the default, or "samples");
+    ``scenario_samples`` (which implies "samples") simulates only the first so many samples (the loops take
+    them all). The verdict is :attr:`Verdict.passed`.
     """
 
     check_arguments(problem, skip_simulation)
+    band_method = resolve_band_method(band_method, scenario_samples)
     if controller is not None:
         problem = problem.replace(controller=controller)
     design = design if design is not None else problem.design
     post = posterior(problem) if bands else None  # refuses what cannot be sampled before any work
     judgement = judge_loops(problem, design)
-    loop_bands: dict = {}
-    if post is not None:
-        judgement, loop_bands = banded_judgement(problem, design, judgement, post)
     found = {n: v.bandwidth for n, v in judgement.loops.items()}
     if not found:
         raise ProblemError(
             problem.path, "[plant]", "an identified [plant], or [dynamics] and a design for G1", "neither"
         )
     gap = disagreement(found["identified"], found["model"]) if len(found) == 2 else None
+    loop_bands: dict = {}
     sim, sim_checks = None, ()
-    if not skip_simulation:
-        from synth.dynamics import simulate  # lazy: scipy (start-up time)
+    # the samples' loops (Python) beside the scenarios (the compiled loop, without the GIL): one thread each
+    pool = ThreadPoolExecutor(1) if post is not None and not skip_simulation else None
+    try:
+        later = None
+        if post is not None and pool is not None:
+            later = pool.submit(banded_judgement, problem, design, judgement, post)
+        elif post is not None:
+            judgement, loop_bands = banded_judgement(problem, design, judgement, post)
+        if not skip_simulation:
+            from synth.dynamics import simulate  # lazy: scipy (start-up time)
 
-        sim = simulate(
-            problem, design, on_result=on_result, note=note, bands=post is not None, scenario_samples=scenario_samples
-        )
-        sim_checks = simulation_checks(sim, problem.verification)
+            sim = simulate(
+                problem,
+                design,
+                on_result=on_result,
+                note=note,
+                bands=post is not None,
+                scenario_samples=scenario_samples,
+                band_method=band_method,
+            )
+            sim_checks = simulation_checks(sim, problem.verification)
+        if later is not None:
+            judgement, loop_bands = later.result()
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     return Verdict(problem, judgement.loops, sim, sim_checks, gap, judgement, post, loop_bands)

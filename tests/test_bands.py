@@ -21,10 +21,13 @@ from synth.dynamics.posterior import (
     COUPLING_SHARE_MAX,
     BandedCheck,
     draw,
+    linear_band,
     log_covariance,
     log_draws,
     percentile_band,
     posterior,
+    principal_directions,
+    sample_dynamics,
 )
 from synth.dynamics.simulate import Simulator, run_samples, simulate
 from synth.errors import ProblemError
@@ -212,7 +215,7 @@ def short(example):
         dataclasses.replace(grid, frequencies=(5.0,), amplitudes=(3.5e-3, 17.3e-3), cycles=2, settle_cycles=1),
     )
     problem = dataclasses.replace(example, uncertainty=spread(samples=12, seed=2), scenarios=scenarios)
-    return problem, simulate(problem, problem.design)
+    return problem, simulate(problem, problem.design, band_method="samples")
 
 
 def test_simulate_gives_each_scenario_the_band_of_its_samples_run_one_by_one(short):
@@ -242,15 +245,225 @@ def test_simulate_gives_each_scenario_the_band_of_its_samples_run_one_by_one(sho
     assert simulate(dataclasses.replace(problem, uncertainty=None), problem.design).to_json().keys() == (
         obj.keys() - {"uncertainty"}
     )
+    assert obj["uncertainty"]["band_method"] == "samples" and all(
+        s["band"]["band_method"] == "samples" for s in obj["scenarios"]
+    )
 
 
 def test_verify_bands_the_scenarios_requirements_with_the_simulated_bands(short):
     problem, sim = short
-    verdict = verify(problem)
+    verdict = verify(problem, band_method="samples")
     bands = sim.bands()
+    assert verdict.to_json()["band_method"] == "samples"
     for c in verdict.simulation_checks:
-        assert isinstance(c, BandedCheck) and c.samples == 12
+        assert isinstance(c, BandedCheck) and c.samples == 12 and c.method == "samples"
         metric = {"dynamic_force_error": "max_force_error", "peak_q": "peak_q"}.get(c.name.split(":")[0])
         if metric:
             assert list(c.band) == pytest.approx(bands[c.where][metric], rel=1e-12)
     assert verdict.to_json()["simulation"]["scenarios"][0]["band"] == bands["fixed_end"]
+
+
+# -- linearised bands (the default for the scenarios) ----------------------------------------------------
+
+
+def test_a_linearised_band_is_exact_for_a_figure_linear_in_the_logs(example):
+    """m(x) = a + g^T x on the points of the principal axes: the band is a +- 1.645 sqrt(g^T Sigma g), the
+    closed form of a normal figure's 5-95 %; a semi-definite Sigma has axes only where it has variance."""
+    post = draw(example.dynamics, spread())
+    logs, dyns = post.directions()
+    cov = log_covariance(spread())
+    assert logs.shape == (4, 4) and np.allclose(logs.T @ logs, cov, atol=1e-15)  # sum of v v^T lambda is Sigma
+    for row, dyn in zip(logs, dyns, strict=True):  # each axis's point is the centre scaled by exp(x), as a sample
+        assert math.log(dyn.mu2 / example.dynamics.mu2) == pytest.approx(row[2], abs=1e-12)
+    g, a = np.array([3.0, -1.0, 0.5, 2.0]), 7.0
+    half = 1.6448536269514722 * math.sqrt(g @ cov @ g)
+    assert linear_band(a, [a + g @ x for x in logs]) == pytest.approx((a - half, a + half), rel=1e-12)
+    assert linear_band(a, [a + g @ x for x in logs], (10, 90))[1] == pytest.approx(a + 1.2815515655 / 1.6448536 * half)
+    # a diverged run: the adverse end infinite; a floor for a magnitude; None: the figure does not apply
+    assert linear_band(1.0, [2.0, float("nan")])[1] == math.inf
+    assert linear_band(1.0, [2.0, None], sense=">=")[0] == -math.inf
+    assert linear_band(0.1, [1.1], floor=0.0)[0] == 0.0 and linear_band(None, [1.0]) is None
+    assert linear_band(359.0, [1.0], period=360.0) == pytest.approx((359.0 - 2 * 1.6448536, 359.0 + 2 * 1.6448536))
+    one = Uncertainty(("J1", "mu2"), (0.2, 0.1), ((1.0, 1.0), (1.0, 1.0)), 8, 0, (5.0, 95.0), "")
+    assert principal_directions(one) == pytest.approx(np.array([[0.2, 0.1]]), abs=1e-12)
+
+
+#: a near-linear scenario: a sine well below the drive's limits, no Coulomb friction (no stick)
+NEAR_LINEAR = Scenario(
+    "sine_small", "sine_velocity", frequency=2.0, amplitude=7e-3, duration=1.5, settle=0.5, coulomb=False
+)
+
+
+def test_the_linearised_band_agrees_with_400_samples_where_the_response_is_near_linear(example):
+    """Half the test spread, 400 samples: each end of the linearised band of the force errors and the peak
+    q is within 0.25 of the sampled band's half-width of the sampled end (the sampled percentiles' own
+    error is about 0.07 of it, the curvature over the spread about 0.15; a 1-sd band, or one sd too many,
+    would be 0.4 off)."""
+    unc = dataclasses.replace(spread(samples=400, seed=1), log_standard_errors=tuple(s / 2 for s in SES))
+    problem = dataclasses.replace(example, uncertainty=unc, scenarios=(NEAR_LINEAR,))
+    lin = simulate(problem, problem.design)
+    smp = simulate(problem, problem.design, band_method="samples")
+    assert lin.band_method == "linearised" and lin.linear.axes == 4 and not lin.samples
+    assert smp.band_method == "samples" and len(smp.samples) == 400
+    bl, bs = lin.bands()["sine_small"], smp.bands()["sine_small"]
+    assert not lin.results[0].metrics["limits_reached"] and bl["saturated"] == []
+    for key in ("max_force_error", "rms_force_error", "peak_q"):
+        half = (bs[key][1] - bs[key][0]) / 2
+        assert half > 0.04 * lin.results[0].metrics[key]  # a spread worth the name
+        assert np.abs(np.array(bl[key]) - bs[key]).max() <= 0.25 * half, (key, bl[key], bs[key])
+    obj = lin.to_json()
+    assert obj["uncertainty"]["band_method"] == "linearised" and obj["uncertainty"]["axes"] == 4
+    assert obj["scenarios"][0]["band"]["band_method"] == "linearised" and "to first order" in lin.report()
+
+
+@pytest.fixture(scope="module")
+def linear_case(example):
+    """The test spread on a near-linear sine and a 2 x 3 grid at 4-5 Hz, linearised; each axis's point."""
+    grid = next(s for s in example.scenarios if s.kind == "excitation_grid")
+    small = dataclasses.replace(
+        grid, frequencies=(4.0, 5.0), amplitudes=(3.5e-3, 10.4e-3, 17.3e-3), cycles=2, settle_cycles=1
+    )
+    problem = dataclasses.replace(example, uncertainty=spread(samples=8), scenarios=(NEAR_LINEAR, small))
+    return problem, simulate(problem, problem.design), posterior(problem).directions()[1]
+
+
+def test_a_grids_band_runs_the_cells_that_can_decide_it_each_as_run_alone(linear_case):
+    """The cell at the grid's largest force error runs along the axes, and those within reach of it (twice
+    its half-width, not below 70 % of it); each has the band of its runs one by one, the others none; the
+    grid's own band is that of the largest over its cells, the cells not run at their nominal figures."""
+    problem, sim, dyns = linear_case
+    sc, r = problem.scenarios[1], sim.results[1]
+    run = sim.linear.cells[sc.name]
+    fe = [c["force_error_max"] for c in r.grid]
+    keys = [(f, a) for f in sc.frequencies for a in sc.amplitudes]
+    along = {i: [Simulator(problem, problem.design, dynamics=d).cell(sc, *keys[i]) for d in dyns] for i in run}
+    pct = (5.0, 95.0)
+    top = fe.index(max(fe))
+    half = linear_band(max(fe), [c["force_error_max"] for c in along[top]], pct)[1] - max(fe)
+    reach = {i for i, v in enumerate(fe) if v >= max(max(fe) - 2 * half, 0.7 * max(fe))}
+    assert top in run and reach <= set(run) and len(reach) < len(fe), (reach, run)
+    band = sim.bands()[sc.name]
+    assert band["grid_cells_run"] == list(run)
+    for i, cell in enumerate(band["grid"]):
+        if i not in run:
+            assert cell["force_error_max"] == [] and cell["peak_q"] == []
+            continue
+        expect = linear_band(r.grid[i]["force_error_max"], [c["force_error_max"] for c in along[i]], pct, floor=0.0)
+        assert cell["force_error_max"] == pytest.approx(list(expect), rel=1e-12)
+    worst = [
+        max(
+            [c["force_error_max"] for c in (along[i][k] for i in run)] + [fe[i] for i in range(len(fe)) if i not in run]
+        )
+        for k in range(len(dyns))
+    ]
+    assert band["max_force_error"] == pytest.approx(list(linear_band(max(fe), worst, pct, floor=0.0)), rel=1e-12)
+
+
+def test_a_grid_requirement_near_its_limit_is_simulated_at_its_ends_as_every_cell_run_there_says(linear_case):
+    """The grid's force-error limit just above its nominal: the band's two ends along the gradient are run in
+    the cells the axes' runs put highest there; the grid's error there is the largest of every cell run there
+    alone (none missed)."""
+    problem, sim, _ = linear_case
+    sc = problem.scenarios[1]
+    top = sim.results[1].metrics["max_force_error"]
+    near = dataclasses.replace(problem.verification, dynamic_force_error_max=top + 0.01)
+    verdict = verify(dataclasses.replace(problem, verification=near), skip_simulation=False)
+    got = verdict.simulation.linear.refined[f"dynamic_force_error:{sc.name}"]
+    check = next(c for c in verdict.simulation_checks if c.name == f"dynamic_force_error:{sc.name}")
+    assert got["monotone"] and check.refined and check.band == pytest.approx(got["values"], rel=1e-12)
+    keys = [(f, a) for f in sc.frequencies for a in sc.amplitudes]
+    for logs, value in zip(got["logs"], got["values"], strict=True):
+        dyn = sample_dynamics(problem.dynamics, NAMES, np.array(logs))[0]
+        alone = Simulator(problem, problem.design, dynamics=dyn)
+        assert value == pytest.approx(max(alone.cell(sc, f, a)["force_error_max"] for f, a in keys), rel=1e-12)
+
+
+def test_linearised_verdicts_pass_fail_and_uncertain(linear_case, tmp_path, capsys):
+    """The force-error requirement of the near-linear sine set inside, above and below its band: uncertain
+    (exit 1, the band in the one line), passed, failed. Near the limit the band's ends are simulated at
+    +-1.645 sd along the gradient; here they are the values of those two points run alone, within a fifth
+    of the half-width of the linear ends (a near-linear response)."""
+    problem, sim, dyns = linear_case
+    lo, hi = sim.bands()["sine_small"]["max_force_error"]
+    m0 = sim.results[0].metrics["max_force_error"]
+    assert hi - lo > 0.2
+    # the gradient in the whitened logs from the runs along the axes, and the band's two ends along it
+    change = np.array([res[0].metrics["max_force_error"] - m0 for res in sim.linear.results])
+    x = 1.6448536269514722 * (change / np.linalg.norm(change)) @ sim.linear.logs
+    scaled = lambda sign: dataclasses.replace(  # noqa: E731
+        problem.dynamics, **{n: getattr(problem.dynamics, n) * math.exp(sign * v) for n, v in zip(NAMES, x)}
+    )
+    ends = [Simulator(problem, problem.design, dynamics=scaled(s)).run(NEAR_LINEAR).metrics for s in (-1, 1)]
+    ends = [e["max_force_error"] for e in ends]
+    assert np.allclose(ends, [lo, hi], atol=0.2 * (hi - lo) / 2)
+    loose = dict(LOOSE, **{"verification.phase_margin_min": 'phase_margin_min = "20 deg"'})
+    text = example_text(**loose).split("[[scenarios]]")[0] + SECTION.replace('source = "test spread"', "samples = 8")
+    text += """
+[[scenarios]]
+name = "sine_small"
+kind = "sine_velocity"
+frequency = "2 Hz"
+amplitude = "7 mm/s"
+duration = "1.5 s"
+settle = "0.5 s"
+coulomb = false
+"""
+
+    def run(limit, *extra):
+        line = f'dynamic_force_error_max = "{limit!r} N"'
+        path = write_problem(tmp_path, text.replace('dynamic_force_error_max = "22 N"', line), f"{limit}.toml")
+        code = main(["verify", str(path), "--json", "--out", str(tmp_path / f"o{limit}"), *extra])
+        out, err = capsys.readouterr()
+        obj = json.loads(out)
+        return code, obj, err, next(r for r in obj["requirements"] if r["name"] == "dynamic_force_error:sine_small")
+
+    code, obj, err, req = run(round(m0 + 0.01, 4))
+    assert code == 1 and obj["verdict"] == "uncertain" and req["verdict"] == "uncertain" and req["nominal_ok"]
+    assert req["band"] == pytest.approx(ends, rel=1e-9) and req["band_method"] == "linearised" and req["band_refined"]
+    assert obj["band_method"] == "linearised" and obj["uncertainty"]["loop_band_method"] == "samples"
+    a, b = ends
+    assert f"sine_small: uncertain: dynamic force error {a:.4g}-{b:.4g} N (5-95 %, linearised) straddles" in err
+    code, obj, err, req = run(round(b + 0.02, 4))
+    assert code == 0 and req["verdict"] == "passed" and obj["verdict"] == "passed", obj["summary"]
+    below = dataclasses.replace(problem.verification, dynamic_force_error_max=a - 0.02)
+    failed = verify(dataclasses.replace(problem, verification=below, scenarios=(NEAR_LINEAR,)))
+    check = next(c for c in failed.simulation_checks if c.name == "dynamic_force_error:sine_small")
+    assert check.verdict == "failed" and check.refined and failed.verdict == "failed"
+    code, obj, err, req = run(1.0, "--band-method", "samples")  # every sample's error is above 1 N
+    assert code == 1 and req["verdict"] == "failed" and req["band_method"] == "samples" and req["samples"] == 8
+    assert obj["band_method"] == "samples" and req["samples_passed"] == 0
+
+
+def test_a_drive_limit_the_band_reaches_makes_limits_reached_uncertain(linear_case):
+    """The torque limit set between the nominal's peak torque and the band's upper end, limits = "fail":
+    the nominal passes, the adverse end reaches it (a run along an axis, run alone, passes it)."""
+    problem, sim, dyns = linear_case
+    peak = sim.results[0].metrics["peak_motor_torque"]
+    top = sim.bands()["sine_small"]["peak_motor_torque"][1]
+    limit = (peak + top) / 2
+    dyn = dataclasses.replace(problem.dynamics, torque_limit=limit)
+    ver = dataclasses.replace(problem.verification, limits="fail")
+    tight = dataclasses.replace(problem, dynamics=dyn, verification=ver, scenarios=(NEAR_LINEAR,))
+    verdict = verify(tight, skip_simulation=False)
+    check = next(c for c in verdict.simulation_checks if c.name == "limits_reached:sine_small")
+    assert check.nominal_passed and check.band == (0.0, 1.0) and check.verdict == "uncertain"
+    assert verdict.simulation.bands()["sine_small"]["limits_reached_band"] == {
+        "favourable": [],
+        "adverse": ["torque limit"],
+    }
+    along = [
+        Simulator(tight, tight.design, dynamics=dataclasses.replace(d, torque_limit=limit)).run(NEAR_LINEAR)
+        for d in dyns
+    ]
+    assert any("torque limit" in r.metrics["limits_reached"] for r in along)
+
+
+def test_the_band_method_is_checked(example, linear_case):
+    problem = linear_case[0]
+    with pytest.raises(ProblemError, match="band_method"):
+        simulate(problem, problem.design, band_method="mc")
+    with pytest.raises(ProblemError, match="band_method"):
+        verify(problem, skip_simulation=True, band_method="Samples")
+    with pytest.raises(ProblemError, match="scenario_samples"):
+        simulate(problem, problem.design, scenario_samples=4, band_method="linearised")
+    assert simulate(problem, problem.design, scenario_samples=2).band_method == "samples"  # it counts samples

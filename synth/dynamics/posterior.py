@@ -19,23 +19,39 @@ Consistency of the inertias:
   :attr:`Posterior.clipped` counts them.
 - ``servo_period`` fixes the compiled simulation (one compilation per value): it cannot be sampled.
 
-A band is the ``band`` percentiles (default 5 and 95) of the samples' values (:func:`percentile_band`, the
-linear interpolation of ``numpy.percentile``, with infinite values kept infinite); :class:`BandedCheck` is
-a requirement checked on the nominal and on every sample, with its verdict "passed" (the band's adverse
-side and the nominal pass), "failed" (the band's favourable side and the nominal fail) or "uncertain"
-(the band straddles the limit).
+A band is computed one of two ways (:data:`BAND_METHODS`):
+
+- "samples": the ``band`` percentiles (default 5 and 95) of the samples' values (:func:`percentile_band`,
+  the linear interpolation of ``numpy.percentile``, with infinite values kept infinite);
+- "linearised": the first-order band about the nominal (:func:`linear_band`). With x = ln(value /
+  centre) ~ N(0, Sigma) and a figure m(x) ~ m(0) + g^T x, m is normal with the standard deviation
+  s = sqrt(g^T Sigma g), and its band is m(0) + z_p s with z_p the standard normal's quantiles (+-1.645
+  for 5-95 %). s is measured, not assumed: with Sigma = sum_i lambda_i v_i v_i^T (its principal axes,
+  :func:`principal_directions`), s^2 = sum_i (g^T sqrt(lambda_i) v_i)^2, and each term is the change of m
+  in a run one standard deviation along axis i (a forward difference over one standard deviation: the
+  secant over the band's own scale, which a Karnopp stick or the noise's largest peak does not upset as a
+  small step would). So a figure's band takes one run per axis (six or nine for a calibration's
+  posterior, where the samples take 32) and is exact for a figure linear in the logs; the sampled band
+  stays available to check it (tests/test_bands.py compares the two). Where a requirement comes near its
+  limit, the simulation runs it again at its band's two ends along its gradient, z_p Sigma g /
+  sqrt(g^T Sigma g) (:func:`synth.dynamics.simulate.refine`).
+
+:class:`BandedCheck` is a requirement checked on the nominal and on the band, with its verdict "passed"
+(the band's adverse side and the nominal pass), "failed" (the band's favourable side and the nominal
+fail) or "uncertain" (the band straddles the limit).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from statistics import NormalDist
 from typing import Any
 
 import numpy as np
 
 from synth.checks import Check, meets
-from synth.errors import ProblemError
+from synth.errors import ARGUMENT, ProblemError
 from synth.model.drive import INERTIA_PARTS, input_inertia
 from synth.problem.types import Dynamics, Problem, Uncertainty
 from synth.report import display, fmt
@@ -46,6 +62,18 @@ COUPLING_SHARE_MAX = 0.95
 STRUCTURAL = ("servo_period",)
 #: What a requirement checked on the parameter samples can be (:attr:`BandedCheck.verdict`).
 VERDICTS = ("passed", "failed", "uncertain")
+#: How a scenario's band is computed (the module's description); the first is the default.
+BAND_METHODS = ("linearised", "samples")
+#: A principal axis of Sigma whose variance is below this share of the largest is not run (a correlation
+#: of +-1 leaves an axis of none).
+AXIS_VARIANCE_MIN = 1e-12
+
+
+def check_band_method(method) -> str:
+    """``method`` if it is one of :data:`BAND_METHODS`, else a ProblemError naming ``band_method``."""
+    if not isinstance(method, str) or method not in BAND_METHODS:
+        raise ProblemError(ARGUMENT, "band_method", " or ".join(repr(m) for m in BAND_METHODS), repr(method)[:40])
+    return method
 
 
 def log_covariance(unc: Uncertainty) -> np.ndarray:
@@ -75,6 +103,38 @@ def log_draws(unc: Uncertainty, samples: int | None = None) -> np.ndarray:
     rng = np.random.default_rng(int(unc.seed))
     z = rng.standard_normal((n, len(unc.parameters)))
     return z @ factor(log_covariance(unc)).T
+
+
+def resolve_band_method(band_method, scenario_samples=None) -> str:
+    """``band_method`` checked (:func:`~synth.dynamics.posterior.check_band_method`); None: "samples" with
+    ``scenario_samples`` (it counts samples), else "linearised". "linearised" with ``scenario_samples`` is a
+    ProblemError naming ``scenario_samples``."""
+    if band_method is None:
+        band_method = BAND_METHODS[1] if scenario_samples is not None else BAND_METHODS[0]
+    band_method = check_band_method(band_method)
+    if scenario_samples is not None and band_method != "samples":
+        raise ProblemError(
+            ARGUMENT, "scenario_samples", "None with band_method='linearised' (it counts parameter samples)", "a number"
+        )
+    return band_method
+
+
+def principal_directions(unc: Uncertainty) -> np.ndarray:
+    """One row per principal axis of Sigma (:func:`log_covariance`): sqrt(lambda_i) v_i, the point one
+    standard deviation along it (ln(value / centre), one column per parameter), largest axis first; axes of
+    no variance (below :data:`AXIS_VARIANCE_MIN` of the largest) left out. Each row's sign puts its largest
+    component positive, so the rows do not depend on the eigen solver's choice."""
+    w, v = np.linalg.eigh(log_covariance(unc))
+    order = np.argsort(w)[::-1]
+    w, v = np.clip(w[order], 0.0, None), v[:, order]
+    top = float(w[0]) if len(w) else 0.0
+    rows = []
+    for lam, vec in zip(w, v.T, strict=True):
+        if top <= 0 or lam <= AXIS_VARIANCE_MIN * top:
+            continue
+        vec = vec if vec[np.argmax(np.abs(vec))] > 0 else -vec
+        rows.append(math.sqrt(float(lam)) * vec)
+    return np.array(rows, float).reshape(len(rows), len(unc.parameters))
 
 
 def _refuse(path: str, expected: str, found: str):
@@ -162,6 +222,23 @@ class Posterior:
         names = ", ".join(self.uncertainty.parameters)
         return f"{lo:g}-{hi:g} % of {len(self.samples)} parameter samples of [uncertainty] ({names})"
 
+    def directions(self) -> tuple[np.ndarray, tuple]:
+        """The points of a linearised band (:func:`principal_directions`): their logs (axes x parameters) and
+        one :class:`~synth.problem.types.Dynamics` each (:func:`sample_dynamics`, as a sample is made)."""
+        logs = principal_directions(self.uncertainty)
+        names = tuple(self.uncertainty.parameters)
+        return logs, tuple(sample_dynamics(self.centre, names, row)[0] for row in logs)
+
+    def describe_linear(self) -> str:
+        """One line on a linearised band: the percentiles, the axes and the parameters spread."""
+        lo, hi = self.percentiles
+        names = ", ".join(self.uncertainty.parameters)
+        n = len(principal_directions(self.uncertainty))
+        return (
+            f"{lo:g}-{hi:g} % to first order: the nominal +- {NormalDist().inv_cdf(hi / 100):.4g} sd from {n} runs "
+            f"one sd along the principal axes of [uncertainty] ({names})"
+        )
+
     def to_json(self) -> dict:
         """Parameters, log standard errors, samples, seed, band percentiles, source, clipped."""
         unc = self.uncertainty
@@ -229,6 +306,50 @@ def percentile_band(values, percentiles=(5.0, 95.0), sense: str = "<=") -> tuple
     return _percentile(ordered, float(lo)), _percentile(ordered, float(hi))
 
 
+def quantiles(percentiles=(5.0, 95.0)) -> tuple[float, float]:
+    """The standard normal's quantiles z of the band's percentiles (-1.645, 1.645 for 5-95 %)."""
+    lo, hi = percentiles
+    return NormalDist().inv_cdf(float(lo) / 100.0), NormalDist().inv_cdf(float(hi) / 100.0)
+
+
+def linear_band(
+    nominal, values, percentiles=(5.0, 95.0), sense: str = "<=", floor: float | None = None, period: float | None = None
+) -> tuple[float, float] | None:
+    """(low, high): the first-order band nominal + z_p s (the module's description), s^2 the sum of the squared
+    changes ``values`` - ``nominal`` (each value the figure of the run one standard deviation along one
+    principal axis, :func:`principal_directions`).
+
+    None when the nominal is None (the figure does not apply). A run whose value is None or NaN (a diverged
+    run), or a NaN nominal, makes the band's adverse end that infinity (as :func:`percentile_band` reads them),
+    the favourable end staying the finite runs'. ``floor``: neither end below it (a figure that cannot be
+    negative, as a peak or an error's magnitude). ``period``: an angle's changes taken within half a period
+    (a phase lag in 0-360 deg).
+    """
+    if nominal is None:
+        return None
+    adverse = -math.inf if sense == ">=" else math.inf
+    m0 = float(nominal)
+    if math.isnan(m0):
+        return adverse, adverse
+    diffs, broken = [], False
+    for v in values:
+        if v is None or math.isnan(float(v)) or math.isinf(float(v)):
+            broken = True
+            continue
+        d = float(v) - m0
+        if period is not None:
+            d = (d + period / 2) % period - period / 2
+        diffs.append(d)
+    s = math.sqrt(sum(d * d for d in diffs))
+    z_lo, z_hi = quantiles(percentiles)
+    lo, hi = m0 + z_lo * s, m0 + z_hi * s
+    if floor is not None:
+        lo, hi = max(floor, lo), max(floor, hi)
+    if broken:
+        lo, hi = (adverse, hi) if sense == ">=" else (lo, adverse)
+    return lo, hi
+
+
 def _ends(sense: str, limit: float, lo: float, hi: float) -> tuple[float, float]:
     """(adverse, favourable) ends of the band [lo, hi] against ``limit`` for ``sense``."""
     if sense == ">=":
@@ -258,14 +379,23 @@ class BandedCheck(Check):
     band : (low, high) of the samples' values, SI as ``value`` (None: not sampled, e.g. the identified
         [plant]'s loop; the verdict is then the nominal's)
     percentiles : the band's percentiles
-    samples : how many samples the band is of
+    samples : how many samples the band is of (0 for a linearised band)
     samples_passed : how many of them meet the limit
+    method : how the band was computed, "samples" or "linearised" (:data:`BAND_METHODS`)
+    directions : the principal axes a linearised band was run along (0 for a sampled one)
+    caveat : why a linearised band may be poor here ("" when nothing says so), e.g. a limit reached
+    refined : a linearised band whose ends were simulated at the band's ends along the gradient (near the
+        limit: :func:`synth.dynamics.simulate.refine`), not extrapolated
     """
 
     band: tuple | None = None
     percentiles: tuple = (5.0, 95.0)
     samples: int = 0
     samples_passed: int = 0
+    method: str = "samples"
+    directions: int = 0
+    caveat: str = ""
+    refined: bool = False
 
     @property
     def nominal_passed(self) -> bool:
@@ -306,11 +436,13 @@ class BandedCheck(Check):
         if self.band is None:
             return ""
         lo, hi = self.band
-        return f"{_span(lo, hi, self.unit)} ({self.percentiles[0]:g}-{self.percentiles[1]:g} %)"
+        how = ", linearised" if self.method == "linearised" else ""
+        return f"{_span(lo, hi, self.unit)} ({self.percentiles[0]:g}-{self.percentiles[1]:g} %{how})"
 
     def to_json(self) -> dict:
         """:meth:`Check.to_json` with ``band`` ([low, high], SI as ``value``, or None), ``verdict``,
-        ``nominal_ok``, ``band_percentiles``, ``samples`` and ``samples_passed``."""
+        ``nominal_ok``, ``band_percentiles``, ``samples``, ``samples_passed``, ``band_method`` ("samples" or
+        "linearised"; None without a band) and ``band_directions`` (the axes of a linearised band, else 0)."""
         out = super().to_json()
         out.update(
             band=None if self.band is None else [float(self.band[0]), float(self.band[1])],
@@ -319,6 +451,10 @@ class BandedCheck(Check):
             band_percentiles=[float(p) for p in self.percentiles],
             samples=self.samples,
             samples_passed=self.samples_passed,
+            band_method=None if self.band is None else self.method,
+            band_directions=self.directions,
+            band_caveat=self.caveat or None,
+            band_refined=self.refined,
         )
         return out
 
@@ -338,7 +474,12 @@ class BandedCheck(Check):
         label = self.name.split(":")[0].replace("_", " ")
         limit = fmt(self.limit, self.unit, 4) if self.unit != "1" else f"{self.limit:g}"
         nominal = "passes" if self.nominal_passed else "fails"
-        tail = f" ({self.samples_passed} of {self.samples} samples pass; nominal {nominal})"
+        if self.method == "linearised":
+            caveat = f"; {self.caveat}" if self.caveat else ""
+            how = "its ends simulated along its gradient" if self.refined else "to first order"
+            tail = f" ({how}, {self.directions} axes of [uncertainty]; nominal {nominal}{caveat})"
+        else:
+            tail = f" ({self.samples_passed} of {self.samples} samples pass; nominal {nominal})"
         v = self.verdict
         if v == "uncertain":
             return f"uncertain: {label} {self.band_text()} straddles {limit}{tail}"
@@ -358,3 +499,20 @@ def banded(check: Check, values, percentiles=(5.0, 95.0)) -> BandedCheck:
     band = percentile_band(values, percentiles, check.sense)
     good = sum(1 for v in values if Check(**dict(fields, value=v)).passed)
     return BandedCheck(**fields, band=band, percentiles=tuple(percentiles), samples=len(values), samples_passed=good)
+
+
+def banded_linear(
+    check: Check, band, directions: int, percentiles=(5.0, 95.0), caveat: str = "", refined: bool = False
+) -> BandedCheck:
+    """``check`` (the nominal) with a linearised ``band`` ((low, high), :func:`linear_band`; None: none) of
+    ``directions`` axes, its ``caveat``, and whether its ends were simulated (``refined``)."""
+    fields = {k: getattr(check, k) for k in Check.__dataclass_fields__}
+    return BandedCheck(
+        **fields,
+        band=None if band is None else (float(band[0]), float(band[1])),
+        percentiles=tuple(percentiles),
+        method="linearised",
+        directions=int(directions),
+        caveat=caveat,
+        refined=refined,
+    )

@@ -19,7 +19,16 @@ from synth.checks import Check
 from synth.dynamics import scenarios as scn
 from synth.dynamics.analysis import damped_oscillation, first_harmonic
 from synth.dynamics.plant import N_INPUTS, Plant, Structure, fastest_rate, parameters, plant_for
-from synth.dynamics.posterior import Posterior, banded, posterior
+from synth.dynamics.posterior import (
+    Posterior,
+    banded,
+    banded_linear,
+    linear_band,
+    posterior,
+    quantiles,
+    resolve_band_method,
+    sample_dynamics,
+)
 from synth.errors import ARGUMENT, ProblemError
 from synth.materials import HingeFriction, hinge_friction_of
 from synth.model import lsm
@@ -166,10 +175,12 @@ class Simulation(ResultMixin):
     results : tuple of ScenarioResult
         One per scenario, in the problem's order.
     samples : tuple of tuple of ScenarioResult
-        With ``[uncertainty]``: per parameter sample, its results (metrics and grid cells, no time series)
-        in the order of ``results``; () without.
+        With ``[uncertainty]`` and sampled bands: per parameter sample, its results (metrics and grid cells,
+        no time series) in the order of ``results``; () without.
     posterior : synth.dynamics.posterior.Posterior or None
         The parameter samples (None without ``[uncertainty]``).
+    linear : LinearRuns or None
+        With ``[uncertainty]`` and linearised bands (the default): the runs along the principal axes.
 
     Examples
     --------
@@ -184,6 +195,171 @@ class Simulation(ResultMixin):
     results: tuple
     samples: tuple = ()
     posterior: Posterior | None = None
+    linear: LinearRuns | None = None
+
+    @property
+    def band_method(self) -> str | None:
+        """How the bands were computed: "linearised", "samples", or None without ``[uncertainty]``.
+
+        Examples
+        --------
+        >>> sim.band_method  # doctest: +SKIP
+        'linearised'
+        """
+        if self.posterior is None:
+            return None
+        return "linearised" if self.linear is not None else "samples"
+
+    def limit_ends(self, j: int) -> tuple[list, list]:
+        """The limits (:data:`LIMITS`) a scenario reaches at the favourable and at the adverse end of a
+        linearised band.
+
+        A drive limit or the control window is reached at an end where the band of the run's peak over it
+        (:func:`peaks`) reaches 1; "diverged" at the adverse end when a run diverged (at the favourable end
+        when all did).
+
+        Parameters
+        ----------
+        j : int
+            The scenario's index in :attr:`results`.
+
+        Returns
+        -------
+        tuple of list
+            (favourable, adverse), each a list of limits; ([], []) without a linearised band.
+
+        Examples
+        --------
+        >>> sim.limit_ends(3)  # doctest: +SKIP
+        ([], ['torque limit'])
+        """
+        lin, post = self.linear, self.posterior
+        if lin is None or post is None:
+            return [], []
+        runs = [p[j] for p in lin.peaks]
+        favourable, adverse = [], []
+        for kind in LIMITS[:3]:
+            band = linear_band(runs[0][kind], [p[kind] for p in runs[1:]], post.percentiles, "<=")
+            assert band is not None  # a ratio, never None
+
+            def reached(x, kind=kind):
+                return x > 1.0 if kind == "control window" else x >= 1 - 1e-9  # the rule of Simulator._metrics
+
+            favourable += [kind] if reached(band[0]) else []
+            adverse += [kind] if reached(band[1]) else []
+        finite = [p["finite"] for p in runs]
+        favourable += [] if any(finite) else ["diverged"]
+        adverse += [] if all(finite) else ["diverged"]
+        return favourable, adverse
+
+    def saturated(self, j: int) -> list:
+        """The limits a scenario reaches at the nominal or along an axis of a linearised band (a grid: in any
+        cell): there the response saturates, and its figures need not be linear in the parameters.
+
+        Parameters
+        ----------
+        j : int
+            The scenario's index in :attr:`results`.
+
+        Returns
+        -------
+        list of str
+            The limits (:data:`LIMITS`), [] without a linearised band.
+
+        Examples
+        --------
+        >>> sim.saturated(3)  # doctest: +SKIP
+        ['torque limit']
+        """
+        if self.linear is None:
+            return []
+        runs = [self.results[j]] + [results[j] for results in self.linear.results]
+        return [x for x in LIMITS if any(x in r.metrics.get("limits_reached", ()) for r in runs)]
+
+    def band_caveat(self, j: int, monotone: bool = True) -> str:
+        """Why a linearised band of a scenario may be poor: a limit reached (:meth:`saturated`), or a
+        requirement not monotone along its gradient (:func:`refine`).
+
+        Parameters
+        ----------
+        j : int
+            The scenario's index in :attr:`results`.
+        monotone : bool
+            False for a requirement whose ends along its gradient do not bracket its nominal.
+
+        Returns
+        -------
+        str
+            The reason, or "" when nothing says so.
+
+        Examples
+        --------
+        >>> sim.band_caveat(3)  # doctest: +SKIP
+        "torque limit reached: not linear, band_method='samples' checks it"
+        """
+        parts = [f"{', '.join(self.saturated(j))} reached"] if self.saturated(j) else []
+        if not monotone:
+            parts.append("not monotone along its gradient (the hull of its linear band and its ends' runs)")
+        return ", ".join(parts) + ": not linear, band_method='samples' checks it" if parts else ""
+
+    def _linear_bands(self) -> dict:
+        """:meth:`bands` of a linearised band."""
+        lin, post = self.linear, self.posterior
+        assert lin is not None and post is not None
+        pct = post.percentiles
+        out = {}
+        for j, r in enumerate(self.results):
+            axes = [results[j] for results in lin.results]
+            b: dict = {}
+            for key in BAND_KEYS:
+                band = linear_band(r.metrics.get(key), [a.metrics.get(key) for a in axes], pct, "<=", floor=0.0)
+                b[key] = None if band is None else [band[0], band[1]]
+            if b["peak_motor_torque"] is not None and "torque_limit" not in post.uncertainty.parameters:
+                cap = post.centre.torque_limit  # the drive's torque saturates there: no run passes it
+                b["peak_motor_torque"] = [min(x, cap) for x in b["peak_motor_torque"]]
+            favourable, adverse = self.limit_ends(j)
+            b.update(
+                samples=0,
+                samples_reaching={},
+                samples_failing_limits=0,
+                band_method="linearised",
+                axes=lin.axes,
+                saturated=self.saturated(j),
+                refined={n: v["band"] for n, v in lin.refined.items() if n.split(":", 1)[-1] == r.scenario.name},
+                limits_reached_band={"favourable": favourable, "adverse": adverse},
+                limits_failing_band={
+                    "favourable": failing_limits({"limits_reached": favourable}, self.policy),
+                    "adverse": failing_limits({"limits_reached": adverse}, self.policy),
+                },
+            )
+            if r.grid:  # the cells run along the axes have their band; the others none
+                run = set(lin.cells.get(r.scenario.name, ()))
+                b["grid"] = [
+                    {
+                        "frequency_hz": cell["frequency_hz"],
+                        "amplitude": cell["amplitude"],
+                        **{
+                            key: list(
+                                linear_band(
+                                    cell[key],
+                                    [a.grid[i][key] for a in axes],
+                                    pct,
+                                    "<=",
+                                    floor=None if key == "phase_lag_deg" else 0.0,
+                                    period=360.0 if key == "phase_lag_deg" else None,
+                                )
+                                or ()
+                            )
+                            if i in run
+                            else []
+                            for key in CELL_BAND_KEYS
+                        },
+                    }
+                    for i, cell in enumerate(r.grid)
+                ]
+                b["grid_cells_run"] = sorted(run)
+            out[r.scenario.name] = b
+        return out
 
     def bands(self) -> dict:
         """Per scenario, the bands of its figures over the parameter samples of ``[uncertainty]``.
@@ -197,7 +373,12 @@ class Simulation(ResultMixin):
             ``samples_reaching`` (limit -> how many samples reached it) and ``samples_failing_limits`` (how
             many a limit fails under ``[verification] limits``); an excitation grid's ``grid`` too, per cell its
             frequency_hz, amplitude and the bands of ``CELL_BAND_KEYS`` (the phase lag's in 0-360 deg as the
-            cells give it). {} without ``[uncertainty]``.
+            cells give it). {} without ``[uncertainty]``. Each has ``band_method``: "samples", or
+            "linearised" (:func:`synth.dynamics.posterior.linear_band`), where ``samples`` is 0, ``axes`` the
+            principal axes run, ``limits_reached_band`` and ``limits_failing_band`` the limits reached (and
+            failing under ``[verification] limits``) at the band's favourable and adverse ends
+            (:meth:`limit_ends`), and a grid's cells have a band where they were run along the axes
+            (``grid_cells_run``, :func:`band_cells`; [] for the others, which keep their nominal figures).
 
         Examples
         --------
@@ -205,12 +386,14 @@ class Simulation(ResultMixin):
         [18.7, 20.9]
         """
         post = self.posterior
+        if post is not None and self.linear is not None:
+            return self._linear_bands()
         if post is None or not self.samples:
             return {}
         out = {}
         for j, r in enumerate(self.results):
             ms = [results[j].metrics for results in self.samples]
-            b: dict = {}
+            b: dict = {"band_method": "samples"}
             for key in BAND_KEYS:
                 values = [m.get(key) for m in ms]
                 band = None if all(v is None for v in values) else post.band(values, "<=")
@@ -242,13 +425,36 @@ class Simulation(ResultMixin):
             return ""
         worst = max(bands, key=lambda n: bands[n]["max_force_error"][1])
         lo, hi = bands[worst]["max_force_error"]
-        text = f"{post.describe()}: max |F - F_ref| {lo:.4g}-{hi:.4g} N in {worst} (the highest)"
+        text = f"{self.describe_bands()}: max |F - F_ref| {lo:.4g}-{hi:.4g} N in {worst} (the highest)"
+        if self.linear is not None:
+            adverse = [n for n, b in bands.items() if b["limits_failing_band"]["adverse"]]
+            if adverse:
+                text += "; a limit fails at the band's adverse end in " + ", ".join(adverse)
+            return text
         failing = {n: b["samples_failing_limits"] for n, b in bands.items() if b["samples_failing_limits"]}
         if failing:
             text += "; a limit fails in " + ", ".join(
                 f"{k} of {len(self.samples)} samples of {n}" for n, k in failing.items()
             )
         return text
+
+    def describe_bands(self) -> str:
+        """One line on how the bands were computed.
+
+        Returns
+        -------
+        str
+            The method, percentiles and parameters ("" without ``[uncertainty]``).
+
+        Examples
+        --------
+        >>> sim.describe_bands()  # doctest: +SKIP
+        '5-95 % to first order: the nominal +- 1.645 sd from 6 runs one sd along the principal axes of ...'
+        """
+        post = self.posterior
+        if post is None:
+            return ""
+        return post.describe_linear() if self.linear is not None else post.describe()
 
     def _summary(self) -> tuple:
         figures = []
@@ -292,7 +498,7 @@ class Simulation(ResultMixin):
             if bands:
                 out["band"] = bands[r.scenario.name]
             scenarios.append(out)
-        extra = {} if self.posterior is None else {"uncertainty": self.posterior.to_json()}
+        extra = {} if self.posterior is None else {"uncertainty": self._uncertainty_json()}
         return {
             "problem": self.problem.name,
             "design": self.design.to_dict(),
@@ -304,6 +510,17 @@ class Simulation(ResultMixin):
             "hinges": self.hinges(),
             **extra,
         }
+
+    def _uncertainty_json(self) -> dict:
+        """:meth:`~synth.dynamics.posterior.Posterior.to_json` with ``band_method`` and, for a linearised band,
+        ``axes`` (the principal axes run) and ``axis_logs`` (each axis's point, ln(value / centre) per
+        parameter)."""
+        post = self.posterior
+        assert post is not None
+        out = dict(post.to_json(), band_method=self.band_method, describe=self.describe_bands())
+        if self.linear is not None:
+            out.update(axes=self.linear.axes, axis_logs=[[float(x) for x in row] for row in self.linear.logs])
+        return out
 
     def hinges(self) -> dict | None:
         """The hinge friction the simulation used (the ``hinges`` of :meth:`to_json`).
@@ -591,15 +808,30 @@ class Simulation(ResultMixin):
                     span(b["max_force_error"], "N"),
                     span(b["peak_q"], "rad"),
                     span(b["peak_motor_torque"], "N*m"),
-                    ", ".join(f"{x} {n}" for x, n in b["samples_reaching"].items()) or "none",
+                    (
+                        ", ".join(b["limits_reached_band"]["adverse"])
+                        if self.linear is not None
+                        else ", ".join(f"{x} {n}" for x, n in b["samples_reaching"].items())
+                    )
+                    or "none",
                 ]
                 for name, b in bands.items()
             ]
+            reaching = "limits reached at the adverse end" if self.linear is not None else "samples reaching a limit"
             lines += [
                 "",
-                f"bands: {self.posterior.describe()}:",
-                table(["scenario", "max |F-F_ref|", "peak |q|", "peak torque", "samples reaching a limit"], rows),
+                f"bands: {self.describe_bands()}:",
+                table(["scenario", "max |F-F_ref|", "peak |q|", "peak torque", reaching], rows),
             ]
+            poor = [
+                f"{r.scenario.name} ({', '.join(x)})" for j, r in enumerate(self.results) if (x := self.saturated(j))
+            ]
+            if poor:
+                lines.append(
+                    "a limit reached (the response saturates, not linear in the parameters): "
+                    + ", ".join(poor)
+                    + "; their first-order bands are the least sure (band_method='samples' checks them)"
+                )
         if result:
             lines.append("Result: " + self.summary())
         return "\n".join(lines)
@@ -649,6 +881,9 @@ class Simulator:
         self._dynamics: Dynamics = dyn
         self.controller = controller or problem.controller
         self._memo: dict = {}  # parameter vectors and initial states: the same for every cell of a grid
+        #: fit the self-recovery's damped oscillation (natural_frequency_hz, damping_ratio); a parameter
+        #: sample's run skips it (no band uses it: :func:`sample_simulators`)
+        self.fit_recovery = True
         #: the hinges' friction numbers ([hinges]; None without): the relative pair's T_f(q) (synth.dynamics.plant)
         self.hinges: HingeFriction | None = hinge_friction_of(problem)
 
@@ -790,8 +1025,9 @@ class Simulator:
             wn, xi = analytic_recovery(self.design, self.problem, dynamics=dyn)
             m["analytic_natural_frequency_hz"], m["analytic_damping_ratio"] = wn / (2 * math.pi), xi
             try:
-                wn_s, xi_s = damped_oscillation(t, out["theta2"])
-                m["natural_frequency_hz"], m["damping_ratio"] = wn_s / (2 * math.pi), xi_s
+                if self.fit_recovery:
+                    wn_s, xi_s = damped_oscillation(t, out["theta2"])
+                    m["natural_frequency_hz"], m["damping_ratio"] = wn_s / (2 * math.pi), xi_s
             except ValueError as err_:
                 notes.append(f"no natural frequency: {err_}")
         if sc.kind == "payload":
@@ -905,10 +1141,15 @@ class Simulator:
             ran = [done[i] for i in range(len(keys))]
         return ran, last[0]
 
-    def _grid(self, sc: Scenario, workers: int | None = None) -> ScenarioResult:
+    def grid_run(self, sc: Scenario, workers: int | None = None) -> tuple[ScenarioResult, list]:
+        """An excitation grid (:meth:`run`) and its cells' (cell dict, run metrics), in the order of
+        :func:`grid_keys`."""
         keys = grid_keys(sc)
         ran, last = self._cells(sc, keys, workers)
-        return grid_result(sc, keys, ran, last)
+        return grid_result(sc, keys, ran, last), ran
+
+    def _grid(self, sc: Scenario, workers: int | None = None) -> ScenarioResult:
+        return self.grid_run(sc, workers)[0]
 
 
 def grid_keys(sc: Scenario) -> list:
@@ -957,12 +1198,14 @@ def _metrics_only(r: ScenarioResult) -> ScenarioResult:
 
 
 def sample_simulators(problem: Problem, design: Design, dynamics) -> list:
-    """One :class:`Simulator` per parameter sample (``dynamics``: [dynamics] sets); a sample the simulator
-    refuses (too few substeps for its speed loop) is a ProblemError naming ``uncertainty.log_standard_errors``."""
+    """One :class:`Simulator` per parameter sample (``dynamics``: [dynamics] sets), without the self-recovery's
+    fit (:attr:`Simulator.fit_recovery`: no band uses it); a sample the simulator refuses (too few substeps
+    for its speed loop) is a ProblemError naming ``uncertainty.log_standard_errors``."""
     out = []
     for k, dyn in enumerate(dynamics):
         try:
             out.append(Simulator(problem, design, dynamics=dyn))
+            out[-1].fit_recovery = False
         except ProblemError as err:
             raise ProblemError(
                 problem.path,
@@ -974,18 +1217,20 @@ def sample_simulators(problem: Problem, design: Design, dynamics) -> list:
     return out
 
 
-def run_samples(problem: Problem, design: Design, sims, dynamics, workers: int | None = None) -> tuple:
-    """Every scenario of ``sims`` for every [dynamics] of ``dynamics`` (the parameter samples of
-    :mod:`synth.dynamics.posterior`), as one batch.
+def _batch(
+    problem: Problem, design: Design, sims, dynamics, cells=None, workers: int | None = None, pairs=None
+) -> dict:
+    """The runs of ``sims`` for every [dynamics] of ``dynamics`` as one batch on ``workers`` threads (default
+    :func:`grid_workers`), the longest first: (sample, scenario, cell or None) -> the run's metrics-only
+    ScenarioResult, or for a grid's cell (cell dict, metrics-only ScenarioResult). ``cells``: per scenario
+    index of an excitation grid, the indices of the cells to run (default: all); ``pairs``: the (sample,
+    scenario, cell or None) runs among those to run (default: all of them).
 
-    The runs (a scenario's, or each cell of an excitation grid) of all samples go to ``workers`` threads
-    (default :func:`grid_workers`), the longest first: every sample of a structure shares its compiled
-    plant (its values are the step's parameter vector), built here before the threads start, and the
-    compiled loop runs without the GIL, as the grid's cells do (:meth:`Simulator._cells`). Each run's noise
-    comes from its scenario's seed, the same for every sample. Returns per sample a tuple of
-    ScenarioResult in the order of ``sims``: metrics and grid cells, no time series.
-    """
+    Every sample of a structure shares its compiled plant (its values are the step's parameter vector),
+    built here before the threads start, and the compiled loop runs without the GIL, as the grid's cells do
+    (:meth:`Simulator._cells`). Each run's noise comes from its scenario's seed, the same for every sample."""
     sims = tuple(sims)
+    cells = {} if cells is None else cells
     simulators = sample_simulators(problem, design, dynamics)
     workers = grid_workers() if workers is None else max(1, int(workers))
     period = problem.dynamics.servo_period if problem.dynamics is not None else 1e-3
@@ -997,11 +1242,13 @@ def run_samples(problem: Problem, design: Design, sims, dynamics, workers: int |
             sim.plant(mode, sc.coulomb)  # compiled once per structure, here, not by two threads at once
         if sc.kind == "excitation_grid":
             keys[j] = grid_keys(sc)
-            for i, (f, _) in enumerate(keys[j]):
-                steps = scn.run_steps((sc.settle_cycles + sc.cycles) / f, period)
+            for i in cells.get(j, range(len(keys[j]))):
+                steps = scn.run_steps((sc.settle_cycles + sc.cycles) / keys[j][i][0], period)
                 tasks += [(steps, k, j, i) for k in range(len(simulators))]
         else:
             tasks += [(scn.run_steps(sc.duration, period), k, j, None) for k in range(len(simulators))]
+    if pairs is not None:
+        tasks = [t for t in tasks if t[1:] in pairs]
 
     def run(task):
         _, k, j, i = task
@@ -1020,22 +1267,284 @@ def run_samples(problem: Problem, design: Design, sims, dynamics, workers: int |
             done = dict(zip(order, pool.map(run, [tasks[t] for t in order]), strict=True))
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
-    per: dict = {}
-    for t, (_, k, j, cell) in enumerate(tasks):
-        per.setdefault((k, j), []).append((cell or 0, done[t]))
+    return {tasks[t][1:]: done[t] for t in range(len(tasks))}
+
+
+def run_samples(problem: Problem, design: Design, sims, dynamics, workers: int | None = None) -> tuple:
+    """Every scenario of ``sims`` for every [dynamics] of ``dynamics`` (the parameter samples of
+    :mod:`synth.dynamics.posterior`), as one batch.
+
+    The runs (a scenario's, or each cell of an excitation grid) of all samples go to ``workers`` threads
+    (default :func:`grid_workers`), the longest first: every sample of a structure shares its compiled
+    plant (its values are the step's parameter vector), built here before the threads start, and the
+    compiled loop runs without the GIL, as the grid's cells do (:meth:`Simulator._cells`). Each run's noise
+    comes from its scenario's seed, the same for every sample. Returns per sample a tuple of
+    ScenarioResult in the order of ``sims``: metrics and grid cells, no time series.
+    """
+    sims = tuple(sims)
+    done = _batch(problem, design, sims, dynamics, workers=workers)
     out = []
-    for k in range(len(simulators)):
+    for k in range(len(dynamics)):
         results = []
         for j, sc in enumerate(sims):
-            got = per[(k, j)]
-            if j not in keys:
-                results.append(got[0][1])
+            if sc.kind != "excitation_grid":
+                results.append(done[(k, j, None)])
                 continue
-            cells = [x for _, x in sorted(got, key=lambda g: g[0])]
-            ran = [(c, r.metrics) for c, r in cells]
-            results.append(grid_result(sc, keys[j], ran, cells[-1][1]))
+            keys = grid_keys(sc)
+            cells = [done[(k, j, i)] for i in range(len(keys))]
+            results.append(grid_result(sc, keys, [(c, r.metrics) for c, r in cells], cells[-1][1]))
         out.append(tuple(results))
     return tuple(out)
+
+
+#: A grid's cell more than this share below the grid's largest figure is never run along the axes of a
+#: linearised band (:func:`band_cells`): it would have to rise by more than 40 % of its value to decide the
+#: grid's figure, a change no first-order band describes.
+CONTENTION = 0.3
+
+
+def _ratio(value, limit) -> float:
+    """value / limit, NaN for a non-finite value (read as reached)."""
+    v = float(value)
+    return v / limit if math.isfinite(v) and limit > 0 else math.nan
+
+
+def peaks(result: ScenarioResult, dyn: Dynamics, window: float, ran=None) -> dict:
+    """How near a run came to each limit of :data:`LIMITS`: peak |q| / control window, peak drive speed / speed
+    limit, peak drive torque / torque limit (the largest over a grid's cells ``ran``, its (cell dict, run
+    metrics)), and whether the force stayed finite."""
+    runs = [result.metrics] if ran is None else [m for _, m in ran]
+    out = {}
+    for kind, key, limit in (
+        ("control window", "peak_q", window),
+        ("speed limit", "peak_motor_speed", dyn.speed_limit),
+        ("torque limit", "peak_motor_torque", dyn.torque_limit),
+    ):
+        ratios = [_ratio(m[key], limit) for m in runs]
+        out[kind] = math.nan if any(math.isnan(r) for r in ratios) else max(ratios)
+    out["finite"] = all(bool(m["finite"]) for m in runs)
+    return out
+
+
+def cell_figures(ran: list, dyn: Dynamics) -> dict:
+    """Per figure a grid's band depends on, each cell's value (``ran``: (cell dict, run metrics) per cell):
+    force_error_max and peak_q, and for a drive limit no cell reaches (a reached one stays reached, see
+    :meth:`Simulation.limit_ends`) the peak speed or torque over it. NaN for a diverged cell."""
+    out = {key: [float(c[key]) for c, _ in ran] for key in ("force_error_max", "peak_q")}
+    for key, limit in (("peak_motor_speed", dyn.speed_limit), ("peak_motor_torque", dyn.torque_limit)):
+        ratios = [_ratio(m[key], limit) for _, m in ran]
+        if not any(math.isnan(r) or r >= 1 - 1e-9 for r in ratios):
+            out[key] = ratios
+    return out
+
+
+def band_cells(ran: list, dyn: Dynamics, along: dict | None = None, percentiles=(5.0, 95.0)) -> list:
+    """The cells of an excitation grid (its nominal ``ran``: (cell dict, run metrics) in the order of
+    :func:`grid_keys`) that a linearised band runs along the axes, so that the band of each of the grid's
+    figures (:func:`cell_figures`), the largest over its cells, is that of the largest.
+
+    To first order the largest's band is that of the cell at the largest; cells near it may overtake it
+    within the band. So, without ``along``: the cell at the largest of each figure (and any that diverged).
+    With ``along`` (cell index -> the (cell dict, run metrics) of that cell's runs along the axes, for those
+    cells): besides them, for the force error and peak q each cell within twice the largest's half-width of
+    it (as far as a cell with the same spread can come), but none more than :data:`CONTENTION` below it;
+    for a drive's peak, which counts only where it reaches the limit, each cell within twice that of the
+    limit. (Near-ties matter: liu2018_physical's peak q is 0.0332 rad at 0.5 Hz and 17.3 mm/s and within
+    0.0013 rad of it in the other four cells at 0.5 Hz; the largest cell's band alone is about a sixth as
+    wide as the grid's, with those cells or by the samples.)"""
+    figures = cell_figures(ran, dyn)
+    chosen = {i for i, (_, m) in enumerate(ran) if not m["finite"]}
+    for key, values in figures.items():
+        finite = [v for v in values if not math.isnan(v)]
+        if not finite:
+            continue
+        top = max(finite)
+        at = values.index(top)
+        chosen.add(at)
+        if along is None or at not in along:
+            continue
+        runs = cell_figures([ran[at]] + list(along[at]), dyn).get(key)
+        if runs is None:
+            continue  # the limit is reached along an axis: reached in the band's adverse end anyway
+        band = linear_band(runs[0], runs[1:], percentiles, "<=")
+        reach = 2 * (band[1] - top) if band is not None and math.isfinite(band[1]) else math.inf
+        # a drive's figure is its peak over the limit: it decides only where it reaches 1
+        floor = 1 - reach if key.startswith("peak_motor") else max(top - reach, (1 - CONTENTION) * top)
+        chosen |= {i for i, v in enumerate(values) if math.isnan(v) or (v >= floor and v > 0)}
+    return sorted(chosen)
+
+
+@dataclass(frozen=True, repr=False)
+class LinearRuns:
+    """The runs of a linearised band (:mod:`synth.dynamics.posterior`): each scenario one standard deviation
+    along each principal axis of ``[uncertainty]``.
+
+    Attributes
+    ----------
+    logs : ln(value / centre) of each axis's point, axes x parameters
+    results : per axis, its results in the order of :attr:`Simulation.results` (metrics and grid cells, no
+        time series; a grid's cells not run along the axes keep the nominal's)
+    peaks : per run (the nominal first, then each axis), per scenario :func:`peaks`
+    cells : per excitation grid's name, the indices of its cells run along the axes (:func:`band_cells`)
+    refined : requirement name -> its band simulated at the band's ends along its gradient (:func:`refine`)
+    """
+
+    logs: np.ndarray
+    results: tuple
+    peaks: tuple
+    cells: dict
+    refined: dict = field(default_factory=dict)
+
+    @property
+    def axes(self) -> int:
+        """How many principal axes were run."""
+        return len(self.results)
+
+
+def run_directions(problem: Problem, design: Design, sims, nominal: tuple, ran: dict, post: Posterior, workers=None):
+    """The runs of a linearised band (:class:`LinearRuns`) of ``sims`` about their ``nominal`` results (``ran``:
+    per grid scenario index, the nominal's cells as :meth:`Simulator.grid_run` gives them): every scenario
+    along every axis of ``post``, but only the cells of a grid that can decide it (:func:`band_cells`: first
+    the cells at its largest figures, with the other scenarios, then those within their reach), each stage
+    one batch on the cores (:func:`_batch`)."""
+    sims = tuple(sims)
+    logs, dynamics = post.directions()
+    centre, window, pct = post.centre, problem.requirements.control_window, post.percentiles
+    grids = [j for j, sc in enumerate(sims) if sc.kind == "excitation_grid"]
+    first = {j: band_cells(ran[j], centre) for j in grids}
+    done = _batch(problem, design, sims, dynamics, cells=first, workers=workers)
+    chosen = {}
+    for j in grids:
+        along = {i: [done[(k, j, i)] for k in range(len(dynamics))] for i in first[j]}
+        along = {i: [(c, r.metrics) for c, r in runs] for i, runs in along.items()}
+        chosen[j] = band_cells(ran[j], centre, along, pct)
+    more = {j: [i for i in chosen[j] if i not in first[j]] for j in grids}
+    if any(more.values()):
+        grid_only = tuple(sims[j] for j in grids)
+        extra = _batch(problem, design, grid_only, dynamics, cells={n: more[j] for n, j in enumerate(grids)})
+        done.update({(k, grids[n], i): v for (k, n, i), v in extra.items()})
+    runs = [tuple(peaks(r, centre, window, ran.get(j)) for j, r in enumerate(nominal))]
+    results = []
+    for k, dyn in enumerate(dynamics):
+        out, top = [], []
+        for j, sc in enumerate(sims):
+            r, cells = _assembled(sc, done, k, j, ran.get(j), chosen.get(j))
+            out.append(r)
+            top.append(peaks(r, dyn, window, cells))
+        results.append(tuple(out))
+        runs.append(tuple(top))
+    names = {sims[j].name: tuple(c) for j, c in chosen.items()}
+    return LinearRuns(logs, tuple(results), tuple(runs), names)
+
+
+def _assembled(sc: Scenario, done: dict, k: int, j: int, ran, chosen) -> tuple:
+    """Scenario ``j``'s result of run ``k`` of a batch ``done`` (:func:`_batch`), and for a grid its cells
+    ((cell dict, run metrics)): the nominal's ``ran`` but for the ``chosen`` cells, which were run."""
+    if sc.kind != "excitation_grid":
+        return done[(k, j, None)], None
+    keys = grid_keys(sc)
+    cells = list(ran)  # the nominal's, but for the cells run
+    last = ScenarioResult(sc, np.empty(0), {}, cells[-1][1])
+    for i in chosen:
+        c, r = done[(k, j, i)]
+        cells[i] = (c, r.metrics)
+        last = r if i == len(keys) - 1 else last
+    return grid_result(sc, keys, cells, last), cells
+
+
+def refine(problem: Problem, design: Design, sim: Simulation, ran: dict, ver, workers=None) -> dict:
+    """The requirements of a linearised band that come near their limit, each simulated at the ends of its band.
+
+    A requirement (:func:`simulation_checks`, but ``limits_reached``) whose limit lies within its linear band
+    widened by its half-width on either side (where the band's curvature could move the verdict) is run at
+    the band's two ends along its gradient: x = z_p F u, u the unit vector of its changes along the axes
+    (the gradient in the whitened logs), for z_p the band's two normal quantiles (the points
+    Sigma g / sqrt(g^T Sigma g) times z_p of the posterior); a grid there in the :data:`REFINED_CELLS` of
+    its cells run along the axes whose figure the axes' runs put highest at that point (and the nominal's
+    highest), the others keeping their nominal figures. Where the response is monotone along the
+    gradient (the low end's value <= the nominal <= the high end's) the simulated values are the band's
+    ends: the same as the linear ends for a response linear in the logs, and the response's own where it
+    curves along the gradient. Where it is not (a jump, as a drive that leaves its torque limit makes), the
+    band is the hull of the linear band and the two values, and ``monotone`` is False. All of them are one
+    batch on the cores (a grid's runs in the cells run along the axes). Returns requirement name ->
+    {"band": [low, high], "values": the two ends' values, "monotone", "logs": the two points}."""
+    lin, post = sim.linear, sim.posterior
+    assert lin is not None and post is not None
+    pct = post.percentiles
+    z = quantiles(pct)
+    nominal = _checks(sim.results, ver)
+    per = [_checks(results, ver) for results in lin.results]
+    index = {r.scenario.name: j for j, r in enumerate(sim.results)}
+    names = tuple(post.uncertainty.parameters)
+    todo: list = []
+    points: list = []  # the dynamics of each end, two per requirement refined
+    pairs: set = set()  # the runs of the batch: (point, scenario, cell or None)
+    pick: dict = {}  # a grid's point -> the cells it runs
+    for i, c in enumerate(nominal):
+        if c.key == "verification.limits" or c.value is None:
+            continue
+        values = [p[i].value for p in per]
+        band = linear_band(c.value, values, pct, c.sense, floor=0.0)
+        if band is None or not all(math.isfinite(x) for x in band):
+            continue
+        half = (band[1] - band[0]) / 2
+        if half <= 0 or not band[0] - half <= c.limit <= band[1] + half:
+            continue
+        u = np.array([v - c.value for v in values], float)
+        u /= np.linalg.norm(u)
+        ends = [zp * (u @ lin.logs) for zp in z]
+        j = index[c.where]
+        for zp in z:
+            k = len(points)
+            points.append(sample_dynamics(post.centre, names, zp * (u @ lin.logs))[0])
+            grid = sim.results[j].grid
+            if not grid:
+                pairs.add((k, j, None))
+                continue
+            pick[k] = _refined_cells(grid, [res[j].grid for res in lin.results], lin.cells[c.where], c.name, zp * u)
+            pairs |= {(k, j, i) for i in pick[k]}
+        todo.append((c.name, j, ends, band, float(c.value)))
+    if not todo:
+        return {}
+    sims = tuple(r.scenario for r in sim.results)
+    cells = {index[name]: list(c) for name, c in lin.cells.items()}
+    done = _batch(problem, design, sims, points, cells=cells, workers=workers, pairs=pairs)
+    out = {}
+    for n, (name, j, ends, band, m0) in enumerate(todo):
+        got = []
+        for e in (0, 1):
+            r, _ = _assembled(sims[j], done, 2 * n + e, j, ran.get(j), pick.get(2 * n + e))
+            got.append(float(next(c.value for c in _checks((r,), ver) if c.name == name)))
+        monotone = got[0] <= m0 <= got[1]
+        ends_band = got if monotone else [min(band[0], *got), max(band[1], *got)]
+        out[name] = {
+            "band": [max(0.0, x) for x in ends_band],
+            "values": got,
+            "monotone": monotone,
+            "logs": [[float(x) for x in e] for e in ends],
+        }
+    return out
+
+
+#: The cells of a grid :func:`refine` runs at each end of a requirement's band: those the runs along the axes
+#: put highest there.
+REFINED_CELLS = 3
+#: The cell figure of each requirement of a grid (its figure is the largest over the cells).
+CELL_FIGURE = {"dynamic_force_error": "force_error_max", "peak_q": "peak_q"}
+
+
+def _refined_cells(nominal: tuple, axes: list, chosen, name: str, weights: np.ndarray) -> list:
+    """The cells of a grid (``nominal``: its cells; ``axes``: their cells in each run along the axes) that
+    :func:`refine` runs at the point ``weights`` (z_p u, in the whitened logs) for the requirement ``name``:
+    of the ``chosen`` cells (run along the axes), the :data:`REFINED_CELLS` whose figure the axes' runs
+    predict highest there (m_c(0) + sum_i w_i (m_c(axis i) - m_c(0))), and the nominal's highest."""
+    key = CELL_FIGURE[name.split(":")[0]]
+    chosen = list(chosen)
+    at = {i: float(nominal[i][key]) for i in chosen}
+    guess = {i: at[i] + float(weights @ [a[i][key] - at[i] for a in axes]) for i in chosen}
+    guess = {i: (math.inf if math.isnan(v) else v) for i, v in guess.items()}
+    top = sorted(chosen, key=lambda i: -guess[i])[:REFINED_CELLS]
+    return sorted(set(top) | {max(chosen, key=lambda i: at[i])})
 
 
 def scenarios_of(problem: Problem, scenarios=None) -> tuple:
@@ -1067,6 +1576,7 @@ def simulate(
     note=None,
     bands: bool = True,
     scenario_samples: int | None = None,
+    band_method: str | None = None,
 ) -> Simulation:
     """Simulate the scenarios of a problem (all, or those named in ``scenarios``) for a design.
 
@@ -1077,12 +1587,16 @@ def simulate(
     a problem over the budget is refused, and ``note`` (a callable taking one line) is told how long a
     run estimated above ``MAX_QUIET_SECONDS`` will take.
 
-    With ``[uncertainty]`` (and ``bands``) the scenarios run too for every parameter sample
-    (:func:`synth.dynamics.posterior.posterior`), all samples as one batch on the cores
-    (:func:`run_samples`): :attr:`Simulation.samples`, whose bands :meth:`Simulation.bands` gives. The
-    samples are budgeted with the scenarios (too many is a ProblemError naming ``uncertainty.samples``);
-    ``scenario_samples`` runs only the first so many of them (:meth:`~synth.dynamics.posterior.Posterior.first`).
+    With ``[uncertainty]`` (and ``bands``) every scenario gets a band (:meth:`Simulation.bands`), computed as
+    ``band_method`` says (:mod:`synth.dynamics.posterior`): "linearised" (the default) runs the scenarios
+    one standard deviation along each principal axis of the posterior (:func:`run_directions`, one batch on
+    the cores; a grid only in the cells that can decide it), "samples" for every parameter sample
+    (:func:`run_samples`, one batch: :attr:`Simulation.samples`), the check of the first. The runs are
+    budgeted with the scenarios (too many is a ProblemError naming ``uncertainty.samples``);
+    ``scenario_samples`` runs only the first so many samples (:meth:`~synth.dynamics.posterior.Posterior.first`),
+    with ``band_method="samples"``, which it implies when ``band_method`` is not given (None).
     """
+    band_method = resolve_band_method(band_method, scenario_samples)
     design = design if design is not None else problem.design
     if design is None:
         raise ProblemError(problem.path, "[design]", "a [design] to simulate (or run synth solve first)", "nothing")
@@ -1091,34 +1605,50 @@ def simulate(
     post = posterior(problem) if bands else None
     if post is not None:
         post = post.first(scenario_samples)
-        seconds += sample_seconds(problem, sims, len(post.samples), seconds)
+        runs = len(post.samples) if band_method == "samples" else len(post.directions()[0])
+        seconds += sample_seconds(problem, sims, runs, seconds)
 
     if note is not None and seconds > MAX_QUIET_SECONDS:
         note(
             f"{problem.path}: simulating {len(sims)} scenario{'s' if len(sims) > 1 else ''} will take "
             f"{scn.about(seconds)} (estimate"
-            + ("" if post is None else f", with {len(post.samples)} parameter samples of [uncertainty]")
+            + (
+                ""
+                if post is None
+                else f", with {runs} {'parameter samples' if band_method == 'samples' else 'runs along the axes'}"
+                " of [uncertainty]"
+            )
             + ")"
         )
     for s in sims:  # recorded motions are read (and refused when bad) before anything runs
         if s.kind == "motion_csv":
             scn.read_motion(s.file)
     sim = Simulator(problem, design)
-    results = []
-    for s in sims:
-        results.append(sim.run(s))
+    results, ran = [], {}
+    for j, s in enumerate(sims):
+        if s.kind == "excitation_grid" and post is not None and band_method == "linearised":
+            r, ran[j] = sim.grid_run(s)  # its cells' runs: which of them decide the band (band_cells)
+        else:
+            r = sim.run(s)
+        results.append(r)
         if on_result is not None:
-            on_result(results[-1])
+            on_result(r)
     if post is None:
         return Simulation(problem, design, tuple(results))
+    if band_method == "linearised":
+        linear = run_directions(problem, design, sims, tuple(results), ran, post)
+        out = Simulation(problem, design, tuple(results), (), post, linear)
+        refined = refine(problem, design, out, ran, problem.verification)
+        return replace(out, linear=replace(linear, refined=refined)) if refined else out
     samples = run_samples(problem, design, sims, post.samples)
     return Simulation(problem, design, tuple(results), samples, post)
 
 
 def sample_seconds(problem: Problem, sims, samples: int, spent: float = 0.0) -> float:
-    """Estimated seconds of the runs of ``samples`` parameter samples of ``sims`` on :func:`grid_workers`
-    threads (no files); refused (ProblemError naming ``uncertainty.samples``) when, with the ``spent``
-    seconds of the nominal, it passes ``MAX_SIMULATION_SECONDS``."""
+    """Estimated seconds of the runs of ``samples`` parameter samples (or the axes of a linearised band, an
+    estimate from above: every cell of a grid) of ``sims`` on :func:`grid_workers` threads (no files); refused
+    (ProblemError naming ``uncertainty.samples``) when, with the ``spent`` seconds of the nominal, it passes
+    ``MAX_SIMULATION_SECONDS``."""
     dyn = problem.dynamics
     assert dyn is not None  # [uncertainty] needs [dynamics]
     period, sub, vm = dyn.servo_period, dyn.substeps, not dyn.jit
@@ -1157,14 +1687,39 @@ def simulation_checks(sim: Simulation, ver) -> tuple:
 
     With parameter samples (``[uncertainty]``: :attr:`Simulation.samples`) each is a
     :class:`~synth.dynamics.posterior.BandedCheck`: the nominal's value and the band of the samples' values
-    of the same requirement, with its verdict (passed, failed or uncertain)."""
+    of the same requirement, with its verdict (passed, failed or uncertain). With a linearised band
+    (:attr:`Simulation.linear`) the band is :func:`~synth.dynamics.posterior.linear_band` of the requirement's
+    values along the axes (or, near its limit, the values simulated at its ends: :func:`refine`), and that of
+    ``limits_reached`` the number of limits failing at the favourable and at the adverse end
+    (:meth:`Simulation.limit_ends`)."""
     out = _checks(sim.results, ver)
-    if not sim.samples or sim.posterior is None:
+    lin, post = sim.linear, sim.posterior
+    if lin is not None and post is not None:
+        pct, policy = post.percentiles, ver.limits or LIMIT_POLICIES[0]
+        per = [_checks(results, ver) for results in lin.results]
+        index = {r.scenario.name: j for j, r in enumerate(sim.results)}
+        checked = []
+        for i, c in enumerate(out):
+            band: tuple[float, float] | None
+            if c.key == "verification.limits":
+                favourable, adverse = (
+                    failing_limits({"limits_reached": e}, policy) for e in sim.limit_ends(index[c.where])
+                )
+                band = float(len(favourable)), float(len(adverse))
+            elif c.name in lin.refined:
+                band = tuple(lin.refined[c.name]["band"])
+            else:
+                band = linear_band(c.value, [p[i].value for p in per], pct, c.sense, floor=0.0)
+            got = lin.refined.get(c.name)
+            refined = got is not None and got["monotone"]
+            caveat = sim.band_caveat(index[c.where], got is None or got["monotone"])
+            checked.append(banded_linear(c, band, lin.axes, pct, caveat, refined))
+        return tuple(checked)
+    if not sim.samples or post is None:
         return out
     per = [_checks(results, ver) for results in sim.samples]
     assert all([c.name for c in p] == [c.name for c in out] for p in per)  # the same scenarios, the same checks
-    pct = sim.posterior.percentiles
-    return tuple(banded(c, [p[i].value for p in per], pct) for i, c in enumerate(out))
+    return tuple(banded(c, [p[i].value for p in per], post.percentiles) for i, c in enumerate(out))
 
 
 def _checks(results, ver) -> tuple:
