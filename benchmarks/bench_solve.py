@@ -13,7 +13,7 @@ Spring groups (issue 21), in the same run: the whole solve (multistart as shippe
 re-check: ``synth.optimise.solve``) of problems/liu2018_groups.toml ([4, 4], each group its own e, r, phi, l_st;
 groups_solve_ms) against liu2018.toml's (one group; one_group_solve_ms), and the warm re-solve of each
 (groups_warm_ms against warm_ms), with their ratios. A quick run (--repeat < 3) builds the groups' program
-without the C compile (CasADi's VM) and times one solve of each: its ratios are not the shipped figures.
+without the C compile (CasADi's VM) and times one solve of two starts of each: its ratios are not the shipped figures.
 
     python benchmarks/bench_solve.py [--json] [--repeat N]
 """
@@ -122,6 +122,9 @@ def _groups(one, one_program, repeat: int, one_warm_ms: float) -> dict:
     """The two-group problem's whole solve and warm re-solve against the one group's, in this run."""
     quick = repeat < 3
     problem = load_problem(ROOT / "problems" / "liu2018_groups.toml")
+    if quick:  # the contract only: two starts each
+        problem = problem.with_values({"solver.multistart": 2})
+        one = one.with_values({"solver.multistart": 2})
     program = LSMProgram(problem, compile=not quick)
     n = 1 if quick else max(3, repeat // 4)
     one_solve_ms, one_solution = timed(lambda: solve(one, program=one_program), n)
