@@ -852,11 +852,17 @@ def _values_function_of(structure: tuple, where: str, n_groups: int = 1, counts:
     return f, slices
 
 
+def _asks_layout(problem, registry: Registry) -> bool:
+    """Whether the problem asks for a layout requirement of ``registry`` (only their limits are computed: the
+    others', the loop's window among them, are not needed to know it)."""
+    return any(r.layout and r.limit(problem) is not None for r in registry)
+
+
 def counts_for(problem, design: Design, registry: Registry) -> tuple | None:
     """The design's spring counts when the problem asks for a layout requirement of ``registry`` (its values are
     built for them), else None (a layout requirement then has no entries: the counts of a design vector are
     symbols)."""
-    if not any(r.layout for r, _ in registry.active(problem)):
+    if not _asks_layout(problem, registry):
         return None
     return tuple(int(round(float(g.count))) for g in design.groups)
 
@@ -1056,6 +1062,7 @@ def evaluate_population(
 
     P = _design_matrix(designs)
     n = P.shape[1]
+    layout_asked = _asks_layout(problem, registry)
     for r, limit in registry.active(problem):
         if isinstance(limit, np.ndarray):
             raise ProblemError(
@@ -1083,7 +1090,7 @@ def evaluate_population(
             q = grid(problem, where, int(points))
         reduction = _reduction(tuple(reqs))
         n_groups = _groups_of_matrix(P)
-        counts = _counts_of_matrix(P, n_groups) if any(r.layout for r, _ in registry.active(problem)) else None
+        counts = _counts_of_matrix(P, n_groups) if layout_asked else None
         _, rows_worst, rows_rms = _population_function(reduction, where, q.size, n_groups, counts)
         F = _mapped_population(reduction, where, q.size, n, n_groups, counts)
         V = call_buffered(F, [q.reshape(-1, 1), P, C])[0]
