@@ -32,6 +32,7 @@ import numpy as np
 
 from synth import loop, materials
 from synth.checks import Check, meets
+from synth.checks import margin as checks_margin
 from synth.errors import ProblemError
 from synth.jit import call_buffered, mapped
 from synth.model import cam as cam_model
@@ -909,9 +910,8 @@ def _worst(sense: str, values: np.ndarray):
 
 def _least_margin(sense: str, values: np.ndarray, limits: np.ndarray) -> tuple:
     """(sample, entry) of an (entries x points) array where its limits (one per entry) are met by the least."""
-    lim = limits.reshape(-1, 1)
-    excess = {"<=": values - lim, ">=": lim - values, "|<=|": np.abs(values) - lim, "==": np.abs(values - lim)}[sense]
-    i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    room = checks_margin(sense, values, limits.reshape(-1, 1))
+    i, j = np.unravel_index(int(np.argmin(room)), room.shape)
     return int(j), int(i)
 
 
