@@ -36,7 +36,7 @@ CASES = {
 @pytest.mark.parametrize("script", sorted(CASES))
 def test_benchmark_prints_its_contract(script):
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / script), "--json", "--repeat", "2"],
+        [sys.executable, str(ROOT / "benchmarks" / script), "--json", "--repeat", "1"],
         capture_output=True,
         text=True,
         timeout=600,

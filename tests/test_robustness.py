@@ -59,21 +59,21 @@ def _fingerprint(folder: Path, read) -> tuple:
     return names, read(folder)
 
 
+def _run(args) -> int:
+    """One complete run of synth ``args``, in-process (only the killed runs need a process of their own)."""
+    return main([str(a) for a in args])
+
+
 def _killed_runs(tmp_path, args_old, args_new, out, read, code, sub=None):
     """Run old to completion (exit ``code``), then kill new at each of :data:`KILL_POINTS`: each time the
     command's folder (``out`` or ``out/sub``) is exactly the complete result the point leaves (the old
     one before the swap, the new one after it); a final rerun gives the new result and leaves no
-    temporary file."""
-    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_old)], cwd=tmp_path).returncode == code
+    temporary file. The complete runs are in-process; the killed ones are real processes (SIGKILL)."""
+    assert _run(args_old) == code
     folder = out / sub if sub else out
     old = _fingerprint(folder, read)
     probe = tmp_path / "probe"
-    assert (
-        subprocess.run(
-            [sys.executable, "-m", "synth", *(str(probe if a == out else a) for a in args_new)], cwd=tmp_path
-        ).returncode
-        == code
-    )
+    assert _run([probe if a == out else a for a in args_new]) == code
     new = _fingerprint(probe / sub if sub else probe, read)
     assert new != old
     for point, expected in KILL_POINTS.items():
@@ -81,9 +81,9 @@ def _killed_runs(tmp_path, args_old, args_new, out, read, code, sub=None):
         state = _fingerprint(folder, read)
         assert state == {"old": old, "new": new}[expected], (point, state)
         if expected == "new":  # back to the old result for the next point
-            assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_old)], cwd=tmp_path).returncode == code
+            assert _run(args_old) == code
             assert _fingerprint(folder, read) == old
-    assert subprocess.run([sys.executable, "-m", "synth", *map(str, args_new)], cwd=tmp_path).returncode == code
+    assert _run(args_new) == code
     assert _fingerprint(folder, read) == new
     leftovers = [
         p for p in out.parent.rglob("*") if "synth-stage" in p.name or "synth-tmp" in p.name or "synth-old" in p.name
@@ -106,8 +106,8 @@ def test_kill_9_during_solve_leaves_the_previous_or_the_new_result(tmp_path):
 
     _killed_runs(
         tmp_path,
-        ["solve", "old.toml", "--out", out, "--no-plots"],
-        ["solve", "new.toml", "--out", out, "--no-plots"],
+        ["solve", tmp_path / "old.toml", "--out", out, "--no-plots"],
+        ["solve", tmp_path / "new.toml", "--out", out, "--no-plots"],
         out,
         read,
         0,
@@ -136,8 +136,8 @@ def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(tmp_path):
 
     _killed_runs(
         tmp_path,
-        ["simulate", "old.toml", "--out", out, "--no-plots"],
-        ["simulate", "new.toml", "--out", out, "--no-plots"],
+        ["simulate", tmp_path / "old.toml", "--out", out, "--no-plots"],
+        ["simulate", tmp_path / "new.toml", "--out", out, "--no-plots"],
         out,
         read,
         0,  # step_2mm reaches the torque limit: a warning under the example's limits = "warn"
