@@ -50,41 +50,42 @@ def spring_positions(design: Design) -> list:
     return out
 
 
-def neighbour_pairs(design: Design) -> list:
-    """The distinct pairs of springs in a plane, as ``(spring a, spring b)`` of :func:`spring_positions` with b
-    counter-clockwise of a by less than half a turn (or by half a turn): every pair, not only angular neighbours
-    (a long spring reaches past a short one between them); pairs alike by rotation (the same groups, signs and
-    angular step) are listed once. Empty for a plane of one spring."""
+def _plane_pairs(design: Design, pairs_of) -> list:
+    """The pairs ``pairs_of(springs)`` gives for each plane's springs (by angle), each ``(a, b)`` with b counter-
+    clockwise of a; pairs alike by rotation (the same groups, signs and angular step) listed once."""
     out: list = []
     seen: set = set()
     for plane in ("A", "B"):
         springs = sorted((s for s in spring_positions(design) if s[2] == plane), key=lambda s: s[3])
-        for i, a in enumerate(springs):
-            for b in springs[i + 1 :]:
-                step = (b[3] - a[3]) % (2 * math.pi)
-                first, second = (a, b) if step <= math.pi + 1e-12 else (b, a)
-                step = (second[3] - first[3]) % (2 * math.pi)
-                key = (first[0], first[1], second[0], second[1], round(step, 9))
-                if key not in seen:
-                    seen.add(key)
-                    out.append((first, second))
-    return out
-
-
-def _angular_neighbours(design: Design) -> list:
-    """The distinct pairs of angular neighbours in a plane (b the next after a counter-clockwise)."""
-    out: list = []
-    seen: set = set()
-    for plane in ("A", "B"):
-        springs = sorted((s for s in spring_positions(design) if s[2] == plane), key=lambda s: s[3])
-        if len(springs) < 2:
-            continue
-        for a, b in zip(springs, springs[1:] + springs[:1]):
+        for a, b in pairs_of(springs):
             key = (a[0], a[1], b[0], b[1], round((b[3] - a[3]) % (2 * math.pi), 9))
             if key not in seen:
                 seen.add(key)
                 out.append((a, b))
     return out
+
+
+def _every_pair(springs):
+    for i, a in enumerate(springs):
+        for b in springs[i + 1 :]:
+            yield (a, b) if (b[3] - a[3]) % (2 * math.pi) <= math.pi + 1e-12 else (b, a)
+
+
+def _next_pairs(springs):
+    return zip(springs, springs[1:] + springs[:1]) if len(springs) >= 2 else ()
+
+
+def neighbour_pairs(design: Design) -> list:
+    """The distinct pairs of springs in a plane, as ``(spring a, spring b)`` of :func:`spring_positions` with b
+    counter-clockwise of a by less than half a turn (or by half a turn): every pair, not only angular neighbours
+    (a long spring reaches past a short one between them); pairs alike by rotation (the same groups, signs and
+    angular step) are listed once. Empty for a plane of one spring."""
+    return _plane_pairs(design, _every_pair)
+
+
+def _angular_neighbours(design: Design) -> list:
+    """The distinct pairs of angular neighbours in a plane (b the next after a counter-clockwise)."""
+    return _plane_pairs(design, _next_pairs)
 
 
 def _hinges(design: Design, spring, q):
