@@ -141,6 +141,12 @@ def _checked_design(problem, design):
 
     if design is None:
         return None
+    if isinstance(problem, CamProblem):  # a cam's design: a CamDesign, of the problem's reel
+        if not isinstance(design, CamDesign):
+            raise ProblemError(
+                problem.path, "design", "a synth.model.cam.CamDesign (a cam problem)", type(design).__name__
+            )
+        return design.replace(R=problem.envelope.reel_radius)
     if not isinstance(design, Design):
         raise ProblemError(problem.path, "design", "a synth.Design", type(design).__name__)
     return problem.replace(design=design).design
@@ -345,7 +351,7 @@ def design_for(problem, note=None):
     >>> solution is None
     True
     """
-    problem = _springs(problem)
+    problem = load(problem)  # the springs' LSM or the cam's (its optimum: a CamSolution's design)
     if problem.design is not None:
         return problem.design, None
     if _callable("note", note) is not None:
@@ -368,7 +374,7 @@ def scenarios_of(problem, scenarios=None) -> tuple:
         scenarios_of as _scenarios_of,  # lazy: python-control, scipy (start-up time)
     )
 
-    return _scenarios_of(_springs(problem), scenarios)
+    return _scenarios_of(load(problem), scenarios)
 
 
 def _each(on_result, progress):
@@ -393,8 +399,8 @@ def simulate(problem, design=None, scenarios=None, on_result=None, note=None, pr
     ----------
     problem : str, path, dict or Problem
         The problem, with ``[dynamics]``.
-    design : Design, optional
-        The design (default: :func:`design_for`).
+    design : Design or CamDesign, optional
+        The design (default: :func:`design_for`); of a cam problem a :class:`synth.model.cam.CamDesign`.
     scenarios : list of str, optional
         The names of the scenarios to run (default: all of the problem's, or the default ones).
     on_result : callable, optional
@@ -425,7 +431,7 @@ def simulate(problem, design=None, scenarios=None, on_result=None, note=None, pr
     """
     from synth.dynamics import simulate as _simulate  # lazy: python-control, scipy (start-up time)
 
-    problem = _springs(problem)
+    problem = load(problem)  # the springs' LSM or the cam's
     if problem.dynamics is None:
         raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
     scenarios_of(problem, scenarios)
@@ -451,8 +457,8 @@ def verify(
     ----------
     problem : str, path, dict or Problem
         The problem, with a ``[plant]`` or ``[dynamics]``.
-    design : Design, optional
-        The design (default: :func:`design_for`).
+    design : Design or CamDesign, optional
+        The design (default: :func:`design_for`); of a cam problem a :class:`synth.model.cam.CamDesign`.
     skip_simulation : bool
         Check the loops only, without the scenarios.
     on_result : callable, optional
@@ -485,7 +491,7 @@ def verify(
     from synth.verification import check_arguments  # lazy: python-control (start-up time)
     from synth.verification import verify as _verify  # lazy: python-control (start-up time)
 
-    problem = _springs(problem)
+    problem = load(problem)  # the springs' LSM or the cam's
     check_arguments(problem, skip_simulation)
     if controller is not None:
         problem = problem.replace(controller=controller)  # validated as a file's [controller] is
@@ -519,8 +525,8 @@ def tune(
     ----------
     problem : str, path, dict or Problem
         The problem, with [controller] and [verification].
-    design : Design, optional
-        The design of the model loop and the scenarios (default: :func:`design_for`).
+    design : Design or CamDesign, optional
+        The design of the model loop and the scenarios (default: :func:`design_for`; a cam's: a CamDesign).
     seed : int
         Seed of the searches.
     objective : {"crossover", "grid"}
@@ -557,7 +563,7 @@ def tune(
     from synth.tuning import check_arguments  # lazy: python-control, scipy (start-up time)
     from synth.tuning import tune as _tune  # lazy: python-control, scipy (start-up time)
 
-    problem = _springs(problem)
+    problem = load(problem)  # the springs' LSM or the cam's
     check_arguments(problem, seed, objective, max_simulations, max_verifications, maxiter)
     _callable("progress", progress)
     design = _checked_design(problem, design)
@@ -706,8 +712,8 @@ def swept_sine(
     ----------
     problem : str, path, dict or Problem
         The problem, with [dynamics].
-    design : Design, optional
-        The design (default: :func:`design_for`).
+    design : Design or CamDesign, optional
+        The design (default: :func:`design_for`); of a cam problem a :class:`synth.model.cam.CamDesign`.
     fmin_hz : float
         Lowest frequency, Hz.
     fmax_hz : float
@@ -754,7 +760,7 @@ def swept_sine(
             f"{str(cycles)[:20]}, {str(points)[:20]}, {amplitude_deg}",
         )
     _flag("coulomb", coulomb)
-    problem = _springs(problem)
+    problem = load(problem)  # the springs' LSM or the cam's
     if problem.dynamics is None:
         raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
     steps = (cycles + 2) * points / fmin_hz / problem.dynamics.servo_period
@@ -893,9 +899,12 @@ def plan_sweep(
     problem, vary=None, front=None, front_range=None, chain=None, workers=None, scheduler=None, registry=None
 ):
     """The plan of a sweep (:func:`sweep`'s arguments), every point checked before anything is solved:
-    ``plan.total`` tasks, ``plan.spec`` the sweep, ``plan.problem``. Run it with :func:`run_sweep`."""
+    ``plan.total`` tasks, ``plan.spec`` the sweep, ``plan.problem``. Run it with :func:`run_sweep`. A cam problem
+    is swept over its own keys (:mod:`synth.explore.cam`) with its own requirements (no ``registry``)."""
 
-    problem = _springs(problem)
+    problem = load(problem)
+    if isinstance(problem, CamProblem) and registry is not None:
+        raise _argument("registry", "None for a cam problem (its own requirements, synth.requirements.CAM)", "given")
     registry = _registry(registry)
     given = {"front": front, "front_range": front_range, "chain": chain, "workers": workers, "scheduler": scheduler}
     try:
@@ -972,7 +981,7 @@ def sweep(
     Parameters
     ----------
     problem : str, path, dict or Problem
-        The problem to sweep.
+        The problem to sweep (a cam problem too: its own keys, ``{"followers": "2,3"}``, :mod:`synth.explore.cam`).
     vary : dict or list of str, optional
         Grid axes: ``{"torsion_bar_length_max": "350mm:500mm:4"}`` or
         ``["torsion_bar_length_max=350mm:500mm:4"]`` (the cartesian product of the axes).

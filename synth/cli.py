@@ -232,7 +232,7 @@ class _Bar:
 
 
 #: The commands that take a problem of the cam LSM ([mechanism] kind = "cam"); the others refuse it in one line.
-CAM_COMMANDS = ("solve", "evaluate", "export")
+CAM_COMMANDS = ("solve", "evaluate", "export", "simulate", "verify", "tune", "swept-sine", "sweep")
 
 
 def _read_problem(run: Run) -> None:
@@ -577,7 +577,8 @@ COMMANDS = {
         "design (what would do, and the verified changes when the stock parts make it infeasible).\n"
         'A cam problem ([mechanism] kind = "cam", a design in [cam]): the follower spring to EN 13906-1, the\n'
         "preload re-adjusted for the given K_ACFS(0); writes cam.dxf (outline and followers, mm),\n"
-        "cam_profile.csv (every lobe, SI), buildable.json (synth evaluate reads it), sheet.json, sheet.md.\n"
+        "cam_profile.csv (every lobe, SI, units in its header), buildable.json (synth evaluate reads it),\n"
+        "sheet.json, sheet.md.\n"
         "Exit: 0 every check passes, 1 one fails, 2 bad input, 3 no follower spring.",
     ),
     "sweep": (
@@ -594,6 +595,8 @@ COMMANDS = {
         "every point is re-checked on the dense grids. Resumable: finished points are journalled in\n"
         "<out>/sweep-journal/ and a re-run of the same sweep solves only the rest. Local worker processes\n"
         "(--workers), or an existing Dask cluster (--scheduler tcp://HOST:PORT).\n"
+        'A cam problem ([mechanism] kind = "cam") is swept over its own keys (followers, profile_points,\n'
+        "pressure_angle_max, base_radius, .., spring_energy_max, min_stiffness), each point by the cam's program.\n"
         "Writes <out>/sweep/ (a front alone) or <out>/sweep-<name>/ (--name; default: the axes' names,\n"
         "e.g. sweep-count, sweep-torsion_bar_length_max-front), so a sweep of other axes keeps the earlier\n"
         "one: sweep.parquet (one row per point: inputs, status, both objectives, the design, every\n"

@@ -13,16 +13,15 @@ import numpy as np
 
 from synth.explore.figures import front_figure, influence_figure, report
 from synth.explore.front import LABELS, error_column
-from synth.explore.recheck import objectives
+from synth.explore.recheck import design_marks
 from synth.explore.store import metadata
 from synth.explore.table import pareto_points
 from synth.manufacture import FORMATS, check_formats
 from synth.manufacture import cam as cam_manufacture
 from synth.manufacture.writers import markdown, write_csv, write_json, write_xlsx
-from synth.optimise.cam import CamSolution, cam_profile_rows
+from synth.optimise.cam import CamSolution, cam_profile_rows, with_units
 from synth.optimise.cam import solution_file as cam_solution_file
 from synth.optimise.files import solution_file
-from synth.optimise.solve import dense_points
 
 #: Most rows of a scenario's trace CSV (longer runs are written every k-th servo period).
 MAX_TRACE_ROWS = 200_000
@@ -51,7 +50,8 @@ def write_evaluation(out, evaluation, plots: bool = True) -> None:
 
 
 def _cam_outputs(out, solution, plots: bool) -> None:
-    """cam_profile.csv (angle, lift, pitch radius, the cam surface's point; SI) and cam.png."""
+    """cam_profile.csv (angle, lift, pitch radius, the cam surface's point; SI, each column's unit in its name:
+    ``angle_rad``, ``lift_m``, ..) and cam.png."""
     out.write_csv("cam_profile.csv", cam_profile_rows(solution))
     if plots:
         from synth.plots import cam_figure  # lazy: matplotlib (start-up time)
@@ -205,12 +205,9 @@ def write_sweep(out, result, plots: bool = True) -> None:
     out.write_json("sweep.json", meta)
     out.write_text("report.md", report(df, meta) + "\n")
     if plots:
-        marks = {}
         problem = result.plan.problem
         error = error_column(df)  # the built error |FE| + H where the sweep minimised it
-        if problem.design is not None:
-            m = objectives(problem, problem.design, dense_points(problem))
-            marks = {f"{problem.name} [design]": (m["spring_energy_max"], m[error])}
+        marks = design_marks(problem, error)  # the problem's own design (a cam's too), if it has one
         if result.plan.spec.front:  # a grid alone holds the energy at its cap: no front to draw
             out.write_figure(
                 "front.png", front_figure(df, marks, f"{problem.name}: {LABELS[error]} against spring energy")
@@ -243,13 +240,13 @@ def write_export(out, result, formats=None) -> dict:
 
 def write_cam_export(out, result, formats=None) -> dict:
     """The files of a cam's export (:mod:`synth.manufacture.cam`): cam.dxf (the outline and the followers, mm),
-    cam_profile.csv (every lobe's outline points, SI), buildable.json (a problem file of the realised cam that
-    ``synth evaluate`` reads) and sheet.json and sheet.md where ``formats`` has them (the cam has no xlsx, csv or
-    pdf sheet yet); returns name -> path."""
+    cam_profile.csv (every lobe's outline points, SI, each column's unit in its name), buildable.json (a problem
+    file of the realised cam that ``synth evaluate`` reads) and sheet.json and sheet.md where ``formats`` has them
+    (the cam has no xlsx, csv or pdf sheet yet); returns name -> path."""
     wanted = check_formats(FORMATS if formats is None else formats)
     sheet = result.sheet
     out.write_bytes("cam.dxf", cam_manufacture.drawing(result.design, result.outline, _cam_title(sheet)))
-    out.write_csv("cam_profile.csv", cam_manufacture.profile_rows(result.outline))
+    out.write_csv("cam_profile.csv", with_units(cam_manufacture.profile_rows(result.outline)))  # angle_rad, .._m
     out.write_json("buildable.json", cam_manufacture.buildable_file(result), indent=2)
     files = {"dxf": "cam.dxf", "profile": "cam_profile.csv", "problem": "buildable.json"}
     if "json" in wanted:

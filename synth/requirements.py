@@ -1160,6 +1160,18 @@ CAM = Registry(
         ),
         dataclasses.replace(DEFAULT["spring_energy_cap"], value=lambda d, q, c: cam_model.spring_energy(d, q)),
         Requirement(
+            "energy_ratio",
+            lambda d, q, c: cam_model.spring_energy(d, q) / cam_model.ideal_energy(d),
+            "<=",
+            lambda p: p.cam.energy_ratio_max,
+            "1",
+            "section 2.1 (the ideal bound T' q_H^2 / 2)",
+            "the followers' spring energy over the ideal bound of the design's own torsion bar, over the stroke",
+            where="stroke",
+            key="cam.energy_ratio_max",
+            scale=lambda p: 1.0,
+        ),
+        Requirement(
             "pressure_angle",
             lambda d, q, c: cam_model.pressure_angle(d, q),
             "<=",

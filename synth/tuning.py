@@ -47,7 +47,7 @@ from synth.frequency.tune import (
     spec_at,
 )
 from synth.frequency.tune import check_arguments as check_search_arguments
-from synth.model import lsm
+from synth.model import mechanism
 from synth.problem.cost import about, estimate_seconds
 from synth.problem.schema import MAX_SIMULATION_SECONDS
 from synth.problem.types import ControllerSpec, Problem
@@ -322,7 +322,7 @@ def tune(
     if best is base and found.controller is not base:
         notes.append("the file's controller is the best that passes")
     if design is not None:  # where it was judged: the model loop's window holds that stiffness (synth.loop)
-        best = dataclasses.replace(best, designed_at_stiffness=float(lsm.stiffness(design, 0.0)))
+        best = dataclasses.replace(best, designed_at_stiffness=mechanism.stiffness_at_zero(design))
     return Tuning(
         best,
         verdict.bandwidth,

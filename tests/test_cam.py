@@ -27,7 +27,11 @@ def as_shipped():
 def _profile(path):
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
-    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+    # the header names each column with its SI unit (angle_rad, pitch_radius_m; the lobe a count): the bare names
+    units = {"lobe": "", "angle": "rad", "cam_angle": "rad"}
+    bare = {k: k if k == "lobe" else k.rpartition("_")[0] for k in rows[0]}
+    assert all(k == "lobe" or k.rpartition("_")[2] == units.get(b, "m") for k, b in bare.items()), list(rows[0])
+    return {bare[k]: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
 def _force_by_virtual_work(table, cam: dict, bar: dict, R: float) -> np.ndarray:
@@ -121,15 +125,6 @@ def test_an_undercut_or_an_overloaded_contact_fails_naming_the_requirement_and_a
     assert not check.passed and abs(check.at) <= 15 * DEG + 1e-12
     assert main(["evaluate", str(_closed(tmp_path, roller_width='"0.2 mm"'))]) == 1
     assert "contact_stress" in capsys.readouterr().out
-
-
-def test_a_command_that_does_not_take_the_cam_yet_refuses_it_in_one_line(capsys):
-    with pytest.raises(ProblemError) as err:
-        synth.simulate(CAM)
-    assert err.value.key == "mechanism.kind"
-    assert main(["simulate", str(CAM)]) == 2
-    cap = capsys.readouterr()
-    assert len(cap.err.strip().splitlines()) == 1 and "mechanism.kind" in cap.err
 
 
 @pytest.mark.parametrize(

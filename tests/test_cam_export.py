@@ -31,7 +31,11 @@ def exported(tmp_path_factory):
 def _table(path) -> dict:
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
-    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+    # the header names each column with its SI unit (angle_rad, pitch_radius_m; the lobe a count): the bare names
+    units = {"lobe": "", "angle": "rad", "cam_angle": "rad"}
+    bare = {k: k if k == "lobe" else k.rpartition("_")[0] for k in rows[0]}
+    assert all(k == "lobe" or k.rpartition("_")[2] == units.get(b, "m") for k, b in bare.items()), list(rows[0])
+    return {bare[k]: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
 def _sheet(root) -> dict:

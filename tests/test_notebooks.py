@@ -23,6 +23,7 @@ EXPECTED = {
     "pareto_sweeps.ipynb": ("verified; 50 mm steps buy",),
     "parameter_influence.ipynb": ("the paper's design rules hold",),
     "built_unit.ipynb": ("the built optimum beats the frictionless one built",),
+    "cam.ipynb": ("no mechanism gets under the floor", "the cam beats the best spring layout"),
     "layouts.ipynb": (
         "two groups beat one offset",
         "a third group adds nothing there",
@@ -33,7 +34,15 @@ EXPECTED = {
 
 #: The modules a notebook may import from synth: the package, its shipped problems, and the model functions
 #: the API reference documents (docs/api.md).
-PUBLIC = {"synth", "synth.examples", "synth.model", "synth.model.lsm", "synth.model.torsion_bar", "synth.model.layout"}
+PUBLIC = {
+    "synth",
+    "synth.examples",
+    "synth.model",
+    "synth.model.lsm",
+    "synth.model.torsion_bar",
+    "synth.model.layout",
+    "synth.model.cam",  # the cam LSM's force law and outline (issue 22: cam.ipynb draws them)
+}
 
 #: A cell that draws: pyplot, a result's or an Axes' plot(), or a Figure displayed.
 PLOTS = re.compile(r"\.plot\(|\bplt\.|display\(fig|^fig\s*$", re.M)

@@ -30,7 +30,7 @@ from synth.dynamics.posterior import percentile_band, posterior
 from synth.dynamics.scenarios import check_budget
 from synth.dynamics.simulate import Simulator, run_samples
 from synth.errors import ProblemError
-from synth.model import lsm
+from synth.model import mechanism
 from synth.problem.types import Problem
 from synth.report import table
 
@@ -179,10 +179,10 @@ def static_test(problem: Problem, design, speed: float = math.radians(1.0), wind
         coupling_inertia=None,
     )  # no limit that matters
     window = problem.requirements.control_window if window is None else window
-    sim = Simulator(replace(problem, dynamics=dyn), design)
+    sim = Simulator(problem.replace(dynamics=dyn), design)
     plant = sim.plant("prescribed", True)
     f_ref = problem.requirements.rated_force
-    q_st = lsm.pretwist_for_force(design, f_ref)
+    q_st = mechanism.pretwist_for_force(design, f_ref)
     params = sim.parameters(q_st, enabled=False)
     T = dyn.servo_period
     w = speed / window

@@ -2,7 +2,8 @@
 
 Bodies: the input side J1 (motor, brake, reducer, coupling, LSM input terminal; Eq. 44) at angle
 theta1, and the reel J2 (LSM output terminal) at theta2; q = theta1 - theta2. The LSM torque is the
-nonlinear :func:`synth.model.lsm.torque` of the design.
+nonlinear :func:`synth.model.mechanism.torque` of the design: the springs' (:func:`synth.model.lsm.torque`) or the
+cam's (:func:`synth.model.cam.torque`, its spline evaluated piecewise at the symbolic q).
 
 The drive (two models, chosen by ``[dynamics] speed_loop_gain``):
 
@@ -86,9 +87,8 @@ import numpy as np
 
 from synth.dynamics.controller import discrete_controller
 from synth.jit import compiled
-from synth.model import lsm
-from synth.model.design import Design
-from synth.model.friction import friction_torque
+from synth.model import mechanism
+from synth.model.mechanism import Mechanism, friction_torque
 from synth.problem.types import ControllerSpec, Dynamics
 
 #: Rows of the per-step input matrix (see Plant.simulate).
@@ -272,7 +272,7 @@ class Plant:
     #: Servo periods per compiled chunk: the horizon runs as repeated calls of one compiled loop.
     CHUNK = 1000
 
-    def __init__(self, design: Design, structure: Structure, jit: bool = True):
+    def __init__(self, design: Mechanism, structure: Structure, jit: bool = True):
         self.design = design  # its q_st becomes the parameter's symbol in the step
         self.structure = structure
         self.mode = structure.mode
@@ -310,7 +310,7 @@ class Plant:
             Ji = p["coupling_inertia"]
             Jd = J1 - Ji
             Tc = p["coupling_stiffness"] * (thd - th1) + p["coupling_damping"] * (wd - w1)
-        T = lsm.torque(self.design, th1 - th2)
+        T = mechanism.torque(self.design, th1 - th2)
         vr = w1 - w2
         visc = p["mu2"] * vr
         brake = p["brake"]
@@ -534,7 +534,7 @@ class Plant:
         if self.mode == "free":
             x[4], x[5] = theta2, omega2
         x[-1] = f_ref
-        t_lsm = float(lsm.torque(self.design.replace(q_st=p["q_st"]), q0))
+        t_lsm = float(mechanism.torque(self.design.replace(q_st=p["q_st"]), q0))
         if self.structure.coupled:
             x[self.n_plant - 2] = x[0] + t_lsm / p["coupling_stiffness"]
         if self.structure.drive == "servo" and p["brake"] < 0.5:
@@ -555,7 +555,7 @@ class Plant:
 _CACHE: dict = {}
 
 
-def plant_for(design: Design, structure: Structure, jit: bool = True) -> Plant:
+def plant_for(design: Mechanism, structure: Structure, jit: bool = True) -> Plant:
     """The compiled plant of a design and structure, built once per process (the pre-twist is a parameter)."""
     key = (dataclasses.replace(design, q_st=0.0), structure, jit)
     plant = _CACHE.get(key)

@@ -31,9 +31,9 @@ from synth.dynamics.posterior import (
 )
 from synth.errors import ARGUMENT, ProblemError
 from synth.materials import HingeFriction, hinge_friction_of
-from synth.model import lsm
-from synth.model.design import Design
-from synth.model.friction import hysteresis_curve
+from synth.model import mechanism
+from synth.model.mechanism import Mechanism as Design  # a design of either mechanism: the springs' or a CamDesign
+from synth.model.mechanism import hysteresis_curve
 from synth.problem.schema import MAX_QUIET_SECONDS, MAX_SIMULATION_SECONDS
 from synth.problem.types import Dynamics, Problem, Scenario
 from synth.report import fmt, table
@@ -845,7 +845,7 @@ def analytic_recovery(
     dyn = problem.dynamics if dynamics is None else dynamics
     if dyn is None:
         raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section for J2, mu2 and mu3", "nothing")
-    k_t = float(lsm.torsional_stiffness_at_zero(design))
+    k_t = float(mechanism.torsional_stiffness_at_zero(design))
     j = dyn.J2 + mass * design.R**2
     if k_t <= 0:
         return float("nan"), float("nan")
@@ -943,7 +943,7 @@ class Simulator:
         n = scn.run_steps(duration, T)
         t = np.arange(n) * T
         f_ref = self._setpoint(sc)
-        q_st = lsm.pretwist_for_force(d, f_ref)  # the pre-twist set for the force (Fig. 10, section 2.3.2)
+        q_st = mechanism.pretwist_for_force(d, f_ref)  # the pre-twist set for the force (Fig. 10, section 2.3.2)
         mode = "prescribed" if sc.kind in scn.PRESCRIBED else "free"
         plant = self.plant(mode, sc.coulomb)
         rng = np.random.default_rng(sc.seed)

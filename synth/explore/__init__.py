@@ -21,6 +21,10 @@ With spring groups (``[springs] groups``) a group's design parameter is an axis 
 and so is the layout (``vary={"groups": "[8];[4,4];[2,2,4]"}``, :mod:`synth.problem.axes`); the table then has
 every group's design columns (``e_1``, ``e_2``, .., :func:`synth.explore.point.design_columns`).
 
+A cam problem (``[mechanism] kind = "cam"``) is swept alike over its own keys (``vary={"followers": "2,3"}``,
+``spring_energy_max``, ``min_stiffness``, ``pressure_angle_max``, ``base_radius``, ..: :mod:`synth.explore.cam`),
+each point solved by the cam's program; its table has the cam's design and figures.
+
 The plan (grid, fronts, anchors, chains) is in :mod:`synth.explore.plan`, a point's solve in
 :mod:`synth.explore.point`, the runners (this process, local workers, Dask) in
 :mod:`synth.explore.runner`, the resumable journal in :mod:`synth.explore.store`, the table in
@@ -40,6 +44,7 @@ from pathlib import Path
 from typing import Any
 
 from synth.errors import ARGUMENT, ProblemError
+from synth.explore import cam as cam_sweep
 from synth.explore.front import ERROR, LABELS, error_column, error_column_of
 from synth.explore.plan import Plan
 from synth.explore.runner import drive, runner_for
@@ -49,7 +54,7 @@ from synth.io import check_name
 from synth.problem.axes import Axis, axis, parse_axis
 from synth.problem.validate import to_si
 from synth.report import fmt
-from synth.requirements import DEFAULT
+from synth.requirements import CAM, DEFAULT
 from synth.result import ResultMixin, json_result, pick_frame
 from synth.units import UnitParseError
 
@@ -170,7 +175,8 @@ class SweepResult(ResultMixin):
         -------
         dict
             JSON-able (non-finite numbers as null): ``sweep`` (the metadata), ``computed``, ``resumed`` and
-            ``points`` (one dict per row of the table, SI).
+            ``points`` (one dict per row of the table, SI; a cam sweep's each with its ``design`` and ``cam``,
+            :func:`synth.explore.cam.point_json`).
 
         Examples
         --------
@@ -178,11 +184,16 @@ class SweepResult(ResultMixin):
         5
         """
         df: Any = self.frame
+        points = df.to_dict("records")
+        if self.plan.cam:
+            inputs = [ax.key for ax in self.plan.axes] + (["objective.spring_energy_max"] * bool(self.plan.spec.front))
+            for p in points:
+                p.update(cam_sweep.point_json(p, cam_sweep.point_problem(self.plan.problem, p, inputs)))
         return {
             "sweep": self.metadata(),
             "computed": self.computed,
             "resumed": self.resumed,
-            "points": df.to_dict("records"),
+            "points": points,
         }
 
     def to_pandas(self, what: str = "points"):
@@ -235,16 +246,12 @@ class SweepResult(ResultMixin):
             front_figure,
             influence_figure,
         )
-        from synth.explore.recheck import objectives  # lazy: the dense re-check (casadi)
-        from synth.optimise.solve import dense_points  # lazy: the solver (casadi)
+        from synth.explore.recheck import design_marks  # lazy: the dense re-check (casadi)
 
         problem, figs = self.plan.problem, {}
         if self.plan.spec.front:
-            marks = {}
             error = self._error()
-            if problem.design is not None:
-                m = objectives(problem, problem.design, dense_points(problem))
-                marks = {f"{problem.name} [design]": (m["spring_energy_max"], m[error])}
+            marks = design_marks(problem, error)
             figs["front"] = front_figure(self.frame, marks, f"{problem.name}: {LABELS[error]} against spring energy")
         for ax in self.plan.axes:
             figs[f"influence_{ax.name}"] = influence_figure(self.frame, ax.key, f"{problem.name}: {ax.key}")
@@ -280,11 +287,13 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
     "NAME=START:STOP:COUNT" strings (names short or dotted, values with units or SI).
     """
 
-    spec = problem.sweep
+    cam = cam_sweep.is_cam(problem)
+    spec = problem.base.sweep if cam else problem.sweep
+    make, parse = (cam_sweep.axis, cam_sweep.parse_axis) if cam else (axis, parse_axis)
     changes = {}
     if vary is not None:
         if isinstance(vary, dict):
-            axes = tuple(v if isinstance(v, Axis) else axis(k, v, file, f"vary.{k}") for k, v in vary.items())
+            axes = tuple(v if isinstance(v, Axis) else make(k, v, file, f"vary.{k}") for k, v in vary.items())
         else:
             items = [vary] if isinstance(vary, str) else vary
             if not isinstance(items, (list, tuple)):
@@ -294,7 +303,7 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
                     "a dict {name: values} or a list of 'NAME=START:STOP:COUNT' strings",
                     type(vary).__name__,
                 )
-            axes = tuple(v if isinstance(v, Axis) else parse_axis(v, file, "vary") for v in items)
+            axes = tuple(v if isinstance(v, Axis) else parse(v, file, "vary") for v in items)
         changes["vary"] = axes
     if front is not None:
         changes["front"] = front
@@ -322,7 +331,7 @@ def spec_for(problem, vary=None, front=None, front_range=None, chain=None, worke
                 file, "front", "something to sweep: vary=... or front=N >= 1", f"front {front} and no axis"
             )
         spec = dataclasses.replace(spec, front=DEFAULT_FRONT)
-    return problem.replace(sweep=spec).sweep  # validated with the problem
+    return (problem.base if cam else problem).replace(sweep=spec).sweep  # validated with the problem
 
 
 def default_name(spec) -> str | None:
@@ -363,8 +372,11 @@ def folder_name(spec, name=None, root=None) -> str:
 
 
 def plan_for(problem, spec=None, registry=None):
-    """The plan of a sweep (its points, anchors and chains; ``plan.total`` tasks)."""
+    """The plan of a sweep (its points, anchors and chains; ``plan.total`` tasks); a cam problem's with the cam's
+    requirements (:data:`synth.requirements.CAM`)."""
 
+    if cam_sweep.is_cam(problem):
+        return Plan(problem, spec or spec_for(problem), CAM)
     return Plan(problem, spec or spec_for(problem), registry or DEFAULT)
 
 
@@ -375,7 +387,7 @@ def run(
     made (with the results ``root`` it lies in) when the first point finishes; ``name``: the sweep's
     name (:func:`folder_name`; kept in the table's attrs and its metadata)."""
 
-    registry = registry or DEFAULT
+    registry = CAM if cam_sweep.is_cam(problem) else registry or DEFAULT
     spec = spec or spec_for(problem)
     plan = plan or plan_for(problem, spec, registry)
     key = sweep_hash(plan)
@@ -398,10 +410,11 @@ def run(
         if journal is not None:
             journal.close()
     df = frame(plan, records)
-    base = problem.replace(sweep=spec)
+    # the swept problem's tables (a cam's without [sweep]: its axes are the cam's, which [sweep] does not read)
+    tables = problem.to_dict() if plan.cam else problem.replace(sweep=spec).to_dict()
     df.attrs["synth"] = {
         **df.attrs.get("synth", {}),  # the error column (force_error_column)
-        "problem": base.to_dict(),
+        "problem": tables,
         "front": spec.front,
         "sweep_hash": key,
         "axes": [ax.spec() for ax in spec.vary],

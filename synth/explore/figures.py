@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from synth.explore import cam as cam_sweep
 from synth.explore.front import BUILT, CAP, ERROR, LABELS, error_column, grid_inputs, knees
 from synth.explore.table import ROUND_OFF, column_units, constant, status_text, verdict
 from synth.model.design import GROUP_PARAMETERS
@@ -37,6 +38,21 @@ MARKS = {
 MARK_HEIGHT = 0.03
 #: Design values listed per point in the report, in this order.
 DESIGN = ("T_prime", "q_st", "k", "l0", "l_st", "e", "r", "d", "L_tor", "phi")
+#: A cam sweep's (:mod:`synth.explore.cam`): the design, then the energy over the ideal bound and the cam's limits.
+CAM_DESIGN = (
+    "T_prime",
+    "q_st",
+    "d",
+    "L_tor",
+    "base_radius",
+    "roller_radius",
+    "follower_rate",
+    "follower_preload",
+    "followers",
+    "energy_ratio",
+    "pressure_angle_max",
+    "contact_stress_max",
+)
 #: Most points the report lists one by one (the table has them all).
 MAX_LISTED = 2000
 #: The error columns' names in the report's tables (no "|": a Markdown table's cell).
@@ -62,7 +78,10 @@ def _input(value, si_unit: str, digits: int = 5) -> str:
 
 def design_listed(df) -> tuple:
     """The design columns the report lists: :data:`DESIGN`, and with more than one spring group in the table each
-    per-group parameter of every group in place of the flat (first group's) one, and each group's spring count."""
+    per-group parameter of every group in place of the flat (first group's) one, and each group's spring count; a
+    cam sweep's :data:`CAM_DESIGN`."""
+    if "base_radius" in df.columns and "k" not in df.columns:
+        return CAM_DESIGN
     n = 1
     while f"n_springs_{n + 1}" in df.columns:
         n += 1
@@ -151,7 +170,7 @@ def whole_ticks(ax, key: str, values) -> bool:
     when there are at most 20). True when the key is one."""
     from matplotlib.ticker import FixedLocator, MaxNLocator  # lazy: matplotlib (start-up time)
 
-    if sweepable_keys().get(key) != "int":
+    if (sweepable_keys().get(key) or cam_sweep.key_kind(key)) != "int":
         return False
     v = np.unique(np.asarray(values, float))
     v = v[np.isfinite(v)]

@@ -4,6 +4,9 @@ The force error a sweep minimises is its table's *error column* (:func:`error_co
 ``max_force_error`` (|FE|, the frictionless force law), or ``max_force_error_built`` (|FE| + H, what a
 built unit with the hinges of ``[hinges]`` shows) when the problem's ``[objective] force_error_measure``
 is ``"built"``. The knee, the non-dominated points and the figures use that column.
+
+A cam sweep's point is picked alike: its problem is the cam problem with the row's inputs and its design as
+``[cam]``'s design values and ``[design]``'s torsion bar (:func:`synth.explore.cam.problem_values`).
 """
 
 from __future__ import annotations
@@ -11,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from synth.errors import ProblemError
+from synth.explore import cam as cam_sweep
 from synth.explore.point import design_of_row
 from synth.problem.axes import layout_of, layout_values, sweepable_keys
-from synth.problem.cam import check_cam
 from synth.problem.loader import load
 from synth.problem.schema import DESIGN_PARAMETERS
 from synth.problem.serialise import design_table
@@ -147,11 +150,14 @@ def knees(df) -> list:
     return [choose(g, knee=True).name for g in groups if bool(g["pareto"].any())]
 
 
-def problem_of(row, base: Problem, front: bool) -> Problem:
+def problem_of(row, base, front: bool) -> Problem:
     """The problem of a row: the base problem with the row's inputs and its design (a row of a layout sweep,
     ``springs.groups``, with the layout's keys, :func:`synth.problem.axes.layout_values`, and every group's
-    design)."""
+    design); a cam problem's by :func:`synth.explore.cam.problem_values`."""
 
+    if cam_sweep.is_cam(base):
+        inputs = [key for key in row.index if "." in key and not key.startswith("margin.")]
+        return base.with_values(cam_sweep.problem_values(row, base, inputs, front))
     kinds = sweepable_keys()
     values: dict = {}
     counts = tuple(base.springs.group_counts)
@@ -181,7 +187,8 @@ def problem_of(row, base: Problem, front: bool) -> Problem:
 def pick(
     df, knee: bool = False, max_force_error=None, spring_energy_max=None, problem=None, max_force_error_built=None
 ) -> Problem:
-    """The Problem of one point of a sweep table, with its design filled in.
+    """The Problem of one point of a sweep table, with its design filled in (a cam sweep's: the cam problem with
+    the point's design in ``[cam]`` and ``[design]``).
 
     Parameters
     ----------
@@ -209,6 +216,6 @@ def pick(
     """
 
     meta = df.attrs.get("synth", {})
-    base: Problem = check_cam(load(problem if problem is not None else meta.get("problem")))
+    base = load(problem if problem is not None else meta.get("problem"))
     row = choose(df, knee, max_force_error, spring_energy_max, max_force_error_built)
     return problem_of(row, base, bool(meta.get("front", "objective.spring_energy_max" in df.columns)))

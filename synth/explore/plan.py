@@ -16,6 +16,9 @@ A chain holds points of one structure (:func:`synth.optimise.nlp.structure_of`: 
 variables, the requirements asked for), so a chain is cut where the structure changes (a ``springs.groups``
 axis: every layout is solved by its own program, and a point is never started from a point of another layout).
 The design a point starts from is in the order of its NLP's variables (:func:`synth.optimise.variables.names_of`).
+
+A cam problem (``[mechanism] kind = "cam"``) is planned alike, its points solved by the cam's program
+(:mod:`synth.explore.cam`): its structure is its followers and knots, its requirements :data:`synth.requirements.CAM`.
 """
 
 from __future__ import annotations
@@ -31,13 +34,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synth.errors import ProblemError
-from synth.explore.point import start_of_row
+from synth.explore import cam as cam_sweep
+from synth.explore.point import design_columns, start_of_row
 from synth.optimise.nlp import structure_of
 from synth.optimise.solve import RECHECK_S_PER_POINT, START_S, dense_points
 from synth.optimise.variables import names_of
 from synth.problem.axes import GROUPS, point_values
 from synth.problem.types import Problem, SweepSpec, Tolerances
 from synth.requirements import DEFAULT, Registry
+from synth.units import si_text
 
 CAP = "objective.spring_energy_max"
 
@@ -48,6 +53,18 @@ def problem_key(problem: Problem) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
+def with_objective(problem, **changes):
+    """A copy of a problem with ``[objective]`` fields changed (a cam problem's through its tables, which it is
+    read from: its content and its hash follow)."""
+    if cam_sweep.is_cam(problem):
+        values = {
+            f"objective.{k}": (None if v is None else si_text(v, "energy") if k == "spring_energy_max" else v)
+            for k, v in changes.items()
+        }
+        return problem.with_values(values)
+    return problem.replace(objective=dataclasses.replace(problem.objective, **changes))
+
+
 def synthesis_only(problem: Problem) -> Problem:
     """The problem without what the synthesis does not read (scenarios, plant, tolerances, sweep, duty):
     what a sweep's points are solved from (smaller to send to a worker, quicker to validate). The
@@ -56,8 +73,11 @@ def synthesis_only(problem: Problem) -> Problem:
     exactly as ``synth solve`` solves the whole file; so do the closed-loop fixed-end scenarios of a problem
     that co-designs its controller (``[objective] controller = "free"``: their static error bounds the
     controller's DC gain, :class:`synth.loop.FreeSpec`). ``[duty]`` goes too (the fatigue checks of
-    ``synth export`` read it, and the scenario it may name is left out)."""
+    ``synth export`` read it, and the scenario it may name is left out). A cam problem is kept whole (what its
+    solve reads is its own), so that a point is the file's problem with the point's values."""
 
+    if cam_sweep.is_cam(problem):
+        return problem
     free = problem.objective.controller == "free"
     return problem.replace(
         scenarios=tuple(s for s in problem.scenarios if free and s.kind == "fixed_end" and s.controller),
@@ -120,6 +140,7 @@ class Plan:
         self.spec = spec
         self.registry = registry
         self.axes = tuple(spec.vary)
+        self.cam = cam_sweep.is_cam(problem)
         self._builds: dict = {}
         self.groups = []
         values = [ax.values for ax in self.axes]
@@ -137,7 +158,7 @@ class Plan:
             inputs = {ax.key: ax.cell(v) for ax, v in zip(self.axes, combo)}
             p = _point_problem(synthesis, self.axes, combo) if combo else synthesis
             if spec.front and p.objective.minimise != "force_error":
-                p = p.replace(objective=dataclasses.replace(p.objective, minimise="force_error"))
+                p = with_objective(p, minimise="force_error")
             self.groups.append(Group(i, inputs, p))
         if spec.front and spec.front_range is not None:
             for g in self.groups:
@@ -146,7 +167,9 @@ class Plan:
     # -- ids and counts ---------------------------------------------------------------------------
     @property
     def n_groups(self) -> int:
-        """The most spring groups of any point (the table has a design column per group of these)."""
+        """The most spring groups of any point (the table has a design column per group of these; a cam: 1)."""
+        if self.cam:
+            return 1
         return max((len(g.problem.springs.group_counts) for g in self.groups), default=1)
 
     def shape_of(self, pid: str) -> tuple | None:
@@ -156,7 +179,21 @@ class Plan:
         if not head.startswith("g") or not head[1:].isdigit() or int(head[1:]) >= len(self.groups):
             return None
         p = self.groups[int(head[1:])].problem
+        if self.cam:
+            return len(cam_sweep.names_of(p)), cam_sweep.CamShape(cam_sweep.knots_of(p))
         return len(names_of(p)), len(p.springs.group_counts)
+
+    def design_columns(self) -> tuple:
+        """The table's design columns: the springs' (:func:`synth.explore.point.design_columns` of the most
+        groups), or a cam's (:func:`synth.explore.cam.design_columns` of the most knots)."""
+        if self.cam:
+            return cam_sweep.design_columns(max(cam_sweep.knots_of(g.problem) for g in self.groups))
+        return design_columns(self.n_groups)
+
+    @property
+    def metric_columns(self) -> tuple:
+        """The figures a point's row has besides the objectives (a cam's: :data:`synth.explore.cam.METRICS`)."""
+        return cam_sweep.METRICS if self.cam else ()
 
     def point_ids(self, group: Group) -> list:
         if not self.spec.front:
@@ -177,8 +214,13 @@ class Plan:
         """The sweep's wall time on this project's machines, s, from the solver's cost model
         (:mod:`synth.optimise.solve`): each chain's first point solved with the multistart, every other
         point one warm start, every point its dense re-check, spread over the local workers (one per
-        chain at most; a Dask cluster is not counted), times :data:`SWEEP_MARGIN`."""
+        chain at most; a Dask cluster is not counted), times :data:`SWEEP_MARGIN` (a cam's:
+        :func:`synth.explore.cam.estimate_seconds`)."""
         s = self.problem.solver
+        if self.cam:
+            heads = -(-self.total // max(1, self.spec.chain))
+            workers = max(1, min(self.spec.workers or os.cpu_count() or 1, heads))
+            return cam_sweep.estimate_seconds(self.problem, self.total, heads, workers)
         start = START_S[0] + START_S[1] * s.samples**1.5
         heads = -(-self.total // max(1, self.spec.chain))
         work = heads * s.multistart * start + (self.total - heads) * start
@@ -200,18 +242,22 @@ class Plan:
     # -- programs ---------------------------------------------------------------------------------
     def build_of(self, problem: Problem) -> tuple[Problem, str]:
         """The build problem of a problem's structure (the first met) and its key."""
-        key = (structure_of(problem, self.registry), problem.solver.samples, problem.solver.tolerance)
+        key = self.structure_key(problem)
         if key not in self._builds:
             self._builds[key] = (problem, problem_key(problem))
         return self._builds[key]
 
     def structure_key(self, problem: Problem):
+        if self.cam:  # each point builds its own program: its structure cuts the chains
+            return cam_sweep.structure_of(problem)
         return (structure_of(problem, self.registry), problem.solver.samples, problem.solver.tolerance)
 
     def known_builds(self) -> list:
         """(build problem, key) of every structure known before any solve: the anchors', and the
-        grid's (a front's own structure is known once its caps are)."""
-        out = []
+        grid's (a front's own structure is known once its caps are); none of a cam's (built per point)."""
+        out: list = []
+        if self.cam:
+            return out
         if self.needs_anchors:
             for g in self.groups:
                 out += [self.build_of(p) for p in self.anchor_problems(g).values()]
@@ -222,10 +268,10 @@ class Plan:
     # -- anchors ----------------------------------------------------------------------------------
     def anchor_problems(self, group: Group) -> dict:
         """The two anchors of a group's front: lo (least spring energy), hi (least force error, no cap)."""
-        p, obj = group.problem, group.problem.objective
+        p = group.problem
         return {
-            "lo": p.replace(objective=dataclasses.replace(obj, minimise="spring_energy", spring_energy_max=None)),
-            "hi": p.replace(objective=dataclasses.replace(obj, spring_energy_max=None)),
+            "lo": with_objective(p, minimise="spring_energy", spring_energy_max=None),
+            "hi": with_objective(p, spring_energy_max=None),
         }
 
     def set_anchors(self, group: Group, anchors: dict) -> None:
@@ -249,9 +295,8 @@ class Plan:
     def _point_problem(self, group: Group, j: int) -> Problem:
         if not self.spec.front:
             return group.problem
-        p = group.problem
         assert group.caps is not None  # a front's points are asked for once its caps are known
-        return p.replace(objective=dataclasses.replace(p.objective, spring_energy_max=float(group.caps[j])))
+        return with_objective(group.problem, spring_energy_max=float(group.caps[j]))
 
     def chains(self, groups=None) -> list:
         """The chains of the given groups (default: all); a front's only once its caps are known."""

@@ -5,7 +5,8 @@ A :class:`Task` is what a worker receives; :func:`run_task` returns a plain dict
 results travel between processes and into the journal unchanged. A point is solved warm from its
 neighbour's primal-dual result when there is one; if that re-solve fails, or its dense re-check
 still fails after refinement, the point is solved afresh like ``synth solve`` (multistart, or a
-cold start from a given design).
+cold start from a given design). A cam problem's point is solved by the cam's program
+(:mod:`synth.explore.cam`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from synth.explore import cam as cam_sweep
+from synth.explore.cells import anchor_of, finite_run, margins_and_run
 from synth.explore.recheck import BUILT, _measures_function, recheck
 from synth.model.design import DESIGN_VECTOR_FIELDS, GROUP_PARAMETERS, Design, SpringGroup
 from synth.optimise.nlp import LSMProgram
@@ -66,14 +69,7 @@ def _count(v: float):
 
 def groups_of_row(row) -> int:
     """The spring groups of a table's row (the last group with a finite spring count; 1 without group columns)."""
-    n = 1
-    while f"n_springs_{n + 1}" in row and _finite(row[f"n_springs_{n + 1}"]):
-        n += 1
-    return n
-
-
-def _finite(v) -> bool:
-    return isinstance(v, (int, float, np.number)) and not isinstance(v, bool) and math.isfinite(float(v))
+    return 1 + finite_run(row, "n_springs_{}", 2)
 
 
 def design_of_row(row, n_groups: int | None = None) -> Design:
@@ -93,7 +89,9 @@ def design_of_row(row, n_groups: int | None = None) -> Design:
 def start_of_row(row, problem: Problem) -> tuple | None:
     """The design of a row as a start of ``problem``'s NLP (SI, in the order of its variables,
     :func:`synth.optimise.variables.names_of`), or None when the row's spring layout is not the problem's (a start
-    from a point of another layout is never used)."""
+    from a point of another layout is never used); a cam problem's by :func:`synth.explore.cam.start_of_row`."""
+    if cam_sweep.is_cam(problem):
+        return cam_sweep.start_of_row(row, problem)
     counts = tuple(problem.springs.group_counts)
     if groups_of_row(row) != len(counts):
         return None
@@ -175,7 +173,6 @@ def _warm_of(raw) -> dict:
 
 
 def _row(problem, registry, status, design, metrics, checks, iterations, seconds, warm, refinements, ipopt) -> dict:
-    by_name = {c.name: c for c in checks}
     row = {
         "status": status,
         "max_force_error": metrics["max_force_error"],
@@ -183,19 +180,7 @@ def _row(problem, registry, status, design, metrics, checks, iterations, seconds
         **{name: float(metrics[name]) for name in BUILT},
     }
     row.update(design_cells(problem.fitted(design)))
-    for r in registry:
-        c = by_name.get(r.name)
-        row[f"margin.{r.name}"] = float(c.margin) if c is not None and math.isfinite(c.margin) else math.nan
-    row.update(
-        {
-            "iterations": int(iterations),
-            "solve_time_s": float(seconds),
-            "passed": all(c.passed for c in checks),
-            "warm_started": bool(warm),
-            "refinements": int(refinements),
-            "ipopt_status": ipopt,
-        }
-    )
+    row.update(margins_and_run(registry, checks, iterations, seconds, warm, refinements, ipopt))
     return row
 
 
@@ -299,20 +284,11 @@ def run_task(task: Task, registry: Registry | None = None) -> dict:
 
 
 def _run_task(task: Task, registry: Registry) -> dict:
+    if cam_sweep.is_cam(task.problem):  # the cam's own program and requirements (synth.requirements.CAM)
+        return cam_sweep.run_task(task)
     program = program_for(task.build, task.build_key, registry)
     if task.kind == "anchor":
         row, _ = solve_point(task.problem, program, None, None, registry)
-        return {
-            "id": task.id,
-            "anchor": {
-                "status": row["status"],
-                "max_force_error": row["max_force_error"],
-                "spring_energy_max": row["spring_energy_max"],
-                "max_force_error_built": row["max_force_error_built"],
-                "design": [float(v) for v in values_of_design(names_of(task.problem), design_of_row(row))],
-                "iterations": row["iterations"],
-                "solve_time_s": row["solve_time_s"],
-            },
-        }
+        return anchor_of(task.id, row, [float(v) for v in values_of_design(names_of(task.problem), design_of_row(row))])
     row, warm = solve_point(task.problem, program, task.warm, task.start, registry)
     return {"id": task.id, "row": row, "warm": warm}

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from synth.explore import cam as cam_sweep
 from synth.jit import call_buffered, mapped
 from synth.model.design import Design, design_from_vector, design_values, groups_of, vector_size
 from synth.optimise.solve import dense_points
@@ -95,3 +96,14 @@ def recheck(problem, design: Design, registry: Registry = DEFAULT) -> Recheck:
     design = problem.fitted(design)
     points = dense_points(problem)
     return Recheck(design, evaluate_checks(problem, design, points, registry), objectives(problem, design, points))
+
+
+def design_marks(problem, error: str) -> dict:
+    """The problem's own design on a front figure, ``{label: (spring energy J, force error N)}`` (the force error of
+    the table's error column ``error``); {} without a design. A cam problem's by :func:`synth.explore.cam.marks`."""
+    if cam_sweep.is_cam(problem):
+        return cam_sweep.marks(problem, error)
+    if problem.design is None:
+        return {}
+    m = objectives(problem, problem.design, dense_points(problem))
+    return {f"{problem.name} [design]": (m["spring_energy_max"], m[error])}

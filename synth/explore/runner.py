@@ -19,7 +19,7 @@ from synth.errors import ARGUMENT, ProblemError
 from synth.explore.plan import Plan, next_step
 from synth.explore.point import Task, preload, run_task
 from synth.optimise.solve import dense_points
-from synth.requirements import DEFAULT
+from synth.requirements import CAM, DEFAULT
 
 
 class SerialRunner:
@@ -111,7 +111,8 @@ class DaskRunner:
         self._ready = collections.deque()
 
     def submit(self, task: Task) -> None:
-        registry = None if self.registry is DEFAULT else self.registry  # the workers' own DEFAULT
+        # the workers' own DEFAULT (a cam's task takes the workers' own CAM whatever it is given)
+        registry = None if self.registry is DEFAULT or self.registry is CAM else self.registry
         self._pending.add(
             self.client.submit(run_task, task, registry, pure=False, key=f"synth-{task.id}-{os.urandom(4).hex()}")
         )
@@ -142,9 +143,9 @@ def runner_for(plan: Plan, workers=None, scheduler=None, registry=DEFAULT, clien
     else:
         width = len(plan.chains())
     n = min(workers, max(1, width)) if workers else min(os.cpu_count() or 1, max(1, width))  # never more than chains
-    if n <= 1 or registry is not DEFAULT:  # another registry's lambdas do not travel to local workers
+    if n <= 1 or not (registry is DEFAULT or registry is CAM):  # another's lambdas do not travel to local workers
         return SerialRunner(registry)
-    if sys.platform.startswith("linux"):  # forked workers inherit what this process has loaded
+    if sys.platform.startswith("linux") and not plan.cam:  # forked workers inherit what this process has loaded
         dense = [(dense_points(g.problem), len(g.problem.springs.group_counts)) for g in plan.groups]
         preload(plan.known_builds(), registry, dense)
     return PoolRunner(n)

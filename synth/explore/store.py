@@ -17,7 +17,9 @@ and an unusable key is replaced by a new one with the first finished point.
 
 A record's design, design columns and warm start must have the sizes of its own point's problem (its NLP's
 variables and spring groups, :meth:`synth.explore.plan.Plan.shape_of`): a line of another point's layout is
-computed again, never used as a start.
+computed again, never used as a start. A cam point's record has the cam's design columns and figures
+(:mod:`synth.explore.cam`, its shape a :class:`~synth.explore.cam.CamShape`: the lift's knots of its problem) and
+no primal-dual warm start (its neighbour starts from its design).
 
 The journal's entries are versioned by the hash: it covers the tool's version and the source of every
 module an answer comes from (:func:`code_fingerprint`), so a journal written by other code is never
@@ -47,6 +49,7 @@ from typing import IO
 
 from synth import __version__
 from synth.errors import ProblemError
+from synth.explore import cam as cam_sweep
 from synth.explore.front import error_column_of
 from synth.explore.plan import Plan, problem_key
 from synth.explore.point import WARM_FIELDS, design_columns
@@ -215,9 +218,13 @@ def _anchor_ok(a, n_names: int = len(NAMES)) -> bool:
     return _objectives_ok(a) and design_ok and _count(a["iterations"]) and _finite(a["solve_time_s"], 0.0)
 
 
-def _row_ok(row, n_groups: int = 1) -> bool:
+def _row_ok(row, n_groups: int | cam_sweep.CamShape = 1) -> bool:
 
-    columns = design_columns(n_groups)
+    cam = isinstance(n_groups, cam_sweep.CamShape)
+    if isinstance(n_groups, cam_sweep.CamShape):
+        columns = cam_sweep.design_columns(n_groups.profile_points)
+    else:
+        columns = design_columns(n_groups)
     fixed = {
         "status",
         *OBJECTIVES,
@@ -229,7 +236,11 @@ def _row_ok(row, n_groups: int = 1) -> bool:
         "refinements",
         "ipopt_status",
     }
+    if cam:
+        fixed |= {*BUILT_COLUMNS, *cam_sweep.METRICS}
     if not isinstance(row, dict) or not fixed <= set(row) or row["status"] not in _STATUSES:
+        return False
+    if cam and (not _count(row["followers"]) or any(not _number(row[c]) for c in cam_sweep.METRICS)):
         return False
     optional = set(BUILT_COLUMNS)  # a row written before the built unit's columns has none of them
     if not all(

@@ -19,6 +19,12 @@ problem's ``[objective] force_error_measure`` is ``"built"``, else ``max_force_e
 
 A layout axis (``springs.groups``) is a column of text, each point's layout as ``[4,4]``.
 
+A cam sweep's table (:mod:`synth.explore.cam`) has the cam's design columns in place of the springs' (the torsion
+bar's, ``base_radius``, ``roller_radius``, ``roller_width``, ``follower_rate``, ``follower_preload``, ``followers``
+and the lift at each knot ``lift_0`` .., NaN for a knot a point does not have), the cam's figures after the built
+unit's columns (``energy_ratio``, ``pressure_angle_max``, ``contact_stress_max``, .., :data:`synth.explore.cam.METRICS`;
+the built unit's are the force law's and 0: the cam has no hinges) and the margins of the cam's requirements.
+
 A point *holds* when its status is ``optimal`` and its dense re-check passes; only such points are
 non-dominated, knees, or drawn as answers (the others are marked as infeasible or failed).
 """
@@ -30,13 +36,15 @@ import math
 
 import numpy as np
 
+from synth.explore import cam as cam_sweep
 from synth.explore.front import error_column_of, knees
 from synth.explore.plan import Plan
 from synth.explore.point import GROUP_COLUMNS, design_cells, design_columns, design_of_row
 from synth.problem.axes import layout_of, sweepable_keys
 from synth.problem.groups import MAX_GROUPS
+from synth.problem.loader import load
 from synth.problem.schema import DESIGN_UNITS
-from synth.requirements import DEFAULT
+from synth.requirements import CAM, DEFAULT
 from synth.units import KINDS
 
 OBJECTIVES = ("max_force_error", "spring_energy_max")
@@ -80,8 +88,12 @@ def column_units() -> dict:
     out.update({c: "N" for c in BUILT_COLUMNS})
     for key, kind in sweepable_keys().items():
         out[key] = KINDS[kind].si if kind in KINDS else "1"
-    for r in DEFAULT:
+    for r in (*DEFAULT, *CAM):
         out[f"margin.{r.name}"] = r.unit
+    # a cam sweep's: its inputs, its design columns and figures (the knots' lifts: m)
+    out.update({key: KINDS[kind].si if kind in KINDS else "1" for key, kind in cam_sweep.cam_keys().items()})
+    out.update(cam_sweep.UNITS)
+    out.update({f"lift_{j}": "m" for j in range(cam_sweep.MAX_KNOTS)})
     return out
 
 
@@ -124,10 +136,12 @@ def frame(plan: Plan, records: dict):
     rows = []
     names = plan.registry.names
     n_groups = plan.n_groups
-    columns = design_columns(n_groups)
+    columns = plan.design_columns()
     for pid, group, inputs in plan.rows():
         rec = records.get(pid)
-        if rec is not None:
+        if rec is not None and plan.cam:
+            row = {**dict.fromkeys(columns, math.nan), **rec["row"]}  # a knot this point does not have: NaN
+        elif rec is not None:
             row = filled(dict(rec["row"]), group.problem)
             if n_groups > 1 and len(group.problem.springs.group_counts) < n_groups:  # every group's columns
                 row.update(design_cells(design_of_row(row, len(group.problem.springs.group_counts)), n_groups))
@@ -141,7 +155,7 @@ def frame(plan: Plan, records: dict):
                 "iterations": 0,
                 "solve_time_s": 0.0,
             }
-            for c in (*OBJECTIVES, *BUILT_COLUMNS, *columns, *(f"margin.{n}" for n in names)):
+            for c in (*OBJECTIVES, *BUILT_COLUMNS, *plan.metric_columns, *columns, *(f"margin.{n}" for n in names)):
                 row[c] = math.nan
         rows.append({**inputs, **row, "point": pid, "_group": group.index})
     inputs = [ax.key for ax in plan.axes] + (["objective.spring_energy_max"] if plan.spec.front else [])
@@ -149,6 +163,7 @@ def frame(plan: Plan, records: dict):
         "status",
         *OBJECTIVES,
         *BUILT_COLUMNS,
+        *plan.metric_columns,
         *columns,
         *(f"margin.{n}" for n in names),
         "iterations",
@@ -188,7 +203,9 @@ def input_value(value):
 
 
 def pareto_points(df) -> list:
-    """The non-dominated points as the ``--json`` contract lists them, lowest spring energy first."""
+    """The non-dominated points as the ``--json`` contract lists them, lowest spring energy first; a cam sweep's
+    with each point's ``design`` and ``cam`` (:func:`synth.explore.cam.point_json`)."""
+    problem = cam_problem_of(df)
     inputs = [c for c in df.columns if "." in c and not c.startswith("margin.")]
     out = []
     for _, r in (
@@ -206,5 +223,16 @@ def pareto_points(df) -> list:
             "point": str(r["point"]) if "point" in r.index else None,
         }
         entry.update({k: input_value(r[k]) for k in inputs})
+        if problem is not None:
+            entry.update(cam_sweep.point_json(r, cam_sweep.point_problem(problem, r, inputs)))
         out.append(entry)
     return out
+
+
+def cam_problem_of(df):
+    """The swept cam problem a table keeps in its ``attrs`` (:func:`synth.explore.run`), or None (a springs' table,
+    or one without its problem)."""
+    tables = (df.attrs.get("synth") or {}).get("problem")
+    if not isinstance(tables, dict) or (tables.get("mechanism") or {}).get("kind") != "cam":
+        return None
+    return load(tables)

@@ -21,7 +21,7 @@ from synth.checks import Check
 from synth.dynamics.controller import controller_tf
 from synth.errors import ProblemError
 from synth.frequency.transfer import g1
-from synth.model import lsm
+from synth.model import mechanism
 from synth.problem.types import ControllerSpec, Problem
 from synth.report import fmt
 
@@ -267,10 +267,10 @@ def applicability(problem: Problem, design=None) -> Applicability | None:
     identified = plant.identified_at_stiffness
     source: str | None = "plant.identified_at_stiffness"
     if identified is None and problem.design is not None:
-        identified, source = float(lsm.stiffness(problem.design, 0.0)), "[design]"
+        identified, source = mechanism.stiffness_at_zero(problem.design), "[design]"
     if identified is None:
         source = None
-    k = None if design is None else float(lsm.stiffness(design, 0.0))
+    k = None if design is None else mechanism.stiffness_at_zero(design)
     if identified is None or k is None:
         status = "unknown"
     else:

@@ -22,14 +22,14 @@ from synth.dynamics.plant import N_INPUTS
 from synth.dynamics.simulate import Simulator
 from synth.errors import ProblemError
 from synth.frequency.transfer import drive_torque_tf, input_speed_tf
-from synth.model import lsm
-from synth.model.design import Design
+from synth.model import mechanism
+from synth.model.mechanism import Mechanism
 from synth.problem.types import Problem
 
 
 def virtual_sweep(
     problem: Problem,
-    design: Design,
+    design: Mechanism,
     frequencies_hz,
     q_amplitude: float = math.radians(0.5),
     cycles: int = 10,
@@ -49,14 +49,14 @@ def virtual_sweep(
     if problem.dynamics is None:
         raise ProblemError(problem.path, "[dynamics]", "a [dynamics] section to simulate", "nothing")
     dyn = replace(problem.dynamics, sensor_noise=0.0, sensor_resolution=0.0)
-    sim = Simulator(replace(problem, dynamics=dyn), design)
+    sim = Simulator(problem.replace(dynamics=dyn), design)
     plant = sim.plant("prescribed", coulomb)
     f_ref = problem.requirements.rated_force
-    q_st = lsm.pretwist_for_force(design, f_ref)
+    q_st = mechanism.pretwist_for_force(design, f_ref)
     params = sim.parameters(q_st, enabled=False)
     x0 = plant.initial_state(params, 0.0, f_ref=f_ref)
     u_hold = x0[2] / dyn.motor_gain if dyn.speed_loop_gain is not None else 0.0
-    hold_torque = float(lsm.torque(design.replace(q_st=q_st), 0.0)) if dyn.speed_loop_gain is not None else 0.0
+    hold_torque = float(mechanism.torque(design.replace(q_st=q_st), 0.0)) if dyn.speed_loop_gain is not None else 0.0
     angle_tf, torque_tf = input_speed_tf(design, dyn), drive_torque_tf(design, dyn)
     out = []
     for f in np.asarray(frequencies_hz, float):

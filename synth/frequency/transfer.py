@@ -58,14 +58,14 @@ import control as ct
 import numpy as np
 
 from synth import loop
-from synth.model import lsm
-from synth.model.design import Design
+from synth.model import mechanism
+from synth.model.mechanism import Mechanism
 from synth.problem.types import Dynamics
 
 
-def torsional_stiffness(design: Design) -> float:
-    """K_t = R K_ACFS(0), N*m/rad."""
-    return float(lsm.torsional_stiffness_at_zero(design))
+def torsional_stiffness(design: Mechanism) -> float:
+    """K_t = R K_ACFS(0), N*m/rad (of the springs' LSM or the cam: :func:`synth.model.mechanism`)."""
+    return float(mechanism.torsional_stiffness_at_zero(design))
 
 
 def drive_tf(dyn: Dynamics) -> ct.TransferFunction:
@@ -82,7 +82,7 @@ def _poly(*terms) -> np.ndarray:
     return out
 
 
-def _servo(design: Design, dyn: Dynamics) -> dict:
+def _servo(design: Mechanism, dyn: Dynamics) -> dict:
     """The polynomials of the servo drive with the reel held (k_v = ``speed_loop_gain``; module docstring).
 
     Keys: ``den`` (D1, or D2 with a coupling), ``drive`` (s M: omega_d = k_v w s M / den, M = 1 rigid,
@@ -124,7 +124,7 @@ def _times_gm(dyn: Dynamics, num, den) -> ct.TransferFunction:
     return ct.tf(dyn.speed_loop_gain * dyn.motor_gain * np.asarray(num, float), np.convolve(gm_den, den))
 
 
-def input_speed_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
+def input_speed_tf(design: Mechanism, dyn: Dynamics) -> ct.TransferFunction:
     """omega1(s) / u(s) of the LSM input terminal with the reel held: Gm (ideal drive), k_v Gm s / D1 (servo
     drive), k_v Gm s (c_c s + k_c) / D2 (servo drive with a coupling)."""
     if dyn.speed_loop_gain is None:
@@ -133,7 +133,7 @@ def input_speed_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
     return _times_gm(dyn, p["input"], p["den"])
 
 
-def drive_speed_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
+def drive_speed_tf(design: Mechanism, dyn: Dynamics) -> ct.TransferFunction:
     """omega_d(s) / u(s) of the drive body with the reel held: ``input_speed_tf`` when rigid; with a coupling
     k_v Gm s Dm / D2, Dm = J_i s^2 + (c_c + mu2) s + k_c + K_t."""
     if dyn.speed_loop_gain is None:
@@ -148,13 +148,13 @@ def g1_coefficients(dyn: Dynamics, k_t: float, R: float) -> tuple[np.ndarray, np
     return loop.g1_polynomials(dyn, k_t, R)
 
 
-def g1(design: Design, dyn: Dynamics) -> ct.TransferFunction:
+def g1(design: Mechanism, dyn: Dynamics) -> ct.TransferFunction:
     """G1(s) = F/omega_cmd with the reel held (Eq. 53; the servo drive's and the coupled drive's forms above),
     F the force the controller sees (through the sensor's filter when it has one)."""
     return ct.tf(*g1_coefficients(dyn, torsional_stiffness(design), design.R))
 
 
-def drive_torque_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
+def drive_torque_tf(design: Mechanism, dyn: Dynamics) -> ct.TransferFunction:
     """tau(s) / u(s) with the reel held: Gm (J1 s^2 + (mu1 + mu2) s + K_t) / s (ideal drive, Eq. 47),
     k_v Gm (D - k_v s M) / D (servo drive: tau = k_v (w - omega_d); D = D1, M = 1 rigid, D = D2, M = Dm
     with a coupling)."""
@@ -166,12 +166,12 @@ def drive_torque_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
     return _times_gm(dyn, _poly(p["den"], -dyn.speed_loop_gain * p["drive"]), p["den"])
 
 
-def g2(design: Design, dyn: Dynamics) -> ct.TransferFunction:
+def g2(design: Mechanism, dyn: Dynamics) -> ct.TransferFunction:
     """G2(s) = F/theta2, input held: -(J2 s^2 + (mu2 + mu3) s + K_t) / R (Eq. 53-54)."""
     return ct.tf([-dyn.J2 / design.R, -(dyn.mu2 + dyn.mu3) / design.R, -torsional_stiffness(design) / design.R], [1.0])
 
 
-def disturbance_tf(design: Design, dyn: Dynamics) -> ct.TransferFunction:
+def disturbance_tf(design: Mechanism, dyn: Dynamics) -> ct.TransferFunction:
     """Gd(s) = F/theta2 (the true sling force) with the speed command at zero: G2 (ideal drive), or
     -[(mu2 s + K_t) N_y / D + J2 s^2 + mu3 s] / R with the yielding input (servo drive; module docstring)."""
     if dyn.speed_loop_gain is None:

@@ -28,7 +28,10 @@ is not part of the design (bore, key or clamp: to the shaft).
 order (lobe 1 from q = +q_H to -q_H, then lobe 2, ...), SI and full precision: the lobe, the cam angle q at
 which that point is the follower's contact, the lift, the pitch radius, the cam-surface point (x, y in the cam's
 frame, its polar radius and angle) and the pitch point; the dwell arcs are in the sheet (``outline.dwell_arcs``).
-Over the stroke of every lobe, not the full revolution (the arcs are no profile).
+Over the stroke of every lobe, not the full revolution (the arcs are no profile). The file's header names each
+column with its SI unit (``lobe, angle_rad, lift_m, pitch_radius_m, cam_x_m, cam_y_m, cam_radius_m, cam_angle_rad,
+pitch_x_m, pitch_y_m``: :func:`synth.optimise.cam.csv_name`); :func:`profile_rows` and ``to_pandas("profile")``
+keep the bare names.
 
 **The follower spring** (:func:`choose_spring`), designed to EN 13906-1 with the machinery of the LSM's spring
 (:mod:`synth.manufacture.springs`): every spring of the wire series for the follower rate k_f
@@ -47,10 +50,20 @@ chosen (:data:`RANK_RULE`). A closed-form profile (``profile = "closed_form"``) 
 it is realised as the spline through the fewest knots of it (9, 17, 33 or 65) within 1e-8 m of it (its
 deviation stated): the profile that is cut.
 
+**The moving parts** (:func:`cam_inertia`, the sheet's ``inertia``): the followers' rollers and springs, whose
+guides are on the output frame with the reel, add their inertia about the LSM axis at q = 0 to ``[dynamics] J2``;
+the followers' radial motion m_f s'(q)^2 is a term in q' alone, zero at q = 0, and adds nothing to either row
+(:attr:`CamInertia.RULE`, as the springs' assemblies: :mod:`synth.model.assembly`). The cam disc (its outline x the
+roller width, steel, no bore) turns with the input shaft: it is part of the LSM input terminal, ``J_in`` of Eq. 44,
+which the file's ``J1`` holds as given (liu2018's is calibrated to the identified plant); the sheet reports it.
+``buildable.json`` carries the J2 with the followers (their share in ``J2_assemblies``), so that ``synth verify
+buildable.json`` verifies the built unit; the reel's inertia does not enter the loop's G1 (the reel held), so
+the sheet's requirements, checked with the file's ``[dynamics]``, are those of the buildable file too.
+
 Not for the cam yet: a spring catalogue, ``redesign``, the tolerance analysis, the springs' fatigue under
 ``[duty]`` (:func:`synth.manufacture.fatigue.spring_fatigue` takes the LSM's spring forces), a stock torsion bar
 (the bar is ground to the given diameter: rounding it changes T', which the profile cancels) and the closed-loop
-verification; the sheet's notes say so.
+verification within export (``synth verify buildable.json`` does it); the sheet's notes say so.
 """
 
 from __future__ import annotations
@@ -86,6 +99,7 @@ from synth.manufacture.springs import (
 from synth.manufacture.writers import _table as md_table
 from synth.manufacture.writers import md_line, spring_table
 from synth.materials import SPRING_WIRES
+from synth.model import assembly
 from synth.model import cam as cam_model
 from synth.model import spring as en13906
 from synth.optimise import cam as cam_opt
@@ -295,6 +309,139 @@ def drawing(design: cam_model.CamDesign, shape: Outline, title: str) -> bytes:
     stream = io.StringIO()
     doc.write(stream)
     return stream.getvalue().encode("utf-8")
+
+
+# -- the moving parts' inertia -------------------------------------------------------------------------------
+#: Density of the cam and the rollers (steel), kg/m^3.
+STEEL_DENSITY = 7850.0
+#: Points of each dwell arc in the cam's section (its area and polar moment).
+ARC_POINTS = 181
+
+
+@dataclass(frozen=True)
+class CamInertia:
+    """The cam unit's moving parts in the two-inertia model (model.md section 1e), SI.
+
+    Which terminal carries which part, as for the springs' LSM (:mod:`synth.model.assembly`): the cam sits on the
+    LSM's input shaft (theta1, where the springs' inner hinges sit; the torsion bar inside it), the followers'
+    radial guides on the output frame with the reel (theta2, the outer hinges'). The parts enter by rows of their
+    inertia matrix at q = 0 (:data:`RULE`): the followers add to J2; the cam disc is part of the LSM input
+    terminal, ``[dynamics] J_in`` of Eq. 44, which the file's J1 holds (as given or calibrated): it is reported
+    (``cam_inertia``), not added.
+
+    Attributes
+    ----------
+    cam_mass, cam_inertia : the cam disc (its outline x the roller width, steel, no bore), kg; about the LSM axis,
+        kg*m^2
+    roller_mass, spring_mass : one follower's roller (a steel cylinder r_r x b) and spring, kg
+    followers_inertia : every follower's roller and spring about the LSM axis at q = 0 (the spring along the
+        follower's line from the roller outward, its installed length at q = 0), kg*m^2
+    J2_added : the followers';  J2_held : what the reel sees with theta1 held (J2_added plus the followers' radial
+        motion at q = 0, which is zero: s'(0) = 0), kg*m^2
+    reflected_max : the followers' radial motion reflected to q, N m_f s'(q)^2 with m_f the roller and a third of
+        the spring (Rayleigh), its largest over the stroke (0 at q = 0), kg*m^2
+    roller_spin : the rollers' spin as they roll on the cam reflected to q, N m_r rho_c^2 / 4 (rho_c the cam
+        surface's radius at q = 0; a solid roller), kg*m^2: not counted (:data:`NOT_COUNTED`)
+    """
+
+    cam_mass: float
+    cam_inertia: float
+    roller_mass: float
+    spring_mass: float
+    followers_inertia: float
+    J2_added: float
+    J2_held: float
+    reflected_max: float
+    roller_spin: float
+
+    #: How the parts enter the two-inertia model, in words.
+    RULE = (
+        "lumped by rows of the parts' inertia matrix at q = 0, as the springs' assemblies (synth.model.assembly): "
+        "J2 += the followers' rollers and springs about the LSM axis (their guides on the output frame with the reel, "
+        "theta2); the cam disc turns with the input shaft (theta1): it is part of the LSM input terminal J_in of "
+        "Eq. 44, which [dynamics] J1 holds as the file gives it (reported as cam_inertia, not added); a term in q' "
+        "alone (the followers' radial motion m_f s'(q)^2, zero at q = 0) adds nothing to either row "
+        "(M11 + M12 = M22 + M12 = 0)"
+    )
+    #: What is not counted (the sheet says so).
+    NOT_COUNTED = (
+        "not counted: the follower carriers, roller axles and bearings and the guides (not designed here; add their "
+        "inertia about the LSM axis to [dynamics] J2), a shaft bore (it lessens the cam's) and the rollers' spin as "
+        "they roll on the cam (roller_spin, a term in q' alone as the radial motion)"
+    )
+
+    def to_json(self) -> dict:
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out.update(rule=self.RULE, not_counted=self.NOT_COUNTED, density=STEEL_DENSITY)
+        return out
+
+
+def section(shape: Outline) -> tuple:
+    """(area, polar second moment about the shaft's axis) of the closed outline, the lobes' surface points and the
+    dwell arcs (polygon formulas), m^2, m^4."""
+    xs, ys = [], []
+    for lobe, arc in zip(shape.lobes, shape.arcs):
+        xs.append(lobe["cam_x"])
+        ys.append(lobe["cam_y"])
+        t = np.linspace(arc["start_angle"], arc["end_angle"], ARC_POINTS)[1:-1]
+        xs.append(arc["radius"] * np.cos(t))
+        ys.append(arc["radius"] * np.sin(t))
+    x, y = np.concatenate(xs), np.concatenate(ys)
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    cross = x * y1 - x1 * y
+    area = 0.5 * float(np.sum(cross))
+    polar = float(np.sum(cross * (x * x + x * x1 + x1 * x1 + y * y + y * y1 + y1 * y1))) / 12
+    return area, polar
+
+
+def cam_disc(design: cam_model.CamDesign, shape: Outline) -> tuple:
+    """(mass, polar inertia about the axis) of the cam disc: its outline x the roller's width, steel, kg, kg*m^2."""
+    area, polar = section(shape)
+    b = float(design.roller_width)
+    return STEEL_DENSITY * b * area, STEEL_DENSITY * b * polar
+
+
+def cam_inertia(design: cam_model.CamDesign, shape: Outline, spring: SpringDesign) -> CamInertia:
+    """The moving parts of a realised cam (:class:`CamInertia`) with its follower spring."""
+    b, r_r, n = float(design.roller_width), float(design.roller_radius), int(design.followers)
+    cam_mass, cam_polar = cam_disc(design, shape)
+    q = grid_stroke(design)
+    _, ds, _ = (_column(v) for v in cam_model.lift_at(design, q))
+    rho0 = float(_column(cam_model.pitch_radius(design, [0.0]))[0])
+    x0 = float(_column(cam_model.compression(design, [0.0]))[0])
+    m_r = STEEL_DENSITY * math.pi * r_r * r_r * b
+    m_s = float(spring.mass)
+    a, length = rho0 + r_r, spring.free_length - x0  # the spring from the roller outward, installed at q = 0
+    roller = m_r * (rho0 * rho0 + r_r * r_r / 2)
+    coil = m_s * (
+        a * a + a * length + length * length / 3 + assembly.coil_spread(spring.wire_diameter, spring.mean_diameter)
+    )
+    followers = n * (roller + coil)
+    return CamInertia(
+        cam_mass=cam_mass,
+        cam_inertia=cam_polar,
+        roller_mass=m_r,
+        spring_mass=m_s,
+        followers_inertia=followers,
+        J2_added=followers,
+        J2_held=followers,
+        reflected_max=float(n * (m_r + m_s / 3) * np.max(ds * ds)),
+        roller_spin=n * m_r * (rho0 - r_r) ** 2 / 4,
+    )
+
+
+def grid_stroke(design: cam_model.CamDesign) -> np.ndarray:
+    """The dense grid over 0..q_H (the profile is even), rad."""
+    return np.linspace(0.0, float(design.stroke), DENSE_POINTS)
+
+
+def with_cam_inertia(dynamics, inertia: CamInertia):
+    """``[dynamics]`` with the followers in J2 (:attr:`CamInertia.RULE`): a share the file already holds
+    (``J2_assemblies``: a buildable file exported again) replaced, not added twice, as the springs'
+    (:func:`synth.manufacture.hinges.with_inertia`)."""
+    return dataclasses.replace(
+        dynamics, J2=dynamics.J2 - dynamics.J2_assemblies + inertia.J2_added, J2_assemblies=inertia.J2_added
+    )
 
 
 # -- the follower spring -------------------------------------------------------------------------------------
@@ -681,6 +828,10 @@ def export(problem: CamProblem, material: str | None = None, wire_series=stock.W
     assert best.evaluation is not None  # realised in full
     realised_problem, evaluation = best.evaluation.problem, best.evaluation
     given_evaluation = cam_opt.evaluate(problem, given)
+    inertia = cam_inertia(best.design, shape, best.spring)
+    if problem.dynamics is not None:  # J1, J2 with the cam's moving parts (buildable.json carries them)
+        used = with_cam_inertia(problem.dynamics, inertia)
+        realised_problem = realised_problem.replace(dynamics=used)
     checks = tuple(evaluation.checks) + tuple(best.spring_checks)
     notes = [f"follower spring from {source}: {len(candidates)} realised in the cam in full"]
     notes += [n.replace(": export redesign=True keeps them", "") for n in cap_notes]  # no redesign of a cam yet
@@ -698,11 +849,26 @@ def export(problem: CamProblem, material: str | None = None, wire_series=stock.W
         "set the preload on assembly by the installed length (shim) at q = 0: follower_spring."
         "installed_length_at_zero, or the follower force there, follower_spring.force_at_zero",
         "no shaft bore is drawn: bore, key or clamp to the LSM shaft",
-        "closed loop not verified: synth verify does not take the cam yet",
+        "closed loop not verified by export: synth verify buildable.json verifies it, its [dynamics] J2 with the "
+        "followers (inertia.J2_used); the cam disc's inertia (inertia.cam_inertia) belongs to the LSM input terminal "
+        "J_in that [dynamics] J1 holds"
+        if problem.dynamics is not None
+        else "closed loop not verified: the problem has no [dynamics]",
+        CamInertia.NOT_COUNTED,
         NOT_YET,
     ]
     sheet = make_sheet(
-        realised_problem, problem, given, best, candidates, evaluation, given_evaluation, shape, checks, notes
+        realised_problem,
+        problem,
+        given,
+        best,
+        candidates,
+        evaluation,
+        given_evaluation,
+        shape,
+        checks,
+        notes,
+        inertia=inertia,
     )
     return CamExport(sheet, realised_problem, given, best.design, best.spring, best.service, checks, evaluation, shape)
 
@@ -725,9 +891,11 @@ def make_sheet(
     checks: tuple,
     notes: list,
     now: datetime.datetime | None = None,
+    inertia: CamInertia | None = None,
 ) -> dict:
     """The cam's parameter sheet (JSON-able, SI): header, torsion bar, cam, outline, follower spring, parts,
-    materials, performance against the given design, checks, verdict, notes."""
+    materials, the moving parts' inertia (``inertia``: with ``[dynamics]`` the J1 and J2 of the file and those
+    used, the problem's own with them), performance against the given design, checks, verdict, notes."""
     design, spring, service = best.design, best.spring, best.service
     spec, req = problem.cam, problem.requirements
     now = now or datetime.datetime.now(datetime.UTC)
@@ -752,6 +920,14 @@ def make_sheet(
     shear = next((c for c in checks if c.name == "shear_stress"), None)
     failed = [c for c in checks if not c.passed]
     prior = file_content(original).get("solution", {})
+    moving = None if inertia is None else inertia.to_json()
+    if moving is not None and problem.dynamics is not None:
+        file_dynamics = original.dynamics
+        moving.update(
+            J1_file=file_dynamics.J1,
+            J2_file=file_dynamics.J2,
+            J2_used=problem.dynamics.J2,
+        )
     return {
         "kind": "synth parameter sheet",
         "mechanism": "cam",
@@ -824,6 +1000,7 @@ def make_sheet(
             "dxf_units": "mm ($INSUNITS 4), DXF R2010",
         },
         "follower_spring": follower,
+        "inertia": moving,
         "spring_selection": [{"rank": i + 1, **c.to_json()} for i, c in enumerate(candidates)],
         "spring_ranking": RANK_RULE,
         "parts": [
@@ -1010,6 +1187,9 @@ def markdown(sheet: dict) -> str:
         f"{_f(sheet['follower_spring']['installed_length_base_circle'], 'm', 6)} with the roller on the base circle "
         f"(the preload c0, the force {_f(sheet['follower_spring']['preload_force'], 'N')}).",
         "",
+    ]
+    lines += _inertia_lines(sheet.get("inertia"))
+    lines += [
         "## Torsion bar",
         "",
         md_table(
@@ -1093,15 +1273,46 @@ def markdown(sheet: dict) -> str:
     return "\n".join(lines)
 
 
+def _inertia_lines(i: dict | None) -> list:
+    """sheet.md's section on the moving parts' inertia (none without it)."""
+    if i is None:
+        return []
+
+    def kgcm2(x):
+        return f"{x * 1e4:.4g} kg*cm^2"
+
+    rows = [
+        ["cam disc (steel, no bore): mass, about the axis", f"{i['cam_mass']:.3f} kg, {kgcm2(i['cam_inertia'])}"],
+        ["one roller, one follower spring: mass", f"{i['roller_mass'] * 1e3:.1f} g, {i['spring_mass'] * 1e3:.1f} g"],
+        ["followers about the axis at q = 0", kgcm2(i["followers_inertia"])],
+        ["added to J2 (the followers)", kgcm2(i["J2_added"])],
+        ["followers' radial motion reflected to q, largest (0 at q = 0)", kgcm2(i["reflected_max"])],
+    ]
+    if "J2_used" in i:
+        rows.append(["J2 of buildable.json / of the problem file", f"{kgcm2(i['J2_used'])} / {kgcm2(i['J2_file'])}"])
+        rows.append(["J1 of the problem file (holds the cam as J_in)", f"{i['J1_file']:.6g} kg*m^2"])
+    return [
+        "## Moving parts in the two-inertia model",
+        "",
+        md_table(["quantity", "value"], rows),
+        "",
+        md_line(i["rule"]) + "; " + md_line(i["not_counted"]) + ".",
+        "",
+    ]
+
+
 def buildable_file(result: CamExport) -> dict:
     """A problem file of the realised cam (``[cam]`` with the spring's rate, the re-adjusted preload, the spring's
-    F_max as ``follower_max_load``; the profile as cut): ``synth evaluate`` reproduces the sheet's cam checks."""
+    F_max as ``follower_max_load``; the profile as cut; ``[dynamics]`` with the J1 and J2 of the cam's moving parts,
+    :class:`CamInertia`): ``synth evaluate`` reproduces the sheet's cam checks, ``synth verify`` verifies its loop."""
     problem = result.problem
     data = dict(problem.data)
     table = dict(data.get("cam", {}))
     table["follower_max_load"] = f"{float(result.spring.max_load)!r} N"
     table["profile_points"] = int(problem.cam.profile_points)
     data["cam"] = table
+    if problem.dynamics is not None:  # J1 and J2 with the cam's moving parts (CamInertia)
+        data["dynamics"] = problem.base.to_dict()["dynamics"]
     return cam_opt.solution_file(problem.replace(data=data), result.evaluation)
 
 

@@ -33,8 +33,11 @@ rho'^2) the pitch curve's outward normal. The normal force F_n = k_f x / cos(alp
 of the roller (width b) on the cam: p_max = sqrt(F_n E* / (pi b R')), 1/R' = 1/r_r + kappa_s (kappa_s the cam
 surface's curvature, negative where concave), E* = 1 / ((1 - nu1^2)/E1 + (1 - nu2^2)/E2).
 
-All functions take floats, numpy arrays or CasADi symbols for the design's fields; the angles q are numbers
-(the spline's weights are computed for them).
+All functions take floats, numpy arrays or CasADi symbols for the design's fields. The angles q are numbers
+(the spline's weights are computed for them, what the NLP's rows use) or a CasADi symbol (the simulator's
+q = theta1 - theta2): then the spline is evaluated piecewise (:func:`lift_symbolic`: the interval of |q| / q_H
+selected with ``if_else``, beyond the stroke the last cubic continued, as the numeric spline does), the same
+arithmetic as the weights'.
 """
 
 from __future__ import annotations
@@ -149,18 +152,71 @@ def spline_weights(n: int, u) -> tuple:
 CLOSED_FORM = "closed_form"
 
 
+def is_symbolic(x) -> bool:
+    """True for a CasADi symbol or expression (SX, MX)."""
+    return isinstance(x, (ca.SX, ca.MX))
+
+
+def _closed_form_lift(design: CamDesign, qc) -> tuple:
+    a = design.T_prime / (design.followers * design.follower_rate)
+    x = ca.sqrt(design.follower_preload**2 + a * (design.stroke**2 - qc * qc))
+    return x - design.follower_preload, -a * qc / x, -a / x - a * a * qc * qc / x**3
+
+
+def lift_symbolic(design: CamDesign, q) -> tuple:
+    """(s, ds/dq, d2s/dq2) at a CasADi expression ``q`` (a scalar), m, m/rad, m/rad^2: the spline through
+    ``design.lift`` evaluated piecewise. The interval i = clip(floor(u / h), 0, n - 2) of u = |q| / q_H (h the knot
+    spacing) picks the knot values and second derivatives of its ends (nested ``if_else``; floor's derivative is
+    0), and its cubic is the one of :func:`spline_weights` (t = u / h - i: beyond the stroke the last cubic
+    continues). CasADi's derivatives of s in q are ds/dq and d2s/dq2, at q = 0 too. The closed form when
+    ``design.lift`` is :data:`CLOSED_FORM`."""
+    if isinstance(design.lift, str):
+        if design.lift != CLOSED_FORM:
+            raise ValueError(f"lift: knot values or {CLOSED_FORM!r}, not {design.lift!r}")
+        return _closed_form_lift(design, q)
+    n, qH = len(design.lift), design.stroke
+    h = 1.0 / (n - 1)
+    M = _second_derivative_map(n)
+    if any(is_symbolic(x) for x in design.lift):
+        v: list = list(design.lift)
+        m_v = ca.mtimes(ca.DM(M), ca.vertcat(*design.lift))
+        m: list = [m_v[j] for j in range(n)]
+    else:
+        vals = np.array([float(x) for x in design.lift])
+        v, m = [float(x) for x in vals], [float(x) for x in M @ vals]
+    # |q| = sq q with sq = +-1 a constant of each side (1 at q = 0): CasADi's derivatives are then the one-sided
+    # ones, which agree at q = 0 (s even, s'(0) = 0), and d2s/dq2 there is s''(0), not fabs' sign(0)^2 = 0
+    sq = ca.if_else(q < 0, -1, 1)
+    u = sq * q / qH
+    i = ca.fmin(ca.fmax(ca.floor(u / h), 0), n - 2)
+
+    def pick(values):
+        out = values[n - 2]
+        for k in range(n - 3, -1, -1):
+            out = ca.if_else(i < k + 0.5, values[k], out)
+        return out
+
+    v0, v1, m0, m1 = pick(v[:-1]), pick(v[1:]), pick(m[:-1]), pick(m[1:])
+    t = u / h - i
+    a, b = 1 - t, t
+    s = a * v0 + b * v1 + h * h / 6 * (a**3 - a) * m0 + h * h / 6 * (b**3 - b) * m1
+    ds_du = (v1 - v0) / h + h / 6 * -(3 * a * a - 1) * m0 + h / 6 * (3 * b * b - 1) * m1
+    d2s_du2 = a * m0 + b * m1
+    return s, ds_du * sq / qH, d2s_du2 / qH**2
+
+
 def lift_at(design: CamDesign, q) -> tuple:
     """(s, ds/dq, d2s/dq2) at the angles ``q`` (numbers), each a CasADi column, m, m/rad, m/rad^2: of the
     spline through ``design.lift``, or of the closed form itself when ``design.lift`` is :data:`CLOSED_FORM`
-    (the follower preload then the compression at the stroke's ends)."""
+    (the follower preload then the compression at the stroke's ends). At a CasADi expression ``q``
+    :func:`lift_symbolic`."""
+    if is_symbolic(q):
+        return lift_symbolic(design, q)
     q = np.atleast_1d(np.asarray(q, float))
     if isinstance(design.lift, str):
         if design.lift != CLOSED_FORM:
             raise ValueError(f"lift: knot values or {CLOSED_FORM!r}, not {design.lift!r}")
-        a = design.T_prime / (design.followers * design.follower_rate)
-        qc = ca.DM(q)
-        x = ca.sqrt(design.follower_preload**2 + a * (design.stroke**2 - qc * qc))
-        return x - design.follower_preload, -a * qc / x, -a / x - a * a * qc * qc / x**3
+        return _closed_form_lift(design, ca.DM(q))
     n, qH = len(design.lift), design.stroke
     W0, W1, W2 = spline_weights(n, np.abs(q) / qH)
     sign = np.sign(q)
@@ -194,7 +250,7 @@ def cam_torque(design: CamDesign, q):
 
 def force_error(design: CamDesign, q):
     """FE(q) = [T' q + N k_f x s'(q)] / R (module docstring), N."""
-    qc = ca.DM(np.atleast_1d(np.asarray(q, float)))
+    qc = q if is_symbolic(q) else ca.DM(np.atleast_1d(np.asarray(q, float)))
     return (design.T_prime * qc + cam_torque(design, q)) / design.R
 
 
@@ -214,6 +270,23 @@ def spring_energy(design: CamDesign, q):
     """N k_f x(q)^2 / 2, the followers' springs, J."""
     x = compression(design, q)
     return 0.5 * design.followers * design.follower_rate * x * x
+
+
+def torsion_energy(design: CamDesign, q):
+    """T'(q + q_st)^2 / 2, the torsion bar's, J."""
+    qc = q if is_symbolic(q) else ca.DM(np.atleast_1d(np.asarray(q, float)))
+    return 0.5 * design.T_prime * (qc + design.q_st) ** 2
+
+
+def energy(design: CamDesign, q):
+    """V_LSM = T'(q + q_st)^2 / 2 + N k_f x^2 / 2, J: the LSM's torque is its derivative in q."""
+    return torsion_energy(design, q) + spring_energy(design, q)
+
+
+def torque(design: CamDesign, q):
+    """T_LSM = dV/dq = T'(q + q_st) + N k_f x s'(q), N*m (as CasADi columns at numbers, or an expression)."""
+    qc = q if is_symbolic(q) else ca.DM(np.atleast_1d(np.asarray(q, float)))
+    return design.T_prime * (qc + design.q_st) + cam_torque(design, q)
 
 
 def ideal_energy(design: CamDesign):

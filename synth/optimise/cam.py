@@ -418,21 +418,24 @@ def _failing(check) -> str:
     return check.describe() + at
 
 
+#: The SI unit of each scalar field of a cam design but its followers (a count).
+DESIGN_UNITS = {
+    "T_prime": "N*m/rad",
+    "q_st": "rad",
+    "d": "m",
+    "L_tor": "m",
+    "R": "m",
+    "base_radius": "m",
+    "roller_radius": "m",
+    "roller_width": "m",
+    "follower_rate": "N/m",
+    "follower_preload": "m",
+}
+
+
 def _design_rows(design: cam_model.CamDesign) -> list:
     d = design.to_dict()
-    units = {
-        "T_prime": "N*m/rad",
-        "q_st": "rad",
-        "d": "m",
-        "L_tor": "m",
-        "R": "m",
-        "base_radius": "m",
-        "roller_radius": "m",
-        "roller_width": "m",
-        "follower_rate": "N/m",
-        "follower_preload": "m",
-    }
-    rows = [[k, fmt(d[k], u)] for k, u in units.items()]
+    rows = [[k, fmt(d[k], u)] for k, u in DESIGN_UNITS.items()]
     rows.append(["followers", str(d["followers"])])
     lift = d["lift"]
     rows.append(["lift at the knots", lift if isinstance(lift, str) else ", ".join(fmt(x, "m") for x in lift)])
@@ -570,12 +573,39 @@ def solution_file(problem: CamProblem, solution: CamSolution) -> dict:
     return data
 
 
-#: The columns of cam_profile.csv, SI (m, rad).
+#: The columns of the profile (:meth:`CamSolution.profile`'s keys), SI (m, rad).
 PROFILE_COLUMNS = ("angle", "lift", "pitch_radius", "cam_x", "cam_y", "cam_radius", "cam_angle")
+#: The SI unit of every column a cam_profile.csv may have (evaluate's and the export's); its header names each
+#: column with its unit as a suffix (:func:`with_units`: ``angle_rad``, ``pitch_radius_m``; the lobe a count).
+PROFILE_UNITS = {
+    "lobe": "",
+    "angle": "rad",
+    "lift": "m",
+    "pitch_radius": "m",
+    "cam_x": "m",
+    "cam_y": "m",
+    "cam_radius": "m",
+    "cam_angle": "rad",
+    "pitch_x": "m",
+    "pitch_y": "m",
+}
+
+
+def csv_name(column: str) -> str:
+    """A profile column's name in cam_profile.csv's header: with its unit, ``angle_rad`` (the lobe: ``lobe``)."""
+    unit = PROFILE_UNITS[column]
+    return f"{column}_{unit}" if unit else column
+
+
+def with_units(rows) -> list:
+    """Profile rows (bare column names) with cam_profile.csv's header names (:func:`csv_name`), in order."""
+    return [{csv_name(k): v for k, v in row.items()} for row in rows]
 
 
 def cam_profile_rows(solution: CamSolution, points: int = 721) -> list:
     """cam_profile.csv: over the stroke, the cam angle q (the follower's line at -q in the cam's frame), the
-    lift, the pitch radius (the roller centre's) and the cam surface's point (x, y; polar radius and angle), SI."""
+    lift, the pitch radius (the roller centre's) and the cam surface's point (x, y; polar radius and angle), SI;
+    each column named with its unit (``angle_rad, lift_m, pitch_radius_m, cam_x_m, cam_y_m, cam_radius_m,
+    cam_angle_rad``, :func:`csv_name`)."""
     prof = solution.profile(points)
-    return [{k: float(prof[k][i]) for k in PROFILE_COLUMNS} for i in range(points)]
+    return [{csv_name(k): float(prof[k][i]) for k in PROFILE_COLUMNS} for i in range(points)]

@@ -212,7 +212,9 @@ def resolve(name: str, file=ARGUMENT, where="vary") -> tuple[str, str]:
     )
 
 
-def _value(text, kind, file, where, key):
+def axis_value(text, kind, file, where, key):
+    """One value of an axis: a number (SI) or a string with its unit (``kind``), finite; a whole number for an
+    ``"int"`` key; else a ProblemError naming ``file``, ``where`` and ``key``."""
     if isinstance(text, (int, float)) and not isinstance(text, bool):
         if isinstance(text, int) and abs(text) > 1.7e308:  # beyond a float
             raise ProblemError(file, where, f"a finite value for {key}", shown(text))
@@ -239,10 +241,12 @@ def _value(text, kind, file, where, key):
     return value
 
 
-def _check_range(key, values, file, where, kind, unit=None):
-    """Each value in its key's plain range; the range and the value shown in ``unit`` (the one the axis
-    was written in) where it has one."""
-    spec = _spec_of(key)
+def _check_range(key, values, file, where, kind, unit=None, spec_of=None):
+    """Each value in its key's plain range (``spec_of(key)``, default the schema's; None: no plain range); the
+    range and the value shown in ``unit`` (the one the axis was written in) where it has one."""
+    spec = (spec_of or _spec_of)(key)
+    if spec is None:
+        return
     if key in sling_keys():  # converted with each point's reel radius: its range is checked at each point
         spec = type(spec)(spec.kind, lo=spec.lo if spec.lo == 0 else None, lo_open=spec.lo_open)
     for v in values:
@@ -257,20 +261,20 @@ def _check_range(key, values, file, where, kind, unit=None):
             raise ProblemError(file, where, f"values of {key} {bounds}", text_in(v, unit, kind))
 
 
-def _read(key, kind, items, file, where):
+def _read(key, kind, items, file, where, sling: bool = True):
     """(sweep key, kind, values) of an axis's value texts: of the key's own kind, or all of one form the key
     may be given in at the sling (``stroke`` in mm: the key ``requirements.stroke_travel``)."""
     try:
-        return key, kind, tuple(_value(v, kind, file, where, key) for v in items)
+        return key, kind, tuple(axis_value(v, kind, file, where, key) for v in items)
     except ProblemError as first:
-        forms = [(k, form) for k, (real, form) in sling_keys().items() if real == key]
+        forms = [(k, form) for k, (real, form) in sling_keys().items() if real == key] if sling else []
         if not forms:
             raise
         for sweep_key, form in forms:
             if any(not isinstance(v, str) or _bare(v) for v in items):  # a bare number is SI of the key's kind
                 break
             try:
-                return sweep_key, form, tuple(_value(v, form, file, where, sweep_key) for v in items)
+                return sweep_key, form, tuple(axis_value(v, form, file, where, sweep_key) for v in items)
             except ProblemError:
                 continue
         named = " or ".join(_FORM_NAMES[form] for _, form in forms)
@@ -305,9 +309,13 @@ def parse_axis(text, file=ARGUMENT, where="vary") -> Axis:
     return axis(key, rest.strip(), file, where, kind)
 
 
-def axis(key: str, values, file=ARGUMENT, where="vary", kind: str | None = None) -> Axis:
+def axis(
+    key: str, values, file=ARGUMENT, where="vary", kind: str | None = None, spec_of=None, sling: bool = True
+) -> Axis:
     """An axis of a resolved key from ``"START:STOP:COUNT"``, ``"V1,V2,..."`` or a list of values
-    (numbers SI, or strings with units)."""
+    (numbers SI, or strings with units), each within its key's plain range: ``spec_of(key)``, the schema entry
+    (None: checked with each point's problem; default: the problem file's schema); ``sling``: a length key may
+    be given at the sling (False: only in its own kind)."""
     if kind is None:
         key, kind = resolve(key, file, where)
     if kind == "groups":
@@ -325,7 +333,7 @@ def axis(key: str, values, file=ARGUMENT, where="vary", kind: str | None = None)
             ) from None
         if not 1 <= count <= MAX_COUNT:
             raise ProblemError(file, where, f"{key}: a COUNT between 1 and {MAX_COUNT}", str(count))
-        key, kind, (start, stop) = _read(key, kind, parts[:2], file, where)
+        key, kind, (start, stop) = _read(key, kind, parts[:2], file, where, sling)
         if count == 1:
             if start != stop:
                 raise ProblemError(file, where, f"{key}: START = STOP for one point (or COUNT >= 2)", shown(values))
@@ -354,10 +362,10 @@ def axis(key: str, values, file=ARGUMENT, where="vary", kind: str | None = None)
         )
         if not 1 <= len(items) <= MAX_COUNT or (isinstance(values, str) and not values.strip()):
             raise ProblemError(file, where, f"{key}: 1 to {MAX_COUNT} values", shown(values))
-        key, kind, vals = _read(key, kind, items, file, where)
+        key, kind, vals = _read(key, kind, items, file, where, sling)
         if len(set(vals)) != len(vals):
             raise ProblemError(file, where, f"{key}: distinct values", shown(values))
-    _check_range(key, vals, file, where, kind, _unit(values))
+    _check_range(key, vals, file, where, kind, _unit(values), spec_of or _spec_of)
     return Axis(key, vals, kind, (str(file), where))
 
 

@@ -6,7 +6,9 @@ liu2018's file with ``[springs]`` removed and ``[mechanism] kind = "cam"`` added
 
 ``[cam]``: the followers and the contact (``followers``, ``roller_width``, ``material``,
 ``contact_stress_max``), the limits of the profile (``pressure_angle_max``, ``min_radius``), the follower
-spring's load window (``follower_max_load``, ``follower_load_window``), the spline's knots
+spring's load window (``follower_max_load``, ``follower_load_window``), the spring energy's bound over the ideal
+one (``energy_ratio_max``: the ideal bound T' q_H^2 / 2 moves with the torsion bar's T', which the NLP varies, so
+"twice the ideal" is a ratio, not an energy), the spline's knots
 (``profile_points``), and a design's values: ``base_radius``, ``roller_radius``, ``follower_rate``,
 ``follower_preload`` and ``profile`` (the lift at the knots, a list of lengths, or ``"closed_form"``). A
 design is complete when ``[cam]`` gives these five and ``[design]`` the torsion bar (``T_prime``, or ``d``
@@ -70,6 +72,16 @@ CAM_KEYS: dict[str, Key] = {
     "pressure_angle_max": positive("angle", default=math.radians(30), doc="largest pressure angle", hi=1.4),
     "min_radius": positive("length", default=0.003, doc="least radius of the cam surface (the cutter's)"),
     "follower_max_load": positive("force", doc="F_max of the follower spring (with it, the load window holds)"),
+    "energy_ratio_max": Key(
+        "float",
+        False,
+        None,
+        "the followers' spring energy over the stroke at most this many times the ideal bound T' q_H^2 / 2 of the "
+        "design's own torsion bar (it moves with T')",
+        1.0,
+        1e3,
+        True,
+    ),
     "follower_load_window": Key("list", False, [0.2, 0.8], "working loads as fractions of follower_max_load"),
     "base_radius": positive("length", doc="R_b, the least radius of the cam (a design's)"),
     "roller_radius": positive("length", doc="r_r (a design's)"),
@@ -105,6 +117,7 @@ class CamSpec:
     contact_stress_max : allowable Hertz pressure, Pa;  source : where the contact values come from
     pressure_angle_max : rad;  min_radius : least cam surface radius, m
     follower_max_load : N or None;  follower_load_window : (low, high) fractions of it
+    energy_ratio_max : the spring energy's bound over the ideal T' q_H^2 / 2, or None (none)
     """
 
     followers: int
@@ -118,6 +131,7 @@ class CamSpec:
     min_radius: float
     follower_max_load: float | None
     follower_load_window: tuple
+    energy_ratio_max: float | None = None
 
 
 @dataclass(frozen=True, repr=False)
@@ -146,11 +160,16 @@ class CamProblem:
 
     kind = "cam"
 
+    #: A cam has no ``[hinges]`` (its rollers: no friction modelled, :mod:`synth.model.mechanism`).
+    hinges = None
+
     def __getattr__(self, name):
         if name in ("name", "title", "requirements", "envelope", "torsion_bar", "objective", "solver"):
             return getattr(self.base, name)
         if name in ("dynamics", "controller", "scenarios", "verification", "plant", "uncertainty", "extras"):
             return getattr(self.base, name)
+        if name == "springs":  # the base's neutral [springs]: code shared with the springs' LSM reads its max_load
+            return self.base.springs  # only to size [hinges] pins, which a cam has none of (hinges is None)
         raise AttributeError(name)
 
     def __repr__(self) -> str:
@@ -160,7 +179,15 @@ class CamProblem:
         )
 
     def replace(self, **changes) -> CamProblem:
-        return dataclasses.replace(self, **changes)
+        """A copy with fields changed: the cam's own (``design``, ``cam``, ``base``, ..) here, the shared sections
+        (``dynamics``, ``controller``, ``scenarios``, ``verification``, ..) in the base (validated as the
+        LSM's are). The file's tables (``data``) are not changed."""
+        own = {f.name for f in dataclasses.fields(self)}
+        mine = {k: v for k, v in changes.items() if k in own}
+        shared = {k: v for k, v in changes.items() if k not in own}
+        if shared:
+            mine["base"] = mine.get("base", self.base).replace(**shared)
+        return dataclasses.replace(self, **mine)
 
     def to_dict(self) -> dict:
         """The problem file's tables (the design's values in SI)."""
@@ -252,6 +279,7 @@ def _spec(rd, vals, base) -> CamSpec:
         min_radius=vals["min_radius"],
         follower_max_load=vals["follower_max_load"],
         follower_load_window=tuple(float(x) for x in window),
+        energy_ratio_max=vals["energy_ratio_max"],
     )
 
 
@@ -362,7 +390,8 @@ def check_cam(problem) -> Any:
         raise ProblemError(
             problem.path,
             "mechanism.kind",
-            '"springs" for this command (the cam LSM is solved, evaluated and exported; the rest follows)',
+            '"springs" for this command (the cam LSM is solved, evaluated, simulated, verified, tuned and exported; '
+            "this command follows)",
             '"cam"',
         )
     return problem
