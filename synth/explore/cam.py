@@ -39,7 +39,7 @@ from synth.problem.axes import Axis, sling_keys, sweepable_keys
 from synth.problem.cam import BAR_VARIABLES, CAM_KEYS, CAM_VARIABLES, VARIABLE_KINDS, CamProblem
 from synth.problem.schema import SECTIONS
 from synth.problem.values import shown, suggest
-from synth.requirements import CAM, cam_checks
+from synth.requirements import CAM
 from synth.units import si_text
 
 #: ``[cam]``'s keys a sweep may vary (the design's own values, the material's name and the load window are not).
@@ -252,42 +252,11 @@ def structure_of(problem) -> tuple:
 
 # -- a point's solve ---------------------------------------------------------------------------------------
 def solve_from(problem: CamProblem, start) -> tuple[cam_opt.CamSolution | None, int]:
-    """A point solved from one design (a neighbour's), then re-checked and refined as
-    :func:`synth.optimise.cam.solve` does its multistart's best; (the solution, iterations), the solution None
-    when the start does not converge or its re-check still fails after the refinement."""
-    t0 = time.perf_counter()
-    program = cam_opt.CamProgram(problem)
-    b = program.bounds
-    raw = program.solve(np.clip(np.asarray(start, float), b.lower, b.upper))
-    iterations = raw["iterations"]
-    if not raw["success"]:
-        return None, iterations
-    points, names = problem.solver.dense_points, b.names
-    design = cam_opt.design_of(problem, names, [float(v) for v in raw["design_si"]])
-    checks = cam_checks(problem, design, points)
-    backoff: dict = {}
-    refinements = 0
-    while not all(c.passed for c in checks) and refinements < cam_opt.MAX_REFINEMENTS:  # as synth solve refines
-        refinements += 1
-        for c in checks:
-            if not c.passed and c.where in ("stroke", "window") and c.margin is not None and math.isfinite(c.margin):
-                backoff[c.name] = backoff.get(c.name, 0.0) + 0.5 * abs(c.margin) + c.tolerance
-        program = cam_opt.CamProgram(problem, density=2**refinements)
-        again = program.solve(raw["design_si"], backoff)
-        iterations += again["iterations"]
-        if not again["success"]:
-            break
-        raw = again
-        design = cam_opt.design_of(problem, names, [float(v) for v in raw["design_si"]])
-        checks = cam_checks(problem, design, points)
-    if not all(c.passed for c in checks):
-        return None, iterations
-    extra = {"ipopt_status": raw["status"], "refinements": refinements, "backoff": backoff}
-    metrics = cam_opt.metrics_of(problem, design, points)
-    solution = cam_opt.CamSolution(
-        problem, "optimal", design, checks, metrics, 1, 1, iterations, time.perf_counter() - t0, extra
-    )
-    return solution, iterations
+    """A point solved from one design (a neighbour's), then re-checked and refined as :func:`synth.optimise.cam.solve`
+    does its multistart's best; (the solution, iterations), the solution None when the start does not converge or
+    its re-check still fails after the refinement."""
+    solution = cam_opt.solve(problem, starts=[start])
+    return (solution if solution.status == "optimal" else None), solution.iterations
 
 
 def row_of(problem: CamProblem, solution: cam_opt.CamSolution, iterations: int, seconds: float, warm: bool) -> dict:

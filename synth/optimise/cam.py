@@ -472,14 +472,20 @@ def metrics_of(problem: CamProblem, design: cam_model.CamDesign, points: int) ->
     }
 
 
-def solve(problem: CamProblem, registry: Registry = CAM, progress=None) -> CamSolution:
-    """Synthesise the cam LSM of a problem (module docstring): the multistart, then, while the dense re-check
+def solve(problem: CamProblem, registry: Registry = CAM, progress=None, starts=None) -> CamSolution:
+    """Synthesise the cam LSM of a problem (module docstring): the multistart (or the given ``starts``, each in the
+    order of the NLP's variables, SI, clipped to their bounds: a sweep's neighbour), then, while the dense re-check
     fails between the samples, the best start re-solved on twice the samples with each failing limit held half
     its shortfall further inside (at most :data:`MAX_REFINEMENTS` rounds)."""
     t0 = time.perf_counter()
     program = CamProgram(problem, registry)
+    b = program.bounds
+    if starts is None:
+        starts = start_points(problem, b)
+    else:
+        starts = [np.clip(np.asarray(x, float), b.lower, b.upper) for x in starts]
     results = []
-    for x in start_points(problem, program.bounds):
+    for x in starts:
         results.append(program.solve(x))
         if progress is not None:
             progress(1)
