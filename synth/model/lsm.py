@@ -126,7 +126,8 @@ def force_error(design: Design, q):
 
 
 @functools.cache
-def _stiffness_function(n_groups: int = 1) -> ca.Function:
+def stiffness_function(n_groups: int = 1) -> ca.Function:
+    """The CasADi function ``(q, p) -> K_ACFS`` at one angle (p :func:`design_vector`), exact (Eq. 30)."""
     q = ca.SX.sym("q")
     p = ca.SX.sym("p", vector_size(n_groups))
     fe = force_error(design_from_vector(p, n_groups), q)
@@ -135,7 +136,7 @@ def _stiffness_function(n_groups: int = 1) -> ca.Function:
 
 @functools.lru_cache(maxsize=64)
 def _mapped_stiffness(n: int, n_groups: int = 1) -> ca.Function:
-    return _stiffness_function(n_groups).map(n)
+    return stiffness_function(n_groups).map(n)
 
 
 def stiffness(design: Design, q):
@@ -145,7 +146,7 @@ def stiffness(design: Design, q):
     or a CasADi expression (returns an expression).
     """
     n_groups = groups_of(design)
-    f = _stiffness_function(n_groups)
+    f = stiffness_function(n_groups)
     p = design_vector(design)
     if isinstance(q, (ca.SX, ca.MX)) or isinstance(p, (ca.SX, ca.MX)):
         return f(q, p)
@@ -173,14 +174,14 @@ def torsional_stiffness_at_zero(design: Design):
     return design.R * stiffness(design, 0.0)
 
 
-def installed_length_for_stiffness(design: Design, q, target) -> float:
+def installed_length_for_stiffness(design: Design, q, target, stiffness=stiffness) -> float:
     """Least l_st with K_ACFS(q) >= target at every angle of ``q`` (numeric design), m.
 
     Exact: the spring compression, hence the torque and K_ACFS, is affine in l_st (Eq. 24), so
     one secant step solves K(l_st) = target at each angle. With more spring groups every group's l_st
     moves by the same amount (:func:`installed_shift_for_stiffness`); the first group's is returned.
     """
-    return float(design.l_st + installed_shift_for_stiffness(design, q, target))
+    return float(design.l_st + installed_shift_for_stiffness(design, q, target, stiffness))
 
 
 def with_installed_shift(design: Design, shift) -> Design:
@@ -190,9 +191,10 @@ def with_installed_shift(design: Design, shift) -> Design:
     return design.with_groups(dataclasses.replace(g, l_st=g.l_st + shift) for g in design.groups)
 
 
-def installed_shift_for_stiffness(design: Design, q, target) -> float:
+def installed_shift_for_stiffness(design: Design, q, target, stiffness=stiffness) -> float:
     """The least common change of every group's l_st with K_ACFS(q) >= target at every angle of ``q``, m
-    (affine in it, as :func:`installed_length_for_stiffness`)."""
+    (affine in it, as :func:`installed_length_for_stiffness`); ``stiffness(design, q)``: :func:`stiffness` or the
+    same function compiled (:func:`synth.evaluation.stiffness`)."""
     q = np.atleast_1d(np.asarray(q, float))
     h = 1e-3
     k_a = stiffness(design, q)
@@ -245,7 +247,9 @@ def curve_names(n_groups: int = 1) -> tuple:
 
 
 @functools.cache
-def _curve_function(n_groups: int = 1) -> ca.Function:
+def curve_function(n_groups: int = 1) -> ca.Function:
+    """The CasADi function ``(q, p) -> the curves`` of :func:`curves` at one angle (p :func:`design_vector`),
+    outputs :func:`curve_names`: to be mapped (or compiled, :func:`synth.evaluation.curves`) over the angles."""
     q = ca.SX.sym("q")
     p = ca.SX.sym("p", vector_size(n_groups))
     dz = design_from_vector(p, n_groups)
@@ -267,7 +271,7 @@ def _curve_function(n_groups: int = 1) -> ca.Function:
 
 @functools.lru_cache(maxsize=64)
 def _mapped_curves(n: int, n_groups: int = 1) -> ca.Function:
-    return _curve_function(n_groups).map(n)
+    return curve_function(n_groups).map(n)
 
 
 def curves(design: Design, q) -> dict:
