@@ -5,9 +5,10 @@ the calibrated servo drive, Karnopp friction, noise; inputs, integration and met
 compiled loop, median of N; the same with CasADi's virtual machine instead of compiled C (the
 baseline); the same with the paper's ideal speed-source drive (what issue 4 measured); the default
 excitation grid (Fig. 27-28: 6 frequencies x 5 amplitudes), its cells on the cores (threads, as
-``synth simulate`` runs it: grid_seconds) and, interleaved with it, cell by cell in one thread (the
-way it ran before: baseline_grid_sequential_seconds), median of max(3, N) each, with the ratio and
-whether both gave the same cells; and synth calibrate against Eq. 60 (stage 1), median of N, beside
+``synth simulate`` runs it: grid_seconds, and the CPU seconds it took: grid_cpu_seconds, its work, which
+depends little on other processes' load) and, interleaved with it, cell by cell in one thread (the way it ran
+before: baseline_grid_sequential_seconds), median of max(3, N) each, with the ratio and whether both gave
+the same cells; and synth calibrate against Eq. 60 (stage 1), median of N, beside
 the MAP calibration of liu2018_physical.toml (priors, four structures, the posterior) and their ratio. Plant
 construction and compilation are excluded (reported as build_s).
 
@@ -61,15 +62,20 @@ def median_s(fn, repeat):
 
 def grid_medians(sim, grid, repeat):
     """The grid on the cores and cell by cell, interleaved (a load that comes and goes hits both):
-    (median s on the cores, median s cell by cell, the same cells both ways)."""
+    (median s on the cores, median s cell by cell, the same cells both ways, median CPU s of the process
+    for the grid on the cores: its work, which depends little on other processes' load)."""
     times: dict = {1: [], None: []}
+    cpu: list = []
     cells: dict = {}
     for _ in range(max(3, repeat)):
         for workers in (1, None):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             cells[workers] = sim.run(grid, workers=workers).grid
             times[workers].append(time.perf_counter() - t)
-    return statistics.median(times[None]), statistics.median(times[1]), cells[1] == cells[None]
+            if workers is None:
+                cpu.append(time.process_time() - c)
+    same = cells[1] == cells[None]
+    return statistics.median(times[None]), statistics.median(times[1]), same, statistics.median(cpu)
 
 
 def band_samples(repeat):
@@ -145,7 +151,7 @@ def main(argv=None):
     vm = Simulator(vm_problem, problem.design)
     vm.run(sine)
     vm_s = median_s(lambda: vm.run(sine), args.repeat)
-    grid_s, grid_seq_s, grid_same = grid_medians(sim, grid, args.repeat)
+    grid_s, grid_seq_s, grid_same, grid_cpu_s = grid_medians(sim, grid, args.repeat)
     ideal_problem = dataclasses.replace(
         problem,
         dynamics=dataclasses.replace(problem.dynamics, speed_loop_gain=None, J1=0.66565, mu2=0.05, motor_gain=2.0),
@@ -165,6 +171,7 @@ def main(argv=None):
         "baseline_grid_sequential_seconds": grid_seq_s,
         "ratio_grid_sequential_over_parallel": grid_seq_s / grid_s,
         "grid_same_cells": grid_same,
+        "grid_cpu_seconds": grid_cpu_s,
         "grid_workers": grid_workers(),
         "run_10s_ms": run_s * 1e3,
         "baseline_vm_10s_ms": vm_s * 1e3,

@@ -37,7 +37,6 @@ from synth.io import Output, check_name
 from synth.manufacture import FORMATS, check_formats, check_material, problem_of
 from synth.manufacture import cam as _cam_export
 from synth.manufacture import export as _export
-from synth.model.cam import CamDesign
 from synth.model.design import Design
 from synth.optimise import cam as _cam
 from synth.optimise.nlp import LSMProgram
@@ -46,9 +45,10 @@ from synth.optimise.solve import cost_note
 from synth.optimise.solve import solve as _solve
 from synth.optimise.suggest import suggestions
 from synth.outputs import commit, write_export
-from synth.problem.cam import CamProblem, check_cam
+from synth.problem.cam import CamProblem, check_cam, checked_design
 from synth.problem.loader import load as _load
 from synth.problem.loader import load_problem
+from synth.problem.reader import read_file
 from synth.problem.schema import MAX_POINTS, MAX_QUIET_SECONDS
 from synth.requirements import DEFAULT, Registry
 
@@ -84,13 +84,47 @@ def load(source):
     'liu2018'
     """
 
-    return _load(source)
+    try:
+        return _load(source)
+    except ProblemError as err:
+        better = _cam_sheet(source, err)
+        if better is err:
+            raise
+        raise better from None
 
 
 def load_file(path):
     """A validated Problem from a file, whatever its name (a path is never taken as TOML text)."""
 
-    return load_problem(path)
+    try:
+        return load_problem(path)
+    except ProblemError as err:
+        better = _cam_sheet(path, err)
+        if better is err:
+            raise
+        raise better from None
+
+
+def _cam_sheet(source, err: ProblemError) -> ProblemError:
+    """``err`` (a file that is no problem), or, when the file is the parameter sheet of a cam's export
+    (sheet.json: ``"mechanism": "cam"`` and a ``"sheet"`` header), the one line naming the problem file that
+    export wrote beside it, buildable.json (the realised cam: what ``synth evaluate`` takes)."""
+    data = source
+    if isinstance(source, (str, os.PathLike)) and not (isinstance(source, str) and "\n" in source):
+        try:
+            data = read_file(source)  # again, on this error's path only
+        except ProblemError:
+            return err
+    if not (isinstance(data, dict) and data.get("mechanism") == "cam" and isinstance(data.get("sheet"), dict)):
+        return err
+    beside = Path(source).with_name("buildable.json") if isinstance(source, (str, os.PathLike)) else "buildable.json"
+    return ProblemError(
+        err.file,
+        None,
+        f"a problem file: a cam's export writes its realised cam as buildable.json beside its sheet "
+        f"(synth evaluate {beside})",
+        "the parameter sheet of a cam's export",
+    )
 
 
 def _springs(problem):
@@ -141,12 +175,8 @@ def _checked_design(problem, design):
 
     if design is None:
         return None
-    if isinstance(problem, CamProblem):  # a cam's design: a CamDesign, of the problem's reel
-        if not isinstance(design, CamDesign):
-            raise ProblemError(
-                problem.path, "design", "a synth.model.cam.CamDesign (a cam problem)", type(design).__name__
-            )
-        return design.replace(R=problem.envelope.reel_radius)
+    if isinstance(problem, CamProblem):  # a cam's design: checked as [cam]'s, with the problem's followers and contact
+        return checked_design(problem, design)
     if not isinstance(design, Design):
         raise ProblemError(problem.path, "design", "a synth.Design", type(design).__name__)
     return problem.replace(design=design).design
@@ -186,6 +216,7 @@ def evaluate(problem, design=None, points: int | None = None, registry=None):
 
     problem = load(problem)
     if isinstance(problem, CamProblem):
+        _cam_registry(registry)
         return _evaluate_cam(problem, design, points)
     registry = _registry(registry)
     if points is not None and (not _whole(points) or not 11 <= points <= MAX_POINTS):
@@ -205,11 +236,18 @@ def _evaluate_cam(problem, design, points):
         raise ProblemError(
             problem.path, "cam.base_radius", "a cam design in [cam] to evaluate (synth solve finds one)", "nothing"
         )
-    if not isinstance(design, CamDesign):
-        raise ProblemError(problem.path, "design", "a synth.model.cam.CamDesign (a cam problem)", type(design).__name__)
+    design = checked_design(problem, design)  # as the file's [cam] is, with the problem's followers and contact
     if points is not None and (not _whole(points) or not 11 <= points <= MAX_POINTS):
         raise _argument("points", f"a whole number from 11 to {MAX_POINTS}", repr(points)[:40])
     return _cam.evaluate(problem, design, int(points or DENSE_POINTS))
+
+
+def _cam_registry(registry) -> None:
+    """A cam problem's ``registry=``: None (its own requirements, synth.requirements.CAM); another type is a
+    TypeError as the springs' (:func:`_registry`), a Registry a one-line ProblemError naming it."""
+    if registry is not None:
+        _registry(registry)
+        raise _argument("registry", "None for a cam problem (its own requirements, synth.requirements.CAM)", "given")
 
 
 def solve(problem, registry=None, program=None, warm=None, progress=None, note=None):
@@ -258,6 +296,8 @@ def solve(problem, registry=None, program=None, warm=None, progress=None, note=N
 
     problem = load(problem)
     if isinstance(problem, CamProblem):
+        if registry is not None and not isinstance(registry, Registry):
+            _registry(registry)  # a TypeError, as the springs'
         if registry is not None or program is not None or warm is not None:
             raise _argument("registry, program, warm", "None for a cam problem (its own NLP)", "given")
         return _cam.solve(problem, progress=_started(progress))
@@ -876,6 +916,8 @@ def _export_problem(source, catalogue, redesign):
     cam = _cam_export.problem_of(source)
     if cam is None:
         return problem_of(source)
+    if cam.design is not None:  # a design put in the problem (or a solution's) checked as a file's [cam] is
+        cam = cam.replace(design=checked_design(cam, cam.design))
     if catalogue is not None:
         raise _argument(
             "catalogue",
@@ -903,8 +945,8 @@ def plan_sweep(
     is swept over its own keys (:mod:`synth.explore.cam`) with its own requirements (no ``registry``)."""
 
     problem = load(problem)
-    if isinstance(problem, CamProblem) and registry is not None:
-        raise _argument("registry", "None for a cam problem (its own requirements, synth.requirements.CAM)", "given")
+    if isinstance(problem, CamProblem):
+        _cam_registry(registry)
     registry = _registry(registry)
     given = {"front": front, "front_range": front_range, "chain": chain, "workers": workers, "scheduler": scheduler}
     try:

@@ -67,6 +67,12 @@ class Check:
     key : the problem-file key the limit comes from (``"envelope.torsion_bar_length_max"``)
     at : the angle of the worst sample, rad (sampled requirements)
     entry : which of a requirement's entries is the worst, in words (the two springs of a packaging check), or ""
+    resolution : the margin is shown as 0 (and the check reads "active") only within this, SI (None: the
+        ``tolerance``): a simulated quantity resolved more finely than its pass allowance (a margin beyond
+        it below 0 but within the tolerance still reads "active": at the limit, accepted)
+    fixed_by : why the limit holds by construction (a variable the program fixes, e.g. the cam's lift at its
+        last knot), or "": such a check is never "active" (it binds nothing the design could change) and
+        reads "fixed"
 
     Examples
     --------
@@ -89,6 +95,8 @@ class Check:
     key: str | None = None
     at: float | None = None
     entry: str = ""
+    resolution: float | None = None
+    fixed_by: str = ""
 
     def __post_init__(self):
         if self.sense not in SENSES:
@@ -110,31 +118,41 @@ class Check:
     ok = passed  # the name of the JSON contract
 
     @property
+    def _shown_within(self) -> float:
+        """The room within which the margin is shown as 0 (:attr:`resolution`, else the tolerance), SI."""
+        return self.tolerance if self.resolution is None else self.resolution
+
+    @property
     def active(self) -> bool:
-        """True when the limit binds: the margin is within the tolerance, or the NLP multiplier is not zero
-        and the margin within a thousand tolerances (an interior point's residual multiplier on a limit
-        with room left does not bind)."""
+        """True when the limit binds: the margin is within the tolerance (above 0: within :attr:`resolution`
+        where given), or the NLP multiplier is not zero and the margin within a thousand tolerances (an
+        interior point's residual multiplier on a limit with room left does not bind); never for a check
+        fixed by construction (:attr:`fixed_by`)."""
+        if self.fixed_by:
+            return False
         if self.sense == "==":
             return self.multiplier is not None  # an equality binds in a solve; in a check it just holds
         m = self.margin
-        if math.isfinite(m) and abs(m) <= self.tolerance:
+        if math.isfinite(m) and -self.tolerance <= m <= self._shown_within:
             return True
         near = math.isfinite(m) and abs(m) <= 1e3 * self.tolerance
         return near and self.multiplier is not None and abs(self.multiplier) * max(abs(self.limit), 1e-300) > 1e-8
 
     @property
     def shown_margin(self) -> float:
-        """The margin as reports show it: 0 within the tolerance (an equality: its deviation, 0 within
-        round-off of 1e-9 of the limit)."""
+        """The margin as reports show it: 0 within the tolerance (or :attr:`resolution` where given; an
+        equality: its deviation, 0 within round-off of 1e-9 of the limit)."""
         m = self.margin
-        allowance = 1e-9 * max(abs(self.limit), 1e-300) if self.sense == "==" else self.tolerance
+        allowance = 1e-9 * max(abs(self.limit), 1e-300) if self.sense == "==" else self._shown_within
         return 0.0 if math.isfinite(m) and abs(m) <= allowance else m
 
     @property
     def status(self) -> str:
-        """``"FAIL"``, ``"active"`` or ``"ok"``."""
+        """``"FAIL"``, ``"active"``, ``"fixed"`` (holds by construction: :attr:`fixed_by`) or ``"ok"``."""
         if not self.passed:
             return "FAIL"
+        if self.fixed_by:
+            return "fixed"
         return "active" if self.active else "ok"
 
     @property
@@ -171,7 +189,7 @@ class Check:
             "at": _finite_or_none(self.at),
             "equation": self.equation,
             "note": self.note,
-        } | ({"entry": self.entry} if self.entry else {})
+        } | {k: v for k, v in (("entry", self.entry), ("fixed_by", self.fixed_by)) if v}
 
     def cells(self) -> list:
         """Report cells in engineering units: name, value, limit, margin, result."""

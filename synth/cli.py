@@ -29,6 +29,7 @@ from synth.io import Output, check_name, dumps_json
 from synth.outputs import commit as _commit
 from synth.outputs import (
     sweep_summary,
+    unwritten_formats,
     write_calibration,
     write_evaluation,
     write_export,
@@ -289,7 +290,8 @@ def cmd_solve(run, args) -> int:
     problem = run.problem
     out = run.output()
     solution = api.solve(problem, progress=run.progress(problem.solver.multistart, "multistart"), note=run.note)
-    if solution.status == "infeasible" and not args.no_suggestions:  # kept in solution.extra: JSON and report
+    # the verified changes (kept in solution.extra: JSON and report); a cam's infeasible solve names its conflicts only
+    if solution.status == "infeasible" and not args.no_suggestions and getattr(problem, "kind", None) != "cam":
         api.suggest(problem, solution, progress=run.progress(6, "what to change"))
     obj = solution.to_json()
     _commit(out, lambda: write_solution(out, problem, solution, run.plots, obj))
@@ -452,6 +454,13 @@ def cmd_export(run, args) -> int:
         redesign=args.redesign,
     )
     _commit(out, lambda: write_export(out, result, args.format))
+    skipped = unwritten_formats(result, args.format) if args.format != ",".join(api.FORMATS) else []
+    if skipped:  # asked for by --format: a cam's export has only sheet.json and sheet.md
+        run.note(
+            f"{args.file}: --format {','.join(skipped)}: a cam's export writes no "
+            + ", ".join(f"sheet.{f}" for f in skipped)
+            + " yet (its sheet is sheet.json and sheet.md, beside cam.dxf, cam_profile.csv and buildable.json)"
+        )
     if not result.passed:  # the most failed criterion first
         run.fail_line(f"{args.file}: {result.summary()}")
     run.emit(result.sheet, result.report(), out)
@@ -499,6 +508,10 @@ COMMANDS = {
         "loads; adjustment settings; every requirement checked on 2001 points.\n"
         "Writes <out>/evaluation/: evaluation.json (the --json object), evaluation.md, force.png,\n"
         "energy.png, force_settings.png, installed_lengths.png.\n"
+        'A cam problem ([mechanism] kind = "cam", its design in [cam]: a solve\'s solution.json, or the\n'
+        "buildable.json of its export, not sheet.json): force error, spring energy against the ideal bound,\n"
+        "pressure angle, undercut, contact stress, follower loads; writes evaluation.json, evaluation.md,\n"
+        "cam.png (force error, the outline and every roller) and cam_profile.csv (SI, units in its header).\n"
         "Exit: 0 every check passes, 1 a check fails, 2 bad input.",
     ),
     "solve": (
@@ -507,6 +520,9 @@ COMMANDS = {
         "infeasible, the conflicting requirements and up to three verified changes that make it solve.\n"
         "Writes <out>/: solve.json, solution.json (a valid problem file with the optimum), report.md,\n"
         "the evaluate figures.\n"
+        'A cam problem ([mechanism] kind = "cam"): the torsion bar, the followers and the lift\'s spline\n'
+        "knots by the cam's own NLP (synth.optimise.cam), re-checked on the exact pitch-curve geometry; writes\n"
+        "solve.json, solution.json (the design in [cam] and [design]), report.md, cam.png, cam_profile.csv.\n"
         "Exit: 0 optimal, 2 bad input, 3 infeasible, 4 solver failure.",
     ),
     "simulate": (
@@ -528,6 +544,8 @@ COMMANDS = {
         "The model loop decides; the identified [plant] too, for a design within 5 % of the K_ACFS(0) it was\n"
         "identified at (plant.identified_at_stiffness); else it is reported not applicable. A limit reached\n"
         "in a scenario fails, or is a warning, as [verification] limits says (the rule of simulate).\n"
+        "A cam problem's design is verified alike (its K_ACFS(0) and inertia in the loops, its spline in the\n"
+        "simulator).\n"
         "With [uncertainty], each requirement is checked on a band too (the loops' of every parameter sample, the\n"
         "scenarios' to first order along the posterior's principal axes, or --band-method samples) and has a\n"
         "verdict: passed (the band's worst side passes), failed, or uncertain (the band straddles the limit).\n"
@@ -577,8 +595,9 @@ COMMANDS = {
         "design (what would do, and the verified changes when the stock parts make it infeasible).\n"
         'A cam problem ([mechanism] kind = "cam", a design in [cam]): the follower spring to EN 13906-1, the\n'
         "preload re-adjusted for the given K_ACFS(0); writes cam.dxf (outline and followers, mm),\n"
-        "cam_profile.csv (every lobe, SI, units in its header), buildable.json (synth evaluate reads it),\n"
-        "sheet.json, sheet.md.\n"
+        "cam_profile.csv (every lobe, SI, units in its header), buildable.json (synth evaluate reads it;\n"
+        "sheet.json is not a problem file for a cam), sheet.json, sheet.md (no csv, xlsx or pdf sheet yet:\n"
+        "--format naming them says so on stderr).\n"
         "Exit: 0 every check passes, 1 one fails, 2 bad input, 3 no follower spring.",
     ),
     "sweep": (

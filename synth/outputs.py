@@ -238,11 +238,24 @@ def write_export(out, result, formats=None) -> dict:
     return files
 
 
+#: The sheet formats a cam's export writes (sheet.json, sheet.md): it has no csv, xlsx or pdf sheet yet.
+CAM_FORMATS = ("json", "md")
+
+
+def unwritten_formats(result, formats=None) -> list:
+    """The sheet formats asked for (``formats``: as :func:`write_export` takes them) that the export of ``result``
+    does not write: a cam's csv, xlsx and pdf (:data:`CAM_FORMATS`); [] for the LSM's."""
+    if not isinstance(result, cam_manufacture.CamExport):
+        return []
+    return [f for f in check_formats(FORMATS if formats is None else formats) if f not in CAM_FORMATS]
+
+
 def write_cam_export(out, result, formats=None) -> dict:
     """The files of a cam's export (:mod:`synth.manufacture.cam`): cam.dxf (the outline and the followers, mm),
     cam_profile.csv (every lobe's outline points, SI, each column's unit in its name), buildable.json (a problem
-    file of the realised cam that ``synth evaluate`` reads) and sheet.json and sheet.md where ``formats`` has them
-    (the cam has no xlsx, csv or pdf sheet yet); returns name -> path."""
+    file of the realised cam that ``synth evaluate`` reads) and sheet.json and sheet.md where ``formats`` has them,
+    each with the parts' fatigue under ``[duty]`` and the tolerance analysis (the cam has no xlsx, csv or pdf sheet
+    yet: :func:`unwritten_formats`); returns name -> path."""
     wanted = check_formats(FORMATS if formats is None else formats)
     sheet = result.sheet
     out.write_bytes("cam.dxf", cam_manufacture.drawing(result.design, result.outline, _cam_title(sheet)))

@@ -145,7 +145,7 @@ def installed_lengths(evaluation):
 
 def cam_figure(solution):
     """The cam LSM: its force error over the stroke, and the cam's outline (a lobe per follower, the stroke's
-    part drawn) with the pitch curve and the roller at q = 0, to scale."""
+    part drawn) with the pitch curve and every follower's roller at q = 0, to scale."""
     prof = solution.profile(361)
     q = prof["angle"]
     fig, (a1, a2) = subplots(1, 2, figsize=(11, 4.5))
@@ -169,14 +169,17 @@ def cam_figure(solution):
     t = np.linspace(0, 2 * np.pi, 361)
     rb = float(solution.design.base_radius) * 1e3
     a2.plot(rb * np.cos(t), rb * np.sin(t), color="0.6", lw=0.8, label="base circle")
-    mid = len(q) // 2
+    mid = len(q) // 2  # q = 0 (the profile's angles are symmetric, an odd count)
     rr = float(solution.design.roller_radius) * 1e3
-    a2.plot(
-        1e3 * prof["pitch_x"][mid] + rr * np.cos(t),
-        1e3 * prof["pitch_y"][mid] + rr * np.sin(t),
-        "tab:orange",
-        label="roller at q = 0",
-    )
+    for k in range(n):  # every follower's roller, on its lobe
+        c, s_ = np.cos(2 * np.pi * k / n), np.sin(2 * np.pi * k / n)
+        x, y = 1e3 * prof["pitch_x"][mid], 1e3 * prof["pitch_y"][mid]
+        a2.plot(
+            c * x - s_ * y + rr * np.cos(t),
+            s_ * x + c * y + rr * np.sin(t),
+            "tab:orange",
+            label=f"rollers at q = 0 ({n})" if k == 0 else "_nolegend_",
+        )
     a2.set_aspect("equal")
     a2.set_xlabel("x (mm)")
     a2.set_ylabel("y (mm)")

@@ -1134,6 +1134,15 @@ def _cam_force_scale(problem) -> float:
     return max(problem.requirements.rated_force, problem.cam.follower_max_load or 0.0)
 
 
+def _cam_fixed_end_hysteresis_limit(problem):
+    """The fixed-end error allowed, as the springs' (:func:`_fixed_end_hysteresis_limit`): with the rollers' or
+    guides' friction of ``[cam]`` (a coefficient above 0), [dynamics] and ``verification.steady_state_error_max``;
+    else None."""
+    if problem.dynamics is None or not any(v > 0 for v in problem.cam.friction_fields().values()):
+        return None
+    return problem.verification.steady_state_error_max
+
+
 def _cam_follower_limit(side: int) -> Callable:
     def limit(p):
         spec = p.cam
@@ -1159,6 +1168,16 @@ CAM = Registry(
             DEFAULT["max_force_error_window"], value=lambda d, q, c: cam_model.force_error(d, q), scale=_cam_force_scale
         ),
         dataclasses.replace(DEFAULT["spring_energy_cap"], value=lambda d, q, c: cam_model.spring_energy(d, q)),
+        dataclasses.replace(
+            DEFAULT["hysteresis_fixed_end"],
+            value=lambda d, q, c: cam_model.hysteresis(d, [0.0]),
+            limit=_cam_fixed_end_hysteresis_limit,
+            equation="model.md 1e (the cam's friction); the fixed-end limit cycle (synth simulate)",
+            note="H(0) at most the fixed-end error allowed: against a fixed end the loop limit-cycles across the "
+            "rollers' friction band F_LSM +- H, so the force is held no closer than about H",
+            scale=_cam_force_scale,
+            limit_doc="verification.steady_state_error_max, with the [cam] friction and [dynamics]",
+        ),
         Requirement(
             "energy_ratio",
             lambda d, q, c: cam_model.spring_energy(d, q) / cam_model.ideal_energy(d),

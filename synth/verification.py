@@ -61,16 +61,26 @@ if TYPE_CHECKING:
 
 #: Simulated forces are checked within this (N); see :data:`synth.dynamics.simulate.FORCE_TOLERANCE`.
 FORCE_TOLERANCE = 0.01
+#: A simulated force's margin is shown as it is beyond this (N), and as 0 ("active") only within it: the
+#: simulation's own accuracy (RK4 substeps move a force error by up to 2e-3 N,
+#: :data:`synth.dynamics.simulate.FORCE_TOLERANCE`), finer than the pass allowance :data:`FORCE_TOLERANCE`,
+#: which also covers the optimiser's round-off in a design and so decides the verdict alone.
+FORCE_RESOLUTION = 2e-3
 
 
 def simulation_checks(sim, ver) -> tuple:
     """The scenarios' requirements as Checks (:func:`synth.dynamics.simulate.simulation_checks`):
     steady_state_error_max on fixed-end scenarios; dynamic_force_error_max where the end moves or a
     payload hangs (not the controller-off self-recovery); peak_q_max on every scenario; the limits a
-    scenario reached that fail it under ``[verification] limits``."""
+    scenario reached that fail it under ``[verification] limits``. A force's check passes within
+    :data:`FORCE_TOLERANCE` of its limit and shows its margin as simulated beyond :data:`FORCE_RESOLUTION`
+    (``Check.resolution``: 0.49018 N against 0.5 N is "margin 0.0098 N, ok", not "0 N, active")."""
     from synth.dynamics.simulate import simulation_checks as checks  # lazy: scipy (start-up time)
 
-    return checks(sim, ver)
+    return tuple(
+        c.replace(resolution=FORCE_RESOLUTION) if c.unit == "N" and c.tolerance >= FORCE_RESOLUTION else c
+        for c in checks(sim, ver)
+    )
 
 
 @dataclass(frozen=True, repr=False)

@@ -187,12 +187,12 @@ def test_the_readme_lists_every_requirement_and_section():
     """The README's tables cannot drift from the registry and the schema (each requirement and each
     problem-file section, the new [hinges] and [duty] among them, has its row)."""
     from synth.problem.schema import SECTIONS
-    from synth.requirements import DEFAULT
+    from synth.requirements import CAM, DEFAULT
     from tests.conftest import ROOT
 
     readme = (ROOT / "README.md").read_text()
-    missing = [r.name for r in DEFAULT if f"| `{r.name}` |" not in readme]
-    assert not missing, missing
+    missing = [r.name for registry in (DEFAULT, CAM) for r in registry if f"| `{r.name}` |" not in readme]
+    assert not missing, missing  # the cam's requirements (synth.requirements.CAM) have their rows too
     sections = [s for s in SECTIONS if f"| `[{s}]` |" not in readme]
     assert not sections, sections
 

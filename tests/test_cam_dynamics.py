@@ -229,8 +229,10 @@ def test_near_zero_stiffness_lets_q_leave_the_control_window_in_motion(ideal, ca
 def test_the_export_carries_the_followers_in_j2_and_the_buildable_file_verifies_its_loops(solved, tmp_path):
     root, _, _ = solved
     out = tmp_path / "exported"
-    assert main(["export", str(root / "solution.json"), "--out", str(out), "--quiet"]) == 0
+    # exit 1 on the tolerances' yield alone (tests/test_cam_built.py): every nominal check passes
+    assert main(["export", str(root / "solution.json"), "--out", str(out), "--quiet"]) == 1
     sheet = json.loads((out / "export" / "sheet.json").read_text())
+    assert sheet["verdict"]["nominal_checks_passed"] and not sheet["verdict"]["yield_passed"]
     i, c, sp = sheet["inertia"], sheet["cam"], sheet["follower_spring"]
     rho0 = c["base_radius"] + c["roller_radius"] + c["knots"]["lift"][0]  # the roller centre at q = 0
     n = c["followers"]

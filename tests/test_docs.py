@@ -651,5 +651,8 @@ def test_the_site_builds_strictly_and_holds_the_derivations(tmp_path):
         "synth.requirements.Requirement",
         "synth.model.lsm.stiffness",
         "synth.model.torsion_bar.complete",
+        "synth.problem.cam.CamProblem",
+        "synth.optimise.cam.CamSolution",
+        "synth.model.cam.force_error",
     ):
         assert f'id="{name}"' in api, name

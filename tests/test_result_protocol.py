@@ -33,6 +33,21 @@ WHATS = {
     "Calibration": ["dynamics", "response"],
     "SweepResult": ["points", "pareto"],
     "ExportResult": ["checks", "samples", "parts"],
+    "CamSolution": ["checks", "metrics", "profile", "curves", "curve"],
+    "CamExport": ["checks", "profile"],
+}
+
+#: A hand design of the cam LSM (liu2018_cam's requirements): the closed-form lift, cheap to evaluate and export.
+CAM_DESIGN = {
+    "cam.base_radius": "60 mm",
+    "cam.roller_radius": "10 mm",
+    "cam.follower_rate": "20 N/mm",
+    "cam.follower_preload": "30 mm",
+    "cam.profile": "closed_form",
+    "design.T_prime": "2.52 N*m/deg",
+    "design.d": "9.4 mm",
+    "design.L_tor": "400 mm",
+    "tolerances.samples": 200,  # the export's Monte Carlo, small
 }
 
 
@@ -51,6 +66,7 @@ def results(tmp_path_factory):
     h = np.polyval(ex.plant.numerator, s) / np.polyval(ex.plant.denominator, s)
     csv = tmp_path_factory.mktemp("identify") / "response.csv"
     pd.DataFrame({"frequency_hz": f, "gain": np.abs(h), "phase_deg": np.degrees(np.angle(h))}).to_csv(csv, index=False)
+    cam = synth.load(PROBLEMS / "liu2018_cam.toml").with_values(CAM_DESIGN)
     return {
         "Evaluation": synth.evaluate(ex),
         "Solution": synth.solve(quick),
@@ -61,6 +77,8 @@ def results(tmp_path_factory):
         "Calibration": synth.calibrate(ex),
         "SweepResult": run_sweep(plan_sweep(quick, front=2)),
         "ExportResult": synth.export(ex, write=False, simulate=False),
+        "CamSolution": synth.evaluate(cam),  # synth.solve's type too (tests/test_cam_api.py: a solve's)
+        "CamExport": synth.export(cam, write=False, simulate=False),
     }
 
 
@@ -72,10 +90,13 @@ def test_every_public_result_type_is_covered(results):
     from synth.frequency.identify import Identification
     from synth.frequency.tune import Tuning
     from synth.manufacture import ExportResult
+    from synth.manufacture.cam import CamExport
+    from synth.optimise.cam import CamSolution
     from synth.optimise.solution import Solution
     from synth.verification import Verdict
 
     types = (Evaluation, Solution, Simulation, Verdict, Tuning, Identification, Calibration, SweepResult, ExportResult)
+    types += (CamSolution, CamExport)  # the cam LSM's (synth.solve, synth.evaluate; synth.export)
     assert {t.__name__ for t in types} == set(results) == set(WHATS)
     for t in types:
         assert issubclass(t, ResultMixin), t
@@ -154,7 +175,7 @@ def test_to_json_round_trips_without_nan(results, name):
     obj = r.to_json()
     text = json.dumps(obj, allow_nan=False)  # raises on NaN or infinity
     assert json.loads(text) == obj
-    if name in ("Evaluation", "Simulation", "Verdict"):
+    if name in ("Evaluation", "Simulation", "Verdict", "CamSolution"):
         assert obj["passed"] == r.passed
 
 
@@ -207,6 +228,14 @@ def test_to_pandas_agrees_with_the_result(results):
     assert len(results["SweepResult"].to_pandas()) == len(results["SweepResult"].frame)
     roots = results["Identification"].to_pandas("roots")
     assert (roots["kind"] == "pole").sum() == 4
+    cam = results["CamSolution"]
+    curves = cam.to_pandas("curves")
+    assert len(curves) == cam.problem.solver.dense_points
+    assert curves["force_error"].abs().max() == pytest.approx(cam.metrics["max_force_error"], rel=1e-9, abs=1e-9)
+    assert curves["follower_force"].max() == pytest.approx(cam.metrics["follower_force_max"], rel=1e-12)
+    assert curves["pressure_angle"].max() == pytest.approx(cam.metrics["pressure_angle_max"], rel=1e-12)
+    assert set(cam.to_pandas("checks").index) == {c.name for c in cam.checks}
+    assert cam.to_pandas("metrics").loc["contact_stress_max", "unit"] == "Pa"
 
 
 @pytest.mark.parametrize("name", NAMES)

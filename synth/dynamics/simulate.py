@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
@@ -18,7 +19,7 @@ import numpy as np
 from synth.checks import Check
 from synth.dynamics import scenarios as scn
 from synth.dynamics.analysis import damped_oscillation, first_harmonic
-from synth.dynamics.plant import N_INPUTS, Plant, Structure, fastest_rate, parameters, plant_for
+from synth.dynamics.plant import N_INPUTS, OUTPUTS, Plant, Structure, fastest_rate, parameters, plant_for
 from synth.dynamics.posterior import (
     Posterior,
     banded,
@@ -889,8 +890,11 @@ class Simulator:
 
     @property
     def hinge_friction_on(self) -> bool:
-        """The hinges add friction (a [hinges] bearing other than "ideal", or a guide rod)."""
+        """The hinges add friction (a [hinges] bearing other than "ideal", or a guide rod); the cam's rollers and
+        guides by the same rule (a coefficient of its design above 0, :func:`synth.model.mechanism.has_friction`)."""
         h = self.hinges
+        if mechanism.is_cam(self.design):
+            return mechanism.has_friction(self.design)
         return h is not None and (h.pin_friction > 0 or h.guide_friction > 0)
 
     @property
@@ -969,7 +973,7 @@ class Simulator:
             y0 = -(mass * scn.G0 - f_ref) / kg
             params = self.parameters(q_st, mass=mass, enabled=enabled, ground_stiffness=kg, ground_damping=cg)
             x0 = self._initial_state(plant, params, sc.initial_q, theta2=y0 / d.R, f_ref=f_ref)
-        out = plant.simulate(x0, u, params)
+        out = run_plant(plant, x0, u, params)
         out["reference"] = np.full(n, f_ref)
         return ScenarioResult(sc, t, out, self._metrics(sc, t, out, f_ref, settle, mass))
 
@@ -1042,18 +1046,20 @@ class Simulator:
         hinge_hysteresis_max (H = T_f / R, N)."""
         h = self.hinges
         keys = ("hinge_friction_torque_min", "hinge_friction_torque_max", "hinge_hysteresis_max")
-        if h is None:
+        cam = mechanism.is_cam(self.design) and self.hinge_friction_on  # the cam's rollers and guides
+        if h is None and not cam:
             return {"hinge_bearing": None, **dict.fromkeys(keys)}
+        bearing = h.bearing if h is not None else "cam rollers"
         q = np.asarray(q, float)
         q = q[np.isfinite(q)]
         if not (sc.coulomb and self.hinge_friction_on) or q.size == 0:
-            return {"hinge_bearing": h.bearing, **dict.fromkeys(keys, 0.0)}
+            return {"hinge_bearing": bearing, **dict.fromkeys(keys, 0.0)}
         # q moves continuously: T_f over the interval it swept (a fixed grid: one compiled map)
         grid = np.linspace(float(np.min(q)), float(np.max(q)), HINGE_GRID)
-        hyst = hysteresis_curve(self.design, grid, h.pin_friction, h.guide_friction)
+        hyst = hysteresis_curve(self.design, grid, *((h.pin_friction, h.guide_friction) if h is not None else (0, 0)))
         R = self.design.R
         return {
-            "hinge_bearing": h.bearing,
+            "hinge_bearing": bearing,
             "hinge_friction_torque_min": float(np.min(hyst)) * R,
             "hinge_friction_torque_max": float(np.max(hyst)) * R,
             "hinge_hysteresis_max": float(np.max(hyst)),
@@ -1074,9 +1080,10 @@ class Simulator:
         """
         f, a = frequency, amplitude
         r, v = self._cell_run(sc, f, a)
-        t, err = r.t, r.series["force"] - r.series["reference"]
-        after = t >= sc.settle_cycles / f - 1e-12
-        e1, v1 = first_harmonic(t[after], err[after], f), first_harmonic(t[after], v[after], f)
+        # the cycles after the settling ones: t increases, so the times t >= settle are a tail (a slice, no copies)
+        t, i0 = r.t, int(np.searchsorted(r.t, sc.settle_cycles / f - 1e-12))
+        err = r.series["force"][i0:] - r.series["reference"][i0:]
+        e1, v1 = first_harmonic(t[i0:], err, f), first_harmonic(t[i0:], v[i0:], f)
         lag = (math.degrees(np.angle(v1) - np.angle(e1))) % 360.0
         out = {
             "frequency_hz": f,
@@ -1195,6 +1202,52 @@ SAMPLE_RATE_LIMIT = 2.0
 def _metrics_only(r: ScenarioResult) -> ScenarioResult:
     """``r`` without its time series (a parameter sample keeps its metrics and grid cells only)."""
     return ScenarioResult(r.scenario, np.empty(0), {}, r.metrics, r.grid)
+
+
+#: Servo periods up to which :func:`run_plant` keeps a thread's chunk buffers for its next run (at most about 8 MB
+#: a thread and state size); a longer run allocates its own.
+REUSE_STEPS = 1 << 15
+_SCRATCH = threading.local()  # .buffers: {state size: (inputs, states, outputs)}, each time-major
+
+
+def run_plant(plant: Plant, x0: np.ndarray, inputs: np.ndarray, params: np.ndarray) -> dict:
+    """``plant.simulate(x0, inputs, params)`` with the same numbers (the same compiled chunk, CHUNK servo periods a
+    call, the last input column repeated to fill the last chunk) and less memory traffic: the chunk reads its inputs
+    from and writes its states and outputs into time-major buffers, each chunk a slice of them (nothing copied per
+    chunk; a chunk's last state is the next one's start where it lies). The buffers are the calling thread's, kept
+    for its next run up to REUSE_STEPS: the cells of a grid and the runs of a batch do not allocate (and fault in)
+    fresh ones each. The returned arrays are the run's own. tests/test_run_plant.py compares it with plant.simulate."""
+    n, c = inputs.shape[1], plant.CHUNK
+    rows = -(-n // c) * c
+    if n == 0:
+        return plant.simulate(x0, inputs, params)
+    kept = _SCRATCH.__dict__.setdefault("buffers", {})
+    held = kept.get(plant.n_state)
+    if held is not None and held[0].shape[0] >= rows:
+        u, xs, ys = held
+    else:
+        u, xs, ys = (np.empty((rows, width)) for width in (N_INPUTS, plant.n_state, len(OUTPUTS)))
+        if rows <= REUSE_STEPS:
+            kept[plant.n_state] = (u, xs, ys)
+    u[:n] = inputs.T
+    u[n:rows] = inputs[:, -1]
+    x, p = np.array(x0, float), np.array(params, float)
+    buf, run = plant.chunk.buffer()
+    # the ignores: casadi's stub asks for the byte size that its SWIG wrapper takes from the memoryview itself, and
+    # numpy's stub gives ndarray the buffer protocol only for Python >= 3.12
+    buf.set_arg(2, memoryview(p))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
+    for k in range(rows // c):
+        chunk = slice(k * c, (k + 1) * c)
+        buf.set_arg(0, memoryview(x))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
+        buf.set_arg(1, memoryview(u[chunk]))  # type: ignore[call-arg]  # wrong stub: see above
+        buf.set_res(0, memoryview(xs[chunk]))  # type: ignore[call-arg]  # wrong stub: see above
+        buf.set_res(1, memoryview(ys[chunk]))  # type: ignore[call-arg]  # wrong stub: see above
+        run()
+        x = xs[(k + 1) * c - 1]
+    y = ys[:n].T.copy()
+    out = {name: y[i] for i, name in enumerate(OUTPUTS)}
+    out["states"] = xs[:n].T.copy()
+    return out
 
 
 def sample_simulators(problem: Problem, design: Design, dynamics) -> list:

@@ -400,8 +400,8 @@ def run(
             client is None
             and err.key == "scheduler"
             and spec.scheduler is not None
-            and spec.scheduler == problem.sweep.scheduler
-        ):  # the file's [sweep] scheduler, not an argument's
+            and spec.scheduler == (problem.base if cam_sweep.is_cam(problem) else problem).sweep.scheduler
+        ):  # the file's [sweep] scheduler, not an argument's (a cam's [sweep] is its base's)
             raise ProblemError(problem.path, "sweep.scheduler", err.expected, err.found) from None
         raise
     try:

@@ -266,8 +266,8 @@ def row_of(problem: CamProblem, solution: cam_opt.CamSolution, iterations: int, 
         "status": solution.status,
         "max_force_error": float(m["max_force_error"]),
         "spring_energy_max": float(m["spring_energy_max"]),
-        "max_force_error_built": float(m["max_force_error"]),  # no hinges: the built unit's is the force law's
-        "hysteresis_max": 0.0,
+        "max_force_error_built": float(m["max_force_error_built"]),  # |FE| + H of the rollers' and guides' friction
+        "hysteresis_max": float(m["hysteresis_max"]),
         **{k: float(m[k]) for k in METRICS},
     }
     if solution.design is not None:

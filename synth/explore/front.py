@@ -92,17 +92,24 @@ def choose(df, knee: bool = False, max_force_error=None, spring_energy_max=None,
             f"{sum(given)} criteria",
         )
     cand = _candidates(df)
-    inputs = grid_inputs(df)
     error = error_column(df)
     if knee:
-        if inputs and len(cand.groupby(inputs)) > 1:
+        if CAP not in df.columns:
+            raise ProblemError(
+                "<python>",
+                "pick",
+                "a table with a front for the knee (synth.sweep(..., front=N), or an axis of spring_energy_max)",
+                "a grid without a cap on the spring energy",
+            )
+        found = knees(df)
+        if len(found) > 1:
             raise ProblemError(
                 "<python>",
                 "pick",
                 "the rows of one front for the knee (select one grid point first)",
-                f"{len(cand.groupby(inputs))} fronts",
+                f"{len(found)} fronts",
             )
-        return cand.iloc[knee_index(cand["spring_energy_max"], cand[error])]
+        return df.loc[found[0]]
     for column, value in ((ERROR, max_force_error), (BUILT, max_force_error_built)):
         if value is None:
             continue
@@ -140,14 +147,23 @@ def grid_inputs(df) -> list:
 
 
 def knees(df) -> list:
-    """The index labels of the knee of each front in a sweep table, by the rule of
-    ``pick(..., knee=True)`` (:func:`choose`, on the table's error column) on the rows of each grid point;
-    empty for a grid without a front, and for a grid point whose front has no non-dominated point."""
+    """The index labels of the knee of each front in a sweep table: the one rule of the table's ``knee`` column
+    and of ``pick(..., knee=True)`` (:func:`choose`). A front is the rows of one grid point (the same swept inputs
+    but the cap, :func:`grid_inputs`) of a table with a cap on the spring energy (:data:`CAP`: a sweep's
+    ``front=N``, or ``spring_energy_max`` swept as an axis); its knee is :func:`knee_index` of its non-dominated
+    points (on the table's error column, :func:`error_column`). Empty for a table without a cap, and no knee for a
+    grid point whose front has no non-dominated point."""
     if CAP not in df.columns or "pareto" not in df.columns:
         return []
     inputs = grid_inputs(df)
+    error = error_column(df)
     groups = [g for _, g in df.groupby(inputs, sort=True)] if inputs else [df]
-    return [choose(g, knee=True).name for g in groups if bool(g["pareto"].any())]
+    out = []
+    for g in groups:
+        cand = g[g["pareto"].astype(bool)]
+        if not cand.empty:
+            out.append(cand.index[knee_index(cand["spring_energy_max"], cand[error])])
+    return out
 
 
 def problem_of(row, base, front: bool) -> Problem:

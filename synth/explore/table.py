@@ -14,7 +14,8 @@ requirement of the registry (``margin.<name>``, SI, NaN where the problem does n
 dominated in both objectives within its group: the points of one front, or of the whole grid; the force
 error of the error column, :func:`synth.explore.front.error_column`: ``max_force_error_built`` when the
 problem's ``[objective] force_error_measure`` is ``"built"``, else ``max_force_error``),
-``knee`` (the knee of its front, the rule of ``synth.pick(..., knee=True)``; False without a front),
+``knee`` (the knee of its front, :func:`synth.explore.front.knees`, the rule of ``synth.pick(..., knee=True)``: a
+front sweep's, or a grid's with ``spring_energy_max`` as an axis; False without a cap on the spring energy),
 ``warm_started``, ``refinements``, ``ipopt_status`` and ``point`` (the point's id).
 
 A layout axis (``springs.groups``) is a column of text, each point's layout as ``[4,4]``.
@@ -186,9 +187,8 @@ def frame(plan: Plan, records: dict):
         sel = np.asarray(groups == gval)
         mask = non_dominated(df.loc[sel, "spring_energy_max"], df.loc[sel, error], ok[sel])
         df.loc[sel, "pareto"] = mask
-    df["knee"] = False
-    if plan.spec.front:
-        df.loc[knees(df.drop(columns="_group")), "knee"] = True
+    df["knee"] = False  # each front's knee (a front sweep's, or a grid's over the spring energy cap): pick's rule
+    df.loc[knees(df.drop(columns="_group")), "knee"] = True
     df = df[order]
     for c in ("passed", "pareto", "knee", "warm_started"):
         df[c] = df[c].astype(bool)

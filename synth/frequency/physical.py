@@ -329,6 +329,32 @@ def _residual_function(structure: str, m: int) -> ca.Function:
     return fn
 
 
+class _Evaluator:
+    """One residual function (:func:`_residual_function`) evaluated at many x with the rest of its inputs fixed:
+    CasADi reads and writes numpy buffers (a FunctionBuffer, no conversion to and from DM per call: a tenth of the
+    time of ``fn(...)``), the same numbers. One per :func:`_solve` (its buffers are its own: not shared by threads).
+    """
+
+    def __init__(self, fn: ca.Function, x0, fixed: tuple):
+        self.ins = [np.array(x0, float)] + [np.array(np.ravel(a), float) for a in fixed]
+        self.r = np.empty(fn.nnz_out(0))
+        self.jac = np.empty(fn.nnz_out(1))
+        self.shape = (fn.size1_out(1), fn.size2_out(1))
+        self.buf, self.run = fn.buffer()
+        # the ignores: casadi's stub asks for the byte size its SWIG wrapper takes from the memoryview itself,
+        # and numpy's stub gives ndarray the buffer protocol only for Python >= 3.12
+        for i, b in enumerate(self.ins):
+            self.buf.set_arg(i, memoryview(b))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
+        for i, b in enumerate((self.r, self.jac)):
+            self.buf.set_res(i, memoryview(b))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
+
+    def __call__(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(r, dr/dx) at x: views of the buffers, overwritten by the next call (copy what is kept)."""
+        self.ins[0][:] = x
+        self.run()
+        return self.r, self.jac.reshape(self.shape, order="F")
+
+
 def drive_body_prior(priors: dict) -> tuple[float, float] | None:
     """(ln value, log sd) of the drive body's inertia J1 - coupling_inertia: Eq. 44's motor side (motor, brake,
     reducer), the priors' J1 less their coupling_inertia with J1's spread (None without a coupling). Without
@@ -375,9 +401,11 @@ def _solve(base, structure, names, priors, fixed, f, h, k_t, R, acc, starts):
             xf[i] = min(xf[i], xf[j] + math.log(0.999))
         return xf
 
+    evaluate = _Evaluator(fn, fixed_x, (w, lg, ph, k_t, R, base.mu1))
+
     def data_and_jacobian(x):
-        r, jac = fn(full(x), w, lg, ph, k_t, R, base.mu1)
-        r, jac = np.asarray(r).ravel(), np.asarray(jac)[:, cols]
+        r, jac = evaluate(full(x))
+        jac = jac[:, cols]
         res = [r[: 2 * m] / accuracy]
         jacs = [jac[: 2 * m] / accuracy]
         if static_dc is not None:

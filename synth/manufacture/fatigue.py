@@ -19,6 +19,10 @@ d^3) at the smallest diameter of the h9 bar, times the fatigue notch factor K_f 
 permissible amplitude at a mean stress is S_f(N) (1 - tau_m / S_su) (Goodman), S_f(1e7) the fully reversed
 strength of Zimmerli's point for spring steel (shot-peened or not), the same Basquin exponent below 1e7.
 
+Any other spring whose force over the q history is known (a cam's follower springs, k_f (c0 + s(q)):
+:mod:`synth.manufacture.cam`) is checked the same way by :func:`force_fatigue`, which :func:`spring_fatigue` calls
+with the LSM's two halves; the bar's check takes any design with ``T_prime``, ``d`` and ``R`` (the cam's too).
+
 Both: the damage of a duty is Miner's sum over the counted cycles (cycles below the endurance limit do
 none); the **life** is the duty's repetitions at which it reaches 1, the **safety factor** the factor on every
 cycle's stroke (amplitude), at its lower (mean) stress, at which the duty's damage reaches 1 (one cycle:
@@ -147,10 +151,11 @@ class DutyHistory:
     q_cycles: list = field(repr=False)
 
 
-def duty_history(problem, design, notes: bool = True) -> DutyHistory:
+def duty_history(problem, design, notes: bool = True, duty=None) -> DutyHistory:
     """The q history of the problem's ``[duty]`` (see the module docstring); ``notes``: a scenario's simulation
-    estimated above 30 s says how long it will take, on stderr."""
-    duty = problem.duty
+    estimated above 30 s says how long it will take, on stderr; ``duty``: the ``[duty]`` to take (default
+    ``problem.duty``; a cam problem keeps its ``[duty]`` in its base)."""
+    duty = problem.duty if duty is None else duty
     if duty.scenario is None:
         s = duty.stroke if duty.stroke is not None else problem.requirements.stroke
         what = "duty.stroke" if duty.stroke is not None else "the full stroke requirements.stroke"
@@ -342,7 +347,7 @@ class PartFatigue:
             1.0,
             ">=",
             "1",
-            "EN 13906-1" if self.part == "compression springs" else "Goodman",
+            "EN 13906-1" if self.part.endswith("springs") else "Goodman",
             f"{self.part}: life {count_text(self.life)} {self.life_unit} against the duty's "
             f"{count_text(self.required)} ([duty] cycles); {self.method}",
             part=self.part,
@@ -396,7 +401,27 @@ def peening_feasible(spring: SpringDesign) -> bool:
 
 def spring_fatigue(problem, design, spring: SpringDesign, history: DutyHistory) -> PartFatigue:
     """The springs' fatigue under the duty (module docstring): the worse half governs."""
-    duty = problem.duty
+    halves = zip(("+phi", "-phi"), lsm.spring_forces(design, history.q))
+    return force_fatigue(problem.duty, spring, tuple(halves), history)
+
+
+#: How the springs' LSM counts a spring's load cycles (the sheet's ``spring_cycles_per``).
+SPRING_CYCLES_PER = "per repetition of the duty (a q cycle is two load cycles of a spring at phi = 0)"
+
+
+def force_fatigue(
+    duty,
+    spring: SpringDesign,
+    halves,
+    history: DutyHistory,
+    part: str = "compression springs",
+    name: str = "spring_fatigue",
+    cycles_per: str = SPRING_CYCLES_PER,
+) -> PartFatigue:
+    """A spring's fatigue under the duty (module docstring) from its forces over ``history.q``: ``halves`` is
+    ((label, forces), ...), one force history per group of springs that share one (the LSM's two halves; a cam's
+    followers, one), each counted by rainflow; the worst governs. ``part`` and ``name`` name the part and its
+    check, ``cycles_per`` says how a q cycle maps to its load cycles."""
     notes = []
     peened = bool(duty.shot_peened)
     if peened and not peening_feasible(spring):
@@ -407,8 +432,8 @@ def spring_fatigue(problem, design, spring: SpringDesign, history: DutyHistory) 
         )
     line = spring_line(spring, peened)
     k_b = float(en13906.bergstraesser_factor(spring.index))
-    halves = []
-    for label, forces in zip(("+phi", "-phi"), lsm.spring_forces(design, history.q)):
+    counted = []
+    for label, forces in halves:
         f = np.asarray(forces, float).ravel()
         cycles = periodic_cycles(f)
         low = np.array([c[0] for c in cycles])
@@ -419,8 +444,8 @@ def spring_fatigue(problem, design, spring: SpringDesign, history: DutyHistory) 
         H = O - U
         sf = safety_factor(line.life, U, H, counts, history.repetitions)
         d = damage(line.life, U, H, counts)
-        halves.append((sf, d, label, low, high, U, O, H, counts))
-    sf, d, label, low, high, U, O, H, counts = min(halves, key=lambda h: h[0])
+        counted.append((sf, d, label, low, high, U, O, H, counts))
+    sf, d, label, low, high, U, O, H, counts = min(counted, key=lambda h: h[0])
     life = math.inf if d == 0 else 1 / d
     # the governing cycle: the largest stroke against its endurance stroke
     worst = int(np.argmax(H / np.array([line.stroke(u, ENDURANCE_CYCLES) for u in U]))) if len(H) else 0
@@ -448,7 +473,7 @@ def spring_fatigue(problem, design, spring: SpringDesign, history: DutyHistory) 
         "stress_high": u + h,
         "stress_range": h,
         "spring_cycles": float(np.sum(counts)),
-        "spring_cycles_per": "per repetition of the duty (a q cycle is two load cycles of a spring at phi = 0)",
+        "spring_cycles_per": cycles_per,
         "permissible_stroke": line.stroke(u, n_duty),
         "permissible_upper_stress": u + line.stroke(u, n_duty),
         "endurance_stroke": line.stroke(u, ENDURANCE_CYCLES),
@@ -465,8 +490,8 @@ def spring_fatigue(problem, design, spring: SpringDesign, history: DutyHistory) 
         "Miner's sum over the rainflow cycles of the spring force"
     )
     return PartFatigue(
-        "compression springs",
-        "spring_fatigue",
+        part,
+        name,
         sf,
         life,
         history.repetitions,
@@ -650,7 +675,9 @@ def table_rows(section) -> list:
     if not section or not section.get("checked"):
         return [["-", "fatigue", (section or {}).get("note", NOT_CHECKED)]]
     rows = [["duty", "load cycle", section["cycle"]], ["duty", "repetitions", f"{section['repetitions']:.4g}"]]
-    parts = [(section["springs"], "springs", "springs"), (section["torsion_bar"], "torsion_bar", "torsion bar")]
+    springs = "springs" if section["springs"].get("part", "compression springs") == "compression springs" else None
+    springs = springs or section["springs"]["part"]  # a part of its own name (a cam's follower springs)
+    parts = [(section["springs"], "springs", springs), (section["torsion_bar"], "torsion_bar", "torsion bar")]
     if section.get("groups"):  # each spring group's springs
         parts = [(g["springs"], "springs", f"springs of group {g['group']}") for g in section["groups"]] + parts[1:]
     for p, key, title in parts:
@@ -662,7 +689,7 @@ def table_rows(section) -> list:
         ]
         if key == "springs":
             rows += [
-                [title, "load cycles per repetition", f"{p['spring_cycles']:g} ({p['half']} half governs)"],
+                [title, "load cycles per repetition", f"{p['spring_cycles']:g} ({_governs(p['half'])})"],
                 [title, "force of the governing cycle", f"{fmt(p['force_low'], 'N')} .. {fmt(p['force_high'], 'N')}"],
                 [title, "stress correction factor k", f"{p['stress_correction_factor']:.4f}"],
                 [
@@ -701,7 +728,7 @@ def table_rows(section) -> list:
         rows.append([title, "method", p["method"]])
         rows += [[title, f"source ({k})", v] for k, v in p["sources"].items()]
         rows += [[title, "note", n] for n in p["notes"]]
-    blocks = [("springs", section.get("block_stress"))]
+    blocks = [(springs, section.get("block_stress"))]
     if section.get("groups"):
         blocks = [(f"springs of group {g['group']}", g["block_stress"]) for g in section["groups"]]
     for title, b in blocks:
@@ -714,6 +741,11 @@ def table_rows(section) -> list:
                 ]
             )
     return rows
+
+
+def _governs(label: str) -> str:
+    """Which force history governs, in words: a half of the LSM's springs (``+phi``, ``-phi``), or a part named."""
+    return f"{label} half governs" if label in ("+phi", "-phi") else label
 
 
 def text_lines(section) -> list:

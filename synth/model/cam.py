@@ -33,6 +33,32 @@ rho'^2) the pitch curve's outward normal. The normal force F_n = k_f x / cos(alp
 of the roller (width b) on the cam: p_max = sqrt(F_n E* / (pi b R')), 1/R' = 1/r_r + kappa_s (kappa_s the cam
 surface's curvature, negative where concave), E* = 1 / ((1 - nu1^2)/E1 + (1 - nu2^2)/E2).
 
+Friction (the built unit; :func:`friction_torque`). Three losses oppose the motion; each is a force or moment times
+the relative motion it resists, so by virtual work (power over |dq/dt|) the friction torque at the LSM is
+
+    T_f(q) = N [ f F_n w / r_r  +  b F_n (w - r_r)  +  g k_f x s'^2 / rho ],   w = sqrt(rho^2 + s'^2),
+
+with F_n = k_f x / cos(alpha) = k_f x w / rho the contact's normal force (the frictionless one: first order in the
+coefficients), and:
+
+- rolling resistance on the cam: the moment f F_n (f the rolling friction's lever arm, m) against the roller's
+  rotation relative to the cam. In the cam's frame the contact point is the roller's instantaneous centre, so the
+  roller turns at (speed of its centre along the pitch curve) / r_r = w |dq/dt| / r_r relative to the cam;
+- the roller's bearing: the moment mu_b F_n d_b / 2 = b F_n r_r (b = mu_b d_b / D: mu_b referred to the bearing's
+  bore d_b, the roller's outer diameter D = 2 r_r) against the roller's rotation relative to the follower, which
+  is the rotation relative to the cam less the follower line's own (-dq/dt in the cam's frame): (w - r_r) |dq/dt|
+  / r_r (on the base circle R_b / r_r, the familiar ratio of a roller on a disc);
+- the follower's guide: the side load F_n sin(alpha) = k_f x |s'| / rho is carried by the guide's two ends; with
+  the roller's centre a beyond the guide's near end and a guide of length L the two reactions sum to
+  (1 + 2 a / L) F_n sin(alpha), and mu_g of them resists the follower's travel |s'| |dq/dt|: g = mu_g (1 + 2 a / L).
+  It vanishes where s' = 0 (q = 0 and wherever the lift is flat).
+
+Neglected (second order in the coefficients): the friction forces' own effect on the normal force (relative size
+g tan(alpha), f / r_r), the rolling resistance's tangential force on the guide, the guide friction's moment about
+the follower's axis. Every term is smooth in the design and q (x > 0, w > r_r), so the NLP needs no smoothing.
+H(q) = T_f / R is the half width of the built unit's force band at the sling, F_LSM(q) +- H(q) by the direction
+of motion, and its force error is max |FE| + H (as the springs' hinges, :mod:`synth.model.friction`).
+
 All functions take floats, numpy arrays or CasADi symbols for the design's fields. The angles q are numbers
 (the spline's weights are computed for them, what the NLP's rows use) or a CasADi symbol (the simulator's
 q = theta1 - theta2): then the spline is evaluated piecewise (:func:`lift_symbolic`: the interval of |q| / q_H
@@ -67,6 +93,10 @@ class CamDesign:
     lift : lift over the base circle at the knots u_j = j / (n - 1) of |q| / q_H, m (n = len(lift) >= 4), or
         :data:`CLOSED_FORM` (the closed form itself)
     contact_modulus : E* of the roller on the cam, Pa
+    rolling_friction : f, the lever arm of the roller's rolling resistance on the cam, m (0: none)
+    bearing_friction : b = mu_b d_b / D, the roller bearing's friction moment per newton of load over r_r, 1
+    guide_friction : g = mu_g (1 + 2 a / L), the follower guide's friction force per newton of side load, 1
+    (the friction terms: module docstring; all 0 is the frictionless model)
     """
 
     T_prime: Any
@@ -83,6 +113,9 @@ class CamDesign:
     followers: int = 1
     roller_width: Any = 0.01
     contact_modulus: float = 115.4e9
+    rolling_friction: Any = 0.0
+    bearing_friction: Any = 0.0
+    guide_friction: Any = 0.0
 
     def replace(self, **changes) -> CamDesign:
         return dataclasses.replace(self, **changes)
@@ -336,6 +369,39 @@ def contact_stress(design: CamDesign, q):
     # is then that of the sharpest surface the roller fits (cam_undercut fails there), finite for the NLP's rows
     inv_r = ca.if_else(undercut_margin(design, q) > 0, inv_r, 1 / design.roller_radius + 1e6)
     return ca.sqrt(ca.fmax(normal, 0) * design.contact_modulus * ca.fmax(inv_r, 0) / (math.pi * design.roller_width))
+
+
+def friction_terms(design: CamDesign, q) -> tuple:
+    """(rolling, bearing, guide): the three friction torques at the LSM of all N followers (module docstring), each
+    >= 0, N*m: the rollers' rolling resistance N f F_n w / r_r, their bearings' N b F_n (w - r_r) and the guides'
+    N g k_f x s'^2 / rho."""
+    s, ds, _ = lift_at(design, q)
+    rho = design.base_radius + design.roller_radius + s
+    w = ca.sqrt(rho * rho + ds * ds)  # |dP/dtheta|: the roller centre's speed along the pitch curve per rad of q
+    load = ca.fabs(design.follower_rate * (design.follower_preload + s))  # the spring's (axial) force k_f x
+    normal = load * w / rho  # F_n = k_f x / cos(alpha)
+    n = design.followers
+    rolling = n * design.rolling_friction * normal * w / design.roller_radius
+    bearing = n * design.bearing_friction * normal * (w - design.roller_radius)
+    guide = n * design.guide_friction * load * ds * ds / rho  # (F_n sin alpha = k_f x |s'| / rho) x |s'|
+    return rolling, bearing, guide
+
+
+def friction_torque(design: CamDesign, q):
+    """T_f(q): the friction torque of the rollers and the followers' guides at the LSM, opposing the motion, N*m
+    (the sum of :func:`friction_terms`)."""
+    rolling, bearing, guide = friction_terms(design, q)
+    return rolling + bearing + guide
+
+
+def hysteresis(design: CamDesign, q):
+    """H(q) = T_f(q) / R: the half width of the built unit's force band at the sling, N."""
+    return friction_torque(design, q) / design.R
+
+
+def has_friction(design: CamDesign) -> bool:
+    """True when a numeric design's rollers or guides have friction (any coefficient above 0)."""
+    return any(float(x) > 0 for x in (design.rolling_friction, design.bearing_friction, design.guide_friction))
 
 
 def roller_clearance(design: CamDesign, q):

@@ -10,12 +10,13 @@ The cam's functions take floats (then return a float), numpy arrays (an array of
 expression for ``q`` (an expression: the simulator's q = theta1 - theta2, the spline evaluated piecewise by
 :func:`synth.model.cam.lift_symbolic`).
 
-Friction. The springs' pins and guides have :func:`synth.model.friction.friction_torque` (with ``[hinges]``). The
-cam's rollers roll on the cam and turn on needle bearings, and the followers slide in radial guides: **no friction
-is modelled for the cam** (its ``friction_torque`` and ``hysteresis_curve`` are zero); the relative pair's
-``[dynamics] coulomb_relative`` and ``mu2`` are the only losses between the terminals, as for the springs' LSM
-without ``[hinges]``. (Rolling friction f_r F_n at the roller and the guides' mu F_n sin(alpha) would add a
-hysteresis of order 1e-3 of the followers' load at the LSM: not modelled.)
+Friction. The springs' pins and guides have :func:`synth.model.friction.friction_torque` (with ``[hinges]``, its
+numbers the ``pin_friction`` and ``guide_friction`` arguments). The cam's rollers roll on the cam and turn on their
+bearings, and the followers slide in their guides: :func:`synth.model.cam.friction_torque`, whose coefficients are
+the design's own fields (``rolling_friction``, ``bearing_friction``, ``guide_friction``, from ``[cam]``), so
+for a cam the two arguments are not used. Either way T_f(q) >= 0 is the friction torque between the terminals,
+opposing their relative motion; the simulator adds it to the relative pair's Coulomb friction (with
+``coulomb_relative``), and H = T_f / R is the built unit's force band at the sling.
 """
 
 from __future__ import annotations
@@ -109,21 +110,30 @@ def torsional_stiffness_at_zero(design):
 def pretwist_for_force(design, force):
     """q_st = F R / T' (Eq. 27, 40): the pre-twist that sets the required force, rad. The cam's force at q = 0
     is T' q_st / R too (its followers' torque is zero there: s'(0) = 0)."""
-    if not is_cam(design):
-        return lsm.pretwist_for_force(design, force)
-    return force * design.R / design.T_prime
+    return lsm.pretwist_for_force(design, force)  # the same law for both: R and T' are fields of both
 
 
 def friction_torque(design, q, pin_friction, guide_friction, smoothing=0.0):
-    """T_f(q) of the hinges, N*m (:func:`synth.model.friction.friction_torque`); the cam's: 0 (module docstring)."""
+    """T_f(q) between the terminals, N*m: of the hinges (:func:`synth.model.friction.friction_torque`); of the cam's
+    rollers and guides :func:`synth.model.cam.friction_torque`, with the design's own coefficients (the arguments
+    are the hinges': not used; the cam's terms are smooth, ``smoothing`` too)."""
     if not is_cam(design):
         return friction.friction_torque(design, q, pin_friction, guide_friction, smoothing)
-    return 0 * q
+    return _of_cam(cam.friction_torque, design, q)
+
+
+def has_friction(design, pin_friction: float = 0.0, guide_friction: float = 0.0) -> bool:
+    """The mechanism adds friction between the terminals: the cam when a coefficient of its design is above 0
+    (:func:`synth.model.cam.has_friction`), the springs' LSM when a hinge number given is."""
+    if is_cam(design):
+        return cam.has_friction(design)
+    return pin_friction > 0 or guide_friction > 0
 
 
 def hysteresis_curve(design, q, pin_friction: float, guide_friction: float) -> np.ndarray:
-    """H(q) = T_f / R at the angles ``q`` (numpy), N (:func:`synth.model.friction.hysteresis_curve`); the cam's:
-    zeros (module docstring)."""
+    """H(q) = T_f / R at the angles ``q`` (numpy), N (:func:`synth.model.friction.hysteresis_curve`; of the cam
+    :func:`synth.model.cam.hysteresis`, its own coefficients)."""
     if not is_cam(design):
         return friction.hysteresis_curve(design, q, pin_friction, guide_friction)
-    return np.zeros(np.atleast_1d(np.asarray(q, dtype=float)).shape)
+    qa = np.atleast_1d(np.asarray(q, dtype=float))
+    return np.asarray(_numbers(cam.hysteresis(design, qa.ravel()), qa), float).reshape(qa.shape)

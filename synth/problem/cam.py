@@ -9,7 +9,9 @@ liu2018's file with ``[springs]`` removed and ``[mechanism] kind = "cam"`` added
 spring's load window (``follower_max_load``, ``follower_load_window``), the spring energy's bound over the ideal
 one (``energy_ratio_max``: the ideal bound T' q_H^2 / 2 moves with the torsion bar's T', which the NLP varies, so
 "twice the ideal" is a ratio, not an energy), the spline's knots
-(``profile_points``), and a design's values: ``base_radius``, ``roller_radius``, ``follower_rate``,
+(``profile_points``), the friction of the built unit (``rolling_friction``, ``roller_bearing_friction``,
+``roller_bearing_bore``, ``guide_friction``, ``guide_length``, ``guide_overhang``: :data:`FRICTION_SOURCES`, the
+model :mod:`synth.model.cam`), and a design's values: ``base_radius``, ``roller_radius``, ``follower_rate``,
 ``follower_preload`` and ``profile`` (the lift at the knots, a list of lengths, or ``"closed_form"``). A
 design is complete when ``[cam]`` gives these five and ``[design]`` the torsion bar (``T_prime``, or ``d``
 and ``L_tor``; ``q_st`` from the rated force when absent). ``[variables]`` bounds the NLP's variables:
@@ -22,18 +24,20 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
 from synth.errors import ProblemError
 from synth.model import lsm, torsion_bar
 from synth.model.cam import CLOSED_FORM, CamDesign
-from synth.problem.reader import _Reader, sections_of
+from synth.problem.reader import _beyond_span, _Reader, sections_of
 from synth.problem.schema import DESIGN_PARAMETERS, Key, nonnegative, positive
 from synth.problem.serialise import set_key
 from synth.problem.types import Problem
 from synth.problem.validate import check_value
 from synth.problem.values import shown, suggest
+from synth.units import KINDS
 
 #: The contact materials: E, Poisson's ratio and the allowable Hertz pressure of a line contact, SI.
 CONTACT_MATERIALS: dict[str, dict[str, Any]] = {
@@ -52,6 +56,21 @@ CONTACT_MATERIALS: dict[str, dict[str, Any]] = {
         "source": "quenched and tempered steel 42CrMo4 (about 300 HB): allowable Hertz pressure about 0.65 GPa, "
         "Niemann, Winter, Hoehn: Maschinenelemente 1 (check)",
     },
+}
+
+#: Where the defaults of the cam's friction keys come from; "(check)" marks typical values awaiting a citation.
+FRICTION_SOURCES = {
+    "rolling_friction": "lever arm of rolling resistance, hardened steel on hardened steel: f = 0.005-0.01 mm "
+    "(Roloff/Matek and Dubbel, rolling friction tables); taken at 0.005 mm (check)",
+    "roller_bearing_friction": "needle roller bearing of a stud-type track roller (cam follower): mu = 0.002-0.0035 "
+    "referred to the bore (SKF rolling bearings catalogue, constant coefficient of friction; Koyo/JTEKT table 8-1); "
+    "0.0025, as synth.materials' needle bearing (check)",
+    "roller_bearing_bore": "bore (stud diameter) over outer diameter of stud-type track rollers KR 16-90: "
+    "0.33-0.46 (Schaeffler/INA, SKF catalogue dimensions); 0.4 (check)",
+    "guide_friction": "linear ball bearing (ball bushing) on a hardened shaft, lubricated, sealed: mu = 0.001-0.005 "
+    "(Schaeffler/INA linear ball bearings, friction); 0.005, the sealed end; a plain bronze bushing about 0.1 (check)",
+    "guide_length": "a follower plunger guided over 40 mm, typical (check)",
+    "guide_overhang": "the roller's centre 10 mm beyond the guide's end, so that the roller clears it, typical (check)",
 }
 
 #: ``[cam]``'s keys.
@@ -88,7 +107,51 @@ CAM_KEYS: dict[str, Key] = {
     "follower_rate": positive("spring_rate", doc="k_f of one follower spring (a design's)"),
     "follower_preload": nonnegative("length", default=None, doc="c0, the spring's compression on the base circle"),
     "profile": Key("any", False, None, 'the lift at the knots (lengths), or "closed_form" (a design\'s)'),
+    "friction": Key(
+        "str",
+        False,
+        None,
+        "the built unit's friction: \"none\" (the ideal model, as the paper's and the springs' without [hinges]) "
+        'or "built" (each coefficient below as given, else its cited default); default "built" when a coefficient is '
+        'given, else "none"',
+    ),
+    "rolling_friction": nonnegative(
+        "length",
+        default=5e-6,
+        doc="f, the lever arm of the rollers' rolling resistance on the cam (moment f F_n); 0: none",
+        hi=1e-3,
+    ),
+    "roller_bearing_friction": Key(
+        "float",
+        False,
+        0.0025,
+        "mu_b of the rollers' bearings, referred to their bore (moment mu_b F_n d_b / 2)",
+        0.0,
+        0.3,
+    ),
+    "roller_bearing_bore": Key(
+        "float", False, 0.4, "d_b / D: the roller bearing's bore over the roller's outer diameter", 0.05, 0.95
+    ),
+    "guide_friction": Key(
+        "float",
+        False,
+        0.005,
+        "mu_g of the followers' guides (a ball bushing's; a plain bronze bushing about 0.1) on the side load",
+        0.0,
+        0.5,
+    ),
+    "guide_length": positive("length", default=0.04, doc="L, the length over which a follower is guided", hi=1.0),
+    "guide_overhang": nonnegative(
+        "length",
+        default=0.01,
+        doc="a, the roller's centre beyond the guide's end (the reactions grow by 1 + 2a/L)",
+        hi=1.0,
+    ),
 }
+#: The friction keys of ``[cam]`` (:data:`FRICTION_SOURCES`).
+FRICTION_KEYS = tuple(FRICTION_SOURCES)
+#: ``cam.friction``: the ideal model, or the built unit's friction.
+FRICTION_MODES = ("none", "built")
 #: The cam's design values that ``[variables]`` may bound (then every knot of the lift: ``lift``).
 CAM_VARIABLES = ("base_radius", "roller_radius", "follower_rate", "follower_preload")
 #: The torsion bar's, in ``[design]`` and ``[variables]``.
@@ -118,6 +181,10 @@ class CamSpec:
     pressure_angle_max : rad;  min_radius : least cam surface radius, m
     follower_max_load : N or None;  follower_load_window : (low, high) fractions of it
     energy_ratio_max : the spring energy's bound over the ideal T' q_H^2 / 2, or None (none)
+    friction : "none" (the ideal model: the coefficients 0) or "built"
+    rolling_friction : f, m;  roller_bearing_friction : mu_b;  roller_bearing_bore : d_b / D
+    guide_friction : mu_g;  guide_length : L, m;  guide_overhang : a, m (the friction, :mod:`synth.model.cam`)
+    friction_sources : where each friction number comes from (the file, or :data:`FRICTION_SOURCES`)
     """
 
     followers: int
@@ -132,6 +199,37 @@ class CamSpec:
     follower_max_load: float | None
     follower_load_window: tuple
     energy_ratio_max: float | None = None
+    friction: str = "none"
+    rolling_friction: float = 0.0
+    roller_bearing_friction: float = 0.0
+    roller_bearing_bore: float = 0.4
+    guide_friction: float = 0.0
+    guide_length: float = 0.04
+    guide_overhang: float = 0.0
+    friction_sources: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def guide_factor(self) -> float:
+        """1 + 2 a / L: the guide's two reactions over the side load (a cantilevered follower), 1."""
+        return 1.0 + 2.0 * self.guide_overhang / self.guide_length
+
+    def friction_fields(self) -> dict:
+        """The friction fields of a :class:`~synth.model.cam.CamDesign`: f (m), b = mu_b d_b / D and
+        g = mu_g (1 + 2 a / L)."""
+        return {
+            "rolling_friction": self.rolling_friction,
+            "bearing_friction": self.roller_bearing_friction * self.roller_bearing_bore,
+            "guide_friction": self.guide_friction * self.guide_factor,
+        }
+
+    def friction_json(self) -> dict:
+        """The friction numbers, the design's fields made of them and their sources, SI."""
+        return {
+            **{k: getattr(self, k) for k in FRICTION_KEYS},
+            "guide_factor": self.guide_factor,
+            "design": self.friction_fields(),
+            "sources": dict(self.friction_sources),
+        }
 
 
 @dataclass(frozen=True, repr=False)
@@ -160,7 +258,7 @@ class CamProblem:
 
     kind = "cam"
 
-    #: A cam has no ``[hinges]`` (its rollers: no friction modelled, :mod:`synth.model.mechanism`).
+    #: A cam has no ``[hinges]``: its rollers' and guides' friction is ``[cam]``'s (:mod:`synth.model.cam`).
     hinges = None
 
     def __getattr__(self, name):
@@ -211,15 +309,22 @@ class CamProblem:
 
 
 def is_cam(data: dict) -> bool:
-    """True when the tables say ``[mechanism] kind = "cam"``."""
-    mech = data.get("mechanism") if isinstance(data, dict) else None
-    return isinstance(mech, dict) and mech.get("kind") == "cam"
+    """True when the tables say ``[mechanism] kind = "cam"``, or write ``mechanism`` as a value, not a table
+    (``mechanism = "cam"``), which :func:`read_cam` refuses in one line naming the key and the table to write."""
+    if not isinstance(data, dict) or "mechanism" not in data:
+        return False
+    mech = data["mechanism"]
+    return not isinstance(mech, dict) or mech.get("kind") == "cam"
 
 
 def read_cam(data: dict, path, sections_of, problem_type) -> CamProblem:
     """The CamProblem of a file's tables: the shared sections through the LSM's reader (with a neutral
     ``[springs]`` it does not keep), then ``[cam]``, ``[design]`` and ``[variables]`` here."""
     rd = _Reader(path)
+    mech = data.get("mechanism")
+    if not isinstance(mech, dict):  # mechanism = "cam": a key, where the kind is a table's
+        kind = mech if mech in ("springs", "cam") else "cam" if "cam" in data else "springs"
+        rd.fail("mechanism", f'a table: [mechanism] kind = "{kind}" (not a value mechanism = ...)', shown(mech))
     for section in NOT_FOR_THE_CAM:
         if section in data:
             rd.fail(f"[{section}]", f'no [{section}] with mechanism.kind = "cam" ([cam] holds the followers)', "it")
@@ -229,15 +334,42 @@ def read_cam(data: dict, path, sections_of, problem_type) -> CamProblem:
     table = rd.table(data, "cam") if "cam" in data else {}
     rd.check_keys(table, "cam", CAM_KEYS)
     vals = {k: rd.value(table, "cam", k, spec) for k, spec in CAM_KEYS.items()}
-    spec = _spec(rd, vals, base)
-    design = _design(rd, data, vals, spec, base)
+    spec = _spec(rd, vals, base, tuple(table))
     table = data.get("variables", {})
     springs_only = tuple(k for k in table if k in DESIGN_PARAMETERS and k not in VARIABLE_KINDS)
     variables = _variables(rd, {k: v for k, v in table.items() if k not in springs_only}, spec)
+    design = _design(rd, data, vals, spec, base, lift_limit(base, variables))
     return CamProblem(str(path), base, spec, design, variables, data, springs_only)
 
 
-def _spec(rd, vals, base) -> CamSpec:
+def lift_limit(base, variables: dict) -> float:
+    """The largest lift a knot of a design may have, m: the NLP's upper bound of the lift (``[variables] lift``'s
+    max, else its default e_max - r_min, :func:`synth.optimise.cam.default_bounds`), and at least 1 m (so that
+    every lift the NLP admits, and every profile it ever wrote, loads)."""
+    env = base.envelope
+    given = variables.get("lift")
+    upper = given[1] if given is not None and given[1] is not None else max(env.e_max - env.r_min, 1e-3)
+    return max(float(upper), 1.0)
+
+
+#: The least size of a length (a smaller one is refused as a typing slip); a lift may be smaller (a tiny stroke's).
+_LEAST_LENGTH = KINDS["length"].span[0]
+
+
+def _knot(rd, v, full: str) -> float:
+    """A knot of ``cam.profile``, SI: a length, or one below the least size of a length (a lift of a tiny
+    stroke's, as the NLP admits from 0: 9.8e-7 m is a lift, not a typing slip)."""
+    try:
+        return rd.quantity(v, "length", full)
+    except ProblemError:
+        x = _beyond_span(v, "length")
+        if x is None or not abs(x) < _LEAST_LENGTH:
+            raise
+        return x
+
+
+def _spec(rd, vals, base, written: tuple = ()) -> CamSpec:
+    """``[cam]``'s values checked (``written``: the keys the file gives)."""
     for key, spec in CAM_KEYS.items():  # the ranges of the keys (types were read)
         if vals[key] is not None and key != "profile":
             check_value(base, f"cam.{key}", spec, vals[key])
@@ -267,6 +399,27 @@ def _spec(rd, vals, base) -> CamSpec:
             str(n),
         )
     given = vals["contact_stress_max"]
+    g = vals["guide_friction"] * (1 + 2 * vals["guide_overhang"] / vals["guide_length"])
+    if g * math.tan(vals["pressure_angle_max"]) >= 1:
+        rd.fail(
+            "cam.guide_friction",
+            "a guide that does not jam at cam.pressure_angle_max: mu_g (1 + 2 guide_overhang / guide_length) "
+            "tan(pressure_angle_max) below 1",
+            f"{g * math.tan(vals['pressure_angle_max']):.3g}",
+        )
+    coefficients = ("rolling_friction", "roller_bearing_friction", "guide_friction")
+    asked = [k for k in FRICTION_KEYS if k in written]
+    friction = vals["friction"] if vals["friction"] is not None else ("built" if asked else "none")
+    if friction not in FRICTION_MODES:
+        rd.fail("cam.friction", " or ".join(f'"{m}"' for m in FRICTION_MODES), shown(friction))
+    if friction == "none" and asked:
+        rd.fail(f"cam.{asked[0]}", 'cam.friction = "built" (or no cam.friction) for a friction number', '"none"')
+    if friction == "none":  # the ideal model: every coefficient 0
+        vals = {**vals, **dict.fromkeys(coefficients, 0.0)}
+    sources = {
+        k: "given in [cam]" if k in written else FRICTION_SOURCES[k] if friction == "built" else 'cam.friction = "none"'
+        for k in FRICTION_KEYS
+    }
     return CamSpec(
         followers=n,
         profile_points=vals["profile_points"],
@@ -280,10 +433,18 @@ def _spec(rd, vals, base) -> CamSpec:
         follower_max_load=vals["follower_max_load"],
         follower_load_window=tuple(float(x) for x in window),
         energy_ratio_max=vals["energy_ratio_max"],
+        friction=friction,
+        rolling_friction=vals["rolling_friction"],
+        roller_bearing_friction=vals["roller_bearing_friction"],
+        roller_bearing_bore=vals["roller_bearing_bore"],
+        guide_friction=vals["guide_friction"],
+        guide_length=vals["guide_length"],
+        guide_overhang=vals["guide_overhang"],
+        friction_sources=sources,
     )
 
 
-def _design(rd, data, vals, spec: CamSpec, base) -> CamDesign | None:
+def _design(rd, data, vals, spec: CamSpec, base, most_lift: float = 1.0) -> CamDesign | None:
     """The design of [cam] and [design], or None when [cam] gives none of its design values."""
     names = ("base_radius", "roller_radius", "follower_rate", "follower_preload", "profile")
     given = [k for k in names if vals[k] is not None]
@@ -299,9 +460,9 @@ def _design(rd, data, vals, spec: CamSpec, base) -> CamDesign | None:
     if profile == CLOSED_FORM:
         lift = CLOSED_FORM
     elif isinstance(profile, list) and len(profile) == spec.profile_points:
-        lift = tuple(rd.quantity(v, "length", f"cam.profile[{i}]") for i, v in enumerate(profile))
-        if any(not (0 <= x < 1) for x in lift):
-            rd.fail("cam.profile", "lifts from 0 to below 1 m", shown(profile))
+        lift = tuple(_knot(rd, v, f"cam.profile[{i}]") for i, v in enumerate(profile))
+        if any(not (0 <= x <= most_lift) for x in lift):
+            rd.fail("cam.profile", f"lifts from 0 to {most_lift:g} m", shown(profile))
     else:
         rd.fail(
             "cam.profile",
@@ -311,6 +472,9 @@ def _design(rd, data, vals, spec: CamSpec, base) -> CamDesign | None:
     table = rd.table(data, "design") if "design" in data else {}
     rd.check_keys(table, "design", {k: Key(DESIGN_PARAMETERS[k]) for k in BAR_VARIABLES})
     bar = {k: rd.quantity(table[k], DESIGN_PARAMETERS[k], f"design.{k}") if k in table else None for k in BAR_VARIABLES}
+    for k, x in bar.items():  # the springs' [design] alike: a positive rate and bar, a pre-twist from 0
+        if x is not None and not (x >= 0 if k == "q_st" else x > 0):
+            rd.fail(f"design.{k}", "a non-negative value" if k == "q_st" else "a positive value", shown(table[k]))
     req, env, tb = base.requirements, base.envelope, base.torsion_bar
     if bar["T_prime"] is None and (bar["d"] is None or bar["L_tor"] is None):
         rd.fail("design.T_prime", "T_prime, or both d and L_tor", "neither")
@@ -339,6 +503,7 @@ def _design(rd, data, vals, spec: CamSpec, base) -> CamDesign | None:
         followers=spec.followers,
         roller_width=spec.roller_width,
         contact_modulus=spec.contact_modulus,
+        **spec.friction_fields(),
     )
     for k in ("base_radius", "roller_radius", "follower_rate"):
         value = getattr(design, k)
@@ -390,8 +555,82 @@ def check_cam(problem) -> Any:
         raise ProblemError(
             problem.path,
             "mechanism.kind",
-            '"springs" for this command (the cam LSM is solved, evaluated, simulated, verified, tuned and exported; '
-            "this command follows)",
+            '"springs": this command does not take the cam LSM yet (solve, evaluate, simulate, verify, tune, '
+            "swept-sine, sweep and export do)",
             '"cam"',
         )
     return problem
+
+
+#: A length below 0 by less than this is round-off of a bound at 0 (IPOPT relaxes its bounds by 1e-8 of the scaled
+#: variable: about 1e-9 m on a lift's knot): a solve's knot or preload there is 0 (:func:`from_zero`).
+ROUND_OFF_LENGTH = 1e-6
+
+
+def from_zero(x: float) -> float:
+    """A length of a bound at 0 with its round-off below 0 clipped to 0 (:data:`ROUND_OFF_LENGTH`): what a solve
+    writes (:func:`synth.optimise.cam.solution_file`) and what a design given to the API is taken as."""
+    return 0.0 if -ROUND_OFF_LENGTH < x < 0 else x
+
+
+#: A CamDesign's fields a design given to the API must have positive, and those it may have 0 (finite numbers).
+_POSITIVE_FIELDS = ("T_prime", "d", "L_tor", "base_radius", "roller_radius", "follower_rate")
+_NONNEGATIVE_FIELDS = ("q_st", "follower_preload")
+
+
+def _real(value) -> bool:
+    """A finite real number (not a bool; a numpy scalar too)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def checked_design(problem: CamProblem, design) -> CamDesign:
+    """A cam design given with a cam problem (an argument of the API: evaluate, simulate, verify, export), checked
+    as a file's ``[cam]`` and ``[design]`` are (:func:`read_cam`): a CamDesign of the problem's followers (another
+    count is refused, naming ``design.followers``), positive finite rates, radii and bar, a pre-twist and preload
+    from 0, and ``cam.profile_points`` knots from 0 (or ``"closed_form"``; a solve's round-off below 0 is 0,
+    :func:`from_zero`); a one-line ProblemError naming the field otherwise. The design returned has the problem's
+    own reel radius, stroke, roller width, contact modulus and friction (``[cam]``'s: the design's own are not the
+    problem's)."""
+    path = problem.path
+    if not isinstance(design, CamDesign):
+        raise ProblemError(path, "design", "a synth.model.cam.CamDesign (a cam problem)", type(design).__name__)
+    spec = problem.cam
+    n = design.followers
+    if not (isinstance(n, numbers.Integral) and not isinstance(n, bool) and n == spec.followers):
+        raise ProblemError(
+            path, "design.followers", f"the problem's {spec.followers} followers (cam.followers)", shown(n)
+        )
+    values = {}
+    for k in _POSITIVE_FIELDS + _NONNEGATIVE_FIELDS:
+        v = getattr(design, k)
+        if k == "follower_preload" and _real(v):
+            v = from_zero(v)  # a solve's round-off below its bound 0
+        ok = _real(v) and (v > 0 if k in _POSITIVE_FIELDS else v >= 0)
+        if not ok:
+            what = "a positive" if k in _POSITIVE_FIELDS else "a non-negative"
+            raise ProblemError(path, f"design.{k}", f"{what} finite number (SI)", shown(v))
+        values[k] = float(v)
+    lift = design.lift
+    if not (isinstance(lift, str) and lift == CLOSED_FORM):
+        most = lift_limit(problem.base, problem.variables)
+        sized = hasattr(lift, "__len__") and not isinstance(lift, (str, bytes, dict))
+        if not sized or len(lift) != spec.profile_points:
+            raise ProblemError(
+                path,
+                "design.lift",
+                f'{spec.profile_points} lifts (cam.profile_points), or "closed_form"',
+                f"{len(lift)} values" if sized else shown(lift),
+            )
+        lift = tuple(from_zero(float(x)) if _real(x) else x for x in lift)  # a solve's round-off below 0: 0
+        if not all(_real(x) and 0 <= x <= most for x in lift):
+            raise ProblemError(path, "design.lift", f"lifts from 0 to {most:g} m (SI)", shown(lift))
+    return design.replace(
+        **values,
+        lift=lift,
+        R=problem.envelope.reel_radius,
+        stroke=problem.requirements.stroke,
+        followers=spec.followers,
+        roller_width=spec.roller_width,
+        contact_modulus=spec.contact_modulus,
+        **spec.friction_fields(),
+    )
