@@ -89,3 +89,33 @@ def without_loop(problem):
         problem.verification, bandwidth_min=None, gain_margin_min=None, phase_margin_min=None, settling_time_max=None
     )
     return problem.replace(verification=ver)
+
+
+@pytest.fixture(scope="session")
+def cam_solved(tmp_path_factory):
+    """liu2018_cam.toml solved once per test process through the command line (in process): its folder (solve.json,
+    solution.json, cam_profile.csv, ..). Tests that write beside it use their own subfolder names."""
+    import contextlib  # lazy: only the cam's tests use these fixtures
+    import io  # lazy: as above
+
+    from synth.cli import main  # lazy: as above
+
+    root = tmp_path_factory.mktemp("cam_shared") / "liu2018_cam"
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["solve", str(PROBLEMS / "liu2018_cam.toml"), "--out", str(root), "--quiet"]) == 0
+    return root
+
+
+@pytest.fixture(scope="session")
+def cam_exported(cam_solved):
+    """The shared cam solution (:func:`cam_solved`) exported once through the command line (in process): (folder,
+    exit code, stderr); the export in ``<folder>/export``."""
+    import contextlib  # lazy: only the cam's tests use these fixtures
+    import io  # lazy: as above
+
+    from synth.cli import main  # lazy: as above
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["export", str(cam_solved / "solution.json"), "--out", str(cam_solved)])
+    return cam_solved, code, err.getvalue()

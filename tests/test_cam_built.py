@@ -88,11 +88,10 @@ def _run(args) -> tuple:
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    """liu2018_cam solved and exported through the command line (in process): folder, exit code, stderr, sheet."""
-    root = tmp_path_factory.mktemp("cam_built") / "liu2018_cam"
-    assert main(["solve", str(CAM), "--out", str(root), "--quiet"]) == 0
-    code, err = _run(["export", str(root / "solution.json"), "--out", str(root)])
+def built(cam_exported):
+    """liu2018_cam solved and exported through the command line (in process; the shared
+    :func:`tests.conftest.cam_exported`): folder, exit code, stderr, sheet."""
+    root, code, err = cam_exported
     return root, code, err, json.loads((root / "export" / "sheet.json").read_text())
 
 

@@ -43,12 +43,11 @@ def _by_virtual_work(table, d: dict) -> tuple:
 
 
 @pytest.fixture(scope="module")
-def solved(tmp_path_factory):
-    """liu2018_cam solved once through the command line, then verified (its solution.json): (folder, exit codes)."""
-    root = tmp_path_factory.mktemp("cam_dynamics") / "liu2018_cam"
-    solve = main(["solve", str(CAM), "--out", str(root), "--quiet"])
-    verify = main(["verify", str(root / "solution.json"), "--out", str(root), "--quiet"])
-    return root, solve, verify
+def solved(cam_solved):
+    """liu2018_cam solved once through the command line (the shared :func:`tests.conftest.cam_solved`), then
+    verified (its solution.json): (folder, exit codes)."""
+    verify = main(["verify", str(cam_solved / "solution.json"), "--out", str(cam_solved), "--quiet"])
+    return cam_solved, 0, verify
 
 
 @pytest.fixture(scope="module")

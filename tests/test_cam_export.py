@@ -21,11 +21,10 @@ CAM = PROBLEMS / "liu2018_cam.toml"
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    """liu2018_cam solved once and its solution.json exported through the command line: (folder, exit code)."""
-    root = tmp_path_factory.mktemp("cam_export") / "liu2018_cam"
-    assert main(["solve", str(CAM), "--out", str(root), "--quiet"]) == 0
-    code = main(["export", str(root / "solution.json"), "--out", str(root), "--quiet"])
+def exported(cam_exported):
+    """liu2018_cam solved once and its solution.json exported through the command line (the shared
+    :func:`tests.conftest.cam_exported`): (folder, exit code)."""
+    root, code, _ = cam_exported
     return root, code
 
 
