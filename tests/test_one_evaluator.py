@@ -126,7 +126,7 @@ def test_no_known_restatement_outside_the_registry_and_the_model():
 
 def test_export_and_the_checks_restate_nothing():
     """The files of this change hold none, not even a reported one."""
-    own = [p for p in scanned_files() if p.parent == SYNTH / "manufacture" or p == SYNTH / "checks.py"]
+    own = [p for p in scanned_files() if SYNTH / "manufacture" in p.parents or p == SYNTH / "checks.py"]
     assert len(own) >= 9
     for path in own:
         assert find_restatements(path.read_text()) == [], path

@@ -299,6 +299,11 @@ class Band:
         }
 
 
+def band_limits(bands) -> tuple:
+    """(lower, upper): the deviations of ``bands`` (:class:`Band`) as arrays in their order, SI."""
+    return np.array([b.lower for b in bands]), np.array([b.upper for b in bands])
+
+
 @dataclass(frozen=True, eq=False)
 class ToleranceSpec:
     """What the analysis needs besides the design: the bands, the acceptance and the settings.
@@ -374,11 +379,11 @@ class ToleranceSpec:
     @property
     def lower(self) -> np.ndarray:
         """Lower deviations of the design bands (:data:`TOLERANCED` order; l0 and phi as implied)."""
-        return np.array([b.lower for b in self.bands])
+        return band_limits(self.bands)[0]
 
     @property
     def upper(self) -> np.ndarray:
-        return np.array([b.upper for b in self.bands])
+        return band_limits(self.bands)[1]
 
     @property
     def draws(self) -> tuple:
@@ -391,11 +396,11 @@ class ToleranceSpec:
 
     @property
     def drawn_lower(self) -> np.ndarray:
-        return np.array([b.lower for b in self.draws])
+        return band_limits(self.draws)[0]
 
     @property
     def drawn_upper(self) -> np.ndarray:
-        return np.array([b.upper for b in self.draws])
+        return band_limits(self.draws)[1]
 
     def problem_bands(self) -> dict:
         """The drawn bands as ``[tolerances]`` keys, {name: [lower, upper]} SI, that give this analysis again: the
@@ -729,6 +734,14 @@ def failure_shares(passes: dict) -> dict:
     return dict(sorted(shares.items(), key=lambda kv: -kv[1]))
 
 
+def worst_failure(failures: dict, population: str = "adjusted") -> tuple[str, float] | None:
+    """(requirement, share of the samples failing it) of the most failed requirement of ``population`` in
+    ``failures`` ({population: :func:`failure_shares`}), or None when none fails."""
+    shares = failures.get(population, {})
+    name = next(iter(shares), None)
+    return None if name is None or shares[name] == 0 else (name, shares[name])
+
+
 @dataclass(frozen=True)
 class ToleranceResult:
     """The outcome of the tolerance analysis (SI).
@@ -770,9 +783,7 @@ class ToleranceResult:
 
     def worst_failure(self, population: str = "adjusted") -> tuple[str, float] | None:
         """(requirement, share of the samples failing it) of the most failed requirement, or None when none fails."""
-        shares = self.failures.get(population, {})
-        name = next(iter(shares), None)
-        return None if name is None or shares[name] == 0 else (name, shares[name])
+        return worst_failure(self.failures, population)
 
     def to_json(self) -> dict:
         s = self.spec
@@ -1085,6 +1096,49 @@ MATCHED_NOTE = (
 ADJUSTER_LOSS = 1e-3
 #: Share of the builds the stated adjuster range covers.
 ADJUSTER_COVERAGE = 0.99
+#: The shares of the builds an adjuster range is widened through (:func:`covering_ranges`), the stated one first.
+COVERAGE_STEPS = (ADJUSTER_COVERAGE, 0.995, 0.998, 0.999, 0.9995, 1.0)
+
+
+def covering_ranges(settings, over_life) -> tuple:
+    """The ranges of adjusters: per adjuster the central quantile interval of the builds' settings, widened through
+    :data:`COVERAGE_STEPS` until the builds with every setting inside cover :data:`ADJUSTER_COVERAGE` and leave out
+    at most :data:`ADJUSTER_LOSS` of those in spec over the life.
+
+    Parameters
+    ----------
+    settings : per adjuster (low, high), each build's least and largest setting, arrays (n,)
+    over_life : each build in spec over the life, bool (n,)
+
+    Returns
+    -------
+    (ranges, inside) : [(lower, upper)] per adjuster; each build with every setting inside, bool (n,)
+    """
+    over_life = np.asarray(over_life, bool)
+    ranges: list = []
+    inside = np.ones(len(over_life), bool)
+    for c in COVERAGE_STEPS:
+        a = (1 - c) / 2
+        ranges = [(float(np.quantile(lo, a)), float(np.quantile(hi, 1 - a))) for lo, hi in settings]
+        inside = np.ones(len(over_life), bool)
+        for (r_lo, r_hi), (lo, hi) in zip(ranges, settings):
+            inside &= (lo >= r_lo) & (hi <= r_hi)
+        # wide enough for the stated share of the builds, and to lose at most 0.1 % of those in spec over the life:
+        # the verdict's yield is the one with this range (a build's adjuster has ends)
+        if np.mean(inside) >= ADJUSTER_COVERAGE and float(np.mean(over_life & ~inside)) <= ADJUSTER_LOSS:
+            break
+    return ranges, inside
+
+
+def coverage_keys(inside, over_life, readjusted: bool) -> dict:
+    """What an adjuster range states besides its ends: the coverage aimed at and reached, whether the adjusters
+    are re-set over the life, and the yield with the range (a build outside it failed)."""
+    return {
+        "coverage_target": ADJUSTER_COVERAGE,
+        "coverage": float(np.mean(inside)),
+        "readjusted": bool(readjusted),
+        "yield": float(np.mean(np.asarray(over_life, bool) & inside)),
+    }
 
 
 def _drifts(spec: ToleranceSpec) -> bool:
@@ -1149,28 +1203,13 @@ def adjuster_range(design: Design, spec: ToleranceSpec, p: np.ndarray, adjusted:
     dz = design_from_vector(p)
     q_lo = np.asarray(lsm.pretwist_for_force(dz, req.min_force), float).ravel()
     q_hi = np.asarray(lsm.pretwist_for_force(dz, req.design_force), float).ravel()
-    inside = np.ones(len(first), bool)
-    lengths, twists = (float(l_lo.min()), float(l_hi.max())), (float(q_lo.min()), float(q_hi.max()))
-    over_life = np.asarray(over_life, bool)
-    for c in (ADJUSTER_COVERAGE, 0.995, 0.998, 0.999, 0.9995, 1.0):
-        a = (1 - c) / 2
-        lengths = (float(np.quantile(l_lo, a)), float(np.quantile(l_hi, 1 - a)))
-        twists = (float(np.quantile(q_lo, a)), float(np.quantile(q_hi, 1 - a)))
-        inside = (l_lo >= lengths[0]) & (l_hi <= lengths[1]) & (q_lo >= twists[0]) & (q_hi <= twists[1])
-        # wide enough for the stated share of the builds, and to lose at most 0.1 % of those in spec over the life:
-        # the verdict's yield is the one with this range (a build's adjuster has ends)
-        lost = float(np.mean(over_life & ~inside))
-        if np.mean(inside) >= ADJUSTER_COVERAGE and lost <= ADJUSTER_LOSS:
-            break
+    (lengths, twists), inside = covering_ranges([(l_lo, l_hi), (q_lo, q_hi)], over_life)
     return {
         "l_st": list(lengths),
         "q_st": list(twists),
         "l_st_nominal": float(design.l_st),
         "q_st_nominal": float(design.q_st),
-        "coverage_target": ADJUSTER_COVERAGE,
-        "coverage": float(np.mean(inside)),
-        "readjusted": bool(readjusted),
-        "yield": float(np.mean(np.asarray(over_life) & inside)),
+        **coverage_keys(inside, over_life, readjusted),
         "rule": "l_st: the adjusted installed length of each build and, with re-adjustments, the one that makes up "
         "the relaxation of the life; q_st: the pre-twists of min_force .. design_force for each build's T'; the "
         "range covers the share of the builds stated; a build outside it counts as failed in the yield",
@@ -1191,29 +1230,14 @@ def _group_adjuster_range(design: Design, spec: ToleranceSpec, p, adjusted, over
     dz = design_from_vector(p, spec.n_groups)
     q_lo = np.asarray(lsm.pretwist_for_force(dz, req.min_force), float).ravel()
     q_hi = np.asarray(lsm.pretwist_for_force(dz, req.design_force), float).ravel()
-    over_life = np.asarray(over_life, bool)
-    inside = np.ones(len(q_lo), bool)
-    lengths: list = []
-    twists = (float(q_lo.min()), float(q_hi.max()))
-    for c in (ADJUSTER_COVERAGE, 0.995, 0.998, 0.999, 0.9995, 1.0):
-        a = (1 - c) / 2
-        lengths = [(float(np.quantile(lo, a)), float(np.quantile(hi, 1 - a))) for lo, hi in zip(lows, highs)]
-        twists = (float(np.quantile(q_lo, a)), float(np.quantile(q_hi, 1 - a)))
-        inside = (q_lo >= twists[0]) & (q_hi <= twists[1])
-        for (a_lo, a_hi), lo, hi in zip(lengths, lows, highs):
-            inside &= (lo >= a_lo) & (hi <= a_hi)
-        lost = float(np.mean(over_life & ~inside))
-        if np.mean(inside) >= ADJUSTER_COVERAGE and lost <= ADJUSTER_LOSS:
-            break
+    ranges, inside = covering_ranges([*zip(lows, highs), (q_lo, q_hi)], over_life)
+    lengths, twists = ranges[:-1], ranges[-1]  # each group's l_st, then q_st
     return {
         "l_st": list(lengths[0]),
         "q_st": list(twists),
         "l_st_nominal": float(design.l_st),
         "q_st_nominal": float(design.q_st),
-        "coverage_target": ADJUSTER_COVERAGE,
-        "coverage": float(np.mean(inside)),
-        "readjusted": bool(readjusted),
-        "yield": float(np.mean(over_life & inside)),
+        **coverage_keys(inside, over_life, readjusted),
         "rule": "l_st: each group's adjusted installed length of each build (one adjustment moves every group's) "
         "and, with re-adjustments, the one that makes up the relaxation of the life; q_st: the pre-twists of "
         "min_force .. design_force for each build's T'; the range covers the share of the builds stated; a build "

@@ -449,6 +449,41 @@ def _f(value, unit, digits=5):
     return "-" if value is None else fmt(value, unit, digits)
 
 
+def sheet_head(s: dict, what: str = "") -> list:
+    """sheet.md's first lines, of the sheet's ``sheet`` section: the heading (``what`` after the problem's name), the
+    title, the date, the tool and the problem file with its SHA-256."""
+    return [
+        f"# Parameter sheet: {s['problem']}{what}",
+        "",
+        md_line(s.get("title", "")),
+        "",
+        f"- date: {s['date']}",
+        f"- tool: {s['tool']} {s['tool_version']}",
+        f"- problem file: `{s['problem_file']}` (SHA-256 `{s['problem_sha256']}`)",
+    ]
+
+
+#: sheet.md's heading of the materials, after the parts list.
+MATERIALS_HEADING = "## Materials (values and sources; (check) marks values to confirm before relying on them)"
+
+
+def parts_lines(parts: list) -> list:
+    """sheet.md's parts list: the item, part, quantity and description of each row of the sheet's ``parts``."""
+    rows = [[p["item"], p["part"], p["quantity"], p["description"]] for p in parts]
+    return ["## Parts", "", _table(["item", "part", "qty", "description"], rows), ""]
+
+
+def metric_cells(m: dict, stats: tuple = ("nominal", "median", "p05", "p95")) -> list:
+    """A metric of a tolerance analysis (its ``metrics`` entry) as table cells in engineering units: ``stats`` in
+    their order, then the samples' range and the worst case (low .. high)."""
+    u = m["unit"]
+    return [
+        *(_f(m[k], u) for k in stats),
+        _f(m["min"], u) + " .. " + _f(m["max"], u),
+        _f(m["worst_low"], u) + " .. " + _f(m["worst_high"], u),
+    ]
+
+
 def tolerance_text(value, source, unit) -> str:
     """A spring tolerance as the sheet states it: "+-10 % (catalogue)", or where the band comes from."""
     if source == "catalogue" and value is not None:
@@ -626,15 +661,7 @@ def spring_table(sp: dict) -> str:
 def markdown(sheet: dict) -> str:
     s, sp, tb = sheet["sheet"], sheet["spring"], sheet["torsion_bar"]
     dz, perf = sheet["design"], sheet["performance"]
-    lines = [
-        f"# Parameter sheet: {s['problem']}",
-        "",
-        md_line(s.get("title", "")),
-        "",
-        f"- date: {s['date']}",
-        f"- tool: {s['tool']} {s['tool_version']}",
-        f"- problem file: `{s['problem_file']}` (SHA-256 `{s['problem_sha256']}`)",
-    ]
+    lines = sheet_head(s)
     if s.get("source_problem_file"):
         lines.append(f"- source problem: `{s['source_problem_file']}` (SHA-256 `{s.get('source_problem_sha256')}`)")
     lines += [
@@ -643,17 +670,7 @@ def markdown(sheet: dict) -> str:
     ]
     lines += verdict_markdown(sheet)
     lines += realisation_markdown(sheet)
-    lines += [
-        "## Parts",
-        "",
-        _table(
-            ["item", "part", "qty", "description"],
-            [[p["item"], p["part"], p["quantity"], p["description"]] for p in sheet["parts"]],
-        ),
-        "",
-        "## Materials (values and sources; (check) marks values to confirm before relying on them)",
-        "",
-    ]
+    lines += [*parts_lines(sheet["parts"]), MATERIALS_HEADING, ""]
     rows = []
     for m in sheet["materials"]:
         rows.append(
@@ -967,20 +984,7 @@ def tolerance_markdown(t: dict) -> list:
             "",
         ]
     lines += failure_markdown(t)
-    rows = []
-    for name, m in t["metrics"].items():
-        u = m["unit"]
-        rows.append(
-            [
-                name,
-                _f(m["nominal"], u),
-                _f(m["median"], u),
-                _f(m["p05"], u),
-                _f(m["p95"], u),
-                _f(m["min"], u) + " .. " + _f(m["max"], u),
-                _f(m["worst_low"], u) + " .. " + _f(m["worst_high"], u),
-            ]
-        )
+    rows = [[name, *metric_cells(m)] for name, m in t["metrics"].items()]
     lines += [_table(["metric", "nominal", "median", "5 %", "95 %", "sample range", "worst case"], rows), ""]
     top = []
     for name in [n for n in t["shares"] if _metric_base(n) in ("max_force_error", "max_force_error_adjusted")] + [
