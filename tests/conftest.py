@@ -27,6 +27,20 @@ def example():
     return load_problem(EXAMPLE)
 
 
+#: A hand design of the cam LSM on liu2018_cam's requirements: the closed-form lift (FE = 0 by construction; its
+#: stiffness is 0, so it fails the stiffness bound), cheap to evaluate and export, as problem-file values.
+CAM_HAND = {
+    "cam.base_radius": "60 mm",
+    "cam.roller_radius": "10 mm",
+    "cam.follower_rate": "20 N/mm",
+    "cam.follower_preload": "30 mm",
+    "cam.profile": "closed_form",
+    "design.T_prime": "2.52 N*m/deg",
+    "design.d": "9.4 mm",
+    "design.L_tor": "400 mm",
+}
+
+
 def run_cli(*args, cwd=None):
     """Run ``python -m synth`` in a subprocess; returns CompletedProcess (text)."""
     return subprocess.run(

@@ -23,22 +23,13 @@ from synth.checks import Check
 from synth.cli import main
 from synth.errors import ProblemError
 from synth.report import fmt
-from tests.conftest import PROBLEMS
+from tests.conftest import CAM_HAND, PROBLEMS
 
 CAM = PROBLEMS / "liu2018_cam.toml"
 #: liu2018_cam made cheap: the protocol and the rules below do not depend on the optimum's accuracy.
 CHEAP = {"solver.multistart": 1, "solver.samples": 11, "cam.profile_points": 5, "solver.dense_points": 401}
 #: A hand design of the closed-form lift (synth.model.cam.closed_form_lift): FE = 0 by construction.
-HAND = {
-    "cam.base_radius": "60 mm",
-    "cam.roller_radius": "10 mm",
-    "cam.follower_rate": "20 N/mm",
-    "cam.follower_preload": "30 mm",
-    "cam.profile": "closed_form",
-    "design.T_prime": "2.52 N*m/deg",
-    "design.d": "9.4 mm",
-    "design.L_tor": "400 mm",
-}
+HAND = CAM_HAND
 
 
 @pytest.fixture(scope="module")

@@ -22,21 +22,13 @@ from synth.errors import ARGUMENT, ProblemError
 from synth.explore import cam as cam_sweep
 from synth.model import cam as cam_model
 from synth.optimise import cam as cam_opt
-from tests.conftest import PROBLEMS, write_problem
+from tests.conftest import CAM_HAND, PROBLEMS, write_problem
 
 CAM = PROBLEMS / "liu2018_cam.toml"
 CHEAP = {"solver.multistart": 1, "solver.samples": 11, "cam.profile_points": 5, "solver.dense_points": 401}
 R_MIN, E_MAX = 0.03, 0.1  # liu2018's envelope
 #: A hand design (the closed-form lift's values at the five knots, the followers' spring of test_cam_api's).
-HAND = {
-    "cam.base_radius": "60 mm",
-    "cam.roller_radius": "10 mm",
-    "cam.follower_rate": "20 N/mm",
-    "cam.follower_preload": "30 mm",
-    "design.T_prime": "2.52 N*m/deg",
-    "design.d": "9.4 mm",
-    "design.L_tor": "400 mm",
-}
+HAND = {k: v for k, v in CAM_HAND.items() if k != "cam.profile"}
 
 
 @pytest.fixture(scope="module")

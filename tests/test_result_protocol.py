@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 
 import synth
 from synth.result import Result, ResultMixin, html_summary, json_result
-from tests.conftest import EXAMPLE, PROBLEMS
+from tests.conftest import CAM_HAND, EXAMPLE, PROBLEMS
 
 #: The tables each type offers through to_pandas(what=...), the default first.
 WHATS = {
@@ -38,17 +38,7 @@ WHATS = {
 }
 
 #: A hand design of the cam LSM (liu2018_cam's requirements): the closed-form lift, cheap to evaluate and export.
-CAM_DESIGN = {
-    "cam.base_radius": "60 mm",
-    "cam.roller_radius": "10 mm",
-    "cam.follower_rate": "20 N/mm",
-    "cam.follower_preload": "30 mm",
-    "cam.profile": "closed_form",
-    "design.T_prime": "2.52 N*m/deg",
-    "design.d": "9.4 mm",
-    "design.L_tor": "400 mm",
-    "tolerances.samples": 200,  # the export's Monte Carlo, small
-}
+CAM_DESIGN = {**CAM_HAND, "tolerances.samples": 200}  # the export's Monte Carlo, small
 
 
 @pytest.fixture(scope="module")

@@ -92,20 +92,7 @@ METRICS = (
     "lift_max",
 )
 #: The SI unit of each design column and figure (the lift's knots: m).
-UNITS = {
-    **cam_opt.DESIGN_UNITS,
-    "followers": "1",
-    "max_force_error_window": "N",
-    "ideal_spring_energy": "J",
-    "energy_ratio": "1",
-    "stiffness_at_zero": "N/rad",
-    "pressure_angle_max": "rad",
-    "contact_stress_max": "Pa",
-    "cam_radius_min": "m",
-    "follower_force_min": "N",
-    "follower_force_max": "N",
-    "lift_max": "m",
-}
+UNITS = {**cam_opt.DESIGN_UNITS, "followers": "1", **{k: cam_opt.METRIC_UNITS[k] for k in METRICS}}
 #: The most knots of a lift (``cam.profile_points``' upper bound): the lift's columns any table may have.
 MAX_KNOTS = int(CAM_KEYS["profile_points"].hi or 65)
 
