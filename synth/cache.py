@@ -9,8 +9,11 @@ root cannot be used, synth runs without a cache after one note on stderr.
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import json
 import os
+import secrets
 import stat
 import sys
 from pathlib import Path
@@ -120,16 +123,71 @@ def private_file(path: Path) -> bool:
         return False
 
 
+#: The cache's secret (``<root>/seal.key``, mode 0600): the memos (the unit memo, the loop windows) are sealed
+#: with it, so that a memo edited by hand, by another program or by another version of synth is not trusted.
+SEAL_FILE = "seal.key"
+SEAL_BYTES = 32
+
+
+def _read_secret(path: Path) -> bytes | None:
+    if not private_file(path) or path.stat().st_mode & 0o077:
+        return None
+    try:
+        text = path.read_text().strip()
+        return bytes.fromhex(text) if len(text) == 2 * SEAL_BYTES else None
+    except (OSError, ValueError):
+        return None
+
+
+def cache_secret(root: Path) -> bytes | None:
+    """The secret of a cache root (made on first use: random, mode 0600, never through a link), or None when
+    it cannot be read or made (then nothing sealed is trusted or written)."""
+    path = root / SEAL_FILE
+    secret = _read_secret(path)
+    if secret is not None or path.exists():
+        return secret
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
+    except FileExistsError:  # another process made it first
+        return _read_secret(path)
+    except OSError:
+        return None
+    with os.fdopen(fd, "w") as fh:
+        fh.write(secrets.token_hex(SEAL_BYTES))
+    return _read_secret(path)
+
+
+def _seal(secret: bytes, data) -> str:
+    body = json.dumps(data, sort_keys=True).encode()
+    return hmac.new(secret, b"synth-memo\0" + body, hashlib.sha256).hexdigest()
+
+
+def write_private_json(path: Path, data: dict) -> None:
+    """Write a memo: ``data`` sealed with the cache's secret (:func:`cache_secret`) by :func:`write_private`.
+    Raises OSError when it cannot be written (or no secret can be made)."""
+    secret = cache_secret(path.parent)
+    if secret is None:
+        raise PermissionError(f"no usable secret beside {path}")
+    write_private(path, json.dumps({"sum": _seal(secret, data), "data": data}, sort_keys=True))
+
+
 def read_private_json(path: Path | None, max_bytes: int) -> dict:
-    """The JSON object of a cache file, or {} when there is none, it is not :func:`private_file`, it is larger
-    than ``max_bytes`` or it is not a JSON object (a tampered or foreign cache is never trusted)."""
+    """The JSON object of a memo written by :func:`write_private_json`, or {} when there is none, it is not
+    :func:`private_file`, it is larger than ``max_bytes``, it is not such a JSON object, or its seal is not the
+    cache secret's (a tampered, hand-edited or foreign cache is never trusted)."""
     if path is None or not private_file(path):
         return {}
     try:
         text = path.read_text()
         if len(text) > max_bytes:
             return {}
-        data = json.loads(text)
+        outer = json.loads(text)
+        if not isinstance(outer, dict) or set(outer) != {"sum", "data"} or not isinstance(outer["data"], dict):
+            return {}
+        secret = cache_secret(path.parent)
+        seal = outer["sum"]
+        if secret is None or not isinstance(seal, str) or not hmac.compare_digest(_seal(secret, outer["data"]), seal):
+            return {}
     except (OSError, ValueError, RecursionError):  # RecursionError: a deeply nested (tampered) file
         return {}
-    return data if isinstance(data, dict) else {}
+    return outer["data"]

@@ -25,14 +25,13 @@ The polynomials here take floats only; :mod:`synth.frequency.transfer` and
 from __future__ import annotations
 
 import functools
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from synth.cache import cache_root, read_private_json, write_private
+from synth.cache import cache_root, read_private_json, write_private_json
 
 #: The window's edges are moved inwards by this fraction, so a design on an edge meets the margins.
 INSIDE = 1e-5
@@ -395,7 +394,7 @@ def _remember(key: str, w: LoopWindow) -> None:
     if path is None:
         return
     try:
-        write_private(path, json.dumps({k: _to_json(v) for k, v in memo.items()}))
+        write_private_json(path, {k: _to_json(v) for k, v in memo.items()})
     except OSError:
         pass
 

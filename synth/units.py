@@ -15,12 +15,11 @@ from __future__ import annotations
 
 import functools
 import importlib.metadata
-import json
 import math
 import re
 from dataclasses import dataclass
 
-from synth.cache import cache_root, read_private_json, write_private
+from synth.cache import cache_root, read_private_json, write_private_json
 
 
 @functools.cache
@@ -189,7 +188,7 @@ def _remember(key: str, entry) -> None:
     if path is None:
         return
     try:
-        write_private(path, json.dumps(memo))
+        write_private_json(path, memo)
     except OSError:
         pass
 

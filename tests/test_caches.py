@@ -443,17 +443,27 @@ def test_a_warm_start_of_another_programs_shape_is_solved_cold():
         assert np.isclose(row["max_force_error"], good_row["max_force_error"], rtol=1e-6)
 
 
-@pytest.mark.parametrize("memo", ["deep", "other_pint"])
+@pytest.mark.parametrize("memo", ["deep", "other_pint", "hand_edited"])
 def test_a_tampered_unit_memo_is_ignored_not_trusted_or_fatal(tmp_path, memo):
-    """A memo nested 100,000 deep (no RecursionError) or written for another pint (with a 1 % wrong mm)
-    is ignored: the run reads its units afresh and gets them right."""
+    """A memo nested 100,000 deep (no RecursionError), written for another pint (with a 1 % wrong mm), or
+    sealed by this cache and then edited by hand (mm doubled, the seal kept: the hostile review's attack), is
+    ignored: the run reads its units afresh and gets them right."""
+    from importlib.metadata import version
+
+    from synth.cache import write_private_json
+
     cache = tmp_path / "cache"
     cache.mkdir(mode=0o700)
     path = cache / "units.json"
     if memo == "deep":
         path.write_text("[" * 100_000 + "]" * 100_000)
-    else:
+    elif memo == "other_pint":
         path.write_text(json.dumps({"pint": "0.1", "unit:mm": [0.00101, "[length]", False]}))
+    else:
+        write_private_json(path, {"pint": version("pint"), "unit:mm": [0.001, "[length]", False]})
+        text = path.read_text()
+        assert '"sum"' in text and "0.001," in text
+        path.write_text(text.replace("0.001,", "0.002,"))
     os.chmod(path, 0o600)
     env = {**os.environ, "SYNTH_CACHE_DIR": str(cache), "SYNTH_JIT": "0"}
     proc = subprocess.run(
@@ -477,3 +487,30 @@ def test_a_relative_cache_dir_is_not_used(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("SYNTH_CACHE_DIR", "rel/cache")
     assert cache.cache_root() is None and not (tmp_path / "rel").exists()
     assert "must be an absolute path" in capsys.readouterr().err
+
+
+def test_a_memo_is_trusted_only_with_this_caches_seal(tmp_path):
+    """synth.cache's memos (units, loop windows) carry an HMAC under the cache's own secret (seal.key, 0600): the
+    memo as written reads back; edited data, a foreign seal, an unsealed object or another cache's secret do not."""
+    from synth.cache import read_private_json, write_private_json
+
+    cache = tmp_path / "cache"
+    cache.mkdir(mode=0o700)
+    path = cache / "loop.json"
+    write_private_json(path, {"k": {"low": 1.0, "high": 2.0}})
+    assert read_private_json(path, 1 << 20) == {"k": {"low": 1.0, "high": 2.0}}
+    key = cache / "seal.key"
+    assert key.stat().st_mode & 0o777 == 0o600 and len(key.read_text()) == 64
+    outer = json.loads(path.read_text())
+    for bad in (
+        {**outer, "data": {"k": {"low": 1.0, "high": 1e6}}},  # a planted window, the old seal
+        {**outer, "sum": "0" * 64},
+        outer["data"],  # unsealed, as an older synth wrote it
+    ):
+        path.write_text(json.dumps(bad))
+        os.chmod(path, 0o600)
+        assert read_private_json(path, 1 << 20) == {}
+    path.write_text(json.dumps(outer))
+    os.chmod(path, 0o600)
+    key.write_text("1" * 64)  # another secret: nothing sealed before is trusted
+    assert read_private_json(path, 1 << 20) == {}
