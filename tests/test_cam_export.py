@@ -202,6 +202,8 @@ def test_a_check_that_fails_exits_1_naming_it(exported, tmp_path, capsys):
     assert main(["export", str(path), "--out", str(tmp_path / "out")]) == 1
     cap = capsys.readouterr()
     assert "contact_stress" in cap.err and "contact_stress" in cap.out
+    line = next(ln for ln in cap.err.splitlines() if "contact_stress" in ln)
+    assert " at q = " in line and " deg" in line, line  # the requirement and the angle of its worst sample
     sheet = _sheet(tmp_path / "out")
     assert not sheet["verdict"]["passed"] and {"contact_stress", "follower_envelope"} <= set(
         sheet["verdict"]["failed_checks"]

@@ -486,7 +486,7 @@ class CamSolution(ResultMixin):
                 ),
                 ("time", f"{self.solve_time_s * 1e3:.0f} ms"),
             ]
-        failing = [(c.name, _failing(c)) for c in self.failed]
+        failing = [(c.name, failing_text(c)) for c in self.failed]
         passed = self.passed
         return f"CamSolution {self.problem.name}", self._status_word(), passed, figures, failing
 
@@ -663,13 +663,13 @@ class CamSolution(ResultMixin):
                 if self.passed
                 else self.message
                 if self.conflicts
-                else f"{self.status}: " + "; ".join(_failing(c) for c in self.checks if not c.passed)
+                else f"{self.status}: " + "; ".join(failing_text(c) for c in self.checks if not c.passed)
             )
         )
         return "\n".join(lines)
 
 
-def _failing(check) -> str:
+def failing_text(check) -> str:
     """A failing check in words, with the angle of its worst sample (a sampled requirement)."""
     at = f" at q = {math.degrees(check.at):.4g} deg" if check.at is not None else ""
     return check.describe() + at

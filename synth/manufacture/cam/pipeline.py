@@ -111,7 +111,7 @@ class CamExport(ResultMixin):
             ),
             ("files", ", ".join(sorted(self.files)) or "none written"),
         ]
-        failing = [(c.name, c.describe()) for c in self.checks if not c.passed]
+        failing = [(c.name, cam_opt.failing_text(c)) for c in self.checks if not c.passed]
         if not self.sheet["verdict"].get("yield_passed", True):
             failing.append(("yield", "; ".join(r for r in self.sheet["verdict"]["reasons"] if "yield_min" in r)))
         status = "passed" if self.passed else "FAILED"

@@ -19,6 +19,7 @@ from synth.manufacture.fatigue import FatigueResult
 from synth.manufacture.sheet import HEAT_TREATMENT, export_verdict, file_content, materials_rows, sha256, spring_section
 from synth.manufacture.springs import is_cyclic, sheet_keys
 from synth.model import cam as cam_model
+from synth.optimise import cam as cam_opt
 from synth.problem.cam import CONTACT_MATERIALS, CamProblem
 from synth.report import fmt
 
@@ -247,10 +248,17 @@ def make_sheet(
                 "passed": not failed,
                 "rule": VERDICT_RULE,
                 "failed_checks": [c.name for c in failed],
-                "reasons": [c.describe() for c in failed],
+                "reasons": [cam_opt.failing_text(c) for c in failed],  # with the angle of the worst sample
             }
             if tolerance is None
-            else {**export_verdict(checks, tolerance, None, tolerance.spec.yield_min), "rule": VERDICT_RULE}
+            else _with_angles(export_verdict(checks, tolerance, None, tolerance.spec.yield_min), checks)
         ),
         "notes": list(notes),
     }
+
+
+def _with_angles(verdict: dict, checks) -> dict:
+    """The springs' verdict (:func:`synth.manufacture.sheet.export_verdict`) with the cam's rule, each failing
+    check's reason with the angle of its worst sample (:func:`synth.optimise.cam.failing_text`)."""
+    texts = {c.describe(): cam_opt.failing_text(c) for c in checks if not c.passed}
+    return {**verdict, "reasons": [texts.get(r, r) for r in verdict.get("reasons", [])], "rule": VERDICT_RULE}
