@@ -27,6 +27,18 @@ def example():
     return load_problem(EXAMPLE)
 
 
+#: liu2018.toml's [envelope] and [torsion_bar], for problem texts written in the tests.
+LIU2018_ENVELOPE = """[envelope]
+reel_radius = "100 mm"
+torsion_bar_length_max = "400 mm"
+e_max = "100 mm"
+r_min = "30 mm"
+hinge_gap_min = "20 mm"
+
+[torsion_bar]
+material = "liu2018"
+"""
+
 #: A hand design of the cam LSM on liu2018_cam's requirements: the closed-form lift (FE = 0 by construction; its
 #: stiffness is 0, so it fails the stiffness bound), cheap to evaluate and export, as problem-file values.
 CAM_HAND = {

@@ -24,14 +24,15 @@ from synth.manufacture import fatigue
 from synth.manufacture.springs import designed_spring
 from synth.materials import SPRING_WIRES
 from synth.model import cam as cam_model
-from tests.conftest import PROBLEMS
+from tests.conftest import LIU2018_ENVELOPE, PROBLEMS
 
 CAM = PROBLEMS / "liu2018_cam.toml"
 DEG = math.pi / 180
 
 #: A hand design whose follower springs cycle hard: a parabolic lift of 7 mm on a 2 mm preload over the full
 #: stroke, not shot-peened (their loads span about 0.2 to 0.8 of F_max: a stroke above the endurance stroke).
-HARD = """
+HARD = (
+    """
 [mechanism]
 kind = "cam"
 
@@ -57,16 +58,9 @@ stroke = "15 deg"
 control_window = "5 deg"
 min_stiffness = "0 N/deg"
 
-[envelope]
-reel_radius = "100 mm"
-torsion_bar_length_max = "400 mm"
-e_max = "100 mm"
-r_min = "30 mm"
-hinge_gap_min = "20 mm"
-
-[torsion_bar]
-material = "liu2018"
-
+"""
+    + LIU2018_ENVELOPE
+    + """
 [design]
 d = "9.5 mm"
 L_tor = "400 mm"
@@ -78,6 +72,7 @@ shot_peened = false
 [tolerances]
 samples = 200
 """
+)
 
 
 def _run(args) -> tuple:

@@ -17,6 +17,7 @@ from synth.materials import SPRING_WIRES
 from synth.model import assembly
 from synth.model.design import Design, SpringGroup
 from synth.problem import load_problem
+from tests.conftest import LIU2018_ENVELOPE
 
 DEG = math.pi / 180
 #: The load window of each group's springs (the problem's load_window, load_window_2).
@@ -24,7 +25,8 @@ WINDOWS = {1: (0.2, 0.8), 2: (0.15, 0.85)}
 #: liu2018's constraints with two spring groups, each its own e, r, phi and preload (problems/liu2018_groups.toml,
 #: the example of issue 21), group 2 with its own max_load and load window, fewer starts (3 find the optimum,
 #: 2.99 N) and tolerance samples (the test needs the sheet, not the yield's precision).
-GROUPS = """
+GROUPS = (
+    """
 [problem]
 name = "liu2018_groups"
 title = "Liu et al. 2018 with two spring groups"
@@ -37,16 +39,9 @@ stroke = "15 deg"
 control_window = "5 deg"
 min_stiffness = "0.45 N/deg"
 
-[envelope]
-reel_radius = "100 mm"
-torsion_bar_length_max = "400 mm"
-e_max = "100 mm"
-r_min = "30 mm"
-hinge_gap_min = "20 mm"
-
-[torsion_bar]
-material = "liu2018"
-
+"""
+    + LIU2018_ENVELOPE
+    + """
 [springs]
 groups = [4, 4]
 max_load = "600 N"
@@ -78,6 +73,7 @@ seed = 1
 [tolerances]
 samples = 2000
 """
+)
 
 
 @pytest.fixture(scope="module")

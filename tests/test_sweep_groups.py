@@ -17,11 +17,12 @@ from synth.explore.point import start_of_row
 from synth.explore.store import Journal
 from synth.model.design import Design, SpringGroup
 from synth.optimise.variables import names_of
-from tests.conftest import write_problem
+from tests.conftest import LIU2018_ENVELOPE, write_problem
 
 #: liu2018's constraints with two groups of four springs, each with its own e, r, phi and installed length
 #: (the lead's groups.toml), with a small multistart to keep the test cheap.
-GROUPS = """
+GROUPS = (
+    """
 [problem]
 name = "liu2018_groups"
 title = "Liu et al. 2018 with two spring groups"
@@ -34,16 +35,9 @@ stroke = "15 deg"
 control_window = "5 deg"
 min_stiffness = "0.45 N/deg"
 
-[envelope]
-reel_radius = "100 mm"
-torsion_bar_length_max = "400 mm"
-e_max = "100 mm"
-r_min = "30 mm"
-hinge_gap_min = "20 mm"
-
-[torsion_bar]
-material = "liu2018"
-
+"""
+    + LIU2018_ENVELOPE
+    + """
 [springs]
 groups = [4, 4]
 max_load = "600 N"
@@ -70,6 +64,7 @@ samples = 31
 multistart = 2
 seed = 1
 """
+)
 
 #: The same problem of one group of eight springs, written by hand (group 1's keys without their number).
 ONE_GROUP = (
