@@ -1,23 +1,35 @@
-"""synth.dynamics.simulate.run_plant (the chunk loop on a thread's reused, time-major buffers) against the plant's own
-loop (Plant.simulate): the same numbers to the last bit, for runs shorter than, equal to and longer than a chunk, one
-after another on the same buffers, on two state sizes; and a grid cell's harmonics on the tail slice against the
-boolean masks they replaced."""
+"""Plant.simulate (the chunk loop on a thread's reused, time-major buffers) against the test's own loop (each chunk a
+plain CasADi call, its last state the next one's start): the same numbers to the last bit, for runs shorter than,
+equal to and longer than a chunk, one after another on the same buffers, on two state sizes; and a grid cell's
+harmonics on the tail slice against the boolean masks they replaced."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 
 import numpy as np
 import pytest
 
 from synth.dynamics.analysis import first_harmonic
-from synth.dynamics.plant import N_INPUTS
-from synth.dynamics.simulate import Simulator, run_plant
+from synth.dynamics.plant import N_INPUTS, OUTPUTS, Plant
+from synth.dynamics.simulate import Simulator
 from synth.model import mechanism
 
-simulate_module = sys.modules["synth.dynamics.simulate"]  # the package's name `simulate` is the function
+
+def _own_loop(plant, x0, inputs, params) -> dict:
+    """The closed loop by plain calls of the plant's compiled chunk: CHUNK columns a call (the last input column
+    repeated to fill the last chunk), each chunk's last state the next one's start."""
+    n, c = inputs.shape[1], plant.CHUNK
+    padded = np.concatenate([inputs, np.repeat(inputs[:, -1:], -(-n // c) * c - n, axis=1)], axis=1)
+    x, states, outs = np.array(x0, float), [], []
+    for k in range(padded.shape[1] // c):
+        xs, ys = (np.asarray(v, float) for v in plant.chunk(x, padded[:, k * c : (k + 1) * c], params))
+        states.append(xs)
+        outs.append(ys)
+        x = xs[:, -1]
+    xs, ys = np.hstack(states)[:, :n], np.hstack(outs)[:, :n]
+    return {**{name: ys[i] for i, name in enumerate(OUTPUTS)}, "states": xs}
 
 
 def _inputs(n, seed, f_ref):
@@ -49,13 +61,13 @@ def plants(example):
     return [_plant_run(example), _plant_run(dataclasses.replace(example, dynamics=dyn))]
 
 
-def test_run_plant_is_the_plants_loop(plants):
+def test_the_plants_buffered_loop_is_the_plain_one(plants):
     for plant, x0, params, f_ref in plants:
         ran = []
         # longer than a chunk, then shorter (the kept buffers hold the longer run's tail), a chunk exactly, one step
         for k, n in enumerate((2 * plant.CHUNK + 337, 517, plant.CHUNK, 1)):
             u = _inputs(n, k, f_ref)
-            want, got = plant.simulate(x0, u, params), run_plant(plant, x0, u, params)
+            want, got = _own_loop(plant, x0, u, params), plant.simulate(x0, u, params)
             assert want.keys() == got.keys()
             for name in want:
                 assert got[name].shape == want[name].shape, name
@@ -68,13 +80,13 @@ def test_run_plant_is_the_plants_loop(plants):
     assert plants[0][0].n_state != plants[1][0].n_state
 
 
-def test_grid_cells_by_run_plant_and_by_the_plant(example, monkeypatch):
+def test_grid_cells_by_the_buffered_and_the_plain_loop(example, monkeypatch):
     grid = dataclasses.replace(
         next(s for s in example.scenarios if s.kind == "excitation_grid"), frequencies=(2.0, 5.0), amplitudes=(0.0104,)
     )
     sim = Simulator(example, example.design)
     fast = sim.run(grid)
-    monkeypatch.setattr(simulate_module, "run_plant", lambda plant, x0, u, p: plant.simulate(x0, u, p))
+    monkeypatch.setattr(Plant, "simulate", _own_loop)
     plain = sim.run(grid)
     assert fast.grid == plain.grid
     assert repr(fast.metrics) == repr(plain.metrics)

@@ -80,6 +80,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 from dataclasses import dataclass
 
 import casadi as ca
@@ -477,43 +478,49 @@ class Plant:
         return f
 
     def simulate(self, x0: np.ndarray, inputs: np.ndarray, params: np.ndarray) -> dict:
-        """Run the closed loop over all columns of ``inputs`` (N_INPUTS x N); OUTPUTS arrays of length N.
+        """Run the closed loop over all columns of ``inputs`` (N_INPUTS x N); OUTPUTS arrays of length N, and
+        ``states``.
 
         Inputs per column: theta2, omega2, alpha2 at t_k; theta2, omega2 at t_k+1 (prescribed mode);
         F_app (free mode: the load on the sling, m g - F_ext for a payload); F_ref; sensor noise;
         an external speed command (rad/s) added to the controller's. ``params``: :func:`parameters`.
+
+        The compiled chunk (CHUNK servo periods a call; the last input column repeated to fill the last chunk) reads
+        its inputs from and writes its states and outputs into time-major buffers, each chunk a slice of them
+        (nothing copied per chunk; a chunk's last state is the next one's start where it lies). The buffers are
+        the calling thread's, kept for its next run up to :data:`REUSE_STEPS`: the cells of a grid and the runs of
+        a batch do not allocate (and fault in) fresh ones each. The returned arrays are the run's own.
         """
-        n = inputs.shape[1]
-        c = self.CHUNK
-        n_chunks = -(-n // c)
-        padded = np.empty((N_INPUTS, n_chunks * c))
-        padded[:, :n] = inputs
-        padded[:, n:] = inputs[:, -1:]
-        # zero-copy evaluation: CasADi reads and writes these (column-major) numpy buffers
-        x_buf, u_buf = np.array(x0, float), np.empty(N_INPUTS * c)
-        p_buf = np.array(params, float)
-        xs_buf, ys_buf = np.empty(self.n_state * c), np.empty(len(OUTPUTS) * c)
+        n, c = inputs.shape[1], self.CHUNK
+        rows = -(-n // c) * c
+        if n == 0:
+            return {**{name: np.empty(0) for name in OUTPUTS}, "states": np.empty((self.n_state, 0))}
+        kept = _SCRATCH.__dict__.setdefault("buffers", {})
+        held = kept.get(self.n_state)
+        if held is not None and held[0].shape[0] >= rows:
+            u, xs, ys = held
+        else:
+            u, xs, ys = (np.empty((rows, width)) for width in (N_INPUTS, self.n_state, len(OUTPUTS)))
+            if rows <= REUSE_STEPS:
+                kept[self.n_state] = (u, xs, ys)
+        u[:n] = inputs.T
+        u[n:rows] = inputs[:, -1]
+        x, p = np.array(x0, float), np.array(params, float)
         buf, run = self.chunk.buffer()
-        # The ignores below: casadi's stub asks for the byte size that its SWIG wrapper takes from the
-        # memoryview itself, and numpy's stub gives ndarray the buffer protocol only for Python >= 3.12
-        for i, b in enumerate((x_buf, u_buf, p_buf)):
-            buf.set_arg(i, memoryview(b))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
-        for i, b in enumerate((xs_buf, ys_buf)):
-            buf.set_res(i, memoryview(b))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
-        u_view = u_buf.reshape((N_INPUTS, c), order="F")
-        xs_view = xs_buf.reshape((self.n_state, c), order="F")
-        ys_view = ys_buf.reshape((len(OUTPUTS), c), order="F")
-        states = np.empty((self.n_state, n_chunks * c))
-        ys = np.empty((len(OUTPUTS), n_chunks * c))
-        for k in range(n_chunks):
-            u_view[:] = padded[:, k * c : (k + 1) * c]
+        # the ignores: casadi's stub asks for the byte size that its SWIG wrapper takes from the memoryview itself,
+        # and numpy's stub gives ndarray the buffer protocol only for Python >= 3.12
+        buf.set_arg(2, memoryview(p))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
+        for k in range(rows // c):
+            chunk = slice(k * c, (k + 1) * c)
+            buf.set_arg(0, memoryview(x))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
+            buf.set_arg(1, memoryview(u[chunk]))  # type: ignore[call-arg]  # wrong stub: see above
+            buf.set_res(0, memoryview(xs[chunk]))  # type: ignore[call-arg]  # wrong stub: see above
+            buf.set_res(1, memoryview(ys[chunk]))  # type: ignore[call-arg]  # wrong stub: see above
             run()
-            states[:, k * c : (k + 1) * c] = xs_view
-            ys[:, k * c : (k + 1) * c] = ys_view
-            x_buf[:] = xs_view[:, -1]
-        ys = ys[:, :n]
-        out = {name: ys[i].copy() for i, name in enumerate(OUTPUTS)}
-        out["states"] = states[:, :n]
+            x = xs[(k + 1) * c - 1]
+        y = ys[:n].T.copy()
+        out = {name: y[i] for i, name in enumerate(OUTPUTS)}
+        out["states"] = xs[:n].T.copy()
         return out
 
     def initial_state(
@@ -553,6 +560,12 @@ class Plant:
 
 
 _CACHE: dict = {}
+
+
+#: Servo periods up to which :meth:`Plant.simulate` keeps a thread's chunk buffers for its next run (at most about
+#: 8 MB a thread and state size); a longer run allocates its own.
+REUSE_STEPS = 1 << 15
+_SCRATCH = threading.local()  # .buffers: {state size: (inputs, states, outputs)}, each time-major
 
 
 def plant_for(design: Mechanism, structure: Structure, jit: bool = True) -> Plant:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import os
-import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
@@ -19,7 +18,7 @@ import numpy as np
 from synth.checks import Check
 from synth.dynamics import scenarios as scn
 from synth.dynamics.analysis import damped_oscillation, first_harmonic
-from synth.dynamics.plant import N_INPUTS, OUTPUTS, Plant, Structure, fastest_rate, parameters, plant_for
+from synth.dynamics.plant import N_INPUTS, Plant, Structure, fastest_rate, parameters, plant_for
 from synth.dynamics.posterior import (
     Posterior,
     banded,
@@ -973,7 +972,7 @@ class Simulator:
             y0 = -(mass * scn.G0 - f_ref) / kg
             params = self.parameters(q_st, mass=mass, enabled=enabled, ground_stiffness=kg, ground_damping=cg)
             x0 = self._initial_state(plant, params, sc.initial_q, theta2=y0 / d.R, f_ref=f_ref)
-        out = run_plant(plant, x0, u, params)
+        out = plant.simulate(x0, u, params)
         out["reference"] = np.full(n, f_ref)
         return ScenarioResult(sc, t, out, self._metrics(sc, t, out, f_ref, settle, mass))
 
@@ -1202,52 +1201,6 @@ SAMPLE_RATE_LIMIT = 2.0
 def _metrics_only(r: ScenarioResult) -> ScenarioResult:
     """``r`` without its time series (a parameter sample keeps its metrics and grid cells only)."""
     return ScenarioResult(r.scenario, np.empty(0), {}, r.metrics, r.grid)
-
-
-#: Servo periods up to which :func:`run_plant` keeps a thread's chunk buffers for its next run (at most about 8 MB
-#: a thread and state size); a longer run allocates its own.
-REUSE_STEPS = 1 << 15
-_SCRATCH = threading.local()  # .buffers: {state size: (inputs, states, outputs)}, each time-major
-
-
-def run_plant(plant: Plant, x0: np.ndarray, inputs: np.ndarray, params: np.ndarray) -> dict:
-    """``plant.simulate(x0, inputs, params)`` with the same numbers (the same compiled chunk, CHUNK servo periods a
-    call, the last input column repeated to fill the last chunk) and less memory traffic: the chunk reads its inputs
-    from and writes its states and outputs into time-major buffers, each chunk a slice of them (nothing copied per
-    chunk; a chunk's last state is the next one's start where it lies). The buffers are the calling thread's, kept
-    for its next run up to REUSE_STEPS: the cells of a grid and the runs of a batch do not allocate (and fault in)
-    fresh ones each. The returned arrays are the run's own. tests/test_run_plant.py compares it with plant.simulate."""
-    n, c = inputs.shape[1], plant.CHUNK
-    rows = -(-n // c) * c
-    if n == 0:
-        return plant.simulate(x0, inputs, params)
-    kept = _SCRATCH.__dict__.setdefault("buffers", {})
-    held = kept.get(plant.n_state)
-    if held is not None and held[0].shape[0] >= rows:
-        u, xs, ys = held
-    else:
-        u, xs, ys = (np.empty((rows, width)) for width in (N_INPUTS, plant.n_state, len(OUTPUTS)))
-        if rows <= REUSE_STEPS:
-            kept[plant.n_state] = (u, xs, ys)
-    u[:n] = inputs.T
-    u[n:rows] = inputs[:, -1]
-    x, p = np.array(x0, float), np.array(params, float)
-    buf, run = plant.chunk.buffer()
-    # the ignores: casadi's stub asks for the byte size that its SWIG wrapper takes from the memoryview itself, and
-    # numpy's stub gives ndarray the buffer protocol only for Python >= 3.12
-    buf.set_arg(2, memoryview(p))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
-    for k in range(rows // c):
-        chunk = slice(k * c, (k + 1) * c)
-        buf.set_arg(0, memoryview(x))  # type: ignore[call-arg, arg-type]  # wrong stubs: see above
-        buf.set_arg(1, memoryview(u[chunk]))  # type: ignore[call-arg]  # wrong stub: see above
-        buf.set_res(0, memoryview(xs[chunk]))  # type: ignore[call-arg]  # wrong stub: see above
-        buf.set_res(1, memoryview(ys[chunk]))  # type: ignore[call-arg]  # wrong stub: see above
-        run()
-        x = xs[(k + 1) * c - 1]
-    y = ys[:n].T.copy()
-    out = {name: y[i] for i, name in enumerate(OUTPUTS)}
-    out["states"] = xs[:n].T.copy()
-    return out
 
 
 def sample_simulators(problem: Problem, design: Design, dynamics) -> list:
