@@ -434,6 +434,39 @@ def limit_at(problem, key: str, stiffness: float) -> float:
     }[key]
 
 
+#: No [verification] limit: the model loop closed-loop stable, nothing more (:func:`stable_window`).
+STABLE_ONLY = LoopLimits(None, None, None, None)
+
+
+def stable_window(problem) -> LoopWindow | None:
+    """The stiffnesses K_ACFS (N/rad) at which the model loop, its G1 frozen there, still settles within
+    ``[verification] settling_time_max`` (closed-loop stable, when no settling time is asked; no margin asked): the
+    interval that holds the top of the K(0) window of :func:`problem_window`.
+
+    The margins hold at q = 0 only (the design enters G1 through K_ACFS(0)); away from it the loop sees the
+    local stiffness K_ACFS(q). With liu2018's loop it settles up to 7.56 N/deg and is stable up to 8.29 N/deg. The
+    cam's registry holds its K_ACFS below this top over the stroke (``loop_stiffness_stable``): with the built
+    friction of [cam], its NLP found a cam whose K(0) sat on the margin window's top while K_ACFS reached 69 N/deg
+    at 2 deg; that loop diverged in every scenario that moved q there. Held over the control window only, the
+    next optimum put 7.5 N/deg over the window and 54 N/deg at 7.5 deg, and the 2 Hz sine, at which the calibrated
+    drive saturates, carried q past the window and diverged. The springs' registry does not ask it: their K_ACFS
+    rises smoothly with |q| (liu2018's to 7.1 N/deg at 15 deg), and a loop started at 14 deg on a 350 mm bar's
+    optimum (9.2 N/deg there) returns to the working point (docs/model.md section 6b).
+
+    None where :func:`problem_window` is (no loop asked: no [dynamics], [controller] or loop limit in
+    [verification]), and with ``[objective] controller = "free"`` (the controller then depends on the design)."""
+    if getattr(problem.objective, "controller", "fixed") == "free":
+        return None
+    base = _fixed_window(problem)
+    if base is None:
+        return None
+    dyn, spec, settle = problem.dynamics, problem.controller, problem.verification.settling_time_max
+    hint = spec.designed_at_stiffness if base.empty else float(base.high)
+    limits = STABLE_ONLY if settle is None else LoopLimits(None, None, None, settle)
+    R = float(problem.envelope.reel_radius)
+    return _cached_window(dyn, _controller_tuple(spec), limits, R, _reference(problem), hint)
+
+
 # -- the controller designed with the mechanism ([objective] controller = "free") -----------------
 #: The margins the co-design NLP asks for exceed [verification]'s by this fraction (round-off room).
 FREE_MARGIN = 1e-4

@@ -428,6 +428,12 @@ def _loop_high(problem):
     return None if w is None or not math.isfinite(w.high) else w.high
 
 
+def _loop_stable_high(problem):
+    """The largest K_ACFS at which the model loop, frozen there, settles (:func:`synth.loop.stable_window`), N/rad."""
+    w = loop.stable_window(problem)
+    return None if w is None or w.empty or not math.isfinite(w.high) else w.high
+
+
 def _loop_key_value(key: str) -> Callable:
     """The value of a [verification] loop key (SI) that the loop has at a stiffness ``limit``: what
     relaxing that key to admit the stiffness means."""
@@ -1161,6 +1167,22 @@ CAM = Registry(
         dataclasses.replace(DEFAULT["stability"], value=lambda d, q, c: cam_model.stiffness(d, q)),
         dataclasses.replace(DEFAULT["loop_stiffness_min"], value=lambda d, q, c: cam_model.stiffness(d, [0.0])),
         dataclasses.replace(DEFAULT["loop_stiffness_max"], value=lambda d, q, c: cam_model.stiffness(d, [0.0])),
+        Requirement(
+            "loop_stiffness_stable",
+            lambda d, q, c: cam_model.stiffness(d, q),
+            "<=",
+            _loop_stable_high,
+            "N/rad",
+            "Eq. 53, 61-62; model.md 6b",
+            "K_ACFS over the stroke at most where the model loop, frozen at that angle, still settles: a cam's "
+            "stiffness need not rise smoothly from K(0), as the springs' does",
+            where="stroke",
+            key="verification.settling_time_max",
+            key_value=_loop_key_value("settling_time_max"),
+            scale=_stiffness_scale,
+            limit_doc="the top of the stiffnesses at which the model loop settles within "
+            "verification.settling_time_max (synth.loop.stable_window)",
+        ),
         dataclasses.replace(
             DEFAULT["max_force_error"], value=lambda d, q, c: cam_model.force_error(d, q), scale=_cam_force_scale
         ),

@@ -69,7 +69,9 @@ def test_rollers_beyond_the_envelope_are_infeasible_exit_3_naming_cam_envelope(c
     assert obj["status"] == "infeasible" and obj["conflicts"][0]["name"] == "cam_envelope"
     assert obj["conflicts"][0]["key"] == "envelope.e_max"
     # the least outer edge: base radius at r_min, the roller's centre r_r above it, its edge r_r further
-    assert obj["conflicts"][0]["violation"] == pytest.approx(R_MIN + 2 * 0.08 - E_MAX, abs=2e-5)
+    # (phase one keeps K_ACFS under the loop's settling top over the stroke, loop_stiffness_stable, at 0.14 mm more)
+    least = R_MIN + 2 * 0.08 - E_MAX
+    assert least - 2e-5 <= obj["conflicts"][0]["violation"] <= least + 5e-4
     # its solution.json (phase one's point, knots at 0 within round-off) is a problem synth reads: a check fails
     code, _, err = _run(["evaluate", tmp_path / "out" / "solution.json", "--out", tmp_path / "ev", "--no-plots"])
     assert code == 1, err
@@ -93,7 +95,9 @@ def test_a_sweep_point_whose_base_radius_is_beyond_the_envelope_is_infeasible(ch
     # range moves with it and the point is infeasible, cam_envelope by R_b + 2 r_r - e_max (r_r at its 3 mm floor)
     row = cam_sweep.solve_point(cheap.with_values(variables={"base_radius": {"min": "1 m"}}))
     assert row["status"] == "infeasible"
-    assert row["margin.cam_envelope"] == pytest.approx(-(1.0 + 2 * 0.003 - E_MAX), abs=1e-4)
+    # (at least that: phase one keeps K_ACFS under the loop's settling top, loop_stiffness_stable, 0.9 mm further)
+    least = -(1.0 + 2 * 0.003 - E_MAX)
+    assert least - 2e-3 <= row["margin.cam_envelope"] <= least + 1e-4
 
 
 def test_a_preload_of_zero_no_longer_stops_ipopt_at_its_first_iterate(cheap):
