@@ -238,13 +238,13 @@ def write_export(out, result, formats=None) -> dict:
     return files
 
 
-#: The sheet formats a cam's export writes (sheet.json, sheet.md): it has no csv, xlsx or pdf sheet yet.
-CAM_FORMATS = ("json", "md")
+#: The sheet formats a cam's export writes (sheet.json, .md, .xlsx, .pdf): it has no csv sheet yet.
+CAM_FORMATS = ("json", "md", "xlsx", "pdf")
 
 
 def unwritten_formats(result, formats=None) -> list:
     """The sheet formats asked for (``formats``: as :func:`write_export` takes them) that the export of ``result``
-    does not write: a cam's csv, xlsx and pdf (:data:`CAM_FORMATS`); [] for the LSM's."""
+    does not write: a cam's csv (:data:`CAM_FORMATS`); [] for the LSM's."""
     if not isinstance(result, cam_manufacture.CamExport):
         return []
     return [f for f in check_formats(FORMATS if formats is None else formats) if f not in CAM_FORMATS]
@@ -253,13 +253,14 @@ def unwritten_formats(result, formats=None) -> list:
 def write_cam_export(out, result, formats=None) -> dict:
     """The files of a cam's export (:mod:`synth.manufacture.cam`): cam.dxf (the outline and the followers, mm),
     cam_profile.csv (every lobe's outline points, SI, each column's unit in its name), buildable.json (a problem
-    file of the realised cam that ``synth evaluate`` reads) and sheet.json and sheet.md where ``formats`` has them,
-    each with the parts' fatigue under ``[duty]`` and the tolerance analysis (the cam has no xlsx, csv or pdf sheet
-    yet: :func:`unwritten_formats`); returns name -> path."""
+    file of the realised cam that ``synth evaluate`` reads) and sheet.json, .md, .xlsx and .pdf where ``formats`` has
+    them, each with the parts' fatigue under ``[duty]`` and the tolerance analysis (the cam has no csv sheet yet:
+    :func:`unwritten_formats`); returns name -> path."""
     wanted = check_formats(FORMATS if formats is None else formats)
     sheet = result.sheet
     out.write_bytes("cam.dxf", cam_manufacture.drawing(result.design, result.outline, _cam_title(sheet)))
-    out.write_csv("cam_profile.csv", with_units(cam_manufacture.profile_rows(result.outline)))  # angle_rad, .._m
+    profile = cam_manufacture.profile_rows(result.outline)  # the CSV's rows are the XLSX's and the PDF's
+    out.write_csv("cam_profile.csv", with_units(profile))  # angle_rad, .._m
     out.write_json("buildable.json", cam_manufacture.buildable_file(result), indent=2)
     files = {"dxf": "cam.dxf", "profile": "cam_profile.csv", "problem": "buildable.json"}
     if "json" in wanted:
@@ -269,6 +270,14 @@ def write_cam_export(out, result, formats=None) -> dict:
     if "md" in wanted:
         out.write_text("sheet.md", cam_manufacture.markdown(sheet))
         files["md"] = "sheet.md"
+    if "xlsx" in wanted:
+        out.write_bytes("sheet.xlsx", cam_manufacture.write_xlsx(sheet, profile))
+        files["xlsx"] = "sheet.xlsx"
+    if "pdf" in wanted:
+        from synth.manufacture.cam.pdf import write_pdf as cam_pdf  # lazy: matplotlib (start-up time)
+
+        out.write_bytes("sheet.pdf", cam_pdf(sheet, profile))
+        files["pdf"] = "sheet.pdf"
     return {k: out.target / name for k, name in files.items()}
 
 

@@ -243,13 +243,13 @@ def test_a_cam_export_says_which_formats_it_does_not_write_and_evaluate_takes_bu
     path = tmp_path / "solution.json"
     path.write_text(json.dumps(data))
     out = tmp_path / "out"
-    code, _, err = _run(["export", str(path), "--out", str(out), "--skip-simulation", "--format", "json,md,pdf,xlsx"])
+    code, _, err = _run(["export", str(path), "--out", str(out), "--skip-simulation", "--format", "json,md,csv"])
     assert code in (0, 1)
     folder = out / "export"
     assert {p.name for p in folder.iterdir()} >= {"sheet.json", "sheet.md", "buildable.json", "cam.dxf"}
-    assert not (folder / "sheet.pdf").exists() and not (folder / "sheet.xlsx").exists()
+    assert not (folder / "sheet.csv").exists() and not (folder / "sheet.pdf").exists()  # pdf: not asked
     (note,) = [ln for ln in err.splitlines() if "--format" in ln]
-    assert "no sheet.pdf, sheet.xlsx yet" in note
+    assert "no sheet.csv yet" in note
     # sheet.json is not a cam's problem file: one line naming buildable.json beside it, exit 2
     code, _, err = _run(["evaluate", str(folder / "sheet.json"), "--out", str(tmp_path / "e1")])
     assert code == 2 and len(err.strip().splitlines()) == 1 and str(folder / "buildable.json") in err

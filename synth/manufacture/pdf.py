@@ -9,11 +9,15 @@ the next.
 
 from __future__ import annotations
 
+import contextlib
 import io
+import json
+import logging
 import math
 import re
 import textwrap
 
+import matplotlib
 import numpy as np
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
@@ -39,19 +43,63 @@ LINE = 0.0125
 LINESPACING = 1.46  # DejaVu Sans Mono's line pitch is 1.025 x linespacing x the size: 7.2 pt x 1.46 = LINE of A4
 #: Control characters other than the white space that textwrap turns into spaces.
 _CONTROL = re.compile(r"[\000-\010\016-\037\177]")
+#: Characters of a line of the text pages (:func:`text_page` wraps longer lines).
+WIDTH = 105
 
 
-def _text_page(title: str, blocks: list) -> list:
+#: matplotlib's settings for the PDF's 14 standard fonts (Helvetica, Courier: in every PDF reader, not embedded, drawn
+#: from their AFM metrics, about eight times faster than embedding DejaVu glyph by glyph; text in cp1252 only): the
+#: weight their AFM files give ("medium"), an ASCII minus sign. Pages made with them are laid out by the PDF's own
+#: metrics (no ``tight_layout``, which measures with Agg's fonts).
+CORE_FONTS = {
+    "pdf.use14corefonts": True,
+    **{k: "medium" for k in ("font.weight", "axes.titleweight", "axes.labelweight", "figure.titleweight")},
+    "figure.labelweight": "medium",
+    "axes.unicode_minus": False,
+}
+
+
+def core_fonts(sheet: dict) -> bool:
+    """Whether the standard fonts (:data:`CORE_FONTS`) can show every text of the sheet (all of it in cp1252)."""
+    try:
+        json.dumps(sheet, ensure_ascii=False, default=str).encode("cp1252")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
+@contextlib.contextmanager
+def _fonts_quiet(quiet: bool):
+    """matplotlib's font manager without its warnings while ``quiet``: with :data:`CORE_FONTS` the ticks' formatter
+    looks for a "medium" DejaVu (that none is, it says on stderr) as the standard fonts' lookups find "medium" for
+    "normal" (which is what they are)."""
+    log = logging.getLogger("matplotlib.font_manager")
+    level = log.level
+    if quiet:
+        log.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        log.setLevel(level)
+
+
+def clean(text: str) -> str:
+    """Text a page can show: each control character (no font has a glyph for it) as U+FFFD."""
+    return _CONTROL.sub("\ufffd", text)
+
+
+def text_page(title: str, blocks: list, core: bool = False) -> list:
     """Pages of monospaced text blocks (list of lines), drawn as they are: a ``$`` of a title, a source or a
     part number is no mathtext (an invalid formula such as ``$\\frac$`` would stop the PDF), a control
     character is shown as U+FFFD (no font has a glyph for it). What does not fit goes on to a page
-    "(continued)": nothing is cut."""
+    "(continued)": nothing is cut. ``core``: for :data:`CORE_FONTS`, each line an artist of its own, LINE apart
+    (Courier's line height is its glyphs': a line with a bracket would stand taller than one without)."""
     pages: list = []
 
     def new_page():
         page = Figure(figsize=A4)
         heading = title if not pages else f"{title} (continued)"
-        page.text(0.06, 0.965, _CONTROL.sub("\ufffd", heading), fontsize=13, weight="bold", va="top", parse_math=False)
+        page.text(0.06, 0.965, clean(heading), fontsize=13, weight="bold", va="top", parse_math=False)
         pages.append(page)
         return page, 0.935
 
@@ -59,7 +107,7 @@ def _text_page(title: str, blocks: list) -> list:
     for block in blocks:
         parts = []
         for line in block:
-            parts += textwrap.wrap(_CONTROL.sub("\ufffd", line), 105, subsequent_indent="    ") or [""]
+            parts += textwrap.wrap(clean(line), WIDTH, subsequent_indent="    ") or [""]
         while parts:
             room = int((y - 0.03) / LINE)
             if room < min(len(parts), 3):  # a block starts where at least three of its lines fit
@@ -67,18 +115,57 @@ def _text_page(title: str, blocks: list) -> list:
                 continue
             here, parts = parts[:room], parts[room:]
             # one text per block and page, LINE apart (one artist: drawing hundreds of lines one by one is slow)
-            fig.text(
-                0.06,
-                y,
-                "\n".join(here),
-                fontsize=7,
-                family="monospace",
-                va="top",
-                linespacing=LINESPACING,
-                parse_math=False,
-            )
+            for k, text in enumerate(here if core else ["\n".join(here)]):  # core: baselines LINE apart
+                fig.text(
+                    0.06,
+                    y - (k + 0.75) * LINE if core else y,
+                    text,
+                    fontsize=7,
+                    family="monospace",
+                    va="baseline" if core else "top",
+                    linespacing=LINESPACING,
+                    parse_math=False,
+                )
             y -= LINE * len(here) + 0.008
     return pages
+
+
+def text_table(headers: list, rows: list, width: int = WIDTH) -> list:
+    """A table as lines of monospaced text at most ``width`` long: the columns aligned two spaces apart, the header
+    underlined; when the columns' text is wider, the widest columns are narrowed (each keeps at least the share of
+    the width the others leave it) and their cells wrapped within them, rows then a blank line apart."""
+    table = [[str(c) for c in headers]] + [[str(c) for c in r] for r in rows]
+    n = len(headers)
+    natural = [max(len(r[j]) if j < len(r) else 0 for r in table) for j in range(n)]
+    room = max(width - 2 * (n - 1), n)
+    widths = list(natural)
+    if sum(natural) > room:  # water-filling: the narrow columns keep their width, the rest share what is left
+        left, order = room, sorted(range(n), key=lambda j: natural[j])
+        for i, j in enumerate(order):
+            widths[j] = max(1, min(natural[j], left // (n - i)))
+            left -= widths[j]
+    wrapped = [[textwrap.wrap(r[j] if j < len(r) else "", widths[j]) or [""] for j in range(n)] for r in table]
+    spaced = any(len(c) > 1 for cells in wrapped[1:] for c in cells)  # a row of several lines: rows apart
+    out = []
+    for i, cells in enumerate(wrapped):
+        if i > 1 and spaced:
+            out.append("")
+        for k in range(max(len(c) for c in cells)):
+            out.append("  ".join((c[k] if k < len(c) else "").ljust(w) for c, w in zip(cells, widths)).rstrip())
+        if i == 0:
+            out.append("  ".join("-" * w for w in widths))
+    return out
+
+
+def head_lines(s: dict) -> list:
+    """The first lines of a PDF sheet, of the sheet's ``sheet`` section: the problem and its title, the date and the
+    tool, the problem file and its SHA-256."""
+    return [
+        f"problem {s['problem']}: {s.get('title', '')}",
+        f"date {s['date']}   tool {s['tool']} {s['tool_version']}",
+        f"problem file {s['problem_file']}",
+        f"SHA-256 {s['problem_sha256']}",
+    ]
 
 
 def _rows(pairs) -> list:
@@ -89,10 +176,7 @@ def _rows(pairs) -> list:
 def _page_data(sheet):
     s, sp, tb = sheet["sheet"], sheet["spring"], sheet["torsion_bar"]
     head = [
-        f"problem {s['problem']}: {s.get('title', '')}",
-        f"date {s['date']}   tool {s['tool']} {s['tool_version']}",
-        f"problem file {s['problem_file']}",
-        f"SHA-256 {s['problem_sha256']}",
+        *head_lines(s),
         f"units: {DISPLAY_UNITS_LINE} (the JSON and the CSV's value_si column are SI)",
     ]
     v = sheet.get("verdict")
@@ -138,7 +222,7 @@ def _page_data(sheet):
         f"{fmt(a['force'], 'N'):>13}    {fmt(a['q_st'], 'rad'):>14}    {fmt(a['sling_travel'], 'm'):>12}"
         for a in sheet["adjustment"]
     ]
-    return _text_page(
+    return text_page(
         f"Parameter sheet: {s['problem']}",
         [
             head,
@@ -447,7 +531,7 @@ def _page_checks(sheet):
         f"{c['mass'] * 1e3:.1f} g, {'passed' if c['passed'] else 'fails ' + ', '.join(c['failed_checks'])}"
         for i, c in enumerate(sheet["spring_selection"])
     ]
-    return _text_page(
+    return text_page(
         "Checks, performance, tolerances",
         [
             ["CHECKS"] + rows,
@@ -462,19 +546,29 @@ def _page_checks(sheet):
 
 def write_pdf(sheet: dict, samples=None) -> bytes:
     """The PDF sheet; ``samples``: the Monte Carlo metric arrays for the histograms."""
-    buf = io.BytesIO()
-    with PdfPages(buf) as pdf:
-        for make in (
+    return pdf_bytes(
+        sheet,
+        (
             lambda: _page_data(sheet),
             lambda: _page_curves(sheet),
             lambda: _page_hinges(sheet),
             lambda: _page_tolerances(sheet, samples),
             lambda: _page_checks(sheet),
-        ):
+        ),
+    )
+
+
+def pdf_bytes(sheet: dict, pages, rc: dict | None = None) -> bytes:
+    """The PDF of ``pages`` (callables, each making a page's figure or a list of them, drawn in this order), its title
+    the sheet's problem and its creator the tool's version; ``rc``: matplotlib's settings to make and draw the pages
+    with (:data:`CORE_FONTS`)."""
+    buf = io.BytesIO()
+    with matplotlib.rc_context(rc or {}), _fonts_quiet(bool(rc)), PdfPages(buf) as pdf:
+        for make in pages:
             made = make()
             for fig in made if isinstance(made, list) else [made]:
                 pdf.savefig(fig)
         info = pdf.infodict()
-        info["Title"] = f"synth parameter sheet: {sheet['sheet']['problem']}"
+        info["Title"] = clean(f"synth parameter sheet: {sheet['sheet']['problem']}")
         info["Creator"] = f"synth {sheet['sheet']['tool_version']}"
     return buf.getvalue()

@@ -1,8 +1,12 @@
 """Writers of the parameter sheet: JSON (the contract), Markdown, CSV, XLSX (openpyxl) and PDF (matplotlib).
 
-JSON, CSV and the XLSX "values" worksheet carry the SI numbers (XLSX through openpyxl keeps 16
-significant digits, JSON all 17); Markdown, the PDF and the other XLSX
-worksheets show engineering units (mm, N, N/mm, MPa, deg, N/deg, N*m/deg) and say so.
+JSON, CSV and the XLSX "values" worksheet carry the SI numbers (every number with all its digits: XLSX
+cells as Python's ``repr``, :func:`add_worksheet`, where openpyxl's own writer keeps 16); Markdown, the PDF and the
+other XLSX worksheets show engineering units (mm, N, N/mm, MPa, deg, N/deg, N*m/deg) and say so.
+
+A sheet's tables are :class:`Table` of cells that are text, numbers or :class:`Q` (a number and its SI unit), so that
+one table is the Markdown's (and the PDF's) in engineering units with their units in the cells, and an XLSX
+worksheet with its numbers as numbers and their units in the headers (:func:`worksheet_table`).
 
 Text is written as text in every format: XLSX cells from strings are typed as strings (never formulas
 or error values, whatever they begin with), a CSV text cell beginning with ``=``, ``+``, ``-``, ``@``,
@@ -17,6 +21,8 @@ import io
 import json
 import math
 import re
+from dataclasses import dataclass
+from typing import Any
 
 from synth.manufacture.fatigue import SHEET_UNITS as FATIGUE_UNITS
 from synth.manufacture.fatigue import table_rows as fatigue_rows
@@ -449,6 +455,76 @@ def _f(value, unit, digits=5):
     return "-" if value is None else fmt(value, unit, digits)
 
 
+@dataclass(frozen=True)
+class Q:
+    """A number of a sheet's table and its SI unit: ``fmt(value, unit, digits)`` as text (Markdown, PDF; "-" for
+    None), the number in its display unit (:data:`SHEET_DISPLAY`) under a header naming the unit in XLSX."""
+
+    value: Any
+    unit: str
+    digits: int = 5
+
+    def __str__(self) -> str:
+        return _f(self.value, self.unit, self.digits)
+
+    def shown(self) -> tuple:
+        """(the value in the display unit, or None; the display unit)."""
+        return _display(self.value, self.unit) if self.value is not None else (None, _shown_unit(self.unit))
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table of a sheet: ``name`` (its XLSX worksheet's title, at most 31 characters), headers and rows (cells:
+    text, numbers, :class:`Q`); ``worksheet``: the (headers, rows) of the worksheet where they differ from the
+    Markdown's (numbers a Markdown cell joins, such as "x .. y", in columns of their own)."""
+
+    name: str
+    headers: list
+    rows: list
+    worksheet: tuple | None = None
+
+    def markdown(self) -> str:
+        return _table(self.headers, self.rows)
+
+    def cells(self) -> tuple:
+        """The worksheet's (headers, rows), the units in the headers (:func:`worksheet_table`)."""
+        return worksheet_table(*(self.worksheet or (self.headers, self.rows)))
+
+
+def document_markdown(items: list) -> str:
+    """A sheet as a list of Markdown lines and :class:`Table`, as Markdown."""
+    return "\n".join(x.markdown() if isinstance(x, Table) else x for x in items)
+
+
+def worksheet_table(headers: list, rows: list) -> tuple:
+    """(headers, rows) of an XLSX worksheet of a table whose cells may be :class:`Q`: a column whose numbers share
+    one display unit holds them as numbers under "header (unit)"; columns of numbers in several units (a unit a row:
+    "quantity, value") get one ``unit`` column after the last of them that share each row's unit; text stays text."""
+    columns = [[r[j] if j < len(r) else "" for r in rows] for j in range(len(headers))]
+
+    def units(col):
+        return [c.shown()[1] if isinstance(c, Q) else None for c in col]
+
+    out_headers: list = []
+    out_columns: list = []
+    for j, (h, col) in enumerate(zip(headers, columns)):
+        values = [c.shown()[0] if isinstance(c, Q) else c for c in col]
+        mine = units(col)
+        shown = {u for u in mine if u is not None}
+        if len(shown) <= 1:
+            unit = next(iter(shown), "")
+            out_headers.append(f"{h} ({unit})" if unit else h)
+            out_columns.append(values)
+            continue
+        out_headers.append(h)
+        out_columns.append(values)
+        following = units(columns[j + 1]) if j + 1 < len(columns) else None
+        if following != mine:  # the last column of this row-wise unit: its unit column
+            out_headers.append("unit")
+            out_columns.append(["" if u is None else u for u in mine])
+    return out_headers, [list(r) for r in zip(*out_columns)]
+
+
 def sheet_head(s: dict, what: str = "") -> list:
     """sheet.md's first lines, of the sheet's ``sheet`` section: the heading (``what`` after the problem's name), the
     title, the date, the tool and the problem file with its SHA-256."""
@@ -467,10 +543,15 @@ def sheet_head(s: dict, what: str = "") -> list:
 MATERIALS_HEADING = "## Materials (values and sources; (check) marks values to confirm before relying on them)"
 
 
-def parts_lines(parts: list) -> list:
-    """sheet.md's parts list: the item, part, quantity and description of each row of the sheet's ``parts``."""
+def parts_table(parts: list) -> Table:
+    """The parts list: the item, part, quantity and description of each row of the sheet's ``parts``."""
     rows = [[p["item"], p["part"], p["quantity"], p["description"]] for p in parts]
-    return ["## Parts", "", _table(["item", "part", "qty", "description"], rows), ""]
+    return Table("Parts", ["item", "part", "qty", "description"], rows)
+
+
+def parts_lines(parts: list) -> list:
+    """sheet.md's parts list (:func:`parts_table`)."""
+    return ["## Parts", "", parts_table(parts).markdown(), ""]
 
 
 def metric_cells(m: dict, stats: tuple = ("nominal", "median", "p05", "p95")) -> list:
@@ -478,7 +559,7 @@ def metric_cells(m: dict, stats: tuple = ("nominal", "median", "p05", "p95")) ->
     their order, then the samples' range and the worst case (low .. high)."""
     u = m["unit"]
     return [
-        *(_f(m[k], u) for k in stats),
+        *(Q(m[k], u) for k in stats),
         _f(m["min"], u) + " .. " + _f(m["max"], u),
         _f(m["worst_low"], u) + " .. " + _f(m["worst_high"], u),
     ]
@@ -607,6 +688,11 @@ def _assembly_tail(s: dict, g: dict, rows: list) -> list:
 
 def spring_table(sp: dict) -> str:
     """The Markdown datasheet of one spring (the sheet's ``spring``, or one of its ``groups``)."""
+    return _table(["quantity", "value"], spring_rows(sp))
+
+
+def spring_rows(sp: dict) -> list:
+    """The rows (quantity, value: text or :class:`Q`) of one spring's datasheet (:func:`spring_table`)."""
     spec = [
         ("origin", sp["origin"] + (f" {sp['part']} ({sp['supplier']})" if sp["part"] else ""), ""),
         ("material", sp["material"], ""),
@@ -655,7 +741,7 @@ def spring_table(sp: dict) -> str:
     if sp.get("target_rate"):
         spec.insert(10, ("rate designed for, before the rounding of D", sp["target_rate"], "N/m"))
         spec.insert(11, ("rate rounding bound (D to 0.1 mm)", sp["rate_rounding"] * 100, "%"))
-    return _table(["quantity", "value"], [[k, _cell(v, u)] for k, v, u in spec])
+    return [[k, _cell(v, u)] for k, v, u in spec]
 
 
 def markdown(sheet: dict) -> str:
@@ -882,7 +968,7 @@ def _cell(value, unit):
     if isinstance(value, bool):
         return "yes" if value else "no"
     if isinstance(value, (int, float)) and unit:
-        return _f(value, unit)
+        return Q(value, unit)
     return value
 
 
@@ -1137,6 +1223,34 @@ def xlsx_value(value):
     return value
 
 
+def add_worksheet(wb, title: str, headers: list, rows) -> Any:
+    """A worksheet of the openpyxl workbook ``wb``: the headers in bold, then the rows (:func:`xlsx_value`). Every
+    text cell is typed as a string, never a formula or an error value whatever it begins with (``=HYPERLINK(..)``,
+    ``=cmd|' /C calc'!A0``, ``#N/A``); every finite float is written with all its digits (Python's repr: openpyxl's
+    own writer keeps 16 significant digits) as a number. Each column as wide as its text (10 to 80 characters)."""
+    from openpyxl.styles import Font  # lazy: openpyxl (start-up time)
+    from openpyxl.utils import get_column_letter  # lazy: openpyxl (start-up time)
+
+    ws = wb.create_sheet(title)
+    bold = Font(bold=True)
+    table = [[xlsx_value(x) for x in r] for r in [headers] + list(rows)]
+    for i, r in enumerate(table, start=1):
+        for j, x in enumerate(r, start=1):
+            c = ws.cell(row=i, column=j, value=x)
+            if isinstance(x, str):
+                c.data_type = "s"  # text, never a formula ("==", "=HYPERLINK(..)") nor an error ("#N/A")
+            elif isinstance(x, float) and math.isfinite(x):
+                c.value = float.__repr__(x)  # the shortest text that reads back as this float (17 digits at most)
+                c.data_type = "n"  # ... written as a number: <c t="n"><v>repr</v></c>
+            if i == 1:
+                c.font = bold
+    for j in range(max((len(r) for r in table), default=0)):
+        shown = [len(str(r[j])) for r in table if j < len(r) and r[j] not in (None, "")]
+        width = max(shown) if shown else 8
+        ws.column_dimensions[get_column_letter(j + 1)].width = min(max(10, width + 2), 80)
+    return ws
+
+
 def _shown(value, unit):
     """The value in the display system (a number, or the value as it is)."""
     return _display(value, unit)[0]
@@ -1151,27 +1265,11 @@ def write_xlsx(sheet: dict) -> bytes:
     Verification (with dynamics), Tolerances, Curve in the display units (:data:`DISPLAY_UNITS_LINE`, each
     column's unit in its header or in a unit column), and Values: every number of the JSON sheet in SI."""
     from openpyxl import Workbook  # lazy: openpyxl (start-up time)
-    from openpyxl.styles import Font  # lazy: openpyxl (start-up time)
-    from openpyxl.utils import get_column_letter  # lazy: openpyxl (start-up time)
 
     wb = Workbook()
-    bold = Font(bold=True)
 
     def sheet_of(title, headers, rows):
-        ws = wb.create_sheet(title)
-        table = [[xlsx_value(x) for x in r] for r in [headers] + list(rows)]
-        for i, r in enumerate(table, start=1):
-            for j, x in enumerate(r, start=1):
-                c = ws.cell(row=i, column=j, value=x)
-                if isinstance(x, str):
-                    c.data_type = "s"  # text, never a formula ("==", "=HYPERLINK(..)") nor an error ("#N/A")
-                if i == 1:
-                    c.font = bold
-        for j in range(max((len(r) for r in table), default=0)):
-            shown = [len(str(r[j])) for r in table if j < len(r) and r[j] not in (None, "")]
-            width = max(shown) if shown else 8
-            ws.column_dimensions[get_column_letter(j + 1)].width = min(max(10, width + 2), 80)
-        return ws
+        return add_worksheet(wb, title, headers, rows)
 
     def col(name, unit):
         shown = _shown_unit(unit)

@@ -15,7 +15,9 @@ One module per part and stage, in the order export runs them (:func:`~synth.manu
   :mod:`~synth.manufacture.cam.envelope`: the follower assembly's envelope
 - :mod:`~synth.manufacture.cam.tolerances`: the drawn bands;  :mod:`~synth.manufacture.cam.population`: the built
   units evaluated;  :mod:`~synth.manufacture.cam.montecarlo`: the Monte Carlo, the adjustment and the yield
-- :mod:`~synth.manufacture.cam.sheet`: ``sheet.json``;  :mod:`~synth.manufacture.cam.sheet_md`: ``sheet.md``
+- :mod:`~synth.manufacture.cam.sheet`: ``sheet.json``;  :mod:`~synth.manufacture.cam.sheet_md`: ``sheet.md`` (of
+  :func:`~synth.manufacture.cam.sheet_md.document`, the sheet once, which :mod:`~synth.manufacture.cam.xlsx` writes
+  as ``sheet.xlsx`` and :mod:`~synth.manufacture.cam.pdf` as ``sheet.pdf``: matplotlib, imported where it is used)
 - :mod:`~synth.manufacture.cam.pipeline`: the stage that ties them (:func:`export`, :class:`CamExport`) and
   ``buildable.json`` (:func:`buildable_file`)
 
@@ -24,8 +26,8 @@ synth.manufacture.cam import export, outline, CamExport``); ``__all__`` names th
 not named after the functions they hold, ``outline``, ``drawing``, ``markdown`` and ``export``, so that those
 names stay the functions.)
 
-Not for the cam yet: a spring catalogue, ``redesign``, a stock torsion bar (the bar is ground to the given
-diameter: rounding it changes T', which the profile cancels) and the closed-loop verification within export
+Not for the cam yet: a ``sheet.csv``, a spring catalogue, ``redesign``, a stock torsion bar (the bar is ground to the
+given diameter: rounding it changes T', which the profile cancels) and the closed-loop verification within export
 (``synth verify buildable.json`` does it); the sheet's notes say so.
 """
 
@@ -93,6 +95,7 @@ from synth.manufacture.cam.population import sample_drawn as sample_drawn
 from synth.manufacture.cam.sheet import VERDICT_RULE as VERDICT_RULE
 from synth.manufacture.cam.sheet import make_sheet as make_sheet
 from synth.manufacture.cam.sheet_md import METRIC_LABELS as METRIC_LABELS
+from synth.manufacture.cam.sheet_md import document as document
 from synth.manufacture.cam.sheet_md import markdown as markdown
 from synth.manufacture.cam.sheet_md import tolerance_lines as tolerance_lines
 from synth.manufacture.cam.spring import CLOSED_FORM_KNOTS as CLOSED_FORM_KNOTS
@@ -129,6 +132,7 @@ from synth.manufacture.cam.tolerances import CamToleranceSpec as CamToleranceSpe
 from synth.manufacture.cam.tolerances import drawn_tolerances as drawn_tolerances
 from synth.manufacture.cam.tolerances import roller_it as roller_it
 from synth.manufacture.cam.tolerances import tolerance_spec as tolerance_spec
+from synth.manufacture.cam.xlsx import write_xlsx as write_xlsx
 
 __all__ = [
     "LAYERS",
@@ -143,4 +147,5 @@ __all__ = [
     "outline",
     "problem_of",
     "profile_rows",
+    "write_xlsx",
 ]

@@ -1,5 +1,9 @@
 """``sheet.md`` of the cam: the parameter sheet (:mod:`synth.manufacture.cam.sheet`) in engineering units, in the
-format of the LSM's sheet (:mod:`synth.manufacture.writers`)."""
+format of the LSM's sheet (:mod:`synth.manufacture.writers`).
+
+:func:`document` is the sheet once, as Markdown lines and tables (:class:`~synth.manufacture.writers.Table`): sheet.md
+(:func:`markdown`), the PDF (:mod:`synth.manufacture.cam.pdf`) and the XLSX (:mod:`synth.manufacture.cam.xlsx`) are
+each a rendering of it, so that the three say the same."""
 
 from __future__ import annotations
 
@@ -7,15 +11,32 @@ from synth.manufacture import fatigue
 from synth.manufacture.sheet import criterion
 from synth.manufacture.writers import (
     MATERIALS_HEADING,
+    Q,
+    Table,
     _f,
+    document_markdown,
     md_line,
     metric_cells,
-    parts_lines,
+    parts_table,
     sheet_head,
-    spring_table,
+    spring_rows,
 )
-from synth.manufacture.writers import _table as md_table
 
+#: The numbers of an arc of the outline (sheet.json's outline.fillets, outline.dwell_arcs) on the Arcs worksheet.
+ARC_KEYS = (
+    "centre_x",
+    "centre_y",
+    "radius",
+    "start_angle",
+    "end_angle",
+    "sweep",
+    "start_x",
+    "start_y",
+    "end_x",
+    "end_y",
+)
+#: The keys of the followers' inertias of sheet.md's inertia table, in its order (after the masses).
+INERTIA_KEYS = ("followers_inertia", "J2_added", "reflected_max")
 #: The rows of sheet.md's tables of a sheet section (:func:`_rows`): (label, key, unit; "" for text).
 CAM_ROWS = (
     ("followers (lobes), evenly spaced", "followers", ""),
@@ -70,12 +91,18 @@ ASSEMBLY_ROWS = (
 
 def _rows(spec: tuple, *sections: dict) -> list:
     """Table rows of sheet sections: per (label, key, unit) of ``spec`` the label, then each section's value at
-    ``key`` in engineering units (unit "": as text)."""
-    return [[label, *(_f(s[key], unit) if unit else str(s[key]) for s in sections)] for label, key, unit in spec]
+    ``key`` in engineering units (:class:`~synth.manufacture.writers.Q`; unit "": as text)."""
+    return [[label, *(Q(s[key], unit) if unit else str(s[key]) for s in sections)] for label, key, unit in spec]
 
 
 def markdown(sheet: dict) -> str:
-    """sheet.md of the cam: the sheet in engineering units (the LSM's sheet's format)."""
+    """sheet.md of the cam: the sheet in engineering units (the LSM's sheet's format): :func:`document` as Markdown."""
+    return document_markdown(document(sheet))
+
+
+def document(sheet: dict) -> list:
+    """The cam's sheet in engineering units as a list of Markdown lines (headings ``## ..``, paragraphs, bullets,
+    blank lines) and tables (:class:`~synth.manufacture.writers.Table`, each named for its XLSX worksheet)."""
     s, c, o, tb = sheet["sheet"], sheet["cam"], sheet["outline"], sheet["torsion_bar"]
     v, perf = sheet["verdict"], sheet["performance"]
     lines = [
@@ -89,17 +116,21 @@ def markdown(sheet: dict) -> str:
         "",
         md_line(v["rule"]) + ".",
         "",
-        *parts_lines(sheet["parts"]),
+        "## Parts",
+        "",
+        parts_table(sheet["parts"]),
+        "",
         MATERIALS_HEADING,
         "",
-        md_table(
+        Table(
+            "Materials",
             ["part", "material", "E or G", "allowable", "source"],
             [
                 [
                     m["part"],
                     m["name"],
-                    _f(m.get("youngs_modulus", m.get("shear_modulus")), "Pa"),
-                    _f(
+                    Q(m.get("youngs_modulus", m.get("shear_modulus")), "Pa"),
+                    Q(
                         m.get("allowable_contact_stress", m.get("allowable_stress", m.get("allowable_shear_stress"))),
                         "Pa",
                     ),
@@ -111,53 +142,30 @@ def markdown(sheet: dict) -> str:
         "",
         "## Cam",
         "",
-        md_table(["quantity", "value"], _rows(CAM_ROWS, c)),
+        Table("Cam", ["quantity", "value"], _rows(CAM_ROWS, c)),
         "",
         "Lift over the base circle at the spline's knots:",
         "",
-        md_table(
+        Table(
+            "Knots",
             ["q", "lift"],
-            [[_f(a, "rad"), _f(b, "m", 7)] for a, b in zip(c["knots"]["angle"], c["knots"]["lift"])],
+            [[Q(a, "rad"), Q(b, "m", 7)] for a, b in zip(c["knots"]["angle"], c["knots"]["lift"])],
         ),
         "",
         "## Outline (cam.dxf, cam_profile.csv)",
         "",
         md_line(o["order"]) + ".",
         "",
-        md_table(
-            ["quantity", "value"],
-            [
-                ["points per lobe", str(o["points_per_lobe"])],
-                ["radius of the outline", f"{_f(o['radius_min'], 'm')} to {_f(o['radius_max'], 'm')}"],
-                *(
-                    [
-                        ["fillets: radius (the roller's)", _f(o["fillet_radius"], "m", 7)],
-                        ["fillets: angle each (the pressure angle at q = +-q_H)", _f(o["fillet_angle"], "rad")],
-                    ]
-                    if o.get("fillets")
-                    else []
-                ),
-                ["dwell arcs: radius (about the shaft)", _f(o["dwell_arcs"][0]["radius"], "m", 7)],
-                ["dwell arcs: span each", _f(o["dwell_arcs"][0]["span"], "rad")],
-                ["largest change of direction at a join", _f(o["join_slope_change"], "rad")],
-                *(
-                    [["least clearance to the rollers over the stroke", _f(o["roller_clearance"], "m")]]
-                    if o.get("roller_clearance") is not None
-                    else []
-                ),
-                ["chords' largest deviation from the surface", _f(o["chord_deviation"], "m")],
-                ["drawing", o["dxf_units"]],
-            ],
-        ),
+        _outline_table(o),
         "",
         md_line(o["note"]) + ".",
         "",
         *_arc_lines(o),
-        md_table(["layer", "holds"], [[k, t] for k, t in o["dxf_layers"].items()]),
+        Table("DXF layers", ["layer", "holds"], [[k, t] for k, t in o["dxf_layers"].items()]),
         "",
         f"## Follower spring (EN 13906-1), {sheet['follower_spring']['count']} off",
         "",
-        spring_table(sheet["follower_spring"]),
+        Table("Follower spring", ["quantity", "value"], spring_rows(sheet["follower_spring"])),
         "",
         f"Installed length at q = 0 (the assembly position, the roller on the lobe's crest): "
         f"{_f(sheet['follower_spring']['installed_length_at_zero'], 'm', 6)}, the force "
@@ -172,32 +180,23 @@ def markdown(sheet: dict) -> str:
     lines += [
         "## Torsion bar",
         "",
-        md_table(["quantity", "value"], [["material", tb.get("material") or "-"], *_rows(TORSION_BAR_ROWS, tb)]),
+        Table(
+            "Torsion bar",
+            ["quantity", "value"],
+            [["material", tb.get("material") or "-"], *_rows(TORSION_BAR_ROWS, tb)],
+        ),
         "",
         "## Predicted performance (realised against the given design)",
         "",
-        md_table(["metric", "given", "realised"], _rows(PERFORMANCE_ROWS, perf["given"], perf["realised"])),
+        Table("Performance", ["metric", "given", "realised"], _rows(PERFORMANCE_ROWS, perf["given"], perf["realised"])),
         "",
         "## Checks",
         "",
-        md_table(
-            ["check", "value", "limit", "margin", "at", "result"],
-            [
-                [
-                    x["name"],
-                    _f(x["value"], x["unit"]),
-                    f"{x['sense']} {_f(x['limit'], x['unit'])}",
-                    _f(x["margin"], x["unit"]),
-                    _f(x["at"], "rad"),
-                    "ok" if x["ok"] else "FAIL",
-                ]
-                for x in sheet["checks"]
-            ],
-        ),
+        _checks_table(sheet["checks"]),
         "",
         "## Fatigue ([duty])",
         "",
-        md_table(["part", "quantity", "value"], fatigue.table_rows(sheet.get("fatigue"))),
+        Table("Fatigue", ["part", "quantity", "value"], fatigue.table_rows(sheet.get("fatigue"))),
         "",
     ]
     lines += tolerance_lines(sheet.get("tolerance_analysis"))
@@ -206,15 +205,16 @@ def markdown(sheet: dict) -> str:
         "",
         f"Ranked: {md_line(sheet['spring_ranking'])}.",
         "",
-        md_table(
+        Table(
+            "Spring candidates",
             ["rank", "spring", "k", "L0", "c0", "index", "mass", "passed"],
             [
                 [
                     x["rank"],
                     x["spring"],
-                    _f(x["rate"], "N/m"),
-                    _f(x["free_length"], "m"),
-                    _f(x["follower_preload"], "m"),
+                    Q(x["rate"], "N/m"),
+                    Q(x["free_length"], "m"),
+                    Q(x["follower_preload"], "m"),
                     f"{x['index']:.3g}",
                     f"{x['mass'] * 1e3:.1f} g",
                     "yes" if x["passed"] else "no: " + ", ".join(x["failed_checks"]),
@@ -227,7 +227,74 @@ def markdown(sheet: dict) -> str:
         "",
     ]
     lines += [f"- {md_line(n)}" for n in sheet["notes"]] + [""]
-    return "\n".join(lines)
+    return lines
+
+
+def _outline_table(o: dict) -> Table:
+    """The outline's figures (sheet.md's table; the worksheet with the least and largest radius in rows of their
+    own)."""
+    radius = ["radius of the outline", f"{_f(o['radius_min'], 'm')} to {_f(o['radius_max'], 'm')}"]
+    rows = [
+        ["points per lobe", str(o["points_per_lobe"])],
+        radius,
+        *(
+            [
+                ["fillets: radius (the roller's)", Q(o["fillet_radius"], "m", 7)],
+                ["fillets: angle each (the pressure angle at q = +-q_H)", Q(o["fillet_angle"], "rad")],
+            ]
+            if o.get("fillets")
+            else []
+        ),
+        ["dwell arcs: radius (about the shaft)", Q(o["dwell_arcs"][0]["radius"], "m", 7)],
+        ["dwell arcs: span each", Q(o["dwell_arcs"][0]["span"], "rad")],
+        ["largest change of direction at a join", Q(o["join_slope_change"], "rad")],
+        *(
+            [["least clearance to the rollers over the stroke", Q(o["roller_clearance"], "m")]]
+            if o.get("roller_clearance") is not None
+            else []
+        ),
+        ["chords' largest deviation from the surface", Q(o["chord_deviation"], "m")],
+        ["drawing", o["dxf_units"]],
+    ]
+    sheet_rows: list = [["points per lobe", o["points_per_lobe"]], ["lobes", o["lobes"]]]
+    sheet_rows += [["radius of the outline, least", Q(o["radius_min"], "m")]]
+    sheet_rows += [["radius of the outline, largest", Q(o["radius_max"], "m")]]
+    sheet_rows += rows[2:]
+    return Table("Outline", ["quantity", "value"], rows, (["quantity", "value"], sheet_rows))
+
+
+def _checks_table(checks: list) -> Table:
+    """Every check (sheet.md's columns; the worksheet's: the sense apart, the unit once, where, key, equation and
+    note)."""
+    rows = [
+        [
+            x["name"],
+            Q(x["value"], x["unit"]),
+            f"{x['sense']} {_f(x['limit'], x['unit'])}",
+            Q(x["margin"], x["unit"]),
+            Q(x["at"], "rad"),
+            "ok" if x["ok"] else "FAIL",
+        ]
+        for x in checks
+    ]
+    sheet_rows = [
+        [
+            x["name"],
+            x["sense"],
+            Q(x["value"], x["unit"]),
+            Q(x["limit"], x["unit"]),
+            Q(x["margin"], x["unit"]),
+            Q(x["at"], "rad"),
+            "ok" if x["ok"] else "FAIL",
+            x.get("where") or "-",
+            x.get("key") or "-",
+            x.get("equation") or "-",
+            x.get("note") or "-",
+        ]
+        for x in checks
+    ]
+    headers = ["check", "sense", "value", "limit", "margin", "at", "result", "where", "key", "equation", "note"]
+    return Table("Checks", ["check", "value", "limit", "margin", "at", "result"], rows, (headers, sheet_rows))
 
 
 #: The metrics of the sheet.md's tolerance table, with their labels.
@@ -262,13 +329,14 @@ def tolerance_lines(t: dict | None) -> list:
         f"Monte Carlo: {t['samples']} built units, {t['distribution']} (seed {t['seed']}); angles: "
         f"{t['stroke_points']} over 0..q_H, {t['window_points']} over the control window. {md_line(t['model'])}.",
         "",
-        md_table(
+        Table(
+            "Tolerance bands",
             ["quantity", "lower", "upper", "source"],
             [
                 [
                     b["name"] + (f" ({t['form_points']} control angles)" if b["name"] == "profile_form" else ""),
-                    _f(b["lower"], unit_of.get(b["unit"], "m")),
-                    _f(b["upper"], unit_of.get(b["unit"], "m")),
+                    Q(b["lower"], unit_of.get(b["unit"], "m")),
+                    Q(b["upper"], unit_of.get(b["unit"], "m")),
                     b["source"],
                 ]
                 for b in t["bands"]
@@ -290,8 +358,16 @@ def tolerance_lines(t: dict | None) -> list:
     lines += [f"- set aside: {k} ({md_line(v)})" for k, v in aside.items()] + [""]
     stats = ("nominal", "p05", "median", "p95")
     rows = [[METRIC_LABELS.get(name, name), *metric_cells(m, stats)] for name, m in t["metrics"].items()]
+    columns = ("min", "max", "worst_low", "worst_high")
+    sheet_rows = [[r[0], *r[1:5], *(Q(m[k], m["unit"]) for k in columns)] for r, m in zip(rows, t["metrics"].values())]
+    headers = ["metric", "nominal", "5 %", "median", "95 %"]
     lines += [
-        md_table(["metric", "nominal", "5 %", "median", "95 %", "sample range", "worst case (first order)"], rows),
+        Table(
+            "Tolerance metrics",
+            [*headers, "sample range", "worst case (first order)"],
+            rows,
+            ([*headers, "least sample", "largest sample", "worst case low", "worst case high"], sheet_rows),
+        ),
         "",
     ]
     shares = []
@@ -309,7 +385,7 @@ def tolerance_lines(t: dict | None) -> list:
         lines += [
             "Share of each tolerance in the variance (linear regression on the samples, R^2 given):",
             "",
-            md_table(["metric", "R^2", "shares"], shares),
+            Table("Variance shares", ["metric", "R^2", "shares"], shares),
             "",
         ]
     a = t.get("adjuster_range")
@@ -334,7 +410,8 @@ def tolerance_lines(t: dict | None) -> list:
             "What the profile must be ground to (the same samples, the form tolerance scaled, the other bands as "
             "drawn):",
             "",
-            md_table(
+            Table(
+                "Profile study",
                 [
                     "form tolerance",
                     "samples",
@@ -367,7 +444,7 @@ def _arc_lines(o: dict) -> list:
     """sheet.md: every fillet and dwell arc of the outline, in its order (centre, radius, angles about the centre)."""
     if not o.get("fillets"):
         return []
-    rows = []
+    rows, sheet_rows = [], []
     fillets = o["fillets"]
     for k, dwell in enumerate(o["dwell_arcs"]):
         for arc, what in (
@@ -385,11 +462,21 @@ def _arc_lines(o: dict) -> list:
                     f"({_f(arc['start_x'], 'm', 7)}, {_f(arc['start_y'], 'm', 7)})",
                 ]
             )
+            sheet_rows.append(
+                [what, *(Q(arc[key], "rad" if "angle" in key or key == "sweep" else "m") for key in ARC_KEYS)]
+            )
+    headers = ["arc", "centre x", "centre y", "radius", "from angle", "to angle", "sweep", "from x", "from y"]
+    headers += ["to x", "to y"]
     return [
         "The arcs of the outline in its order (angles about each arc's own centre, counter-clockwise positive; a "
         "fillet turns clockwise, concave: the roller's circle at the end stop):",
         "",
-        md_table(["arc", "centre (x, y)", "radius", "from angle", "to angle", "from point (x, y)"], rows),
+        Table(
+            "Arcs",
+            ["arc", "centre (x, y)", "radius", "from angle", "to angle", "from point (x, y)"],
+            rows,
+            (headers, sheet_rows),
+        ),
         "",
     ]
 
@@ -414,11 +501,12 @@ def _assembly_lines(a: dict | None) -> list:
     return [
         "## Follower assembly (envelope)",
         "",
-        md_table(
+        Table(
+            "Follower assembly",
             ["quantity", "value"],
             [
                 *_rows(ASSEMBLY_ROWS, a),
-                ["[envelope] housing_radius", "not given (not checked)" if housing is None else _f(housing, "m")],
+                ["[envelope] housing_radius", "not given (not checked)" if housing is None else Q(housing, "m")],
             ],
         ),
         "",
@@ -442,13 +530,23 @@ def _inertia_lines(i: dict | None) -> list:
         ["added to J2 (the followers)", kgcm2(i["J2_added"])],
         ["followers' radial motion reflected to q, largest (0 at q = 0)", kgcm2(i["reflected_max"])],
     ]
+    sheet_rows = [
+        ["cam disc (steel, no bore): mass", Q(i["cam_mass"], "kg")],
+        ["cam disc: inertia about the axis", Q(i["cam_inertia"], "kg*m^2")],
+        ["one roller: mass", Q(i["roller_mass"], "kg")],
+        ["one follower spring: mass", Q(i["spring_mass"], "kg")],
+        *([r[0], Q(i[k], "kg*m^2")] for r, k in zip(rows[2:], INERTIA_KEYS)),
+    ]
     if "J2_used" in i:
         rows.append(["J2 of buildable.json / of the problem file", f"{kgcm2(i['J2_used'])} / {kgcm2(i['J2_file'])}"])
         rows.append(["J1 of the problem file (holds the cam as J_in)", f"{i['J1_file']:.6g} kg*m^2"])
+        sheet_rows += [["J2 of buildable.json", Q(i["J2_used"], "kg*m^2")]]
+        sheet_rows += [["J2 of the problem file", Q(i["J2_file"], "kg*m^2")]]
+        sheet_rows += [["J1 of the problem file (holds the cam as J_in)", Q(i["J1_file"], "kg*m^2")]]
     return [
         "## Moving parts in the two-inertia model",
         "",
-        md_table(["quantity", "value"], rows),
+        Table("Inertia", ["quantity", "value"], rows, (["quantity", "value"], sheet_rows)),
         "",
         md_line(i["rule"]) + "; " + md_line(i["not_counted"]) + ".",
         "",
