@@ -1013,6 +1013,11 @@ class Simulator:
         if peak_q > req.control_window:
             reached.append("control window")
             notes.append(f"|q| reached {math.degrees(peak_q):.3g} deg, beyond the control window")
+        lobes = lobe_limit(self.design)  # a cam's +-q_H (its lift is defined over the stroke only), None: the springs'
+        m["lobe_limit"] = lobes
+        m["beyond_lobes"] = None if lobes is None else bool(peak_q > lobes)
+        if lobes is not None and peak_q > lobes:
+            notes.append(lobes_note(peak_q, lobes))
         if speed >= dyn.speed_limit * (1 - 1e-9):
             reached.append("speed limit")
             notes.append("the drive reached its speed limit")
@@ -1158,6 +1163,22 @@ class Simulator:
         return self.grid_run(sc, workers)[0]
 
 
+def lobe_limit(design) -> float | None:
+    """The |q| up to which a cam's lift is defined, rad: its half stroke q_H (:class:`synth.model.cam.CamDesign`
+    ``stroke``: the lobes span +-q_H; past them :mod:`synth.model.cam` continues the last cubic, a surface the built cam
+    does not have); None for the springs' LSM (its force law holds at any q)."""
+    return float(design.stroke) if mechanism.is_cam(design) else None
+
+
+def lobes_note(peak_q: float, lobes: float, where: str = "") -> str:
+    """The note of a run whose |q| went past a cam's lobes (``peak_q`` and ``lobes`` in rad; ``where``: the cells of a
+    grid that did, after the lobes)."""
+    return (
+        f"|q| reached {math.degrees(peak_q):.3g} deg, beyond the cam's lobes (+-{math.degrees(lobes):.3g} deg)"
+        f"{where}: the model past them is not the cam's"
+    )
+
+
 def grid_keys(sc: Scenario) -> list:
     """The (frequency, amplitude) cells of an excitation grid, in the order its results keep."""
     keys = [(f, a) for f in sc.frequencies for a in sc.amplitudes]
@@ -1181,10 +1202,18 @@ def grid_result(sc: Scenario, keys: list, ran: list, last: ScenarioResult) -> Sc
         m["hinge_friction_torque_max"] = max(x[1] for x in torques)
         m["hinge_hysteresis_max"] = max(x[2] for x in torques)
     m["limits_reached"] = [x for x in LIMITS if x in reached]
-    m["notes"] = "; ".join(
+    notes = [
         f"{x} reached in {len(at)} of {len(cells)} cells (first at {at[0][0]:g} Hz, {at[0][1] * 1e3:.3g} mm/s)"
         for x, at in ((x, reached[x]) for x in m["limits_reached"])
-    )
+    ]
+    past = [((f, a), lm) for (f, a), (_, lm) in zip(keys, ran, strict=True) if lm.get("beyond_lobes")]
+    if past:  # a cam's: |q| past its lobes in some cells (the worst named)
+        worst = max(lm["peak_q"] for _, lm in past)
+        (f0, a0), _ = past[0]
+        where = f" in {len(past)} of {len(cells)} cells (first at {f0:g} Hz, {a0 * 1e3:.3g} mm/s)"
+        notes.append(lobes_note(worst, past[0][1]["lobe_limit"], where))
+    m["beyond_lobes"] = None if m.get("beyond_lobes") is None else bool(past)
+    m["notes"] = "; ".join(notes)
     m["max_force_error"] = max(c["force_error_max"] for c in cells)
     m["rms_force_error"] = None
     m["steady_state_error"] = None

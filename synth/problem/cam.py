@@ -335,11 +335,42 @@ def read_cam(data: dict, path, sections_of, problem_type) -> CamProblem:
     rd.check_keys(table, "cam", CAM_KEYS)
     vals = {k: rd.value(table, "cam", k, spec) for k, spec in CAM_KEYS.items()}
     spec = _spec(rd, vals, base, tuple(table))
+    _check_dense_points(rd, base.solver, spec.profile_points)
     table = data.get("variables", {})
     springs_only = tuple(k for k in table if k in DESIGN_PARAMETERS and k not in VARIABLE_KINDS)
     variables = _variables(rd, {k: v for k, v in table.items() if k not in springs_only}, spec)
     design = _design(rd, data, vals, spec, base, lift_limit(base, variables))
     return CamProblem(str(path), base, spec, design, variables, data, springs_only)
+
+
+def nlp_points(samples: int, profile_points: int) -> int:
+    """Angles over 0..q_H at which the cam's NLP holds its requirements (:class:`synth.optimise.cam.CamProgram`):
+    max(samples // 2 + 1, 2 n + 1) for n knots; a refinement of the solve takes twice as many (and so on)."""
+    return max(samples // 2 + 1, 2 * profile_points + 1)
+
+
+def least_dense_points(samples: int, profile_points: int) -> int:
+    """The fewest ``[solver] dense_points`` of a cam: 4 m for the NLP's m angles over 0..q_H (:func:`nlp_points`).
+    Once refined the NLP holds 2 m angles over 0..q_H (2 m - 1 intervals), and a dense grid over -q_H..q_H of P
+    points puts a point strictly inside each of those intervals when its spacing 2 q_H / (P - 1) is below
+    theirs, q_H / (2 m - 1): P - 1 > 4 m - 2. A coarser re-check only re-reads what the NLP holds by construction
+    (dense_points 11 on liu2018_cam's 19 angles: fewer points than the NLP's own, the dip between them unseen)."""
+    return 4 * nlp_points(samples, profile_points)
+
+
+def _check_dense_points(rd, solver, profile_points: int) -> None:
+    """``[solver] dense_points`` of a cam at least :func:`least_dense_points` (the springs' re-check takes its own
+    rule, at least max(dense_points, 2001, 10 x samples): :func:`synth.optimise.solve.dense_points`)."""
+    least = least_dense_points(solver.samples, profile_points)
+    if solver.dense_points < least:
+        m = nlp_points(solver.samples, profile_points)
+        rd.fail(
+            "solver.dense_points",
+            f"at least {least} points for this cam: finer than its NLP's samples once refined ({m} angles over "
+            f"0..q_H from solver.samples {solver.samples} and cam.profile_points {profile_points}, twice that after "
+            "a refinement), a point strictly between any two of them (default 2001)",
+            str(solver.dense_points),
+        )
 
 
 def lift_limit(base, variables: dict) -> float:

@@ -229,7 +229,18 @@ SECTIONS: dict[str, dict[str, Key]] = {
         "samples": Key("int", False, 61, "stroke points of the NLP", 3, 201),
         "multistart": Key("int", False, 8, "number of starts", 1, 100),
         "seed": Key("int", False, 0, "seed of the Latin hypercube of starts", 0, 2**32 - 1),
-        "dense_points": Key("int", False, 2001, "points of the dense re-check", 11, MAX_POINTS),
+        "dense_points": Key(
+            "int",
+            False,
+            2001,
+            "points of the dense re-check over the stroke (and over the window): finer than the NLP's samples, or it "
+            "re-reads only what the NLP holds by construction and a dip between samples passes. The springs' "
+            "re-check takes at least max(dense_points, 2001, 10 x samples) (synth.optimise.solve.dense_points); a "
+            "cam's takes dense_points, refused below 4 m for the m angles its NLP holds over 0..q_H (a point strictly "
+            "between any two of the 2 m of a refinement; synth.problem.cam.least_dense_points)",
+            11,
+            MAX_POINTS,
+        ),
         "max_refinements": Key("int", False, 3, "rounds of sample refinement", 0, 10),
         "tolerance": Key("float", False, 1e-9, "IPOPT tol", 0.0, 1e-2, True),
     },
