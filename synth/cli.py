@@ -455,11 +455,11 @@ def cmd_export(run, args) -> int:
     )
     _commit(out, lambda: write_export(out, result, args.format))
     skipped = unwritten_formats(result, args.format) if args.format != ",".join(api.FORMATS) else []
-    if skipped:  # asked for by --format: a cam's export has only sheet.json and sheet.md
+    if skipped:  # asked for by --format: a cam's export has no sheet.csv
         run.note(
             f"{args.file}: --format {','.join(skipped)}: a cam's export writes no "
             + ", ".join(f"sheet.{f}" for f in skipped)
-            + " yet (its sheet is sheet.json and sheet.md, beside cam.dxf, cam_profile.csv and buildable.json)"
+            + " yet (its sheet is sheet.json, .md, .xlsx and .pdf, beside cam.dxf, cam_profile.csv and buildable.json)"
         )
     if not result.passed:  # the most failed criterion first
         run.fail_line(f"{args.file}: {result.summary()}")
@@ -591,13 +591,15 @@ COMMANDS = {
         "sheet.xlsx, sheet.pdf.\n"
         "Exit: 0 every check passes and at least [tolerances] yield_min (0.99) of the samples are in spec\n"
         "after the adjustment (with a [duty]: over the life, adjusted within the stated adjuster range, then\n"
-        "relaxed), 1 otherwise (the most failed criterion named), 2 bad input, 3 no buildable\n"
+        "relaxed), 1 otherwise (the most failed criterion named; also when the design given fails one of its\n"
+        "own checks, each named: 'the design given fails ...'), 2 bad input, 3 no buildable\n"
         "design (what would do, and the verified changes when the stock parts make it infeasible).\n"
         'A cam problem ([mechanism] kind = "cam", a design in [cam]): the follower spring to EN 13906-1, the\n'
         "preload re-adjusted for the given K_ACFS(0); writes cam.dxf (outline and followers, mm),\n"
         "cam_profile.csv (every lobe, SI, units in its header), buildable.json (synth evaluate reads it;\n"
-        "sheet.json is not a problem file for a cam), sheet.json, sheet.md (no csv, xlsx or pdf sheet yet:\n"
-        "--format naming them says so on stderr).\n"
+        "sheet.json is not a problem file for a cam), sheet.json, sheet.md, sheet.xlsx (a worksheet a table,\n"
+        "units in the headers, the profile table), sheet.pdf (the cam's drawing, the sheet, the profile\n"
+        "table); no csv sheet yet: --format naming it says so on stderr.\n"
         "Exit: 0 every check passes, 1 one fails, 2 bad input, 3 no follower spring.",
     ),
     "sweep": (

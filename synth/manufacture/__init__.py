@@ -36,7 +36,7 @@ from synth.manufacture import fatigue, tolerances
 from synth.manufacture.buildable import Buildable, ExportInfeasible, realise
 from synth.manufacture.buildable import build as make_buildable
 from synth.manufacture.hinges import built_geometry
-from synth.manufacture.sheet import criterion, make_sheet, stock_checks
+from synth.manufacture.sheet import criterion, given_failing, make_sheet, stock_checks
 from synth.manufacture.springs import preferred_wire, service, services
 from synth.materials import SPRING_WIRES
 from synth.problem import load_problem
@@ -172,7 +172,8 @@ class ExportResult(ResultMixin):
 
     def __repr__(self) -> str:
         b = self.build
-        failed = [c.name for c in self.checks if not c.passed]
+        failed = [f"given {name}" for name, _ in given_failing(self.sheet["verdict"])]
+        failed += [c.name for c in self.checks if not c.passed]
         if self.verdict is not None and not self.verdict.passed:
             failed.append("verify")
         if not self.sheet["verdict"]["yield_passed"]:
@@ -185,7 +186,8 @@ class ExportResult(ResultMixin):
         )
 
     def _failing(self) -> list:
-        failed = [(c.name, c.describe()) for c in self.checks if not c.passed]
+        failed = [(f"given {name}", line) for name, line in given_failing(self.sheet["verdict"])]
+        failed += [(c.name, c.describe()) for c in self.checks if not c.passed]
         if self.verdict is not None and not self.verdict.passed:
             failed.append(("verify", self.verdict.summary()))
         if not self.sheet["verdict"]["yield_passed"]:
@@ -327,6 +329,7 @@ class ExportResult(ResultMixin):
         if b.changes:
             lines.append("changes to the given design:")
             lines += [f"  {c.text()}" for c in b.changes]
+        lines += [line for _, line in given_failing(v)]  # one line each: a failing design given fails the export
         lines += [
             f"max force error: {start} {fmt(loss['optimum'], 'N')}, buildable {fmt(loss['buildable'], 'N')}; "
             f"under tolerances (adjusted) median {fmt(mfe['median'], 'N')}, 95 % {fmt(mfe['p95'], 'N')}, "

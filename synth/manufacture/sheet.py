@@ -45,8 +45,45 @@ VERDICT_RULE = (
     "pass (exit 0) only when every nominal check passes, the closed loop verifies (where the problem has "
     "[dynamics]) and at least [tolerances] yield_min of the tolerance samples are in spec after the adjustment "
     "of q_st and l_st, and stay in spec through the springs' relaxation until the next re-adjustment (with a "
-    "[duty]); otherwise exit 1, naming the most failed criterion"
+    "[duty]); otherwise exit 1, naming the most failed criterion; and, the given design kept (not --redesign), "
+    "only when the design given passes its own checks (GIVEN_RULE)"
 )
+#: What the export says of the design it is given (the verdict's ``given_failures``; the springs' and the cam's).
+GIVEN_RULE = (
+    "the design given is checked as synth evaluate checks its file (its problem's requirements, the epsilon caps of "
+    "[objective] included); each failing check is named (given_failures, one line each in the report) and, the "
+    "design kept as given (the default, not --redesign, which re-optimises it), fails the export (exit 1) even "
+    "where the realised unit passes: the sheet still states what was realised"
+)
+
+
+def given_failing(verdict: dict) -> list:
+    """(name, line) of each check the design given fails that fails the export (``verdict`` of
+    :func:`given_verdict`; [] when it passes, or does not bind: --redesign)."""
+    if not verdict.get("given_binding", True):
+        return []
+    return list(zip(verdict.get("given_failures", []), verdict.get("given_reasons", []), strict=True))
+
+
+def given_verdict(verdict: dict, failures, binding: bool = True, text=None) -> dict:
+    """``verdict`` (of :func:`export_verdict`, or a cam's) with what the design given fails (:data:`GIVEN_RULE`):
+    ``given_passed``, ``given_failures`` (the failing checks' names), ``given_reasons`` (one line each; first in
+    ``reasons`` too where ``binding``), ``given_binding`` and ``given_rule``; not ``passed`` when the design given
+    fails and ``binding`` (the design kept as given). ``failures``: the given design's checks (those failing
+    count); ``text``: a check in words (default :meth:`~synth.checks.Check.describe`)."""
+    failures = [c for c in failures if not c.passed]
+    describe = text or (lambda c: c.describe())
+    lines = [f"the design given fails {describe(c)}" for c in failures]
+    return {
+        **verdict,
+        "passed": bool(verdict["passed"] and not (binding and failures)),
+        "given_passed": not failures,
+        "given_failures": [c.name for c in failures],
+        "given_reasons": lines,
+        "given_binding": bool(binding),
+        "given_rule": GIVEN_RULE,
+        "reasons": (lines if binding else []) + list(verdict.get("reasons", [])),
+    }
 
 
 def criterion(name: str) -> str:
@@ -680,7 +717,11 @@ def make_sheet(
         "changes": [c.to_json() for c in build.changes],
         "ranking": build.rule,
     }
-    data["verdict"] = export_verdict(checks, tolerance, verdict, tol.yield_min)
+    data["verdict"] = given_verdict(
+        export_verdict(checks, tolerance, verdict, tol.yield_min),
+        optimum_evaluation.checks,  # the design given as synth evaluate checks it
+        binding=build.mode == "keep",
+    )
     data["optimum"] = {
         "design": optimum_evaluation.design.to_dict(),
         "metrics": dict(optimum_evaluation.metrics),

@@ -4,7 +4,7 @@ A :class:`SpringDesign` is the spring a workshop orders (EN 13906-1 geometry and
 :func:`spring_checks` are the properties of the part itself in its LSM (index, coils, pitch, corrected
 stress, buckling, room between neighbours). What the LSM asks of its spring is in the requirement
 registry: the load window (``spring_load_min``, ``spring_load_max``, with the spring's F_max as
-``springs.max_load``) and the least working length (``least_working_length``, added by
+``springs.max_load``, :data:`LSM_MAX_LOAD_RULE`) and the least working length (``least_working_length``, added by
 :func:`export_registry` with the chosen spring's L_n, a number only export knows).
 """
 
@@ -75,7 +75,8 @@ class SpringDesign:
     active_coils n, total_coils n_t : coils (ends closed and ground, n_t = n + 2)
     material : the wire
     rate : k, N/m (EN 13906-1 for a designed spring; the catalogue's for a stock one)
-    solid_length : L_c, m;  max_load : F_max (static), N
+    solid_length : L_c, m;  max_load : F_max, N (a designed spring's by :data:`LSM_MAX_LOAD_RULE`, the stress-limited
+        load; a cam's follower spring's :func:`usable_max_load`; a catalogue spring's the catalogue's F_n)
     origin : "wire series" or "catalogue"
     part, supplier : catalogue part number and supplier ("" for a designed spring)
     rate_tolerance, free_length_tolerance : catalogue values (relative, m), None for a designed spring
@@ -235,10 +236,55 @@ class SpringDesign:
         )
 
 
+#: How the F_max of a designed spring is found (the LSM's springs and the cam's follower springs; the sheets state
+#: it). A catalogue spring's F_max is the catalogue's own F_n.
+MAX_LOAD_RULE = (
+    "F_max = min(F_tau, F_n) (EN 13906-1): F_tau = pi d^3 tau_zul / (8 D), the load at the allowable uncorrected "
+    "stress, and F_n = k (L0 - L_n), the force at the least working length L_n (with the dynamic sum of gaps under a "
+    "cyclic [duty], as the least-working-length check): the spring is never to be worked beyond L_n, so no load "
+    "above F_n is usable whatever the stress allows; the load window (springs.load_window, "
+    "cam.follower_load_window) is taken of it"
+)
+#: The F_max of a designed spring of the LSM (the sheet states it, with F_n beside it). The load window of
+#: ``[springs]`` is taken of the stress-limited load, as the NLP's ``springs.max_load`` is; the force at L_n is
+#: stated and the least-working-length check keeps every working length above L_n. Taken of F_n, as the cam's
+#: follower springs are (:data:`MAX_LOAD_RULE`), liu2018_built's optimum (working to 95 % of its F_n, 196 N of
+#: 206 N) has no spring within [0.2, 0.8]: the NLP would have to know F_n = k (L0 - L_n), which it does not yet.
+LSM_MAX_LOAD_RULE = (
+    "F_max = F_tau = pi d^3 tau_zul / (8 D), the load at the allowable uncorrected stress (EN 13906-1), of which the "
+    "load window (springs.load_window) is taken; F_n = k (L0 - L_n), the force at the least working length, is "
+    "stated beside it, and the least-working-length check keeps every working length above L_n"
+)
+#: A catalogue spring's F_max (the sheet states it).
+CATALOGUE_MAX_LOAD_RULE = "F_max = the catalogue's F_n, the load at its least working length"
+
+
+def least_working_length(spring: SpringDesign, cyclic: bool) -> float:
+    """L_n of the spring: L_c,max + S_a, the dynamic sum of gaps under a cyclic ``[duty]`` (EN 13906-1), m."""
+    return spring.least_working_length_dynamic if cyclic else spring.least_working_length
+
+
+def stress_max_load(spring: SpringDesign) -> float:
+    """F_tau = pi d^3 tau_zul / (8 D): the load at the wire's allowable uncorrected stress, N (EN 13906-1)."""
+    return float(en13906.max_load(spring.wire_diameter, spring.mean_diameter, spring.allowable_stress))
+
+
+def least_working_length_load(spring: SpringDesign, cyclic: bool) -> float:
+    """F_n = k (L0 - L_n): the spring's force at its least working length (:func:`least_working_length`), N."""
+    return float(spring.rate * (spring.free_length - least_working_length(spring, cyclic)))
+
+
+def usable_max_load(spring: SpringDesign, cyclic: bool) -> float:
+    """F_max of a designed spring (:data:`MAX_LOAD_RULE`): the lesser of the stress-limited load and the force at
+    the least working length, N."""
+    return min(stress_max_load(spring), least_working_length_load(spring, cyclic))
+
+
 def designed_spring(
     material: SpringWire, d: float, D: float, n: float, free_length: float, target_rate: float | None = None
 ) -> SpringDesign:
-    """A spring wound to order from wire ``d``: rate, solid length and F_max from EN 13906-1."""
+    """A spring wound to order from wire ``d``: rate, solid length and F_max from EN 13906-1 (:data:`LSM_MAX_LOAD_RULE`:
+    the stress-limited load; the cam's follower spring takes :func:`usable_max_load`)."""
     n_t = float(en13906.total_coils(n))
     return SpringDesign(
         wire_diameter=d,
@@ -304,10 +350,15 @@ def catalogue_spring(item, material: SpringWire) -> SpringDesign:
 
 
 def wire_series_candidates(
-    material: SpringWire, target_rate: float, free_length: float, wire_diameters, max_coils: float = 40.0
+    material: SpringWire,
+    target_rate: float,
+    free_length: float,
+    wire_diameters,
+    max_coils: float = 40.0,
 ) -> list:
     """Every designable spring of the rate: each wire of the series, active coils in 0.5 steps, the mean
-    diameter solved for the rate and rounded to 0.1 mm; index inside :data:`INDEX_RANGE`."""
+    diameter solved for the rate and rounded to 0.1 mm; index inside :data:`INDEX_RANGE` (F_max as
+    :func:`designed_spring`)."""
     out = []
     G = material.shear_modulus
     lo, hi = material.diameter_range
@@ -743,7 +794,7 @@ def block_check(spring: SpringDesign) -> Check:
 def sheet_keys(spring: SpringDesign, problem) -> dict:
     """The spring section's keys of the standard's points (SI): the solid length at the largest wire diameter,
     the sum of gaps and the least working length the build is checked with (dynamic under a ``[duty]``), the
-    index scopes and the block rule."""
+    two loads F_max is the lesser of and its rule (:data:`MAX_LOAD_RULE`), the index scopes and the block rule."""
     cyclic = is_cyclic(problem)
     return {
         "wire_diameter_tolerance": spring.wire_tolerance,
@@ -761,6 +812,9 @@ def sheet_keys(spring: SpringDesign, problem) -> dict:
         ),
         "least_working_length": spring.least_working_length_dynamic if cyclic else spring.least_working_length,
         "least_working_length_rule": "L_n = L_c,max + S_a, L_c,max = n_t d_max (EN 13906-1)",
+        "max_load_stress": stress_max_load(spring),
+        "max_load_least_working_length": least_working_length_load(spring, cyclic),
+        "max_load_rule": LSM_MAX_LOAD_RULE if spring.origin != "catalogue" else CATALOGUE_MAX_LOAD_RULE,
         "index_scope": INDEX_SCOPE,
         "block_rule": spring.block_rule,
         "solid_stress_limit": spring.solid_stress_limit,

@@ -20,7 +20,7 @@ from synth.manufacture.cam.sheet import make_sheet
 from synth.manufacture.cam.spring import DEFAULT_MATERIAL, choose_spring, with_knots
 from synth.manufacture.cam.tolerances import tolerance_spec
 from synth.manufacture.fatigue import FatigueResult
-from synth.manufacture.sheet import criterion
+from synth.manufacture.sheet import criterion, given_failing, given_verdict
 from synth.manufacture.springs import SpringDesign, SpringService, preferred_wire
 from synth.manufacture.writers import _table as md_table
 from synth.model import cam as cam_model
@@ -84,7 +84,8 @@ class CamExport(ResultMixin):
         return "all checks pass" if v["passed"] else "FAILED: " + "; ".join(v["reasons"])
 
     def __repr__(self) -> str:
-        failed = [c.name for c in self.checks if not c.passed]
+        failed = [f"given {name}" for name, _ in given_failing(self.sheet["verdict"])]
+        failed += [c.name for c in self.checks if not c.passed]
         if not self.sheet["verdict"].get("yield_passed", True):
             failed.append(f"yield ({self.sheet['verdict']['worst_criterion']})")
         return (
@@ -111,7 +112,8 @@ class CamExport(ResultMixin):
             ),
             ("files", ", ".join(sorted(self.files)) or "none written"),
         ]
-        failing = [(c.name, cam_opt.failing_text(c)) for c in self.checks if not c.passed]
+        failing = [(f"given {name}", line) for name, line in given_failing(self.sheet["verdict"])]
+        failing += [(c.name, cam_opt.failing_text(c)) for c in self.checks if not c.passed]
         if not self.sheet["verdict"].get("yield_passed", True):
             failing.append(("yield", "; ".join(r for r in self.sheet["verdict"]["reasons"] if "yield_min" in r)))
         status = "passed" if self.passed else "FAILED"
@@ -215,6 +217,7 @@ class CamExport(ResultMixin):
             ),
             f"max force error: given {fmt(g['max_force_error'], 'N')}, realised {fmt(m['max_force_error'], 'N')}; "
             f"K_ACFS(0) given {fmt(g['stiffness_at_zero'], 'N/rad')}, realised {fmt(m['stiffness_at_zero'], 'N/rad')}",
+            *s["verdict"].get("given_reasons", []),  # one line each: a failing design given fails the export
             *self._built_lines(),
             "",
             "Checks",
@@ -254,7 +257,7 @@ def export(problem: CamProblem, material: str | None = None, wire_series=stock.W
             problem.path, "cam.followers", "lobes with room for the dwell arcs between them", str(err)
         ) from None
     base, cap_notes = without_caps(problem.base)  # epsilon caps shape an optimum; the given design is realised
-    checked = problem.replace(base=base)
+    checked = problem.replace(base=base)  # buildable.json is written without them (buildable_file): one verdict
     if knotted is not given:  # the spline of the closed form: as many knots as it has
         checked = checked.replace(cam=dataclasses.replace(checked.cam, profile_points=len(knotted.lift)))
     best, candidates, source = choose_spring(checked, knotted, material, wire_series)
@@ -322,6 +325,8 @@ def export(problem: CamProblem, material: str | None = None, wire_series=stock.W
         tolerance=tolerance,
         assembly=assembly,
     )
+    # the design given as synth evaluate checks it: a failing one fails the export, whatever its realisation gives
+    sheet["verdict"] = given_verdict(sheet["verdict"], given_evaluation.checks, text=cam_opt.failing_text)
     return CamExport(
         sheet,
         realised_problem,
@@ -352,6 +357,11 @@ def buildable_file(result: CamExport) -> dict:
     table["follower_max_load"] = f"{float(result.spring.max_load)!r} N"
     table["profile_points"] = int(problem.cam.profile_points)
     data["cam"] = table
+    # the epsilon caps of [objective] shape an optimum and are not checked of the build (export drops them, as the
+    # springs' sheet.json does): synth evaluate of this file gives export's verdict
+    data["objective"] = {
+        k: v for k, v in data.get("objective", {}).items() if k not in ("spring_energy_max", "force_error_max")
+    }
     if problem.dynamics is not None:  # J1 and J2 with the cam's moving parts (CamInertia)
         data["dynamics"] = problem.base.to_dict()["dynamics"]
     return cam_opt.solution_file(problem.replace(data=data), result.evaluation)

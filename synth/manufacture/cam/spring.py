@@ -6,7 +6,8 @@
 free length L0 = L_n + x_max / w_hi rounded up to 0.5 mm (L_n the least working length, with the dynamic sum of
 gaps under a cyclic ``[duty]``; x_max the largest compression over the stroke; w_hi the high end of
 ``cam.follower_load_window``: the shortest spring whose largest working load is within the window of its force at
-L_n), its F_max the load it can carry (:func:`usable_max_load`, :data:`MAX_LOAD_RULE`: the lesser of the
+L_n), its F_max the load it can carry (:func:`~synth.manufacture.springs.usable_max_load`,
+:data:`~synth.manufacture.springs.MAX_LOAD_RULE`, the rule of the LSM's springs too: the lesser of the
 stress-limited load and the force at L_n), its own checks in its working state
 (:func:`~synth.manufacture.springs.part_checks`: index, coils, pitch, corrected stress, buckling; the least
 working length; the block stress under a ``[duty]``), ranked as the LSM's are
@@ -33,15 +34,19 @@ from synth.checks import Check
 from synth.manufacture import stock
 from synth.manufacture.buildable import ExportInfeasible
 from synth.manufacture.cam.common import column
+from synth.manufacture.springs import MAX_LOAD_RULE as MAX_LOAD_RULE  # the rule of every designed spring, written once
 from synth.manufacture.springs import (
     SpringDesign,
     SpringService,
     block_check,
     is_cyclic,
+    least_working_length,
     part_checks,
     rank_key,
+    usable_max_load,
     wire_series_candidates,
 )
+from synth.manufacture.springs import stress_max_load as stress_max_load
 from synth.materials import SPRING_WIRES
 from synth.model import cam as cam_model
 from synth.model import spring as en13906
@@ -167,33 +172,6 @@ def service_of(spring: SpringDesign, compression: np.ndarray) -> SpringService:
         deflection_max=float(compression.max()),
         corrected_stress_max=float(en13906.corrected_stress(f_max, spring.wire_diameter, spring.mean_diameter)),
         shear_stress_max=float(en13906.shear_stress(f_max, spring.wire_diameter, spring.mean_diameter)),
-    )
-
-
-def least_working_length(spring: SpringDesign, cyclic: bool) -> float:
-    """L_n of the spring: L_c,max + S_a, the dynamic sum of gaps under a cyclic ``[duty]`` (EN 13906-1), m."""
-    return spring.least_working_length_dynamic if cyclic else spring.least_working_length
-
-
-#: How the follower spring's F_max is found (the sheet states it).
-MAX_LOAD_RULE = (
-    "F_max = min(F_tau, F_n) (EN 13906-1): F_tau = pi d^3 tau_zul / (8 D), the load at the allowable uncorrected "
-    "stress, and F_n = k (L0 - L_n), the force at the least working length L_n (with the dynamic sum of gaps under a "
-    "cyclic [duty], as the least-working-length check): the spring is never to be worked beyond L_n, so no load "
-    "above F_n is usable whatever the stress allows; the load window cam.follower_load_window is taken of it"
-)
-
-
-def stress_max_load(spring: SpringDesign) -> float:
-    """F_tau = pi d^3 tau_zul / (8 D): the load at the wire's allowable uncorrected stress, N (EN 13906-1)."""
-    return float(en13906.max_load(spring.wire_diameter, spring.mean_diameter, spring.allowable_stress))
-
-
-def usable_max_load(spring: SpringDesign, cyclic: bool) -> float:
-    """F_max of a follower spring (:data:`MAX_LOAD_RULE`): the lesser of the stress-limited load and the force at
-    the least working length, N."""
-    return min(
-        stress_max_load(spring), float(spring.rate * (spring.free_length - least_working_length(spring, cyclic)))
     )
 
 
