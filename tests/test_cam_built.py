@@ -234,7 +234,8 @@ def test_zero_tolerances_build_the_design_itself(built, spec):
     for name in ("max_force_error", "max_force_error_adjusted"):
         assert np.allclose(result.samples[name], own, rtol=1e-7, atol=0)
     k0 = sheet["performance"]["realised"]["stiffness_at_zero"]
-    assert np.allclose(result.samples["stiffness_at_zero_adjusted"], k0, rtol=1e-8, atol=0)
+    # (the design's K(0) sits on loop_stiffness_max, the adjustment's target: they agree to its round-off, 2e-8)
+    assert np.allclose(result.samples["stiffness_at_zero_adjusted"], k0, rtol=5e-8, atol=0)
     assert np.max(np.abs(result.samples["preload_adjustment"])) < 1e-9  # m: nothing to adjust
     assert np.max(np.abs(result.samples["q_st_adjustment"])) < 1e-12  # rad
 

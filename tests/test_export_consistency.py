@@ -195,7 +195,7 @@ def test_a_failing_given_springs_design_fails_the_export_though_the_realised_uni
 
 
 def test_a_failing_given_cam_design_fails_the_export_though_the_realised_cam_passes(cam_solved, tmp):
-    # cam.follower_max_load = 800 N: the given follower loads (743 N) above 0.8 x 800 N; the realised cam takes its
+    # cam.follower_max_load = 800 N: the given follower loads (736 N) above 0.8 x 800 N; the realised cam takes its
     # follower spring's F_max (934 N) instead
     data = json.loads((cam_solved / "solution.json").read_text())
     data["cam"]["follower_max_load"] = "800 N"
@@ -208,6 +208,6 @@ def test_a_failing_given_cam_design_fails_the_export_though_the_realised_cam_pas
     assert v["given_failures"] == ["follower_load_max"] and v["failed_checks"] == [] and v["yield_passed"]
     assert code == 1 and not v["passed"]
     (line,) = v["given_reasons"]
-    assert line.startswith("the design given fails follower_load_max = 743.") and "required <= 640 N (short by" in line
+    assert line.startswith("the design given fails follower_load_max = 736.") and "required <= 640 N (short by" in line
     assert line in out.splitlines() and line in err
     assert api.evaluate(tmp / "cgf" / "export" / "buildable.json").passed  # what was realised passes

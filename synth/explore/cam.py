@@ -14,10 +14,9 @@ the closed-form multistart, the dense re-check, the refinement), except where a 
 point of the same program structure (the same ``followers`` and ``profile_points``: the same variables, the
 same knots) then starts from the neighbour's design alone, and is re-checked and refined as the solve does
 (:func:`solve_from`); when that start does not end optimal, the point is solved afresh. A point of another
-structure never starts from it (the chains are cut there). A point whose solve still fails (its dense re-check
-broken after the refinement) is solved again with its NLP's samples on the lift's knots (:func:`on_knots`), and
-a front's least-energy anchor is solved there from the first (:func:`anchor_problem`): the spline's stiffness
-peaks at its knots, which the file's samples mostly miss.
+structure never starts from it (the chains are cut there). The NLP's samples hold the lift's knots, where the
+spline's stiffness peaks (:func:`synth.problem.cam.nlp_points`): a front's least-energy anchor is then optimal
+as solved (liu2018_cam's 5.28 J, where samples between the knots broke ``loop_stiffness_stable`` at one).
 
 **The table** of a cam sweep has the cam's design columns (:func:`design_columns`: the torsion bar's, the
 followers', and the lift at every knot, ``lift_0`` .., NaN for a knot a point does not have), the cam's figures
@@ -39,7 +38,7 @@ from synth.model import cam as cam_model
 from synth.optimise import cam as cam_opt
 from synth.problem import axes
 from synth.problem.axes import Axis, sling_keys, sweepable_keys
-from synth.problem.cam import BAR_VARIABLES, CAM_KEYS, CAM_VARIABLES, VARIABLE_KINDS, CamProblem, nlp_points
+from synth.problem.cam import BAR_VARIABLES, CAM_KEYS, CAM_VARIABLES, VARIABLE_KINDS, CamProblem
 from synth.problem.schema import SECTIONS
 from synth.problem.values import shown, suggest
 from synth.requirements import CAM
@@ -273,9 +272,7 @@ def row_of(problem: CamProblem, solution: cam_opt.CamSolution, iterations: int, 
 def solve_point(problem: CamProblem, start=None) -> dict:
     """Solve one cam point (module docstring): its row. From ``start`` (a neighbour's design, in the order of the
     NLP's variables) when it fits the problem's variables, else (or when that solve does not end optimal) as
-    ``synth solve`` solves it; when that fails (the dense re-check still broken after the refinement), on the lift's
-    knots (:func:`on_knots`: from the failed design, then with the multistart), the row of the first that ends
-    optimal (else of the failed solve)."""
+    ``synth solve`` solves it."""
     t0 = time.perf_counter()
     iterations = 0
     if start is not None and np.size(start) == len(cam_opt.names_of(problem)):
@@ -283,59 +280,13 @@ def solve_point(problem: CamProblem, start=None) -> dict:
         if solution is not None:
             return row_of(problem, solution, iterations, time.perf_counter() - t0, True)
     solution = cam_opt.solve(problem)
-    iterations += solution.iterations
-    knotted = on_knots(problem)
-    if solution.status == "failed" and knotted is not problem:
-        retries = [[start_of_design(solution.design, problem)]] if solution.design is not None else []
-        for starts in [*retries, None]:
-            again = cam_opt.solve(knotted, starts=starts)
-            iterations += again.iterations
-            if again.status == "optimal":
-                return row_of(problem, again, iterations, time.perf_counter() - t0, False)
-    return row_of(problem, solution, iterations, time.perf_counter() - t0, False)
-
-
-def knot_samples(problem: CamProblem) -> int | None:
-    """``[solver] samples`` whose NLP grid over 0..q_H holds every knot of the lift, or None when the problem's grid
-    holds them already or no such grid is within ``[solver] samples``' range (many knots). The grid
-    (:func:`synth.problem.cam.nlp_points`) is max(samples // 2 + 1, 2 n + 1) points over 0..q_H for n knots;
-    this one is (n - 1) c + 1 of them, c >= 3 intervals per knot interval, at least as fine as the problem's."""
-    n = problem.cam.profile_points
-    points = nlp_points(problem.solver.samples, n)
-    if (points - 1) % (n - 1) == 0:
-        return None
-    samples = 2 * (n - 1) * max(3, -(-(points - 1) // (n - 1)))
-    hi = SECTIONS["solver"]["samples"].hi
-    return samples if hi is None or samples <= hi else None
-
-
-def on_knots(problem: CamProblem) -> CamProblem:
-    """The problem with its NLP sampled on a grid that holds the lift's knots (:func:`knot_samples`; the problem
-    itself when its grid does, or when no such grid is within ``[solver] samples``' range).
-
-    Why: the spline's stiffness K_ACFS peaks at its knots (its third derivative jumps there), and a cam held to a
-    stiffness limit along the stroke (``loop_stiffness_stable``, as the least energy is) meets it at the samples and
-    breaks it at a knot between them. The file's samples miss most knots (9 knots, 19 samples over 0..q_H: only
-    0, 7.5 and 15 deg are both), so the NLP's optimum fails the dense re-check there (liu2018_cam's least energy:
-    by 26 N/rad at 11.25 deg), and the refinement's backoff ends above the least energy, or fails (liu2018_cam's
-    force error capped at 5.28, 5.4 and 5.6 J, each solved on the knots from the failed design in under 1 s)."""
-    samples = knot_samples(problem)
-    return problem if samples is None else problem.with_values({"solver.samples": samples})
-
-
-def anchor_problem(problem: CamProblem) -> CamProblem:
-    """The problem a cam front's anchor is solved as: the least-energy one (``[objective] minimise =
-    "spring_energy"``) on the lift's knots (:func:`on_knots`: liu2018_cam's least energy is then 5.2826 J, every
-    requirement met on the dense grid as solved, where the file's samples gave 5.3539 J of the refinement's backoff,
-    1.4 % above it, and a front whose first point at that cap failed), the other as it is."""
-    return on_knots(problem) if problem.objective.minimise == "spring_energy" else problem
+    return row_of(problem, solution, iterations + solution.iterations, time.perf_counter() - t0, False)
 
 
 def run_task(task) -> dict:
     """A cam task (:class:`synth.explore.point.Task`): ``{"id", "row", "warm"}`` of a point (no primal-dual warm
-    start: the next point starts from this one's design), ``{"id", "anchor"}`` of an anchor (the least-energy one
-    on the lift's knots, :func:`anchor_problem`)."""
-    row = solve_point(anchor_problem(task.problem) if task.kind == "anchor" else task.problem, task.start)
+    start: the next point starts from this one's design), ``{"id", "anchor"}`` of an anchor."""
+    row = solve_point(task.problem, task.start)
     if task.kind == "anchor":
         names = cam_opt.names_of(task.problem)
         finite = knots_of_row(row) == task.problem.cam.profile_points and all(finite_cell(row[n]) for n in names)

@@ -43,7 +43,7 @@ import numpy as np
 from synth.model import cam as cam_model
 from synth.model import lsm, torsion_bar
 from synth.optimise.solve import latin_hypercube
-from synth.problem.cam import BAR_VARIABLES, CAM_VARIABLES, CamProblem, from_zero
+from synth.problem.cam import BAR_VARIABLES, CAM_VARIABLES, CamProblem, from_zero, nlp_points
 from synth.report import fmt, table
 from synth.requirements import CAM, CamContext, Registry, cam_checks, grid, objective_measures
 from synth.result import ResultMixin, json_result, pick_frame
@@ -187,7 +187,7 @@ class CamProgram:
         design = design_of(problem, self.bounds.names, [x[i] * self.bounds.scale[i] for i in range(n)])
         ctx = CamContext.of(problem)
         req = problem.requirements
-        samples = density * max(problem.solver.samples // 2 + 1, 2 * problem.cam.profile_points + 1)
+        samples = nlp_points(problem.solver.samples, problem.cam.profile_points, density)  # the knots among them
         where = {
             "stroke": np.linspace(0.0, req.stroke, samples),
             "window": np.linspace(0.0, req.control_window, max(17, samples)),

@@ -343,19 +343,28 @@ def read_cam(data: dict, path, sections_of, problem_type) -> CamProblem:
     return CamProblem(str(path), base, spec, design, variables, data, springs_only)
 
 
-def nlp_points(samples: int, profile_points: int) -> int:
+#: Intervals of the cam NLP's grid per interval of the lift's knots, at least (:func:`nlp_points`).
+NLP_PER_KNOT = 3
+
+
+def nlp_points(samples: int, profile_points: int, density: int = 1) -> int:
     """Angles over 0..q_H at which the cam's NLP holds its requirements (:class:`synth.optimise.cam.CamProgram`):
-    max(samples // 2 + 1, 2 n + 1) for n knots; a refinement of the solve takes twice as many (and so on)."""
-    return max(samples // 2 + 1, 2 * profile_points + 1)
+    (n - 1) c + 1 for n knots, c = max(:data:`NLP_PER_KNOT`, ceil((samples // 2) / (n - 1))) intervals per knot
+    interval, so that every knot is a sample (the spline's K_ACFS peaks at its knots, where its third derivative
+    jumps: a stiffness limit met between them was broken there); a refinement of ``density`` d takes
+    d (n - 1) c + 1, the grid before and the points between (each refinement a superset of the one before)."""
+    per = max(NLP_PER_KNOT, -(-(samples // 2) // (profile_points - 1)))
+    return density * (profile_points - 1) * per + 1
 
 
 def least_dense_points(samples: int, profile_points: int) -> int:
-    """The fewest ``[solver] dense_points`` of a cam: 4 m for the NLP's m angles over 0..q_H (:func:`nlp_points`).
-    Once refined the NLP holds 2 m angles over 0..q_H (2 m - 1 intervals), and a dense grid over -q_H..q_H of P
+    """The fewest ``[solver] dense_points`` of a cam: 4 m - 2 for the NLP's m angles over 0..q_H (:func:`nlp_points`).
+    Once refined the NLP holds 2 m - 1 angles over 0..q_H (2 m - 2 intervals), and a dense grid over -q_H..q_H of P
     points puts a point strictly inside each of those intervals when its spacing 2 q_H / (P - 1) is below
-    theirs, q_H / (2 m - 1): P - 1 > 4 m - 2. A coarser re-check only re-reads what the NLP holds by construction
-    (dense_points 11 on liu2018_cam's 19 angles: fewer points than the NLP's own, the dip between them unseen)."""
-    return 4 * nlp_points(samples, profile_points)
+    theirs, q_H / (2 m - 2): P - 1 > 4 m - 4; with P = 4 m - 3 the dense grid is the refined angles themselves. A
+    coarser re-check only re-reads what the NLP holds by construction (dense_points 11 on liu2018_cam's 25 angles:
+    fewer points than the NLP's own, the dip between them unseen)."""
+    return 4 * nlp_points(samples, profile_points) - 2
 
 
 def _check_dense_points(rd, solver, profile_points: int) -> None:
@@ -367,7 +376,7 @@ def _check_dense_points(rd, solver, profile_points: int) -> None:
         rd.fail(
             "solver.dense_points",
             f"at least {least} points for this cam: finer than its NLP's samples once refined ({m} angles over "
-            f"0..q_H from solver.samples {solver.samples} and cam.profile_points {profile_points}, twice that after "
+            f"0..q_H from solver.samples {solver.samples} and cam.profile_points {profile_points}, 2 m - 1 after "
             "a refinement), a point strictly between any two of them (default 2001)",
             str(solver.dense_points),
         )
