@@ -115,7 +115,7 @@ def test_dense_points_too_coarse_for_the_cam_is_refused_in_one_line(tmp_path):
     with pytest.raises(ProblemError) as err:
         synth.load(path)
     e = err.value
-    assert e.key == "solver.dense_points" and str(path) in str(e) and "at least 98" in str(e) and "found 11" in str(e)
+    assert e.key == "solver.dense_points" and str(path) in str(e) and "at least 386" in str(e) and "found 11" in str(e)
     code, out, stderr = _run(["solve", str(path), "--out", str(tmp_path / "out")])
     assert code == 2 and out == "" and "Traceback" not in stderr
     assert len(stderr.strip().splitlines()) == 1 and "solver.dense_points" in stderr
@@ -123,19 +123,25 @@ def test_dense_points_too_coarse_for_the_cam_is_refused_in_one_line(tmp_path):
 
 
 def test_the_least_dense_points_is_the_fewest_with_a_point_between_any_two_refined_samples():
-    """By the built program itself: its rows of a stroke requirement are the NLP's angles over 0..q_H (m), 2 m - 1
-    once refined (the first grid and the points between); with the least dense_points (4 m - 2) the re-check's grid
-    has a point strictly inside every interval of the refined angles (mirrored over the stroke), with one fewer it
-    lies on them (it re-reads the NLP's own). Every knot of the lift is among the NLP's angles."""
+    """By the built program itself: its rows of a stroke requirement are the NLP's angles over 0..q_H (m), and
+    2^R (m - 1) + 1 after R refinements (each grid the one before and the points between); with the least
+    dense_points (2^(R+1) (m - 1) + 2, R = [solver] max_refinements) the re-check's grid has a point strictly inside
+    every interval of the last refined angles (mirrored over the stroke), with one fewer it lies on them (it re-reads
+    the NLP's own). Every knot of the lift is among the NLP's angles."""
     problem = synth.load(CAM)
-    m = [sum(name == "pressure_angle" for name, *_ in cam_opt.CamProgram(problem, density=k)._row_info) for k in (1, 2)]
-    assert m[1] == 2 * m[0] - 1 and least_dense_points(problem.solver.samples, problem.cam.profile_points) == 98
-    assert 4 * m[0] - 2 == 98
+    m = [
+        sum(name == "pressure_angle" for name, *_ in cam_opt.CamProgram(problem, density=2**r)._row_info)
+        for r in (0, 1, 3)
+    ]
+    assert m == [25, 49, 193] and problem.solver.max_refinements == 3
+    assert least_dense_points(problem.solver.samples, problem.cam.profile_points, 3) == 2 * (m[2] - 1) + 2 == 386
+    assert least_dense_points(problem.solver.samples, problem.cam.profile_points, 1) == 4 * m[0] - 2 == 98
     q_h = problem.requirements.stroke
     grid = np.linspace(0.0, q_h, m[0])
     knots = cam_model.knots(problem.cam.profile_points) * q_h
     assert all(np.min(np.abs(grid - k)) < 1e-12 for k in knots)  # the lift's knots are samples
-    half = np.linspace(0.0, q_h, m[1])
+    assert np.all(np.isin(np.round(grid, 12), np.round(np.linspace(0.0, q_h, m[1]), 12)))  # refined: a superset
+    half = np.linspace(0.0, q_h, m[2])
     refined = np.concatenate([-half[:0:-1], half])
 
     def intervals_missed(points):
@@ -143,14 +149,17 @@ def test_the_least_dense_points_is_the_fewest_with_a_point_between_any_two_refin
         inside = [np.any((q > a + 1e-12) & (q < b - 1e-12)) for a, b in zip(refined[:-1], refined[1:], strict=True)]
         return len(inside) - sum(inside)
 
-    assert intervals_missed(98) == 0
-    assert intervals_missed(97) == len(refined) - 1  # the grid is the refined angles themselves
-    assert synth.load(CAM).with_values({"solver.dense_points": 98}).solver.dense_points == 98
+    assert intervals_missed(386) == 0
+    assert intervals_missed(385) == len(refined) - 1  # the grid is the refined angles themselves
+    assert synth.load(CAM).with_values({"solver.dense_points": 386}).solver.dense_points == 386
     with pytest.raises(ProblemError, match="solver.dense_points"):
-        synth.load(CAM).with_values({"solver.dense_points": 97})
-    # a finer NLP asks for more: 61 samples (30 over a half stroke: 4 per knot interval, 33 angles) want 130
-    with pytest.raises(ProblemError, match="at least 130"):
-        synth.load(CAM).with_values({"solver.samples": 61, "solver.dense_points": 129})
+        synth.load(CAM).with_values({"solver.dense_points": 385})
+    # a finer NLP asks for more: 61 samples (30 over a half stroke: 4 per knot interval, 33 angles) want 514;
+    # one refinement allowed, 130
+    with pytest.raises(ProblemError, match="at least 514"):
+        synth.load(CAM).with_values({"solver.samples": 61, "solver.dense_points": 513})
+    fewer = {"solver.samples": 61, "solver.max_refinements": 1}
+    assert synth.load(CAM).with_values({**fewer, "solver.dense_points": 130}).solver.dense_points == 130
 
 
 def test_the_springs_dense_points_rule_is_unchanged(example):

@@ -51,8 +51,6 @@ from synth.result import ResultMixin, json_result, pick_frame
 INF = math.inf
 #: The weight of the least spring energy among designs of the same objective (normalised): a tie-break.
 TIE_WEIGHT = 1e-3
-#: Most rounds of a limit held further inside after a dense re-check that fails between the samples.
-MAX_REFINEMENTS = 3
 _OPTIONS: dict[str, Any] = {
     "ipopt.print_level": 0,
     "print_time": False,
@@ -804,7 +802,7 @@ def solve(problem: CamProblem, registry: Registry = CAM, progress=None, starts=N
     """Synthesise the cam LSM of a problem (module docstring): the multistart (or the given ``starts``, each in the
     order of the NLP's variables, SI, clipped to their bounds: a sweep's neighbour), then, while the dense re-check
     fails between the samples, the best start re-solved on twice the samples with each failing limit held half
-    its shortfall further inside (at most :data:`MAX_REFINEMENTS` rounds)."""
+    its shortfall further inside (at most ``[solver] max_refinements`` rounds, 3 by default)."""
     t0 = time.perf_counter()
     program = CamProgram(problem, registry)
     b = program.bounds
@@ -835,7 +833,7 @@ def solve(problem: CamProblem, registry: Registry = CAM, progress=None, starts=N
     design = design_of(problem, names, [float(v) for v in raw["design_si"]])
     checks = checks_of(problem, design, points, registry)
     backoff: dict = {}
-    while not all(c.passed for c in checks) and refinements < MAX_REFINEMENTS:
+    while not all(c.passed for c in checks) and refinements < problem.solver.max_refinements:
         refinements += 1
         for c in checks:  # a limit met at the samples, missed between them: held that much inside, and then some
             if not c.passed and c.where in ("stroke", "window") and c.margin is not None and math.isfinite(c.margin):

@@ -357,27 +357,29 @@ def nlp_points(samples: int, profile_points: int, density: int = 1) -> int:
     return density * (profile_points - 1) * per + 1
 
 
-def least_dense_points(samples: int, profile_points: int) -> int:
-    """The fewest ``[solver] dense_points`` of a cam: 4 m - 2 for the NLP's m angles over 0..q_H (:func:`nlp_points`).
-    Once refined the NLP holds 2 m - 1 angles over 0..q_H (2 m - 2 intervals), and a dense grid over -q_H..q_H of P
-    points puts a point strictly inside each of those intervals when its spacing 2 q_H / (P - 1) is below
-    theirs, q_H / (2 m - 2): P - 1 > 4 m - 4; with P = 4 m - 3 the dense grid is the refined angles themselves. A
-    coarser re-check only re-reads what the NLP holds by construction (dense_points 11 on liu2018_cam's 25 angles:
-    fewer points than the NLP's own, the dip between them unseen)."""
-    return 4 * nlp_points(samples, profile_points) - 2
+def least_dense_points(samples: int, profile_points: int, refinements: int = 3) -> int:
+    """The fewest ``[solver] dense_points`` of a cam: 2^(R+1) (m - 1) + 2 for the NLP's m angles over 0..q_H
+    (:func:`nlp_points`) and R = ``[solver] max_refinements``. After R refinements the NLP holds 2^R (m - 1) + 1
+    angles over 0..q_H, 2^(R+1) (m - 1) intervals mirrored over the stroke; a dense grid over -q_H..q_H of P points
+    has a point strictly inside each of them when its spacing 2 q_H / (P - 1) is below theirs, q_H / (2^R (m - 1)):
+    P >= 2^(R+1) (m - 1) + 2 (the ends +-q_H lie inside none); one point fewer and the dense grid is the refined
+    angles themselves. A coarser re-check only re-reads what the NLP holds by construction (dense_points 11 on
+    liu2018_cam's 25 angles: fewer points than the NLP's own, the dip between them unseen). liu2018_cam (R = 3): 386."""
+    return 2 ** (refinements + 1) * (nlp_points(samples, profile_points) - 1) + 2
 
 
 def _check_dense_points(rd, solver, profile_points: int) -> None:
     """``[solver] dense_points`` of a cam at least :func:`least_dense_points` (the springs' re-check takes its own
     rule, at least max(dense_points, 2001, 10 x samples): :func:`synth.optimise.solve.dense_points`)."""
-    least = least_dense_points(solver.samples, profile_points)
+    least = least_dense_points(solver.samples, profile_points, solver.max_refinements)
     if solver.dense_points < least:
         m = nlp_points(solver.samples, profile_points)
         rd.fail(
             "solver.dense_points",
             f"at least {least} points for this cam: finer than its NLP's samples once refined ({m} angles over "
-            f"0..q_H from solver.samples {solver.samples} and cam.profile_points {profile_points}, 2 m - 1 after "
-            "a refinement), a point strictly between any two of them (default 2001)",
+            f"0..q_H from solver.samples {solver.samples} and cam.profile_points {profile_points}, 2^R (m - 1) + 1 "
+            f"after solver.max_refinements R = {solver.max_refinements}), a point strictly between any two of them "
+            "(default 2001)",
             str(solver.dense_points),
         )
 

@@ -236,8 +236,9 @@ SECTIONS: dict[str, dict[str, Key]] = {
             "points of the dense re-check over the stroke (and over the window): finer than the NLP's samples, or it "
             "re-reads only what the NLP holds by construction and a dip between samples passes. The springs' "
             "re-check takes at least max(dense_points, 2001, 10 x samples) (synth.optimise.solve.dense_points); a "
-            "cam's takes dense_points, refused below 4 m - 2 for the m angles its NLP holds over 0..q_H (a point "
-            "strictly between any two of the 2 m - 1 of a refinement; synth.problem.cam.least_dense_points)",
+            "cam's takes dense_points, refused below 2^(R+1) (m - 1) + 2 for the m angles its NLP holds over 0..q_H "
+            "and R = max_refinements (a point strictly between any two of the last refinement's; "
+            "synth.problem.cam.least_dense_points)",
             11,
             MAX_POINTS,
         ),
