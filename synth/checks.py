@@ -196,8 +196,12 @@ class Check:
 
         if self.value is None:
             value = "inf" if self.sense == ">=" else "-"
+        elif self.limit == 0 and self.active and abs(self.value) <= (self.tolerance or 0.0):
+            value = fmt(0.0, self.unit)  # on a zero limit within round-off (-1e-14 mm of clearance is none)
         else:
             value = fmt(self.value, self.unit)
+        if self.limit is not None and not math.isfinite(self.limit):  # no limit given: shown, not checked
+            return [self.name + (f" ({self.entry})" if self.entry else ""), value, "none", "-", self.status]
         return [
             self.name + (f" ({self.entry})" if self.entry else ""),
             value,

@@ -94,9 +94,9 @@ def test_the_force_error_falls_with_the_cap_and_each_point_is_an_independent_sol
         cap = float(row["objective.spring_energy_max"])
         alone = synth.solve(problem.with_values({"objective.spring_energy_max": f"{cap!r} J"}))
         assert alone.status == "optimal"
-        # the same local optimum up to the multistart's reach: at 10 J the warm start finds 3.0404 N, eight cold starts
-        # 3.0409 N (the stroke-wide loop_stiffness_stable leaves neighbouring optima 1.7e-4 apart)
-        assert row["max_force_error"] == pytest.approx(alone.metrics["max_force_error"], rel=5e-4), cap
+        # the same optimum up to the multistart's reach: at 10 J the warm start finds 2.9689 N, eight cold starts
+        # 2.9675 N (the stroke-wide loop_stiffness_stable leaves neighbouring local optima 4.7e-4 apart)
+        assert row["max_force_error"] == pytest.approx(alone.metrics["max_force_error"], rel=1e-3), cap
         assert row["spring_energy_max"] == pytest.approx(alone.metrics["spring_energy_max"], rel=1e-6)
         assert row["pressure_angle_max"] == pytest.approx(alone.metrics["pressure_angle_max"], rel=1e-3)
     # a point picked from the table is the cam problem with its design: evaluated afresh, the row's figures

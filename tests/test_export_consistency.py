@@ -196,7 +196,7 @@ def test_a_failing_given_springs_design_fails_the_export_though_the_realised_uni
 
 def test_a_failing_given_cam_design_fails_the_export_though_the_realised_cam_passes(cam_solved, tmp):
     # cam.follower_max_load = 800 N: the given follower loads (736 N) above 0.8 x 800 N; the realised cam takes its
-    # follower spring's F_max (934 N) instead
+    # follower spring's F_max (922.5 N) instead
     data = json.loads((cam_solved / "solution.json").read_text())
     data["cam"]["follower_max_load"] = "800 N"
     data["tolerances"] = {"samples": 100, "yield_min": 0}

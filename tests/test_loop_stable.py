@@ -113,7 +113,7 @@ def test_and_its_loop_does_diverge(unstable):
 
 def test_with_the_fixed_end_s_allowance_the_built_cam_solves_and_verifies(tmp_path):
     """liu2018_cam with the built friction of [cam] is infeasible at the paper's 0.5 N fixed-end error (H(0) >=
-    0.58 N); allowed 3.1 N it solves, and the loop holds what solve passed: the fixed end at 2.96 N and the 2 Hz
+    0.58 N); allowed 3.1 N it solves, and the loop holds what solve passed: the fixed end at 2.98 N and the 2 Hz
     sine at 0.42 deg (verify's figures; here the two scenarios that diverged before)."""
     from synth import api
 

@@ -496,10 +496,27 @@ def document_markdown(items: list) -> str:
     return "\n".join(x.markdown() if isinstance(x, Table) else x for x in items)
 
 
+#: A cell's text that is a number and nothing else ("0.612", "8e+06", "2"): the worksheet holds it as a number.
+_PLAIN_NUMBER = re.compile(r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def _as_number(cell):
+    """A text cell that is a plain finite number (:data:`_PLAIN_NUMBER`) as that number (an int where it is written
+    as one), every other cell as it is: a number a table formats as text is still a number in the worksheet."""
+    if not isinstance(cell, str) or not _PLAIN_NUMBER.fullmatch(cell.strip()):
+        return cell
+    text = cell.strip()
+    value = float(text)
+    if not math.isfinite(value):
+        return cell
+    return int(text) if re.fullmatch(r"[-+]?\d+", text) else value
+
+
 def worksheet_table(headers: list, rows: list) -> tuple:
     """(headers, rows) of an XLSX worksheet of a table whose cells may be :class:`Q`: a column whose numbers share
     one display unit holds them as numbers under "header (unit)"; columns of numbers in several units (a unit a row:
-    "quantity, value") get one ``unit`` column after the last of them that share each row's unit; text stays text."""
+    "quantity, value") get one ``unit`` column after the last of them that share each row's unit; a text cell that is
+    a plain number is that number (:func:`_as_number`); other text stays text."""
     columns = [[r[j] if j < len(r) else "" for r in rows] for j in range(len(headers))]
 
     def units(col):
@@ -508,7 +525,7 @@ def worksheet_table(headers: list, rows: list) -> tuple:
     out_headers: list = []
     out_columns: list = []
     for j, (h, col) in enumerate(zip(headers, columns)):
-        values = [c.shown()[0] if isinstance(c, Q) else c for c in col]
+        values = [c.shown()[0] if isinstance(c, Q) else _as_number(c) for c in col]
         mine = units(col)
         shown = {u for u in mine if u is not None}
         if len(shown) <= 1:

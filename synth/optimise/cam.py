@@ -394,7 +394,7 @@ class CamSolution(ResultMixin):
     >>> import synth
     >>> solution = synth.solve("problems/liu2018_cam.toml")  # doctest: +SKIP
     >>> solution  # doctest: +SKIP
-    <CamSolution liu2018_cam: optimal; max force error 2.7059 N, ...>
+    <CamSolution liu2018_cam: optimal; max force error 2.6546 N, ...>
     >>> solution.to_pandas("curves")["pressure_angle"].max()  # doctest: +SKIP
     """
 
@@ -638,10 +638,15 @@ class CamSolution(ResultMixin):
                 f"pressure angle up to {math.degrees(m['pressure_angle_max']):.3g} deg; contact stress up to "
                 f"{fmt(m['contact_stress_max'], 'Pa')}; least cam surface radius {fmt(m['cam_radius_min'], 'm')}; "
                 f"follower loads {self._loads()} (each of the {self.problem.cam.followers} followers)",
-                f"built (the rollers' and guides' friction of [cam]): hysteresis H up to "
-                f"{fmt(m['hysteresis_max'], 'N')} ({fmt(m['hysteresis_at_zero'], 'N')} at q = 0); "
-                f"built force error |FE| + H {fmt(m['max_force_error_built'], 'N')} over the stroke, "
-                f"{fmt(m['max_force_error_built_window'], 'N')} over the window",
+                (
+                    f"built (the rollers' and guides' friction of [cam]): hysteresis H up to "
+                    f"{fmt(m['hysteresis_max'], 'N')} ({fmt(m['hysteresis_at_zero'], 'N')} at q = 0); "
+                    f"built force error |FE| + H {fmt(m['max_force_error_built'], 'N')} over the stroke, "
+                    f"{fmt(m['max_force_error_built_window'], 'N')} over the window"
+                    if cam_model.has_friction(self.design)
+                    else "frictionless (cam.friction = \"none\", the default): the rollers' and guides' friction of a "
+                    'built unit is not modelled; cam.friction = "built" adds it (docs/model.md section 1e)'
+                ),
                 "",
                 "Design",
                 table(["parameter", "value"], [[k, v] for k, v in _design_rows(self.design)]),

@@ -449,6 +449,15 @@ def _spec(rd, vals, base, written: tuple = ()) -> CamSpec:
             "tan(pressure_angle_max) below 1",
             f"{g * math.tan(vals['pressure_angle_max']):.3g}",
         )
+    e_max = base.envelope.e_max
+    for key in ("roller_width", "min_radius"):  # a bare number is in m: 12 for 12 mm is a 12 m roller
+        if vals[key] > e_max:
+            rd.fail(
+                f"cam.{key}",
+                f"a length within the envelope, at most envelope.e_max = {e_max * 1e3:g} mm (a bare number is in m: "
+                'write "12 mm")',
+                f"{vals[key] * 1e3:g} mm",
+            )
     coefficients = ("rolling_friction", "roller_bearing_friction", "guide_friction")
     asked = [k for k in FRICTION_KEYS if k in written]
     friction = vals["friction"] if vals["friction"] is not None else ("built" if asked else "none")

@@ -381,7 +381,7 @@ def sections_of(data: dict, path="<dict>", hints=None) -> dict:
         if section not in known:
             rd.fail(
                 f"[{section}]",
-                f"a known section{suggest(section, known)}",
+                f"a known section{suggest(section, [*known, 'cam'])}",  # [cam]: the cam's reader takes it out
                 f"the unknown section [{str(section)[:64]}]",
             )
     for required in ("problem", "requirements", "envelope", "torsion_bar", "springs"):

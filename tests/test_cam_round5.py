@@ -1,0 +1,80 @@
+"""What the fifth review round of the cam (issue 22) found and what now holds: a frictionless solve says it is
+frictionless, a bare number for a cam length is refused before it makes a 12 m roller, the cam's workbook holds
+its numbers as numbers, a limit that is not given reads "none", and a misspelt [cam] is named."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+
+import pytest
+from openpyxl import load_workbook
+
+from synth.checks import Check
+from synth.cli import main
+from synth.manufacture.writers import _PLAIN_NUMBER
+from tests.conftest import PROBLEMS, write_problem
+
+CAM = PROBLEMS / "liu2018_cam.toml"
+
+
+def _run(args):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in args])
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_a_frictionless_solve_says_so_and_not_that_friction_was_found_zero(cam_solved):
+    report = (cam_solved / "report.md").read_text()
+    assert 'frictionless (cam.friction = "none", the default)' in report
+    assert "built (the rollers' and guides' friction of [cam])" not in report
+
+
+@pytest.mark.parametrize(
+    "key, line", [("roller_width", 'roller_width = "12 mm"'), ("min_radius", 'min_radius = "3 mm"')]
+)
+def test_a_bare_number_for_a_cam_length_is_refused_naming_the_unit(tmp_path, key, line):
+    text = CAM.read_text()
+    assert line in text
+    bare = line.split("=")[0] + "= " + line.split('"')[1].split()[0]  # 12 mm -> 12 (metres)
+    path = write_problem(tmp_path, text.replace(line, bare), "bare.toml")
+    code, out, err = _run(["solve", path, "--out", tmp_path / "out"])
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert f"cam.{key}" in err and "at most envelope.e_max = 100 mm" in err and "a bare number is in m" in err
+    assert f"found {float(line.split(chr(34))[1].split()[0]) * 1000:g} mm" in err
+
+
+def test_the_cam_workbook_holds_no_number_as_text(cam_exported):
+    root, _, _ = cam_exported
+    wb = load_workbook(root / "export" / "sheet.xlsx")
+    as_text = [
+        (ws.title, cell.coordinate, cell.value)
+        for ws in wb.worksheets
+        if ws.title not in ("Sheet", "Text")
+        for row in ws.iter_rows()
+        for cell in row
+        if isinstance(cell.value, str)
+        and _PLAIN_NUMBER.fullmatch(cell.value.strip())
+        # a unit is text: "1", the unit of a ratio (the Values' SI unit column, and sheet.json's "unit" entries)
+        and not (ws.title == "Values" and (cell.column == 3 or str(ws.cell(cell.row, 1).value).endswith(".unit")))
+    ]
+    assert not as_text, as_text[:10]
+    numbers = [c.value for ws in wb.worksheets for row in ws.iter_rows() for c in row if isinstance(c.value, float)]
+    assert len(numbers) > 1000  # the profile, the tables and the values
+
+
+def test_a_limit_not_given_reads_none_and_round_off_on_a_zero_limit_reads_zero():
+    free = Check("follower_envelope", 0.14266, math.inf, "<=", "m", "", "no housing given")
+    assert free.cells()[2:4] == ["none", "-"] and free.passed
+    touching = Check("outline_clearance", -9.541e-18, 0.0, ">=", "m", "", "contact", tolerance=1e-9)
+    assert touching.active and touching.cells()[1] == "0 mm"
+    cutting = Check("outline_clearance", -1e-6, 0.0, ">=", "m", "", "contact", tolerance=1e-9)
+    assert not cutting.passed and cutting.cells()[1].startswith("-0.001")
+
+
+def test_a_misspelt_cam_section_is_named(tmp_path):
+    path = write_problem(tmp_path, CAM.read_text().replace("[cam]\n", "[cams]\n", 1), "cams.toml")
+    code, _, err = _run(["solve", path, "--out", tmp_path / "out"])
+    assert code == 2 and "did you mean 'cam'?" in err and len(err.strip().splitlines()) == 1
