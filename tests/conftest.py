@@ -60,6 +60,69 @@ def run_cli(*args, cwd=None):
     )
 
 
+#: The process of :class:`Forks`: imports the modules named on its command line, says whether python-control is
+#: among what they imported, then forks a child for each job read on stdin (JSON: code, argv, cwd, stdout, stderr)
+#: and writes the child's exit status (as subprocess gives it: -9 for a SIGKILL) on stdout.
+_FORKS = r"""
+import json, os, signal, sys
+for name in sys.argv[1:]:
+    __import__(name)
+print("control" in sys.modules, flush=True)
+for line in sys.stdin:
+    job = json.loads(line)
+    pid = os.fork()
+    if pid == 0:
+        status = 1
+        try:
+            signal.alarm(600)
+            os.chdir(job["cwd"])
+            for fd, path in ((0, os.devnull), (1, job["stdout"]), (2, job["stderr"])):
+                os.dup2(os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC if fd else os.O_RDONLY, 0o600), fd)
+            sys.argv = ["-c", *job["argv"]]
+            try:
+                exec(compile(job["code"], "<string>", "exec"), {"__name__": "__main__"})
+                status = 0
+            except SystemExit as exc:
+                status = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+            except BaseException:
+                import traceback
+                traceback.print_exc()
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            os._exit(status)
+    print(os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]), flush=True)
+"""
+
+
+class Forks:
+    """Runs of ``python -c CODE ARGS``, each a process of its own (a kill -9 kills it alone, it writes and exits as
+    any), forked from one process that imported ``modules`` once: without the seconds of imports of each start.
+    ``control``: whether those imports took python-control in (a run that must not import it can tell)."""
+
+    def __init__(self, *modules, env=None):
+        self._proc = subprocess.Popen(
+            [sys.executable, "-c", _FORKS, *modules], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env
+        )
+        self.control = self._proc.stdout.readline().strip() == "True"
+
+    def run(self, code, *args, cwd) -> subprocess.CompletedProcess:
+        import json  # lazy: only the tests of kills and of the memo use Forks
+        import tempfile  # lazy: as above
+
+        with tempfile.TemporaryDirectory() as folder:
+            out, err = Path(folder) / "out", Path(folder) / "err"
+            job = {"code": code, "argv": [str(a) for a in args], "cwd": str(cwd), "stdout": str(out)}
+            self._proc.stdin.write(json.dumps({**job, "stderr": str(err)}) + "\n")
+            self._proc.stdin.flush()
+            status = int(self._proc.stdout.readline())
+            return subprocess.CompletedProcess(args, status, out.read_text(), err.read_text())
+
+    def close(self):
+        self._proc.stdin.close()
+        self._proc.wait(timeout=60)
+
+
 def write_problem(tmp_path, text, name="p.toml"):
     path = Path(tmp_path) / name
     path.write_text(text, encoding="utf-8")

@@ -17,9 +17,24 @@ from synth.frequency.margins import analyse, bandwidth_check, controller_hf_gain
 from synth.frequency.sweep import virtual_sweep
 from synth.frequency.transfer import g1
 from synth.problem.types import ControllerSpec
-from tests.conftest import EXAMPLE, PROBLEMS, example_text, run_cli, write_problem
+from tests.conftest import EXAMPLE, PROBLEMS, example_text, write_problem
 
 PAPER_G = ct.tf([4.031e5, 2.87e5], [1, 29.65, 6233, 4.372e4, 1912])
+
+
+@pytest.fixture()
+def cli(tmp_path, capsys, monkeypatch):
+    """``synth ARGS`` in-process, run from the test's folder (as a user's shell would): (exit code, stdout,
+    stderr). In-process: a subprocess of its own would import synth and python-control again for each command."""
+    monkeypatch.chdir(tmp_path)
+
+    def run(*args) -> tuple[int, str, str]:
+        capsys.readouterr()
+        code = main([str(a) for a in args])
+        out, err = capsys.readouterr()
+        return code, out, err
+
+    return run
 
 
 def test_paper_bandwidth_and_margins():
@@ -82,10 +97,10 @@ def test_virtual_sweep_identifies_g1(example):
     assert np.max(np.abs(np.degrees(np.angle(got / true)))) < 5.0
 
 
-def test_verify_liu2018_passes_with_the_papers_controller(tmp_path):
-    proc = run_cli("verify", PROBLEMS / "liu2018.toml", "--json", "--plots", "--out", tmp_path / "v", cwd=tmp_path)
-    obj = json.loads(proc.stdout)
-    assert proc.returncode == 0, [r for r in obj["requirements"] if not r["ok"]]
+def test_verify_liu2018_passes_with_the_papers_controller(tmp_path, cli):
+    code, out, _ = cli("verify", PROBLEMS / "liu2018.toml", "--json", "--plots", "--out", tmp_path / "v")
+    obj = json.loads(out)
+    assert code == 0, [r for r in obj["requirements"] if not r["ok"]]
     b = obj["bandwidth"]
     assert {
         "crossover_hz",
@@ -119,7 +134,7 @@ def test_failed_requirement_is_named_with_its_shortfall(tmp_path, capsys):
     assert "bandwidth" in err and "short by" in err and "5 Hz" in err
 
 
-def test_identified_plant_needs_no_dynamics(tmp_path):
+def test_identified_plant_needs_no_dynamics(tmp_path, cli):
     text = (
         example_text().split("# ---- ACFS dynamics")[0]
         + """
@@ -134,11 +149,11 @@ denominator = [1, 29.65, 6233, 4.372e4, 1912]
 bandwidth_min = "3 Hz"
 """
     )
-    proc = run_cli(
-        "verify", write_problem(tmp_path, text), "--skip-simulation", "--json", "--out", tmp_path / "v", cwd=tmp_path
+    code, out, err = cli(
+        "verify", write_problem(tmp_path, text), "--skip-simulation", "--json", "--out", tmp_path / "v"
     )
-    assert proc.returncode == 0, proc.stderr
-    assert json.loads(proc.stdout)["simulation"] is None
+    assert code == 0, err
+    assert json.loads(out)["simulation"] is None
 
 
 def test_model_plant_is_g1_when_no_plant_is_given(example):
@@ -166,26 +181,16 @@ def _write_csv(path, f, h, mode):
 
 
 @pytest.mark.parametrize("mode", ["polar", "complex"])
-def test_identify_cli_contract(tmp_path, mode):
+def test_identify_cli_contract(tmp_path, cli, mode):
     f = np.logspace(-1, math.log10(15), 40)
     s = 2j * math.pi * f
     h = np.polyval([4.031e5, 2.87e5], s) / np.polyval([1, 29.65, 6233, 4.372e4, 1912], s)
     _write_csv(tmp_path / "data.csv", f, h, mode)
-    proc = run_cli(
-        "identify",
-        tmp_path / "data.csv",
-        "--zeros",
-        "1",
-        "--poles",
-        "4",
-        "--json",
-        "--plots",
-        "--out",
-        tmp_path / "id",
-        cwd=tmp_path,
+    code, out, err = cli(
+        "identify", tmp_path / "data.csv", "--zeros", "1", "--poles", "4", "--json", "--plots", "--out", tmp_path / "id"
     )
-    assert proc.returncode == 0, proc.stderr
-    obj = json.loads(proc.stdout)
+    assert code == 0, err
+    obj = json.loads(out)
     assert {"numerator", "denominator", "zeros", "poles", "fit_error"} <= set(obj)
     assert obj["denominator"][0] == 1.0
     np.testing.assert_allclose(obj["denominator"], [1, 29.65, 6233, 4.372e4, 1912], rtol=1e-6)
@@ -209,12 +214,10 @@ def test_identify_bad_csv_exits_2(tmp_path, capsys, text, words):
     assert "d.csv" in err and words in err and len(err.strip().splitlines()) == 1
 
 
-def test_swept_sine_cli_writes_an_identifiable_csv(tmp_path):
-    proc = run_cli("swept-sine", EXAMPLE, "--points", "12", "--fmax", "5", "--out", tmp_path / "s", cwd=tmp_path)
-    assert proc.returncode == 0, proc.stderr
+def test_swept_sine_cli_writes_an_identifiable_csv(tmp_path, cli):
+    code, _, err = cli("swept-sine", EXAMPLE, "--points", "12", "--fmax", "5", "--out", tmp_path / "s")
+    assert code == 0, err
     csv_path = tmp_path / "s" / "swept_sine" / "frequency_response.csv"
-    proc = run_cli(
-        "identify", csv_path, "--zeros", "1", "--poles", "3", "--json", "--out", tmp_path / "i", cwd=tmp_path
-    )
-    assert proc.returncode == 0, proc.stderr
-    assert json.loads(proc.stdout)["fit_error"] < 0.05
+    code, out, err = cli("identify", csv_path, "--zeros", "1", "--poles", "3", "--json", "--out", tmp_path / "i")
+    assert code == 0, err
+    assert json.loads(out)["fit_error"] < 0.05

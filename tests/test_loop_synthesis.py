@@ -14,7 +14,7 @@ from synth import loop
 from synth.frequency import margins
 from synth.model import lsm
 from synth.requirements import DEFAULT, evaluate_population
-from tests.conftest import PROBLEMS, without_loop
+from tests.conftest import PROBLEMS, Forks, without_loop
 
 DEG = math.pi / 180
 
@@ -28,6 +28,12 @@ def paper():
 def phi():
     p = synth.load(PROBLEMS / "liu2018_phi.toml")
     return p, synth.solve(p)
+
+
+@pytest.fixture(scope="module")
+def phi_alone(phi):
+    """liu2018_phi solved without the loop's requirements: the mechanism alone."""
+    return synth.solve(without_loop(phi[0]))
 
 
 def _grid_phase_margin(problem, stiffness: float) -> tuple[float, float]:
@@ -77,7 +83,7 @@ def test_paper_optimum_lies_inside_and_its_loop_passes(paper):
     assert s.evaluation.metrics["max_force_error"] == pytest.approx(41.079, abs=0.01)
 
 
-def test_phi_optimum_passes_the_model_loop_at_a_price(phi):
+def test_phi_optimum_passes_the_model_loop_at_a_price(phi, phi_alone):
     """liu2018_phi with its loop: the optimum sits on the window's high edge and passes verify's model
     loop (python-control's margins); its force error is what the loop costs against the mechanism alone."""
     p, s = phi
@@ -91,7 +97,7 @@ def test_phi_optimum_passes_the_model_loop_at_a_price(phi):
     q = np.linspace(-p.requirements.stroke, p.requirements.stroke, 20001)
     fe = np.abs(lsm.curves(s.design, q)["force_error"])
     assert fe.max() == pytest.approx(18.54, abs=0.05)
-    alone = synth.solve(without_loop(p))
+    alone = phi_alone
     assert alone.evaluation.metrics["max_force_error"] == pytest.approx(5.1, abs=0.1)
     assert margins.loops(p, alone.design)["model"].phase_margin_deg < 27.0  # what the loop prevents
 
@@ -131,7 +137,7 @@ def free(phi):
     return p, synth.solve(p)
 
 
-def test_codesigned_controller_opens_a_wider_window(phi, free):
+def test_codesigned_controller_opens_a_wider_window(phi, free, phi_alone):
     """controller = "free": the mechanism with the controller designed alongside. The window's top is the
     largest K(0) the co-design NLP finds some controller for; python-control's margins of that controller
     at the optimum's K(0) meet the limits (an independent route from the NLP's crossover equations)."""
@@ -149,7 +155,7 @@ def test_codesigned_controller_opens_a_wider_window(phi, free):
     fe_free, fe_fixed = s.evaluation.metrics["max_force_error"], fixed.evaluation.metrics["max_force_error"]
     assert fe_free < 0.5 * fe_fixed
     # here the loop no longer binds: the mechanism alone's optimum (5.12 N at 1.22 N/deg) with its own controller
-    assert fe_free == pytest.approx(synth.solve(without_loop(p)).evaluation.metrics["max_force_error"], rel=1e-4)
+    assert fe_free == pytest.approx(phi_alone.evaluation.metrics["max_force_error"], rel=1e-4)
     assert {"loop_stiffness_max"}.isdisjoint(c.name for c in s.checks if c.active)
     assert loop.hf_gain(c.P, c.D, c.N, c.correction_zero_time, c.correction_pole_time) <= 0.0975 * (1 + 1e-9)
     assert synth.verify(s.problem, s.design).passed  # the simulated requirements too
@@ -200,21 +206,37 @@ print(repr((w.low, w.high)), "control" in sys.modules)
 """
 
 
-def test_a_window_is_remembered_across_runs_and_a_foreign_memo_is_not_trusted(tmp_path):
+@pytest.fixture()
+def forks(tmp_path):
+    """The runs of the memo test, each a process of its own with the cache in ``tmp_path / "cache"``: forked from
+    one that imported synth and the libraries python-control is built on (scipy.signal, matplotlib), not
+    python-control itself; so a run that computes a window imports it, one that reads the memo does not."""
+    import os  # lazy: this test alone
+
+    (tmp_path / "cache").mkdir(mode=0o700)
+    forks = Forks(
+        "synth",
+        "synth.loop",
+        "scipy.signal",
+        "matplotlib.pyplot",
+        env=dict(os.environ, SYNTH_CACHE_DIR=str(tmp_path / "cache")),
+    )
+    assert not forks.control
+    yield forks
+    forks.close()
+
+
+def test_a_window_is_remembered_across_runs_and_a_foreign_memo_is_not_trusted(tmp_path, forks):
     """The second run reads the window from <cache>/loop.json and imports no python-control; a memo others
     can write, or one with a planted wrong window, is not used."""
     import json
     import os
-    import subprocess
-    import sys
 
     cache = tmp_path / "cache"
-    cache.mkdir(mode=0o700)
-    env = dict(os.environ, SYNTH_CACHE_DIR=str(cache))
     problem = str(PROBLEMS / "liu2018.toml")
 
     def run():
-        out = subprocess.run([sys.executable, "-c", _MEMO_RUN, problem], env=env, capture_output=True, text=True)
+        out = forks.run(_MEMO_RUN, problem, cwd=tmp_path)
         assert out.returncode == 0, out.stderr
         window, imported = out.stdout.rsplit(" ", 1)
         return window, imported.strip() == "True"

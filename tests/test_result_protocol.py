@@ -39,6 +39,11 @@ WHATS = {
 
 #: A hand design of the cam LSM (liu2018_cam's requirements): the closed-form lift, cheap to evaluate and export.
 CAM_DESIGN = {**CAM_HAND, "tolerances.samples": 200}  # the export's Monte Carlo, small
+#: Requirements that design meets (its K(0) is 0: no stiffness bound, no loop), for the export: a design given that
+#: fails realises every candidate spring (32 evaluations of the cam, 5 s), one that passes stops at the first few
+#: that pass (1 s). The export still fails, on its tolerance yield: a failing check to list first.
+LOOP = ("bandwidth_min", "gain_margin_min", "phase_margin_min", "settling_time_max")
+CAM_MET = {"requirements.min_stiffness": "0 N/deg", **{f"verification.{k}": None for k in LOOP}}
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +62,8 @@ def results(tmp_path_factory):
     csv = tmp_path_factory.mktemp("identify") / "response.csv"
     pd.DataFrame({"frequency_hz": f, "gain": np.abs(h), "phase_deg": np.degrees(np.angle(h))}).to_csv(csv, index=False)
     cam = synth.load(PROBLEMS / "liu2018_cam.toml").with_values(CAM_DESIGN)
+    exported = cam.with_values(CAM_MET)
+    assert synth.evaluate(exported).passed  # else its export realises every candidate spring (CAM_MET)
     return {
         "Evaluation": synth.evaluate(ex),
         "Solution": synth.solve(quick),
@@ -68,7 +75,7 @@ def results(tmp_path_factory):
         "SweepResult": run_sweep(plan_sweep(quick, front=2)),
         "ExportResult": synth.export(ex, write=False, simulate=False),
         "CamSolution": synth.evaluate(cam),  # synth.solve's type too (tests/test_cam_api.py: a solve's)
-        "CamExport": synth.export(cam, write=False, simulate=False),
+        "CamExport": synth.export(exported, write=False, simulate=False),
     }
 
 
@@ -140,8 +147,9 @@ def test_html_is_a_compact_table_status_then_failing_then_figures(results, name)
     assert passed in (True, False, None)
 
 
-def test_the_failing_checks_come_first_where_something_fails(results):
-    r = results["ExportResult"]  # the example's design fails its tolerance yield as built
+@pytest.mark.parametrize("name", ["ExportResult", "CamExport"])
+def test_the_failing_checks_come_first_where_something_fails(results, name):
+    r = results[name]  # the example's design and the cam's hand design fail their tolerance yield as built
     assert not r.passed
     parser = _Tags()
     parser.feed(r._repr_html_())

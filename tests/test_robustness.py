@@ -5,15 +5,14 @@ from __future__ import annotations
 import json
 import random
 import signal
-import subprocess
-import sys
 import tomllib
 from pathlib import Path
 
+import pytest
 import tomli_w
 
 from synth.cli import main
-from tests.conftest import EXAMPLE, PROBLEMS
+from tests.conftest import EXAMPLE, PROBLEMS, Forks
 
 #: Where a run is killed (SIGKILL, from inside, so the point is exact): after its first staged file,
 #: with every file staged just before the swap, and after the swap before the old result is cleaned up.
@@ -42,15 +41,18 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-def _killed(point, args, cwd) -> int:
+@pytest.fixture(scope="module")
+def forks():
+    """Where the killed runs start: each a process of its own, forked from one that imported synth's command line
+    and what solve and simulate use (:class:`tests.conftest.Forks`), so that each does not import them again."""
+    forks = Forks("synth.io.folder", "synth.cli", "synth.optimise.solve", "synth.dynamics.simulate", "pandas")
+    yield forks
+    forks.close()
+
+
+def _killed(forks, point, args, cwd) -> int:
     """Run synth ``args`` killed at ``point`` (one of :data:`KILL_POINTS`); its return code."""
-    return subprocess.run(
-        [sys.executable, "-c", _KILLER, point, *map(str, args)],
-        cwd=cwd,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        timeout=600,
-    ).returncode
+    return forks.run(_KILLER, point, *args, cwd=cwd).returncode
 
 
 def _fingerprint(folder: Path, read) -> tuple:
@@ -64,11 +66,11 @@ def _run(args) -> int:
     return main([str(a) for a in args])
 
 
-def _killed_runs(tmp_path, args_old, args_new, out, read, code, sub=None):
+def _killed_runs(forks, tmp_path, args_old, args_new, out, read, code, sub=None):
     """Run old to completion (exit ``code``), then kill new at each of :data:`KILL_POINTS`: each time the
     command's folder (``out`` or ``out/sub``) is exactly the complete result the point leaves (the old
     one before the swap, the new one after it); a final rerun gives the new result and leaves no
-    temporary file. The complete runs are in-process; the killed ones are real processes (SIGKILL)."""
+    temporary file. The complete runs are in-process; the killed ones are real processes (SIGKILL, :func:`forks`)."""
     assert _run(args_old) == code
     folder = out / sub if sub else out
     old = _fingerprint(folder, read)
@@ -77,7 +79,7 @@ def _killed_runs(tmp_path, args_old, args_new, out, read, code, sub=None):
     new = _fingerprint(probe / sub if sub else probe, read)
     assert new != old
     for point, expected in KILL_POINTS.items():
-        assert _killed(point, args_new, tmp_path) == -signal.SIGKILL, point
+        assert _killed(forks, point, args_new, tmp_path) == -signal.SIGKILL, point
         state = _fingerprint(folder, read)
         assert state == {"old": old, "new": new}[expected], (point, state)
         if expected == "new":  # back to the old result for the next point
@@ -91,7 +93,7 @@ def _killed_runs(tmp_path, args_old, args_new, out, read, code, sub=None):
     assert not leftovers, leftovers
 
 
-def test_kill_9_during_solve_leaves_the_previous_or_the_new_result(tmp_path):
+def test_kill_9_during_solve_leaves_the_previous_or_the_new_result(forks, tmp_path):
     data = tomllib.loads((PROBLEMS / "liu2018.toml").read_text())
     data["solver"]["multistart"] = 4
     (tmp_path / "old.toml").write_text(tomli_w.dumps(data))
@@ -105,6 +107,7 @@ def test_kill_9_during_solve_leaves_the_previous_or_the_new_result(tmp_path):
         return round(sol["design"]["k"], 6), spec["objective"]["spring_energy_max"]
 
     _killed_runs(
+        forks,
         tmp_path,
         ["solve", tmp_path / "old.toml", "--out", out, "--no-plots"],
         ["solve", tmp_path / "new.toml", "--out", out, "--no-plots"],
@@ -114,7 +117,7 @@ def test_kill_9_during_solve_leaves_the_previous_or_the_new_result(tmp_path):
     )
 
 
-def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(tmp_path):
+def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(forks, tmp_path):
     data = tomllib.loads(EXAMPLE.read_text())
     data["scenarios"] = [s for s in data["scenarios"] if s["name"] in ("fixed_end", "step_2mm")]
     for s in data["scenarios"]:
@@ -135,6 +138,7 @@ def test_kill_9_during_simulate_leaves_the_previous_or_the_new_result(tmp_path):
         )
 
     _killed_runs(
+        forks,
         tmp_path,
         ["simulate", tmp_path / "old.toml", "--out", out, "--no-plots"],
         ["simulate", tmp_path / "new.toml", "--out", out, "--no-plots"],

@@ -135,8 +135,12 @@ def test_tune_cli_grid_objective(tmp_path, capsys):
         'kind = "excitation_grid"\nfrequencies = [2.0]\namplitudes = ["17.3 mm/s"]\ncycles = 2\nsettle_cycles = 1',
     )
     path = write_problem(tmp_path, text)
-    assert main(["tune", str(path), "--objective", "grid", "--json", "--out", str(tmp_path / "t")]) == 0
+    # the command line's contract, on a small budget (the search itself: the test above; the defaults, 100
+    # candidates from 20 generations, took 7 s here for the same contract)
+    budget = ["--max-simulations", "5", "--generations", "3"]
+    assert main(["tune", str(path), "--objective", "grid", "--json", *budget, "--out", str(tmp_path / "t")]) == 0
     obj = json.loads(capsys.readouterr().out)
     assert obj["objective"] == "grid" and obj["grid_error"] <= obj["baseline_grid_error"]
+    assert 1 <= obj["simulations"] <= 5  # the budget asked for is the one searched with (the defaults ran 53)
     assert main(["tune", str(path), "--objective", "fastest"]) == 2  # one line naming the option
     assert "--objective" in capsys.readouterr().err
