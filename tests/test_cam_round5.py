@@ -78,3 +78,24 @@ def test_a_misspelt_cam_section_is_named(tmp_path):
     path = write_problem(tmp_path, CAM.read_text().replace("[cam]\n", "[cams]\n", 1), "cams.toml")
     code, _, err = _run(["solve", path, "--out", tmp_path / "out"])
     assert code == 2 and "did you mean 'cam'?" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_run_past_the_cam_s_lobes_fails_verify_naming_it(cam_solved, tmp_path):
+    """A scenario whose |q| leaves +-q_H ran on a surface the built cam has not (its rollers meet the end stops): verify
+    fails it (within_lobes:<scenario>), whatever [verification] limits says; the same design within them passes it."""
+    import json
+
+    data = json.loads((cam_solved / "solution.json").read_text())
+    data["scenarios"] = [
+        {"name": "far", "kind": "fixed_end", "duration": "1 s", "initial_q": "20 deg"},
+        {"name": "near", "kind": "fixed_end", "duration": "1 s", "initial_q": "2 deg"},
+    ]
+    data["verification"].pop("peak_q_max", None)
+    path = tmp_path / "lobes.json"
+    path.write_text(json.dumps(data))
+    code, out, err = _run(["verify", path, "--out", tmp_path / "v", "--json", "--no-plots"])
+    checks = {c["name"]: c for c in json.loads(out)["requirements"]}
+    assert code == 1 and "within_lobes:far" in err
+    far, near = checks["within_lobes:far"], checks["within_lobes:near"]
+    assert not far["ok"] and far["limit"] == pytest.approx(15 * math.pi / 180) and far["value"] >= far["limit"]
+    assert near["ok"] and near["value"] < 3 * math.pi / 180

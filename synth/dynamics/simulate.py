@@ -1805,6 +1805,21 @@ def _checks(results, ver) -> tuple:
                     key="verification.peak_q_max",
                 )
             )
+        if m.get("lobe_limit") is not None:  # a cam: its lift ends at +-q_H, where the built unit has its end stops
+            out.append(
+                Check(
+                    f"within_lobes:{name}",
+                    m["peak_q"],
+                    m["lobe_limit"],
+                    "<=",
+                    "rad",
+                    "the cam's lift over the stroke only",
+                    "|q| within the cam's lobes (+-q_H): past them the model continues a surface the built cam has "
+                    "not (its rollers meet the end stops), so a run there says nothing of the unit",
+                    where=name,
+                    key="requirements.stroke",
+                )
+            )
         failing, warned = failing_limits(m, policy), warned_limits(m, policy)
         parts = [", ".join(failing)] if failing else []
         if warned:
