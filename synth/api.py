@@ -39,6 +39,7 @@ from synth.manufacture import cam as _cam_export
 from synth.manufacture import export as _export
 from synth.model.design import Design
 from synth.optimise import cam as _cam
+from synth.optimise import cam_suggest
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solution import Solution
 from synth.optimise.solve import cost_note
@@ -355,11 +356,16 @@ def suggest(problem, solution, count: int = 3, progress=None) -> list:
     ['requirements.stroke']
     """
 
-    problem = _springs(problem)
-    if not isinstance(solution, Solution):
+    problem = load(problem)
+    cam = getattr(problem, "kind", None) == "cam"
+    if not isinstance(solution, _cam.CamSolution if cam else Solution):
         raise _argument("solution", "the Solution of synth.solve", type(solution).__name__)
     if not _whole(count) or not 1 <= count <= 10:
         raise _argument("count", "a whole number from 1 to 10", repr(count)[:40])
+    if cam:  # one limit at a time, each verified by the cam's solve (synth.optimise.cam_suggest)
+        if solution.status != "infeasible":
+            return []
+        return cam_suggest.search(problem, solution, int(count), _started(progress))["suggestions"]
     found = suggestions(problem, solution, count=int(count), progress=_started(progress))
     solution.extra["suggestions"] = found
     return found

@@ -290,8 +290,8 @@ def cmd_solve(run, args) -> int:
     problem = run.problem
     out = run.output()
     solution = api.solve(problem, progress=run.progress(problem.solver.multistart, "multistart"), note=run.note)
-    # the verified changes (kept in solution.extra: JSON and report); a cam's infeasible solve names its conflicts only
-    if solution.status == "infeasible" and not args.no_suggestions and getattr(problem, "kind", None) != "cam":
+    # the verified changes (kept in solution.extra: JSON and report)
+    if solution.status == "infeasible" and not args.no_suggestions:
         api.suggest(problem, solution, progress=run.progress(6, "what to change"))
     obj = solution.to_json()
     _commit(out, lambda: write_solution(out, problem, solution, run.plots, obj))

@@ -99,3 +99,31 @@ def test_a_run_past_the_cam_s_lobes_fails_verify_naming_it(cam_solved, tmp_path)
     far, near = checks["within_lobes:far"], checks["within_lobes:near"]
     assert not far["ok"] and far["limit"] == pytest.approx(15 * math.pi / 180) and far["value"] >= far["limit"]
     assert near["ok"] and near["value"] < 3 * math.pi / 180
+
+
+def test_an_infeasible_cam_solve_suggests_a_verified_change(tmp_path):
+    """The built-friction cam cannot hold the fixed end at 0.5 N (H(0) above it): solve exits 3 and suggests the
+    least steady-state allowance that solves, verified by a solve; the test's own solve with that value is optimal
+    and its H(0) is within it, one limit below it (0.5 N) is not."""
+    import json
+
+    import synth
+
+    text = CAM.read_text().replace('# friction = "built"', 'friction = "built"')
+    for old, new in (("profile_points = 9", "profile_points = 5"), ("multistart = 8", "multistart = 2")):
+        text = text.replace(old, new)
+    text = text.replace("samples = 31 ", "samples = 11 ")
+    path = write_problem(tmp_path, text, "built.toml")
+    code, out, err = _run(["solve", path, "--out", tmp_path / "out", "--json", "--no-plots"])
+    obj = json.loads(out)
+    assert code == 3 and obj["conflicts"][0]["name"] == "hysteresis_fixed_end"
+    (s,) = obj["suggestions"]
+    assert s["key"] == "verification.steady_state_error_max" and s["verified"]["status"] == "optimal"
+    assert f'try verification.steady_state_error_max = "{s["value"]}"' in err and len(err.strip().splitlines()) == 1
+    allowance = float(s["value"].split()[0])
+    assert 0.5 < allowance <= 0.5 + 1.5 * obj["conflicts"][0]["violation"] + 0.01
+    again = synth.solve(synth.load(path).with_values({s["key"]: s["value"]}))
+    h = again.check("hysteresis_fixed_end")
+    assert again.status == "optimal" and h.passed and h.limit == pytest.approx(allowance) and h.value > 0.5
+    code, _, _ = _run(["solve", path, "--out", tmp_path / "out2", "--no-suggestions", "--quiet", "--no-plots"])
+    assert code == 3

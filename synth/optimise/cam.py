@@ -42,6 +42,7 @@ import numpy as np
 
 from synth.model import cam as cam_model
 from synth.model import lsm, torsion_bar
+from synth.optimise.solution import suggestions_lines, toml_value
 from synth.optimise.solve import latin_hypercube
 from synth.problem.cam import BAR_VARIABLES, CAM_VARIABLES, CamProblem, from_zero, nlp_points
 from synth.report import fmt, table
@@ -429,7 +430,15 @@ class CamSolution(ResultMixin):
         return tuple(self.extra.get("conflicts", ()))
 
     def suggestion_hint(self) -> str:
-        return ""
+        """What to try, for the one-line failure message (the springs' :meth:`Solution.suggestion_hint`): ``"; try
+        KEY = VALUE"`` of the first verified change (:mod:`synth.optimise.cam_suggest`), the search's note when none
+        was verified, "" when nothing was searched."""
+        found = self.extra.get("suggestions")
+        if found is None:
+            return ""
+        if not found:
+            return "; " + self.extra.get("suggestions_note", "no verified change")
+        return f"; try {found[0]['key']} = {toml_value(found[0]['value'])}"
 
     @property
     def evaluated(self) -> bool:
@@ -605,6 +614,9 @@ class CamSolution(ResultMixin):
         out["checks"] = [c.to_json() for c in self.checks]
         out["passed"] = self.passed
         out["conflicts"] = [dict(c) for c in self.conflicts]
+        if "suggestions" in self.extra:  # the verified changes of an infeasible solve (synth.optimise.cam_suggest)
+            out["suggestions"] = list(self.extra["suggestions"])
+            out["suggestions_note"] = self.extra.get("suggestions_note", "")
         out["message"] = self.message
         out["solver"] = {
             "starts": self.starts,
@@ -659,6 +671,8 @@ class CamSolution(ResultMixin):
             lines += ["Conflicting requirements (phase one's least violation, the design above)"]
             lines += [f"- {c['name']} by {fmt(c['violation'], c['unit'])} ({c['key'] or '-'})" for c in self.conflicts]
             lines += [""]
+            if "suggestions" in self.extra:
+                lines += [*suggestions_lines(self.extra), ""]
         lines.append(
             "Result: "
             + (

@@ -32,6 +32,7 @@ from synth.errors import ProblemError
 from synth.materials import MATERIALS
 from synth.optimise.nlp import LSMProgram
 from synth.optimise.solve import solve, start_points
+from synth.problem.cam import CAM_KEYS
 from synth.problem.schema import SECTIONS
 from synth.report import display
 
@@ -47,7 +48,7 @@ MARGINS = (1.0, 1.02, 1.1)
 
 def _key_unit(key: str) -> str:
     section, _, name = key.partition(".")
-    spec = SECTIONS.get(section, {}).get(name)
+    spec = (CAM_KEYS if section == "cam" else SECTIONS.get(section, {})).get(name)
     return spec.si_unit() if spec else "1"
 
 
@@ -199,6 +200,12 @@ def _verified(problem, registry, relaxed, seen: dict) -> dict | None:
             },
         }
     return None
+
+
+#: The key's new value for a requirement's limit moved out (:mod:`synth.optimise.cam_suggest` takes it too).
+change_of = _change
+#: A note where a suggested value is beyond what a built-in material offers (the cam's search too).
+plausibility = _plausibility
 
 
 def _pairs(candidates) -> list:
