@@ -127,3 +127,13 @@ def test_an_infeasible_cam_solve_suggests_a_verified_change(tmp_path):
     assert again.status == "optimal" and h.passed and h.limit == pytest.approx(allowance) and h.value > 0.5
     code, _, _ = _run(["solve", path, "--out", tmp_path / "out2", "--no-suggestions", "--quiet", "--no-plots"])
     assert code == 3
+
+
+def test_sheet_text_keeps_no_control_character_and_no_tag():
+    """A title or note with a bell and an HTML tag is text in sheet.md (the hostile review's \\x07 and <script>)."""
+    from synth.manufacture.writers import md_cell, md_line
+
+    line = md_line("bell\x07 <script>alert(1)</script>\nnext\tline F <= 3 <!-- x")
+    assert "\x07" not in line and "<script" not in line and "</script" not in line and "<!--" not in line
+    assert "&lt;script>" in line and "F <= 3" in line and "\n" not in line and "\t" not in line
+    assert md_cell("a|b <img src=x>\x1b") == "a\\|b &lt;img src=x>\ufffd"

@@ -194,7 +194,7 @@ def test_hostile_text_keeps_the_markdown_tables(hostile):
     for block in blocks:
         assert {_pipes(ln) for ln in block} == {_pipes(block[0])}, block[0]
     assert "+cmd\\|' /C calc'!A0 \\\\\\| $x" in md  # the source in the torsion-bar table, escaped
-    assert '=HYPERLINK("http://x","y") | $\\frac$ \x07 a b' in md.splitlines()  # the title on one line
+    assert '=HYPERLINK("http://x","y") | $\\frac$ \ufffd a b' in md.splitlines()  # one line, the bell shown as U+FFFD
     assert "+-10 % (catalogue)" in md
 
 

@@ -413,15 +413,23 @@ def csv_cell(value):
 
 
 def md_cell(value):
-    """A Markdown table cell: ``\\`` and ``|`` escaped, line breaks joined by a space; non-text as it is."""
+    """A Markdown table cell: ``\\`` and ``|`` escaped, as :func:`md_line` otherwise; non-text as it is."""
     if not isinstance(value, str):
         return value
-    return " ".join(value.replace("\\", "\\\\").replace("|", "\\|").splitlines())
+    return md_line(value.replace("\\", "\\\\").replace("|", "\\|"))
+
+
+#: Control characters (C0 but tab, DEL, C1): never written into a sheet's text.
+_CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
+#: The start of an HTML tag, comment or declaration: a Markdown viewer would render it.
+_TAG = re.compile(r"<(?=[A-Za-z/!?])")
 
 
 def md_line(value) -> str:
-    """Free text on one Markdown line (its line breaks joined by a space)."""
-    return " ".join(str(value).splitlines())
+    """Free text on one Markdown line: its line breaks joined by a space, control characters shown as U+FFFD and a
+    tag's ``<`` as ``&lt;`` (a title ``<script>`` is text in every viewer; ``<=`` stays as written)."""
+    text = _CONTROL.sub("\ufffd", " ".join(str(value).splitlines()).replace("\t", " "))
+    return _TAG.sub("&lt;", text)
 
 
 def _table(headers, rows) -> str:
