@@ -25,7 +25,7 @@ from synth.errors import ProblemError
 from synth.model import cam as cam_model
 from synth.optimise import cam as cam_opt
 from synth.optimise.solve import dense_points
-from synth.problem.cam import least_dense_points
+from synth.problem.cam import least_dense_points, nlp_points
 from tests.conftest import CAM_HAND, PROBLEMS, write_problem
 
 CAM = PROBLEMS / "liu2018_cam.toml"
@@ -131,8 +131,11 @@ def test_the_least_dense_points_is_the_fewest_with_a_point_between_any_two_refin
     problem = synth.load(CAM)
     m = [
         sum(name == "pressure_angle" for name, *_ in cam_opt.CamProgram(problem, density=2**r)._row_info)
-        for r in (0, 1, 3)
+        for r in (0, 1)
     ]
+    # the third refinement's program (density 8) by the rule the built ones follow (building it takes 3 s)
+    m.append(nlp_points(problem.solver.samples, problem.cam.profile_points, 8))
+    assert m[:2] == [nlp_points(problem.solver.samples, problem.cam.profile_points, d) for d in (1, 2)]
     assert m == [25, 49, 193] and problem.solver.max_refinements == 3
     assert least_dense_points(problem.solver.samples, problem.cam.profile_points, 3) == 2 * (m[2] - 1) + 2 == 386
     assert least_dense_points(problem.solver.samples, problem.cam.profile_points, 1) == 4 * m[0] - 2 == 98
