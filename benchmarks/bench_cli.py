@@ -7,7 +7,10 @@ In one run, the median of ``--repeat`` (default 5) whole processes of each: the 
 and solve to the floor. One unmeasured run of each first fills the caches a user's second run has
 (compiled code, the unit memo).
 
-    python benchmarks/bench_cli.py [--json] [--repeat N]
+With --smoke (a contract run): each process once, without the unmeasured first run (a first run may fill the
+caches: its figures are not the benchmark's), the same JSON keys.
+
+    python benchmarks/bench_cli.py [--json] [--repeat N] [--smoke]
 """
 
 from __future__ import annotations
@@ -32,7 +35,8 @@ def _wall(cmd, cwd) -> float:
 
 
 def main(argv=None):
-    args = arguments(__doc__, 5, argv)
+    args = arguments(__doc__, 5, argv, smoke="each process once, no unmeasured first run")
+    repeat = 1 if args.smoke else max(1, args.repeat)
     py = sys.executable
     problems = ROOT / "problems"
     commands = {
@@ -58,11 +62,13 @@ def main(argv=None):
                 extra = [] if name == "import_floor_s" else ["--out", str(Path(tmp) / f"{name}{i}")]
                 return _wall([*map(str, cmd), *extra], tmp)
 
-            run("warm")
-            out[name] = statistics.median(run(i) for i in range(max(1, args.repeat)))
+            if not args.smoke:
+                run("warm")
+            out[name] = statistics.median(run(i) for i in range(repeat))
     out["ratio_evaluate"] = out["evaluate_s"] / out["import_floor_s"]
     out["ratio_solve"] = out["solve_s"] / out["import_floor_s"]
-    out["repeat"] = args.repeat
+    out["repeat"] = 1 if args.smoke else args.repeat
+    out["smoke"] = args.smoke
     emit(out, args.json)
 
 

@@ -8,7 +8,10 @@ With friction (issue "The built unit"): the same evaluation with plain-bushing h
 ([hinges]: the hysteresis band and the built force error on the dense grids besides), and its ratio to
 the evaluation without (goal: at most 1.5).
 
-    python benchmarks/bench_evaluate.py [--json] [--repeat N]
+With --smoke (the tests' contract run): each of the three timed once, without the warm-up (the first call
+builds the CasADi functions: its figures are not the benchmark's), the same JSON keys.
+
+    python benchmarks/bench_evaluate.py [--json] [--repeat N] [--smoke]
 """
 
 from __future__ import annotations
@@ -32,20 +35,23 @@ def baseline(problem):
 
 
 def main(argv=None):
-    args = arguments(__doc__, 50, argv)
+    args = arguments(__doc__, 50, argv, smoke="each once, no warm-up")
+    repeat = 1 if args.smoke else args.repeat
     problem = load_problem(ROOT / "problems" / "liu2018_example.toml")
     built = problem.with_values({"hinges.bearing": "plain", "hinges.guide": "rod"})
-    evaluate(problem), evaluate(built), baseline(problem)  # warm-up: builds the CasADi functions once
-    ev_ms, _ = timed(lambda: evaluate(problem), args.repeat)
-    friction_ms, _ = timed(lambda: evaluate(built), args.repeat)
-    base_ms, _ = timed(lambda: baseline(problem), args.repeat)
+    if not args.smoke:
+        evaluate(problem), evaluate(built), baseline(problem)  # warm-up: builds the CasADi functions once
+    ev_ms, _ = timed(lambda: evaluate(problem), repeat)
+    friction_ms, _ = timed(lambda: evaluate(built), repeat)
+    base_ms, _ = timed(lambda: baseline(problem), repeat)
     out = {
         "evaluate_ms": ev_ms,
         "evaluate_with_friction_ms": friction_ms,
         "ratio_friction_over_frictionless": friction_ms / ev_ms,
         "baseline_curves_ms": base_ms,
         "ratio_baseline_over_evaluate": base_ms / ev_ms,
-        "repeat": args.repeat,
+        "repeat": repeat,
+        "smoke": args.smoke,
     }
     emit(out, args.json)
 

@@ -25,7 +25,14 @@ two methods' bands of the scenario requirements agree: the largest gap between t
 sampled band's half-width (band_gap_*: over every requirement, and over those of scenarios that reach no
 limit) and the requirements whose verdicts differ.
 
-    python benchmarks/bench_simulate.py [--json] [--repeat N]
+With --smoke (the tests' contract run): every case once, without the warm-ups, on the smallest workload that
+runs the same code: the sines of 2 periods after 1 settling one (:func:`smoke_scenario`), the grid of the two
+highest frequencies at the largest amplitude (two cells: on the cores and one by one, one round each), one
+settling and one analysed cycle a cell, and verify with the scenarios of liu2018.toml shortened the same way
+(the others 1 s at most), 4 samples, the samples method on the first 2; the same JSON keys, figures that are
+not the benchmark's.
+
+    python benchmarks/bench_simulate.py [--json] [--repeat N] [--smoke]
 """
 
 from __future__ import annotations
@@ -54,20 +61,40 @@ SPREAD = Uncertainty(
     (5.0, 95.0),
     "bench_simulate",
 )
+#: --smoke: the parameter samples of the banded verify, and the samples method's scenario samples of them
+SMOKE_SAMPLES = 4
+SMOKE_SCENARIO_SAMPLES = 2
+#: --smoke: the longest simulated time of a scenario that is neither a sine nor a grid
+SMOKE_SECONDS = 1.0
+
+
+def smoke_scenario(sc):
+    """``sc`` on the smallest workload that runs the same code (--smoke): a sine of 2 periods after 1 settling
+    one; an excitation grid of its two highest frequencies at its largest amplitude (two cells, so they still
+    go to the threads), 1 settling and 1 analysed cycle each; any other at most :data:`SMOKE_SECONDS`
+    (settling a fifth of it at most)."""
+    if sc.kind == "excitation_grid":
+        return dataclasses.replace(
+            sc, frequencies=sc.frequencies[-2:], amplitudes=sc.amplitudes[-1:], cycles=1, settle_cycles=1
+        )
+    if sc.kind == "sine_velocity":
+        return dataclasses.replace(sc, duration=3.0 / sc.frequency, settle=1.0 / sc.frequency)
+    duration = min(sc.duration, SMOKE_SECONDS)
+    return dataclasses.replace(sc, duration=duration, settle=min(sc.settle, 0.2 * duration))
 
 
 def median_s(fn, repeat):
     return timed(fn, repeat)[0] / 1e3
 
 
-def grid_medians(sim, grid, repeat):
+def grid_medians(sim, grid, repeat, smoke=False):
     """The grid on the cores and cell by cell, interleaved (a load that comes and goes hits both):
     (median s on the cores, median s cell by cell, the same cells both ways, median CPU s of the process
-    for the grid on the cores: its work, which depends little on other processes' load)."""
+    for the grid on the cores: its work, which depends little on other processes' load); ``smoke``: one round."""
     times: dict = {1: [], None: []}
     cpu: list = []
     cells: dict = {}
-    for _ in range(max(3, repeat)):
+    for _ in range(1 if smoke else max(3, repeat)):
         for workers in (1, None):
             t, c = time.perf_counter(), time.process_time()
             cells[workers] = sim.run(grid, workers=workers).grid
@@ -78,9 +105,9 @@ def grid_medians(sim, grid, repeat):
     return statistics.median(times[None]), statistics.median(times[1]), same, statistics.median(cpu)
 
 
-def band_samples(repeat):
-    """The parameter samples of the banded verify: SPREAD's, or 4 for a quick run (--repeat < 3)."""
-    return SPREAD.samples if repeat >= 3 else 4
+def band_samples(repeat, smoke=False):
+    """The parameter samples of the banded verify: SPREAD's, or 4 for a quick run (--repeat < 3) or --smoke."""
+    return SMOKE_SAMPLES if smoke else SPREAD.samples if repeat >= 3 else 4
 
 
 def band_agreement(linear, sampled) -> dict:
@@ -108,20 +135,25 @@ def band_agreement(linear, sampled) -> dict:
     }
 
 
-def verify_medians(repeat):
+def verify_medians(repeat, smoke=False):
     """(median s of verify, of verify with linearised bands, with sampled bands, with sampled bands on 8
-    scenario samples), interleaved, and :func:`band_agreement` of the last two verdicts."""
+    scenario samples), interleaved, and :func:`band_agreement` of the last two verdicts (``smoke``: once
+    each, on the scenarios of :func:`smoke_scenario`, the samples method's on the first 2 samples)."""
     plain = load_problem(ROOT / "problems" / "liu2018.toml")
     design = design_for(plain)[0]
-    # a quick run (the tests' --repeat 2: the contract, not the figure) draws 4 samples instead of 32
-    banded = dataclasses.replace(plain, uncertainty=dataclasses.replace(SPREAD, samples=band_samples(repeat)))
+    if smoke:
+        plain = dataclasses.replace(plain, scenarios=tuple(smoke_scenario(sc) for sc in plain.scenarios))
+    # a quick run (--repeat < 3) or --smoke (the contract, not the figure) draws 4 samples instead of 32
+    samples = band_samples(repeat, smoke)
+    banded = dataclasses.replace(plain, uncertainty=dataclasses.replace(SPREAD, samples=samples))
+    first = SMOKE_SCENARIO_SAMPLES if smoke else 8
     runs = {
         "plain": lambda: verify(plain, design),
         "bands": lambda: verify(banded, design),
         "bands_samples": lambda: verify(banded, design, band_method="samples"),
-        "bands_8": lambda: verify(banded, design, scenario_samples=8),  # the samples method, on 8 of them
+        "bands_8": lambda: verify(banded, design, scenario_samples=first),  # the samples method, on 8 (smoke 2)
     }
-    rounds = 3 if repeat >= 3 else 1
+    rounds = 3 if repeat >= 3 and not smoke else 1
     if rounds > 1:  # plants built, libraries loaded (a quick run, as the tests' --repeat 2, skips it)
         for fn in runs.values():
             fn()
@@ -137,36 +169,43 @@ def verify_medians(repeat):
 
 
 def main(argv=None):
-    args = arguments(__doc__, 10, argv)
+    args = arguments(__doc__, 10, argv, smoke="short sines, a 2-cell grid, verify of short scenarios and 4 samples")
+    repeat, warm_up = (1, False) if args.smoke else (args.repeat, True)
     problem = load_problem(ROOT / "problems" / "liu2018_example.toml")
     sine = dataclasses.replace(next(s for s in problem.scenarios if s.kind == "sine_velocity"), duration=10.0)
     grid = next(s for s in problem.scenarios if s.kind == "excitation_grid")
+    if args.smoke:
+        sine, grid = smoke_scenario(sine), smoke_scenario(grid)
+    seconds = sine.duration  # simulated by each run of the sine (10 s)
     t0 = time.perf_counter()
     sim = Simulator(problem, problem.design)
     sim.run(sine)
     build_s = time.perf_counter() - t0
     compiled = sim.plant("prescribed", True).compiled
-    run_s = median_s(lambda: sim.run(sine), args.repeat)
+    run_s = median_s(lambda: sim.run(sine), repeat)
     vm_problem = dataclasses.replace(problem, dynamics=dataclasses.replace(problem.dynamics, jit=False))
     vm = Simulator(vm_problem, problem.design)
-    vm.run(sine)
-    vm_s = median_s(lambda: vm.run(sine), args.repeat)
-    grid_s, grid_seq_s, grid_same, grid_cpu_s = grid_medians(sim, grid, args.repeat)
+    if warm_up:
+        vm.run(sine)
+    vm_s = median_s(lambda: vm.run(sine), repeat)
+    grid_s, grid_seq_s, grid_same, grid_cpu_s = grid_medians(sim, grid, repeat, args.smoke)
     ideal_problem = dataclasses.replace(
         problem,
         dynamics=dataclasses.replace(problem.dynamics, speed_loop_gain=None, J1=0.66565, mu2=0.05, motor_gain=2.0),
     )
     ideal = Simulator(ideal_problem, problem.design)
-    ideal.run(sine)
-    ideal_s = median_s(lambda: ideal.run(sine), args.repeat)
-    calibrate_s = median_s(lambda: calibrate(problem), args.repeat)
+    if warm_up:
+        ideal.run(sine)
+    ideal_s = median_s(lambda: ideal.run(sine), repeat)
+    calibrate_s = median_s(lambda: calibrate(problem), repeat)
     physical = load_problem(ROOT / "problems" / "liu2018_physical.toml")
     static = ROOT / "problems" / "liu2018_static.csv"
-    calibrate(physical, errors=static)  # its compiled residuals loaded once, as a second run finds them
-    calibrate_map_s = median_s(lambda: calibrate(physical, errors=static), args.repeat)
-    (verify_s, verify_bands_s, verify_samples_s, verify_bands_8_s), agreement = verify_medians(args.repeat)
+    if warm_up:
+        calibrate(physical, errors=static)  # its compiled residuals loaded once, as a second run finds them
+    calibrate_map_s = median_s(lambda: calibrate(physical, errors=static), repeat)
+    (verify_s, verify_bands_s, verify_samples_s, verify_bands_8_s), agreement = verify_medians(repeat, args.smoke)
     out = {
-        "realtime_factor": 10.0 / run_s,
+        "realtime_factor": seconds / run_s,
         "grid_seconds": grid_s,
         "baseline_grid_sequential_seconds": grid_seq_s,
         "ratio_grid_sequential_over_parallel": grid_seq_s / grid_s,
@@ -175,9 +214,9 @@ def main(argv=None):
         "grid_workers": grid_workers(),
         "run_10s_ms": run_s * 1e3,
         "baseline_vm_10s_ms": vm_s * 1e3,
-        "realtime_factor_vm": 10.0 / vm_s,
+        "realtime_factor_vm": seconds / vm_s,
         "ratio_vm_over_compiled": vm_s / run_s,
-        "realtime_factor_ideal_drive": 10.0 / ideal_s,
+        "realtime_factor_ideal_drive": seconds / ideal_s,
         "calibrate_ms": calibrate_s * 1e3,
         "calibrate_map_ms": calibrate_map_s * 1e3,
         "ratio_calibrate_map_over_calibrate": calibrate_map_s / calibrate_s,
@@ -191,13 +230,14 @@ def main(argv=None):
         "ratio_verify_bands_samples_over_verify": verify_samples_s / verify_s,
         "verify_bands_8_scenario_samples_ms": verify_bands_8_s * 1e3,
         "ratio_verify_bands_8_over_verify": verify_bands_8_s / verify_s,
-        "verify_band_samples": band_samples(args.repeat),
+        "verify_band_samples": band_samples(repeat, args.smoke),
         "verify_band_axes": len(principal_directions(SPREAD)),
         **agreement,
         "build_s": build_s,
         "compiled": compiled,
         "grid_cells": len(grid.frequencies) * len(grid.amplitudes),
-        "repeat": args.repeat,
+        "repeat": repeat,
+        "smoke": args.smoke,
     }
     emit(out, args.json)
 

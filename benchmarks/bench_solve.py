@@ -15,7 +15,11 @@ groups_solve_ms) against liu2018.toml's (one group; one_group_solve_ms), and the
 (groups_warm_ms against warm_ms), with their ratios. A quick run (--repeat < 3) builds the groups' program
 without the C compile (CasADi's VM) and times one solve of two starts of each: its ratios are not the shipped figures.
 
-    python benchmarks/bench_solve.py [--json] [--repeat N]
+With --smoke (the tests' contract run): every case once (the builds, the cold, warm and SLSQP solves, and the
+groups' as a quick run has them, their warm re-solve once too), without the process's warm-up solve; the same
+JSON keys, figures that are not the benchmark's (SLSQP still solves the whole NLP: objective_slsqp is its optimum).
+
+    python benchmarks/bench_solve.py [--json] [--repeat N] [--smoke]
 """
 
 from __future__ import annotations
@@ -73,22 +77,28 @@ def slsqp(program: LSMProgram, problem, x0_si):
 
 
 def main(argv=None):
-    args = arguments(__doc__, 20, argv)
+    args = arguments(__doc__, 20, argv, smoke="the groups' as --repeat 1 has them")
+    repeat = 1 if args.smoke else args.repeat
+
+    def runs(n):  # timed runs of a case: n, or one in a smoke run
+        return 1 if args.smoke else n
+
     problem = load_problem(ROOT / "problems" / "liu2018.toml")
-    build_ms, program = timed(lambda: LSMProgram(problem), 5)
-    build_graph_ms, graph = timed(lambda: LSMProgram(problem, compile=False), 3)
+    build_ms, program = timed(lambda: LSMProgram(problem), runs(5))
+    build_graph_ms, graph = timed(lambda: LSMProgram(problem, compile=False), runs(3))
     x0 = start_points(problem, program.variables)[0]
-    program.solve(x0, problem)  # warm-up of the process (first call)
-    cold_ms, base = timed(lambda: program.solve(x0, problem), args.repeat)
+    if not args.smoke:
+        program.solve(x0, problem)  # warm-up of the process (first call)
+    cold_ms, base = timed(lambda: program.solve(x0, problem), repeat)
     assert base["success"], base["status"]
     nudged = dataclasses.replace(
         problem,
         objective=dataclasses.replace(problem.objective, spring_energy_max=problem.objective.spring_energy_max * 1.01),
     )
-    warm_ms, warm = timed(lambda: program.solve(None, nudged, warm=base), args.repeat)
+    warm_ms, warm = timed(lambda: program.solve(None, nudged, warm=base), repeat)
     assert warm["success"], warm["status"]
-    slsqp_ms, res = timed(lambda: slsqp(graph, problem, x0), 5)
-    groups = _groups(problem, program, args.repeat, warm_ms)
+    slsqp_ms, res = timed(lambda: slsqp(graph, problem, x0), runs(5))
+    groups = _groups(problem, program, repeat, warm_ms, args.smoke)
     out = {
         "cold_ms": cold_ms,
         "warm_ms": warm_ms,
@@ -106,7 +116,8 @@ def main(argv=None):
         "warm_iterations": warm["iterations"],
         "objective_warm_nudged": warm["f"],
         "objective_max_force_error_N": base["f"] * program.refs["force_error"],
-        "repeat": args.repeat,
+        "repeat": repeat,
+        "smoke": args.smoke,
         **groups,
     }
     emit(out, args.json)
@@ -118,9 +129,10 @@ def _nudged(problem):
     return dataclasses.replace(problem, objective=dataclasses.replace(problem.objective, spring_energy_max=cap))
 
 
-def _groups(one, one_program, repeat: int, one_warm_ms: float) -> dict:
-    """The two-group problem's whole solve and warm re-solve against the one group's, in this run."""
-    quick = repeat < 3
+def _groups(one, one_program, repeat: int, one_warm_ms: float, smoke: bool = False) -> dict:
+    """The two-group problem's whole solve and warm re-solve against the one group's, in this run (``smoke``:
+    as a quick run, the warm re-solve once)."""
+    quick = smoke or repeat < 3
     problem = load_problem(ROOT / "problems" / "liu2018_groups.toml")
     if quick:  # the contract only: two starts each
         problem = problem.with_values({"solver.multistart": 2})
@@ -133,7 +145,7 @@ def _groups(one, one_program, repeat: int, one_warm_ms: float) -> dict:
     x0 = start_points(problem, program.variables)[0]
     base = program.solve(x0, problem)
     nudged = _nudged(problem)
-    warm_ms, warm = timed(lambda: program.solve(None, nudged, warm=base), max(n, 3))
+    warm_ms, warm = timed(lambda: program.solve(None, nudged, warm=base), 1 if smoke else max(n, 3))
     return {
         "one_group_solve_ms": one_solve_ms,
         "groups_solve_ms": solve_ms,

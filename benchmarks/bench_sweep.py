@@ -14,7 +14,13 @@ seconds_first_call is the first sweep of this process (it loads them from disk),
 median of the next ones (the parent keeps what it loaded, the workers it forks inherit it). Process
 start-up and the problem's loading are excluded.
 
-    python benchmarks/bench_sweep.py [--json] [--repeat N]
+With --smoke (the tests' contract run): a front of 4 points in chains of 2 (:data:`SMOKE_POINTS`,
+:data:`SMOKE_CHAIN`: each of the 2 workers warm-starts one point from its neighbour), each sweep once,
+NSGA-II with a population of 10 for 0.05 s (:data:`SMOKE_POPULATION`, :data:`SMOKE_PYMOO_SECONDS`: its
+first generations), and no other process to fill the disk cache first (the first sweep compiles what is
+not there); the same JSON keys, figures that are not the benchmark's.
+
+    python benchmarks/bench_sweep.py [--json] [--repeat N] [--smoke]
 """
 
 from __future__ import annotations
@@ -38,6 +44,12 @@ from synth.optimise.variables import NAMES, variable_set
 from synth.requirements import MEASURES, Context
 
 POINTS = 50
+POPULATION = 100
+#: --smoke: the front's points, the points of a chain (the sweep's default: 25), NSGA-II's population and time
+SMOKE_POINTS = 4
+SMOKE_CHAIN = 2
+SMOKE_POPULATION = 10
+SMOKE_PYMOO_SECONDS = 0.05
 
 
 def hypervolume(energy, error, ref) -> float:
@@ -106,7 +118,7 @@ class Reduced:
         )
 
 
-def nsga2(reduced: Reduced, seconds: float, seed: int = 1):
+def nsga2(reduced: Reduced, seconds: float, seed: int = 1, population: int = POPULATION):
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize
@@ -120,40 +132,42 @@ def nsga2(reduced: Reduced, seconds: float, seed: int = 1):
             out["F"], out["G"] = reduced.evaluate(np.asarray(X, float))
 
     t0 = time.perf_counter()
-    res = minimize(P(), NSGA2(pop_size=100), TimeBasedTermination(seconds), seed=seed, verbose=False)
+    res = minimize(P(), NSGA2(pop_size=population), TimeBasedTermination(seconds), seed=seed, verbose=False)
     elapsed = time.perf_counter() - t0
     X = np.atleast_2d(res.X) if res.X is not None else np.zeros((0, len(reduced.free)))
     return X, elapsed, int(res.algorithm.n_gen), int(res.algorithm.evaluator.n_eval)
 
 
 def main(argv=None):
-    args = arguments(__doc__, 3, argv)
+    args = arguments(__doc__, 3, argv, smoke=f"a front of {SMOKE_POINTS} points in chains of {SMOKE_CHAIN}")
+    repeat = 1 if args.smoke else max(1, args.repeat)
+    points, chain = (SMOKE_POINTS, SMOKE_CHAIN) if args.smoke else (POINTS, None)
     problem = synth.load(ROOT / "problems" / "liu2018.toml")
-    # in another process: every library compiled and in the disk cache
-    subprocess.run(
-        [
-            sys.executable,
-            "-c",
-            f"import synth; synth.sweep({str(ROOT / 'problems' / 'liu2018.toml')!r}, front={POINTS}, workers=2)",
-        ],
-        check=True,
-        capture_output=True,
-    )
+    if not args.smoke:  # in another process: every library compiled and in the disk cache
+        subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                f"import synth; synth.sweep({str(ROOT / 'problems' / 'liu2018.toml')!r}, front={POINTS}, workers=2)",
+            ],
+            check=True,
+            capture_output=True,
+        )
     import pandas  # noqa: F401  (imported by the first sweep otherwise; a library import, not the sweep's work)
 
     t = time.perf_counter()
-    synth.sweep(problem, front=POINTS, workers=2)  # the first in this process: loads the libraries from disk
+    synth.sweep(problem, front=points, chain=chain, workers=2)  # the first in this process: loads the libraries
     first = time.perf_counter() - t
     times, df = [], None
-    for _ in range(max(1, args.repeat)):
+    for _ in range(repeat):
         t = time.perf_counter()
-        df = synth.sweep(problem, front=POINTS, workers=2)
+        df = synth.sweep(problem, front=points, chain=chain, workers=2)
         times.append(time.perf_counter() - t)
     seconds = statistics.median(times)
     one = []
-    for _ in range(max(1, args.repeat)):
+    for _ in range(repeat):
         t = time.perf_counter()
-        df1 = synth.sweep(problem, front=POINTS, workers=1)
+        df1 = synth.sweep(problem, front=points, chain=chain, workers=1)
         one.append(time.perf_counter() - t)
     cols = [c for c in df.columns if c != "solve_time_s"]
     same = bool(df[cols].equals(df1[cols]))
@@ -163,7 +177,10 @@ def main(argv=None):
     hv = hypervolume(ok["spring_energy_max"], ok["max_force_error"], ref)
 
     reduced = Reduced(problem)
-    X, pymoo_seconds, generations, evaluations = nsga2(reduced, seconds)
+    if args.smoke:
+        X, pymoo_seconds, generations, evaluations = nsga2(reduced, SMOKE_PYMOO_SECONDS, population=SMOKE_POPULATION)
+    else:
+        X, pymoo_seconds, generations, evaluations = nsga2(reduced, seconds)
     energy, error, passed = [], [], 0
     for z in X:
         rc = recheck(reduced.problem, reduced.design(z))
@@ -189,7 +206,9 @@ def main(argv=None):
         "reference_point": list(ref),
         "same_table_one_process": same,
         "seconds_all": times,
-        "repeat": args.repeat,
+        "repeat": repeat if args.smoke else args.repeat,
+        "smoke": args.smoke,
+        "front": points,
         "warm_started": int(df["warm_started"].sum()),
         "iterations": int(df["iterations"].sum()),
     }

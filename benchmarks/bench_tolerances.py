@@ -10,10 +10,16 @@ requirement's own test), and the worst-case search (corners + local search; wors
 baseline, in the same run, evaluates samples one by one through lsm.curves and lsm.stiffness on the same
 angles (the straightforward loop), timed on 200 samples and scaled to 10,000 (baseline_ms_per_10000).
 
-    python benchmarks/bench_tolerances.py [--json] [--repeat N]
+With --smoke (the tests' contract run): the same three once, without the warm-up, on 200 Monte Carlo samples
+(:data:`SMOKE_SAMPLES`) and a baseline of 5 (:data:`SMOKE_BASELINE_SAMPLES`, still scaled to 10,000); the
+same JSON keys, figures that are not the benchmark's.
+
+    python benchmarks/bench_tolerances.py [--json] [--repeat N] [--smoke]
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 from common import ROOT, arguments, emit, timed
@@ -36,6 +42,9 @@ from synth.requirements import evaluate_population
 
 SAMPLES = 10_000
 BASELINE_SAMPLES = 200
+#: --smoke: the Monte Carlo's samples and the baseline's
+SMOKE_SAMPLES = 200
+SMOKE_BASELINE_SAMPLES = 5
 
 
 def setup():
@@ -82,14 +91,19 @@ def baseline(design, spec, x):
 
 
 def main(argv=None):
-    args = arguments(__doc__, 7, argv)
+    args = arguments(__doc__, 7, argv, smoke=f"{SMOKE_SAMPLES} samples, a baseline of {SMOKE_BASELINE_SAMPLES}")
+    repeat = 1 if args.smoke else args.repeat
     design, spec = setup()
-    x = tol.sample_deviations(spec, BASELINE_SAMPLES)
-    tol.analyse(design, spec, worst=False), baseline(design, spec, x[:, :2])  # warm-up: builds the functions
-    mc_ms, result = timed(lambda: tol.analyse(design, spec, worst=False), args.repeat)
-    wc_ms, _ = timed(lambda: tol.worst_case(design, spec), max(1, args.repeat // 3))
-    base_ms, _ = timed(lambda: baseline(design, spec, x), max(1, args.repeat // 3))
-    base_10k = base_ms * SAMPLES / BASELINE_SAMPLES
+    if args.smoke:
+        spec = dataclasses.replace(spec, samples=SMOKE_SAMPLES)
+    baseline_samples = SMOKE_BASELINE_SAMPLES if args.smoke else BASELINE_SAMPLES
+    x = tol.sample_deviations(spec, baseline_samples)
+    if not args.smoke:
+        tol.analyse(design, spec, worst=False), baseline(design, spec, x[:, :2])  # warm-up: builds the functions
+    mc_ms, result = timed(lambda: tol.analyse(design, spec, worst=False), repeat)
+    wc_ms, _ = timed(lambda: tol.worst_case(design, spec), max(1, repeat // 3))
+    base_ms, _ = timed(lambda: baseline(design, spec, x), max(1, repeat // 3))
+    base_10k = base_ms * SAMPLES / baseline_samples
     out = {
         "samples": spec.samples,
         "mc_ms": mc_ms,
@@ -98,7 +112,8 @@ def main(argv=None):
         "ratio_baseline_over_mc": base_10k / mc_ms,
         "within_500_ms": mc_ms <= 500.0,
         "median_max_force_error_adjusted": result.summary["max_force_error_adjusted"]["median"],
-        "repeat": args.repeat,
+        "repeat": repeat,
+        "smoke": args.smoke,
     }
     emit(out, args.json)
 

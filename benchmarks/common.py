@@ -11,11 +11,18 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def arguments(doc: str, repeat: int, argv=None):
-    """``--json`` and ``--repeat N`` (the contract of every benchmark)."""
+def arguments(doc: str, repeat: int, argv=None, smoke: str = ""):
+    """``--json``, ``--repeat N`` and ``--smoke`` (the contract of every benchmark); ``smoke`` says what the
+    benchmark's smoke run does (its ``--help``)."""
     ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--repeat", type=int, default=repeat, help="timed runs (the median is reported)")
+    ap.add_argument(
+        "--smoke",
+        action="store_true",
+        help="every case once on the smallest workload that takes the same code path, the same JSON keys "
+        "and types (the tests' contract run: its figures are not the benchmark's)" + (f"; {smoke}" if smoke else ""),
+    )
     return ap.parse_args(argv)
 
 
