@@ -236,14 +236,13 @@ class SpringDesign:
         )
 
 
-#: How the F_max of a designed spring is found (the LSM's springs and the cam's follower springs; the sheets state
-#: it). A catalogue spring's F_max is the catalogue's own F_n.
+#: How the F_max of the cam's follower spring is found (its sheet states it; the LSM's springs take
+#: :data:`LSM_MAX_LOAD_RULE`). A catalogue spring's F_max is the catalogue's own F_n.
 MAX_LOAD_RULE = (
     "F_max = min(F_tau, F_n) (EN 13906-1): F_tau = pi d^3 tau_zul / (8 D), the load at the allowable uncorrected "
     "stress, and F_n = k (L0 - L_n), the force at the least working length L_n (with the dynamic sum of gaps under a "
     "cyclic [duty], as the least-working-length check): the spring is never to be worked beyond L_n, so no load "
-    "above F_n is usable whatever the stress allows; the load window (springs.load_window, "
-    "cam.follower_load_window) is taken of it"
+    "above F_n is usable whatever the stress allows; the load window cam.follower_load_window is taken of it"
 )
 #: The F_max of a designed spring of the LSM (the sheet states it, with F_n beside it). The load window of
 #: ``[springs]`` is taken of the stress-limited load, as the NLP's ``springs.max_load`` is; the force at L_n is
@@ -275,7 +274,7 @@ def least_working_length_load(spring: SpringDesign, cyclic: bool) -> float:
 
 
 def usable_max_load(spring: SpringDesign, cyclic: bool) -> float:
-    """F_max of a designed spring (:data:`MAX_LOAD_RULE`): the lesser of the stress-limited load and the force at
+    """F_max of a follower spring (:data:`MAX_LOAD_RULE`): the lesser of the stress-limited load and the force at
     the least working length, N."""
     return min(stress_max_load(spring), least_working_length_load(spring, cyclic))
 
@@ -350,11 +349,7 @@ def catalogue_spring(item, material: SpringWire) -> SpringDesign:
 
 
 def wire_series_candidates(
-    material: SpringWire,
-    target_rate: float,
-    free_length: float,
-    wire_diameters,
-    max_coils: float = 40.0,
+    material: SpringWire, target_rate: float, free_length: float, wire_diameters, max_coils: float = 40.0
 ) -> list:
     """Every designable spring of the rate: each wire of the series, active coils in 0.5 steps, the mean
     diameter solved for the rate and rounded to 0.1 mm; index inside :data:`INDEX_RANGE` (F_max as
@@ -794,7 +789,8 @@ def block_check(spring: SpringDesign) -> Check:
 def sheet_keys(spring: SpringDesign, problem) -> dict:
     """The spring section's keys of the standard's points (SI): the solid length at the largest wire diameter,
     the sum of gaps and the least working length the build is checked with (dynamic under a ``[duty]``), the
-    two loads F_max is the lesser of and its rule (:data:`MAX_LOAD_RULE`), the index scopes and the block rule."""
+    stress-limited load and the force at L_n with the F_max rule (:data:`LSM_MAX_LOAD_RULE`), the index scopes and
+    the block rule."""
     cyclic = is_cyclic(problem)
     return {
         "wire_diameter_tolerance": spring.wire_tolerance,
@@ -810,7 +806,7 @@ def sheet_keys(spring: SpringDesign, problem) -> dict:
             if cyclic
             else "static: n (0.0015 D^2/d + 0.1 d) (EN 13906-1; x 1.5 under a cyclic [duty])"
         ),
-        "least_working_length": spring.least_working_length_dynamic if cyclic else spring.least_working_length,
+        "least_working_length": least_working_length(spring, cyclic),
         "least_working_length_rule": "L_n = L_c,max + S_a, L_c,max = n_t d_max (EN 13906-1)",
         "max_load_stress": stress_max_load(spring),
         "max_load_least_working_length": least_working_length_load(spring, cyclic),

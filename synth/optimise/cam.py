@@ -42,7 +42,7 @@ import numpy as np
 
 from synth.model import cam as cam_model
 from synth.model import lsm, torsion_bar
-from synth.optimise.solution import suggestions_lines, toml_value
+from synth.optimise.solution import suggestion_hint, suggestions_lines
 from synth.optimise.solve import latin_hypercube
 from synth.problem.cam import BAR_VARIABLES, CAM_VARIABLES, CamProblem, from_zero, nlp_points
 from synth.report import fmt, table
@@ -430,15 +430,9 @@ class CamSolution(ResultMixin):
         return tuple(self.extra.get("conflicts", ()))
 
     def suggestion_hint(self) -> str:
-        """What to try, for the one-line failure message (the springs' :meth:`Solution.suggestion_hint`): ``"; try
-        KEY = VALUE"`` of the first verified change (:mod:`synth.optimise.cam_suggest`), the search's note when none
-        was verified, "" when nothing was searched."""
-        found = self.extra.get("suggestions")
-        if found is None:
-            return ""
-        if not found:
-            return "; " + self.extra.get("suggestions_note", "no verified change")
-        return f"; try {found[0]['key']} = {toml_value(found[0]['value'])}"
+        """What to try, for the one-line failure message (:func:`synth.optimise.solution.suggestion_hint`, of the
+        changes :mod:`synth.optimise.cam_suggest` verified)."""
+        return suggestion_hint(self.extra)
 
     @property
     def evaluated(self) -> bool:

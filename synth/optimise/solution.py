@@ -214,14 +214,7 @@ class Solution(ResultMixin):
         >>> sol.suggestion_hint()  # doctest: +SKIP
         '; try requirements.stroke = 12'
         """
-        found = self.extra.get("suggestions")
-        if found is None:
-            return ""
-        if not found:
-            return "; " + self.extra.get("suggestions_note", "no verified change")
-        changes = found[0].get("changes") or [found[0]]
-        hint = "; try " + " and ".join(f"{c['key']} = {toml_value(c['value'])}" for c in changes)
-        return hint + (" (no single change suffices)" if len(changes) > 1 else "")
+        return suggestion_hint(self.extra)
 
     def __repr__(self) -> str:
         m = self.evaluation.metrics
@@ -448,6 +441,19 @@ def _stiffness_band(checks) -> tuple | None:
 def toml_value(value) -> str:
     """A suggested value as the problem file writes it: a quoted quantity, or a bare number."""
     return f'"{value}"' if isinstance(value, str) else f"{value:g}"
+
+
+def suggestion_hint(extra: dict) -> str:
+    """``"; try KEY = VALUE"`` of the first verified change kept in a solution's ``extra`` (both keys of a pair), the
+    search's note when none was verified, "" when nothing was searched (the springs' and the cam's solutions)."""
+    found = extra.get("suggestions")
+    if found is None:
+        return ""
+    if not found:
+        return "; " + extra.get("suggestions_note", "no verified change")
+    changes = found[0].get("changes") or [found[0]]
+    hint = "; try " + " and ".join(f"{c['key']} = {toml_value(c['value'])}" for c in changes)
+    return hint + (" (no single change suffices)" if len(changes) > 1 else "")
 
 
 def suggestions_lines(extra: dict) -> list:

@@ -7,7 +7,7 @@ free length L0 = L_n + x_max / w_hi rounded up to 0.5 mm (L_n the least working 
 gaps under a cyclic ``[duty]``; x_max the largest compression over the stroke; w_hi the high end of
 ``cam.follower_load_window``: the shortest spring whose largest working load is within the window of its force at
 L_n), its F_max the load it can carry (:func:`~synth.manufacture.springs.usable_max_load`,
-:data:`~synth.manufacture.springs.MAX_LOAD_RULE`, the rule of the LSM's springs too: the lesser of the
+:data:`~synth.manufacture.springs.MAX_LOAD_RULE`, written beside the LSM's springs' rule: the lesser of the
 stress-limited load and the force at L_n), its own checks in its working state
 (:func:`~synth.manufacture.springs.part_checks`: index, coils, pitch, corrected stress, buckling; the least
 working length; the block stress under a ``[duty]``), ranked as the LSM's are
@@ -34,7 +34,7 @@ from synth.checks import Check
 from synth.manufacture import stock
 from synth.manufacture.buildable import ExportInfeasible
 from synth.manufacture.cam.common import column
-from synth.manufacture.springs import MAX_LOAD_RULE as MAX_LOAD_RULE  # the rule of every designed spring, written once
+from synth.manufacture.springs import MAX_LOAD_RULE as MAX_LOAD_RULE  # the follower spring's rule, written once
 from synth.manufacture.springs import (
     SpringDesign,
     SpringService,
